@@ -1,0 +1,24 @@
+"""The leaves, registered under their class names for the YAML trees."""
+
+from behaviours.arm import Arm
+from behaviours.battery import BatteryCritical, BatteryLow
+from behaviours.build_mission import BuildMission
+from behaviours.disarm import Disarm
+from behaviours.geofence import GeofenceBreach
+from behaviours.land_now import LandNow
+from behaviours.link_lost import LinkLost
+from behaviours.monitor_mission import MonitorMission
+from behaviours.pilot_override import PilotOverride
+from behaviours.read_pois import ReadPOIs
+from behaviours.return_to_launch import ReturnToLaunch
+from behaviours.start_mission import StartMission
+from behaviours.upload_mission import UploadMission
+from behaviours.wait_landed import WaitLanded
+from behaviours.wait_standby import WaitStandby
+from behaviours.watch_until_landed import WatchUntilLanded
+
+REGISTRY = {cls.__name__: cls for cls in (
+    WaitStandby, ReadPOIs, BuildMission, UploadMission, Arm, StartMission, MonitorMission,
+    WaitLanded, Disarm, BatteryCritical, BatteryLow, GeofenceBreach, PilotOverride, LinkLost,
+    ReturnToLaunch, LandNow, WatchUntilLanded,
+)}

@@ -1,0 +1,16 @@
+"""LandNow: the emergency LAND where the vehicle is."""
+
+from behaviours.emergency_action import ModeAction
+
+
+class LandNow(ModeAction):
+    """Emergency landing where the vehicle is: switches to LAND and holds
+    until landed and disarmed. Replaces an RTL under way. Nothing is
+    commanded on the ground.
+
+    Reads ``telemetry``, ``vehicle``. Writes nothing.
+
+    RUNNING: descending. SUCCESS: on the ground and disarmed. FAILURE: ``timeout_s``.
+    """
+
+    role = "land"

@@ -1,0 +1,74 @@
+"""PilotOverride: someone else changed the flight mode."""
+
+from __future__ import annotations
+
+from executive.ports import Port
+
+from behaviours.base import Leaf, Status
+from behaviours.emergency import EMERGENCY_KEYS, FlightPhase, fired, latch
+
+# Modes ArduPilot's and PX4's own failsafes switch to.
+FAILSAFE_MODES = {"RTL", "LAND", "SMART_RTL", "AUTO_RTL", "BRAKE", "RTGS"}
+# The heartbeat may lag a COMMAND_ACK; the old mode is tolerated this long.
+MODE_SETTLE_S = 5.0
+
+
+class PilotOverride(Leaf):
+    """Fires when the autopilot's mode changes to one the executive did not command.
+
+    That is an RC pilot taking over, or the autopilot's own failsafe switching
+    to RTL/LAND. From then on the executive never commands again
+    (``vehicle.relinquish``): it never fights the pilot or the autopilot.
+    Only watched once the executive has commanded a mode; the mode shown
+    before an accepted change is tolerated for ``MODE_SETTLE_S`` while the
+    HEARTBEAT catches up. ``also_allowed`` names modes the autopilot may
+    switch to by itself in this mission (PX4 goes to LOITER after its last item).
+
+    Reads ``telemetry``, ``vehicle``, ``emergency``. Writes ``emergency``, ``emergency_detail``.
+
+    SUCCESS: taken over (now or earlier). FAILURE: the executive is in control.
+    """
+
+    branch = "pilot_override"
+    reads = ("telemetry", "vehicle")
+    writes = EMERGENCY_KEYS
+    ports = (Port("also_allowed", list, (), "modes the autopilot may enter by itself"),)
+
+    def __init__(self, name=None, **params):
+        super().__init__(name, **params)
+        self._tracking = None
+        self._confirmed = False
+        self._since = 0.0
+        self._from = None
+        self._last_mode = None
+        self._phase = FlightPhase()
+
+    def update(self) -> Status:
+        if fired(self.bb, self.branch):
+            return Status.SUCCESS
+        t = self.telemetry
+        commanded, pending = self.vehicle.mode_state()
+        mode = t.mode
+        last, self._last_mode = self._last_mode, mode
+        if commanded is None or not t.link_ok or self._phase.post_flight(t):
+            return Status.FAILURE
+        if commanded != self._tracking:
+            self._tracking, self._confirmed, self._since, self._from = commanded, False, t.time, last
+        if mode == commanded:
+            self._confirmed = True
+            return Status.FAILURE
+        if pending is not None or mode in self.p.also_allowed:
+            return Status.FAILURE
+        if not self._confirmed and mode == self._from and t.time - self._since < MODE_SETTLE_S:
+            return Status.FAILURE
+        failsafe = next((s for s in reversed(t.statustext) if "failsafe" in s.lower()), None)
+        if failsafe:
+            who = f"autopilot failsafe ({failsafe}) switched to {mode}"
+        elif mode in FAILSAFE_MODES:
+            who = f"autopilot or pilot switched to {mode}"
+        else:
+            who = f"pilot switched to {mode}"
+        latch(self.bb, self.branch, f"{who} (executive had commanded {commanded})")
+        self.vehicle.relinquish(who)
+        self.feedback_message = who
+        return Status.SUCCESS

@@ -1,0 +1,15 @@
+"""ReturnToLaunch: the emergency RTL."""
+
+from behaviours.emergency_action import ModeAction
+
+
+class ReturnToLaunch(ModeAction):
+    """Emergency return: switches to RTL (ArduPilot and PX4) and holds until
+    landed and disarmed at home. Nothing is commanded on the ground.
+
+    Reads ``telemetry``, ``vehicle``. Writes nothing.
+
+    RUNNING: returning. SUCCESS: on the ground and disarmed. FAILURE: ``timeout_s``.
+    """
+
+    role = "rtl"

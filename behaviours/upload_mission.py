@@ -1,0 +1,97 @@
+"""UploadMission: send the mission with the MAVLink mission protocol, then read it back."""
+
+from __future__ import annotations
+
+import logging
+
+from executive.blackboard import UploadReport
+from executive.mission_items import compare_missions
+from executive.mission_transfer import TransferTimeouts
+from executive.ports import Port
+
+from behaviours.base import Leaf, Status
+
+log = logging.getLogger("bt_exec.behaviours")
+
+
+class UploadMission(Leaf):
+    """Uploads ``mission_plan`` and, with ``verify``, downloads it again to compare.
+
+    The transfer itself runs in the link's reader thread (every
+    MISSION_REQUEST_INT is answered as it arrives); this leaf starts it and
+    watches it. Read-back is on by default because lossy links have been seen
+    to "succeed" with a partial mission; ArduPilot's home at seq 0 is not compared.
+
+    Reads ``mission_plan``, ``vehicle``. Writes ``upload`` (UploadReport) and
+    ``transfer_progress`` ((done, total)).
+
+    RUNNING: transferring. SUCCESS: accepted (and read back identical).
+    FAILURE: a NACK (the MAV_MISSION_RESULT is in the feedback), retries
+    exhausted, or a read-back that differs. ``terminate()`` cancels a transfer
+    under way.
+    """
+
+    reads = ("telemetry", "vehicle", "mission_plan")
+    writes = ("upload", "transfer_progress")
+    ports = (
+        Port("verify", bool, True, "read the mission back and compare"),
+        Port("timeout_s", float, 1.5, "wait for the first request and the final ack", minimum=0.05),
+        Port("item_timeout_s", float, 0.25, "wait for each next request", minimum=0.01),
+        Port("retries", int, 5, "resends before giving up", minimum=0),
+    )
+
+    def initialise(self) -> None:
+        self._timeouts = TransferTimeouts(self.p.timeout_s, self.p.item_timeout_s, self.p.retries)
+        self._items = list(self.bb.mission_plan.items)
+        self._upload = self.vehicle.upload_mission(self._items, self._timeouts)
+        self._download = None
+        self.feedback_message = f"uploading {len(self._items)} items"
+
+    def update(self) -> Status:
+        up = self._upload
+        if up is None:
+            self.feedback_message = "not in control of the vehicle: no upload"
+            return Status.FAILURE
+        if not up.finished:
+            self.bb.transfer_progress = (up.done_items, up.total)
+            return Status.RUNNING
+        self.bb.transfer_progress = (up.done_items, up.total)
+        if not up.ok:
+            self._report(up.outcome, False)
+            self.feedback_message = f"upload failed: {up.outcome}"
+            return Status.FAILURE
+        if not self.p.verify:
+            self._report("accepted", False)
+            self.feedback_message = f"uploaded {up.total} items in {up.seconds:.2f} s (not verified)"
+            return Status.SUCCESS
+        if self._download is None:
+            self._download = self.vehicle.download_mission(self._timeouts)
+            self.feedback_message = f"verifying {up.total} items"
+            return Status.RUNNING
+        down = self._download
+        if not down.finished:
+            return Status.RUNNING
+        if not down.ok:
+            self._report("accepted", False, f"read-back failed: {down.outcome}")
+            self.feedback_message = f"read-back failed: {down.outcome}"
+            return Status.FAILURE
+        diff = compare_missions(self._items, down.items, self.bb.mission_plan.home_slot)
+        if diff:
+            self._report("accepted", False, diff)
+            self.feedback_message = f"read-back differs: {diff}"
+            return Status.FAILURE
+        self._report("accepted", True)
+        self.feedback_message = f"uploaded and verified {up.total} items"
+        return Status.SUCCESS
+
+    def terminate(self, new_status: Status) -> None:
+        if new_status == Status.INVALID:
+            for transfer in (getattr(self, "_upload", None), getattr(self, "_download", None)):
+                if transfer is not None and not transfer.finished:
+                    log.info("mission %s cancelled", transfer.kind)
+                    self.vehicle.cancel_transfer(transfer)
+
+    def _report(self, result: str, verified: bool, detail: str = "") -> None:
+        down = self._download
+        self.bb.upload = UploadReport(result, len(self._items), self._upload.seconds, verified,
+                                      down.seconds if down is not None else None, detail)

@@ -1,0 +1,62 @@
+"""WaitStandby: wait until the autopilot is ready to arm."""
+
+from __future__ import annotations
+
+from executive.ports import Port
+from executive.telemetry import mavlink
+
+from behaviours.base import Leaf, Status
+
+
+def not_ready_reason(t, min_fix_type: int, require_ekf: bool) -> str | None:
+    """What still keeps the vehicle from being ready, or None."""
+    if not t.link_ok:
+        return "no autopilot heartbeat"
+    if t.system_status != mavlink.MAV_STATE_STANDBY:
+        entry = mavlink.enums["MAV_STATE"].get(t.system_status)
+        state = entry.name.replace("MAV_STATE_", "") if entry else str(t.system_status)
+        return f"autopilot state {state}, not STANDBY"
+    if t.gps_fix_type is None or t.gps_fix_type < min_fix_type:
+        return f"GPS fix type {t.gps_fix_type}, need {min_fix_type}"
+    if not t.has_position:
+        return "no position estimate (GLOBAL_POSITION_INT)"
+    if require_ekf and t.ekf_ok is False:
+        return "EKF not healthy"
+    return None
+
+
+class WaitStandby(Leaf):
+    """Waits until the autopilot reports standby and is ready to arm.
+
+    Ready means: HEARTBEAT system_status MAV_STATE_STANDBY, a GPS_RAW_INT fix
+    of at least ``min_fix_type`` (3 = 3D), a position, and an EKF_STATUS_REPORT
+    with attitude and absolute position where the autopilot sends one.
+
+    Reads ``telemetry``. Writes nothing.
+
+    RUNNING: not ready (the feedback says what is missing, and the last
+    ``PreArm:`` line). SUCCESS: ready. FAILURE: not ready after ``timeout_s``.
+    """
+
+    ports = (
+        Port("timeout_s", float, 120.0, "give up after this long", minimum=0.0),
+        Port("min_fix_type", int, 3, "GPS_FIX_TYPE needed (3 = 3D)", minimum=0, maximum=8),
+        Port("require_ekf", bool, True, "require a healthy EKF where EKF_STATUS_REPORT is sent"),
+    )
+
+    def initialise(self) -> None:
+        self._started = self.now
+        self.feedback_message = "waiting for the autopilot"
+
+    def update(self) -> Status:
+        t = self.telemetry
+        reason = not_ready_reason(t, self.p.min_fix_type, self.p.require_ekf)
+        if reason is None:
+            self.feedback_message = "autopilot ready"
+            return Status.SUCCESS
+        prearm = t.last_prearm()
+        self.feedback_message = f"waiting: {reason}" + (f" ({prearm})" if prearm else "")
+        if self.p.timeout_s and t.time - self._started > self.p.timeout_s:
+            self.feedback_message = f"not ready after {self.p.timeout_s:g} s: {reason}"
+            return Status.FAILURE
+        return Status.RUNNING

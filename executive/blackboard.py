@@ -1,0 +1,103 @@
+"""The shared blackboard: every key, its type, who writes it and who reads it.
+
+All keys live at the root of py_trees' blackboard (``/telemetry`` …). The
+runner writes ``telemetry`` before every tick; behaviours never read the live
+telemetry store.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import py_trees
+
+from executive.mission_items import MissionItem
+
+
+@dataclass(frozen=True)
+class Key:
+    name: str
+    type: str
+    writers: str
+    readers: str
+    doc: str
+
+
+KEYS = (
+    Key("telemetry", "executive.telemetry.Snapshot", "runner (before every tick)", "every behaviour",
+        "one consistent copy of the autopilot's telemetry"),
+    Key("vehicle", "executive.vehicle.Vehicle", "runner (once)", "behaviours that act",
+        "the only way to command the autopilot"),
+    Key("mission", "MissionContext", "runner (once)", "ReadPOIs, summary",
+        "the validated mission: name, PoI source, settings"),
+    Key("pois", "list[executive.pois.Poi]", "ReadPOIs", "BuildMission",
+        "points of interest in flight order"),
+    Key("mission_plan", "MissionPlan", "BuildMission", "UploadMission, MonitorMission, summary",
+        "the items to upload and which seq is which PoI"),
+    Key("upload", "UploadReport", "UploadMission", "summary",
+        "how the upload went: result, items, seconds, verified, verify_s"),
+    Key("transfer_progress", "tuple[int, int]", "UploadMission", "log",
+        "(items done, items total) of the transfer under way"),
+    Key("progress", "Progress", "MonitorMission", "summary",
+        "PoIs reached / total, current seq"),
+    Key("emergency", "tuple[str, ...]", "emergency conditions", "emergency conditions, runner",
+        "branches that fired, in order; latched for the rest of the run"),
+    Key("emergency_detail", "dict[str, str]", "emergency conditions", "runner",
+        "why each branch fired"),
+)
+KEY_NAMES = tuple(k.name for k in KEYS)
+
+
+@dataclass(frozen=True)
+class MissionContext:
+    name: str
+    pois_source: object  # executive.pois.PoiSource
+    parameters: dict = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class MissionPlan:
+    items: tuple[MissionItem, ...]
+    poi_seqs: tuple[int, ...]  # seq of the NAV_WAYPOINT for PoI i
+    end_seq: int  # seq of the final RTL / LAND item
+    home_slot: bool  # seq 0 is the autopilot's home (ArduPilot)
+
+    def pois_reached(self, reached: tuple[int, ...], current_seq: int | None) -> int:
+        """PoIs whose waypoint was reached (MISSION_ITEM_REACHED), or passed (MISSION_CURRENT beyond it)."""
+        done = set(reached)
+        return sum(1 for s in self.poi_seqs
+                   if s in done or (current_seq is not None and current_seq > s))
+
+
+@dataclass(frozen=True)
+class Progress:
+    pois_reached: int
+    pois_total: int
+    current_seq: int | None
+
+
+@dataclass(frozen=True)
+class UploadReport:
+    result: str
+    items: int
+    seconds: float | None
+    verified: bool
+    verify_s: float | None
+    detail: str = ""
+
+
+def reset() -> None:
+    """Empty the blackboard (between runs and tests)."""
+    py_trees.blackboard.Blackboard.clear()
+
+
+def write(name: str, value) -> None:
+    """Runner-side write, outside any behaviour."""
+    py_trees.blackboard.Blackboard.set("/" + name, value, overwrite=True)
+
+
+def read(name: str, default=None):
+    try:
+        return py_trees.blackboard.Blackboard.get("/" + name)
+    except KeyError:
+        return default

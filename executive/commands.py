@@ -1,0 +1,102 @@
+"""The MAVLink command protocol: COMMAND_LONG answered by COMMAND_ACK.
+
+A :class:`CommandRequest` is sent once, resent (with ``confirmation`` counted
+up, as the protocol asks) when no COMMAND_ACK arrives in time, and ends with a
+MAV_RESULT or :data:`TIMEOUT`. MAV_RESULT_IN_PROGRESS keeps it waiting.
+"""
+
+from __future__ import annotations
+
+import logging
+import threading
+
+import executive  # noqa: F401
+from pymavlink import mavutil
+
+mavlink = mavutil.mavlink
+log = logging.getLogger("bt_exec.command")
+
+TIMEOUT = -1
+IN_PROGRESS_EXTENSION_S = 3.0
+
+
+def result_name(result: int | None) -> str:
+    if result is None:
+        return "pending"
+    if result == TIMEOUT:
+        return "TIMEOUT"
+    entry = mavlink.enums["MAV_RESULT"].get(result)
+    return entry.name.replace("MAV_RESULT_", "") if entry else f"RESULT_{result}"
+
+
+def command_name(command: int) -> str:
+    entry = mavlink.enums["MAV_CMD"].get(command)
+    return entry.name.replace("MAV_CMD_", "") if entry else f"CMD_{command}"
+
+
+class CommandRequest:
+    """One COMMAND_LONG exchange. Poll ``result`` (None while pending)."""
+
+    def __init__(self, link, command: int, params: tuple[float, ...] = (),
+                 timeout_s: float = 1.0, retries: int = 3):
+        self._link = link
+        self.command = command
+        self.params = tuple(params) + (0.0,) * (7 - len(params))
+        self.timeout_s = timeout_s
+        self.retries = retries
+        self.result: int | None = None
+        self.progress: int | None = None
+        self.finished = False
+        self._confirmation = 0
+        self._deadline = 0.0
+        self._lock = threading.Lock()
+
+    @property
+    def name(self) -> str:
+        return command_name(self.command)
+
+    @property
+    def accepted(self) -> bool:
+        return self.result == mavlink.MAV_RESULT_ACCEPTED
+
+    def start(self, now: float) -> "CommandRequest":
+        self._deadline = now + self.timeout_s
+        self._send()
+        self._link.add_handler(self)
+        return self
+
+    def _send(self) -> None:
+        self._link.send(self._link.mav.command_long_encode(
+            self._link.target_system, self._link.target_component, self.command,
+            self._confirmation, *self.params))
+
+    def cancel(self) -> None:
+        with self._lock:
+            self.finished = True
+
+    def on_message(self, msg, now: float) -> None:
+        if msg.get_type() != "COMMAND_ACK" or msg.command != self.command:
+            return
+        with self._lock:
+            if self.finished:
+                return
+            if msg.result == mavlink.MAV_RESULT_IN_PROGRESS:
+                self.progress = getattr(msg, "progress", None)
+                self._deadline = now + IN_PROGRESS_EXTENSION_S
+                return
+            self.result = msg.result
+            self.finished = True
+        log.debug("%s -> %s", self.name, result_name(msg.result))
+
+    def on_timer(self, now: float) -> None:
+        with self._lock:
+            if self.finished or now < self._deadline:
+                return
+            if self._confirmation >= self.retries:
+                self.result = TIMEOUT
+                self.finished = True
+                log.debug("%s -> no COMMAND_ACK after %d tries", self.name, self._confirmation + 1)
+                return
+            self._confirmation += 1
+            self._deadline = now + self.timeout_s
+        self._send()

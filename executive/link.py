@@ -1,0 +1,258 @@
+"""The MAVLink link to one autopilot.
+
+One reader thread owns the port: it parses every incoming byte with pymavlink,
+finds the autopilot by its HEARTBEAT, folds that system's messages (and no
+other system's) into the :class:`~executive.telemetry.TelemetryStore`, sends
+our own HEARTBEAT at 1 Hz, asks for the telemetry streams, and drives the
+protocol handlers (commands, mission transfers) the moment a reply arrives.
+Every write goes through one lock.
+"""
+
+from __future__ import annotations
+
+import logging
+import threading
+import time
+from dataclasses import dataclass
+from typing import Protocol
+
+import executive  # noqa: F401  (sets MAVLink 2 before pymavlink loads)
+from pymavlink import mavutil
+
+from executive.telemetry import TelemetryStore, flavour_of, FLAVOUR_ARDUPILOT
+
+mavlink = mavutil.mavlink
+log = logging.getLogger("bt_exec.link")
+
+# Vehicle kinds whose HEARTBEAT is not an autopilot's, even with an autopilot field set.
+_NOT_AUTOPILOT_TYPES = {
+    mavlink.MAV_TYPE_GCS,
+    mavlink.MAV_TYPE_ONBOARD_CONTROLLER,
+    mavlink.MAV_TYPE_GIMBAL,
+    mavlink.MAV_TYPE_CAMERA,
+    mavlink.MAV_TYPE_ADSB,
+    mavlink.MAV_TYPE_ANTENNA_TRACKER,
+}
+
+# Telemetry we ask for, with its rate in Hz (SET_MESSAGE_INTERVAL).
+STREAMS_HZ = {
+    mavlink.MAVLINK_MSG_ID_SYS_STATUS: 2.0,
+    mavlink.MAVLINK_MSG_ID_GLOBAL_POSITION_INT: 10.0,
+    mavlink.MAVLINK_MSG_ID_GPS_RAW_INT: 2.0,
+    mavlink.MAVLINK_MSG_ID_MISSION_CURRENT: 2.0,
+    mavlink.MAVLINK_MSG_ID_BATTERY_STATUS: 1.0,
+    # ArduCopter 4.1 streams neither of these two unless asked for by id.
+    mavlink.MAVLINK_MSG_ID_HOME_POSITION: 0.5,
+    mavlink.MAVLINK_MSG_ID_EXTENDED_SYS_STATE: 2.0,
+}
+# ArduPilot's legacy stream groups, the fallback for autopilots that ignore SET_MESSAGE_INTERVAL.
+ARDUPILOT_DATA_STREAMS_HZ = {
+    mavlink.MAV_DATA_STREAM_EXTENDED_STATUS: 2,  # SYS_STATUS, GPS_RAW_INT, MISSION_CURRENT
+    mavlink.MAV_DATA_STREAM_POSITION: 10,  # GLOBAL_POSITION_INT
+    mavlink.MAV_DATA_STREAM_EXTRA3: 1,  # BATTERY_STATUS, EKF_STATUS_REPORT
+}
+STREAM_REQUEST_PERIOD_S = 5.0
+# An autopilot that has not sent a stream after this many requests does not have it.
+STREAM_REQUEST_ATTEMPTS = 3
+
+
+class LinkError(Exception):
+    """The port could not be opened, or no autopilot answered."""
+
+
+class ProtocolHandler(Protocol):
+    """A protocol exchange driven by the reader thread (a command, a mission transfer)."""
+
+    finished: bool
+
+    def on_message(self, msg, now: float) -> None: ...
+
+    def on_timer(self, now: float) -> None: ...
+
+
+@dataclass
+class LinkConfig:
+    url: str
+    baud: int = 115200
+    source_system: int = 1
+    source_component: int = mavlink.MAV_COMP_ID_ONBOARD_COMPUTER
+    target_system: int | None = None
+    link_timeout_s: float = 3.0
+
+
+class MavlinkLink:
+    """pymavlink connection + reader thread + heartbeat + stream requests."""
+
+    def __init__(self, config: LinkConfig, store: TelemetryStore | None = None):
+        self.config = config
+        self.store = store or TelemetryStore(link_timeout_s=config.link_timeout_s)
+        self._send_lock = threading.Lock()
+        self._handlers_lock = threading.Lock()
+        self._handlers: list[ProtocolHandler] = []
+        self._stop = threading.Event()
+        self._thread: threading.Thread | None = None
+        self._conn = None
+        self.target_system: int | None = None
+        self.target_component: int | None = None
+        self.flavour: str | None = None
+        self.discovered = threading.Event()
+        self._next_heartbeat = 0.0
+        self._next_stream_request = 0.0
+        self._streams_seen: set[int] = set()
+        self._stream_attempts: dict[int, int] = {}
+        self._link_ok = False
+        self.messages_in = 0
+        self.messages_out = 0
+        self.sent_log: list[tuple[float, str, dict]] = []
+        self.keep_sent_log = False
+
+    # -- life cycle --------------------------------------------------------
+    def open(self) -> None:
+        url = self.config.url
+        try:
+            self._conn = mavutil.mavlink_connection(
+                url, baud=self.config.baud, source_system=self.config.source_system,
+                source_component=self.config.source_component, dialect="ardupilotmega",
+                autoreconnect=url.startswith("tcp:"))
+        except Exception as exc:  # pymavlink raises OSError, SerialException, ...
+            raise LinkError(f"cannot open {url}: {exc}") from exc
+        # Speak MAVLink 2 from the first byte; pymavlink otherwise starts in 1.
+        self._conn.WIRE_PROTOCOL_VERSION = "2.0"
+        self._conn.mav.WIRE_PROTOCOL_VERSION = "2.0"
+        self._thread = threading.Thread(target=self._run, name="mavlink-reader", daemon=True)
+        self._thread.start()
+
+    def wait_autopilot(self, timeout_s: float) -> bool:
+        return self.discovered.wait(timeout_s)
+
+    def close(self) -> None:
+        self._stop.set()
+        if self._thread is not None:
+            self._thread.join(timeout=2.0)
+        if self._conn is not None:
+            try:
+                self._conn.close()
+            except Exception:  # closing a dead port must not mask the real outcome
+                pass
+
+    @property
+    def mav(self):
+        """pymavlink's encoder, for building messages (``link.mav.command_long_encode``)."""
+        return self._conn.mav
+
+    # -- writes ----------------------------------------------------------------
+    def send(self, msg) -> None:
+        with self._send_lock:
+            try:
+                self._conn.mav.send(msg)
+            except OSError as exc:
+                # A UDP peer that went away, a serial adapter unplugged: the
+                # autopilot's own failsafe is in charge; we keep the port.
+                log.debug("send %s failed: %s", msg.get_type(), exc)
+                return
+            self.messages_out += 1
+            if self.keep_sent_log:
+                self.sent_log.append((time.monotonic(), msg.get_type(), msg.to_dict()))
+
+    def add_handler(self, handler: ProtocolHandler) -> None:
+        with self._handlers_lock:
+            self._handlers.append(handler)
+
+    # -- reader thread -----------------------------------------------------
+    def _run(self) -> None:
+        while not self._stop.is_set():
+            try:
+                msg = self._conn.recv_match(blocking=True, timeout=0.02)
+            except (OSError, ValueError) as exc:
+                log.debug("read failed: %s", exc)
+                time.sleep(0.05)
+                msg = None
+            now = time.monotonic()
+            if msg is not None:
+                self._dispatch(msg, now)
+            self._timers(now)
+
+    def _is_autopilot_heartbeat(self, msg) -> bool:
+        if msg.autopilot == mavlink.MAV_AUTOPILOT_INVALID or msg.type in _NOT_AUTOPILOT_TYPES:
+            return False
+        want = self.config.target_system
+        return want is None or msg.get_srcSystem() == want
+
+    def _dispatch(self, msg, now: float) -> None:
+        kind = msg.get_type()
+        if kind == "BAD_DATA":
+            return
+        src_sys, src_comp = msg.get_srcSystem(), msg.get_srcComponent()
+        if self.target_system is None:
+            if kind == "HEARTBEAT" and self._is_autopilot_heartbeat(msg):
+                self._discover(msg, now)
+            else:
+                return
+        if src_sys != self.target_system or src_comp != self.target_component:
+            return
+        self.messages_in += 1
+        if kind == "HEARTBEAT" and not self._link_ok:
+            self._link_ok = True
+            if self.discovered.is_set():
+                log.info("autopilot heartbeat back: asking for telemetry again")
+            self._next_stream_request = now
+        self._streams_seen.add(msg.get_msgId())
+        self.store.update(msg)
+        with self._handlers_lock:
+            handlers = list(self._handlers)
+        for h in handlers:
+            h.on_message(msg, now)
+
+    def _discover(self, msg, now: float) -> None:
+        self.target_system = msg.get_srcSystem()
+        self.target_component = msg.get_srcComponent()
+        self.flavour = flavour_of(msg.autopilot)
+        self.store.set_identity(self.target_system, self.target_component, msg.autopilot, msg.type)
+        log.info("autopilot found: sysid %d compid %d (%s)", self.target_system,
+                 self.target_component, self.flavour)
+        self.discovered.set()
+
+    def _timers(self, now: float) -> None:
+        if now >= self._next_heartbeat:
+            self._next_heartbeat = now + 1.0
+            self.send(self.mav.heartbeat_encode(
+                mavlink.MAV_TYPE_ONBOARD_CONTROLLER, mavlink.MAV_AUTOPILOT_INVALID, 0, 0,
+                mavlink.MAV_STATE_ACTIVE))
+        if not self.store.check_link() and self._link_ok:
+            self._link_ok = False
+            self._streams_seen.clear()
+            self._stream_attempts.clear()
+            log.warning("autopilot heartbeat lost")
+        if self.target_system is not None and self._link_ok and now >= self._next_stream_request:
+            self._request_streams()
+            self._next_stream_request = now + STREAM_REQUEST_PERIOD_S
+        with self._handlers_lock:
+            handlers = list(self._handlers)
+        for h in handlers:
+            h.on_timer(now)
+        with self._handlers_lock:
+            self._handlers = [h for h in self._handlers if not h.finished]
+
+    def _request_streams(self) -> None:
+        """Ask for every stream not seen yet; repeated until they all flow."""
+        missing = [mid for mid in STREAMS_HZ if mid not in self._streams_seen
+                   and self._stream_attempts.get(mid, 0) < STREAM_REQUEST_ATTEMPTS]
+        if not missing:
+            return
+        for mid in missing:
+            self._stream_attempts[mid] = self._stream_attempts.get(mid, 0) + 1
+            if self._stream_attempts[mid] == STREAM_REQUEST_ATTEMPTS:
+                log.info("autopilot does not send %s when asked; going on without it",
+                         mavlink.mavlink_map[mid].msgname if mid in mavlink.mavlink_map else mid)
+        ts, tc = self.target_system, self.target_component
+        for mid in missing:
+            self.send(self.mav.command_long_encode(
+                ts, tc, mavlink.MAV_CMD_SET_MESSAGE_INTERVAL, 0,
+                mid, 1e6 / STREAMS_HZ[mid], 0, 0, 0, 0, 0))
+        if mavlink.MAVLINK_MSG_ID_HOME_POSITION in missing:
+            self.send(self.mav.command_long_encode(
+                ts, tc, mavlink.MAV_CMD_REQUEST_MESSAGE, 0,
+                mavlink.MAVLINK_MSG_ID_HOME_POSITION, 0, 0, 0, 0, 0, 0))
+        if self.flavour == FLAVOUR_ARDUPILOT:
+            for stream, hz in ARDUPILOT_DATA_STREAMS_HZ.items():
+                self.send(self.mav.request_data_stream_encode(ts, tc, stream, hz, 1))

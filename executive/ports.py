@@ -1,0 +1,98 @@
+"""Ports: the parameters a leaf takes, declared once on its class.
+
+The loader validates YAML against them, the renderer shows them, and the
+leaf's constructor checks them again when built directly (in tests).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+REQUIRED = object()
+
+_TYPE_NAMES = {float: "a number", int: "a whole number", bool: "true or false", str: "a string",
+               list: "a list"}
+
+
+class PortError(ValueError):
+    pass
+
+
+@dataclass(frozen=True)
+class Port:
+    name: str
+    type: type
+    default: Any = REQUIRED
+    doc: str = ""
+    choices: tuple | None = None
+    minimum: float | None = None
+    maximum: float | None = None
+
+    @property
+    def required(self) -> bool:
+        return self.default is REQUIRED
+
+    def expected(self) -> str:
+        if self.choices:
+            return "one of " + ", ".join(repr(c) for c in self.choices)
+        text = _TYPE_NAMES.get(self.type, self.type.__name__)
+        if self.minimum is not None and self.maximum is not None:
+            text += f" from {self.minimum:g} to {self.maximum:g}"
+        elif self.minimum is not None:
+            text += f" >= {self.minimum:g}"
+        elif self.maximum is not None:
+            text += f" <= {self.maximum:g}"
+        return text
+
+    def check(self, value: Any) -> Any:
+        """The value converted to the port's type, or :class:`PortError`."""
+        t = self.type
+        ok = True
+        if t is float:
+            ok = isinstance(value, (int, float)) and not isinstance(value, bool)
+            if ok:
+                value = float(value)
+                ok = not math.isnan(value)
+        elif t is int:
+            ok = isinstance(value, int) and not isinstance(value, bool)
+        elif t is bool:
+            ok = isinstance(value, bool)
+        elif t is str:
+            ok = isinstance(value, str)
+        elif t is list:
+            ok = isinstance(value, (list, tuple))
+            if ok:
+                value = tuple(value)
+        if ok and self.choices is not None:
+            ok = value in self.choices
+        if ok and self.minimum is not None and t in (int, float):
+            ok = value >= self.minimum
+        if ok and self.maximum is not None and t in (int, float):
+            ok = value <= self.maximum
+        if not ok:
+            raise PortError(f"{self.name} must be {self.expected()}, not {value!r}")
+        return value
+
+    def describe(self) -> str:
+        default = "" if self.required else f" = {self.default!r}"
+        return f"{self.name}: {self.expected()}{default}"
+
+
+def bind(ports: tuple[Port, ...], params: dict[str, Any], owner: str) -> dict[str, Any]:
+    """Check ``params`` against ``ports``; fill defaults. Raises :class:`PortError`."""
+    known = {p.name: p for p in ports}
+    for key in params:
+        if key not in known:
+            names = ", ".join(known) or "none"
+            raise PortError(f"{owner} has no parameter {key!r} (it takes: {names})")
+    out = {}
+    for p in ports:
+        if p.name in params:
+            out[p.name] = p.check(params[p.name])
+        elif p.required:
+            raise PortError(f"{owner} needs parameter {p.name!r} ({p.expected()})")
+        else:
+            out[p.name] = p.default
+    return out

@@ -1,0 +1,334 @@
+"""Telemetry of the one autopilot the executive flies.
+
+The link's reader thread feeds :class:`TelemetryStore` with every message from
+the autopilot; the runner copies a :class:`Snapshot` out of it before each tick,
+so every behaviour in a tick sees the same, consistent picture.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import threading
+import time
+from dataclasses import dataclass, field
+from typing import Callable
+
+from pymavlink import mavutil
+
+mavlink = mavutil.mavlink
+
+FLAVOUR_ARDUPILOT = "ardupilot"
+FLAVOUR_PX4 = "px4"
+FLAVOUR_OTHER = "other"
+
+STATUSTEXT_KEPT = 20
+
+# Fields whose change is safety-relevant: the runner is woken early for them.
+SAFETY_FIELDS = (
+    "armed",
+    "mode",
+    "battery_remaining_pct",
+    "battery_voltage_v",
+    "landed_state",
+    "link_ok",
+    "gps_fix_type",
+)
+
+
+def flavour_of(autopilot: int) -> str:
+    if autopilot == mavlink.MAV_AUTOPILOT_ARDUPILOTMEGA:
+        return FLAVOUR_ARDUPILOT
+    if autopilot == mavlink.MAV_AUTOPILOT_PX4:
+        return FLAVOUR_PX4
+    return FLAVOUR_OTHER
+
+
+@dataclass(frozen=True)
+class Snapshot:
+    """One consistent copy of the telemetry, taken before a tick.
+
+    ``None`` means "never received". Times are ``time.monotonic()`` seconds.
+    """
+
+    time: float = 0.0
+    # Link and identity (HEARTBEAT)
+    link_ok: bool = False
+    heartbeat_age_s: float = math.inf
+    heartbeats: int = 0
+    link_outages: int = 0
+    target_system: int | None = None
+    target_component: int | None = None
+    flavour: str | None = None
+    vehicle_type: int | None = None
+    system_status: int | None = None
+    base_mode: int = 0
+    custom_mode: int | None = None
+    mode: str | None = None
+    armed: bool = False
+    # SYS_STATUS / BATTERY_STATUS
+    battery_voltage_v: float | None = None
+    battery_current_a: float | None = None
+    battery_remaining_pct: float | None = None
+    sensors_present: int = 0
+    sensors_enabled: int = 0
+    sensors_health: int = 0
+    # GLOBAL_POSITION_INT
+    lat_deg: float | None = None
+    lon_deg: float | None = None
+    alt_msl_m: float | None = None
+    alt_rel_m: float | None = None
+    position_time: float | None = None
+    # GPS_RAW_INT
+    gps_fix_type: int | None = None
+    satellites_visible: int | None = None
+    # HOME_POSITION
+    home_lat_deg: float | None = None
+    home_lon_deg: float | None = None
+    home_alt_msl_m: float | None = None
+    # EXTENDED_SYS_STATE
+    landed_state: int | None = None
+    # EKF_STATUS_REPORT (ArduPilot)
+    ekf_flags: int | None = None
+    # MISSION_CURRENT / MISSION_ITEM_REACHED
+    mission_current_seq: int | None = None
+    mission_current_time: float | None = None
+    mission_reached: tuple[int, ...] = ()
+    # COMMAND_ACK / MISSION_ACK (latest, for the log)
+    last_command_ack: tuple[int, int] | None = None
+    last_mission_ack: tuple[int, int] | None = None
+    # STATUSTEXT (most recent last)
+    statustext: tuple[str, ...] = ()
+
+    def changed_fields(self, other: "Snapshot | None") -> dict:
+        """Fields that differ from ``other`` (all of them if it is ``None``)."""
+        out = {}
+        for f in dataclasses.fields(self):
+            if f.name in ("time", "heartbeat_age_s", "heartbeats", "position_time",
+                          "mission_current_time"):
+                continue
+            v = getattr(self, f.name)
+            if other is None or getattr(other, f.name) != v:
+                out[f.name] = v
+        return out
+
+    @property
+    def ekf_ok(self) -> bool | None:
+        """ArduPilot EKF has attitude, horizontal and vertical position; None if never reported."""
+        if self.ekf_flags is None:
+            return None
+        need = (mavlink.EKF_ATTITUDE | mavlink.EKF_POS_HORIZ_ABS | mavlink.EKF_POS_VERT_ABS)
+        return (self.ekf_flags & need) == need and not (self.ekf_flags & mavlink.EKF_UNINITIALIZED)
+
+    @property
+    def on_ground(self) -> bool:
+        """EXTENDED_SYS_STATE says so; without it, disarmed or below 0.5 m relative."""
+        if self.landed_state not in (None, mavlink.MAV_LANDED_STATE_UNDEFINED):
+            return self.landed_state == mavlink.MAV_LANDED_STATE_ON_GROUND
+        return not self.armed or (self.alt_rel_m is not None and self.alt_rel_m < 0.5)
+
+    @property
+    def has_position(self) -> bool:
+        return self.lat_deg is not None and self.lon_deg is not None
+
+    @property
+    def home(self) -> tuple[float, float] | None:
+        if self.home_lat_deg is None or self.home_lon_deg is None:
+            return None
+        return (self.home_lat_deg, self.home_lon_deg)
+
+    def last_prearm(self) -> str | None:
+        """The latest ``PreArm: …`` (or ``Arm: …``) STATUSTEXT line, if any."""
+        for line in reversed(self.statustext):
+            if line.startswith("PreArm") or line.startswith("Arm:"):
+                return line
+        return None
+
+
+class TelemetryStore:
+    """Thread-safe live telemetry, written by the link's reader thread.
+
+    ``on_safety_change`` is called (outside the lock) when a field in
+    :data:`SAFETY_FIELDS` changes, so the runner can tick early.
+    """
+
+    def __init__(self, link_timeout_s: float = 3.0, clock: Callable[[], float] = time.monotonic):
+        self._lock = threading.Lock()
+        self._clock = clock
+        self._values: dict = {}
+        self._reached: list[int] = []
+        self._reached_set: set[int] = set()
+        self._statustext: list[str] = []
+        self._last_heartbeat: float | None = None
+        self._link_timeout_s = link_timeout_s
+        self._link_was_ok = False
+        self._outages = 0
+        self.on_safety_change: Callable[[], None] | None = None
+
+    # -- writes (reader thread) --------------------------------------------
+    def set_identity(self, sysid: int, compid: int, autopilot: int, vehicle_type: int) -> None:
+        with self._lock:
+            self._values.update(target_system=sysid, target_component=compid,
+                                flavour=flavour_of(autopilot), vehicle_type=vehicle_type)
+
+    def update(self, msg) -> None:
+        """Fold one message from the autopilot into the store."""
+        kind = msg.get_type()
+        handler = _HANDLERS.get(kind)
+        if handler is None:
+            return
+        with self._lock:
+            before = {k: self._values.get(k) for k in SAFETY_FIELDS}
+            was_ok = self._link_was_ok
+            handler(self, msg)
+            now_ok = self._link_was_ok
+            after = {k: self._values.get(k) for k in SAFETY_FIELDS}
+        if (before != after or was_ok != now_ok) and self.on_safety_change:
+            self.on_safety_change()
+
+    def check_link(self) -> bool:
+        """Called periodically by the reader thread: notices heartbeat loss.
+
+        Returns whether the link is up."""
+        lost = False
+        with self._lock:
+            if self._link_was_ok and self._age() > self._link_timeout_s:
+                self._link_was_ok = False
+                self._outages += 1
+                lost = True
+            ok = self._link_was_ok
+        if lost and self.on_safety_change:
+            self.on_safety_change()
+        return ok
+
+    def forget_mission_progress(self) -> None:
+        """A new mission was uploaded: reached items of the old one no longer count."""
+        with self._lock:
+            self._reached.clear()
+            self._reached_set.clear()
+            self._values.pop("mission_current_seq", None)
+
+    def _age(self) -> float:
+        if self._last_heartbeat is None:
+            return math.inf
+        return self._clock() - self._last_heartbeat
+
+    # -- reads (runner) ------------------------------------------------------
+    def snapshot(self) -> Snapshot:
+        with self._lock:
+            age = self._age()
+            values = dict(self._values)
+            values.update(
+                time=self._clock(),
+                heartbeat_age_s=age,
+                link_ok=self._link_was_ok and age <= self._link_timeout_s,
+                link_outages=self._outages,
+                mission_reached=tuple(self._reached),
+                statustext=tuple(self._statustext),
+            )
+        return Snapshot(**values)
+
+    # -- per-message folding (called with the lock held) ----------------------
+    def _heartbeat(self, m) -> None:
+        v = self._values
+        self._last_heartbeat = self._clock()
+        self._link_was_ok = True
+        v["heartbeats"] = v.get("heartbeats", 0) + 1
+        v["system_status"] = m.system_status
+        v["base_mode"] = m.base_mode
+        v["custom_mode"] = m.custom_mode
+        v["armed"] = bool(m.base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED)
+        v["mode"] = mavutil.mode_string_v10(m)
+
+    def _sys_status(self, m) -> None:
+        v = self._values
+        v["sensors_present"] = m.onboard_control_sensors_present
+        v["sensors_enabled"] = m.onboard_control_sensors_enabled
+        v["sensors_health"] = m.onboard_control_sensors_health
+        # UINT16_MAX / -1 mean "not known" (SYS_STATUS field docs).
+        if m.voltage_battery != 65535:
+            v["battery_voltage_v"] = m.voltage_battery / 1000.0
+        if m.current_battery != -1:
+            v["battery_current_a"] = m.current_battery / 100.0
+        if m.battery_remaining != -1:
+            v["battery_remaining_pct"] = float(m.battery_remaining)
+
+    def _battery_status(self, m) -> None:
+        if m.id != 0:
+            return
+        v = self._values
+        if m.battery_remaining != -1:
+            v["battery_remaining_pct"] = float(m.battery_remaining)
+        if m.current_battery != -1:
+            v["battery_current_a"] = m.current_battery / 100.0
+
+    def _global_position_int(self, m) -> None:
+        v = self._values
+        v["lat_deg"] = m.lat / 1e7
+        v["lon_deg"] = m.lon / 1e7
+        v["alt_msl_m"] = m.alt / 1000.0
+        v["alt_rel_m"] = m.relative_alt / 1000.0
+        v["position_time"] = self._clock()
+
+    def _gps_raw_int(self, m) -> None:
+        self._values["gps_fix_type"] = m.fix_type
+        self._values["satellites_visible"] = None if m.satellites_visible == 255 else m.satellites_visible
+
+    def _home_position(self, m) -> None:
+        self._values.update(home_lat_deg=m.latitude / 1e7, home_lon_deg=m.longitude / 1e7,
+                            home_alt_msl_m=m.altitude / 1000.0)
+
+    def _extended_sys_state(self, m) -> None:
+        self._values["landed_state"] = m.landed_state
+
+    def _ekf_status_report(self, m) -> None:
+        self._values["ekf_flags"] = m.flags
+
+    def _mission_current(self, m) -> None:
+        self._values["mission_current_seq"] = m.seq
+        self._values["mission_current_time"] = self._clock()
+
+    def _mission_item_reached(self, m) -> None:
+        if m.seq not in self._reached_set:
+            self._reached_set.add(m.seq)
+            self._reached.append(m.seq)
+
+    def _command_ack(self, m) -> None:
+        self._values["last_command_ack"] = (m.command, m.result)
+
+    def _mission_ack(self, m) -> None:
+        self._values["last_mission_ack"] = (m.type, getattr(m, "mission_type", 0))
+
+    def _statustext(self, m) -> None:
+        text = m.text
+        if isinstance(text, bytes):
+            text = text.decode("utf-8", "replace")
+        self._statustext.append(text.rstrip("\x00"))
+        del self._statustext[:-STATUSTEXT_KEPT]
+
+
+_HANDLERS = {
+    "HEARTBEAT": TelemetryStore._heartbeat,
+    "SYS_STATUS": TelemetryStore._sys_status,
+    "BATTERY_STATUS": TelemetryStore._battery_status,
+    "GLOBAL_POSITION_INT": TelemetryStore._global_position_int,
+    "GPS_RAW_INT": TelemetryStore._gps_raw_int,
+    "HOME_POSITION": TelemetryStore._home_position,
+    "EXTENDED_SYS_STATE": TelemetryStore._extended_sys_state,
+    "EKF_STATUS_REPORT": TelemetryStore._ekf_status_report,
+    "MISSION_CURRENT": TelemetryStore._mission_current,
+    "MISSION_ITEM_REACHED": TelemetryStore._mission_item_reached,
+    "COMMAND_ACK": TelemetryStore._command_ack,
+    "MISSION_ACK": TelemetryStore._mission_ack,
+    "STATUSTEXT": TelemetryStore._statustext,
+}
+
+
+def distance_m(lat1: float, lon1: float, lat2: float, lon2: float) -> float:
+    """Great-circle distance on a spherical Earth (haversine)."""
+    r = 6371008.8
+    p1, p2 = math.radians(lat1), math.radians(lat2)
+    dp = p2 - p1
+    dl = math.radians(lon2 - lon1)
+    a = math.sin(dp / 2) ** 2 + math.cos(p1) * math.cos(p2) * math.sin(dl / 2) ** 2
+    return 2 * r * math.asin(min(1.0, math.sqrt(a)))

@@ -1,0 +1,173 @@
+"""The vehicle interface: the only way behaviours act on the autopilot.
+
+Behaviours call these methods and poll the handles they return
+(:class:`~executive.commands.CommandRequest`,
+:class:`~executive.mission_transfer.MissionTransfer`) from ``update()``; the
+link's reader thread completes them. Unit tests put a fake with the same
+methods on the blackboard instead.
+
+Once :meth:`Vehicle.relinquish` is called (a pilot or the autopilot's own
+failsafe took over) nothing more is ever sent: every command comes back
+:data:`RELINQUISHED` without touching the link.
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+from dataclasses import dataclass
+
+import executive  # noqa: F401
+from pymavlink import mavutil
+
+from executive.commands import CommandRequest, command_name
+from executive.mission_items import MissionItem
+from executive.mission_transfer import MissionDownload, MissionUpload, TransferTimeouts
+from executive.telemetry import FLAVOUR_ARDUPILOT, FLAVOUR_PX4
+
+mavlink = mavutil.mavlink
+log = logging.getLogger("bt_exec.vehicle")
+
+RELINQUISHED = -2
+
+
+@dataclass(frozen=True)
+class ModeRoles:
+    """The autopilot's names for the modes the executive uses."""
+
+    arm: str  # the mode to arm in, under executive control, with position hold
+    mission: str
+    rtl: str
+    land: str
+
+
+MODE_ROLES = {
+    # ArduCopter arms in GUIDED (refused until the position estimate is good, unlike STABILIZE).
+    FLAVOUR_ARDUPILOT: ModeRoles(arm="GUIDED", mission="AUTO", rtl="RTL", land="LAND"),
+    FLAVOUR_PX4: ModeRoles(arm="LOITER", mission="MISSION", rtl="RTL", land="LAND"),
+}
+
+
+class RefusedRequest:
+    """Stands in for a command that was never sent (after relinquish)."""
+
+    finished = True
+    progress = None
+
+    def __init__(self, command: int):
+        self.command = command
+        self.result = RELINQUISHED
+        self.accepted = False
+        self.name = command_name(command)
+
+    def cancel(self) -> None:
+        pass
+
+
+class Vehicle:
+    """Acts on the autopilot through a :class:`~executive.link.MavlinkLink`."""
+
+    def __init__(self, link, clock=time.monotonic):
+        self._link = link
+        self._clock = clock
+        self.commanded_mode: str | None = None
+        self.pending_mode: str | None = None
+        self._pending_mode_request: CommandRequest | None = None
+        self.relinquished_reason: str | None = None
+        self.commands_sent: list[str] = []
+
+    # -- identity ------------------------------------------------------------
+    @property
+    def flavour(self) -> str | None:
+        return self._link.flavour
+
+    @property
+    def has_home_slot(self) -> bool:
+        """ArduPilot keeps mission seq 0 for home (AP_Mission); PX4 has no such slot."""
+        return self.flavour == FLAVOUR_ARDUPILOT
+
+    @property
+    def modes(self) -> ModeRoles:
+        return MODE_ROLES.get(self.flavour, MODE_ROLES[FLAVOUR_ARDUPILOT])
+
+    @property
+    def in_control(self) -> bool:
+        return self.relinquished_reason is None
+
+    # -- commands --------------------------------------------------------------
+    def command(self, command: int, *params: float, timeout_s: float = 1.0, retries: int = 3):
+        self._settle_mode()
+        if self.relinquished_reason is not None:
+            return RefusedRequest(command)
+        self.commands_sent.append(command_name(command))
+        log.info("command %s %s", command_name(command), _fmt(params))
+        return CommandRequest(self._link, command, params, timeout_s, retries).start(self._clock())
+
+    def set_mode(self, name: str):
+        """MAV_CMD_DO_SET_MODE, answered by COMMAND_ACK (ArduPilot and PX4 both)."""
+        number = self._mode_params(name)
+        req = self.command(mavlink.MAV_CMD_DO_SET_MODE, *number)
+        if not isinstance(req, RefusedRequest):
+            self.pending_mode = name
+            self._pending_mode_request = req
+        return req
+
+    def arm(self, force: bool = False):
+        return self.command(mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 1, 21196 if force else 0)
+
+    def disarm(self, force: bool = False):
+        # 21196 is the magic param2 that forces the change (MAV_CMD_COMPONENT_ARM_DISARM).
+        return self.command(mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 0, 21196 if force else 0)
+
+    def start_mission(self, first: int = 0, last: int = 0):
+        return self.command(mavlink.MAV_CMD_MISSION_START, first, last)
+
+    def request_message(self, message_id: int):
+        return self.command(mavlink.MAV_CMD_REQUEST_MESSAGE, message_id, retries=1)
+
+    def upload_mission(self, items: list[MissionItem], timeouts: TransferTimeouts = TransferTimeouts()):
+        if self.relinquished_reason is not None:
+            return None
+        self.commands_sent.append("MISSION_UPLOAD")
+        self._link.store.forget_mission_progress()
+        return MissionUpload(self._link, items, timeouts=timeouts).start(self._clock())
+
+    def download_mission(self, timeouts: TransferTimeouts = TransferTimeouts()):
+        return MissionDownload(self._link, timeouts=timeouts).start(self._clock())
+
+    def cancel_transfer(self, transfer) -> None:
+        transfer.cancel(self._clock())
+
+    def relinquish(self, reason: str) -> None:
+        """Never command anything again in this run."""
+        if self.relinquished_reason is None:
+            self.relinquished_reason = reason
+            log.warning("executive stops commanding: %s", reason)
+
+    # -- modes -------------------------------------------------------------
+    def _settle_mode(self) -> None:
+        req = self._pending_mode_request
+        if req is not None and req.finished:
+            if req.accepted:
+                self.commanded_mode = self.pending_mode
+            self.pending_mode = None
+            self._pending_mode_request = None
+
+    def mode_state(self) -> tuple[str | None, str | None]:
+        """(last accepted commanded mode, mode of a request still pending)."""
+        self._settle_mode()
+        return self.commanded_mode, self.pending_mode
+
+    def _mode_params(self, name: str) -> tuple[float, ...]:
+        if self.flavour == FLAVOUR_PX4:
+            base, main, sub = mavutil.px4_map[name]
+            return (base, main, sub)
+        mapping = mavutil.mode_mapping_byname(self._link.store.snapshot().vehicle_type
+                                              or mavlink.MAV_TYPE_QUADROTOR)
+        if not mapping or name not in mapping:
+            raise ValueError(f"unknown mode {name!r} for this autopilot")
+        return (mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, mapping[name])
+
+
+def _fmt(params) -> str:
+    return "(" + ", ".join(f"{p:g}" for p in params) + ")" if params else ""

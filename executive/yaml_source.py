@@ -1,0 +1,141 @@
+"""YAML with positions: every value remembers ``file:line:col``.
+
+PyYAML's composer keeps a mark on each node; :func:`load` turns the node
+graph into :class:`Located` values so the loader can name the exact place of
+every error. Duplicate keys, which PyYAML silently accepts, are errors here.
+"""
+
+from __future__ import annotations
+
+import io
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+
+@dataclass(frozen=True)
+class Loc:
+    file: str
+    line: int  # 1-based
+    col: int  # 1-based
+
+    def __str__(self) -> str:
+        return f"{self.file}:{self.line}:{self.col}"
+
+
+class SchemaError(Exception):
+    """One problem in an input file, at a place."""
+
+    def __init__(self, loc: Loc | str, message: str):
+        super().__init__(f"{loc}: {message}")
+        self.loc = loc
+        self.message = message
+
+
+class Problems(Exception):
+    """Every problem found in one validation pass."""
+
+    def __init__(self, errors: list[SchemaError]):
+        super().__init__("\n".join(str(e) for e in errors))
+        self.errors = errors
+
+
+@dataclass
+class Located:
+    """A YAML value with its place; maps keep each key's place too."""
+
+    value: Any  # dict[str, Located] | list[Located] | scalar
+    loc: Loc
+    key_locs: dict[str, Loc] = field(default_factory=dict)
+
+    @property
+    def is_map(self) -> bool:
+        return isinstance(self.value, dict)
+
+    @property
+    def is_list(self) -> bool:
+        return isinstance(self.value, list)
+
+    def plain(self) -> Any:
+        """The value without positions."""
+        if self.is_map:
+            return {k: v.plain() for k, v in self.value.items()}
+        if self.is_list:
+            return [v.plain() for v in self.value]
+        return self.value
+
+
+def _loc(file: str, mark) -> Loc:
+    return Loc(file, mark.line + 1, mark.column + 1)
+
+
+def load(path: Path | str, display: str | None = None) -> Located:
+    """Parse one YAML file; raises :class:`Problems` on syntax errors."""
+    path = Path(path)
+    name = display or str(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise Problems([SchemaError(f"{name}:1:1", "no such file")])
+    except (OSError, UnicodeDecodeError) as exc:
+        raise Problems([SchemaError(f"{name}:1:1", f"cannot read: {exc}")])
+    return loads(text, name)
+
+
+def loads(text: str, name: str) -> Located:
+    try:
+        node = yaml.compose(io.StringIO(text), Loader=yaml.SafeLoader)
+    except yaml.MarkedYAMLError as exc:
+        mark = exc.problem_mark or exc.context_mark
+        loc = _loc(name, mark) if mark else Loc(name, 1, 1)
+        problem = exc.problem or "invalid YAML"
+        if exc.context:
+            problem = f"{exc.context}, {problem}"
+        raise Problems([SchemaError(loc, f"YAML syntax error: {problem}")])
+    except yaml.YAMLError as exc:
+        raise Problems([SchemaError(Loc(name, 1, 1), f"YAML error: {exc}")])
+    if node is None:
+        raise Problems([SchemaError(Loc(name, 1, 1), "the file is empty; expected a mapping")])
+    errors: list[SchemaError] = []
+    constructor = yaml.SafeLoader(io.StringIO(""))
+    result = _convert(node, name, constructor, errors, set())
+    if errors:
+        raise Problems(errors)
+    return result
+
+
+def _convert(node, name, constructor, errors, active) -> Located:
+    loc = _loc(name, node.start_mark)
+    if isinstance(node, yaml.MappingNode):
+        if id(node) in active:
+            errors.append(SchemaError(loc, "recursive YAML alias"))
+            return Located({}, loc)
+        active.add(id(node))
+        out: dict[str, Located] = {}
+        key_locs: dict[str, Loc] = {}
+        for knode, vnode in node.value:
+            kloc = _loc(name, knode.start_mark)
+            if not isinstance(knode, yaml.ScalarNode):
+                errors.append(SchemaError(kloc, "a key must be a plain string"))
+                continue
+            key = str(constructor.construct_object(knode))
+            if key == "<<":
+                errors.append(SchemaError(kloc, "YAML merge keys (<<) are not supported"))
+                continue
+            if key in out:
+                errors.append(SchemaError(kloc, f"duplicate key {key!r} (first at line {key_locs[key].line})"))
+                continue
+            key_locs[key] = kloc
+            out[key] = _convert(vnode, name, constructor, errors, active)
+        active.discard(id(node))
+        return Located(out, loc, key_locs)
+    if isinstance(node, yaml.SequenceNode):
+        return Located([_convert(n, name, constructor, errors, active) for n in node.value], loc)
+    try:
+        value = constructor.construct_object(node)
+    except yaml.constructor.ConstructorError as exc:
+        errors.append(SchemaError(loc, f"bad value: {exc.problem}"))
+        value = None
+    return Located(value, loc)
