@@ -14,7 +14,6 @@ from behaviours.base import Leaf, Status
 log = logging.getLogger("bt_exec.behaviours")
 
 RETRYABLE = (mavlink.MAV_RESULT_TEMPORARILY_REJECTED, mavlink.MAV_RESULT_FAILED, TIMEOUT)
-ARMED_CONFIRM_S = 3.0
 
 
 class Arm(Leaf):
@@ -30,8 +29,8 @@ class Arm(Leaf):
 
     Reads ``telemetry``, ``vehicle``. Writes nothing.
 
-    RUNNING: changing mode, arming, or waiting to retry. SUCCESS: the
-    HEARTBEAT shows the vehicle armed. FAILURE: DENIED/UNSUPPORTED, or not
+    RUNNING: changing mode, arming, or waiting to retry. SUCCESS: arming
+    ACCEPTED (the autopilot arms before it answers). FAILURE: DENIED/UNSUPPORTED, or not
     armed after ``timeout_s`` (the feedback keeps the last refusal).
     """
 
@@ -46,15 +45,11 @@ class Arm(Leaf):
         self._step = "mode"
         self._request = None
         self._retry_at = self.now
-        self._acked_at = None
         self._refusal = ""
         self.feedback_message = f"setting {self.vehicle.modes.arm}"
 
     def update(self) -> Status:
         t = self.telemetry
-        if t.armed and self._step != "mode":
-            self.feedback_message = f"armed in {t.mode}"
-            return Status.SUCCESS
         if self.p.timeout_s and t.time - self._started > self.p.timeout_s:
             self.feedback_message = f"not armed after {self.p.timeout_s:g} s: {self._refusal or 'no answer'}"
             return Status.FAILURE
@@ -67,10 +62,6 @@ class Arm(Leaf):
                 self._request = self.vehicle.arm()
             return Status.RUNNING
         req = self._request
-        if self._step == "confirm":
-            if t.time - self._acked_at > ARMED_CONFIRM_S:
-                self._step, self._request = "arm", None  # accepted but never armed: ask again
-            return Status.RUNNING
         if not req.finished:
             return Status.RUNNING
         self._request = None
@@ -78,10 +69,11 @@ class Arm(Leaf):
             if self._step == "mode":
                 self._step = "arm"
                 self.feedback_message = "arming"
-            else:
-                self._step, self._request, self._acked_at = "confirm", req, t.time
-                self.feedback_message = "arm accepted, waiting for the heartbeat"
-            return Status.RUNNING
+                return Status.RUNNING
+            # ArduPilot and PX4 arm before they answer ACCEPTED; the heartbeat
+            # follows within a second, too late for an idle-disarm timer.
+            self.feedback_message = "armed"
+            return Status.SUCCESS
         what = f"{self.vehicle.modes.arm} refused" if self._step == "mode" else "arming refused"
         if req.result == RELINQUISHED:
             self.feedback_message = "not in control of the vehicle"

@@ -15,7 +15,7 @@ class MonitorMission(Leaf):
     total, current seq).
 
     RUNNING: the mission is under way. SUCCESS: the final item (RTL or LAND)
-    is current. FAILURE: the vehicle disarmed before the final item, or
+    is current. FAILURE: the vehicle, once seen armed, disarmed before the final item, or
     ``timeout_s`` (0: none) passed.
     """
 
@@ -26,6 +26,7 @@ class MonitorMission(Leaf):
     def initialise(self) -> None:
         self._started = self.now
         self._last = None
+        self._seen_armed = False
         self.feedback_message = "mission under way"
 
     def update(self) -> Status:
@@ -40,7 +41,8 @@ class MonitorMission(Leaf):
         if current is not None and current >= plan.end_seq:
             self.feedback_message = f"final item under way, {reached}/{len(plan.poi_seqs)} PoIs reached"
             return Status.SUCCESS
-        if not t.armed:
+        self._seen_armed = self._seen_armed or t.armed
+        if self._seen_armed and not t.armed:
             self.feedback_message = f"vehicle disarmed at item {current}, before the end of the mission"
             return Status.FAILURE
         if self.p.timeout_s and t.time - self._started > self.p.timeout_s:

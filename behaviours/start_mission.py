@@ -18,7 +18,7 @@ class StartMission(Leaf):
     Reads ``telemetry``, ``vehicle``. Writes nothing.
 
     RUNNING: waiting for an ack. SUCCESS: both accepted. FAILURE: either
-    refused or unanswered, the vehicle disarmed meanwhile, or ``timeout_s``.
+    refused or unanswered, the vehicle seen disarmed meanwhile, or ``timeout_s``.
     """
 
     reads = ("telemetry", "vehicle")
@@ -26,13 +26,16 @@ class StartMission(Leaf):
 
     def initialise(self) -> None:
         self._started = self.now
+        self._seen_armed = False
         self._step = "mode"
         self._request = self.vehicle.set_mode(self.vehicle.modes.mission)
         self.feedback_message = f"setting {self.vehicle.modes.mission}"
 
     def update(self) -> Status:
         t = self.telemetry
-        if not t.armed:
+        # The HEARTBEAT may not show the arming yet; a disarm after it did is fatal.
+        self._seen_armed = self._seen_armed or t.armed
+        if self._seen_armed and not t.armed:
             self.feedback_message = "vehicle disarmed before the mission started"
             return Status.FAILURE
         if self.p.timeout_s and t.time - self._started > self.p.timeout_s:

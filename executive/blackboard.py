@@ -93,7 +93,7 @@ def reset() -> None:
 
 def write(name: str, value) -> None:
     """Runner-side write, outside any behaviour."""
-    py_trees.blackboard.Blackboard.set("/" + name, value, overwrite=True)
+    py_trees.blackboard.Blackboard.set("/" + name, value)
 
 
 def read(name: str, default=None):

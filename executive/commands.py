@@ -61,8 +61,8 @@ class CommandRequest:
 
     def start(self, now: float) -> "CommandRequest":
         self._deadline = now + self.timeout_s
+        self._link.add_handler(self)  # before sending: the ack may beat us back
         self._send()
-        self._link.add_handler(self)
         return self
 
     def _send(self) -> None:
@@ -86,6 +86,7 @@ class CommandRequest:
                 return
             self.result = msg.result
             self.finished = True
+        self._link.notify()
         log.debug("%s -> %s", self.name, result_name(msg.result))
 
     def on_timer(self, now: float) -> None:
@@ -96,6 +97,7 @@ class CommandRequest:
                 self.result = TIMEOUT
                 self.finished = True
                 log.debug("%s -> no COMMAND_ACK after %d tries", self.name, self._confirmation + 1)
+                self._link.notify()
                 return
             self._confirmation += 1
             self._deadline = now + self.timeout_s

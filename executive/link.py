@@ -101,10 +101,12 @@ class MavlinkLink:
         self._streams_seen: set[int] = set()
         self._stream_attempts: dict[int, int] = {}
         self._link_ok = False
+        self._ever_ok = False
         self.messages_in = 0
         self.messages_out = 0
         self.sent_log: list[tuple[float, str, dict]] = []
         self.keep_sent_log = False
+        self.on_protocol_event = None
 
     # -- life cycle --------------------------------------------------------
     def open(self) -> None:
@@ -154,6 +156,11 @@ class MavlinkLink:
             if self.keep_sent_log:
                 self.sent_log.append((time.monotonic(), msg.get_type(), msg.to_dict()))
 
+    def notify(self) -> None:
+        """A protocol exchange finished: wake the tree so it reacts now, not next tick."""
+        if self.on_protocol_event is not None:
+            self.on_protocol_event()
+
     def add_handler(self, handler: ProtocolHandler) -> None:
         with self._handlers_lock:
             self._handlers.append(handler)
@@ -192,9 +199,9 @@ class MavlinkLink:
             return
         self.messages_in += 1
         if kind == "HEARTBEAT" and not self._link_ok:
-            self._link_ok = True
-            if self.discovered.is_set():
+            if self._ever_ok:
                 log.info("autopilot heartbeat back: asking for telemetry again")
+            self._link_ok = self._ever_ok = True
             self._next_stream_request = now
         self._streams_seen.add(msg.get_msgId())
         self.store.update(msg)

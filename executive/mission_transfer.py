@@ -86,6 +86,7 @@ class MissionTransfer:
         self.ended_at = now
         self.step = "done"
         self.finished = True
+        self._link.notify()
         log.info("mission %s %s after %.2f s (%d/%d items)", self.kind, outcome,
                  now - (self.started_at or now), self.done_items, self.total)
 
@@ -136,8 +137,8 @@ class MissionUpload(MissionTransfer):
         self.started_at = now
         self.step = "count"
         self._arm_timer(now, self.timeouts.timeout_s, progressed=True)
+        self._link.add_handler(self)  # before sending: the answer may beat us back
         self._send_count()
-        self._link.add_handler(self)
         return self
 
     def _send_count(self) -> None:
@@ -202,8 +203,8 @@ class MissionDownload(MissionTransfer):
         self.started_at = now
         self.step = "list"
         self._arm_timer(now, self.timeouts.timeout_s, progressed=True)
-        self._send_list()
         self._link.add_handler(self)
+        self._send_list()
         return self
 
     def _send_list(self) -> None:

@@ -1,0 +1,350 @@
+"""``bt-exec``: run, check, sim, upload, download."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import logging
+import signal
+import sys
+import time
+from pathlib import Path
+
+from executive import __version__, blackboard
+from executive.link import LinkConfig, LinkError, MavlinkLink
+from executive.loader import ConnectionSettings, Mission, load_any, load_mission
+from executive.runner import (EXIT_ABORTED, EXIT_BAD_INPUT, EXIT_COMPLETED, EXIT_NO_LINK, JsonLinesLog,
+                              Runner)
+from executive.vehicle import Vehicle
+from executive.yaml_source import Problems
+
+log = logging.getLogger("bt_exec")
+COMMANDS = ("run", "check", "sim", "upload", "download")
+
+
+def _setup_logging(verbose: int, quiet: int) -> None:
+    level = logging.INFO - 10 * verbose + 10 * quiet
+    logging.basicConfig(level=max(logging.DEBUG, level), stream=sys.stderr,
+                        format="%(asctime)s %(levelname)-7s %(name)s: %(message)s", datefmt="%H:%M:%S")
+
+
+def _report(problems: Problems) -> int:
+    for e in problems.errors:
+        print(str(e), file=sys.stderr)
+    return EXIT_BAD_INPUT
+
+
+def _connection(settings: ConnectionSettings, args) -> LinkConfig:
+    url = getattr(args, "connect", None) or settings.url
+    baud = getattr(args, "baud", None) or settings.baud
+    return LinkConfig(url=url, baud=baud, source_system=settings.source_system,
+                      source_component=settings.source_component, target_system=settings.target_system,
+                      link_timeout_s=settings.link_timeout_s)
+
+
+def _open(config: LinkConfig, connect_timeout_s: float) -> MavlinkLink:
+    link = MavlinkLink(config)
+    link.open()
+    log.info("waiting up to %g s for an autopilot on %s", connect_timeout_s, config.url)
+    if not link.wait_autopilot(connect_timeout_s):
+        link.close()
+        raise LinkError(f"no autopilot heartbeat on {config.url} within {connect_timeout_s:g} s")
+    return link
+
+
+# -- run ---------------------------------------------------------------------
+def cmd_run(args) -> int:
+    try:
+        mission = load_mission(args.mission)
+    except Problems as exc:
+        return _report(exc)
+    sim = None
+    if args.sim:
+        from executive.sim.process import SimProcess
+        sim_args = ["--speedup", str(args.speedup)]
+        for f in args.sim_fault:
+            sim_args += ["--fault", f]
+        if args.sim_home:
+            sim_args += ["--home", args.sim_home]
+        if args.sim_trace:
+            sim_args += ["--trace", args.sim_trace]
+        try:
+            sim = SimProcess(sim_args)
+        except RuntimeError as exc:
+            print(f"bt-exec: {exc}", file=sys.stderr)
+            return EXIT_BAD_INPUT
+        args.connect = sim.url
+    try:
+        return _run_mission(mission, args)
+    finally:
+        if sim is not None:
+            sim.stop()
+
+
+def _run_mission(mission: Mission, args) -> int:
+    config = _connection(mission.connection, args)
+    if not config.url:
+        print(f"bt-exec: {mission.path}: no connection url; give --connect URL", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    started = time.monotonic()
+    try:
+        link = _open(config, mission.connection.connect_timeout_s)
+    except LinkError as exc:
+        return _no_link(str(exc), args, started)
+    try:
+        blackboard.reset()
+        root = mission.build()
+        from executive.blackboard import MissionContext
+        ctx = MissionContext(mission.name, mission.pois, dict(mission.parameters))
+        jsonl = JsonLinesLog(open(args.log, "w")) if args.log else None
+        runner = Runner(root, link.store.snapshot, Vehicle(link), ctx, args.tick_hz or mission.tick_hz,
+                        jsonl=jsonl)
+        link.store.on_safety_change = runner.wake.set
+        link.on_protocol_event = runner.wake.set
+
+        def on_signal(signum, frame):
+            runner.request_stop(f"stopped by {signal.Signals(signum).name}")
+
+        signal.signal(signal.SIGTERM, on_signal)
+        signal.signal(signal.SIGINT, on_signal)
+        result = runner.run()
+    finally:
+        link.close()
+    _print_result(result.summary(), result.line(), args)
+    return result.exit_code
+
+
+def _no_link(reason: str, args, started: float) -> int:
+    summary = {"result": "no_link", "reason": reason, "exit_code": EXIT_NO_LINK, "pois_total": 0,
+               "pois_reached": 0, "emergency": None, "duration_s": round(time.monotonic() - started, 3)}
+    _print_result(summary, f"no link: {reason}", args)
+    return EXIT_NO_LINK
+
+
+def _print_result(summary: dict, line: str, args) -> None:
+    if args.json:
+        print(json.dumps(summary))
+    else:
+        print(line)
+
+
+# -- check -------------------------------------------------------------------
+def cmd_check(args) -> int:
+    code = 0
+    for path in args.files:
+        try:
+            loaded = load_any(path)
+        except Problems as exc:
+            _report(exc)
+            code = EXIT_BAD_INPUT
+            continue
+        kind = "mission" if isinstance(loaded, Mission) else "tree"
+        print(f"{path}: ok ({kind})")
+    return code
+
+
+# -- upload / download -------------------------------------------------------
+def _items_for(path: Path, vehicle: Vehicle, snapshot, altitude_m: float):
+    """The mission items a file stands for, built by the same BuildMission leaf the trees use."""
+    import py_trees
+    from behaviours import BuildMission
+    from executive.pois import PoiSource
+    blackboard.reset()
+    params = {"altitude_m": altitude_m}
+    if path.suffix in (".yaml", ".yml"):
+        mission = load_mission(path)
+        source = mission.pois
+        params = _build_params(mission) or params
+    else:
+        source = PoiSource(path=path)
+    pois = source.read()
+    leaf = BuildMission(**params)
+    blackboard.write("telemetry", snapshot)
+    blackboard.write("vehicle", vehicle)
+    blackboard.write("pois", pois)
+    leaf.tick_once()
+    if leaf.status != py_trees.common.Status.SUCCESS:
+        raise ValueError(leaf.feedback_message)
+    return list(blackboard.read("mission_plan").items)
+
+
+def _build_params(mission: Mission) -> dict | None:
+    """BuildMission's parameters as the mission's tree resolves them."""
+    root = mission.build()
+    for node in root.iterate():
+        if type(node).__name__ == "BuildMission":
+            return dict(vars(node.p))
+    return None
+
+
+def cmd_upload(args) -> int:
+    from executive.mission_items import compare_missions
+    from executive.mission_transfer import TransferTimeouts
+    path = Path(args.file)
+    try:
+        if path.suffix in (".yaml", ".yml"):
+            load_mission(path)  # the whole mission validates before anything is sent
+        elif not path.exists():
+            print(f"{path}: no such file", file=sys.stderr)
+            return EXIT_BAD_INPUT
+    except Problems as exc:
+        return _report(exc)
+    config = LinkConfig(url=args.connect, baud=args.baud)
+    try:
+        link = _open(config, args.connect_timeout)
+    except LinkError as exc:
+        print(f"bt-exec: {exc}", file=sys.stderr)
+        return EXIT_NO_LINK
+    try:
+        vehicle = Vehicle(link)
+        try:
+            items = _items_for(path, vehicle, link.store.snapshot(), args.altitude)
+        except (Problems, ValueError) as exc:
+            link.close()
+            if isinstance(exc, Problems):
+                return _report(exc)
+            print(f"{path}: {exc}", file=sys.stderr)
+            return EXIT_BAD_INPUT
+        timeouts = TransferTimeouts(args.timeout, args.item_timeout, args.retries)
+        up = vehicle.upload_mission(items, timeouts)
+        while not up.finished:
+            time.sleep(0.005)
+        out = {"result": up.outcome, "items": len(items), "seconds": _r(up.seconds), "verified": False,
+               "verify_s": None}
+        if up.ok and args.verify:
+            down = vehicle.download_mission(timeouts)
+            while not down.finished:
+                time.sleep(0.005)
+            out["verify_s"] = _r(down.seconds)
+            diff = compare_missions(items, down.items, vehicle.has_home_slot) if down.ok else \
+                f"read-back {down.outcome}"
+            out["verified"] = diff is None
+            if diff:
+                out["verify_error"] = diff
+    finally:
+        link.close()
+    if args.json:
+        print(json.dumps(out))
+    else:
+        print(f"upload {out['result']}: {out['items']} items in {out['seconds']} s"
+              + (f", verified in {out['verify_s']} s" if out["verified"] else ""))
+    return EXIT_COMPLETED if up.ok and (out["verified"] or not args.verify) else EXIT_ABORTED
+
+
+def _r(v):
+    return None if v is None else round(v, 4)
+
+
+def cmd_download(args) -> int:
+    config = LinkConfig(url=args.connect, baud=args.baud)
+    try:
+        link = _open(config, args.connect_timeout)
+    except LinkError as exc:
+        print(f"bt-exec: {exc}", file=sys.stderr)
+        return EXIT_NO_LINK
+    try:
+        down = Vehicle(link).download_mission()
+        while not down.finished:
+            time.sleep(0.005)
+    finally:
+        link.close()
+    if not down.ok:
+        print(f"download failed: {down.outcome}", file=sys.stderr)
+        return EXIT_ABORTED
+    Path(args.output).write_text(_wpl(down.items))
+    if args.json:
+        print(json.dumps({"result": down.outcome, "items": len(down.items), "seconds": _r(down.seconds),
+                          "file": args.output}))
+    else:
+        print(f"{len(down.items)} items written to {args.output}")
+    return EXIT_COMPLETED
+
+
+def _wpl(items) -> str:
+    """QGC WPL 110, the text format QGroundControl and Mission Planner read."""
+    lines = ["QGC WPL 110"]
+    for seq, it in enumerate(items):
+        lines.append("\t".join([str(seq), str(int(seq == 0)), str(it.frame), str(it.command),
+                                *(f"{v:.8f}" for v in (it.param1, it.param2, it.param3, it.param4)),
+                                f"{it.x / 1e7:.8f}", f"{it.y / 1e7:.8f}", f"{it.z:.6f}", str(it.autocontinue)]))
+    return "\n".join(lines) + "\n"
+
+
+# -- argument parsing -----------------------------------------------------------
+def _parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="bt-exec", description="Behaviour-tree mission executive for MAVLink "
+                                "autopilots. `bt-exec MISSION.yaml` is `bt-exec run MISSION.yaml`.")
+    p.add_argument("--version", action="version", version=f"bt-exec {__version__}")
+    sub = p.add_subparsers(dest="command", metavar="COMMAND")
+
+    def common(sp):
+        sp.add_argument("-v", "--verbose", action="count", default=0, help="more log (-vv: debug)")
+        sp.add_argument("-q", "--quiet", action="count", default=0, help="less log")
+
+    r = sub.add_parser("run", help="fly a mission")
+    r.add_argument("mission", help="mission YAML file")
+    r.add_argument("--connect", metavar="URL", help="pymavlink connection string (overrides the mission's)")
+    r.add_argument("--baud", type=int, help="serial baud rate (overrides the mission's)")
+    r.add_argument("--tick-hz", type=float, help="tree ticks per second (default: the mission's, or 10)")
+    r.add_argument("--log", metavar="FILE.jsonl", help="one JSON line per tick that changed something")
+    r.add_argument("--json", action="store_true", help="print the summary as one JSON object")
+    r.add_argument("--sim", action="store_true", help="start the built-in simulator and fly against it")
+    r.add_argument("--speedup", type=float, default=1.0, help="with --sim: simulated seconds per second")
+    r.add_argument("--sim-fault", action="append", default=[], metavar="KIND:VALUE[@T]",
+                   help="with --sim: inject a fault (see bt-exec sim --help)")
+    r.add_argument("--sim-home", metavar="LAT,LON,ALT", help="with --sim: the simulator's home")
+    r.add_argument("--sim-trace", metavar="FILE.jsonl", help="with --sim: the simulator's message trace")
+    common(r)
+
+    c = sub.add_parser("check", help="validate mission or tree files")
+    c.add_argument("files", nargs="+", metavar="FILE.yaml")
+    common(c)
+
+    from executive.sim.cli import add_arguments
+    from executive.sim.faults import FAULT_HELP
+    s = sub.add_parser("sim", help="run the simulated autopilot", epilog=FAULT_HELP,
+                       formatter_class=argparse.RawDescriptionHelpFormatter)
+    add_arguments(s)
+    common(s)
+
+    for name, helptext in (("upload", "upload a mission and read it back"), ("download", "download the mission")):
+        u = sub.add_parser(name, help=helptext)
+        if name == "upload":
+            u.add_argument("file", help="mission YAML or .poi file")
+            u.add_argument("--altitude", type=float, default=30.0, help="for a .poi file: altitude (m) [30]")
+            u.add_argument("--no-verify", dest="verify", action="store_false", help="skip the read-back")
+            u.add_argument("--timeout", type=float, default=1.5, help="protocol timeout (s) [1.5]")
+            u.add_argument("--item-timeout", type=float, default=0.25, help="per-item timeout (s) [0.25]")
+            u.add_argument("--retries", type=int, default=5, help="retries [5]")
+        else:
+            u.add_argument("-o", "--output", required=True, metavar="FILE.waypoints", help="QGC WPL 110 file")
+        u.add_argument("--connect", required=True, metavar="URL", help="pymavlink connection string")
+        u.add_argument("--baud", type=int, default=115200)
+        u.add_argument("--connect-timeout", type=float, default=30.0, metavar="S")
+        u.add_argument("--json", action="store_true", help="print the result as one JSON object")
+        common(u)
+    return p
+
+
+def main(argv=None) -> int:
+    argv = list(sys.argv[1:] if argv is None else argv)
+    if argv and argv[0] not in COMMANDS and not argv[0].startswith("-"):
+        argv.insert(0, "run")
+    parser = _parser()
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as exc:
+        return EXIT_BAD_INPUT if exc.code else 0
+    if args.command is None:
+        parser.print_help()
+        return EXIT_BAD_INPUT
+    _setup_logging(args.verbose, args.quiet)
+    if args.command == "sim":
+        from executive.sim.cli import run
+        return run(args)
+    handler = {"run": cmd_run, "check": cmd_check, "upload": cmd_upload, "download": cmd_download}[args.command]
+    return handler(args)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,215 @@
+"""The tick loop: snapshot, tick, log what changed, until the tree is done.
+
+Exit codes: 0 the mission completed; 1 aborted (an emergency branch or a
+failing stage ended it, or a stop signal); 2 bad input; 3 no link.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import math
+import threading
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Callable, TextIO
+
+import py_trees
+
+from executive import blackboard
+from executive.blackboard import MissionContext
+
+log = logging.getLogger("bt_exec.tree")
+
+EXIT_COMPLETED, EXIT_ABORTED, EXIT_BAD_INPUT, EXIT_NO_LINK = 0, 1, 2, 3
+MIN_TICK_GAP_S = 0.01  # early wake-ups never tick faster than this
+
+
+@dataclass
+class RunResult:
+    result: str  # "completed" | "aborted" | "no_link"
+    reason: str
+    exit_code: int
+    pois_total: int = 0
+    pois_reached: int = 0
+    emergency: str | None = None
+    emergencies: list[str] = field(default_factory=list)
+    duration_s: float = 0.0
+    upload_s: float | None = None
+    ticks: int = 0
+    link_outages: int = 0
+
+    def summary(self) -> dict[str, Any]:
+        return {
+            "result": self.result, "reason": self.reason, "exit_code": self.exit_code,
+            "pois_total": self.pois_total, "pois_reached": self.pois_reached,
+            "emergency": self.emergency, "emergencies": self.emergencies,
+            "duration_s": round(self.duration_s, 3),
+            "upload_s": None if self.upload_s is None else round(self.upload_s, 3),
+            "ticks": self.ticks, "link_outages": self.link_outages,
+        }
+
+    def line(self) -> str:
+        text = f"{self.result}: {self.reason} ({self.pois_reached}/{self.pois_total} PoIs, {self.duration_s:.1f} s)"
+        return text
+
+
+def _jsonable(value):
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    if isinstance(value, tuple):
+        return [_jsonable(v) for v in value]
+    if isinstance(value, dict):
+        return {str(k): _jsonable(v) for k, v in value.items()}
+    return value
+
+
+class JsonLinesLog:
+    """One JSON object per tick that changed something."""
+
+    def __init__(self, stream: TextIO):
+        self._stream = stream
+
+    def write(self, record: dict) -> None:
+        self._stream.write(json.dumps(_jsonable(record), default=str) + "\n")
+
+    def close(self) -> None:
+        self._stream.flush()
+        self._stream.close()
+
+
+class Runner:
+    """Ticks ``root`` against the blackboard until it ends or is stopped.
+
+    ``snapshot`` returns the telemetry snapshot for the next tick; ``wake`` is
+    set by the link when a safety-relevant field changes, to tick early.
+    """
+
+    def __init__(self, root: py_trees.behaviour.Behaviour, snapshot: Callable, vehicle,
+                 mission: MissionContext, tick_hz: float = 10.0, jsonl: JsonLinesLog | None = None,
+                 wake: threading.Event | None = None, clock: Callable[[], float] = time.monotonic):
+        self.root = root
+        self.tree = py_trees.trees.BehaviourTree(root)
+        self._snapshot = snapshot
+        self._vehicle = vehicle
+        self._mission = mission
+        self.period = 1.0 / tick_hz
+        self._jsonl = jsonl
+        self.wake = wake or threading.Event()
+        self._clock = clock
+        self._stop_reason: str | None = None
+        self._statuses: dict[int, py_trees.common.Status] = {}
+        self._feedback: dict[int, str] = {}
+        self._last_snapshot = None
+        self.ticks = 0
+        self.tick_times: list[float] = []
+
+    def request_stop(self, reason: str) -> None:
+        self._stop_reason = reason
+        self.wake.set()
+
+    def prepare(self) -> None:
+        blackboard.write("vehicle", self._vehicle)
+        blackboard.write("mission", self._mission)
+        blackboard.write("emergency", ())
+        blackboard.write("emergency_detail", {})
+        blackboard.write("telemetry", self._snapshot())
+        self.tree.setup(timeout=5.0)
+
+    def run(self) -> RunResult:
+        start = self._clock()
+        self.prepare()
+        next_tick = start
+        Status = py_trees.common.Status
+        while True:
+            now = self._clock()
+            if now < next_tick and self._stop_reason is None:
+                self.wake.wait(max(0.0, next_tick - now))
+                self.wake.clear()
+                now = self._clock()
+            if self._stop_reason is not None:
+                break
+            snapshot = self._snapshot()
+            blackboard.write("telemetry", snapshot)
+            self.tree.tick()
+            self.ticks += 1
+            self.tick_times.append(now)
+            self._record(snapshot, now - start)
+            if self.root.status in (Status.SUCCESS, Status.FAILURE):
+                break
+            next_tick = max(now + MIN_TICK_GAP_S, next_tick + self.period)
+            if next_tick < now:
+                next_tick = now + self.period
+        if self._stop_reason is not None:
+            log.warning("stopping: %s", self._stop_reason)
+            self.root.stop(Status.INVALID)
+            self._record(self._snapshot(), self._clock() - start)
+        result = self._result(self._clock() - start)
+        if self._jsonl is not None:
+            self._jsonl.write({"t": round(self._clock() - start, 3), "tick": self.ticks,
+                               "summary": result.summary()})
+            self._jsonl.close()
+        return result
+
+    # -- logging -------------------------------------------------------------
+    def _record(self, snapshot, elapsed: float) -> None:
+        changed_nodes, feedback = {}, {}
+        for node in self.root.iterate():
+            key = id(node)
+            status = node.status
+            if self._statuses.get(key) != status:
+                old = self._statuses.get(key)
+                self._statuses[key] = status
+                if old is not None or status != py_trees.common.Status.INVALID:
+                    changed_nodes[node.name] = status.value
+                    log.info("%s: %s -> %s%s", node.name, old.value if old else "-", status.value,
+                             f" ({node.feedback_message})" if node.feedback_message else "")
+            if node.feedback_message and self._feedback.get(key) != node.feedback_message:
+                self._feedback[key] = node.feedback_message
+                feedback[node.name] = node.feedback_message
+        fields = snapshot.changed_fields(self._last_snapshot)
+        self._last_snapshot = snapshot
+        if self._jsonl is not None and (changed_nodes or feedback or fields):
+            self._jsonl.write({"t": round(elapsed, 3), "tick": self.ticks, "nodes": changed_nodes,
+                               "feedback": feedback, "telemetry": fields})
+
+    # -- outcome -----------------------------------------------------------
+    def _result(self, duration: float) -> RunResult:
+        fired = list(blackboard.read("emergency") or ())
+        detail = blackboard.read("emergency_detail") or {}
+        plan = blackboard.read("mission_plan")
+        snapshot = self._snapshot()
+        if plan is not None:
+            total = len(plan.poi_seqs)
+            reached = plan.pois_reached(snapshot.mission_reached, snapshot.mission_current_seq)
+        else:
+            pois = blackboard.read("pois")
+            total = len(pois) if pois else 0
+            reached = 0
+        upload = blackboard.read("upload")
+        common = dict(pois_total=total, pois_reached=reached, duration_s=duration, ticks=self.ticks,
+                      upload_s=upload.seconds if upload else None, emergencies=fired,
+                      link_outages=snapshot.link_outages)
+        Status = py_trees.common.Status
+        if fired:
+            # The branch in charge at the end: the one with the highest priority (tree order).
+            branch = self._in_charge(fired)
+            code = EXIT_NO_LINK if branch == "link_lost" else EXIT_ABORTED
+            return RunResult("no_link" if code == EXIT_NO_LINK else "aborted",
+                             f"{branch}: {detail.get(branch, '')}".strip(), code,
+                             emergency=branch, **common)
+        if self._stop_reason is not None:
+            return RunResult("aborted", self._stop_reason, EXIT_ABORTED, **common)
+        if self.root.status == Status.SUCCESS:
+            return RunResult("completed", "mission completed", EXIT_COMPLETED, **common)
+        tip = self.root.tip()
+        reason = f"{tip.name}: {tip.feedback_message}" if tip is not None else "the tree failed"
+        return RunResult("aborted", reason, EXIT_ABORTED, **common)
+
+    def _in_charge(self, fired: list[str]) -> str:
+        order = [b for b in (getattr(n, "branch", None) for n in self.root.iterate()) if b]
+        ranked = [b for b in fired if b in order]
+        if not ranked:
+            return fired[-1]
+        return min(ranked, key=order.index)

@@ -1,0 +1,360 @@
+"""The simulated autopilot: commands, telemetry streams, faults, trace.
+
+One loop, one thread: read what arrived, step the vehicle in simulated time
+(wall time x speedup), answer, and send the streams that are due. Protocol
+timeouts and telemetry rates are wall-clock; only flight and battery speed up.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import threading
+import time
+
+from pymavlink.dialects.v20 import ardupilotmega as mavlink2
+
+from executive.sim.faults import Fault
+from executive.sim.mission_server import MissionServer
+from executive.sim.vehicle_model import MODE_NAMES, MODES, Config, VehicleModel
+
+M = mavlink2
+SYSID, COMPID = 1, 1
+
+# REQUEST_DATA_STREAM groups, as ArduPilot fills them (the part we simulate).
+STREAM_GROUPS = {
+    M.MAV_DATA_STREAM_EXTENDED_STATUS: (M.MAVLINK_MSG_ID_SYS_STATUS, M.MAVLINK_MSG_ID_GPS_RAW_INT,
+                                        M.MAVLINK_MSG_ID_MISSION_CURRENT),
+    M.MAV_DATA_STREAM_POSITION: (M.MAVLINK_MSG_ID_GLOBAL_POSITION_INT,),
+    M.MAV_DATA_STREAM_EXTRA1: (M.MAVLINK_MSG_ID_ATTITUDE,),
+    M.MAV_DATA_STREAM_EXTRA2: (M.MAVLINK_MSG_ID_VFR_HUD,),
+    M.MAV_DATA_STREAM_EXTRA3: (M.MAVLINK_MSG_ID_BATTERY_STATUS, M.MAVLINK_MSG_ID_EKF_STATUS_REPORT),
+}
+STREAM_GROUPS[M.MAV_DATA_STREAM_ALL] = tuple(m for g in STREAM_GROUPS.values() for m in g)
+# Default rates (Hz) for SET_MESSAGE_INTERVAL with interval 0.
+DEFAULT_HZ = {M.MAVLINK_MSG_ID_GLOBAL_POSITION_INT: 10.0, M.MAVLINK_MSG_ID_SYS_STATUS: 2.0}
+
+EKF_GOOD = (M.EKF_ATTITUDE | M.EKF_VELOCITY_HORIZ | M.EKF_VELOCITY_VERT | M.EKF_POS_HORIZ_REL
+            | M.EKF_POS_HORIZ_ABS | M.EKF_POS_VERT_ABS | M.EKF_PRED_POS_HORIZ_REL | M.EKF_PRED_POS_HORIZ_ABS)
+EKF_NO_GPS = M.EKF_ATTITUDE | M.EKF_VELOCITY_VERT | M.EKF_POS_VERT_ABS | M.EKF_CONST_POS_MODE
+
+
+class Trace:
+    """JSON lines: every message in and out, and vehicle events."""
+
+    def __init__(self, path):
+        self._f = open(path, "w", buffering=1) if path else None
+        self._lock = threading.Lock()
+
+    def write(self, record: dict) -> None:
+        if self._f is None:
+            return
+        with self._lock:
+            self._f.write(json.dumps(record, default=_plain) + "\n")
+
+    def close(self) -> None:
+        if self._f is not None:
+            self._f.close()
+
+
+def _plain(v):
+    if isinstance(v, (bytes, bytearray)):
+        return v.decode("utf-8", "replace")
+    return str(v)
+
+
+class SimAutopilot:
+    def __init__(self, transport, config: Config | None = None, speedup: float = 1.0,
+                 faults: list[Fault] = (), capacity: int = 700, trace_path=None):
+        self.transport = transport
+        self.mav = transport.mav
+        self.model = VehicleModel(config or Config())
+        self.speedup = speedup
+        self.trace = Trace(trace_path)
+        self.server = MissionServer(self._send, self.model, capacity, rng=transport.rng)
+        self.intervals: dict[int, float] = {}  # msg id -> seconds (wall)
+        self._due: dict[int, float] = {}
+        self._next_heartbeat = 0.0
+        self._timed = sorted((f for f in faults if f.at is not None and f.kind not in ("loss", "loss-in",
+                                                                                     "loss-out", "dup", "nack")),
+                             key=lambda f: f.at)
+        for f in faults:
+            self._apply_static(f)
+        self._boot_wall = time.monotonic()
+        self._stop = threading.Event()
+        self._thread = None
+        self._last_mission_current = None
+        self.sent_counts: dict[str, int] = {}
+
+    # -- faults ----------------------------------------------------------------
+    def _apply_static(self, f: Fault) -> None:
+        if f.kind == "loss":
+            self.transport.loss_in = self.transport.loss_out = f.value
+        elif f.kind == "loss-in":
+            self.transport.loss_in = f.value
+        elif f.kind == "loss-out":
+            self.transport.loss_out = f.value
+        elif f.kind == "dup":
+            self.server.dup_p = f.value
+        elif f.kind == "nack":
+            self.server.pending_nack.append(f.value)
+
+    def _apply_timed(self) -> None:
+        while self._timed and self.model.t >= self._timed[0].at:
+            f = self._timed.pop(0)
+            self._event("fault", kind=f.kind, value=f.value)
+            if f.kind == "outage":
+                self.transport.silent_until = time.monotonic() + f.value
+            elif f.kind == "battery":
+                self.model.used_ah = max(self.model.used_ah, self.model.cfg.capacity_ah * (1 - f.value / 100.0))
+            elif f.kind == "gps":
+                self.model.gps_lost = True
+            elif f.kind == "mode":
+                result, _ = self.model.set_mode(f.value)
+                if result != M.MAV_RESULT_ACCEPTED:
+                    self._event("fault_mode_refused", mode=f.value)
+
+    # -- sending -----------------------------------------------------------
+    def _send(self, msg) -> bool:
+        sent = self.transport.send(msg)
+        name = msg.get_type()
+        self.sent_counts[name] = self.sent_counts.get(name, 0) + 1
+        record = {"wall": time.monotonic(), "sim": round(self.model.t, 3), "dir": "out", "type": name,
+                  "fields": _fields(msg)}
+        if not sent:
+            record["dropped"] = True
+        self.trace.write(record)
+        return sent
+
+    def _event(self, name: str, **fields) -> None:
+        self.trace.write({"wall": time.monotonic(), "sim": round(self.model.t, 3), "event": name, **fields})
+
+    def _text(self, text: str, severity: int = M.MAV_SEVERITY_INFO) -> None:
+        self._send(self.mav.statustext_encode(severity, text.encode()[:50]))
+
+    def _boot_ms(self) -> int:
+        return int((time.monotonic() - self._boot_wall) * 1000) & 0xFFFFFFFF
+
+    # -- telemetry ---------------------------------------------------------
+    def _message(self, msg_id: int):
+        m, mav = self.model, self.mav
+        if msg_id == M.MAVLINK_MSG_ID_HEARTBEAT:
+            base = M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED | M.MAV_MODE_FLAG_STABILIZE_ENABLED
+            if m.armed:
+                base |= M.MAV_MODE_FLAG_SAFETY_ARMED
+            if m.mode in ("AUTO", "GUIDED", "RTL", "LAND"):
+                base |= M.MAV_MODE_FLAG_GUIDED_ENABLED | M.MAV_MODE_FLAG_AUTO_ENABLED
+            return mav.heartbeat_encode(M.MAV_TYPE_QUADROTOR, M.MAV_AUTOPILOT_ARDUPILOTMEGA, base,
+                                        MODES[m.mode], m.system_status)
+        if msg_id == M.MAVLINK_MSG_ID_SYS_STATUS:
+            sensors = (M.MAV_SYS_STATUS_SENSOR_3D_GYRO | M.MAV_SYS_STATUS_SENSOR_3D_ACCEL
+                       | M.MAV_SYS_STATUS_SENSOR_ABSOLUTE_PRESSURE | M.MAV_SYS_STATUS_SENSOR_GPS
+                       | M.MAV_SYS_STATUS_SENSOR_BATTERY)
+            health = sensors if m.position_ok else sensors & ~M.MAV_SYS_STATUS_SENSOR_GPS
+            return mav.sys_status_encode(sensors, sensors, health, 200, int(m.voltage * 1000),
+                                         int(m.current_a * 100), int(m.remaining_pct), 0, 0, 0, 0, 0, 0)
+        if msg_id == M.MAVLINK_MSG_ID_BATTERY_STATUS:
+            cell = int(m.voltage / m.cfg.cells * 1000)
+            cells = [cell] * m.cfg.cells + [65535] * (10 - m.cfg.cells)
+            return mav.battery_status_encode(0, M.MAV_BATTERY_FUNCTION_ALL, M.MAV_BATTERY_TYPE_LIPO, 32767,
+                                             cells, int(m.current_a * 100), int(m.used_ah * 1000), -1,
+                                             int(m.remaining_pct))
+        if msg_id == M.MAVLINK_MSG_ID_GLOBAL_POSITION_INT:
+            if m.t < m.cfg.gps_delay_s:
+                return None  # no EKF origin yet: ArduPilot has no global position to report
+            return mav.global_position_int_encode(
+                self._boot_ms(), round(m.lat * 1e7), round(m.lon * 1e7),
+                int((m.alt + m.home_alt_msl()) * 1000), int(m.alt * 1000), 0, 0, int(-m.vz * 100), 0)
+        if msg_id == M.MAVLINK_MSG_ID_GPS_RAW_INT:
+            fix = m.gps_fix_type
+            return mav.gps_raw_int_encode(int(time.time() * 1e6), fix, round(m.lat * 1e7), round(m.lon * 1e7),
+                                          int((m.alt + m.home_alt_msl()) * 1000), 90 if fix >= 3 else 9999,
+                                          120 if fix >= 3 else 9999, int(m.ground_speed * 100), 0,
+                                          12 if fix >= 3 else 3)
+        if msg_id == M.MAVLINK_MSG_ID_HOME_POSITION:
+            if m.home is None:
+                return None
+            lat, lon, alt = m.home
+            return mav.home_position_encode(round(lat * 1e7), round(lon * 1e7), int(alt * 1000), 0, 0, 0,
+                                            [1, 0, 0, 0], 0, 0, 0)
+        if msg_id == M.MAVLINK_MSG_ID_EXTENDED_SYS_STATE:
+            return mav.extended_sys_state_encode(M.MAV_VTOL_STATE_UNDEFINED, m.landed_state)
+        if msg_id == M.MAVLINK_MSG_ID_MISSION_CURRENT:
+            return mav.mission_current_encode(m.mission_seq, len(m.mission))
+        if msg_id == M.MAVLINK_MSG_ID_EKF_STATUS_REPORT:
+            return mav.ekf_status_report_encode(EKF_GOOD if m.position_ok else EKF_NO_GPS, 0.1, 0.1, 0.1, 0.1, 0)
+        if msg_id == M.MAVLINK_MSG_ID_ATTITUDE:
+            return mav.attitude_encode(self._boot_ms(), 0, 0, 0, 0, 0, 0)
+        if msg_id == M.MAVLINK_MSG_ID_VFR_HUD:
+            return mav.vfr_hud_encode(m.ground_speed, m.ground_speed, 0, 50 if m.flying else 0,
+                                      m.alt + m.home_alt_msl(), -m.vz if m.vz else 0.0)
+        if msg_id == M.MAVLINK_MSG_ID_AUTOPILOT_VERSION:
+            caps = (M.MAV_PROTOCOL_CAPABILITY_MISSION_INT | M.MAV_PROTOCOL_CAPABILITY_COMMAND_INT
+                    | M.MAV_PROTOCOL_CAPABILITY_MAVLINK2 | M.MAV_PROTOCOL_CAPABILITY_MISSION_FENCE
+                    | M.MAV_PROTOCOL_CAPABILITY_MISSION_RALLY | M.MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_GLOBAL_INT)
+            return mav.autopilot_version_encode(caps, 0x04050000, 0, 0, 0, [0] * 8, [0] * 8, [0] * 8, 0, 0, 1)
+        return None
+
+    def _streams(self, now: float) -> None:
+        if now >= self._next_heartbeat:
+            self._next_heartbeat = now + 1.0
+            self._send(self._message(M.MAVLINK_MSG_ID_HEARTBEAT))
+        for msg_id, interval in self.intervals.items():
+            if now >= self._due.get(msg_id, 0.0):
+                self._due[msg_id] = now + interval
+                msg = self._message(msg_id)
+                if msg is not None:
+                    self._send(msg)
+
+    def _set_interval(self, msg_id: int, interval_us: float) -> int:
+        if msg_id not in (M.MAVLINK_MSG_ID_HEARTBEAT,) and self._message(msg_id) is None \
+                and msg_id not in (M.MAVLINK_MSG_ID_GLOBAL_POSITION_INT, M.MAVLINK_MSG_ID_HOME_POSITION):
+            return M.MAV_RESULT_UNSUPPORTED
+        if interval_us < 0:
+            self.intervals.pop(msg_id, None)
+        elif interval_us == 0:
+            self.intervals[msg_id] = 1.0 / DEFAULT_HZ.get(msg_id, 1.0)
+        else:
+            self.intervals[msg_id] = max(0.001, interval_us / 1e6)
+        return M.MAV_RESULT_ACCEPTED
+
+    # -- commands ----------------------------------------------------------------
+    def _command(self, cmd: int, p: list[float]) -> tuple[int, str | None]:
+        m = self.model
+        if cmd == M.MAV_CMD_COMPONENT_ARM_DISARM:
+            if p[0] == 1:
+                return m.arm()
+            return m.disarm(force=int(p[1]) == 21196)
+        if cmd == M.MAV_CMD_DO_SET_MODE:
+            if not int(p[0]) & M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED:
+                return M.MAV_RESULT_UNSUPPORTED, None
+            name = MODE_NAMES.get(int(p[1]))
+            return m.set_mode(name) if name else (M.MAV_RESULT_UNSUPPORTED, None)
+        if cmd == M.MAV_CMD_NAV_TAKEOFF:
+            return m.takeoff(p[6])
+        if cmd == M.MAV_CMD_MISSION_START:
+            return m.start_mission(int(p[0]))
+        if cmd == M.MAV_CMD_NAV_RETURN_TO_LAUNCH:
+            return m.set_mode("RTL")
+        if cmd == M.MAV_CMD_NAV_LAND:
+            return m.set_mode("LAND")
+        if cmd == M.MAV_CMD_DO_SET_MISSION_CURRENT:
+            return (M.MAV_RESULT_ACCEPTED if m.set_current(int(p[0])) else M.MAV_RESULT_DENIED), None
+        if cmd == M.MAV_CMD_SET_MESSAGE_INTERVAL:
+            return self._set_interval(int(p[0]), p[1]), None
+        if cmd == M.MAV_CMD_REQUEST_MESSAGE:
+            msg = self._message(int(p[0]))
+            if msg is None:
+                return M.MAV_RESULT_UNSUPPORTED if int(p[0]) not in (M.MAVLINK_MSG_ID_HOME_POSITION,) \
+                    else M.MAV_RESULT_FAILED, None
+            self._pending_once.append(msg)
+            return M.MAV_RESULT_ACCEPTED, None
+        if cmd == M.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES:
+            self._pending_once.append(self._message(M.MAVLINK_MSG_ID_AUTOPILOT_VERSION))
+            return M.MAV_RESULT_ACCEPTED, None
+        return M.MAV_RESULT_UNSUPPORTED, None
+
+    def _ack(self, msg, command: int, result: int) -> None:
+        self._send(self.mav.command_ack_encode(command, result, 0, 0, msg.get_srcSystem(), msg.get_srcComponent()))
+
+    def handle(self, msg, now: float) -> None:
+        kind = msg.get_type()
+        target = getattr(msg, "target_system", 0)
+        if target not in (0, SYSID):
+            return
+        if kind in ("COMMAND_LONG", "COMMAND_INT"):
+            if kind == "COMMAND_LONG":
+                p = [msg.param1, msg.param2, msg.param3, msg.param4, msg.param5, msg.param6, msg.param7]
+            else:
+                p = [msg.param1, msg.param2, msg.param3, msg.param4, msg.x, msg.y, msg.z]
+            self._pending_once = []
+            result, text = self._command(msg.command, p)
+            self._ack(msg, msg.command, result)
+            for extra in self._pending_once:
+                self._send(extra)
+            if text:
+                self._text(text, M.MAV_SEVERITY_CRITICAL if text.startswith(("PreArm", "Arm")) else M.MAV_SEVERITY_INFO)
+        elif kind == "SET_MODE":
+            name = MODE_NAMES.get(msg.custom_mode)
+            result, text = self.model.set_mode(name) if name else (M.MAV_RESULT_UNSUPPORTED, None)
+            self._ack(msg, M.MAVLINK_MSG_ID_SET_MODE, result)  # ArduPilot acks SET_MODE as command 11
+            if text:
+                self._text(text)
+        elif kind == "REQUEST_DATA_STREAM":
+            for msg_id in STREAM_GROUPS.get(msg.req_stream_id, ()):
+                if msg.start_stop and msg.req_message_rate > 0:
+                    self.intervals[msg_id] = 1.0 / msg.req_message_rate
+                else:
+                    self.intervals.pop(msg_id, None)
+        elif kind.startswith("MISSION_"):
+            self.server.handle(msg, self.mav, now)
+
+    # -- vehicle events ----------------------------------------------------------
+    def _vehicle_events(self) -> None:
+        m = self.model
+        if m.home is None and m.position_ok:
+            m.home = (m.lat, m.lon, m.cfg.home_alt_msl)
+        events, m.events = m.events, []
+        for name, fields in events:
+            self._event(name, **fields)
+            if name == "item_reached":
+                self._send(self.mav.mission_item_reached_encode(fields["seq"]))
+                self._text(f"Reached command #{fields['seq']}")
+            elif name == "mission_item":
+                cmd = M.enums["MAV_CMD"].get(fields["command"])
+                label = cmd.name.replace("MAV_CMD_NAV_", "").replace("MAV_CMD_", "") if cmd else str(fields["command"])
+                self._text(f"Mission: {fields['seq']} {label.title()}")
+            elif name == "disarmed":
+                self._text("Disarming motors")
+            elif name == "armed":
+                self._text("Arming motors")
+        if m.mission_seq != self._last_mission_current:
+            self._last_mission_current = m.mission_seq
+            if M.MAVLINK_MSG_ID_MISSION_CURRENT in self.intervals:
+                self._send(self._message(M.MAVLINK_MSG_ID_MISSION_CURRENT))
+
+    # -- loop --------------------------------------------------------------
+    def step(self, wall_dt: float, timeout: float = 0.005) -> None:
+        for msg in self.transport.receive(timeout):
+            record = {"wall": time.monotonic(), "sim": round(self.model.t, 3), "dir": "in",
+                      "type": msg.get_type(), "fields": _fields(msg)}
+            if msg._dropped:
+                record["dropped"] = True
+            self.trace.write(record)
+            if not msg._dropped and msg.get_type() != "BAD_DATA":
+                self.handle(msg, time.monotonic())
+        self.model.step(wall_dt * self.speedup)
+        self._apply_timed()
+        self._vehicle_events()
+        now = time.monotonic()
+        self.server.tick(self.mav, now)
+        self._streams(now)
+
+    def run(self, duration_s: float | None = None) -> None:
+        last = time.monotonic()
+        end = None if duration_s is None else last + duration_s
+        while not self._stop.is_set() and (end is None or time.monotonic() < end):
+            now = time.monotonic()
+            self.step(now - last)
+            last = now
+        self.trace.close()
+        self.transport.close()
+
+    def start(self) -> "SimAutopilot":
+        self._thread = threading.Thread(target=self.run, name="sim-autopilot", daemon=True)
+        self._thread.start()
+        return self
+
+    def stop(self) -> None:
+        self._stop.set()
+        if self._thread is not None:
+            self._thread.join(timeout=5)
+
+
+def _fields(msg) -> dict:
+    d = msg.to_dict()
+    d.pop("mavpackettype", None)
+    for k, v in d.items():
+        if isinstance(v, float) and not math.isfinite(v):
+            d[k] = None
+    return d

@@ -1,0 +1,76 @@
+"""``bt-exec sim``: run the simulated autopilot until stopped."""
+
+from __future__ import annotations
+
+import argparse
+import signal
+import sys
+
+from executive.sim.autopilot import SimAutopilot
+from executive.sim.faults import FAULT_HELP, FaultError, parse_fault
+from executive.sim.transport import PtyTransport, UdpTransport
+from executive.sim.vehicle_model import Config
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    where = p.add_mutually_exclusive_group()
+    where.add_argument("--listen", default="udpin:127.0.0.1:14550", metavar="udpin:HOST:PORT",
+                       help="UDP address to listen on (port 0: any free port, printed) [%(default)s]")
+    where.add_argument("--pty", action="store_true", help="serve on a pseudo-terminal (its path is printed)")
+    p.add_argument("--speedup", type=float, default=1.0, help="simulated seconds per wall second [%(default)s]")
+    p.add_argument("--home", default=None, metavar="LAT,LON,ALT", help="home (ALT metres MSL) [-30.0720,-51.1200,70]")
+    p.add_argument("--fault", action="append", default=[], metavar="KIND:VALUE[@T]", help="inject a fault (below)")
+    p.add_argument("--trace", default=None, metavar="FILE.jsonl", help="log every message and vehicle event")
+    p.add_argument("--gps-delay", type=float, default=40.0, metavar="S", help="sim seconds to 3D fix [%(default)s]")
+    p.add_argument("--prearm", type=float, default=8.0, metavar="S",
+                   help="sim seconds of 'PreArm: Need Alt Estimate' [%(default)s]")
+    p.add_argument("--capacity", type=int, default=700, help="mission items stored [%(default)s]")
+    p.add_argument("--cruise", type=float, default=10.0, metavar="M/S", help="cruise speed [%(default)s]")
+    p.add_argument("--seed", type=int, default=None, help="random seed for loss faults")
+    p.add_argument("--duration", type=float, default=None, metavar="S", help="stop after S wall seconds")
+
+
+def build(args) -> SimAutopilot:
+    """Raises ValueError (FaultError) on a bad argument."""
+    cfg = Config(gps_delay_s=args.gps_delay, prearm_s=args.prearm, cruise_mps=args.cruise)
+    if args.home:
+        try:
+            lat, lon, alt = (float(v) for v in args.home.split(","))
+        except ValueError:
+            raise ValueError(f"--home {args.home!r}: expected LAT,LON,ALT")
+        cfg.home_lat, cfg.home_lon, cfg.home_alt_msl = lat, lon, alt
+    faults = [parse_fault(f) for f in args.fault]
+    if args.pty:
+        transport = PtyTransport(seed=args.seed)
+    else:
+        url = args.listen
+        if not url.startswith("udpin:") or url.count(":") != 2:
+            raise ValueError(f"--listen {url!r}: expected udpin:HOST:PORT")
+        _, host, port = url.split(":")
+        transport = UdpTransport(host, int(port), seed=args.seed)
+    return SimAutopilot(transport, cfg, args.speedup, faults, args.capacity, args.trace)
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(prog="bt-exec sim", description="Simulated ArduCopter-like autopilot "
+                                "(sysid 1, compid 1) speaking MAVLink 2.",
+                                epilog=FAULT_HELP, formatter_class=argparse.RawDescriptionHelpFormatter)
+    add_arguments(p)
+    return run(p.parse_args(argv))
+
+
+def run(args) -> int:
+    try:
+        sim = build(args)
+    except (FaultError, ValueError, OSError) as exc:
+        print(f"bt-exec sim: {exc}", file=sys.stderr)
+        return 2
+    print(f"listening on {sim.transport.url}" if not args.pty else f"pty {sim.transport.url}", flush=True)
+
+    def stop(signum, frame):
+        sim._stop.set()
+
+    signal.signal(signal.SIGTERM, stop)
+    signal.signal(signal.SIGINT, stop)
+    sim.run(args.duration)
+    return 0

@@ -1,0 +1,84 @@
+"""Fault specs: ``KIND:VALUE[@T]``, T in simulated seconds."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from pymavlink.dialects.v20 import ardupilotmega as mavlink2
+
+FAULT_HELP = """\
+faults (--fault KIND:VALUE[@T], repeatable; T is simulated seconds since start):
+  loss:P           drop each message with probability P, both directions
+  loss-in:P        drop each message to the autopilot with probability P
+  loss-out:P       drop each message from the autopilot with probability P
+  outage:D@T       the link is silent both ways for D wall-clock seconds from T
+  battery:PCT@T    the remaining charge falls to PCT %% at T (voltage follows)
+  gps:lost@T       GPS fix lost at T: fix_type 1, arming and position modes refused
+  nack:RESULT      answer the next upload with that MAV_MISSION_RESULT
+                   (no_space, invalid_sequence, denied, error, unsupported_frame, ...)
+  dup:P            send each mission request twice with probability P
+  mode:NAME@T      the RC pilot switches to mode NAME (LOITER, STABILIZE, ...) at T
+"""
+
+KINDS = ("loss", "loss-in", "loss-out", "outage", "battery", "gps", "nack", "dup", "mode")
+
+
+class FaultError(ValueError):
+    pass
+
+
+@dataclass(frozen=True)
+class Fault:
+    kind: str
+    value: object
+    at: float | None = None
+
+
+def _prob(kind: str, text: str) -> float:
+    try:
+        p = float(text)
+    except ValueError:
+        raise FaultError(f"{kind}: {text!r} is not a probability (0..1)")
+    if not 0.0 <= p <= 1.0:
+        raise FaultError(f"{kind}: probability {p} is outside 0..1")
+    return p
+
+
+def parse_fault(spec: str) -> Fault:
+    if ":" not in spec:
+        raise FaultError(f"fault {spec!r}: expected KIND:VALUE[@T] with KIND one of {', '.join(KINDS)}")
+    kind, rest = spec.split(":", 1)
+    at = None
+    if "@" in rest:
+        rest, t = rest.rsplit("@", 1)
+        try:
+            at = float(t)
+        except ValueError:
+            raise FaultError(f"fault {spec!r}: time {t!r} is not a number of seconds")
+    if kind in ("loss", "loss-in", "loss-out", "dup"):
+        return Fault(kind, _prob(kind, rest), at)
+    if kind == "outage":
+        if at is None:
+            raise FaultError(f"fault {spec!r}: outage needs a start time, outage:D@T")
+        try:
+            return Fault(kind, float(rest), at)
+        except ValueError:
+            raise FaultError(f"fault {spec!r}: duration {rest!r} is not a number of seconds")
+    if kind == "battery":
+        try:
+            pct = float(rest)
+        except ValueError:
+            raise FaultError(f"fault {spec!r}: {rest!r} is not a percentage")
+        return Fault(kind, max(0.0, min(100.0, pct)), at or 0.0)
+    if kind == "gps":
+        if rest != "lost":
+            raise FaultError(f"fault {spec!r}: expected gps:lost@T")
+        return Fault(kind, rest, at or 0.0)
+    if kind == "nack":
+        name = "MAV_MISSION_" + rest.upper()
+        if not hasattr(mavlink2, name):
+            raise FaultError(f"fault {spec!r}: unknown MAV_MISSION_RESULT {rest!r}")
+        return Fault(kind, getattr(mavlink2, name), at)
+    if kind == "mode":
+        return Fault(kind, rest.upper(), at or 0.0)
+    raise FaultError(f"fault {spec!r}: unknown kind {kind!r}; expected one of {', '.join(KINDS)}")

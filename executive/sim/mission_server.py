@@ -1,0 +1,171 @@
+"""The autopilot's side of the MAVLink mission protocol.
+
+Upload: MISSION_COUNT -> we ask MISSION_REQUEST_INT(seq) for each item (again
+after our own timeout) -> MISSION_ACK. Download: MISSION_REQUEST_LIST ->
+MISSION_COUNT, then we answer each MISSION_REQUEST(_INT). MISSION_CLEAR_ALL.
+ArduPilot's rule: mission seq 0 is home; whatever is uploaded there is
+replaced by home.
+"""
+
+from __future__ import annotations
+
+
+from pymavlink.dialects.v20 import ardupilotmega as mavlink2
+
+from executive.sim.vehicle_model import Item
+
+SUPPORTED_FRAMES = {
+    mavlink2.MAV_FRAME_GLOBAL, mavlink2.MAV_FRAME_MISSION, mavlink2.MAV_FRAME_GLOBAL_RELATIVE_ALT,
+    mavlink2.MAV_FRAME_GLOBAL_INT, mavlink2.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT,
+    mavlink2.MAV_FRAME_GLOBAL_TERRAIN_ALT, mavlink2.MAV_FRAME_GLOBAL_TERRAIN_ALT_INT,
+}
+REREQUEST_S = 1.0  # wall seconds before asking for an item again
+REREQUEST_LIMIT = 8
+
+
+class MissionServer:
+    def __init__(self, send, model, capacity: int = 700, rng=None):
+        self._send = send  # send(msg) -> bool
+        self.model = model
+        self.capacity = capacity
+        self.rng = rng
+        self.dup_p = 0.0
+        self.pending_nack: list[int] = []
+        self.stores: dict[int, list[Item]] = {0: [], 1: [], 2: []}
+        self._rx: dict | None = None  # the upload under way
+        self.uploads_accepted = 0
+
+    # -- helpers ---------------------------------------------------------------
+    def _ack(self, mav, peer, result: int, mission_type: int) -> None:
+        self._send(mav.mission_ack_encode(peer[0], peer[1], result, mission_type))
+
+    def _request(self, mav, now: float) -> None:
+        rx = self._rx
+        msg = mav.mission_request_int_encode(rx["peer"][0], rx["peer"][1], rx["next"], rx["type"])
+        self._send(msg)
+        if self.dup_p and self.rng.random() < self.dup_p:
+            self._send(mav.mission_request_int_encode(rx["peer"][0], rx["peer"][1], rx["next"], rx["type"]))
+        rx["deadline"] = now + REREQUEST_S
+
+    def home_item(self) -> Item:
+        m = self.model
+        lat, lon, alt = m.home or (m.cfg.home_lat, m.cfg.home_lon, m.cfg.home_alt_msl)
+        return Item(0, mavlink2.MAV_FRAME_GLOBAL, mavlink2.MAV_CMD_NAV_WAYPOINT, 0, 1, 0, 0, 0, 0,
+                    round(lat * 1e7), round(lon * 1e7), alt)
+
+    def _items(self, mission_type: int) -> list[Item]:
+        if mission_type == 0:
+            return self.model.mission
+        return self.stores.setdefault(mission_type, [])
+
+    # -- messages --------------------------------------------------------------
+    def handle(self, msg, mav, now: float) -> None:
+        kind = msg.get_type()
+        peer = (msg.get_srcSystem(), msg.get_srcComponent())
+        mtype = getattr(msg, "mission_type", 0)
+        if kind == "MISSION_COUNT":
+            self._on_count(msg, mav, peer, mtype, now)
+        elif kind in ("MISSION_ITEM_INT", "MISSION_ITEM"):
+            self._on_item(msg, mav, peer, mtype, now)
+        elif kind == "MISSION_REQUEST_LIST":
+            if self._rx is not None:
+                self._ack(mav, peer, mavlink2.MAV_MISSION_DENIED, mtype)
+                return
+            items = self._items(mtype)
+            self._send(mav.mission_count_encode(peer[0], peer[1], len(items), mtype))
+        elif kind in ("MISSION_REQUEST_INT", "MISSION_REQUEST"):
+            items = self._items(mtype)
+            if msg.seq >= len(items):
+                self._ack(mav, peer, mavlink2.MAV_MISSION_INVALID_SEQUENCE, mtype)
+                return
+            it = items[msg.seq]
+            if mtype == 0 and msg.seq == 0:
+                it = self.home_item()
+            if kind == "MISSION_REQUEST_INT":
+                self._send(mav.mission_item_int_encode(
+                    peer[0], peer[1], msg.seq, it.frame, it.command, int(msg.seq == self.model.mission_seq),
+                    it.autocontinue, it.param1, it.param2, it.param3, it.param4, it.x, it.y, it.z, mtype))
+            else:
+                self._send(mav.mission_item_encode(
+                    peer[0], peer[1], msg.seq, it.frame, it.command, int(msg.seq == self.model.mission_seq),
+                    it.autocontinue, it.param1, it.param2, it.param3, it.param4, it.x / 1e7, it.y / 1e7,
+                    it.z, mtype))
+        elif kind == "MISSION_CLEAR_ALL":
+            if mtype == 0:
+                self.model.mission = []
+                self.model.mission_running = False
+            else:
+                self.stores[mtype] = []
+            self._ack(mav, peer, mavlink2.MAV_MISSION_ACCEPTED, mtype)
+        elif kind == "MISSION_ACK":
+            if self._rx is not None and self._rx["type"] == mtype:
+                self._rx = None  # the client gave up or cancelled
+        elif kind == "MISSION_SET_CURRENT":
+            self.model.set_current(msg.seq)
+
+    def _on_count(self, msg, mav, peer, mtype, now) -> None:
+        if self.pending_nack:
+            self._rx = None
+            self._ack(mav, peer, self.pending_nack.pop(0), mtype)
+            return
+        if mtype == 0 and msg.count > self.capacity:
+            self._ack(mav, peer, mavlink2.MAV_MISSION_NO_SPACE, mtype)
+            return
+        if msg.count == 0:
+            if mtype == 0:
+                self.model.mission = []
+            else:
+                self.stores[mtype] = []
+            self._ack(mav, peer, mavlink2.MAV_MISSION_ACCEPTED, mtype)
+            return
+        self._rx = {"peer": peer, "type": mtype, "count": msg.count, "next": 0, "items": [],
+                    "tries": 0, "deadline": now}
+        self._request(mav, now)
+
+    def _on_item(self, msg, mav, peer, mtype, now) -> None:
+        rx = self._rx
+        if rx is None or rx["type"] != mtype or peer != rx["peer"]:
+            return
+        if msg.seq != rx["next"]:
+            return  # a duplicate or a stray: the right one is asked again on our timeout
+        if msg.frame not in SUPPORTED_FRAMES:
+            self._rx = None
+            self._ack(mav, peer, mavlink2.MAV_MISSION_UNSUPPORTED_FRAME, mtype)
+            return
+        if kind_is_legacy(msg):
+            x, y = round(msg.x * 1e7), round(msg.y * 1e7)
+        else:
+            x, y = msg.x, msg.y
+        rx["items"].append(Item(msg.seq, msg.frame, msg.command, msg.current, msg.autocontinue,
+                                msg.param1, msg.param2, msg.param3, msg.param4, x, y, msg.z, mtype))
+        rx["next"] += 1
+        rx["tries"] = 0
+        if rx["next"] < rx["count"]:
+            self._request(mav, now)
+            return
+        items = rx["items"]
+        self._rx = None
+        if mtype == 0:
+            items[0] = self.home_item()
+            self.model.mission = items
+            self.model.mission_running = False
+            self.model.mission_seq = 0
+        else:
+            self.stores[mtype] = items
+        self.uploads_accepted += 1
+        self._ack(mav, peer, mavlink2.MAV_MISSION_ACCEPTED, mtype)
+
+    def tick(self, mav, now: float) -> None:
+        rx = self._rx
+        if rx is None or now < rx["deadline"]:
+            return
+        rx["tries"] += 1
+        if rx["tries"] > REREQUEST_LIMIT:
+            self._rx = None
+            self._ack(mav, rx["peer"], mavlink2.MAV_MISSION_OPERATION_CANCELLED, rx["type"])
+            return
+        self._request(mav, now)
+
+
+def kind_is_legacy(msg) -> bool:
+    return msg.get_type() == "MISSION_ITEM"

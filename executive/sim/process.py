@@ -1,0 +1,45 @@
+"""Run the simulator as a child process (``--sim``), for a separate GIL and clean isolation."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+import threading
+
+
+class SimProcess:
+    """``python -m executive.sim --listen udpin:127.0.0.1:0 ...``; ``url`` is where to connect."""
+
+    def __init__(self, args: list[str], start_timeout_s: float = 10.0):
+        self.proc = subprocess.Popen([sys.executable, "-m", "executive.sim", "--listen", "udpin:127.0.0.1:0", *args],
+                                     stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        line = self._first_line(start_timeout_s)
+        if not line.startswith("listening on udpin:"):
+            err = self.proc.stderr.read() if self.proc.poll() is not None else ""
+            self.stop()
+            raise RuntimeError(f"simulator did not start: {line.strip() or err.strip()}")
+        self.listen = line.split()[-1]
+        _, host, port = self.listen.split(":")
+        self.url = f"udpout:{host}:{port}"
+
+    def _first_line(self, timeout: float) -> str:
+        box = []
+        t = threading.Thread(target=lambda: box.append(self.proc.stdout.readline()), daemon=True)
+        t.start()
+        t.join(timeout)
+        return box[0] if box else ""
+
+    def stop(self) -> None:
+        if self.proc.poll() is None:
+            self.proc.terminate()
+            try:
+                self.proc.wait(5)
+            except subprocess.TimeoutExpired:
+                self.proc.kill()
+                self.proc.wait()
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.stop()

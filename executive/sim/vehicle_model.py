@@ -1,0 +1,443 @@
+"""ArduCopter-like flight: modes, arming rules, kinematics, battery, AUTO missions.
+
+All times here are simulated seconds. The model emits events (a list of
+``(name, fields)``) that the autopilot turns into messages and the trace.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+from pymavlink.dialects.v20 import ardupilotmega as mavlink2
+
+EARTH_R = 6378137.0
+
+# ArduCopter custom_mode numbers.
+MODES = {"STABILIZE": 0, "ACRO": 1, "ALT_HOLD": 2, "AUTO": 3, "GUIDED": 4, "LOITER": 5, "RTL": 6,
+         "CIRCLE": 7, "LAND": 9, "DRIFT": 11, "SPORT": 13, "POSHOLD": 16, "BRAKE": 17,
+         "SMART_RTL": 21}
+MODE_NAMES = {v: k for k, v in MODES.items()}
+POSITION_MODES = {"AUTO", "GUIDED", "LOITER", "RTL", "CIRCLE", "POSHOLD", "BRAKE", "SMART_RTL"}
+ARMABLE_MODES = {"STABILIZE", "ACRO", "ALT_HOLD", "GUIDED", "LOITER", "POSHOLD", "DRIFT", "SPORT", "AUTO"}
+
+NAV_WAYPOINT = mavlink2.MAV_CMD_NAV_WAYPOINT
+NAV_LOITER_TIME = mavlink2.MAV_CMD_NAV_LOITER_TIME
+NAV_RTL = mavlink2.MAV_CMD_NAV_RETURN_TO_LAUNCH
+NAV_LAND = mavlink2.MAV_CMD_NAV_LAND
+NAV_TAKEOFF = mavlink2.MAV_CMD_NAV_TAKEOFF
+NAV_DELAY = mavlink2.MAV_CMD_NAV_DELAY
+DO_JUMP = mavlink2.MAV_CMD_DO_JUMP
+
+RTL_ALT_M = 15.0  # ArduCopter RTL_ALT default, 1500 cm
+DISARM_DELAY_S = 10.0  # ArduCopter DISARM_DELAY default
+LAND_DISARM_S = 2.0
+WP_RADIUS_M = 2.0  # WPNAV_RADIUS default, 200 cm
+
+
+@dataclass
+class Config:
+    home_lat: float = -30.0720
+    home_lon: float = -51.1200
+    home_alt_msl: float = 70.0
+    boot_s: float = 3.0
+    prearm_s: float = 8.0  # "PreArm: Need Alt Estimate" until then
+    gps_delay_s: float = 40.0  # 3D fix and EKF position after this (SITL takes ~40 s)
+    cruise_mps: float = 10.0
+    climb_mps: float = 2.5
+    descent_mps: float = 1.5
+    land_mps: float = 0.5  # LAND_SPEED below 10 m
+    capacity_ah: float = 5.1
+    hover_a: float = 16.0
+    climb_extra_a: float = 6.0
+    cells: int = 3
+
+
+@dataclass
+class Item:
+    """A stored mission item, as MISSION_ITEM_INT fields."""
+
+    seq: int
+    frame: int
+    command: int
+    current: int
+    autocontinue: int
+    param1: float
+    param2: float
+    param3: float
+    param4: float
+    x: int
+    y: int
+    z: float
+    mission_type: int = 0
+
+
+def offset(lat: float, lon: float, north_m: float, east_m: float) -> tuple[float, float]:
+    return (lat + math.degrees(north_m / EARTH_R),
+            lon + math.degrees(east_m / (EARTH_R * math.cos(math.radians(lat)))))
+
+
+def ne_to(lat1, lon1, lat2, lon2) -> tuple[float, float]:
+    """North/east metres from point 1 to point 2 (flat Earth, fine for a mission)."""
+    north = math.radians(lat2 - lat1) * EARTH_R
+    east = math.radians(lon2 - lon1) * EARTH_R * math.cos(math.radians(lat1))
+    return north, east
+
+
+@dataclass
+class VehicleModel:
+    cfg: Config = field(default_factory=Config)
+    t: float = 0.0
+    mode: str = "STABILIZE"
+    armed: bool = False
+    lat: float = 0.0
+    lon: float = 0.0
+    alt: float = 0.0  # metres above home
+    home: tuple[float, float, float] | None = None
+    gps_lost: bool = False
+    used_ah: float = 0.0
+    current_a: float = 0.0
+    vz: float = 0.0
+    ground_speed: float = 0.0
+    landed_state: int = mavlink2.MAV_LANDED_STATE_ON_GROUND
+    mission: list[Item] = field(default_factory=list)
+    mission_seq: int = 0
+    mission_running: bool = False
+    _armed_idle_since: float | None = None
+    _landed_at: float | None = None
+    _hold_until: float | None = None
+    _item_started: bool = False
+    _reached_sent: bool = False
+    _jump_counts: dict = field(default_factory=dict)
+    _target: tuple[float, float, float] | None = None  # (lat, lon, alt) of GUIDED / hold
+    _takeoff_alt: float | None = None
+    _rtl_phase: str = ""
+
+    def __post_init__(self):
+        self.lat, self.lon = self.cfg.home_lat, self.cfg.home_lon
+        self.events: list[tuple[str, dict]] = []
+
+    # -- readiness -----------------------------------------------------------
+    @property
+    def booted(self) -> bool:
+        return self.t >= self.cfg.boot_s
+
+    @property
+    def alt_estimate(self) -> bool:
+        return self.t >= self.cfg.prearm_s
+
+    @property
+    def position_ok(self) -> bool:
+        return self.t >= self.cfg.gps_delay_s and not self.gps_lost
+
+    @property
+    def gps_fix_type(self) -> int:
+        return 3 if self.position_ok else 1
+
+    @property
+    def flying(self) -> bool:
+        return self.landed_state != mavlink2.MAV_LANDED_STATE_ON_GROUND
+
+    @property
+    def system_status(self) -> int:
+        if not self.booted:
+            return mavlink2.MAV_STATE_BOOT
+        return mavlink2.MAV_STATE_ACTIVE if self.armed else mavlink2.MAV_STATE_STANDBY
+
+    @property
+    def remaining_pct(self) -> float:
+        return max(0.0, 100.0 * (1.0 - self.used_ah / self.cfg.capacity_ah))
+
+    @property
+    def voltage(self) -> float:
+        # 4.2 V/cell full, 3.5 V/cell empty, plus sag under load (pack resistance ~20 mOhm).
+        soc = self.remaining_pct / 100.0
+        return self.cfg.cells * (3.5 + 0.7 * soc) - 0.02 * self.current_a
+
+    def home_alt_msl(self) -> float:
+        return self.home[2] if self.home else self.cfg.home_alt_msl
+
+    def event(self, name: str, **fields) -> None:
+        self.events.append((name, fields))
+
+    # -- commands (return (MAV_RESULT, statustext or None)) -----------------------
+    def set_mode(self, name: str) -> tuple[int, str | None]:
+        if name not in MODES:
+            return mavlink2.MAV_RESULT_UNSUPPORTED, None
+        if name in POSITION_MODES and not self.position_ok:
+            return mavlink2.MAV_RESULT_FAILED, "Flight mode change failed"
+        if name == self.mode:
+            return mavlink2.MAV_RESULT_ACCEPTED, None
+        self._enter_mode(name)
+        return mavlink2.MAV_RESULT_ACCEPTED, None
+
+    def _enter_mode(self, name: str) -> None:
+        self.event("mode", mode=name, previous=self.mode)
+        self.mode = name
+        self._target = (self.lat, self.lon, self.alt)
+        self._rtl_phase = "climb" if name == "RTL" else ""
+        if name != "AUTO":
+            self.mission_running = False
+
+    def arm(self) -> tuple[int, str | None]:
+        if self.armed:
+            return mavlink2.MAV_RESULT_ACCEPTED, None
+        if not self.booted:
+            return mavlink2.MAV_RESULT_TEMPORARILY_REJECTED, None
+        if not self.alt_estimate:
+            return mavlink2.MAV_RESULT_FAILED, "PreArm: Need Alt Estimate"
+        if self.mode not in ARMABLE_MODES:
+            return mavlink2.MAV_RESULT_FAILED, "Arm: Mode not armable"
+        if self.mode in POSITION_MODES and not self.position_ok:
+            return mavlink2.MAV_RESULT_FAILED, "PreArm: GPS 1: Bad fix" if self.gps_lost else \
+                "PreArm: Need Position Estimate"
+        self.armed = True
+        self._armed_idle_since = self.t
+        self.home = (self.lat, self.lon, self.cfg.home_alt_msl)
+        self.event("armed", mode=self.mode)
+        return mavlink2.MAV_RESULT_ACCEPTED, None
+
+    def disarm(self, force: bool = False, reason: str = "command") -> tuple[int, str | None]:
+        if not self.armed:
+            return mavlink2.MAV_RESULT_ACCEPTED, None
+        if self.flying and not force:
+            return mavlink2.MAV_RESULT_FAILED, "Disarm: in flight"
+        self.armed = False
+        self.mission_running = False
+        self._armed_idle_since = None
+        self.event("disarmed", reason=reason)
+        return mavlink2.MAV_RESULT_ACCEPTED, "Disarming motors"
+
+    def takeoff(self, alt: float) -> tuple[int, str | None]:
+        if not self.armed or self.mode != "GUIDED" or self.flying:
+            return mavlink2.MAV_RESULT_FAILED, None
+        self._takeoff_alt = max(1.0, alt)
+        self._target = (self.lat, self.lon, self._takeoff_alt)
+        return mavlink2.MAV_RESULT_ACCEPTED, None
+
+    def start_mission(self, first: int = 0) -> tuple[int, str | None]:
+        if not self.armed or self.mode != "AUTO" or len(self.mission) < 2:
+            return mavlink2.MAV_RESULT_FAILED, None
+        self.mission_running = True
+        self._set_current(max(1, first))
+        self._jump_counts.clear()
+        self.event("mission_start", seq=self.mission_seq)
+        return mavlink2.MAV_RESULT_ACCEPTED, None
+
+    def set_current(self, seq: int) -> bool:
+        if 0 <= seq < len(self.mission):
+            self._set_current(seq)
+            return True
+        return False
+
+    def _set_current(self, seq: int) -> None:
+        self.mission_seq = seq
+        self._item_started = False
+        self._reached_sent = False
+        self._hold_until = None
+        self.event("mission_current", seq=seq)
+
+    # -- time --------------------------------------------------------------
+    def step(self, dt: float) -> None:
+        while dt > 1e-9:
+            h = min(dt, 0.1)
+            self._step(h)
+            dt -= h
+
+    def _step(self, dt: float) -> None:
+        self.t += dt
+        self.vz = 0.0
+        self.ground_speed = 0.0
+        if self.armed:
+            if self.mode == "AUTO" and self.mission_running:
+                self._run_mission(dt)
+            elif self.mode == "RTL":
+                self._rtl(dt)
+            elif self.mode == "LAND":
+                self._descend(dt)
+            elif self.mode == "GUIDED" and self._target is not None and (self.flying or self._takeoff_alt):
+                self._fly_to(*self._target, dt)
+            elif self.flying and self._target is not None:
+                self._fly_to(*self._target, dt)
+        self._update_landed(dt)
+        self._battery(dt)
+
+    def _battery(self, dt: float) -> None:
+        if not self.armed:
+            self.current_a = 0.4
+        elif not self.flying:
+            self.current_a = 2.0
+        else:
+            self.current_a = self.cfg.hover_a + (self.cfg.climb_extra_a if self.vz > 0.1 else 0.0)
+        self.used_ah = min(self.cfg.capacity_ah, self.used_ah + self.current_a * dt / 3600.0)
+
+    def _update_landed(self, dt: float) -> None:
+        before = self.landed_state
+        if self.alt <= 0.0 and self.vz <= 0.0:
+            self.alt = 0.0
+            self.landed_state = mavlink2.MAV_LANDED_STATE_ON_GROUND
+        elif self.vz > 0.1 and self.alt < 2.0:
+            self.landed_state = mavlink2.MAV_LANDED_STATE_TAKEOFF
+        elif self.vz < -0.1 and (self.mode == "LAND" or self._rtl_phase == "land" or self._landing_item()):
+            self.landed_state = mavlink2.MAV_LANDED_STATE_LANDING
+        else:
+            self.landed_state = mavlink2.MAV_LANDED_STATE_IN_AIR
+        on_ground = self.landed_state == mavlink2.MAV_LANDED_STATE_ON_GROUND
+        if before != mavlink2.MAV_LANDED_STATE_ON_GROUND and on_ground:
+            self._landed_at = self.t
+            self._takeoff_alt = None
+            self.event("landed", lat=self.lat, lon=self.lon)
+        if not self.armed:
+            return
+        if on_ground and self._landed_at is not None and self.t - self._landed_at >= LAND_DISARM_S \
+                and self._landing_done():
+            self.disarm(reason="landed")
+            self._landed_at = None
+            return
+        # ArduCopter disarms an armed vehicle left idle on the ground (DISARM_DELAY).
+        idle = on_ground and not self._takeoff_alt and not (self.mode == "AUTO" and self.mission_running)
+        if not idle:
+            self._armed_idle_since = None
+        elif self._armed_idle_since is None:
+            self._armed_idle_since = self.t
+        elif self.t - self._armed_idle_since >= DISARM_DELAY_S:
+            self.disarm(reason="auto disarm (idle)")
+
+    def _landing_item(self) -> bool:
+        if self.mode != "AUTO" or not self.mission_running or self.mission_seq >= len(self.mission):
+            return False
+        return self.mission[self.mission_seq].command in (NAV_LAND, NAV_RTL)
+
+    def _landing_done(self) -> bool:
+        return self.mode in ("LAND", "RTL") or self._landing_item() or \
+            (self.mode == "AUTO" and not self.mission_running)
+
+    # -- motion primitives ---------------------------------------------------------
+    def _climb_to(self, alt: float, dt: float) -> bool:
+        if abs(self.alt - alt) < 0.05:
+            self.alt = alt
+            return True
+        rate = self.cfg.climb_mps if alt > self.alt else self.cfg.descent_mps
+        step = min(abs(alt - self.alt), rate * dt)
+        self.vz = step / dt * (1 if alt > self.alt else -1)
+        self.alt += step if alt > self.alt else -step
+        return abs(self.alt - alt) < 0.05
+
+    def _fly_to(self, lat: float, lon: float, alt: float, dt: float) -> float:
+        """Move toward the target; returns the horizontal distance left."""
+        if not self.flying and self.alt <= 0.0 and alt > 0.0:
+            self._climb_to(alt, dt)  # take off vertically first
+            return math.hypot(*ne_to(self.lat, self.lon, lat, lon))
+        if self.alt < 2.0 and alt > self.alt:
+            self._climb_to(alt, dt)
+            return math.hypot(*ne_to(self.lat, self.lon, lat, lon))
+        self._climb_to(alt, dt)
+        north, east = ne_to(self.lat, self.lon, lat, lon)
+        dist = math.hypot(north, east)
+        step = min(dist, self.cfg.cruise_mps * dt)
+        if dist > 1e-6:
+            self.lat, self.lon = offset(self.lat, self.lon, north / dist * step, east / dist * step)
+        self.ground_speed = step / dt
+        return dist - step
+
+    def _descend(self, dt: float) -> None:
+        rate = self.cfg.land_mps if self.alt < 10.0 else self.cfg.descent_mps
+        step = min(self.alt, rate * dt)
+        self.alt -= step
+        self.vz = -step / dt if step else -0.2
+
+    def _rtl(self, dt: float) -> bool:
+        """ArduCopter RTL: climb to RTL_ALT, fly home, descend, land. True when landed."""
+        home_lat, home_lon, _ = self.home or (self.cfg.home_lat, self.cfg.home_lon, 0)
+        if self._rtl_phase in ("", "climb"):
+            self._rtl_phase = "climb"
+            if self._climb_to(max(self.alt, RTL_ALT_M), dt):
+                self._rtl_phase = "return"
+            return False
+        if self._rtl_phase == "return":
+            if self._fly_to(home_lat, home_lon, self.alt, dt) < 0.5:
+                self._rtl_phase = "land"
+            return False
+        self._descend(dt)
+        return self.alt <= 0.0
+
+    # -- AUTO ----------------------------------------------------------------
+    def _item_target(self, item: Item) -> tuple[float, float, float]:
+        lat, lon = item.x / 1e7, item.y / 1e7
+        if item.x == 0 and item.y == 0:  # ArduPilot: 0,0 means "here"
+            lat, lon = self.lat, self.lon
+        alt = item.z
+        if item.frame in (mavlink2.MAV_FRAME_GLOBAL, mavlink2.MAV_FRAME_GLOBAL_INT):
+            alt = item.z - self.home_alt_msl()
+        if item.z == 0 and item.command == NAV_WAYPOINT:
+            alt = self.alt
+        return lat, lon, alt
+
+    def _run_mission(self, dt: float) -> None:
+        if self.mission_seq >= len(self.mission):
+            self.mission_running = False
+            self.event("mission_complete")
+            return
+        item = self.mission[self.mission_seq]
+        if not self._item_started:
+            self._item_started = True
+            self.event("mission_item", seq=self.mission_seq, command=item.command)
+        cmd = item.command
+        if cmd == NAV_TAKEOFF:
+            alt = self._item_target(item)[2]
+            if self._climb_to(max(alt, 1.0), dt):
+                self._reached()
+                self._advance()
+        elif cmd in (NAV_WAYPOINT, NAV_LOITER_TIME):
+            lat, lon, alt = self._item_target(item)
+            radius = item.param2 if cmd == NAV_WAYPOINT and item.param2 > 0 else WP_RADIUS_M
+            hold = item.param1
+            if self._hold_until is None:
+                left = self._fly_to(lat, lon, alt, dt)
+                if left <= radius and abs(self.alt - alt) < 1.0:
+                    self._reached()
+                    self._hold_until = self.t + max(0.0, hold)
+            else:
+                self._fly_to(lat, lon, alt, dt)
+                if self.t >= self._hold_until:
+                    self._advance()
+        elif cmd == NAV_LAND:
+            lat, lon, _ = self._item_target(item)
+            if self._hold_until is None:
+                if self._fly_to(lat, lon, self.alt, dt) < 0.5:
+                    self._hold_until = self.t
+            else:
+                self._descend(dt)
+                if self.alt <= 0.0 and not self._reached_sent:
+                    self._reached()
+        elif cmd == NAV_RTL:
+            if self._rtl(dt) and not self._reached_sent:
+                self._reached()
+        elif cmd == NAV_DELAY:
+            if self._hold_until is None:
+                self._hold_until = self.t + max(0.0, item.param1)
+            if self.t >= self._hold_until:
+                self._advance()
+        elif cmd == DO_JUMP:
+            target, repeat = int(item.param1), int(item.param2)
+            done = self._jump_counts.get(item.seq, 0)
+            if (repeat < 0 or done < repeat) and 0 < target < len(self.mission):
+                self._jump_counts[item.seq] = done + 1
+                self._set_current(target)
+            else:
+                self._advance()
+        else:
+            # DO_ and CONDITION_ items: acknowledged (they were stored) and skipped.
+            self._advance()
+
+    def _reached(self) -> None:
+        self._reached_sent = True
+        self.event("item_reached", seq=self.mission_seq)
+
+    def _advance(self) -> None:
+        if self.mission_seq + 1 >= len(self.mission):
+            self.mission_running = False
+            self._target = (self.lat, self.lon, self.alt)
+            self.event("mission_complete")
+            return
+        self._set_current(self.mission_seq + 1)
