@@ -1,0 +1,48 @@
+from behaviours import MonitorMission
+from executive.blackboard import MissionPlan, Progress
+from executive.mission_items import MissionItem
+from tests.fakes import Status, flying
+
+PLAN = MissionPlan(tuple(MissionItem(16) for _ in range(6)), (2, 3, 4), 5, True)
+
+
+def test_follows_progress_to_the_final_item(board):
+    board.put("mission_plan", PLAN)
+    board.set(flying(mission_current_seq=1))
+    b = MonitorMission()
+    assert board.tick(b) == Status.RUNNING
+    assert board.get("progress") == Progress(0, 3, 1)
+    board.set(flying(mission_current_seq=3, mission_reached=(1, 2)))
+    assert board.tick(b) == Status.RUNNING
+    assert board.get("progress") == Progress(1, 3, 3)
+    board.set(flying(mission_current_seq=5, mission_reached=(1, 2, 3, 4)))
+    assert board.tick(b) == Status.SUCCESS
+    assert board.get("progress") == Progress(3, 3, 5)
+    assert board.vehicle.sent == []
+
+
+def test_disarm_before_the_end_fails(board):
+    board.put("mission_plan", PLAN)
+    board.set(flying(mission_current_seq=2))
+    b = MonitorMission()
+    board.tick(b)
+    board.set(flying(mission_current_seq=2, armed=False))
+    assert board.tick(b) == Status.FAILURE
+
+
+def test_timeout(board):
+    board.put("mission_plan", PLAN)
+    board.set(flying(mission_current_seq=2))
+    b = MonitorMission(timeout_s=10)
+    board.tick(b)
+    board.set(flying(mission_current_seq=2, time=11))
+    assert board.tick(b) == Status.FAILURE
+
+
+def test_terminate_mid_mission(board):
+    board.put("mission_plan", PLAN)
+    board.set(flying(mission_current_seq=2))
+    b = MonitorMission()
+    board.tick(b)
+    b.stop(Status.INVALID)
+    assert board.vehicle.sent == []

@@ -1,0 +1,102 @@
+from behaviours import UploadMission
+from executive.blackboard import MissionPlan
+from executive.mission_items import MissionItem, home_placeholder
+from executive.telemetry import mavlink
+from tests.fakes import Status
+
+ITEMS = (home_placeholder(), MissionItem.at(mavlink.MAV_CMD_NAV_TAKEOFF, 0, 0, 40),
+         MissionItem.at(mavlink.MAV_CMD_NAV_WAYPOINT, -30.07, -51.12, 40),
+         MissionItem(mavlink.MAV_CMD_NAV_RETURN_TO_LAUNCH, frame=mavlink.MAV_FRAME_MISSION))
+
+
+def _setup(board):
+    board.put("mission_plan", MissionPlan(ITEMS, (2,), 3, True))
+    return UploadMission()
+
+
+def test_upload_then_verify(board):
+    b = _setup(board)
+    assert board.tick(b) == Status.RUNNING
+    up = board.vehicle.transfers[0]
+    assert board.vehicle.sent == [("upload", 4)]
+    up.finish("accepted", seconds=0.2)
+    assert board.tick(b) == Status.RUNNING
+    down = board.vehicle.transfers[1]
+    assert board.vehicle.sent[-1] == ("download",)
+    assert board.tick(b) == Status.RUNNING
+    # ArduPilot answers with its own home at seq 0 and the non-INT frame.
+    back = [MissionItem.at(16, -35.36, 149.16, 584, frame=0)] + \
+        [MissionItem(i.command, frame=3 if i.frame == 6 else i.frame, x=i.x, y=i.y, z=i.z) for i in ITEMS[1:]]
+    down.finish("accepted", items=back, seconds=0.1)
+    assert board.tick(b) == Status.SUCCESS
+    report = board.get("upload")
+    assert (report.result, report.items, report.verified, report.seconds, report.verify_s) == \
+        ("accepted", 4, True, 0.2, 0.1)
+
+
+def test_nack_fails_with_the_reason(board):
+    b = _setup(board)
+    board.tick(b)
+    board.vehicle.transfers[0].finish("no_space")
+    assert board.tick(b) == Status.FAILURE
+    assert "no_space" in b.feedback_message
+    assert board.get("upload").result == "no_space"
+    assert [s[0] for s in board.vehicle.sent] == ["upload"]
+
+
+def test_exhausted_retries_fail(board):
+    b = _setup(board)
+    board.tick(b)
+    board.vehicle.transfers[0].finish("timeout")
+    assert board.tick(b) == Status.FAILURE
+    assert "timeout" in b.feedback_message
+
+
+def test_partial_read_back_fails(board):
+    b = _setup(board)
+    board.tick(b)
+    board.vehicle.transfers[0].finish("accepted")
+    board.tick(b)
+    board.vehicle.transfers[1].finish("accepted", items=list(ITEMS[:2]))
+    assert board.tick(b) == Status.FAILURE
+    assert "read-back differs" in b.feedback_message
+    assert board.get("upload").verified is False
+
+
+def test_different_item_fails(board):
+    b = _setup(board)
+    board.tick(b)
+    board.vehicle.transfers[0].finish("accepted")
+    board.tick(b)
+    wrong = list(ITEMS)
+    wrong[2] = MissionItem.at(mavlink.MAV_CMD_NAV_WAYPOINT, -30.08, -51.12, 40)
+    board.vehicle.transfers[1].finish("accepted", items=wrong)
+    assert board.tick(b) == Status.FAILURE
+    assert "item 2" in b.feedback_message
+
+
+def test_without_verify(board):
+    board.put("mission_plan", MissionPlan(ITEMS, (2,), 3, True))
+    b = UploadMission(verify=False)
+    board.tick(b)
+    board.vehicle.transfers[0].finish("accepted")
+    assert board.tick(b) == Status.SUCCESS
+    assert board.vehicle.sent == [("upload", 4)]
+
+
+def test_terminate_cancels_the_transfer(board):
+    b = _setup(board)
+    board.tick(b)
+    b.stop(Status.INVALID)
+    assert board.vehicle.sent == [("upload", 4), ("cancel", "upload")]
+    assert board.vehicle.transfers[0].cancelled
+
+
+def test_terminate_after_success_cancels_nothing(board):
+    b = UploadMission(verify=False)
+    board.put("mission_plan", MissionPlan(ITEMS, (2,), 3, True))
+    board.tick(b)
+    board.vehicle.transfers[0].finish("accepted")
+    board.tick(b)
+    b.stop(Status.INVALID)
+    assert ("cancel", "upload") not in board.vehicle.sent

@@ -1,0 +1,209 @@
+"""The fake blackboard: a fake vehicle interface and telemetry snapshots.
+
+Behaviours see exactly what they see in flight (a Snapshot on ``telemetry``
+and an object with the Vehicle interface on ``vehicle``); the test decides
+what every command answers and records what was sent.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import py_trees
+
+from executive import blackboard
+from executive.commands import TIMEOUT
+from executive.telemetry import FLAVOUR_ARDUPILOT, FLAVOUR_PX4, Snapshot, mavlink
+from executive.vehicle import MODE_ROLES, RELINQUISHED, RefusedRequest
+
+ACCEPTED = mavlink.MAV_RESULT_ACCEPTED
+FAILED = mavlink.MAV_RESULT_FAILED
+TEMP_REJECTED = mavlink.MAV_RESULT_TEMPORARILY_REJECTED
+DENIED = mavlink.MAV_RESULT_DENIED
+
+HOME = (-30.0720, -51.1200)
+
+
+def snapshot(**kw) -> Snapshot:
+    """A ready, disarmed ArduCopter at home, unless told otherwise."""
+    base = dict(time=0.0, link_ok=True, heartbeat_age_s=0.1, heartbeats=10, target_system=1,
+                target_component=1, flavour=FLAVOUR_ARDUPILOT, vehicle_type=mavlink.MAV_TYPE_QUADROTOR,
+                system_status=mavlink.MAV_STATE_STANDBY, mode="STABILIZE", armed=False,
+                battery_voltage_v=12.5, battery_current_a=0.5, battery_remaining_pct=100.0,
+                lat_deg=HOME[0], lon_deg=HOME[1], alt_msl_m=70.0, alt_rel_m=0.0, gps_fix_type=3,
+                satellites_visible=12, home_lat_deg=HOME[0], home_lon_deg=HOME[1], home_alt_msl_m=70.0,
+                landed_state=mavlink.MAV_LANDED_STATE_ON_GROUND)
+    base.update(kw)
+    return Snapshot(**base)
+
+
+def flying(**kw) -> Snapshot:
+    base = dict(armed=True, mode="AUTO", alt_rel_m=40.0, landed_state=mavlink.MAV_LANDED_STATE_IN_AIR,
+                system_status=mavlink.MAV_STATE_ACTIVE)
+    base.update(kw)
+    return snapshot(**base)
+
+
+class FakeRequest:
+    def __init__(self, name: str, *args):
+        self.name = name
+        self.args = args
+        self.result = None
+        self.finished = False
+        self.cancelled = False
+
+    @property
+    def accepted(self) -> bool:
+        return self.result == ACCEPTED
+
+    def finish(self, result: int = ACCEPTED) -> None:
+        self.result = result
+        self.finished = True
+
+    def cancel(self) -> None:
+        self.cancelled = True
+        self.finished = True
+
+
+class FakeTransfer:
+    def __init__(self, kind: str, items=None):
+        self.kind = kind
+        self.items = list(items or [])
+        self.total = len(self.items)
+        self.done_items = 0
+        self.outcome = None
+        self.finished = False
+        self.seconds = None
+        self.cancelled = False
+
+    @property
+    def ok(self) -> bool:
+        return self.outcome == "accepted"
+
+    def finish(self, outcome: str = "accepted", items=None, seconds: float = 0.1) -> None:
+        if items is not None:
+            self.items = list(items)
+            self.total = len(self.items)
+        self.outcome = outcome
+        self.done_items = self.total if outcome == "accepted" else self.done_items
+        self.seconds = seconds
+        self.finished = True
+
+
+class FakeVehicle:
+    """The Vehicle interface, recording every call in ``sent``."""
+
+    def __init__(self, flavour: str = FLAVOUR_ARDUPILOT):
+        self.flavour = flavour
+        self.sent: list[tuple] = []
+        self.requests: list[FakeRequest] = []
+        self.transfers: list[FakeTransfer] = []
+        self.commanded_mode = None
+        self._pending: FakeRequest | None = None
+        self.relinquished_reason = None
+
+    @property
+    def has_home_slot(self) -> bool:
+        return self.flavour == FLAVOUR_ARDUPILOT
+
+    @property
+    def modes(self):
+        return MODE_ROLES[self.flavour]
+
+    @property
+    def last(self) -> FakeRequest:
+        return self.requests[-1]
+
+    def _request(self, name, *args):
+        if self.relinquished_reason is not None:
+            return RefusedRequest(0)
+        self.sent.append((name, *args))
+        req = FakeRequest(name, *args)
+        self.requests.append(req)
+        return req
+
+    def set_mode(self, name):
+        req = self._request("set_mode", name)
+        if isinstance(req, FakeRequest):
+            self._pending = req
+        return req
+
+    def arm(self, force=False):
+        return self._request("arm")
+
+    def disarm(self, force=False):
+        return self._request("disarm")
+
+    def start_mission(self, first=0, last=0):
+        return self._request("start_mission")
+
+    def request_message(self, message_id):
+        return self._request("request_message", message_id)
+
+    def command(self, command, *params, **kw):
+        return self._request("command", command, *params)
+
+    def mode_state(self):
+        if self._pending is not None and self._pending.finished:
+            if self._pending.accepted:
+                self.commanded_mode = self._pending.args[0]
+            self._pending = None
+        return self.commanded_mode, (self._pending.args[0] if self._pending else None)
+
+    def upload_mission(self, items, timeouts=None):
+        if self.relinquished_reason is not None:
+            return None
+        self.sent.append(("upload", len(items)))
+        t = FakeTransfer("upload", items)
+        self.transfers.append(t)
+        return t
+
+    def download_mission(self, timeouts=None):
+        self.sent.append(("download",))
+        t = FakeTransfer("download")
+        self.transfers.append(t)
+        return t
+
+    def cancel_transfer(self, transfer):
+        self.sent.append(("cancel", transfer.kind))
+        transfer.cancelled = True
+        transfer.finish("cancelled")
+
+    def relinquish(self, reason):
+        self.relinquished_reason = reason
+        self.sent.append(("relinquish",))
+
+
+class Board:
+    """Blackboard set up as the runner would, with a fake vehicle."""
+
+    def __init__(self, vehicle: FakeVehicle | None = None):
+        blackboard.reset()
+        self.vehicle = vehicle or FakeVehicle()
+        blackboard.write("vehicle", self.vehicle)
+        blackboard.write("emergency", ())
+        blackboard.write("emergency_detail", {})
+        self.set(snapshot())
+
+    def set(self, snap: Snapshot) -> Snapshot:
+        blackboard.write("telemetry", snap)
+        return snap
+
+    def update(self, **kw) -> Snapshot:
+        return self.set(dataclasses.replace(self.get("telemetry"), **kw))
+
+    def get(self, key):
+        return blackboard.read(key)
+
+    def put(self, key, value):
+        blackboard.write(key, value)
+
+    @staticmethod
+    def tick(behaviour) -> py_trees.common.Status:
+        behaviour.tick_once()
+        return behaviour.status
+
+
+Status = py_trees.common.Status
+__all__ = ["Board", "FakeVehicle", "snapshot", "flying", "Status", "ACCEPTED", "FAILED", "TEMP_REJECTED",
+           "DENIED", "TIMEOUT", "RELINQUISHED", "FLAVOUR_PX4", "HOME"]
