@@ -56,7 +56,8 @@ NODE_KINDS = {
     "retry": NodeKind((_NAME, Port("attempts", int, minimum=1)), "child",
                       doc="runs the child again after a failure, up to attempts times"),
     "inverter": NodeKind((_NAME,), "child", doc="SUCCESS <-> FAILURE"),
-    "oneshot": NodeKind((_NAME, Port("on", str, "success", choices=("success", "completion"))), "child",
+    "oneshot": NodeKind((_NAME, Port("policy", str, "on_success", choices=("on_success", "on_completion"))),
+                        "child",
                         doc="runs the child to success (or completion) once; then returns that result"),
     "guard": NodeKind((_NAME,), "child", extra_nodes=("condition",),
                       doc="runs the child while the condition succeeds, checked every tick"),
@@ -464,7 +465,7 @@ def _build(node: NodeSpec, names: dict[str, int]) -> py_trees.behaviour.Behaviou
     elif kind == "inverter":
         b = d.Inverter(label, kids[0])
     elif kind == "oneshot":
-        policy = (py_trees.common.OneShotPolicy.ON_SUCCESSFUL_COMPLETION if p["on"] == "success"
+        policy = (py_trees.common.OneShotPolicy.ON_SUCCESSFUL_COMPLETION if p["policy"] == "on_success"
                   else py_trees.common.OneShotPolicy.ON_COMPLETION)
         b = d.OneShot(label, kids[0], policy=policy)
     elif kind == "guard":

@@ -1,0 +1,156 @@
+"""Strict, early validation: every broken file gives exit 2 and file:line:col."""
+
+import re
+import struct
+import textwrap
+
+import pytest
+
+from executive.cli import main
+from executive.loader import load_mission
+from tests.conftest import ROOT
+
+TREE_OK = """\
+parameters:
+  altitude_m: float
+root:
+  sequence:
+    memory: true
+    children:
+      - WaitStandby: {timeout_s: 30}
+      - BuildMission: {altitude_m: $altitude_m}
+"""
+
+
+def _write(tmp_path, name, text):
+    p = tmp_path / name
+    p.write_text(textwrap.dedent(text))
+    return p
+
+
+def _mission(tmp_path, extra="", tree="tree.yaml", params="  altitude_m: 40\n"):
+    return _write(tmp_path, "m.yaml", f"name: t\ntree: {tree}\npois:\n  - [-30.1, -51.1]\n"
+                                      f"parameters:\n{params}{extra}")
+
+
+def check(path, capsys):
+    code = main(["check", str(path)])
+    return code, capsys.readouterr().err
+
+
+def test_shipped_missions_and_trees_validate(capsys):
+    for f in ["missions/survey.yaml", "missions/inspect.yaml", "trees/survey.yaml", "trees/emergency.yaml"]:
+        assert main(["check", str(ROOT / f)]) == 0, capsys.readouterr().err
+
+
+def test_a_good_mission(tmp_path, capsys):
+    _write(tmp_path, "tree.yaml", TREE_OK)
+    code, err = check(_mission(tmp_path), capsys)
+    assert code == 0, err
+
+
+@pytest.mark.parametrize("tree, where, words", [
+    ("root:\n  sequence: {memory: true, children: [Nope]}\n", (2, 39), ["unknown node 'Nope'", "WaitStandby"]),
+    ("root:\n  WaitStandby: {timeout: 3}\n", (2, 17), ["no parameter 'timeout'", "timeout_s"]),
+    ("root:\n  BuildMission: {}\n", (2, 3), ["needs parameter 'altitude_m'"]),
+    ("root:\n  WaitStandby: {timeout_s: soon}\n", (2, 28), ["timeout_s must be a number", "'soon'"]),
+    ("root:\n  sequence:\n    children: [WaitStandby]\n", (3, 5), ["needs key 'memory'"]),
+    ("root:\n  sequence:\n    memory: true\n    kids: [WaitStandby]\n", (4, 5), ["unknown key 'kids'"]),
+    ("root:\n  WaitStandby: {timeout_s: 1\n", (3, 1), ["YAML syntax error"]),
+    ("root: WaitStandby\nroot: ReadPOIs\n", (2, 1), ["duplicate key 'root'"]),
+    ("rooot: WaitStandby\n", (1, 1), ["unknown key 'rooot'"]),
+    ("root:\n  WaitStandby: {timeout_s: $nope}\n", (2, 28), ["$nope is not a parameter"]),
+    ("root:\n  oneshot: {policy: always, child: ReadPOIs}\n", (2, 21), ["policy must be one of"]),
+    ("root:\n  subtree: missing.yaml\n", (2, 12), ["subtree file", "does not exist"]),
+])
+def test_broken_trees(tmp_path, capsys, tree, where, words):
+    p = _write(tmp_path, "t.yaml", tree)
+    code, err = check(p, capsys)
+    assert code == 2
+    m = re.search(r"t\.yaml:(\d+):(\d+): (.*)", err)
+    assert m, err
+    assert (int(m.group(1)), int(m.group(2))) == where, err
+    for w in words:
+        assert w in err
+
+
+def test_include_cycle(tmp_path, capsys):
+    _write(tmp_path, "a.yaml", "root:\n  subtree: b.yaml\n")
+    _write(tmp_path, "b.yaml", "root:\n  sequence: {memory: false, children: [{subtree: a.yaml}]}\n")
+    code, err = check(tmp_path / "a.yaml", capsys)
+    assert code == 2
+    assert "include cycle: a.yaml -> b.yaml -> a.yaml" in err
+    assert re.search(r"b\.yaml:2:\d+:", err)
+
+
+def test_every_error_is_reported_at_once(tmp_path, capsys):
+    p = _write(tmp_path, "t.yaml", "root:\n  sequence:\n    memory: maybe\n    children: [Nope, WaitStandby: {x: 1}]\n")
+    code, err = check(p, capsys)
+    assert code == 2
+    assert err.count("t.yaml:") == 3, err
+
+
+@pytest.mark.parametrize("extra, params, words", [
+    ("", "  altitud_m: 40\n", ["parameter 'altitud_m' is not declared", "missing parameter 'altitude_m'"]),
+    ("", "  altitude_m: high\n", ["altitude_m must be a number"]),
+    ("", "  altitude_m: 0\n", ["tree.yaml:8:36: BuildMission: altitude_m must be a number from 1",
+                            "(from $altitude_m at", "m.yaml:6:15)"]),
+    ("tick_hz: fast\n", "  altitude_m: 40\n", ["tick_hz must be a number"]),
+    ("connection: {url: /dev/ttyAMA0, baud: fast}\n", "  altitude_m: 40\n", ["baud must be a whole number"]),
+    ("connection: {port: /dev/ttyAMA0}\n", "  altitude_m: 40\n", ["unknown key 'port' in connection"]),
+    ("colour: red\n", "  altitude_m: 40\n", ["unknown key 'colour' in mission"]),
+])
+def test_broken_missions(tmp_path, capsys, extra, params, words):
+    _write(tmp_path, "tree.yaml", TREE_OK)
+    code, err = check(_mission(tmp_path, extra=extra, params=params), capsys)
+    assert code == 2
+    assert re.search(r"m\.yaml:\d+:\d+", err), err
+    for w in words:
+        assert w in err, err
+
+
+def test_missing_tree_file(tmp_path, capsys):
+    code, err = check(_mission(tmp_path, tree="nowhere.yaml"), capsys)
+    assert code == 2 and "m.yaml:2:7: tree file nowhere.yaml does not exist" in err
+
+
+def test_bad_inline_pois(tmp_path, capsys):
+    _write(tmp_path, "tree.yaml", TREE_OK)
+    p = _write(tmp_path, "m.yaml", "name: t\ntree: tree.yaml\npois:\n  - [-30.1, -51.1]\n  - [95, 1]\n"
+                                   "  - {lat: 1}\nparameters: {altitude_m: 40}\n")
+    code, err = check(p, capsys)
+    assert code == 2
+    assert "m.yaml:5:5: PoI 1: latitude 95.0 is outside -90..90" in err
+    assert "m.yaml:6:5: PoI 2: expected" in err
+
+
+def test_truncated_poi_file_names_the_byte_offset(tmp_path, capsys):
+    _write(tmp_path, "tree.yaml", TREE_OK)
+    (tmp_path / "path.poi").write_bytes(struct.pack("<ddd", -30.0, -51.0, -30.1))
+    p = _write(tmp_path, "m.yaml", "name: t\ntree: tree.yaml\npois: {file: path.poi}\nparameters: {altitude_m: 40}\n")
+    code, err = check(p, capsys)
+    assert code == 2
+    assert "path.poi: byte 16: 24 bytes is not a whole number of float64 (lat, lon) pairs" in err
+    assert "(pois at " in err and "m.yaml:3:14" in err
+
+
+def test_run_with_bad_input_exits_2_without_connecting(tmp_path, capsys):
+    p = _write(tmp_path, "t.yaml", "name: t\ntree: 3\n")
+    assert main(["run", str(p), "--connect", "udpout:127.0.0.1:9"]) == 2
+    err = capsys.readouterr().err
+    assert "needs key 'pois'" in err and "waiting" not in err
+
+
+def test_parameters_reach_the_leaves(tmp_path):
+    _write(tmp_path, "tree.yaml", TREE_OK)
+    m = load_mission(_mission(tmp_path, params="  altitude_m: 55\n"))
+    root = m.build()
+    build = next(n for n in root.iterate() if n.name == "BuildMission")
+    assert build.p.altitude_m == 55.0
+
+
+def test_inspect_reuses_the_survey_tree():
+    survey = load_mission(ROOT / "missions" / "survey.yaml")
+    inspect = load_mission(ROOT / "missions" / "inspect.yaml")
+    assert survey.tree.path.resolve() == inspect.tree.path.resolve()
+    assert inspect.parameters["end"] == "land" and inspect.parameters["photo"] is True
