@@ -1,0 +1,151 @@
+"""The link against a real MAVLink peer over UDP loopback (a pymavlink autopilot)."""
+
+import threading
+import time
+
+import pytest
+from pymavlink import mavutil
+from pymavlink.dialects.v20 import ardupilotmega as mavlink2
+
+from executive.link import ARDUPILOT_DATA_STREAMS_HZ, STREAMS_HZ, LinkConfig, MavlinkLink
+from executive.vehicle import Vehicle
+
+M = mavlink2
+
+
+class PeerAutopilot:
+    """sysid 1 (ArduCopter) and, on the same socket, an unrelated sysid 2."""
+
+    def __init__(self):
+        self.conn = mavutil.mavlink_connection("udpin:127.0.0.1:0", source_system=1, source_component=1,
+                                               dialect="ardupilotmega")
+        self.port = self.conn.port.getsockname()[1]
+        self.other = M.MAVLink(self.conn, srcSystem=2, srcComponent=1)
+        self.me = M.MAVLink(self.conn, srcSystem=1, srcComponent=1)
+        self.received = []
+        self.stop = threading.Event()
+        self.armed_other = True
+        self.thread = threading.Thread(target=self._run, daemon=True)
+        self.thread.start()
+
+    def _run(self):
+        next_hb = 0
+        while not self.stop.is_set():
+            m = self.conn.recv_match(blocking=True, timeout=0.02)
+            if m is not None and m.get_type() != "BAD_DATA":
+                self.received.append((time.monotonic(), m))
+            now = time.monotonic()
+            if now >= next_hb and self.conn.clients:
+                next_hb = now + 0.2
+                self.me.heartbeat_send(M.MAV_TYPE_QUADROTOR, M.MAV_AUTOPILOT_ARDUPILOTMEGA,
+                                       M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, 4, M.MAV_STATE_STANDBY)
+                self.me.sys_status_send(0, 0, 0, 0, 12100, 150, 87, 0, 0, 0, 0, 0, 0)
+                # Another vehicle on the same link: armed, in AUTO, nearly empty.
+                self.other.heartbeat_send(M.MAV_TYPE_QUADROTOR, M.MAV_AUTOPILOT_ARDUPILOTMEGA,
+                                          M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED | M.MAV_MODE_FLAG_SAFETY_ARMED,
+                                          3, M.MAV_STATE_ACTIVE)
+                self.other.sys_status_send(0, 0, 0, 0, 9000, 2000, 3, 0, 0, 0, 0, 0, 0)
+                self.other.global_position_int_send(0, 10, 10, 0, 0, 0, 0, 0, 0)
+
+    def of_type(self, kind):
+        return [m for _, m in self.received if m.get_type() == kind]
+
+    def close(self):
+        self.stop.set()
+        self.thread.join(2)
+        self.conn.close()
+
+
+@pytest.fixture
+def peer():
+    p = PeerAutopilot()
+    yield p
+    p.close()
+
+
+@pytest.fixture
+def link(peer):
+    lk = MavlinkLink(LinkConfig(url=f"udpout:127.0.0.1:{peer.port}"))
+    lk.open()
+    assert lk.wait_autopilot(5)
+    yield lk
+    lk.close()
+
+
+def _wait(cond, timeout=5.0):
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        if cond():
+            return True
+        time.sleep(0.02)
+    return False
+
+
+def test_discovers_the_autopilot(link):
+    assert (link.target_system, link.target_component, link.flavour) == (1, 1, "ardupilot")
+
+
+def test_other_systems_never_change_the_snapshot(peer, link):
+    assert _wait(lambda: link.store.snapshot().battery_remaining_pct == 87)
+    time.sleep(0.6)  # several rounds of sysid 2 traffic
+    s = link.store.snapshot()
+    assert (s.battery_remaining_pct, s.battery_voltage_v, s.armed, s.mode) == (87, 12.1, False, "GUIDED")
+    assert s.lat_deg is None
+
+
+def test_target_system_setting_picks_the_vehicle(peer):
+    lk = MavlinkLink(LinkConfig(url=f"udpout:127.0.0.1:{peer.port}", target_system=2))
+    lk.open()
+    try:
+        assert lk.wait_autopilot(5)
+        assert lk.target_system == 2
+        assert _wait(lambda: lk.store.snapshot().battery_remaining_pct == 3)
+        assert lk.store.snapshot().armed
+    finally:
+        lk.close()
+
+
+def test_asks_for_every_stream(peer, link):
+    assert _wait(lambda: len(peer.of_type("REQUEST_DATA_STREAM")) >= len(ARDUPILOT_DATA_STREAMS_HZ))
+    intervals = {int(m.param1): m.param2 for m in peer.of_type("COMMAND_LONG")
+                 if m.command == M.MAV_CMD_SET_MESSAGE_INTERVAL}
+    assert set(STREAMS_HZ) <= set(intervals)
+    assert intervals[M.MAVLINK_MSG_ID_GLOBAL_POSITION_INT] == pytest.approx(1e5)
+    assert any(m.command == M.MAV_CMD_REQUEST_MESSAGE and int(m.param1) == M.MAVLINK_MSG_ID_HOME_POSITION
+               for m in peer.of_type("COMMAND_LONG"))
+    assert all(m.target_system == 1 for m in peer.of_type("COMMAND_LONG"))
+
+
+def test_heartbeat_out_at_1hz_as_a_companion_computer(peer, link):
+    time.sleep(2.6)
+    hbs = [(t, m) for t, m in peer.received if m.get_type() == "HEARTBEAT"]
+    assert 2 <= len(hbs) <= 4
+    t, m = hbs[-1]
+    assert m.type == M.MAV_TYPE_ONBOARD_CONTROLLER and m.autopilot == M.MAV_AUTOPILOT_INVALID
+    assert m.get_srcComponent() == M.MAV_COMP_ID_ONBOARD_COMPUTER
+    gaps = [b[0] - a[0] for a, b in zip(hbs, hbs[1:])]
+    assert all(0.8 < g < 1.3 for g in gaps), gaps
+    assert m.get_msgbuf()[0] == 0xFD  # MAVLink 2 on the wire
+
+
+def test_command_ack_and_retry(peer, link):
+    v = Vehicle(link)
+    req = v.command(M.MAV_CMD_DO_SET_MODE, 1, 4, timeout_s=0.2, retries=2)
+    assert _wait(lambda: req.finished)
+    from executive.commands import TIMEOUT
+    assert req.result == TIMEOUT  # this peer never answers commands
+    tries = [m for m in peer.of_type("COMMAND_LONG") if m.command == M.MAV_CMD_DO_SET_MODE]
+    assert [m.confirmation for m in tries] == [0, 1, 2]
+
+
+def test_link_loss_is_noticed(peer):
+    lk = MavlinkLink(LinkConfig(url=f"udpout:127.0.0.1:{peer.port}", link_timeout_s=0.6))
+    lk.open()
+    try:
+        assert lk.wait_autopilot(5)
+        assert _wait(lambda: lk.store.snapshot().link_ok)
+        peer.stop.set()
+        assert _wait(lambda: not lk.store.snapshot().link_ok, 3)
+        assert lk.store.snapshot().link_outages == 1
+    finally:
+        lk.close()
