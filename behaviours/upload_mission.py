@@ -25,7 +25,9 @@ class UploadMission(Leaf):
     Reads ``mission_plan``, ``vehicle``. Writes ``upload`` (UploadReport) and
     ``transfer_progress`` ((done, total)).
 
-    RUNNING: transferring. SUCCESS: accepted (and read back identical).
+    RUNNING: transferring. SUCCESS: accepted (and read back identical; an
+    upload whose final MISSION_ACK was lost also succeeds if the read-back is
+    identical).
     FAILURE: a NACK (the MAV_MISSION_RESULT is in the feedback), retries
     exhausted, or a read-back that differs. ``terminate()`` cancels a transfer
     under way.
@@ -56,7 +58,10 @@ class UploadMission(Leaf):
             self.bb.transfer_progress = (up.done_items, up.total)
             return Status.RUNNING
         self.bb.transfer_progress = (up.done_items, up.total)
-        if not up.ok:
+        # A final MISSION_ACK lost on the way back leaves the mission stored but
+        # unacknowledged; only the read-back can tell, so it decides.
+        ack_lost = up.outcome == "timeout" and up.last_item_requested and self.p.verify
+        if not up.ok and not ack_lost:
             self._report(up.outcome, False)
             self.feedback_message = f"upload failed: {up.outcome}"
             return Status.FAILURE
@@ -72,16 +77,21 @@ class UploadMission(Leaf):
         if not down.finished:
             return Status.RUNNING
         if not down.ok:
-            self._report("accepted", False, f"read-back failed: {down.outcome}")
-            self.feedback_message = f"read-back failed: {down.outcome}"
+            self._report(up.outcome, False, f"read-back failed: {down.outcome}")
+            self.feedback_message = f"read-back failed: {down.outcome}" + \
+                ("" if up.ok else " (and the upload was never acknowledged)")
             return Status.FAILURE
         diff = compare_missions(self._items, down.items, self.bb.mission_plan.home_slot)
         if diff:
-            self._report("accepted", False, diff)
+            self._report(up.outcome, False, diff)
             self.feedback_message = f"read-back differs: {diff}"
             return Status.FAILURE
-        self._report("accepted", True)
-        self.feedback_message = f"uploaded and verified {up.total} items"
+        if up.ok:
+            self._report("accepted", True)
+            self.feedback_message = f"uploaded and verified {up.total} items"
+        else:
+            self._report("accepted", True, "final MISSION_ACK never arrived; the read-back is identical")
+            self.feedback_message = f"uploaded and verified {up.total} items (final ack lost)"
         return Status.SUCCESS
 
     def terminate(self, new_status: Status) -> None:

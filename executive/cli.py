@@ -211,7 +211,8 @@ def cmd_upload(args) -> int:
             time.sleep(0.005)
         out = {"result": up.outcome, "items": len(items), "seconds": _r(up.seconds), "verified": False,
                "verify_s": None}
-        if up.ok and args.verify:
+        ack_lost = up.outcome == "timeout" and up.last_item_requested
+        if (up.ok or ack_lost) and args.verify:
             down = vehicle.download_mission(timeouts)
             while not down.finished:
                 time.sleep(0.005)
@@ -221,6 +222,9 @@ def cmd_upload(args) -> int:
             out["verified"] = diff is None
             if diff:
                 out["verify_error"] = diff
+            elif ack_lost:
+                out["result"] = "accepted"
+                out["note"] = "final MISSION_ACK never arrived; the read-back is identical"
     finally:
         link.close()
     if args.json:
@@ -228,7 +232,8 @@ def cmd_upload(args) -> int:
     else:
         print(f"upload {out['result']}: {out['items']} items in {out['seconds']} s"
               + (f", verified in {out['verify_s']} s" if out["verified"] else ""))
-    return EXIT_COMPLETED if up.ok and (out["verified"] or not args.verify) else EXIT_ABORTED
+    ok = out["result"] == "accepted" and (out["verified"] or not args.verify)
+    return EXIT_COMPLETED if ok else EXIT_ABORTED
 
 
 def _r(v):

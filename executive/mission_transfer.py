@@ -4,7 +4,8 @@ Each transfer is a small state machine driven by the link's reader thread, so
 a MISSION_REQUEST_INT is answered the moment it arrives, whatever the tick
 rate. Timeouts and retries follow the protocol's defaults (1500 ms, 250 ms
 per item, 5 retries); the retry counter restarts whenever the transfer makes
-progress. Duplicate and out-of-order requests are served, not errors.
+progress. Duplicate and out-of-order requests are served, not errors, and so
+is ArduPilot's MISSION_ACK(INVALID_SEQUENCE) for an item it already had.
 
 ``outcome`` is None while the transfer runs, then one of ``"accepted"``,
 ``"timeout"``, ``"cancelled"``, ``"incomplete"`` (an ACCEPTED ack before every
@@ -32,6 +33,10 @@ class TransferTimeouts:
     timeout_s: float = 1.5
     item_timeout_s: float = 0.25
     retries: int = 5
+    # Answer a legacy MISSION_REQUEST with a legacy MISSION_ITEM (float degrees,
+    # ~1 m off at these latitudes). Off by default: ArduPilot asks with
+    # MISSION_REQUEST but takes MISSION_ITEM_INT, as QGroundControl sends it.
+    legacy_items: bool = False
 
 
 def mission_result_name(result: int) -> str:
@@ -131,6 +136,7 @@ class MissionUpload(MissionTransfer):
         self.items = list(items)
         self.total = len(self.items)
         self._highest = -1
+        self.out_of_sequence_acks = 0
         self._last_sent: tuple[int, bool] | None = None  # (seq, legacy)
 
     def start(self, now: float) -> "MissionUpload":
@@ -149,6 +155,11 @@ class MissionUpload(MissionTransfer):
         self._last_sent = (seq, legacy)
         self._link.send(self.items[seq].encode(
             self._link.mav, self._link.target_system, self._link.target_component, seq, legacy))
+
+    @property
+    def last_item_requested(self) -> bool:
+        """The autopilot asked for the last item: only the final MISSION_ACK may be missing."""
+        return self.total > 0 and self._highest >= self.total - 1
 
     def _current_timeout(self) -> float:
         if self._highest >= self.total - 1:
@@ -169,7 +180,12 @@ class MissionUpload(MissionTransfer):
             if self.finished:
                 return
             if kind == "MISSION_ACK":
-                if msg.type != mavlink.MAV_MISSION_ACCEPTED:
+                if msg.type == mavlink.MAV_MISSION_INVALID_SEQUENCE:
+                    # ArduPilot answers a resent (already received) item this way
+                    # and keeps the upload open (MissionItemProtocol::handle_mission_item).
+                    self.out_of_sequence_acks += 1
+                    log.debug("mission upload: INVALID_SEQUENCE ack ignored; still waiting")
+                elif msg.type != mavlink.MAV_MISSION_ACCEPTED:
                     self._finish(mission_result_name(msg.type), now)
                 elif self._highest >= self.total - 1:
                     self.done_items = self.total
@@ -187,7 +203,7 @@ class MissionUpload(MissionTransfer):
                 self.done_items = seq  # items before this one were delivered
                 self.step = "items"
             self._arm_timer(now, self._current_timeout(), progressed)
-            self._send_item(seq, legacy=(kind == "MISSION_REQUEST"))
+            self._send_item(seq, legacy=(kind == "MISSION_REQUEST" and self.timeouts.legacy_items))
 
 
 class MissionDownload(MissionTransfer):

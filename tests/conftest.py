@@ -14,3 +14,57 @@ SHARED = ROOT.parent / "shared"
 @pytest.fixture
 def board():
     return Board()
+
+
+@pytest.fixture
+def make_sim(tmp_path):
+    """Start an in-process simulator on an ephemeral UDP port; stopped after the test."""
+    from executive.sim.autopilot import SimAutopilot
+    from executive.sim.faults import parse_fault
+    from executive.sim.transport import UdpTransport
+    from executive.sim.vehicle_model import Config
+
+    started = []
+
+    def make(faults=(), speedup=1.0, seed=1, trace=True, capacity=700, **cfg):
+        cfg.setdefault("gps_delay_s", 0.0)
+        cfg.setdefault("prearm_s", 0.0)
+        cfg.setdefault("boot_s", 0.0)
+        path = tmp_path / f"trace{len(started)}.jsonl" if trace else None
+        sim = SimAutopilot(UdpTransport("127.0.0.1", 0, seed=seed), Config(**cfg), speedup,
+                           [parse_fault(f) for f in faults], capacity, path)
+        sim.trace_path = path
+        started.append(sim.start())
+        return sim
+
+    yield make
+    for s in started:
+        s.stop()
+
+
+@pytest.fixture
+def connect():
+    """Open executive links to a URL; closed after the test."""
+    from executive.link import LinkConfig, MavlinkLink
+
+    links = []
+
+    def make(url, **kw):
+        lk = MavlinkLink(LinkConfig(url=url, **kw))
+        lk.open()
+        assert lk.wait_autopilot(10), f"no autopilot on {url}"
+        links.append(lk)
+        return lk
+
+    yield make
+    for lk in links:
+        lk.close()
+
+
+def sim_url(sim) -> str:
+    return f"udpout:127.0.0.1:{sim.transport.address[1]}"
+
+
+def read_trace(path):
+    import json
+    return [json.loads(line) for line in open(path)]

@@ -75,6 +75,7 @@ class FakeTransfer:
         self.finished = False
         self.seconds = None
         self.cancelled = False
+        self.last_item_requested = False
 
     @property
     def ok(self) -> bool:

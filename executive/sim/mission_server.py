@@ -1,7 +1,8 @@
 """The autopilot's side of the MAVLink mission protocol.
 
-Upload: MISSION_COUNT -> we ask MISSION_REQUEST_INT(seq) for each item (again
-after our own timeout) -> MISSION_ACK. Download: MISSION_REQUEST_LIST ->
+Upload: MISSION_COUNT -> we ask MISSION_REQUEST(seq) for each item, as
+ArduPilot does (again after our own 1 s timeout; an item out of sequence gets
+MISSION_ACK(INVALID_SEQUENCE) and the upload stays open) -> MISSION_ACK. Download: MISSION_REQUEST_LIST ->
 MISSION_COUNT, then we answer each MISSION_REQUEST(_INT). MISSION_CLEAR_ALL.
 ArduPilot's rule: mission seq 0 is home; whatever is uploaded there is
 replaced by home.
@@ -30,6 +31,7 @@ class MissionServer:
         self.capacity = capacity
         self.rng = rng
         self.dup_p = 0.0
+        self.legacy_requests = True
         self.pending_nack: list[int] = []
         self.stores: dict[int, list[Item]] = {0: [], 1: [], 2: []}
         self._rx: dict | None = None  # the upload under way
@@ -40,11 +42,13 @@ class MissionServer:
         self._send(mav.mission_ack_encode(peer[0], peer[1], result, mission_type))
 
     def _request(self, mav, now: float) -> None:
+        # ArduPilot asks with the legacy MISSION_REQUEST (queued_request_send)
+        # and takes either MISSION_ITEM or MISSION_ITEM_INT in answer.
         rx = self._rx
-        msg = mav.mission_request_int_encode(rx["peer"][0], rx["peer"][1], rx["next"], rx["type"])
-        self._send(msg)
+        encode = mav.mission_request_encode if self.legacy_requests else mav.mission_request_int_encode
+        self._send(encode(rx["peer"][0], rx["peer"][1], rx["next"], rx["type"]))
         if self.dup_p and self.rng.random() < self.dup_p:
-            self._send(mav.mission_request_int_encode(rx["peer"][0], rx["peer"][1], rx["next"], rx["type"]))
+            self._send(encode(rx["peer"][0], rx["peer"][1], rx["next"], rx["type"]))
         rx["deadline"] = now + REREQUEST_S
 
     def home_item(self) -> Item:
@@ -127,7 +131,9 @@ class MissionServer:
         if rx is None or rx["type"] != mtype or peer != rx["peer"]:
             return
         if msg.seq != rx["next"]:
-            return  # a duplicate or a stray: the right one is asked again on our timeout
+            # As ArduPilot: say so, keep the upload open, ask again on our timeout.
+            self._ack(mav, peer, mavlink2.MAV_MISSION_INVALID_SEQUENCE, mtype)
+            return
         if msg.frame not in SUPPORTED_FRAMES:
             self._rx = None
             self._ack(mav, peer, mavlink2.MAV_MISSION_UNSUPPORTED_FRAME, mtype)

@@ -100,3 +100,27 @@ def test_terminate_after_success_cancels_nothing(board):
     board.tick(b)
     b.stop(Status.INVALID)
     assert ("cancel", "upload") not in board.vehicle.sent
+
+
+def test_lost_final_ack_is_settled_by_the_read_back(board):
+    b = _setup(board)
+    board.tick(b)
+    up = board.vehicle.transfers[0]
+    up.last_item_requested = True
+    up.finish("timeout")
+    assert board.tick(b) == Status.RUNNING
+    assert board.vehicle.sent[-1] == ("download",)
+    board.vehicle.transfers[1].finish("accepted", items=list(ITEMS))
+    assert board.tick(b) == Status.SUCCESS
+    assert "final ack lost" in b.feedback_message
+    assert board.get("upload").verified
+
+
+def test_timeout_before_the_last_request_fails_without_read_back(board):
+    b = _setup(board)
+    board.tick(b)
+    up = board.vehicle.transfers[0]
+    up.last_item_requested = False
+    up.finish("timeout")
+    assert board.tick(b) == Status.FAILURE
+    assert ("download",) not in board.vehicle.sent

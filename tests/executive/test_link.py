@@ -146,6 +146,6 @@ def test_link_loss_is_noticed(peer):
         assert _wait(lambda: lk.store.snapshot().link_ok)
         peer.stop.set()
         assert _wait(lambda: not lk.store.snapshot().link_ok, 3)
-        assert lk.store.snapshot().link_outages == 1
+        assert _wait(lambda: lk.store.snapshot().link_outages == 1, 1)
     finally:
         lk.close()

@@ -1,0 +1,218 @@
+"""The executive's mission client against two autopilot sides: the simulator and MAVSDK's MissionRawServer."""
+
+import socket
+import threading
+import time
+
+import pytest
+from pymavlink import mavutil
+from pymavlink.dialects.v20 import ardupilotmega as mavlink2
+
+from executive.mission_items import MissionItem, compare_missions, home_placeholder
+from executive.mission_transfer import TransferTimeouts
+from executive.vehicle import Vehicle
+from tests.conftest import read_trace, sim_url
+
+M = mavlink2
+
+
+def _items(n, home_slot=True):
+    items = [MissionItem.at(M.MAV_CMD_NAV_WAYPOINT, -30.07 - i * 1e-5, -51.12 + i * 2e-5, 40 + i % 7,
+                            param1=i % 3, param2=2.0)
+             for i in range(n)]
+    if home_slot:
+        items[0] = home_placeholder()
+    return items
+
+
+def _wait(transfer, timeout=30):
+    end = time.monotonic() + timeout
+    while not transfer.finished and time.monotonic() < end:
+        time.sleep(0.005)
+    assert transfer.finished, f"{transfer.kind} still in step {transfer.step}"
+    return transfer
+
+
+@pytest.mark.parametrize("n", [1, 10, 500])
+def test_upload_and_read_back_against_the_simulator(make_sim, connect, n):
+    sim = make_sim()
+    v = Vehicle(connect(sim_url(sim)))
+    items = _items(n)
+    up = _wait(v.upload_mission(items))
+    assert up.outcome == "accepted" and up.done_items == n
+    down = _wait(v.download_mission())
+    assert down.ok and len(down.items) == n
+    assert compare_missions(items, down.items, home_slot=True) is None
+    # ArduPilot's rule: seq 0 holds home, whatever was sent there.
+    assert down.items[0].x == round(sim.model.cfg.home_lat * 1e7)
+
+
+@pytest.fixture
+def mavsdk_autopilot():
+    """MAVSDK in the autopilot role, with its MissionRawServer."""
+    from mavsdk import ComponentType, Configuration, Mavsdk
+    from mavsdk.plugins.mission_raw_server import MissionRawServer
+    s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    s.bind(("127.0.0.1", 0))
+    port = s.getsockname()[1]
+    s.close()
+    m = Mavsdk(Configuration.create_with_component_type(ComponentType.AUTOPILOT))
+    m.add_any_connection(f"udpin://127.0.0.1:{port}")
+    server = MissionRawServer(m.server_component())
+    incoming = []
+    server.subscribe_incoming_mission(lambda result, plan, _ud: incoming.append((result, plan)))
+    yield port, incoming
+    m.destroy()
+
+
+@pytest.mark.parametrize("n", [1, 10, 500])
+def test_upload_and_read_back_against_mavsdk(mavsdk_autopilot, connect, n):
+    port, incoming = mavsdk_autopilot
+    link = connect(f"udpout:127.0.0.1:{port}")
+    v = Vehicle(link)
+    assert not v.has_home_slot  # MAVSDK's server is not ArduPilot: no home slot
+    items = _items(n, home_slot=False)
+    up = _wait(v.upload_mission(items))
+    assert up.outcome == "accepted"
+    end = time.monotonic() + 5
+    while not incoming and time.monotonic() < end:
+        time.sleep(0.01)
+    result, plan = incoming[-1]
+    assert result.name == "SUCCESS" and len(plan.mission_items) == n
+    got = plan.mission_items
+    assert [(g.seq, g.command, g.x, g.y) for g in got] == [(i, it.command, it.x, it.y) for i, it in enumerate(items)]
+    down = _wait(v.download_mission())
+    assert down.ok and compare_missions(items, down.items, home_slot=False) is None
+    assert [d.param1 for d in down.items] == [it.param1 for it in items]
+
+
+def test_nack_no_space(make_sim, connect):
+    sim = make_sim(faults=["nack:no_space"])
+    up = _wait(Vehicle(connect(sim_url(sim))).upload_mission(_items(5)))
+    assert up.outcome == "no_space"
+
+
+def test_over_capacity_is_refused(make_sim, connect):
+    sim = make_sim(capacity=50)
+    up = _wait(Vehicle(connect(sim_url(sim))).upload_mission(_items(51)))
+    assert up.outcome == "no_space"
+
+
+@pytest.mark.parametrize("fault", ["loss:0.2", "dup:0.5"])
+def test_lossy_and_duplicating_links_still_deliver_everything(make_sim, connect, fault):
+    sim = make_sim(faults=[fault], seed=11)
+    v = Vehicle(connect(sim_url(sim)))
+    items = _items(25)
+    t = TransferTimeouts(timeout_s=1.5, item_timeout_s=0.25, retries=8)
+    up = _wait(v.upload_mission(items, t), 60)
+    # The final MISSION_ACK may itself be lost: then every item was still asked for.
+    assert up.outcome == "accepted" or (up.outcome == "timeout" and up.last_item_requested)
+    down = _wait(v.download_mission(t), 60)
+    assert down.ok and compare_missions(items, down.items, True) is None
+    if fault.startswith("dup"):
+        requests = [r for r in read_trace(sim.trace_path) if r.get("type") == "MISSION_REQUEST"
+                    and r["dir"] == "out"]
+        seqs = [r["fields"]["seq"] for r in requests]
+        assert len(seqs) > len(set(seqs))  # duplicates were sent, and served
+
+
+class SilentAutopilot:
+    """Heartbeats only; answers no mission message (or only the first few requests)."""
+
+    def __init__(self, answer_requests=False, legacy=False):
+        self.conn = mavutil.mavlink_connection("udpin:127.0.0.1:0", source_system=1, source_component=1,
+                                               dialect="ardupilotmega")
+        self.port = self.conn.port.getsockname()[1]
+        self.got = []
+        self.legacy = legacy
+        self.answer = answer_requests
+        self.stop = threading.Event()
+        self.t = threading.Thread(target=self._run, daemon=True)
+        self.t.start()
+
+    def _run(self):
+        nxt = 0
+        while not self.stop.is_set():
+            m = self.conn.recv_match(blocking=True, timeout=0.02)
+            if m is not None and m.get_type() != "BAD_DATA":
+                self.got.append(m)
+                if self.answer and m.get_type() == "MISSION_COUNT":
+                    for seq in range(m.count):  # asks for everything at once, out of order, twice
+                        for s in (m.count - 1 - seq, m.count - 1 - seq):
+                            if self.legacy:
+                                self.conn.mav.mission_request_send(m.get_srcSystem(), m.get_srcComponent(), s, 0)
+                            else:
+                                self.conn.mav.mission_request_int_send(m.get_srcSystem(), m.get_srcComponent(), s, 0)
+            if time.monotonic() > nxt and self.conn.clients:
+                nxt = time.monotonic() + 0.3
+                self.conn.mav.heartbeat_send(M.MAV_TYPE_QUADROTOR, M.MAV_AUTOPILOT_ARDUPILOTMEGA, 0, 0, 3)
+
+    def close(self):
+        self.stop.set()
+        self.t.join(2)
+        self.conn.close()
+
+
+def test_retries_then_timeout_against_a_silent_autopilot(connect):
+    peer = SilentAutopilot()
+    try:
+        v = Vehicle(connect(f"udpout:127.0.0.1:{peer.port}"))
+        up = _wait(v.upload_mission(_items(3), TransferTimeouts(timeout_s=0.2, item_timeout_s=0.05, retries=3)))
+        assert up.outcome == "timeout"
+        counts = [m for m in peer.got if m.get_type() == "MISSION_COUNT"]
+        assert len(counts) == 4  # the first and 3 retries
+    finally:
+        peer.close()
+
+
+@pytest.mark.parametrize("legacy, legacy_items", [(False, False), (True, False), (True, True)])
+def test_out_of_order_duplicate_and_legacy_requests_are_served(connect, legacy, legacy_items):
+    peer = SilentAutopilot(answer_requests=True, legacy=legacy)
+    try:
+        v = Vehicle(connect(f"udpout:127.0.0.1:{peer.port}"))
+        up = v.upload_mission(_items(4), TransferTimeouts(timeout_s=0.3, item_timeout_s=0.3, retries=0,
+                                                          legacy_items=legacy_items))
+        end = time.monotonic() + 3
+        kind = "MISSION_ITEM" if legacy_items else "MISSION_ITEM_INT"
+        while time.monotonic() < end and len([m for m in peer.got if m.get_type() == kind]) < 8:
+            time.sleep(0.01)
+        served = [m.seq for m in peer.got if m.get_type() == kind]
+        assert sorted(served) == [0, 0, 1, 1, 2, 2, 3, 3]
+        if legacy_items:
+            item = next(m for m in peer.got if m.get_type() == "MISSION_ITEM" and m.seq == 1)
+            assert item.x == pytest.approx(-30.07001, abs=1e-6)  # float degrees in the legacy message
+        _wait(up)
+        assert up.outcome == "timeout"  # this peer never acks
+    finally:
+        peer.close()
+
+
+def test_cancel_tells_the_autopilot(connect):
+    peer = SilentAutopilot()
+    try:
+        v = Vehicle(connect(f"udpout:127.0.0.1:{peer.port}"))
+        up = v.upload_mission(_items(3))
+        time.sleep(0.1)
+        v.cancel_transfer(up)
+        assert up.outcome == "cancelled"
+        end = time.monotonic() + 2
+        while time.monotonic() < end and not [m for m in peer.got if m.get_type() == "MISSION_ACK"]:
+            time.sleep(0.01)
+        ack = next(m for m in peer.got if m.get_type() == "MISSION_ACK")
+        assert ack.type == M.MAV_MISSION_OPERATION_CANCELLED
+    finally:
+        peer.close()
+
+
+def test_invalid_sequence_ack_does_not_end_an_upload(make_sim, connect):
+    """ArduPilot acks a resent item with INVALID_SEQUENCE and keeps going; so must we."""
+    sim = make_sim(faults=["loss-out:0.3"], seed=3)
+    v = Vehicle(connect(sim_url(sim)))
+    items = _items(15)
+    t = TransferTimeouts(timeout_s=1.5, item_timeout_s=0.1, retries=30)
+    up = _wait(v.upload_mission(items, t), 60)
+    assert up.outcome == "accepted"
+    assert up.out_of_sequence_acks > 0
+    acks = [r["fields"]["type"] for r in read_trace(sim.trace_path)
+            if r.get("type") == "MISSION_ACK" and r["dir"] == "out" and not r.get("dropped")]
+    assert M.MAV_MISSION_INVALID_SEQUENCE in acks and acks[-1] == M.MAV_MISSION_ACCEPTED
