@@ -96,7 +96,7 @@ def _run_mission(mission: Mission, args) -> int:
         root = mission.build()
         from executive.blackboard import MissionContext
         ctx = MissionContext(mission.name, mission.pois, dict(mission.parameters))
-        jsonl = JsonLinesLog(open(args.log, "w")) if args.log else None
+        jsonl = JsonLinesLog(open(args.log, "w", buffering=1)) if args.log else None
         runner = Runner(root, link.store.snapshot, Vehicle(link), ctx, args.tick_hz or mission.tick_hz,
                         jsonl=jsonl)
         link.store.on_safety_change = runner.wake.set

@@ -115,7 +115,8 @@ class Runner:
         blackboard.write("emergency", ())
         blackboard.write("emergency_detail", {})
         blackboard.write("telemetry", self._snapshot())
-        self.tree.setup(timeout=5.0)
+        # No setup() of ours blocks; a finite timeout would make py_trees install a signal handler.
+        self.tree.setup(timeout=py_trees.common.Duration.INFINITE)
 
     def run(self) -> RunResult:
         start = self._clock()

@@ -1,0 +1,182 @@
+"""The tick loop: rate, status-change logging, JSON lines, stopping, exit codes."""
+
+import json
+import logging
+import os
+import signal
+import subprocess
+import sys
+import threading
+import time
+
+import py_trees
+import pytest
+
+from executive import blackboard
+from executive.blackboard import MissionContext
+from executive.pois import PoiSource
+from executive.runner import EXIT_ABORTED, EXIT_COMPLETED, EXIT_NO_LINK, JsonLinesLog, Runner
+from tests.conftest import ROOT, sim_url
+from tests.fakes import FakeVehicle, snapshot
+
+Status = py_trees.common.Status
+CTX = MissionContext("test", PoiSource(inline=()))
+
+
+class Scripted(py_trees.behaviour.Behaviour):
+    """Returns RUNNING ``running`` times, then ``final``; records terminate()."""
+
+    def __init__(self, name="Scripted", running=3, final=Status.SUCCESS, feedback="working"):
+        super().__init__(name)
+        self.running, self.final, self.feedback = running, final, feedback
+        self.ticks = 0
+        self.terminated = []
+
+    def update(self):
+        self.ticks += 1
+        self.feedback_message = self.feedback
+        return Status.RUNNING if self.ticks <= self.running else self.final
+
+    def terminate(self, new_status):
+        self.terminated.append(new_status)
+
+
+def _runner(root, tick_hz=100.0, jsonl=None, snap=None):
+    blackboard.reset()
+    return Runner(root, snap or (lambda: snapshot(time=time.monotonic())), FakeVehicle(), CTX,
+                  tick_hz=tick_hz, jsonl=jsonl)
+
+
+def test_completed_is_exit_0():
+    r = _runner(Scripted(running=2)).run()
+    assert (r.result, r.exit_code, r.ticks) == ("completed", EXIT_COMPLETED, 3)
+
+
+def test_a_failing_stage_is_exit_1_with_its_feedback():
+    root = py_trees.composites.Sequence("Mission", memory=True, children=[
+        Scripted("Upload", running=0), Scripted("Arm", running=1, final=Status.FAILURE, feedback="arming refused")])
+    r = _runner(root).run()
+    assert (r.result, r.exit_code) == ("aborted", EXIT_ABORTED)
+    assert r.reason == "Arm: arming refused"
+
+
+def test_an_emergency_is_exit_1_and_link_lost_exit_3():
+    class Fire(py_trees.behaviour.Behaviour):
+        def __init__(self, branch):
+            super().__init__(branch)
+            self.branch = branch
+            self.bb = self.attach_blackboard_client()
+            self.bb.register_key("emergency", access=py_trees.common.Access.WRITE)
+            self.bb.register_key("emergency_detail", access=py_trees.common.Access.WRITE)
+
+        def update(self):
+            self.bb.emergency = (self.branch,)
+            self.bb.emergency_detail = {self.branch: "because"}
+            return Status.SUCCESS
+
+    r = _runner(Fire("battery_low")).run()
+    assert (r.exit_code, r.emergency, r.reason) == (EXIT_ABORTED, "battery_low", "battery_low: because")
+    r = _runner(Fire("link_lost")).run()
+    assert (r.exit_code, r.result, r.emergency) == (EXIT_NO_LINK, "no_link", "link_lost")
+
+
+def test_tick_rate():
+    root = Scripted(running=10**9)
+    r = _runner(root, tick_hz=20)
+    threading.Timer(1.0, r.request_stop, args=("enough",)).start()
+    result = r.run()
+    assert 14 <= result.ticks <= 26, result.ticks
+    gaps = [b - a for a, b in zip(r.tick_times, r.tick_times[1:])]
+    assert sorted(gaps)[len(gaps) // 2] == pytest.approx(0.05, abs=0.015)
+
+
+def test_wake_ticks_early():
+    root = Scripted(running=10**9)
+    r = _runner(root, tick_hz=0.5)
+    t = threading.Thread(target=r.run)
+    t.start()
+    time.sleep(0.2)
+    before = r.ticks
+    r.wake.set()
+    time.sleep(0.2)
+    assert r.ticks == before + 1
+    r.request_stop("done")
+    t.join(3)
+
+
+def test_status_changes_are_logged_once_each(caplog):
+    caplog.set_level(logging.INFO, logger="bt_exec.tree")
+    _runner(Scripted("Leaf", running=5)).run()
+    lines = [rec.getMessage() for rec in caplog.records if rec.getMessage().startswith("Leaf:")]
+    assert lines == ["Leaf: - -> RUNNING (working)", "Leaf: RUNNING -> SUCCESS (working)"]
+
+
+def test_json_lines_only_for_ticks_that_changed(tmp_path):
+    path = tmp_path / "run.jsonl"
+    snaps = iter([snapshot(time=float(i), battery_remaining_pct=100 - (i >= 4)) for i in range(100)])
+    _runner(Scripted("Leaf", running=6), jsonl=JsonLinesLog(open(path, "w")), snap=lambda: next(snaps)).run()
+    records = [json.loads(line) for line in open(path)]
+    ticks = [rec for rec in records if "tick" in rec and "summary" not in rec]
+    assert [rec["tick"] for rec in ticks] == [1, 4, 7]
+    assert ticks[0]["nodes"] == {"Leaf": "RUNNING"} and ticks[0]["feedback"] == {"Leaf": "working"}
+    assert ticks[0]["telemetry"]["battery_remaining_pct"] == 100
+    assert ticks[1] == {"t": ticks[1]["t"], "tick": 4, "nodes": {}, "feedback": {},
+                        "telemetry": {"battery_remaining_pct": 99}}
+    assert ticks[2]["nodes"] == {"Leaf": "SUCCESS"}
+    assert records[-1]["summary"]["result"] == "completed"
+
+
+def test_stop_terminates_the_running_leaf():
+    leaf = Scripted("Upload", running=10**9)
+    root = py_trees.composites.Sequence("Mission", memory=True, children=[leaf])
+    r = _runner(root)
+    threading.Timer(0.2, r.request_stop, args=("stopped by SIGTERM",)).start()
+    result = r.run()
+    assert leaf.terminated[-1] == Status.INVALID
+    assert (result.exit_code, result.reason) == (EXIT_ABORTED, "stopped by SIGTERM")
+
+
+def _mission(tmp_path, connect_timeout=20):
+    text = (ROOT / "missions" / "survey.yaml").read_text()
+    text = text.replace("tree: ../trees/survey.yaml", f"tree: {ROOT / 'trees' / 'survey.yaml'}")
+    text = text.replace("file: path.poi", f"file: {ROOT / 'missions' / 'path.poi'}")
+    text = text.replace("connect_timeout_s: 30", f"connect_timeout_s: {connect_timeout}")
+    p = tmp_path / "survey.yaml"
+    p.write_text(text)
+    return p
+
+
+def test_sigterm_stops_cleanly(make_sim, tmp_path):
+    sim = make_sim(gps_delay_s=1000)  # WaitStandby runs until we stop it
+    log = tmp_path / "run.jsonl"
+    proc = subprocess.Popen([sys.executable, "-m", "executive.cli", "run", str(_mission(tmp_path)),
+                             "--connect", sim_url(sim), "--log", str(log), "--json"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=ROOT)
+    end = time.monotonic() + 20
+    while time.monotonic() < end:
+        if log.exists() and "WaitStandby" in log.read_text():
+            break
+        time.sleep(0.05)
+    proc.send_signal(signal.SIGTERM)
+    out, err = proc.communicate(timeout=20)
+    assert proc.returncode == EXIT_ABORTED, err
+    summary = json.loads(out)
+    assert summary["reason"] == "stopped by SIGTERM"
+    records = [json.loads(line) for line in open(log)]
+    assert records[-1]["summary"]["result"] == "aborted"
+    assert records[-2]["nodes"]["WaitStandby"] == "INVALID"
+
+
+def test_no_autopilot_is_exit_3(tmp_path, capsys):
+    from executive.cli import main
+    import socket
+    s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    s.bind(("127.0.0.1", 0))  # a port where nothing answers
+    try:
+        code = main(["run", str(_mission(tmp_path, connect_timeout=0.5)), "--connect",
+                     f"udpout:127.0.0.1:{s.getsockname()[1]}", "--json"])
+    finally:
+        s.close()
+    assert code == EXIT_NO_LINK
+    out = json.loads(capsys.readouterr().out)
+    assert out["result"] == "no_link" and "no autopilot heartbeat" in out["reason"]
