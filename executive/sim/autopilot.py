@@ -116,15 +116,16 @@ class SimAutopilot:
 
     # -- sending -----------------------------------------------------------
     def _send(self, msg) -> bool:
-        sent = self.transport.send(msg)
+        dropped = self.transport.drops_next()
         name = msg.get_type()
         self.sent_counts[name] = self.sent_counts.get(name, 0) + 1
         record = {"wall": time.monotonic(), "sim": round(self.model.t, 3), "dir": "out", "type": name,
                   "fields": _fields(msg)}
-        if not sent:
+        if dropped:
             record["dropped"] = True
-        self.trace.write(record)
-        return sent
+        self.trace.write(record)  # before the bytes leave: a test reading the trace sees it first
+        self.transport.send(msg, dropped)
+        return not dropped
 
     def _event(self, name: str, **fields) -> None:
         self.trace.write({"wall": time.monotonic(), "sim": round(self.model.t, 3), "event": name, **fields})

@@ -41,13 +41,14 @@ class Transport:
             out.append(msg)
         return out
 
-    def send(self, msg) -> bool:
-        """Pack and send; False when a fault dropped it."""
+    def drops_next(self) -> bool:
+        """Whether a fault drops the next outgoing message (decided before it is traced)."""
+        return self.silent() or bool(self.loss_out and self.rng.random() < self.loss_out)
+
+    def send(self, msg, dropped: bool = False) -> None:
         buf = msg.pack(self.mav)
-        if self.silent() or (self.loss_out and self.rng.random() < self.loss_out):
-            return False
-        self._write(buf)
-        return True
+        if not dropped:
+            self._write(buf)
 
     def _read(self, timeout: float) -> bytes:
         raise NotImplementedError

@@ -1,0 +1,128 @@
+"""Every fault kind, against the simulator, asserted on its trace."""
+
+import time
+
+import pytest
+
+from executive.sim.faults import FaultError, parse_fault
+from tests.conftest import read_trace
+from tests.sim.client import Gcs, M
+
+
+@pytest.fixture
+def gcs_for():
+    made = []
+
+    def make(sim):
+        g = Gcs(sim.transport.address[1])
+        made.append(g)
+        return g
+
+    yield make
+    for g in made:
+        g.close()
+
+
+def _run(g, seconds):
+    end = time.monotonic() + seconds
+    while time.monotonic() < end:
+        g.recv()
+
+
+def test_parse_errors():
+    for bad in ["loss", "loss:2", "outage:3", "battery:x@1", "gps:found@3", "nack:nope", "warp:1"]:
+        with pytest.raises(FaultError):
+            parse_fault(bad)
+    assert parse_fault("outage:8@30").at == 30 and parse_fault("nack:no_space").value == M.MAV_MISSION_NO_SPACE
+
+
+@pytest.mark.parametrize("kind, dir_", [("loss", None), ("loss-in", "in"), ("loss-out", "out")])
+def test_loss(make_sim, kind, dir_):
+    sim = make_sim(faults=[f"{kind}:0.5"], seed=5)
+    g = Gcs.__new__(Gcs)  # the link is lossy: do not insist on the first heartbeat
+    from pymavlink import mavutil
+    g.conn = mavutil.mavlink_connection(f"udpout:127.0.0.1:{sim.transport.address[1]}", source_system=255,
+                                        source_component=190, dialect="ardupilotmega")
+    g.seen = []
+    for _ in range(40):
+        g.conn.mav.heartbeat_send(M.MAV_TYPE_GCS, M.MAV_AUTOPILOT_INVALID, 0, 0, 0)
+        g.conn.mav.request_data_stream_send(1, 1, M.MAV_DATA_STREAM_EXTENDED_STATUS, 10, 1)
+        _run(g, 0.1)
+    g.conn.close()
+    trace = [r for r in read_trace(sim.trace_path) if "dir" in r]
+    for d in ("in", "out"):
+        recs = [r for r in trace if r["dir"] == d]
+        dropped = sum(1 for r in recs if r.get("dropped"))
+        if dir_ in (None, d):
+            assert 0.25 < dropped / len(recs) < 0.75, (d, dropped, len(recs))
+        else:
+            assert dropped == 0
+
+
+def test_outage_silences_both_directions(make_sim, gcs_for):
+    sim = make_sim(faults=["outage:1.5@2"], speedup=4)  # from 0.5 s wall, for 1.5 wall seconds
+    g = gcs_for(sim)
+    for _ in range(30):
+        g.conn.mav.heartbeat_send(M.MAV_TYPE_GCS, M.MAV_AUTOPILOT_INVALID, 0, 0, 0)
+        _run(g, 0.1)
+    trace = read_trace(sim.trace_path)
+    start = next(r for r in trace if r.get("event") == "fault" and r["kind"] == "outage")
+    during = [r for r in trace if "dir" in r and start["wall"] < r["wall"] < start["wall"] + 1.5]
+    after = [r for r in trace if "dir" in r and r["wall"] > start["wall"] + 1.6]
+    assert during and all(r.get("dropped") for r in during)
+    assert {r["dir"] for r in during} == {"in", "out"}
+    assert after and not any(r.get("dropped") for r in after)
+
+
+def test_battery_drop(make_sim, gcs_for):
+    sim = make_sim(faults=["battery:30@2"], speedup=10)
+    g = gcs_for(sim)
+    g.request_streams()
+    m = g.wait("SYS_STATUS", 3)
+    assert m.battery_remaining >= 99 and m.voltage_battery > 12400
+    low = g.wait("SYS_STATUS", 3, lambda m: m.battery_remaining <= 30)
+    assert low is not None and low.voltage_battery < 11200
+    bat = g.wait("BATTERY_STATUS", 3)
+    assert bat.battery_remaining <= 30
+    assert any(r.get("event") == "fault" and r["kind"] == "battery" for r in read_trace(sim.trace_path))
+
+
+def test_gps_lost(make_sim, gcs_for):
+    sim = make_sim(faults=["gps:lost@2"], speedup=10)
+    g = gcs_for(sim)
+    g.request_streams()
+    assert g.wait("GPS_RAW_INT", 3, lambda m: m.fix_type == 3) is not None
+    assert g.wait("GPS_RAW_INT", 3, lambda m: m.fix_type <= 1) is not None
+    assert g.set_mode("AUTO") == M.MAV_RESULT_FAILED
+    assert g.set_mode("GUIDED") == M.MAV_RESULT_FAILED
+    assert g.set_mode("LOITER") == M.MAV_RESULT_FAILED
+    ekf = g.wait("EKF_STATUS_REPORT", 3)
+    assert not ekf.flags & M.EKF_POS_HORIZ_ABS
+
+
+def test_nack(make_sim, gcs_for):
+    sim = make_sim(faults=["nack:denied"])
+    g = gcs_for(sim)
+    items = [(16, 0, 0, 0, 0, 0), (22, 6, 0, 0, 0, 10)]
+    assert g.upload(items) == M.MAV_MISSION_DENIED
+    assert g.upload(items) == M.MAV_MISSION_ACCEPTED  # only the next upload
+    acks = [r["fields"]["type"] for r in read_trace(sim.trace_path) if r.get("type") == "MISSION_ACK"]
+    assert acks == [M.MAV_MISSION_DENIED, M.MAV_MISSION_ACCEPTED]
+
+
+def test_dup(make_sim, gcs_for):
+    sim = make_sim(faults=["dup:1.0"])
+    g = gcs_for(sim)
+    items = [(16, 0, 0, 0, 0, 0)] + [(16, 6, 0, -30.07, -51.12, 10)] * 5
+    assert g.upload(items) == M.MAV_MISSION_ACCEPTED
+    seqs = [r["fields"]["seq"] for r in read_trace(sim.trace_path)
+            if r.get("type") == "MISSION_REQUEST" and r["dir"] == "out"]
+    assert seqs == [0, 0, 1, 1, 2, 2, 3, 3, 4, 4, 5, 5]
+
+
+def test_mode_change_by_the_pilot(make_sim, gcs_for):
+    sim = make_sim(faults=["mode:LOITER@1"], speedup=10)
+    g = gcs_for(sim)
+    assert g.wait("HEARTBEAT", 3, lambda m: m.custom_mode == 5) is not None
+    events = [r for r in read_trace(sim.trace_path) if r.get("event") == "mode"]
+    assert events[-1]["mode"] == "LOITER"
