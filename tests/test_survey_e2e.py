@@ -1,0 +1,130 @@
+"""Whole flights: the executive (a bt-exec process) against the simulator."""
+
+import json
+import math
+import subprocess
+import sys
+
+import pytest
+
+from executive.telemetry import distance_m
+from tests.conftest import ROOT, read_trace, sim_url
+
+HOME = (-30.0720, -51.1200)
+pytestmark = pytest.mark.timeout(120)
+
+
+def fly(make_sim, tmp_path, faults=(), speedup=20, mission="survey.yaml", **cfg):
+    cfg.setdefault("gps_delay_s", 20)
+    cfg.setdefault("prearm_s", 5)
+    sim = make_sim(faults=faults, speedup=speedup, **cfg)
+    log = tmp_path / "run.jsonl"
+    proc = subprocess.run([sys.executable, "-m", "executive.cli", "run", str(ROOT / "missions" / mission),
+                           "--connect", sim_url(sim), "--json", "--log", str(log)],
+                          capture_output=True, text=True, timeout=110, cwd=ROOT)
+    sim.stop()
+    summary = json.loads(proc.stdout.strip().splitlines()[-1])
+    return proc.returncode, summary, read_trace(sim.trace_path), proc.stderr
+
+
+def events(trace, name):
+    return [r for r in trace if r.get("event") == name]
+
+
+def commands(trace, after=None):
+    return [r for r in trace if r.get("dir") == "in" and r["type"] in ("COMMAND_LONG", "COMMAND_INT", "SET_MODE")
+            and not r.get("dropped") and (after is None or r["wall"] > after)]
+
+
+def mode_commands(trace):
+    return [int(r["fields"]["param2"]) for r in commands(trace) if r["fields"].get("command") == 176]
+
+
+def from_home(e):
+    return distance_m(HOME[0], HOME[1], e["lat"], e["lon"])
+
+
+def test_survey_completes(make_sim, tmp_path):
+    code, summary, trace, err = fly(make_sim, tmp_path)
+    assert code == 0, err
+    assert summary["result"] == "completed" and summary["emergency"] is None
+    assert summary["pois_total"] == 10 and summary["pois_reached"] == 10
+    assert summary["upload_s"] is not None and summary["upload_s"] < 2
+    reached = [e["seq"] for e in events(trace, "item_reached")]
+    assert reached == list(range(1, 13))  # take-off, 10 PoIs in file order, RTL
+    landed = events(trace, "landed")
+    assert len(landed) == 1 and from_home(landed[0]) < 2
+    assert events(trace, "disarmed")[-1]["reason"] == "landed"
+    assert mode_commands(trace) == [4, 3]  # GUIDED, AUTO: nothing else was commanded
+    arms = [r for r in commands(trace) if r["fields"].get("command") == 400]
+    assert len(arms) == 1
+
+
+def test_battery_low_returns_home(make_sim, tmp_path):
+    code, summary, trace, err = fly(make_sim, tmp_path, faults=["battery:25@90"])
+    assert code == 1, err
+    assert summary["emergency"] == "battery_low" and summary["result"] == "aborted"
+    assert 6 in mode_commands(trace)  # RTL
+    landed = events(trace, "landed")
+    assert len(landed) == 1 and from_home(landed[0]) < 2
+    assert summary["pois_reached"] < summary["pois_total"]
+
+
+def test_battery_critical_lands_where_it_is(make_sim, tmp_path):
+    code, summary, trace, err = fly(make_sim, tmp_path, faults=["battery:12@105"])
+    assert code == 1, err
+    assert summary["emergency"] == "battery_critical"
+    assert summary["emergencies"] == ["battery_low", "battery_critical"]
+    modes = mode_commands(trace)
+    assert modes[-2:] == [6, 9]  # RTL under way, then LAND
+    landed = events(trace, "landed")
+    assert len(landed) == 1 and from_home(landed[0]) > 50
+
+
+def test_pilot_override_stops_all_commands(make_sim, tmp_path):
+    code, summary, trace, err = fly(make_sim, tmp_path, faults=["mode:LOITER@90", "mode:LAND@110"])
+    assert code == 1, err
+    assert summary["emergency"] == "pilot_override"
+    assert "pilot switched to LOITER" in summary["reason"]
+    took_over = next(e for e in events(trace, "mode") if e["mode"] == "LOITER")
+    assert commands(trace, after=took_over["wall"]) == []
+    assert events(trace, "disarmed")  # it kept watching until the end
+
+
+def test_outage_mid_mission_survives_and_completes(make_sim, tmp_path):
+    code, summary, trace, err = fly(make_sim, tmp_path, faults=["outage:8@80"], speedup=10)
+    assert code == 0, err
+    assert summary["result"] == "completed" and summary["link_outages"] == 1
+    assert summary["pois_reached"] == 10
+    uploads = [r for r in trace if r.get("dir") == "in" and r["type"] == "MISSION_COUNT"]
+    assert len(uploads) == 1  # never re-uploaded
+    assert len([r for r in commands(trace) if r["fields"].get("command") == 400]) == 1  # never re-armed
+    assert "link lost" in err and "link back" in err
+
+
+def test_no_space_means_no_arming(make_sim, tmp_path):
+    code, summary, trace, err = fly(make_sim, tmp_path, faults=["nack:no_space"])
+    assert code == 1, err
+    assert "no_space" in summary["reason"]
+    assert [r for r in commands(trace) if r["fields"].get("command") == 400] == []
+
+
+def test_arming_refused_at_first_is_retried(make_sim, tmp_path):
+    code, summary, trace, err = fly(make_sim, tmp_path, gps_delay_s=5, prearm_s=40)
+    assert code == 0, err
+    arms = [r for r in trace if r.get("type") == "COMMAND_ACK" and r["dir"] == "out"
+            and r["fields"]["command"] == 400]
+    results = [r["fields"]["result"] for r in arms]
+    assert results[0] == 4 and results[-1] == 0 and len(results) >= 2  # FAILED ... ACCEPTED
+    assert "PreArm: Need Alt Estimate" in err
+
+
+def test_inspect_mission_hovers_photographs_and_lands_at_the_last_poi(make_sim, tmp_path):
+    code, summary, trace, err = fly(make_sim, tmp_path, mission="inspect.yaml")
+    assert code == 0, err
+    assert summary["pois_reached"] == 4
+    stored = [r for r in trace if r.get("dir") == "in" and r["type"] == "MISSION_ITEM_INT"]
+    cmds = [r["fields"]["command"] for r in stored]
+    assert cmds.count(2000) == 4 and cmds[-1] == 21  # a photo at each PoI, LAND last
+    landed = events(trace, "landed")[0]
+    assert distance_m(-30.07320, -51.11780, landed["lat"], landed["lon"]) < 2
