@@ -46,6 +46,8 @@ class Arm(Leaf):
         self._request = None
         self._retry_at = self.now
         self._refusal = ""
+        self._refused = ""
+        self._prearm = None
         self.feedback_message = f"setting {self.vehicle.modes.arm}"
 
     def update(self) -> Status:
@@ -55,6 +57,12 @@ class Arm(Leaf):
             return Status.FAILURE
         if self._request is None:
             if t.time < self._retry_at:
+                # The PreArm text may trail the refusal by a message or two.
+                prearm = t.last_prearm()
+                if prearm and self._refused and prearm != self._prearm:
+                    self._prearm = prearm
+                    self._refusal = self.feedback_message = f"{self._refused} ({prearm})"
+                    log.info("%s", self._refusal)
                 return Status.RUNNING
             if self._step == "mode":
                 self._request = self.vehicle.set_mode(self.vehicle.modes.arm)
@@ -81,8 +89,9 @@ class Arm(Leaf):
         if req.result not in RETRYABLE:
             self.feedback_message = f"{what}: {result_name(req.result)}"
             return Status.FAILURE
-        prearm = t.last_prearm()
-        self._refusal = f"{what}: {result_name(req.result)}" + (f" ({prearm})" if prearm else "")
+        self._prearm = t.last_prearm()
+        self._refused = f"{what}: {result_name(req.result)}"
+        self._refusal = self._refused + (f" ({self._prearm})" if self._prearm else "")
         log.info("%s; retrying in %g s", self._refusal, self.p.retry_interval_s)
         self.feedback_message = self._refusal
         self._retry_at = t.time + self.p.retry_interval_s

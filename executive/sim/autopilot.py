@@ -270,11 +270,11 @@ class SimAutopilot:
                 p = [msg.param1, msg.param2, msg.param3, msg.param4, msg.x, msg.y, msg.z]
             self._pending_once = []
             result, text = self._command(msg.command, p)
+            if text:  # ArduPilot's checks send their text while the command runs, before the ack
+                self._text(text, M.MAV_SEVERITY_CRITICAL if text.startswith(("PreArm", "Arm")) else M.MAV_SEVERITY_INFO)
             self._ack(msg, msg.command, result)
             for extra in self._pending_once:
                 self._send(extra)
-            if text:
-                self._text(text, M.MAV_SEVERITY_CRITICAL if text.startswith(("PreArm", "Arm")) else M.MAV_SEVERITY_INFO)
         elif kind == "SET_MODE":
             name = MODE_NAMES.get(msg.custom_mode)
             result, text = self.model.set_mode(name) if name else (M.MAV_RESULT_UNSUPPORTED, None)

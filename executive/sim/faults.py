@@ -12,7 +12,7 @@ faults (--fault KIND:VALUE[@T], repeatable; T is simulated seconds since start):
   loss-in:P        drop each message to the autopilot with probability P
   loss-out:P       drop each message from the autopilot with probability P
   outage:D@T       the link is silent both ways for D wall-clock seconds from T
-  battery:PCT@T    the remaining charge falls to PCT %% at T (voltage follows)
+  battery:PCT@T    the remaining charge falls to PCT % at T (voltage follows)
   gps:lost@T       GPS fix lost at T: fix_type 1, arming and position modes refused
   nack:RESULT      answer the next upload with that MAV_MISSION_RESULT
                    (no_space, invalid_sequence, denied, error, unsupported_frame, ...)

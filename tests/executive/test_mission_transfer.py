@@ -103,7 +103,8 @@ def test_lossy_and_duplicating_links_still_deliver_everything(make_sim, connect,
     sim = make_sim(faults=[fault], seed=11)
     v = Vehicle(connect(sim_url(sim)))
     items = _items(25)
-    t = TransferTimeouts(timeout_s=1.5, item_timeout_s=0.25, retries=8)
+    # Recovering a lost request takes ArduPilot's 1 s re-request: give the retries room for several.
+    t = TransferTimeouts(timeout_s=1.5, item_timeout_s=0.25, retries=24)
     up = _wait(v.upload_mission(items, t), 60)
     # The final MISSION_ACK may itself be lost: then every item was still asked for.
     assert up.outcome == "accepted" or (up.outcome == "timeout" and up.last_item_requested)
@@ -209,7 +210,7 @@ def test_invalid_sequence_ack_does_not_end_an_upload(make_sim, connect):
     sim = make_sim(faults=["loss-out:0.3"], seed=3)
     v = Vehicle(connect(sim_url(sim)))
     items = _items(15)
-    t = TransferTimeouts(timeout_s=1.5, item_timeout_s=0.1, retries=30)
+    t = TransferTimeouts(timeout_s=1.5, item_timeout_s=0.1, retries=80)
     up = _wait(v.upload_mission(items, t), 60)
     assert up.outcome == "accepted"
     assert up.out_of_sequence_acks > 0

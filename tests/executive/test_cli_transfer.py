@@ -1,0 +1,59 @@
+"""`bt-exec upload` and `bt-exec download` against the simulator."""
+
+import json
+import struct
+
+from executive.cli import main
+from tests.conftest import ROOT, read_trace, sim_url
+
+
+def test_upload_mission_yaml_json(make_sim, capsys):
+    sim = make_sim()
+    code = main(["upload", str(ROOT / "missions" / "survey.yaml"), "--connect", sim_url(sim), "--json"])
+    out = json.loads(capsys.readouterr().out)
+    assert code == 0
+    assert out["result"] == "accepted" and out["items"] == 13 and out["verified"] is True
+    assert out["seconds"] > 0 and out["verify_s"] > 0
+    stored = sim.model.mission
+    assert len(stored) == 13 and stored[1].command == 22 and stored[1].z == 40  # the mission's altitude
+
+
+def test_upload_poi_file_with_altitude(make_sim, tmp_path, capsys):
+    sim = make_sim()
+    poi = tmp_path / "p.poi"
+    poi.write_bytes(struct.pack("<dddd", -30.073, -51.121, -30.074, -51.122))
+    code = main(["upload", str(poi), "--connect", sim_url(sim), "--altitude", "25", "--json"])
+    out = json.loads(capsys.readouterr().out)
+    assert code == 0 and out["items"] == 5
+    assert [i.z for i in sim.model.mission[1:4]] == [25, 25, 25]
+
+
+def test_upload_refused_prints_the_result(make_sim, capsys):
+    sim = make_sim(faults=["nack:no_space"])
+    code = main(["upload", str(ROOT / "missions" / "survey.yaml"), "--connect", sim_url(sim), "--json"])
+    out = json.loads(capsys.readouterr().out)
+    assert code == 1 and out["result"] == "no_space" and out["verified"] is False
+
+
+def test_bad_mission_is_refused_before_connecting(make_sim, tmp_path, capsys):
+    sim = make_sim()
+    bad = tmp_path / "m.yaml"
+    bad.write_text("name: x\ntree: nowhere.yaml\npois: [[1, 2]]\n")
+    assert main(["upload", str(bad), "--connect", sim_url(sim)]) == 2
+    assert "m.yaml:2:7" in capsys.readouterr().err
+    assert not [r for r in read_trace(sim.trace_path) if r.get("dir") == "in"]  # nothing was sent
+
+
+def test_download_writes_qgc_wpl(make_sim, tmp_path, capsys):
+    sim = make_sim()
+    assert main(["upload", str(ROOT / "missions" / "inspect.yaml"), "--connect", sim_url(sim)]) == 0
+    capsys.readouterr()
+    out_file = tmp_path / "m.waypoints"
+    assert main(["download", "--connect", sim_url(sim), "-o", str(out_file), "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["items"] == 11
+    lines = out_file.read_text().splitlines()
+    assert lines[0] == "QGC WPL 110" and len(lines) == 12
+    row = lines[2].split("\t")
+    assert row[0] == "1" and row[3] == "22" and float(row[10]) == 25.0  # take-off to 25 m
+    last = lines[-1].split("\t")
+    assert last[3] == "21" and abs(float(last[8]) - -30.0732) < 1e-7  # LAND at the last PoI
