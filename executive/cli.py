@@ -189,33 +189,25 @@ def cmd_upload(args) -> int:
             return EXIT_BAD_INPUT
     except Problems as exc:
         return _report(exc)
-    config = LinkConfig(url=args.connect, baud=args.baud)
-    try:
-        link = _open(config, args.connect_timeout)
-    except LinkError as exc:
-        print(f"bt-exec: {exc}", file=sys.stderr)
+    link = _open_for_transfer(args)
+    if link is None:
         return EXIT_NO_LINK
     try:
         vehicle = Vehicle(link)
         try:
             items = _items_for(path, vehicle, link.store.snapshot(), args.altitude)
-        except (Problems, ValueError) as exc:
-            link.close()
-            if isinstance(exc, Problems):
-                return _report(exc)
+        except Problems as exc:
+            return _report(exc)
+        except ValueError as exc:
             print(f"{path}: {exc}", file=sys.stderr)
             return EXIT_BAD_INPUT
         timeouts = TransferTimeouts(args.timeout, args.item_timeout, args.retries)
-        up = vehicle.upload_mission(items, timeouts)
-        while not up.finished:
-            time.sleep(0.005)
+        up = _finished(vehicle.upload_mission(items, timeouts))
         out = {"result": up.outcome, "items": len(items), "seconds": _r(up.seconds), "verified": False,
                "verify_s": None}
         ack_lost = up.outcome == "timeout" and up.last_item_requested
         if (up.ok or ack_lost) and args.verify:
-            down = vehicle.download_mission(timeouts)
-            while not down.finished:
-                time.sleep(0.005)
+            down = _finished(vehicle.download_mission(timeouts))
             out["verify_s"] = _r(down.seconds)
             diff = compare_missions(items, down.items, vehicle.has_home_slot) if down.ok else \
                 f"read-back {down.outcome}"
@@ -240,17 +232,27 @@ def _r(v):
     return None if v is None else round(v, 4)
 
 
-def cmd_download(args) -> int:
-    config = LinkConfig(url=args.connect, baud=args.baud)
+def _open_for_transfer(args) -> MavlinkLink | None:
     try:
-        link = _open(config, args.connect_timeout)
+        return _open(LinkConfig(url=args.connect, baud=args.baud), args.connect_timeout)
     except LinkError as exc:
         print(f"bt-exec: {exc}", file=sys.stderr)
+        return None
+
+
+def _finished(transfer):
+    """Wait for a transfer the reader thread drives; its own timeouts bound the wait."""
+    while not transfer.finished:
+        time.sleep(0.005)
+    return transfer
+
+
+def cmd_download(args) -> int:
+    link = _open_for_transfer(args)
+    if link is None:
         return EXIT_NO_LINK
     try:
-        down = Vehicle(link).download_mission()
-        while not down.finished:
-            time.sleep(0.005)
+        down = _finished(Vehicle(link).download_mission())
     finally:
         link.close()
     if not down.ok:

@@ -104,8 +104,6 @@ class MavlinkLink:
         self._ever_ok = False
         self.messages_in = 0
         self.messages_out = 0
-        self.sent_log: list[tuple[float, str, dict]] = []
-        self.keep_sent_log = False
         self.on_protocol_event = None
 
     # -- life cycle --------------------------------------------------------
@@ -153,8 +151,6 @@ class MavlinkLink:
                 log.debug("send %s failed: %s", msg.get_type(), exc)
                 return
             self.messages_out += 1
-            if self.keep_sent_log:
-                self.sent_log.append((time.monotonic(), msg.get_type(), msg.to_dict()))
 
     def notify(self) -> None:
         """A protocol exchange finished: wake the tree so it reacts now, not next tick."""

@@ -318,7 +318,7 @@ def _parse_node(node: Located, path: Path, stack, checker: _Checker, params) -> 
             checker.error(value.loc, f"{kind} parameter {key!r} must be a plain value, not a mapping")
             continue
         out.params[key] = value.plain()
-        out.param_locs[key] = value.loc if not value.is_map else body.key_locs[key]
+        out.param_locs[key] = value.loc
     ports = {p.name: p for p in registry[kind].ports} | {"name": _NAME}
     for key in out.params:
         if key not in ports:

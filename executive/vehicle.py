@@ -49,14 +49,15 @@ MODE_ROLES = {
 
 
 class RefusedRequest:
-    """Stands in for a command that was never sent (after relinquish)."""
+    """Stands in for a command that was never sent: after relinquish, or a mode
+    this autopilot has no number for (MAV_RESULT_UNSUPPORTED)."""
 
     finished = True
     progress = None
 
-    def __init__(self, command: int):
+    def __init__(self, command: int, result: int = RELINQUISHED):
         self.command = command
-        self.result = RELINQUISHED
+        self.result = result
         self.accepted = False
         self.name = command_name(command)
 
@@ -74,7 +75,6 @@ class Vehicle:
         self.pending_mode: str | None = None
         self._pending_mode_request: CommandRequest | None = None
         self.relinquished_reason: str | None = None
-        self.commands_sent: list[str] = []
 
     # -- identity ------------------------------------------------------------
     @property
@@ -99,13 +99,15 @@ class Vehicle:
         self._settle_mode()
         if self.relinquished_reason is not None:
             return RefusedRequest(command)
-        self.commands_sent.append(command_name(command))
         log.info("command %s %s", command_name(command), _fmt(params))
         return CommandRequest(self._link, command, params, timeout_s, retries).start(self._clock())
 
     def set_mode(self, name: str):
         """MAV_CMD_DO_SET_MODE, answered by COMMAND_ACK (ArduPilot and PX4 both)."""
         number = self._mode_params(name)
+        if number is None:
+            log.error("mode %s has no number on this autopilot (%s)", name, self.flavour)
+            return RefusedRequest(mavlink.MAV_CMD_DO_SET_MODE, mavlink.MAV_RESULT_UNSUPPORTED)
         req = self.command(mavlink.MAV_CMD_DO_SET_MODE, *number)
         if not isinstance(req, RefusedRequest):
             self.pending_mode = name
@@ -128,7 +130,6 @@ class Vehicle:
     def upload_mission(self, items: list[MissionItem], timeouts: TransferTimeouts = TransferTimeouts()):
         if self.relinquished_reason is not None:
             return None
-        self.commands_sent.append("MISSION_UPLOAD")
         self._link.store.forget_mission_progress()
         return MissionUpload(self._link, items, timeouts=timeouts).start(self._clock())
 
@@ -158,14 +159,17 @@ class Vehicle:
         self._settle_mode()
         return self.commanded_mode, self.pending_mode
 
-    def _mode_params(self, name: str) -> tuple[float, ...]:
+    def _mode_params(self, name: str) -> tuple[float, ...] | None:
+        """DO_SET_MODE params: PX4 takes main and sub mode, ArduPilot one custom_mode."""
         if self.flavour == FLAVOUR_PX4:
+            if name not in mavutil.px4_map:
+                return None
             base, main, sub = mavutil.px4_map[name]
             return (base, main, sub)
         mapping = mavutil.mode_mapping_byname(self._link.store.snapshot().vehicle_type
                                               or mavlink.MAV_TYPE_QUADROTOR)
         if not mapping or name not in mapping:
-            raise ValueError(f"unknown mode {name!r} for this autopilot")
+            return None
         return (mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, mapping[name])
 
 

@@ -84,7 +84,6 @@ class SimAutopilot:
         self._stop = threading.Event()
         self._thread = None
         self._last_mission_current = None
-        self.sent_counts: dict[str, int] = {}
 
     # -- faults ----------------------------------------------------------------
     def _apply_static(self, f: Fault) -> None:
@@ -118,7 +117,6 @@ class SimAutopilot:
     def _send(self, msg) -> bool:
         dropped = self.transport.drops_next()
         name = msg.get_type()
-        self.sent_counts[name] = self.sent_counts.get(name, 0) + 1
         record = {"wall": time.monotonic(), "sim": round(self.model.t, 3), "dir": "out", "type": name,
                   "fields": _fields(msg)}
         if dropped:

@@ -9,20 +9,6 @@ from tests.conftest import read_trace
 from tests.sim.client import Gcs, M
 
 
-@pytest.fixture
-def gcs_for():
-    made = []
-
-    def make(sim):
-        g = Gcs(sim.transport.address[1])
-        made.append(g)
-        return g
-
-    yield make
-    for g in made:
-        g.close()
-
-
 def _run(g, seconds):
     end = time.monotonic() + seconds
     while time.monotonic() < end:

@@ -11,20 +11,6 @@ from tests.sim.client import Gcs, M
 HOME = (-30.0720, -51.1200)
 
 
-@pytest.fixture
-def gcs_for():
-    made = []
-
-    def make(sim):
-        g = Gcs(sim.transport.address[1])
-        made.append(g)
-        return g
-
-    yield make
-    for g in made:
-        g.close()
-
-
 def _items(n):
     items = [(M.MAV_CMD_NAV_WAYPOINT, 0, 0, 0, 0, 0),  # home placeholder
              (M.MAV_CMD_NAV_TAKEOFF, 6, 0, 0, 0, 20)]
@@ -77,7 +63,7 @@ def test_arming_rules_of_a_real_arducopter(make_sim, gcs_for):
     sim = make_sim(speedup=10, prearm_s=30, gps_delay_s=60)
     g = gcs_for(sim)
     assert g.command(M.MAV_CMD_COMPONENT_ARM_DISARM, 1) == M.MAV_RESULT_FAILED
-    assert g.wait("STATUSTEXT", 2, lambda m: m.text == "PreArm: Need Alt Estimate") is not None
+    assert any(m.get_type() == "STATUSTEXT" and m.text == "PreArm: Need Alt Estimate" for m in g.seen)
     assert g.set_mode("GUIDED") == M.MAV_RESULT_FAILED  # no position estimate yet
     while g.command(M.MAV_CMD_COMPONENT_ARM_DISARM, 1) != M.MAV_RESULT_ACCEPTED:  # STABILIZE arms early
         time.sleep(0.1)
