@@ -75,7 +75,8 @@ class CommandRequest:
             self.finished = True
 
     def on_message(self, msg, now: float) -> None:
-        if msg.get_type() != "COMMAND_ACK" or msg.command != self.command:
+        if msg.get_type() != "COMMAND_ACK" or msg.command != self.command \
+                or not self._link.addressed_to_us(msg):
             return
         with self._lock:
             if self.finished:

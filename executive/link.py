@@ -152,6 +152,12 @@ class MavlinkLink:
                 return
             self.messages_out += 1
 
+    def addressed_to_us(self, msg) -> bool:
+        """A reply meant for us, not for another GCS on the same link (targets 0 mean broadcast)."""
+        ts = getattr(msg, "target_system", 0)
+        tc = getattr(msg, "target_component", 0)
+        return ts in (0, self.config.source_system) and tc in (0, self.config.source_component)
+
     def notify(self) -> None:
         """A protocol exchange finished: wake the tree so it reacts now, not next tick."""
         if self.on_protocol_event is not None:

@@ -105,7 +105,8 @@ class MissionTransfer:
             self._link.target_system, self._link.target_component, result, self.mission_type))
 
     def _for_us(self, msg) -> bool:
-        return getattr(msg, "mission_type", 0) == self.mission_type
+        # QGroundControl may be talking to the same autopilot over the same router.
+        return getattr(msg, "mission_type", 0) == self.mission_type and self._link.addressed_to_us(msg)
 
     def on_timer(self, now: float) -> None:
         with self._lock:

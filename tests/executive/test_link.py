@@ -149,3 +149,20 @@ def test_link_loss_is_noticed(peer):
         assert _wait(lambda: lk.store.snapshot().link_outages == 1, 1)
     finally:
         lk.close()
+
+
+def test_replies_to_another_ground_station_are_not_ours(peer, link):
+    """A COMMAND_ACK or MISSION_REQUEST addressed to QGroundControl (255/190) is ignored."""
+    from executive.mission_items import MissionItem
+    v = Vehicle(link)
+    req = v.command(M.MAV_CMD_DO_SET_MODE, 1, 4, timeout_s=0.5, retries=0)
+    up = v.upload_mission([MissionItem(16)] * 3)
+    peer.me.command_ack_send(M.MAV_CMD_DO_SET_MODE, M.MAV_RESULT_ACCEPTED, 0, 0, 255, 190)
+    peer.me.mission_request_int_send(255, 190, 0, 0)
+    peer.me.mission_ack_send(255, 190, M.MAV_MISSION_NO_SPACE, 0)
+    time.sleep(0.3)
+    assert not req.finished and up.outcome is None and up.done_items == 0
+    peer.me.command_ack_send(M.MAV_CMD_DO_SET_MODE, M.MAV_RESULT_ACCEPTED, 0, 0, 1, 191)
+    assert _wait(lambda: req.finished)
+    assert req.accepted
+    v.cancel_transfer(up)
