@@ -2,10 +2,14 @@
 
 from __future__ import annotations
 
+import logging
+
 from executive.blackboard import Progress
 from executive.ports import Port
 
 from behaviours.base import Leaf, Status
+
+log = logging.getLogger("bt_exec.behaviours")
 
 
 class MonitorMission(Leaf):
@@ -36,6 +40,9 @@ class MonitorMission(Leaf):
         reached = plan.pois_reached(t.mission_reached, current)
         progress = Progress(reached, len(plan.poi_seqs), current)
         if progress != self._last:
+            if self._last is None or reached != self._last.pois_reached:
+                log.info("%d/%d PoIs reached", reached, progress.pois_total)
+                self.feedback_message = f"{reached}/{progress.pois_total} PoIs reached"
             self.bb.progress = progress
             self._last = progress
         if current is not None and current >= plan.end_seq:

@@ -95,11 +95,12 @@ class Vehicle:
         return self.relinquished_reason is None
 
     # -- commands --------------------------------------------------------------
-    def command(self, command: int, *params: float, timeout_s: float = 1.0, retries: int = 3):
+    def command(self, command: int, *params: float, timeout_s: float = 1.0, retries: int = 3,
+                label: str = ""):
         self._settle_mode()
         if self.relinquished_reason is not None:
             return RefusedRequest(command)
-        log.info("command %s %s", command_name(command), _fmt(params))
+        log.info("command %s %s", command_name(command), label or _fmt(params))
         return CommandRequest(self._link, command, params, timeout_s, retries).start(self._clock())
 
     def set_mode(self, name: str):
@@ -108,7 +109,7 @@ class Vehicle:
         if number is None:
             log.error("mode %s has no number on this autopilot (%s)", name, self.flavour)
             return RefusedRequest(mavlink.MAV_CMD_DO_SET_MODE, mavlink.MAV_RESULT_UNSUPPORTED)
-        req = self.command(mavlink.MAV_CMD_DO_SET_MODE, *number)
+        req = self.command(mavlink.MAV_CMD_DO_SET_MODE, *number, label=name)
         if not isinstance(req, RefusedRequest):
             self.pending_mode = name
             self._pending_mode_request = req
