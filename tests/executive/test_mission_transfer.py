@@ -104,11 +104,11 @@ def test_lossy_and_duplicating_links_still_deliver_everything(make_sim, connect,
     v = Vehicle(connect(sim_url(sim)))
     items = _items(25)
     # Recovering a lost request takes ArduPilot's 1 s re-request: give the retries room for several.
-    t = TransferTimeouts(timeout_s=1.5, item_timeout_s=0.25, retries=24)
-    up = _wait(v.upload_mission(items, t), 60)
+    t = TransferTimeouts(timeout_s=0.5, item_timeout_s=0.25, retries=24)
+    up = _wait(v.upload_mission(items, t), 40)
     # The final MISSION_ACK may itself be lost: then every item was still asked for.
     assert up.outcome == "accepted" or (up.outcome == "timeout" and up.last_item_requested)
-    down = _wait(v.download_mission(t), 60)
+    down = _wait(v.download_mission(t), 40)
     assert down.ok and compare_missions(items, down.items, True) is None
     if fault.startswith("dup"):
         requests = [r for r in read_trace(sim.trace_path) if r.get("type") == "MISSION_REQUEST"
@@ -207,11 +207,10 @@ def test_cancel_tells_the_autopilot(connect):
 
 def test_invalid_sequence_ack_does_not_end_an_upload(make_sim, connect):
     """ArduPilot acks a resent item with INVALID_SEQUENCE and keeps going; so must we."""
-    sim = make_sim(faults=["loss-out:0.3"], seed=3)
+    sim = make_sim(faults=["dup:1.0"])  # every request twice: every second item is out of sequence
     v = Vehicle(connect(sim_url(sim)))
     items = _items(15)
-    t = TransferTimeouts(timeout_s=1.5, item_timeout_s=0.1, retries=80)
-    up = _wait(v.upload_mission(items, t), 60)
+    up = _wait(v.upload_mission(items))
     assert up.outcome == "accepted"
     assert up.out_of_sequence_acks > 0
     acks = [r["fields"]["type"] for r in read_trace(sim.trace_path)
