@@ -51,7 +51,7 @@ ARDUPILOT_DATA_STREAMS_HZ = {
     mavlink.MAV_DATA_STREAM_POSITION: 10,  # GLOBAL_POSITION_INT
     mavlink.MAV_DATA_STREAM_EXTRA3: 1,  # BATTERY_STATUS, EKF_STATUS_REPORT
 }
-STREAM_REQUEST_PERIOD_S = 5.0
+STREAM_REQUEST_PERIOD_S = 2.0
 # An autopilot that has not sent a stream after this many requests does not have it.
 STREAM_REQUEST_ATTEMPTS = 3
 
@@ -248,6 +248,7 @@ class MavlinkLink:
                    and self._stream_attempts.get(mid, 0) < STREAM_REQUEST_ATTEMPTS]
         if not missing:
             return
+        retry = any(self._stream_attempts.get(mid, 0) for mid in missing)
         for mid in missing:
             self._stream_attempts[mid] = self._stream_attempts.get(mid, 0) + 1
             if self._stream_attempts[mid] == STREAM_REQUEST_ATTEMPTS:
@@ -262,6 +263,7 @@ class MavlinkLink:
             self.send(self.mav.command_long_encode(
                 ts, tc, mavlink.MAV_CMD_REQUEST_MESSAGE, 0,
                 mavlink.MAVLINK_MSG_ID_HOME_POSITION, 0, 0, 0, 0, 0, 0))
-        if self.flavour == FLAVOUR_ARDUPILOT:
+        # Still missing after SET_MESSAGE_INTERVAL: ArduPilot's legacy stream groups.
+        if self.flavour == FLAVOUR_ARDUPILOT and retry:
             for stream, hz in ARDUPILOT_DATA_STREAMS_HZ.items():
                 self.send(self.mav.request_data_stream_encode(ts, tc, stream, hz, 1))

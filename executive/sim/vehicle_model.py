@@ -141,7 +141,7 @@ class VehicleModel:
     @property
     def system_status(self) -> int:
         if not self.booted:
-            return mavlink2.MAV_STATE_BOOT
+            return mavlink2.MAV_STATE_BOOT if self.t < self.cfg.boot_s / 2 else mavlink2.MAV_STATE_CALIBRATING
         return mavlink2.MAV_STATE_ACTIVE if self.armed else mavlink2.MAV_STATE_STANDBY
 
     @property

@@ -106,7 +106,11 @@ def test_target_system_setting_picks_the_vehicle(peer):
 
 
 def test_asks_for_every_stream(peer, link):
+    """SET_MESSAGE_INTERVAL first; REQUEST_DATA_STREAM only when streams still do not flow."""
+    assert _wait(lambda: peer.of_type("COMMAND_LONG"))
+    first = time.monotonic()
     assert _wait(lambda: len(peer.of_type("REQUEST_DATA_STREAM")) >= len(ARDUPILOT_DATA_STREAMS_HZ))
+    assert time.monotonic() - first > 1.0  # this peer never streams: the fallback came on a later round
     intervals = {int(m.param1): m.param2 for m in peer.of_type("COMMAND_LONG")
                  if m.command == M.MAV_CMD_SET_MESSAGE_INTERVAL}
     assert set(STREAMS_HZ) <= set(intervals)
@@ -166,3 +170,12 @@ def test_replies_to_another_ground_station_are_not_ours(peer, link):
     assert _wait(lambda: req.finished)
     assert req.accepted
     v.cancel_transfer(up)
+
+
+def test_no_fallback_when_streams_flow(make_sim, connect):
+    from tests.conftest import read_trace, sim_url
+    sim = make_sim()
+    connect(sim_url(sim))
+    time.sleep(2.5)
+    kinds = {r["type"] for r in read_trace(sim.trace_path) if r.get("dir") == "in"}
+    assert "REQUEST_DATA_STREAM" not in kinds and "COMMAND_LONG" in kinds
