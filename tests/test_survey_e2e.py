@@ -14,6 +14,18 @@ HOME = (-30.0720, -51.1200)
 pytestmark = pytest.mark.timeout(120)
 
 
+def survey_with(tmp_path, **params):
+    """missions/survey.yaml with some parameters changed, written beside the test."""
+    import yaml
+    doc = yaml.safe_load((ROOT / "missions" / "survey.yaml").read_text())
+    doc["tree"] = str(ROOT / "trees" / "survey.yaml")
+    doc["pois"]["file"] = str(ROOT / "missions" / "path.poi")
+    doc["parameters"].update(params)
+    path = tmp_path / "mission.yaml"
+    path.write_text(yaml.safe_dump(doc))
+    return path
+
+
 def fly(make_sim, tmp_path, faults=(), speedup=20, mission="survey.yaml", **cfg):
     cfg.setdefault("gps_delay_s", 20)
     cfg.setdefault("prearm_s", 5)
@@ -128,3 +140,23 @@ def test_inspect_mission_hovers_photographs_and_lands_at_the_last_poi(make_sim, 
     assert cmds.count(2000) == 4 and cmds[-1] == 21  # a photo at each PoI, LAND last
     landed = events(trace, "landed")[0]
     assert distance_m(-30.07320, -51.11780, landed["lat"], landed["lon"]) < 2
+
+
+def test_geofence_returns_home(make_sim, tmp_path):
+    mission = survey_with(tmp_path, max_distance_m=250)
+    code, summary, trace, err = fly(make_sim, tmp_path, mission=str(mission))
+    assert code == 1, err
+    assert summary["emergency"] == "geofence" and "from home > 250 m" in summary["reason"]
+    assert 6 in mode_commands(trace)
+    landed = events(trace, "landed")
+    assert len(landed) == 1 and from_home(landed[0]) < 2
+
+
+def test_link_lost_for_good_is_exit_3(make_sim, tmp_path):
+    mission = survey_with(tmp_path, link_lost_exit_s=4)
+    code, summary, trace, err = fly(make_sim, tmp_path, faults=["outage:60@80"], mission=str(mission))
+    assert code == 3, err
+    assert summary["result"] == "no_link" and summary["emergency"] == "link_lost"
+    lost_at = next(r for r in trace if r.get("event") == "fault")["wall"]
+    # Nothing reached the autopilot after the link went: its own failsafe was in charge.
+    assert commands(trace, after=lost_at) == []
