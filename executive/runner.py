@@ -11,6 +11,7 @@ import logging
 import math
 import threading
 import time
+from collections import deque
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable, TextIO
@@ -103,7 +104,7 @@ class Runner:
         self._feedback: dict[int, str] = {}
         self._last_snapshot = None
         self.ticks = 0
-        self.tick_times: list[float] = []
+        self.tick_times: deque[float] = deque(maxlen=1000)
 
     def request_stop(self, reason: str) -> None:
         self._stop_reason = reason
@@ -129,6 +130,7 @@ class Runner:
                 self.wake.wait(max(0.0, next_tick - now))
                 self.wake.clear()
                 now = self._clock()
+            early = now < next_tick  # woken by a safety change or an answered command
             if self._stop_reason is not None:
                 break
             snapshot = self._snapshot()
@@ -139,9 +141,11 @@ class Runner:
             self._record(snapshot, now - start)
             if self.root.status in (Status.SUCCESS, Status.FAILURE):
                 break
-            next_tick = max(now + MIN_TICK_GAP_S, next_tick + self.period)
-            if next_tick < now:
-                next_tick = now + self.period
+            if not early:
+                next_tick += self.period
+                if next_tick < now:  # fell behind: do not try to catch up
+                    next_tick = now + self.period
+            next_tick = max(next_tick, now + MIN_TICK_GAP_S)
         if self._stop_reason is not None:
             log.warning("stopping: %s", self._stop_reason)
             self.root.stop(Status.INVALID)

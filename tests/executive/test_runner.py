@@ -86,7 +86,8 @@ def test_tick_rate():
     threading.Timer(1.0, r.request_stop, args=("enough",)).start()
     result = r.run()
     assert 14 <= result.ticks <= 26, result.ticks
-    gaps = [b - a for a, b in zip(r.tick_times, r.tick_times[1:])]
+    times = list(r.tick_times)
+    gaps = [b - a for a, b in zip(times, times[1:])]
     assert sorted(gaps)[len(gaps) // 2] == pytest.approx(0.05, abs=0.015)
 
 
@@ -100,6 +101,9 @@ def test_wake_ticks_early():
     r.wake.set()
     time.sleep(0.2)
     assert r.ticks == before + 1
+    r.wake.set()
+    time.sleep(0.2)
+    assert r.ticks == before + 2  # early ticks do not move the regular schedule
     r.request_stop("done")
     t.join(3)
 
@@ -180,3 +184,16 @@ def test_no_autopilot_is_exit_3(tmp_path, capsys):
     assert code == EXIT_NO_LINK
     out = json.loads(capsys.readouterr().out)
     assert out["result"] == "no_link" and "no autopilot heartbeat" in out["reason"]
+
+
+def test_an_early_tick_keeps_the_next_regular_one():
+    r = _runner(Scripted(running=10**9), tick_hz=2)
+    t = threading.Thread(target=r.run)
+    t.start()
+    time.sleep(0.1)
+    r.wake.set()  # early tick at ~0.1 s
+    time.sleep(0.6)  # the regular tick at 0.5 s still comes
+    ticks = r.ticks
+    r.request_stop("done")
+    t.join(3)
+    assert ticks == 3
