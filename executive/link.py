@@ -244,16 +244,22 @@ class MavlinkLink:
 
     def _request_streams(self) -> None:
         """Ask for every stream not seen yet; repeated until they all flow."""
-        missing = [mid for mid in STREAMS_HZ if mid not in self._streams_seen
-                   and self._stream_attempts.get(mid, 0) < STREAM_REQUEST_ATTEMPTS]
+        missing = []
+        for mid in STREAMS_HZ:
+            tries = self._stream_attempts.get(mid, 0)
+            if mid in self._streams_seen:
+                continue
+            if tries < STREAM_REQUEST_ATTEMPTS:
+                missing.append(mid)
+            elif tries == STREAM_REQUEST_ATTEMPTS:
+                self._stream_attempts[mid] = tries + 1  # said once
+                log.info("autopilot does not send %s when asked; going on without it",
+                         mavlink.mavlink_map[mid].msgname if mid in mavlink.mavlink_map else mid)
         if not missing:
             return
         retry = any(self._stream_attempts.get(mid, 0) for mid in missing)
         for mid in missing:
             self._stream_attempts[mid] = self._stream_attempts.get(mid, 0) + 1
-            if self._stream_attempts[mid] == STREAM_REQUEST_ATTEMPTS:
-                log.info("autopilot does not send %s when asked; going on without it",
-                         mavlink.mavlink_map[mid].msgname if mid in mavlink.mavlink_map else mid)
         ts, tc = self.target_system, self.target_component
         for mid in missing:
             self.send(self.mav.command_long_encode(
