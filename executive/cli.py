@@ -350,7 +350,11 @@ def main(argv=None) -> int:
         from executive.sim.cli import run
         return run(args)
     handler = {"run": cmd_run, "check": cmd_check, "upload": cmd_upload, "download": cmd_download}[args.command]
-    return handler(args)
+    try:
+        return handler(args)
+    except KeyboardInterrupt:  # before the runner's own SIGINT handling is in place
+        print("bt-exec: interrupted", file=sys.stderr)
+        return EXIT_ABORTED
 
 
 if __name__ == "__main__":

@@ -108,6 +108,9 @@ class MissionServer:
             self.model.set_current(msg.seq)
 
     def _on_count(self, msg, mav, peer, mtype, now) -> None:
+        if self._rx is not None and self._rx["peer"] != peer:
+            self._ack(mav, peer, mavlink2.MAV_MISSION_DENIED, mtype)  # ArduPilot: one uploader at a time
+            return
         if self.pending_nack:
             self._rx = None
             self._ack(mav, peer, self.pending_nack.pop(0), mtype)

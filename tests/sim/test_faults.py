@@ -84,6 +84,12 @@ def test_gps_lost(make_sim, gcs_for):
     assert g.set_mode("LOITER") == M.MAV_RESULT_FAILED
     ekf = g.wait("EKF_STATUS_REPORT", 3)
     assert not ekf.flags & M.EKF_POS_HORIZ_ABS
+    trace = read_trace(sim.trace_path)
+    lost = next(r for r in trace if r.get("event") == "fault" and r["kind"] == "gps")
+    fixes = [r["fields"]["fix_type"] for r in trace if r.get("type") == "GPS_RAW_INT" and r["wall"] > lost["wall"]]
+    assert fixes and set(fixes) == {1}
+    refusals = [r["fields"]["result"] for r in trace if r.get("type") == "COMMAND_ACK" and r["wall"] > lost["wall"]]
+    assert refusals and set(refusals) == {M.MAV_RESULT_FAILED}
 
 
 def test_nack(make_sim, gcs_for):
