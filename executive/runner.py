@@ -6,6 +6,7 @@ failing stage ended it, or a stop signal); 2 bad input; 3 no link.
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import logging
 import math
@@ -56,7 +57,13 @@ class RunResult:
         return text
 
 
+# Blackboard keys whose changes go into the JSON-lines log beside node statuses.
+LOGGED_KEYS = ("transfer_progress", "progress", "emergency")
+
+
 def _jsonable(value):
+    if dataclasses.is_dataclass(value) and not isinstance(value, type):
+        return _jsonable(dataclasses.asdict(value))
     if isinstance(value, float) and not math.isfinite(value):
         return None
     if isinstance(value, tuple):
@@ -103,6 +110,7 @@ class Runner:
         self._statuses: dict[int, py_trees.common.Status] = {}
         self._feedback: dict[int, str] = {}
         self._last_snapshot = None
+        self._last_keys: dict = {}
         self.ticks = 0
         self.tick_times: deque[float] = deque(maxlen=1000)
 
@@ -175,9 +183,17 @@ class Runner:
                 feedback[node.name] = node.feedback_message
         fields = snapshot.changed_fields(self._last_snapshot)
         self._last_snapshot = snapshot
-        if self._jsonl is not None and (changed_nodes or feedback or fields):
-            self._jsonl.write({"t": round(elapsed, 3), "tick": self.ticks, "nodes": changed_nodes,
-                               "feedback": feedback, "telemetry": fields})
+        keys = {}
+        for key in LOGGED_KEYS:
+            value = blackboard.read(key)
+            if value != self._last_keys.get(key):
+                self._last_keys[key] = keys[key] = value
+        if self._jsonl is not None and (changed_nodes or feedback or fields or keys):
+            record = {"t": round(elapsed, 3), "tick": self.ticks, "nodes": changed_nodes,
+                      "feedback": feedback, "telemetry": fields}
+            if keys:
+                record["blackboard"] = keys
+            self._jsonl.write(record)
 
     # -- outcome -----------------------------------------------------------
     def _result(self, duration: float) -> RunResult:

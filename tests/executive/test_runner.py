@@ -128,6 +128,7 @@ def test_json_lines_only_for_ticks_that_changed(tmp_path):
                         "telemetry": {"battery_remaining_pct": 99}}
     assert ticks[2]["nodes"] == {"Leaf": "SUCCESS"}
     assert records[-1]["summary"]["result"] == "completed"
+    assert ticks[0]["blackboard"] == {"emergency": []}  # written by the runner before the first tick
 
 
 def test_stop_terminates_the_running_leaf():
