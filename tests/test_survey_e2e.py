@@ -88,14 +88,16 @@ def test_battery_low_returns_home(make_sim, tmp_path):
 
 
 def test_battery_critical_lands_where_it_is(make_sim, tmp_path):
-    code, summary, trace, err = fly(make_sim, tmp_path, faults=["battery:12@105"])
+    # At 95 s the vehicle is near the far end of the survey (~400 m out); 12% is below the low
+    # threshold (RTL at once) and reaches critical ~23 s later, half-way home.
+    code, summary, trace, err = fly(make_sim, tmp_path, faults=["battery:12@95"])
     assert code == 1, err
     assert summary["emergency"] == "battery_critical"
     assert summary["emergencies"] == ["battery_low", "battery_critical"]
     modes = mode_commands(trace)
     assert modes[-2:] == [6, 9]  # RTL under way, then LAND
     landed = events(trace, "landed")
-    assert len(landed) == 1 and from_home(landed[0]) > 50
+    assert len(landed) == 1 and from_home(landed[0]) > 50, from_home(landed[0])
 
 
 def test_pilot_override_stops_all_commands(make_sim, tmp_path):
