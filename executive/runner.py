@@ -189,7 +189,8 @@ class Runner:
             if value != self._last_keys.get(key):
                 self._last_keys[key] = keys[key] = value
         if self._jsonl is not None and (changed_nodes or feedback or fields or keys):
-            record = {"t": round(elapsed, 3), "tick": self.ticks, "nodes": changed_nodes,
+            record = {"t": round(elapsed, 3), "time": round(time.time(), 3), "tick": self.ticks,
+                      "nodes": changed_nodes,
                       "feedback": feedback, "telemetry": fields}
             if keys:
                 record["blackboard"] = keys

@@ -124,8 +124,9 @@ def test_json_lines_only_for_ticks_that_changed(tmp_path):
     assert [rec["tick"] for rec in ticks] == [1, 4, 7]
     assert ticks[0]["nodes"] == {"Leaf": "RUNNING"} and ticks[0]["feedback"] == {"Leaf": "working"}
     assert ticks[0]["telemetry"]["battery_remaining_pct"] == 100
-    assert ticks[1] == {"t": ticks[1]["t"], "tick": 4, "nodes": {}, "feedback": {},
+    assert ticks[1] == {"t": ticks[1]["t"], "time": ticks[1]["time"], "tick": 4, "nodes": {}, "feedback": {},
                         "telemetry": {"battery_remaining_pct": 99}}
+    assert abs(ticks[1]["time"] - time.time()) < 60
     assert ticks[2]["nodes"] == {"Leaf": "SUCCESS"}
     assert records[-1]["summary"]["result"] == "completed"
     assert ticks[0]["blackboard"] == {"emergency": []}  # written by the runner before the first tick
