@@ -143,7 +143,12 @@ class Runner:
                 break
             snapshot = self._snapshot()
             blackboard.write("telemetry", snapshot)
-            self.tree.tick()
+            try:
+                self.tree.tick()
+            except Exception as exc:  # a bug in a leaf: stop the tree; the autopilot flies on as commanded
+                log.exception("tick %d failed", self.ticks + 1)
+                self._stop_reason = f"internal error in tick {self.ticks + 1}: {exc!r}"
+                break
             self.ticks += 1
             self.tick_times.append(now)
             self._record(snapshot, now - start)

@@ -199,3 +199,19 @@ def test_an_early_tick_keeps_the_next_regular_one():
     r.request_stop("done")
     t.join(3)
     assert ticks == 3
+
+
+def test_a_leaf_that_raises_stops_the_run_cleanly():
+    class Broken(Scripted):
+        def update(self):
+            super().update()
+            if self.ticks == 3:
+                raise ZeroDivisionError("bug")
+            return Status.RUNNING
+
+    other = Scripted("Watch", running=10**9)
+    root = py_trees.composites.Parallel("P", policy=py_trees.common.ParallelPolicy.SuccessOnAll(),
+                                        children=[other, Broken("Broken")])
+    result = _runner(root).run()
+    assert result.exit_code == EXIT_ABORTED and "ZeroDivisionError" in result.reason
+    assert other.terminated[-1] == Status.INVALID
