@@ -1,64 +1,41 @@
 """The link against a real MAVLink peer over UDP loopback (a pymavlink autopilot)."""
 
-import threading
 import time
 
 import pytest
-from pymavlink import mavutil
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
 from executive.link import ARDUPILOT_DATA_STREAMS_HZ, STREAMS_HZ, LinkConfig, MavlinkLink
 from executive.vehicle import Vehicle
+from tests.peer import PeerAutopilot
 
 M = mavlink2
 
 
-class PeerAutopilot:
+class TwoVehicles(PeerAutopilot):
     """sysid 1 (ArduCopter) and, on the same socket, an unrelated sysid 2."""
 
+    heartbeat_period_s = 0.2
+
     def __init__(self):
-        self.conn = mavutil.mavlink_connection("udpin:127.0.0.1:0", source_system=1, source_component=1,
-                                               dialect="ardupilotmega")
-        self.port = self.conn.port.getsockname()[1]
+        super().__init__()
         self.other = M.MAVLink(self.conn, srcSystem=2, srcComponent=1)
-        self.me = M.MAVLink(self.conn, srcSystem=1, srcComponent=1)
-        self.received = []
-        self.stop = threading.Event()
-        self.armed_other = True
-        self.thread = threading.Thread(target=self._run, daemon=True)
-        self.thread.start()
 
-    def _run(self):
-        next_hb = 0
-        while not self.stop.is_set():
-            m = self.conn.recv_match(blocking=True, timeout=0.02)
-            if m is not None and m.get_type() != "BAD_DATA":
-                self.received.append((time.monotonic(), m))
-            now = time.monotonic()
-            if now >= next_hb and self.conn.clients:
-                next_hb = now + 0.2
-                self.me.heartbeat_send(M.MAV_TYPE_QUADROTOR, M.MAV_AUTOPILOT_ARDUPILOTMEGA,
-                                       M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, 4, M.MAV_STATE_STANDBY)
-                self.me.sys_status_send(0, 0, 0, 0, 12100, 150, 87, 0, 0, 0, 0, 0, 0)
-                # Another vehicle on the same link: armed, in AUTO, nearly empty.
-                self.other.heartbeat_send(M.MAV_TYPE_QUADROTOR, M.MAV_AUTOPILOT_ARDUPILOTMEGA,
-                                          M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED | M.MAV_MODE_FLAG_SAFETY_ARMED,
-                                          3, M.MAV_STATE_ACTIVE)
-                self.other.sys_status_send(0, 0, 0, 0, 9000, 2000, 3, 0, 0, 0, 0, 0, 0)
-                self.other.global_position_int_send(0, 10, 10, 0, 0, 0, 0, 0, 0)
-
-    def of_type(self, kind):
-        return [m for _, m in self.received if m.get_type() == kind]
-
-    def close(self):
-        self.stop.set()
-        self.thread.join(2)
-        self.conn.close()
+    def on_heartbeat_time(self):
+        self.me.heartbeat_send(M.MAV_TYPE_QUADROTOR, M.MAV_AUTOPILOT_ARDUPILOTMEGA,
+                               M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, 4, M.MAV_STATE_STANDBY)
+        self.me.sys_status_send(0, 0, 0, 0, 12100, 150, 87, 0, 0, 0, 0, 0, 0)
+        # Another vehicle on the same link: armed, in AUTO, nearly empty.
+        self.other.heartbeat_send(M.MAV_TYPE_QUADROTOR, M.MAV_AUTOPILOT_ARDUPILOTMEGA,
+                                  M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED | M.MAV_MODE_FLAG_SAFETY_ARMED,
+                                  3, M.MAV_STATE_ACTIVE)
+        self.other.sys_status_send(0, 0, 0, 0, 9000, 2000, 3, 0, 0, 0, 0, 0, 0)
+        self.other.global_position_int_send(0, 10, 10, 0, 0, 0, 0, 0, 0)
 
 
 @pytest.fixture
 def peer():
-    p = PeerAutopilot()
+    p = TwoVehicles()
     yield p
     p.close()
 

@@ -1,17 +1,16 @@
 """The executive's mission client against two autopilot sides: the simulator and MAVSDK's MissionRawServer."""
 
 import socket
-import threading
 import time
 
 import pytest
-from pymavlink import mavutil
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
 from executive.mission_items import MissionItem, compare_missions, home_placeholder
 from executive.mission_transfer import TransferTimeouts
 from executive.vehicle import Vehicle
 from tests.conftest import read_trace, sim_url
+from tests.peer import PeerAutopilot
 
 M = mavlink2
 
@@ -117,41 +116,24 @@ def test_lossy_and_duplicating_links_still_deliver_everything(make_sim, connect,
         assert len(seqs) > len(set(seqs))  # duplicates were sent, and served
 
 
-class SilentAutopilot:
-    """Heartbeats only; answers no mission message (or only the first few requests)."""
+class SilentAutopilot(PeerAutopilot):
+    """Heartbeats only; answers no mission message, or (``answer_requests``) asks for every
+    item at once, last first, each twice."""
 
     def __init__(self, answer_requests=False, legacy=False):
-        self.conn = mavutil.mavlink_connection("udpin:127.0.0.1:0", source_system=1, source_component=1,
-                                               dialect="ardupilotmega")
-        self.port = self.conn.port.getsockname()[1]
-        self.got = []
-        self.legacy = legacy
-        self.answer = answer_requests
-        self.stop = threading.Event()
-        self.t = threading.Thread(target=self._run, daemon=True)
-        self.t.start()
+        self.answer, self.legacy = answer_requests, legacy
+        super().__init__()
 
-    def _run(self):
-        nxt = 0
-        while not self.stop.is_set():
-            m = self.conn.recv_match(blocking=True, timeout=0.02)
-            if m is not None and m.get_type() != "BAD_DATA":
-                self.got.append(m)
-                if self.answer and m.get_type() == "MISSION_COUNT":
-                    for seq in range(m.count):  # asks for everything at once, out of order, twice
-                        for s in (m.count - 1 - seq, m.count - 1 - seq):
-                            if self.legacy:
-                                self.conn.mav.mission_request_send(m.get_srcSystem(), m.get_srcComponent(), s, 0)
-                            else:
-                                self.conn.mav.mission_request_int_send(m.get_srcSystem(), m.get_srcComponent(), s, 0)
-            if time.monotonic() > nxt and self.conn.clients:
-                nxt = time.monotonic() + 0.3
-                self.conn.mav.heartbeat_send(M.MAV_TYPE_QUADROTOR, M.MAV_AUTOPILOT_ARDUPILOTMEGA, 0, 0, 3)
+    @property
+    def got(self):
+        return [m for _, m in self.received]
 
-    def close(self):
-        self.stop.set()
-        self.t.join(2)
-        self.conn.close()
+    def on_message(self, m):
+        if self.answer and m.get_type() == "MISSION_COUNT":
+            send = self.me.mission_request_send if self.legacy else self.me.mission_request_int_send
+            for seq in reversed(range(m.count)):
+                for _ in range(2):
+                    send(m.get_srcSystem(), m.get_srcComponent(), seq, 0)
 
 
 def test_retries_then_timeout_against_a_silent_autopilot(connect):
