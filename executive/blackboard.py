@@ -28,7 +28,7 @@ KEYS = (
         "one consistent copy of the autopilot's telemetry"),
     Key("vehicle", "executive.vehicle.Vehicle", "runner (once)", "behaviours that act",
         "the only way to command the autopilot"),
-    Key("mission", "MissionContext", "runner (once)", "ReadPOIs, summary",
+    Key("mission", "MissionContext", "runner (once)", "ReadPOIs",
         "the validated mission: name, PoI source, settings"),
     Key("pois", "list[executive.pois.Poi]", "ReadPOIs", "BuildMission",
         "points of interest in flight order"),

@@ -11,6 +11,7 @@ import time
 from pathlib import Path
 
 from executive import __version__, blackboard
+from executive.blackboard import MissionContext
 from executive.link import LinkConfig, LinkError, MavlinkLink
 from executive.loader import ConnectionSettings, Mission, load_any, load_mission
 from executive.runner import (EXIT_ABORTED, EXIT_BAD_INPUT, EXIT_COMPLETED, EXIT_NO_LINK, JsonLinesLog,
@@ -94,7 +95,6 @@ def _run_mission(mission: Mission, args) -> int:
     try:
         blackboard.reset()
         root = mission.build()
-        from executive.blackboard import MissionContext
         ctx = MissionContext(mission.name, mission.pois, dict(mission.parameters))
         jsonl = JsonLinesLog(open(args.log, "w", buffering=1)) if args.log else None
         runner = Runner(root, link.store.snapshot, Vehicle(link), ctx, args.tick_hz or mission.tick_hz,

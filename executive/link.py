@@ -95,6 +95,7 @@ class MavlinkLink:
         self.target_system: int | None = None
         self.target_component: int | None = None
         self.flavour: str | None = None
+        self.vehicle_type: int | None = None  # HEARTBEAT.type of the autopilot
         self.discovered = threading.Event()
         self._next_heartbeat = 0.0
         self._next_stream_request = 0.0
@@ -216,6 +217,7 @@ class MavlinkLink:
         self.target_system = msg.get_srcSystem()
         self.target_component = msg.get_srcComponent()
         self.flavour = flavour_of(msg.autopilot)
+        self.vehicle_type = msg.type
         self.store.set_identity(self.target_system, self.target_component, msg.autopilot, msg.type)
         log.info("autopilot found: sysid %d compid %d (%s)", self.target_system,
                  self.target_component, self.flavour)

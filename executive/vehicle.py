@@ -167,8 +167,7 @@ class Vehicle:
                 return None
             base, main, sub = mavutil.px4_map[name]
             return (base, main, sub)
-        mapping = mavutil.mode_mapping_byname(self._link.store.snapshot().vehicle_type
-                                              or mavlink.MAV_TYPE_QUADROTOR)
+        mapping = mavutil.mode_mapping_byname(self._link.vehicle_type or mavlink.MAV_TYPE_QUADROTOR)
         if not mapping or name not in mapping:
             return None
         return (mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, mapping[name])

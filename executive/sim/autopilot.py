@@ -75,9 +75,7 @@ class SimAutopilot:
         self.intervals: dict[int, float] = {}  # msg id -> seconds (wall)
         self._due: dict[int, float] = {}
         self._next_heartbeat = 0.0
-        self._timed = sorted((f for f in faults if f.at is not None and f.kind not in ("loss", "loss-in",
-                                                                                     "loss-out", "dup", "nack")),
-                             key=lambda f: f.at)
+        self._timed = sorted((f for f in faults if f.at is not None), key=lambda f: f.at)
         for f in faults:
             self._apply_static(f)
         self._boot_wall = time.monotonic()

@@ -55,8 +55,10 @@ def parse_fault(spec: str) -> Fault:
             at = float(t)
         except ValueError:
             raise FaultError(f"fault {spec!r}: time {t!r} is not a number of seconds")
+    if at is not None and kind in ("loss", "loss-in", "loss-out", "dup", "nack"):
+        raise FaultError(f"fault {spec!r}: {kind} applies from the start and takes no @T")
     if kind in ("loss", "loss-in", "loss-out", "dup"):
-        return Fault(kind, _prob(kind, rest), at)
+        return Fault(kind, _prob(kind, rest))
     if kind == "outage":
         if at is None:
             raise FaultError(f"fault {spec!r}: outage needs a start time, outage:D@T")
@@ -78,7 +80,7 @@ def parse_fault(spec: str) -> Fault:
         name = "MAV_MISSION_" + rest.upper()
         if not hasattr(mavlink2, name):
             raise FaultError(f"fault {spec!r}: unknown MAV_MISSION_RESULT {rest!r}")
-        return Fault(kind, getattr(mavlink2, name), at)
+        return Fault(kind, getattr(mavlink2, name))
     if kind == "mode":
         return Fault(kind, rest.upper(), at or 0.0)
     raise FaultError(f"fault {spec!r}: unknown kind {kind!r}; expected one of {', '.join(KINDS)}")

@@ -14,6 +14,7 @@ class RecordingLink:
         self.flavour = flavour
         self.mav = M.MAVLink(None, srcSystem=1, srcComponent=191)
         self.target_system, self.target_component = 1, 1
+        self.vehicle_type = M.MAV_TYPE_QUADROTOR
         self.store = TelemetryStore()
         self.sent, self.handlers = [], []
 

@@ -11,12 +11,13 @@ M = mavlink2
 
 
 class Gcs:
-    def __init__(self, port: int, sysid: int = 255):
+    def __init__(self, port: int, sysid: int = 255, expect_heartbeat: bool = True):
         self.conn = mavutil.mavlink_connection(f"udpout:127.0.0.1:{port}", source_system=sysid,
                                                source_component=190, dialect="ardupilotmega")
         self.conn.mav.heartbeat_send(M.MAV_TYPE_GCS, M.MAV_AUTOPILOT_INVALID, 0, 0, 0)
         self.seen: list = []
-        assert self.wait("HEARTBEAT", 5) is not None
+        if expect_heartbeat:
+            assert self.wait("HEARTBEAT", 5) is not None
 
     def recv(self, timeout=0.05):
         m = self.conn.recv_match(blocking=True, timeout=timeout)

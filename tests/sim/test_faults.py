@@ -16,7 +16,8 @@ def _run(g, seconds):
 
 
 def test_parse_errors():
-    for bad in ["loss", "loss:2", "outage:3", "battery:x@1", "gps:found@3", "nack:nope", "warp:1"]:
+    for bad in ["loss", "loss:2", "outage:3", "battery:x@1", "gps:found@3", "nack:nope", "warp:1",
+                "loss:0.5@30", "nack:denied@10"]:
         with pytest.raises(FaultError):
             parse_fault(bad)
     assert parse_fault("outage:8@30").at == 30 and parse_fault("nack:no_space").value == M.MAV_MISSION_NO_SPACE
@@ -25,16 +26,12 @@ def test_parse_errors():
 @pytest.mark.parametrize("kind, dir_", [("loss", None), ("loss-in", "in"), ("loss-out", "out")])
 def test_loss(make_sim, kind, dir_):
     sim = make_sim(faults=[f"{kind}:0.5"], seed=5)
-    g = Gcs.__new__(Gcs)  # the link is lossy: do not insist on the first heartbeat
-    from pymavlink import mavutil
-    g.conn = mavutil.mavlink_connection(f"udpout:127.0.0.1:{sim.transport.address[1]}", source_system=255,
-                                        source_component=190, dialect="ardupilotmega")
-    g.seen = []
+    g = Gcs(sim.transport.address[1], expect_heartbeat=False)  # the link is lossy
     for _ in range(40):
         g.conn.mav.heartbeat_send(M.MAV_TYPE_GCS, M.MAV_AUTOPILOT_INVALID, 0, 0, 0)
         g.conn.mav.request_data_stream_send(1, 1, M.MAV_DATA_STREAM_EXTENDED_STATUS, 10, 1)
         _run(g, 0.1)
-    g.conn.close()
+    g.close()
     trace = [r for r in read_trace(sim.trace_path) if "dir" in r]
     for d in ("in", "out"):
         recs = [r for r in trace if r["dir"] == d]
