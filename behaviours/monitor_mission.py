@@ -15,21 +15,30 @@ log = logging.getLogger("bt_exec.behaviours")
 class MonitorMission(Leaf):
     """Follows MISSION_CURRENT and MISSION_ITEM_REACHED while the mission flies.
 
-    Reads ``telemetry``, ``mission_plan``. Writes ``progress`` (PoIs reached /
-    total, current seq).
+    Progress is rebuilt from what the autopilot reports: a PoI counts as
+    reached when its MISSION_ITEM_REACHED arrives or when MISSION_CURRENT has
+    gone beyond it. After a link outage the ITEM_REACHED messages sent during
+    it are gone; those PoIs are still counted, and listed as unconfirmed. The
+    highest seq seen survives this leaf being interrupted (a link outage
+    halts the tree) because it lives in ``progress``.
+
+    Reads ``telemetry``, ``mission_plan``, ``progress``. Writes ``progress``
+    (PoIs reached / total, highest seq, PoIs passed unseen).
 
     RUNNING: the mission is under way. SUCCESS: the final item (RTL or LAND)
     is current. FAILURE: the vehicle, once seen armed, disarmed before the final item, or
     ``timeout_s`` (0: none) passed.
     """
 
-    reads = ("telemetry", "mission_plan")
+    reads = ("telemetry", "mission_plan")  # and its own ``progress``
     writes = ("progress",)
     ports = (Port("timeout_s", float, 0.0, "give up after this long (0: never)", minimum=0.0),)
 
     def initialise(self) -> None:
         self._started = self.now
-        self._last = None
+        previous = self.bb.progress if self.bb.exists("progress") else None
+        self._last: Progress | None = previous
+        self._highest = previous.current_seq if previous is not None else None
         self._seen_armed = False
         self.feedback_message = "mission under way"
 
@@ -37,10 +46,17 @@ class MonitorMission(Leaf):
         t = self.telemetry
         plan = self.bb.mission_plan
         current = t.mission_current_seq
-        reached = plan.pois_reached(t.mission_reached, current)
-        progress = Progress(reached, len(plan.poi_seqs), current)
+        if current is not None and (self._highest is None or current > self._highest):
+            self._highest = current
+        progress = plan.progress(t.mission_reached, self._highest)
+        reached = progress.pois_reached
         if progress != self._last:
-            if self._last is None or reached != self._last.pois_reached:
+            last = self._last
+            if last is None or reached != last.pois_reached:
+                new = set(progress.pois_unconfirmed) - set(last.pois_unconfirmed if last else ())
+                if new:
+                    log.warning("PoI %s passed while its MISSION_ITEM_REACHED was not heard (MISSION_CURRENT %s)",
+                                ", ".join(map(str, sorted(new))), self._highest)
                 log.info("%d/%d PoIs reached", reached, progress.pois_total)
                 self.feedback_message = f"{reached}/{progress.pois_total} PoIs reached"
             self.bb.progress = progress

@@ -5,7 +5,7 @@ from __future__ import annotations
 import logging
 
 from executive.blackboard import UploadReport
-from executive.mission_items import compare_missions
+from executive.mission_storage import compare_readback, storage_for
 from executive.mission_transfer import TransferTimeouts
 from executive.ports import Port
 
@@ -20,7 +20,10 @@ class UploadMission(Leaf):
     The transfer itself runs in the link's reader thread (every
     MISSION_REQUEST_INT is answered as it arrives); this leaf starts it and
     watches it. Read-back is on by default because lossy links have been seen
-    to "succeed" with a partial mission; ArduPilot's home at seq 0 is not compared.
+    to "succeed" with a partial mission. It compares what the autopilot can
+    hold of each item (``executive.mission_storage``: ArduPilot keeps whole
+    seconds, centimetres and frame 0 for commands without a position; its home
+    at seq 0 is not compared).
 
     Reads ``mission_plan``, ``vehicle``. Writes ``upload`` (UploadReport) and
     ``transfer_progress`` ((done, total)).
@@ -81,9 +84,9 @@ class UploadMission(Leaf):
             self.feedback_message = f"read-back failed: {down.outcome}" + \
                 ("" if up.ok else " (and the upload was never acknowledged)")
             return Status.FAILURE
-        diff = compare_missions(self._items, down.items, self.bb.mission_plan.home_slot)
+        diff = compare_readback(self._items, down.items, storage_for(self.vehicle.flavour))
         if diff:
-            self._report(up.outcome, False, diff)
+            self._report(up.outcome, False, str(diff))
             self.feedback_message = f"read-back differs: {diff}"
             return Status.FAILURE
         if up.ok:

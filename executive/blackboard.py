@@ -38,8 +38,8 @@ KEYS = (
         "how the upload went: result, items, seconds, verified, verify_s"),
     Key("transfer_progress", "tuple[int, int]", "UploadMission", "runner's JSON-lines log",
         "(items done, items total) of the transfer under way"),
-    Key("progress", "Progress", "MonitorMission", "runner's JSON-lines log",
-        "PoIs reached / total, current seq"),
+    Key("progress", "Progress", "MonitorMission", "MonitorMission (after a resync), runner",
+        "PoIs reached / total, highest current seq, PoIs passed unseen"),
     Key("emergency", "tuple[str, ...]", "emergency conditions", "emergency conditions, runner, log",
         "branches that fired, in order; latched for the rest of the run"),
     Key("emergency_detail", "dict[str, str]", "emergency conditions", "runner",
@@ -62,18 +62,30 @@ class MissionPlan:
     end_seq: int  # seq of the final RTL / LAND item
     home_slot: bool  # seq 0 is the autopilot's home (ArduPilot)
 
-    def pois_reached(self, reached: tuple[int, ...], current_seq: int | None) -> int:
-        """PoIs whose waypoint was reached (MISSION_ITEM_REACHED), or passed (MISSION_CURRENT beyond it)."""
-        done = set(reached)
-        return sum(1 for s in self.poi_seqs
-                   if s in done or (current_seq is not None and current_seq > s))
+    def progress(self, reached: tuple[int, ...], highest_seq: int | None) -> "Progress":
+        """PoIs reached (MISSION_ITEM_REACHED seen) or passed (MISSION_CURRENT went beyond them).
+
+        A PoI passed while no MISSION_ITEM_REACHED was heard (a link outage)
+        still counts as reached, and is listed in ``pois_unconfirmed`` (1-based).
+        """
+        seen = set(reached)
+        passed = highest_seq if highest_seq is not None else -1
+        done, unconfirmed = 0, []
+        for number, seq in enumerate(self.poi_seqs, start=1):
+            if seq in seen:
+                done += 1
+            elif passed > seq:
+                done += 1
+                unconfirmed.append(number)
+        return Progress(done, len(self.poi_seqs), highest_seq, tuple(unconfirmed))
 
 
 @dataclass(frozen=True)
 class Progress:
     pois_reached: int
     pois_total: int
-    current_seq: int | None
+    current_seq: int | None  # the highest MISSION_CURRENT seen while the mission flew
+    pois_unconfirmed: tuple[int, ...] = ()  # passed, but their MISSION_ITEM_REACHED never arrived
 
 
 @dataclass(frozen=True)

@@ -18,6 +18,9 @@ from executive.runner import (EXIT_ABORTED, EXIT_BAD_INPUT, EXIT_COMPLETED, EXIT
                               Runner)
 from executive.vehicle import Vehicle
 from executive.yaml_source import Problems
+from pymavlink import mavutil
+
+mavlink = mavutil.mavlink
 
 log = logging.getLogger("bt_exec")
 COMMANDS = ("run", "check", "sim", "upload", "download")
@@ -140,45 +143,70 @@ def cmd_check(args) -> int:
             continue
         kind = "mission" if isinstance(loaded, Mission) else "tree"
         print(f"{path}: ok ({kind})")
+        if isinstance(loaded, Mission):
+            for note in _autopilot_notes(loaded):
+                print(f"{path}: note: {note}")
     return code
+
+
+def _autopilot_notes(mission: Mission) -> list[str]:
+    """What an autopilot will not keep of this mission as written (said at check, again at start)."""
+    from executive.mission_builder import autopilot_notes
+    from executive.telemetry import FLAVOUR_ARDUPILOT
+    params = _build_params(mission)
+    return autopilot_notes(params, FLAVOUR_ARDUPILOT) if params else []
 
 
 # -- upload / download -------------------------------------------------------
 def _items_for(path: Path, vehicle: Vehicle, snapshot, altitude_m: float):
-    """The mission items a file stands for, built by the same BuildMission leaf the trees use."""
-    import py_trees
-    from behaviours import BuildMission
+    """The mission items a file stands for, built exactly as the tree's BuildMission would."""
+    from executive.mission_builder import BuildParameters, build_mission
     from executive.pois import PoiSource
-    blackboard.reset()
-    params = {"altitude_m": altitude_m}
+    params = BuildParameters(altitude_m=altitude_m)
     if path.suffix in (".yaml", ".yml"):
         mission = load_mission(path)
         source = mission.pois
         params = _build_params(mission) or params
     else:
         source = PoiSource(path=path)
-    pois = source.read()
-    leaf = BuildMission(**params)
-    blackboard.write("telemetry", snapshot)
-    blackboard.write("vehicle", vehicle)
-    blackboard.write("pois", pois)
-    leaf.tick_once()
-    if leaf.status != py_trees.common.Status.SUCCESS:
-        raise ValueError(leaf.feedback_message)
-    return list(blackboard.read("mission_plan").items)
+    t = snapshot
+    plan = build_mission(source.read(), params, vehicle.flavour,
+                         (t.lat_deg, t.lon_deg) if t.has_position else None, t.home)
+    return list(plan.items)
 
 
-def _build_params(mission: Mission) -> dict | None:
+def _build_params(mission: Mission):
     """BuildMission's parameters as the mission's tree resolves them."""
+    from executive.mission_builder import BuildParameters
     root = mission.build()
     for node in root.iterate():
         if type(node).__name__ == "BuildMission":
-            return dict(vars(node.p))
+            return BuildParameters(**vars(node.p))
     return None
 
 
+def _wait_standby(link: MavlinkLink, timeout_s: float) -> None:
+    """Until HEARTBEAT says STANDBY (or ACTIVE), or ``timeout_s``.
+
+    A booting ArduCopter ignores MISSION_COUNT while it calibrates its
+    barometer (MAV_STATE_BOOT / CALIBRATING); sending then costs a timeout.
+    """
+    ready = (mavlink.MAV_STATE_STANDBY, mavlink.MAV_STATE_ACTIVE)
+    end = time.monotonic() + timeout_s
+    status = link.store.snapshot().system_status
+    if status in ready:
+        return
+    log.info("waiting up to %g s for the autopilot to report standby", timeout_s)
+    while time.monotonic() < end:
+        status = link.store.snapshot().system_status
+        if status in ready:
+            return
+        time.sleep(0.02)
+    log.warning("autopilot still in state %s after %g s; uploading anyway", status, timeout_s)
+
+
 def cmd_upload(args) -> int:
-    from executive.mission_items import compare_missions
+    from executive.mission_storage import compare_readback, storage_for
     from executive.mission_transfer import TransferTimeouts
     path = Path(args.file)
     try:
@@ -194,6 +222,7 @@ def cmd_upload(args) -> int:
         return EXIT_NO_LINK
     try:
         vehicle = Vehicle(link)
+        _wait_standby(link, args.standby_timeout)
         try:
             items = _items_for(path, vehicle, link.store.snapshot(), args.altitude)
         except Problems as exc:
@@ -209,8 +238,8 @@ def cmd_upload(args) -> int:
         if (up.ok or ack_lost) and args.verify:
             down = _finished(vehicle.download_mission(timeouts))
             out["verify_s"] = _r(down.seconds)
-            diff = compare_missions(items, down.items, vehicle.has_home_slot) if down.ok else \
-                f"read-back {down.outcome}"
+            mismatch = compare_readback(items, down.items, storage_for(vehicle.flavour)) if down.ok else None
+            diff = str(mismatch) if mismatch else (None if down.ok else f"read-back {down.outcome}")
             out["verified"] = diff is None
             if diff:
                 out["verify_error"] = diff
@@ -323,6 +352,8 @@ def _parser() -> argparse.ArgumentParser:
             u.add_argument("--timeout", type=float, default=1.5, help="protocol timeout (s) [1.5]")
             u.add_argument("--item-timeout", type=float, default=0.25, help="per-item timeout (s) [0.25]")
             u.add_argument("--retries", type=int, default=5, help="retries [5]")
+            u.add_argument("--standby-timeout", type=float, default=10.0, metavar="S",
+                           help="wait this long for the autopilot to report standby before sending [10]")
         else:
             u.add_argument("-o", "--output", required=True, metavar="FILE.waypoints", help="QGC WPL 110 file")
         u.add_argument("--connect", required=True, metavar="URL", help="pymavlink connection string")

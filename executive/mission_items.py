@@ -1,9 +1,8 @@
-"""Mission items as MISSION_ITEM_INT carries them, and how to compare them."""
+"""Mission items as MISSION_ITEM_INT carries them (what is kept of them: mission_storage)."""
 
 from __future__ import annotations
 
-import struct
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 import executive  # noqa: F401
 from pymavlink import mavutil
@@ -20,10 +19,6 @@ _FRAME_KIND = {
 
 # Commands whose x/y/z are a position (the NAV_ range, MAV_CMD docs).
 _NAV_MAX = 95
-
-
-def _f32(v: float) -> float:
-    return struct.unpack("<f", struct.pack("<f", v))[0]
 
 
 @dataclass(frozen=True)
@@ -84,40 +79,7 @@ class MissionItem:
                    current=msg.current, autocontinue=msg.autocontinue,
                    mission_type=getattr(msg, "mission_type", 0))
 
-    def as_stored(self) -> "MissionItem":
-        """What survives a round trip through an autopilot, for comparison."""
-        return replace(self, frame=_FRAME_KIND.get(self.frame, self.frame), current=0,
-                       z=round(_f32(self.z), 2))
-
-    def same_as(self, other: "MissionItem") -> bool:
-        """Equal as an autopilot stores it: command, frame kind, position.
-
-        Parameters are not compared: ArduPilot keeps only some of them per
-        command (a NAV_WAYPOINT's hold time is whole seconds, NAV_TAKEOFF
-        drops pitch), so a faithful store would still "differ".
-        """
-        a, b = self.as_stored(), other.as_stored()
-        if a.command != b.command or a.frame != b.frame:
-            return False
-        if not self.is_nav:
-            return True
-        return a.x == b.x and a.y == b.y and abs(a.z - b.z) <= 0.01
-
 
 def home_placeholder(lat: float = 0.0, lon: float = 0.0, alt: float = 0.0) -> MissionItem:
     """The seq 0 item for ArduPilot, which keeps seq 0 for home and overwrites it."""
     return MissionItem.at(mavlink.MAV_CMD_NAV_WAYPOINT, lat, lon, alt, frame=mavlink.MAV_FRAME_GLOBAL)
-
-
-def compare_missions(sent: list[MissionItem], got: list[MissionItem], home_slot: bool) -> str | None:
-    """None when ``got`` (downloaded) matches ``sent``; else what differs.
-
-    With ``home_slot`` (ArduPilot) seq 0 is the autopilot's home and is not compared.
-    """
-    if len(sent) != len(got):
-        return f"autopilot holds {len(got)} items, {len(sent)} were sent"
-    start = 1 if home_slot else 0
-    for seq in range(start, len(sent)):
-        if not sent[seq].same_as(got[seq]):
-            return f"item {seq} differs: sent cmd {sent[seq].command}, holds cmd {got[seq].command}"
-    return None

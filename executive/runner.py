@@ -35,6 +35,7 @@ class RunResult:
     exit_code: int
     pois_total: int = 0
     pois_reached: int = 0
+    pois_unconfirmed: tuple[int, ...] = ()
     emergency: str | None = None
     emergencies: list[str] = field(default_factory=list)
     duration_s: float = 0.0
@@ -46,6 +47,7 @@ class RunResult:
         return {
             "result": self.result, "reason": self.reason, "exit_code": self.exit_code,
             "pois_total": self.pois_total, "pois_reached": self.pois_reached,
+            "pois_unconfirmed": list(self.pois_unconfirmed),
             "emergency": self.emergency, "emergencies": self.emergencies,
             "duration_s": round(self.duration_s, 3),
             "upload_s": None if self.upload_s is None else round(self.upload_s, 3),
@@ -54,6 +56,8 @@ class RunResult:
 
     def line(self) -> str:
         text = f"{self.result}: {self.reason} ({self.pois_reached}/{self.pois_total} PoIs, {self.duration_s:.1f} s)"
+        if self.pois_unconfirmed:
+            text += f"; PoI {', '.join(map(str, self.pois_unconfirmed))} passed without MISSION_ITEM_REACHED heard"
         return text
 
 
@@ -207,15 +211,18 @@ class Runner:
         detail = blackboard.read("emergency_detail") or {}
         plan = blackboard.read("mission_plan")
         snapshot = self._snapshot()
-        if plan is not None:
-            total = len(plan.poi_seqs)
-            reached = plan.pois_reached(snapshot.mission_reached, snapshot.mission_current_seq)
+        # MonitorMission's progress, not the last snapshot's: after landing
+        # ArduPilot's MISSION_CURRENT goes back, and ITEM_REACHED lost in an outage never come.
+        progress = blackboard.read("progress")
+        if plan is not None and progress is None:
+            progress = plan.progress(snapshot.mission_reached, None)
+        if progress is not None:
+            total, reached, unconfirmed = progress.pois_total, progress.pois_reached, progress.pois_unconfirmed
         else:
             pois = blackboard.read("pois")
-            total = len(pois) if pois else 0
-            reached = 0
+            total, reached, unconfirmed = (len(pois) if pois else 0), 0, ()
         upload = blackboard.read("upload")
-        common = dict(pois_total=total, pois_reached=reached, duration_s=duration, ticks=self.ticks,
+        common = dict(pois_total=total, pois_reached=reached, pois_unconfirmed=unconfirmed, duration_s=duration, ticks=self.ticks,
                       upload_s=upload.seconds if upload else None, emergencies=fired,
                       link_outages=snapshot.link_outages)
         Status = py_trees.common.Status

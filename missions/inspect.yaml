@@ -16,6 +16,5 @@ parameters:
   hold_s: 5
   photo: true
   end: land
-  acceptance_radius_m: 1.5
   max_distance_m: 500
   max_altitude_m: 60

@@ -144,7 +144,8 @@ def test_inspect_mission_hovers_photographs_and_lands_at_the_last_poi(make_sim, 
     assert summary["pois_reached"] == 4
     stored = [r for r in trace if r.get("dir") == "in" and r["type"] == "MISSION_ITEM_INT"]
     cmds = [r["fields"]["command"] for r in stored]
-    assert cmds.count(2000) == 4 and cmds[-1] == 21  # a photo at each PoI, LAND last
+    # A photo at each PoI, as ArduPilot takes it in a mission (DO_DIGICAM_CONTROL), LAND last.
+    assert cmds.count(203) == 4 and 2000 not in cmds and cmds[-1] == 21
     landed = events(trace, "landed")[0]
     assert distance_m(-30.07320, -51.11780, landed["lat"], landed["lon"]) < 2
 

@@ -20,7 +20,10 @@ root:
       - guard:
           name: pilot_override
           condition: {PilotOverride: {also_allowed: $allowed_modes}}
-          child: WatchUntilLanded
+          child:
+            WatchUntilLanded:
+              battery_low_pct: $battery_low_pct
+              battery_critical_pct: $battery_critical_pct
       - guard:
           name: battery_critical
           condition:

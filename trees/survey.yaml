@@ -5,7 +5,7 @@ description: >
 parameters:
   altitude_m: {type: float, doc: take-off and cruise altitude above home}
   hold_s: {type: float, default: 0, doc: hover at each PoI}
-  acceptance_radius_m: {type: float, default: 2}
+  acceptance_radius_m: {type: float, default: 0, doc: "0: the autopilot's own (ArduPilot always uses WPNAV_RADIUS)"}
   photo: {type: bool, default: false, doc: one photo at every PoI}
   end: {type: str, default: rtl, doc: "rtl or land"}
   standby_timeout_s: {type: float, default: 120}

@@ -284,6 +284,8 @@ class SimAutopilot:
                 else:
                     self.intervals.pop(msg_id, None)
         elif kind.startswith("MISSION_"):
+            if not self.model.booted:
+                return  # ArduCopter ignores the mission protocol while it calibrates its barometer at boot
             self.server.handle(msg, self.mav, now)
 
     # -- vehicle events ----------------------------------------------------------

@@ -5,7 +5,10 @@ ArduPilot does (again after our own 1 s timeout; an item out of sequence gets
 MISSION_ACK(INVALID_SEQUENCE) and the upload stays open) -> MISSION_ACK. Download: MISSION_REQUEST_LIST ->
 MISSION_COUNT, then we answer each MISSION_REQUEST(_INT). MISSION_CLEAR_ALL.
 ArduPilot's rule: mission seq 0 is home; whatever is uploaded there is
-replaced by home.
+replaced by home, which reads 0/0 until the vehicle has one. Items are kept
+as ArduPilot keeps them (executive/sim/storage.py): what reads back is what
+fitted, and a command ArduPilot does not know is refused with
+MAV_MISSION_UNSUPPORTED, ending the upload.
 """
 
 from __future__ import annotations
@@ -13,13 +16,9 @@ from __future__ import annotations
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
+from executive.sim import storage
 from executive.sim.vehicle_model import Item
 
-SUPPORTED_FRAMES = {
-    mavlink2.MAV_FRAME_GLOBAL, mavlink2.MAV_FRAME_MISSION, mavlink2.MAV_FRAME_GLOBAL_RELATIVE_ALT,
-    mavlink2.MAV_FRAME_GLOBAL_INT, mavlink2.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT,
-    mavlink2.MAV_FRAME_GLOBAL_TERRAIN_ALT, mavlink2.MAV_FRAME_GLOBAL_TERRAIN_ALT_INT,
-}
 REREQUEST_S = 1.0  # wall seconds before asking for an item again
 REREQUEST_LIMIT = 8
 
@@ -53,7 +52,7 @@ class MissionServer:
 
     def home_item(self) -> Item:
         m = self.model
-        lat, lon, alt = m.home or (m.cfg.home_lat, m.cfg.home_lon, m.cfg.home_alt_msl)
+        lat, lon, alt = m.home or (0.0, 0.0, 0.0)  # AP_Mission: home reads 0/0 before it is set
         return Item(0, mavlink2.MAV_FRAME_GLOBAL, mavlink2.MAV_CMD_NAV_WAYPOINT, 0, 1, 0, 0, 0, 0,
                     round(lat * 1e7), round(lon * 1e7), alt)
 
@@ -137,16 +136,20 @@ class MissionServer:
             # As ArduPilot: say so, keep the upload open, ask again on our timeout.
             self._ack(mav, peer, mavlink2.MAV_MISSION_INVALID_SEQUENCE, mtype)
             return
-        if msg.frame not in SUPPORTED_FRAMES:
+        fields = msg.to_dict()
+        if kind_is_legacy(msg) and msg.command not in (mavlink2.MAV_CMD_DO_DIGICAM_CONTROL,
+                                                       mavlink2.MAV_CMD_DO_DIGICAM_CONFIGURE):
+            # AP_Mission::mavlink_to_mission_cmd: x/y * 1e7 in float, except where they are not a position.
+            fields["x"], fields["y"] = int(storage._float(msg.x * 1e7)), int(storage._float(msg.y * 1e7))
+        result, item = (storage.store(fields, msg.seq, mtype) if mtype == 0 else
+                        (mavlink2.MAV_MISSION_ACCEPTED, Item(msg.seq, msg.frame, msg.command, 0, msg.autocontinue,
+                                                             msg.param1, msg.param2, msg.param3, msg.param4,
+                                                             fields["x"], fields["y"], msg.z, mtype)))
+        if result != mavlink2.MAV_MISSION_ACCEPTED:
             self._rx = None
-            self._ack(mav, peer, mavlink2.MAV_MISSION_UNSUPPORTED_FRAME, mtype)
+            self._ack(mav, peer, result, mtype)
             return
-        if kind_is_legacy(msg):
-            x, y = round(msg.x * 1e7), round(msg.y * 1e7)
-        else:
-            x, y = msg.x, msg.y
-        rx["items"].append(Item(msg.seq, msg.frame, msg.command, msg.current, msg.autocontinue,
-                                msg.param1, msg.param2, msg.param3, msg.param4, x, y, msg.z, mtype))
+        rx["items"].append(item)
         rx["next"] += 1
         rx["tries"] = 0
         if rx["next"] < rx["count"]:

@@ -3,6 +3,7 @@
 import py_trees
 import pytest
 
+from executive.mission_storage import ARDUPILOT, stored_form
 from executive.loader import build_tree, load_tree
 from tests.conftest import ROOT
 from tests.fakes import ACCEPTED, Status, flying, snapshot
@@ -83,7 +84,9 @@ def _answer_everything(board):
             req.finish(ACCEPTED)
     for t in board.vehicle.transfers:
         if not t.finished:
-            items = board.get("mission_plan").items if t.kind == "download" else None
+            # What ArduPilot hands back of what it was sent.
+            items = [stored_form(i, ARDUPILOT) for i in board.get("mission_plan").items] \
+                if t.kind == "download" else None
             t.finish("accepted", items=items)
     board.vehicle.mode_state()
 

@@ -18,6 +18,7 @@ def test_follows_progress_to_the_final_item(board):
     board.set(flying(mission_current_seq=5, mission_reached=(1, 2, 3, 4)))
     assert board.tick(b) == Status.SUCCESS
     assert board.get("progress") == Progress(3, 3, 5)
+    assert board.get("progress").pois_unconfirmed == ()
     assert board.vehicle.sent == []
 
 
@@ -46,3 +47,26 @@ def test_terminate_mid_mission(board):
     board.tick(b)
     b.stop(Status.INVALID)
     assert board.vehicle.sent == []
+
+
+def test_pois_passed_during_an_outage_count_and_are_listed_unconfirmed(board):
+    # PoIs at seq 2, 3, 4; ITEM_REACHED for 3 and 4 were lost with the link; MISSION_CURRENT says 5.
+    board.put("mission_plan", PLAN)
+    board.set(flying(mission_current_seq=3, mission_reached=(1, 2)))
+    b = MonitorMission()
+    board.tick(b)
+    b.stop(Status.INVALID)  # the link-lost branch holds the tree
+    board.set(flying(mission_current_seq=5, mission_reached=(1, 2)))
+    assert board.tick(MonitorMission()) == Status.SUCCESS
+    assert board.get("progress") == Progress(3, 3, 5, (2, 3))
+
+
+def test_the_highest_seq_survives_an_interruption_and_a_mission_current_going_back(board):
+    board.put("mission_plan", PLAN)
+    board.set(flying(mission_current_seq=4, mission_reached=(1, 2, 3)))
+    b = MonitorMission()
+    board.tick(b)
+    b.stop(Status.INVALID)
+    board.set(flying(mission_current_seq=0, mission_reached=(1, 2, 3)))  # e.g. the autopilot reset it
+    board.tick(MonitorMission())
+    assert board.get("progress") == Progress(2, 3, 4, ())

@@ -9,6 +9,14 @@ ITEMS = (home_placeholder(), MissionItem.at(mavlink.MAV_CMD_NAV_TAKEOFF, 0, 0, 4
          MissionItem(mavlink.MAV_CMD_NAV_RETURN_TO_LAUNCH, frame=mavlink.MAV_FRAME_MISSION))
 
 
+# What ArduCopter hands back (measured on SITL): its own home at seq 0, frame 3 for a
+# position, frame 0 for a command without one.
+AP_BACK = [MissionItem.at(16, -35.36, 149.16, 584, frame=0),
+           MissionItem.at(mavlink.MAV_CMD_NAV_TAKEOFF, 0, 0, 40, frame=3),
+           MissionItem.at(mavlink.MAV_CMD_NAV_WAYPOINT, -30.07, -51.12, 40, frame=3),
+           MissionItem(mavlink.MAV_CMD_NAV_RETURN_TO_LAUNCH, frame=0)]
+
+
 def _setup(board):
     board.put("mission_plan", MissionPlan(ITEMS, (2,), 3, True))
     return UploadMission()
@@ -24,10 +32,7 @@ def test_upload_then_verify(board):
     down = board.vehicle.transfers[1]
     assert board.vehicle.sent[-1] == ("download",)
     assert board.tick(b) == Status.RUNNING
-    # ArduPilot answers with its own home at seq 0 and the non-INT frame.
-    back = [MissionItem.at(16, -35.36, 149.16, 584, frame=0)] + \
-        [MissionItem(i.command, frame=3 if i.frame == 6 else i.frame, x=i.x, y=i.y, z=i.z) for i in ITEMS[1:]]
-    down.finish("accepted", items=back, seconds=0.1)
+    down.finish("accepted", items=AP_BACK, seconds=0.1)
     assert board.tick(b) == Status.SUCCESS
     report = board.get("upload")
     assert (report.result, report.items, report.verified, report.seconds, report.verify_s) == \
@@ -68,11 +73,13 @@ def test_different_item_fails(board):
     board.tick(b)
     board.vehicle.transfers[0].finish("accepted")
     board.tick(b)
-    wrong = list(ITEMS)
-    wrong[2] = MissionItem.at(mavlink.MAV_CMD_NAV_WAYPOINT, -30.08, -51.12, 40)
+    wrong = list(AP_BACK)
+    wrong[2] = MissionItem.at(mavlink.MAV_CMD_NAV_WAYPOINT, -30.08, -51.12, 40, frame=3)
     board.vehicle.transfers[1].finish("accepted", items=wrong)
     assert board.tick(b) == Status.FAILURE
-    assert "item 2" in b.feedback_message
+    assert b.feedback_message == "read-back differs: item 2 (NAV_WAYPOINT): latitude (degE7) sent -300700000, " \
+        "stored -300800000"
+    assert board.get("upload").detail == b.feedback_message.removeprefix("read-back differs: ")
 
 
 def test_without_verify(board):
@@ -110,7 +117,7 @@ def test_lost_final_ack_is_settled_by_the_read_back(board):
     up.finish("timeout")
     assert board.tick(b) == Status.RUNNING
     assert board.vehicle.sent[-1] == ("download",)
-    board.vehicle.transfers[1].finish("accepted", items=list(ITEMS))
+    board.vehicle.transfers[1].finish("accepted", items=list(AP_BACK))
     assert board.tick(b) == Status.SUCCESS
     assert "final ack lost" in b.feedback_message
     assert board.get("upload").verified

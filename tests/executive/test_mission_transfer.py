@@ -6,7 +6,8 @@ import time
 import pytest
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
-from executive.mission_items import MissionItem, compare_missions, home_placeholder
+from executive.mission_items import MissionItem, home_placeholder
+from executive.mission_storage import ARDUPILOT, STRICT, compare_readback
 from executive.mission_transfer import TransferTimeouts
 from executive.vehicle import Vehicle
 from tests.conftest import read_trace, sim_url
@@ -41,7 +42,7 @@ def test_upload_and_read_back_against_the_simulator(make_sim, connect, n):
     assert up.outcome == "accepted" and up.done_items == n
     down = _wait(v.download_mission())
     assert down.ok and len(down.items) == n
-    assert compare_missions(items, down.items, home_slot=True) is None
+    assert compare_readback(items, down.items, ARDUPILOT) is None
     # ArduPilot's rule: seq 0 holds home, whatever was sent there.
     assert down.items[0].x == round(sim.model.cfg.home_lat * 1e7)
 
@@ -81,7 +82,7 @@ def test_upload_and_read_back_against_mavsdk(mavsdk_autopilot, connect, n):
     got = plan.mission_items
     assert [(g.seq, g.command, g.x, g.y) for g in got] == [(i, it.command, it.x, it.y) for i, it in enumerate(items)]
     down = _wait(v.download_mission())
-    assert down.ok and compare_missions(items, down.items, home_slot=False) is None
+    assert down.ok and compare_readback(items, down.items, STRICT) is None
     assert [d.param1 for d in down.items] == [it.param1 for it in items]
 
 
@@ -108,7 +109,7 @@ def test_lossy_and_duplicating_links_still_deliver_everything(make_sim, connect,
     # The final MISSION_ACK may itself be lost: then every item was still asked for.
     assert up.outcome == "accepted" or (up.outcome == "timeout" and up.last_item_requested)
     down = _wait(v.download_mission(t), 40)
-    assert down.ok and compare_missions(items, down.items, True) is None
+    assert down.ok and compare_readback(items, down.items, ARDUPILOT) is None
     if fault.startswith("dup"):
         requests = [r for r in read_trace(sim.trace_path) if r.get("type") == "MISSION_REQUEST"
                     and r["dir"] == "out"]

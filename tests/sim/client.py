@@ -34,6 +34,9 @@ class Gcs:
                 return m
         return None
 
+    def wait_standby(self, timeout=10.0):
+        return self.wait("HEARTBEAT", timeout, lambda m: m.system_status == M.MAV_STATE_STANDBY)
+
     def command(self, cmd, *params, timeout=3.0):
         p = list(params) + [0] * (7 - len(params))
         self.conn.mav.command_long_send(1, 1, cmd, 0, *p)

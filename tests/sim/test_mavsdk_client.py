@@ -50,8 +50,10 @@ def test_mavsdk_uploads_reads_back_and_flies(make_sim, mavsdk_for, n):
     back = mission.download_mission()
     assert len(back) == n
     assert (back[0].x, back[0].y) == (HOME_X, HOME_Y)  # ArduPilot: seq 0 is home
+    # As ArduCopter keeps them: frame 6 reads back as 3, RTL (no position) in frame 0.
+    kept_frame = {6: 3, 2: 0}
     assert [(b.command, b.frame, b.x, b.y, b.z) for b in back[1:]] == \
-        [(i.command, i.frame, i.x, i.y, i.z) for i in items[1:]]
+        [(i.command, kept_frame[i.frame], i.x, i.y, i.z) for i in items[1:]]
     progress = []
     mission.subscribe_mission_progress(lambda p, _ud: progress.append(p.current))
     action = Action(system)

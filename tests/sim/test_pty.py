@@ -7,7 +7,8 @@ import serial
 from executive.sim.autopilot import SimAutopilot
 from executive.sim.transport import PtyTransport
 from executive.sim.vehicle_model import Config
-from executive.mission_items import MissionItem, compare_missions, home_placeholder
+from executive.mission_items import MissionItem, home_placeholder
+from executive.mission_storage import ARDUPILOT, compare_readback
 from executive.vehicle import Vehicle
 
 
@@ -28,6 +29,6 @@ def test_executive_over_a_pty_at_921600(connect):
         down = v.download_mission()
         while not down.finished and time.monotonic() < end:
             time.sleep(0.01)
-        assert down.ok and compare_missions(items, down.items, True) is None
+        assert down.ok and compare_readback(items, down.items, ARDUPILOT) is None
     finally:
         sim.stop()

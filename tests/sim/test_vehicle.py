@@ -20,6 +20,37 @@ def _items(n):
     return items[:n] if n < 3 else items
 
 
+def test_mission_messages_are_ignored_while_it_calibrates_at_boot(make_sim, gcs_for):
+    sim = make_sim(speedup=1, gps_delay_s=1000, boot_s=3.0)
+    g = gcs_for(sim)
+    g.conn.mav.mission_count_send(1, 1, 3, 0)
+    assert g.wait("MISSION_REQUEST", 1.0) is None
+    assert g.wait_standby() is not None
+    assert g.upload(_items(3)) == M.MAV_MISSION_ACCEPTED
+
+
+def test_home_reads_0_0_until_the_vehicle_has_one(make_sim, gcs_for):
+    sim = make_sim(speedup=10, gps_delay_s=10000)
+    g = gcs_for(sim)
+    assert g.wait_standby() is not None
+    assert g.upload(_items(3)) == M.MAV_MISSION_ACCEPTED
+    home = g.download()[0]
+    assert (home.command, home.frame, home.x, home.y) == (M.MAV_CMD_NAV_WAYPOINT, 0, 0, 0)
+
+
+def test_kept_as_ardupilot_keeps_it_and_unsupported_refused(make_sim, gcs_for):
+    sim = make_sim(speedup=10, gps_delay_s=10000)
+    g = gcs_for(sim)
+    assert g.wait_standby() is not None
+    items = _items(3)
+    items.insert(2, (M.MAV_CMD_NAV_WAYPOINT, 6, 2.5, HOME[0], HOME[1], 30.129))
+    assert g.upload(items) == M.MAV_MISSION_ACCEPTED
+    wp = g.download()[2]
+    assert (wp.frame, wp.param1, round(wp.z, 4)) == (3, 2.0, 30.12)
+    photo = items[:2] + [(M.MAV_CMD_IMAGE_START_CAPTURE, 2, 0, 0, 0, 0)] + items[2:]
+    assert g.upload(photo) == M.MAV_MISSION_UNSUPPORTED
+
+
 @pytest.mark.parametrize("n", [3, 500])
 def test_pymavlink_gcs_uploads_reads_back_arms_flies_and_lands(make_sim, gcs_for, n):
     sim = make_sim(speedup=50 if n < 100 else 100, prearm_s=5, gps_delay_s=20)
@@ -27,13 +58,17 @@ def test_pymavlink_gcs_uploads_reads_back_arms_flies_and_lands(make_sim, gcs_for
     g.request_streams()
     items = _items(n)
     assert g.upload(items) == M.MAV_MISSION_ACCEPTED
+    end = time.monotonic() + 10
+    while sim.model.home is None and time.monotonic() < end:  # home comes with the position estimate
+        time.sleep(0.05)
     got = g.download()
     assert len(got) == n
     assert (got[0].x, got[0].y) == (round(HOME[0] * 1e7), round(HOME[1] * 1e7))  # seq 0 is home
     for seq in range(1, n):
         cmd, frame, p1, lat, lon, alt = items[seq]
+        kept_frame = {6: 3, 2: 0}[frame]  # as ArduCopter reports them back
         assert (got[seq].command, got[seq].frame, got[seq].x, got[seq].y, got[seq].z) == \
-            (cmd, frame, int(lat * 1e7), int(lon * 1e7), alt)
+            (cmd, kept_frame, int(lat * 1e7), int(lon * 1e7), alt)
     # Armed only once ready: GUIDED needs the position estimate.
     while g.set_mode("GUIDED") != M.MAV_RESULT_ACCEPTED:
         time.sleep(0.05)

@@ -1,0 +1,156 @@
+"""Whole flights of the executive against a real ArduCopter (SITL), with default settings."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+from pymavlink import mavutil
+
+from executive.telemetry import distance_m
+from tests.conftest import ROOT
+from tests.sitl.conftest import HOME, bt_exec
+from tests.sitl.relay import Relay
+
+pytestmark = [pytest.mark.sitl, pytest.mark.timeout(300)]
+
+
+def flight_log(path):
+    """(telemetry of the last line that had each field, the ordered MISSION_ITEM_REACHED seqs)."""
+    last: dict = {}
+    for line in open(path):
+        record = json.loads(line)
+        last.update(record.get("telemetry", {}))
+    return last, tuple(last.get("mission_reached", ()))
+
+
+def fly(arducopter, tmp_path, mission="survey.yaml", *extra, relay=None):
+    log = tmp_path / "flight.jsonl"
+    url = relay.url if relay else arducopter.url
+    code, summary, err = bt_exec("run", str(ROOT / "missions" / mission), "--connect", url, "--json",
+                                 "--log", str(log), *extra)
+    return code, summary, err, log
+
+
+def test_survey_flies_with_default_settings(arducopter, tmp_path):
+    code, summary, err, log = fly(arducopter, tmp_path)
+    assert code == 0, f"{summary}\n{err[-3000:]}"
+    assert summary["result"] == "completed" and summary["upload_s"] is not None
+    assert summary["pois_reached"] == summary["pois_total"] == 10 and summary["pois_unconfirmed"] == []
+    telemetry, reached = flight_log(log)
+    # Every PoI's waypoint (seq 2..11: home, take-off, then the PoIs) reported reached, in order.
+    assert [s for s in reached if 2 <= s <= 11] == list(range(2, 12))
+    assert telemetry["armed"] is False
+    assert distance_m(HOME[0], HOME[1], telemetry["lat_deg"], telemetry["lon_deg"]) < 5
+    assert "read-back" not in err
+
+
+def test_inspect_takes_its_photos_the_ardupilot_way(arducopter, tmp_path):
+    relay = Relay(arducopter.base)
+    try:
+        code, summary, err, log = fly(arducopter, tmp_path, "inspect.yaml", relay=relay)
+    finally:
+        relay.close()
+    assert code == 0, f"{summary}\n{err[-3000:]}"
+    assert summary["pois_reached"] == summary["pois_total"] == 4
+    items = relay.messages(kinds=("MISSION_ITEM_INT",), delivered_only=True)
+    photos = {m.seq for m in items if m.command == 203 and m.x == 1}  # MAV_CMD_DO_DIGICAM_CONTROL, shoot
+    assert len(photos) == 4 and not any(m.command == 2000 for m in items)
+    telemetry, reached = flight_log(log)
+    assert telemetry["armed"] is False
+
+
+def _drain_battery_to(gcs, pct: float) -> None:
+    """Make ArduPilot's own battery monitor read ``pct`` %: shrink BATT_CAPACITY to what was used.
+
+    ArduPilot computes the remaining charge from the consumed mAh against BATT_CAPACITY,
+    so a ground station changing that parameter is the autopilot's own reading going down.
+    """
+    gcs.request_stream(147, 4)  # BATTERY_STATUS
+    status = gcs.recv("BATTERY_STATUS", 10, lambda m: m.current_consumed > 0)
+    assert status is not None, "no BATTERY_STATUS on the ground station's link"
+    capacity = status.current_consumed / (1 - pct / 100.0)
+    assert gcs.set_param("BATT_CAPACITY", capacity) is not None
+
+
+def _wait_mission_item(gcs, seq: int, timeout=120) -> None:
+    gcs.request_stream(42, 2)  # MISSION_CURRENT
+    assert gcs.recv("MISSION_CURRENT", timeout, lambda m: m.seq >= seq) is not None, f"never at item {seq}"
+
+
+@pytest.mark.parametrize("pct,branch,lands_home", [(20, "battery_low", True), (5, "battery_critical", False)])
+def test_battery_emergencies(arducopter, ground_station, tmp_path, pct, branch, lands_home):
+    from tests.sitl.conftest import start_bt_exec, summary_of
+    log = tmp_path / "flight.jsonl"
+    proc = start_bt_exec("run", str(ROOT / "missions" / "survey.yaml"), "--connect", arducopter.url,
+                         "--json", "--log", str(log))
+    gcs = ground_station(arducopter)
+    _wait_mission_item(gcs, 7)  # the far end of the survey
+    capacity = gcs.get_param("BATT_CAPACITY")
+    _drain_battery_to(gcs, pct)
+    if lands_home:
+        # With the pack shrunk to what was used, the way home drains it past critical too (and
+        # the executive rightly lands); once the RTL is under way give the capacity back.
+        rtl = mavutil.mode_mapping_byname(mavutil.mavlink.MAV_TYPE_QUADROTOR)["RTL"]
+        assert gcs.recv("HEARTBEAT", 30, lambda m: m.custom_mode == rtl) is not None, "no RTL"
+        gcs.set_param("BATT_CAPACITY", capacity)
+    code, summary, err = summary_of(proc)
+    assert code == 1, f"{summary}\n{err[-3000:]}"
+    assert summary["emergency"] == branch
+    telemetry, _ = flight_log(log)
+    assert telemetry["armed"] is False
+    away = distance_m(HOME[0], HOME[1], telemetry["lat_deg"], telemetry["lon_deg"])
+    assert (away < 5) if lands_home else (away > 100), away
+    assert telemetry["mode"] == ("RTL" if lands_home else "LAND")
+
+
+def test_pilot_takes_over_and_the_executive_sends_nothing_more(arducopter, ground_station, tmp_path):
+    import time
+    from tests.sitl.conftest import start_bt_exec, summary_of
+    relay = Relay(arducopter.base)
+    log = tmp_path / "flight.jsonl"
+    proc = start_bt_exec("run", str(ROOT / "missions" / "survey.yaml"), "--connect", relay.url,
+                         "--json", "--log", str(log))
+    try:
+        gcs = ground_station(arducopter)
+        _wait_mission_item(gcs, 5)
+        taken = time.monotonic()
+        assert gcs.set_mode("LOITER") == 0
+        gcs.hold_sticks(8)  # the pilot flies; the executive watches and commands nothing
+        assert proc.poll() is None
+        gcs.set_mode("LAND")
+        code, summary, err = summary_of(proc)
+    finally:
+        relay.close()
+    assert code == 1 and summary["emergency"] == "pilot_override", f"{summary}\n{err[-3000:]}"
+    acting = ("COMMAND_LONG", "COMMAND_INT", "SET_MODE", "MISSION_COUNT", "MISSION_ITEM_INT",
+              "MISSION_SET_CURRENT", "MISSION_CLEAR_ALL")
+    after = [m for m in relay.messages(after=taken + 0.5, kinds=acting)
+             if not (m.get_type() == "COMMAND_LONG" and m.command in (511, 512))]  # stream requests
+    assert after == [], [m.to_dict() for m in after]
+    assert "status:" in err  # it kept the operator informed while it watched
+    telemetry, _ = flight_log(log)
+    assert telemetry["armed"] is False
+
+
+def test_link_outage_mid_flight_resynchronises_without_rearm_or_reupload(arducopter, ground_station, tmp_path):
+    import time
+    from tests.sitl.conftest import start_bt_exec, summary_of
+    relay = Relay(arducopter.base)
+    proc = start_bt_exec("run", str(ROOT / "missions" / "survey.yaml"), "--connect", relay.url, "--json")
+    try:
+        gcs = ground_station(arducopter)
+        _wait_mission_item(gcs, 5)
+        stalled_at = time.monotonic()
+        relay.stall(6)
+        code, summary, err = summary_of(proc)
+    finally:
+        relay.close()
+    assert code == 0, f"{summary}\n{err[-3000:]}"
+    assert summary["link_outages"] >= 1
+    assert summary["pois_reached"] == 10  # rebuilt from MISSION_CURRENT; PoIs passed unseen are listed
+    uploads = [m for m in relay.messages(kinds=("MISSION_COUNT",)) if m.mission_type == 0]
+    assert len(uploads) == 1
+    late = [m for m in relay.messages(after=stalled_at, kinds=("COMMAND_LONG", "MISSION_COUNT"))
+            if m.get_type() == "MISSION_COUNT" or m.command in (400, 300)]  # ARM_DISARM, MISSION_START
+    assert late == [], [m.to_dict() for m in late]
