@@ -57,3 +57,44 @@ def test_download_writes_qgc_wpl(make_sim, tmp_path, capsys):
     assert row[0] == "1" and row[3] == "22" and float(row[10]) == 25.0  # take-off to 25 m
     last = lines[-1].split("\t")
     assert last[3] == "21" and abs(float(last[8]) - -30.0732) < 1e-7  # LAND at the last PoI
+
+
+def test_upload_waits_for_standby_before_mission_count(make_sim, capsys):
+    # A booting ArduCopter ignores MISSION_COUNT while it calibrates: send it once, after boot.
+    sim = make_sim(speedup=1, boot_s=2.0)
+    code = main(["upload", str(ROOT / "missions" / "survey.yaml"), "--connect", sim_url(sim), "--json"])
+    out = json.loads(capsys.readouterr().out)
+    assert code == 0 and out["result"] == "accepted", out
+    counts = [r for r in read_trace(sim.trace_path) if r.get("dir") == "in" and r["type"] == "MISSION_COUNT"]
+    assert len(counts) == 1 and counts[0]["sim"] >= 2.0
+
+
+def test_upload_reports_what_the_read_back_got_wrong(make_sim, capsys, monkeypatch):
+    from executive.sim import storage
+    sim = make_sim()
+    real_store = storage.store
+
+    def faulty(fields, seq, mission_type):  # an autopilot that keeps the wrong latitude for seq 3
+        result, item = real_store(fields, seq, mission_type)
+        if seq == 3:
+            item.x += 100
+        return result, item
+    monkeypatch.setattr(storage, "store", faulty)
+    code = main(["upload", str(ROOT / "missions" / "survey.yaml"), "--connect", sim_url(sim), "--json"])
+    out = json.loads(capsys.readouterr().out)
+    assert code == 1 and out["verified"] is False
+    assert out["verify_error"].startswith("item 3 (NAV_WAYPOINT): latitude (degE7) sent ")
+
+
+def test_check_says_what_ardupilot_will_not_keep(tmp_path, capsys):
+    import yaml
+    doc = yaml.safe_load((ROOT / "missions" / "inspect.yaml").read_text())
+    doc["tree"] = str(ROOT / "trees" / "survey.yaml")
+    doc["parameters"].update(acceptance_radius_m=1.5, hold_s=2.5)
+    path = tmp_path / "m.yaml"
+    path.write_text(yaml.safe_dump(doc))
+    assert main(["check", str(path)]) == 0
+    notes = [line for line in capsys.readouterr().out.splitlines() if ": note: " in line]
+    assert len(notes) == 2 and any("WPNAV_RADIUS" in n for n in notes) and any("whole seconds" in n for n in notes)
+    assert main(["check", str(ROOT / "missions" / "survey.yaml")]) == 0
+    assert "note:" not in capsys.readouterr().out

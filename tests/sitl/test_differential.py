@@ -1,0 +1,212 @@
+"""The simulator held to the real ArduCopter: the same scripted exchanges, answers compared field by field.
+
+A plain pymavlink client (not the executive's protocol code) talks to both.
+Every difference that remains is listed in KNOWN_DIFFERENCES with its reason;
+a new one fails the test.
+"""
+
+from __future__ import annotations
+
+import time
+
+import pytest
+from pymavlink import mavutil
+
+from executive.mission_items import MissionItem
+from executive.mission_storage import ARDUPILOT, compare_readback
+from tests.conftest import sim_url
+from tests.executive.test_mission_storage import ARDUCOPTER_MEASURED, LAT, LON
+
+M = mavutil.mavlink
+pytestmark = [pytest.mark.sitl, pytest.mark.timeout(240)]
+
+HOME_ITEM = (16, 0, (0, 0, 0, 0), 0, 0, 0.0)
+CORPUS = [HOME_ITEM] + [sent for sent, _ in ARDUCOPTER_MEASURED] + [(177, 2, (3, 2, 0, 0), 0, 0, 0.0)]
+UNSUPPORTED = (M.MAV_CMD_IMAGE_START_CAPTURE, M.MAV_CMD_DO_SET_ROI_LOCATION, M.MAV_CMD_DO_SET_ROI_NONE,
+               M.MAV_CMD_DO_AUX_FUNCTION, 31000)
+
+# Differences that remain, each with its reason (none today). A new one fails the test.
+KNOWN_DIFFERENCES: dict[str, str] = {}
+
+# Deliberately not compared, and why.
+NOT_COMPARED = {
+    "timing": "MISSION_CURRENT and MISSION_ITEM_REACHED are compared as sequences, not times: the simulator's "
+              "kinematics are simpler than ArduCopter's.",
+    "STATUSTEXT": "texts differ in wording; arming refusals are compared by their COMMAND_ACK result.",
+    "arming before readiness": "SITL at speed-up 10 is ready about as soon as a client connects, so the "
+                               "refusal window cannot be hit reliably; tests/sim covers the simulator's.",
+}
+
+
+class Client:
+    def __init__(self, url: str):
+        self.conn = mavutil.mavlink_connection(url, source_system=250, source_component=190,
+                                               dialect="ardupilotmega")
+        self.conn.mav.heartbeat_send(M.MAV_TYPE_GCS, M.MAV_AUTOPILOT_INVALID, 0, 0, 0)
+        assert self.conn.wait_heartbeat(timeout=20) is not None
+        self.ts, self.tc = self.conn.target_system, self.conn.target_component
+
+    def recv(self, kinds, timeout=3.0, cond=lambda m: True):
+        end = time.monotonic() + timeout
+        while time.monotonic() < end:
+            m = self.conn.recv_match(type=kinds, blocking=True, timeout=0.1)
+            if m is not None and cond(m):
+                return m
+        return None
+
+    def wait_standby(self):
+        assert self.recv("HEARTBEAT", 30, lambda m: m.system_status == M.MAV_STATE_STANDBY) is not None
+
+    def upload(self, items) -> int | None:
+        self.conn.mav.mission_count_send(self.ts, self.tc, len(items), 0)
+        while True:
+            m = self.recv(["MISSION_REQUEST", "MISSION_REQUEST_INT", "MISSION_ACK"], 3)
+            if m is None:
+                return None
+            if m.get_type() == "MISSION_ACK":
+                if m.type == M.MAV_MISSION_INVALID_SEQUENCE:
+                    continue
+                return m.type
+            cmd, frame, p, x, y, z = items[m.seq]
+            self.conn.mav.mission_item_int_send(self.ts, self.tc, m.seq, frame, cmd, 0, 1, *p, x, y, z, 0)
+
+    def download(self):
+        self.conn.mav.mission_request_list_send(self.ts, self.tc, 0)
+        count = self.recv("MISSION_COUNT", 3)
+        out = []
+        for seq in range(count.count):
+            self.conn.mav.mission_request_int_send(self.ts, self.tc, seq, 0)
+            out.append(self.recv("MISSION_ITEM_INT", 3, lambda m, s=seq: m.seq == s))
+        self.conn.mav.mission_ack_send(self.ts, self.tc, 0, 0)
+        return out
+
+    def command(self, cmd, *p):
+        p = list(p) + [0] * (7 - len(p))
+        self.conn.mav.command_long_send(self.ts, self.tc, cmd, 0, *p)
+        ack = self.recv("COMMAND_ACK", 3, lambda m: m.command == cmd)
+        return None if ack is None else ack.result
+
+    def set_mode_message(self, name):
+        number = mavutil.mode_mapping_byname(M.MAV_TYPE_QUADROTOR)[name]
+        self.conn.mav.set_mode_send(self.ts, M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, number)
+        ack = self.recv("COMMAND_ACK", 3, lambda m: m.command in (M.MAV_CMD_DO_SET_MODE, 11))
+        return None if ack is None else (ack.command, ack.result)
+
+    def close(self):
+        self.conn.close()
+
+
+def exchanges(client: Client) -> dict:
+    """The scripted session; returns the autopilot's answers."""
+    out: dict = {}
+    client.wait_standby()
+    out["upload corpus"] = client.upload(CORPUS)
+    back = client.download()
+    out["read-back"] = [(m.command, m.frame, (m.param1, m.param2, m.param3, m.param4), m.x, m.y, round(m.z, 3))
+                        for m in back[1:]]
+    out["home slot"] = (back[0].command, back[0].frame)
+    out["home altitude"] = round(back[0].z, 1)
+    out["sent -> read back"] = back
+    for cmd in UNSUPPORTED:
+        out[f"unsupported {cmd}"] = client.upload([HOME_ITEM, (cmd, 2, (0, 0, 1, 0), 0, 0, 0.0)])
+    out["SET_MODE ack"] = client.set_mode_message("STABILIZE")
+    # A short flight: until the position estimate GUIDED is refused; then take-off, two waypoints, RTL.
+    end = time.monotonic() + 60
+    while client.command(M.MAV_CMD_DO_SET_MODE, M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, 4) != M.MAV_RESULT_ACCEPTED:
+        assert time.monotonic() < end, "GUIDED never accepted"
+        time.sleep(0.5)
+    flight = [HOME_ITEM, (22, 3, (0, 0, 0, 0), 0, 0, 10.0), (16, 3, (0, 0, 0, 0), LAT + 2500, LON, 10.0),
+              (16, 3, (0, 0, 0, 0), LAT + 2500, LON + 3000, 10.0), (20, 2, (0, 0, 0, 0), 0, 0, 0.0)]
+    out["upload flight"] = client.upload(flight)
+    for msg_id in (M.MAVLINK_MSG_ID_MISSION_CURRENT, M.MAVLINK_MSG_ID_EXTENDED_SYS_STATE):
+        client.command(M.MAV_CMD_SET_MESSAGE_INTERVAL, msg_id, 200000)
+    end = time.monotonic() + 30
+    while client.command(M.MAV_CMD_COMPONENT_ARM_DISARM, 1) != M.MAV_RESULT_ACCEPTED:
+        assert time.monotonic() < end, "never armed"
+        time.sleep(0.5)
+    out["AUTO"] = client.command(M.MAV_CMD_DO_SET_MODE, M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, 3)
+    out["MISSION_START"] = client.command(M.MAV_CMD_MISSION_START, 0, 0)
+    current, reached, landed = [], [], []
+    end = time.monotonic() + 120
+    while time.monotonic() < end:
+        m = client.recv(["MISSION_CURRENT", "MISSION_ITEM_REACHED", "EXTENDED_SYS_STATE", "HEARTBEAT"], 0.5)
+        if m is None:
+            continue
+        kind = m.get_type()
+        if kind == "MISSION_CURRENT" and (not current or current[-1] != m.seq):
+            current.append(m.seq)
+        elif kind == "MISSION_ITEM_REACHED" and m.seq not in reached:
+            reached.append(m.seq)
+        elif kind == "EXTENDED_SYS_STATE" and (not landed or landed[-1] != m.landed_state):
+            landed.append(m.landed_state)
+        elif kind == "HEARTBEAT" and reached and not m.base_mode & M.MAV_MODE_FLAG_SAFETY_ARMED:
+            break
+    out["MISSION_CURRENT"] = [s for s in current if s >= 1][:4]
+    out["MISSION_ITEM_REACHED"] = reached
+    out["landed states"] = [s for s in landed if s != M.MAV_LANDED_STATE_UNDEFINED][-1:]
+    return out
+
+
+def test_simulator_answers_as_arducopter_does(arducopter, make_sim):
+    sitl_client = Client(arducopter.url)
+    try:
+        real = exchanges(sitl_client)
+    finally:
+        sitl_client.close()
+    sim = make_sim(speedup=10, boot_s=3.0, prearm_s=5.0, gps_delay_s=20.0)
+    sim_client = Client(sim_url(sim))
+    try:
+        simulated = exchanges(sim_client)
+    finally:
+        sim_client.close()
+
+    # The executive's own table, held to the real thing: what ArduCopter gave back is what it predicts.
+    sent = [MissionItem(c, f, *map(float, p), x, y, float(z)) for c, f, p, x, y, z in CORPUS]
+    got = [MissionItem.from_message(m) for m in real["sent -> read back"]]
+    mismatch = compare_readback(sent, got, ARDUPILOT)
+    assert mismatch is None, f"ArduCopter no longer keeps what mission_storage says: {mismatch}"
+
+    differences = {}
+    for key in real:
+        if key in ("sent -> read back",):
+            continue
+        if real[key] != simulated[key]:
+            differences[key] = (real[key], simulated[key])
+    if "read-back" in differences:  # say which item, not the whole list
+        r, s = differences.pop("read-back")
+        for i, (a, b) in enumerate(zip(r, s), start=1):
+            if a != b:
+                differences[f"read-back item {i}"] = (a, b)
+    new = {k: v for k, v in differences.items() if k not in KNOWN_DIFFERENCES}
+    assert new == {}, "the simulator differs from ArduCopter SITL (real, simulated): " + repr(new)
+    assert real["upload corpus"] == M.MAV_MISSION_ACCEPTED
+    assert all(real[f"unsupported {c}"] == M.MAV_MISSION_UNSUPPORTED for c in UNSUPPORTED)
+
+
+def test_500_items_upload_and_read_back_equal_through_the_executive(arducopter, connect):
+    from executive.mission_transfer import TransferTimeouts
+    from executive.vehicle import Vehicle
+    link = connect(arducopter.url, link_timeout_s=5)
+    v = Vehicle(link)
+    end = time.monotonic() + 30
+    while link.store.snapshot().system_status != M.MAV_STATE_STANDBY and time.monotonic() < end:
+        time.sleep(0.05)
+    items = [MissionItem(16, 0, x=LAT, y=LON)]
+    for i in range(498):
+        items.append(MissionItem.at(M.MAV_CMD_NAV_WAYPOINT, LAT / 1e7 + 1e-5 * (i % 50), LON / 1e7 + 1e-5 * (i // 50),
+                                    20 + (i % 7) * 1.37, param1=i % 4 + 0.5, param2=2.0))
+    items.append(MissionItem(M.MAV_CMD_NAV_RETURN_TO_LAUNCH, frame=M.MAV_FRAME_MISSION))
+    up = v.upload_mission(items, TransferTimeouts())
+    while not up.finished:
+        time.sleep(0.01)
+    assert up.outcome == "accepted", up.outcome
+    down = v.download_mission()
+    while not down.finished:
+        time.sleep(0.01)
+    assert down.ok and len(down.items) == 500
+    assert compare_readback(items, down.items, ARDUPILOT) is None
+    # and the comparison still sees a wrong item among the 500
+    wrong = list(down.items)
+    wrong[250] = MissionItem(wrong[250].command, wrong[250].frame, wrong[250].param1, 0, 0, 0,
+                             wrong[250].x + 10, wrong[250].y, wrong[250].z)
+    assert str(compare_readback(items, wrong, ARDUPILOT)).startswith("item 250 (NAV_WAYPOINT): latitude")
