@@ -168,3 +168,15 @@ def test_link_lost_for_good_is_exit_3(make_sim, tmp_path):
     lost_at = next(r for r in trace if r.get("event") == "fault")["wall"]
     # Nothing reached the autopilot after the link went: its own failsafe was in charge.
     assert commands(trace, after=lost_at) == []
+
+
+def test_gps_lost_in_auto_the_autopilot_lands_and_the_executive_yields(make_sim, tmp_path):
+    # As ArduCopter SITL does (tests/sitl): the EKF failsafe switches to LAND where it is;
+    # the executive sees a mode it did not command, commands nothing more and watches to the ground.
+    code, summary, trace, err = fly(make_sim, tmp_path, faults=["gps:lost@90"])
+    assert code == 1, err
+    assert summary["emergency"] == "pilot_override" and "LAND" in summary["reason"]
+    failsafe = events(trace, "failsafe")
+    assert failsafe and failsafe[0]["action"] == "LAND"
+    assert events(trace, "disarmed") and from_home(events(trace, "landed")[-1]) > 50
+    assert commands(trace, after=failsafe[0]["wall"] + 0.5) == []

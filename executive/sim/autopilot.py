@@ -105,7 +105,7 @@ class SimAutopilot:
             elif f.kind == "battery":
                 self.model.used_ah = max(self.model.used_ah, self.model.cfg.capacity_ah * (1 - f.value / 100.0))
             elif f.kind == "gps":
-                self.model.gps_lost = True
+                self.model.lose_gps()
             elif f.kind == "mode":
                 result, _ = self.model.set_mode(f.value)
                 if result != M.MAV_RESULT_ACCEPTED:
@@ -303,6 +303,9 @@ class SimAutopilot:
                 cmd = M.enums["MAV_CMD"].get(fields["command"])
                 label = cmd.name.replace("MAV_CMD_NAV_", "").replace("MAV_CMD_", "") if cmd else str(fields["command"])
                 self._text(f"Mission: {fields['seq']} {label.title()}")
+            elif name == "failsafe":
+                self._text("EKF variance", M.MAV_SEVERITY_CRITICAL)
+                self._text("EKF Failsafe: changed to LAND Mode", M.MAV_SEVERITY_CRITICAL)
             elif name == "disarmed":
                 self._text("Disarming motors")
             elif name == "armed":

@@ -33,6 +33,9 @@ RTL_ALT_M = 15.0  # ArduCopter RTL_ALT default, 1500 cm
 DISARM_DELAY_S = 10.0  # ArduCopter DISARM_DELAY default
 LAND_DISARM_S = 2.0
 WP_RADIUS_M = 2.0  # WPNAV_RADIUS default, 200 cm
+# ArduCopter's EKF failsafe (FS_EKF_ACTION 1: LAND) once the position variance grows after a GPS
+# loss; on SITL 4.1 the LAND came about 8 simulated seconds after SIM_GPS_DISABLE.
+EKF_FAILSAFE_S = 8.0
 
 
 @dataclass
@@ -95,6 +98,8 @@ class VehicleModel:
     alt: float = 0.0  # metres above home
     home: tuple[float, float, float] | None = None
     gps_lost: bool = False
+    gps_lost_at: float | None = None
+    ekf_failsafe: bool = False
     used_ah: float = 0.0
     current_a: float = 0.0
     vz: float = 0.0
@@ -244,8 +249,22 @@ class VehicleModel:
             self._step(h)
             dt -= h
 
+    def lose_gps(self) -> None:
+        self.gps_lost = True
+        self.gps_lost_at = self.t
+
+    def _ekf_failsafe(self) -> None:
+        """Without GPS a position mode cannot be held: ArduCopter lands where it is."""
+        if self.ekf_failsafe or not self.gps_lost or not self.armed or not self.flying:
+            return
+        if self.mode in POSITION_MODES and self.t - (self.gps_lost_at or self.t) >= EKF_FAILSAFE_S:
+            self.ekf_failsafe = True
+            self.event("failsafe", kind="ekf", action="LAND")
+            self._enter_mode("LAND")
+
     def _step(self, dt: float) -> None:
         self.t += dt
+        self._ekf_failsafe()
         self.vz = 0.0
         self.ground_speed = 0.0
         if self.armed:

@@ -15,6 +15,7 @@ from pymavlink import mavutil
 from executive.mission_items import MissionItem
 from executive.mission_storage import ARDUPILOT, compare_readback
 from tests.conftest import sim_url
+from tests.sitl.conftest import GroundStation
 from tests.executive.test_mission_storage import ARDUCOPTER_MEASURED, LAT, LON
 
 M = mavutil.mavlink
@@ -38,21 +39,12 @@ NOT_COMPARED = {
 }
 
 
-class Client:
-    def __init__(self, url: str):
-        self.conn = mavutil.mavlink_connection(url, source_system=250, source_component=190,
-                                               dialect="ardupilotmega")
-        self.conn.mav.heartbeat_send(M.MAV_TYPE_GCS, M.MAV_AUTOPILOT_INVALID, 0, 0, 0)
-        assert self.conn.wait_heartbeat(timeout=20) is not None
-        self.ts, self.tc = self.conn.target_system, self.conn.target_component
+class Client(GroundStation):
+    """The scripted ground station of the differential test (plain pymavlink)."""
 
-    def recv(self, kinds, timeout=3.0, cond=lambda m: True):
-        end = time.monotonic() + timeout
-        while time.monotonic() < end:
-            m = self.conn.recv_match(type=kinds, blocking=True, timeout=0.1)
-            if m is not None and cond(m):
-                return m
-        return None
+    def __init__(self, url: str):
+        super().__init__(url)
+        self.ts, self.tc = self.target
 
     def wait_standby(self):
         assert self.recv("HEARTBEAT", 30, lambda m: m.system_status == M.MAV_STATE_STANDBY) is not None
@@ -91,10 +83,6 @@ class Client:
         self.conn.mav.set_mode_send(self.ts, M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, number)
         ack = self.recv("COMMAND_ACK", 3, lambda m: m.command in (M.MAV_CMD_DO_SET_MODE, 11))
         return None if ack is None else (ack.command, ack.result)
-
-    def close(self):
-        self.conn.close()
-
 
 def exchanges(client: Client) -> dict:
     """The scripted session; returns the autopilot's answers."""

@@ -154,3 +154,27 @@ def test_link_outage_mid_flight_resynchronises_without_rearm_or_reupload(arducop
     late = [m for m in relay.messages(after=stalled_at, kinds=("COMMAND_LONG", "MISSION_COUNT"))
             if m.get_type() == "MISSION_COUNT" or m.command in (400, 300)]  # ARM_DISARM, MISSION_START
     assert late == [], [m.to_dict() for m in late]
+
+
+def test_gps_lost_in_auto_arducopter_lands_and_the_executive_yields(arducopter, ground_station, tmp_path):
+    import time
+    from tests.sitl.conftest import start_bt_exec, summary_of
+    relay = Relay(arducopter.base)
+    log = tmp_path / "flight.jsonl"
+    proc = start_bt_exec("run", str(ROOT / "missions" / "survey.yaml"), "--connect", relay.url,
+                         "--json", "--log", str(log))
+    try:
+        gcs = ground_station(arducopter)
+        _wait_mission_item(gcs, 5)
+        assert gcs.set_param("SIM_GPS_DISABLE", 1) == 1
+        lost = time.monotonic()
+        code, summary, err = summary_of(proc)
+    finally:
+        relay.close()
+    assert code == 1 and summary["emergency"] == "pilot_override", f"{summary}\n{err[-3000:]}"
+    assert "LAND" in summary["reason"]
+    telemetry, _ = flight_log(log)
+    assert telemetry["armed"] is False
+    landing = [m for m in relay.messages(after=lost + 3, kinds=("COMMAND_LONG", "SET_MODE", "MISSION_COUNT"))
+               if not (m.get_type() == "COMMAND_LONG" and m.command in (511, 512))]
+    assert landing == [], [m.to_dict() for m in landing]
