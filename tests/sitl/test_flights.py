@@ -104,16 +104,23 @@ def test_battery_emergencies(arducopter, ground_station, tmp_path, pct, branch, 
     assert telemetry["mode"] == ("RTL" if lands_home else "LAND")
 
 
-def test_pilot_takes_over_and_the_executive_sends_nothing_more(arducopter, ground_station, tmp_path):
-    import time
-    from tests.sitl.conftest import start_bt_exec, summary_of
+def _survey_under_way(arducopter, ground_station, tmp_path, at_item=5):
+    """The survey flying through a tapped relay, a ground station on SERIAL1, at item ``at_item``."""
+    from tests.sitl.conftest import start_bt_exec
     relay = Relay(arducopter.base)
     log = tmp_path / "flight.jsonl"
     proc = start_bt_exec("run", str(ROOT / "missions" / "survey.yaml"), "--connect", relay.url,
                          "--json", "--log", str(log))
+    gcs = ground_station(arducopter)
+    _wait_mission_item(gcs, at_item)
+    return relay, proc, gcs, log
+
+
+def test_pilot_takes_over_and_the_executive_sends_nothing_more(arducopter, ground_station, tmp_path):
+    import time
+    from tests.sitl.conftest import summary_of
+    relay, proc, gcs, log = _survey_under_way(arducopter, ground_station, tmp_path)
     try:
-        gcs = ground_station(arducopter)
-        _wait_mission_item(gcs, 5)
         taken = time.monotonic()
         assert gcs.set_mode("LOITER") == 0
         gcs.hold_sticks(8)  # the pilot flies; the executive watches and commands nothing
@@ -158,14 +165,9 @@ def test_link_outage_mid_flight_resynchronises_without_rearm_or_reupload(arducop
 
 def test_gps_lost_in_auto_arducopter_lands_and_the_executive_yields(arducopter, ground_station, tmp_path):
     import time
-    from tests.sitl.conftest import start_bt_exec, summary_of
-    relay = Relay(arducopter.base)
-    log = tmp_path / "flight.jsonl"
-    proc = start_bt_exec("run", str(ROOT / "missions" / "survey.yaml"), "--connect", relay.url,
-                         "--json", "--log", str(log))
+    from tests.sitl.conftest import summary_of
+    relay, proc, gcs, log = _survey_under_way(arducopter, ground_station, tmp_path)
     try:
-        gcs = ground_station(arducopter)
-        _wait_mission_item(gcs, 5)
         assert gcs.set_param("SIM_GPS_DISABLE", 1) == 1
         lost = time.monotonic()
         code, summary, err = summary_of(proc)
