@@ -47,6 +47,9 @@ def test_mavsdk_uploads_reads_back_and_flies(make_sim, mavsdk_for, n):
     mission = MissionRaw(system)
     items = _plan(n)
     mission.upload_mission(items)
+    end = time.monotonic() + 10
+    while sim.model.home is None and time.monotonic() < end:  # home reads 0/0 until the position estimate
+        time.sleep(0.05)
     back = mission.download_mission()
     assert len(back) == n
     assert (back[0].x, back[0].y) == (HOME_X, HOME_Y)  # ArduPilot: seq 0 is home
