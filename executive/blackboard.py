@@ -67,12 +67,16 @@ class MissionPlan:
 
         A PoI passed while no MISSION_ITEM_REACHED was heard (a link outage)
         still counts as reached, and is listed in ``pois_unconfirmed`` (1-based).
+        PX4 reports a waypoint followed by DO items as reached with the seq of
+        the last of those DO items, so any seq from the PoI's waypoint up to the
+        next PoI (or the final item) confirms it.
         """
         seen = set(reached)
         passed = highest_seq if highest_seq is not None else -1
         done, unconfirmed = 0, []
-        for number, seq in enumerate(self.poi_seqs, start=1):
-            if seq in seen:
+        bounds = self.poi_seqs[1:] + (self.end_seq,)
+        for number, (seq, after) in enumerate(zip(self.poi_seqs, bounds), start=1):
+            if any(s in seen for s in range(seq, after)):
                 done += 1
             elif passed > seq:
                 done += 1

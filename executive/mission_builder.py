@@ -13,6 +13,7 @@ from pymavlink import mavutil
 from executive.blackboard import MissionPlan
 from executive.mission_items import MissionItem, home_placeholder
 from executive.mission_storage import ignored_fields, storage_for
+from executive.pois import Poi
 from executive.telemetry import FLAVOUR_ARDUPILOT, FLAVOUR_PX4
 
 mavlink = mavutil.mavlink
@@ -50,7 +51,7 @@ def build_mission(pois, p: BuildParameters, flavour: str | None,
         raise ValueError("no PoIs to fly")
     here = start or (0.0, 0.0)
     items: list[MissionItem] = []
-    home_slot = flavour == FLAVOUR_ARDUPILOT
+    home_slot = storage_for(flavour).home_slot
     if home_slot:
         items.append(home_placeholder(*(home or here), 0.0))
     items.append(MissionItem.at(mavlink.MAV_CMD_NAV_TAKEOFF, *here, p.altitude_m))
@@ -83,7 +84,6 @@ _NOT_KEPT = {
 
 def autopilot_notes(p: BuildParameters, flavour: str) -> list[str]:
     """One line for each mission parameter that ``flavour`` will not keep as given."""
-    from executive.pois import Poi
     plan = build_mission([Poi(0.0, 0.0)], p, flavour, (0.0, 0.0))
     waypoint = plan.items[plan.poi_seqs[0]]
     storage = storage_for(flavour)

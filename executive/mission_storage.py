@@ -116,12 +116,6 @@ ARDUPILOT_KEPT: dict[int, Kept] = {
     C.MAV_CMD_DO_WINCH: Kept((INT, INT, F32, F32)),
 }
 
-# Commands this ArduCopter refuses in a mission with MAV_MISSION_UNSUPPORTED (seen on 4.1 SITL).
-ARDUPILOT_UNSUPPORTED = frozenset({
-    C.MAV_CMD_IMAGE_START_CAPTURE, C.MAV_CMD_IMAGE_STOP_CAPTURE, C.MAV_CMD_DO_SET_ROI_LOCATION,
-    C.MAV_CMD_DO_SET_ROI_NONE, C.MAV_CMD_DO_AUX_FUNCTION,
-})
-
 _PX4_NAV = dict(location=True, xy=POS, z=F32)
 PX4_KEPT: dict[int, Kept] = {
     cmd: Kept(**_PX4_NAV) for cmd in (
@@ -149,28 +143,35 @@ _PX4_FRAME = {
 
 @dataclass(frozen=True)
 class Storage:
-    """One autopilot's way of keeping a mission."""
+    """One autopilot's way of keeping a mission.
+
+    ``frames`` maps a sent frame to the one a command with a position reads
+    back in; ``unlocated_frame`` is what a command without one reads back in
+    (None: the frame as sent). A command not in ``kept`` keeps its frame.
+    """
 
     name: str
     kept: dict[int, Kept]
-    unsupported: frozenset[int]
     home_slot: bool
+    frames: dict[int, int]
+    unlocated_frame: int | None = None
 
     def kept_for(self, command: int) -> Kept | None:
         return self.kept.get(command)
 
     def frame(self, command: int, frame: int) -> int:
         kept = self.kept.get(command)
-        if self is ARDUPILOT:
-            if kept is None:
-                return frame
-            return _AP_FRAME.get(frame, frame) if kept.location else C.MAV_FRAME_GLOBAL
-        return _PX4_FRAME.get(frame, frame) if self is PX4 else frame
+        if kept is None:
+            return frame
+        if not kept.location:
+            return frame if self.unlocated_frame is None else self.unlocated_frame
+        return self.frames.get(frame, frame)
 
 
-ARDUPILOT = Storage("ArduPilot", ARDUPILOT_KEPT, ARDUPILOT_UNSUPPORTED, home_slot=True)
-PX4 = Storage("PX4", PX4_KEPT, frozenset(), home_slot=False)
-STRICT = Storage("strict", {}, frozenset(), home_slot=False)
+ARDUPILOT = Storage("ArduPilot", ARDUPILOT_KEPT, home_slot=True, frames=_AP_FRAME,
+                    unlocated_frame=C.MAV_FRAME_GLOBAL)
+PX4 = Storage("PX4", PX4_KEPT, home_slot=False, frames=_PX4_FRAME)
+STRICT = Storage("strict", {}, home_slot=False, frames={})
 
 
 def storage_for(flavour: str | None) -> Storage:
@@ -302,6 +303,7 @@ def ignored_fields(item: MissionItem, storage: Storage) -> list[str]:
     want = stored_form(item, storage)
     out = []
     for i, (w, s) in enumerate(zip(_params(want), _params(item)), start=1):
+        # NaN is MAVLink's "unset": an autopilot dropping an unset param loses nothing.
         if not _same(w, _f32(s), _PARAM_TOL) and not (math.isnan(s) and kept.params[i - 1] == DROP):
             out.append(f"param{i}")
     return out

@@ -22,6 +22,7 @@ from pymavlink import mavutil
 
 from executive.commands import CommandRequest, command_name
 from executive.mission_items import MissionItem
+from executive.mission_storage import storage_for
 from executive.mission_transfer import MissionDownload, MissionUpload, TransferTimeouts
 from executive.telemetry import FLAVOUR_ARDUPILOT, FLAVOUR_PX4
 
@@ -84,7 +85,7 @@ class Vehicle:
     @property
     def has_home_slot(self) -> bool:
         """ArduPilot keeps mission seq 0 for home (AP_Mission); PX4 has no such slot."""
-        return self.flavour == FLAVOUR_ARDUPILOT
+        return storage_for(self.flavour).home_slot
 
     @property
     def modes(self) -> ModeRoles:

@@ -140,7 +140,7 @@ class MissionServer:
         if kind_is_legacy(msg) and msg.command not in (mavlink2.MAV_CMD_DO_DIGICAM_CONTROL,
                                                        mavlink2.MAV_CMD_DO_DIGICAM_CONFIGURE):
             # AP_Mission::mavlink_to_mission_cmd: x/y * 1e7 in float, except where they are not a position.
-            fields["x"], fields["y"] = int(storage._float(msg.x * 1e7)), int(storage._float(msg.y * 1e7))
+            fields["x"], fields["y"] = int(storage.float32(msg.x * 1e7)), int(storage.float32(msg.y * 1e7))
         result, item = (storage.store(fields, msg.seq, mtype) if mtype == 0 else
                         (mavlink2.MAV_MISSION_ACCEPTED, Item(msg.seq, msg.frame, msg.command, 0, msg.autocontinue,
                                                              msg.param1, msg.param2, msg.param3, msg.param4,

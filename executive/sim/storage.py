@@ -28,7 +28,7 @@ XTRACK = "loiter_xtrack"  # packet.param4 > 0
 LOCATION_ALT_MAX_M = 83000
 
 
-def _float(v: float) -> float:
+def float32(v: float) -> float:
     return struct.unpack("<f", struct.pack("<f", v))[0]
 
 
@@ -45,7 +45,7 @@ def _c_int(v: float, bits: int, signed: bool) -> int:
 
 def _slot(ctype: str, v: float) -> float:
     if ctype == FLOAT:
-        return _float(v)
+        return float32(v)
     bits, signed = {U8: (8, False), U16: (16, False), I16: (16, True), I8: (8, True)}[ctype]
     return float(_c_int(v, bits, signed))
 
@@ -124,12 +124,12 @@ def store(msg_fields: dict, seq: int, mission_type: int) -> tuple[int, Item | No
     elif special == "land":
         out[3] = -1.0 if p[3] < 0 else 1.0
     elif special == "descent_cm":
-        out[0] = _c_int(_float(p[0] * 100.0), 16, False) / 100.0
+        out[0] = _c_int(float32(p[0] * 100.0), 16, False) / 100.0
     elif special == "digicam_control":
         x, y = _c_int(msg_fields["x"], 8, False), _c_int(msg_fields["y"], 8, False)
     elif special == "digicam_configure":
         x, y = _c_int(msg_fields["x"], 8, False), _c_int(msg_fields["y"], 8, False)
-        z = _float(msg_fields["z"])
+        z = float32(msg_fields["z"])
     if located:
         mx, my, mz, mframe = msg_fields["x"], msg_fields["y"], msg_fields["z"], msg_fields["frame"]
         if not -900000000 <= mx <= 900000000:
@@ -147,6 +147,6 @@ def store(msg_fields: dict, seq: int, mission_type: int) -> tuple[int, Item | No
         else:
             return M.MAV_MISSION_UNSUPPORTED_FRAME, None
         x, y = mx, my
-        alt_cm = _c_int(_float(_float(mz) * 100.0), 32, True)  # Location.alt is int32 cm
-        z = _float(alt_cm / 100.0)
+        alt_cm = _c_int(float32(float32(mz) * 100.0), 32, True)  # Location.alt is int32 cm
+        z = float32(alt_cm / 100.0)
     return M.MAV_MISSION_ACCEPTED, Item(seq, frame, cmd, 0, 1, *out, x, y, z, mission_type)

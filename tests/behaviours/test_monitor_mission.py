@@ -70,3 +70,12 @@ def test_the_highest_seq_survives_an_interruption_and_a_mission_current_going_ba
     board.set(flying(mission_current_seq=0, mission_reached=(1, 2, 3)))  # e.g. the autopilot reset it
     board.tick(MonitorMission())
     assert board.get("progress") == Progress(2, 3, 4, ())
+
+
+def test_px4_reports_a_waypoint_with_a_photo_by_the_photo_item(board):
+    # PoIs at 1, 3, 5, each followed by a photo item (2, 4, 6), LAND at 7: PX4 sends ITEM_REACHED 2, 4, 6.
+    plan = MissionPlan(tuple(MissionItem(16) for _ in range(8)), (1, 3, 5), 7, False)
+    board.put("mission_plan", plan)
+    board.set(flying(mission_current_seq=7, mission_reached=(0, 2, 4, 6)))
+    assert board.tick(MonitorMission()) == Status.SUCCESS
+    assert board.get("progress") == Progress(3, 3, 7, ())

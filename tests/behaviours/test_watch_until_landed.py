@@ -19,9 +19,10 @@ def test_status_lines_while_watching_and_battery_warnings_once(board, caplog):
     assert board.vehicle.sent == []
 
 
-def test_ends_on_the_ground_disarmed():
-    board_snapshot = snapshot(mode="LAND")
-    assert "disarmed" in status_line(board_snapshot)
+def test_status_line_on_the_ground_and_without_a_home():
+    assert status_line(snapshot(mode="LAND")) == "mode LAND, disarmed, battery 100 %, alt 0.0 m, 0 m from home"
+    assert status_line(snapshot(home_lat_deg=None, battery_remaining_pct=None, alt_rel_m=None)) == \
+        "mode STABILIZE, disarmed, battery ?, alt ?"
 
 
 def test_succeeds_only_landed_and_disarmed(board):

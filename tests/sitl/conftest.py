@@ -47,7 +47,7 @@ def _free_base_port() -> int:
     """A base port whose SERIAL0..2 ports (base, base+2, base+3) are all free."""
     for _ in range(50):
         with socket.socket() as s:
-            s.bind(("127.0.0.1", 0))
+            s.bind(("0.0.0.0", 0))  # SITL listens on all addresses
             base = s.getsockname()[1]
         if base + 3 > 65535:
             continue
