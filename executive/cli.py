@@ -68,6 +68,8 @@ def cmd_run(args) -> int:
         sim_args = ["--speedup", str(args.speedup)]
         for f in args.sim_fault:
             sim_args += ["--fault", f]
+        for a in args.sim_param:
+            sim_args += ["--param", a]
         if args.sim_home:
             sim_args += ["--home", args.sim_home]
         if args.sim_trace:
@@ -328,6 +330,8 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument("--speedup", type=float, default=1.0, help="with --sim: simulated seconds per second")
     r.add_argument("--sim-fault", action="append", default=[], metavar="KIND:VALUE[@T]",
                    help="with --sim: inject a fault (see bt-exec sim --help)")
+    r.add_argument("--sim-param", action="append", default=[], metavar="NAME=VALUE",
+                   help="with --sim: an ArduCopter parameter at start (e.g. BATT_FS_LOW_ACT=2)")
     r.add_argument("--sim-home", metavar="LAT,LON,ALT", help="with --sim: the simulator's home")
     r.add_argument("--sim-trace", metavar="FILE.jsonl", help="with --sim: the simulator's message trace")
     common(r)

@@ -180,3 +180,16 @@ def test_gps_lost_in_auto_the_autopilot_lands_and_the_executive_yields(make_sim,
     assert failsafe and failsafe[0]["action"] == "LAND"
     assert events(trace, "disarmed") and from_home(events(trace, "landed")[-1]) > 50
     assert commands(trace, after=failsafe[0]["wall"] + 0.5) == []
+
+
+def test_the_autopilots_own_battery_failsafe_takes_over_and_the_executive_yields(make_sim, tmp_path):
+    # BATT_FS_LOW_ACT 2 (RTL) with a mAh threshold crossed mid-survey, while the charge still reads
+    # far above the executive's own 25 %: ArduCopter returns by itself (as on SITL, tests/sitl).
+    code, summary, trace, err = fly(make_sim, tmp_path, params={"BATT_FS_LOW_ACT": 2, "BATT_LOW_MAH": 4800})
+    assert code == 1, err
+    assert summary["emergency"] == "pilot_override" and "Battery Failsafe" in summary["reason"]
+    assert summary["emergencies"] == ["pilot_override"]  # the executive's own battery branches did not fire
+    fs = events(trace, "battery_failsafe")
+    assert fs and fs[0]["level"] == "low" and fs[0]["action"] == 2
+    assert events(trace, "disarmed") and from_home(events(trace, "landed")[-1]) < 5
+    assert commands(trace, after=fs[0]["wall"] + 0.5) == []

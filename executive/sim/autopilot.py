@@ -65,10 +65,11 @@ def _plain(v):
 
 class SimAutopilot:
     def __init__(self, transport, config: Config | None = None, speedup: float = 1.0,
-                 faults: list[Fault] = (), capacity: int = 700, trace_path=None):
+                 faults: list[Fault] = (), capacity: int = 700, trace_path=None, params: dict | None = None):
         self.transport = transport
         self.mav = transport.mav
         self.model = VehicleModel(config or Config())
+        self.model.params.update(params or {})
         self.speedup = speedup
         self.trace = Trace(trace_path)
         self.server = MissionServer(self._send, self.model, capacity, rng=transport.rng)
@@ -251,6 +252,28 @@ class SimAutopilot:
             return M.MAV_RESULT_ACCEPTED, None
         return M.MAV_RESULT_UNSUPPORTED, None
 
+    def _parameter(self, msg) -> None:
+        params = self.model.params
+        names = list(params)
+        kind = msg.get_type()
+        if kind == "PARAM_REQUEST_LIST":
+            wanted = names
+        else:
+            name = msg.param_id
+            if isinstance(name, bytes):
+                name = name.decode("ascii", "replace")
+            name = name.rstrip("\x00")
+            if kind == "PARAM_REQUEST_READ" and msg.param_index >= 0:
+                wanted = names[msg.param_index:msg.param_index + 1]
+            else:
+                wanted = [name] if name in params else []  # ArduPilot does not answer an unknown name
+            if kind == "PARAM_SET" and wanted:
+                params[name] = float(msg.param_value)
+                self._event("param", param=name, value=params[name])
+        for name in wanted:
+            self._send(self.mav.param_value_encode(name.encode(), params[name], M.MAV_PARAM_TYPE_REAL32,
+                                                   len(names), names.index(name)))
+
     def _ack(self, msg, command: int, result: int) -> None:
         self._send(self.mav.command_ack_encode(command, result, 0, 0, msg.get_srcSystem(), msg.get_srcComponent()))
 
@@ -277,6 +300,8 @@ class SimAutopilot:
             self._ack(msg, M.MAVLINK_MSG_ID_SET_MODE, result)  # ArduPilot acks SET_MODE as command 11
             if text:
                 self._text(text)
+        elif kind in ("PARAM_SET", "PARAM_REQUEST_READ", "PARAM_REQUEST_LIST"):
+            self._parameter(msg)
         elif kind == "REQUEST_DATA_STREAM":
             for msg_id in STREAM_GROUPS.get(msg.req_stream_id, ()):
                 if msg.start_stop and msg.req_message_rate > 0:
@@ -303,6 +328,11 @@ class SimAutopilot:
                 cmd = M.enums["MAV_CMD"].get(fields["command"])
                 label = cmd.name.replace("MAV_CMD_NAV_", "").replace("MAV_CMD_", "") if cmd else str(fields["command"])
                 self._text(f"Mission: {fields['seq']} {label.title()}")
+            elif name == "battery_failsafe":
+                self._text(f"Battery 1 is {fields['level']} {fields['voltage']:.2f}V used "
+                           f"{fields['used_mah']:.0f} mAh", M.MAV_SEVERITY_WARNING)
+                if fields["action"]:
+                    self._text("Battery Failsafe", M.MAV_SEVERITY_WARNING)
             elif name == "failsafe":
                 self._text("EKF variance", M.MAV_SEVERITY_CRITICAL)
                 self._text("EKF Failsafe: changed to LAND Mode", M.MAV_SEVERITY_CRITICAL)

@@ -7,6 +7,7 @@ import signal
 import sys
 
 from executive.sim.autopilot import SimAutopilot
+from executive.sim.parameters import parse_assignment
 from executive.sim.faults import FAULT_HELP, FaultError, parse_fault
 from executive.sim.transport import PtyTransport, UdpTransport
 from executive.sim.vehicle_model import Config
@@ -20,6 +21,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--speedup", type=float, default=1.0, help="simulated seconds per wall second [%(default)s]")
     p.add_argument("--home", default=None, metavar="LAT,LON,ALT", help="home (ALT metres MSL) [-30.0720,-51.1200,70]")
     p.add_argument("--fault", action="append", default=[], metavar="KIND:VALUE[@T]", help="inject a fault (below)")
+    p.add_argument("--param", action="append", default=[], metavar="NAME=VALUE",
+                   help="an ArduCopter parameter at start, e.g. BATT_FS_LOW_ACT=2 (see executive/sim/parameters.py)")
     p.add_argument("--trace", default=None, metavar="FILE.jsonl", help="log every message and vehicle event")
     p.add_argument("--gps-delay", type=float, default=40.0, metavar="S", help="sim seconds to 3D fix [%(default)s]")
     p.add_argument("--prearm", type=float, default=8.0, metavar="S",
@@ -40,6 +43,7 @@ def build(args) -> SimAutopilot:
             raise ValueError(f"--home {args.home!r}: expected LAT,LON,ALT")
         cfg.home_lat, cfg.home_lon, cfg.home_alt_msl = lat, lon, alt
     faults = [parse_fault(f) for f in args.fault]
+    params = dict(parse_assignment(a) for a in args.param)
     if args.pty:
         transport = PtyTransport(seed=args.seed)
     else:
@@ -48,7 +52,7 @@ def build(args) -> SimAutopilot:
             raise ValueError(f"--listen {url!r}: expected udpin:HOST:PORT")
         _, host, port = url.split(":")
         transport = UdpTransport(host, int(port), seed=args.seed)
-    return SimAutopilot(transport, cfg, args.speedup, faults, args.capacity, args.trace)
+    return SimAutopilot(transport, cfg, args.speedup, faults, args.capacity, args.trace, params)
 
 
 def main(argv=None) -> int:

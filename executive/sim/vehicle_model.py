@@ -11,6 +11,8 @@ from dataclasses import dataclass, field
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
+from executive.sim.parameters import DEFAULTS
+
 EARTH_R = 6378137.0
 
 # ArduCopter custom_mode numbers.
@@ -100,6 +102,10 @@ class VehicleModel:
     gps_lost: bool = False
     gps_lost_at: float | None = None
     ekf_failsafe: bool = False
+    params: dict = field(default_factory=lambda: dict(DEFAULTS))
+    battery_failsafe: int = 0  # 0 none, 1 low, 2 critical (AP_BattMonitor's level only rises)
+    _low_volt_since: float | None = None
+    _crt_volt_since: float | None = None
     used_ah: float = 0.0
     current_a: float = 0.0
     vz: float = 0.0
@@ -151,12 +157,16 @@ class VehicleModel:
 
     @property
     def remaining_pct(self) -> float:
-        return max(0.0, 100.0 * (1.0 - self.used_ah / self.cfg.capacity_ah))
+        """What the battery monitor reports: consumed mAh against BATT_CAPACITY, as ArduPilot reads it."""
+        capacity = self.params["BATT_CAPACITY"]
+        if capacity <= 0:
+            return 0.0
+        return min(100.0, max(0.0, 100.0 * (1.0 - self.used_ah * 1000.0 / capacity)))
 
     @property
     def voltage(self) -> float:
         # 4.2 V/cell full, 3.5 V/cell empty, plus sag under load (pack resistance ~20 mOhm).
-        soc = self.remaining_pct / 100.0
+        soc = max(0.0, 1.0 - self.used_ah / self.cfg.capacity_ah)  # the physical pack
         return self.cfg.cells * (3.5 + 0.7 * soc) - 0.02 * self.current_a
 
     def home_alt_msl(self) -> float:
@@ -262,9 +272,58 @@ class VehicleModel:
             self.event("failsafe", kind="ekf", action="LAND")
             self._enter_mode("LAND")
 
+    def _battery_failsafe_check(self) -> None:
+        """AP_BattMonitor::check_failsafes and Copter's handler: thresholds and actions from parameters.
+
+        A mAh threshold acts at once; a voltage one once it has held for BATT_LOW_TIMER. Seen on
+        ArduCopter 4.1 SITL with BATT_FS_LOW_ACT 2: "Battery 1 is low 12.19V used 411 mAh",
+        "Battery Failsafe", RTL.
+        """
+        p = self.params
+        remaining_mah = p["BATT_CAPACITY"] - self.used_ah * 1000.0
+        timer = p["BATT_LOW_TIMER"]
+
+        def below(volt_key, since_attr, mah_key) -> bool:
+            if p[mah_key] > 0 and remaining_mah < p[mah_key]:
+                return True
+            if p[volt_key] > 0 and self.voltage < p[volt_key]:
+                since = getattr(self, since_attr)
+                if since is None:
+                    setattr(self, since_attr, self.t)
+                    return timer <= 0
+                return self.t - since >= timer
+            setattr(self, since_attr, None)
+            return False
+
+        level = 0
+        if below("BATT_CRT_VOLT", "_crt_volt_since", "BATT_CRT_MAH"):
+            level = 2
+        elif below("BATT_LOW_VOLT", "_low_volt_since", "BATT_LOW_MAH"):
+            level = 1
+        if level <= self.battery_failsafe:
+            return
+        self.battery_failsafe = level
+        action = int(p["BATT_FS_CRT_ACT" if level == 2 else "BATT_FS_LOW_ACT"])
+        self.event("battery_failsafe", level="critical" if level == 2 else "low", voltage=self.voltage,
+                   used_mah=self.used_ah * 1000.0, action=action)
+        if action == 0 or not self.armed:
+            return
+        if not self.flying:
+            self.disarm(reason="battery failsafe on the ground")
+            return
+        if action == 5:
+            self.disarm(force=True, reason="battery failsafe: terminate")
+            return
+        # 2 RTL, 3 SmartRTL or RTL (no SmartRTL path here: RTL); 1 and 4 land. RTL needs a position.
+        target = "RTL" if action in (2, 3) and self.position_ok else "LAND"
+        if self.mode == "LAND" or self.mode == target:
+            return
+        self._enter_mode(target)
+
     def _step(self, dt: float) -> None:
         self.t += dt
         self._ekf_failsafe()
+        self._battery_failsafe_check()
         self.vz = 0.0
         self.ground_speed = 0.0
         if self.armed:

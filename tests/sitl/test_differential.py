@@ -27,7 +27,9 @@ UNSUPPORTED = (M.MAV_CMD_IMAGE_START_CAPTURE, M.MAV_CMD_DO_SET_ROI_LOCATION, M.M
                M.MAV_CMD_DO_AUX_FUNCTION, 31000)
 
 # Differences that remain, each with its reason (none today). A new one fails the test.
-KNOWN_DIFFERENCES: dict[str, str] = {}
+KNOWN_DIFFERENCES: dict[str, str] = {
+    "param BATT_CAPACITY": "each is its own pack: SITL's copter.parm says 3300 mAh, the simulator's is 5100 mAh",
+}
 
 # Deliberately not compared, and why.
 NOT_COMPARED = {
@@ -98,6 +100,10 @@ def exchanges(client: Client) -> dict:
     for cmd in UNSUPPORTED:
         out[f"unsupported {cmd}"] = client.upload([HOME_ITEM, (cmd, 2, (0, 0, 1, 0), 0, 0, 0.0)])
     out["SET_MODE ack"] = client.set_mode_message("STABILIZE")
+    from executive.sim.parameters import DEFAULTS
+    for name in DEFAULTS:
+        out[f"param {name}"] = client.get_param(name)
+    out["PARAM_SET answered"] = client.set_param("BATT_LOW_MAH", 0)
     # A short flight: until the position estimate GUIDED is refused; then take-off, two waypoints, RTL.
     end = time.monotonic() + 60
     while client.command(M.MAV_CMD_DO_SET_MODE, M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, 4) != M.MAV_RESULT_ACCEPTED:
@@ -167,6 +173,8 @@ def test_simulator_answers_as_arducopter_does(arducopter, make_sim):
                 differences[f"read-back item {i}"] = (a, b)
     new = {k: v for k, v in differences.items() if k not in KNOWN_DIFFERENCES}
     assert new == {}, "the simulator differs from ArduCopter SITL (real, simulated): " + repr(new)
+    gone = set(KNOWN_DIFFERENCES) - set(differences)
+    assert not gone, f"listed as different but now the same (remove from KNOWN_DIFFERENCES): {gone}"
     assert real["upload corpus"] == M.MAV_MISSION_ACCEPTED
     assert all(real[f"unsupported {c}"] == M.MAV_MISSION_UNSUPPORTED for c in UNSUPPORTED)
 

@@ -180,3 +180,28 @@ def test_gps_lost_in_auto_arducopter_lands_and_the_executive_yields(arducopter, 
     landing = [m for m in relay.messages(after=lost + 3, kinds=("COMMAND_LONG", "SET_MODE", "MISSION_COUNT"))
                if not (m.get_type() == "COMMAND_LONG" and m.command in (511, 512))]
     assert landing == [], [m.to_dict() for m in landing]
+
+
+def test_arducopters_own_battery_failsafe_takes_over_and_the_executive_yields(arducopter, ground_station,
+                                                                              tmp_path):
+    import time
+    from tests.sitl.conftest import summary_of
+    relay, proc, gcs, log = _survey_under_way(arducopter, ground_station, tmp_path)
+    try:
+        gcs.request_stream(147, 4)  # BATTERY_STATUS
+        status = gcs.recv("BATTERY_STATUS", 10, lambda m: m.current_consumed > 0)
+        assert gcs.set_param("BATT_FS_LOW_ACT", 2) == 2
+        capacity = gcs.get_param("BATT_CAPACITY")
+        assert gcs.set_param("BATT_LOW_MAH", capacity - status.current_consumed + 50) is not None
+        crossed = time.monotonic()
+        code, summary, err = summary_of(proc)
+    finally:
+        relay.close()
+    assert code == 1 and summary["emergency"] == "pilot_override", f"{summary}\n{err[-3000:]}"
+    assert "Battery Failsafe" in summary["reason"] and summary["emergencies"] == ["pilot_override"]
+    telemetry, _ = flight_log(log)
+    assert telemetry["armed"] is False and telemetry["mode"] == "RTL"
+    assert distance_m(HOME[0], HOME[1], telemetry["lat_deg"], telemetry["lon_deg"]) < 5
+    acting = [m for m in relay.messages(after=crossed + 1, kinds=("COMMAND_LONG", "SET_MODE", "MISSION_COUNT"))
+              if not (m.get_type() == "COMMAND_LONG" and m.command in (511, 512))]
+    assert acting == [], [m.to_dict() for m in acting]

@@ -1,0 +1,37 @@
+"""The simulated ArduCopter's parameters: the few it acts on, with ArduCopter's defaults.
+
+Set and read over MAVLink (PARAM_SET, PARAM_REQUEST_READ, PARAM_REQUEST_LIST,
+answered with PARAM_VALUE) or with ``--param NAME=VALUE`` at start, the way
+SITL takes ``--defaults``. A name the simulator does not have is not
+answered, as ArduPilot does not answer a PARAM_SET for a parameter it lacks.
+Defaults as read from ArduCopter 4.1 SITL (copter.parm loaded), except
+BATT_CAPACITY, which is the simulated pack's own.
+"""
+
+from __future__ import annotations
+
+DEFAULTS: dict[str, float] = {
+    # AP_BattMonitor: thresholds (0: off) and the failsafe actions
+    # (0 none, 1 land, 2 RTL, 3 SmartRTL or RTL, 4 SmartRTL or land, 5 terminate).
+    "BATT_CAPACITY": 5100.0,   # mAh; the remaining % is read against it
+    "BATT_LOW_VOLT": 10.5,
+    "BATT_LOW_MAH": 0.0,
+    "BATT_CRT_VOLT": 0.0,
+    "BATT_CRT_MAH": 0.0,
+    "BATT_LOW_TIMER": 10.0,    # s a voltage must stay below its threshold
+    "BATT_FS_LOW_ACT": 0.0,
+    "BATT_FS_CRT_ACT": 0.0,
+}
+
+
+def parse_assignment(text: str) -> tuple[str, float]:
+    """``NAME=VALUE`` for ``--param``; ValueError naming the expected form."""
+    name, sep, value = text.partition("=")
+    name = name.strip().upper()
+    if not sep or name not in DEFAULTS:
+        known = ", ".join(DEFAULTS)
+        raise ValueError(f"--param {text!r}: expected NAME=VALUE with NAME one of {known}")
+    try:
+        return name, float(value)
+    except ValueError:
+        raise ValueError(f"--param {text!r}: {value!r} is not a number") from None
