@@ -36,8 +36,9 @@ NOT_COMPARED = {
     "timing": "MISSION_CURRENT and MISSION_ITEM_REACHED are compared as sequences, not times: the simulator's "
               "kinematics are simpler than ArduCopter's.",
     "STATUSTEXT": "texts differ in wording; arming refusals are compared by their COMMAND_ACK result.",
-    "arming before readiness": "SITL at speed-up 10 is ready about as soon as a client connects, so the "
-                               "refusal window cannot be hit reliably; tests/sim covers the simulator's.",
+    "arming before readiness": "SITL at speed-up 10 is ready by the first exchange (measured: GUIDED accepted "
+                               "0.0 s after connecting), so its refusal window cannot be reached; "
+                               "tests/sim and tests/test_survey_e2e.py cover the simulator's refusals.",
 }
 
 
