@@ -1,4 +1,4 @@
-"""The leaves, registered under their class names for the YAML trees."""
+"""The leaves, and the registry that makes them known to the loader under their class names."""
 
 from behaviours.arm import Arm
 from behaviours.battery import BatteryCritical, BatteryLow
@@ -15,10 +15,21 @@ from behaviours.start_mission import StartMission
 from behaviours.upload_mission import UploadMission
 from behaviours.wait_landed import WaitLanded
 from behaviours.wait_standby import WaitStandby
-from behaviours.watch_until_landed import WatchUntilLanded
+from executive.registry import LeafRegistry
 
-REGISTRY = {cls.__name__: cls for cls in (
+LEAVES = (
     WaitStandby, ReadPOIs, BuildMission, UploadMission, Arm, StartMission, MonitorMission,
     WaitLanded, Disarm, BatteryCritical, BatteryLow, GeofenceBreach, PilotOverride, LinkLost,
-    ReturnToLaunch, LandNow, WatchUntilLanded,
-)}
+    ReturnToLaunch, LandNow,
+)
+
+
+def leaf_registry() -> LeafRegistry:
+    """Every leaf of this package, registered under its class name."""
+    registry = LeafRegistry()
+    for cls in LEAVES:
+        registry.register(cls)
+    return registry
+
+
+__all__ = [cls.__name__ for cls in LEAVES] + ["LEAVES", "leaf_registry"]

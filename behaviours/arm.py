@@ -4,16 +4,14 @@ from __future__ import annotations
 
 import logging
 
-from executive.commands import TIMEOUT, result_name
-from executive.ports import Port
-from executive.telemetry import mavlink
-from executive.vehicle import RELINQUISHED
-
 from behaviours.base import Leaf, Status
+from behaviours.command_retry import RetriedCommand, Step
+from executive.commands import CommandResult
+from executive.ports import Port
 
 log = logging.getLogger("bt_exec.behaviours")
 
-RETRYABLE = (mavlink.MAV_RESULT_TEMPORARILY_REJECTED, mavlink.MAV_RESULT_FAILED, TIMEOUT)
+RETRYABLE = frozenset({CommandResult.TEMPORARILY_REJECTED, CommandResult.FAILED, CommandResult.TIMEOUT})
 
 
 class Arm(Leaf):
@@ -27,14 +25,14 @@ class Arm(Leaf):
     ``PreArm:`` STATUSTEXT as the reason, until ``timeout_s``. Start the
     mission right after: ArduCopter disarms an idle armed vehicle after 10 s.
 
-    Reads ``telemetry``, ``vehicle``. Writes nothing.
+    Reads ``telemetry``. Writes nothing. Acts through the vehicle interface.
 
     RUNNING: changing mode, arming, or waiting to retry. SUCCESS: arming
     ACCEPTED (the autopilot arms before it answers). FAILURE: DENIED/UNSUPPORTED, or not
     armed after ``timeout_s`` (the feedback keeps the last refusal).
     """
 
-    reads = ("telemetry", "vehicle")
+    acts = True
     ports = (
         Port("timeout_s", float, 60.0, "give up after this long", minimum=0.0),
         Port("retry_interval_s", float, 2.0, "wait between refused attempts", minimum=0.0),
@@ -42,61 +40,53 @@ class Arm(Leaf):
 
     def initialise(self) -> None:
         self._started = self.now
-        self._step = "mode"
-        self._request = None
-        self._retry_at = self.now
+        self._arming = False
+        self._command = RetriedCommand(self.p.retry_interval_s, RETRYABLE)
+        self.cancel_on_halt = [self._command]
         self._refusal = ""
         self._refused = ""
-        self._prearm = None
+        self._prearm: str | None = None
         self.feedback_message = f"setting {self.vehicle.modes.arm}"
 
     def update(self) -> Status:
         t = self.telemetry
-        if self.p.timeout_s and t.time - self._started > self.p.timeout_s:
-            self.feedback_message = f"not armed after {self.p.timeout_s:g} s: {self._refusal or 'no answer'}"
+        if self.timed_out(self._started, self.p.timeout_s, "not armed"):
+            self.feedback_message += f": {self._refusal or 'no answer'}"
             return Status.FAILURE
-        if self._request is None:
-            if t.time < self._retry_at:
-                # The PreArm text may trail the refusal by a message or two.
-                prearm = t.last_prearm()
-                if prearm and self._refused and prearm != self._prearm:
-                    self._prearm = prearm
-                    self._refusal = self.feedback_message = f"{self._refused} ({prearm})"
-                    log.info("%s", self._refusal)
-                return Status.RUNNING
-            if self._step == "mode":
-                self._request = self.vehicle.set_mode(self.vehicle.modes.arm)
-            elif self._step == "arm":
-                self._request = self.vehicle.arm()
-            return Status.RUNNING
-        req = self._request
-        if not req.finished:
-            return Status.RUNNING
-        self._request = None
-        if req.accepted:
-            if self._step == "mode":
-                self._step = "arm"
+        vehicle = self.vehicle
+        step = self._command.poll(t.time, vehicle.arm if self._arming else
+                                  (lambda: vehicle.set_mode(vehicle.modes.arm)))
+        what = "arming refused" if self._arming else f"{vehicle.modes.arm} refused"
+        if step is Step.ACCEPTED:
+            if not self._arming:
+                self._arming = True
+                self._command = RetriedCommand(self.p.retry_interval_s, RETRYABLE)
+                self.cancel_on_halt = [self._command]
+                self._command.poll(t.time, vehicle.arm)
                 self.feedback_message = "arming"
                 return Status.RUNNING
             # ArduPilot and PX4 arm before they answer ACCEPTED; the heartbeat
             # follows within a second, too late for an idle-disarm timer.
             self.feedback_message = "armed"
             return Status.SUCCESS
-        what = f"{self.vehicle.modes.arm} refused" if self._step == "mode" else "arming refused"
-        if req.result == RELINQUISHED:
-            self.feedback_message = "not in control of the vehicle"
+        result = self._command.result
+        if step is Step.GAVE_UP:
+            if result is CommandResult.NOT_IN_CONTROL:
+                self.feedback_message = "not in control of the vehicle"
+            else:
+                self.feedback_message = f"{what}: {result.name if result is not None else '?'}"
             return Status.FAILURE
-        if req.result not in RETRYABLE:
-            self.feedback_message = f"{what}: {result_name(req.result)}"
-            return Status.FAILURE
-        self._prearm = t.last_prearm()
-        self._refused = f"{what}: {result_name(req.result)}"
-        self._refusal = self._refused + (f" ({self._prearm})" if self._prearm else "")
-        log.info("%s; retrying in %g s", self._refusal, self.p.retry_interval_s)
-        self.feedback_message = self._refusal
-        self._retry_at = t.time + self.p.retry_interval_s
+        if step is Step.REFUSED and result is not None:
+            self._prearm = t.last_prearm()
+            self._refused = f"{what}: {result.name}"
+            self._refusal = self._refused + (f" ({self._prearm})" if self._prearm else "")
+            log.info("%s; retrying in %g s", self._refusal, self.p.retry_interval_s)
+            self.feedback_message = self._refusal
+        elif step is Step.IDLE:
+            # The PreArm text may trail the refusal by a message or two.
+            prearm = t.last_prearm()
+            if prearm and self._refused and prearm != self._prearm:
+                self._prearm = prearm
+                self._refusal = self.feedback_message = f"{self._refused} ({prearm})"
+                log.info("%s", self._refusal)
         return Status.RUNNING
-
-    def terminate(self, new_status: Status) -> None:
-        if new_status == Status.INVALID and self._request is not None:
-            self._request.cancel()

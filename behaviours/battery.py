@@ -2,13 +2,19 @@
 
 from __future__ import annotations
 
+from typing import Any
+
+from behaviours.base import Status
+from behaviours.emergency import EmergencyCondition
+from executive.blackboard import Emergency
 from executive.ports import Port
 
-from behaviours.base import Leaf, Status
-from behaviours.emergency import EMERGENCY_KEYS, FlightPhase, fired, latch
+# The thresholds' defaults, also the operator warnings' of WaitLanded (one home for each).
+LOW_PCT = 25.0
+CRITICAL_PCT = 10.0
 
 
-class _BatteryBelow(Leaf):
+class _BatteryBelow(EmergencyCondition):
     """Fires when the battery is below a threshold; latches.
 
     The remaining-% threshold fires on the first reading below it (the
@@ -22,24 +28,19 @@ class _BatteryBelow(Leaf):
     or the vehicle has flown and is disarmed again.
     """
 
-    branch = ""
-    reads = ("telemetry",)
-    writes = EMERGENCY_KEYS
-
-    def __init__(self, name=None, **params):
+    def __init__(self, name: str | None = None, **params: Any) -> None:
         super().__init__(name, **params)
-        self._below_since = None
-        self._phase = FlightPhase()
+        self._below_since: float | None = None
 
     def update(self) -> Status:
-        if fired(self.bb, self.branch):
+        if self.fired:
             return Status.SUCCESS
         t = self.telemetry
-        if self._phase.post_flight(t):
+        if self.post_flight(t):
             return Status.FAILURE
         pct = t.battery_remaining_pct
         if self.p.remaining_pct and pct is not None and pct < self.p.remaining_pct:
-            latch(self.bb, self.branch, f"battery {pct:.0f}% < {self.p.remaining_pct:g}%")
+            self.latch(f"battery {pct:.0f}% < {self.p.remaining_pct:g}%")
             self.feedback_message = f"battery below {self.p.remaining_pct:g}%"
             return Status.SUCCESS
         volts = t.battery_voltage_v
@@ -47,8 +48,7 @@ class _BatteryBelow(Leaf):
             if self._below_since is None:
                 self._below_since = t.time
             if t.time - self._below_since >= self.p.debounce_s:
-                latch(self.bb, self.branch,
-                      f"battery {volts:.2f} V < {self.p.voltage_v:g} V for {self.p.debounce_s:g} s")
+                self.latch(f"battery {volts:.2f} V < {self.p.voltage_v:g} V for {self.p.debounce_s:g} s")
                 self.feedback_message = f"battery below {self.p.voltage_v:g} V"
                 return Status.SUCCESS
         else:
@@ -57,7 +57,7 @@ class _BatteryBelow(Leaf):
         return Status.FAILURE
 
 
-def _ports(pct: float, volts: float):
+def _ports(pct: float, volts: float) -> tuple[Port, ...]:
     return (
         Port("remaining_pct", float, pct, "fire below this remaining % (0: off)", minimum=0.0, maximum=100.0),
         Port("voltage_v", float, volts, "fire below this voltage held for debounce_s (0: off)", minimum=0.0),
@@ -66,12 +66,13 @@ def _ports(pct: float, volts: float):
 
 
 class BatteryLow(_BatteryBelow):
-    __doc__ = _BatteryBelow.__doc__.replace("Fires when", "Battery low (branch ``battery_low``): fires when")
-    branch = "battery_low"
-    ports = _ports(25.0, 0.0)
+    __doc__ = (_BatteryBelow.__doc__ or "").replace("Fires when", "Battery low (branch ``battery_low``): fires when")
+    branch = Emergency.BATTERY_LOW
+    ports = _ports(LOW_PCT, 0.0)
 
 
 class BatteryCritical(_BatteryBelow):
-    __doc__ = _BatteryBelow.__doc__.replace("Fires when", "Battery critical (branch ``battery_critical``): fires when")
-    branch = "battery_critical"
-    ports = _ports(10.0, 0.0)
+    __doc__ = (_BatteryBelow.__doc__ or "").replace(
+        "Fires when", "Battery critical (branch ``battery_critical``): fires when")
+    branch = Emergency.BATTERY_CRITICAL
+    ports = _ports(CRITICAL_PCT, 0.0)

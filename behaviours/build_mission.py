@@ -2,12 +2,13 @@
 
 from __future__ import annotations
 
+import dataclasses
 import logging
-
-from executive.mission_builder import BuildParameters, autopilot_notes, build_mission
-from executive.ports import Port
+from typing import Any
 
 from behaviours.base import Leaf, Status
+from executive.mission_builder import BuildParameters, autopilot_notes, build_mission
+from executive.ports import Port, reads, writes
 
 log = logging.getLogger("bt_exec.behaviours")
 
@@ -23,29 +24,37 @@ class BuildMission(Leaf):
     given (ArduPilot's per-waypoint acceptance radius, a fractional hold) is
     logged once as a warning naming what governs it there.
 
-    Reads ``pois``, ``telemetry`` (home or current position), ``vehicle``
-    (autopilot flavour). Writes ``mission_plan``.
+    Reads ``telemetry`` (home or current position), ``pois``. Writes
+    ``mission_plan``. Acts through the vehicle interface only to learn the
+    autopilot's flavour; it sends nothing.
 
     SUCCESS: the plan is on the blackboard. FAILURE: there are no PoIs.
     """
 
-    reads = ("telemetry", "vehicle", "pois")
-    writes = ("mission_plan",)
+    acts = True  # only for the autopilot's flavour: it sends nothing
     ports = (
+        reads("pois", "pois", "the PoIs, in flight order"),
+        writes("plan", "mission_plan", "the mission built"),
         Port("altitude_m", float, doc="take-off and cruise altitude above home", minimum=1.0, maximum=10000.0),
-        Port("hold_s", float, 0.0, "hover time at each PoI (NAV_WAYPOINT param1; whole seconds on ArduPilot)",
-             minimum=0.0),
-        Port("acceptance_radius_m", float, 0.0,
+        Port("hold_s", float, BuildParameters.hold_s,
+             "hover time at each PoI (NAV_WAYPOINT param1; whole seconds on ArduPilot)", minimum=0.0),
+        Port("acceptance_radius_m", float, BuildParameters.acceptance_radius_m,
              "PoI reached within this distance (param2); 0: the autopilot's own (ArduPilot: always WPNAV_RADIUS)",
              minimum=0.0),
-        Port("photo", bool, False, "take one photo at every PoI"),
-        Port("end", str, "rtl", "rtl: come home and land; land: land at the last PoI", choices=("rtl", "land")),
+        Port("photo", bool, BuildParameters.photo, "take one photo at every PoI"),
+        Port("end", str, BuildParameters.end, "rtl: come home and land; land: land at the last PoI",
+             choices=("rtl", "land")),
     )
+
+    @staticmethod
+    def build_parameters(params: dict[str, Any]) -> BuildParameters:
+        """The pure builder's parameters from this leaf's bound ports (also for ``bt-exec upload``)."""
+        return BuildParameters(**{f.name: params[f.name] for f in dataclasses.fields(BuildParameters)})
 
     def update(self) -> Status:
         t = self.telemetry
         flavour = self.vehicle.flavour
-        params = BuildParameters(**vars(self.p))
+        params = self.build_parameters(vars(self.p))
         try:
             plan = build_mission(self.bb.pois, params, flavour,
                                  (t.lat_deg, t.lon_deg) if t.has_position else None, t.home)
@@ -54,6 +63,6 @@ class BuildMission(Leaf):
             return Status.FAILURE
         for note in autopilot_notes(params, flavour):
             log.warning("%s", note)
-        self.bb.mission_plan = plan
+        self.bb.plan = plan
         self.feedback_message = f"{len(plan.items)} items for {len(plan.poi_seqs)} PoIs, end {self.p.end}"
         return Status.SUCCESS

@@ -1,4 +1,4 @@
-"""The latch every emergency condition shares.
+"""EmergencyCondition: the branch name, the fired check and the latch every emergency shares.
 
 An emergency that fired stays fired for the rest of the run: its branch name
 is appended to the ``emergency`` key, and the mission branch never resumes.
@@ -9,33 +9,52 @@ the ground after landing nothing is commanded.
 from __future__ import annotations
 
 import logging
+from typing import Any, ClassVar
+
+import py_trees
+
+from behaviours.base import Leaf
+from executive.blackboard import Emergency
+from executive.telemetry import Snapshot
 
 log = logging.getLogger("bt_exec.emergency")
 
-EMERGENCY_KEYS = ("emergency", "emergency_detail")
 
+class EmergencyCondition(Leaf):
+    """A condition leaf for one emergency ``branch``: SUCCESS once it fired, FAILURE otherwise.
 
-def fired(bb, branch: str) -> bool:
-    return branch in (bb.emergency or ())
+    Writes ``emergency`` and ``emergency_detail`` (fixed keys: the runner
+    reads them). The guard over it in a tree takes the branch's name.
+    """
 
+    branch: ClassVar[Emergency]
 
-def latch(bb, branch: str, reason: str) -> None:
-    if fired(bb, branch):
-        return
-    bb.emergency = tuple(bb.emergency or ()) + (branch,)
-    detail = dict(bb.emergency_detail or {})
-    detail[branch] = reason
-    bb.emergency_detail = detail
-    log.warning("EMERGENCY %s: %s", branch, reason)
+    def __init__(self, name: str | None = None, **params: Any) -> None:
+        super().__init__(name, **params)
+        for key in ("emergency", "emergency_detail"):
+            self.bb.register_key(key=key, access=py_trees.common.Access.WRITE)
+        self._flown = False
 
+    @classmethod
+    def declared_keys(cls) -> tuple[tuple[str, ...], tuple[str, ...]]:
+        reads, writes = super().declared_keys()
+        return reads + ("emergency",), writes + ("emergency", "emergency_detail")
 
-class FlightPhase:
-    """Remembers whether the vehicle has flown, to tell pre-flight from post-flight."""
+    @property
+    def fired(self) -> bool:
+        return self.branch.value in (self.bb.emergency or ())
 
-    def __init__(self):
-        self.flown = False
+    def latch(self, reason: str) -> None:
+        if self.fired:
+            return
+        self.bb.emergency = tuple(self.bb.emergency or ()) + (self.branch.value,)
+        detail = dict(self.bb.emergency_detail or {})
+        detail[self.branch.value] = reason
+        self.bb.emergency_detail = detail
+        log.warning("EMERGENCY %s: %s", self.branch.value, reason)
 
-    def post_flight(self, t) -> bool:
+    def post_flight(self, t: Snapshot) -> bool:
+        """The vehicle has flown in this run and is disarmed again."""
         if t.armed and not t.on_ground:
-            self.flown = True
-        return self.flown and not t.armed
+            self._flown = True
+        return self._flown and not t.armed

@@ -2,10 +2,11 @@
 
 from __future__ import annotations
 
-from executive.ports import Port
-from executive.vehicle import RELINQUISHED
+from typing import ClassVar
 
 from behaviours.base import Leaf, Status
+from behaviours.command_retry import RetriedCommand, Step
+from executive.ports import Port
 
 RETRY_S = 2.0
 
@@ -15,46 +16,40 @@ class ModeAction(Leaf):
 
     Nothing is commanded on the ground: before take-off the run just ends
     (the mission branch never arms), after landing there is nothing to do.
-    A refused mode change is asked again every 2 s; after ``relinquish`` it
-    only watches.
+    The mode is asked for again every 2 s while refused or not yet shown by
+    the HEARTBEAT; after ``relinquish`` it only watches.
     """
 
-    role = ""
-    reads = ("telemetry", "vehicle")
+    role: ClassVar[str] = ""
+    acts = True
     ports = (Port("timeout_s", float, 0.0, "give up after this long (0: never)", minimum=0.0),)
 
     def initialise(self) -> None:
         self._started = self.now
-        self._request = None
-        self._next_try = self.now
-        self.feedback_message = f"emergency {getattr(self.vehicle.modes, self.role)}"
+        self._command = RetriedCommand(RETRY_S)
+        self.cancel_on_halt = [self._command]
+        self.feedback_message = f"emergency {self._mode()}"
+
+    def _mode(self) -> str:
+        mode: str = getattr(self.vehicle.modes, self.role)
+        return mode
 
     def update(self) -> Status:
         t = self.telemetry
-        mode = getattr(self.vehicle.modes, self.role)
+        mode = self._mode()
         if t.on_ground:
             if not t.armed:
                 self.feedback_message = "on the ground, disarmed"
                 return Status.SUCCESS
             self.feedback_message = "on the ground, waiting for the autopilot to disarm"
             return Status.RUNNING
-        if self.p.timeout_s and t.time - self._started > self.p.timeout_s:
-            self.feedback_message = f"{mode}: still flying after {self.p.timeout_s:g} s"
+        if self.timed_out(self._started, self.p.timeout_s, f"{mode}: still flying"):
             return Status.FAILURE
         if not t.link_ok:
             return Status.RUNNING
-        req = self._request
-        if req is not None and req.finished:
-            if req.result == RELINQUISHED:
-                self.feedback_message = f"{mode}: executive not in control, watching"
-            elif not req.accepted:
-                self.feedback_message = f"{mode} refused, asking again"
-            self._request = None
-        if self._request is None and t.mode != mode and t.time >= self._next_try:
-            self._request = self.vehicle.set_mode(mode)
-            self._next_try = t.time + RETRY_S
+        step = self._command.poll(t.time, lambda: self.vehicle.set_mode(mode), want=t.mode != mode)
+        if step is Step.GAVE_UP:
+            self.feedback_message = f"{mode}: executive not in control, watching"
+        elif step is Step.REFUSED:
+            self.feedback_message = f"{mode} refused, asking again"
         return Status.RUNNING
-
-    def terminate(self, new_status: Status) -> None:
-        if new_status == Status.INVALID and getattr(self, "_request", None) is not None:
-            self._request.cancel()

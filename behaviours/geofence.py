@@ -2,14 +2,16 @@
 
 from __future__ import annotations
 
+from typing import Any
+
+from behaviours.base import Status
+from behaviours.emergency import EmergencyCondition
+from executive.blackboard import Emergency
 from executive.ports import Port
 from executive.telemetry import distance_m
 
-from behaviours.base import Leaf, Status
-from behaviours.emergency import EMERGENCY_KEYS, FlightPhase, fired, latch
 
-
-class GeofenceBreach(Leaf):
+class GeofenceBreach(EmergencyCondition):
     """Fires when the vehicle is farther than ``max_distance_m`` from home or
     higher than ``max_altitude_m`` above it (either 0: off); latches.
 
@@ -21,34 +23,32 @@ class GeofenceBreach(Leaf):
     SUCCESS: breached (now or earlier). FAILURE: inside, not armed, or post-flight.
     """
 
-    branch = "geofence"
-    writes = EMERGENCY_KEYS
+    branch = Emergency.GEOFENCE
     ports = (
         Port("max_distance_m", float, 0.0, "horizontal distance from home (0: off)", minimum=0.0),
         Port("max_altitude_m", float, 0.0, "altitude above home (0: off)", minimum=0.0),
     )
 
-    def __init__(self, name=None, **params):
+    def __init__(self, name: str | None = None, **params: Any) -> None:
         super().__init__(name, **params)
-        self._armed_at = None
-        self._phase = FlightPhase()
+        self._armed_at: tuple[float, float] | None = None
 
     def update(self) -> Status:
-        if fired(self.bb, self.branch):
+        if self.fired:
             return Status.SUCCESS
         t = self.telemetry
-        if self._phase.post_flight(t) or not t.armed or not t.has_position:
+        if self.post_flight(t) or not t.armed or t.lat_deg is None or t.lon_deg is None:
             return Status.FAILURE
         if self._armed_at is None:
             self._armed_at = (t.lat_deg, t.lon_deg)
         home = t.home or self._armed_at
         distance = distance_m(home[0], home[1], t.lat_deg, t.lon_deg)
         if self.p.max_distance_m and distance > self.p.max_distance_m:
-            latch(self.bb, self.branch, f"{distance:.0f} m from home > {self.p.max_distance_m:g} m")
+            self.latch(f"{distance:.0f} m from home > {self.p.max_distance_m:g} m")
             self.feedback_message = f"beyond {self.p.max_distance_m:g} m from home"
             return Status.SUCCESS
         if self.p.max_altitude_m and t.alt_rel_m is not None and t.alt_rel_m > self.p.max_altitude_m:
-            latch(self.bb, self.branch, f"altitude {t.alt_rel_m:.0f} m > {self.p.max_altitude_m:g} m")
+            self.latch(f"altitude {t.alt_rel_m:.0f} m > {self.p.max_altitude_m:g} m")
             self.feedback_message = f"above {self.p.max_altitude_m:g} m"
             return Status.SUCCESS
         self.feedback_message = "inside the geofence"

@@ -8,7 +8,7 @@ class LandNow(ModeAction):
     until landed and disarmed. Replaces an RTL under way. Nothing is
     commanded on the ground.
 
-    Reads ``telemetry``, ``vehicle``. Writes nothing.
+    Reads ``telemetry``. Writes nothing. Acts through the vehicle interface.
 
     RUNNING: descending. SUCCESS: on the ground and disarmed. FAILURE: ``timeout_s``.
     """

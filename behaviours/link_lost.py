@@ -3,17 +3,18 @@
 from __future__ import annotations
 
 import logging
+from typing import Any
 
+from behaviours.base import Status
+from behaviours.emergency import EmergencyCondition
+from executive.blackboard import Emergency
 from executive.ports import Port
 from executive.telemetry import mavlink
-
-from behaviours.base import Leaf, Status
-from behaviours.emergency import EMERGENCY_KEYS, fired, latch
 
 log = logging.getLogger("bt_exec.emergency")
 
 
-class LinkLost(Leaf):
+class LinkLost(EmergencyCondition):
     """Holds the tree while the autopilot's heartbeat is missing.
 
     While the link is lost the autopilot's own failsafe is in charge: nothing
@@ -23,29 +24,29 @@ class LinkLost(Leaf):
     re-uploaded blindly. Lost for longer than ``link_lost_exit_s``: the run
     ends (exit 3, emergency ``link_lost``).
 
-    Reads ``telemetry``, ``vehicle``. Writes ``emergency``, ``emergency_detail``.
+    Reads ``telemetry``, ``emergency``. Writes ``emergency``, ``emergency_detail``. Acts through
+    the vehicle interface (the MISSION_CURRENT request).
 
     RUNNING: lost, or resynchronising. SUCCESS: lost past ``link_lost_exit_s``.
     FAILURE: the link is up and in step (the mission branch may run).
     """
 
-    branch = "link_lost"
-    reads = ("telemetry", "vehicle")
-    writes = EMERGENCY_KEYS
+    branch = Emergency.LINK_LOST
+    acts = True
     ports = (
         Port("link_lost_exit_s", float, 60.0, "end the run when lost this long", minimum=0.0),
         Port("resync_timeout_s", float, 5.0, "longest wait for fresh telemetry after the link returns",
              minimum=0.0),
     )
 
-    def __init__(self, name=None, **params):
+    def __init__(self, name: str | None = None, **params: Any) -> None:
         super().__init__(name, **params)
-        self._lost_since = None
-        self._back_at = None
+        self._lost_since: float | None = None
+        self._back_at: float | None = None
         self._heartbeats_at_back = 0
 
     def update(self) -> Status:
-        if fired(self.bb, self.branch):
+        if self.fired:
             return Status.SUCCESS
         t = self.telemetry
         if not t.link_ok:
@@ -54,7 +55,7 @@ class LinkLost(Leaf):
                 log.warning("link lost: the autopilot's failsafe is in charge")
             self._back_at = None
             if t.time - self._lost_since > self.p.link_lost_exit_s:
-                latch(self.bb, self.branch, f"no autopilot heartbeat for {self.p.link_lost_exit_s:g} s")
+                self.latch(f"no autopilot heartbeat for {self.p.link_lost_exit_s:g} s")
                 self.feedback_message = "link lost for good"
                 return Status.SUCCESS
             self.feedback_message = "link lost: waiting for the autopilot's heartbeat"

@@ -4,10 +4,9 @@ from __future__ import annotations
 
 import logging
 
-from executive.blackboard import Progress
-from executive.ports import Port
-
 from behaviours.base import Leaf, Status
+from executive.blackboard import Progress
+from executive.ports import Port, reads, updates
 
 log = logging.getLogger("bt_exec.behaviours")
 
@@ -30,9 +29,11 @@ class MonitorMission(Leaf):
     ``timeout_s`` (0: none) passed.
     """
 
-    reads = ("telemetry", "mission_plan")  # and its own ``progress``
-    writes = ("progress",)
-    ports = (Port("timeout_s", float, 0.0, "give up after this long (0: never)", minimum=0.0),)
+    ports = (
+        reads("plan", "mission_plan", "the mission flying"),
+        updates("progress", "progress", "PoIs reached, kept across interruptions"),
+        Port("timeout_s", float, 0.0, "give up after this long (0: never)", minimum=0.0),
+    )
 
     def initialise(self) -> None:
         self._started = self.now
@@ -44,7 +45,7 @@ class MonitorMission(Leaf):
 
     def update(self) -> Status:
         t = self.telemetry
-        plan = self.bb.mission_plan
+        plan = self.bb.plan
         current = t.mission_current_seq
         if current is not None and (self._highest is None or current > self._highest):
             self._highest = current
@@ -68,7 +69,6 @@ class MonitorMission(Leaf):
         if self._seen_armed and not t.armed:
             self.feedback_message = f"vehicle disarmed at item {current}, before the end of the mission"
             return Status.FAILURE
-        if self.p.timeout_s and t.time - self._started > self.p.timeout_s:
-            self.feedback_message = f"mission not finished after {self.p.timeout_s:g} s"
+        if self.timed_out(self._started, self.p.timeout_s, "mission not finished"):
             return Status.FAILURE
         return Status.RUNNING

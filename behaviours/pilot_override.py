@@ -2,10 +2,12 @@
 
 from __future__ import annotations
 
-from executive.ports import Port
+from typing import Any
 
-from behaviours.base import Leaf, Status
-from behaviours.emergency import EMERGENCY_KEYS, FlightPhase, fired, latch
+from behaviours.base import Status
+from behaviours.emergency import EmergencyCondition
+from executive.blackboard import Emergency
+from executive.ports import Port
 
 # Modes ArduPilot's and PX4's own failsafes switch to.
 FAILSAFE_MODES = {"RTL", "LAND", "SMART_RTL", "AUTO_RTL", "BRAKE", "RTGS"}
@@ -13,7 +15,7 @@ FAILSAFE_MODES = {"RTL", "LAND", "SMART_RTL", "AUTO_RTL", "BRAKE", "RTGS"}
 MODE_SETTLE_S = 5.0
 
 
-class PilotOverride(Leaf):
+class PilotOverride(EmergencyCondition):
     """Fires when the autopilot's mode changes to one the executive did not command.
 
     That is an RC pilot taking over, or the autopilot's own failsafe switching
@@ -24,33 +26,32 @@ class PilotOverride(Leaf):
     HEARTBEAT catches up. ``also_allowed`` names modes the autopilot may
     switch to by itself in this mission (PX4 goes to LOITER after its last item).
 
-    Reads ``telemetry``, ``vehicle``, ``emergency``. Writes ``emergency``, ``emergency_detail``.
+    Reads ``telemetry``, ``emergency``. Writes ``emergency``, ``emergency_detail``. Acts through the
+    vehicle interface (its commanded mode; ``relinquish``).
 
     SUCCESS: taken over (now or earlier). FAILURE: the executive is in control.
     """
 
-    branch = "pilot_override"
-    reads = ("telemetry", "vehicle")
-    writes = EMERGENCY_KEYS
+    branch = Emergency.PILOT_OVERRIDE
+    acts = True
     ports = (Port("also_allowed", list, (), "modes the autopilot may enter by itself"),)
 
-    def __init__(self, name=None, **params):
+    def __init__(self, name: str | None = None, **params: Any) -> None:
         super().__init__(name, **params)
-        self._tracking = None
+        self._tracking: str | None = None
         self._confirmed = False
         self._since = 0.0
-        self._from = None
-        self._last_mode = None
-        self._phase = FlightPhase()
+        self._from: str | None = None
+        self._last_mode: str | None = None
 
     def update(self) -> Status:
-        if fired(self.bb, self.branch):
+        if self.fired:
             return Status.SUCCESS
         t = self.telemetry
         commanded, pending = self.vehicle.mode_state()
         mode = t.mode
         last, self._last_mode = self._last_mode, mode
-        if commanded is None or not t.link_ok or self._phase.post_flight(t):
+        if commanded is None or not t.link_ok or self.post_flight(t):
             return Status.FAILURE
         if commanded != self._tracking:
             self._tracking, self._confirmed, self._since, self._from = commanded, False, t.time, last
@@ -68,7 +69,7 @@ class PilotOverride(Leaf):
             who = f"autopilot or pilot switched to {mode}"
         else:
             who = f"pilot switched to {mode}"
-        latch(self.bb, self.branch, f"{who} (executive had commanded {commanded})")
+        self.latch(f"{who} (executive had commanded {commanded})")
         self.vehicle.relinquish(who)
         self.feedback_message = who
         return Status.SUCCESS

@@ -2,22 +2,24 @@
 
 from __future__ import annotations
 
-from executive.yaml_source import Problems
-
 from behaviours.base import Leaf, Status
+from executive.ports import reads, writes
+from executive.yaml_source import Problems
 
 
 class ReadPOIs(Leaf):
     """Reads the PoIs named by the mission (a ``.poi`` file or an inline list).
 
-    Reads ``mission`` (its PoI source). Writes ``pois`` (list of Poi, in file order).
+    Reads ``telemetry``, ``mission`` (its PoI source). Writes ``pois`` (list of Poi, in file order).
 
     SUCCESS: at least one PoI read. FAILURE: the source cannot be read or holds none
     (the feedback names the file and byte offset).
     """
 
-    reads = ("telemetry", "mission")
-    writes = ("pois",)
+    ports = (
+        reads("mission", "mission", "the mission, whose PoI source is read"),
+        writes("pois", "pois", "the PoIs read"),
+    )
 
     def update(self) -> Status:
         source = self.bb.mission.pois_source

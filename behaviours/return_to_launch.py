@@ -7,7 +7,7 @@ class ReturnToLaunch(ModeAction):
     """Emergency return: switches to RTL (ArduPilot and PX4) and holds until
     landed and disarmed at home. Nothing is commanded on the ground.
 
-    Reads ``telemetry``, ``vehicle``. Writes nothing.
+    Reads ``telemetry``. Writes nothing. Acts through the vehicle interface.
 
     RUNNING: returning. SUCCESS: on the ground and disarmed. FAILURE: ``timeout_s``.
     """

@@ -2,10 +2,8 @@
 
 from __future__ import annotations
 
-from executive.commands import result_name
-from executive.ports import Port
-
 from behaviours.base import Leaf, Status
+from executive.ports import Port
 
 
 class StartMission(Leaf):
@@ -15,13 +13,13 @@ class StartMission(Leaf):
     MAV_CMD_MISSION_START; each is checked against its COMMAND_ACK (never a
     MISSION_ACK, which belongs to the mission protocol).
 
-    Reads ``telemetry``, ``vehicle``. Writes nothing.
+    Reads ``telemetry``. Writes nothing. Acts through the vehicle interface.
 
     RUNNING: waiting for an ack. SUCCESS: both accepted. FAILURE: either
     refused or unanswered, the vehicle seen disarmed meanwhile, or ``timeout_s``.
     """
 
-    reads = ("telemetry", "vehicle")
+    acts = True
     ports = (Port("timeout_s", float, 10.0, "give up after this long", minimum=0.0),)
 
     def initialise(self) -> None:
@@ -29,6 +27,7 @@ class StartMission(Leaf):
         self._seen_armed = False
         self._step = "mode"
         self._request = self.vehicle.set_mode(self.vehicle.modes.mission)
+        self.cancel_on_halt = [self._request]
         self.feedback_message = f"setting {self.vehicle.modes.mission}"
 
     def update(self) -> Status:
@@ -38,24 +37,20 @@ class StartMission(Leaf):
         if self._seen_armed and not t.armed:
             self.feedback_message = "vehicle disarmed before the mission started"
             return Status.FAILURE
-        if self.p.timeout_s and t.time - self._started > self.p.timeout_s:
-            self.feedback_message = f"no answer to {self._request.name} after {self.p.timeout_s:g} s"
+        if self.timed_out(self._started, self.p.timeout_s, f"no answer to {self._request.name}"):
             return Status.FAILURE
         req = self._request
         if not req.finished:
             return Status.RUNNING
         if not req.accepted:
             what = self.vehicle.modes.mission if self._step == "mode" else "MISSION_START"
-            self.feedback_message = f"{what} refused: {result_name(req.result)}"
+            self.feedback_message = f"{what} refused: {req.result.name if req.result is not None else '?'}"
             return Status.FAILURE
         if self._step == "mode":
             self._step = "start"
             self._request = self.vehicle.start_mission()
+            self.cancel_on_halt = [self._request]
             self.feedback_message = "starting the mission"
             return Status.RUNNING
         self.feedback_message = "mission started"
         return Status.SUCCESS
-
-    def terminate(self, new_status: Status) -> None:
-        if new_status == Status.INVALID and getattr(self, "_request", None) is not None:
-            self._request.cancel()

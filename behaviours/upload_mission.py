@@ -4,18 +4,18 @@ from __future__ import annotations
 
 import logging
 
+from behaviours.base import Leaf, Status
 from executive.blackboard import UploadReport
 from executive.mission_storage import compare_readback, storage_for
-from executive.mission_transfer import TransferTimeouts
-from executive.ports import Port
-
-from behaviours.base import Leaf, Status
+from executive.mission_transfer import DEFAULT_TIMEOUTS, TransferResult, TransferTimeouts
+from executive.ports import Port, reads, writes
+from executive.vehicle import TransferHandle
 
 log = logging.getLogger("bt_exec.behaviours")
 
 
 class UploadMission(Leaf):
-    """Uploads ``mission_plan`` and, with ``verify``, downloads it again to compare.
+    """Uploads the plan (``mission_plan``) and, with ``verify``, downloads it again to compare.
 
     The transfer itself runs in the link's reader thread (every
     MISSION_REQUEST_INT is answered as it arrives); this leaf starts it and
@@ -25,8 +25,8 @@ class UploadMission(Leaf):
     seconds, centimetres and frame 0 for commands without a position; its home
     at seq 0 is not compared).
 
-    Reads ``mission_plan``, ``vehicle``. Writes ``upload`` (UploadReport) and
-    ``transfer_progress`` ((done, total)).
+    Reads ``telemetry``, ``mission_plan``. Writes ``upload`` (UploadReport) and
+    ``transfer_progress`` ((done, total)). Acts through the vehicle interface.
 
     RUNNING: transferring. SUCCESS: accepted (and read back identical; an
     upload whose final MISSION_ACK was lost also succeeds if the read-back is
@@ -36,25 +36,29 @@ class UploadMission(Leaf):
     under way.
     """
 
-    reads = ("telemetry", "vehicle", "mission_plan")
-    writes = ("upload", "transfer_progress")
+    acts = True
     ports = (
+        reads("plan", "mission_plan", "the plan to upload"),
+        writes("report", "upload", "how the upload went"),
+        writes("transfer_progress", "transfer_progress", "(items done, items total)"),
         Port("verify", bool, True, "read the mission back and compare"),
-        Port("timeout_s", float, 1.5, "wait for the first request and the final ack", minimum=0.05),
-        Port("item_timeout_s", float, 0.25, "wait for each next request", minimum=0.01),
-        Port("retries", int, 5, "resends before giving up", minimum=0),
+        Port("timeout_s", float, DEFAULT_TIMEOUTS.timeout_s, "wait for the first request and the final ack",
+             minimum=0.05),
+        Port("item_timeout_s", float, DEFAULT_TIMEOUTS.item_timeout_s, "wait for each next request",
+             minimum=0.01),
+        Port("retries", int, DEFAULT_TIMEOUTS.retries, "resends before giving up", minimum=0),
     )
 
     def initialise(self) -> None:
         self._timeouts = TransferTimeouts(self.p.timeout_s, self.p.item_timeout_s, self.p.retries)
-        self._items = list(self.bb.mission_plan.items)
-        self._upload = self.vehicle.upload_mission(self._items, self._timeouts)
-        self._download = None
+        self._items = list(self.bb.plan.items)
+        self._upload: TransferHandle = self.vehicle.upload_mission(self._items, self._timeouts)
+        self._download: TransferHandle | None = None
         self.feedback_message = f"uploading {len(self._items)} items"
 
     def update(self) -> Status:
         up = self._upload
-        if up is None:
+        if up.outcome is TransferResult.NOT_IN_CONTROL:
             self.feedback_message = "not in control of the vehicle: no upload"
             return Status.FAILURE
         if not up.finished:
@@ -63,14 +67,14 @@ class UploadMission(Leaf):
         self.bb.transfer_progress = (up.done_items, up.total)
         # A final MISSION_ACK lost on the way back leaves the mission stored but
         # unacknowledged; only the read-back can tell, so it decides.
-        ack_lost = up.outcome == "timeout" and up.last_item_requested and self.p.verify
+        ack_lost = up.outcome is TransferResult.TIMEOUT and up.last_item_requested and self.p.verify
         if not up.ok and not ack_lost:
-            self._report(up.outcome, False)
-            self.feedback_message = f"upload failed: {up.outcome}"
+            self._report(up.outcome, False, up.detail)
+            self.feedback_message = f"upload failed: {up.outcome}" + (f" ({up.detail})" if up.detail else "")
             return Status.FAILURE
         if not self.p.verify:
-            self._report("accepted", False)
-            self.feedback_message = f"uploaded {up.total} items in {up.seconds:.2f} s (not verified)"
+            self._report(TransferResult.ACCEPTED, False)
+            self.feedback_message = f"uploaded {up.total} items in {up.seconds or 0.0:.2f} s (not verified)"
             return Status.SUCCESS
         if self._download is None:
             self._download = self.vehicle.download_mission(self._timeouts)
@@ -90,10 +94,10 @@ class UploadMission(Leaf):
             self.feedback_message = f"read-back differs: {diff}"
             return Status.FAILURE
         if up.ok:
-            self._report("accepted", True)
+            self._report(TransferResult.ACCEPTED, True)
             self.feedback_message = f"uploaded and verified {up.total} items"
         else:
-            self._report("accepted", True, "final MISSION_ACK never arrived; the read-back is identical")
+            self._report(TransferResult.ACCEPTED, True, "final MISSION_ACK never arrived; the read-back is identical")
             self.feedback_message = f"uploaded and verified {up.total} items (final ack lost)"
         return Status.SUCCESS
 
@@ -104,7 +108,7 @@ class UploadMission(Leaf):
                     log.info("mission %s cancelled", transfer.kind)
                     self.vehicle.cancel_transfer(transfer)
 
-    def _report(self, result: str, verified: bool, detail: str = "") -> None:
+    def _report(self, result: TransferResult | None, verified: bool, detail: str = "") -> None:
         down = self._download
-        self.bb.upload = UploadReport(result, len(self._items), self._upload.seconds, verified,
+        self.bb.report = UploadReport(result, len(self._items), self._upload.seconds, verified,
                                       down.seconds if down is not None else None, detail)

@@ -2,10 +2,9 @@
 
 from __future__ import annotations
 
+from behaviours.base import Leaf, Status
 from executive.ports import Port
 from executive.telemetry import mavlink
-
-from behaviours.base import Leaf, Status
 
 
 def not_ready_reason(t, min_fix_type: int, require_ekf: bool) -> str | None:
@@ -56,7 +55,7 @@ class WaitStandby(Leaf):
             return Status.SUCCESS
         prearm = t.last_prearm()
         self.feedback_message = f"waiting: {reason}" + (f" ({prearm})" if prearm else "")
-        if self.p.timeout_s and t.time - self._started > self.p.timeout_s:
-            self.feedback_message = f"not ready after {self.p.timeout_s:g} s: {reason}"
+        if self.timed_out(self._started, self.p.timeout_s, "not ready"):
+            self.feedback_message += f": {reason}"
             return Status.FAILURE
         return Status.RUNNING

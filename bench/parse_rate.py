@@ -10,9 +10,9 @@ TelemetryStore.update + protocol handlers) on this machine, without sockets.
 import sys
 import time
 
-import executive  # noqa: F401
 from pymavlink.dialects.v20 import ardupilotmega as M
 
+import executive  # noqa: F401
 from executive.link import LinkConfig, MavlinkLink
 
 

@@ -1,51 +1,60 @@
-"""The shared blackboard: every key, its type, who writes it and who reads it.
+"""The shared blackboard: every key, its type and what it holds.
 
 All keys live at the root of py_trees' blackboard (``/telemetry`` …). The
 runner writes ``telemetry`` before every tick; behaviours never read the live
-telemetry store.
+telemetry store. Which leaf reads or writes a key is declared by the leaf's
+key ports (``executive.ports.reads/writes/updates``); a tree may remap those
+to other names, and the loader checks that every key read is written by
+someone, with one type.
 """
 
 from __future__ import annotations
 
+import enum
 from dataclasses import dataclass, field
+from typing import Any
 
 import py_trees
 
 from executive.mission_items import MissionItem
+from executive.mission_transfer import TransferResult
 
 
 @dataclass(frozen=True)
 class Key:
     name: str
     type: str
-    writers: str
-    readers: str
     doc: str
+    runner_writes: bool = False  # on the blackboard before the first tick
+    fixed: bool = False  # the runner reads it under this name: a tree may not remap it
 
 
-KEYS = (
-    Key("telemetry", "executive.telemetry.Snapshot", "runner (before every tick)", "every behaviour",
-        "one consistent copy of the autopilot's telemetry"),
-    Key("vehicle", "executive.vehicle.Vehicle", "runner (once)", "behaviours that act",
-        "the only way to command the autopilot"),
-    Key("mission", "MissionContext", "runner (once)", "ReadPOIs",
-        "the validated mission: name, PoI source, settings"),
-    Key("pois", "list[executive.pois.Poi]", "ReadPOIs", "BuildMission",
-        "points of interest in flight order"),
-    Key("mission_plan", "MissionPlan", "BuildMission", "UploadMission, MonitorMission, summary",
-        "the items to upload and which seq is which PoI"),
-    Key("upload", "UploadReport", "UploadMission", "summary",
-        "how the upload went: result, items, seconds, verified, verify_s"),
-    Key("transfer_progress", "tuple[int, int]", "UploadMission", "runner's JSON-lines log",
-        "(items done, items total) of the transfer under way"),
-    Key("progress", "Progress", "MonitorMission", "MonitorMission (after a resync), runner",
-        "PoIs reached / total, highest current seq, PoIs passed unseen"),
-    Key("emergency", "tuple[str, ...]", "emergency conditions", "emergency conditions, runner, log",
-        "branches that fired, in order; latched for the rest of the run"),
-    Key("emergency_detail", "dict[str, str]", "emergency conditions", "runner",
-        "why each branch fired"),
-)
-KEY_NAMES = tuple(k.name for k in KEYS)
+KEYS = {k.name: k for k in (
+    Key("telemetry", "executive.telemetry.Snapshot", "one consistent copy of the autopilot's telemetry",
+        runner_writes=True, fixed=True),
+    Key("mission", "MissionContext", "the validated mission: name, PoI source, settings", runner_writes=True),
+    Key("pois", "list[executive.pois.Poi]", "points of interest in flight order"),
+    Key("mission_plan", "MissionPlan", "the items to upload and which seq is which PoI"),
+    Key("upload", "UploadReport", "how the upload went: result, items, seconds, verified, verify_s"),
+    Key("transfer_progress", "tuple[int, int]", "(items done, items total) of the transfer under way"),
+    Key("progress", "Progress", "PoIs reached / total, highest current seq, PoIs passed unseen"),
+    Key("emergency", "tuple[str, ...]", "emergency branches that fired, in order; latched for the run",
+        runner_writes=True, fixed=True),
+    Key("emergency_detail", "dict[str, str]", "why each branch fired", runner_writes=True, fixed=True),
+)}
+
+
+class Emergency(str, enum.Enum):
+    """The emergency branches, by the name that ``emergency`` holds and the summary reports."""
+
+    LINK_LOST = "link_lost"
+    PILOT_OVERRIDE = "pilot_override"
+    BATTERY_CRITICAL = "battery_critical"
+    BATTERY_LOW = "battery_low"
+    GEOFENCE = "geofence"
+
+    def __str__(self) -> str:
+        return self.value
 
 
 @dataclass(frozen=True)
@@ -94,7 +103,7 @@ class Progress:
 
 @dataclass(frozen=True)
 class UploadReport:
-    result: str
+    result: TransferResult | None
     items: int
     seconds: float | None
     verified: bool
@@ -107,12 +116,12 @@ def reset() -> None:
     py_trees.blackboard.Blackboard.clear()
 
 
-def write(name: str, value) -> None:
+def write(name: str, value: Any) -> None:
     """Runner-side write, outside any behaviour."""
     py_trees.blackboard.Blackboard.set("/" + name, value)
 
 
-def read(name: str, default=None):
+def read(name: str, default: Any = None) -> Any:
     try:
         return py_trees.blackboard.Blackboard.get("/" + name)
     except KeyError:

@@ -9,21 +9,34 @@ import signal
 import sys
 import time
 from pathlib import Path
+from types import FrameType
+from typing import Any
+
+from pymavlink import mavutil
 
 from executive import __version__, blackboard
 from executive.blackboard import MissionContext
 from executive.link import LinkConfig, LinkError, MavlinkLink
 from executive.loader import ConnectionSettings, Mission, load_any, load_mission
-from executive.runner import (EXIT_ABORTED, EXIT_BAD_INPUT, EXIT_COMPLETED, EXIT_NO_LINK, JsonLinesLog,
-                              Runner)
+from executive.mission_items import MissionItem
+from executive.mission_transfer import DEFAULT_TIMEOUTS, MissionDownload, MissionUpload, RefusedTransfer
+from executive.registry import LeafRegistry
+from executive.runner import EXIT_ABORTED, EXIT_BAD_INPUT, EXIT_COMPLETED, EXIT_NO_LINK, JsonLinesLog, Runner, RunResult
+from executive.telemetry import Snapshot
 from executive.vehicle import Vehicle
 from executive.yaml_source import Problems
-from pymavlink import mavutil
 
 mavlink = mavutil.mavlink
 
 log = logging.getLogger("bt_exec")
 COMMANDS = ("run", "check", "sim", "upload", "download")
+Transfer = MissionUpload | MissionDownload | RefusedTransfer
+
+
+def leaves() -> LeafRegistry:
+    """The registry of leaves the loader builds trees from (the CLI is what knows ``behaviours``)."""
+    from behaviours import leaf_registry
+    return leaf_registry()
 
 
 def _setup_logging(verbose: int, quiet: int) -> None:
@@ -38,7 +51,7 @@ def _report(problems: Problems) -> int:
     return EXIT_BAD_INPUT
 
 
-def _connection(settings: ConnectionSettings, args) -> LinkConfig:
+def _connection(settings: ConnectionSettings, args: argparse.Namespace) -> LinkConfig:
     url = getattr(args, "connect", None) or settings.url
     baud = getattr(args, "baud", None) or settings.baud
     return LinkConfig(url=url, baud=baud, source_system=settings.source_system,
@@ -57,9 +70,9 @@ def _open(config: LinkConfig, connect_timeout_s: float) -> MavlinkLink:
 
 
 # -- run ---------------------------------------------------------------------
-def cmd_run(args) -> int:
+def cmd_run(args: argparse.Namespace) -> int:
     try:
-        mission = load_mission(args.mission)
+        mission = load_mission(args.mission, leaves())
     except Problems as exc:
         return _report(exc)
     sim = None
@@ -87,7 +100,7 @@ def cmd_run(args) -> int:
             sim.stop()
 
 
-def _run_mission(mission: Mission, args) -> int:
+def _run_mission(mission: Mission, args: argparse.Namespace) -> int:
     config = _connection(mission.connection, args)
     if not config.url:
         print(f"bt-exec: {mission.path}: no connection url; give --connect URL", file=sys.stderr)
@@ -107,7 +120,7 @@ def _run_mission(mission: Mission, args) -> int:
         link.store.on_safety_change = runner.wake.set
         link.on_protocol_event = runner.wake.set
 
-        def on_signal(signum, frame):
+        def on_signal(signum: int, frame: FrameType | None) -> None:
             runner.request_stop(f"stopped by {signal.Signals(signum).name}")
 
         signal.signal(signal.SIGTERM, on_signal)
@@ -119,14 +132,13 @@ def _run_mission(mission: Mission, args) -> int:
     return result.exit_code
 
 
-def _no_link(reason: str, args, started: float) -> int:
-    summary = {"result": "no_link", "reason": reason, "exit_code": EXIT_NO_LINK, "pois_total": 0,
-               "pois_reached": 0, "emergency": None, "duration_s": round(time.monotonic() - started, 3)}
-    _print_result(summary, f"no link: {reason}", args)
+def _no_link(reason: str, args: argparse.Namespace, started: float) -> int:
+    result = RunResult("no_link", reason, EXIT_NO_LINK, duration_s=time.monotonic() - started)
+    _print_result(result.summary(), f"no link: {reason}", args)
     return EXIT_NO_LINK
 
 
-def _print_result(summary: dict, line: str, args) -> None:
+def _print_result(summary: dict[str, Any], line: str, args: argparse.Namespace) -> None:
     if args.json:
         print(json.dumps(summary))
     else:
@@ -134,11 +146,12 @@ def _print_result(summary: dict, line: str, args) -> None:
 
 
 # -- check -------------------------------------------------------------------
-def cmd_check(args) -> int:
+def cmd_check(args: argparse.Namespace) -> int:
     code = 0
+    registry = leaves()
     for path in args.files:
         try:
-            loaded = load_any(path)
+            loaded = load_any(path, registry)
         except Problems as exc:
             _report(exc)
             code = EXIT_BAD_INPUT
@@ -160,30 +173,30 @@ def _autopilot_notes(mission: Mission) -> list[str]:
 
 
 # -- upload / download -------------------------------------------------------
-def _items_for(path: Path, vehicle: Vehicle, snapshot, altitude_m: float):
-    """The mission items a file stands for, built exactly as the tree's BuildMission would."""
+def _items_for(path: Path, vehicle: Vehicle, snapshot: Snapshot, altitude_m: float) -> list[MissionItem]:
+    """The mission items a file stands for, built by the same pure builder as the tree's."""
     from executive.mission_builder import BuildParameters, build_mission
     from executive.pois import PoiSource
     params = BuildParameters(altitude_m=altitude_m)
     if path.suffix in (".yaml", ".yml"):
-        mission = load_mission(path)
+        mission = load_mission(path, leaves())
         source = mission.pois
         params = _build_params(mission) or params
     else:
         source = PoiSource(path=path)
     t = snapshot
     plan = build_mission(source.read(), params, vehicle.flavour,
-                         (t.lat_deg, t.lon_deg) if t.has_position else None, t.home)
+                         (t.lat_deg, t.lon_deg) if t.lat_deg is not None and t.lon_deg is not None else None,
+                         t.home)
     return list(plan.items)
 
 
-def _build_params(mission: Mission):
-    """BuildMission's parameters as the mission's tree resolves them."""
-    from executive.mission_builder import BuildParameters
-    root = mission.build()
-    for node in root.iterate():
-        if type(node).__name__ == "BuildMission":
-            return BuildParameters(**vars(node.p))
+def _build_params(mission: Mission) -> Any:
+    """The mission builder's parameters, as the mission's tree gives them to its BuildMission leaf."""
+    from behaviours.build_mission import BuildMission
+    for kind, params in mission.leaves():
+        if mission.registry[kind] is BuildMission:
+            return BuildMission.build_parameters(params)
     return None
 
 
@@ -207,13 +220,13 @@ def _wait_standby(link: MavlinkLink, timeout_s: float) -> None:
     log.warning("autopilot still in state %s after %g s; uploading anyway", status, timeout_s)
 
 
-def cmd_upload(args) -> int:
+def cmd_upload(args: argparse.Namespace) -> int:
     from executive.mission_storage import compare_readback, storage_for
-    from executive.mission_transfer import TransferTimeouts
+    from executive.mission_transfer import TransferResult, TransferTimeouts
     path = Path(args.file)
     try:
         if path.suffix in (".yaml", ".yml"):
-            load_mission(path)  # the whole mission validates before anything is sent
+            load_mission(path, leaves())  # the whole mission validates before anything is sent
         elif not path.exists():
             print(f"{path}: no such file", file=sys.stderr)
             return EXIT_BAD_INPUT
@@ -234,9 +247,11 @@ def cmd_upload(args) -> int:
             return EXIT_BAD_INPUT
         timeouts = TransferTimeouts(args.timeout, args.item_timeout, args.retries)
         up = _finished(vehicle.upload_mission(items, timeouts))
-        out = {"result": up.outcome, "items": len(items), "seconds": _r(up.seconds), "verified": False,
-               "verify_s": None}
-        ack_lost = up.outcome == "timeout" and up.last_item_requested
+        out: dict[str, Any] = {"result": str(up.outcome), "items": len(items), "seconds": _r(up.seconds),
+                               "verified": False, "verify_s": None}
+        if up.detail:
+            out["detail"] = up.detail
+        ack_lost = up.outcome is TransferResult.TIMEOUT and up.last_item_requested
         if (up.ok or ack_lost) and args.verify:
             down = _finished(vehicle.download_mission(timeouts))
             out["verify_s"] = _r(down.seconds)
@@ -246,7 +261,7 @@ def cmd_upload(args) -> int:
             if diff:
                 out["verify_error"] = diff
             elif ack_lost:
-                out["result"] = "accepted"
+                out["result"] = str(TransferResult.ACCEPTED)
                 out["note"] = "final MISSION_ACK never arrived; the read-back is identical"
     finally:
         link.close()
@@ -259,11 +274,11 @@ def cmd_upload(args) -> int:
     return EXIT_COMPLETED if ok else EXIT_ABORTED
 
 
-def _r(v):
+def _r(v: float | None) -> float | None:
     return None if v is None else round(v, 4)
 
 
-def _open_for_transfer(args) -> MavlinkLink | None:
+def _open_for_transfer(args: argparse.Namespace) -> MavlinkLink | None:
     try:
         return _open(LinkConfig(url=args.connect, baud=args.baud), args.connect_timeout)
     except LinkError as exc:
@@ -271,14 +286,14 @@ def _open_for_transfer(args) -> MavlinkLink | None:
         return None
 
 
-def _finished(transfer):
+def _finished(transfer: Transfer) -> Transfer:
     """Wait for a transfer the reader thread drives; its own timeouts bound the wait."""
     while not transfer.finished:
         time.sleep(0.005)
     return transfer
 
 
-def cmd_download(args) -> int:
+def cmd_download(args: argparse.Namespace) -> int:
     link = _open_for_transfer(args)
     if link is None:
         return EXIT_NO_LINK
@@ -291,14 +306,14 @@ def cmd_download(args) -> int:
         return EXIT_ABORTED
     Path(args.output).write_text(_wpl(down.items))
     if args.json:
-        print(json.dumps({"result": down.outcome, "items": len(down.items), "seconds": _r(down.seconds),
+        print(json.dumps({"result": str(down.outcome), "items": len(down.items), "seconds": _r(down.seconds),
                           "file": args.output}))
     else:
         print(f"{len(down.items)} items written to {args.output}")
     return EXIT_COMPLETED
 
 
-def _wpl(items) -> str:
+def _wpl(items: list[MissionItem]) -> str:
     """QGC WPL 110, the text format QGroundControl and Mission Planner read."""
     lines = ["QGC WPL 110"]
     for seq, it in enumerate(items):
@@ -315,7 +330,7 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--version", action="version", version=f"bt-exec {__version__}")
     sub = p.add_subparsers(dest="command", metavar="COMMAND")
 
-    def common(sp):
+    def common(sp: argparse.ArgumentParser) -> None:
         sp.add_argument("-v", "--verbose", action="count", default=0, help="more log (-vv: debug)")
         sp.add_argument("-q", "--quiet", action="count", default=0, help="less log")
 
@@ -340,12 +355,8 @@ def _parser() -> argparse.ArgumentParser:
     c.add_argument("files", nargs="+", metavar="FILE.yaml")
     common(c)
 
-    from executive.sim.cli import add_arguments
-    from executive.sim.faults import FAULT_HELP
-    s = sub.add_parser("sim", help="run the simulated autopilot", epilog=FAULT_HELP,
-                       formatter_class=argparse.RawDescriptionHelpFormatter)
-    add_arguments(s)
-    common(s)
+    # The simulator is imported only for `bt-exec sim` (main() hands it its own parser).
+    sub.add_parser("sim", help="run the simulated autopilot (bt-exec sim --help)", add_help=False)
 
     for name, helptext in (("upload", "upload a mission and read it back"), ("download", "download the mission")):
         u = sub.add_parser(name, help=helptext)
@@ -353,9 +364,11 @@ def _parser() -> argparse.ArgumentParser:
             u.add_argument("file", help="mission YAML or .poi file")
             u.add_argument("--altitude", type=float, default=30.0, help="for a .poi file: altitude (m) [30]")
             u.add_argument("--no-verify", dest="verify", action="store_false", help="skip the read-back")
-            u.add_argument("--timeout", type=float, default=1.5, help="protocol timeout (s) [1.5]")
-            u.add_argument("--item-timeout", type=float, default=0.25, help="per-item timeout (s) [0.25]")
-            u.add_argument("--retries", type=int, default=5, help="retries [5]")
+            u.add_argument("--timeout", type=float, default=DEFAULT_TIMEOUTS.timeout_s,
+                           help="protocol timeout (s) [%(default)s]")
+            u.add_argument("--item-timeout", type=float, default=DEFAULT_TIMEOUTS.item_timeout_s,
+                           help="per-item timeout (s) [%(default)s]")
+            u.add_argument("--retries", type=int, default=DEFAULT_TIMEOUTS.retries, help="retries [%(default)s]")
             u.add_argument("--standby-timeout", type=float, default=10.0, metavar="S",
                            help="wait this long for the autopilot to report standby before sending [10]")
         else:
@@ -368,11 +381,25 @@ def _parser() -> argparse.ArgumentParser:
     return p
 
 
-def main(argv=None) -> int:
+def _sim_parser() -> argparse.ArgumentParser:
+    from executive.sim.cli import add_arguments
+    from executive.sim.faults import FAULT_HELP
+    s = argparse.ArgumentParser(prog="bt-exec sim", description="run the simulated autopilot", epilog=FAULT_HELP,
+                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    add_arguments(s)
+    s.add_argument("-v", "--verbose", action="count", default=0, help="more log (-vv: debug)")
+    s.add_argument("-q", "--quiet", action="count", default=0, help="less log")
+    s.set_defaults(command="sim")
+    return s
+
+
+def main(argv: list[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     if argv and argv[0] not in COMMANDS and not argv[0].startswith("-"):
         argv.insert(0, "run")
-    parser = _parser()
+    parser = _sim_parser() if argv and argv[0] == "sim" else _parser()
+    if argv and argv[0] == "sim":
+        argv = argv[1:]
     try:
         args = parser.parse_args(argv)
     except SystemExit as exc:

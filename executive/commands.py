@@ -2,31 +2,58 @@
 
 A :class:`CommandRequest` is sent once, resent (with ``confirmation`` counted
 up, as the protocol asks) when no COMMAND_ACK arrives in time, and ends with a
-MAV_RESULT or :data:`TIMEOUT`. MAV_RESULT_IN_PROGRESS keeps it waiting.
+:class:`CommandResult`: the autopilot's MAV_RESULT, or the client's own
+TIMEOUT, NOT_IN_CONTROL or CANCELLED. MAV_RESULT_IN_PROGRESS keeps it waiting.
 """
 
 from __future__ import annotations
 
+import enum
 import logging
 import threading
+from typing import TYPE_CHECKING, Any
 
-import executive  # noqa: F401
 from pymavlink import mavutil
+
+if TYPE_CHECKING:
+    from executive.link import MavlinkLink
 
 mavlink = mavutil.mavlink
 log = logging.getLogger("bt_exec.command")
 
-TIMEOUT = -1
 IN_PROGRESS_EXTENSION_S = 3.0
+
+
+class CommandResult(enum.IntEnum):
+    """MAV_RESULT (the values COMMAND_ACK carries), then the client's own outcomes (negative)."""
+
+    ACCEPTED = 0
+    TEMPORARILY_REJECTED = 1
+    DENIED = 2
+    UNSUPPORTED = 3
+    FAILED = 4
+    IN_PROGRESS = 5
+    CANCELLED = 6
+    COMMAND_LONG_ONLY = 7
+    COMMAND_INT_ONLY = 8
+    COMMAND_UNSUPPORTED_MAV_FRAME = 9
+    TIMEOUT = -1  # no COMMAND_ACK after every retry
+    NOT_IN_CONTROL = -2  # never sent: the executive relinquished control
+    CLIENT_CANCELLED = -3  # the behaviour that asked stopped waiting
+
+    @classmethod
+    def from_ack(cls, value: int) -> "CommandResult":
+        try:
+            return cls(value)
+        except ValueError:
+            log.warning("COMMAND_ACK result %d is not a MAV_RESULT this executive knows: taken as FAILED", value)
+            return cls.FAILED
 
 
 def result_name(result: int | None) -> str:
     if result is None:
         return "pending"
-    if result == TIMEOUT:
-        return "TIMEOUT"
-    entry = mavlink.enums["MAV_RESULT"].get(result)
-    return entry.name.replace("MAV_RESULT_", "") if entry else f"RESULT_{result}"
+    return CommandResult(result).name
 
 
 def command_name(command: int) -> str:
@@ -37,14 +64,14 @@ def command_name(command: int) -> str:
 class CommandRequest:
     """One COMMAND_LONG exchange. Poll ``result`` (None while pending)."""
 
-    def __init__(self, link, command: int, params: tuple[float, ...] = (),
-                 timeout_s: float = 1.0, retries: int = 3):
+    def __init__(self, link: MavlinkLink, command: int, params: tuple[float, ...] = (),
+                 timeout_s: float = 1.0, retries: int = 3) -> None:
         self._link = link
         self.command = command
         self.params = tuple(params) + (0.0,) * (7 - len(params))
         self.timeout_s = timeout_s
         self.retries = retries
-        self.result: int | None = None
+        self.result: CommandResult | None = None
         self.progress: int | None = None
         self.finished = False
         self._confirmation = 0
@@ -72,9 +99,11 @@ class CommandRequest:
 
     def cancel(self) -> None:
         with self._lock:
+            if not self.finished:
+                self.result = CommandResult.CLIENT_CANCELLED
             self.finished = True
 
-    def on_message(self, msg, now: float) -> None:
+    def on_message(self, msg: Any, now: float) -> None:
         if msg.get_type() != "COMMAND_ACK" or msg.command != self.command \
                 or not self._link.addressed_to_us(msg):
             return
@@ -85,7 +114,7 @@ class CommandRequest:
                 self.progress = getattr(msg, "progress", None)
                 self._deadline = now + IN_PROGRESS_EXTENSION_S
                 return
-            self.result = msg.result
+            self.result = CommandResult.from_ack(msg.result)
             self.finished = True
         self._link.notify()
         log.debug("%s -> %s", self.name, result_name(msg.result))
@@ -95,7 +124,7 @@ class CommandRequest:
             if self.finished or now < self._deadline:
                 return
             if self._confirmation >= self.retries:
-                self.result = TIMEOUT
+                self.result = CommandResult.TIMEOUT
                 self.finished = True
                 log.debug("%s -> no COMMAND_ACK after %d tries", self.name, self._confirmation + 1)
                 self._link.notify()

@@ -14,12 +14,12 @@ import logging
 import threading
 import time
 from dataclasses import dataclass
-from typing import Protocol
+from typing import Callable, Protocol
 
-import executive  # noqa: F401  (sets MAVLink 2 before pymavlink loads)
 from pymavlink import mavutil
 
-from executive.telemetry import TelemetryStore, flavour_of, FLAVOUR_ARDUPILOT
+from executive.mission_transfer import TransferQueue
+from executive.telemetry import FLAVOUR_ARDUPILOT, TelemetryStore, flavour_of
 
 mavlink = mavutil.mavlink
 log = logging.getLogger("bt_exec.link")
@@ -105,7 +105,8 @@ class MavlinkLink:
         self._ever_ok = False
         self.messages_in = 0
         self.messages_out = 0
-        self.on_protocol_event = None
+        self.on_protocol_event: Callable[[], None] | None = None
+        self.transfers = TransferQueue()
 
     # -- life cycle --------------------------------------------------------
     def open(self) -> None:
@@ -130,6 +131,7 @@ class MavlinkLink:
         self._stop.set()
         if self._thread is not None:
             self._thread.join(timeout=2.0)
+            log.info("link closed: %d messages from the autopilot, %d sent", self.messages_in, self.messages_out)
         if self._conn is not None:
             try:
                 self._conn.close()

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import executive  # noqa: F401
 from pymavlink import mavutil
 
 mavlink = mavutil.mavlink

@@ -7,22 +7,34 @@ per item, 5 retries); the retry counter restarts whenever the transfer makes
 progress. Duplicate and out-of-order requests are served, not errors, and so
 is ArduPilot's MISSION_ACK(INVALID_SEQUENCE) for an item it already had.
 
-``outcome`` is None while the transfer runs, then one of ``"accepted"``,
-``"timeout"``, ``"cancelled"``, ``"incomplete"`` (an ACCEPTED ack before every
-item was asked for), or the autopilot's MAV_MISSION_RESULT in lower case
-without its prefix (``"no_space"``, ``"invalid_sequence"``, ``"denied"``, …).
+``outcome`` is None while the transfer runs, then a :class:`TransferResult`:
+the autopilot's MAV_MISSION_RESULT (``NO_SPACE``, ``INVALID_SEQUENCE``,
+``DENIED``, …) or the client's own (``TIMEOUT``, ``CANCELLED``,
+``INCOMPLETE``: an ACCEPTED ack before every item was asked for,
+``NOT_IN_CONTROL``, ``INVALID_MISSION``: refused before the first byte). Its
+``value`` is the lower-case name that ``upload --json`` prints.
+
+One transfer runs at a time on a link (:class:`TransferQueue`, as MAVSDK's
+work queue): the mission protocol has one transfer per mission type in each
+direction, and ArduPilot answers a second MISSION_COUNT during an upload with
+a NACK.
 """
 
 from __future__ import annotations
 
+import enum
 import logging
 import threading
+from collections import deque
 from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
 
-import executive  # noqa: F401
 from pymavlink import mavutil
 
 from executive.mission_items import MissionItem
+
+if TYPE_CHECKING:
+    from executive.link import MavlinkLink
 
 mavlink = mavutil.mavlink
 log = logging.getLogger("bt_exec.mission")
@@ -30,6 +42,8 @@ log = logging.getLogger("bt_exec.mission")
 
 @dataclass(frozen=True)
 class TransferTimeouts:
+    """The mission protocol's defaults: 1500 ms for the first answer, 250 ms per item, 5 retries."""
+
     timeout_s: float = 1.5
     item_timeout_s: float = 0.25
     retries: int = 5
@@ -39,11 +53,124 @@ class TransferTimeouts:
     legacy_items: bool = False
 
 
-def mission_result_name(result: int) -> str:
-    entry = mavlink.enums["MAV_MISSION_RESULT"].get(result)
-    if entry is None:
-        return f"result_{result}"
-    return entry.name.replace("MAV_MISSION_", "").lower()
+DEFAULT_TIMEOUTS = TransferTimeouts()
+
+
+class TransferResult(str, enum.Enum):
+    """MAV_MISSION_RESULT, then the client's own outcomes."""
+
+    ACCEPTED = "accepted"
+    ERROR = "error"
+    UNSUPPORTED_FRAME = "unsupported_frame"
+    UNSUPPORTED = "unsupported"
+    NO_SPACE = "no_space"
+    INVALID = "invalid"
+    INVALID_PARAM1 = "invalid_param1"
+    INVALID_PARAM2 = "invalid_param2"
+    INVALID_PARAM3 = "invalid_param3"
+    INVALID_PARAM4 = "invalid_param4"
+    INVALID_PARAM5_X = "invalid_param5_x"
+    INVALID_PARAM6_Y = "invalid_param6_y"
+    INVALID_PARAM7 = "invalid_param7"
+    INVALID_SEQUENCE = "invalid_sequence"
+    DENIED = "denied"
+    OPERATION_CANCELLED = "operation_cancelled"
+    TIMEOUT = "timeout"  # no answer after every retry
+    CANCELLED = "cancelled"  # stopped by the executive
+    INCOMPLETE = "incomplete"  # ACCEPTED before every item was asked for
+    NOT_IN_CONTROL = "not_in_control"  # never sent: the executive relinquished control
+    INVALID_MISSION = "invalid_mission"  # never sent: the items fail the pre-check
+
+    def __str__(self) -> str:
+        return self.value
+
+    @classmethod
+    def from_mav(cls, result: int) -> "TransferResult":
+        entry = mavlink.enums["MAV_MISSION_RESULT"].get(result)
+        name = entry.name.replace("MAV_MISSION_", "").lower() if entry else ""
+        try:
+            return cls(name)
+        except ValueError:
+            log.warning("MISSION_ACK type %d is not a MAV_MISSION_RESULT this executive knows", result)
+            return cls.ERROR
+
+
+def check_upload(items: list[MissionItem], mission_type: int) -> str | None:
+    """Why ``items`` must not be sent, or None: checked before MISSION_COUNT.
+
+    Sequence numbers are the items' positions, so they are 0..n-1 by
+    construction; what can still be wrong is more than one current item, or
+    an item of another mission type (MISSION_ITEM_INT.mission_type must match
+    MISSION_COUNT's).
+    """
+    if len(items) > 0xFFFF:
+        return f"{len(items)} items: MISSION_COUNT holds at most 65535"
+    current = [seq for seq, it in enumerate(items) if it.current]
+    if len(current) > 1:
+        return f"items {', '.join(map(str, current))} are all marked current; at most one may be"
+    other = next((seq for seq, it in enumerate(items) if it.mission_type != mission_type), None)
+    if other is not None:
+        return (f"item {other} has mission_type {items[other].mission_type}, "
+                f"the transfer is mission_type {mission_type}")
+    return None
+
+
+class RefusedTransfer:
+    """Stands in for a transfer that was never started (no byte sent)."""
+
+    finished = True
+    ok = False
+    seconds = None
+    done_items = 0
+    last_item_requested = False
+    step = "done"
+
+    def __init__(self, kind: str, outcome: TransferResult, items: list[MissionItem] | None = None,
+                 detail: str = "") -> None:
+        self.kind = kind
+        self.outcome = outcome
+        self.items = list(items or [])
+        self.total = len(self.items)
+        self.detail = detail
+
+    def cancel(self, now: float) -> None:
+        pass
+
+
+class TransferQueue:
+    """One mission transfer at a time per link; the next starts when the previous finishes."""
+
+    def __init__(self) -> None:
+        self._lock = threading.Lock()
+        self._active: MissionTransfer | None = None
+        self._waiting: deque[MissionTransfer] = deque()
+
+    def submit(self, transfer: "MissionTransfer", now: float) -> None:
+        with self._lock:
+            if self._active is not None and not self._active.finished:
+                log.info("mission %s queued behind the %s under way", transfer.kind, self._active.kind)
+                self._waiting.append(transfer)
+                return
+            self._active = transfer
+        transfer._begin(now)
+
+    def finished(self, transfer: "MissionTransfer", now: float) -> None:
+        """Called by a transfer as it ends (also a queued one, cancelled before it began)."""
+        with self._lock:
+            if transfer in self._waiting:
+                self._waiting.remove(transfer)
+                return
+            if transfer is not self._active:
+                return
+            self._active = self._waiting.popleft() if self._waiting else None
+            nxt = self._active
+        if nxt is not None:
+            nxt._begin(now)
+
+    @property
+    def busy(self) -> bool:
+        with self._lock:
+            return self._active is not None and not self._active.finished
 
 
 class MissionTransfer:
@@ -51,12 +178,13 @@ class MissionTransfer:
 
     kind = "transfer"
 
-    def __init__(self, link, mission_type: int = mavlink.MAV_MISSION_TYPE_MISSION,
-                 timeouts: TransferTimeouts = TransferTimeouts()):
+    def __init__(self, link: MavlinkLink, mission_type: int = mavlink.MAV_MISSION_TYPE_MISSION,
+                 timeouts: TransferTimeouts = DEFAULT_TIMEOUTS) -> None:
         self._link = link
         self.mission_type = mission_type
         self.timeouts = timeouts
-        self.outcome: str | None = None
+        self.outcome: TransferResult | None = None
+        self.detail = ""
         self.total = 0
         self.done_items = 0
         self.started_at: float | None = None
@@ -69,7 +197,7 @@ class MissionTransfer:
 
     @property
     def ok(self) -> bool:
-        return self.outcome == "accepted"
+        return self.outcome is TransferResult.ACCEPTED
 
     @property
     def seconds(self) -> float | None:
@@ -77,16 +205,25 @@ class MissionTransfer:
             return None
         return self.ended_at - self.started_at
 
+    def start(self, now: float) -> "MissionTransfer":
+        """Queue the transfer on its link; it begins at once unless another is under way."""
+        self._link.transfers.submit(self, now)
+        return self
+
     def cancel(self, now: float) -> None:
         """Stop the transfer; tell the autopilot so it does not wait for us."""
         with self._lock:
             if self.finished:
                 return
-            self._finish("cancelled", now)
-        self._send_ack(mavlink.MAV_MISSION_OPERATION_CANCELLED)
+            if self.started_at is not None:  # a queued transfer has sent nothing to cancel
+                self._send_ack(mavlink.MAV_MISSION_OPERATION_CANCELLED)
+            self._finish(TransferResult.CANCELLED, now)
 
     # -- for subclasses ----------------------------------------------------
-    def _finish(self, outcome: str, now: float) -> None:
+    def _begin(self, now: float) -> None:
+        raise NotImplementedError
+
+    def _finish(self, outcome: TransferResult, now: float) -> None:
         self.outcome = outcome
         self.ended_at = now
         self.step = "done"
@@ -94,6 +231,7 @@ class MissionTransfer:
         self._link.notify()
         log.info("mission %s %s after %.2f s (%d/%d items)", self.kind, outcome,
                  now - (self.started_at or now), self.done_items, self.total)
+        self._link.transfers.finished(self, now)
 
     def _arm_timer(self, now: float, timeout_s: float, progressed: bool) -> None:
         self._deadline = now + timeout_s
@@ -104,16 +242,16 @@ class MissionTransfer:
         self._link.send(self._link.mav.mission_ack_encode(
             self._link.target_system, self._link.target_component, result, self.mission_type))
 
-    def _for_us(self, msg) -> bool:
+    def _for_us(self, msg: Any) -> bool:
         # QGroundControl may be talking to the same autopilot over the same router.
         return getattr(msg, "mission_type", 0) == self.mission_type and self._link.addressed_to_us(msg)
 
     def on_timer(self, now: float) -> None:
         with self._lock:
-            if self.finished or now < self._deadline:
+            if self.finished or self.started_at is None or now < self._deadline:
                 return
             if self._retries_left <= 0:
-                self._finish("timeout", now)
+                self._finish(TransferResult.TIMEOUT, now)
                 return
             self._retries_left -= 1
             self._deadline = now + self._current_timeout()
@@ -132,7 +270,7 @@ class MissionUpload(MissionTransfer):
 
     kind = "upload"
 
-    def __init__(self, link, items: list[MissionItem], **kw):
+    def __init__(self, link: MavlinkLink, items: list[MissionItem], **kw: Any) -> None:
         super().__init__(link, **kw)
         self.items = list(items)
         self.total = len(self.items)
@@ -140,13 +278,19 @@ class MissionUpload(MissionTransfer):
         self.out_of_sequence_acks = 0
         self._last_sent: tuple[int, bool] | None = None  # (seq, legacy)
 
-    def start(self, now: float) -> "MissionUpload":
+    def _begin(self, now: float) -> None:
+        problem = check_upload(self.items, self.mission_type)
         self.started_at = now
+        if problem is not None:
+            self.detail = problem
+            log.error("mission upload refused before sending: %s", problem)
+            with self._lock:
+                self._finish(TransferResult.INVALID_MISSION, now)
+            return
         self.step = "count"
         self._arm_timer(now, self.timeouts.timeout_s, progressed=True)
         self._link.add_handler(self)  # before sending: the answer may beat us back
         self._send_count()
-        return self
 
     def _send_count(self) -> None:
         self._link.send(self._link.mav.mission_count_encode(
@@ -173,7 +317,7 @@ class MissionUpload(MissionTransfer):
         else:
             self._send_item(*self._last_sent)
 
-    def on_message(self, msg, now: float) -> None:
+    def on_message(self, msg: Any, now: float) -> None:
         kind = msg.get_type()
         if kind not in ("MISSION_REQUEST_INT", "MISSION_REQUEST", "MISSION_ACK") or not self._for_us(msg):
             return
@@ -187,12 +331,12 @@ class MissionUpload(MissionTransfer):
                     self.out_of_sequence_acks += 1
                     log.debug("mission upload: INVALID_SEQUENCE ack ignored; still waiting")
                 elif msg.type != mavlink.MAV_MISSION_ACCEPTED:
-                    self._finish(mission_result_name(msg.type), now)
+                    self._finish(TransferResult.from_mav(msg.type), now)
                 elif self._highest >= self.total - 1:
                     self.done_items = self.total
-                    self._finish("accepted", now)
+                    self._finish(TransferResult.ACCEPTED, now)
                 else:
-                    self._finish("incomplete", now)
+                    self._finish(TransferResult.INCOMPLETE, now)
                 return
             seq = msg.seq
             if seq >= self.total:
@@ -212,17 +356,16 @@ class MissionDownload(MissionTransfer):
 
     kind = "download"
 
-    def __init__(self, link, **kw):
+    def __init__(self, link: MavlinkLink, **kw: Any) -> None:
         super().__init__(link, **kw)
         self.items: list[MissionItem] = []
 
-    def start(self, now: float) -> "MissionDownload":
+    def _begin(self, now: float) -> None:
         self.started_at = now
         self.step = "list"
         self._arm_timer(now, self.timeouts.timeout_s, progressed=True)
         self._link.add_handler(self)
         self._send_list()
-        return self
 
     def _send_list(self) -> None:
         self._link.send(self._link.mav.mission_request_list_encode(
@@ -241,7 +384,7 @@ class MissionDownload(MissionTransfer):
         else:
             self._request(len(self.items))
 
-    def on_message(self, msg, now: float) -> None:
+    def on_message(self, msg: Any, now: float) -> None:
         kind = msg.get_type()
         if kind not in ("MISSION_COUNT", "MISSION_ITEM_INT", "MISSION_ITEM", "MISSION_ACK") \
                 or not self._for_us(msg):
@@ -251,7 +394,7 @@ class MissionDownload(MissionTransfer):
                 return
             if kind == "MISSION_ACK":
                 if msg.type != mavlink.MAV_MISSION_ACCEPTED:
-                    self._finish(mission_result_name(msg.type), now)
+                    self._finish(TransferResult.from_mav(msg.type), now)
                 return
             if kind == "MISSION_COUNT":
                 if self.step != "list":
@@ -259,7 +402,7 @@ class MissionDownload(MissionTransfer):
                 self.total = msg.count
                 if self.total == 0:
                     self._send_ack(mavlink.MAV_MISSION_ACCEPTED)
-                    self._finish("accepted", now)
+                    self._finish(TransferResult.ACCEPTED, now)
                     return
                 self.step = "items"
                 self._arm_timer(now, self.timeouts.item_timeout_s, progressed=True)
@@ -271,7 +414,7 @@ class MissionDownload(MissionTransfer):
             self.done_items = len(self.items)
             if self.done_items == self.total:
                 self._send_ack(mavlink.MAV_MISSION_ACCEPTED)
-                self._finish("accepted", now)
+                self._finish(TransferResult.ACCEPTED, now)
                 return
             self._arm_timer(now, self.timeouts.item_timeout_s, progressed=True)
             self._request(self.done_items)

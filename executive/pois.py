@@ -15,7 +15,7 @@ import struct
 from dataclasses import dataclass
 from pathlib import Path
 
-from executive.yaml_source import Located, SchemaError, Problems
+from executive.yaml_source import Located, Problems, SchemaError
 
 POI_FORMATS = {"float64": "<dd", "float32": "<ff"}
 

@@ -7,8 +7,9 @@ leaf's constructor checks them again when built directly (in tests).
 from __future__ import annotations
 
 import math
+import re
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Literal
 
 REQUIRED = object()
 
@@ -78,6 +79,49 @@ class Port:
     def describe(self) -> str:
         default = "" if self.required else f" = {self.default!r}"
         return f"{self.name}: {self.expected()}{default}"
+
+
+_KEY_NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\Z")
+
+Access = Literal["read", "write", "update"]
+
+
+@dataclass(frozen=True)
+class KeyPort(Port):
+    """A blackboard key a leaf reads or writes, under a default name a tree may remap.
+
+    ``UploadMission: {plan: survey_plan}`` makes UploadMission read
+    ``survey_plan`` instead of ``mission_plan``. ``update`` reads and writes.
+    """
+
+    access: Access = "read"
+
+    def expected(self) -> str:
+        return "a blackboard key name (letters, digits, _)"
+
+    def check(self, value: Any) -> Any:
+        if not isinstance(value, str) or not _KEY_NAME.match(value):
+            raise PortError(f"{self.name} must be {self.expected()}, not {value!r}")
+        return value
+
+    def describe(self) -> str:
+        return f"{self.name}: {self.access}s key {self.default!r}"
+
+
+def reads(name: str, key: str, doc: str = "") -> KeyPort:
+    return KeyPort(name, str, key, doc, access="read")
+
+
+def writes(name: str, key: str, doc: str = "") -> KeyPort:
+    return KeyPort(name, str, key, doc, access="write")
+
+
+def updates(name: str, key: str, doc: str = "") -> KeyPort:
+    return KeyPort(name, str, key, doc, access="update")
+
+
+def key_ports(ports: tuple[Port, ...]) -> tuple[KeyPort, ...]:
+    return tuple(p for p in ports if isinstance(p, KeyPort))
 
 
 def bind(ports: tuple[Port, ...], params: dict[str, Any], owner: str) -> dict[str, Any]:

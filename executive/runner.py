@@ -14,13 +14,14 @@ import threading
 import time
 from collections import deque
 from dataclasses import dataclass, field
-from pathlib import Path
 from typing import Any, Callable, TextIO
 
 import py_trees
 
 from executive import blackboard
-from executive.blackboard import MissionContext
+from executive.blackboard import Emergency, MissionContext
+from executive.telemetry import Snapshot
+from executive.vehicle import VehicleInterface
 
 log = logging.getLogger("bt_exec.tree")
 
@@ -44,6 +45,7 @@ class RunResult:
     link_outages: int = 0
 
     def summary(self) -> dict[str, Any]:
+        """Every field, always (also for a run that never found its autopilot)."""
         return {
             "result": self.result, "reason": self.reason, "exit_code": self.exit_code,
             "pois_total": self.pois_total, "pois_reached": self.pois_reached,
@@ -96,11 +98,15 @@ class Runner:
 
     ``snapshot`` returns the telemetry snapshot for the next tick; ``wake`` is
     set by the link when a safety-relevant field changes, to tick early.
+    ``clock`` and ``wait`` (``wait(event, timeout) -> woken``) are the time the
+    loop keeps; tests give a simulated clock, flight the monotonic one.
     """
 
-    def __init__(self, root: py_trees.behaviour.Behaviour, snapshot: Callable, vehicle,
-                 mission: MissionContext, tick_hz: float = 10.0, jsonl: JsonLinesLog | None = None,
-                 wake: threading.Event | None = None, clock: Callable[[], float] = time.monotonic):
+    def __init__(self, root: py_trees.behaviour.Behaviour, snapshot: Callable[[], Snapshot],
+                 vehicle: VehicleInterface, mission: MissionContext, tick_hz: float = 10.0,
+                 jsonl: JsonLinesLog | None = None, wake: threading.Event | None = None,
+                 clock: Callable[[], float] = time.monotonic,
+                 wait: Callable[[threading.Event, float], bool] | None = None) -> None:
         self.root = root
         self.tree = py_trees.trees.BehaviourTree(root)
         self._snapshot = snapshot
@@ -110,6 +116,7 @@ class Runner:
         self._jsonl = jsonl
         self.wake = wake or threading.Event()
         self._clock = clock
+        self._wait = wait or (lambda event, timeout: event.wait(timeout))
         self._stop_reason: str | None = None
         self._statuses: dict[int, py_trees.common.Status] = {}
         self._feedback: dict[int, str] = {}
@@ -123,25 +130,29 @@ class Runner:
         self.wake.set()
 
     def prepare(self) -> None:
-        blackboard.write("vehicle", self._vehicle)
         blackboard.write("mission", self._mission)
         blackboard.write("emergency", ())
         blackboard.write("emergency_detail", {})
         blackboard.write("telemetry", self._snapshot())
+        # The vehicle reaches the leaves through setup(**kwargs), as py_trees intends.
         # No setup() of ours blocks; a finite timeout would make py_trees install a signal handler.
-        self.tree.setup(timeout=py_trees.common.Duration.INFINITE)
+        self.tree.setup(timeout=py_trees.common.Duration.INFINITE, vehicle=self._vehicle)
 
     def run(self) -> RunResult:
         start = self._clock()
         self.prepare()
-        next_tick = start
+        next_tick = earliest = start
+        hold = threading.Event()  # never set: a plain wait
         Status = py_trees.common.Status
         while True:
             now = self._clock()
             if now < next_tick and self._stop_reason is None:
-                self.wake.wait(max(0.0, next_tick - now))
+                self._wait(self.wake, max(0.0, next_tick - now))
                 self.wake.clear()
                 now = self._clock()
+                while now < earliest and self._stop_reason is None:  # woken again too soon after a tick
+                    self._wait(hold, earliest - now)
+                    now = self._clock()
             early = now < next_tick  # woken by a safety change or an answered command
             if self._stop_reason is not None:
                 break
@@ -155,6 +166,7 @@ class Runner:
                 break
             self.ticks += 1
             self.tick_times.append(now)
+            earliest = now + MIN_TICK_GAP_S
             self._record(snapshot, now - start)
             if self.root.status in (Status.SUCCESS, Status.FAILURE):
                 break
@@ -222,14 +234,15 @@ class Runner:
             pois = blackboard.read("pois")
             total, reached, unconfirmed = (len(pois) if pois else 0), 0, ()
         upload = blackboard.read("upload")
-        common = dict(pois_total=total, pois_reached=reached, pois_unconfirmed=unconfirmed, duration_s=duration, ticks=self.ticks,
+        common = dict(pois_total=total, pois_reached=reached, pois_unconfirmed=unconfirmed, duration_s=duration,
+                      ticks=self.ticks,
                       upload_s=upload.seconds if upload else None, emergencies=fired,
                       link_outages=snapshot.link_outages)
         Status = py_trees.common.Status
         if fired:
             # The branch in charge at the end: the one with the highest priority (tree order).
             branch = self._in_charge(fired)
-            code = EXIT_NO_LINK if branch == "link_lost" else EXIT_ABORTED
+            code = EXIT_NO_LINK if branch == Emergency.LINK_LOST.value else EXIT_ABORTED
             return RunResult("no_link" if code == EXIT_NO_LINK else "aborted",
                              f"{branch}: {detail.get(branch, '')}".strip(), code,
                              emergency=branch, **common)
@@ -242,7 +255,7 @@ class Runner:
         return RunResult("aborted", reason, EXIT_ABORTED, **common)
 
     def _in_charge(self, fired: list[str]) -> str:
-        order = [b for b in (getattr(n, "branch", None) for n in self.root.iterate()) if b]
+        order = [str(b) for b in (getattr(n, "branch", None) for n in self.root.iterate()) if b]
         ranked = [b for b in fired if b in order]
         if not ranked:
             return fired[-1]

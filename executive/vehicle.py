@@ -1,14 +1,14 @@
 """The vehicle interface: the only way behaviours act on the autopilot.
 
-Behaviours call these methods and poll the handles they return
-(:class:`~executive.commands.CommandRequest`,
-:class:`~executive.mission_transfer.MissionTransfer`) from ``update()``; the
-link's reader thread completes them. Unit tests put a fake with the same
-methods on the blackboard instead.
+Behaviours get it from ``setup(vehicle=...)``, call these methods and poll
+the handles they return (:class:`CommandHandle`, :class:`TransferHandle`)
+from ``update()``; the link's reader thread completes them. Unit tests give
+the leaves a fake that satisfies the same :class:`VehicleInterface`.
 
 Once :meth:`Vehicle.relinquish` is called (a pilot or the autopilot's own
 failsafe took over) nothing more is ever sent: every command comes back
-:data:`RELINQUISHED` without touching the link.
+``NOT_IN_CONTROL`` and every transfer, upload or download, too, without
+touching the link.
 """
 
 from __future__ import annotations
@@ -16,20 +16,28 @@ from __future__ import annotations
 import logging
 import time
 from dataclasses import dataclass
+from typing import TYPE_CHECKING, Callable, Protocol
 
-import executive  # noqa: F401
 from pymavlink import mavutil
 
-from executive.commands import CommandRequest, command_name
+from executive.commands import CommandRequest, CommandResult, command_name
 from executive.mission_items import MissionItem
 from executive.mission_storage import storage_for
-from executive.mission_transfer import MissionDownload, MissionUpload, TransferTimeouts
+from executive.mission_transfer import (
+    DEFAULT_TIMEOUTS,
+    MissionDownload,
+    MissionUpload,
+    RefusedTransfer,
+    TransferResult,
+    TransferTimeouts,
+)
 from executive.telemetry import FLAVOUR_ARDUPILOT, FLAVOUR_PX4
+
+if TYPE_CHECKING:
+    from executive.link import MavlinkLink
 
 mavlink = mavutil.mavlink
 log = logging.getLogger("bt_exec.vehicle")
-
-RELINQUISHED = -2
 
 
 @dataclass(frozen=True)
@@ -49,17 +57,78 @@ MODE_ROLES = {
 }
 
 
+class CommandHandle(Protocol):
+    """What a behaviour polls after asking for a command."""
+
+    @property
+    def name(self) -> str: ...
+    @property
+    def finished(self) -> bool: ...
+    @property
+    def result(self) -> CommandResult | None: ...
+    @property
+    def accepted(self) -> bool: ...
+    def cancel(self) -> None: ...
+
+
+class TransferHandle(Protocol):
+    """What a behaviour polls after asking for a mission transfer."""
+
+    @property
+    def kind(self) -> str: ...
+    @property
+    def finished(self) -> bool: ...
+    @property
+    def ok(self) -> bool: ...
+    @property
+    def outcome(self) -> TransferResult | None: ...
+    @property
+    def total(self) -> int: ...
+    @property
+    def done_items(self) -> int: ...
+    @property
+    def seconds(self) -> float | None: ...
+    @property
+    def last_item_requested(self) -> bool: ...
+    @property
+    def items(self) -> list[MissionItem]: ...
+    @property
+    def detail(self) -> str: ...
+
+
+class VehicleInterface(Protocol):
+    """Everything a behaviour may do to the autopilot: :class:`Vehicle`, or a test's fake."""
+
+    @property
+    def flavour(self) -> str | None: ...
+    @property
+    def modes(self) -> ModeRoles: ...
+    @property
+    def in_control(self) -> bool: ...
+    def set_mode(self, name: str) -> CommandHandle: ...
+    def arm(self, force: bool = False) -> CommandHandle: ...
+    def disarm(self, force: bool = False) -> CommandHandle: ...
+    def start_mission(self, first: int = 0, last: int = 0) -> CommandHandle: ...
+    def request_message(self, message_id: int) -> CommandHandle: ...
+    def mode_state(self) -> tuple[str | None, str | None]: ...
+    def upload_mission(self, items: list[MissionItem],
+                       timeouts: TransferTimeouts = DEFAULT_TIMEOUTS) -> TransferHandle: ...
+    def download_mission(self, timeouts: TransferTimeouts = DEFAULT_TIMEOUTS) -> TransferHandle: ...
+    def cancel_transfer(self, transfer: TransferHandle) -> None: ...
+    def relinquish(self, reason: str) -> None: ...
+
+
 class RefusedRequest:
-    """Stands in for a command that was never sent: after relinquish, or a mode
-    this autopilot has no number for (MAV_RESULT_UNSUPPORTED)."""
+    """Stands in for a command that was never sent: after relinquish (NOT_IN_CONTROL),
+    or a mode this autopilot has no number for (UNSUPPORTED)."""
 
     finished = True
     progress = None
+    accepted = False
 
-    def __init__(self, command: int, result: int = RELINQUISHED):
+    def __init__(self, command: int, result: CommandResult = CommandResult.NOT_IN_CONTROL) -> None:
         self.command = command
         self.result = result
-        self.accepted = False
         self.name = command_name(command)
 
     def cancel(self) -> None:
@@ -69,7 +138,7 @@ class RefusedRequest:
 class Vehicle:
     """Acts on the autopilot through a :class:`~executive.link.MavlinkLink`."""
 
-    def __init__(self, link, clock=time.monotonic):
+    def __init__(self, link: MavlinkLink, clock: Callable[[], float] = time.monotonic) -> None:
         self._link = link
         self._clock = clock
         self.commanded_mode: str | None = None
@@ -97,49 +166,57 @@ class Vehicle:
 
     # -- commands --------------------------------------------------------------
     def command(self, command: int, *params: float, timeout_s: float = 1.0, retries: int = 3,
-                label: str = ""):
+                label: str = "") -> CommandRequest | RefusedRequest:
         self._settle_mode()
         if self.relinquished_reason is not None:
             return RefusedRequest(command)
         log.info("command %s %s", command_name(command), label or _fmt(params))
         return CommandRequest(self._link, command, params, timeout_s, retries).start(self._clock())
 
-    def set_mode(self, name: str):
+    def set_mode(self, name: str) -> CommandRequest | RefusedRequest:
         """MAV_CMD_DO_SET_MODE, answered by COMMAND_ACK (ArduPilot and PX4 both)."""
         number = self._mode_params(name)
         if number is None:
             log.error("mode %s has no number on this autopilot (%s)", name, self.flavour)
-            return RefusedRequest(mavlink.MAV_CMD_DO_SET_MODE, mavlink.MAV_RESULT_UNSUPPORTED)
+            return RefusedRequest(mavlink.MAV_CMD_DO_SET_MODE, CommandResult.UNSUPPORTED)
         req = self.command(mavlink.MAV_CMD_DO_SET_MODE, *number, label=name)
-        if not isinstance(req, RefusedRequest):
+        if isinstance(req, CommandRequest):
             self.pending_mode = name
             self._pending_mode_request = req
         return req
 
-    def arm(self, force: bool = False):
+    def arm(self, force: bool = False) -> CommandRequest | RefusedRequest:
         return self.command(mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 1, 21196 if force else 0)
 
-    def disarm(self, force: bool = False):
+    def disarm(self, force: bool = False) -> CommandRequest | RefusedRequest:
         # 21196 is the magic param2 that forces the change (MAV_CMD_COMPONENT_ARM_DISARM).
         return self.command(mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 0, 21196 if force else 0)
 
-    def start_mission(self, first: int = 0, last: int = 0):
+    def start_mission(self, first: int = 0, last: int = 0) -> CommandRequest | RefusedRequest:
         return self.command(mavlink.MAV_CMD_MISSION_START, first, last)
 
-    def request_message(self, message_id: int):
+    def request_message(self, message_id: int) -> CommandRequest | RefusedRequest:
         return self.command(mavlink.MAV_CMD_REQUEST_MESSAGE, message_id, retries=1)
 
-    def upload_mission(self, items: list[MissionItem], timeouts: TransferTimeouts = TransferTimeouts()):
+    def upload_mission(self, items: list[MissionItem],
+                       timeouts: TransferTimeouts = DEFAULT_TIMEOUTS) -> MissionUpload | RefusedTransfer:
         if self.relinquished_reason is not None:
-            return None
+            return RefusedTransfer("upload", TransferResult.NOT_IN_CONTROL, items)
         self._link.store.forget_mission_progress()
-        return MissionUpload(self._link, items, timeouts=timeouts).start(self._clock())
+        upload = MissionUpload(self._link, items, timeouts=timeouts)
+        upload.start(self._clock())
+        return upload
 
-    def download_mission(self, timeouts: TransferTimeouts = TransferTimeouts()):
-        return MissionDownload(self._link, timeouts=timeouts).start(self._clock())
+    def download_mission(self, timeouts: TransferTimeouts = DEFAULT_TIMEOUTS) -> MissionDownload | RefusedTransfer:
+        if self.relinquished_reason is not None:
+            return RefusedTransfer("download", TransferResult.NOT_IN_CONTROL)
+        download = MissionDownload(self._link, timeouts=timeouts)
+        download.start(self._clock())
+        return download
 
-    def cancel_transfer(self, transfer) -> None:
-        transfer.cancel(self._clock())
+    def cancel_transfer(self, transfer: TransferHandle) -> None:
+        if isinstance(transfer, (MissionUpload, MissionDownload)):
+            transfer.cancel(self._clock())
 
     def relinquish(self, reason: str) -> None:
         """Never command anything again in this run."""
@@ -174,5 +251,5 @@ class Vehicle:
         return (mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, mapping[name])
 
 
-def _fmt(params) -> str:
+def _fmt(params: tuple[float, ...]) -> str:
     return "(" + ", ".join(f"{p:g}" for p in params) + ")" if params else ""

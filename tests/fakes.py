@@ -1,8 +1,10 @@
 """The fake blackboard: a fake vehicle interface and telemetry snapshots.
 
-Behaviours see exactly what they see in flight (a Snapshot on ``telemetry``
-and an object with the Vehicle interface on ``vehicle``); the test decides
-what every command answers and records what was sent.
+Behaviours see exactly what they see in flight (a Snapshot on ``telemetry``,
+and an object with the vehicle interface given to ``setup(vehicle=...)``);
+the test decides what every command answers and records what was sent.
+``FakeVehicle`` satisfies :class:`executive.vehicle.VehicleInterface` (mypy
+checks it, below).
 """
 
 from __future__ import annotations
@@ -12,14 +14,17 @@ import dataclasses
 import py_trees
 
 from executive import blackboard
-from executive.commands import TIMEOUT
+from executive.commands import CommandResult
+from executive.mission_transfer import TransferResult
 from executive.telemetry import FLAVOUR_ARDUPILOT, FLAVOUR_PX4, Snapshot, mavlink
-from executive.vehicle import MODE_ROLES, RELINQUISHED, RefusedRequest
+from executive.vehicle import MODE_ROLES, RefusedRequest, VehicleInterface
 
-ACCEPTED = mavlink.MAV_RESULT_ACCEPTED
-FAILED = mavlink.MAV_RESULT_FAILED
-TEMP_REJECTED = mavlink.MAV_RESULT_TEMPORARILY_REJECTED
-DENIED = mavlink.MAV_RESULT_DENIED
+ACCEPTED = CommandResult.ACCEPTED
+FAILED = CommandResult.FAILED
+TEMP_REJECTED = CommandResult.TEMPORARILY_REJECTED
+DENIED = CommandResult.DENIED
+TIMEOUT = CommandResult.TIMEOUT
+RELINQUISHED = CommandResult.NOT_IN_CONTROL
 
 HOME = (-30.0720, -51.1200)
 
@@ -56,13 +61,14 @@ class FakeRequest:
     def accepted(self) -> bool:
         return self.result == ACCEPTED
 
-    def finish(self, result: int = ACCEPTED) -> None:
+    def finish(self, result: CommandResult = ACCEPTED) -> None:
         self.result = result
         self.finished = True
 
     def cancel(self) -> None:
         self.cancelled = True
         self.finished = True
+        self.result = CommandResult.CLIENT_CANCELLED
 
 
 class FakeTransfer:
@@ -76,17 +82,19 @@ class FakeTransfer:
         self.seconds = None
         self.cancelled = False
         self.last_item_requested = False
+        self.detail = ""
 
     @property
     def ok(self) -> bool:
-        return self.outcome == "accepted"
+        return self.outcome is TransferResult.ACCEPTED
 
-    def finish(self, outcome: str = "accepted", items=None, seconds: float = 0.1) -> None:
+    def finish(self, outcome: TransferResult | str = TransferResult.ACCEPTED, items=None,
+               seconds: float = 0.1) -> None:
         if items is not None:
             self.items = list(items)
             self.total = len(self.items)
-        self.outcome = outcome
-        self.done_items = self.total if outcome == "accepted" else self.done_items
+        self.outcome = TransferResult(outcome)
+        self.done_items = self.total if self.outcome is TransferResult.ACCEPTED else self.done_items
         self.seconds = seconds
         self.finished = True
 
@@ -153,13 +161,19 @@ class FakeVehicle:
 
     def upload_mission(self, items, timeouts=None):
         if self.relinquished_reason is not None:
-            return None
+            t = FakeTransfer("upload", items)
+            t.finish(TransferResult.NOT_IN_CONTROL)
+            return t
         self.sent.append(("upload", len(items)))
         t = FakeTransfer("upload", items)
         self.transfers.append(t)
         return t
 
     def download_mission(self, timeouts=None):
+        if self.relinquished_reason is not None:
+            t = FakeTransfer("download")
+            t.finish(TransferResult.NOT_IN_CONTROL)
+            return t
         self.sent.append(("download",))
         t = FakeTransfer("download")
         self.transfers.append(t)
@@ -168,11 +182,19 @@ class FakeVehicle:
     def cancel_transfer(self, transfer):
         self.sent.append(("cancel", transfer.kind))
         transfer.cancelled = True
-        transfer.finish("cancelled")
+        transfer.finish(TransferResult.CANCELLED)
 
     def relinquish(self, reason):
         self.relinquished_reason = reason
         self.sent.append(("relinquish",))
+
+    @property
+    def in_control(self) -> bool:
+        return self.relinquished_reason is None
+
+
+def _satisfies_the_protocol(fake: FakeVehicle) -> VehicleInterface:
+    return fake  # mypy: FakeVehicle is a VehicleInterface
 
 
 class Board:
@@ -181,7 +203,7 @@ class Board:
     def __init__(self, vehicle: FakeVehicle | None = None):
         blackboard.reset()
         self.vehicle = vehicle or FakeVehicle()
-        blackboard.write("vehicle", self.vehicle)
+        self._set_up: set[int] = set()
         blackboard.write("emergency", ())
         blackboard.write("emergency_detail", {})
         self.set(snapshot())
@@ -199,8 +221,15 @@ class Board:
     def put(self, key, value):
         blackboard.write(key, value)
 
-    @staticmethod
-    def tick(behaviour) -> py_trees.common.Status:
+    def setup(self, behaviour) -> None:
+        """What the runner's ``BehaviourTree.setup(vehicle=...)`` does, for one behaviour and its children."""
+        for node in behaviour.iterate():
+            if id(node) not in self._set_up:
+                node.setup(vehicle=self.vehicle)
+                self._set_up.add(id(node))
+
+    def tick(self, behaviour) -> py_trees.common.Status:
+        self.setup(behaviour)
         behaviour.tick_once()
         return behaviour.status
 

@@ -2,9 +2,11 @@
 
 import re
 
-from behaviours import REGISTRY
+from behaviours import leaf_registry
+from executive.blackboard import Emergency
 from executive.cli import COMMANDS
 from executive.loader import NODE_KINDS
+from executive.ports import KeyPort
 from executive.sim.faults import KINDS
 from tests.conftest import ROOT
 
@@ -17,12 +19,32 @@ def test_opens_with_the_two_commands():
     assert "pip install -e '.[test]'" in blocks[1] and "pytest" in blocks[1]
 
 
-def test_every_leaf_and_port_is_documented():
-    for name, cls in REGISTRY.items():
+def _default_text(port) -> str | None:
+    """How README writes a port's default: `timeout_s` (1.5), `verify` (true), `plan` (key `mission_plan`)."""
+    if isinstance(port, KeyPort):
+        return f"`{port.name}` (key `{port.default}`)"
+    if isinstance(port.default, bool):
+        return f"`{port.name}` ({str(port.default).lower()})"
+    if isinstance(port.default, (int, float)):
+        return f"`{port.name}` ({port.default:g}"
+    return None
+
+
+def test_every_leaf_and_port_is_documented_with_its_default():
+    """README's leaf table is held to the ports: a default changed in code and not in README fails."""
+    for name, cls in leaf_registry().items():
         row = next((line for line in README.splitlines() if line.startswith(f"| `{name}` |")), None)
         assert row, f"{name} missing from README"
         for port in cls.ports:
             assert f"`{port.name}`" in row, f"{name}.{port.name} missing from README"
+            text = _default_text(port)
+            if text is not None and not port.required:
+                assert text in row, f"README gives {name}.{port.name} another default than {port.default!r}"
+
+
+def test_every_emergency_branch_is_named():
+    for branch in Emergency:
+        assert f"`{branch.value}`" in README, branch
 
 
 def test_every_node_kind_command_and_fault_is_documented():

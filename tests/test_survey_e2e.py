@@ -1,7 +1,6 @@
 """Whole flights: the executive (a bt-exec process) against the simulator."""
 
 import json
-import math
 import subprocess
 import sys
 
@@ -43,9 +42,10 @@ def events(trace, name):
     return [r for r in trace if r.get("event") == name]
 
 
-def commands(trace, after=None):
+def commands(trace, after=None, tried=False):
+    """Commands that reached the simulator; with ``tried``, also those a fault dropped on the way."""
     return [r for r in trace if r.get("dir") == "in" and r["type"] in ("COMMAND_LONG", "COMMAND_INT", "SET_MODE")
-            and not r.get("dropped") and (after is None or r["wall"] > after)]
+            and (tried or not r.get("dropped")) and (after is None or r["wall"] > after)]
 
 
 def mode_commands(trace):
@@ -166,8 +166,11 @@ def test_link_lost_for_good_is_exit_3(make_sim, tmp_path):
     assert code == 3, err
     assert summary["result"] == "no_link" and summary["emergency"] == "link_lost"
     lost_at = next(r for r in trace if r.get("event") == "fault")["wall"]
-    # Nothing reached the autopilot after the link went: its own failsafe was in charge.
-    assert commands(trace, after=lost_at) == []
+    # The executive tried to send nothing after the link went (the outage drops what is sent, and the
+    # trace keeps it): the autopilot's own failsafe was in charge. Its heartbeat went on at 1 Hz.
+    assert commands(trace, after=lost_at, tried=True) == []
+    tried = [r for r in trace if r.get("dir") == "in" and r.get("dropped") and r["wall"] > lost_at]
+    assert tried and {r["type"] for r in tried} <= {"HEARTBEAT"}, {r["type"] for r in tried}
 
 
 def test_gps_lost_in_auto_the_autopilot_lands_and_the_executive_yields(make_sim, tmp_path):

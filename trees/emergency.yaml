@@ -1,16 +1,18 @@
 description: >
   Emergency branches, highest priority first. Each fires at most once and
-  then holds the tree until the vehicle is on the ground and disarmed.
+  then holds the tree until the vehicle is on the ground and disarmed. Each
+  guard is named for its branch, which its condition declares. Parameters
+  say no type or default: they take those of the ports they feed.
 parameters:
-  link_lost_exit_s: {type: float, default: 60, doc: end the run (exit 3) when the link is lost this long}
-  allowed_modes: {type: list, default: [], doc: modes the autopilot may enter by itself}
-  battery_critical_pct: {type: float, default: 10}
-  battery_critical_v: {type: float, default: 0, doc: 0 disables the voltage threshold}
-  battery_low_pct: {type: float, default: 25}
-  battery_low_v: {type: float, default: 0}
-  battery_debounce_s: {type: float, default: 2}
-  max_distance_m: {type: float, default: 0, doc: 0 disables}
-  max_altitude_m: {type: float, default: 0, doc: 0 disables}
+  link_lost_exit_s: {doc: end the run (exit 3) when the link is lost this long}
+  allowed_modes: {doc: modes the autopilot may enter by itself}
+  battery_critical_pct: {doc: land below this remaining charge (0 disables)}
+  battery_critical_v: {doc: land below this voltage held for the debounce (0 disables)}
+  battery_low_pct: {doc: return below this remaining charge (0 disables)}
+  battery_low_v: {doc: return below this voltage held for the debounce (0 disables)}
+  battery_debounce_s: {doc: how long a low voltage must last}
+  max_distance_m: {doc: geofence radius from home (0 disables)}
+  max_altitude_m: {doc: geofence ceiling above home (0 disables)}
 root:
   selector:
     name: Emergencies
@@ -18,14 +20,16 @@ root:
     children:
       - LinkLost: {link_lost_exit_s: $link_lost_exit_s}
       - guard:
-          name: pilot_override
           condition: {PilotOverride: {also_allowed: $allowed_modes}}
           child:
-            WatchUntilLanded:
+            WaitLanded:
+              name: Watch until landed
+              until_disarmed: true
+              report: true
+              timeout_s: 0
               battery_low_pct: $battery_low_pct
               battery_critical_pct: $battery_critical_pct
       - guard:
-          name: battery_critical
           condition:
             BatteryCritical:
               remaining_pct: $battery_critical_pct
@@ -33,7 +37,6 @@ root:
               debounce_s: $battery_debounce_s
           child: LandNow
       - guard:
-          name: battery_low
           condition:
             BatteryLow:
               remaining_pct: $battery_low_pct
@@ -41,7 +44,6 @@ root:
               debounce_s: $battery_debounce_s
           child: ReturnToLaunch
       - guard:
-          name: geofence
           condition:
             GeofenceBreach: {max_distance_m: $max_distance_m, max_altitude_m: $max_altitude_m}
           child: ReturnToLaunch

@@ -1,25 +1,46 @@
 description: >
   Fly to every PoI in order, then RTL or land. Emergencies are checked first
   on every tick; the pre-flight stages run once, so a link that drops and
-  comes back never re-uploads or re-arms.
+  comes back never re-uploads or re-arms. Parameters say no type or default:
+  they take those of the ports (or subtree parameters) they feed.
 parameters:
-  altitude_m: {type: float, doc: take-off and cruise altitude above home}
-  hold_s: {type: float, default: 0, doc: hover at each PoI}
-  acceptance_radius_m: {type: float, default: 0, doc: "0: the autopilot's own (ArduPilot always uses WPNAV_RADIUS)"}
-  photo: {type: bool, default: false, doc: one photo at every PoI}
-  end: {type: str, default: rtl, doc: "rtl or land"}
-  standby_timeout_s: {type: float, default: 120}
-  arm_timeout_s: {type: float, default: 60}
-  verify_upload: {type: bool, default: true}
-  upload_timeout_s: {type: float, default: 1.5}
-  upload_item_timeout_s: {type: float, default: 0.25}
-  upload_retries: {type: int, default: 5}
+  altitude_m: {doc: take-off and cruise altitude above home}
+  hold_s: {doc: hover at each PoI}
+  acceptance_radius_m: {doc: "0: the autopilot's own (ArduPilot always uses WPNAV_RADIUS)"}
+  photo: {doc: one photo at every PoI}
+  end: {doc: "rtl or land"}
+  standby_timeout_s: {doc: give up waiting for the autopilot to be ready}
+  arm_timeout_s: {doc: give up arming}
+  verify_upload: {doc: read the mission back and compare}
+  upload_timeout_s: {doc: mission protocol timeout for the first answer and the final ack}
+  upload_item_timeout_s: {doc: mission protocol timeout per item}
+  upload_retries: {doc: mission protocol resends}
+  link_lost_exit_s: {doc: end the run (exit 3) when the link is lost this long}
+  allowed_modes: {doc: modes the autopilot may enter by itself}
+  battery_critical_pct: {doc: land below this remaining charge}
+  battery_critical_v: {doc: land below this voltage}
+  battery_low_pct: {doc: return below this remaining charge}
+  battery_low_v: {doc: return below this voltage}
+  battery_debounce_s: {doc: how long a low voltage must last}
+  max_distance_m: {doc: geofence radius from home}
+  max_altitude_m: {doc: geofence ceiling above home}
 root:
   selector:
     name: Survey
     memory: false
     children:
-      - subtree: emergency.yaml
+      - subtree:
+          file: emergency.yaml
+          parameters:
+            link_lost_exit_s: $link_lost_exit_s
+            allowed_modes: $allowed_modes
+            battery_critical_pct: $battery_critical_pct
+            battery_critical_v: $battery_critical_v
+            battery_low_pct: $battery_low_pct
+            battery_low_v: $battery_low_v
+            battery_debounce_s: $battery_debounce_s
+            max_distance_m: $max_distance_m
+            max_altitude_m: $max_altitude_m
       - sequence:
           name: Mission
           memory: true

@@ -7,8 +7,8 @@ import signal
 import sys
 
 from executive.sim.autopilot import SimAutopilot
-from executive.sim.parameters import parse_assignment
 from executive.sim.faults import FAULT_HELP, FaultError, parse_fault
+from executive.sim.parameters import parse_assignment
 from executive.sim.transport import PtyTransport, UdpTransport
 from executive.sim.vehicle_model import Config
 

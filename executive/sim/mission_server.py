@@ -13,7 +13,6 @@ MAV_MISSION_UNSUPPORTED, ending the upload.
 
 from __future__ import annotations
 
-
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
 from executive.sim import storage

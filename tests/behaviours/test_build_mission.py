@@ -6,7 +6,7 @@ from behaviours import BuildMission
 from executive.pois import Poi
 from executive.ports import PortError
 from executive.telemetry import mavlink
-from tests.fakes import FLAVOUR_PX4, FakeVehicle, Board, Status
+from tests.fakes import FLAVOUR_PX4, Board, FakeVehicle, Status
 
 POIS = [Poi(-30.0724, -51.1194), Poi(-30.0733, -51.1158, photo=True)]
 

@@ -1,20 +1,21 @@
 """The emergency subtree of trees/emergency.yaml ticked against the fake blackboard."""
 
-import py_trees
 import pytest
 
-from executive.mission_storage import ARDUPILOT, stored_form
+from behaviours import leaf_registry
 from executive.loader import build_tree, load_tree
+from executive.mission_storage import ARDUPILOT, stored_form
 from tests.conftest import ROOT
 from tests.fakes import ACCEPTED, Status, flying, snapshot
 
 
 @pytest.fixture
 def survey(board):
-    tree = load_tree(ROOT / "trees" / "survey.yaml")
+    tree = load_tree(ROOT / "trees" / "survey.yaml", leaf_registry())
     params = {n: d.default for n, d in tree.parameters.items() if not d.required}
     params.update(altitude_m=40.0)
-    root = build_tree(tree, params)
+    root = build_tree(tree, params, leaf_registry())
+    board.setup(root)
     return root
 
 
@@ -69,7 +70,7 @@ def test_pilot_override_outranks_battery(board, survey):
     _tick(survey)
     board.set(flying(battery_remaining_pct=20, mode="LOITER", time=2))
     _tick(survey)
-    assert _running_leaves(survey) == ["WatchUntilLanded"]
+    assert _running_leaves(survey) == ["Watch until landed"]
     sent = list(board.vehicle.sent)
     board.set(flying(battery_remaining_pct=5, mode="LOITER", time=3))
     _tick(survey)

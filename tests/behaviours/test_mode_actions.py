@@ -1,5 +1,4 @@
-from behaviours import LandNow, ReturnToLaunch, WatchUntilLanded
-from executive.vehicle import RefusedRequest
+from behaviours import LandNow, ReturnToLaunch, WaitLanded
 from tests.fakes import ACCEPTED, FAILED, Status, flying, snapshot
 
 
@@ -64,12 +63,12 @@ def test_terminate_cancels(board):
 
 def test_watch_sends_nothing(board):
     board.set(flying(mode="LOITER"))
-    b = WatchUntilLanded(timeout_s=100)
+    b = WaitLanded(until_disarmed=True, report=True, timeout_s=100)
     assert board.tick(b) == Status.RUNNING
     board.set(snapshot(time=50))
     assert board.tick(b) == Status.SUCCESS
     assert board.vehicle.sent == []
-    b2 = WatchUntilLanded(timeout_s=10)
+    b2 = WaitLanded(until_disarmed=True, report=True, timeout_s=10)
     board.set(flying(time=0))
     board.tick(b2)
     board.set(flying(time=11))

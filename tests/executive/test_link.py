@@ -113,8 +113,8 @@ def test_command_ack_and_retry(peer, link):
     v = Vehicle(link)
     req = v.command(M.MAV_CMD_DO_SET_MODE, 1, 4, timeout_s=0.2, retries=2)
     assert _wait(lambda: req.finished)
-    from executive.commands import TIMEOUT
-    assert req.result == TIMEOUT  # this peer never answers commands
+    from executive.commands import CommandResult
+    assert req.result is CommandResult.TIMEOUT  # this peer never answers commands
     tries = [m for m in peer.of_type("COMMAND_LONG") if m.command == M.MAV_CMD_DO_SET_MODE]
     assert [m.confirmation for m in tries] == [0, 1, 2]
 

@@ -6,6 +6,7 @@ import textwrap
 
 import pytest
 
+from behaviours import leaf_registry
 from executive.cli import main
 from executive.loader import load_mission
 from tests.conftest import ROOT
@@ -18,6 +19,7 @@ root:
     memory: true
     children:
       - WaitStandby: {timeout_s: 30}
+      - ReadPOIs
       - BuildMission: {altitude_m: $altitude_m}
 """
 
@@ -93,7 +95,7 @@ def test_every_error_is_reported_at_once(tmp_path, capsys):
 @pytest.mark.parametrize("extra, params, words", [
     ("", "  altitud_m: 40\n", ["parameter 'altitud_m' is not declared", "missing parameter 'altitude_m'"]),
     ("", "  altitude_m: high\n", ["altitude_m must be a number"]),
-    ("", "  altitude_m: 0\n", ["tree.yaml:8:36: BuildMission: altitude_m must be a number from 1",
+    ("", "  altitude_m: 0\n", ["tree.yaml:9:36: BuildMission: altitude_m must be a number from 1",
                             "(from $altitude_m at", "m.yaml:6:15)"]),
     ("tick_hz: fast\n", "  altitude_m: 40\n", ["tick_hz must be a number"]),
     ("connection: {url: /dev/ttyAMA0, baud: fast}\n", "  altitude_m: 40\n", ["baud must be a whole number"]),
@@ -143,14 +145,143 @@ def test_run_with_bad_input_exits_2_without_connecting(tmp_path, capsys):
 
 def test_parameters_reach_the_leaves(tmp_path):
     _write(tmp_path, "tree.yaml", TREE_OK)
-    m = load_mission(_mission(tmp_path, params="  altitude_m: 55\n"))
+    m = load_mission(_mission(tmp_path, params="  altitude_m: 55\n"), leaf_registry())
     root = m.build()
     build = next(n for n in root.iterate() if n.name == "BuildMission")
     assert build.p.altitude_m == 55.0
 
 
 def test_inspect_reuses_the_survey_tree():
-    survey = load_mission(ROOT / "missions" / "survey.yaml")
-    inspect = load_mission(ROOT / "missions" / "inspect.yaml")
+    survey = load_mission(ROOT / "missions" / "survey.yaml", leaf_registry())
+    inspect = load_mission(ROOT / "missions" / "inspect.yaml", leaf_registry())
     assert survey.tree.path.resolve() == inspect.tree.path.resolve()
     assert inspect.parameters["end"] == "land" and inspect.parameters["photo"] is True
+
+
+def test_a_typo_in_a_mission_key_does_not_hide_the_other_errors(tmp_path, capsys):
+    _write(tmp_path, "tree.yaml", TREE_OK)
+    code, err = check(_mission(tmp_path, extra="colour: red\ntick_hz: fast\n", params="  altitude_m: high\n"),
+                      capsys)
+    assert code == 2
+    for w in ("unknown key 'colour' in mission", "tick_hz must be a number", "altitude_m must be a number"):
+        assert w in err, err
+
+
+# -- ports wired to blackboard keys -------------------------------------------------
+TWO_PLANS = """\
+root:
+  sequence:
+    memory: true
+    children:
+      - ReadPOIs
+      - BuildMission: {altitude_m: 30, plan: low_plan}
+      - BuildMission: {altitude_m: 60, plan: high_plan}
+      - UploadMission: {plan: %s}
+"""
+
+
+def test_a_remapped_key_lets_two_plans_coexist(tmp_path, capsys):
+    p = _write(tmp_path, "t.yaml", TWO_PLANS % "high_plan")
+    code, err = check(p, capsys)
+    assert code == 0, err
+    from executive.loader import build_tree, load_tree
+    tree = load_tree(p, leaf_registry())
+    root = build_tree(tree, {}, leaf_registry())
+    upload = next(n for n in root.iterate() if n.name == "UploadMission")
+    assert upload.bb.remappings["/plan"] == "/high_plan"
+    assert upload.p.plan == "high_plan"
+
+
+def test_a_key_nothing_writes_is_an_error_at_its_place(tmp_path, capsys):
+    code, err = check(_write(tmp_path, "t.yaml", TWO_PLANS % "mid_plan"), capsys)
+    assert code == 2
+    assert re.search(r"t\.yaml:8:31: UploadMission reads key 'mid_plan' \(port plan\), which nothing in this "
+                     r"tree writes; written here: .*low_plan \(BuildMission at .*t\.yaml:6:9\)", err), err
+
+
+@pytest.mark.parametrize("leaf, words", [
+    ("UploadMission: {plan: pois}", ["UploadMission.plan is a MissionPlan; key 'pois' holds list"]),
+    ("ReadPOIs: {pois: telemetry}", ["key 'telemetry' is the runner's"]),
+    ("ReadPOIs: {pois: 3 plans}", ["pois must be a blackboard key name"]),
+])
+def test_a_key_of_the_wrong_type_or_name(tmp_path, capsys, leaf, words):
+    tree = f"root:\n  sequence:\n    memory: true\n    children:\n      - ReadPOIs\n" \
+           f"      - BuildMission: {{altitude_m: 30}}\n      - {leaf}\n"
+    code, err = check(_write(tmp_path, "t.yaml", tree), capsys)
+    assert code == 2
+    for w in words:
+        assert w in err, err
+
+
+# -- parameters: defaults from the ports, subtrees given theirs explicitly --------------
+def test_an_undeclared_default_comes_from_the_port(tmp_path):
+    _write(tmp_path, "tree.yaml", "parameters:\n  altitude_m: {}\n  wait_s: {doc: how long}\nroot:\n"
+                                  "  sequence:\n    memory: true\n    children:\n"
+                                  "      - WaitStandby: {timeout_s: $wait_s}\n      - ReadPOIs\n"
+                                  "      - BuildMission: {altitude_m: $altitude_m}\n")
+    m = load_mission(_mission(tmp_path), leaf_registry())
+    decl = m.tree.parameters["wait_s"]
+    assert decl.type is float and decl.default == 120.0 and decl.default_from.startswith("WaitStandby.timeout_s")
+    assert m.tree.parameters["altitude_m"].required  # BuildMission.altitude_m has no default
+    assert m.parameters["wait_s"] == 120.0
+
+
+def test_ports_that_disagree_on_a_default_need_one_in_the_tree(tmp_path, capsys):
+    tree = "parameters:\n  t: {}\nroot:\n  sequence:\n    memory: true\n    children:\n" \
+           "      - WaitStandby: {timeout_s: $t}\n      - Arm: {timeout_s: $t}\n"
+    code, err = check(_write(tmp_path, "t.yaml", tree), capsys)
+    assert code == 2
+    assert "t.yaml:2:3: parameter 't' has no default of its own and its ports disagree" in err, err
+    assert "WaitStandby.timeout_s at" in err and "defaults to 120.0" in err and "defaults to 60.0" in err
+
+
+def test_a_parameter_with_no_type_and_no_port(tmp_path, capsys):
+    code, err = check(_write(tmp_path, "t.yaml", "parameters:\n  x: {}\nroot: WaitStandby\n"), capsys)
+    assert code == 2
+    assert "parameter 'x' says no type and feeds no port" in err
+
+
+SUB = "parameters:\n  wait_s: {}\n  fix: {}\nroot:\n  WaitStandby: {timeout_s: $wait_s, min_fix_type: $fix}\n"
+
+
+def test_a_subtree_takes_its_parameters_explicitly(tmp_path):
+    _write(tmp_path, "sub.yaml", SUB)
+    _write(tmp_path, "tree.yaml", "parameters:\n  altitude_m: {}\n  w: {}\nroot:\n  sequence:\n"
+                                  "    memory: true\n    children:\n"
+                                  "      - subtree: {file: sub.yaml, parameters: {wait_s: $w, fix: 4}}\n"
+                                  "      - ReadPOIs\n      - BuildMission: {altitude_m: $altitude_m}\n")
+    m = load_mission(_mission(tmp_path, params="  altitude_m: 40\n  w: 7\n"), leaf_registry())
+    assert set(m.tree.parameters) == {"altitude_m", "w"}  # the subtree's do not leak into this tree
+    wait = next(params for kind, params in m.leaves() if kind == "WaitStandby")
+    assert wait["timeout_s"] == 7.0 and wait["min_fix_type"] == 4
+
+
+@pytest.mark.parametrize("given, words", [
+    ("{wait_s: 1, fix: 3, colour: 2}", ["subtree sub.yaml has no parameter 'colour'"]),
+    ("{wait_s: soon}", ["subtree sub.yaml: wait_s must be a number"]),
+])
+def test_broken_subtree_parameters(tmp_path, capsys, given, words):
+    _write(tmp_path, "sub.yaml", SUB)
+    p = _write(tmp_path, "t.yaml", f"root:\n  subtree: {{file: sub.yaml, parameters: {given}}}\n")
+    code, err = check(p, capsys)
+    assert code == 2
+    for w in words:
+        assert w in err, err
+
+
+def test_a_mission_cannot_set_a_subtree_parameter_its_tree_does_not_pass(tmp_path, capsys):
+    _write(tmp_path, "sub.yaml", SUB)
+    _write(tmp_path, "tree.yaml", "parameters:\n  altitude_m: {}\nroot:\n  sequence:\n    memory: true\n"
+                                  "    children:\n      - subtree: sub.yaml\n      - ReadPOIs\n"
+                                  "      - BuildMission: {altitude_m: $altitude_m}\n")
+    code, err = check(_mission(tmp_path, params="  altitude_m: 40\n  wait_s: 3\n"), capsys)
+    assert code == 2
+    assert "parameter 'wait_s' is not declared by tree tree.yaml" in err
+
+
+def test_the_shipped_trees_restate_no_port_default():
+    """Each default lives in one place, the port: tree files declare none."""
+    import yaml
+    for path in sorted((ROOT / "trees").glob("*.yaml")):
+        for name, decl in (yaml.safe_load(path.read_text()).get("parameters") or {}).items():
+            assert not (isinstance(decl, dict) and "default" in decl), f"{path.name}: {name} restates a default"

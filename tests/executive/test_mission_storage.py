@@ -6,8 +6,7 @@ import pytest
 from pymavlink import mavutil
 
 from executive.mission_items import MissionItem
-from executive.mission_storage import (ARDUPILOT, PX4, STRICT, compare_readback, ignored_fields,
-                                       storage_for, stored_form)
+from executive.mission_storage import ARDUPILOT, PX4, STRICT, compare_readback, ignored_fields, storage_for, stored_form
 
 M = mavutil.mavlink
 LAT, LON = -300722000, -511200000
@@ -16,7 +15,8 @@ LAT, LON = -300722000, -511200000
 # (command, frame, params, x, y, z) both sides. tests/sitl/test_differential.py measures them again live.
 ARDUCOPTER_MEASURED = [
     ((22, 6, (15, 0, 0, 33), LAT, LON, 30.123), (22, 3, (15, 0, 0, 0), LAT, LON, 30.12)),
-    ((16, 6, (2.5, 2.7, 0.5, 45), LAT + 1000, LON + 1000, 30.129), (16, 3, (2, 0, 0, 0), LAT + 1000, LON + 1000, 30.12)),
+    ((16, 6, (2.5, 2.7, 0.5, 45), LAT + 1000, LON + 1000, 30.129),
+     (16, 3, (2, 0, 0, 0), LAT + 1000, LON + 1000, 30.12)),
     ((16, 3, (2.9, 0, 0, 0), LAT + 2000, LON + 1000, 40.0), (16, 3, (2, 0, 0, 0), LAT + 2000, LON + 1000, 40.0)),
     ((16, 0, (0, 0, 0, 0), LAT, LON, 50.0), (16, 0, (0, 0, 0, 0), LAT, LON, 50.0)),
     ((16, 10, (0, 0, 0, 0), LAT, LON, 50.0), (16, 10, (0, 0, 0, 0), LAT, LON, 50.0)),
@@ -63,7 +63,8 @@ def item(cmd, frame, params, x, y, z):
 HOME = item(16, 0, (0, 0, 0, 0), 0, 0, 0)
 
 
-@pytest.mark.parametrize("sent,got", ARDUCOPTER_MEASURED, ids=[str(s[0]) + "/" + str(s[1]) for s, _ in ARDUCOPTER_MEASURED])
+@pytest.mark.parametrize("sent,got", ARDUCOPTER_MEASURED,
+                         ids=[str(s[0]) + "/" + str(s[1]) for s, _ in ARDUCOPTER_MEASURED])
 def test_what_arducopter_kept_reads_back_equal(sent, got):
     assert compare_readback([HOME, item(*sent)], [HOME, item(*got)], ARDUPILOT) is None
 

@@ -8,7 +8,7 @@ from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
 from executive.mission_items import MissionItem, home_placeholder
 from executive.mission_storage import ARDUPILOT, STRICT, compare_readback
-from executive.mission_transfer import TransferTimeouts
+from executive.mission_transfer import TransferResult, TransferTimeouts
 from executive.vehicle import Vehicle
 from tests.conftest import read_trace, sim_url
 from tests.peer import PeerAutopilot
@@ -39,7 +39,7 @@ def test_upload_and_read_back_against_the_simulator(make_sim, connect, n):
     v = Vehicle(connect(sim_url(sim)))
     items = _items(n)
     up = _wait(v.upload_mission(items))
-    assert up.outcome == "accepted" and up.done_items == n
+    assert up.outcome is TransferResult.ACCEPTED and up.done_items == n
     down = _wait(v.download_mission())
     assert down.ok and len(down.items) == n
     assert compare_readback(items, down.items, ARDUPILOT) is None
@@ -73,7 +73,7 @@ def test_upload_and_read_back_against_mavsdk(mavsdk_autopilot, connect, n):
     assert not v.has_home_slot  # MAVSDK's server is not ArduPilot: no home slot
     items = _items(n, home_slot=False)
     up = _wait(v.upload_mission(items))
-    assert up.outcome == "accepted"
+    assert up.outcome is TransferResult.ACCEPTED
     end = time.monotonic() + 5
     while not incoming and time.monotonic() < end:
         time.sleep(0.01)
@@ -89,13 +89,13 @@ def test_upload_and_read_back_against_mavsdk(mavsdk_autopilot, connect, n):
 def test_nack_no_space(make_sim, connect):
     sim = make_sim(faults=["nack:no_space"])
     up = _wait(Vehicle(connect(sim_url(sim))).upload_mission(_items(5)))
-    assert up.outcome == "no_space"
+    assert up.outcome is TransferResult.NO_SPACE
 
 
 def test_over_capacity_is_refused(make_sim, connect):
     sim = make_sim(capacity=50)
     up = _wait(Vehicle(connect(sim_url(sim))).upload_mission(_items(51)))
-    assert up.outcome == "no_space"
+    assert up.outcome is TransferResult.NO_SPACE
 
 
 @pytest.mark.parametrize("fault", ["loss:0.2", "dup:0.5"])
@@ -107,7 +107,7 @@ def test_lossy_and_duplicating_links_still_deliver_everything(make_sim, connect,
     t = TransferTimeouts(timeout_s=0.5, item_timeout_s=0.25, retries=24)
     up = _wait(v.upload_mission(items, t), 40)
     # The final MISSION_ACK may itself be lost: then every item was still asked for.
-    assert up.outcome == "accepted" or (up.outcome == "timeout" and up.last_item_requested)
+    assert up.outcome is TransferResult.ACCEPTED or (up.outcome is TransferResult.TIMEOUT and up.last_item_requested)
     down = _wait(v.download_mission(t), 40)
     assert down.ok and compare_readback(items, down.items, ARDUPILOT) is None
     if fault.startswith("dup"):
@@ -142,7 +142,7 @@ def test_retries_then_timeout_against_a_silent_autopilot(connect):
     try:
         v = Vehicle(connect(f"udpout:127.0.0.1:{peer.port}"))
         up = _wait(v.upload_mission(_items(3), TransferTimeouts(timeout_s=0.2, item_timeout_s=0.05, retries=3)))
-        assert up.outcome == "timeout"
+        assert up.outcome is TransferResult.TIMEOUT
         counts = [m for m in peer.got if m.get_type() == "MISSION_COUNT"]
         assert len(counts) == 4  # the first and 3 retries
     finally:
@@ -166,7 +166,7 @@ def test_out_of_order_duplicate_and_legacy_requests_are_served(connect, legacy, 
             item = next(m for m in peer.got if m.get_type() == "MISSION_ITEM" and m.seq == 1)
             assert item.x == pytest.approx(-30.07001, abs=1e-6)  # float degrees in the legacy message
         _wait(up)
-        assert up.outcome == "timeout"  # this peer never acks
+        assert up.outcome is TransferResult.TIMEOUT  # this peer never acks
     finally:
         peer.close()
 
@@ -178,7 +178,7 @@ def test_cancel_tells_the_autopilot(connect):
         up = v.upload_mission(_items(3))
         time.sleep(0.1)
         v.cancel_transfer(up)
-        assert up.outcome == "cancelled"
+        assert up.outcome is TransferResult.CANCELLED
         end = time.monotonic() + 2
         while time.monotonic() < end and not [m for m in peer.got if m.get_type() == "MISSION_ACK"]:
             time.sleep(0.01)
@@ -194,7 +194,7 @@ def test_invalid_sequence_ack_does_not_end_an_upload(make_sim, connect):
     v = Vehicle(connect(sim_url(sim)))
     items = _items(15)
     up = _wait(v.upload_mission(items))
-    assert up.outcome == "accepted"
+    assert up.outcome is TransferResult.ACCEPTED
     assert up.out_of_sequence_acks > 0
     acks = [r["fields"]["type"] for r in read_trace(sim.trace_path)
             if r.get("type") == "MISSION_ACK" and r["dir"] == "out" and not r.get("dropped")]

@@ -2,11 +2,9 @@
 
 import json
 import logging
-import os
 import signal
 import subprocess
 import sys
-import threading
 import time
 
 import py_trees
@@ -15,7 +13,7 @@ import pytest
 from executive import blackboard
 from executive.blackboard import MissionContext
 from executive.pois import PoiSource
-from executive.runner import EXIT_ABORTED, EXIT_COMPLETED, EXIT_NO_LINK, JsonLinesLog, Runner
+from executive.runner import EXIT_ABORTED, EXIT_COMPLETED, EXIT_NO_LINK, MIN_TICK_GAP_S, JsonLinesLog, Runner
 from tests.conftest import ROOT, sim_url
 from tests.fakes import FakeVehicle, snapshot
 
@@ -41,10 +39,41 @@ class Scripted(py_trees.behaviour.Behaviour):
         self.terminated.append(new_status)
 
 
-def _runner(root, tick_hz=100.0, jsonl=None, snap=None):
+class SimClock:
+    """The runner's time, kept by the test: ``wait`` jumps to the deadline or to the next scheduled wake."""
+
+    def __init__(self, wakes=()):
+        self.t = 0.0
+        self.wakes = sorted(wakes)
+
+    def __call__(self):
+        return self.t
+
+    def wait(self, event, timeout):
+        if event.is_set():
+            return True
+        target = self.t + timeout
+        if self.wakes and self.wakes[0] <= target:
+            self.t = self.wakes.pop(0)
+            return True
+        self.t = target
+        return False
+
+
+def _runner(root, tick_hz=100.0, jsonl=None, snap=None, clock=None, stop_at=None):
+    """A runner on a simulated clock; ``stop_at``: request a stop once that much time has passed."""
     blackboard.reset()
-    return Runner(root, snap or (lambda: snapshot(time=time.monotonic())), FakeVehicle(), CTX,
-                  tick_hz=tick_hz, jsonl=jsonl)
+    clock = clock or SimClock()
+    runner = None
+
+    def snapshot_now():
+        if stop_at is not None and clock.t >= stop_at:
+            runner.request_stop("enough")
+        return snap() if snap else snapshot(time=clock.t)
+
+    runner = Runner(root, snapshot_now, FakeVehicle(), CTX, tick_hz=tick_hz, jsonl=jsonl, clock=clock,
+                    wait=clock.wait)
+    return runner
 
 
 def test_completed_is_exit_0():
@@ -81,31 +110,25 @@ def test_an_emergency_is_exit_1_and_link_lost_exit_3():
 
 
 def test_tick_rate():
-    root = Scripted(running=10**9)
-    r = _runner(root, tick_hz=20)
-    threading.Timer(1.0, r.request_stop, args=("enough",)).start()
+    r = _runner(Scripted(running=10**9), tick_hz=20, stop_at=1.0)
     result = r.run()
-    assert 14 <= result.ticks <= 26, result.ticks
+    assert result.ticks == 21  # t = 0, 0.05, ... 1.0
     times = list(r.tick_times)
-    gaps = [b - a for a, b in zip(times, times[1:])]
-    assert sorted(gaps)[len(gaps) // 2] == pytest.approx(0.05, abs=0.015)
+    assert [b - a for a, b in zip(times, times[1:])] == pytest.approx([0.05] * 20)
 
 
-def test_wake_ticks_early():
-    root = Scripted(running=10**9)
-    r = _runner(root, tick_hz=0.5)
-    t = threading.Thread(target=r.run)
-    t.start()
-    time.sleep(0.2)
-    before = r.ticks
-    r.wake.set()
-    time.sleep(0.2)
-    assert r.ticks == before + 1
-    r.wake.set()
-    time.sleep(0.2)
-    assert r.ticks == before + 2  # early ticks do not move the regular schedule
-    r.request_stop("done")
-    t.join(3)
+def test_wake_ticks_early_and_keeps_the_regular_schedule():
+    r = _runner(Scripted(running=10**9), tick_hz=0.5, clock=SimClock(wakes=[0.7, 1.3]), stop_at=4.0)
+    r.run()
+    assert list(r.tick_times) == pytest.approx([0.0, 0.7, 1.3, 2.0, 4.0])
+
+
+def test_early_wakes_never_tick_faster_than_the_minimum_gap():
+    r = _runner(Scripted(running=10**9), tick_hz=1, clock=SimClock(wakes=[0.5, 0.501, 0.502]), stop_at=1.0)
+    r.run()
+    times = list(r.tick_times)
+    assert min(b - a for a, b in zip(times, times[1:])) >= MIN_TICK_GAP_S - 1e-9
+    assert times[-1] == pytest.approx(1.0)
 
 
 def test_status_changes_are_logged_once_each(caplog):
@@ -135,11 +158,10 @@ def test_json_lines_only_for_ticks_that_changed(tmp_path):
 def test_stop_terminates_the_running_leaf():
     leaf = Scripted("Upload", running=10**9)
     root = py_trees.composites.Sequence("Mission", memory=True, children=[leaf])
-    r = _runner(root)
-    threading.Timer(0.2, r.request_stop, args=("stopped by SIGTERM",)).start()
-    result = r.run()
+    result = _runner(root, stop_at=0.2).run()
     assert leaf.terminated[-1] == Status.INVALID
-    assert (result.exit_code, result.reason) == (EXIT_ABORTED, "stopped by SIGTERM")
+    assert (result.exit_code, result.reason) == (EXIT_ABORTED, "enough")
+    assert result.ticks == 21  # t = 0 .. 0.2 at 100 Hz, then the stop
 
 
 def _mission(tmp_path, connect_timeout=20):
@@ -174,8 +196,9 @@ def test_sigterm_stops_cleanly(make_sim, tmp_path):
 
 
 def test_no_autopilot_is_exit_3(tmp_path, capsys):
-    from executive.cli import main
     import socket
+
+    from executive.cli import main
     s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
     s.bind(("127.0.0.1", 0))  # a port where nothing answers
     try:
@@ -186,19 +209,15 @@ def test_no_autopilot_is_exit_3(tmp_path, capsys):
     assert code == EXIT_NO_LINK
     out = json.loads(capsys.readouterr().out)
     assert out["result"] == "no_link" and "no autopilot heartbeat" in out["reason"]
+    # Every field README documents, also without a link.
+    assert set(out) == {"result", "reason", "exit_code", "pois_total", "pois_reached", "pois_unconfirmed",
+                        "emergency", "emergencies", "duration_s", "upload_s", "ticks", "link_outages"}
 
 
 def test_an_early_tick_keeps_the_next_regular_one():
-    r = _runner(Scripted(running=10**9), tick_hz=2)
-    t = threading.Thread(target=r.run)
-    t.start()
-    time.sleep(0.1)
-    r.wake.set()  # early tick at ~0.1 s
-    time.sleep(0.6)  # the regular tick at 0.5 s still comes
-    ticks = r.ticks
-    r.request_stop("done")
-    t.join(3)
-    assert ticks == 3
+    r = _runner(Scripted(running=10**9), tick_hz=2, clock=SimClock(wakes=[0.1]), stop_at=0.5)
+    r.run()
+    assert list(r.tick_times) == pytest.approx([0.0, 0.1, 0.5])
 
 
 def test_a_leaf_that_raises_stops_the_run_cleanly():

@@ -3,8 +3,11 @@
 import pytest
 from pymavlink.dialects.v20 import ardupilotmega as M
 
+from executive.commands import CommandResult
+from executive.mission_items import MissionItem
+from executive.mission_transfer import TransferQueue, TransferResult
 from executive.telemetry import FLAVOUR_ARDUPILOT, FLAVOUR_PX4, TelemetryStore
-from executive.vehicle import RELINQUISHED, Vehicle
+from executive.vehicle import Vehicle
 
 
 class RecordingLink:
@@ -17,6 +20,7 @@ class RecordingLink:
         self.vehicle_type = M.MAV_TYPE_QUADROTOR
         self.store = TelemetryStore()
         self.sent, self.handlers = [], []
+        self.transfers = TransferQueue()
 
     def send(self, msg):
         self.sent.append(msg)
@@ -86,7 +90,44 @@ def test_after_relinquish_nothing_is_sent():
     link = RecordingLink(FLAVOUR_ARDUPILOT)
     v = Vehicle(link)
     v.relinquish("pilot switched to LOITER")
-    assert v.arm().result == RELINQUISHED
-    assert v.set_mode("RTL").result == RELINQUISHED
-    assert v.upload_mission([]) is None
+    assert v.arm().result is CommandResult.NOT_IN_CONTROL
+    assert v.set_mode("RTL").result is CommandResult.NOT_IN_CONTROL
+    up = v.upload_mission([MissionItem(16)])
+    down = v.download_mission()
+    # The same refused answer as commands: finished at once, never sent, downloads included.
+    assert up.finished and up.outcome is TransferResult.NOT_IN_CONTROL and not up.ok
+    assert down.finished and down.outcome is TransferResult.NOT_IN_CONTROL and down.items == []
     assert link.sent == [] and not v.in_control
+
+
+def test_one_transfer_at_a_time_on_a_link():
+    link = RecordingLink(FLAVOUR_ARDUPILOT)
+    v = Vehicle(link, clock=lambda: 0.0)
+    first = v.upload_mission([MissionItem(16)] * 2)
+    second = v.download_mission()
+    assert [m.get_type() for m in link.sent] == ["MISSION_COUNT"]  # the download waits
+    v.cancel_transfer(first)
+    assert first.outcome is TransferResult.CANCELLED
+    assert [m.get_type() for m in link.sent] == ["MISSION_COUNT", "MISSION_ACK", "MISSION_REQUEST_LIST"]
+    assert not second.finished
+
+
+def test_a_queued_transfer_cancelled_before_it_began_sends_nothing():
+    link = RecordingLink(FLAVOUR_ARDUPILOT)
+    v = Vehicle(link, clock=lambda: 0.0)
+    v.upload_mission([MissionItem(16)])
+    queued = v.download_mission()
+    v.cancel_transfer(queued)
+    assert queued.outcome is TransferResult.CANCELLED
+    assert [m.get_type() for m in link.sent] == ["MISSION_COUNT"]
+
+
+@pytest.mark.parametrize("items, words", [
+    ([MissionItem(16, current=1), MissionItem(16), MissionItem(16, current=1)], "items 0, 2 are all marked current"),
+    ([MissionItem(16), MissionItem(16, mission_type=1)], "item 1 has mission_type 1"),
+])
+def test_an_upload_is_checked_before_the_first_byte(items, words):
+    link = RecordingLink(FLAVOUR_ARDUPILOT)
+    up = Vehicle(link).upload_mission(items)
+    assert up.finished and up.outcome is TransferResult.INVALID_MISSION and words in up.detail
+    assert link.sent == []

@@ -1,7 +1,6 @@
 """`bt-exec sim` as a process, and `--sim` starting it for a run."""
 
 import json
-import os
 import signal
 import subprocess
 import sys

@@ -4,11 +4,11 @@ import time
 
 import serial
 
+from executive.mission_items import MissionItem, home_placeholder
+from executive.mission_storage import ARDUPILOT, compare_readback
 from executive.sim.autopilot import SimAutopilot
 from executive.sim.transport import PtyTransport
 from executive.sim.vehicle_model import Config
-from executive.mission_items import MissionItem, home_placeholder
-from executive.mission_storage import ARDUPILOT, compare_readback
 from executive.vehicle import Vehicle
 
 

@@ -15,8 +15,8 @@ from pymavlink import mavutil
 from executive.mission_items import MissionItem
 from executive.mission_storage import ARDUPILOT, compare_readback
 from tests.conftest import sim_url
-from tests.sitl.conftest import GroundStation
 from tests.executive.test_mission_storage import ARDUCOPTER_MEASURED, LAT, LON
+from tests.sitl.conftest import GroundStation
 
 M = mavutil.mavlink
 pytestmark = [pytest.mark.sitl, pytest.mark.timeout(240)]
@@ -181,7 +181,7 @@ def test_simulator_answers_as_arducopter_does(arducopter, make_sim):
 
 
 def test_500_items_upload_and_read_back_equal_through_the_executive(arducopter, connect):
-    from executive.mission_transfer import TransferTimeouts
+    from executive.mission_transfer import TransferResult, TransferTimeouts
     from executive.vehicle import Vehicle
     link = connect(arducopter.url, link_timeout_s=5)
     v = Vehicle(link)
@@ -196,7 +196,7 @@ def test_500_items_upload_and_read_back_equal_through_the_executive(arducopter, 
     up = v.upload_mission(items, TransferTimeouts())
     while not up.finished:
         time.sleep(0.01)
-    assert up.outcome == "accepted", up.outcome
+    assert up.outcome is TransferResult.ACCEPTED, up.outcome
     down = v.download_mission()
     while not down.finished:
         time.sleep(0.01)

@@ -118,6 +118,7 @@ def _survey_under_way(arducopter, ground_station, tmp_path, at_item=5):
 
 def test_pilot_takes_over_and_the_executive_sends_nothing_more(arducopter, ground_station, tmp_path):
     import time
+
     from tests.sitl.conftest import summary_of
     relay, proc, gcs, log = _survey_under_way(arducopter, ground_station, tmp_path)
     try:
@@ -142,6 +143,7 @@ def test_pilot_takes_over_and_the_executive_sends_nothing_more(arducopter, groun
 
 def test_link_outage_mid_flight_resynchronises_without_rearm_or_reupload(arducopter, ground_station, tmp_path):
     import time
+
     from tests.sitl.conftest import start_bt_exec, summary_of
     relay = Relay(arducopter.base)
     proc = start_bt_exec("run", str(ROOT / "missions" / "survey.yaml"), "--connect", relay.url, "--json")
@@ -165,6 +167,7 @@ def test_link_outage_mid_flight_resynchronises_without_rearm_or_reupload(arducop
 
 def test_gps_lost_in_auto_arducopter_lands_and_the_executive_yields(arducopter, ground_station, tmp_path):
     import time
+
     from tests.sitl.conftest import summary_of
     relay, proc, gcs, log = _survey_under_way(arducopter, ground_station, tmp_path)
     try:
@@ -185,6 +188,7 @@ def test_gps_lost_in_auto_arducopter_lands_and_the_executive_yields(arducopter, 
 def test_arducopters_own_battery_failsafe_takes_over_and_the_executive_yields(arducopter, ground_station,
                                                                               tmp_path):
     import time
+
     from tests.sitl.conftest import summary_of
     relay, proc, gcs, log = _survey_under_way(arducopter, ground_station, tmp_path)
     try:
