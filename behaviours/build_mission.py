@@ -56,8 +56,8 @@ class BuildMission(Leaf):
         flavour = self.vehicle.flavour
         params = self.build_parameters(vars(self.p))
         try:
-            plan = build_mission(self.bb.pois, params, flavour,
-                                 (t.lat_deg, t.lon_deg) if t.has_position else None, t.home)
+            start = (t.lat_deg, t.lon_deg) if t.lat_deg is not None and t.lon_deg is not None else None
+            plan = build_mission(self.bb.pois, params, flavour, start, t.home)
         except ValueError as exc:
             self.feedback_message = str(exc)
             return Status.FAILURE

@@ -4,10 +4,10 @@ from __future__ import annotations
 
 from behaviours.base import Leaf, Status
 from executive.ports import Port
-from executive.telemetry import mavlink
+from executive.telemetry import Snapshot, mavlink
 
 
-def not_ready_reason(t, min_fix_type: int, require_ekf: bool) -> str | None:
+def not_ready_reason(t: Snapshot, min_fix_type: int, require_ekf: bool) -> str | None:
     """What still keeps the vehicle from being ready, or None."""
     if not t.link_ok:
         return "no autopilot heartbeat"

@@ -18,6 +18,7 @@ import py_trees
 
 from executive.mission_items import MissionItem
 from executive.mission_transfer import TransferResult
+from executive.pois import PoiSource
 
 
 @dataclass(frozen=True)
@@ -60,8 +61,8 @@ class Emergency(str, enum.Enum):
 @dataclass(frozen=True)
 class MissionContext:
     name: str
-    pois_source: object  # executive.pois.PoiSource
-    parameters: dict = field(default_factory=dict)
+    pois_source: PoiSource
+    parameters: dict[str, Any] = field(default_factory=dict)
 
 
 @dataclass(frozen=True)

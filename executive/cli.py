@@ -52,7 +52,7 @@ def _report(problems: Problems) -> int:
 
 
 def _connection(settings: ConnectionSettings, args: argparse.Namespace) -> LinkConfig:
-    url = getattr(args, "connect", None) or settings.url
+    url = getattr(args, "connect", None) or settings.url or ""
     baud = getattr(args, "baud", None) or settings.baud
     return LinkConfig(url=url, baud=baud, source_system=settings.source_system,
                       source_component=settings.source_component, target_system=settings.target_system,
@@ -382,11 +382,8 @@ def _parser() -> argparse.ArgumentParser:
 
 
 def _sim_parser() -> argparse.ArgumentParser:
-    from executive.sim.cli import add_arguments
-    from executive.sim.faults import FAULT_HELP
-    s = argparse.ArgumentParser(prog="bt-exec sim", description="run the simulated autopilot", epilog=FAULT_HELP,
-                                formatter_class=argparse.RawDescriptionHelpFormatter)
-    add_arguments(s)
+    from executive.sim.cli import parser
+    s = parser()
     s.add_argument("-v", "--verbose", action="count", default=0, help="more log (-vv: debug)")
     s.add_argument("-q", "--quiet", action="count", default=0, help="less log")
     s.set_defaults(command="sim")

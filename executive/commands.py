@@ -84,7 +84,7 @@ class CommandRequest:
 
     @property
     def accepted(self) -> bool:
-        return self.result == mavlink.MAV_RESULT_ACCEPTED
+        return self.result is CommandResult.ACCEPTED
 
     def start(self, now: float) -> "CommandRequest":
         self._deadline = now + self.timeout_s

@@ -14,7 +14,7 @@ import logging
 import threading
 import time
 from dataclasses import dataclass
-from typing import Callable, Protocol
+from typing import Any, Callable, Protocol
 
 from pymavlink import mavutil
 
@@ -65,7 +65,7 @@ class ProtocolHandler(Protocol):
 
     finished: bool
 
-    def on_message(self, msg, now: float) -> None: ...
+    def on_message(self, msg: Any, now: float) -> None: ...
 
     def on_timer(self, now: float) -> None: ...
 
@@ -91,7 +91,7 @@ class MavlinkLink:
         self._handlers: list[ProtocolHandler] = []
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None
-        self._conn = None
+        self._conn: Any = None  # pymavlink's connection (no type information)
         self.target_system: int | None = None
         self.target_component: int | None = None
         self.flavour: str | None = None
@@ -139,12 +139,12 @@ class MavlinkLink:
                 pass
 
     @property
-    def mav(self):
+    def mav(self) -> Any:
         """pymavlink's encoder, for building messages (``link.mav.command_long_encode``)."""
         return self._conn.mav
 
     # -- writes ----------------------------------------------------------------
-    def send(self, msg) -> None:
+    def send(self, msg: Any) -> None:
         with self._send_lock:
             try:
                 self._conn.mav.send(msg)
@@ -155,7 +155,7 @@ class MavlinkLink:
                 return
             self.messages_out += 1
 
-    def addressed_to_us(self, msg) -> bool:
+    def addressed_to_us(self, msg: Any) -> bool:
         """A reply meant for us, not for another GCS on the same link (targets 0 mean broadcast)."""
         ts = getattr(msg, "target_system", 0)
         tc = getattr(msg, "target_component", 0)
@@ -184,13 +184,13 @@ class MavlinkLink:
                 self._dispatch(msg, now)
             self._timers(now)
 
-    def _is_autopilot_heartbeat(self, msg) -> bool:
+    def _is_autopilot_heartbeat(self, msg: Any) -> bool:
         if msg.autopilot == mavlink.MAV_AUTOPILOT_INVALID or msg.type in _NOT_AUTOPILOT_TYPES:
             return False
         want = self.config.target_system
         return want is None or msg.get_srcSystem() == want
 
-    def _dispatch(self, msg, now: float) -> None:
+    def _dispatch(self, msg: Any, now: float) -> None:
         kind = msg.get_type()
         if kind == "BAD_DATA":
             return
@@ -203,6 +203,7 @@ class MavlinkLink:
         if src_sys != self.target_system or src_comp != self.target_component:
             return
         self.messages_in += 1
+        discovering = not self.discovered.is_set()
         if kind == "HEARTBEAT" and not self._link_ok:
             if self._ever_ok:
                 log.info("autopilot heartbeat back: asking for telemetry again")
@@ -210,12 +211,16 @@ class MavlinkLink:
             self._next_stream_request = now
         self._streams_seen.add(msg.get_msgId())
         self.store.update(msg)
+        if discovering:
+            # Only now: the first snapshot anyone takes after wait_autopilot() has this heartbeat
+            # (link up), never a link "lost" before the first HEARTBEAT was folded in.
+            self.discovered.set()
         with self._handlers_lock:
             handlers = list(self._handlers)
         for h in handlers:
             h.on_message(msg, now)
 
-    def _discover(self, msg, now: float) -> None:
+    def _discover(self, msg: Any, now: float) -> None:
         self.target_system = msg.get_srcSystem()
         self.target_component = msg.get_srcComponent()
         self.flavour = flavour_of(msg.autopilot)
@@ -223,7 +228,6 @@ class MavlinkLink:
         self.store.set_identity(self.target_system, self.target_component, msg.autopilot, msg.type)
         log.info("autopilot found: sysid %d compid %d (%s)", self.target_system,
                  self.target_component, self.flavour)
-        self.discovered.set()
 
     def _timers(self, now: float) -> None:
         if now >= self._next_heartbeat:

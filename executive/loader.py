@@ -350,7 +350,7 @@ def _parse_param_decls(node: Located | None, checker: _Checker) -> dict[str, Par
 
 def _ports_of(node: NodeSpec, registry: LeafRegistry) -> dict[str, Port]:
     if node.is_leaf:
-        return {p.name: p for p in registry[node.kind].ports} | {"name": _NAME}
+        return {p.name: p for p in registry.ports(node.kind)} | {"name": _NAME}
     return {p.name: p for p in NODE_KINDS[node.kind].keys}
 
 
@@ -456,7 +456,7 @@ def _parse_node(node: Located, path: Path, ctx: _Parse) -> NodeSpec | None:
         checker.error(body.loc, f"{kind} parameters must be a mapping of name: value")
         return None
     out = NodeSpec(kind, kind_loc, {}, {}, source=str(path))
-    ports = {p.name: p for p in registry[kind].ports} | {"name": _NAME}
+    ports = {p.name: p for p in registry.ports(kind)} | {"name": _NAME}
     for key, value in body.value.items():
         if key not in ports:
             checker.error(body.key_locs[key], f"{kind} has no parameter {key!r}; it takes: {', '.join(ports)}")
@@ -592,7 +592,7 @@ def _check_keys(root: NodeSpec, registry: LeafRegistry, checker: _Checker) -> No
     for node in root.walk():
         if not node.is_leaf:
             continue
-        for port in key_ports(registry[node.kind].ports):
+        for port in key_ports(registry.ports(node.kind)):
             key = node.params.get(port.name, port.default)
             where = node.param_locs.get(port.name, node.loc)
             table = KEYS.get(port.default)
@@ -648,7 +648,7 @@ def _unique(name: str, names: dict[str, int]) -> str:
 
 def _bind_leaf(node: NodeSpec, registry: LeafRegistry) -> dict[str, Any]:
     p = {k: v for k, v in node.params.items() if k != "name"}
-    out = {port.name: port.default for port in registry[node.kind].ports if not port.required}
+    out = {port.name: port.default for port in registry.ports(node.kind) if not port.required}
     out.update(p)
     return out
 
@@ -658,7 +658,7 @@ def _build(node: NodeSpec, names: dict[str, int], registry: LeafRegistry) -> Beh
     label = _unique(p.pop("name", None) or _default_name(node, registry), names)
     if node.is_leaf:
         try:
-            return registry[node.kind](name=label, **p)
+            return registry.build(node.kind, label, p)
         except PortError as exc:
             raise Problems([SchemaError(node.loc, f"{node.kind}: {exc}")]) from exc
     kind = NODE_KINDS[node.kind]
@@ -795,8 +795,9 @@ def _parse_pois(node: Located, mission_path: Path, checker: _Checker) -> PoiSour
     if not isinstance(file_node.value, str):
         checker.error(file_node.loc, "pois file must be a path string")
         return None
-    source = PoiSource(path=mission_path.parent / file_node.value, format=fmt)
-    if not source.path.exists():
+    path = mission_path.parent / file_node.value
+    source = PoiSource(path=path, format=fmt)
+    if not path.exists():
         checker.error(file_node.loc, f"PoI file {file_node.value} does not exist (looked for {source.path})")
         return source
     try:

@@ -40,7 +40,7 @@ def photo_item(flavour: str | None) -> MissionItem:
     return MissionItem(mavlink.MAV_CMD_IMAGE_START_CAPTURE, frame=mavlink.MAV_FRAME_MISSION, param3=1)
 
 
-def build_mission(pois, p: BuildParameters, flavour: str | None,
+def build_mission(pois: list[Poi], p: BuildParameters, flavour: str | None,
                   start: tuple[float, float] | None, home: tuple[float, float] | None = None) -> MissionPlan:
     """Take-off at ``start``, one NAV_WAYPOINT per PoI (and a photo where asked), then RTL or LAND.
 
@@ -82,14 +82,14 @@ _NOT_KEPT = {
 }
 
 
-def autopilot_notes(p: BuildParameters, flavour: str) -> list[str]:
+def autopilot_notes(p: BuildParameters, flavour: str | None) -> list[str]:
     """One line for each mission parameter that ``flavour`` will not keep as given."""
     plan = build_mission([Poi(0.0, 0.0)], p, flavour, (0.0, 0.0))
     waypoint = plan.items[plan.poi_seqs[0]]
     storage = storage_for(flavour)
     notes = []
     for field in ignored_fields(waypoint, storage):
-        text = _NOT_KEPT.get((flavour, waypoint.command, field))
+        text = _NOT_KEPT.get((flavour or "", waypoint.command, field))
         if text is None:
             continue
         value = getattr(waypoint, field)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 from pymavlink import mavutil
 
@@ -50,10 +51,10 @@ class MissionItem:
         return self.command <= _NAV_MAX
 
     @classmethod
-    def at(cls, command: int, lat: float, lon: float, alt: float, **kw) -> "MissionItem":
+    def at(cls, command: int, lat: float, lon: float, alt: float, **kw: Any) -> "MissionItem":
         return cls(command=command, x=round(lat * 1e7), y=round(lon * 1e7), z=float(alt), **kw)
 
-    def encode(self, mav, target_system: int, target_component: int, seq: int, legacy: bool = False):
+    def encode(self, mav: Any, target_system: int, target_component: int, seq: int, legacy: bool = False) -> Any:
         """The MISSION_ITEM_INT (or, for ``legacy``, MISSION_ITEM) for ``seq``."""
         if legacy:
             frame = _FRAME_KIND.get(self.frame, self.frame)
@@ -67,7 +68,7 @@ class MissionItem:
             self.x, self.y, self.z, self.mission_type)
 
     @classmethod
-    def from_message(cls, msg) -> "MissionItem":
+    def from_message(cls, msg: Any) -> "MissionItem":
         """From a MISSION_ITEM_INT or a legacy MISSION_ITEM (float degrees)."""
         if msg.get_type() == "MISSION_ITEM":
             x, y = round(msg.x * 1e7), round(msg.y * 1e7)

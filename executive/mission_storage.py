@@ -22,6 +22,7 @@ from __future__ import annotations
 import math
 import struct
 from dataclasses import dataclass
+from typing import Any
 
 from pymavlink import mavutil
 
@@ -43,7 +44,7 @@ _LOCATION_FIELDS = ("x", "y", "z")
 
 
 def _f32(v: float) -> float:
-    return struct.unpack("<f", struct.pack("<f", v))[0]
+    return float(struct.unpack("<f", struct.pack("<f", v))[0])
 
 
 def _keep(rule: str, v: float) -> float:
@@ -75,7 +76,7 @@ class Kept:
 
 
 # ArduPilot: a located command keeps x/y in degE7 and z in cm; others read back 0/0/0 in frame 0.
-_AP_LOC = dict(location=True, xy=POS, z=CM)
+_AP_LOC: dict[str, Any] = dict(location=True, xy=POS, z=CM)
 C = mavlink
 ARDUPILOT_KEPT: dict[int, Kept] = {
     C.MAV_CMD_NAV_WAYPOINT: Kept((INT, DROP, DROP, DROP), **_AP_LOC),   # hold s only (Copter)
@@ -116,7 +117,7 @@ ARDUPILOT_KEPT: dict[int, Kept] = {
     C.MAV_CMD_DO_WINCH: Kept((INT, INT, F32, F32)),
 }
 
-_PX4_NAV = dict(location=True, xy=POS, z=F32)
+_PX4_NAV: dict[str, Any] = dict(location=True, xy=POS, z=F32)
 PX4_KEPT: dict[int, Kept] = {
     cmd: Kept(**_PX4_NAV) for cmd in (
         C.MAV_CMD_NAV_WAYPOINT, C.MAV_CMD_NAV_LOITER_UNLIM, C.MAV_CMD_NAV_LOITER_TURNS,
@@ -175,7 +176,7 @@ STRICT = Storage("strict", {}, home_slot=False, frames={})
 
 
 def storage_for(flavour: str | None) -> Storage:
-    return {FLAVOUR_ARDUPILOT: ARDUPILOT, FLAVOUR_PX4: PX4}.get(flavour, STRICT)
+    return {FLAVOUR_ARDUPILOT: ARDUPILOT, FLAVOUR_PX4: PX4}.get(flavour or "", STRICT)
 
 
 def stored_form(item: MissionItem, storage: Storage) -> MissionItem:
@@ -183,16 +184,17 @@ def stored_form(item: MissionItem, storage: Storage) -> MissionItem:
     kept = storage.kept_for(item.command)
     frame = storage.frame(item.command, item.frame)
     if kept is None:
-        return MissionItem(item.command, frame, *(_f32(p) for p in _params(item)), item.x, item.y,
-                           _f32(item.z), 0, 1, item.mission_type)
-    params = tuple(_keep(rule, p) for rule, p in zip(kept.params, _params(item)))
+        p1, p2, p3, p4 = (_f32(p) for p in _params(item))
+        return MissionItem(item.command, frame, p1, p2, p3, p4, item.x, item.y, _f32(item.z), 0, 1,
+                           item.mission_type)
+    p1, p2, p3, p4 = (_keep(rule, p) for rule, p in zip(kept.params, _params(item)))
     if kept.location:
         x, y, z = item.x, item.y, _keep(kept.z, item.z)
     else:
         x = int(_keep(kept.xy, item.x)) if kept.xy != DROP else 0
         y = int(_keep(kept.xy, item.y)) if kept.xy != DROP else 0
         z = _keep(kept.z, item.z)
-    return MissionItem(item.command, frame, *params, x, y, z, 0, 1, item.mission_type)
+    return MissionItem(item.command, frame, p1, p2, p3, p4, x, y, z, 0, 1, item.mission_type)
 
 
 def _params(item: MissionItem) -> tuple[float, float, float, float]:
@@ -229,17 +231,17 @@ class Mismatch:
         return text
 
 
-def command_label(command) -> str:
+def command_label(command: object) -> str:
     entry = mavlink.enums["MAV_CMD"].get(command)
     return entry.name.replace("MAV_CMD_", "") if entry else str(command)
 
 
-def frame_label(frame) -> str:
+def frame_label(frame: object) -> str:
     entry = mavlink.enums["MAV_FRAME"].get(frame)
     return entry.name.replace("MAV_FRAME_", "") if entry else str(frame)
 
 
-def _num(v) -> str:
+def _num(v: object) -> str:
     if isinstance(v, float):
         return f"{v:.7g}"
     return str(v)

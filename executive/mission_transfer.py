@@ -2,8 +2,8 @@
 
 Each transfer is a small state machine driven by the link's reader thread, so
 a MISSION_REQUEST_INT is answered the moment it arrives, whatever the tick
-rate. Timeouts and retries follow the protocol's defaults (1500 ms, 250 ms
-per item, 5 retries); the retry counter restarts whenever the transfer makes
+rate. Timeouts and retries follow the protocol's defaults (:class:`TransferTimeouts`);
+the retry counter restarts whenever the transfer makes
 progress. Duplicate and out-of-order requests are served, not errors, and so
 is ArduPilot's MISSION_ACK(INVALID_SEQUENCE) for an item it already had.
 
@@ -185,6 +185,7 @@ class MissionTransfer:
         self.timeouts = timeouts
         self.outcome: TransferResult | None = None
         self.detail = ""
+        self.items: list[MissionItem] = []
         self.total = 0
         self.done_items = 0
         self.started_at: float | None = None
@@ -204,6 +205,10 @@ class MissionTransfer:
         if self.started_at is None or self.ended_at is None:
             return None
         return self.ended_at - self.started_at
+
+    @property
+    def last_item_requested(self) -> bool:
+        return False
 
     def start(self, now: float) -> "MissionTransfer":
         """Queue the transfer on its link; it begins at once unless another is under way."""
@@ -298,8 +303,9 @@ class MissionUpload(MissionTransfer):
 
     def _send_item(self, seq: int, legacy: bool) -> None:
         self._last_sent = (seq, legacy)
-        self._link.send(self.items[seq].encode(
-            self._link.mav, self._link.target_system, self._link.target_component, seq, legacy))
+        # Transfers start after discovery, so the target is known.
+        ts, tc = self._link.target_system or 0, self._link.target_component or 0
+        self._link.send(self.items[seq].encode(self._link.mav, ts, tc, seq, legacy))
 
     @property
     def last_item_requested(self) -> bool:
@@ -358,7 +364,6 @@ class MissionDownload(MissionTransfer):
 
     def __init__(self, link: MavlinkLink, **kw: Any) -> None:
         super().__init__(link, **kw)
-        self.items: list[MissionItem] = []
 
     def _begin(self, now: float) -> None:
         self.started_at = now

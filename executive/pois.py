@@ -38,6 +38,8 @@ class PoiSource:
     def read(self) -> list[Poi]:
         if self.inline is not None:
             return list(self.inline)
+        if self.path is None:
+            raise ValueError("a PoI source needs a path or an inline list")
         return read_poi_file(self.path, self.format)
 
     def describe(self) -> str:

@@ -27,7 +27,7 @@ class Port:
     type: type
     default: Any = REQUIRED
     doc: str = ""
-    choices: tuple | None = None
+    choices: tuple[Any, ...] | None = None
     minimum: float | None = None
     maximum: float | None = None
 

@@ -7,34 +7,39 @@ The executive knows leaves only through this table; ``behaviours`` fills it
 
 from __future__ import annotations
 
-from typing import Any, Iterator, Protocol
+from typing import Any, Iterator
 
 import py_trees
 
 from executive.ports import Port
 
-
-class LeafClass(Protocol):
-    """What the loader needs of a leaf class: its name, its ports, and a constructor."""
-
-    __name__: str
-    ports: tuple[Port, ...]
-
-    def __call__(self, name: str | None = ..., **params: Any) -> py_trees.behaviour.Behaviour: ...
+LeafClass = type[py_trees.behaviour.Behaviour]
 
 
 class LeafRegistry:
-    """Leaf classes by the name a tree file uses for them."""
+    """Leaf classes by the name a tree file uses for them, with the ports each declares."""
 
     def __init__(self) -> None:
         self._leaves: dict[str, LeafClass] = {}
+        self._ports: dict[str, tuple[Port, ...]] = {}
 
     def register(self, cls: LeafClass, name: str | None = None) -> LeafClass:
         key = name or cls.__name__
         if key in self._leaves and self._leaves[key] is not cls:
             raise ValueError(f"leaf {key!r} is registered twice")
+        ports = getattr(cls, "ports", ())
+        if not all(isinstance(p, Port) for p in ports):
+            raise TypeError(f"{key}.ports must be a tuple of executive.ports.Port")
         self._leaves[key] = cls
+        self._ports[key] = tuple(ports)
         return cls
+
+    def ports(self, name: str) -> tuple[Port, ...]:
+        return self._ports[name]
+
+    def build(self, name: str, label: str, params: dict[str, Any]) -> py_trees.behaviour.Behaviour:
+        """A new leaf: the class's constructor checks ``params`` against its ports again."""
+        return self._leaves[name](name=label, **params)
 
     def __contains__(self, name: object) -> bool:
         return name in self._leaves

@@ -67,7 +67,7 @@ class RunResult:
 LOGGED_KEYS = ("transfer_progress", "progress", "emergency")
 
 
-def _jsonable(value):
+def _jsonable(value: Any) -> Any:
     if dataclasses.is_dataclass(value) and not isinstance(value, type):
         return _jsonable(dataclasses.asdict(value))
     if isinstance(value, float) and not math.isfinite(value):
@@ -85,7 +85,7 @@ class JsonLinesLog:
     def __init__(self, stream: TextIO):
         self._stream = stream
 
-    def write(self, record: dict) -> None:
+    def write(self, record: dict[str, Any]) -> None:
         self._stream.write(json.dumps(_jsonable(record), default=str) + "\n")
 
     def close(self) -> None:
@@ -120,8 +120,8 @@ class Runner:
         self._stop_reason: str | None = None
         self._statuses: dict[int, py_trees.common.Status] = {}
         self._feedback: dict[int, str] = {}
-        self._last_snapshot = None
-        self._last_keys: dict = {}
+        self._last_snapshot: Snapshot | None = None
+        self._last_keys: dict[str, Any] = {}
         self.ticks = 0
         self.tick_times: deque[float] = deque(maxlen=1000)
 
@@ -187,8 +187,9 @@ class Runner:
         return result
 
     # -- logging -------------------------------------------------------------
-    def _record(self, snapshot, elapsed: float) -> None:
-        changed_nodes, feedback = {}, {}
+    def _record(self, snapshot: Snapshot, elapsed: float) -> None:
+        changed_nodes: dict[str, str] = {}
+        feedback: dict[str, str] = {}
         for node in self.root.iterate():
             key = id(node)
             status = node.status
@@ -204,11 +205,11 @@ class Runner:
                 feedback[node.name] = node.feedback_message
         fields = snapshot.changed_fields(self._last_snapshot)
         self._last_snapshot = snapshot
-        keys = {}
-        for key in LOGGED_KEYS:
-            value = blackboard.read(key)
-            if value != self._last_keys.get(key):
-                self._last_keys[key] = keys[key] = value
+        keys: dict[str, Any] = {}
+        for name in LOGGED_KEYS:
+            value = blackboard.read(name)
+            if value != self._last_keys.get(name):
+                self._last_keys[name] = keys[name] = value
         if self._jsonl is not None and (changed_nodes or feedback or fields or keys):
             record = {"t": round(elapsed, 3), "time": round(time.time(), 3), "tick": self.ticks,
                       "nodes": changed_nodes,

@@ -12,7 +12,7 @@ import math
 import threading
 import time
 from dataclasses import dataclass
-from typing import Callable
+from typing import Any, Callable
 
 from pymavlink import mavutil
 
@@ -100,7 +100,7 @@ class Snapshot:
     # STATUSTEXT (most recent last)
     statustext: tuple[str, ...] = ()
 
-    def changed_fields(self, other: "Snapshot | None") -> dict:
+    def changed_fields(self, other: "Snapshot | None") -> dict[str, Any]:
         """Fields that differ from ``other`` (all of them if it is ``None``)."""
         out = {}
         for f in dataclasses.fields(self):
@@ -124,7 +124,7 @@ class Snapshot:
     def on_ground(self) -> bool:
         """EXTENDED_SYS_STATE says so; without it, disarmed or below 0.5 m relative."""
         if self.landed_state not in (None, mavlink.MAV_LANDED_STATE_UNDEFINED):
-            return self.landed_state == mavlink.MAV_LANDED_STATE_ON_GROUND
+            return bool(self.landed_state == mavlink.MAV_LANDED_STATE_ON_GROUND)
         return not self.armed or (self.alt_rel_m is not None and self.alt_rel_m < 0.5)
 
     @property
@@ -155,10 +155,10 @@ class TelemetryStore:
     def __init__(self, link_timeout_s: float = 3.0, clock: Callable[[], float] = time.monotonic):
         self._lock = threading.Lock()
         self._clock = clock
-        self._values: dict = {}
+        self._values: dict[str, Any] = {}
         self._reached: list[int] = []
         self._reached_set: set[int] = set()
-        self._statustext: list[str] = []
+        self._texts: list[str] = []
         self._last_heartbeat: float | None = None
         self._link_timeout_s = link_timeout_s
         self._link_was_ok = False
@@ -171,7 +171,7 @@ class TelemetryStore:
             self._values.update(target_system=sysid, target_component=compid,
                                 flavour=flavour_of(autopilot), vehicle_type=vehicle_type)
 
-    def update(self, msg) -> None:
+    def update(self, msg: Any) -> None:
         """Fold one message from the autopilot into the store."""
         kind = msg.get_type()
         handler = _HANDLERS.get(kind)
@@ -190,12 +190,8 @@ class TelemetryStore:
         """Called periodically by the reader thread: notices heartbeat loss.
 
         Returns whether the link is up."""
-        lost = False
         with self._lock:
-            if self._link_was_ok and self._age() > self._link_timeout_s:
-                self._link_was_ok = False
-                self._outages += 1
-                lost = True
+            lost = self._notice_loss()
             ok = self._link_was_ok
         if lost and self.on_safety_change:
             self.on_safety_change()
@@ -208,6 +204,17 @@ class TelemetryStore:
             self._reached_set.clear()
             self._values.pop("mission_current_seq", None)
 
+    def _notice_loss(self) -> bool:
+        """With the lock held: the heartbeat is overdue, so the link is lost (and counted) now.
+
+        Both the reader thread's periodic check and a snapshot call this, so an
+        outage the tree saw is always counted, however short."""
+        if self._link_was_ok and self._age() > self._link_timeout_s:
+            self._link_was_ok = False
+            self._outages += 1
+            return True
+        return False
+
     def _age(self) -> float:
         if self._last_heartbeat is None:
             return math.inf
@@ -216,20 +223,21 @@ class TelemetryStore:
     # -- reads (runner) ------------------------------------------------------
     def snapshot(self) -> Snapshot:
         with self._lock:
+            self._notice_loss()
             age = self._age()
             values = dict(self._values)
             values.update(
                 time=self._clock(),
                 heartbeat_age_s=age,
-                link_ok=self._link_was_ok and age <= self._link_timeout_s,
+                link_ok=self._link_was_ok,
                 link_outages=self._outages,
                 mission_reached=tuple(self._reached),
-                statustext=tuple(self._statustext),
+                statustext=tuple(self._texts),
             )
         return Snapshot(**values)
 
     # -- per-message folding (called with the lock held) ----------------------
-    def _heartbeat(self, m) -> None:
+    def _heartbeat(self, m: Any) -> None:
         v = self._values
         self._last_heartbeat = self._clock()
         self._link_was_ok = True
@@ -240,7 +248,7 @@ class TelemetryStore:
         v["armed"] = bool(m.base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED)
         v["mode"] = mavutil.mode_string_v10(m)
 
-    def _sys_status(self, m) -> None:
+    def _sys_status(self, m: Any) -> None:
         v = self._values
         v["sensors_present"] = m.onboard_control_sensors_present
         v["sensors_enabled"] = m.onboard_control_sensors_enabled
@@ -253,7 +261,7 @@ class TelemetryStore:
         if m.battery_remaining != -1:
             v["battery_remaining_pct"] = float(m.battery_remaining)
 
-    def _battery_status(self, m) -> None:
+    def _battery_status(self, m: Any) -> None:
         if m.id != 0:
             return
         v = self._values
@@ -262,7 +270,7 @@ class TelemetryStore:
         if m.current_battery != -1:
             v["battery_current_a"] = m.current_battery / 100.0
 
-    def _global_position_int(self, m) -> None:
+    def _global_position_int(self, m: Any) -> None:
         v = self._values
         v["lat_deg"] = m.lat / 1e7
         v["lon_deg"] = m.lon / 1e7
@@ -270,41 +278,41 @@ class TelemetryStore:
         v["alt_rel_m"] = m.relative_alt / 1000.0
         v["position_time"] = self._clock()
 
-    def _gps_raw_int(self, m) -> None:
+    def _gps_raw_int(self, m: Any) -> None:
         self._values["gps_fix_type"] = m.fix_type
         self._values["satellites_visible"] = None if m.satellites_visible == 255 else m.satellites_visible
 
-    def _home_position(self, m) -> None:
+    def _home_position(self, m: Any) -> None:
         self._values.update(home_lat_deg=m.latitude / 1e7, home_lon_deg=m.longitude / 1e7,
                             home_alt_msl_m=m.altitude / 1000.0)
 
-    def _extended_sys_state(self, m) -> None:
+    def _extended_sys_state(self, m: Any) -> None:
         self._values["landed_state"] = m.landed_state
 
-    def _ekf_status_report(self, m) -> None:
+    def _ekf_status_report(self, m: Any) -> None:
         self._values["ekf_flags"] = m.flags
 
-    def _mission_current(self, m) -> None:
+    def _mission_current(self, m: Any) -> None:
         self._values["mission_current_seq"] = m.seq
         self._values["mission_current_time"] = self._clock()
 
-    def _mission_item_reached(self, m) -> None:
+    def _mission_item_reached(self, m: Any) -> None:
         if m.seq not in self._reached_set:
             self._reached_set.add(m.seq)
             self._reached.append(m.seq)
 
-    def _command_ack(self, m) -> None:
+    def _command_ack(self, m: Any) -> None:
         self._values["last_command_ack"] = (m.command, m.result)
 
-    def _mission_ack(self, m) -> None:
+    def _mission_ack(self, m: Any) -> None:
         self._values["last_mission_ack"] = (m.type, getattr(m, "mission_type", 0))
 
-    def _statustext(self, m) -> None:
+    def _statustext(self, m: Any) -> None:
         text = m.text
         if isinstance(text, bytes):
             text = text.decode("utf-8", "replace")
-        self._statustext.append(text.rstrip("\x00"))
-        del self._statustext[:-STATUSTEXT_KEPT]
+        self._texts.append(text.rstrip("\x00"))
+        del self._texts[:-STATUSTEXT_KEPT]
 
 
 _HANDLERS = {

@@ -158,7 +158,7 @@ class Vehicle:
 
     @property
     def modes(self) -> ModeRoles:
-        return MODE_ROLES.get(self.flavour, MODE_ROLES[FLAVOUR_ARDUPILOT])
+        return MODE_ROLES.get(self.flavour or FLAVOUR_ARDUPILOT, MODE_ROLES[FLAVOUR_ARDUPILOT])
 
     @property
     def in_control(self) -> bool:

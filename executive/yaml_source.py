@@ -67,7 +67,7 @@ class Located:
         return self.value
 
 
-def _loc(file: str, mark) -> Loc:
+def _loc(file: str, mark: Any) -> Loc:
     return Loc(file, mark.line + 1, mark.column + 1)
 
 
@@ -106,7 +106,7 @@ def loads(text: str, name: str) -> Located:
     return result
 
 
-def _convert(node, name, constructor, errors, active) -> Located:
+def _convert(node: Any, name: str, constructor: Any, errors: list[SchemaError], active: set[int]) -> Located:
     loc = _loc(name, node.start_mark)
     if isinstance(node, yaml.MappingNode):
         if id(node) in active:

@@ -10,6 +10,16 @@ from tests.fakes import Board  # noqa: E402
 ROOT = Path(__file__).resolve().parent.parent
 SHARED = ROOT.parent / "shared"
 
+# A test that talks MAVLink to something running beside it (the simulator, a peer autopilot, MAVSDK,
+# SITL, a bt-exec process) takes seconds: it is `slow`, and `pytest -m "not slow"` is the edit-test loop.
+SLOW_FIXTURES = {"make_sim", "connect", "arducopter", "ground_station", "gcs_for", "peer"}
+
+
+def pytest_collection_modifyitems(config, items):
+    for item in items:
+        if SLOW_FIXTURES & set(item.fixturenames) or "sitl" in item.keywords:
+            item.add_marker(pytest.mark.slow)
+
 
 @pytest.fixture
 def board():

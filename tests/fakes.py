@@ -10,14 +10,16 @@ checks it, below).
 from __future__ import annotations
 
 import dataclasses
+from typing import Any
 
 import py_trees
 
 from executive import blackboard
 from executive.commands import CommandResult
-from executive.mission_transfer import TransferResult
+from executive.mission_items import MissionItem
+from executive.mission_transfer import DEFAULT_TIMEOUTS, TransferResult, TransferTimeouts
 from executive.telemetry import FLAVOUR_ARDUPILOT, FLAVOUR_PX4, Snapshot, mavlink
-from executive.vehicle import MODE_ROLES, RefusedRequest, VehicleInterface
+from executive.vehicle import MODE_ROLES, ModeRoles, RefusedRequest, VehicleInterface
 
 ACCEPTED = CommandResult.ACCEPTED
 FAILED = CommandResult.FAILED
@@ -29,7 +31,7 @@ RELINQUISHED = CommandResult.NOT_IN_CONTROL
 HOME = (-30.0720, -51.1200)
 
 
-def snapshot(**kw) -> Snapshot:
+def snapshot(**kw: Any) -> Snapshot:
     """A ready, disarmed ArduCopter at home, unless told otherwise."""
     base = dict(time=0.0, link_ok=True, heartbeat_age_s=0.1, heartbeats=10, target_system=1,
                 target_component=1, flavour=FLAVOUR_ARDUPILOT, vehicle_type=mavlink.MAV_TYPE_QUADROTOR,
@@ -42,7 +44,7 @@ def snapshot(**kw) -> Snapshot:
     return Snapshot(**base)
 
 
-def flying(**kw) -> Snapshot:
+def flying(**kw: Any) -> Snapshot:
     base = dict(armed=True, mode="AUTO", alt_rel_m=40.0, landed_state=mavlink.MAV_LANDED_STATE_IN_AIR,
                 system_status=mavlink.MAV_STATE_ACTIVE)
     base.update(kw)
@@ -50,10 +52,10 @@ def flying(**kw) -> Snapshot:
 
 
 class FakeRequest:
-    def __init__(self, name: str, *args):
+    def __init__(self, name: str, *args: Any) -> None:
         self.name = name
         self.args = args
-        self.result = None
+        self.result: CommandResult | None = None
         self.finished = False
         self.cancelled = False
 
@@ -72,14 +74,14 @@ class FakeRequest:
 
 
 class FakeTransfer:
-    def __init__(self, kind: str, items=None):
+    def __init__(self, kind: str, items: list[MissionItem] | None = None) -> None:
         self.kind = kind
         self.items = list(items or [])
         self.total = len(self.items)
         self.done_items = 0
-        self.outcome = None
+        self.outcome: TransferResult | None = None
         self.finished = False
-        self.seconds = None
+        self.seconds: float | None = None
         self.cancelled = False
         self.last_item_requested = False
         self.detail = ""
@@ -88,7 +90,7 @@ class FakeTransfer:
     def ok(self) -> bool:
         return self.outcome is TransferResult.ACCEPTED
 
-    def finish(self, outcome: TransferResult | str = TransferResult.ACCEPTED, items=None,
+    def finish(self, outcome: TransferResult | str = TransferResult.ACCEPTED, items: list[MissionItem] | None = None,
                seconds: float = 0.1) -> None:
         if items is not None:
             self.items = list(items)
@@ -102,28 +104,28 @@ class FakeTransfer:
 class FakeVehicle:
     """The Vehicle interface, recording every call in ``sent``."""
 
-    def __init__(self, flavour: str = FLAVOUR_ARDUPILOT):
-        self.flavour = flavour
-        self.sent: list[tuple] = []
+    def __init__(self, flavour: str = FLAVOUR_ARDUPILOT) -> None:
+        self.flavour: str | None = flavour
+        self.sent: list[tuple[Any, ...]] = []
         self.requests: list[FakeRequest] = []
         self.transfers: list[FakeTransfer] = []
-        self.commanded_mode = None
+        self.commanded_mode: str | None = None
         self._pending: FakeRequest | None = None
-        self.relinquished_reason = None
+        self.relinquished_reason: str | None = None
 
     @property
     def has_home_slot(self) -> bool:
         return self.flavour == FLAVOUR_ARDUPILOT
 
     @property
-    def modes(self):
-        return MODE_ROLES[self.flavour]
+    def modes(self) -> ModeRoles:
+        return MODE_ROLES[self.flavour or FLAVOUR_ARDUPILOT]
 
     @property
     def last(self) -> FakeRequest:
         return self.requests[-1]
 
-    def _request(self, name, *args):
+    def _request(self, name: str, *args: Any) -> FakeRequest | RefusedRequest:
         if self.relinquished_reason is not None:
             return RefusedRequest(0)
         self.sent.append((name, *args))
@@ -131,35 +133,35 @@ class FakeVehicle:
         self.requests.append(req)
         return req
 
-    def set_mode(self, name):
+    def set_mode(self, name: str) -> FakeRequest | RefusedRequest:
         req = self._request("set_mode", name)
         if isinstance(req, FakeRequest):
             self._pending = req
         return req
 
-    def arm(self, force=False):
+    def arm(self, force: bool = False) -> FakeRequest | RefusedRequest:
         return self._request("arm")
 
-    def disarm(self, force=False):
+    def disarm(self, force: bool = False) -> FakeRequest | RefusedRequest:
         return self._request("disarm")
 
-    def start_mission(self, first=0, last=0):
+    def start_mission(self, first: int = 0, last: int = 0) -> FakeRequest | RefusedRequest:
         return self._request("start_mission")
 
-    def request_message(self, message_id):
+    def request_message(self, message_id: int) -> FakeRequest | RefusedRequest:
         return self._request("request_message", message_id)
 
-    def command(self, command, *params, **kw):
+    def command(self, command: int, *params: float, **kw: Any) -> FakeRequest | RefusedRequest:
         return self._request("command", command, *params)
 
-    def mode_state(self):
+    def mode_state(self) -> tuple[str | None, str | None]:
         if self._pending is not None and self._pending.finished:
             if self._pending.accepted:
                 self.commanded_mode = self._pending.args[0]
             self._pending = None
         return self.commanded_mode, (self._pending.args[0] if self._pending else None)
 
-    def upload_mission(self, items, timeouts=None):
+    def upload_mission(self, items: list[MissionItem], timeouts: TransferTimeouts = DEFAULT_TIMEOUTS) -> FakeTransfer:
         if self.relinquished_reason is not None:
             t = FakeTransfer("upload", items)
             t.finish(TransferResult.NOT_IN_CONTROL)
@@ -169,7 +171,7 @@ class FakeVehicle:
         self.transfers.append(t)
         return t
 
-    def download_mission(self, timeouts=None):
+    def download_mission(self, timeouts: TransferTimeouts = DEFAULT_TIMEOUTS) -> FakeTransfer:
         if self.relinquished_reason is not None:
             t = FakeTransfer("download")
             t.finish(TransferResult.NOT_IN_CONTROL)
@@ -179,12 +181,12 @@ class FakeVehicle:
         self.transfers.append(t)
         return t
 
-    def cancel_transfer(self, transfer):
+    def cancel_transfer(self, transfer: Any) -> None:
         self.sent.append(("cancel", transfer.kind))
         transfer.cancelled = True
         transfer.finish(TransferResult.CANCELLED)
 
-    def relinquish(self, reason):
+    def relinquish(self, reason: str) -> None:
         self.relinquished_reason = reason
         self.sent.append(("relinquish",))
 
@@ -200,7 +202,7 @@ def _satisfies_the_protocol(fake: FakeVehicle) -> VehicleInterface:
 class Board:
     """Blackboard set up as the runner would, with a fake vehicle."""
 
-    def __init__(self, vehicle: FakeVehicle | None = None):
+    def __init__(self, vehicle: FakeVehicle | None = None) -> None:
         blackboard.reset()
         self.vehicle = vehicle or FakeVehicle()
         self._set_up: set[int] = set()
@@ -212,23 +214,23 @@ class Board:
         blackboard.write("telemetry", snap)
         return snap
 
-    def update(self, **kw) -> Snapshot:
+    def update(self, **kw: Any) -> Snapshot:
         return self.set(dataclasses.replace(self.get("telemetry"), **kw))
 
-    def get(self, key):
+    def get(self, key: str) -> Any:
         return blackboard.read(key)
 
-    def put(self, key, value):
+    def put(self, key: str, value: Any) -> None:
         blackboard.write(key, value)
 
-    def setup(self, behaviour) -> None:
+    def setup(self, behaviour: py_trees.behaviour.Behaviour) -> None:
         """What the runner's ``BehaviourTree.setup(vehicle=...)`` does, for one behaviour and its children."""
         for node in behaviour.iterate():
             if id(node) not in self._set_up:
                 node.setup(vehicle=self.vehicle)
                 self._set_up.add(id(node))
 
-    def tick(self, behaviour) -> py_trees.common.Status:
+    def tick(self, behaviour: py_trees.behaviour.Behaviour) -> py_trees.common.Status:
         self.setup(behaviour)
         behaviour.tick_once()
         return behaviour.status

@@ -10,7 +10,7 @@ from executive.telemetry import distance_m
 from tests.conftest import ROOT, read_trace, sim_url
 
 HOME = (-30.0720, -51.1200)
-pytestmark = pytest.mark.timeout(120)
+pytestmark = [pytest.mark.timeout(120), pytest.mark.slow]
 
 
 def survey_with(tmp_path, **params):

@@ -11,6 +11,7 @@ import json
 import math
 import threading
 import time
+from typing import Any
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
@@ -42,11 +43,11 @@ EKF_NO_GPS = M.EKF_ATTITUDE | M.EKF_VELOCITY_VERT | M.EKF_POS_VERT_ABS | M.EKF_C
 class Trace:
     """JSON lines: every message in and out, and vehicle events."""
 
-    def __init__(self, path):
+    def __init__(self, path: Any) -> None:
         self._f = open(path, "w", buffering=1) if path else None
         self._lock = threading.Lock()
 
-    def write(self, record: dict) -> None:
+    def write(self, record: dict[str, Any]) -> None:
         if self._f is None:
             return
         with self._lock:
@@ -57,15 +58,16 @@ class Trace:
             self._f.close()
 
 
-def _plain(v):
+def _plain(v: Any) -> str:
     if isinstance(v, (bytes, bytearray)):
         return v.decode("utf-8", "replace")
     return str(v)
 
 
 class SimAutopilot:
-    def __init__(self, transport, config: Config | None = None, speedup: float = 1.0,
-                 faults: list[Fault] = (), capacity: int = 700, trace_path=None, params: dict | None = None):
+    def __init__(self, transport: Any, config: Config | None = None, speedup: float = 1.0,
+                 faults: list[Fault] | tuple[Fault, ...] = (), capacity: int = 700, trace_path: Any = None,
+                 params: dict[str, float] | None = None) -> None:
         self.transport = transport
         self.mav = transport.mav
         self.model = VehicleModel(config or Config())
@@ -76,13 +78,14 @@ class SimAutopilot:
         self.intervals: dict[int, float] = {}  # msg id -> seconds (wall)
         self._due: dict[int, float] = {}
         self._next_heartbeat = 0.0
-        self._timed = sorted((f for f in faults if f.at is not None), key=lambda f: f.at)
+        self._timed = sorted((f for f in faults if f.at is not None), key=lambda f: f.at or 0.0)
         for f in faults:
             self._apply_static(f)
         self._boot_wall = time.monotonic()
         self._stop = threading.Event()
-        self._thread = None
-        self._last_mission_current = None
+        self._thread: threading.Thread | None = None
+        self._last_mission_current: int | None = None
+        self._pending_once: list[Any] = []
 
     # -- faults ----------------------------------------------------------------
     def _apply_static(self, f: Fault) -> None:
@@ -93,27 +96,28 @@ class SimAutopilot:
         elif f.kind == "loss-out":
             self.transport.loss_out = f.value
         elif f.kind == "dup":
-            self.server.dup_p = f.value
+            self.server.dup_p = float(f.value)
         elif f.kind == "nack":
-            self.server.pending_nack.append(f.value)
+            self.server.pending_nack.append(int(f.value))
 
     def _apply_timed(self) -> None:
-        while self._timed and self.model.t >= self._timed[0].at:
+        while self._timed and self.model.t >= (self._timed[0].at or 0.0):
             f = self._timed.pop(0)
+            value: Any = f.value
             self._event("fault", kind=f.kind, value=f.value)
             if f.kind == "outage":
-                self.transport.silent_until = time.monotonic() + f.value
+                self.transport.silent_until = time.monotonic() + value
             elif f.kind == "battery":
-                self.model.used_ah = max(self.model.used_ah, self.model.cfg.capacity_ah * (1 - f.value / 100.0))
+                self.model.used_ah = max(self.model.used_ah, self.model.cfg.capacity_ah * (1 - value / 100.0))
             elif f.kind == "gps":
                 self.model.lose_gps()
             elif f.kind == "mode":
-                result, _ = self.model.set_mode(f.value)
+                result, _ = self.model.set_mode(value)
                 if result != M.MAV_RESULT_ACCEPTED:
-                    self._event("fault_mode_refused", mode=f.value)
+                    self._event("fault_mode_refused", mode=value)
 
     # -- sending -----------------------------------------------------------
-    def _send(self, msg) -> bool:
+    def _send(self, msg: Any) -> bool:
         dropped = self.transport.drops_next()
         name = msg.get_type()
         record = {"wall": time.monotonic(), "sim": round(self.model.t, 3), "dir": "out", "type": name,
@@ -124,7 +128,7 @@ class SimAutopilot:
         self.transport.send(msg, dropped)
         return not dropped
 
-    def _event(self, name: str, **fields) -> None:
+    def _event(self, name: str, **fields: Any) -> None:
         self.trace.write({"wall": time.monotonic(), "sim": round(self.model.t, 3), "event": name, **fields})
 
     def _text(self, text: str, severity: int = M.MAV_SEVERITY_INFO) -> None:
@@ -134,7 +138,7 @@ class SimAutopilot:
         return int((time.monotonic() - self._boot_wall) * 1000) & 0xFFFFFFFF
 
     # -- telemetry ---------------------------------------------------------
-    def _message(self, msg_id: int):
+    def _message(self, msg_id: int) -> Any:
         m, mav = self.model, self.mav
         if msg_id == M.MAVLINK_MSG_ID_HEARTBEAT:
             base = M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED | M.MAV_MODE_FLAG_STABILIZE_ENABLED
@@ -208,14 +212,14 @@ class SimAutopilot:
     def _set_interval(self, msg_id: int, interval_us: float) -> int:
         if msg_id not in (M.MAVLINK_MSG_ID_HEARTBEAT,) and self._message(msg_id) is None \
                 and msg_id not in (M.MAVLINK_MSG_ID_GLOBAL_POSITION_INT, M.MAVLINK_MSG_ID_HOME_POSITION):
-            return M.MAV_RESULT_UNSUPPORTED
+            return int(M.MAV_RESULT_UNSUPPORTED)
         if interval_us < 0:
             self.intervals.pop(msg_id, None)
         elif interval_us == 0:
             self.intervals[msg_id] = 1.0 / DEFAULT_HZ.get(msg_id, 1.0)
         else:
             self.intervals[msg_id] = max(0.001, interval_us / 1e6)
-        return M.MAV_RESULT_ACCEPTED
+        return int(M.MAV_RESULT_ACCEPTED)
 
     # -- commands ----------------------------------------------------------------
     def _command(self, cmd: int, p: list[float]) -> tuple[int, str | None]:
@@ -253,7 +257,7 @@ class SimAutopilot:
             return M.MAV_RESULT_ACCEPTED, None
         return M.MAV_RESULT_UNSUPPORTED, None
 
-    def _parameter(self, msg) -> None:
+    def _parameter(self, msg: Any) -> None:
         params = self.model.params
         names = list(params)
         kind = msg.get_type()
@@ -275,10 +279,10 @@ class SimAutopilot:
             self._send(self.mav.param_value_encode(name.encode(), params[name], M.MAV_PARAM_TYPE_REAL32,
                                                    len(names), names.index(name)))
 
-    def _ack(self, msg, command: int, result: int) -> None:
+    def _ack(self, msg: Any, command: int, result: int) -> None:
         self._send(self.mav.command_ack_encode(command, result, 0, 0, msg.get_srcSystem(), msg.get_srcComponent()))
 
-    def handle(self, msg, now: float) -> None:
+    def handle(self, msg: Any, now: float) -> None:
         kind = msg.get_type()
         target = getattr(msg, "target_system", 0)
         if target not in (0, SYSID):
@@ -384,8 +388,8 @@ class SimAutopilot:
             self._thread.join(timeout=5)
 
 
-def _fields(msg) -> dict:
-    d = msg.to_dict()
+def _fields(msg: Any) -> dict[str, Any]:
+    d: dict[str, Any] = msg.to_dict()
     d.pop("mavpackettype", None)
     for k, v in d.items():
         if isinstance(v, float) and not math.isfinite(v):

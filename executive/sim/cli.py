@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import signal
 import sys
+from types import FrameType
 
 from executive.sim.autopilot import SimAutopilot
 from executive.sim.faults import FAULT_HELP, FaultError, parse_fault
@@ -33,7 +34,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--duration", type=float, default=None, metavar="S", help="stop after S wall seconds")
 
 
-def build(args) -> SimAutopilot:
+def build(args: argparse.Namespace) -> SimAutopilot:
     """Raises ValueError (FaultError) on a bad argument."""
     cfg = Config(gps_delay_s=args.gps_delay, prearm_s=args.prearm, cruise_mps=args.cruise)
     if args.home:
@@ -44,6 +45,7 @@ def build(args) -> SimAutopilot:
         cfg.home_lat, cfg.home_lon, cfg.home_alt_msl = lat, lon, alt
     faults = [parse_fault(f) for f in args.fault]
     params = dict(parse_assignment(a) for a in args.param)
+    transport: PtyTransport | UdpTransport
     if args.pty:
         transport = PtyTransport(seed=args.seed)
     else:
@@ -55,15 +57,19 @@ def build(args) -> SimAutopilot:
     return SimAutopilot(transport, cfg, args.speedup, faults, args.capacity, args.trace, params)
 
 
-def main(argv=None) -> int:
+def parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="bt-exec sim", description="Simulated ArduCopter-like autopilot "
                                 "(sysid 1, compid 1) speaking MAVLink 2.",
                                 epilog=FAULT_HELP, formatter_class=argparse.RawDescriptionHelpFormatter)
     add_arguments(p)
-    return run(p.parse_args(argv))
+    return p
 
 
-def run(args) -> int:
+def main(argv: list[str] | None = None) -> int:
+    return run(parser().parse_args(argv))
+
+
+def run(args: argparse.Namespace) -> int:
     try:
         sim = build(args)
     except (FaultError, ValueError, OSError) as exc:
@@ -71,7 +77,7 @@ def run(args) -> int:
         return 2
     print(f"listening on {sim.transport.url}" if not args.pty else f"pty {sim.transport.url}", flush=True)
 
-    def stop(signum, frame):
+    def stop(signum: int, frame: FrameType | None) -> None:
         sim._stop.set()
 
     signal.signal(signal.SIGTERM, stop)

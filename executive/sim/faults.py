@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
@@ -30,7 +31,7 @@ class FaultError(ValueError):
 @dataclass(frozen=True)
 class Fault:
     kind: str
-    value: object
+    value: Any  # a probability, seconds, a percentage, a mode name or a MAV_MISSION_RESULT
     at: float | None = None
 
 

@@ -13,17 +13,21 @@ MAV_MISSION_UNSUPPORTED, ending the upload.
 
 from __future__ import annotations
 
+import random
+from typing import Any, Callable
+
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
 from executive.sim import storage
-from executive.sim.vehicle_model import Item
+from executive.sim.vehicle_model import Item, VehicleModel
 
 REREQUEST_S = 1.0  # wall seconds before asking for an item again
 REREQUEST_LIMIT = 8
 
 
 class MissionServer:
-    def __init__(self, send, model, capacity: int = 700, rng=None):
+    def __init__(self, send: Callable[[Any], bool], model: VehicleModel, capacity: int = 700,
+                 rng: random.Random | None = None) -> None:
         self._send = send  # send(msg) -> bool
         self.model = model
         self.capacity = capacity
@@ -32,20 +36,21 @@ class MissionServer:
         self.legacy_requests = True
         self.pending_nack: list[int] = []
         self.stores: dict[int, list[Item]] = {0: [], 1: [], 2: []}
-        self._rx: dict | None = None  # the upload under way
+        self._rx: dict[str, Any] | None = None  # the upload under way
         self.uploads_accepted = 0
 
     # -- helpers ---------------------------------------------------------------
-    def _ack(self, mav, peer, result: int, mission_type: int) -> None:
+    def _ack(self, mav: Any, peer: tuple[int, int], result: int, mission_type: int) -> None:
         self._send(mav.mission_ack_encode(peer[0], peer[1], result, mission_type))
 
-    def _request(self, mav, now: float) -> None:
+    def _request(self, mav: Any, now: float) -> None:
         # ArduPilot asks with the legacy MISSION_REQUEST (queued_request_send)
         # and takes either MISSION_ITEM or MISSION_ITEM_INT in answer.
         rx = self._rx
+        assert rx is not None
         encode = mav.mission_request_encode if self.legacy_requests else mav.mission_request_int_encode
         self._send(encode(rx["peer"][0], rx["peer"][1], rx["next"], rx["type"]))
-        if self.dup_p and self.rng.random() < self.dup_p:
+        if self.dup_p and self.rng is not None and self.rng.random() < self.dup_p:
             self._send(encode(rx["peer"][0], rx["peer"][1], rx["next"], rx["type"]))
         rx["deadline"] = now + REREQUEST_S
 
@@ -61,7 +66,7 @@ class MissionServer:
         return self.stores.setdefault(mission_type, [])
 
     # -- messages --------------------------------------------------------------
-    def handle(self, msg, mav, now: float) -> None:
+    def handle(self, msg: Any, mav: Any, now: float) -> None:
         kind = msg.get_type()
         peer = (msg.get_srcSystem(), msg.get_srcComponent())
         mtype = getattr(msg, "mission_type", 0)
@@ -105,7 +110,7 @@ class MissionServer:
         elif kind == "MISSION_SET_CURRENT":
             self.model.set_current(msg.seq)
 
-    def _on_count(self, msg, mav, peer, mtype, now) -> None:
+    def _on_count(self, msg: Any, mav: Any, peer: tuple[int, int], mtype: int, now: float) -> None:
         if self._rx is not None and self._rx["peer"] != peer:
             self._ack(mav, peer, mavlink2.MAV_MISSION_DENIED, mtype)  # ArduPilot: one uploader at a time
             return
@@ -127,7 +132,7 @@ class MissionServer:
                     "tries": 0, "deadline": now}
         self._request(mav, now)
 
-    def _on_item(self, msg, mav, peer, mtype, now) -> None:
+    def _on_item(self, msg: Any, mav: Any, peer: tuple[int, int], mtype: int, now: float) -> None:
         rx = self._rx
         if rx is None or rx["type"] != mtype or peer != rx["peer"]:
             return
@@ -166,7 +171,7 @@ class MissionServer:
         self.uploads_accepted += 1
         self._ack(mav, peer, mavlink2.MAV_MISSION_ACCEPTED, mtype)
 
-    def tick(self, mav, now: float) -> None:
+    def tick(self, mav: Any, now: float) -> None:
         rx = self._rx
         if rx is None or now < rx["deadline"]:
             return
@@ -178,5 +183,5 @@ class MissionServer:
         self._request(mav, now)
 
 
-def kind_is_legacy(msg) -> bool:
-    return msg.get_type() == "MISSION_ITEM"
+def kind_is_legacy(msg: Any) -> bool:
+    return bool(msg.get_type() == "MISSION_ITEM")

@@ -15,7 +15,7 @@ class SimProcess:
                                      stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
         line = self._first_line(start_timeout_s)
         if not line.startswith("listening on udpin:"):
-            err = self.proc.stderr.read() if self.proc.poll() is not None else ""
+            err = self.proc.stderr.read() if self.proc.stderr and self.proc.poll() is not None else ""
             self.stop()
             raise RuntimeError(f"simulator did not start: {line.strip() or err.strip()}")
         self.listen = line.split()[-1]
@@ -23,8 +23,10 @@ class SimProcess:
         self.url = f"udpout:{host}:{port}"
 
     def _first_line(self, timeout: float) -> str:
-        box = []
-        t = threading.Thread(target=lambda: box.append(self.proc.stdout.readline()), daemon=True)
+        box: list[str] = []
+        stdout = self.proc.stdout
+        assert stdout is not None
+        t = threading.Thread(target=lambda: box.append(stdout.readline()), daemon=True)
         t.start()
         t.join(timeout)
         return box[0] if box else ""
@@ -38,8 +40,8 @@ class SimProcess:
                 self.proc.kill()
                 self.proc.wait()
 
-    def __enter__(self):
+    def __enter__(self) -> "SimProcess":
         return self
 
-    def __exit__(self, *exc):
+    def __exit__(self, *exc: object) -> None:
         self.stop()

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import math
 import struct
+from typing import Any
 
 from pymavlink.dialects.v20 import ardupilotmega as M
 
@@ -29,7 +30,7 @@ LOCATION_ALT_MAX_M = 83000
 
 
 def float32(v: float) -> float:
-    return struct.unpack("<f", struct.pack("<f", v))[0]
+    return float(struct.unpack("<f", struct.pack("<f", v))[0])
 
 
 def _c_int(v: float, bits: int, signed: bool) -> int:
@@ -52,7 +53,7 @@ def _slot(ctype: str, v: float) -> float:
 
 # command: (has a location, {param number: slot type}, special)
 # Params not named read back 0. Seen in AP_Mission.cpp (4.1) and on SITL.
-COMMANDS: dict[int, tuple[bool, dict, str]] = {
+COMMANDS: dict[int, tuple[bool, dict[int, str], str]] = {
     M.MAV_CMD_NAV_WAYPOINT: (True, {1: U16}, ""),            # Copter keeps only the delay
     M.MAV_CMD_NAV_LOITER_UNLIM: (True, {}, "radius3"),
     M.MAV_CMD_NAV_LOITER_TURNS: (True, {1: U8}, "turns"),
@@ -96,7 +97,7 @@ _ABSOLUTE = {M.MAV_FRAME_GLOBAL, M.MAV_FRAME_GLOBAL_INT, M.MAV_FRAME_MISSION}
 _TERRAIN = {M.MAV_FRAME_GLOBAL_TERRAIN_ALT, M.MAV_FRAME_GLOBAL_TERRAIN_ALT_INT}
 
 
-def store(msg_fields: dict, seq: int, mission_type: int) -> tuple[int, Item | None]:
+def store(msg_fields: dict[str, Any], seq: int, mission_type: int) -> tuple[int, Item | None]:
     """(MAV_MISSION_RESULT, the item as it will read back) for one received item."""
     cmd = msg_fields["command"]
     entry = COMMANDS.get(cmd)
@@ -149,4 +150,4 @@ def store(msg_fields: dict, seq: int, mission_type: int) -> tuple[int, Item | No
         x, y = mx, my
         alt_cm = _c_int(float32(float32(mz) * 100.0), 32, True)  # Location.alt is int32 cm
         z = float32(alt_cm / 100.0)
-    return M.MAV_MISSION_ACCEPTED, Item(seq, frame, cmd, 0, 1, *out, x, y, z, mission_type)
+    return M.MAV_MISSION_ACCEPTED, Item(seq, frame, cmd, 0, 1, out[0], out[1], out[2], out[3], x, y, z, mission_type)

@@ -12,6 +12,7 @@ import socket
 import termios
 import time
 import tty
+from typing import Any
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
@@ -30,7 +31,7 @@ class Transport:
     def silent(self) -> bool:
         return time.monotonic() < self.silent_until
 
-    def receive(self, timeout: float) -> list:
+    def receive(self, timeout: float) -> list[Any]:
         """Messages that arrived within ``timeout``, after faults. Each has ``_dropped``."""
         data = self._read(timeout)
         if not data:
@@ -45,7 +46,7 @@ class Transport:
         """Whether a fault drops the next outgoing message (decided before it is traced)."""
         return self.silent() or bool(self.loss_out and self.rng.random() < self.loss_out)
 
-    def send(self, msg, dropped: bool = False) -> None:
+    def send(self, msg: Any, dropped: bool = False) -> None:
         buf = msg.pack(self.mav)
         if not dropped:
             self._write(buf)
@@ -63,13 +64,13 @@ class Transport:
 class UdpTransport(Transport):
     """``udpin:HOST:PORT``: bound here; replies go to every peer heard from."""
 
-    def __init__(self, host: str, port: int, **kw):
+    def __init__(self, host: str, port: int, **kw: Any) -> None:
         super().__init__(**kw)
         self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         self.sock.bind((host, port))
         self.sock.setblocking(False)
         self.address = self.sock.getsockname()
-        self.peers: dict[tuple, float] = {}
+        self.peers: dict[tuple[str, int], float] = {}
 
     @property
     def url(self) -> str:
@@ -105,7 +106,7 @@ class UdpTransport(Transport):
 class PtyTransport(Transport):
     """A pseudo-terminal pair: the client opens ``device`` as a serial port."""
 
-    def __init__(self, **kw):
+    def __init__(self, **kw: Any) -> None:
         super().__init__(**kw)
         self.master, self._slave = os.openpty()
         tty.setraw(self._slave)

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import Any
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
@@ -82,7 +83,7 @@ def offset(lat: float, lon: float, north_m: float, east_m: float) -> tuple[float
             lon + math.degrees(east_m / (EARTH_R * math.cos(math.radians(lat)))))
 
 
-def ne_to(lat1, lon1, lat2, lon2) -> tuple[float, float]:
+def ne_to(lat1: float, lon1: float, lat2: float, lon2: float) -> tuple[float, float]:
     """North/east metres from point 1 to point 2 (flat Earth, fine for a mission)."""
     north = math.radians(lat2 - lat1) * EARTH_R
     east = math.radians(lon2 - lon1) * EARTH_R * math.cos(math.radians(lat1))
@@ -102,7 +103,7 @@ class VehicleModel:
     gps_lost: bool = False
     gps_lost_at: float | None = None
     ekf_failsafe: bool = False
-    params: dict = field(default_factory=lambda: dict(DEFAULTS))
+    params: dict[str, float] = field(default_factory=lambda: dict(DEFAULTS))
     battery_failsafe: int = 0  # 0 none, 1 low, 2 critical (AP_BattMonitor's level only rises)
     _low_volt_since: float | None = None
     _crt_volt_since: float | None = None
@@ -119,14 +120,14 @@ class VehicleModel:
     _hold_until: float | None = None
     _item_started: bool = False
     _reached_sent: bool = False
-    _jump_counts: dict = field(default_factory=dict)
+    _jump_counts: dict[int, int] = field(default_factory=dict)
     _target: tuple[float, float, float] | None = None  # (lat, lon, alt) of GUIDED / hold
     _takeoff_alt: float | None = None
     _rtl_phase: str = ""
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         self.lat, self.lon = self.cfg.home_lat, self.cfg.home_lon
-        self.events: list[tuple[str, dict]] = []
+        self.events: list[tuple[str, dict[str, Any]]] = []
 
     # -- readiness -----------------------------------------------------------
     @property
@@ -147,13 +148,13 @@ class VehicleModel:
 
     @property
     def flying(self) -> bool:
-        return self.landed_state != mavlink2.MAV_LANDED_STATE_ON_GROUND
+        return bool(self.landed_state != mavlink2.MAV_LANDED_STATE_ON_GROUND)
 
     @property
     def system_status(self) -> int:
         if not self.booted:
-            return mavlink2.MAV_STATE_BOOT if self.t < self.cfg.boot_s / 2 else mavlink2.MAV_STATE_CALIBRATING
-        return mavlink2.MAV_STATE_ACTIVE if self.armed else mavlink2.MAV_STATE_STANDBY
+            return int(mavlink2.MAV_STATE_BOOT if self.t < self.cfg.boot_s / 2 else mavlink2.MAV_STATE_CALIBRATING)
+        return int(mavlink2.MAV_STATE_ACTIVE if self.armed else mavlink2.MAV_STATE_STANDBY)
 
     @property
     def remaining_pct(self) -> float:
@@ -161,7 +162,7 @@ class VehicleModel:
         capacity = self.params["BATT_CAPACITY"]
         if capacity <= 0:
             return 0.0
-        return min(100.0, max(0.0, 100.0 * (1.0 - self.used_ah * 1000.0 / capacity)))
+        return float(min(100.0, max(0.0, 100.0 * (1.0 - self.used_ah * 1000.0 / capacity))))
 
     @property
     def voltage(self) -> float:
@@ -172,7 +173,7 @@ class VehicleModel:
     def home_alt_msl(self) -> float:
         return self.home[2] if self.home else self.cfg.home_alt_msl
 
-    def event(self, name: str, **fields) -> None:
+    def event(self, name: str, **fields: Any) -> None:
         self.events.append((name, fields))
 
     # -- commands (return (MAV_RESULT, statustext or None)) -----------------------
@@ -283,15 +284,15 @@ class VehicleModel:
         remaining_mah = p["BATT_CAPACITY"] - self.used_ah * 1000.0
         timer = p["BATT_LOW_TIMER"]
 
-        def below(volt_key, since_attr, mah_key) -> bool:
+        def below(volt_key: str, since_attr: str, mah_key: str) -> bool:
             if p[mah_key] > 0 and remaining_mah < p[mah_key]:
                 return True
             if p[volt_key] > 0 and self.voltage < p[volt_key]:
                 since = getattr(self, since_attr)
                 if since is None:
                     setattr(self, since_attr, self.t)
-                    return timer <= 0
-                return self.t - since >= timer
+                    return bool(timer <= 0)
+                return bool(self.t - since >= timer)
             setattr(self, since_attr, None)
             return False
 

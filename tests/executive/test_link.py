@@ -124,7 +124,9 @@ def test_link_loss_is_noticed(peer):
     lk.open()
     try:
         assert lk.wait_autopilot(5)
-        assert _wait(lambda: lk.store.snapshot().link_ok)
+        # The heartbeat that found the autopilot is in the store before wait_autopilot() returns.
+        first = lk.store.snapshot()
+        assert first.link_ok and first.heartbeats >= 1 and first.link_outages == 0
         peer.stop.set()
         assert _wait(lambda: not lk.store.snapshot().link_ok, 3)
         assert _wait(lambda: lk.store.snapshot().link_outages == 1, 1)

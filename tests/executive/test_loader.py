@@ -285,3 +285,17 @@ def test_the_shipped_trees_restate_no_port_default():
     for path in sorted((ROOT / "trees").glob("*.yaml")):
         for name, decl in (yaml.safe_load(path.read_text()).get("parameters") or {}).items():
             assert not (isinstance(decl, dict) and "default" in decl), f"{path.name}: {name} restates a default"
+
+
+def test_one_parameter_passed_to_subtrees_that_disagree_on_its_default(tmp_path, capsys):
+    _write(tmp_path, "a.yaml", "parameters:\n  wait_s: {type: float, default: 5}\nroot:\n"
+                               "  WaitStandby: {timeout_s: $wait_s}\n")
+    _write(tmp_path, "b.yaml", "parameters:\n  wait_s: {type: float, default: 7}\nroot:\n"
+                               "  WaitStandby: {timeout_s: $wait_s}\n")
+    p = _write(tmp_path, "t.yaml", "parameters:\n  w: {}\nroot:\n  sequence:\n    memory: true\n    children:\n"
+                                   "      - subtree: {file: a.yaml, parameters: {wait_s: $w}}\n"
+                                   "      - subtree: {file: b.yaml, parameters: {wait_s: $w}}\n")
+    code, err = check(p, capsys)
+    assert code == 2
+    assert "t.yaml:2:3: parameter 'w' has no default of its own and its ports disagree" in err, err
+    assert "a.yaml parameter wait_s" in err and "b.yaml parameter wait_s" in err

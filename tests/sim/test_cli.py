@@ -5,6 +5,7 @@ import signal
 import subprocess
 import sys
 
+import pytest
 import serial
 
 from tests.conftest import ROOT
@@ -17,6 +18,7 @@ def _start(*args):
     return proc, proc.stdout.readline().strip()
 
 
+@pytest.mark.slow  # a simulator process
 def test_sim_on_an_ephemeral_udp_port_runs_until_stopped():
     proc, line = _start("--listen", "udpin:127.0.0.1:0")
     try:
@@ -32,6 +34,7 @@ def test_sim_on_an_ephemeral_udp_port_runs_until_stopped():
         assert proc.wait(10) == 0
 
 
+@pytest.mark.slow  # a simulator process
 def test_sim_on_a_pty():
     proc, line = _start("--pty")
     try:
@@ -52,6 +55,7 @@ def test_bad_fault_is_exit_2():
     assert proc.returncode == 2 and "unknown kind 'warp'" in proc.stderr
 
 
+@pytest.mark.slow  # a simulator process
 def test_run_with_sim_flies_the_mission():
     proc = subprocess.run([sys.executable, "-m", "executive.cli", str(ROOT / "missions" / "inspect.yaml"), "--sim",
                            "--speedup", "30", "--json", "-q"], capture_output=True, text=True, cwd=ROOT, timeout=100)

@@ -1,0 +1,37 @@
+"""The CLI's own promises: what it imports, and the simulator's parser only for `bt-exec sim`."""
+
+import subprocess
+import sys
+
+from tests.conftest import ROOT
+
+PROBE = """
+import sys
+from executive.cli import main
+code = main(sys.argv[1:])
+print("SIM-MODULES", sorted(m for m in sys.modules if m.startswith("executive.sim")))
+raise SystemExit(code)
+"""
+
+
+def _run(*args):
+    return subprocess.run([sys.executable, "-c", PROBE, *args], capture_output=True, text=True, timeout=60, cwd=ROOT)
+
+
+def test_check_and_run_do_not_import_the_simulator():
+    proc = _run("check", "missions/survey.yaml")
+    assert proc.returncode == 0, proc.stderr
+    assert "SIM-MODULES []" in proc.stdout
+
+
+def test_sim_help_comes_from_the_simulator():
+    proc = subprocess.run([sys.executable, "-m", "executive.cli", "sim", "--help"], capture_output=True, text=True,
+                          timeout=60, cwd=ROOT)
+    assert proc.returncode == 0
+    assert "--listen" in proc.stdout and "outage:D@T" in proc.stdout
+
+
+def test_a_bad_sim_argument_is_exit_2():
+    proc = subprocess.run([sys.executable, "-m", "executive.cli", "sim", "--fault", "loss:0.1@5", "--duration", "0"],
+                          capture_output=True, text=True, timeout=60, cwd=ROOT)
+    assert proc.returncode == 2 and "takes no @T" in proc.stderr
