@@ -9,7 +9,7 @@ from executive.blackboard import UploadReport
 from executive.mission_storage import compare_readback, storage_for
 from executive.mission_transfer import DEFAULT_TIMEOUTS, TransferResult, TransferTimeouts
 from executive.ports import Port, reads, writes
-from executive.vehicle import TransferHandle
+from executive.vehicle import TransferHandle, VehicleInterface
 
 log = logging.getLogger("bt_exec.behaviours")
 
@@ -54,6 +54,7 @@ class UploadMission(Leaf):
         self._items = list(self.bb.plan.items)
         self._upload: TransferHandle = self.vehicle.upload_mission(self._items, self._timeouts)
         self._download: TransferHandle | None = None
+        self.cancel_on_halt = [_CancelTransfer(self.vehicle, self._upload)]
         self.feedback_message = f"uploading {len(self._items)} items"
 
     def update(self) -> Status:
@@ -78,6 +79,7 @@ class UploadMission(Leaf):
             return Status.SUCCESS
         if self._download is None:
             self._download = self.vehicle.download_mission(self._timeouts)
+            self.cancel_on_halt = [_CancelTransfer(self.vehicle, self._download)]
             self.feedback_message = f"verifying {up.total} items"
             return Status.RUNNING
         down = self._download
@@ -101,14 +103,19 @@ class UploadMission(Leaf):
             self.feedback_message = f"uploaded and verified {up.total} items (final ack lost)"
         return Status.SUCCESS
 
-    def terminate(self, new_status: Status) -> None:
-        if new_status == Status.INVALID:
-            for transfer in (getattr(self, "_upload", None), getattr(self, "_download", None)):
-                if transfer is not None and not transfer.finished:
-                    log.info("mission %s cancelled", transfer.kind)
-                    self.vehicle.cancel_transfer(transfer)
-
     def _report(self, result: TransferResult | None, verified: bool, detail: str = "") -> None:
         down = self._download
         self.bb.report = UploadReport(result, len(self._items), self._upload.seconds, verified,
                                       down.seconds if down is not None else None, detail)
+
+
+class _CancelTransfer:
+    """A transfer under way, cancelled through the vehicle interface if the leaf is halted."""
+
+    def __init__(self, vehicle: VehicleInterface, transfer: TransferHandle) -> None:
+        self._vehicle, self._transfer = vehicle, transfer
+
+    def cancel(self) -> None:
+        if not self._transfer.finished:
+            log.info("mission %s cancelled", self._transfer.kind)
+            self._vehicle.cancel_transfer(self._transfer)
