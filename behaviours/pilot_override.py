@@ -7,12 +7,16 @@ from typing import Any
 from behaviours.base import Status
 from behaviours.emergency import EmergencyCondition
 from executive.blackboard import Emergency
-from executive.ports import Port
+from executive.ports import Port, reads
+from executive.telemetry import Snapshot
 
 # Modes ArduPilot's and PX4's own failsafes switch to.
 FAILSAFE_MODES = {"RTL", "LAND", "SMART_RTL", "AUTO_RTL", "BRAKE", "RTGS"}
 # The heartbeat may lag a COMMAND_ACK; the old mode is tolerated this long.
 MODE_SETTLE_S = 5.0
+# PX4's HEARTBEAT may show AUTO.RTL before its MISSION_CURRENT (1 Hz) shows the RTL item as current.
+MISSION_END_GRACE_S = 3.0
+MISSION_STATE_COMPLETE = 5  # MISSION_CURRENT.mission_state
 
 
 class PilotOverride(EmergencyCondition):
@@ -24,17 +28,29 @@ class PilotOverride(EmergencyCondition):
     Only watched once the executive has commanded a mode; the mode shown
     before an accepted change is tolerated for ``MODE_SETTLE_S`` while the
     HEARTBEAT catches up. ``also_allowed`` names modes the autopilot may
-    switch to by itself in this mission (PX4 goes to LOITER after its last item).
+    switch to by itself in this mission.
 
-    Reads ``telemetry``, ``emergency``. Writes ``emergency``, ``emergency_detail``. Acts through the
-    vehicle interface (its commanded mode; ``relinquish``).
+    A mode the mission itself causes is not an override: PX4 leaves
+    AUTO.MISSION for AUTO.RTL when its RTL item runs, and for AUTO.LOITER after
+    a last item that does not return. Such a mode (the flavour's
+    ``mission_end``) is the mission's own while MISSION_CURRENT shows the
+    plan's final item, or the mission complete; for ``MISSION_END_GRACE_S``
+    the leaf waits for MISSION_CURRENT to say so.
+
+    Reads ``telemetry``, ``emergency``, ``mission_plan`` (when there is one). Writes
+    ``emergency``, ``emergency_detail``. Acts through the vehicle interface (its
+    commanded mode; ``relinquish``).
 
     SUCCESS: taken over (now or earlier). FAILURE: the executive is in control.
     """
 
     branch = Emergency.PILOT_OVERRIDE
     acts = True
-    ports = (Port("also_allowed", list, (), "modes the autopilot may enter by itself"),)
+    ports = (
+        reads("plan", "mission_plan", "the mission flying: its final item is where the autopilot may change mode",
+              optional=True),
+        Port("also_allowed", list, (), "modes the autopilot may enter by itself"),
+    )
 
     def __init__(self, name: str | None = None, **params: Any) -> None:
         super().__init__(name, **params)
@@ -43,6 +59,7 @@ class PilotOverride(EmergencyCondition):
         self._since = 0.0
         self._from: str | None = None
         self._last_mode: str | None = None
+        self._end_mode_since: float | None = None
 
     def update(self) -> Status:
         if self.fired:
@@ -62,6 +79,8 @@ class PilotOverride(EmergencyCondition):
             return Status.FAILURE
         if not self._confirmed and mode == self._from and t.time - self._since < MODE_SETTLE_S:
             return Status.FAILURE
+        if self._mission_own(t, commanded):
+            return Status.FAILURE
         failsafe = next((s for s in reversed(t.statustext) if "failsafe" in s.lower()), None)
         if failsafe:
             who = f"autopilot failsafe ({failsafe}) switched to {mode}"
@@ -73,3 +92,20 @@ class PilotOverride(EmergencyCondition):
         self.vehicle.relinquish(who)
         self.feedback_message = who
         return Status.SUCCESS
+
+    def _mission_own(self, t: Snapshot, commanded: str) -> bool:
+        """The mode is one the mission's own end causes (see the class docstring)."""
+        modes = self.vehicle.modes
+        if commanded != modes.mission or t.mode not in modes.mission_end:
+            self._end_mode_since = None
+            return False
+        plan = self.bb.plan if self.bb.exists("plan") else None
+        at_end = t.mission_state == MISSION_STATE_COMPLETE or (
+            plan is not None and t.mission_current_seq is not None and t.mission_current_seq >= plan.end_seq)
+        if at_end:
+            if self.feedback_message != "the mission's own end":
+                self.feedback_message = "the mission's own end"
+            return True
+        if self._end_mode_since is None:
+            self._end_mode_since = t.time
+        return t.time - self._end_mode_since < MISSION_END_GRACE_S

@@ -78,13 +78,15 @@ class MissionPlan:
         A PoI passed while no MISSION_ITEM_REACHED was heard (a link outage)
         still counts as reached, and is listed in ``pois_unconfirmed`` (1-based).
         PX4 reports a waypoint followed by DO items as reached with the seq of
-        the last of those DO items, so any seq from the PoI's waypoint up to the
-        next PoI (or the final item) confirms it.
+        the last of those DO items, and the last item before its RTL item with
+        the RTL's seq (../shared/px4-sitl/README.md), so any seq from the PoI's
+        waypoint up to the next PoI (or up to and including the final item)
+        confirms it.
         """
         seen = set(reached)
         passed = highest_seq if highest_seq is not None else -1
         done, unconfirmed = 0, []
-        bounds = self.poi_seqs[1:] + (self.end_seq,)
+        bounds = self.poi_seqs[1:] + (self.end_seq + 1,)
         for number, (seq, after) in enumerate(zip(self.poi_seqs, bounds), start=1):
             if any(s in seen for s in range(seq, after)):
                 done += 1

@@ -56,7 +56,7 @@ def _connection(settings: ConnectionSettings, args: argparse.Namespace) -> LinkC
     baud = getattr(args, "baud", None) or settings.baud
     return LinkConfig(url=url, baud=baud, source_system=settings.source_system,
                       source_component=settings.source_component, target_system=settings.target_system,
-                      link_timeout_s=settings.link_timeout_s)
+                      link_timeout_s=settings.link_timeout_s, streams=False)
 
 
 def _open(config: LinkConfig, connect_timeout_s: float) -> MavlinkLink:
@@ -110,6 +110,12 @@ def _run_mission(mission: Mission, args: argparse.Namespace) -> int:
         link = _open(config, mission.connection.connect_timeout_s)
     except LinkError as exc:
         return _no_link(str(exc), args, started)
+    wrong = _wrong_autopilot(mission, link)
+    if wrong:
+        link.close()
+        print(f"bt-exec: {wrong}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    link.request_streams()
     try:
         blackboard.reset()
         root = mission.build()
@@ -130,6 +136,14 @@ def _run_mission(mission: Mission, args: argparse.Namespace) -> int:
         link.close()
     _print_result(result.summary(), result.line(), args)
     return result.exit_code
+
+
+def _wrong_autopilot(mission: Mission, link: MavlinkLink) -> str | None:
+    """Why this mission must not fly on the autopilot found (its ``autopilot:`` key), or None."""
+    if mission.autopilot == "any" or link.flavour == mission.autopilot:
+        return None
+    return (f"{mission.path}: the mission is for {mission.autopilot} (autopilot: {mission.autopilot}), but the "
+            f"autopilot found on {link.config.url} is {link.flavour} (sysid {link.target_system}); nothing was sent")
 
 
 def _no_link(reason: str, args: argparse.Namespace, started: float) -> int:
@@ -224,9 +238,10 @@ def cmd_upload(args: argparse.Namespace) -> int:
     from executive.mission_storage import compare_readback, storage_for
     from executive.mission_transfer import TransferResult, TransferTimeouts
     path = Path(args.file)
+    mission = None
     try:
         if path.suffix in (".yaml", ".yml"):
-            load_mission(path, leaves())  # the whole mission validates before anything is sent
+            mission = load_mission(path, leaves())  # the whole mission validates before anything is sent
         elif not path.exists():
             print(f"{path}: no such file", file=sys.stderr)
             return EXIT_BAD_INPUT
@@ -235,6 +250,12 @@ def cmd_upload(args: argparse.Namespace) -> int:
     link = _open_for_transfer(args)
     if link is None:
         return EXIT_NO_LINK
+    wrong = _wrong_autopilot(mission, link) if mission is not None else None
+    if wrong:
+        link.close()
+        print(f"bt-exec: {wrong}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    link.request_streams()
     try:
         vehicle = Vehicle(link)
         _wait_standby(link, args.standby_timeout)
@@ -280,7 +301,7 @@ def _r(v: float | None) -> float | None:
 
 def _open_for_transfer(args: argparse.Namespace) -> MavlinkLink | None:
     try:
-        return _open(LinkConfig(url=args.connect, baud=args.baud), args.connect_timeout)
+        return _open(LinkConfig(url=args.connect, baud=args.baud, streams=False), args.connect_timeout)
     except LinkError as exc:
         print(f"bt-exec: {exc}", file=sys.stderr)
         return None

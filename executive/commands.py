@@ -62,10 +62,16 @@ def command_name(command: int) -> str:
 
 
 class CommandRequest:
-    """One COMMAND_LONG exchange. Poll ``result`` (None while pending)."""
+    """One COMMAND_LONG exchange. Poll ``result`` (None while pending).
+
+    ``second_ack_s``: an ACCEPTED answer is only provisional for this long, and
+    a second COMMAND_ACK for the same command in that time is the result. PX4
+    answers MAV_CMD_DO_SET_MODE twice: ACCEPTED at once, then the real result
+    (TEMPORARILY_REJECTED for a mode it cannot enter) about 10 ms later.
+    """
 
     def __init__(self, link: MavlinkLink, command: int, params: tuple[float, ...] = (),
-                 timeout_s: float = 1.0, retries: int = 3) -> None:
+                 timeout_s: float = 1.0, retries: int = 3, second_ack_s: float = 0.0) -> None:
         self._link = link
         self.command = command
         self.params = tuple(params) + (0.0,) * (7 - len(params))
@@ -74,6 +80,8 @@ class CommandRequest:
         self.result: CommandResult | None = None
         self.progress: int | None = None
         self.finished = False
+        self.second_ack_s = second_ack_s
+        self._provisional_until: float | None = None
         self._confirmation = 0
         self._deadline = 0.0
         self._lock = threading.Lock()
@@ -114,14 +122,26 @@ class CommandRequest:
                 self.progress = getattr(msg, "progress", None)
                 self._deadline = now + IN_PROGRESS_EXTENSION_S
                 return
-            self.result = CommandResult.from_ack(msg.result)
+            result = CommandResult.from_ack(msg.result)
+            if result is CommandResult.ACCEPTED and self.second_ack_s > 0 and self._provisional_until is None:
+                self._provisional_until = now + self.second_ack_s  # decided by on_timer, or a second ack
+                return
+            self.result = result
             self.finished = True
         self._link.notify()
         log.debug("%s -> %s", self.name, result_name(msg.result))
 
     def on_timer(self, now: float) -> None:
         with self._lock:
-            if self.finished or now < self._deadline:
+            if self.finished:
+                return
+            if self._provisional_until is not None:
+                if now >= self._provisional_until:  # no second answer: the first stands
+                    self.result = CommandResult.ACCEPTED
+                    self.finished = True
+                    self._link.notify()
+                return
+            if now < self._deadline:
                 return
             if self._confirmation >= self.retries:
                 self.result = CommandResult.TIMEOUT

@@ -78,6 +78,8 @@ class LinkConfig:
     source_component: int = mavlink.MAV_COMP_ID_ONBOARD_COMPUTER
     target_system: int | None = None
     link_timeout_s: float = 3.0
+    # False: ask for no telemetry streams until request_streams() (the CLI first checks whom it found)
+    streams: bool = True
 
 
 class MavlinkLink:
@@ -107,6 +109,7 @@ class MavlinkLink:
         self.messages_out = 0
         self.on_protocol_event: Callable[[], None] | None = None
         self.transfers = TransferQueue()
+        self._streams_wanted = config.streams
 
     # -- life cycle --------------------------------------------------------
     def open(self) -> None:
@@ -165,6 +168,10 @@ class MavlinkLink:
         """A protocol exchange finished: wake the tree so it reacts now, not next tick."""
         if self.on_protocol_event is not None:
             self.on_protocol_event()
+
+    def request_streams(self) -> None:
+        """Start asking for the telemetry streams (SET_MESSAGE_INTERVAL), if not already."""
+        self._streams_wanted = True
 
     def add_handler(self, handler: ProtocolHandler) -> None:
         with self._handlers_lock:
@@ -240,7 +247,8 @@ class MavlinkLink:
             self._streams_seen.clear()
             self._stream_attempts.clear()
             log.warning("autopilot heartbeat lost")
-        if self.target_system is not None and self._link_ok and now >= self._next_stream_request:
+        if self._streams_wanted and self.target_system is not None and self._link_ok \
+                and now >= self._next_stream_request:
             self._request_streams()
             self._next_stream_request = now + STREAM_REQUEST_PERIOD_S
         with self._handlers_lock:

@@ -202,6 +202,7 @@ class Mission:
     connection: ConnectionSettings
     tick_hz: float
     registry: LeafRegistry
+    autopilot: str = "any"  # "ardupilot" | "px4" | "any": checked against the HEARTBEAT before anything is sent
 
     def build(self) -> Behaviour:
         return build_tree(self.tree, self.parameters, self.registry)
@@ -611,6 +612,8 @@ def _check_keys(root: NodeSpec, registry: LeafRegistry, checker: _Checker) -> No
         if table is not None and table.runner_writes:
             continue
         written = writers.get(key)
+        if not written and port.optional:
+            continue
         if not written:
             others = ", ".join(f"{k} ({w[0][1]})" for k, w in writers.items()) or "none"
             checker.error(where, f"{kind} reads key {key!r} (port {port.name}), which nothing in this tree "
@@ -688,7 +691,9 @@ MISSION_KEYS = {
     "parameters": "values for the tree's parameters",
     "connection": "{url, baud, source_system, source_component, target_system, link_timeout_s, connect_timeout_s}",
     "tick_hz": "ticks per second (default 10)",
+    "autopilot": "ardupilot | px4 | any (default any): the autopilot this mission is for",
 }
+AUTOPILOT_PORT = Port("autopilot", str, "any", "the autopilot this mission is for", choices=("ardupilot", "px4", "any"))
 
 
 def load_mission(path: Path | str, registry: LeafRegistry) -> Mission:
@@ -723,13 +728,20 @@ def load_mission(path: Path | str, registry: LeafRegistry) -> Mission:
             tick_hz = Port("tick_hz", float, minimum=0.1, maximum=1000).check(v["tick_hz"].value)
         except PortError as exc:
             checker.error(v["tick_hz"].loc, str(exc))
+    autopilot = AUTOPILOT_PORT.default
+    if "autopilot" in v:
+        try:
+            autopilot = AUTOPILOT_PORT.check(v["autopilot"].value)
+        except PortError as exc:
+            checker.error(v["autopilot"].loc, str(exc))
     values: dict[str, Any] = {}
     if tree is not None:
         values = _bind_parameters(tree, v.get("parameters"), doc, checker, registry)
     checker.raise_if_any()
     assert tree is not None and pois is not None
     desc = v.get("description")
-    mission = Mission(path, name, desc.value if desc else "", tree, pois, values, connection, tick_hz, registry)
+    mission = Mission(path, name, desc.value if desc else "", tree, pois, values, connection, tick_hz, registry,
+                      autopilot)
     # Build once now, so that every leaf's own checks run before anything connects.
     mission.build()
     return mission

@@ -95,6 +95,7 @@ class KeyPort(Port):
     """
 
     access: Access = "read"
+    optional: bool = False  # a read that may find nothing: the loader does not ask for a writer
 
     def expected(self) -> str:
         return "a blackboard key name (letters, digits, _)"
@@ -108,8 +109,8 @@ class KeyPort(Port):
         return f"{self.name}: {self.access}s key {self.default!r}"
 
 
-def reads(name: str, key: str, doc: str = "") -> KeyPort:
-    return KeyPort(name, str, key, doc, access="read")
+def reads(name: str, key: str, doc: str = "", optional: bool = False) -> KeyPort:
+    return KeyPort(name, str, key, doc, access="read", optional=optional)
 
 
 def writes(name: str, key: str, doc: str = "") -> KeyPort:

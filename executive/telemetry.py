@@ -23,6 +23,9 @@ FLAVOUR_PX4 = "px4"
 FLAVOUR_OTHER = "other"
 
 STATUSTEXT_KEPT = 20
+STATUSTEXT_CHUNK = 50  # STATUSTEXT.text is char[50]
+
+ARMING_REFUSALS = ("PreArm", "Arm:", "Arming denied", "Preflight Fail")
 
 # Fields whose change is safety-relevant: the runner is woken early for them.
 SAFETY_FIELDS = (
@@ -93,6 +96,7 @@ class Snapshot:
     # MISSION_CURRENT / MISSION_ITEM_REACHED
     mission_current_seq: int | None = None
     mission_current_time: float | None = None
+    mission_state: int | None = None  # MISSION_CURRENT.mission_state: 2 not started, 3 active, 5 complete (PX4)
     mission_reached: tuple[int, ...] = ()
     # COMMAND_ACK / MISSION_ACK (latest, for the log)
     last_command_ack: tuple[int, int] | None = None
@@ -138,9 +142,12 @@ class Snapshot:
         return (self.home_lat_deg, self.home_lon_deg)
 
     def last_prearm(self) -> str | None:
-        """The latest ``PreArm: …`` (or ``Arm: …``) STATUSTEXT line, if any."""
+        """The latest line that says why arming is refused, if any.
+
+        ArduPilot: ``PreArm: …`` or ``Arm: …``; PX4: ``Arming denied: …`` or ``Preflight Fail: …``.
+        """
         for line in reversed(self.statustext):
-            if line.startswith("PreArm") or line.startswith("Arm:"):
+            if line.startswith(ARMING_REFUSALS):
                 return line
         return None
 
@@ -159,6 +166,7 @@ class TelemetryStore:
         self._reached: list[int] = []
         self._reached_set: set[int] = set()
         self._texts: list[str] = []
+        self._chunks: dict[int, dict[int, str]] = {}  # STATUSTEXT id -> chunk_seq -> text
         self._last_heartbeat: float | None = None
         self._link_timeout_s = link_timeout_s
         self._link_was_ok = False
@@ -295,6 +303,8 @@ class TelemetryStore:
     def _mission_current(self, m: Any) -> None:
         self._values["mission_current_seq"] = m.seq
         self._values["mission_current_time"] = self._clock()
+        # MISSION_CURRENT.mission_state (MAVLink 2 extension; PX4 sends it, ArduPilot 4.1 does not): 0 unknown.
+        self._values["mission_state"] = getattr(m, "mission_state", 0) or None
 
     def _mission_item_reached(self, m: Any) -> None:
         if m.seq not in self._reached_set:
@@ -308,10 +318,27 @@ class TelemetryStore:
         self._values["last_mission_ack"] = (m.type, getattr(m, "mission_type", 0))
 
     def _statustext(self, m: Any) -> None:
+        """One line per STATUSTEXT, or per message a sender split into chunks.
+
+        A text longer than 50 characters comes in chunks with the same ``id``
+        and rising ``chunk_seq``; every chunk but the last is full (PX4 sends
+        "Arming denied: Resolve system health failures firs" + "t").
+        """
         text = m.text
         if isinstance(text, bytes):
             text = text.decode("utf-8", "replace")
-        self._texts.append(text.rstrip("\x00"))
+        text = text.rstrip("\x00")
+        text_id = getattr(m, "id", 0)
+        if text_id:
+            parts = self._chunks.setdefault(text_id, {})
+            parts[getattr(m, "chunk_seq", 0)] = text
+            if len(text) >= STATUSTEXT_CHUNK:
+                while len(self._chunks) > 8:  # chunks whose end never came
+                    self._chunks.pop(next(iter(self._chunks)))
+                return
+            text = "".join(parts[k] for k in sorted(parts))
+            del self._chunks[text_id]
+        self._texts.append(text)
         del self._texts[:-STATUSTEXT_KEPT]
 
 

@@ -39,6 +39,10 @@ if TYPE_CHECKING:
 mavlink = mavutil.mavlink
 log = logging.getLogger("bt_exec.vehicle")
 
+# PX4 sends its second COMMAND_ACK for DO_SET_MODE ~10 ms after the first (at 1x, on SITL);
+# a radio link adds its latency to both, so this is generous.
+PX4_SECOND_ACK_S = 0.3
+
 
 @dataclass(frozen=True)
 class ModeRoles:
@@ -48,12 +52,17 @@ class ModeRoles:
     mission: str
     rtl: str
     land: str
+    # Modes the autopilot switches to by itself as the mission's final item runs (not an override).
+    mission_end: tuple[str, ...] = ()
 
 
 MODE_ROLES = {
     # ArduCopter arms in GUIDED (refused until the position estimate is good, unlike STABILIZE).
     FLAVOUR_ARDUPILOT: ModeRoles(arm="GUIDED", mission="AUTO", rtl="RTL", land="LAND"),
-    FLAVOUR_PX4: ModeRoles(arm="LOITER", mission="MISSION", rtl="RTL", land="LAND"),
+    # PX4 leaves AUTO.MISSION at the end: its RTL item switches to AUTO.RTL, and after a last
+    # item that does not return it holds in AUTO.LOITER (../shared/px4-sitl/README.md, measured).
+    FLAVOUR_PX4: ModeRoles(arm="LOITER", mission="MISSION", rtl="RTL", land="LAND",
+                           mission_end=("RTL", "LOITER", "LAND")),
 }
 
 
@@ -166,12 +175,12 @@ class Vehicle:
 
     # -- commands --------------------------------------------------------------
     def command(self, command: int, *params: float, timeout_s: float = 1.0, retries: int = 3,
-                label: str = "") -> CommandRequest | RefusedRequest:
+                label: str = "", second_ack_s: float = 0.0) -> CommandRequest | RefusedRequest:
         self._settle_mode()
         if self.relinquished_reason is not None:
             return RefusedRequest(command)
         log.info("command %s %s", command_name(command), label or _fmt(params))
-        return CommandRequest(self._link, command, params, timeout_s, retries).start(self._clock())
+        return CommandRequest(self._link, command, params, timeout_s, retries, second_ack_s).start(self._clock())
 
     def set_mode(self, name: str) -> CommandRequest | RefusedRequest:
         """MAV_CMD_DO_SET_MODE, answered by COMMAND_ACK (ArduPilot and PX4 both)."""
@@ -179,7 +188,9 @@ class Vehicle:
         if number is None:
             log.error("mode %s has no number on this autopilot (%s)", name, self.flavour)
             return RefusedRequest(mavlink.MAV_CMD_DO_SET_MODE, CommandResult.UNSUPPORTED)
-        req = self.command(mavlink.MAV_CMD_DO_SET_MODE, *number, label=name)
+        # PX4 acks DO_SET_MODE twice (ACCEPTED, then the real result): wait for the second.
+        second = PX4_SECOND_ACK_S if self.flavour == FLAVOUR_PX4 else 0.0
+        req = self.command(mavlink.MAV_CMD_DO_SET_MODE, *number, label=name, second_ack_s=second)
         if isinstance(req, CommandRequest):
             self.pending_mode = name
             self._pending_mode_request = req

@@ -69,3 +69,71 @@ def test_link_down_is_not_an_override(board):
     _commanded(board, "AUTO")
     board.set(flying(mode="LOITER", link_ok=False))
     assert board.tick(b) == Status.FAILURE
+
+
+# -- PX4 leaves AUTO.MISSION by itself at the end of a mission ------------------------
+def _px4_flying_the_survey():
+    from executive.blackboard import MissionPlan
+    from executive.mission_items import MissionItem
+    from tests.fakes import FLAVOUR_PX4, Board, FakeVehicle
+    board = Board(FakeVehicle(FLAVOUR_PX4))
+    items = tuple(MissionItem(16) for _ in range(12)) + (MissionItem(20),)
+    board.put("mission_plan", MissionPlan(items, tuple(range(1, 11)), end_seq=12, home_slot=False))
+    _commanded(board, "MISSION")
+    b = PilotOverride()
+    board.set(flying(mode="MISSION", flavour=FLAVOUR_PX4, mission_current_seq=5))
+    assert board.tick(b) == Status.FAILURE
+    return board, b
+
+
+def test_px4s_rtl_at_the_missions_own_rtl_item_is_not_an_override():
+    board, b = _px4_flying_the_survey()
+    board.update(mode="RTL", mission_current_seq=12, time=1)
+    assert board.tick(b) == Status.FAILURE
+    board.update(mode="RTL", time=30)
+    assert board.tick(b) == Status.FAILURE and board.get("emergency") == ()
+    assert board.vehicle.relinquished_reason is None
+
+
+def test_px4s_rtl_may_show_before_mission_current_does():
+    board, b = _px4_flying_the_survey()
+    board.update(mode="RTL", mission_current_seq=11, time=1)  # HEARTBEAT first, MISSION_CURRENT a second later
+    assert board.tick(b) == Status.FAILURE
+    board.update(mode="RTL", mission_current_seq=12, time=2)
+    assert board.tick(b) == Status.FAILURE
+    board.update(time=10)
+    assert board.tick(b) == Status.FAILURE and board.get("emergency") == ()
+
+
+def test_px4s_loiter_after_a_complete_mission_is_the_missions_own():
+    board, b = _px4_flying_the_survey()
+    board.update(mode="LOITER", mission_current_seq=12, mission_state=5, time=1)
+    assert board.tick(b) == Status.FAILURE and board.get("emergency") == ()
+
+
+def test_px4_switched_to_rtl_mid_mission_is_taken_over_after_the_grace():
+    board, b = _px4_flying_the_survey()
+    board.update(mode="RTL", mission_current_seq=6, time=1)
+    assert board.tick(b) == Status.FAILURE  # it may be the mission's end, not yet known
+    board.update(time=4.5)
+    assert board.tick(b) == Status.SUCCESS
+    assert "switched to RTL" in board.get("emergency_detail")["pilot_override"]
+
+
+def test_px4_a_pilot_mode_at_the_end_is_still_an_override():
+    board, b = _px4_flying_the_survey()
+    board.update(mode="POSCTL", mission_current_seq=12, time=1)
+    assert board.tick(b) == Status.SUCCESS
+
+
+def test_ardupilot_stays_in_auto_for_its_rtl_item_so_rtl_is_an_override(board):
+    from executive.blackboard import MissionPlan
+    from executive.mission_items import MissionItem
+    board.put("mission_plan", MissionPlan(tuple(MissionItem(16) for _ in range(4)), (2,), end_seq=3,
+                                          home_slot=True))
+    b = PilotOverride()
+    _commanded(board, "AUTO")
+    board.set(flying(mode="AUTO", mission_current_seq=3))
+    board.tick(b)
+    board.set(flying(mode="RTL", mission_current_seq=3, time=1))
+    assert board.tick(b) == Status.SUCCESS

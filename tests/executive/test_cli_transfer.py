@@ -98,3 +98,33 @@ def test_check_says_what_ardupilot_will_not_keep(tmp_path, capsys):
     assert len(notes) == 2 and any("WPNAV_RADIUS" in n for n in notes) and any("whole seconds" in n for n in notes)
     assert main(["check", str(ROOT / "missions" / "survey.yaml")]) == 0
     assert "note:" not in capsys.readouterr().out
+
+
+def _mission_for(tmp_path, autopilot):
+    text = (ROOT / "missions" / "survey.yaml").read_text()
+    text = text.replace("tree: ../trees/survey.yaml", f"tree: {ROOT / 'trees' / 'survey.yaml'}")
+    text = text.replace("file: path.poi", f"file: {ROOT / 'missions' / 'path.poi'}")
+    path = tmp_path / "m.yaml"
+    path.write_text(text + f"autopilot: {autopilot}\n")
+    return path
+
+
+def test_a_mission_for_another_autopilot_is_exit_2_with_nothing_sent(make_sim, tmp_path, capsys):
+    sim = make_sim()  # an ArduCopter
+    mission = _mission_for(tmp_path, "px4")
+    assert main(["run", str(mission), "--connect", sim_url(sim)]) == 2
+    assert main(["upload", str(mission), "--connect", sim_url(sim)]) == 2
+    err = capsys.readouterr().err
+    assert "the mission is for px4 (autopilot: px4), but the autopilot found" in err and "is ardupilot" in err
+    acting = {"COMMAND_LONG", "COMMAND_INT", "SET_MODE", "MISSION_COUNT", "MISSION_ITEM_INT"}
+    assert not [r for r in read_trace(sim.trace_path) if r.get("dir") == "in" and r["type"] in acting]
+
+
+def test_a_mission_for_this_autopilot_flies_the_upload(make_sim, tmp_path, capsys):
+    sim = make_sim()
+    assert main(["upload", str(_mission_for(tmp_path, "ardupilot")), "--connect", sim_url(sim), "--json"]) == 0
+
+
+def test_autopilot_must_be_one_of_the_known(tmp_path, capsys):
+    assert main(["check", str(_mission_for(tmp_path, "inav"))]) == 2
+    assert "autopilot must be one of 'ardupilot', 'px4', 'any'" in capsys.readouterr().err

@@ -44,3 +44,37 @@ def test_a_short_gap_is_not_an_outage():
     store.update(_heartbeat())
     clock.t += 2.9
     assert store.snapshot().link_ok and store.snapshot().link_outages == 0
+
+
+def _statustext(text, text_id=0, chunk=0):
+    msg = ENCODER.statustext_encode(M.MAV_SEVERITY_CRITICAL, text.encode(), text_id, chunk)
+    msg.pack(ENCODER)
+    return msg
+
+
+def test_a_statustext_split_into_chunks_is_one_line():
+    # As PX4 sends its arming refusal: 50 characters, then the rest, under one id.
+    store = TelemetryStore()
+    whole = "Arming denied: Resolve system health failures first"
+    store.update(_statustext(whole[:50], text_id=7, chunk=0))
+    assert store.snapshot().statustext == ()
+    store.update(_statustext(whole[50:], text_id=7, chunk=1))
+    store.update(_statustext("PreArm: Need Alt Estimate"))
+    snap = store.snapshot()
+    assert snap.statustext == (whole, "PreArm: Need Alt Estimate")
+    assert snap.last_prearm() == "PreArm: Need Alt Estimate"
+
+
+def test_px4s_refusal_is_an_arming_reason():
+    store = TelemetryStore()
+    store.update(_statustext("Arming denied: Resolve system health failures firs", text_id=3, chunk=0))
+    store.update(_statustext("t", text_id=3, chunk=1))
+    assert store.snapshot().last_prearm() == "Arming denied: Resolve system health failures first"
+
+
+def test_mission_state_from_mission_current():
+    store = TelemetryStore()
+    msg = ENCODER.mission_current_encode(7, 8, 5, 1)  # seq 7 of 8, MISSION_STATE_COMPLETE, in mission mode
+    msg.pack(ENCODER)
+    store.update(msg)
+    assert (store.snapshot().mission_current_seq, store.snapshot().mission_state) == (7, 5)

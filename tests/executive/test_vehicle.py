@@ -131,3 +131,34 @@ def test_an_upload_is_checked_before_the_first_byte(items, words):
     up = Vehicle(link).upload_mission(items)
     assert up.finished and up.outcome is TransferResult.INVALID_MISSION and words in up.detail
     assert link.sent == []
+
+
+def _ack(command, result):
+    msg = M.MAVLink(None, srcSystem=1, srcComponent=1).command_ack_encode(command, result, 0, 0, 1, 191)
+    return msg
+
+
+@pytest.mark.parametrize("second, expected", [
+    (M.MAV_RESULT_TEMPORARILY_REJECTED, "TEMPORARILY_REJECTED"),  # PX4: "Switching to Position is not available"
+    (M.MAV_RESULT_ACCEPTED, "ACCEPTED"),
+    (None, "ACCEPTED"),  # no second answer within the window: the first stands
+])
+def test_px4s_second_ack_for_a_mode_change_decides(second, expected):
+    link = RecordingLink(FLAVOUR_PX4)
+    req = Vehicle(link, clock=lambda: 0.0).set_mode("MISSION")
+    req.on_message(_ack(M.MAV_CMD_DO_SET_MODE, M.MAV_RESULT_ACCEPTED), 0.0)
+    assert not req.finished  # ACCEPTED is provisional on PX4
+    if second is not None:
+        req.on_message(_ack(M.MAV_CMD_DO_SET_MODE, second), 0.01)
+    else:
+        req.on_timer(0.1)
+        assert not req.finished
+        req.on_timer(0.5)
+    assert req.finished and req.result.name == expected
+
+
+def test_on_ardupilot_the_first_ack_decides():
+    link = RecordingLink(FLAVOUR_ARDUPILOT)
+    req = Vehicle(link).set_mode("AUTO")
+    req.on_message(_ack(M.MAV_CMD_DO_SET_MODE, M.MAV_RESULT_ACCEPTED), 0.0)
+    assert req.finished and req.accepted

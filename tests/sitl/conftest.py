@@ -1,10 +1,13 @@
-"""Real ArduCopter (ArduPilot's firmware as SITL) for the tests marked ``sitl``.
+"""Real autopilots for the tests marked ``sitl``: ArduCopter SITL and PX4 SITL (SIH).
 
 Each test starts its own ArduCopter from ``../shared/ardupilot-sitl/`` (or the
 folder ``$BTEXEC_SITL`` names, holding ``arducopter`` and ``copter.parm``) in a
 temporary folder, on free TCP ports, at speed-up 10 with ``-w`` (a fresh
-vehicle), and stops it by its process id. Without the binary every test here
-is skipped with one line saying where it looked.
+vehicle), and stops it by its process id. The PX4 tests start PX4 from
+``../shared/px4-sitl/`` (or ``$BTEXEC_PX4``) with its launcher, in a temporary
+folder (a fresh vehicle), with an instance number no other PX4 on the machine
+holds, at speed-up 10. Without a package its tests are skipped with one line
+saying where it looked.
 """
 
 from __future__ import annotations
@@ -32,15 +35,26 @@ HOME = (-30.0722, -51.1200, 10.0)
 pytestmark = pytest.mark.sitl
 
 
+PX4_DIR = Path(os.environ.get("BTEXEC_PX4") or ROOT.parent / "shared" / "px4-sitl")
+PX4_LAUNCHER = PX4_DIR / "run-px4-sih.sh"
+NO_ARDUCOPTER = (f"ArduCopter SITL not found at {ARDUCOPTER} (set BTEXEC_SITL to a folder with arducopter and "
+                 "copter.parm)")
+NO_PX4 = f"PX4 SITL not found at {PX4_LAUNCHER} (set BTEXEC_PX4 to a folder with run-px4-sih.sh and bin/px4)"
+
+
 def pytest_collection_modifyitems(config, items):
     here = Path(__file__).parent
     for item in items:
         if Path(item.fspath).is_relative_to(here):
             item.add_marker(pytest.mark.sitl)
-            if not os.access(ARDUCOPTER, os.X_OK):
-                item.add_marker(pytest.mark.skip(
-                    reason=f"ArduCopter SITL not found at {ARDUCOPTER} (set BTEXEC_SITL to a folder with "
-                           "arducopter and copter.parm)"))
+            wants = set(item.fixturenames)
+            which = getattr(item, "callspec", None) and item.callspec.params.get("autopilot")
+            needs_px4 = "px4" in wants or which == "px4"
+            needs_arducopter = "arducopter" in wants or which == "arducopter"
+            if needs_arducopter and not os.access(ARDUCOPTER, os.X_OK):
+                item.add_marker(pytest.mark.skip(reason=NO_ARDUCOPTER))
+            if needs_px4 and not os.access(PX4_LAUNCHER, os.X_OK):
+                item.add_marker(pytest.mark.skip(reason=NO_PX4))
 
 
 def _free_base_port() -> int:
@@ -64,6 +78,10 @@ def _free_base_port() -> int:
 
 
 class Sitl:
+    """ArduCopter SITL, on a free base port, in ``workdir``."""
+
+    kind = "arducopter"
+
     def __init__(self, workdir: Path, home=HOME, speedup=SPEEDUP):
         self.base = _free_base_port()
         self.url = f"tcp:127.0.0.1:{self.base}"           # SERIAL0: the executive's
@@ -84,6 +102,10 @@ class Sitl:
                 raise RuntimeError(f"ArduCopter SITL did not start: {self.log_path.read_text()[-2000:]}")
             time.sleep(0.05)
 
+    def relay(self):
+        from tests.sitl.relay import Relay
+        return Relay(self.base)
+
     def stop(self) -> None:
         if self.proc.poll() is None:
             os.kill(self.proc.pid, signal.SIGTERM)
@@ -102,6 +124,91 @@ def arducopter(tmp_path):
     sitl.stop()
 
 
+def _udp_free(port: int, host: str = "0.0.0.0") -> bool:
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+        try:
+            s.bind((host, port))
+        except OSError:
+            return False
+    return True
+
+
+def _free_px4_instance() -> int:
+    """An instance number no PX4 on this machine holds (its /tmp/px4_lock-N), with its UDP ports free."""
+    import fcntl
+    for n in range(10):
+        lock = Path(f"/tmp/px4_lock-{n}")
+        if lock.exists():
+            with open(lock, "a") as f:
+                try:
+                    fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)
+                    fcntl.flock(f, fcntl.LOCK_UN)
+                except OSError:
+                    continue  # a running PX4 holds it
+        if all(_udp_free(p) for p in (14540 + n, 14580 + n, 18570 + n, 14280 + n, 13030 + n, 19450 + n)):
+            return n
+    raise RuntimeError("no free PX4 instance (0-9)")
+
+
+class Px4:
+    """PX4 SITL with its SIH quadrotor, from the package's launcher, in ``workdir``."""
+
+    kind = "px4"
+
+    def __init__(self, workdir: Path, home=HOME, speedup=SPEEDUP, params: dict | None = None):
+        self.instance = _free_px4_instance()
+        self.sysid = self.instance + 1
+        self.api_port = 14540 + self.instance    # PX4 sends its "Onboard" link here: the executive's
+        self.api_in_port = 14580 + self.instance  # ... and listens here (a relay sends here)
+        self.url = f"udpin:127.0.0.1:{self.api_port}"
+        self.gcs_url = f"udpout:127.0.0.1:{18570 + self.instance}"  # its GCS link, taken by who sends first
+        self.workdir = workdir / f"px4-{self.instance}"
+        self.speedup = speedup
+        self.home = home
+        self.log_path = workdir / "px4.log"
+        self._log = open(self.log_path, "w")
+        env = dict(os.environ, PX4_SIM_SPEED_FACTOR=str(speedup), PX4_HOME_LAT=str(home[0]),
+                   PX4_HOME_LON=str(home[1]), PX4_HOME_ALT=str(home[2]), PX4_PARAM_SDLOG_MODE="-1")
+        for name, value in (params or {}).items():
+            env[f"PX4_PARAM_{name}"] = str(value)
+        self.proc = subprocess.Popen([str(PX4_LAUNCHER), str(self.instance), str(self.workdir)], env=env,
+                                     stdout=self._log, stderr=subprocess.STDOUT, start_new_session=True)
+        end = time.monotonic() + 30
+        while "Startup script returned successfully" not in self.log_path.read_text():
+            if self.proc.poll() is not None or time.monotonic() > end:
+                raise RuntimeError(f"PX4 SITL did not start: {self.log_path.read_text()[-2000:]}")
+            time.sleep(0.05)
+
+    def relay(self):
+        from tests.sitl.relay import UdpRelay
+        return UdpRelay(self.api_in_port)
+
+    def stop(self) -> None:
+        if self.proc.poll() is None:
+            os.kill(self.proc.pid, signal.SIGTERM)
+            try:
+                self.proc.wait(10)
+            except subprocess.TimeoutExpired:
+                os.kill(self.proc.pid, signal.SIGKILL)
+                self.proc.wait(5)
+        self._log.close()
+
+
+@pytest.fixture
+def px4(tmp_path):
+    sitl = Px4(tmp_path)
+    yield sitl
+    sitl.stop()
+
+
+@pytest.fixture(params=["arducopter", "px4"])
+def autopilot(request, tmp_path):
+    """The same scenario on each real autopilot: ArduCopter SITL, then PX4 SITL."""
+    sitl = Sitl(tmp_path) if request.param == "arducopter" else Px4(tmp_path)
+    yield sitl
+    sitl.stop()
+
+
 class GroundStation:
     """A second connection (SERIAL1), the way Mission Planner or QGroundControl would use it."""
 
@@ -109,8 +216,17 @@ class GroundStation:
         self.conn = mavutil.mavlink_connection(url, source_system=255, source_component=190,
                                                autoreconnect=True)
         self.conn.mav.heartbeat_send(M.MAV_TYPE_GCS, M.MAV_AUTOPILOT_INVALID, 0, 0, 0)
-        assert self.conn.wait_heartbeat(timeout=20) is not None, "no HEARTBEAT on the ground station's port"
-        self.target = (self.conn.target_system, self.conn.target_component)
+        hb = None
+        end = time.monotonic() + 20
+        while hb is None and time.monotonic() < end:  # PX4 also sends UNKNOWN_<id> from sysid 0
+            m = self.conn.recv_match(type="HEARTBEAT", blocking=True, timeout=0.5)
+            if m is not None and m.get_srcComponent() == 1 and m.autopilot != M.MAV_AUTOPILOT_INVALID:
+                hb = m
+            elif m is None:
+                self.conn.mav.heartbeat_send(M.MAV_TYPE_GCS, M.MAV_AUTOPILOT_INVALID, 0, 0, 0)
+        assert hb is not None, "no HEARTBEAT on the ground station's port"
+        self.target = (hb.get_srcSystem(), hb.get_srcComponent())
+        self.px4 = hb.autopilot == M.MAV_AUTOPILOT_PX4
 
     def recv(self, kind, timeout=5.0, cond=lambda m: True):
         end = time.monotonic() + timeout
@@ -131,10 +247,15 @@ class GroundStation:
         return None if m is None else m.param_value
 
     def set_mode(self, name: str) -> int | None:
-        number = mavutil.mode_mapping_byname(M.MAV_TYPE_QUADROTOR)[name]
-        self.conn.mav.command_long_send(*self.target, M.MAV_CMD_DO_SET_MODE, 0,
-                                        M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, number, 0, 0, 0, 0, 0)
+        """DO_SET_MODE as a ground station sends it; the (last) COMMAND_ACK's result."""
+        if self.px4:
+            params = mavutil.px4_map[name]  # (base mode, main mode, sub mode)
+        else:
+            params = (M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, mavutil.mode_mapping_byname(M.MAV_TYPE_QUADROTOR)[name], 0)
+        self.conn.mav.command_long_send(*self.target, M.MAV_CMD_DO_SET_MODE, 0, *params, 0, 0, 0, 0)
         ack = self.recv("COMMAND_ACK", 5, lambda m: m.command == M.MAV_CMD_DO_SET_MODE)
+        if ack is not None and self.px4:  # PX4 acks twice: ACCEPTED, then the real result
+            ack = self.recv("COMMAND_ACK", 0.5, lambda m: m.command == M.MAV_CMD_DO_SET_MODE) or ack
         return None if ack is None else ack.result
 
     def hold_sticks(self, seconds: float, throttle: int = 1500) -> None:

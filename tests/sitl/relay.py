@@ -1,10 +1,11 @@
-"""A loopback TCP relay between the executive and SITL: a tap on what the executive sends, and a stall.
+"""Loopback relays between the executive and SITL: a tap on what the executive sends, and a stall.
 
-The executive connects to ``relay.url``; the relay connects to the autopilot.
+The executive connects to ``relay.url``; the relay talks to the autopilot.
 Every message the executive sends is parsed (pymavlink) and kept with its
 wall time, also while stalled, when its bytes go nowhere: so a test can
 assert on what the executive *tried* to send. ``stall(seconds)`` drops
-everything both ways, like a radio out of range.
+everything both ways, like a radio out of range. ``Relay`` is TCP (ArduCopter's
+SERIAL ports), ``UdpRelay`` UDP (PX4's MAVLink links).
 """
 
 from __future__ import annotations
@@ -16,23 +17,14 @@ import time
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
 
-class Relay:
-    def __init__(self, upstream_port: int):
-        self._upstream_port = upstream_port
-        self._server = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
-        self._server.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
-        self._server.bind(("127.0.0.1", 0))
-        self._server.listen(1)
-        self.port = self._server.getsockname()[1]
-        self.url = f"tcp:127.0.0.1:{self.port}"
+class _Tap:
+    def __init__(self) -> None:
         self.sent: list[tuple[float, object, bool]] = []  # (wall time, message, dropped)
         self._stalled_until = 0.0
         self._parser = mavlink2.MAVLink(None)
         self._parser.robust_parsing = True
         self._stop = threading.Event()
         self._lock = threading.Lock()
-        self._thread = threading.Thread(target=self._accept, daemon=True, name="sitl-relay")
-        self._thread.start()
 
     def stall(self, seconds: float) -> None:
         self._stalled_until = time.monotonic() + seconds
@@ -45,6 +37,27 @@ class Relay:
         with self._lock:
             return [m for t, m, dropped in self.sent if t >= after and (kinds is None or m.get_type() in kinds)
                     and not (delivered_only and dropped)]
+
+    def _record(self, data: bytes, dropped: bool) -> None:
+        now = time.monotonic()
+        with self._lock:
+            for m in self._parser.parse_buffer(data) or ():
+                if m.get_type() != "BAD_DATA":
+                    self.sent.append((now, m, dropped))
+
+
+class Relay(_Tap):
+    def __init__(self, upstream_port: int):
+        super().__init__()
+        self._upstream_port = upstream_port
+        self._server = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
+        self._server.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+        self._server.bind(("127.0.0.1", 0))
+        self._server.listen(1)
+        self.port = self._server.getsockname()[1]
+        self.url = f"tcp:127.0.0.1:{self.port}"
+        self._thread = threading.Thread(target=self._accept, daemon=True, name="sitl-relay")
+        self._thread.start()
 
     def _accept(self) -> None:
         self._server.settimeout(0.2)
@@ -70,11 +83,7 @@ class Relay:
                 break
             dropped = self.stalled
             if tap:
-                now = time.monotonic()
-                with self._lock:
-                    for m in self._parser.parse_buffer(data) or ():
-                        if m.get_type() != "BAD_DATA":
-                            self.sent.append((now, m, dropped))
+                self._record(data, dropped)
             if dropped:
                 continue
             try:
@@ -90,3 +99,48 @@ class Relay:
     def close(self) -> None:
         self._stop.set()
         self._server.close()
+
+
+class UdpRelay(_Tap):
+    """The executive sends to ``url`` (udpout); the relay forwards to the autopilot's UDP port and back."""
+
+    def __init__(self, upstream_port: int):
+        super().__init__()
+        self._upstream = ("127.0.0.1", upstream_port)
+        self._down = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        self._down.bind(("127.0.0.1", 0))
+        self._up = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        self._up.bind(("127.0.0.1", 0))
+        self.port = self._down.getsockname()[1]
+        self.url = f"udpout:127.0.0.1:{self.port}"
+        self._client: tuple[str, int] | None = None
+        for src, tap in ((self._down, True), (self._up, False)):
+            threading.Thread(target=self._pump, args=(src, tap), daemon=True, name="sitl-udp-relay").start()
+
+    def _pump(self, src: socket.socket, tap: bool) -> None:
+        src.settimeout(0.2)
+        while not self._stop.is_set():
+            try:
+                data, peer = src.recvfrom(65536)
+            except socket.timeout:
+                continue
+            except OSError:
+                break
+            dropped = self.stalled
+            if tap:
+                self._client = peer
+                self._record(data, dropped)
+            if dropped:
+                continue
+            try:
+                if tap:
+                    self._up.sendto(data, self._upstream)
+                elif self._client is not None:
+                    self._down.sendto(data, self._client)
+            except OSError:
+                pass
+
+    def close(self) -> None:
+        self._stop.set()
+        for s in (self._down, self._up):
+            s.close()

@@ -180,10 +180,11 @@ def test_simulator_answers_as_arducopter_does(arducopter, make_sim):
     assert all(real[f"unsupported {c}"] == M.MAV_MISSION_UNSUPPORTED for c in UNSUPPORTED)
 
 
-def test_500_items_upload_and_read_back_equal_through_the_executive(arducopter, connect):
+def test_500_items_upload_and_read_back_equal_through_the_executive(autopilot, connect):
+    from executive.mission_storage import storage_for
     from executive.mission_transfer import TransferResult, TransferTimeouts
     from executive.vehicle import Vehicle
-    link = connect(arducopter.url, link_timeout_s=5)
+    link = connect(autopilot.url, link_timeout_s=5)
     v = Vehicle(link)
     end = time.monotonic() + 30
     while link.store.snapshot().system_status != M.MAV_STATE_STANDBY and time.monotonic() < end:
@@ -201,9 +202,11 @@ def test_500_items_upload_and_read_back_equal_through_the_executive(arducopter, 
     while not down.finished:
         time.sleep(0.01)
     assert down.ok and len(down.items) == 500
-    assert compare_readback(items, down.items, ARDUPILOT) is None
+    storage = storage_for(link.flavour)
+    assert storage.name == ("ArduPilot" if autopilot.kind == "arducopter" else "PX4")
+    assert compare_readback(items, down.items, storage) is None
     # and the comparison still sees a wrong item among the 500
     wrong = list(down.items)
     wrong[250] = MissionItem(wrong[250].command, wrong[250].frame, wrong[250].param1, 0, 0, 0,
                              wrong[250].x + 10, wrong[250].y, wrong[250].z)
-    assert str(compare_readback(items, wrong, ARDUPILOT)).startswith("item 250 (NAV_WAYPOINT): latitude")
+    assert str(compare_readback(items, wrong, storage)).startswith("item 250 (NAV_WAYPOINT): latitude")

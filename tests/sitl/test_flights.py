@@ -1,4 +1,4 @@
-"""Whole flights of the executive against a real ArduCopter (SITL), with default settings."""
+"""Whole flights of the executive against real autopilots (ArduCopter SITL, PX4 SITL), with default settings."""
 
 from __future__ import annotations
 
@@ -10,7 +10,6 @@ from pymavlink import mavutil
 from executive.telemetry import distance_m
 from tests.conftest import ROOT
 from tests.sitl.conftest import HOME, bt_exec
-from tests.sitl.relay import Relay
 
 pytestmark = [pytest.mark.sitl, pytest.mark.timeout(300)]
 
@@ -24,48 +23,73 @@ def flight_log(path):
     return last, tuple(last.get("mission_reached", ()))
 
 
-def fly(arducopter, tmp_path, mission="survey.yaml", *extra, relay=None):
+def fly(autopilot, tmp_path, mission="survey.yaml", *extra, relay=None):
     log = tmp_path / "flight.jsonl"
-    url = relay.url if relay else arducopter.url
+    url = relay.url if relay else autopilot.url
     code, summary, err = bt_exec("run", str(ROOT / "missions" / mission), "--connect", url, "--json",
                                  "--log", str(log), *extra)
     return code, summary, err, log
 
 
-def test_survey_flies_with_default_settings(arducopter, tmp_path):
-    code, summary, err, log = fly(arducopter, tmp_path)
+# PoI waypoints: ArduCopter keeps seq 0 for home (home, take-off, PoIs from seq 2); PX4 has no home slot.
+def first_poi_seq(autopilot) -> int:
+    return 2 if autopilot.kind == "arducopter" else 1
+
+
+ACTING = ("COMMAND_LONG", "COMMAND_INT", "SET_MODE", "MISSION_COUNT", "MISSION_ITEM_INT", "MISSION_SET_CURRENT",
+          "MISSION_CLEAR_ALL")
+
+
+def acting(relay, after):
+    """What the executive tried to send that acts on the vehicle (stream requests are telemetry set-up)."""
+    return [m for m in relay.messages(after=after, kinds=ACTING)
+            if not (m.get_type() == "COMMAND_LONG" and m.command in (511, 512))]
+
+
+def test_survey_flies_with_default_settings(autopilot, tmp_path):
+    code, summary, err, log = fly(autopilot, tmp_path)
     assert code == 0, f"{summary}\n{err[-3000:]}"
     assert summary["result"] == "completed" and summary["upload_s"] is not None
     assert summary["pois_reached"] == summary["pois_total"] == 10 and summary["pois_unconfirmed"] == []
     telemetry, reached = flight_log(log)
-    # Every PoI's waypoint (seq 2..11: home, take-off, then the PoIs) reported reached, in order.
-    assert [s for s in reached if 2 <= s <= 11] == list(range(2, 12))
+    first = first_poi_seq(autopilot)
+    pois = [s for s in reached if first <= s < first + 10]
+    assert pois == sorted(pois) and len(pois) >= 9  # in order (PX4 reports the last as its RTL's seq)
     assert telemetry["armed"] is False
     assert distance_m(HOME[0], HOME[1], telemetry["lat_deg"], telemetry["lon_deg"]) < 5
-    assert "read-back" not in err
+    assert "read-back" not in err and "EMERGENCY" not in err
 
 
-def test_inspect_takes_its_photos_the_ardupilot_way(arducopter, tmp_path):
-    relay = Relay(arducopter.base)
+def test_inspect_takes_its_photos_the_autopilots_way(autopilot, tmp_path):
+    relay = autopilot.relay()
     try:
-        code, summary, err, log = fly(arducopter, tmp_path, "inspect.yaml", relay=relay)
+        code, summary, err, log = fly(autopilot, tmp_path, "inspect.yaml", relay=relay)
     finally:
         relay.close()
     assert code == 0, f"{summary}\n{err[-3000:]}"
     assert summary["pois_reached"] == summary["pois_total"] == 4
     items = relay.messages(kinds=("MISSION_ITEM_INT",), delivered_only=True)
-    photos = {m.seq for m in items if m.command == 203 and m.x == 1}  # MAV_CMD_DO_DIGICAM_CONTROL, shoot
-    assert len(photos) == 4 and not any(m.command == 2000 for m in items)
+    if autopilot.kind == "arducopter":  # MAV_CMD_DO_DIGICAM_CONTROL, shoot (IMAGE_START_CAPTURE is refused)
+        photos = {m.seq for m in items if m.command == 203 and m.x == 1}
+        assert not any(m.command == 2000 for m in items)
+    else:  # PX4's camera command, MAV_CMD_IMAGE_START_CAPTURE of one image
+        photos = {m.seq for m in items if m.command == 2000 and m.param3 == 1}
+        assert not any(m.command == 203 for m in items)
+    assert len(photos) == 4
     telemetry, reached = flight_log(log)
     assert telemetry["armed"] is False
 
 
-def _drain_battery_to(gcs, pct: float) -> None:
-    """Make ArduPilot's own battery monitor read ``pct`` %: shrink BATT_CAPACITY to what was used.
+def _drain_battery_to(gcs, autopilot, pct: float) -> None:
+    """Make the autopilot's own battery reading go down to ``pct`` %, as a ground station can.
 
-    ArduPilot computes the remaining charge from the consumed mAh against BATT_CAPACITY,
-    so a ground station changing that parameter is the autopilot's own reading going down.
+    ArduPilot computes the remaining charge from the consumed mAh against BATT_CAPACITY, so
+    shrinking that parameter is its own reading going down. PX4's simulated battery drains to
+    SIM_BAT_MIN_PCT while armed (50 % by default), so lowering that is its pack running low.
     """
+    if autopilot.kind == "px4":
+        assert gcs.set_param("SIM_BAT_MIN_PCT", pct) is not None
+        return
     gcs.request_stream(147, 4)  # BATTERY_STATUS
     status = gcs.recv("BATTERY_STATUS", 10, lambda m: m.current_consumed > 0)
     assert status is not None, "no BATTERY_STATUS on the ground station's link"
@@ -79,16 +103,16 @@ def _wait_mission_item(gcs, seq: int, timeout=120) -> None:
 
 
 @pytest.mark.parametrize("pct,branch,lands_home", [(20, "battery_low", True), (5, "battery_critical", False)])
-def test_battery_emergencies(arducopter, ground_station, tmp_path, pct, branch, lands_home):
+def test_battery_emergencies(autopilot, ground_station, tmp_path, pct, branch, lands_home):
     from tests.sitl.conftest import start_bt_exec, summary_of
     log = tmp_path / "flight.jsonl"
-    proc = start_bt_exec("run", str(ROOT / "missions" / "survey.yaml"), "--connect", arducopter.url,
+    proc = start_bt_exec("run", str(ROOT / "missions" / "survey.yaml"), "--connect", autopilot.url,
                          "--json", "--log", str(log))
-    gcs = ground_station(arducopter)
-    _wait_mission_item(gcs, 7)  # the far end of the survey
-    capacity = gcs.get_param("BATT_CAPACITY")
-    _drain_battery_to(gcs, pct)
-    if lands_home:
+    gcs = ground_station(autopilot)
+    _wait_mission_item(gcs, first_poi_seq(autopilot) + 5)  # the far end of the survey
+    capacity = gcs.get_param("BATT_CAPACITY") if autopilot.kind == "arducopter" else None
+    _drain_battery_to(gcs, autopilot, pct)
+    if lands_home and autopilot.kind == "arducopter":
         # With the pack shrunk to what was used, the way home drains it past critical too (and
         # the executive rightly lands); once the RTL is under way give the capacity back.
         rtl = mavutil.mode_mapping_byname(mavutil.mavlink.MAV_TYPE_QUADROTOR)["RTL"]
@@ -101,57 +125,61 @@ def test_battery_emergencies(arducopter, ground_station, tmp_path, pct, branch, 
     assert telemetry["armed"] is False
     away = distance_m(HOME[0], HOME[1], telemetry["lat_deg"], telemetry["lon_deg"])
     assert (away < 5) if lands_home else (away > 100), away
-    assert telemetry["mode"] == ("RTL" if lands_home else "LAND")
+    if autopilot.kind == "arducopter":  # PX4 shows LOITER or MISSION once it has disarmed
+        assert telemetry["mode"] == ("RTL" if lands_home else "LAND")
 
 
-def _survey_under_way(arducopter, ground_station, tmp_path, at_item=5):
-    """The survey flying through a tapped relay, a ground station on SERIAL1, at item ``at_item``."""
+def _survey_under_way(autopilot, ground_station, tmp_path, at_item=None):
+    """The survey flying through a tapped relay, a ground station on its second link, at item ``at_item``."""
     from tests.sitl.conftest import start_bt_exec
-    relay = Relay(arducopter.base)
+    relay = autopilot.relay()
     log = tmp_path / "flight.jsonl"
     proc = start_bt_exec("run", str(ROOT / "missions" / "survey.yaml"), "--connect", relay.url,
                          "--json", "--log", str(log))
-    gcs = ground_station(arducopter)
-    _wait_mission_item(gcs, at_item)
+    gcs = ground_station(autopilot)
+    _wait_mission_item(gcs, at_item if at_item is not None else first_poi_seq(autopilot) + 3)
     return relay, proc, gcs, log
 
 
-def test_pilot_takes_over_and_the_executive_sends_nothing_more(arducopter, ground_station, tmp_path):
+def test_pilot_takes_over_and_the_executive_sends_nothing_more(autopilot, ground_station, tmp_path):
     import time
 
     from tests.sitl.conftest import summary_of
-    relay, proc, gcs, log = _survey_under_way(arducopter, ground_station, tmp_path)
+    relay, proc, gcs, log = _survey_under_way(autopilot, ground_station, tmp_path)
     try:
         taken = time.monotonic()
         assert gcs.set_mode("LOITER") == 0
-        gcs.hold_sticks(8)  # the pilot flies; the executive watches and commands nothing
+        if autopilot.kind == "arducopter":
+            gcs.hold_sticks(8)  # the pilot flies; the executive watches and commands nothing
+        else:
+            time.sleep(8)  # PX4's AUTO.LOITER holds by itself
         assert proc.poll() is None
         gcs.set_mode("LAND")
         code, summary, err = summary_of(proc)
     finally:
         relay.close()
     assert code == 1 and summary["emergency"] == "pilot_override", f"{summary}\n{err[-3000:]}"
-    acting = ("COMMAND_LONG", "COMMAND_INT", "SET_MODE", "MISSION_COUNT", "MISSION_ITEM_INT",
-              "MISSION_SET_CURRENT", "MISSION_CLEAR_ALL")
-    after = [m for m in relay.messages(after=taken + 0.5, kinds=acting)
-             if not (m.get_type() == "COMMAND_LONG" and m.command in (511, 512))]  # stream requests
+    after = acting(relay, taken + 0.5)
     assert after == [], [m.to_dict() for m in after]
     assert "status:" in err  # it kept the operator informed while it watched
     telemetry, _ = flight_log(log)
     assert telemetry["armed"] is False
 
 
-def test_link_outage_mid_flight_resynchronises_without_rearm_or_reupload(arducopter, ground_station, tmp_path):
+@pytest.mark.parametrize("autopilot, stall_s", [("arducopter", 6), ("px4", 4)], indirect=["autopilot"])
+def test_link_outage_mid_flight_resynchronises_without_rearm_or_reupload(autopilot, ground_station, tmp_path,
+                                                                         stall_s):
+    # PX4 at speed-up 10 flies the whole survey in about 25 s of wall time: a shorter outage.
     import time
 
     from tests.sitl.conftest import start_bt_exec, summary_of
-    relay = Relay(arducopter.base)
+    relay = autopilot.relay()
     proc = start_bt_exec("run", str(ROOT / "missions" / "survey.yaml"), "--connect", relay.url, "--json")
     try:
-        gcs = ground_station(arducopter)
-        _wait_mission_item(gcs, 5)
+        gcs = ground_station(autopilot)
+        _wait_mission_item(gcs, first_poi_seq(autopilot) + 3)
         stalled_at = time.monotonic()
-        relay.stall(6)
+        relay.stall(stall_s)
         code, summary, err = summary_of(proc)
     finally:
         relay.close()
@@ -169,7 +197,7 @@ def test_gps_lost_in_auto_arducopter_lands_and_the_executive_yields(arducopter, 
     import time
 
     from tests.sitl.conftest import summary_of
-    relay, proc, gcs, log = _survey_under_way(arducopter, ground_station, tmp_path)
+    relay, proc, gcs, log = _survey_under_way(arducopter, ground_station, tmp_path, at_item=5)
     try:
         assert gcs.set_param("SIM_GPS_DISABLE", 1) == 1
         lost = time.monotonic()
@@ -190,7 +218,7 @@ def test_arducopters_own_battery_failsafe_takes_over_and_the_executive_yields(ar
     import time
 
     from tests.sitl.conftest import summary_of
-    relay, proc, gcs, log = _survey_under_way(arducopter, ground_station, tmp_path)
+    relay, proc, gcs, log = _survey_under_way(arducopter, ground_station, tmp_path, at_item=5)
     try:
         gcs.request_stream(147, 4)  # BATTERY_STATUS
         status = gcs.recv("BATTERY_STATUS", 10, lambda m: m.current_consumed > 0)
