@@ -78,7 +78,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     sim = None
     if args.sim:
         from executive.sim.process import SimProcess
-        sim_args = ["--speedup", str(args.speedup)]
+        sim_args = ["--speedup", str(args.speedup), "--autopilot", args.sim_autopilot]
         for f in args.sim_fault:
             sim_args += ["--fault", f]
         for a in args.sim_param:
@@ -366,6 +366,8 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument("--speedup", type=float, default=1.0, help="with --sim: simulated seconds per second")
     r.add_argument("--sim-fault", action="append", default=[], metavar="KIND:VALUE[@T]",
                    help="with --sim: inject a fault (see bt-exec sim --help)")
+    r.add_argument("--sim-autopilot", choices=("ardupilot", "px4"), default="ardupilot",
+                   help="with --sim: the simulator's personality, ArduCopter or PX4 [%(default)s]")
     r.add_argument("--sim-param", action="append", default=[], metavar="NAME=VALUE",
                    help="with --sim: an ArduCopter parameter at start (e.g. BATT_FS_LOW_ACT=2)")
     r.add_argument("--sim-home", metavar="LAT,LON,ALT", help="with --sim: the simulator's home")

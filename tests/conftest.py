@@ -36,13 +36,13 @@ def make_sim(tmp_path):
 
     started = []
 
-    def make(faults=(), speedup=1.0, seed=1, trace=True, capacity=700, params=None, **cfg):
+    def make(faults=(), speedup=1.0, seed=1, trace=True, capacity=700, params=None, autopilot="ardupilot", **cfg):
         cfg.setdefault("gps_delay_s", 0.0)
         cfg.setdefault("prearm_s", 0.0)
         cfg.setdefault("boot_s", 0.0)
         path = tmp_path / f"trace{len(started)}.jsonl" if trace else None
         sim = SimAutopilot(UdpTransport("127.0.0.1", 0, seed=seed), Config(**cfg), speedup,
-                           [parse_fault(f) for f in faults], capacity, path, params)
+                           [parse_fault(f) for f in faults], capacity, path, params, autopilot)
         sim.trace_path = path
         started.append(sim.start())
         return sim

@@ -15,6 +15,7 @@ from typing import Any
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
+from executive.sim import px4
 from executive.sim.faults import Fault
 from executive.sim.mission_server import MissionServer
 from executive.sim.vehicle_model import MODE_NAMES, MODES, Config, VehicleModel
@@ -67,10 +68,11 @@ def _plain(v: Any) -> str:
 class SimAutopilot:
     def __init__(self, transport: Any, config: Config | None = None, speedup: float = 1.0,
                  faults: list[Fault] | tuple[Fault, ...] = (), capacity: int = 700, trace_path: Any = None,
-                 params: dict[str, float] | None = None) -> None:
+                 params: dict[str, float] | None = None, autopilot: str = "ardupilot") -> None:
         self.transport = transport
         self.mav = transport.mav
-        self.model = VehicleModel(config or Config())
+        self.px4 = autopilot == "px4"
+        self.model = VehicleModel(config or Config(), personality=autopilot)
         self.model.params.update(params or {})
         self.speedup = speedup
         self.trace = Trace(trace_path)
@@ -86,6 +88,18 @@ class SimAutopilot:
         self._thread: threading.Thread | None = None
         self._last_mission_current: int | None = None
         self._pending_once: list[Any] = []
+        self._text_id = 0
+        self._reached_repeats: list[list[float]] = []  # [seq, next sim time, sends left] (PX4)
+        if self.px4:
+            self.server.legacy_requests = False  # PX4 asks with MISSION_REQUEST_INT
+            self.server.home_slot = False
+            self.server.store = px4.store
+            # PX4 streams its telemetry without being asked (rates here in wall seconds).
+            for msg_id, hz in ((M.MAVLINK_MSG_ID_SYS_STATUS, 2.0), (M.MAVLINK_MSG_ID_GLOBAL_POSITION_INT, 10.0),
+                               (M.MAVLINK_MSG_ID_GPS_RAW_INT, 2.0), (M.MAVLINK_MSG_ID_MISSION_CURRENT, 1.0),
+                               (M.MAVLINK_MSG_ID_EXTENDED_SYS_STATE, 5.0), (M.MAVLINK_MSG_ID_HOME_POSITION, 0.5),
+                               (M.MAVLINK_MSG_ID_BATTERY_STATUS, 1.0), (M.MAVLINK_MSG_ID_ATTITUDE, 10.0)):
+                self.intervals[msg_id] = 1.0 / hz
 
     # -- faults ----------------------------------------------------------------
     def _apply_static(self, f: Fault) -> None:
@@ -107,6 +121,9 @@ class SimAutopilot:
             self._event("fault", kind=f.kind, value=f.value)
             if f.kind == "outage":
                 self.transport.silent_until = time.monotonic() + value
+            elif f.kind == "battery" and self.px4:
+                self.model.px4_pct = min(self.model.px4_pct, value)
+                self.model.params["SIM_BAT_MIN_PCT"] = min(self.model.params["SIM_BAT_MIN_PCT"], value)
             elif f.kind == "battery":
                 self.model.used_ah = max(self.model.used_ah, self.model.cfg.capacity_ah * (1 - value / 100.0))
             elif f.kind == "gps":
@@ -132,6 +149,11 @@ class SimAutopilot:
         self.trace.write({"wall": time.monotonic(), "sim": round(self.model.t, 3), "event": name, **fields})
 
     def _text(self, text: str, severity: int = M.MAV_SEVERITY_INFO) -> None:
+        if self.px4 and len(text) > 50:  # PX4 splits a long text into chunks under one id
+            self._text_id = self._text_id % 65535 + 1
+            for n, part in enumerate(px4.chunks(text)):
+                self._send(self.mav.statustext_encode(severity, part.encode(), self._text_id, n))
+            return
         self._send(self.mav.statustext_encode(severity, text.encode()[:50]))
 
     def _boot_ms(self) -> int:
@@ -140,6 +162,10 @@ class SimAutopilot:
     # -- telemetry ---------------------------------------------------------
     def _message(self, msg_id: int) -> Any:
         m, mav = self.model, self.mav
+        if msg_id == M.MAVLINK_MSG_ID_HEARTBEAT and self.px4:
+            return mav.heartbeat_encode(M.MAV_TYPE_QUADROTOR, M.MAV_AUTOPILOT_PX4,
+                                        px4.BASE_MODE_ARMED if m.armed else px4.BASE_MODE_DISARMED,
+                                        px4.custom_mode(px4.PX4_NAME[m.mode]), m.system_status)
         if msg_id == M.MAVLINK_MSG_ID_HEARTBEAT:
             base = M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED | M.MAV_MODE_FLAG_STABILIZE_ENABLED
             if m.armed:
@@ -181,6 +207,12 @@ class SimAutopilot:
                                             [1, 0, 0, 0], 0, 0, 0)
         if msg_id == M.MAVLINK_MSG_ID_EXTENDED_SYS_STATE:
             return mav.extended_sys_state_encode(M.MAV_VTOL_STATE_UNDEFINED, m.landed_state)
+        if msg_id == M.MAVLINK_MSG_ID_MISSION_CURRENT and self.px4:
+            state = (px4.MISSION_STATE_NO_MISSION if not m.mission else px4.MISSION_STATE_COMPLETE
+                     if m.mission_complete else px4.MISSION_STATE_ACTIVE if m.mission_running
+                     else px4.MISSION_STATE_NOT_STARTED)
+            return mav.mission_current_encode(m.mission_seq, len(m.mission) or 65535, state,
+                                              1 if m.mode == "AUTO" else 2)
         if msg_id == M.MAVLINK_MSG_ID_MISSION_CURRENT:
             return mav.mission_current_encode(m.mission_seq, len(m.mission))
         if msg_id == M.MAVLINK_MSG_ID_EKF_STATUS_REPORT:
@@ -195,16 +227,19 @@ class SimAutopilot:
                     | M.MAV_PROTOCOL_CAPABILITY_MAVLINK2 | M.MAV_PROTOCOL_CAPABILITY_MISSION_FENCE
                     | M.MAV_PROTOCOL_CAPABILITY_MISSION_RALLY
                     | M.MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_GLOBAL_INT)
-            return mav.autopilot_version_encode(caps, 0x04050000, 0, 0, 0, [0] * 8, [0] * 8, [0] * 8, 0, 0, 1)
+            version = px4.FLIGHT_SW_VERSION if self.px4 else 0x04050000
+            return mav.autopilot_version_encode(caps, version, 0, 0, 0, [0] * 8, [0] * 8, [0] * 8, 0, 0, 1)
         return None
 
     def _streams(self, now: float) -> None:
+        # ArduPilot SITL's rates are wall-clock; PX4's lockstep SITL keeps them in simulated time.
+        scale = 1.0 / self.speedup if self.px4 and self.speedup > 0 else 1.0
         if now >= self._next_heartbeat:
-            self._next_heartbeat = now + 1.0
+            self._next_heartbeat = now + 1.0 * scale
             self._send(self._message(M.MAVLINK_MSG_ID_HEARTBEAT))
         for msg_id, interval in self.intervals.items():
             if now >= self._due.get(msg_id, 0.0):
-                self._due[msg_id] = now + interval
+                self._due[msg_id] = now + interval * scale
                 msg = self._message(msg_id)
                 if msg is not None:
                     self._send(msg)
@@ -228,6 +263,14 @@ class SimAutopilot:
             if p[0] == 1:
                 return m.arm()
             return m.disarm(force=int(p[1]) == 21196)
+        if cmd == M.MAV_CMD_DO_SET_MODE and self.px4:
+            name = px4.mode_from_params(p[1], p[2])
+            if name is None:
+                return M.MAV_RESULT_TEMPORARILY_REJECTED, "Unsupported auto mode"
+            if name in px4.NOT_AVAILABLE:
+                return M.MAV_RESULT_TEMPORARILY_REJECTED, \
+                    f"Switching to {px4.NOT_AVAILABLE[name]} is currently not available"
+            return m.set_mode(px4.FLOWN_AS[name])
         if cmd == M.MAV_CMD_DO_SET_MODE:
             if not int(p[0]) & M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED:
                 return M.MAV_RESULT_UNSUPPORTED, None
@@ -294,11 +337,22 @@ class SimAutopilot:
                 p = [msg.param1, msg.param2, msg.param3, msg.param4, msg.x, msg.y, msg.z]
             self._pending_once = []
             result, text = self._command(msg.command, p)
+            if self.px4 and msg.command == M.MAV_CMD_DO_SET_MODE:
+                # PX4 acks DO_SET_MODE twice: ACCEPTED at once, then the real result.
+                self._ack(msg, msg.command, M.MAV_RESULT_ACCEPTED)
             if text:  # ArduPilot's checks send their text while the command runs, before the ack
-                self._text(text, M.MAV_SEVERITY_CRITICAL if text.startswith(("PreArm", "Arm")) else M.MAV_SEVERITY_INFO)
+                self._text(text, M.MAV_SEVERITY_CRITICAL if text.startswith(("PreArm", "Arm", "Switching"))
+                           else M.MAV_SEVERITY_INFO)
             self._ack(msg, msg.command, result)
             for extra in self._pending_once:
                 self._send(extra)
+        elif kind == "SET_MODE" and self.px4:
+            px4_name = px4.mode_from_params((msg.custom_mode >> 16) & 0xFF, (msg.custom_mode >> 24) & 0xFF)
+            flown = px4.FLOWN_AS.get(px4_name or "")
+            result, text = self.model.set_mode(flown) if flown else (M.MAV_RESULT_TEMPORARILY_REJECTED, None)
+            self._ack(msg, M.MAVLINK_MSG_ID_SET_MODE, result)
+            if text:
+                self._text(text)
         elif kind == "SET_MODE":
             name = MODE_NAMES.get(msg.custom_mode)
             result, text = self.model.set_mode(name) if name else (M.MAV_RESULT_UNSUPPORTED, None)
@@ -326,9 +380,24 @@ class SimAutopilot:
         events, m.events = m.events, []
         for name, fields in events:
             self._event(name, **fields)
-            if name == "item_reached":
+            if name == "item_reached" and self.px4:
+                self._send(self.mav.mission_item_reached_encode(fields["seq"]))
+                self._reached_repeats.append([fields["seq"], m.t + px4.REACHED_PERIOD_S, px4.REACHED_REPEATS - 1])
+            elif name == "item_reached":
                 self._send(self.mav.mission_item_reached_encode(fields["seq"]))
                 self._text(f"Reached command #{fields['seq']}")
+            elif self.px4 and name in ("mission_item", "battery_failsafe", "failsafe"):
+                pass  # ArduPilot's texts
+            elif self.px4 and name == "mission_complete":
+                self._text("Mission finished, loitering" if m.mode != "RTL" else "Mission finished")
+            elif self.px4 and name == "mode" and fields["mode"] == "RTL":
+                self._text("Returning to launch")
+            elif self.px4 and name == "disarmed":
+                self._text("Disarmed by landing" if fields["reason"] == "landed" else "Disarmed by external command")
+            elif self.px4 and name == "armed":
+                pass  # "Armed by external command" went with the ack
+            elif self.px4 and name == "landed":
+                self._text("Landing detected")
             elif name == "mission_item":
                 cmd = M.enums["MAV_CMD"].get(fields["command"])
                 label = cmd.name.replace("MAV_CMD_NAV_", "").replace("MAV_CMD_", "") if cmd else str(fields["command"])
@@ -345,6 +414,12 @@ class SimAutopilot:
                 self._text("Disarming motors")
             elif name == "armed":
                 self._text("Arming motors")
+        for repeat in self._reached_repeats:  # PX4 sends each ITEM_REACHED about 10 times, 1 s apart
+            if m.t >= repeat[1]:
+                self._send(self.mav.mission_item_reached_encode(int(repeat[0])))
+                repeat[1] += px4.REACHED_PERIOD_S
+                repeat[2] -= 1
+        self._reached_repeats = [r for r in self._reached_repeats if r[2] > 0]
         if m.mission_seq != self._last_mission_current:
             self._last_mission_current = m.mission_seq
             if M.MAVLINK_MSG_ID_MISSION_CURRENT in self.intervals:

@@ -7,9 +7,10 @@ import signal
 import sys
 from types import FrameType
 
+from executive.sim import px4
 from executive.sim.autopilot import SimAutopilot
 from executive.sim.faults import FAULT_HELP, FaultError, parse_fault
-from executive.sim.parameters import parse_assignment
+from executive.sim.parameters import DEFAULTS, parse_assignment
 from executive.sim.transport import PtyTransport, UdpTransport
 from executive.sim.vehicle_model import Config
 
@@ -19,24 +20,39 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     where.add_argument("--listen", default="udpin:127.0.0.1:14550", metavar="udpin:HOST:PORT",
                        help="UDP address to listen on (port 0: any free port, printed) [%(default)s]")
     where.add_argument("--pty", action="store_true", help="serve on a pseudo-terminal (its path is printed)")
+    p.add_argument("--autopilot", choices=("ardupilot", "px4"), default="ardupilot",
+                   help="whose personality: ArduCopter or PX4 (executive/sim/px4.py) [%(default)s]")
     p.add_argument("--speedup", type=float, default=1.0, help="simulated seconds per wall second [%(default)s]")
     p.add_argument("--home", default=None, metavar="LAT,LON,ALT", help="home (ALT metres MSL) [-30.0720,-51.1200,70]")
     p.add_argument("--fault", action="append", default=[], metavar="KIND:VALUE[@T]", help="inject a fault (below)")
     p.add_argument("--param", action="append", default=[], metavar="NAME=VALUE",
-                   help="an ArduCopter parameter at start, e.g. BATT_FS_LOW_ACT=2 (see executive/sim/parameters.py)")
+                   help="a parameter at start, e.g. BATT_FS_LOW_ACT=2 (ArduCopter's: executive/sim/parameters.py; "
+                        "PX4's: SIM_BAT_MIN_PCT, SIM_BAT_DRAIN, MIS_TAKEOFF_ALT)")
     p.add_argument("--trace", default=None, metavar="FILE.jsonl", help="log every message and vehicle event")
-    p.add_argument("--gps-delay", type=float, default=40.0, metavar="S", help="sim seconds to 3D fix [%(default)s]")
-    p.add_argument("--prearm", type=float, default=8.0, metavar="S",
-                   help="sim seconds of 'PreArm: Need Alt Estimate' [%(default)s]")
+    p.add_argument("--gps-delay", type=float, default=None, metavar="S",
+                   help="sim seconds to 3D fix [ArduCopter 40, PX4 2]")
+    p.add_argument("--prearm", type=float, default=None, metavar="S",
+                   help="sim seconds of 'PreArm: Need Alt Estimate' [ArduCopter 8; PX4 refuses arming for 4]")
     p.add_argument("--capacity", type=int, default=700, help="mission items stored [%(default)s]")
-    p.add_argument("--cruise", type=float, default=10.0, metavar="M/S", help="cruise speed [%(default)s]")
+    p.add_argument("--cruise", type=float, default=None, metavar="M/S", help="cruise speed [ArduCopter 10, PX4 5]")
     p.add_argument("--seed", type=int, default=None, help="random seed for loss faults")
     p.add_argument("--duration", type=float, default=None, metavar="S", help="stop after S wall seconds")
 
 
+# Simulated seconds: ArduCopter SITL takes ~40 s to a position; PX4 SITL is ready within ~4 s.
+ARDUPILOT_TIMING = {"gps_delay_s": 40.0, "prearm_s": 8.0, "boot_s": 3.0}
+PX4_TIMING = {"gps_delay_s": 2.0, "prearm_s": 4.0, "boot_s": 1.0}
+PX4_CRUISE_MPS = 5.0  # MPC_XY_CRUISE's default
+
+
 def build(args: argparse.Namespace) -> SimAutopilot:
     """Raises ValueError (FaultError) on a bad argument."""
-    cfg = Config(gps_delay_s=args.gps_delay, prearm_s=args.prearm, cruise_mps=args.cruise)
+    px4_like = args.autopilot == "px4"
+    defaults = PX4_TIMING if px4_like else ARDUPILOT_TIMING
+    cfg = Config(gps_delay_s=defaults["gps_delay_s"] if args.gps_delay is None else args.gps_delay,
+                 prearm_s=defaults["prearm_s"] if args.prearm is None else args.prearm,
+                 boot_s=defaults["boot_s"],
+                 cruise_mps=args.cruise if args.cruise is not None else PX4_CRUISE_MPS if px4_like else 10.0)
     if args.home:
         try:
             lat, lon, alt = (float(v) for v in args.home.split(","))
@@ -44,7 +60,7 @@ def build(args: argparse.Namespace) -> SimAutopilot:
             raise ValueError(f"--home {args.home!r}: expected LAT,LON,ALT")
         cfg.home_lat, cfg.home_lon, cfg.home_alt_msl = lat, lon, alt
     faults = [parse_fault(f) for f in args.fault]
-    params = dict(parse_assignment(a) for a in args.param)
+    params = dict(parse_assignment(a, px4.PARAMS if px4_like else DEFAULTS) for a in args.param)
     transport: PtyTransport | UdpTransport
     if args.pty:
         transport = PtyTransport(seed=args.seed)
@@ -54,7 +70,7 @@ def build(args: argparse.Namespace) -> SimAutopilot:
             raise ValueError(f"--listen {url!r}: expected udpin:HOST:PORT")
         _, host, port = url.split(":")
         transport = UdpTransport(host, int(port), seed=args.seed)
-    return SimAutopilot(transport, cfg, args.speedup, faults, args.capacity, args.trace, params)
+    return SimAutopilot(transport, cfg, args.speedup, faults, args.capacity, args.trace, params, args.autopilot)
 
 
 def parser() -> argparse.ArgumentParser:

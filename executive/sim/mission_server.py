@@ -34,6 +34,9 @@ class MissionServer:
         self.rng = rng
         self.dup_p = 0.0
         self.legacy_requests = True
+        self.home_slot = True  # ArduPilot's seq 0; PX4 has none
+        # How a received item is kept: ArduPilot's AP_Mission (PX4's personality gives its own).
+        self.store: Callable[[dict[str, Any], int, int], tuple[int, Item | None]] = storage.store
         self.pending_nack: list[int] = []
         self.stores: dict[int, list[Item]] = {0: [], 1: [], 2: []}
         self._rx: dict[str, Any] | None = None  # the upload under way
@@ -86,15 +89,16 @@ class MissionServer:
                 self._ack(mav, peer, mavlink2.MAV_MISSION_INVALID_SEQUENCE, mtype)
                 return
             it = items[msg.seq]
-            if mtype == 0 and msg.seq == 0:
+            if mtype == 0 and msg.seq == 0 and self.home_slot:
                 it = self.home_item()
+            current = int(msg.seq == self.model.mission_seq)
             if kind == "MISSION_REQUEST_INT":
                 self._send(mav.mission_item_int_encode(
-                    peer[0], peer[1], msg.seq, it.frame, it.command, int(msg.seq == self.model.mission_seq),
+                    peer[0], peer[1], msg.seq, it.frame, it.command, current,
                     it.autocontinue, it.param1, it.param2, it.param3, it.param4, it.x, it.y, it.z, mtype))
             else:
                 self._send(mav.mission_item_encode(
-                    peer[0], peer[1], msg.seq, it.frame, it.command, int(msg.seq == self.model.mission_seq),
+                    peer[0], peer[1], msg.seq, it.frame, it.command, current,
                     it.autocontinue, it.param1, it.param2, it.param3, it.param4, it.x / 1e7, it.y / 1e7,
                     it.z, mtype))
         elif kind == "MISSION_CLEAR_ALL":
@@ -145,7 +149,7 @@ class MissionServer:
                                                        mavlink2.MAV_CMD_DO_DIGICAM_CONFIGURE):
             # AP_Mission::mavlink_to_mission_cmd: x/y * 1e7 in float, except where they are not a position.
             fields["x"], fields["y"] = int(storage.float32(msg.x * 1e7)), int(storage.float32(msg.y * 1e7))
-        result, item = (storage.store(fields, msg.seq, mtype) if mtype == 0 else
+        result, item = (self.store(fields, msg.seq, mtype) if mtype == 0 else
                         (mavlink2.MAV_MISSION_ACCEPTED, Item(msg.seq, msg.frame, msg.command, 0, msg.autocontinue,
                                                              msg.param1, msg.param2, msg.param3, msg.param4,
                                                              fields["x"], fields["y"], msg.z, mtype)))
@@ -162,9 +166,11 @@ class MissionServer:
         items = rx["items"]
         self._rx = None
         if mtype == 0:
-            items[0] = self.home_item()
+            if self.home_slot:
+                items[0] = self.home_item()
             self.model.mission = items
             self.model.mission_running = False
+            self.model.mission_complete = False
             self.model.mission_seq = 0
         else:
             self.stores[mtype] = items

@@ -24,12 +24,12 @@ DEFAULTS: dict[str, float] = {
 }
 
 
-def parse_assignment(text: str) -> tuple[str, float]:
+def parse_assignment(text: str, known_params: dict[str, float] = DEFAULTS) -> tuple[str, float]:
     """``NAME=VALUE`` for ``--param``; ValueError naming the expected form."""
     name, sep, value = text.partition("=")
     name = name.strip().upper()
-    if not sep or name not in DEFAULTS:
-        known = ", ".join(DEFAULTS)
+    if not sep or name not in known_params:
+        known = ", ".join(known_params)
         raise ValueError(f"--param {text!r}: expected NAME=VALUE with NAME one of {known}")
     try:
         return name, float(value)

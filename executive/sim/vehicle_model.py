@@ -1,4 +1,4 @@
-"""ArduCopter-like flight: modes, arming rules, kinematics, battery, AUTO missions.
+"""ArduCopter-like flight (and PX4's, with ``personality="px4"``): modes, arming, kinematics, battery, missions.
 
 All times here are simulated seconds. The model emits events (a list of
 ``(name, fields)``) that the autopilot turns into messages and the trace.
@@ -12,6 +12,7 @@ from typing import Any
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
+from executive.sim import px4
 from executive.sim.parameters import DEFAULTS
 
 EARTH_R = 6378137.0
@@ -31,6 +32,7 @@ NAV_LAND = mavlink2.MAV_CMD_NAV_LAND
 NAV_TAKEOFF = mavlink2.MAV_CMD_NAV_TAKEOFF
 NAV_DELAY = mavlink2.MAV_CMD_NAV_DELAY
 DO_JUMP = mavlink2.MAV_CMD_DO_JUMP
+NAV_LAST = 95  # MAV_CMD_NAV_LAST: NAV commands are numbered up to here
 
 RTL_ALT_M = 15.0  # ArduCopter RTL_ALT default, 1500 cm
 DISARM_DELAY_S = 10.0  # ArduCopter DISARM_DELAY default
@@ -93,6 +95,7 @@ def ne_to(lat1: float, lon1: float, lat2: float, lon2: float) -> tuple[float, fl
 @dataclass
 class VehicleModel:
     cfg: Config = field(default_factory=Config)
+    personality: str = "ardupilot"  # or "px4": executive/sim/px4.py says what differs
     t: float = 0.0
     mode: str = "STABILIZE"
     armed: bool = False
@@ -124,10 +127,19 @@ class VehicleModel:
     _target: tuple[float, float, float] | None = None  # (lat, lon, alt) of GUIDED / hold
     _takeoff_alt: float | None = None
     _rtl_phase: str = ""
+    mission_complete: bool = False
+    px4_pct: float = 100.0  # PX4's simulated battery: the remaining charge itself
 
     def __post_init__(self) -> None:
         self.lat, self.lon = self.cfg.home_lat, self.cfg.home_lon
         self.events: list[tuple[str, dict[str, Any]]] = []
+        if self.is_px4:
+            self.mode = "LOITER"  # PX4 is in AUTO.LOITER from boot
+            self.params = dict(px4.PARAMS)
+
+    @property
+    def is_px4(self) -> bool:
+        return self.personality == "px4"
 
     # -- readiness -----------------------------------------------------------
     @property
@@ -153,12 +165,16 @@ class VehicleModel:
     @property
     def system_status(self) -> int:
         if not self.booted:
+            if self.is_px4:
+                return int(mavlink2.MAV_STATE_UNINIT)
             return int(mavlink2.MAV_STATE_BOOT if self.t < self.cfg.boot_s / 2 else mavlink2.MAV_STATE_CALIBRATING)
         return int(mavlink2.MAV_STATE_ACTIVE if self.armed else mavlink2.MAV_STATE_STANDBY)
 
     @property
     def remaining_pct(self) -> float:
         """What the battery monitor reports: consumed mAh against BATT_CAPACITY, as ArduPilot reads it."""
+        if self.is_px4:
+            return self.px4_pct
         capacity = self.params["BATT_CAPACITY"]
         if capacity <= 0:
             return 0.0
@@ -166,6 +182,8 @@ class VehicleModel:
 
     @property
     def voltage(self) -> float:
+        if self.is_px4:  # SIH's 4-cell pack: 16.2 V full, 15.3 V at 50 %
+            return 14.4 + 1.8 * self.px4_pct / 100.0
         # 4.2 V/cell full, 3.5 V/cell empty, plus sag under load (pack resistance ~20 mOhm).
         soc = max(0.0, 1.0 - self.used_ah / self.cfg.capacity_ah)  # the physical pack
         return self.cfg.cells * (3.5 + 0.7 * soc) - 0.02 * self.current_a
@@ -178,6 +196,8 @@ class VehicleModel:
 
     # -- commands (return (MAV_RESULT, statustext or None)) -----------------------
     def set_mode(self, name: str) -> tuple[int, str | None]:
+        if self.is_px4:
+            return self._set_px4_mode(name)
         if name not in MODES:
             return mavlink2.MAV_RESULT_UNSUPPORTED, None
         if name in POSITION_MODES and not self.position_ok:
@@ -185,6 +205,22 @@ class VehicleModel:
         if name == self.mode:
             return mavlink2.MAV_RESULT_ACCEPTED, None
         self._enter_mode(name)
+        return mavlink2.MAV_RESULT_ACCEPTED, None
+
+    def _set_px4_mode(self, name: str) -> tuple[int, str | None]:
+        """``name`` is the mode flown (px4.FLOWN_AS); PX4's own names are the autopilot's business."""
+        if name not in px4.PX4_NAME:
+            return mavlink2.MAV_RESULT_UNSUPPORTED, None
+        if not self.position_ok:
+            text = f"Switching to {px4.PX4_NAME[name].title()} is currently not available"
+            return mavlink2.MAV_RESULT_TEMPORARILY_REJECTED, text
+        if name != self.mode:
+            self._enter_mode(name)
+        if name == "AUTO" and self.armed and self.mission and not self.mission_running and not self.mission_complete:
+            self._start_running(self.mission_seq)  # PX4 flies the mission as soon as it is in AUTO.MISSION
+        if name == "TAKEOFF" and self.armed and not self.flying:
+            self._takeoff_alt = self.params.get("MIS_TAKEOFF_ALT", px4.MIS_TAKEOFF_ALT_M)
+            self._target = (self.lat, self.lon, self._takeoff_alt)
         return mavlink2.MAV_RESULT_ACCEPTED, None
 
     def _enter_mode(self, name: str) -> None:
@@ -198,6 +234,17 @@ class VehicleModel:
     def arm(self) -> tuple[int, str | None]:
         if self.armed:
             return mavlink2.MAV_RESULT_ACCEPTED, None
+        if self.is_px4:
+            # Config.prearm_s is PX4's refusal window (~4 s on SITL); the first refusals come without text.
+            if self.t < self.cfg.prearm_s or not self.position_ok:
+                text = px4.ARMING_DENIED_TEXT if self.t >= self.cfg.prearm_s * px4.ARMING_TEXT_FROM else None
+                return mavlink2.MAV_RESULT_TEMPORARILY_REJECTED, text
+            if self.mode not in px4.ARMABLE:
+                return mavlink2.MAV_RESULT_TEMPORARILY_REJECTED, "Arming denied: not in a mode that can arm"
+            self.armed = True
+            self._armed_idle_since = self.t
+            self.event("armed", mode=self.mode)
+            return mavlink2.MAV_RESULT_ACCEPTED, "Armed by external command"
         if not self.booted:
             return mavlink2.MAV_RESULT_TEMPORARILY_REJECTED, None
         if not self.alt_estimate:
@@ -217,6 +264,8 @@ class VehicleModel:
         if not self.armed:
             return mavlink2.MAV_RESULT_ACCEPTED, None
         if self.flying and not force:
+            if self.is_px4:
+                return mavlink2.MAV_RESULT_TEMPORARILY_REJECTED, "Disarming denied: not landed"
             return mavlink2.MAV_RESULT_FAILED, "Disarm: in flight"
         self.armed = False
         self.mission_running = False
@@ -232,13 +281,25 @@ class VehicleModel:
         return mavlink2.MAV_RESULT_ACCEPTED, None
 
     def start_mission(self, first: int = 0) -> tuple[int, str | None]:
+        if self.is_px4:  # MAV_CMD_MISSION_START switches to AUTO.MISSION and flies from ``first``
+            if not self.armed or not self.mission:
+                return mavlink2.MAV_RESULT_DENIED, None
+            if self.mode != "AUTO":
+                self._enter_mode("AUTO")
+            if not self.mission_running:
+                self._start_running(first)
+            return mavlink2.MAV_RESULT_ACCEPTED, None
         if not self.armed or self.mode != "AUTO" or len(self.mission) < 2:
             return mavlink2.MAV_RESULT_FAILED, None
+        self._start_running(max(1, first))  # ArduPilot's seq 0 is home
+        return mavlink2.MAV_RESULT_ACCEPTED, None
+
+    def _start_running(self, first: int) -> None:
         self.mission_running = True
-        self._set_current(max(1, first))
+        self.mission_complete = False
+        self._set_current(first)
         self._jump_counts.clear()
         self.event("mission_start", seq=self.mission_seq)
-        return mavlink2.MAV_RESULT_ACCEPTED, None
 
     def set_current(self, seq: int) -> bool:
         if 0 <= seq < len(self.mission):
@@ -323,8 +384,9 @@ class VehicleModel:
 
     def _step(self, dt: float) -> None:
         self.t += dt
-        self._ekf_failsafe()
-        self._battery_failsafe_check()
+        if not self.is_px4:  # PX4 SITL showed neither failsafe with its defaults
+            self._ekf_failsafe()
+            self._battery_failsafe_check()
         self.vz = 0.0
         self.ground_speed = 0.0
         if self.armed:
@@ -334,6 +396,11 @@ class VehicleModel:
                 self._rtl(dt)
             elif self.mode == "LAND":
                 self._descend(dt)
+            elif self.mode == "TAKEOFF" and self._target is not None:
+                self._fly_to(*self._target, dt)
+                if abs(self.alt - self._target[2]) < 0.05:
+                    self._takeoff_alt = None
+                    self._enter_mode("LOITER")  # PX4 holds once its take-off altitude is reached
             elif self.mode == "GUIDED" and self._target is not None and (self.flying or self._takeoff_alt):
                 self._fly_to(*self._target, dt)
             elif self.flying and self._target is not None:
@@ -342,6 +409,10 @@ class VehicleModel:
         self._battery(dt)
 
     def _battery(self, dt: float) -> None:
+        if self.is_px4:
+            floor = self.params.get("SIM_BAT_MIN_PCT", 50.0)
+            drain = max(1.0, self.params.get("SIM_BAT_DRAIN", 60.0))
+            self.px4_pct = max(floor, self.px4_pct - 100.0 / drain * dt) if self.armed else 100.0
         if not self.armed:
             self.current_a = 0.4
         elif not self.flying:
@@ -489,6 +560,12 @@ class VehicleModel:
                 self._descend(dt)
                 if self.alt <= 0.0 and not self._reached_sent:
                     self._reached()
+        elif cmd == NAV_RTL and self.is_px4:
+            # PX4's RTL item ends the mission in AUTO.RTL ("Mission finished", "Returning to launch").
+            self.mission_running = False
+            self.mission_complete = True
+            self.event("mission_complete")
+            self._enter_mode("RTL")
         elif cmd == NAV_RTL:
             if self._rtl(dt) and not self._reached_sent:
                 self._reached()
@@ -511,12 +588,32 @@ class VehicleModel:
 
     def _reached(self) -> None:
         self._reached_sent = True
-        self.event("item_reached", seq=self.mission_seq)
+        self.event("item_reached", seq=self._reported_seq(self.mission_seq) if self.is_px4 else self.mission_seq)
+
+    def _reported_seq(self, seq: int) -> int:
+        """PX4 reports an item reached with the seq of the last non-position item after it (DO items, RTL)."""
+        last = seq
+        while last + 1 < len(self.mission) and _without_position(self.mission[last + 1].command):
+            last += 1
+        return last
 
     def _advance(self) -> None:
-        if self.mission_seq + 1 >= len(self.mission):
+        nxt = self.mission_seq + 1
+        if self.is_px4:  # DO items run at the waypoint: they never become current
+            while nxt < len(self.mission) and _without_position(self.mission[nxt].command) \
+                    and self.mission[nxt].command != NAV_RTL:
+                nxt += 1
+        if nxt >= len(self.mission):
             self.mission_running = False
+            self.mission_complete = True
             self._target = (self.lat, self.lon, self.alt)
             self.event("mission_complete")
+            if self.is_px4 and self.flying:
+                self._enter_mode("LOITER")  # "Mission finished, loitering": PX4 holds, armed
             return
-        self._set_current(self.mission_seq + 1)
+        self._set_current(nxt)
+
+
+def _without_position(command: int) -> bool:
+    """DO_ and CONDITION_ items, and RTL: nothing to fly to (DO_JUMP is flow, not an action)."""
+    return bool((command > NAV_LAST and command != DO_JUMP) or command == NAV_RTL)

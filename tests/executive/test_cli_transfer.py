@@ -79,7 +79,7 @@ def test_upload_reports_what_the_read_back_got_wrong(make_sim, capsys, monkeypat
         if seq == 3:
             item.x += 100
         return result, item
-    monkeypatch.setattr(storage, "store", faulty)
+    monkeypatch.setattr(sim.server, "store", faulty)
     code = main(["upload", str(ROOT / "missions" / "survey.yaml"), "--connect", sim_url(sim), "--json"])
     out = json.loads(capsys.readouterr().out)
     assert code == 1 and out["verified"] is False

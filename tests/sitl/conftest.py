@@ -18,6 +18,7 @@ import signal
 import socket
 import subprocess
 import sys
+import threading
 import time
 from pathlib import Path
 
@@ -227,6 +228,18 @@ class GroundStation:
         assert hb is not None, "no HEARTBEAT on the ground station's port"
         self.target = (hb.get_srcSystem(), hb.get_srcComponent())
         self.px4 = hb.autopilot == M.MAV_AUTOPILOT_PX4
+        # A ground station says it is there at 1 Hz: PX4 refuses to arm once it has lost its GCS.
+        self._stop = threading.Event()
+        self._lock = threading.Lock()
+        threading.Thread(target=self._heartbeats, daemon=True, name="gcs-heartbeat").start()
+
+    def _heartbeats(self) -> None:
+        while not self._stop.wait(1.0):
+            with self._lock:
+                try:
+                    self.conn.mav.heartbeat_send(M.MAV_TYPE_GCS, M.MAV_AUTOPILOT_INVALID, 0, 0, 0)
+                except OSError:
+                    return
 
     def recv(self, kind, timeout=5.0, cond=lambda m: True):
         end = time.monotonic() + timeout
@@ -274,7 +287,9 @@ class GroundStation:
                                         0, 0, 0, 0, 0)
 
     def close(self) -> None:
-        self.conn.close()
+        self._stop.set()
+        with self._lock:
+            self.conn.close()
 
 
 @pytest.fixture

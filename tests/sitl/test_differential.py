@@ -210,3 +210,161 @@ def test_500_items_upload_and_read_back_equal_through_the_executive(autopilot, c
     wrong[250] = MissionItem(wrong[250].command, wrong[250].frame, wrong[250].param1, 0, 0, 0,
                              wrong[250].x + 10, wrong[250].y, wrong[250].z)
     assert str(compare_readback(items, wrong, storage)).startswith("item 250 (NAV_WAYPOINT): latitude")
+
+
+# -- PX4 -----------------------------------------------------------------------------
+PX4_CORPUS = [
+    (22, 3, (0, 0, 0, 0), LAT, LON, 10.0),                      # NAV_TAKEOFF, GLOBAL_RELATIVE_ALT
+    (16, 3, (2.5, 2.7, 0, 45), LAT + 1000, LON + 1000, 25.123),  # hold, acceptance, pass, yaw; float altitude
+    (16, 6, (0, 0, 0, 0), LAT + 2000, LON, 25.0),                # already _INT
+    (16, 0, (0, 0, 0, 0), LAT + 2000, LON + 2000, 35.0),         # GLOBAL (AMSL)
+    (2000, 2, (0, 0, 1, 0), 0, 0, 0.0),                         # IMAGE_START_CAPTURE, one image
+    (203, 2, (0, 0, 0, 0), 1, 0, 0.0),                          # DO_DIGICAM_CONTROL, shoot
+    (19, 3, (5, 0, 0, 0), LAT, LON + 1000, 20.0),               # NAV_LOITER_TIME 5 s
+    (20, 2, (0, 0, 0, 0), 0, 0, 0.0),                           # RETURN_TO_LAUNCH
+]
+PX4_KNOWN_DIFFERENCES: dict[str, str] = {}
+PX4_NOT_COMPARED = {
+    "timing": "sequences, not times: SIH and the simulator fly at different speeds, and PX4's stream rates are "
+              "in simulated time (lockstep) where the simulator's are in wall time.",
+    "arming before readiness": "PX4 SITL at speed-up 10 is past its ~4 s (simulated) arming refusal within half "
+                               "a second of wall time; tests/sim/test_px4.py covers the simulator's refusal.",
+    "POSCTL": "PX4 SITL refused POSCTL without an RC on its API link (../shared/px4-sitl/README.md) but accepted "
+              "it here, with a ground station sending HEARTBEATs on its GCS link (and then refused to arm in it); "
+              "the simulator refuses it, as the executive never asks for it.",
+    "current flag of a read-back item": "PX4 SITL read seq 0 back with current 1 in one run and 0 in the next, "
+                                        "both fresh vehicles with the same exchanges.",
+    "mode after disarming": "PX4 SITL showed AUTO.LOITER after the landing at 1x and AUTO.MISSION at 5x and 10x "
+                            "(../shared/px4-sitl/README.md); modes are compared up to the disarm.",
+}
+
+
+class Px4Client(Client):
+    def mode_acks(self, main: int, sub: int) -> list[int]:
+        """DO_SET_MODE (PX4's params: base, main, sub); every COMMAND_ACK within half a second."""
+        self.conn.mav.command_long_send(self.ts, self.tc, M.MAV_CMD_DO_SET_MODE, 0, 1, main, sub, 0, 0, 0, 0)
+        acks = []
+        end = time.monotonic() + 0.5
+        while time.monotonic() < end:
+            m = self.recv("COMMAND_ACK", end - time.monotonic(), lambda m: m.command == M.MAV_CMD_DO_SET_MODE)
+            if m is not None:
+                acks.append(m.result)
+        return acks
+
+    def px4_mode(self) -> str:
+        hb = self.recv("HEARTBEAT", 3, lambda m: m.get_srcComponent() == 1)
+        return _px4_mode_name(hb.custom_mode)
+
+
+def _px4_mode_name(custom_mode: int) -> str:
+    main, sub = (custom_mode >> 16) & 0xFF, (custom_mode >> 24) & 0xFF
+    for name, (base, m, s) in mavutil.px4_map.items():
+        if m == main and (s == sub or m != 4):
+            return name
+    return f"{main}.{sub}"
+
+
+def px4_exchanges(client: Px4Client) -> dict:
+    out: dict = {}
+    client.wait_standby()
+    hb = client.recv("HEARTBEAT", 3, lambda m: m.get_srcComponent() == 1 and m.system_status == M.MAV_STATE_STANDBY)
+    out["identity"] = (hb.autopilot, hb.type, hb.base_mode, _px4_mode_name(hb.custom_mode), hb.system_status)
+    kinds = set()
+    client.conn.mav.mission_count_send(client.ts, client.tc, len(PX4_CORPUS), 0)
+    while True:
+        m = client.recv(["MISSION_REQUEST", "MISSION_REQUEST_INT", "MISSION_ACK"], 3)
+        assert m is not None, "upload stalled"
+        if m.get_type() == "MISSION_ACK":
+            out["upload corpus"] = m.type
+            break
+        kinds.add(m.get_type())
+        cmd, frame, p, x, y, z = PX4_CORPUS[m.seq]
+        client.conn.mav.mission_item_int_send(client.ts, client.tc, m.seq, frame, cmd, 0, 1, *p, x, y, z, 0)
+    out["requests"] = sorted(kinds)
+    back = client.download()
+    out["items read back"] = len(back)
+    out["read-back"] = [(m.command, m.frame, tuple(round(v, 4) for v in (m.param1, m.param2, m.param3, m.param4)),
+                         m.x, m.y, round(m.z, 3), m.autocontinue) for m in back]
+    out["sent -> read back"] = back
+    for name in ("SIM_BAT_DRAIN", "SIM_BAT_MIN_PCT", "MIS_TAKEOFF_ALT"):
+        got = client.get_param(name)
+        out[f"param {name}"] = None if got is None else round(got, 3)
+    out["DO_SET_MODE LOITER acks"] = client.mode_acks(4, 3)
+    out["DO_SET_MODE AUTO.99 acks"] = client.mode_acks(4, 99)
+    out["mode after refusals"] = client.px4_mode()
+    flight = [(22, 3, (0, 0, 0, 0), LAT, LON, 10.0), (16, 3, (0, 0, 0, 0), LAT + 2500, LON, 10.0),
+              (16, 3, (0, 0, 0, 0), LAT + 2500, LON + 3000, 10.0), (16, 3, (0, 0, 0, 0), LAT, LON + 3000, 10.0),
+              (203, 2, (0, 0, 0, 0), 1, 0, 0.0), (2000, 2, (0, 0, 1, 0), 0, 0, 0.0),
+              (19, 3, (2, 0, 0, 0), LAT, LON, 10.0), (20, 2, (0, 0, 0, 0), 0, 0, 0.0)]
+    out["upload flight"] = client.upload(flight)
+    end = time.monotonic() + 30
+    while client.command(M.MAV_CMD_COMPONENT_ARM_DISARM, 1) != M.MAV_RESULT_ACCEPTED:
+        assert time.monotonic() < end, "never armed"
+        time.sleep(0.2)
+    client.conn.mav.command_long_send(client.ts, client.tc, M.MAV_CMD_DO_SET_MODE, 0, 1, 4, 4, 0, 0, 0, 0)
+    current, reached, modes, states, landed, acks = [], {}, [], [], [], []
+    end = time.monotonic() + 150
+    while time.monotonic() < end:
+        m = client.recv(["MISSION_CURRENT", "MISSION_ITEM_REACHED", "EXTENDED_SYS_STATE", "HEARTBEAT",
+                         "COMMAND_ACK"], 0.5)
+        if m is None:
+            continue
+        kind = m.get_type()
+        if kind == "COMMAND_ACK" and m.command == M.MAV_CMD_DO_SET_MODE:
+            acks.append(m.result)
+        elif kind == "MISSION_CURRENT":
+            if not current or current[-1] != m.seq:
+                current.append(m.seq)
+            if not states or states[-1] != m.mission_state:
+                states.append(m.mission_state)
+        elif kind == "MISSION_ITEM_REACHED":
+            reached[m.seq] = reached.get(m.seq, 0) + 1
+        elif kind == "EXTENDED_SYS_STATE" and (not landed or landed[-1] != m.landed_state):
+            landed.append(m.landed_state)
+        elif kind == "HEARTBEAT" and m.get_srcComponent() == 1:
+            if not m.base_mode & M.MAV_MODE_FLAG_SAFETY_ARMED and reached:
+                break
+            name = _px4_mode_name(m.custom_mode)
+            if not modes or modes[-1] != name:
+                modes.append(name)
+    out["MISSION acks"] = acks
+    out["MISSION_CURRENT"] = current
+    out["MISSION_ITEM_REACHED"] = sorted(reached)
+    out["each reached reported at least 3 times"] = all(n >= 3 for n in list(reached.values())[:-1])
+    out["modes while armed"] = modes
+    out["mission_state"] = [s for s in states if s in (3, 5)][-1:]
+    out["landed states"] = landed[-1:]
+    return out
+
+
+def test_simulator_answers_as_px4_does(px4, make_sim):
+    real_client = Px4Client(px4.gcs_url)
+    try:
+        real = px4_exchanges(real_client)
+    finally:
+        real_client.close()
+    sim = make_sim(speedup=10, autopilot="px4", boot_s=1.0, prearm_s=4.0, gps_delay_s=2.0, cruise_mps=5.0)
+    sim_client = Px4Client(sim_url(sim))
+    try:
+        simulated = px4_exchanges(sim_client)
+    finally:
+        sim_client.close()
+
+    # The executive's PX4 table held to the real PX4: what it gave back is what mission_storage predicts.
+    from executive.mission_storage import PX4
+    sent = [MissionItem(c, f, *map(float, p), x, y, float(z)) for c, f, p, x, y, z in PX4_CORPUS]
+    got = [MissionItem.from_message(m) for m in real["sent -> read back"]]
+    mismatch = compare_readback(sent, got, PX4)
+    assert mismatch is None, f"PX4 no longer keeps what mission_storage says: {mismatch}"
+
+    differences = {k: (real[k], simulated[k]) for k in real
+                   if k != "sent -> read back" and real[k] != simulated[k]}
+    if "read-back" in differences:
+        r, s = differences.pop("read-back")
+        for i, (a, b) in enumerate(zip(r, s)):
+            if a != b:
+                differences[f"read-back item {i}"] = (a, b)
+    new = {k: v for k, v in differences.items() if k not in PX4_KNOWN_DIFFERENCES}
+    assert new == {}, "the simulator differs from PX4 SITL (real, simulated): " + repr(new)
+    gone = set(PX4_KNOWN_DIFFERENCES) - set(differences)
+    assert not gone, f"listed as different but now the same (remove from PX4_KNOWN_DIFFERENCES): {gone}"

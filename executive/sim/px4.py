@@ -1,0 +1,134 @@
+"""The simulator's PX4 personality: what PX4 (1.17, SITL with SIH) does differently from ArduCopter.
+
+Its own description, from ``../shared/px4-sitl/README.md`` (measured on PX4
+SITL) and held to PX4 SITL by ``tests/sitl/test_differential.py``; it shares
+no code with the executive.
+
+- HEARTBEAT: autopilot MAV_AUTOPILOT_PX4, base_mode 29 (157 armed),
+  custom_mode = main_mode << 16 | sub_mode << 24; AUTO.LOITER from boot.
+- DO_SET_MODE (params 1, 2, 3 = base, main, sub) is answered twice: ACCEPTED
+  at once, then the real result; a mode it cannot enter without an RC
+  (POSCTL, ALTCTL, MANUAL...) is TEMPORARILY_REJECTED with a STATUSTEXT.
+- Arming is refused (TEMPORARILY_REJECTED) for the first ~4 s, with
+  "Arming denied: Resolve system health failures first" in two chunks.
+- Missions: no home slot (seq 0 is the first item sent), every item asked
+  for with MISSION_REQUEST_INT, kept as float32; frame 3 reads back as 6.
+- The RTL item ends the mission in AUTO.RTL; after a last item that does not
+  return or land, AUTO.LOITER; DO items never show as current; an item
+  reached is reported with the seq of the last non-position item after it
+  (its DO items, or an RTL), about 10 times, 1 s apart.
+- Its simulated battery drains while armed to SIM_BAT_MIN_PCT over
+  SIM_BAT_DRAIN seconds (full again when disarmed); no battery failsafe.
+"""
+
+from __future__ import annotations
+
+import math
+import struct
+from typing import Any
+
+from pymavlink.dialects.v20 import ardupilotmega as mavlink2
+
+M = mavlink2
+
+# PX4 main modes (px4_custom_mode.h) and AUTO's sub modes.
+MAIN_MANUAL, MAIN_ALTCTL, MAIN_POSCTL, MAIN_AUTO, MAIN_ACRO, MAIN_OFFBOARD, MAIN_STABILIZED = 1, 2, 3, 4, 5, 6, 7
+AUTO_TAKEOFF, AUTO_LOITER, AUTO_MISSION, AUTO_RTL, AUTO_LAND = 2, 3, 4, 5, 6
+
+# PX4's name -> (main, sub) and the simulator's own flight mode it flies as.
+MODES: dict[str, tuple[int, int]] = {
+    "MANUAL": (MAIN_MANUAL, 0), "ALTCTL": (MAIN_ALTCTL, 0), "POSCTL": (MAIN_POSCTL, 0),
+    "ACRO": (MAIN_ACRO, 0), "OFFBOARD": (MAIN_OFFBOARD, 0), "STABILIZED": (MAIN_STABILIZED, 0),
+    "TAKEOFF": (MAIN_AUTO, AUTO_TAKEOFF), "LOITER": (MAIN_AUTO, AUTO_LOITER), "MISSION": (MAIN_AUTO, AUTO_MISSION),
+    "RTL": (MAIN_AUTO, AUTO_RTL), "LAND": (MAIN_AUTO, AUTO_LAND),
+}
+FLOWN_AS = {"LOITER": "LOITER", "MISSION": "AUTO", "RTL": "RTL", "LAND": "LAND", "TAKEOFF": "TAKEOFF"}
+PX4_NAME = {v: k for k, v in FLOWN_AS.items()}
+# Without an RC these need a stick input PX4 does not have (its text, as PX4 SITL sends it).
+NOT_AVAILABLE = {"MANUAL": "Manual", "ALTCTL": "Altitude", "POSCTL": "Position", "ACRO": "Acro",
+                 "STABILIZED": "Stabilized", "OFFBOARD": "Offboard"}
+ARMABLE = {"LOITER", "AUTO", "TAKEOFF"}
+
+BASE_MODE_DISARMED = 29  # CUSTOM_MODE | AUTO | GUIDED | STABILIZE, as PX4 SITL sends it
+BASE_MODE_ARMED = 157
+
+ARMING_TEXT_FROM = 0.7  # of the refusal window (SITL: ~4 s, the text from ~2.8 s): before, refusals say nothing
+ARMING_DENIED_TEXT = "Arming denied: Resolve system health failures first"
+MIS_TAKEOFF_ALT_M = 2.5
+REACHED_REPEATS = 10
+REACHED_PERIOD_S = 1.0
+
+MISSION_STATE_NO_MISSION, MISSION_STATE_NOT_STARTED, MISSION_STATE_ACTIVE = 1, 2, 3
+MISSION_STATE_COMPLETE = 5
+
+PARAMS: dict[str, float] = {
+    "SIM_BAT_DRAIN": 60.0,   # s from full to the floor while armed
+    "SIM_BAT_MIN_PCT": 50.0,  # the floor
+    "MIS_TAKEOFF_ALT": MIS_TAKEOFF_ALT_M,
+}
+
+FLIGHT_SW_VERSION = 0x01110040  # 1.17.0 alpha, as PX4 SITL reports
+
+
+def custom_mode(name: str) -> int:
+    main, sub = MODES[name]
+    return main << 16 | sub << 24
+
+
+def mode_from_params(main: float, sub: float) -> str | None:
+    for name, (m, s) in MODES.items():
+        if int(main) == m and (int(sub) == s or m != MAIN_AUTO):
+            return name
+    return None
+
+
+def float32(v: float) -> float:
+    return float(struct.unpack("<f", struct.pack("<f", v))[0])
+
+
+# Commands PX4's mission accepts (the ones tried on SITL, and the usual NAV/DO set).
+MISSION_COMMANDS = {
+    M.MAV_CMD_NAV_WAYPOINT, M.MAV_CMD_NAV_LOITER_UNLIM, M.MAV_CMD_NAV_LOITER_TURNS, M.MAV_CMD_NAV_LOITER_TIME,
+    M.MAV_CMD_NAV_RETURN_TO_LAUNCH, M.MAV_CMD_NAV_LAND, M.MAV_CMD_NAV_TAKEOFF, M.MAV_CMD_NAV_LOITER_TO_ALT,
+    M.MAV_CMD_NAV_DELAY, M.MAV_CMD_DO_JUMP, M.MAV_CMD_DO_CHANGE_SPEED, M.MAV_CMD_DO_SET_HOME,
+    M.MAV_CMD_DO_SET_SERVO, M.MAV_CMD_DO_LAND_START, M.MAV_CMD_DO_SET_ROI_LOCATION, M.MAV_CMD_DO_SET_ROI_NONE,
+    M.MAV_CMD_DO_DIGICAM_CONTROL, M.MAV_CMD_DO_DIGICAM_CONFIGURE, M.MAV_CMD_DO_MOUNT_CONTROL,
+    M.MAV_CMD_DO_SET_CAM_TRIGG_DIST, M.MAV_CMD_IMAGE_START_CAPTURE, M.MAV_CMD_IMAGE_STOP_CAPTURE,
+    M.MAV_CMD_VIDEO_START_CAPTURE, M.MAV_CMD_VIDEO_STOP_CAPTURE, M.MAV_CMD_DO_GIMBAL_MANAGER_PITCHYAW,
+    M.MAV_CMD_CONDITION_DELAY, M.MAV_CMD_CONDITION_DISTANCE, M.MAV_CMD_DO_VTOL_TRANSITION,
+    M.MAV_CMD_NAV_VTOL_TAKEOFF, M.MAV_CMD_NAV_VTOL_LAND,
+}
+# Frames of a located item as PX4 stores them (it keeps the _INT form).
+_FRAMES = {
+    M.MAV_FRAME_GLOBAL: M.MAV_FRAME_GLOBAL_INT, M.MAV_FRAME_GLOBAL_INT: M.MAV_FRAME_GLOBAL_INT,
+    M.MAV_FRAME_GLOBAL_RELATIVE_ALT: M.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT,
+    M.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT: M.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT,
+    M.MAV_FRAME_GLOBAL_TERRAIN_ALT: M.MAV_FRAME_GLOBAL_TERRAIN_ALT_INT,
+    M.MAV_FRAME_GLOBAL_TERRAIN_ALT_INT: M.MAV_FRAME_GLOBAL_TERRAIN_ALT_INT,
+    M.MAV_FRAME_MISSION: M.MAV_FRAME_MISSION,
+}
+
+
+def store(fields: dict[str, Any], seq: int, mission_type: int) -> tuple[int, Any]:
+    """(MAV_MISSION_RESULT, the item as PX4 reads it back) for one received item."""
+    from executive.sim.vehicle_model import Item
+    cmd = fields["command"]
+    if mission_type == 0 and cmd not in MISSION_COMMANDS:
+        return M.MAV_MISSION_UNSUPPORTED, None
+    frame = _FRAMES.get(fields["frame"])
+    if frame is None:
+        return M.MAV_MISSION_UNSUPPORTED_FRAME, None
+    params = [float32(fields[f"param{i}"]) for i in range(1, 5)]
+    z = float32(fields["z"])
+    if math.isnan(z):
+        return M.MAV_MISSION_INVALID_PARAM7, None
+    return M.MAV_MISSION_ACCEPTED, Item(seq, frame, cmd, 0, 1, params[0], params[1], params[2], params[3],
+                                        int(fields["x"]), int(fields["y"]), z, mission_type)
+
+
+def chunks(text: str) -> list[str]:
+    """A STATUSTEXT longer than 50 characters, split as PX4 splits it."""
+    parts = [text[i:i + 50] for i in range(0, len(text), 50)] or [""]
+    if len(parts[-1]) == 50:
+        parts.append("")  # the last chunk must be short, or the receiver waits for more
+    return parts
