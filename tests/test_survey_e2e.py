@@ -196,3 +196,38 @@ def test_the_autopilots_own_battery_failsafe_takes_over_and_the_executive_yields
     assert fs and fs[0]["level"] == "low" and fs[0]["action"] == 2
     assert events(trace, "disarmed") and from_home(events(trace, "landed")[-1]) < 5
     assert commands(trace, after=fs[0]["wall"] + 0.5) == []
+
+
+# -- the same missions on the simulator's PX4 personality (as on PX4 SITL, tests/sitl) ------------
+def fly_px4(make_sim, tmp_path, **kw):
+    return fly(make_sim, tmp_path, autopilot="px4", gps_delay_s=2, prearm_s=4, boot_s=1, cruise_mps=5, **kw)
+
+
+def test_survey_completes_on_px4_and_its_rtl_item_is_no_override(make_sim, tmp_path):
+    code, summary, trace, err = fly_px4(make_sim, tmp_path)
+    assert code == 0, err
+    assert summary["result"] == "completed" and summary["pois_reached"] == 10 and summary["pois_unconfirmed"] == []
+    assert "EMERGENCY" not in err
+    modes = [e["mode"] for e in events(trace, "mode")]
+    assert modes[-1] == "RTL"  # the mission's own RTL item switched PX4 to AUTO.RTL
+    uploaded = [r for r in trace if r.get("dir") == "in" and r["type"] == "MISSION_ITEM_INT"]
+    assert uploaded[0]["fields"]["seq"] == 0 and uploaded[0]["fields"]["command"] == 22  # no home slot
+    landed = events(trace, "landed")
+    assert len(landed) == 1 and from_home(landed[0]) < 2
+    assert events(trace, "disarmed")[-1]["reason"] == "landed"
+
+
+def test_inspect_on_px4_photographs_with_image_start_capture(make_sim, tmp_path):
+    code, summary, trace, err = fly_px4(make_sim, tmp_path, mission="inspect.yaml")
+    assert code == 0, err
+    cmds = [r["fields"]["command"] for r in trace if r.get("dir") == "in" and r["type"] == "MISSION_ITEM_INT"]
+    assert cmds.count(2000) == 4 and 203 not in cmds and cmds[-1] == 21
+
+
+def test_pilot_override_on_px4(make_sim, tmp_path):
+    code, summary, trace, err = fly_px4(make_sim, tmp_path, faults=["mode:POSCTL@60", "mode:LAND@80"])
+    assert code == 1 and summary["emergency"] == "pilot_override", err
+    assert "pilot switched to POSCTL" in summary["reason"]
+    took_over = next(e for e in events(trace, "mode") if e["mode"] == "POSHOLD")  # POSCTL, as the model flies it
+    assert commands(trace, after=took_over["wall"]) == []
+    assert events(trace, "disarmed")

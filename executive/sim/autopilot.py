@@ -129,7 +129,8 @@ class SimAutopilot:
             elif f.kind == "gps":
                 self.model.lose_gps()
             elif f.kind == "mode":
-                result, _ = self.model.set_mode(value)
+                # The RC pilot's switch; on PX4 its mode names (POSCTL, LOITER...), flown as the model's own.
+                result, _ = self.model.set_mode(px4.FLOWN_AS.get(value, value) if self.px4 else value)
                 if result != M.MAV_RESULT_ACCEPTED:
                     self._event("fault_mode_refused", mode=value)
 

@@ -42,7 +42,8 @@ MODES: dict[str, tuple[int, int]] = {
     "TAKEOFF": (MAIN_AUTO, AUTO_TAKEOFF), "LOITER": (MAIN_AUTO, AUTO_LOITER), "MISSION": (MAIN_AUTO, AUTO_MISSION),
     "RTL": (MAIN_AUTO, AUTO_RTL), "LAND": (MAIN_AUTO, AUTO_LAND),
 }
-FLOWN_AS = {"LOITER": "LOITER", "MISSION": "AUTO", "RTL": "RTL", "LAND": "LAND", "TAKEOFF": "TAKEOFF"}
+FLOWN_AS = {"LOITER": "LOITER", "MISSION": "AUTO", "RTL": "RTL", "LAND": "LAND", "TAKEOFF": "TAKEOFF",
+            "POSCTL": "POSHOLD"}  # POSCTL only for an RC pilot (the mode:POSCTL@T fault): it holds
 PX4_NAME = {v: k for k, v in FLOWN_AS.items()}
 # Without an RC these need a stick input PX4 does not have (its text, as PX4 SITL sends it).
 NOT_AVAILABLE = {"MANUAL": "Manual", "ALTCTL": "Altitude", "POSCTL": "Position", "ACRO": "Acro",
