@@ -54,3 +54,12 @@ def test_every_node_kind_command_and_fault_is_documented():
         assert f"bt-exec {command}" in README or command == "run"
     for kind in KINDS:
         assert f"`{kind}:" in README
+
+
+def test_the_mission_schema_gives_the_connection_defaults_the_ports_have():
+    from executive.loader import CONNECTION_PORTS
+    schema = README[README.index("## Mission files"):README.index("## Tree files")]
+    for port in CONNECTION_PORTS:
+        if isinstance(port.default, (int, float)) and not isinstance(port.default, bool):
+            line = next(x for x in schema.splitlines() if x.strip().startswith(f"{port.name}:"))
+            assert f"default {port.default:g}" in line, f"README's {port.name} default is not {port.default:g}"

@@ -223,6 +223,7 @@ PX4_CORPUS = [
     (19, 3, (5, 0, 0, 0), LAT, LON + 1000, 20.0),               # NAV_LOITER_TIME 5 s
     (20, 2, (0, 0, 0, 0), 0, 0, 0.0),                           # RETURN_TO_LAUNCH
 ]
+LOITER_TIME_SEQ = 6  # in the flight below
 PX4_KNOWN_DIFFERENCES: dict[str, str] = {}
 PX4_NOT_COMPARED = {
     "timing": "sequences, not times: SIH and the simulator fly at different speeds, and PX4's stream rates are "
@@ -234,6 +235,12 @@ PX4_NOT_COMPARED = {
               "the simulator refuses it, as the executive never asks for it.",
     "current flag of a read-back item": "PX4 SITL read seq 0 back with current 1 in one run and 0 in the next, "
                                         "both fresh vehicles with the same exchanges.",
+    "MISSION_ITEM_REACHED of the LOITER_TIME item": "PX4 SITL reported the flight's LOITER_TIME (seq 6) only as "
+                                                    "the RTL after it (7) in some runs ([0, 1, 2, 5, 7], also in "
+                                                    "../shared/px4-sitl/README.md) and as 6 and 7 in another; "
+                                                    "every other reached seq is compared.",
+    "how often each reached seq is repeated": "about ten times, 1 s apart, on SITL; under load some came fewer "
+                                              "than three times: only the take-off's repeats are compared.",
     "mode after disarming": "PX4 SITL showed AUTO.LOITER after the landing at 1x and AUTO.MISSION at 5x and 10x "
                             "(../shared/px4-sitl/README.md); modes are compared up to the disarm.",
 }
@@ -329,8 +336,8 @@ def px4_exchanges(client: Px4Client) -> dict:
                 modes.append(name)
     out["MISSION acks"] = acks
     out["MISSION_CURRENT"] = current
-    out["MISSION_ITEM_REACHED"] = sorted(reached)
-    out["each reached reported at least 3 times"] = all(n >= 3 for n in list(reached.values())[:-1])
+    out["MISSION_ITEM_REACHED"] = sorted(set(reached) - {LOITER_TIME_SEQ})
+    out["take-off reported again and again"] = reached.get(0, 0) >= 3
     out["modes while armed"] = modes
     out["mission_state"] = [s for s in states if s in (3, 5)][-1:]
     out["landed states"] = landed[-1:]
