@@ -181,9 +181,11 @@ def cmd_check(args: argparse.Namespace) -> int:
 def _autopilot_notes(mission: Mission) -> list[str]:
     """What an autopilot will not keep of this mission as written (said at check, again at start)."""
     from executive.mission_builder import autopilot_notes
-    from executive.telemetry import FLAVOUR_ARDUPILOT
+    from executive.telemetry import FLAVOUR_ARDUPILOT, FLAVOUR_PX4
     params = _build_params(mission)
-    return autopilot_notes(params, FLAVOUR_ARDUPILOT) if params else []
+    # A mission for any autopilot is noted for the one that keeps least of it (ArduPilot).
+    flavour = FLAVOUR_PX4 if mission.autopilot == "px4" else FLAVOUR_ARDUPILOT
+    return autopilot_notes(params, flavour) if params else []
 
 
 # -- upload / download -------------------------------------------------------

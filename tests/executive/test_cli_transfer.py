@@ -98,6 +98,10 @@ def test_check_says_what_ardupilot_will_not_keep(tmp_path, capsys):
     assert len(notes) == 2 and any("WPNAV_RADIUS" in n for n in notes) and any("whole seconds" in n for n in notes)
     assert main(["check", str(ROOT / "missions" / "survey.yaml")]) == 0
     assert "note:" not in capsys.readouterr().out
+    doc["autopilot"] = "px4"  # PX4 keeps both as given
+    path.write_text(yaml.safe_dump(doc))
+    assert main(["check", str(path)]) == 0
+    assert "note:" not in capsys.readouterr().out
 
 
 def _mission_for(tmp_path, autopilot):

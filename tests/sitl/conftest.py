@@ -210,6 +210,11 @@ def autopilot(request, tmp_path):
     sitl.stop()
 
 
+# ATTITUDE, ATTITUDE_QUATERNION, LOCAL_POSITION_NED, GLOBAL_POSITION_INT, SERVO_OUTPUT_RAW, ATTITUDE_TARGET,
+# POSITION_TARGET_LOCAL_NED, HIGHRES_IMU, VFR_HUD, ALTITUDE, ESTIMATOR_STATUS, VIBRATION, ODOMETRY, UTM_GLOBAL_POSITION
+PX4_UNREAD_STREAMS = (30, 31, 32, 33, 36, 83, 85, 105, 74, 141, 230, 241, 331, 340)
+
+
 class GroundStation:
     """A second connection (SERIAL1), the way Mission Planner or QGroundControl would use it."""
 
@@ -232,6 +237,12 @@ class GroundStation:
         self._stop = threading.Event()
         self._lock = threading.Lock()
         threading.Thread(target=self._heartbeats, daemon=True, name="gcs-heartbeat").start()
+        if self.px4:
+            # PX4's GCS link streams ~3 300 messages per wall second at speed-up 10, most at 50 Hz; a Python
+            # test client under load falls behind them. Turn off what no test reads, as a GCS may.
+            for msg_id in PX4_UNREAD_STREAMS:
+                self.conn.mav.command_long_send(*self.target, M.MAV_CMD_SET_MESSAGE_INTERVAL, 0, msg_id, -1,
+                                                0, 0, 0, 0, 0)
 
     def _heartbeats(self) -> None:
         while not self._stop.wait(1.0):

@@ -97,9 +97,14 @@ def _drain_battery_to(gcs, autopilot, pct: float) -> None:
     assert gcs.set_param("BATT_CAPACITY", capacity) is not None
 
 
-def _wait_mission_item(gcs, seq: int, timeout=120) -> None:
+def _wait_mission_item(gcs, seq: int, timeout=120, proc=None) -> None:
     gcs.request_stream(42, 2)  # MISSION_CURRENT
-    assert gcs.recv("MISSION_CURRENT", timeout, lambda m: m.seq >= seq) is not None, f"never at item {seq}"
+    if gcs.recv("MISSION_CURRENT", timeout, lambda m: m.seq >= seq) is None:
+        said = ""
+        if proc is not None:  # what the executive said, to tell a failed flight from a lost message
+            proc.kill()
+            said = proc.communicate(timeout=10)[1][-3000:]
+        raise AssertionError(f"never at item {seq}\n{said}")
 
 
 @pytest.mark.parametrize("pct,branch,lands_home", [(20, "battery_low", True), (5, "battery_critical", False)])
@@ -109,7 +114,7 @@ def test_battery_emergencies(autopilot, ground_station, tmp_path, pct, branch, l
     proc = start_bt_exec("run", str(ROOT / "missions" / "survey.yaml"), "--connect", autopilot.url,
                          "--json", "--log", str(log))
     gcs = ground_station(autopilot)
-    _wait_mission_item(gcs, first_poi_seq(autopilot) + 5)  # the far end of the survey
+    _wait_mission_item(gcs, first_poi_seq(autopilot) + 5, proc=proc)  # the far end of the survey
     capacity = gcs.get_param("BATT_CAPACITY") if autopilot.kind == "arducopter" else None
     _drain_battery_to(gcs, autopilot, pct)
     if lands_home and autopilot.kind == "arducopter":
@@ -137,7 +142,7 @@ def _survey_under_way(autopilot, ground_station, tmp_path, at_item=None):
     proc = start_bt_exec("run", str(ROOT / "missions" / "survey.yaml"), "--connect", relay.url,
                          "--json", "--log", str(log))
     gcs = ground_station(autopilot)
-    _wait_mission_item(gcs, at_item if at_item is not None else first_poi_seq(autopilot) + 3)
+    _wait_mission_item(gcs, at_item if at_item is not None else first_poi_seq(autopilot) + 3, proc=proc)
     return relay, proc, gcs, log
 
 
@@ -177,7 +182,7 @@ def test_link_outage_mid_flight_resynchronises_without_rearm_or_reupload(autopil
     proc = start_bt_exec("run", str(ROOT / "missions" / "survey.yaml"), "--connect", relay.url, "--json")
     try:
         gcs = ground_station(autopilot)
-        _wait_mission_item(gcs, first_poi_seq(autopilot) + 3)
+        _wait_mission_item(gcs, first_poi_seq(autopilot) + 3, proc=proc)
         stalled_at = time.monotonic()
         relay.stall(stall_s)
         code, summary, err = summary_of(proc)
