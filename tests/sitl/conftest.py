@@ -20,6 +20,7 @@ import subprocess
 import sys
 import threading
 import time
+from collections import deque
 from pathlib import Path
 
 import pytest
@@ -215,8 +216,15 @@ def autopilot(request, tmp_path):
 PX4_UNREAD_STREAMS = (30, 31, 32, 33, 36, 83, 85, 105, 74, 141, 230, 241, 331, 340)
 
 
+# What the tests read from a ground station's link.
+KEPT_TYPES = {"HEARTBEAT", "COMMAND_ACK", "PARAM_VALUE", "STATUSTEXT", "SYS_STATUS", "BATTERY_STATUS",
+              "EXTENDED_SYS_STATE", "HOME_POSITION", "MISSION_CURRENT", "MISSION_ITEM_REACHED", "MISSION_REQUEST",
+              "MISSION_REQUEST_INT", "MISSION_ACK", "MISSION_COUNT", "MISSION_ITEM_INT", "MISSION_ITEM"}
+
+
 class GroundStation:
-    """A second connection (SERIAL1), the way Mission Planner or QGroundControl would use it."""
+    """A second connection (ArduCopter's SERIAL1, PX4's GCS link), the way Mission Planner or QGroundControl
+    would use it: it sends HEARTBEAT at 1 Hz and reads its link all the time."""
 
     def __init__(self, url: str):
         self.conn = mavutil.mavlink_connection(url, source_system=255, source_component=190,
@@ -237,9 +245,13 @@ class GroundStation:
         self._stop = threading.Event()
         self._lock = threading.Lock()
         threading.Thread(target=self._heartbeats, daemon=True, name="gcs-heartbeat").start()
-        if self.px4:
-            # PX4's GCS link streams ~3 300 messages per wall second at speed-up 10, most at 50 Hz; a Python
-            # test client under load falls behind them. Turn off what no test reads, as a GCS may.
+        # The link is read all the time, as a ground station does: a socket left unread while a test waits
+        # fills with old messages (PX4's GCS link sends ~3 300 a wall second at speed-up 10), and an answer
+        # then comes too late. What tests read is kept, in order, for recv().
+        self._inbox: deque = deque(maxlen=5000)
+        self._arrived = threading.Condition()
+        threading.Thread(target=self._read, daemon=True, name="gcs-reader").start()
+        if self.px4:  # turn off the 50 Hz streams no test reads, as a GCS may
             for msg_id in PX4_UNREAD_STREAMS:
                 self.conn.mav.command_long_send(*self.target, M.MAV_CMD_SET_MESSAGE_INTERVAL, 0, msg_id, -1,
                                                 0, 0, 0, 0, 0)
@@ -252,13 +264,31 @@ class GroundStation:
                 except OSError:
                     return
 
+    def _read(self) -> None:
+        while not self._stop.is_set():
+            try:
+                m = self.conn.recv_match(blocking=True, timeout=0.2)
+            except Exception:  # closed under it by close()
+                return
+            if m is not None and m.get_type() in KEPT_TYPES:
+                with self._arrived:
+                    self._inbox.append(m)
+                    self._arrived.notify_all()
+
     def recv(self, kind, timeout=5.0, cond=lambda m: True):
+        """The next message of ``kind`` (a name or a list) meeting ``cond``; others before it are passed over."""
+        kinds = {kind} if isinstance(kind, str) else set(kind)
         end = time.monotonic() + timeout
-        while time.monotonic() < end:
-            m = self.conn.recv_match(type=kind, blocking=True, timeout=0.2)
-            if m is not None and cond(m):
-                return m
-        return None
+        with self._arrived:
+            while True:
+                while self._inbox:
+                    m = self._inbox.popleft()
+                    if m.get_type() in kinds and cond(m):
+                        return m
+                left = end - time.monotonic()
+                if left <= 0:
+                    return None
+                self._arrived.wait(left)
 
     def set_param(self, name: str, value: float) -> float | None:
         self.conn.mav.param_set_send(*self.target, name.encode(), value, M.MAV_PARAM_TYPE_REAL32)

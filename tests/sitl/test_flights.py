@@ -97,14 +97,21 @@ def _drain_battery_to(gcs, autopilot, pct: float) -> None:
     assert gcs.set_param("BATT_CAPACITY", capacity) is not None
 
 
-def _wait_mission_item(gcs, seq: int, timeout=120, proc=None) -> None:
-    gcs.request_stream(42, 2)  # MISSION_CURRENT
-    if gcs.recv("MISSION_CURRENT", timeout, lambda m: m.seq >= seq) is None:
-        said = ""
-        if proc is not None:  # what the executive said, to tell a failed flight from a lost message
-            proc.kill()
-            said = proc.communicate(timeout=10)[1][-3000:]
-        raise AssertionError(f"never at item {seq}\n{said}")
+def _wait_mission_item(log, seq: int, proc, timeout=120) -> None:
+    """Until the executive's own log shows MISSION_CURRENT at ``seq`` or beyond (its API link: a test's
+    second link may miss messages under load), or the flight ended; then say what the executive said."""
+    import time
+    end = time.monotonic() + timeout
+    while time.monotonic() < end and proc.poll() is None:
+        if log.exists():
+            for line in log.read_text().splitlines():
+                current = json.loads(line).get("telemetry", {}).get("mission_current_seq")
+                if current is not None and current >= seq:
+                    return
+        time.sleep(0.2)
+    if proc.poll() is None:
+        proc.kill()
+    raise AssertionError(f"never at item {seq}\n{proc.communicate(timeout=10)[1][-3000:]}")
 
 
 @pytest.mark.parametrize("pct,branch,lands_home", [(20, "battery_low", True), (5, "battery_critical", False)])
@@ -114,7 +121,7 @@ def test_battery_emergencies(autopilot, ground_station, tmp_path, pct, branch, l
     proc = start_bt_exec("run", str(ROOT / "missions" / "survey.yaml"), "--connect", autopilot.url,
                          "--json", "--log", str(log))
     gcs = ground_station(autopilot)
-    _wait_mission_item(gcs, first_poi_seq(autopilot) + 5, proc=proc)  # the far end of the survey
+    _wait_mission_item(log, first_poi_seq(autopilot) + 5, proc)  # the far end of the survey
     capacity = gcs.get_param("BATT_CAPACITY") if autopilot.kind == "arducopter" else None
     _drain_battery_to(gcs, autopilot, pct)
     if lands_home and autopilot.kind == "arducopter":
@@ -142,7 +149,7 @@ def _survey_under_way(autopilot, ground_station, tmp_path, at_item=None):
     proc = start_bt_exec("run", str(ROOT / "missions" / "survey.yaml"), "--connect", relay.url,
                          "--json", "--log", str(log))
     gcs = ground_station(autopilot)
-    _wait_mission_item(gcs, at_item if at_item is not None else first_poi_seq(autopilot) + 3, proc=proc)
+    _wait_mission_item(log, at_item if at_item is not None else first_poi_seq(autopilot) + 3, proc)
     return relay, proc, gcs, log
 
 
@@ -172,17 +179,17 @@ def test_pilot_takes_over_and_the_executive_sends_nothing_more(autopilot, ground
 
 
 @pytest.mark.parametrize("autopilot, stall_s", [("arducopter", 6), ("px4", 4)], indirect=["autopilot"])
-def test_link_outage_mid_flight_resynchronises_without_rearm_or_reupload(autopilot, ground_station, tmp_path,
-                                                                         stall_s):
+def test_link_outage_mid_flight_resynchronises_without_rearm_or_reupload(autopilot, tmp_path, stall_s):
     # PX4 at speed-up 10 flies the whole survey in about 25 s of wall time: a shorter outage.
     import time
 
     from tests.sitl.conftest import start_bt_exec, summary_of
     relay = autopilot.relay()
-    proc = start_bt_exec("run", str(ROOT / "missions" / "survey.yaml"), "--connect", relay.url, "--json")
+    log = tmp_path / "flight.jsonl"
+    proc = start_bt_exec("run", str(ROOT / "missions" / "survey.yaml"), "--connect", relay.url, "--json",
+                         "--log", str(log))
     try:
-        gcs = ground_station(autopilot)
-        _wait_mission_item(gcs, first_poi_seq(autopilot) + 3, proc=proc)
+        _wait_mission_item(log, first_poi_seq(autopilot) + 3, proc)
         stalled_at = time.monotonic()
         relay.stall(stall_s)
         code, summary, err = summary_of(proc)
