@@ -79,6 +79,17 @@ def _free_base_port() -> int:
     raise RuntimeError("no free base port")
 
 
+def _stop(proc: subprocess.Popen, grace_s: float) -> None:
+    """SIGTERM to the autopilot's process id (each launcher execs it), SIGKILL after ``grace_s``."""
+    if proc.poll() is None:
+        os.kill(proc.pid, signal.SIGTERM)
+        try:
+            proc.wait(grace_s)
+        except subprocess.TimeoutExpired:
+            os.kill(proc.pid, signal.SIGKILL)
+            proc.wait(5)
+
+
 class Sitl:
     """ArduCopter SITL, on a free base port, in ``workdir``."""
 
@@ -109,13 +120,7 @@ class Sitl:
         return Relay(self.base)
 
     def stop(self) -> None:
-        if self.proc.poll() is None:
-            os.kill(self.proc.pid, signal.SIGTERM)
-            try:
-                self.proc.wait(5)
-            except subprocess.TimeoutExpired:
-                os.kill(self.proc.pid, signal.SIGKILL)
-                self.proc.wait(5)
+        _stop(self.proc, grace_s=5)
         self._log.close()
 
 
@@ -186,13 +191,7 @@ class Px4:
         return UdpRelay(self.api_in_port)
 
     def stop(self) -> None:
-        if self.proc.poll() is None:
-            os.kill(self.proc.pid, signal.SIGTERM)
-            try:
-                self.proc.wait(10)
-            except subprocess.TimeoutExpired:
-                os.kill(self.proc.pid, signal.SIGKILL)
-                self.proc.wait(5)
+        _stop(self.proc, grace_s=10)
         self._log.close()
 
 

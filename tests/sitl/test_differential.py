@@ -87,6 +87,29 @@ class Client(GroundStation):
         ack = self.recv("COMMAND_ACK", 3, lambda m: m.command in (M.MAV_CMD_DO_SET_MODE, 11))
         return None if ack is None else (ack.command, ack.result)
 
+def assert_table_holds(corpus, read_back, storage) -> None:
+    """What the real autopilot gave back for ``corpus`` is what ``executive.mission_storage`` predicts."""
+    sent = [MissionItem(c, f, *map(float, p), x, y, float(z)) for c, f, p, x, y, z in corpus]
+    got = [MissionItem.from_message(m) for m in read_back]
+    mismatch = compare_readback(sent, got, storage)
+    assert mismatch is None, f"{storage.name} no longer keeps what mission_storage says: {mismatch}"
+
+
+def assert_simulator_matches(real: dict, simulated: dict, known: dict[str, str], who: str, first_item: int) -> None:
+    """Every answer the same, but for the ``known`` differences (each still there: else remove it)."""
+    differences = {k: (real[k], simulated[k]) for k in real
+                   if k != "sent -> read back" and real[k] != simulated[k]}
+    if "read-back" in differences:  # say which item, not the whole list
+        r, s = differences.pop("read-back")
+        for i, (a, b) in enumerate(zip(r, s), start=first_item):
+            if a != b:
+                differences[f"read-back item {i}"] = (a, b)
+    new = {k: v for k, v in differences.items() if k not in known}
+    assert new == {}, f"the simulator differs from {who} (real, simulated): " + repr(new)
+    gone = set(known) - set(differences)
+    assert not gone, f"listed as different but now the same (remove from the known differences): {gone}"
+
+
 def exchanges(client: Client) -> dict:
     """The scripted session; returns the autopilot's answers."""
     out: dict = {}
@@ -156,26 +179,8 @@ def test_simulator_answers_as_arducopter_does(arducopter, make_sim):
         sim_client.close()
 
     # The executive's own table, held to the real thing: what ArduCopter gave back is what it predicts.
-    sent = [MissionItem(c, f, *map(float, p), x, y, float(z)) for c, f, p, x, y, z in CORPUS]
-    got = [MissionItem.from_message(m) for m in real["sent -> read back"]]
-    mismatch = compare_readback(sent, got, ARDUPILOT)
-    assert mismatch is None, f"ArduCopter no longer keeps what mission_storage says: {mismatch}"
-
-    differences = {}
-    for key in real:
-        if key in ("sent -> read back",):
-            continue
-        if real[key] != simulated[key]:
-            differences[key] = (real[key], simulated[key])
-    if "read-back" in differences:  # say which item, not the whole list
-        r, s = differences.pop("read-back")
-        for i, (a, b) in enumerate(zip(r, s), start=1):
-            if a != b:
-                differences[f"read-back item {i}"] = (a, b)
-    new = {k: v for k, v in differences.items() if k not in KNOWN_DIFFERENCES}
-    assert new == {}, "the simulator differs from ArduCopter SITL (real, simulated): " + repr(new)
-    gone = set(KNOWN_DIFFERENCES) - set(differences)
-    assert not gone, f"listed as different but now the same (remove from KNOWN_DIFFERENCES): {gone}"
+    assert_table_holds(CORPUS, real["sent -> read back"], ARDUPILOT)
+    assert_simulator_matches(real, simulated, KNOWN_DIFFERENCES, "ArduCopter SITL", first_item=1)
     assert real["upload corpus"] == M.MAV_MISSION_ACCEPTED
     assert all(real[f"unsupported {c}"] == M.MAV_MISSION_UNSUPPORTED for c in UNSUPPORTED)
 
@@ -359,19 +364,5 @@ def test_simulator_answers_as_px4_does(px4, make_sim):
 
     # The executive's PX4 table held to the real PX4: what it gave back is what mission_storage predicts.
     from executive.mission_storage import PX4
-    sent = [MissionItem(c, f, *map(float, p), x, y, float(z)) for c, f, p, x, y, z in PX4_CORPUS]
-    got = [MissionItem.from_message(m) for m in real["sent -> read back"]]
-    mismatch = compare_readback(sent, got, PX4)
-    assert mismatch is None, f"PX4 no longer keeps what mission_storage says: {mismatch}"
-
-    differences = {k: (real[k], simulated[k]) for k in real
-                   if k != "sent -> read back" and real[k] != simulated[k]}
-    if "read-back" in differences:
-        r, s = differences.pop("read-back")
-        for i, (a, b) in enumerate(zip(r, s)):
-            if a != b:
-                differences[f"read-back item {i}"] = (a, b)
-    new = {k: v for k, v in differences.items() if k not in PX4_KNOWN_DIFFERENCES}
-    assert new == {}, "the simulator differs from PX4 SITL (real, simulated): " + repr(new)
-    gone = set(PX4_KNOWN_DIFFERENCES) - set(differences)
-    assert not gone, f"listed as different but now the same (remove from PX4_KNOWN_DIFFERENCES): {gone}"
+    assert_table_holds(PX4_CORPUS, real["sent -> read back"], PX4)
+    assert_simulator_matches(real, simulated, PX4_KNOWN_DIFFERENCES, "PX4 SITL", first_item=0)
