@@ -79,6 +79,15 @@ def _free_base_port() -> int:
     raise RuntimeError("no free base port")
 
 
+def _wait_started(proc: subprocess.Popen, log_path: Path, line: str, timeout_s: float, who: str) -> None:
+    """Until the autopilot's console log says ``line``; RuntimeError with the log's end if it dies or is late."""
+    end = time.monotonic() + timeout_s
+    while line not in log_path.read_text():
+        if proc.poll() is not None or time.monotonic() > end:
+            raise RuntimeError(f"{who} did not start: {log_path.read_text()[-2000:]}")
+        time.sleep(0.05)
+
+
 def _stop(proc: subprocess.Popen, grace_s: float) -> None:
     """SIGTERM to the autopilot's process id (each launcher execs it), SIGKILL after ``grace_s``."""
     if proc.poll() is None:
@@ -109,11 +118,7 @@ class Sitl:
              "-I", "0", "--defaults", str(SITL_DIR / "copter.parm"), "-w",
              "--home", ",".join(str(v) for v in (*home, 0)), "--disable-fgview"],
             cwd=workdir, stdout=self._log, stderr=subprocess.STDOUT, start_new_session=True)
-        end = time.monotonic() + 20
-        while "Waiting for connection" not in self.log_path.read_text():
-            if self.proc.poll() is not None or time.monotonic() > end:
-                raise RuntimeError(f"ArduCopter SITL did not start: {self.log_path.read_text()[-2000:]}")
-            time.sleep(0.05)
+        _wait_started(self.proc, self.log_path, "Waiting for connection", 20, "ArduCopter SITL")
 
     def relay(self):
         from tests.sitl.relay import Relay
@@ -126,9 +131,7 @@ class Sitl:
 
 @pytest.fixture
 def arducopter(tmp_path):
-    sitl = Sitl(tmp_path)
-    yield sitl
-    sitl.stop()
+    yield from _running(Sitl(tmp_path))
 
 
 def _udp_free(port: int, host: str = "0.0.0.0") -> bool:
@@ -180,11 +183,7 @@ class Px4:
             env[f"PX4_PARAM_{name}"] = str(value)
         self.proc = subprocess.Popen([str(PX4_LAUNCHER), str(self.instance), str(self.workdir)], env=env,
                                      stdout=self._log, stderr=subprocess.STDOUT, start_new_session=True)
-        end = time.monotonic() + 30
-        while "Startup script returned successfully" not in self.log_path.read_text():
-            if self.proc.poll() is not None or time.monotonic() > end:
-                raise RuntimeError(f"PX4 SITL did not start: {self.log_path.read_text()[-2000:]}")
-            time.sleep(0.05)
+        _wait_started(self.proc, self.log_path, "Startup script returned successfully", 30, "PX4 SITL")
 
     def relay(self):
         from tests.sitl.relay import UdpRelay
@@ -195,19 +194,22 @@ class Px4:
         self._log.close()
 
 
+def _running(sitl):
+    try:
+        yield sitl
+    finally:
+        sitl.stop()
+
+
 @pytest.fixture
 def px4(tmp_path):
-    sitl = Px4(tmp_path)
-    yield sitl
-    sitl.stop()
+    yield from _running(Px4(tmp_path))
 
 
 @pytest.fixture(params=["arducopter", "px4"])
 def autopilot(request, tmp_path):
     """The same scenario on each real autopilot: ArduCopter SITL, then PX4 SITL."""
-    sitl = Sitl(tmp_path) if request.param == "arducopter" else Px4(tmp_path)
-    yield sitl
-    sitl.stop()
+    yield from _running(Sitl(tmp_path) if request.param == "arducopter" else Px4(tmp_path))
 
 
 # ATTITUDE, ATTITUDE_QUATERNION, LOCAL_POSITION_NED, GLOBAL_POSITION_INT, SERVO_OUTPUT_RAW, ATTITUDE_TARGET,

@@ -87,6 +87,15 @@ class Client(GroundStation):
         ack = self.recv("COMMAND_ACK", 3, lambda m: m.command in (M.MAV_CMD_DO_SET_MODE, 11))
         return None if ack is None else (ack.command, ack.result)
 
+def session(client_class, url: str, script) -> dict:
+    """One scripted session with a fresh client on ``url``; the autopilot's answers."""
+    client = client_class(url)
+    try:
+        return script(client)
+    finally:
+        client.close()
+
+
 def assert_table_holds(corpus, read_back, storage) -> None:
     """What the real autopilot gave back for ``corpus`` is what ``executive.mission_storage`` predicts."""
     sent = [MissionItem(c, f, *map(float, p), x, y, float(z)) for c, f, p, x, y, z in corpus]
@@ -166,17 +175,9 @@ def exchanges(client: Client) -> dict:
 
 
 def test_simulator_answers_as_arducopter_does(arducopter, make_sim):
-    sitl_client = Client(arducopter.url)
-    try:
-        real = exchanges(sitl_client)
-    finally:
-        sitl_client.close()
+    real = session(Client, arducopter.url, exchanges)
     sim = make_sim(speedup=10, boot_s=3.0, prearm_s=5.0, gps_delay_s=20.0)
-    sim_client = Client(sim_url(sim))
-    try:
-        simulated = exchanges(sim_client)
-    finally:
-        sim_client.close()
+    simulated = session(Client, sim_url(sim), exchanges)
 
     # The executive's own table, held to the real thing: what ArduCopter gave back is what it predicts.
     assert_table_holds(CORPUS, real["sent -> read back"], ARDUPILOT)
@@ -350,17 +351,9 @@ def px4_exchanges(client: Px4Client) -> dict:
 
 
 def test_simulator_answers_as_px4_does(px4, make_sim):
-    real_client = Px4Client(px4.gcs_url)
-    try:
-        real = px4_exchanges(real_client)
-    finally:
-        real_client.close()
+    real = session(Px4Client, px4.gcs_url, px4_exchanges)
     sim = make_sim(speedup=10, autopilot="px4", boot_s=1.0, prearm_s=4.0, gps_delay_s=2.0, cruise_mps=5.0)
-    sim_client = Px4Client(sim_url(sim))
-    try:
-        simulated = px4_exchanges(sim_client)
-    finally:
-        sim_client.close()
+    simulated = session(Px4Client, sim_url(sim), px4_exchanges)
 
     # The executive's PX4 table held to the real PX4: what it gave back is what mission_storage predicts.
     from executive.mission_storage import PX4
