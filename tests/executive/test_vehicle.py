@@ -157,6 +157,16 @@ def test_px4s_second_ack_for_a_mode_change_decides(second, expected):
     assert req.finished and req.result.name == expected
 
 
+def test_px4s_refusal_arriving_before_its_accepted_decides():
+    # PX4 answers from two threads; on a loaded 2-core CI machine the refusal once came first.
+    link = RecordingLink(FLAVOUR_PX4)
+    req = Vehicle(link, clock=lambda: 0.0).set_mode("MISSION")
+    req.on_message(_ack(M.MAV_CMD_DO_SET_MODE, M.MAV_RESULT_TEMPORARILY_REJECTED), 0.0)
+    assert req.finished and req.result is CommandResult.TEMPORARILY_REJECTED
+    req.on_message(_ack(M.MAV_CMD_DO_SET_MODE, M.MAV_RESULT_ACCEPTED), 0.01)
+    assert req.result is CommandResult.TEMPORARILY_REJECTED
+
+
 def test_on_ardupilot_the_first_ack_decides():
     link = RecordingLink(FLAVOUR_ARDUPILOT)
     req = Vehicle(link).set_mode("AUTO")

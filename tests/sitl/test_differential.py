@@ -302,8 +302,10 @@ def px4_exchanges(client: Px4Client) -> dict:
     for name in ("SIM_BAT_DRAIN", "SIM_BAT_MIN_PCT", "MIS_TAKEOFF_ALT"):
         got = client.get_param(name)
         out[f"param {name}"] = None if got is None else round(got, 3)
-    out["DO_SET_MODE LOITER acks"] = client.mode_acks(4, 3)
-    out["DO_SET_MODE AUTO.99 acks"] = client.mode_acks(4, 99)
+    # PX4 answers DO_SET_MODE from two threads: ACCEPTED, then the result. On a loaded 2-core CI machine the
+    # refusal once came first ([1, 0]), so the pair is compared as a set; the executive handles both orders.
+    out["DO_SET_MODE LOITER acks (either order)"] = sorted(client.mode_acks(4, 3))
+    out["DO_SET_MODE AUTO.99 acks (either order)"] = sorted(client.mode_acks(4, 99))
     out["mode after refusals"] = client.px4_mode()
     flight = [(22, 3, (0, 0, 0, 0), LAT, LON, 10.0), (16, 3, (0, 0, 0, 0), LAT + 2500, LON, 10.0),
               (16, 3, (0, 0, 0, 0), LAT + 2500, LON + 3000, 10.0), (16, 3, (0, 0, 0, 0), LAT, LON + 3000, 10.0),
