@@ -4,11 +4,13 @@ from behaviours.arm import Arm
 from behaviours.battery import BatteryCritical, BatteryLow
 from behaviours.build_mission import BuildMission
 from behaviours.disarm import Disarm
+from behaviours.end_mission import EndMission
 from behaviours.geofence import GeofenceBreach
 from behaviours.land_now import LandNow
 from behaviours.link_lost import LinkLost
 from behaviours.monitor_mission import MonitorMission
 from behaviours.pilot_override import PilotOverride
+from behaviours.plan_route import PlanRoute
 from behaviours.read_pois import ReadPOIs
 from behaviours.return_to_launch import ReturnToLaunch
 from behaviours.start_mission import StartMission
@@ -18,8 +20,8 @@ from behaviours.wait_standby import WaitStandby
 from executive.registry import LeafRegistry
 
 LEAVES = (
-    WaitStandby, ReadPOIs, BuildMission, UploadMission, Arm, StartMission, MonitorMission,
-    WaitLanded, Disarm, BatteryCritical, BatteryLow, GeofenceBreach, PilotOverride, LinkLost,
+    WaitStandby, ReadPOIs, PlanRoute, BuildMission, UploadMission, Arm, StartMission, MonitorMission,
+    EndMission, WaitLanded, Disarm, BatteryCritical, BatteryLow, GeofenceBreach, PilotOverride, LinkLost,
     ReturnToLaunch, LandNow,
 )
 

@@ -77,6 +77,10 @@ class Leaf(py_trees.behaviour.Behaviour):
             raise RuntimeError(f"{self.name} has no vehicle: it was not set up, or it does not act")
         return self._vehicle
 
+    def optional(self, port: str) -> Any:
+        """What an optional read port's key holds, or None where nothing has written it."""
+        return getattr(self.bb, port) if self.bb.exists(port) else None
+
     @property
     def now(self) -> float:
         return self.telemetry.time

@@ -7,7 +7,7 @@ import logging
 from typing import Any
 
 from behaviours.base import Leaf, Status
-from executive.mission_builder import BuildParameters, autopilot_notes, build_mission
+from executive.mission_builder import BuildParameters, autopilot_notes, build_mission, mission_from_file
 from executive.ports import Port, reads, writes
 
 log = logging.getLogger("bt_exec.behaviours")
@@ -24,16 +24,21 @@ class BuildMission(Leaf):
     given (ArduPilot's per-waypoint acceptance radius, a fractional hold) is
     logged once as a warning naming what governs it there.
 
-    Reads ``telemetry`` (home or current position), ``pois``. Writes
-    ``mission_plan``. Acts through the vehicle interface only to learn the
-    autopilot's flavour; it sends nothing.
+    A mission file flown as it is (``file_mission``, from ``use: mission``)
+    is taken item for item instead (:func:`executive.mission_builder.mission_from_file`):
+    only ArduPilot's home slot is added.
 
-    SUCCESS: the plan is on the blackboard. FAILURE: there are no PoIs.
+    Reads ``telemetry`` (home or current position), ``pois``, ``file_mission``
+    (optional). Writes ``mission_plan``. Acts through the vehicle interface
+    only to learn the autopilot's flavour; it sends nothing.
+
+    SUCCESS: the plan is on the blackboard. FAILURE: there are no PoIs (or no items).
     """
 
     acts = True  # only for the autopilot's flavour: it sends nothing
     ports = (
         reads("pois", "pois", "the PoIs, in flight order"),
+        reads("file_mission", "file_mission", "a mission file's own items, flown as they are", optional=True),
         writes("plan", "mission_plan", "the mission built"),
         Port("altitude_m", float, doc="take-off and cruise altitude above home", minimum=1.0, maximum=10000.0),
         Port("hold_s", float, BuildParameters.hold_s,
@@ -55,6 +60,16 @@ class BuildMission(Leaf):
         t = self.telemetry
         flavour = self.vehicle.flavour
         params = self.build_parameters(vars(self.p))
+        own = self.optional("file_mission")
+        if own is not None:
+            try:
+                plan = mission_from_file(own, flavour)
+            except ValueError as exc:
+                self.feedback_message = str(exc)
+                return Status.FAILURE
+            self.bb.plan = plan
+            self.feedback_message = f"{len(plan.items)} items from {own.path}, as they are"
+            return Status.SUCCESS
         try:
             start = (t.lat_deg, t.lon_deg) if t.lat_deg is not None and t.lon_deg is not None else None
             plan = build_mission(self.bb.pois, params, flavour, start, t.home)

@@ -1,4 +1,4 @@
-"""ReadPOIs: read the mission's points of interest onto the blackboard."""
+"""ReadPOIs: put the mission's points of interest (and a mission file's own items) on the blackboard."""
 
 from __future__ import annotations
 
@@ -8,29 +8,42 @@ from executive.yaml_source import Problems
 
 
 class ReadPOIs(Leaf):
-    """Reads the PoIs named by the mission (a ``.poi`` file or an inline list).
+    """Takes the PoIs of the mission's PoI source: a file of any format of
+    :mod:`executive.mission_files` (read and checked by the loader before the
+    flight, so what was checked is what flies) or an inline list.
 
-    Reads ``telemetry``, ``mission`` (its PoI source). Writes ``pois`` (list of Poi, in file order).
+    For a mission file with ``use: mission`` it also hands on the file's own
+    items, to be uploaded as they are; its PoIs are then the positions of its
+    waypoints, for progress.
 
-    SUCCESS: at least one PoI read. FAILURE: the source cannot be read or holds none
-    (the feedback names the file and byte offset).
+    Reads ``telemetry``, ``mission`` (its PoI source and the document read at load). Writes
+    ``pois`` (list of Poi, in file order), ``file_mission`` (the document with
+    ``use: mission``, else None).
+
+    SUCCESS: the PoIs are on the blackboard. FAILURE: the source cannot be read
+    or holds no PoIs and no mission items (the feedback names the file and line).
     """
 
     ports = (
         reads("mission", "mission", "the mission, whose PoI source is read"),
         writes("pois", "pois", "the PoIs read"),
+        writes("file_mission", "file_mission", "the file's own mission (use: mission), else None"),
     )
 
     def update(self) -> Status:
-        source = self.bb.mission.pois_source
+        context = self.bb.mission
+        source = context.pois_source
         try:
-            pois = source.read()
+            document = context.document or source.load()
         except Problems as exc:
             self.feedback_message = f"cannot read PoIs: {exc.errors[0]}"
             return Status.FAILURE
-        if not pois:
+        own = source.use == "mission" and document.is_mission
+        if not document.pois and not (own and document.items):
             self.feedback_message = f"no PoIs in {source.describe()}"
             return Status.FAILURE
-        self.bb.pois = pois
-        self.feedback_message = f"{len(pois)} PoIs from {source.describe()}"
+        self.bb.pois = list(document.pois)
+        self.bb.file_mission = document if own else None
+        what = f"{len(document.items or ())} items as they are, " if own else ""
+        self.feedback_message = f"{what}{len(document.pois)} PoIs from {source.describe()}"
         return Status.SUCCESS

@@ -12,13 +12,16 @@ from __future__ import annotations
 
 import enum
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import py_trees
 
 from executive.mission_items import MissionItem
 from executive.mission_transfer import TransferResult
 from executive.pois import PoiSource
+
+if TYPE_CHECKING:
+    from executive.mission_files import MissionDocument
 
 
 @dataclass(frozen=True)
@@ -35,6 +38,9 @@ KEYS = {k.name: k for k in (
         runner_writes=True, fixed=True),
     Key("mission", "MissionContext", "the validated mission: name, PoI source, settings", runner_writes=True),
     Key("pois", "list[executive.pois.Poi]", "points of interest in flight order"),
+    Key("file_mission", "executive.mission_files.MissionDocument | None",
+        "a mission file's own items to upload as they are (use: mission); None: build from the PoIs"),
+    Key("route", "executive.route.RoutePlan", "the planned order, its length and the flight it needs"),
     Key("mission_plan", "MissionPlan", "the items to upload and which seq is which PoI"),
     Key("upload", "UploadReport", "how the upload went: result, items, seconds, verified, verify_s"),
     Key("transfer_progress", "tuple[int, int]", "(items done, items total) of the transfer under way"),
@@ -63,14 +69,16 @@ class MissionContext:
     name: str
     pois_source: PoiSource
     parameters: dict[str, Any] = field(default_factory=dict)
+    document: "MissionDocument | None" = None  # the PoI file as the loader read and checked it
 
 
 @dataclass(frozen=True)
 class MissionPlan:
     items: tuple[MissionItem, ...]
     poi_seqs: tuple[int, ...]  # seq of the NAV_WAYPOINT for PoI i
-    end_seq: int  # seq of the final RTL / LAND item
+    end_seq: int  # seq of the final item (RTL / LAND for a built mission)
     home_slot: bool  # seq 0 is the autopilot's home (ArduPilot)
+    lands: bool = True  # the final item puts the vehicle on the ground (RTL, LAND); else it holds there
 
     def progress(self, reached: tuple[int, ...], highest_seq: int | None) -> "Progress":
         """PoIs reached (MISSION_ITEM_REACHED seen) or passed (MISSION_CURRENT went beyond them).

@@ -26,7 +26,9 @@ import py_trees
 
 from executive import yaml_source
 from executive.blackboard import KEYS
-from executive.pois import POI_FORMATS, PoiSource, parse_inline
+from executive.mission_files import FORMATS, MissionDocument
+from executive.mission_files.checks import Limits, check_document
+from executive.pois import USES, PoiSource, parse_inline
 from executive.ports import KeyPort, Port, PortError, key_ports
 from executive.registry import LeafRegistry
 from executive.yaml_source import Loc, Located, Problems, SchemaError
@@ -203,6 +205,8 @@ class Mission:
     tick_hz: float
     registry: LeafRegistry
     autopilot: str = "any"  # "ardupilot" | "px4" | "any": checked against the HEARTBEAT before anything is sent
+    document: MissionDocument | None = None  # the PoI file as read and checked at load
+    notes: tuple[str, ...] = ()  # what `check` tells about the PoI file (points merged, rows not used)
 
     def build(self) -> Behaviour:
         return build_tree(self.tree, self.parameters, self.registry)
@@ -687,7 +691,8 @@ MISSION_KEYS = {
     "name": "the mission's name",
     "description": "text",
     "tree": "a tree file, relative to this file",
-    "pois": "{file: PATH, format: float64|float32} or a list of [lat, lon]",
+    "pois": "{file: PATH, format: auto|float64|float32|csv|wpl|plan|geojson, use: pois|mission} "
+            "or a list of [lat, lon] / {lat, lon, alt, hold_s, name, photo}",
     "parameters": "values for the tree's parameters",
     "connection": "{url, baud, source_system, source_component, target_system, link_timeout_s, connect_timeout_s}",
     "tick_hz": "ticks per second (default 10)",
@@ -742,6 +747,12 @@ def load_mission(path: Path | str, registry: LeafRegistry) -> Mission:
     desc = v.get("description")
     mission = Mission(path, name, desc.value if desc else "", tree, pois, values, connection, tick_hz, registry,
                       autopilot)
+    document = _load_document(pois, v["pois"], checker)
+    if document is not None:
+        errors, notes = check_document(document, pois.use, _limits(mission))
+        checker.errors.extend(errors)
+        mission.document, mission.notes = document, tuple(notes)
+    checker.raise_if_any()
     # Build once now, so that every leaf's own checks run before anything connects.
     mission.build()
     return mission
@@ -790,33 +801,55 @@ def _bind_parameters(tree: TreeSpec, node: Located | None, doc: Located, checker
     return values
 
 
+POIS_KEYS = {"file": "a PoI or mission file, relative to the mission",
+             "format": " | ".join(FORMATS),
+             "use": "pois (take the file's waypoints as PoIs) | mission (upload the file's own items)"}
+
+
 def _parse_pois(node: Located, mission_path: Path, checker: _Checker) -> PoiSource | None:
     if node.is_list:
         pois, errors = parse_inline(node)
         checker.errors.extend(errors)
         return PoiSource(inline=tuple(pois))
-    if not checker.mapping(node, "pois", {"file": "a PoI file, relative to the mission",
-                                          "format": " | ".join(POI_FORMATS)}, required=("file",)):
+    if not checker.mapping(node, "pois", POIS_KEYS, required=("file",)):
         return None
-    fmt_node = node.value.get("format")
-    fmt = fmt_node.value if fmt_node else "float64"
-    if fmt not in POI_FORMATS:
-        checker.error(fmt_node.loc, f"pois format must be one of {', '.join(POI_FORMATS)}, not {fmt!r}")
-        return None
+    values = {}
+    for key, port in (("format", Port("format", str, "auto", choices=tuple(FORMATS))),
+                      ("use", Port("use", str, "pois", choices=USES))):
+        try:
+            values[key] = port.check(node.value[key].value) if key in node.value else port.default
+        except PortError as exc:
+            checker.error(node.value[key].loc, f"pois {exc}")
+            return None
     file_node = node.value["file"]
     if not isinstance(file_node.value, str):
         checker.error(file_node.loc, "pois file must be a path string")
         return None
     path = mission_path.parent / file_node.value
-    source = PoiSource(path=path, format=fmt)
+    source = PoiSource(path=path, format=values["format"], use=values["use"])
     if not path.exists():
         checker.error(file_node.loc, f"PoI file {file_node.value} does not exist (looked for {source.path})")
-        return source
-    try:
-        source.read()
-    except Problems as exc:
-        checker.errors.extend(SchemaError(e.loc, f"{e.message} (pois at {file_node.loc})") for e in exc.errors)
     return source
+
+
+def _load_document(source: PoiSource, node: Located, checker: _Checker) -> MissionDocument | None:
+    """The PoI source read now, so that ``check`` finds what a flight would."""
+    if source.path is not None and not source.path.exists():
+        return None
+    try:
+        return source.load()
+    except Problems as exc:
+        at = node.value["file"].loc if node.is_map and "file" in node.value else node.loc
+        checker.errors.extend(SchemaError(e.loc, f"{e.message} (pois at {at})") for e in exc.errors)
+        return None
+
+
+def _limits(mission: "Mission") -> Limits:
+    """The mission's altitude and geofence, from the ports of its leaves that take them."""
+    def smallest(name: str) -> float | None:  # 0 is "off" for the geofence's ports
+        values = [p[name] for _, p in mission.leaves() if isinstance(p.get(name), (int, float)) and p[name] > 0]
+        return min(values) if values else None
+    return Limits(smallest("altitude_m"), smallest("max_altitude_m"), smallest("max_distance_m"))
 
 
 def _parse_connection(node: Located | None, checker: _Checker) -> ConnectionSettings:

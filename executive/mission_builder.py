@@ -11,6 +11,7 @@ from dataclasses import dataclass
 from pymavlink import mavutil
 
 from executive.blackboard import MissionPlan
+from executive.mission_files.document import LANDING_COMMANDS, POI_COMMANDS, MissionDocument
 from executive.mission_items import MissionItem, home_placeholder
 from executive.mission_storage import ignored_fields, storage_for
 from executive.pois import Poi
@@ -44,6 +45,9 @@ def build_mission(pois: list[Poi], p: BuildParameters, flavour: str | None,
                   start: tuple[float, float] | None, home: tuple[float, float] | None = None) -> MissionPlan:
     """Take-off at ``start``, one NAV_WAYPOINT per PoI (and a photo where asked), then RTL or LAND.
 
+    A PoI's own ``alt`` and ``hold_s`` (from a CSV, GeoJSON or mission file)
+    take the place of the mission's ``altitude_m`` and ``hold_s``.
+
     On ArduPilot seq 0 is a home placeholder: ArduPilot keeps seq 0 for home
     and overwrites whatever is sent there, so without it the take-off is lost.
     """
@@ -59,8 +63,10 @@ def build_mission(pois: list[Poi], p: BuildParameters, flavour: str | None,
     poi_seqs = []
     for poi in pois:
         poi_seqs.append(len(items))
-        items.append(MissionItem.at(mavlink.MAV_CMD_NAV_WAYPOINT, poi.lat, poi.lon, p.altitude_m,
-                                    param1=p.hold_s, param2=p.acceptance_radius_m, param4=yaw))
+        alt = poi.alt if poi.alt is not None else p.altitude_m
+        hold = poi.hold_s if poi.hold_s is not None else p.hold_s
+        items.append(MissionItem.at(mavlink.MAV_CMD_NAV_WAYPOINT, poi.lat, poi.lon, alt,
+                                    param1=hold, param2=p.acceptance_radius_m, param4=yaw))
         if poi.photo if poi.photo is not None else p.photo:
             items.append(photo_item(flavour))
     end_seq = len(items)
@@ -70,6 +76,30 @@ def build_mission(pois: list[Poi], p: BuildParameters, flavour: str | None,
         last = pois[-1]
         items.append(MissionItem.at(mavlink.MAV_CMD_NAV_LAND, last.lat, last.lon, 0.0))
     return MissionPlan(tuple(items), tuple(poi_seqs), end_seq, home_slot)
+
+
+def mission_from_file(document: MissionDocument, flavour: str | None) -> MissionPlan:
+    """A mission file's own items, as they are, for ``flavour``.
+
+    On ArduPilot seq 0 is home: the file's home row (or a placeholder, for a
+    file without one, such as a plan or a WPL whose row 0 is the take-off) goes
+    there, so that no item of the file is overwritten. PX4 has no home slot:
+    the items start at seq 0. A PoI, for progress, is each waypoint or loiter
+    with a position of its own.
+    """
+    if not document.items:
+        raise ValueError(f"{document.path}: no mission items to upload")
+    items = [it.mission_item() for it in document.items]
+    home_slot = storage_for(flavour).home_slot
+    first = 0
+    if home_slot:
+        home = document.home
+        items.insert(0, home_placeholder(home.lat, home.lon, home.alt) if home is not None else home_placeholder())
+        first = 1
+    poi_seqs = tuple(seq for seq, it in enumerate(document.items, start=first)
+                     if it.command in POI_COMMANDS and it.located and not it.here)
+    lands = document.items[-1].command in LANDING_COMMANDS
+    return MissionPlan(tuple(items), poi_seqs, len(items) - 1, home_slot, lands)
 
 
 # What governs a mission parameter the autopilot does not keep per item.

@@ -150,11 +150,21 @@ def test_inspect_mission_hovers_photographs_and_lands_at_the_last_poi(make_sim, 
     assert distance_m(-30.07320, -51.11780, landed["lat"], landed["lon"]) < 2
 
 
-def test_geofence_returns_home(make_sim, tmp_path):
+def test_a_poi_beyond_the_geofence_from_the_real_home_is_refused_before_upload(make_sim, tmp_path):
+    # path.poi has no home: check cannot tell, PlanRoute does once the autopilot's home is known.
     mission = survey_with(tmp_path, max_distance_m=250)
     code, summary, trace, err = fly(make_sim, tmp_path, mission=str(mission))
     assert code == 1, err
-    assert summary["emergency"] == "geofence" and "from home > 250 m" in summary["reason"]
+    assert "beyond max_distance_m 250 m" in summary["reason"]
+    assert not [r for r in trace if r.get("dir") == "in" and r["type"] == "MISSION_COUNT"]
+    assert not [r for r in commands(trace) if r["fields"].get("command") == 400]  # never armed
+
+
+def test_geofence_returns_home(make_sim, tmp_path):
+    # A gust (or a GPS glitch) carries the vehicle 900 m east, beyond the 800 m fence.
+    code, summary, trace, err = fly(make_sim, tmp_path, faults=["push:900@90"])
+    assert code == 1, err
+    assert summary["emergency"] == "geofence" and "from home > 800 m" in summary["reason"]
     assert 6 in mode_commands(trace)
     landed = events(trace, "landed")
     assert len(landed) == 1 and from_home(landed[0]) < 2

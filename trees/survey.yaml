@@ -1,10 +1,15 @@
 description: >
-  Fly to every PoI in order, then RTL or land. Emergencies are checked first
+  Plan a short route over the PoIs and check the battery can fly it, then
+  fly to every PoI, then RTL or land. Emergencies are checked first
   on every tick; the pre-flight stages run once, so a link that drops and
   comes back never re-uploads or re-arms. Parameters say no type or default:
   they take those of the ports (or subtree parameters) they feed.
 parameters:
   altitude_m: {doc: take-off and cruise altitude above home}
+  route: {doc: "best (shortest), nearest or as-given"}
+  cruise_speed_mps: {doc: horizontal speed for the flight estimate}
+  endurance_min: {doc: flight time on a full pack}
+  battery_reserve_pct: {doc: charge that must be left on landing}
   hold_s: {doc: hover at each PoI}
   acceptance_radius_m: {doc: "0: the autopilot's own (ArduPilot always uses WPNAV_RADIUS)"}
   photo: {doc: one photo at every PoI}
@@ -54,6 +59,15 @@ root:
                     children:
                       - WaitStandby: {timeout_s: $standby_timeout_s}
                       - ReadPOIs
+                      - PlanRoute:
+                          method: $route
+                          end: $end
+                          altitude_m: $altitude_m
+                          hold_s: $hold_s
+                          cruise_speed_mps: $cruise_speed_mps
+                          endurance_min: $endurance_min
+                          battery_reserve_pct: $battery_reserve_pct
+                          max_distance_m: $max_distance_m
                       - BuildMission:
                           altitude_m: $altitude_m
                           hold_s: $hold_s
@@ -68,5 +82,6 @@ root:
                       - Arm: {timeout_s: $arm_timeout_s}
                       - StartMission
             - MonitorMission
+            - EndMission: {end: $end}
             - WaitLanded
             - Disarm

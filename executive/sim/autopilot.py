@@ -128,6 +128,8 @@ class SimAutopilot:
                 self.model.used_ah = max(self.model.used_ah, self.model.cfg.capacity_ah * (1 - value / 100.0))
             elif f.kind == "gps":
                 self.model.lose_gps()
+            elif f.kind == "push":
+                self.model.push_east(value)
             elif f.kind == "mode":
                 # The RC pilot's switch; on PX4 its mode names (POSCTL, LOITER...), flown as the model's own.
                 result, _ = self.model.set_mode(px4.FLOWN_AS.get(value, value) if self.px4 else value)

@@ -19,9 +19,10 @@ faults (--fault KIND:VALUE[@T], repeatable; T is simulated seconds since start):
                    (no_space, invalid_sequence, denied, error, unsupported_frame, ...)
   dup:P            send each mission request twice with probability P
   mode:NAME@T      the RC pilot switches to mode NAME (LOITER, STABILIZE, ...) at T
+  push:M@T         a gust (or a GPS glitch) moves the vehicle M metres east at T
 """
 
-KINDS = ("loss", "loss-in", "loss-out", "outage", "battery", "gps", "nack", "dup", "mode")
+KINDS = ("loss", "loss-in", "loss-out", "outage", "battery", "gps", "nack", "dup", "mode", "push")
 
 
 class FaultError(ValueError):
@@ -84,4 +85,9 @@ def parse_fault(spec: str) -> Fault:
         return Fault(kind, getattr(mavlink2, name))
     if kind == "mode":
         return Fault(kind, rest.upper(), at or 0.0)
+    if kind == "push":
+        try:
+            return Fault(kind, float(rest), at or 0.0)
+        except ValueError:
+            raise FaultError(f"fault {spec!r}: {rest!r} is not a distance in metres")
     raise FaultError(f"fault {spec!r}: unknown kind {kind!r}; expected one of {', '.join(KINDS)}")

@@ -321,6 +321,10 @@ class VehicleModel:
             self._step(h)
             dt -= h
 
+    def push_east(self, metres: float) -> None:
+        """Moved ``metres`` east at once (a gust, a GPS glitch); the autopilot then flies back on course."""
+        self.lon += metres / (111_319.5 * math.cos(math.radians(self.lat)))
+
     def lose_gps(self) -> None:
         self.gps_lost = True
         self.gps_lost_at = self.t

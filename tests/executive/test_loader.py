@@ -122,8 +122,8 @@ def test_bad_inline_pois(tmp_path, capsys):
                                    "  - {lat: 1}\nparameters: {altitude_m: 40}\n")
     code, err = check(p, capsys)
     assert code == 2
-    assert "m.yaml:5:5: PoI 1: latitude 95.0 is outside -90..90" in err
-    assert "m.yaml:6:5: PoI 2: expected" in err
+    assert "m.yaml:5:5: PoI 2: latitude 95.0 is outside -90..90" in err
+    assert "m.yaml:6:5: PoI 3: expected" in err
 
 
 def test_truncated_poi_file_names_the_byte_offset(tmp_path, capsys):
