@@ -1,4 +1,4 @@
-"""``bt-exec``: run, check, sim, upload, download."""
+"""``bt-exec``: run, check, sim, upload, download, show, plan."""
 
 from __future__ import annotations
 
@@ -29,7 +29,7 @@ from executive.yaml_source import Problems
 mavlink = mavutil.mavlink
 
 log = logging.getLogger("bt_exec")
-COMMANDS = ("run", "check", "sim", "upload", "download")
+COMMANDS = ("run", "check", "sim", "upload", "download", "show", "plan")
 Transfer = MissionUpload | MissionDownload | RefusedTransfer
 
 
@@ -173,6 +173,8 @@ def cmd_check(args: argparse.Namespace) -> int:
         kind = "mission" if isinstance(loaded, Mission) else "tree"
         print(f"{path}: ok ({kind})")
         if isinstance(loaded, Mission):
+            for note in loaded.notes:
+                print(f"note: {note}")
             for note in _autopilot_notes(loaded):
                 print(f"{path}: note: {note}")
     return code
@@ -188,32 +190,163 @@ def _autopilot_notes(mission: Mission) -> list[str]:
     return autopilot_notes(params, flavour) if params else []
 
 
-# -- upload / download -------------------------------------------------------
-def _items_for(path: Path, vehicle: Vehicle, snapshot: Snapshot, altitude_m: float) -> list[MissionItem]:
-    """The mission items a file stands for, built by the same pure builder as the tree's."""
-    from executive.mission_builder import BuildParameters, build_mission
-    from executive.pois import PoiSource
-    params = BuildParameters(altitude_m=altitude_m)
-    if path.suffix in (".yaml", ".yml"):
-        mission = load_mission(path, leaves())
-        source = mission.pois
-        params = _build_params(mission) or params
-    else:
-        source = PoiSource(path=path)
-    t = snapshot
-    plan = build_mission(source.read(), params, vehicle.flavour,
-                         (t.lat_deg, t.lon_deg) if t.lat_deg is not None and t.lon_deg is not None else None,
-                         t.home)
-    return list(plan.items)
+# -- plan / show / upload / download ------------------------------------------------
+def _leaf_params(mission: Mission, kind: type) -> dict[str, Any] | None:
+    """The parameters bound to the first leaf of class ``kind`` in the mission's tree, or None."""
+    for name, params in mission.leaves():
+        if mission.registry[name] is kind:
+            return params
+    return None
 
 
 def _build_params(mission: Mission) -> Any:
     """The mission builder's parameters, as the mission's tree gives them to its BuildMission leaf."""
     from behaviours.build_mission import BuildMission
-    for kind, params in mission.leaves():
-        if mission.registry[kind] is BuildMission:
-            return BuildMission.build_parameters(params)
-    return None
+    params = _leaf_params(mission, BuildMission)
+    return BuildMission.build_parameters(params) if params is not None else None
+
+
+def _route_params(mission: Mission) -> Any:
+    from behaviours.plan_route import PlanRoute
+    params = _leaf_params(mission, PlanRoute)
+    return PlanRoute.route_parameters(params) if params is not None else None
+
+
+def _mission_flight(mission: Mission, flavour: str | None, start: tuple[float, float],
+                    home: tuple[float, float] | None) -> Any:
+    """What the mission's tree would upload, from this take-off point (raises ValueError)."""
+    from executive.flight_plan import plan_flight
+    from executive.mission_builder import BuildParameters
+    assert mission.document is not None
+    build = _build_params(mission) or BuildParameters(altitude_m=30.0)
+    return plan_flight(mission.document, mission.pois.use, build, _route_params(mission), flavour, start, home)
+
+
+def _items_for(path: Path, vehicle: Vehicle, snapshot: Snapshot, args: argparse.Namespace) -> list[MissionItem]:
+    """The mission items a file stands for, planned and built by the same pure parts as the tree's."""
+    from executive.flight_plan import plan_flight
+    from executive.mission_builder import BuildParameters
+    from executive.mission_files import read_mission_file
+    t = snapshot
+    here = (t.lat_deg, t.lon_deg) if t.lat_deg is not None and t.lon_deg is not None else None
+    start = t.home or here or (0.0, 0.0)
+    if path.suffix in (".yaml", ".yml"):
+        mission = load_mission(path, leaves())
+        return list(_mission_flight(mission, vehicle.flavour, start, t.home).plan.items)
+    document = read_mission_file(path, args.format)
+    use = args.use or ("mission" if document.is_mission else "pois")
+    if use == "mission" and not document.is_mission:
+        raise ValueError(f"--use mission needs a mission file (QGC WPL or .plan); this is {document.format}")
+    flight = plan_flight(document, use, BuildParameters(altitude_m=args.altitude), None, vehicle.flavour,
+                         start, t.home)
+    return list(flight.plan.items)
+
+
+def cmd_show(args: argparse.Namespace) -> int:
+    from executive.mission_files import document_as_json, read_mission_file
+    path = Path(args.file)
+    try:
+        if path.suffix in (".yaml", ".yml"):
+            document = load_mission(path, leaves()).document
+            assert document is not None
+        else:
+            document = read_mission_file(path, args.format)
+    except Problems as exc:
+        return _report(exc)
+    shown = document_as_json(document)
+    if args.json:
+        print(json.dumps(shown))
+        return EXIT_COMPLETED
+    items = shown.get("items")
+    print(f"{path}: {document.format}, " + (f"{len(document.items or ())} items, " if items is not None else "")
+          + f"{len(document.pois)} PoIs" + (f", {len(document.fence)} fence shapes" if document.fence else "")
+          + (f", {len(document.rally)} rally points" if document.rally else ""))
+    if document.home is not None:
+        print("home  " + _item_line(shown["home"]))  # type: ignore[arg-type]
+    if isinstance(items, list):
+        for item in items:
+            print("      " + _item_line(item))
+    else:
+        for p in shown["pois"]:  # type: ignore[attr-defined]
+            extra = "".join(f" {k} {p[k]}" for k in ("alt", "hold_s", "name", "photo") if p[k] is not None)
+            print(f"      {p['lat']:.7f} {p['lon']:.7f}{extra}  ({p['where']})")
+    for note in document.notes:
+        print(f"note: {note}")
+    return EXIT_COMPLETED
+
+
+def _item_line(item: dict[str, Any]) -> str:
+    def n(v: float | None, fmt: str = "g") -> str:
+        return "nan" if v is None else format(v, fmt)
+    params = " ".join(n(v) for v in item["params"])
+    where = item["where"].rsplit("/", 1)[-1]
+    return (f"{item['name']:<22} {item['frame_name']:<25} {n(item['lat'], '.7f'):>12} {n(item['lon'], '.7f'):>13} "
+            f"{n(item['alt']):>8}  [{params}]  ({where})")
+
+
+def cmd_plan(args: argparse.Namespace) -> int:
+    from executive.mission_files import SourceItem, item_json, write_mission_file
+    from executive.telemetry import FLAVOUR_ARDUPILOT, FLAVOUR_PX4
+    try:
+        mission = load_mission(args.mission, leaves())
+    except Problems as exc:
+        return _report(exc)
+    assert mission.document is not None
+    autopilot = args.autopilot or (mission.autopilot if mission.autopilot != "any" else "ardupilot")
+    flavour = FLAVOUR_PX4 if autopilot == "px4" else FLAVOUR_ARDUPILOT
+    notes = list(mission.notes)
+    home_alt = 0.0
+    if args.home:
+        try:
+            parts = [float(v) for v in args.home.split(",")]
+            start = (parts[0], parts[1])
+            home_alt = parts[2] if len(parts) > 2 else 0.0
+        except (ValueError, IndexError):
+            print(f"bt-exec: --home {args.home!r}: expected LAT,LON[,ALT]", file=sys.stderr)
+            return EXIT_BAD_INPUT
+    elif mission.document.home_position is not None:
+        start = mission.document.home_position
+        home_alt = mission.document.home.alt if mission.document.home else 0.0
+    elif mission.document.pois:
+        first = mission.document.pois[0]
+        start = (first.lat, first.lon)
+        notes.append(f"no home in {mission.document.path or 'the mission'}: planned from PoI 1 as the take-off "
+                     f"point (give --home LAT,LON to plan from the real one)")
+    else:
+        print(f"bt-exec: {mission.path}: no home and no PoIs to plan from; give --home LAT,LON", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    try:
+        flight = _mission_flight(mission, flavour, start, start)
+    except ValueError as exc:
+        print(f"{mission.path}: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    rows = flight.item_rows()
+    if args.output:
+        home = SourceItem(mavlink.MAV_CMD_NAV_WAYPOINT, mavlink.MAV_FRAME_GLOBAL,
+                          (0.0, 0.0, 0.0, 0.0, start[0], start[1], home_alt))
+        body = [item for seq, role, item in rows if role != "home"]
+        try:
+            write_mission_file(args.output, body, home, autopilot, mission.document.fence, mission.document.rally)
+        except (ValueError, OSError) as exc:
+            print(f"bt-exec: {exc}", file=sys.stderr)
+            return EXIT_BAD_INPUT
+    out = {"mission": str(mission.path), "autopilot": autopilot, "take_off": list(start),
+           "items": [dict(item_json(item), seq=seq, role=role) for seq, role, item in rows],
+           "route": flight.route.summary() if flight.route else None, "notes": notes, "file": args.output}
+    if args.json:
+        print(json.dumps(out))
+        return EXIT_COMPLETED
+    for seq, role, item in rows:
+        print(f"{seq:4d}  " + _item_line(dict(item_json(item), where=role)))
+    if flight.route:
+        r = flight.route
+        print(f"route: {r.method}, {r.length_m:.0f} m, about {r.flight_time_s / 60:.1f} min and "
+              f"{r.battery_needed_pct or 0:.0f} % of the pack; PoI order {' '.join(str(i + 1) for i in r.order)}")
+    for note in notes:
+        print(f"note: {note}")
+    if args.output:
+        print(f"{len([r for r in rows if r[1] != 'home'])} items and the home row written to {args.output}")
+    return EXIT_COMPLETED
 
 
 def _wait_standby(link: MavlinkLink, timeout_s: float) -> None:
@@ -262,7 +395,7 @@ def cmd_upload(args: argparse.Namespace) -> int:
         vehicle = Vehicle(link)
         _wait_standby(link, args.standby_timeout)
         try:
-            items = _items_for(path, vehicle, link.store.snapshot(), args.altitude)
+            items = _items_for(path, vehicle, link.store.snapshot(), args)
         except Problems as exc:
             return _report(exc)
         except ValueError as exc:
@@ -317,33 +450,38 @@ def _finished(transfer: Transfer) -> Transfer:
 
 
 def cmd_download(args: argparse.Namespace) -> int:
+    from executive.mission_files import WRITERS, SourceItem, write_mission_file
+    from executive.mission_storage import storage_for
+    if Path(args.output).suffix.lower() not in WRITERS:
+        print(f"bt-exec: {args.output}: expected a name ending {', '.join(WRITERS)}", file=sys.stderr)
+        return EXIT_BAD_INPUT
     link = _open_for_transfer(args)
     if link is None:
         return EXIT_NO_LINK
     try:
-        down = _finished(Vehicle(link).download_mission())
+        vehicle = Vehicle(link)
+        down = _finished(vehicle.download_mission())
+        flavour, home_now = vehicle.flavour, link.store.snapshot().home
     finally:
         link.close()
     if not down.ok:
         print(f"download failed: {down.outcome}", file=sys.stderr)
         return EXIT_ABORTED
-    Path(args.output).write_text(_wpl(down.items))
+    items = [SourceItem.from_mission_item(it) for it in down.items]
+    home = None
+    if storage_for(flavour).home_slot and items:
+        home, items = items[0], items[1:]  # ArduPilot's seq 0 is home
+    elif home_now is not None:
+        home = SourceItem(mavlink.MAV_CMD_NAV_WAYPOINT, mavlink.MAV_FRAME_GLOBAL,
+                          (0.0, 0.0, 0.0, 0.0, home_now[0], home_now[1], 0.0))
+    autopilot = "px4" if flavour == "px4" else "ardupilot"
+    write_mission_file(args.output, items, home, autopilot)
     if args.json:
         print(json.dumps({"result": str(down.outcome), "items": len(down.items), "seconds": _r(down.seconds),
                           "file": args.output}))
     else:
         print(f"{len(down.items)} items written to {args.output}")
     return EXIT_COMPLETED
-
-
-def _wpl(items: list[MissionItem]) -> str:
-    """QGC WPL 110, the text format QGroundControl and Mission Planner read."""
-    lines = ["QGC WPL 110"]
-    for seq, it in enumerate(items):
-        lines.append("\t".join([str(seq), str(int(seq == 0)), str(it.frame), str(it.command),
-                                *(f"{v:.8f}" for v in (it.param1, it.param2, it.param3, it.param4)),
-                                f"{it.x / 1e7:.8f}", f"{it.y / 1e7:.8f}", f"{it.z:.6f}", str(it.autocontinue)]))
-    return "\n".join(lines) + "\n"
 
 
 # -- argument parsing -----------------------------------------------------------
@@ -380,14 +518,38 @@ def _parser() -> argparse.ArgumentParser:
     c.add_argument("files", nargs="+", metavar="FILE.yaml")
     common(c)
 
+    sh = sub.add_parser("show", help="print the items or PoIs of a file, each with where it came from")
+    sh.add_argument("file", help="a PoI or mission file of any format, or a mission YAML (its PoI file)")
+    sh.add_argument("--format", default="auto", choices=tuple(_formats()), help="the file's format [auto]")
+    sh.add_argument("--json", action="store_true", help="print it as one JSON object")
+    common(sh)
+
+    pl = sub.add_parser("plan", help="the exact items a mission would upload, without connecting")
+    pl.add_argument("mission", help="mission YAML file")
+    pl.add_argument("--home", metavar="LAT,LON[,ALT]",
+                    help="the take-off point (default: the PoI file's home, else its first PoI); "
+                         "write --home=-30.07,-51.11 for a negative latitude")
+    pl.add_argument("--autopilot", choices=("ardupilot", "px4"),
+                    help="build for this autopilot (default: the mission's, else ardupilot)")
+    pl.add_argument("-o", "--output", metavar="FILE.waypoints|FILE.plan",
+                    help="write the items for Mission Planner or QGroundControl")
+    pl.add_argument("--json", action="store_true", help="print the plan as one JSON object")
+    common(pl)
+
     # The simulator is imported only for `bt-exec sim` (main() hands it its own parser).
     sub.add_parser("sim", help="run the simulated autopilot (bt-exec sim --help)", add_help=False)
 
     for name, helptext in (("upload", "upload a mission and read it back"), ("download", "download the mission")):
         u = sub.add_parser(name, help=helptext)
         if name == "upload":
-            u.add_argument("file", help="mission YAML or .poi file")
-            u.add_argument("--altitude", type=float, default=30.0, help="for a .poi file: altitude (m) [30]")
+            u.add_argument("file", help="mission YAML, or a PoI or mission file of any format (bt-exec show)")
+            u.add_argument("--altitude", type=float, default=30.0,
+                           help="for a PoI file: altitude (m) above home [30]")
+            u.add_argument("--format", default="auto", choices=tuple(_formats()),
+                           help="for a file that is not a mission YAML: its format [auto]")
+            u.add_argument("--use", choices=("pois", "mission"),
+                           help="for a mission file: upload its items as they are (mission, the default) "
+                                "or build a mission over its waypoints (pois)")
             u.add_argument("--no-verify", dest="verify", action="store_false", help="skip the read-back")
             u.add_argument("--timeout", type=float, default=DEFAULT_TIMEOUTS.timeout_s,
                            help="protocol timeout (s) [%(default)s]")
@@ -397,13 +559,19 @@ def _parser() -> argparse.ArgumentParser:
             u.add_argument("--standby-timeout", type=float, default=10.0, metavar="S",
                            help="wait this long for the autopilot to report standby before sending [10]")
         else:
-            u.add_argument("-o", "--output", required=True, metavar="FILE.waypoints", help="QGC WPL 110 file")
+            u.add_argument("-o", "--output", required=True, metavar="FILE.waypoints|FILE.plan",
+                           help="QGC WPL 110 (.waypoints, .txt) or QGroundControl plan (.plan)")
         u.add_argument("--connect", required=True, metavar="URL", help="pymavlink connection string")
         u.add_argument("--baud", type=int, default=115200)
         u.add_argument("--connect-timeout", type=float, default=30.0, metavar="S")
         u.add_argument("--json", action="store_true", help="print the result as one JSON object")
         common(u)
     return p
+
+
+def _formats() -> list[str]:
+    from executive.mission_files import FORMATS
+    return list(FORMATS)
 
 
 def _sim_parser() -> argparse.ArgumentParser:
@@ -433,7 +601,8 @@ def main(argv: list[str] | None = None) -> int:
     if args.command == "sim":
         from executive.sim.cli import run
         return run(args)
-    handler = {"run": cmd_run, "check": cmd_check, "upload": cmd_upload, "download": cmd_download}[args.command]
+    handler = {"run": cmd_run, "check": cmd_check, "upload": cmd_upload, "download": cmd_download,
+               "show": cmd_show, "plan": cmd_plan}[args.command]
     try:
         return handler(args)
     except KeyboardInterrupt:  # before the runner's own SIGINT handling is in place

@@ -41,6 +41,7 @@ class RunResult:
     emergencies: list[str] = field(default_factory=list)
     duration_s: float = 0.0
     upload_s: float | None = None
+    route: dict[str, Any] | None = None  # RoutePlan.summary() when PlanRoute ran
     ticks: int = 0
     link_outages: int = 0
 
@@ -53,7 +54,7 @@ class RunResult:
             "emergency": self.emergency, "emergencies": self.emergencies,
             "duration_s": round(self.duration_s, 3),
             "upload_s": None if self.upload_s is None else round(self.upload_s, 3),
-            "ticks": self.ticks, "link_outages": self.link_outages,
+            "route": self.route, "ticks": self.ticks, "link_outages": self.link_outages,
         }
 
     def line(self) -> str:
@@ -235,8 +236,9 @@ class Runner:
             pois = blackboard.read("pois")
             total, reached, unconfirmed = (len(pois) if pois else 0), 0, ()
         upload = blackboard.read("upload")
+        route = blackboard.read("route")
         common = dict(pois_total=total, pois_reached=reached, pois_unconfirmed=unconfirmed, duration_s=duration,
-                      ticks=self.ticks,
+                      ticks=self.ticks, route=route.summary() if route is not None else None,
                       upload_s=upload.seconds if upload else None, emergencies=fired,
                       link_outages=snapshot.link_outages)
         Status = py_trees.common.Status

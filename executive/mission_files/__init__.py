@@ -32,7 +32,7 @@ SUFFIXES = {".poi": "float64", ".csv": "csv", ".waypoints": "wpl", ".txt": "wpl"
 DUPLICATE_M = 0.01  # consecutive PoIs closer than this are one PoI (MISSION_ITEM_INT resolves about 1 cm)
 
 __all__ = ["FORMATS", "MISSION_FORMATS", "FenceShape", "MissionDocument", "SourceItem", "read_mission_file",
-           "detect_format"]
+           "detect_format", "write_mission_file", "document_as_json", "item_json"]
 
 
 def read_mission_file(path: Path | str, fmt: str = "auto") -> MissionDocument:
@@ -159,3 +159,52 @@ def _merged(pois: list[Poi]) -> tuple[list[Poi], list[str]]:
             continue
         out.append(poi)
     return out, notes
+
+
+WRITERS = {".waypoints": "wpl", ".txt": "wpl", ".plan": "plan"}
+
+
+def write_mission_file(path: Path | str, items: list[SourceItem], home: SourceItem | None,
+                       autopilot: str | None = None, fence: tuple[FenceShape, ...] = (),
+                       rally: tuple[SourceItem, ...] = ()) -> str:
+    """Write ``items`` (home apart) as QGC WPL 110 or a QGroundControl plan, by the name's suffix."""
+    import json
+    path = Path(path)
+    fmt = WRITERS.get(path.suffix.lower())
+    if fmt is None:
+        raise ValueError(f"{path}: cannot write {path.suffix or 'a file without a suffix'}; "
+                         f"expected {', '.join(WRITERS)}")
+    if fmt == "wpl":
+        path.write_text(wpl.write(items, home))
+    else:
+        path.write_text(json.dumps(qgc_plan.write(items, home, autopilot, fence, rally), indent=4) + "\n")
+    return fmt
+
+
+def document_as_json(doc: MissionDocument) -> dict[str, object]:
+    """What ``bt-exec show --json`` prints: every item (or PoI) with where it came from."""
+    out: dict[str, object] = {"file": str(doc.path) if doc.path else None, "format": doc.format,
+                              "home": item_json(doc.home) if doc.home else None}
+    if doc.is_mission:
+        out["items"] = [item_json(it) for it in doc.items or ()]
+    out["pois"] = [{"where": p.where, "lat": p.lat, "lon": p.lon, "alt": p.alt, "hold_s": p.hold_s,
+                    "name": p.name, "photo": p.photo} for p in doc.pois]
+    out["fence"] = [{"where": s.where, "kind": s.kind, "inclusion": s.inclusion,
+                     "vertices": [list(v) for v in s.vertices], "center": list(s.center) if s.center else None,
+                     "radius_m": s.radius_m, "around_home": s.around_home} for s in doc.fence]
+    out["rally"] = [item_json(r) for r in doc.rally]
+    out["notes"] = list(doc.notes)
+    return out
+
+
+def item_json(item: SourceItem) -> dict[str, object]:
+    import math
+
+    from executive.mission_files.document import command_name, frame_name
+
+    def number(v: float) -> float | None:
+        return None if math.isnan(v) else v
+    p = item.params
+    return {"where": item.where, "command": item.command, "name": command_name(item.command), "frame": item.frame,
+            "frame_name": frame_name(item.frame), "lat": number(p[4]), "lon": number(p[5]), "alt": number(p[6]),
+            "params": [number(v) for v in p[:4]], "autocontinue": item.autocontinue}

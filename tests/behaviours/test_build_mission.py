@@ -76,3 +76,42 @@ def test_ports_are_checked():
         BuildMission(altitude_m=40, end="crash")
     with pytest.raises(PortError):
         BuildMission()
+
+
+def test_a_pois_own_altitude_and_hold_take_the_missions_place(board):
+    board.put("pois", [Poi(-30.07, -51.11, alt=25.0, hold_s=4.0), Poi(-30.08, -51.12)])
+    assert board.tick(BuildMission(altitude_m=40, hold_s=1)) == Status.SUCCESS
+    wps = [board.get("mission_plan").items[s] for s in board.get("mission_plan").poi_seqs]
+    assert [(w.z, w.param1) for w in wps] == [(25.0, 4.0), (40.0, 1.0)]
+
+
+def _file_mission(home=True):
+    from executive.mission_files.document import MissionDocument, SourceItem
+    items = (SourceItem(22, 3, (0, 0, 0, 0, 0, 0, 20), where="m.txt:3"),
+             SourceItem(16, 3, (0, 0, 0, 0, -30.07, -51.11, 20), where="m.txt:4"),
+             SourceItem(115, 0, (90, 20, 1, 0, 0, 0, 0), where="m.txt:5"),
+             SourceItem(16, 3, (0, 0, 0, 0, -30.08, -51.12, 20), where="m.txt:6"))
+    home_row = SourceItem(16, 0, (0, 0, 0, 0, -30.0732, -51.1178, 12), where="m.txt:2") if home else None
+    return MissionDocument(None, "wpl", (), items, home_row)
+
+
+def test_a_mission_file_flies_as_it_is_with_ardupilots_home_slot(board):
+    board.put("pois", [])
+    board.put("file_mission", _file_mission())
+    b = BuildMission(altitude_m=40)
+    assert board.tick(b) == Status.SUCCESS
+    plan = board.get("mission_plan")
+    assert [i.command for i in plan.items] == [16, 22, 16, 115, 16]
+    assert (plan.items[0].x, plan.items[0].z) == (-300732000, 12) and plan.home_slot
+    assert plan.poi_seqs == (2, 4) and plan.end_seq == 4 and not plan.lands
+    assert plan.items[3].param1 == 90 and plan.items[3].frame == 0
+    assert "as they are" in b.feedback_message
+
+
+def test_a_mission_file_on_px4_starts_at_seq_0():
+    board = Board(FakeVehicle(FLAVOUR_PX4))
+    board.put("pois", [])
+    board.put("file_mission", _file_mission(home=False))
+    assert board.tick(BuildMission(altitude_m=40)) == Status.SUCCESS
+    plan = board.get("mission_plan")
+    assert [i.command for i in plan.items] == [22, 16, 115, 16] and plan.poi_seqs == (1, 3)

@@ -44,3 +44,23 @@ def test_inline_list(board):
     board.put("mission", MissionContext("m", PoiSource(inline=(Poi(1.0, 2.0, True),))))
     assert board.tick(ReadPOIs()) == Status.SUCCESS
     assert board.get("pois")[0].photo is True
+
+
+def test_a_mission_file_with_use_mission_hands_on_its_items(board, tmp_path):
+    f = tmp_path / "m.waypoints"
+    f.write_text("QGC WPL 110\n0\t1\t0\t16\t0\t0\t0\t0\t-30.07\t-51.11\t10\t1\n"
+                 "1\t0\t3\t22\t0\t0\t0\t0\t0\t0\t30\t1\n2\t0\t3\t16\t0\t0\t0\t0\t-30.08\t-51.12\t30\t1\n")
+    board.put("mission", MissionContext("m", PoiSource(path=f, use="mission")))
+    b = ReadPOIs()
+    assert board.tick(b) == Status.SUCCESS
+    assert board.get("file_mission").items[0].command == 22 and len(board.get("pois")) == 1
+    assert "2 items as they are" in b.feedback_message
+    board.put("mission", MissionContext("m", PoiSource(path=f, use="pois")))
+    assert board.tick(ReadPOIs()) == Status.SUCCESS and board.get("file_mission") is None
+
+
+def test_the_document_read_at_load_is_what_flies(board, tmp_path):
+    from executive.mission_files import MissionDocument
+    doc = MissionDocument(tmp_path / "gone.poi", "float64", (Poi(-30.5, -51.5),))
+    board.put("mission", MissionContext("m", PoiSource(path=tmp_path / "gone.poi"), document=doc))
+    assert board.tick(ReadPOIs()) == Status.SUCCESS and board.get("pois") == [Poi(-30.5, -51.5)]

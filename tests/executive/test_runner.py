@@ -211,7 +211,7 @@ def test_no_autopilot_is_exit_3(tmp_path, capsys):
     assert out["result"] == "no_link" and "no autopilot heartbeat" in out["reason"]
     # Every field README documents, also without a link.
     assert set(out) == {"result", "reason", "exit_code", "pois_total", "pois_reached", "pois_unconfirmed",
-                        "emergency", "emergencies", "duration_s", "upload_s", "ticks", "link_outages"}
+                        "emergency", "emergencies", "duration_s", "upload_s", "route", "ticks", "link_outages"}
 
 
 def test_an_early_tick_keeps_the_next_regular_one():

@@ -1,0 +1,80 @@
+"""A mission's PoI file is read and held to its altitude and geofence by `check`, before any connection."""
+
+import textwrap
+
+from executive.cli import main
+from tests.conftest import ROOT, SHARED
+
+REAL = SHARED / "fixtures" / "real-world"
+SURVEY_TREE = ROOT / "trees" / "survey.yaml"
+
+
+def _mission(tmp_path, pois, **params):
+    lines = "".join(f"  {k}: {v}\n" for k, v in dict({"altitude_m": 40}, **params).items())
+    p = tmp_path / "m.yaml"
+    p.write_text(f"name: t\ntree: {SURVEY_TREE}\npois:\n{textwrap.indent(pois, '  ')}\nparameters:\n{lines}")
+    return p
+
+
+def _check(path, capsys):
+    code = main(["check", str(path)])
+    out = capsys.readouterr()
+    return code, out.out, out.err
+
+
+def test_altitude_above_the_geofence_ceiling_is_refused_at_check(tmp_path, capsys):
+    p = _mission(tmp_path, "- [-30.07, -51.11]", altitude_m=40, max_altitude_m=10)
+    code, _, err = _check(p, capsys)
+    assert code == 2 and "m.yaml:4:5: PoI 1: altitude 40 m is above the geofence ceiling max_altitude_m 10 m" in err
+
+
+def test_a_csv_poi_above_the_ceiling_names_its_line(tmp_path, capsys):
+    (tmp_path / "p.csv").write_text("lat,lon,alt\n-30.07,-51.11,30\n-30.08,-51.12,150\n")
+    code, _, err = _check(_mission(tmp_path, "file: p.csv", max_altitude_m=120), capsys)
+    assert code == 2 and "p.csv:3: PoI 2: altitude 150 m is above" in err
+
+
+def test_pois_no_home_can_hold_are_refused_at_check(tmp_path, capsys):
+    (tmp_path / "p.csv").write_text("lat,lon\n-30.07,-51.11\n-30.07,-51.00\n")  # about 10.6 km apart
+    code, _, err = _check(_mission(tmp_path, "file: p.csv", max_distance_m=800), capsys)
+    assert code == 2 and "no home keeps both within max_distance_m 800 m" in err and "p.csv:3" in err
+
+
+def test_empty_and_unreadable_poi_files(tmp_path, capsys):
+    (tmp_path / "empty.poi").write_bytes(b"")
+    code, _, err = _check(_mission(tmp_path, "file: empty.poi"), capsys)
+    assert code == 2 and "empty file" in err
+
+
+def test_use_mission_with_a_poi_format_is_refused(tmp_path, capsys):
+    (tmp_path / "p.csv").write_text("lat,lon\n-30.07,-51.11\n")
+    code, _, err = _check(_mission(tmp_path, "file: p.csv\nuse: mission"), capsys)
+    assert code == 2 and "use: mission needs a mission file" in err
+
+
+def test_unknown_format_and_use_values(tmp_path, capsys):
+    (tmp_path / "p.csv").write_text("lat,lon\n-30.07,-51.11\n")
+    code, _, err = _check(_mission(tmp_path, "file: p.csv\nformat: kml\nuse: fly"), capsys)
+    assert code == 2 and "format" in err and "kml" in err
+
+
+def test_a_waypoints_file_as_pois_and_as_mission(tmp_path, capsys):
+    wpl = REAL / "qgc_wpl" / "uas_lol__mission.waypoints"
+    if not wpl.exists():
+        import pytest
+        pytest.skip(f"{wpl} is absent")
+    code, out, err = _check(_mission(tmp_path, f"file: {wpl}\nuse: mission", max_altitude_m=120,
+                                     max_distance_m=800), capsys)
+    assert code == 0, err
+    code, _, err = _check(_mission(tmp_path, f"file: {wpl}\nuse: pois", max_altitude_m=50), capsys)
+    assert code == 2 and "uas_lol__mission.waypoints:3: PoI 1: altitude 100 m is above" in err
+
+
+def test_fence_and_rally_are_noted_as_not_uploaded(tmp_path, capsys):
+    plan = REAL / "px4_plan" / "PX4-Autopilot__multicopter_mission_geofence_avoid.plan"
+    if not plan.exists():
+        import pytest
+        pytest.skip(f"{plan} is absent")
+    code, out, err = _check(_mission(tmp_path, f"file: {plan}\nuse: mission", max_altitude_m=120), capsys)
+    assert code == 0, err
+    assert "note:" in out and "geofence (3 shapes)" in out and "not uploaded" in out

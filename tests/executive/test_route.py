@@ -1,0 +1,119 @@
+"""Route planning: exact up to 12 PoIs (held to brute force), a heuristic beyond, geodesic distances."""
+
+import itertools
+import random
+
+import pytest
+
+from executive.route import (
+    EXACT_MAX,
+    FlightModel,
+    RoutePlan,
+    Stop,
+    battery_shortfall,
+    distance_matrix,
+    estimate_flight_s,
+    held_karp,
+    improve,
+    plan_route,
+    route_length,
+)
+
+START = (-30.0732, -51.1178)
+
+
+def _points(n, seed, spread=0.02):
+    r = random.Random(seed)
+    return [(START[0] + r.uniform(-spread, spread), START[1] + r.uniform(-spread, spread)) for _ in range(n)]
+
+
+def test_distances_are_wgs84_geodesics():
+    d = distance_matrix([(0.0, 0.0), (1.0, 0.0), (0.0, 1.0)])
+    # One degree along a meridian from the equator and along the equator on WGS84 (Karney).
+    assert d[0][1] == pytest.approx(110574.389, abs=0.01)
+    assert d[0][2] == pytest.approx(111319.491, abs=0.01)
+    assert d[1][0] == d[0][1] and d[0][0] == 0
+
+
+@pytest.mark.parametrize("closed", [True, False])
+@pytest.mark.parametrize("n", [2, 5, 8])
+def test_held_karp_is_the_brute_force_optimum(n, closed):
+    pts = _points(n, n)
+    d = distance_matrix([START, *pts])
+    best = min(route_length(d, p, closed) for p in itertools.permutations(range(n)))
+    got = held_karp(d, closed)
+    assert sorted(got) == list(range(n))
+    assert route_length(d, got, closed) == pytest.approx(best, rel=1e-12)
+
+
+def test_best_is_exact_up_to_twelve_and_beats_nearest():
+    pts = _points(EXACT_MAX, 7)
+    best = plan_route(START, pts, "best")
+    nearest = plan_route(START, pts, "nearest")
+    assert best.length_m <= nearest.length_m + 1e-6 and sorted(best.order) == list(range(EXACT_MAX))
+
+
+def test_as_given_and_its_length():
+    pts = [(START[0], START[1] + 0.01), (START[0], START[1] + 0.02)]
+    plan = plan_route(START, pts, "as-given", closed=False)
+    assert plan.order == (0, 1)
+    d = distance_matrix([START, *pts])
+    assert plan.length_m == pytest.approx(d[0][1] + d[1][2])
+
+
+@pytest.mark.parametrize("closed", [True, False])
+def test_the_heuristic_returns_a_permutation_no_longer_than_its_start(closed):
+    pts = _points(60, 3)
+    d = distance_matrix([START, *pts])
+    first = list(range(60))
+    got = improve(d, first, closed, kicks=200, points=[START, *pts])
+    assert sorted(got) == first
+    assert route_length(d, got, closed) < route_length(d, first, closed)
+
+
+def test_the_heuristic_finds_the_optimum_of_a_small_instance():
+    pts = _points(12, 11)
+    d = distance_matrix([START, *pts])
+    exact = route_length(d, held_karp(d, True), True)
+    got = improve(d, list(range(12)), True, points=[START, *pts])
+    assert route_length(d, got, True) == pytest.approx(exact, rel=1e-9)
+
+
+def test_the_heuristic_is_deterministic():
+    pts = _points(40, 5)
+    assert plan_route(START, pts).order == plan_route(START, pts).order
+
+
+def test_open_route_ends_away_from_home():
+    # In a line east of home: the open route goes out and stops at the far end.
+    pts = [(START[0], START[1] + 0.001 * k) for k in (5, 1, 3, 2, 4)] * 3
+    pts = [(lat + 1e-5 * i, lon) for i, (lat, lon) in enumerate(pts)]
+    plan = plan_route(START, pts, "best", closed=False)
+    lons = [pts[i][1] for i in plan.order]
+    assert lons[0] == min(lons) and lons[-1] == max(lons)
+
+
+def test_unknown_method_and_no_pois():
+    with pytest.raises(ValueError, match="not one of"):
+        plan_route(START, [START], "fastest")
+    with pytest.raises(ValueError, match="no PoIs"):
+        plan_route(START, [])
+
+
+def test_flight_estimate_climb_legs_holds_return_descent():
+    model = FlightModel(cruise_mps=10, climb_mps=2, descent_mps=1, endurance_s=600)
+    east = (START[0], START[1] + 0.01)
+    leg = distance_matrix([START, east])[0][1]
+    t = estimate_flight_s(START, [Stop(*east, alt_m=40, hold_s=5)], True, model)
+    assert t == pytest.approx(40 / 2 + leg / 10 + 5 + leg / 10 + 40 / 1, rel=1e-9)
+    # a steep climb between two close PoIs takes the climb time, not the cruise time
+    t2 = estimate_flight_s(START, [Stop(*START, alt_m=10), Stop(*START, alt_m=50)], False, model)
+    assert t2 == pytest.approx(10 / 2 + 40 / 2 + 50 / 1)
+    assert model.battery_pct(300) == 50
+
+
+def test_battery_shortfall_gives_the_numbers():
+    route = RoutePlan((0,), 3000.0, True, "best", 600.0, 66.7)
+    assert battery_shortfall(route, 90.0, 20.0) is None
+    msg = battery_shortfall(route, 80.0, 20.0)
+    assert "needs about 67 %" in msg and "80 % left less the 20 % reserve is 60 %" in msg and "10.0 min" in msg
