@@ -4,10 +4,10 @@ from __future__ import annotations
 
 from behaviours.base import Leaf, Status
 from behaviours.command_retry import RetriedCommand, Step
+from behaviours.monitor_mission import MISSION_STATE_COMPLETE
 from executive.ports import Port, reads
 
 RETRY_S = 2.0
-MISSION_STATE_COMPLETE = 5  # MISSION_CURRENT.mission_state (PX4)
 
 
 class EndMission(Leaf):

@@ -9,6 +9,7 @@ from executive.blackboard import Progress
 from executive.ports import Port, reads, updates
 
 log = logging.getLogger("bt_exec.behaviours")
+MISSION_STATE_COMPLETE = 5  # MISSION_CURRENT.mission_state (PX4)
 
 
 class MonitorMission(Leaf):
@@ -25,7 +26,10 @@ class MonitorMission(Leaf):
     (PoIs reached / total, highest seq, PoIs passed unseen).
 
     RUNNING: the mission is under way. SUCCESS: the final item (RTL or LAND)
-    is current. FAILURE: the vehicle, once seen armed, disarmed before the final item, or
+    is current; for a plan whose final item does not land (a mission file
+    flown as it is), once that item is reached (MISSION_ITEM_REACHED, or
+    MISSION_CURRENT's mission_state COMPLETE), so that its PoI counts.
+    FAILURE: the vehicle, once seen armed, disarmed before the final item, or
     ``timeout_s`` (0: none) passed.
     """
 
@@ -62,8 +66,11 @@ class MonitorMission(Leaf):
                 self.feedback_message = f"{reached}/{progress.pois_total} PoIs reached"
             self.bb.progress = progress
             self._last = progress
-        if current is not None and current >= plan.end_seq:
+        if plan.lands and current is not None and current >= plan.end_seq:
             self.feedback_message = f"final item under way, {reached}/{len(plan.poi_seqs)} PoIs reached"
+            return Status.SUCCESS
+        if not plan.lands and (plan.end_seq in t.mission_reached or t.mission_state == MISSION_STATE_COMPLETE):
+            self.feedback_message = f"final item done, {reached}/{len(plan.poi_seqs)} PoIs reached"
             return Status.SUCCESS
         self._seen_armed = self._seen_armed or t.armed
         if self._seen_armed and not t.armed:

@@ -212,7 +212,7 @@ def _route_params(mission: Mission) -> Any:
     return PlanRoute.route_parameters(params) if params is not None else None
 
 
-def _mission_flight(mission: Mission, flavour: str | None, start: tuple[float, float],
+def _mission_flight(mission: Mission, flavour: str | None, start: tuple[float, float] | None,
                     home: tuple[float, float] | None) -> Any:
     """What the mission's tree would upload, from this take-off point (raises ValueError)."""
     from executive.flight_plan import plan_flight
@@ -228,8 +228,12 @@ def _items_for(path: Path, vehicle: Vehicle, snapshot: Snapshot, args: argparse.
     from executive.mission_builder import BuildParameters
     from executive.mission_files import read_mission_file
     t = snapshot
-    here = (t.lat_deg, t.lon_deg) if t.lat_deg is not None and t.lon_deg is not None else None
-    start = t.home or here or (0.0, 0.0)
+    here = (t.lat_deg, t.lon_deg) if t.lat_deg is not None and t.lon_deg is not None and (
+        t.lat_deg, t.lon_deg) != (0.0, 0.0) else None
+    start = t.home or here
+    if start is None:
+        log.warning("the autopilot has no home or position yet: the take-off is at 0/0 (\"here\"), the route is "
+                    "planned from the first PoI, and no PoI was held to the geofence")
     if path.suffix in (".yaml", ".yml"):
         mission = load_mission(path, leaves())
         return list(_mission_flight(mission, vehicle.flavour, start, t.home).plan.items)

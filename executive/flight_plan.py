@@ -29,16 +29,22 @@ class FlightPlan:
 
 
 def plan_flight(document: MissionDocument, use: str, build: BuildParameters, route: RouteParameters | None,
-                flavour: str | None, start: tuple[float, float], home: tuple[float, float] | None = None,
+                flavour: str | None, start: tuple[float, float] | None, home: tuple[float, float] | None = None,
                 ) -> FlightPlan:
-    """Raises ValueError (a PoI beyond the geofence, nothing to fly) with the reason."""
+    """Raises ValueError (a PoI beyond the geofence, nothing to fly) with the reason.
+
+    ``start`` is the take-off point; None where it is not known yet (no GPS):
+    the take-off is then at 0/0 ("here" to the autopilot), the route is
+    planned from the first PoI, and the geofence is left to the flight.
+    """
     if use == "mission" and document.is_mission:
         plan = mission_from_file(document, flavour)
         first = 1 if plan.home_slot else 0
         file_roles = (("home",) if plan.home_slot else ()) + tuple(it.where for it in document.items or ())
         ordered, route_plan = list(document.pois), None
         if route is not None and ordered:
-            ordered, route_plan = plan_pois(ordered, start, route, keep_order=True)
+            ordered, route_plan = plan_pois(ordered, start or (ordered[0].lat, ordered[0].lon), route,
+                                            keep_order=True)
         assert len(file_roles) == len(plan.items) and first in (0, 1)
         return FlightPlan(plan, tuple(ordered), route_plan, file_roles)
     pois = list(document.pois)
@@ -46,10 +52,11 @@ def plan_flight(document: MissionDocument, use: str, build: BuildParameters, rou
         raise ValueError(f"{document.path or 'pois'}: no PoIs")
     route_plan = None
     if route is not None:
-        outside = beyond_fence(pois, home or start, route.max_distance_m)
+        fence_centre = home or start
+        outside = beyond_fence(pois, fence_centre, route.max_distance_m) if fence_centre else None
         if outside:
             raise ValueError(outside)
-        pois, route_plan = plan_pois(pois, start, route)
+        pois, route_plan = plan_pois(pois, start or (pois[0].lat, pois[0].lon), route)
     plan = build_mission(pois, build, flavour, start, home)
     roles: list[str] = ["home"] if plan.home_slot else []
     roles.append("take-off")

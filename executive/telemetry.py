@@ -291,6 +291,8 @@ class TelemetryStore:
         self._values["satellites_visible"] = None if m.satellites_visible == 255 else m.satellites_visible
 
     def _home_position(self, m: Any) -> None:
+        if m.latitude == 0 and m.longitude == 0:
+            return  # an autopilot without a home yet; 0/0 is no home to fly back to or measure from
         self._values.update(home_lat_deg=m.latitude / 1e7, home_lon_deg=m.longitude / 1e7,
                             home_alt_msl_m=m.altitude / 1000.0)
 

@@ -241,3 +241,40 @@ def test_pilot_override_on_px4(make_sim, tmp_path):
     took_over = next(e for e in events(trace, "mode") if e["mode"] == "POSHOLD")  # POSCTL, as the model flies it
     assert commands(trace, after=took_over["wall"]) == []
     assert events(trace, "disarmed")
+
+
+def _file_mission(tmp_path, end="rtl"):
+    """A WPL mission of our own near the simulator's home that ends on a waypoint (no RTL, no LAND)."""
+    lat, lon = HOME
+    rows = [(16, 0, 0, 0, lat, lon, 10), (22, 3, 0, 0, 0, 0, 20), (16, 3, 0, 0, lat, lon + 0.001, 20),
+            (178, 2, 1, 5, 0, 0, 0), (16, 3, 0, 0, lat + 0.001, lon + 0.001, 20)]  # DO_CHANGE_SPEED 5 m/s between
+    text = "QGC WPL 110\n" + "".join(
+        f"{i}\t{int(i == 0)}\t{frame}\t{cmd}\t{p1}\t{p2}\t0\t0\t{la}\t{lo}\t{alt}\t1\n"
+        for i, (cmd, frame, p1, p2, la, lo, alt) in enumerate(rows))
+    (tmp_path / "own.waypoints").write_text(text)
+    mission = tmp_path / "own.yaml"
+    mission.write_text(f"name: own items\ntree: {ROOT / 'trees' / 'survey.yaml'}\n"
+                       f"pois: {{file: own.waypoints, use: mission}}\n"
+                       f"parameters: {{altitude_m: 20, end: {end}, max_distance_m: 800, max_altitude_m: 120}}\n")
+    return mission
+
+
+def test_a_mission_file_flown_as_it_is_and_brought_home_after_its_last_item(make_sim, tmp_path):
+    code, summary, trace, err = fly(make_sim, tmp_path, mission=str(_file_mission(tmp_path)))
+    assert code == 0, err
+    assert summary["result"] == "completed" and summary["pois_total"] == 2 and summary["pois_reached"] == 2
+    uploaded = [r["fields"]["command"] for r in trace if r.get("dir") == "in" and r["type"] == "MISSION_ITEM_INT"]
+    assert uploaded == [16, 22, 16, 178, 16]  # the file's items as they are, its home row at seq 0
+    assert mode_commands(trace) == [4, 3, 6]  # GUIDED, AUTO, then RTL after the last waypoint
+    landed = events(trace, "landed")
+    assert len(landed) == 1 and from_home(landed[0]) < 2
+
+
+def test_a_mission_file_flown_as_it_is_on_px4_lands_where_it_ends(make_sim, tmp_path):
+    code, summary, trace, err = fly_px4(make_sim, tmp_path, mission=str(_file_mission(tmp_path, end="land")))
+    assert code == 0, err
+    assert summary["result"] == "completed" and "EMERGENCY" not in err
+    uploaded = [r["fields"]["command"] for r in trace if r.get("dir") == "in" and r["type"] == "MISSION_ITEM_INT"]
+    assert uploaded == [22, 16, 178, 16]  # no home slot on PX4
+    landed = events(trace, "landed")
+    assert len(landed) == 1 and from_home(landed[0]) > 100  # landed at the last waypoint, not home

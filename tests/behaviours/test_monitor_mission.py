@@ -79,3 +79,20 @@ def test_px4_reports_a_waypoint_with_a_photo_by_the_photo_item(board):
     board.set(flying(mission_current_seq=7, mission_reached=(0, 2, 4, 6)))
     assert board.tick(MonitorMission()) == Status.SUCCESS
     assert board.get("progress") == Progress(3, 3, 7, ())
+
+
+def test_a_plan_ending_on_a_waypoint_lasts_until_that_waypoint_is_reached(board):
+    plan = MissionPlan(tuple(MissionItem(16) for _ in range(4)), (2, 3), 3, True, lands=False)
+    board.put("mission_plan", plan)
+    b = MonitorMission()
+    board.set(flying(mission_current_seq=3, mission_reached=(1, 2)))
+    assert board.tick(b) == Status.RUNNING  # flying to the last PoI
+    board.set(flying(mission_current_seq=3, mission_reached=(1, 2, 3)))
+    assert board.tick(b) == Status.SUCCESS and board.get("progress").pois_reached == 2
+
+
+def test_px4s_mission_complete_state_ends_a_plan_that_does_not_land(board):
+    plan = MissionPlan(tuple(MissionItem(16) for _ in range(3)), (1, 2), 2, False, lands=False)
+    board.put("mission_plan", plan)
+    board.set(flying(mission_current_seq=2, mission_reached=(1,), mission_state=5))
+    assert board.tick(MonitorMission()) == Status.SUCCESS

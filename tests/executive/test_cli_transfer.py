@@ -132,3 +132,60 @@ def test_a_mission_for_this_autopilot_flies_the_upload(make_sim, tmp_path, capsy
 def test_autopilot_must_be_one_of_the_known(tmp_path, capsys):
     assert main(["check", str(_mission_for(tmp_path, "inav"))]) == 2
     assert "autopilot must be one of 'ardupilot', 'px4', 'any'" in capsys.readouterr().err
+
+
+def _own_wpl(tmp_path):
+    f = tmp_path / "own.waypoints"
+    f.write_text("QGC WPL 110\n0\t1\t0\t16\t0\t0\t0\t0\t-30.0732\t-51.1178\t10\t1\n"
+                 "1\t0\t3\t22\t0\t0\t0\t0\t0\t0\t20\t1\n"
+                 "2\t0\t3\t16\t3\t0\t0\t0\t-30.0725\t-51.1190\t20\t1\n"
+                 "3\t0\t0\t177\t2\t1\t0\t0\t0\t0\t0\t1\n"
+                 "4\t0\t0\t20\t0\t0\t0\t0\t0\t0\t0\t1\n")
+    return f
+
+
+def test_upload_a_waypoints_file_as_it_is(make_sim, tmp_path, capsys):
+    sim = make_sim()
+    code = main(["upload", str(_own_wpl(tmp_path)), "--connect", sim_url(sim), "--json"])
+    out = json.loads(capsys.readouterr().out)
+    assert code == 0 and out["items"] == 5 and out["verified"], out
+    stored = sim.model.mission
+    assert [i.command for i in stored] == [16, 22, 16, 177, 20]
+    assert stored[2].param1 == 3 and stored[3].param1 == 2  # the hold, and DO_JUMP's target
+
+
+def test_upload_a_waypoints_files_waypoints_as_pois(make_sim, tmp_path, capsys):
+    sim = make_sim()
+    code = main(["upload", str(_own_wpl(tmp_path)), "--use", "pois", "--altitude", "30", "--connect",
+                 sim_url(sim), "--json"])
+    assert code == 0 and json.loads(capsys.readouterr().out)["items"] == 4  # home, take-off, 1 PoI, RTL
+    assert [i.command for i in sim.model.mission] == [16, 22, 16, 20]
+
+
+def test_upload_a_plan_to_px4(make_sim, tmp_path, capsys):
+    sim = make_sim(autopilot="px4")
+    plan = tmp_path / "survey.plan"
+    assert main(["plan", str(ROOT / "missions" / "survey.yaml"), "--autopilot", "px4", "-o", str(plan)]) == 0
+    capsys.readouterr()
+    code = main(["upload", str(plan), "--connect", sim_url(sim), "--json"])
+    out = json.loads(capsys.readouterr().out)
+    assert code == 0 and out["verified"] and out["items"] == 12  # no home slot on PX4
+    assert sim.model.mission[0].command == 22
+
+
+def test_a_downloaded_plan_reads_back_as_what_was_uploaded(make_sim, tmp_path, capsys):
+    sim = make_sim()
+    assert main(["upload", str(_own_wpl(tmp_path)), "--connect", sim_url(sim)]) == 0
+    out_file = tmp_path / "back.plan"
+    assert main(["download", "--connect", sim_url(sim), "-o", str(out_file)]) == 0
+    capsys.readouterr()
+    assert main(["show", str(out_file), "--json"]) == 0
+    shown = json.loads(capsys.readouterr().out)
+    assert [i["command"] for i in shown["items"]] == [22, 16, 177, 20]
+    assert shown["items"][1]["lat"] == -30.0725 and shown["items"][1]["params"][0] == 3
+    assert shown["home"] is not None
+
+
+def test_download_to_an_unknown_suffix_is_refused_before_connecting(tmp_path, capsys):
+    assert main(["download", "--connect", "udpin:127.0.0.1:9", "-o", str(tmp_path / "x.kml")]) == 2
+    assert "expected a name ending" in capsys.readouterr().err

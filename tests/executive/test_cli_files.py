@@ -1,0 +1,100 @@
+"""`bt-exec show` and `bt-exec plan`: files read and missions planned without connecting."""
+
+import json
+import math
+
+import pytest
+
+from executive.cli import main
+from tests.conftest import ROOT, SHARED
+
+REAL = SHARED / "fixtures" / "real-world"
+
+
+def _json(capsys, *argv):
+    code = main(list(argv))
+    out = capsys.readouterr()
+    return code, (json.loads(out.out) if code == 0 else None), out.err
+
+
+def test_show_json_gives_every_item_with_its_source_line(capsys, tmp_path):
+    f = tmp_path / "m.waypoints"
+    f.write_text("QGC WPL 110\n0\t1\t0\t16\t0\t0\t0\t0\t-30.07\t-51.11\t10\t1\n"
+                 "1\t0\t3\t22\t0\t0\t0\tnan\t0\t0\t30\t1\n2\t0\t3\t16\t2\t0\t0\t0\t-30.08\t-51.12\t30\t1\n")
+    code, out, _ = _json(capsys, "show", str(f), "--json")
+    assert code == 0 and out["format"] == "wpl"
+    assert out["home"]["where"] == f"{f}:2" and out["home"]["lat"] == -30.07
+    take_off, wp = out["items"]
+    assert take_off == {"where": f"{f}:3", "command": 22, "name": "NAV_TAKEOFF", "frame": 3,
+                        "frame_name": "GLOBAL_RELATIVE_ALT", "lat": 0.0, "lon": 0.0, "alt": 30.0,
+                        "params": [0.0, 0.0, 0.0, None], "autocontinue": 1}
+    assert wp["params"][0] == 2 and out["pois"][0]["hold_s"] == 2
+
+
+def test_show_refuses_bad_input_with_exit_2(capsys, tmp_path):
+    f = tmp_path / "m.waypoints"
+    f.write_text("0\t1\t0\t16\t0\t0\t0\t0\t-30.07\t-51.11\t10\t1\n")
+    code, _, err = _json(capsys, "show", str(f))
+    assert code == 2 and f"{f}:1: " in err and "header" in err
+
+
+def test_show_of_a_mission_yaml_shows_its_poi_file(capsys):
+    code, out, _ = _json(capsys, "show", str(ROOT / "missions" / "survey.yaml"), "--json")
+    assert code == 0 and out["format"] == "float64" and len(out["pois"]) == 10
+
+
+@pytest.mark.parametrize("suffix", [".waypoints", ".plan"])
+@pytest.mark.parametrize("autopilot", ["ardupilot", "px4"])
+def test_what_plan_writes_show_reads_back_identically(capsys, tmp_path, suffix, autopilot):
+    out_file = tmp_path / f"survey{suffix}"
+    code, planned, err = _json(capsys, "plan", str(ROOT / "missions" / "survey.yaml"), "--home=-30.0732,-51.1178",
+                               "--autopilot", autopilot, "-o", str(out_file), "--json")
+    assert code == 0, err
+    items = [i for i in planned["items"] if i["role"] != "home"]
+    code, shown, _ = _json(capsys, "show", str(out_file), "--json")
+    assert code == 0
+
+    def fields(item):
+        return {k: item[k] for k in ("command", "frame", "lat", "lon", "alt", "params", "autocontinue")}
+    assert [fields(i) for i in shown["items"]] == [fields(i) for i in items]
+    assert (shown["home"]["lat"], shown["home"]["lon"]) == (-30.0732, -51.1178)
+
+
+def test_plan_json_gives_roles_route_and_estimate(capsys):
+    code, out, _ = _json(capsys, "plan", str(ROOT / "missions" / "survey.yaml"), "--home=-30.0732,-51.1178",
+                         "--json")
+    assert code == 0 and out["autopilot"] == "ardupilot"
+    roles = [i["role"] for i in out["items"]]
+    assert roles[:2] == ["home", "take-off"] and roles[-1] == "end"
+    assert sum(r.startswith("PoI ") for r in roles) == 10 and "path.poi: byte" in roles[2]
+    route = out["route"]
+    assert sorted(route["order"]) == list(range(1, 11)) and route["method"] == "best" and route["closed"]
+    assert 800 < route["length_m"] < 1500 and route["flight_time_s"] > route["length_m"] / 5
+    # The planned order is what the items fly.
+    pois = [i for i in out["items"] if i["role"].startswith("PoI ")]
+    assert [p["role"].split(":")[0] for p in pois] == [f"PoI {n}" for n in range(1, 11)]
+
+
+def test_plan_without_a_home_says_where_it_planned_from(capsys):
+    code, out, _ = _json(capsys, "plan", str(ROOT / "missions" / "survey.yaml"), "--json")
+    assert code == 0 and any("planned from PoI 1" in n for n in out["notes"])
+
+
+def test_plan_of_a_bad_mission_is_exit_2(capsys, tmp_path):
+    bad = tmp_path / "m.yaml"
+    bad.write_text("name: x\ntree: nowhere.yaml\npois: [[1, 2]]\n")
+    assert main(["plan", str(bad)]) == 2
+
+
+@pytest.mark.skipif(not REAL.is_dir(), reason=f"{REAL} is absent")
+def test_plan_of_a_file_flown_as_it_is(capsys, tmp_path):
+    m = tmp_path / "m.yaml"
+    m.write_text(f"name: far origin\ntree: {ROOT / 'trees' / 'survey.yaml'}\n"
+                 f"pois: {{file: {REAL / 'ardupilot_autotest' / 'ardupilot__FarOrigin__copter_mission.txt'}, "
+                 f"use: mission}}\nparameters: {{altitude_m: 20}}\n")
+    code, out, err = _json(capsys, "plan", str(m), "--json")
+    assert code == 0, err
+    assert [i["name"] for i in out["items"]][:3] == ["NAV_WAYPOINT", "NAV_TAKEOFF", "NAV_WAYPOINT"]
+    assert len(out["items"]) == 13 and out["items"][1]["role"].endswith("copter_mission.txt:3")
+    assert out["route"]["method"] == "as-given"
+    assert math.isclose(out["items"][0]["alt"], 1015.56, abs_tol=0.01)  # the file's home row at seq 0
