@@ -222,11 +222,23 @@ def _mission_flight(mission: Mission, flavour: str | None, start: tuple[float, f
     return plan_flight(mission.document, mission.pois.use, build, _route_params(mission), flavour, start, home)
 
 
-def _items_for(path: Path, vehicle: Vehicle, snapshot: Snapshot, args: argparse.Namespace) -> list[MissionItem]:
-    """The mission items a file stands for, planned and built by the same pure parts as the tree's."""
+def _upload_document(path: Path, args: argparse.Namespace) -> Any:
+    """A PoI or mission file to upload, read and its ``--use`` settled (raises Problems)."""
+    from executive.mission_files import read_mission_file
+    from executive.yaml_source import SchemaError
+    document = read_mission_file(path, args.format)
+    args.use = args.use or ("mission" if document.is_mission else "pois")
+    if args.use == "mission" and not document.is_mission:
+        raise Problems([SchemaError(f"{path}", f"--use mission needs a mission file (QGC WPL or .plan); "
+                                               f"this is {document.format}")])
+    return document
+
+
+def _items_for(source: Any, vehicle: Vehicle, snapshot: Snapshot, args: argparse.Namespace) -> list[MissionItem]:
+    """The mission items a mission (or a file read by _upload_document) stands for, planned and built by the
+    same pure parts as the tree's."""
     from executive.flight_plan import plan_flight
     from executive.mission_builder import BuildParameters
-    from executive.mission_files import read_mission_file
     t = snapshot
     here = (t.lat_deg, t.lon_deg) if t.lat_deg is not None and t.lon_deg is not None and (
         t.lat_deg, t.lon_deg) != (0.0, 0.0) else None
@@ -234,14 +246,9 @@ def _items_for(path: Path, vehicle: Vehicle, snapshot: Snapshot, args: argparse.
     if start is None:
         log.warning("the autopilot has no home or position yet: the take-off is at 0/0 (\"here\"), the route is "
                     "planned from the first PoI, and no PoI was held to the geofence")
-    if path.suffix in (".yaml", ".yml"):
-        mission = load_mission(path, leaves())
-        return list(_mission_flight(mission, vehicle.flavour, start, t.home).plan.items)
-    document = read_mission_file(path, args.format)
-    use = args.use or ("mission" if document.is_mission else "pois")
-    if use == "mission" and not document.is_mission:
-        raise ValueError(f"--use mission needs a mission file (QGC WPL or .plan); this is {document.format}")
-    flight = plan_flight(document, use, BuildParameters(altitude_m=args.altitude), None, vehicle.flavour,
+    if isinstance(source, Mission):
+        return list(_mission_flight(source, vehicle.flavour, start, t.home).plan.items)
+    flight = plan_flight(source, args.use, BuildParameters(altitude_m=args.altitude), None, vehicle.flavour,
                          start, t.home)
     return list(flight.plan.items)
 
@@ -274,7 +281,7 @@ def cmd_show(args: argparse.Namespace) -> int:
         for p in shown["pois"]:  # type: ignore[attr-defined]
             extra = "".join(f" {k} {p[k]}" for k in ("alt", "hold_s", "name", "photo") if p[k] is not None)
             print(f"      {p['lat']:.7f} {p['lon']:.7f}{extra}  ({p['where']})")
-    for note in document.notes:
+    for note in document.notes + document.poi_notes:
         print(f"note: {note}")
     return EXIT_COMPLETED
 
@@ -376,14 +383,21 @@ def _wait_standby(link: MavlinkLink, timeout_s: float) -> None:
 def cmd_upload(args: argparse.Namespace) -> int:
     from executive.mission_storage import compare_readback, storage_for
     from executive.mission_transfer import TransferResult, TransferTimeouts
+    from executive.mission_files.checks import Limits, check_document
     path = Path(args.file)
     mission = None
+    # The whole mission validates before anything is sent.
     try:
         if path.suffix in (".yaml", ".yml"):
-            mission = load_mission(path, leaves())  # the whole mission validates before anything is sent
-        elif not path.exists():
-            print(f"{path}: no such file", file=sys.stderr)
-            return EXIT_BAD_INPUT
+            mission = load_mission(path, leaves())
+            source: Any = mission
+        else:
+            source = _upload_document(path, args)
+            errors, notes = check_document(source, args.use, Limits(altitude_m=args.altitude))
+            for note in notes:
+                log.info("note: %s", note)
+            if errors:
+                raise Problems(errors)
     except Problems as exc:
         return _report(exc)
     link = _open_for_transfer(args)
@@ -399,9 +413,7 @@ def cmd_upload(args: argparse.Namespace) -> int:
         vehicle = Vehicle(link)
         _wait_standby(link, args.standby_timeout)
         try:
-            items = _items_for(path, vehicle, link.store.snapshot(), args)
-        except Problems as exc:
-            return _report(exc)
+            items = _items_for(source, vehicle, link.store.snapshot(), args)
         except ValueError as exc:
             print(f"{path}: {exc}", file=sys.stderr)
             return EXIT_BAD_INPUT

@@ -39,6 +39,7 @@ SIGN = "sign"   # only its sign: -1 if negative, else 1
 FLAG = "flag"   # only "positive or not": 1 or 0
 CM = "cm"       # hundredths, the rest dropped (ArduPilot stores altitudes in cm)
 POS = "pos"     # lat/lon in degE7, exact
+F32_INT = "f32int"  # an integer field kept as a float32 (PX4 keeps param5/6 of a command without a position so)
 
 _LOCATION_FIELDS = ("x", "y", "z")
 
@@ -50,6 +51,8 @@ def _f32(v: float) -> float:
 def _keep(rule: str, v: float) -> float:
     if rule == F32 or rule == POS:
         return _f32(v) if isinstance(v, float) else v
+    if rule == F32_INT:
+        return float(int(_f32(float(v))))
     if rule == DROP:
         return 0.0
     if math.isnan(v):
@@ -121,10 +124,15 @@ _PX4_NAV: dict[str, Any] = dict(location=True, xy=POS, z=F32)
 PX4_KEPT: dict[int, Kept] = {
     cmd: Kept(**_PX4_NAV) for cmd in (
         C.MAV_CMD_NAV_WAYPOINT, C.MAV_CMD_NAV_LOITER_UNLIM, C.MAV_CMD_NAV_LOITER_TURNS,
-        C.MAV_CMD_NAV_LOITER_TIME, C.MAV_CMD_NAV_LAND, C.MAV_CMD_NAV_TAKEOFF,
+        C.MAV_CMD_NAV_LOITER_TIME, C.MAV_CMD_NAV_LAND,
         C.MAV_CMD_NAV_LOITER_TO_ALT, C.MAV_CMD_DO_SET_ROI_LOCATION, C.MAV_CMD_NAV_VTOL_TAKEOFF,
         C.MAV_CMD_NAV_VTOL_LAND)
 }
+# Measured on PX4 SITL (tests/sitl/test_real_world_files.py): a take-off's param1 (minimum pitch) reads back 0.
+PX4_KEPT[C.MAV_CMD_NAV_TAKEOFF] = Kept((DROP, F32, F32, F32), **_PX4_NAV)
+# Any other command: float32 params, and param5/6 (MISSION_ITEM_INT x/y) through a float32 as well
+# (DO_GRIPPER's x -300701000 read back -300700992).
+_PX4_OTHER = Kept((F32, F32, F32, F32), xy=F32_INT, z=F32)
 
 # Frames as each autopilot reports them back (a located command; others below).
 _AP_FRAME = {
@@ -156,12 +164,13 @@ class Storage:
     home_slot: bool
     frames: dict[int, int]
     unlocated_frame: int | None = None
+    other: Kept | None = None  # how a command not in ``kept`` is kept (None: compared strictly)
 
     def kept_for(self, command: int) -> Kept | None:
-        return self.kept.get(command)
+        return self.kept.get(command, self.other)
 
     def frame(self, command: int, frame: int) -> int:
-        kept = self.kept.get(command)
+        kept = self.kept_for(command)
         if kept is None:
             return frame
         if not kept.location:
@@ -171,7 +180,7 @@ class Storage:
 
 ARDUPILOT = Storage("ArduPilot", ARDUPILOT_KEPT, home_slot=True, frames=_AP_FRAME,
                     unlocated_frame=C.MAV_FRAME_GLOBAL)
-PX4 = Storage("PX4", PX4_KEPT, home_slot=False, frames=_PX4_FRAME)
+PX4 = Storage("PX4", PX4_KEPT, home_slot=False, frames=_PX4_FRAME, other=_PX4_OTHER)
 STRICT = Storage("strict", {}, home_slot=False, frames={})
 
 

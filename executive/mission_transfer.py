@@ -31,6 +31,7 @@ from typing import TYPE_CHECKING, Any
 
 from pymavlink import mavutil
 
+from executive.commands import command_name
 from executive.mission_items import MissionItem
 
 if TYPE_CHECKING:
@@ -282,6 +283,7 @@ class MissionUpload(MissionTransfer):
         self._highest = -1
         self.out_of_sequence_acks = 0
         self._last_sent: tuple[int, bool] | None = None  # (seq, legacy)
+        self.refused_seq: int | None = None  # the item the autopilot's refusal answered
 
     def _begin(self, now: float) -> None:
         problem = check_upload(self.items, self.mission_type)
@@ -337,6 +339,11 @@ class MissionUpload(MissionTransfer):
                     self.out_of_sequence_acks += 1
                     log.debug("mission upload: INVALID_SEQUENCE ack ignored; still waiting")
                 elif msg.type != mavlink.MAV_MISSION_ACCEPTED:
+                    if self._last_sent is not None:  # a refusal answers the item just sent
+                        seq = self._last_sent[0]
+                        self.refused_seq = seq
+                        self.detail = (f"refused at item {seq} ({command_name(self.items[seq].command)}, "
+                                       f"frame {self.items[seq].frame})")
                     self._finish(TransferResult.from_mav(msg.type), now)
                 elif self._highest >= self.total - 1:
                     self.done_items = self.total

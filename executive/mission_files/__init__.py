@@ -53,6 +53,8 @@ def read_mission_file(path: Path | str, fmt: str = "auto") -> MissionDocument:
         derived, derived_notes = pois_from_items(doc.items or (), doc.home)
         pois, merge_notes = _merged(derived)
         notes = derived_notes + merge_notes
+        return MissionDocument(doc.path, doc.format, tuple(pois), doc.items, doc.home, doc.fence, doc.rally,
+                               doc.notes, tuple(notes))
     return MissionDocument(doc.path, doc.format, tuple(pois), doc.items, doc.home, doc.fence, doc.rally,
                            doc.notes + tuple(notes))
 
@@ -193,7 +195,7 @@ def document_as_json(doc: MissionDocument) -> dict[str, object]:
                      "vertices": [list(v) for v in s.vertices], "center": list(s.center) if s.center else None,
                      "radius_m": s.radius_m, "around_home": s.around_home} for s in doc.fence]
     out["rally"] = [item_json(r) for r in doc.rally]
-    out["notes"] = list(doc.notes)
+    out["notes"] = list(doc.notes + doc.poi_notes)
     return out
 
 

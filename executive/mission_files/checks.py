@@ -44,7 +44,7 @@ class _Point:
 def check_document(doc: MissionDocument, use: str, limits: Limits) -> tuple[list[SchemaError], list[str]]:
     """(errors, notes) for flying ``doc`` with ``use`` (pois | mission) under ``limits``."""
     where = str(doc.path) if doc.path is not None else "pois"
-    notes = list(doc.notes)
+    notes = list(doc.notes) + (list(doc.poi_notes) if use == "pois" else [])
     if use == "mission":
         if not doc.is_mission:
             return [SchemaError(where, f"use: mission needs a mission file (QGC WPL or .plan); this is {doc.format}, "

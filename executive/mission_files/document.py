@@ -155,7 +155,8 @@ class MissionDocument:
     home: SourceItem | None = None
     fence: tuple[FenceShape, ...] = ()
     rally: tuple[SourceItem, ...] = ()
-    notes: tuple[str, ...] = ()  # what a person should know: rows skipped, points merged
+    notes: tuple[str, ...] = ()  # what a person should know: rows not used, fence counts
+    poi_notes: tuple[str, ...] = ()  # how a mission file's items became PoIs (for use: pois)
 
     @property
     def is_mission(self) -> bool:

@@ -87,9 +87,10 @@ def float32(v: float) -> float:
     return float(struct.unpack("<f", struct.pack("<f", v))[0])
 
 
-# Commands PX4's mission accepts (the ones tried on SITL, and the usual NAV/DO set).
+# Commands PX4's mission accepts (the ones tried on SITL, and the usual NAV/DO set). PX4 1.17 SITL
+# refuses NAV_LOITER_TURNS and CONDITION_YAW with MAV_MISSION_UNSUPPORTED (measured).
 MISSION_COMMANDS = {
-    M.MAV_CMD_NAV_WAYPOINT, M.MAV_CMD_NAV_LOITER_UNLIM, M.MAV_CMD_NAV_LOITER_TURNS, M.MAV_CMD_NAV_LOITER_TIME,
+    M.MAV_CMD_NAV_WAYPOINT, M.MAV_CMD_NAV_LOITER_UNLIM, M.MAV_CMD_NAV_LOITER_TIME,
     M.MAV_CMD_NAV_RETURN_TO_LAUNCH, M.MAV_CMD_NAV_LAND, M.MAV_CMD_NAV_TAKEOFF, M.MAV_CMD_NAV_LOITER_TO_ALT,
     M.MAV_CMD_NAV_DELAY, M.MAV_CMD_DO_JUMP, M.MAV_CMD_DO_CHANGE_SPEED, M.MAV_CMD_DO_SET_HOME,
     M.MAV_CMD_DO_SET_SERVO, M.MAV_CMD_DO_LAND_START, M.MAV_CMD_DO_SET_ROI_LOCATION, M.MAV_CMD_DO_SET_ROI_NONE,
@@ -97,6 +98,12 @@ MISSION_COMMANDS = {
     M.MAV_CMD_DO_SET_CAM_TRIGG_DIST, M.MAV_CMD_IMAGE_START_CAPTURE, M.MAV_CMD_IMAGE_STOP_CAPTURE,
     M.MAV_CMD_VIDEO_START_CAPTURE, M.MAV_CMD_VIDEO_STOP_CAPTURE, M.MAV_CMD_DO_GIMBAL_MANAGER_PITCHYAW,
     M.MAV_CMD_CONDITION_DELAY, M.MAV_CMD_CONDITION_DISTANCE, M.MAV_CMD_DO_VTOL_TRANSITION,
+    M.MAV_CMD_NAV_VTOL_TAKEOFF, M.MAV_CMD_NAV_VTOL_LAND, M.MAV_CMD_DO_GRIPPER,
+}
+# Commands whose x/y/z PX4 keeps as a position.
+_POSITIONED = {
+    M.MAV_CMD_NAV_WAYPOINT, M.MAV_CMD_NAV_LOITER_UNLIM, M.MAV_CMD_NAV_LOITER_TIME, M.MAV_CMD_NAV_LAND,
+    M.MAV_CMD_NAV_TAKEOFF, M.MAV_CMD_NAV_LOITER_TO_ALT, M.MAV_CMD_DO_SET_ROI_LOCATION,
     M.MAV_CMD_NAV_VTOL_TAKEOFF, M.MAV_CMD_NAV_VTOL_LAND,
 }
 # Frames of a located item as PX4 stores them (it keeps the _INT form).
@@ -119,12 +126,20 @@ def store(fields: dict[str, Any], seq: int, mission_type: int) -> tuple[int, Any
     frame = _FRAMES.get(fields["frame"])
     if frame is None:
         return M.MAV_MISSION_UNSUPPORTED_FRAME, None
+    located = cmd in _POSITIONED
+    if located and frame == M.MAV_FRAME_MISSION:
+        return M.MAV_MISSION_UNSUPPORTED, None  # measured: a NAV_TAKEOFF in frame 2 is refused so
     params = [float32(fields[f"param{i}"]) for i in range(1, 5)]
+    if cmd == M.MAV_CMD_NAV_TAKEOFF:
+        params[0] = 0.0  # measured: its minimum pitch reads back 0
     z = float32(fields["z"])
     if math.isnan(z):
         return M.MAV_MISSION_INVALID_PARAM7, None
+    x, y = int(fields["x"]), int(fields["y"])
+    if not located:  # kept as float params: measured, DO_GRIPPER's x -300701000 reads back -300700992
+        x, y = int(float32(float(x))), int(float32(float(y)))
     return M.MAV_MISSION_ACCEPTED, Item(seq, frame, cmd, 0, 1, params[0], params[1], params[2], params[3],
-                                        int(fields["x"]), int(fields["y"]), z, mission_type)
+                                        x, y, z, mission_type)
 
 
 def chunks(text: str) -> list[str]:

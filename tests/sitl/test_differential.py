@@ -220,14 +220,21 @@ def test_500_items_upload_and_read_back_equal_through_the_executive(autopilot, c
 
 # -- PX4 -----------------------------------------------------------------------------
 PX4_CORPUS = [
-    (22, 3, (0, 0, 0, 0), LAT, LON, 10.0),                      # NAV_TAKEOFF, GLOBAL_RELATIVE_ALT
+    (22, 3, (15, 0, 0, 0), LAT, LON, 10.0),                     # NAV_TAKEOFF, GLOBAL_RELATIVE_ALT; pitch 15
     (16, 3, (2.5, 2.7, 0, 45), LAT + 1000, LON + 1000, 25.123),  # hold, acceptance, pass, yaw; float altitude
     (16, 6, (0, 0, 0, 0), LAT + 2000, LON, 25.0),                # already _INT
     (16, 0, (0, 0, 0, 0), LAT + 2000, LON + 2000, 35.0),         # GLOBAL (AMSL)
     (2000, 2, (0, 0, 1, 0), 0, 0, 0.0),                         # IMAGE_START_CAPTURE, one image
     (203, 2, (0, 0, 0, 0), 1, 0, 0.0),                          # DO_DIGICAM_CONTROL, shoot
     (19, 3, (5, 0, 0, 0), LAT, LON + 1000, 20.0),               # NAV_LOITER_TIME 5 s
+    (211, 2, (1, 1, 0, 0), LAT + 1, LON, 0.0),                  # DO_GRIPPER, with an x no float32 holds
     (20, 2, (0, 0, 0, 0), 0, 0, 0.0),                           # RETURN_TO_LAUNCH
+]
+# Items PX4 refuses in a mission (found uploading QGroundControl's own files).
+PX4_REFUSED = [
+    (18, 3, (1, 0, 0, 0), LAT, LON, 10.0),                      # NAV_LOITER_TURNS
+    (115, 2, (90, 0, 1, 0), 0, 0, 0.0),                         # CONDITION_YAW
+    (22, 2, (0, 0, 0, 0), LAT, LON, 10.0),                      # NAV_TAKEOFF in frame 2 (MISSION)
 ]
 LOITER_TIME_SEQ = 6  # in the flight below
 PX4_KNOWN_DIFFERENCES: dict[str, str] = {}
@@ -299,6 +306,8 @@ def px4_exchanges(client: Px4Client) -> dict:
     out["read-back"] = [(m.command, m.frame, tuple(round(v, 4) for v in (m.param1, m.param2, m.param3, m.param4)),
                          m.x, m.y, round(m.z, 3), m.autocontinue) for m in back]
     out["sent -> read back"] = back
+    for cmd, frame, *rest in PX4_REFUSED:
+        out[f"upload of {cmd} in frame {frame} alone"] = client.upload([(cmd, frame, *rest)])
     for name in ("SIM_BAT_DRAIN", "SIM_BAT_MIN_PCT", "MIS_TAKEOFF_ALT"):
         got = client.get_param(name)
         out[f"param {name}"] = None if got is None else round(got, 3)

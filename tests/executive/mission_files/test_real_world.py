@@ -78,7 +78,7 @@ def test_far_origin_keeps_do_jump_condition_yaw_and_here():
     assert doc.items[3].name == "NAV_LOITER_TIME" and doc.items[3].here
     assert doc.items[10].here and doc.items[10].alt == 0
     assert names[-1] == "NAV_RETURN_TO_LAUNCH"
-    assert any("0/0" in n for n in doc.notes)  # the "here" items are not PoIs, and it says so
+    assert any("0/0" in n for n in doc.poi_notes)  # the "here" items are not PoIs, and it says so
 
 
 def test_row_zero_that_is_a_take_off_is_not_taken_for_home():
@@ -147,5 +147,5 @@ def test_duplicate_jump_ids_and_no_trailing_newline():
 def test_consecutive_duplicate_points_are_merged_with_a_note():
     doc = read_mission_file(REAL / "ardupilot_autotest/ardupilot__MISSION_CHECKSUM__text.txt")
     assert len(doc.items) == 372  # flown as it is, nothing merged
-    merged = [n for n in doc.notes if "merged" in n]
+    merged = [n for n in doc.poi_notes if "merged" in n]
     assert len(doc.pois) + len(merged) == 372 and merged
