@@ -381,9 +381,9 @@ def _wait_standby(link: MavlinkLink, timeout_s: float) -> None:
 
 
 def cmd_upload(args: argparse.Namespace) -> int:
+    from executive.mission_files.checks import Limits, check_document
     from executive.mission_storage import compare_readback, storage_for
     from executive.mission_transfer import TransferResult, TransferTimeouts
-    from executive.mission_files.checks import Limits, check_document
     path = Path(args.file)
     mission = None
     # The whole mission validates before anything is sent.

@@ -13,7 +13,7 @@ is open (it ends at the last PoI).
   PoIs; beyond, nearest-neighbour improved by 2-opt and Or-opt moves over
   neighbour lists (each node's nearest, and its nearest in each quadrant, so
   a route can leave a cluster), then iterated local search (double-bridge
-  kicks over nearby segments), deterministic for a given input.
+  kicks, mostly over nearby segments), deterministic for a given input.
 """
 
 from __future__ import annotations
@@ -25,8 +25,9 @@ from typing import Any, Sequence
 
 METHODS = ("best", "nearest", "as-given")
 EXACT_MAX = 12
-NEIGHBOURS = 10
-KICKS_PER_NODE = 15  # measured (bench/route.py): within 1 % of LKH at 200 PoIs in about 0.6 s
+NEIGHBOURS = 8
+KICKS_PER_NODE = 15  # measured (bench/route.py): within 1 % of LKH at 200 PoIs in about 0.7 s
+GLOBAL_KICKS = 0.25  # the share of kicks cut anywhere in the tour rather than nearby
 _EPS = 1e-7
 
 
@@ -162,9 +163,10 @@ def improve(d: Any, order: list[int], closed: bool, seed: int = 0, kicks: int | 
     rng = random.Random(seed)
     for _ in range(kicks if kicks is not None else KICKS_PER_NODE * size):
         search.tour = list(best)
+        search.delta = 0.0
         touched = search.double_bridge(rng, window)
         search.run(touched)
-        c = search.cost()
+        c = best_cost + search.delta  # the kick's and the moves' changes, not a sum over the tour
         if c < best_cost - _EPS:
             best, best_cost = list(search.tour), c
     i0 = best.index(0)
@@ -204,6 +206,7 @@ class _LocalSearch:
 
     def __init__(self, dist: list[list[float]], near: list[list[int]], tour: list[int]) -> None:
         self.dist, self.near, self.tour = dist, near, tour
+        self.delta = 0.0  # the change in length since it was last reset
 
     def cost(self) -> float:
         t, d = self.tour, self.dist
@@ -244,6 +247,7 @@ class _LocalSearch:
                     continue
                 delta = dac + d[b][e] - dab - d[c][e]
                 if delta < -_EPS:
+                    self.delta += delta
                     if forward:
                         self._reverse(pos[b], pc)  # a b ... c e  ->  a c ... b e
                     else:
@@ -292,6 +296,7 @@ class _LocalSearch:
                         # insert between c and cn with ``end`` next to c
                         added = d[c][end] + d[other][cn] - d[c][cn]
                         if added < removed - _EPS:
+                            self.delta += added - removed
                             self._move(seg, c, cn, end)
                             return (p, q, c, cn, a, e)
         return None
@@ -312,17 +317,22 @@ class _LocalSearch:
             self.pos[x] = k
 
     def double_bridge(self, rng: random.Random, window: int) -> set[int]:
-        """A B C D -> A C B D over three cuts close together (a local kick); returns the nodes at the cuts."""
+        """A B C D -> A C B D over three cuts within ``window`` positions (one kick in GLOBAL_KICKS over the
+        whole tour); returns the nodes at the cuts."""
         t = self.tour
         n = len(t)
         if n < 8:
             return set(t)
-        window = min(n - 1, window)
+        window = n - 1 if rng.random() < GLOBAL_KICKS else min(n - 1, window)
         start = rng.randrange(n)
         cuts = sorted(rng.sample(range(1, window), 3))
         rotated = t[start:] + t[:start]
         i, j, k = cuts
         new = rotated[:i] + rotated[j:k] + rotated[i:j] + rotated[k:]
+        d, r = self.dist, rotated
+        after = r[k % n]
+        self.delta += (d[r[i - 1]][r[j]] + d[r[k - 1]][r[i]] + d[r[j - 1]][after]
+                       - d[r[i - 1]][r[i]] - d[r[j - 1]][r[j]] - d[r[k - 1]][after])
         self.tour = new
         touched = {new[x % n] for c in (0, i, j, k, i + (k - j), k) for x in (c - 1, c)}
         return touched
