@@ -75,6 +75,8 @@ def cmd_run(args: argparse.Namespace) -> int:
         mission = load_mission(args.mission, leaves())
     except Problems as exc:
         return _report(exc)
+    for note in mission.notes:  # what `check` prints as notes: points merged, rows not used
+        log.warning("%s", note)
     sim = None
     if args.sim:
         from executive.sim.process import SimProcess

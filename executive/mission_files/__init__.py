@@ -8,6 +8,7 @@ offset, or JSON path) and the format that was tried.
 
 from __future__ import annotations
 
+import logging
 from pathlib import Path
 
 from executive.mission_files import binary_poi, csv_pois, geojson, qgc_plan, wpl
@@ -29,6 +30,7 @@ MISSION_FORMATS = ("wpl", "plan")
 # What a name suggests, when the content alone does not decide.
 SUFFIXES = {".poi": "float64", ".csv": "csv", ".waypoints": "wpl", ".txt": "wpl", ".plan": "plan",
             ".mission": "plan", ".geojson": "geojson", ".json": "geojson"}
+log = logging.getLogger("bt_exec.files")
 DUPLICATE_M = 0.01  # consecutive PoIs closer than this are one PoI (MISSION_ITEM_INT resolves about 1 cm)
 
 __all__ = ["FORMATS", "MISSION_FORMATS", "FenceShape", "MissionDocument", "SourceItem", "read_mission_file",
@@ -48,6 +50,11 @@ def read_mission_file(path: Path | str, fmt: str = "auto") -> MissionDocument:
         doc = _read(path, data, fmt)
     except SchemaError as exc:
         raise Problems([exc]) from None
+    except (TypeError, ValueError, KeyError, AttributeError, IndexError, OverflowError) as exc:
+        # A shape no reader check foresaw: still a clear refusal, never a traceback.
+        log.debug("reading %s", path, exc_info=True)
+        raise Problems([SchemaError(f"{path}", f"not a valid {FORMATS.get(fmt, fmt)} file: unexpected "
+                                               f"structure ({type(exc).__name__}: {exc})")]) from None
     pois, notes = _merged(list(doc.pois))
     if doc.is_mission:
         derived, derived_notes = pois_from_items(doc.items or (), doc.home)

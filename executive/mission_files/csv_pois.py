@@ -26,9 +26,12 @@ def read(path: Path, text: str) -> MissionDocument:
         raise SchemaError(f"{path}:1", f"no rows: expected {EXPECTED}")
     header_line = lines[header_at]
     delimiter = max(",;\t", key=header_line.count)
-    header = [ALIASES.get(h.strip().lower(), h.strip().lower()) for h in next(csv.reader([header_line],
-                                                                                         delimiter=delimiter))]
     line_no = header_at + 1
+    try:
+        names = next(csv.reader([header_line], delimiter=delimiter))
+    except csv.Error as exc:
+        raise SchemaError(f"{path}:{line_no}", f"not a CSV header: {exc}") from None
+    header = [ALIASES.get(h.strip().lower(), h.strip().lower()) for h in names]
     if "lat" not in header or "lon" not in header:
         raise SchemaError(f"{path}:{line_no}", f"header {header_line.strip()!r} has no lat and lon columns; "
                                                f"expected {EXPECTED}")
@@ -47,7 +50,11 @@ def read(path: Path, text: str) -> MissionDocument:
         if not raw.strip() or raw.lstrip().startswith("#"):
             continue
         where = f"{path}:{i + 1}"
-        fields = next(csv.reader([raw], delimiter=delimiter))
+        try:
+            fields = next(csv.reader([raw], delimiter=delimiter))
+        except csv.Error as exc:
+            errors.append(SchemaError(where, f"not a CSV row: {exc}"))
+            continue
         if len(fields) != len(header):
             errors.append(SchemaError(where, f"{len(fields)} fields, the header has {len(header)}"))
             continue

@@ -31,7 +31,7 @@ def read(path: Path, text: str, doc: Any | None = None) -> MissionDocument:
     pois: list[Poi] = []
     errors: list[SchemaError] = []
     notes: list[str] = []
-    for geometry, props, json_path in _geometries(doc, "$"):
+    for geometry, props, json_path in _geometries(path, doc, "$"):
         at = where(path, geometry, json_path)
         try:
             pois += _points(geometry, props, at, notes)
@@ -42,25 +42,24 @@ def read(path: Path, text: str, doc: Any | None = None) -> MissionDocument:
     return MissionDocument(path, "geojson", tuple(pois), notes=tuple(dict.fromkeys(notes)))
 
 
-def _geometries(node: Any, json_path: str) -> list[tuple[Any, dict[str, Any], str]]:
+def _geometries(path: Path, node: Any, json_path: str) -> list[tuple[Any, dict[str, Any], str]]:
     kind = node.get("type") if isinstance(node, dict) else None
-    if kind == "FeatureCollection":
-        out = []
-        for i, feature in enumerate(node.get("features", [])):
-            out += _geometries(feature, f"{json_path}.features[{i}]")
-        return out
+    for key, of in (("features", "FeatureCollection"), ("geometries", "GeometryCollection")):
+        if kind == of:
+            members = node.get(key, [])
+            if not isinstance(members, list):
+                raise SchemaError(where(path, node, json_path), f"a {of}'s {key} must be a list")
+            out = []
+            for i, member in enumerate(members):
+                out += _geometries(path, member, f"{json_path}.{key}[{i}]")
+            return out
     if kind == "Feature":
         props = node.get("properties") or {}
         geometry = node.get("geometry")
         if geometry is None:
             return []
         return [(g, props if isinstance(props, dict) else {}, p)
-                for g, _, p in _geometries(geometry, f"{json_path}.geometry")]
-    if kind == "GeometryCollection":
-        out = []
-        for i, g in enumerate(node.get("geometries", [])):
-            out += _geometries(g, f"{json_path}.geometries[{i}]")
-        return out
+                for g, _, p in _geometries(path, geometry, f"{json_path}.geometry")]
     return [(node, {}, json_path)]
 
 

@@ -47,6 +47,8 @@ def read(path: Path, text: str, doc: Any | None = None) -> MissionDocument:
         prefix, fence_node, rally_node = "mission.", doc.get("geoFence"), doc.get("rallyPoints")
     else:
         mission, prefix, fence_node, rally_node = doc, "", None, None
+    if not isinstance(mission.get("items"), list):
+        raise SchemaError(where(path, mission, f"{prefix}items"), "items must be a list of mission items")
     items: list[SourceItem] = []
     for i, node in enumerate(mission["items"]):
         try:
@@ -142,6 +144,9 @@ def _fence(path: Path, node: Any) -> list[FenceShape]:
     if not isinstance(node, dict):
         raise SchemaError(at, "geoFence must be an object")
     shapes = []
+    for key in ("polygon", "polygons", "circles"):
+        if key in node and not isinstance(node[key], list):
+            raise SchemaError(at, f"geoFence.{key} must be a list")
     if "polygon" in node:  # version 1: one inclusion polygon
         vertices = tuple(_latlon(at, p, "geoFence.polygon vertex") for p in node["polygon"])
         if vertices:
