@@ -139,7 +139,7 @@ def detect_format(path: Path, text: str, strict: bool = True) -> str:
                                             "a QGC WPL file starts with the line QGC WPL 110")
     first = next((row.strip() for row in text.splitlines() if row.strip() and not row.strip().startswith("#")), "")
     fields = first.replace(",", " ").split()
-    if len(fields) == 2 and all(wpl._is_number(f) for f in fields):
+    if len(fields) == 2 and all(wpl.is_number(f) for f in fields):
         if not strict:
             return "lat lon pairs without a header"
         raise SchemaError(f"{path}:1", "lat/lon pairs without a header: a MAVProxy fence or rally file, "

@@ -57,10 +57,10 @@ def looks_like_headerless_rows(text: str) -> bool:
     if line is None:
         return False
     fields = line.split()
-    return len(fields) in (11, 12) and all(_is_number(f) for f in fields)
+    return len(fields) in (11, 12) and all(is_number(f) for f in fields)
 
 
-def _is_number(text: str) -> bool:
+def is_number(text: str) -> bool:
     try:
         float(text)
     except ValueError:
