@@ -29,7 +29,7 @@ from executive.yaml_source import Problems
 mavlink = mavutil.mavlink
 
 log = logging.getLogger("bt_exec")
-COMMANDS = ("run", "check", "sim", "upload", "download", "show", "plan")
+COMMANDS = ("run", "check", "sim", "upload", "download", "show", "plan", "render")
 Transfer = MissionUpload | MissionDownload | RefusedTransfer
 
 
@@ -190,6 +190,36 @@ def _autopilot_notes(mission: Mission) -> list[str]:
     # A mission for any autopilot is noted for the one that keeps least of it (ArduPilot).
     flavour = FLAVOUR_PX4 if mission.autopilot == "px4" else FLAVOUR_ARDUPILOT
     return autopilot_notes(params, flavour) if params else []
+
+
+# -- render --------------------------------------------------------------------
+def cmd_render(args: argparse.Namespace) -> int:
+    from executive.loader import resolved
+    from executive.render import RenderError, diagram, statuses_at
+    registry = leaves()
+    try:
+        loaded = load_any(args.file, registry)
+    except Problems as exc:
+        return _report(exc)
+    if isinstance(loaded, Mission):
+        root = resolved(loaded.tree, loaded.parameters, registry)  # the mission's values filled in
+        title, root_file = f"{loaded.name} ({loaded.path.name})", str(loaded.tree.path)
+    else:
+        root = loaded.root  # a tree file alone: its parameters shown as $name
+        title, root_file = loaded.path.name, str(loaded.path)
+    statuses = None
+    try:
+        if args.at:
+            log_path, _, tick_text = args.at.rpartition(":") if args.at.rpartition(":")[2].isdigit() else (
+                args.at, "", "")
+            statuses, tick = statuses_at(Path(log_path), int(tick_text) if tick_text else None)
+            title += f", tick {tick} of {Path(log_path).name}"
+        fmt = diagram(root, registry, title, root_file, statuses).write(Path(args.output))
+    except RenderError as exc:
+        print(f"bt-exec: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    print(f"{args.output}: {fmt} of {args.file}")
+    return EXIT_COMPLETED
 
 
 # -- plan / show / upload / download ------------------------------------------------
@@ -554,6 +584,13 @@ def _parser() -> argparse.ArgumentParser:
     pl.add_argument("--json", action="store_true", help="print the plan as one JSON object")
     common(pl)
 
+    rd = sub.add_parser("render", help="draw a mission's (or a tree file's) tree with graphviz")
+    rd.add_argument("file", help="mission or tree YAML")
+    rd.add_argument("-o", "--output", required=True, metavar="OUT.svg|png|pdf|dot")
+    rd.add_argument("--at", metavar="LOG.jsonl[:TICK]",
+                    help="colour every node by its status at that tick of a --log file (default: the last)")
+    common(rd)
+
     # The simulator is imported only for `bt-exec sim` (main() hands it its own parser).
     sub.add_parser("sim", help="run the simulated autopilot (bt-exec sim --help)", add_help=False)
 
@@ -620,7 +657,7 @@ def main(argv: list[str] | None = None) -> int:
         from executive.sim.cli import run
         return run(args)
     handler = {"run": cmd_run, "check": cmd_check, "upload": cmd_upload, "download": cmd_download,
-               "show": cmd_show, "plan": cmd_plan}[args.command]
+               "show": cmd_show, "plan": cmd_plan, "render": cmd_render}[args.command]
     try:
         return handler(args)
     except KeyboardInterrupt:  # before the runner's own SIGINT handling is in place

@@ -660,9 +660,28 @@ def _bind_leaf(node: NodeSpec, registry: LeafRegistry) -> dict[str, Any]:
     return out
 
 
+def _label(node: NodeSpec, names: dict[str, int], registry: LeafRegistry) -> str:
+    """The node's name in logs and diagrams: its ``name``, else its default, made unique in build order."""
+    return _unique(node.params.get("name") or _default_name(node, registry), names)
+
+
+def labelled(root: NodeSpec, registry: LeafRegistry) -> list[tuple[NodeSpec, str]]:
+    """Every node with the name the built tree gives it (and the JSON-lines log uses), in build order."""
+    names: dict[str, int] = {}
+    out = []
+
+    def visit(node: NodeSpec) -> None:
+        out.append((node, _label(node, names, registry)))
+        for child in ([node.condition] if node.condition else []) + node.children:
+            visit(child)
+    visit(root)
+    return out
+
+
 def _build(node: NodeSpec, names: dict[str, int], registry: LeafRegistry) -> Behaviour:
+    label = _label(node, names, registry)
     p = dict(node.params)
-    label = _unique(p.pop("name", None) or _default_name(node, registry), names)
+    p.pop("name", None)
     if node.is_leaf:
         try:
             return registry.build(node.kind, label, p)

@@ -63,3 +63,10 @@ def test_the_mission_schema_gives_the_connection_defaults_the_ports_have():
         if isinstance(port.default, (int, float)) and not isinstance(port.default, bool):
             line = next(x for x in schema.splitlines() if x.strip().startswith(f"{port.name}:"))
             assert f"default {port.default:g}" in line, f"README's {port.name} default is not {port.default:g}"
+
+
+def test_the_set_up_commands_work_with_sudo_and_as_root_without_it():
+    commands = [line for line in README.splitlines() if "apt-get install" in line and ".venv/bin/" in line][:2]
+    assert len(commands) == 2
+    for command in commands:
+        assert "sudo apt-get" not in command.replace("$(command -v sudo) apt-get", "")
