@@ -29,7 +29,7 @@ from executive.yaml_source import Problems
 mavlink = mavutil.mavlink
 
 log = logging.getLogger("bt_exec")
-COMMANDS = ("run", "check", "sim", "upload", "download", "show", "plan", "render")
+COMMANDS = ("run", "check", "sim", "upload", "download", "show", "plan", "render", "ports")
 Transfer = MissionUpload | MissionDownload | RefusedTransfer
 
 
@@ -122,7 +122,11 @@ def _run_mission(mission: Mission, args: argparse.Namespace) -> int:
         blackboard.reset()
         root = mission.build()
         ctx = MissionContext(mission.name, mission.pois, dict(mission.parameters))
-        jsonl = JsonLinesLog(open(args.log, "w", buffering=1)) if args.log else None
+        jsonl = None
+        if args.log:
+            log_path = flight_log_path(args.log)
+            log.info("flight log: %s", log_path)
+            jsonl = JsonLinesLog(open(log_path, "x", buffering=1))
         runner = Runner(root, link.store.snapshot, Vehicle(link), ctx, args.tick_hz or mission.tick_hz,
                         jsonl=jsonl)
         link.store.on_safety_change = runner.wake.set
@@ -138,6 +142,28 @@ def _run_mission(mission: Mission, args: argparse.Namespace) -> int:
         link.close()
     _print_result(result.summary(), result.line(), args)
     return result.exit_code
+
+
+def flight_log_path(given: str, now: float | None = None) -> Path:
+    """Where this flight's JSON-lines log goes; never over an earlier flight's.
+
+    ``{time}`` in the name is the start time (``flight-{time}.jsonl``); a folder
+    (existing, or named with a final ``/``) gets ``flight-TIME.jsonl``; a file
+    that exists already is kept and the new log goes beside it as ``NAME-TIME.jsonl``.
+    """
+    stamp = time.strftime("%Y%m%d-%H%M%S", time.localtime(now))
+    path = Path(given.replace("{time}", stamp))
+    if given.endswith("/") or path.is_dir():
+        path.mkdir(parents=True, exist_ok=True)
+        path = path / f"flight-{stamp}.jsonl"
+    if path.exists():
+        path = path.with_name(f"{path.stem}-{stamp}{path.suffix}")
+    n = 1
+    while path.exists():  # two flights in one second
+        n += 1
+        path = path.with_name(f"{path.stem.rsplit('.', 1)[0]}.{n}{path.suffix}")
+    path.parent.mkdir(parents=True, exist_ok=True)
+    return path
 
 
 def _wrong_autopilot(mission: Mission, link: MavlinkLink) -> str | None:
@@ -190,6 +216,25 @@ def _autopilot_notes(mission: Mission) -> list[str]:
     # A mission for any autopilot is noted for the one that keeps least of it (ArduPilot).
     flavour = FLAVOUR_PX4 if mission.autopilot == "px4" else FLAVOUR_ARDUPILOT
     return autopilot_notes(params, flavour) if params else []
+
+
+# -- ports ---------------------------------------------------------------------
+def cmd_ports(args: argparse.Namespace) -> int:
+    """The serial ports pyserial sees, to find the Pixhawk (USB) or the Pi's UART."""
+    from serial.tools import list_ports
+    found = sorted(list_ports.comports(), key=lambda p: p.device)
+    rows = [{"device": p.device, "description": p.description if p.description != "n/a" else "",
+             "manufacturer": p.manufacturer, "product": p.product, "serial_number": p.serial_number,
+             "vid": p.vid, "pid": p.pid} for p in found]
+    if args.json:
+        print(json.dumps(rows))
+        return EXIT_COMPLETED
+    if not rows:
+        print("no serial ports found (a Pixhawk on USB is /dev/ttyACM0; the Pi's UART needs enable_uart=1)")
+    for r in rows:
+        extra = " ".join(str(v) for v in (r["manufacturer"], r["product"]) if v and v not in r["description"])
+        print(f"{r['device']} — {r['description'] or 'no description'}" + (f" ({extra})" if extra else ""))
+    return EXIT_COMPLETED
 
 
 # -- render --------------------------------------------------------------------
@@ -548,7 +593,9 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument("--connect", metavar="URL", help="pymavlink connection string (overrides the mission's)")
     r.add_argument("--baud", type=int, help="serial baud rate (overrides the mission's)")
     r.add_argument("--tick-hz", type=float, help="tree ticks per second (default: the mission's, or 10)")
-    r.add_argument("--log", metavar="FILE.jsonl", help="one JSON line per tick that changed something")
+    r.add_argument("--log", metavar="FILE.jsonl|DIR/",
+                   help="one JSON line per tick that changed something; {time} in the name is the start time, "
+                        "a folder gets one file per flight, an existing file is never overwritten")
     r.add_argument("--json", action="store_true", help="print the summary as one JSON object")
     r.add_argument("--sim", action="store_true", help="start the built-in simulator and fly against it")
     r.add_argument("--speedup", type=float, default=1.0, help="with --sim: simulated seconds per second")
@@ -583,6 +630,10 @@ def _parser() -> argparse.ArgumentParser:
                     help="write the items for Mission Planner or QGroundControl")
     pl.add_argument("--json", action="store_true", help="print the plan as one JSON object")
     common(pl)
+
+    po = sub.add_parser("ports", help="list the serial ports (to find the Pixhawk or the Pi's UART)")
+    po.add_argument("--json", action="store_true", help="print them as one JSON list")
+    common(po)
 
     rd = sub.add_parser("render", help="draw a mission's (or a tree file's) tree with graphviz")
     rd.add_argument("file", help="mission or tree YAML")
@@ -657,7 +708,7 @@ def main(argv: list[str] | None = None) -> int:
         from executive.sim.cli import run
         return run(args)
     handler = {"run": cmd_run, "check": cmd_check, "upload": cmd_upload, "download": cmd_download,
-               "show": cmd_show, "plan": cmd_plan, "render": cmd_render}[args.command]
+               "show": cmd_show, "plan": cmd_plan, "render": cmd_render, "ports": cmd_ports}[args.command]
     try:
         return handler(args)
     except KeyboardInterrupt:  # before the runner's own SIGINT handling is in place

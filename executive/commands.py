@@ -129,7 +129,7 @@ class CommandRequest:
             self.result = result
             self.finished = True
         self._link.notify()
-        log.debug("%s -> %s", self.name, result_name(msg.result))
+        log.info("%s -> %s", self.name, result_name(msg.result) if self.finished else "ACCEPTED (provisional)")
 
     def on_timer(self, now: float) -> None:
         with self._lock:
@@ -146,7 +146,7 @@ class CommandRequest:
             if self._confirmation >= self.retries:
                 self.result = CommandResult.TIMEOUT
                 self.finished = True
-                log.debug("%s -> no COMMAND_ACK after %d tries", self.name, self._confirmation + 1)
+                log.warning("%s -> no COMMAND_ACK after %d tries", self.name, self._confirmation + 1)
                 self._link.notify()
                 return
             self._confirmation += 1

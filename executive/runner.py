@@ -64,6 +64,18 @@ class RunResult:
         return text
 
 
+def _operator_event(node: py_trees.behaviour.Behaviour, old: py_trees.common.Status | None,
+                    new: py_trees.common.Status) -> bool:
+    """What an operator reads at INFO: a stage (a leaf) starting or ending. Composites, halts (INVALID) and
+    an emergency condition finding nothing wrong (FAILURE) are detail, under -v."""
+    Status = py_trees.common.Status
+    if node.children or new == Status.INVALID:
+        return False
+    if getattr(node, "branch", None) is not None and new == Status.FAILURE:
+        return False
+    return new != old and not (old == Status.RUNNING and new == Status.RUNNING)
+
+
 # Blackboard keys whose changes go into the JSON-lines log beside node statuses.
 LOGGED_KEYS = ("transfer_progress", "progress", "emergency")
 
@@ -182,13 +194,14 @@ class Runner:
             self._record(self._snapshot(), self._clock() - start)
         result = self._result(self._clock() - start)
         if self._jsonl is not None:
-            self._jsonl.write({"t": round(self._clock() - start, 3), "tick": self.ticks,
-                               "summary": result.summary()})
+            self._jsonl.write({"t": round(self._clock() - start, 3), "time": round(time.time(), 3),
+                               "tick": self.ticks, "summary": result.summary()})
             self._jsonl.close()
         return result
 
     # -- logging -------------------------------------------------------------
     def _record(self, snapshot: Snapshot, elapsed: float) -> None:
+        Status = py_trees.common.Status
         changed_nodes: dict[str, str] = {}
         feedback: dict[str, str] = {}
         for node in self.root.iterate():
@@ -199,8 +212,13 @@ class Runner:
                 self._statuses[key] = status
                 if old is not None or status != py_trees.common.Status.INVALID:
                     changed_nodes[node.name] = status.value
-                    log.info("%s: %s -> %s%s", node.name, old.value if old else "-", status.value,
-                             f" ({node.feedback_message})" if node.feedback_message else "")
+                    why = f" ({node.feedback_message})" if node.feedback_message else ""
+                    if _operator_event(node, old, status):
+                        word = {Status.RUNNING: "started", Status.SUCCESS: "done"}.get(status, "FAILED")
+                        log.log(logging.WARNING if status == Status.FAILURE else logging.INFO,
+                                "%s %s%s", node.name, word, why)
+                    else:
+                        log.debug("%s: %s -> %s%s", node.name, old.value if old else "-", status.value, why)
             if node.feedback_message and self._feedback.get(key) != node.feedback_message:
                 self._feedback[key] = node.feedback_message
                 feedback[node.name] = node.feedback_message

@@ -91,7 +91,11 @@ def run(args: argparse.Namespace) -> int:
     except (FaultError, ValueError, OSError) as exc:
         print(f"bt-exec sim: {exc}", file=sys.stderr)
         return 2
-    print(f"listening on {sim.transport.url}" if not args.pty else f"pty {sim.transport.url}", flush=True)
+    where = sim.transport.url
+    if args.pty:
+        print(f"pty {where}: connect with --connect {where} --baud 921600", flush=True)
+    else:  # the executive's side of a UDP link it does not listen on is udpout: (udpin: would be taken)
+        print(f"listening on {where}: connect with --connect {where.replace('udpin:', 'udpout:', 1)}", flush=True)
 
     def stop(signum: int, frame: FrameType | None) -> None:
         sim._stop.set()

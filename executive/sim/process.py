@@ -18,7 +18,7 @@ class SimProcess:
             err = self.proc.stderr.read() if self.proc.stderr and self.proc.poll() is not None else ""
             self.stop()
             raise RuntimeError(f"simulator did not start: {line.strip() or err.strip()}")
-        self.listen = line.split()[-1]
+        self.listen = line.split()[2].rstrip(":")
         _, host, port = self.listen.split(":")
         self.url = f"udpout:{host}:{port}"
 

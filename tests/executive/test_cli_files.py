@@ -98,3 +98,34 @@ def test_plan_of_a_file_flown_as_it_is(capsys, tmp_path):
     assert len(out["items"]) == 13 and out["items"][1]["role"].endswith("copter_mission.txt:3")
     assert out["route"]["method"] == "as-given"
     assert math.isclose(out["items"][0]["alt"], 1015.56, abs_tol=0.01)  # the file's home row at seq 0
+
+
+def test_flight_logs_never_overwrite_an_earlier_flight(tmp_path):
+    from executive.cli import flight_log_path
+    t = 1765780000.0
+    stamped = flight_log_path(str(tmp_path / "flight-{time}.jsonl"), t)
+    assert stamped.parent == tmp_path and stamped.name.startswith("flight-20") and not stamped.exists()
+    folder = flight_log_path(str(tmp_path / "flights") + "/", t)
+    assert folder.parent == tmp_path / "flights" and folder.suffix == ".jsonl"
+    fixed = tmp_path / "run.jsonl"
+    fixed.write_text("an earlier flight\n")
+    beside = flight_log_path(str(fixed), t)
+    assert beside != fixed and beside.name.startswith("run-") and fixed.read_text() == "an earlier flight\n"
+    beside.write_text("x")
+    again = flight_log_path(str(fixed), t)
+    assert again not in (fixed, beside)
+
+
+def test_ports_lists_what_pyserial_sees(capsys, monkeypatch):
+    from serial.tools import list_ports
+    from serial.tools.list_ports_common import ListPortInfo
+    pixhawk = ListPortInfo("/dev/ttyACM0")
+    pixhawk.description, pixhawk.manufacturer, pixhawk.product = "ArduPilot Pixhawk1", "ArduPilot", "Pixhawk1"
+    uart = ListPortInfo("/dev/ttyAMA0")
+    monkeypatch.setattr(list_ports, "comports", lambda: [uart, pixhawk])
+    assert main(["ports"]) == 0
+    out = capsys.readouterr().out.splitlines()
+    assert out[0] == "/dev/ttyACM0 — ArduPilot Pixhawk1" and out[1].startswith("/dev/ttyAMA0 — ")
+    assert main(["ports", "--json"]) == 0
+    rows = json.loads(capsys.readouterr().out)
+    assert rows[0]["device"] == "/dev/ttyACM0" and rows[0]["product"] == "Pixhawk1"

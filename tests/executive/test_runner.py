@@ -132,10 +132,29 @@ def test_early_wakes_never_tick_faster_than_the_minimum_gap():
 
 
 def test_status_changes_are_logged_once_each(caplog):
-    caplog.set_level(logging.INFO, logger="bt_exec.tree")
+    caplog.set_level(logging.DEBUG, logger="bt_exec.tree")
     _runner(Scripted("Leaf", running=5)).run()
-    lines = [rec.getMessage() for rec in caplog.records if rec.getMessage().startswith("Leaf:")]
-    assert lines == ["Leaf: - -> RUNNING (working)", "Leaf: RUNNING -> SUCCESS (working)"]
+    lines = [(rec.levelname, rec.getMessage()) for rec in caplog.records if rec.getMessage().startswith("Leaf")]
+    assert lines == [("INFO", "Leaf started (working)"), ("INFO", "Leaf done (working)")]
+
+
+def test_at_info_the_operator_sees_stages_not_conditions_composites_or_halts(caplog):
+    import py_trees
+
+    class Fine(py_trees.behaviour.Behaviour):  # an emergency condition finding nothing wrong
+        branch = "battery_low"
+
+        def update(self):
+            return py_trees.common.Status.FAILURE
+
+    root = py_trees.composites.Selector("Top", memory=False,
+                                        children=[Fine("BatteryLow"), Scripted("Stage", running=2)])
+    caplog.set_level(logging.DEBUG, logger="bt_exec.tree")
+    _runner(root).run()
+    info = [rec.getMessage() for rec in caplog.records if rec.levelno >= logging.INFO]
+    debug = [rec.getMessage() for rec in caplog.records if rec.levelno == logging.DEBUG]
+    assert info == ["Stage started (working)", "Stage done (working)"]
+    assert "BatteryLow: - -> FAILURE" in debug and any(m.startswith("Top:") for m in debug)
 
 
 def test_json_lines_only_for_ticks_that_changed(tmp_path):

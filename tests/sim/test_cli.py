@@ -23,7 +23,8 @@ def test_sim_on_an_ephemeral_udp_port_runs_until_stopped():
     proc, line = _start("--listen", "udpin:127.0.0.1:0")
     try:
         assert line.startswith("listening on udpin:127.0.0.1:")
-        port = int(line.rsplit(":", 1)[1])
+        port = int(line.split()[2].rstrip(":").rsplit(":", 1)[1])
+        assert line.endswith(f"connect with --connect udpout:127.0.0.1:{port}")
         assert port != 0
         g = Gcs(port)
         assert g.wait("HEARTBEAT", 3, lambda m: m.autopilot == 3 and m.type == 2) is not None
@@ -39,7 +40,8 @@ def test_sim_on_a_pty():
     proc, line = _start("--pty")
     try:
         assert line.startswith("pty /dev/")
-        device = line.split()[1]
+        device = line.split()[1].rstrip(":")
+        assert line.endswith(f"connect with --connect {device} --baud 921600")
         port = serial.Serial(device, 921600, timeout=2)
         data = port.read(64)
         assert b"\xfd" in data  # MAVLink 2 heartbeats arrive on the serial side
