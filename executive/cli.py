@@ -29,7 +29,7 @@ from executive.yaml_source import Problems
 mavlink = mavutil.mavlink
 
 log = logging.getLogger("bt_exec")
-COMMANDS = ("run", "check", "sim", "upload", "download", "show", "plan", "render", "ports")
+COMMANDS = ("run", "check", "sim", "upload", "download", "show", "plan", "render", "ports", "replay")
 Transfer = MissionUpload | MissionDownload | RefusedTransfer
 
 
@@ -40,9 +40,15 @@ def leaves() -> LeafRegistry:
 
 
 def _setup_logging(verbose: int, quiet: int) -> None:
-    level = logging.INFO - 10 * verbose + 10 * quiet
-    logging.basicConfig(level=max(logging.DEBUG, level), stream=sys.stderr,
-                        format="%(asctime)s %(levelname)-7s %(name)s: %(message)s", datefmt="%H:%M:%S")
+    """stderr at the asked verbosity; the loggers themselves at INFO at least, so that the flight log's
+    events (executive.runner.EVENT_LOGGERS) are kept whatever stderr shows."""
+    level = max(logging.DEBUG, logging.INFO - 10 * verbose + 10 * quiet)
+    handler = logging.StreamHandler(sys.stderr)
+    handler.setLevel(level)
+    handler.setFormatter(logging.Formatter("%(asctime)s %(levelname)-7s %(name)s: %(message)s", "%H:%M:%S"))
+    root = logging.getLogger()
+    root.handlers[:] = [handler]
+    root.setLevel(min(level, logging.INFO))
 
 
 def _report(problems: Problems) -> int:
@@ -216,6 +222,26 @@ def _autopilot_notes(mission: Mission) -> list[str]:
     # A mission for any autopilot is noted for the one that keeps least of it (ArduPilot).
     flavour = FLAVOUR_PX4 if mission.autopilot == "px4" else FLAVOUR_ARDUPILOT
     return autopilot_notes(params, flavour) if params else []
+
+
+# -- replay --------------------------------------------------------------------
+def cmd_replay(args: argparse.Namespace) -> int:
+    from executive.replay import ReplayError, as_json, timeline
+    try:
+        if args.json:
+            print(json.dumps(as_json(Path(args.log))))
+            return EXIT_COMPLETED
+        header, events, summary = timeline(Path(args.log))
+    except ReplayError as exc:
+        print(f"bt-exec: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    if header:
+        print(f"{header.get('mission')}: {header.get('pois_source')}")
+    for event in events:
+        print(event.line())
+    if summary is None:
+        print("(no summary: the run did not end, or its log was cut short)")
+    return EXIT_COMPLETED
 
 
 # -- ports ---------------------------------------------------------------------
@@ -631,6 +657,11 @@ def _parser() -> argparse.ArgumentParser:
     pl.add_argument("--json", action="store_true", help="print the plan as one JSON object")
     common(pl)
 
+    rp = sub.add_parser("replay", help="the timeline of a flight from its --log file")
+    rp.add_argument("log", metavar="LOG.jsonl")
+    rp.add_argument("--json", action="store_true", help="print it as one JSON object")
+    common(rp)
+
     po = sub.add_parser("ports", help="list the serial ports (to find the Pixhawk or the Pi's UART)")
     po.add_argument("--json", action="store_true", help="print them as one JSON list")
     common(po)
@@ -708,7 +739,8 @@ def main(argv: list[str] | None = None) -> int:
         from executive.sim.cli import run
         return run(args)
     handler = {"run": cmd_run, "check": cmd_check, "upload": cmd_upload, "download": cmd_download,
-               "show": cmd_show, "plan": cmd_plan, "render": cmd_render, "ports": cmd_ports}[args.command]
+               "show": cmd_show, "plan": cmd_plan, "render": cmd_render, "ports": cmd_ports,
+               "replay": cmd_replay}[args.command]
     try:
         return handler(args)
     except KeyboardInterrupt:  # before the runner's own SIGINT handling is in place

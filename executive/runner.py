@@ -77,7 +77,7 @@ def _operator_event(node: py_trees.behaviour.Behaviour, old: py_trees.common.Sta
 
 
 # Blackboard keys whose changes go into the JSON-lines log beside node statuses.
-LOGGED_KEYS = ("transfer_progress", "progress", "emergency")
+LOGGED_KEYS = ("transfer_progress", "progress", "emergency", "route", "mission_plan")
 
 
 def _jsonable(value: Any) -> Any:
@@ -92,18 +92,66 @@ def _jsonable(value: Any) -> Any:
     return value
 
 
+# Loggers whose INFO-and-above records are events in the JSON-lines log: commands and their answers,
+# transfers, emergencies, PoIs reached. One logger interface serves stderr and the flight log alike.
+EVENT_LOGGERS = ("bt_exec.vehicle", "bt_exec.command", "bt_exec.mission", "bt_exec.emergency",
+                 "bt_exec.behaviours", "bt_exec.link", "bt_exec.watch")
+
+
 class JsonLinesLog:
-    """One JSON object per tick that changed something."""
+    """One JSON object per tick that changed something, after a header describing the run.
+
+    The header (``{"header": ...}``) lists every node (name, class, parent,
+    leaf, emergency branch) so the tree at any tick can be rebuilt from the log
+    alone; each tick's record carries the ``events`` logged since the last one.
+    """
 
     def __init__(self, stream: TextIO):
         self._stream = stream
+        self._events: list[dict[str, Any]] = []
+        self._lock = threading.Lock()
+        self.handler = _EventHandler(self)
+        for name in EVENT_LOGGERS:
+            logging.getLogger(name).addHandler(self.handler)
+
+    def event(self, record: logging.LogRecord) -> None:
+        with self._lock:
+            self._events.append({"time": round(record.created, 3), "logger": record.name.removeprefix("bt_exec."),
+                                 "level": record.levelname, "message": record.getMessage()})
+
+    def take_events(self) -> list[dict[str, Any]]:
+        with self._lock:
+            events, self._events = self._events, []
+        return events
 
     def write(self, record: dict[str, Any]) -> None:
         self._stream.write(json.dumps(_jsonable(record), default=str) + "\n")
 
     def close(self) -> None:
+        for name in EVENT_LOGGERS:
+            logging.getLogger(name).removeHandler(self.handler)
         self._stream.flush()
         self._stream.close()
+
+
+class _EventHandler(logging.Handler):
+    def __init__(self, log: JsonLinesLog) -> None:
+        super().__init__(logging.INFO)
+        self._log = log
+
+    def emit(self, record: logging.LogRecord) -> None:
+        self._log.event(record)
+
+
+def tree_nodes(root: py_trees.behaviour.Behaviour) -> list[dict[str, Any]]:
+    """Every node of the built tree: name, class, parent, leaf or not, and its emergency branch."""
+    out = []
+    for node in root.iterate():
+        branch = getattr(node, "branch", None)
+        out.append({"name": node.name, "class": type(node).__name__,
+                    "parent": node.parent.name if node.parent is not None else None,
+                    "leaf": not node.children, "branch": str(branch) if branch is not None else None})
+    return out
 
 
 class Runner:
@@ -154,6 +202,10 @@ class Runner:
     def run(self) -> RunResult:
         start = self._clock()
         self.prepare()
+        if self._jsonl is not None:
+            self._jsonl.write({"t": 0.0, "time": round(time.time(), 3), "tick": 0, "header": {
+                "mission": self._mission.name, "parameters": self._mission.parameters,
+                "pois_source": self._mission.pois_source.describe(), "nodes": tree_nodes(self.root)}})
         next_tick = earliest = start
         hold = threading.Event()  # never set: a plain wait
         Status = py_trees.common.Status
@@ -194,8 +246,12 @@ class Runner:
             self._record(self._snapshot(), self._clock() - start)
         result = self._result(self._clock() - start)
         if self._jsonl is not None:
-            self._jsonl.write({"t": round(self._clock() - start, 3), "time": round(time.time(), 3),
-                               "tick": self.ticks, "summary": result.summary()})
+            record: dict[str, Any] = {"t": round(self._clock() - start, 3), "time": round(time.time(), 3),
+                                      "tick": self.ticks, "summary": result.summary()}
+            events = self._jsonl.take_events()
+            if events:
+                record["events"] = events
+            self._jsonl.write(record)
             self._jsonl.close()
         return result
 
@@ -229,12 +285,15 @@ class Runner:
             value = blackboard.read(name)
             if value != self._last_keys.get(name):
                 self._last_keys[name] = keys[name] = value
-        if self._jsonl is not None and (changed_nodes or feedback or fields or keys):
+        events = self._jsonl.take_events() if self._jsonl is not None else []
+        if self._jsonl is not None and (changed_nodes or feedback or fields or keys or events):
             record = {"t": round(elapsed, 3), "time": round(time.time(), 3), "tick": self.ticks,
                       "nodes": changed_nodes,
                       "feedback": feedback, "telemetry": fields}
             if keys:
                 record["blackboard"] = keys
+            if events:
+                record["events"] = events
             self._jsonl.write(record)
 
     # -- outcome -----------------------------------------------------------

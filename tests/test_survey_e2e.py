@@ -278,3 +278,32 @@ def test_a_mission_file_flown_as_it_is_on_px4_lands_where_it_ends(make_sim, tmp_
     assert uploaded == [22, 16, 178, 16]  # no home slot on PX4
     landed = events(trace, "landed")
     assert len(landed) == 1 and from_home(landed[0]) > 100  # landed at the last waypoint, not home
+
+
+def test_replay_tells_the_flight_from_its_log(make_sim, tmp_path, capsys):
+    from executive.cli import main
+    code, summary, trace, err = fly(make_sim, tmp_path, faults=["battery:22@90"])
+    assert code == 1 and summary["emergency"] == "battery_low"
+    log = tmp_path / "run.jsonl"
+    assert main(["replay", str(log), "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    kinds = [e["kind"] for e in out["events"]]
+    texts = [e["text"] for e in out["events"]]
+    assert out["mission"] == "Campus do Vale survey" and out["summary"]["result"] == "aborted"
+    assert "WaitStandby started: waiting: GPS fix type None, need 3" in texts[0] or texts[0].startswith(
+        "WaitStandby started")
+    assert "UploadMission done: uploaded and verified 13 items" in texts
+    assert "command DO_SET_MODE GUIDED" in texts and "DO_SET_MODE -> ACCEPTED" in texts
+    assert any(t.startswith("EMERGENCY battery_low") for t in texts) and "BatteryLow fired: " in " ".join(texts)
+    assert kinds[-1] == "result" and texts[-1].startswith("aborted: battery_low")
+    assert not any(t.startswith("LinkLost") for t in texts)  # conditions that found nothing are no events
+    times = [e["t"] for e in out["events"]]
+    assert times == sorted(times)
+    assert main(["replay", str(log)]) == 0
+    text = capsys.readouterr().out
+    assert "emergency EMERGENCY battery_low" in text and text.splitlines()[0].startswith("Campus do Vale survey")
+    # and the tree at the last tick, from the same log
+    assert main(["render", str(ROOT / "missions" / "survey.yaml"), "-o", str(tmp_path / "at.dot"),
+                 "--at", str(log)]) == 0
+    dot = (tmp_path / "at.dot").read_text()
+    assert "guard: battery_low" in dot and "[SUCCESS]" in dot

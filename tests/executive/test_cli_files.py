@@ -129,3 +129,10 @@ def test_ports_lists_what_pyserial_sees(capsys, monkeypatch):
     assert main(["ports", "--json"]) == 0
     rows = json.loads(capsys.readouterr().out)
     assert rows[0]["device"] == "/dev/ttyACM0" and rows[0]["product"] == "Pixhawk1"
+
+
+def test_replay_of_a_file_that_is_no_flight_log_is_exit_2(tmp_path, capsys):
+    bad = tmp_path / "x.jsonl"
+    bad.write_text('{"a": 1}\n')
+    assert main(["replay", str(bad)]) == 2
+    assert "x.jsonl:1: a JSON line without 'tick'" in capsys.readouterr().err
