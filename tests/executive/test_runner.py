@@ -162,7 +162,10 @@ def test_json_lines_only_for_ticks_that_changed(tmp_path):
     snaps = iter([snapshot(time=float(i), battery_remaining_pct=100 - (i >= 4)) for i in range(100)])
     _runner(Scripted("Leaf", running=6), jsonl=JsonLinesLog(open(path, "w")), snap=lambda: next(snaps)).run()
     records = [json.loads(line) for line in open(path)]
-    ticks = [rec for rec in records if "tick" in rec and "summary" not in rec]
+    header = records[0]["header"]
+    assert header["nodes"] == [{"name": "Leaf", "class": "Scripted", "parent": None, "leaf": True, "branch": None}]
+    assert "summary" in records[-1] and "time" in records[-1]
+    ticks = [rec for rec in records[1:] if "tick" in rec and "summary" not in rec]
     assert [rec["tick"] for rec in ticks] == [1, 4, 7]
     assert ticks[0]["nodes"] == {"Leaf": "RUNNING"} and ticks[0]["feedback"] == {"Leaf": "working"}
     assert ticks[0]["telemetry"]["battery_remaining_pct"] == 100
