@@ -60,9 +60,11 @@ def _report(problems: Problems) -> int:
 def _connection(settings: ConnectionSettings, args: argparse.Namespace) -> LinkConfig:
     url = getattr(args, "connect", None) or settings.url or ""
     baud = getattr(args, "baud", None) or settings.baud
+    tlog = getattr(args, "tlog", None)
     return LinkConfig(url=url, baud=baud, source_system=settings.source_system,
                       source_component=settings.source_component, target_system=settings.target_system,
-                      link_timeout_s=settings.link_timeout_s, streams=False)
+                      link_timeout_s=settings.link_timeout_s, streams=False,
+                      tlog=str(flight_log_path(tlog, suffix=".tlog")) if tlog else None)
 
 
 def _open(config: LinkConfig, connect_timeout_s: float) -> MavlinkLink:
@@ -150,7 +152,7 @@ def _run_mission(mission: Mission, args: argparse.Namespace) -> int:
     return result.exit_code
 
 
-def flight_log_path(given: str, now: float | None = None) -> Path:
+def flight_log_path(given: str, now: float | None = None, suffix: str = ".jsonl") -> Path:
     """Where this flight's JSON-lines log goes; never over an earlier flight's.
 
     ``{time}`` in the name is the start time (``flight-{time}.jsonl``); a folder
@@ -161,7 +163,7 @@ def flight_log_path(given: str, now: float | None = None) -> Path:
     path = Path(given.replace("{time}", stamp))
     if given.endswith("/") or path.is_dir():
         path.mkdir(parents=True, exist_ok=True)
-        path = path / f"flight-{stamp}.jsonl"
+        path = path / f"flight-{stamp}{suffix}"
     if path.exists():
         path = path.with_name(f"{path.stem}-{stamp}{path.suffix}")
     n = 1
@@ -622,6 +624,9 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument("--log", metavar="FILE.jsonl|DIR/",
                    help="one JSON line per tick that changed something; {time} in the name is the start time, "
                         "a folder gets one file per flight, an existing file is never overwritten")
+    r.add_argument("--tlog", metavar="FILE.tlog|DIR/",
+                   help="a MAVLink telemetry log of every packet, both directions (QGroundControl, Mission "
+                        "Planner, MAVExplorer, mavlogdump.py); named as --log is")
     r.add_argument("--json", action="store_true", help="print the summary as one JSON object")
     r.add_argument("--sim", action="store_true", help="start the built-in simulator and fly against it")
     r.add_argument("--speedup", type=float, default=1.0, help="with --sim: simulated seconds per second")

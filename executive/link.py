@@ -20,6 +20,7 @@ from pymavlink import mavutil
 
 from executive.mission_transfer import TransferQueue
 from executive.telemetry import FLAVOUR_ARDUPILOT, TelemetryStore, flavour_of
+from executive.tlog import TelemetryLog
 
 mavlink = mavutil.mavlink
 log = logging.getLogger("bt_exec.link")
@@ -80,6 +81,7 @@ class LinkConfig:
     link_timeout_s: float = 3.0
     # False: ask for no telemetry streams until request_streams() (the CLI first checks whom it found)
     streams: bool = True
+    tlog: str | None = None  # a .tlog of every packet, both directions (executive.tlog)
 
 
 class MavlinkLink:
@@ -110,6 +112,7 @@ class MavlinkLink:
         self.on_protocol_event: Callable[[], None] | None = None
         self.transfers = TransferQueue()
         self._streams_wanted = config.streams
+        self.tlog: TelemetryLog | None = None
 
     # -- life cycle --------------------------------------------------------
     def open(self) -> None:
@@ -124,6 +127,8 @@ class MavlinkLink:
         # Speak MAVLink 2 from the first byte; pymavlink otherwise starts in 1.
         self._conn.WIRE_PROTOCOL_VERSION = "2.0"
         self._conn.mav.WIRE_PROTOCOL_VERSION = "2.0"
+        if self.config.tlog:
+            self.tlog = TelemetryLog(self.config.tlog)
         self._thread = threading.Thread(target=self._run, name="mavlink-reader", daemon=True)
         self._thread.start()
 
@@ -140,6 +145,8 @@ class MavlinkLink:
                 self._conn.close()
             except Exception:  # closing a dead port must not mask the real outcome
                 pass
+        if self.tlog is not None:
+            self.tlog.close()
 
     @property
     def mav(self) -> Any:
@@ -157,6 +164,8 @@ class MavlinkLink:
                 log.debug("send %s failed: %s", msg.get_type(), exc)
                 return
             self.messages_out += 1
+            if self.tlog is not None:
+                self.tlog.write(msg.get_msgbuf())
 
     def addressed_to_us(self, msg: Any) -> bool:
         """A reply meant for us, not for another GCS on the same link (targets 0 mean broadcast)."""
@@ -188,6 +197,8 @@ class MavlinkLink:
                 msg = None
             now = time.monotonic()
             if msg is not None:
+                if self.tlog is not None and msg.get_type() != "BAD_DATA":
+                    self.tlog.write(msg.get_msgbuf())
                 self._dispatch(msg, now)
             self._timers(now)
 

@@ -3,6 +3,7 @@
 import json
 import subprocess
 import sys
+from pathlib import Path
 
 import pytest
 
@@ -307,3 +308,28 @@ def test_replay_tells_the_flight_from_its_log(make_sim, tmp_path, capsys):
                  "--at", str(log)]) == 0
     dot = (tmp_path / "at.dot").read_text()
     assert "guard: battery_low" in dot and "[SUCCESS]" in dot
+
+
+def test_tlog_holds_both_directions_and_mavlogdump_reads_it(make_sim, tmp_path):
+    from pymavlink import mavutil
+    sim = make_sim(speedup=20, gps_delay_s=20, prearm_s=5)
+    tlog = tmp_path / "flight.tlog"
+    proc = subprocess.run([sys.executable, "-m", "executive.cli", "run", str(ROOT / "missions" / "survey.yaml"),
+                           "--connect", sim_url(sim), "--tlog", str(tlog), "-q"], capture_output=True, text=True,
+                          timeout=110, cwd=ROOT)
+    sim.stop()
+    assert proc.returncode == 0, proc.stderr
+    conn = mavutil.mavlink_connection(str(tlog), dialect="ardupilotmega")
+    kinds: dict[tuple[int, str], int] = {}
+    stamps = []
+    while (msg := conn.recv_match()) is not None:
+        key = (msg.get_srcComponent(), msg.get_type())
+        kinds[key] = kinds.get(key, 0) + 1
+        stamps.append(msg._timestamp)
+    assert kinds[(191, "HEARTBEAT")] > 3 and kinds[(1, "HEARTBEAT")] > 3  # ours and the autopilot's
+    assert kinds[(191, "MISSION_ITEM_INT")] == 13 and kinds[(191, "MISSION_COUNT")] == 1
+    assert kinds[(1, "MISSION_ACK")] >= 1 and kinds[(1, "GLOBAL_POSITION_INT")] > 10
+    assert stamps == sorted(stamps) and abs(stamps[-1] - __import__("time").time()) < 300
+    dump = subprocess.run([sys.executable, str(Path(sys.executable).parent / "mavlogdump.py"), "--types",
+                           "MISSION_COUNT", str(tlog)], capture_output=True, text=True, timeout=60)
+    assert dump.returncode == 0 and "MISSION_COUNT {target_system : 1" in dump.stdout

@@ -1,0 +1,37 @@
+"""A standard MAVLink telemetry log (``.tlog``): every packet, both directions, as QGroundControl writes one.
+
+Each record is the time (microseconds since the Unix epoch, 8 bytes big-endian)
+followed by the packet's bytes as they went over the wire: what pymavlink's
+``mavlogdump.py``, MAVExplorer, QGroundControl and Mission Planner read.
+"""
+
+from __future__ import annotations
+
+import struct
+import threading
+import time
+from pathlib import Path
+from typing import BinaryIO
+
+
+class TelemetryLog:
+    def __init__(self, path: Path | str) -> None:
+        self.path = Path(path)
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        self._file: BinaryIO | None = open(self.path, "xb")
+        self._lock = threading.Lock()
+        self.packets = 0
+
+    def write(self, packet: bytes, when: float | None = None) -> None:
+        usec = int((time.time() if when is None else when) * 1e6)
+        with self._lock:
+            if self._file is None or not packet:
+                return
+            self._file.write(struct.pack(">Q", usec) + bytes(packet))
+            self.packets += 1
+
+    def close(self) -> None:
+        with self._lock:
+            if self._file is not None:
+                self._file.close()
+                self._file = None
