@@ -29,7 +29,7 @@ from executive.yaml_source import Problems
 mavlink = mavutil.mavlink
 
 log = logging.getLogger("bt_exec")
-COMMANDS = ("run", "check", "sim", "upload", "download", "show", "plan", "render", "ports", "replay")
+COMMANDS = ("run", "check", "sim", "upload", "download", "show", "plan", "render", "ports", "replay", "report")
 Transfer = MissionUpload | MissionDownload | RefusedTransfer
 
 
@@ -243,6 +243,18 @@ def cmd_replay(args: argparse.Namespace) -> int:
         print(event.line())
     if summary is None:
         print("(no summary: the run did not end, or its log was cut short)")
+    return EXIT_COMPLETED
+
+
+def cmd_report(args: argparse.Namespace) -> int:
+    from executive.replay import ReplayError
+    from executive.report import ReportError, write_report
+    try:
+        flight = write_report(Path(args.log), Path(args.output), Path(args.tlog) if args.tlog else None)
+    except (ReplayError, ReportError) as exc:
+        print(f"bt-exec: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    print(f"{args.output}: report of {args.log} ({(flight.summary or {}).get('result', 'no result')})")
     return EXIT_COMPLETED
 
 
@@ -667,6 +679,12 @@ def _parser() -> argparse.ArgumentParser:
     rp.add_argument("--json", action="store_true", help="print it as one JSON object")
     common(rp)
 
+    rr = sub.add_parser("report", help="a self-contained HTML report of a flight from its --log (and --tlog)")
+    rr.add_argument("log", metavar="LOG.jsonl")
+    rr.add_argument("--tlog", metavar="FILE.tlog", help="the flight's telemetry log, for the track at full rate")
+    rr.add_argument("-o", "--output", required=True, metavar="report.html")
+    common(rr)
+
     po = sub.add_parser("ports", help="list the serial ports (to find the Pixhawk or the Pi's UART)")
     po.add_argument("--json", action="store_true", help="print them as one JSON list")
     common(po)
@@ -745,7 +763,7 @@ def main(argv: list[str] | None = None) -> int:
         return run(args)
     handler = {"run": cmd_run, "check": cmd_check, "upload": cmd_upload, "download": cmd_download,
                "show": cmd_show, "plan": cmd_plan, "render": cmd_render, "ports": cmd_ports,
-               "replay": cmd_replay}[args.command]
+               "replay": cmd_replay, "report": cmd_report}[args.command]
     try:
         return handler(args)
     except KeyboardInterrupt:  # before the runner's own SIGINT handling is in place
