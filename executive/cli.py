@@ -135,8 +135,17 @@ def _run_mission(mission: Mission, args: argparse.Namespace) -> int:
             log_path = flight_log_path(args.log)
             log.info("flight log: %s", log_path)
             jsonl = JsonLinesLog(open(log_path, "x", buffering=1))
+        view = None
+        if args.watch:
+            from executive.watch import LiveView
+            view = LiveView.for_terminal(sys.stdout)
+            if view is None:
+                log.warning("--watch needs a terminal on stdout; no live view")
+            elif not args.verbose:  # the view says what the INFO lines would; keep stderr to warnings
+                for handler in logging.getLogger().handlers:
+                    handler.setLevel(max(handler.level, logging.WARNING))
         runner = Runner(root, link.store.snapshot, Vehicle(link), ctx, args.tick_hz or mission.tick_hz,
-                        jsonl=jsonl)
+                        jsonl=jsonl, view=view)
         link.store.on_safety_change = runner.wake.set
         link.on_protocol_event = runner.wake.set
 
@@ -640,6 +649,9 @@ def _parser() -> argparse.ArgumentParser:
                    help="a MAVLink telemetry log of every packet, both directions (QGroundControl, Mission "
                         "Planner, MAVExplorer, mavlogdump.py); named as --log is")
     r.add_argument("--json", action="store_true", help="print the summary as one JSON object")
+    r.add_argument("--watch", action="store_true",
+                   help="a live view in the terminal: the tree with statuses and a status line (not when "
+                        "stdout is no terminal)")
     r.add_argument("--sim", action="store_true", help="start the built-in simulator and fly against it")
     r.add_argument("--speedup", type=float, default=1.0, help="with --sim: simulated seconds per second")
     r.add_argument("--sim-fault", action="append", default=[], metavar="KIND:VALUE[@T]",

@@ -167,8 +167,10 @@ class Runner:
                  vehicle: VehicleInterface, mission: MissionContext, tick_hz: float = 10.0,
                  jsonl: JsonLinesLog | None = None, wake: threading.Event | None = None,
                  clock: Callable[[], float] = time.monotonic,
-                 wait: Callable[[threading.Event, float], bool] | None = None) -> None:
+                 wait: Callable[[threading.Event, float], bool] | None = None,
+                 view: Any = None) -> None:
         self.root = root
+        self._view = view  # executive.watch.LiveView, or None
         self.tree = py_trees.trees.BehaviourTree(root)
         self._snapshot = snapshot
         self._vehicle = vehicle
@@ -233,6 +235,8 @@ class Runner:
             self.tick_times.append(now)
             earliest = now + MIN_TICK_GAP_S
             self._record(snapshot, now - start)
+            if self._view is not None:
+                self._view.update(self.root, snapshot, {k: blackboard.read(k) for k in LOGGED_KEYS})
             if self.root.status in (Status.SUCCESS, Status.FAILURE):
                 break
             if not early:

@@ -380,3 +380,42 @@ def test_report_of_a_survey_with_an_emergency_in_a_real_browser(make_sim, tmp_pa
     purple = ((abs(rgb[..., 0] - 0.58) < 0.08) & (abs(rgb[..., 1] - 0.40) < 0.08) & (abs(rgb[..., 2] - 0.74)
                                                                                      < 0.08)).sum()
     assert drawn > 0.05 and red > 200 and purple > 50, (drawn, red, purple)
+
+
+def test_watch_draws_on_a_terminal_and_stays_out_of_a_pipe(make_sim, tmp_path):
+    import os
+    import pty
+    import threading
+    args = [sys.executable, "-m", "executive.cli", "run", str(ROOT / "missions" / "survey.yaml"), "--watch"]
+    sim = make_sim(speedup=20, gps_delay_s=20, prearm_s=5)
+    piped = subprocess.run(args + ["--connect", sim_url(sim)], capture_output=True, text=True, timeout=110, cwd=ROOT)
+    sim.stop()
+    assert piped.returncode == 0 and "\x1b[2J" not in piped.stdout and "needs a terminal" in piped.stderr
+    sim = make_sim(speedup=20, gps_delay_s=20, prearm_s=5)
+    master, slave = pty.openpty()
+    chunks: list[bytes] = []
+
+    def read():
+        while True:
+            try:
+                data = os.read(master, 65536)
+            except OSError:
+                return
+            if not data:
+                return
+            chunks.append(data)
+    reader = threading.Thread(target=read, daemon=True)
+    reader.start()
+    proc = subprocess.run(args + ["--connect", sim_url(sim)], stdout=slave, stderr=subprocess.PIPE, timeout=110,
+                          cwd=ROOT)
+    sim.stop()
+    os.close(slave)
+    reader.join(5)
+    os.close(master)
+    screen = b"".join(chunks).decode(errors="replace")
+    assert proc.returncode == 0
+    frames = screen.count("\x1b[2J")
+    ticks = 10 * 12  # a ~10 s flight at 10 Hz, and the early wakes
+    assert 5 < frames < ticks  # redrawn on changes, not on every tick
+    assert "MonitorMission" in screen and "PoIs 10/10" in screen and "mode AUTO | ARMED" in screen
+    assert proc.stderr.count(b" INFO ") <= 2  # past the connection, the view says what the INFO lines would
