@@ -544,14 +544,15 @@ def cmd_upload(args: argparse.Namespace) -> int:
             print(f"{path}: {exc}", file=sys.stderr)
             return EXIT_BAD_INPUT
         timeouts = TransferTimeouts(args.timeout, args.item_timeout, args.retries)
-        up = _finished(vehicle.upload_mission(items, timeouts))
+        bar = sys.stderr.isatty() and not args.json
+        up = _finished(vehicle.upload_mission(items, timeouts), "upload", bar)
         out: dict[str, Any] = {"result": str(up.outcome), "items": len(items), "seconds": _r(up.seconds),
                                "verified": False, "verify_s": None}
         if up.detail:
             out["detail"] = up.detail
         ack_lost = up.outcome is TransferResult.TIMEOUT and up.last_item_requested
         if (up.ok or ack_lost) and args.verify:
-            down = _finished(vehicle.download_mission(timeouts))
+            down = _finished(vehicle.download_mission(timeouts), "read-back", bar)
             out["verify_s"] = _r(down.seconds)
             mismatch = compare_readback(items, down.items, storage_for(vehicle.flavour)) if down.ok else None
             diff = str(mismatch) if mismatch else (None if down.ok else f"read-back {down.outcome}")
@@ -584,10 +585,21 @@ def _open_for_transfer(args: argparse.Namespace) -> MavlinkLink | None:
         return None
 
 
-def _finished(transfer: Transfer) -> Transfer:
-    """Wait for a transfer the reader thread drives; its own timeouts bound the wait."""
+def _finished(transfer: Transfer, what: str = "", bar: bool = False) -> Transfer:
+    """Wait for a transfer the reader thread drives; its own timeouts bound the wait. With ``bar`` (stderr
+    is a terminal) a progress bar is drawn while it runs."""
+    from executive.watch import progress_bar
+    shown = None
     while not transfer.finished:
+        if bar and not isinstance(transfer, RefusedTransfer) and transfer.total:
+            now = (transfer.done_items, transfer.total)
+            if now != shown:
+                sys.stderr.write(f"\r{what} {progress_bar(*now)}")
+                sys.stderr.flush()
+                shown = now
         time.sleep(0.005)
+    if bar and not isinstance(transfer, RefusedTransfer) and transfer.total:
+        sys.stderr.write(f"\r{what} {progress_bar(transfer.done_items, transfer.total)}\n")
     return transfer
 
 

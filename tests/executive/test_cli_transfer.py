@@ -2,6 +2,7 @@
 
 import json
 import struct
+import sys
 
 from executive.cli import main
 from tests.conftest import ROOT, read_trace, sim_url
@@ -189,3 +190,11 @@ def test_a_downloaded_plan_reads_back_as_what_was_uploaded(make_sim, tmp_path, c
 def test_download_to_an_unknown_suffix_is_refused_before_connecting(tmp_path, capsys):
     assert main(["download", "--connect", "udpin:127.0.0.1:9", "-o", str(tmp_path / "x.kml")]) == 2
     assert "expected a name ending" in capsys.readouterr().err
+
+
+def test_upload_draws_a_progress_bar_on_a_terminal(make_sim, capsys, monkeypatch):
+    sim = make_sim()
+    monkeypatch.setattr(sys.stderr, "isatty", lambda: True, raising=False)
+    assert main(["upload", str(ROOT / "missions" / "survey.yaml"), "--connect", sim_url(sim)]) == 0
+    err = capsys.readouterr().err
+    assert "\rupload [####################] 13/13\n" in err and "\rread-back [" in err
