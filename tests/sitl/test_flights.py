@@ -249,3 +249,34 @@ def test_arducopters_own_battery_failsafe_takes_over_and_the_executive_yields(ar
     acting = [m for m in relay.messages(after=crossed + 1, kinds=("COMMAND_LONG", "SET_MODE", "MISSION_COUNT"))
               if not (m.get_type() == "COMMAND_LONG" and m.command in (511, 512))]
     assert acting == [], [m.to_dict() for m in acting]
+
+
+def _own_mission(tmp_path, end):
+    """A WPL of our own near SITL's home that ends on a waypoint (no RTL, no LAND), flown as it is."""
+    lat, lon, alt = HOME
+    rows = [(16, 0, 0, 0, lat, lon, alt), (22, 3, 0, 0, lat, lon, 15), (16, 3, 0, 0, lat + 0.0008, lon, 15),
+            (178, 2, 1, 5, 0, 0, 0), (16, 3, 0, 0, lat + 0.0008, lon + 0.0009, 15)]
+    (tmp_path / "own.waypoints").write_text("QGC WPL 110\n" + "".join(
+        f"{i}\t{int(i == 0)}\t{frame}\t{cmd}\t{p1}\t{p2}\t0\t0\t{la}\t{lo}\t{a}\t1\n"
+        for i, (cmd, frame, p1, p2, la, lo, a) in enumerate(rows)))
+    mission = tmp_path / "own.yaml"
+    mission.write_text(f"name: own items\ntree: {ROOT / 'trees' / 'survey.yaml'}\n"
+                       f"pois: {{file: own.waypoints, use: mission}}\n"
+                       f"parameters: {{altitude_m: 15, end: {end}, max_distance_m: 800, max_altitude_m: 120}}\n")
+    return mission, (lat + 0.0008, lon + 0.0009)
+
+
+@pytest.mark.parametrize("end", ["rtl", "land"])
+def test_a_mission_file_that_ends_on_a_waypoint_is_brought_down_as_end_says(autopilot, tmp_path, end):
+    mission, last = _own_mission(tmp_path, end)
+    code, summary, err, log = fly(autopilot, tmp_path, str(mission))
+    assert code == 0, f"{summary}\n{err[-3000:]}"
+    assert summary["result"] == "completed" and summary["pois_reached"] == summary["pois_total"] == 2
+    assert "EMERGENCY" not in err
+    telemetry, _ = flight_log(log)
+    assert telemetry["armed"] is False
+    where = (telemetry["lat_deg"], telemetry["lon_deg"])
+    if end == "rtl":
+        assert distance_m(HOME[0], HOME[1], *where) < 5
+    else:
+        assert distance_m(*last, *where) < 10  # landed where the mission left it
