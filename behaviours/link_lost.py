@@ -5,11 +5,12 @@ from __future__ import annotations
 import logging
 from typing import Any
 
+from pymavlink.dialects.v20 import ardupilotmega as mavlink
+
 from behaviours.base import Status
 from behaviours.emergency import EmergencyCondition
 from executive.blackboard import Emergency
 from executive.ports import Port
-from executive.telemetry import mavlink
 
 log = logging.getLogger("bt_exec.emergency")
 

@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+from pymavlink.dialects.v20 import ardupilotmega as mavlink
+
 from behaviours.base import Leaf, Status
 from executive.ports import Port
-from executive.telemetry import Snapshot, mavlink
+from executive.telemetry import Snapshot
 
 
 def not_ready_reason(t: Snapshot, min_fix_type: int, require_ekf: bool) -> str | None:

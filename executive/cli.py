@@ -10,13 +10,12 @@ import sys
 import time
 from pathlib import Path
 from types import FrameType
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-from pymavlink import mavutil
+from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from executive import __version__, blackboard
 from executive.blackboard import MissionContext
-from executive.link import LinkConfig, LinkError, MavlinkLink
 from executive.loader import ConnectionSettings, Mission, load_any, load_mission
 from executive.mission_items import MissionItem
 from executive.mission_transfer import DEFAULT_TIMEOUTS, MissionDownload, MissionUpload, RefusedTransfer
@@ -26,7 +25,9 @@ from executive.telemetry import Snapshot
 from executive.vehicle import Vehicle
 from executive.yaml_source import Problems
 
-mavlink = mavutil.mavlink
+if TYPE_CHECKING:  # the link (and pymavlink's mavutil, and numpy with it) loads only for commands that connect
+    from executive.link import LinkConfig, MavlinkLink
+
 
 log = logging.getLogger("bt_exec")
 COMMANDS = ("run", "check", "sim", "upload", "download", "show", "plan", "render", "ports", "replay", "report")
@@ -58,6 +59,7 @@ def _report(problems: Problems) -> int:
 
 
 def _connection(settings: ConnectionSettings, args: argparse.Namespace) -> LinkConfig:
+    from executive.link import LinkConfig
     url = getattr(args, "connect", None) or settings.url or ""
     baud = getattr(args, "baud", None) or settings.baud
     tlog = getattr(args, "tlog", None)
@@ -68,6 +70,7 @@ def _connection(settings: ConnectionSettings, args: argparse.Namespace) -> LinkC
 
 
 def _open(config: LinkConfig, connect_timeout_s: float) -> MavlinkLink:
+    from executive.link import LinkError, MavlinkLink
     link = MavlinkLink(config)
     link.open()
     log.info("waiting up to %g s for an autopilot on %s", connect_timeout_s, config.url)
@@ -111,6 +114,7 @@ def cmd_run(args: argparse.Namespace) -> int:
 
 
 def _run_mission(mission: Mission, args: argparse.Namespace) -> int:
+    from executive.link import LinkError
     config = _connection(mission.connection, args)
     if not config.url:
         print(f"bt-exec: {mission.path}: no connection url; give --connect URL", file=sys.stderr)
@@ -578,6 +582,7 @@ def _r(v: float | None) -> float | None:
 
 
 def _open_for_transfer(args: argparse.Namespace) -> MavlinkLink | None:
+    from executive.link import LinkConfig, LinkError
     try:
         return _open(LinkConfig(url=args.connect, baud=args.baud, streams=False), args.connect_timeout)
     except LinkError as exc:

@@ -13,12 +13,11 @@ import logging
 import threading
 from typing import TYPE_CHECKING, Any
 
-from pymavlink import mavutil
+from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 if TYPE_CHECKING:
     from executive.link import MavlinkLink
 
-mavlink = mavutil.mavlink
 log = logging.getLogger("bt_exec.command")
 
 IN_PROGRESS_EXTENSION_S = 3.0

@@ -8,7 +8,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from pymavlink import mavutil
+from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from executive.blackboard import MissionPlan
 from executive.mission_files.document import LANDING_COMMANDS, POI_COMMANDS, MissionDocument
@@ -16,8 +16,6 @@ from executive.mission_items import MissionItem, home_placeholder
 from executive.mission_storage import ignored_fields, storage_for
 from executive.pois import Poi
 from executive.telemetry import FLAVOUR_ARDUPILOT, FLAVOUR_PX4
-
-mavlink = mavutil.mavlink
 
 
 @dataclass(frozen=True)

@@ -6,9 +6,7 @@ import math
 from dataclasses import dataclass
 from typing import Any
 
-from pymavlink import mavutil
-
-mavlink = mavutil.mavlink
+from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 # A downloaded item may come back in the non-INT frame of the same kind
 # (ArduPilot reports MAV_FRAME_GLOBAL_RELATIVE_ALT for an item sent as _INT).

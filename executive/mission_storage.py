@@ -24,12 +24,10 @@ import struct
 from dataclasses import dataclass
 from typing import Any
 
-from pymavlink import mavutil
+from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from executive.mission_items import MissionItem
 from executive.telemetry import FLAVOUR_ARDUPILOT, FLAVOUR_PX4
-
-mavlink = mavutil.mavlink
 
 # -- how one field is kept -------------------------------------------------------
 F32 = "f32"     # float32, exact

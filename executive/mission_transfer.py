@@ -29,7 +29,7 @@ from collections import deque
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
-from pymavlink import mavutil
+from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from executive.commands import command_name
 from executive.mission_items import MissionItem
@@ -37,7 +37,6 @@ from executive.mission_items import MissionItem
 if TYPE_CHECKING:
     from executive.link import MavlinkLink
 
-mavlink = mavutil.mavlink
 log = logging.getLogger("bt_exec.mission")
 
 

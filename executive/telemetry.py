@@ -14,9 +14,7 @@ import time
 from dataclasses import dataclass
 from typing import Any, Callable
 
-from pymavlink import mavutil
-
-mavlink = mavutil.mavlink
+from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 FLAVOUR_ARDUPILOT = "ardupilot"
 FLAVOUR_PX4 = "px4"
@@ -254,6 +252,7 @@ class TelemetryStore:
         v["base_mode"] = m.base_mode
         v["custom_mode"] = m.custom_mode
         v["armed"] = bool(m.base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED)
+        from pymavlink import mavutil  # loaded by the link already; `check` never needs it (or its numpy)
         v["mode"] = mavutil.mode_string_v10(m)
 
     def _sys_status(self, m: Any) -> None:

@@ -18,7 +18,7 @@ import time
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Callable, Protocol
 
-from pymavlink import mavutil
+from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from executive.commands import CommandRequest, CommandResult, command_name
 from executive.mission_items import MissionItem
@@ -36,7 +36,6 @@ from executive.telemetry import FLAVOUR_ARDUPILOT, FLAVOUR_PX4
 if TYPE_CHECKING:
     from executive.link import MavlinkLink
 
-mavlink = mavutil.mavlink
 log = logging.getLogger("bt_exec.vehicle")
 
 # PX4 sends its second COMMAND_ACK for DO_SET_MODE ~10 ms after the first (at 1x, on SITL);
@@ -251,6 +250,7 @@ class Vehicle:
 
     def _mode_params(self, name: str) -> tuple[float, ...] | None:
         """DO_SET_MODE params: PX4 takes main and sub mode, ArduPilot one custom_mode."""
+        from pymavlink import mavutil  # loaded by the link already; `check` never needs it (or its numpy)
         if self.flavour == FLAVOUR_PX4:
             if name not in mavutil.px4_map:
                 return None

@@ -13,12 +13,13 @@ import dataclasses
 from typing import Any
 
 import py_trees
+from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from executive import blackboard
 from executive.commands import CommandResult
 from executive.mission_items import MissionItem
 from executive.mission_transfer import DEFAULT_TIMEOUTS, TransferResult, TransferTimeouts
-from executive.telemetry import FLAVOUR_ARDUPILOT, FLAVOUR_PX4, Snapshot, mavlink
+from executive.telemetry import FLAVOUR_ARDUPILOT, FLAVOUR_PX4, Snapshot
 from executive.vehicle import MODE_ROLES, ModeRoles, RefusedRequest, VehicleInterface
 
 ACCEPTED = CommandResult.ACCEPTED

@@ -12,12 +12,10 @@ import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from pymavlink import mavutil
+from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from executive.mission_items import MissionItem
 from executive.pois import Poi
-
-mavlink = mavutil.mavlink
 
 Params = tuple[float, float, float, float, float, float, float]
 

@@ -15,14 +15,12 @@ import math
 from pathlib import Path
 from typing import Any
 
-from pymavlink import mavutil
+from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
-from executive.mission_files.document import FenceShape, MissionDocument, SourceItem
+from executive.mission_files.document import FENCE_COMMANDS, FenceShape, MissionDocument, SourceItem
 from executive.mission_files.json_source import load_json, where
 from executive.mission_files.wpl import check_item
 from executive.yaml_source import Problems, SchemaError
-
-mavlink = mavutil.mavlink
 
 # firmwareType in a plan: MAV_AUTOPILOT
 FIRMWARE = {"ardupilot": mavlink.MAV_AUTOPILOT_ARDUPILOTMEGA, "px4": mavlink.MAV_AUTOPILOT_PX4}
@@ -87,7 +85,7 @@ def _item(path: Path, node: Any, json_path: str) -> list[SourceItem]:
     if kind != "SimpleItem":
         raise SchemaError(at, f'item type {kind!r}: expected "SimpleItem" or "ComplexItem"')
     command, frame = node.get("command"), node.get("frame")
-    if not isinstance(command, int) or command not in mavlink.enums["MAV_CMD"]:
+    if not isinstance(command, int) or (command not in mavlink.enums["MAV_CMD"] and command not in FENCE_COMMANDS):
         raise SchemaError(at, f"command {command!r} is not a MAV_CMD of MAVLink (common and ardupilotmega)")
     if not isinstance(frame, int) or frame not in mavlink.enums["MAV_FRAME"]:
         raise SchemaError(at, f"frame {frame!r} is not a MAV_FRAME")

@@ -18,7 +18,7 @@ import math
 import re
 from pathlib import Path
 
-from pymavlink import mavutil
+from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from executive.mission_files.document import (
     FENCE_COMMANDS,
@@ -31,8 +31,6 @@ from executive.mission_files.document import (
 )
 from executive.pois import check_coordinate
 from executive.yaml_source import Problems, SchemaError
-
-mavlink = mavutil.mavlink
 
 HEADER = re.compile(r"^QGC\s+WPL\s+(\d+)\s*$")
 ROW_FIELDS = "index, current, frame, command, param1..4, lat, lon, alt, autocontinue"
@@ -119,7 +117,7 @@ def _row(path: Path, number: int, fields: list[str], expected: int) -> SourceIte
         raise SchemaError(where, f"param1..7 must be numbers: {' '.join(fields[4:11])}") from None
     if index != expected:
         raise SchemaError(where, f"row index {index}, expected {expected}: rows are numbered 0, 1, 2, … in order")
-    if command not in mavlink.enums["MAV_CMD"]:
+    if command not in mavlink.enums["MAV_CMD"] and command not in FENCE_COMMANDS:
         raise SchemaError(where, f"command {command} is not a MAV_CMD of MAVLink (common and ardupilotmega)")
     if frame not in mavlink.enums["MAV_FRAME"]:
         raise SchemaError(where, f"frame {frame} is not a MAV_FRAME")

@@ -1,11 +1,11 @@
 import math
 
 import pytest
+from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from behaviours import BuildMission
 from executive.pois import Poi
 from executive.ports import PortError
-from executive.telemetry import mavlink
 from tests.fakes import FLAVOUR_PX4, Board, FakeVehicle, Status
 
 POIS = [Poi(-30.0724, -51.1194), Poi(-30.0733, -51.1158, photo=True)]

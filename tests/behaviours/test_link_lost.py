@@ -1,5 +1,6 @@
+from pymavlink.dialects.v20 import ardupilotmega as mavlink
+
 from behaviours import LinkLost
-from executive.telemetry import mavlink
 from tests.fakes import Status, flying
 
 
