@@ -35,3 +35,13 @@ def test_a_bad_sim_argument_is_exit_2():
     proc = subprocess.run([sys.executable, "-m", "executive.cli", "sim", "--fault", "loss:0.1@5", "--duration", "0"],
                           capture_output=True, text=True, timeout=60, cwd=ROOT)
     assert proc.returncode == 2 and "takes no @T" in proc.stderr
+
+
+def test_check_loads_neither_the_link_nor_numpy_nor_the_simulator_nor_the_renderer():
+    """Start-up on the aircraft pays only for what a command needs (issue 12: check within 1.3x of the imports)."""
+    code = ("import sys, executive.cli; executive.cli.main(['check', 'missions/survey.yaml']); "
+            "print(sorted(m for m in ('numpy', 'pyproj', 'pymavlink.mavutil', 'executive.link', 'executive.sim', "
+            "'graphviz', 'matplotlib', 'executive.report', 'executive.render') if m in sys.modules))")
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT, timeout=60)
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.strip().splitlines()[-1] == "[]"
