@@ -1,7 +1,7 @@
 """Route length and planning time of PlanRoute's `best`, against the exact optimum and against LKH.
 
     .venv/bin/pip install -e '.[bench]'    # elkai: LKH, the reference solver (never used by the executive)
-    .venv/bin/python bench/route.py
+    .venv/bin/python -m bench route
 
 n <= 12: Held-Karp against brute force is in the tests; here the heuristic
 (`improve`, which `best` uses beyond 12) is also run on those instances and
@@ -39,11 +39,21 @@ def lkh_length(d) -> float:
     return float(sum(d[a][b] for a, b in zip(tour, tour[1:])))
 
 
-def main() -> None:
+def run(quick: bool = False, runs: int = 5, peers: list[str] | None = None) -> str:
+    import contextlib
+    import io
+    buf = io.StringIO()
+    with contextlib.redirect_stdout(buf):
+        main(quick)
+    return buf.getvalue().rstrip()
+
+
+def main(quick: bool = False) -> None:
+    seeds = range(1) if quick else SEEDS
     print("exact (Held-Karp) vs the heuristic, closed routes:")
-    for n in (8, 10, 12):
+    for n in ((8,) if quick else (8, 10, 12)):
         gaps, times = [], []
-        for seed in SEEDS:
+        for seed in seeds:
             pts = instance(n, "random", seed)
             d = distance_matrix([START, *pts])
             t = time.perf_counter()
@@ -54,10 +64,10 @@ def main() -> None:
         print(f"  n={n:3d}: heuristic {max(gaps):.2f} % above the optimum at worst; "
               f"Held-Karp {statistics.median(times) * 1000:.1f} ms (median)")
     print("best vs LKH (elkai), closed routes:")
-    for n in (50, 100, 200):
+    for n in ((50,) if quick else (50, 100, 200)):
         for kind in ("random", "clustered"):
             gaps, times = [], []
-            for seed in SEEDS:
+            for seed in seeds:
                 pts = instance(n, kind, seed)
                 t = time.perf_counter()
                 plan = plan_route(START, pts, "best", closed=True)

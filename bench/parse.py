@@ -4,15 +4,14 @@ A real ArduCopter asked for every stream sends over 400 messages/s; this
 measures the link's per-message work (pymavlink parse + target filter +
 TelemetryStore.update + protocol handlers) on this machine, without sockets.
 
-    python bench/parse_rate.py [N]
+    .venv/bin/python -m bench parse
 """
 
-import sys
 import time
 
 from pymavlink.dialects.v20 import ardupilotmega as M
 
-import executive  # noqa: F401
+from bench.common import alternate, save
 from executive.link import LinkConfig, MavlinkLink
 
 
@@ -34,22 +33,26 @@ def traffic(n: int) -> bytes:
     return bytes(out)
 
 
-def main(n: int = 100_000) -> None:
-    data = traffic(n)
+def _once(data: bytes, n: int) -> float:
     link = MavlinkLink(LinkConfig(url="udpout:127.0.0.1:9"))
     link.target_system, link.target_component, link.flavour = 1, 1, "ardupilot"
     link.discovered.set()
     parser = M.MAVLink(None)
     t0 = time.perf_counter()
-    msgs = parser.parse_buffer(data)
-    t1 = time.perf_counter()
-    for msg in msgs:
-        link._dispatch(msg, t1)
-    t2 = time.perf_counter()
-    rate = n / (t2 - t0)
-    print(f"{n} messages: parse {n / (t1 - t0):,.0f}/s, parse+fold {rate:,.0f}/s "
-          f"({1e6 / rate:.1f} us each; {rate / 400:,.0f}x a full ArduCopter stream of 400/s)")
+    for msg in parser.parse_buffer(data):
+        link._dispatch(msg, t0)
+    return (time.perf_counter() - t0) / n  # seconds per message
 
 
-if __name__ == "__main__":
-    main(int(sys.argv[1]) if len(sys.argv) > 1 else 100_000)
+def run(quick: bool = False, runs: int = 5, peers: list[str] | None = None) -> str:
+    n = 2_000 if quick else 100_000
+    data = traffic(n)
+    figures = alternate({"parse + fold": lambda: _once(data, n)}, runs, "parse", f"{n} messages")
+    save("parse", figures)
+    f = figures[0]
+    if f.error or f.median is None:
+        return f"parse: failed: {f.error}"
+    rate = 1 / f.median
+    return (f"Reader path (pymavlink parse + target filter + telemetry fold), median of {runs}: "
+            f"{rate:,.0f} messages/s ({f.median * 1e6:.1f} µs each; {rate / 400:,.0f}× a full ArduCopter "
+            f"stream of 400/s)")

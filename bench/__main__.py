@@ -1,0 +1,66 @@
+"""``python -m bench [NAME ...] [--quick] [--runs N] [--peer URL]``: every benchmark, or the ones named.
+
+Run with the project's venv (``.venv/bin/python -m bench``) after README's install; the upload comparison needs
+the test extra (MAVSDK), the route one the bench extra (elkai). ``--quick`` runs tiny sizes once, for CI, so that
+the benchmarks do not rot; no benchmark asserts on a time.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+
+BENCHMARKS = {
+    "upload": "mission upload: bt-exec vs MAVSDK's MissionRaw vs a plain pymavlink loop, on each peer",
+    "startup": "bt-exec check and --help against the import floor",
+    "route": "PlanRoute's best against the exact optimum and LKH (elkai)",
+    "survey": "the flagship survey's wall time on the simulator",
+    "parse": "the link's reader path, messages per second",
+}
+NEEDS = {"upload": ["pymavlink", "mavsdk", "executive"], "startup": ["executive"],
+         "route": ["numpy", "pyproj", "elkai", "executive"], "survey": ["executive"], "parse": ["executive"]}
+INSTALL = {"mavsdk": ".venv/bin/pip install -e '.[test]'", "elkai": ".venv/bin/pip install -e '.[bench]'"}
+
+
+def missing(name: str) -> list[str]:
+    out = []
+    for module in NEEDS[name]:
+        try:
+            importlib.import_module(module)
+        except ImportError:
+            out.append(module)
+    return out
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(prog="python -m bench", description=__doc__,
+                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("names", nargs="*", metavar="NAME", help=", ".join(BENCHMARKS))
+    p.add_argument("--quick", action="store_true", help="tiny sizes, one run each (CI)")
+    p.add_argument("--runs", type=int, default=5, help="runs per contender, alternated [5]")
+    p.add_argument("--peer", action="append", default=[], metavar="URL",
+                   help="also upload to this autopilot (a pymavlink connection string)")
+    args = p.parse_args(argv)
+    names = args.names or list(BENCHMARKS)
+    unknown = [n for n in names if n not in BENCHMARKS]
+    if unknown:
+        print(f"python -m bench: unknown benchmark {', '.join(unknown)}; choose from {', '.join(BENCHMARKS)}",
+              file=sys.stderr)
+        return 2
+    code = 0
+    for name in names:
+        absent = missing(name)
+        if absent:
+            how = "; ".join(sorted({INSTALL.get(m, ".venv/bin/pip install -e .") for m in absent}))
+            print(f"{name}: skipped, {', '.join(absent)} not importable by {sys.executable} ({how})")
+            code = 1
+            continue
+        module = importlib.import_module(f"bench.{name}")
+        print(module.run(quick=args.quick, runs=1 if args.quick else args.runs, peers=args.peer))
+        print()
+    return code
+
+
+if __name__ == "__main__":
+    sys.exit(main())

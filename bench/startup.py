@@ -1,0 +1,54 @@
+"""Start-up: ``bt-exec check missions/survey.yaml`` and ``bt-exec --help`` against the import floor.
+
+The floor is ``python -c "import py_trees, pymavlink.dialects.v20.ardupilotmega, yaml"``: what any executive built
+on these parts must load. Each run is a fresh process; wall time, and its peak RSS (``wait4``'s rusage of that
+child), alternated run by run. Goal: within 1.3x of the floor.
+"""
+
+from __future__ import annotations
+
+import os
+import statistics
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+from bench.common import alternate, save, table
+
+ROOT = Path(__file__).resolve().parent.parent
+COMMANDS = {
+    "import floor": [sys.executable, "-c", "import py_trees, pymavlink.dialects.v20.ardupilotmega, yaml"],
+    "bt-exec check missions/survey.yaml": [sys.executable, "-m", "executive.cli", "check", "missions/survey.yaml"],
+    "bt-exec --help": [sys.executable, "-m", "executive.cli", "--help"],
+}
+
+
+def _timed(argv: list[str], rss: list[float]) -> float:
+    t0 = time.perf_counter()
+    proc = subprocess.Popen(argv, cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    _, status, usage = os.wait4(proc.pid, 0)
+    elapsed = time.perf_counter() - t0
+    proc.returncode = os.waitstatus_to_exitcode(status)
+    if proc.returncode != 0:
+        raise RuntimeError(f"{' '.join(argv[1:])} exited {proc.returncode}")
+    rss.append(usage.ru_maxrss / 1024)  # KB -> MB
+    return elapsed
+
+
+def run(quick: bool = False, runs: int = 5, peers: list[str] | None = None) -> str:
+    rss: dict[str, list[float]] = {name: [] for name in COMMANDS}
+    runs = max(runs, 1)
+    figures = alternate({name: (lambda a=argv, r=rss[name]: _timed(a, r)) for name, argv in COMMANDS.items()},
+                        runs, "startup", "wall time")
+    floor = figures[0]
+    rows = []
+    for f in figures:
+        mb = statistics.median(rss[f.contender]) if rss[f.contender] else None
+        f.extra["peak_rss_mb"] = mb
+        row = f.row(1.0, " s", floor)
+        floor_mb = floor.extra.get("peak_rss_mb")
+        rows.append(row + ([f"{mb:.1f} MB", f"{mb / floor_mb:.2f}×" if floor_mb else ""] if mb else ["", ""]))
+    save("startup", figures)
+    return table(f"Start-up, median of {runs} alternated runs", ["case", "command", "wall", "min", "max",
+                                                                 "÷ floor", "peak RSS", "÷ floor"], rows)
