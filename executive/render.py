@@ -12,7 +12,6 @@ parameters its tree or mission set.
 
 from __future__ import annotations
 
-import json
 import shutil
 from dataclasses import dataclass
 from pathlib import Path
@@ -73,24 +72,18 @@ def _label(node: NodeSpec, name: str, registry: LeafRegistry) -> tuple[str, str,
 
 def statuses_at(log_path: Path, tick: int | None = None) -> tuple[dict[str, str], int]:
     """Every node's status at ``tick`` (default: the last) from a JSON-lines tick log, and the tick used."""
+    from executive.replay import ReplayError, records
     status: dict[str, str] = {}
     last = 0
     try:
-        lines = Path(log_path).read_text().splitlines()
-    except OSError as exc:
-        raise RenderError(f"{log_path}: cannot read: {exc.strerror or exc}") from None
-    for number, line in enumerate(lines, start=1):
-        if not line.strip():
-            continue
-        try:
-            record = json.loads(line)
-        except ValueError:
-            raise RenderError(f"{log_path}:{number}: not a JSON line of a bt-exec --log file") from None
-        t = record.get("tick", 0)
-        if tick is not None and t > tick:
-            break
-        status.update(record.get("nodes") or {})
-        last = t
+        for _, record in records(log_path):
+            t = record["tick"]
+            if tick is not None and t > tick:
+                break
+            status.update(record.get("nodes") or {})
+            last = t
+    except ReplayError as exc:
+        raise RenderError(str(exc)) from None
     return status, last
 
 
