@@ -39,13 +39,12 @@ def plan_flight(document: MissionDocument, use: str, build: BuildParameters, rou
     """
     if use == "mission" and document.is_mission:
         plan = mission_from_file(document, flavour)
-        first = 1 if plan.home_slot else 0
         file_roles = (("home",) if plan.home_slot else ()) + tuple(it.where for it in document.items or ())
         ordered, route_plan = list(document.pois), None
         if route is not None and ordered:
             ordered, route_plan = plan_pois(ordered, start or (ordered[0].lat, ordered[0].lon), route,
                                             keep_order=True)
-        assert len(file_roles) == len(plan.items) and first in (0, 1)
+        assert len(file_roles) == len(plan.items)
         return FlightPlan(plan, tuple(ordered), route_plan, file_roles)
     pois = list(document.pois)
     if not pois:
