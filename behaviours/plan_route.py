@@ -8,7 +8,7 @@ from typing import Any
 
 from behaviours.base import Leaf, Status
 from executive.ports import Port, reads, updates, writes
-from executive.route import METHODS, RouteParameters, battery_shortfall, beyond_fence, plan_pois
+from executive.route import METHODS, RouteParameters, RoutePlanning, battery_shortfall, beyond_fence
 
 log = logging.getLogger("bt_exec.behaviours")
 _DEFAULTS = RouteParameters(altitude_m=0.0)
@@ -20,6 +20,8 @@ class PlanRoute(Leaf):
     up to 12 PoIs), closed back home for ``end: rtl`` and open for ``end:
     land``. A mission file flown as it is (``use: mission``) keeps its order.
 
+    The planning runs in a worker process (:class:`executive.route.RoutePlanning`),
+    so the tree keeps ticking, and its emergencies act, however long it takes.
     Then checks the flight before anything is uploaded: every PoI within
     ``max_distance_m`` of home, and the estimated flight time (climb, legs at
     ``cruise_speed_mps``, holds, return, descent) as a share of the pack's
@@ -29,10 +31,10 @@ class PlanRoute(Leaf):
     ``pois``, ``file_mission`` (optional). Writes ``pois`` (in flight order),
     ``route`` (order, length, estimated time and battery).
 
-    SUCCESS: the route is planned and the battery covers it (or its charge is
-    not reported: a warning says so). FAILURE: no take-off point yet, a PoI
-    beyond ``max_distance_m``, or not enough battery (the feedback gives the
-    numbers).
+    RUNNING: planning. SUCCESS: the route is planned and the battery covers it
+    (or its charge is not reported: a warning says so). FAILURE: no take-off
+    point yet, a PoI beyond ``max_distance_m``, the planner failed, or not
+    enough battery (the feedback gives the numbers).
     """
 
     ports = (
@@ -62,7 +64,45 @@ class PlanRoute(Leaf):
         """The planner's parameters from this leaf's bound ports (also for ``bt-exec plan``)."""
         return RouteParameters(**{f.name: params[f.name] for f in dataclasses.fields(RouteParameters)})
 
+    def initialise(self) -> None:
+        self._planning: RoutePlanning | None = None
+        self._count = 0
+
     def update(self) -> Status:
+        if self._planning is None:
+            return self._start()
+        if not self._planning.done():
+            return Status.RUNNING
+        planning, self._planning = self._planning, None
+        try:
+            ordered, route = planning.result()
+        except RuntimeError as exc:
+            log.error("route planning failed: %s", exc)
+            self.feedback_message = f"route planning failed: {str(exc).splitlines()[0]}"
+            return Status.FAILURE
+        self.bb.pois = ordered
+        self.bb.route = route
+        about = (f"{self._count} PoIs, {route.length_m:.0f} m ({route.method}), about "
+                 f"{route.flight_time_s / 60:.1f} min and {route.battery_needed_pct or 0:.0f} % of the pack")
+        charge = self.telemetry.battery_remaining_pct
+        if charge is None:
+            log.warning("battery charge not reported: the route's %.0f %% could not be checked",
+                        route.battery_needed_pct or 0)
+            self.feedback_message = f"{about}; battery charge unknown"
+            return Status.SUCCESS
+        short = battery_shortfall(route, charge, self.p.battery_reserve_pct)
+        if short:
+            self.feedback_message = short
+            return Status.FAILURE
+        self.feedback_message = f"{about}; battery {charge:.0f} %"
+        return Status.SUCCESS
+
+    def terminate(self, new_status: Status) -> None:
+        if self._planning is not None:  # halted while planning (an emergency took over)
+            self._planning.cancel()
+            self._planning = None
+
+    def _start(self) -> Status:
         t = self.telemetry
         start = t.home or ((t.lat_deg, t.lon_deg) if t.lat_deg is not None and t.lon_deg is not None else None)
         if start is None:
@@ -77,20 +117,7 @@ class PlanRoute(Leaf):
         if outside:
             self.feedback_message = outside
             return Status.FAILURE
-        ordered, route = plan_pois(pois, start, params, keep_order=self.optional("file_mission") is not None)
-        self.bb.pois = ordered
-        self.bb.route = route
-        about = (f"{len(pois)} PoIs, {route.length_m:.0f} m ({route.method}), about "
-                 f"{route.flight_time_s / 60:.1f} min and {route.battery_needed_pct or 0:.0f} % of the pack")
-        charge = t.battery_remaining_pct
-        if charge is None:
-            log.warning("battery charge not reported: the route's %.0f %% could not be checked",
-                        route.battery_needed_pct or 0)
-            self.feedback_message = f"{about}; battery charge unknown"
-            return Status.SUCCESS
-        short = battery_shortfall(route, charge, params.battery_reserve_pct)
-        if short:
-            self.feedback_message = short
-            return Status.FAILURE
-        self.feedback_message = f"{about}; battery {charge:.0f} %"
-        return Status.SUCCESS
+        self._count = len(pois)
+        self._planning = RoutePlanning(pois, start, params, keep_order=self.optional("file_mission") is not None)
+        self.feedback_message = f"planning a route over {len(pois)} PoIs"
+        return Status.RUNNING

@@ -16,10 +16,13 @@ BENCHMARKS = {
     "startup": "bt-exec check and --help against the import floor",
     "route": "PlanRoute's best against the exact optimum and LKH (elkai)",
     "survey": "the flagship survey's wall time on the simulator",
+    "load": "CPU and peak RSS flying the survey at ~450 messages/s, against a bare pymavlink reader",
+    "reaction": "critical battery in flight to the executive's LAND, stamped at the simulator (p50/p99)",
     "parse": "the link's reader path, messages per second",
 }
 NEEDS = {"upload": ["pymavlink", "mavsdk", "executive"], "startup": ["executive"],
-         "route": ["numpy", "pyproj", "elkai", "executive"], "survey": ["executive"], "parse": ["executive"]}
+         "route": ["numpy", "pyproj", "elkai", "executive"], "survey": ["executive"], "reaction": ["executive"],
+         "load": ["executive"], "parse": ["executive"]}
 INSTALL = {"mavsdk": ".venv/bin/pip install -e '.[test]'", "elkai": ".venv/bin/pip install -e '.[bench]'"}
 
 

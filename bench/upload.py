@@ -4,15 +4,23 @@ Contenders: the executive's upload engine (``Vehicle.upload_mission``), MAVSDK's
 (an independent C++ implementation), and a plain pymavlink request/answer loop. Peers: MAVSDK's
 ``MissionRawServer`` in the autopilot role (UDP loopback), the built-in simulator (a separate process, UDP),
 ArduCopter SITL (``../shared/ardupilot-sitl``, speed-up 1, TCP: each client on its own SERIAL port) when
-present, and any ``--peer URL``. Seconds from MISSION_COUNT to the final MISSION_ACK as each client sees it.
+present, the simulator on a pty carried at 57600 baud (a telemetry radio), and any ``--peer URL``. Seconds from
+MISSION_COUNT to the final MISSION_ACK as each client sees it.
+
+After the timed runs, each client uploads once more through a wire tap in its own process (``bench/tap.py``):
+the median time from a MISSION_REQUEST leaving the tap to the client's MISSION_ITEM_INT reaching it. On the
+57600-baud line the time is also given against its physical floor: every byte of the transfer (COUNT, each
+request and item, the ACK) at 10 bits a byte.
 """
 
 from __future__ import annotations
 
 import socket
+import statistics
 import tempfile
 import threading
 import time
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable
 
@@ -31,11 +39,14 @@ def items(n: int) -> list[tuple[int, int, float, int, int, float]]:
 
 
 # -- contenders: each is set up once per peer and returns a callable that uploads and times it ------------------
-def executive(url: str, plan: list[Any]) -> tuple[Callable[[], float], Callable[[], None]]:
+SERIAL_BAUD = 57600
+
+
+def executive(url: str, plan: list[Any], baud: int = 115200) -> tuple[Callable[[], float], Callable[[], None]]:
     from executive.link import LinkConfig, MavlinkLink
     from executive.mission_items import MissionItem
     from executive.vehicle import Vehicle
-    link = MavlinkLink(LinkConfig(url=url, streams=False))
+    link = MavlinkLink(LinkConfig(url=url, baud=baud, streams=False))
     link.open()
     if not link.wait_autopilot(15):
         link.close()
@@ -58,9 +69,10 @@ def executive(url: str, plan: list[Any]) -> tuple[Callable[[], float], Callable[
     return once, link.close
 
 
-def plain(url: str, plan: list[Any]) -> tuple[Callable[[], float], Callable[[], None]]:
+def plain(url: str, plan: list[Any], baud: int = 115200) -> tuple[Callable[[], float], Callable[[], None]]:
     from pymavlink import mavutil
-    conn = mavutil.mavlink_connection(url, source_system=255, source_component=190, dialect="ardupilotmega")
+    conn = mavutil.mavlink_connection(url, baud=baud, source_system=255, source_component=190,
+                                      dialect="ardupilotmega")
     conn.WIRE_PROTOCOL_VERSION = conn.mav.WIRE_PROTOCOL_VERSION = "2.0"
     hb, end = None, time.monotonic() + 15
     while hb is None and time.monotonic() < end:  # a UDP autopilot answers once it has heard us
@@ -91,11 +103,11 @@ def plain(url: str, plan: list[Any]) -> tuple[Callable[[], float], Callable[[], 
     return once, conn.close
 
 
-def mavsdk_client(url: str, plan: list[Any]) -> tuple[Callable[[], float], Callable[[], None]]:
+def mavsdk_client(url: str, plan: list[Any], baud: int = 115200) -> tuple[Callable[[], float], Callable[[], None]]:
     from mavsdk import ComponentType, Configuration, Mavsdk
     from mavsdk.plugins.mission_raw import MissionItem, MissionRaw
     m = Mavsdk(Configuration.create_with_component_type(ComponentType.GROUND_STATION))
-    m.add_any_connection(_mavsdk_url(url))
+    m.add_any_connection(f"serial://{url}:{baud}" if url.startswith("/dev/") else _mavsdk_url(url))
     system = m.first_autopilot(15.0)
     if system is None:
         m.destroy()
@@ -120,7 +132,17 @@ def _mavsdk_url(url: str) -> str:
 CONTENDERS = {"bt-exec": executive, "MAVSDK MissionRaw": mavsdk_client, "pymavlink loop": plain}
 
 
-# -- peers: each yields the URL every contender connects to (SITL: one SERIAL port each) --------------------------
+# -- peers: each gives the URL every contender connects to (SITL: one SERIAL port each) ---------------------------
+@dataclass
+class Peer:
+    urls: dict[str, str]  # contender -> where it connects
+    stop: Callable[[], None]
+    baud: int = 115200
+    # contender -> ("tcp" | "udp", (host, port)) the wire tap forwards to; none: no latency measured
+    tap_to: dict[str, tuple[str, tuple[str, int]]] = field(default_factory=dict)
+    floor: Callable[[list[Any]], float] | None = None  # the physical floor of an upload, in seconds
+
+
 def _free_udp() -> int:
     s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
     s.bind(("127.0.0.1", 0))
@@ -129,7 +151,12 @@ def _free_udp() -> int:
     return port
 
 
-def mavsdk_server() -> tuple[dict[str, str], Callable[[], None]]:
+def _udp_target(url: str) -> tuple[str, tuple[str, int]]:
+    _, host, port = url.split(":")
+    return "udp", (host, int(port))
+
+
+def mavsdk_server() -> Peer:
     """One MissionRawServer per client: a UDP listener answers every peer it has heard, so clients must not share."""
     from mavsdk import ComponentType, Configuration, Mavsdk
     from mavsdk.plugins.mission_raw_server import MissionRawServer
@@ -142,68 +169,133 @@ def mavsdk_server() -> tuple[dict[str, str], Callable[[], None]]:
         server.subscribe_incoming_mission(lambda *_: None)
         servers.append((m, server))
         urls[name] = f"udpout:127.0.0.1:{port}"
-    return urls, lambda: [m.destroy() for m, _ in servers]
+    return Peer(urls, lambda: [m.destroy() for m, _ in servers], tap_to={c: _udp_target(u) for c, u in urls.items()})
 
 
-def simulator() -> tuple[dict[str, str], Callable[[], None]]:
+def simulator() -> Peer:
     from executive.sim.process import SimProcess
     sims = {c: SimProcess(["--gps-delay", "0", "--prearm", "0"]) for c in CONTENDERS}
     time.sleep(0.5)  # past the boot calibration, when ArduCopter ignores the mission protocol
-    return {c: s.url for c, s in sims.items()}, lambda: [s.stop() for s in sims.values()]
+    urls = {c: s.url for c, s in sims.items()}
+    return Peer(urls, lambda: [s.stop() for s in sims.values()], tap_to={c: _udp_target(u) for c, u in urls.items()})
 
 
-def arducopter() -> tuple[dict[str, str], Callable[[], None]]:
+def serial_line() -> Peer:
+    """The simulator on a pty carried at 57600 baud (a SiK telemetry radio's default), one per client."""
+    from executive.sim.process import SimProcess
+    sims = {c: SimProcess(["--pty", "--pty-baud", str(SERIAL_BAUD), "--gps-delay", "0", "--prearm", "0"])
+            for c in CONTENDERS}
+    time.sleep(0.5)
+    return Peer({c: s.url for c, s in sims.items()}, lambda: [s.stop() for s in sims.values()], baud=SERIAL_BAUD,
+                floor=lambda plan: wire_bytes(plan) * 10 / SERIAL_BAUD)
+
+
+def wire_bytes(plan: list[Any]) -> int:
+    """Every byte of an upload on the wire, as MAVLink 2 frames: MISSION_COUNT, then a MISSION_REQUEST (the
+    simulator asks as ArduPilot does) and a MISSION_ITEM_INT per item, then the MISSION_ACK."""
+    from pymavlink.dialects.v20 import ardupilotmega as mavlink
+    gcs, ap = mavlink.MAVLink(None, 255, 190), mavlink.MAVLink(None, 1, 1)
+    total = len(gcs.mission_count_encode(1, 1, len(plan), 0).pack(gcs))
+    for seq, (c, f, h, x, y, z) in enumerate(plan):
+        total += len(ap.mission_request_encode(255, 190, seq, 0).pack(ap))
+        total += len(gcs.mission_item_int_encode(1, 1, seq, f, c, 0, 1, h, 0, 0, 0, x, y, z, 0).pack(gcs))
+    return total + len(ap.mission_ack_encode(255, 190, 0, 0).pack(ap))
+
+
+def arducopter() -> Peer:
     import sys
     sys.path.insert(0, str(ROOT))
     from tests.sitl.conftest import Sitl
     sitl = Sitl(Path(tempfile.mkdtemp(prefix="bench-sitl-")), speedup=1)
     time.sleep(2.0)
     ports = {"bt-exec": sitl.base, "pymavlink loop": sitl.base + 2, "MAVSDK MissionRaw": sitl.base + 3}
-    return {c: f"tcp:127.0.0.1:{p}" for c, p in ports.items()}, sitl.stop
+    return Peer({c: f"tcp:127.0.0.1:{p}" for c, p in ports.items()}, sitl.stop,
+                tap_to={c: ("tcp", ("127.0.0.1", p)) for c, p in ports.items()})
+
+
+def _on_the_wire(peer: Peer, name: str, plan: list[Any]) -> float | None:
+    """Median seconds from a MISSION_REQUEST to the client's item, seen by a tap between them (one upload)."""
+    from bench.tap import Tap
+    if name not in peer.tap_to:
+        return None
+    kind, target = peer.tap_to[name]
+    tap = Tap(kind, target)
+    try:
+        once, close = CONTENDERS[name](tap.url, plan, peer.baud)
+        try:
+            once()
+            tap.latencies()  # the warm-up's
+            once()
+            got = tap.latencies()
+        finally:
+            close()
+    finally:
+        tap.stop()
+    return statistics.median(got) if got else None
 
 
 def run(quick: bool = False, runs: int = 5, peers: list[str] | None = None) -> str:
     sizes = [10] if quick else [10, 100, 500]
-    chosen: dict[str, Callable[[], tuple[dict[str, str], Callable[[], None]]]] = {
+    chosen: dict[str, Callable[[], Peer]] = {
         "MAVSDK MissionRawServer (UDP)": mavsdk_server, "simulator (UDP)": simulator}
     notes = []
     if (SITL_DIR / "arducopter").exists() and not quick:
         chosen["ArduCopter SITL 4.1 (TCP, speed-up 1)"] = arducopter
     elif not quick:
         notes.append(f"ArduCopter SITL left out: {SITL_DIR} is absent")
+    chosen[f"simulator, pty at {SERIAL_BAUD} baud"] = serial_line
     for url in peers or []:
-        chosen[url] = lambda url=url: ({c: url for c in CONTENDERS}, lambda: None)  # type: ignore[misc]
+        chosen[url] = lambda url=url: Peer({c: url for c in CONTENDERS}, lambda: None)  # type: ignore[misc]
     figures: list[Figure] = []
     rows = []
     for peer_name, start in chosen.items():
-        urls, stop = start()
+        peer = start()
         try:
             for n in sizes:
                 plan = items(n)
+                case = f"{peer_name}, {n} items"
                 made, closers = {}, []
                 for name, make in CONTENDERS.items():
                     try:
-                        once, close = make(urls[name], plan)
+                        once, close = make(peer.urls[name], plan, peer.baud)
                         made[name] = once
                         closers.append(close)
                     except Exception as exc:
-                        failed = Figure("upload", f"{peer_name}, {n} items", name,
-                                        error=f"{type(exc).__name__}: {exc}"[:160])
+                        failed = Figure("upload", case, name, error=f"{type(exc).__name__}: {exc}"[:160])
                         figures.append(failed)
-                        rows.append(failed.row())
+                        rows.append(failed.row() + [""])
                 try:
                     for f in made.values():  # one untimed upload each: connections warm, missions equal
                         f()
-                    got = alternate(made, runs, "upload", f"{peer_name}, {n} items")
+                    got = alternate(made, runs, "upload", case)
                 finally:
                     for close in closers:
                         close()
+                floor = peer.floor(plan) if peer.floor else None
+                for g in got:
+                    if g.error:
+                        continue
+                    try:
+                        wire = _on_the_wire(peer, g.contender, plan)
+                    except Exception as exc:  # the latency is extra; a failure to tap is said, not fatal
+                        wire = None
+                        notes.append(f"{case}, {g.contender}: no tapped upload ({type(exc).__name__}: {exc})")
+                    if wire is not None:
+                        g.extra["request_to_item_us"] = round(wire * 1e6)
+                    if floor:
+                        g.extra["floor_s"] = round(floor, 4)
                 figures += got
                 ref = next((g for g in got if g.contender == "MAVSDK MissionRaw"), None)
-                rows += [g.row(1000, " ms", ref) for g in got]
+                for g in got:
+                    extra = []
+                    if "request_to_item_us" in g.extra:
+                        extra.append(f"{g.extra['request_to_item_us']} µs")
+                    if floor and g.median:
+                        extra.append(f"{g.median / floor:.2f}× floor ({floor * 1000:.0f} ms)")
+                    rows.append(g.row(1000, " ms", ref) + ["; ".join(extra)])
         finally:
-            stop()
+            peer.stop()
     save("upload", figures, notes)
-    header = ["peer, size", "client", "median", "min", "max", "÷ MAVSDK"]
+    header = ["peer, size", "client", "median", "min", "max", "÷ MAVSDK", "request→item on the wire; floor"]
     return table(f"Mission upload, median of {runs} alternated runs (ms)", header, rows) + (
         "\n  " + "\n  ".join(notes) if notes else "")

@@ -53,6 +53,8 @@ ARDUPILOT_DATA_STREAMS_HZ = {
     mavlink.MAV_DATA_STREAM_EXTRA3: 1,  # BATTERY_STATUS, EKF_STATUS_REPORT
 }
 STREAM_REQUEST_PERIOD_S = 2.0
+# Heartbeat, link check, stream requests and protocol timeouts run at most this often, not per message.
+TIMER_PERIOD_S = 0.005
 # An autopilot that has not sent a stream after this many requests does not have it.
 STREAM_REQUEST_ATTEMPTS = 3
 
@@ -82,6 +84,7 @@ class LinkConfig:
     # False: ask for no telemetry streams until request_streams() (the CLI first checks whom it found)
     streams: bool = True
     tlog: str | None = None  # a .tlog of every packet, both directions (executive.tlog)
+    poll_transfers: bool = True  # poll the port while a mission transfer runs (latency over CPU)
 
 
 class MavlinkLink:
@@ -188,9 +191,14 @@ class MavlinkLink:
 
     # -- reader thread -----------------------------------------------------
     def _run(self) -> None:
+        next_timers = 0.0
         while not self._stop.is_set():
+            # While a mission transfer runs, poll the port instead of sleeping in select(): waking a
+            # sleeping thread costs ~0.1 ms, and ArduPilot takes the next item in the same loop only if
+            # it is back that fast (bench/upload.py). It spins one core for the transfer's length only.
+            polling = self.config.poll_transfers and self.transfers.busy
             try:
-                msg = self._conn.recv_match(blocking=True, timeout=0.02)
+                msg = self._conn.recv_msg() if polling else self._conn.recv_match(blocking=True, timeout=0.02)
             except (OSError, ValueError) as exc:
                 log.debug("read failed: %s", exc)
                 time.sleep(0.05)
@@ -200,7 +208,11 @@ class MavlinkLink:
                 if self.tlog is not None and msg.get_type() != "BAD_DATA":
                     self.tlog.write(msg.get_msgbuf())
                 self._dispatch(msg, now)
-            self._timers(now)
+            # A HEARTBEAT may bring the link up: ask for the streams before reading on (a message seen
+            # before the request counts as flowing, and is not asked for).
+            if now >= next_timers or (msg is not None and msg.get_type() == "HEARTBEAT"):
+                self._timers(now)
+                next_timers = now + TIMER_PERIOD_S
 
     def _is_autopilot_heartbeat(self, msg: Any) -> bool:
         if msg.autopilot == mavlink.MAV_AUTOPILOT_INVALID or msg.type in _NOT_AUTOPILOT_TYPES:

@@ -14,12 +14,17 @@ is open (it ends at the last PoI).
   neighbour lists (each node's nearest, and its nearest in each quadrant, so
   a route can leave a cluster), then iterated local search (double-bridge
   kicks, mostly over nearby segments), deterministic for a given input.
+
+In flight, :class:`RoutePlanning` runs :func:`plan_pois` in a worker process:
+the tree keeps ticking (an emergency is served while 200 PoIs are planned),
+and numpy and pyproj are loaded there, never in the flight process.
 """
 
 from __future__ import annotations
 
 import math
 import random
+import traceback
 from dataclasses import dataclass
 from typing import Any, Sequence
 
@@ -435,3 +440,64 @@ def battery_shortfall(route: RoutePlan, charge_pct: float, reserve_pct: float) -
     return (f"not enough battery: the route needs about {needed:.0f} % of the pack ({route.length_m:.0f} m, "
             f"about {route.flight_time_s / 60:.1f} min); {charge_pct:.0f} % left less the {reserve_pct:g} % "
             f"reserve is {charge_pct - reserve_pct:.0f} %")
+
+
+def _plan_in_worker(conn: Any, pois: Sequence[Any], start: tuple[float, float], p: RouteParameters,
+                    keep_order: bool) -> None:
+    try:
+        conn.send(("ok", plan_pois(pois, start, p, keep_order)[1]))  # the order, not copies of the PoIs
+    except Exception as exc:  # the worker reports every failure to the leaf, which fails with it
+        conn.send(("error", f"{type(exc).__name__}: {exc}\n{traceback.format_exc(limit=3)}"))
+    finally:
+        conn.close()
+
+
+class RoutePlanning:
+    """:func:`plan_pois` running in a worker process (spawned: the flight process has threads).
+
+    ``done()`` does not block; ``result()`` returns what ``plan_pois`` returns (the PoIs given, in flight
+    order, and the route) or raises RuntimeError with the worker's error; ``cancel()`` stops the worker.
+    """
+
+    def __init__(self, pois: Sequence[Any], start: tuple[float, float], p: RouteParameters,
+                 keep_order: bool = False) -> None:
+        import multiprocessing  # here: `check` never plans, and never pays for it
+        ctx = multiprocessing.get_context("spawn")
+        self._conn, child = ctx.Pipe(duplex=False)
+        self._proc = ctx.Process(target=_plan_in_worker, args=(child, list(pois), start, p, keep_order),
+                                 name="bt-exec route planning", daemon=True)
+        self._proc.start()
+        child.close()
+        self._answer: tuple[str, Any] | None = None
+        self._pois = list(pois)
+
+    def done(self) -> bool:
+        if self._answer is None:
+            if self._conn.poll():
+                try:
+                    self._answer = self._conn.recv()
+                except EOFError:
+                    self._answer = ("error", f"the planning process ended (exit code {self._proc.exitcode})")
+                self._finish()
+            elif not self._proc.is_alive() and not self._conn.poll():
+                self._answer = ("error", f"the planning process ended (exit code {self._proc.exitcode})")
+                self._finish()
+        return self._answer is not None
+
+    def result(self) -> tuple[list[Any], RoutePlan]:
+        if not self.done() or self._answer is None:
+            raise RuntimeError("the route is still being planned")
+        kind, value = self._answer
+        if kind != "ok":
+            raise RuntimeError(value)
+        route: RoutePlan = value
+        return [self._pois[i] for i in route.order], route
+
+    def cancel(self) -> None:
+        if self._proc.is_alive():
+            self._proc.terminate()
+        self._finish()
+
+    def _finish(self) -> None:
+        self._proc.join(1.0)
+        self._conn.close()

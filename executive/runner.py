@@ -26,7 +26,32 @@ from executive.vehicle import VehicleInterface
 log = logging.getLogger("bt_exec.tree")
 
 EXIT_COMPLETED, EXIT_ABORTED, EXIT_BAD_INPUT, EXIT_NO_LINK = 0, 1, 2, 3
-MIN_TICK_GAP_S = 0.01  # early wake-ups never tick faster than this
+# Early ticks (a safety change, an answered command) are rationed: up to EARLY_TICK_BURST at once, then one per
+# MIN_TICK_GAP_S, so a field that flaps cannot tick the tree flat out, while a change that comes right after
+# another (a voltage, then the charge below critical) is still served at once.
+MIN_TICK_GAP_S = 0.01
+EARLY_TICK_BURST = 3
+
+
+class _EarlyTicks:
+    """The ration of early ticks: a token bucket of EARLY_TICK_BURST, refilled one per MIN_TICK_GAP_S."""
+
+    def __init__(self, now: float) -> None:
+        self.tokens = float(EARLY_TICK_BURST)
+        self._at = now
+
+    def _refill(self, now: float) -> None:
+        self.tokens = min(float(EARLY_TICK_BURST), self.tokens + (now - self._at) / MIN_TICK_GAP_S)
+        self._at = now
+
+    def wait_s(self, now: float) -> float:
+        """How long until an early tick may run (0: now)."""
+        self._refill(now)
+        return 0.0 if self.tokens >= 1.0 - 1e-9 else (1.0 - self.tokens) * MIN_TICK_GAP_S
+
+    def spend(self, now: float) -> None:
+        self._refill(now)
+        self.tokens = max(0.0, self.tokens - 1.0)
 
 
 @dataclass
@@ -44,6 +69,7 @@ class RunResult:
     route: dict[str, Any] | None = None  # RoutePlan.summary() when PlanRoute ran
     ticks: int = 0
     link_outages: int = 0
+    tick_ms: dict[str, float] | None = None  # how long a tick took: median, 99th percentile, max
 
     def summary(self) -> dict[str, Any]:
         """Every field, always (also for a run that never found its autopilot)."""
@@ -55,6 +81,7 @@ class RunResult:
             "duration_s": round(self.duration_s, 3),
             "upload_s": None if self.upload_s is None else round(self.upload_s, 3),
             "route": self.route, "ticks": self.ticks, "link_outages": self.link_outages,
+            "tick_ms": self.tick_ms,
         }
 
     def line(self) -> str:
@@ -187,6 +214,7 @@ class Runner:
         self._last_keys: dict[str, Any] = {}
         self.ticks = 0
         self.tick_times: deque[float] = deque(maxlen=1000)
+        self.tick_seconds: deque[float] = deque(maxlen=100_000)  # each tick's own duration (perf_counter)
 
     def request_stop(self, reason: str) -> None:
         self._stop_reason = reason
@@ -208,7 +236,8 @@ class Runner:
             self._jsonl.write({"t": 0.0, "time": round(time.time(), 3), "tick": 0, "header": {
                 "mission": self._mission.name, "parameters": self._mission.parameters,
                 "pois_source": self._mission.pois_source.describe(), "nodes": tree_nodes(self.root)}})
-        next_tick = earliest = start
+        next_tick = start
+        ration = _EarlyTicks(start)
         hold = threading.Event()  # never set: a plain wait
         Status = py_trees.common.Status
         while True:
@@ -217,23 +246,29 @@ class Runner:
                 self._wait(self.wake, max(0.0, next_tick - now))
                 self.wake.clear()
                 now = self._clock()
-                while now < earliest and self._stop_reason is None:  # woken again too soon after a tick
-                    self._wait(hold, earliest - now)
+                while now < next_tick and self._stop_reason is None:  # woken early: within the ration?
+                    wait_s = ration.wait_s(now)
+                    if wait_s <= 0:
+                        break
+                    self._wait(hold, min(wait_s, next_tick - now))
                     now = self._clock()
             early = now < next_tick  # woken by a safety change or an answered command
             if self._stop_reason is not None:
                 break
             snapshot = self._snapshot()
             blackboard.write("telemetry", snapshot)
+            began = time.perf_counter()
             try:
                 self.tree.tick()
             except Exception as exc:  # a bug in a leaf: stop the tree; the autopilot flies on as commanded
                 log.exception("tick %d failed", self.ticks + 1)
                 self._stop_reason = f"internal error in tick {self.ticks + 1}: {exc!r}"
                 break
+            self.tick_seconds.append(time.perf_counter() - began)
             self.ticks += 1
             self.tick_times.append(now)
-            earliest = now + MIN_TICK_GAP_S
+            if early:
+                ration.spend(now)
             self._record(snapshot, now - start)
             if self._view is not None:
                 self._view.update(self.root, snapshot, {k: blackboard.read(k) for k in LOGGED_KEYS})
@@ -301,6 +336,13 @@ class Runner:
             self._jsonl.write(record)
 
     # -- outcome -----------------------------------------------------------
+    def _tick_cost(self) -> dict[str, float] | None:
+        if not self.tick_seconds:
+            return None
+        ms = sorted(t * 1000 for t in self.tick_seconds)
+        return {"median": round(ms[len(ms) // 2], 3), "p99": round(ms[min(len(ms) - 1, int(len(ms) * 0.99))], 3),
+                "max": round(ms[-1], 3)}
+
     def _result(self, duration: float) -> RunResult:
         fired = list(blackboard.read("emergency") or ())
         detail = blackboard.read("emergency_detail") or {}
@@ -321,7 +363,7 @@ class Runner:
         common = dict(pois_total=total, pois_reached=reached, pois_unconfirmed=unconfirmed, duration_s=duration,
                       ticks=self.ticks, route=route.summary() if route is not None else None,
                       upload_s=upload.seconds if upload else None, emergencies=fired,
-                      link_outages=snapshot.link_outages)
+                      link_outages=snapshot.link_outages, tick_ms=self._tick_cost())
         Status = py_trees.common.Status
         if fired:
             # The branch in charge at the end: the one with the highest priority (tree order).

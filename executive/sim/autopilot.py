@@ -36,6 +36,20 @@ STREAM_GROUPS[M.MAV_DATA_STREAM_ALL] = tuple(m for g in STREAM_GROUPS.values() f
 # Default rates (Hz) for SET_MESSAGE_INTERVAL with interval 0.
 DEFAULT_HZ = {M.MAVLINK_MSG_ID_GLOBAL_POSITION_INT: 10.0, M.MAVLINK_MSG_ID_SYS_STATUS: 2.0}
 
+# ``--full-telemetry``: every stream ArduCopter sends a GCS that asks for all of them, at least at these rates
+# (Hz), about 450 messages/s in all, as ArduCopter SITL sends (../shared/ardupilot-sitl/README.md).
+FULL_TELEMETRY_HZ = {
+    M.MAVLINK_MSG_ID_ATTITUDE: 50, M.MAVLINK_MSG_ID_GLOBAL_POSITION_INT: 50, M.MAVLINK_MSG_ID_LOCAL_POSITION_NED: 50,
+    M.MAVLINK_MSG_ID_VFR_HUD: 50, M.MAVLINK_MSG_ID_RAW_IMU: 50,
+    M.MAVLINK_MSG_ID_SCALED_PRESSURE: 25, M.MAVLINK_MSG_ID_SERVO_OUTPUT_RAW: 25, M.MAVLINK_MSG_ID_RC_CHANNELS: 25,
+    M.MAVLINK_MSG_ID_NAV_CONTROLLER_OUTPUT: 25,
+    M.MAVLINK_MSG_ID_SYS_STATUS: 10, M.MAVLINK_MSG_ID_GPS_RAW_INT: 10, M.MAVLINK_MSG_ID_EKF_STATUS_REPORT: 10,
+    M.MAVLINK_MSG_ID_BATTERY_STATUS: 10, M.MAVLINK_MSG_ID_MISSION_CURRENT: 10,
+    M.MAVLINK_MSG_ID_EXTENDED_SYS_STATE: 10, M.MAVLINK_MSG_ID_SYSTEM_TIME: 10, M.MAVLINK_MSG_ID_POWER_STATUS: 10,
+    M.MAVLINK_MSG_ID_VIBRATION: 10, M.MAVLINK_MSG_ID_AHRS: 10, M.MAVLINK_MSG_ID_AHRS2: 10,
+    M.MAVLINK_MSG_ID_HOME_POSITION: 1,
+}
+
 EKF_GOOD = (M.EKF_ATTITUDE | M.EKF_VELOCITY_HORIZ | M.EKF_VELOCITY_VERT | M.EKF_POS_HORIZ_REL
             | M.EKF_POS_HORIZ_ABS | M.EKF_POS_VERT_ABS | M.EKF_PRED_POS_HORIZ_REL | M.EKF_PRED_POS_HORIZ_ABS)
 EKF_NO_GPS = M.EKF_ATTITUDE | M.EKF_VELOCITY_VERT | M.EKF_POS_VERT_ABS | M.EKF_CONST_POS_MODE
@@ -68,7 +82,8 @@ def _plain(v: Any) -> str:
 class SimAutopilot:
     def __init__(self, transport: Any, config: Config | None = None, speedup: float = 1.0,
                  faults: list[Fault] | tuple[Fault, ...] = (), capacity: int = 700, trace_path: Any = None,
-                 params: dict[str, float] | None = None, autopilot: str = "ardupilot") -> None:
+                 params: dict[str, float] | None = None, autopilot: str = "ardupilot",
+                 full_telemetry: bool = False) -> None:
         self.transport = transport
         self.mav = transport.mav
         self.px4 = autopilot == "px4"
@@ -90,6 +105,10 @@ class SimAutopilot:
         self._pending_once: list[Any] = []
         self._text_id = 0
         self._reached_repeats: list[list[float]] = []  # [seq, next sim time, sends left] (PX4)
+        self.full_telemetry = full_telemetry
+        if full_telemetry:
+            for msg_id, full_hz in FULL_TELEMETRY_HZ.items():
+                self.intervals.setdefault(msg_id, 1.0 / full_hz)
         if self.px4:
             self.server.legacy_requests = False  # PX4 asks with MISSION_REQUEST_INT
             self.server.home_slot = False
@@ -225,6 +244,8 @@ class SimAutopilot:
         if msg_id == M.MAVLINK_MSG_ID_VFR_HUD:
             return mav.vfr_hud_encode(m.ground_speed, m.ground_speed, 0, 50 if m.flying else 0,
                                       m.alt + m.home_alt_msl(), -m.vz if m.vz else 0.0)
+        if msg_id in _FULL_ONLY:
+            return _FULL_ONLY[msg_id](self, m, mav)
         if msg_id == M.MAVLINK_MSG_ID_AUTOPILOT_VERSION:
             caps = (M.MAV_PROTOCOL_CAPABILITY_MISSION_INT | M.MAV_PROTOCOL_CAPABILITY_COMMAND_INT
                     | M.MAV_PROTOCOL_CAPABILITY_MAVLINK2 | M.MAV_PROTOCOL_CAPABILITY_MISSION_FENCE
@@ -241,6 +262,8 @@ class SimAutopilot:
             self._next_heartbeat = now + 1.0 * scale
             self._send(self._message(M.MAVLINK_MSG_ID_HEARTBEAT))
         for msg_id, interval in self.intervals.items():
+            if self.full_telemetry and msg_id in FULL_TELEMETRY_HZ:
+                interval = min(interval, 1.0 / FULL_TELEMETRY_HZ[msg_id])
             if now >= self._due.get(msg_id, 0.0):
                 self._due[msg_id] = now + interval * scale
                 msg = self._message(msg_id)
@@ -473,3 +496,34 @@ def _fields(msg: Any) -> dict[str, Any]:
         if isinstance(v, float) and not math.isfinite(v):
             d[k] = None
     return d
+
+
+def _plausible_extras() -> dict[int, Any]:
+    """The messages only ``--full-telemetry`` sends: plausible values, read by nobody but the load they make."""
+    def boot_us(sim: SimAutopilot) -> int:
+        return sim._boot_ms() * 1000
+
+    return {
+        M.MAVLINK_MSG_ID_LOCAL_POSITION_NED: lambda sim, m, mav: mav.local_position_ned_encode(
+            sim._boot_ms(), 0.0, 0.0, -m.alt, 0.0, 0.0, m.vz),
+        M.MAVLINK_MSG_ID_RAW_IMU: lambda sim, m, mav: mav.raw_imu_encode(
+            boot_us(sim), 0, 0, -1000, 0, 0, 0, 200, 50, 400, 0, 4500),
+        M.MAVLINK_MSG_ID_SCALED_PRESSURE: lambda sim, m, mav: mav.scaled_pressure_encode(
+            sim._boot_ms(), 1013.25 - m.alt * 0.12, 0.0, 2500, 0),
+        M.MAVLINK_MSG_ID_SERVO_OUTPUT_RAW: lambda sim, m, mav: mav.servo_output_raw_encode(
+            boot_us(sim) & 0xFFFFFFFF, 0, *([1500 if m.armed else 1000] * 4), *([0] * 12)),
+        M.MAVLINK_MSG_ID_RC_CHANNELS: lambda sim, m, mav: mav.rc_channels_encode(
+            sim._boot_ms(), 8, *([1500] * 8), *([0] * 10), 255),
+        M.MAVLINK_MSG_ID_NAV_CONTROLLER_OUTPUT: lambda sim, m, mav: mav.nav_controller_output_encode(
+            0.0, 0.0, 0, 0, 0, 0.0, 0.0, 0.0),
+        M.MAVLINK_MSG_ID_SYSTEM_TIME: lambda sim, m, mav: mav.system_time_encode(
+            int(time.time() * 1e6), sim._boot_ms()),
+        M.MAVLINK_MSG_ID_POWER_STATUS: lambda sim, m, mav: mav.power_status_encode(5000, 0, 0),
+        M.MAVLINK_MSG_ID_VIBRATION: lambda sim, m, mav: mav.vibration_encode(boot_us(sim), 0.1, 0.1, 0.1, 0, 0, 0),
+        M.MAVLINK_MSG_ID_AHRS: lambda sim, m, mav: mav.ahrs_encode(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0),
+        M.MAVLINK_MSG_ID_AHRS2: lambda sim, m, mav: mav.ahrs2_encode(
+            0.0, 0.0, 0.0, m.alt + m.home_alt_msl(), round(m.lat * 1e7), round(m.lon * 1e7)),
+    }
+
+
+_FULL_ONLY = _plausible_extras()

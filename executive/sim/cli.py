@@ -20,6 +20,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     where.add_argument("--listen", default="udpin:127.0.0.1:14550", metavar="udpin:HOST:PORT",
                        help="UDP address to listen on (port 0: any free port, printed) [%(default)s]")
     where.add_argument("--pty", action="store_true", help="serve on a pseudo-terminal (its path is printed)")
+    p.add_argument("--pty-baud", type=int, default=None, metavar="BAUD",
+                   help="with --pty: carry bytes no faster than a serial line at BAUD would, each way "
+                        "(e.g. 57600, a telemetry radio) [as fast as written]")
     p.add_argument("--autopilot", choices=("ardupilot", "px4"), default="ardupilot",
                    help="whose personality: ArduCopter or PX4 (executive/sim/px4.py) [%(default)s]")
     p.add_argument("--speedup", type=float, default=1.0, help="simulated seconds per wall second [%(default)s]")
@@ -36,6 +39,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--capacity", type=int, default=700, help="mission items stored [%(default)s]")
     p.add_argument("--cruise", type=float, default=None, metavar="M/S", help="cruise speed [ArduCopter 10, PX4 5]")
     p.add_argument("--seed", type=int, default=None, help="random seed for loss faults")
+    p.add_argument("--full-telemetry", action="store_true",
+                   help="stream every message ArduCopter would, ~450 messages/s in all (a load test)")
     p.add_argument("--duration", type=float, default=None, metavar="S", help="stop after S wall seconds")
 
 
@@ -62,15 +67,18 @@ def build(args: argparse.Namespace) -> SimAutopilot:
     faults = [parse_fault(f) for f in args.fault]
     params = dict(parse_assignment(a, px4.PARAMS if px4_like else DEFAULTS) for a in args.param)
     transport: PtyTransport | UdpTransport
+    if args.pty_baud is not None and (not args.pty or args.pty_baud <= 0):
+        raise ValueError(f"--pty-baud {args.pty_baud}: expected a rate above 0, with --pty")
     if args.pty:
-        transport = PtyTransport(seed=args.seed)
+        transport = PtyTransport(baud=args.pty_baud, seed=args.seed)
     else:
         url = args.listen
         if not url.startswith("udpin:") or url.count(":") != 2:
             raise ValueError(f"--listen {url!r}: expected udpin:HOST:PORT")
         _, host, port = url.split(":")
         transport = UdpTransport(host, int(port), seed=args.seed)
-    return SimAutopilot(transport, cfg, args.speedup, faults, args.capacity, args.trace, params, args.autopilot)
+    return SimAutopilot(transport, cfg, args.speedup, faults, args.capacity, args.trace, params, args.autopilot,
+                        args.full_telemetry)
 
 
 def parser() -> argparse.ArgumentParser:
@@ -93,7 +101,7 @@ def run(args: argparse.Namespace) -> int:
         return 2
     where = sim.transport.url
     if args.pty:
-        print(f"pty {where}: connect with --connect {where} --baud 921600", flush=True)
+        print(f"pty {where}: connect with --connect {where} --baud {args.pty_baud or 921600}", flush=True)
     else:  # the executive's side of a UDP link it does not listen on is udpout: (udpin: would be taken)
         print(f"listening on {where}: connect with --connect {where.replace('udpin:', 'udpout:', 1)}", flush=True)
 

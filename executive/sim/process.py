@@ -8,12 +8,18 @@ import threading
 
 
 class SimProcess:
-    """``python -m executive.sim --listen udpin:127.0.0.1:0 ...``; ``url`` is where to connect."""
+    """``python -m executive.sim --listen udpin:127.0.0.1:0 ...``; ``url`` is where to connect.
+
+    With ``--pty`` among ``args``, ``url`` is the pty's device."""
 
     def __init__(self, args: list[str], start_timeout_s: float = 10.0):
-        self.proc = subprocess.Popen([sys.executable, "-m", "executive.sim", "--listen", "udpin:127.0.0.1:0", *args],
+        where = [] if "--pty" in args else ["--listen", "udpin:127.0.0.1:0"]
+        self.proc = subprocess.Popen([sys.executable, "-m", "executive.sim", *where, *args],
                                      stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
         line = self._first_line(start_timeout_s)
+        if line.startswith("pty /dev/"):  # --pty: the device to open as a serial port
+            self.listen = self.url = line.split()[1].rstrip(":")
+            return
         if not line.startswith("listening on udpin:"):
             err = self.proc.stderr.read() if self.proc.stderr and self.proc.poll() is not None else ""
             self.stop()

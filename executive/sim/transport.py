@@ -104,9 +104,18 @@ class UdpTransport(Transport):
 
 
 class PtyTransport(Transport):
-    """A pseudo-terminal pair: the client opens ``device`` as a serial port."""
+    """A pseudo-terminal pair: the client opens ``device`` as a serial port.
 
-    def __init__(self, **kw: Any) -> None:
+    A pty moves bytes as fast as they are written. With ``baud``, each direction
+    is paced as a UART at that rate would carry it (10 bits a byte: start, 8
+    data, stop; full duplex): bytes the simulator sends reach the client no
+    faster, and bytes the client sends are handed to the simulator only once
+    they would have arrived.
+    """
+
+    PACE_S = 0.001  # outgoing bytes are released in slices this long
+
+    def __init__(self, baud: int | None = None, **kw: Any) -> None:
         super().__init__(**kw)
         self.master, self._slave = os.openpty()
         tty.setraw(self._slave)
@@ -115,21 +124,72 @@ class PtyTransport(Transport):
         termios.tcsetattr(self._slave, termios.TCSANOW, attrs)
         os.set_blocking(self.master, False)
         self.device = os.ttyname(self._slave)
+        self.byte_s = 10.0 / baud if baud else 0.0
+        self._outbox = bytearray()
+        self._tx_at = 0.0  # when the next outgoing byte starts on the line
+        self._inbox: list[tuple[float, bytes]] = []  # (arrival time, bytes), in order
+        self._rx_at = 0.0  # when the last incoming byte has arrived
 
     @property
     def url(self) -> str:
         return self.device
 
     def _read(self, timeout: float) -> bytes:
-        ready, _, _ = select.select([self.master], [], [], timeout)
-        if not ready:
-            return b""
+        if not self.byte_s:
+            ready, _, _ = select.select([self.master], [], [], timeout)
+            return self._drain() if ready else b""
+        end = time.monotonic() + timeout
+        while True:
+            now = time.monotonic()
+            self._pump(now)
+            arrived = self._arrived(now)
+            if arrived or now >= end:
+                return arrived
+            wake = end
+            if self._outbox:
+                wake = min(wake, now + self.PACE_S)
+            if self._inbox:
+                wake = min(wake, self._inbox[0][0])
+            ready, _, _ = select.select([self.master], [], [], max(0.0, wake - now))
+            if ready:
+                data = self._drain()
+                if data:
+                    start = max(self._rx_at, time.monotonic())
+                    self._rx_at = start + len(data) * self.byte_s
+                    self._inbox.append((self._rx_at, data))
+
+    def _drain(self) -> bytes:
         try:
             return os.read(self.master, 65536)
         except (BlockingIOError, OSError):
             return b""
 
+    def _arrived(self, now: float) -> bytes:
+        out = bytearray()
+        while self._inbox and self._inbox[0][0] <= now:
+            out += self._inbox.pop(0)[1]
+        return bytes(out)
+
+    def _pump(self, now: float) -> None:
+        """Release the outgoing bytes the line has carried by ``now``."""
+        if not self._outbox:
+            return
+        n = min(len(self._outbox), int((now - self._tx_at) / self.byte_s))
+        if n > 0:
+            self._put(bytes(self._outbox[:n]))
+            del self._outbox[:n]
+            self._tx_at += n * self.byte_s
+
     def _write(self, buf: bytes) -> None:
+        if self.byte_s:
+            if not self._outbox:  # an idle line starts now; it carries nothing ahead of time
+                self._tx_at = max(self._tx_at, time.monotonic())
+            self._outbox += buf
+            self._pump(time.monotonic())
+        else:
+            self._put(buf)
+
+    def _put(self, buf: bytes) -> None:
         try:
             os.write(self.master, buf)
         except (BlockingIOError, OSError):

@@ -1,5 +1,7 @@
 """The emergency subtree of trees/emergency.yaml ticked against the fake blackboard."""
 
+import time
+
 import pytest
 
 from behaviours import leaf_registry
@@ -97,13 +99,15 @@ def test_link_loss_holds_the_mission_and_never_repeats_preflight(board, survey, 
     from executive.pois import Poi, PoiSource
     board.put("mission", MissionContext("m", PoiSource(inline=(Poi(-30.0724, -51.1194),))))
     t = 0.0
-    for _ in range(20):  # through pre-flight: every request answered at once
+    for _ in range(2000):  # through pre-flight: every request answered at once
         t += 0.1
         board.update(time=t)
         _tick(survey)
         _answer_everything(board)
         if "MonitorMission" in _running_leaves(survey):
             break
+        if "PlanRoute" in _running_leaves(survey):
+            time.sleep(0.01)  # its worker process plans in wall time
     assert [s[0] for s in board.vehicle.sent] == ["upload", "download", "set_mode", "arm", "set_mode",
                                                   "start_mission"]
     board.set(flying(mode="AUTO", mission_current_seq=2, mission_current_time=t, time=t))

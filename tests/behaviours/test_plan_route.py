@@ -1,9 +1,22 @@
+import time
+
 import pytest
 
 from behaviours import PlanRoute
 from executive.mission_files import MissionDocument
 from executive.pois import Poi
 from tests.fakes import Status
+
+
+def plan(board, b, timeout_s=30.0):
+    """Tick until the planning (in its worker process) is over."""
+    end = time.monotonic() + timeout_s
+    while (status := board.tick(b)) == Status.RUNNING:
+        assert time.monotonic() < end, "still planning"
+        assert "planning a route over" in b.feedback_message
+        time.sleep(0.01)
+    return status
+
 
 # Three PoIs east of home, given far-near-middle: the shortest round trip visits them near to far and back.
 FAR, NEAR, MID = Poi(-30.0720, -51.1100, name="far"), Poi(-30.0720, -51.1180), Poi(-30.0720, -51.1140)
@@ -12,7 +25,7 @@ FAR, NEAR, MID = Poi(-30.0720, -51.1100, name="far"), Poi(-30.0720, -51.1180), P
 def test_orders_the_pois_and_estimates_the_flight(board):
     board.put("pois", [FAR, NEAR, MID])
     b = PlanRoute(altitude_m=40, end="land")
-    assert board.tick(b) == Status.SUCCESS
+    assert plan(board, b) == Status.SUCCESS
     assert [p.lon for p in board.get("pois")] == [NEAR.lon, MID.lon, FAR.lon]
     route = board.get("route")
     assert route.order == (1, 2, 0) and not route.closed and route.method == "best"
@@ -26,14 +39,14 @@ def test_orders_the_pois_and_estimates_the_flight(board):
 
 def test_as_given_keeps_the_order(board):
     board.put("pois", [FAR, NEAR, MID])
-    assert board.tick(PlanRoute(altitude_m=40, method="as-given")) == Status.SUCCESS
+    assert plan(board, PlanRoute(altitude_m=40, method="as-given")) == Status.SUCCESS
     assert board.get("pois") == [FAR, NEAR, MID] and board.get("route").closed
 
 
 def test_a_file_flown_as_it_is_keeps_its_order(board):
     board.put("pois", [FAR, NEAR, MID])
     board.put("file_mission", MissionDocument(None, "wpl", (FAR, NEAR, MID), ()))
-    assert board.tick(PlanRoute(altitude_m=40)) == Status.SUCCESS
+    assert plan(board, PlanRoute(altitude_m=40)) == Status.SUCCESS
     assert board.get("route").method == "as-given" and board.get("pois")[0] is FAR
 
 
@@ -41,7 +54,7 @@ def test_not_enough_battery_fails_before_anything_is_sent(board):
     board.put("pois", [FAR, NEAR, MID])
     board.update(battery_remaining_pct=30.0)
     b = PlanRoute(altitude_m=40, endurance_min=1.0, battery_reserve_pct=20)
-    assert board.tick(b) == Status.FAILURE
+    assert plan(board, b) == Status.FAILURE
     assert "not enough battery" in b.feedback_message and "30 % left less the 20 % reserve is 10 %" in \
         b.feedback_message
     assert board.vehicle.sent == []
@@ -51,14 +64,14 @@ def test_unknown_charge_warns_and_goes_on(board, caplog):
     board.put("pois", [NEAR])
     board.update(battery_remaining_pct=None)
     b = PlanRoute(altitude_m=40)
-    assert board.tick(b) == Status.SUCCESS and "battery charge unknown" in b.feedback_message
+    assert plan(board, b) == Status.SUCCESS and "battery charge unknown" in b.feedback_message
     assert "could not be checked" in caplog.text
 
 
 def test_a_poi_beyond_the_fence_from_the_real_home_fails(board):
     board.put("pois", [NEAR, Poi(-30.0720, -51.1000, where="p.csv:3")])
     b = PlanRoute(altitude_m=40, max_distance_m=800)
-    assert board.tick(b) == Status.FAILURE
+    assert plan(board, b) == Status.FAILURE
     assert "PoI 2 (p.csv:3) is 1925 m from home, beyond max_distance_m 800 m" in b.feedback_message
 
 
@@ -66,4 +79,31 @@ def test_no_take_off_point_yet(board):
     board.put("pois", [NEAR])
     board.update(home_lat_deg=None, home_lon_deg=None, lat_deg=None, lon_deg=None)
     b = PlanRoute(altitude_m=40)
-    assert board.tick(b) == Status.FAILURE and "no home or position" in b.feedback_message
+    assert plan(board, b) == Status.FAILURE and "no home or position" in b.feedback_message
+
+
+def test_the_tick_never_waits_for_the_planner_and_a_halt_stops_it(board):
+    board.put("pois", [FAR, NEAR, MID])
+    b = PlanRoute(altitude_m=40)
+    assert board.tick(b) == Status.RUNNING  # the first tick only starts the worker
+    worker = b._planning._proc
+    b.stop(Status.INVALID)  # an emergency branch took over
+    worker.join(5)
+    assert not worker.is_alive() and b._planning is None
+    assert board.get("route") is None
+
+
+def test_a_planner_error_reaches_the_leaf():
+    from executive.route import _plan_in_worker
+
+    class Pipe:
+        def send(self, answer):
+            self.answer = answer
+
+        def close(self):
+            pass
+
+    pipe = Pipe()
+    _plan_in_worker(pipe, [NEAR], (-30.072, -51.12), None, False)  # no parameters: the planner raises
+    kind, text = pipe.answer
+    assert kind == "error" and text.startswith("AttributeError")

@@ -3,6 +3,8 @@
 import subprocess
 import sys
 
+import pytest
+
 from tests.conftest import ROOT
 
 PROBE = """
@@ -45,3 +47,25 @@ def test_check_loads_neither_the_link_nor_numpy_nor_the_simulator_nor_the_render
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT, timeout=60)
     assert proc.returncode == 0, proc.stderr
     assert proc.stdout.strip().splitlines()[-1] == "[]"
+
+
+@pytest.mark.slow
+def test_a_flight_loads_neither_numpy_nor_pyproj():
+    """Route planning runs in its worker process, and mavutil's mavexpression (numpy) is put off: a flight's
+    process stays near the import floor (issue 12: peak RSS within 1.2x)."""
+    code = ("import sys, executive.cli; code = executive.cli.main(['run', 'missions/survey.yaml', '--sim', "
+            "'--speedup', '50', '-q']); "
+            "print(code, sorted(m for m in ('numpy', 'pyproj', 'pymavlink.mavextra', 'pymavlink.dialects.v20.all', "
+            "'pymavlink.dialects.v10.all') if m in sys.modules and vars(sys.modules[m]).get('__file__')))")
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT, timeout=120)
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.strip().splitlines()[-1] == "0 []"
+
+
+def test_mavutil_still_evaluates_conditions_once_asked():
+    """The put-off mavexpression is imported the first time it is used."""
+    code = ("import executive, sys; from pymavlink import mavutil; print('pymavlink.mavextra' in sys.modules); "
+            "print(mavutil.evaluate_condition('HEARTBEAT.type == 2', {'HEARTBEAT': type('H', (), {'type': 2})()}))")
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT, timeout=60)
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.split() == ["False", "True"]

@@ -13,7 +13,15 @@ import pytest
 from executive import blackboard
 from executive.blackboard import MissionContext
 from executive.pois import PoiSource
-from executive.runner import EXIT_ABORTED, EXIT_COMPLETED, EXIT_NO_LINK, MIN_TICK_GAP_S, JsonLinesLog, Runner
+from executive.runner import (
+    EARLY_TICK_BURST,
+    EXIT_ABORTED,
+    EXIT_COMPLETED,
+    EXIT_NO_LINK,
+    MIN_TICK_GAP_S,
+    JsonLinesLog,
+    Runner,
+)
 from tests.conftest import ROOT, sim_url
 from tests.fakes import FakeVehicle, snapshot
 
@@ -109,6 +117,12 @@ def test_an_emergency_is_exit_1_and_link_lost_exit_3():
     assert (r.exit_code, r.result, r.emergency) == (EXIT_NO_LINK, "no_link", "link_lost")
 
 
+def test_the_summary_gives_the_tick_cost():
+    summary = _runner(Scripted(running=4)).run().summary()
+    assert set(summary["tick_ms"]) == {"median", "p99", "max"}
+    assert 0 <= summary["tick_ms"]["median"] <= summary["tick_ms"]["p99"] <= summary["tick_ms"]["max"]
+
+
 def test_tick_rate():
     r = _runner(Scripted(running=10**9), tick_hz=20, stop_at=1.0)
     result = r.run()
@@ -123,12 +137,30 @@ def test_wake_ticks_early_and_keeps_the_regular_schedule():
     assert list(r.tick_times) == pytest.approx([0.0, 0.7, 1.3, 2.0, 4.0])
 
 
-def test_early_wakes_never_tick_faster_than_the_minimum_gap():
-    r = _runner(Scripted(running=10**9), tick_hz=1, clock=SimClock(wakes=[0.5, 0.501, 0.502]), stop_at=1.0)
+def test_a_wake_just_after_a_regular_tick_ticks_at_once():
+    r = _runner(Scripted(running=10**9), tick_hz=1, clock=SimClock(wakes=[1.001]), stop_at=2.0)
+    r.run()
+    assert list(r.tick_times) == pytest.approx([0.0, 1.0, 1.001, 2.0])
+
+
+def test_early_wakes_never_tick_faster_than_the_ration():
+    """A burst of EARLY_TICK_BURST early ticks at once, then one per MIN_TICK_GAP_S."""
+    wakes = [0.5 + i * 0.001 for i in range(100)]  # a field flapping every millisecond for 0.1 s
+    r = _runner(Scripted(running=10**9), tick_hz=1, clock=SimClock(wakes=wakes), stop_at=1.0)
     r.run()
     times = list(r.tick_times)
-    assert min(b - a for a, b in zip(times, times[1:])) >= MIN_TICK_GAP_S - 1e-9
+    early = [t for t in times if 0.5 <= t < 0.6 + MIN_TICK_GAP_S]
+    assert early[:EARLY_TICK_BURST] == pytest.approx([0.5, 0.501, 0.502])
+    assert len(early) <= EARLY_TICK_BURST + 0.1 / MIN_TICK_GAP_S + 1
+    gaps = [b - a for a, b in zip(early[EARLY_TICK_BURST:], early[EARLY_TICK_BURST + 1:])]
+    assert min(gaps) >= MIN_TICK_GAP_S - 1e-9
     assert times[-1] == pytest.approx(1.0)
+
+
+def test_a_second_change_right_after_the_first_is_served_at_once():
+    r = _runner(Scripted(running=10**9), tick_hz=1, clock=SimClock(wakes=[0.3, 0.3005]), stop_at=1.0)
+    r.run()
+    assert list(r.tick_times) == pytest.approx([0.0, 0.3, 0.3005, 1.0])
 
 
 def test_status_changes_are_logged_once_each(caplog):
@@ -233,7 +265,8 @@ def test_no_autopilot_is_exit_3(tmp_path, capsys):
     assert out["result"] == "no_link" and "no autopilot heartbeat" in out["reason"]
     # Every field README documents, also without a link.
     assert set(out) == {"result", "reason", "exit_code", "pois_total", "pois_reached", "pois_unconfirmed",
-                        "emergency", "emergencies", "duration_s", "upload_s", "route", "ticks", "link_outages"}
+                        "emergency", "emergencies", "duration_s", "upload_s", "route", "ticks", "link_outages",
+                        "tick_ms"}
 
 
 def test_an_early_tick_keeps_the_next_regular_one():

@@ -32,3 +32,30 @@ def test_executive_over_a_pty_at_921600(connect):
         assert down.ok and compare_readback(items, down.items, ARDUPILOT) is None
     finally:
         sim.stop()
+
+
+def test_a_baud_limited_pty_carries_bytes_no_faster_than_the_line():
+    import os
+    transport = PtyTransport(baud=9600)  # 960 bytes a second each way
+    client = os.open(transport.device, os.O_RDWR | os.O_NOCTTY | os.O_NONBLOCK)
+    try:
+        sent = bytes(range(256)) * 2  # 512 bytes: 0.53 s on the line
+        t0 = time.monotonic()
+        transport._write(sent)
+        got = bytearray()
+        while len(got) < len(sent) and time.monotonic() < t0 + 5:
+            transport._read(0.005)
+            try:
+                got += os.read(client, 4096)
+            except BlockingIOError:
+                pass
+        assert bytes(got) == sent and time.monotonic() - t0 >= 0.5
+        # The other way: what the client writes reaches the simulator once it has crossed the line.
+        os.write(client, sent)
+        t0, got = time.monotonic(), bytearray()
+        while len(got) < len(sent) and time.monotonic() < t0 + 5:
+            got += transport._read(0.01)
+        assert bytes(got) == sent and time.monotonic() - t0 >= 0.5
+    finally:
+        os.close(client)
+        transport.close()

@@ -1,0 +1,260 @@
+"""Emergency reaction latency: a critical battery in flight to the executive's LAND, stamped at the autopilot.
+
+Each trial flies the flagship survey (``missions/survey.yaml``, its own tree and emergency branches) against the
+simulator in its own process. Once the vehicle is airborne and a random fraction of a tick period has passed, a
+PARAM_SET of ``BATT_CAPACITY`` to 1 mAh (how the SITL tests drain ArduCopter's battery: the charge already used
+exceeds the pack, so the remaining charge reads 0 %) makes the next SYS_STATUS report a critical battery. Both
+ends are stamped by the simulator on its monotonic clock, from its trace: the first SYS_STATUS or BATTERY_STATUS
+below the critical threshold leaving it, and the executive's LAND (DO_SET_MODE, SET_MODE or NAV_LAND) arriving.
+The executive runs in this process with one link kept across trials; each trial builds a fresh tree. The capacity
+is put back (as a pack so large that the charge used so far leaves it full) and the vehicle is on the ground,
+disarmed, before the next.
+
+On ArduCopter SITL (``../shared/ardupilot-sitl``, speed-up 10), when present, a few trials at each rate: the
+executive connects through a wire tap in its own process (``bench/tap.py``) that stamps both ends, and a ground
+station on SERIAL1 sets ``BATT_CAPACITY``, one flight per trial.
+
+    .venv/bin/python -m bench reaction            # 200 trials at 10 Hz and at 2 Hz, and 5 on SITL
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import random
+import statistics
+import tempfile
+import threading
+import time
+from pathlib import Path
+from typing import Any
+
+from bench.common import Figure, save, table
+
+ROOT = Path(__file__).resolve().parent.parent
+CRITICAL_PCT = 10.0  # BatteryCritical's default, the survey's threshold
+LAND = 9  # ArduCopter's LAND custom mode
+BATTERY_MESSAGES = ("SYS_STATUS", "BATTERY_STATUS")
+
+
+def _param_set(link: Any, name: str, value: float) -> None:
+    link.send(link.mav.param_set_encode(link.target_system, link.target_component, name.encode(), value,
+                                        9))  # MAV_PARAM_TYPE_REAL32
+
+
+def _wait(predicate: Any, timeout_s: float, what: str) -> None:
+    end = time.monotonic() + timeout_s
+    while not predicate():
+        if time.monotonic() > end:
+            raise RuntimeError(f"timed out waiting for {what}")
+        time.sleep(0.01)
+
+
+def _is_land(record: dict[str, Any]) -> bool:
+    f = record.get("fields", {})
+    if record["type"] == "COMMAND_LONG" or record["type"] == "COMMAND_INT":
+        return f.get("command") == 21 or (f.get("command") == 176 and int(f.get("param2", -1)) == LAND)
+    return record["type"] == "SET_MODE" and f.get("custom_mode") == LAND
+
+
+def _is_land_fields(name: str, f: dict[str, Any]) -> bool:
+    return _is_land({"type": name, "fields": f})
+
+
+def tapped_latencies(records: list[tuple[float, str, str, dict[str, Any]]]) -> list[float]:
+    """Per drain, seconds from the first critical battery message to the executive's LAND, from a tap's records."""
+    out: list[float] = []
+    sent_at: float | None = None
+    for t, direction, name, fields in records:
+        if direction == "down" and name in BATTERY_MESSAGES and sent_at is None \
+                and 0 <= fields.get("battery_remaining", 100) < CRITICAL_PCT:
+            sent_at = t
+        elif direction == "up" and sent_at is not None and _is_land_fields(name, fields):
+            out.append(t - sent_at)
+            sent_at = None
+    return out
+
+
+def latencies(trace: Path) -> list[float]:
+    """Per trial, seconds from the first critical battery message out to the first LAND in, from a sim trace."""
+    out: list[float] = []
+    drained = False
+    sent_at: float | None = None
+    with open(trace) as f:
+        for line in f:
+            r = json.loads(line)
+            kind, direction = r.get("type"), r.get("dir")
+            if direction == "in" and kind == "PARAM_SET" and r["fields"].get("param_id") == "BATT_CAPACITY":
+                drained = r["fields"]["param_value"] < 2
+                sent_at = None
+            elif drained and direction == "out" and sent_at is None and kind in BATTERY_MESSAGES \
+                    and not r.get("dropped") and 0 <= r["fields"].get("battery_remaining", 100) < CRITICAL_PCT:
+                sent_at = r["wall"]
+            elif drained and direction == "in" and sent_at is not None and _is_land(r):
+                out.append(r["wall"] - sent_at)
+                drained, sent_at = False, None
+    return out
+
+
+def _trials(tick_hz: float, trials: int, rng: random.Random) -> tuple[list[float], list[str]]:
+    import py_trees
+
+    from executive import blackboard
+    from executive.blackboard import MissionContext
+    from executive.cli import leaves
+    from executive.link import LinkConfig, MavlinkLink
+    from executive.loader import load_mission
+    from executive.runner import Runner
+    from executive.sim.process import SimProcess
+    from executive.vehicle import Vehicle
+
+    mission = load_mission(ROOT / "missions" / "survey.yaml", leaves())
+    trace = Path(tempfile.mkdtemp(prefix="bench-reaction-")) / "trace.jsonl"
+    sim = SimProcess(["--speedup", "50", "--gps-delay", "0", "--prearm", "0", "--trace", str(trace)])
+    link = MavlinkLink(LinkConfig(url=sim.url))
+    problems: list[str] = []
+    try:
+        link.open()
+        if not link.wait_autopilot(10):
+            raise RuntimeError("no autopilot")
+        store = link.store
+        _wait(lambda: (store.snapshot().battery_remaining_pct or 0) > 90, 10, "the battery stream")
+        # Put back as a 1000 Ah pack: the simulator's battery drains 50× faster too, and the charge used in
+        # earlier trials must read as a full pack again.
+        capacity = 1e6
+        _param_set(link, "BATT_CAPACITY", capacity)
+        for n in range(trials):
+            blackboard.reset()
+            ctx = MissionContext(mission.name, mission.pois, dict(mission.parameters))
+            runner = Runner(mission.build(), store.snapshot, Vehicle(link), ctx, tick_hz)
+            store.on_safety_change = runner.wake.set
+            link.on_protocol_event = runner.wake.set
+            result: list[Any] = []
+            thread = threading.Thread(target=lambda: result.append(runner.run()), daemon=True)
+            thread.start()
+            try:
+                _wait(lambda: (s := store.snapshot()).armed and (s.alt_rel_m or 0) > 3, 60, "take-off")
+                time.sleep(rng.uniform(0.0, 1.0 / tick_hz))  # any phase of the tick
+                _param_set(link, "BATT_CAPACITY", 1.0)
+                thread.join(60)
+                if thread.is_alive():
+                    runner.request_stop("benchmark trial over time")
+                    thread.join(10)
+                    problems.append(f"trial {n}: the tree did not end")
+                elif result and result[0].summary().get("emergency") != "battery_critical":
+                    problems.append(f"trial {n}: ended {result[0].summary().get('result')} "
+                                    f"({result[0].summary().get('reason')})")
+            finally:
+                _param_set(link, "BATT_CAPACITY", capacity)
+                _wait(lambda: not store.snapshot().armed, 60, "disarm")
+                _wait(lambda: (store.snapshot().battery_remaining_pct or 0) > 90, 10, "the battery put back")
+            py_trees.blackboard.Blackboard.clear()
+    finally:
+        link.close()
+        sim.stop()
+    return latencies(trace), problems
+
+
+def _sitl_trials(tick_hz: float, trials: int, rng: random.Random) -> tuple[list[float], list[str]]:
+    import sys
+    sys.path.insert(0, str(ROOT))
+    import py_trees
+
+    from bench.tap import Tap
+    from executive import blackboard
+    from executive.blackboard import MissionContext
+    from executive.cli import leaves
+    from executive.link import LinkConfig, MavlinkLink
+    from executive.loader import load_mission
+    from executive.runner import Runner
+    from executive.vehicle import Vehicle
+    from tests.sitl.conftest import GroundStation, Sitl
+
+    mission = load_mission(ROOT / "missions" / "survey.yaml", leaves())
+    sitl = Sitl(Path(tempfile.mkdtemp(prefix="bench-reaction-sitl-")), speedup=10)
+    tap = Tap("tcp", ("127.0.0.1", sitl.base), kept=(*BATTERY_MESSAGES, "COMMAND_LONG", "COMMAND_INT", "SET_MODE"))
+    link = MavlinkLink(LinkConfig(url=tap.url))
+    problems: list[str] = []
+    gcs = None
+    try:
+        link.open()
+        if not link.wait_autopilot(20):
+            raise RuntimeError("no autopilot")
+        gcs = GroundStation(sitl.gcs_url)
+        capacity = gcs.get_param("BATT_CAPACITY") or 5100.0
+        store = link.store
+        for n in range(trials):
+            blackboard.reset()
+            ctx = MissionContext(mission.name, mission.pois, dict(mission.parameters))
+            runner = Runner(mission.build(), store.snapshot, Vehicle(link), ctx, tick_hz)
+            store.on_safety_change = runner.wake.set
+            link.on_protocol_event = runner.wake.set
+            result: list[Any] = []
+            thread = threading.Thread(target=lambda: result.append(runner.run()), daemon=True)
+            thread.start()
+            try:
+                _wait(lambda: (s := store.snapshot()).armed and (s.alt_rel_m or 0) > 3, 120, "take-off")
+                time.sleep(rng.uniform(0.0, 1.0 / tick_hz))
+                gcs.set_param("BATT_CAPACITY", 1.0)
+                thread.join(120)
+                if thread.is_alive():
+                    runner.request_stop("benchmark trial over time")
+                    thread.join(10)
+                    problems.append(f"SITL trial {n}: the tree did not end")
+                elif result and result[0].summary().get("emergency") != "battery_critical":
+                    problems.append(f"SITL trial {n}: ended {result[0].summary().get('result')} "
+                                    f"({result[0].summary().get('reason')})")
+            finally:
+                gcs.set_param("BATT_CAPACITY", capacity)
+                _wait(lambda: not store.snapshot().armed, 120, "disarm")
+                _wait(lambda: (store.snapshot().battery_remaining_pct or 0) > 50, 20, "the battery put back")
+            py_trees.blackboard.Blackboard.clear()
+        return tapped_latencies(tap.records()), problems
+    finally:
+        if gcs is not None:
+            gcs.close()
+        link.close()
+        tap.stop()
+        sitl.stop()
+
+
+def _figure(case: str, got: list[float], rows: list[list[str]]) -> Figure:
+    fig = Figure("reaction", case, "bt-exec", seconds=got)
+    if got:
+        q = statistics.quantiles(got, n=100, method="inclusive") if len(got) > 1 else got * 99
+        fig.extra = {"p50_ms": round(statistics.median(got) * 1e3, 2), "p99_ms": round(q[98] * 1e3, 2),
+                     "max_ms": round(max(got) * 1e3, 2), "trials": len(got)}
+        rows.append([case, f"{len(got)}", f"{fig.extra['p50_ms']} ms", f"{fig.extra['p99_ms']} ms",
+                     f"{fig.extra['max_ms']} ms"])
+    else:
+        rows.append([case, "0", "no trial measured", "", ""])
+    return fig
+
+
+def run(quick: bool = False, runs: int = 5, peers: list[str] | None = None) -> str:
+    quiet = logging.getLogger("bt_exec")
+    quiet.addHandler(logging.NullHandler())  # the trials' EMERGENCY lines are expected, not news
+    quiet.propagate = False
+    trials = 3 if quick else 200
+    rng = random.Random(12)
+    figures, rows, notes = [], [], []
+    sitl = (ROOT.parent / "shared" / "ardupilot-sitl" / "arducopter").exists() and not quick
+    for where, trials_here, trial in (("simulator", trials, _trials), ("ArduCopter SITL", 5, _sitl_trials)):
+        if where == "ArduCopter SITL" and not sitl:
+            notes.append("ArduCopter SITL left out" + (" (--quick)" if quick else ": ../shared/ardupilot-sitl absent"))
+            continue
+        for hz in (10.0, 2.0):
+            case = f"{where}, tick {hz:g} Hz, {trials_here} trials"
+            try:
+                got, problems = trial(hz, trials_here, rng)
+            except Exception as exc:  # a benchmark reports what failed; it never hides it
+                fig = Figure("reaction", case, "bt-exec", error=f"{type(exc).__name__}: {exc}"[:160])
+                figures.append(fig)
+                rows.append([case, "failed", fig.error or "", "", ""])
+                continue
+            notes += problems
+            figures.append(_figure(case, got, rows))
+    save("reaction", figures, notes)
+    text = table("Critical battery → LAND, stamped at the autopilot (the simulator's trace, or a tap before SITL)",
+                 ["case", "measured", "p50", "p99", "max"], rows)
+    return text + ("\n  " + "\n  ".join(notes[:10]) if notes else "")
