@@ -75,3 +75,43 @@ def save(name: str, figures: list[Figure], notes: list[str] | None = None) -> No
 
 def machine() -> str:
     return f"{platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}"
+
+
+# Runs one command and prints its own rusage. The launcher is a bare interpreter: a child's peak RSS counts the
+# pages it shares with its parent until exec, so children started from the benchmark (with the executive,
+# MAVSDK and the simulator loaded) would all report at least the benchmark's own size.
+_LAUNCHER = """
+import json, os, subprocess, sys, time
+t0 = time.perf_counter()
+p = subprocess.Popen(sys.argv[1:], stdout=subprocess.PIPE, stderr=subprocess.DEVNULL)
+out = p.stdout.read()
+_, status, ru = os.wait4(p.pid, 0)
+sys.stdout.write(json.dumps({"wall": time.perf_counter() - t0, "cpu": ru.ru_utime + ru.ru_stime,
+                             "rss_mb": ru.ru_maxrss / 1024, "code": os.waitstatus_to_exitcode(status),
+                             "out": out.decode("utf-8", "replace")}))
+"""
+
+
+@dataclass
+class Usage:
+    wall: float  # seconds
+    cpu: float  # user + system seconds, with the children it waited for
+    rss_mb: float  # peak resident set
+    code: int
+    out: str
+
+
+def measured(argv: list[str], cwd: Path) -> Usage:
+    """Run ``argv`` from a bare launcher and give its wall time, CPU, peak RSS, exit code and stdout.
+
+    The child may write its bytecode cache, as an installed program does: a machine that sets
+    PYTHONDONTWRITEBYTECODE would otherwise compile the executive's every module on every start."""
+    import subprocess
+    import sys
+    # As installed: Python keeps the compiled bytecode of what it imports (__pycache__), unless told not to.
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
+    proc = subprocess.run([sys.executable, "-S", "-c", _LAUNCHER, *argv], cwd=cwd, capture_output=True, text=True,
+                          env=env)
+    if proc.returncode != 0:
+        raise RuntimeError(f"the launcher failed: {proc.stderr[-300:]}")
+    return Usage(**json.loads(proc.stdout))

@@ -7,14 +7,11 @@ child), alternated run by run. Goal: within 1.3x of the floor.
 
 from __future__ import annotations
 
-import os
 import statistics
-import subprocess
 import sys
-import time
 from pathlib import Path
 
-from bench.common import alternate, save, table
+from bench.common import alternate, measured, save, table
 
 ROOT = Path(__file__).resolve().parent.parent
 COMMANDS = {
@@ -25,15 +22,11 @@ COMMANDS = {
 
 
 def _timed(argv: list[str], rss: list[float]) -> float:
-    t0 = time.perf_counter()
-    proc = subprocess.Popen(argv, cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    _, status, usage = os.wait4(proc.pid, 0)
-    elapsed = time.perf_counter() - t0
-    proc.returncode = os.waitstatus_to_exitcode(status)
-    if proc.returncode != 0:
-        raise RuntimeError(f"{' '.join(argv[1:])} exited {proc.returncode}")
-    rss.append(usage.ru_maxrss / 1024)  # KB -> MB
-    return elapsed
+    usage = measured(argv, ROOT)
+    if usage.code != 0:
+        raise RuntimeError(f"{' '.join(argv[1:])} exited {usage.code}")
+    rss.append(usage.rss_mb)
+    return usage.wall
 
 
 def run(quick: bool = False, runs: int = 5, peers: list[str] | None = None) -> str:

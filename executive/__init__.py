@@ -14,12 +14,13 @@ os.environ.setdefault("MAVLINK_DIALECT", "ardupilotmega")
 def _on_first_use(name: str) -> None:
     """Import ``name`` only when something reads from it.
 
-    mavutil imports two modules the executive never uses: ``mavexpression`` (for recv_match conditions), which
-    brings mavextra and numpy (about 15 MB and 0.1 s, more on a Pi), and MAVLink 1's ``all`` dialect (for
-    PyInstaller). Each is put in ``sys.modules`` as a stand-in that imports the real module the first time one of
-    its attributes is read, so anything that does use them still works.
+    mavutil imports three modules the executive never uses: ``mavexpression`` (for recv_match conditions), which
+    brings mavextra and numpy (about 15 MB and 0.1 s, more on a Pi), MAVLink 1's ``all`` dialect (for
+    PyInstaller), and ``ssl`` (for wss: links; about 4 MB). Each is put in ``sys.modules`` as a stand-in that
+    imports the real module the first time one of its attributes is read, so anything that does use them still
+    works.
     """
-    if name in sys.modules or "pymavlink.mavutil" in sys.modules:
+    if name in sys.modules or "pymavlink.mavutil" in sys.modules:  # too late: mavutil has the real one
         return
     stand_in = types.ModuleType(name, f"{name}, imported on first use (executive/__init__.py)")
 
@@ -36,5 +37,6 @@ def _on_first_use(name: str) -> None:
 
 _on_first_use("pymavlink.mavexpression")
 _on_first_use("pymavlink.dialects.v10.all")
+_on_first_use("ssl")
 
 __version__ = "0.1.0"

@@ -53,8 +53,10 @@ ARDUPILOT_DATA_STREAMS_HZ = {
     mavlink.MAV_DATA_STREAM_EXTRA3: 1,  # BATTERY_STATUS, EKF_STATUS_REPORT
 }
 STREAM_REQUEST_PERIOD_S = 2.0
-# Heartbeat, link check, stream requests and protocol timeouts run at most this often, not per message.
-TIMER_PERIOD_S = 0.005
+# Heartbeat, link check, stream requests and protocol timeouts run this often, not per message; more often
+# while a mission transfer runs (its item timeout is 250 ms).
+TIMER_PERIOD_S = 0.02
+TRANSFER_TIMER_PERIOD_S = 0.005
 # An autopilot that has not sent a stream after this many requests does not have it.
 STREAM_REQUEST_ATTEMPTS = 3
 
@@ -212,7 +214,7 @@ class MavlinkLink:
             # before the request counts as flowing, and is not asked for).
             if now >= next_timers or (msg is not None and msg.get_type() == "HEARTBEAT"):
                 self._timers(now)
-                next_timers = now + TIMER_PERIOD_S
+                next_timers = now + (TRANSFER_TIMER_PERIOD_S if polling else TIMER_PERIOD_S)
 
     def _is_autopilot_heartbeat(self, msg: Any) -> bool:
         if msg.autopilot == mavlink.MAV_AUTOPILOT_INVALID or msg.type in _NOT_AUTOPILOT_TYPES:

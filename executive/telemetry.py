@@ -25,12 +25,12 @@ STATUSTEXT_CHUNK = 50  # STATUSTEXT.text is char[50]
 
 ARMING_REFUSALS = ("PreArm", "Arm:", "Arming denied", "Preflight Fail")
 
-# Fields whose change is safety-relevant: the runner is woken early for them.
+# Fields whose change is safety-relevant: the runner is woken early for them. Not the voltage: it changes
+# with every SYS_STATUS, and its thresholds hold for a debounce (seconds) before they act.
 SAFETY_FIELDS = (
     "armed",
     "mode",
     "battery_remaining_pct",
-    "battery_voltage_v",
     "landed_state",
     "link_ok",
     "gps_fix_type",

@@ -67,6 +67,10 @@ class Located:
         return self.value
 
 
+# libyaml's parser where PyYAML was built with it (it is, from PyPI): the same nodes and marks, ~10x faster.
+_COMPOSER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+
+
 def _loc(file: str, mark: Any) -> Loc:
     return Loc(file, mark.line + 1, mark.column + 1)
 
@@ -86,7 +90,7 @@ def load(path: Path | str, display: str | None = None) -> Located:
 
 def loads(text: str, name: str) -> Located:
     try:
-        node = yaml.compose(io.StringIO(text), Loader=yaml.SafeLoader)
+        node = yaml.compose(io.StringIO(text), Loader=_COMPOSER)
     except yaml.MarkedYAMLError as exc:
         mark = exc.problem_mark or exc.context_mark
         loc = _loc(name, mark) if mark else Loc(name, 1, 1)
