@@ -7,7 +7,7 @@ import logging
 from behaviours.base import Leaf, Status
 from executive.blackboard import UploadReport
 from executive.mission_storage import compare_readback, storage_for
-from executive.mission_transfer import DEFAULT_TIMEOUTS, TransferResult, TransferTimeouts
+from executive.mission_transfer import TIMEOUT_PORTS, TransferResult, TransferTimeouts
 from executive.ports import Port, reads, writes
 from executive.vehicle import TransferHandle, VehicleInterface
 
@@ -42,11 +42,7 @@ class UploadMission(Leaf):
         writes("report", "upload", "how the upload went"),
         writes("transfer_progress", "transfer_progress", "(items done, items total)"),
         Port("verify", bool, True, "read the mission back and compare"),
-        Port("timeout_s", float, DEFAULT_TIMEOUTS.timeout_s, "wait for the first request and the final ack",
-             minimum=0.05),
-        Port("item_timeout_s", float, DEFAULT_TIMEOUTS.item_timeout_s, "wait for each next request",
-             minimum=0.01),
-        Port("retries", int, DEFAULT_TIMEOUTS.retries, "resends before giving up", minimum=0),
+        *TIMEOUT_PORTS,
     )
 
     def initialise(self) -> None:

@@ -27,7 +27,7 @@ import tempfile
 import threading
 import time
 from pathlib import Path
-from typing import Any
+from typing import Any, Callable
 
 from bench.common import Figure, save, table
 
@@ -61,17 +61,22 @@ def _is_land_fields(name: str, f: dict[str, Any]) -> bool:
     return _is_land({"type": name, "fields": f})
 
 
-def tapped_latencies(records: list[tuple[float, str, str, dict[str, Any]]]) -> list[float]:
-    """Per drain, seconds from the first critical battery message to the executive's LAND, from a tap's records."""
+def tapped_latencies(records: list[tuple[float, str, str, dict[str, Any]]], drains: list[float]) -> list[float]:
+    """Per drain (its ``time.monotonic()``), seconds from the first critical battery message after it to the
+    executive's LAND, from a tap's records. (At boot ArduCopter may report 0 % before its monitor has a
+    reading: only what follows a drain counts.)"""
     out: list[float] = []
-    sent_at: float | None = None
-    for t, direction, name, fields in records:
-        if direction == "down" and name in BATTERY_MESSAGES and sent_at is None \
-                and 0 <= fields.get("battery_remaining", 100) < CRITICAL_PCT:
-            sent_at = t
-        elif direction == "up" and sent_at is not None and _is_land_fields(name, fields):
-            out.append(t - sent_at)
-            sent_at = None
+    for drained_at in drains:
+        sent_at: float | None = None
+        for t, direction, name, fields in records:
+            if t < drained_at:
+                continue
+            if direction == "down" and name in BATTERY_MESSAGES and sent_at is None \
+                    and 0 <= fields.get("battery_remaining", 100) < CRITICAL_PCT:
+                sent_at = t
+            elif direction == "up" and sent_at is not None and _is_land_fields(name, fields):
+                out.append(t - sent_at)
+                break
     return out
 
 
@@ -96,59 +101,66 @@ def latencies(trace: Path) -> list[float]:
     return out
 
 
-def _trials(tick_hz: float, trials: int, rng: random.Random) -> tuple[list[float], list[str]]:
+def _fly(link: Any, tick_hz: float, trials: int, rng: random.Random, set_capacity: Callable[[float], None],
+         full: float, timeout_s: float) -> tuple[list[float], list[str]]:
+    """Fly ``trials`` surveys, each drained to critical once airborne: when each drain was asked for
+    (``time.monotonic()``), and what went other than expected."""
     import py_trees
 
     from executive import blackboard
     from executive.blackboard import MissionContext
     from executive.cli import leaves
-    from executive.link import LinkConfig, MavlinkLink
     from executive.loader import load_mission
     from executive.runner import Runner
-    from executive.sim.process import SimProcess
     from executive.vehicle import Vehicle
 
     mission = load_mission(ROOT / "missions" / "survey.yaml", leaves())
+    store, problems, drains = link.store, [], []
+    for n in range(trials):
+        blackboard.reset()
+        ctx = MissionContext(mission.name, mission.pois, dict(mission.parameters))
+        runner = Runner(mission.build(), store.snapshot, Vehicle(link), ctx, tick_hz)
+        store.on_safety_change = runner.wake.set
+        link.on_protocol_event = runner.wake.set
+        result: list[Any] = []
+        thread = threading.Thread(target=lambda: result.append(runner.run()), daemon=True)
+        thread.start()
+        try:
+            _wait(lambda: (s := store.snapshot()).armed and (s.alt_rel_m or 0) > 3, timeout_s, "take-off")
+            time.sleep(rng.uniform(0.0, 1.0 / tick_hz))  # any phase of the tick
+            drains.append(time.monotonic())
+            set_capacity(1.0)
+            thread.join(timeout_s)
+            if thread.is_alive():
+                runner.request_stop("benchmark trial over time")
+                thread.join(10)
+                problems.append(f"trial {n}: the tree did not end")
+            elif result and result[0].summary().get("emergency") != "battery_critical":
+                problems.append(f"trial {n}: ended {result[0].summary().get('result')} "
+                                f"({result[0].summary().get('reason')})")
+        finally:
+            set_capacity(full)
+            _wait(lambda: not store.snapshot().armed, timeout_s, "disarm")
+            _wait(lambda: (store.snapshot().battery_remaining_pct or 0) > 50, 20, "the battery put back")
+        py_trees.blackboard.Blackboard.clear()
+    return drains, problems
+
+
+def _trials(tick_hz: float, trials: int, rng: random.Random) -> tuple[list[float], list[str]]:
+    from executive.link import LinkConfig, MavlinkLink
+    from executive.sim.process import SimProcess
+
     trace = Path(tempfile.mkdtemp(prefix="bench-reaction-")) / "trace.jsonl"
     sim = SimProcess(["--speedup", "50", "--gps-delay", "0", "--prearm", "0", "--trace", str(trace)])
     link = MavlinkLink(LinkConfig(url=sim.url))
-    problems: list[str] = []
     try:
         link.open()
         if not link.wait_autopilot(10):
             raise RuntimeError("no autopilot")
-        store = link.store
-        _wait(lambda: (store.snapshot().battery_remaining_pct or 0) > 90, 10, "the battery stream")
+        _wait(lambda: (link.store.snapshot().battery_remaining_pct or 0) > 90, 10, "the battery stream")
         # Put back as a 1000 Ah pack: the simulator's battery drains 50× faster too, and the charge used in
         # earlier trials must read as a full pack again.
-        capacity = 1e6
-        _param_set(link, "BATT_CAPACITY", capacity)
-        for n in range(trials):
-            blackboard.reset()
-            ctx = MissionContext(mission.name, mission.pois, dict(mission.parameters))
-            runner = Runner(mission.build(), store.snapshot, Vehicle(link), ctx, tick_hz)
-            store.on_safety_change = runner.wake.set
-            link.on_protocol_event = runner.wake.set
-            result: list[Any] = []
-            thread = threading.Thread(target=lambda: result.append(runner.run()), daemon=True)
-            thread.start()
-            try:
-                _wait(lambda: (s := store.snapshot()).armed and (s.alt_rel_m or 0) > 3, 60, "take-off")
-                time.sleep(rng.uniform(0.0, 1.0 / tick_hz))  # any phase of the tick
-                _param_set(link, "BATT_CAPACITY", 1.0)
-                thread.join(60)
-                if thread.is_alive():
-                    runner.request_stop("benchmark trial over time")
-                    thread.join(10)
-                    problems.append(f"trial {n}: the tree did not end")
-                elif result and result[0].summary().get("emergency") != "battery_critical":
-                    problems.append(f"trial {n}: ended {result[0].summary().get('result')} "
-                                    f"({result[0].summary().get('reason')})")
-            finally:
-                _param_set(link, "BATT_CAPACITY", capacity)
-                _wait(lambda: not store.snapshot().armed, 60, "disarm")
-                _wait(lambda: (store.snapshot().battery_remaining_pct or 0) > 90, 10, "the battery put back")
-            py_trees.blackboard.Blackboard.clear()
+        _, problems = _fly(link, tick_hz, trials, rng, lambda mah: _param_set(link, "BATT_CAPACITY", mah), 1e6, 60)
     finally:
         link.close()
         sim.stop()
@@ -158,58 +170,23 @@ def _trials(tick_hz: float, trials: int, rng: random.Random) -> tuple[list[float
 def _sitl_trials(tick_hz: float, trials: int, rng: random.Random) -> tuple[list[float], list[str]]:
     import sys
     sys.path.insert(0, str(ROOT))
-    import py_trees
-
     from bench.tap import Tap
-    from executive import blackboard
-    from executive.blackboard import MissionContext
-    from executive.cli import leaves
     from executive.link import LinkConfig, MavlinkLink
-    from executive.loader import load_mission
-    from executive.runner import Runner
-    from executive.vehicle import Vehicle
     from tests.sitl.conftest import GroundStation, Sitl
 
-    mission = load_mission(ROOT / "missions" / "survey.yaml", leaves())
     sitl = Sitl(Path(tempfile.mkdtemp(prefix="bench-reaction-sitl-")), speedup=10)
     tap = Tap("tcp", ("127.0.0.1", sitl.base), kept=(*BATTERY_MESSAGES, "COMMAND_LONG", "COMMAND_INT", "SET_MODE"))
     link = MavlinkLink(LinkConfig(url=tap.url))
-    problems: list[str] = []
     gcs = None
     try:
         link.open()
         if not link.wait_autopilot(20):
             raise RuntimeError("no autopilot")
         gcs = GroundStation(sitl.gcs_url)
-        capacity = gcs.get_param("BATT_CAPACITY") or 5100.0
-        store = link.store
-        for n in range(trials):
-            blackboard.reset()
-            ctx = MissionContext(mission.name, mission.pois, dict(mission.parameters))
-            runner = Runner(mission.build(), store.snapshot, Vehicle(link), ctx, tick_hz)
-            store.on_safety_change = runner.wake.set
-            link.on_protocol_event = runner.wake.set
-            result: list[Any] = []
-            thread = threading.Thread(target=lambda: result.append(runner.run()), daemon=True)
-            thread.start()
-            try:
-                _wait(lambda: (s := store.snapshot()).armed and (s.alt_rel_m or 0) > 3, 120, "take-off")
-                time.sleep(rng.uniform(0.0, 1.0 / tick_hz))
-                gcs.set_param("BATT_CAPACITY", 1.0)
-                thread.join(120)
-                if thread.is_alive():
-                    runner.request_stop("benchmark trial over time")
-                    thread.join(10)
-                    problems.append(f"SITL trial {n}: the tree did not end")
-                elif result and result[0].summary().get("emergency") != "battery_critical":
-                    problems.append(f"SITL trial {n}: ended {result[0].summary().get('result')} "
-                                    f"({result[0].summary().get('reason')})")
-            finally:
-                gcs.set_param("BATT_CAPACITY", capacity)
-                _wait(lambda: not store.snapshot().armed, 120, "disarm")
-                _wait(lambda: (store.snapshot().battery_remaining_pct or 0) > 50, 20, "the battery put back")
-            py_trees.blackboard.Blackboard.clear()
-        return tapped_latencies(tap.records()), problems
+        full = gcs.get_param("BATT_CAPACITY") or 5100.0
+        drains, problems = _fly(link, tick_hz, trials, rng, lambda mah: gcs.set_param("BATT_CAPACITY", mah), full,
+                                120)
+        return tapped_latencies(tap.records(), drains), [f"SITL {p}" for p in problems]
     finally:
         if gcs is not None:
             gcs.close()

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import json
 import logging
+import os
 import signal
 import sys
 import time
@@ -16,9 +17,10 @@ from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from executive import __version__, blackboard
 from executive.blackboard import MissionContext
-from executive.loader import ConnectionSettings, Mission, load_any, load_mission
+from executive.loader import CONNECTION_PORTS, TICK_HZ_PORT, ConnectionSettings, Mission, load_any, load_mission
 from executive.mission_items import MissionItem
-from executive.mission_transfer import DEFAULT_TIMEOUTS, MissionDownload, MissionUpload, RefusedTransfer
+from executive.mission_transfer import DEFAULT_TIMEOUTS, TIMEOUT_PORTS, MissionDownload, MissionUpload, RefusedTransfer
+from executive.ports import Port, option
 from executive.registry import LeafRegistry
 from executive.runner import EXIT_ABORTED, EXIT_BAD_INPUT, EXIT_COMPLETED, EXIT_NO_LINK, JsonLinesLog, Runner, RunResult
 from executive.telemetry import Snapshot
@@ -81,6 +83,21 @@ def _open(config: LinkConfig, connect_timeout_s: float) -> MavlinkLink:
 
 
 # -- run ---------------------------------------------------------------------
+def _unwritable(path: str | Path, option_name: str) -> str | None:
+    """Why an output file cannot be written where it is named, or None: checked before anything connects."""
+    target = Path(path)
+    folder = target.parent if not str(path).endswith("/") else target
+    while not folder.exists() and folder != folder.parent and str(path).endswith("/"):
+        folder = folder.parent  # a log folder is made if missing: its nearest existing parent must be writable
+    if not folder.is_dir():
+        return f"{option_name} {path}: no folder {folder}"
+    if not os.access(folder, os.W_OK):
+        return f"{option_name} {path}: cannot write in {folder}"
+    if target.is_dir() and not str(path).endswith("/") and option_name not in ("--log", "--tlog"):
+        return f"{option_name} {path}: is a folder; expected a file name"
+    return None
+
+
 def cmd_run(args: argparse.Namespace) -> int:
     try:
         mission = load_mission(args.mission, leaves())
@@ -88,9 +105,23 @@ def cmd_run(args: argparse.Namespace) -> int:
         return _report(exc)
     for note in mission.notes:  # what `check` prints as notes: points merged, rows not used
         log.warning("%s", note)
+    for name, given in (("--log", args.log), ("--tlog", args.tlog)):
+        problem = given and _unwritable(given.replace("{time}", "x"), name)
+        if problem:
+            print(f"bt-exec: {problem}", file=sys.stderr)
+            return EXIT_BAD_INPUT
     sim = None
     if args.sim:
+        from executive.sim.cli import SPEEDUP_PORT, parse_home
         from executive.sim.process import SimProcess
+        for name, check, given in (("--speedup", SPEEDUP_PORT.check, args.speedup),
+                                   ("--sim-home", parse_home, args.sim_home)):
+            try:
+                if given is not None:
+                    check(given)
+            except ValueError as exc:
+                print(f"bt-exec: {name}: {exc}", file=sys.stderr)
+                return EXIT_BAD_INPUT
         sim_args = ["--speedup", str(args.speedup), "--autopilot", args.sim_autopilot]
         for f in args.sim_fault:
             sim_args += ["--fault", f]
@@ -115,18 +146,35 @@ def cmd_run(args: argparse.Namespace) -> int:
 
 def _run_mission(mission: Mission, args: argparse.Namespace) -> int:
     from executive.link import LinkError
-    config = _connection(mission.connection, args)
+    try:
+        config = _connection(mission.connection, args)
+    except OSError as exc:
+        print(f"bt-exec: --tlog {args.tlog}: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
     if not config.url:
         print(f"bt-exec: {mission.path}: no connection url; give --connect URL", file=sys.stderr)
         return EXIT_BAD_INPUT
+    log_file = None
+    if args.log:  # opened before connecting: a path that cannot be written is exit 2, nothing sent
+        try:
+            log_path = flight_log_path(args.log)
+            log_file = open(log_path, "x", buffering=1)
+        except OSError as exc:
+            print(f"bt-exec: --log {args.log}: {exc}", file=sys.stderr)
+            return EXIT_BAD_INPUT
+        log.info("flight log: %s", log_path)
     started = time.monotonic()
     try:
         link = _open(config, mission.connection.connect_timeout_s)
     except LinkError as exc:
+        if log_file is not None:
+            log_file.close()
         return _no_link(str(exc), args, started)
     wrong = _wrong_autopilot(mission, link)
     if wrong:
         link.close()
+        if log_file is not None:
+            log_file.close()
         print(f"bt-exec: {wrong}", file=sys.stderr)
         return EXIT_BAD_INPUT
     link.request_streams()
@@ -135,10 +183,8 @@ def _run_mission(mission: Mission, args: argparse.Namespace) -> int:
         root = mission.build()
         ctx = MissionContext(mission.name, mission.pois, dict(mission.parameters))
         jsonl = None
-        if args.log:
-            log_path = flight_log_path(args.log)
-            log.info("flight log: %s", log_path)
-            jsonl = JsonLinesLog(open(log_path, "x", buffering=1))
+        if log_file is not None:
+            jsonl = JsonLinesLog(log_file)
         view = None
         if args.watch:
             from executive.watch import LiveView
@@ -262,6 +308,10 @@ def cmd_replay(args: argparse.Namespace) -> int:
 def cmd_report(args: argparse.Namespace) -> int:
     from executive.replay import ReplayError
     from executive.report import ReportError, write_report
+    problem = _unwritable(args.output, "-o")
+    if problem:
+        print(f"bt-exec: {problem}", file=sys.stderr)
+        return EXIT_BAD_INPUT
     try:
         flight = write_report(Path(args.log), Path(args.output), Path(args.tlog) if args.tlog else None)
     except (ReplayError, ReportError) as exc:
@@ -295,6 +345,10 @@ def cmd_render(args: argparse.Namespace) -> int:
     from executive.loader import resolved
     from executive.render import RenderError, diagram, statuses_at
     registry = leaves()
+    problem = _unwritable(args.output, "-o")
+    if problem:
+        print(f"bt-exec: {problem}", file=sys.stderr)
+        return EXIT_BAD_INPUT
     try:
         loaded = load_any(args.file, registry)
     except Problems as exc:
@@ -433,6 +487,10 @@ def cmd_plan(args: argparse.Namespace) -> int:
     except Problems as exc:
         return _report(exc)
     assert mission.document is not None
+    problem = args.output and _unwritable(args.output, "-o")
+    if problem:
+        print(f"bt-exec: {problem}", file=sys.stderr)
+        return EXIT_BAD_INPUT
     autopilot = args.autopilot or (mission.autopilot if mission.autopilot != "any" else "ardupilot")
     flavour = FLAVOUR_PX4 if autopilot == "px4" else FLAVOUR_ARDUPILOT
     notes = list(mission.notes)
@@ -614,6 +672,10 @@ def cmd_download(args: argparse.Namespace) -> int:
     if Path(args.output).suffix.lower() not in WRITERS:
         print(f"bt-exec: {args.output}: expected a name ending {', '.join(WRITERS)}", file=sys.stderr)
         return EXIT_BAD_INPUT
+    problem = _unwritable(args.output, "-o")
+    if problem:
+        print(f"bt-exec: {problem}", file=sys.stderr)
+        return EXIT_BAD_INPUT
     link = _open_for_transfer(args)
     if link is None:
         return EXIT_NO_LINK
@@ -644,8 +706,15 @@ def cmd_download(args: argparse.Namespace) -> int:
 
 
 # -- argument parsing -----------------------------------------------------------
+BAUD_PORT = next(p for p in CONNECTION_PORTS if p.name == "baud")
+CONNECT_TIMEOUT_PORT = next(p for p in CONNECTION_PORTS if p.name == "connect_timeout_s")
+ALTITUDE_PORT = Port("altitude_m", float, 30.0, "altitude above home", minimum=1.0, maximum=10000.0)
+STANDBY_TIMEOUT_PORT = Port("standby_timeout_s", float, 10.0, "wait for standby", minimum=0.0, maximum=3600.0)
+
+
 def _parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="bt-exec", description="Behaviour-tree mission executive for MAVLink "
+    p = argparse.ArgumentParser(prog="bt-exec", allow_abbrev=False,
+                                description="Behaviour-tree mission executive for MAVLink "
                                 "autopilots. `bt-exec MISSION.yaml` is `bt-exec run MISSION.yaml`.")
     p.add_argument("--version", action="version", version=f"bt-exec {__version__}")
     sub = p.add_subparsers(dest="command", metavar="COMMAND")
@@ -654,11 +723,12 @@ def _parser() -> argparse.ArgumentParser:
         sp.add_argument("-v", "--verbose", action="count", default=0, help="more log (-vv: debug)")
         sp.add_argument("-q", "--quiet", action="count", default=0, help="less log")
 
-    r = sub.add_parser("run", help="fly a mission")
+    r = sub.add_parser("run", help="fly a mission", allow_abbrev=False)
     r.add_argument("mission", help="mission YAML file")
     r.add_argument("--connect", metavar="URL", help="pymavlink connection string (overrides the mission's)")
-    r.add_argument("--baud", type=int, help="serial baud rate (overrides the mission's)")
-    r.add_argument("--tick-hz", type=float, help="tree ticks per second (default: the mission's, or 10)")
+    r.add_argument("--baud", type=option(BAUD_PORT), help="serial baud rate (overrides the mission's)")
+    r.add_argument("--tick-hz", type=option(TICK_HZ_PORT),
+                   help="tree ticks per second, 0.1 to 1000 (default: the mission's, or 10)")
     r.add_argument("--log", metavar="FILE.jsonl|DIR/",
                    help="one JSON line per tick that changed something; {time} in the name is the start time, "
                         "a folder gets one file per flight, an existing file is never overwritten")
@@ -670,7 +740,8 @@ def _parser() -> argparse.ArgumentParser:
                    help="a live view in the terminal: the tree with statuses and a status line (not when "
                         "stdout is no terminal)")
     r.add_argument("--sim", action="store_true", help="start the built-in simulator and fly against it")
-    r.add_argument("--speedup", type=float, default=1.0, help="with --sim: simulated seconds per second")
+    r.add_argument("--speedup", type=float, default=1.0,
+                   help="with --sim: simulated seconds per second, 0.01 to 1000")
     r.add_argument("--sim-fault", action="append", default=[], metavar="KIND:VALUE[@T]",
                    help="with --sim: inject a fault (see bt-exec sim --help)")
     r.add_argument("--sim-autopilot", choices=("ardupilot", "px4"), default="ardupilot",
@@ -681,17 +752,18 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument("--sim-trace", metavar="FILE.jsonl", help="with --sim: the simulator's message trace")
     common(r)
 
-    c = sub.add_parser("check", help="validate mission or tree files")
+    c = sub.add_parser("check", help="validate mission or tree files", allow_abbrev=False)
     c.add_argument("files", nargs="+", metavar="FILE.yaml")
     common(c)
 
-    sh = sub.add_parser("show", help="print the items or PoIs of a file, each with where it came from")
+    sh = sub.add_parser("show", help="print the items or PoIs of a file, each with where it came from",
+                        allow_abbrev=False)
     sh.add_argument("file", help="a PoI or mission file of any format, or a mission YAML (its PoI file)")
     sh.add_argument("--format", default="auto", choices=tuple(_formats()), help="the file's format [auto]")
     sh.add_argument("--json", action="store_true", help="print it as one JSON object")
     common(sh)
 
-    pl = sub.add_parser("plan", help="the exact items a mission would upload, without connecting")
+    pl = sub.add_parser("plan", help="the exact items a mission would upload, without connecting", allow_abbrev=False)
     pl.add_argument("mission", help="mission YAML file")
     pl.add_argument("--home", metavar="LAT,LON[,ALT]",
                     help="the take-off point (default: the PoI file's home, else its first PoI); "
@@ -703,22 +775,24 @@ def _parser() -> argparse.ArgumentParser:
     pl.add_argument("--json", action="store_true", help="print the plan as one JSON object")
     common(pl)
 
-    rp = sub.add_parser("replay", help="the timeline of a flight from its --log file")
+    rp = sub.add_parser("replay", help="the timeline of a flight from its --log file", allow_abbrev=False)
     rp.add_argument("log", metavar="LOG.jsonl")
     rp.add_argument("--json", action="store_true", help="print it as one JSON object")
     common(rp)
 
-    rr = sub.add_parser("report", help="a self-contained HTML report of a flight from its --log (and --tlog)")
+    rr = sub.add_parser("report", help="a self-contained HTML report of a flight from its --log (and --tlog)",
+                        allow_abbrev=False)
     rr.add_argument("log", metavar="LOG.jsonl")
     rr.add_argument("--tlog", metavar="FILE.tlog", help="the flight's telemetry log, for the track at full rate")
     rr.add_argument("-o", "--output", required=True, metavar="report.html")
     common(rr)
 
-    po = sub.add_parser("ports", help="list the serial ports (to find the Pixhawk or the Pi's UART)")
+    po = sub.add_parser("ports", help="list the serial ports (to find the Pixhawk or the Pi's UART)",
+                        allow_abbrev=False)
     po.add_argument("--json", action="store_true", help="print them as one JSON list")
     common(po)
 
-    rd = sub.add_parser("render", help="draw a mission's (or a tree file's) tree with graphviz")
+    rd = sub.add_parser("render", help="draw a mission's (or a tree file's) tree with graphviz", allow_abbrev=False)
     rd.add_argument("file", help="mission or tree YAML")
     rd.add_argument("-o", "--output", required=True, metavar="OUT.svg|png|pdf|dot")
     rd.add_argument("--at", metavar="LOG.jsonl[:TICK]",
@@ -728,11 +802,12 @@ def _parser() -> argparse.ArgumentParser:
     # The simulator is imported only for `bt-exec sim` (main() hands it its own parser).
     sub.add_parser("sim", help="run the simulated autopilot (bt-exec sim --help)", add_help=False)
 
+    timeouts = {port.name: port for port in TIMEOUT_PORTS}
     for name, helptext in (("upload", "upload a mission and read it back"), ("download", "download the mission")):
-        u = sub.add_parser(name, help=helptext)
+        u = sub.add_parser(name, help=helptext, allow_abbrev=False)
         if name == "upload":
             u.add_argument("file", help="mission YAML, or a PoI or mission file of any format (bt-exec show)")
-            u.add_argument("--altitude", type=float, default=30.0,
+            u.add_argument("--altitude", type=option(ALTITUDE_PORT), default=ALTITUDE_PORT.default,
                            help="for a PoI file: altitude (m) above home [30]")
             u.add_argument("--format", default="auto", choices=tuple(_formats()),
                            help="for a file that is not a mission YAML: its format [auto]")
@@ -740,19 +815,21 @@ def _parser() -> argparse.ArgumentParser:
                            help="for a mission file: upload its items as they are (mission, the default) "
                                 "or build a mission over its waypoints (pois)")
             u.add_argument("--no-verify", dest="verify", action="store_false", help="skip the read-back")
-            u.add_argument("--timeout", type=float, default=DEFAULT_TIMEOUTS.timeout_s,
+            u.add_argument("--timeout", type=option(timeouts["timeout_s"]), default=DEFAULT_TIMEOUTS.timeout_s,
                            help="protocol timeout (s) [%(default)s]")
-            u.add_argument("--item-timeout", type=float, default=DEFAULT_TIMEOUTS.item_timeout_s,
-                           help="per-item timeout (s) [%(default)s]")
-            u.add_argument("--retries", type=int, default=DEFAULT_TIMEOUTS.retries, help="retries [%(default)s]")
-            u.add_argument("--standby-timeout", type=float, default=10.0, metavar="S",
+            u.add_argument("--item-timeout", type=option(timeouts["item_timeout_s"]),
+                           default=DEFAULT_TIMEOUTS.item_timeout_s, help="per-item timeout (s) [%(default)s]")
+            u.add_argument("--retries", type=option(timeouts["retries"]), default=DEFAULT_TIMEOUTS.retries,
+                           help="retries [%(default)s]")
+            u.add_argument("--standby-timeout", type=option(STANDBY_TIMEOUT_PORT), default=10.0, metavar="S",
                            help="wait this long for the autopilot to report standby before sending [10]")
         else:
             u.add_argument("-o", "--output", required=True, metavar="FILE.waypoints|FILE.plan",
                            help="QGC WPL 110 (.waypoints, .txt) or QGroundControl plan (.plan)")
         u.add_argument("--connect", required=True, metavar="URL", help="pymavlink connection string")
-        u.add_argument("--baud", type=int, default=115200)
-        u.add_argument("--connect-timeout", type=float, default=30.0, metavar="S")
+        u.add_argument("--baud", type=option(BAUD_PORT), default=BAUD_PORT.default)
+        u.add_argument("--connect-timeout", type=option(CONNECT_TIMEOUT_PORT), default=CONNECT_TIMEOUT_PORT.default,
+                       metavar="S")
         u.add_argument("--json", action="store_true", help="print the result as one JSON object")
         common(u)
     return p

@@ -176,10 +176,11 @@ class ConnectionSettings:
     connect_timeout_s: float = 30.0
 
 
+TICK_HZ_PORT = Port("tick_hz", float, 10.0, "tree ticks per second", minimum=0.1, maximum=1000)
 _CONNECTION_DEFAULTS = ConnectionSettings()
 CONNECTION_PORTS = (
     Port("url", str, None, "pymavlink connection string: /dev/ttyAMA0, udpin:0.0.0.0:14550, tcp:127.0.0.1:5760"),
-    Port("baud", int, _CONNECTION_DEFAULTS.baud, "serial baud rate", minimum=1),
+    Port("baud", int, _CONNECTION_DEFAULTS.baud, "serial baud rate", minimum=1, maximum=12_000_000),
     Port("source_system", int, _CONNECTION_DEFAULTS.source_system, "our MAVLink system id", minimum=1,
          maximum=255),
     Port("source_component", int, _CONNECTION_DEFAULTS.source_component,
@@ -746,10 +747,10 @@ def load_mission(path: Path | str, registry: LeafRegistry) -> Mission:
             tree = _load_tree(tree_path, _Parse(registry, checker, ()), None)
     pois = _parse_pois(v["pois"], path, checker)
     connection = _parse_connection(v.get("connection"), checker)
-    tick_hz = 10.0
+    tick_hz = TICK_HZ_PORT.default
     if "tick_hz" in v:
         try:
-            tick_hz = Port("tick_hz", float, minimum=0.1, maximum=1000).check(v["tick_hz"].value)
+            tick_hz = TICK_HZ_PORT.check(v["tick_hz"].value)
         except PortError as exc:
             checker.error(v["tick_hz"].loc, str(exc))
     autopilot = AUTOPILOT_PORT.default

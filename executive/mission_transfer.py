@@ -33,6 +33,7 @@ from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from executive.commands import command_name
 from executive.mission_items import MissionItem
+from executive.ports import Port
 
 if TYPE_CHECKING:
     from executive.link import MavlinkLink
@@ -54,6 +55,14 @@ class TransferTimeouts:
 
 
 DEFAULT_TIMEOUTS = TransferTimeouts()
+# The same three as ports: UploadMission's, and `bt-exec upload`'s options.
+TIMEOUT_PORTS = (
+    Port("timeout_s", float, DEFAULT_TIMEOUTS.timeout_s, "wait for the first request and the final ack",
+         minimum=0.05, maximum=600),
+    Port("item_timeout_s", float, DEFAULT_TIMEOUTS.item_timeout_s, "wait for each next request", minimum=0.01,
+         maximum=600),
+    Port("retries", int, DEFAULT_TIMEOUTS.retries, "resends before giving up", minimum=0, maximum=100),
+)
 
 
 class TransferResult(str, enum.Enum):

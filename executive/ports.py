@@ -9,7 +9,7 @@ from __future__ import annotations
 import math
 import re
 from dataclasses import dataclass
-from typing import Any, Literal
+from typing import Any, Callable, Literal
 
 REQUIRED = object()
 
@@ -141,3 +141,17 @@ def bind(ports: tuple[Port, ...], params: dict[str, Any], owner: str) -> dict[st
         else:
             out[p.name] = p.default
     return out
+
+
+def option(port: Port) -> Callable[[str], Any]:
+    """An argparse ``type`` holding a command-line option to ``port``: the same type and range as the mission
+    file's key, so a bad value is exit 2 with what was expected, never a hang or a silent default."""
+    def parse(text: str) -> Any:
+        import argparse
+        try:
+            value = port.type(text)
+            return port.check(value)
+        except (ValueError, PortError):
+            raise argparse.ArgumentTypeError(f"expected {port.expected()}, not {text!r}")
+    parse.__name__ = port.name
+    return parse

@@ -442,46 +442,58 @@ def battery_shortfall(route: RoutePlan, charge_pct: float, reserve_pct: float) -
             f"reserve is {charge_pct - reserve_pct:.0f} %")
 
 
-def _plan_in_worker(conn: Any, pois: Sequence[Any], start: tuple[float, float], p: RouteParameters,
-                    keep_order: bool) -> None:
+def _plan_to_file(source: str, target: str) -> None:
+    """The worker's side: the arguments of :func:`plan_pois` from ``source``, its route (or the error) to
+    ``target``, both pickled."""
+    import pickle
+    from pathlib import Path
     try:
-        conn.send(("ok", plan_pois(pois, start, p, keep_order)[1]))  # the order, not copies of the PoIs
+        pois, start, p, keep_order = pickle.loads(Path(source).read_bytes())
+        answer: tuple[str, Any] = ("ok", plan_pois(pois, start, p, keep_order)[1])  # the order, not the PoIs
     except Exception as exc:  # the worker reports every failure to the leaf, which fails with it
-        conn.send(("error", f"{type(exc).__name__}: {exc}\n{traceback.format_exc(limit=3)}"))
-    finally:
-        conn.close()
+        answer = ("error", f"{type(exc).__name__}: {exc}\n{traceback.format_exc(limit=3)}")
+    Path(target).write_bytes(pickle.dumps(answer))
 
 
 class RoutePlanning:
-    """:func:`plan_pois` running in a worker process (spawned: the flight process has threads).
+    """:func:`plan_pois` running in a worker process: a fresh interpreter (``python -c``), never a fork of the
+    flight process (it has threads) nor multiprocessing's spawn (which re-imports the caller's main module).
 
+    Arguments and answer go through files in a temporary folder, so neither side can block on a full pipe.
     ``done()`` does not block; ``result()`` returns what ``plan_pois`` returns (the PoIs given, in flight
     order, and the route) or raises RuntimeError with the worker's error; ``cancel()`` stops the worker.
     """
 
     def __init__(self, pois: Sequence[Any], start: tuple[float, float], p: RouteParameters,
                  keep_order: bool = False) -> None:
-        import multiprocessing  # here: `check` never plans, and never pays for it
-        ctx = multiprocessing.get_context("spawn")
-        self._conn, child = ctx.Pipe(duplex=False)
-        self._proc = ctx.Process(target=_plan_in_worker, args=(child, list(pois), start, p, keep_order),
-                                 name="bt-exec route planning", daemon=True)
-        self._proc.start()
-        child.close()
-        self._answer: tuple[str, Any] | None = None
+        import os
+        import pickle
+        import subprocess
+        import sys
+        import tempfile
+        from pathlib import Path
+
         self._pois = list(pois)
+        self._folder = tempfile.TemporaryDirectory(prefix="bt-exec-route-")
+        source, self._target = Path(self._folder.name) / "in.pickle", Path(self._folder.name) / "out.pickle"
+        source.write_bytes(pickle.dumps((self._pois, start, p, keep_order)))
+        here = str(Path(__file__).resolve().parent.parent)  # importable as the flight process imports it
+        env = dict(os.environ, PYTHONPATH=os.pathsep.join(filter(None, (here, os.environ.get("PYTHONPATH")))))
+        self._proc = subprocess.Popen(
+            [sys.executable, "-c", "import sys; from executive.route import _plan_to_file; "
+             "_plan_to_file(sys.argv[1], sys.argv[2])", str(source), str(self._target)],
+            stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env)
+        self._answer: tuple[str, Any] | None = None
 
     def done(self) -> bool:
-        if self._answer is None:
-            if self._conn.poll():
-                try:
-                    self._answer = self._conn.recv()
-                except EOFError:
-                    self._answer = ("error", f"the planning process ended (exit code {self._proc.exitcode})")
-                self._finish()
-            elif not self._proc.is_alive() and not self._conn.poll():
-                self._answer = ("error", f"the planning process ended (exit code {self._proc.exitcode})")
-                self._finish()
+        if self._answer is None and self._proc.poll() is not None:
+            import pickle
+            try:
+                self._answer = pickle.loads(self._target.read_bytes())
+            except (OSError, EOFError, pickle.UnpicklingError):
+                self._answer = ("error", f"the planning process ended (exit code {self._proc.returncode}) "
+                                         "without an answer")
+            self._folder.cleanup()
         return self._answer is not None
 
     def result(self) -> tuple[list[Any], RoutePlan]:
@@ -494,10 +506,7 @@ class RoutePlanning:
         return [self._pois[i] for i in route.order], route
 
     def cancel(self) -> None:
-        if self._proc.is_alive():
-            self._proc.terminate()
-        self._finish()
-
-    def _finish(self) -> None:
-        self._proc.join(1.0)
-        self._conn.close()
+        if self._proc.poll() is None:
+            self._proc.kill()
+            self._proc.wait(5)
+        self._folder.cleanup()

@@ -7,12 +7,35 @@ import signal
 import sys
 from types import FrameType
 
+from executive.ports import Port, option
 from executive.sim import px4
 from executive.sim.autopilot import SimAutopilot
 from executive.sim.faults import FAULT_HELP, FaultError, parse_fault
 from executive.sim.parameters import DEFAULTS, parse_assignment
 from executive.sim.transport import PtyTransport, UdpTransport
 from executive.sim.vehicle_model import Config
+
+SPEEDUP_PORT = Port("speedup", float, 1.0, "simulated seconds per wall second", minimum=0.01, maximum=1000)
+
+
+def parse_home(text: str) -> tuple[float, float, float]:
+    """``LAT,LON,ALT`` (degrees, degrees, metres MSL), each a finite number and a place on Earth."""
+    try:
+        lat, lon, alt = (float(v) for v in text.split(","))
+    except ValueError:
+        raise ValueError(f"{text!r}: expected LAT,LON,ALT (degrees, degrees, metres above sea level)")
+    if not (-90 <= lat <= 90 and -180 <= lon <= 180 and -500 <= alt <= 10000):
+        raise ValueError(f"{text!r}: expected a latitude from -90 to 90, a longitude from -180 to 180 and an "
+                         f"altitude from -500 to 10000 m")
+    return lat, lon, alt
+
+
+def home_option(text: str) -> tuple[float, float, float]:
+    """argparse's ``type`` for a home: the same checks, exit 2."""
+    try:
+        return parse_home(text)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(str(exc))
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -25,8 +48,10 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                         "(e.g. 57600, a telemetry radio) [as fast as written]")
     p.add_argument("--autopilot", choices=("ardupilot", "px4"), default="ardupilot",
                    help="whose personality: ArduCopter or PX4 (executive/sim/px4.py) [%(default)s]")
-    p.add_argument("--speedup", type=float, default=1.0, help="simulated seconds per wall second [%(default)s]")
-    p.add_argument("--home", default=None, metavar="LAT,LON,ALT", help="home (ALT metres MSL) [-30.0720,-51.1200,70]")
+    p.add_argument("--speedup", type=option(SPEEDUP_PORT), default=SPEEDUP_PORT.default,
+                   help="simulated seconds per wall second [%(default)s]")
+    p.add_argument("--home", type=home_option, default=None, metavar="LAT,LON,ALT",
+                   help="home (ALT metres MSL) [-30.0720,-51.1200,70]")
     p.add_argument("--fault", action="append", default=[], metavar="KIND:VALUE[@T]", help="inject a fault (below)")
     p.add_argument("--param", action="append", default=[], metavar="NAME=VALUE",
                    help="a parameter at start, e.g. BATT_FS_LOW_ACT=2 (ArduCopter's: executive/sim/parameters.py; "
@@ -59,11 +84,8 @@ def build(args: argparse.Namespace) -> SimAutopilot:
                  boot_s=defaults["boot_s"],
                  cruise_mps=args.cruise if args.cruise is not None else PX4_CRUISE_MPS if px4_like else 10.0)
     if args.home:
-        try:
-            lat, lon, alt = (float(v) for v in args.home.split(","))
-        except ValueError:
-            raise ValueError(f"--home {args.home!r}: expected LAT,LON,ALT")
-        cfg.home_lat, cfg.home_lon, cfg.home_alt_msl = lat, lon, alt
+        cfg.home_lat, cfg.home_lon, cfg.home_alt_msl = args.home if isinstance(args.home, tuple) \
+            else parse_home(args.home)
     faults = [parse_fault(f) for f in args.fault]
     params = dict(parse_assignment(a, px4.PARAMS if px4_like else DEFAULTS) for a in args.param)
     transport: PtyTransport | UdpTransport
@@ -76,13 +98,16 @@ def build(args: argparse.Namespace) -> SimAutopilot:
         if not url.startswith("udpin:") or url.count(":") != 2:
             raise ValueError(f"--listen {url!r}: expected udpin:HOST:PORT")
         _, host, port = url.split(":")
+        if not port.isdigit() or not 0 <= int(port) <= 65535:
+            raise ValueError(f"--listen {url!r}: expected a port from 0 to 65535")
         transport = UdpTransport(host, int(port), seed=args.seed)
     return SimAutopilot(transport, cfg, args.speedup, faults, args.capacity, args.trace, params, args.autopilot,
                         args.full_telemetry)
 
 
 def parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="bt-exec sim", description="Simulated ArduCopter-like autopilot "
+    p = argparse.ArgumentParser(prog="bt-exec sim", allow_abbrev=False,
+                                description="Simulated ArduCopter-like autopilot "
                                 "(sysid 1, compid 1) speaking MAVLink 2.",
                                 epilog=FAULT_HELP, formatter_class=argparse.RawDescriptionHelpFormatter)
     add_arguments(p)

@@ -88,22 +88,25 @@ def test_the_tick_never_waits_for_the_planner_and_a_halt_stops_it(board):
     assert board.tick(b) == Status.RUNNING  # the first tick only starts the worker
     worker = b._planning._proc
     b.stop(Status.INVALID)  # an emergency branch took over
-    worker.join(5)
-    assert not worker.is_alive() and b._planning is None
+    assert worker.poll() is not None and b._planning is None
     assert board.get("route") is None
 
 
-def test_a_planner_error_reaches_the_leaf():
-    from executive.route import _plan_in_worker
+def test_a_planner_error_reaches_the_leaf(tmp_path):
+    import pickle
 
-    class Pipe:
-        def send(self, answer):
-            self.answer = answer
-
-        def close(self):
-            pass
-
-    pipe = Pipe()
-    _plan_in_worker(pipe, [NEAR], (-30.072, -51.12), None, False)  # no parameters: the planner raises
-    kind, text = pipe.answer
+    from executive.route import _plan_to_file
+    source, target = tmp_path / "in.pickle", tmp_path / "out.pickle"
+    source.write_bytes(pickle.dumps(([NEAR], (-30.072, -51.12), None, False)))  # no parameters: the planner raises
+    _plan_to_file(str(source), str(target))
+    kind, text = pickle.loads(target.read_bytes())
     assert kind == "error" and text.startswith("AttributeError")
+
+
+def test_a_worker_that_dies_is_a_failure_not_a_hang(board):
+    board.put("pois", [FAR, NEAR, MID])
+    b = PlanRoute(altitude_m=40)
+    assert board.tick(b) == Status.RUNNING
+    b._planning._proc.kill()
+    assert plan(board, b) == Status.FAILURE
+    assert "route planning failed: the planning process ended" in b.feedback_message
