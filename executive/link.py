@@ -198,7 +198,7 @@ class MavlinkLink:
             # While a mission transfer runs, poll the port instead of sleeping in select(): waking a
             # sleeping thread costs ~0.1 ms, and ArduPilot takes the next item in the same loop only if
             # it is back that fast (bench/upload.py). It spins one core for the transfer's length only.
-            polling = self.config.poll_transfers and self.transfers.busy
+            polling = self.config.poll_transfers and self.transfers.under_way
             try:
                 msg = self._conn.recv_msg() if polling else self._conn.recv_match(blocking=True, timeout=0.02)
             except (OSError, ValueError) as exc:
@@ -247,6 +247,8 @@ class MavlinkLink:
             # Only now: the first snapshot anyone takes after wait_autopilot() has this heartbeat
             # (link up), never a link "lost" before the first HEARTBEAT was folded in.
             self.discovered.set()
+        if not self._handlers:  # most messages, most of the time: no exchange under way
+            return
         with self._handlers_lock:
             handlers = list(self._handlers)
         for h in handlers:

@@ -181,6 +181,12 @@ class TransferQueue:
         with self._lock:
             return self._active is not None and not self._active.finished
 
+    @property
+    def under_way(self) -> bool:
+        """``busy`` without the lock, for the reader's loop: a hint read every turn, never acted on alone."""
+        active = self._active
+        return active is not None and not active.finished
+
 
 class MissionTransfer:
     """Common state: outcome, progress, timing, retries, cancellation."""
