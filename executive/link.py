@@ -109,6 +109,7 @@ class MavlinkLink:
         self._next_heartbeat = 0.0
         self._next_stream_request = 0.0
         self._streams_seen: set[int] = set()
+        self._others: set[int] = set()  # other autopilots' sysids heard, each warned about once
         self._stream_attempts: dict[int, int] = {}
         self._link_ok = False
         self._ever_ok = False
@@ -217,10 +218,12 @@ class MavlinkLink:
                 next_timers = now + (TRANSFER_TIMER_PERIOD_S if polling else TIMER_PERIOD_S)
 
     def _is_autopilot_heartbeat(self, msg: Any) -> bool:
-        if msg.autopilot == mavlink.MAV_AUTOPILOT_INVALID or msg.type in _NOT_AUTOPILOT_TYPES:
-            return False
         want = self.config.target_system
-        return want is None or msg.get_srcSystem() == want
+        return self._is_autopilot_heartbeat_of_any(msg) and (want is None or msg.get_srcSystem() == want)
+
+    @staticmethod
+    def _is_autopilot_heartbeat_of_any(msg: Any) -> bool:
+        return msg.autopilot != mavlink.MAV_AUTOPILOT_INVALID and msg.type not in _NOT_AUTOPILOT_TYPES
 
     def _dispatch(self, msg: Any, now: float) -> None:
         kind = msg.get_type()
@@ -233,6 +236,11 @@ class MavlinkLink:
             else:
                 return
         if src_sys != self.target_system or src_comp != self.target_component:
+            if kind == "HEARTBEAT" and src_sys != self.target_system and src_sys not in self._others \
+                    and self._is_autopilot_heartbeat_of_any(msg):
+                self._others.add(src_sys)
+                log.warning("another autopilot on the link, sysid %d: ignored (flying sysid %d; "
+                            "connection.target_system picks one)", src_sys, self.target_system)
             return
         self.messages_in += 1
         discovering = not self.discovered.is_set()
