@@ -28,7 +28,7 @@ log = logging.getLogger("bt_exec.tree")
 EXIT_COMPLETED, EXIT_ABORTED, EXIT_BAD_INPUT, EXIT_NO_LINK = 0, 1, 2, 3
 # Early ticks (a safety change, an answered command) are rationed: up to EARLY_TICK_BURST at once, then one per
 # MIN_TICK_GAP_S, so a field that flaps cannot tick the tree flat out, while a change that comes right after
-# another (a voltage, then the charge below critical) is still served at once.
+# another (the mode, then the charge below critical) is still served at once.
 MIN_TICK_GAP_S = 0.01
 EARLY_TICK_BURST = 3
 
