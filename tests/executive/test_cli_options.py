@@ -55,10 +55,9 @@ def test_a_log_that_cannot_be_written_is_exit_2_with_nothing_sent(capsys, silent
     url, received = silent_peer
     assert main(["run", SURVEY, "--connect", url, "--log", "/nonexistent/dir/x.jsonl"]) == 2
     assert "--log /nonexistent/dir/x.jsonl: no folder /nonexistent/dir" in capsys.readouterr().err
-    (tmp_path / "ro").mkdir(mode=0o500)
-    if not __import__("os").access(tmp_path / "ro", __import__("os").W_OK):  # root may write anywhere
-        assert main(["run", SURVEY, "--connect", url, "--tlog", str(tmp_path / "ro" / "t.tlog")]) == 2
-        assert "cannot write in" in capsys.readouterr().err
+    (tmp_path / "a-file").write_text("")  # a parent that is a file: refused for anyone, root too
+    assert main(["run", SURVEY, "--connect", url, "--tlog", str(tmp_path / "a-file" / "t.tlog")]) == 2
+    assert f"--tlog {tmp_path}/a-file/t.tlog: no folder {tmp_path}/a-file" in capsys.readouterr().err
     assert not received()
 
 
