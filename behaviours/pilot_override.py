@@ -25,9 +25,10 @@ class PilotOverride(EmergencyCondition):
     That is an RC pilot taking over, or the autopilot's own failsafe switching
     to RTL/LAND. From then on the executive never commands again
     (``vehicle.relinquish``): it never fights the pilot or the autopilot.
-    Only watched once the executive has commanded a mode; the mode shown
-    before an accepted change is tolerated for ``MODE_SETTLE_S`` while the
-    HEARTBEAT catches up. ``also_allowed`` names modes the autopilot may
+    Only watched once the executive has commanded a mode; until the HEARTBEAT
+    shows an accepted change, for ``MODE_SETTLE_S``, the mode shown before it
+    and any mode the previous command allowed are tolerated as the HEARTBEAT
+    catching up. ``also_allowed`` names modes the autopilot may
     switch to by itself in this mission.
 
     A mode the mission itself causes is not an override: PX4 leaves
@@ -58,6 +59,7 @@ class PilotOverride(EmergencyCondition):
         self._confirmed = False
         self._since = 0.0
         self._from: str | None = None
+        self._previous: str | None = None
         self._last_mode: str | None = None
         self._end_mode_since: float | None = None
 
@@ -71,13 +73,16 @@ class PilotOverride(EmergencyCondition):
         if commanded is None or not t.link_ok or self.post_flight(t):
             return Status.FAILURE
         if commanded != self._tracking:
+            self._previous = self._tracking
             self._tracking, self._confirmed, self._since, self._from = commanded, False, t.time, last
         if mode == commanded:
             self._confirmed = True
             return Status.FAILURE
         if pending is not None or mode in self.p.also_allowed:
             return Status.FAILURE
-        if not self._confirmed and mode == self._from and t.time - self._since < MODE_SETTLE_S:
+        if not self._confirmed and t.time - self._since < MODE_SETTLE_S and (
+                mode in (self._from, self._previous)
+                or self._previous is not None and self._mission_own(t, self._previous)):
             return Status.FAILURE
         if self._mission_own(t, commanded):
             return Status.FAILURE

@@ -137,3 +137,30 @@ def test_ardupilot_stays_in_auto_for_its_rtl_item_so_rtl_is_an_override(board):
     board.tick(b)
     board.set(flying(mode="RTL", mission_current_seq=3, time=1))
     assert board.tick(b) == Status.SUCCESS
+
+
+def test_px4s_own_loiter_first_heard_as_landing_is_confirmed_is_not_an_override():
+    # Seen on CI: the mission completes (MISSION_CURRENT), EndMission commands LAND, and PX4's HEARTBEAT
+    # showing AUTO.LOITER (the mission's own end) arrives in the same tick as LAND's second ack.
+    board, b = _px4_flying_the_survey()
+    land = board.vehicle.set_mode("LAND")
+    board.update(mission_current_seq=12, mission_state=5, time=1)
+    assert board.tick(b) == Status.FAILURE
+    land.finish(ACCEPTED)
+    board.update(mode="LOITER", time=1.1)
+    assert board.tick(b) == Status.FAILURE and board.get("emergency") == ()
+    board.update(mode="LAND", time=1.5)
+    assert board.tick(b) == Status.FAILURE
+    board.update(mode="LOITER", time=2.0)  # out of LAND once LAND had shown: taken over
+    assert board.tick(b) == Status.SUCCESS
+
+
+def test_px4s_own_loiter_that_never_gives_way_to_the_commanded_land_is_an_override():
+    board, b = _px4_flying_the_survey()
+    board.update(mode="LOITER", mission_current_seq=12, mission_state=5, time=1)
+    assert board.tick(b) == Status.FAILURE
+    _commanded(board, "LAND")
+    board.update(time=1.1)
+    assert board.tick(b) == Status.FAILURE
+    board.update(time=7)
+    assert board.tick(b) == Status.SUCCESS
