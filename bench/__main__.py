@@ -19,10 +19,11 @@ BENCHMARKS = {
     "load": "CPU and peak RSS flying the survey at ~450 messages/s, against a bare pymavlink reader",
     "reaction": "critical battery in flight to the executive's LAND, stamped at the simulator (p50/p99)",
     "parse": "the link's reader path, messages per second",
+    "links": "uploads under loss and outages, and a flight through an outage, each trial judged (simulator)",
 }
 NEEDS = {"upload": ["pymavlink", "mavsdk", "executive"], "startup": ["executive"],
          "route": ["numpy", "pyproj", "elkai", "executive"], "survey": ["executive"], "reaction": ["executive"],
-         "load": ["executive"], "parse": ["executive"]}
+         "load": ["executive"], "parse": ["executive"], "links": ["executive"]}
 INSTALL = {"mavsdk": ".venv/bin/pip install -e '.[test]'", "elkai": ".venv/bin/pip install -e '.[bench]'"}
 
 

@@ -4,7 +4,8 @@ Each transfer is a small state machine driven by the link's reader thread, so
 a MISSION_REQUEST_INT is answered the moment it arrives, whatever the tick
 rate. Timeouts and retries follow the protocol's defaults (:class:`TransferTimeouts`);
 the retry counter restarts whenever the transfer makes
-progress. Duplicate and out-of-order requests are served, not errors, and so
+progress, a resend the autopilot answers costs none, and no transfer goes
+longer than ``stall_s`` without progress. Duplicate and out-of-order requests are served, not errors, and so
 is ArduPilot's MISSION_ACK(INVALID_SEQUENCE) for an item it already had.
 
 ``outcome`` is None while the transfer runs, then a :class:`TransferResult`:
@@ -209,6 +210,7 @@ class MissionTransfer:
         self.step = "idle"
         self._deadline = 0.0
         self._retries_left = timeouts.retries
+        self._progress_at = 0.0
         self._lock = threading.Lock()
 
     @property
@@ -257,6 +259,12 @@ class MissionTransfer:
         self._deadline = now + timeout_s
         if progressed:
             self._retries_left = self.timeouts.retries
+            self._progress_at = now
+
+    @property
+    def stall_s(self) -> float:
+        """The longest a transfer may go without progress, however alive the autopilot is."""
+        return self.timeouts.timeout_s * (self.timeouts.retries + 1)
 
     def _send_ack(self, result: int) -> None:
         self._link.send(self._link.mav.mission_ack_encode(
@@ -270,7 +278,7 @@ class MissionTransfer:
         with self._lock:
             if self.finished or self.started_at is None or now < self._deadline:
                 return
-            if self._retries_left <= 0:
+            if self._retries_left <= 0 or now - self._progress_at > self.stall_s:
                 self._finish(TransferResult.TIMEOUT, now)
                 return
             self._retries_left -= 1
@@ -297,6 +305,7 @@ class MissionUpload(MissionTransfer):
         self._highest = -1
         self.out_of_sequence_acks = 0
         self._last_sent: tuple[int, bool] | None = None  # (seq, legacy)
+        self._last_item_sends = 0  # how often the final item went: twice when a request or an ack was lost
         self.refused_seq: int | None = None  # the item the autopilot's refusal answered
 
     def _begin(self, now: float) -> None:
@@ -319,6 +328,8 @@ class MissionUpload(MissionTransfer):
 
     def _send_item(self, seq: int, legacy: bool) -> None:
         self._last_sent = (seq, legacy)
+        if seq == self.total - 1:
+            self._last_item_sends += 1
         # Transfers start after discovery, so the target is known.
         ts, tc = self._link.target_system or 0, self._link.target_component or 0
         self._link.send(self.items[seq].encode(self._link.mav, ts, tc, seq, legacy))
@@ -349,9 +360,18 @@ class MissionUpload(MissionTransfer):
             if kind == "MISSION_ACK":
                 if msg.type == mavlink.MAV_MISSION_INVALID_SEQUENCE:
                     # ArduPilot answers a resent (already received) item this way
-                    # and keeps the upload open (MissionItemProtocol::handle_mission_item).
+                    # and keeps the upload open (MissionItemProtocol::handle_mission_item):
+                    # its request for the next item was lost, and it asks again after 1 s.
+                    # It is alive, so the resend that drew this costs no retry (up to stall_s).
                     self.out_of_sequence_acks += 1
+                    self._retries_left = min(self.timeouts.retries, self._retries_left + 1)
                     log.debug("mission upload: INVALID_SEQUENCE ack ignored; still waiting")
+                elif msg.type == mavlink.MAV_MISSION_ERROR and self.last_item_requested \
+                        and self._last_item_sends > 1:
+                    # ArduCopter answers an item with no upload open with MISSION_ERROR: the last item
+                    # went again (resent, or asked for twice) and its ACCEPTED was lost. The read-back tells.
+                    self.detail = "the final MISSION_ACK was lost (the autopilot had closed the upload)"
+                    self._finish(TransferResult.TIMEOUT, now)
                 elif msg.type != mavlink.MAV_MISSION_ACCEPTED:
                     if self._last_sent is not None:  # a refusal answers the item just sent
                         seq = self._last_sent[0]

@@ -138,7 +138,11 @@ class MissionServer:
 
     def _on_item(self, msg: Any, mav: Any, peer: tuple[int, int], mtype: int, now: float) -> None:
         rx = self._rx
-        if rx is None or rx["type"] != mtype or peer != rx["peer"]:
+        if rx is None:
+            # ArduCopter 4.1 answers an item with no upload open (a resend after its final ACK was lost).
+            self._ack(mav, peer, mavlink2.MAV_MISSION_ERROR, mtype)
+            return
+        if rx["type"] != mtype or peer != rx["peer"]:
             return
         if msg.seq != rx["next"]:
             # As ArduPilot: say so, keep the upload open, ask again on our timeout.

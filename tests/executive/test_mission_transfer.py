@@ -198,4 +198,91 @@ def test_invalid_sequence_ack_does_not_end_an_upload(make_sim, connect):
     assert up.out_of_sequence_acks > 0
     acks = [r["fields"]["type"] for r in read_trace(sim.trace_path)
             if r.get("type") == "MISSION_ACK" and r["dir"] == "out" and not r.get("dropped")]
-    assert M.MAV_MISSION_INVALID_SEQUENCE in acks and acks[-1] == M.MAV_MISSION_ACCEPTED
+    assert M.MAV_MISSION_INVALID_SEQUENCE in acks and M.MAV_MISSION_ACCEPTED in acks
+    # The last item, asked for twice, went twice: ArduCopter answers the one after its ACCEPTED with ERROR.
+    assert acks[-1] in (M.MAV_MISSION_ACCEPTED, M.MAV_MISSION_ERROR)
+
+
+class ArduCopterLikeUploads(PeerAutopilot):
+    """Takes uploads as ArduCopter 4.1 SITL was seen to: a duplicate item gets INVALID_SEQUENCE and the upload
+    stays open, the item is asked for again every ``rerequest_s``; an item with no upload open gets
+    MISSION_ERROR. ``lose_request`` drops its first request for that seq; ``lose_final_ack`` its ACCEPTED."""
+
+    def __init__(self, rerequest_s=1.0, lose_request=None, lose_final_ack=False):
+        self.rerequest_s, self.lose_request, self.lose_final_ack = rerequest_s, lose_request, lose_final_ack
+        self.rx = None  # [count, next, last request time]
+        self.acks = []
+        super().__init__()
+
+    def _ask(self, m_or_peer, seq):
+        self.rx[2] = time.monotonic()
+        if seq == self.lose_request:
+            self.lose_request = None
+            return
+        self.me.mission_request_send(*self.client, seq, 0)
+
+    def on_message(self, m):
+        kind = m.get_type()
+        if kind == "MISSION_COUNT":
+            self.client = (m.get_srcSystem(), m.get_srcComponent())
+            self.rx = [m.count, 0, 0.0]
+            self._ask(m, 0)
+        elif kind == "MISSION_ITEM_INT":
+            if self.rx is None:
+                self.acks.append(M.MAV_MISSION_ERROR)
+                self.me.mission_ack_send(*self.client, M.MAV_MISSION_ERROR, 0)
+            elif m.seq != self.rx[1]:
+                self.acks.append(M.MAV_MISSION_INVALID_SEQUENCE)
+                self.me.mission_ack_send(*self.client, M.MAV_MISSION_INVALID_SEQUENCE, 0)
+            else:
+                self.rx[1] += 1
+                if self.rx[1] < self.rx[0]:
+                    self._ask(m, self.rx[1])
+                else:
+                    self.rx = None
+                    if not self.lose_final_ack:
+                        self.me.mission_ack_send(*self.client, M.MAV_MISSION_ACCEPTED, 0)
+
+    def on_heartbeat_time(self):
+        super().on_heartbeat_time()
+        if self.rx is not None and time.monotonic() - self.rx[2] > self.rerequest_s:
+            self._ask(None, self.rx[1])
+
+    heartbeat_period_s = 0.05
+
+
+def test_a_lost_request_answered_by_invalid_sequence_costs_no_retries(connect):
+    # The request for item 3 is lost; the resent item 2 draws INVALID_SEQUENCE every item timeout until the
+    # autopilot asks again, after longer than the retries alone would last (5 x 0.25 s).
+    peer = ArduCopterLikeUploads(rerequest_s=1.6, lose_request=3)
+    try:
+        v = Vehicle(connect(peer.url))
+        up = _wait(v.upload_mission(_items(6)))
+        assert up.outcome is TransferResult.ACCEPTED, up.detail
+        assert up.out_of_sequence_acks >= 5
+    finally:
+        peer.close()
+
+
+def test_a_silent_autopilot_still_times_out_however_the_retries_are_refunded(connect):
+    peer = ArduCopterLikeUploads(rerequest_s=60, lose_request=3)
+    try:
+        v = Vehicle(connect(peer.url))
+        t = TransferTimeouts(timeout_s=0.3, item_timeout_s=0.1, retries=2)
+        up = _wait(v.upload_mission(_items(6), t))
+        assert up.outcome is TransferResult.TIMEOUT and not up.last_item_requested
+        assert up.seconds == pytest.approx(0.3 * 3, abs=0.4)  # stall_s: no progress for that long
+    finally:
+        peer.close()
+
+
+def test_a_lost_final_ack_answered_by_mission_error_is_left_to_the_read_back(connect):
+    peer = ArduCopterLikeUploads(lose_final_ack=True)
+    try:
+        v = Vehicle(connect(peer.url))
+        up = _wait(v.upload_mission(_items(4)))
+        assert up.outcome is TransferResult.TIMEOUT and up.last_item_requested
+        assert "final MISSION_ACK was lost" in up.detail and peer.acks == [M.MAV_MISSION_ERROR]
+        assert up.seconds < 2.5  # one resend of the last item, not five
+    finally:
+        peer.close()
