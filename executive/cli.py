@@ -29,10 +29,12 @@ from executive.yaml_source import Problems
 
 if TYPE_CHECKING:  # the link (and pymavlink's mavutil, and numpy with it) loads only for commands that connect
     from executive.link import LinkConfig, MavlinkLink
+    from executive.signing import KeyFile
 
 
 log = logging.getLogger("bt_exec")
-COMMANDS = ("run", "check", "sim", "upload", "download", "show", "plan", "render", "ports", "replay", "report")
+COMMANDS = ("run", "check", "sim", "upload", "download", "show", "plan", "render", "ports", "replay", "report",
+            "setup-signing")
 Transfer = MissionUpload | MissionDownload | RefusedTransfer
 
 
@@ -52,6 +54,8 @@ def _setup_logging(verbose: int, quiet: int) -> None:
     root = logging.getLogger()
     root.handlers[:] = [handler]
     root.setLevel(min(level, logging.INFO))
+    # pymavlink's signing logs every new stream and every refused signature at INFO; the link counts them.
+    logging.getLogger("pymavlink").setLevel(max(level, logging.WARNING))
 
 
 def _report(problems: Problems) -> int:
@@ -68,7 +72,8 @@ def _connection(settings: ConnectionSettings, args: argparse.Namespace) -> LinkC
     return LinkConfig(url=url, baud=baud, source_system=settings.source_system,
                       source_component=settings.source_component, target_system=settings.target_system,
                       link_timeout_s=settings.link_timeout_s, streams=False,
-                      tlog=str(flight_log_path(tlog, suffix=".tlog")) if tlog else None)
+                      tlog=str(flight_log_path(tlog, suffix=".tlog")) if tlog else None,
+                      signing_key=_key_of(args))
 
 
 def _open(config: LinkConfig, connect_timeout_s: float) -> MavlinkLink:
@@ -77,8 +82,14 @@ def _open(config: LinkConfig, connect_timeout_s: float) -> MavlinkLink:
     link.open()
     log.info("waiting up to %g s for an autopilot on %s", connect_timeout_s, config.url)
     if not link.wait_autopilot(connect_timeout_s):
+        counts, bad = link.signing_counts(), link.bad_frames
         link.close()
-        raise LinkError(f"no autopilot heartbeat on {config.url} within {connect_timeout_s:g} s")
+        why = counts.why_no_link() if counts is not None else None
+        if why is None and bad:
+            why = (f"{bad} bad frames: a wrong baud rate, or an autopilot that signs its messages "
+                   f"(give its key with --signing-key)")
+        raise LinkError(f"no autopilot heartbeat on {config.url} within {connect_timeout_s:g} s"
+                        + (f": {why}" if why else ""))
     return link
 
 
@@ -123,6 +134,8 @@ def cmd_run(args: argparse.Namespace) -> int:
                 print(f"bt-exec: {name}: {exc}", file=sys.stderr)
                 return EXIT_BAD_INPUT
         sim_args = ["--speedup", str(args.speedup), "--autopilot", args.sim_autopilot]
+        if args.signing_key is not None:  # the simulator signs with the same key, read by its own code
+            sim_args += ["--signing-key", args.signing_key.path]
         for f in args.sim_fault:
             sim_args += ["--fault", f]
         for a in args.sim_param:
@@ -207,6 +220,9 @@ def _run_mission(mission: Mission, args: argparse.Namespace) -> int:
         result = runner.run()
     finally:
         link.close()
+    counts = link.signing_counts()
+    if counts is not None:
+        result.signing = counts.as_dict()
     _print_result(result.summary(), result.line(), args)
     return result.exit_code
 
@@ -642,7 +658,8 @@ def _r(v: float | None) -> float | None:
 def _open_for_transfer(args: argparse.Namespace) -> MavlinkLink | None:
     from executive.link import LinkConfig, LinkError
     try:
-        return _open(LinkConfig(url=args.connect, baud=args.baud, streams=False), args.connect_timeout)
+        return _open(LinkConfig(url=args.connect, baud=args.baud, streams=False, signing_key=_key_of(args)),
+                     args.connect_timeout)
     except LinkError as exc:
         print(f"bt-exec: {exc}", file=sys.stderr)
         return None
@@ -705,6 +722,55 @@ def cmd_download(args: argparse.Namespace) -> int:
     return EXIT_COMPLETED
 
 
+def cmd_setup_signing(args: argparse.Namespace) -> int:
+    """Give the autopilot a signing key (SETUP_SIGNING, as MAVProxy's ``signing setup``), or take it away, and
+    see it sign with it. Done over a link the autopilot trusts (USB): the key crosses it in the clear."""
+    from executive.link import LinkConfig, LinkError
+    from executive.signing import setup_signing
+    if args.remove == (args.signing_key is not None):
+        print("bt-exec setup-signing: give --signing-key FILE (the new key) or --remove", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    current = args.current_key.key if args.current_key is not None else None
+    new = None if args.remove else args.signing_key.key
+    try:
+        link = _open(LinkConfig(url=args.connect, baud=args.baud, streams=False, signing_key=current),
+                     args.connect_timeout)
+    except LinkError as exc:
+        print(f"bt-exec: {exc}", file=sys.stderr)
+        return EXIT_NO_LINK
+    try:
+        heard = False
+        for _ in range(SETUP_SIGNING_ATTEMPTS):
+            link.send(setup_signing(link.mav, link.target_system or 1, link.target_component or 1,
+                                    new if new is not None else bytes(32)))
+            time.sleep(0.2)  # the autopilot keeps the key before it hears us sign with it
+            link.set_signing(new)
+            before = link.messages_in
+            end = time.monotonic() + args.connect_timeout / SETUP_SIGNING_ATTEMPTS
+            # Only a message that verifies with the new key (or, removed, an unsigned one) is taken now.
+            while time.monotonic() < end and link.messages_in <= before:
+                time.sleep(0.05)
+            heard = link.messages_in > before
+            if heard:
+                break
+            link.set_signing(current)
+        counts = link.signing_counts()
+    finally:
+        link.close()
+    if not heard:
+        print(f"bt-exec setup-signing: the autopilot on {args.connect} did not "
+              + ("stop signing" if new is None else "sign with the new key")
+              + (f" ({counts})" if counts else ""), file=sys.stderr)
+        return EXIT_ABORTED
+    print("signing removed: the autopilot sends unsigned messages" if new is None else
+          f"signing set up: the autopilot signs with the key from {args.signing_key.path}"
+          + (f" ({counts})" if counts else ""))
+    return EXIT_COMPLETED
+
+
+SETUP_SIGNING_ATTEMPTS = 3
+
+
 # -- argument parsing -----------------------------------------------------------
 BAUD_PORT = next(p for p in CONNECTION_PORTS if p.name == "baud")
 CONNECT_TIMEOUT_PORT = next(p for p in CONNECTION_PORTS if p.name == "connect_timeout_s")
@@ -735,6 +801,7 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument("--tlog", metavar="FILE.tlog|DIR/",
                    help="a MAVLink telemetry log of every packet, both directions (QGroundControl, Mission "
                         "Planner, MAVExplorer, mavlogdump.py); named as --log is")
+    signing_option(r)
     r.add_argument("--json", action="store_true", help="print the summary as one JSON object")
     r.add_argument("--watch", action="store_true",
                    help="a live view in the terminal: the tree with statuses and a status line (not when "
@@ -799,6 +866,19 @@ def _parser() -> argparse.ArgumentParser:
                     help="colour every node by its status at that tick of a --log file (default: the last)")
     common(rd)
 
+    sg = sub.add_parser("setup-signing", allow_abbrev=False,
+                        help="give the autopilot a MAVLink 2 signing key (SETUP_SIGNING), or remove it")
+    sg.add_argument("--connect", required=True, metavar="URL",
+                    help="pymavlink connection string: a link the autopilot trusts, such as USB")
+    sg.add_argument("--baud", type=option(BAUD_PORT), default=BAUD_PORT.default)
+    sg.add_argument("--connect-timeout", type=option(CONNECT_TIMEOUT_PORT), default=CONNECT_TIMEOUT_PORT.default,
+                    metavar="S")
+    signing_option(sg)
+    sg.add_argument("--current-key", type=_signing_key, metavar="FILE",
+                    help="the key the autopilot has now, if it already signs")
+    sg.add_argument("--remove", action="store_true", help="remove the autopilot's key (SETUP_SIGNING of zeros)")
+    common(sg)
+
     # The simulator is imported only for `bt-exec sim` (main() hands it its own parser).
     sub.add_parser("sim", help="run the simulated autopilot (bt-exec sim --help)", add_help=False)
 
@@ -830,9 +910,31 @@ def _parser() -> argparse.ArgumentParser:
         u.add_argument("--baud", type=option(BAUD_PORT), default=BAUD_PORT.default)
         u.add_argument("--connect-timeout", type=option(CONNECT_TIMEOUT_PORT), default=CONNECT_TIMEOUT_PORT.default,
                        metavar="S")
+        signing_option(u)
         u.add_argument("--json", action="store_true", help="print the result as one JSON object")
         common(u)
     return p
+
+
+def _signing_key(path: str) -> KeyFile:
+    """argparse's ``type`` for a key file: read before anything connects; exit 2 with the file's problem."""
+    from executive.signing import KeyFile, SigningKeyError
+    try:
+        return KeyFile.read(path)
+    except SigningKeyError as exc:
+        raise argparse.ArgumentTypeError(str(exc))
+
+
+def _key_of(args: argparse.Namespace) -> bytes | None:
+    given = getattr(args, "signing_key", None)
+    return given.key if given is not None else None
+
+
+def signing_option(sp: argparse.ArgumentParser) -> None:
+    sp.add_argument("--signing-key", type=_signing_key, metavar="FILE",
+                    help="MAVLink 2 signing: a 32-byte key file, or a passphrase on one line (hashed with SHA-256 "
+                         "as MAVProxy's `signing setup` does); everything sent is signed, and every incoming "
+                         "message that is unsigned or does not verify is dropped and counted")
 
 
 def _formats() -> list[str]:
@@ -869,7 +971,7 @@ def main(argv: list[str] | None = None) -> int:
         return run(args)
     handler = {"run": cmd_run, "check": cmd_check, "upload": cmd_upload, "download": cmd_download,
                "show": cmd_show, "plan": cmd_plan, "render": cmd_render, "ports": cmd_ports,
-               "replay": cmd_replay, "report": cmd_report}[args.command]
+               "replay": cmd_replay, "report": cmd_report, "setup-signing": cmd_setup_signing}[args.command]
     try:
         return handler(args)
     except KeyboardInterrupt:  # before the runner's own SIGINT handling is in place

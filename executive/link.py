@@ -18,6 +18,7 @@ from typing import Any, Callable, Protocol
 
 from pymavlink import mavutil
 
+from executive import signing
 from executive.mission_transfer import TransferQueue
 from executive.telemetry import FLAVOUR_ARDUPILOT, TelemetryStore, flavour_of
 from executive.tlog import TelemetryLog
@@ -87,6 +88,7 @@ class LinkConfig:
     streams: bool = True
     tlog: str | None = None  # a .tlog of every packet, both directions (executive.tlog)
     poll_transfers: bool = True  # poll the port while a mission transfer runs (latency over CPU)
+    signing_key: bytes | None = None  # MAVLink 2 signing (executive.signing): sign all, accept only verified
 
 
 class MavlinkLink:
@@ -133,6 +135,8 @@ class MavlinkLink:
         # Speak MAVLink 2 from the first byte; pymavlink otherwise starts in 1.
         self._conn.WIRE_PROTOCOL_VERSION = "2.0"
         self._conn.mav.WIRE_PROTOCOL_VERSION = "2.0"
+        if self.config.signing_key is not None:
+            signing.enable(self._conn.mav, self.config.signing_key)
         if self.config.tlog:
             self.tlog = TelemetryLog(self.config.tlog)
         self._thread = threading.Thread(target=self._run, name="mavlink-reader", daemon=True)
@@ -145,7 +149,10 @@ class MavlinkLink:
         self._stop.set()
         if self._thread is not None:
             self._thread.join(timeout=2.0)
-            log.info("link closed: %d messages from the autopilot, %d sent", self.messages_in, self.messages_out)
+            log.info("link closed: %d messages from the autopilot, %d sent, %d bad frames", self.messages_in,
+                     self.messages_out, self.bad_frames)
+            if self.config.signing_key is not None:
+                log.info("signing: %s", self.signing_counts())
         if self._conn is not None:
             try:
                 self._conn.close()
@@ -153,6 +160,30 @@ class MavlinkLink:
                 pass
         if self.tlog is not None:
             self.tlog.close()
+
+    def set_signing(self, key: bytes | None) -> None:
+        """Start (or, with None, stop) signing on an open link: from the next message, both ways."""
+        with self._send_lock:
+            self.config.signing_key = key
+            if key is None:
+                signing.disable(self._conn.mav)
+            else:
+                signing.enable(self._conn.mav, key)
+
+    @property
+    def bad_frames(self) -> int:
+        """Frames pymavlink could not take: bad CRC, bad length, garbage before a start byte (not signing's)."""
+        if self._conn is None:
+            return 0
+        mav = self._conn.mav
+        rejected = mav.signing.reject_count if self.config.signing_key else 0
+        return max(0, int(mav.total_receive_errors) - int(rejected))
+
+    def signing_counts(self) -> signing.SigningCounts | None:
+        """What signing verified and dropped so far; None without a key."""
+        if self.config.signing_key is None or self._conn is None:
+            return None
+        return signing.SigningCounts.of(self._conn.mav)
 
     @property
     def mav(self) -> Any:
@@ -228,6 +259,7 @@ class MavlinkLink:
     def _dispatch(self, msg: Any, now: float) -> None:
         kind = msg.get_type()
         if kind == "BAD_DATA":
+            self.store.note_bad_frames(self.bad_frames)
             return
         src_sys, src_comp = msg.get_srcSystem(), msg.get_srcComponent()
         if self.target_system is None:
@@ -270,6 +302,11 @@ class MavlinkLink:
         self.store.set_identity(self.target_system, self.target_component, msg.autopilot, msg.type)
         log.info("autopilot found: sysid %d compid %d (%s)", self.target_system,
                  self.target_component, self.flavour)
+        buf = msg.get_msgbuf()
+        if self.config.signing_key is None and buf[0] == mavlink.PROTOCOL_MARKER_V2 \
+                and buf[2] & mavlink.MAVLINK_IFLAG_SIGNED:
+            log.warning("the autopilot signs its messages and this link has no key: it may drop everything "
+                        "sent (give its key with --signing-key)")
 
     def _timers(self, now: float) -> None:
         if now >= self._next_heartbeat:

@@ -69,7 +69,9 @@ class RunResult:
     route: dict[str, Any] | None = None  # RoutePlan.summary() when PlanRoute ran
     ticks: int = 0
     link_outages: int = 0
+    bad_frames: int = 0
     tick_ms: dict[str, float] | None = None  # how long a tick took: median, 99th percentile, max
+    signing: dict[str, int] | None = None  # with --signing-key: messages verified, and dropped by kind
 
     def summary(self) -> dict[str, Any]:
         """Every field, always (also for a run that never found its autopilot)."""
@@ -81,7 +83,7 @@ class RunResult:
             "duration_s": round(self.duration_s, 3),
             "upload_s": None if self.upload_s is None else round(self.upload_s, 3),
             "route": self.route, "ticks": self.ticks, "link_outages": self.link_outages,
-            "tick_ms": self.tick_ms,
+            "bad_frames": self.bad_frames, "tick_ms": self.tick_ms, "signing": self.signing,
         }
 
     def line(self) -> str:
@@ -363,7 +365,8 @@ class Runner:
         common = dict(pois_total=total, pois_reached=reached, pois_unconfirmed=unconfirmed, duration_s=duration,
                       ticks=self.ticks, route=route.summary() if route is not None else None,
                       upload_s=upload.seconds if upload else None, emergencies=fired,
-                      link_outages=snapshot.link_outages, tick_ms=self._tick_cost())
+                      link_outages=snapshot.link_outages, bad_frames=snapshot.bad_frames,
+                      tick_ms=self._tick_cost())
         Status = py_trees.common.Status
         if fired:
             # The branch in charge at the end: the one with the highest priority (tree order).

@@ -58,6 +58,7 @@ class Snapshot:
     heartbeat_age_s: float = math.inf
     heartbeats: int = 0
     link_outages: int = 0
+    bad_frames: int = 0  # frames pymavlink could not take (CRC, length, noise before a start byte)
     target_system: int | None = None
     target_component: int | None = None
     flavour: str | None = None
@@ -172,6 +173,10 @@ class TelemetryStore:
         self.on_safety_change: Callable[[], None] | None = None
 
     # -- writes (reader thread) --------------------------------------------
+    def note_bad_frames(self, count: int) -> None:
+        with self._lock:
+            self._values["bad_frames"] = count
+
     def set_identity(self, sysid: int, compid: int, autopilot: int, vehicle_type: int) -> None:
         with self._lock:
             self._values.update(target_system=sysid, target_component=compid,

@@ -130,6 +130,8 @@ class SimAutopilot:
             self.transport.loss_out = f.value
         elif f.kind == "dup":
             self.server.dup_p = float(f.value)
+        elif f.kind == "garbage":
+            self.transport.garbage = float(f.value)
         elif f.kind == "nack":
             self.server.pending_nack.append(int(f.value))
 
@@ -372,6 +374,14 @@ class SimAutopilot:
             self._ack(msg, msg.command, result)
             for extra in self._pending_once:
                 self._send(extra)
+        elif kind == "SETUP_SIGNING" and not self.px4:
+            # As ArduPilot (GCS_Signing): keep the key and sign with it; all zeros turns signing off. No answer.
+            key = bytes(msg.secret_key)
+            if any(key):
+                self.transport.sign_with(key)
+            else:
+                self.transport.unsign()
+            self._event("signing", on=any(key))
         elif kind == "SET_MODE" and self.px4:
             px4_name = px4.mode_from_params((msg.custom_mode >> 16) & 0xFF, (msg.custom_mode >> 24) & 0xFF)
             flown = px4.FLOWN_AS.get(px4_name or "")
@@ -458,6 +468,8 @@ class SimAutopilot:
                       "type": msg.get_type(), "fields": _fields(msg)}
             if msg._dropped:
                 record["dropped"] = True
+            if self.mav.signing.secret_key is not None:
+                record["signed"] = bool(getattr(msg, "_signed", False))
             self.trace.write(record)
             if not msg._dropped and msg.get_type() != "BAD_DATA":
                 self.handle(msg, time.monotonic())
@@ -475,6 +487,8 @@ class SimAutopilot:
             now = time.monotonic()
             self.step(now - last)
             last = now
+        if self.transport.garbage:
+            self._event("garbage", noise_bursts=self.transport.noise_bursts, corrupted=self.transport.corrupted)
         self.trace.close()
         self.transport.close()
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import hashlib
 import signal
 import sys
 from types import FrameType
@@ -38,6 +39,20 @@ def home_option(text: str) -> tuple[float, float, float]:
         raise argparse.ArgumentTypeError(str(exc))
 
 
+def signing_key(path: str) -> bytes:
+    """argparse's ``type`` for ``--signing-key``: 32 bytes as they are, or a passphrase's SHA-256."""
+    try:
+        data = open(path, "rb").read()
+    except OSError as exc:
+        raise argparse.ArgumentTypeError(f"{path}: cannot read the signing key: {exc.strerror or exc}")
+    if len(data) == 32:
+        return data
+    lines = [line.strip() for line in data.decode("utf-8", "replace").splitlines() if line.strip()]
+    if len(lines) != 1:
+        raise argparse.ArgumentTypeError(f"{path}:1: expected a 32-byte key or a passphrase on one line of text")
+    return hashlib.sha256(lines[0].encode("utf-8")).digest()
+
+
 def add_arguments(p: argparse.ArgumentParser) -> None:
     where = p.add_mutually_exclusive_group()
     where.add_argument("--listen", default="udpin:127.0.0.1:14550", metavar="udpin:HOST:PORT",
@@ -63,6 +78,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="sim seconds of 'PreArm: Need Alt Estimate' [ArduCopter 8; PX4 refuses arming for 4]")
     p.add_argument("--capacity", type=int, default=700, help="mission items stored [%(default)s]")
     p.add_argument("--cruise", type=float, default=None, metavar="M/S", help="cruise speed [ArduCopter 10, PX4 5]")
+    p.add_argument("--signing-key", type=signing_key, default=None, metavar="FILE",
+                   help="MAVLink 2 signing: a 32-byte key file or a one-line passphrase (SHA-256, as MAVProxy); "
+                        "sign everything, take only what verifies")
     p.add_argument("--seed", type=int, default=None, help="random seed for loss faults")
     p.add_argument("--full-telemetry", action="store_true",
                    help="stream every message ArduCopter would, ~450 messages/s in all (a load test)")
@@ -101,6 +119,8 @@ def build(args: argparse.Namespace) -> SimAutopilot:
         if not port.isdigit() or not 0 <= int(port) <= 65535:
             raise ValueError(f"--listen {url!r}: expected a port from 0 to 65535")
         transport = UdpTransport(host, int(port), seed=args.seed)
+    if args.signing_key is not None:
+        transport.sign_with(args.signing_key)
     return SimAutopilot(transport, cfg, args.speedup, faults, args.capacity, args.trace, params, args.autopilot,
                         args.full_telemetry)
 

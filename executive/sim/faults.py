@@ -18,11 +18,13 @@ faults (--fault KIND:VALUE[@T], repeatable; T is simulated seconds since start):
   nack:RESULT      answer the next upload with that MAV_MISSION_RESULT
                    (no_space, invalid_sequence, denied, error, unsupported_frame, ...)
   dup:P            send each mission request twice with probability P
+  garbage:P        a noisy serial line: each message from the autopilot is, with probability P, preceded
+                   by 1-40 random bytes or sent with one bit flipped (then lost: its CRC fails)
   mode:NAME@T      the RC pilot switches to mode NAME (LOITER, STABILIZE, ...) at T
   push:M@T         a gust (or a GPS glitch) moves the vehicle M metres east at T
 """
 
-KINDS = ("loss", "loss-in", "loss-out", "outage", "battery", "gps", "nack", "dup", "mode", "push")
+KINDS = ("loss", "loss-in", "loss-out", "outage", "battery", "gps", "nack", "dup", "mode", "push", "garbage")
 
 
 class FaultError(ValueError):
@@ -57,9 +59,9 @@ def parse_fault(spec: str) -> Fault:
             at = float(t)
         except ValueError:
             raise FaultError(f"fault {spec!r}: time {t!r} is not a number of seconds")
-    if at is not None and kind in ("loss", "loss-in", "loss-out", "dup", "nack"):
+    if at is not None and kind in ("loss", "loss-in", "loss-out", "dup", "nack", "garbage"):
         raise FaultError(f"fault {spec!r}: {kind} applies from the start and takes no @T")
-    if kind in ("loss", "loss-in", "loss-out", "dup"):
+    if kind in ("loss", "loss-in", "loss-out", "dup", "garbage"):
         return Fault(kind, _prob(kind, rest))
     if kind == "outage":
         if at is None:

@@ -27,6 +27,21 @@ class Transport:
         self.loss_out = 0.0
         self.silent_until = 0.0  # wall clock (time.monotonic)
         self.rng = random.Random(seed)
+        self.garbage = 0.0  # the garbage fault's probability per message sent
+        self.noise_bursts = 0
+        self.corrupted = 0
+
+    def sign_with(self, key: bytes) -> None:
+        """MAVLink 2 signing with ``key``, as ArduPilot does once set up: sign everything sent, and take only
+        what verifies (pymavlink's MAVLinkSigning); the rest arrives as BAD_DATA ("Invalid signature")."""
+        s = self.mav.signing
+        s.secret_key, s.sign_outgoing, s.link_id = key, True, 0
+        s.allow_unsigned_callback = lambda mav, msg_id: False
+        s.timestamp = int((max(time.time(), 1420070400) - 1420070400) * 100_000)  # 10 µs units since 2015
+
+    def unsign(self) -> None:
+        s = self.mav.signing
+        s.secret_key, s.sign_outgoing, s.allow_unsigned_callback = None, False, None
 
     def silent(self) -> bool:
         return time.monotonic() < self.silent_until
@@ -48,8 +63,18 @@ class Transport:
 
     def send(self, msg: Any, dropped: bool = False) -> None:
         buf = msg.pack(self.mav)
-        if not dropped:
-            self._write(buf)
+        if dropped:
+            return
+        if self.garbage and self.rng.random() < self.garbage:
+            if self.rng.random() < 0.5:  # line noise before the frame (it may hold a start byte)
+                self.noise_bursts += 1
+                self._write(bytes(self.rng.randrange(256) for _ in range(self.rng.randint(1, 40))))
+            else:  # one bit flipped anywhere in the frame
+                self.corrupted += 1
+                frame = bytearray(buf)
+                frame[self.rng.randrange(len(frame))] ^= 1 << self.rng.randrange(8)
+                buf = bytes(frame)
+        self._write(buf)
 
     def _read(self, timeout: float) -> bytes:
         raise NotImplementedError

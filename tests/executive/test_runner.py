@@ -266,7 +266,7 @@ def test_no_autopilot_is_exit_3(tmp_path, capsys):
     # Every field README documents, also without a link.
     assert set(out) == {"result", "reason", "exit_code", "pois_total", "pois_reached", "pois_unconfirmed",
                         "emergency", "emergencies", "duration_s", "upload_s", "route", "ticks", "link_outages",
-                        "tick_ms"}
+                        "bad_frames", "tick_ms", "signing"}
 
 
 def test_an_early_tick_keeps_the_next_regular_one():
