@@ -176,8 +176,9 @@ class MavlinkLink:
         if self._conn is None:
             return 0
         mav = self._conn.mav
-        rejected = mav.signing.reject_count if self.config.signing_key else 0
-        return max(0, int(mav.total_receive_errors) - int(rejected))
+        # pymavlink counts a message signing refused among its receive errors too (reject_count, kept
+        # when signing is turned off again).
+        return max(0, int(mav.total_receive_errors) - int(mav.signing.reject_count))
 
     def signing_counts(self) -> signing.SigningCounts | None:
         """What signing verified and dropped so far; None without a key."""
