@@ -18,7 +18,8 @@ class TelemetryLog:
     def __init__(self, path: Path | str) -> None:
         self.path = Path(path)
         self.path.parent.mkdir(parents=True, exist_ok=True)
-        self._file: BinaryIO | None = open(self.path, "xb")
+        # Unbuffered: each record is one write(2), so a kill -9 loses nothing already written.
+        self._file: BinaryIO | None = open(self.path, "xb", buffering=0)
         self._lock = threading.Lock()
         self.packets = 0
 

@@ -86,6 +86,11 @@ def parse_fault(spec: str) -> Fault:
             raise FaultError(f"fault {spec!r}: unknown MAV_MISSION_RESULT {rest!r}")
         return Fault(kind, getattr(mavlink2, name))
     if kind == "mode":
+        from executive.sim.px4 import FLOWN_AS, NOT_AVAILABLE
+        from executive.sim.vehicle_model import MODES
+        known = sorted(set(MODES) | set(FLOWN_AS) | set(NOT_AVAILABLE))
+        if rest.upper() not in known:
+            raise FaultError(f"fault {spec!r}: unknown mode {rest!r}; expected one of {', '.join(known)}")
         return Fault(kind, rest.upper(), at or 0.0)
     if kind == "push":
         try:

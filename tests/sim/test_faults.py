@@ -17,10 +17,11 @@ def _run(g, seconds):
 
 def test_parse_errors():
     for bad in ["loss", "loss:2", "outage:3", "battery:x@1", "gps:found@3", "nack:nope", "warp:1",
-                "loss:0.5@30", "nack:denied@10"]:
+                "loss:0.5@30", "nack:denied@10", "mode:BOGUS@10", "garbage:2", "garbage:0.1@5"]:
         with pytest.raises(FaultError):
             parse_fault(bad)
     assert parse_fault("outage:8@30").at == 30 and parse_fault("nack:no_space").value == M.MAV_MISSION_NO_SPACE
+    assert parse_fault("mode:posctl@5").value == "POSCTL" and parse_fault("garbage:0.1").value == 0.1
 
 
 @pytest.mark.parametrize("kind, dir_", [("loss", None), ("loss-in", "in"), ("loss-out", "out")])
