@@ -208,7 +208,7 @@ def _run_mission(mission: Mission, args: argparse.Namespace) -> int:
                 for handler in logging.getLogger().handlers:
                     handler.setLevel(max(handler.level, logging.WARNING))
         runner = Runner(root, link.store.snapshot, Vehicle(link), ctx, args.tick_hz or mission.tick_hz,
-                        jsonl=jsonl, view=view)
+                        jsonl=jsonl, view=view, on_stop=mission.on_stop, stop_action=mission.stop_action())
         link.store.on_safety_change = runner.wake.set
         link.on_protocol_event = runner.wake.set
 

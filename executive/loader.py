@@ -208,9 +208,15 @@ class Mission:
     autopilot: str = "any"  # "ardupilot" | "px4" | "any": checked against the HEARTBEAT before anything is sent
     document: MissionDocument | None = None  # the PoI file as read and checked at load
     notes: tuple[str, ...] = ()  # what `check` tells about the PoI file (points merged, rows not used)
+    on_stop: str = "continue"
 
     def build(self) -> Behaviour:
         return build_tree(self.tree, self.parameters, self.registry)
+
+    def stop_action(self) -> Behaviour | None:
+        """The leaf that carries out ``on_stop`` (None for ``continue``)."""
+        kind = STOP_ACTIONS.get(self.on_stop)
+        return self.registry[kind](name=f"on_stop {self.on_stop}") if kind else None
 
     def leaves(self) -> Iterator[tuple[str, dict[str, Any]]]:
         """(leaf name, parameters bound to its ports) of every leaf, as the tree resolves them."""
@@ -717,8 +723,13 @@ MISSION_KEYS = {
     "connection": "{url, baud, source_system, source_component, target_system, link_timeout_s, connect_timeout_s}",
     "tick_hz": "ticks per second (default 10)",
     "autopilot": "ardupilot | px4 | any (default any): the autopilot this mission is for",
+    "on_stop": "continue | rtl | land (default continue): what SIGINT/SIGTERM does to a flying vehicle",
 }
 AUTOPILOT_PORT = Port("autopilot", str, "any", "the autopilot this mission is for", choices=("ardupilot", "px4", "any"))
+ON_STOP_PORT = Port("on_stop", str, "continue", "what stopping bt-exec does to a flying vehicle",
+                    choices=("continue", "rtl", "land"))
+# The leaf each on_stop commands with (the registry's emergency mode actions).
+STOP_ACTIONS = {"rtl": "ReturnToLaunch", "land": "LandNow"}
 
 
 def load_mission(path: Path | str, registry: LeafRegistry) -> Mission:
@@ -759,6 +770,12 @@ def load_mission(path: Path | str, registry: LeafRegistry) -> Mission:
             autopilot = AUTOPILOT_PORT.check(v["autopilot"].value)
         except PortError as exc:
             checker.error(v["autopilot"].loc, str(exc))
+    on_stop = ON_STOP_PORT.default
+    if "on_stop" in v:
+        try:
+            on_stop = ON_STOP_PORT.check(v["on_stop"].value)
+        except PortError as exc:
+            checker.error(v["on_stop"].loc, str(exc))
     values: dict[str, Any] = {}
     if tree is not None:
         values = _bind_parameters(tree, v.get("parameters"), doc, checker, registry)
@@ -766,7 +783,7 @@ def load_mission(path: Path | str, registry: LeafRegistry) -> Mission:
     assert tree is not None and pois is not None
     desc = v.get("description")
     mission = Mission(path, name, desc.value if desc else "", tree, pois, values, connection, tick_hz, registry,
-                      autopilot)
+                      autopilot, on_stop=on_stop)
     document = _load_document(pois, v["pois"], checker)
     if document is not None:
         errors, notes = check_document(document, pois.use, _limits(mission))

@@ -183,6 +183,9 @@ def tree_nodes(root: py_trees.behaviour.Behaviour) -> list[dict[str, Any]]:
     return out
 
 
+STOP_ACTION_S = 5.0  # how long on_stop rtl/land waits for the HEARTBEAT to show the mode
+
+
 class Runner:
     """Ticks ``root`` against the blackboard until it ends or is stopped.
 
@@ -197,8 +200,14 @@ class Runner:
                  jsonl: JsonLinesLog | None = None, wake: threading.Event | None = None,
                  clock: Callable[[], float] = time.monotonic,
                  wait: Callable[[threading.Event, float], bool] | None = None,
-                 view: Any = None) -> None:
+                 view: Any = None, on_stop: str = "continue",
+                 stop_action: py_trees.behaviour.Behaviour | None = None) -> None:
         self.root = root
+        # What a stop asked for (SIGINT/SIGTERM) does to a flying vehicle: ``continue`` commands nothing (the
+        # autopilot flies on with the uploaded mission); ``rtl``/``land``: ``stop_action``, a mode leaf of the
+        # mission's registry, is ticked until the HEARTBEAT shows its mode (or STOP_ACTION_S).
+        self.on_stop = on_stop
+        self._stop_action = stop_action
         self._view = view  # executive.watch.LiveView, or None
         self.tree = py_trees.trees.BehaviourTree(root)
         self._snapshot = snapshot
@@ -285,6 +294,8 @@ class Runner:
             log.warning("stopping: %s", self._stop_reason)
             self.root.stop(Status.INVALID)
             self._record(self._snapshot(), self._clock() - start)
+            if not self._stop_reason.startswith("internal error"):
+                self._act_on_stop(start)
         result = self._result(self._clock() - start)
         if self._jsonl is not None:
             record: dict[str, Any] = {"t": round(self._clock() - start, 3), "time": round(time.time(), 3),
@@ -336,6 +347,40 @@ class Runner:
             if events:
                 record["events"] = events
             self._jsonl.write(record)
+
+    def _act_on_stop(self, start: float) -> None:
+        """on_stop for a vehicle in the air, logged either way; the stop reason says what was done."""
+        t = self._snapshot()
+        if not t.armed or t.on_ground:
+            return
+        if self.on_stop == "continue" or self._stop_action is None:
+            log.warning("on_stop continue: the autopilot flies on as it is (%s, armed)", t.mode)
+            self._stop_reason = f"{self._stop_reason}; on_stop continue: left flying in {t.mode}"
+            return
+        if not self._vehicle.in_control:
+            log.warning("on_stop %s: not commanded, the executive is not in control", self.on_stop)
+            self._stop_reason = f"{self._stop_reason}; on_stop {self.on_stop} not commanded (not in control)"
+            return
+        action = self._stop_action
+        mode = getattr(self._vehicle.modes, self.on_stop)
+        log.warning("on_stop %s: switching to %s", self.on_stop, mode)
+        action.setup(vehicle=self._vehicle)
+        deadline = self._clock() + STOP_ACTION_S
+        shown = False
+        while self._clock() < deadline:
+            t = self._snapshot()
+            blackboard.write("telemetry", t)
+            if t.mode == mode or t.on_ground:
+                shown = True
+                break
+            action.tick_once()
+            self._record(t, self._clock() - start)
+            self._wait(self.wake, self.period)
+            self.wake.clear()
+        action.stop(py_trees.common.Status.INVALID)
+        outcome = f"{mode} shown" if shown else f"{mode} not shown after {STOP_ACTION_S:g} s"
+        log.warning("on_stop %s: %s", self.on_stop, outcome)
+        self._stop_reason = f"{self._stop_reason}; on_stop {self.on_stop}: {outcome}"
 
     # -- outcome -----------------------------------------------------------
     def _tick_cost(self) -> dict[str, float] | None:
