@@ -20,10 +20,11 @@ BENCHMARKS = {
     "reaction": "critical battery in flight to the executive's LAND, stamped at the simulator (p50/p99)",
     "parse": "the link's reader path, messages per second",
     "links": "uploads under loss and outages, and a flight through an outage, each trial judged (simulator)",
+    "soak": "30 surveys back to back in one process: every one completes; threads, fds, RSS and heap stay flat",
 }
 NEEDS = {"upload": ["pymavlink", "mavsdk", "executive"], "startup": ["executive"],
          "route": ["numpy", "pyproj", "elkai", "executive"], "survey": ["executive"], "reaction": ["executive"],
-         "load": ["executive"], "parse": ["executive"], "links": ["executive"]}
+         "load": ["executive"], "parse": ["executive"], "links": ["executive"], "soak": ["executive"]}
 INSTALL = {"mavsdk": ".venv/bin/pip install -e '.[test]'", "elkai": ".venv/bin/pip install -e '.[bench]'"}
 
 

@@ -184,6 +184,9 @@ def tree_nodes(root: py_trees.behaviour.Behaviour) -> list[dict[str, Any]]:
 
 
 STOP_ACTION_S = 5.0  # how long on_stop rtl/land waits for the HEARTBEAT to show the mode
+# No node changing status or feedback this long (runner clock): the tree is logged, and again each period.
+STALL_LOG_S = 60.0
+watch_log = logging.getLogger("bt_exec.watch")
 
 
 class Runner:
@@ -208,6 +211,8 @@ class Runner:
         # mission's registry, is ticked until the HEARTBEAT shows its mode (or STOP_ACTION_S).
         self.on_stop = on_stop
         self._stop_action = stop_action
+        self._last_change = 0.0
+        self._next_stall_log = 0.0
         self._view = view  # executive.watch.LiveView, or None
         self.tree = py_trees.trees.BehaviourTree(root)
         self._snapshot = snapshot
@@ -280,7 +285,13 @@ class Runner:
             self.tick_times.append(now)
             if early:
                 ration.spend(now)
-            self._record(snapshot, now - start)
+            if self._record(snapshot, now - start) or self.ticks == 1:
+                self._last_change = now
+                self._next_stall_log = now + STALL_LOG_S
+            elif now >= self._next_stall_log:
+                self._next_stall_log = now + STALL_LOG_S
+                watch_log.warning("no change in the tree for %.0f s; the tree now:\n%s", now - self._last_change,
+                                  self._tree_text())
             if self._view is not None:
                 self._view.update(self.root, snapshot, {k: blackboard.read(k) for k in LOGGED_KEYS})
             if self.root.status in (Status.SUCCESS, Status.FAILURE):
@@ -292,6 +303,7 @@ class Runner:
             next_tick = max(next_tick, now + MIN_TICK_GAP_S)
         if self._stop_reason is not None:
             log.warning("stopping: %s", self._stop_reason)
+            watch_log.info("the tree when stopped:\n%s", self._tree_text())
             self.root.stop(Status.INVALID)
             self._record(self._snapshot(), self._clock() - start)
             if not self._stop_reason.startswith("internal error"):
@@ -308,7 +320,11 @@ class Runner:
         return result
 
     # -- logging -------------------------------------------------------------
-    def _record(self, snapshot: Snapshot, elapsed: float) -> None:
+    def _tree_text(self) -> str:
+        return str(py_trees.display.unicode_tree(self.root, show_status=True)).rstrip()
+
+    def _record(self, snapshot: Snapshot, elapsed: float) -> bool:
+        """Log what changed at this tick; True when a node's status or feedback did."""
         Status = py_trees.common.Status
         changed_nodes: dict[str, str] = {}
         feedback: dict[str, str] = {}
@@ -347,6 +363,7 @@ class Runner:
             if events:
                 record["events"] = events
             self._jsonl.write(record)
+        return bool(changed_nodes or feedback)
 
     def _act_on_stop(self, start: float) -> None:
         """on_stop for a vehicle in the air, logged either way; the stop reason says what was done."""

@@ -22,12 +22,13 @@ def test_python_m_bench_quick_runs_every_benchmark_it_can(tmp_path):
     assert "pty at 57600 baud" in out and "× floor" in out and "µs" in out  # the slow line, the wire tap
     assert "Critical battery → LAND" in out and "In flight at ~450 messages/s" in out
     data = json.loads(results.read_text())
-    assert {"upload", "startup", "parse", "survey", "reaction", "load", "links"} <= set(data)
+    assert {"upload", "startup", "parse", "survey", "reaction", "load", "links", "soak"} <= set(data)
     assert not [f for f in data["upload"]["figures"] if f["error"]], data["upload"]["figures"]
     assert all(f["extra"].get("request_to_item_us") for f in data["upload"]["figures"] if "UDP" in f["case"])
     assert all(f["extra"]["trials"] == 3 for f in data["reaction"]["figures"]), data["reaction"]
     assert not [f for f in data["load"]["figures"] if f["error"]], data["load"]["figures"]
-    assert "Lossy and broken links" in out
+    assert "Lossy and broken links" in out and "Soak" in out
+    assert data["soak"]["figures"][0]["extra"]["completed"] == 3, data["soak"]
     links = data["links"]["figures"]
     assert links and all(f["extra"]["wrong"] == 0 for f in links), links  # never a wrong mission or silent failure
     try:

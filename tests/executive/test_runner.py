@@ -289,3 +289,18 @@ def test_a_leaf_that_raises_stops_the_run_cleanly():
     result = _runner(root).run()
     assert result.exit_code == EXIT_ABORTED and "ZeroDivisionError" in result.reason
     assert other.terminated[-1] == Status.INVALID
+
+
+def test_a_tree_that_changes_nothing_for_a_minute_is_logged_with_its_state(caplog):
+    # A run that stalled at 7/10 PoIs for ~110 s until killed (issue 13) left nothing to say where it hung.
+    from executive.runner import STALL_LOG_S
+    root = py_trees.composites.Sequence("Mission", memory=True, children=[
+        Scripted("Upload", running=0), Scripted("Monitor", running=10**9, feedback="7/10 PoIs reached")])
+    with caplog.at_level(logging.INFO, logger="bt_exec.watch"):
+        r = _runner(root, tick_hz=10, stop_at=STALL_LOG_S * 2 + 5).run()
+    stalls = [rec.getMessage() for rec in caplog.records if "no change in the tree" in rec.getMessage()]
+    assert len(stalls) == 2, stalls  # after a minute, and again a minute later
+    assert "no change in the tree for 60 s" in stalls[0] and "Monitor" in stalls[0] and "7/10 PoIs" in stalls[0]
+    assert any("the tree when stopped" in rec.getMessage() and "Monitor" in rec.getMessage()
+               for rec in caplog.records)
+    assert r.reason == "enough"
