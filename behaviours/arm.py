@@ -7,7 +7,7 @@ import logging
 from behaviours.base import Leaf, Status
 from behaviours.command_retry import RetriedCommand, Step
 from executive.commands import CommandResult
-from executive.ports import Port
+from executive.ports import Port, reads
 
 log = logging.getLogger("bt_exec.behaviours")
 
@@ -25,9 +25,12 @@ class Arm(Leaf):
     ``PreArm:`` STATUSTEXT as the reason, until ``timeout_s``. Start the
     mission right after: ArduCopter disarms an idle armed vehicle after 10 s.
 
-    Reads ``telemetry``. Writes nothing. Acts through the vehicle interface.
+    A vehicle armed before the executive started (``in_flight_at_start``) is
+    left as it is: nothing is commanded.
 
-    RUNNING: changing mode, arming, or waiting to retry. SUCCESS: arming
+    Reads ``telemetry``, ``in_flight_at_start`` (optional). Writes nothing. Acts through the vehicle interface.
+
+    RUNNING: changing mode, arming, or waiting to retry. SUCCESS: already armed at the start, or arming
     ACCEPTED (the autopilot arms before it answers). FAILURE: DENIED/UNSUPPORTED, or not
     armed after ``timeout_s`` (the feedback keeps the last refusal).
     """
@@ -36,6 +39,8 @@ class Arm(Leaf):
     ports = (
         Port("timeout_s", float, 60.0, "give up after this long", minimum=0.0),
         Port("retry_interval_s", float, 2.0, "wait between refused attempts", minimum=0.0),
+        reads("in_flight", "in_flight_at_start", "armed before the executive started: not commanded",
+              optional=True),
     )
 
     def initialise(self) -> None:
@@ -50,6 +55,9 @@ class Arm(Leaf):
 
     def update(self) -> Status:
         t = self.telemetry
+        if self.optional("in_flight"):
+            self.feedback_message = "armed before the executive started: not commanded"
+            return Status.SUCCESS
         if self.timed_out(self._started, self.p.timeout_s, "not armed"):
             self.feedback_message += f": {self._refusal or 'no answer'}"
             return Status.FAILURE

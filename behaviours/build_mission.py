@@ -29,8 +29,8 @@ class BuildMission(Leaf):
     only ArduPilot's home slot is added.
 
     Reads ``telemetry`` (home or current position), ``pois``, ``file_mission``
-    (optional). Writes ``mission_plan``. Acts through the vehicle interface
-    only to learn the autopilot's flavour; it sends nothing.
+    (optional), ``in_flight_at_start`` (optional: in the air, the take-off is put at home). Writes
+    ``mission_plan``. Acts through the vehicle interface only to learn the autopilot's flavour; it sends nothing.
 
     SUCCESS: the plan is on the blackboard. FAILURE: there are no PoIs (or no items).
     """
@@ -39,6 +39,7 @@ class BuildMission(Leaf):
     ports = (
         reads("pois", "pois", "the PoIs, in flight order"),
         reads("file_mission", "file_mission", "a mission file's own items, flown as they are", optional=True),
+        reads("in_flight", "in_flight_at_start", "already flying: the take-off is at home, not here", optional=True),
         writes("plan", "mission_plan", "the mission built"),
         Port("altitude_m", float, doc="take-off and cruise altitude above home", minimum=1.0, maximum=10000.0),
         Port("hold_s", float, BuildParameters.hold_s,
@@ -72,6 +73,8 @@ class BuildMission(Leaf):
             return Status.SUCCESS
         try:
             start = (t.lat_deg, t.lon_deg) if t.lat_deg is not None and t.lon_deg is not None else None
+            if self.optional("in_flight") and t.home is not None:  # built again in the air: it took off at home
+                start = (t.home[0], t.home[1])
             plan = build_mission(self.bb.pois, params, flavour, start, t.home)
         except ValueError as exc:
             self.feedback_message = str(exc)

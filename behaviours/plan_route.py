@@ -27,9 +27,13 @@ class PlanRoute(Leaf):
     ``cruise_speed_mps``, holds, return, descent) as a share of the pack's
     ``endurance_min`` no more than the charge left above ``battery_reserve_pct``.
 
+    In the air already (``in_flight_at_start``) the route is planned the same
+    way, from home, to know the mission this run would have flown; the
+    battery is not held to a flight that is under way.
+
     Reads ``telemetry`` (home or position: the take-off point; battery),
-    ``pois``, ``file_mission`` (optional). Writes ``pois`` (in flight order),
-    ``route`` (order, length, estimated time and battery).
+    ``pois``, ``file_mission`` (optional), ``in_flight_at_start`` (optional). Writes ``pois`` (in flight
+    order), ``route`` (order, length, estimated time and battery).
 
     RUNNING: planning. SUCCESS: the route is planned and the battery covers it
     (or its charge is not reported: a warning says so). FAILURE: no take-off
@@ -40,6 +44,7 @@ class PlanRoute(Leaf):
     ports = (
         updates("pois", "pois", "the PoIs, put in flight order"),
         reads("file_mission", "file_mission", "a mission file flown as it is keeps its order", optional=True),
+        reads("in_flight", "in_flight_at_start", "already flying: the battery check is left out", optional=True),
         writes("route", "route", "the planned order, length and estimated flight"),
         Port("method", str, _DEFAULTS.method, "best (shortest), nearest (greedy) or as-given", choices=METHODS),
         Port("end", str, _DEFAULTS.end, "rtl: the route closes at home; land: it ends at the last PoI",
@@ -85,6 +90,9 @@ class PlanRoute(Leaf):
         about = (f"{self._count} PoIs, {route.length_m:.0f} m ({route.method}), about "
                  f"{route.flight_time_s / 60:.1f} min and {route.battery_needed_pct or 0:.0f} % of the pack")
         charge = self.telemetry.battery_remaining_pct
+        if self.optional("in_flight"):
+            self.feedback_message = f"{about}; in flight already: the battery is not checked"
+            return Status.SUCCESS
         if charge is None:
             log.warning("battery charge not reported: the route's %.0f %% could not be checked",
                         route.battery_needed_pct or 0)

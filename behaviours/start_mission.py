@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from behaviours.base import Leaf, Status
-from executive.ports import Port
+from executive.ports import Port, reads
 
 
 class StartMission(Leaf):
@@ -13,17 +13,25 @@ class StartMission(Leaf):
     MAV_CMD_MISSION_START; each is checked against its COMMAND_ACK (never a
     MISSION_ACK, which belongs to the mission protocol).
 
-    Reads ``telemetry``. Writes nothing. Acts through the vehicle interface.
+    Attached in the air (``in_flight_at_start``: the mission on board was
+    read back and is this one), nothing is commanded: the autopilot flies on
+    in whatever mode it is, and the monitoring takes up from MISSION_CURRENT.
 
-    RUNNING: waiting for an ack. SUCCESS: both accepted. FAILURE: either
+    Reads ``telemetry``, ``in_flight_at_start`` (optional). Writes nothing. Acts through the vehicle interface.
+
+    RUNNING: waiting for an ack. SUCCESS: both accepted, or attached in the air. FAILURE: either
     refused or unanswered, the vehicle seen disarmed meanwhile, or ``timeout_s``.
     """
 
     acts = True
-    ports = (Port("timeout_s", float, 10.0, "give up after this long", minimum=0.0),)
+    ports = (Port("timeout_s", float, 10.0, "give up after this long", minimum=0.0),
+             reads("in_flight", "in_flight_at_start", "attached in the air: not commanded", optional=True))
 
     def initialise(self) -> None:
         self._started = self.now
+        if self.optional("in_flight"):
+            self.feedback_message = f"attached in {self.telemetry.mode}: not commanded"
+            return
         self._seen_armed = False
         self._step = "mode"
         self._request = self.vehicle.set_mode(self.vehicle.modes.mission)
@@ -32,6 +40,8 @@ class StartMission(Leaf):
 
     def update(self) -> Status:
         t = self.telemetry
+        if self.optional("in_flight"):
+            return Status.SUCCESS
         # The HEARTBEAT may not show the arming yet; a disarm after it did is fatal.
         self._seen_armed = self._seen_armed or t.armed
         if self._seen_armed and not t.armed:

@@ -100,15 +100,18 @@ def _silence_at_item(sim: Any, seq: int, seconds: float) -> None:
     server._on_item = wrapped
 
 
+LOSSY_RADIO = ("--retries", "20")  # what README advises on a lossy radio
+
+
 def upload_trial(mission: Path, clean: list[tuple[Any, ...]], loss: float = 0.0, seed: int = 1,
-                 outage: tuple[int, float] | None = None) -> dict[str, Any]:
+                 outage: tuple[int, float] | None = None, options: tuple[str, ...] = ()) -> dict[str, Any]:
     """One judged upload: ``verdict`` is ``ok``, ``failed cleanly`` or ``wrong`` (see the module docstring)."""
     sim = _sim([f"loss:{loss}"] if loss else [], seed)
     if outage:
         _silence_at_item(sim, *outage)
     try:
         t0 = time.monotonic()
-        code, out, err = _bt_exec("upload", str(mission), "--connect", _url(sim), "--json")
+        code, out, err = _bt_exec("upload", str(mission), "--connect", _url(sim), "--json", *options)
         wall = time.monotonic() - t0
     finally:
         sim.stop()
@@ -168,6 +171,11 @@ def run(quick: bool = False, runs: int = 5, peers: list[str] | None = None) -> s
         for loss in LOSS_RATES:
             trials = [upload_trial(mission, clean, loss, seed) for seed in range(1, trials_per_rate + 1)]
             rows.append(_summary(f"upload {n} items, loss:{loss}", trials))
+            details += trials
+        for loss in LOSS_RATES[1:]:
+            trials = [upload_trial(mission, clean, loss, seed, options=LOSSY_RADIO)
+                      for seed in range(1, max(1, trials_per_rate // 2) + 1)]
+            rows.append(_summary(f"upload {n} items, loss:{loss}, {' '.join(LOSSY_RADIO)}", trials))
             details += trials
         for seconds in (1.0, 4.0):
             trials = [upload_trial(mission, clean, outage=(n // 2, seconds)) for _ in range(outage_trials)]

@@ -43,6 +43,8 @@ KEYS = {k.name: k for k in (
     Key("route", "executive.route.RoutePlan", "the planned order, its length and the flight it needs"),
     Key("mission_plan", "MissionPlan", "the items to upload and which seq is which PoI"),
     Key("upload", "UploadReport", "how the upload went: result, items, seconds, verified, verify_s"),
+    Key("in_flight_at_start", "bool", "the vehicle was armed when the executive started (a restart in the air): "
+        "nothing is uploaded or armed, the mission on board is attached to if it is this one"),
     Key("transfer_progress", "tuple[int, int]", "(items done, items total) of the transfer under way"),
     Key("progress", "Progress", "PoIs reached / total, highest current seq, PoIs passed unseen"),
     Key("emergency", "tuple[str, ...]", "emergency branches that fired, in order; latched for the run",
