@@ -1,0 +1,53 @@
+"""A restart in the air on real autopilots (issue 13): bt-exec killed with -9 mid-survey on ArduCopter and PX4
+SITL and started again uploads nothing and arms nothing; it attaches to its own mission and flies it home."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+from pymavlink import mavutil
+
+from executive.telemetry import distance_m
+from tests.conftest import ROOT
+from tests.sitl.conftest import HOME, bt_exec
+
+pytestmark = [pytest.mark.sitl, pytest.mark.timeout(400)]
+FLYING = {400, 300, 176, 20, 21, 22, 192}  # ARM_DISARM, MISSION_START, DO_SET_MODE, RTL, LAND, TAKEOFF, REPOSITION
+
+
+def test_killed_mid_survey_and_started_again_it_attaches_and_flies_it_home(autopilot, tmp_path):
+    first_log = tmp_path / "first.jsonl"
+    first = subprocess.Popen([sys.executable, "-m", "executive.cli", "run", str(ROOT / "missions" / "survey.yaml"),
+                              "--connect", autopilot.url, "--log", str(first_log)], cwd=ROOT,
+                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    end = time.monotonic() + 240
+    while time.monotonic() < end and not (first_log.exists() and "3/10 PoIs reached" in first_log.read_text()):
+        time.sleep(0.1)
+    assert "3/10 PoIs reached" in first_log.read_text(), "the first run never got that far"
+    os.kill(first.pid, signal.SIGKILL)
+    first.wait(10)
+
+    tlog, log = tmp_path / "second.tlog", tmp_path / "second.jsonl"
+    code, summary, err = bt_exec("run", str(ROOT / "missions" / "survey.yaml"), "--connect", autopilot.url,
+                                 "--json", "--tlog", str(tlog), "--log", str(log))
+    assert code == 0 and summary["result"] == "completed", f"{summary}\n{err[-3000:]}"
+    assert summary["pois_reached"] == summary["pois_total"] == 10
+    assert "attached in flight" in err and summary["emergencies"] == []
+    ours = []
+    reader = mavutil.mavlink_connection(str(tlog), dialect="ardupilotmega")
+    while (m := reader.recv_msg()) is not None:
+        if m.get_srcComponent() == mavutil.mavlink.MAV_COMP_ID_ONBOARD_COMPUTER:
+            ours.append(m)
+    kinds = {m.get_type() for m in ours}
+    assert "MISSION_REQUEST_LIST" in kinds and "MISSION_COUNT" not in kinds and "SET_MODE" not in kinds
+    flying = [m.command for m in ours if m.get_type() in ("COMMAND_LONG", "COMMAND_INT") and m.command in FLYING]
+    assert flying == [], flying
+    from tests.sitl.test_flights import flight_log
+    telemetry, _ = flight_log(log)
+    assert telemetry["armed"] is False
+    assert distance_m(HOME[0], HOME[1], telemetry["lat_deg"], telemetry["lon_deg"]) < 5
