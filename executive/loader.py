@@ -732,6 +732,17 @@ ON_STOP_PORT = Port("on_stop", str, "continue", "what stopping bt-exec does to a
 STOP_ACTIONS = {"rtl": "ReturnToLaunch", "land": "LandNow"}
 
 
+def _top_level(v: dict[str, Located], port: Port, checker: _Checker) -> Any:
+    """A mission's top-level setting held to its port: its value, or the default with the error noted."""
+    if port.name not in v:
+        return port.default
+    try:
+        return port.check(v[port.name].value)
+    except PortError as exc:
+        checker.error(v[port.name].loc, str(exc))
+        return port.default
+
+
 def load_mission(path: Path | str, registry: LeafRegistry) -> Mission:
     path = Path(path)
     checker = _Checker()
@@ -758,24 +769,8 @@ def load_mission(path: Path | str, registry: LeafRegistry) -> Mission:
             tree = _load_tree(tree_path, _Parse(registry, checker, ()), None)
     pois = _parse_pois(v["pois"], path, checker)
     connection = _parse_connection(v.get("connection"), checker)
-    tick_hz = TICK_HZ_PORT.default
-    if "tick_hz" in v:
-        try:
-            tick_hz = TICK_HZ_PORT.check(v["tick_hz"].value)
-        except PortError as exc:
-            checker.error(v["tick_hz"].loc, str(exc))
-    autopilot = AUTOPILOT_PORT.default
-    if "autopilot" in v:
-        try:
-            autopilot = AUTOPILOT_PORT.check(v["autopilot"].value)
-        except PortError as exc:
-            checker.error(v["autopilot"].loc, str(exc))
-    on_stop = ON_STOP_PORT.default
-    if "on_stop" in v:
-        try:
-            on_stop = ON_STOP_PORT.check(v["on_stop"].value)
-        except PortError as exc:
-            checker.error(v["on_stop"].loc, str(exc))
+    tick_hz, autopilot, on_stop = (_top_level(v, port, checker) for port in (TICK_HZ_PORT, AUTOPILOT_PORT,
+                                                                               ON_STOP_PORT))
     values: dict[str, Any] = {}
     if tree is not None:
         values = _bind_parameters(tree, v.get("parameters"), doc, checker, registry)

@@ -28,20 +28,23 @@ def _kill_mid_survey(url, mission, log, reached="3/10 PoIs reached"):
     return time.monotonic()
 
 
-def _again(url, mission, log):
-    proc = subprocess.run([sys.executable, "-m", "executive.cli", "run", str(mission), "--connect", url, "--json",
-                           "--log", str(log)], cwd=ROOT, capture_output=True, text=True, timeout=150)
-    return proc.returncode, json.loads(proc.stdout.strip().splitlines()[-1]), proc.stderr
+def _killed_then_again(make_sim, tmp_path, first, second):
+    """Fly ``first`` against a simulator, kill -9 it mid-survey, start ``second``; (code, summary, stderr,
+    the simulator's trace, when the kill was)."""
+    sim = make_sim(speedup=10, gps_delay_s=2, prearm_s=1)
+    url = sim_url(sim)
+    killed = _kill_mid_survey(url, first, tmp_path / "first.jsonl")
+    proc = subprocess.run([sys.executable, "-m", "executive.cli", "run", str(second), "--connect", url, "--json",
+                           "--log", str(tmp_path / "second.jsonl")], cwd=ROOT, capture_output=True, text=True,
+                          timeout=150)
+    sim.stop()
+    summary = json.loads(proc.stdout.strip().splitlines()[-1])
+    return proc.returncode, summary, proc.stderr, read_trace(sim.trace_path), killed
 
 
 def test_restarted_in_the_air_it_attaches_to_its_own_mission_and_flies_it_to_the_end(make_sim, tmp_path):
     mission = survey_with(tmp_path)
-    sim = make_sim(speedup=10, gps_delay_s=2, prearm_s=1)
-    url = sim_url(sim)
-    killed = _kill_mid_survey(url, mission, tmp_path / "first.jsonl")
-    code, summary, err = _again(url, mission, tmp_path / "second.jsonl")
-    sim.stop()
-    trace = read_trace(sim.trace_path)
+    code, summary, err, trace, killed = _killed_then_again(make_sim, tmp_path, mission, mission)
     assert code == 0 and summary["result"] == "completed", (summary, err[-2500:])
     assert summary["pois_reached"] == 10 and summary["emergencies"] == []
     assert "already armed (AUTO): attaching" in err and "attached in flight" in err
@@ -60,12 +63,7 @@ def test_restarted_in_the_air_with_another_mission_it_only_watches_and_says_why(
     doc = yaml.safe_load(flown.read_text())
     doc["parameters"]["altitude_m"] = 55.0
     other.write_text(yaml.safe_dump(doc))
-    sim = make_sim(speedup=10, gps_delay_s=2, prearm_s=1)
-    url = sim_url(sim)
-    killed = _kill_mid_survey(url, flown, tmp_path / "first.jsonl")
-    code, summary, err = _again(url, other, tmp_path / "second.jsonl")
-    sim.stop()
-    trace = read_trace(sim.trace_path)
+    code, summary, err, trace, killed = _killed_then_again(make_sim, tmp_path, flown, other)
     assert code == 1 and "watched to the ground, commanding nothing" in summary["reason"], (summary, err[-2500:])
     assert "the mission on board is not this one" in summary["reason"]
     # Not one command that flies (stream requests, SET_MESSAGE_INTERVAL, only ask for telemetry), no upload.
