@@ -58,6 +58,8 @@ STREAM_REQUEST_PERIOD_S = 2.0
 # while a mission transfer runs (its item timeout is 250 ms).
 TIMER_PERIOD_S = 0.02
 TRANSFER_TIMER_PERIOD_S = 0.005
+# A transfer that has heard nothing this long is waiting out a timeout (a lost message): select() again.
+POLL_QUIET_S = 0.05
 # An autopilot that has not sent a stream after this many requests does not have it.
 STREAM_REQUEST_ATTEMPTS = 3
 
@@ -227,11 +229,14 @@ class MavlinkLink:
     # -- reader thread -----------------------------------------------------
     def _run(self) -> None:
         next_timers = 0.0
+        last_message = 0.0
         while not self._stop.is_set():
             # While a mission transfer runs, poll the port instead of sleeping in select(): waking a
             # sleeping thread costs ~0.1 ms, and ArduPilot takes the next item in the same loop only if
-            # it is back that fast (bench/upload.py). It spins one core for the transfer's length only.
-            polling = self.config.poll_transfers and self.transfers.under_way
+            # it is back that fast (bench/upload.py). It spins one core while the transfer is answered,
+            # not while it waits out a timeout for a lost message (POLL_QUIET_S).
+            polling = self.config.poll_transfers and self.transfers.under_way \
+                and time.monotonic() - last_message < POLL_QUIET_S
             try:
                 msg = self._conn.recv_msg() if polling else self._conn.recv_match(blocking=True, timeout=0.02)
             except (OSError, ValueError) as exc:
@@ -240,6 +245,7 @@ class MavlinkLink:
                 msg = None
             now = time.monotonic()
             if msg is not None:
+                last_message = now
                 if self.tlog is not None and msg.get_type() != "BAD_DATA":
                     self.tlog.write(msg.get_msgbuf())
                 self._dispatch(msg, now)
