@@ -6,7 +6,7 @@ from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from behaviours.base import Leaf, Status
 from executive.ports import Port, writes
-from executive.telemetry import Snapshot
+from executive.telemetry import FLAVOUR_ARDUPILOT, Snapshot
 
 
 def not_ready_reason(t: Snapshot, min_fix_type: int, require_ekf: bool) -> str | None:
@@ -23,6 +23,8 @@ def not_ready_reason(t: Snapshot, min_fix_type: int, require_ekf: bool) -> str |
         return "no position estimate (GLOBAL_POSITION_INT)"
     if require_ekf and t.ekf_ok is False:
         return "EKF not healthy"
+    if require_ekf and t.ekf_ok is None and t.flavour == FLAVOUR_ARDUPILOT:
+        return "no EKF_STATUS_REPORT yet"  # ArduPilot always streams it; ready without it is a guess
     return None
 
 

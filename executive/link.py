@@ -46,6 +46,8 @@ STREAMS_HZ = {
     # ArduCopter 4.1 streams neither of these two unless asked for by id.
     mavlink.MAVLINK_MSG_ID_HOME_POSITION: 0.5,
     mavlink.MAVLINK_MSG_ID_EXTENDED_SYS_STATE: 2.0,
+    # ArduPilot's EKF health, which WaitStandby waits for; ArduCopter SITL sends it on SERIAL0 only if asked.
+    mavlink.MAVLINK_MSG_ID_EKF_STATUS_REPORT: 1.0,
 }
 # ArduPilot's legacy stream groups, the fallback for autopilots that ignore SET_MESSAGE_INTERVAL.
 ARDUPILOT_DATA_STREAMS_HZ = {

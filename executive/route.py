@@ -92,6 +92,11 @@ def plan_route(start: tuple[float, float], pois: Sequence[tuple[float, float]], 
         order = held_karp(d, closed)
     else:
         order = improve(d, _nearest(d.tolist(), n), closed, seed, points=[start, *pois])
+    if method == "best" and closed and order[0] > order[-1]:
+        # A closed tour flown either way is as long: which way came out can hang on a centimetre of the
+        # start. One way always (the lower-numbered end first), so the same mission is planned the same
+        # from the position before take-off and from home after a restart in the air.
+        order = order[::-1]
     return RoutePlan(tuple(order), route_length(d, order, closed), closed, method)
 
 

@@ -284,6 +284,8 @@ class TelemetryStore:
 
     def _global_position_int(self, m: Any) -> None:
         v = self._values
+        if m.lat == 0 and m.lon == 0:
+            return  # ArduPilot before its EKF origin: not a position (a take-off point 6,000 km away)
         v["lat_deg"] = m.lat / 1e7
         v["lon_deg"] = m.lon / 1e7
         v["alt_msl_m"] = m.alt / 1000.0

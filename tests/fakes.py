@@ -40,7 +40,8 @@ def snapshot(**kw: Any) -> Snapshot:
                 battery_voltage_v=12.5, battery_current_a=0.5, battery_remaining_pct=100.0,
                 lat_deg=HOME[0], lon_deg=HOME[1], alt_msl_m=70.0, alt_rel_m=0.0, gps_fix_type=3,
                 satellites_visible=12, home_lat_deg=HOME[0], home_lon_deg=HOME[1], home_alt_msl_m=70.0,
-                landed_state=mavlink.MAV_LANDED_STATE_ON_GROUND)
+                landed_state=mavlink.MAV_LANDED_STATE_ON_GROUND,
+                ekf_flags=mavlink.EKF_ATTITUDE | mavlink.EKF_POS_HORIZ_ABS | mavlink.EKF_POS_VERT_ABS)
     base.update(kw)
     return Snapshot(**base)
 

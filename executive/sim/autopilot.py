@@ -213,7 +213,10 @@ class SimAutopilot:
                                              int(m.remaining_pct))
         if msg_id == M.MAVLINK_MSG_ID_GLOBAL_POSITION_INT:
             if m.t < m.cfg.gps_delay_s:
-                return None  # no EKF origin yet: ArduPilot has no global position to report
+                if self.px4:
+                    return None
+                # No EKF origin yet: ArduCopter 4.1 SITL already streams it, with lat/lon 0 (seen in CI).
+                return mav.global_position_int_encode(self._boot_ms(), 0, 0, 0, int(m.alt * 1000), 0, 0, 0, 0)
             return mav.global_position_int_encode(
                 self._boot_ms(), round(m.lat * 1e7), round(m.lon * 1e7),
                 int((m.alt + m.home_alt_msl()) * 1000), int(m.alt * 1000), 0, 0, int(-m.vz * 100), 0)

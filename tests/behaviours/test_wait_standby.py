@@ -52,3 +52,14 @@ def test_terminate_mid_wait_sends_nothing(board):
     b.stop(Status.INVALID)
     assert b.status == Status.INVALID
     assert board.vehicle.sent == []
+
+
+def test_arducopter_without_an_ekf_report_yet_is_not_ready(board):
+    # Seen on ArduCopter SITL under load: STANDBY and a 3D fix before the first EKF_STATUS_REPORT, while its
+    # GLOBAL_POSITION_INT still said 0/0. "Ready" then planned the route from 6,000 km away.
+    from tests.fakes import snapshot
+    b = WaitStandby()
+    board.set(snapshot(ekf_flags=None))
+    assert board.tick(b) == Status.RUNNING and "no EKF_STATUS_REPORT yet" in b.feedback_message
+    board.set(snapshot(ekf_flags=None, flavour="px4"))  # PX4 sends none: not waited for
+    assert board.tick(b) == Status.SUCCESS

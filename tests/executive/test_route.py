@@ -117,3 +117,17 @@ def test_battery_shortfall_gives_the_numbers():
     assert battery_shortfall(route, 90.0, 20.0) is None
     msg = battery_shortfall(route, 80.0, 20.0)
     assert "needs about 67 %" in msg and "80 % left less the 20 % reserve is 60 %" in msg and "10.0 min" in msg
+
+
+def test_a_closed_best_route_comes_out_the_same_way_from_starts_a_few_centimetres_apart():
+    # A restart in the air plans again from home where the first run planned from the position: both ways
+    # round a closed tour are as long, and which came out hung on those centimetres (PX4 SITL, path.poi).
+    import itertools
+
+    from executive.mission_files import read_mission_file
+    from executive.route import plan_route
+    from tests.conftest import ROOT
+    pois = [(p.lat, p.lon) for p in read_mission_file(ROOT / "missions" / "path.poi").pois]
+    orders = {plan_route((-30.0722 + dy, -51.1200 + dx), pois, "best", closed=True).order
+              for dy, dx in itertools.product((-2e-6, -1e-6, 0.0, 1e-6, 2e-6), repeat=2)}
+    assert len(orders) == 1, orders

@@ -78,3 +78,16 @@ def test_mission_state_from_mission_current():
     msg.pack(ENCODER)
     store.update(msg)
     assert (store.snapshot().mission_current_seq, store.snapshot().mission_state) == (7, 5)
+
+
+def test_a_position_of_0_0_is_no_position():
+    # ArduPilot streams GLOBAL_POSITION_INT with lat/lon 0 before its EKF has an origin.
+    store = TelemetryStore(clock=Clock())
+    for lat, lon in ((0, 0), (-300720000, -511200000), (0, 0)):
+        msg = ENCODER.global_position_int_encode(1000, lat, lon, 70000, 0, 0, 0, 0, 0)
+        msg.pack(ENCODER)
+        store.update(msg)
+        if lat == -300720000:
+            assert store.snapshot().has_position
+    t = store.snapshot()
+    assert t.lat_deg == -30.072 and t.lon_deg == -51.12  # the 0/0 after it is not taken either
