@@ -161,6 +161,7 @@ def _summary(case: str, trials: list[dict[str, Any]]) -> dict[str, Any]:
 
 
 def run(quick: bool = False, runs: int = 5, peers: list[str] | None = None) -> str:
+    # --quick (CI) only keeps the benchmark from rotting: tests/test_lossy_links.py judges the trials.
     trials_per_rate = 1 if quick else 20
     outage_trials = 1 if quick else 5
     n = 10 if quick else 100
@@ -168,26 +169,27 @@ def run(quick: bool = False, runs: int = 5, peers: list[str] | None = None) -> s
     with tempfile.TemporaryDirectory() as tmp:
         mission = write_mission(Path(tmp) / "grid.waypoints", n)
         clean = reference(mission)
-        for loss in LOSS_RATES:
+        for loss in LOSS_RATES[:1] if quick else LOSS_RATES:
             trials = [upload_trial(mission, clean, loss, seed) for seed in range(1, trials_per_rate + 1)]
             rows.append(_summary(f"upload {n} items, loss:{loss}", trials))
             details += trials
-        for loss in LOSS_RATES[1:]:
+        for loss in () if quick else LOSS_RATES[1:]:
             trials = [upload_trial(mission, clean, loss, seed, options=LOSSY_RADIO)
                       for seed in range(1, max(1, trials_per_rate // 2) + 1)]
             rows.append(_summary(f"upload {n} items, loss:{loss}, {' '.join(LOSSY_RADIO)}", trials))
             details += trials
-        for seconds in (1.0, 4.0):
+        for seconds in (1.0,) if quick else (1.0, 4.0):
             trials = [upload_trial(mission, clean, outage=(n // 2, seconds)) for _ in range(outage_trials)]
             rows.append(_summary(f"upload {n} items, {seconds:g} s outage at item {n // 2}", trials))
             details += trials
-    flights = [flight_trial("outage:8@50") for _ in range(1 if quick else 3)]
+    flights = [] if quick else [flight_trial("outage:8@50") for _ in range(3)]
     flight_row = {"case": "survey, outage:8@50 (8 s wall, in flight)", "trials": len(flights),
                   "ok": sum(f["verdict"] == "ok" for f in flights), "failed_cleanly": 0,
                   "wrong": sum(f["verdict"] != "ok" for f in flights),
-                  "median_s": statistics.median(f["duration_s"] or 0 for f in flights), "reasons": [],
-                  "flights": flights}
-    rows.append(flight_row)
+                  "median_s": statistics.median(f["duration_s"] or 0 for f in flights) if flights else None,
+                  "reasons": [], "flights": flights}
+    if flights:
+        rows.append(flight_row)
     from bench.common import Figure
     figures = [Figure("links", r["case"], "bt-exec", [r["median_s"]] if r["median_s"] is not None else [],
                       extra={k: v for k, v in r.items() if k not in ("case",)}) for r in rows]

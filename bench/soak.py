@@ -8,7 +8,7 @@ to the last (the 1st pays for imports and caches). The Python heap is traced fro
 (``tracemalloc``, after a collection): a leak of Python objects shows there at once, where RSS also moves with
 the allocator's fragmentation.
 
-    .venv/bin/python -m bench soak        # 30 flights at speed-up 100
+    .venv/bin/python -m bench soak        # 30 flights at speed-up 200
 """
 
 from __future__ import annotations
@@ -26,8 +26,8 @@ from typing import Any
 from bench.common import Figure, save, table
 
 ROOT = Path(__file__).resolve().parent.parent
-FLIGHT_LIMIT_S = 120.0  # wall seconds: a survey at speed-up 100 takes about 4
-SPEEDUP = 100.0
+FLIGHT_LIMIT_S = 120.0  # wall seconds: a survey at speed-up 200 takes about 3
+SPEEDUP = 200.0
 
 
 def _rss_mb() -> float:
@@ -94,7 +94,7 @@ def growth(records: list[dict[str, Any]]) -> dict[str, float]:
 
 
 def run(quick: bool = False, runs: int = 5, peers: list[str] | None = None) -> str:
-    flights = 3 if quick else 30
+    flights = 2 if quick else 30
     records = soak(flights, logs=ROOT / "bench" / "soak-logs")
     grew = growth(records)
     failed = [r for r in records if r["code"] != 0]

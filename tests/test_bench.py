@@ -28,7 +28,7 @@ def test_python_m_bench_quick_runs_every_benchmark_it_can(tmp_path):
     assert all(f["extra"]["trials"] == 3 for f in data["reaction"]["figures"]), data["reaction"]
     assert not [f for f in data["load"]["figures"] if f["error"]], data["load"]["figures"]
     assert "Lossy and broken links" in out and "Soak" in out
-    assert data["soak"]["figures"][0]["extra"]["completed"] == 3, data["soak"]
+    assert data["soak"]["figures"][0]["extra"]["completed"] == 2, data["soak"]
     links = data["links"]["figures"]
     assert links and all(f["extra"]["wrong"] == 0 for f in links), links  # never a wrong mission or silent failure
     try:

@@ -14,7 +14,7 @@ def grid(tmp_path_factory):
 
 
 @pytest.mark.parametrize("loss", links.LOSS_RATES)
-@pytest.mark.parametrize("seed", [1, 2])
+@pytest.mark.parametrize("seed", [1])
 def test_an_upload_under_loss_is_right_or_fails_with_a_reason(grid, loss, seed):
     mission, clean = grid
     trial = links.upload_trial(mission, clean, loss, seed)

@@ -31,7 +31,7 @@ def _kill_mid_survey(url, mission, log, reached="3/10 PoIs reached"):
 def _killed_then_again(make_sim, tmp_path, first, second):
     """Fly ``first`` against a simulator, kill -9 it mid-survey, start ``second``; (code, summary, stderr,
     the simulator's trace, when the kill was)."""
-    sim = make_sim(speedup=10, gps_delay_s=2, prearm_s=1)
+    sim = make_sim(speedup=20, gps_delay_s=2, prearm_s=1)
     url = sim_url(sim)
     killed = _kill_mid_survey(url, first, tmp_path / "first.jsonl")
     proc = subprocess.run([sys.executable, "-m", "executive.cli", "run", str(second), "--connect", url, "--json",
