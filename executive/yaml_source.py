@@ -124,7 +124,11 @@ def _convert(node: Any, name: str, constructor: Any, errors: list[SchemaError], 
             if not isinstance(knode, yaml.ScalarNode):
                 errors.append(SchemaError(kloc, "a key must be a plain string"))
                 continue
-            key = str(constructor.construct_object(knode))
+            key_value, problem = _scalar(constructor, knode)
+            if problem is not None:
+                errors.append(SchemaError(kloc, f"bad key: {problem}"))
+                continue
+            key = str(key_value)
             if key == "<<":
                 errors.append(SchemaError(kloc, "YAML merge keys (<<) are not supported"))
                 continue
@@ -137,9 +141,17 @@ def _convert(node: Any, name: str, constructor: Any, errors: list[SchemaError], 
         return Located(out, loc, key_locs)
     if isinstance(node, yaml.SequenceNode):
         return Located([_convert(n, name, constructor, errors, active) for n in node.value], loc)
-    try:
-        value = constructor.construct_object(node)
-    except yaml.constructor.ConstructorError as exc:
-        errors.append(SchemaError(loc, f"bad value: {exc.problem}"))
-        value = None
+    value, problem = _scalar(constructor, node)
+    if problem is not None:
+        errors.append(SchemaError(loc, f"bad value: {problem}"))
     return Located(value, loc)
+
+
+def _scalar(constructor: Any, node: Any) -> tuple[Any, str | None]:
+    """A scalar's value, or None and why it is none (an unknown tag, a !!timestamp that is no date)."""
+    try:
+        return constructor.construct_object(node), None
+    except yaml.constructor.ConstructorError as exc:
+        return None, str(exc.problem)
+    except (ValueError, TypeError, OverflowError) as exc:
+        return None, str(exc)

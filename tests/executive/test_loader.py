@@ -64,6 +64,9 @@ def test_a_good_mission(tmp_path, capsys):
     ("root:\n  WaitStandby: {timeout_s: $nope}\n", (2, 28), ["$nope is not a parameter"]),
     ("root:\n  oneshot: {policy: always, child: ReadPOIs}\n", (2, 21), ["policy must be one of"]),
     ("root:\n  subtree: missing.yaml\n", (2, 12), ["subtree file", "does not exist"]),
+    # A tag on a key, found by the mutation property test: once a traceback from PyYAML's constructor.
+    ("root:\n  !!python/object WaitStandby: {}\n", (2, 3), ["bad key", "python/object"]),
+    ("root:\n  WaitStandby: {timeout_s: !!timestamp 2001-13-45}\n", (2, 28), ["bad value", "month"]),
 ])
 def test_broken_trees(tmp_path, capsys, tree, where, words):
     p = _write(tmp_path, "t.yaml", tree)
