@@ -5,6 +5,7 @@ from __future__ import annotations
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from behaviours.base import Leaf, Status
+from executive.names import state_name
 from executive.ports import Port, writes
 from executive.telemetry import FLAVOUR_ARDUPILOT, Snapshot
 
@@ -14,9 +15,7 @@ def not_ready_reason(t: Snapshot, min_fix_type: int, require_ekf: bool) -> str |
     if not t.link_ok:
         return "no autopilot heartbeat"
     if t.system_status != mavlink.MAV_STATE_STANDBY:
-        entry = mavlink.enums["MAV_STATE"].get(t.system_status)
-        state = entry.name.replace("MAV_STATE_", "") if entry else str(t.system_status)
-        return f"autopilot state {state}, not STANDBY"
+        return f"autopilot state {state_name(t.system_status)}, not STANDBY"
     if t.gps_fix_type is None or t.gps_fix_type < min_fix_type:
         return f"GPS fix type {t.gps_fix_type}, need {min_fix_type}"
     if not t.has_position:

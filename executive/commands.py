@@ -15,6 +15,8 @@ from typing import TYPE_CHECKING, Any
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
+from executive.names import command_name
+
 if TYPE_CHECKING:
     from executive.link import MavlinkLink
 
@@ -39,6 +41,7 @@ class CommandResult(enum.IntEnum):
     TIMEOUT = -1  # no COMMAND_ACK after every retry
     NOT_IN_CONTROL = -2  # never sent: the executive relinquished control
     CLIENT_CANCELLED = -3  # the behaviour that asked stopped waiting
+    INTERNAL_ERROR = -4  # the executive's own code failed on an answer (logged); the command's outcome is unknown
 
     @classmethod
     def from_ack(cls, value: int) -> "CommandResult":
@@ -47,17 +50,6 @@ class CommandResult(enum.IntEnum):
         except ValueError:
             log.warning("COMMAND_ACK result %d is not a MAV_RESULT this executive knows: taken as FAILED", value)
             return cls.FAILED
-
-
-def result_name(result: int | None) -> str:
-    if result is None:
-        return "pending"
-    return CommandResult(result).name
-
-
-def command_name(command: int) -> str:
-    entry = mavlink.enums["MAV_CMD"].get(command)
-    return entry.name.replace("MAV_CMD_", "") if entry else f"CMD_{command}"
 
 
 class CommandRequest:
@@ -78,6 +70,7 @@ class CommandRequest:
         self.retries = retries
         self.result: CommandResult | None = None
         self.progress: int | None = None
+        self.detail = ""
         self.finished = False
         self.second_ack_s = second_ack_s
         self._provisional_until: float | None = None
@@ -110,6 +103,16 @@ class CommandRequest:
                 self.result = CommandResult.CLIENT_CANCELLED
             self.finished = True
 
+    def abort(self, reason: str, now: float) -> None:
+        with self._lock:
+            if self.finished:
+                return
+            self.result = CommandResult.INTERNAL_ERROR
+            self.detail = reason
+            self.finished = True
+        self._link.notify()
+        log.error("%s -> %s", self.name, reason)
+
     def on_message(self, msg: Any, now: float) -> None:
         if msg.get_type() != "COMMAND_ACK" or msg.command != self.command \
                 or not self._link.addressed_to_us(msg):
@@ -128,7 +131,7 @@ class CommandRequest:
             self.result = result
             self.finished = True
         self._link.notify()
-        log.info("%s -> %s", self.name, result_name(msg.result) if self.finished else "ACCEPTED (provisional)")
+        log.info("%s -> %s", self.name, result.name if self.finished else "ACCEPTED (provisional)")
 
     def on_timer(self, now: float) -> None:
         with self._lock:

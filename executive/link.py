@@ -71,13 +71,19 @@ class LinkError(Exception):
 
 
 class ProtocolHandler(Protocol):
-    """A protocol exchange driven by the reader thread (a command, a mission transfer)."""
+    """A protocol exchange driven by the reader thread (a command, a mission transfer).
+
+    ``abort`` ends the exchange with a result that says ``reason``: the reader calls it when ``on_message`` or
+    ``on_timer`` raised, so a handler's bug ends that exchange only, never the link.
+    """
 
     finished: bool
 
     def on_message(self, msg: Any, now: float) -> None: ...
 
     def on_timer(self, now: float) -> None: ...
+
+    def abort(self, reason: str, now: float) -> None: ...
 
 
 @dataclass
@@ -125,6 +131,8 @@ class MavlinkLink:
         self.transfers = TransferQueue()
         self._streams_wanted = config.streams
         self.tlog: TelemetryLog | None = None
+        self.internal_errors = 0  # exceptions the reader caught in its own code (each a bug)
+        self._errors_logged: set[str] = set()
 
     # -- life cycle --------------------------------------------------------
     def open(self) -> None:
@@ -248,14 +256,51 @@ class MavlinkLink:
             now = time.monotonic()
             if msg is not None:
                 last_message = now
-                if self.tlog is not None and msg.get_type() != "BAD_DATA":
-                    self.tlog.write(msg.get_msgbuf())
-                self._dispatch(msg, now)
+                try:
+                    if self.tlog is not None and msg.get_type() != "BAD_DATA":
+                        self.tlog.write(msg.get_msgbuf())
+                    self._dispatch(msg, now)
+                except Exception:  # this thread must outlive any message: it is the executive's only ears
+                    self._internal_error("reading", msg)
             # A HEARTBEAT may bring the link up: ask for the streams before reading on (a message seen
             # before the request counts as flowing, and is not asked for).
             if now >= next_timers or (msg is not None and msg.get_type() == "HEARTBEAT"):
-                self._timers(now)
+                try:
+                    self._timers(now)
+                except Exception:
+                    self._internal_error("running the link's timers", None)
                 next_timers = now + (TRANSFER_TIMER_PERIOD_S if polling else TIMER_PERIOD_S)
+
+    def _internal_error(self, doing: str, msg: Any) -> None:
+        """A bug in the link's own code: logged once per kind of message, and the reader reads on."""
+        what = msg.get_type() if msg is not None else "timer"
+        self.internal_errors += 1
+        if what in self._errors_logged:
+            return
+        self._errors_logged.add(what)
+        log.exception("internal error %s %s (the link reads on; further errors on %s are counted, not logged)",
+                      doing, _describe(msg), what)
+
+    def _run_handler(self, handler: ProtocolHandler, msg: Any, now: float) -> None:
+        """``handler.on_message(msg)`` (or ``on_timer`` without msg); if it raises, that exchange alone ends."""
+        try:
+            if msg is None:
+                handler.on_timer(now)
+            else:
+                handler.on_message(msg, now)
+            return
+        except Exception as exc:
+            self.internal_errors += 1
+            log.exception("internal error in %s on %s: that exchange is ended, the link reads on",
+                          type(handler).__name__, _describe(msg) if msg is not None else "its timer")
+            reason = f"internal error on {msg.get_type() if msg is not None else 'a timer'}: " \
+                     f"{type(exc).__name__}: {exc}"
+        try:
+            handler.abort(reason, now)
+        except Exception:
+            log.exception("internal error ending %s: dropped", type(handler).__name__)
+            handler.finished = True
+            self.notify()
 
     def _is_autopilot_heartbeat(self, msg: Any) -> bool:
         want = self.config.target_system
@@ -301,7 +346,7 @@ class MavlinkLink:
         with self._handlers_lock:
             handlers = list(self._handlers)
         for h in handlers:
-            h.on_message(msg, now)
+            self._run_handler(h, msg, now)
 
     def _discover(self, msg: Any, now: float) -> None:
         self.target_system = msg.get_srcSystem()
@@ -335,7 +380,7 @@ class MavlinkLink:
         with self._handlers_lock:
             handlers = list(self._handlers)
         for h in handlers:
-            h.on_timer(now)
+            self._run_handler(h, None, now)
         with self._handlers_lock:
             self._handlers = [h for h in self._handlers if not h.finished]
 
@@ -370,3 +415,11 @@ class MavlinkLink:
         if self.flavour == FLAVOUR_ARDUPILOT and retry:
             for stream, hz in ARDUPILOT_DATA_STREAMS_HZ.items():
                 self.send(self.mav.request_data_stream_encode(ts, tc, stream, hz, 1))
+
+
+def _describe(msg: Any) -> str:
+    """A message as the log shows it: its fields, or its bytes where it cannot say them."""
+    try:
+        return str(msg)
+    except Exception:
+        return f"{msg.get_type()} {bytes(msg.get_msgbuf()).hex()}"

@@ -27,6 +27,7 @@ from typing import Any
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from executive.mission_items import MissionItem
+from executive.names import command_name, frame_name
 from executive.telemetry import FLAVOUR_ARDUPILOT, FLAVOUR_PX4
 
 # -- how one field is kept -------------------------------------------------------
@@ -222,30 +223,20 @@ class Mismatch:
     def __str__(self) -> str:
         if self.seq is None:
             return f"autopilot holds {self.stored} items, {self.sent} were sent"
-        head = f"item {self.seq} ({command_label(self.command)})"
+        head = f"item {self.seq} ({command_name(self.command)})"
         if self.field == "command":
-            return f"{head}: command sent {self.sent} ({command_label(self.sent)}), " \
-                   f"stored {self.stored} ({command_label(self.stored)})"
+            return f"{head}: command sent {self.sent} ({command_name(self.sent)}), " \
+                   f"stored {self.stored} ({command_name(self.stored)})"
         if self.field == "frame":
-            text = f"{head}: frame sent {self.sent} ({frame_label(self.sent)}), " \
-                   f"stored {self.stored} ({frame_label(self.stored)})"
+            text = f"{head}: frame sent {self.sent} ({frame_name(self.sent)}), " \
+                   f"stored {self.stored} ({frame_name(self.stored)})"
             if self.expected is not None:
-                text += f", expected {self.expected} ({frame_label(self.expected)})"
+                text += f", expected {self.expected} ({frame_name(self.expected)})"
             return text
         text = f"{head}: {self.field} sent {_num(self.sent)}, stored {_num(self.stored)}"
         if self.expected is not None:
             text += f" (the autopilot keeps {_num(self.expected)})"
         return text
-
-
-def command_label(command: object) -> str:
-    entry = mavlink.enums["MAV_CMD"].get(command)
-    return entry.name.replace("MAV_CMD_", "") if entry else str(command)
-
-
-def frame_label(frame: object) -> str:
-    entry = mavlink.enums["MAV_FRAME"].get(frame)
-    return entry.name.replace("MAV_FRAME_", "") if entry else str(frame)
 
 
 def _num(v: object) -> str:

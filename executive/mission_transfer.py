@@ -32,8 +32,8 @@ from typing import TYPE_CHECKING, Any
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
-from executive.commands import command_name
 from executive.mission_items import MissionItem
+from executive.names import command_name, mission_result_name
 from executive.ports import Port
 
 if TYPE_CHECKING:
@@ -90,16 +90,15 @@ class TransferResult(str, enum.Enum):
     INCOMPLETE = "incomplete"  # ACCEPTED before every item was asked for
     NOT_IN_CONTROL = "not_in_control"  # never sent: the executive relinquished control
     INVALID_MISSION = "invalid_mission"  # never sent: the items fail the pre-check
+    INTERNAL_ERROR = "internal_error"  # the executive's own code failed on an answer (logged, in detail)
 
     def __str__(self) -> str:
         return self.value
 
     @classmethod
     def from_mav(cls, result: int) -> "TransferResult":
-        entry = mavlink.enums["MAV_MISSION_RESULT"].get(result)
-        name = entry.name.replace("MAV_MISSION_", "").lower() if entry else ""
         try:
-            return cls(name)
+            return cls(mission_result_name(result).lower())
         except ValueError:
             log.warning("MISSION_ACK type %d is not a MAV_MISSION_RESULT this executive knows", result)
             return cls.ERROR
@@ -240,6 +239,16 @@ class MissionTransfer:
             if self.started_at is not None:  # a queued transfer has sent nothing to cancel
                 self._send_ack(mavlink.MAV_MISSION_OPERATION_CANCELLED)
             self._finish(TransferResult.CANCELLED, now)
+
+    def abort(self, reason: str, now: float) -> None:
+        """End the transfer after an error in the executive's own code; the autopilot is told it is over."""
+        with self._lock:
+            if self.finished:
+                return
+            self.detail = reason
+            if self.started_at is not None:
+                self._send_ack(mavlink.MAV_MISSION_OPERATION_CANCELLED)
+            self._finish(TransferResult.INTERNAL_ERROR, now)
 
     # -- for subclasses ----------------------------------------------------
     def _begin(self, now: float) -> None:

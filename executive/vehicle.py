@@ -20,7 +20,7 @@ from typing import TYPE_CHECKING, Callable, Protocol
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
-from executive.commands import CommandRequest, CommandResult, command_name
+from executive.commands import CommandRequest, CommandResult
 from executive.mission_items import MissionItem
 from executive.mission_storage import storage_for
 from executive.mission_transfer import (
@@ -31,6 +31,7 @@ from executive.mission_transfer import (
     TransferResult,
     TransferTimeouts,
 )
+from executive.names import command_name
 from executive.telemetry import FLAVOUR_ARDUPILOT, FLAVOUR_PX4
 
 if TYPE_CHECKING:

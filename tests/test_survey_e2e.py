@@ -133,6 +133,17 @@ def test_no_space_means_no_arming(make_sim, tmp_path):
     assert [r for r in commands(trace) if r["fields"].get("command") == 400] == []
 
 
+def test_an_arm_answered_with_an_unknown_mav_result_is_retried_and_the_survey_flies(make_sim, tmp_path):
+    """MAV_RESULT 42 does not exist (yet): taken as FAILED and retried; once it killed the reader (no_link)."""
+    code, summary, trace, err = fly(make_sim, tmp_path, faults=["ack:COMPONENT_ARM_DISARM=42"])
+    assert code == 0, err
+    assert summary["result"] == "completed" and summary["pois_reached"] == 10
+    acks = [r["fields"]["result"] for r in trace if r.get("type") == "COMMAND_ACK" and r["dir"] == "out"
+            and r["fields"]["command"] == 400]
+    assert acks[:2] == [42, 0]
+    assert "Traceback" not in err and "result 42" in err
+
+
 def test_arming_refused_at_first_is_retried(make_sim, tmp_path):
     code, summary, trace, err = fly(make_sim, tmp_path, gps_delay_s=5, prearm_s=40)
     assert code == 0, err

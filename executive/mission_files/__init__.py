@@ -209,7 +209,7 @@ def document_as_json(doc: MissionDocument) -> dict[str, object]:
 def item_json(item: SourceItem) -> dict[str, object]:
     import math
 
-    from executive.mission_files.document import command_name, frame_name
+    from executive.names import command_name, frame_name
 
     def number(v: float) -> float | None:
         return None if math.isnan(v) else v

@@ -15,6 +15,7 @@ from pathlib import Path
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from executive.mission_items import MissionItem
+from executive.names import command_name
 from executive.pois import Poi
 
 Params = tuple[float, float, float, float, float, float, float]
@@ -53,16 +54,6 @@ FENCE_COMMANDS = frozenset({
     mavlink.MAV_CMD_NAV_FENCE_CIRCLE_EXCLUSION,
 })
 RALLY_COMMANDS = frozenset({mavlink.MAV_CMD_NAV_RALLY_POINT})
-
-
-def command_name(command: int) -> str:
-    entry = mavlink.enums["MAV_CMD"].get(command)
-    return entry.name.removeprefix("MAV_CMD_") if entry is not None else str(command)
-
-
-def frame_name(frame: int) -> str:
-    entry = mavlink.enums["MAV_FRAME"].get(frame)
-    return entry.name.removeprefix("MAV_FRAME_") if entry is not None else str(frame)
 
 
 @dataclass(frozen=True)

@@ -27,8 +27,8 @@ from executive.mission_files.document import (
     FenceShape,
     MissionDocument,
     SourceItem,
-    command_name,
 )
+from executive.names import command_name
 from executive.pois import check_coordinate
 from executive.yaml_source import Problems, SchemaError
 

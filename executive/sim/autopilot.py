@@ -96,6 +96,7 @@ class SimAutopilot:
         self._due: dict[int, float] = {}
         self._next_heartbeat = 0.0
         self._timed = sorted((f for f in faults if f.at is not None), key=lambda f: f.at or 0.0)
+        self._odd_acks: dict[int, list[int]] = {}  # MAV_CMD -> the results of its next answers (ack fault)
         for f in faults:
             self._apply_static(f)
         self._boot_wall = time.monotonic()
@@ -134,6 +135,9 @@ class SimAutopilot:
             self.transport.garbage = float(f.value)
         elif f.kind == "nack":
             self.server.pending_nack.append(int(f.value))
+        elif f.kind == "ack":
+            command, result = f.value
+            self._odd_acks.setdefault(command, []).append(result)
 
     def _apply_timed(self) -> None:
         while self._timed and self.model.t >= (self._timed[0].at or 0.0):
@@ -367,6 +371,11 @@ class SimAutopilot:
             else:
                 p = [msg.param1, msg.param2, msg.param3, msg.param4, msg.x, msg.y, msg.z]
             self._pending_once = []
+            odd = self._odd_acks.get(msg.command)
+            if odd:
+                self._event("odd_ack", command=msg.command, result=odd[0])
+                self._ack(msg, msg.command, odd.pop(0))
+                return
             result, text = self._command(msg.command, p)
             if self.px4 and msg.command == M.MAV_CMD_DO_SET_MODE:
                 # PX4 acks DO_SET_MODE twice: ACCEPTED at once, then the real result.

@@ -22,9 +22,12 @@ faults (--fault KIND:VALUE[@T], repeatable; T is simulated seconds since start):
                    by 1-40 random bytes or sent with one bit flipped (then lost: its CRC fails)
   mode:NAME@T      the RC pilot switches to mode NAME (LOITER, STABILIZE, ...) at T
   push:M@T         a gust (or a GPS glitch) moves the vehicle M metres east at T
+  ack:CMD=RESULT   answer the next COMMAND_LONG of MAV_CMD CMD (COMPONENT_ARM_DISARM, DO_SET_MODE, ... or its
+                   number) with COMMAND_ACK result RESULT (a MAV_RESULT name or any number 0-255, one this
+                   dialect does not define too), without acting on it; repeat the fault for more answers
 """
 
-KINDS = ("loss", "loss-in", "loss-out", "outage", "battery", "gps", "nack", "dup", "mode", "push", "garbage")
+KINDS = ("loss", "loss-in", "loss-out", "outage", "battery", "gps", "nack", "dup", "mode", "push", "garbage", "ack")
 
 
 class FaultError(ValueError):
@@ -59,7 +62,7 @@ def parse_fault(spec: str) -> Fault:
             at = float(t)
         except ValueError:
             raise FaultError(f"fault {spec!r}: time {t!r} is not a number of seconds")
-    if at is not None and kind in ("loss", "loss-in", "loss-out", "dup", "nack", "garbage"):
+    if at is not None and kind in ("loss", "loss-in", "loss-out", "dup", "nack", "garbage", "ack"):
         raise FaultError(f"fault {spec!r}: {kind} applies from the start and takes no @T")
     if kind in ("loss", "loss-in", "loss-out", "dup", "garbage"):
         return Fault(kind, _prob(kind, rest))
@@ -97,4 +100,23 @@ def parse_fault(spec: str) -> Fault:
             return Fault(kind, float(rest), at or 0.0)
         except ValueError:
             raise FaultError(f"fault {spec!r}: {rest!r} is not a distance in metres")
+    if kind == "ack":
+        return Fault(kind, _odd_ack(spec, rest))
     raise FaultError(f"fault {spec!r}: unknown kind {kind!r}; expected one of {', '.join(KINDS)}")
+
+
+def _odd_ack(spec: str, rest: str) -> tuple[int, int]:
+    """``COMPONENT_ARM_DISARM=42`` -> (400, 42)."""
+    command, sep, result = rest.partition("=")
+    if not sep:
+        raise FaultError(f"fault {spec!r}: expected ack:CMD=RESULT, e.g. ack:COMPONENT_ARM_DISARM=42")
+
+    def number(text: str, prefix: str, what: str, top: int) -> int:
+        if text.isdigit() and int(text) <= top:
+            return int(text)
+        value = getattr(mavlink2, prefix + text.upper().removeprefix(prefix), None)
+        if not isinstance(value, int):
+            raise FaultError(f"fault {spec!r}: {text!r} is not a {what} name or a number 0-{top}")
+        return value
+
+    return number(command, "MAV_CMD_", "MAV_CMD", 65535), number(result, "MAV_RESULT_", "MAV_RESULT", 255)

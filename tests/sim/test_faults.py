@@ -17,11 +17,14 @@ def _run(g, seconds):
 
 def test_parse_errors():
     for bad in ["loss", "loss:2", "outage:3", "battery:x@1", "gps:found@3", "nack:nope", "warp:1",
-                "loss:0.5@30", "nack:denied@10", "mode:BOGUS@10", "garbage:2", "garbage:0.1@5"]:
+                "loss:0.5@30", "nack:denied@10", "mode:BOGUS@10", "garbage:2", "garbage:0.1@5",
+                "ack:ARM", "ack:NOPE=1", "ack:400=OOPS", "ack:400=256", "ack:400=1@3"]:
         with pytest.raises(FaultError):
             parse_fault(bad)
     assert parse_fault("outage:8@30").at == 30 and parse_fault("nack:no_space").value == M.MAV_MISSION_NO_SPACE
     assert parse_fault("mode:posctl@5").value == "POSCTL" and parse_fault("garbage:0.1").value == 0.1
+    assert parse_fault("ack:COMPONENT_ARM_DISARM=42").value == (M.MAV_CMD_COMPONENT_ARM_DISARM, 42)
+    assert parse_fault("ack:176=temporarily_rejected").value == (176, M.MAV_RESULT_TEMPORARILY_REJECTED)
 
 
 @pytest.mark.parametrize("kind, dir_", [("loss", None), ("loss-in", "in"), ("loss-out", "out")])
@@ -98,6 +101,15 @@ def test_nack(make_sim, gcs_for):
     assert g.upload(items) == M.MAV_MISSION_ACCEPTED  # only the next upload
     acks = [r["fields"]["type"] for r in read_trace(sim.trace_path) if r.get("type") == "MISSION_ACK"]
     assert acks == [M.MAV_MISSION_DENIED, M.MAV_MISSION_ACCEPTED]
+
+
+def test_ack(make_sim, gcs_for):
+    sim = make_sim(faults=["ack:COMPONENT_ARM_DISARM=42", "ack:COMPONENT_ARM_DISARM=denied"])
+    g = gcs_for(sim)
+    g.wait_standby()
+    answers = [g.command(M.MAV_CMD_COMPONENT_ARM_DISARM, 1) for _ in range(3)]
+    assert answers[:2] == [42, M.MAV_RESULT_DENIED]  # as the faults said, in order, then the vehicle's own
+    assert [e["result"] for e in read_trace(sim.trace_path) if e.get("event") == "odd_ack"] == [42, 2]
 
 
 def test_dup(make_sim, gcs_for):
