@@ -17,7 +17,7 @@ from behaviours.start_mission import StartMission
 from behaviours.upload_mission import UploadMission
 from behaviours.wait_landed import WaitLanded
 from behaviours.wait_standby import WaitStandby
-from executive.registry import LeafRegistry
+from executive.tree.registry import LeafRegistry
 
 LEAVES = (
     WaitStandby, ReadPOIs, PlanRoute, BuildMission, UploadMission, Arm, StartMission, MonitorMission,

@@ -6,8 +6,8 @@ import logging
 
 from behaviours.base import Leaf, Status
 from behaviours.command_retry import RetriedCommand, Step
-from executive.commands import CommandResult
-from executive.ports import Port, reads
+from executive.mavlink.commands import CommandResult
+from executive.schema.ports import Port, reads
 
 log = logging.getLogger("bt_exec.behaviours")
 

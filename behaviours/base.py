@@ -7,11 +7,11 @@ from typing import TYPE_CHECKING, Any, ClassVar, Protocol
 
 import py_trees
 
-from executive.ports import Port, bind, key_ports
+from executive.schema.ports import Port, bind, key_ports
 
 if TYPE_CHECKING:
-    from executive.telemetry import Snapshot
-    from executive.vehicle import VehicleInterface
+    from executive.mavlink.telemetry import Snapshot
+    from executive.vehicle.mavlink_vehicle import VehicleInterface
 
 Status = py_trees.common.Status
 
@@ -28,7 +28,7 @@ class Leaf(py_trees.behaviour.Behaviour):
     """A mission leaf. Subclasses declare ``ports`` and, if they command, ``acts``.
 
     ``self.p`` holds the bound parameters. Key ports (``reads``/``writes``/
-    ``updates`` in :mod:`executive.ports`) are registered with py_trees under
+    ``updates`` in :mod:`executive.schema.ports`) are registered with py_trees under
     the port's name and remapped to the key the tree gave, so ``self.bb.plan``
     is ``/mission_plan`` unless the tree says otherwise. Every leaf reads
     ``telemetry``. A leaf that ``acts`` gets the vehicle interface from

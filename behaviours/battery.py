@@ -6,8 +6,8 @@ from typing import Any
 
 from behaviours.base import Status
 from behaviours.emergency import EmergencyCondition
-from executive.blackboard import Emergency
-from executive.ports import Port
+from executive.schema.ports import Port
+from executive.tree.blackboard import Emergency
 
 # The thresholds' defaults, also the operator warnings' of WaitLanded (one home for each).
 LOW_PCT = 25.0

@@ -7,8 +7,8 @@ import logging
 from typing import Any
 
 from behaviours.base import Leaf, Status
-from executive.mission_builder import BuildParameters, autopilot_notes, build_mission, mission_from_file
-from executive.ports import Port, reads, writes
+from executive.mission.builder import BuildParameters, autopilot_notes, build_mission, mission_from_file
+from executive.schema.ports import Port, reads, writes
 
 log = logging.getLogger("bt_exec.behaviours")
 
@@ -17,7 +17,7 @@ class BuildMission(Leaf):
     """Builds the mission: take-off, one waypoint per PoI, then RTL or LAND.
 
     Items are MISSION_ITEM_INT in MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, built by
-    :func:`executive.mission_builder.build_mission` for the autopilot's flavour:
+    :func:`executive.mission.builder.build_mission` for the autopilot's flavour:
     on ArduPilot seq 0 is a home placeholder (ArduPilot keeps seq 0 for home)
     and a photo is MAV_CMD_DO_DIGICAM_CONTROL; on PX4 it is
     MAV_CMD_IMAGE_START_CAPTURE. A parameter the autopilot does not keep as
@@ -25,7 +25,7 @@ class BuildMission(Leaf):
     logged once as a warning naming what governs it there.
 
     A mission file flown as it is (``file_mission``, from ``use: mission``)
-    is taken item for item instead (:func:`executive.mission_builder.mission_from_file`):
+    is taken item for item instead (:func:`executive.mission.builder.mission_from_file`):
     only ArduPilot's home slot is added.
 
     Reads ``telemetry`` (home or current position), ``pois``, ``file_mission``

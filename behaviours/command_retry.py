@@ -11,8 +11,8 @@ import enum
 import math
 from typing import Callable
 
-from executive.commands import CommandResult
-from executive.vehicle import CommandHandle
+from executive.mavlink.commands import CommandResult
+from executive.vehicle.mavlink_vehicle import CommandHandle
 
 
 class Step(enum.Enum):

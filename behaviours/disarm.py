@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from behaviours.base import Leaf, Status
 from behaviours.command_retry import RetriedCommand, Step
-from executive.ports import Port
+from executive.schema.ports import Port
 
 RETRY_S = 2.0
 

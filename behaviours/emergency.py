@@ -14,8 +14,8 @@ from typing import Any, ClassVar
 import py_trees
 
 from behaviours.base import Leaf
-from executive.blackboard import Emergency
-from executive.telemetry import Snapshot
+from executive.mavlink.telemetry import Snapshot
+from executive.tree.blackboard import Emergency
 
 log = logging.getLogger("bt_exec.emergency")
 

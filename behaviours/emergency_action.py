@@ -6,7 +6,7 @@ from typing import ClassVar
 
 from behaviours.base import Leaf, Status
 from behaviours.command_retry import RetriedCommand, Step
-from executive.ports import Port
+from executive.schema.ports import Port
 
 RETRY_S = 2.0
 

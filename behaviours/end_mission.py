@@ -5,7 +5,7 @@ from __future__ import annotations
 from behaviours.base import Leaf, Status
 from behaviours.command_retry import RetriedCommand, Step
 from behaviours.monitor_mission import MISSION_STATE_COMPLETE
-from executive.ports import Port, reads
+from executive.schema.ports import Port, reads
 
 RETRY_S = 2.0
 

@@ -6,9 +6,9 @@ from typing import Any
 
 from behaviours.base import Status
 from behaviours.emergency import EmergencyCondition
-from executive.blackboard import Emergency
-from executive.ports import Port
-from executive.telemetry import distance_m
+from executive.mavlink.telemetry import distance_m
+from executive.schema.ports import Port
+from executive.tree.blackboard import Emergency
 
 
 class GeofenceBreach(EmergencyCondition):

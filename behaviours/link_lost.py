@@ -9,8 +9,8 @@ from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from behaviours.base import Status
 from behaviours.emergency import EmergencyCondition
-from executive.blackboard import Emergency
-from executive.ports import Port
+from executive.schema.ports import Port
+from executive.tree.blackboard import Emergency
 
 log = logging.getLogger("bt_exec.emergency")
 

@@ -6,9 +6,9 @@ from typing import Any
 
 from behaviours.base import Status
 from behaviours.emergency import EmergencyCondition
-from executive.blackboard import Emergency
-from executive.ports import Port, reads
-from executive.telemetry import Snapshot
+from executive.mavlink.telemetry import Snapshot
+from executive.schema.ports import Port, reads
+from executive.tree.blackboard import Emergency
 
 # Modes ArduPilot's and PX4's own failsafes switch to.
 FAILSAFE_MODES = {"RTL", "LAND", "SMART_RTL", "AUTO_RTL", "BRAKE", "RTGS"}

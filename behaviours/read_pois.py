@@ -3,13 +3,13 @@
 from __future__ import annotations
 
 from behaviours.base import Leaf, Status
-from executive.ports import reads, writes
-from executive.yaml_source import Problems
+from executive.schema.ports import reads, writes
+from executive.schema.yaml_source import Problems
 
 
 class ReadPOIs(Leaf):
     """Takes the PoIs of the mission's PoI source: a file of any format of
-    :mod:`executive.mission_files` (read and checked by the loader before the
+    :mod:`executive.mission.files` (read and checked by the loader before the
     flight, so what was checked is what flies) or an inline list.
 
     For a mission file with ``use: mission`` it also hands on the file's own

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from behaviours.base import Leaf, Status
-from executive.ports import Port, reads
+from executive.schema.ports import Port, reads
 
 
 class StartMission(Leaf):

@@ -8,13 +8,13 @@ import logging
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from behaviours.base import Leaf, Status
-from executive.blackboard import UploadReport
-from executive.mission_items import MissionItem
-from executive.mission_storage import compare_readback, storage_for
-from executive.mission_transfer import TIMEOUT_PORTS, TransferResult, TransferTimeouts
-from executive.ports import Port, reads, writes
-from executive.telemetry import distance_m
-from executive.vehicle import TransferHandle, VehicleInterface
+from executive.autopilots.storage import compare_readback, storage_for
+from executive.mavlink.mission_items import MissionItem
+from executive.mavlink.mission_transfer import TIMEOUT_PORTS, TransferResult, TransferTimeouts
+from executive.mavlink.telemetry import distance_m
+from executive.schema.ports import Port, reads, writes
+from executive.tree.blackboard import UploadReport
+from executive.vehicle.mavlink_vehicle import TransferHandle, VehicleInterface
 
 log = logging.getLogger("bt_exec.behaviours")
 
@@ -26,7 +26,7 @@ class UploadMission(Leaf):
     MISSION_REQUEST_INT is answered as it arrives); this leaf starts it and
     watches it. Read-back is on by default because lossy links have been seen
     to "succeed" with a partial mission. It compares what the autopilot can
-    hold of each item (``executive.mission_storage``: ArduPilot keeps whole
+    hold of each item (``executive.autopilots.storage``: ArduPilot keeps whole
     seconds, centimetres and frame 0 for commands without a position; its home
     at seq 0 is not compared).
 

@@ -5,9 +5,9 @@ from __future__ import annotations
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from behaviours.base import Leaf, Status
-from executive.names import state_name
-from executive.ports import Port, writes
-from executive.telemetry import FLAVOUR_ARDUPILOT, Snapshot
+from executive.mavlink.names import state_name
+from executive.mavlink.telemetry import FLAVOUR_ARDUPILOT, Snapshot
+from executive.schema.ports import Port, writes
 
 
 def not_ready_reason(t: Snapshot, min_fix_type: int, require_ekf: bool) -> str | None:

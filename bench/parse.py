@@ -12,7 +12,7 @@ import time
 from pymavlink.dialects.v20 import ardupilotmega as M
 
 from bench.common import alternate, save
-from executive.link import LinkConfig, MavlinkLink
+from executive.mavlink.link import LinkConfig, MavlinkLink
 
 
 def traffic(n: int) -> bytes:

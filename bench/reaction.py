@@ -107,12 +107,12 @@ def _fly(link: Any, tick_hz: float, trials: int, rng: random.Random, set_capacit
     (``time.monotonic()``), and what went other than expected."""
     import py_trees
 
-    from executive import blackboard
-    from executive.blackboard import MissionContext
-    from executive.cli import leaves
-    from executive.loader import load_mission
-    from executive.runner import Runner
-    from executive.vehicle import Vehicle
+    from executive.cli.main import leaves
+    from executive.tree import blackboard
+    from executive.tree.blackboard import MissionContext
+    from executive.tree.loader import load_mission
+    from executive.tree.runner import Runner
+    from executive.vehicle.mavlink_vehicle import Vehicle
 
     mission = load_mission(ROOT / "missions" / "survey.yaml", leaves())
     store, problems, drains = link.store, [], []
@@ -147,7 +147,7 @@ def _fly(link: Any, tick_hz: float, trials: int, rng: random.Random, set_capacit
 
 
 def _trials(tick_hz: float, trials: int, rng: random.Random) -> tuple[list[float], list[str]]:
-    from executive.link import LinkConfig, MavlinkLink
+    from executive.mavlink.link import LinkConfig, MavlinkLink
     from executive.sim.process import SimProcess
 
     trace = Path(tempfile.mkdtemp(prefix="bench-reaction-")) / "trace.jsonl"
@@ -171,7 +171,7 @@ def _sitl_trials(tick_hz: float, trials: int, rng: random.Random) -> tuple[list[
     import sys
     sys.path.insert(0, str(ROOT))
     from bench.tap import Tap
-    from executive.link import LinkConfig, MavlinkLink
+    from executive.mavlink.link import LinkConfig, MavlinkLink
     from tests.sitl.conftest import GroundStation, Sitl
 
     sitl = Sitl(Path(tempfile.mkdtemp(prefix="bench-reaction-sitl-")), speedup=10)

@@ -17,7 +17,7 @@ import random
 import statistics
 import time
 
-from executive.route import _nearest, distance_matrix, held_karp, improve, plan_route, route_length
+from executive.mission.route import _nearest, distance_matrix, held_karp, improve, plan_route, route_length
 
 START = (-30.0732, -51.1178)
 SEEDS = range(5)

@@ -49,7 +49,7 @@ def soak(flights: int = 30, speedup: float = SPEEDUP, logs: Path | None = None) 
     import tempfile
     import tracemalloc
 
-    from executive.cli import main
+    from executive.cli.main import main
     records = []
     with tempfile.TemporaryDirectory() as tmp:
         for n in range(1, flights + 1):

@@ -43,9 +43,9 @@ SERIAL_BAUD = 57600
 
 
 def executive(url: str, plan: list[Any], baud: int = 115200) -> tuple[Callable[[], float], Callable[[], None]]:
-    from executive.link import LinkConfig, MavlinkLink
-    from executive.mission_items import MissionItem
-    from executive.vehicle import Vehicle
+    from executive.mavlink.link import LinkConfig, MavlinkLink
+    from executive.mavlink.mission_items import MissionItem
+    from executive.vehicle.mavlink_vehicle import Vehicle
     link = MavlinkLink(LinkConfig(url=url, baud=baud, streams=False))
     link.open()
     if not link.wait_autopilot(15):

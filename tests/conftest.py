@@ -55,7 +55,7 @@ def make_sim(tmp_path):
 @pytest.fixture
 def connect():
     """Open executive links to a URL; closed after the test."""
-    from executive.link import LinkConfig, MavlinkLink
+    from executive.mavlink.link import LinkConfig, MavlinkLink
 
     links = []
 

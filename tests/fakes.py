@@ -3,7 +3,7 @@
 Behaviours see exactly what they see in flight (a Snapshot on ``telemetry``,
 and an object with the vehicle interface given to ``setup(vehicle=...)``);
 the test decides what every command answers and records what was sent.
-``FakeVehicle`` satisfies :class:`executive.vehicle.VehicleInterface` (mypy
+``FakeVehicle`` satisfies :class:`executive.vehicle.mavlink_vehicle.VehicleInterface` (mypy
 checks it, below).
 """
 
@@ -15,12 +15,12 @@ from typing import Any
 import py_trees
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
-from executive import blackboard
-from executive.commands import CommandResult
-from executive.mission_items import MissionItem
-from executive.mission_transfer import DEFAULT_TIMEOUTS, TransferResult, TransferTimeouts
-from executive.telemetry import FLAVOUR_ARDUPILOT, FLAVOUR_PX4, Snapshot
-from executive.vehicle import MODE_ROLES, ModeRoles, RefusedRequest, VehicleInterface
+from executive.mavlink.commands import CommandResult
+from executive.mavlink.mission_items import MissionItem
+from executive.mavlink.mission_transfer import DEFAULT_TIMEOUTS, TransferResult, TransferTimeouts
+from executive.mavlink.telemetry import FLAVOUR_ARDUPILOT, FLAVOUR_PX4, Snapshot
+from executive.tree import blackboard
+from executive.vehicle.mavlink_vehicle import MODE_ROLES, ModeRoles, RefusedRequest, VehicleInterface
 
 ACCEPTED = CommandResult.ACCEPTED
 FAILED = CommandResult.FAILED

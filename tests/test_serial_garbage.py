@@ -7,8 +7,8 @@ import sys
 
 import pytest
 
+from executive.mavlink.telemetry import distance_m
 from executive.sim.process import SimProcess
-from executive.telemetry import distance_m
 from tests.conftest import ROOT, read_trace
 
 pytestmark = [pytest.mark.slow, pytest.mark.timeout(180)]

@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pytest
 
-from executive.telemetry import distance_m
+from executive.mavlink.telemetry import distance_m
 from tests.conftest import ROOT, read_trace, sim_url
 
 HOME = (-30.0720, -51.1200)
@@ -297,7 +297,7 @@ def test_a_mission_file_flown_as_it_is_on_px4_lands_where_it_ends(make_sim, tmp_
 
 
 def test_replay_tells_the_flight_from_its_log(make_sim, tmp_path, capsys):
-    from executive.cli import main
+    from executive.cli.main import main
     code, summary, trace, err = fly(make_sim, tmp_path, faults=["battery:22@90"])
     assert code == 1 and summary["emergency"] == "battery_low"
     log = tmp_path / "run.jsonl"

@@ -8,7 +8,7 @@ import signal
 import sys
 from types import FrameType
 
-from executive.ports import Port, option
+from executive.schema.ports import Port, option
 from executive.sim import px4
 from executive.sim.autopilot import SimAutopilot
 from executive.sim.faults import FAULT_HELP, FaultError, parse_fault

@@ -8,7 +8,7 @@ C type of each slot; a command not listed is refused with
 MAV_MISSION_UNSUPPORTED, as ArduPilot's ``default:`` branch does.
 
 This is the simulator's own description; the executive has its own
-(executive/mission_storage.py) and both are held to ArduCopter SITL by
+(executive/autopilots/storage.py) and both are held to ArduCopter SITL by
 tests/sitl/test_differential.py.
 """
 

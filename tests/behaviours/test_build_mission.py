@@ -4,8 +4,8 @@ import pytest
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from behaviours import BuildMission
-from executive.pois import Poi
-from executive.ports import PortError
+from executive.mission.pois import Poi
+from executive.schema.ports import PortError
 from tests.fakes import FLAVOUR_PX4, Board, FakeVehicle, Status
 
 POIS = [Poi(-30.0724, -51.1194), Poi(-30.0733, -51.1158, photo=True)]
@@ -86,7 +86,7 @@ def test_a_pois_own_altitude_and_hold_take_the_missions_place(board):
 
 
 def _file_mission(home=True):
-    from executive.mission_files.document import MissionDocument, SourceItem
+    from executive.mission.files.document import MissionDocument, SourceItem
     items = (SourceItem(22, 3, (0, 0, 0, 0, 0, 0, 20), where="m.txt:3"),
              SourceItem(16, 3, (0, 0, 0, 0, -30.07, -51.11, 20), where="m.txt:4"),
              SourceItem(115, 0, (90, 20, 1, 0, 0, 0, 0), where="m.txt:5"),

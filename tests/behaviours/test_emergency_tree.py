@@ -5,8 +5,8 @@ import time
 import pytest
 
 from behaviours import leaf_registry
-from executive.loader import build_tree, load_tree
-from executive.mission_storage import ARDUPILOT, stored_form
+from executive.autopilots.storage import ARDUPILOT, stored_form
+from executive.tree.loader import build_tree, load_tree
 from tests.conftest import ROOT
 from tests.fakes import ACCEPTED, Status, flying, snapshot
 
@@ -95,8 +95,8 @@ def _answer_everything(board):
 
 
 def test_link_loss_holds_the_mission_and_never_repeats_preflight(board, survey, tmp_path):
-    from executive.blackboard import MissionContext
-    from executive.pois import Poi, PoiSource
+    from executive.mission.pois import Poi, PoiSource
+    from executive.tree.blackboard import MissionContext
     board.put("mission", MissionContext("m", PoiSource(inline=(Poi(-30.0724, -51.1194),))))
     t = 0.0
     for _ in range(2000):  # through pre-flight: every request answered at once

@@ -3,8 +3,8 @@ import time
 import pytest
 
 from behaviours import PlanRoute
-from executive.mission_files import MissionDocument
-from executive.pois import Poi
+from executive.mission.files import MissionDocument
+from executive.mission.pois import Poi
 from tests.fakes import Status
 
 
@@ -95,7 +95,7 @@ def test_the_tick_never_waits_for_the_planner_and_a_halt_stops_it(board):
 def test_a_planner_error_reaches_the_leaf(tmp_path):
     import pickle
 
-    from executive.route import _plan_to_file
+    from executive.mission.route import _plan_to_file
     source, target = tmp_path / "in.pickle", tmp_path / "out.pickle"
     source.write_bytes(pickle.dumps(([NEAR], (-30.072, -51.12), None, False)))  # no parameters: the planner raises
     _plan_to_file(str(source), str(target))

@@ -1,8 +1,8 @@
 import struct
 
 from behaviours import ReadPOIs
-from executive.blackboard import MissionContext
-from executive.pois import Poi, PoiSource
+from executive.mission.pois import Poi, PoiSource
+from executive.tree.blackboard import MissionContext
 from tests.fakes import Status
 
 
@@ -60,7 +60,7 @@ def test_a_mission_file_with_use_mission_hands_on_its_items(board, tmp_path):
 
 
 def test_the_document_read_at_load_is_what_flies(board, tmp_path):
-    from executive.mission_files import MissionDocument
+    from executive.mission.files import MissionDocument
     doc = MissionDocument(tmp_path / "gone.poi", "float64", (Poi(-30.5, -51.5),))
     board.put("mission", MissionContext("m", PoiSource(path=tmp_path / "gone.poi"), document=doc))
     assert board.tick(ReadPOIs()) == Status.SUCCESS and board.get("pois") == [Poi(-30.5, -51.5)]

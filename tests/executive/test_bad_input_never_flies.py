@@ -8,7 +8,7 @@ import time
 
 import pytest
 
-from executive.cli import main
+from executive.cli.main import main
 from tests.conftest import ROOT, read_trace, sim_url
 
 TREE = str(ROOT / "trees" / "survey.yaml")

@@ -9,7 +9,7 @@ from tests.conftest import ROOT
 
 PROBE = """
 import sys
-from executive.cli import main
+from executive.cli.main import main
 code = main(sys.argv[1:])
 print("SIM-MODULES", sorted(m for m in sys.modules if m.startswith("executive.sim")))
 raise SystemExit(code)
@@ -41,9 +41,10 @@ def test_a_bad_sim_argument_is_exit_2():
 
 def test_check_loads_neither_the_link_nor_numpy_nor_the_simulator_nor_the_renderer():
     """Start-up on the aircraft pays only for what a command needs (issue 12: check within 1.3x of the imports)."""
-    code = ("import sys, executive.cli; executive.cli.main(['check', 'missions/survey.yaml']); "
-            "print(sorted(m for m in ('numpy', 'pyproj', 'pymavlink.mavutil', 'executive.link', 'executive.sim', "
-            "'graphviz', 'matplotlib', 'executive.report', 'executive.render') if m in sys.modules))")
+    code = ("import sys, executive.cli.main; executive.cli.main.main(['check', 'missions/survey.yaml']); "
+            "print(sorted(m for m in ('numpy', 'pyproj', 'pymavlink.mavutil', 'executive.mavlink.link', "
+            "'executive.sim', 'graphviz', 'matplotlib', 'executive.review.report', 'executive.review.render') "
+            "if m in sys.modules))")
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT, timeout=60)
     assert proc.returncode == 0, proc.stderr
     assert proc.stdout.strip().splitlines()[-1] == "[]"
@@ -53,7 +54,7 @@ def test_check_loads_neither_the_link_nor_numpy_nor_the_simulator_nor_the_render
 def test_a_flight_loads_neither_numpy_nor_pyproj():
     """Route planning runs in its worker process, and mavutil's mavexpression (numpy) is put off: a flight's
     process stays near the import floor (issue 12: peak RSS within 1.2x)."""
-    code = ("import sys, executive.cli; code = executive.cli.main(['run', 'missions/survey.yaml', '--sim', "
+    code = ("import sys, executive.cli.main; code = executive.cli.main.main(['run', 'missions/survey.yaml', '--sim', "
             "'--speedup', '50', '-q']); "
             "print(code, sorted(m for m in ('numpy', 'pyproj', 'pymavlink.mavextra', 'pymavlink.dialects.v20.all', "
             "'pymavlink.dialects.v10.all') if m in sys.modules and vars(sys.modules[m]).get('__file__')))")

@@ -5,7 +5,7 @@ import socket
 
 import pytest
 
-from executive.cli import main
+from executive.cli.main import main
 from tests.conftest import ROOT
 
 SURVEY = str(ROOT / "missions" / "survey.yaml")

@@ -4,7 +4,7 @@ import json
 import struct
 import sys
 
-from executive.cli import main
+from executive.cli.main import main
 from tests.conftest import ROOT, read_trace, sim_url
 
 

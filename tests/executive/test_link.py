@@ -5,8 +5,8 @@ import time
 import pytest
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
-from executive.link import ARDUPILOT_DATA_STREAMS_HZ, STREAMS_HZ, LinkConfig, MavlinkLink
-from executive.vehicle import Vehicle
+from executive.mavlink.link import ARDUPILOT_DATA_STREAMS_HZ, STREAMS_HZ, LinkConfig, MavlinkLink
+from executive.vehicle.mavlink_vehicle import Vehicle
 from tests.peer import PeerAutopilot
 
 M = mavlink2
@@ -113,7 +113,7 @@ def test_command_ack_and_retry(peer, link):
     v = Vehicle(link)
     req = v.command(M.MAV_CMD_DO_SET_MODE, 1, 4, timeout_s=0.2, retries=2)
     assert _wait(lambda: req.finished)
-    from executive.commands import CommandResult
+    from executive.mavlink.commands import CommandResult
     assert req.result is CommandResult.TIMEOUT  # this peer never answers commands
     tries = [m for m in peer.of_type("COMMAND_LONG") if m.command == M.MAV_CMD_DO_SET_MODE]
     assert [m.confirmation for m in tries] == [0, 1, 2]
@@ -136,7 +136,7 @@ def test_link_loss_is_noticed(peer):
 
 def test_replies_to_another_ground_station_are_not_ours(peer, link):
     """A COMMAND_ACK or MISSION_REQUEST addressed to QGroundControl (255/190) is ignored."""
-    from executive.mission_items import MissionItem
+    from executive.mavlink.mission_items import MissionItem
     v = Vehicle(link)
     req = v.command(M.MAV_CMD_DO_SET_MODE, 1, 4, timeout_s=0.5, retries=0)
     up = v.upload_mission([MissionItem(16)] * 3)

@@ -2,7 +2,7 @@
 
 import textwrap
 
-from executive.cli import main
+from executive.cli.main import main
 from tests.conftest import ROOT, SHARED
 
 REAL = SHARED / "fixtures" / "real-world"

@@ -5,8 +5,16 @@ import math
 import pytest
 from pymavlink import mavutil
 
-from executive.mission_items import MissionItem
-from executive.mission_storage import ARDUPILOT, PX4, STRICT, compare_readback, ignored_fields, storage_for, stored_form
+from executive.autopilots.storage import (
+    ARDUPILOT,
+    PX4,
+    STRICT,
+    compare_readback,
+    ignored_fields,
+    storage_for,
+    stored_form,
+)
+from executive.mavlink.mission_items import MissionItem
 
 M = mavutil.mavlink
 LAT, LON = -300722000, -511200000

@@ -6,10 +6,10 @@ import time
 import pytest
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
-from executive.mission_items import MissionItem, home_placeholder
-from executive.mission_storage import ARDUPILOT, STRICT, compare_readback
-from executive.mission_transfer import TransferResult, TransferTimeouts
-from executive.vehicle import Vehicle
+from executive.autopilots.storage import ARDUPILOT, STRICT, compare_readback
+from executive.mavlink.mission_items import MissionItem, home_placeholder
+from executive.mavlink.mission_transfer import TransferResult, TransferTimeouts
+from executive.vehicle.mavlink_vehicle import Vehicle
 from tests.conftest import read_trace, sim_url
 from tests.peer import PeerAutopilot
 

@@ -22,10 +22,11 @@ FLIGHT_MESSAGES = {"set_mode", "mission_count", "mission_item_int", "mission_ite
                    "mission_set_current", "mission_write_partial_list", "set_position_target_global_int",
                    "set_position_target_local_ned", "manual_control", "rc_channels_override"}
 BUILDERS = {  # module -> the messages it may build
-    "executive/commands.py": {"command_long"},
-    "executive/mission_transfer.py": {"mission_count", "mission_ack", "mission_request_list", "mission_request_int"},
-    "executive/mission_items.py": {"mission_item_int", "mission_item"},
-    "executive/link.py": {"heartbeat", "command_long", "request_data_stream"},
+    "executive/mavlink/commands.py": {"command_long"},
+    "executive/mavlink/mission_transfer.py": {"mission_count", "mission_ack", "mission_request_list",
+                                              "mission_request_int"},
+    "executive/mavlink/mission_items.py": {"mission_item_int", "mission_item"},
+    "executive/mavlink/link.py": {"heartbeat", "command_long", "request_data_stream"},
 }
 
 
@@ -49,7 +50,7 @@ def test_only_the_vehicle_interfaces_modules_build_flight_messages():
         for message, line, node in _encoders(path):
             if message in FLIGHT_MESSAGES | {"command_long", "command_int"} and message not in BUILDERS.get(rel, ()):
                 offenders.append(f"{rel}:{line}: {message}")
-            if rel == "executive/link.py" and message == "command_long":
+            if rel == "executive/mavlink/link.py" and message == "command_long":
                 command = ast.unparse(node.args[2])  # the link asks for streams, nothing else
                 if command not in ("mavlink.MAV_CMD_SET_MESSAGE_INTERVAL", "mavlink.MAV_CMD_REQUEST_MESSAGE"):
                     offenders.append(f"{rel}:{line}: command_long {command}")
@@ -60,13 +61,13 @@ def test_leaves_never_touch_the_link():
     """They read pymavlink's constants (MAV_CMD_*, MAV_MODE_*), nothing more."""
     for path in sorted((ROOT / "behaviours").glob("*.py")):
         text = path.read_text()
-        for forbidden in ("executive.link", "MavlinkLink", "mavutil", "._link", ".mav.", "_encode("):
+        for forbidden in ("executive.mavlink.link", "MavlinkLink", "mavutil", "._link", ".mav.", "_encode("):
             assert forbidden not in text, f"{path.name} mentions {forbidden}"
 
 
 PROBE = r"""
 import json, sys, traceback
-from executive import commands, link, mission_transfer
+from executive.mavlink import commands, link, mission_transfer
 
 ROOT = sys.argv[1]
 FLIGHT_COMMANDS = {400, 176, 300, 20, 21, 22, 224, 192}  # ARM_DISARM, DO_SET_MODE, MISSION_START, RTL, LAND,
@@ -80,7 +81,7 @@ from_tree, sent, bad = set(), [], []
 def by_the_tree(frames):
     # A leaf's method, calling the vehicle interface.
     leaf = any("/behaviours/" in f.filename and f.name in LEAF_METHODS for f in frames)
-    vehicle = any(f.filename.endswith("executive/vehicle.py") for f in frames)
+    vehicle = any(f.filename.endswith("executive/vehicle/mavlink_vehicle.py") for f in frames)
     return leaf and vehicle
 
 
@@ -118,7 +119,7 @@ def send(self, msg):
 
 
 link.MavlinkLink.send = send
-from executive.cli import main
+from executive.cli.main import main
 code = main(["run", ROOT + "/missions/survey.yaml", "--sim", "--speedup", "50", "--sim-fault", "battery:20@120",
              "-q"])
 print(json.dumps({"code": code, "sent": sent, "bad": bad}))

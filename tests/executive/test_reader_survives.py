@@ -6,11 +6,11 @@ import time
 import pytest
 from pymavlink.dialects.v20 import ardupilotmega as M
 
-from executive.commands import CommandResult
-from executive.link import LinkConfig, MavlinkLink
-from executive.mission_items import MissionItem
-from executive.mission_transfer import TransferResult
-from executive.vehicle import Vehicle
+from executive.mavlink.commands import CommandResult
+from executive.mavlink.link import LinkConfig, MavlinkLink
+from executive.mavlink.mission_items import MissionItem
+from executive.mavlink.mission_transfer import TransferResult
+from executive.vehicle.mavlink_vehicle import Vehicle
 from tests.peer import PeerAutopilot
 
 pytestmark = pytest.mark.timeout(30)
@@ -144,7 +144,7 @@ def test_a_handler_that_raises_ends_its_own_exchange_only(peer, link, caplog, on
 
 
 def test_a_command_whose_handler_raises_ends_with_an_internal_error(peer, link, monkeypatch):
-    from executive import commands
+    from executive.mavlink import commands
     monkeypatch.setattr(commands.CommandResult, "from_ack", classmethod(lambda cls, v: 1 / 0))
     arm = Vehicle(link).arm()
     assert _wait(lambda: arm.finished)
@@ -154,7 +154,7 @@ def test_a_command_whose_handler_raises_ends_with_an_internal_error(peer, link, 
 
 
 def test_a_transfer_whose_handler_raises_ends_with_an_internal_error(peer, link, monkeypatch):
-    from executive import mission_transfer
+    from executive.mavlink import mission_transfer
     monkeypatch.setattr(mission_transfer.TransferResult, "from_mav", classmethod(lambda cls, v: {}["x"]))
     up = Vehicle(link).upload_mission([MissionItem(M.MAV_CMD_NAV_WAYPOINT)] * 3)
     assert _wait(lambda: up.finished)

@@ -6,8 +6,8 @@ import shutil
 import pytest
 
 from behaviours import leaf_registry
-from executive.cli import main
-from executive.loader import labelled, load_mission, resolved
+from executive.cli.main import main
+from executive.tree.loader import labelled, load_mission, resolved
 from tests.conftest import ROOT
 
 SURVEY = ROOT / "missions" / "survey.yaml"

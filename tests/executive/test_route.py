@@ -5,7 +5,7 @@ import random
 
 import pytest
 
-from executive.route import (
+from executive.mission.route import (
     EXACT_MAX,
     FlightModel,
     RoutePlan,
@@ -124,8 +124,8 @@ def test_a_closed_best_route_comes_out_the_same_way_from_starts_a_few_centimetre
     # round a closed tour are as long, and which came out hung on those centimetres (PX4 SITL, path.poi).
     import itertools
 
-    from executive.mission_files import read_mission_file
-    from executive.route import plan_route
+    from executive.mission.files import read_mission_file
+    from executive.mission.route import plan_route
     from tests.conftest import ROOT
     pois = [(p.lat, p.lon) for p in read_mission_file(ROOT / "missions" / "path.poi").pois]
     orders = {plan_route((-30.0722 + dy, -51.1200 + dx), pois, "best", closed=True).order

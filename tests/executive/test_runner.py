@@ -10,10 +10,10 @@ import time
 import py_trees
 import pytest
 
-from executive import blackboard
-from executive.blackboard import MissionContext
-from executive.pois import PoiSource
-from executive.runner import (
+from executive.mission.pois import PoiSource
+from executive.tree import blackboard
+from executive.tree.blackboard import MissionContext
+from executive.tree.runner import (
     EARLY_TICK_BURST,
     EXIT_ABORTED,
     EXIT_COMPLETED,
@@ -252,7 +252,7 @@ def test_sigterm_stops_cleanly(make_sim, tmp_path):
 def test_no_autopilot_is_exit_3(tmp_path, capsys):
     import socket
 
-    from executive.cli import main
+    from executive.cli.main import main
     s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
     s.bind(("127.0.0.1", 0))  # a port where nothing answers
     try:
@@ -293,7 +293,7 @@ def test_a_leaf_that_raises_stops_the_run_cleanly():
 
 def test_a_tree_that_changes_nothing_for_a_minute_is_logged_with_its_state(caplog):
     # A run that stalled at 7/10 PoIs for ~110 s until killed (issue 13) left nothing to say where it hung.
-    from executive.runner import STALL_LOG_S
+    from executive.tree.runner import STALL_LOG_S
     root = py_trees.composites.Sequence("Mission", memory=True, children=[
         Scripted("Upload", running=0), Scripted("Monitor", running=10**9, feedback="7/10 PoIs reached")])
     with caplog.at_level(logging.INFO, logger="bt_exec.watch"):

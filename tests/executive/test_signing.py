@@ -11,7 +11,7 @@ import sys
 
 import pytest
 
-from executive.signing import SigningKeyError, read_key
+from executive.mavlink.signing import SigningKeyError, read_key
 from tests.conftest import ROOT, read_trace
 
 
@@ -99,7 +99,7 @@ def test_a_wrong_key_is_no_link_exit_3_and_says_signing_failed(tmp_path):
 SPOOF = r"""
 import socket, sys, threading, time
 from pymavlink.dialects.v20 import ardupilotmega as M
-from executive import link
+from executive.mavlink import link
 
 sent = {"unsigned": 0, "wrong key": 0}
 stop = threading.Event()
@@ -141,7 +141,7 @@ def open_and_spoof(self):
 
 
 link.MavlinkLink.open = open_and_spoof
-from executive.cli import main
+from executive.cli.main import main
 code = main(["run", "missions/survey.yaml", "--sim", "--speedup", "50", "--json", "-q", "--signing-key", sys.argv[1]])
 stop.set()
 print("SPOOFED", sent["unsigned"], sent["wrong key"])

@@ -20,7 +20,7 @@ from tests.conftest import ROOT
 PROBE = r"""
 import json, socket, sys, threading, time
 from pymavlink.dialects.v20 import ardupilotmega as M
-from executive import link
+from executive.mavlink import link
 
 sent = {"n": 0}
 stop = threading.Event()
@@ -71,7 +71,7 @@ import logging
 WARNINGS = []
 keep = type("Keep", (logging.Handler,), {"emit": lambda h, r: WARNINGS.append(r)})
 logging.getLogger("bt_exec.link").addHandler(keep())
-from executive.cli import main
+from executive.cli.main import main
 code = main(["run", sys.argv[1] + "/missions/survey.yaml", "--sim", "--speedup", "50", "--json", "-q"])
 stop.set()
 print("SPOOFED", sent["n"])

@@ -2,7 +2,7 @@
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
-from executive.telemetry import TelemetryStore
+from executive.mavlink.telemetry import TelemetryStore
 
 M = mavlink2
 ENCODER = M.MAVLink(None, srcSystem=1, srcComponent=1)

@@ -3,11 +3,11 @@
 import pytest
 from pymavlink.dialects.v20 import ardupilotmega as M
 
-from executive.commands import CommandResult
-from executive.mission_items import MissionItem
-from executive.mission_transfer import TransferQueue, TransferResult
-from executive.telemetry import FLAVOUR_ARDUPILOT, FLAVOUR_PX4, TelemetryStore
-from executive.vehicle import Vehicle
+from executive.mavlink.commands import CommandResult
+from executive.mavlink.mission_items import MissionItem
+from executive.mavlink.mission_transfer import TransferQueue, TransferResult
+from executive.mavlink.telemetry import FLAVOUR_ARDUPILOT, FLAVOUR_PX4, TelemetryStore
+from executive.vehicle.mavlink_vehicle import Vehicle
 
 
 class RecordingLink:

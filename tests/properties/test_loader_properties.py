@@ -15,8 +15,8 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from behaviours import leaf_registry
-from executive.loader import NODE_KINDS, build_tree, load_tree
-from executive.yaml_source import Problems
+from executive.schema.yaml_source import Problems
+from executive.tree.loader import NODE_KINDS, build_tree, load_tree
 from tests.conftest import ROOT
 
 pytestmark = pytest.mark.timeout(300)

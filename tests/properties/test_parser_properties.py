@@ -11,9 +11,9 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from executive.mission_files import FORMATS, read_mission_file
-from executive.mission_files.checks import Limits, check_document
-from executive.yaml_source import Problems
+from executive.mission.files import FORMATS, read_mission_file
+from executive.mission.files.checks import Limits, check_document
+from executive.schema.yaml_source import Problems
 from tests.conftest import ROOT
 
 pytestmark = pytest.mark.timeout(300)

@@ -9,8 +9,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from pymavlink.dialects.v20 import ardupilotmega as M
 
-from executive.mission_items import MissionItem
-from executive.mission_transfer import MissionUpload, TransferQueue, TransferResult, TransferTimeouts
+from executive.mavlink.mission_items import MissionItem
+from executive.mavlink.mission_transfer import MissionUpload, TransferQueue, TransferResult, TransferTimeouts
 
 pytestmark = pytest.mark.timeout(300)
 US = (1, 191)  # the executive's sysid and compid

@@ -4,12 +4,12 @@ import time
 
 import serial
 
-from executive.mission_items import MissionItem, home_placeholder
-from executive.mission_storage import ARDUPILOT, compare_readback
+from executive.autopilots.storage import ARDUPILOT, compare_readback
+from executive.mavlink.mission_items import MissionItem, home_placeholder
 from executive.sim.autopilot import SimAutopilot
 from executive.sim.transport import PtyTransport
 from executive.sim.vehicle_model import Config
-from executive.vehicle import Vehicle
+from executive.vehicle.mavlink_vehicle import Vehicle
 
 
 def test_executive_over_a_pty_at_921600(connect):

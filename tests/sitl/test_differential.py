@@ -12,8 +12,8 @@ import time
 import pytest
 from pymavlink import mavutil
 
-from executive.mission_items import MissionItem
-from executive.mission_storage import ARDUPILOT, compare_readback
+from executive.autopilots.storage import ARDUPILOT, compare_readback
+from executive.mavlink.mission_items import MissionItem
 from tests.conftest import sim_url
 from tests.executive.test_mission_storage import ARDUCOPTER_MEASURED, LAT, LON
 from tests.sitl.conftest import GroundStation
@@ -97,7 +97,7 @@ def session(client_class, url: str, script) -> dict:
 
 
 def assert_table_holds(corpus, read_back, storage) -> None:
-    """What the real autopilot gave back for ``corpus`` is what ``executive.mission_storage`` predicts."""
+    """What the real autopilot gave back for ``corpus`` is what ``executive.autopilots.storage`` predicts."""
     sent = [MissionItem(c, f, *map(float, p), x, y, float(z)) for c, f, p, x, y, z in corpus]
     got = [MissionItem.from_message(m) for m in read_back]
     mismatch = compare_readback(sent, got, storage)
@@ -187,9 +187,9 @@ def test_simulator_answers_as_arducopter_does(arducopter, make_sim):
 
 
 def test_500_items_upload_and_read_back_equal_through_the_executive(autopilot, connect):
-    from executive.mission_storage import storage_for
-    from executive.mission_transfer import TransferResult, TransferTimeouts
-    from executive.vehicle import Vehicle
+    from executive.autopilots.storage import storage_for
+    from executive.mavlink.mission_transfer import TransferResult, TransferTimeouts
+    from executive.vehicle.mavlink_vehicle import Vehicle
     link = connect(autopilot.url, link_timeout_s=5)
     v = Vehicle(link)
     end = time.monotonic() + 30
@@ -367,6 +367,6 @@ def test_simulator_answers_as_px4_does(px4, make_sim):
     simulated = session(Px4Client, sim_url(sim), px4_exchanges)
 
     # The executive's PX4 table held to the real PX4: what it gave back is what mission_storage predicts.
-    from executive.mission_storage import PX4
+    from executive.autopilots.storage import PX4
     assert_table_holds(PX4_CORPUS, real["sent -> read back"], PX4)
     assert_simulator_matches(real, simulated, PX4_KNOWN_DIFFERENCES, "PX4 SITL", first_item=0)

@@ -7,7 +7,7 @@ import json
 import pytest
 from pymavlink import mavutil
 
-from executive.telemetry import distance_m
+from executive.mavlink.telemetry import distance_m
 from tests.conftest import ROOT
 from tests.sitl.conftest import HOME, bt_exec
 

@@ -18,7 +18,7 @@ pytestmark = [pytest.mark.sitl, pytest.mark.timeout(300)]
 
 def _frames(tlog, key):
     """Every packet of a .tlog, parsed by a pymavlink that takes only what verifies with ``key``."""
-    from executive.signing import enable
+    from executive.mavlink.signing import enable
     log = mavutil.mavlink_connection(str(tlog), dialect="ardupilotmega")
     enable(log.mav, key)
     log.mav.signing.timestamp = 0  # a log is read later: its streams are older than now
@@ -32,7 +32,7 @@ def _frames(tlog, key):
 
 
 def test_the_survey_flies_signed_on_arducopter_after_setup_signing(arducopter, tmp_path):
-    from executive.signing import read_key
+    from executive.mavlink.signing import read_key
     key_file = tmp_path / "fleet.key"
     key_file.write_text("correct horse battery staple\n")
     code, _, err = bt_exec("setup-signing", "--connect", arducopter.url, "--signing-key", str(key_file))

@@ -6,9 +6,9 @@ import random
 
 import pytest
 
-from executive.mission_files import document_as_json, read_mission_file
-from executive.mission_files.checks import Limits, check_document
-from executive.yaml_source import Problems
+from executive.mission.files import document_as_json, read_mission_file
+from executive.mission.files.checks import Limits, check_document
+from executive.schema.yaml_source import Problems
 from tests.conftest import SHARED
 
 REAL = SHARED / "fixtures" / "real-world"

@@ -1,0 +1,1 @@
+"""What each autopilot does differently: its modes, and what it keeps of each mission item."""

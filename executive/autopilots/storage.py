@@ -1,0 +1,309 @@
+"""What an autopilot keeps of each mission item, and the read-back comparison built on it.
+
+An autopilot gives back what it stored, not what it was sent. ArduPilot packs
+each item into its own compact ``Mission_Command`` (AP_Mission::
+mavlink_int_to_mission_cmd) and rebuilds a MISSION_ITEM_INT from it on
+download (mission_cmd_to_mavlink_int): a waypoint's hold time comes back in
+whole seconds, its acceptance radius, pass radius and yaw as 0, altitudes in
+centimetres, and a command without a position in frame 0. PX4 keeps float32
+params and altitudes but reports frame 3 as 6 (GLOBAL_RELATIVE_ALT_INT).
+
+For every command a :class:`Kept` entry says, field by field, what survives;
+:func:`stored_form` applies it to what was sent, and :func:`compare_readback`
+compares that prediction with what came back. A command missing from a
+flavour's table is compared strictly (every field, exact frame).
+
+The ArduCopter rules were measured on ArduCopter 4.1 SITL (``tests/sitl``
+holds them to it) and agree with AP_Mission.cpp of that release.
+"""
+
+from __future__ import annotations
+
+import math
+import struct
+from dataclasses import dataclass
+from typing import Any
+
+from pymavlink.dialects.v20 import ardupilotmega as mavlink
+
+from executive.mavlink.mission_items import MissionItem
+from executive.mavlink.names import command_name, frame_name
+from executive.mavlink.telemetry import FLAVOUR_ARDUPILOT, FLAVOUR_PX4
+
+# -- how one field is kept -------------------------------------------------------
+F32 = "f32"     # float32, exact
+INT = "int"     # a whole number, the fraction dropped (C float -> integer conversion)
+DROP = "drop"   # not stored: reads back 0
+SIGN = "sign"   # only its sign: -1 if negative, else 1
+FLAG = "flag"   # only "positive or not": 1 or 0
+CM = "cm"       # hundredths, the rest dropped (ArduPilot stores altitudes in cm)
+POS = "pos"     # lat/lon in degE7, exact
+F32_INT = "f32int"  # an integer field kept as a float32 (PX4 keeps param5/6 of a command without a position so)
+
+_LOCATION_FIELDS = ("x", "y", "z")
+
+
+def _f32(v: float) -> float:
+    return float(struct.unpack("<f", struct.pack("<f", v))[0])
+
+
+def _keep(rule: str, v: float) -> float:
+    if rule == F32 or rule == POS:
+        return _f32(v) if isinstance(v, float) else v
+    if rule == F32_INT:
+        return float(int(_f32(float(v))))
+    if rule == DROP:
+        return 0.0
+    if math.isnan(v):
+        return v
+    if rule == INT:
+        return float(math.trunc(_f32(v)))
+    if rule == SIGN:
+        return -1.0 if v < 0 else 1.0
+    if rule == FLAG:
+        return 1.0 if v > 0 else 0.0
+    if rule == CM:
+        return math.trunc(_f32(_f32(v) * 100.0)) / 100.0
+    raise ValueError(rule)
+
+
+@dataclass(frozen=True)
+class Kept:
+    """How one MAV_CMD is stored: its four params, x/y, z, and whether it has a position."""
+
+    params: tuple[str, str, str, str] = (F32, F32, F32, F32)
+    location: bool = False  # x, y, z are a position (frame applies)
+    xy: str = DROP          # for commands without a position: how x and y are kept
+    z: str = DROP
+
+
+# ArduPilot: a located command keeps x/y in degE7 and z in cm; others read back 0/0/0 in frame 0.
+_AP_LOC: dict[str, Any] = dict(location=True, xy=POS, z=CM)
+C = mavlink
+ARDUPILOT_KEPT: dict[int, Kept] = {
+    C.MAV_CMD_NAV_WAYPOINT: Kept((INT, DROP, DROP, DROP), **_AP_LOC),   # hold s only (Copter)
+    C.MAV_CMD_NAV_LOITER_UNLIM: Kept((DROP, DROP, INT, DROP), **_AP_LOC),  # radius with its sign
+    C.MAV_CMD_NAV_LOITER_TURNS: Kept((INT, DROP, INT, FLAG), **_AP_LOC),
+    C.MAV_CMD_NAV_LOITER_TIME: Kept((INT, DROP, SIGN, FLAG), **_AP_LOC),
+    C.MAV_CMD_NAV_RETURN_TO_LAUNCH: Kept((DROP, DROP, DROP, DROP)),
+    C.MAV_CMD_NAV_LAND: Kept((INT, DROP, DROP, SIGN), **_AP_LOC),
+    C.MAV_CMD_NAV_TAKEOFF: Kept((INT, DROP, DROP, DROP), **_AP_LOC),   # yaw (param4) dropped
+    C.MAV_CMD_NAV_CONTINUE_AND_CHANGE_ALT: Kept((INT, DROP, DROP, DROP), **_AP_LOC),
+    C.MAV_CMD_NAV_LOITER_TO_ALT: Kept((DROP, INT, DROP, FLAG), **_AP_LOC),
+    C.MAV_CMD_NAV_SPLINE_WAYPOINT: Kept((INT, DROP, DROP, DROP), **_AP_LOC),
+    C.MAV_CMD_NAV_GUIDED_ENABLE: Kept((INT, DROP, DROP, DROP)),
+    C.MAV_CMD_NAV_DELAY: Kept((F32, INT, INT, INT)),
+    C.MAV_CMD_NAV_PAYLOAD_PLACE: Kept((CM, DROP, DROP, DROP), **_AP_LOC),
+    C.MAV_CMD_CONDITION_DELAY: Kept((F32, DROP, DROP, DROP)),
+    C.MAV_CMD_CONDITION_DISTANCE: Kept((F32, DROP, DROP, DROP)),
+    C.MAV_CMD_CONDITION_YAW: Kept((F32, F32, INT, INT)),
+    C.MAV_CMD_DO_SET_MODE: Kept((INT, DROP, DROP, DROP)),
+    C.MAV_CMD_DO_JUMP: Kept((INT, INT, DROP, DROP)),                   # target seq, repeat count
+    C.MAV_CMD_DO_CHANGE_SPEED: Kept((INT, F32, INT, DROP)),
+    C.MAV_CMD_DO_SET_HOME: Kept((INT, DROP, DROP, DROP), **_AP_LOC),
+    C.MAV_CMD_DO_SET_RELAY: Kept((INT, INT, DROP, DROP)),
+    C.MAV_CMD_DO_REPEAT_RELAY: Kept((INT, INT, F32, DROP)),
+    C.MAV_CMD_DO_SET_SERVO: Kept((INT, INT, DROP, DROP)),
+    C.MAV_CMD_DO_REPEAT_SERVO: Kept((INT, INT, INT, F32)),
+    C.MAV_CMD_DO_LAND_START: Kept((DROP, DROP, DROP, DROP), **_AP_LOC),
+    C.MAV_CMD_DO_SET_ROI: Kept((INT, DROP, DROP, DROP), **_AP_LOC),
+    C.MAV_CMD_DO_DIGICAM_CONFIGURE: Kept((INT, INT, F32, INT), xy=INT, z=F32),
+    C.MAV_CMD_DO_DIGICAM_CONTROL: Kept((INT, INT, INT, INT), xy=INT),  # x: shoot, y: command id
+    C.MAV_CMD_DO_MOUNT_CONTROL: Kept((F32, F32, F32, DROP)),
+    C.MAV_CMD_DO_SET_CAM_TRIGG_DIST: Kept((F32, DROP, DROP, DROP)),
+    C.MAV_CMD_DO_FENCE_ENABLE: Kept((INT, DROP, DROP, DROP)),
+    C.MAV_CMD_DO_PARACHUTE: Kept((INT, DROP, DROP, DROP)),
+    C.MAV_CMD_DO_GRIPPER: Kept((INT, INT, DROP, DROP)),
+    C.MAV_CMD_DO_AUTOTUNE_ENABLE: Kept((INT, DROP, DROP, DROP)),
+    C.MAV_CMD_DO_GUIDED_LIMITS: Kept((INT, F32, F32, F32)),
+    C.MAV_CMD_DO_WINCH: Kept((INT, INT, F32, F32)),
+}
+
+_PX4_NAV: dict[str, Any] = dict(location=True, xy=POS, z=F32)
+PX4_KEPT: dict[int, Kept] = {
+    cmd: Kept(**_PX4_NAV) for cmd in (
+        C.MAV_CMD_NAV_WAYPOINT, C.MAV_CMD_NAV_LOITER_UNLIM, C.MAV_CMD_NAV_LOITER_TURNS,
+        C.MAV_CMD_NAV_LOITER_TIME, C.MAV_CMD_NAV_LAND,
+        C.MAV_CMD_NAV_LOITER_TO_ALT, C.MAV_CMD_DO_SET_ROI_LOCATION, C.MAV_CMD_NAV_VTOL_TAKEOFF,
+        C.MAV_CMD_NAV_VTOL_LAND)
+}
+# Measured on PX4 SITL (tests/sitl/test_real_world_files.py): a take-off's param1 (minimum pitch) reads back 0.
+PX4_KEPT[C.MAV_CMD_NAV_TAKEOFF] = Kept((DROP, F32, F32, F32), **_PX4_NAV)
+# Any other command: float32 params, and param5/6 (MISSION_ITEM_INT x/y) through a float32 as well
+# (DO_GRIPPER's x -300701000 read back -300700992).
+_PX4_OTHER = Kept((F32, F32, F32, F32), xy=F32_INT, z=F32)
+
+# Frames as each autopilot reports them back (a located command; others below).
+_AP_FRAME = {
+    C.MAV_FRAME_GLOBAL: C.MAV_FRAME_GLOBAL, C.MAV_FRAME_GLOBAL_INT: C.MAV_FRAME_GLOBAL,
+    C.MAV_FRAME_MISSION: C.MAV_FRAME_GLOBAL,
+    C.MAV_FRAME_GLOBAL_RELATIVE_ALT: C.MAV_FRAME_GLOBAL_RELATIVE_ALT,
+    C.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT: C.MAV_FRAME_GLOBAL_RELATIVE_ALT,
+    C.MAV_FRAME_GLOBAL_TERRAIN_ALT: C.MAV_FRAME_GLOBAL_TERRAIN_ALT,
+    C.MAV_FRAME_GLOBAL_TERRAIN_ALT_INT: C.MAV_FRAME_GLOBAL_TERRAIN_ALT,
+}
+_PX4_FRAME = {
+    C.MAV_FRAME_GLOBAL: C.MAV_FRAME_GLOBAL_INT,
+    C.MAV_FRAME_GLOBAL_RELATIVE_ALT: C.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT,
+    C.MAV_FRAME_GLOBAL_TERRAIN_ALT: C.MAV_FRAME_GLOBAL_TERRAIN_ALT_INT,
+}
+
+
+@dataclass(frozen=True)
+class Storage:
+    """One autopilot's way of keeping a mission.
+
+    ``frames`` maps a sent frame to the one a command with a position reads
+    back in; ``unlocated_frame`` is what a command without one reads back in
+    (None: the frame as sent). A command not in ``kept`` keeps its frame.
+    """
+
+    name: str
+    kept: dict[int, Kept]
+    home_slot: bool
+    frames: dict[int, int]
+    unlocated_frame: int | None = None
+    other: Kept | None = None  # how a command not in ``kept`` is kept (None: compared strictly)
+
+    def kept_for(self, command: int) -> Kept | None:
+        return self.kept.get(command, self.other)
+
+    def frame(self, command: int, frame: int) -> int:
+        kept = self.kept_for(command)
+        if kept is None:
+            return frame
+        if not kept.location:
+            return frame if self.unlocated_frame is None else self.unlocated_frame
+        return self.frames.get(frame, frame)
+
+
+ARDUPILOT = Storage("ArduPilot", ARDUPILOT_KEPT, home_slot=True, frames=_AP_FRAME,
+                    unlocated_frame=C.MAV_FRAME_GLOBAL)
+PX4 = Storage("PX4", PX4_KEPT, home_slot=False, frames=_PX4_FRAME, other=_PX4_OTHER)
+STRICT = Storage("strict", {}, home_slot=False, frames={})
+
+
+def storage_for(flavour: str | None) -> Storage:
+    return {FLAVOUR_ARDUPILOT: ARDUPILOT, FLAVOUR_PX4: PX4}.get(flavour or "", STRICT)
+
+
+def stored_form(item: MissionItem, storage: Storage) -> MissionItem:
+    """What ``storage`` will give back for ``item``."""
+    kept = storage.kept_for(item.command)
+    frame = storage.frame(item.command, item.frame)
+    if kept is None:
+        p1, p2, p3, p4 = (_f32(p) for p in _params(item))
+        return MissionItem(item.command, frame, p1, p2, p3, p4, item.x, item.y, _f32(item.z), 0, 1,
+                           item.mission_type)
+    p1, p2, p3, p4 = (_keep(rule, p) for rule, p in zip(kept.params, _params(item)))
+    if kept.location:
+        x, y, z = item.x, item.y, _keep(kept.z, item.z)
+    else:
+        x = int(_keep(kept.xy, item.x)) if kept.xy != DROP else 0
+        y = int(_keep(kept.xy, item.y)) if kept.xy != DROP else 0
+        z = _keep(kept.z, item.z)
+    return MissionItem(item.command, frame, p1, p2, p3, p4, x, y, z, 0, 1, item.mission_type)
+
+
+def _params(item: MissionItem) -> tuple[float, float, float, float]:
+    return (item.param1, item.param2, item.param3, item.param4)
+
+
+@dataclass(frozen=True)
+class Mismatch:
+    """The first difference between what was sent and what the autopilot holds."""
+
+    seq: int | None
+    command: int | None
+    field: str
+    sent: object
+    stored: object
+    expected: object = None  # what this autopilot should have kept, when it is not what was sent
+
+    def __str__(self) -> str:
+        if self.seq is None:
+            return f"autopilot holds {self.stored} items, {self.sent} were sent"
+        head = f"item {self.seq} ({command_name(self.command)})"
+        if self.field == "command":
+            return f"{head}: command sent {self.sent} ({command_name(self.sent)}), " \
+                   f"stored {self.stored} ({command_name(self.stored)})"
+        if self.field == "frame":
+            text = f"{head}: frame sent {self.sent} ({frame_name(self.sent)}), " \
+                   f"stored {self.stored} ({frame_name(self.stored)})"
+            if self.expected is not None:
+                text += f", expected {self.expected} ({frame_name(self.expected)})"
+            return text
+        text = f"{head}: {self.field} sent {_num(self.sent)}, stored {_num(self.stored)}"
+        if self.expected is not None:
+            text += f" (the autopilot keeps {_num(self.expected)})"
+        return text
+
+
+def _num(v: object) -> str:
+    if isinstance(v, float):
+        return f"{v:.7g}"
+    return str(v)
+
+
+# Tolerances: positions to 1e-7 degree (one degE7 unit), altitudes to 1 cm, params to float32.
+_ALT_TOL_M = 0.01 + 1e-4
+_PARAM_TOL = 1e-6
+
+
+def _same(a: float, b: float, tol: float, relative: bool = True) -> bool:
+    if math.isnan(a) or math.isnan(b):
+        return math.isnan(a) and math.isnan(b)
+    return abs(a - b) <= (tol * max(1.0, abs(a)) if relative else tol)
+
+
+def compare_readback(sent: list[MissionItem], got: list[MissionItem], storage: Storage) -> Mismatch | None:
+    """None when ``got`` (downloaded) is what ``storage`` would hold of ``sent``; else the first difference.
+
+    With a home slot (ArduPilot) seq 0 is the autopilot's home and is not compared.
+    """
+    if len(sent) != len(got):
+        return Mismatch(None, None, "count", len(sent), len(got))
+    for seq in range(1 if storage.home_slot else 0, len(sent)):
+        mismatch = _compare_item(seq, sent[seq], got[seq], storage)
+        if mismatch is not None:
+            return mismatch
+    return None
+
+
+def _compare_item(seq: int, sent: MissionItem, got: MissionItem, storage: Storage) -> Mismatch | None:
+    if sent.command != got.command:
+        return Mismatch(seq, sent.command, "command", sent.command, got.command)
+    want = stored_form(sent, storage)
+    if want.frame != got.frame:
+        return Mismatch(seq, sent.command, "frame", sent.frame, got.frame,
+                        want.frame if want.frame != sent.frame else None)
+    kept = storage.kept_for(sent.command)
+    located = kept is None or kept.location
+    for name in ("x", "y"):
+        w, g = getattr(want, name), getattr(got, name)
+        if w != g:
+            label = {"x": "latitude", "y": "longitude"}[name] if located else name
+            s = getattr(sent, name)
+            return Mismatch(seq, sent.command, label + (" (degE7)" if located else ""), s, g,
+                            w if w != s else None)
+    if not (_same(want.z, got.z, _ALT_TOL_M, relative=False) if located else _same(want.z, got.z, _PARAM_TOL)):
+        return Mismatch(seq, sent.command, "altitude" if located else "z", sent.z, got.z,
+                        want.z if want.z != sent.z else None)
+    for i, (w, g, s) in enumerate(zip(_params(want), _params(got), _params(sent)), start=1):
+        if not _same(w, g, _PARAM_TOL):
+            return Mismatch(seq, sent.command, f"param{i}", s, g, w if not _same(w, s, _PARAM_TOL) else None)
+    return None
+
+
+def ignored_fields(item: MissionItem, storage: Storage) -> list[str]:
+    """Fields of ``item`` the autopilot will not keep as sent (for a warning, not an error)."""
+    kept = storage.kept_for(item.command)
+    if kept is None:
+        return []
+    want = stored_form(item, storage)
+    out = []
+    for i, (w, s) in enumerate(zip(_params(want), _params(item)), start=1):
+        # NaN is MAVLink's "unset": an autopilot dropping an unset param loses nothing.
+        if not _same(w, _f32(s), _PARAM_TOL) and not (math.isnan(s) and kept.params[i - 1] == DROP):
+            out.append(f"param{i}")
+    return out

@@ -1,0 +1,125 @@
+"""PoIs + parameters + autopilot flavour -> the mission items to upload.
+
+A pure function, used by the ``BuildMission`` leaf and by ``bt-exec upload``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from pymavlink.dialects.v20 import ardupilotmega as mavlink
+
+from executive.autopilots.storage import ignored_fields, storage_for
+from executive.mavlink.mission_items import MissionItem, home_placeholder
+from executive.mavlink.telemetry import FLAVOUR_ARDUPILOT, FLAVOUR_PX4
+from executive.mission.files.document import LANDING_COMMANDS, POI_COMMANDS, MissionDocument
+from executive.mission.pois import Poi
+from executive.tree.blackboard import MissionPlan
+
+
+@dataclass(frozen=True)
+class BuildParameters:
+    altitude_m: float
+    hold_s: float = 0.0
+    acceptance_radius_m: float = 0.0  # 0: the autopilot's own (WPNAV_RADIUS, NAV_ACC_RAD)
+    photo: bool = False
+    end: str = "rtl"
+
+
+def photo_item(flavour: str | None) -> MissionItem:
+    """One photo, the way the autopilot takes it in a mission.
+
+    ArduPilot refuses MAV_CMD_IMAGE_START_CAPTURE in a mission (MAV_MISSION_UNSUPPORTED
+    on 4.1); its mission camera trigger is MAV_CMD_DO_DIGICAM_CONTROL with x
+    (shooting command) 1. PX4 takes IMAGE_START_CAPTURE (param3: one image).
+    """
+    if flavour == FLAVOUR_ARDUPILOT:
+        return MissionItem(mavlink.MAV_CMD_DO_DIGICAM_CONTROL, frame=mavlink.MAV_FRAME_MISSION, x=1)
+    return MissionItem(mavlink.MAV_CMD_IMAGE_START_CAPTURE, frame=mavlink.MAV_FRAME_MISSION, param3=1)
+
+
+def build_mission(pois: list[Poi], p: BuildParameters, flavour: str | None,
+                  start: tuple[float, float] | None, home: tuple[float, float] | None = None) -> MissionPlan:
+    """Take-off at ``start``, one NAV_WAYPOINT per PoI (and a photo where asked), then RTL or LAND.
+
+    A PoI's own ``alt`` and ``hold_s`` (from a CSV, GeoJSON or mission file)
+    take the place of the mission's ``altitude_m`` and ``hold_s``.
+
+    On ArduPilot seq 0 is a home placeholder: ArduPilot keeps seq 0 for home
+    and overwrites whatever is sent there, so without it the take-off is lost.
+    """
+    if not pois:
+        raise ValueError("no PoIs to fly")
+    here = start or (0.0, 0.0)
+    items: list[MissionItem] = []
+    home_slot = storage_for(flavour).home_slot
+    if home_slot:
+        items.append(home_placeholder(*(home or here), 0.0))
+    items.append(MissionItem.at(mavlink.MAV_CMD_NAV_TAKEOFF, *here, p.altitude_m))
+    yaw = math.nan if flavour == FLAVOUR_PX4 else 0.0  # PX4: NaN keeps the yaw mode
+    poi_seqs = []
+    for poi in pois:
+        poi_seqs.append(len(items))
+        alt = poi.alt if poi.alt is not None else p.altitude_m
+        hold = poi.hold_s if poi.hold_s is not None else p.hold_s
+        items.append(MissionItem.at(mavlink.MAV_CMD_NAV_WAYPOINT, poi.lat, poi.lon, alt,
+                                    param1=hold, param2=p.acceptance_radius_m, param4=yaw))
+        if poi.photo if poi.photo is not None else p.photo:
+            items.append(photo_item(flavour))
+    end_seq = len(items)
+    if p.end == "rtl":
+        items.append(MissionItem(mavlink.MAV_CMD_NAV_RETURN_TO_LAUNCH, frame=mavlink.MAV_FRAME_MISSION))
+    else:
+        last = pois[-1]
+        items.append(MissionItem.at(mavlink.MAV_CMD_NAV_LAND, last.lat, last.lon, 0.0))
+    return MissionPlan(tuple(items), tuple(poi_seqs), end_seq, home_slot)
+
+
+def mission_from_file(document: MissionDocument, flavour: str | None) -> MissionPlan:
+    """A mission file's own items, as they are, for ``flavour``.
+
+    On ArduPilot seq 0 is home: the file's home row (or a placeholder, for a
+    file without one, such as a plan or a WPL whose row 0 is the take-off) goes
+    there, so that no item of the file is overwritten. PX4 has no home slot:
+    the items start at seq 0. A PoI, for progress, is each waypoint or loiter
+    with a position of its own.
+    """
+    if not document.items:
+        raise ValueError(f"{document.path}: no mission items to upload")
+    items = [it.mission_item() for it in document.items]
+    home_slot = storage_for(flavour).home_slot
+    first = 0
+    if home_slot:
+        home = document.home
+        items.insert(0, home_placeholder(home.lat, home.lon, home.alt) if home is not None else home_placeholder())
+        first = 1
+    poi_seqs = tuple(seq for seq, it in enumerate(document.items, start=first)
+                     if it.command in POI_COMMANDS and it.located and not it.here)
+    lands = document.items[-1].command in LANDING_COMMANDS
+    return MissionPlan(tuple(items), poi_seqs, len(items) - 1, home_slot, lands)
+
+
+# What governs a mission parameter the autopilot does not keep per item.
+_NOT_KEPT = {
+    (FLAVOUR_ARDUPILOT, mavlink.MAV_CMD_NAV_WAYPOINT, "param2"):
+        "acceptance_radius_m {value:g} m is not kept by ArduPilot per waypoint: its WPNAV_RADIUS "
+        "parameter (cm) decides when a waypoint is reached",
+    (FLAVOUR_ARDUPILOT, mavlink.MAV_CMD_NAV_WAYPOINT, "param1"):
+        "hold_s {value:g} s is kept in whole seconds by ArduPilot: it will hold {kept:g} s",
+}
+
+
+def autopilot_notes(p: BuildParameters, flavour: str | None) -> list[str]:
+    """One line for each mission parameter that ``flavour`` will not keep as given."""
+    plan = build_mission([Poi(0.0, 0.0)], p, flavour, (0.0, 0.0))
+    waypoint = plan.items[plan.poi_seqs[0]]
+    storage = storage_for(flavour)
+    notes = []
+    for field in ignored_fields(waypoint, storage):
+        text = _NOT_KEPT.get((flavour or "", waypoint.command, field))
+        if text is None:
+            continue
+        value = getattr(waypoint, field)
+        notes.append(text.format(value=value, kept=math.trunc(value)))
+    return notes

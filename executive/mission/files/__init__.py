@@ -1,0 +1,219 @@
+"""PoI and mission files as field users have them, each read as what it is.
+
+The format is decided by content and name together: a text file is never
+read as binary, JSON is told apart by its keys, and a binary ``.poi`` must be a
+whole number of plausible pairs. An error names the file, the line (or byte
+offset, or JSON path) and the format that was tried.
+"""
+
+from __future__ import annotations
+
+import logging
+from pathlib import Path
+
+from executive.mission.files import binary_poi, csv_pois, geojson, qgc_plan, wpl
+from executive.mission.files.document import FenceShape, MissionDocument, SourceItem, pois_from_items
+from executive.mission.pois import Poi
+from executive.schema.json_source import load_json
+from executive.schema.yaml_source import Problems, SchemaError
+
+FORMATS = {
+    "auto": "decided by the file's content and name",
+    "float64": "binary .poi: little-endian float64 (lat, lon) pairs",
+    "float32": "binary .poi: little-endian float32 (lat, lon) pairs",
+    "csv": "CSV with a header row: lat, lon and optionally alt, name, hold_s, photo",
+    "wpl": "QGC WPL 110 text (.waypoints, .txt) from Mission Planner, QGroundControl or MAVProxy",
+    "plan": "QGroundControl .plan JSON (and its older .mission JSON)",
+    "geojson": "GeoJSON Point, MultiPoint and LineString features",
+}
+MISSION_FORMATS = ("wpl", "plan")
+# What a name suggests, when the content alone does not decide.
+SUFFIXES = {".poi": "float64", ".csv": "csv", ".waypoints": "wpl", ".txt": "wpl", ".plan": "plan",
+            ".mission": "plan", ".geojson": "geojson", ".json": "geojson"}
+log = logging.getLogger("bt_exec.files")
+DUPLICATE_M = 0.01  # consecutive PoIs closer than this are one PoI (MISSION_ITEM_INT resolves about 1 cm)
+
+__all__ = ["FORMATS", "MISSION_FORMATS", "FenceShape", "MissionDocument", "SourceItem", "read_mission_file",
+           "detect_format", "write_mission_file", "document_as_json", "item_json"]
+
+
+def read_mission_file(path: Path | str, fmt: str = "auto") -> MissionDocument:
+    """Read ``path`` as ``fmt`` (or as what it is, for ``auto``); raises :class:`Problems`."""
+    path = Path(path)
+    try:
+        data = path.read_bytes()
+    except OSError as exc:
+        raise Problems([SchemaError(f"{path}", f"cannot read: {exc.strerror or exc}")]) from None
+    if fmt not in FORMATS:
+        raise Problems([SchemaError(f"{path}", f"format {fmt!r} is not one of {', '.join(FORMATS)}")])
+    try:
+        doc = _read(path, data, fmt)
+    except SchemaError as exc:
+        raise Problems([exc]) from None
+    except (TypeError, ValueError, KeyError, AttributeError, IndexError, OverflowError) as exc:
+        # A shape no reader check foresaw: still a clear refusal, never a traceback.
+        log.debug("reading %s", path, exc_info=True)
+        raise Problems([SchemaError(f"{path}", f"not a valid {FORMATS.get(fmt, fmt)} file: unexpected "
+                                               f"structure ({type(exc).__name__}: {exc})")]) from None
+    pois, notes = _merged(list(doc.pois))
+    if doc.is_mission:
+        derived, derived_notes = pois_from_items(doc.items or (), doc.home)
+        pois, merge_notes = _merged(derived)
+        notes = derived_notes + merge_notes
+        return MissionDocument(doc.path, doc.format, tuple(pois), doc.items, doc.home, doc.fence, doc.rally,
+                               doc.notes, tuple(notes))
+    return MissionDocument(doc.path, doc.format, tuple(pois), doc.items, doc.home, doc.fence, doc.rally,
+                           doc.notes + tuple(notes))
+
+
+def _read(path: Path, data: bytes, fmt: str) -> MissionDocument:
+    if not data:
+        raise SchemaError(f"{path}", f"empty file; expected one of: {_formats_list()}")
+    text = _text(data)
+    if fmt in binary_poi.LAYOUTS:
+        if text is not None:
+            raise SchemaError(f"{path}:1", f"is text ({detect_format(path, text, strict=False)}), not binary "
+                                           f"{fmt} (lat, lon) pairs; set format: auto, or the format it is")
+        return binary_poi.read(path, data, fmt)
+    if fmt == "auto":
+        if text is None:
+            return _binary(path, data)
+        fmt = detect_format(path, text)
+    elif text is None:
+        raise SchemaError(f"{path}", f"is binary (not UTF-8 text), not {FORMATS[fmt]}")
+    assert text is not None
+    if fmt == "wpl":
+        return wpl.read(path, text)
+    if fmt == "csv":
+        return csv_pois.read(path, text)
+    doc = load_json(path, text)
+    if fmt == "plan":
+        return qgc_plan.read(path, text, doc)
+    return geojson.read(path, text, doc)
+
+
+def _text(data: bytes) -> str | None:
+    """The text of ``data`` if it is UTF-8 text (a BOM dropped), else None."""
+    if b"\x00" in data:
+        return None
+    try:
+        text = data.decode("utf-8-sig")
+    except UnicodeDecodeError:
+        return None
+    printable = sum(c.isprintable() or c in "\r\n\t" for c in text)
+    return text if printable >= 0.98 * len(text) else None
+
+
+def _binary(path: Path, data: bytes) -> MissionDocument:
+    """float64 pairs, else float32 pairs; the error says why each failed."""
+    reasons = []
+    for fmt in ("float64", "float32"):
+        try:
+            return binary_poi.read(path, data, fmt)
+        except SchemaError as exc:
+            reasons.append(f"as {fmt}: {exc.loc}: {exc.message}")
+    raise SchemaError(f"{path}", "binary, but not a .poi file of (lat, lon) pairs; " + "; ".join(reasons))
+
+
+def detect_format(path: Path, text: str, strict: bool = True) -> str:
+    """The text format ``text`` is, by content first and then by name; raises :class:`SchemaError` if none."""
+    stripped = text.lstrip()
+    if wpl.is_wpl(text):
+        return "wpl"
+    if stripped.startswith(("{", "[")):
+        if not strict:
+            return "JSON"
+        doc = load_json(path, text)
+        if qgc_plan.is_plan(doc):
+            return "plan"
+        if geojson.is_geojson(doc):
+            return "geojson"
+        raise SchemaError(f"{path}:1", 'JSON, but neither a QGroundControl plan ("fileType": "Plan") '
+                                       'nor GeoJSON ("type": "FeatureCollection", ...)')
+    if wpl.looks_like_headerless_rows(text):
+        if not strict:
+            return "QGC WPL rows without a header"
+        line = 1 + next(i for i, row in enumerate(text.splitlines())
+                        if row.strip() and not row.strip().startswith("#"))
+        raise SchemaError(f"{path}:{line}", "rows of 12 numbers but no 'QGC WPL 110' header line; "
+                                            "a QGC WPL file starts with the line QGC WPL 110")
+    first = next((row.strip() for row in text.splitlines() if row.strip() and not row.strip().startswith("#")), "")
+    fields = first.replace(",", " ").split()
+    if len(fields) == 2 and all(wpl.is_number(f) for f in fields):
+        if not strict:
+            return "lat lon pairs without a header"
+        raise SchemaError(f"{path}:1", "lat/lon pairs without a header: a MAVProxy fence or rally file, "
+                                       "not a mission or PoI file (for PoIs as CSV, add the header line lat,lon)")
+    header = [h.strip().lower() for h in first.replace(";", ",").replace("\t", ",").split(",")]
+    if {"lat", "latitude", "y"} & set(header) or SUFFIXES.get(path.suffix.lower()) == "csv":
+        return "csv"
+    if not strict:
+        return "text in no known format"
+    raise SchemaError(f"{path}:1", f"text in no format bt-exec reads (first line {first[:60]!r}); "
+                                   f"expected one of: {_formats_list()}")
+
+
+def _formats_list() -> str:
+    return "; ".join(v for k, v in FORMATS.items() if k != "auto")
+
+
+def _merged(pois: list[Poi]) -> tuple[list[Poi], list[str]]:
+    """Consecutive duplicates made one, each with a note."""
+    from executive.mavlink.telemetry import distance_m
+    out: list[Poi] = []
+    notes = []
+    for poi in pois:
+        if out and distance_m(out[-1].lat, out[-1].lon, poi.lat, poi.lon) < DUPLICATE_M:
+            notes.append(f"{poi.where or 'PoI'}: the same place as the PoI before it; merged into one")
+            continue
+        out.append(poi)
+    return out, notes
+
+
+WRITERS = {".waypoints": "wpl", ".txt": "wpl", ".plan": "plan"}
+
+
+def write_mission_file(path: Path | str, items: list[SourceItem], home: SourceItem | None,
+                       autopilot: str | None = None, fence: tuple[FenceShape, ...] = (),
+                       rally: tuple[SourceItem, ...] = ()) -> str:
+    """Write ``items`` (home apart) as QGC WPL 110 or a QGroundControl plan, by the name's suffix."""
+    import json
+    path = Path(path)
+    fmt = WRITERS.get(path.suffix.lower())
+    if fmt is None:
+        raise ValueError(f"{path}: cannot write {path.suffix or 'a file without a suffix'}; "
+                         f"expected {', '.join(WRITERS)}")
+    if fmt == "wpl":
+        path.write_text(wpl.write(items, home))
+    else:
+        path.write_text(json.dumps(qgc_plan.write(items, home, autopilot, fence, rally), indent=4) + "\n")
+    return fmt
+
+
+def document_as_json(doc: MissionDocument) -> dict[str, object]:
+    """What ``bt-exec show --json`` prints: every item (or PoI) with where it came from."""
+    out: dict[str, object] = {"file": str(doc.path) if doc.path else None, "format": doc.format,
+                              "home": item_json(doc.home) if doc.home else None}
+    if doc.is_mission:
+        out["items"] = [item_json(it) for it in doc.items or ()]
+    out["pois"] = [{"where": p.where, "lat": p.lat, "lon": p.lon, "alt": p.alt, "hold_s": p.hold_s,
+                    "name": p.name, "photo": p.photo} for p in doc.pois]
+    out["fence"] = [{"where": s.where, "kind": s.kind, "inclusion": s.inclusion,
+                     "vertices": [list(v) for v in s.vertices], "center": list(s.center) if s.center else None,
+                     "radius_m": s.radius_m, "around_home": s.around_home} for s in doc.fence]
+    out["rally"] = [item_json(r) for r in doc.rally]
+    out["notes"] = list(doc.notes + doc.poi_notes)
+    return out
+
+
+def item_json(item: SourceItem) -> dict[str, object]:
+    import math
+
+    from executive.mavlink.names import command_name, frame_name
+
+    def number(v: float) -> float | None:
+        return None if math.isnan(v) else v
+    p = item.params
+    return {"where": item.where, "command": item.command, "name": command_name(item.command), "frame": item.frame,
+            "frame_name": frame_name(item.frame), "lat": number(p[4]), "lon": number(p[5]), "alt": number(p[6]),
+            "params": [number(v) for v in p[:4]], "autocontinue": item.autocontinue}

@@ -1,0 +1,121 @@
+"""A file's PoIs or items held to the mission's limits, before anything is sent.
+
+The limits are the mission's own parameters: the altitude it flies, and the
+geofence's ceiling and radius. Home, where a file gives it (a WPL home row, a
+plan's plannedHomePosition), is where distances are measured from; where it
+does not, points that no single home could keep inside the radius are refused
+here, and each point is held to the vehicle's real home in flight (PlanRoute).
+"""
+
+from __future__ import annotations
+
+import itertools
+from dataclasses import dataclass
+
+from executive.mavlink.telemetry import distance_m
+from executive.mission.files.document import (
+    ABSOLUTE_FRAMES,
+    RELATIVE_FRAMES,
+    MissionDocument,
+    SourceItem,
+)
+from executive.mission.pois import Poi
+from executive.schema.yaml_source import SchemaError
+
+MIN_ALTITUDE_M = 1.0
+
+
+@dataclass(frozen=True)
+class Limits:
+    altitude_m: float | None = None  # flown where a PoI gives none
+    max_altitude_m: float | None = None  # geofence ceiling above home
+    max_distance_m: float | None = None  # geofence radius from home
+
+
+@dataclass(frozen=True)
+class _Point:
+    lat: float
+    lon: float
+    alt: float | None  # above home, where known
+    label: str
+    where: str
+
+
+def check_document(doc: MissionDocument, use: str, limits: Limits) -> tuple[list[SchemaError], list[str]]:
+    """(errors, notes) for flying ``doc`` with ``use`` (pois | mission) under ``limits``."""
+    where = str(doc.path) if doc.path is not None else "pois"
+    notes = list(doc.notes) + (list(doc.poi_notes) if use == "pois" else [])
+    if use == "mission":
+        if not doc.is_mission:
+            return [SchemaError(where, f"use: mission needs a mission file (QGC WPL or .plan); this is {doc.format}, "
+                                       f"which holds PoIs only (use: pois)")], notes
+        if not doc.items:
+            extra = f" only a fence ({len(doc.fence)} shapes)" if doc.fence else " no items"
+            return [SchemaError(where, f"no mission items to upload: the file holds{extra}")], notes
+        points = [_item_point(it, doc.home) for it in doc.items if it.located and not it.here]
+    else:
+        if not doc.pois:
+            what = ("no waypoints with a position to take as PoIs (use: mission flies the file's own items)"
+                    if doc.is_mission else "no PoIs")
+            if doc.is_mission and doc.fence and not doc.items:
+                what = f"no mission items, only a fence ({len(doc.fence)} shapes): not a mission or PoI file"
+            return [SchemaError(where, what)], notes
+        points = [_poi_point(p, n, limits) for n, p in enumerate(doc.pois, start=1)]
+    if doc.fence or doc.rally:
+        notes.append(f"{where}: geofence ({len(doc.fence)} shapes) and rally points ({len(doc.rally)}) are read "
+                     f"but not uploaded: bt-exec uploads the mission only")
+    errors = _altitudes(points, limits) + _distances(points, doc, limits)
+    return errors, notes
+
+
+def _poi_point(poi: Poi, number: int, limits: Limits) -> _Point:
+    alt = poi.alt if poi.alt is not None else limits.altitude_m
+    return _Point(poi.lat, poi.lon, alt, poi.label(number), poi.where)
+
+
+def _item_point(item: SourceItem, home: SourceItem | None) -> _Point:
+    alt: float | None = None
+    if item.frame in RELATIVE_FRAMES:
+        alt = item.alt
+    elif item.frame in ABSOLUTE_FRAMES and home is not None and home.alt:
+        alt = item.alt - home.alt
+    return _Point(item.lat, item.lon, alt, item.name, item.where)
+
+
+def _altitudes(points: list[_Point], limits: Limits) -> list[SchemaError]:
+    errors = []
+    for p in points:
+        if p.alt is None or p.label in ("NAV_LAND", "NAV_VTOL_LAND"):
+            continue
+        if limits.max_altitude_m is not None and p.alt > limits.max_altitude_m:
+            errors.append(SchemaError(p.where or "pois", f"{p.label}: altitude {p.alt:g} m is above the geofence "
+                                                         f"ceiling max_altitude_m {limits.max_altitude_m:g} m"))
+        elif p.alt < MIN_ALTITUDE_M and p.label.startswith("PoI"):
+            errors.append(SchemaError(p.where or "pois", f"{p.label}: altitude {p.alt:g} m must be at least "
+                                                         f"{MIN_ALTITUDE_M:g} m above home"))
+    return errors
+
+
+def _distances(points: list[_Point], doc: MissionDocument, limits: Limits) -> list[SchemaError]:
+    radius = limits.max_distance_m
+    if not radius or not points:
+        return []
+    home = doc.home_position
+    if home is not None:
+        assert doc.home is not None
+        errors = []
+        for p in points:
+            d = distance_m(*home, p.lat, p.lon)
+            if d > radius:
+                errors.append(SchemaError(p.where or "pois", f"{p.label} at {p.lat:.7f}, {p.lon:.7f} is {d:.0f} m "
+                                          f"from home ({doc.home.where}), beyond max_distance_m {radius:g} m"))
+        return errors
+    # No home in the file: two points farther apart than the fence's diameter cannot both be inside it.
+    if len(points) > 400:  # the pairwise check is quadratic; the flight-time check still holds every point
+        return []
+    a, b, d = max(((a, b, distance_m(a.lat, a.lon, b.lat, b.lon)) for a, b in itertools.combinations(points, 2)),
+                  key=lambda t: t[2], default=(None, None, 0.0))
+    if a is not None and b is not None and d > 2 * radius:
+        return [SchemaError(b.where or "pois", f"{b.label} is {d:.0f} m from {a.label} ({a.where}): no home "
+                                               f"keeps both within max_distance_m {radius:g} m")]
+    return []

@@ -1,0 +1,187 @@
+"""What a PoI or mission file holds, in one shape for every format.
+
+A PoI file (binary ``.poi``, CSV, GeoJSON) gives PoIs. A mission file (QGC WPL
+110, QGroundControl ``.plan``, QGC's older ``.mission``) gives its own items,
+its home position and, for ``.plan``, a geofence and rally points; its PoIs are
+the positions of its navigation waypoints.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from pymavlink.dialects.v20 import ardupilotmega as mavlink
+
+from executive.mavlink.mission_items import MissionItem
+from executive.mavlink.names import command_name
+from executive.mission.pois import Poi
+
+Params = tuple[float, float, float, float, float, float, float]
+
+GLOBAL_FRAMES = frozenset({
+    mavlink.MAV_FRAME_GLOBAL, mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT, mavlink.MAV_FRAME_GLOBAL_TERRAIN_ALT,
+    mavlink.MAV_FRAME_GLOBAL_INT, mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, mavlink.MAV_FRAME_GLOBAL_TERRAIN_ALT_INT,
+})
+RELATIVE_FRAMES = frozenset({mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT, mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT})
+ABSOLUTE_FRAMES = frozenset({mavlink.MAV_FRAME_GLOBAL, mavlink.MAV_FRAME_GLOBAL_INT})
+TERRAIN_FRAMES = frozenset({mavlink.MAV_FRAME_GLOBAL_TERRAIN_ALT, mavlink.MAV_FRAME_GLOBAL_TERRAIN_ALT_INT})
+
+# Commands whose param5..7 are a place to fly to (lat/lon 0/0: "here", MAV_CMD docs).
+LOCATED_NAV = frozenset({
+    mavlink.MAV_CMD_NAV_WAYPOINT, mavlink.MAV_CMD_NAV_LOITER_UNLIM, mavlink.MAV_CMD_NAV_LOITER_TURNS,
+    mavlink.MAV_CMD_NAV_LOITER_TIME, mavlink.MAV_CMD_NAV_LAND, mavlink.MAV_CMD_NAV_TAKEOFF,
+    mavlink.MAV_CMD_NAV_LOITER_TO_ALT, mavlink.MAV_CMD_NAV_SPLINE_WAYPOINT, mavlink.MAV_CMD_NAV_VTOL_TAKEOFF,
+    mavlink.MAV_CMD_NAV_VTOL_LAND, mavlink.MAV_CMD_NAV_PAYLOAD_PLACE, mavlink.MAV_CMD_NAV_ARC_WAYPOINT,
+    mavlink.MAV_CMD_NAV_CONTINUE_AND_CHANGE_ALT,
+})
+# The navigation commands whose position a PoI is: the places to visit, not take-off or landing.
+POI_COMMANDS = frozenset({
+    mavlink.MAV_CMD_NAV_WAYPOINT, mavlink.MAV_CMD_NAV_SPLINE_WAYPOINT, mavlink.MAV_CMD_NAV_ARC_WAYPOINT,
+    mavlink.MAV_CMD_NAV_LOITER_UNLIM, mavlink.MAV_CMD_NAV_LOITER_TURNS, mavlink.MAV_CMD_NAV_LOITER_TIME,
+    mavlink.MAV_CMD_NAV_LOITER_TO_ALT,
+})
+# A mission ending on one of these puts the vehicle on the ground by itself.
+LANDING_COMMANDS = frozenset({
+    mavlink.MAV_CMD_NAV_RETURN_TO_LAUNCH, mavlink.MAV_CMD_NAV_LAND, mavlink.MAV_CMD_NAV_VTOL_LAND,
+})
+# MAVLink's development dialect: a circle around home (ArduPilot's HomeCircleInclusionFence autotest).
+FENCE_HOME_CIRCLE = getattr(mavlink, "MAV_CMD_NAV_FENCE_HOME_CIRCLE_INCLUSION", 5005)
+FENCE_COMMANDS = frozenset({
+    FENCE_HOME_CIRCLE, mavlink.MAV_CMD_NAV_FENCE_RETURN_POINT, mavlink.MAV_CMD_NAV_FENCE_POLYGON_VERTEX_INCLUSION,
+    mavlink.MAV_CMD_NAV_FENCE_POLYGON_VERTEX_EXCLUSION, mavlink.MAV_CMD_NAV_FENCE_CIRCLE_INCLUSION,
+    mavlink.MAV_CMD_NAV_FENCE_CIRCLE_EXCLUSION,
+})
+RALLY_COMMANDS = frozenset({mavlink.MAV_CMD_NAV_RALLY_POINT})
+
+
+@dataclass(frozen=True)
+class SourceItem:
+    """One mission item as a file writes it: param1..7 (5..7 lat, lon, alt for a position)."""
+
+    command: int
+    frame: int
+    params: Params
+    autocontinue: int = 1
+    where: str = field(default="", compare=False)  # "file:line" or "file:line: mission.items[3]"
+
+    @property
+    def lat(self) -> float:
+        return self.params[4]
+
+    @property
+    def lon(self) -> float:
+        return self.params[5]
+
+    @property
+    def alt(self) -> float:
+        return self.params[6]
+
+    @property
+    def located(self) -> bool:
+        """Its param5..7 are a position in a global frame."""
+        return self.command in LOCATED_NAV and self.frame in GLOBAL_FRAMES
+
+    @property
+    def here(self) -> bool:
+        """A located command at 0/0, which the autopilot takes as "where the vehicle is"."""
+        return self.located and self.lat == 0.0 and self.lon == 0.0
+
+    @property
+    def name(self) -> str:
+        return command_name(self.command)
+
+    def mission_item(self, mission_type: int = mavlink.MAV_MISSION_TYPE_MISSION) -> MissionItem:
+        return MissionItem.from_params(self.command, self.frame, self.params, autocontinue=self.autocontinue,
+                                       mission_type=mission_type)
+
+    @classmethod
+    def from_mission_item(cls, item: MissionItem, where: str = "") -> "SourceItem":
+        return cls(item.command, item.frame, item.params, item.autocontinue, where)
+
+
+@dataclass(frozen=True)
+class FenceShape:
+    """One geofence shape: a polygon (vertices in order) or a circle."""
+
+    inclusion: bool
+    vertices: tuple[tuple[float, float], ...] = ()
+    center: tuple[float, float] | None = None
+    radius_m: float = 0.0
+    where: str = field(default="", compare=False)
+    around_home: bool = False  # a circle whose centre is home, wherever home is
+
+    @property
+    def kind(self) -> str:
+        return "circle" if self.center is not None or self.around_home else "polygon"
+
+    def mission_items(self) -> list[MissionItem]:
+        """As MAV_MISSION_TYPE_FENCE items: one per polygon vertex (param1: the vertex count), or the circle."""
+        fence = mavlink.MAV_MISSION_TYPE_FENCE
+        if self.around_home:
+            return [MissionItem(FENCE_HOME_CIRCLE, frame=mavlink.MAV_FRAME_GLOBAL, param1=self.radius_m,
+                                mission_type=fence)]
+        if self.center is not None:
+            cmd = (mavlink.MAV_CMD_NAV_FENCE_CIRCLE_INCLUSION if self.inclusion
+                   else mavlink.MAV_CMD_NAV_FENCE_CIRCLE_EXCLUSION)
+            return [MissionItem.at(cmd, *self.center, 0.0, frame=mavlink.MAV_FRAME_GLOBAL_INT,
+                                   param1=self.radius_m, mission_type=fence)]
+        cmd = (mavlink.MAV_CMD_NAV_FENCE_POLYGON_VERTEX_INCLUSION if self.inclusion
+               else mavlink.MAV_CMD_NAV_FENCE_POLYGON_VERTEX_EXCLUSION)
+        return [MissionItem.at(cmd, lat, lon, 0.0, frame=mavlink.MAV_FRAME_GLOBAL_INT,
+                               param1=len(self.vertices), mission_type=fence) for lat, lon in self.vertices]
+
+
+@dataclass(frozen=True)
+class MissionDocument:
+    """A file read: its format, PoIs and, for a mission file, its own items, home, fence and rally points."""
+
+    path: Path | None
+    format: str  # a key of executive.mission.files.FORMATS, or "inline"
+    pois: tuple[Poi, ...] = ()
+    items: tuple[SourceItem, ...] | None = None  # a mission file's items, its home row left out
+    home: SourceItem | None = None
+    fence: tuple[FenceShape, ...] = ()
+    rally: tuple[SourceItem, ...] = ()
+    notes: tuple[str, ...] = ()  # what a person should know: rows not used, fence counts
+    poi_notes: tuple[str, ...] = ()  # how a mission file's items became PoIs (for use: pois)
+
+    @property
+    def is_mission(self) -> bool:
+        return self.items is not None
+
+    @property
+    def home_position(self) -> tuple[float, float] | None:
+        if self.home is None or (self.home.lat == 0.0 and self.home.lon == 0.0):
+            return None
+        return (self.home.lat, self.home.lon)
+
+
+def pois_from_items(items: tuple[SourceItem, ...], home: SourceItem | None) -> tuple[list[Poi], list[str]]:
+    """The PoIs a mission file stands for: the positions of its waypoints and loiters, in order.
+
+    Take-off, landing and DO items are left out (the executive builds its own
+    take-off and end). An altitude is kept relative to home: as written in a
+    relative frame, less the home row's altitude in an absolute frame; above
+    terrain it is not kept (the mission's ``altitude_m`` is flown).
+    """
+    pois, notes = [], []
+    for item in items:
+        if item.command not in POI_COMMANDS or not item.located:
+            continue
+        if item.here:
+            notes.append(f"{item.where}: {item.name} at 0/0 (\"here\") has no position of its own; not a PoI")
+            continue
+        alt: float | None = None
+        if item.frame in RELATIVE_FRAMES:
+            alt = item.alt
+        elif item.frame in ABSOLUTE_FRAMES and home is not None and home.alt:
+            alt = item.alt - home.alt
+        elif item.frame in TERRAIN_FRAMES:
+            notes.append(f"{item.where}: altitude {item.alt:g} m above terrain not kept; altitude_m is flown")
+        hold = item.params[0] if item.command == mavlink.MAV_CMD_NAV_WAYPOINT and item.params[0] > 0 else None
+        if alt is not None and not math.isfinite(alt):
+            alt = None
+        pois.append(Poi(item.lat, item.lon, alt=alt, hold_s=hold, where=item.where))
+    return pois, notes

@@ -1,0 +1,71 @@
+"""The items a mission would upload, planned without a vehicle: PoIs read, route planned, mission built.
+
+The tree does the same in steps (ReadPOIs, PlanRoute, BuildMission); this is
+the one function ``bt-exec plan`` and ``bt-exec upload`` use, built from the
+same pure parts, so what they show is what a flight sends.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from executive.mission.builder import BuildParameters, build_mission, mission_from_file
+from executive.mission.files import MissionDocument, SourceItem
+from executive.mission.pois import Poi
+from executive.mission.route import RouteParameters, RoutePlan, beyond_fence, plan_pois
+from executive.tree.blackboard import MissionPlan
+
+
+@dataclass(frozen=True)
+class FlightPlan:
+    plan: MissionPlan
+    pois: tuple[Poi, ...]  # in flight order
+    route: RoutePlan | None  # None: the tree plans no route (or the file is flown as it is)
+    roles: tuple[str, ...]  # what each seq is: "home", "take-off", "PoI 3", "photo", "end", or a file's line
+
+    def item_rows(self) -> list[tuple[int, str, SourceItem]]:
+        return [(seq, role, SourceItem.from_mission_item(item))
+                for seq, (role, item) in enumerate(zip(self.roles, self.plan.items))]
+
+
+def plan_flight(document: MissionDocument, use: str, build: BuildParameters, route: RouteParameters | None,
+                flavour: str | None, start: tuple[float, float] | None, home: tuple[float, float] | None = None,
+                ) -> FlightPlan:
+    """Raises ValueError (a PoI beyond the geofence, nothing to fly) with the reason.
+
+    ``start`` is the take-off point; None where it is not known yet (no GPS):
+    the take-off is then at 0/0 ("here" to the autopilot), the route is
+    planned from the first PoI, and the geofence is left to the flight.
+    """
+    if use == "mission" and document.is_mission:
+        plan = mission_from_file(document, flavour)
+        file_roles = (("home",) if plan.home_slot else ()) + tuple(it.where for it in document.items or ())
+        ordered, route_plan = list(document.pois), None
+        if route is not None and ordered:
+            ordered, route_plan = plan_pois(ordered, start or (ordered[0].lat, ordered[0].lon), route,
+                                            keep_order=True)
+        assert len(file_roles) == len(plan.items)
+        return FlightPlan(plan, tuple(ordered), route_plan, file_roles)
+    pois = list(document.pois)
+    if not pois:
+        raise ValueError(f"{document.path or 'pois'}: no PoIs")
+    route_plan = None
+    if route is not None:
+        fence_centre = home or start
+        outside = beyond_fence(pois, fence_centre, route.max_distance_m) if fence_centre else None
+        if outside:
+            raise ValueError(outside)
+        pois, route_plan = plan_pois(pois, start or (pois[0].lat, pois[0].lon), route)
+    plan = build_mission(pois, build, flavour, start, home)
+    roles: list[str] = ["home"] if plan.home_slot else []
+    roles.append("take-off")
+    numbers = {seq: n for n, seq in enumerate(plan.poi_seqs)}
+    for seq in range(len(roles), len(plan.items)):
+        if seq in numbers:
+            poi = pois[numbers[seq]]
+            roles.append(poi.label(numbers[seq] + 1) + (f": {poi.where}" if poi.where else ""))
+        elif seq == plan.end_seq:
+            roles.append("end")
+        else:
+            roles.append("photo")
+    return FlightPlan(plan, tuple(pois), route_plan, tuple(roles))

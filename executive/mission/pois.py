@@ -1,0 +1,141 @@
+"""Points of interest, where a mission's come from, and the inline YAML list.
+
+The file formats are read by :mod:`executive.mission.files`; an inline list in
+the mission file holds ``[lat, lon]`` pairs or ``{lat, lon, alt, hold_s, name,
+photo}`` maps.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+from executive.schema.yaml_source import Located, SchemaError
+
+if TYPE_CHECKING:
+    from executive.mission.files import MissionDocument
+
+@dataclass(frozen=True)
+class Poi:
+    """A point of interest. ``alt``, ``hold_s`` and ``photo`` left None take the mission's own."""
+
+    lat: float
+    lon: float
+    photo: bool | None = None
+    alt: float | None = None  # metres above home
+    hold_s: float | None = None
+    name: str | None = None
+    where: str = field(default="", compare=False)  # file:line (or byte offset, or JSON path) it came from
+
+    def label(self, number: int) -> str:
+        """"PoI 3 'tower'" for messages (``number`` is 1-based)."""
+        return f"PoI {number}" + (f" {self.name!r}" if self.name else "")
+
+
+USES = ("pois", "mission")
+
+
+@dataclass(frozen=True)
+class PoiSource:
+    """Where a mission's PoIs come from: a file (any format of :mod:`executive.mission.files`) or an inline list.
+
+    ``use`` says what a mission file (QGC WPL, ``.plan``) is for: ``pois`` takes
+    its waypoints' positions as PoIs (the executive builds take-off, route and
+    end), ``mission`` uploads the file's own items as they are.
+    """
+
+    path: Path | None = None
+    format: str = "auto"
+    inline: tuple[Poi, ...] | None = None
+    use: str = "pois"
+
+    def load(self) -> "MissionDocument":
+        """The file read (raises :class:`Problems` naming the file and line)."""
+        from executive.mission.files import MissionDocument, read_mission_file
+        if self.inline is not None:
+            return MissionDocument(None, "inline", self.inline)
+        if self.path is None:
+            raise ValueError("a PoI source needs a path or an inline list")
+        return read_mission_file(self.path, self.format)
+
+    def read(self) -> list[Poi]:
+        return list(self.load().pois)
+
+    def describe(self) -> str:
+        if self.inline is not None:
+            return f"{len(self.inline)} inline PoIs"
+        return f"{self.path} ({self.format}, use {self.use})" if self.use != "pois" else f"{self.path}"
+
+
+def check_coordinate(lat: float, lon: float) -> str | None:
+    """Why (lat, lon) is no place on Earth, or None."""
+    if not (math.isfinite(lat) and math.isfinite(lon)):
+        return f"coordinate ({lat}, {lon}) is not a finite number"
+    if not -90.0 <= lat <= 90.0:
+        return f"latitude {lat} is outside -90..90"
+    if not -180.0 <= lon <= 180.0:
+        return f"longitude {lon} is outside -180..180"
+    return None
+
+
+def check_poi_position(lat: float, lon: float) -> str | None:
+    """Why (lat, lon) cannot be a PoI: no place on Earth, or 0/0 (which PoI formats never mean)."""
+    problem = check_coordinate(lat, lon)
+    if problem is None and lat == 0.0 and lon == 0.0:
+        return "position 0, 0 (in the Gulf of Guinea) is an unset coordinate, not a PoI"
+    return problem
+
+
+INLINE_FIELDS = {"lat": "degrees", "lon": "degrees", "alt": "metres above home", "hold_s": "seconds",
+                 "name": "text", "photo": "true|false"}
+
+
+def parse_inline(node: Located) -> tuple[list[Poi], list[SchemaError]]:
+    """PoIs from a YAML list of ``[lat, lon]`` or ``{lat, lon, alt, hold_s, name, photo}`` (1-based in messages)."""
+    pois, errors = [], []
+    expected = "expected [lat, lon] or {" + ", ".join(f"{k}: {v}" for k, v in INLINE_FIELDS.items()) + "}"
+    for number, entry in enumerate(node.value, start=1):
+        values: dict[str, object] = {}
+        if entry.is_list and len(entry.value) == 2:
+            values = {"lat": entry.value[0].value, "lon": entry.value[1].value}
+        elif entry.is_map and "lat" in entry.value and "lon" in entry.value and set(entry.value) <= set(INLINE_FIELDS):
+            values = {k: v.value for k, v in entry.value.items()}
+        else:
+            errors.append(SchemaError(entry.loc, f"PoI {number}: {expected}"))
+            continue
+        problem = _inline_types(values)
+        lat, lon = values["lat"], values["lon"]
+        if problem is None:
+            assert isinstance(lat, (int, float)) and isinstance(lon, (int, float))
+            problem = check_poi_position(float(lat), float(lon))
+        if problem:
+            errors.append(SchemaError(entry.loc, f"PoI {number}: {problem}"))
+            continue
+        assert isinstance(lat, (int, float)) and isinstance(lon, (int, float))
+        alt, hold, name, photo = (values.get(k) for k in ("alt", "hold_s", "name", "photo"))
+        pois.append(Poi(float(lat), float(lon), photo if isinstance(photo, bool) else None,
+                        float(alt) if isinstance(alt, (int, float)) else None,
+                        float(hold) if isinstance(hold, (int, float)) else None,
+                        name if isinstance(name, str) else None, where=str(entry.loc)))
+    if not pois and not errors:
+        errors.append(SchemaError(node.loc, "the PoI list is empty"))
+    return pois, errors
+
+
+def _inline_types(values: dict[str, object]) -> str | None:
+    def number(v: object) -> bool:
+        return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+    if not (number(values["lat"]) and number(values["lon"])):
+        return "lat and lon must be numbers in degrees"
+    for key in ("alt", "hold_s"):
+        if key in values and not number(values[key]):
+            return f"{key} must be a number ({INLINE_FIELDS[key]})"
+    if "hold_s" in values and float(values["hold_s"]) < 0:  # type: ignore[arg-type]
+        return "hold_s must not be negative"
+    if "name" in values and not isinstance(values["name"], str):
+        return "name must be text"
+    if "photo" in values and not isinstance(values["photo"], bool):
+        return "photo must be true or false"
+    return None

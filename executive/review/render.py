@@ -1,0 +1,150 @@
+"""Tree diagrams with graphviz, in py_trees' conventions, optionally coloured by a logged tick's statuses.
+
+Shapes and fills are py_trees' own (``py_trees.display.dot_tree``): a
+sequence is an orange box, a selector a cyan octagon, a parallel a gold
+parallelogram, a decorator a ghost-white ellipse, a leaf a grey ellipse. The
+label says whether a composite has memory (``{-}``, ``{o}``: resumes at the
+running child) or is reactive (``[-]``, ``[o]``: starts again each tick), as
+py_trees' unicode tree writes it. An emergency guard has a red border and its
+branch's name; a subtree is a cluster labelled with its file; a leaf shows the
+parameters its tree or mission set.
+"""
+
+from __future__ import annotations
+
+import shutil
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from executive.tree.loader import NodeSpec, labelled
+from executive.tree.registry import LeafRegistry
+
+SHAPES = {"sequence": ("box", "orange"), "guard": ("box", "orange"), "selector": ("octagon", "cyan"),
+          "parallel": ("parallelogram", "gold")}
+DECORATOR = ("ellipse", "ghostwhite")
+LEAF = ("ellipse", "gray")
+STATUS_COLOURS = {"SUCCESS": "green3", "FAILURE": "red", "RUNNING": "dodgerblue", "INVALID": "gray90"}
+UNITS = (("_pct", " %"), ("_mps", " m/s"), ("_min", " min"), ("_hz", " Hz"), ("_s", " s"), ("_m", " m"),
+         ("_v", " V"))
+FORMATS = ("svg", "png", "pdf", "dot")
+INSTALL_HINT = "install graphviz for the dot program: sudo apt-get install graphviz"
+
+
+class RenderError(Exception):
+    """A diagram that cannot be made; the message says why."""
+
+
+def _value(key: str, value: Any) -> str:
+    if isinstance(value, bool):
+        return f"{key}: {str(value).lower()}"
+    if isinstance(value, float) and value.is_integer():
+        value = int(value)
+    if isinstance(value, (tuple, list)):
+        return f"{key}: {', '.join(map(str, value)) or '-'}"
+    unit = next((u for suffix, u in UNITS if key.endswith(suffix)), "")
+    return f"{key} {value}{unit}"
+
+
+def _label(node: NodeSpec, name: str, registry: LeafRegistry) -> tuple[str, str, str]:
+    """(text, shape, fill) of one node."""
+    params = {k: v for k, v in node.params.items() if k != "name"}
+    if node.is_leaf:
+        lines = [name] + ([node.kind] if name != node.kind else [])
+        lines += [_value(k, v) for k, v in params.items()]
+        return "\n".join(lines), *LEAF
+    if node.kind == "guard":
+        branch = getattr(registry[node.condition.kind], "branch", None) if (
+            node.condition is not None and node.condition.is_leaf) else None
+        head = f"guard: {branch}" if branch else f"guard {name}"
+        return f"{head}\n(condition first, every tick)", *SHAPES["guard"]
+    memory = params.pop("memory", None)
+    if node.kind in ("sequence", "selector"):
+        mark = {("sequence", True): "{-}", ("sequence", False): "[-]", ("selector", True): "{o}",
+                ("selector", False): "[o]"}[(node.kind, bool(memory))]
+        kind = "memory" if memory else "reactive"
+        return f"{mark} {name}\n{node.kind}, {kind}", *SHAPES[node.kind]
+    if node.kind == "parallel":
+        return f"/_/ {name}\n" + ", ".join(_value(k, v) for k, v in params.items()), *SHAPES["parallel"]
+    extra = ", ".join(_value(k, v) for k, v in params.items())
+    return f"{name}\n{node.kind}" + (f", {extra}" if extra else ""), *DECORATOR
+
+
+def statuses_at(log_path: Path, tick: int | None = None) -> tuple[dict[str, str], int]:
+    """Every node's status at ``tick`` (default: the last) from a JSON-lines tick log, and the tick used."""
+    from executive.review.replay import ReplayError, records
+    status: dict[str, str] = {}
+    last = 0
+    try:
+        for _, record in records(log_path):
+            t = record["tick"]
+            if tick is not None and t > tick:
+                break
+            status.update(record.get("nodes") or {})
+            last = t
+    except ReplayError as exc:
+        raise RenderError(str(exc)) from None
+    return status, last
+
+
+@dataclass
+class Diagram:
+    source: str  # the dot text
+
+    def write(self, out: Path) -> str:
+        """Write ``out`` (.svg, .png, .pdf or .dot); returns the format. Raises RenderError."""
+        fmt = out.suffix.lstrip(".").lower()
+        if fmt not in FORMATS:
+            raise RenderError(f"{out}: cannot render .{fmt}; expected one of .{', .'.join(FORMATS)}")
+        if fmt == "dot":
+            out.write_text(self.source)
+            return fmt
+        if shutil.which("dot") is None:
+            dot_file = out.with_suffix(".dot")
+            dot_file.write_text(self.source)
+            raise RenderError(f"no `dot` program: wrote {dot_file} instead of {out}; {INSTALL_HINT}")
+        import graphviz
+        try:
+            data = graphviz.Source(self.source).pipe(format=fmt)
+        except graphviz.ExecutableNotFound:
+            raise RenderError(f"no `dot` program; {INSTALL_HINT}") from None
+        out.write_bytes(data)
+        return fmt
+
+
+def diagram(root: NodeSpec, registry: LeafRegistry, title: str, root_file: str,
+            statuses: dict[str, str] | None = None) -> Diagram:
+    """The tree under ``root`` (resolved: parameters filled in) as a graphviz diagram."""
+    import graphviz
+    g = graphviz.Digraph("tree", graph_attr={"rankdir": "TB", "label": title, "labelloc": "t", "fontsize": "16",
+                                             "fontname": "Helvetica", "nodesep": "0.25", "ranksep": "0.45"},
+                         node_attr={"fontname": "Helvetica", "fontsize": "11", "style": "filled"},
+                         edge_attr={"fontname": "Helvetica", "fontsize": "10"})
+    nodes = labelled(root, registry)
+    ids = {id(node): f"n{i}" for i, (node, _) in enumerate(nodes)}
+    clusters: dict[str, Any] = {}
+    for node, name in nodes:
+        text, shape, fill = _label(node, name, registry)
+        attrs = {"shape": shape, "fillcolor": fill}
+        if node.kind == "guard" and "guard:" in text:
+            attrs.update(color="red", penwidth="3", fontcolor="red3")
+        if statuses is not None:
+            status = statuses.get(name, "INVALID")
+            attrs.update(color=STATUS_COLOURS.get(status, "black"), penwidth="3")
+            text += f"\n[{status}]"
+        target = g
+        if node.source and node.source != root_file:
+            if node.source not in clusters:
+                clusters[node.source] = graphviz.Digraph(
+                    f"cluster_{len(clusters)}", graph_attr={"label": f"subtree {Path(node.source).name}",
+                                                            "style": "rounded,dashed", "color": "gray40"})
+            target = clusters[node.source]
+        target.node(ids[id(node)], text, **attrs)
+    for cluster in clusters.values():
+        g.subgraph(cluster)
+    for node, _ in nodes:
+        kids = ([node.condition] if node.condition else []) + node.children
+        for i, kid in enumerate(kids):
+            style = {"style": "dashed", "label": "condition"} if node.kind == "guard" and i == 0 else {}
+            g.edge(ids[id(node)], ids[id(kid)], **style)
+    return Diagram(g.source)

@@ -1,0 +1,220 @@
+"""The post-flight report: one self-contained HTML file from a flight's JSON-lines log (and its .tlog).
+
+No network: the plots are matplotlib SVG written into the page, the tree is
+graphviz SVG (or a note, without the ``dot`` program), and there is no script,
+font or tile from elsewhere. matplotlib is the ``report`` extra
+(``pip install -e '.[report]'``), so the aircraft's install stays small.
+"""
+
+from __future__ import annotations
+
+import html
+import io
+import math
+import shutil
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from executive.review.render import STATUS_COLOURS
+from executive.review.replay import Event, records, timeline
+
+# py_trees classes drawn as py_trees draws them (executive.review.render has the same for tree files).
+CLASS_SHAPES = {"Sequence": ("box", "orange"), "Selector": ("octagon", "cyan"),
+                "Parallel": ("parallelogram", "gold")}
+DECORATORS = {"OneShot", "Timeout", "Retry", "Inverter", "Repeat", "FailureIsSuccess", "SuccessIsFailure"}
+
+
+class ReportError(Exception):
+    """No report can be made; the message says why (and how to fix it)."""
+
+
+@dataclass
+class Flight:
+    """What the log tells, as series to plot."""
+
+    header: dict[str, Any] | None = None
+    summary: dict[str, Any] | None = None
+    events: list[Event] = field(default_factory=list)
+    statuses: dict[str, str] = field(default_factory=dict)
+    track: list[tuple[float, float, float]] = field(default_factory=list)  # (t, lat, lon)
+    altitude: list[tuple[float, float]] = field(default_factory=list)
+    battery: list[tuple[float, float]] = field(default_factory=list)
+    plan: dict[str, Any] | None = None
+
+
+def read_flight(log: Path, tlog: Path | None = None) -> Flight:
+    flight = Flight()
+    flight.header, flight.events, flight.summary = timeline(log)
+    lat = lon = None
+    start_time = None
+    for _, record in records(log):
+        t = float(record.get("t", 0.0))
+        if start_time is None and "time" in record:
+            start_time = float(record["time"]) - t
+        flight.statuses.update(record.get("nodes") or {})
+        tel = record.get("telemetry") or {}
+        lat, lon = tel.get("lat_deg", lat), tel.get("lon_deg", lon)
+        if ("lat_deg" in tel or "lon_deg" in tel) and lat is not None and lon is not None:
+            flight.track.append((t, lat, lon))
+        if tel.get("alt_rel_m") is not None:
+            flight.altitude.append((t, tel["alt_rel_m"]))
+        if tel.get("battery_remaining_pct") is not None:
+            flight.battery.append((t, tel["battery_remaining_pct"]))
+        plan = (record.get("blackboard") or {}).get("mission_plan")
+        if plan:
+            flight.plan = plan
+    if tlog is not None:
+        flight.track, flight.altitude = _from_tlog(tlog, start_time or 0.0) or (flight.track, flight.altitude)
+    return flight
+
+
+def _from_tlog(tlog: Path, start: float) -> tuple[list[tuple[float, float, float]], list[tuple[float, float]]] | None:
+    """The track and altitude at GLOBAL_POSITION_INT's rate, from the telemetry log."""
+    from pymavlink import mavutil
+    try:
+        conn = mavutil.mavlink_connection(str(tlog), dialect="ardupilotmega")
+    except OSError as exc:
+        raise ReportError(f"{tlog}: cannot read: {exc.strerror or exc}") from None
+    track, alt = [], []
+    while (msg := conn.recv_match(type="GLOBAL_POSITION_INT")) is not None:
+        if msg.get_srcComponent() != 1 or (msg.lat == 0 and msg.lon == 0):
+            continue
+        t = msg._timestamp - start
+        track.append((t, msg.lat / 1e7, msg.lon / 1e7))
+        alt.append((t, msg.relative_alt / 1000.0))
+    return (track, alt) if track else None
+
+
+def _svg(fig: Any) -> str:
+    buf = io.StringIO()
+    fig.savefig(buf, format="svg", bbox_inches="tight")
+    import matplotlib.pyplot as plt
+    plt.close(fig)
+    text = buf.getvalue()
+    return text[text.index("<svg"):]
+
+
+def _route_plot(flight: Flight) -> str:
+    import matplotlib.pyplot as plt
+    fig, ax = plt.subplots(figsize=(7, 6))
+    if flight.plan:
+        items = flight.plan.get("items", [])
+        located = [(i, it) for i, it in enumerate(items) if it.get("x") or it.get("y")]
+        if located:
+            ax.plot([it["y"] / 1e7 for _, it in located], [it["x"] / 1e7 for _, it in located], "--",
+                    color="tab:blue", lw=1.5, label="planned route")
+        for n, seq in enumerate(flight.plan.get("poi_seqs", []), start=1):
+            it = items[seq]
+            ax.plot(it["y"] / 1e7, it["x"] / 1e7, "o", color="tab:blue", ms=7)
+            ax.annotate(str(n), (it["y"] / 1e7, it["x"] / 1e7), textcoords="offset points", xytext=(5, 5),
+                        fontsize=9, color="tab:blue")
+    if flight.track:
+        ax.plot([p[2] for p in flight.track], [p[1] for p in flight.track], "-", color="tab:red", lw=1.2,
+                label="flown track")
+        ax.plot(flight.track[0][2], flight.track[0][1], "k^", ms=9, label="start")
+    ax.set_xlabel("longitude (°)")
+    ax.set_ylabel("latitude (°)")
+    mid = flight.track[0][1] if flight.track else 0.0
+    ax.set_aspect(1 / max(0.01, math.cos(math.radians(mid))))
+    ax.ticklabel_format(useOffset=False)
+    ax.grid(alpha=0.3)
+    ax.legend(loc="best", fontsize=9)
+    ax.set_title("Planned route and flown track")
+    return _svg(fig)
+
+
+def _series_plot(flight: Flight) -> str:
+    import matplotlib.pyplot as plt
+    params = (flight.header or {}).get("parameters", {})
+    fig, (alt_ax, bat_ax) = plt.subplots(2, 1, figsize=(8, 5.5), sharex=True)
+    if flight.altitude:
+        alt_ax.plot([p[0] for p in flight.altitude], [p[1] for p in flight.altitude], color="tab:green",
+                    label="altitude above home")
+    ceiling = params.get("max_altitude_m")
+    if ceiling:
+        alt_ax.axhline(ceiling, color="red", ls=":", label=f"geofence ceiling {ceiling:g} m")
+    alt_ax.set_ylabel("m")
+    alt_ax.legend(fontsize=8, loc="best")
+    alt_ax.grid(alpha=0.3)
+    if flight.battery:
+        bat_ax.plot([p[0] for p in flight.battery], [p[1] for p in flight.battery], color="tab:purple",
+                    label="battery remaining")
+    for key, colour in (("battery_low_pct", "orange"), ("battery_critical_pct", "red")):
+        if params.get(key):
+            bat_ax.axhline(params[key], color=colour, ls=":", label=f"{key} {params[key]:g} %")
+    bat_ax.set_ylabel("%")
+    bat_ax.set_xlabel("seconds since the start")
+    bat_ax.legend(fontsize=8, loc="best")
+    bat_ax.grid(alpha=0.3)
+    fig.suptitle("Altitude and battery")
+    return _svg(fig)
+
+
+def _tree_svg(flight: Flight) -> str:
+    nodes = (flight.header or {}).get("nodes") or []
+    if not nodes:
+        return "<p>(the log has no tree header)</p>"
+    if shutil.which("dot") is None:
+        return "<p>(the tree needs graphviz's dot program: sudo apt-get install graphviz)</p>"
+    import graphviz
+    g = graphviz.Digraph("tree", graph_attr={"rankdir": "TB"}, node_attr={"fontname": "Helvetica",
+                                                                          "fontsize": "10", "style": "filled"})
+    ids = {n["name"]: f"n{i}" for i, n in enumerate(nodes)}
+    for n in nodes:
+        shape, fill = CLASS_SHAPES.get(n["class"], ("ellipse", "ghostwhite" if n["class"] in DECORATORS
+                                                    else "gray"))
+        status = flight.statuses.get(n["name"], "INVALID")
+        g.node(ids[n["name"]], f"{n['name']}\n[{status}]", shape=shape, fillcolor=fill,
+               color=STATUS_COLOURS.get(status, "black"), penwidth="3")
+        if n.get("parent") in ids:
+            g.edge(ids[n["parent"]], ids[n["name"]])
+    svg: str = graphviz.Source(g.source).pipe(format="svg").decode()
+    return svg[svg.index("<svg"):]
+
+
+def report_html(flight: Flight, title: str) -> str:
+    try:
+        import matplotlib
+    except ImportError:
+        raise ReportError("the report draws its plots with matplotlib: .venv/bin/pip install -e '.[report]'") \
+            from None
+    matplotlib.use("Agg")
+    import logging
+    logging.getLogger("matplotlib").setLevel(logging.WARNING)
+    s = flight.summary or {}
+    rows = "".join(f"<tr><th>{html.escape(str(k))}</th><td>{html.escape(str(v))}</td></tr>" for k, v in (
+        ("result", s.get("result")), ("reason", s.get("reason")), ("exit code", s.get("exit_code")),
+        ("PoIs reached", f"{s.get('pois_reached')}/{s.get('pois_total')}"),
+        ("emergencies", ", ".join(s.get("emergencies") or []) or "none"),
+        ("duration", f"{s.get('duration_s')} s"), ("upload", f"{s.get('upload_s')} s")))
+    timeline_rows = "".join(
+        f'<tr class="{html.escape(e.kind)}"><td>{e.t:.3f}</td><td>{html.escape(e.kind)}</td>'
+        f"<td>{html.escape(e.text)}</td></tr>" for e in flight.events)
+    result = html.escape(str(s.get("result", "unknown")))
+    return f"""<!DOCTYPE html>
+<html lang="en"><head><meta charset="utf-8"><title>{html.escape(title)}</title>
+<style>
+body {{ font-family: Helvetica, Arial, sans-serif; margin: 24px; color: #222; }}
+h1 {{ font-size: 22px; }} h2 {{ font-size: 17px; margin-top: 28px; }}
+table {{ border-collapse: collapse; }} td, th {{ border: 1px solid #ccc; padding: 3px 8px; text-align: left;
+font-size: 13px; }}
+.result-completed {{ color: #080; }} .result-aborted, .result-no_link {{ color: #b00; }}
+tr.emergency td {{ background: #fdd; }} tr.result td {{ font-weight: bold; }}
+.plot svg {{ max-width: 100%; height: auto; }}
+</style></head><body>
+<h1>{html.escape(title)}: <span id="result" class="result-{result}">{result}</span></h1>
+<table id="summary">{rows}</table>
+<h2>Route</h2><div class="plot" id="route">{_route_plot(flight)}</div>
+<h2>Altitude and battery</h2><div class="plot" id="series">{_series_plot(flight)}</div>
+<h2>Tree at the end</h2><div class="plot" id="tree">{_tree_svg(flight)}</div>
+<h2>Timeline</h2><table id="timeline"><tr><th>t (s)</th><th>kind</th><th>what</th></tr>{timeline_rows}</table>
+</body></html>
+"""
+
+
+def write_report(log: Path, out: Path, tlog: Path | None = None) -> Flight:
+    flight = read_flight(log, tlog)
+    title = (flight.header or {}).get("mission") or log.stem
+    out.write_text(report_html(flight, str(title)))
+    return flight

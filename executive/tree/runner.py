@@ -1,0 +1,453 @@
+"""The tick loop: snapshot, tick, log what changed, until the tree is done.
+
+Exit codes: 0 the mission completed; 1 aborted (an emergency branch or a
+failing stage ended it, or a stop signal); 2 bad input; 3 no link.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import logging
+import math
+import threading
+import time
+from collections import deque
+from dataclasses import dataclass, field
+from typing import Any, Callable, TextIO
+
+import py_trees
+
+from executive.mavlink.telemetry import Snapshot
+from executive.tree import blackboard
+from executive.tree.blackboard import Emergency, MissionContext
+from executive.vehicle.mavlink_vehicle import VehicleInterface
+
+log = logging.getLogger("bt_exec.tree")
+
+EXIT_COMPLETED, EXIT_ABORTED, EXIT_BAD_INPUT, EXIT_NO_LINK = 0, 1, 2, 3
+# Early ticks (a safety change, an answered command) are rationed: up to EARLY_TICK_BURST at once, then one per
+# MIN_TICK_GAP_S, so a field that flaps cannot tick the tree flat out, while a change that comes right after
+# another (the mode, then the charge below critical) is still served at once.
+MIN_TICK_GAP_S = 0.01
+EARLY_TICK_BURST = 3
+
+
+class _EarlyTicks:
+    """The ration of early ticks: a token bucket of EARLY_TICK_BURST, refilled one per MIN_TICK_GAP_S."""
+
+    def __init__(self, now: float) -> None:
+        self.tokens = float(EARLY_TICK_BURST)
+        self._at = now
+
+    def _refill(self, now: float) -> None:
+        self.tokens = min(float(EARLY_TICK_BURST), self.tokens + (now - self._at) / MIN_TICK_GAP_S)
+        self._at = now
+
+    def wait_s(self, now: float) -> float:
+        """How long until an early tick may run (0: now)."""
+        self._refill(now)
+        return 0.0 if self.tokens >= 1.0 - 1e-9 else (1.0 - self.tokens) * MIN_TICK_GAP_S
+
+    def spend(self, now: float) -> None:
+        self._refill(now)
+        self.tokens = max(0.0, self.tokens - 1.0)
+
+
+@dataclass
+class RunResult:
+    result: str  # "completed" | "aborted" | "no_link"
+    reason: str
+    exit_code: int
+    pois_total: int = 0
+    pois_reached: int = 0
+    pois_unconfirmed: tuple[int, ...] = ()
+    emergency: str | None = None
+    emergencies: list[str] = field(default_factory=list)
+    duration_s: float = 0.0
+    upload_s: float | None = None
+    route: dict[str, Any] | None = None  # RoutePlan.summary() when PlanRoute ran
+    ticks: int = 0
+    link_outages: int = 0
+    bad_frames: int = 0
+    tick_ms: dict[str, float] | None = None  # how long a tick took: median, 99th percentile, max
+    signing: dict[str, int] | None = None  # with --signing-key: messages verified, and dropped by kind
+
+    def summary(self) -> dict[str, Any]:
+        """Every field, always (also for a run that never found its autopilot)."""
+        return {
+            "result": self.result, "reason": self.reason, "exit_code": self.exit_code,
+            "pois_total": self.pois_total, "pois_reached": self.pois_reached,
+            "pois_unconfirmed": list(self.pois_unconfirmed),
+            "emergency": self.emergency, "emergencies": self.emergencies,
+            "duration_s": round(self.duration_s, 3),
+            "upload_s": None if self.upload_s is None else round(self.upload_s, 3),
+            "route": self.route, "ticks": self.ticks, "link_outages": self.link_outages,
+            "bad_frames": self.bad_frames, "tick_ms": self.tick_ms, "signing": self.signing,
+        }
+
+    def line(self) -> str:
+        text = f"{self.result}: {self.reason} ({self.pois_reached}/{self.pois_total} PoIs, {self.duration_s:.1f} s)"
+        if self.pois_unconfirmed:
+            text += f"; PoI {', '.join(map(str, self.pois_unconfirmed))} passed without MISSION_ITEM_REACHED heard"
+        return text
+
+
+def _operator_event(node: py_trees.behaviour.Behaviour, old: py_trees.common.Status | None,
+                    new: py_trees.common.Status) -> bool:
+    """What an operator reads at INFO: a stage (a leaf) starting or ending. Composites, halts (INVALID) and
+    an emergency condition finding nothing wrong (FAILURE) are detail, under -v."""
+    Status = py_trees.common.Status
+    if node.children or new == Status.INVALID:
+        return False
+    if getattr(node, "branch", None) is not None and new == Status.FAILURE:
+        return False
+    return new != old and not (old == Status.RUNNING and new == Status.RUNNING)
+
+
+# Blackboard keys whose changes go into the JSON-lines log beside node statuses.
+LOGGED_KEYS = ("transfer_progress", "progress", "emergency", "route", "mission_plan")
+
+
+def _jsonable(value: Any) -> Any:
+    if dataclasses.is_dataclass(value) and not isinstance(value, type):
+        return _jsonable(dataclasses.asdict(value))
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    if isinstance(value, tuple):
+        return [_jsonable(v) for v in value]
+    if isinstance(value, dict):
+        return {str(k): _jsonable(v) for k, v in value.items()}
+    return value
+
+
+# Loggers whose INFO-and-above records are events in the JSON-lines log: commands and their answers,
+# transfers, emergencies, PoIs reached. One logger interface serves stderr and the flight log alike.
+EVENT_LOGGERS = ("bt_exec.vehicle", "bt_exec.command", "bt_exec.mission", "bt_exec.emergency",
+                 "bt_exec.behaviours", "bt_exec.link", "bt_exec.watch")
+
+
+class JsonLinesLog:
+    """One JSON object per tick that changed something, after a header describing the run.
+
+    The header (``{"header": ...}``) lists every node (name, class, parent,
+    leaf, emergency branch) so the tree at any tick can be rebuilt from the log
+    alone; each tick's record carries the ``events`` logged since the last one.
+    """
+
+    def __init__(self, stream: TextIO):
+        self._stream = stream
+        self._events: list[dict[str, Any]] = []
+        self._lock = threading.Lock()
+        self.handler = _EventHandler(self)
+        for name in EVENT_LOGGERS:
+            logging.getLogger(name).addHandler(self.handler)
+
+    def event(self, record: logging.LogRecord) -> None:
+        with self._lock:
+            self._events.append({"time": round(record.created, 3), "logger": record.name.removeprefix("bt_exec."),
+                                 "level": record.levelname, "message": record.getMessage()})
+
+    def take_events(self) -> list[dict[str, Any]]:
+        with self._lock:
+            events, self._events = self._events, []
+        return events
+
+    def write(self, record: dict[str, Any]) -> None:
+        self._stream.write(json.dumps(_jsonable(record), default=str) + "\n")
+
+    def close(self) -> None:
+        for name in EVENT_LOGGERS:
+            logging.getLogger(name).removeHandler(self.handler)
+        self._stream.flush()
+        self._stream.close()
+
+
+class _EventHandler(logging.Handler):
+    def __init__(self, log: JsonLinesLog) -> None:
+        super().__init__(logging.INFO)
+        self._log = log
+
+    def emit(self, record: logging.LogRecord) -> None:
+        self._log.event(record)
+
+
+def tree_nodes(root: py_trees.behaviour.Behaviour) -> list[dict[str, Any]]:
+    """Every node of the built tree: name, class, parent, leaf or not, and its emergency branch."""
+    out = []
+    for node in root.iterate():
+        branch = getattr(node, "branch", None)
+        out.append({"name": node.name, "class": type(node).__name__,
+                    "parent": node.parent.name if node.parent is not None else None,
+                    "leaf": not node.children, "branch": str(branch) if branch is not None else None})
+    return out
+
+
+STOP_ACTION_S = 5.0  # how long on_stop rtl/land waits for the HEARTBEAT to show the mode
+# No node changing status or feedback this long (runner clock): the tree is logged, and again each period.
+STALL_LOG_S = 60.0
+watch_log = logging.getLogger("bt_exec.watch")
+
+
+class Runner:
+    """Ticks ``root`` against the blackboard until it ends or is stopped.
+
+    ``snapshot`` returns the telemetry snapshot for the next tick; ``wake`` is
+    set by the link when a safety-relevant field changes, to tick early.
+    ``clock`` and ``wait`` (``wait(event, timeout) -> woken``) are the time the
+    loop keeps; tests give a simulated clock, flight the monotonic one.
+    """
+
+    def __init__(self, root: py_trees.behaviour.Behaviour, snapshot: Callable[[], Snapshot],
+                 vehicle: VehicleInterface, mission: MissionContext, tick_hz: float = 10.0,
+                 jsonl: JsonLinesLog | None = None, wake: threading.Event | None = None,
+                 clock: Callable[[], float] = time.monotonic,
+                 wait: Callable[[threading.Event, float], bool] | None = None,
+                 view: Any = None, on_stop: str = "continue",
+                 stop_action: py_trees.behaviour.Behaviour | None = None) -> None:
+        self.root = root
+        # What a stop asked for (SIGINT/SIGTERM) does to a flying vehicle: ``continue`` commands nothing (the
+        # autopilot flies on with the uploaded mission); ``rtl``/``land``: ``stop_action``, a mode leaf of the
+        # mission's registry, is ticked until the HEARTBEAT shows its mode (or STOP_ACTION_S).
+        self.on_stop = on_stop
+        self._stop_action = stop_action
+        self._last_change = 0.0
+        self._next_stall_log = 0.0
+        self._view = view  # executive.review.watch.LiveView, or None
+        self.tree = py_trees.trees.BehaviourTree(root)
+        self._snapshot = snapshot
+        self._vehicle = vehicle
+        self._mission = mission
+        self.period = 1.0 / tick_hz
+        self._jsonl = jsonl
+        self.wake = wake or threading.Event()
+        self._clock = clock
+        self._wait = wait or (lambda event, timeout: event.wait(timeout))
+        self._stop_reason: str | None = None
+        self._statuses: dict[int, py_trees.common.Status] = {}
+        self._feedback: dict[int, str] = {}
+        self._last_snapshot: Snapshot | None = None
+        self._last_keys: dict[str, Any] = {}
+        self.ticks = 0
+        self.tick_times: deque[float] = deque(maxlen=1000)
+        self.tick_seconds: deque[float] = deque(maxlen=100_000)  # each tick's own duration (perf_counter)
+
+    def request_stop(self, reason: str) -> None:
+        self._stop_reason = reason
+        self.wake.set()
+
+    def prepare(self) -> None:
+        blackboard.write("mission", self._mission)
+        blackboard.write("emergency", ())
+        blackboard.write("emergency_detail", {})
+        blackboard.write("telemetry", self._snapshot())
+        # The vehicle reaches the leaves through setup(**kwargs), as py_trees intends.
+        # No setup() of ours blocks; a finite timeout would make py_trees install a signal handler.
+        self.tree.setup(timeout=py_trees.common.Duration.INFINITE, vehicle=self._vehicle)
+
+    def run(self) -> RunResult:
+        start = self._clock()
+        self.prepare()
+        if self._jsonl is not None:
+            self._jsonl.write({"t": 0.0, "time": round(time.time(), 3), "tick": 0, "header": {
+                "mission": self._mission.name, "parameters": self._mission.parameters,
+                "pois_source": self._mission.pois_source.describe(), "nodes": tree_nodes(self.root)}})
+        next_tick = start
+        ration = _EarlyTicks(start)
+        hold = threading.Event()  # never set: a plain wait
+        Status = py_trees.common.Status
+        while True:
+            now = self._clock()
+            if now < next_tick and self._stop_reason is None:
+                self._wait(self.wake, max(0.0, next_tick - now))
+                self.wake.clear()
+                now = self._clock()
+                while now < next_tick and self._stop_reason is None:  # woken early: within the ration?
+                    wait_s = ration.wait_s(now)
+                    if wait_s <= 0:
+                        break
+                    self._wait(hold, min(wait_s, next_tick - now))
+                    now = self._clock()
+            early = now < next_tick  # woken by a safety change or an answered command
+            if self._stop_reason is not None:
+                break
+            snapshot = self._snapshot()
+            blackboard.write("telemetry", snapshot)
+            began = time.perf_counter()
+            try:
+                self.tree.tick()
+            except Exception as exc:  # a bug in a leaf: stop the tree; the autopilot flies on as commanded
+                log.exception("tick %d failed", self.ticks + 1)
+                self._stop_reason = f"internal error in tick {self.ticks + 1}: {exc!r}"
+                break
+            self.tick_seconds.append(time.perf_counter() - began)
+            self.ticks += 1
+            self.tick_times.append(now)
+            if early:
+                ration.spend(now)
+            if self._record(snapshot, now - start) or self.ticks == 1:
+                self._last_change = now
+                self._next_stall_log = now + STALL_LOG_S
+            elif now >= self._next_stall_log:
+                self._next_stall_log = now + STALL_LOG_S
+                watch_log.warning("no change in the tree for %.0f s; the tree now:\n%s", now - self._last_change,
+                                  self._tree_text())
+            if self._view is not None:
+                self._view.update(self.root, snapshot, {k: blackboard.read(k) for k in LOGGED_KEYS})
+            if self.root.status in (Status.SUCCESS, Status.FAILURE):
+                break
+            if not early:
+                next_tick += self.period
+                if next_tick < now:  # fell behind: do not try to catch up
+                    next_tick = now + self.period
+            next_tick = max(next_tick, now + MIN_TICK_GAP_S)
+        if self._stop_reason is not None:
+            log.warning("stopping: %s", self._stop_reason)
+            watch_log.info("the tree when stopped:\n%s", self._tree_text())
+            self.root.stop(Status.INVALID)
+            self._record(self._snapshot(), self._clock() - start)
+            if not self._stop_reason.startswith("internal error"):
+                self._act_on_stop(start)
+        result = self._result(self._clock() - start)
+        if self._jsonl is not None:
+            record: dict[str, Any] = {"t": round(self._clock() - start, 3), "time": round(time.time(), 3),
+                                      "tick": self.ticks, "summary": result.summary()}
+            events = self._jsonl.take_events()
+            if events:
+                record["events"] = events
+            self._jsonl.write(record)
+            self._jsonl.close()
+        return result
+
+    # -- logging -------------------------------------------------------------
+    def _tree_text(self) -> str:
+        return str(py_trees.display.unicode_tree(self.root, show_status=True)).rstrip()
+
+    def _record(self, snapshot: Snapshot, elapsed: float) -> bool:
+        """Log what changed at this tick; True when a node's status or feedback did."""
+        Status = py_trees.common.Status
+        changed_nodes: dict[str, str] = {}
+        feedback: dict[str, str] = {}
+        for node in self.root.iterate():
+            key = id(node)
+            status = node.status
+            if self._statuses.get(key) != status:
+                old = self._statuses.get(key)
+                self._statuses[key] = status
+                if old is not None or status != py_trees.common.Status.INVALID:
+                    changed_nodes[node.name] = status.value
+                    why = f" ({node.feedback_message})" if node.feedback_message else ""
+                    if _operator_event(node, old, status):
+                        word = {Status.RUNNING: "started", Status.SUCCESS: "done"}.get(status, "FAILED")
+                        log.log(logging.WARNING if status == Status.FAILURE else logging.INFO,
+                                "%s %s%s", node.name, word, why)
+                    else:
+                        log.debug("%s: %s -> %s%s", node.name, old.value if old else "-", status.value, why)
+            if node.feedback_message and self._feedback.get(key) != node.feedback_message:
+                self._feedback[key] = node.feedback_message
+                feedback[node.name] = node.feedback_message
+        fields = snapshot.changed_fields(self._last_snapshot)
+        self._last_snapshot = snapshot
+        keys: dict[str, Any] = {}
+        for name in LOGGED_KEYS:
+            value = blackboard.read(name)
+            if value != self._last_keys.get(name):
+                self._last_keys[name] = keys[name] = value
+        events = self._jsonl.take_events() if self._jsonl is not None else []
+        if self._jsonl is not None and (changed_nodes or feedback or fields or keys or events):
+            record = {"t": round(elapsed, 3), "time": round(time.time(), 3), "tick": self.ticks,
+                      "nodes": changed_nodes,
+                      "feedback": feedback, "telemetry": fields}
+            if keys:
+                record["blackboard"] = keys
+            if events:
+                record["events"] = events
+            self._jsonl.write(record)
+        return bool(changed_nodes or feedback)
+
+    def _act_on_stop(self, start: float) -> None:
+        """on_stop for a vehicle in the air, logged either way; the stop reason says what was done."""
+        t = self._snapshot()
+        if not t.armed or t.on_ground:
+            return
+        if self.on_stop == "continue" or self._stop_action is None:
+            log.warning("on_stop continue: the autopilot flies on as it is (%s, armed)", t.mode)
+            self._stop_reason = f"{self._stop_reason}; on_stop continue: left flying in {t.mode}"
+            return
+        if not self._vehicle.in_control:
+            log.warning("on_stop %s: not commanded, the executive is not in control", self.on_stop)
+            self._stop_reason = f"{self._stop_reason}; on_stop {self.on_stop} not commanded (not in control)"
+            return
+        action = self._stop_action
+        mode = getattr(self._vehicle.modes, self.on_stop)
+        log.warning("on_stop %s: switching to %s", self.on_stop, mode)
+        action.setup(vehicle=self._vehicle)
+        deadline = self._clock() + STOP_ACTION_S
+        shown = False
+        while self._clock() < deadline:
+            t = self._snapshot()
+            blackboard.write("telemetry", t)
+            if t.mode == mode or t.on_ground:
+                shown = True
+                break
+            action.tick_once()
+            self._record(t, self._clock() - start)
+            self._wait(self.wake, self.period)
+            self.wake.clear()
+        action.stop(py_trees.common.Status.INVALID)
+        outcome = f"{mode} shown" if shown else f"{mode} not shown after {STOP_ACTION_S:g} s"
+        log.warning("on_stop %s: %s", self.on_stop, outcome)
+        self._stop_reason = f"{self._stop_reason}; on_stop {self.on_stop}: {outcome}"
+
+    # -- outcome -----------------------------------------------------------
+    def _tick_cost(self) -> dict[str, float] | None:
+        if not self.tick_seconds:
+            return None
+        ms = sorted(t * 1000 for t in self.tick_seconds)
+        return {"median": round(ms[len(ms) // 2], 3), "p99": round(ms[min(len(ms) - 1, int(len(ms) * 0.99))], 3),
+                "max": round(ms[-1], 3)}
+
+    def _result(self, duration: float) -> RunResult:
+        fired = list(blackboard.read("emergency") or ())
+        detail = blackboard.read("emergency_detail") or {}
+        plan = blackboard.read("mission_plan")
+        snapshot = self._snapshot()
+        # MonitorMission's progress, not the last snapshot's: after landing
+        # ArduPilot's MISSION_CURRENT goes back, and ITEM_REACHED lost in an outage never come.
+        progress = blackboard.read("progress")
+        if plan is not None and progress is None:
+            progress = plan.progress(snapshot.mission_reached, None)
+        if progress is not None:
+            total, reached, unconfirmed = progress.pois_total, progress.pois_reached, progress.pois_unconfirmed
+        else:
+            pois = blackboard.read("pois")
+            total, reached, unconfirmed = (len(pois) if pois else 0), 0, ()
+        upload = blackboard.read("upload")
+        route = blackboard.read("route")
+        common = dict(pois_total=total, pois_reached=reached, pois_unconfirmed=unconfirmed, duration_s=duration,
+                      ticks=self.ticks, route=route.summary() if route is not None else None,
+                      upload_s=upload.seconds if upload else None, emergencies=fired,
+                      link_outages=snapshot.link_outages, bad_frames=snapshot.bad_frames,
+                      tick_ms=self._tick_cost())
+        Status = py_trees.common.Status
+        if fired:
+            # The branch in charge at the end: the one with the highest priority (tree order).
+            branch = self._in_charge(fired)
+            code = EXIT_NO_LINK if branch == Emergency.LINK_LOST.value else EXIT_ABORTED
+            return RunResult("no_link" if code == EXIT_NO_LINK else "aborted",
+                             f"{branch}: {detail.get(branch, '')}".strip(), code,
+                             emergency=branch, **common)
+        if self._stop_reason is not None:
+            return RunResult("aborted", self._stop_reason, EXIT_ABORTED, **common)
+        if self.root.status == Status.SUCCESS:
+            return RunResult("completed", "mission completed", EXIT_COMPLETED, **common)
+        tip = self.root.tip()
+        reason = f"{tip.name}: {tip.feedback_message}" if tip is not None else "the tree failed"
+        return RunResult("aborted", reason, EXIT_ABORTED, **common)
+
+    def _in_charge(self, fired: list[str]) -> str:
+        order = [str(b) for b in (getattr(n, "branch", None) for n in self.root.iterate()) if b]
+        ranked = [b for b in fired if b in order]
+        if not ranked:
+            return fired[-1]
+        return min(ranked, key=order.index)

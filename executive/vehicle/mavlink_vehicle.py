@@ -1,0 +1,267 @@
+"""The vehicle interface: the only way behaviours act on the autopilot.
+
+Behaviours get it from ``setup(vehicle=...)``, call these methods and poll
+the handles they return (:class:`CommandHandle`, :class:`TransferHandle`)
+from ``update()``; the link's reader thread completes them. Unit tests give
+the leaves a fake that satisfies the same :class:`VehicleInterface`.
+
+Once :meth:`Vehicle.relinquish` is called (a pilot or the autopilot's own
+failsafe took over) nothing more is ever sent: every command comes back
+``NOT_IN_CONTROL`` and every transfer, upload or download, too, without
+touching the link.
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Callable, Protocol
+
+from pymavlink.dialects.v20 import ardupilotmega as mavlink
+
+from executive.autopilots.storage import storage_for
+from executive.mavlink.commands import CommandRequest, CommandResult
+from executive.mavlink.mission_items import MissionItem
+from executive.mavlink.mission_transfer import (
+    DEFAULT_TIMEOUTS,
+    MissionDownload,
+    MissionUpload,
+    RefusedTransfer,
+    TransferResult,
+    TransferTimeouts,
+)
+from executive.mavlink.names import command_name
+from executive.mavlink.telemetry import FLAVOUR_ARDUPILOT, FLAVOUR_PX4
+
+if TYPE_CHECKING:
+    from executive.mavlink.link import MavlinkLink
+
+log = logging.getLogger("bt_exec.vehicle")
+
+# PX4 sends its second COMMAND_ACK for DO_SET_MODE ~10 ms after the first (at 1x, on SITL);
+# a radio link adds its latency to both, so this is generous.
+PX4_SECOND_ACK_S = 0.3
+
+
+@dataclass(frozen=True)
+class ModeRoles:
+    """The autopilot's names for the modes the executive uses."""
+
+    arm: str  # the mode to arm in, under executive control, with position hold
+    mission: str
+    rtl: str
+    land: str
+    # Modes the autopilot switches to by itself as the mission's final item runs (not an override).
+    mission_end: tuple[str, ...] = ()
+
+
+MODE_ROLES = {
+    # ArduCopter arms in GUIDED (refused until the position estimate is good, unlike STABILIZE).
+    FLAVOUR_ARDUPILOT: ModeRoles(arm="GUIDED", mission="AUTO", rtl="RTL", land="LAND"),
+    # PX4 leaves AUTO.MISSION at the end: its RTL item switches to AUTO.RTL, and after a last
+    # item that does not return it holds in AUTO.LOITER (../shared/px4-sitl/README.md, measured).
+    FLAVOUR_PX4: ModeRoles(arm="LOITER", mission="MISSION", rtl="RTL", land="LAND",
+                           mission_end=("RTL", "LOITER", "LAND")),
+}
+
+
+class CommandHandle(Protocol):
+    """What a behaviour polls after asking for a command."""
+
+    @property
+    def name(self) -> str: ...
+    @property
+    def finished(self) -> bool: ...
+    @property
+    def result(self) -> CommandResult | None: ...
+    @property
+    def accepted(self) -> bool: ...
+    def cancel(self) -> None: ...
+
+
+class TransferHandle(Protocol):
+    """What a behaviour polls after asking for a mission transfer."""
+
+    @property
+    def kind(self) -> str: ...
+    @property
+    def finished(self) -> bool: ...
+    @property
+    def ok(self) -> bool: ...
+    @property
+    def outcome(self) -> TransferResult | None: ...
+    @property
+    def total(self) -> int: ...
+    @property
+    def done_items(self) -> int: ...
+    @property
+    def seconds(self) -> float | None: ...
+    @property
+    def last_item_requested(self) -> bool: ...
+    @property
+    def items(self) -> list[MissionItem]: ...
+    @property
+    def detail(self) -> str: ...
+
+
+class VehicleInterface(Protocol):
+    """Everything a behaviour may do to the autopilot: :class:`Vehicle`, or a test's fake."""
+
+    @property
+    def flavour(self) -> str | None: ...
+    @property
+    def modes(self) -> ModeRoles: ...
+    @property
+    def in_control(self) -> bool: ...
+    def set_mode(self, name: str) -> CommandHandle: ...
+    def arm(self, force: bool = False) -> CommandHandle: ...
+    def disarm(self, force: bool = False) -> CommandHandle: ...
+    def start_mission(self, first: int = 0, last: int = 0) -> CommandHandle: ...
+    def request_message(self, message_id: int) -> CommandHandle: ...
+    def mode_state(self) -> tuple[str | None, str | None]: ...
+    def upload_mission(self, items: list[MissionItem],
+                       timeouts: TransferTimeouts = DEFAULT_TIMEOUTS) -> TransferHandle: ...
+    def download_mission(self, timeouts: TransferTimeouts = DEFAULT_TIMEOUTS) -> TransferHandle: ...
+    def cancel_transfer(self, transfer: TransferHandle) -> None: ...
+    def relinquish(self, reason: str) -> None: ...
+
+
+class RefusedRequest:
+    """Stands in for a command that was never sent: after relinquish (NOT_IN_CONTROL),
+    or a mode this autopilot has no number for (UNSUPPORTED)."""
+
+    finished = True
+    progress = None
+    accepted = False
+
+    def __init__(self, command: int, result: CommandResult = CommandResult.NOT_IN_CONTROL) -> None:
+        self.command = command
+        self.result = result
+        self.name = command_name(command)
+
+    def cancel(self) -> None:
+        pass
+
+
+class Vehicle:
+    """Acts on the autopilot through a :class:`~executive.mavlink.link.MavlinkLink`."""
+
+    def __init__(self, link: MavlinkLink, clock: Callable[[], float] = time.monotonic) -> None:
+        self._link = link
+        self._clock = clock
+        self.commanded_mode: str | None = None
+        self.pending_mode: str | None = None
+        self._pending_mode_request: CommandRequest | None = None
+        self.relinquished_reason: str | None = None
+
+    # -- identity ------------------------------------------------------------
+    @property
+    def flavour(self) -> str | None:
+        return self._link.flavour
+
+    @property
+    def has_home_slot(self) -> bool:
+        """ArduPilot keeps mission seq 0 for home (AP_Mission); PX4 has no such slot."""
+        return storage_for(self.flavour).home_slot
+
+    @property
+    def modes(self) -> ModeRoles:
+        return MODE_ROLES.get(self.flavour or FLAVOUR_ARDUPILOT, MODE_ROLES[FLAVOUR_ARDUPILOT])
+
+    @property
+    def in_control(self) -> bool:
+        return self.relinquished_reason is None
+
+    # -- commands --------------------------------------------------------------
+    def command(self, command: int, *params: float, timeout_s: float = 1.0, retries: int = 3,
+                label: str = "", second_ack_s: float = 0.0) -> CommandRequest | RefusedRequest:
+        self._settle_mode()
+        if self.relinquished_reason is not None:
+            return RefusedRequest(command)
+        log.info("command %s %s", command_name(command), label or _fmt(params))
+        return CommandRequest(self._link, command, params, timeout_s, retries, second_ack_s).start(self._clock())
+
+    def set_mode(self, name: str) -> CommandRequest | RefusedRequest:
+        """MAV_CMD_DO_SET_MODE, answered by COMMAND_ACK (ArduPilot and PX4 both)."""
+        number = self._mode_params(name)
+        if number is None:
+            log.error("mode %s has no number on this autopilot (%s)", name, self.flavour)
+            return RefusedRequest(mavlink.MAV_CMD_DO_SET_MODE, CommandResult.UNSUPPORTED)
+        # PX4 acks DO_SET_MODE twice (ACCEPTED, then the real result): wait for the second.
+        second = PX4_SECOND_ACK_S if self.flavour == FLAVOUR_PX4 else 0.0
+        req = self.command(mavlink.MAV_CMD_DO_SET_MODE, *number, label=name, second_ack_s=second)
+        if isinstance(req, CommandRequest):
+            self.pending_mode = name
+            self._pending_mode_request = req
+        return req
+
+    def arm(self, force: bool = False) -> CommandRequest | RefusedRequest:
+        return self.command(mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 1, 21196 if force else 0)
+
+    def disarm(self, force: bool = False) -> CommandRequest | RefusedRequest:
+        # 21196 is the magic param2 that forces the change (MAV_CMD_COMPONENT_ARM_DISARM).
+        return self.command(mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 0, 21196 if force else 0)
+
+    def start_mission(self, first: int = 0, last: int = 0) -> CommandRequest | RefusedRequest:
+        return self.command(mavlink.MAV_CMD_MISSION_START, first, last)
+
+    def request_message(self, message_id: int) -> CommandRequest | RefusedRequest:
+        return self.command(mavlink.MAV_CMD_REQUEST_MESSAGE, message_id, retries=1)
+
+    def upload_mission(self, items: list[MissionItem],
+                       timeouts: TransferTimeouts = DEFAULT_TIMEOUTS) -> MissionUpload | RefusedTransfer:
+        if self.relinquished_reason is not None:
+            return RefusedTransfer("upload", TransferResult.NOT_IN_CONTROL, items)
+        self._link.store.forget_mission_progress()
+        upload = MissionUpload(self._link, items, timeouts=timeouts)
+        upload.start(self._clock())
+        return upload
+
+    def download_mission(self, timeouts: TransferTimeouts = DEFAULT_TIMEOUTS) -> MissionDownload | RefusedTransfer:
+        if self.relinquished_reason is not None:
+            return RefusedTransfer("download", TransferResult.NOT_IN_CONTROL)
+        download = MissionDownload(self._link, timeouts=timeouts)
+        download.start(self._clock())
+        return download
+
+    def cancel_transfer(self, transfer: TransferHandle) -> None:
+        if isinstance(transfer, (MissionUpload, MissionDownload)):
+            transfer.cancel(self._clock())
+
+    def relinquish(self, reason: str) -> None:
+        """Never command anything again in this run."""
+        if self.relinquished_reason is None:
+            self.relinquished_reason = reason
+            log.warning("executive stops commanding: %s", reason)
+
+    # -- modes -------------------------------------------------------------
+    def _settle_mode(self) -> None:
+        req = self._pending_mode_request
+        if req is not None and req.finished:
+            if req.accepted:
+                self.commanded_mode = self.pending_mode
+            self.pending_mode = None
+            self._pending_mode_request = None
+
+    def mode_state(self) -> tuple[str | None, str | None]:
+        """(last accepted commanded mode, mode of a request still pending)."""
+        self._settle_mode()
+        return self.commanded_mode, self.pending_mode
+
+    def _mode_params(self, name: str) -> tuple[float, ...] | None:
+        """DO_SET_MODE params: PX4 takes main and sub mode, ArduPilot one custom_mode."""
+        from pymavlink import mavutil  # loaded by the link already; `check` never needs it (or its numpy)
+        if self.flavour == FLAVOUR_PX4:
+            if name not in mavutil.px4_map:
+                return None
+            base, main, sub = mavutil.px4_map[name]
+            return (base, main, sub)
+        mapping = mavutil.mode_mapping_byname(self._link.vehicle_type or mavlink.MAV_TYPE_QUADROTOR)
+        if not mapping or name not in mapping:
+            return None
+        return (mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, mapping[name])
+
+
+def _fmt(params: tuple[float, ...]) -> str:
+    return "(" + ", ".join(f"{p:g}" for p in params) + ")" if params else ""
