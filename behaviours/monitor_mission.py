@@ -5,8 +5,8 @@ from __future__ import annotations
 import logging
 
 from behaviours.base import Leaf, Status
+from executive.mission.types import Progress
 from executive.schema.ports import Port, reads, updates
-from executive.tree.blackboard import Progress
 
 log = logging.getLogger("bt_exec.behaviours")
 MISSION_STATE_COMPLETE = 5  # MISSION_CURRENT.mission_state (PX4)

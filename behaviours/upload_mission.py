@@ -12,9 +12,9 @@ from executive.autopilots.storage import compare_readback, storage_for
 from executive.mavlink.mission_items import MissionItem
 from executive.mavlink.mission_transfer import TIMEOUT_PORTS, TransferResult, TransferTimeouts
 from executive.mavlink.telemetry import distance_m
+from executive.mission.types import UploadReport
 from executive.schema.ports import Port, reads, writes
-from executive.tree.blackboard import UploadReport
-from executive.vehicle.mavlink_vehicle import TransferHandle, VehicleInterface
+from executive.vehicle.mavlink_vehicle import TransferHandle
 
 log = logging.getLogger("bt_exec.behaviours")
 
@@ -66,11 +66,11 @@ class UploadMission(Leaf):
         self._download: TransferHandle | None = None
         if self.optional("in_flight"):
             self._download = self.vehicle.download_mission(self._timeouts)
-            self.cancel_on_halt = [_CancelTransfer(self.vehicle, self._download)]
+            self.cancel_on_halt = [self._download]
             self.feedback_message = "in flight already: reading the mission on board"
             return
         self._upload: TransferHandle = self.vehicle.upload_mission(self._items, self._timeouts)
-        self.cancel_on_halt = [_CancelTransfer(self.vehicle, self._upload)]
+        self.cancel_on_halt = [self._upload]
         self.feedback_message = f"uploading {len(self._items)} items"
 
     def update(self) -> Status:
@@ -97,7 +97,7 @@ class UploadMission(Leaf):
             return Status.SUCCESS
         if self._download is None:
             self._download = self.vehicle.download_mission(self._timeouts)
-            self.cancel_on_halt = [_CancelTransfer(self.vehicle, self._download)]
+            self.cancel_on_halt = [self._download]
             self.feedback_message = f"verifying {up.total} items"
             return Status.RUNNING
         down = self._download
@@ -170,15 +170,3 @@ def _takeoff_as_flown(planned: list[MissionItem], stored: list[MissionItem]) -> 
                 out[seq] = dataclasses.replace(item, x=stored[seq].x, y=stored[seq].y)
             break
     return out
-
-
-class _CancelTransfer:
-    """A transfer under way, cancelled through the vehicle interface if the leaf is halted."""
-
-    def __init__(self, vehicle: VehicleInterface, transfer: TransferHandle) -> None:
-        self._vehicle, self._transfer = vehicle, transfer
-
-    def cancel(self) -> None:
-        if not self._transfer.finished:
-            log.info("mission %s cancelled", self._transfer.kind)
-            self._vehicle.cancel_transfer(self._transfer)

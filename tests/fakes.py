@@ -76,7 +76,9 @@ class FakeRequest:
 
 
 class FakeTransfer:
-    def __init__(self, kind: str, items: list[MissionItem] | None = None) -> None:
+    def __init__(self, kind: str, items: list[MissionItem] | None = None,
+                 sent: list[tuple[Any, ...]] | None = None) -> None:
+        self._sent = sent if sent is not None else []
         self.kind = kind
         self.items = list(items or [])
         self.total = len(self.items)
@@ -101,6 +103,13 @@ class FakeTransfer:
         self.done_items = self.total if self.outcome is TransferResult.ACCEPTED else self.done_items
         self.seconds = seconds
         self.finished = True
+
+    def cancel(self) -> None:
+        if self.finished:
+            return
+        self._sent.append(("cancel", self.kind))
+        self.cancelled = True
+        self.finish(TransferResult.CANCELLED)
 
 
 class FakeVehicle:
@@ -165,28 +174,23 @@ class FakeVehicle:
 
     def upload_mission(self, items: list[MissionItem], timeouts: TransferTimeouts = DEFAULT_TIMEOUTS) -> FakeTransfer:
         if self.relinquished_reason is not None:
-            t = FakeTransfer("upload", items)
+            t = FakeTransfer("upload", items, self.sent)
             t.finish(TransferResult.NOT_IN_CONTROL)
             return t
         self.sent.append(("upload", len(items)))
-        t = FakeTransfer("upload", items)
+        t = FakeTransfer("upload", items, self.sent)
         self.transfers.append(t)
         return t
 
     def download_mission(self, timeouts: TransferTimeouts = DEFAULT_TIMEOUTS) -> FakeTransfer:
         if self.relinquished_reason is not None:
-            t = FakeTransfer("download")
+            t = FakeTransfer("download", sent=self.sent)
             t.finish(TransferResult.NOT_IN_CONTROL)
             return t
         self.sent.append(("download",))
-        t = FakeTransfer("download")
+        t = FakeTransfer("download", sent=self.sent)
         self.transfers.append(t)
         return t
-
-    def cancel_transfer(self, transfer: Any) -> None:
-        self.sent.append(("cancel", transfer.kind))
-        transfer.cancelled = True
-        transfer.finish(TransferResult.CANCELLED)
 
     def relinquish(self, reason: str) -> None:
         self.relinquished_reason = reason

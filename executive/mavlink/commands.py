@@ -11,14 +11,12 @@ from __future__ import annotations
 import enum
 import logging
 import threading
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
+from executive.mavlink.endpoint import Endpoint
 from executive.mavlink.names import command_name
-
-if TYPE_CHECKING:
-    from executive.mavlink.link import MavlinkLink
 
 log = logging.getLogger("bt_exec.command")
 
@@ -61,9 +59,9 @@ class CommandRequest:
     (TEMPORARILY_REJECTED for a mode it cannot enter) about 10 ms later.
     """
 
-    def __init__(self, link: MavlinkLink, command: int, params: tuple[float, ...] = (),
+    def __init__(self, endpoint: Endpoint, command: int, params: tuple[float, ...] = (),
                  timeout_s: float = 1.0, retries: int = 3, second_ack_s: float = 0.0) -> None:
-        self._link = link
+        self._endpoint = endpoint
         self.command = command
         self.params = tuple(params) + (0.0,) * (7 - len(params))
         self.timeout_s = timeout_s
@@ -88,16 +86,16 @@ class CommandRequest:
 
     def start(self, now: float) -> "CommandRequest":
         self._deadline = now + self.timeout_s
-        self._link.add_handler(self)  # before sending: the ack may beat us back
+        self._endpoint.add_handler(self)  # before sending: the ack may beat us back
         self._send()
         return self
 
     def _send(self) -> None:
-        self._link.send(self._link.mav.command_long_encode(
-            self._link.target_system, self._link.target_component, self.command,
+        self._endpoint.send(self._endpoint.mav.command_long_encode(
+            self._endpoint.target_system, self._endpoint.target_component, self.command,
             self._confirmation, *self.params))
 
-    def cancel(self) -> None:
+    def cancel(self, now: float | None = None) -> None:
         with self._lock:
             if not self.finished:
                 self.result = CommandResult.CLIENT_CANCELLED
@@ -110,12 +108,12 @@ class CommandRequest:
             self.result = CommandResult.INTERNAL_ERROR
             self.detail = reason
             self.finished = True
-        self._link.notify()
+        self._endpoint.notify()
         log.error("%s -> %s", self.name, reason)
 
     def on_message(self, msg: Any, now: float) -> None:
         if msg.get_type() != "COMMAND_ACK" or msg.command != self.command \
-                or not self._link.addressed_to_us(msg):
+                or not self._endpoint.addressed_to_us(msg):
             return
         with self._lock:
             if self.finished:
@@ -130,7 +128,7 @@ class CommandRequest:
                 return
             self.result = result
             self.finished = True
-        self._link.notify()
+        self._endpoint.notify()
         log.info("%s -> %s", self.name, result.name if self.finished else "ACCEPTED (provisional)")
 
     def on_timer(self, now: float) -> None:
@@ -141,7 +139,7 @@ class CommandRequest:
                 if now >= self._provisional_until:  # no second answer: the first stands
                     self.result = CommandResult.ACCEPTED
                     self.finished = True
-                    self._link.notify()
+                    self._endpoint.notify()
                 return
             if now < self._deadline:
                 return
@@ -149,7 +147,7 @@ class CommandRequest:
                 self.result = CommandResult.TIMEOUT
                 self.finished = True
                 log.warning("%s -> no COMMAND_ACK after %d tries", self.name, self._confirmation + 1)
-                self._link.notify()
+                self._endpoint.notify()
                 return
             self._confirmation += 1
             self._deadline = now + self.timeout_s

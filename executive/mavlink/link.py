@@ -14,11 +14,12 @@ import logging
 import threading
 import time
 from dataclasses import dataclass
-from typing import Any, Callable, Protocol
+from typing import Any, Callable
 
 from pymavlink import mavutil
 
 from executive.mavlink import signing
+from executive.mavlink.endpoint import ProtocolHandler
 from executive.mavlink.mission_transfer import TransferQueue
 from executive.mavlink.telemetry import FLAVOUR_ARDUPILOT, TelemetryStore, flavour_of
 from executive.mavlink.tlog import TelemetryLog
@@ -68,22 +69,6 @@ STREAM_REQUEST_ATTEMPTS = 3
 
 class LinkError(Exception):
     """The port could not be opened, or no autopilot answered."""
-
-
-class ProtocolHandler(Protocol):
-    """A protocol exchange driven by the reader thread (a command, a mission transfer).
-
-    ``abort`` ends the exchange with a result that says ``reason``: the reader calls it when ``on_message`` or
-    ``on_timer`` raised, so a handler's bug ends that exchange only, never the link.
-    """
-
-    finished: bool
-
-    def on_message(self, msg: Any, now: float) -> None: ...
-
-    def on_timer(self, now: float) -> None: ...
-
-    def abort(self, reason: str, now: float) -> None: ...
 
 
 @dataclass

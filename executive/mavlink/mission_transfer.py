@@ -26,18 +26,17 @@ from __future__ import annotations
 import enum
 import logging
 import threading
+import time
 from collections import deque
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
+from executive.mavlink.endpoint import Endpoint
 from executive.mavlink.mission_items import MissionItem
 from executive.mavlink.names import command_name, mission_result_name
 from executive.schema.ports import Port
-
-if TYPE_CHECKING:
-    from executive.mavlink.link import MavlinkLink
 
 log = logging.getLogger("bt_exec.mission")
 
@@ -104,6 +103,16 @@ class TransferResult(str, enum.Enum):
             return cls.ERROR
 
 
+class TransferStep(enum.Enum):
+    """Where a transfer is: waiting for its turn, for the first answer, in the items, or ended."""
+
+    IDLE = "idle"  # queued behind another transfer, or not started
+    COUNT = "count"  # upload: MISSION_COUNT sent, waiting for the first request
+    LIST = "list"  # download: MISSION_REQUEST_LIST sent, waiting for MISSION_COUNT
+    ITEMS = "items"  # items going one by one
+    DONE = "done"
+
+
 def check_upload(items: list[MissionItem], mission_type: int) -> str | None:
     """Why ``items`` must not be sent, or None: checked before MISSION_COUNT.
 
@@ -132,7 +141,7 @@ class RefusedTransfer:
     seconds = None
     done_items = 0
     last_item_requested = False
-    step = "done"
+    step = TransferStep.DONE
 
     def __init__(self, kind: str, outcome: TransferResult, items: list[MissionItem] | None = None,
                  detail: str = "") -> None:
@@ -142,7 +151,7 @@ class RefusedTransfer:
         self.total = len(self.items)
         self.detail = detail
 
-    def cancel(self, now: float) -> None:
+    def cancel(self, now: float | None = None) -> None:
         pass
 
 
@@ -193,9 +202,10 @@ class MissionTransfer:
 
     kind = "transfer"
 
-    def __init__(self, link: MavlinkLink, mission_type: int = mavlink.MAV_MISSION_TYPE_MISSION,
-                 timeouts: TransferTimeouts = DEFAULT_TIMEOUTS) -> None:
-        self._link = link
+    def __init__(self, endpoint: Endpoint, mission_type: int = mavlink.MAV_MISSION_TYPE_MISSION,
+                 timeouts: TransferTimeouts = DEFAULT_TIMEOUTS, queue: TransferQueue | None = None) -> None:
+        self._endpoint = endpoint
+        self._queue = queue
         self.mission_type = mission_type
         self.timeouts = timeouts
         self.outcome: TransferResult | None = None
@@ -206,7 +216,7 @@ class MissionTransfer:
         self.started_at: float | None = None
         self.ended_at: float | None = None
         self.finished = False
-        self.step = "idle"
+        self.step = TransferStep.IDLE
         self._deadline = 0.0
         self._retries_left = timeouts.retries
         self._progress_at = 0.0
@@ -227,12 +237,16 @@ class MissionTransfer:
         return False
 
     def start(self, now: float) -> "MissionTransfer":
-        """Queue the transfer on its link; it begins at once unless another is under way."""
-        self._link.transfers.submit(self, now)
+        """Begin, or with a queue, queue it: it begins at once unless another is under way."""
+        if self._queue is None:
+            self._begin(now)
+        else:
+            self._queue.submit(self, now)
         return self
 
-    def cancel(self, now: float) -> None:
+    def cancel(self, now: float | None = None) -> None:
         """Stop the transfer; tell the autopilot so it does not wait for us."""
+        now = time.monotonic() if now is None else now
         with self._lock:
             if self.finished:
                 return
@@ -257,12 +271,13 @@ class MissionTransfer:
     def _finish(self, outcome: TransferResult, now: float) -> None:
         self.outcome = outcome
         self.ended_at = now
-        self.step = "done"
+        self.step = TransferStep.DONE
         self.finished = True
-        self._link.notify()
+        self._endpoint.notify()
         log.info("mission %s %s after %.2f s (%d/%d items)", self.kind, outcome,
                  now - (self.started_at or now), self.done_items, self.total)
-        self._link.transfers.finished(self, now)
+        if self._queue is not None:
+            self._queue.finished(self, now)
 
     def _arm_timer(self, now: float, timeout_s: float, progressed: bool) -> None:
         self._deadline = now + timeout_s
@@ -276,12 +291,12 @@ class MissionTransfer:
         return self.timeouts.timeout_s * (self.timeouts.retries + 1)
 
     def _send_ack(self, result: int) -> None:
-        self._link.send(self._link.mav.mission_ack_encode(
-            self._link.target_system, self._link.target_component, result, self.mission_type))
+        self._endpoint.send(self._endpoint.mav.mission_ack_encode(
+            self._endpoint.target_system, self._endpoint.target_component, result, self.mission_type))
 
     def _for_us(self, msg: Any) -> bool:
         # QGroundControl may be talking to the same autopilot over the same router.
-        return getattr(msg, "mission_type", 0) == self.mission_type and self._link.addressed_to_us(msg)
+        return getattr(msg, "mission_type", 0) == self.mission_type and self._endpoint.addressed_to_us(msg)
 
     def on_timer(self, now: float) -> None:
         with self._lock:
@@ -292,7 +307,7 @@ class MissionTransfer:
                 return
             self._retries_left -= 1
             self._deadline = now + self._current_timeout()
-            log.debug("mission %s: timeout in step %s, retrying", self.kind, self.step)
+            log.debug("mission %s: timeout in step %s, retrying", self.kind, self.step.value)
             self._resend()
 
     def _current_timeout(self) -> float:
@@ -307,8 +322,8 @@ class MissionUpload(MissionTransfer):
 
     kind = "upload"
 
-    def __init__(self, link: MavlinkLink, items: list[MissionItem], **kw: Any) -> None:
-        super().__init__(link, **kw)
+    def __init__(self, endpoint: Endpoint, items: list[MissionItem], **kw: Any) -> None:
+        super().__init__(endpoint, **kw)
         self.items = list(items)
         self.total = len(self.items)
         self._highest = -1
@@ -326,22 +341,22 @@ class MissionUpload(MissionTransfer):
             with self._lock:
                 self._finish(TransferResult.INVALID_MISSION, now)
             return
-        self.step = "count"
+        self.step = TransferStep.COUNT
         self._arm_timer(now, self.timeouts.timeout_s, progressed=True)
-        self._link.add_handler(self)  # before sending: the answer may beat us back
+        self._endpoint.add_handler(self)  # before sending: the answer may beat us back
         self._send_count()
 
     def _send_count(self) -> None:
-        self._link.send(self._link.mav.mission_count_encode(
-            self._link.target_system, self._link.target_component, self.total, self.mission_type))
+        self._endpoint.send(self._endpoint.mav.mission_count_encode(
+            self._endpoint.target_system, self._endpoint.target_component, self.total, self.mission_type))
 
     def _send_item(self, seq: int, legacy: bool) -> None:
         self._last_sent = (seq, legacy)
         if seq == self.total - 1:
             self._last_item_sends += 1
         # Transfers start after discovery, so the target is known.
-        ts, tc = self._link.target_system or 0, self._link.target_component or 0
-        self._link.send(self.items[seq].encode(self._link.mav, ts, tc, seq, legacy))
+        ts, tc = self._endpoint.target_system or 0, self._endpoint.target_component or 0
+        self._endpoint.send(self.items[seq].encode(self._endpoint.mav, ts, tc, seq, legacy))
 
     @property
     def last_item_requested(self) -> bool:
@@ -402,7 +417,7 @@ class MissionUpload(MissionTransfer):
             if progressed:
                 self._highest = seq
                 self.done_items = seq  # items before this one were delivered
-                self.step = "items"
+                self.step = TransferStep.ITEMS
             self._arm_timer(now, self._current_timeout(), progressed)
             self._send_item(seq, legacy=(kind == "MISSION_REQUEST" and self.timeouts.legacy_items))
 
@@ -412,29 +427,29 @@ class MissionDownload(MissionTransfer):
 
     kind = "download"
 
-    def __init__(self, link: MavlinkLink, **kw: Any) -> None:
-        super().__init__(link, **kw)
+    def __init__(self, endpoint: Endpoint, **kw: Any) -> None:
+        super().__init__(endpoint, **kw)
 
     def _begin(self, now: float) -> None:
         self.started_at = now
-        self.step = "list"
+        self.step = TransferStep.LIST
         self._arm_timer(now, self.timeouts.timeout_s, progressed=True)
-        self._link.add_handler(self)
+        self._endpoint.add_handler(self)
         self._send_list()
 
     def _send_list(self) -> None:
-        self._link.send(self._link.mav.mission_request_list_encode(
-            self._link.target_system, self._link.target_component, self.mission_type))
+        self._endpoint.send(self._endpoint.mav.mission_request_list_encode(
+            self._endpoint.target_system, self._endpoint.target_component, self.mission_type))
 
     def _request(self, seq: int) -> None:
-        self._link.send(self._link.mav.mission_request_int_encode(
-            self._link.target_system, self._link.target_component, seq, self.mission_type))
+        self._endpoint.send(self._endpoint.mav.mission_request_int_encode(
+            self._endpoint.target_system, self._endpoint.target_component, seq, self.mission_type))
 
     def _current_timeout(self) -> float:
-        return self.timeouts.timeout_s if self.step == "list" else self.timeouts.item_timeout_s
+        return self.timeouts.timeout_s if self.step is TransferStep.LIST else self.timeouts.item_timeout_s
 
     def _resend(self) -> None:
-        if self.step == "list":
+        if self.step is TransferStep.LIST:
             self._send_list()
         else:
             self._request(len(self.items))
@@ -452,18 +467,18 @@ class MissionDownload(MissionTransfer):
                     self._finish(TransferResult.from_mav(msg.type), now)
                 return
             if kind == "MISSION_COUNT":
-                if self.step != "list":
+                if self.step is not TransferStep.LIST:
                     return  # a duplicate answer to our MISSION_REQUEST_LIST
                 self.total = msg.count
                 if self.total == 0:
                     self._send_ack(mavlink.MAV_MISSION_ACCEPTED)
                     self._finish(TransferResult.ACCEPTED, now)
                     return
-                self.step = "items"
+                self.step = TransferStep.ITEMS
                 self._arm_timer(now, self.timeouts.item_timeout_s, progressed=True)
                 self._request(0)
                 return
-            if self.step != "items" or msg.seq != len(self.items):
+            if self.step is not TransferStep.ITEMS or msg.seq != len(self.items):
                 return  # duplicate or out of order: the right one is asked for again on timeout
             self.items.append(MissionItem.from_message(msg))
             self.done_items = len(self.items)

@@ -14,8 +14,7 @@ from executive.autopilots.storage import ignored_fields, storage_for
 from executive.mavlink.mission_items import MissionItem, home_placeholder
 from executive.mavlink.telemetry import FLAVOUR_ARDUPILOT, FLAVOUR_PX4
 from executive.mission.files.document import LANDING_COMMANDS, POI_COMMANDS, MissionDocument
-from executive.mission.pois import Poi
-from executive.tree.blackboard import MissionPlan
+from executive.mission.types import MissionPlan, Poi
 
 
 @dataclass(frozen=True)

@@ -11,9 +11,8 @@ from dataclasses import dataclass
 
 from executive.mission.builder import BuildParameters, build_mission, mission_from_file
 from executive.mission.files import MissionDocument, SourceItem
-from executive.mission.pois import Poi
 from executive.mission.route import RouteParameters, RoutePlan, beyond_fence, plan_pois
-from executive.tree.blackboard import MissionPlan
+from executive.mission.types import MissionPlan, Poi
 
 
 @dataclass(frozen=True)

@@ -8,31 +8,15 @@ photo}`` maps.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from executive.mission.types import Poi, check_poi_position
 from executive.schema.yaml_source import Located, SchemaError
 
 if TYPE_CHECKING:
     from executive.mission.files import MissionDocument
-
-@dataclass(frozen=True)
-class Poi:
-    """A point of interest. ``alt``, ``hold_s`` and ``photo`` left None take the mission's own."""
-
-    lat: float
-    lon: float
-    photo: bool | None = None
-    alt: float | None = None  # metres above home
-    hold_s: float | None = None
-    name: str | None = None
-    where: str = field(default="", compare=False)  # file:line (or byte offset, or JSON path) it came from
-
-    def label(self, number: int) -> str:
-        """"PoI 3 'tower'" for messages (``number`` is 1-based)."""
-        return f"PoI {number}" + (f" {self.name!r}" if self.name else "")
-
 
 USES = ("pois", "mission")
 
@@ -67,25 +51,6 @@ class PoiSource:
         if self.inline is not None:
             return f"{len(self.inline)} inline PoIs"
         return f"{self.path} ({self.format}, use {self.use})" if self.use != "pois" else f"{self.path}"
-
-
-def check_coordinate(lat: float, lon: float) -> str | None:
-    """Why (lat, lon) is no place on Earth, or None."""
-    if not (math.isfinite(lat) and math.isfinite(lon)):
-        return f"coordinate ({lat}, {lon}) is not a finite number"
-    if not -90.0 <= lat <= 90.0:
-        return f"latitude {lat} is outside -90..90"
-    if not -180.0 <= lon <= 180.0:
-        return f"longitude {lon} is outside -180..180"
-    return None
-
-
-def check_poi_position(lat: float, lon: float) -> str | None:
-    """Why (lat, lon) cannot be a PoI: no place on Earth, or 0/0 (which PoI formats never mean)."""
-    problem = check_coordinate(lat, lon)
-    if problem is None and lat == 0.0 and lon == 0.0:
-        return "position 0, 0 (in the Gulf of Guinea) is an unset coordinate, not a PoI"
-    return problem
 
 
 INLINE_FIELDS = {"lat": "degrees", "lon": "degrees", "alt": "metres above home", "hold_s": "seconds",

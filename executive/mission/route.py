@@ -413,7 +413,7 @@ class RouteParameters:
 
 def plan_pois(pois: Sequence[Any], start: tuple[float, float], p: RouteParameters,
               keep_order: bool = False) -> tuple[list[Any], RoutePlan]:
-    """``pois`` (executive.mission.pois.Poi) in flight order, and the route with its estimated flight."""
+    """``pois`` (executive.mission.types.Poi) in flight order, and the route with its estimated flight."""
     method = "as-given" if keep_order else p.method
     closed = p.end == "rtl"
     route = plan_route(start, [(poi.lat, poi.lon) for poi in pois], method, closed)

@@ -103,6 +103,8 @@ class TransferHandle(Protocol):
     def items(self) -> list[MissionItem]: ...
     @property
     def detail(self) -> str: ...
+    def cancel(self) -> None:
+        """Stop the transfer (the autopilot is told); nothing if it has ended."""
 
 
 class VehicleInterface(Protocol):
@@ -123,7 +125,6 @@ class VehicleInterface(Protocol):
     def upload_mission(self, items: list[MissionItem],
                        timeouts: TransferTimeouts = DEFAULT_TIMEOUTS) -> TransferHandle: ...
     def download_mission(self, timeouts: TransferTimeouts = DEFAULT_TIMEOUTS) -> TransferHandle: ...
-    def cancel_transfer(self, transfer: TransferHandle) -> None: ...
     def relinquish(self, reason: str) -> None: ...
 
 
@@ -214,20 +215,16 @@ class Vehicle:
         if self.relinquished_reason is not None:
             return RefusedTransfer("upload", TransferResult.NOT_IN_CONTROL, items)
         self._link.store.forget_mission_progress()
-        upload = MissionUpload(self._link, items, timeouts=timeouts)
+        upload = MissionUpload(self._link, items, timeouts=timeouts, queue=self._link.transfers)
         upload.start(self._clock())
         return upload
 
     def download_mission(self, timeouts: TransferTimeouts = DEFAULT_TIMEOUTS) -> MissionDownload | RefusedTransfer:
         if self.relinquished_reason is not None:
             return RefusedTransfer("download", TransferResult.NOT_IN_CONTROL)
-        download = MissionDownload(self._link, timeouts=timeouts)
+        download = MissionDownload(self._link, timeouts=timeouts, queue=self._link.transfers)
         download.start(self._clock())
         return download
-
-    def cancel_transfer(self, transfer: TransferHandle) -> None:
-        if isinstance(transfer, (MissionUpload, MissionDownload)):
-            transfer.cancel(self._clock())
 
     def relinquish(self, reason: str) -> None:
         """Never command anything again in this run."""

@@ -4,7 +4,7 @@ import pytest
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from behaviours import BuildMission
-from executive.mission.pois import Poi
+from executive.mission.types import Poi
 from executive.schema.ports import PortError
 from tests.fakes import FLAVOUR_PX4, Board, FakeVehicle, Status
 

@@ -95,7 +95,8 @@ def _answer_everything(board):
 
 
 def test_link_loss_holds_the_mission_and_never_repeats_preflight(board, survey, tmp_path):
-    from executive.mission.pois import Poi, PoiSource
+    from executive.mission.pois import PoiSource
+    from executive.mission.types import Poi
     from executive.tree.blackboard import MissionContext
     board.put("mission", MissionContext("m", PoiSource(inline=(Poi(-30.0724, -51.1194),))))
     t = 0.0

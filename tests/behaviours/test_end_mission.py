@@ -1,6 +1,6 @@
 from behaviours import EndMission
 from executive.mavlink.mission_items import MissionItem
-from executive.tree.blackboard import MissionPlan
+from executive.mission.types import MissionPlan
 from tests.fakes import ACCEPTED, FLAVOUR_PX4, Board, FakeVehicle, Status, flying
 
 ITEMS = (MissionItem(16), MissionItem(22), MissionItem(16), MissionItem(16))

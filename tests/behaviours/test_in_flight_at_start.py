@@ -4,7 +4,7 @@ mission on board is attached to if it is this one, else the executive only watch
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from behaviours import Arm, StartMission, UploadMission, WaitStandby
-from executive.tree.blackboard import MissionPlan
+from executive.mission.types import MissionPlan
 from tests.behaviours.test_upload_mission import AP_BACK, ITEMS
 from tests.fakes import Status, flying, snapshot
 

@@ -74,7 +74,7 @@ def test_link_down_is_not_an_override(board):
 # -- PX4 leaves AUTO.MISSION by itself at the end of a mission ------------------------
 def _px4_flying_the_survey():
     from executive.mavlink.mission_items import MissionItem
-    from executive.tree.blackboard import MissionPlan
+    from executive.mission.types import MissionPlan
     from tests.fakes import FLAVOUR_PX4, Board, FakeVehicle
     board = Board(FakeVehicle(FLAVOUR_PX4))
     items = tuple(MissionItem(16) for _ in range(12)) + (MissionItem(20),)
@@ -128,7 +128,7 @@ def test_px4_a_pilot_mode_at_the_end_is_still_an_override():
 
 def test_ardupilot_stays_in_auto_for_its_rtl_item_so_rtl_is_an_override(board):
     from executive.mavlink.mission_items import MissionItem
-    from executive.tree.blackboard import MissionPlan
+    from executive.mission.types import MissionPlan
     board.put("mission_plan", MissionPlan(tuple(MissionItem(16) for _ in range(4)), (2,), end_seq=3,
                                           home_slot=True))
     b = PilotOverride()

@@ -4,7 +4,7 @@ import pytest
 
 from behaviours import PlanRoute
 from executive.mission.files import MissionDocument
-from executive.mission.pois import Poi
+from executive.mission.types import Poi
 from tests.fakes import Status
 
 

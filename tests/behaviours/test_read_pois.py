@@ -1,7 +1,8 @@
 import struct
 
 from behaviours import ReadPOIs
-from executive.mission.pois import Poi, PoiSource
+from executive.mission.pois import PoiSource
+from executive.mission.types import Poi
 from executive.tree.blackboard import MissionContext
 from tests.fakes import Status
 

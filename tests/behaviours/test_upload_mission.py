@@ -2,7 +2,7 @@ from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from behaviours import UploadMission
 from executive.mavlink.mission_items import MissionItem, home_placeholder
-from executive.tree.blackboard import MissionPlan
+from executive.mission.types import MissionPlan
 from tests.fakes import Status
 
 ITEMS = (home_placeholder(), MissionItem.at(mavlink.MAV_CMD_NAV_TAKEOFF, 0, 0, 40),

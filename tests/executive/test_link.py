@@ -148,7 +148,7 @@ def test_replies_to_another_ground_station_are_not_ours(peer, link):
     peer.me.command_ack_send(M.MAV_CMD_DO_SET_MODE, M.MAV_RESULT_ACCEPTED, 0, 0, 1, 191)
     assert _wait(lambda: req.finished)
     assert req.accepted
-    v.cancel_transfer(up)
+    up.cancel()
 
 
 def test_no_fallback_when_streams_flow(make_sim, connect):

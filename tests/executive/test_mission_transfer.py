@@ -177,7 +177,7 @@ def test_cancel_tells_the_autopilot(connect):
         v = Vehicle(connect(f"udpout:127.0.0.1:{peer.port}"))
         up = v.upload_mission(_items(3))
         time.sleep(0.1)
-        v.cancel_transfer(up)
+        up.cancel()
         assert up.outcome is TransferResult.CANCELLED
         end = time.monotonic() + 2
         while time.monotonic() < end and not [m for m in peer.got if m.get_type() == "MISSION_ACK"]:

@@ -106,7 +106,7 @@ def test_one_transfer_at_a_time_on_a_link():
     first = v.upload_mission([MissionItem(16)] * 2)
     second = v.download_mission()
     assert [m.get_type() for m in link.sent] == ["MISSION_COUNT"]  # the download waits
-    v.cancel_transfer(first)
+    first.cancel()
     assert first.outcome is TransferResult.CANCELLED
     assert [m.get_type() for m in link.sent] == ["MISSION_COUNT", "MISSION_ACK", "MISSION_REQUEST_LIST"]
     assert not second.finished
@@ -117,7 +117,7 @@ def test_a_queued_transfer_cancelled_before_it_began_sends_nothing():
     v = Vehicle(link, clock=lambda: 0.0)
     v.upload_mission([MissionItem(16)])
     queued = v.download_mission()
-    v.cancel_transfer(queued)
+    queued.cancel()
     assert queued.outcome is TransferResult.CANCELLED
     assert [m.get_type() for m in link.sent] == ["MISSION_COUNT"]
 

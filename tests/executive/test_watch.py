@@ -4,8 +4,8 @@ import io
 
 import py_trees
 
+from executive.mission.types import Progress
 from executive.review.watch import CLEAR, LiveView, progress_bar, status_line
-from executive.tree.blackboard import Progress
 from tests.fakes import flying, snapshot
 
 

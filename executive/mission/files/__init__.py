@@ -13,7 +13,7 @@ from pathlib import Path
 
 from executive.mission.files import binary_poi, csv_pois, geojson, qgc_plan, wpl
 from executive.mission.files.document import FenceShape, MissionDocument, SourceItem, pois_from_items
-from executive.mission.pois import Poi
+from executive.mission.types import Poi
 from executive.schema.json_source import load_json
 from executive.schema.yaml_source import Problems, SchemaError
 

@@ -6,7 +6,7 @@ import struct
 from pathlib import Path
 
 from executive.mission.files.document import MissionDocument
-from executive.mission.pois import Poi, check_poi_position
+from executive.mission.types import Poi, check_poi_position
 from executive.schema.yaml_source import SchemaError
 
 LAYOUTS = {"float64": "<dd", "float32": "<ff"}

@@ -19,7 +19,7 @@ from executive.mission.files.document import (
     MissionDocument,
     SourceItem,
 )
-from executive.mission.pois import Poi
+from executive.mission.types import Poi
 from executive.schema.yaml_source import SchemaError
 
 MIN_ALTITUDE_M = 1.0

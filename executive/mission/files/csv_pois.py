@@ -8,7 +8,7 @@ import math
 from pathlib import Path
 
 from executive.mission.files.document import MissionDocument
-from executive.mission.pois import Poi, check_poi_position
+from executive.mission.types import Poi, check_poi_position
 from executive.schema.yaml_source import Problems, SchemaError
 
 # Header names GIS tools write for the same column.

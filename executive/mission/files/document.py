@@ -16,7 +16,7 @@ from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from executive.mavlink.mission_items import MissionItem
 from executive.mavlink.names import command_name
-from executive.mission.pois import Poi
+from executive.mission.types import Poi
 
 Params = tuple[float, float, float, float, float, float, float]
 

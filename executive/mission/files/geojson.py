@@ -11,7 +11,7 @@ from pathlib import Path
 from typing import Any
 
 from executive.mission.files.document import MissionDocument
-from executive.mission.pois import Poi, check_poi_position
+from executive.mission.types import Poi, check_poi_position
 from executive.schema.json_source import load_json, where
 from executive.schema.yaml_source import Problems, SchemaError
 

@@ -29,7 +29,7 @@ from executive.mission.files.document import (
     MissionDocument,
     SourceItem,
 )
-from executive.mission.pois import check_coordinate
+from executive.mission.types import check_coordinate
 from executive.schema.yaml_source import Problems, SchemaError
 
 HEADER = re.compile(r"^QGC\s+WPL\s+(\d+)\s*$")

@@ -8,7 +8,7 @@ import pytest
 
 from executive.mission.files import read_mission_file, write_mission_file
 from executive.mission.files.document import SourceItem
-from executive.mission.pois import Poi
+from executive.mission.types import Poi
 from executive.schema.yaml_source import Problems
 
 WPL = "QGC WPL 110\n0\t1\t0\t16\t0\t0\t0\t0\t-30.0732\t-51.1178\t10\t1\n" \

@@ -1,0 +1,95 @@
+"""The mission's value types: PoIs, the plan that goes up, progress through it, and how the upload went."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+from executive.mavlink.mission_items import MissionItem
+from executive.mavlink.mission_transfer import TransferResult
+
+
+@dataclass(frozen=True)
+class Poi:
+    """A point of interest. ``alt``, ``hold_s`` and ``photo`` left None take the mission's own."""
+
+    lat: float
+    lon: float
+    photo: bool | None = None
+    alt: float | None = None  # metres above home
+    hold_s: float | None = None
+    name: str | None = None
+    where: str = field(default="", compare=False)  # file:line (or byte offset, or JSON path) it came from
+
+    def label(self, number: int) -> str:
+        """"PoI 3 'tower'" for messages (``number`` is 1-based)."""
+        return f"PoI {number}" + (f" {self.name!r}" if self.name else "")
+
+
+def check_coordinate(lat: float, lon: float) -> str | None:
+    """Why (lat, lon) is no place on Earth, or None."""
+    if not (math.isfinite(lat) and math.isfinite(lon)):
+        return f"coordinate ({lat}, {lon}) is not a finite number"
+    if not -90.0 <= lat <= 90.0:
+        return f"latitude {lat} is outside -90..90"
+    if not -180.0 <= lon <= 180.0:
+        return f"longitude {lon} is outside -180..180"
+    return None
+
+
+def check_poi_position(lat: float, lon: float) -> str | None:
+    """Why (lat, lon) cannot be a PoI: no place on Earth, or 0/0 (which PoI formats never mean)."""
+    problem = check_coordinate(lat, lon)
+    if problem is None and lat == 0.0 and lon == 0.0:
+        return "position 0, 0 (in the Gulf of Guinea) is an unset coordinate, not a PoI"
+    return problem
+
+
+@dataclass(frozen=True)
+class MissionPlan:
+    items: tuple[MissionItem, ...]
+    poi_seqs: tuple[int, ...]  # seq of the NAV_WAYPOINT for PoI i
+    end_seq: int  # seq of the final item (RTL / LAND for a built mission)
+    home_slot: bool  # seq 0 is the autopilot's home (ArduPilot)
+    lands: bool = True  # the final item puts the vehicle on the ground (RTL, LAND); else it holds there
+
+    def progress(self, reached: tuple[int, ...], highest_seq: int | None) -> "Progress":
+        """PoIs reached (MISSION_ITEM_REACHED seen) or passed (MISSION_CURRENT went beyond them).
+
+        A PoI passed while no MISSION_ITEM_REACHED was heard (a link outage)
+        still counts as reached, and is listed in ``pois_unconfirmed`` (1-based).
+        PX4 reports a waypoint followed by DO items as reached with the seq of
+        the last of those DO items, and the last item before its RTL item with
+        the RTL's seq (../shared/px4-sitl/README.md), so any seq from the PoI's
+        waypoint up to the next PoI (or up to and including the final item)
+        confirms it.
+        """
+        seen = set(reached)
+        passed = highest_seq if highest_seq is not None else -1
+        done, unconfirmed = 0, []
+        bounds = self.poi_seqs[1:] + (self.end_seq + 1,)
+        for number, (seq, after) in enumerate(zip(self.poi_seqs, bounds), start=1):
+            if any(s in seen for s in range(seq, after)):
+                done += 1
+            elif passed > seq:
+                done += 1
+                unconfirmed.append(number)
+        return Progress(done, len(self.poi_seqs), highest_seq, tuple(unconfirmed))
+
+
+@dataclass(frozen=True)
+class Progress:
+    pois_reached: int
+    pois_total: int
+    current_seq: int | None  # the highest MISSION_CURRENT seen while the mission flew
+    pois_unconfirmed: tuple[int, ...] = ()  # passed, but their MISSION_ITEM_REACHED never arrived
+
+
+@dataclass(frozen=True)
+class UploadReport:
+    result: TransferResult | None
+    items: int
+    seconds: float | None
+    verified: bool
+    verify_s: float | None
+    detail: str = ""
