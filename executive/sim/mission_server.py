@@ -19,7 +19,8 @@ from typing import Any, Callable
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
 from executive.sim import storage
-from executive.sim.vehicle_model import Item, VehicleModel
+from executive.sim.items import Item
+from executive.sim.vehicle_model import VehicleModel
 
 REREQUEST_S = 1.0  # wall seconds before asking for an item again
 REREQUEST_LIMIT = 8

@@ -29,6 +29,8 @@ from typing import Any
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
+from executive.sim.items import Item
+
 M = mavlink2
 
 # PX4 main modes (px4_custom_mode.h) and AUTO's sub modes.
@@ -119,7 +121,6 @@ _FRAMES = {
 
 def store(fields: dict[str, Any], seq: int, mission_type: int) -> tuple[int, Any]:
     """(MAV_MISSION_RESULT, the item as PX4 reads it back) for one received item."""
-    from executive.sim.vehicle_model import Item
     cmd = fields["command"]
     if mission_type == 0 and cmd not in MISSION_COMMANDS:
         return M.MAV_MISSION_UNSUPPORTED, None

@@ -20,7 +20,7 @@ from typing import Any
 
 from pymavlink.dialects.v20 import ardupilotmega as M
 
-from executive.sim.vehicle_model import Item
+from executive.sim.items import Item
 
 # Slot types: how a float param survives being assigned to that C field.
 U8, U16, I16, I8, FLOAT = "uint8_t", "uint16_t", "int16_t", "int8_t", "float"

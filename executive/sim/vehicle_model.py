@@ -13,11 +13,10 @@ from typing import Any
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
 from executive.sim import px4
+from executive.sim.geometry import ne_to, offset
+from executive.sim.items import Item, without_position
 from executive.sim.parameters import DEFAULTS
 
-EARTH_R = 6378137.0
-
-# ArduCopter custom_mode numbers.
 MODES = {"STABILIZE": 0, "ACRO": 1, "ALT_HOLD": 2, "AUTO": 3, "GUIDED": 4, "LOITER": 5, "RTL": 6,
          "CIRCLE": 7, "LAND": 9, "DRIFT": 11, "SPORT": 13, "POSHOLD": 16, "BRAKE": 17,
          "SMART_RTL": 21}
@@ -32,7 +31,6 @@ NAV_LAND = mavlink2.MAV_CMD_NAV_LAND
 NAV_TAKEOFF = mavlink2.MAV_CMD_NAV_TAKEOFF
 NAV_DELAY = mavlink2.MAV_CMD_NAV_DELAY
 DO_JUMP = mavlink2.MAV_CMD_DO_JUMP
-NAV_LAST = 95  # MAV_CMD_NAV_LAST: NAV commands are numbered up to here
 
 RTL_ALT_M = 15.0  # ArduCopter RTL_ALT default, 1500 cm
 DISARM_DELAY_S = 10.0  # ArduCopter DISARM_DELAY default
@@ -59,37 +57,6 @@ class Config:
     hover_a: float = 16.0
     climb_extra_a: float = 6.0
     cells: int = 3
-
-
-@dataclass
-class Item:
-    """A stored mission item, as MISSION_ITEM_INT fields."""
-
-    seq: int
-    frame: int
-    command: int
-    current: int
-    autocontinue: int
-    param1: float
-    param2: float
-    param3: float
-    param4: float
-    x: int
-    y: int
-    z: float
-    mission_type: int = 0
-
-
-def offset(lat: float, lon: float, north_m: float, east_m: float) -> tuple[float, float]:
-    return (lat + math.degrees(north_m / EARTH_R),
-            lon + math.degrees(east_m / (EARTH_R * math.cos(math.radians(lat)))))
-
-
-def ne_to(lat1: float, lon1: float, lat2: float, lon2: float) -> tuple[float, float]:
-    """North/east metres from point 1 to point 2 (flat Earth, fine for a mission)."""
-    north = math.radians(lat2 - lat1) * EARTH_R
-    east = math.radians(lon2 - lon1) * EARTH_R * math.cos(math.radians(lat1))
-    return north, east
 
 
 @dataclass
@@ -597,14 +564,14 @@ class VehicleModel:
     def _reported_seq(self, seq: int) -> int:
         """PX4 reports an item reached with the seq of the last non-position item after it (DO items, RTL)."""
         last = seq
-        while last + 1 < len(self.mission) and _without_position(self.mission[last + 1].command):
+        while last + 1 < len(self.mission) and without_position(self.mission[last + 1].command):
             last += 1
         return last
 
     def _advance(self) -> None:
         nxt = self.mission_seq + 1
         if self.is_px4:  # DO items run at the waypoint: they never become current
-            while nxt < len(self.mission) and _without_position(self.mission[nxt].command) \
+            while nxt < len(self.mission) and without_position(self.mission[nxt].command) \
                     and self.mission[nxt].command != NAV_RTL:
                 nxt += 1
         if nxt >= len(self.mission):
@@ -616,8 +583,3 @@ class VehicleModel:
                 self._enter_mode("LOITER")  # "Mission finished, loitering": PX4 holds, armed
             return
         self._set_current(nxt)
-
-
-def _without_position(command: int) -> bool:
-    """DO_ and CONDITION_ items, and RTL: nothing to fly to (DO_JUMP is flow, not an action)."""
-    return bool((command > NAV_LAST and command != DO_JUMP) or command == NAV_RTL)
