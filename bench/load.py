@@ -34,7 +34,7 @@ SIM_ARGS = ["--full-telemetry", "--gps-delay", "0", "--prearm", "0"]
 IMPORT_FLOOR = [sys.executable, "-c", "import py_trees, pymavlink.dialects.v20.ardupilotmega, yaml"]
 READER = """
 import sys, time
-from pymavlink import mavutil
+from executive.mavlink.mavutil_v2 import mavutil
 conn = mavutil.mavlink_connection(sys.argv[1], source_system=254, dialect="ardupilotmega")
 end, n, beat = time.monotonic() + float(sys.argv[2]), 0, 0.0
 while time.monotonic() < end:

@@ -107,7 +107,7 @@ def _fly(link: Any, tick_hz: float, trials: int, rng: random.Random, set_capacit
     (``time.monotonic()``), and what went other than expected."""
     import py_trees
 
-    from executive.cli.main import leaves
+    from executive.cli.inputs import leaves
     from executive.tree import blackboard
     from executive.tree.blackboard import MissionContext
     from executive.tree.loader import load_mission

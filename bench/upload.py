@@ -70,7 +70,7 @@ def executive(url: str, plan: list[Any], baud: int = 115200) -> tuple[Callable[[
 
 
 def plain(url: str, plan: list[Any], baud: int = 115200) -> tuple[Callable[[], float], Callable[[], None]]:
-    from pymavlink import mavutil
+    from executive.mavlink.mavutil_v2 import mavutil
     conn = mavutil.mavlink_connection(url, baud=baud, source_system=255, source_component=190,
                                       dialect="ardupilotmega")
     conn.WIRE_PROTOCOL_VERSION = conn.mav.WIRE_PROTOCOL_VERSION = "2.0"

@@ -3,8 +3,9 @@
 import threading
 import time
 
-from pymavlink import mavutil
 from pymavlink.dialects.v20 import ardupilotmega as M
+
+from executive.mavlink.mavutil_v2 import mavutil
 
 
 class PeerAutopilot:

@@ -8,8 +8,8 @@ import sys
 import time
 
 import pytest
-from pymavlink import mavutil
 
+from executive.mavlink.mavutil_v2 import mavutil
 from tests.conftest import ROOT
 
 pytestmark = [pytest.mark.slow, pytest.mark.timeout(120)]

@@ -326,7 +326,7 @@ def test_replay_tells_the_flight_from_its_log(make_sim, tmp_path, capsys):
 
 
 def test_tlog_holds_both_directions_and_mavlogdump_reads_it(make_sim, tmp_path):
-    from pymavlink import mavutil
+    from executive.mavlink.mavutil_v2 import mavutil
     sim = make_sim(speedup=20, gps_delay_s=20, prearm_s=5)
     tlog = tmp_path / "flight.tlog"
     proc = subprocess.run([sys.executable, "-m", "executive.cli", "run", str(ROOT / "missions" / "survey.yaml"),

@@ -16,10 +16,9 @@ import time
 from dataclasses import dataclass
 from typing import Any, Callable
 
-from pymavlink import mavutil
-
 from executive.mavlink import signing
 from executive.mavlink.endpoint import ProtocolHandler
+from executive.mavlink.mavutil_v2 import mavutil
 from executive.mavlink.mission_transfer import TransferQueue
 from executive.mavlink.telemetry import FLAVOUR_ARDUPILOT, TelemetryStore, flavour_of
 from executive.mavlink.tlog import TelemetryLog

@@ -257,7 +257,9 @@ class TelemetryStore:
         v["base_mode"] = m.base_mode
         v["custom_mode"] = m.custom_mode
         v["armed"] = bool(m.base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED)
-        from pymavlink import mavutil  # loaded by the link already; `check` never needs it (or its numpy)
+        from executive.mavlink.mavutil_v2 import (
+            mavutil,  # loaded by the link already; `check` never needs it (or its numpy)
+        )
         v["mode"] = mavutil.mode_string_v10(m)
 
     def _sys_status(self, m: Any) -> None:

@@ -71,7 +71,7 @@ def read_flight(log: Path, tlog: Path | None = None) -> Flight:
 
 def _from_tlog(tlog: Path, start: float) -> tuple[list[tuple[float, float, float]], list[tuple[float, float]]] | None:
     """The track and altitude at GLOBAL_POSITION_INT's rate, from the telemetry log."""
-    from pymavlink import mavutil
+    from executive.mavlink.mavutil_v2 import mavutil
     try:
         conn = mavutil.mavlink_connection(str(tlog), dialect="ardupilotmega")
     except OSError as exc:

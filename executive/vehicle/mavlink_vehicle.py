@@ -248,7 +248,9 @@ class Vehicle:
 
     def _mode_params(self, name: str) -> tuple[float, ...] | None:
         """DO_SET_MODE params: PX4 takes main and sub mode, ArduPilot one custom_mode."""
-        from pymavlink import mavutil  # loaded by the link already; `check` never needs it (or its numpy)
+        from executive.mavlink.mavutil_v2 import (
+            mavutil,  # loaded by the link already; `check` never needs it (or its numpy)
+        )
         if self.flavour == FLAVOUR_PX4:
             if name not in mavutil.px4_map:
                 return None

@@ -65,7 +65,8 @@ def test_a_flight_loads_neither_numpy_nor_pyproj():
 
 def test_mavutil_still_evaluates_conditions_once_asked():
     """The put-off mavexpression is imported the first time it is used."""
-    code = ("import executive, sys; from pymavlink import mavutil; print('pymavlink.mavextra' in sys.modules); "
+    code = ("import sys; from executive.cli.main import defer_unused_imports; defer_unused_imports(); "
+            "from executive.mavlink.mavutil_v2 import mavutil; print('pymavlink.mavextra' in sys.modules); "
             "print(mavutil.evaluate_condition('HEARTBEAT.type == 2', {'HEARTBEAT': type('H', (), {'type': 2})()}))")
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT, timeout=60)
     assert proc.returncode == 0, proc.stderr

@@ -101,7 +101,7 @@ def test_plan_of_a_file_flown_as_it_is(capsys, tmp_path):
 
 
 def test_flight_logs_never_overwrite_an_earlier_flight(tmp_path):
-    from executive.cli.main import flight_log_path
+    from executive.cli.paths import flight_log_path
     t = 1765780000.0
     stamped = flight_log_path(str(tmp_path / "flight-{time}.jsonl"), t)
     assert stamped.parent == tmp_path and stamped.name.startswith("flight-20") and not stamped.exists()

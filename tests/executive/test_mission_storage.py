@@ -3,7 +3,6 @@
 import math
 
 import pytest
-from pymavlink import mavutil
 
 from executive.autopilots.storage import (
     ARDUPILOT,
@@ -14,6 +13,7 @@ from executive.autopilots.storage import (
     storage_for,
     stored_form,
 )
+from executive.mavlink.mavutil_v2 import mavutil
 from executive.mavlink.mission_items import MissionItem
 
 M = mavutil.mavlink

@@ -4,8 +4,9 @@ from __future__ import annotations
 
 import time
 
-from pymavlink import mavutil
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
+
+from executive.mavlink.mavutil_v2 import mavutil
 
 M = mavlink2
 

@@ -24,8 +24,8 @@ from collections import deque
 from pathlib import Path
 
 import pytest
-from pymavlink import mavutil
 
+from executive.mavlink.mavutil_v2 import mavutil
 from tests.conftest import ROOT
 
 M = mavutil.mavlink

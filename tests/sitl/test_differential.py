@@ -10,9 +10,9 @@ from __future__ import annotations
 import time
 
 import pytest
-from pymavlink import mavutil
 
 from executive.autopilots.storage import ARDUPILOT, compare_readback
+from executive.mavlink.mavutil_v2 import mavutil
 from executive.mavlink.mission_items import MissionItem
 from tests.conftest import sim_url
 from tests.executive.test_mission_storage import ARDUCOPTER_MEASURED, LAT, LON

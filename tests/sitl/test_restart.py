@@ -10,8 +10,8 @@ import sys
 import time
 
 import pytest
-from pymavlink import mavutil
 
+from executive.mavlink.mavutil_v2 import mavutil
 from executive.mavlink.telemetry import distance_m
 from tests.conftest import ROOT
 from tests.sitl.conftest import HOME, bt_exec

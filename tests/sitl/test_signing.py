@@ -8,8 +8,8 @@ treats it as USB), so it is the executive's own refusal of unsigned input that p
 from __future__ import annotations
 
 import pytest
-from pymavlink import mavutil
 
+from executive.mavlink.mavutil_v2 import mavutil
 from tests.conftest import ROOT
 from tests.sitl.conftest import bt_exec
 

@@ -1,0 +1,63 @@
+"""bt-exec check: validate mission and tree files without connecting."""
+
+from __future__ import annotations
+
+import argparse
+import logging
+from typing import TYPE_CHECKING, Any
+
+from executive.cli.flight import build_params
+from executive.cli.inputs import leaves, report_problems
+from executive.cli.options import (
+    verbosity,
+)
+from executive.schema.yaml_source import Problems
+from executive.tree.loader import Mission, load_any
+from executive.tree.runner import (
+    EXIT_BAD_INPUT,
+)
+
+if TYPE_CHECKING:  # the link (and pymavlink's mavutil, and numpy with it) loads only for commands that connect
+    pass
+
+log = logging.getLogger("bt_exec")
+
+
+NAME = "check"
+
+
+def add_parser(sub: Any) -> argparse.ArgumentParser:
+    p: argparse.ArgumentParser = sub.add_parser(NAME, help="validate mission or tree files", allow_abbrev=False)
+    p.add_argument("files", nargs="+", metavar="FILE.yaml")
+    verbosity(p)
+    return p
+
+
+def run(args: argparse.Namespace) -> int:
+    code = 0
+    registry = leaves()
+    for path in args.files:
+        try:
+            loaded = load_any(path, registry)
+        except Problems as exc:
+            report_problems(exc)
+            code = EXIT_BAD_INPUT
+            continue
+        kind = "mission" if isinstance(loaded, Mission) else "tree"
+        print(f"{path}: ok ({kind})")
+        if isinstance(loaded, Mission):
+            for note in loaded.notes:
+                print(f"note: {note}")
+            for note in autopilot_notes(loaded):
+                print(f"{path}: note: {note}")
+    return code
+
+
+def autopilot_notes(mission: Mission) -> list[str]:
+    """What an autopilot will not keep of this mission as written (said at check, again at start)."""
+    from executive.mavlink.telemetry import FLAVOUR_ARDUPILOT, FLAVOUR_PX4
+    from executive.mission.builder import autopilot_notes
+    params = build_params(mission)
+    # A mission for any autopilot is noted for the one that keeps least of it (ArduPilot).
+    flavour = FLAVOUR_PX4 if mission.autopilot == "px4" else FLAVOUR_ARDUPILOT
+    return autopilot_notes(params, flavour) if params else []

@@ -1,0 +1,119 @@
+"""Opening the link for a command, waiting for the autopilot to be ready, and for a transfer to end."""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import sys
+import time
+from typing import TYPE_CHECKING
+
+from pymavlink.dialects.v20 import ardupilotmega as mavlink
+
+from executive.cli.options import (
+    key_of,
+)
+from executive.cli.paths import flight_log_path
+from executive.mavlink.mission_transfer import (
+    MissionDownload,
+    MissionUpload,
+    RefusedTransfer,
+)
+from executive.tree.loader import ConnectionSettings, Mission
+
+if TYPE_CHECKING:  # the link (and pymavlink's mavutil, and numpy with it) loads only for commands that connect
+    from executive.mavlink.link import LinkConfig, MavlinkLink
+
+log = logging.getLogger("bt_exec")
+
+
+Transfer = MissionUpload | MissionDownload | RefusedTransfer
+
+
+def link_config(settings: ConnectionSettings, args: argparse.Namespace) -> LinkConfig:
+    from executive.mavlink.link import LinkConfig
+    url = getattr(args, "connect", None) or settings.url or ""
+    baud = getattr(args, "baud", None) or settings.baud
+    tlog = getattr(args, "tlog", None)
+    return LinkConfig(url=url, baud=baud, source_system=settings.source_system,
+                      source_component=settings.source_component, target_system=settings.target_system,
+                      link_timeout_s=settings.link_timeout_s, streams=False,
+                      tlog=str(flight_log_path(tlog, suffix=".tlog")) if tlog else None,
+                      signing_key=key_of(args))
+
+
+def open_link(config: LinkConfig, connect_timeout_s: float) -> MavlinkLink:
+    from executive.mavlink.link import LinkError, MavlinkLink
+    link = MavlinkLink(config)
+    link.open()
+    log.info("waiting up to %g s for an autopilot on %s", connect_timeout_s, config.url)
+    if not link.wait_autopilot(connect_timeout_s):
+        counts, bad = link.signing_counts(), link.bad_frames
+        link.close()
+        why = counts.why_no_link() if counts is not None else None
+        if why is None and bad:
+            why = (f"{bad} bad frames: a wrong baud rate, or an autopilot that signs its messages "
+                   f"(give its key with --signing-key)")
+        raise LinkError(f"no autopilot heartbeat on {config.url} within {connect_timeout_s:g} s"
+                        + (f": {why}" if why else ""))
+    return link
+
+
+def open_for_transfer(args: argparse.Namespace) -> MavlinkLink | None:
+    from executive.mavlink.link import LinkConfig, LinkError
+    try:
+        return open_link(LinkConfig(url=args.connect, baud=args.baud, streams=False, signing_key=key_of(args)),
+                     args.connect_timeout)
+    except LinkError as exc:
+        print(f"bt-exec: {exc}", file=sys.stderr)
+        return None
+
+
+def wrong_autopilot(mission: Mission, link: MavlinkLink) -> str | None:
+    """Why this mission must not fly on the autopilot found (its ``autopilot:`` key), or None."""
+    if mission.autopilot == "any" or link.flavour == mission.autopilot:
+        return None
+    return (f"{mission.path}: the mission is for {mission.autopilot} (autopilot: {mission.autopilot}), but the "
+            f"autopilot found on {link.config.url} is {link.flavour} (sysid {link.target_system}); nothing was sent")
+
+
+def wait_standby(link: MavlinkLink, timeout_s: float) -> None:
+    """Until HEARTBEAT says STANDBY (or ACTIVE), or ``timeout_s``.
+
+    A booting ArduCopter ignores MISSION_COUNT while it calibrates its
+    barometer (MAV_STATE_BOOT / CALIBRATING); sending then costs a timeout.
+    """
+    ready = (mavlink.MAV_STATE_STANDBY, mavlink.MAV_STATE_ACTIVE)
+    end = time.monotonic() + timeout_s
+    status = link.store.snapshot().system_status
+    if status in ready:
+        return
+    log.info("waiting up to %g s for the autopilot to report standby", timeout_s)
+    while time.monotonic() < end:
+        status = link.store.snapshot().system_status
+        if status in ready:
+            return
+        time.sleep(0.02)
+    log.warning("autopilot still in state %s after %g s; uploading anyway", status, timeout_s)
+
+
+def finished(transfer: Transfer, what: str = "", bar: bool = False) -> Transfer:
+    """Wait for a transfer the reader thread drives; its own timeouts bound the wait. With ``bar`` (stderr
+    is a terminal) a progress bar is drawn while it runs."""
+    from executive.review.watch import progress_bar
+    shown = None
+    while not transfer.finished:
+        if bar and not isinstance(transfer, RefusedTransfer) and transfer.total:
+            now = (transfer.done_items, transfer.total)
+            if now != shown:
+                sys.stderr.write(f"\r{what} {progress_bar(*now)}")
+                sys.stderr.flush()
+                shown = now
+        time.sleep(0.005)
+    if bar and not isinstance(transfer, RefusedTransfer) and transfer.total:
+        sys.stderr.write(f"\r{what} {progress_bar(transfer.done_items, transfer.total)}\n")
+    return transfer
+
+
+def rounded(v: float | None) -> float | None:
+    return None if v is None else round(v, 4)

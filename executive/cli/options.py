@@ -1,0 +1,60 @@
+"""Options several commands share: verbosity, signing, the connection, file formats."""
+
+from __future__ import annotations
+
+import argparse
+import logging
+from typing import TYPE_CHECKING
+
+from executive.schema.ports import option
+from executive.tree.loader import CONNECTION_PORTS
+
+if TYPE_CHECKING:  # the link (and pymavlink's mavutil, and numpy with it) loads only for commands that connect
+    from executive.mavlink.signing import KeyFile
+
+log = logging.getLogger("bt_exec")
+
+
+BAUD_PORT = next(p for p in CONNECTION_PORTS if p.name == "baud")
+
+
+CONNECT_TIMEOUT_PORT = next(p for p in CONNECTION_PORTS if p.name == "connect_timeout_s")
+
+
+def verbosity(sp: argparse.ArgumentParser) -> None:
+    sp.add_argument("-v", "--verbose", action="count", default=0, help="more log (-vv: debug)")
+    sp.add_argument("-q", "--quiet", action="count", default=0, help="less log")
+
+
+def connection_options(sp: argparse.ArgumentParser, connect_help: str = "pymavlink connection string") -> None:
+    """--connect, --baud and --connect-timeout, for the commands that talk to an autopilot without a mission."""
+    sp.add_argument("--connect", required=True, metavar="URL", help=connect_help)
+    sp.add_argument("--baud", type=option(BAUD_PORT), default=BAUD_PORT.default)
+    sp.add_argument("--connect-timeout", type=option(CONNECT_TIMEOUT_PORT), default=CONNECT_TIMEOUT_PORT.default,
+                    metavar="S", help="wait this long for the autopilot's HEARTBEAT [%(default)s]")
+
+
+def signing_key_file(path: str) -> KeyFile:
+    """argparse's ``type`` for a key file: read before anything connects; exit 2 with the file's problem."""
+    from executive.mavlink.signing import KeyFile, SigningKeyError
+    try:
+        return KeyFile.read(path)
+    except SigningKeyError as exc:
+        raise argparse.ArgumentTypeError(str(exc))
+
+
+def key_of(args: argparse.Namespace) -> bytes | None:
+    given = getattr(args, "signing_key", None)
+    return given.key if given is not None else None
+
+
+def signing_option(sp: argparse.ArgumentParser) -> None:
+    sp.add_argument("--signing-key", type=signing_key_file, metavar="FILE",
+                    help="MAVLink 2 signing: a 32-byte key file, or a passphrase on one line (hashed with SHA-256 "
+                         "as MAVProxy's `signing setup` does); everything sent is signed, and every incoming "
+                         "message that is unsigned or does not verify is dropped and counted")
+
+
+def formats() -> list[str]:
+    from executive.mission.files import FORMATS
+    return list(FORMATS)

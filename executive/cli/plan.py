@@ -1,0 +1,118 @@
+"""bt-exec plan: the exact items a mission would upload, each with its role, without connecting."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import logging
+import sys
+from typing import TYPE_CHECKING, Any
+
+from pymavlink.dialects.v20 import ardupilotmega as mavlink
+
+from executive.cli.flight import mission_flight
+from executive.cli.inputs import leaves, report_problems
+from executive.cli.options import (
+    verbosity,
+)
+from executive.cli.paths import unwritable
+from executive.cli.show import item_line
+from executive.schema.yaml_source import Problems
+from executive.tree.loader import load_mission
+from executive.tree.runner import (
+    EXIT_BAD_INPUT,
+    EXIT_COMPLETED,
+)
+
+if TYPE_CHECKING:  # the link (and pymavlink's mavutil, and numpy with it) loads only for commands that connect
+    pass
+
+log = logging.getLogger("bt_exec")
+
+
+NAME = "plan"
+
+
+def add_parser(sub: Any) -> argparse.ArgumentParser:
+    p: argparse.ArgumentParser = sub.add_parser(
+        NAME, help="the exact items a mission would upload, without connecting", allow_abbrev=False)
+    p.add_argument("mission", help="mission YAML file")
+    p.add_argument("--home", metavar="LAT,LON[,ALT]",
+                    help="the take-off point (default: the PoI file's home, else its first PoI); "
+                         "write --home=-30.07,-51.11 for a negative latitude")
+    p.add_argument("--autopilot", choices=("ardupilot", "px4"),
+                    help="build for this autopilot (default: the mission's, else ardupilot)")
+    p.add_argument("-o", "--output", metavar="FILE.waypoints|FILE.plan",
+                    help="write the items for Mission Planner or QGroundControl")
+    p.add_argument("--json", action="store_true", help="print the plan as one JSON object")
+    verbosity(p)
+    return p
+
+
+def run(args: argparse.Namespace) -> int:
+    from executive.mavlink.telemetry import FLAVOUR_ARDUPILOT, FLAVOUR_PX4
+    from executive.mission.files import SourceItem, item_json, write_mission_file
+    try:
+        mission = load_mission(args.mission, leaves())
+    except Problems as exc:
+        return report_problems(exc)
+    assert mission.document is not None
+    problem = args.output and unwritable(args.output, "-o")
+    if problem:
+        print(f"bt-exec: {problem}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    autopilot = args.autopilot or (mission.autopilot if mission.autopilot != "any" else "ardupilot")
+    flavour = FLAVOUR_PX4 if autopilot == "px4" else FLAVOUR_ARDUPILOT
+    notes = list(mission.notes)
+    home_alt = 0.0
+    if args.home:
+        try:
+            parts = [float(v) for v in args.home.split(",")]
+            start = (parts[0], parts[1])
+            home_alt = parts[2] if len(parts) > 2 else 0.0
+        except (ValueError, IndexError):
+            print(f"bt-exec: --home {args.home!r}: expected LAT,LON[,ALT]", file=sys.stderr)
+            return EXIT_BAD_INPUT
+    elif mission.document.home_position is not None:
+        start = mission.document.home_position
+        home_alt = mission.document.home.alt if mission.document.home else 0.0
+    elif mission.document.pois:
+        first = mission.document.pois[0]
+        start = (first.lat, first.lon)
+        notes.append(f"no home in {mission.document.path or 'the mission'}: planned from PoI 1 as the take-off "
+                     f"point (give --home LAT,LON to plan from the real one)")
+    else:
+        print(f"bt-exec: {mission.path}: no home and no PoIs to plan from; give --home LAT,LON", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    try:
+        flight = mission_flight(mission, flavour, start, start)
+    except ValueError as exc:
+        print(f"{mission.path}: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    rows = flight.item_rows()
+    if args.output:
+        home = SourceItem(mavlink.MAV_CMD_NAV_WAYPOINT, mavlink.MAV_FRAME_GLOBAL,
+                          (0.0, 0.0, 0.0, 0.0, start[0], start[1], home_alt))
+        body = [item for seq, role, item in rows if role != "home"]
+        try:
+            write_mission_file(args.output, body, home, autopilot, mission.document.fence, mission.document.rally)
+        except (ValueError, OSError) as exc:
+            print(f"bt-exec: {exc}", file=sys.stderr)
+            return EXIT_BAD_INPUT
+    out = {"mission": str(mission.path), "autopilot": autopilot, "take_off": list(start),
+           "items": [dict(item_json(item), seq=seq, role=role) for seq, role, item in rows],
+           "route": flight.route.summary() if flight.route else None, "notes": notes, "file": args.output}
+    if args.json:
+        print(json.dumps(out))
+        return EXIT_COMPLETED
+    for seq, role, item in rows:
+        print(f"{seq:4d}  " + item_line(dict(item_json(item), where=role)))
+    if flight.route:
+        r = flight.route
+        print(f"route: {r.method}, {r.length_m:.0f} m, about {r.flight_time_s / 60:.1f} min and "
+              f"{r.battery_needed_pct or 0:.0f} % of the pack; PoI order {' '.join(str(i + 1) for i in r.order)}")
+    for note in notes:
+        print(f"note: {note}")
+    if args.output:
+        print(f"{len([r for r in rows if r[1] != 'home'])} items and the home row written to {args.output}")
+    return EXIT_COMPLETED

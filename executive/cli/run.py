@@ -1,0 +1,210 @@
+"""bt-exec run MISSION.yaml (and bt-exec MISSION.yaml): fly a mission."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import logging
+import signal
+import sys
+import time
+from types import FrameType
+from typing import TYPE_CHECKING, Any
+
+from executive.cli.connection import (
+    link_config,
+    open_link,
+    wrong_autopilot,
+)
+from executive.cli.inputs import leaves, report_problems
+from executive.cli.options import (
+    BAUD_PORT,
+    signing_option,
+    verbosity,
+)
+from executive.cli.paths import flight_log_path, unwritable
+from executive.schema.ports import option
+from executive.schema.yaml_source import Problems
+from executive.tree import blackboard
+from executive.tree.blackboard import MissionContext
+from executive.tree.loader import TICK_HZ_PORT, Mission, load_mission
+from executive.tree.runner import (
+    EXIT_BAD_INPUT,
+    EXIT_NO_LINK,
+    JsonLinesLog,
+    Runner,
+    RunResult,
+)
+from executive.vehicle.mavlink_vehicle import Vehicle
+
+if TYPE_CHECKING:  # the link (and pymavlink's mavutil, and numpy with it) loads only for commands that connect
+    pass
+
+log = logging.getLogger("bt_exec")
+
+
+NAME = "run"
+
+
+def add_parser(sub: Any) -> argparse.ArgumentParser:
+    p: argparse.ArgumentParser = sub.add_parser(NAME, help="fly a mission", allow_abbrev=False)
+    p.add_argument("mission", help="mission YAML file")
+    p.add_argument("--connect", metavar="URL", help="pymavlink connection string (overrides the mission's)")
+    p.add_argument("--baud", type=option(BAUD_PORT), help="serial baud rate (overrides the mission's)")
+    p.add_argument("--tick-hz", type=option(TICK_HZ_PORT),
+                   help="tree ticks per second, 0.1 to 1000 (default: the mission's, or 10)")
+    p.add_argument("--log", metavar="FILE.jsonl|DIR/",
+                   help="one JSON line per tick that changed something; {time} in the name is the start time, "
+                        "a folder gets one file per flight, an existing file is never overwritten")
+    p.add_argument("--tlog", metavar="FILE.tlog|DIR/",
+                   help="a MAVLink telemetry log of every packet, both directions (QGroundControl, Mission "
+                        "Planner, MAVExplorer, mavlogdump.py); named as --log is")
+    signing_option(p)
+    p.add_argument("--json", action="store_true", help="print the summary as one JSON object")
+    p.add_argument("--watch", action="store_true",
+                   help="a live view in the terminal: the tree with statuses and a status line (not when "
+                        "stdout is no terminal)")
+    p.add_argument("--sim", action="store_true", help="start the built-in simulator and fly against it")
+    p.add_argument("--speedup", type=float, default=1.0,
+                   help="with --sim: simulated seconds per second, 0.01 to 1000")
+    p.add_argument("--sim-fault", action="append", default=[], metavar="KIND:VALUE[@T]",
+                   help="with --sim: inject a fault (see bt-exec sim --help)")
+    p.add_argument("--sim-autopilot", choices=("ardupilot", "px4"), default="ardupilot",
+                   help="with --sim: the simulator's personality, ArduCopter or PX4 [%(default)s]")
+    p.add_argument("--sim-param", action="append", default=[], metavar="NAME=VALUE",
+                   help="with --sim: an ArduCopter parameter at start (e.g. BATT_FS_LOW_ACT=2)")
+    p.add_argument("--sim-home", metavar="LAT,LON,ALT", help="with --sim: the simulator's home")
+    p.add_argument("--sim-trace", metavar="FILE.jsonl", help="with --sim: the simulator's message trace")
+    verbosity(p)
+    return p
+
+
+def run(args: argparse.Namespace) -> int:
+    try:
+        mission = load_mission(args.mission, leaves())
+    except Problems as exc:
+        return report_problems(exc)
+    for note in mission.notes:  # what `check` prints as notes: points merged, rows not used
+        log.warning("%s", note)
+    for name, given in (("--log", args.log), ("--tlog", args.tlog)):
+        problem = given and unwritable(given.replace("{time}", "x"), name)
+        if problem:
+            print(f"bt-exec: {problem}", file=sys.stderr)
+            return EXIT_BAD_INPUT
+    sim = None
+    if args.sim:
+        from executive.sim.cli import SPEEDUP_PORT, parse_home
+        from executive.sim.process import SimProcess
+        for name, check, given in (("--speedup", SPEEDUP_PORT.check, args.speedup),
+                                   ("--sim-home", parse_home, args.sim_home)):
+            try:
+                if given is not None:
+                    check(given)
+            except ValueError as exc:
+                print(f"bt-exec: {name}: {exc}", file=sys.stderr)
+                return EXIT_BAD_INPUT
+        sim_args = ["--speedup", str(args.speedup), "--autopilot", args.sim_autopilot]
+        if args.signing_key is not None:  # the simulator signs with the same key, read by its own code
+            sim_args += ["--signing-key", args.signing_key.path]
+        for f in args.sim_fault:
+            sim_args += ["--fault", f]
+        for a in args.sim_param:
+            sim_args += ["--param", a]
+        if args.sim_home:
+            sim_args += ["--home", args.sim_home]
+        if args.sim_trace:
+            sim_args += ["--trace", args.sim_trace]
+        try:
+            sim = SimProcess(sim_args)
+        except RuntimeError as exc:
+            print(f"bt-exec: {exc}", file=sys.stderr)
+            return EXIT_BAD_INPUT
+        args.connect = sim.url
+    try:
+        return _run_mission(mission, args)
+    finally:
+        if sim is not None:
+            sim.stop()
+
+
+def _run_mission(mission: Mission, args: argparse.Namespace) -> int:
+    from executive.mavlink.link import LinkError
+    try:
+        config = link_config(mission.connection, args)
+    except OSError as exc:
+        print(f"bt-exec: --tlog {args.tlog}: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    if not config.url:
+        print(f"bt-exec: {mission.path}: no connection url; give --connect URL", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    log_file = None
+    if args.log:  # opened before connecting: a path that cannot be written is exit 2, nothing sent
+        try:
+            log_path = flight_log_path(args.log)
+            log_file = open(log_path, "x", buffering=1)
+        except OSError as exc:
+            print(f"bt-exec: --log {args.log}: {exc}", file=sys.stderr)
+            return EXIT_BAD_INPUT
+        log.info("flight log: %s", log_path)
+    started = time.monotonic()
+    try:
+        link = open_link(config, mission.connection.connect_timeout_s)
+    except LinkError as exc:
+        if log_file is not None:
+            log_file.close()
+        return _no_link(str(exc), args, started)
+    wrong = wrong_autopilot(mission, link)
+    if wrong:
+        link.close()
+        if log_file is not None:
+            log_file.close()
+        print(f"bt-exec: {wrong}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    link.request_streams()
+    try:
+        blackboard.reset()
+        root = mission.build()
+        ctx = MissionContext(mission.name, mission.pois, dict(mission.parameters))
+        jsonl = None
+        if log_file is not None:
+            jsonl = JsonLinesLog(log_file)
+        view = None
+        if args.watch:
+            from executive.review.watch import LiveView
+            view = LiveView.for_terminal(sys.stdout)
+            if view is None:
+                log.warning("--watch needs a terminal on stdout; no live view")
+            elif not args.verbose:  # the view says what the INFO lines would; keep stderr to warnings
+                for handler in logging.getLogger().handlers:
+                    handler.setLevel(max(handler.level, logging.WARNING))
+        runner = Runner(root, link.store.snapshot, Vehicle(link), ctx, args.tick_hz or mission.tick_hz,
+                        jsonl=jsonl, view=view, on_stop=mission.on_stop, stop_action=mission.stop_action())
+        link.store.on_safety_change = runner.wake.set
+        link.on_protocol_event = runner.wake.set
+
+        def on_signal(signum: int, frame: FrameType | None) -> None:
+            runner.request_stop(f"stopped by {signal.Signals(signum).name}")
+
+        signal.signal(signal.SIGTERM, on_signal)
+        signal.signal(signal.SIGINT, on_signal)
+        result = runner.run()
+    finally:
+        link.close()
+    counts = link.signing_counts()
+    if counts is not None:
+        result.signing = counts.as_dict()
+    _print_result(result.summary(), result.line(), args)
+    return result.exit_code
+
+
+def _no_link(reason: str, args: argparse.Namespace, started: float) -> int:
+    result = RunResult("no_link", reason, EXIT_NO_LINK, duration_s=time.monotonic() - started)
+    _print_result(result.summary(), f"no link: {reason}", args)
+    return EXIT_NO_LINK
+
+
+def _print_result(summary: dict[str, Any], line: str, args: argparse.Namespace) -> None:
+    if args.json:
+        print(json.dumps(summary))
+    else:
+        print(line)

@@ -1,0 +1,148 @@
+"""bt-exec upload: a mission or a file uploaded, then read back and compared."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import logging
+import sys
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+from executive.cli.connection import (
+    finished,
+    open_for_transfer,
+    rounded,
+    wait_standby,
+    wrong_autopilot,
+)
+from executive.cli.flight import items_for, upload_document
+from executive.cli.inputs import leaves, report_problems
+from executive.cli.options import (
+    connection_options,
+    formats,
+    signing_option,
+    verbosity,
+)
+from executive.mavlink.mission_transfer import (
+    DEFAULT_TIMEOUTS,
+    TIMEOUT_PORTS,
+)
+from executive.schema.ports import Port, option
+from executive.schema.yaml_source import Problems
+from executive.tree.loader import load_mission
+from executive.tree.runner import (
+    EXIT_ABORTED,
+    EXIT_BAD_INPUT,
+    EXIT_COMPLETED,
+    EXIT_NO_LINK,
+)
+from executive.vehicle.mavlink_vehicle import Vehicle
+
+if TYPE_CHECKING:  # the link (and pymavlink's mavutil, and numpy with it) loads only for commands that connect
+    pass
+
+log = logging.getLogger("bt_exec")
+
+
+NAME = "upload"
+ALTITUDE_PORT = Port("altitude_m", float, 30.0, "altitude above home", minimum=1.0, maximum=10000.0)
+STANDBY_TIMEOUT_PORT = Port("standby_timeout_s", float, 10.0, "wait for standby", minimum=0.0, maximum=3600.0)
+TIMEOUTS = {port.name: port for port in TIMEOUT_PORTS}
+
+
+def add_parser(sub: Any) -> argparse.ArgumentParser:
+    p: argparse.ArgumentParser = sub.add_parser(NAME, help="upload a mission and read it back", allow_abbrev=False)
+    p.add_argument("file", help="mission YAML, or a PoI or mission file of any format (bt-exec show)")
+    p.add_argument("--altitude", type=option(ALTITUDE_PORT), default=ALTITUDE_PORT.default,
+                   help="for a PoI file: altitude (m) above home [30]")
+    p.add_argument("--format", default="auto", choices=tuple(formats()),
+                   help="for a file that is not a mission YAML: its format [auto]")
+    p.add_argument("--use", choices=("pois", "mission"),
+                   help="for a mission file: upload its items as they are (mission, the default) "
+                        "or build a mission over its waypoints (pois)")
+    p.add_argument("--no-verify", dest="verify", action="store_false", help="skip the read-back")
+    p.add_argument("--timeout", type=option(TIMEOUTS["timeout_s"]), default=DEFAULT_TIMEOUTS.timeout_s,
+                   help="protocol timeout (s) [%(default)s]")
+    p.add_argument("--item-timeout", type=option(TIMEOUTS["item_timeout_s"]),
+                   default=DEFAULT_TIMEOUTS.item_timeout_s, help="per-item timeout (s) [%(default)s]")
+    p.add_argument("--retries", type=option(TIMEOUTS["retries"]), default=DEFAULT_TIMEOUTS.retries,
+                   help="retries [%(default)s]")
+    p.add_argument("--standby-timeout", type=option(STANDBY_TIMEOUT_PORT), default=10.0, metavar="S",
+                   help="wait this long for the autopilot to report standby before sending [10]")
+    connection_options(p)
+    signing_option(p)
+    p.add_argument("--json", action="store_true", help="print the result as one JSON object")
+    verbosity(p)
+    return p
+
+
+def run(args: argparse.Namespace) -> int:
+    from executive.autopilots.storage import compare_readback, storage_for
+    from executive.mavlink.mission_transfer import TransferResult, TransferTimeouts
+    from executive.mission.files.checks import Limits, check_document
+    path = Path(args.file)
+    mission = None
+    # The whole mission validates before anything is sent.
+    try:
+        if path.suffix in (".yaml", ".yml"):
+            mission = load_mission(path, leaves())
+            source: Any = mission
+        else:
+            source = upload_document(path, args)
+            errors, notes = check_document(source, args.use, Limits(altitude_m=args.altitude))
+            for note in notes:
+                log.info("note: %s", note)
+            if errors:
+                raise Problems(errors)
+    except Problems as exc:
+        return report_problems(exc)
+    link = open_for_transfer(args)
+    if link is None:
+        return EXIT_NO_LINK
+    wrong = wrong_autopilot(mission, link) if mission is not None else None
+    if wrong:
+        link.close()
+        print(f"bt-exec: {wrong}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    link.request_streams()
+    try:
+        vehicle = Vehicle(link)
+        wait_standby(link, args.standby_timeout)
+        try:
+            items = items_for(source, vehicle, link.store.snapshot(), args)
+        except ValueError as exc:
+            print(f"{path}: {exc}", file=sys.stderr)
+            return EXIT_BAD_INPUT
+        timeouts = TransferTimeouts(args.timeout, args.item_timeout, args.retries)
+        bar = sys.stderr.isatty() and not args.json
+        up = finished(vehicle.upload_mission(items, timeouts), "upload", bar)
+        out: dict[str, Any] = {"result": str(up.outcome), "items": len(items), "seconds": rounded(up.seconds),
+                               "verified": False, "verify_s": None}
+        if up.detail:
+            out["detail"] = up.detail
+        ack_lost = up.outcome is TransferResult.TIMEOUT and up.last_item_requested
+        if (up.ok or ack_lost) and args.verify:
+            down = finished(vehicle.download_mission(timeouts), "read-back", bar)
+            out["verify_s"] = rounded(down.seconds)
+            mismatch = compare_readback(items, down.items, storage_for(vehicle.flavour)) if down.ok else None
+            diff = str(mismatch) if mismatch else (None if down.ok else f"read-back {down.outcome}")
+            out["verified"] = diff is None
+            if diff:
+                out["verify_error"] = diff
+            elif ack_lost:
+                out["result"] = str(TransferResult.ACCEPTED)
+                out["note"] = "final MISSION_ACK never arrived; the read-back is identical"
+    finally:
+        link.close()
+    if args.json:
+        print(json.dumps(out))
+    else:
+        print(f"upload {out['result']}: {out['items']} items in {out['seconds']} s"
+              + (f", verified in {out['verify_s']} s" if out["verified"] else ""))
+    ok = out["result"] == "accepted" and (out["verified"] or not args.verify)
+    return EXIT_COMPLETED if ok else EXIT_ABORTED
+
+
+
+
