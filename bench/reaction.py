@@ -110,7 +110,7 @@ def _fly(link: Any, tick_hz: float, trials: int, rng: random.Random, set_capacit
     from executive.cli.inputs import leaves
     from executive.tree import blackboard
     from executive.tree.blackboard import MissionContext
-    from executive.tree.loader import load_mission
+    from executive.tree.loader.mission_file import load_mission
     from executive.tree.runner import Runner
     from executive.vehicle.mavlink_vehicle import Vehicle
 

@@ -7,7 +7,7 @@ from executive.cli.main import COMMANDS
 from executive.schema.ports import KeyPort
 from executive.sim.faults import KINDS
 from executive.tree.blackboard import Emergency
-from executive.tree.loader import NODE_KINDS
+from executive.tree.loader.node_kinds import NODE_KINDS
 from tests.conftest import ROOT
 
 README = (ROOT / "README.md").read_text()
@@ -57,7 +57,7 @@ def test_every_node_kind_command_and_fault_is_documented():
 
 
 def test_the_mission_schema_gives_the_connection_defaults_the_ports_have():
-    from executive.tree.loader import CONNECTION_PORTS
+    from executive.tree.loader.mission_file import CONNECTION_PORTS
     schema = README[README.index("## Mission files"):README.index("## Tree files")]
     for port in CONNECTION_PORTS:
         if isinstance(port.default, (int, float)) and not isinstance(port.default, bool):

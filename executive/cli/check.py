@@ -12,7 +12,7 @@ from executive.cli.options import (
     verbosity,
 )
 from executive.schema.yaml_source import Problems
-from executive.tree.loader import Mission, load_any
+from executive.tree.loader.mission_file import Mission, load_any
 from executive.tree.runner import (
     EXIT_BAD_INPUT,
 )

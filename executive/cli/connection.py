@@ -19,7 +19,7 @@ from executive.mavlink.mission_transfer import (
     MissionUpload,
     RefusedTransfer,
 )
-from executive.tree.loader import ConnectionSettings, Mission
+from executive.tree.loader.mission_file import ConnectionSettings, Mission
 
 if TYPE_CHECKING:  # the link (and pymavlink's mavutil, and numpy with it) loads only for commands that connect
     from executive.mavlink.link import LinkConfig, MavlinkLink

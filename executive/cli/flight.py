@@ -10,7 +10,7 @@ from typing import TYPE_CHECKING, Any
 from executive.mavlink.mission_items import MissionItem
 from executive.mavlink.telemetry import Snapshot
 from executive.schema.yaml_source import Problems
-from executive.tree.loader import Mission
+from executive.tree.loader.mission_file import Mission
 from executive.vehicle.mavlink_vehicle import Vehicle
 
 if TYPE_CHECKING:  # the link (and pymavlink's mavutil, and numpy with it) loads only for commands that connect

@@ -7,7 +7,7 @@ import logging
 from typing import TYPE_CHECKING
 
 from executive.schema.ports import option
-from executive.tree.loader import CONNECTION_PORTS
+from executive.tree.loader.mission_file import CONNECTION_PORTS
 
 if TYPE_CHECKING:  # the link (and pymavlink's mavutil, and numpy with it) loads only for commands that connect
     from executive.mavlink.signing import KeyFile

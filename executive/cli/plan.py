@@ -18,7 +18,7 @@ from executive.cli.options import (
 from executive.cli.paths import unwritable
 from executive.cli.show import item_line
 from executive.schema.yaml_source import Problems
-from executive.tree.loader import load_mission
+from executive.tree.loader.mission_file import load_mission
 from executive.tree.runner import (
     EXIT_BAD_INPUT,
     EXIT_COMPLETED,

@@ -14,7 +14,7 @@ from executive.cli.options import (
 )
 from executive.cli.paths import unwritable
 from executive.schema.yaml_source import Problems
-from executive.tree.loader import Mission, load_any
+from executive.tree.loader.mission_file import Mission, load_any
 from executive.tree.runner import (
     EXIT_BAD_INPUT,
     EXIT_COMPLETED,
@@ -42,7 +42,7 @@ def add_parser(sub: Any) -> argparse.ArgumentParser:
 
 def run(args: argparse.Namespace) -> int:
     from executive.review.render import RenderError, diagram, statuses_at
-    from executive.tree.loader import resolved
+    from executive.tree.loader.build import resolved
     registry = leaves()
     problem = unwritable(args.output, "-o")
     if problem:

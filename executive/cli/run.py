@@ -27,7 +27,7 @@ from executive.schema.ports import option
 from executive.schema.yaml_source import Problems
 from executive.tree import blackboard
 from executive.tree.blackboard import MissionContext
-from executive.tree.loader import TICK_HZ_PORT, Mission, load_mission
+from executive.tree.loader.mission_file import TICK_HZ_PORT, Mission, load_mission
 from executive.tree.runner import (
     EXIT_BAD_INPUT,
     EXIT_NO_LINK,

@@ -14,7 +14,7 @@ from executive.cli.options import (
     verbosity,
 )
 from executive.schema.yaml_source import Problems
-from executive.tree.loader import load_mission
+from executive.tree.loader.mission_file import load_mission
 from executive.tree.runner import (
     EXIT_COMPLETED,
 )

@@ -30,7 +30,7 @@ from executive.mavlink.mission_transfer import (
 )
 from executive.schema.ports import Port, option
 from executive.schema.yaml_source import Problems
-from executive.tree.loader import load_mission
+from executive.tree.loader.mission_file import load_mission
 from executive.tree.runner import (
     EXIT_ABORTED,
     EXIT_BAD_INPUT,

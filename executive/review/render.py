@@ -17,7 +17,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from executive.tree.loader import NodeSpec, labelled
+from executive.tree.loader.build import labelled
+from executive.tree.loader.spec import NodeSpec
 from executive.tree.registry import LeafRegistry
 
 SHAPES = {"sequence": ("box", "orange"), "guard": ("box", "orange"), "selector": ("octagon", "cyan"),

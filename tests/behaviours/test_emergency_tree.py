@@ -6,7 +6,8 @@ import pytest
 
 from behaviours import leaf_registry
 from executive.autopilots.storage import ARDUPILOT, stored_form
-from executive.tree.loader import build_tree, load_tree
+from executive.tree.loader.build import build_tree
+from executive.tree.loader.parse import load_tree
 from tests.conftest import ROOT
 from tests.fakes import ACCEPTED, Status, flying, snapshot
 

@@ -8,7 +8,7 @@ import pytest
 
 from behaviours import leaf_registry
 from executive.cli.main import main
-from executive.tree.loader import load_mission
+from executive.tree.loader.mission_file import load_mission
 from tests.conftest import ROOT
 
 TREE_OK = """\
@@ -187,7 +187,8 @@ def test_a_remapped_key_lets_two_plans_coexist(tmp_path, capsys):
     p = _write(tmp_path, "t.yaml", TWO_PLANS % "high_plan")
     code, err = check(p, capsys)
     assert code == 0, err
-    from executive.tree.loader import build_tree, load_tree
+    from executive.tree.loader.build import build_tree
+    from executive.tree.loader.parse import load_tree
     tree = load_tree(p, leaf_registry())
     root = build_tree(tree, {}, leaf_registry())
     upload = next(n for n in root.iterate() if n.name == "UploadMission")

@@ -7,7 +7,8 @@ import pytest
 
 from behaviours import leaf_registry
 from executive.cli.main import main
-from executive.tree.loader import labelled, load_mission, resolved
+from executive.tree.loader.build import labelled, resolved
+from executive.tree.loader.mission_file import load_mission
 from tests.conftest import ROOT
 
 SURVEY = ROOT / "missions" / "survey.yaml"

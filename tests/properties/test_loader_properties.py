@@ -16,7 +16,9 @@ from hypothesis import strategies as st
 
 from behaviours import leaf_registry
 from executive.schema.yaml_source import Problems
-from executive.tree.loader import NODE_KINDS, build_tree, load_tree
+from executive.tree.loader.build import build_tree
+from executive.tree.loader.node_kinds import NODE_KINDS
+from executive.tree.loader.parse import load_tree
 from tests.conftest import ROOT
 
 pytestmark = pytest.mark.timeout(300)

@@ -1,0 +1,288 @@
+"""Mission files: name, tree, PoIs, parameters, connection and the top-level settings, all checked at once."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Iterator
+
+from executive.mission.files import FORMATS, MissionDocument
+from executive.mission.files.checks import Limits, check_document
+from executive.mission.pois import USES, PoiSource, parse_inline
+from executive.schema import yaml_source
+from executive.schema.ports import Port, PortError
+from executive.schema.yaml_source import Loc, Located, Problems, SchemaError
+from executive.tree.loader.build import bind_leaf, build_tree, resolved
+from executive.tree.loader.keys import check_keys
+from executive.tree.loader.node_kinds import Behaviour
+from executive.tree.loader.parameters import resolve
+from executive.tree.loader.parse import ParseContext, load_tree, parse_tree_file
+from executive.tree.loader.spec import Checker, TreeSpec, copy_spec
+from executive.tree.registry import LeafRegistry
+
+
+@dataclass
+class ConnectionSettings:
+    url: str | None = None
+    baud: int = 115200
+    source_system: int = 1
+    source_component: int = 191  # MAV_COMP_ID_ONBOARD_COMPUTER
+    target_system: int | None = None
+    link_timeout_s: float = 3.0
+    connect_timeout_s: float = 30.0
+
+
+TICK_HZ_PORT = Port("tick_hz", float, 10.0, "tree ticks per second", minimum=0.1, maximum=1000)
+
+
+_CONNECTION_DEFAULTS = ConnectionSettings()
+
+
+CONNECTION_PORTS = (
+    Port("url", str, None, "pymavlink connection string: /dev/ttyAMA0, udpin:0.0.0.0:14550, tcp:127.0.0.1:5760"),
+    Port("baud", int, _CONNECTION_DEFAULTS.baud, "serial baud rate", minimum=1, maximum=12_000_000),
+    Port("source_system", int, _CONNECTION_DEFAULTS.source_system, "our MAVLink system id", minimum=1,
+         maximum=255),
+    Port("source_component", int, _CONNECTION_DEFAULTS.source_component,
+         "our component id (MAV_COMP_ID_ONBOARD_COMPUTER)", minimum=1, maximum=255),
+    Port("target_system", int, None, "fly only this sysid (default: the first autopilot heard)", minimum=1,
+         maximum=255),
+    Port("link_timeout_s", float, _CONNECTION_DEFAULTS.link_timeout_s,
+         "no autopilot HEARTBEAT for this long: link lost", minimum=0.5),
+    Port("connect_timeout_s", float, _CONNECTION_DEFAULTS.connect_timeout_s,
+         "give up (exit 3) if no autopilot is heard", minimum=0.1),
+)
+
+
+@dataclass
+class Mission:
+    path: Path
+    name: str
+    description: str
+    tree: TreeSpec
+    pois: PoiSource
+    parameters: dict[str, Any]
+    connection: ConnectionSettings
+    tick_hz: float
+    registry: LeafRegistry
+    autopilot: str = "any"  # "ardupilot" | "px4" | "any": checked against the HEARTBEAT before anything is sent
+    document: MissionDocument | None = None  # the PoI file as read and checked at load
+    notes: tuple[str, ...] = ()  # what `check` tells about the PoI file (points merged, rows not used)
+    on_stop: str = "continue"
+
+    def build(self) -> Behaviour:
+        return build_tree(self.tree, self.parameters, self.registry)
+
+    def stop_action(self) -> Behaviour | None:
+        """The leaf that carries out ``on_stop`` (None for ``continue``)."""
+        kind = STOP_ACTIONS.get(self.on_stop)
+        return self.registry[kind](name=f"on_stop {self.on_stop}") if kind else None
+
+    def leaves(self) -> Iterator[tuple[str, dict[str, Any]]]:
+        """(leaf name, parameters bound to its ports) of every leaf, as the tree resolves them."""
+        root = resolved(self.tree, self.parameters, self.registry)
+        for node in root.walk():
+            if node.is_leaf:
+                yield node.kind, bind_leaf(node, self.registry)
+
+
+MISSION_KEYS = {
+    "name": "the mission's name",
+    "description": "text",
+    "tree": "a tree file, relative to this file",
+    "pois": "{file: PATH, format: auto|float64|float32|csv|wpl|plan|geojson, use: pois|mission} "
+            "or a list of [lat, lon] / {lat, lon, alt, hold_s, name, photo}",
+    "parameters": "values for the tree's parameters",
+    "connection": "{url, baud, source_system, source_component, target_system, link_timeout_s, connect_timeout_s}",
+    "tick_hz": "ticks per second (default 10)",
+    "autopilot": "ardupilot | px4 | any (default any): the autopilot this mission is for",
+    "on_stop": "continue | rtl | land (default continue): what SIGINT/SIGTERM does to a flying vehicle",
+}
+
+
+AUTOPILOT_PORT = Port("autopilot", str, "any", "the autopilot this mission is for", choices=("ardupilot", "px4", "any"))
+
+
+ON_STOP_PORT = Port("on_stop", str, "continue", "what stopping bt-exec does to a flying vehicle",
+                    choices=("continue", "rtl", "land"))
+
+
+STOP_ACTIONS = {"rtl": "ReturnToLaunch", "land": "LandNow"}
+
+
+def _top_level(v: dict[str, Located], port: Port, checker: Checker) -> Any:
+    """A mission's top-level setting held to its port: its value, or the default with the error noted."""
+    if port.name not in v:
+        return port.default
+    try:
+        return port.check(v[port.name].value)
+    except PortError as exc:
+        checker.error(v[port.name].loc, str(exc))
+        return port.default
+
+
+def load_mission(path: Path | str, registry: LeafRegistry) -> Mission:
+    path = Path(path)
+    checker = Checker()
+    doc = yaml_source.load(path)
+    if doc.is_map and "root" in doc.value and "tree" not in doc.value:
+        checker.error(doc.loc, f"{path.name} is a tree file (it has 'root'); a mission needs 'tree', 'name' and 'pois'")
+        checker.raise_if_any()
+    # Unknown keys are reported with everything else; only a missing required key stops here.
+    if not checker.mapping(doc, f"mission {path.name}", MISSION_KEYS, required=("name", "tree", "pois")):
+        checker.raise_if_any()
+    v = doc.value
+    name = v["name"].value
+    if not isinstance(name, str) or not name.strip():
+        checker.error(v["name"].loc, "name must be a non-empty string")
+    tree = None
+    tree_node = v["tree"]
+    if not isinstance(tree_node.value, str):
+        checker.error(tree_node.loc, "tree must be the path of a tree file")
+    else:
+        tree_path = path.parent / tree_node.value
+        if not tree_path.exists():
+            checker.error(tree_node.loc, f"tree file {tree_node.value} does not exist (looked for {tree_path})")
+        else:
+            tree = parse_tree_file(tree_path, ParseContext(registry, checker, ()), None)
+    pois = _parse_pois(v["pois"], path, checker)
+    connection = _parse_connection(v.get("connection"), checker)
+    tick_hz, autopilot, on_stop = (_top_level(v, port, checker) for port in (TICK_HZ_PORT, AUTOPILOT_PORT,
+                                                                               ON_STOP_PORT))
+    values: dict[str, Any] = {}
+    if tree is not None:
+        values = _bind_parameters(tree, v.get("parameters"), doc, checker, registry)
+    checker.raise_if_any()
+    assert tree is not None and pois is not None
+    desc = v.get("description")
+    mission = Mission(path, name, desc.value if desc else "", tree, pois, values, connection, tick_hz, registry,
+                      autopilot, on_stop=on_stop)
+    document = _load_document(pois, v["pois"], checker)
+    if document is not None:
+        errors, notes = check_document(document, pois.use, _limits(mission))
+        checker.errors.extend(errors)
+        mission.document, mission.notes = document, tuple(notes)
+    checker.raise_if_any()
+    # Build once now, so that every leaf's own checks run before anything connects.
+    mission.build()
+    return mission
+
+
+def _bind_parameters(tree: TreeSpec, node: Located | None, doc: Located, checker: Checker,
+                     registry: LeafRegistry) -> dict[str, Any]:
+    values: dict[str, Any] = {}
+    locs: dict[str, Loc] = {}
+    given: dict[str, Located] = {}
+    if node is not None:
+        if not node.is_map:
+            checker.error(node.loc, "parameters must be a mapping of name: value")
+        else:
+            given = node.value
+    for key, value in given.items():
+        decl = tree.parameters.get(key)
+        assert node is not None
+        loc = node.key_locs[key]
+        if decl is None:
+            declared = ", ".join(tree.parameters) or "none"
+            checker.error(loc, f"parameter {key!r} is not declared by tree {tree.path.name} (it takes: {declared})")
+            continue
+        if decl.type is None:
+            continue  # its declaration is already reported
+        try:
+            values[key] = Port(key, decl.type).check(value.plain())
+            locs[key] = value.loc
+        except PortError as exc:
+            checker.error(value.loc, str(exc))
+    for name, decl in tree.parameters.items():
+        if name in values or name in given:
+            continue
+        if decl.required:
+            where = node.loc if node is not None else doc.loc
+            type_name = decl.type.__name__ if decl.type else "?"
+            checker.error(where, f"missing parameter {name!r} ({type_name}) for tree "
+                                 f"{tree.path.name} (declared at {decl.loc})")
+        else:
+            values[name] = decl.default
+    if not checker.errors:
+        root = copy_spec(tree.root)
+        resolve(root, values, checker, registry, locs)
+        if not checker.errors:
+            check_keys(root, registry, checker)
+    return values
+
+
+POIS_KEYS = {"file": "a PoI or mission file, relative to the mission",
+             "format": " | ".join(FORMATS),
+             "use": "pois (take the file's waypoints as PoIs) | mission (upload the file's own items)"}
+
+
+def _parse_pois(node: Located, mission_path: Path, checker: Checker) -> PoiSource | None:
+    if node.is_list:
+        pois, errors = parse_inline(node)
+        checker.errors.extend(errors)
+        return PoiSource(inline=tuple(pois))
+    if not checker.mapping(node, "pois", POIS_KEYS, required=("file",)):
+        return None
+    values = {}
+    for key, port in (("format", Port("format", str, "auto", choices=tuple(FORMATS))),
+                      ("use", Port("use", str, "pois", choices=USES))):
+        try:
+            values[key] = port.check(node.value[key].value) if key in node.value else port.default
+        except PortError as exc:
+            checker.error(node.value[key].loc, f"pois {exc}")
+            return None
+    file_node = node.value["file"]
+    if not isinstance(file_node.value, str):
+        checker.error(file_node.loc, "pois file must be a path string")
+        return None
+    path = mission_path.parent / file_node.value
+    source = PoiSource(path=path, format=values["format"], use=values["use"])
+    if not path.exists():
+        checker.error(file_node.loc, f"PoI file {file_node.value} does not exist (looked for {source.path})")
+    return source
+
+
+def _load_document(source: PoiSource, node: Located, checker: Checker) -> MissionDocument | None:
+    """The PoI source read now, so that ``check`` finds what a flight would."""
+    if source.path is not None and not source.path.exists():
+        return None
+    try:
+        return source.load()
+    except Problems as exc:
+        at = node.value["file"].loc if node.is_map and "file" in node.value else node.loc
+        checker.errors.extend(SchemaError(e.loc, f"{e.message} (pois at {at})") for e in exc.errors)
+        return None
+
+
+def _limits(mission: "Mission") -> Limits:
+    """The mission's altitude and geofence, from the ports of its leaves that take them."""
+    def smallest(name: str) -> float | None:  # 0 is "off" for the geofence's ports
+        values = [p[name] for _, p in mission.leaves() if isinstance(p.get(name), (int, float)) and p[name] > 0]
+        return min(values) if values else None
+    return Limits(smallest("altitude_m"), smallest("max_altitude_m"), smallest("max_distance_m"))
+
+
+def _parse_connection(node: Located | None, checker: Checker) -> ConnectionSettings:
+    settings = ConnectionSettings()
+    if node is None:
+        return settings
+    ports = {p.name: p for p in CONNECTION_PORTS}
+    if not checker.mapping(node, "connection", {p.name: p.expected() for p in CONNECTION_PORTS}):
+        return settings
+    for key, value in node.value.items():
+        if key not in ports or (value.value is None and ports[key].default is None):
+            continue
+        try:
+            setattr(settings, key, ports[key].check(value.value))
+        except PortError as exc:
+            checker.error(value.loc, str(exc))
+    return settings
+
+
+def load_any(path: Path | str, registry: LeafRegistry) -> Mission | TreeSpec:
+    """A mission or a tree file, told apart by their keys (``tree`` vs ``root``)."""
+    path = Path(path)
+    doc = yaml_source.load(path)
+    if doc.is_map and "root" in doc.value and "tree" not in doc.value:
+        return load_tree(path, registry)
+    return load_mission(path, registry)
