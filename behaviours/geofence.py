@@ -6,7 +6,7 @@ from typing import Any
 
 from behaviours.base import Status
 from behaviours.emergency import EmergencyCondition
-from executive.mavlink.telemetry import distance_m
+from executive.mission.geodesy import distance_m
 from executive.schema.ports import Port
 from executive.tree.blackboard import Emergency
 

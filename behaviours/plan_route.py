@@ -7,7 +7,9 @@ import logging
 from typing import Any
 
 from behaviours.base import Leaf, Status
-from executive.mission.route import METHODS, RouteParameters, RoutePlanning, battery_shortfall, beyond_fence
+from executive.mission.route.estimate import RouteParameters, battery_shortfall, beyond_fence
+from executive.mission.route.solver import METHODS
+from executive.mission.route.worker import RoutePlanning
 from executive.schema.ports import Port, reads, updates, writes
 
 log = logging.getLogger("bt_exec.behaviours")
@@ -16,11 +18,11 @@ _DEFAULTS = RouteParameters(altitude_m=0.0)
 
 class PlanRoute(Leaf):
     """Orders the PoIs to minimise the distance flown from the take-off point
-    (:func:`executive.mission.route.plan_route`: geodesics on WGS84; ``best`` is exact
+    (:func:`executive.mission.route.solver.plan_route`: geodesics on WGS84; ``best`` is exact
     up to 12 PoIs), closed back home for ``end: rtl`` and open for ``end:
     land``. A mission file flown as it is (``use: mission``) keeps its order.
 
-    The planning runs in a worker process (:class:`executive.mission.route.RoutePlanning`),
+    The planning runs in a worker process (:class:`executive.mission.route.worker.RoutePlanning`),
     so the tree keeps ticking, and its emergencies act, however long it takes.
     Then checks the flight before anything is uploaded: every PoI within
     ``max_distance_m`` of home, and the estimated flight time (climb, legs at

@@ -11,7 +11,7 @@ from behaviours.base import Leaf, Status
 from executive.autopilots.storage import compare_readback, storage_for
 from executive.mavlink.mission_items import MissionItem
 from executive.mavlink.mission_transfer import TIMEOUT_PORTS, TransferResult, TransferTimeouts
-from executive.mavlink.telemetry import distance_m
+from executive.mission.geodesy import distance_m
 from executive.mission.types import UploadReport
 from executive.schema.ports import Port, reads, writes
 from executive.vehicle.mavlink_vehicle import TransferHandle

@@ -17,7 +17,7 @@ import random
 import statistics
 import time
 
-from executive.mission.route import _nearest, distance_matrix, held_karp, improve, plan_route, route_length
+from executive.mission.route.solver import distance_matrix, held_karp, improve, nearest_tour, plan_route, route_length
 
 START = (-30.0732, -51.1178)
 SEEDS = range(5)
@@ -59,7 +59,7 @@ def main(quick: bool = False) -> None:
             t = time.perf_counter()
             exact = route_length(d, held_karp(d, True), True)
             times.append(time.perf_counter() - t)
-            heuristic = route_length(d, improve(d, _nearest(d.tolist(), n), True, points=[START, *pts]), True)
+            heuristic = route_length(d, improve(d, nearest_tour(d.tolist(), n), True, points=[START, *pts]), True)
             gaps.append(100 * (heuristic / exact - 1))
         print(f"  n={n:3d}: heuristic {max(gaps):.2f} % above the optimum at worst; "
               f"Held-Karp {statistics.median(times) * 1000:.1f} ms (median)")

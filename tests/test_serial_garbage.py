@@ -7,7 +7,7 @@ import sys
 
 import pytest
 
-from executive.mavlink.telemetry import distance_m
+from executive.mission.geodesy import distance_m
 from executive.sim.process import SimProcess
 from tests.conftest import ROOT, read_trace
 

@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pytest
 
-from executive.mavlink.telemetry import distance_m
+from executive.mission.geodesy import distance_m
 from tests.conftest import ROOT, read_trace, sim_url
 
 HOME = (-30.0720, -51.1200)

@@ -11,7 +11,8 @@ from dataclasses import dataclass
 
 from executive.mission.builder import BuildParameters, build_mission, mission_from_file
 from executive.mission.files import MissionDocument, SourceItem
-from executive.mission.route import RouteParameters, RoutePlan, beyond_fence, plan_pois
+from executive.mission.route.estimate import RouteParameters, beyond_fence, plan_pois
+from executive.mission.route.solver import RoutePlan
 from executive.mission.types import MissionPlan, Poi
 
 

@@ -38,7 +38,7 @@ KEYS = {k.name: k for k in (
     Key("pois", "list[executive.mission.types.Poi]", "points of interest in flight order"),
     Key("file_mission", "executive.mission.files.MissionDocument | None",
         "a mission file's own items to upload as they are (use: mission); None: build from the PoIs"),
-    Key("route", "executive.mission.route.RoutePlan", "the planned order, its length and the flight it needs"),
+    Key("route", "executive.mission.route.solver.RoutePlan", "the planned order, its length and the flight it needs"),
     Key("mission_plan", "MissionPlan", "the items to upload and which seq is which PoI"),
     Key("upload", "UploadReport", "how the upload went: result, items, seconds, verified, verify_s"),
     Key("in_flight_at_start", "bool", "the vehicle was armed when the executive started (a restart in the air): "

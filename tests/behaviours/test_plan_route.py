@@ -95,10 +95,10 @@ def test_the_tick_never_waits_for_the_planner_and_a_halt_stops_it(board):
 def test_a_planner_error_reaches_the_leaf(tmp_path):
     import pickle
 
-    from executive.mission.route import _plan_to_file
+    from executive.mission.route.worker import plan_to_file
     source, target = tmp_path / "in.pickle", tmp_path / "out.pickle"
     source.write_bytes(pickle.dumps(([NEAR], (-30.072, -51.12), None, False)))  # no parameters: the planner raises
-    _plan_to_file(str(source), str(target))
+    plan_to_file(str(source), str(target))
     kind, text = pickle.loads(target.read_bytes())
     assert kind == "error" and text.startswith("AttributeError")
 

@@ -5,14 +5,11 @@ import random
 
 import pytest
 
-from executive.mission.route import (
+from executive.mission.route.estimate import FlightModel, Stop, battery_shortfall, estimate_flight_s
+from executive.mission.route.solver import (
     EXACT_MAX,
-    FlightModel,
     RoutePlan,
-    Stop,
-    battery_shortfall,
     distance_matrix,
-    estimate_flight_s,
     held_karp,
     improve,
     plan_route,
@@ -125,7 +122,7 @@ def test_a_closed_best_route_comes_out_the_same_way_from_starts_a_few_centimetre
     import itertools
 
     from executive.mission.files import read_mission_file
-    from executive.mission.route import plan_route
+    from executive.mission.route.solver import plan_route
     from tests.conftest import ROOT
     pois = [(p.lat, p.lon) for p in read_mission_file(ROOT / "missions" / "path.poi").pois]
     orders = {plan_route((-30.0722 + dy, -51.1200 + dx), pois, "best", closed=True).order

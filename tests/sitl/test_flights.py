@@ -7,7 +7,7 @@ import json
 import pytest
 
 from executive.mavlink.mavutil_v2 import mavutil
-from executive.mavlink.telemetry import distance_m
+from executive.mission.geodesy import distance_m
 from tests.conftest import ROOT
 from tests.sitl.conftest import HOME, bt_exec
 

@@ -159,7 +159,7 @@ def _formats_list() -> str:
 
 def _merged(pois: list[Poi]) -> tuple[list[Poi], list[str]]:
     """Consecutive duplicates made one, each with a note."""
-    from executive.mavlink.telemetry import distance_m
+    from executive.mission.geodesy import distance_m
     out: list[Poi] = []
     notes = []
     for poi in pois:

@@ -12,13 +12,13 @@ from __future__ import annotations
 import itertools
 from dataclasses import dataclass
 
-from executive.mavlink.telemetry import distance_m
 from executive.mission.files.document import (
     ABSOLUTE_FRAMES,
     RELATIVE_FRAMES,
     MissionDocument,
     SourceItem,
 )
+from executive.mission.geodesy import distance_m
 from executive.mission.types import Poi
 from executive.schema.yaml_source import SchemaError
 

@@ -1,0 +1,110 @@
+"""The flight a route needs (climb, legs, holds, return, descent) and what it is held to before the upload."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any, Sequence
+
+from executive.mission.route.solver import (
+    RoutePlan,
+    plan_route,
+)
+
+
+@dataclass(frozen=True)
+class FlightModel:
+    """How fast the vehicle flies and how long its pack lasts, for the estimate before take-off."""
+
+    cruise_mps: float = 5.0
+    climb_mps: float = 2.5
+    descent_mps: float = 1.5
+    endurance_s: float = 900.0  # flight time on a full pack
+
+    def battery_pct(self, seconds: float) -> float:
+        return 100.0 * seconds / self.endurance_s
+
+
+@dataclass(frozen=True)
+class Stop:
+    """A point the route visits: where, at what height above home, and how long it holds there."""
+
+    lat: float
+    lon: float
+    alt_m: float
+    hold_s: float = 0.0
+
+
+def estimate_flight_s(start: tuple[float, float], stops: Sequence[Stop], closed: bool, model: FlightModel) -> float:
+    """Take-off climb, each leg at cruise speed (or the climb/descent it needs, if longer), the holds, the
+    return leg when ``closed``, and the descent to the ground."""
+    if not stops:
+        return 0.0
+    from pyproj import Geod
+    geod = Geod(ellps="WGS84")
+    lats = [start[0]] + [s.lat for s in stops] + ([start[0]] if closed else [])
+    lons = [start[1]] + [s.lon for s in stops] + ([start[1]] if closed else [])
+    _, _, legs = geod.inv(lons[:-1], lats[:-1], lons[1:], lats[1:])
+    alts = [stops[0].alt_m] + [s.alt_m for s in stops] + ([stops[-1].alt_m] if closed else [])
+    seconds = stops[0].alt_m / model.climb_mps
+    for leg_m, a, b in zip(legs, alts, alts[1:]):
+        climb = (b - a) / model.climb_mps if b > a else (a - b) / model.descent_mps
+        seconds += max(float(leg_m) / model.cruise_mps, climb)
+    seconds += sum(s.hold_s for s in stops)
+    return seconds + alts[-1] / model.descent_mps
+
+
+@dataclass(frozen=True)
+class RouteParameters:
+    """What PlanRoute (and ``bt-exec plan``) plan with: its ports, in one place."""
+
+    altitude_m: float
+    method: str = "best"
+    end: str = "rtl"
+    hold_s: float = 0.0
+    cruise_speed_mps: float = FlightModel.cruise_mps
+    climb_speed_mps: float = FlightModel.climb_mps
+    descent_speed_mps: float = FlightModel.descent_mps
+    endurance_min: float = FlightModel.endurance_s / 60
+    battery_reserve_pct: float = 20.0
+    max_distance_m: float = 0.0  # 0: no limit
+
+    @property
+    def model(self) -> FlightModel:
+        return FlightModel(self.cruise_speed_mps, self.climb_speed_mps, self.descent_speed_mps,
+                           self.endurance_min * 60.0)
+
+
+def plan_pois(pois: Sequence[Any], start: tuple[float, float], p: RouteParameters,
+              keep_order: bool = False) -> tuple[list[Any], RoutePlan]:
+    """``pois`` (executive.mission.types.Poi) in flight order, and the route with its estimated flight."""
+    method = "as-given" if keep_order else p.method
+    closed = p.end == "rtl"
+    route = plan_route(start, [(poi.lat, poi.lon) for poi in pois], method, closed)
+    ordered = [pois[i] for i in route.order]
+    stops = [Stop(poi.lat, poi.lon, poi.alt if poi.alt is not None else p.altitude_m,
+                  poi.hold_s if poi.hold_s is not None else p.hold_s) for poi in ordered]
+    seconds = estimate_flight_s(start, stops, closed, p.model)
+    return ordered, RoutePlan(route.order, route.length_m, closed, method, seconds, p.model.battery_pct(seconds))
+
+
+def beyond_fence(pois: Sequence[Any], start: tuple[float, float], max_distance_m: float) -> str | None:
+    """Why a PoI is outside ``max_distance_m`` of ``start`` (0: no limit), or None."""
+    from executive.mission.geodesy import distance_m
+    if not max_distance_m:
+        return None
+    for number, poi in enumerate(pois, start=1):
+        d = distance_m(*start, poi.lat, poi.lon)
+        if d > max_distance_m:
+            return (f"{poi.label(number)} ({poi.where}) is {d:.0f} m from home, beyond "
+                    f"max_distance_m {max_distance_m:g} m")
+    return None
+
+
+def battery_shortfall(route: RoutePlan, charge_pct: float, reserve_pct: float) -> str | None:
+    """Why ``charge_pct`` less ``reserve_pct`` cannot fly ``route``, or None."""
+    needed = route.battery_needed_pct or 0.0
+    if needed <= charge_pct - reserve_pct:
+        return None
+    return (f"not enough battery: the route needs about {needed:.0f} % of the pack ({route.length_m:.0f} m, "
+            f"about {route.flight_time_s / 60:.1f} min); {charge_pct:.0f} % left less the {reserve_pct:g} % "
+            f"reserve is {charge_pct - reserve_pct:.0f} %")

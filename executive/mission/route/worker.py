@@ -1,0 +1,86 @@
+"""Route planning in a worker process, so the flight process keeps ticking and never loads numpy or pyproj."""
+
+from __future__ import annotations
+
+import traceback
+from typing import Any, Sequence
+
+import executive
+from executive.mission.route.estimate import (
+    RouteParameters,
+    plan_pois,
+)
+from executive.mission.route.solver import (
+    RoutePlan,
+)
+
+
+def plan_to_file(source: str, target: str) -> None:
+    """The worker's side: the arguments of :func:`plan_pois` from ``source``, its route (or the error) to
+    ``target``, both pickled."""
+    import pickle
+    from pathlib import Path
+    try:
+        pois, start, p, keep_order = pickle.loads(Path(source).read_bytes())
+        answer: tuple[str, Any] = ("ok", plan_pois(pois, start, p, keep_order)[1])  # the order, not the PoIs
+    except Exception as exc:  # the worker reports every failure to the leaf, which fails with it
+        answer = ("error", f"{type(exc).__name__}: {exc}\n{traceback.format_exc(limit=3)}")
+    Path(target).write_bytes(pickle.dumps(answer))
+
+
+class RoutePlanning:
+    """:func:`plan_pois` running in a worker process: a fresh interpreter (``python -c``), never a fork of the
+    flight process (it has threads) nor multiprocessing's spawn (which re-imports the caller's main module).
+
+    Arguments and answer go through files in a temporary folder, so neither side can block on a full pipe.
+    ``done()`` does not block; ``result()`` returns what ``plan_pois`` returns (the PoIs given, in flight
+    order, and the route) or raises RuntimeError with the worker's error; ``cancel()`` stops the worker.
+    """
+
+    def __init__(self, pois: Sequence[Any], start: tuple[float, float], p: RouteParameters,
+                 keep_order: bool = False) -> None:
+        import os
+        import pickle
+        import subprocess
+        import sys
+        import tempfile
+        from pathlib import Path
+
+        self._pois = list(pois)
+        self._folder = tempfile.TemporaryDirectory(prefix="bt-exec-route-")
+        source, self._target = Path(self._folder.name) / "in.pickle", Path(self._folder.name) / "out.pickle"
+        source.write_bytes(pickle.dumps((self._pois, start, p, keep_order)))
+        # The folder the flight process imported the executive from: the worker imports the same one.
+        here = str(Path(executive.__file__).resolve().parent.parent)
+        env = dict(os.environ, PYTHONPATH=os.pathsep.join(filter(None, (here, os.environ.get("PYTHONPATH")))))
+        self._proc = subprocess.Popen(
+            [sys.executable, "-c", "import sys; from executive.mission.route.worker import plan_to_file; "
+             "plan_to_file(sys.argv[1], sys.argv[2])", str(source), str(self._target)],
+            stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env)
+        self._answer: tuple[str, Any] | None = None
+
+    def done(self) -> bool:
+        if self._answer is None and self._proc.poll() is not None:
+            import pickle
+            try:
+                self._answer = pickle.loads(self._target.read_bytes())
+            except (OSError, EOFError, pickle.UnpicklingError):
+                self._answer = ("error", f"the planning process ended (exit code {self._proc.returncode}) "
+                                         "without an answer")
+            self._folder.cleanup()
+        return self._answer is not None
+
+    def result(self) -> tuple[list[Any], RoutePlan]:
+        if not self.done() or self._answer is None:
+            raise RuntimeError("the route is still being planned")
+        kind, value = self._answer
+        if kind != "ok":
+            raise RuntimeError(value)
+        route: RoutePlan = value
+        return [self._pois[i] for i in route.order], route
+
+    def cancel(self) -> None:
+        if self._proc.poll() is None:
+            self._proc.kill()
+            self._proc.wait(5)
+        self._folder.cleanup()
