@@ -17,7 +17,7 @@ class BuildMission(Leaf):
     """Builds the mission: take-off, one waypoint per PoI, then RTL or LAND.
 
     Items are MISSION_ITEM_INT in MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, built by
-    :func:`executive.mission.builder.build_mission` for the autopilot's flavour:
+    :func:`executive.mission.builder.build_mission` for the autopilot found:
     on ArduPilot seq 0 is a home placeholder (ArduPilot keeps seq 0 for home)
     and a photo is MAV_CMD_DO_DIGICAM_CONTROL; on PX4 it is
     MAV_CMD_IMAGE_START_CAPTURE. A parameter the autopilot does not keep as
@@ -30,12 +30,12 @@ class BuildMission(Leaf):
 
     Reads ``telemetry`` (home or current position), ``pois``, ``file_mission``
     (optional), ``in_flight_at_start`` (optional: in the air, the take-off is put at home). Writes
-    ``mission_plan``. Acts through the vehicle interface only to learn the autopilot's flavour; it sends nothing.
+    ``mission_plan``. Acts through the vehicle interface only to learn which autopilot it is; it sends nothing.
 
     SUCCESS: the plan is on the blackboard. FAILURE: there are no PoIs (or no items).
     """
 
-    acts = True  # only for the autopilot's flavour: it sends nothing
+    acts = True  # only for the autopilot found: it sends nothing
     ports = (
         reads("pois", "pois", "the PoIs, in flight order"),
         reads("file_mission", "file_mission", "a mission file's own items, flown as they are", optional=True),
@@ -59,12 +59,12 @@ class BuildMission(Leaf):
 
     def update(self) -> Status:
         t = self.telemetry
-        flavour = self.vehicle.flavour
+        autopilot = self.vehicle.autopilot
         params = self.build_parameters(vars(self.p))
         own = self.optional("file_mission")
         if own is not None:
             try:
-                plan = mission_from_file(own, flavour)
+                plan = mission_from_file(own, autopilot)
             except ValueError as exc:
                 self.feedback_message = str(exc)
                 return Status.FAILURE
@@ -75,11 +75,11 @@ class BuildMission(Leaf):
             start = (t.lat_deg, t.lon_deg) if t.lat_deg is not None and t.lon_deg is not None else None
             if self.optional("in_flight") and t.home is not None:  # built again in the air: it took off at home
                 start = (t.home[0], t.home[1])
-            plan = build_mission(self.bb.pois, params, flavour, start, t.home)
+            plan = build_mission(self.bb.pois, params, autopilot, start, t.home)
         except ValueError as exc:
             self.feedback_message = str(exc)
             return Status.FAILURE
-        for note in autopilot_notes(params, flavour):
+        for note in autopilot_notes(params, autopilot):
             log.warning("%s", note)
         self.bb.plan = plan
         self.feedback_message = f"{len(plan.items)} items for {len(plan.poi_seqs)} PoIs, end {self.p.end}"

@@ -33,7 +33,7 @@ class PilotOverride(EmergencyCondition):
 
     A mode the mission itself causes is not an override: PX4 leaves
     AUTO.MISSION for AUTO.RTL when its RTL item runs, and for AUTO.LOITER after
-    a last item that does not return. Such a mode (the flavour's
+    a last item that does not return. Such a mode (the autopilot's
     ``mission_end``) is the mission's own while MISSION_CURRENT shows the
     plan's final item, or the mission complete; for ``MISSION_END_GRACE_S``
     the leaf waits for MISSION_CURRENT to say so.

@@ -108,7 +108,7 @@ class UploadMission(Leaf):
             self.feedback_message = f"read-back failed: {down.outcome}" + \
                 ("" if up.ok else " (and the upload was never acknowledged)")
             return Status.FAILURE
-        diff = compare_readback(self._items, down.items, storage_for(self.vehicle.flavour))
+        diff = compare_readback(self._items, down.items, storage_for(self.vehicle.autopilot))
         if diff:
             self._report(up.outcome, False, str(diff))
             self.feedback_message = f"read-back differs: {diff}"
@@ -134,7 +134,7 @@ class UploadMission(Leaf):
         if not down.finished:
             return Status.RUNNING
         diff = compare_readback(_takeoff_as_flown(self._items, down.items), down.items,
-                                storage_for(self.vehicle.flavour)) if down.ok else None
+                                storage_for(self.vehicle.autopilot)) if down.ok else None
         if down.ok and diff is None:
             self.bb.report = UploadReport(TransferResult.ACCEPTED, len(self._items), None, True, down.seconds,
                                           "attached in flight: the mission on board is this one")

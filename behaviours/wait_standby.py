@@ -5,8 +5,9 @@ from __future__ import annotations
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from behaviours.base import Leaf, Status
+from executive.autopilots.identity import Autopilot
 from executive.mavlink.names import state_name
-from executive.mavlink.telemetry import FLAVOUR_ARDUPILOT, Snapshot
+from executive.mavlink.telemetry import Snapshot
 from executive.schema.ports import Port, writes
 
 
@@ -22,7 +23,7 @@ def not_ready_reason(t: Snapshot, min_fix_type: int, require_ekf: bool) -> str |
         return "no position estimate (GLOBAL_POSITION_INT)"
     if require_ekf and t.ekf_ok is False:
         return "EKF not healthy"
-    if require_ekf and t.ekf_ok is None and t.flavour == FLAVOUR_ARDUPILOT:
+    if require_ekf and t.ekf_ok is None and Autopilot.of(t.mav_autopilot) is Autopilot.ARDUPILOT:
         return "no EKF_STATUS_REPORT yet"  # ArduPilot always streams it; ready without it is a guess
     return None
 

@@ -35,7 +35,7 @@ def traffic(n: int) -> bytes:
 
 def _once(data: bytes, n: int) -> float:
     link = MavlinkLink(LinkConfig(url="udpout:127.0.0.1:9"))
-    link.target_system, link.target_component, link.flavour = 1, 1, "ardupilot"
+    link.target_system, link.target_component, link.mav_autopilot = 1, 1, M.MAV_AUTOPILOT_ARDUPILOTMEGA
     link.discovered.set()
     parser = M.MAVLink(None)
     t0 = time.perf_counter()

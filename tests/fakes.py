@@ -15,12 +15,14 @@ from typing import Any
 import py_trees
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
+from executive.autopilots.identity import Autopilot
+from executive.autopilots.modes import ModeRoles, roles_for
 from executive.mavlink.commands import CommandResult
 from executive.mavlink.mission_items import MissionItem
 from executive.mavlink.mission_transfer import DEFAULT_TIMEOUTS, TransferResult, TransferTimeouts
-from executive.mavlink.telemetry import FLAVOUR_ARDUPILOT, FLAVOUR_PX4, Snapshot
+from executive.mavlink.telemetry import Snapshot
 from executive.tree import blackboard
-from executive.vehicle.mavlink_vehicle import MODE_ROLES, ModeRoles, RefusedRequest, VehicleInterface
+from executive.vehicle.mavlink_vehicle import RefusedRequest, VehicleInterface
 
 ACCEPTED = CommandResult.ACCEPTED
 FAILED = CommandResult.FAILED
@@ -35,7 +37,8 @@ HOME = (-30.0720, -51.1200)
 def snapshot(**kw: Any) -> Snapshot:
     """A ready, disarmed ArduCopter at home, unless told otherwise."""
     base = dict(time=0.0, link_ok=True, heartbeat_age_s=0.1, heartbeats=10, target_system=1,
-                target_component=1, flavour=FLAVOUR_ARDUPILOT, vehicle_type=mavlink.MAV_TYPE_QUADROTOR,
+                target_component=1, mav_autopilot=mavlink.MAV_AUTOPILOT_ARDUPILOTMEGA,
+                vehicle_type=mavlink.MAV_TYPE_QUADROTOR,
                 system_status=mavlink.MAV_STATE_STANDBY, mode="STABILIZE", armed=False,
                 battery_voltage_v=12.5, battery_current_a=0.5, battery_remaining_pct=100.0,
                 lat_deg=HOME[0], lon_deg=HOME[1], alt_msl_m=70.0, alt_rel_m=0.0, gps_fix_type=3,
@@ -115,8 +118,8 @@ class FakeTransfer:
 class FakeVehicle:
     """The Vehicle interface, recording every call in ``sent``."""
 
-    def __init__(self, flavour: str = FLAVOUR_ARDUPILOT) -> None:
-        self.flavour: str | None = flavour
+    def __init__(self, autopilot: Autopilot | None = Autopilot.ARDUPILOT) -> None:
+        self.autopilot = autopilot
         self.sent: list[tuple[Any, ...]] = []
         self.requests: list[FakeRequest] = []
         self.transfers: list[FakeTransfer] = []
@@ -126,11 +129,11 @@ class FakeVehicle:
 
     @property
     def has_home_slot(self) -> bool:
-        return self.flavour == FLAVOUR_ARDUPILOT
+        return self.autopilot is Autopilot.ARDUPILOT
 
     @property
     def modes(self) -> ModeRoles:
-        return MODE_ROLES[self.flavour or FLAVOUR_ARDUPILOT]
+        return roles_for(self.autopilot)
 
     @property
     def last(self) -> FakeRequest:
@@ -244,4 +247,4 @@ class Board:
 
 Status = py_trees.common.Status
 __all__ = ["Board", "FakeVehicle", "snapshot", "flying", "Status", "ACCEPTED", "FAILED", "TEMP_REJECTED",
-           "DENIED", "TIMEOUT", "RELINQUISHED", "FLAVOUR_PX4", "HOME"]
+           "DENIED", "TIMEOUT", "RELINQUISHED", "Autopilot", "HOME"]

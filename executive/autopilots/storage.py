@@ -26,9 +26,9 @@ from typing import Any
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
+from executive.autopilots.identity import Autopilot
 from executive.mavlink.mission_items import MissionItem
 from executive.mavlink.names import command_name, frame_name
-from executive.mavlink.telemetry import FLAVOUR_ARDUPILOT, FLAVOUR_PX4
 
 # -- how one field is kept -------------------------------------------------------
 F32 = "f32"     # float32, exact
@@ -183,8 +183,9 @@ PX4 = Storage("PX4", PX4_KEPT, home_slot=False, frames=_PX4_FRAME, other=_PX4_OT
 STRICT = Storage("strict", {}, home_slot=False, frames={})
 
 
-def storage_for(flavour: str | None) -> Storage:
-    return {FLAVOUR_ARDUPILOT: ARDUPILOT, FLAVOUR_PX4: PX4}.get(flavour or "", STRICT)
+def storage_for(autopilot: Autopilot | None) -> Storage:
+    """What ``autopilot`` keeps of each item; an autopilot without a table is compared strictly."""
+    return {Autopilot.ARDUPILOT: ARDUPILOT, Autopilot.PX4: PX4}.get(autopilot, STRICT) if autopilot else STRICT
 
 
 def stored_form(item: MissionItem, storage: Storage) -> MissionItem:

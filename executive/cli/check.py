@@ -55,9 +55,6 @@ def run(args: argparse.Namespace) -> int:
 
 def autopilot_notes(mission: Mission) -> list[str]:
     """What an autopilot will not keep of this mission as written (said at check, again at start)."""
-    from executive.mavlink.telemetry import FLAVOUR_ARDUPILOT, FLAVOUR_PX4
     from executive.mission.builder import autopilot_notes
     params = build_params(mission)
-    # A mission for any autopilot is noted for the one that keeps least of it (ArduPilot).
-    flavour = FLAVOUR_PX4 if mission.autopilot == "px4" else FLAVOUR_ARDUPILOT
-    return autopilot_notes(params, flavour) if params else []
+    return autopilot_notes(params, mission.autopilot.to_build_for()) if params else []

@@ -10,6 +10,7 @@ from typing import TYPE_CHECKING
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
+from executive.autopilots.identity import Autopilot
 from executive.cli.options import (
     key_of,
 )
@@ -71,10 +72,11 @@ def open_for_transfer(args: argparse.Namespace) -> MavlinkLink | None:
 
 def wrong_autopilot(mission: Mission, link: MavlinkLink) -> str | None:
     """Why this mission must not fly on the autopilot found (its ``autopilot:`` key), or None."""
-    if mission.autopilot == "any" or link.flavour == mission.autopilot:
+    found = Autopilot.of(link.mav_autopilot)
+    if mission.autopilot.accepts(found):
         return None
     return (f"{mission.path}: the mission is for {mission.autopilot} (autopilot: {mission.autopilot}), but the "
-            f"autopilot found on {link.config.url} is {link.flavour} (sysid {link.target_system}); nothing was sent")
+            f"autopilot found on {link.config.url} is {found} (sysid {link.target_system}); nothing was sent")
 
 
 def wait_standby(link: MavlinkLink, timeout_s: float) -> None:

@@ -11,6 +11,7 @@ from typing import TYPE_CHECKING, Any
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
+from executive.autopilots.identity import Autopilot
 from executive.cli.connection import (
     finished,
     open_for_transfer,
@@ -66,7 +67,7 @@ def run(args: argparse.Namespace) -> int:
     try:
         vehicle = Vehicle(link)
         down = finished(vehicle.download_mission())
-        flavour, home_now = vehicle.flavour, link.store.snapshot().home
+        autopilot, home_now = vehicle.autopilot, link.store.snapshot().home
     finally:
         link.close()
     if not down.ok:
@@ -74,13 +75,12 @@ def run(args: argparse.Namespace) -> int:
         return EXIT_ABORTED
     items = [SourceItem.from_mission_item(it) for it in down.items]
     home = None
-    if storage_for(flavour).home_slot and items:
+    if storage_for(autopilot).home_slot and items:
         home, items = items[0], items[1:]  # ArduPilot's seq 0 is home
     elif home_now is not None:
         home = SourceItem(mavlink.MAV_CMD_NAV_WAYPOINT, mavlink.MAV_FRAME_GLOBAL,
                           (0.0, 0.0, 0.0, 0.0, home_now[0], home_now[1], 0.0))
-    autopilot = "px4" if flavour == "px4" else "ardupilot"
-    write_mission_file(args.output, items, home, autopilot)
+    write_mission_file(args.output, items, home, (autopilot or Autopilot.ANY).to_build_for())
     if args.json:
         print(json.dumps({"result": str(down.outcome), "items": len(down.items), "seconds": rounded(down.seconds),
                           "file": args.output}))

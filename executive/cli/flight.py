@@ -7,6 +7,7 @@ import logging
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from executive.autopilots.identity import Autopilot
 from executive.mavlink.mission_items import MissionItem
 from executive.mavlink.telemetry import Snapshot
 from executive.schema.yaml_source import Problems
@@ -40,14 +41,14 @@ def route_params(mission: Mission) -> Any:
     return PlanRoute.route_parameters(params) if params is not None else None
 
 
-def mission_flight(mission: Mission, flavour: str | None, start: tuple[float, float] | None,
+def mission_flight(mission: Mission, autopilot: Autopilot | None, start: tuple[float, float] | None,
                     home: tuple[float, float] | None) -> Any:
     """What the mission's tree would upload, from this take-off point (raises ValueError)."""
     from executive.mission.builder import BuildParameters
     from executive.mission.flight_plan import plan_flight
     assert mission.document is not None
     build = build_params(mission) or BuildParameters(altitude_m=30.0)
-    return plan_flight(mission.document, mission.pois.use, build, route_params(mission), flavour, start, home)
+    return plan_flight(mission.document, mission.pois.use, build, route_params(mission), autopilot, start, home)
 
 
 def upload_document(path: Path, args: argparse.Namespace) -> Any:
@@ -75,7 +76,7 @@ def items_for(source: Any, vehicle: Vehicle, snapshot: Snapshot, args: argparse.
         log.warning("the autopilot has no home or position yet: the take-off is at 0/0 (\"here\"), the route is "
                     "planned from the first PoI, and no PoI was held to the geofence")
     if isinstance(source, Mission):
-        return list(mission_flight(source, vehicle.flavour, start, t.home).plan.items)
-    flight = plan_flight(source, args.use, BuildParameters(altitude_m=args.altitude), None, vehicle.flavour,
+        return list(mission_flight(source, vehicle.autopilot, start, t.home).plan.items)
+    flight = plan_flight(source, args.use, BuildParameters(altitude_m=args.altitude), None, vehicle.autopilot,
                          start, t.home)
     return list(flight.plan.items)

@@ -10,6 +10,7 @@ from typing import TYPE_CHECKING, Any
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
+from executive.autopilots.identity import Autopilot
 from executive.cli.flight import mission_flight
 from executive.cli.inputs import leaves, report_problems
 from executive.cli.options import (
@@ -50,7 +51,6 @@ def add_parser(sub: Any) -> argparse.ArgumentParser:
 
 
 def run(args: argparse.Namespace) -> int:
-    from executive.mavlink.telemetry import FLAVOUR_ARDUPILOT, FLAVOUR_PX4
     from executive.mission.files import SourceItem, item_json, write_mission_file
     try:
         mission = load_mission(args.mission, leaves())
@@ -61,8 +61,7 @@ def run(args: argparse.Namespace) -> int:
     if problem:
         print(f"bt-exec: {problem}", file=sys.stderr)
         return EXIT_BAD_INPUT
-    autopilot = args.autopilot or (mission.autopilot if mission.autopilot != "any" else "ardupilot")
-    flavour = FLAVOUR_PX4 if autopilot == "px4" else FLAVOUR_ARDUPILOT
+    autopilot = Autopilot(args.autopilot) if args.autopilot else mission.autopilot.to_build_for()
     notes = list(mission.notes)
     home_alt = 0.0
     if args.home:
@@ -85,7 +84,7 @@ def run(args: argparse.Namespace) -> int:
         print(f"bt-exec: {mission.path}: no home and no PoIs to plan from; give --home LAT,LON", file=sys.stderr)
         return EXIT_BAD_INPUT
     try:
-        flight = mission_flight(mission, flavour, start, start)
+        flight = mission_flight(mission, autopilot, start, start)
     except ValueError as exc:
         print(f"{mission.path}: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT

@@ -125,7 +125,7 @@ def run(args: argparse.Namespace) -> int:
         if (up.ok or ack_lost) and args.verify:
             down = finished(vehicle.download_mission(timeouts), "read-back", bar)
             out["verify_s"] = rounded(down.seconds)
-            mismatch = compare_readback(items, down.items, storage_for(vehicle.flavour)) if down.ok else None
+            mismatch = compare_readback(items, down.items, storage_for(vehicle.autopilot)) if down.ok else None
             diff = str(mismatch) if mismatch else (None if down.ok else f"read-back {down.outcome}")
             out["verified"] = diff is None
             if diff:

@@ -20,7 +20,8 @@ from executive.mavlink import signing
 from executive.mavlink.endpoint import ProtocolHandler
 from executive.mavlink.mavutil_v2 import mavutil
 from executive.mavlink.mission_transfer import TransferQueue
-from executive.mavlink.telemetry import FLAVOUR_ARDUPILOT, TelemetryStore, flavour_of
+from executive.mavlink.names import enum_name
+from executive.mavlink.telemetry import TelemetryStore
 from executive.mavlink.tlog import TelemetryLog
 
 mavlink = mavutil.mavlink
@@ -99,7 +100,7 @@ class MavlinkLink:
         self._conn: Any = None  # pymavlink's connection (no type information)
         self.target_system: int | None = None
         self.target_component: int | None = None
-        self.flavour: str | None = None
+        self.mav_autopilot: int | None = None  # HEARTBEAT.autopilot of the autopilot found (MAV_AUTOPILOT)
         self.vehicle_type: int | None = None  # HEARTBEAT.type of the autopilot
         self.discovered = threading.Event()
         self._next_heartbeat = 0.0
@@ -335,11 +336,11 @@ class MavlinkLink:
     def _discover(self, msg: Any, now: float) -> None:
         self.target_system = msg.get_srcSystem()
         self.target_component = msg.get_srcComponent()
-        self.flavour = flavour_of(msg.autopilot)
+        self.mav_autopilot = msg.autopilot
         self.vehicle_type = msg.type
         self.store.set_identity(self.target_system, self.target_component, msg.autopilot, msg.type)
         log.info("autopilot found: sysid %d compid %d (%s)", self.target_system,
-                 self.target_component, self.flavour)
+                 self.target_component, enum_name("MAV_AUTOPILOT", msg.autopilot))
         buf = msg.get_msgbuf()
         if self.config.signing_key is None and buf[0] == mavlink.PROTOCOL_MARKER_V2 \
                 and buf[2] & mavlink.MAVLINK_IFLAG_SIGNED:
@@ -396,7 +397,7 @@ class MavlinkLink:
                 ts, tc, mavlink.MAV_CMD_REQUEST_MESSAGE, 0,
                 mavlink.MAVLINK_MSG_ID_HOME_POSITION, 0, 0, 0, 0, 0, 0))
         # Still missing after SET_MESSAGE_INTERVAL: ArduPilot's legacy stream groups.
-        if self.flavour == FLAVOUR_ARDUPILOT and retry:
+        if self.mav_autopilot == mavlink.MAV_AUTOPILOT_ARDUPILOTMEGA and retry:
             for stream, hz in ARDUPILOT_DATA_STREAMS_HZ.items():
                 self.send(self.mav.request_data_stream_encode(ts, tc, stream, hz, 1))
 

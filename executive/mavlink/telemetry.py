@@ -16,10 +16,6 @@ from typing import Any, Callable
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
-FLAVOUR_ARDUPILOT = "ardupilot"
-FLAVOUR_PX4 = "px4"
-FLAVOUR_OTHER = "other"
-
 STATUSTEXT_KEPT = 20
 STATUSTEXT_CHUNK = 50  # STATUSTEXT.text is char[50]
 
@@ -35,14 +31,6 @@ SAFETY_FIELDS = (
     "link_ok",
     "gps_fix_type",
 )
-
-
-def flavour_of(autopilot: int) -> str:
-    if autopilot == mavlink.MAV_AUTOPILOT_ARDUPILOTMEGA:
-        return FLAVOUR_ARDUPILOT
-    if autopilot == mavlink.MAV_AUTOPILOT_PX4:
-        return FLAVOUR_PX4
-    return FLAVOUR_OTHER
 
 
 @dataclass(frozen=True)
@@ -61,7 +49,7 @@ class Snapshot:
     bad_frames: int = 0  # frames pymavlink could not take (CRC, length, noise before a start byte)
     target_system: int | None = None
     target_component: int | None = None
-    flavour: str | None = None
+    mav_autopilot: int | None = None  # HEARTBEAT.autopilot (MAV_AUTOPILOT): executive.autopilots tells which
     vehicle_type: int | None = None
     system_status: int | None = None
     base_mode: int = 0
@@ -180,7 +168,7 @@ class TelemetryStore:
     def set_identity(self, sysid: int, compid: int, autopilot: int, vehicle_type: int) -> None:
         with self._lock:
             self._values.update(target_system=sysid, target_component=compid,
-                                flavour=flavour_of(autopilot), vehicle_type=vehicle_type)
+                                mav_autopilot=autopilot, vehicle_type=vehicle_type)
 
     def update(self, msg: Any) -> None:
         """Fold one message from the autopilot into the store."""

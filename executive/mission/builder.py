@@ -1,4 +1,4 @@
-"""PoIs + parameters + autopilot flavour -> the mission items to upload.
+"""PoIs + parameters + the autopilot -> the mission items to upload.
 
 A pure function, used by the ``BuildMission`` leaf and by ``bt-exec upload``.
 """
@@ -10,9 +10,9 @@ from dataclasses import dataclass
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
+from executive.autopilots.identity import Autopilot
 from executive.autopilots.storage import ignored_fields, storage_for
 from executive.mavlink.mission_items import MissionItem, home_placeholder
-from executive.mavlink.telemetry import FLAVOUR_ARDUPILOT, FLAVOUR_PX4
 from executive.mission.files.document import LANDING_COMMANDS, POI_COMMANDS, MissionDocument
 from executive.mission.types import MissionPlan, Poi
 
@@ -26,19 +26,19 @@ class BuildParameters:
     end: str = "rtl"
 
 
-def photo_item(flavour: str | None) -> MissionItem:
+def photo_item(autopilot: Autopilot | None) -> MissionItem:
     """One photo, the way the autopilot takes it in a mission.
 
     ArduPilot refuses MAV_CMD_IMAGE_START_CAPTURE in a mission (MAV_MISSION_UNSUPPORTED
     on 4.1); its mission camera trigger is MAV_CMD_DO_DIGICAM_CONTROL with x
     (shooting command) 1. PX4 takes IMAGE_START_CAPTURE (param3: one image).
     """
-    if flavour == FLAVOUR_ARDUPILOT:
+    if autopilot == Autopilot.ARDUPILOT:
         return MissionItem(mavlink.MAV_CMD_DO_DIGICAM_CONTROL, frame=mavlink.MAV_FRAME_MISSION, x=1)
     return MissionItem(mavlink.MAV_CMD_IMAGE_START_CAPTURE, frame=mavlink.MAV_FRAME_MISSION, param3=1)
 
 
-def build_mission(pois: list[Poi], p: BuildParameters, flavour: str | None,
+def build_mission(pois: list[Poi], p: BuildParameters, autopilot: Autopilot | None,
                   start: tuple[float, float] | None, home: tuple[float, float] | None = None) -> MissionPlan:
     """Take-off at ``start``, one NAV_WAYPOINT per PoI (and a photo where asked), then RTL or LAND.
 
@@ -52,11 +52,11 @@ def build_mission(pois: list[Poi], p: BuildParameters, flavour: str | None,
         raise ValueError("no PoIs to fly")
     here = start or (0.0, 0.0)
     items: list[MissionItem] = []
-    home_slot = storage_for(flavour).home_slot
+    home_slot = storage_for(autopilot).home_slot
     if home_slot:
         items.append(home_placeholder(*(home or here), 0.0))
     items.append(MissionItem.at(mavlink.MAV_CMD_NAV_TAKEOFF, *here, p.altitude_m))
-    yaw = math.nan if flavour == FLAVOUR_PX4 else 0.0  # PX4: NaN keeps the yaw mode
+    yaw = math.nan if autopilot == Autopilot.PX4 else 0.0  # PX4: NaN keeps the yaw mode
     poi_seqs = []
     for poi in pois:
         poi_seqs.append(len(items))
@@ -65,7 +65,7 @@ def build_mission(pois: list[Poi], p: BuildParameters, flavour: str | None,
         items.append(MissionItem.at(mavlink.MAV_CMD_NAV_WAYPOINT, poi.lat, poi.lon, alt,
                                     param1=hold, param2=p.acceptance_radius_m, param4=yaw))
         if poi.photo if poi.photo is not None else p.photo:
-            items.append(photo_item(flavour))
+            items.append(photo_item(autopilot))
     end_seq = len(items)
     if p.end == "rtl":
         items.append(MissionItem(mavlink.MAV_CMD_NAV_RETURN_TO_LAUNCH, frame=mavlink.MAV_FRAME_MISSION))
@@ -75,8 +75,8 @@ def build_mission(pois: list[Poi], p: BuildParameters, flavour: str | None,
     return MissionPlan(tuple(items), tuple(poi_seqs), end_seq, home_slot)
 
 
-def mission_from_file(document: MissionDocument, flavour: str | None) -> MissionPlan:
-    """A mission file's own items, as they are, for ``flavour``.
+def mission_from_file(document: MissionDocument, autopilot: Autopilot | None) -> MissionPlan:
+    """A mission file's own items, as they are, for ``autopilot``.
 
     On ArduPilot seq 0 is home: the file's home row (or a placeholder, for a
     file without one, such as a plan or a WPL whose row 0 is the take-off) goes
@@ -87,7 +87,7 @@ def mission_from_file(document: MissionDocument, flavour: str | None) -> Mission
     if not document.items:
         raise ValueError(f"{document.path}: no mission items to upload")
     items = [it.mission_item() for it in document.items]
-    home_slot = storage_for(flavour).home_slot
+    home_slot = storage_for(autopilot).home_slot
     first = 0
     if home_slot:
         home = document.home
@@ -101,22 +101,22 @@ def mission_from_file(document: MissionDocument, flavour: str | None) -> Mission
 
 # What governs a mission parameter the autopilot does not keep per item.
 _NOT_KEPT = {
-    (FLAVOUR_ARDUPILOT, mavlink.MAV_CMD_NAV_WAYPOINT, "param2"):
+    (Autopilot.ARDUPILOT, mavlink.MAV_CMD_NAV_WAYPOINT, "param2"):
         "acceptance_radius_m {value:g} m is not kept by ArduPilot per waypoint: its WPNAV_RADIUS "
         "parameter (cm) decides when a waypoint is reached",
-    (FLAVOUR_ARDUPILOT, mavlink.MAV_CMD_NAV_WAYPOINT, "param1"):
+    (Autopilot.ARDUPILOT, mavlink.MAV_CMD_NAV_WAYPOINT, "param1"):
         "hold_s {value:g} s is kept in whole seconds by ArduPilot: it will hold {kept:g} s",
 }
 
 
-def autopilot_notes(p: BuildParameters, flavour: str | None) -> list[str]:
-    """One line for each mission parameter that ``flavour`` will not keep as given."""
-    plan = build_mission([Poi(0.0, 0.0)], p, flavour, (0.0, 0.0))
+def autopilot_notes(p: BuildParameters, autopilot: Autopilot | None) -> list[str]:
+    """One line for each mission parameter that ``autopilot`` will not keep as given."""
+    plan = build_mission([Poi(0.0, 0.0)], p, autopilot, (0.0, 0.0))
     waypoint = plan.items[plan.poi_seqs[0]]
-    storage = storage_for(flavour)
+    storage = storage_for(autopilot)
     notes = []
     for field in ignored_fields(waypoint, storage):
-        text = _NOT_KEPT.get((flavour or "", waypoint.command, field))
+        text = _NOT_KEPT.get((autopilot, waypoint.command, field)) if autopilot else None
         if text is None:
             continue
         value = getattr(waypoint, field)

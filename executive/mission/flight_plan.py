@@ -9,6 +9,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from executive.autopilots.identity import Autopilot
 from executive.mission.builder import BuildParameters, build_mission, mission_from_file
 from executive.mission.files import MissionDocument, SourceItem
 from executive.mission.route.estimate import RouteParameters, beyond_fence, plan_pois
@@ -29,7 +30,7 @@ class FlightPlan:
 
 
 def plan_flight(document: MissionDocument, use: str, build: BuildParameters, route: RouteParameters | None,
-                flavour: str | None, start: tuple[float, float] | None, home: tuple[float, float] | None = None,
+                autopilot: Autopilot | None, start: tuple[float, float] | None, home: tuple[float, float] | None = None,
                 ) -> FlightPlan:
     """Raises ValueError (a PoI beyond the geofence, nothing to fly) with the reason.
 
@@ -38,7 +39,7 @@ def plan_flight(document: MissionDocument, use: str, build: BuildParameters, rou
     planned from the first PoI, and the geofence is left to the flight.
     """
     if use == "mission" and document.is_mission:
-        plan = mission_from_file(document, flavour)
+        plan = mission_from_file(document, autopilot)
         file_roles = (("home",) if plan.home_slot else ()) + tuple(it.where for it in document.items or ())
         ordered, route_plan = list(document.pois), None
         if route is not None and ordered:
@@ -56,7 +57,7 @@ def plan_flight(document: MissionDocument, use: str, build: BuildParameters, rou
         if outside:
             raise ValueError(outside)
         pois, route_plan = plan_pois(pois, start or (pois[0].lat, pois[0].lon), route)
-    plan = build_mission(pois, build, flavour, start, home)
+    plan = build_mission(pois, build, autopilot, start, home)
     roles: list[str] = ["home"] if plan.home_slot else []
     roles.append("take-off")
     numbers = {seq: n for n, seq in enumerate(plan.poi_seqs)}

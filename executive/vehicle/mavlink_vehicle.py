@@ -15,11 +15,12 @@ from __future__ import annotations
 
 import logging
 import time
-from dataclasses import dataclass
 from typing import TYPE_CHECKING, Callable, Protocol
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
+from executive.autopilots.identity import Autopilot
+from executive.autopilots.modes import ModeRoles, mode_params, roles_for
 from executive.autopilots.storage import storage_for
 from executive.mavlink.commands import CommandRequest, CommandResult
 from executive.mavlink.mission_items import MissionItem
@@ -32,38 +33,16 @@ from executive.mavlink.mission_transfer import (
     TransferTimeouts,
 )
 from executive.mavlink.names import command_name
-from executive.mavlink.telemetry import FLAVOUR_ARDUPILOT, FLAVOUR_PX4
 
 if TYPE_CHECKING:
     from executive.mavlink.link import MavlinkLink
 
 log = logging.getLogger("bt_exec.vehicle")
 
-# PX4 sends its second COMMAND_ACK for DO_SET_MODE ~10 ms after the first (at 1x, on SITL);
-# a radio link adds its latency to both, so this is generous.
-PX4_SECOND_ACK_S = 0.3
 
 
-@dataclass(frozen=True)
-class ModeRoles:
-    """The autopilot's names for the modes the executive uses."""
-
-    arm: str  # the mode to arm in, under executive control, with position hold
-    mission: str
-    rtl: str
-    land: str
-    # Modes the autopilot switches to by itself as the mission's final item runs (not an override).
-    mission_end: tuple[str, ...] = ()
 
 
-MODE_ROLES = {
-    # ArduCopter arms in GUIDED (refused until the position estimate is good, unlike STABILIZE).
-    FLAVOUR_ARDUPILOT: ModeRoles(arm="GUIDED", mission="AUTO", rtl="RTL", land="LAND"),
-    # PX4 leaves AUTO.MISSION at the end: its RTL item switches to AUTO.RTL, and after a last
-    # item that does not return it holds in AUTO.LOITER (../shared/px4-sitl/README.md, measured).
-    FLAVOUR_PX4: ModeRoles(arm="LOITER", mission="MISSION", rtl="RTL", land="LAND",
-                           mission_end=("RTL", "LOITER", "LAND")),
-}
 
 
 class CommandHandle(Protocol):
@@ -111,7 +90,7 @@ class VehicleInterface(Protocol):
     """Everything a behaviour may do to the autopilot: :class:`Vehicle`, or a test's fake."""
 
     @property
-    def flavour(self) -> str | None: ...
+    def autopilot(self) -> Autopilot | None: ...
     @property
     def modes(self) -> ModeRoles: ...
     @property
@@ -158,17 +137,17 @@ class Vehicle:
 
     # -- identity ------------------------------------------------------------
     @property
-    def flavour(self) -> str | None:
-        return self._link.flavour
+    def autopilot(self) -> Autopilot | None:
+        return Autopilot.of(self._link.mav_autopilot)
 
     @property
     def has_home_slot(self) -> bool:
         """ArduPilot keeps mission seq 0 for home (AP_Mission); PX4 has no such slot."""
-        return storage_for(self.flavour).home_slot
+        return storage_for(self.autopilot).home_slot
 
     @property
     def modes(self) -> ModeRoles:
-        return MODE_ROLES.get(self.flavour or FLAVOUR_ARDUPILOT, MODE_ROLES[FLAVOUR_ARDUPILOT])
+        return roles_for(self.autopilot)
 
     @property
     def in_control(self) -> bool:
@@ -185,13 +164,11 @@ class Vehicle:
 
     def set_mode(self, name: str) -> CommandRequest | RefusedRequest:
         """MAV_CMD_DO_SET_MODE, answered by COMMAND_ACK (ArduPilot and PX4 both)."""
-        number = self._mode_params(name)
+        number = mode_params(self.autopilot, self._link.vehicle_type, name)
         if number is None:
-            log.error("mode %s has no number on this autopilot (%s)", name, self.flavour)
+            log.error("mode %s has no number on this autopilot (%s)", name, self.autopilot)
             return RefusedRequest(mavlink.MAV_CMD_DO_SET_MODE, CommandResult.UNSUPPORTED)
-        # PX4 acks DO_SET_MODE twice (ACCEPTED, then the real result): wait for the second.
-        second = PX4_SECOND_ACK_S if self.flavour == FLAVOUR_PX4 else 0.0
-        req = self.command(mavlink.MAV_CMD_DO_SET_MODE, *number, label=name, second_ack_s=second)
+        req = self.command(mavlink.MAV_CMD_DO_SET_MODE, *number, label=name, second_ack_s=self.modes.second_ack_s)
         if isinstance(req, CommandRequest):
             self.pending_mode = name
             self._pending_mode_request = req
@@ -245,21 +222,6 @@ class Vehicle:
         """(last accepted commanded mode, mode of a request still pending)."""
         self._settle_mode()
         return self.commanded_mode, self.pending_mode
-
-    def _mode_params(self, name: str) -> tuple[float, ...] | None:
-        """DO_SET_MODE params: PX4 takes main and sub mode, ArduPilot one custom_mode."""
-        from executive.mavlink.mavutil_v2 import (
-            mavutil,  # loaded by the link already; `check` never needs it (or its numpy)
-        )
-        if self.flavour == FLAVOUR_PX4:
-            if name not in mavutil.px4_map:
-                return None
-            base, main, sub = mavutil.px4_map[name]
-            return (base, main, sub)
-        mapping = mavutil.mode_mapping_byname(self._link.vehicle_type or mavlink.MAV_TYPE_QUADROTOR)
-        if not mapping or name not in mapping:
-            return None
-        return (mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, mapping[name])
 
 
 def _fmt(params: tuple[float, ...]) -> str:

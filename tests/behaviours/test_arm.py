@@ -1,5 +1,5 @@
 from behaviours import Arm
-from tests.fakes import ACCEPTED, DENIED, FAILED, FLAVOUR_PX4, TEMP_REJECTED, TIMEOUT, Board, FakeVehicle, Status
+from tests.fakes import ACCEPTED, DENIED, FAILED, TEMP_REJECTED, TIMEOUT, Autopilot, Board, FakeVehicle, Status
 
 
 def test_guided_then_arm(board):
@@ -17,7 +17,7 @@ def test_guided_then_arm(board):
 
 
 def test_px4_arms_in_loiter():
-    board = Board(FakeVehicle(FLAVOUR_PX4))
+    board = Board(FakeVehicle(Autopilot.PX4))
     b = Arm()
     board.tick(b)
     assert board.vehicle.sent == [("set_mode", "LOITER")]

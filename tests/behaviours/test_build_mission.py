@@ -6,7 +6,7 @@ from pymavlink.dialects.v20 import ardupilotmega as mavlink
 from behaviours import BuildMission
 from executive.mission.types import Poi
 from executive.schema.ports import PortError
-from tests.fakes import FLAVOUR_PX4, Board, FakeVehicle, Status
+from tests.fakes import Autopilot, Board, FakeVehicle, Status
 
 POIS = [Poi(-30.0724, -51.1194), Poi(-30.0733, -51.1158, photo=True)]
 
@@ -27,7 +27,7 @@ def test_ardupilot_plan_keeps_home_slot_and_takeoff(board):
 
 
 def test_px4_plan_has_no_home_slot_and_nan_yaw():
-    board = Board(FakeVehicle(FLAVOUR_PX4))
+    board = Board(FakeVehicle(Autopilot.PX4))
     board.put("pois", POIS)
     assert board.tick(BuildMission(altitude_m=30, end="land")) == Status.SUCCESS
     plan = board.get("mission_plan")
@@ -44,7 +44,7 @@ def test_photo_everywhere_the_way_each_autopilot_takes_it(board):
     photos = [i for i in items if i.command == mavlink.MAV_CMD_DO_DIGICAM_CONTROL]
     assert len(photos) == 2 and all(p.x == 1 for p in photos)  # x: shoot (ArduPilot's mission trigger)
     assert not any(i.command == mavlink.MAV_CMD_IMAGE_START_CAPTURE for i in items)
-    px4 = Board(FakeVehicle(FLAVOUR_PX4))
+    px4 = Board(FakeVehicle(Autopilot.PX4))
     px4.put("pois", POIS)
     px4.tick(BuildMission(altitude_m=40, photo=True))
     cmds = [i.command for i in px4.get("mission_plan").items]
@@ -109,7 +109,7 @@ def test_a_mission_file_flies_as_it_is_with_ardupilots_home_slot(board):
 
 
 def test_a_mission_file_on_px4_starts_at_seq_0():
-    board = Board(FakeVehicle(FLAVOUR_PX4))
+    board = Board(FakeVehicle(Autopilot.PX4))
     board.put("pois", [])
     board.put("file_mission", _file_mission(home=False))
     assert board.tick(BuildMission(altitude_m=40)) == Status.SUCCESS

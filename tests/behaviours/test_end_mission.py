@@ -1,7 +1,9 @@
+from pymavlink.dialects.v20 import ardupilotmega as mavlink
+
 from behaviours import EndMission
 from executive.mavlink.mission_items import MissionItem
 from executive.mission.types import MissionPlan
-from tests.fakes import ACCEPTED, FLAVOUR_PX4, Board, FakeVehicle, Status, flying
+from tests.fakes import ACCEPTED, Autopilot, Board, FakeVehicle, Status, flying
 
 ITEMS = (MissionItem(16), MissionItem(22), MissionItem(16), MissionItem(16))
 
@@ -25,9 +27,9 @@ def test_after_the_last_item_it_returns_as_end_says(board):
 
 
 def test_px4_mission_complete_state_counts_as_done():
-    board = Board(FakeVehicle(FLAVOUR_PX4))
+    board = Board(FakeVehicle(Autopilot.PX4))
     board.put("mission_plan", MissionPlan(ITEMS[1:], (1, 2), 2, False, lands=False))
-    board.set(flying(mode="LOITER", flavour="px4", mission_current_seq=2, mission_state=5))
+    board.set(flying(mode="LOITER", mav_autopilot=mavlink.MAV_AUTOPILOT_PX4, mission_current_seq=2, mission_state=5))
     b = EndMission(end="land")
     assert board.tick(b) == Status.RUNNING and board.vehicle.last.args == ("LAND",)
 

@@ -1,3 +1,5 @@
+from pymavlink.dialects.v20 import ardupilotmega as mavlink
+
 from behaviours import PilotOverride
 from tests.fakes import ACCEPTED, Status, flying
 
@@ -75,13 +77,13 @@ def test_link_down_is_not_an_override(board):
 def _px4_flying_the_survey():
     from executive.mavlink.mission_items import MissionItem
     from executive.mission.types import MissionPlan
-    from tests.fakes import FLAVOUR_PX4, Board, FakeVehicle
-    board = Board(FakeVehicle(FLAVOUR_PX4))
+    from tests.fakes import Autopilot, Board, FakeVehicle
+    board = Board(FakeVehicle(Autopilot.PX4))
     items = tuple(MissionItem(16) for _ in range(12)) + (MissionItem(20),)
     board.put("mission_plan", MissionPlan(items, tuple(range(1, 11)), end_seq=12, home_slot=False))
     _commanded(board, "MISSION")
     b = PilotOverride()
-    board.set(flying(mode="MISSION", flavour=FLAVOUR_PX4, mission_current_seq=5))
+    board.set(flying(mode="MISSION", mav_autopilot=mavlink.MAV_AUTOPILOT_PX4, mission_current_seq=5))
     assert board.tick(b) == Status.FAILURE
     return board, b
 

@@ -61,5 +61,5 @@ def test_arducopter_without_an_ekf_report_yet_is_not_ready(board):
     b = WaitStandby()
     board.set(snapshot(ekf_flags=None))
     assert board.tick(b) == Status.RUNNING and "no EKF_STATUS_REPORT yet" in b.feedback_message
-    board.set(snapshot(ekf_flags=None, flavour="px4"))  # PX4 sends none: not waited for
+    board.set(snapshot(ekf_flags=None, mav_autopilot=mavlink.MAV_AUTOPILOT_PX4))  # PX4 sends none: not waited for
     assert board.tick(b) == Status.SUCCESS

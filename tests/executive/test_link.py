@@ -59,7 +59,7 @@ def _wait(cond, timeout=5.0):
 
 
 def test_discovers_the_autopilot(link):
-    assert (link.target_system, link.target_component, link.flavour) == (1, 1, "ardupilot")
+    assert (link.target_system, link.target_component, link.mav_autopilot) == (1, 1, M.MAV_AUTOPILOT_ARDUPILOTMEGA)
 
 
 def test_other_systems_never_change_the_snapshot(peer, link):

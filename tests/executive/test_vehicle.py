@@ -1,20 +1,22 @@
-"""The vehicle interface: what goes on the wire for each call, per autopilot flavour."""
+"""The vehicle interface: what goes on the wire for each call, per autopilot."""
 
 import pytest
 from pymavlink.dialects.v20 import ardupilotmega as M
 
+from executive.autopilots.identity import Autopilot
 from executive.mavlink.commands import CommandResult
 from executive.mavlink.mission_items import MissionItem
 from executive.mavlink.mission_transfer import TransferQueue, TransferResult
-from executive.mavlink.telemetry import FLAVOUR_ARDUPILOT, FLAVOUR_PX4, TelemetryStore
+from executive.mavlink.telemetry import TelemetryStore
 from executive.vehicle.mavlink_vehicle import Vehicle
 
 
 class RecordingLink:
     """Just enough of MavlinkLink: an encoder, a send that records, and handler registration."""
 
-    def __init__(self, flavour):
-        self.flavour = flavour
+    def __init__(self, autopilot):
+        self.mav_autopilot = {Autopilot.ARDUPILOT: M.MAV_AUTOPILOT_ARDUPILOTMEGA,
+                              Autopilot.PX4: M.MAV_AUTOPILOT_PX4}[autopilot]
         self.mav = M.MAVLink(None, srcSystem=1, srcComponent=191)
         self.target_system, self.target_component = 1, 1
         self.vehicle_type = M.MAV_TYPE_QUADROTOR
@@ -35,14 +37,14 @@ class RecordingLink:
         return True
 
 
-@pytest.mark.parametrize("flavour, mode, params", [
-    (FLAVOUR_ARDUPILOT, "GUIDED", (1, 4, 0)),
-    (FLAVOUR_ARDUPILOT, "AUTO", (1, 3, 0)),
-    (FLAVOUR_PX4, "MISSION", (29, 4, 4)),  # custom-mode flag + auto flags; main AUTO, sub MISSION
-    (FLAVOUR_PX4, "LOITER", (29, 4, 3)),
+@pytest.mark.parametrize("autopilot, mode, params", [
+    (Autopilot.ARDUPILOT, "GUIDED", (1, 4, 0)),
+    (Autopilot.ARDUPILOT, "AUTO", (1, 3, 0)),
+    (Autopilot.PX4, "MISSION", (29, 4, 4)),  # custom-mode flag + auto flags; main AUTO, sub MISSION
+    (Autopilot.PX4, "LOITER", (29, 4, 3)),
 ])
-def test_set_mode_encodes_do_set_mode(flavour, mode, params):
-    link = RecordingLink(flavour)
+def test_set_mode_encodes_do_set_mode(autopilot, mode, params):
+    link = RecordingLink(autopilot)
     Vehicle(link).set_mode(mode)
     msg = link.sent[-1]
     assert msg.get_type() == "COMMAND_LONG" and msg.command == M.MAV_CMD_DO_SET_MODE
@@ -50,21 +52,21 @@ def test_set_mode_encodes_do_set_mode(flavour, mode, params):
     assert (msg.target_system, msg.target_component) == (1, 1)
 
 
-def test_mode_roles_per_flavour():
-    assert Vehicle(RecordingLink(FLAVOUR_ARDUPILOT)).modes.arm == "GUIDED"
-    assert Vehicle(RecordingLink(FLAVOUR_PX4)).modes.mission == "MISSION"
-    assert Vehicle(RecordingLink(FLAVOUR_ARDUPILOT)).has_home_slot
-    assert not Vehicle(RecordingLink(FLAVOUR_PX4)).has_home_slot
+def test_mode_roles_per_autopilot():
+    assert Vehicle(RecordingLink(Autopilot.ARDUPILOT)).modes.arm == "GUIDED"
+    assert Vehicle(RecordingLink(Autopilot.PX4)).modes.mission == "MISSION"
+    assert Vehicle(RecordingLink(Autopilot.ARDUPILOT)).has_home_slot
+    assert not Vehicle(RecordingLink(Autopilot.PX4)).has_home_slot
 
 
 def test_an_unknown_mode_is_refused_without_sending():
-    link = RecordingLink(FLAVOUR_ARDUPILOT)
+    link = RecordingLink(Autopilot.ARDUPILOT)
     req = Vehicle(link).set_mode("WARP")
     assert req.finished and req.result == M.MAV_RESULT_UNSUPPORTED and link.sent == []
 
 
 def test_commanded_mode_follows_the_ack():
-    link = RecordingLink(FLAVOUR_ARDUPILOT)
+    link = RecordingLink(Autopilot.ARDUPILOT)
     v = Vehicle(link)
     req = v.set_mode("GUIDED")
     assert v.mode_state() == (None, "GUIDED")
@@ -76,7 +78,7 @@ def test_commanded_mode_follows_the_ack():
 
 
 def test_arm_disarm_and_start():
-    link = RecordingLink(FLAVOUR_ARDUPILOT)
+    link = RecordingLink(Autopilot.ARDUPILOT)
     v = Vehicle(link)
     v.arm()
     v.disarm()
@@ -87,7 +89,7 @@ def test_arm_disarm_and_start():
 
 
 def test_after_relinquish_nothing_is_sent():
-    link = RecordingLink(FLAVOUR_ARDUPILOT)
+    link = RecordingLink(Autopilot.ARDUPILOT)
     v = Vehicle(link)
     v.relinquish("pilot switched to LOITER")
     assert v.arm().result is CommandResult.NOT_IN_CONTROL
@@ -101,7 +103,7 @@ def test_after_relinquish_nothing_is_sent():
 
 
 def test_one_transfer_at_a_time_on_a_link():
-    link = RecordingLink(FLAVOUR_ARDUPILOT)
+    link = RecordingLink(Autopilot.ARDUPILOT)
     v = Vehicle(link, clock=lambda: 0.0)
     first = v.upload_mission([MissionItem(16)] * 2)
     second = v.download_mission()
@@ -113,7 +115,7 @@ def test_one_transfer_at_a_time_on_a_link():
 
 
 def test_a_queued_transfer_cancelled_before_it_began_sends_nothing():
-    link = RecordingLink(FLAVOUR_ARDUPILOT)
+    link = RecordingLink(Autopilot.ARDUPILOT)
     v = Vehicle(link, clock=lambda: 0.0)
     v.upload_mission([MissionItem(16)])
     queued = v.download_mission()
@@ -127,7 +129,7 @@ def test_a_queued_transfer_cancelled_before_it_began_sends_nothing():
     ([MissionItem(16), MissionItem(16, mission_type=1)], "item 1 has mission_type 1"),
 ])
 def test_an_upload_is_checked_before_the_first_byte(items, words):
-    link = RecordingLink(FLAVOUR_ARDUPILOT)
+    link = RecordingLink(Autopilot.ARDUPILOT)
     up = Vehicle(link).upload_mission(items)
     assert up.finished and up.outcome is TransferResult.INVALID_MISSION and words in up.detail
     assert link.sent == []
@@ -144,7 +146,7 @@ def _ack(command, result):
     (None, "ACCEPTED"),  # no second answer within the window: the first stands
 ])
 def test_px4s_second_ack_for_a_mode_change_decides(second, expected):
-    link = RecordingLink(FLAVOUR_PX4)
+    link = RecordingLink(Autopilot.PX4)
     req = Vehicle(link, clock=lambda: 0.0).set_mode("MISSION")
     req.on_message(_ack(M.MAV_CMD_DO_SET_MODE, M.MAV_RESULT_ACCEPTED), 0.0)
     assert not req.finished  # ACCEPTED is provisional on PX4
@@ -159,7 +161,7 @@ def test_px4s_second_ack_for_a_mode_change_decides(second, expected):
 
 def test_px4s_refusal_arriving_before_its_accepted_decides():
     # PX4 answers from two threads; on a loaded 2-core CI machine the refusal once came first.
-    link = RecordingLink(FLAVOUR_PX4)
+    link = RecordingLink(Autopilot.PX4)
     req = Vehicle(link, clock=lambda: 0.0).set_mode("MISSION")
     req.on_message(_ack(M.MAV_CMD_DO_SET_MODE, M.MAV_RESULT_TEMPORARILY_REJECTED), 0.0)
     assert req.finished and req.result is CommandResult.TEMPORARILY_REJECTED
@@ -168,7 +170,7 @@ def test_px4s_refusal_arriving_before_its_accepted_decides():
 
 
 def test_on_ardupilot_the_first_ack_decides():
-    link = RecordingLink(FLAVOUR_ARDUPILOT)
+    link = RecordingLink(Autopilot.ARDUPILOT)
     req = Vehicle(link).set_mode("AUTO")
     req.on_message(_ack(M.MAV_CMD_DO_SET_MODE, M.MAV_RESULT_ACCEPTED), 0.0)
     assert req.finished and req.accepted

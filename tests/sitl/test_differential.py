@@ -11,6 +11,7 @@ import time
 
 import pytest
 
+from executive.autopilots.identity import Autopilot
 from executive.autopilots.storage import ARDUPILOT, compare_readback
 from executive.mavlink.mavutil_v2 import mavutil
 from executive.mavlink.mission_items import MissionItem
@@ -208,7 +209,7 @@ def test_500_items_upload_and_read_back_equal_through_the_executive(autopilot, c
     while not down.finished:
         time.sleep(0.01)
     assert down.ok and len(down.items) == 500
-    storage = storage_for(link.flavour)
+    storage = storage_for(Autopilot.of(link.mav_autopilot))
     assert storage.name == ("ArduPilot" if autopilot.kind == "arducopter" else "PX4")
     assert compare_readback(items, down.items, storage) is None
     # and the comparison still sees a wrong item among the 500

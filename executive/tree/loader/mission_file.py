@@ -6,6 +6,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Iterator
 
+from executive.autopilots.identity import Autopilot
 from executive.mission.files import FORMATS, MissionDocument
 from executive.mission.files.checks import Limits, check_document
 from executive.mission.pois import USES, PoiSource, parse_inline
@@ -65,7 +66,7 @@ class Mission:
     connection: ConnectionSettings
     tick_hz: float
     registry: LeafRegistry
-    autopilot: str = "any"  # "ardupilot" | "px4" | "any": checked against the HEARTBEAT before anything is sent
+    autopilot: Autopilot = Autopilot.ANY  # checked against the HEARTBEAT before anything is sent
     document: MissionDocument | None = None  # the PoI file as read and checked at load
     notes: tuple[str, ...] = ()  # what `check` tells about the PoI file (points merged, rows not used)
     on_stop: str = "continue"
@@ -100,7 +101,8 @@ MISSION_KEYS = {
 }
 
 
-AUTOPILOT_PORT = Port("autopilot", str, "any", "the autopilot this mission is for", choices=("ardupilot", "px4", "any"))
+AUTOPILOT_PORT = Port("autopilot", str, Autopilot.ANY.value, "the autopilot this mission is for",
+                      choices=tuple(a.value for a in (Autopilot.ARDUPILOT, Autopilot.PX4, Autopilot.ANY)))
 
 
 ON_STOP_PORT = Port("on_stop", str, "continue", "what stopping bt-exec does to a flying vehicle",
@@ -156,7 +158,7 @@ def load_mission(path: Path | str, registry: LeafRegistry) -> Mission:
     assert tree is not None and pois is not None
     desc = v.get("description")
     mission = Mission(path, name, desc.value if desc else "", tree, pois, values, connection, tick_hz, registry,
-                      autopilot, on_stop=on_stop)
+                      Autopilot(autopilot), on_stop=on_stop)
     document = _load_document(pois, v["pois"], checker)
     if document is not None:
         errors, notes = check_document(document, pois.use, _limits(mission))
