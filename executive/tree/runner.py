@@ -19,6 +19,7 @@ from typing import Any, Callable, TextIO
 import py_trees
 
 from executive.mavlink.telemetry import Snapshot
+from executive.schema.ports import key_ports
 from executive.tree import blackboard
 from executive.tree.blackboard import Emergency, MissionContext
 from executive.vehicle.mavlink_vehicle import VehicleInterface
@@ -105,8 +106,26 @@ def _operator_event(node: py_trees.behaviour.Behaviour, old: py_trees.common.Sta
     return new != old and not (old == Status.RUNNING and new == Status.RUNNING)
 
 
-# Blackboard keys whose changes go into the JSON-lines log beside node statuses.
+# Blackboard keys whose changes go into the JSON-lines log beside node statuses, by their default names (the role
+# of what they hold); a tree that remaps a leaf's output is read under its own name (output_keys).
 LOGGED_KEYS = ("transfer_progress", "progress", "emergency", "route", "mission_plan")
+
+
+def output_keys(root: py_trees.behaviour.Behaviour) -> dict[str, tuple[str, ...]]:
+    """For each default key name a leaf writes, the keys the built tree's leaves write it under, in tree order.
+
+    ``UploadMission: {report: upload_high}`` writes the upload's report to ``upload_high``: the summary reads it
+    there. The keys come from each leaf's declared key ports and py_trees' own remapping of its client."""
+    out: dict[str, list[str]] = {}
+    for node in root.iterate():
+        for port in key_ports(getattr(type(node), "ports", ())):
+            if port.access == "read":
+                continue
+            for client in getattr(node, "blackboards", ()):
+                key = client.remappings.get("/" + port.name)
+                if key is not None and key.lstrip("/") not in out.get(port.default, []):
+                    out.setdefault(port.default, []).append(key.lstrip("/"))
+    return {name: tuple(keys) for name, keys in out.items()}
 
 
 def _jsonable(value: Any) -> Any:
@@ -228,6 +247,7 @@ class Runner:
         self._feedback: dict[int, str] = {}
         self._last_snapshot: Snapshot | None = None
         self._last_keys: dict[str, Any] = {}
+        self._outputs = output_keys(root)
         self.ticks = 0
         self.tick_times: deque[float] = deque(maxlen=1000)
         self.tick_seconds: deque[float] = deque(maxlen=100_000)  # each tick's own duration (perf_counter)
@@ -293,7 +313,7 @@ class Runner:
                 watch_log.warning("no change in the tree for %.0f s; the tree now:\n%s", now - self._last_change,
                                   self._tree_text())
             if self._view is not None:
-                self._view.update(self.root, snapshot, {k: blackboard.read(k) for k in LOGGED_KEYS})
+                self._view.update(self.root, snapshot, {k: self._output(k) for k in LOGGED_KEYS})
             if self.root.status in (Status.SUCCESS, Status.FAILURE):
                 break
             if not early:
@@ -350,7 +370,7 @@ class Runner:
         self._last_snapshot = snapshot
         keys: dict[str, Any] = {}
         for name in LOGGED_KEYS:
-            value = blackboard.read(name)
+            value = self._output(name)
             if value != self._last_keys.get(name):
                 self._last_keys[name] = keys[name] = value
         events = self._jsonl.take_events() if self._jsonl is not None else []
@@ -410,20 +430,20 @@ class Runner:
     def _result(self, duration: float) -> RunResult:
         fired = list(blackboard.read("emergency") or ())
         detail = blackboard.read("emergency_detail") or {}
-        plan = blackboard.read("mission_plan")
+        plan = self._output("mission_plan")
         snapshot = self._snapshot()
         # MonitorMission's progress, not the last snapshot's: after landing
         # ArduPilot's MISSION_CURRENT goes back, and ITEM_REACHED lost in an outage never come.
-        progress = blackboard.read("progress")
+        progress = self._output("progress")
         if plan is not None and progress is None:
             progress = plan.progress(snapshot.mission_reached, None)
         if progress is not None:
             total, reached, unconfirmed = progress.pois_total, progress.pois_reached, progress.pois_unconfirmed
         else:
-            pois = blackboard.read("pois")
+            pois = self._output("pois")
             total, reached, unconfirmed = (len(pois) if pois else 0), 0, ()
-        upload = blackboard.read("upload")
-        route = blackboard.read("route")
+        upload = self._output("upload")
+        route = self._output("route")
         common = dict(pois_total=total, pois_reached=reached, pois_unconfirmed=unconfirmed, duration_s=duration,
                       ticks=self.ticks, route=route.summary() if route is not None else None,
                       upload_s=upload.seconds if upload else None, emergencies=fired,
@@ -444,6 +464,15 @@ class Runner:
         tip = self.root.tip()
         reason = f"{tip.name}: {tip.feedback_message}" if tip is not None else "the tree failed"
         return RunResult("aborted", reason, EXIT_ABORTED, **common)
+
+    def _output(self, name: str) -> Any:
+        """What the leaves wrote for default key ``name``: under the tree's remapped name, the latest stage in
+        tree order that wrote one; the runner's own keys (and keys no leaf of this tree writes) as named."""
+        for key in reversed(self._outputs.get(name, (name,))):
+            value = blackboard.read(key)
+            if value is not None:
+                return value
+        return None
 
     def _in_charge(self, fired: list[str]) -> str:
         order = [str(b) for b in (getattr(n, "branch", None) for n in self.root.iterate()) if b]

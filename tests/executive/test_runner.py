@@ -89,6 +89,27 @@ def test_completed_is_exit_0():
     assert (r.result, r.exit_code, r.ticks) == ("completed", EXIT_COMPLETED, 3)
 
 
+def test_the_summary_reads_a_remapped_output_under_its_own_key():
+    """UploadMission: {report: upload_high} once lost upload_s: the runner read /upload by its default name."""
+    from behaviours.base import Leaf, Status as LeafStatus
+    from executive.mavlink.mission_transfer import TransferResult
+    from executive.mission.types import UploadReport
+    from executive.schema.ports import writes
+
+    class Reports(Leaf):
+        ports = (writes("report", "upload", "how the upload went"),)
+
+        def update(self):
+            self.bb.report = UploadReport(TransferResult.ACCEPTED, 13, 0.25 if "high" in self.name else 9.0,
+                                          True, 0.1)
+            return LeafStatus.SUCCESS
+
+    root = py_trees.composites.Sequence("Mission", memory=True, children=[
+        Reports("low", report="upload_low"), Reports("high", report="upload_high")])
+    r = _runner(root).run()
+    assert r.result == "completed" and r.upload_s == 0.25  # the later stage's, under its own key
+
+
 def test_a_failing_stage_is_exit_1_with_its_feedback():
     root = py_trees.composites.Sequence("Mission", memory=True, children=[
         Scripted("Upload", running=0), Scripted("Arm", running=1, final=Status.FAILURE, feedback="arming refused")])
