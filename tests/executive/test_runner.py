@@ -91,7 +91,8 @@ def test_completed_is_exit_0():
 
 def test_the_summary_reads_a_remapped_output_under_its_own_key():
     """UploadMission: {report: upload_high} once lost upload_s: the runner read /upload by its default name."""
-    from behaviours.base import Leaf, Status as LeafStatus
+    from behaviours.base import Leaf
+    from behaviours.base import Status as LeafStatus
     from executive.mavlink.mission_transfer import TransferResult
     from executive.mission.types import UploadReport
     from executive.schema.ports import writes
