@@ -2,9 +2,10 @@
 
 from __future__ import annotations
 
+from pymavlink.dialects.v20 import ardupilotmega as mavlink
+
 from behaviours.base import Leaf, Status
 from behaviours.command_retry import RetriedCommand, Step
-from behaviours.monitor_mission import MISSION_STATE_COMPLETE
 from executive.schema.ports import Port, reads
 
 RETRY_S = 2.0
@@ -51,7 +52,7 @@ class EndMission(Leaf):
             return Status.SUCCESS
         if self.timed_out(self._started, self.p.timeout_s, "mission's last item not finished"):
             return Status.FAILURE
-        done = plan.end_seq in t.mission_reached or t.mission_state == MISSION_STATE_COMPLETE
+        done = plan.end_seq in t.mission_reached or t.mission_state == mavlink.MISSION_STATE_COMPLETE
         if not done or not t.link_ok:
             return Status.RUNNING
         step = self._command.poll(t.time, lambda: self.vehicle.set_mode(mode))

@@ -4,12 +4,13 @@ from __future__ import annotations
 
 import logging
 
+from pymavlink.dialects.v20 import ardupilotmega as mavlink
+
 from behaviours.base import Leaf, Status
 from executive.mission.types import Progress
 from executive.schema.ports import Port, reads, updates
 
 log = logging.getLogger("bt_exec.behaviours")
-MISSION_STATE_COMPLETE = 5  # MISSION_CURRENT.mission_state (PX4)
 
 
 class MonitorMission(Leaf):
@@ -69,7 +70,7 @@ class MonitorMission(Leaf):
         if plan.lands and current is not None and current >= plan.end_seq:
             self.feedback_message = f"final item under way, {reached}/{len(plan.poi_seqs)} PoIs reached"
             return Status.SUCCESS
-        if not plan.lands and (plan.end_seq in t.mission_reached or t.mission_state == MISSION_STATE_COMPLETE):
+        if not plan.lands and (plan.end_seq in t.mission_reached or t.mission_state == mavlink.MISSION_STATE_COMPLETE):
             self.feedback_message = f"final item done, {reached}/{len(plan.poi_seqs)} PoIs reached"
             return Status.SUCCESS
         self._seen_armed = self._seen_armed or t.armed

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 from typing import Any
 
+from pymavlink.dialects.v20 import ardupilotmega as mavlink
+
 from behaviours.base import Status
 from behaviours.emergency import EmergencyCondition
 from executive.mavlink.telemetry import Snapshot
@@ -16,7 +18,6 @@ FAILSAFE_MODES = {"RTL", "LAND", "SMART_RTL", "AUTO_RTL", "BRAKE", "RTGS"}
 MODE_SETTLE_S = 5.0
 # PX4's HEARTBEAT may show AUTO.RTL before its MISSION_CURRENT (1 Hz) shows the RTL item as current.
 MISSION_END_GRACE_S = 3.0
-MISSION_STATE_COMPLETE = 5  # MISSION_CURRENT.mission_state
 
 
 class PilotOverride(EmergencyCondition):
@@ -105,7 +106,7 @@ class PilotOverride(EmergencyCondition):
             self._end_mode_since = None
             return False
         plan = self.bb.plan if self.bb.exists("plan") else None
-        at_end = t.mission_state == MISSION_STATE_COMPLETE or (
+        at_end = t.mission_state == mavlink.MISSION_STATE_COMPLETE or (
             plan is not None and t.mission_current_seq is not None and t.mission_current_seq >= plan.end_seq)
         if at_end:
             if self.feedback_message != "the mission's own end":

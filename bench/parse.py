@@ -12,7 +12,8 @@ import time
 from pymavlink.dialects.v20 import ardupilotmega as M
 
 from bench.common import alternate, save
-from executive.mavlink.link import LinkConfig, MavlinkLink
+from executive.mavlink.link import MavlinkLink
+from executive.mavlink.link_config import LinkConfig
 
 
 def traffic(n: int) -> bytes:

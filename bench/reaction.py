@@ -147,7 +147,8 @@ def _fly(link: Any, tick_hz: float, trials: int, rng: random.Random, set_capacit
 
 
 def _trials(tick_hz: float, trials: int, rng: random.Random) -> tuple[list[float], list[str]]:
-    from executive.mavlink.link import LinkConfig, MavlinkLink
+    from executive.mavlink.link import MavlinkLink
+    from executive.mavlink.link_config import LinkConfig
     from executive.sim.process import SimProcess
 
     trace = Path(tempfile.mkdtemp(prefix="bench-reaction-")) / "trace.jsonl"
@@ -171,7 +172,8 @@ def _sitl_trials(tick_hz: float, trials: int, rng: random.Random) -> tuple[list[
     import sys
     sys.path.insert(0, str(ROOT))
     from bench.tap import Tap
-    from executive.mavlink.link import LinkConfig, MavlinkLink
+    from executive.mavlink.link import MavlinkLink
+    from executive.mavlink.link_config import LinkConfig
     from tests.sitl.conftest import GroundStation, Sitl
 
     sitl = Sitl(Path(tempfile.mkdtemp(prefix="bench-reaction-sitl-")), speedup=10)

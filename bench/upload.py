@@ -43,7 +43,8 @@ SERIAL_BAUD = 57600
 
 
 def executive(url: str, plan: list[Any], baud: int = 115200) -> tuple[Callable[[], float], Callable[[], None]]:
-    from executive.mavlink.link import LinkConfig, MavlinkLink
+    from executive.mavlink.link import MavlinkLink
+    from executive.mavlink.link_config import LinkConfig
     from executive.mavlink.mission_items import MissionItem
     from executive.vehicle.mavlink_vehicle import Vehicle
     link = MavlinkLink(LinkConfig(url=url, baud=baud, streams=False))

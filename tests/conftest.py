@@ -55,7 +55,8 @@ def make_sim(tmp_path):
 @pytest.fixture
 def connect():
     """Open executive links to a URL; closed after the test."""
-    from executive.mavlink.link import LinkConfig, MavlinkLink
+    from executive.mavlink.link import MavlinkLink
+    from executive.mavlink.link_config import LinkConfig
 
     links = []
 

@@ -128,10 +128,6 @@ class FakeVehicle:
         self.relinquished_reason: str | None = None
 
     @property
-    def has_home_slot(self) -> bool:
-        return self.autopilot is Autopilot.ARDUPILOT
-
-    @property
     def modes(self) -> ModeRoles:
         return roles_for(self.autopilot)
 

@@ -57,7 +57,7 @@ def test_every_node_kind_command_and_fault_is_documented():
 
 
 def test_the_mission_schema_gives_the_connection_defaults_the_ports_have():
-    from executive.tree.loader.mission_file import CONNECTION_PORTS
+    from executive.mavlink.link_config import CONNECTION_PORTS
     schema = README[README.index("## Mission files"):README.index("## Tree files")]
     for port in CONNECTION_PORTS:
         if isinstance(port.default, (int, float)) and not isinstance(port.default, bool):

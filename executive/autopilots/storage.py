@@ -40,9 +40,6 @@ CM = "cm"       # hundredths, the rest dropped (ArduPilot stores altitudes in cm
 POS = "pos"     # lat/lon in degE7, exact
 F32_INT = "f32int"  # an integer field kept as a float32 (PX4 keeps param5/6 of a command without a position so)
 
-_LOCATION_FIELDS = ("x", "y", "z")
-
-
 def _f32(v: float) -> float:
     return float(struct.unpack("<f", struct.pack("<f", v))[0])
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import logging
 import sys
 import time
@@ -15,15 +16,16 @@ from executive.cli.options import (
     key_of,
 )
 from executive.cli.paths import flight_log_path
+from executive.mavlink.link_config import LinkConfig
 from executive.mavlink.mission_transfer import (
     MissionDownload,
     MissionUpload,
     RefusedTransfer,
 )
-from executive.tree.loader.mission_file import ConnectionSettings, Mission
+from executive.tree.loader.mission_file import Mission
 
 if TYPE_CHECKING:  # the link (and pymavlink's mavutil, and numpy with it) loads only for commands that connect
-    from executive.mavlink.link import LinkConfig, MavlinkLink
+    from executive.mavlink.link import MavlinkLink
 
 log = logging.getLogger("bt_exec")
 
@@ -31,22 +33,19 @@ log = logging.getLogger("bt_exec")
 Transfer = MissionUpload | MissionDownload | RefusedTransfer
 
 
-def link_config(settings: ConnectionSettings, args: argparse.Namespace) -> LinkConfig:
-    from executive.mavlink.link import LinkConfig
-    url = getattr(args, "connect", None) or settings.url or ""
-    baud = getattr(args, "baud", None) or settings.baud
+def link_config(mission: LinkConfig, args: argparse.Namespace) -> LinkConfig:
+    """The mission's connection with what the command line overrides (--connect, --baud, --tlog, the key)."""
     tlog = getattr(args, "tlog", None)
-    return LinkConfig(url=url, baud=baud, source_system=settings.source_system,
-                      source_component=settings.source_component, target_system=settings.target_system,
-                      link_timeout_s=settings.link_timeout_s, streams=False,
-                      tlog=str(flight_log_path(tlog, suffix=".tlog")) if tlog else None,
-                      signing_key=key_of(args))
+    return dataclasses.replace(
+        mission, url=getattr(args, "connect", None) or mission.url, baud=getattr(args, "baud", None) or mission.baud,
+        streams=False, tlog=str(flight_log_path(tlog, suffix=".tlog")) if tlog else None, signing_key=key_of(args))
 
 
-def open_link(config: LinkConfig, connect_timeout_s: float) -> MavlinkLink:
+def open_link(config: LinkConfig) -> MavlinkLink:
     from executive.mavlink.link import LinkError, MavlinkLink
     link = MavlinkLink(config)
     link.open()
+    connect_timeout_s = config.connect_timeout_s
     log.info("waiting up to %g s for an autopilot on %s", connect_timeout_s, config.url)
     if not link.wait_autopilot(connect_timeout_s):
         counts, bad = link.signing_counts(), link.bad_frames
@@ -61,10 +60,10 @@ def open_link(config: LinkConfig, connect_timeout_s: float) -> MavlinkLink:
 
 
 def open_for_transfer(args: argparse.Namespace) -> MavlinkLink | None:
-    from executive.mavlink.link import LinkConfig, LinkError
+    from executive.mavlink.link import LinkError
     try:
-        return open_link(LinkConfig(url=args.connect, baud=args.baud, streams=False, signing_key=key_of(args)),
-                     args.connect_timeout)
+        return open_link(LinkConfig(url=args.connect, baud=args.baud, connect_timeout_s=args.connect_timeout,
+                                    streams=False, signing_key=key_of(args)))
     except LinkError as exc:
         print(f"bt-exec: {exc}", file=sys.stderr)
         return None

@@ -6,8 +6,8 @@ import argparse
 import logging
 from typing import TYPE_CHECKING
 
+from executive.mavlink.link_config import CONNECTION_PORTS
 from executive.schema.ports import option
-from executive.tree.loader.mission_file import CONNECTION_PORTS
 
 if TYPE_CHECKING:  # the link (and pymavlink's mavutil, and numpy with it) loads only for commands that connect
     from executive.mavlink.signing import KeyFile

@@ -148,7 +148,7 @@ def _run_mission(mission: Mission, args: argparse.Namespace) -> int:
         log.info("flight log: %s", log_path)
     started = time.monotonic()
     try:
-        link = open_link(config, mission.connection.connect_timeout_s)
+        link = open_link(config)
     except LinkError as exc:
         if log_file is not None:
             log_file.close()

@@ -55,7 +55,8 @@ def add_parser(sub: Any) -> argparse.ArgumentParser:
 def run(args: argparse.Namespace) -> int:
     """Give the autopilot a signing key (SETUP_SIGNING, as MAVProxy's ``signing setup``), or take it away, and
     see it sign with it. Done over a link the autopilot trusts (USB): the key crosses it in the clear."""
-    from executive.mavlink.link import LinkConfig, LinkError
+    from executive.mavlink.link import LinkError
+    from executive.mavlink.link_config import LinkConfig
     from executive.mavlink.signing import setup_signing
     if args.remove == (args.signing_key is not None):
         print("bt-exec setup-signing: give --signing-key FILE (the new key) or --remove", file=sys.stderr)
@@ -63,8 +64,8 @@ def run(args: argparse.Namespace) -> int:
     current = args.current_key.key if args.current_key is not None else None
     new = None if args.remove else args.signing_key.key
     try:
-        link = open_link(LinkConfig(url=args.connect, baud=args.baud, streams=False, signing_key=current),
-                     args.connect_timeout)
+        link = open_link(LinkConfig(url=args.connect, baud=args.baud, connect_timeout_s=args.connect_timeout,
+                                    streams=False, signing_key=current))
     except LinkError as exc:
         print(f"bt-exec: {exc}", file=sys.stderr)
         return EXIT_NO_LINK

@@ -13,11 +13,11 @@ from __future__ import annotations
 import logging
 import threading
 import time
-from dataclasses import dataclass
 from typing import Any, Callable
 
 from executive.mavlink import signing
 from executive.mavlink.endpoint import ProtocolHandler
+from executive.mavlink.link_config import LinkConfig
 from executive.mavlink.mavutil_v2 import mavutil
 from executive.mavlink.mission_transfer import TransferQueue
 from executive.mavlink.names import enum_name
@@ -71,19 +71,6 @@ class LinkError(Exception):
     """The port could not be opened, or no autopilot answered."""
 
 
-@dataclass
-class LinkConfig:
-    url: str
-    baud: int = 115200
-    source_system: int = 1
-    source_component: int = mavlink.MAV_COMP_ID_ONBOARD_COMPUTER
-    target_system: int | None = None
-    link_timeout_s: float = 3.0
-    # False: ask for no telemetry streams until request_streams() (the CLI first checks whom it found)
-    streams: bool = True
-    tlog: str | None = None  # a .tlog of every packet, both directions (executive.mavlink.tlog)
-    poll_transfers: bool = True  # poll the port while a mission transfer runs (latency over CPU)
-    signing_key: bytes | None = None  # MAVLink 2 signing (executive.mavlink.signing): sign all, accept only verified
 
 
 class MavlinkLink:

@@ -17,7 +17,6 @@ _FRAME_KIND = {
 }
 
 # Commands whose x/y/z are a position (the NAV_ range, MAV_CMD docs).
-_NAV_MAX = 95
 
 # Commands whose MISSION_ITEM_INT x/y are plain numbers, not degrees * 1e7: ArduPilot's
 # AP_Mission::convert_MISSION_ITEM_to_MISSION_ITEM_INT passes these through unscaled.
@@ -72,9 +71,6 @@ class MissionItem:
     def lon_deg(self) -> float:
         return self.y / 1e7
 
-    @property
-    def is_nav(self) -> bool:
-        return self.command <= _NAV_MAX
 
     @property
     def params(self) -> tuple[float, float, float, float, float, float, float]:

@@ -427,9 +427,6 @@ class MissionDownload(MissionTransfer):
 
     kind = "download"
 
-    def __init__(self, endpoint: Endpoint, **kw: Any) -> None:
-        super().__init__(endpoint, **kw)
-
     def _begin(self, now: float) -> None:
         self.started_at = now
         self.step = TransferStep.LIST

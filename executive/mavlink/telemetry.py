@@ -18,6 +18,7 @@ from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 STATUSTEXT_KEPT = 20
 STATUSTEXT_CHUNK = 50  # STATUSTEXT.text is char[50]
+STATUSTEXT_IDS_KEPT = 8  # long texts whose chunks are still coming in
 
 ARMING_REFUSALS = ("PreArm", "Arm:", "Arming denied", "Preflight Fail")
 
@@ -331,7 +332,7 @@ class TelemetryStore:
             parts = self._chunks.setdefault(text_id, {})
             parts[getattr(m, "chunk_seq", 0)] = text
             if len(text) >= STATUSTEXT_CHUNK:
-                while len(self._chunks) > 8:  # chunks whose end never came
+                while len(self._chunks) > STATUSTEXT_IDS_KEPT:  # chunks whose end never came
                     self._chunks.pop(next(iter(self._chunks)))
                 return
             text = "".join(parts[k] for k in sorted(parts))

@@ -11,7 +11,15 @@ import re
 from dataclasses import dataclass
 from typing import Any, Callable, Literal
 
-REQUIRED = object()
+
+class _Required:
+    """The default of a port, or a tree parameter, that has none: it must be given."""
+
+    def __repr__(self) -> str:
+        return "REQUIRED"
+
+
+REQUIRED: Any = _Required()
 
 _TYPE_NAMES = {float: "a number", int: "a whole number", bool: "true or false", str: "a string",
                list: "a list"}

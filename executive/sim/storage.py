@@ -24,8 +24,6 @@ from executive.sim.items import Item
 
 # Slot types: how a float param survives being assigned to that C field.
 U8, U16, I16, I8, FLOAT = "uint8_t", "uint16_t", "int16_t", "int8_t", "float"
-CCW = "loiter_ccw"        # a sign flag: read back as -1 or 1 (times the radius where there is one)
-XTRACK = "loiter_xtrack"  # packet.param4 > 0
 LOCATION_ALT_MAX_M = 83000
 
 

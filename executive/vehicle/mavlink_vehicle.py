@@ -21,7 +21,6 @@ from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from executive.autopilots.identity import Autopilot
 from executive.autopilots.modes import ModeRoles, mode_params, roles_for
-from executive.autopilots.storage import storage_for
 from executive.mavlink.commands import CommandRequest, CommandResult
 from executive.mavlink.mission_items import MissionItem
 from executive.mavlink.mission_transfer import (
@@ -38,6 +37,9 @@ if TYPE_CHECKING:
     from executive.mavlink.link import MavlinkLink
 
 log = logging.getLogger("bt_exec.vehicle")
+
+# MAV_CMD_COMPONENT_ARM_DISARM's param2 that forces the change past the autopilot's checks.
+ARM_DISARM_FORCE = 21196
 
 
 
@@ -141,11 +143,6 @@ class Vehicle:
         return Autopilot.of(self._link.mav_autopilot)
 
     @property
-    def has_home_slot(self) -> bool:
-        """ArduPilot keeps mission seq 0 for home (AP_Mission); PX4 has no such slot."""
-        return storage_for(self.autopilot).home_slot
-
-    @property
     def modes(self) -> ModeRoles:
         return roles_for(self.autopilot)
 
@@ -175,11 +172,10 @@ class Vehicle:
         return req
 
     def arm(self, force: bool = False) -> CommandRequest | RefusedRequest:
-        return self.command(mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 1, 21196 if force else 0)
+        return self.command(mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 1, ARM_DISARM_FORCE if force else 0)
 
     def disarm(self, force: bool = False) -> CommandRequest | RefusedRequest:
-        # 21196 is the magic param2 that forces the change (MAV_CMD_COMPONENT_ARM_DISARM).
-        return self.command(mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 0, 21196 if force else 0)
+        return self.command(mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 0, ARM_DISARM_FORCE if force else 0)
 
     def start_mission(self, first: int = 0, last: int = 0) -> CommandRequest | RefusedRequest:
         return self.command(mavlink.MAV_CMD_MISSION_START, first, last)

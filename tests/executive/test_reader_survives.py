@@ -7,7 +7,8 @@ import pytest
 from pymavlink.dialects.v20 import ardupilotmega as M
 
 from executive.mavlink.commands import CommandResult
-from executive.mavlink.link import LinkConfig, MavlinkLink
+from executive.mavlink.link import MavlinkLink
+from executive.mavlink.link_config import LinkConfig
 from executive.mavlink.mission_items import MissionItem
 from executive.mavlink.mission_transfer import TransferResult
 from executive.vehicle.mavlink_vehicle import Vehicle

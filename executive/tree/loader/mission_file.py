@@ -7,6 +7,7 @@ from pathlib import Path
 from typing import Any, Iterator
 
 from executive.autopilots.identity import Autopilot
+from executive.mavlink.link_config import CONNECTION_PORTS, LinkConfig
 from executive.mission.files import FORMATS, MissionDocument
 from executive.mission.files.checks import Limits, check_document
 from executive.mission.pois import USES, PoiSource, parse_inline
@@ -21,38 +22,11 @@ from executive.tree.loader.parse import ParseContext, load_tree, parse_tree_file
 from executive.tree.loader.spec import Checker, TreeSpec, copy_spec
 from executive.tree.registry import LeafRegistry
 
-
-@dataclass
-class ConnectionSettings:
-    url: str | None = None
-    baud: int = 115200
-    source_system: int = 1
-    source_component: int = 191  # MAV_COMP_ID_ONBOARD_COMPUTER
-    target_system: int | None = None
-    link_timeout_s: float = 3.0
-    connect_timeout_s: float = 30.0
-
-
 TICK_HZ_PORT = Port("tick_hz", float, 10.0, "tree ticks per second", minimum=0.1, maximum=1000)
 
 
-_CONNECTION_DEFAULTS = ConnectionSettings()
 
 
-CONNECTION_PORTS = (
-    Port("url", str, None, "pymavlink connection string: /dev/ttyAMA0, udpin:0.0.0.0:14550, tcp:127.0.0.1:5760"),
-    Port("baud", int, _CONNECTION_DEFAULTS.baud, "serial baud rate", minimum=1, maximum=12_000_000),
-    Port("source_system", int, _CONNECTION_DEFAULTS.source_system, "our MAVLink system id", minimum=1,
-         maximum=255),
-    Port("source_component", int, _CONNECTION_DEFAULTS.source_component,
-         "our component id (MAV_COMP_ID_ONBOARD_COMPUTER)", minimum=1, maximum=255),
-    Port("target_system", int, None, "fly only this sysid (default: the first autopilot heard)", minimum=1,
-         maximum=255),
-    Port("link_timeout_s", float, _CONNECTION_DEFAULTS.link_timeout_s,
-         "no autopilot HEARTBEAT for this long: link lost", minimum=0.5),
-    Port("connect_timeout_s", float, _CONNECTION_DEFAULTS.connect_timeout_s,
-         "give up (exit 3) if no autopilot is heard", minimum=0.1),
-)
 
 
 @dataclass
@@ -63,7 +37,7 @@ class Mission:
     tree: TreeSpec
     pois: PoiSource
     parameters: dict[str, Any]
-    connection: ConnectionSettings
+    connection: LinkConfig
     tick_hz: float
     registry: LeafRegistry
     autopilot: Autopilot = Autopilot.ANY  # checked against the HEARTBEAT before anything is sent
@@ -264,8 +238,8 @@ def _limits(mission: "Mission") -> Limits:
     return Limits(smallest("altitude_m"), smallest("max_altitude_m"), smallest("max_distance_m"))
 
 
-def _parse_connection(node: Located | None, checker: Checker) -> ConnectionSettings:
-    settings = ConnectionSettings()
+def _parse_connection(node: Located | None, checker: Checker) -> LinkConfig:
+    settings = LinkConfig()
     if node is None:
         return settings
     ports = {p.name: p for p in CONNECTION_PORTS}

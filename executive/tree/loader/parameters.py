@@ -4,9 +4,9 @@ from __future__ import annotations
 
 from typing import Any
 
-from executive.schema.ports import PortError
+from executive.schema.ports import REQUIRED, PortError
 from executive.schema.yaml_source import Loc
-from executive.tree.loader.spec import NO_DEFAULT, Checker, NodeSpec, ParamDecl, is_ref, ports_of
+from executive.tree.loader.spec import Checker, NodeSpec, ParamDecl, is_ref, ports_of
 from executive.tree.registry import LeafRegistry
 
 
@@ -19,7 +19,7 @@ def infer_parameters(decls: dict[str, ParamDecl], root: NodeSpec, extra_uses: li
         for key, value in node.params.items():
             if is_ref(value) and value[1:] in uses and key in ports:
                 port = ports[key]
-                default = NO_DEFAULT if port.required else port.default
+                default = REQUIRED if port.required else port.default
                 uses[value[1:]].append((port.type, default, f"{node.kind}.{key} at {node.param_locs[key]}"))
     for name, ptype, default, where in extra_uses:
         if name in uses:
@@ -42,9 +42,9 @@ def infer_parameters(decls: dict[str, ParamDecl], root: NodeSpec, extra_uses: li
             for t, w in wrong:
                 checker.error(decl.loc, f"parameter {name!r} is declared {decl.type.__name__} but feeds "
                                         f"{w}, which takes {t.__name__}")
-        if decl.default is not NO_DEFAULT or decl.default_from:
+        if decl.default is not REQUIRED or decl.default_from:
             continue
-        if not found or any(d is NO_DEFAULT for _, d, _ in found):
+        if not found or any(d is REQUIRED for _, d, _ in found):
             continue  # required: some port it feeds has no default
         defaults = {repr(d): (d, w) for _, d, w in found}
         if len(defaults) > 1:

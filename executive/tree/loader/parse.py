@@ -7,12 +7,12 @@ from pathlib import Path
 from typing import Any
 
 from executive.schema import yaml_source
-from executive.schema.ports import Port, PortError
+from executive.schema.ports import REQUIRED, Port, PortError
 from executive.schema.yaml_source import Loc, Located, Problems
 from executive.tree.loader.keys import check_keys
 from executive.tree.loader.node_kinds import NAME_PORT, NODE_KINDS
 from executive.tree.loader.parameters import check_refs, infer_parameters, resolve, substitute
-from executive.tree.loader.spec import NO_DEFAULT, Checker, NodeSpec, ParamDecl, TreeSpec, copy_spec, is_ref
+from executive.tree.loader.spec import Checker, NodeSpec, ParamDecl, TreeSpec, copy_spec, is_ref
 from executive.tree.registry import LeafRegistry
 
 PARAM_TYPES: dict[str, type] = {"float": float, "int": int, "bool": bool, "str": str, "list": list}
@@ -25,7 +25,7 @@ class ParseContext:
     registry: LeafRegistry
     checker: Checker
     stack: tuple[Path, ...]
-    # (parameter, type, default or NO_DEFAULT, where) for defaults a subtree declared itself
+    # (parameter, type, default or where) for defaults a subtree declared itself
     extra_uses: list[tuple[str, type | None, Any, str]] = field(default_factory=list)
 
 
@@ -33,8 +33,7 @@ def load_tree(path: Path | str, registry: LeafRegistry) -> TreeSpec:
     """A tree file, validated on its own (parameters at their defaults, keys wired)."""
     checker = Checker()
     tree = parse_tree_file(Path(path), ParseContext(registry, checker, ()), None)
-    if tree is None:
-        checker.raise_if_any()
+    if tree is None:  # why is in the checker: parse_tree_file returns None only with an error said
         raise Problems(checker.errors)
     values = {n: d.default for n, d in tree.parameters.items() if not d.required}
     root = copy_spec(tree.root)
@@ -85,7 +84,7 @@ def _parse_param_decls(node: Located | None, checker: Checker) -> dict[str, Para
     types = ", ".join(PARAM_TYPES)
     for name, entry in node.value.items():
         loc = node.key_locs[name]
-        default = NO_DEFAULT
+        default = REQUIRED
         doc = ""
         tname: Any = None
         if entry.value is None:
@@ -108,7 +107,7 @@ def _parse_param_decls(node: Located | None, checker: Checker) -> dict[str, Para
             checker.error(entry.loc, f"parameter {name!r}: unknown type {tname!r}; expected one of {types}")
             continue
         decl = ParamDecl(name, PARAM_TYPES[tname] if tname else None, default, loc, doc)
-        if decl.type is not None and default is not NO_DEFAULT and default is not None:
+        if decl.type is not None and default is not REQUIRED and default is not None:
             try:
                 decl.default = Port(name, decl.type).check(default)
             except PortError as exc:

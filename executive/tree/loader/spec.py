@@ -6,7 +6,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Iterator
 
-from executive.schema.ports import Port
+from executive.schema.ports import REQUIRED, Port
 from executive.schema.yaml_source import Loc, Located, Problems, SchemaError
 from executive.tree.loader.node_kinds import NAME_PORT, NODE_KINDS
 from executive.tree.registry import LeafRegistry
@@ -40,14 +40,6 @@ def copy_spec(node: NodeSpec) -> NodeSpec:
                     copy_spec(node.condition) if node.condition is not None else None, node.source)
 
 
-class _Required:
-    def __repr__(self) -> str:
-        return "REQUIRED"
-
-
-NO_DEFAULT: Any = _Required()
-
-
 @dataclass
 class ParamDecl:
     """A tree parameter. ``type`` and ``default`` are what the tree file says or, where it says
@@ -62,7 +54,7 @@ class ParamDecl:
 
     @property
     def required(self) -> bool:
-        return self.default is NO_DEFAULT
+        return self.default is REQUIRED
 
 
 @dataclass
