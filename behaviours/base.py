@@ -8,6 +8,7 @@ from typing import TYPE_CHECKING, Any, ClassVar, Protocol
 import py_trees
 
 from executive.schema.ports import Port, bind, key_ports
+from executive.tree.registry import LeafRole
 
 if TYPE_CHECKING:
     from executive.mavlink.telemetry import Snapshot
@@ -39,6 +40,7 @@ class Leaf(py_trees.behaviour.Behaviour):
 
     ports: ClassVar[tuple[Port, ...]] = ()
     acts: ClassVar[bool] = False
+    roles: ClassVar[tuple[LeafRole, ...]] = ()  # what the executive finds this leaf for (executive.tree.registry)
 
     def __init__(self, name: str | None = None, **params: Any) -> None:
         super().__init__(name or type(self).__name__)

@@ -2,13 +2,12 @@
 
 from __future__ import annotations
 
-import dataclasses
 import logging
-from typing import Any
 
 from behaviours.base import Leaf, Status
 from executive.mission.builder import BuildParameters, autopilot_notes, build_mission, mission_from_file
 from executive.schema.ports import Port, reads, writes
+from executive.tree.registry import LeafRole
 
 log = logging.getLogger("bt_exec.behaviours")
 
@@ -36,6 +35,7 @@ class BuildMission(Leaf):
     """
 
     acts = True  # only for the autopilot found: it sends nothing
+    roles = (LeafRole.BUILD_MISSION,)
     ports = (
         reads("pois", "pois", "the PoIs, in flight order"),
         reads("file_mission", "file_mission", "a mission file's own items, flown as they are", optional=True),
@@ -52,15 +52,10 @@ class BuildMission(Leaf):
              choices=("rtl", "land")),
     )
 
-    @staticmethod
-    def build_parameters(params: dict[str, Any]) -> BuildParameters:
-        """The pure builder's parameters from this leaf's bound ports (also for ``bt-exec upload``)."""
-        return BuildParameters(**{f.name: params[f.name] for f in dataclasses.fields(BuildParameters)})
-
     def update(self) -> Status:
         t = self.telemetry
         autopilot = self.vehicle.autopilot
-        params = self.build_parameters(vars(self.p))
+        params = BuildParameters.from_ports(vars(self.p))
         own = self.optional("file_mission")
         if own is not None:
             try:

@@ -12,7 +12,7 @@ RETRY_S = 2.0
 
 
 class ModeAction(Leaf):
-    """Switches to the mode for ``role`` and holds until landed and disarmed.
+    """Switches to the mode for ``mode_role`` and holds until landed and disarmed.
 
     Nothing is commanded on the ground: before take-off the run just ends
     (the mission branch never arms), after landing there is nothing to do.
@@ -20,7 +20,7 @@ class ModeAction(Leaf):
     the HEARTBEAT; after ``relinquish`` it only watches.
     """
 
-    role: ClassVar[str] = ""
+    mode_role: ClassVar[str] = ""
     acts = True
     ports = (Port("timeout_s", float, 0.0, "give up after this long (0: never)", minimum=0.0),)
 
@@ -31,7 +31,7 @@ class ModeAction(Leaf):
         self.feedback_message = f"emergency {self._mode()}"
 
     def _mode(self) -> str:
-        mode: str = getattr(self.vehicle.modes, self.role)
+        mode: str = getattr(self.vehicle.modes, self.mode_role)
         return mode
 
     def update(self) -> Status:

@@ -1,6 +1,7 @@
 """LandNow: the emergency LAND where the vehicle is."""
 
 from behaviours.emergency_action import ModeAction
+from executive.tree.registry import LeafRole
 
 
 class LandNow(ModeAction):
@@ -13,4 +14,5 @@ class LandNow(ModeAction):
     RUNNING: descending. SUCCESS: on the ground and disarmed. FAILURE: ``timeout_s``.
     """
 
-    role = "land"
+    mode_role = "land"
+    roles = (LeafRole.STOP_LAND,)

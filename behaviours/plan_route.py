@@ -2,15 +2,14 @@
 
 from __future__ import annotations
 
-import dataclasses
 import logging
-from typing import Any
 
 from behaviours.base import Leaf, Status
 from executive.mission.route.estimate import RouteParameters, battery_shortfall, beyond_fence
 from executive.mission.route.solver import METHODS
 from executive.mission.route.worker import RoutePlanning
 from executive.schema.ports import Port, reads, updates, writes
+from executive.tree.registry import LeafRole
 
 log = logging.getLogger("bt_exec.behaviours")
 _DEFAULTS = RouteParameters(altitude_m=0.0)
@@ -43,6 +42,7 @@ class PlanRoute(Leaf):
     enough battery (the feedback gives the numbers).
     """
 
+    roles = (LeafRole.PLAN_ROUTE,)
     ports = (
         updates("pois", "pois", "the PoIs, put in flight order"),
         reads("file_mission", "file_mission", "a mission file flown as it is keeps its order", optional=True),
@@ -66,10 +66,10 @@ class PlanRoute(Leaf):
              minimum=0.0),
     )
 
-    @staticmethod
-    def route_parameters(params: dict[str, Any]) -> RouteParameters:
-        """The planner's parameters from this leaf's bound ports (also for ``bt-exec plan``)."""
-        return RouteParameters(**{f.name: params[f.name] for f in dataclasses.fields(RouteParameters)})
+    @property
+    def planning(self) -> RoutePlanning | None:
+        """The worker planning the route while this leaf is RUNNING, else None."""
+        return self._planning
 
     def initialise(self) -> None:
         self._planning: RoutePlanning | None = None
@@ -122,7 +122,7 @@ class PlanRoute(Leaf):
         if not pois:
             self.feedback_message = "no PoIs to plan a route over"
             return Status.FAILURE
-        params = self.route_parameters(vars(self.p))
+        params = RouteParameters.from_ports(vars(self.p))
         outside = beyond_fence(pois, start, params.max_distance_m)
         if outside:
             self.feedback_message = outside

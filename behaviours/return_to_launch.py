@@ -1,6 +1,7 @@
 """ReturnToLaunch: the emergency RTL."""
 
 from behaviours.emergency_action import ModeAction
+from executive.tree.registry import LeafRole
 
 
 class ReturnToLaunch(ModeAction):
@@ -12,4 +13,5 @@ class ReturnToLaunch(ModeAction):
     RUNNING: returning. SUCCESS: on the ground and disarmed. FAILURE: ``timeout_s``.
     """
 
-    role = "rtl"
+    mode_role = "rtl"
+    roles = (LeafRole.STOP_RTL,)

@@ -21,6 +21,18 @@ def pytest_collection_modifyitems(config, items):
             item.add_marker(pytest.mark.slow)
 
 
+@pytest.fixture(autouse=True)
+def _root_logging_restored():
+    """The CLI points the root logger at the sys.stderr of its moment (under pytest, that test's capture):
+    give the next test the handlers it had, so a link left reading never writes to a closed stream."""
+    import logging
+    root = logging.getLogger()
+    handlers, level = list(root.handlers), root.level
+    yield
+    root.handlers[:] = handlers
+    root.setLevel(level)
+
+
 @pytest.fixture
 def board():
     return Board()

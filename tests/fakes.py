@@ -18,6 +18,7 @@ from pymavlink.dialects.v20 import ardupilotmega as mavlink
 from executive.autopilots.identity import Autopilot
 from executive.autopilots.modes import ModeRoles, roles_for
 from executive.mavlink.commands import CommandResult
+from executive.mavlink.endpoint import Endpoint
 from executive.mavlink.mission_items import MissionItem
 from executive.mavlink.mission_transfer import DEFAULT_TIMEOUTS, TransferResult, TransferTimeouts
 from executive.mavlink.telemetry import Snapshot
@@ -54,6 +55,37 @@ def flying(**kw: Any) -> Snapshot:
                 system_status=mavlink.MAV_STATE_ACTIVE)
     base.update(kw)
     return snapshot(**base)
+
+
+US = (1, 191)  # the executive's sysid and compid (MAV_COMP_ID_ONBOARD_COMPUTER)
+
+
+class FakeEndpoint:
+    """What a protocol exchange needs of the link (executive.mavlink.endpoint.Endpoint), with no port: it
+    records every message sent, every handler added and every notify."""
+
+    def __init__(self, target: tuple[int, int] = (1, 1)) -> None:
+        self.mav = mavlink.MAVLink(None, srcSystem=US[0], srcComponent=US[1])
+        self.target_system: int | None = target[0]
+        self.target_component: int | None = target[1]
+        self.sent: list[Any] = []
+        self.handlers: list[Any] = []
+        self.notified = 0
+
+    def send(self, msg: Any) -> None:
+        self.sent.append(msg)
+
+    def add_handler(self, handler: Any) -> None:
+        self.handlers.append(handler)
+
+    def notify(self) -> None:
+        self.notified += 1
+
+    def addressed_to_us(self, msg: Any) -> bool:
+        return getattr(msg, "target_system", 0) in (0, US[0]) and getattr(msg, "target_component", 0) in (0, US[1])
+
+    def of_type(self, kind: str) -> list[Any]:
+        return [m for m in self.sent if m.get_type() == kind]
 
 
 class FakeRequest:
@@ -200,6 +232,10 @@ class FakeVehicle:
         return self.relinquished_reason is None
 
 
+def _endpoint_satisfies_the_protocol(fake: FakeEndpoint) -> Endpoint:
+    return fake
+
+
 def _satisfies_the_protocol(fake: FakeVehicle) -> VehicleInterface:
     return fake  # mypy: FakeVehicle is a VehicleInterface
 
@@ -242,5 +278,5 @@ class Board:
 
 
 Status = py_trees.common.Status
-__all__ = ["Board", "FakeVehicle", "snapshot", "flying", "Status", "ACCEPTED", "FAILED", "TEMP_REJECTED",
-           "DENIED", "TIMEOUT", "RELINQUISHED", "Autopilot", "HOME"]
+__all__ = ["Board", "FakeEndpoint", "FakeVehicle", "snapshot", "flying", "Status", "ACCEPTED", "FAILED",
+           "TEMP_REJECTED", "DENIED", "TIMEOUT", "RELINQUISHED", "Autopilot", "HOME", "US"]

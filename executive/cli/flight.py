@@ -10,8 +10,11 @@ from typing import TYPE_CHECKING, Any
 from executive.autopilots.identity import Autopilot
 from executive.mavlink.mission_items import MissionItem
 from executive.mavlink.telemetry import Snapshot
+from executive.mission.builder import BuildParameters
+from executive.mission.route.estimate import RouteParameters
 from executive.schema.yaml_source import Problems
 from executive.tree.loader.mission_file import Mission
+from executive.tree.registry import LeafRole
 from executive.vehicle.mavlink_vehicle import Vehicle
 
 if TYPE_CHECKING:  # the link (and pymavlink's mavutil, and numpy with it) loads only for commands that connect
@@ -20,25 +23,18 @@ if TYPE_CHECKING:  # the link (and pymavlink's mavutil, and numpy with it) loads
 log = logging.getLogger("bt_exec")
 
 
-def leaf_params(mission: Mission, kind: type) -> dict[str, Any] | None:
-    """The parameters bound to the first leaf of class ``kind`` in the mission's tree, or None."""
-    for name, params in mission.leaves():
-        if mission.registry[name] is kind:
-            return params
-    return None
 
 
-def build_params(mission: Mission) -> Any:
-    """The mission builder's parameters, as the mission's tree gives them to its BuildMission leaf."""
-    from behaviours.build_mission import BuildMission
-    params = leaf_params(mission, BuildMission)
-    return BuildMission.build_parameters(params) if params is not None else None
+def build_params(mission: Mission) -> BuildParameters | None:
+    """The mission builder's parameters, as the mission's tree gives them to its leaf that builds the mission."""
+    params = mission.parameters_of(LeafRole.BUILD_MISSION)
+    return BuildParameters.from_ports(params) if params is not None else None
 
 
-def route_params(mission: Mission) -> Any:
-    from behaviours.plan_route import PlanRoute
-    params = leaf_params(mission, PlanRoute)
-    return PlanRoute.route_parameters(params) if params is not None else None
+def route_params(mission: Mission) -> RouteParameters | None:
+    """The route planner's parameters, as the mission's tree gives them to its leaf that plans the route."""
+    params = mission.parameters_of(LeafRole.PLAN_ROUTE)
+    return RouteParameters.from_ports(params) if params is not None else None
 
 
 def mission_flight(mission: Mission, autopilot: Autopilot | None, start: tuple[float, float] | None,

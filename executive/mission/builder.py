@@ -5,8 +5,10 @@ A pure function, used by the ``BuildMission`` leaf and by ``bt-exec upload``.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
+from typing import Any
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
@@ -24,6 +26,11 @@ class BuildParameters:
     acceptance_radius_m: float = 0.0  # 0: the autopilot's own (WPNAV_RADIUS, NAV_ACC_RAD)
     photo: bool = False
     end: str = "rtl"
+
+    @classmethod
+    def from_ports(cls, params: dict[str, Any]) -> "BuildParameters":
+        """From the parameters bound to a leaf's ports (BuildMission's, or any leaf's with its role)."""
+        return cls(**{f.name: params[f.name] for f in dataclasses.fields(cls) if f.name in params})
 
 
 def photo_item(autopilot: Autopilot | None) -> MissionItem:

@@ -7,6 +7,7 @@ The executive knows leaves only through this table; ``behaviours`` fills it
 
 from __future__ import annotations
 
+import enum
 from typing import Any, Iterator
 
 import py_trees
@@ -16,12 +17,26 @@ from executive.schema.ports import Port
 LeafClass = type[py_trees.behaviour.Behaviour]
 
 
+class LeafRole(str, enum.Enum):
+    """What the executive itself needs a leaf for. A leaf class declares its roles (``roles = (LeafRole.X,)``)
+    and the executive finds it by role, never by its name, so a user's leaf can take one."""
+
+    PLAN_ROUTE = "plan_route"  # its parameters plan the route (bt-exec plan, upload, the limits at check)
+    BUILD_MISSION = "build_mission"  # its parameters build the mission items
+    STOP_RTL = "on_stop rtl"  # carries out on_stop: rtl (the vehicle returns when bt-exec is stopped)
+    STOP_LAND = "on_stop land"  # carries out on_stop: land
+
+    def __str__(self) -> str:
+        return self.value
+
+
 class LeafRegistry:
     """Leaf classes by the name a tree file uses for them, with the ports each declares."""
 
     def __init__(self) -> None:
         self._leaves: dict[str, LeafClass] = {}
         self._ports: dict[str, tuple[Port, ...]] = {}
+        self._roles: dict[LeafRole, str] = {}
 
     def register(self, cls: LeafClass, name: str | None = None) -> LeafClass:
         key = name or cls.__name__
@@ -30,9 +45,23 @@ class LeafRegistry:
         ports = getattr(cls, "ports", ())
         if not all(isinstance(p, Port) for p in ports):
             raise TypeError(f"{key}.ports must be a tuple of executive.schema.ports.Port")
+        roles = tuple(getattr(cls, "roles", ()))
+        if not all(isinstance(r, LeafRole) for r in roles):
+            raise TypeError(f"{key}.roles must be a tuple of executive.tree.registry.LeafRole")
+        for role in roles:
+            if self._roles.get(role, key) != key:
+                raise ValueError(f"leaves {self._roles[role]!r} and {key!r} both declare the role {role}")
         self._leaves[key] = cls
         self._ports[key] = tuple(ports)
+        self._roles.update({role: key for role in roles})
         return cls
+
+    def for_role(self, role: LeafRole) -> str | None:
+        """The name of the leaf that declares ``role``, or None."""
+        return self._roles.get(role)
+
+    def roles(self, name: str) -> tuple[LeafRole, ...]:
+        return tuple(role for role, key in self._roles.items() if key == name)
 
     def ports(self, name: str) -> tuple[Port, ...]:
         return self._ports[name]

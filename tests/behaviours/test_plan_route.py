@@ -1,3 +1,5 @@
+import os
+import signal
 import time
 
 import pytest
@@ -82,13 +84,22 @@ def test_no_take_off_point_yet(board):
     assert plan(board, b) == Status.FAILURE and "no home or position" in b.feedback_message
 
 
+def _alive(pid):
+    """The process runs (not ended, nor ended and not yet reaped: a zombie counts as gone)."""
+    try:
+        with open(f"/proc/{pid}/stat") as f:
+            return f.read().split(")")[-1].split()[0] != "Z"
+    except FileNotFoundError:
+        return False
+
+
 def test_the_tick_never_waits_for_the_planner_and_a_halt_stops_it(board):
     board.put("pois", [FAR, NEAR, MID])
     b = PlanRoute(altitude_m=40)
     assert board.tick(b) == Status.RUNNING  # the first tick only starts the worker
-    worker = b._planning._proc
+    pid = b.planning.pid
     b.stop(Status.INVALID)  # an emergency branch took over
-    assert worker.poll() is not None and b._planning is None
+    assert not _alive(pid) and b.planning is None
     assert board.get("route") is None
 
 
@@ -107,6 +118,6 @@ def test_a_worker_that_dies_is_a_failure_not_a_hang(board):
     board.put("pois", [FAR, NEAR, MID])
     b = PlanRoute(altitude_m=40)
     assert board.tick(b) == Status.RUNNING
-    b._planning._proc.kill()
+    os.kill(b.planning.pid, signal.SIGKILL)
     assert plan(board, b) == Status.FAILURE
     assert "route planning failed: the planning process ended" in b.feedback_message

@@ -1,4 +1,7 @@
-"""The executive's mission client against two autopilot sides: the simulator and MAVSDK's MissionRawServer."""
+"""The executive's mission client against two autopilot sides: the simulator and MAVSDK's MissionRawServer.
+
+The state machines' edge cases (lost requests, INVALID_SEQUENCE, a lost final ack, cancelling) are in
+test_mission_protocol.py, on a scripted clock."""
 
 import socket
 import time
@@ -11,7 +14,6 @@ from executive.mavlink.mission_items import MissionItem, home_placeholder
 from executive.mavlink.mission_transfer import TransferResult, TransferTimeouts
 from executive.vehicle.mavlink_vehicle import Vehicle
 from tests.conftest import read_trace, sim_url
-from tests.peer import PeerAutopilot
 
 M = mavlink2
 
@@ -117,77 +119,6 @@ def test_lossy_and_duplicating_links_still_deliver_everything(make_sim, connect,
         assert len(seqs) > len(set(seqs))  # duplicates were sent, and served
 
 
-class SilentAutopilot(PeerAutopilot):
-    """Heartbeats only; answers no mission message, or (``answer_requests``) asks for every
-    item at once, last first, each twice."""
-
-    def __init__(self, answer_requests=False, legacy=False):
-        self.answer, self.legacy = answer_requests, legacy
-        super().__init__()
-
-    @property
-    def got(self):
-        return [m for _, m in self.received]
-
-    def on_message(self, m):
-        if self.answer and m.get_type() == "MISSION_COUNT":
-            send = self.me.mission_request_send if self.legacy else self.me.mission_request_int_send
-            for seq in reversed(range(m.count)):
-                for _ in range(2):
-                    send(m.get_srcSystem(), m.get_srcComponent(), seq, 0)
-
-
-def test_retries_then_timeout_against_a_silent_autopilot(connect):
-    peer = SilentAutopilot()
-    try:
-        v = Vehicle(connect(f"udpout:127.0.0.1:{peer.port}"))
-        up = _wait(v.upload_mission(_items(3), TransferTimeouts(timeout_s=0.2, item_timeout_s=0.05, retries=3)))
-        assert up.outcome is TransferResult.TIMEOUT
-        counts = [m for m in peer.got if m.get_type() == "MISSION_COUNT"]
-        assert len(counts) == 4  # the first and 3 retries
-    finally:
-        peer.close()
-
-
-@pytest.mark.parametrize("legacy, legacy_items", [(False, False), (True, False), (True, True)])
-def test_out_of_order_duplicate_and_legacy_requests_are_served(connect, legacy, legacy_items):
-    peer = SilentAutopilot(answer_requests=True, legacy=legacy)
-    try:
-        v = Vehicle(connect(f"udpout:127.0.0.1:{peer.port}"))
-        up = v.upload_mission(_items(4), TransferTimeouts(timeout_s=0.3, item_timeout_s=0.3, retries=0,
-                                                          legacy_items=legacy_items))
-        end = time.monotonic() + 3
-        kind = "MISSION_ITEM" if legacy_items else "MISSION_ITEM_INT"
-        while time.monotonic() < end and len([m for m in peer.got if m.get_type() == kind]) < 8:
-            time.sleep(0.01)
-        served = [m.seq for m in peer.got if m.get_type() == kind]
-        assert sorted(served) == [0, 0, 1, 1, 2, 2, 3, 3]
-        if legacy_items:
-            item = next(m for m in peer.got if m.get_type() == "MISSION_ITEM" and m.seq == 1)
-            assert item.x == pytest.approx(-30.07001, abs=1e-6)  # float degrees in the legacy message
-        _wait(up)
-        assert up.outcome is TransferResult.TIMEOUT  # this peer never acks
-    finally:
-        peer.close()
-
-
-def test_cancel_tells_the_autopilot(connect):
-    peer = SilentAutopilot()
-    try:
-        v = Vehicle(connect(f"udpout:127.0.0.1:{peer.port}"))
-        up = v.upload_mission(_items(3))
-        time.sleep(0.1)
-        up.cancel()
-        assert up.outcome is TransferResult.CANCELLED
-        end = time.monotonic() + 2
-        while time.monotonic() < end and not [m for m in peer.got if m.get_type() == "MISSION_ACK"]:
-            time.sleep(0.01)
-        ack = next(m for m in peer.got if m.get_type() == "MISSION_ACK")
-        assert ack.type == M.MAV_MISSION_OPERATION_CANCELLED
-    finally:
-        peer.close()
-
-
 def test_invalid_sequence_ack_does_not_end_an_upload(make_sim, connect):
     """ArduPilot acks a resent item with INVALID_SEQUENCE and keeps going; so must we."""
     sim = make_sim(faults=["dup:1.0"])  # every request twice: every second item is out of sequence
@@ -201,88 +132,3 @@ def test_invalid_sequence_ack_does_not_end_an_upload(make_sim, connect):
     assert M.MAV_MISSION_INVALID_SEQUENCE in acks and M.MAV_MISSION_ACCEPTED in acks
     # The last item, asked for twice, went twice: ArduCopter answers the one after its ACCEPTED with ERROR.
     assert acks[-1] in (M.MAV_MISSION_ACCEPTED, M.MAV_MISSION_ERROR)
-
-
-class ArduCopterLikeUploads(PeerAutopilot):
-    """Takes uploads as ArduCopter 4.1 SITL was seen to: a duplicate item gets INVALID_SEQUENCE and the upload
-    stays open, the item is asked for again every ``rerequest_s``; an item with no upload open gets
-    MISSION_ERROR. ``lose_request`` drops its first request for that seq; ``lose_final_ack`` its ACCEPTED."""
-
-    def __init__(self, rerequest_s=1.0, lose_request=None, lose_final_ack=False):
-        self.rerequest_s, self.lose_request, self.lose_final_ack = rerequest_s, lose_request, lose_final_ack
-        self.rx = None  # [count, next, last request time]
-        self.acks = []
-        super().__init__()
-
-    def _ask(self, m_or_peer, seq):
-        self.rx[2] = time.monotonic()
-        if seq == self.lose_request:
-            self.lose_request = None
-            return
-        self.me.mission_request_send(*self.client, seq, 0)
-
-    def on_message(self, m):
-        kind = m.get_type()
-        if kind == "MISSION_COUNT":
-            self.client = (m.get_srcSystem(), m.get_srcComponent())
-            self.rx = [m.count, 0, 0.0]
-            self._ask(m, 0)
-        elif kind == "MISSION_ITEM_INT":
-            if self.rx is None:
-                self.acks.append(M.MAV_MISSION_ERROR)
-                self.me.mission_ack_send(*self.client, M.MAV_MISSION_ERROR, 0)
-            elif m.seq != self.rx[1]:
-                self.acks.append(M.MAV_MISSION_INVALID_SEQUENCE)
-                self.me.mission_ack_send(*self.client, M.MAV_MISSION_INVALID_SEQUENCE, 0)
-            else:
-                self.rx[1] += 1
-                if self.rx[1] < self.rx[0]:
-                    self._ask(m, self.rx[1])
-                else:
-                    self.rx = None
-                    if not self.lose_final_ack:
-                        self.me.mission_ack_send(*self.client, M.MAV_MISSION_ACCEPTED, 0)
-
-    def on_heartbeat_time(self):
-        super().on_heartbeat_time()
-        if self.rx is not None and time.monotonic() - self.rx[2] > self.rerequest_s:
-            self._ask(None, self.rx[1])
-
-    heartbeat_period_s = 0.05
-
-
-def test_a_lost_request_answered_by_invalid_sequence_costs_no_retries(connect):
-    # The request for item 3 is lost; the resent item 2 draws INVALID_SEQUENCE every item timeout until the
-    # autopilot asks again, after longer than the retries alone would last (5 x 0.25 s).
-    peer = ArduCopterLikeUploads(rerequest_s=1.6, lose_request=3)
-    try:
-        v = Vehicle(connect(peer.url))
-        up = _wait(v.upload_mission(_items(6)))
-        assert up.outcome is TransferResult.ACCEPTED, up.detail
-        assert up.out_of_sequence_acks >= 5
-    finally:
-        peer.close()
-
-
-def test_a_silent_autopilot_still_times_out_however_the_retries_are_refunded(connect):
-    peer = ArduCopterLikeUploads(rerequest_s=60, lose_request=3)
-    try:
-        v = Vehicle(connect(peer.url))
-        t = TransferTimeouts(timeout_s=0.3, item_timeout_s=0.1, retries=2)
-        up = _wait(v.upload_mission(_items(6), t))
-        assert up.outcome is TransferResult.TIMEOUT and not up.last_item_requested
-        assert up.seconds == pytest.approx(0.3 * 3, abs=0.4)  # stall_s: no progress for that long
-    finally:
-        peer.close()
-
-
-def test_a_lost_final_ack_answered_by_mission_error_is_left_to_the_read_back(connect):
-    peer = ArduCopterLikeUploads(lose_final_ack=True)
-    try:
-        v = Vehicle(connect(peer.url))
-        up = _wait(v.upload_mission(_items(4)))
-        assert up.outcome is TransferResult.TIMEOUT and up.last_item_requested
-        assert "final MISSION_ACK was lost" in up.detail and peer.acks == [M.MAV_MISSION_ERROR]
-        assert up.seconds < 2.5  # one resend of the last item, not five
-    finally:
-        peer.close()

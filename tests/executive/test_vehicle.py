@@ -10,29 +10,19 @@ from executive.mavlink.mission_items import MissionItem
 from executive.mavlink.mission_transfer import TransferQueue, TransferResult
 from executive.mavlink.telemetry import TelemetryStore
 from executive.vehicle.mavlink_vehicle import Vehicle
+from tests.fakes import FakeEndpoint
 
 
-class RecordingLink:
-    """Just enough of MavlinkLink: an encoder, a send that records, and handler registration."""
+class RecordingLink(FakeEndpoint):
+    """Just enough of MavlinkLink for the vehicle: an endpoint, the autopilot found, a store and the queue."""
 
     def __init__(self, autopilot):
+        super().__init__()
         self.mav_autopilot = {Autopilot.ARDUPILOT: M.MAV_AUTOPILOT_ARDUPILOTMEGA,
                               Autopilot.PX4: M.MAV_AUTOPILOT_PX4}[autopilot]
-        self.mav = M.MAVLink(None, srcSystem=1, srcComponent=191)
-        self.target_system, self.target_component = 1, 1
         self.vehicle_type = M.MAV_TYPE_QUADROTOR
         self.store = TelemetryStore()
-        self.sent, self.handlers = [], []
         self.transfers = TransferQueue()
-
-    def send(self, msg):
-        self.sent.append(msg)
-
-    def add_handler(self, h):
-        self.handlers.append(h)
-
-    def notify(self):
-        pass
 
     def addressed_to_us(self, msg):
         return True

@@ -10,35 +10,12 @@ from hypothesis import strategies as st
 from pymavlink.dialects.v20 import ardupilotmega as M
 
 from executive.mavlink.mission_items import MissionItem
-from executive.mavlink.mission_transfer import MissionUpload, TransferQueue, TransferResult, TransferTimeouts
+from executive.mavlink.mission_transfer import MissionUpload, TransferResult, TransferTimeouts
+from tests.fakes import US, FakeEndpoint
 
 pytestmark = pytest.mark.timeout(300)
-US = (1, 191)  # the executive's sysid and compid
 ACKS = [M.MAV_MISSION_ACCEPTED, M.MAV_MISSION_ERROR, M.MAV_MISSION_INVALID_SEQUENCE, M.MAV_MISSION_NO_SPACE,
         M.MAV_MISSION_DENIED, M.MAV_MISSION_OPERATION_CANCELLED, M.MAV_MISSION_UNSUPPORTED_FRAME]
-
-
-class FakeLink:
-    """What a transfer needs of a link, with no port: it records what is sent."""
-
-    def __init__(self):
-        self.mav = M.MAVLink(None, srcSystem=US[0], srcComponent=US[1])
-        self.target_system, self.target_component = 1, 1
-        self.transfers = TransferQueue()
-        self.sent = []
-        self.handlers = []
-
-    def send(self, msg):
-        self.sent.append(msg)
-
-    def add_handler(self, h):
-        self.handlers.append(h)
-
-    def notify(self):
-        pass
-
-    def addressed_to_us(self, msg):
-        return getattr(msg, "target_system", 0) in (0, US[0]) and getattr(msg, "target_component", 0) in (0, US[1])
 
 
 def _message(kind, seq, ack, target, mission_type):
@@ -66,7 +43,7 @@ answers = st.lists(st.tuples(
 @given(n=st.integers(1, 8), script=answers, retries=st.integers(0, 5))
 def test_the_upload_client_never_raises_never_lies_and_always_ends(n, script, retries):
     timeouts = TransferTimeouts(timeout_s=0.3, item_timeout_s=0.1, retries=retries)
-    link = FakeLink()
+    link = FakeEndpoint()
     up = MissionUpload(link, [MissionItem.at(16, -30.07 + i * 1e-4, -51.12, 20) for i in range(n)],
                        timeouts=timeouts)
     t = 0.0

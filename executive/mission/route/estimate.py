@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 from typing import Any, Sequence
 
@@ -67,6 +68,11 @@ class RouteParameters:
     endurance_min: float = FlightModel.endurance_s / 60
     battery_reserve_pct: float = 20.0
     max_distance_m: float = 0.0  # 0: no limit
+
+    @classmethod
+    def from_ports(cls, params: dict[str, Any]) -> "RouteParameters":
+        """From the parameters bound to a leaf's ports (PlanRoute's, or any leaf's with its role)."""
+        return cls(**{f.name: params[f.name] for f in dataclasses.fields(cls) if f.name in params})
 
     @property
     def model(self) -> FlightModel:

@@ -79,6 +79,11 @@ class RoutePlanning:
         route: RoutePlan = value
         return [self._pois[i] for i in route.order], route
 
+    @property
+    def pid(self) -> int:
+        """The worker process's id (an operator's ``ps``, a test that kills it)."""
+        return self._proc.pid
+
     def cancel(self) -> None:
         if self._proc.poll() is None:
             self._proc.kill()

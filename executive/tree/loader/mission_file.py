@@ -20,7 +20,7 @@ from executive.tree.loader.node_kinds import Behaviour
 from executive.tree.loader.parameters import resolve
 from executive.tree.loader.parse import ParseContext, load_tree, parse_tree_file
 from executive.tree.loader.spec import Checker, TreeSpec, copy_spec
-from executive.tree.registry import LeafRegistry
+from executive.tree.registry import LeafRegistry, LeafRole
 
 TICK_HZ_PORT = Port("tick_hz", float, 10.0, "tree ticks per second", minimum=0.1, maximum=1000)
 
@@ -49,9 +49,17 @@ class Mission:
         return build_tree(self.tree, self.parameters, self.registry)
 
     def stop_action(self) -> Behaviour | None:
-        """The leaf that carries out ``on_stop`` (None for ``continue``)."""
-        kind = STOP_ACTIONS.get(self.on_stop)
+        """The leaf that carries out ``on_stop`` (None for ``continue``): the one declaring its role."""
+        role = STOP_ROLES.get(self.on_stop)
+        kind = self.registry.for_role(role) if role else None
         return self.registry[kind](name=f"on_stop {self.on_stop}") if kind else None
+
+    def parameters_of(self, role: LeafRole) -> dict[str, Any] | None:
+        """The parameters bound to the first leaf of the tree that declares ``role``, or None."""
+        for name, params in self.leaves():
+            if role in self.registry.roles(name):
+                return params
+        return None
 
     def leaves(self) -> Iterator[tuple[str, dict[str, Any]]]:
         """(leaf name, parameters bound to its ports) of every leaf, as the tree resolves them."""
@@ -83,7 +91,7 @@ ON_STOP_PORT = Port("on_stop", str, "continue", "what stopping bt-exec does to a
                     choices=("continue", "rtl", "land"))
 
 
-STOP_ACTIONS = {"rtl": "ReturnToLaunch", "land": "LandNow"}
+STOP_ROLES = {"rtl": LeafRole.STOP_RTL, "land": LeafRole.STOP_LAND}
 
 
 def _top_level(v: dict[str, Located], port: Port, checker: Checker) -> Any:
