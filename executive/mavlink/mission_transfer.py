@@ -331,6 +331,7 @@ class MissionUpload(MissionTransfer):
         self._last_sent: tuple[int, bool] | None = None  # (seq, legacy)
         self._last_item_sends = 0  # how often the final item went: twice when a request or an ack was lost
         self.refused_seq: int | None = None  # the item the autopilot's refusal answered
+        self._encoded: list[Any] = []  # MISSION_ITEM_INT of each item, made as the transfer begins
 
     def _begin(self, now: float) -> None:
         problem = check_upload(self.items, self.mission_type)
@@ -341,6 +342,9 @@ class MissionUpload(MissionTransfer):
             with self._lock:
                 self._finish(TransferResult.INVALID_MISSION, now)
             return
+        # Every item encoded before MISSION_COUNT goes: a request is answered with a message made already.
+        ts, tc = self._endpoint.target_system or 0, self._endpoint.target_component or 0
+        self._encoded = [item.encode(self._endpoint.mav, ts, tc, seq, False) for seq, item in enumerate(self.items)]
         self.step = TransferStep.COUNT
         self._arm_timer(now, self.timeouts.timeout_s, progressed=True)
         self._endpoint.add_handler(self)  # before sending: the answer may beat us back
@@ -354,9 +358,11 @@ class MissionUpload(MissionTransfer):
         self._last_sent = (seq, legacy)
         if seq == self.total - 1:
             self._last_item_sends += 1
-        # Transfers start after discovery, so the target is known.
-        ts, tc = self._endpoint.target_system or 0, self._endpoint.target_component or 0
-        self._endpoint.send(self.items[seq].encode(self._endpoint.mav, ts, tc, seq, legacy))
+        if legacy:  # a legacy MISSION_ITEM, asked for with legacy_items only: made when asked
+            ts, tc = self._endpoint.target_system or 0, self._endpoint.target_component or 0
+            self._endpoint.send(self.items[seq].encode(self._endpoint.mav, ts, tc, seq, True))
+        else:
+            self._endpoint.send(self._encoded[seq])
 
     @property
     def last_item_requested(self) -> bool:
