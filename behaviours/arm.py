@@ -39,7 +39,7 @@ class Arm(Leaf):
     ports = (
         Port("timeout_s", float, 60.0, "give up after this long", minimum=0.0),
         Port("retry_interval_s", float, 2.0, "wait between refused attempts", minimum=0.0),
-        reads("in_flight", "in_flight_at_start", "armed before the executive started: not commanded",
+        reads("in_flight", "in_flight_at_start", of=bool, doc="armed before the executive started: not commanded",
               optional=True),
     )
 

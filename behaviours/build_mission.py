@@ -6,6 +6,8 @@ import logging
 
 from behaviours.base import Leaf, Status
 from executive.mission.builder import BuildParameters, autopilot_notes, build_mission, mission_from_file
+from executive.mission.files import MissionDocument
+from executive.mission.types import MissionPlan, Poi
 from executive.schema.ports import Port, reads, writes
 from executive.tree.registry import LeafRole
 
@@ -37,10 +39,12 @@ class BuildMission(Leaf):
     acts = True  # only for the autopilot found: it sends nothing
     roles = (LeafRole.BUILD_MISSION,)
     ports = (
-        reads("pois", "pois", "the PoIs, in flight order"),
-        reads("file_mission", "file_mission", "a mission file's own items, flown as they are", optional=True),
-        reads("in_flight", "in_flight_at_start", "already flying: the take-off is at home, not here", optional=True),
-        writes("plan", "mission_plan", "the mission built"),
+        reads("pois", "pois", of=list[Poi], doc="the PoIs, in flight order"),
+        reads("file_mission", "file_mission", of=MissionDocument | None,
+              doc="a mission file's own items, flown as they are", optional=True),
+        reads("in_flight", "in_flight_at_start", of=bool,
+              doc="already flying: the take-off is at home, not here", optional=True),
+        writes("plan", "mission_plan", of=MissionPlan, doc="the mission built"),
         Port("altitude_m", float, doc="take-off and cruise altitude above home", minimum=1.0, maximum=10000.0),
         Port("hold_s", float, BuildParameters.hold_s,
              "hover time at each PoI (NAV_WAYPOINT param1; whole seconds on ArduPilot)", minimum=0.0),

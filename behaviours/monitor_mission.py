@@ -7,7 +7,7 @@ import logging
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from behaviours.base import Leaf, Status
-from executive.mission.types import Progress
+from executive.mission.types import MissionPlan, Progress
 from executive.schema.ports import Port, reads, updates
 
 log = logging.getLogger("bt_exec.behaviours")
@@ -35,8 +35,8 @@ class MonitorMission(Leaf):
     """
 
     ports = (
-        reads("plan", "mission_plan", "the mission flying"),
-        updates("progress", "progress", "PoIs reached, kept across interruptions"),
+        reads("plan", "mission_plan", of=MissionPlan, doc="the mission flying"),
+        updates("progress", "progress", of=Progress, doc="PoIs reached, kept across interruptions"),
         Port("timeout_s", float, 0.0, "give up after this long (0: never)", minimum=0.0),
     )
 

@@ -9,6 +9,7 @@ from pymavlink.dialects.v20 import ardupilotmega as mavlink
 from behaviours.base import Status
 from behaviours.emergency import EmergencyCondition
 from executive.mavlink.telemetry import Snapshot
+from executive.mission.types import MissionPlan
 from executive.schema.ports import Port, reads
 from executive.tree.blackboard import Emergency
 
@@ -49,7 +50,8 @@ class PilotOverride(EmergencyCondition):
     branch = Emergency.PILOT_OVERRIDE
     acts = True
     ports = (
-        reads("plan", "mission_plan", "the mission flying: its final item is where the autopilot may change mode",
+        reads("plan", "mission_plan", of=MissionPlan,
+              doc="the mission flying: its final item is where the autopilot may change mode",
               optional=True),
         Port("also_allowed", list, (), "modes the autopilot may enter by itself"),
     )

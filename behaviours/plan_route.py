@@ -5,9 +5,11 @@ from __future__ import annotations
 import logging
 
 from behaviours.base import Leaf, Status
+from executive.mission.files import MissionDocument
 from executive.mission.route.estimate import RouteParameters, battery_shortfall, beyond_fence
-from executive.mission.route.solver import METHODS
+from executive.mission.route.solver import METHODS, RoutePlan
 from executive.mission.route.worker import RoutePlanning
+from executive.mission.types import Poi
 from executive.schema.ports import Port, reads, updates, writes
 from executive.tree.registry import LeafRole
 
@@ -44,10 +46,12 @@ class PlanRoute(Leaf):
 
     roles = (LeafRole.PLAN_ROUTE,)
     ports = (
-        updates("pois", "pois", "the PoIs, put in flight order"),
-        reads("file_mission", "file_mission", "a mission file flown as it is keeps its order", optional=True),
-        reads("in_flight", "in_flight_at_start", "already flying: the battery check is left out", optional=True),
-        writes("route", "route", "the planned order, length and estimated flight"),
+        updates("pois", "pois", of=list[Poi], doc="the PoIs, put in flight order"),
+        reads("file_mission", "file_mission", of=MissionDocument | None,
+              doc="a mission file flown as it is keeps its order", optional=True),
+        reads("in_flight", "in_flight_at_start", of=bool,
+              doc="already flying: the battery check is left out", optional=True),
+        writes("route", "route", of=RoutePlan, doc="the planned order, length and estimated flight"),
         Port("method", str, _DEFAULTS.method, "best (shortest), nearest (greedy) or as-given", choices=METHODS),
         Port("end", str, _DEFAULTS.end, "rtl: the route closes at home; land: it ends at the last PoI",
              choices=("rtl", "land")),

@@ -3,8 +3,11 @@
 from __future__ import annotations
 
 from behaviours.base import Leaf, Status
+from executive.mission.files import MissionDocument
+from executive.mission.types import Poi
 from executive.schema.ports import reads, writes
 from executive.schema.yaml_source import Problems
+from executive.tree.blackboard import MissionContext
 
 
 class ReadPOIs(Leaf):
@@ -25,9 +28,10 @@ class ReadPOIs(Leaf):
     """
 
     ports = (
-        reads("mission", "mission", "the mission, whose PoI source is read"),
-        writes("pois", "pois", "the PoIs read"),
-        writes("file_mission", "file_mission", "the file's own mission (use: mission), else None"),
+        reads("mission", "mission", of=MissionContext, doc="the mission, whose PoI source is read"),
+        writes("pois", "pois", of=list[Poi], doc="the PoIs read"),
+        writes("file_mission", "file_mission", of=MissionDocument | None,
+               doc="the file's own mission (use: mission), else None"),
     )
 
     def update(self) -> Status:

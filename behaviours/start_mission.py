@@ -25,7 +25,7 @@ class StartMission(Leaf):
 
     acts = True
     ports = (Port("timeout_s", float, 10.0, "give up after this long", minimum=0.0),
-             reads("in_flight", "in_flight_at_start", "attached in the air: not commanded", optional=True))
+             reads("in_flight", "in_flight_at_start", of=bool, doc="attached in the air: not commanded", optional=True))
 
     def initialise(self) -> None:
         self._started = self.now

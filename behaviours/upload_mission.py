@@ -12,9 +12,10 @@ from executive.autopilots.storage import compare_readback, storage_for
 from executive.mavlink.mission_items import MissionItem
 from executive.mavlink.mission_transfer import TIMEOUT_PORTS, TransferResult, TransferTimeouts
 from executive.mission.geodesy import distance_m
-from executive.mission.types import UploadReport
+from executive.mission.types import MissionPlan, UploadReport
 from executive.schema.ports import Port, reads, writes
 from executive.vehicle.mavlink_vehicle import TransferHandle
+from executive.vehicle.upload_and_verify import UploadAndVerify
 
 log = logging.getLogger("bt_exec.behaviours")
 
@@ -50,11 +51,11 @@ class UploadMission(Leaf):
 
     acts = True
     ports = (
-        reads("plan", "mission_plan", "the plan to upload"),
-        writes("report", "upload", "how the upload went"),
-        writes("transfer_progress", "transfer_progress", "(items done, items total)"),
+        reads("plan", "mission_plan", of=MissionPlan, doc="the plan to upload"),
+        writes("report", "upload", of=UploadReport, doc="how the upload went"),
+        writes("transfer_progress", "transfer_progress", of=tuple[int, int], doc="(items done, items total)"),
         Port("verify", bool, True, "read the mission back and compare"),
-        reads("in_flight", "in_flight_at_start", "already flying: read back and attach, never upload",
+        reads("in_flight", "in_flight_at_start", of=bool, doc="already flying: read back and attach, never upload",
               optional=True),
         *TIMEOUT_PORTS,
     )
@@ -69,57 +70,24 @@ class UploadMission(Leaf):
             self.cancel_on_halt = [self._download]
             self.feedback_message = "in flight already: reading the mission on board"
             return
-        self._upload: TransferHandle = self.vehicle.upload_mission(self._items, self._timeouts)
-        self.cancel_on_halt = [self._upload]
+        self._policy = UploadAndVerify(self.vehicle, self._items, self._timeouts, self.p.verify)
+        self.cancel_on_halt = [self._policy]
         self.feedback_message = f"uploading {len(self._items)} items"
 
     def update(self) -> Status:
         if self.optional("in_flight"):
             return self._attach()
-        up = self._upload
-        if up.outcome is TransferResult.NOT_IN_CONTROL:
-            self.feedback_message = "not in control of the vehicle: no upload"
-            return Status.FAILURE
-        if not up.finished:
-            self.bb.transfer_progress = (up.done_items, up.total)
-            return Status.RUNNING
+        outcome = self._policy.poll()
+        up = self._policy.upload
         self.bb.transfer_progress = (up.done_items, up.total)
-        # A final MISSION_ACK lost on the way back leaves the mission stored but
-        # unacknowledged; only the read-back can tell, so it decides.
-        ack_lost = up.outcome is TransferResult.TIMEOUT and up.last_item_requested and self.p.verify
-        if not up.ok and not ack_lost:
-            self._report(up.outcome, False, up.detail)
-            self.feedback_message = f"upload failed: {up.outcome}" + (f" ({up.detail})" if up.detail else "")
-            return Status.FAILURE
-        if not self.p.verify:
-            self._report(TransferResult.ACCEPTED, False)
-            self.feedback_message = f"uploaded {up.total} items in {up.seconds or 0.0:.2f} s (not verified)"
-            return Status.SUCCESS
-        if self._download is None:
-            self._download = self.vehicle.download_mission(self._timeouts)
-            self.cancel_on_halt = [self._download]
-            self.feedback_message = f"verifying {up.total} items"
+        if outcome is None:
+            if self._policy.download is not None:
+                self.feedback_message = f"verifying {up.total} items"
             return Status.RUNNING
-        down = self._download
-        if not down.finished:
-            return Status.RUNNING
-        if not down.ok:
-            self._report(up.outcome, False, f"read-back failed: {down.outcome}")
-            self.feedback_message = f"read-back failed: {down.outcome}" + \
-                ("" if up.ok else " (and the upload was never acknowledged)")
-            return Status.FAILURE
-        diff = compare_readback(self._items, down.items, storage_for(self.vehicle.autopilot))
-        if diff:
-            self._report(up.outcome, False, str(diff))
-            self.feedback_message = f"read-back differs: {diff}"
-            return Status.FAILURE
-        if up.ok:
-            self._report(TransferResult.ACCEPTED, True)
-            self.feedback_message = f"uploaded and verified {up.total} items"
-        else:
-            self._report(TransferResult.ACCEPTED, True, "final MISSION_ACK never arrived; the read-back is identical")
-            self.feedback_message = f"uploaded and verified {up.total} items (final ack lost)"
-        return Status.SUCCESS
+        if outcome.report is not None:
+            self.bb.report = outcome.report
+        self.feedback_message = outcome.message
+        return Status.SUCCESS if outcome.ok else Status.FAILURE
 
     def _attach(self) -> Status:
         """In the air at the start: the mission on board is this one (attach), or the executive only watches."""
@@ -148,10 +116,6 @@ class UploadMission(Leaf):
         self.feedback_message = f"watching only: {why}"
         return Status.RUNNING
 
-    def _report(self, result: TransferResult | None, verified: bool, detail: str = "") -> None:
-        down = self._download
-        self.bb.report = UploadReport(result, len(self._items), self._upload.seconds, verified,
-                                      down.seconds if down is not None else None, detail)
 
 
 TAKEOFF_MATCH_M = 5.0

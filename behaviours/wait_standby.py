@@ -50,7 +50,7 @@ class WaitStandby(Leaf):
         Port("timeout_s", float, 120.0, "give up after this long", minimum=0.0),
         Port("min_fix_type", int, 3, "GPS_FIX_TYPE needed (3 = 3D)", minimum=0, maximum=8),
         Port("require_ekf", bool, True, "require a healthy EKF where EKF_STATUS_REPORT is sent"),
-        writes("in_flight", "in_flight_at_start", "the vehicle was armed when first seen"),
+        writes("in_flight", "in_flight_at_start", of=bool, doc="the vehicle was armed when first seen"),
     )
 
     def initialise(self) -> None:

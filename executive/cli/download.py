@@ -23,12 +23,7 @@ from executive.cli.options import (
     verbosity,
 )
 from executive.cli.paths import unwritable
-from executive.tree.runner import (
-    EXIT_ABORTED,
-    EXIT_BAD_INPUT,
-    EXIT_COMPLETED,
-    EXIT_NO_LINK,
-)
+from executive.tree.outcome import EXIT_ABORTED, EXIT_BAD_INPUT, EXIT_COMPLETED, EXIT_NO_LINK
 from executive.vehicle.mavlink_vehicle import Vehicle
 
 if TYPE_CHECKING:  # the link (and pymavlink's mavutil, and numpy with it) loads only for commands that connect

@@ -7,10 +7,8 @@ import sys
 from typing import TYPE_CHECKING
 
 from executive.schema.yaml_source import Problems
+from executive.tree.outcome import EXIT_BAD_INPUT
 from executive.tree.registry import LeafRegistry
-from executive.tree.runner import (
-    EXIT_BAD_INPUT,
-)
 
 if TYPE_CHECKING:  # the link (and pymavlink's mavutil, and numpy with it) loads only for commands that connect
     pass

@@ -24,7 +24,7 @@ from executive.cli import (
     show,
     upload,
 )
-from executive.tree.runner import EXIT_ABORTED, EXIT_BAD_INPUT
+from executive.tree.outcome import EXIT_ABORTED, EXIT_BAD_INPUT
 
 # The order `bt-exec --help` lists them in; "sim" is the simulator's own command line (executive.sim.cli).
 COMMAND_MODULES: tuple[ModuleType, ...] = (run, check, upload, download, show, plan, render, ports, replay, report,

@@ -10,9 +10,7 @@ from typing import TYPE_CHECKING, Any
 from executive.cli.options import (
     verbosity,
 )
-from executive.tree.runner import (
-    EXIT_COMPLETED,
-)
+from executive.tree.outcome import EXIT_COMPLETED
 
 if TYPE_CHECKING:  # the link (and pymavlink's mavutil, and numpy with it) loads only for commands that connect
     pass

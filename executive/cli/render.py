@@ -15,10 +15,7 @@ from executive.cli.options import (
 from executive.cli.paths import unwritable
 from executive.schema.yaml_source import Problems
 from executive.tree.loader.mission_file import Mission, load_any
-from executive.tree.runner import (
-    EXIT_BAD_INPUT,
-    EXIT_COMPLETED,
-)
+from executive.tree.outcome import EXIT_BAD_INPUT, EXIT_COMPLETED
 
 if TYPE_CHECKING:  # the link (and pymavlink's mavutil, and numpy with it) loads only for commands that connect
     pass

@@ -12,10 +12,7 @@ from executive.cli.options import (
     verbosity,
 )
 from executive.cli.paths import unwritable
-from executive.tree.runner import (
-    EXIT_BAD_INPUT,
-    EXIT_COMPLETED,
-)
+from executive.tree.outcome import EXIT_BAD_INPUT, EXIT_COMPLETED
 
 if TYPE_CHECKING:  # the link (and pymavlink's mavutil, and numpy with it) loads only for commands that connect
     pass

@@ -27,14 +27,10 @@ from executive.schema.ports import option
 from executive.schema.yaml_source import Problems
 from executive.tree import blackboard
 from executive.tree.blackboard import MissionContext
+from executive.tree.flight_log import JsonLinesLog
 from executive.tree.loader.mission_file import TICK_HZ_PORT, Mission, load_mission
-from executive.tree.runner import (
-    EXIT_BAD_INPUT,
-    EXIT_NO_LINK,
-    JsonLinesLog,
-    Runner,
-    RunResult,
-)
+from executive.tree.outcome import EXIT_BAD_INPUT, EXIT_NO_LINK, RunResult
+from executive.tree.runner import Runner
 from executive.vehicle.mavlink_vehicle import Vehicle
 
 if TYPE_CHECKING:  # the link (and pymavlink's mavutil, and numpy with it) loads only for commands that connect

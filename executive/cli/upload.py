@@ -6,11 +6,11 @@ import argparse
 import json
 import logging
 import sys
+import time
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from executive.cli.connection import (
-    finished,
     open_for_transfer,
     rounded,
     wait_standby,
@@ -31,13 +31,9 @@ from executive.mavlink.mission_transfer import (
 from executive.schema.ports import Port, option
 from executive.schema.yaml_source import Problems
 from executive.tree.loader.mission_file import load_mission
-from executive.tree.runner import (
-    EXIT_ABORTED,
-    EXIT_BAD_INPUT,
-    EXIT_COMPLETED,
-    EXIT_NO_LINK,
-)
+from executive.tree.outcome import EXIT_ABORTED, EXIT_BAD_INPUT, EXIT_COMPLETED, EXIT_NO_LINK
 from executive.vehicle.mavlink_vehicle import Vehicle
+from executive.vehicle.upload_and_verify import UploadAndVerify, UploadOutcome
 
 if TYPE_CHECKING:  # the link (and pymavlink's mavutil, and numpy with it) loads only for commands that connect
     pass
@@ -78,8 +74,7 @@ def add_parser(sub: Any) -> argparse.ArgumentParser:
 
 
 def run(args: argparse.Namespace) -> int:
-    from executive.autopilots.storage import compare_readback, storage_for
-    from executive.mavlink.mission_transfer import TransferResult, TransferTimeouts
+    from executive.mavlink.mission_transfer import TransferTimeouts
     from executive.mission.files.checks import Limits, check_document
     path = Path(args.file)
     mission = None
@@ -115,24 +110,16 @@ def run(args: argparse.Namespace) -> int:
             print(f"{path}: {exc}", file=sys.stderr)
             return EXIT_BAD_INPUT
         timeouts = TransferTimeouts(args.timeout, args.item_timeout, args.retries)
-        bar = sys.stderr.isatty() and not args.json
-        up = finished(vehicle.upload_mission(items, timeouts), "upload", bar)
-        out: dict[str, Any] = {"result": str(up.outcome), "items": len(items), "seconds": rounded(up.seconds),
-                               "verified": False, "verify_s": None}
-        if up.detail:
-            out["detail"] = up.detail
-        ack_lost = up.outcome is TransferResult.TIMEOUT and up.last_item_requested
-        if (up.ok or ack_lost) and args.verify:
-            down = finished(vehicle.download_mission(timeouts), "read-back", bar)
-            out["verify_s"] = rounded(down.seconds)
-            mismatch = compare_readback(items, down.items, storage_for(vehicle.autopilot)) if down.ok else None
-            diff = str(mismatch) if mismatch else (None if down.ok else f"read-back {down.outcome}")
-            out["verified"] = diff is None
-            if diff:
-                out["verify_error"] = diff
-            elif ack_lost:
-                out["result"] = str(TransferResult.ACCEPTED)
-                out["note"] = "final MISSION_ACK never arrived; the read-back is identical"
+        outcome = _upload_and_verify(UploadAndVerify(vehicle, items, timeouts, args.verify),
+                                     bar=sys.stderr.isatty() and not args.json)
+        report = outcome.report
+        assert report is not None  # this command is in control: something was sent
+        out: dict[str, Any] = {"result": str(report.result), "items": report.items, "seconds": rounded(report.seconds),
+                               "verified": report.verified, "verify_s": rounded(report.verify_s)}
+        if outcome.verify_error:
+            out["verify_error"] = outcome.verify_error
+        elif report.detail:
+            out["note" if outcome.ok else "detail"] = report.detail
     finally:
         link.close()
     if args.json:
@@ -140,8 +127,30 @@ def run(args: argparse.Namespace) -> int:
     else:
         print(f"upload {out['result']}: {out['items']} items in {out['seconds']} s"
               + (f", verified in {out['verify_s']} s" if out["verified"] else ""))
-    ok = out["result"] == "accepted" and (out["verified"] or not args.verify)
-    return EXIT_COMPLETED if ok else EXIT_ABORTED
+    return EXIT_COMPLETED if outcome.ok else EXIT_ABORTED
+
+
+def _upload_and_verify(policy: UploadAndVerify, bar: bool) -> UploadOutcome:
+    """Until the policy's transfers end (their own timeouts bound the wait), with a progress bar for each on a
+    terminal."""
+    from executive.review.watch import progress_bar
+    shown: tuple[str, int, int] | None = None
+    while True:
+        outcome = policy.poll()
+        transfer = policy.transfer
+        if bar and transfer.total:
+            now = ("read-back" if transfer is policy.download else "upload", transfer.done_items, transfer.total)
+            if now != shown:
+                if shown is not None and shown[0] != now[0]:
+                    sys.stderr.write("\n")
+                sys.stderr.write(f"\r{now[0]} {progress_bar(now[1], now[2])}")
+                sys.stderr.flush()
+                shown = now
+        if outcome is not None:
+            if shown is not None:
+                sys.stderr.write("\n")
+            return outcome
+        time.sleep(0.005)
 
 
 

@@ -104,6 +104,7 @@ class KeyPort(Port):
 
     access: Access = "read"
     optional: bool = False  # a read that may find nothing: the loader does not ask for a writer
+    of: Any = None  # the type of what the key holds (MissionPlan, list[Poi], bool): readers and writers must agree
 
     def expected(self) -> str:
         return "a blackboard key name (letters, digits, _)"
@@ -114,19 +115,28 @@ class KeyPort(Port):
         return value
 
     def describe(self) -> str:
-        return f"{self.name}: {self.access}s key {self.default!r}"
+        return f"{self.name}: {self.access}s key {self.default!r} ({type_name(self.of)})"
 
 
-def reads(name: str, key: str, doc: str = "", optional: bool = False) -> KeyPort:
-    return KeyPort(name, str, key, doc, access="read", optional=optional)
+def reads(name: str, key: str, doc: str = "", *, of: Any, optional: bool = False) -> KeyPort:
+    """A key the leaf reads, under the default name ``key``, holding an ``of``."""
+    return KeyPort(name, str, key, doc, access="read", optional=optional, of=of)
 
 
-def writes(name: str, key: str, doc: str = "") -> KeyPort:
-    return KeyPort(name, str, key, doc, access="write")
+def writes(name: str, key: str, doc: str = "", *, of: Any) -> KeyPort:
+    return KeyPort(name, str, key, doc, access="write", of=of)
 
 
-def updates(name: str, key: str, doc: str = "") -> KeyPort:
-    return KeyPort(name, str, key, doc, access="update")
+def updates(name: str, key: str, doc: str = "", *, of: Any) -> KeyPort:
+    return KeyPort(name, str, key, doc, access="update", of=of)
+
+
+def type_name(t: Any) -> str:
+    """``list[Poi]`` for ``list[executive.mission.types.Poi]``: a key's type as a person reads it."""
+    if t is None:
+        return "?"
+    text = t.__name__ if isinstance(t, type) and not getattr(t, "__args__", None) else str(t)
+    return re.sub(r"\b(?:[a-z_][\w]*\.)+([A-Za-z_]\w*)", r"\1", text)
 
 
 def key_ports(ports: tuple[Port, ...]) -> tuple[KeyPort, ...]:

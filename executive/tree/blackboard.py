@@ -1,11 +1,10 @@
-"""The shared blackboard: every key, its type and what it holds.
+"""The shared blackboard: the keys the runner provides, the emergencies, and the mission's context.
 
-All keys live at the root of py_trees' blackboard (``/telemetry`` …). The
-runner writes ``telemetry`` before every tick; behaviours never read the live
-telemetry store. Which leaf reads or writes a key is declared by the leaf's
-key ports (``executive.schema.ports.reads/writes/updates``); a tree may remap those
-to other names, and the loader checks that every key read is written by
-someone, with one type.
+All keys live at the root of py_trees' blackboard (``/telemetry`` …). The runner writes ``telemetry`` before
+every tick; behaviours never read the live telemetry store. Which leaf reads or writes a key, and the type of
+what it holds, is declared by the leaf's key ports (``reads("plan", "mission_plan", of=MissionPlan)`` in
+:mod:`executive.schema.ports`), so a new leaf needs no entry here; a tree may remap those to other names, and
+the loader checks that every key read is written by someone, with one type.
 """
 
 from __future__ import annotations
@@ -16,6 +15,7 @@ from typing import TYPE_CHECKING, Any
 
 import py_trees
 
+from executive.mavlink.telemetry import Snapshot
 from executive.mission.pois import PoiSource
 
 if TYPE_CHECKING:
@@ -24,31 +24,14 @@ if TYPE_CHECKING:
 
 @dataclass(frozen=True)
 class Key:
+    """A key the runner provides (leaves declare their own, with their types, on their key ports)."""
+
     name: str
-    type: str
+    type: Any
     doc: str
-    runner_writes: bool = False  # on the blackboard before the first tick
     fixed: bool = False  # the runner reads it under this name: a tree may not remap it
 
 
-KEYS = {k.name: k for k in (
-    Key("telemetry", "executive.mavlink.telemetry.Snapshot", "one consistent copy of the autopilot's telemetry",
-        runner_writes=True, fixed=True),
-    Key("mission", "MissionContext", "the validated mission: name, PoI source, settings", runner_writes=True),
-    Key("pois", "list[executive.mission.types.Poi]", "points of interest in flight order"),
-    Key("file_mission", "executive.mission.files.MissionDocument | None",
-        "a mission file's own items to upload as they are (use: mission); None: build from the PoIs"),
-    Key("route", "executive.mission.route.solver.RoutePlan", "the planned order, its length and the flight it needs"),
-    Key("mission_plan", "MissionPlan", "the items to upload and which seq is which PoI"),
-    Key("upload", "UploadReport", "how the upload went: result, items, seconds, verified, verify_s"),
-    Key("in_flight_at_start", "bool", "the vehicle was armed when the executive started (a restart in the air): "
-        "nothing is uploaded or armed, the mission on board is attached to if it is this one"),
-    Key("transfer_progress", "tuple[int, int]", "(items done, items total) of the transfer under way"),
-    Key("progress", "Progress", "PoIs reached / total, highest current seq, PoIs passed unseen"),
-    Key("emergency", "tuple[str, ...]", "emergency branches that fired, in order; latched for the run",
-        runner_writes=True, fixed=True),
-    Key("emergency_detail", "dict[str, str]", "why each branch fired", runner_writes=True, fixed=True),
-)}
 
 
 class Emergency(str, enum.Enum):
@@ -70,6 +53,15 @@ class MissionContext:
     pois_source: PoiSource
     parameters: dict[str, Any] = field(default_factory=dict)
     document: "MissionDocument | None" = None  # the PoI file as the loader read and checked it
+
+
+# On the blackboard before the first tick, written by the runner.
+KEYS = {k.name: k for k in (
+    Key("telemetry", Snapshot, "one consistent copy of the autopilot's telemetry", fixed=True),
+    Key("mission", MissionContext, "the validated mission: name, PoI source, settings"),
+    Key("emergency", tuple[str, ...], "emergency branches that fired, in order; latched for the run", fixed=True),
+    Key("emergency_detail", dict[str, str], "why each branch fired", fixed=True),
+)}
 
 
 def reset() -> None:

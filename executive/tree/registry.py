@@ -12,7 +12,7 @@ from typing import Any, Iterator
 
 import py_trees
 
-from executive.schema.ports import Port
+from executive.schema.ports import KeyPort, Port
 
 LeafClass = type[py_trees.behaviour.Behaviour]
 
@@ -45,6 +45,9 @@ class LeafRegistry:
         ports = getattr(cls, "ports", ())
         if not all(isinstance(p, Port) for p in ports):
             raise TypeError(f"{key}.ports must be a tuple of executive.schema.ports.Port")
+        untyped = [p.name for p in ports if isinstance(p, KeyPort) and p.of is None]
+        if untyped:
+            raise TypeError(f"{key}: key port {untyped[0]} says no type (reads(..., of=TYPE))")
         roles = tuple(getattr(cls, "roles", ()))
         if not all(isinstance(r, LeafRole) for r in roles):
             raise TypeError(f"{key}.roles must be a tuple of executive.tree.registry.LeafRole")

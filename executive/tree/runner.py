@@ -1,32 +1,25 @@
-"""The tick loop: snapshot, tick, log what changed, until the tree is done.
-
-Exit codes: 0 the mission completed; 1 aborted (an emergency branch or a
-failing stage ended it, or a stop signal); 2 bad input; 3 no link.
-"""
+"""The tick loop: snapshot, tick, log what changed (executive.tree.flight_log), until the tree is done; then
+how the run ended (executive.tree.outcome)."""
 
 from __future__ import annotations
 
-import dataclasses
-import json
 import logging
-import math
 import threading
 import time
 from collections import deque
-from dataclasses import dataclass, field
-from typing import Any, Callable, TextIO
+from typing import Any, Callable
 
 import py_trees
 
 from executive.mavlink.telemetry import Snapshot
-from executive.schema.ports import key_ports
 from executive.tree import blackboard
 from executive.tree.blackboard import Emergency, MissionContext
+from executive.tree.flight_log import LOGGED_KEYS, JsonLinesLog, output_keys, tree_nodes
+from executive.tree.outcome import EXIT_ABORTED, EXIT_COMPLETED, EXIT_NO_LINK, RunResult
 from executive.vehicle.mavlink_vehicle import VehicleInterface
 
 log = logging.getLogger("bt_exec.tree")
 
-EXIT_COMPLETED, EXIT_ABORTED, EXIT_BAD_INPUT, EXIT_NO_LINK = 0, 1, 2, 3
 # Early ticks (a safety change, an answered command) are rationed: up to EARLY_TICK_BURST at once, then one per
 # MIN_TICK_GAP_S, so a field that flaps cannot tick the tree flat out, while a change that comes right after
 # another (the mode, then the charge below critical) is still served at once.
@@ -55,45 +48,6 @@ class _EarlyTicks:
         self.tokens = max(0.0, self.tokens - 1.0)
 
 
-@dataclass
-class RunResult:
-    result: str  # "completed" | "aborted" | "no_link"
-    reason: str
-    exit_code: int
-    pois_total: int = 0
-    pois_reached: int = 0
-    pois_unconfirmed: tuple[int, ...] = ()
-    emergency: str | None = None
-    emergencies: list[str] = field(default_factory=list)
-    duration_s: float = 0.0
-    upload_s: float | None = None
-    route: dict[str, Any] | None = None  # RoutePlan.summary() when PlanRoute ran
-    ticks: int = 0
-    link_outages: int = 0
-    bad_frames: int = 0
-    tick_ms: dict[str, float] | None = None  # how long a tick took: median, 99th percentile, max
-    signing: dict[str, int] | None = None  # with --signing-key: messages verified, and dropped by kind
-
-    def summary(self) -> dict[str, Any]:
-        """Every field, always (also for a run that never found its autopilot)."""
-        return {
-            "result": self.result, "reason": self.reason, "exit_code": self.exit_code,
-            "pois_total": self.pois_total, "pois_reached": self.pois_reached,
-            "pois_unconfirmed": list(self.pois_unconfirmed),
-            "emergency": self.emergency, "emergencies": self.emergencies,
-            "duration_s": round(self.duration_s, 3),
-            "upload_s": None if self.upload_s is None else round(self.upload_s, 3),
-            "route": self.route, "ticks": self.ticks, "link_outages": self.link_outages,
-            "bad_frames": self.bad_frames, "tick_ms": self.tick_ms, "signing": self.signing,
-        }
-
-    def line(self) -> str:
-        text = f"{self.result}: {self.reason} ({self.pois_reached}/{self.pois_total} PoIs, {self.duration_s:.1f} s)"
-        if self.pois_unconfirmed:
-            text += f"; PoI {', '.join(map(str, self.pois_unconfirmed))} passed without MISSION_ITEM_REACHED heard"
-        return text
-
-
 def _operator_event(node: py_trees.behaviour.Behaviour, old: py_trees.common.Status | None,
                     new: py_trees.common.Status) -> bool:
     """What an operator reads at INFO: a stage (a leaf) starting or ending. Composites, halts (INVALID) and
@@ -104,102 +58,6 @@ def _operator_event(node: py_trees.behaviour.Behaviour, old: py_trees.common.Sta
     if getattr(node, "branch", None) is not None and new == Status.FAILURE:
         return False
     return new != old and not (old == Status.RUNNING and new == Status.RUNNING)
-
-
-# Blackboard keys whose changes go into the JSON-lines log beside node statuses, by their default names (the role
-# of what they hold); a tree that remaps a leaf's output is read under its own name (output_keys).
-LOGGED_KEYS = ("transfer_progress", "progress", "emergency", "route", "mission_plan")
-
-
-def output_keys(root: py_trees.behaviour.Behaviour) -> dict[str, tuple[str, ...]]:
-    """For each default key name a leaf writes, the keys the built tree's leaves write it under, in tree order.
-
-    ``UploadMission: {report: upload_high}`` writes the upload's report to ``upload_high``: the summary reads it
-    there. The keys come from each leaf's declared key ports and py_trees' own remapping of its client."""
-    out: dict[str, list[str]] = {}
-    for node in root.iterate():
-        for port in key_ports(getattr(type(node), "ports", ())):
-            if port.access == "read":
-                continue
-            for client in getattr(node, "blackboards", ()):
-                key = client.remappings.get("/" + port.name)
-                if key is not None and key.lstrip("/") not in out.get(port.default, []):
-                    out.setdefault(port.default, []).append(key.lstrip("/"))
-    return {name: tuple(keys) for name, keys in out.items()}
-
-
-def _jsonable(value: Any) -> Any:
-    if dataclasses.is_dataclass(value) and not isinstance(value, type):
-        return _jsonable(dataclasses.asdict(value))
-    if isinstance(value, float) and not math.isfinite(value):
-        return None
-    if isinstance(value, tuple):
-        return [_jsonable(v) for v in value]
-    if isinstance(value, dict):
-        return {str(k): _jsonable(v) for k, v in value.items()}
-    return value
-
-
-# Loggers whose INFO-and-above records are events in the JSON-lines log: commands and their answers,
-# transfers, emergencies, PoIs reached. One logger interface serves stderr and the flight log alike.
-EVENT_LOGGERS = ("bt_exec.vehicle", "bt_exec.command", "bt_exec.mission", "bt_exec.emergency",
-                 "bt_exec.behaviours", "bt_exec.link", "bt_exec.watch")
-
-
-class JsonLinesLog:
-    """One JSON object per tick that changed something, after a header describing the run.
-
-    The header (``{"header": ...}``) lists every node (name, class, parent,
-    leaf, emergency branch) so the tree at any tick can be rebuilt from the log
-    alone; each tick's record carries the ``events`` logged since the last one.
-    """
-
-    def __init__(self, stream: TextIO):
-        self._stream = stream
-        self._events: list[dict[str, Any]] = []
-        self._lock = threading.Lock()
-        self.handler = _EventHandler(self)
-        for name in EVENT_LOGGERS:
-            logging.getLogger(name).addHandler(self.handler)
-
-    def event(self, record: logging.LogRecord) -> None:
-        with self._lock:
-            self._events.append({"time": round(record.created, 3), "logger": record.name.removeprefix("bt_exec."),
-                                 "level": record.levelname, "message": record.getMessage()})
-
-    def take_events(self) -> list[dict[str, Any]]:
-        with self._lock:
-            events, self._events = self._events, []
-        return events
-
-    def write(self, record: dict[str, Any]) -> None:
-        self._stream.write(json.dumps(_jsonable(record), default=str) + "\n")
-
-    def close(self) -> None:
-        for name in EVENT_LOGGERS:
-            logging.getLogger(name).removeHandler(self.handler)
-        self._stream.flush()
-        self._stream.close()
-
-
-class _EventHandler(logging.Handler):
-    def __init__(self, log: JsonLinesLog) -> None:
-        super().__init__(logging.INFO)
-        self._log = log
-
-    def emit(self, record: logging.LogRecord) -> None:
-        self._log.event(record)
-
-
-def tree_nodes(root: py_trees.behaviour.Behaviour) -> list[dict[str, Any]]:
-    """Every node of the built tree: name, class, parent, leaf or not, and its emergency branch."""
-    out = []
-    for node in root.iterate():
-        branch = getattr(node, "branch", None)
-        out.append({"name": node.name, "class": type(node).__name__,
-                    "parent": node.parent.name if node.parent is not None else None,
-                    "leaf": not node.children, "branch": str(branch) if branch is not None else None})
-    return out
 
 
 STOP_ACTION_S = 5.0  # how long on_stop rtl/land waits for the HEARTBEAT to show the mode

@@ -204,7 +204,12 @@ def test_a_key_nothing_writes_is_an_error_at_its_place(tmp_path, capsys):
 
 
 @pytest.mark.parametrize("leaf, words", [
-    ("UploadMission: {plan: pois}", ["UploadMission.plan is a MissionPlan; key 'pois' holds list"]),
+    ("UploadMission: {plan: pois}", ["UploadMission.plan reads 'pois' as MissionPlan, but ReadPOIs at",
+                                     "writes list[Poi]"]),
+    ("BuildMission: {plan: pois, altitude_m: 30}", ["BuildMission at", "writes 'pois' as MissionPlan, but ReadPOIs at",
+                                                    "writes list[Poi]"]),
+    ("MonitorMission: {plan: mission}", ["MonitorMission.plan holds MissionPlan; key 'mission' is the runner's "
+                                         "MissionContext"]),
     ("ReadPOIs: {pois: telemetry}", ["key 'telemetry' is the runner's"]),
     ("ReadPOIs: {pois: 3 plans}", ["pois must be a blackboard key name"]),
 ])

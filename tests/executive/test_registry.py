@@ -37,3 +37,17 @@ def test_a_role_must_be_a_leaf_role():
 
     with pytest.raises(TypeError, match="LeafRole"):
         LeafRegistry().register(Odd)
+
+
+def test_a_key_port_must_say_what_its_key_holds():
+    from executive.schema.ports import KeyPort, type_name
+
+    class Untyped(Leaf):
+        ports = (KeyPort("plan", str, "mission_plan", access="read"),)
+
+    with pytest.raises(TypeError, match="key port plan says no type"):
+        LeafRegistry().register(Untyped)
+    # Every shipped leaf says it, and says it readably.
+    registry = leaf_registry()
+    kinds = {type_name(p.of) for name in registry for p in registry.ports(name) if isinstance(p, KeyPort)}
+    assert {"MissionPlan", "list[Poi]", "MissionDocument | None", "bool", "tuple[int, int]"} <= kinds

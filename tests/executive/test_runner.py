@@ -13,15 +13,9 @@ import pytest
 from executive.mission.pois import PoiSource
 from executive.tree import blackboard
 from executive.tree.blackboard import MissionContext
-from executive.tree.runner import (
-    EARLY_TICK_BURST,
-    EXIT_ABORTED,
-    EXIT_COMPLETED,
-    EXIT_NO_LINK,
-    MIN_TICK_GAP_S,
-    JsonLinesLog,
-    Runner,
-)
+from executive.tree.flight_log import JsonLinesLog
+from executive.tree.outcome import EXIT_ABORTED, EXIT_COMPLETED, EXIT_NO_LINK
+from executive.tree.runner import EARLY_TICK_BURST, MIN_TICK_GAP_S, Runner
 from tests.conftest import ROOT, sim_url
 from tests.fakes import FakeVehicle, snapshot
 
@@ -98,7 +92,7 @@ def test_the_summary_reads_a_remapped_output_under_its_own_key():
     from executive.schema.ports import writes
 
     class Reports(Leaf):
-        ports = (writes("report", "upload", "how the upload went"),)
+        ports = (writes("report", "upload", "how the upload went", of=UploadReport),)
 
         def update(self):
             self.bb.report = UploadReport(TransferResult.ACCEPTED, 13, 0.25 if "high" in self.name else 9.0,

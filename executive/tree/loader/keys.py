@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
-from executive.schema.ports import KeyPort, key_ports
+from typing import Any
+
+from executive.schema.ports import KeyPort, key_ports, type_name
 from executive.schema.yaml_source import Loc
 from executive.tree.blackboard import KEYS
 from executive.tree.loader.spec import Checker, NodeSpec
@@ -10,29 +12,39 @@ from executive.tree.registry import LeafRegistry
 
 
 def check_keys(root: NodeSpec, registry: LeafRegistry, checker: Checker) -> None:
-    """Every key read is written by a leaf of the tree (or by the runner), with one type."""
-    writers: dict[str, list[tuple[str, str, Loc]]] = {}
-    readers: list[tuple[str, str, str, KeyPort, Loc]] = []
+    """Every key read is written by a leaf of the tree (or by the runner), and every writer and reader of a key
+    agrees on the type of what it holds, as their key ports declare it."""
+    writers: dict[str, list[tuple[Any, str, Loc]]] = {}
+    readers: list[tuple[str, str, KeyPort, Loc]] = []
     for node in root.walk():
         if not node.is_leaf:
             continue
         for port in key_ports(registry.ports(node.kind)):
             key = node.params.get(port.name, port.default)
             where = node.param_locs.get(port.name, node.loc)
-            table = KEYS.get(port.default)
-            ptype = table.type if table is not None else "?"
-            target = KEYS.get(key)
-            if target is not None and key != port.default and target.type != ptype:
-                checker.error(where, f"{node.kind}.{port.name} is a {ptype}; key {key!r} holds {target.type}")
-            if target is not None and target.fixed:
+            runner = KEYS.get(key)
+            if runner is not None and runner.fixed and key != port.default:
                 checker.error(where, f"key {key!r} is the runner's; {node.kind}.{port.name} may not use it")
+                continue
+            if runner is not None and runner.type != port.of:
+                checker.error(where, f"{node.kind}.{port.name} holds {type_name(port.of)}; key {key!r} is the "
+                                     f"runner's {type_name(runner.type)}")
+                continue
             if port.access in ("write", "update"):
-                writers.setdefault(key, []).append((ptype, f"{node.kind} at {node.loc}", where))
+                if runner is not None:
+                    checker.error(where, f"key {key!r} is the runner's; {node.kind}.{port.name} may not write it")
+                    continue
+                writers.setdefault(key, []).append((port.of, f"{node.kind} at {node.loc}", where))
             if port.access in ("read", "update"):
-                readers.append((key, ptype, node.kind, port, where))
-    for key, ptype, kind, port, where in readers:
-        table = KEYS.get(key)
-        if table is not None and table.runner_writes:
+                readers.append((key, node.kind, port, where))
+    for key, by in writers.items():
+        first_type, first, _ = by[0]
+        for wtype, who, where in by[1:]:
+            if wtype != first_type:
+                checker.error(where, f"{who} writes {key!r} as {type_name(wtype)}, but {first} writes "
+                                     f"{type_name(first_type)}")
+    for key, kind, port, where in readers:
+        if key in KEYS:
             continue
         written = writers.get(key)
         if not written and port.optional:
@@ -43,5 +55,6 @@ def check_keys(root: NodeSpec, registry: LeafRegistry, checker: Checker) -> None
                                  f"writes; written here: {others}")
             continue
         for wtype, who, _ in written:
-            if wtype != ptype:
-                checker.error(where, f"{kind}.{port.name} reads {key!r} as {ptype}, but {who} writes {wtype}")
+            if wtype != port.of:
+                checker.error(where, f"{kind}.{port.name} reads {key!r} as {type_name(port.of)}, but {who} writes "
+                                     f"{type_name(wtype)}")

@@ -1,0 +1,115 @@
+"""The flight log: one JSON line per tick that changed something, after a header that describes the run.
+
+The header lists every node (name, class, parent, leaf, emergency branch), so the tree at any tick can be
+rebuilt from the log alone; each tick's record carries the node statuses and feedback that changed, the
+telemetry fields that changed, the blackboard outputs that changed, and the events the executive's loggers
+wrote since the last one. One logger interface serves stderr and the flight log alike.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import logging
+import math
+import threading
+from typing import Any, TextIO
+
+import py_trees
+
+from executive.schema.ports import key_ports
+
+# Blackboard keys whose changes go into the JSON-lines log beside node statuses, by their default names (the role
+# of what they hold); a tree that remaps a leaf's output is read under its own name (output_keys).
+LOGGED_KEYS = ("transfer_progress", "progress", "emergency", "route", "mission_plan")
+
+
+def output_keys(root: py_trees.behaviour.Behaviour) -> dict[str, tuple[str, ...]]:
+    """For each default key name a leaf writes, the keys the built tree's leaves write it under, in tree order.
+
+    ``UploadMission: {report: upload_high}`` writes the upload's report to ``upload_high``: the summary reads it
+    there. The keys come from each leaf's declared key ports and py_trees' own remapping of its client."""
+    out: dict[str, list[str]] = {}
+    for node in root.iterate():
+        for port in key_ports(getattr(type(node), "ports", ())):
+            if port.access == "read":
+                continue
+            for client in getattr(node, "blackboards", ()):
+                key = client.remappings.get("/" + port.name)
+                if key is not None and key.lstrip("/") not in out.get(port.default, []):
+                    out.setdefault(port.default, []).append(key.lstrip("/"))
+    return {name: tuple(keys) for name, keys in out.items()}
+
+
+def jsonable(value: Any) -> Any:
+    if dataclasses.is_dataclass(value) and not isinstance(value, type):
+        return jsonable(dataclasses.asdict(value))
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    if isinstance(value, tuple):
+        return [jsonable(v) for v in value]
+    if isinstance(value, dict):
+        return {str(k): jsonable(v) for k, v in value.items()}
+    return value
+
+
+# Loggers whose INFO-and-above records are events in the JSON-lines log: commands and their answers,
+# transfers, emergencies, PoIs reached. One logger interface serves stderr and the flight log alike.
+EVENT_LOGGERS = ("bt_exec.vehicle", "bt_exec.command", "bt_exec.mission", "bt_exec.emergency",
+                 "bt_exec.behaviours", "bt_exec.link", "bt_exec.watch")
+
+
+class JsonLinesLog:
+    """One JSON object per tick that changed something, after a header describing the run.
+
+    The header (``{"header": ...}``) lists every node (name, class, parent,
+    leaf, emergency branch) so the tree at any tick can be rebuilt from the log
+    alone; each tick's record carries the ``events`` logged since the last one.
+    """
+
+    def __init__(self, stream: TextIO):
+        self._stream = stream
+        self._events: list[dict[str, Any]] = []
+        self._lock = threading.Lock()
+        self.handler = _EventHandler(self)
+        for name in EVENT_LOGGERS:
+            logging.getLogger(name).addHandler(self.handler)
+
+    def event(self, record: logging.LogRecord) -> None:
+        with self._lock:
+            self._events.append({"time": round(record.created, 3), "logger": record.name.removeprefix("bt_exec."),
+                                 "level": record.levelname, "message": record.getMessage()})
+
+    def take_events(self) -> list[dict[str, Any]]:
+        with self._lock:
+            events, self._events = self._events, []
+        return events
+
+    def write(self, record: dict[str, Any]) -> None:
+        self._stream.write(json.dumps(jsonable(record), default=str) + "\n")
+
+    def close(self) -> None:
+        for name in EVENT_LOGGERS:
+            logging.getLogger(name).removeHandler(self.handler)
+        self._stream.flush()
+        self._stream.close()
+
+
+class _EventHandler(logging.Handler):
+    def __init__(self, log: JsonLinesLog) -> None:
+        super().__init__(logging.INFO)
+        self._log = log
+
+    def emit(self, record: logging.LogRecord) -> None:
+        self._log.event(record)
+
+
+def tree_nodes(root: py_trees.behaviour.Behaviour) -> list[dict[str, Any]]:
+    """Every node of the built tree: name, class, parent, leaf or not, and its emergency branch."""
+    out = []
+    for node in root.iterate():
+        branch = getattr(node, "branch", None)
+        out.append({"name": node.name, "class": type(node).__name__,
+                    "parent": node.parent.name if node.parent is not None else None,
+                    "leaf": not node.children, "branch": str(branch) if branch is not None else None})
+    return out

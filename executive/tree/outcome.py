@@ -1,0 +1,51 @@
+"""How a run ended: its result, its reason, its exit code, and the summary printed at the end.
+
+Exit codes: 0 the mission completed; 1 aborted (an emergency branch or a failing stage ended it, or a stop
+signal); 2 bad input; 3 no link.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+EXIT_COMPLETED, EXIT_ABORTED, EXIT_BAD_INPUT, EXIT_NO_LINK = 0, 1, 2, 3
+
+
+@dataclass
+class RunResult:
+    result: str  # "completed" | "aborted" | "no_link"
+    reason: str
+    exit_code: int
+    pois_total: int = 0
+    pois_reached: int = 0
+    pois_unconfirmed: tuple[int, ...] = ()
+    emergency: str | None = None
+    emergencies: list[str] = field(default_factory=list)
+    duration_s: float = 0.0
+    upload_s: float | None = None
+    route: dict[str, Any] | None = None  # RoutePlan.summary() when PlanRoute ran
+    ticks: int = 0
+    link_outages: int = 0
+    bad_frames: int = 0
+    tick_ms: dict[str, float] | None = None  # how long a tick took: median, 99th percentile, max
+    signing: dict[str, int] | None = None  # with --signing-key: messages verified, and dropped by kind
+
+    def summary(self) -> dict[str, Any]:
+        """Every field, always (also for a run that never found its autopilot)."""
+        return {
+            "result": self.result, "reason": self.reason, "exit_code": self.exit_code,
+            "pois_total": self.pois_total, "pois_reached": self.pois_reached,
+            "pois_unconfirmed": list(self.pois_unconfirmed),
+            "emergency": self.emergency, "emergencies": self.emergencies,
+            "duration_s": round(self.duration_s, 3),
+            "upload_s": None if self.upload_s is None else round(self.upload_s, 3),
+            "route": self.route, "ticks": self.ticks, "link_outages": self.link_outages,
+            "bad_frames": self.bad_frames, "tick_ms": self.tick_ms, "signing": self.signing,
+        }
+
+    def line(self) -> str:
+        text = f"{self.result}: {self.reason} ({self.pois_reached}/{self.pois_total} PoIs, {self.duration_s:.1f} s)"
+        if self.pois_unconfirmed:
+            text += f"; PoI {', '.join(map(str, self.pois_unconfirmed))} passed without MISSION_ITEM_REACHED heard"
+        return text

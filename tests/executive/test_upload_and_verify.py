@@ -1,0 +1,55 @@
+"""The upload-and-verify policy that UploadMission and `bt-exec upload` share, against the fake vehicle."""
+
+from pymavlink.dialects.v20 import ardupilotmega as mavlink
+
+from executive.mavlink.mission_items import MissionItem
+from executive.mavlink.mission_transfer import TransferResult
+from executive.vehicle.upload_and_verify import UploadAndVerify
+from tests.fakes import FakeVehicle
+
+ITEMS = [MissionItem.at(mavlink.MAV_CMD_NAV_WAYPOINT, -30.07 - i * 1e-4, -51.12, 40, frame=3) for i in range(3)]
+
+
+def _policy(verify=True):
+    vehicle = FakeVehicle(autopilot=None)  # no storage table: the read-back is compared strictly
+    return vehicle, UploadAndVerify(vehicle, ITEMS, verify=verify)
+
+
+def test_a_lost_final_ack_with_an_identical_read_back_is_accepted():
+    vehicle, policy = _policy()
+    up = vehicle.transfers[0]
+    up.last_item_requested = True
+    up.finish("timeout", seconds=1.6)
+    assert policy.poll() is None and policy.transfer is vehicle.transfers[1]  # reading back
+    vehicle.transfers[1].finish("accepted", items=ITEMS, seconds=0.1)
+    outcome = policy.poll()
+    assert outcome.ok and outcome.report.result is TransferResult.ACCEPTED and outcome.report.verified
+    assert "final MISSION_ACK never arrived" in outcome.report.detail and outcome.verify_error is None
+    assert policy.poll() is outcome  # the same answer on every later call
+
+
+def test_a_read_back_that_differs_is_a_failure_naming_the_item():
+    vehicle, policy = _policy()
+    vehicle.transfers[0].finish("accepted")
+    policy.poll()
+    vehicle.transfers[1].finish("accepted", items=ITEMS[:2] + [MissionItem.at(16, -30.0, -51.12, 40, frame=3)])
+    outcome = policy.poll()
+    assert not outcome.ok and outcome.report.result is TransferResult.ACCEPTED and not outcome.report.verified
+    assert outcome.verify_error.startswith("item 2 (NAV_WAYPOINT): latitude")
+
+
+def test_without_verify_a_lost_final_ack_is_a_timeout_and_nothing_is_read_back():
+    vehicle, policy = _policy(verify=False)
+    up = vehicle.transfers[0]
+    up.last_item_requested = True
+    up.finish("timeout")
+    outcome = policy.poll()
+    assert not outcome.ok and outcome.report.result is TransferResult.TIMEOUT
+    assert [s[0] for s in vehicle.sent] == ["upload"]
+
+
+def test_not_in_control_sends_nothing_and_reports_nothing():
+    vehicle = FakeVehicle()
+    vehicle.relinquish("a pilot took over")
+    outcome = UploadAndVerify(vehicle, ITEMS).poll()
+    assert not outcome.ok and outcome.report is None and "not in control" in outcome.message
