@@ -17,11 +17,9 @@ from executive.cli.options import (
 )
 from executive.cli.paths import flight_log_path
 from executive.mavlink.link_config import LinkConfig
-from executive.mavlink.mission_transfer import (
-    MissionDownload,
-    MissionUpload,
-    RefusedTransfer,
-)
+from executive.mavlink.mission_download import MissionDownload
+from executive.mavlink.mission_transfer import RefusedTransfer
+from executive.mavlink.mission_upload import MissionUpload
 from executive.tree.loader.mission_file import Mission
 
 if TYPE_CHECKING:  # the link (and pymavlink's mavutil, and numpy with it) loads only for commands that connect

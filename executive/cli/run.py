@@ -29,7 +29,7 @@ from executive.tree import blackboard
 from executive.tree.blackboard import MissionContext
 from executive.tree.flight_log import JsonLinesLog
 from executive.tree.loader.mission_file import TICK_HZ_PORT, Mission, load_mission
-from executive.tree.outcome import EXIT_BAD_INPUT, EXIT_NO_LINK, RunResult
+from executive.tree.outcome import EXIT_BAD_INPUT, EXIT_NO_LINK, Outcome, RunResult
 from executive.tree.runner import Runner
 from executive.vehicle.mavlink_vehicle import Vehicle
 
@@ -194,7 +194,7 @@ def _run_mission(mission: Mission, args: argparse.Namespace) -> int:
 
 
 def _no_link(reason: str, args: argparse.Namespace, started: float) -> int:
-    result = RunResult("no_link", reason, EXIT_NO_LINK, duration_s=time.monotonic() - started)
+    result = RunResult(Outcome.NO_LINK, reason, duration_s=time.monotonic() - started)
     _print_result(result.summary(), f"no link: {reason}", args)
     return EXIT_NO_LINK
 

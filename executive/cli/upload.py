@@ -24,10 +24,7 @@ from executive.cli.options import (
     signing_option,
     verbosity,
 )
-from executive.mavlink.mission_transfer import (
-    DEFAULT_TIMEOUTS,
-    TIMEOUT_PORTS,
-)
+from executive.mavlink.mission_transfer import DEFAULT_TIMEOUTS, TIMEOUT_PORTS
 from executive.schema.ports import Port, option
 from executive.schema.yaml_source import Problems
 from executive.tree.loader.mission_file import load_mission
@@ -132,26 +129,27 @@ def run(args: argparse.Namespace) -> int:
 
 def _upload_and_verify(policy: UploadAndVerify, bar: bool) -> UploadOutcome:
     """Until the policy's transfers end (their own timeouts bound the wait), with a progress bar for each on a
-    terminal."""
+    terminal: the upload's, ended at its last count, then the read-back's."""
     from executive.review.watch import progress_bar
-    shown: tuple[str, int, int] | None = None
+    drawing: Any = None  # the transfer whose bar is on the line
+    shown: tuple[int, int] | None = None
+
+    def draw(transfer: Any, end: str = "") -> None:
+        label = "read-back" if transfer is policy.download else "upload"
+        sys.stderr.write(f"\r{label} {progress_bar(transfer.done_items, transfer.total)}{end}")
+        sys.stderr.flush()
+
     while True:
         outcome = policy.poll()
         transfer = policy.transfer
-        if bar and transfer.total:
-            now = ("read-back" if transfer is policy.download else "upload", transfer.done_items, transfer.total)
-            if now != shown:
-                if shown is not None and shown[0] != now[0]:
-                    sys.stderr.write("\n")
-                sys.stderr.write(f"\r{now[0]} {progress_bar(now[1], now[2])}")
-                sys.stderr.flush()
-                shown = now
+        if bar and drawing is not None and transfer is not drawing:
+            draw(drawing, "\n")  # the upload as it ended, before the read-back's bar
+            drawing, shown = None, None
+        if bar and transfer.total and (transfer.done_items, transfer.total) != shown:
+            draw(transfer)
+            drawing, shown = transfer, (transfer.done_items, transfer.total)
         if outcome is not None:
-            if shown is not None:
-                sys.stderr.write("\n")
+            if bar and drawing is not None:
+                draw(drawing, "\n")
             return outcome
         time.sleep(0.005)
-
-
-
-

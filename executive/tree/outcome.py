@@ -6,17 +6,43 @@ signal); 2 bad input; 3 no link.
 
 from __future__ import annotations
 
+import enum
 from dataclasses import dataclass, field
 from typing import Any
 
 EXIT_COMPLETED, EXIT_ABORTED, EXIT_BAD_INPUT, EXIT_NO_LINK = 0, 1, 2, 3
 
 
+class Outcome(str, enum.Enum):
+    """How a run ended, as the summary's ``result`` says it; each carries its exit code."""
+
+    COMPLETED = "completed"
+    ABORTED = "aborted"  # an emergency branch or a failing stage ended it, or a stop signal
+    NO_LINK = "no_link"  # no autopilot at the start, or the link lost past link_lost_exit_s
+
+    def __str__(self) -> str:
+        return self.value
+
+    @property
+    def exit_code(self) -> int:
+        return {Outcome.COMPLETED: EXIT_COMPLETED, Outcome.ABORTED: EXIT_ABORTED, Outcome.NO_LINK: EXIT_NO_LINK}[self]
+
+
+class StopAction(str, enum.Enum):
+    """What SIGINT/SIGTERM does to a vehicle in the air (a mission's ``on_stop``)."""
+
+    CONTINUE = "continue"  # nothing commanded: the autopilot flies on with the uploaded mission
+    RTL = "rtl"
+    LAND = "land"
+
+    def __str__(self) -> str:
+        return self.value
+
+
 @dataclass
 class RunResult:
-    result: str  # "completed" | "aborted" | "no_link"
+    result: Outcome
     reason: str
-    exit_code: int
     pois_total: int = 0
     pois_reached: int = 0
     pois_unconfirmed: tuple[int, ...] = ()
@@ -30,6 +56,10 @@ class RunResult:
     bad_frames: int = 0
     tick_ms: dict[str, float] | None = None  # how long a tick took: median, 99th percentile, max
     signing: dict[str, int] | None = None  # with --signing-key: messages verified, and dropped by kind
+
+    @property
+    def exit_code(self) -> int:
+        return self.result.exit_code
 
     def summary(self) -> dict[str, Any]:
         """Every field, always (also for a run that never found its autopilot)."""

@@ -15,7 +15,7 @@ from executive.mavlink.telemetry import Snapshot
 from executive.tree import blackboard
 from executive.tree.blackboard import Emergency, MissionContext
 from executive.tree.flight_log import LOGGED_KEYS, JsonLinesLog, output_keys, tree_nodes
-from executive.tree.outcome import EXIT_ABORTED, EXIT_COMPLETED, EXIT_NO_LINK, RunResult
+from executive.tree.outcome import Outcome, RunResult, StopAction
 from executive.vehicle.mavlink_vehicle import VehicleInterface
 
 log = logging.getLogger("bt_exec.tree")
@@ -80,7 +80,7 @@ class Runner:
                  jsonl: JsonLinesLog | None = None, wake: threading.Event | None = None,
                  clock: Callable[[], float] = time.monotonic,
                  wait: Callable[[threading.Event, float], bool] | None = None,
-                 view: Any = None, on_stop: str = "continue",
+                 view: Any = None, on_stop: StopAction = StopAction.CONTINUE,
                  stop_action: py_trees.behaviour.Behaviour | None = None) -> None:
         self.root = root
         # What a stop asked for (SIGINT/SIGTERM) does to a flying vehicle: ``continue`` commands nothing (the
@@ -248,7 +248,7 @@ class Runner:
         t = self._snapshot()
         if not t.armed or t.on_ground:
             return
-        if self.on_stop == "continue" or self._stop_action is None:
+        if self.on_stop is StopAction.CONTINUE or self._stop_action is None:
             log.warning("on_stop continue: the autopilot flies on as it is (%s, armed)", t.mode)
             self._stop_reason = f"{self._stop_reason}; on_stop continue: left flying in {t.mode}"
             return
@@ -311,17 +311,15 @@ class Runner:
         if fired:
             # The branch in charge at the end: the one with the highest priority (tree order).
             branch = self._in_charge(fired)
-            code = EXIT_NO_LINK if branch == Emergency.LINK_LOST.value else EXIT_ABORTED
-            return RunResult("no_link" if code == EXIT_NO_LINK else "aborted",
-                             f"{branch}: {detail.get(branch, '')}".strip(), code,
-                             emergency=branch, **common)
+            outcome = Outcome.NO_LINK if branch == Emergency.LINK_LOST.value else Outcome.ABORTED
+            return RunResult(outcome, f"{branch}: {detail.get(branch, '')}".strip(), emergency=branch, **common)
         if self._stop_reason is not None:
-            return RunResult("aborted", self._stop_reason, EXIT_ABORTED, **common)
+            return RunResult(Outcome.ABORTED, self._stop_reason, **common)
         if self.root.status == Status.SUCCESS:
-            return RunResult("completed", "mission completed", EXIT_COMPLETED, **common)
+            return RunResult(Outcome.COMPLETED, "mission completed", **common)
         tip = self.root.tip()
         reason = f"{tip.name}: {tip.feedback_message}" if tip is not None else "the tree failed"
-        return RunResult("aborted", reason, EXIT_ABORTED, **common)
+        return RunResult(Outcome.ABORTED, reason, **common)
 
     def _output(self, name: str) -> Any:
         """What the leaves wrote for default key ``name``: under the tree's remapped name, the latest stage in

@@ -22,15 +22,10 @@ from pymavlink.dialects.v20 import ardupilotmega as mavlink
 from executive.autopilots.identity import Autopilot
 from executive.autopilots.modes import ModeRoles, mode_params, roles_for
 from executive.mavlink.commands import CommandRequest, CommandResult
+from executive.mavlink.mission_download import MissionDownload
 from executive.mavlink.mission_items import MissionItem
-from executive.mavlink.mission_transfer import (
-    DEFAULT_TIMEOUTS,
-    MissionDownload,
-    MissionUpload,
-    RefusedTransfer,
-    TransferResult,
-    TransferTimeouts,
-)
+from executive.mavlink.mission_transfer import DEFAULT_TIMEOUTS, RefusedTransfer, TransferResult, TransferTimeouts
+from executive.mavlink.mission_upload import MissionUpload
 from executive.mavlink.names import command_name
 
 if TYPE_CHECKING:

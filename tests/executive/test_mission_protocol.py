@@ -15,15 +15,10 @@ import pytest
 from pymavlink.dialects.v20 import ardupilotmega as M
 
 from executive.mavlink.commands import CommandRequest, CommandResult
+from executive.mavlink.mission_download import MissionDownload
 from executive.mavlink.mission_items import MissionItem
-from executive.mavlink.mission_transfer import (
-    MissionDownload,
-    MissionUpload,
-    TransferQueue,
-    TransferResult,
-    TransferStep,
-    TransferTimeouts,
-)
+from executive.mavlink.mission_transfer import TransferQueue, TransferResult, TransferStep, TransferTimeouts
+from executive.mavlink.mission_upload import MissionUpload
 from tests.fakes import US, FakeEndpoint
 
 TIMER_S = 0.005  # the link runs its timers this often while a transfer is under way

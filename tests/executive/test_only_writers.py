@@ -23,8 +23,9 @@ FLIGHT_MESSAGES = {"set_mode", "mission_count", "mission_item_int", "mission_ite
                    "set_position_target_local_ned", "manual_control", "rc_channels_override"}
 BUILDERS = {  # module -> the messages it may build
     "executive/mavlink/commands.py": {"command_long"},
-    "executive/mavlink/mission_transfer.py": {"mission_count", "mission_ack", "mission_request_list",
-                                              "mission_request_int"},
+    "executive/mavlink/mission_transfer.py": {"mission_ack"},
+    "executive/mavlink/mission_upload.py": {"mission_count"},
+    "executive/mavlink/mission_download.py": {"mission_request_list", "mission_request_int"},
     "executive/mavlink/mission_items.py": {"mission_item_int", "mission_item"},
     "executive/mavlink/link.py": {"heartbeat", "command_long", "request_data_stream"},
 }

@@ -10,7 +10,8 @@ from hypothesis import strategies as st
 from pymavlink.dialects.v20 import ardupilotmega as M
 
 from executive.mavlink.mission_items import MissionItem
-from executive.mavlink.mission_transfer import MissionUpload, TransferResult, TransferTimeouts
+from executive.mavlink.mission_transfer import TransferResult, TransferTimeouts
+from executive.mavlink.mission_upload import MissionUpload
 from tests.fakes import US, FakeEndpoint
 
 pytestmark = pytest.mark.timeout(300)

@@ -20,6 +20,7 @@ from executive.tree.loader.node_kinds import Behaviour
 from executive.tree.loader.parameters import resolve
 from executive.tree.loader.parse import ParseContext, load_tree, parse_tree_file
 from executive.tree.loader.spec import Checker, TreeSpec, copy_spec
+from executive.tree.outcome import StopAction
 from executive.tree.registry import LeafRegistry, LeafRole
 
 TICK_HZ_PORT = Port("tick_hz", float, 10.0, "tree ticks per second", minimum=0.1, maximum=1000)
@@ -43,7 +44,7 @@ class Mission:
     autopilot: Autopilot = Autopilot.ANY  # checked against the HEARTBEAT before anything is sent
     document: MissionDocument | None = None  # the PoI file as read and checked at load
     notes: tuple[str, ...] = ()  # what `check` tells about the PoI file (points merged, rows not used)
-    on_stop: str = "continue"
+    on_stop: StopAction = StopAction.CONTINUE
 
     def build(self) -> Behaviour:
         return build_tree(self.tree, self.parameters, self.registry)
@@ -87,11 +88,11 @@ AUTOPILOT_PORT = Port("autopilot", str, Autopilot.ANY.value, "the autopilot this
                       choices=tuple(a.value for a in (Autopilot.ARDUPILOT, Autopilot.PX4, Autopilot.ANY)))
 
 
-ON_STOP_PORT = Port("on_stop", str, "continue", "what stopping bt-exec does to a flying vehicle",
-                    choices=("continue", "rtl", "land"))
+ON_STOP_PORT = Port("on_stop", str, StopAction.CONTINUE.value, "what stopping bt-exec does to a flying vehicle",
+                    choices=tuple(a.value for a in StopAction))
 
 
-STOP_ROLES = {"rtl": LeafRole.STOP_RTL, "land": LeafRole.STOP_LAND}
+STOP_ROLES = {StopAction.RTL: LeafRole.STOP_RTL, StopAction.LAND: LeafRole.STOP_LAND}
 
 
 def _top_level(v: dict[str, Located], port: Port, checker: Checker) -> Any:
@@ -140,7 +141,7 @@ def load_mission(path: Path | str, registry: LeafRegistry) -> Mission:
     assert tree is not None and pois is not None
     desc = v.get("description")
     mission = Mission(path, name, desc.value if desc else "", tree, pois, values, connection, tick_hz, registry,
-                      Autopilot(autopilot), on_stop=on_stop)
+                      Autopilot(autopilot), on_stop=StopAction(on_stop))
     document = _load_document(pois, v["pois"], checker)
     if document is not None:
         errors, notes = check_document(document, pois.use, _limits(mission))
