@@ -3,8 +3,7 @@
 from __future__ import annotations
 
 import argparse
-import logging
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 from executive.cli.flight import build_params
 from executive.cli.inputs import leaves, report_problems
@@ -14,12 +13,6 @@ from executive.cli.options import (
 from executive.schema.yaml_source import Problems
 from executive.tree.loader.mission_file import Mission, load_any
 from executive.tree.outcome import EXIT_BAD_INPUT
-
-if TYPE_CHECKING:  # the link (and pymavlink's mavutil, and numpy with it) loads only for commands that connect
-    pass
-
-log = logging.getLogger("bt_exec")
-
 
 NAME = "check"
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 import logging
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 from executive.autopilots.identity import Autopilot
 from executive.mavlink.mission_items import MissionItem
@@ -17,12 +17,7 @@ from executive.tree.loader.mission_file import Mission
 from executive.tree.registry import LeafRole
 from executive.vehicle.mavlink_vehicle import Vehicle
 
-if TYPE_CHECKING:  # the link (and pymavlink's mavutil, and numpy with it) loads only for commands that connect
-    pass
-
 log = logging.getLogger("bt_exec")
-
-
 
 
 def build_params(mission: Mission) -> BuildParameters | None:

@@ -2,18 +2,11 @@
 
 from __future__ import annotations
 
-import logging
 import sys
-from typing import TYPE_CHECKING
 
 from executive.schema.yaml_source import Problems
 from executive.tree.outcome import EXIT_BAD_INPUT
 from executive.tree.registry import LeafRegistry
-
-if TYPE_CHECKING:  # the link (and pymavlink's mavutil, and numpy with it) loads only for commands that connect
-    pass
-
-log = logging.getLogger("bt_exec")
 
 
 def leaves() -> LeafRegistry:

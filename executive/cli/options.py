@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import logging
 from typing import TYPE_CHECKING
 
 from executive.mavlink.link_config import CONNECTION_PORTS
@@ -11,8 +10,6 @@ from executive.schema.ports import option
 
 if TYPE_CHECKING:  # the link (and pymavlink's mavutil, and numpy with it) loads only for commands that connect
     from executive.mavlink.signing import KeyFile
-
-log = logging.getLogger("bt_exec")
 
 
 BAUD_PORT = next(p for p in CONNECTION_PORTS if p.name == "baud")

@@ -2,16 +2,9 @@
 
 from __future__ import annotations
 
-import logging
 import os
 import time
 from pathlib import Path
-from typing import TYPE_CHECKING
-
-if TYPE_CHECKING:  # the link (and pymavlink's mavutil, and numpy with it) loads only for commands that connect
-    pass
-
-log = logging.getLogger("bt_exec")
 
 
 def unwritable(path: str | Path, option_name: str) -> str | None:

@@ -4,9 +4,8 @@ from __future__ import annotations
 
 import argparse
 import json
-import logging
 import sys
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
@@ -21,12 +20,6 @@ from executive.cli.show import item_line
 from executive.schema.yaml_source import Problems
 from executive.tree.loader.mission_file import load_mission
 from executive.tree.outcome import EXIT_BAD_INPUT, EXIT_COMPLETED
-
-if TYPE_CHECKING:  # the link (and pymavlink's mavutil, and numpy with it) loads only for commands that connect
-    pass
-
-log = logging.getLogger("bt_exec")
-
 
 NAME = "plan"
 

@@ -4,19 +4,12 @@ from __future__ import annotations
 
 import argparse
 import json
-import logging
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 from executive.cli.options import (
     verbosity,
 )
 from executive.tree.outcome import EXIT_COMPLETED
-
-if TYPE_CHECKING:  # the link (and pymavlink's mavutil, and numpy with it) loads only for commands that connect
-    pass
-
-log = logging.getLogger("bt_exec")
-
 
 NAME = "ports"
 

@@ -3,10 +3,9 @@
 from __future__ import annotations
 
 import argparse
-import logging
 import sys
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 from executive.cli.inputs import leaves, report_problems
 from executive.cli.options import (
@@ -16,12 +15,6 @@ from executive.cli.paths import unwritable
 from executive.schema.yaml_source import Problems
 from executive.tree.loader.mission_file import Mission, load_any
 from executive.tree.outcome import EXIT_BAD_INPUT, EXIT_COMPLETED
-
-if TYPE_CHECKING:  # the link (and pymavlink's mavutil, and numpy with it) loads only for commands that connect
-    pass
-
-log = logging.getLogger("bt_exec")
-
 
 NAME = "render"
 

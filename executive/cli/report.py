@@ -3,22 +3,15 @@
 from __future__ import annotations
 
 import argparse
-import logging
 import sys
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 from executive.cli.options import (
     verbosity,
 )
 from executive.cli.paths import unwritable
 from executive.tree.outcome import EXIT_BAD_INPUT, EXIT_COMPLETED
-
-if TYPE_CHECKING:  # the link (and pymavlink's mavutil, and numpy with it) loads only for commands that connect
-    pass
-
-log = logging.getLogger("bt_exec")
-
 
 NAME = "report"
 

@@ -9,7 +9,7 @@ import signal
 import sys
 import time
 from types import FrameType
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 from executive.cli.connection import (
     link_config,
@@ -32,9 +32,6 @@ from executive.tree.loader.mission_file import TICK_HZ_PORT, Mission, load_missi
 from executive.tree.outcome import EXIT_BAD_INPUT, EXIT_NO_LINK, Outcome, RunResult
 from executive.tree.runner import Runner
 from executive.vehicle.mavlink_vehicle import Vehicle
-
-if TYPE_CHECKING:  # the link (and pymavlink's mavutil, and numpy with it) loads only for commands that connect
-    pass
 
 log = logging.getLogger("bt_exec")
 

@@ -3,10 +3,9 @@
 from __future__ import annotations
 
 import argparse
-import logging
 import sys
 import time
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 from executive.cli.connection import (
     open_link,
@@ -20,12 +19,6 @@ from executive.cli.options import (
 )
 from executive.schema.ports import option
 from executive.tree.outcome import EXIT_ABORTED, EXIT_BAD_INPUT, EXIT_COMPLETED, EXIT_NO_LINK
-
-if TYPE_CHECKING:  # the link (and pymavlink's mavutil, and numpy with it) loads only for commands that connect
-    pass
-
-log = logging.getLogger("bt_exec")
-
 
 NAME = "setup-signing"
 SETUP_SIGNING_ATTEMPTS = 3

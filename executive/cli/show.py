@@ -4,9 +4,8 @@ from __future__ import annotations
 
 import argparse
 import json
-import logging
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 from executive.cli.inputs import leaves, report_problems
 from executive.cli.options import (
@@ -16,12 +15,6 @@ from executive.cli.options import (
 from executive.schema.yaml_source import Problems
 from executive.tree.loader.mission_file import load_mission
 from executive.tree.outcome import EXIT_COMPLETED
-
-if TYPE_CHECKING:  # the link (and pymavlink's mavutil, and numpy with it) loads only for commands that connect
-    pass
-
-log = logging.getLogger("bt_exec")
-
 
 NAME = "show"
 

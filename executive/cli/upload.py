@@ -8,7 +8,7 @@ import logging
 import sys
 import time
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 from executive.cli.connection import (
     open_for_transfer,
@@ -31,9 +31,6 @@ from executive.tree.loader.mission_file import load_mission
 from executive.tree.outcome import EXIT_ABORTED, EXIT_BAD_INPUT, EXIT_COMPLETED, EXIT_NO_LINK
 from executive.vehicle.mavlink_vehicle import Vehicle
 from executive.vehicle.upload_and_verify import UploadAndVerify, UploadOutcome
-
-if TYPE_CHECKING:  # the link (and pymavlink's mavutil, and numpy with it) loads only for commands that connect
-    pass
 
 log = logging.getLogger("bt_exec")
 
