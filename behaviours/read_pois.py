@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from behaviours.base import Leaf, Status
 from executive.mission.files import MissionDocument
-from executive.mission.types import Poi
+from executive.mission.types import Poi, PoiUse
 from executive.schema.ports import reads, writes
 from executive.schema.yaml_source import Problems
 from executive.tree.blackboard import MissionContext
@@ -42,7 +42,7 @@ class ReadPOIs(Leaf):
         except Problems as exc:
             self.feedback_message = f"cannot read PoIs: {exc.errors[0]}"
             return Status.FAILURE
-        own = source.use == "mission" and document.is_mission
+        own = source.use == PoiUse.MISSION and document.is_mission
         if not document.pois and not (own and document.items):
             self.feedback_message = f"no PoIs in {source.describe()}"
             return Status.FAILURE

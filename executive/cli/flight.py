@@ -47,8 +47,9 @@ def upload_document(path: Path, args: argparse.Namespace) -> Any:
     from executive.mission.files import read_mission_file
     from executive.schema.yaml_source import SchemaError
     document = read_mission_file(path, args.format)
-    args.use = args.use or ("mission" if document.is_mission else "pois")
-    if args.use == "mission" and not document.is_mission:
+    from executive.mission.types import PoiUse
+    args.use = PoiUse(args.use or (PoiUse.MISSION if document.is_mission else PoiUse.POIS))
+    if args.use == PoiUse.MISSION and not document.is_mission:
         raise Problems([SchemaError(f"{path}", f"--use mission needs a mission file (QGC WPL or .plan); "
                                                f"this is {document.format}")])
     return document

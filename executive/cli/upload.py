@@ -48,7 +48,7 @@ def add_parser(sub: Any) -> argparse.ArgumentParser:
                    help="for a PoI file: altitude (m) above home [30]")
     p.add_argument("--format", default="auto", choices=tuple(formats()),
                    help="for a file that is not a mission YAML: its format [auto]")
-    p.add_argument("--use", choices=("pois", "mission"),
+    p.add_argument("--use", choices=("pois", "mission"),  # PoiUse's values; PoiUse is imported when the command runs
                    help="for a mission file: upload its items as they are (mission, the default) "
                         "or build a mission over its waypoints (pois)")
     p.add_argument("--no-verify", dest="verify", action="store_false", help="skip the read-back")

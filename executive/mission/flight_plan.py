@@ -14,7 +14,7 @@ from executive.mission.builder import BuildParameters, build_mission, mission_fr
 from executive.mission.files import MissionDocument, SourceItem
 from executive.mission.route.estimate import RouteParameters, beyond_fence, plan_pois
 from executive.mission.route.solver import RoutePlan
-from executive.mission.types import MissionPlan, Poi
+from executive.mission.types import MissionPlan, Poi, PoiUse
 
 
 @dataclass(frozen=True)
@@ -29,7 +29,7 @@ class FlightPlan:
                 for seq, (role, item) in enumerate(zip(self.roles, self.plan.items))]
 
 
-def plan_flight(document: MissionDocument, use: str, build: BuildParameters, route: RouteParameters | None,
+def plan_flight(document: MissionDocument, use: PoiUse, build: BuildParameters, route: RouteParameters | None,
                 autopilot: Autopilot | None, start: tuple[float, float] | None, home: tuple[float, float] | None = None,
                 ) -> FlightPlan:
     """Raises ValueError (a PoI beyond the geofence, nothing to fly) with the reason.
@@ -38,7 +38,7 @@ def plan_flight(document: MissionDocument, use: str, build: BuildParameters, rou
     the take-off is then at 0/0 ("here" to the autopilot), the route is
     planned from the first PoI, and the geofence is left to the flight.
     """
-    if use == "mission" and document.is_mission:
+    if use == PoiUse.MISSION and document.is_mission:
         plan = mission_from_file(document, autopilot)
         file_roles = (("home",) if plan.home_slot else ()) + tuple(it.where for it in document.items or ())
         ordered, route_plan = list(document.pois), None

@@ -12,14 +12,12 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from executive.mission.types import Poi, check_poi_position
+from executive.mission.files.document import FileFormat
+from executive.mission.types import Poi, PoiUse, check_poi_position
 from executive.schema.yaml_source import Located, SchemaError
 
 if TYPE_CHECKING:
     from executive.mission.files import MissionDocument
-
-USES = ("pois", "mission")
-
 
 @dataclass(frozen=True)
 class PoiSource:
@@ -31,15 +29,15 @@ class PoiSource:
     """
 
     path: Path | None = None
-    format: str = "auto"
+    format: FileFormat = FileFormat.AUTO
     inline: tuple[Poi, ...] | None = None
-    use: str = "pois"
+    use: PoiUse = PoiUse.POIS
 
     def load(self) -> "MissionDocument":
         """The file read (raises :class:`Problems` naming the file and line)."""
         from executive.mission.files import MissionDocument, read_mission_file
         if self.inline is not None:
-            return MissionDocument(None, "inline", self.inline)
+            return MissionDocument(None, FileFormat.INLINE, self.inline)
         if self.path is None:
             raise ValueError("a PoI source needs a path or an inline list")
         return read_mission_file(self.path, self.format)
@@ -50,7 +48,7 @@ class PoiSource:
     def describe(self) -> str:
         if self.inline is not None:
             return f"{len(self.inline)} inline PoIs"
-        return f"{self.path} ({self.format}, use {self.use})" if self.use != "pois" else f"{self.path}"
+        return f"{self.path} ({self.format}, use {self.use})" if self.use != PoiUse.POIS else f"{self.path}"
 
 
 INLINE_FIELDS = {"lat": "degrees", "lon": "degrees", "alt": "metres above home", "hold_s": "seconds",

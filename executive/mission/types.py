@@ -4,9 +4,17 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from enum import StrEnum
 
 from executive.mavlink.mission_items import MissionItem
 from executive.mavlink.mission_transfer import TransferResult
+
+
+class PoiUse(StrEnum):
+    """What a mission file (QGC WPL, ``.plan``) is for: its waypoints as PoIs, or its own items uploaded as they are."""
+
+    POIS = "pois"
+    MISSION = "mission"
 
 
 @dataclass(frozen=True)

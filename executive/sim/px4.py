@@ -1,4 +1,4 @@
-"""The simulator's PX4 personality: what PX4 (1.17, SITL with SIH) does differently from ArduCopter.
+"""What PX4 (1.17, SITL with SIH) does differently from ArduCopter: the facts that personality.Px4 speaks.
 
 Its own description, from ``../shared/px4-sitl/README.md`` (measured on PX4
 SITL) and held to PX4 SITL by ``tests/sitl/test_differential.py``; it shares
@@ -71,6 +71,13 @@ PARAMS: dict[str, float] = {
 }
 
 FLIGHT_SW_VERSION = 0x01110040  # 1.17.0 alpha, as PX4 SITL reports
+
+# What PX4 streams without being asked (Hz, of simulated time).
+STREAMS_HZ = {
+    M.MAVLINK_MSG_ID_SYS_STATUS: 2.0, M.MAVLINK_MSG_ID_GLOBAL_POSITION_INT: 10.0, M.MAVLINK_MSG_ID_GPS_RAW_INT: 2.0,
+    M.MAVLINK_MSG_ID_MISSION_CURRENT: 1.0, M.MAVLINK_MSG_ID_EXTENDED_SYS_STATE: 5.0,
+    M.MAVLINK_MSG_ID_HOME_POSITION: 0.5, M.MAVLINK_MSG_ID_BATTERY_STATUS: 1.0, M.MAVLINK_MSG_ID_ATTITUDE: 10.0,
+}
 
 
 def custom_mode(name: str) -> int:

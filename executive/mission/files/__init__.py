@@ -12,32 +12,33 @@ import logging
 from pathlib import Path
 
 from executive.mission.files import binary_poi, csv_pois, geojson, qgc_plan, wpl
-from executive.mission.files.document import FenceShape, MissionDocument, SourceItem, pois_from_items
+from executive.mission.files.document import FenceShape, FileFormat, MissionDocument, SourceItem, pois_from_items
 from executive.mission.types import Poi
 from executive.schema.json_source import load_json
 from executive.schema.yaml_source import Problems, SchemaError
 
-FORMATS = {
-    "auto": "decided by the file's content and name",
-    "float64": "binary .poi: little-endian float64 (lat, lon) pairs",
-    "float32": "binary .poi: little-endian float32 (lat, lon) pairs",
-    "csv": "CSV with a header row: lat, lon and optionally alt, name, hold_s, photo",
-    "wpl": "QGC WPL 110 text (.waypoints, .txt) from Mission Planner, QGroundControl or MAVProxy",
-    "plan": "QGroundControl .plan JSON (and its older .mission JSON)",
-    "geojson": "GeoJSON Point, MultiPoint and LineString features",
+FORMATS = {  # the formats a mission or --format can name
+    FileFormat.AUTO: "decided by the file's content and name",
+    FileFormat.FLOAT64: "binary .poi: little-endian float64 (lat, lon) pairs",
+    FileFormat.FLOAT32: "binary .poi: little-endian float32 (lat, lon) pairs",
+    FileFormat.CSV: "CSV with a header row: lat, lon and optionally alt, name, hold_s, photo",
+    FileFormat.WPL: "QGC WPL 110 text (.waypoints, .txt) from Mission Planner, QGroundControl or MAVProxy",
+    FileFormat.PLAN: "QGroundControl .plan JSON (and its older .mission JSON)",
+    FileFormat.GEOJSON: "GeoJSON Point, MultiPoint and LineString features",
 }
-MISSION_FORMATS = ("wpl", "plan")
+MISSION_FORMATS = (FileFormat.WPL, FileFormat.PLAN)
 # What a name suggests, when the content alone does not decide.
-SUFFIXES = {".poi": "float64", ".csv": "csv", ".waypoints": "wpl", ".txt": "wpl", ".plan": "plan",
-            ".mission": "plan", ".geojson": "geojson", ".json": "geojson"}
+SUFFIXES = {".poi": FileFormat.FLOAT64, ".csv": FileFormat.CSV, ".waypoints": FileFormat.WPL, ".txt": FileFormat.WPL,
+            ".plan": FileFormat.PLAN, ".mission": FileFormat.PLAN, ".geojson": FileFormat.GEOJSON,
+            ".json": FileFormat.GEOJSON}
 log = logging.getLogger("bt_exec.files")
 DUPLICATE_M = 0.01  # consecutive PoIs closer than this are one PoI (MISSION_ITEM_INT resolves about 1 cm)
 
-__all__ = ["FORMATS", "MISSION_FORMATS", "FenceShape", "MissionDocument", "SourceItem", "read_mission_file",
-           "detect_format", "write_mission_file", "document_as_json", "item_json"]
+__all__ = ["FORMATS", "MISSION_FORMATS", "FenceShape", "FileFormat", "MissionDocument", "SourceItem",
+           "read_mission_file", "detect_format", "write_mission_file", "document_as_json", "item_json"]
 
 
-def read_mission_file(path: Path | str, fmt: str = "auto") -> MissionDocument:
+def read_mission_file(path: Path | str, fmt: FileFormat | str = FileFormat.AUTO) -> MissionDocument:
     """Read ``path`` as ``fmt`` (or as what it is, for ``auto``); raises :class:`Problems`."""
     path = Path(path)
     try:
@@ -46,6 +47,7 @@ def read_mission_file(path: Path | str, fmt: str = "auto") -> MissionDocument:
         raise Problems([SchemaError(f"{path}", f"cannot read: {exc.strerror or exc}")]) from None
     if fmt not in FORMATS:
         raise Problems([SchemaError(f"{path}", f"format {fmt!r} is not one of {', '.join(FORMATS)}")])
+    fmt = FileFormat(fmt)
     try:
         doc = _read(path, data, fmt)
     except SchemaError as exc:
@@ -66,7 +68,7 @@ def read_mission_file(path: Path | str, fmt: str = "auto") -> MissionDocument:
                            doc.notes + tuple(notes))
 
 
-def _read(path: Path, data: bytes, fmt: str) -> MissionDocument:
+def _read(path: Path, data: bytes, fmt: FileFormat) -> MissionDocument:
     if not data:
         raise SchemaError(f"{path}", f"empty file; expected one of: {_formats_list()}")
     text = _text(data)
@@ -75,19 +77,19 @@ def _read(path: Path, data: bytes, fmt: str) -> MissionDocument:
             raise SchemaError(f"{path}:1", f"is text ({detect_format(path, text, strict=False)}), not binary "
                                            f"{fmt} (lat, lon) pairs; set format: auto, or the format it is")
         return binary_poi.read(path, data, fmt)
-    if fmt == "auto":
+    if fmt == FileFormat.AUTO:
         if text is None:
             return _binary(path, data)
-        fmt = detect_format(path, text)
+        fmt = FileFormat(detect_format(path, text))
     elif text is None:
         raise SchemaError(f"{path}", f"is binary (not UTF-8 text), not {FORMATS[fmt]}")
     assert text is not None
-    if fmt == "wpl":
+    if fmt == FileFormat.WPL:
         return wpl.read(path, text)
-    if fmt == "csv":
+    if fmt == FileFormat.CSV:
         return csv_pois.read(path, text)
     doc = load_json(path, text)
-    if fmt == "plan":
+    if fmt == FileFormat.PLAN:
         return qgc_plan.read(path, text, doc)
     return geojson.read(path, text, doc)
 
@@ -107,7 +109,7 @@ def _text(data: bytes) -> str | None:
 def _binary(path: Path, data: bytes) -> MissionDocument:
     """float64 pairs, else float32 pairs; the error says why each failed."""
     reasons = []
-    for fmt in ("float64", "float32"):
+    for fmt in (FileFormat.FLOAT64, FileFormat.FLOAT32):
         try:
             return binary_poi.read(path, data, fmt)
         except SchemaError as exc:
@@ -119,15 +121,15 @@ def detect_format(path: Path, text: str, strict: bool = True) -> str:
     """The text format ``text`` is, by content first and then by name; raises :class:`SchemaError` if none."""
     stripped = text.lstrip()
     if wpl.is_wpl(text):
-        return "wpl"
+        return FileFormat.WPL
     if stripped.startswith(("{", "[")):
         if not strict:
             return "JSON"
         doc = load_json(path, text)
         if qgc_plan.is_plan(doc):
-            return "plan"
+            return FileFormat.PLAN
         if geojson.is_geojson(doc):
-            return "geojson"
+            return FileFormat.GEOJSON
         raise SchemaError(f"{path}:1", 'JSON, but neither a QGroundControl plan ("fileType": "Plan") '
                                        'nor GeoJSON ("type": "FeatureCollection", ...)')
     if wpl.looks_like_headerless_rows(text):
@@ -145,8 +147,8 @@ def detect_format(path: Path, text: str, strict: bool = True) -> str:
         raise SchemaError(f"{path}:1", "lat/lon pairs without a header: a MAVProxy fence or rally file, "
                                        "not a mission or PoI file (for PoIs as CSV, add the header line lat,lon)")
     header = [h.strip().lower() for h in first.replace(";", ",").replace("\t", ",").split(",")]
-    if {"lat", "latitude", "y"} & set(header) or SUFFIXES.get(path.suffix.lower()) == "csv":
-        return "csv"
+    if {"lat", "latitude", "y"} & set(header) or SUFFIXES.get(path.suffix.lower()) == FileFormat.CSV:
+        return FileFormat.CSV
     if not strict:
         return "text in no known format"
     raise SchemaError(f"{path}:1", f"text in no format bt-exec reads (first line {first[:60]!r}); "
@@ -154,7 +156,7 @@ def detect_format(path: Path, text: str, strict: bool = True) -> str:
 
 
 def _formats_list() -> str:
-    return "; ".join(v for k, v in FORMATS.items() if k != "auto")
+    return "; ".join(v for k, v in FORMATS.items() if k != FileFormat.AUTO)
 
 
 def _merged(pois: list[Poi]) -> tuple[list[Poi], list[str]]:
@@ -170,12 +172,12 @@ def _merged(pois: list[Poi]) -> tuple[list[Poi], list[str]]:
     return out, notes
 
 
-WRITERS = {".waypoints": "wpl", ".txt": "wpl", ".plan": "plan"}
+WRITERS = {".waypoints": FileFormat.WPL, ".txt": FileFormat.WPL, ".plan": FileFormat.PLAN}
 
 
 def write_mission_file(path: Path | str, items: list[SourceItem], home: SourceItem | None,
                        autopilot: str | None = None, fence: tuple[FenceShape, ...] = (),
-                       rally: tuple[SourceItem, ...] = ()) -> str:
+                       rally: tuple[SourceItem, ...] = ()) -> FileFormat:
     """Write ``items`` (home apart) as QGC WPL 110 or a QGroundControl plan, by the name's suffix."""
     import json
     path = Path(path)
@@ -183,7 +185,7 @@ def write_mission_file(path: Path | str, items: list[SourceItem], home: SourceIt
     if fmt is None:
         raise ValueError(f"{path}: cannot write {path.suffix or 'a file without a suffix'}; "
                          f"expected {', '.join(WRITERS)}")
-    if fmt == "wpl":
+    if fmt == FileFormat.WPL:
         path.write_text(wpl.write(items, home))
     else:
         path.write_text(json.dumps(qgc_plan.write(items, home, autopilot, fence, rally), indent=4) + "\n")

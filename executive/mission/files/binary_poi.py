@@ -5,15 +5,15 @@ from __future__ import annotations
 import struct
 from pathlib import Path
 
-from executive.mission.files.document import MissionDocument
+from executive.mission.files.document import FileFormat, MissionDocument
 from executive.mission.types import Poi, check_poi_position
 from executive.schema.yaml_source import SchemaError
 
-LAYOUTS = {"float64": "<dd", "float32": "<ff"}
+LAYOUTS = {FileFormat.FLOAT64: "<dd", FileFormat.FLOAT32: "<ff"}
 RESOLUTION_DEG = 1e-7  # MAVLink's MISSION_ITEM_INT carries degrees * 1e7
 
 
-def read(path: Path, data: bytes, fmt: str) -> MissionDocument:
+def read(path: Path, data: bytes, fmt: FileFormat) -> MissionDocument:
     """Raises :class:`SchemaError` (at a byte offset) for a file that is not whole, plausible pairs."""
     layout = LAYOUTS[fmt]
     size = struct.calcsize(layout)
@@ -40,6 +40,6 @@ def _implausible(lat: float, lon: float) -> str | None:
     return None
 
 
-def write(path: Path, pois: list[tuple[float, float]], fmt: str = "float64") -> None:
+def write(path: Path, pois: list[tuple[float, float]], fmt: FileFormat = FileFormat.FLOAT64) -> None:
     layout = LAYOUTS[fmt]
     Path(path).write_bytes(b"".join(struct.pack(layout, lat, lon) for lat, lon in pois))

@@ -19,7 +19,7 @@ from executive.mission.files.document import (
     SourceItem,
 )
 from executive.mission.geodesy import distance_m
-from executive.mission.types import Poi
+from executive.mission.types import Poi, PoiUse
 from executive.schema.yaml_source import SchemaError
 
 MIN_ALTITUDE_M = 1.0
@@ -41,11 +41,11 @@ class _Point:
     where: str
 
 
-def check_document(doc: MissionDocument, use: str, limits: Limits) -> tuple[list[SchemaError], list[str]]:
+def check_document(doc: MissionDocument, use: PoiUse, limits: Limits) -> tuple[list[SchemaError], list[str]]:
     """(errors, notes) for flying ``doc`` with ``use`` (pois | mission) under ``limits``."""
     where = str(doc.path) if doc.path is not None else "pois"
-    notes = list(doc.notes) + (list(doc.poi_notes) if use == "pois" else [])
-    if use == "mission":
+    notes = list(doc.notes) + (list(doc.poi_notes) if use == PoiUse.POIS else [])
+    if use == PoiUse.MISSION:
         if not doc.is_mission:
             return [SchemaError(where, f"use: mission needs a mission file (QGC WPL or .plan); this is {doc.format}, "
                                        f"which holds PoIs only (use: pois)")], notes

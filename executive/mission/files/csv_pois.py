@@ -7,7 +7,7 @@ import csv
 import math
 from pathlib import Path
 
-from executive.mission.files.document import MissionDocument
+from executive.mission.files.document import FileFormat, MissionDocument
 from executive.mission.types import Poi, check_poi_position
 from executive.schema.yaml_source import Problems, SchemaError
 
@@ -65,7 +65,7 @@ def read(path: Path, text: str) -> MissionDocument:
             errors.append(SchemaError(where, str(exc)))
     if errors:
         raise Problems(errors)
-    return MissionDocument(path, "csv", tuple(pois), notes=tuple(notes))
+    return MissionDocument(path, FileFormat.CSV, tuple(pois), notes=tuple(notes))
 
 
 def _number(row: dict[str, str], key: str) -> float | None:

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from enum import StrEnum
 from pathlib import Path
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
@@ -54,6 +55,20 @@ FENCE_COMMANDS = frozenset({
     mavlink.MAV_CMD_NAV_FENCE_CIRCLE_EXCLUSION,
 })
 RALLY_COMMANDS = frozenset({mavlink.MAV_CMD_NAV_RALLY_POINT})
+
+
+class FileFormat(StrEnum):
+    """A PoI or mission file's format, as a mission's ``pois: {format: ...}`` and ``--format`` name it."""
+
+    AUTO = "auto"  # decided by the file's content and name
+    FLOAT64 = "float64"
+    FLOAT32 = "float32"
+    CSV = "csv"
+    WPL = "wpl"
+    PLAN = "plan"
+    GEOJSON = "geojson"
+    INLINE = "inline"  # the mission file's own list: never a file's
+
 
 
 @dataclass(frozen=True)
@@ -138,7 +153,7 @@ class MissionDocument:
     """A file read: its format, PoIs and, for a mission file, its own items, home, fence and rally points."""
 
     path: Path | None
-    format: str  # a key of executive.mission.files.FORMATS, or "inline"
+    format: FileFormat
     pois: tuple[Poi, ...] = ()
     items: tuple[SourceItem, ...] | None = None  # a mission file's items, its home row left out
     home: SourceItem | None = None

@@ -10,7 +10,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
-from executive.mission.files.document import MissionDocument
+from executive.mission.files.document import FileFormat, MissionDocument
 from executive.mission.types import Poi, check_poi_position
 from executive.schema.json_source import load_json, where
 from executive.schema.yaml_source import Problems, SchemaError
@@ -39,7 +39,7 @@ def read(path: Path, text: str, doc: Any | None = None) -> MissionDocument:
             errors.append(exc)
     if errors:
         raise Problems(errors)
-    return MissionDocument(path, "geojson", tuple(pois), notes=tuple(dict.fromkeys(notes)))
+    return MissionDocument(path, FileFormat.GEOJSON, tuple(pois), notes=tuple(dict.fromkeys(notes)))
 
 
 def _geometries(path: Path, node: Any, json_path: str) -> list[tuple[Any, dict[str, Any], str]]:

@@ -17,7 +17,7 @@ from typing import Any
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
-from executive.mission.files.document import FENCE_COMMANDS, FenceShape, MissionDocument, SourceItem
+from executive.mission.files.document import FENCE_COMMANDS, FenceShape, FileFormat, MissionDocument, SourceItem
 from executive.mission.files.wpl import check_item
 from executive.schema.json_source import load_json, where
 from executive.schema.yaml_source import Problems, SchemaError
@@ -62,7 +62,7 @@ def read(path: Path, text: str, doc: Any | None = None) -> MissionDocument:
         errors.append(exc)
     if errors:
         raise Problems(errors)
-    fmt = "plan"
+    fmt = FileFormat.PLAN
     return MissionDocument(path, fmt, (), tuple(items), home, tuple(fence), tuple(rally))
 
 

@@ -26,6 +26,7 @@ from executive.mission.files.document import (
     FENCE_HOME_CIRCLE,
     RALLY_COMMANDS,
     FenceShape,
+    FileFormat,
     MissionDocument,
     SourceItem,
 )
@@ -150,7 +151,7 @@ def _document(path: Path, home: SourceItem | None, items: list[SourceItem]) -> M
             mission.append(item)
     fence, fence_notes = fence_from_rows(fence_rows)
     notes += fence_notes
-    return MissionDocument(path, "wpl", (), tuple(mission), home, tuple(fence), tuple(rally), tuple(notes))
+    return MissionDocument(path, FileFormat.WPL, (), tuple(mission), home, tuple(fence), tuple(rally), tuple(notes))
 
 
 def fence_from_rows(rows: list[SourceItem]) -> tuple[list[FenceShape], list[str]]:

@@ -8,9 +8,10 @@ from typing import Any, Iterator
 
 from executive.autopilots.identity import Autopilot
 from executive.mavlink.link_config import CONNECTION_PORTS, LinkConfig
-from executive.mission.files import FORMATS, MissionDocument
+from executive.mission.files import FORMATS, FileFormat, MissionDocument
 from executive.mission.files.checks import Limits, check_document
-from executive.mission.pois import USES, PoiSource, parse_inline
+from executive.mission.pois import PoiSource, parse_inline
+from executive.mission.types import PoiUse
 from executive.schema import yaml_source
 from executive.schema.ports import Port, PortError
 from executive.schema.yaml_source import Loc, Located, Problems, SchemaError
@@ -209,8 +210,8 @@ def _parse_pois(node: Located, mission_path: Path, checker: Checker) -> PoiSourc
     if not checker.mapping(node, "pois", POIS_KEYS, required=("file",)):
         return None
     values = {}
-    for key, port in (("format", Port("format", str, "auto", choices=tuple(FORMATS))),
-                      ("use", Port("use", str, "pois", choices=USES))):
+    for key, port in (("format", Port("format", str, FileFormat.AUTO.value, choices=tuple(FORMATS))),
+                      ("use", Port("use", str, PoiUse.POIS.value, choices=tuple(PoiUse)))):
         try:
             values[key] = port.check(node.value[key].value) if key in node.value else port.default
         except PortError as exc:
@@ -221,7 +222,7 @@ def _parse_pois(node: Located, mission_path: Path, checker: Checker) -> PoiSourc
         checker.error(file_node.loc, "pois file must be a path string")
         return None
     path = mission_path.parent / file_node.value
-    source = PoiSource(path=path, format=values["format"], use=values["use"])
+    source = PoiSource(path=path, format=FileFormat(values["format"]), use=PoiUse(values["use"]))
     if not path.exists():
         checker.error(file_node.loc, f"PoI file {file_node.value} does not exist (looked for {source.path})")
     return source
