@@ -12,6 +12,7 @@ from executive.mission.route.worker import RoutePlanning
 from executive.mission.types import Poi
 from executive.schema.ports import Port, reads, updates, writes
 from executive.tree.registry import LeafRole
+from executive.vehicle.readiness import take_off_point
 
 log = logging.getLogger("bt_exec.behaviours")
 _DEFAULTS = RouteParameters(altitude_m=0.0)
@@ -118,7 +119,7 @@ class PlanRoute(Leaf):
 
     def _start(self) -> Status:
         t = self.telemetry
-        start = t.home or ((t.lat_deg, t.lon_deg) if t.lat_deg is not None and t.lon_deg is not None else None)
+        start = take_off_point(t)
         if start is None:
             self.feedback_message = "no home or position yet: no take-off point to plan from"
             return Status.FAILURE

@@ -2,30 +2,9 @@
 
 from __future__ import annotations
 
-from pymavlink.dialects.v20 import ardupilotmega as mavlink
-
 from behaviours.base import Leaf, Status
-from executive.autopilots.identity import Autopilot
-from executive.mavlink.names import state_name
-from executive.mavlink.telemetry import Snapshot
 from executive.schema.ports import Port, writes
-
-
-def not_ready_reason(t: Snapshot, min_fix_type: int, require_ekf: bool) -> str | None:
-    """What still keeps the vehicle from being ready, or None."""
-    if not t.link_ok:
-        return "no autopilot heartbeat"
-    if t.system_status != mavlink.MAV_STATE_STANDBY:
-        return f"autopilot state {state_name(t.system_status)}, not STANDBY"
-    if t.gps_fix_type is None or t.gps_fix_type < min_fix_type:
-        return f"GPS fix type {t.gps_fix_type}, need {min_fix_type}"
-    if not t.has_position:
-        return "no position estimate (GLOBAL_POSITION_INT)"
-    if require_ekf and t.ekf_ok is False:
-        return "EKF not healthy"
-    if require_ekf and t.ekf_ok is None and Autopilot.of(t.mav_autopilot) is Autopilot.ARDUPILOT:
-        return "no EKF_STATUS_REPORT yet"  # ArduPilot always streams it; ready without it is a guess
-    return None
+from executive.vehicle.readiness import not_ready_reason
 
 
 class WaitStandby(Leaf):

@@ -16,26 +16,35 @@ def test_python_m_bench_quick_runs_every_benchmark_it_can(tmp_path):
     results = tmp_path / "results.json"
     proc = subprocess.run([sys.executable, "-m", "bench", "--quick"], capture_output=True, text=True, cwd=ROOT,
                           timeout=280, env=dict(os.environ, BENCH_RESULTS=str(results)))
-    out = proc.stdout
-    assert "Mission upload" in out and "bt-exec" in out and "MAVSDK MissionRaw" in out and "pymavlink loop" in out
-    assert "Start-up" in out and "import floor" in out and "Reader path" in out and "The survey at speed-up" in out
-    assert "pty at 57600 baud" in out and "× floor" in out and "µs" in out  # the slow line, the wire tap
-    assert "Critical battery → LAND" in out and "In flight at ~450 messages/s" in out
     data = json.loads(results.read_text())
-    assert {"upload", "startup", "parse", "survey", "reaction", "load", "links", "soak"} <= set(data)
-    assert not [f for f in data["upload"]["figures"] if f["error"]], data["upload"]["figures"]
-    assert all(f["extra"].get("request_to_item_us") for f in data["upload"]["figures"] if "UDP" in f["case"])
-    assert all(f["extra"]["trials"] == 3 for f in data["reaction"]["figures"]), data["reaction"]
-    assert not [f for f in data["load"]["figures"] if f["error"]], data["load"]["figures"]
-    assert "Lossy and broken links" in out and "Soak" in out
+    assert {"upload", "startup", "parse", "survey", "reaction", "load", "links", "soak"} <= set(data), proc.stdout
+
+    def figures(name):
+        got = data[name]["figures"]
+        assert got and not [f for f in got if f["error"]], got
+        return got
+
+    upload = figures("upload")
+    assert {"bt-exec", "MAVSDK MissionRaw", "pymavlink loop"} <= {f["contender"] for f in upload}
+    assert all(f["seconds"] for f in upload), upload
+    assert all(f["extra"].get("request_to_item_us") for f in upload if "UDP" in f["case"]), upload  # the tap
+    serial = [f for f in upload if "baud" in f["case"]]
+    assert serial and all(f["extra"]["floor_s"] > 0 for f in serial), upload  # the slow line, against its floor
+    assert {"import floor", "bt-exec --help"} <= {f["contender"] for f in figures("startup")}
+    assert all(f["seconds"] for f in figures("parse") + figures("survey"))
+    assert all(f["extra"]["trials"] == 3 for f in figures("reaction")), data["reaction"]
+    assert {"bt-exec", "bare pymavlink reader"} <= {f["contender"] for f in figures("load")}
     assert data["soak"]["figures"][0]["extra"]["completed"] == 2, data["soak"]
     links = data["links"]["figures"]
     assert links and all(f["extra"]["wrong"] == 0 for f in links), links  # never a wrong mission or silent failure
     try:
         import elkai  # noqa: F401
-        assert proc.returncode == 0 and "best vs LKH" in out, proc.stderr[-2000:]
     except ImportError:  # the bench extra is not installed: said so, and the exit code shows it
-        assert proc.returncode == 1 and "route: skipped, elkai not importable" in out
+        assert proc.returncode == 1 and "route" not in data, proc.stdout[-2000:]
+        return
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    route = figures("route")
+    assert {"best", "LKH (elkai)"} <= {f["contender"] for f in route}, route
 
 
 def test_an_unknown_benchmark_is_named():

@@ -9,8 +9,6 @@ import sys
 import time
 from typing import TYPE_CHECKING
 
-from pymavlink.dialects.v20 import ardupilotmega as mavlink
-
 from executive.autopilots.identity import Autopilot
 from executive.cli.options import (
     key_of,
@@ -76,24 +74,26 @@ def wrong_autopilot(mission: Mission, link: MavlinkLink) -> str | None:
             f"autopilot found on {link.config.url} is {found} (sysid {link.target_system}); nothing was sent")
 
 
-def wait_standby(link: MavlinkLink, timeout_s: float) -> None:
-    """Until HEARTBEAT says STANDBY (or ACTIVE), or ``timeout_s``.
-
-    A booting ArduCopter ignores MISSION_COUNT while it calibrates its
-    barometer (MAV_STATE_BOOT / CALIBRATING); sending then costs a timeout.
-    """
-    ready = (mavlink.MAV_STATE_STANDBY, mavlink.MAV_STATE_ACTIVE)
+def wait_ready(link: MavlinkLink, timeout_s: float, planned: bool) -> str | None:
+    """Until the autopilot reports STANDBY and, for a mission ``planned`` from where it is, has a home and a
+    position (executive.vehicle.readiness, as the flight's PlanRoute needs them), or ``timeout_s``; returns
+    what is still missing, or None."""
+    from executive.vehicle.readiness import not_plannable_reason
     end = time.monotonic() + timeout_s
-    status = link.store.snapshot().system_status
-    if status in ready:
-        return
-    log.info("waiting up to %g s for the autopilot to report standby", timeout_s)
-    while time.monotonic() < end:
-        status = link.store.snapshot().system_status
-        if status in ready:
-            return
+
+    def missing() -> str | None:
+        reason = not_plannable_reason(link.store.snapshot())
+        if reason is None or planned:
+            return reason
+        return reason if reason.startswith(("no autopilot", "autopilot state")) else None
+
+    reason = missing()
+    if reason is not None:
+        log.info("waiting up to %g s for the autopilot: %s", timeout_s, reason)
+    while reason is not None and time.monotonic() < end:
         time.sleep(0.02)
-    log.warning("autopilot still in state %s after %g s; uploading anyway", status, timeout_s)
+        reason = missing()
+    return reason
 
 
 def finished(transfer: Transfer, what: str = "", bar: bool = False) -> Transfer:

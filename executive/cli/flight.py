@@ -55,20 +55,48 @@ def upload_document(path: Path, args: argparse.Namespace) -> Any:
     return document
 
 
+def planned_from_here(source: Any, args: argparse.Namespace) -> bool:
+    """Whether an upload plans its mission from the vehicle's home (PoIs to fly), not a mission file's own items."""
+    from executive.mission.types import PoiUse
+    if isinstance(source, Mission):
+        document = source.document
+        return not (source.pois.use == PoiUse.MISSION and document is not None and document.is_mission)
+    return not (args.use == PoiUse.MISSION and source.is_mission)
+
+
 def items_for(source: Any, vehicle: Vehicle, snapshot: Snapshot, args: argparse.Namespace) -> list[MissionItem]:
     """The mission items a mission (or a file read by upload_document) stands for, planned and built by the
-    same pure parts as the tree's."""
+    same pure parts as the tree's, and held to the flight's checks: every PoI within the tree's
+    ``max_distance_m`` of home, and the route within the battery's charge less its reserve (raises ValueError).
+    A PoI file is flown in its order, checked with PlanRoute's defaults."""
+    import dataclasses
+
     from executive.mission.builder import BuildParameters
     from executive.mission.flight_plan import plan_flight
+    from executive.mission.route.estimate import battery_shortfall
+    from executive.vehicle.readiness import take_off_point
     t = snapshot
-    here = (t.lat_deg, t.lon_deg) if t.lat_deg is not None and t.lon_deg is not None and (
-        t.lat_deg, t.lon_deg) != (0.0, 0.0) else None
-    start = t.home or here
-    if start is None:
+    start = take_off_point(t)
+    planned = planned_from_here(source, args)
+    if start is None and planned:
         log.warning("the autopilot has no home or position yet: the take-off is at 0/0 (\"here\"), the route is "
                     "planned from the first PoI, and no PoI was held to the geofence")
     if isinstance(source, Mission):
-        return list(mission_flight(source, vehicle.autopilot, start, t.home).plan.items)
-    flight = plan_flight(source, args.use, BuildParameters(altitude_m=args.altitude), None, vehicle.autopilot,
-                         start, t.home)
+        flight, route = mission_flight(source, vehicle.autopilot, start, t.home), route_params(source)
+    else:
+        route = dataclasses.replace(RouteParameters(altitude_m=args.altitude), method="as-given") if planned else None
+        flight = plan_flight(source, args.use, BuildParameters(altitude_m=args.altitude), route, vehicle.autopilot,
+                             start, t.home)
+    if planned and route is not None and flight.route is not None:
+        charge = t.battery_remaining_pct
+        if t.armed:
+            log.info("the vehicle is armed: the route's %.0f %% of the pack is not held to its charge",
+                     flight.route.battery_needed_pct or 0)
+        elif charge is None:
+            log.warning("battery charge not reported: the route's %.0f %% could not be checked",
+                        flight.route.battery_needed_pct or 0)
+        else:
+            short = battery_shortfall(flight.route, charge, route.battery_reserve_pct)
+            if short:
+                raise ValueError(short)
     return list(flight.plan.items)

@@ -13,10 +13,10 @@ from typing import Any
 from executive.cli.connection import (
     open_for_transfer,
     rounded,
-    wait_standby,
+    wait_ready,
     wrong_autopilot,
 )
-from executive.cli.flight import items_for, upload_document
+from executive.cli.flight import items_for, planned_from_here, upload_document
 from executive.cli.inputs import leaves, report_problems
 from executive.cli.options import (
     connection_options,
@@ -37,7 +37,8 @@ log = logging.getLogger("bt_exec")
 
 NAME = "upload"
 ALTITUDE_PORT = Port("altitude_m", float, 30.0, "altitude above home", minimum=1.0, maximum=10000.0)
-STANDBY_TIMEOUT_PORT = Port("standby_timeout_s", float, 10.0, "wait for standby", minimum=0.0, maximum=3600.0)
+STANDBY_TIMEOUT_PORT = Port("standby_timeout_s", float, 10.0, "wait for standby, home and position", minimum=0.0,
+                            maximum=3600.0)
 TIMEOUTS = {port.name: port for port in TIMEOUT_PORTS}
 
 
@@ -59,7 +60,8 @@ def add_parser(sub: Any) -> argparse.ArgumentParser:
     p.add_argument("--retries", type=option(TIMEOUTS["retries"]), default=DEFAULT_TIMEOUTS.retries,
                    help="retries [%(default)s]")
     p.add_argument("--standby-timeout", type=option(STANDBY_TIMEOUT_PORT), default=10.0, metavar="S",
-                   help="wait this long for the autopilot to report standby before sending [10]")
+                   help="wait this long for the autopilot to report standby (and, for a mission planned from "
+                        "where it is, its home and position) before sending [10]")
     connection_options(p)
     signing_option(p)
     p.add_argument("--json", action="store_true", help="print the result as one JSON object")
@@ -97,7 +99,15 @@ def run(args: argparse.Namespace) -> int:
     link.request_streams()
     try:
         vehicle = Vehicle(link)
-        wait_standby(link, args.standby_timeout)
+        planned = planned_from_here(source, args)
+        missing = wait_ready(link, args.standby_timeout, planned)
+        if missing is not None and planned:
+            print(f"bt-exec: {missing} after {args.standby_timeout:g} s: nothing was uploaded (the mission is planned "
+                  f"from home, and held to its distance and battery checks; --standby-timeout to wait longer)",
+                  file=sys.stderr)
+            return EXIT_ABORTED
+        if missing is not None:
+            log.warning("%s after %g s; uploading anyway", missing, args.standby_timeout)
         try:
             items = items_for(source, vehicle, link.store.snapshot(), args)
         except ValueError as exc:

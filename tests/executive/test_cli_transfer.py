@@ -198,3 +198,60 @@ def test_upload_draws_a_progress_bar_on_a_terminal(make_sim, capsys, monkeypatch
     assert main(["upload", str(ROOT / "missions" / "survey.yaml"), "--connect", sim_url(sim)]) == 0
     err = capsys.readouterr().err
     assert "\rupload [####################] 13/13\n" in err and "\rread-back [" in err
+
+
+def _mission(tmp_path, pois, **parameters):
+    """A survey mission over inline ``pois``, with the flagship's parameters and ``parameters`` over them."""
+    import yaml
+    values = {"altitude_m": 40, "end": "rtl", "battery_low_pct": 25, "battery_critical_pct": 10,
+              "max_distance_m": 800, "max_altitude_m": 120, **parameters}
+    path = tmp_path / "m.yaml"
+    path.write_text(yaml.safe_dump({"name": "far", "tree": str(ROOT / "trees" / "survey.yaml"),
+                                    "pois": [list(p) for p in pois], "parameters": values}))
+    return path
+
+
+def _mission_counts(sim):
+    return [r for r in read_trace(sim.trace_path) if r.get("dir") == "in" and r["type"] == "MISSION_COUNT"]
+
+
+def test_upload_holds_a_mission_to_its_max_distance_from_the_vehicles_home(make_sim, tmp_path, capsys):
+    # The simulator's home is at -30.072, -51.12; the PoI is about 5 km north of it. Alone, nothing in the file
+    # says it is far: only the vehicle's home does.
+    sim = make_sim(speedup=1, gps_delay_s=1.0)
+    mission = _mission(tmp_path, [(-30.027, -51.12)])
+    code = main(["upload", str(mission), "--connect", sim_url(sim)])
+    err = capsys.readouterr().err
+    assert code == 2 and "beyond max_distance_m 800 m" in err and "PoI 1" in err, err
+    assert "no home or position" not in err  # it waited for home, as the flight does
+    assert not _mission_counts(sim)  # nothing was sent
+
+
+def test_upload_refuses_a_mission_the_battery_cannot_fly(make_sim, tmp_path, capsys):
+    # Two PoIs 20 km out and back: far more than a pack flies.
+    sim = make_sim()
+    mission = _mission(tmp_path, [(-30.25, -51.12), (-30.25, -51.0)], max_distance_m=0)
+    code = main(["upload", str(mission), "--connect", sim_url(sim)])
+    err = capsys.readouterr().err
+    assert code == 2 and "not enough battery" in err, err
+    assert not _mission_counts(sim)
+
+
+def test_upload_waits_for_home_and_sends_nothing_without_one(make_sim, capsys):
+    sim = make_sim(gps_delay_s=3600.0)  # no GPS fix: no position, no home
+    code = main(["upload", str(ROOT / "missions" / "survey.yaml"), "--connect", sim_url(sim),
+                 "--standby-timeout", "1"])
+    err = capsys.readouterr().err
+    assert code == 1 and "no home yet" in err and "nothing was uploaded" in err, err
+    assert not _mission_counts(sim)
+
+
+def test_upload_of_a_files_own_items_needs_no_home(make_sim, tmp_path, capsys):
+    sim = make_sim(gps_delay_s=3600.0)
+    wpl = tmp_path / "m.waypoints"
+    wpl.write_text("QGC WPL 110\n0\t1\t0\t16\t0\t0\t0\t0\t-30.072\t-51.12\t70\t1\n"
+                   "1\t0\t3\t22\t0\t0\t0\t0\t0\t0\t20\t1\n"
+                   "2\t0\t3\t16\t0\t0\t0\t0\t-30.073\t-51.121\t20\t1\n"
+                   "3\t0\t3\t20\t0\t0\t0\t0\t0\t0\t0\t1\n")
+    code = main(["upload", str(wpl), "--connect", sim_url(sim), "--standby-timeout", "0.5", "--json"])
+    assert code == 0 and json.loads(capsys.readouterr().out)["items"] == 4
