@@ -37,7 +37,10 @@ def test_the_survey_flies_through_serial_garbage_and_counts_the_bad_frames(tmp_p
     lines = [json.loads(line) for line in open(log)]
     counts = [r["telemetry"]["bad_frames"] for r in lines if "bad_frames" in r.get("telemetry", {})]
     assert counts == sorted(counts) and counts[-1] <= summary["bad_frames"] and len(counts) > 10
-    assert f"{summary['bad_frames']} bad frames" in proc.stderr
+    # Taken once, when the link closed: the printed summary, the log's summary and the link's line agree.
+    assert next(r["summary"] for r in lines if "summary" in r)["bad_frames"] == summary["bad_frames"]
+    closing = [line for line in proc.stderr.splitlines() if "link closed:" in line]
+    assert len(closing) == 1 and closing[0].endswith(f"{summary['bad_frames']} bad frames"), closing
     print(f"garbage: {garbage}, bad frames {summary['bad_frames']}, link: {proc.stderr.splitlines()[-1]}")
     # Nothing a corrupted frame could have said was believed: every position, altitude, battery and mode the
     # executive saw is one the simulator could have sent, and it ended where the simulator landed.

@@ -48,10 +48,12 @@ def open_link(config: LinkConfig) -> MavlinkLink:
         link.close()
         why = counts.why_no_link() if counts is not None else None
         if why is None and bad:
-            why = (f"{bad} bad frames: a wrong baud rate, or an autopilot that signs its messages "
+            cause = (f"a wrong baud rate (--baud, {config.baud} now)" if config.is_serial
+                     else "something other than a MAVLink 2 autopilot on that port")
+            why = (f"{bad} bad frames: {cause}, or an autopilot that signs its messages "
                    f"(give its key with --signing-key)")
         raise LinkError(f"no autopilot heartbeat on {config.url} within {connect_timeout_s:g} s"
-                        + (f": {why}" if why else ""))
+                        + (f": {why}" if why else ""), bad_frames=bad)
     return link
 
 

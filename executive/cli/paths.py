@@ -10,9 +10,7 @@ from pathlib import Path
 def unwritable(path: str | Path, option_name: str) -> str | None:
     """Why an output file cannot be written where it is named, or None: checked before anything connects."""
     target = Path(path)
-    folder = target.parent if not str(path).endswith("/") else target
-    while not folder.exists() and folder != folder.parent and str(path).endswith("/"):
-        folder = folder.parent  # a log folder is made if missing: its nearest existing parent must be writable
+    folder = target.parent if not str(path).endswith("/") else target  # never made: a typo is no new folder
     if not folder.is_dir():
         return f"{option_name} {path}: no folder {folder}"
     if not os.access(folder, os.W_OK):
@@ -26,13 +24,12 @@ def flight_log_path(given: str, now: float | None = None, suffix: str = ".jsonl"
     """Where this flight's JSON-lines log goes; never over an earlier flight's.
 
     ``{time}`` in the name is the start time (``flight-{time}.jsonl``); a folder
-    (existing, or named with a final ``/``) gets ``flight-TIME.jsonl``; a file
+    (it must exist: :func:`unwritable` says so first) gets ``flight-TIME.jsonl``; a file
     that exists already is kept and the new log goes beside it as ``NAME-TIME.jsonl``.
     """
     stamp = time.strftime("%Y%m%d-%H%M%S", time.localtime(now))
     path = Path(given.replace("{time}", stamp))
     if given.endswith("/") or path.is_dir():
-        path.mkdir(parents=True, exist_ok=True)
         path = path / f"flight-{stamp}{suffix}"
     if path.exists():
         path = path.with_name(f"{path.stem}-{stamp}{path.suffix}")
@@ -40,5 +37,4 @@ def flight_log_path(given: str, now: float | None = None, suffix: str = ".jsonl"
     while path.exists():  # two flights in one second
         n += 1
         path = path.with_name(f"{path.stem.rsplit('.', 1)[0]}.{n}{path.suffix}")
-    path.parent.mkdir(parents=True, exist_ok=True)
     return path

@@ -29,7 +29,7 @@ from executive.tree import blackboard
 from executive.tree.blackboard import MissionContext
 from executive.tree.flight_log import JsonLinesLog
 from executive.tree.loader.mission_file import TICK_HZ_PORT, Mission, load_mission
-from executive.tree.outcome import EXIT_BAD_INPUT, EXIT_NO_LINK, Outcome, RunResult
+from executive.tree.outcome import EXIT_BAD_INPUT, EXIT_NO_LINK, LinkTally, Outcome, RunResult
 from executive.tree.runner import Runner
 from executive.vehicle.mavlink_vehicle import Vehicle
 
@@ -145,7 +145,7 @@ def _run_mission(mission: Mission, args: argparse.Namespace) -> int:
     except LinkError as exc:
         if log_file is not None:
             log_file.close()
-        return _no_link(str(exc), args, started)
+        return _no_link(str(exc), args, started, exc.bad_frames)
     wrong = wrong_autopilot(mission, link)
     if wrong:
         link.close()
@@ -170,8 +170,14 @@ def _run_mission(mission: Mission, args: argparse.Namespace) -> int:
             elif not args.verbose:  # the view says what the INFO lines would; keep stderr to warnings
                 for handler in logging.getLogger().handlers:
                     handler.setLevel(max(handler.level, logging.WARNING))
+        def close_link() -> LinkTally:
+            link.close()
+            counts = link.signing_counts()
+            return LinkTally(link.bad_frames, counts.as_dict() if counts is not None else None)
+
         runner = Runner(root, link.store.snapshot, Vehicle(link), ctx, args.tick_hz or mission.tick_hz,
-                        jsonl=jsonl, view=view, on_stop=mission.on_stop, stop_action=mission.stop_action())
+                        jsonl=jsonl, view=view, on_stop=mission.on_stop, stop_action=mission.stop_action(),
+                        close_link=close_link)
         link.store.on_safety_change = runner.wake.set
         link.on_protocol_event = runner.wake.set
 
@@ -183,15 +189,12 @@ def _run_mission(mission: Mission, args: argparse.Namespace) -> int:
         result = runner.run()
     finally:
         link.close()
-    counts = link.signing_counts()
-    if counts is not None:
-        result.signing = counts.as_dict()
     _print_result(result.summary(), result.line(), args)
     return result.exit_code
 
 
-def _no_link(reason: str, args: argparse.Namespace, started: float) -> int:
-    result = RunResult(Outcome.NO_LINK, reason, duration_s=time.monotonic() - started)
+def _no_link(reason: str, args: argparse.Namespace, started: float, bad_frames: int = 0) -> int:
+    result = RunResult(Outcome.NO_LINK, reason, duration_s=time.monotonic() - started, bad_frames=bad_frames)
     _print_result(result.summary(), f"no link: {reason}", args)
     return EXIT_NO_LINK
 

@@ -68,7 +68,11 @@ STREAM_REQUEST_ATTEMPTS = 3
 
 
 class LinkError(Exception):
-    """The port could not be opened, or no autopilot answered."""
+    """The port could not be opened, or no autopilot answered (``bad_frames``: what was heard instead)."""
+
+    def __init__(self, message: str, bad_frames: int = 0) -> None:
+        super().__init__(message)
+        self.bad_frames = bad_frames
 
 
 
@@ -83,6 +87,7 @@ class MavlinkLink:
         self._handlers_lock = threading.Lock()
         self._handlers: list[ProtocolHandler] = []
         self._stop = threading.Event()
+        self._closed = False
         self._thread: threading.Thread | None = None
         self._conn: Any = None  # pymavlink's connection (no type information)
         self.target_system: int | None = None
@@ -130,6 +135,10 @@ class MavlinkLink:
         return self.discovered.wait(timeout_s)
 
     def close(self) -> None:
+        """Stop reading and close the port (once: a second call does nothing)."""
+        if self._closed:
+            return
+        self._closed = True
         self._stop.set()
         if self._thread is not None:
             self._thread.join(timeout=2.0)

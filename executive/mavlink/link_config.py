@@ -28,6 +28,14 @@ class LinkConfig:
     poll_transfers: bool = True  # poll the port while a mission transfer runs (latency over CPU)
     signing_key: bytes | None = None  # MAVLink 2 signing (executive.mavlink.signing): sign all, accept only verified
 
+    @property
+    def is_serial(self) -> bool:
+        """A serial port (a baud rate applies), not a network socket: pymavlink's own reading of the string."""
+        return self.url.split(":", 1)[0].lower() not in NETWORK_SCHEMES
+
+
+NETWORK_SCHEMES = frozenset({"udp", "udpin", "udpout", "udpbcast", "tcp", "tcpin", "mcast"})
+
 
 # The mission file's ``connection`` keys: the fields of LinkConfig a user sets, with their ranges.
 CONNECTION_PORTS = (

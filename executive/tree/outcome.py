@@ -39,6 +39,15 @@ class StopAction(str, enum.Enum):
         return self.value
 
 
+@dataclass(frozen=True)
+class LinkTally:
+    """The link's own counts, taken once, when it is closed: the summary, the flight log and the link's closing
+    line say the same figures."""
+
+    bad_frames: int = 0
+    signing: dict[str, int] | None = None
+
+
 @dataclass
 class RunResult:
     result: Outcome

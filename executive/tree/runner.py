@@ -15,7 +15,7 @@ from executive.mavlink.telemetry import Snapshot
 from executive.tree import blackboard
 from executive.tree.blackboard import Emergency, MissionContext
 from executive.tree.flight_log import LOGGED_KEYS, JsonLinesLog, output_keys, tree_nodes
-from executive.tree.outcome import Outcome, RunResult, StopAction
+from executive.tree.outcome import LinkTally, Outcome, RunResult, StopAction
 from executive.vehicle.mavlink_vehicle import VehicleInterface
 
 log = logging.getLogger("bt_exec.tree")
@@ -81,13 +81,15 @@ class Runner:
                  clock: Callable[[], float] = time.monotonic,
                  wait: Callable[[threading.Event, float], bool] | None = None,
                  view: Any = None, on_stop: StopAction = StopAction.CONTINUE,
-                 stop_action: py_trees.behaviour.Behaviour | None = None) -> None:
+                 stop_action: py_trees.behaviour.Behaviour | None = None,
+                 close_link: Callable[[], LinkTally] | None = None) -> None:
         self.root = root
         # What a stop asked for (SIGINT/SIGTERM) does to a flying vehicle: ``continue`` commands nothing (the
         # autopilot flies on with the uploaded mission); ``rtl``/``land``: ``stop_action``, a mode leaf of the
         # mission's registry, is ticked until the HEARTBEAT shows its mode (or STOP_ACTION_S).
         self.on_stop = on_stop
         self._stop_action = stop_action
+        self._close_link = close_link  # called once the tree is done with the vehicle, before the result
         self._last_change = 0.0
         self._next_stall_log = 0.0
         self._view = view  # executive.review.watch.LiveView, or None
@@ -186,7 +188,8 @@ class Runner:
             self._record(self._snapshot(), self._clock() - start)
             if not self._stop_reason.startswith("internal error"):
                 self._act_on_stop(start)
-        result = self._result(self._clock() - start)
+        tally = self._close_link() if self._close_link is not None else None
+        result = self._result(self._clock() - start, tally)
         if self._jsonl is not None:
             record: dict[str, Any] = {"t": round(self._clock() - start, 3), "time": round(time.time(), 3),
                                       "tick": self.ticks, "summary": result.summary()}
@@ -285,7 +288,7 @@ class Runner:
         return {"median": round(ms[len(ms) // 2], 3), "p99": round(ms[min(len(ms) - 1, int(len(ms) * 0.99))], 3),
                 "max": round(ms[-1], 3)}
 
-    def _result(self, duration: float) -> RunResult:
+    def _result(self, duration: float, tally: LinkTally | None = None) -> RunResult:
         fired = list(blackboard.read("emergency") or ())
         detail = blackboard.read("emergency_detail") or {}
         plan = self._output("mission_plan")
@@ -305,14 +308,18 @@ class Runner:
         common = dict(pois_total=total, pois_reached=reached, pois_unconfirmed=unconfirmed, duration_s=duration,
                       ticks=self.ticks, route=route.summary() if route is not None else None,
                       upload_s=upload.seconds if upload else None, emergencies=fired,
-                      link_outages=snapshot.link_outages, bad_frames=snapshot.bad_frames,
-                      tick_ms=self._tick_cost())
+                      link_outages=snapshot.link_outages,
+                      bad_frames=tally.bad_frames if tally is not None else snapshot.bad_frames,
+                      signing=tally.signing if tally is not None else None, tick_ms=self._tick_cost())
         Status = py_trees.common.Status
         if fired:
             # The branch in charge at the end: the one with the highest priority (tree order).
             branch = self._in_charge(fired)
             outcome = Outcome.NO_LINK if branch == Emergency.LINK_LOST.value else Outcome.ABORTED
-            return RunResult(outcome, f"{branch}: {detail.get(branch, '')}".strip(), emergency=branch, **common)
+            reason = f"{branch}: {detail.get(branch, '')}".strip()
+            if self._stop_reason is not None:  # stopped while an emergency was in charge: both are said
+                reason += f"; then {self._stop_reason}"
+            return RunResult(outcome, reason, emergency=branch, **common)
         if self._stop_reason is not None:
             return RunResult(Outcome.ABORTED, self._stop_reason, **common)
         if self.root.status == Status.SUCCESS:

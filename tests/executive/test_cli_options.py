@@ -58,6 +58,11 @@ def test_a_log_that_cannot_be_written_is_exit_2_with_nothing_sent(capsys, silent
     (tmp_path / "a-file").write_text("")  # a parent that is a file: refused for anyone, root too
     assert main(["run", SURVEY, "--connect", url, "--tlog", str(tmp_path / "a-file" / "t.tlog")]) == 2
     assert f"--tlog {tmp_path}/a-file/t.tlog: no folder {tmp_path}/a-file" in capsys.readouterr().err
+    for option in ("--log", "--tlog"):  # a folder named with a final / must exist: a typo makes no new folder
+        missing = tmp_path / "no" / "such"
+        assert main(["run", SURVEY, "--connect", url, option, f"{missing}/"]) == 2
+        assert f"{option} {missing}/: no folder {missing}" in capsys.readouterr().err
+        assert not (tmp_path / "no").exists()
     assert not received()
 
 

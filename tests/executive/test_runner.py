@@ -133,6 +133,24 @@ def test_an_emergency_is_exit_1_and_link_lost_exit_3():
     assert (r.exit_code, r.result, r.emergency) == (EXIT_NO_LINK, "no_link", "link_lost")
 
 
+def test_a_stop_during_an_emergency_is_in_the_summarys_reason():
+    class Override(py_trees.behaviour.Behaviour):  # the pilot took over; the branch runs on (it watches)
+        def __init__(self):
+            super().__init__("PilotOverride")
+            self.bb = self.attach_blackboard_client()
+            self.bb.register_key("emergency", access=py_trees.common.Access.WRITE)
+            self.bb.register_key("emergency_detail", access=py_trees.common.Access.WRITE)
+
+        def update(self):
+            self.bb.emergency = ("pilot_override",)
+            self.bb.emergency_detail = {"pilot_override": "pilot switched to LOITER"}
+            return Status.RUNNING
+
+    r = _runner(Override(), stop_at=0.5).run()
+    assert r.emergency == "pilot_override" and r.exit_code == EXIT_ABORTED
+    assert r.reason == "pilot_override: pilot switched to LOITER; then enough", r.reason
+
+
 def test_the_summary_gives_the_tick_cost():
     summary = _runner(Scripted(running=4)).run().summary()
     assert set(summary["tick_ms"]) == {"median", "p99", "max"}
@@ -283,6 +301,40 @@ def test_no_autopilot_is_exit_3(tmp_path, capsys):
     assert set(out) == {"result", "reason", "exit_code", "pois_total", "pois_reached", "pois_unconfirmed",
                         "emergency", "emergencies", "duration_s", "upload_s", "route", "ticks", "link_outages",
                         "bad_frames", "tick_ms", "signing"}
+
+
+def test_a_tcp_port_sending_garbage_is_no_link_with_its_bad_frames_counted_once(tmp_path, capsys):
+    import os
+    import socket
+    import threading
+
+    from executive.cli.main import main
+    server = socket.socket()
+    server.bind(("127.0.0.1", 0))
+    server.listen(1)
+    done = threading.Event()
+
+    def noise() -> None:
+        conn, _ = server.accept()
+        with conn:
+            while not done.is_set():
+                try:
+                    conn.sendall(b"\xfd" + os.urandom(300))  # MAVLink 2 start bytes, then nothing that checks out
+                except OSError:
+                    return
+                done.wait(0.01)
+
+    threading.Thread(target=noise, daemon=True).start()
+    try:
+        code = main(["run", str(_mission(tmp_path, connect_timeout=1.0)), "--connect",
+                     f"tcp:127.0.0.1:{server.getsockname()[1]}", "--json"])
+    finally:
+        done.set()
+        server.close()
+    out = json.loads(capsys.readouterr().out)
+    assert code == EXIT_NO_LINK and out["bad_frames"] > 0, out
+    assert f"{out['bad_frames']} bad frames: something other than a MAVLink 2 autopilot" in out["reason"], out
+    assert "baud" not in out["reason"]  # no baud rate on TCP
 
 
 def test_an_early_tick_keeps_the_next_regular_one():
