@@ -8,17 +8,24 @@ n <= 12: Held-Karp against brute force is in the tests; here the heuristic
 compared with the exact optimum. n = 50, 100, 200: `best` against LKH (elkai,
 10 runs, distances in centimetres), on random (uniform over about 5 km) and
 clustered (Gaussian clusters of about 200 m) instances, five seeds each.
-Goal: within 1 % of LKH, and 200 PoIs in under 1 s.
+Goal: within 1 % of LKH, and 200 PoIs in under 1 s. Then 1000 to 10000 PoIs,
+each planned once in a process of its own (its peak RSS is the route's memory
+on top of numpy and pyproj): beyond 1000 no distance matrix is made.
 """
 
 from __future__ import annotations
 
+import json
 import random
 import statistics
+import sys
 import time
+from pathlib import Path
 
+from bench.common import Figure, measured, save
 from executive.mission.route.solver import distance_matrix, held_karp, improve, nearest_tour, plan_route, route_length
 
+ROOT = Path(__file__).resolve().parent.parent
 START = (-30.0732, -51.1178)
 SEEDS = range(5)
 
@@ -40,17 +47,9 @@ def lkh_length(d) -> float:
 
 
 def run(quick: bool = False, runs: int = 5, peers: list[str] | None = None) -> str:
-    import contextlib
-    import io
-    buf = io.StringIO()
-    with contextlib.redirect_stdout(buf):
-        main(quick)
-    return buf.getvalue().rstrip()
-
-
-def main(quick: bool = False) -> None:
+    figures: list[Figure] = []
+    lines = ["exact (Held-Karp) vs the heuristic, closed routes:"]
     seeds = range(1) if quick else SEEDS
-    print("exact (Held-Karp) vs the heuristic, closed routes:")
     for n in ((8,) if quick else (8, 10, 12)):
         gaps, times = [], []
         for seed in seeds:
@@ -61,21 +60,58 @@ def main(quick: bool = False) -> None:
             times.append(time.perf_counter() - t)
             heuristic = route_length(d, improve(d, nearest_tour(d.tolist(), n), True, points=[START, *pts]), True)
             gaps.append(100 * (heuristic / exact - 1))
-        print(f"  n={n:3d}: heuristic {max(gaps):.2f} % above the optimum at worst; "
-              f"Held-Karp {statistics.median(times) * 1000:.1f} ms (median)")
-    print("best vs LKH (elkai), closed routes:")
+        figures.append(Figure("route", f"{n} PoIs, random", "Held-Karp", times,
+                              extra={"heuristic_worst_gap_pct": round(max(gaps), 3)}))
+        lines.append(f"  n={n:3d}: heuristic {max(gaps):.2f} % above the optimum at worst; "
+                     f"Held-Karp {statistics.median(times) * 1000:.1f} ms (median)")
+    lines.append("best vs LKH (elkai), closed routes:")
     for n in ((50,) if quick else (50, 100, 200)):
         for kind in ("random", "clustered"):
-            gaps, times = [], []
+            gaps, times, lkh_times = [], [], []
             for seed in seeds:
                 pts = instance(n, kind, seed)
                 t = time.perf_counter()
                 plan = plan_route(START, pts, "best", closed=True)
                 times.append(time.perf_counter() - t)
-                gaps.append(100 * (plan.length_m / lkh_length(distance_matrix([START, *pts])) - 1))
-            print(f"  n={n:3d} {kind:9s}: {statistics.mean(gaps):+.2f} % mean, {max(gaps):+.2f} % worst; "
-                  f"planned in {statistics.median(times):.2f} s median, {max(times):.2f} s worst")
+                t = time.perf_counter()
+                reference = lkh_length(distance_matrix([START, *pts]))
+                lkh_times.append(time.perf_counter() - t)
+                gaps.append(100 * (plan.length_m / reference - 1))
+            case = f"{n} PoIs, {kind}"
+            figures.append(Figure("route", case, "best", times, extra={
+                "gap_mean_pct": round(statistics.mean(gaps), 3), "gap_worst_pct": round(max(gaps), 3)}))
+            figures.append(Figure("route", case, "LKH (elkai)", lkh_times))
+            lines.append(f"  n={n:3d} {kind:9s}: {statistics.mean(gaps):+.2f} % mean, {max(gaps):+.2f} % worst; "
+                         f"planned in {statistics.median(times):.2f} s median, {max(times):.2f} s worst")
+    lines.append("large routes (no distance matrix beyond 1000 PoIs), one run each, in a process of its own:")
+    for n in ((1001,) if quick else LARGE):
+        try:
+            used = measured([sys.executable, "-c", _LARGE.format(n=n)], ROOT)
+            if used.code != 0:
+                raise RuntimeError(f"exit {used.code}")
+            got = json.loads(used.out)
+            fig = Figure("route", f"{n} PoIs, random", "best", [got["seconds"]],
+                         extra={"peak_rss_mb": round(used.rss_mb, 1), "length_m": got["length_m"]})
+            lines.append(f"  n={n:5d}: planned in {got['seconds']:.1f} s, peak RSS {used.rss_mb:.0f} MB")
+        except Exception as exc:  # said, never hidden
+            fig = Figure("route", f"{n} PoIs, random", "best", error=f"{type(exc).__name__}: {exc}"[:160])
+            lines.append(f"  n={n:5d}: failed: {fig.error}")
+        figures.append(fig)
+    save("route", figures)
+    return "\n".join(lines)
+
+
+LARGE = (1000, 2000, 5000, 10000)
+_LARGE = """
+import json, time
+from bench.route import instance, START
+from executive.mission.route.solver import plan_route
+pts = instance({n}, "random", 0)
+t = time.perf_counter()
+plan = plan_route(START, pts, "best", closed=True)
+print(json.dumps({{"seconds": time.perf_counter() - t, "length_m": plan.length_m}}))
+"""
 
 
 if __name__ == "__main__":
-    main()
+    print(run())

@@ -48,7 +48,7 @@ def make_sim(tmp_path):
 
     started = []
 
-    def make(faults=(), speedup=1.0, seed=1, trace=True, capacity=700, params=None, autopilot="ardupilot", **cfg):
+    def make(faults=(), speedup=1.0, seed=1, trace=True, capacity=None, params=None, autopilot="ardupilot", **cfg):
         cfg.setdefault("gps_delay_s", 0.0)
         cfg.setdefault("prearm_s", 0.0)
         cfg.setdefault("boot_s", 0.0)

@@ -79,6 +79,10 @@ def run(args: argparse.Namespace) -> int:
         print(f"{mission.path}: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
     rows = flight.item_rows()
+    from executive.autopilots.capacity import capacity_note
+    too_many = capacity_note(len(rows) + (0 if rows and rows[0][1] == "home" else 1), autopilot)
+    if too_many:
+        notes.append(too_many)
     if args.output:
         home = SourceItem(mavlink.MAV_CMD_NAV_WAYPOINT, mavlink.MAV_FRAME_GLOBAL,
                           (0.0, 0.0, 0.0, 0.0, start[0], start[1], home_alt))

@@ -51,7 +51,7 @@ def _plain(v: Any) -> str:
 
 class SimAutopilot:
     def __init__(self, transport: Any, config: Config | None = None, speedup: float = 1.0,
-                 faults: list[Fault] | tuple[Fault, ...] = (), capacity: int = 700, trace_path: Any = None,
+                 faults: list[Fault] | tuple[Fault, ...] = (), capacity: int | None = None, trace_path: Any = None,
                  params: dict[str, float] | None = None, autopilot: str = "ardupilot",
                  full_telemetry: bool = False) -> None:
         self.transport = transport
@@ -61,7 +61,8 @@ class SimAutopilot:
         self.model.params.update(params or {})
         self.speedup = speedup
         self.trace = Trace(trace_path)
-        self.server = MissionServer(self.send, self.model, capacity, rng=transport.rng)
+        self.server = MissionServer(self.send, self.model, capacity or self.personality.mission_capacity,
+                                    rng=transport.rng)
         self.intervals: dict[int, float] = {}  # msg id -> seconds (wall)
         self._due: dict[int, float] = {}
         self._next_heartbeat = 0.0

@@ -76,7 +76,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="sim seconds to 3D fix [ArduCopter 40, PX4 2]")
     p.add_argument("--prearm", type=float, default=None, metavar="S",
                    help="sim seconds of 'PreArm: Need Alt Estimate' [ArduCopter 8; PX4 refuses arming for 4]")
-    p.add_argument("--capacity", type=int, default=700, help="mission items stored [%(default)s]")
+    p.add_argument("--capacity", type=int, help="mission items stored, home included [650 as ArduCopter 4.1 SITL, "
+                                                "10000 as PX4 1.17 SITL]")
     p.add_argument("--cruise", type=float, default=None, metavar="M/S", help="cruise speed [ArduCopter 10, PX4 5]")
     p.add_argument("--signing-key", type=signing_key, default=None, metavar="FILE",
                    help="MAVLink 2 signing: a 32-byte key file or a one-line passphrase (SHA-256, as MAVProxy); "

@@ -42,6 +42,7 @@ class ArduCopter:
     name = "ardupilot"
     flight_sw_version = 0x04050000
     signing = True  # SETUP_SIGNING is ArduPilot's (GCS_Signing); PX4 ignores it
+    mission_capacity = 650  # items, home included: ArduCopter 4.1 SITL answers a MISSION_COUNT of 651 NO_SPACE
 
     def configure(self, sim: SimAutopilot) -> None:
         """Set the mission server and the unasked streams up (ArduPilot streams only what a GCS asks for)."""
@@ -127,6 +128,7 @@ class Px4(ArduCopter):
     name = "px4"
     flight_sw_version = px4.FLIGHT_SW_VERSION
     signing = False
+    mission_capacity = 10000  # PX4 1.17 SITL answers a MISSION_COUNT of 10001 NO_SPACE
 
     def __init__(self) -> None:
         self._reached_repeats: list[list[float]] = []  # [seq, next sim time, sends left]

@@ -2,13 +2,17 @@
 
 from __future__ import annotations
 
+import logging
 from dataclasses import dataclass
 
+from executive.autopilots.capacity import capacity_note
 from executive.autopilots.storage import compare_readback, storage_for
 from executive.mavlink.mission_items import MissionItem
 from executive.mavlink.mission_transfer import DEFAULT_TIMEOUTS, TransferResult, TransferTimeouts
 from executive.mission.types import UploadReport
 from executive.vehicle.mavlink_vehicle import TransferHandle, VehicleInterface
+
+log = logging.getLogger("bt_exec.mission")
 
 
 @dataclass(frozen=True)
@@ -38,6 +42,9 @@ class UploadAndVerify:
         self.items = list(items)
         self.timeouts = timeouts
         self.verify = verify
+        self.capacity_note = capacity_note(len(self.items), vehicle.autopilot)
+        if self.capacity_note:  # said before MISSION_COUNT goes: the autopilot's NO_SPACE is then no surprise
+            log.warning("%s", self.capacity_note)
         self.upload: TransferHandle = vehicle.upload_mission(self.items, timeouts)
         self.download: TransferHandle | None = None
         self._outcome: UploadOutcome | None = None

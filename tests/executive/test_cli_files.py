@@ -136,3 +136,33 @@ def test_replay_of_a_file_that_is_no_flight_log_is_exit_2(tmp_path, capsys):
     bad.write_text('{"a": 1}\n')
     assert main(["replay", str(bad)]) == 2
     assert "x.jsonl:1: a JSON line without 'tick'" in capsys.readouterr().err
+
+
+def _csv_mission(tmp_path, n, spread=0.005, max_distance_m=0):
+    """A survey mission over ``n`` PoIs of a CSV, on a grid about ``spread`` degrees wide."""
+    import random
+    r = random.Random(n)
+    (tmp_path / "p.csv").write_text("lat,lon\n" + "".join(
+        f"{-30.07 + r.uniform(-spread, spread):.7f},{-51.12 + r.uniform(-spread, spread):.7f}\n" for _ in range(n)))
+    m = tmp_path / "m.yaml"
+    m.write_text(f"name: many\ntree: {ROOT / 'trees' / 'survey.yaml'}\npois: {{file: p.csv}}\n"
+                 f"parameters: {{altitude_m: 30, max_distance_m: {max_distance_m}, endurance_min: 100000}}\n")
+    return m
+
+
+@pytest.mark.parametrize("command", ["plan", "check"])
+def test_more_pois_than_a_route_is_planned_over_is_exit_2_naming_the_count_and_the_limit(command, capsys, tmp_path):
+    # Once `plan` died allocating 74.5 GiB for the distance matrix of 100,000 PoIs, and `check` said ok.
+    code = main([command, str(_csv_mission(tmp_path, 100_000))])
+    err = capsys.readouterr().err
+    assert code == 2 and "100000 PoIs: more than bt-exec plans a route over (at most 10000" in err, err
+    assert "p.csv" in err
+
+
+def test_plan_says_when_the_mission_is_more_than_arducopter_stores(capsys, tmp_path):
+    code, out, err = _json(capsys, "plan", str(_csv_mission(tmp_path, 700)), "--json", "--autopilot", "ardupilot")
+    assert code == 0, err
+    assert len(out["items"]) > 650
+    assert any("more than ArduCopter 4.1 SITL stores (650)" in note for note in out["notes"]), out["notes"]
+    code, out, err = _json(capsys, "plan", str(_csv_mission(tmp_path, 700)), "--json", "--autopilot", "px4")
+    assert code == 0 and not [n for n in out["notes"] if "stores" in n], out["notes"]

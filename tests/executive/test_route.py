@@ -128,3 +128,53 @@ def test_a_closed_best_route_comes_out_the_same_way_from_starts_a_few_centimetre
     orders = {plan_route((-30.0722 + dy, -51.1200 + dx), pois, "best", closed=True).order
               for dy, dx in itertools.product((-2e-6, -1e-6, 0.0, 1e-6, 2e-6), repeat=2)}
     assert len(orders) == 1, orders
+
+
+def test_planar_nearest_order_is_the_brute_force_nearest_neighbour_walk():
+    from executive.mission.route import planar
+    pts = [START, *_points(300, 5, spread=0.05)]
+    xs, ys = planar.project(pts)
+    order, here, left = [], 0, set(range(1, len(pts)))
+    while left:
+        here = min(left, key=lambda j: (((xs[here] - xs[j]) ** 2 + (ys[here] - ys[j]) ** 2) ** 0.5, j))
+        left.remove(here)
+        order.append(here)
+    assert planar.nearest_order(xs, ys) == order
+
+
+def test_planar_neighbour_lists_hold_the_nearest_and_each_quadrants_nearest():
+    from executive.mission.route import planar
+    pts = [START, *_points(600, 6)]
+    xs, ys = planar.project(pts)
+    near = planar.neighbour_lists(xs, ys, 8, closed=True)
+    for i in (0, 17, 599):
+        d = {j: ((xs[i] - xs[j]) ** 2 + (ys[i] - ys[j]) ** 2) ** 0.5 for j in range(len(pts)) if j != i}
+        ranked = sorted(d, key=d.get)
+        assert set(ranked[:8]) <= set(near[i]) and near[i] == sorted(near[i], key=d.get)
+        for east in (True, False):
+            for north in (True, False):
+                side = [j for j in ranked if (xs[j] >= xs[i]) == east and (ys[j] >= ys[i]) == north]
+                assert set(side[:2]) <= set(near[i])
+    assert planar.neighbour_lists(xs, ys, 8, closed=False)[0][0] == len(pts)  # the open route's dummy, beside start
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("closed", [True, False])
+def test_a_route_over_more_pois_than_a_matrix_holds_is_planned_without_one(closed, monkeypatch):
+    from executive.mission.route import solver
+    monkeypatch.setattr(solver, "distance_matrix", None)  # beyond DENSE_MAX no n x n matrix is made
+    pts = _points(solver.DENSE_MAX + 200, 7, spread=0.05)
+    best = plan_route(START, pts, "best", closed=closed)
+    nearest = plan_route(START, pts, "nearest", closed=closed)
+    assert sorted(best.order) == list(range(len(pts))) == sorted(nearest.order)
+    assert best.length_m < 0.95 * nearest.length_m  # 2-opt and Or-opt improved the nearest-neighbour walk
+    from pyproj import Geod
+    nodes = [START] + [pts[i] for i in best.order] + ([START] if closed else [])
+    legs = [Geod(ellps="WGS84").inv(a[1], a[0], b[1], b[0])[2] for a, b in zip(nodes, nodes[1:])]
+    assert best.length_m == pytest.approx(sum(legs), rel=1e-9)  # the WGS84 geodesic length, as a matrix gives
+
+
+def test_more_pois_than_a_route_is_planned_over_is_refused_before_any_work():
+    from executive.mission.route.solver import MAX_POIS
+    with pytest.raises(ValueError, match=f"{MAX_POIS + 1} PoIs: more than a route is planned over"):
+        plan_route(START, [START] * (MAX_POIS + 1))

@@ -45,6 +45,9 @@ def check_document(doc: MissionDocument, use: PoiUse, limits: Limits) -> tuple[l
     """(errors, notes) for flying ``doc`` with ``use`` (pois | mission) under ``limits``."""
     where = str(doc.path) if doc.path is not None else "pois"
     notes = list(doc.notes) + (list(doc.poi_notes) if use == PoiUse.POIS else [])
+    too_many = _count_problem(doc, use, where)
+    if too_many is not None:  # before any work that grows with the count
+        return [too_many], notes
     if use == PoiUse.MISSION:
         if not doc.is_mission:
             return [SchemaError(where, f"use: mission needs a mission file (QGC WPL or .plan); this is {doc.format}, "
@@ -66,6 +69,22 @@ def check_document(doc: MissionDocument, use: PoiUse, limits: Limits) -> tuple[l
                      f"but not uploaded: bt-exec uploads the mission only")
     errors = _altitudes(points, limits) + _distances(points, doc, limits)
     return errors, notes
+
+
+def _count_problem(doc: MissionDocument, use: PoiUse, where: str) -> SchemaError | None:
+    from executive.autopilots.capacity import MISSION_COUNT_MAX
+    from executive.mission.route.solver import MAX_POIS
+    if use == PoiUse.MISSION and doc.is_mission:
+        count = len(doc.items or ()) + 1  # and home
+        if count > MISSION_COUNT_MAX:
+            return SchemaError(where, f"{count} mission items with home: more than MISSION_COUNT can carry "
+                                      f"({MISSION_COUNT_MAX}); split the mission")
+        return None
+    if len(doc.pois) > MAX_POIS:
+        return SchemaError(where, f"{len(doc.pois)} PoIs: more than bt-exec plans a route over (at most "
+                                  f"{MAX_POIS}, and PX4 1.17 stores 10000 items, ArduCopter 4.1 SITL 650); "
+                                  f"split them into missions of at most {MAX_POIS}")
+    return None
 
 
 def _poi_point(poi: Poi, number: int, limits: Limits) -> _Point:

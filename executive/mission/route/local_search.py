@@ -38,20 +38,28 @@ def neighbour_lists(m: Any, k: int, points: Sequence[tuple[float, float]] | None
 class LocalSearch:
     """2-opt and Or-opt (segments of 1..3) over neighbour lists, with don't-look bits, on a closed tour."""
 
-    def __init__(self, dist: list[list[float]], near: list[list[int]], tour: list[int]) -> None:
-        self.dist, self.near, self.tour = dist, near, tour
+    def __init__(self, dist: Any, near: list[list[int]], tour: list[int]) -> None:
+        self.dist, self.near = dist, near  # dist[a][b]: a list of rows, or rows that compute (route.distances)
         self.delta = 0.0  # the change in length since it was last reset
+        self.tour: list[int] = []
+        self.pos: list[int] = []
+        self.restore(tour)
+
+    def restore(self, tour: list[int], pos: list[int] | None = None) -> None:
+        """Start again from ``tour`` (and its positions, when the caller kept them)."""
+        self.tour = list(tour)
+        if pos is not None:
+            self.pos = list(pos)
+        else:
+            self.pos = [0] * len(tour)
+            for i, c in enumerate(tour):
+                self.pos[c] = i
 
     def cost(self) -> float:
         t, d = self.tour, self.dist
-        return sum(d[t[i - 1]][t[i]] for i in range(len(t)))
+        return float(sum(d[t[i - 1]][t[i]] for i in range(len(t))))
 
     def run(self, active: set[int]) -> None:
-        t = self.tour
-        n = len(t)
-        self.pos = pos = [0] * n
-        for i, c in enumerate(t):
-            pos[c] = i
         queue = list(active)
         queued = set(active)
         while queue:
@@ -136,37 +144,50 @@ class LocalSearch:
         return None
 
     def _move(self, seg: list[int], c: int, cn: int, end: int) -> None:
-        """Take ``seg`` out and put it between neighbours c and cn, ``end`` of it beside c."""
-        inside = set(seg)
-        rest = [x for x in self.tour if x not in inside]
-        i = rest.index(c)
-        j = (i + 1) % len(rest)
+        """Take ``seg`` out and put it between neighbours c and cn, ``end`` of it beside c: two slice
+        operations, and the positions of what lies between the two places renumbered."""
+        t, pos = self.tour, self.pos
+        n, length = len(t), len(seg)
+        if pos[seg[0]] + length > n:  # the segment wraps round the list's end: turn the list first (rare)
+            self._rotate(pos[seg[0]])
+        i = pos[seg[0]]
+        del t[i:i + length]
+        j = pos[c] - length if pos[c] > i else pos[c]
         piece = seg if seg[0] == end else seg[::-1]
-        if rest[j] == cn:  # c then cn going forward: c end ... other cn
-            rest[i + 1:i + 1] = piece
+        if t[(j + 1) % (n - length)] == cn:  # c then cn going forward: c end ... other cn
+            at = j + 1
+            t[at:at] = piece
         else:  # cn then c going forward: cn other ... end c
-            rest[i:i] = piece[::-1]
-        self.tour = rest
-        for k, x in enumerate(rest):
+            at = j
+            t[at:at] = piece[::-1]
+        for k in range(min(i, at), max(i, at) + length):
+            pos[t[k]] = k
+
+    def _rotate(self, start: int) -> None:
+        self.tour[:] = self.tour[start:] + self.tour[:start]
+        for k, x in enumerate(self.tour):
             self.pos[x] = k
 
     def double_bridge(self, rng: random.Random, window: int) -> set[int]:
         """A B C D -> A C B D over three cuts within ``window`` positions (one kick in GLOBAL_KICKS over the
         whole tour); returns the nodes at the cuts."""
-        t = self.tour
+        t, pos = self.tour, self.pos
         n = len(t)
         if n < 8:
             return set(t)
         window = n - 1 if rng.random() < GLOBAL_KICKS else min(n - 1, window)
         start = rng.randrange(n)
         cuts = sorted(rng.sample(range(1, window), 3))
-        rotated = t[start:] + t[:start]
-        i, j, k = cuts
-        new = rotated[:i] + rotated[j:k] + rotated[i:j] + rotated[k:]
-        d, r = self.dist, rotated
-        after = r[k % n]
-        self.delta += (d[r[i - 1]][r[j]] + d[r[k - 1]][r[i]] + d[r[j - 1]][after]
-                       - d[r[i - 1]][r[i]] - d[r[j - 1]][r[j]] - d[r[k - 1]][after])
-        self.tour = new
-        touched = {new[x % n] for c in (0, i, j, k, i + (k - j), k) for x in (c - 1, c)}
-        return touched
+        if start + window >= n:  # the window wraps round the list's end: turn the list first
+            self._rotate(start)
+            start = 0
+        i, j, k = (start + c for c in cuts)
+        d = self.dist
+        after = t[k % n]
+        self.delta += (d[t[i - 1]][t[j]] + d[t[k - 1]][t[i]] + d[t[j - 1]][after]
+                       - d[t[i - 1]][t[i]] - d[t[j - 1]][t[j]] - d[t[k - 1]][after])
+        t[i:k] = t[j:k] + t[i:j]
+        for x in range(i, k):
+            pos[t[x]] = x
+        m = i + (k - j)  # where B starts now
+        return {t[x % n] for c in (i, m, k) for x in (c - 1, c)}

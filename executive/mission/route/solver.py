@@ -33,12 +33,19 @@ METHODS = ("best", "nearest", "as-given")
 
 
 EXACT_MAX = 12
+DENSE_MAX = 1000  # PoIs with a full distance matrix (8 MB, and its lists); beyond, planar.py
+MAX_POIS = 10_000  # the most a route is planned over: PX4 1.17 SITL stores 10000 items, ArduCopter 4.1 SITL 650
 
 
 NEIGHBOURS = 8
 
 
 KICKS_PER_NODE = 15  # measured (bench/route.py): within 1 % of LKH at 200 PoIs in about 0.7 s
+KICKS_MAX = 3000  # the kicks of 200 PoIs: beyond, each kick costs more (copies of the tour) and gains less
+
+
+def kick_budget(size: int) -> int:
+    return min(KICKS_PER_NODE * size, KICKS_MAX)
 
 
 @dataclass(frozen=True)
@@ -88,6 +95,10 @@ def plan_route(start: tuple[float, float], pois: Sequence[tuple[float, float]], 
     n = len(pois)
     if n == 0:
         raise ValueError("no PoIs to plan a route over")
+    if n > MAX_POIS:
+        raise ValueError(f"{n} PoIs: more than a route is planned over (at most {MAX_POIS})")
+    if n > DENSE_MAX and method != "as-given":
+        return _plan_large(start, pois, method, closed, seed)
     d = distance_matrix([start, *pois])
     if method == "as-given" or n == 1:
         order = list(range(n))
@@ -103,6 +114,23 @@ def plan_route(start: tuple[float, float], pois: Sequence[tuple[float, float]], 
         # from the position before take-off and from home after a restart in the air.
         order = order[::-1]
     return RoutePlan(tuple(order), route_length(d, order, closed), closed, method)
+
+
+def _plan_large(start: tuple[float, float], pois: Sequence[tuple[float, float]], method: str, closed: bool,
+                seed: int) -> RoutePlan:
+    """``nearest`` and ``best`` over more than DENSE_MAX PoIs, in memory linear in the PoIs (planar.py)."""
+    from executive.mission.route import planar
+    points = [start, *pois]
+    xs, ys = planar.project(points)
+    tour = [i - 1 for i in planar.nearest_order(xs, ys)]
+    if method == "best":
+        dist, _ = planar.rows(xs, ys, closed)
+        near = planar.neighbour_lists(xs, ys, NEIGHBOURS, closed)
+        tour = _improve(dist, near, len(points), tour, closed, seed, None, 30)
+        if closed and tour[0] > tour[-1]:
+            tour = tour[::-1]
+    nodes = [0] + [i + 1 for i in tour] + ([0] if closed else [])
+    return RoutePlan(tuple(tour), planar.geodesic_length(points, nodes), closed, method)
 
 
 def nearest_tour(d: list[list[float]], n: int) -> list[int]:
@@ -167,23 +195,27 @@ def improve(d: Any, order: list[int], closed: bool, seed: int = 0, kicks: int | 
         m[n, :n] = big
         m[:n, n] = big
         m[n, 0] = m[0, n] = 0.0
-    size = m.shape[0]
-    dist = m.tolist()
-    k = min(NEIGHBOURS, size - 1)
-    near = neighbour_lists(m, k, points, n)
+    near = neighbour_lists(m, min(NEIGHBOURS, m.shape[0] - 1), points, n)
+    return _improve(m.tolist(), near, n, order, closed, seed, kicks, window)
+
+
+def _improve(dist: Any, near: list[list[int]], n: int, order: list[int], closed: bool, seed: int,
+             kicks: int | None, window: int) -> list[int]:
+    """``improve`` over the search's distances and neighbour lists (n nodes, the dummy after them if open)."""
+    size = n + (0 if closed else 1)
     tour = [0] + [i + 1 for i in order] + ([] if closed else [n])
     search = LocalSearch(dist, near, tour)
     search.run(set(range(size)))
-    best, best_cost = list(search.tour), search.cost()
+    best, best_pos, best_cost = list(search.tour), list(search.pos), search.cost()
     rng = random.Random(seed)
-    for _ in range(kicks if kicks is not None else KICKS_PER_NODE * size):
-        search.tour = list(best)
+    for _ in range(kicks if kicks is not None else kick_budget(size)):
+        search.restore(best, best_pos)
         search.delta = 0.0
         touched = search.double_bridge(rng, window)
         search.run(touched)
         c = best_cost + search.delta  # the kick's and the moves' changes, not a sum over the tour
         if c < best_cost - EPS:
-            best, best_cost = list(search.tour), c
+            best, best_pos, best_cost = list(search.tour), list(search.pos), c
     i0 = best.index(0)
     ring = best[i0:] + best[:i0]
     if not closed:
