@@ -9,7 +9,7 @@ the positions of its navigation waypoints.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from enum import StrEnum
 from pathlib import Path
 
@@ -55,6 +55,11 @@ FENCE_COMMANDS = frozenset({
     mavlink.MAV_CMD_NAV_FENCE_CIRCLE_EXCLUSION,
 })
 RALLY_COMMANDS = frozenset({mavlink.MAV_CMD_NAV_RALLY_POINT})
+# What takes one photo in a mission: ArduPilot's DO_DIGICAM_CONTROL (param5 shoot 1), the camera protocol's
+# IMAGE_START_CAPTURE for a single image (param3 total 1).
+PHOTO_COMMANDS = frozenset({mavlink.MAV_CMD_DO_DIGICAM_CONTROL, mavlink.MAV_CMD_IMAGE_START_CAPTURE})
+# Flown by the executive's own take-off and end: never a note.
+BUILT_COMMANDS = frozenset({mavlink.MAV_CMD_NAV_TAKEOFF, mavlink.MAV_CMD_NAV_VTOL_TAKEOFF}) | LANDING_COMMANDS
 
 
 class FileFormat(StrEnum):
@@ -176,14 +181,26 @@ class MissionDocument:
 def pois_from_items(items: tuple[SourceItem, ...], home: SourceItem | None) -> tuple[list[Poi], list[str]]:
     """The PoIs a mission file stands for: the positions of its waypoints and loiters, in order.
 
-    Take-off, landing and DO items are left out (the executive builds its own
-    take-off and end). An altitude is kept relative to home: as written in a
-    relative frame, less the home row's altitude in an absolute frame; above
-    terrain it is not kept (the mission's ``altitude_m`` is flown).
+    A waypoint's hold (NAV_WAYPOINT param1) and a timed loiter's (NAV_LOITER_TIME param1) become the PoI's
+    ``hold_s``; a photo item after a PoI (DO_DIGICAM_CONTROL, IMAGE_START_CAPTURE) makes it ``photo: true``.
+    Take-off and landing are left out (the executive builds its own take-off and end); every other item is
+    noted as not kept. An altitude is kept relative to home: as written in a relative frame, less the home
+    row's altitude in an absolute frame; above terrain it is not kept (the mission's ``altitude_m`` is flown).
     """
-    pois, notes = [], []
+    pois: list[Poi] = []
+    notes = []
     for item in items:
+        if item.command in PHOTO_COMMANDS and not item.located:
+            if pois:
+                pois[-1] = replace(pois[-1], photo=True)
+            else:
+                notes.append(f"{item.where}: {item.name} before the first waypoint: no PoI to take its photo at; "
+                             f"not kept")
+            continue
         if item.command not in POI_COMMANDS or not item.located:
+            if item.command not in BUILT_COMMANDS:
+                notes.append(f"{item.where}: {item.name} not kept (use: pois keeps the waypoints' positions, holds "
+                             f"and photos; use: mission flies the file's own items)")
             continue
         if item.here:
             notes.append(f"{item.where}: {item.name} at 0/0 (\"here\") has no position of its own; not a PoI")
@@ -195,7 +212,12 @@ def pois_from_items(items: tuple[SourceItem, ...], home: SourceItem | None) -> t
             alt = item.alt - home.alt
         elif item.frame in TERRAIN_FRAMES:
             notes.append(f"{item.where}: altitude {item.alt:g} m above terrain not kept; altitude_m is flown")
-        hold = item.params[0] if item.command == mavlink.MAV_CMD_NAV_WAYPOINT and item.params[0] > 0 else None
+        hold = None
+        if item.command in (mavlink.MAV_CMD_NAV_WAYPOINT, mavlink.MAV_CMD_NAV_LOITER_TIME):
+            hold = item.params[0] if math.isfinite(item.params[0]) and item.params[0] > 0 else None
+        elif item.command in (mavlink.MAV_CMD_NAV_LOITER_UNLIM, mavlink.MAV_CMD_NAV_LOITER_TURNS,
+                              mavlink.MAV_CMD_NAV_LOITER_TO_ALT):
+            notes.append(f"{item.where}: {item.name} flown as a PoI with no hold (only a time is kept as one)")
         if alt is not None and not math.isfinite(alt):
             alt = None
         pois.append(Poi(item.lat, item.lon, alt=alt, hold_s=hold, where=item.where))

@@ -145,6 +145,27 @@ def test_wpl_other_version_is_refused(tmp_path):
     assert "version 120 is not supported" in _refused(_write(tmp_path, "m.txt", "QGC WPL 120\n"))
 
 
+def test_wpl_waypoints_as_pois_keep_loiter_holds_and_photos_and_note_the_rest(tmp_path):
+    rows = ["0\t1\t0\t16\t0\t0\t0\t0\t-30.0732\t-51.1178\t10\t1",
+            "1\t0\t3\t22\t0\t0\t0\t0\t0\t0\t20\t1",
+            "2\t0\t3\t203\t0\t0\t0\t0\t1\t0\t0\t1",  # a photo before any waypoint
+            "3\t0\t3\t19\t5\t0\t0\t0\t-30.0724\t-51.1194\t40\t1",  # NAV_LOITER_TIME 5 s
+            "4\t0\t3\t203\t0\t0\t0\t0\t1\t0\t0\t1",  # DO_DIGICAM_CONTROL shoot: at the loiter
+            "5\t0\t3\t16\t2\t0\t0\t0\t-30.0720\t-51.1190\t40\t1",
+            "6\t0\t3\t183\t9\t1500\t0\t0\t0\t0\t0\t1",  # DO_SET_SERVO: not kept
+            "7\t0\t3\t16\t0\t0\t0\t0\t-30.0716\t-51.1186\t40\t1",
+            "8\t0\t3\t2000\t0\t0\t1\t0\t0\t0\t0\t1",  # IMAGE_START_CAPTURE, one image
+            "9\t0\t3\t17\t0\t0\t0\t0\t-30.0712\t-51.1182\t40\t1",  # NAV_LOITER_UNLIM: no time
+            "10\t0\t3\t20\t0\t0\t0\t0\t0\t0\t0\t1"]
+    doc = read_mission_file(_write(tmp_path, "m.waypoints", "QGC WPL 110\n" + "\n".join(rows) + "\n"))
+    assert [(p.hold_s, p.photo) for p in doc.pois] == [(5.0, True), (2.0, None), (None, True), (None, None)]
+    notes = " | ".join(doc.poi_notes)
+    assert "m.waypoints:4: DO_DIGICAM_CONTROL before the first waypoint" in notes, notes
+    assert "m.waypoints:8:" in notes and "SERVO not kept" in notes, notes
+    assert "m.waypoints:11:" in notes and "LOITER_UNLIM flown as a PoI with no hold" in notes, notes
+    assert ":3:" not in notes and ":12:" not in notes  # take-off and RTL: the executive builds its own
+
+
 # -- QGroundControl plan ---------------------------------------------------------
 def _plan(items, **mission):
     return {"fileType": "Plan", "version": 1, "groundStation": "QGroundControl",
