@@ -157,7 +157,7 @@ def _run_mission(mission: Mission, args: argparse.Namespace) -> int:
     try:
         blackboard.reset()
         root = mission.build()
-        ctx = MissionContext(mission.name, mission.pois, dict(mission.parameters))
+        ctx = MissionContext(mission.name, mission.pois, dict(mission.parameters), mission.document)
         jsonl = None
         if log_file is not None:
             jsonl = JsonLinesLog(log_file)

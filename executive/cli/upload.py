@@ -118,8 +118,9 @@ def run(args: argparse.Namespace) -> int:
                                      bar=sys.stderr.isatty() and not args.json)
         report = outcome.report
         assert report is not None  # this command is in control: something was sent
-        out: dict[str, Any] = {"result": str(report.result), "items": report.items, "seconds": rounded(report.seconds),
-                               "verified": report.verified, "verify_s": rounded(report.verify_s)}
+        out: dict[str, Any] = {"result": str(report.result), "items": report.items, "items_sent": report.items_sent,
+                               "seconds": rounded(report.seconds), "verified": report.verified,
+                               "verify_s": rounded(report.verify_s)}
         if outcome.verify_error:
             out["verify_error"] = outcome.verify_error
         elif report.detail:
@@ -128,9 +129,15 @@ def run(args: argparse.Namespace) -> int:
         link.close()
     if args.json:
         print(json.dumps(out))
-    else:
+    elif outcome.ok or report.items_sent == report.items:
         print(f"upload {out['result']}: {out['items']} items in {out['seconds']} s"
-              + (f", verified in {out['verify_s']} s" if out["verified"] else ""))
+              + (f", verified in {out['verify_s']} s" if out["verified"] else "")
+              + (f"; {outcome.verify_error}" if outcome.verify_error else ""))
+    elif not report.items_sent:
+        print(f"upload {out['result']}: refused at MISSION_COUNT ({out['items']} items), none sent")
+    else:
+        print(f"upload {out['result']}: {report.items_sent} of {out['items']} items sent before it ended, "
+              f"in {out['seconds']} s")
     return EXIT_COMPLETED if outcome.ok else EXIT_ABORTED
 
 

@@ -101,3 +101,4 @@ class UploadReport:
     verified: bool
     verify_s: float | None
     detail: str = ""
+    items_sent: int | None = None  # items the autopilot asked for and was sent (0: refused at MISSION_COUNT)

@@ -302,6 +302,8 @@ class Runner:
             total, reached, unconfirmed = progress.pois_total, progress.pois_reached, progress.pois_unconfirmed
         else:
             pois = self._output("pois")
+            if pois is None and self._mission.document is not None:  # stopped before the PoIs were read
+                pois = self._mission.document.pois
             total, reached, unconfirmed = (len(pois) if pois else 0), 0, ()
         upload = self._output("upload")
         route = self._output("route")

@@ -98,5 +98,5 @@ class UploadAndVerify:
              verify_error: str | None = None) -> UploadOutcome:
         down = self.download
         report = UploadReport(result, len(self.items), self.upload.seconds, verified,
-                              down.seconds if down is not None else None, detail)
+                              down.seconds if down is not None else None, detail, self.upload.done_items)
         return UploadOutcome(ok, report, message, verify_error)

@@ -33,7 +33,15 @@ def test_upload_refused_prints_the_result(make_sim, capsys):
     sim = make_sim(faults=["nack:no_space"])
     code = main(["upload", str(ROOT / "missions" / "survey.yaml"), "--connect", sim_url(sim), "--json"])
     out = json.loads(capsys.readouterr().out)
-    assert code == 1 and out["result"] == "no_space" and out["verified"] is False
+    assert code == 1 and out["result"] == "no_space" and out["verified"] is False and out["items_sent"] == 0
+
+
+def test_a_refused_upload_says_none_was_sent(make_sim, capsys):
+    # Once "upload no_space: 13 items in 0.0006 s", as if 13 had gone up.
+    sim = make_sim(faults=["nack:no_space"])
+    code = main(["upload", str(ROOT / "missions" / "survey.yaml"), "--connect", sim_url(sim)])
+    out = capsys.readouterr().out
+    assert code == 1 and "upload no_space: refused at MISSION_COUNT (13 items), none sent" in out, out
 
 
 def test_bad_mission_is_refused_before_connecting(make_sim, tmp_path, capsys):

@@ -308,3 +308,11 @@ def test_one_parameter_passed_to_subtrees_that_disagree_on_its_default(tmp_path,
     assert code == 2
     assert "t.yaml:2:3: parameter 'w' has no default of its own and its ports disagree" in err, err
     assert "a.yaml parameter wait_s" in err and "b.yaml parameter wait_s" in err
+
+
+def test_a_bad_setting_and_a_bad_parameter_are_both_said_in_one_run(tmp_path, capsys):
+    # Once a wrong tick_hz hid every leaf's port check: the user fixed one error to meet the next.
+    _write(tmp_path, "tree.yaml", TREE_OK)
+    code, err = check(_mission(tmp_path, extra="tick_hz: 0\n", params="  altitude_m: -40\n"), capsys)
+    assert code == 2 and "tick_hz must be a number from 0.1 to 1000" in err, err
+    assert "BuildMission: altitude_m must be a number from 1 to 10000, not -40.0" in err, err

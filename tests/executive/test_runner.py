@@ -62,7 +62,7 @@ class SimClock:
         return False
 
 
-def _runner(root, tick_hz=100.0, jsonl=None, snap=None, clock=None, stop_at=None):
+def _runner(root, tick_hz=100.0, jsonl=None, snap=None, clock=None, stop_at=None, ctx=CTX):
     """A runner on a simulated clock; ``stop_at``: request a stop once that much time has passed."""
     blackboard.reset()
     clock = clock or SimClock()
@@ -73,7 +73,7 @@ def _runner(root, tick_hz=100.0, jsonl=None, snap=None, clock=None, stop_at=None
             runner.request_stop("enough")
         return snap() if snap else snapshot(time=clock.t)
 
-    runner = Runner(root, snapshot_now, FakeVehicle(), CTX, tick_hz=tick_hz, jsonl=jsonl, clock=clock,
+    runner = Runner(root, snapshot_now, FakeVehicle(), ctx, tick_hz=tick_hz, jsonl=jsonl, clock=clock,
                     wait=clock.wait)
     return runner
 
@@ -131,6 +131,16 @@ def test_an_emergency_is_exit_1_and_link_lost_exit_3():
     assert (r.exit_code, r.emergency, r.reason) == (EXIT_ABORTED, "battery_low", "battery_low: because")
     r = _runner(Fire("link_lost")).run()
     assert (r.exit_code, r.result, r.emergency) == (EXIT_NO_LINK, "no_link", "link_lost")
+
+
+def test_an_emergency_before_the_pois_are_read_still_counts_the_missions_pois():
+    from executive.mission.files import MissionDocument
+    from executive.mission.files.document import FileFormat
+    from executive.mission.types import Poi
+    pois = tuple(Poi(-30.07 - i * 1e-3, -51.12) for i in range(10))
+    ctx = MissionContext("m", PoiSource(inline=pois), {}, MissionDocument(None, FileFormat.INLINE, pois))
+    r = _runner(Scripted(running=0), ctx=ctx).run()
+    assert r.pois_total == 10 and r.pois_reached == 0  # once 0: the battery fired before ReadPOIs ran
 
 
 def test_a_stop_during_an_emergency_is_in_the_summarys_reason():

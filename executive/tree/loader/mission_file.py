@@ -122,6 +122,7 @@ def load_mission(path: Path | str, registry: LeafRegistry) -> Mission:
     if not isinstance(name, str) or not name.strip():
         checker.error(v["name"].loc, "name must be a non-empty string")
     tree = None
+    tree_clean = False
     tree_node = v["tree"]
     if not isinstance(tree_node.value, str):
         checker.error(tree_node.loc, "tree must be the path of a tree file")
@@ -130,14 +131,16 @@ def load_mission(path: Path | str, registry: LeafRegistry) -> Mission:
         if not tree_path.exists():
             checker.error(tree_node.loc, f"tree file {tree_node.value} does not exist (looked for {tree_path})")
         else:
+            before_tree = len(checker.errors)
             tree = parse_tree_file(tree_path, ParseContext(registry, checker, ()), None)
+            tree_clean = len(checker.errors) == before_tree
     pois = _parse_pois(v["pois"], path, checker)
     connection = _parse_connection(v.get("connection"), checker)
     tick_hz, autopilot, on_stop = (_top_level(v, port, checker) for port in (TICK_HZ_PORT, AUTOPILOT_PORT,
                                                                                ON_STOP_PORT))
     values: dict[str, Any] = {}
     if tree is not None:
-        values = _bind_parameters(tree, v.get("parameters"), doc, checker, registry)
+        values = _bind_parameters(tree, v.get("parameters"), doc, checker, registry, tree_clean)
     checker.raise_if_any()
     assert tree is not None and pois is not None
     desc = v.get("description")
@@ -155,7 +158,11 @@ def load_mission(path: Path | str, registry: LeafRegistry) -> Mission:
 
 
 def _bind_parameters(tree: TreeSpec, node: Located | None, doc: Located, checker: Checker,
-                     registry: LeafRegistry) -> dict[str, Any]:
+                     registry: LeafRegistry, tree_clean: bool = True) -> dict[str, Any]:
+    """The mission's parameters bound to the tree's, and each leaf's ports checked with them: unless the tree
+    or the parameters themselves have errors (their echoes would bury them), whatever else of the mission is
+    wrong, so that one run says every error."""
+    before = len(checker.errors)
     values: dict[str, Any] = {}
     locs: dict[str, Loc] = {}
     given: dict[str, Located] = {}
@@ -189,10 +196,10 @@ def _bind_parameters(tree: TreeSpec, node: Located | None, doc: Located, checker
                                  f"{tree.path.name} (declared at {decl.loc})")
         else:
             values[name] = decl.default
-    if not checker.errors:
+    if tree_clean and len(checker.errors) == before:
         root = copy_spec(tree.root)
         resolve(root, values, checker, registry, locs)
-        if not checker.errors:
+        if len(checker.errors) == before:
             check_keys(root, registry, checker)
     return values
 
