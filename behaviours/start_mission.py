@@ -5,6 +5,9 @@ from __future__ import annotations
 from behaviours.base import Leaf, Status
 from executive.schema.ports import Port, reads
 
+# ArduCopter disarms a vehicle armed on the ground that does not take off within DISARM_DELAY (10 s by default).
+DISARMED_ITSELF = "an autopilot disarms a vehicle left armed on the ground: ArduCopter after DISARM_DELAY, 10 s"
+
 
 class StartMission(Leaf):
     """Starts the uploaded mission on an armed vehicle.
@@ -45,7 +48,7 @@ class StartMission(Leaf):
         # The HEARTBEAT may not show the arming yet; a disarm after it did is fatal.
         self._seen_armed = self._seen_armed or t.armed
         if self._seen_armed and not t.armed:
-            self.feedback_message = "vehicle disarmed before the mission started"
+            self.feedback_message = f"vehicle disarmed before the mission started ({DISARMED_ITSELF})"
             return Status.FAILURE
         if self.timed_out(self._started, self.p.timeout_s, f"no answer to {self._request.name}"):
             return Status.FAILURE
@@ -55,6 +58,8 @@ class StartMission(Leaf):
         if not req.accepted:
             what = self.vehicle.modes.mission if self._step == "mode" else "MISSION_START"
             self.feedback_message = f"{what} refused: {req.result.name if req.result is not None else '?'}"
+            if not t.armed:  # the HEARTBEAT may never have shown the arming: say what the refusal most likely means
+                self.feedback_message += f"; the vehicle is not armed ({DISARMED_ITSELF})"
             return Status.FAILURE
         if self._step == "mode":
             self._step = "start"

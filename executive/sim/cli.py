@@ -6,6 +6,7 @@ import argparse
 import hashlib
 import signal
 import sys
+import threading
 from types import FrameType
 
 from executive.schema.ports import Port, option
@@ -86,6 +87,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--full-telemetry", action="store_true",
                    help="stream every message ArduCopter would, ~450 messages/s in all (a load test)")
     p.add_argument("--duration", type=float, default=None, metavar="S", help="stop after S wall seconds")
+    p.add_argument("--exit-with-stdin", action="store_true",
+                   help="stop when stdin closes (the parent that started it, --sim, has ended, even killed)")
 
 
 # Simulated seconds: ArduCopter SITL takes ~40 s to a position; PX4 SITL is ready within ~4 s.
@@ -156,5 +159,10 @@ def run(args: argparse.Namespace) -> int:
 
     signal.signal(signal.SIGTERM, stop)
     signal.signal(signal.SIGINT, stop)
+    if args.exit_with_stdin:
+        def watch_parent() -> None:
+            sys.stdin.buffer.read()  # returns at end of file: the parent's end of the pipe is closed
+            sim.stop()
+        threading.Thread(target=watch_parent, name="sim-parent-watch", daemon=True).start()
     sim.run(args.duration)
     return 0

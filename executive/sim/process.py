@@ -14,8 +14,10 @@ class SimProcess:
 
     def __init__(self, args: list[str], start_timeout_s: float = 10.0):
         where = [] if "--pty" in args else ["--listen", "udpin:127.0.0.1:0"]
-        self.proc = subprocess.Popen([sys.executable, "-m", "executive.sim", *where, *args],
-                                     stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        # Its stdin is a pipe from this process: when this process ends, even by SIGKILL, the pipe closes and
+        # the simulator stops (--exit-with-stdin), never left running on its own.
+        self.proc = subprocess.Popen([sys.executable, "-m", "executive.sim", *where, "--exit-with-stdin", *args],
+                                     stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
         line = self._first_line(start_timeout_s)
         if line.startswith("pty /dev/"):  # --pty: the device to open as a serial port
             self.listen = self.url = line.split()[1].rstrip(":")

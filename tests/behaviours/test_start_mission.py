@@ -64,3 +64,16 @@ def test_terminate_cancels(board):
     req = board.vehicle.last
     b.stop(Status.INVALID)
     assert req.cancelled
+
+
+def test_a_refusal_while_disarmed_says_the_vehicle_disarmed_itself(board):
+    # At speed-up 20 with 20 % loss, ArduCopter's idle disarm came before MISSION_START; the summary said only
+    # "MISSION_START refused: FAILED".
+    b = StartMission()
+    board.tick(b)  # the HEARTBEAT never showed the arming
+    board.vehicle.last.finish(ACCEPTED)
+    board.tick(b)
+    board.vehicle.last.finish(FAILED)
+    assert board.tick(b) == Status.FAILURE
+    assert "MISSION_START refused: FAILED; the vehicle is not armed" in b.feedback_message
+    assert "DISARM_DELAY" in b.feedback_message

@@ -64,3 +64,53 @@ def test_run_with_sim_flies_the_mission():
     assert proc.returncode == 0, proc.stderr
     summary = json.loads(proc.stdout)
     assert summary["result"] == "completed" and summary["pois_reached"] == 4
+
+
+def _children(pid):
+    from pathlib import Path
+    out = []
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rsplit(")", 1)[1].split()
+        except OSError:
+            continue
+        if int(fields[1]) == pid:  # ppid
+            out.append(int(stat.parent.name))
+    return out
+
+
+def _running(pid):
+    try:
+        with open(f"/proc/{pid}/stat") as f:
+            return f.read().rsplit(")", 1)[1].split()[0] not in ("Z", "X")
+    except OSError:
+        return False
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc to find the simulator child")
+def test_the_simulator_child_dies_with_a_killed_parent():
+    # Once, after kill -9 of `bt-exec ... --sim`, the simulator ran on forever.
+    import os
+    import time
+    run = subprocess.Popen([sys.executable, "-m", "executive.cli", "run", "missions/survey.yaml", "--sim"],
+                           stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, cwd=ROOT)
+    children = []
+    try:
+        deadline = time.monotonic() + 30
+        while not children and time.monotonic() < deadline:
+            children = _children(run.pid)
+            time.sleep(0.1)
+        assert children, "no simulator child"
+        time.sleep(3)  # flying: the simulator has said all it says on its pipes
+        run.kill()
+        run.wait()
+        deadline = time.monotonic() + 10
+        while time.monotonic() < deadline and any(_running(c) for c in children):
+            time.sleep(0.1)
+        assert not [c for c in children if _running(c)], "the simulator outlived its killed parent"
+    finally:
+        if run.poll() is None:
+            run.kill()
+        for c in children:
+            if _running(c):
+                os.kill(c, signal.SIGKILL)

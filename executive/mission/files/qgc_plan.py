@@ -117,7 +117,7 @@ def _home(path: Path, mission: dict[str, Any], prefix: str) -> SourceItem | None
     home = mission.get("plannedHomePosition")
     if home is None:
         return None
-    at = where(path, mission, f"{prefix}plannedHomePosition")
+    at = where(path, mission, f"{prefix}plannedHomePosition", key="plannedHomePosition")
     if (not isinstance(home, list) or len(home) != 3 or
             not all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in home)):
         raise SchemaError(at, "plannedHomePosition must be [lat, lon, alt]")

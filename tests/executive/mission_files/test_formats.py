@@ -245,3 +245,13 @@ def test_written_files_read_back_identically(tmp_path, name):
 def test_writing_an_unknown_suffix_is_refused(tmp_path):
     with pytest.raises(ValueError, match="expected .waypoints, .txt, .plan"):
         write_mission_file(tmp_path / "x.kml", [], None)
+
+
+def test_a_bad_planned_home_is_reported_at_its_own_line(tmp_path):
+    text = json.dumps(_plan([_simple(16, [0, 0, 0, None, -30.07, -51.11, 40])], plannedHomePosition=[-30.07]),
+                      indent=4)
+    line = next(n for n, row in enumerate(text.splitlines(), start=1) if '"plannedHomePosition"' in row)
+    mission_line = next(n for n, row in enumerate(text.splitlines(), start=1) if '"mission"' in row)
+    assert line != mission_line
+    msg = _refused(_write(tmp_path, "m.plan", text))
+    assert f"m.plan:{line}: mission.plannedHomePosition" in msg and "must be [lat, lon, alt]" in msg, msg
