@@ -6,7 +6,7 @@ import logging
 
 from behaviours.base import Leaf, Status
 from executive.mission.files import MissionDocument
-from executive.mission.route.estimate import RouteParameters, battery_shortfall, beyond_fence
+from executive.mission.route.estimate import RouteParameters, battery_shortfall, beyond_fence, far_pois_hint
 from executive.mission.route.solver import METHODS, RoutePlan
 from executive.mission.route.worker import RoutePlanning
 from executive.mission.types import Poi
@@ -107,7 +107,7 @@ class PlanRoute(Leaf):
             return Status.SUCCESS
         short = battery_shortfall(route, charge, self.p.battery_reserve_pct)
         if short:
-            self.feedback_message = short
+            self.feedback_message = short + far_pois_hint(ordered, self._start_point)
             return Status.FAILURE
         self.feedback_message = f"{about}; battery {charge:.0f} %"
         return Status.SUCCESS
@@ -133,6 +133,7 @@ class PlanRoute(Leaf):
             self.feedback_message = outside
             return Status.FAILURE
         self._count = len(pois)
+        self._start_point = start
         self._planning = RoutePlanning(pois, start, params, keep_order=self.optional("file_mission") is not None)
         self.feedback_message = f"planning a route over {len(pois)} PoIs"
         return Status.RUNNING

@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import argparse
+import sys
+from pathlib import Path
 from typing import Any
 
 from executive.cli.flight import build_params
@@ -28,6 +30,11 @@ def run(args: argparse.Namespace) -> int:
     code = 0
     registry = leaves()
     for path in args.files:
+        if Path(path).suffix.lower() not in (".yaml", ".yml") and _is_poi_file(path):
+            print(f"{path}: a PoI or mission file, not a mission or tree YAML: `bt-exec show {path}` reads and "
+                  f"checks it; a mission flies it with pois: {{file: {Path(path).name}}}", file=sys.stderr)
+            code = EXIT_BAD_INPUT
+            continue
         try:
             loaded = load_any(path, registry)
         except Problems as exc:
@@ -42,6 +49,11 @@ def run(args: argparse.Namespace) -> int:
             for note in autopilot_notes(loaded):
                 print(f"{path}: note: {note}")
     return code
+
+
+def _is_poi_file(path: str) -> bool:
+    from executive.mission.files import SUFFIXES
+    return Path(path).suffix.lower() in SUFFIXES
 
 
 def autopilot_notes(mission: Mission) -> list[str]:

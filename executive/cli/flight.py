@@ -73,7 +73,7 @@ def items_for(source: Any, vehicle: Vehicle, snapshot: Snapshot, args: argparse.
 
     from executive.mission.builder import BuildParameters
     from executive.mission.flight_plan import plan_flight
-    from executive.mission.route.estimate import battery_shortfall
+    from executive.mission.route.estimate import battery_shortfall, far_pois_hint
     from executive.vehicle.readiness import take_off_point
     t = snapshot
     start = take_off_point(t)
@@ -98,5 +98,5 @@ def items_for(source: Any, vehicle: Vehicle, snapshot: Snapshot, args: argparse.
         else:
             short = battery_shortfall(flight.route, charge, route.battery_reserve_pct)
             if short:
-                raise ValueError(short)
+                raise ValueError(short + (far_pois_hint(flight.pois, start) if start else ""))
     return list(flight.plan.items)

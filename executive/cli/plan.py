@@ -20,6 +20,7 @@ from executive.cli.show import item_line
 from executive.schema.yaml_source import Problems
 from executive.tree.loader.mission_file import load_mission
 from executive.tree.outcome import EXIT_BAD_INPUT, EXIT_COMPLETED
+from executive.tree.registry import LeafRole
 
 NAME = "plan"
 
@@ -79,6 +80,14 @@ def run(args: argparse.Namespace) -> int:
         print(f"{mission.path}: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
     rows = flight.item_rows()
+    route_params = mission.parameters_of(LeafRole.PLAN_ROUTE)
+    if flight.route is not None and route_params is not None:
+        from executive.mission.route.estimate import RouteParameters, battery_shortfall, far_pois_hint
+        reserve = RouteParameters.from_ports(route_params).battery_reserve_pct
+        short = battery_shortfall(flight.route, 100.0, reserve)  # even on a full pack
+        if short:
+            notes.append(f"{short.replace('not enough battery', 'not enough battery on a full pack')}: a flight "
+                         f"refuses it" + far_pois_hint(flight.pois, start))
     from executive.autopilots.capacity import capacity_note
     too_many = capacity_note(len(rows) + (0 if rows and rows[0][1] == "home" else 1), autopilot)
     if too_many:

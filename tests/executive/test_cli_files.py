@@ -166,3 +166,28 @@ def test_plan_says_when_the_mission_is_more_than_arducopter_stores(capsys, tmp_p
     assert any("more than ArduCopter 4.1 SITL stores (650)" in note for note in out["notes"]), out["notes"]
     code, out, err = _json(capsys, "plan", str(_csv_mission(tmp_path, 700)), "--json", "--autopilot", "px4")
     assert code == 0 and not [n for n in out["notes"] if "stores" in n], out["notes"]
+
+
+def test_check_of_a_poi_file_points_to_show(capsys, tmp_path):
+    p = tmp_path / "pois.csv"
+    p.write_text("lat,lon\n-30.07,-51.12\n")
+    assert main(["check", str(p)]) == 2
+    assert f"`bt-exec show {p}` reads and checks it" in capsys.readouterr().err
+
+
+def test_a_poi_with_latitude_and_longitude_swapped_gets_the_hint(capsys, tmp_path):
+    from executive.mission.geodesy import swapped_hint
+    assert "latitude and longitude swapped? as -30.0700000, -51.1200000" in swapped_hint(-51.12, -30.07, -30.07, -51.12)
+    assert swapped_hint(-33.87, 151.21, -30.07, -51.12) == ""  # far, but Sydney is no swap of Porto Alegre
+    assert swapped_hint(-30.08, -51.12, -30.07, -51.12) == ""  # near
+    (tmp_path / "p.csv").write_text("lat,lon\n-51.1200,-30.0700\n-51.1210,-30.0710\n")  # the columns swapped
+    m = tmp_path / "m.yaml"
+    m.write_text(f"name: swapped\ntree: {ROOT / 'trees' / 'survey.yaml'}\npois: {{file: p.csv}}\n"
+                 f"parameters: {{altitude_m: 30}}\n")
+    code, out, err = _json(capsys, "plan", str(m), "--json", "--home=-30.07,-51.12")
+    assert code == 0, err
+    note = next(n for n in out["notes"] if "not enough battery on a full pack" in n)
+    assert "a flight refuses it; PoI 1" in note and "latitude and longitude swapped?" in note, note
+    m.write_text(m.read_text().replace("altitude_m: 30", "altitude_m: 30, max_distance_m: 1000"))
+    code, out, err = _json(capsys, "plan", str(m), "--json", "--home=-30.07,-51.12")
+    assert code == 2 and "beyond max_distance_m 1000 m; latitude and longitude swapped?" in err, err

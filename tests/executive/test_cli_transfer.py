@@ -263,3 +263,13 @@ def test_upload_of_a_files_own_items_needs_no_home(make_sim, tmp_path, capsys):
                    "3\t0\t3\t20\t0\t0\t0\t0\t0\t0\t0\t1\n")
     code = main(["upload", str(wpl), "--connect", sim_url(sim), "--standby-timeout", "0.5", "--json"])
     assert code == 0 and json.loads(capsys.readouterr().out)["items"] == 4
+
+
+def test_upload_refuses_a_swapped_csv_and_says_it_looks_swapped(make_sim, tmp_path, capsys):
+    # Once a CSV with its columns the wrong way round (2,916 km away) uploaded, verified, exit 0.
+    sim = make_sim()
+    mission = _mission(tmp_path, [(-51.1185, -30.0735), (-51.1190, -30.0730)], max_distance_m=0)
+    code = main(["upload", str(mission), "--connect", sim_url(sim)])
+    err = capsys.readouterr().err
+    assert code == 2 and "not enough battery" in err and "latitude and longitude swapped?" in err, err
+    assert not _mission_counts(sim)

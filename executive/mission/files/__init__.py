@@ -72,6 +72,11 @@ def _read(path: Path, data: bytes, fmt: FileFormat) -> MissionDocument:
     if not data:
         raise SchemaError(f"{path}", f"empty file; expected one of: {_formats_list()}")
     text = _text(data)
+    other = _other_encoding(data) if text is None else None
+    if other is not None:
+        encoding, line = other
+        raise SchemaError(f"{path}:{line}", f"text in {encoding}, not UTF-8: save it as UTF-8 (a spreadsheet's "
+                                            f"\"CSV UTF-8\", a text editor's encoding UTF-8) and read it again")
     if fmt in binary_poi.LAYOUTS:
         if text is not None:
             raise SchemaError(f"{path}:1", f"is text ({detect_format(path, text, strict=False)}), not binary "
@@ -92,6 +97,39 @@ def _read(path: Path, data: bytes, fmt: FileFormat) -> MissionDocument:
     if fmt == FileFormat.PLAN:
         return qgc_plan.read(path, text, doc)
     return geojson.read(path, text, doc)
+
+
+def _other_encoding(data: bytes) -> tuple[str, int] | None:
+    """(the encoding, the line of the first byte UTF-8 cannot take) of text that is not UTF-8, or None.
+
+    UTF-16 (a spreadsheet's "Unicode text") is told by its byte-order mark or by the zero byte beside every
+    ASCII letter; Windows-1252 / Latin-1 (Excel's plain CSV on Windows) by being ASCII text but for a few
+    bytes above 127."""
+    if data[:2] in (b"\xff\xfe", b"\xfe\xff"):
+        codec = "utf-16"
+    elif len(data) >= 8 and data[1:64:2].count(0) >= 0.9 * len(data[1:64:2]):
+        codec = "utf-16-le"
+    elif len(data) >= 8 and data[0:64:2].count(0) >= 0.9 * len(data[0:64:2]):
+        codec = "utf-16-be"
+    else:
+        codec = ""
+    if codec:
+        try:
+            text = data.decode(codec)
+        except UnicodeDecodeError:
+            text = ""
+        if text and sum(c.isprintable() or c in "\r\n\t\ufeff" for c in text) >= 0.98 * len(text):
+            return "UTF-16", 1
+    if b"\x00" in data:
+        return None
+    ascii_text = sum(32 <= b < 127 or b in (9, 10, 13) for b in data)
+    if ascii_text < 0.9 * len(data):
+        return None
+    try:
+        data.decode("utf-8")
+        return None
+    except UnicodeDecodeError as exc:
+        return "Windows-1252 or Latin-1", data[:exc.start].count(b"\n") + 1
 
 
 def _text(data: bytes) -> str | None:

@@ -18,7 +18,7 @@ from executive.mission.files.document import (
     MissionDocument,
     SourceItem,
 )
-from executive.mission.geodesy import distance_m
+from executive.mission.geodesy import distance_m, swapped_hint
 from executive.mission.types import Poi, PoiUse
 from executive.schema.yaml_source import SchemaError
 
@@ -127,7 +127,8 @@ def _distances(points: list[_Point], doc: MissionDocument, limits: Limits) -> li
             d = distance_m(*home, p.lat, p.lon)
             if d > radius:
                 errors.append(SchemaError(p.where or "pois", f"{p.label} at {p.lat:.7f}, {p.lon:.7f} is {d:.0f} m "
-                                          f"from home ({doc.home.where}), beyond max_distance_m {radius:g} m"))
+                                          f"from home ({doc.home.where}), beyond max_distance_m {radius:g} m"
+                                          + swapped_hint(p.lat, p.lon, *home)))
         return errors
     # No home in the file: two points farther apart than the fence's diameter cannot both be inside it.
     if len(points) > 400:  # the pairwise check is quadratic; the flight-time check still holds every point
@@ -135,6 +136,7 @@ def _distances(points: list[_Point], doc: MissionDocument, limits: Limits) -> li
     a, b, d = max(((a, b, distance_m(a.lat, a.lon, b.lat, b.lon)) for a, b in itertools.combinations(points, 2)),
                   key=lambda t: t[2], default=(None, None, 0.0))
     if a is not None and b is not None and d > 2 * radius:
+        hint = swapped_hint(b.lat, b.lon, a.lat, a.lon) or swapped_hint(a.lat, a.lon, b.lat, b.lon)
         return [SchemaError(b.where or "pois", f"{b.label} is {d:.0f} m from {a.label} ({a.where}): no home "
-                                               f"keeps both within max_distance_m {radius:g} m")]
+                                               f"keeps both within max_distance_m {radius:g} m" + hint)]
     return []

@@ -255,3 +255,15 @@ def test_a_bad_planned_home_is_reported_at_its_own_line(tmp_path):
     assert line != mission_line
     msg = _refused(_write(tmp_path, "m.plan", text))
     assert f"m.plan:{line}: mission.plannedHomePosition" in msg and "must be [lat, lon, alt]" in msg, msg
+
+
+@pytest.mark.parametrize("data, encoding, line", [
+    ("lat,lon\n-30.07,-51.12\n".encode("utf-16"), "UTF-16", 1),  # a spreadsheet's "Unicode text"
+    ("lat,lon\n-30.07,-51.12\n".encode("utf-16-le"), "UTF-16", 1),
+    ("name,lat,lon\nS\u00e3o Jo\u00e3o,-30.07,-51.12\n".encode("cp1252"), "Windows-1252 or Latin-1", 2),
+])
+def test_text_in_another_encoding_says_so_and_to_save_it_as_utf8(tmp_path, data, encoding, line):
+    # Once "binary, but not a .poi file", or a raw codec error.
+    p = _write(tmp_path, "p.csv", data)
+    msg = _refused(p)
+    assert msg.startswith(f"{p}:{line}: text in {encoding}, not UTF-8: save it as UTF-8"), msg
