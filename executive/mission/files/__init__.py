@@ -11,7 +11,7 @@ from __future__ import annotations
 import logging
 from pathlib import Path
 
-from executive.mission.files import binary_poi, csv_pois, geojson, qgc_plan, wpl
+from executive.mission.files import binary_poi, csv_pois, geojson, kml, qgc_plan, wpl
 from executive.mission.files.document import FenceShape, FileFormat, MissionDocument, SourceItem, pois_from_items
 from executive.mission.types import Poi
 from executive.schema.json_source import load_json
@@ -25,12 +25,13 @@ FORMATS = {  # the formats a mission or --format can name
     FileFormat.WPL: "QGC WPL 110 text (.waypoints, .txt) from Mission Planner, QGroundControl or MAVProxy",
     FileFormat.PLAN: "QGroundControl .plan JSON (and its older .mission JSON)",
     FileFormat.GEOJSON: "GeoJSON Point, MultiPoint and LineString features",
+    FileFormat.KML: "KML or KMZ (Google Earth): Placemarks' Points, LineStrings and gx:Tracks",
 }
 MISSION_FORMATS = (FileFormat.WPL, FileFormat.PLAN)
 # What a name suggests, when the content alone does not decide.
 SUFFIXES = {".poi": FileFormat.FLOAT64, ".csv": FileFormat.CSV, ".waypoints": FileFormat.WPL, ".txt": FileFormat.WPL,
             ".plan": FileFormat.PLAN, ".mission": FileFormat.PLAN, ".geojson": FileFormat.GEOJSON,
-            ".json": FileFormat.GEOJSON}
+            ".json": FileFormat.GEOJSON, ".kml": FileFormat.KML, ".kmz": FileFormat.KML}
 log = logging.getLogger("bt_exec.files")
 DUPLICATE_M = 0.01  # consecutive PoIs closer than this are one PoI (MISSION_ITEM_INT resolves about 1 cm)
 
@@ -71,6 +72,8 @@ def read_mission_file(path: Path | str, fmt: FileFormat | str = FileFormat.AUTO)
 def _read(path: Path, data: bytes, fmt: FileFormat) -> MissionDocument:
     if not data:
         raise SchemaError(f"{path}", f"empty file; expected one of: {_formats_list()}")
+    if data.startswith(kml.ZIP_MAGIC) and fmt in (FileFormat.AUTO, FileFormat.KML):
+        return kml.read_kmz(path, data)
     text = _text(data)
     other = _other_encoding(data) if text is None else None
     if other is not None:
@@ -93,6 +96,8 @@ def _read(path: Path, data: bytes, fmt: FileFormat) -> MissionDocument:
         return wpl.read(path, text)
     if fmt == FileFormat.CSV:
         return csv_pois.read(path, text)
+    if fmt == FileFormat.KML:
+        return kml.read(path, text)
     doc = load_json(path, text)
     if fmt == FileFormat.PLAN:
         return qgc_plan.read(path, text, doc)
@@ -160,6 +165,8 @@ def detect_format(path: Path, text: str, strict: bool = True) -> str:
     stripped = text.lstrip()
     if wpl.is_wpl(text):
         return FileFormat.WPL
+    if kml.is_kml(text):
+        return FileFormat.KML
     if stripped.startswith(("{", "[")):
         if not strict:
             return "JSON"

@@ -72,6 +72,7 @@ class FileFormat(StrEnum):
     WPL = "wpl"
     PLAN = "plan"
     GEOJSON = "geojson"
+    KML = "kml"  # and KMZ, its zip
     INLINE = "inline"  # the mission file's own list: never a file's
 
 

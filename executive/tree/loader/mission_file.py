@@ -75,7 +75,7 @@ MISSION_KEYS = {
     "name": "the mission's name",
     "description": "text",
     "tree": "a tree file, relative to this file",
-    "pois": "{file: PATH, format: auto|float64|float32|csv|wpl|plan|geojson, use: pois|mission} "
+    "pois": "{file: PATH, format: auto|float64|float32|csv|wpl|plan|geojson|kml, use: pois|mission} "
             "or a list of [lat, lon] / {lat, lon, alt, hold_s, name, photo}",
     "parameters": "values for the tree's parameters",
     "connection": "{url, baud, source_system, source_component, target_system, link_timeout_s, connect_timeout_s}",

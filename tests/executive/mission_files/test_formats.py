@@ -267,3 +267,69 @@ def test_text_in_another_encoding_says_so_and_to_save_it_as_utf8(tmp_path, data,
     p = _write(tmp_path, "p.csv", data)
     msg = _refused(p)
     assert msg.startswith(f"{p}:{line}: text in {encoding}, not UTF-8: save it as UTF-8"), msg
+
+
+# -- KML and KMZ -------------------------------------------------------------------
+KML = """<?xml version="1.0" encoding="UTF-8"?>
+<kml xmlns="http://www.opengis.net/kml/2.2" xmlns:gx="http://www.google.com/kml/ext/2.2">
+<Document>
+  <Placemark>
+    <name>tower</name>
+    <ExtendedData><Data name="hold_s"><value>4</value></Data><Data name="photo"><value>true</value></Data></ExtendedData>
+    <Point><altitudeMode>relativeToGround</altitudeMode><coordinates>-51.1194,-30.0724,35</coordinates></Point>
+  </Placemark>
+  <Placemark>
+    <name>line</name>
+    <LineString>
+      <coordinates>
+        -51.1185,-30.0724,0
+        -51.1176,-30.0724,0 -51.1176,-30.0732,0
+      </coordinates>
+    </LineString>
+  </Placemark>
+  <Placemark><name>high</name><Point><altitudeMode>absolute</altitudeMode>
+    <coordinates>-51.1170,-30.0740,120</coordinates></Point></Placemark>
+  <Placemark><gx:Track><gx:coord>-51.1160 -30.0741 0</gx:coord><gx:coord>-51.1150 -30.0742 0</gx:coord></gx:Track>
+  </Placemark>
+</Document>
+</kml>
+"""
+
+
+def test_kml_placemarks_are_pois_with_their_names_lines_and_data(tmp_path):
+    doc = read_mission_file(_write(tmp_path, "p.kml", KML))
+    assert doc.format == "kml"
+    assert [(p.lat, p.lon) for p in doc.pois] == [(-30.0724, -51.1194), (-30.0724, -51.1185), (-30.0724, -51.1176),
+                                                  (-30.0732, -51.1176), (-30.074, -51.117), (-30.0741, -51.116),
+                                                  (-30.0742, -51.115)]
+    tower, first, second, third, high = doc.pois[:5]
+    assert (tower.name, tower.alt, tower.hold_s, tower.photo) == ("tower", 35.0, 4.0, True)
+    assert (first.name, first.alt, third.name) == ("line 1", None, "line 3")  # clampToGround: no altitude kept
+    assert [p.where.rsplit(":", 1)[1] for p in doc.pois[:5]] == ["7", "13", "14", "14", "19"]
+    assert high.alt is None and any("p.kml:19: altitude 120 m (absolute) is not above home" in n for n in doc.notes)
+
+
+def test_a_kmz_is_read_as_its_kml(tmp_path):
+    import io
+    import zipfile
+    buf = io.BytesIO()
+    with zipfile.ZipFile(buf, "w") as z:
+        z.writestr("doc.kml", KML)
+        z.writestr("files/icon.png", b"\x89PNG")
+    doc = read_mission_file(_write(tmp_path, "p.kmz", buf.getvalue()))
+    assert len(doc.pois) == 7 and doc.pois[0].where.endswith("p.kmz!doc.kml:7")
+
+
+@pytest.mark.parametrize("change, line, words", [
+    (("<Point><altitudeMode>absolute</altitudeMode>", "<Polygon><outerBoundaryIs><LinearRing>"
+      "<coordinates>-51.1,-30.0 -51.2,-30.0 -51.2,-30.1 -51.1,-30.0</coordinates></LinearRing></outerBoundaryIs>"
+      "</Polygon><Point><altitudeMode>absolute</altitudeMode>"), 18, "Polygon: PoIs are Points or a LineString's"),
+    (("-51.1176,-30.0732,0", "-51.1176;-30.0732"), 14, "coordinates '-51.1176;-30.0732': expected lon,lat"),
+    (("-51.1185,-30.0724,0", "-51.1185,-95.0724,0"), 13, "latitude -95.0724 is outside"),
+    (("<name>line</name>", "<name>line</nam>"), 10, "not valid KML (XML): mismatched tag"),
+    (("<value>4</value>", "<value>soon</value>"), 6, "ExtendedData hold_s 'soon': expected a number"),
+])
+def test_bad_kml_is_refused_at_its_line(tmp_path, change, line, words):
+    p = _write(tmp_path, "p.kml", KML.replace(*change))
+    msg = _refused(p)
+    assert f"{p}:{line}" in msg and words in msg, msg

@@ -18,12 +18,17 @@ OWN_GEOJSON = json.dumps({"type": "FeatureCollection", "features": [
      "geometry": {"type": "Point", "coordinates": [-51.11, -30.07]}},
     {"type": "Feature", "properties": {"hold_s": 3},
      "geometry": {"type": "LineString", "coordinates": [[-51.14, -30.10], [-51.15, -30.11]]}}]}).encode()
+OWN_KML = (b'<?xml version="1.0" encoding="UTF-8"?>\n<kml xmlns="http://www.opengis.net/kml/2.2"><Document>\n'
+           b'<Placemark><name>mast</name><ExtendedData><Data name="alt"><value>30</value></Data></ExtendedData>\n'
+           b'<Point><coordinates>-51.11,-30.07,0</coordinates></Point></Placemark>\n'
+           b'<Placemark><LineString><altitudeMode>relativeToGround</altitudeMode><coordinates>\n'
+           b'-51.14,-30.10,20 -51.15,-30.11,20\n</coordinates></LineString></Placemark></Document></kml>\n')
 INSERTS = [b"null", b"\t", b"\n", b"\r\n", b"-", b"9999", b"nan", b"1e400", b"[", b"}", b'"', b",", b"\xff", b"\x00"]
 VALUES = [None, 0, -1, 1e308, "x", [], {}, [1], [None, None], True, 5001, {"type": "SimpleItem"}, [[1, 2]]]
 
 
 def _sources():
-    own = [("own.csv", OWN_CSV), ("own.geojson", OWN_GEOJSON)]
+    own = [("own.csv", OWN_CSV), ("own.geojson", OWN_GEOJSON), ("own.kml", OWN_KML)]
     real = [(p.name, p.read_bytes()) for p in sorted(REAL.rglob("*")) if p.is_file() and p.suffix != ".md"] \
         if REAL.is_dir() else []
     return own + real
