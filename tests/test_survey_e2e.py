@@ -30,13 +30,13 @@ def survey_with(tmp_path, **params):
     return path
 
 
-def fly(make_sim, tmp_path, faults=(), speedup=20, mission="survey.yaml", **cfg):
+def fly(make_sim, tmp_path, faults=(), speedup=20, mission="survey.yaml", args=(), log="run.jsonl", **cfg):
     cfg.setdefault("gps_delay_s", 20)
     cfg.setdefault("prearm_s", 5)
     sim = make_sim(faults=faults, speedup=speedup, **cfg)
-    log = tmp_path / "run.jsonl"
+    log = tmp_path / log
     proc = subprocess.run([sys.executable, "-m", "executive.cli", "run", str(ROOT / "missions" / mission),
-                           "--connect", sim_url(sim), "--json", "--log", str(log)],
+                           "--connect", sim_url(sim), "--json", "--log", str(log), *args],
                           capture_output=True, text=True, timeout=110, cwd=ROOT)
     sim.stop()
     summary = json.loads(proc.stdout.strip().splitlines()[-1])
@@ -430,3 +430,49 @@ def test_watch_draws_on_a_terminal_and_stays_out_of_a_pipe(make_sim, tmp_path):
     assert 5 < frames < ticks  # redrawn on changes, not on every tick
     assert "MonitorMission" in screen and "PoIs 10/10" in screen and "mode AUTO | ARMED" in screen
     assert proc.stderr.count(b" INFO ") <= 2  # past the connection, the view says what the INFO lines would
+
+
+def test_resume_after_a_battery_rtl_flies_only_the_pois_left_on_a_new_pack(make_sim, tmp_path):
+    import struct
+    code, first, _, _ = fly(make_sim, tmp_path, faults=["battery:20@100"], log="first.jsonl")
+    assert code == 1 and first["emergency"] == "battery_low" and 0 < first["pois_reached"] < 10, first
+    done = first["pois_done"]
+    assert done == list(range(1, len(done) + 1))  # the route flies the PoIs in their order
+    code, second, trace, err = fly(make_sim, tmp_path, args=["--resume", str(tmp_path / "first.jsonl")],
+                                   log="second.jsonl")
+    assert code == 0 and second["result"] == "completed", (second, err[-2000:])
+    assert second["pois_total"] == second["pois_reached"] == 10 - len(done)
+    assert second["pois_done"] == list(range(1, 11)) and second["resumed_from"].endswith("first.jsonl")
+    assert f"PoIs 1-{len(done)} reached; flying the {10 - len(done)} of 10 left: {len(done) + 1}-10" in err, err
+    assert sorted(second["route"]["order"]) == list(range(len(done) + 1, 11))  # numbered as in the file
+    # What went up is exactly the PoIs left: every waypoint of the upload is one of them, and all of them are.
+    raw = (ROOT / "missions" / "path.poi").read_bytes()
+    pois = [struct.unpack_from("<dd", raw, 16 * i) for i in range(len(raw) // 16)]
+    sent = {(round(r["fields"]["x"] / 1e7, 6), round(r["fields"]["y"] / 1e7, 6)) for r in trace
+            if r.get("dir") == "in" and r["type"] == "MISSION_ITEM_INT" and r["fields"]["command"] == 16
+            and r["fields"]["seq"] > 0}  # seq 0: ArduPilot's home
+    assert sent == {(round(lat, 6), round(lon, 6)) for lat, lon in pois[len(done):]}
+    # And a third resume, from the second flight, has nothing left to fly.
+    proc = subprocess.run([sys.executable, "-m", "executive.cli", "run", str(ROOT / "missions" / "survey.yaml"),
+                           "--resume", str(tmp_path / "second.jsonl"), "--json"], capture_output=True, text=True,
+                          timeout=60, cwd=ROOT)
+    summary = json.loads(proc.stdout.strip().splitlines()[-1])
+    assert proc.returncode == 0 and "nothing left to fly" in summary["reason"], summary
+
+
+def test_resume_refuses_a_log_of_other_pois(tmp_path):
+    import yaml
+    log = tmp_path / "other.jsonl"
+    log.write_text(json.dumps({"t": 0, "tick": 0, "header": {"mission": "Campus do Vale survey",
+                                                            "pois_digest": "0123456789abcdef"}}) + "\n")
+    proc = subprocess.run([sys.executable, "-m", "executive.cli", "run", str(ROOT / "missions" / "survey.yaml"),
+                           "--resume", str(log)], capture_output=True, text=True, timeout=60, cwd=ROOT)
+    assert proc.returncode == 2 and "the flight's PoIs are not Campus do Vale survey's PoIs now" in proc.stderr
+    doc = yaml.safe_load((ROOT / "missions" / "inspect.yaml").read_text())
+    proc = subprocess.run([sys.executable, "-m", "executive.cli", "run", str(ROOT / "missions" / "inspect.yaml"),
+                           "--resume", str(log)], capture_output=True, text=True, timeout=60, cwd=ROOT)
+    assert proc.returncode == 2 and f"a flight of mission 'Campus do Vale survey', not {doc['name']!r}" in proc.stderr
+    log.write_text("not json\n{}\n")
+    proc = subprocess.run([sys.executable, "-m", "executive.cli", "run", str(ROOT / "missions" / "survey.yaml"),
+                           "--resume", str(log)], capture_output=True, text=True, timeout=60, cwd=ROOT)
+    assert proc.returncode == 2 and f"{log}:1: not a JSON line: not a bt-exec flight log" in proc.stderr

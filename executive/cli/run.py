@@ -24,12 +24,12 @@ from executive.cli.options import (
 )
 from executive.cli.paths import flight_log_path, unwritable
 from executive.schema.ports import option
-from executive.schema.yaml_source import Problems
+from executive.schema.yaml_source import Problems, SchemaError
 from executive.tree import blackboard
 from executive.tree.blackboard import MissionContext
 from executive.tree.flight_log import JsonLinesLog
 from executive.tree.loader.mission_file import TICK_HZ_PORT, Mission, load_mission
-from executive.tree.outcome import EXIT_BAD_INPUT, EXIT_NO_LINK, LinkTally, Outcome, RunResult
+from executive.tree.outcome import EXIT_BAD_INPUT, EXIT_COMPLETED, EXIT_NO_LINK, LinkTally, Outcome, RunResult
 from executive.tree.runner import Runner
 from executive.vehicle.mavlink_vehicle import Vehicle
 
@@ -57,6 +57,9 @@ def add_parser(sub: Any) -> argparse.ArgumentParser:
     p.add_argument("--watch", action="store_true",
                    help="a live view in the terminal: the tree with statuses and a status line (not when "
                         "stdout is no terminal)")
+    p.add_argument("--resume", metavar="LOG.jsonl",
+                   help="fly only the PoIs the flight of this --log did not reach (after a battery RTL and a new "
+                        "pack); says which it leaves out")
     p.add_argument("--sim", action="store_true", help="start the built-in simulator and fly against it")
     p.add_argument("--speedup", type=float, default=1.0,
                    help="with --sim: simulated seconds per second, 0.01 to 1000")
@@ -79,6 +82,16 @@ def run(args: argparse.Namespace) -> int:
         return report_problems(exc)
     for note in mission.notes:  # what `check` prints as notes: points merged, rows not used
         log.warning("%s", note)
+    try:
+        args.context = mission_context(mission, args.resume)
+    except Problems as exc:
+        return report_problems(exc)
+    if args.context.document is not None and not args.context.document.pois and args.resume:
+        ctx = args.context
+        result = RunResult(Outcome.COMPLETED, f"every PoI was reached by the flight of {args.resume}: nothing "
+                                              f"left to fly", pois_done=ctx.done_before, resumed_from=ctx.resumed_from)
+        _print_result(result.summary(), result.line(), args)
+        return EXIT_COMPLETED
     for name, given in (("--log", args.log), ("--tlog", args.tlog)):
         problem = given and unwritable(given.replace("{time}", "x"), name)
         if problem:
@@ -120,6 +133,50 @@ def run(args: argparse.Namespace) -> int:
             sim.stop()
 
 
+def mission_context(mission: Mission, resume: str | None) -> MissionContext:
+    """The mission as the runner gets it; with ``resume`` (a flight log), less the PoIs that flight reached
+    (raises Problems when the log is no flight of this mission's PoIs)."""
+    from dataclasses import replace
+
+    from executive.mission.types import PoiUse, poi_digest
+    document = mission.document
+    digest = poi_digest(document.pois) if document is not None else None
+    base = MissionContext(mission.name, mission.pois, dict(mission.parameters), document, pois_digest=digest)
+    if resume is None:
+        return base
+    from executive.review.resume import read_reached
+    reached = read_reached(resume)
+    where = f"{reached.log}"
+    if document is None or (mission.pois.use == PoiUse.MISSION and document.is_mission):
+        raise Problems([SchemaError(f"{mission.path}", "--resume flies PoIs left out of a route: a mission "
+                                                       "file flown as it is (use: mission) cannot resume")])
+    if reached.mission != mission.name:
+        raise Problems([SchemaError(where, f"a flight of mission {reached.mission!r}, not {mission.name!r}")])
+    if reached.pois_digest != digest:
+        raise Problems([SchemaError(where, f"the flight's PoIs are not {mission.name}'s PoIs now (the PoI file "
+                                           f"changed since?): resume needs the same PoIs")])
+    done = set(reached.done)
+    numbers = tuple(n for n in range(1, len(document.pois) + 1) if n not in done)
+    left = tuple(document.pois[n - 1] for n in numbers)
+    log.warning("resuming after %s%s: PoI%s %s reached; flying the %d of %d left: %s", reached.log,
+                "" if reached.ended else " (it has no summary: from its last progress)",
+                "s" if len(done) != 1 else "", _ranges(sorted(done)) or "none", len(left), len(document.pois),
+                _ranges(list(numbers)) or "none")
+    return replace(base, document=replace(document, pois=left), poi_numbers=numbers,
+                   done_before=tuple(sorted(done)), resumed_from=str(reached.log))
+
+
+def _ranges(numbers: list[int]) -> str:
+    """1, 2, 3, 5, 7, 8 -> "1-3, 5, 7-8"."""
+    out: list[str] = []
+    for n in numbers:
+        if out and n == int(out[-1].split("-")[-1]) + 1:
+            out[-1] = f"{out[-1].split('-')[0]}-{n}"
+        else:
+            out.append(str(n))
+    return ", ".join(out)
+
+
 def _run_mission(mission: Mission, args: argparse.Namespace) -> int:
     from executive.mavlink.link import LinkError
     try:
@@ -157,7 +214,7 @@ def _run_mission(mission: Mission, args: argparse.Namespace) -> int:
     try:
         blackboard.reset()
         root = mission.build()
-        ctx = MissionContext(mission.name, mission.pois, dict(mission.parameters), mission.document)
+        ctx = args.context
         jsonl = None
         if log_file is not None:
             jsonl = JsonLinesLog(log_file)

@@ -53,6 +53,14 @@ def check_poi_position(lat: float, lon: float) -> str | None:
     return problem
 
 
+def poi_digest(pois: "tuple[Poi, ...] | list[Poi]") -> str:
+    """A short digest of the PoIs' positions in order (to 1e-7 degrees, MISSION_ITEM_INT's resolution): a flight
+    log's, to tell whether a resumed mission flies the same PoIs."""
+    import hashlib
+    text = ";".join(f"{p.lat:.7f},{p.lon:.7f}" for p in pois)
+    return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+
 @dataclass(frozen=True)
 class MissionPlan:
     items: tuple[MissionItem, ...]
@@ -74,15 +82,16 @@ class MissionPlan:
         """
         seen = set(reached)
         passed = highest_seq if highest_seq is not None else -1
-        done, unconfirmed = 0, []
+        done: list[int] = []
+        unconfirmed = []
         bounds = self.poi_seqs[1:] + (self.end_seq + 1,)
         for number, (seq, after) in enumerate(zip(self.poi_seqs, bounds), start=1):
             if any(s in seen for s in range(seq, after)):
-                done += 1
+                done.append(number)
             elif passed > seq:
-                done += 1
+                done.append(number)
                 unconfirmed.append(number)
-        return Progress(done, len(self.poi_seqs), highest_seq, tuple(unconfirmed))
+        return Progress(len(done), len(self.poi_seqs), highest_seq, tuple(unconfirmed), tuple(done))
 
 
 @dataclass(frozen=True)
@@ -91,6 +100,7 @@ class Progress:
     pois_total: int
     current_seq: int | None  # the highest MISSION_CURRENT seen while the mission flew
     pois_unconfirmed: tuple[int, ...] = ()  # passed, but their MISSION_ITEM_REACHED never arrived
+    reached: tuple[int, ...] = ()  # which PoIs were reached (or passed), by their number in flight order (1-based)
 
 
 @dataclass(frozen=True)

@@ -45,7 +45,7 @@ class Port:
 
     def expected(self) -> str:
         if self.choices:
-            return "one of " + ", ".join(repr(c) for c in self.choices)
+            return "one of " + ", ".join(repr(str(c)) if isinstance(c, str) else repr(c) for c in self.choices)
         text = _TYPE_NAMES.get(self.type, self.type.__name__)
         if self.minimum is not None and self.maximum is not None:
             text += f" from {self.minimum:g} to {self.maximum:g}"

@@ -53,6 +53,12 @@ class MissionContext:
     pois_source: PoiSource
     parameters: dict[str, Any] = field(default_factory=dict)
     document: "MissionDocument | None" = None  # the PoI file as the loader read and checked it
+    # A resumed flight (bt-exec run --resume LOG): the PoIs' numbers as the file has them (document.pois holds
+    # only those left), and the numbers an earlier flight reached.
+    poi_numbers: tuple[int, ...] | None = None
+    done_before: tuple[int, ...] = ()
+    resumed_from: str | None = None
+    pois_digest: str | None = None  # of the file's PoIs (executive.mission.types.poi_digest): what a resume checks
 
 
 # On the blackboard before the first tick, written by the runner.

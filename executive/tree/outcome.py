@@ -55,6 +55,8 @@ class RunResult:
     pois_total: int = 0
     pois_reached: int = 0
     pois_unconfirmed: tuple[int, ...] = ()
+    pois_done: tuple[int, ...] = ()  # every PoI reached, by its number in the file, with a resumed flight's before
+    resumed_from: str | None = None
     emergency: str | None = None
     emergencies: list[str] = field(default_factory=list)
     duration_s: float = 0.0
@@ -75,7 +77,8 @@ class RunResult:
         return {
             "result": self.result, "reason": self.reason, "exit_code": self.exit_code,
             "pois_total": self.pois_total, "pois_reached": self.pois_reached,
-            "pois_unconfirmed": list(self.pois_unconfirmed),
+            "pois_unconfirmed": list(self.pois_unconfirmed), "pois_done": list(self.pois_done),
+            "resumed_from": self.resumed_from,
             "emergency": self.emergency, "emergencies": self.emergencies,
             "duration_s": round(self.duration_s, 3),
             "upload_s": None if self.upload_s is None else round(self.upload_s, 3),

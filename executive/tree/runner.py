@@ -131,7 +131,10 @@ class Runner:
         if self._jsonl is not None:
             self._jsonl.write({"t": 0.0, "time": round(time.time(), 3), "tick": 0, "header": {
                 "mission": self._mission.name, "parameters": self._mission.parameters,
-                "pois_source": self._mission.pois_source.describe(), "nodes": tree_nodes(self.root)}})
+                "pois_source": self._mission.pois_source.describe(), "nodes": tree_nodes(self.root),
+                "resumed_from": self._mission.resumed_from, "pois_done_before": list(self._mission.done_before),
+                "pois_digest": self._mission.pois_digest,
+                "poi_numbers": list(self._mission.poi_numbers) if self._mission.poi_numbers is not None else None}})
         next_tick = start
         ration = _EarlyTicks(start)
         hold = threading.Event()  # never set: a plain wait
@@ -298,17 +301,23 @@ class Runner:
         progress = self._output("progress")
         if plan is not None and progress is None:
             progress = plan.progress(snapshot.mission_reached, None)
+        route = self._output("route")
+        done = set(self._mission.done_before)
         if progress is not None:
             total, reached, unconfirmed = progress.pois_total, progress.pois_reached, progress.pois_unconfirmed
+            numbers = self._mission.poi_numbers
+            for flown in progress.reached:  # flight order -> the order read -> the file's numbering
+                read = route.order[flown - 1] if route is not None and flown <= len(route.order) else flown - 1
+                done.add(numbers[read] if numbers is not None and read < len(numbers) else read + 1)
         else:
             pois = self._output("pois")
             if pois is None and self._mission.document is not None:  # stopped before the PoIs were read
                 pois = self._mission.document.pois
             total, reached, unconfirmed = (len(pois) if pois else 0), 0, ()
         upload = self._output("upload")
-        route = self._output("route")
-        common = dict(pois_total=total, pois_reached=reached, pois_unconfirmed=unconfirmed, duration_s=duration,
-                      ticks=self.ticks, route=route.summary() if route is not None else None,
+        common = dict(pois_total=total, pois_reached=reached, pois_unconfirmed=unconfirmed,
+                      pois_done=tuple(sorted(done)), resumed_from=self._mission.resumed_from, duration_s=duration,
+                      ticks=self.ticks, route=self._route_summary(route),
                       upload_s=upload.seconds if upload else None, emergencies=fired,
                       link_outages=snapshot.link_outages,
                       bad_frames=tally.bad_frames if tally is not None else snapshot.bad_frames,
@@ -329,6 +338,16 @@ class Runner:
         tip = self.root.tip()
         reason = f"{tip.name}: {tip.feedback_message}" if tip is not None else "the tree failed"
         return RunResult(Outcome.ABORTED, reason, **common)
+
+    def _route_summary(self, route: Any) -> dict[str, Any] | None:
+        """The route's summary, its order numbered as the PoIs are in the file (a resumed flight flies some)."""
+        if route is None:
+            return None
+        out: dict[str, Any] = route.summary()
+        numbers = self._mission.poi_numbers
+        if numbers is not None:
+            out["order"] = [numbers[i] for i in route.order]
+        return out
 
     def _output(self, name: str) -> Any:
         """What the leaves wrote for default key ``name``: under the tree's remapped name, the latest stage in

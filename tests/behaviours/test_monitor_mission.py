@@ -11,13 +11,13 @@ def test_follows_progress_to_the_final_item(board):
     board.set(flying(mission_current_seq=1))
     b = MonitorMission()
     assert board.tick(b) == Status.RUNNING
-    assert board.get("progress") == Progress(0, 3, 1)
+    assert board.get("progress") == Progress(0, 3, 1, (), ())
     board.set(flying(mission_current_seq=3, mission_reached=(1, 2)))
     assert board.tick(b) == Status.RUNNING
-    assert board.get("progress") == Progress(1, 3, 3)
+    assert board.get("progress") == Progress(1, 3, 3, (), (1,))
     board.set(flying(mission_current_seq=5, mission_reached=(1, 2, 3, 4)))
     assert board.tick(b) == Status.SUCCESS
-    assert board.get("progress") == Progress(3, 3, 5)
+    assert board.get("progress") == Progress(3, 3, 5, (), (1, 2, 3))
     assert board.get("progress").pois_unconfirmed == ()
     assert board.vehicle.sent == []
 
@@ -58,7 +58,7 @@ def test_pois_passed_during_an_outage_count_and_are_listed_unconfirmed(board):
     b.stop(Status.INVALID)  # the link-lost branch holds the tree
     board.set(flying(mission_current_seq=5, mission_reached=(1, 2)))
     assert board.tick(MonitorMission()) == Status.SUCCESS
-    assert board.get("progress") == Progress(3, 3, 5, (2, 3))
+    assert board.get("progress") == Progress(3, 3, 5, (2, 3), (1, 2, 3))
 
 
 def test_the_highest_seq_survives_an_interruption_and_a_mission_current_going_back(board):
@@ -69,7 +69,7 @@ def test_the_highest_seq_survives_an_interruption_and_a_mission_current_going_ba
     b.stop(Status.INVALID)
     board.set(flying(mission_current_seq=0, mission_reached=(1, 2, 3)))  # e.g. the autopilot reset it
     board.tick(MonitorMission())
-    assert board.get("progress") == Progress(2, 3, 4, ())
+    assert board.get("progress") == Progress(2, 3, 4, (), (1, 2))
 
 
 def test_px4_reports_a_waypoint_with_a_photo_by_the_photo_item(board):
@@ -78,7 +78,7 @@ def test_px4_reports_a_waypoint_with_a_photo_by_the_photo_item(board):
     board.put("mission_plan", plan)
     board.set(flying(mission_current_seq=7, mission_reached=(0, 2, 4, 6)))
     assert board.tick(MonitorMission()) == Status.SUCCESS
-    assert board.get("progress") == Progress(3, 3, 7, ())
+    assert board.get("progress") == Progress(3, 3, 7, (), (1, 2, 3))
 
 
 def test_a_plan_ending_on_a_waypoint_lasts_until_that_waypoint_is_reached(board):

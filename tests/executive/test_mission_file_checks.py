@@ -54,8 +54,8 @@ def test_use_mission_with_a_poi_format_is_refused(tmp_path, capsys):
 
 def test_unknown_format_and_use_values(tmp_path, capsys):
     (tmp_path / "p.csv").write_text("lat,lon\n-30.07,-51.11\n")
-    code, _, err = _check(_mission(tmp_path, "file: p.csv\nformat: kml\nuse: fly"), capsys)
-    assert code == 2 and "format" in err and "kml" in err
+    code, _, err = _check(_mission(tmp_path, "file: p.csv\nformat: shapefile\nuse: fly"), capsys)
+    assert code == 2 and "format" in err and "shapefile" in err and "'geojson', 'kml'" in err
 
 
 def test_a_waypoints_file_as_pois_and_as_mission(tmp_path, capsys):

@@ -275,7 +275,7 @@ KML = """<?xml version="1.0" encoding="UTF-8"?>
 <Document>
   <Placemark>
     <name>tower</name>
-    <ExtendedData><Data name="hold_s"><value>4</value></Data><Data name="photo"><value>true</value></Data></ExtendedData>
+  <ExtendedData><Data name="hold_s"><value>4</value></Data><Data name="photo"><value>true</value></Data></ExtendedData>
     <Point><altitudeMode>relativeToGround</altitudeMode><coordinates>-51.1194,-30.0724,35</coordinates></Point>
   </Placemark>
   <Placemark>

@@ -1,0 +1,73 @@
+"""What a flight log says was reached: the PoIs a resumed flight (``bt-exec run --resume LOG``) leaves out.
+
+From the log's ``summary`` (``pois_done``: every PoI reached, numbered as in the file, a resumed flight's
+earlier ones included); for a flight that never wrote one (killed, or a power cut), from its last logged
+``progress`` and ``route``.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from executive.schema.yaml_source import Problems, SchemaError
+
+
+@dataclass(frozen=True)
+class Reached:
+    log: Path
+    mission: str
+    pois_digest: str | None
+    done: tuple[int, ...]  # PoI numbers as in the file (1-based)
+    ended: bool  # the log has its summary
+
+
+def read_reached(path: Path | str) -> Reached:
+    """Raises :class:`Problems` (file:line) for a file that is no flight log."""
+    path = Path(path)
+    try:
+        lines = path.read_text(encoding="utf-8").splitlines()
+    except (OSError, UnicodeDecodeError) as exc:
+        raise Problems([SchemaError(f"{path}", f"cannot read the flight log: {exc}")]) from None
+    records: list[dict[str, Any]] = []
+    for number, line in enumerate(lines, start=1):
+        if not line.strip():
+            continue
+        try:
+            record = json.loads(line)
+        except ValueError:
+            if number == len(lines):
+                break  # the last line cut short by a power cut: the rest stands
+            raise Problems([SchemaError(f"{path}:{number}", "not a JSON line: not a bt-exec flight log "
+                                                            "(bt-exec run --log)")]) from None
+        if isinstance(record, dict):
+            records.append(record)
+    header = next((r["header"] for r in records if isinstance(r.get("header"), dict)), None)
+    if header is None:
+        raise Problems([SchemaError(f"{path}:1", "no header line: not a bt-exec flight log (bt-exec run --log)")])
+    summary = next((r["summary"] for r in reversed(records) if isinstance(r.get("summary"), dict)), None)
+    if summary is not None:
+        done = tuple(int(n) for n in summary.get("pois_done") or ())
+    else:
+        done = _from_ticks(records, header)
+    return Reached(path, str(header.get("mission")), header.get("pois_digest"), done, summary is not None)
+
+
+def _from_ticks(records: list[dict[str, Any]], header: dict[str, Any]) -> tuple[int, ...]:
+    progress: dict[str, Any] | None = None
+    route: dict[str, Any] | None = None
+    for r in records:
+        board = r.get("blackboard") or {}
+        progress = board.get("progress") or progress
+        route = board.get("route") or route
+    done = set(int(n) for n in header.get("pois_done_before") or ())
+    if progress is None:
+        return tuple(sorted(done))
+    order = list(route.get("order") or []) if route else []
+    numbers = header.get("poi_numbers")
+    for flown in progress.get("reached") or ():
+        read = order[flown - 1] if flown <= len(order) else flown - 1
+        done.add(int(numbers[read]) if numbers and read < len(numbers) else read + 1)
+    return tuple(sorted(done))
