@@ -7,7 +7,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from executive.cli.flight import build_params
+from executive.cli.flight import build_params, full_pack_note, mission_flight, parse_home
 from executive.cli.inputs import leaves, report_problems
 from executive.cli.options import (
     verbosity,
@@ -22,6 +22,11 @@ NAME = "check"
 def add_parser(sub: Any) -> argparse.ArgumentParser:
     p: argparse.ArgumentParser = sub.add_parser(NAME, help="validate mission or tree files", allow_abbrev=False)
     p.add_argument("files", nargs="+", metavar="FILE.yaml")
+    p.add_argument("--home", metavar="LAT,LON[,ALT]",
+                   help="also plan each mission from this home and run the flight's distance and battery checks "
+                        "(a full pack), as bt-exec plan does; write --home=-30.07,-51.11 for a negative latitude")
+    p.add_argument("--autopilot", choices=("ardupilot", "px4"),
+                   help="with --home: build for this autopilot (default: the mission's, else ardupilot)")
     verbosity(p)
     return p
 
@@ -29,6 +34,13 @@ def add_parser(sub: Any) -> argparse.ArgumentParser:
 def run(args: argparse.Namespace) -> int:
     code = 0
     registry = leaves()
+    home = None
+    if args.home:
+        try:
+            home, _ = parse_home(args.home)
+        except ValueError as exc:
+            print(f"bt-exec: {exc}", file=sys.stderr)
+            return EXIT_BAD_INPUT
     for path in args.files:
         if Path(path).suffix.lower() not in (".yaml", ".yml") and _is_poi_file(path):
             print(f"{path}: a PoI or mission file, not a mission or tree YAML: `bt-exec show {path}` reads and "
@@ -42,13 +54,40 @@ def run(args: argparse.Namespace) -> int:
             code = EXIT_BAD_INPUT
             continue
         kind = "mission" if isinstance(loaded, Mission) else "tree"
+        planned: list[str] = []
+        if isinstance(loaded, Mission) and home is not None:
+            problem, planned = _from_home(loaded, home, args.autopilot)
+            if problem:
+                print(f"{path}: {problem}", file=sys.stderr)
+                code = EXIT_BAD_INPUT
+                continue
         print(f"{path}: ok ({kind})")
+        for note in planned:
+            print(f"{path}: note: {note}")
         if isinstance(loaded, Mission):
             for note in loaded.notes:
                 print(f"note: {note}")
             for note in autopilot_notes(loaded):
                 print(f"{path}: note: {note}")
     return code
+
+
+def _from_home(mission: Mission, home: tuple[float, float], autopilot: str | None) -> tuple[str | None, list[str]]:
+    """(why a flight from ``home`` is refused, or None; notes): the plan a flight would make, with its checks."""
+    from executive.autopilots.capacity import capacity_note
+    from executive.autopilots.identity import Autopilot
+    flavour = Autopilot(autopilot) if autopilot else mission.autopilot.to_build_for()
+    try:
+        flight = mission_flight(mission, flavour, home, home)
+    except ValueError as exc:
+        return f"from home {home[0]:.7f}, {home[1]:.7f}: {exc}", []
+    notes = [n for n in (full_pack_note(mission, flight, home),
+                         capacity_note(len(flight.plan.items) + (0 if flight.plan.home_slot else 1), flavour)) if n]
+    if flight.route is not None:
+        r = flight.route
+        notes.insert(0, f"from home {home[0]:.7f}, {home[1]:.7f}: {len(flight.pois)} PoIs, {r.length_m:.0f} m, "
+                        f"about {r.flight_time_s / 60:.1f} min and {r.battery_needed_pct or 0:.0f} % of a full pack")
+    return None, notes
 
 
 def _is_poi_file(path: str) -> bool:

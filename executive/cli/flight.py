@@ -100,3 +100,32 @@ def items_for(source: Any, vehicle: Vehicle, snapshot: Snapshot, args: argparse.
             if short:
                 raise ValueError(short + (far_pois_hint(flight.pois, start) if start else ""))
     return list(flight.plan.items)
+
+
+def parse_home(text: str) -> tuple[tuple[float, float], float]:
+    """``LAT,LON[,ALT]`` (``--home``) -> ((lat, lon), alt); raises ValueError naming the option."""
+    from executive.mission.types import check_coordinate
+    try:
+        parts = [float(v) for v in text.split(",")]
+        if len(parts) not in (2, 3):
+            raise ValueError
+    except ValueError:
+        raise ValueError(f"--home {text!r}: expected LAT,LON[,ALT] (write --home=-30.07,-51.11 for a negative "
+                         f"latitude)") from None
+    problem = check_coordinate(parts[0], parts[1])
+    if problem:
+        raise ValueError(f"--home {text!r}: {problem}")
+    return (parts[0], parts[1]), (parts[2] if len(parts) > 2 else 0.0)
+
+
+def full_pack_note(mission: Mission, flight: Any, start: tuple[float, float]) -> str | None:
+    """What to say of a planned route that even a full pack cannot fly with PlanRoute's reserve, or None."""
+    from executive.mission.route.estimate import RouteParameters, battery_shortfall, far_pois_hint
+    params = mission.parameters_of(LeafRole.PLAN_ROUTE)
+    if flight.route is None or params is None:
+        return None
+    short = battery_shortfall(flight.route, 100.0, RouteParameters.from_ports(params).battery_reserve_pct)
+    if not short:
+        return None
+    return (short.replace("not enough battery", "not enough battery on a full pack") + ": a flight refuses it"
+            + far_pois_hint(flight.pois, start))

@@ -10,7 +10,7 @@ from typing import Any
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from executive.autopilots.identity import Autopilot
-from executive.cli.flight import mission_flight
+from executive.cli.flight import full_pack_note, mission_flight, parse_home
 from executive.cli.inputs import leaves, report_problems
 from executive.cli.options import (
     verbosity,
@@ -20,7 +20,6 @@ from executive.cli.show import item_line
 from executive.schema.yaml_source import Problems
 from executive.tree.loader.mission_file import load_mission
 from executive.tree.outcome import EXIT_BAD_INPUT, EXIT_COMPLETED
-from executive.tree.registry import LeafRole
 
 NAME = "plan"
 
@@ -57,11 +56,9 @@ def run(args: argparse.Namespace) -> int:
     home_alt = 0.0
     if args.home:
         try:
-            parts = [float(v) for v in args.home.split(",")]
-            start = (parts[0], parts[1])
-            home_alt = parts[2] if len(parts) > 2 else 0.0
-        except (ValueError, IndexError):
-            print(f"bt-exec: --home {args.home!r}: expected LAT,LON[,ALT]", file=sys.stderr)
+            start, home_alt = parse_home(args.home)
+        except ValueError as exc:
+            print(f"bt-exec: {exc}", file=sys.stderr)
             return EXIT_BAD_INPUT
     elif mission.document.home_position is not None:
         start = mission.document.home_position
@@ -80,14 +77,9 @@ def run(args: argparse.Namespace) -> int:
         print(f"{mission.path}: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
     rows = flight.item_rows()
-    route_params = mission.parameters_of(LeafRole.PLAN_ROUTE)
-    if flight.route is not None and route_params is not None:
-        from executive.mission.route.estimate import RouteParameters, battery_shortfall, far_pois_hint
-        reserve = RouteParameters.from_ports(route_params).battery_reserve_pct
-        short = battery_shortfall(flight.route, 100.0, reserve)  # even on a full pack
-        if short:
-            notes.append(f"{short.replace('not enough battery', 'not enough battery on a full pack')}: a flight "
-                         f"refuses it" + far_pois_hint(flight.pois, start))
+    short = full_pack_note(mission, flight, start)
+    if short:
+        notes.append(short)
     from executive.autopilots.capacity import capacity_note
     too_many = capacity_note(len(rows) + (0 if rows and rows[0][1] == "home" else 1), autopilot)
     if too_many:

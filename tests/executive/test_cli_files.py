@@ -191,3 +191,19 @@ def test_a_poi_with_latitude_and_longitude_swapped_gets_the_hint(capsys, tmp_pat
     m.write_text(m.read_text().replace("altitude_m: 30", "altitude_m: 30, max_distance_m: 1000"))
     code, out, err = _json(capsys, "plan", str(m), "--json", "--home=-30.07,-51.12")
     assert code == 2 and "beyond max_distance_m 1000 m; latitude and longitude swapped?" in err, err
+
+
+def test_check_with_a_home_runs_the_flights_distance_and_battery_checks(capsys, tmp_path):
+    survey = str(ROOT / "missions" / "survey.yaml")
+    assert main(["check", survey, "--home=-30.072,-51.12"]) == 0
+    out = capsys.readouterr().out
+    assert "note: from home -30.0720000, -51.1200000: 10 PoIs, 1022 m" in out and "% of a full pack" in out, out
+    assert main(["check", survey, "--home=-30.02,-51.12"]) == 2  # about 5.8 km north: beyond max_distance_m 800
+    assert "is 5827 m from home, beyond max_distance_m 800 m" in capsys.readouterr().err
+    far = _csv_mission(tmp_path, 30, spread=0.05)  # PoIs over 10 km: more than a 15-minute pack flies
+    (tmp_path / "m.yaml").write_text((tmp_path / "m.yaml").read_text().replace("endurance_min: 100000",
+                                                                               "endurance_min: 15"))
+    assert main(["check", str(far), "--home=-30.07,-51.12"]) == 0
+    assert "note: not enough battery on a full pack" in capsys.readouterr().out
+    assert main(["check", survey, "--home", "north"]) == 2
+    assert "--home 'north': expected LAT,LON[,ALT]" in capsys.readouterr().err
