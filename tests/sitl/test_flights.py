@@ -114,12 +114,10 @@ def _wait_mission_item(log, seq: int, proc, timeout=120) -> None:
     raise AssertionError(f"never at item {seq}\n{proc.communicate(timeout=10)[1][-3000:]}")
 
 
-@pytest.mark.parametrize("pct,branch,lands_home", [(20, "battery_low", True), (5, "battery_critical", False)])
-def test_battery_emergencies(autopilot, ground_station, tmp_path, pct, branch, lands_home):
+def _battery_emergency(autopilot, ground_station, log, pct, lands_home, mission=ROOT / "missions" / "survey.yaml"):
+    """The survey flown until its far end, the battery drained to ``pct`` % there; the run's outcome."""
     from tests.sitl.conftest import start_bt_exec, summary_of
-    log = tmp_path / "flight.jsonl"
-    proc = start_bt_exec("run", str(ROOT / "missions" / "survey.yaml"), "--connect", autopilot.url,
-                         "--json", "--log", str(log))
+    proc = start_bt_exec("run", str(mission), "--connect", autopilot.url, "--json", "--log", str(log))
     gcs = ground_station(autopilot)
     _wait_mission_item(log, first_poi_seq(autopilot) + 5, proc)  # the far end of the survey
     capacity = gcs.get_param("BATT_CAPACITY") if autopilot.kind == "arducopter" else None
@@ -130,15 +128,61 @@ def test_battery_emergencies(autopilot, ground_station, tmp_path, pct, branch, l
         rtl = mavutil.mode_mapping_byname(mavutil.mavlink.MAV_TYPE_QUADROTOR)["RTL"]
         assert gcs.recv("HEARTBEAT", 30, lambda m: m.custom_mode == rtl) is not None, "no RTL"
         gcs.set_param("BATT_CAPACITY", capacity)
-    code, summary, err = summary_of(proc)
-    assert code == 1, f"{summary}\n{err[-3000:]}"
-    assert summary["emergency"] == branch
+    return summary_of(proc)
+
+
+def _landed(autopilot, log, lands_home):
     telemetry, _ = flight_log(log)
     assert telemetry["armed"] is False
     away = distance_m(HOME[0], HOME[1], telemetry["lat_deg"], telemetry["lon_deg"])
     assert (away < 5) if lands_home else (away > 100), away
     if autopilot.kind == "arducopter":  # PX4 shows LOITER or MISSION once it has disarmed
         assert telemetry["mode"] == ("RTL" if lands_home else "LAND")
+
+
+def test_battery_critical_lands_where_it_is(autopilot, ground_station, tmp_path):
+    log = tmp_path / "flight.jsonl"
+    code, summary, err = _battery_emergency(autopilot, ground_station, log, 5, lands_home=False)
+    assert code == 1 and summary["emergency"] == "battery_critical", f"{summary}\n{err[-3000:]}"
+    _landed(autopilot, log, lands_home=False)
+
+
+def test_battery_low_returns_home_and_a_new_pack_resumes_the_kml_survey(autopilot, ground_station, tmp_path):
+    """The survey's PoIs as Google Earth saves them (KML); battery low at the far end: home. Then a pack swap
+    (the autopilot restarted, as it is when its power goes) and --resume: only the PoIs left are flown."""
+    import struct
+
+    import yaml
+
+    from tests.sitl.conftest import Px4, Sitl
+    raw = (ROOT / "missions" / "path.poi").read_bytes()
+    pois = [struct.unpack_from("<dd", raw, 16 * i) for i in range(len(raw) // 16)]
+    (tmp_path / "survey.kml").write_text(
+        '<?xml version="1.0" encoding="UTF-8"?>\n<kml xmlns="http://www.opengis.net/kml/2.2"><Document>\n'
+        + "".join(f"<Placemark><name>PoI {n}</name><Point><coordinates>{lon},{lat},0</coordinates></Point>"
+                  f"</Placemark>\n" for n, (lat, lon) in enumerate(pois, start=1)) + "</Document></kml>\n")
+    doc = yaml.safe_load((ROOT / "missions" / "survey.yaml").read_text())
+    doc.update(tree=str(ROOT / "trees" / "survey.yaml"), pois={"file": "survey.kml"})
+    mission = tmp_path / "survey-kml.yaml"
+    mission.write_text(yaml.safe_dump(doc))
+    first_log = tmp_path / "first.jsonl"
+    code, first, err = _battery_emergency(autopilot, ground_station, first_log, 20, lands_home=True, mission=mission)
+    assert code == 1 and first["emergency"] == "battery_low", f"{first}\n{err[-3000:]}"
+    _landed(autopilot, first_log, lands_home=True)
+    done = first["pois_done"]
+    assert 0 < len(done) < 10 and done == list(range(1, len(done) + 1)), first
+    autopilot.stop()  # the pack swap: a fresh vehicle, full battery
+    (tmp_path / "after-the-swap").mkdir()
+    fresh = (Sitl if autopilot.kind == "arducopter" else Px4)(tmp_path / "after-the-swap")
+    try:
+        code, second, err = bt_exec("run", str(mission), "--connect", fresh.url, "--json",
+                                    "--log", str(tmp_path / "second.jsonl"), "--resume", str(first_log))
+    finally:
+        fresh.stop()
+    assert code == 0 and second["result"] == "completed", f"{second}\n{err[-3000:]}"
+    assert second["pois_total"] == second["pois_reached"] == 10 - len(done)
+    assert second["pois_done"] == list(range(1, 11)) and second["resumed_from"] == str(first_log)
+    assert f"flying the {10 - len(done)} of 10 left: {len(done) + 1}-10" in err
 
 
 def _survey_under_way(autopilot, ground_station, tmp_path, at_item=None):
