@@ -28,14 +28,8 @@ mavlink = mavutil.mavlink
 log = logging.getLogger("bt_exec.link")
 
 # Vehicle kinds whose HEARTBEAT is not an autopilot's, even with an autopilot field set.
-_NOT_AUTOPILOT_TYPES = {
-    mavlink.MAV_TYPE_GCS,
-    mavlink.MAV_TYPE_ONBOARD_CONTROLLER,
-    mavlink.MAV_TYPE_GIMBAL,
-    mavlink.MAV_TYPE_CAMERA,
-    mavlink.MAV_TYPE_ADSB,
-    mavlink.MAV_TYPE_ANTENNA_TRACKER,
-}
+_NOT_AUTOPILOT_TYPES = {mavlink.MAV_TYPE_GCS, mavlink.MAV_TYPE_ONBOARD_CONTROLLER, mavlink.MAV_TYPE_GIMBAL,
+                        mavlink.MAV_TYPE_CAMERA, mavlink.MAV_TYPE_ADSB, mavlink.MAV_TYPE_ANTENNA_TRACKER}
 
 # Telemetry we ask for, with its rate in Hz (SET_MESSAGE_INTERVAL).
 STREAMS_HZ = {
@@ -73,8 +67,6 @@ class LinkError(Exception):
     def __init__(self, message: str, bad_frames: int = 0) -> None:
         super().__init__(message)
         self.bad_frames = bad_frames
-
-
 
 
 class MavlinkLink:

@@ -36,16 +36,19 @@ class Event:
 
 
 def records(path: Path) -> Iterator[tuple[int, dict[str, Any]]]:
+    """Each line of a flight log, numbered; a last line cut short (a power cut mid-write) is left out."""
     try:
         lines = Path(path).read_text().splitlines()
-    except OSError as exc:
-        raise ReplayError(f"{path}: cannot read: {exc.strerror or exc}") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ReplayError(f"{path}: cannot read: {getattr(exc, 'strerror', None) or exc}") from None
     for number, line in enumerate(lines, start=1):
         if not line.strip():
             continue
         try:
             record = json.loads(line)
         except ValueError:
+            if number == len(lines) and number > 1:
+                return
             raise ReplayError(f"{path}:{number}: not a JSON line of a bt-exec --log file") from None
         if not isinstance(record, dict) or "tick" not in record:
             raise ReplayError(f"{path}:{number}: a JSON line without 'tick': not a bt-exec --log file")

@@ -7,7 +7,6 @@ earlier ones included); for a flight that never wrote one (killed, or a power cu
 
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -26,32 +25,21 @@ class Reached:
 
 def read_reached(path: Path | str) -> Reached:
     """Raises :class:`Problems` (file:line) for a file that is no flight log."""
+    from executive.review.replay import ReplayError, records
     path = Path(path)
     try:
-        lines = path.read_text(encoding="utf-8").splitlines()
-    except (OSError, UnicodeDecodeError) as exc:
-        raise Problems([SchemaError(f"{path}", f"cannot read the flight log: {exc}")]) from None
-    records: list[dict[str, Any]] = []
-    for number, line in enumerate(lines, start=1):
-        if not line.strip():
-            continue
-        try:
-            record = json.loads(line)
-        except ValueError:
-            if number == len(lines):
-                break  # the last line cut short by a power cut: the rest stands
-            raise Problems([SchemaError(f"{path}:{number}", "not a JSON line: not a bt-exec flight log "
-                                                            "(bt-exec run --log)")]) from None
-        if isinstance(record, dict):
-            records.append(record)
-    header = next((r["header"] for r in records if isinstance(r.get("header"), dict)), None)
+        lines = [record for _, record in records(path)]
+    except ReplayError as exc:
+        where, _, message = str(exc).partition(": ")
+        raise Problems([SchemaError(where, message)]) from None
+    header = next((r["header"] for r in lines if isinstance(r.get("header"), dict)), None)
     if header is None:
         raise Problems([SchemaError(f"{path}:1", "no header line: not a bt-exec flight log (bt-exec run --log)")])
-    summary = next((r["summary"] for r in reversed(records) if isinstance(r.get("summary"), dict)), None)
+    summary = next((r["summary"] for r in reversed(lines) if isinstance(r.get("summary"), dict)), None)
     if summary is not None:
         done = tuple(int(n) for n in summary.get("pois_done") or ())
     else:
-        done = _from_ticks(records, header)
+        done = _from_ticks(lines, header)
     return Reached(path, str(header.get("mission")), header.get("pois_digest"), done, summary is not None)
 
 

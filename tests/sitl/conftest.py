@@ -228,6 +228,7 @@ class GroundStation:
     would use it: it sends HEARTBEAT at 1 Hz and reads its link all the time."""
 
     def __init__(self, url: str):
+        self._closed = False
         self.conn = mavutil.mavlink_connection(url, source_system=255, source_component=190,
                                                autoreconnect=True)
         self.conn.mav.heartbeat_send(M.MAV_TYPE_GCS, M.MAV_AUTOPILOT_INVALID, 0, 0, 0)
@@ -329,9 +330,12 @@ class GroundStation:
                                         0, 0, 0, 0, 0)
 
     def close(self) -> None:
+        """Stop its heartbeat and close its link (once: a test may close it before the autopilot stops)."""
         self._stop.set()
         with self._lock:
-            self.conn.close()
+            if not self._closed:
+                self._closed = True
+                self.conn.close()
 
 
 @pytest.fixture

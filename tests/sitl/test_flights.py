@@ -128,7 +128,7 @@ def _battery_emergency(autopilot, ground_station, log, pct, lands_home, mission=
         rtl = mavutil.mode_mapping_byname(mavutil.mavlink.MAV_TYPE_QUADROTOR)["RTL"]
         assert gcs.recv("HEARTBEAT", 30, lambda m: m.custom_mode == rtl) is not None, "no RTL"
         gcs.set_param("BATT_CAPACITY", capacity)
-    return summary_of(proc)
+    return (*summary_of(proc), gcs)
 
 
 def _landed(autopilot, log, lands_home):
@@ -142,7 +142,7 @@ def _landed(autopilot, log, lands_home):
 
 def test_battery_critical_lands_where_it_is(autopilot, ground_station, tmp_path):
     log = tmp_path / "flight.jsonl"
-    code, summary, err = _battery_emergency(autopilot, ground_station, log, 5, lands_home=False)
+    code, summary, err, _ = _battery_emergency(autopilot, ground_station, log, 5, lands_home=False)
     assert code == 1 and summary["emergency"] == "battery_critical", f"{summary}\n{err[-3000:]}"
     _landed(autopilot, log, lands_home=False)
 
@@ -166,11 +166,13 @@ def test_battery_low_returns_home_and_a_new_pack_resumes_the_kml_survey(autopilo
     mission = tmp_path / "survey-kml.yaml"
     mission.write_text(yaml.safe_dump(doc))
     first_log = tmp_path / "first.jsonl"
-    code, first, err = _battery_emergency(autopilot, ground_station, first_log, 20, lands_home=True, mission=mission)
+    code, first, err, gcs = _battery_emergency(autopilot, ground_station, first_log, 20, lands_home=True,
+                                               mission=mission)
     assert code == 1 and first["emergency"] == "battery_low", f"{first}\n{err[-3000:]}"
     _landed(autopilot, first_log, lands_home=True)
     done = first["pois_done"]
     assert 0 < len(done) < 10 and done == list(range(1, len(done) + 1)), first
+    gcs.close()
     autopilot.stop()  # the pack swap: a fresh vehicle, full battery
     (tmp_path / "after-the-swap").mkdir()
     fresh = (Sitl if autopilot.kind == "arducopter" else Px4)(tmp_path / "after-the-swap")
