@@ -22,7 +22,7 @@ class PlanRoute(Leaf):
     """Orders the PoIs to minimise the distance flown from the take-off point
     (:func:`executive.mission.route.solver.plan_route`: geodesics on WGS84; ``best`` is exact
     up to 12 PoIs), closed back home for ``end: rtl`` and open for ``end:
-    land``. A mission file flown as it is (``use: mission``) keeps its order.
+    land``. A mission file flown as it is (``use: mission``) and a survey grid keep their order.
 
     The planning runs in a worker process (:class:`executive.mission.route.worker.RoutePlanning`),
     so the tree keeps ticking, and its emergencies act, however long it takes.
@@ -36,8 +36,8 @@ class PlanRoute(Leaf):
     battery is not held to a flight that is under way.
 
     Reads ``telemetry`` (home or position: the take-off point; battery),
-    ``pois``, ``file_mission`` (optional), ``in_flight_at_start`` (optional). Writes ``pois`` (in flight
-    order), ``route`` (order, length, estimated time and battery).
+    ``pois``, ``file_mission`` (optional), ``pois_in_order`` (optional), ``in_flight_at_start`` (optional).
+    Writes ``pois`` (in flight order), ``route`` (order, length, estimated time and battery).
 
     RUNNING: planning. SUCCESS: the route is planned and the battery covers it
     (or its charge is not reported: a warning says so). FAILURE: no take-off
@@ -50,6 +50,7 @@ class PlanRoute(Leaf):
         updates("pois", "pois", of=list[Poi], doc="the PoIs, put in flight order"),
         reads("file_mission", "file_mission", of=MissionDocument | None,
               doc="a mission file flown as it is keeps its order", optional=True),
+        reads("in_order", "pois_in_order", of=bool, doc="a survey grid keeps its order", optional=True),
         reads("in_flight", "in_flight_at_start", of=bool,
               doc="already flying: the battery check is left out", optional=True),
         writes("route", "route", of=RoutePlan, doc="the planned order, length and estimated flight"),
@@ -134,6 +135,7 @@ class PlanRoute(Leaf):
             return Status.FAILURE
         self._count = len(pois)
         self._start_point = start
-        self._planning = RoutePlanning(pois, start, params, keep_order=self.optional("file_mission") is not None)
+        keep = self.optional("file_mission") is not None or bool(self.optional("in_order"))
+        self._planning = RoutePlanning(pois, start, params, keep_order=keep)
         self.feedback_message = f"planning a route over {len(pois)} PoIs"
         return Status.RUNNING

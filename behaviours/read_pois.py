@@ -21,7 +21,7 @@ class ReadPOIs(Leaf):
 
     Reads ``telemetry``, ``mission`` (its PoI source and the document read at load). Writes
     ``pois`` (list of Poi, in file order), ``file_mission`` (the document with
-    ``use: mission``, else None).
+    ``use: mission``, else None), ``pois_in_order`` (the PoIs' order is the flight's: a survey grid).
 
     SUCCESS: the PoIs are on the blackboard. FAILURE: the source cannot be read
     or holds no PoIs and no mission items (the feedback names the file and line).
@@ -32,6 +32,7 @@ class ReadPOIs(Leaf):
         writes("pois", "pois", of=list[Poi], doc="the PoIs read"),
         writes("file_mission", "file_mission", of=MissionDocument | None,
                doc="the file's own mission (use: mission), else None"),
+        writes("in_order", "pois_in_order", of=bool, doc="the PoIs' order is the flight's (a survey grid)"),
     )
 
     def update(self) -> Status:
@@ -48,6 +49,7 @@ class ReadPOIs(Leaf):
             return Status.FAILURE
         self.bb.pois = list(document.pois)
         self.bb.file_mission = document if own else None
+        self.bb.in_order = document.ordered
         what = f"{len(document.items or ())} items as they are, " if own else ""
         self.feedback_message = f"{what}{len(document.pois)} PoIs from {source.describe()}"
         return Status.SUCCESS

@@ -73,6 +73,9 @@ def build_mission(pois: list[Poi], p: BuildParameters, autopilot: Autopilot | No
                                     param1=hold, param2=p.acceptance_radius_m, param4=yaw))
         if poi.photo if poi.photo is not None else p.photo:
             items.append(photo_item(autopilot))
+        if poi.trigger_m is not None:  # a survey's camera on (distance) or off (0); param3 1: one photo now
+            items.append(MissionItem(mavlink.MAV_CMD_DO_SET_CAM_TRIGG_DIST, frame=mavlink.MAV_FRAME_MISSION,
+                                     param1=poi.trigger_m, param3=1))
     end_seq = len(items)
     if p.end == "rtl":
         items.append(MissionItem(mavlink.MAV_CMD_NAV_RETURN_TO_LAUNCH, frame=mavlink.MAV_FRAME_MISSION))

@@ -56,7 +56,7 @@ def plan_flight(document: MissionDocument, use: PoiUse, build: BuildParameters, 
         outside = beyond_fence(pois, fence_centre, route.max_distance_m) if fence_centre else None
         if outside:
             raise ValueError(outside)
-        pois, route_plan = plan_pois(pois, start or (pois[0].lat, pois[0].lon), route)
+        pois, route_plan = plan_pois(pois, start or (pois[0].lat, pois[0].lon), route, keep_order=document.ordered)
     plan = build_mission(pois, build, autopilot, start, home)
     roles: list[str] = ["home"] if plan.home_slot else []
     roles.append("take-off")

@@ -14,10 +14,11 @@ from typing import TYPE_CHECKING
 
 from executive.mission.files.document import FileFormat
 from executive.mission.types import Poi, PoiUse, check_poi_position
-from executive.schema.yaml_source import Located, SchemaError
+from executive.schema.yaml_source import Located, Problems, SchemaError
 
 if TYPE_CHECKING:
     from executive.mission.files import MissionDocument
+    from executive.mission.survey import Survey
 
 @dataclass(frozen=True)
 class PoiSource:
@@ -32,12 +33,20 @@ class PoiSource:
     format: FileFormat = FileFormat.AUTO
     inline: tuple[Poi, ...] | None = None
     use: PoiUse = PoiUse.POIS
+    survey: "Survey | None" = None  # a grid over a polygon (executive.mission.survey)
 
     def load(self) -> "MissionDocument":
         """The file read (raises :class:`Problems` naming the file and line)."""
         from executive.mission.files import MissionDocument, read_mission_file
         if self.inline is not None:
             return MissionDocument(None, FileFormat.INLINE, self.inline)
+        if self.survey is not None:
+            try:
+                pois = self.survey.pois()
+            except ValueError as exc:
+                raise Problems([SchemaError(self.survey.area.where, str(exc))]) from None
+            return MissionDocument(self.path, FileFormat.SURVEY, tuple(pois), notes=(self.survey.describe(pois),),
+                                   ordered=True)
         if self.path is None:
             raise ValueError("a PoI source needs a path or an inline list")
         return read_mission_file(self.path, self.format)
@@ -46,6 +55,8 @@ class PoiSource:
         return list(self.load().pois)
 
     def describe(self) -> str:
+        if self.survey is not None:
+            return f"survey grid over {self.survey.area.where}"
         if self.inline is not None:
             return f"{len(self.inline)} inline PoIs"
         return f"{self.path} ({self.format}, use {self.use})" if self.use != PoiUse.POIS else f"{self.path}"

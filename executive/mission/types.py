@@ -28,6 +28,7 @@ class Poi:
     hold_s: float | None = None
     name: str | None = None
     where: str = field(default="", compare=False)  # file:line (or byte offset, or JSON path) it came from
+    trigger_m: float | None = None  # from here on a photo every this many metres (DO_SET_CAM_TRIGG_DIST); 0 stops
 
     def label(self, number: int) -> str:
         """"PoI 3 'tower'" for messages (``number`` is 1-based)."""

@@ -326,3 +326,20 @@ def test_a_mission_file_that_ends_on_a_waypoint_is_brought_down_as_end_says(auto
         assert distance_m(HOME[0], HOME[1], *where) < 5
     else:
         assert distance_m(*last, *where) < 10  # landed where the mission left it
+
+
+def test_a_survey_grid_over_a_kml_field_flies_its_transects_and_triggers_the_camera_by_distance(autopilot, tmp_path):
+    relay = autopilot.relay()
+    try:
+        code, summary, err, log = fly(autopilot, tmp_path, "grid.yaml", relay=relay)
+    finally:
+        relay.close()
+    assert code == 0, f"{summary}\n{err[-3000:]}"
+    assert summary["result"] == "completed" and summary["pois_reached"] == summary["pois_total"] == 28
+    assert summary["route"]["method"] == "as-given"  # the grid's order is the flight's
+    items = relay.messages(kinds=("MISSION_ITEM_INT",), delivered_only=True)
+    triggers = sorted({(m.seq, round(m.param1, 3)) for m in items if m.command == 206})
+    assert [t for _, t in triggers] == [12.0, 0.0], triggers  # on at the first point, off after the last
+    telemetry, _ = flight_log(log)
+    assert telemetry["armed"] is False
+    assert distance_m(HOME[0], HOME[1], telemetry["lat_deg"], telemetry["lon_deg"]) < 5

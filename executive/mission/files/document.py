@@ -74,6 +74,7 @@ class FileFormat(StrEnum):
     GEOJSON = "geojson"
     KML = "kml"  # and KMZ, its zip
     INLINE = "inline"  # the mission file's own list: never a file's
+    SURVEY = "survey"  # a survey grid laid over a polygon (executive.mission.survey): never a file's
 
 
 
@@ -167,6 +168,7 @@ class MissionDocument:
     rally: tuple[SourceItem, ...] = ()
     notes: tuple[str, ...] = ()  # what a person should know: rows not used, fence counts
     poi_notes: tuple[str, ...] = ()  # how a mission file's items became PoIs (for use: pois)
+    ordered: bool = False  # the PoIs' order is the flight's (a survey grid): no route is planned over them
 
     @property
     def is_mission(self) -> bool:

@@ -98,3 +98,22 @@ def _points(geometry: Any, props: dict[str, Any], at: str, notes: list[str]) -> 
         out.append(Poi(lat, lon, photo, float(alt) if alt is not None else None,
                        float(hold) if hold is not None else None, label, where=at))
     return out
+
+
+def read_polygons(path: Path, text: str) -> list[tuple[list[tuple[float, float]], str]]:
+    """Each Polygon's (and MultiPolygon's) outer ring as (lat, lon) vertices, with where it is, in order."""
+    doc = load_json(path, text)
+    if not is_geojson(doc):
+        raise SchemaError(where(path, doc, "top level"), f"not GeoJSON: expected a \"type\" of {', '.join(TYPES)}")
+    out = []
+    for geometry, _, json_path in _geometries(path, doc, "$"):
+        kind = geometry.get("type") if isinstance(geometry, dict) else None
+        coords = geometry.get("coordinates") if kind in ("Polygon", "MultiPolygon") else None
+        rings = [coords[0]] if kind == "Polygon" and coords else [p[0] for p in coords or [] if p]
+        for ring in rings:
+            at = where(path, geometry, json_path)
+            if not isinstance(ring, list) or not all(isinstance(c, list) and len(c) >= 2 and all(
+                    isinstance(v, (int, float)) and not isinstance(v, bool) for v in c[:2]) for c in ring):
+                raise SchemaError(at, f"{kind} ring: expected [[lon, lat], ...] positions")
+            out.append(([(float(c[1]), float(c[0])) for c in ring], at))
+    return out

@@ -105,7 +105,7 @@ def _parse(text: str, at: str) -> list[_Placemark]:
             marks.append(_Placemark(parser.CurrentLineNumber))
         elif marks and "Placemark" in stack and tag in GEOMETRIES:
             if tag == "LinearRing" and "Polygon" in stack:
-                return  # the Polygon is refused as a whole
+                return  # a ring of the Polygon: its outer one is the Polygon's coordinates
             marks[-1].geometries.append(_Geometry(tag, parser.CurrentLineNumber))
         elif tag == "Data":
             data_name[0] = attrs.get("name")
@@ -119,6 +119,9 @@ def _parse(text: str, at: str) -> list[_Placemark]:
             geometry = mark.geometries[-1] if mark.geometries else None
             if tag == "name" and stack[-2:-1] == ["Placemark"]:
                 mark.name = body or None
+            elif tag == "coordinates" and geometry is not None and geometry.kind == "Polygon":
+                if "outerBoundaryIs" in stack and not geometry.coordinates:
+                    geometry.coordinates.append((raw, chars_line[0]))
             elif tag in ("coordinates", "coord") and geometry is not None:
                 geometry.coordinates.append((body.replace(" ", ",") if tag == "coord" else raw, chars_line[0]))
             elif tag == "altitudeMode" and geometry is not None:
@@ -207,4 +210,16 @@ def _extended_data(mark: _Placemark, at: str) -> dict[str, float | bool]:
             out[key] = float(value)
         except ValueError:
             raise SchemaError(f"{at}:{line}", f"ExtendedData {key} {value!r}: expected a number") from None
+    return out
+
+
+def read_polygons(path: Path, text: str) -> list[tuple[list[tuple[float, float]], str]]:
+    """Each Placemark Polygon's outer ring as (lat, lon) vertices, with where it is (file:line), in order."""
+    at = f"{path}"
+    out = []
+    for mark in _parse(text, at):
+        for geometry in mark.geometries:
+            if geometry.kind == "Polygon" and geometry.coordinates:
+                body, line = geometry.coordinates[0]
+                out.append(([(lat, lon) for lon, lat, _, _ in _positions(body, line, at)], f"{at}:{geometry.line}"))
     return out

@@ -206,7 +206,9 @@ def _bind_parameters(tree: TreeSpec, node: Located | None, doc: Located, checker
 
 POIS_KEYS = {"file": "a PoI or mission file, relative to the mission",
              "format": " | ".join(FORMATS),
-             "use": "pois (take the file's waypoints as PoIs) | mission (upload the file's own items)"}
+             "use": "pois (take the file's waypoints as PoIs) | mission (upload the file's own items)",
+             "survey": "a lawn-mower grid over a polygon: {area: {file: PATH} | [[lat, lon], ...], altitude_m, "
+                       "camera: {...} | spacing_m and trigger_distance_m, angle_deg, turnaround_m, ...}"}
 
 
 def _parse_pois(node: Located, mission_path: Path, checker: Checker) -> PoiSource | None:
@@ -214,6 +216,11 @@ def _parse_pois(node: Located, mission_path: Path, checker: Checker) -> PoiSourc
         pois, errors = parse_inline(node)
         checker.errors.extend(errors)
         return PoiSource(inline=tuple(pois))
+    if node.is_map and "survey" in node.value:
+        from executive.tree.loader.survey import parse_survey
+        if not checker.mapping(node, "pois", {"survey": POIS_KEYS["survey"]}):
+            return None
+        return parse_survey(node.value["survey"], mission_path, checker)
     if not checker.mapping(node, "pois", POIS_KEYS, required=("file",)):
         return None
     values = {}
