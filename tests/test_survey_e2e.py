@@ -476,3 +476,13 @@ def test_resume_refuses_a_log_of_other_pois(tmp_path):
     proc = subprocess.run([sys.executable, "-m", "executive.cli", "run", str(ROOT / "missions" / "survey.yaml"),
                            "--resume", str(log)], capture_output=True, text=True, timeout=60, cwd=ROOT)
     assert proc.returncode == 2 and f"{log}:1: not a JSON line: not a bt-exec flight log" in proc.stderr
+
+
+def test_a_survey_grid_flies_its_points_in_order_and_triggers_the_camera_by_distance(make_sim, tmp_path):
+    code, summary, trace, err = fly(make_sim, tmp_path, mission="grid.yaml")
+    assert code == 0 and summary["result"] == "completed", (summary, err[-2000:])
+    assert summary["pois_reached"] == summary["pois_total"] == 28 and summary["route"]["method"] == "as-given"
+    items = [r["fields"] for r in trace if r.get("dir") == "in" and r["type"] == "MISSION_ITEM_INT"]
+    assert [round(i["param1"], 1) for i in items if i["command"] == 206] == [12.0, 0.0]
+    reached = [e["seq"] for e in events(trace, "item_reached")]
+    assert reached == sorted(reached)  # the grid's order, never re-planned

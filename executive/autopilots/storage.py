@@ -107,7 +107,7 @@ ARDUPILOT_KEPT: dict[int, Kept] = {
     C.MAV_CMD_DO_DIGICAM_CONFIGURE: Kept((INT, INT, F32, INT), xy=INT, z=F32),
     C.MAV_CMD_DO_DIGICAM_CONTROL: Kept((INT, INT, INT, INT), xy=INT),  # x: shoot, y: command id
     C.MAV_CMD_DO_MOUNT_CONTROL: Kept((F32, F32, F32, DROP)),
-    C.MAV_CMD_DO_SET_CAM_TRIGG_DIST: Kept((F32, DROP, DROP, DROP)),
+    C.MAV_CMD_DO_SET_CAM_TRIGG_DIST: Kept((F32, DROP, INT, DROP)),  # meters, and trigger (measured on 4.1 SITL)
     C.MAV_CMD_DO_FENCE_ENABLE: Kept((INT, DROP, DROP, DROP)),
     C.MAV_CMD_DO_PARACHUTE: Kept((INT, DROP, DROP, DROP)),
     C.MAV_CMD_DO_GRIPPER: Kept((INT, INT, DROP, DROP)),

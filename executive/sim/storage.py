@@ -81,7 +81,7 @@ COMMANDS: dict[int, tuple[bool, dict[int, str], str]] = {
     M.MAV_CMD_DO_DIGICAM_CONFIGURE: (False, {1: U8, 2: U16, 3: FLOAT, 4: U16}, "digicam_configure"),
     M.MAV_CMD_DO_DIGICAM_CONTROL: (False, {1: U8, 2: I8, 3: I8, 4: U8}, "digicam_control"),
     M.MAV_CMD_DO_MOUNT_CONTROL: (False, {1: FLOAT, 2: FLOAT, 3: FLOAT}, ""),
-    M.MAV_CMD_DO_SET_CAM_TRIGG_DIST: (False, {1: FLOAT}, ""),
+    M.MAV_CMD_DO_SET_CAM_TRIGG_DIST: (False, {1: FLOAT, 3: U8}, ""),  # measured on SITL: param3 (trigger) kept
     M.MAV_CMD_DO_FENCE_ENABLE: (False, {1: U16}, ""),
     M.MAV_CMD_DO_PARACHUTE: (False, {1: U16}, ""),
     M.MAV_CMD_DO_GRIPPER: (False, {1: U8, 2: U8}, ""),
