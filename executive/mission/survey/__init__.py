@@ -108,9 +108,9 @@ class Survey:
                 else:
                     trigger = self.trigger_m if p.kind is Kind.ENTRY else 0.0 if p.kind is Kind.EXIT else None
             stop = self.photos == "each_point" and p.kind is not Kind.TURNAROUND
-            out.append(Poi(p.lat, p.lon, stop or None, self.altitude_m, HOVER_HOLD_S if stop else 0.0,
-                           f"transect {p.transect} {p.kind}", where=f"{self.area.where}: transect {p.transect} {p.kind}",
-                           trigger_m=trigger))
+            name = f"transect {p.transect} {p.kind}"
+            out.append(Poi(p.lat, p.lon, stop or None, self.altitude_m, HOVER_HOLD_S if stop else 0.0, name,
+                           where=f"{self.area.where}: {name}", trigger_m=trigger))
         return out
 
     def describe(self, pois: list[Poi]) -> str:
