@@ -475,7 +475,7 @@ def test_resume_refuses_a_log_of_other_pois(tmp_path):
     log.write_text("not json\n{}\n")
     proc = subprocess.run([sys.executable, "-m", "executive.cli", "run", str(ROOT / "missions" / "survey.yaml"),
                            "--resume", str(log)], capture_output=True, text=True, timeout=60, cwd=ROOT)
-    assert proc.returncode == 2 and f"{log}:1: not a JSON line: not a bt-exec flight log" in proc.stderr
+    assert proc.returncode == 2 and f"{log}:1: not a JSON line of a bt-exec --log file" in proc.stderr
 
 
 def test_a_survey_grid_flies_its_points_in_order_and_triggers_the_camera_by_distance(make_sim, tmp_path):

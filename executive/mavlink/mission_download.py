@@ -48,6 +48,12 @@ class MissionDownload(MissionTransfer):
             if self.finished:
                 return
             if kind == "MISSION_ACK":
+                if msg.type == mavlink.MAV_MISSION_ERROR and self.step is TransferStep.LIST:
+                    # Before any MISSION_COUNT a generic ERROR is most likely the answer to the end of the last
+                    # upload (ArduCopter acks an item that comes after it ended with ERROR): not ours to end on.
+                    # MISSION_REQUEST_LIST is sent again on timeout; an autopilot that refuses it for good says
+                    # so again, and the retries end it.
+                    return
                 if msg.type != mavlink.MAV_MISSION_ACCEPTED:
                     self._finish(TransferResult.from_mav(msg.type), now)
                 return

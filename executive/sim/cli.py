@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import hashlib
+import os
 import signal
 import sys
 import threading
@@ -161,7 +162,10 @@ def run(args: argparse.Namespace) -> int:
     signal.signal(signal.SIGINT, stop)
     if args.exit_with_stdin:
         def watch_parent() -> None:
-            sys.stdin.buffer.read()  # returns at end of file: the parent's end of the pipe is closed
+            # os.read on the descriptor, not sys.stdin: a daemon thread blocked inside the buffered reader holds
+            # its lock, and the interpreter then aborts at exit ("could not acquire lock ... at shutdown").
+            while os.read(sys.stdin.fileno(), 4096):
+                pass  # end of file: the parent's end of the pipe is closed
             sim.stop()
         threading.Thread(target=watch_parent, name="sim-parent-watch", daemon=True).start()
     sim.run(args.duration)

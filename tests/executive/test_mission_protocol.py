@@ -279,6 +279,41 @@ def test_a_download_asks_again_for_what_was_lost_and_acks_at_the_end():
     assert 0.1 <= t < 0.2  # one item timeout for the lost answer, and a few round trips of 5 ms
 
 
+def test_a_download_outlives_the_error_ack_a_late_upload_item_drew():
+    # dup:0.5 under load: the upload's last item, sent twice, reached the autopilot after its final ACK; ArduCopter
+    # answered it with MISSION_ACK(ERROR) just as the read-back began, and the read-back ended on it.
+    stored = _items(2)
+
+    class Board(ScriptedAutopilot):
+        def on_message(self, msg, now):
+            super().on_message(msg, now)
+            kind = msg.get_type()
+            if kind == "MISSION_REQUEST_LIST":
+                if len(self.of_type("MISSION_REQUEST_LIST")) == 1:
+                    self.answer(now, self.ack(M.MAV_MISSION_ERROR), delay=0.0)  # the stray, before the count
+                self.answer(now, M.MAVLink_mission_count_message(*US, len(stored), 0))
+            elif kind == "MISSION_REQUEST_INT":
+                self.answer(now, stored[msg.seq].encode(endpoint.mav, *US, msg.seq, False))
+
+    endpoint = FakeEndpoint()
+    down = MissionDownload(endpoint, timeouts=TransferTimeouts(item_timeout_s=0.1))
+    drive(down, Board(), endpoint)
+    assert down.ok and len(down.items) == 2
+
+
+def test_a_download_refused_for_good_ends_and_says_so():
+    class Refuses(ScriptedAutopilot):
+        def on_message(self, msg, now):
+            super().on_message(msg, now)
+            if msg.get_type() == "MISSION_REQUEST_LIST":
+                self.answer(now, self.ack(M.MAV_MISSION_DENIED))
+
+    endpoint = FakeEndpoint()
+    down = MissionDownload(endpoint, timeouts=TransferTimeouts(item_timeout_s=0.1))
+    drive(down, Refuses(), endpoint)
+    assert down.finished and down.outcome is TransferResult.DENIED
+
+
 def test_one_transfer_at_a_time_the_next_begins_when_the_first_ends():
     endpoint, queue = FakeEndpoint(), TransferQueue()
     first = MissionUpload(endpoint, _items(2), queue=queue)
