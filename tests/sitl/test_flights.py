@@ -329,17 +329,28 @@ def test_a_mission_file_that_ends_on_a_waypoint_is_brought_down_as_end_says(auto
 
 
 def test_a_survey_grid_over_a_kml_field_flies_its_transects_and_triggers_the_camera_by_distance(autopilot, tmp_path):
+    """missions/grid.yaml's survey over a KML field of 60 by 45 m: 3 transects (half grid.yaml's own flight)."""
+    import yaml
+    (tmp_path / "field.kml").write_text(
+        '<kml xmlns="http://www.opengis.net/kml/2.2"><Placemark><Polygon><outerBoundaryIs><LinearRing><coordinates>'
+        "-51.11950,-30.07240 -51.11888,-30.07240 -51.11888,-30.07280 -51.11950,-30.07280 -51.11950,-30.07240"
+        "</coordinates></LinearRing></outerBoundaryIs></Polygon></Placemark></kml>\n")
+    doc = yaml.safe_load((ROOT / "missions" / "grid.yaml").read_text())
+    doc["tree"] = str(ROOT / "trees" / "survey.yaml")
+    mission = tmp_path / "grid.yaml"
+    mission.write_text(yaml.safe_dump(doc))
     relay = autopilot.relay()
     try:
-        code, summary, err, log = fly(autopilot, tmp_path, "grid.yaml", relay=relay)
+        code, summary, err = bt_exec("run", str(mission), "--connect", relay.url, "--json",
+                                     "--log", str(tmp_path / "flight.jsonl"))
     finally:
         relay.close()
     assert code == 0, f"{summary}\n{err[-3000:]}"
-    assert summary["result"] == "completed" and summary["pois_reached"] == summary["pois_total"] == 28
+    assert summary["result"] == "completed" and summary["pois_reached"] == summary["pois_total"] == 12  # 3 transects
     assert summary["route"]["method"] == "as-given"  # the grid's order is the flight's
     items = relay.messages(kinds=("MISSION_ITEM_INT",), delivered_only=True)
     triggers = sorted({(m.seq, round(m.param1, 3)) for m in items if m.command == 206})
     assert [t for _, t in triggers] == [12.0, 0.0], triggers  # on at the first point, off after the last
-    telemetry, _ = flight_log(log)
+    telemetry, _ = flight_log(tmp_path / "flight.jsonl")
     assert telemetry["armed"] is False
     assert distance_m(HOME[0], HOME[1], telemetry["lat_deg"], telemetry["lon_deg"]) < 5
