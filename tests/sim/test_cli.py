@@ -87,6 +87,7 @@ def _running(pid):
         return False
 
 
+@pytest.mark.slow  # a flight
 @pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc to find the simulator child")
 def test_the_simulator_child_dies_with_a_killed_parent():
     # Once, after kill -9 of `bt-exec ... --sim`, the simulator ran on forever.
