@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from enum import StrEnum
 
@@ -102,6 +103,17 @@ class Progress:
     current_seq: int | None  # the highest MISSION_CURRENT seen while the mission flew
     pois_unconfirmed: tuple[int, ...] = ()  # passed, but their MISSION_ITEM_REACHED never arrived
     reached: tuple[int, ...] = ()  # which PoIs were reached (or passed), by their number in flight order (1-based)
+
+
+def numbers_in_file(reached: Sequence[int], order: Sequence[int] | None, numbers: Sequence[int] | None) -> set[int]:
+    """The PoIs ``reached`` (Progress.reached: numbers in flight order, from 1) as numbered in the file: through
+    the route's ``order`` (flight order -> the order read), then a resumed flight's ``numbers`` (the order read ->
+    the file's); None for either: the same order."""
+    out = set()
+    for flown in reached:
+        read = order[flown - 1] if order is not None and flown <= len(order) else flown - 1
+        out.add(int(numbers[read]) if numbers is not None and read < len(numbers) else read + 1)
+    return out
 
 
 @dataclass(frozen=True)

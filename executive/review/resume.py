@@ -11,6 +11,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from executive.mission.types import numbers_in_file
 from executive.schema.yaml_source import Problems, SchemaError
 
 
@@ -53,9 +54,6 @@ def _from_ticks(records: list[dict[str, Any]], header: dict[str, Any]) -> tuple[
     done = set(int(n) for n in header.get("pois_done_before") or ())
     if progress is None:
         return tuple(sorted(done))
-    order = list(route.get("order") or []) if route else []
-    numbers = header.get("poi_numbers")
-    for flown in progress.get("reached") or ():
-        read = order[flown - 1] if flown <= len(order) else flown - 1
-        done.add(int(numbers[read]) if numbers and read < len(numbers) else read + 1)
+    order = list(route["order"]) if route and route.get("order") else None
+    done |= numbers_in_file([int(n) for n in progress.get("reached") or ()], order, header.get("poi_numbers"))
     return tuple(sorted(done))

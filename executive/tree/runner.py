@@ -12,6 +12,7 @@ from typing import Any, Callable
 import py_trees
 
 from executive.mavlink.telemetry import Snapshot
+from executive.mission.types import numbers_in_file
 from executive.tree import blackboard
 from executive.tree.blackboard import Emergency, MissionContext
 from executive.tree.flight_log import LOGGED_KEYS, JsonLinesLog, output_keys, tree_nodes
@@ -305,10 +306,8 @@ class Runner:
         done = set(self._mission.done_before)
         if progress is not None:
             total, reached, unconfirmed = progress.pois_total, progress.pois_reached, progress.pois_unconfirmed
-            numbers = self._mission.poi_numbers
-            for flown in progress.reached:  # flight order -> the order read -> the file's numbering
-                read = route.order[flown - 1] if route is not None and flown <= len(route.order) else flown - 1
-                done.add(numbers[read] if numbers is not None and read < len(numbers) else read + 1)
+            done |= numbers_in_file(progress.reached, route.order if route is not None else None,
+                                    self._mission.poi_numbers)
         else:
             pois = self._output("pois")
             if pois is None and self._mission.document is not None:  # stopped before the PoIs were read
