@@ -3,6 +3,7 @@ SITL and started again uploads nothing and arms nothing; it attaches to its own 
 
 from __future__ import annotations
 
+import json
 import os
 import signal
 import subprocess
@@ -20,6 +21,26 @@ pytestmark = [pytest.mark.sitl, pytest.mark.timeout(400)]
 FLYING = {400, 300, 176, 20, 21, 22, 192}  # ARM_DISARM, MISSION_START, DO_SET_MODE, RTL, LAND, TAKEOFF, REPOSITION
 
 
+def why_it_stopped(proc, log, autopilot) -> str:
+    """What ended a run early: its exit code, the log's events and autopilot texts, the autopilot's console."""
+    lines = [f"the first run never got that far (exit code {proc.poll()})"]
+    for line in log.read_text().splitlines() if log.exists() else ():
+        try:
+            record = json.loads(line)
+        except ValueError:
+            continue
+        if record.get("nodes"):
+            lines.append(f"{record['t']:8.3f} nodes {record['nodes']} {record.get('feedback', {})}")
+        for event in record.get("events", []):
+            lines.append(f"{record['t']:8.3f} {event.get('logger')}: {event.get('message')}")
+        for text in record.get("telemetry", {}).get("statustext", []):
+            lines.append(f"{record['t']:8.3f} STATUSTEXT {text}")
+        if "summary" in record:
+            lines.append(f"summary: {record['summary']}")
+    lines += ["autopilot console:", *autopilot.log_path.read_text().splitlines()[-40:]]
+    return "\n".join(lines)
+
+
 def test_killed_mid_survey_and_started_again_it_attaches_and_flies_it_home(autopilot, tmp_path):
     first_log = tmp_path / "first.jsonl"
     first = subprocess.Popen([sys.executable, "-m", "executive.cli", "run", str(ROOT / "missions" / "survey.yaml"),
@@ -28,7 +49,7 @@ def test_killed_mid_survey_and_started_again_it_attaches_and_flies_it_home(autop
     end = time.monotonic() + 240
     while time.monotonic() < end and not (first_log.exists() and "3/10 PoIs reached" in first_log.read_text()):
         time.sleep(0.1)
-    assert "3/10 PoIs reached" in first_log.read_text(), "the first run never got that far"
+    assert "3/10 PoIs reached" in first_log.read_text(), why_it_stopped(first, first_log, autopilot)
     os.kill(first.pid, signal.SIGKILL)
     first.wait(10)
 
