@@ -4,6 +4,7 @@ from behaviours.arm import Arm
 from behaviours.battery import BatteryCritical, BatteryLow
 from behaviours.build_mission import BuildMission
 from behaviours.disarm import Disarm
+from behaviours.enable_fence import EnableFence
 from behaviours.end_mission import EndMission
 from behaviours.geofence import GeofenceBreach
 from behaviours.land_now import LandNow
@@ -14,13 +15,15 @@ from behaviours.plan_route import PlanRoute
 from behaviours.read_pois import ReadPOIs
 from behaviours.return_to_launch import ReturnToLaunch
 from behaviours.start_mission import StartMission
+from behaviours.upload_fence import UploadFence
 from behaviours.upload_mission import UploadMission
 from behaviours.wait_landed import WaitLanded
 from behaviours.wait_standby import WaitStandby
 from executive.tree.registry import LeafRegistry
 
 LEAVES = (
-    WaitStandby, ReadPOIs, PlanRoute, BuildMission, UploadMission, Arm, StartMission, MonitorMission,
+    WaitStandby, ReadPOIs, PlanRoute, BuildMission, UploadMission, UploadFence, EnableFence, Arm, StartMission,
+    MonitorMission,
     EndMission, WaitLanded, Disarm, BatteryCritical, BatteryLow, GeofenceBreach, PilotOverride, LinkLost,
     ReturnToLaunch, LandNow,
 )

@@ -1,4 +1,4 @@
-"""GeofenceBreach: too far from home, or too high."""
+"""GeofenceBreach: too far from home, too high, or outside the mission's zones."""
 
 from __future__ import annotations
 
@@ -7,18 +7,21 @@ from typing import Any
 from behaviours.base import Status
 from behaviours.emergency import EmergencyCondition
 from executive.mission.geodesy import distance_m
-from executive.schema.ports import Port
-from executive.tree.blackboard import Emergency
+from executive.schema.ports import Port, reads
+from executive.tree.blackboard import Emergency, MissionContext
 
 
 class GeofenceBreach(EmergencyCondition):
-    """Fires when the vehicle is farther than ``max_distance_m`` from home or
-    higher than ``max_altitude_m`` above it (either 0: off); latches.
+    """Fires when the vehicle is farther than ``max_distance_m`` from home,
+    higher than ``max_altitude_m`` above it (either 0: off), or outside an
+    inclusion zone or inside an exclusion zone of the mission's fence (the
+    same shapes the autopilot was given, ``mission.geofence``); latches.
 
     Home is HOME_POSITION; where the autopilot never sent one, the position
     where the vehicle was first seen armed.
 
-    Reads ``telemetry``, ``emergency``. Writes ``emergency``, ``emergency_detail``.
+    Reads ``telemetry``, ``emergency``, ``mission`` (optional: its zones). Writes ``emergency``,
+    ``emergency_detail``.
 
     SUCCESS: breached (now or earlier). FAILURE: inside, not armed, or post-flight.
     """
@@ -27,6 +30,8 @@ class GeofenceBreach(EmergencyCondition):
     ports = (
         Port("max_distance_m", float, 0.0, "horizontal distance from home (0: off)", minimum=0.0),
         Port("max_altitude_m", float, 0.0, "altitude above home (0: off)", minimum=0.0),
+        reads("mission", "mission", of=MissionContext, doc="the mission, whose fence zones hold too",
+              optional=True),
     )
 
     def __init__(self, name: str | None = None, **params: Any) -> None:
@@ -51,5 +56,14 @@ class GeofenceBreach(EmergencyCondition):
             self.latch(f"altitude {t.alt_rel_m:.0f} m > {self.p.max_altitude_m:g} m")
             self.feedback_message = f"above {self.p.max_altitude_m:g} m"
             return Status.SUCCESS
+        context = self.optional("mission")
+        zones = context.geofence.shapes if context is not None else ()
+        for shape in zones:
+            inside = shape.contains(t.lat_deg, t.lon_deg, home)
+            if inside is not None and inside != shape.inclusion:
+                where = "outside" if shape.inclusion else "inside"
+                self.latch(f"{where} the {shape.label}" + (f" ({shape.where})" if shape.where else ""))
+                self.feedback_message = f"{where} a fence zone"
+                return Status.SUCCESS
         self.feedback_message = "inside the geofence"
         return Status.FAILURE

@@ -21,9 +21,10 @@ from executive.mavlink.commands import CommandResult
 from executive.mavlink.endpoint import Endpoint
 from executive.mavlink.mission_items import MissionItem
 from executive.mavlink.mission_transfer import DEFAULT_TIMEOUTS, TransferResult, TransferTimeouts
+from executive.mavlink.parameters import ParamResult
 from executive.mavlink.telemetry import Snapshot
 from executive.tree import blackboard
-from executive.vehicle.mavlink_vehicle import RefusedRequest, VehicleInterface
+from executive.vehicle.mavlink_vehicle import MISSION, RefusedParameter, RefusedRequest, VehicleInterface
 
 ACCEPTED = CommandResult.ACCEPTED
 FAILED = CommandResult.FAILED
@@ -112,9 +113,10 @@ class FakeRequest:
 
 class FakeTransfer:
     def __init__(self, kind: str, items: list[MissionItem] | None = None,
-                 sent: list[tuple[Any, ...]] | None = None) -> None:
+                 sent: list[tuple[Any, ...]] | None = None, mission_type: int = 0) -> None:
         self._sent = sent if sent is not None else []
         self.kind = kind
+        self.mission_type = mission_type
         self.items = list(items or [])
         self.total = len(self.items)
         self.done_items = 0
@@ -147,6 +149,40 @@ class FakeTransfer:
         self.finish(TransferResult.CANCELLED)
 
 
+class FakeParameter:
+    """A parameter request a test answers with ``finish(held)``: the value the autopilot holds (or None: no answer).
+
+    With a value wanted and a different one held, the result is WRITTEN (``refuse=True``: REFUSED)."""
+
+    def __init__(self, name: str, wanted: float | None) -> None:
+        self.name = name
+        self.wanted = wanted
+        self.finished = False
+        self.result: ParamResult | None = None
+        self.before: float | None = None
+        self.value_now: float | None = None
+        self.cancelled = False
+
+    def finish(self, held: float | None, refuse: bool = False) -> None:
+        self.finished = True
+        if held is None:
+            self.result = ParamResult.TIMEOUT
+            return
+        self.before = held
+        if self.wanted is None or held == self.wanted:
+            self.result, self.value_now = ParamResult.UNCHANGED, held
+        elif refuse:
+            self.result, self.value_now = ParamResult.REFUSED, held
+        else:
+            self.result, self.value_now = ParamResult.WRITTEN, self.wanted
+
+    def cancel(self) -> None:
+        self.cancelled = True
+        if not self.finished:
+            self.finished = True
+            self.result = ParamResult.CANCELLED
+
+
 class FakeVehicle:
     """The Vehicle interface, recording every call in ``sent``."""
 
@@ -158,6 +194,7 @@ class FakeVehicle:
         self.commanded_mode: str | None = None
         self._pending: FakeRequest | None = None
         self.relinquished_reason: str | None = None
+        self.parameters: list[FakeParameter] = []
 
     @property
     def modes(self) -> ModeRoles:
@@ -203,25 +240,35 @@ class FakeVehicle:
             self._pending = None
         return self.commanded_mode, (self._pending.args[0] if self._pending else None)
 
-    def upload_mission(self, items: list[MissionItem], timeouts: TransferTimeouts = DEFAULT_TIMEOUTS) -> FakeTransfer:
+    def upload_mission(self, items: list[MissionItem], timeouts: TransferTimeouts = DEFAULT_TIMEOUTS,
+                       mission_type: int = MISSION) -> FakeTransfer:
         if self.relinquished_reason is not None:
             t = FakeTransfer("upload", items, self.sent)
             t.finish(TransferResult.NOT_IN_CONTROL)
             return t
-        self.sent.append(("upload", len(items)))
-        t = FakeTransfer("upload", items, self.sent)
+        self.sent.append(("upload", len(items)) + ((mission_type,) if mission_type != MISSION else ()))
+        t = FakeTransfer("upload", items, self.sent, mission_type)
         self.transfers.append(t)
         return t
 
-    def download_mission(self, timeouts: TransferTimeouts = DEFAULT_TIMEOUTS) -> FakeTransfer:
+    def download_mission(self, timeouts: TransferTimeouts = DEFAULT_TIMEOUTS,
+                         mission_type: int = MISSION) -> FakeTransfer:
         if self.relinquished_reason is not None:
             t = FakeTransfer("download", sent=self.sent)
             t.finish(TransferResult.NOT_IN_CONTROL)
             return t
-        self.sent.append(("download",))
-        t = FakeTransfer("download", sent=self.sent)
+        self.sent.append(("download",) + ((mission_type,) if mission_type != MISSION else ()))
+        t = FakeTransfer("download", sent=self.sent, mission_type=mission_type)
         self.transfers.append(t)
         return t
+
+    def parameter(self, name: str, value: float | None = None) -> "FakeParameter | RefusedParameter":
+        if self.relinquished_reason is not None and value is not None:
+            return RefusedParameter(name)
+        self.sent.append(("parameter", name) + ((value,) if value is not None else ()))
+        request = FakeParameter(name, value)
+        self.parameters.append(request)
+        return request
 
     def relinquish(self, reason: str) -> None:
         self.relinquished_reason = reason

@@ -79,6 +79,11 @@ root:
                           timeout_s: $upload_timeout_s
                           item_timeout_s: $upload_item_timeout_s
                           retries: $upload_retries
+                      - UploadFence:
+                          timeout_s: $upload_timeout_s
+                          item_timeout_s: $upload_item_timeout_s
+                          retries: $upload_retries
+                      - EnableFence
                       - Arm: {timeout_s: $arm_timeout_s}
                       - StartMission
             - MonitorMission

@@ -114,6 +114,13 @@ ARDUPILOT_KEPT: dict[int, Kept] = {
     C.MAV_CMD_DO_AUTOTUNE_ENABLE: Kept((INT, DROP, DROP, DROP)),
     C.MAV_CMD_DO_GUIDED_LIMITS: Kept((INT, F32, F32, F32)),
     C.MAV_CMD_DO_WINCH: Kept((INT, INT, F32, F32)),
+    # mission_type FENCE and RALLY, measured on ArduCopter 4.1 SITL: every vertex and circle reads back in frame 0
+    # (GLOBAL) with its vertex count or radius in whole metres; a rally point in frame 3 with its altitude in whole
+    # metres (AC_PolyFence_loader, AP_Rally's int16 alt), params 2..4 as 0.
+    **{cmd: Kept((INT, DROP, DROP, DROP), location=True, xy=POS, z=DROP) for cmd in (
+        C.MAV_CMD_NAV_FENCE_POLYGON_VERTEX_INCLUSION, C.MAV_CMD_NAV_FENCE_POLYGON_VERTEX_EXCLUSION,
+        C.MAV_CMD_NAV_FENCE_CIRCLE_INCLUSION, C.MAV_CMD_NAV_FENCE_CIRCLE_EXCLUSION)},
+    C.MAV_CMD_NAV_RALLY_POINT: Kept((DROP, DROP, DROP, DROP), location=True, xy=POS, z=INT),
 }
 
 _PX4_NAV: dict[str, Any] = dict(location=True, xy=POS, z=F32)
@@ -122,7 +129,11 @@ PX4_KEPT: dict[int, Kept] = {
         C.MAV_CMD_NAV_WAYPOINT, C.MAV_CMD_NAV_LOITER_UNLIM, C.MAV_CMD_NAV_LOITER_TURNS,
         C.MAV_CMD_NAV_LOITER_TIME, C.MAV_CMD_NAV_LAND,
         C.MAV_CMD_NAV_LOITER_TO_ALT, C.MAV_CMD_DO_SET_ROI_LOCATION, C.MAV_CMD_NAV_VTOL_TAKEOFF,
-        C.MAV_CMD_NAV_VTOL_LAND)
+        C.MAV_CMD_NAV_VTOL_LAND,
+        # mission_type FENCE and RALLY (measured on PX4 1.17 SITL): float32 radius and vertex count, float32
+        # rally altitude, frame 3 read back as 6 like a waypoint's.
+        C.MAV_CMD_NAV_FENCE_POLYGON_VERTEX_INCLUSION, C.MAV_CMD_NAV_FENCE_POLYGON_VERTEX_EXCLUSION,
+        C.MAV_CMD_NAV_FENCE_CIRCLE_INCLUSION, C.MAV_CMD_NAV_FENCE_CIRCLE_EXCLUSION, C.MAV_CMD_NAV_RALLY_POINT)
 }
 # Measured on PX4 SITL (tests/sitl/test_real_world_files.py): a take-off's param1 (minimum pitch) reads back 0.
 PX4_KEPT[C.MAV_CMD_NAV_TAKEOFF] = Kept((DROP, F32, F32, F32), **_PX4_NAV)
@@ -257,11 +268,13 @@ def _same(a: float, b: float, tol: float, relative: bool = True) -> bool:
 def compare_readback(sent: list[MissionItem], got: list[MissionItem], storage: Storage) -> Mismatch | None:
     """None when ``got`` (downloaded) is what ``storage`` would hold of ``sent``; else the first difference.
 
-    With a home slot (ArduPilot) seq 0 is the autopilot's home and is not compared.
+    With a home slot (ArduPilot's missions; not its fence or rally points) seq 0 is the autopilot's home and is
+    not compared.
     """
     if len(sent) != len(got):
         return Mismatch(None, None, "count", len(sent), len(got))
-    for seq in range(1 if storage.home_slot else 0, len(sent)):
+    home_slot = storage.home_slot and bool(sent) and sent[0].mission_type == C.MAV_MISSION_TYPE_MISSION
+    for seq in range(1 if home_slot else 0, len(sent)):
         mismatch = _compare_item(seq, sent[seq], got[seq], storage)
         if mismatch is not None:
             return mismatch

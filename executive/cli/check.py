@@ -69,7 +69,24 @@ def run(args: argparse.Namespace) -> int:
                 print(f"note: {note}")
             for note in autopilot_notes(loaded):
                 print(f"{path}: note: {note}")
+            fence_line = fence_description(loaded)
+            if fence_line:
+                print(f"{path}: {fence_line}")
     return code
+
+
+def fence_description(mission: Mission) -> str | None:
+    """One line: the fence and rally points the autopilot will be given, and what bt-exec may do to it."""
+    fence = mission.geofence
+    if not fence.defined and not fence.rally:
+        return None
+    parts = [s.label for s in fence.shapes]
+    if fence.max_distance_m:
+        parts.append(f"{fence.max_distance_m:g} m around home")
+    if fence.max_altitude_m:
+        parts.append(f"ceiling {fence.max_altitude_m:g} m")
+    return (f"fence: {', '.join(parts) or 'none'}; {len(fence.rally)} rally points; action {fence.action}; "
+            f"autopilot_fence {mission.autopilot_fence}")
 
 
 def _from_home(mission: Mission, home: tuple[float, float], autopilot: str | None) -> tuple[str | None, list[str]]:

@@ -141,7 +141,8 @@ def mission_context(mission: Mission, resume: str | None) -> MissionContext:
     from executive.mission.types import PoiUse, poi_digest
     document = mission.document
     digest = poi_digest(document.pois) if document is not None else None
-    base = MissionContext(mission.name, mission.pois, dict(mission.parameters), document, pois_digest=digest)
+    base = MissionContext(mission.name, mission.pois, dict(mission.parameters), document, pois_digest=digest,
+                          geofence=mission.geofence, autopilot_fence=mission.autopilot_fence)
     if resume is None:
         return base
     from executive.review.resume import read_reached

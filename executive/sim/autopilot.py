@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import json
 import math
+import struct
 import threading
 import time
 from typing import Any
@@ -16,6 +17,7 @@ from typing import Any
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
 from executive.sim.faults import Fault
+from executive.sim.fence import FenceWatch
 from executive.sim.mission_server import MissionServer
 from executive.sim.personality import PERSONALITIES, ArduCopter
 from executive.sim.streams import DEFAULT_HZ, ENCODERS, FULL_TELEMETRY_HZ, STREAM_GROUPS
@@ -63,6 +65,7 @@ class SimAutopilot:
         self.trace = Trace(trace_path)
         self.server = MissionServer(self.send, self.model, capacity or self.personality.mission_capacity,
                                     rng=transport.rng)
+        self.fence = FenceWatch()
         self.intervals: dict[int, float] = {}  # msg id -> seconds (wall)
         self._due: dict[int, float] = {}
         self._next_heartbeat = 0.0
@@ -214,6 +217,7 @@ class SimAutopilot:
         params = self.model.params
         names = list(params)
         kind = msg.get_type()
+        types, bytewise = self.personality.param_types, self.personality.param_bytewise
         if kind == "PARAM_REQUEST_LIST":
             wanted = names
         else:
@@ -226,11 +230,12 @@ class SimAutopilot:
             else:
                 wanted = [name] if name in params else []  # ArduPilot does not answer an unknown name
             if kind == "PARAM_SET" and wanted:
-                params[name] = float(msg.param_value)
+                params[name] = param_number(msg.param_value, types.get(name, FLOAT_PARAM), bytewise)
                 self._event("param", param=name, value=params[name])
         for name in wanted:
-            self.send(self.mav.param_value_encode(name.encode(), params[name], M.MAV_PARAM_TYPE_REAL32,
-                                                   len(names), names.index(name)))
+            kind_of = types.get(name, FLOAT_PARAM)
+            self.send(self.mav.param_value_encode(name.encode(), param_wire(params[name], kind_of, bytewise),
+                                                   kind_of, len(names), names.index(name)))
 
     def _ack(self, msg: Any, command: int, result: int) -> None:
         self.send(self.mav.command_ack_encode(command, result, 0, 0, msg.get_srcSystem(), msg.get_srcComponent()))
@@ -314,6 +319,7 @@ class SimAutopilot:
             if not msg._dropped and msg.get_type() != "BAD_DATA":
                 self.handle(msg, time.monotonic())
         self.model.step(wall_dt * self.speedup)
+        self.fence.check(self)
         self._apply_timed()
         self._vehicle_events()
         now = time.monotonic()
@@ -341,6 +347,31 @@ class SimAutopilot:
         self._stop.set()
         if self._thread is not None:
             self._thread.join(timeout=5)
+
+
+FLOAT_PARAM = M.MAV_PARAM_TYPE_REAL32
+_INT_PACK = {M.MAV_PARAM_TYPE_UINT8: "<B", M.MAV_PARAM_TYPE_INT8: "<b", M.MAV_PARAM_TYPE_UINT16: "<H",
+             M.MAV_PARAM_TYPE_INT16: "<h", M.MAV_PARAM_TYPE_UINT32: "<I", M.MAV_PARAM_TYPE_INT32: "<i"}
+
+
+def param_wire(value: float, param_type: int, bytewise: bool) -> float:
+    """PARAM_VALUE.param_value: an integer cast to float (ArduPilot), or its bytes in the float's (PX4)."""
+    fmt = _INT_PACK.get(param_type)
+    if fmt is None:
+        return value
+    if not bytewise:
+        return float(int(value))
+    return float(struct.unpack("<f", struct.pack(fmt, int(value)).ljust(4, b"\0"))[0])
+
+
+def param_number(wire: float, param_type: int, bytewise: bool) -> float:
+    """PARAM_SET.param_value as the parameter's number (an integer parameter is truncated, as C does)."""
+    fmt = _INT_PACK.get(param_type)
+    if fmt is None:
+        return float(wire)
+    if not bytewise:
+        return float(int(wire))
+    return float(struct.unpack(fmt, struct.pack("<f", wire)[:struct.calcsize(fmt)])[0])
 
 
 def _fields(msg: Any) -> dict[str, Any]:

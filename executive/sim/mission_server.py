@@ -38,6 +38,9 @@ class MissionServer:
         self.home_slot = True  # ArduPilot's seq 0; PX4 has none
         # How a received item is kept: ArduPilot's AP_Mission (PX4's personality gives its own).
         self.store: Callable[[dict[str, Any], int, int], tuple[int, Item | None]] = storage.store
+        self.store_fence_or_rally: Callable[[dict[str, Any], int, int], tuple[int, Item | None]] = \
+            storage.store_fence_or_rally
+        self.fence_problem: Callable[[list[Item]], int | None] = storage.fence_problem
         self.pending_nack: list[int] = []
         self.stores: dict[int, list[Item]] = {0: [], 1: [], 2: []}
         self._rx: dict[str, Any] | None = None  # the upload under way
@@ -131,6 +134,8 @@ class MissionServer:
                 self.model.mission = []
             else:
                 self.stores[mtype] = []
+                if mtype == mavlink2.MAV_MISSION_TYPE_RALLY:
+                    self.model.rally = []
             self._ack(mav, peer, mavlink2.MAV_MISSION_ACCEPTED, mtype)
             return
         self._rx = {"peer": peer, "type": mtype, "count": msg.count, "next": 0, "items": [],
@@ -155,9 +160,7 @@ class MissionServer:
             # AP_Mission::mavlink_to_mission_cmd: x/y * 1e7 in float, except where they are not a position.
             fields["x"], fields["y"] = int(storage.float32(msg.x * 1e7)), int(storage.float32(msg.y * 1e7))
         result, item = (self.store(fields, msg.seq, mtype) if mtype == 0 else
-                        (mavlink2.MAV_MISSION_ACCEPTED, Item(msg.seq, msg.frame, msg.command, 0, msg.autocontinue,
-                                                             msg.param1, msg.param2, msg.param3, msg.param4,
-                                                             fields["x"], fields["y"], msg.z, mtype)))
+                        self.store_fence_or_rally(fields, msg.seq, mtype))
         if result != mavlink2.MAV_MISSION_ACCEPTED:
             self._rx = None
             self._ack(mav, peer, result, mtype)
@@ -170,6 +173,10 @@ class MissionServer:
             return
         items = rx["items"]
         self._rx = None
+        problem = self.fence_problem(items) if mtype == mavlink2.MAV_MISSION_TYPE_FENCE else None
+        if problem is not None:  # the fence is checked whole, once every item is in
+            self._ack(mav, peer, problem, mtype)
+            return
         if mtype == 0:
             if self.home_slot:
                 items[0] = self.home_item()
@@ -179,6 +186,8 @@ class MissionServer:
             self.model.mission_seq = 0
         else:
             self.stores[mtype] = items
+            if mtype == mavlink2.MAV_MISSION_TYPE_RALLY:
+                self.model.rally = [(it.x / 1e7, it.y / 1e7) for it in items]
         self.uploads_accepted += 1
         self._ack(mav, peer, mavlink2.MAV_MISSION_ACCEPTED, mtype)
 

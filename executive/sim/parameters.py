@@ -21,7 +21,19 @@ DEFAULTS: dict[str, float] = {
     "BATT_LOW_TIMER": 10.0,    # s a voltage must stay below its threshold
     "BATT_FS_LOW_ACT": 0.0,
     "BATT_FS_CRT_ACT": 0.0,
+    # AC_Fence (FENCE_TYPE bits: 1 maximum altitude, 2 circle around home, 4 the uploaded polygons and circles;
+    # FENCE_ACTION 0 report, 1 RTL or land, 2 land, 3 SmartRTL or RTL, 4 brake or land) and AP_Rally.
+    "FENCE_ENABLE": 0.0,
+    "FENCE_TYPE": 7.0,
+    "FENCE_ACTION": 1.0,
+    "FENCE_ALT_MAX": 100.0,
+    "FENCE_RADIUS": 150.0,
+    "FENCE_MARGIN": 2.0,
+    "RALLY_INCL_HOME": 1.0,
 }
+# MAV_PARAM_TYPE of each parameter that is not a float (REAL32), as ArduCopter 4.1 SITL reports them.
+TYPES: dict[str, int] = {"BATT_FS_LOW_ACT": 2, "BATT_FS_CRT_ACT": 2, "FENCE_ENABLE": 2, "FENCE_TYPE": 2,
+                         "FENCE_ACTION": 2, "RALLY_INCL_HOME": 2}
 
 
 def parse_assignment(text: str, known_params: dict[str, float] = DEFAULTS) -> tuple[str, float]:

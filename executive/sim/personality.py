@@ -12,7 +12,7 @@ from typing import Any, Protocol
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
-from executive.sim import px4
+from executive.sim import parameters, px4
 from executive.sim.mission_server import MissionServer
 from executive.sim.vehicle_model import MODE_NAMES, MODES, VehicleModel
 
@@ -43,6 +43,8 @@ class ArduCopter:
     flight_sw_version = 0x04050000
     signing = True  # SETUP_SIGNING is ArduPilot's (GCS_Signing); PX4 ignores it
     mission_capacity = 650  # items, home included: ArduCopter 4.1 SITL answers a MISSION_COUNT of 651 NO_SPACE
+    param_types = parameters.TYPES  # integer parameters' MAV_PARAM_TYPE; the rest are REAL32
+    param_bytewise = False  # ArduPilot casts an integer parameter to the float PARAM_VALUE carries
 
     def configure(self, sim: SimAutopilot) -> None:
         """Set the mission server and the unasked streams up (ArduPilot streams only what a GCS asks for)."""
@@ -129,6 +131,8 @@ class Px4(ArduCopter):
     flight_sw_version = px4.FLIGHT_SW_VERSION
     signing = False
     mission_capacity = 10000  # PX4 1.17 SITL answers a MISSION_COUNT of 10001 NO_SPACE
+    param_types = px4.PARAM_TYPES
+    param_bytewise = True  # MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_BYTEWISE
 
     def __init__(self) -> None:
         self._reached_repeats: list[list[float]] = []  # [seq, next sim time, sends left]
@@ -137,6 +141,8 @@ class Px4(ArduCopter):
         sim.server.legacy_requests = False  # PX4 asks with MISSION_REQUEST_INT
         sim.server.home_slot = False
         sim.server.store = px4.store
+        sim.server.store_fence_or_rally = px4.store_fence_or_rally
+        sim.server.fence_problem = px4.fence_problem
         for msg_id, hz in px4.STREAMS_HZ.items():  # unasked, in simulated time (stream_scale)
             sim.intervals[msg_id] = 1.0 / hz
 

@@ -29,6 +29,7 @@ from typing import Any
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
+from executive.sim import storage
 from executive.sim.items import Item
 
 M = mavlink2
@@ -68,7 +69,14 @@ PARAMS: dict[str, float] = {
     "SIM_BAT_DRAIN": 60.0,   # s from full to the floor while armed
     "SIM_BAT_MIN_PCT": 50.0,  # the floor
     "MIS_TAKEOFF_ALT": MIS_TAKEOFF_ALT_M,
+    # Geofence (GF_ACTION 0 none, 1 warning, 2 hold, 3 return, 4 terminate, 5 land; distances 0: off) and RTL.
+    "GF_ACTION": 2.0,
+    "GF_MAX_HOR_DIST": 0.0,
+    "GF_MAX_VER_DIST": 0.0,
+    "RTL_TYPE": 0.0,
 }
+# MAV_PARAM_TYPE of each integer parameter (as PX4 1.17 SITL reports them; sent bytewise, not cast).
+PARAM_TYPES: dict[str, int] = {"GF_ACTION": 6, "RTL_TYPE": 6}
 
 FLIGHT_SW_VERSION = 0x01110040  # 1.17.0 alpha, as PX4 SITL reports
 
@@ -156,3 +164,26 @@ def chunks(text: str) -> list[str]:
     if len(parts[-1]) == 50:
         parts.append("")  # the last chunk must be short, or the receiver waits for more
     return parts
+
+
+# mission_type FENCE and RALLY, as measured on PX4 1.17 SITL: float32 params and altitude, positions exact, frame
+# 3 read back as 6; a polygon of fewer than 3 vertices is refused (MAV_MISSION_ERROR), one shorter than its
+# param1 declares is accepted.
+def store_fence_or_rally(fields: dict[str, Any], seq: int, mission_type: int) -> tuple[int, Any]:
+    problem = storage.fence_command_problem(fields["command"], mission_type)
+    if problem is not None:
+        return problem, None
+    frame = _FRAMES.get(fields["frame"])
+    if frame is None or frame == M.MAV_FRAME_MISSION:
+        return M.MAV_MISSION_UNSUPPORTED_FRAME, None
+    p1, p2, p3, p4 = (float32(fields[f"param{i}"]) for i in range(1, 5))
+    return M.MAV_MISSION_ACCEPTED, Item(seq, frame, fields["command"], 0,
+                                        1 if mission_type == M.MAV_MISSION_TYPE_RALLY else 0, p1, p2, p3, p4,
+                                        int(fields["x"]), int(fields["y"]), float32(fields["z"]), mission_type)
+
+
+def fence_problem(items: list[Any]) -> int | None:
+    for declared, given in storage.polygon_runs(items):
+        if declared < 3 or given < 3:
+            return int(M.MAV_MISSION_ERROR)
+    return None

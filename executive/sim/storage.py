@@ -149,3 +149,64 @@ def store(msg_fields: dict[str, Any], seq: int, mission_type: int) -> tuple[int,
         alt_cm = _c_int(float32(float32(mz) * 100.0), 32, True)  # Location.alt is int32 cm
         z = float32(alt_cm / 100.0)
     return M.MAV_MISSION_ACCEPTED, Item(seq, frame, cmd, 0, 1, out[0], out[1], out[2], out[3], x, y, z, mission_type)
+
+
+# -- mission_type FENCE and RALLY (AC_PolyFence_loader, AP_Rally), as measured on ArduCopter 4.1 SITL -----------
+FENCE_COMMANDS = {
+    M.MAV_CMD_NAV_FENCE_POLYGON_VERTEX_INCLUSION, M.MAV_CMD_NAV_FENCE_POLYGON_VERTEX_EXCLUSION,
+    M.MAV_CMD_NAV_FENCE_CIRCLE_INCLUSION, M.MAV_CMD_NAV_FENCE_CIRCLE_EXCLUSION,
+}
+POLYGON_COMMANDS = {M.MAV_CMD_NAV_FENCE_POLYGON_VERTEX_INCLUSION, M.MAV_CMD_NAV_FENCE_POLYGON_VERTEX_EXCLUSION}
+
+
+def fence_command_problem(cmd: int, mission_type: int) -> int | None:
+    if mission_type == M.MAV_MISSION_TYPE_FENCE and cmd not in FENCE_COMMANDS:
+        return int(M.MAV_MISSION_UNSUPPORTED)
+    if mission_type == M.MAV_MISSION_TYPE_RALLY and cmd != M.MAV_CMD_NAV_RALLY_POINT:
+        return int(M.MAV_MISSION_UNSUPPORTED)
+    return None
+
+
+def store_fence_or_rally(fields: dict[str, Any], seq: int, mission_type: int) -> tuple[int, Item | None]:
+    """A fence vertex or circle reads back in frame 0 with its vertex count or radius in whole metres; a rally
+    point in frame 3 with its altitude in whole metres (an int16); the rest 0, autocontinue 0."""
+    cmd = fields["command"]
+    problem = fence_command_problem(cmd, mission_type)
+    if problem is not None:
+        return problem, None
+    x, y = fields["x"], fields["y"]
+    if not -900000000 <= x <= 900000000:
+        return M.MAV_MISSION_INVALID_PARAM5_X, None
+    if not -1800000000 <= y <= 1800000000:
+        return M.MAV_MISSION_INVALID_PARAM6_Y, None
+    if mission_type == M.MAV_MISSION_TYPE_FENCE:
+        return M.MAV_MISSION_ACCEPTED, Item(seq, M.MAV_FRAME_GLOBAL, cmd, 0, 0, float(math.trunc(float32(
+            fields["param1"]))), 0.0, 0.0, 0.0, x, y, 0.0, mission_type)
+    return M.MAV_MISSION_ACCEPTED, Item(seq, M.MAV_FRAME_GLOBAL_RELATIVE_ALT, cmd, 0, 0, 0.0, 0.0, 0.0, 0.0, x, y,
+                                        float(_c_int(fields["z"], 16, True)), mission_type)
+
+
+def polygon_runs(items: list[Item]) -> list[tuple[int, int]]:
+    """(declared vertex count, vertices given) of each run of polygon vertices, in order."""
+    runs: list[tuple[int, int]] = []
+    i = 0
+    while i < len(items):
+        it = items[i]
+        if it.command not in POLYGON_COMMANDS:
+            i += 1
+            continue
+        declared = int(it.param1)
+        given = 0
+        while i < len(items) and items[i].command == it.command and given < max(declared, 1):
+            given += 1
+            i += 1
+        runs.append((declared, given))
+    return runs
+
+
+def fence_problem(items: list[Item]) -> int | None:
+    """ArduCopter refuses a fence whose polygon has fewer than 3 vertices or fewer than its param1 declares."""
+    for declared, given in polygon_runs(items):
+        if declared < 3 or given < declared:
+            return int(M.MAV_MISSION_ERROR)
+    return None

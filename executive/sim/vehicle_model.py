@@ -96,6 +96,8 @@ class VehicleModel:
     _rtl_phase: str = ""
     mission_complete: bool = False
     px4_pct: float = 100.0  # PX4's simulated battery: the remaining charge itself
+    rally: list[tuple[float, float]] = field(default_factory=list)  # RTL ends at the nearest of these and home
+    _rtl_to: tuple[float, float] | None = None
 
     def __post_init__(self) -> None:
         self.lat, self.lon = self.cfg.home_lat, self.cfg.home_lon
@@ -468,15 +470,20 @@ class VehicleModel:
         self.vz = -step / dt if step else -0.2
 
     def _rtl(self, dt: float) -> bool:
-        """ArduCopter RTL: climb to RTL_ALT, fly home, descend, land. True when landed."""
+        """ArduCopter RTL: climb to RTL_ALT, fly home (or to the nearest rally point), descend, land. True when
+        landed."""
         home_lat, home_lon, _ = self.home or (self.cfg.home_lat, self.cfg.home_lon, 0)
         if self._rtl_phase in ("", "climb"):
             self._rtl_phase = "climb"
             if self._climb_to(max(self.alt, RTL_ALT_M), dt):
                 self._rtl_phase = "return"
+                places = [(home_lat, home_lon), *self.rally]
+                self._rtl_to = min(places, key=lambda q: math.hypot(
+                    q[0] - self.lat, (q[1] - self.lon) * math.cos(math.radians(self.lat))))
             return False
         if self._rtl_phase == "return":
-            if self._fly_to(home_lat, home_lon, self.alt, dt) < 0.5:
+            to = self._rtl_to or (home_lat, home_lon)
+            if self._fly_to(to[0], to[1], self.alt, dt) < 0.5:
                 self._rtl_phase = "land"
             return False
         self._descend(dt)

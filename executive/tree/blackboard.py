@@ -16,6 +16,7 @@ from typing import TYPE_CHECKING, Any
 import py_trees
 
 from executive.mavlink.telemetry import Snapshot
+from executive.mission.fence import AutopilotFence, Geofence
 from executive.mission.pois import PoiSource
 
 if TYPE_CHECKING:
@@ -59,6 +60,8 @@ class MissionContext:
     done_before: tuple[int, ...] = ()
     resumed_from: str | None = None
     pois_digest: str | None = None  # of the file's PoIs (executive.mission.types.poi_digest): what a resume checks
+    geofence: Geofence = field(default_factory=Geofence)  # one fence for the guard and the autopilot
+    autopilot_fence: AutopilotFence = AutopilotFence.ENABLE
 
 
 # On the blackboard before the first tick, written by the runner.

@@ -67,6 +67,8 @@ class RunResult:
     bad_frames: int = 0
     tick_ms: dict[str, float] | None = None  # how long a tick took: median, 99th percentile, max
     signing: dict[str, int] | None = None  # with --signing-key: messages verified, and dropped by kind
+    fence: dict[str, Any] | None = None  # the autopilot's fence: mode, what was uploaded, parameters written
+    landed_at: str | None = None  # on the ground at the end: home, a rally point, or how far from home
 
     @property
     def exit_code(self) -> int:
@@ -84,6 +86,7 @@ class RunResult:
             "upload_s": None if self.upload_s is None else round(self.upload_s, 3),
             "route": self.route, "ticks": self.ticks, "link_outages": self.link_outages,
             "bad_frames": self.bad_frames, "tick_ms": self.tick_ms, "signing": self.signing,
+            "fence": self.fence, "landed_at": self.landed_at,
         }
 
     def line(self) -> str:

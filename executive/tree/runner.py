@@ -12,6 +12,7 @@ from typing import Any, Callable
 import py_trees
 
 from executive.mavlink.telemetry import Snapshot
+from executive.mission.geodesy import distance_m
 from executive.mission.types import numbers_in_file
 from executive.tree import blackboard
 from executive.tree.blackboard import Emergency, MissionContext
@@ -65,6 +66,21 @@ STOP_ACTION_S = 5.0  # how long on_stop rtl/land waits for the HEARTBEAT to show
 # No node changing status or feedback this long (runner clock): the tree is logged, and again each period.
 STALL_LOG_S = 60.0
 watch_log = logging.getLogger("bt_exec.watch")
+
+
+LANDED_AT_M = 15.0  # a landing this close to home or a rally point is there (RTL's own accuracy, GPS drift)
+
+
+def landed_at(t: Any, fence: Any) -> str | None:
+    """Where a vehicle on the ground at the end stands: "home", "rally point N", or its distance from home."""
+    if not t.on_ground or t.armed or t.lat_deg is None or t.lon_deg is None or t.home is None:
+        return None
+    places = [("home", t.home[0], t.home[1])] + [(f"rally point {n}", r.lat, r.lon)
+                                                  for n, r in enumerate(fence.rally, start=1)]
+    name, d = min(((n, distance_m(lat, lon, t.lat_deg, t.lon_deg)) for n, lat, lon in places), key=lambda x: x[1])
+    if d <= LANDED_AT_M:
+        return name
+    return f"{distance_m(t.home[0], t.home[1], t.lat_deg, t.lon_deg):.0f} m from home"
 
 
 class Runner:
@@ -320,7 +336,8 @@ class Runner:
                       upload_s=upload.seconds if upload else None, emergencies=fired,
                       link_outages=snapshot.link_outages,
                       bad_frames=tally.bad_frames if tally is not None else snapshot.bad_frames,
-                      signing=tally.signing if tally is not None else None, tick_ms=self._tick_cost())
+                      signing=tally.signing if tally is not None else None, tick_ms=self._tick_cost(),
+                      fence=self._fence_summary(), landed_at=landed_at(snapshot, self._mission.geofence))
         Status = py_trees.common.Status
         if fired:
             # The branch in charge at the end: the one with the highest priority (tree order).
@@ -347,6 +364,14 @@ class Runner:
         if numbers is not None:
             out["order"] = [numbers[i] for i in route.order]
         return out
+
+    def _fence_summary(self) -> dict[str, Any] | None:
+        fence = self._mission.geofence
+        uploaded, written = self._output("fence_upload"), self._output("fence_parameters")
+        if not fence.defined and not fence.rally and uploaded is None:
+            return None
+        return {"autopilot_fence": str(self._mission.autopilot_fence), **fence.summary(),
+                "uploaded": uploaded, "parameters_written": written}
 
     def _output(self, name: str) -> Any:
         """What the leaves wrote for default key ``name``: under the tree's remapped name, the latest stage in

@@ -27,6 +27,7 @@ from executive.mavlink.mission_items import MissionItem
 from executive.mavlink.mission_transfer import DEFAULT_TIMEOUTS, RefusedTransfer, TransferResult, TransferTimeouts
 from executive.mavlink.mission_upload import MissionUpload
 from executive.mavlink.names import command_name
+from executive.mavlink.parameters import ParameterRequest, ParamResult
 
 if TYPE_CHECKING:
     from executive.mavlink.link import MavlinkLink
@@ -35,11 +36,7 @@ log = logging.getLogger("bt_exec.vehicle")
 
 # MAV_CMD_COMPONENT_ARM_DISARM's param2 that forces the change past the autopilot's checks.
 ARM_DISARM_FORCE = 21196
-
-
-
-
-
+MISSION = mavlink.MAV_MISSION_TYPE_MISSION
 
 
 class CommandHandle(Protocol):
@@ -83,6 +80,22 @@ class TransferHandle(Protocol):
         """Stop the transfer (the autopilot is told); nothing if it has ended."""
 
 
+class ParameterHandle(Protocol):
+    """What a behaviour polls after asking for a parameter (:class:`ParameterRequest`)."""
+
+    @property
+    def name(self) -> str: ...
+    @property
+    def finished(self) -> bool: ...
+    @property
+    def result(self) -> ParamResult | None: ...
+    @property
+    def before(self) -> float | None: ...
+    @property
+    def value_now(self) -> float | None: ...
+    def cancel(self) -> None: ...
+
+
 class VehicleInterface(Protocol):
     """Everything a behaviour may do to the autopilot: :class:`Vehicle`, or a test's fake."""
 
@@ -98,10 +111,27 @@ class VehicleInterface(Protocol):
     def start_mission(self, first: int = 0, last: int = 0) -> CommandHandle: ...
     def request_message(self, message_id: int) -> CommandHandle: ...
     def mode_state(self) -> tuple[str | None, str | None]: ...
-    def upload_mission(self, items: list[MissionItem],
-                       timeouts: TransferTimeouts = DEFAULT_TIMEOUTS) -> TransferHandle: ...
-    def download_mission(self, timeouts: TransferTimeouts = DEFAULT_TIMEOUTS) -> TransferHandle: ...
+    def upload_mission(self, items: list[MissionItem], timeouts: TransferTimeouts = DEFAULT_TIMEOUTS,
+                       mission_type: int = MISSION) -> TransferHandle: ...
+    def download_mission(self, timeouts: TransferTimeouts = DEFAULT_TIMEOUTS,
+                         mission_type: int = MISSION) -> TransferHandle: ...
+    def parameter(self, name: str, value: float | None = None) -> ParameterHandle: ...
     def relinquish(self, reason: str) -> None: ...
+
+
+class RefusedParameter:
+    """Stands in for a parameter write never sent (after relinquish)."""
+
+    finished = True
+    result = ParamResult.NOT_IN_CONTROL
+    before = None
+    value_now = None
+
+    def __init__(self, name: str) -> None:
+        self.name = name
+
+    def cancel(self) -> None:
+        pass
 
 
 class RefusedRequest:
@@ -178,21 +208,33 @@ class Vehicle:
     def request_message(self, message_id: int) -> CommandRequest | RefusedRequest:
         return self.command(mavlink.MAV_CMD_REQUEST_MESSAGE, message_id, retries=1)
 
-    def upload_mission(self, items: list[MissionItem],
-                       timeouts: TransferTimeouts = DEFAULT_TIMEOUTS) -> MissionUpload | RefusedTransfer:
+    def upload_mission(self, items: list[MissionItem], timeouts: TransferTimeouts = DEFAULT_TIMEOUTS,
+                       mission_type: int = MISSION) -> MissionUpload | RefusedTransfer:
         if self.relinquished_reason is not None:
             return RefusedTransfer("upload", TransferResult.NOT_IN_CONTROL, items)
-        self._link.store.forget_mission_progress()
-        upload = MissionUpload(self._link, items, timeouts=timeouts, queue=self._link.transfers)
+        if mission_type == MISSION:
+            self._link.store.forget_mission_progress()
+        upload = MissionUpload(self._link, items, mission_type=mission_type, timeouts=timeouts,
+                               queue=self._link.transfers)
         upload.start(self._clock())
         return upload
 
-    def download_mission(self, timeouts: TransferTimeouts = DEFAULT_TIMEOUTS) -> MissionDownload | RefusedTransfer:
+    def download_mission(self, timeouts: TransferTimeouts = DEFAULT_TIMEOUTS,
+                         mission_type: int = MISSION) -> MissionDownload | RefusedTransfer:
         if self.relinquished_reason is not None:
             return RefusedTransfer("download", TransferResult.NOT_IN_CONTROL)
-        download = MissionDownload(self._link, timeouts=timeouts, queue=self._link.transfers)
+        download = MissionDownload(self._link, mission_type=mission_type, timeouts=timeouts,
+                                   queue=self._link.transfers)
         download.start(self._clock())
         return download
+
+    def parameter(self, name: str, value: float | None = None) -> ParameterRequest | RefusedParameter:
+        """Read parameter ``name`` and, with ``value``, set it where it differs (PARAM_SET, confirmed)."""
+        if self.relinquished_reason is not None and value is not None:
+            return RefusedParameter(name)
+        # PX4 sends integer parameters bytewise (MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_BYTEWISE); ArduPilot casts.
+        bytewise = self.autopilot is Autopilot.PX4
+        return ParameterRequest(self._link, name, value, bytewise=bytewise).start(self._clock())
 
     def relinquish(self, reason: str) -> None:
         """Never command anything again in this run."""

@@ -10,7 +10,7 @@ from executive.autopilots.storage import compare_readback, storage_for
 from executive.mavlink.mission_items import MissionItem
 from executive.mavlink.mission_transfer import DEFAULT_TIMEOUTS, TransferResult, TransferTimeouts
 from executive.mission.types import UploadReport
-from executive.vehicle.mavlink_vehicle import TransferHandle, VehicleInterface
+from executive.vehicle.mavlink_vehicle import MISSION, TransferHandle, VehicleInterface
 
 log = logging.getLogger("bt_exec.mission")
 
@@ -37,15 +37,17 @@ class UploadAndVerify:
     """
 
     def __init__(self, vehicle: VehicleInterface, items: list[MissionItem],
-                 timeouts: TransferTimeouts = DEFAULT_TIMEOUTS, verify: bool = True) -> None:
+                 timeouts: TransferTimeouts = DEFAULT_TIMEOUTS, verify: bool = True,
+                 mission_type: int = MISSION) -> None:
         self._vehicle = vehicle
         self.items = list(items)
         self.timeouts = timeouts
         self.verify = verify
-        self.capacity_note = capacity_note(len(self.items), vehicle.autopilot)
+        self.mission_type = mission_type
+        self.capacity_note = capacity_note(len(self.items), vehicle.autopilot) if mission_type == MISSION else None
         if self.capacity_note:  # said before MISSION_COUNT goes: the autopilot's NO_SPACE is then no surprise
             log.warning("%s", self.capacity_note)
-        self.upload: TransferHandle = vehicle.upload_mission(self.items, timeouts)
+        self.upload: TransferHandle = vehicle.upload_mission(self.items, timeouts, mission_type)
         self.download: TransferHandle | None = None
         self._outcome: UploadOutcome | None = None
 
@@ -75,7 +77,7 @@ class UploadAndVerify:
             return self._end(True, TransferResult.ACCEPTED, False,
                              f"uploaded {up.total} items in {up.seconds or 0.0:.2f} s (not verified)")
         if self.download is None:
-            self.download = self._vehicle.download_mission(self.timeouts)
+            self.download = self._vehicle.download_mission(self.timeouts, self.mission_type)
             return None
         down = self.download
         if not down.finished:

@@ -89,8 +89,8 @@ def _answer_everything(board):
     for t in board.vehicle.transfers:
         if not t.finished:
             # What ArduPilot hands back of what it was sent.
-            items = [stored_form(i, ARDUPILOT) for i in board.get("mission_plan").items] \
-                if t.kind == "download" else None
+            items = ([stored_form(i, ARDUPILOT) for i in board.get("mission_plan").items] if t.mission_type == 0
+                     else []) if t.kind == "download" else None
             t.finish("accepted", items=items)
     board.vehicle.mode_state()
 
@@ -110,8 +110,9 @@ def test_link_loss_holds_the_mission_and_never_repeats_preflight(board, survey, 
             break
         if "PlanRoute" in _running_leaves(survey):
             time.sleep(0.01)  # its worker process plans in wall time
-    assert [s[0] for s in board.vehicle.sent] == ["upload", "download", "set_mode", "arm", "set_mode",
-                                                  "start_mission"]
+    # The mission up and read back, the (empty) fence and rally points read and found right, then flying.
+    assert [s[0] for s in board.vehicle.sent] == ["upload", "download", "download", "download", "set_mode", "arm",
+                                                  "set_mode", "start_mission"]
     board.set(flying(mode="AUTO", mission_current_seq=2, mission_current_time=t, time=t))
     _tick(survey)
     assert _running_leaves(survey) == ["MonitorMission"]

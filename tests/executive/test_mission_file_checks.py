@@ -70,11 +70,12 @@ def test_a_waypoints_file_as_pois_and_as_mission(tmp_path, capsys):
     assert code == 2 and "uas_lol__mission.waypoints:3: PoI 1: altitude 100 m is above" in err
 
 
-def test_fence_and_rally_are_noted_as_not_uploaded(tmp_path, capsys):
+def test_a_plans_fence_becomes_the_missions_fence(tmp_path, capsys):
     plan = REAL / "px4_plan" / "PX4-Autopilot__multicopter_mission_geofence_avoid.plan"
     if not plan.exists():
         import pytest
         pytest.skip(f"{plan} is absent")
     code, out, err = _check(_mission(tmp_path, f"file: {plan}\nuse: mission", max_altitude_m=120), capsys)
     assert code == 0, err
-    assert "note:" in out and "geofence (3 shapes)" in out and "not uploaded" in out
+    assert ("fence: exclusion polygon of 4 vertices, inclusion polygon of 4 vertices, exclusion circle of "
+            "111.054 m, ceiling 120 m; 0 rally points; action rtl; autopilot_fence enable") in out, out

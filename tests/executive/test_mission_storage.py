@@ -1,6 +1,7 @@
 """The read-back comparison knows what each autopilot keeps, and still catches a wrong mission."""
 
 import math
+import struct
 
 import pytest
 
@@ -166,3 +167,42 @@ def test_ignored_fields_name_what_ardupilot_drops():
 def test_storage_by_flavour():
     assert storage_for("ardupilot") is ARDUPILOT and storage_for("px4") is PX4
     assert storage_for(None) is STRICT and storage_for("other") is STRICT
+
+
+# -- mission_type FENCE and RALLY, as read back from the SITLs (tests/sitl: the same items, uploaded and read) -----
+def _fence_and_rally():
+    from executive.mission.fence import FenceShape, Geofence, RallyPoint
+    lat, lon, d = -30.0722, -51.1200, 0.001
+    return Geofence((
+        FenceShape(True, ((lat - d, lon - d), (lat + d, lon - d), (lat + d, lon + d), (lat - d, lon + d))),
+        FenceShape(False, ((lat + 0.0003, lon + 0.0003), (lat + 0.0005, lon + 0.0003), (lat + 0.0004, lon + 0.0006))),
+        FenceShape(True, center=(lat, lon), radius_m=150.37),
+        FenceShape(False, center=(lat - 0.0005, lon - 0.0005), radius_m=20.55)),
+        rally=(RallyPoint(lat + 0.0004, lon - 0.0004, 25.37), RallyPoint(lat - 0.0004, lon + 0.0004, 31.005)))
+
+
+def test_fence_and_rally_read_back_as_each_sitl_keeps_them():
+    from executive.autopilots.storage import ARDUPILOT, PX4, compare_readback
+    fence = _fence_and_rally()
+    sent_fence, sent_rally = fence.fence_items(), fence.rally_items()
+    # ArduCopter 4.1 SITL: frame 0, the vertex count and radius whole, a rally altitude in whole metres, frame 3.
+    ap_fence = [MissionItem(i.command, 0, float(int(i.param1)), 0, 0, 0, i.x, i.y, 0.0, 0, 0, i.mission_type)
+                for i in sent_fence]
+    ap_rally = [MissionItem(i.command, 3, 0, 0, 0, 0, i.x, i.y, float(int(i.z)), 0, 0, i.mission_type)
+                for i in sent_rally]
+    assert [i.param1 for i in ap_fence][-2:] == [150.0, 20.0] and [i.z for i in ap_rally] == [25.0, 31.0]
+    assert compare_readback(sent_fence, ap_fence, ARDUPILOT) is None
+    assert compare_readback(sent_rally, ap_rally, ARDUPILOT) is None
+    # PX4 1.17 SITL: float32 kept, the fence in frame 5 as sent, a rally point's frame 6; seq 0 current.
+    f32 = lambda v: struct.unpack("<f", struct.pack("<f", v))[0]  # noqa: E731
+    px4_fence = [MissionItem(i.command, 5, f32(i.param1), 0, 0, 0, i.x, i.y, 0.0, int(n == 0), 0, i.mission_type)
+                 for n, i in enumerate(sent_fence)]
+    px4_rally = [MissionItem(i.command, 6, 0, 0, 0, 0, i.x, i.y, f32(i.z), int(n == 0), 1, i.mission_type)
+                 for n, i in enumerate(sent_rally)]
+    assert compare_readback(sent_fence, px4_fence, PX4) is None
+    assert compare_readback(sent_rally, px4_rally, PX4) is None
+    # A radius that came back otherwise is a difference, named.
+    wrong = list(px4_fence)
+    wrong[7] = MissionItem(wrong[7].command, 5, 15.0, 0, 0, 0, wrong[7].x, wrong[7].y, 0.0, 0, 0, 1)
+    assert "item 7 (NAV_FENCE_CIRCLE_INCLUSION): param1 sent 150.37, stored 15" in str(
+        compare_readback(sent_fence, wrong, PX4))

@@ -11,8 +11,9 @@ from __future__ import annotations
 import logging
 from pathlib import Path
 
+from executive.mission.fence import FenceShape
 from executive.mission.files import binary_poi, csv_pois, geojson, kml, qgc_plan, wpl
-from executive.mission.files.document import FenceShape, FileFormat, MissionDocument, SourceItem, pois_from_items
+from executive.mission.files.document import FileFormat, MissionDocument, SourceItem, pois_from_items
 from executive.mission.types import Poi
 from executive.schema.json_source import load_json
 from executive.schema.yaml_source import Problems, SchemaError

@@ -12,6 +12,7 @@ from __future__ import annotations
 import itertools
 from dataclasses import dataclass
 
+from executive.mission.fence import Geofence
 from executive.mission.files.document import (
     ABSOLUTE_FRAMES,
     RELATIVE_FRAMES,
@@ -30,6 +31,7 @@ class Limits:
     altitude_m: float | None = None  # flown where a PoI gives none
     max_altitude_m: float | None = None  # geofence ceiling above home
     max_distance_m: float | None = None  # geofence radius from home
+    fence: "Geofence | None" = None  # the mission's zones (inclusion and exclusion) and rally points
 
 
 @dataclass(frozen=True)
@@ -64,10 +66,7 @@ def check_document(doc: MissionDocument, use: PoiUse, limits: Limits) -> tuple[l
                 what = f"no mission items, only a fence ({len(doc.fence)} shapes): not a mission or PoI file"
             return [SchemaError(where, what)], notes
         points = [_poi_point(p, n, limits) for n, p in enumerate(doc.pois, start=1)]
-    if doc.fence or doc.rally:
-        notes.append(f"{where}: geofence ({len(doc.fence)} shapes) and rally points ({len(doc.rally)}) are read "
-                     f"but not uploaded: bt-exec uploads the mission only")
-    errors = _altitudes(points, limits) + _distances(points, doc, limits)
+    errors = _altitudes(points, limits) + _distances(points, doc, limits) + _zones(points, doc, limits)
     return errors, notes
 
 
@@ -112,6 +111,26 @@ def _altitudes(points: list[_Point], limits: Limits) -> list[SchemaError]:
         elif p.alt < MIN_ALTITUDE_M and p.label.startswith("PoI"):
             errors.append(SchemaError(p.where or "pois", f"{p.label}: altitude {p.alt:g} m must be at least "
                                                          f"{MIN_ALTITUDE_M:g} m above home"))
+    return errors
+
+
+def _zones(points: list[_Point], doc: MissionDocument, limits: Limits) -> list[SchemaError]:
+    """Every point, and every rally point, inside each inclusion zone and outside each exclusion zone."""
+    fence = limits.fence
+    if fence is None or not fence.shapes:
+        return []
+    home = doc.home_position
+    rally = [_Point(r.lat, r.lon, r.alt_m, f"rally point {n}", r.where) for n, r in enumerate(fence.rally, start=1)]
+    errors = []
+    for p in points + rally:
+        for shape in fence.shapes:
+            inside = shape.contains(p.lat, p.lon, home)
+            if inside is None or inside == shape.inclusion:
+                continue
+            zone = f"the {shape.label}" + (f" at {shape.where}" if shape.where else "")
+            errors.append(SchemaError(p.where or "pois", f"{p.label} at {p.lat:.7f}, {p.lon:.7f} is "
+                                      + (f"outside {zone}" if shape.inclusion else f"inside {zone}")))
+            break
     return errors
 
 

@@ -17,6 +17,7 @@ from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from executive.mavlink.mission_items import MissionItem
 from executive.mavlink.names import command_name
+from executive.mission.fence import FENCE_HOME_CIRCLE, FenceShape
 from executive.mission.types import Poi
 
 Params = tuple[float, float, float, float, float, float, float]
@@ -47,8 +48,6 @@ POI_COMMANDS = frozenset({
 LANDING_COMMANDS = frozenset({
     mavlink.MAV_CMD_NAV_RETURN_TO_LAUNCH, mavlink.MAV_CMD_NAV_LAND, mavlink.MAV_CMD_NAV_VTOL_LAND,
 })
-# MAVLink's development dialect: a circle around home (ArduPilot's HomeCircleInclusionFence autotest).
-FENCE_HOME_CIRCLE = getattr(mavlink, "MAV_CMD_NAV_FENCE_HOME_CIRCLE_INCLUSION", 5005)
 FENCE_COMMANDS = frozenset({
     FENCE_HOME_CIRCLE, mavlink.MAV_CMD_NAV_FENCE_RETURN_POINT, mavlink.MAV_CMD_NAV_FENCE_POLYGON_VERTEX_INCLUSION,
     mavlink.MAV_CMD_NAV_FENCE_POLYGON_VERTEX_EXCLUSION, mavlink.MAV_CMD_NAV_FENCE_CIRCLE_INCLUSION,
@@ -121,38 +120,6 @@ class SourceItem:
     @classmethod
     def from_mission_item(cls, item: MissionItem, where: str = "") -> "SourceItem":
         return cls(item.command, item.frame, item.params, item.autocontinue, where)
-
-
-@dataclass(frozen=True)
-class FenceShape:
-    """One geofence shape: a polygon (vertices in order) or a circle."""
-
-    inclusion: bool
-    vertices: tuple[tuple[float, float], ...] = ()
-    center: tuple[float, float] | None = None
-    radius_m: float = 0.0
-    where: str = field(default="", compare=False)
-    around_home: bool = False  # a circle whose centre is home, wherever home is
-
-    @property
-    def kind(self) -> str:
-        return "circle" if self.center is not None or self.around_home else "polygon"
-
-    def mission_items(self) -> list[MissionItem]:
-        """As MAV_MISSION_TYPE_FENCE items: one per polygon vertex (param1: the vertex count), or the circle."""
-        fence = mavlink.MAV_MISSION_TYPE_FENCE
-        if self.around_home:
-            return [MissionItem(FENCE_HOME_CIRCLE, frame=mavlink.MAV_FRAME_GLOBAL, param1=self.radius_m,
-                                mission_type=fence)]
-        if self.center is not None:
-            cmd = (mavlink.MAV_CMD_NAV_FENCE_CIRCLE_INCLUSION if self.inclusion
-                   else mavlink.MAV_CMD_NAV_FENCE_CIRCLE_EXCLUSION)
-            return [MissionItem.at(cmd, *self.center, 0.0, frame=mavlink.MAV_FRAME_GLOBAL_INT,
-                                   param1=self.radius_m, mission_type=fence)]
-        cmd = (mavlink.MAV_CMD_NAV_FENCE_POLYGON_VERTEX_INCLUSION if self.inclusion
-               else mavlink.MAV_CMD_NAV_FENCE_POLYGON_VERTEX_EXCLUSION)
-        return [MissionItem.at(cmd, lat, lon, 0.0, frame=mavlink.MAV_FRAME_GLOBAL_INT,
-                               param1=len(self.vertices), mission_type=fence) for lat, lon in self.vertices]
 
 
 @dataclass(frozen=True)

@@ -17,7 +17,8 @@ from typing import Any
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
-from executive.mission.files.document import FENCE_COMMANDS, FenceShape, FileFormat, MissionDocument, SourceItem
+from executive.mission.fence import FenceShape
+from executive.mission.files.document import FENCE_COMMANDS, FileFormat, MissionDocument, SourceItem
 from executive.mission.files.wpl import check_item
 from executive.schema.json_source import load_json, where
 from executive.schema.yaml_source import Problems, SchemaError

@@ -21,11 +21,10 @@ from pathlib import Path
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from executive.mavlink.names import command_name
+from executive.mission.fence import FENCE_HOME_CIRCLE, FenceShape
 from executive.mission.files.document import (
     FENCE_COMMANDS,
-    FENCE_HOME_CIRCLE,
     RALLY_COMMANDS,
-    FenceShape,
     FileFormat,
     MissionDocument,
     SourceItem,

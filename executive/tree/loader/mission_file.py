@@ -2,12 +2,13 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any, Iterator
 
 from executive.autopilots.identity import Autopilot
 from executive.mavlink.link_config import CONNECTION_PORTS, LinkConfig
+from executive.mission.fence import AutopilotFence, Geofence
 from executive.mission.files import FORMATS, FileFormat, MissionDocument
 from executive.mission.files.checks import Limits, check_document
 from executive.mission.pois import PoiSource, parse_inline
@@ -16,6 +17,14 @@ from executive.schema import yaml_source
 from executive.schema.ports import Port, PortError
 from executive.schema.yaml_source import Loc, Located, Problems, SchemaError
 from executive.tree.loader.build import bind_leaf, build_tree, resolved
+from executive.tree.loader.fence import (
+    AUTOPILOT_FENCE_PORT,
+    FENCE_KEYS,
+    RALLY_EXPECTED,
+    geofence_of,
+    parse_fence,
+    parse_rally,
+)
 from executive.tree.loader.keys import check_keys
 from executive.tree.loader.node_kinds import Behaviour
 from executive.tree.loader.parameters import resolve
@@ -46,6 +55,8 @@ class Mission:
     document: MissionDocument | None = None  # the PoI file as read and checked at load
     notes: tuple[str, ...] = ()  # what `check` tells about the PoI file (points merged, rows not used)
     on_stop: StopAction = StopAction.CONTINUE
+    geofence: Geofence = Geofence()  # one fence for the guard and the autopilot
+    autopilot_fence: AutopilotFence = AutopilotFence.ENABLE
 
     def build(self) -> Behaviour:
         return build_tree(self.tree, self.parameters, self.registry)
@@ -82,6 +93,9 @@ MISSION_KEYS = {
     "tick_hz": "ticks per second (default 10)",
     "autopilot": "ardupilot | px4 | any (default any): the autopilot this mission is for",
     "on_stop": "continue | rtl | land (default continue): what SIGINT/SIGTERM does to a flying vehicle",
+    "fence": FENCE_KEYS["zones"] + " under zones:, and action: " + FENCE_KEYS["action"],
+    "rally": RALLY_EXPECTED + ", a list",
+    "autopilot_fence": "enable | upload | off (default enable): what bt-exec may do to the autopilot's own fence",
 }
 
 
@@ -136,8 +150,10 @@ def load_mission(path: Path | str, registry: LeafRegistry) -> Mission:
             tree_clean = len(checker.errors) == before_tree
     pois = _parse_pois(v["pois"], path, checker)
     connection = _parse_connection(v.get("connection"), checker)
-    tick_hz, autopilot, on_stop = (_top_level(v, port, checker) for port in (TICK_HZ_PORT, AUTOPILOT_PORT,
-                                                                               ON_STOP_PORT))
+    tick_hz, autopilot, on_stop, autopilot_fence = (
+        _top_level(v, port, checker) for port in (TICK_HZ_PORT, AUTOPILOT_PORT, ON_STOP_PORT, AUTOPILOT_FENCE_PORT))
+    shapes, action = parse_fence(v.get("fence"), checker)
+    rally = parse_rally(v.get("rally"), checker)
     values: dict[str, Any] = {}
     if tree is not None:
         values = _bind_parameters(tree, v.get("parameters"), doc, checker, registry, tree_clean)
@@ -145,10 +161,13 @@ def load_mission(path: Path | str, registry: LeafRegistry) -> Mission:
     assert tree is not None and pois is not None
     desc = v.get("description")
     mission = Mission(path, name, desc.value if desc else "", tree, pois, values, connection, tick_hz, registry,
-                      Autopilot(autopilot), on_stop=StopAction(on_stop))
+                      Autopilot(autopilot), on_stop=StopAction(on_stop),
+                      autopilot_fence=AutopilotFence(autopilot_fence))
     document = _load_document(pois, v["pois"], checker)
+    limits = _limits(mission)
+    mission.geofence = geofence_of(shapes, rally, action, document, limits.max_distance_m, limits.max_altitude_m)
     if document is not None:
-        errors, notes = check_document(document, pois.use, _limits(mission))
+        errors, notes = check_document(document, pois.use, replace(limits, fence=mission.geofence))
         checker.errors.extend(errors)
         mission.document, mission.notes = document, tuple(notes)
     checker.raise_if_any()
