@@ -7,6 +7,7 @@ import logging
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from behaviours.base import Leaf, Status
+from executive.autopilots.identity import Autopilot
 from executive.autopilots.storage import compare_readback, storage_for
 from executive.mavlink.mission_items import MissionItem
 from executive.mavlink.mission_transfer import TIMEOUT_PORTS, TransferResult, TransferTimeouts
@@ -20,6 +21,10 @@ log = logging.getLogger("bt_exec.behaviours")
 
 FENCE, RALLY = mavlink.MAV_MISSION_TYPE_FENCE, mavlink.MAV_MISSION_TYPE_RALLY
 NAMES = {FENCE: "fence", RALLY: "rally points"}
+# Seen on PX4 1.17 SITL: with rally points uploaded in frame 3, 5 or 6 (each accepted and read back), its RTL
+# logs "RTL: unsupported MAV_FRAME" at every evaluation and then returns towards a destination "1395856 m" off.
+PX4_RALLY_REFUSED = ("not uploaded: PX4 1.17's RTL takes none of them (\"RTL: unsupported MAV_FRAME\", then "
+                     "flies off); its RTL lands at home")
 
 
 class UploadFence(Leaf):
@@ -34,6 +39,8 @@ class UploadFence(Leaf):
 
     Reads ``telemetry``, ``mission`` (its geofence and autopilot_fence). Writes ``fence_upload`` (what was done
     with each list). Acts through the vehicle interface.
+
+    On PX4 rally points are not uploaded (a warning): PX4 1.17 SITL's RTL took none of them and flew off.
 
     RUNNING: reading or uploading. SUCCESS: both lists are on board (or ``off``). FAILURE: a NACK (the item and
     the autopilot's MAV_MISSION_RESULT are in the feedback), retries exhausted, or a read-back that differs.
@@ -53,6 +60,10 @@ class UploadFence(Leaf):
         fence = context.geofence
         self._lists: list[tuple[int, list[MissionItem]]] = [(FENCE, fence.fence_items()), (RALLY, fence.rally_items())]
         self._done: dict[str, str] = {}
+        if fence.rally and self.vehicle.autopilot is Autopilot.PX4:
+            log.warning("%d rally points %s", len(fence.rally), PX4_RALLY_REFUSED)
+            self._done[NAMES[RALLY]] = PX4_RALLY_REFUSED
+            self._lists.pop()
         self._read: TransferHandle | None = None
         self._policy: UploadAndVerify | None = None
         if self._mode is AutopilotFence.OFF:

@@ -97,8 +97,9 @@ class RallyPoint:
     where: str = field(default="", compare=False)
 
     def mission_item(self) -> MissionItem:
+        # Frame 3 (GLOBAL_RELATIVE_ALT), as QGroundControl sends a rally point.
         return MissionItem.at(mavlink.MAV_CMD_NAV_RALLY_POINT, self.lat, self.lon, self.alt_m,
-                              frame=mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT,
+                              frame=mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT,
                               mission_type=mavlink.MAV_MISSION_TYPE_RALLY)
 
 

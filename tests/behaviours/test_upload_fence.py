@@ -78,3 +78,15 @@ def test_halted_it_cancels_the_read(board):
     board.tick(b)
     b.stop(Status.INVALID)
     assert board.vehicle.transfers[-1].cancelled
+
+
+def test_px4_gets_the_fence_but_not_the_rally_points_its_rtl_cannot_take():
+    from executive.autopilots.identity import Autopilot
+    from tests.fakes import Board, FakeVehicle
+    board = Board(FakeVehicle(Autopilot.PX4))
+    b = _setup(board)
+    board.tick(b)
+    board.vehicle.transfers[-1].finish("accepted", items=GEOFENCE.fence_items())
+    assert board.tick(b) == Status.SUCCESS
+    assert board.vehicle.sent == [("download", FENCE)]
+    assert board.get("fence_upload")["rally points"].startswith("not uploaded: PX4 1.17's RTL")

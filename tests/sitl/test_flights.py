@@ -362,3 +362,33 @@ def test_a_survey_grid_over_a_kml_field_flies_its_transects_and_triggers_the_cam
     telemetry, _ = flight_log(tmp_path / "flight.jsonl")
     assert telemetry["armed"] is False
     assert distance_m(HOME[0], HOME[1], telemetry["lat_deg"], telemetry["lon_deg"]) < 5
+
+
+FENCED = """name: fenced with a rally point
+tree: {tree}
+pois: [[-30.0722, -51.1185], [-30.0722, -51.1175]]
+fence:
+  zones:
+    - inclusion: [[-30.0670, -51.1260], [-30.0770, -51.1260], [-30.0770, -51.1130], [-30.0670, -51.1130]]
+    - exclusion: {{center: [-30.0690, -51.1190], radius_m: 40}}
+rally:
+  - [-30.0724, -51.1175, 20]
+parameters: {{altitude_m: 25, end: rtl, max_distance_m: 800, max_altitude_m: 120}}
+"""
+
+
+def test_fence_zones_and_a_rally_point_go_up_verified_and_the_rtl_lands_at_the_rally_point(autopilot, tmp_path):
+    """The fence and rally point read back as each autopilot keeps them; on ArduCopter the mission's closing RTL
+    ends at the rally point, 22 m from the last PoI and 240 m from home (RALLY_INCL_HOME). PX4 1.17's RTL takes
+    no rally point of ours (it flew off with "RTL: unsupported MAV_FRAME"): none is uploaded, and it lands home."""
+    mission = tmp_path / "fenced.yaml"
+    mission.write_text(FENCED.format(tree=ROOT / "trees" / "survey.yaml"))
+    code, summary, err = bt_exec("run", str(mission), "--connect", autopilot.url, "--json")
+    assert code == 0 and summary["result"] == "completed", f"{summary}\n{err[-3000:]}"
+    uploaded = summary["fence"]["uploaded"]
+    assert uploaded["fence"] == "5 uploaded and verified", uploaded
+    if autopilot.kind == "arducopter":
+        assert uploaded["rally points"] == "1 uploaded and verified" and summary["landed_at"] == "rally point 1"
+    else:
+        assert uploaded["rally points"].startswith("not uploaded: PX4 1.17's RTL") and summary["landed_at"] == "home"
+    assert summary["emergencies"] == [], summary
