@@ -7,6 +7,7 @@ import logging
 from behaviours.base import Leaf, Status
 from executive.mission.builder import BuildParameters, autopilot_notes, build_mission, mission_from_file
 from executive.mission.files import MissionDocument
+from executive.mission.route.solver import RoutePlan
 from executive.mission.types import MissionPlan, Poi
 from executive.schema.ports import Port, reads, writes
 from executive.tree.registry import LeafRole
@@ -29,8 +30,11 @@ class BuildMission(Leaf):
     is taken item for item instead (:func:`executive.mission.builder.mission_from_file`):
     only ArduPilot's home slot is added.
 
+    A route planned around fence zones (``route``, optional) adds its detour waypoints between the PoIs.
+
     Reads ``telemetry`` (home or current position), ``pois``, ``file_mission``
-    (optional), ``in_flight_at_start`` (optional: in the air, the take-off is put at home). Writes
+    (optional), ``in_flight_at_start`` (optional: in the air, the take-off is put at home), ``route``
+    (optional). Writes
     ``mission_plan``. Acts through the vehicle interface only to learn which autopilot it is; it sends nothing.
 
     SUCCESS: the plan is on the blackboard. FAILURE: there are no PoIs (or no items).
@@ -44,6 +48,8 @@ class BuildMission(Leaf):
               doc="a mission file's own items, flown as they are", optional=True),
         reads("in_flight", "in_flight_at_start", of=bool,
               doc="already flying: the take-off is at home, not here", optional=True),
+        reads("route", "route", of=RoutePlan, doc="the planned route, whose detours around fence zones are flown",
+              optional=True),
         writes("plan", "mission_plan", of=MissionPlan, doc="the mission built"),
         Port("altitude_m", float, doc="take-off and cruise altitude above home", minimum=1.0, maximum=10000.0),
         Port("hold_s", float, BuildParameters.hold_s,
@@ -74,7 +80,9 @@ class BuildMission(Leaf):
             start = (t.lat_deg, t.lon_deg) if t.lat_deg is not None and t.lon_deg is not None else None
             if self.optional("in_flight") and t.home is not None:  # built again in the air: it took off at home
                 start = (t.home[0], t.home[1])
-            plan = build_mission(self.bb.pois, params, autopilot, start, t.home)
+            route = self.optional("route")
+            plan = build_mission(self.bb.pois, params, autopilot, start, t.home,
+                                 route.detours if route is not None else ())
         except ValueError as exc:
             self.feedback_message = str(exc)
             return Status.FAILURE

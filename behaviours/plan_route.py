@@ -11,6 +11,7 @@ from executive.mission.route.solver import METHODS, RoutePlan
 from executive.mission.route.worker import RoutePlanning
 from executive.mission.types import Poi
 from executive.schema.ports import Port, reads, updates, writes
+from executive.tree.blackboard import MissionContext
 from executive.tree.registry import LeafRole
 from executive.vehicle.readiness import take_off_point
 
@@ -35,8 +36,12 @@ class PlanRoute(Leaf):
     way, from home, to know the mission this run would have flown; the
     battery is not held to a flight that is under way.
 
+    With fence zones (the mission's fence), legs go around exclusion zones and stay inside inclusion ones, by
+    ``fence_margin_m``, through extra waypoints (``route.detours``); the order is planned over those lengths.
+
     Reads ``telemetry`` (home or position: the take-off point; battery),
-    ``pois``, ``file_mission`` (optional), ``pois_in_order`` (optional), ``in_flight_at_start`` (optional).
+    ``pois``, ``file_mission`` (optional), ``pois_in_order`` (optional), ``in_flight_at_start`` (optional),
+    ``mission`` (optional: its fence zones).
     Writes ``pois`` (in flight order), ``route`` (order, length, estimated time and battery).
 
     RUNNING: planning. SUCCESS: the route is planned and the battery covers it
@@ -70,6 +75,10 @@ class PlanRoute(Leaf):
              minimum=0.0, maximum=100.0),
         Port("max_distance_m", float, _DEFAULTS.max_distance_m, "every PoI within this of home (0: no limit)",
              minimum=0.0),
+        Port("fence_margin_m", float, _DEFAULTS.fence_margin_m, "how far legs keep from a fence zone's edge",
+             minimum=0.0, maximum=1000.0),
+        reads("mission", "mission", of=MissionContext, doc="the mission, whose fence zones legs go around",
+              optional=True),
     )
 
     @property
@@ -136,6 +145,8 @@ class PlanRoute(Leaf):
         self._count = len(pois)
         self._start_point = start
         keep = self.optional("file_mission") is not None or bool(self.optional("in_order"))
-        self._planning = RoutePlanning(pois, start, params, keep_order=keep)
+        context = self.optional("mission")
+        zones = context.geofence.shapes if context is not None else ()
+        self._planning = RoutePlanning(pois, start, params, keep_order=keep, zones=zones, home=t.home or start)
         self.feedback_message = f"planning a route over {len(pois)} PoIs"
         return Status.RUNNING

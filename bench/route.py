@@ -5,7 +5,8 @@
 
 n <= 12: Held-Karp against brute force is in the tests; here the heuristic
 (`improve`, which `best` uses beyond 12) is also run on those instances and
-compared with the exact optimum. n = 50, 100, 200: `best` against LKH (elkai,
+compared with the exact optimum. Routes among fence zones: 30 and 100 PoIs among 10 exclusion circles, with
+their detours (goal: 100 PoIs planned in a few seconds). n = 50, 100, 200: `best` against LKH (elkai,
 10 runs, distances in centimetres), on random (uniform over about 5 km) and
 clustered (Gaussian clusters of about 200 m) instances, five seeds each.
 Goal: within 1 % of LKH, and 200 PoIs in under 1 s. Then 1000 to 10000 PoIs,
@@ -23,7 +24,10 @@ import time
 from pathlib import Path
 
 from bench.common import Figure, measured, save
+from executive.mission.fence import FenceShape
+from executive.mission.route.estimate import RouteParameters, plan_pois
 from executive.mission.route.solver import distance_matrix, held_karp, improve, nearest_tour, plan_route, route_length
+from executive.mission.types import Poi
 
 ROOT = Path(__file__).resolve().parent.parent
 START = (-30.0732, -51.1178)
@@ -37,6 +41,24 @@ def instance(n: int, kind: str, seed: int) -> list[tuple[float, float]]:
     centres = [(START[0] + r.uniform(-0.025, 0.025), START[1] + r.uniform(-0.025, 0.025))
                for _ in range(max(2, n // 20))]
     return [(c[0] + r.gauss(0, 0.002), c[1] + r.gauss(0, 0.002)) for c in (r.choice(centres) for _ in range(n))]
+
+
+def zoned_instance(n: int, seed: int) -> tuple[list[tuple[float, float]], tuple[FenceShape, ...]]:
+    """``n`` PoIs over about 5 km among 10 exclusion circles, none of them in a circle or its margin."""
+    from executive.mission.geodesy import distance_m
+    r = random.Random(f"zones-{n}-{seed}")
+    zones = []
+    while len(zones) < 10:
+        centre = (START[0] + r.uniform(-0.02, 0.02), START[1] + r.uniform(-0.02, 0.02))
+        radius = r.uniform(60, 150)
+        if distance_m(*centre, *START) > radius + 50:
+            zones.append(FenceShape(False, center=centre, radius_m=radius))
+    pts: list[tuple[float, float]] = []
+    while len(pts) < n:
+        p = (START[0] + r.uniform(-0.025, 0.025), START[1] + r.uniform(-0.025, 0.025))
+        if all(distance_m(*z.center, *p) > z.radius_m + 20 for z in zones if z.center):
+            pts.append(p)
+    return pts, tuple(zones)
 
 
 def lkh_length(d) -> float:
@@ -83,6 +105,23 @@ def run(quick: bool = False, runs: int = 5, peers: list[str] | None = None) -> s
             figures.append(Figure("route", case, "LKH (elkai)", lkh_times))
             lines.append(f"  n={n:3d} {kind:9s}: {statistics.mean(gaps):+.2f} % mean, {max(gaps):+.2f} % worst; "
                          f"planned in {statistics.median(times):.2f} s median, {max(times):.2f} s worst")
+    lines.append("routes around fence zones (10 exclusion circles of 60-150 m, 5 m margin), closed:")
+    for n in ((30,) if quick else (30, 100)):
+        times, points, stretch = [], [], []
+        for seed in seeds:
+            pts, zones = zoned_instance(n, seed)
+            t = time.perf_counter()
+            _, plan = plan_pois([Poi(lat, lon) for lat, lon in pts], START, RouteParameters(altitude_m=30),
+                                zones=zones, home=START)
+            times.append(time.perf_counter() - t)
+            points.append(sum(len(leg) for leg in plan.detours))
+            stretch.append(100 * (plan.length_m / plan_route(START, pts, "best", closed=True).length_m - 1))
+        figures.append(Figure("route", f"{n} PoIs among 10 zones", "best with detours", times, extra={
+            "detour_points_median": statistics.median(points), "length_vs_straight_pct": round(
+                statistics.median(stretch), 2)}))
+        lines.append(f"  n={n:3d}: planned in {statistics.median(times):.2f} s median, {max(times):.2f} s worst; "
+                     f"{statistics.median(points):.0f} detour points, {statistics.median(stretch):+.1f} % in length "
+                     f"against the straight route through the zones (its own order)")
     lines.append("large routes (no distance matrix beyond 1000 PoIs), one run each, in a process of its own:")
     for n in ((1001,) if quick else LARGE):
         try:

@@ -39,7 +39,8 @@ def mission_flight(mission: Mission, autopilot: Autopilot | None, start: tuple[f
     from executive.mission.flight_plan import plan_flight
     assert mission.document is not None
     build = build_params(mission) or BuildParameters(altitude_m=30.0)
-    return plan_flight(mission.document, mission.pois.use, build, route_params(mission), autopilot, start, home)
+    return plan_flight(mission.document, mission.pois.use, build, route_params(mission), autopilot, start, home,
+                       zones=mission.geofence.shapes)
 
 
 def upload_document(path: Path, args: argparse.Namespace) -> Any:

@@ -8,7 +8,7 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Sequence
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
@@ -46,8 +46,13 @@ def photo_item(autopilot: Autopilot | None) -> MissionItem:
 
 
 def build_mission(pois: list[Poi], p: BuildParameters, autopilot: Autopilot | None,
-                  start: tuple[float, float] | None, home: tuple[float, float] | None = None) -> MissionPlan:
+                  start: tuple[float, float] | None, home: tuple[float, float] | None = None,
+                  detours: Sequence[Sequence[tuple[float, float]]] = ()) -> MissionPlan:
     """Take-off at ``start``, one NAV_WAYPOINT per PoI (and a photo where asked), then RTL or LAND.
+
+    ``detours`` (RoutePlan.detours): for each leg in flight order (take-off to the first PoI, PoI to PoI, and
+    with RTL the last PoI to home), the corners it turns at to keep out of the fence zones; each becomes a
+    NAV_WAYPOINT at the altitude of the PoI the leg leads to (the last one's for the way home).
 
     A PoI's own ``alt`` and ``hold_s`` (from a CSV, GeoJSON or mission file)
     take the place of the mission's ``altitude_m`` and ``hold_s``.
@@ -64,10 +69,19 @@ def build_mission(pois: list[Poi], p: BuildParameters, autopilot: Autopilot | No
         items.append(home_placeholder(*(home or here), 0.0))
     items.append(MissionItem.at(mavlink.MAV_CMD_NAV_TAKEOFF, *here, p.altitude_m))
     yaw = math.nan if autopilot == Autopilot.PX4 else 0.0  # PX4: NaN keeps the yaw mode
-    poi_seqs = []
-    for poi in pois:
-        poi_seqs.append(len(items))
+    poi_seqs: list[int] = []
+    detour_seqs: list[int] = []
+
+    def around(leg: int, alt: float) -> None:
+        for lat, lon in (detours[leg] if leg < len(detours) else ()):
+            detour_seqs.append(len(items))
+            items.append(MissionItem.at(mavlink.MAV_CMD_NAV_WAYPOINT, lat, lon, alt, param4=yaw))
+
+    alt = p.altitude_m
+    for leg, poi in enumerate(pois):
         alt = poi.alt if poi.alt is not None else p.altitude_m
+        around(leg, alt)
+        poi_seqs.append(len(items))
         hold = poi.hold_s if poi.hold_s is not None else p.hold_s
         items.append(MissionItem.at(mavlink.MAV_CMD_NAV_WAYPOINT, poi.lat, poi.lon, alt,
                                     param1=hold, param2=p.acceptance_radius_m, param4=yaw))
@@ -76,13 +90,15 @@ def build_mission(pois: list[Poi], p: BuildParameters, autopilot: Autopilot | No
         if poi.trigger_m is not None:  # a survey's camera on (distance) or off (0); param3 1: one photo now
             items.append(MissionItem(mavlink.MAV_CMD_DO_SET_CAM_TRIGG_DIST, frame=mavlink.MAV_FRAME_MISSION,
                                      param1=poi.trigger_m, param3=1))
+    if p.end == "rtl":
+        around(len(pois), alt)
     end_seq = len(items)
     if p.end == "rtl":
         items.append(MissionItem(mavlink.MAV_CMD_NAV_RETURN_TO_LAUNCH, frame=mavlink.MAV_FRAME_MISSION))
     else:
         last = pois[-1]
         items.append(MissionItem.at(mavlink.MAV_CMD_NAV_LAND, last.lat, last.lon, 0.0))
-    return MissionPlan(tuple(items), tuple(poi_seqs), end_seq, home_slot)
+    return MissionPlan(tuple(items), tuple(poi_seqs), end_seq, home_slot, detour_seqs=tuple(detour_seqs))
 
 
 def mission_from_file(document: MissionDocument, autopilot: Autopilot | None) -> MissionPlan:

@@ -8,9 +8,11 @@ same pure parts, so what they show is what a flight sends.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Sequence
 
 from executive.autopilots.identity import Autopilot
 from executive.mission.builder import BuildParameters, build_mission, mission_from_file
+from executive.mission.fence import FenceShape
 from executive.mission.files import MissionDocument, SourceItem
 from executive.mission.route.estimate import RouteParameters, beyond_fence, plan_pois
 from executive.mission.route.solver import RoutePlan
@@ -31,7 +33,7 @@ class FlightPlan:
 
 def plan_flight(document: MissionDocument, use: PoiUse, build: BuildParameters, route: RouteParameters | None,
                 autopilot: Autopilot | None, start: tuple[float, float] | None, home: tuple[float, float] | None = None,
-                ) -> FlightPlan:
+                zones: Sequence[FenceShape] = ()) -> FlightPlan:
     """Raises ValueError (a PoI beyond the geofence, nothing to fly) with the reason.
 
     ``start`` is the take-off point; None where it is not known yet (no GPS):
@@ -56,8 +58,9 @@ def plan_flight(document: MissionDocument, use: PoiUse, build: BuildParameters, 
         outside = beyond_fence(pois, fence_centre, route.max_distance_m) if fence_centre else None
         if outside:
             raise ValueError(outside)
-        pois, route_plan = plan_pois(pois, start or (pois[0].lat, pois[0].lon), route, keep_order=document.ordered)
-    plan = build_mission(pois, build, autopilot, start, home)
+        pois, route_plan = plan_pois(pois, start or (pois[0].lat, pois[0].lon), route, keep_order=document.ordered,
+                                     zones=zones if start is not None else (), home=home or start)
+    plan = build_mission(pois, build, autopilot, start, home, route_plan.detours if route_plan is not None else ())
     roles: list[str] = ["home"] if plan.home_slot else []
     roles.append("take-off")
     numbers = {seq: n for n, seq in enumerate(plan.poi_seqs)}
@@ -67,6 +70,8 @@ def plan_flight(document: MissionDocument, use: PoiUse, build: BuildParameters, 
             roles.append(poi.label(numbers[seq] + 1) + (f": {poi.where}" if poi.where else ""))
         elif seq == plan.end_seq:
             roles.append("end")
+        elif seq in plan.detour_seqs:
+            roles.append("detour around a fence zone")
         else:
             roles.append("photo")
     return FlightPlan(plan, tuple(pois), route_plan, tuple(roles))

@@ -70,6 +70,7 @@ class MissionPlan:
     end_seq: int  # seq of the final item (RTL / LAND for a built mission)
     home_slot: bool  # seq 0 is the autopilot's home (ArduPilot)
     lands: bool = True  # the final item puts the vehicle on the ground (RTL, LAND); else it holds there
+    detour_seqs: tuple[int, ...] = ()  # waypoints that take a leg around a fence zone (no PoI)
 
     def progress(self, reached: tuple[int, ...], highest_seq: int | None) -> "Progress":
         """PoIs reached (MISSION_ITEM_REACHED seen) or passed (MISSION_CURRENT went beyond them).

@@ -108,7 +108,7 @@ def test_a_planner_error_reaches_the_leaf(tmp_path):
 
     from executive.mission.route.worker import plan_to_file
     source, target = tmp_path / "in.pickle", tmp_path / "out.pickle"
-    source.write_bytes(pickle.dumps(([NEAR], (-30.072, -51.12), None, False)))  # no parameters: the planner raises
+    source.write_bytes(pickle.dumps(([NEAR], (-30.072, -51.12), None, False, (), None)))  # no parameters: it raises
     plan_to_file(str(source), str(target))
     kind, text = pickle.loads(target.read_bytes())
     assert kind == "error" and text.startswith("AttributeError")
@@ -121,3 +121,26 @@ def test_a_worker_that_dies_is_a_failure_not_a_hang(board):
     os.kill(b.planning.pid, signal.SIGKILL)
     assert plan(board, b) == Status.FAILURE
     assert "route planning failed: the planning process ended" in b.feedback_message
+
+
+def test_legs_go_round_the_missions_exclusion_zone_and_the_mission_flies_the_detour(board):
+    import math
+
+    from behaviours import BuildMission
+    from executive.mission.fence import FenceShape, Geofence
+    from executive.mission.pois import PoiSource
+    from executive.tree.blackboard import MissionContext
+    pytest.importorskip("shapely")
+    east = 250 / (111_195.0 * math.cos(math.radians(-30.072)))
+    zone = FenceShape(False, center=(-30.072, -51.12 + east), radius_m=60)
+    board.put("mission", MissionContext("m", PoiSource(inline=()), geofence=Geofence((zone,))))
+    board.update(home_lat_deg=-30.072, home_lon_deg=-51.12, lat_deg=-30.072, lon_deg=-51.12)
+    board.put("pois", [Poi(-30.072, -51.12 + 2 * east)])
+    b = PlanRoute(altitude_m=40)
+    assert plan(board, b) == Status.SUCCESS, b.feedback_message
+    route = board.get("route")
+    assert len(route.detours) == 2 and all(route.detours)
+    built = BuildMission(altitude_m=40)
+    assert board.tick(built) == Status.SUCCESS
+    mission = board.get("mission_plan")
+    assert len(mission.detour_seqs) == sum(len(leg) for leg in route.detours)

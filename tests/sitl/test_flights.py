@@ -370,7 +370,7 @@ pois: [[-30.0722, -51.1185], [-30.0722, -51.1175]]
 fence:
   zones:
     - inclusion: [[-30.0670, -51.1260], [-30.0770, -51.1260], [-30.0770, -51.1130], [-30.0670, -51.1130]]
-    - exclusion: {{center: [-30.0690, -51.1190], radius_m: 40}}
+    - exclusion: {{center: [-30.0722, -51.1193], radius_m: 25}}
 rally:
   - [-30.0724, -51.1175, 20]
 parameters: {{altitude_m: 25, end: rtl, max_distance_m: 800, max_altitude_m: 120}}
@@ -378,13 +378,16 @@ parameters: {{altitude_m: 25, end: rtl, max_distance_m: 800, max_altitude_m: 120
 
 
 def test_fence_zones_and_a_rally_point_go_up_verified_and_the_rtl_lands_at_the_rally_point(autopilot, tmp_path):
-    """The fence and rally point read back as each autopilot keeps them; on ArduCopter the mission's closing RTL
+    """The route goes round the exclusion circle that lies between home and the first PoI (neither the
+    executive's guard nor the autopilot's fence fires). The fence and rally point read back as each autopilot
+    keeps them; on ArduCopter the mission's closing RTL
     ends at the rally point, 22 m from the last PoI and 240 m from home (RALLY_INCL_HOME). PX4 1.17's RTL takes
     no rally point of ours (it flew off with "RTL: unsupported MAV_FRAME"): none is uploaded, and it lands home."""
     mission = tmp_path / "fenced.yaml"
     mission.write_text(FENCED.format(tree=ROOT / "trees" / "survey.yaml"))
     code, summary, err = bt_exec("run", str(mission), "--connect", autopilot.url, "--json")
     assert code == 0 and summary["result"] == "completed", f"{summary}\n{err[-3000:]}"
+    assert summary["route"]["detour_points"] >= 2, summary["route"]
     uploaded = summary["fence"]["uploaded"]
     assert uploaded["fence"] == "5 uploaded and verified", uploaded
     if autopilot.kind == "arducopter":

@@ -68,6 +68,7 @@ class RouteParameters:
     endurance_min: float = FlightModel.endurance_s / 60
     battery_reserve_pct: float = 20.0
     max_distance_m: float = 0.0  # 0: no limit
+    fence_margin_m: float = 5.0  # how far a leg keeps from a fence zone's edge
 
     @classmethod
     def from_ports(cls, params: dict[str, Any]) -> "RouteParameters":
@@ -81,16 +82,54 @@ class RouteParameters:
 
 
 def plan_pois(pois: Sequence[Any], start: tuple[float, float], p: RouteParameters,
-              keep_order: bool = False) -> tuple[list[Any], RoutePlan]:
-    """``pois`` (executive.mission.types.Poi) in flight order, and the route with its estimated flight."""
+              keep_order: bool = False, zones: Sequence[Any] = (), home: tuple[float, float] | None = None,
+              ) -> tuple[list[Any], RoutePlan]:
+    """``pois`` (executive.mission.types.Poi) in flight order, and the route with its estimated flight.
+
+    With fence ``zones`` (executive.mission.fence.FenceShape), legs go around them by ``fence_margin_m``
+    (executive.mission.route.detours), the order is planned over those lengths, and ValueError says which
+    point no clear leg reaches."""
     method = "as-given" if keep_order else p.method
     closed = p.end == "rtl"
-    route = plan_route(start, [(poi.lat, poi.lon) for poi in pois], method, closed)
+    points = [(poi.lat, poi.lon) for poi in pois]
+    legs = _legs_around(zones, start, points, pois, p.fence_margin_m, home) if zones else None
+    route = plan_route(start, points, method, closed, matrix=legs.matrix if legs is not None else None)
     ordered = [pois[i] for i in route.order]
-    stops = [Stop(poi.lat, poi.lon, poi.alt if poi.alt is not None else p.altitude_m,
-                  poi.hold_s if poi.hold_s is not None else p.hold_s) for poi in ordered]
+    nodes = [0] + [i + 1 for i in route.order] + ([0] if closed else [])
+    detours = tuple(tuple(legs.corners(a, b)) for a, b in zip(nodes, nodes[1:])) if legs is not None else ()
+    stops = []
+    for leg, poi in enumerate(ordered):
+        alt = poi.alt if poi.alt is not None else p.altitude_m
+        stops += [Stop(lat, lon, alt) for lat, lon in (detours[leg] if detours else ())]
+        stops.append(Stop(poi.lat, poi.lon, alt, poi.hold_s if poi.hold_s is not None else p.hold_s))
+    if closed and detours:
+        stops += [Stop(lat, lon, stops[-1].alt_m) for lat, lon in detours[-1]]
     seconds = estimate_flight_s(start, stops, closed, p.model)
-    return ordered, RoutePlan(route.order, route.length_m, closed, method, seconds, p.model.battery_pct(seconds))
+    return ordered, RoutePlan(route.order, route.length_m, closed, method, seconds, p.model.battery_pct(seconds),
+                              detours if any(detours) else ())
+
+
+def _legs_around(zones: Sequence[Any], start: tuple[float, float], points: list[tuple[float, float]],
+                 pois: Sequence[Any], margin_m: float, home: tuple[float, float] | None) -> Any:
+    from executive.mission.route.detours import Zones
+    from executive.mission.route.solver import DENSE_MAX
+    if len(points) > DENSE_MAX:
+        raise ValueError(f"{len(points)} PoIs among fence zones: legs around zones are planned over at most "
+                         f"{DENSE_MAX} PoIs")
+    area = Zones(zones, start, margin_m, home)
+    labels = ["the take-off point"] + [poi.label(n) + (f" ({poi.where})" if poi.where else "")
+                                       for n, poi in enumerate(pois, start=1)]
+    problem = area.unreachable([start, *points], labels)
+    if problem:
+        raise ValueError(problem)
+    legs = area.legs([start, *points])
+    import numpy as np
+    blocked = np.argwhere(~np.isfinite(legs.matrix))
+    if len(blocked):
+        a, b = (int(v) for v in blocked[0])
+        raise ValueError(f"no leg from {labels[a]} to {labels[b]} stays inside the fence and "
+                         f"{margin_m:g} m clear of its zones")
+    return legs
 
 
 def beyond_fence(pois: Sequence[Any], start: tuple[float, float], max_distance_m: float) -> str | None:

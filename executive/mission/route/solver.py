@@ -58,11 +58,15 @@ class RoutePlan:
     method: str
     flight_time_s: float = 0.0
     battery_needed_pct: float | None = None  # of a full pack, with no reserve
+    # For each leg in flight order (from the take-off point, and back to it when closed): the (lat, lon) of the
+    # fence-zone corners it turns at (executive.mission.route.detours); () for straight legs.
+    detours: tuple[tuple[tuple[float, float], ...], ...] = ()
 
     def summary(self) -> dict[str, Any]:
         return {"order": [i + 1 for i in self.order], "length_m": round(self.length_m, 1), "method": self.method,
                 "closed": self.closed, "flight_time_s": round(self.flight_time_s, 1),
-                "battery_needed_pct": None if self.battery_needed_pct is None else round(self.battery_needed_pct, 1)}
+                "battery_needed_pct": None if self.battery_needed_pct is None else round(self.battery_needed_pct, 1),
+                "detour_points": sum(len(leg) for leg in self.detours)}
 
 
 def distance_matrix(points: Sequence[tuple[float, float]]) -> Any:
@@ -88,8 +92,9 @@ def route_length(d: Any, order: Sequence[int], closed: bool) -> float:
 
 
 def plan_route(start: tuple[float, float], pois: Sequence[tuple[float, float]], method: str = "best",
-               closed: bool = True, seed: int = 0) -> RoutePlan:
-    """Order ``pois`` (lat, lon) to minimise the flown distance from ``start``."""
+               closed: bool = True, seed: int = 0, matrix: Any = None) -> RoutePlan:
+    """Order ``pois`` (lat, lon) to minimise the flown distance from ``start``; ``matrix`` (over the start and
+    the PoIs) in place of the straight geodesics, where legs go around fence zones."""
     if method not in METHODS:
         raise ValueError(f"method {method!r} is not one of {', '.join(METHODS)}")
     n = len(pois)
@@ -97,9 +102,9 @@ def plan_route(start: tuple[float, float], pois: Sequence[tuple[float, float]], 
         raise ValueError("no PoIs to plan a route over")
     if n > MAX_POIS:
         raise ValueError(f"{n} PoIs: more than a route is planned over (at most {MAX_POIS})")
-    if n > DENSE_MAX and method != "as-given":
+    if n > DENSE_MAX and method != "as-given" and matrix is None:
         return _plan_large(start, pois, method, closed, seed)
-    d = distance_matrix([start, *pois])
+    d = distance_matrix([start, *pois]) if matrix is None else matrix
     if method == "as-given" or n == 1:
         order = list(range(n))
     elif method == "nearest":

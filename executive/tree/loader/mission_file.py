@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
+from importlib.util import find_spec
 from pathlib import Path
 from typing import Any, Iterator
 
@@ -166,6 +167,10 @@ def load_mission(path: Path | str, registry: LeafRegistry) -> Mission:
     document = _load_document(pois, v["pois"], checker)
     limits = _limits(mission)
     mission.geofence = geofence_of(shapes, rally, action, document, limits.max_distance_m, limits.max_altitude_m)
+    if mission.geofence.shapes and find_spec("shapely") is None:
+        at = v["fence"].loc if "fence" in v else v["pois"].loc
+        checker.error(at, "fence zones are flown around with shapely, which is not installed: "
+                          "pip install 'bt-exec[fence]' (or .venv/bin/pip install shapely)")
     if document is not None:
         errors, notes = check_document(document, pois.use, replace(limits, fence=mission.geofence))
         checker.errors.extend(errors)
