@@ -7,13 +7,13 @@ import logging
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from behaviours.base import Leaf, Status
-from executive.autopilots.identity import Autopilot
 from executive.autopilots.storage import compare_readback, storage_for
 from executive.mavlink.mission_items import MissionItem
 from executive.mavlink.mission_transfer import TIMEOUT_PORTS, TransferResult, TransferTimeouts
 from executive.mission.fence import AutopilotFence
 from executive.schema.ports import reads, writes
 from executive.tree.blackboard import MissionContext
+from executive.vehicle.fence import rally_refused
 from executive.vehicle.mavlink_vehicle import TransferHandle
 from executive.vehicle.upload_and_verify import UploadAndVerify
 
@@ -21,10 +21,6 @@ log = logging.getLogger("bt_exec.behaviours")
 
 FENCE, RALLY = mavlink.MAV_MISSION_TYPE_FENCE, mavlink.MAV_MISSION_TYPE_RALLY
 NAMES = {FENCE: "fence", RALLY: "rally points"}
-# Seen on PX4 1.17 SITL: with rally points uploaded in frame 3, 5 or 6 (each accepted and read back), its RTL
-# logs "RTL: unsupported MAV_FRAME" at every evaluation and then returns towards a destination "1395856 m" off.
-PX4_RALLY_REFUSED = ("not uploaded: PX4 1.17's RTL takes none of them (\"RTL: unsupported MAV_FRAME\", then "
-                     "flies off); its RTL lands at home")
 
 
 class UploadFence(Leaf):
@@ -60,9 +56,10 @@ class UploadFence(Leaf):
         fence = context.geofence
         self._lists: list[tuple[int, list[MissionItem]]] = [(FENCE, fence.fence_items()), (RALLY, fence.rally_items())]
         self._done: dict[str, str] = {}
-        if fence.rally and self.vehicle.autopilot is Autopilot.PX4:
-            log.warning("%d rally points %s", len(fence.rally), PX4_RALLY_REFUSED)
-            self._done[NAMES[RALLY]] = PX4_RALLY_REFUSED
+        refused = rally_refused(self.vehicle.autopilot) if fence.rally else None
+        if refused:
+            log.warning("%d rally points %s", len(fence.rally), refused)
+            self._done[NAMES[RALLY]] = refused
             self._lists.pop()
         self._read: TransferHandle | None = None
         self._policy: UploadAndVerify | None = None

@@ -1,4 +1,5 @@
-"""bt-exec download: the mission on board, into a QGC WPL or a .plan file."""
+"""bt-exec download: the mission on board (and into a .plan its fence and rally points), into a QGC WPL or a .plan
+file."""
 
 from __future__ import annotations
 
@@ -41,7 +42,8 @@ def add_parser(sub: Any) -> argparse.ArgumentParser:
 
 def run(args: argparse.Namespace) -> int:
     from executive.autopilots.storage import storage_for
-    from executive.mission.files import WRITERS, SourceItem, write_mission_file
+    from executive.cli.fence_transfer import download_fence
+    from executive.mission.files import WRITERS, FileFormat, SourceItem, write_mission_file
     if Path(args.output).suffix.lower() not in WRITERS:
         print(f"bt-exec: {args.output}: expected a name ending {', '.join(WRITERS)}", file=sys.stderr)
         return EXIT_BAD_INPUT
@@ -55,6 +57,7 @@ def run(args: argparse.Namespace) -> int:
     try:
         vehicle = Vehicle(link)
         down = finished(vehicle.download_mission())
+        fence, rally, notes = download_fence(vehicle) if down.ok else ((), (), [])
         autopilot, home_now = vehicle.autopilot, link.store.snapshot().home
     finally:
         link.close()
@@ -68,10 +71,17 @@ def run(args: argparse.Namespace) -> int:
     elif home_now is not None:
         home = SourceItem(mavlink.MAV_CMD_NAV_WAYPOINT, mavlink.MAV_FRAME_GLOBAL,
                           (0.0, 0.0, 0.0, 0.0, home_now[0], home_now[1], 0.0))
-    write_mission_file(args.output, items, home, (autopilot or Autopilot.ANY).to_build_for())
+    fmt = write_mission_file(args.output, items, home, (autopilot or Autopilot.ANY).to_build_for(), fence, rally)
+    if fmt != FileFormat.PLAN and (fence or rally):
+        notes.append(f"{len(fence)} fence shapes and {len(rally)} rally points not written: a QGC WPL holds the "
+                     f"mission only (-o FILE.plan writes all three)")
     if args.json:
         print(json.dumps({"result": str(down.outcome), "items": len(down.items), "seconds": rounded(down.seconds),
-                          "file": args.output}))
+                          "file": args.output, "fence_shapes": len(fence), "rally_points": len(rally),
+                          "notes": notes}))
     else:
-        print(f"{len(down.items)} items written to {args.output}")
+        print(f"{len(down.items)} items, {len(fence)} fence shapes and {len(rally)} rally points written to "
+              f"{args.output}")
+        for note in notes:
+            print(f"note: {note}", file=sys.stderr)
     return EXIT_COMPLETED

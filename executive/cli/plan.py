@@ -89,13 +89,16 @@ def run(args: argparse.Namespace) -> int:
                           (0.0, 0.0, 0.0, 0.0, start[0], start[1], home_alt))
         body = [item for seq, role, item in rows if role != "home"]
         try:
-            write_mission_file(args.output, body, home, autopilot, mission.document.fence, mission.document.rally)
+            write_mission_file(args.output, body, home, autopilot, mission.geofence.shapes,
+                               tuple(SourceItem.from_mission_item(it) for it in mission.geofence.rally_items()))
         except (ValueError, OSError) as exc:
             print(f"bt-exec: {exc}", file=sys.stderr)
             return EXIT_BAD_INPUT
     out = {"mission": str(mission.path), "autopilot": autopilot, "take_off": list(start),
            "items": [dict(item_json(item), seq=seq, role=role) for seq, role, item in rows],
-           "route": flight.route.summary() if flight.route else None, "notes": notes, "file": args.output}
+           "route": flight.route.summary() if flight.route else None, "notes": notes, "file": args.output,
+           "fence": [dict(item_json(item), seq=seq, role=role) for seq, role, item in fence_rows(mission)[0]],
+           "rally": [dict(item_json(item), seq=seq, role=role) for seq, role, item in fence_rows(mission)[1]]}
     if args.json:
         print(json.dumps(out))
         return EXIT_COMPLETED
@@ -105,8 +108,24 @@ def run(args: argparse.Namespace) -> int:
         r = flight.route
         print(f"route: {r.method}, {r.length_m:.0f} m, about {r.flight_time_s / 60:.1f} min and "
               f"{r.battery_needed_pct or 0:.0f} % of the pack; PoI order {' '.join(str(i + 1) for i in r.order)}")
+    fence, rally = fence_rows(mission)
+    for label, listed in (("fence", fence), ("rally", rally)):
+        for seq, role, item in listed:
+            print(f"{label} {seq:2d}  " + item_line(dict(item_json(item), where=role)))
     for note in notes:
         print(f"note: {note}")
     if args.output:
         print(f"{len([r for r in rows if r[1] != 'home'])} items and the home row written to {args.output}")
     return EXIT_COMPLETED
+
+
+def fence_rows(mission: Any) -> tuple[list[tuple[int, str, Any]], list[tuple[int, str, Any]]]:
+    """(seq, role, SourceItem) of the fence and rally lists as UploadFence sends them (mission_type FENCE, RALLY)."""
+    from executive.mission.files import SourceItem
+    fence: list[tuple[int, str, Any]] = []
+    for shape in mission.geofence.shapes:
+        role = shape.label + (f": {shape.where}" if shape.where else "")
+        fence += [(len(fence), role, SourceItem.from_mission_item(it)) for it in shape.mission_items()]
+    rally = [(n, f"rally point {n + 1}" + (f": {p.where}" if p.where else ""), SourceItem.from_mission_item(
+        p.mission_item())) for n, p in enumerate(mission.geofence.rally)]
+    return fence, rally

@@ -57,6 +57,10 @@ def run(args: argparse.Namespace) -> int:
         for p in shown["pois"]:  # type: ignore[attr-defined]
             extra = "".join(f" {k} {p[k]}" for k in ("alt", "hold_s", "name", "photo") if p[k] is not None)
             print(f"      {p['lat']:.7f} {p['lon']:.7f}{extra}  ({p['where']})")
+    for shape in document.fence:
+        print(f"fence {shape.label}  ({shape.where})")
+    for rally in shown["rally"]:  # type: ignore[attr-defined]
+        print("rally " + item_line(rally))
     for note in document.notes + document.poi_notes:
         print(f"note: {note}")
     return EXIT_COMPLETED

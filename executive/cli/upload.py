@@ -16,6 +16,7 @@ from executive.cli.connection import (
     wait_ready,
     wrong_autopilot,
 )
+from executive.cli.fence_transfer import fence_to_upload, upload_fence
 from executive.cli.flight import items_for, planned_from_here, upload_document
 from executive.cli.inputs import leaves, report_problems
 from executive.cli.options import (
@@ -52,6 +53,9 @@ def add_parser(sub: Any) -> argparse.ArgumentParser:
     p.add_argument("--use", choices=("pois", "mission"),  # PoiUse's values; PoiUse is imported when the command runs
                    help="for a mission file: upload its items as they are (mission, the default) "
                         "or build a mission over its waypoints (pois)")
+    p.add_argument("--fence", metavar="FILE", help="upload this file's fence (a .plan's geoFence, a WPL's fence "
+                   "rows) instead of the mission's own")
+    p.add_argument("--rally", metavar="FILE", help="upload this file's rally points instead of the mission's own")
     p.add_argument("--no-verify", dest="verify", action="store_false", help="skip the read-back")
     p.add_argument("--timeout", type=option(TIMEOUTS["timeout_s"]), default=DEFAULT_TIMEOUTS.timeout_s,
                    help="protocol timeout (s) [%(default)s]")
@@ -86,6 +90,7 @@ def run(args: argparse.Namespace) -> int:
                 log.info("note: %s", note)
             if errors:
                 raise Problems(errors)
+        fence = fence_to_upload(source, args.fence, args.rally)
     except Problems as exc:
         return report_problems(exc)
     link = open_for_transfer(args)
@@ -125,6 +130,8 @@ def run(args: argparse.Namespace) -> int:
             out["verify_error"] = outcome.verify_error
         elif report.detail:
             out["note" if outcome.ok else "detail"] = report.detail
+        if outcome.ok:
+            out.update(upload_fence(vehicle, fence, timeouts, args.verify))
     finally:
         link.close()
     if args.json:
@@ -138,7 +145,15 @@ def run(args: argparse.Namespace) -> int:
     else:
         print(f"upload {out['result']}: {report.items_sent} of {out['items']} items sent before it ended, "
               f"in {out['seconds']} s")
-    return EXIT_COMPLETED if outcome.ok else EXIT_ABORTED
+    lists_ok = True
+    for name in ("fence", "rally"):
+        if name in out and not args.json:
+            entry = out[name]
+            print(f"{name} {entry['result']}: {entry['items']} items" + (", verified" if entry.get("verified") else "")
+                  + (f"; {entry.get('detail') or entry.get('note')}" if entry.get("detail") or entry.get("note")
+                     else ""))
+        lists_ok = lists_ok and out.get(name, {}).get("result", "accepted") in ("accepted", "not_sent")
+    return EXIT_COMPLETED if outcome.ok and lists_ok else EXIT_ABORTED
 
 
 def _upload_and_verify(policy: UploadAndVerify, bar: bool) -> UploadOutcome:

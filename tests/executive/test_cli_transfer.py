@@ -4,6 +4,8 @@ import json
 import struct
 import sys
 
+import pytest
+
 from executive.cli.main import main
 from tests.conftest import ROOT, read_trace, sim_url
 
@@ -273,3 +275,46 @@ def test_upload_refuses_a_swapped_csv_and_says_it_looks_swapped(make_sim, tmp_pa
     err = capsys.readouterr().err
     assert code == 2 and "not enough battery" in err and "latitude and longitude swapped?" in err, err
     assert not _mission_counts(sim)
+
+
+GEOFENCE_PLAN = ROOT.parent / "shared" / "fixtures" / "real-world" / "px4_plan" / \
+    "PX4-Autopilot__multicopter_mission_geofence_avoid.plan"
+
+
+@pytest.mark.parametrize("autopilot", ["ardupilot", "px4"])
+def test_a_plans_fence_goes_up_with_its_mission_and_comes_back_down_into_a_plan(make_sim, tmp_path, capsys,
+                                                                                 autopilot):
+    if not GEOFENCE_PLAN.exists():
+        pytest.skip(f"{GEOFENCE_PLAN} is absent")
+    sim = make_sim(autopilot=autopilot, home_lat=47.3977, home_lon=8.5456)
+    code = main(["upload", str(GEOFENCE_PLAN), "--connect", sim_url(sim), "--json"])
+    out = json.loads(capsys.readouterr().out)
+    assert code == 0, out
+    assert out["fence"] == {"result": "accepted", "items": 9, "verified": True}  # 4 + 4 vertices and a circle
+    assert "rally" in out and out["rally"]["items"] == 0
+    assert len(sim.server.stores[1]) == 9
+    back = tmp_path / "back.plan"
+    assert main(["download", "--connect", sim_url(sim), "-o", str(back), "--json"]) == 0
+    got = json.loads(capsys.readouterr().out)
+    assert (got["fence_shapes"], got["rally_points"]) == (3, 0), got
+    assert main(["show", str(back), "--json"]) == 0
+    shown = json.loads(capsys.readouterr().out)
+    assert sorted((s["kind"], s["inclusion"]) for s in shown["fence"]) == [
+        ("circle", False), ("polygon", False), ("polygon", True)]
+
+
+def test_upload_takes_a_rally_file_and_download_to_a_waypoints_file_says_what_it_leaves_out(make_sim, tmp_path,
+                                                                                             capsys):
+    sim = make_sim()
+    rally = tmp_path / "rally.plan"
+    rally.write_text(json.dumps({"fileType": "Plan", "version": 1, "groundStation": "test",
+                                 "mission": {"version": 2, "items": [], "plannedHomePosition": [-30.072, -51.12, 10]},
+                                 "geoFence": {"version": 2, "polygons": [], "circles": []},
+                                 "rallyPoints": {"version": 2, "points": [[-30.0725, -51.1195, 30.5]]}}))
+    code = main(["upload", str(ROOT / "missions" / "survey.yaml"), "--rally", str(rally), "--connect", sim_url(sim),
+                 "--json"])
+    out = json.loads(capsys.readouterr().out)
+    assert code == 0 and out["rally"] == {"result": "accepted", "items": 1, "verified": True}, out
+    assert sim.server.stores[2][0].z == 30.0  # ArduCopter keeps whole metres
+    assert main(["download", "--connect", sim_url(sim), "-o", str(tmp_path / "m.waypoints")]) == 0
+    assert "0 fence shapes and 1 rally points not written: a QGC WPL holds the mission only" in capsys.readouterr().err
