@@ -52,6 +52,8 @@ class MonitorMission(Leaf):
         t = self.telemetry
         plan = self.bb.plan
         current = t.mission_current_seq
+        if current is not None and current >= len(plan.items):
+            current = None  # not an item of this mission (a stale or invalid MISSION_CURRENT)
         if current is not None and (self._highest is None or current > self._highest):
             self._highest = current
         progress = plan.progress(t.mission_reached, self._highest)

@@ -140,6 +140,9 @@ class Snapshot:
         return None
 
 
+NO_MISSION_ITEM = 65535  # MISSION_CURRENT.seq / total UINT16_MAX
+
+
 class TelemetryStore:
     """Thread-safe live telemetry, written by the link's reader thread.
 
@@ -300,7 +303,10 @@ class TelemetryStore:
         self._values["ekf_flags"] = m.flags
 
     def _mission_current(self, m: Any) -> None:
-        self._values["mission_current_seq"] = m.seq
+        # UINT16_MAX is no item. PX4 1.17 SITL sent it right after MISSION_START (in one run of three, and in two
+        # CI runs); taken as a seq it put every PoI behind the vehicle before take-off: "completed" on the ground.
+        if m.seq != NO_MISSION_ITEM:
+            self._values["mission_current_seq"] = m.seq
         self._values["mission_current_time"] = self._clock()
         # MISSION_CURRENT.mission_state (MAVLink 2 extension; PX4 sends it, ArduPilot 4.1 does not): 0 unknown.
         self._values["mission_state"] = getattr(m, "mission_state", 0) or None

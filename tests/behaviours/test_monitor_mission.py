@@ -96,3 +96,13 @@ def test_px4s_mission_complete_state_ends_a_plan_that_does_not_land(board):
     board.put("mission_plan", plan)
     board.set(flying(mission_current_seq=2, mission_reached=(1,), mission_state=5))
     assert board.tick(MonitorMission()) == Status.SUCCESS
+
+
+def test_a_mission_current_beyond_the_plan_is_no_progress(board):
+    board.put("mission_plan", PLAN)
+    board.set(flying(mission_current_seq=65535))  # PX4 right after MISSION_START (seen on SITL)
+    b = MonitorMission()
+    assert board.tick(b) == Status.RUNNING
+    assert board.get("progress").pois_reached == 0
+    board.set(flying(mission_current_seq=3, mission_reached=(2,)))
+    assert board.tick(b) == Status.RUNNING and board.get("progress").pois_reached == 1

@@ -91,3 +91,11 @@ def test_a_position_of_0_0_is_no_position():
             assert store.snapshot().has_position
     t = store.snapshot()
     assert t.lat_deg == -30.072 and t.lon_deg == -51.12  # the 0/0 after it is not taken either
+
+
+def test_mission_current_of_uint16_max_is_no_item():
+    """PX4 1.17 SITL sent seq 65535 right after MISSION_START: not an item (it put every PoI behind the vehicle)."""
+    store = TelemetryStore()
+    store.update(ENCODER.mission_current_encode(2, 8, 3, 1))
+    store.update(ENCODER.mission_current_encode(65535, 8, 3, 1))
+    assert store.snapshot().mission_current_seq == 2

@@ -251,6 +251,7 @@ class GroundStation:
         # fills with old messages (PX4's GCS link sends ~3 300 a wall second at speed-up 10), and an answer
         # then comes too late. What tests read is kept, in order, for recv().
         self._inbox: deque = deque(maxlen=5000)
+        self.latest: dict[str, object] = {}  # the last message of every type, whatever recv() keeps
         self._arrived = threading.Condition()
         threading.Thread(target=self._read, daemon=True, name="gcs-reader").start()
         if self.px4:  # turn off the 50 Hz streams no test reads, as a GCS may
@@ -272,6 +273,8 @@ class GroundStation:
                 m = self.conn.recv_match(blocking=True, timeout=0.2)
             except Exception:  # closed under it by close()
                 return
+            if m is not None and m.get_srcComponent() == self.target[1]:
+                self.latest[m.get_type()] = m
             if m is not None and m.get_type() in KEPT_TYPES:
                 with self._arrived:
                     self._inbox.append(m)
@@ -324,6 +327,15 @@ class GroundStation:
             self.conn.mav.rc_channels_override_send(*self.target, 1500, 1500, throttle, 1500, 0, 0, 0, 0)
             time.sleep(0.1)
         self.conn.mav.rc_channels_override_send(*self.target, 0, 0, 0, 0, 0, 0, 0, 0)  # release
+
+    def reposition(self, lat: float, lon: float, alt_m: float) -> int | None:
+        """MAV_CMD_DO_REPOSITION (COMMAND_INT, altitude above home), switching to the autopilot's guided mode
+        (MAV_DO_REPOSITION_FLAGS_CHANGE_MODE), as a GCS's "fly here" does; the COMMAND_ACK's result."""
+        self.conn.mav.command_int_send(*self.target, M.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, M.MAV_CMD_DO_REPOSITION,
+                                       0, 0, -1, M.MAV_DO_REPOSITION_FLAGS_CHANGE_MODE, 0, float("nan"),
+                                       round(lat * 1e7), round(lon * 1e7), alt_m)
+        ack = self.recv("COMMAND_ACK", 5, lambda m: m.command == M.MAV_CMD_DO_REPOSITION)
+        return None if ack is None else ack.result
 
     def request_stream(self, msg_id: int, hz: float) -> None:
         self.conn.mav.command_long_send(*self.target, M.MAV_CMD_SET_MESSAGE_INTERVAL, 0, msg_id, 1e6 / hz,

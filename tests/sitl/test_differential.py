@@ -53,10 +53,11 @@ class Client(GroundStation):
     def wait_standby(self):
         assert self.recv("HEARTBEAT", 30, lambda m: m.system_status == M.MAV_STATE_STANDBY) is not None
 
-    def upload(self, items) -> int | None:
-        self.conn.mav.mission_count_send(self.ts, self.tc, len(items), 0)
+    def upload(self, items, mission_type: int = 0) -> int | None:
+        self.conn.mav.mission_count_send(self.ts, self.tc, len(items), mission_type)
         while True:
-            m = self.recv(["MISSION_REQUEST", "MISSION_REQUEST_INT", "MISSION_ACK"], 3)
+            m = self.recv(["MISSION_REQUEST", "MISSION_REQUEST_INT", "MISSION_ACK"], 3,
+                          lambda m: getattr(m, "mission_type", 0) == mission_type)
             if m is None:
                 return None
             if m.get_type() == "MISSION_ACK":
@@ -64,16 +65,17 @@ class Client(GroundStation):
                     continue
                 return m.type
             cmd, frame, p, x, y, z = items[m.seq]
-            self.conn.mav.mission_item_int_send(self.ts, self.tc, m.seq, frame, cmd, 0, 1, *p, x, y, z, 0)
+            self.conn.mav.mission_item_int_send(self.ts, self.tc, m.seq, frame, cmd, 0, 1, *p, x, y, z,
+                                                mission_type)
 
-    def download(self):
-        self.conn.mav.mission_request_list_send(self.ts, self.tc, 0)
-        count = self.recv("MISSION_COUNT", 3)
+    def download(self, mission_type: int = 0):
+        self.conn.mav.mission_request_list_send(self.ts, self.tc, mission_type)
+        count = self.recv("MISSION_COUNT", 3, lambda m: getattr(m, "mission_type", 0) == mission_type)
         out = []
         for seq in range(count.count):
-            self.conn.mav.mission_request_int_send(self.ts, self.tc, seq, 0)
+            self.conn.mav.mission_request_int_send(self.ts, self.tc, seq, mission_type)
             out.append(self.recv("MISSION_ITEM_INT", 3, lambda m, s=seq: m.seq == s))
-        self.conn.mav.mission_ack_send(self.ts, self.tc, 0, 0)
+        self.conn.mav.mission_ack_send(self.ts, self.tc, 0, mission_type)
         return out
 
     def command(self, cmd, *p):
@@ -87,6 +89,32 @@ class Client(GroundStation):
         self.conn.mav.set_mode_send(self.ts, M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, number)
         ack = self.recv("COMMAND_ACK", 3, lambda m: m.command in (M.MAV_CMD_DO_SET_MODE, 11))
         return None if ack is None else (ack.command, ack.result)
+
+# The fence and rally corpus (tests/executive/test_mission_storage.py's, measured on both SITLs): two polygons,
+# two circles with fractional radii, two rally points in frames 3 and 6 with fractional altitudes; then what each
+# refuses: a polygon of 2 vertices, one of 3 that declares 4.
+FENCE, RALLY = M.MAV_MISSION_TYPE_FENCE, M.MAV_MISSION_TYPE_RALLY
+_D = 10000
+_SQUARE = ((-_D, -_D), (_D, -_D), (_D, _D), (-_D, _D))
+FENCE_CORPUS = [(5001, 5, (4, 0, 0, 0), LAT + a, LON + b, 0.0) for a, b in _SQUARE] \
+    + [(5002, 5, (3, 0, 0, 0), LAT + a, LON + b, 0.0) for a, b in ((3000, 3000), (5000, 3000), (4000, 6000))] \
+    + [(5003, 5, (150.37, 0, 0, 0), LAT, LON, 0.0), (5004, 5, (20.55, 0, 0, 0), LAT - 5000, LON - 5000, 0.0)]
+RALLY_CORPUS = [(5100, 3, (0, 0, 0, 0), LAT + 4000, LON - 4000, 25.37), (5100, 6, (0, 0, 0, 0), LAT - 4000, LON + 4000,
+                                                                         31.005)]
+TWO_VERTICES = [(5001, 5, (2, 0, 0, 0), LAT + a, LON, 0.0) for a in (-_D, _D)]
+THREE_OF_FOUR = FENCE_CORPUS[:3]
+
+
+def fence_exchanges(client: Client, out: dict) -> None:
+    """Fence and rally up and back, then the refusals; the fence left empty."""
+    for name, mission_type, corpus in (("fence", FENCE, FENCE_CORPUS), ("rally", RALLY, RALLY_CORPUS)):
+        out[f"upload {name}"] = client.upload(corpus, mission_type)
+        out[f"{name} read-back"] = [(m.command, m.frame, round(m.param1, 3), m.x, m.y, round(m.z, 3), m.autocontinue)
+                                    for m in client.download(mission_type)]
+    out["upload of a 2-vertex polygon"] = client.upload(TWO_VERTICES, FENCE)
+    out["upload of 3 vertices of 4"] = client.upload(THREE_OF_FOUR, FENCE)
+    out["fence cleared"] = client.upload([], FENCE)
+
 
 def session(client_class, url: str, script) -> dict:
     """One scripted session with a fresh client on ``url``; the autopilot's answers."""
@@ -138,6 +166,7 @@ def exchanges(client: Client) -> dict:
     for name in DEFAULTS:
         out[f"param {name}"] = client.get_param(name)
     out["PARAM_SET answered"] = client.set_param("BATT_LOW_MAH", 0)
+    fence_exchanges(client, out)
     # A short flight: until the position estimate GUIDED is refused; then take-off, two waypoints, RTL.
     end = time.monotonic() + 60
     while client.command(M.MAV_CMD_DO_SET_MODE, M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, 4) != M.MAV_RESULT_ACCEPTED:
@@ -309,9 +338,11 @@ def px4_exchanges(client: Px4Client) -> dict:
     out["sent -> read back"] = back
     for cmd, frame, *rest in PX4_REFUSED:
         out[f"upload of {cmd} in frame {frame} alone"] = client.upload([(cmd, frame, *rest)])
-    for name in ("SIM_BAT_DRAIN", "SIM_BAT_MIN_PCT", "MIS_TAKEOFF_ALT"):
+    for name in ("SIM_BAT_DRAIN", "SIM_BAT_MIN_PCT", "MIS_TAKEOFF_ALT", "GF_ACTION", "GF_MAX_HOR_DIST",
+                 "GF_MAX_VER_DIST", "RTL_TYPE"):
         got = client.get_param(name)
         out[f"param {name}"] = None if got is None else round(got, 3)
+    fence_exchanges(client, out)
     # PX4 answers DO_SET_MODE from two threads: ACCEPTED, then the result. On a loaded 2-core CI machine the
     # refusal once came first ([1, 0]), so the pair is compared as a set; the executive handles both orders.
     out["DO_SET_MODE LOITER acks (either order)"] = sorted(client.mode_acks(4, 3))

@@ -219,7 +219,9 @@ def test_pilot_takes_over_and_the_executive_sends_nothing_more(autopilot, ground
             gcs.hold_sticks(8)  # the pilot flies; the executive watches and commands nothing
         else:
             time.sleep(8)  # PX4's AUTO.LOITER holds by itself
-        assert proc.poll() is None
+        if proc.poll() is not None:
+            code, summary, err = summary_of(proc)
+            raise AssertionError(f"bt-exec ended (exit {code}) while the pilot flew: {summary}\n{err[-4000:]}")
         gcs.set_mode("LAND")
         code, summary, err = summary_of(proc)
     finally:
