@@ -140,3 +140,10 @@ def test_the_shipped_missions_have_their_guard_limits_as_the_fence(name):
     from executive.tree.loader.mission_file import load_mission
     mission = load_mission(ROOT / "missions" / name, leaf_registry())
     assert mission.geofence.defined and mission.autopilot_fence == "enable"
+
+
+def test_a_bare_off_is_off_though_yaml_reads_it_as_false(tmp_path):
+    from behaviours import leaf_registry
+    from executive.tree.loader.mission_file import load_mission
+    mission = load_mission(_mission(tmp_path, "autopilot_fence: off\n"), leaf_registry())
+    assert mission.autopilot_fence == "off"

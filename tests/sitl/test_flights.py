@@ -368,13 +368,13 @@ def test_a_survey_grid_over_a_kml_field_flies_its_transects_and_triggers_the_cam
 
 FENCED = """name: fenced with a rally point
 tree: {tree}
-pois: [[-30.0722, -51.1185], [-30.0722, -51.1175]]
+pois: [[-30.0722, -51.1185], [-30.0740, -51.1175]]
 fence:
   zones:
     - inclusion: [[-30.0670, -51.1260], [-30.0770, -51.1260], [-30.0770, -51.1130], [-30.0670, -51.1130]]
     - exclusion: {{center: [-30.0722, -51.1193], radius_m: 25}}
 rally:
-  - [-30.0724, -51.1175, 20]
+  - [-30.0742, -51.1175, 20]
 parameters: {{altitude_m: 25, end: rtl, max_distance_m: 800, max_altitude_m: 120}}
 """
 
@@ -383,7 +383,7 @@ def test_fence_zones_and_a_rally_point_go_up_verified_and_the_rtl_lands_at_the_r
     """The route goes round the exclusion circle that lies between home and the first PoI (neither the
     executive's guard nor the autopilot's fence fires). The fence and rally point read back as each autopilot
     keeps them; on ArduCopter the mission's closing RTL
-    ends at the rally point, 22 m from the last PoI and 240 m from home (RALLY_INCL_HOME). PX4 1.17's RTL takes
+    ends at the rally point, 22 m from the last PoI and 330 m from home (RALLY_INCL_HOME). PX4 1.17's RTL takes
     no rally point of ours (it flew off with "RTL: unsupported MAV_FRAME"): none is uploaded, and it lands home."""
     mission = tmp_path / "fenced.yaml"
     mission.write_text(FENCED.format(tree=ROOT / "trees" / "survey.yaml"))

@@ -151,6 +151,9 @@ def load_mission(path: Path | str, registry: LeafRegistry) -> Mission:
             tree_clean = len(checker.errors) == before_tree
     pois = _parse_pois(v["pois"], path, checker)
     connection = _parse_connection(v.get("connection"), checker)
+    if "autopilot_fence" in v and isinstance(v["autopilot_fence"].value, bool):
+        # YAML 1.1 reads a bare off / on as a boolean: autopilot_fence: off means "off".
+        v["autopilot_fence"].value = "off" if v["autopilot_fence"].value is False else "enable"
     tick_hz, autopilot, on_stop, autopilot_fence = (
         _top_level(v, port, checker) for port in (TICK_HZ_PORT, AUTOPILOT_PORT, ON_STOP_PORT, AUTOPILOT_FENCE_PORT))
     shapes, action = parse_fence(v.get("fence"), checker)
