@@ -33,7 +33,7 @@ class FlightPlan:
 
 def plan_flight(document: MissionDocument, use: PoiUse, build: BuildParameters, route: RouteParameters | None,
                 autopilot: Autopilot | None, start: tuple[float, float] | None, home: tuple[float, float] | None = None,
-                zones: Sequence[FenceShape] = ()) -> FlightPlan:
+                zones: Sequence[FenceShape] = (), landings: Sequence[tuple[float, float]] = ()) -> FlightPlan:
     """Raises ValueError (a PoI beyond the geofence, nothing to fly) with the reason.
 
     ``start`` is the take-off point; None where it is not known yet (no GPS):
@@ -59,7 +59,8 @@ def plan_flight(document: MissionDocument, use: PoiUse, build: BuildParameters, 
         if outside:
             raise ValueError(outside)
         pois, route_plan = plan_pois(pois, start or (pois[0].lat, pois[0].lon), route, keep_order=document.ordered,
-                                     zones=zones if start is not None else (), home=home or start)
+                                     zones=zones if start is not None else (), home=home or start,
+                                     landings=landings)
     plan = build_mission(pois, build, autopilot, start, home, route_plan.detours if route_plan is not None else ())
     roles: list[str] = ["home"] if plan.home_slot else []
     roles.append("take-off")

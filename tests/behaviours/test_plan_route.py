@@ -108,7 +108,7 @@ def test_a_planner_error_reaches_the_leaf(tmp_path):
 
     from executive.mission.route.worker import plan_to_file
     source, target = tmp_path / "in.pickle", tmp_path / "out.pickle"
-    source.write_bytes(pickle.dumps(([NEAR], (-30.072, -51.12), None, False, (), None)))  # no parameters: it raises
+    source.write_bytes(pickle.dumps(([NEAR], (-30.072, -51.12), None, False, (), None, ())))  # no parameters: it raises
     plan_to_file(str(source), str(target))
     kind, text = pickle.loads(target.read_bytes())
     assert kind == "error" and text.startswith("AttributeError")

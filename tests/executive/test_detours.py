@@ -120,3 +120,11 @@ def test_the_property_test_met_detours():
     """Not a vacuous pass: some of the examples above went round a zone (pytest runs this after them)."""
     if DETOURED:
         assert any(DETOURED), "no example needed a detour"
+
+
+def test_the_farthest_return_is_to_the_nearest_landing_place():
+    far = Poi(*_east(600))
+    _, alone = plan_pois([far], START, PARAMS)
+    assert 590 < alone.farthest_return_m < 610
+    _, with_rally = plan_pois([far], START, PARAMS, landings=[_east(550)])
+    assert with_rally.farthest_return_m < 60 and with_rally.summary()["farthest_return_m"] < 60

@@ -109,8 +109,10 @@ def fence_exchanges(client: Client, out: dict) -> None:
     """Fence and rally up and back, then the refusals; the fence left empty."""
     for name, mission_type, corpus in (("fence", FENCE, FENCE_CORPUS), ("rally", RALLY, RALLY_CORPUS)):
         out[f"upload {name}"] = client.upload(corpus, mission_type)
+        back = client.download(mission_type)
         out[f"{name} read-back"] = [(m.command, m.frame, round(m.param1, 3), m.x, m.y, round(m.z, 3), m.autocontinue)
-                                    for m in client.download(mission_type)]
+                                    for m in back]
+        out[f"sent -> read back ({name})"] = back
     out["upload of a 2-vertex polygon"] = client.upload(TWO_VERTICES, FENCE)
     out["upload of 3 vertices of 4"] = client.upload(THREE_OF_FOUR, FENCE)
     out["fence cleared"] = client.upload([], FENCE)
@@ -125,9 +127,9 @@ def session(client_class, url: str, script) -> dict:
         client.close()
 
 
-def assert_table_holds(corpus, read_back, storage) -> None:
+def assert_table_holds(corpus, read_back, storage, mission_type: int = 0) -> None:
     """What the real autopilot gave back for ``corpus`` is what ``executive.autopilots.storage`` predicts."""
-    sent = [MissionItem(c, f, *map(float, p), x, y, float(z)) for c, f, p, x, y, z in corpus]
+    sent = [MissionItem(c, f, *map(float, p), x, y, float(z), mission_type=mission_type) for c, f, p, x, y, z in corpus]
     got = [MissionItem.from_message(m) for m in read_back]
     mismatch = compare_readback(sent, got, storage)
     assert mismatch is None, f"{storage.name} no longer keeps what mission_storage says: {mismatch}"
@@ -136,7 +138,7 @@ def assert_table_holds(corpus, read_back, storage) -> None:
 def assert_simulator_matches(real: dict, simulated: dict, known: dict[str, str], who: str, first_item: int) -> None:
     """Every answer the same, but for the ``known`` differences (each still there: else remove it)."""
     differences = {k: (real[k], simulated[k]) for k in real
-                   if k != "sent -> read back" and real[k] != simulated[k]}
+                   if not k.startswith("sent -> read back") and real[k] != simulated[k]}
     if "read-back" in differences:  # say which item, not the whole list
         r, s = differences.pop("read-back")
         for i, (a, b) in enumerate(zip(r, s), start=first_item):
@@ -211,6 +213,8 @@ def test_simulator_answers_as_arducopter_does(arducopter, make_sim):
 
     # The executive's own table, held to the real thing: what ArduCopter gave back is what it predicts.
     assert_table_holds(CORPUS, real["sent -> read back"], ARDUPILOT)
+    assert_table_holds(FENCE_CORPUS, real["sent -> read back (fence)"], ARDUPILOT, FENCE)
+    assert_table_holds(RALLY_CORPUS, real["sent -> read back (rally)"], ARDUPILOT, RALLY)
     assert_simulator_matches(real, simulated, KNOWN_DIFFERENCES, "ArduCopter SITL", first_item=1)
     assert real["upload corpus"] == M.MAV_MISSION_ACCEPTED
     assert all(real[f"unsupported {c}"] == M.MAV_MISSION_UNSUPPORTED for c in UNSUPPORTED)
@@ -401,4 +405,6 @@ def test_simulator_answers_as_px4_does(px4, make_sim):
     # The executive's PX4 table held to the real PX4: what it gave back is what mission_storage predicts.
     from executive.autopilots.storage import PX4
     assert_table_holds(PX4_CORPUS, real["sent -> read back"], PX4)
+    assert_table_holds(FENCE_CORPUS, real["sent -> read back (fence)"], PX4, FENCE)
+    assert_table_holds(RALLY_CORPUS, real["sent -> read back (rally)"], PX4, RALLY)
     assert_simulator_matches(real, simulated, PX4_KNOWN_DIFFERENCES, "PX4 SITL", first_item=0)

@@ -83,12 +83,14 @@ class RouteParameters:
 
 def plan_pois(pois: Sequence[Any], start: tuple[float, float], p: RouteParameters,
               keep_order: bool = False, zones: Sequence[Any] = (), home: tuple[float, float] | None = None,
-              ) -> tuple[list[Any], RoutePlan]:
+              landings: Sequence[tuple[float, float]] = ()) -> tuple[list[Any], RoutePlan]:
     """``pois`` (executive.mission.types.Poi) in flight order, and the route with its estimated flight.
 
     With fence ``zones`` (executive.mission.fence.FenceShape), legs go around them by ``fence_margin_m``
     (executive.mission.route.detours), the order is planned over those lengths, and ValueError says which
-    point no clear leg reaches."""
+    point no clear leg reaches. ``landings`` (rally points the autopilot's RTL may end at, beside the take-off
+    point) give the route's ``farthest_return_m``: the longest way from any point of it to its nearest landing
+    place, what an emergency return can need."""
     method = "as-given" if keep_order else p.method
     closed = p.end == "rtl"
     points = [(poi.lat, poi.lon) for poi in pois]
@@ -106,7 +108,13 @@ def plan_pois(pois: Sequence[Any], start: tuple[float, float], p: RouteParameter
         stops += [Stop(lat, lon, stops[-1].alt_m) for lat, lon in detours[-1]]
     seconds = estimate_flight_s(start, stops, closed, p.model)
     return ordered, RoutePlan(route.order, route.length_m, closed, method, seconds, p.model.battery_pct(seconds),
-                              detours if any(detours) else ())
+                              detours if any(detours) else (), farthest_return(stops, [start, *landings]))
+
+
+def farthest_return(stops: Sequence[Stop], landings: Sequence[tuple[float, float]]) -> float:
+    """The longest of the straight ways from each stop to its nearest landing place (m)."""
+    from executive.mission.geodesy import distance_m
+    return max((min(distance_m(s.lat, s.lon, lat, lon) for lat, lon in landings) for s in stops), default=0.0)
 
 
 def _legs_around(zones: Sequence[Any], start: tuple[float, float], points: list[tuple[float, float]],

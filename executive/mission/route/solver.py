@@ -61,12 +61,14 @@ class RoutePlan:
     # For each leg in flight order (from the take-off point, and back to it when closed): the (lat, lon) of the
     # fence-zone corners it turns at (executive.mission.route.detours); () for straight legs.
     detours: tuple[tuple[tuple[float, float], ...], ...] = ()
+    farthest_return_m: float | None = None  # from the route's farthest point to its nearest landing place
 
     def summary(self) -> dict[str, Any]:
         return {"order": [i + 1 for i in self.order], "length_m": round(self.length_m, 1), "method": self.method,
                 "closed": self.closed, "flight_time_s": round(self.flight_time_s, 1),
                 "battery_needed_pct": None if self.battery_needed_pct is None else round(self.battery_needed_pct, 1),
-                "detour_points": sum(len(leg) for leg in self.detours)}
+                "detour_points": sum(len(leg) for leg in self.detours),
+                "farthest_return_m": None if self.farthest_return_m is None else round(self.farthest_return_m, 1)}
 
 
 def distance_matrix(points: Sequence[tuple[float, float]]) -> Any:

@@ -21,8 +21,8 @@ def plan_to_file(source: str, target: str) -> None:
     import pickle
     from pathlib import Path
     try:
-        pois, start, p, keep_order, zones, home = pickle.loads(Path(source).read_bytes())
-        answer: tuple[str, Any] = ("ok", plan_pois(pois, start, p, keep_order, zones, home)[1])  # not the PoIs
+        pois, start, p, keep_order, zones, home, landings = pickle.loads(Path(source).read_bytes())
+        answer: tuple[str, Any] = ("ok", plan_pois(pois, start, p, keep_order, zones, home, landings)[1])
     except Exception as exc:  # the worker reports every failure to the leaf, which fails with it
         answer = ("error", f"{type(exc).__name__}: {exc}\n{traceback.format_exc(limit=3)}")
     Path(target).write_bytes(pickle.dumps(answer))
@@ -39,7 +39,7 @@ class RoutePlanning:
 
     def __init__(self, pois: Sequence[Any], start: tuple[float, float], p: RouteParameters,
                  keep_order: bool = False, zones: Sequence[Any] = (), home: tuple[float, float] | None = None,
-                 ) -> None:
+                 landings: Sequence[tuple[float, float]] = ()) -> None:
         import os
         import pickle
         import subprocess
@@ -50,7 +50,7 @@ class RoutePlanning:
         self._pois = list(pois)
         self._folder = tempfile.TemporaryDirectory(prefix="bt-exec-route-")
         source, self._target = Path(self._folder.name) / "in.pickle", Path(self._folder.name) / "out.pickle"
-        source.write_bytes(pickle.dumps((self._pois, start, p, keep_order, tuple(zones), home)))
+        source.write_bytes(pickle.dumps((self._pois, start, p, keep_order, tuple(zones), home, tuple(landings))))
         # The folder the flight process imported the executive from: the worker imports the same one.
         here = str(Path(executive.__file__).resolve().parent.parent)
         env = dict(os.environ, PYTHONPATH=os.pathsep.join(filter(None, (here, os.environ.get("PYTHONPATH")))))
