@@ -85,6 +85,8 @@ def run(args: argparse.Namespace) -> int:
             source: Any = mission
         else:
             source = upload_document(path, args)
+            if fence_only(source):  # a fence or rally file (a .plan of geoFence only, WPL fence rows): those alone
+                return _upload_fence_only(source, args)
             errors, notes = check_document(source, args.use, Limits(altitude_m=args.altitude))
             for note in notes:
                 log.info("note: %s", note)
@@ -154,6 +156,44 @@ def run(args: argparse.Namespace) -> int:
                      else ""))
         lists_ok = lists_ok and out.get(name, {}).get("result", "accepted") in ("accepted", "not_sent")
     return EXIT_COMPLETED if outcome.ok and lists_ok else EXIT_ABORTED
+
+
+def fence_only(document: Any) -> bool:
+    """A mission file with no items but a fence or rally points: what ``upload`` sends is those."""
+    return bool(document.is_mission and not document.items and (document.fence or document.rally))
+
+
+def _upload_fence_only(document: Any, args: argparse.Namespace) -> int:
+    """The file's fence and rally points (and ``--fence`` / ``--rally``), each uploaded and read back; the
+    mission on board is left as it is."""
+    from executive.mavlink.mission_transfer import TransferTimeouts
+    try:
+        fence = fence_to_upload(document, args.fence, args.rally)
+    except Problems as exc:
+        return report_problems(exc)
+    link = open_for_transfer(args)
+    if link is None:
+        return EXIT_NO_LINK
+    link.request_streams()
+    try:
+        missing = wait_ready(link, args.standby_timeout, False)
+        if missing is not None:
+            log.warning("%s after %g s; uploading anyway", missing, args.standby_timeout)
+        lists = upload_fence(Vehicle(link), fence, TransferTimeouts(args.timeout, args.item_timeout, args.retries),
+                             args.verify)
+    finally:
+        link.close()
+    out: dict[str, Any] = {"result": "not_sent", "items": 0, "items_sent": 0, "seconds": None, "verified": False,
+                           "note": "no mission items: the fence and rally points only", **lists}
+    ok = all(v["result"] in ("accepted", "not_sent") for v in lists.values())
+    if args.json:
+        print(json.dumps(out))
+    else:
+        for name, entry in lists.items():
+            print(f"{name} {entry['result']}: {entry['items']} items" + (", verified" if entry.get("verified") else "")
+                  + (f"; {entry.get('detail') or entry.get('note')}" if entry.get("detail") or entry.get("note")
+                     else ""))
+    return EXIT_COMPLETED if ok else EXIT_ABORTED
 
 
 def _upload_and_verify(policy: UploadAndVerify, bar: bool) -> UploadOutcome:

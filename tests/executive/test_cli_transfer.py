@@ -318,3 +318,18 @@ def test_upload_takes_a_rally_file_and_download_to_a_waypoints_file_says_what_it
     assert sim.server.stores[2][0].z == 30.0  # ArduCopter keeps whole metres
     assert main(["download", "--connect", sim_url(sim), "-o", str(tmp_path / "m.waypoints")]) == 0
     assert "0 fence shapes and 1 rally points not written: a QGC WPL holds the mission only" in capsys.readouterr().err
+
+
+def test_a_fence_only_file_uploads_its_fence_and_leaves_the_mission_alone(make_sim, capsys):
+    plan = ROOT.parent / "shared" / "fixtures" / "real-world" / "qgc_plan" / "qgroundcontrol__ce_geofence_rd_2.plan"
+    if not plan.exists():
+        pytest.skip(f"{plan} is absent")
+    sim = make_sim()
+    assert main(["upload", str(ROOT / "missions" / "survey.yaml"), "--connect", sim_url(sim)]) == 0
+    before = list(sim.model.mission)
+    capsys.readouterr()
+    code = main(["upload", str(plan), "--connect", sim_url(sim), "--json"])
+    out = json.loads(capsys.readouterr().out)
+    assert code == 0 and out["result"] == "not_sent" and out["fence"] == {"result": "accepted", "items": 8,
+                                                                          "verified": True}, out
+    assert sim.model.mission == before and len(sim.server.stores[1]) == 8
