@@ -147,15 +147,21 @@ def run(args: argparse.Namespace) -> int:
     else:
         print(f"upload {out['result']}: {report.items_sent} of {out['items']} items sent before it ended, "
               f"in {out['seconds']} s")
-    lists_ok = True
-    for name in ("fence", "rally"):
-        if name in out and not args.json:
-            entry = out[name]
-            print(f"{name} {entry['result']}: {entry['items']} items" + (", verified" if entry.get("verified") else "")
-                  + (f"; {entry.get('detail') or entry.get('note')}" if entry.get("detail") or entry.get("note")
-                     else ""))
-        lists_ok = lists_ok and out.get(name, {}).get("result", "accepted") in ("accepted", "not_sent")
-    return EXIT_COMPLETED if outcome.ok and lists_ok else EXIT_ABORTED
+    lists: dict[str, Any] = {name: out[name] for name in ("fence", "rally") if name in out}
+    if not args.json:
+        _print_lists(lists)
+    return EXIT_COMPLETED if outcome.ok and _lists_ok(lists) else EXIT_ABORTED
+
+
+def _print_lists(lists: dict[str, Any]) -> None:
+    for name, entry in lists.items():
+        said = entry.get("detail") or entry.get("note")
+        print(f"{name} {entry['result']}: {entry['items']} items" + (", verified" if entry.get("verified") else "")
+              + (f"; {said}" if said else ""))
+
+
+def _lists_ok(lists: dict[str, Any]) -> bool:
+    return all(entry["result"] in ("accepted", "not_sent") for entry in lists.values())
 
 
 def fence_only(document: Any) -> bool:
@@ -185,15 +191,11 @@ def _upload_fence_only(document: Any, args: argparse.Namespace) -> int:
         link.close()
     out: dict[str, Any] = {"result": "not_sent", "items": 0, "items_sent": 0, "seconds": None, "verified": False,
                            "note": "no mission items: the fence and rally points only", **lists}
-    ok = all(v["result"] in ("accepted", "not_sent") for v in lists.values())
     if args.json:
         print(json.dumps(out))
     else:
-        for name, entry in lists.items():
-            print(f"{name} {entry['result']}: {entry['items']} items" + (", verified" if entry.get("verified") else "")
-                  + (f"; {entry.get('detail') or entry.get('note')}" if entry.get("detail") or entry.get("note")
-                     else ""))
-    return EXIT_COMPLETED if ok else EXIT_ABORTED
+        _print_lists(lists)
+    return EXIT_COMPLETED if _lists_ok(lists) else EXIT_ABORTED
 
 
 def _upload_and_verify(policy: UploadAndVerify, bar: bool) -> UploadOutcome:

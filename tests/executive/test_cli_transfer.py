@@ -333,3 +333,13 @@ def test_a_fence_only_file_uploads_its_fence_and_leaves_the_mission_alone(make_s
     assert code == 0 and out["result"] == "not_sent" and out["fence"] == {"result": "accepted", "items": 8,
                                                                           "verified": True}, out
     assert sim.model.mission == before and len(sim.server.stores[1]) == 8
+
+
+def test_upload_says_each_list_in_a_line(make_sim, tmp_path, capsys):
+    plan = ROOT.parent / "shared" / "fixtures" / "real-world" / "qgc_plan" / "qgroundcontrol__ce_geofence_rd_2.plan"
+    if not plan.exists():
+        pytest.skip(f"{plan} is absent")
+    sim = make_sim()
+    assert main(["upload", str(plan), "--connect", sim_url(sim)]) == 0
+    out = capsys.readouterr().out
+    assert "fence accepted: 8 items, verified" in out and "rally accepted: 0 items, verified" in out, out
