@@ -252,6 +252,7 @@ class GroundStation:
         # then comes too late. What tests read is kept, in order, for recv().
         self._inbox: deque = deque(maxlen=5000)
         self.latest: dict[str, object] = {}  # the last message of every type, whatever recv() keeps
+        self.texts: deque = deque(maxlen=200)  # every STATUSTEXT, whatever recv() passed over
         self._arrived = threading.Condition()
         threading.Thread(target=self._read, daemon=True, name="gcs-reader").start()
         if self.px4:  # turn off the 50 Hz streams no test reads, as a GCS may
@@ -275,6 +276,8 @@ class GroundStation:
                 return
             if m is not None and m.get_srcComponent() == self.target[1]:
                 self.latest[m.get_type()] = m
+                if m.get_type() == "STATUSTEXT":
+                    self.texts.append(m.text)
             if m is not None and m.get_type() in KEPT_TYPES:
                 with self._arrived:
                     self._inbox.append(m)

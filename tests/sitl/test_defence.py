@@ -101,7 +101,11 @@ def test_with_the_executive_dead_px4_refuses_to_be_sent_beyond_its_fence(px4, gr
     _fly_then_kill(px4, tmp_path, "enable")
     gs = _station(px4, ground_station)
     assert gs.reposition(*_east(2.5 * RADIUS_M), 20) == M.MAV_RESULT_ACCEPTED
-    assert gs.recv("STATUSTEXT", 5, lambda m: "outside geofence" in m.text) is not None
+    # Said while the command is handled, before its COMMAND_ACK: read from every text the station saw.
+    end = time.monotonic() + 5
+    while not any("outside geofence" in t for t in gs.texts) and time.monotonic() < end:
+        time.sleep(0.05)
+    assert any("outside geofence" in t for t in gs.texts), list(gs.texts)
     assert _watch(gs, 3, lambda: False) < RADIUS_M
 
 
