@@ -327,3 +327,16 @@ class Board:
 Status = py_trees.common.Status
 __all__ = ["Board", "FakeEndpoint", "FakeVehicle", "snapshot", "flying", "Status", "ACCEPTED", "FAILED",
            "TEMP_REJECTED", "DENIED", "TIMEOUT", "RELINQUISHED", "Autopilot", "HOME", "US"]
+
+
+# A field near the fakes' home, as a fence zone.
+SQUARE = ((-30.0700, -51.1220), (-30.0750, -51.1220), (-30.0750, -51.1150), (-30.0700, -51.1150))
+
+
+def put_fenced_mission(board: "Board", fence: Any, mode: Any = "enable") -> None:
+    """The runner's ``mission`` with ``fence`` (a Geofence) and ``autopilot_fence`` ``mode``, and no PoIs."""
+    from executive.mission.fence import AutopilotFence
+    from executive.mission.pois import PoiSource
+    from executive.tree.blackboard import MissionContext
+    board.put("mission", MissionContext("m", PoiSource(inline=()), geofence=fence,
+                                        autopilot_fence=AutopilotFence(mode)))

@@ -1,16 +1,13 @@
 from behaviours import EnableFence
 from executive.autopilots.identity import Autopilot
 from executive.mission.fence import AutopilotFence, FenceShape, Geofence
-from executive.mission.pois import PoiSource
-from executive.tree.blackboard import MissionContext
-from tests.fakes import FakeVehicle, Status
+from tests.fakes import SQUARE, FakeVehicle, Status, put_fenced_mission
 
-SQUARE = ((-30.0700, -51.1220), (-30.0750, -51.1220), (-30.0750, -51.1150), (-30.0700, -51.1150))
 GEOFENCE = Geofence((FenceShape(True, SQUARE),), max_distance_m=800, max_altitude_m=120)
 
 
 def _setup(board, mode=AutopilotFence.ENABLE, fence=GEOFENCE):
-    board.put("mission", MissionContext("m", PoiSource(inline=()), geofence=fence, autopilot_fence=mode))
+    put_fenced_mission(board, fence, mode)
     return EnableFence()
 
 

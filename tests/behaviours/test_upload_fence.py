@@ -3,17 +3,14 @@ from pymavlink.dialects.v20 import ardupilotmega as mavlink
 from behaviours import UploadFence
 from executive.autopilots.storage import ARDUPILOT, stored_form
 from executive.mission.fence import AutopilotFence, FenceShape, Geofence, RallyPoint
-from executive.mission.pois import PoiSource
-from executive.tree.blackboard import MissionContext
-from tests.fakes import Status
+from tests.fakes import SQUARE, Status, put_fenced_mission
 
 FENCE, RALLY = mavlink.MAV_MISSION_TYPE_FENCE, mavlink.MAV_MISSION_TYPE_RALLY
-SQUARE = ((-30.0700, -51.1220), (-30.0750, -51.1220), (-30.0750, -51.1150), (-30.0700, -51.1150))
 GEOFENCE = Geofence((FenceShape(True, SQUARE),), rally=(RallyPoint(-30.0729, -51.1190, 30.4),))
 
 
 def _setup(board, mode=AutopilotFence.ENABLE, fence=GEOFENCE):
-    board.put("mission", MissionContext("m", PoiSource(inline=()), geofence=fence, autopilot_fence=mode))
+    put_fenced_mission(board, fence, mode)
     return UploadFence()
 
 
