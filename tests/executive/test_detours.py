@@ -88,11 +88,16 @@ def _crosses(leg: tuple[tuple[float, float], tuple[float, float]], zone: FenceSh
     return bool(line.distance(area) < margin_m - 0.1)
 
 
-@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-@given(st.lists(st.tuples(st.floats(-700, 700), st.floats(-700, 700), st.floats(15, 80)), min_size=1, max_size=4),
+# derandomize: the same examples on every run (a CI run must not pass or fail by the draw). The first circle
+# sits astride the leg from the start to the first PoI, so most examples need a detour round it.
+@settings(max_examples=25, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow])
+@given(st.lists(st.tuples(st.floats(-700, 700), st.floats(-700, 700), st.floats(15, 80)), min_size=0, max_size=3),
        st.lists(st.tuples(st.floats(-800, 800), st.floats(-800, 800)), min_size=2, max_size=8),
+       st.floats(0.3, 0.7), st.floats(-10, 10), st.floats(15, 80),
        st.sampled_from(["rtl", "land"]))
-def test_no_planned_leg_crosses_a_zone_grown_by_the_margin(circles, points, end):
+def test_no_planned_leg_crosses_a_zone_grown_by_the_margin(circles, points, along, aside, radius, end):
+    (x0, y0) = points[0]
+    circles = [(x0 * along + aside, y0 * along - aside, radius)] + circles
     zones = tuple(FenceShape(False, center=_east(x, y), radius_m=r) for x, y, r in circles)
     pois = [Poi(*_east(x, y)) for x, y in points]
     try:
@@ -119,7 +124,7 @@ DETOURED: list[bool] = []
 def test_the_property_test_met_detours():
     """Not a vacuous pass: some of the examples above went round a zone (pytest runs this after them)."""
     if DETOURED:
-        assert any(DETOURED), "no example needed a detour"
+        assert sum(DETOURED) >= len(DETOURED) // 4, f"{sum(DETOURED)} of {len(DETOURED)} planned examples detoured"
 
 
 def test_the_farthest_return_is_to_the_nearest_landing_place():

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import json
 import os
+import random
 import signal
 import socket
 import subprocess
@@ -59,22 +60,35 @@ def pytest_collection_modifyitems(config, items):
                 item.add_marker(pytest.mark.skip(reason=NO_PX4))
 
 
+def _ephemeral_range() -> tuple[int, int]:
+    """The ports this machine hands out to connect() and bind(0) (Linux's ip_local_port_range)."""
+    try:
+        low, high = (int(v) for v in Path("/proc/sys/net/ipv4/ip_local_port_range").read_text().split())
+        return low, high
+    except (OSError, ValueError):
+        return 32768, 60999
+
+
+def _port_free(port: int) -> bool:
+    with socket.socket() as s:
+        try:
+            s.bind(("0.0.0.0", port))  # SITL listens on all addresses
+        except OSError:
+            return False
+    return True
+
+
 def _free_base_port() -> int:
-    """A base port whose SERIAL0..2 ports (base, base+2, base+3) are all free."""
-    for _ in range(50):
-        with socket.socket() as s:
-            s.bind(("0.0.0.0", 0))  # SITL listens on all addresses
-            base = s.getsockname()[1]
-        if base + 3 > 65535:
-            continue
-        ok = True
-        for port in (base + 2, base + 3):
-            with socket.socket() as s:
-                try:
-                    s.bind(("0.0.0.0", port))
-                except OSError:
-                    ok = False
-        if ok:
+    """A base port whose SERIAL0..2 ports (base, base+2, base+3) are all free, drawn from below the ephemeral
+    range: ArduCopter binds SERIAL1 and SERIAL2 only once a client is on SERIAL0, and exits if either is taken
+    by then. Inside the range, any connect() on the machine (the executive's own, to SERIAL0) may be given one
+    of them in that gap; below it, nothing is given a port it did not ask for."""
+    low, _ = _ephemeral_range()
+    draw = random.Random()  # seeded from the OS: parallel sessions draw differently
+    top = min(low, 65536) - 4
+    for _ in range(200):
+        base = draw.randrange(10000, top) if top > 10000 else draw.randrange(1024, 65532)
+        if all(_port_free(p) for p in (base, base + 2, base + 3)):
             return base
     raise RuntimeError("no free base port")
 
