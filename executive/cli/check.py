@@ -33,7 +33,10 @@ def add_parser(sub: Any) -> argparse.ArgumentParser:
 
 def run(args: argparse.Namespace) -> int:
     code = 0
-    registry = leaves()
+    try:
+        registry = leaves()
+    except Problems as exc:
+        return report_problems(exc)
     home = None
     if args.home:
         try:

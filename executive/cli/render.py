@@ -33,7 +33,10 @@ def add_parser(sub: Any) -> argparse.ArgumentParser:
 def run(args: argparse.Namespace) -> int:
     from executive.review.render import RenderError, diagram, statuses_at
     from executive.tree.loader.build import resolved
-    registry = leaves()
+    try:
+        registry = leaves()
+    except Problems as exc:
+        return report_problems(exc)
     problem = unwritable(args.output, "-o")
     if problem:
         print(f"bt-exec: {problem}", file=sys.stderr)

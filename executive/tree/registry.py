@@ -2,7 +2,8 @@
 
 The executive knows leaves only through this table; ``behaviours`` fills it
 (:func:`behaviours.leaf_registry`) and the CLI hands it to the loader, so
-``executive`` never imports ``behaviours``.
+``executive`` never imports ``behaviours``. A user's leaves join it the same way
+(:mod:`executive.tree.plugins`), each with where it came from.
 """
 
 from __future__ import annotations
@@ -15,6 +16,7 @@ import py_trees
 from executive.schema.ports import KeyPort, Port
 
 LeafClass = type[py_trees.behaviour.Behaviour]
+BT_EXEC = "bt-exec"  # the origin of the leaves in behaviours/
 
 
 class LeafRole(str, enum.Enum):
@@ -37,11 +39,16 @@ class LeafRegistry:
         self._leaves: dict[str, LeafClass] = {}
         self._ports: dict[str, tuple[Port, ...]] = {}
         self._roles: dict[LeafRole, str] = {}
+        self._origins: dict[str, str] = {}
 
-    def register(self, cls: LeafClass, name: str | None = None) -> LeafClass:
+    def register(self, cls: LeafClass, name: str | None = None, origin: str = BT_EXEC) -> LeafClass:
+        """Add ``cls`` under ``name`` (its class name by default). ValueError on a name or role another leaf
+        has (naming both origins), TypeError on a class that is not a leaf or declares its ports wrongly."""
         key = name or cls.__name__
+        if not (isinstance(cls, type) and issubclass(cls, py_trees.behaviour.Behaviour)):
+            raise TypeError(f"{key} is not a leaf class (a py_trees Behaviour, e.g. behaviours.base.Leaf)")
         if key in self._leaves and self._leaves[key] is not cls:
-            raise ValueError(f"leaf {key!r} is registered twice")
+            raise ValueError(f"leaf {key!r} from {origin} clashes with the leaf {key!r} from {self._origins[key]}")
         ports = getattr(cls, "ports", ())
         if not all(isinstance(p, Port) for p in ports):
             raise TypeError(f"{key}.ports must be a tuple of executive.schema.ports.Port")
@@ -53,8 +60,11 @@ class LeafRegistry:
             raise TypeError(f"{key}.roles must be a tuple of executive.tree.registry.LeafRole")
         for role in roles:
             if self._roles.get(role, key) != key:
-                raise ValueError(f"leaves {self._roles[role]!r} and {key!r} both declare the role {role}")
+                other = self._roles[role]
+                raise ValueError(f"leaves {other!r} (from {self._origins[other]}) and {key!r} (from {origin}) "
+                                 f"both declare the role {role}")
         self._leaves[key] = cls
+        self._origins[key] = origin
         self._ports[key] = tuple(ports)
         self._roles.update({role: key for role in roles})
         return cls
@@ -65,6 +75,10 @@ class LeafRegistry:
 
     def roles(self, name: str) -> tuple[LeafRole, ...]:
         return tuple(role for role, key in self._roles.items() if key == name)
+
+    def origin(self, name: str) -> str:
+        """Where the leaf came from: bt-exec, a package's entry point, or a file's ``leaves:``."""
+        return self._origins[name]
 
     def ports(self, name: str) -> tuple[Port, ...]:
         return self._ports[name]

@@ -29,7 +29,7 @@ from executive.tree.loader.fence import (
 from executive.tree.loader.keys import check_keys
 from executive.tree.loader.node_kinds import Behaviour
 from executive.tree.loader.parameters import resolve
-from executive.tree.loader.parse import ParseContext, load_tree, parse_tree_file
+from executive.tree.loader.parse import LEAVES_EXPECTED, ParseContext, load_tree, parse_tree_file, take_leaves
 from executive.tree.loader.spec import Checker, TreeSpec, copy_spec
 from executive.tree.outcome import StopAction
 from executive.tree.registry import LeafRegistry, LeafRole
@@ -97,6 +97,7 @@ MISSION_KEYS = {
     "fence": FENCE_KEYS["zones"] + " under zones:, and action: " + FENCE_KEYS["action"],
     "rally": RALLY_EXPECTED + ", a list",
     "autopilot_fence": "enable | upload | off (default enable): what bt-exec may do to the autopilot's own fence",
+    "leaves": LEAVES_EXPECTED,
 }
 
 
@@ -136,6 +137,7 @@ def load_mission(path: Path | str, registry: LeafRegistry) -> Mission:
     name = v["name"].value
     if not isinstance(name, str) or not name.strip():
         checker.error(v["name"].loc, "name must be a non-empty string")
+    take_leaves(v.get("leaves"), path, registry, checker)
     tree = None
     tree_clean = False
     tree_node = v["tree"]

@@ -13,6 +13,7 @@ from executive.tree.loader.keys import check_keys
 from executive.tree.loader.node_kinds import NAME_PORT, NODE_KINDS
 from executive.tree.loader.parameters import check_refs, infer_parameters, resolve, substitute
 from executive.tree.loader.spec import Checker, NodeSpec, ParamDecl, TreeSpec, copy_spec, is_ref
+from executive.tree.plugins import PluginError, register_named
 from executive.tree.registry import LeafRegistry
 
 PARAM_TYPES: dict[str, type] = {"float": float, "int": int, "bool": bool, "str": str, "list": list}
@@ -44,6 +45,26 @@ def load_tree(path: Path | str, registry: LeafRegistry) -> TreeSpec:
     return tree
 
 
+LEAVES_EXPECTED = "a list of your own leaves' modules or .py files (relative to this file)"
+
+
+def take_leaves(node: Located | None, path: Path, registry: LeafRegistry, checker: Checker) -> None:
+    """A file's ``leaves:``: each module or ``.py`` file's leaves into the registry, before its nodes are read."""
+    if node is None:
+        return
+    if not node.is_list:
+        checker.error(node.loc, f"leaves must be {LEAVES_EXPECTED}")
+        return
+    for item in node.value:
+        if not isinstance(item.value, str) or not item.value.strip():
+            checker.error(item.loc, f"leaves: each entry must be a module name or a .py file, not {item.value!r}")
+            continue
+        try:
+            register_named(registry, item.value.strip(), path)
+        except PluginError as exc:
+            checker.error(item.loc, str(exc))
+
+
 def parse_tree_file(path: Path, ctx: ParseContext, include_loc: Loc | None) -> TreeSpec | None:
     checker = ctx.checker
     resolved_path = path.resolve()
@@ -61,8 +82,9 @@ def parse_tree_file(path: Path, ctx: ParseContext, include_loc: Loc | None) -> T
         return None
     if not checker.mapping(doc, f"tree file {path.name}",
                            {"root": "the root node", "parameters": "parameters the tree takes",
-                            "description": "text"}, required=("root",)):
+                            "description": "text", "leaves": LEAVES_EXPECTED}, required=("root",)):
         return None
+    take_leaves(doc.value.get("leaves"), path, ctx.registry, checker)
     decls = _parse_param_decls(doc.value.get("parameters"), checker)
     sub = ParseContext(ctx.registry, checker, ctx.stack + (resolved_path,))
     root = _parse_node(doc.value["root"], path, sub)
