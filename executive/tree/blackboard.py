@@ -18,6 +18,7 @@ import py_trees
 from executive.mavlink.telemetry import Snapshot
 from executive.mission.fence import AutopilotFence, Geofence
 from executive.mission.pois import PoiSource
+from executive.tree.requests import ChangeRequest
 
 if TYPE_CHECKING:
     from executive.mission.files import MissionDocument
@@ -70,6 +71,8 @@ KEYS = {k.name: k for k in (
     Key("mission", MissionContext, "the validated mission: name, PoI source, settings"),
     Key("emergency", tuple[str, ...], "emergency branches that fired, in order; latched for the run", fixed=True),
     Key("emergency_detail", dict[str, str], "why each branch fired", fixed=True),
+    Key("requests", tuple[ChangeRequest, ...], "changes of the mission asked for and not yet answered "
+        "(executive.tree.requests)", fixed=True),
 )}
 
 

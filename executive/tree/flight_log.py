@@ -56,7 +56,7 @@ def jsonable(value: Any) -> Any:
 # Loggers whose INFO-and-above records are events in the JSON-lines log: commands and their answers,
 # transfers, emergencies, PoIs reached. One logger interface serves stderr and the flight log alike.
 EVENT_LOGGERS = ("bt_exec.vehicle", "bt_exec.command", "bt_exec.mission", "bt_exec.emergency",
-                 "bt_exec.behaviours", "bt_exec.link", "bt_exec.watch")
+                 "bt_exec.behaviours", "bt_exec.link", "bt_exec.watch", "bt_exec.changes")
 
 
 class JsonLinesLog:

@@ -27,6 +27,7 @@ class LeafRole(str, enum.Enum):
     BUILD_MISSION = "build_mission"  # its parameters build the mission items
     STOP_RTL = "on_stop rtl"  # carries out on_stop: rtl (the vehicle returns when bt-exec is stopped)
     STOP_LAND = "on_stop land"  # carries out on_stop: land
+    CHANGES = "changes"  # carries out the onboard API's changes of the mission in flight (executive.tree.requests)
 
     def __str__(self) -> str:
         return self.value

@@ -7,17 +7,18 @@ import logging
 import threading
 import time
 from collections import deque
-from typing import Any, Callable
+from typing import Any, Callable, Mapping, Sequence
 
 import py_trees
 
 from executive.mavlink.telemetry import Snapshot
-from executive.mission.geodesy import distance_m
 from executive.mission.types import numbers_in_file
+from executive.schema.ports import Port
 from executive.tree import blackboard
 from executive.tree.blackboard import Emergency, MissionContext
 from executive.tree.flight_log import LOGGED_KEYS, JsonLinesLog, output_keys, tree_nodes
-from executive.tree.outcome import LinkTally, Outcome, RunResult, StopAction
+from executive.tree.outcome import LinkTally, Outcome, RunResult, StopAction, landed_at
+from executive.tree.requests import RequestDesk, RequestInbox
 from executive.vehicle.mavlink_vehicle import VehicleInterface
 
 log = logging.getLogger("bt_exec.tree")
@@ -68,21 +69,6 @@ STALL_LOG_S = 60.0
 watch_log = logging.getLogger("bt_exec.watch")
 
 
-LANDED_AT_M = 15.0  # a landing this close to home or a rally point is there (RTL's own accuracy, GPS drift)
-
-
-def landed_at(t: Any, fence: Any) -> str | None:
-    """Where a vehicle on the ground at the end stands: "home", "rally point N", or its distance from home."""
-    if not t.on_ground or t.armed or t.lat_deg is None or t.lon_deg is None or t.home is None:
-        return None
-    places = [("home", t.home[0], t.home[1])] + [(f"rally point {n}", r.lat, r.lon)
-                                                  for n, r in enumerate(fence.rally, start=1)]
-    name, d = min(((n, distance_m(lat, lon, t.lat_deg, t.lon_deg)) for n, lat, lon in places), key=lambda x: x[1])
-    if d <= LANDED_AT_M:
-        return name
-    return f"{distance_m(t.home[0], t.home[1], t.lat_deg, t.lon_deg):.0f} m from home"
-
-
 class Runner:
     """Ticks ``root`` against the blackboard until it ends or is stopped.
 
@@ -99,7 +85,8 @@ class Runner:
                  wait: Callable[[threading.Event, float], bool] | None = None,
                  view: Any = None, on_stop: StopAction = StopAction.CONTINUE,
                  stop_action: py_trees.behaviour.Behaviour | None = None,
-                 close_link: Callable[[], LinkTally] | None = None) -> None:
+                 close_link: Callable[[], LinkTally] | None = None, inbox: RequestInbox | None = None,
+                 inputs: Mapping[str, Port] | None = None, views: Sequence[Any] = ()) -> None:
         self.root = root
         # What a stop asked for (SIGINT/SIGTERM) does to a flying vehicle: ``continue`` commands nothing (the
         # autopilot flies on with the uploaded mission); ``rtl``/``land``: ``stop_action``, a mode leaf of the
@@ -109,7 +96,8 @@ class Runner:
         self._close_link = close_link  # called once the tree is done with the vehicle, before the result
         self._last_change = 0.0
         self._next_stall_log = 0.0
-        self._view = view  # executive.review.watch.LiveView, or None
+        # Who sees each tick: executive.review.watch.LiveView, the onboard API (executive.api) ...
+        self._views = [v for v in (view, *views) if v is not None]
         self.tree = py_trees.trees.BehaviourTree(root)
         self._snapshot = snapshot
         self._vehicle = vehicle
@@ -117,6 +105,10 @@ class Runner:
         self.period = 1.0 / tick_hz
         self._jsonl = jsonl
         self.wake = wake or threading.Event()
+        # The onboard API's requests (executive.tree.requests): answered, applied or handed to the tree per tick.
+        self.inbox = inbox or RequestInbox()
+        self.inbox.on_new = lambda: self.wake.set()
+        self._desk = RequestDesk(self.inbox, root, inputs or {}, blackboard.write, blackboard.read)
         self._clock = clock
         self._wait = wait or (lambda event, timeout: event.wait(timeout))
         self._stop_reason: str | None = None
@@ -138,6 +130,7 @@ class Runner:
         blackboard.write("emergency", ())
         blackboard.write("emergency_detail", {})
         blackboard.write("telemetry", self._snapshot())
+        self._desk.prepare()
         # The vehicle reaches the leaves through setup(**kwargs), as py_trees intends.
         # No setup() of ours blocks; a finite timeout would make py_trees install a signal handler.
         self.tree.setup(timeout=py_trees.common.Duration.INFINITE, vehicle=self._vehicle)
@@ -174,12 +167,14 @@ class Runner:
             snapshot = self._snapshot()
             blackboard.write("telemetry", snapshot)
             began = time.perf_counter()
+            self._desk.before_tick()
             try:
                 self.tree.tick()
             except Exception as exc:  # a bug in a leaf: stop the tree; the autopilot flies on as commanded
                 log.exception("tick %d failed", self.ticks + 1)
                 self._stop_reason = f"internal error in tick {self.ticks + 1}: {exc!r}"
                 break
+            self._desk.after_tick(self._tip())
             self.tick_seconds.append(time.perf_counter() - began)
             self.ticks += 1
             self.tick_times.append(now)
@@ -192,8 +187,10 @@ class Runner:
                 self._next_stall_log = now + STALL_LOG_S
                 watch_log.warning("no change in the tree for %.0f s; the tree now:\n%s", now - self._last_change,
                                   self._tree_text())
-            if self._view is not None:
-                self._view.update(self.root, snapshot, {k: self._output(k) for k in LOGGED_KEYS})
+            if self._views:
+                outputs = {k: self._output(k) for k in LOGGED_KEYS}
+                for v in self._views:
+                    v.update(self.root, snapshot, outputs)
             if self.root.status in (Status.SUCCESS, Status.FAILURE):
                 break
             if not early:
@@ -208,6 +205,7 @@ class Runner:
             self._record(self._snapshot(), self._clock() - start)
             if not self._stop_reason.startswith("internal error"):
                 self._act_on_stop(start)
+        self._desk.close("the run has ended" + (f" ({self._stop_reason})" if self._stop_reason else ""))
         tally = self._close_link() if self._close_link is not None else None
         result = self._result(self._clock() - start, tally)
         if self._jsonl is not None:
@@ -221,6 +219,10 @@ class Runner:
         return result
 
     # -- logging -------------------------------------------------------------
+    def _tip(self) -> str:
+        tip = self.root.tip()
+        return f"{tip.name}: {tip.feedback_message}" if tip is not None else "the tree is done"
+
     def _tree_text(self) -> str:
         return str(py_trees.display.unicode_tree(self.root, show_status=True)).rstrip()
 

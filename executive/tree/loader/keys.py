@@ -2,18 +2,20 @@
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, Mapping
 
-from executive.schema.ports import KeyPort, key_ports, type_name
+from executive.schema.ports import KeyPort, Port, key_ports, type_name
 from executive.schema.yaml_source import Loc
-from executive.tree.blackboard import KEYS
+from executive.tree.blackboard import KEYS, Key
 from executive.tree.loader.spec import Checker, NodeSpec
 from executive.tree.registry import LeafRegistry
 
 
-def check_keys(root: NodeSpec, registry: LeafRegistry, checker: Checker) -> None:
-    """Every key read is written by a leaf of the tree (or by the runner), and every writer and reader of a key
-    agrees on the type of what it holds, as their key ports declare it."""
+def check_keys(root: NodeSpec, registry: LeafRegistry, checker: Checker, inputs: Mapping[str, Port] = {}) -> None:
+    """Every key read is written by a leaf of the tree (or by the runner, or is one of the tree's ``inputs``,
+    which the runner writes from the onboard API), and every writer and reader of a key agrees on the type of
+    what it holds, as their key ports declare it."""
+    runner_keys = dict(KEYS) | {name: Key(name, port.type, port.doc) for name, port in inputs.items()}
     writers: dict[str, list[tuple[Any, str, Loc]]] = {}
     readers: list[tuple[str, str, KeyPort, Loc]] = []
     for node in root.walk():
@@ -22,7 +24,7 @@ def check_keys(root: NodeSpec, registry: LeafRegistry, checker: Checker) -> None
         for port in key_ports(registry.ports(node.kind)):
             key = node.params.get(port.name, port.default)
             where = node.param_locs.get(port.name, node.loc)
-            runner = KEYS.get(key)
+            runner = runner_keys.get(key)
             if runner is not None and runner.fixed and key != port.default:
                 checker.error(where, f"key {key!r} is the runner's; {node.kind}.{port.name} may not use it")
                 continue
@@ -44,7 +46,7 @@ def check_keys(root: NodeSpec, registry: LeafRegistry, checker: Checker) -> None
                 checker.error(where, f"{who} writes {key!r} as {type_name(wtype)}, but {first} writes "
                                      f"{type_name(first_type)}")
     for key, kind, port, where in readers:
-        if key in KEYS:
+        if key in runner_keys:
             continue
         written = writers.get(key)
         if not written and port.optional:

@@ -229,7 +229,7 @@ def _bind_parameters(tree: TreeSpec, node: Located | None, doc: Located, checker
         root = copy_spec(tree.root)
         resolve(root, values, checker, registry, locs)
         if len(checker.errors) == before:
-            check_keys(root, registry, checker)
+            check_keys(root, registry, checker, tree.inputs)
     return values
 
 

@@ -9,6 +9,7 @@ from typing import Any
 from executive.schema import yaml_source
 from executive.schema.ports import REQUIRED, Port, PortError
 from executive.schema.yaml_source import Loc, Located, Problems
+from executive.tree.loader.inputs import INPUTS_EXPECTED, parse_inputs
 from executive.tree.loader.keys import check_keys
 from executive.tree.loader.node_kinds import NAME_PORT, NODE_KINDS
 from executive.tree.loader.parameters import check_refs, infer_parameters, resolve, substitute
@@ -28,6 +29,7 @@ class ParseContext:
     stack: tuple[Path, ...]
     # (parameter, type, default or where) for defaults a subtree declared itself
     extra_uses: list[tuple[str, type | None, Any, str]] = field(default_factory=list)
+    inputs: dict[str, Port] = field(default_factory=dict)  # every file's inputs:, the tree's and its subtrees'
 
 
 def load_tree(path: Path | str, registry: LeafRegistry) -> TreeSpec:
@@ -40,7 +42,7 @@ def load_tree(path: Path | str, registry: LeafRegistry) -> TreeSpec:
     root = copy_spec(tree.root)
     resolve(root, values, checker, registry)
     if not checker.errors:
-        check_keys(root, registry, checker)
+        check_keys(root, registry, checker, tree.inputs)
     checker.raise_if_any()
     return tree
 
@@ -82,18 +84,20 @@ def parse_tree_file(path: Path, ctx: ParseContext, include_loc: Loc | None) -> T
         return None
     if not checker.mapping(doc, f"tree file {path.name}",
                            {"root": "the root node", "parameters": "parameters the tree takes",
-                            "description": "text", "leaves": LEAVES_EXPECTED}, required=("root",)):
+                            "description": "text", "leaves": LEAVES_EXPECTED, "inputs": INPUTS_EXPECTED},
+                           required=("root",)):
         return None
     take_leaves(doc.value.get("leaves"), path, ctx.registry, checker)
+    parse_inputs(doc.value.get("inputs"), checker, ctx.inputs)
     decls = _parse_param_decls(doc.value.get("parameters"), checker)
-    sub = ParseContext(ctx.registry, checker, ctx.stack + (resolved_path,))
+    sub = ParseContext(ctx.registry, checker, ctx.stack + (resolved_path,), inputs=ctx.inputs)
     root = _parse_node(doc.value["root"], path, sub)
     if root is None:
         return None
     check_refs(root, decls, checker)
     infer_parameters(decls, root, sub.extra_uses, ctx.registry, checker)
     desc = doc.value.get("description")
-    return TreeSpec(path, root, decls, desc.value if desc else "")
+    return TreeSpec(path, root, decls, desc.value if desc else "", ctx.inputs)
 
 
 def _parse_param_decls(node: Located | None, checker: Checker) -> dict[str, ParamDecl]:

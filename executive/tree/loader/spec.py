@@ -63,6 +63,7 @@ class TreeSpec:
     root: NodeSpec
     parameters: dict[str, ParamDecl]
     description: str = ""
+    inputs: dict[str, Port] = field(default_factory=dict)  # keys the onboard API sets (loader.inputs)
 
 
 class Checker:
