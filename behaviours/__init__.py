@@ -3,6 +3,7 @@
 from behaviours.arm import Arm
 from behaviours.battery import BatteryCritical, BatteryLow
 from behaviours.build_mission import BuildMission
+from behaviours.change_mission import ChangeMission
 from behaviours.disarm import Disarm
 from behaviours.enable_fence import EnableFence
 from behaviours.end_mission import EndMission
@@ -23,7 +24,7 @@ from executive.tree.registry import LeafRegistry
 
 LEAVES = (
     WaitStandby, ReadPOIs, PlanRoute, BuildMission, UploadMission, UploadFence, EnableFence, Arm, StartMission,
-    MonitorMission,
+    MonitorMission, ChangeMission,
     EndMission, WaitLanded, Disarm, BatteryCritical, BatteryLow, GeofenceBreach, PilotOverride, LinkLost,
     ReturnToLaunch, LandNow,
 )

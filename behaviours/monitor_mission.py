@@ -46,17 +46,28 @@ class MonitorMission(Leaf):
         self._last: Progress | None = previous
         self._highest = previous.current_seq if previous is not None else None
         self._seen_armed = False
+        self._plan: MissionPlan | None = None
         self.feedback_message = "mission under way"
 
     def update(self) -> Status:
         t = self.telemetry
         plan = self.bb.plan
+        if plan is not self._plan:  # a new plan (ChangeMission): its own progress, from what it wrote
+            if self._plan is not None:
+                self._last = self.bb.progress if self.bb.exists("progress") else None
+                self._highest = None
+            self._plan = plan
         current = t.mission_current_seq
         if current is not None and current >= len(plan.items):
             current = None  # not an item of this mission (a stale or invalid MISSION_CURRENT)
         if current is not None and (self._highest is None or current > self._highest):
             self._highest = current
         progress = plan.progress(t.mission_reached, self._highest)
+        if self._last is not None and not set(self._last.reached) <= set(progress.reached):
+            # Reached stays reached: a mission uploaded again forgets the MISSION_ITEM_REACHED heard before.
+            done = tuple(sorted(set(self._last.reached) | set(progress.reached)))
+            progress = Progress(len(done), progress.pois_total, progress.current_seq,
+                                tuple(sorted(set(self._last.pois_unconfirmed) | set(progress.pois_unconfirmed))), done)
         reached = progress.pois_reached
         if progress != self._last:
             last = self._last

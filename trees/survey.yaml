@@ -1,6 +1,7 @@
 description: >
   Plan a short route over the PoIs and check the battery can fly it, then
-  fly to every PoI, then RTL or land. Emergencies are checked first
+  fly to every PoI (taking the onboard API's changes meanwhile: PoIs added
+  or skipped, pause, resume, abort), then RTL or land. Emergencies are checked first
   on every tick; the pre-flight stages run once, so a link that drops and
   comes back never re-uploads or re-arms. Parameters say no type or default:
   they take those of the ports (or subtree parameters) they feed.
@@ -29,6 +30,8 @@ parameters:
   battery_debounce_s: {doc: how long a low voltage must last}
   max_distance_m: {doc: geofence radius from home}
   max_altitude_m: {doc: geofence ceiling above home}
+  replan: {doc: "on_new_poi: PoIs added or skipped in flight (the onboard API) plan the rest again; off"}
+  max_added_pois: {doc: PoIs that may be added in one flight}
 root:
   selector:
     name: Survey
@@ -86,7 +89,18 @@ root:
                       - EnableFence
                       - Arm: {timeout_s: $arm_timeout_s}
                       - StartMission
-            - MonitorMission
+            - parallel:
+                name: Flying
+                policy: one
+                children:
+                  - MonitorMission
+                  - ChangeMission:
+                      replan: $replan
+                      max_added_pois: $max_added_pois
+                      verify: $verify_upload
+                      timeout_s: $upload_timeout_s
+                      item_timeout_s: $upload_item_timeout_s
+                      retries: $upload_retries
             - EndMission: {end: $end}
             - WaitLanded
             - Disarm

@@ -21,6 +21,7 @@ class ModeRoles:
     mission: str
     rtl: str
     land: str
+    pause: str  # hold where it is, whatever the sticks say (a mission paused from the onboard API)
     # Modes the autopilot switches to by itself as the mission's final item runs (not an override).
     mission_end: tuple[str, ...] = ()
     # DO_SET_MODE's COMMAND_ACK is provisional for this long: a second ack in that time is the answer.
@@ -29,11 +30,11 @@ class ModeRoles:
 
 MODE_ROLES = {
     # ArduCopter arms in GUIDED (refused until the position estimate is good, unlike STABILIZE).
-    Autopilot.ARDUPILOT: ModeRoles(arm="GUIDED", mission="AUTO", rtl="RTL", land="LAND"),
+    Autopilot.ARDUPILOT: ModeRoles(arm="GUIDED", mission="AUTO", rtl="RTL", land="LAND", pause="BRAKE"),
     # PX4 leaves AUTO.MISSION at the end: its RTL item switches to AUTO.RTL, and after a last
     # item that does not return it holds in AUTO.LOITER (../shared/px4-sitl/README.md, measured).
     # It acks DO_SET_MODE twice: ACCEPTED at once, then the real result.
-    Autopilot.PX4: ModeRoles(arm="LOITER", mission="MISSION", rtl="RTL", land="LAND",
+    Autopilot.PX4: ModeRoles(arm="LOITER", mission="MISSION", rtl="RTL", land="LAND", pause="LOITER",
                              mission_end=("RTL", "LOITER", "LAND"), second_ack_s=PX4_SECOND_ACK_S),
 }
 

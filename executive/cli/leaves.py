@@ -49,7 +49,7 @@ def describe(registry: LeafRegistry, name: str) -> dict[str, Any]:
         ports.append({"name": port.name, "type": port.type.__name__, "expected": port.expected(),
                       "required": port.required, "default": _default(port.default), "doc": port.doc})
     return {"name": name, "origin": registry.origin(name), "module": cls.__module__,
-            "summary": doc.splitlines()[0] if doc else "", "doc": doc,
+            "summary": " ".join(doc.split("\n\n")[0].split()) if doc else "", "doc": doc,
             "acts": bool(getattr(cls, "acts", False)), "roles": [str(r) for r in registry.roles(name)],
             "ports": ports, "reads": [{"port": "telemetry", "key": "telemetry", "type": "Snapshot", "doc": "",
                                        "optional": False}] + reads, "writes": writes}

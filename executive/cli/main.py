@@ -13,6 +13,7 @@ from types import ModuleType
 from executive import __version__
 from executive.cli import (
     check,
+    control,
     download,
     leaves,
     plan,
@@ -28,8 +29,8 @@ from executive.cli import (
 from executive.tree.outcome import EXIT_ABORTED, EXIT_BAD_INPUT
 
 # The order `bt-exec --help` lists them in; "sim" is the simulator's own command line (executive.sim.cli).
-COMMAND_MODULES: tuple[ModuleType, ...] = (run, check, upload, download, show, plan, render, leaves, ports, replay,
-                                           report, setup_signing)
+COMMAND_MODULES: tuple[ModuleType | control.Command, ...] = (
+    run, check, upload, download, show, plan, render, leaves, ports, replay, report, setup_signing, *control.COMMANDS)
 SIM = "sim"
 COMMANDS = tuple(m.NAME for m in COMMAND_MODULES) + (SIM,)
 

@@ -60,6 +60,11 @@ def add_parser(sub: Any) -> argparse.ArgumentParser:
     p.add_argument("--resume", metavar="LOG.jsonl",
                    help="fly only the PoIs the flight of this --log did not reach (after a battery RTL and a new "
                         "pack); says which it leaves out")
+    p.add_argument("--api", metavar="HOST:PORT|unix:PATH",
+                   help="serve the onboard API (HTTP + WebSocket, JSON) there while flying; port 0: any free one "
+                        "(the log says which); beyond loopback it needs --api-token")
+    p.add_argument("--api-token", metavar="FILE",
+                   help="the onboard API's token (one word of 16+ characters): writes always need it")
     p.add_argument("--sim", action="store_true", help="start the built-in simulator and fly against it")
     p.add_argument("--speedup", type=float, default=1.0,
                    help="with --sim: simulated seconds per second, 0.01 to 1000")
@@ -97,6 +102,10 @@ def run(args: argparse.Namespace) -> int:
         if problem:
             print(f"bt-exec: {problem}", file=sys.stderr)
             return EXIT_BAD_INPUT
+    problem = api_problem(args)
+    if problem:
+        print(f"bt-exec: {problem}", file=sys.stderr)
+        return EXIT_BAD_INPUT
     sim = None
     if args.sim:
         from executive.sim.cli import SPEEDUP_PORT, parse_home
@@ -131,6 +140,46 @@ def run(args: argparse.Namespace) -> int:
     finally:
         if sim is not None:
             sim.stop()
+
+
+def api_problem(args: argparse.Namespace) -> str | None:
+    """Why ``--api`` / ``--api-token`` cannot be served (checked before anything connects), or None; on
+    success ``args.api_bind`` and ``args.api_token_text`` hold them."""
+    args.api_bind, args.api_token_text = None, None
+    if args.api_token and not args.api:
+        return "--api-token needs --api HOST:PORT"
+    if not args.api:
+        return None
+    from importlib.util import find_spec
+    if find_spec("aiohttp") is None:
+        return "--api: the onboard API is served with aiohttp, not installed: .venv/bin/pip install -e '.[api]'"
+    from executive.api.server import Bind, read_token
+    try:
+        args.api_bind = Bind.parse(args.api)
+    except ValueError as exc:
+        return f"--api: {exc}"
+    if args.api_token:
+        try:
+            args.api_token_text = read_token(args.api_token)
+        except (OSError, ValueError) as exc:
+            return f"--api-token: {exc}"
+    if not args.api_bind.loopback and args.api_token_text is None:
+        return f"--api {args.api}: listening beyond loopback needs a token (--api-token FILE)"
+    return None
+
+
+def _start_api(mission: Mission, args: argparse.Namespace, runner: Runner) -> Any:
+    """The onboard API for this run, listening (or None without --api); raises OSError for a port in use."""
+    if args.api_bind is None:
+        return None
+    from executive.api.server import ApiServer
+    from executive.api.state import FlightState
+    state = FlightState(mission.name, dict(mission.tree.inputs))
+    state.read_key = blackboard.read
+    server = ApiServer(state, runner.inbox, args.api_bind, args.api_token_text)
+    runner.add_view(state)
+    server.start()
+    return server
 
 
 def mission_context(mission: Mission, resume: str | None) -> MissionContext:
@@ -235,7 +284,12 @@ def _run_mission(mission: Mission, args: argparse.Namespace) -> int:
 
         runner = Runner(root, link.store.snapshot, Vehicle(link), ctx, args.tick_hz or mission.tick_hz,
                         jsonl=jsonl, view=view, on_stop=mission.on_stop, stop_action=mission.stop_action(),
-                        close_link=close_link)
+                        close_link=close_link, inputs=mission.tree.inputs)
+        try:
+            api = _start_api(mission, args, runner)
+        except OSError as exc:
+            print(f"bt-exec: --api {args.api}: {exc}", file=sys.stderr)
+            return EXIT_BAD_INPUT
         link.store.on_safety_change = runner.wake.set
         link.on_protocol_event = runner.wake.set
 
@@ -244,7 +298,11 @@ def _run_mission(mission: Mission, args: argparse.Namespace) -> int:
 
         signal.signal(signal.SIGTERM, on_signal)
         signal.signal(signal.SIGINT, on_signal)
-        result = runner.run()
+        try:
+            result = runner.run()
+        finally:
+            if api is not None:
+                api.stop()
     finally:
         link.close()
     _print_result(result.summary(), result.line(), args)

@@ -143,6 +143,9 @@ class Snapshot:
 NO_MISSION_ITEM = 65535  # MISSION_CURRENT.seq / total UINT16_MAX
 
 
+STALE_REACHED_S = 12.0  # PX4's resends of a reached seq last about 10 s
+
+
 class TelemetryStore:
     """Thread-safe live telemetry, written by the link's reader thread.
 
@@ -156,6 +159,8 @@ class TelemetryStore:
         self._values: dict[str, Any] = {}
         self._reached: list[int] = []
         self._reached_set: set[int] = set()
+        self._stale: set[int] = set()  # reached in the mission replaced, while PX4 may still be resending them
+        self._stale_until = 0.0
         self._texts: list[str] = []
         self._chunks: dict[int, dict[int, str]] = {}  # STATUSTEXT id -> chunk_seq -> text
         self._last_heartbeat: float | None = None
@@ -203,6 +208,12 @@ class TelemetryStore:
     def forget_mission_progress(self) -> None:
         """A new mission was uploaded: reached items of the old one no longer count."""
         with self._lock:
+            # PX4 sends each reached seq about 10 times, ~1 s apart (../shared/px4-sitl/README.md): those of the
+            # mission replaced are not the new one's. A new item of the same seq reached in that time is
+            # counted when MISSION_CURRENT goes past it.
+            self._stale = set(self._reached_set) | self._stale if self._clock() < self._stale_until \
+                else set(self._reached_set)
+            self._stale_until = self._clock() + STALE_REACHED_S
             self._reached.clear()
             self._reached_set.clear()
             self._values.pop("mission_current_seq", None)
@@ -312,6 +323,8 @@ class TelemetryStore:
         self._values["mission_state"] = getattr(m, "mission_state", 0) or None
 
     def _mission_item_reached(self, m: Any) -> None:
+        if m.seq in self._stale and self._clock() < self._stale_until:
+            return
         if m.seq not in self._reached_set:
             self._reached_set.add(m.seq)
             self._reached.append(m.seq)

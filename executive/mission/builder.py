@@ -98,7 +98,8 @@ def build_mission(pois: list[Poi], p: BuildParameters, autopilot: Autopilot | No
     else:
         last = pois[-1]
         items.append(MissionItem.at(mavlink.MAV_CMD_NAV_LAND, last.lat, last.lon, 0.0))
-    return MissionPlan(tuple(items), tuple(poi_seqs), end_seq, home_slot, detour_seqs=tuple(detour_seqs))
+    return MissionPlan(tuple(items), tuple(poi_seqs), end_seq, home_slot, detour_seqs=tuple(detour_seqs),
+                       built_with=p)
 
 
 def mission_from_file(document: MissionDocument, autopilot: Autopilot | None) -> MissionPlan:

@@ -71,6 +71,7 @@ class MissionPlan:
     home_slot: bool  # seq 0 is the autopilot's home (ArduPilot)
     lands: bool = True  # the final item puts the vehicle on the ground (RTL, LAND); else it holds there
     detour_seqs: tuple[int, ...] = ()  # waypoints that take a leg around a fence zone (no PoI)
+    built_with: object = field(default=None, compare=False)  # the BuildParameters it was built with (to rebuild)
 
     def progress(self, reached: tuple[int, ...], highest_seq: int | None) -> "Progress":
         """PoIs reached (MISSION_ITEM_REACHED seen) or passed (MISSION_CURRENT went beyond them).

@@ -211,7 +211,23 @@ class SimAutopilot:
         if cmd == M.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES:
             self._pending_once.append(self._message(M.MAVLINK_MSG_ID_AUTOPILOT_VERSION))
             return M.MAV_RESULT_ACCEPTED, None
+        if cmd in (M.MAV_CMD_DO_SET_SERVO, M.MAV_CMD_DO_GRIPPER):
+            return self._payload(cmd, p)
         return M.MAV_RESULT_UNSUPPORTED, None
+
+    def _payload(self, cmd: int, p: list[float]) -> tuple[int, str | None]:
+        """DO_SET_SERVO on an output no motor uses (a quad's are 1-4), and DO_GRIPPER with GRIP_ENABLE 1, as
+        ArduCopter answers them; a gripper not enabled is FAILED."""
+        if cmd == M.MAV_CMD_DO_SET_SERVO:
+            servo, pwm = int(p[0]), int(p[1])
+            if not 5 <= servo <= 16 or not 800 <= pwm <= 2200:
+                return M.MAV_RESULT_FAILED, None
+            self._event("servo", servo=servo, pwm=pwm)
+            return M.MAV_RESULT_ACCEPTED, None
+        if not self.model.params.get("GRIP_ENABLE", 0):
+            return M.MAV_RESULT_FAILED, None
+        self._event("gripper", action="release" if int(p[1]) == 0 else "grab")
+        return M.MAV_RESULT_ACCEPTED, None
 
     def _parameter(self, msg: Any) -> None:
         params = self.model.params

@@ -180,10 +180,16 @@ class MissionServer:
         if mtype == 0:
             if self.home_slot:
                 items[0] = self.home_item()
+            flying_it = self.model.armed and self.model.mode == "AUTO" and self.model.mission_running
             self.model.mission = items
-            self.model.mission_running = False
             self.model.mission_complete = False
-            self.model.mission_seq = 0
+            if flying_it:
+                # In the air the autopilot flies on: its current item number is kept (within the new mission),
+                # and MISSION_SET_CURRENT sends it elsewhere (AP_Mission keeps running on a new upload).
+                self.model.mission_seq = min(self.model.mission_seq, len(items) - 1)
+            else:
+                self.model.mission_running = False
+                self.model.mission_seq = 0
         else:
             self.stores[mtype] = items
             if mtype == mavlink2.MAV_MISSION_TYPE_RALLY:

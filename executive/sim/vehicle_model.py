@@ -174,6 +174,8 @@ class VehicleModel:
         if name == self.mode:
             return mavlink2.MAV_RESULT_ACCEPTED, None
         self._enter_mode(name)
+        if name == "AUTO" and self.armed and self.flying and self.mission and not self.mission_complete:
+            self._start_running(max(1, self.mission_seq))  # ModeAuto::init in the air: the mission resumes
         return mavlink2.MAV_RESULT_ACCEPTED, None
 
     def _set_px4_mode(self, name: str) -> tuple[int, str | None]:

@@ -21,7 +21,7 @@ from executive.schema.ports import key_ports
 
 # Blackboard keys whose changes go into the JSON-lines log beside node statuses, by their default names (the role
 # of what they hold); a tree that remaps a leaf's output is read under its own name (output_keys).
-LOGGED_KEYS = ("transfer_progress", "progress", "emergency", "route", "mission_plan")
+LOGGED_KEYS = ("transfer_progress", "progress", "emergency", "route", "mission_plan", "mission_changes")
 
 
 def output_keys(root: py_trees.behaviour.Behaviour) -> dict[str, tuple[str, ...]]:

@@ -71,6 +71,7 @@ class RunResult:
     signing: dict[str, int] | None = None  # with --signing-key: messages verified, and dropped by kind
     fence: dict[str, Any] | None = None  # the autopilot's fence: mode, what was uploaded, parameters written
     landed_at: str | None = None  # on the ground at the end: home, a rally point, or how far from home
+    changes: dict[str, Any] | None = None  # the mission's changes in flight (MissionChanges.summary), or None
 
     @property
     def exit_code(self) -> int:
@@ -88,7 +89,7 @@ class RunResult:
             "upload_s": None if self.upload_s is None else round(self.upload_s, 3),
             "route": self.route, "ticks": self.ticks, "link_outages": self.link_outages,
             "bad_frames": self.bad_frames, "tick_ms": self.tick_ms, "signing": self.signing,
-            "fence": self.fence, "landed_at": self.landed_at,
+            "fence": self.fence, "landed_at": self.landed_at, "changes": self.changes,
         }
 
     def line(self) -> str:
@@ -111,3 +112,21 @@ def landed_at(t: Any, fence: Any) -> str | None:
     if d <= LANDED_AT_M:
         return name
     return f"{distance_m(t.home[0], t.home[1], t.lat_deg, t.lon_deg):.0f} m from home"
+
+
+def pois_accounted(progress: Any, route: Any, changes: Any, mission: Any,
+                   pois: Any) -> tuple[int, int, tuple[int, ...], set[int]]:
+    """(total, reached, unconfirmed, done): the summary's PoIs, each by its number in the file (a resumed flight's
+    earlier ones in ``done``), through the route's order, or, after a change in flight, the numbers the PoIs
+    kept (executive.mission.changes)."""
+    from executive.mission.types import numbers_in_file
+    done = set(mission.done_before)
+    if changes is not None and changes.history:
+        now = changes.reached(progress)
+        unconfirmed = tuple(sorted(changes.ids[k - 1] for k in (progress.pois_unconfirmed if progress else ())
+                                   if 0 < k <= len(changes.ids)))
+        return len(set(changes.ids) | set(changes.done)) + len(changes.skipped), len(now), unconfirmed, done | now
+    if progress is not None:
+        done |= numbers_in_file(progress.reached, route.order if route is not None else None, mission.poi_numbers)
+        return progress.pois_total, progress.pois_reached, progress.pois_unconfirmed, done
+    return (len(pois) if pois else 0), 0, (), done

@@ -203,6 +203,12 @@ class RequestDesk:
             req.refuse(f"the mission is not being flown now ({tip})")
         self._pending = []
 
+    @property
+    def aborted(self) -> ChangeRequest | None:
+        """The abort the tree accepted, if one was."""
+        return next((r for r in self.inbox.recent if r.kind is RequestKind.ABORT and r.verdict is Verdict.ACCEPTED),
+                    None)
+
     def close(self, why: str) -> None:
         for req in self._pending + self.inbox.take():
             req.refuse(why)

@@ -12,12 +12,11 @@ from typing import Any, Callable, Mapping, Sequence
 import py_trees
 
 from executive.mavlink.telemetry import Snapshot
-from executive.mission.types import numbers_in_file
 from executive.schema.ports import Port
 from executive.tree import blackboard
 from executive.tree.blackboard import Emergency, MissionContext
 from executive.tree.flight_log import LOGGED_KEYS, JsonLinesLog, output_keys, tree_nodes
-from executive.tree.outcome import LinkTally, Outcome, RunResult, StopAction, landed_at
+from executive.tree.outcome import LinkTally, Outcome, RunResult, StopAction, landed_at, pois_accounted
 from executive.tree.requests import RequestDesk, RequestInbox
 from executive.vehicle.mavlink_vehicle import VehicleInterface
 
@@ -120,6 +119,10 @@ class Runner:
         self.ticks = 0
         self.tick_times: deque[float] = deque(maxlen=1000)
         self.tick_seconds: deque[float] = deque(maxlen=100_000)  # each tick's own duration (perf_counter)
+
+    def add_view(self, view: Any) -> None:
+        """Another that sees each tick (``update(root, snapshot, outputs)``), e.g. the onboard API's state."""
+        self._views.append(view)
 
     def request_stop(self, reason: str) -> None:
         self._stop_reason = reason
@@ -321,25 +324,21 @@ class Runner:
         if plan is not None and progress is None:
             progress = plan.progress(snapshot.mission_reached, None)
         route = self._output("route")
-        done = set(self._mission.done_before)
-        if progress is not None:
-            total, reached, unconfirmed = progress.pois_total, progress.pois_reached, progress.pois_unconfirmed
-            done |= numbers_in_file(progress.reached, route.order if route is not None else None,
-                                    self._mission.poi_numbers)
-        else:
-            pois = self._output("pois")
-            if pois is None and self._mission.document is not None:  # stopped before the PoIs were read
-                pois = self._mission.document.pois
-            total, reached, unconfirmed = (len(pois) if pois else 0), 0, ()
+        changes = self._output("mission_changes")
+        pois = self._output("pois")
+        if pois is None and self._mission.document is not None:  # stopped before the PoIs were read
+            pois = self._mission.document.pois
+        total, reached, unconfirmed, done = pois_accounted(progress, route, changes, self._mission, pois)
         upload = self._output("upload")
-        common = dict(pois_total=total, pois_reached=reached, pois_unconfirmed=unconfirmed,
+        common: dict[str, Any] = dict(pois_total=total, pois_reached=reached, pois_unconfirmed=unconfirmed,
                       pois_done=tuple(sorted(done)), resumed_from=self._mission.resumed_from, duration_s=duration,
                       ticks=self.ticks, route=self._route_summary(route),
                       upload_s=upload.seconds if upload else None, emergencies=fired,
                       link_outages=snapshot.link_outages,
                       bad_frames=tally.bad_frames if tally is not None else snapshot.bad_frames,
                       signing=tally.signing if tally is not None else None, tick_ms=self._tick_cost(),
-                      fence=self._fence_summary(), landed_at=landed_at(snapshot, self._mission.geofence))
+                      fence=self._fence_summary(), landed_at=landed_at(snapshot, self._mission.geofence),
+                      changes=changes.summary() if changes is not None and changes.history else None)
         Status = py_trees.common.Status
         if fired:
             # The branch in charge at the end: the one with the highest priority (tree order).
@@ -351,6 +350,10 @@ class Runner:
             return RunResult(outcome, reason, emergency=branch, **common)
         if self._stop_reason is not None:
             return RunResult(Outcome.ABORTED, self._stop_reason, **common)
+        aborted = self._desk.aborted
+        if aborted is not None:
+            return RunResult(Outcome.ABORTED, f"aborted by request {aborted.id} ({aborted.action}) from "
+                                              f"{aborted.source or '?'}", **common)
         if self.root.status == Status.SUCCESS:
             return RunResult(Outcome.COMPLETED, "mission completed", **common)
         tip = self.root.tip()

@@ -234,6 +234,15 @@ class FakeVehicle:
     def command(self, command: int, *params: float, **kw: Any) -> FakeRequest | RefusedRequest:
         return self._request("command", command, *params)
 
+    def mission_replaced(self) -> None:
+        self.sent.append(("mission_replaced",))
+
+    def set_mission_current(self, seq: int) -> bool:
+        if self.relinquished_reason is not None:
+            return False
+        self.sent.append(("set_current", seq))
+        return True
+
     def mode_state(self) -> tuple[str | None, str | None]:
         if self._pending is not None and self._pending.finished:
             if self._pending.accepted:
@@ -297,6 +306,7 @@ class Board:
         self._set_up: set[int] = set()
         blackboard.write("emergency", ())
         blackboard.write("emergency_detail", {})
+        blackboard.write("requests", ())
         self.set(snapshot())
 
     def set(self, snap: Snapshot) -> Snapshot:

@@ -22,6 +22,7 @@ from pymavlink.dialects.v20 import ardupilotmega as mavlink
 from executive.autopilots.identity import Autopilot
 from executive.autopilots.modes import ModeRoles, mode_params, roles_for
 from executive.mavlink.commands import CommandRequest, CommandResult
+from executive.mavlink.mission_current import send_set_current
 from executive.mavlink.mission_download import MissionDownload
 from executive.mavlink.mission_items import MissionItem
 from executive.mavlink.mission_transfer import DEFAULT_TIMEOUTS, RefusedTransfer, TransferResult, TransferTimeouts
@@ -105,7 +106,10 @@ class VehicleInterface(Protocol):
     def modes(self) -> ModeRoles: ...
     @property
     def in_control(self) -> bool: ...
+    def command(self, command: int, *params: float, timeout_s: float = 1.0, retries: int = 3) -> CommandHandle: ...
     def set_mode(self, name: str) -> CommandHandle: ...
+    def set_mission_current(self, seq: int) -> bool: ...
+    def mission_replaced(self) -> None: ...
     def arm(self, force: bool = False) -> CommandHandle: ...
     def disarm(self, force: bool = False) -> CommandHandle: ...
     def start_mission(self, first: int = 0, last: int = 0) -> CommandHandle: ...
@@ -195,6 +199,19 @@ class Vehicle:
             self.pending_mode = name
             self._pending_mode_request = req
         return req
+
+    def mission_replaced(self) -> None:
+        """The mission flying is now the one uploaded last: items reached before (the old one's, or heard while
+        the vehicle was not yet sent on) no longer count in the telemetry."""
+        self._link.store.forget_mission_progress()
+
+    def set_mission_current(self, seq: int) -> bool:
+        """Send the vehicle on to item ``seq`` of its mission (executive.mavlink.mission_current); no ack,
+        MISSION_CURRENT shows it. False when not in control (nothing sent)."""
+        if self.relinquished_reason is not None:
+            return False
+        log.info("MISSION_SET_CURRENT %d", seq)
+        return send_set_current(self._link, seq)
 
     def arm(self, force: bool = False) -> CommandRequest | RefusedRequest:
         return self.command(mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 1, ARM_DISARM_FORCE if force else 0)

@@ -115,7 +115,7 @@ def test_link_loss_holds_the_mission_and_never_repeats_preflight(board, survey, 
                                                   "set_mode", "start_mission"]
     board.set(flying(mode="AUTO", mission_current_seq=2, mission_current_time=t, time=t))
     _tick(survey)
-    assert _running_leaves(survey) == ["MonitorMission"]
+    assert _running_leaves(survey) == ["MonitorMission", "ChangeMission"]
     sent = list(board.vehicle.sent)
     board.set(flying(mode="AUTO", link_ok=False, time=t + 1))
     _tick(survey)
@@ -126,6 +126,6 @@ def test_link_loss_holds_the_mission_and_never_repeats_preflight(board, survey, 
     board.set(flying(mode="AUTO", heartbeats=51, mission_current_seq=2, mission_current_time=t + 8.2,
                      time=t + 8.3))
     _tick(survey)
-    assert _running_leaves(survey) == ["MonitorMission"]
+    assert _running_leaves(survey) == ["MonitorMission", "ChangeMission"]
     new = board.vehicle.sent[len(sent):]
     assert new == [("request_message", 42)]  # MISSION_CURRENT; no upload, no arm

@@ -27,6 +27,7 @@ BUILDERS = {  # module -> the messages it may build
     "executive/mavlink/mission_upload.py": {"mission_count"},
     "executive/mavlink/mission_download.py": {"mission_request_list", "mission_request_int"},
     "executive/mavlink/mission_items.py": {"mission_item_int", "mission_item"},
+    "executive/mavlink/mission_current.py": {"mission_set_current"},
     "executive/mavlink/link.py": {"heartbeat", "command_long", "request_data_stream"},
 }
 

@@ -26,7 +26,8 @@ def test_a_users_leaf_can_take_a_role_and_two_may_not_share_one():
     registry = LeafRegistry()
     registry.register(MyPlanner)
     assert registry.for_role(LeafRole.PLAN_ROUTE) == "MyPlanner"
-    with pytest.raises(ValueError, match=r"'MyPlanner' \(from bt-exec\) and 'Another' \(from bt-exec\) both declare the role plan_route"):
+    with pytest.raises(ValueError, match=r"'MyPlanner' \(from bt-exec\) and 'Another' \(from bt-exec\) "
+                                         r"both declare the role plan_route"):
         registry.register(Another)
     assert registry.for_role(LeafRole.PLAN_ROUTE) == "MyPlanner" and "Another" not in registry
 

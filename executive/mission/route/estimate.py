@@ -108,7 +108,7 @@ def plan_pois(pois: Sequence[Any], start: tuple[float, float], p: RouteParameter
         stops += [Stop(lat, lon, stops[-1].alt_m) for lat, lon in detours[-1]]
     seconds = estimate_flight_s(start, stops, closed, p.model)
     return ordered, RoutePlan(route.order, route.length_m, closed, method, seconds, p.model.battery_pct(seconds),
-                              detours if any(detours) else (), farthest_return(stops, [start, *landings]))
+                              detours if any(detours) else (), farthest_return(stops, [start, *landings]), p)
 
 
 def farthest_return(stops: Sequence[Stop], landings: Sequence[tuple[float, float]]) -> float:

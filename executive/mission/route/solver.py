@@ -24,7 +24,7 @@ from __future__ import annotations
 
 import math
 import random
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any, Sequence
 
 from executive.mission.route.local_search import EPS, LocalSearch, neighbour_lists
@@ -62,6 +62,7 @@ class RoutePlan:
     # fence-zone corners it turns at (executive.mission.route.detours); () for straight legs.
     detours: tuple[tuple[tuple[float, float], ...], ...] = ()
     farthest_return_m: float | None = None  # from the route's farthest point to its nearest landing place
+    parameters: Any = field(default=None, compare=False)  # the RouteParameters it was planned with (to replan)
 
     def summary(self) -> dict[str, Any]:
         return {"order": [i + 1 for i in self.order], "length_m": round(self.length_m, 1), "method": self.method,

@@ -1,0 +1,259 @@
+"""ChangeMission: carry out the onboard API's requests while the mission flies (add PoIs, skip, pause, resume,
+abort)."""
+
+from __future__ import annotations
+
+import logging
+from typing import Any
+
+from pymavlink.dialects.v20 import ardupilotmega as mavlink
+
+from behaviours.base import Leaf, Status
+from behaviours.command_retry import RetriedCommand, Step
+from executive.mavlink.mission_transfer import TIMEOUT_PORTS, TransferTimeouts
+from executive.mission.changes import MissionChanges, Replanned, initial, replan
+from executive.mission.route.solver import RoutePlan
+from executive.mission.types import MissionPlan, Poi, Progress
+from executive.schema.ports import Port, reads, updates, writes
+from executive.tree.blackboard import MissionContext
+from executive.tree.registry import LeafRole
+from executive.tree.requests import ChangeRequest, RequestKind
+from executive.vehicle.upload_and_verify import UploadAndVerify
+
+log = logging.getLogger("bt_exec.behaviours")
+
+MODE_RETRY_S = 2.0
+MODE_TIMEOUT_S = 10.0
+SET_CURRENT_RETRY_S = 1.0
+SET_CURRENT_TIMEOUT_S = 6.0
+
+
+class ChangeMission(Leaf):
+    """Takes the requests the runner hands the tree (``requests``: from the onboard API) one at a time while the
+    mission flies, and answers each, accepted or refused with the reason.
+
+    - add PoIs, skip a PoI: the PoIs not yet reached (less the one skipped) and the new ones are planned again
+      from where the vehicle is (the route's own parameters, its fence zones, ending as the mission ends), the
+      rest of the flight held to the charge left less the reserve (refused with the numbers, and nothing sent),
+      then uploaded in the air and read back (the same policy as UploadMission), and the vehicle sent on to the
+      new plan's first waypoint with MISSION_SET_CURRENT until MISSION_CURRENT shows it: ArduPilot flies its
+      current item to its end whatever the new numbering, so the current item is always set. Never a re-arm,
+      never a MISSION_START. An upload that fails puts the old plan back.
+    - pause: the autopilot's hold mode (ArduCopter BRAKE, PX4 HOLD) until the HEARTBEAT shows it; resume: the
+      mission mode again, which goes on at the current item.
+    - abort: RTL or LAND; once shown, SUCCESS, and the mission's end follows (the tree's next stages).
+
+    Each PoI keeps its number through every change (``mission_changes``: which PoI each waypoint is, those
+    reached under earlier plans, added, skipped, and the history), so none is counted twice or lost.
+
+    Reads ``telemetry``, ``requests``, ``pois``, ``mission``, ``mission_plan``, ``progress``, ``route``. Writes
+    ``mission_plan``, ``progress`` (a new plan starts from none reached), ``route``, ``mission_changes``. Acts
+    through the vehicle interface.
+
+    RUNNING: the mission flies (a request may be under way). SUCCESS: an abort's mode is shown. FAILURE: a
+    change failed and the old plan could not be put back (the vehicle is sent home with RTL first).
+    """
+
+    acts = True
+    roles = (LeafRole.CHANGES,)
+    ports = (
+        reads("requests", "requests", of=tuple[ChangeRequest, ...], doc="the onboard API's requests, not answered"),
+        updates("plan", "mission_plan", of=MissionPlan, doc="the mission flying; replaced by a change"),
+        updates("progress", "progress", of=Progress, doc="MonitorMission's; a new plan starts from none"),
+        updates("route", "route", of=RoutePlan, doc="the route flying; its parameters plan the next"),
+        reads("pois", "pois", of=list[Poi], doc="the PoIs as read (the route's order indexes them)"),
+        reads("mission", "mission", of=MissionContext, doc="the fence zones, rally points, PoI numbers"),
+        writes("changes", "mission_changes", of=MissionChanges, doc="every change, and who each PoI is"),
+        Port("replan", str, "on_new_poi", "on_new_poi: add and skip plan the rest again; off: refused",
+             choices=("on_new_poi", "off")),
+        Port("max_added_pois", int, 20, "PoIs that may be added in one flight", minimum=0),
+        Port("verify", bool, True, "read each new mission back and compare"),
+        *TIMEOUT_PORTS,
+    )
+
+    def initialise(self) -> None:
+        self._request: ChangeRequest | None = None
+        self._mode: str | None = None
+        self._mode_command: RetriedCommand | None = None
+        self._upload: UploadAndVerify | None = None
+        self._new: Replanned | None = None
+        self._restoring = False
+        self._current_due = 0.0
+        self._aborting = False
+        self._failed_change = ""
+        self._old_current: int | None = None
+        self._started = self.now
+        self._first = self.now
+        if not self.bb.exists("changes") and self.bb.exists("route"):
+            ctx = self.bb.mission
+            self.bb.changes = initial(self.bb.plan, self.bb.pois, self.bb.route, ctx.poi_numbers)
+        self.feedback_message = "taking requests"
+
+    def terminate(self, new_status: Status) -> None:
+        super().terminate(new_status)
+        if new_status == Status.INVALID:
+            for handle in (self._mode_command, self._upload):
+                if handle is not None:
+                    handle.cancel()
+            if self._request is not None:
+                self._request.refuse("the mission was interrupted (an emergency, or the link) before it was done")
+                self._request = None
+
+    def update(self) -> Status:
+        if self._request is None:
+            waiting = [r for r in self.bb.requests if r.pending]
+            if not waiting:
+                return Status.SUCCESS if self._aborting else Status.RUNNING
+            self._begin(waiting[0])
+        if self._mode is not None:
+            return self._drive_mode()
+        if self._upload is not None:
+            return self._drive_upload()
+        return self._drive_current()
+
+    # -- starting a request --------------------------------------------------
+    def _begin(self, req: ChangeRequest) -> None:
+        self._request, self._started = req, self.now
+        self._old_current = self.telemetry.mission_current_seq
+        modes = self.vehicle.modes
+        if req.kind is RequestKind.PAUSE:
+            self._switch(modes.pause)
+        elif req.kind is RequestKind.RESUME:
+            self._switch(modes.mission)
+        elif req.kind is RequestKind.ABORT:
+            self._switch(modes.rtl if req.action == "rtl" else modes.land)
+        elif req.kind in (RequestKind.ADD_POIS, RequestKind.SKIP):
+            self._replan(req)
+        else:
+            self._answer(False, f"{req.kind} is not a change of the mission")
+
+    def _switch(self, mode: str) -> None:
+        if self.telemetry.mode == mode:
+            self._answer(True, f"{mode} already")
+            return
+        self._mode = mode
+        self._mode_command = RetriedCommand(MODE_RETRY_S)
+        self.cancel_on_halt = [self._mode_command]
+        self.feedback_message = f"switching to {mode}"
+
+    def _replan(self, req: ChangeRequest) -> None:
+        t = self.telemetry
+        if self.p.replan == "off":
+            self._answer(False, "this mission does not plan again in flight (replan: off)")
+            return
+        if not self.bb.exists("changes"):
+            self._answer(False, "this mission is flown as its file has it: it cannot be planned again in flight")
+            return
+        home = t.home or self._takeoff_point()
+        if t.lat_deg is None or t.lon_deg is None or home is None:
+            self._answer(False, "no position or home to plan from (GLOBAL_POSITION_INT, HOME_POSITION)")
+            return
+        ctx: MissionContext = self.bb.mission
+        route: RoutePlan = self.bb.route
+        try:
+            self._new = replan(
+                self.bb.changes, self.bb.plan, self.bb.progress if self.bb.exists("progress") else None,
+                add=req.pois, skip=req.poi if req.kind is RequestKind.SKIP else None,
+                position=(t.lat_deg, t.lon_deg), home=home, autopilot=self.vehicle.autopilot,
+                charge_pct=t.battery_remaining_pct, zones=ctx.geofence.shapes,
+                landings=[(r.lat, r.lon) for r in ctx.geofence.rally], max_added=self.p.max_added_pois,
+                why=f"request {req.id}: {req.describe()}", at_s=self.now - self._first,
+                route_parameters=route.parameters)
+        except ValueError as exc:
+            self._answer(False, str(exc))
+            return
+        self._start_upload(list(self._new.plan.items))
+
+    def _takeoff_point(self) -> tuple[float, float] | None:
+        """Where the plan took off, for a home the autopilot has not said again yet (ArduPilot resets it at arming)."""
+        plan: MissionPlan = self.bb.plan
+        take_off = next((it for it in plan.items if it.command == mavlink.MAV_CMD_NAV_TAKEOFF), None)
+        return (take_off.lat_deg, take_off.lon_deg) if take_off is not None else None
+
+    def _start_upload(self, items: list[Any]) -> None:
+        timeouts = TransferTimeouts(self.p.timeout_s, self.p.item_timeout_s, self.p.retries)
+        self._upload = UploadAndVerify(self.vehicle, items, timeouts, self.p.verify)
+        self.cancel_on_halt = [self._upload]
+        self.feedback_message = "restoring the mission" if self._restoring else f"uploading {len(items)} items"
+
+    # -- carrying it out -------------------------------------------------------
+    def _drive_mode(self) -> Status:
+        assert self._mode_command is not None and self._mode is not None
+        t = self.telemetry
+        if t.mode == self._mode:
+            self._aborting = self._aborting or self._request is not None and self._request.kind is RequestKind.ABORT
+            self._answer(True, f"{self._mode} shown")
+            return Status.SUCCESS if self._aborting else Status.RUNNING
+        if self.timed_out(self._started, MODE_TIMEOUT_S, f"{self._mode} not shown"):
+            self._answer(False, f"{self._mode} not shown after {MODE_TIMEOUT_S:g} s")
+            return Status.RUNNING
+        mode = self._mode
+        step = self._mode_command.poll(t.time, lambda: self.vehicle.set_mode(mode))
+        if step is Step.GAVE_UP:
+            result = self._mode_command.result
+            self._answer(False, f"{mode} refused: {result.name if result is not None else 'not in control'}")
+        return Status.RUNNING
+
+    def _drive_upload(self) -> Status:
+        assert self._upload is not None
+        outcome = self._upload.poll()
+        if outcome is None:
+            return Status.RUNNING
+        self._upload = None
+        if self._restoring:
+            self._restoring = False
+            if not outcome.ok:
+                log.error("the mission could not be put back (%s): returning home", outcome.message)
+                self.vehicle.set_mode(self.vehicle.modes.rtl)
+                self.feedback_message = f"old mission not restored ({outcome.message}): RTL"
+                return Status.FAILURE
+            if self._old_current is not None:
+                self.vehicle.set_mission_current(self._old_current)
+            self._answer(False, self._failed_change + "; the mission flying before was put back")
+            return Status.RUNNING
+        if not outcome.ok:
+            self._failed_change = f"the new mission did not go up: {outcome.message}"
+            self._restoring = True
+            self._new = None
+            self._start_upload(list(self.bb.plan.items))
+            return Status.RUNNING
+        self._current_due = 0.0
+        self._started = self.now
+        return self._drive_current()
+
+    def _drive_current(self) -> Status:
+        new = self._new
+        if new is None:  # the old plan put back: where it was
+            return Status.RUNNING
+        t = self.telemetry
+        if t.mission_current_seq == new.first_seq:
+            old: MissionPlan = self.bb.plan
+            self.vehicle.mission_replaced()
+            self.bb.plan, self.bb.route, self.bb.changes = new.plan, new.route, new.changes
+            self.bb.progress = Progress(0, len(new.plan.poi_seqs), None)
+            log.info("mission changed (%s): %d items, was %d; %d PoIs to fly, on to item %d", new.changes.history[
+                -1].why, len(new.plan.items), len(old.items), len(new.changes.ids), new.first_seq)
+            self._new = None
+            left = ", ".join(str(i) for i in new.changes.ids)
+            self._answer(True, f"mission changed: PoIs {left} to fly, in that order")
+            return Status.RUNNING
+        if self.timed_out(self._started, SET_CURRENT_TIMEOUT_S, f"MISSION_CURRENT not {new.first_seq}"):
+            # The new mission is on board, but the vehicle was not sent on: the old plan is no longer there.
+            self._failed_change = f"the vehicle did not go on to item {new.first_seq} of the new mission"
+            self._restoring = True
+            self._new = None
+            self._start_upload(list(self.bb.plan.items))
+            return Status.RUNNING
+        if self.now >= self._current_due:
+            self._current_due = self.now + SET_CURRENT_RETRY_S
+            if not self.vehicle.set_mission_current(new.first_seq):
+                self._new = None
+                self._answer(False, "not in control of the vehicle")
+        return Status.RUNNING
+
+    def _answer(self, ok: bool, reason: str) -> None:
+        req = self._request
+        self._request, self._mode, self._mode_command = None, None, None
+        if req is not None:
+            (req.accept if ok else req.refuse)(reason)
+            self.feedback_message = f"request {req.id} {'accepted' if ok else 'refused'}"

@@ -1,0 +1,147 @@
+"""A client of the onboard API for scripts on the companion computer (and ``bt-exec poi|pause|resume|abort|input``).
+
+Standard library only, so a camera manager or a detector needs nothing but bt-exec to talk to it::
+
+    from executive.api.client import ApiClient
+    api = ApiClient("http://127.0.0.1:8470", token_file="/etc/bt-exec/api.token")
+    answer = api.add_poi(-30.0712, -51.1195, alt=25, name="smoke")
+    if answer.accepted: ...
+    print(api.state()["progress"])
+"""
+
+from __future__ import annotations
+
+import http.client
+import json
+import socket
+import urllib.parse
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+
+@dataclass(frozen=True)
+class Answer:
+    """The API's answer to a write: ``verdict`` accepted, refused or pending, and the reason."""
+
+    status: int
+    verdict: str
+    reason: str
+    body: dict[str, Any]
+
+    @property
+    def accepted(self) -> bool:
+        return self.verdict == "accepted"
+
+
+class ApiError(Exception):
+    """The API could not be reached, or answered with an error (400 bad field, 401, 429, ...)."""
+
+    def __init__(self, message: str, status: int | None = None, body: dict[str, Any] | None = None) -> None:
+        super().__init__(message)
+        self.status = status
+        self.body = body or {}
+
+
+class _UnixConnection(http.client.HTTPConnection):
+    def __init__(self, path: str, timeout: float) -> None:
+        super().__init__("localhost", timeout=timeout)
+        self._path = path
+
+    def connect(self) -> None:
+        self.sock = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
+        self.sock.settimeout(self.timeout)
+        self.sock.connect(self._path)
+
+
+class ApiClient:
+    """``url``: ``http://HOST:PORT`` or ``unix:/path``; the token (writes need it) as text or from its file."""
+
+    def __init__(self, url: str, token: str | None = None, token_file: str | Path | None = None,
+                 timeout_s: float = 40.0) -> None:
+        self.url = url.rstrip("/")
+        self.token = token if token is not None else (
+            Path(token_file).read_text().strip() if token_file is not None else None)
+        self.timeout_s = timeout_s
+
+    # -- reads ---------------------------------------------------------------
+    def state(self) -> Any:
+        """Everything: telemetry, progress, emergency, tree, inputs (GET /api/v1/state)."""
+        return self._call("GET", "state")
+
+    def telemetry(self) -> Any:
+        return self._call("GET", "telemetry")
+
+    def mission(self) -> Any:
+        return self._call("GET", "mission")
+
+    def tree(self) -> Any:
+        return self._call("GET", "tree")
+
+    def request(self, request_id: int) -> Any:
+        return self._call("GET", f"requests/{request_id}")
+
+    # -- writes --------------------------------------------------------------
+    def add_pois(self, pois: list[dict[str, Any]], wait_s: float | None = None) -> Answer:
+        return self._write("POST", "pois", {"pois": pois}, wait_s)
+
+    def add_poi(self, lat: float, lon: float, alt: float | None = None, hold_s: float | None = None,
+                photo: bool | None = None, name: str | None = None, wait_s: float | None = None) -> Answer:
+        poi = {k: v for k, v in dict(lat=lat, lon=lon, alt=alt, hold_s=hold_s, photo=photo, name=name).items()
+               if v is not None}
+        return self.add_pois([poi], wait_s)
+
+    def skip(self, poi: int, wait_s: float | None = None) -> Answer:
+        return self._write("POST", f"pois/{poi}/skip", {}, wait_s)
+
+    def pause(self, wait_s: float | None = None) -> Answer:
+        return self._write("POST", "pause", {}, wait_s)
+
+    def resume(self, wait_s: float | None = None) -> Answer:
+        return self._write("POST", "resume", {}, wait_s)
+
+    def abort(self, action: str = "rtl", wait_s: float | None = None) -> Answer:
+        return self._write("POST", "abort", {"action": action}, wait_s)
+
+    def set_input(self, name: str, value: Any, wait_s: float | None = None) -> Answer:
+        return self._write("PUT", f"inputs/{urllib.parse.quote(name)}", {"value": value}, wait_s)
+
+    # -- the wire ------------------------------------------------------------
+    def _write(self, method: str, path: str, body: dict[str, Any], wait_s: float | None) -> Answer:
+        if wait_s is not None:
+            body = dict(body, wait_s=wait_s)
+        status, answer = self._send(method, path, body)
+        if status in (200, 202, 409):
+            return Answer(status, str(answer.get("verdict")), str(answer.get("reason", "")), answer)
+        raise ApiError(f"{method} {path}: {status} {answer.get('error', answer)}", status, answer)
+
+    def _call(self, method: str, path: str) -> Any:
+        status, answer = self._send(method, path, None)
+        if status != 200:
+            raise ApiError(f"{method} {path}: {status} {answer.get('error', answer)}", status, answer)
+        return answer
+
+    def _send(self, method: str, path: str, body: dict[str, Any] | None) -> tuple[int, Any]:
+        headers = {"Content-Type": "application/json"}
+        if self.token:
+            headers["Authorization"] = f"Bearer {self.token}"
+        conn: http.client.HTTPConnection
+        if self.url.startswith("unix:"):
+            conn = _UnixConnection(self.url.removeprefix("unix:"), self.timeout_s)
+        else:
+            parsed = urllib.parse.urlsplit(self.url if "//" in self.url else f"http://{self.url}")
+            conn = http.client.HTTPConnection(parsed.hostname or "127.0.0.1", parsed.port or 80,
+                                              timeout=self.timeout_s)
+        try:
+            conn.request(method, f"/api/v1/{path}", body=json.dumps(body) if body is not None else None,
+                         headers=headers)
+            response = conn.getresponse()
+            raw = response.read()
+        except OSError as exc:
+            raise ApiError(f"no onboard API at {self.url}: {exc} (is bt-exec running with --api?)") from None
+        finally:
+            conn.close()
+        try:
+            return response.status, json.loads(raw) if raw else {}
+        except ValueError:
+            return response.status, {"error": raw.decode(errors="replace")[:200]}

@@ -1,0 +1,423 @@
+"""The onboard API: HTTP + WebSocket with JSON, for the companion computer's other programs (a camera manager, a
+detector, a radio bridge) and the live view. Served with aiohttp, in its own thread and event loop, so it never
+delays a tick: the tick only hands it references (executive.api.state), and requests go to the runner's inbox
+(executive.tree.requests), which leaves carry out. The API never commands the vehicle.
+
+aiohttp, not starlette with uvicorn: one library that is both the HTTP and WebSocket server (and a client), in
+C-accelerated wheels for the Pi's aarch64 and armv7, with no ASGI server beside it to configure or pin.
+
+Routes (all JSON; ``/api/v1``): GET ``state``, ``telemetry``, ``mission``, ``tree``, ``inputs``,
+``requests``, ``requests/{id}``; POST ``pois``, ``pois/{n}/skip``, ``pause``, ``resume``, ``abort``; PUT
+``inputs/{name}``; GET ``stream`` (a WebSocket). Writes need the token (``Authorization: Bearer TOKEN``), and
+listening beyond loopback needs one for reads too; it is compared in constant time. A write's answer waits up to
+``wait_s`` (default 5 s, at most 30) for the tree's verdict: 200 accepted, 409 refused, 202 still pending (GET
+``requests/{id}`` tells later). Bad JSON or a bad field: 400 naming it. A client over its rate: 429.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import hmac
+import ipaddress
+import json
+import logging
+import math
+import threading
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from aiohttp import WSMsgType, web
+
+from executive.api.state import FlightState
+from executive.mission.types import Poi, check_poi_position
+from executive.tree.requests import ChangeRequest, RequestInbox, RequestKind, Verdict
+
+log = logging.getLogger("bt_exec.api")
+
+PREFIX = "/api/v1"
+STREAM_MAX_HZ = 5.0  # the WebSocket sends changes at most this often
+DEFAULT_WAIT_S = 5.0
+MAX_WAIT_S = 30.0
+MAX_BODY = 64 * 1024
+MAX_POIS_PER_REQUEST = 50
+READS_PER_S, READ_BURST = 20.0, 40.0  # per client address
+WRITES_PER_S, WRITE_BURST = 2.0, 10.0
+
+
+class BadField(ValueError):
+    def __init__(self, field: str, message: str) -> None:
+        super().__init__(f"{field}: {message}")
+        self.field = field
+
+
+@dataclass
+class Bind:
+    """Where the API listens: ``host:port`` (port 0: any free one) or ``unix:/path``."""
+
+    host: str | None = None
+    port: int = 0
+    unix: str | None = None
+
+    @classmethod
+    def parse(cls, text: str) -> "Bind":
+        if text.startswith("unix:"):
+            path = text.removeprefix("unix:")
+            if not path:
+                raise ValueError("unix: needs a socket path, e.g. unix:/run/bt-exec/api.sock")
+            return cls(unix=path)
+        host, sep, port = text.rpartition(":")
+        if not sep or not port.isdigit() or not 0 <= int(port) <= 65535:
+            raise ValueError(f"expected HOST:PORT (e.g. 127.0.0.1:8470) or unix:PATH, not {text!r}")
+        return cls(host=host.strip("[]") or "127.0.0.1", port=int(port))
+
+    @property
+    def loopback(self) -> bool:
+        if self.unix is not None:
+            return True
+        if self.host == "localhost":
+            return True
+        try:
+            return ipaddress.ip_address(self.host or "").is_loopback
+        except ValueError:
+            return False
+
+
+def read_token(path: str | Path) -> str:
+    """The API token from its file (as the signing key is kept): one line, at least 16 characters."""
+    text = Path(path).read_text().strip()
+    if len(text) < 16 or any(c.isspace() for c in text):
+        raise ValueError(f"{path}: the API token must be one word of at least 16 characters")
+    return text
+
+
+class _Bucket:
+    def __init__(self, rate: float, burst: float) -> None:
+        self.rate, self.burst, self.tokens, self.at = rate, burst, burst, time.monotonic()
+
+    def take(self) -> bool:
+        now = time.monotonic()
+        self.tokens = min(self.burst, self.tokens + (now - self.at) * self.rate)
+        self.at = now
+        if self.tokens < 1.0:
+            return False
+        self.tokens -= 1.0
+        return True
+
+
+def _number(body: dict[str, Any], field: str, where: str, lo: float, hi: float, required: bool = False) -> Any:
+    if field not in body or body[field] is None:
+        if required:
+            raise BadField(f"{where}{field}", "required")
+        return None
+    v = body[field]
+    if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or not lo <= v <= hi:
+        raise BadField(f"{where}{field}", f"must be a number from {lo:g} to {hi:g}, not {v!r}")
+    return float(v)
+
+
+def parse_poi(body: Any, where: str = "") -> Poi:
+    """A PoI from a request's JSON: lat, lon (required), alt, hold_s, photo, name."""
+    if not isinstance(body, dict):
+        raise BadField(where.rstrip(".") or "body", "must be an object {lat, lon, alt, hold_s, photo, name}")
+    unknown = set(body) - {"lat", "lon", "alt", "hold_s", "photo", "name"}
+    if unknown:
+        raise BadField(f"{where}{sorted(unknown)[0]}", "unknown field (a PoI has lat, lon, alt, hold_s, photo, name)")
+    lat = _number(body, "lat", where, -90, 90, required=True)
+    lon = _number(body, "lon", where, -180, 180, required=True)
+    problem = check_poi_position(lat, lon)
+    if problem:
+        raise BadField(f"{where}lat", problem)
+    alt = _number(body, "alt", where, 1, 10000)
+    hold = _number(body, "hold_s", where, 0, 3600)
+    photo = body.get("photo")
+    if photo is not None and not isinstance(photo, bool):
+        raise BadField(f"{where}photo", f"must be true or false, not {photo!r}")
+    name = body.get("name")
+    if name is not None and (not isinstance(name, str) or len(name) > 64):
+        raise BadField(f"{where}name", "must be a string of at most 64 characters")
+    return Poi(lat, lon, photo=photo, alt=alt, hold_s=hold, name=name, where="api")
+
+
+class ApiServer:
+    """The API in its own thread: ``start()`` returns once it listens (``url`` says where); ``stop()`` ends it."""
+
+    def __init__(self, state: FlightState, inbox: RequestInbox, bind: Bind, token: str | None = None) -> None:
+        if not bind.loopback and token is None:
+            raise ValueError("an API that listens beyond loopback needs a token (--api-token FILE)")
+        self.state, self.inbox, self.bind, self.token = state, inbox, bind, token
+        self.url = ""
+        self._loop: asyncio.AbstractEventLoop | None = None
+        self._thread: threading.Thread | None = None
+        self._ready = threading.Event()
+        self._failed: BaseException | None = None
+        self._buckets: dict[tuple[str, bool], _Bucket] = {}
+        self._changed: asyncio.Event | None = None
+        self._sockets: set[web.WebSocketResponse] = set()
+        self.requests_served = 0
+        self.internal_errors = 0
+
+    # -- life cycle ----------------------------------------------------------
+    def start(self, timeout_s: float = 10.0) -> str:
+        self._thread = threading.Thread(target=self._run, name="onboard-api", daemon=True)
+        self._thread.start()
+        if not self._ready.wait(timeout_s):
+            raise RuntimeError("the onboard API did not start")
+        if self._failed is not None:
+            raise self._failed
+        self.state.listeners.append(self._wake)
+        self.state.attach_logs()
+        return self.url
+
+    def stop(self) -> None:
+        self.state.detach_logs()
+        if self._wake in self.state.listeners:
+            self.state.listeners.remove(self._wake)
+        loop = self._loop
+        if loop is not None and loop.is_running():
+            loop.call_soon_threadsafe(loop.stop)
+        if self._thread is not None:
+            self._thread.join(5)
+
+    def _wake(self) -> None:
+        loop, changed = self._loop, self._changed
+        if loop is not None and changed is not None and self._sockets:
+            loop.call_soon_threadsafe(changed.set)
+
+    def _run(self) -> None:
+        loop = asyncio.new_event_loop()
+        self._loop = loop
+        asyncio.set_event_loop(loop)
+        runner = web.AppRunner(self._app(), access_log=None, handle_signals=False)
+        try:
+            loop.run_until_complete(self._listen(runner))
+        except BaseException as exc:  # a port in use, a socket path not writable
+            self._failed = exc
+            self._ready.set()
+            loop.close()
+            return
+        self._ready.set()
+        try:
+            loop.run_forever()
+        finally:
+            for ws in list(self._sockets):
+                loop.run_until_complete(ws.close())
+            loop.run_until_complete(runner.cleanup())
+            loop.close()
+
+    async def _listen(self, runner: web.AppRunner) -> None:
+        self._changed = asyncio.Event()
+        await runner.setup()
+        site: web.BaseSite
+        if self.bind.unix is not None:
+            site = web.UnixSite(runner, self.bind.unix)
+            await site.start()
+            self.url = f"unix:{self.bind.unix}"
+        else:
+            site = web.TCPSite(runner, self.bind.host, self.bind.port)
+            await site.start()
+            server: Any = site._server  # an asyncio Server: its sockets say which port 0 became
+            port = server.sockets[0].getsockname()[1] if server is not None and server.sockets else self.bind.port
+            host = self.bind.host or "127.0.0.1"
+            self.url = f"http://{host if ':' not in host else f'[{host}]'}:{port}"
+        log.info("onboard API on %s (%s)", self.url, "token needed for writes" + (
+            " and reads" if not self.bind.loopback else "") if self.token else "read-only: no token given")
+
+    def _app(self) -> web.Application:
+        app = web.Application(client_max_size=MAX_BODY, middlewares=[self._guard])
+        r = app.router
+        r.add_get(f"{PREFIX}/state", self._get_state)
+        r.add_get(f"{PREFIX}/telemetry", self._get_section("telemetry"))
+        r.add_get(f"{PREFIX}/mission", self._get_section("progress"))
+        r.add_get(f"{PREFIX}/tree", self._get_section("tree"))
+        r.add_get(f"{PREFIX}/inputs", self._get_section("inputs"))
+        r.add_get(f"{PREFIX}/requests", self._get_requests)
+        r.add_get(f"{PREFIX}/requests/{{id}}", self._get_request)
+        r.add_post(f"{PREFIX}/pois", self._post_pois)
+        r.add_post(f"{PREFIX}/pois/{{n}}/skip", self._post_skip)
+        r.add_post(f"{PREFIX}/pause", self._post_simple(RequestKind.PAUSE))
+        r.add_post(f"{PREFIX}/resume", self._post_simple(RequestKind.RESUME))
+        r.add_post(f"{PREFIX}/abort", self._post_abort)
+        r.add_put(f"{PREFIX}/inputs/{{name}}", self._put_input)
+        r.add_get(f"{PREFIX}/stream", self._stream)
+        return app
+
+    # -- the guard: token, rate, and never a crash -----------------------------
+    def _authorised(self, request: web.Request) -> bool:
+        if self.token is None:
+            return False
+        given = request.headers.get("Authorization", "").removeprefix("Bearer ").strip()
+        if not given:
+            given = request.query.get("token", "")
+        return hmac.compare_digest(given.encode(), self.token.encode())
+
+    @web.middleware
+    async def _guard(self, request: web.Request, handler: Any) -> web.StreamResponse:
+        self.requests_served += 1
+        write = request.method not in ("GET", "HEAD")
+        client = request.remote or "unix"
+        bucket = self._buckets.setdefault((client, write), _Bucket(*(
+            (WRITES_PER_S, WRITE_BURST) if write else (READS_PER_S, READ_BURST))))
+        if len(self._buckets) > 1000:  # many addresses: forget the old ones
+            self._buckets = {(client, write): bucket}
+        if not bucket.take():
+            return _error(429, "too many requests: slow down")
+        if (write or not self.bind.loopback) and not self._authorised(request):
+            if self.token is None:
+                return _error(401, "this API is read-only: bt-exec was started without --api-token")
+            return _error(401, "a valid token is needed (Authorization: Bearer TOKEN)")
+        try:
+            response: web.StreamResponse = await handler(request)
+            return response
+        except web.HTTPException as exc:
+            return _error(exc.status, exc.reason)
+        except BadField as exc:
+            return _error(400, str(exc), field=exc.field)
+        except Exception:  # a bug of ours: logged, answered, never the executive's end
+            self.internal_errors += 1
+            log.exception("internal error in the onboard API on %s %s", request.method, request.path)
+            return _error(500, "internal error (logged)")
+
+    # -- reads -----------------------------------------------------------------
+    async def _get_state(self, request: web.Request) -> web.Response:
+        return web.json_response(self.state.document(), dumps=_dumps)
+
+    def _get_section(self, section: str) -> Any:
+        async def get(request: web.Request) -> web.Response:
+            return web.json_response(self.state.document()[section], dumps=_dumps)
+        return get
+
+    async def _get_requests(self, request: web.Request) -> web.Response:
+        return web.json_response([r.as_json() for r in list(self.inbox.recent)], dumps=_dumps)
+
+    async def _get_request(self, request: web.Request) -> web.Response:
+        raw = request.match_info["id"]
+        req = self.inbox.find(int(raw)) if raw.isdigit() else None
+        if req is None:
+            return _error(404, f"no request {raw}")
+        return web.json_response(req.as_json(), dumps=_dumps)
+
+    # -- writes ----------------------------------------------------------------
+    async def _body(self, request: web.Request) -> dict[str, Any]:
+        if not request.can_read_body:
+            return {}
+        try:
+            body = json.loads(await request.text())
+        except (ValueError, UnicodeDecodeError) as exc:
+            raise BadField("body", f"not JSON: {exc}") from None
+        if not isinstance(body, dict):
+            raise BadField("body", "must be a JSON object")
+        return body
+
+    def _wait_s(self, body: dict[str, Any]) -> float:
+        wait = _number(body, "wait_s", "", 0, MAX_WAIT_S)
+        return DEFAULT_WAIT_S if wait is None else wait
+
+    async def _submit(self, request: web.Request, kind: RequestKind, wait_s: float, **fields: Any) -> web.Response:
+        req = self.inbox.submit(kind, source=request.remote or "unix", **fields)
+        await asyncio.get_running_loop().run_in_executor(None, req.wait, wait_s)
+        return _verdict(req)
+
+    async def _post_pois(self, request: web.Request) -> web.Response:
+        body = await self._body(request)
+        unknown = set(body) - {"pois", "wait_s", "lat", "lon", "alt", "hold_s", "photo", "name"}
+        if unknown:
+            raise BadField(sorted(unknown)[0], "unknown field (give pois: [...], or one PoI's fields, and wait_s)")
+        wait = self._wait_s(body)
+        if "pois" in body:
+            raw = body["pois"]
+            if not isinstance(raw, list) or not raw:
+                raise BadField("pois", "must be a non-empty list of {lat, lon, alt, hold_s, photo, name}")
+            if len(raw) > MAX_POIS_PER_REQUEST:
+                raise BadField("pois", f"at most {MAX_POIS_PER_REQUEST} PoIs in one request, not {len(raw)}")
+            pois = tuple(parse_poi(p, f"pois[{i}].") for i, p in enumerate(raw))
+        else:
+            pois = (parse_poi({k: v for k, v in body.items() if k != "wait_s"}),)
+        return await self._submit(request, RequestKind.ADD_POIS, wait, pois=pois)
+
+    async def _post_skip(self, request: web.Request) -> web.Response:
+        raw = request.match_info["n"]
+        if not raw.isdigit() or int(raw) < 1:
+            raise BadField("n", f"must be a PoI number from 1, not {raw!r}")
+        body = await self._body(request)
+        return await self._submit(request, RequestKind.SKIP, self._wait_s(body), poi=int(raw))
+
+    def _post_simple(self, kind: RequestKind) -> Any:
+        async def post(request: web.Request) -> web.Response:
+            body = await self._body(request)
+            return await self._submit(request, kind, self._wait_s(body))
+        return post
+
+    async def _post_abort(self, request: web.Request) -> web.Response:
+        body = await self._body(request)
+        action = body.get("action", "rtl")
+        if action not in ("rtl", "land"):
+            raise BadField("action", f"must be 'rtl' or 'land', not {action!r}")
+        return await self._submit(request, RequestKind.ABORT, self._wait_s(body), action=action)
+
+    async def _put_input(self, request: web.Request) -> web.Response:
+        body = await self._body(request)
+        if "value" not in body:
+            raise BadField("value", "required")
+        return await self._submit(request, RequestKind.SET_INPUT, self._wait_s(body),
+                                  name=request.match_info["name"], value=body["value"])
+
+    # -- the stream ------------------------------------------------------------
+    async def _stream(self, request: web.Request) -> web.WebSocketResponse:
+        ws = web.WebSocketResponse(heartbeat=10.0, max_msg_size=MAX_BODY)
+        await ws.prepare(request)
+        self._sockets.add(ws)
+        assert self._changed is not None
+        try:
+            sent = self.state.document()
+            events = self.state.event_count
+            await ws.send_str(_dumps({"type": "state", "state": sent}))
+            reader = asyncio.ensure_future(ws.receive())
+            while not ws.closed:
+                waiter = asyncio.ensure_future(self._changed.wait())
+                done, _ = await asyncio.wait({reader, waiter}, return_when=asyncio.FIRST_COMPLETED)
+                if reader in done:
+                    waiter.cancel()
+                    msg = reader.result()
+                    if msg.type in (WSMsgType.CLOSE, WSMsgType.CLOSING, WSMsgType.CLOSED, WSMsgType.ERROR):
+                        break
+                    reader = asyncio.ensure_future(ws.receive())  # clients say nothing the API acts on
+                    continue
+                self._changed.clear()
+                new_events = self.state.events_after(events)
+                if new_events:
+                    events = new_events[-1]["n"]
+                    await ws.send_str(_dumps({"type": "events", "events": new_events}))
+                changed = self.state.changes(sent)
+                if changed:
+                    sent = self.state.document()
+                    await ws.send_str(_dumps({"type": "changes", "version": sent["version"], "changes": changed}))
+                await asyncio.sleep(1.0 / STREAM_MAX_HZ)
+            reader.cancel()
+        finally:
+            self._sockets.discard(ws)
+        return ws
+
+
+def _dumps(value: Any) -> str:
+    return json.dumps(_clean(value), default=str)
+
+
+def _clean(value: Any) -> Any:
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    if isinstance(value, dict):
+        return {k: _clean(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_clean(v) for v in value]
+    return value
+
+
+def _error(status: int, message: str, **extra: Any) -> web.Response:
+    return web.json_response({"error": message, **extra}, status=status)
+
+
+def _verdict(req: ChangeRequest) -> web.Response:
+    status = {Verdict.ACCEPTED: 200, Verdict.REFUSED: 409, Verdict.PENDING: 202}[req.verdict]
+    return web.json_response(req.as_json(), status=status, dumps=_dumps)

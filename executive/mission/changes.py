@@ -1,0 +1,118 @@
+"""Missions that change in flight: the rest of the route planned again from where the vehicle is, with PoIs added
+or one skipped, and a record of each change that keeps every PoI accounted for once.
+
+A PoI keeps one number for the whole flight, as the summary numbers them: the file's (a resumed flight's
+numbers included), and for an added PoI the next after the highest so far. ``MissionChanges.ids`` says which
+PoI each waypoint of the plan now flying is, in flight order; ``done`` holds those reached under earlier plans.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+from typing import Any, Sequence
+
+from executive.autopilots.identity import Autopilot
+from executive.mission.builder import BuildParameters, build_mission
+from executive.mission.route.estimate import RouteParameters, battery_shortfall, plan_pois
+from executive.mission.route.solver import RoutePlan
+from executive.mission.types import MissionPlan, Poi, Progress
+
+
+@dataclass(frozen=True)
+class ChangeRecord:
+    """One change of the mission in flight: when (seconds since the first), why, and the plans' sizes."""
+
+    at_s: float
+    why: str  # "request 3: add 2 PoIs"
+    items_before: int
+    items_after: int
+    pois_left: int  # PoIs the new plan flies
+    first_seq: int  # where the vehicle was sent on in the new plan
+
+
+@dataclass(frozen=True)
+class MissionChanges:
+    """Every change of this flight's mission, and who each PoI of the plan now flying is."""
+
+    ids: tuple[int, ...]  # the PoI number of each PoI waypoint of the plan flying, in flight order
+    done: tuple[int, ...] = ()  # PoIs reached under earlier plans of this flight
+    added: tuple[int, ...] = ()
+    skipped: tuple[int, ...] = ()
+    history: tuple[ChangeRecord, ...] = ()
+    pois: tuple[Poi, ...] = ()  # the PoIs of the plan flying, in flight order (those of ids)
+
+    def reached(self, progress: Progress | None) -> set[int]:
+        """Every PoI reached in this flight so far: under earlier plans, and under this one (its progress)."""
+        now = {self.ids[k - 1] for k in (progress.reached if progress else ()) if 0 < k <= len(self.ids)}
+        return set(self.done) | now
+
+    def summary(self) -> dict[str, Any]:
+        return {"changes": len(self.history), "added": list(self.added), "skipped": list(self.skipped),
+                "flying": list(self.ids), "history": [dataclasses.asdict(r) for r in self.history]}
+
+
+def initial(plan: MissionPlan, pois: Sequence[Poi], route: RoutePlan | None,
+            numbers: Sequence[int] | None) -> MissionChanges:
+    """The record before any change: the plan's PoIs in flight order, numbered as the summary numbers them."""
+    order = list(route.order) if route is not None else list(range(len(plan.poi_seqs)))
+    ids = tuple(int(numbers[i]) if numbers is not None and i < len(numbers) else i + 1 for i in order)
+    flown = tuple(pois[i] for i in order if i < len(pois))
+    return MissionChanges(ids, pois=flown)
+
+
+@dataclass(frozen=True)
+class Replanned:
+    plan: MissionPlan
+    route: RoutePlan
+    changes: MissionChanges
+    first_seq: int  # the item the vehicle goes on to (the first waypoint of the new plan after take-off)
+
+
+def replan(changes: MissionChanges, plan: MissionPlan, progress: Progress | None, *, add: Sequence[Poi] = (),
+           skip: int | None = None, position: tuple[float, float], home: tuple[float, float],
+           autopilot: Autopilot | None, charge_pct: float | None, zones: Sequence[Any] = (),
+           landings: Sequence[tuple[float, float]] = (), max_added: int = 0, why: str = "", at_s: float = 0.0,
+           route_parameters: RouteParameters | None = None) -> Replanned:
+    """The plan that flies the PoIs not yet reached (less ``skip``) and ``add``, from ``position``, ending as the
+    mission ends. ValueError says why it cannot: a PoI unknown or reached, too many added, no charge for it."""
+    build = plan.built_with
+    if not isinstance(build, BuildParameters):
+        raise ValueError("this mission is flown as its file has it: it cannot be planned again in flight")
+    params = route_parameters
+    if params is None:
+        raise ValueError("this mission's route was not planned by bt-exec: it cannot be planned again in flight")
+    reached = changes.reached(progress)
+    left = [(pid, poi) for pid, poi in zip(changes.ids, changes.pois) if pid not in reached]
+    if skip is not None:
+        if skip in reached:
+            raise ValueError(f"PoI {skip} is reached already")
+        if skip in changes.skipped:
+            raise ValueError(f"PoI {skip} is skipped already")
+        if skip not in {pid for pid, _ in left}:
+            names = ", ".join(str(p) for p, _ in left) or "none"
+            raise ValueError(f"no PoI {skip} in this flight (PoIs left: {names})")
+        left = [(pid, poi) for pid, poi in left if pid != skip]
+    if add and len(changes.added) + len(add) > max_added:
+        raise ValueError(f"at most {max_added} PoIs may be added in a flight (max_added_pois); "
+                         f"{len(changes.added)} added already")
+    highest = max([*changes.ids, *changes.done, *changes.skipped, *changes.added, 0])
+    new_ids = list(range(highest + 1, highest + 1 + len(add)))
+    candidates = left + list(zip(new_ids, add))
+    if not candidates:
+        raise ValueError("no PoI would be left to fly: abort the mission instead")
+    pois = [poi for _, poi in candidates]
+    ordered, route = plan_pois(pois, position, params, zones=zones, home=home, landings=landings)
+    shortfall = battery_shortfall(route, charge_pct, params.battery_reserve_pct) if charge_pct is not None \
+        else None
+    if shortfall:
+        raise ValueError(shortfall.replace("the route needs", "the rest of the route would need"))
+    ids = tuple(candidates[i][0] for i in route.order)
+    new_plan = build_mission(ordered, build, autopilot, position, home, route.detours)
+    first = new_plan.detour_seqs[0] if new_plan.detour_seqs and new_plan.detour_seqs[0] < new_plan.poi_seqs[0] \
+        else new_plan.poi_seqs[0]
+    record = ChangeRecord(round(at_s, 3), why, len(plan.items), len(new_plan.items), len(ids), first)
+    new_changes = MissionChanges(ids, tuple(sorted(reached)), changes.added + tuple(new_ids),
+                                 changes.skipped + ((skip,) if skip is not None else ()),
+                                 changes.history + (record,), tuple(ordered))
+    return Replanned(new_plan, route, new_changes, first)

@@ -1,0 +1,96 @@
+"""Missions changed in flight through the onboard API, on the simulator (both personalities): PoIs added and the
+rest planned again, a pause and resume mid-leg, a skip, an add refused for the battery, an abort. One arm, one
+MISSION_START, every PoI accounted once, landed at home."""
+
+from __future__ import annotations
+
+import time
+
+import pytest
+
+from executive.mission.geodesy import distance_m
+from tests.conftest import ROOT, read_trace, sim_url
+from tests.flights import ApiFlight, running
+from tests.test_survey_e2e import HOME, commands, events, from_home
+
+pytestmark = [pytest.mark.timeout(200), pytest.mark.slow]
+
+SURVEY = ROOT / "missions" / "survey.yaml"
+
+
+def _east(metres: float, north: float = 0.0) -> tuple[float, float]:
+    import math
+    return HOME[0] + north / 111_195.0, HOME[1] + metres / (111_195.0 * math.cos(math.radians(HOME[0])))
+
+
+def _flying(state, reached=1):
+    return running(state, "ChangeMission") and (state["progress"]["pois_reached"] or 0) >= reached
+
+
+@pytest.mark.parametrize("autopilot", ["ardupilot", "px4"])
+def test_pois_added_pause_resume_skip_and_a_refused_add_fly_every_poi_once(make_sim, tmp_path, autopilot):
+    # PX4's simulated battery falls to SIM_BAT_MIN_PCT (50 %) in its first minute armed, as PX4 SITL's does:
+    # the rest of a longer route would not fit what is left less the reserve, and adds would be refused.
+    sim = make_sim(speedup=10, autopilot=autopilot, params={"SIM_BAT_MIN_PCT": 90} if autopilot == "px4" else None)
+    flight = ApiFlight(SURVEY, sim_url(sim), tmp_path)
+    api = flight.api
+    flight.wait_for("flying past PoI 1", _flying)
+    a, b, c = _east(-150, 120), _east(120, -60), _east(60, 180)
+    first = api.add_pois([{"lat": a[0], "lon": a[1], "name": "smoke"}, {"lat": b[0], "lon": b[1], "alt": 35}])
+    assert first.accepted, first
+    assert "mission changed: PoIs" in first.reason
+    third = api.add_poi(*c, hold_s=2)
+    assert third.accepted, third
+    # A pause mid-leg: the vehicle holds where it is until resumed.
+    paused = api.pause()
+    assert paused.accepted, paused
+    held = flight.wait_for("holding", lambda s: s["telemetry"]["mode"] in ("BRAKE", "LOITER"))["telemetry"]
+    time.sleep(1.5)
+    still = api.telemetry()
+    assert distance_m(held["lat_deg"], held["lon_deg"], still["lat_deg"], still["lon_deg"]) < 8
+    assert api.resume().accepted
+    # The third added PoI is skipped: the two first are flown with the survey's ten.
+    progress = api.mission()
+    assert progress["added"] == [11, 12, 13] and progress["pois_total"] == 13
+    skipped = api.skip(13)
+    assert skipped.accepted, skipped
+    far = api.add_poi(*_east(5000), name="too far")
+    assert not far.accepted and far.reason.startswith("not enough battery: the rest of the route would need"), far
+    again = api.skip(13)
+    assert again.verdict == "refused" and again.reason == "PoI 13 is skipped already"
+    code, summary = flight.summary()
+    sim.stop()
+    assert code == 0 and summary["result"] == "completed", (summary, flight.stderr()[-3000:])
+    assert summary["pois_done"] == list(range(1, 13)) and summary["pois_reached"] == 12
+    assert summary["pois_total"] == 13 and summary["changes"]["skipped"] == [13]
+    assert [h["why"].split(": ", 1)[1] for h in summary["changes"]["history"]] == [
+        "add 2 PoIs", "add 1 PoI", "skip PoI 13"]
+    trace = read_trace(sim.trace_path)
+    sent = [r["fields"].get("command") for r in commands(trace)]
+    assert sent.count(400) == 1 and sent.count(300) == 1, sent  # one ARM, one MISSION_START
+    landed = events(trace, "landed")
+    assert len(landed) == 1 and from_home(landed[0]) < 3
+    # Every added PoI was flown to (the vehicle passed within a few metres of it).
+    track = [(r["lat"], r["lon"]) for r in events(trace, "position")] or [
+        (r["fields"]["lat"] / 1e7, r["fields"]["lon"] / 1e7) for r in trace
+        if r.get("dir") == "out" and r.get("type") == "GLOBAL_POSITION_INT"]
+    for lat, lon in (a, b):
+        assert min(distance_m(lat, lon, *p) for p in track) < 6
+    # The flight log has each change with its request.
+    text = flight.log.read_text()
+    assert "request 1 (add 2 PoIs, from 127.0.0.1) accepted" in text and '"mission_changes"' in text
+
+
+def test_an_abort_returns_home_and_the_run_says_who_aborted_it(make_sim, tmp_path):
+    sim = make_sim(speedup=10)
+    flight = ApiFlight(SURVEY, sim_url(sim), tmp_path)
+    flight.wait_for("flying past PoI 2", lambda s: _flying(s, 2))
+    answer = flight.api.abort("rtl")
+    assert answer.accepted and answer.reason == "RTL shown", answer
+    late = flight.api.add_poi(*_east(50))
+    assert late.verdict == "refused", late
+    code, summary = flight.summary()
+    sim.stop()
+    assert code == 1 and summary["result"] == "aborted", summary
+    assert summary["reason"] == "aborted by request 1 (rtl) from 127.0.0.1"
+    assert summary["pois_reached"] < 10 and summary["landed_at"] == "home"
