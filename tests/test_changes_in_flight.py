@@ -31,7 +31,7 @@ def _flying(state, reached=1):
 def test_pois_added_pause_resume_skip_and_a_refused_add_fly_every_poi_once(make_sim, tmp_path, autopilot):
     # PX4's simulated battery falls to SIM_BAT_MIN_PCT (50 %) in its first minute armed, as PX4 SITL's does:
     # the rest of a longer route would not fit what is left less the reserve, and adds would be refused.
-    sim = make_sim(speedup=10, autopilot=autopilot, params={"SIM_BAT_MIN_PCT": 90} if autopilot == "px4" else None)
+    sim = make_sim(speedup=20, autopilot=autopilot, params={"SIM_BAT_MIN_PCT": 90} if autopilot == "px4" else None)
     flight = ApiFlight(SURVEY, sim_url(sim), tmp_path)
     api = flight.api
     flight.wait_for("flying past PoI 1", _flying)
@@ -82,7 +82,7 @@ def test_pois_added_pause_resume_skip_and_a_refused_add_fly_every_poi_once(make_
 
 
 def test_an_abort_returns_home_and_the_run_says_who_aborted_it(make_sim, tmp_path):
-    sim = make_sim(speedup=10)
+    sim = make_sim(speedup=20)
     flight = ApiFlight(SURVEY, sim_url(sim), tmp_path)
     flight.wait_for("flying past PoI 2", lambda s: _flying(s, 2))
     answer = flight.api.abort("rtl")

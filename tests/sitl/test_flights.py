@@ -46,28 +46,6 @@ def acting(relay, after):
             if not (m.get_type() == "COMMAND_LONG" and m.command in (511, 512))]
 
 
-def test_survey_flies_with_default_settings(autopilot, tmp_path):
-    code, summary, err, log = fly(autopilot, tmp_path)
-    assert code == 0, f"{summary}\n{err[-3000:]}"
-    assert summary["result"] == "completed" and summary["upload_s"] is not None
-    assert summary["pois_reached"] == summary["pois_total"] == 10 and summary["pois_unconfirmed"] == []
-    telemetry, reached = flight_log(log)
-    first = first_poi_seq(autopilot)
-    pois = [s for s in reached if first <= s < first + 10]
-    assert pois == sorted(pois) and len(pois) >= 9  # in order (PX4 reports the last as its RTL's seq)
-    assert telemetry["armed"] is False
-    assert distance_m(HOME[0], HOME[1], telemetry["lat_deg"], telemetry["lon_deg"]) < 5
-    assert "read-back" not in err and "EMERGENCY" not in err
-    # The autopilot enforces the mission's fence itself: its parameters written (only those not right already,
-    # each confirmed by its PARAM_VALUE), the empty fence and rally lists found on board.
-    fence = summary["fence"]
-    assert fence["parameters_written"] == (
-        {"FENCE_TYPE": 3, "FENCE_ALT_MAX": 120, "FENCE_RADIUS": 800, "FENCE_ENABLE": 1}
-        if autopilot.kind == "arducopter" else {"GF_MAX_HOR_DIST": 800, "GF_MAX_VER_DIST": 120, "GF_ACTION": 3})
-    assert fence["uploaded"] == {"fence": "0 on board already", "rally points": "0 on board already"}
-    assert summary["landed_at"] == "home"
-
-
 def test_inspect_takes_its_photos_the_autopilots_way(autopilot, tmp_path):
     relay = autopilot.relay()
     try:

@@ -1,0 +1,81 @@
+"""Missions changed in flight through the onboard API, on the real autopilots: the survey with default settings,
+three PoIs added mid-flight, a pause and resume mid-leg, one added PoI skipped, an add refused for the battery;
+all twelve flown in the re-planned order, one ARM and one MISSION_START, landed at home.
+
+This flight is also the survey's with default settings (tests/sitl/test_flights.py flew it alone before): the
+fence parameters it writes and the lists it finds on board are held here."""
+
+from __future__ import annotations
+
+import math
+import time
+
+import pytest
+
+from executive.mission.geodesy import distance_m
+from tests.conftest import ROOT
+from tests.flights import ApiFlight, running
+from tests.sitl.conftest import HOME, Px4, Sitl, _running
+
+pytestmark = [pytest.mark.sitl, pytest.mark.slow, pytest.mark.timeout(420)]
+
+ARM, START = 400, 300
+
+
+@pytest.fixture(params=["arducopter", "px4"])
+def autopilot(request, tmp_path):
+    # PX4 SITL's battery falls to SIM_BAT_MIN_PCT (50 %) within its first minute armed: less the 20 % reserve,
+    # the rest of the survey and the added PoIs would not fit, and every add would be refused (rightly).
+    yield from _running(Sitl(tmp_path) if request.param == "arducopter" else Px4(tmp_path,
+                                                                                params={"SIM_BAT_MIN_PCT": 90}))
+
+
+def _east(metres: float, north: float = 0.0) -> tuple[float, float]:
+    return HOME[0] + north / 111_195.0, HOME[1] + metres / (111_195.0 * math.cos(math.radians(HOME[0])))
+
+
+def test_pois_added_in_flight_are_flown_with_the_survey_once_each(autopilot, tmp_path):
+    relay = autopilot.relay()
+    try:
+        flight = ApiFlight(ROOT / "missions" / "survey.yaml", relay.url, tmp_path)
+        api = flight.api
+        flight.wait_for("past PoI 1", lambda s: running(s, "ChangeMission") and s["progress"]["pois_reached"] >= 1,
+                        timeout_s=240)
+        a, b, c = _east(-150, 120), _east(120, -60), _east(60, 180)
+        added = api.add_pois([{"lat": a[0], "lon": a[1], "name": "smoke"}, {"lat": b[0], "lon": b[1], "alt": 35}],
+                             wait_s=20)
+        assert added.accepted, (added, flight.stderr()[-3000:])
+        third = api.add_poi(*c, wait_s=20)
+        assert third.accepted, third
+        paused = api.pause(wait_s=20)
+        assert paused.accepted, paused
+        held = api.telemetry()
+        time.sleep(2.0)
+        still = api.telemetry()
+        moved = distance_m(held["lat_deg"], held["lon_deg"], still["lat_deg"], still["lon_deg"])
+        assert moved < 10, f"moved {moved:.1f} m while paused ({still['mode']})"
+        resumed = api.resume(wait_s=20)
+        assert resumed.accepted, resumed
+        skipped = api.skip(13, wait_s=20)
+        assert skipped.accepted, skipped
+        far = api.add_poi(*_east(5000), wait_s=20)
+        assert far.verdict == "refused" and far.reason.startswith("not enough battery"), far
+        code, summary = flight.summary(timeout_s=360)
+    finally:
+        relay.close()
+    assert code == 0 and summary["result"] == "completed", (summary, flight.stderr()[-4000:])
+    assert summary["pois_done"] == list(range(1, 13)) and summary["pois_total"] == 13
+    assert summary["changes"]["added"] == [11, 12, 13] and summary["changes"]["skipped"] == [13]
+    assert summary["landed_at"] == "home" and summary["pois_unconfirmed"] == [], summary
+    assert "read-back" not in flight.stderr() and "EMERGENCY" not in flight.stderr()
+    # The autopilot enforces the mission's fence itself: its parameters written (only those not right already,
+    # each confirmed by its PARAM_VALUE), the empty fence and rally lists found on board.
+    fence = summary["fence"]
+    assert fence["parameters_written"] == (
+        {"FENCE_TYPE": 3, "FENCE_ALT_MAX": 120, "FENCE_RADIUS": 800, "FENCE_ENABLE": 1}
+        if autopilot.kind == "arducopter" else {"GF_MAX_HOR_DIST": 800, "GF_MAX_VER_DIST": 120, "GF_ACTION": 3})
+    assert fence["uploaded"] == {"fence": "0 on board already", "rally points": "0 on board already"}
+    sent = [m.command for m in relay.messages(kinds=("COMMAND_LONG", "COMMAND_INT"), delivered_only=True)]
+    assert sent.count(ARM) == 1 and sent.count(START) == 1, sent
+    uploads = relay.messages(kinds=("MISSION_COUNT",), delivered_only=True)
+    assert len([m for m in uploads if m.mission_type == 0]) >= 4  # the survey, three changes (resends aside)
