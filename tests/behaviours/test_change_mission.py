@@ -1,0 +1,191 @@
+"""ChangeMission on the fake blackboard: each request answered once, the mission changed in the air as the
+autopilot is told, and nothing sent for a refusal."""
+
+from __future__ import annotations
+
+import math
+
+from behaviours import ChangeMission, MonitorMission
+from executive.autopilots.storage import storage_for, stored_form
+from executive.mission.builder import BuildParameters, build_mission
+from executive.mission.changes import initial
+from executive.mission.fence import Geofence
+from executive.mission.pois import PoiSource
+from executive.mission.route.estimate import RouteParameters, plan_pois
+from executive.mission.types import Poi, Progress
+from executive.tree.blackboard import MissionContext
+from executive.tree.requests import RequestInbox, RequestKind, Verdict
+from tests.fakes import FAILED, HOME, Autopilot, Board, Status, flying
+
+
+def _east(metres: float, north: float = 0.0) -> tuple[float, float]:
+    return HOME[0] + north / 111_195.0, HOME[1] + metres / (111_195.0 * math.cos(math.radians(HOME[0])))
+
+
+POIS = [Poi(*_east(100 * k, 50)) for k in range(1, 5)]
+
+
+def _flying_survey(board: Board, charge: float = 90.0) -> ChangeMission:
+    """A planned, built, uploaded mission of four PoIs flying (ArduPilot: PoIs at seqs 2-5), ChangeMission on it."""
+    ordered, route = plan_pois(POIS, HOME, RouteParameters(altitude_m=30), home=HOME)
+    plan = build_mission(ordered, BuildParameters(altitude_m=30), Autopilot.ARDUPILOT, HOME, HOME)
+    board.put("pois", POIS)
+    board.put("route", route)
+    board.put("mission_plan", plan)
+    board.put("mission", MissionContext("m", PoiSource(inline=()), geofence=Geofence()))
+    board.put("progress", Progress(1, 4, 3, (), (1,)))
+    board.set(flying(mission_current_seq=3, battery_remaining_pct=charge, lat_deg=_east(150, 50)[0],
+                     lon_deg=_east(150, 50)[1]))
+    leaf = ChangeMission()
+    assert board.tick(leaf) == Status.RUNNING
+    return leaf
+
+
+def _read_back(items):
+    """What ArduCopter gives back of ``items`` (executive.autopilots.storage)."""
+    storage = storage_for(Autopilot.ARDUPILOT)
+    return [stored_form(it, storage) for it in items]
+
+
+def _ask(board: Board, inbox: RequestInbox, kind: RequestKind, **fields):
+    req = inbox.submit(kind, "test", **fields)
+    board.put("requests", (req,))
+    return req
+
+
+def test_added_pois_are_planned_with_those_left_uploaded_read_back_and_the_vehicle_sent_on():
+    board, inbox = Board(), RequestInbox()
+    leaf = _flying_survey(board)
+    req = _ask(board, inbox, RequestKind.ADD_POIS, pois=(Poi(*_east(250, -80), name="smoke"),))
+    board.tick(leaf)
+    upload = board.vehicle.transfers[-1]
+    assert board.vehicle.sent[-1][0] == "upload" and req.pending
+    new_items = upload.items
+    upload.finish()
+    board.tick(leaf)  # read back
+    board.vehicle.transfers[-1].finish(items=_read_back(new_items))
+    board.tick(leaf)
+    assert board.vehicle.sent[-1] == ("set_current", 2)  # the first waypoint after the take-off
+    assert req.pending  # until MISSION_CURRENT shows it
+    board.update(mission_current_seq=2, time=1.0)
+    board.tick(leaf)
+    assert req.verdict is Verdict.ACCEPTED and req.reason.startswith("mission changed: PoIs ")
+    changes = board.get("mission_changes")
+    assert changes.added == (5,) and changes.done == (1,) and sorted(changes.ids) == [2, 3, 4, 5]
+    assert len(board.get("mission_plan").poi_seqs) == 4 and board.get("progress") == Progress(0, 4, None)
+    assert ("mission_replaced",) in board.vehicle.sent
+    assert not [s for s in board.vehicle.sent if s[0] in ("arm", "start_mission")]
+
+
+def test_an_add_that_the_charge_left_cannot_fly_is_refused_with_the_numbers_and_nothing_sent():
+    board, inbox = Board(), RequestInbox()
+    leaf = _flying_survey(board, charge=30.0)
+    req = _ask(board, inbox, RequestKind.ADD_POIS, pois=(Poi(*_east(4000)),))
+    board.tick(leaf)
+    assert req.verdict is Verdict.REFUSED
+    assert req.reason.startswith("not enough battery: the rest of the route would need about") and \
+        "30 % left less the 20 % reserve is 10 %" in req.reason, req.reason
+    assert [s for s in board.vehicle.sent if s[0] != "parameter"] == []
+    assert board.get("mission_changes").history == ()
+
+
+def test_a_skip_names_what_it_cannot_skip():
+    board, inbox = Board(), RequestInbox()
+    leaf = _flying_survey(board)
+    for poi, said in ((1, "PoI 1 is reached already"), (9, "no PoI 9 in this flight (PoIs left: ")):
+        req = _ask(board, inbox, RequestKind.SKIP, poi=poi)
+        board.tick(leaf)
+        assert req.verdict is Verdict.REFUSED and req.reason.startswith(said), req.reason
+    assert board.vehicle.sent == []
+
+
+def test_a_failed_upload_puts_the_old_mission_back_and_the_request_says_so():
+    board, inbox = Board(), RequestInbox()
+    leaf = _flying_survey(board)
+    old = board.get("mission_plan")
+    req = _ask(board, inbox, RequestKind.SKIP, poi=3)
+    board.tick(leaf)
+    board.vehicle.transfers[-1].finish("no_space")
+    board.tick(leaf)
+    restore = board.vehicle.transfers[-1]
+    assert list(restore.items) == list(old.items)
+    restore.finish()
+    board.tick(leaf)
+    board.vehicle.transfers[-1].finish(items=_read_back(old.items))
+    board.tick(leaf)
+    assert req.verdict is Verdict.REFUSED and "the mission flying before was put back" in req.reason
+    assert board.vehicle.sent[-1] == ("set_current", 3) and board.get("mission_plan") is old
+
+
+def test_pause_and_resume_switch_modes_until_the_heartbeat_shows_them():
+    board, inbox = Board(), RequestInbox()
+    leaf = _flying_survey(board)
+    pause = _ask(board, inbox, RequestKind.PAUSE)
+    board.tick(leaf)
+    assert board.vehicle.sent[-1] == ("set_mode", "BRAKE")
+    board.vehicle.last.finish()
+    board.update(mode="BRAKE", time=0.5)
+    board.tick(leaf)
+    assert pause.verdict is Verdict.ACCEPTED and pause.reason == "BRAKE shown"
+    resume = _ask(board, inbox, RequestKind.RESUME)
+    board.tick(leaf)
+    assert board.vehicle.sent[-1] == ("set_mode", "AUTO")
+    board.vehicle.last.finish(FAILED)
+    board.update(time=3.0)
+    board.tick(leaf)  # refused: asked again
+    assert board.vehicle.sent[-1] == ("set_mode", "AUTO") and resume.pending
+    board.vehicle.last.finish()
+    board.update(mode="AUTO", time=3.5)
+    board.tick(leaf)
+    assert resume.verdict is Verdict.ACCEPTED
+
+
+def test_an_abort_is_success_once_its_mode_shows():
+    board, inbox = Board(), RequestInbox()
+    leaf = _flying_survey(board)
+    _ask(board, inbox, RequestKind.ABORT, action="land")
+    assert board.tick(leaf) == Status.RUNNING and board.vehicle.sent[-1] == ("set_mode", "LAND")
+    board.vehicle.last.finish()
+    board.update(mode="LAND", time=0.4)
+    assert board.tick(leaf) == Status.SUCCESS
+
+
+def test_halted_mid_change_the_request_is_refused_and_the_transfer_cancelled():
+    board, inbox = Board(), RequestInbox()
+    leaf = _flying_survey(board)
+    req = _ask(board, inbox, RequestKind.SKIP, poi=4)
+    board.tick(leaf)
+    leaf.stop(Status.INVALID)
+    assert req.verdict is Verdict.REFUSED and "interrupted" in req.reason
+    assert board.vehicle.transfers[-1].cancelled
+
+
+def test_replan_off_refuses_adds_and_skips():
+    board, inbox = Board(), RequestInbox()
+    _flying_survey(board)
+    leaf = ChangeMission(replan="off")
+    board.tick(leaf)
+    req = _ask(board, inbox, RequestKind.SKIP, poi=2)
+    board.tick(leaf)
+    assert req.reason == "this mission does not plan again in flight (replan: off)"
+
+
+def test_monitor_mission_takes_the_new_plan_and_never_forgets_a_poi_reached():
+    board = Board()
+    ordered, route = plan_pois(POIS, HOME, RouteParameters(altitude_m=30), home=HOME)
+    plan = build_mission(ordered, BuildParameters(altitude_m=30), Autopilot.ARDUPILOT, HOME, HOME)
+    board.put("mission_plan", plan)
+    board.set(flying(mission_current_seq=3, mission_reached=(1, 2)))
+    monitor = MonitorMission()
+    board.tick(monitor)
+    assert board.get("progress").reached == (1,)
+    board.set(flying(mission_current_seq=None, mission_reached=()))  # an upload forgot what was heard
+    board.tick(monitor)
+    assert board.get("progress").reached == (1,)
+    new = build_mission(ordered[1:], BuildParameters(altitude_m=30), Autopilot.ARDUPILOT, HOME, HOME)
+    board.put("mission_plan", new)
+    board.put("progress", Progress(0, 3, None))
+    board.set(flying(mission_current_seq=2, mission_reached=()))
+    board.tick(monitor)
+    assert board.get("progress") == Progress(0, 3, 2, (), ())
+    assert initial(plan, POIS, route, None).ids == tuple(i + 1 for i in route.order)

@@ -1,0 +1,238 @@
+"""The onboard API (executive.api): reads, writes answered by the tree, the token, bad requests named, a flood
+limited, the WebSocket stream, and no request that can break it (a property test)."""
+
+from __future__ import annotations
+
+import asyncio
+import http.client
+import json
+import logging
+import threading
+import time
+
+import py_trees
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+pytest.importorskip("aiohttp")
+
+from executive.api.client import ApiClient, ApiError  # noqa: E402
+from executive.api.server import ApiServer, Bind, read_token  # noqa: E402
+from executive.api.state import FlightState  # noqa: E402
+from executive.schema.ports import Port  # noqa: E402
+from executive.tree.requests import RequestInbox, RequestKind  # noqa: E402
+from tests.fakes import flying  # noqa: E402
+
+TOKEN = "0123456789abcdef-token"
+
+
+class _Tree:
+    """Stands for the runner and the tree: answers every request (adds of PoIs west of -60 refused)."""
+
+    def __init__(self, inbox: RequestInbox, answer: bool = True) -> None:
+        self.inbox, self.answer, self.seen = inbox, answer, []
+        self._stop = threading.Event()
+        threading.Thread(target=self._run, daemon=True).start()
+
+    def _run(self) -> None:
+        while not self._stop.wait(0.01):
+            for req in self.inbox.take():
+                self.seen.append(req)
+                if not self.answer:
+                    continue
+                if req.kind is RequestKind.ADD_POIS and any(p.lon < -60 for p in req.pois):
+                    req.refuse("not enough battery")
+                else:
+                    req.accept("done")
+
+    def stop(self) -> None:
+        self._stop.set()
+
+
+def _root():
+    root = py_trees.composites.Sequence("Mission", memory=True,
+                                        children=[py_trees.behaviours.Running("MonitorMission")])
+    root.tick_once()
+    return root
+
+
+@pytest.fixture
+def api():
+    state = FlightState("survey", {"target_seen": Port("target_seen", bool, False, "seen")})
+    state.update(_root(), flying(), {})
+    inbox = RequestInbox()
+    server = ApiServer(state, inbox, Bind.parse("127.0.0.1:0"), TOKEN)
+    url = server.start()
+    tree = _Tree(inbox)
+    yield server, ApiClient(url, token=TOKEN), tree
+    tree.stop()
+    server.stop()
+
+
+def _raw(url: str, method: str, path: str, body: bytes | None = None, headers: dict | None = None):
+    host, port = url.removeprefix("http://").split(":")
+    conn = http.client.HTTPConnection(host, int(port), timeout=10)
+    conn.request(method, path, body=body, headers=headers or {})
+    r = conn.getresponse()
+    data = r.read()
+    conn.close()
+    return r.status, data
+
+
+def test_reads_give_the_last_ticks_state(api):
+    server, client, _ = api
+    state = client.state()
+    assert state["mission"] == "survey" and state["telemetry"]["mode"] == "AUTO"
+    assert state["tree"][0] == {"name": "MonitorMission", "class": "Running", "parent": "Mission", "leaf": True,
+                                "branch": None, "status": "RUNNING", "feedback": "running"}
+    assert state["inputs"]["target_seen"]["value"] is False and state["emergency"]["in_charge"] is None
+    assert client.telemetry()["armed"] is True and client.tree()[1]["name"] == "Mission"
+
+
+def test_writes_are_answered_by_the_tree_accepted_or_refused_with_the_reason(api):
+    server, client, tree = api
+    ok = client.add_poi(-30.07, -51.11, alt=30, name="smoke")
+    assert ok.status == 200 and ok.accepted and ok.reason == "done"
+    assert tree.seen[-1].pois[0].name == "smoke" and tree.seen[-1].pois[0].alt == 30.0
+    refused = client.add_pois([{"lat": -30.07, "lon": -61.0}])
+    assert refused.status == 409 and refused.verdict == "refused" and refused.reason == "not enough battery"
+    assert client.pause().accepted and client.resume().accepted and client.skip(3).accepted
+    assert client.abort("land").accepted and tree.seen[-1].action == "land"
+    assert client.set_input("target_seen", True).accepted and tree.seen[-1].value is True
+    assert client.request(ok.body["id"])["verdict"] == "accepted"
+
+
+def test_an_answer_the_tree_has_not_given_yet_is_pending(api):
+    server, client, tree = api
+    tree.answer = False
+    answer = client.pause(wait_s=0.2)
+    assert answer.status == 202 and answer.verdict == "pending"
+
+
+def test_writes_need_the_token_and_a_wrong_one_is_refused(api):
+    server, client, tree = api
+    status, body = _raw(server.url, "POST", "/api/v1/pause", b"{}")
+    assert status == 401 and b"valid token" in body
+    status, _ = _raw(server.url, "POST", "/api/v1/pause", b"{}", {"Authorization": "Bearer " + "x" * 22})
+    assert status == 401 and not tree.seen
+    assert _raw(server.url, "GET", "/api/v1/state")[0] == 200  # reads on loopback need none
+
+
+@pytest.mark.parametrize("path, body, field", [
+    ("/api/v1/pois", b"{nope", "body"),
+    ("/api/v1/pois", b"[1, 2]", "body"),
+    ("/api/v1/pois", b'{"lat": 91, "lon": 0}', "lat"),
+    ("/api/v1/pois", b'{"lat": 10}', "lon"),
+    ("/api/v1/pois", b'{"lat": 0, "lon": 0}', "lat"),
+    ("/api/v1/pois", b'{"pois": [{"lat": 1, "lon": 1}, {"lat": 1, "lon": "east"}]}', "pois[1].lon"),
+    ("/api/v1/pois", b'{"lat": 1, "lon": 1, "colour": "red"}', "colour"),
+    ("/api/v1/pois", b'{"pois": []}', "pois"),
+    ("/api/v1/pois", b'{"lat": 1, "lon": 1, "wait_s": 99}', "wait_s"),
+    ("/api/v1/pois/zero/skip", b"{}", "n"),
+    ("/api/v1/abort", b'{"action": "crash"}', "action"),
+    ("/api/v1/inputs/target_seen", b'{"val": true}', "value"),
+])
+def test_a_bad_request_is_a_400_naming_the_field(api, path, body, field):
+    server, _, tree = api
+    status, data = _raw(server.url, "PUT" if "inputs" in path else "POST", path, body,
+                        {"Authorization": f"Bearer {TOKEN}"})
+    assert status == 400 and json.loads(data)["field"] == field, data
+    assert not tree.seen
+
+
+def test_a_flood_is_limited_and_the_api_goes_on(api):
+    server, client, _ = api
+    codes = [_raw(server.url, "GET", "/api/v1/telemetry")[0] for _ in range(60)]
+    assert 429 in codes and codes[:30] == [200] * 30
+    time.sleep(0.5)
+    assert client.telemetry()["armed"] is True
+
+
+def test_beyond_loopback_a_token_is_needed_even_to_read(tmp_path):
+    state, inbox = FlightState(), RequestInbox()
+    with pytest.raises(ValueError, match="beyond loopback needs a token"):
+        ApiServer(state, inbox, Bind.parse("0.0.0.0:0"))
+    server = ApiServer(state, inbox, Bind.parse("0.0.0.0:0"), TOKEN)
+    url = server.start()
+    try:
+        port = url.rsplit(":", 1)[1]
+        assert _raw(f"http://127.0.0.1:{port}", "GET", "/api/v1/state")[0] == 401
+        assert ApiClient(f"http://127.0.0.1:{port}", token=TOKEN).state()["version"] == 0
+    finally:
+        server.stop()
+    (tmp_path / "short").write_text("abc\n")
+    with pytest.raises(ValueError, match="at least 16 characters"):
+        read_token(tmp_path / "short")
+
+
+def test_a_unix_socket_serves_the_same(tmp_path):
+    sock = tmp_path / "api.sock"
+    server = ApiServer(FlightState("m"), RequestInbox(), Bind.parse(f"unix:{sock}"), TOKEN)
+    server.start()
+    try:
+        assert ApiClient(f"unix:{sock}").state()["mission"] == "m"
+        with pytest.raises(ApiError, match="401"):
+            ApiClient(f"unix:{sock}").pause()
+    finally:
+        server.stop()
+
+
+def test_the_stream_sends_the_state_then_changes_and_events(api, caplog):
+    import aiohttp
+    caplog.set_level(logging.INFO, logger="bt_exec.changes")  # as the CLI sets bt-exec's loggers
+    server, _, _ = api
+    state = server.state
+    root = _root()
+
+    async def watch():
+        async with aiohttp.ClientSession() as session:
+            async with session.ws_connect(f"{server.url}/api/v1/stream") as ws:
+                first = json.loads((await ws.receive(timeout=5)).data)
+                assert first["type"] == "state" and first["state"]["mission"] == "survey"
+                root.children[0].feedback_message = "3/10 PoIs reached"
+                state.update(root, flying(alt_rel_m=41.0), {})
+                logging.getLogger("bt_exec.changes").info("request 9 accepted")
+                seen = {}
+                while "changes" not in seen or "events" not in seen:
+                    msg = json.loads((await ws.receive(timeout=5)).data)
+                    seen[msg["type"]] = msg
+                return seen
+
+    seen = asyncio.run(watch())
+    changes = seen["changes"]["changes"]
+    assert changes["tree"] == {"0": {"name": "MonitorMission", "class": "Running", "parent": "Mission",
+                                     "leaf": True, "branch": None, "status": "RUNNING",
+                                     "feedback": "3/10 PoIs reached"}}
+    assert changes["telemetry"]["alt_rel_m"] == 41.0
+    assert any(e["message"] == "request 9 accepted" for e in seen["events"]["events"])
+
+
+METHODS = st.sampled_from(["GET", "POST", "PUT", "DELETE", "PATCH", "HEAD"])
+PATHS = st.one_of(st.sampled_from(["/api/v1/state", "/api/v1/pois", "/api/v1/pois/3/skip", "/api/v1/pause",
+                                   "/api/v1/resume", "/api/v1/abort", "/api/v1/inputs/target_seen",
+                                   "/api/v1/requests/1", "/api/v1/requests/x", "/api/v1/stream", "/"]),
+                  st.text(st.characters(min_codepoint=33, max_codepoint=126), max_size=40).map(lambda t: "/" + t))
+JSON = st.recursive(st.none() | st.booleans() | st.floats(allow_nan=True) | st.integers() | st.text(max_size=20),
+                    lambda kids: st.lists(kids, max_size=4) | st.dictionaries(
+                        st.sampled_from(["lat", "lon", "alt", "pois", "value", "action", "wait_s", "name",
+                                         "hold_s", "photo", "x"]), kids, max_size=5), max_leaves=12)
+BODIES = st.one_of(st.none(), st.binary(max_size=200),
+                   JSON.map(lambda v: json.dumps(v, allow_nan=True).encode()))
+
+
+@settings(max_examples=150, deadline=None, derandomize=True,
+          suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow])
+@given(METHODS, PATHS, BODIES, st.booleans())
+def test_no_request_breaks_the_api(api, method, path, body, with_token):
+    server, client, _ = api
+    server._buckets.clear()  # the rate limit is another test's
+    headers = {"Authorization": f"Bearer {TOKEN}"} if with_token else {}
+    if body is not None:
+        headers["Content-Type"] = "application/json"
+    try:
+        status, _ = _raw(server.url, method, path, body, headers)
+    except http.client.HTTPException:
+        status = 0  # the server closed a request it could not parse: not an answer, and not a crash
+    assert status != 500 and server.internal_errors == 0, (method, path, body)
+    assert client.telemetry()["armed"] is True  # still serving
