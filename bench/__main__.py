@@ -21,10 +21,12 @@ BENCHMARKS = {
     "parse": "the link's reader path, messages per second",
     "links": "uploads under loss and outages, and a flight through an outage, each trial judged (simulator)",
     "soak": "30 surveys back to back in one process: every one completes; threads, fds, RSS and heap stay flat",
+    "api": "the onboard API's cost to the tick and the CPU, a client on it, against the flight without it",
 }
 NEEDS = {"upload": ["pymavlink", "mavsdk", "executive"], "startup": ["executive"],
          "route": ["numpy", "pyproj", "elkai", "executive"], "survey": ["executive"], "reaction": ["executive"],
-         "load": ["executive"], "parse": ["executive"], "links": ["executive"], "soak": ["executive"]}
+         "load": ["executive"], "parse": ["executive"], "links": ["executive"], "soak": ["executive"],
+         "api": ["aiohttp", "executive"]}
 INSTALL = {"mavsdk": ".venv/bin/pip install -e '.[test]'", "elkai": ".venv/bin/pip install -e '.[bench]'"}
 
 

@@ -69,6 +69,20 @@ def _events(trace: Path, seen: int) -> tuple[list[str], int]:
     return out, len(lines)
 
 
+def armed_window(proc: subprocess.Popen, trace: Path, timeout_s: float = 300) -> tuple[float, float]:
+    """(seconds, CPU seconds of ``proc``) from the simulator's ``armed`` event to its ``disarmed`` (its trace)."""
+    armed_at = cpu0 = None
+    seen, end = 0, time.monotonic() + timeout_s
+    while time.monotonic() < end and proc.poll() is None:
+        events, seen = _events(trace, seen)
+        if armed_at is None and "armed" in events:
+            armed_at, cpu0 = time.monotonic(), cpu_s(proc.pid)
+        if armed_at is not None and "disarmed" in events:
+            return time.monotonic() - armed_at, cpu_s(proc.pid) - (cpu0 or 0.0)
+        time.sleep(0.05)
+    raise RuntimeError("the flight did not arm and disarm")
+
+
 def _flight(speedup: float) -> tuple[float, float, float]:
     """(window s, CPU s in the window, peak RSS MB) of bt-exec flying the survey."""
     from executive.sim.process import SimProcess
@@ -78,19 +92,8 @@ def _flight(speedup: float) -> tuple[float, float, float]:
                                  sim.url, "--json", "-q"], cwd=ROOT, stdout=subprocess.PIPE,
                                 stderr=subprocess.DEVNULL, text=True)
         try:
-            armed_at = cpu0 = None
-            seen, end = 0, time.monotonic() + 300
-            while time.monotonic() < end and proc.poll() is None:
-                events, seen = _events(trace, seen)
-                if armed_at is None and "armed" in events:
-                    armed_at, cpu0 = time.monotonic(), cpu_s(proc.pid)
-                if armed_at is not None and "disarmed" in events:
-                    window, cpu, rss = time.monotonic() - armed_at, cpu_s(proc.pid) - (cpu0 or 0.0), \
-                        peak_rss_mb(proc.pid)
-                    break
-                time.sleep(0.05)
-            else:
-                raise RuntimeError("the flight did not arm and disarm")
+            window, cpu = armed_window(proc, trace)
+            rss = peak_rss_mb(proc.pid)
             out, _ = proc.communicate(timeout=60)
         finally:
             if proc.poll() is None:

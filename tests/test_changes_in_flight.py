@@ -79,6 +79,10 @@ def test_pois_added_pause_resume_skip_and_a_refused_add_fly_every_poi_once(make_
     # The flight log has each change with its request.
     text = flight.log.read_text()
     assert "request 1 (add 2 PoIs, from 127.0.0.1) accepted" in text and '"mission_changes"' in text
+    from executive.review.replay import timeline
+    _, events_seen, _ = timeline(flight.log)
+    changes = [e.text for e in events_seen if e.kind == "change"]
+    assert any(t.startswith("request 5 (skip PoI 13, from 127.0.0.1) accepted: mission changed") for t in changes)
 
 
 def test_an_abort_returns_home_and_the_run_says_who_aborted_it(make_sim, tmp_path):

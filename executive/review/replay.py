@@ -14,7 +14,7 @@ from pathlib import Path
 from typing import Any, Iterator
 
 KIND_OF_LOGGER = {"vehicle": "command", "command": "answer", "mission": "transfer", "emergency": "emergency",
-                  "behaviours": "progress", "link": "link", "watch": "watch"}
+                  "behaviours": "progress", "link": "link", "watch": "watch", "changes": "change"}
 STATUS_WORD = {"RUNNING": "started", "SUCCESS": "done", "FAILURE": "failed"}
 
 

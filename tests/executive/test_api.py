@@ -236,3 +236,26 @@ def test_no_request_breaks_the_api(api, method, path, body, with_token):
         status = 0  # the server closed a request it could not parse: not an answer, and not a crash
     assert status != 500 and server.internal_errors == 0, (method, path, body)
     assert client.telemetry()["armed"] is True  # still serving
+
+
+def test_the_cli_commands_say_the_verdict_and_exit_by_it(api, tmp_path, capsys):
+    from executive.cli.main import main
+    server, _, tree = api
+    token = tmp_path / "token"
+    token.write_text(TOKEN + "\n")
+    common = ["--api", server.url, "--api-token", str(token)]
+    assert main(["poi", "add", "--lat", "-30.07", "--lon", "-51.11", "--name", "smoke", *common]) == 0
+    assert capsys.readouterr().out.startswith("request 1 accepted: done")
+    assert tree.seen[-1].pois[0].name == "smoke"
+    assert main(["poi", "add", "--lat", "-30.07", "--lon", "-61.5", *common]) == 1
+    assert "refused: not enough battery" in capsys.readouterr().out
+    assert main(["poi", "skip", "4", *common]) == 0 and tree.seen[-1].poi == 4
+    assert main(["abort", "--action", "land", *common, "--json"]) == 0
+    assert json.loads(capsys.readouterr().out.splitlines()[-1])["action"] == "land"
+    assert main(["input", "target_seen", "true", *common]) == 0 and tree.seen[-1].value is True
+    assert main(["poi", "add", "--lat", "95", "--lon", "0", *common]) == 2
+    assert "400 pois[0].lat: must be a number from -90 to 90" in capsys.readouterr().err
+    assert main(["pause", "--api", server.url]) == 1  # no token: read-only
+    assert "401" in capsys.readouterr().err
+    assert main(["resume", "--api", "http://127.0.0.1:9", "--api-token", str(token)]) == 3
+    assert "no onboard API at http://127.0.0.1:9" in capsys.readouterr().err
