@@ -3,6 +3,7 @@ abort)."""
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 from typing import Any
 
@@ -12,6 +13,7 @@ from behaviours.base import Leaf, Status
 from behaviours.command_retry import RetriedCommand, Step
 from executive.mavlink.mission_transfer import TIMEOUT_PORTS, TransferTimeouts
 from executive.mission.changes import MissionChanges, Replanned, initial, replan
+from executive.mission.route.estimate import RouteParameters
 from executive.mission.route.solver import RoutePlan
 from executive.mission.types import MissionPlan, Poi, Progress
 from executive.schema.ports import Port, reads, updates, writes
@@ -26,6 +28,9 @@ MODE_RETRY_S = 2.0
 MODE_TIMEOUT_S = 10.0
 SET_CURRENT_RETRY_S = 1.0
 SET_CURRENT_TIMEOUT_S = 6.0
+OBSERVED_AFTER_S = 20.0  # flown this long (and OBSERVED_MIN_PCT used) before the pack's own rate is trusted
+OBSERVED_MIN_PCT = 2.0
+BATTERY_LOW_MARGIN_PCT = 5.0
 
 
 class ChangeMission(Leaf):
@@ -34,7 +39,9 @@ class ChangeMission(Leaf):
 
     - add PoIs, skip a PoI: the PoIs not yet reached (less the one skipped) and the new ones are planned again
       from where the vehicle is (the route's own parameters, its fence zones, ending as the mission ends), the
-      rest of the flight held to the charge left less the reserve (refused with the numbers, and nothing sent),
+      rest of the flight held to the charge left less the reserve (refused with the numbers, and nothing sent):
+      at the rate the pack has drained in this flight where that is faster than the planned endurance, and
+      ending 5 % above ``battery_low_pct`` (BatteryLow would otherwise call it home at the end),
       then uploaded in the air and read back (the same policy as UploadMission), and the vehicle sent on to the
       new plan's first waypoint with MISSION_SET_CURRENT until MISSION_CURRENT shows it: ArduPilot flies its
       current item to its end whatever the new numbering, so the current item is always set. Never a re-arm,
@@ -67,6 +74,8 @@ class ChangeMission(Leaf):
         Port("replan", str, "on_new_poi", "on_new_poi: add and skip plan the rest again; off: refused",
              choices=("on_new_poi", "off")),
         Port("max_added_pois", int, 20, "PoIs that may be added in one flight", minimum=0),
+        Port("battery_low_pct", float, 25.0, "BatteryLow's threshold: the rest of the flight must end 5 % above it",
+             minimum=0.0, maximum=100.0),
         Port("verify", bool, True, "read each new mission back and compare"),
         *TIMEOUT_PORTS,
     )
@@ -84,6 +93,7 @@ class ChangeMission(Leaf):
         self._old_current: int | None = None
         self._started = self.now
         self._first = self.now
+        self._charge_at_first = self.telemetry.battery_remaining_pct
         if not self.bb.exists("changes") and self.bb.exists("route"):
             ctx = self.bb.mission
             self.bb.changes = initial(self.bb.plan, self.bb.pois, self.bb.route, ctx.poi_numbers)
@@ -150,6 +160,7 @@ class ChangeMission(Leaf):
             return
         ctx: MissionContext = self.bb.mission
         route: RoutePlan = self.bb.route
+        params = self._flown_parameters(route.parameters)
         try:
             self._new = replan(
                 self.bb.changes, self.bb.plan, self.bb.progress if self.bb.exists("progress") else None,
@@ -158,11 +169,26 @@ class ChangeMission(Leaf):
                 charge_pct=t.battery_remaining_pct, zones=ctx.geofence.shapes,
                 landings=[(r.lat, r.lon) for r in ctx.geofence.rally], max_added=self.p.max_added_pois,
                 why=f"request {req.id}: {req.describe()}", at_s=self.now - self._first,
-                route_parameters=route.parameters)
+                route_parameters=params)
         except ValueError as exc:
             self._answer(False, str(exc))
             return
         self._start_upload(list(self._new.plan.items))
+
+    def _flown_parameters(self, planned: RouteParameters | None) -> RouteParameters | None:
+        """The route's parameters as this flight has shown them: the endurance the pack has given so far where
+        it is shorter than the planned one (after OBSERVED_AFTER_S and OBSERVED_MIN_PCT used), and a reserve
+        that ends the flight BATTERY_LOW_MARGIN_PCT above BatteryLow's threshold, so that a change that fits
+        never sends the vehicle home on a low battery at the end."""
+        if planned is None:
+            return None
+        flown_s = self.now - self._first
+        used = (self._charge_at_first or 0.0) - (self.telemetry.battery_remaining_pct or 0.0)
+        endurance_min = planned.endurance_min
+        if flown_s >= OBSERVED_AFTER_S and used >= OBSERVED_MIN_PCT:
+            endurance_min = min(endurance_min, flown_s * 100.0 / used / 60.0)
+        reserve = max(planned.battery_reserve_pct, self.p.battery_low_pct + BATTERY_LOW_MARGIN_PCT)
+        return dataclasses.replace(planned, endurance_min=endurance_min, battery_reserve_pct=reserve)
 
     def _takeoff_point(self) -> tuple[float, float] | None:
         """Where the plan took off, for a home the autopilot has not said again yet (ArduPilot resets it at arming)."""

@@ -31,7 +31,7 @@ def _client(url: str, stop: threading.Event) -> None:
     import aiohttp
 
     async def run() -> None:
-        async with aiohttp.ClientSession() as session:
+        async with aiohttp.ClientSession() as session:  # until stop, or the API goes with its flight
             async with session.ws_connect(f"{url}/api/v1/stream") as ws:
                 while not stop.is_set():
                     try:
@@ -41,7 +41,10 @@ def _client(url: str, stop: threading.Event) -> None:
                     async with session.get(f"{url}/api/v1/state") as r:
                         await r.read()
                     await asyncio.sleep(0.25)
-    asyncio.run(run())
+    try:
+        asyncio.run(run())
+    except (aiohttp.ClientError, asyncio.TimeoutError, ConnectionError):
+        pass
 
 
 def _flight(speedup: float, api: bool) -> tuple[float, float, dict[str, float]]:

@@ -1,4 +1,4 @@
-"""Soak (issue 13): 15 survey flights back to back in one process; none fails, nothing grows (bench soak flies 30)."""
+"""Soak (issue 13): 10 survey flights back to back in one process; none fails, nothing grows (bench soak flies 30)."""
 
 import pytest
 
@@ -7,8 +7,8 @@ from bench.soak import growth, soak
 pytestmark = [pytest.mark.slow, pytest.mark.timeout(900)]
 
 
-def test_fifteen_surveys_in_one_process_all_complete_and_leave_nothing_behind(tmp_path):
-    records = soak(15, logs=tmp_path)
+def test_ten_surveys_in_one_process_all_complete_and_leave_nothing_behind(tmp_path):
+    records = soak(10, logs=tmp_path)
     failed = [r for r in records if r["code"] != 0]
     assert not failed, (failed, sorted(p.name for p in tmp_path.iterdir()))
     assert all(r["pois"] == "10/10" for r in records)

@@ -97,6 +97,7 @@ root:
                   - ChangeMission:
                       replan: $replan
                       max_added_pois: $max_added_pois
+                      battery_low_pct: $battery_low_pct
                       verify: $verify_upload
                       timeout_s: $upload_timeout_s
                       item_timeout_s: $upload_item_timeout_s

@@ -211,9 +211,9 @@ class TelemetryStore:
             # PX4 sends each reached seq about 10 times, ~1 s apart (../shared/px4-sitl/README.md): those of the
             # mission replaced are not the new one's. A new item of the same seq reached in that time is
             # counted when MISSION_CURRENT goes past it.
-            self._stale = set(self._reached_set) | self._stale if self._clock() < self._stale_until \
-                else set(self._reached_set)
-            self._stale_until = self._clock() + STALE_REACHED_S
+            if self._values.get("mav_autopilot") == mavlink.MAV_AUTOPILOT_PX4 and self._reached:
+                self._stale = {self._reached[-1]}  # the one it resends (ArduPilot sends each once)
+                self._stale_until = self._clock() + STALE_REACHED_S
             self._reached.clear()
             self._reached_set.clear()
             self._values.pop("mission_current_seq", None)

@@ -84,7 +84,7 @@ def test_an_add_that_the_charge_left_cannot_fly_is_refused_with_the_numbers_and_
     board.tick(leaf)
     assert req.verdict is Verdict.REFUSED
     assert req.reason.startswith("not enough battery: the rest of the route would need about") and \
-        "30 % left less the 20 % reserve is 10 %" in req.reason, req.reason
+        "30 % left less the 30 % reserve is 0 %" in req.reason, req.reason  # 5 % above BatteryLow's 25
     assert [s for s in board.vehicle.sent if s[0] != "parameter"] == []
     assert board.get("mission_changes").history == ()
 

@@ -119,7 +119,14 @@ def test_set_mode_message_is_acked_as_command_11(make_sim, gcs_for):
 
 def test_unsupported_commands(make_sim, gcs_for):
     g = gcs_for(make_sim())
-    assert g.command(M.MAV_CMD_DO_SET_SERVO, 9, 1500) == M.MAV_RESULT_UNSUPPORTED
+    assert g.command(M.MAV_CMD_DO_SET_RELAY, 0, 1) == M.MAV_RESULT_UNSUPPORTED
+
+
+def test_a_servo_no_motor_uses_moves_and_a_gripper_not_enabled_fails_as_on_arducopter(make_sim, gcs_for):
+    g = gcs_for(make_sim(params={"GRIP_ENABLE": 0}))
+    assert g.command(M.MAV_CMD_DO_SET_SERVO, 9, 1500) == M.MAV_RESULT_ACCEPTED
+    assert g.command(M.MAV_CMD_DO_SET_SERVO, 2, 1500) == M.MAV_RESULT_FAILED  # a quad's motor
+    assert g.command(M.MAV_CMD_DO_GRIPPER, 1, 0) == M.MAV_RESULT_FAILED
 
 
 def test_streams_flow_only_when_asked(make_sim, gcs_for):

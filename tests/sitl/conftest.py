@@ -118,7 +118,7 @@ class Sitl:
 
     kind = "arducopter"
 
-    def __init__(self, workdir: Path, home=HOME, speedup=SPEEDUP):
+    def __init__(self, workdir: Path, home=HOME, speedup=SPEEDUP, params: dict | None = None):
         self.base = _free_base_port()
         self.url = f"tcp:127.0.0.1:{self.base}"           # SERIAL0: the executive's
         self.gcs_url = f"tcp:127.0.0.1:{self.base + 2}"   # SERIAL1: a ground station's
@@ -127,9 +127,14 @@ class Sitl:
         self.home = home
         self.log_path = workdir / "arducopter.log"
         self._log = open(self.log_path, "w")
+        defaults = str(SITL_DIR / "copter.parm")
+        if params:  # a second defaults file, read after ArduPilot's own (SITL takes a comma-separated list)
+            extra = workdir / "test.parm"
+            extra.write_text("".join(f"{name} {value}\n" for name, value in params.items()))
+            defaults += f",{extra}"
         self.proc = subprocess.Popen(
             [str(ARDUCOPTER), "--model", "+", "--speedup", str(speedup), "--base-port", str(self.base),
-             "-I", "0", "--defaults", str(SITL_DIR / "copter.parm"), "-w",
+             "-I", "0", "--defaults", defaults, "-w",
              "--home", ",".join(str(v) for v in (*home, 0)), "--disable-fgview"],
             cwd=workdir, stdout=self._log, stderr=subprocess.STDOUT, start_new_session=True)
         _wait_started(self.proc, self.log_path, "Waiting for connection", 20, "ArduCopter SITL")

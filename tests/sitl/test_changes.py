@@ -26,8 +26,11 @@ ARM, START = 400, 300
 def autopilot(request, tmp_path):
     # PX4 SITL's battery falls to SIM_BAT_MIN_PCT (50 %) within its first minute armed: less the 20 % reserve,
     # the rest of the survey and the added PoIs would not fit, and every add would be refused (rightly).
-    yield from _running(Sitl(tmp_path) if request.param == "arducopter" else Px4(tmp_path,
-                                                                                params={"SIM_BAT_MIN_PCT": 90}))
+    # ArduCopter SITL's pack lasts about 10 simulated minutes: the survey leaves it near BatteryLow's 25 %, and
+    # the executive rightly refuses what would not fit. A pack three times as large, as BATT_CAPACITY tells its
+    # monitor, leaves room for the PoIs this test adds.
+    yield from _running(Sitl(tmp_path, params={"BATT_CAPACITY": 10000}) if request.param == "arducopter"
+                        else Px4(tmp_path, params={"SIM_BAT_MIN_PCT": 90}))
 
 
 def _east(metres: float, north: float = 0.0) -> tuple[float, float]:
@@ -66,7 +69,10 @@ def test_pois_added_in_flight_are_flown_with_the_survey_once_each(autopilot, tmp
     assert code == 0 and summary["result"] == "completed", (summary, flight.stderr()[-4000:])
     assert summary["pois_done"] == list(range(1, 13)) and summary["pois_total"] == 13
     assert summary["changes"]["added"] == [11, 12, 13] and summary["changes"]["skipped"] == [13]
-    assert summary["landed_at"] == "home" and summary["pois_unconfirmed"] == [], summary
+    assert summary["landed_at"] == "home", summary
+    # PX4 sends each reached seq about ten times: one the new mission reaches with the seq the old one's last
+    # reached had, within those seconds, counts when MISSION_CURRENT goes past it (unconfirmed, never lost).
+    assert set(summary["pois_unconfirmed"]) <= (set(summary["pois_done"]) if autopilot.kind == "px4" else set())
     assert "read-back" not in flight.stderr() and "EMERGENCY" not in flight.stderr()
     # The autopilot enforces the mission's fence itself: its parameters written (only those not right already,
     # each confirmed by its PARAM_VALUE), the empty fence and rally lists found on board.
