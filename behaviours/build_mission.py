@@ -10,6 +10,7 @@ from executive.mission.files import MissionDocument
 from executive.mission.route.solver import RoutePlan
 from executive.mission.types import MissionPlan, Poi
 from executive.schema.ports import Port, reads, writes
+from executive.tree.blackboard import MissionContext
 from executive.tree.registry import LeafRole
 
 log = logging.getLogger("bt_exec.behaviours")
@@ -34,7 +35,8 @@ class BuildMission(Leaf):
 
     Reads ``telemetry`` (home or current position), ``pois``, ``file_mission``
     (optional), ``in_flight_at_start`` (optional: in the air, the take-off is put at home), ``route``
-    (optional). Writes
+    (optional), ``mission`` (optional: restarted in the air after a change in flight, the plan is the one that
+    change left, from the killed run's flight log). Writes
     ``mission_plan``. Acts through the vehicle interface only to learn which autopilot it is; it sends nothing.
 
     SUCCESS: the plan is on the blackboard. FAILURE: there are no PoIs (or no items).
@@ -46,6 +48,8 @@ class BuildMission(Leaf):
         reads("pois", "pois", of=list[Poi], doc="the PoIs, in flight order"),
         reads("file_mission", "file_mission", of=MissionDocument | None,
               doc="a mission file's own items, flown as they are", optional=True),
+        reads("mission", "mission", of=MissionContext, optional=True,
+              doc="in the air after a change in flight (a restart), its plan is the one on board"),
         reads("in_flight", "in_flight_at_start", of=bool,
               doc="already flying: the take-off is at home, not here", optional=True),
         reads("route", "route", of=RoutePlan, doc="the planned route, whose detours around fence zones are flown",
@@ -75,6 +79,13 @@ class BuildMission(Leaf):
                 return Status.FAILURE
             self.bb.plan = plan
             self.feedback_message = f"{len(plan.items)} items from {own.path}, as they are"
+            return Status.SUCCESS
+        ctx = self.optional("mission")
+        changed = getattr(ctx, "changed_in_flight", None)
+        if self.optional("in_flight") and changed is not None:
+            # Restarted in the air after the mission changed in flight: the mission on board is that one.
+            self.bb.plan = changed.plan
+            self.feedback_message = f"{len(changed.plan.items)} items, as the flight's last change left them"
             return Status.SUCCESS
         try:
             start = (t.lat_deg, t.lon_deg) if t.lat_deg is not None and t.lon_deg is not None else None

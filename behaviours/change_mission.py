@@ -94,8 +94,11 @@ class ChangeMission(Leaf):
         self._started = self.now
         self._first = self.now
         self._charge_at_first = self.telemetry.battery_remaining_pct
-        if not self.bb.exists("changes") and self.bb.exists("route"):
-            ctx = self.bb.mission
+        ctx = self.bb.mission
+        changed = ctx.changed_in_flight
+        if not self.bb.exists("changes") and changed is not None and self.bb.plan is changed.plan:
+            self.bb.changes, self.bb.route = changed.changes, changed.route  # attached after a restart
+        elif not self.bb.exists("changes") and self.bb.exists("route"):
             self.bb.changes = initial(self.bb.plan, self.bb.pois, self.bb.route, ctx.poi_numbers)
         self.feedback_message = "taking requests"
 

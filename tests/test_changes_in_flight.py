@@ -98,3 +98,36 @@ def test_an_abort_returns_home_and_the_run_says_who_aborted_it(make_sim, tmp_pat
     assert code == 1 and summary["result"] == "aborted", summary
     assert summary["reason"] == "aborted by request 1 (rtl) from 127.0.0.1"
     assert summary["pois_reached"] < 10 and summary["landed_at"] == "home"
+
+
+def test_killed_in_the_air_after_a_change_and_started_again_it_attaches_to_the_changed_mission(make_sim, tmp_path):
+    import json
+    import os
+    import signal
+    import subprocess
+    import sys
+    sim = make_sim(speedup=20)
+    flights = tmp_path / "flights"
+    flights.mkdir()
+    flight = ApiFlight(SURVEY, sim_url(sim), tmp_path, log=f"{flights}/")
+    flight.wait_for("past PoI 1", _flying)
+    answer = flight.api.add_poi(*_east(-150, 120), name="smoke")
+    assert answer.accepted, answer
+    flight.wait_for("past two PoIs of the changed mission", lambda s: (s["progress"]["pois_reached"] or 0) >= 3)
+    os.kill(flight.proc.pid, signal.SIGKILL)
+    flight.proc.wait(10)
+    killed = time.monotonic()
+    again = subprocess.run([sys.executable, "-m", "executive.cli", "run", str(SURVEY), "--connect", sim_url(sim),
+                            "--json", "--log", f"{flights}/"], cwd=ROOT, capture_output=True, text=True, timeout=150)
+    sim.stop()
+    summary = json.loads(again.stdout.strip().splitlines()[-1])
+    assert again.returncode == 0 and summary["result"] == "completed", (summary, again.stderr[-3000:])
+    assert "ended in the air after its mission changed" in again.stderr and "attached in flight" in again.stderr
+    assert summary["pois_done"] == list(range(1, 12)) and summary["changes"]["added"] == [11]
+    trace = read_trace(sim.trace_path)
+    after = commands(trace, after=killed)
+    assert not [r for r in after if r["fields"].get("command") in (400, 300)], after  # no arm, no start
+    uploads = [r for r in trace if r.get("dir") == "in" and r["type"] == "MISSION_COUNT" and r["wall"] > killed
+               and r["fields"].get("mission_type", 0) == 0]
+    assert uploads == []
+    assert from_home(events(trace, "landed")[-1]) < 3

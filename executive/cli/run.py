@@ -91,6 +91,15 @@ def run(args: argparse.Namespace) -> int:
         args.context = mission_context(mission, args.resume)
     except Problems as exc:
         return report_problems(exc)
+    if args.log and not args.resume and "{time}" not in args.log:
+        from dataclasses import replace
+
+        from executive.review.resume import read_changed
+        changed = read_changed(args.log, mission.name)
+        if changed is not None:
+            log.info("the last flight of %s (%s) ended in the air after its mission changed: in the air, the run "
+                     "attaches to that mission", mission.name, changed.log)
+            args.context = replace(args.context, changed_in_flight=changed)
     if args.context.document is not None and not args.context.document.pois and args.resume:
         ctx = args.context
         result = RunResult(Outcome.COMPLETED, f"every PoI was reached by the flight of {args.resume}: nothing "

@@ -9,6 +9,7 @@ PoI each waypoint of the plan now flying is, in flight order; ``done`` holds tho
 from __future__ import annotations
 
 import dataclasses
+import math
 from dataclasses import dataclass
 from typing import Any, Sequence
 
@@ -46,6 +47,10 @@ class MissionChanges:
         """Every PoI reached in this flight so far: under earlier plans, and under this one (its progress)."""
         now = {self.ids[k - 1] for k in (progress.reached if progress else ()) if 0 < k <= len(self.ids)}
         return set(self.done) | now
+
+    def reached_numbers(self, flight_numbers: Sequence[int]) -> set[int]:
+        """The PoIs reached: under earlier plans, and those of the plan flying at ``flight_numbers`` (1-based)."""
+        return set(self.done) | {self.ids[k - 1] for k in flight_numbers if 0 < k <= len(self.ids)}
 
     def summary(self) -> dict[str, Any]:
         return {"changes": len(self.history), "added": list(self.added), "skipped": list(self.skipped),
@@ -116,3 +121,42 @@ def replan(changes: MissionChanges, plan: MissionPlan, progress: Progress | None
                                  changes.skipped + ((skip,) if skip is not None else ()),
                                  changes.history + (record,), tuple(ordered))
     return Replanned(new_plan, route, new_changes, first)
+
+
+@dataclass(frozen=True)
+class ChangedFlight:
+    """A flight's mission as its last change left it, read back from its flight log (a restart in the air)."""
+
+    plan: MissionPlan
+    changes: MissionChanges
+    route: RoutePlan
+    log: str = ""
+
+
+def _tuples(value: Any) -> Any:
+    return tuple(_tuples(v) for v in value) if isinstance(value, list) else value
+
+
+def changed_from_log(plan: dict[str, Any], changes: dict[str, Any], route: dict[str, Any],
+                     log: str = "") -> ChangedFlight:
+    """The flight log's JSON of ``mission_plan``, ``mission_changes`` and ``route`` (executive.tree.flight_log's
+    jsonable) as the values again; KeyError or TypeError for a log that does not hold them whole."""
+    from executive.mavlink.mission_items import MissionItem
+    built = plan.get("built_with")
+    # The log writes a NaN (PX4's "keep the yaw") as null.
+    fields: list[dict[str, Any]] = [{k: (math.nan if v is None else v) for k, v in it.items()} for it in plan["items"]]
+    items = tuple(MissionItem(**f) for f in fields)
+    new_plan = MissionPlan(items, tuple(plan["poi_seqs"]),
+                           int(plan["end_seq"]), bool(plan["home_slot"]), bool(plan.get("lands", True)),
+                           tuple(plan.get("detour_seqs") or ()), BuildParameters(**built) if built else None)
+    history = tuple(ChangeRecord(**h) for h in changes.get("history") or ())
+    record = MissionChanges(tuple(changes["ids"]), tuple(changes.get("done") or ()), tuple(changes.get("added") or ()),
+                            tuple(changes.get("skipped") or ()), history,
+                            tuple(Poi(**{k: v for k, v in p.items() if k != "where"}, where="flight log")
+                                  for p in changes.get("pois") or ()))
+    params = route.get("parameters")
+    new_route = RoutePlan(tuple(route["order"]), float(route["length_m"]), bool(route["closed"]), str(route["method"]),
+                          float(route.get("flight_time_s") or 0.0), route.get("battery_needed_pct"),
+                          _tuples(route.get("detours") or []), route.get("farthest_return_m"),
+                          RouteParameters(**params) if params else None)
+    return ChangedFlight(new_plan, record, new_route, log)

@@ -57,3 +57,38 @@ def _from_ticks(records: list[dict[str, Any]], header: dict[str, Any]) -> tuple[
     order = list(route["order"]) if route and route.get("order") else None
     done |= numbers_in_file([int(n) for n in progress.get("reached") or ()], order, header.get("poi_numbers"))
     return tuple(sorted(done))
+
+
+def read_changed(folder: Path | str, mission: str) -> Any:
+    """The newest flight log in ``folder`` of ``mission`` that ended without its summary (killed, a power cut in
+    the air) after its mission changed in flight: its last plan, changes (PoIs reached in it counted done) and
+    route (executive.mission.changes.ChangedFlight); None when there is none."""
+    from executive.mission.changes import changed_from_log
+    from executive.review.replay import ReplayError, records
+    folder = Path(folder)
+    if not folder.is_dir():
+        return None
+    for path in sorted(folder.glob("*.jsonl"), key=lambda p: p.stat().st_mtime, reverse=True)[:5]:
+        try:
+            lines = [record for _, record in records(path)]
+        except (ReplayError, OSError):
+            continue
+        header = next((r["header"] for r in lines if isinstance(r.get("header"), dict)), None)
+        if header is None or header.get("mission") != mission:
+            continue
+        if any(isinstance(r.get("summary"), dict) for r in lines):
+            return None  # the newest flight of this mission ended as it should: nothing to attach to
+        board: dict[str, Any] = {}
+        for r in lines:
+            board.update({k: v for k, v in (r.get("blackboard") or {}).items() if v is not None})
+        changes = board.get("mission_changes")
+        if not changes or not changes.get("history"):
+            return None
+        try:
+            flight = changed_from_log(board["mission_plan"], changes, board["route"], str(path))
+        except (KeyError, TypeError, ValueError):
+            return None
+        reached = set(flight.changes.reached_numbers((board.get("progress") or {}).get("reached") or ()))
+        from dataclasses import replace
+        return replace(flight, changes=replace(flight.changes, done=tuple(sorted(reached))))
+    return None

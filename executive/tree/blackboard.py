@@ -63,6 +63,9 @@ class MissionContext:
     pois_digest: str | None = None  # of the file's PoIs (executive.mission.types.poi_digest): what a resume checks
     geofence: Geofence = field(default_factory=Geofence)  # one fence for the guard and the autopilot
     autopilot_fence: AutopilotFence = AutopilotFence.ENABLE
+    # The mission as its last change in flight left it, from the flight log of a run killed in the air
+    # (executive.mission.changes.ChangedFlight): a restart in the air attaches to it.
+    changed_in_flight: Any = None
 
 
 # On the blackboard before the first tick, written by the runner.
