@@ -162,7 +162,7 @@ def api_problem(args: argparse.Namespace) -> str | None:
     from importlib.util import find_spec
     if find_spec("aiohttp") is None:
         return "--api: the onboard API is served with aiohttp, not installed: .venv/bin/pip install -e '.[api]'"
-    from executive.api.server import Bind, read_token
+    from executive.api.fields import Bind, read_token
     try:
         args.api_bind = Bind.parse(args.api)
     except ValueError as exc:

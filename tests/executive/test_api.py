@@ -18,7 +18,8 @@ from hypothesis import strategies as st
 pytest.importorskip("aiohttp")
 
 from executive.api.client import ApiClient, ApiError  # noqa: E402
-from executive.api.server import ApiServer, Bind, read_token  # noqa: E402
+from executive.api.fields import Bind, read_token  # noqa: E402
+from executive.api.server import ApiServer  # noqa: E402
 from executive.api.state import FlightState  # noqa: E402
 from executive.schema.ports import Port  # noqa: E402
 from executive.tree.requests import RequestInbox, RequestKind  # noqa: E402

@@ -1,0 +1,109 @@
+"""What the onboard API takes from outside, checked: where it listens, its token, a client's rate, and the fields of
+a request (a PoI, a number in range), each refusal naming the field (a 400)."""
+
+from __future__ import annotations
+
+import ipaddress
+import math
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from executive.mission.types import Poi, check_poi_position
+
+
+class BadField(ValueError):
+    def __init__(self, field: str, message: str) -> None:
+        super().__init__(f"{field}: {message}")
+        self.field = field
+
+
+@dataclass
+class Bind:
+    """Where the API listens: ``host:port`` (port 0: any free one) or ``unix:/path``."""
+
+    host: str | None = None
+    port: int = 0
+    unix: str | None = None
+
+    @classmethod
+    def parse(cls, text: str) -> "Bind":
+        if text.startswith("unix:"):
+            path = text.removeprefix("unix:")
+            if not path:
+                raise ValueError("unix: needs a socket path, e.g. unix:/run/bt-exec/api.sock")
+            return cls(unix=path)
+        host, sep, port = text.rpartition(":")
+        if not sep or not port.isdigit() or not 0 <= int(port) <= 65535:
+            raise ValueError(f"expected HOST:PORT (e.g. 127.0.0.1:8470) or unix:PATH, not {text!r}")
+        return cls(host=host.strip("[]") or "127.0.0.1", port=int(port))
+
+    @property
+    def loopback(self) -> bool:
+        if self.unix is not None:
+            return True
+        if self.host == "localhost":
+            return True
+        try:
+            return ipaddress.ip_address(self.host or "").is_loopback
+        except ValueError:
+            return False
+
+
+def read_token(path: str | Path) -> str:
+    """The API token from its file (as the signing key is kept): one line, at least 16 characters."""
+    text = Path(path).read_text().strip()
+    if len(text) < 16 or any(c.isspace() for c in text):
+        raise ValueError(f"{path}: the API token must be one word of at least 16 characters")
+    return text
+
+
+class Bucket:
+    """A token bucket: ``rate`` a second, up to ``burst`` at once."""
+
+    def __init__(self, rate: float, burst: float) -> None:
+        self.rate, self.burst, self.tokens, self.at = rate, burst, burst, time.monotonic()
+
+    def take(self) -> bool:
+        now = time.monotonic()
+        self.tokens = min(self.burst, self.tokens + (now - self.at) * self.rate)
+        self.at = now
+        if self.tokens < 1.0:
+            return False
+        self.tokens -= 1.0
+        return True
+
+
+def number(body: dict[str, Any], field: str, where: str, lo: float, hi: float, required: bool = False) -> Any:
+    if field not in body or body[field] is None:
+        if required:
+            raise BadField(f"{where}{field}", "required")
+        return None
+    v = body[field]
+    if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or not lo <= v <= hi:
+        raise BadField(f"{where}{field}", f"must be a number from {lo:g} to {hi:g}, not {v!r}")
+    return float(v)
+
+
+def parse_poi(body: Any, where: str = "") -> Poi:
+    """A PoI from a request's JSON: lat, lon (required), alt, hold_s, photo, name."""
+    if not isinstance(body, dict):
+        raise BadField(where.rstrip(".") or "body", "must be an object {lat, lon, alt, hold_s, photo, name}")
+    unknown = set(body) - {"lat", "lon", "alt", "hold_s", "photo", "name"}
+    if unknown:
+        raise BadField(f"{where}{sorted(unknown)[0]}", "unknown field (a PoI has lat, lon, alt, hold_s, photo, name)")
+    lat = number(body, "lat", where, -90, 90, required=True)
+    lon = number(body, "lon", where, -180, 180, required=True)
+    problem = check_poi_position(lat, lon)
+    if problem:
+        raise BadField(f"{where}lat", problem)
+    alt = number(body, "alt", where, 1, 10000)
+    hold = number(body, "hold_s", where, 0, 3600)
+    photo = body.get("photo")
+    if photo is not None and not isinstance(photo, bool):
+        raise BadField(f"{where}photo", f"must be true or false, not {photo!r}")
+    name = body.get("name")
+    if name is not None and (not isinstance(name, str) or len(name) > 64):
+        raise BadField(f"{where}name", "must be a string of at most 64 characters")
+    return Poi(lat, lon, photo=photo, alt=alt, hold_s=hold, name=name, where="api")
