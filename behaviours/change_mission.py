@@ -174,6 +174,8 @@ class ChangeMission(Leaf):
                 why=f"request {req.id}: {req.describe()}", at_s=self.now - self._first,
                 route_parameters=params)
         except ValueError as exc:
+            if req.pois:  # kept, as not flown: the summary and the API list them
+                self.bb.changes = dataclasses.replace(self.bb.changes, refused=self.bb.changes.refused + req.pois)
             self._answer(False, str(exc))
             return
         self._start_upload(list(self._new.plan.items))

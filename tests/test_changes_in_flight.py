@@ -63,6 +63,7 @@ def test_pois_added_pause_resume_skip_and_a_refused_add_fly_every_poi_once(make_
     assert code == 0 and summary["result"] == "completed", (summary, flight.stderr()[-3000:])
     assert summary["pois_done"] == list(range(1, 13)) and summary["pois_reached"] == 12
     assert summary["pois_total"] == 13 and summary["changes"]["skipped"] == [13]
+    assert summary["changes"]["refused"] == [{"lat": _east(5000)[0], "lon": _east(5000)[1], "name": "too far"}]
     assert [h["why"].split(": ", 1)[1] for h in summary["changes"]["history"]] == [
         "add 2 PoIs", "add 1 PoI", "skip PoI 13"]
     trace = read_trace(sim.trace_path)

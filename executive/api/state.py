@@ -132,6 +132,7 @@ def _progress(outputs: dict[str, Any]) -> dict[str, Any]:
         out.update(pois_total=len(set(changes.ids) | set(changes.done)) + len(changes.skipped),
                    pois_reached=len(reached), reached=sorted(reached), next=left[0] if left else None,
                    order=list(changes.ids), added=list(changes.added), skipped=list(changes.skipped),
+                   refused=len(changes.refused),
                    changes=len(changes.history), history=jsonable(changes.summary()["history"]))
     elif progress is not None:
         left = [n for n in range(1, progress.pois_total + 1) if n not in progress.reached]

@@ -42,6 +42,7 @@ class MissionChanges:
     skipped: tuple[int, ...] = ()
     history: tuple[ChangeRecord, ...] = ()
     pois: tuple[Poi, ...] = ()  # the PoIs of the plan flying, in flight order (those of ids)
+    refused: tuple[Poi, ...] = ()  # PoIs asked for and refused (the charge left, the limit): never flown
 
     def reached(self, progress: Progress | None) -> set[int]:
         """Every PoI reached in this flight so far: under earlier plans, and under this one (its progress)."""
@@ -54,7 +55,8 @@ class MissionChanges:
 
     def summary(self) -> dict[str, Any]:
         return {"changes": len(self.history), "added": list(self.added), "skipped": list(self.skipped),
-                "flying": list(self.ids), "history": [dataclasses.asdict(r) for r in self.history]}
+                "flying": list(self.ids), "history": [dataclasses.asdict(r) for r in self.history],
+                "refused": [{"lat": p.lat, "lon": p.lon, "name": p.name} for p in self.refused]}
 
 
 def initial(plan: MissionPlan, pois: Sequence[Poi], route: RoutePlan | None,
@@ -119,7 +121,7 @@ def replan(changes: MissionChanges, plan: MissionPlan, progress: Progress | None
     record = ChangeRecord(round(at_s, 3), why, len(plan.items), len(new_plan.items), len(ids), first)
     new_changes = MissionChanges(ids, tuple(sorted(reached)), changes.added + tuple(new_ids),
                                  changes.skipped + ((skip,) if skip is not None else ()),
-                                 changes.history + (record,), tuple(ordered))
+                                 changes.history + (record,), tuple(ordered), changes.refused)
     return Replanned(new_plan, route, new_changes, first)
 
 
@@ -153,7 +155,9 @@ def changed_from_log(plan: dict[str, Any], changes: dict[str, Any], route: dict[
     record = MissionChanges(tuple(changes["ids"]), tuple(changes.get("done") or ()), tuple(changes.get("added") or ()),
                             tuple(changes.get("skipped") or ()), history,
                             tuple(Poi(**{k: v for k, v in p.items() if k != "where"}, where="flight log")
-                                  for p in changes.get("pois") or ()))
+                                  for p in changes.get("pois") or ()),
+                            tuple(Poi(**{k: v for k, v in p.items() if k != "where"}, where="flight log")
+                                  for p in changes.get("refused") or ()))
     params = route.get("parameters")
     new_route = RoutePlan(tuple(route["order"]), float(route["length_m"]), bool(route["closed"]), str(route["method"]),
                           float(route.get("flight_time_s") or 0.0), route.get("battery_needed_pct"),

@@ -338,7 +338,8 @@ class Runner:
                       bad_frames=tally.bad_frames if tally is not None else snapshot.bad_frames,
                       signing=tally.signing if tally is not None else None, tick_ms=self._tick_cost(),
                       fence=self._fence_summary(), landed_at=landed_at(snapshot, self._mission.geofence),
-                      changes=changes.summary() if changes is not None and changes.history else None)
+                      changes=changes.summary() if changes is not None and (changes.history or changes.refused)
+                      else None)
         Status = py_trees.common.Status
         if fired:
             # The branch in charge at the end: the one with the highest priority (tree order).

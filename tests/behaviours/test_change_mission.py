@@ -86,7 +86,8 @@ def test_an_add_that_the_charge_left_cannot_fly_is_refused_with_the_numbers_and_
     assert req.reason.startswith("not enough battery: the rest of the route would need about") and \
         "30 % left less the 30 % reserve is 0 %" in req.reason, req.reason  # 5 % above BatteryLow's 25
     assert [s for s in board.vehicle.sent if s[0] != "parameter"] == []
-    assert board.get("mission_changes").history == ()
+    changes = board.get("mission_changes")
+    assert changes.history == () and [p.lon for p in changes.refused] == [_east(4000)[1]]  # kept, not flown
 
 
 def test_a_skip_names_what_it_cannot_skip():
