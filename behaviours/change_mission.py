@@ -80,6 +80,11 @@ class ChangeMission(Leaf):
         *TIMEOUT_PORTS,
     )
 
+    def setup(self, **kwargs: Any) -> None:
+        super().setup(**kwargs)
+        self._first: float | None = None
+        self._charge_at_first: float | None = None
+
     def initialise(self) -> None:
         self._request: ChangeRequest | None = None
         self._mode: str | None = None
@@ -92,8 +97,8 @@ class ChangeMission(Leaf):
         self._failed_change = ""
         self._old_current: int | None = None
         self._started = self.now
-        self._first = self.now
-        self._charge_at_first = self.telemetry.battery_remaining_pct
+        if self._first is None:  # the first time the mission flies; a link outage re-enters it later
+            self._first, self._charge_at_first = self.now, self.telemetry.battery_remaining_pct
         ctx = self.bb.mission
         changed = ctx.changed_in_flight
         if not self.bb.exists("changes") and changed is not None and self.bb.plan is changed.plan:
@@ -171,7 +176,7 @@ class ChangeMission(Leaf):
                 position=(t.lat_deg, t.lon_deg), home=home, autopilot=self.vehicle.autopilot,
                 charge_pct=t.battery_remaining_pct, zones=ctx.geofence.shapes,
                 landings=[(r.lat, r.lon) for r in ctx.geofence.rally], max_added=self.p.max_added_pois,
-                why=f"request {req.id}: {req.describe()}", at_s=self.now - self._first,
+                why=f"request {req.id}: {req.describe()}", at_s=self.now - (self._first or self.now),
                 route_parameters=params)
         except ValueError as exc:
             if req.pois:  # kept, as not flown: the summary and the API list them
@@ -187,7 +192,7 @@ class ChangeMission(Leaf):
         never sends the vehicle home on a low battery at the end."""
         if planned is None:
             return None
-        flown_s = self.now - self._first
+        flown_s = self.now - (self._first or self.now)
         used = (self._charge_at_first or 0.0) - (self.telemetry.battery_remaining_pct or 0.0)
         endurance_min = planned.endurance_min
         if flown_s >= OBSERVED_AFTER_S and used >= OBSERVED_MIN_PCT:
