@@ -17,7 +17,7 @@ from typing import Any
 import py_trees
 
 from executive.mavlink.telemetry import Snapshot
-from executive.tree.flight_log import EVENT_LOGGERS, jsonable, tree_nodes
+from executive.tree.flight_log import EVENT_LOGGERS, EventHandler, jsonable, tree_nodes
 
 EVENTS_KEPT = 500
 
@@ -38,7 +38,7 @@ class FlightState:
         self.events: deque[dict[str, Any]] = deque(maxlen=EVENTS_KEPT)
         self.event_count = 0
         self.listeners: list[Any] = []  # callables (no arguments), called after a change, from the tick's thread
-        self._handler = _Events(self)
+        self._handler = EventHandler(self)
         self.read_key: Any = None  # blackboard.read, for the inputs' values
 
     def attach_logs(self) -> None:
@@ -139,12 +139,3 @@ def _progress(outputs: dict[str, Any]) -> dict[str, Any]:
         out.update(pois_total=progress.pois_total, pois_reached=progress.pois_reached,
                    reached=list(progress.reached), next=left[0] if left else None)
     return out
-
-
-class _Events(logging.Handler):
-    def __init__(self, state: FlightState) -> None:
-        super().__init__(logging.INFO)
-        self._state = state
-
-    def emit(self, record: logging.LogRecord) -> None:
-        self._state.event(record)

@@ -71,7 +71,7 @@ class JsonLinesLog:
         self._stream = stream
         self._events: list[dict[str, Any]] = []
         self._lock = threading.Lock()
-        self.handler = _EventHandler(self)
+        self.handler = EventHandler(self)
         for name in EVENT_LOGGERS:
             logging.getLogger(name).addHandler(self.handler)
 
@@ -95,13 +95,16 @@ class JsonLinesLog:
         self._stream.close()
 
 
-class _EventHandler(logging.Handler):
-    def __init__(self, log: JsonLinesLog) -> None:
+class EventHandler(logging.Handler):
+    """The events' loggers (EVENT_LOGGERS) at INFO and above, handed to ``to.event(record)``: the flight log's, and
+    the onboard API's stream."""
+
+    def __init__(self, to: Any) -> None:
         super().__init__(logging.INFO)
-        self._log = log
+        self._to = to
 
     def emit(self, record: logging.LogRecord) -> None:
-        self._log.event(record)
+        self._to.event(record)
 
 
 def tree_nodes(root: py_trees.behaviour.Behaviour) -> list[dict[str, Any]]:
