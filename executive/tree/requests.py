@@ -30,7 +30,7 @@ log = logging.getLogger("bt_exec.changes")
 MAX_PENDING = 16  # requests waiting for the tree at once; more are refused (a client that floods)
 
 
-class RequestKind(str, enum.Enum):
+class RequestKind(enum.StrEnum):
     ADD_POIS = "add_pois"
     SKIP = "skip"
     PAUSE = "pause"
@@ -38,17 +38,11 @@ class RequestKind(str, enum.Enum):
     ABORT = "abort"
     SET_INPUT = "set_input"
 
-    def __str__(self) -> str:
-        return self.value
 
-
-class Verdict(str, enum.Enum):
+class Verdict(enum.StrEnum):
     PENDING = "pending"
     ACCEPTED = "accepted"
     REFUSED = "refused"
-
-    def __str__(self) -> str:
-        return self.value
 
 
 @dataclass(eq=False)
