@@ -11,6 +11,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 from enum import StrEnum
+from typing import Any
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
@@ -141,6 +142,14 @@ class Geofence:
     def landing_places(self, home: tuple[float, float]) -> list[tuple[float, float]]:
         """Where the autopilot's RTL may end: home and every rally point."""
         return [home, *((p.lat, p.lon) for p in self.rally)]
+
+    def as_json(self) -> dict[str, Any]:
+        """The shapes and rally points to draw (the live view's map, the flight log's header)."""
+        return {"shapes": [{"kind": s.kind, "inclusion": s.inclusion, "label": s.label,
+                            "vertices": [list(v) for v in s.vertices], "center": list(s.center) if s.center else None,
+                            "radius_m": s.radius_m, "around_home": s.around_home} for s in self.shapes],
+                "max_distance_m": self.max_distance_m, "max_altitude_m": self.max_altitude_m,
+                "rally": [[p.lat, p.lon, p.alt_m] for p in self.rally]}
 
     def summary(self) -> dict[str, object]:
         return {"shapes": [s.label for s in self.shapes], "max_distance_m": self.max_distance_m,

@@ -13,7 +13,7 @@ parameters its tree or mission set.
 from __future__ import annotations
 
 import shutil
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -25,6 +25,10 @@ SHAPES = {"sequence": ("box", "orange"), "guard": ("box", "orange"), "selector":
           "parallel": ("parallelogram", "gold")}
 DECORATOR = ("ellipse", "ghostwhite")
 LEAF = ("ellipse", "gray")
+# py_trees classes drawn as py_trees draws them, for a tree known only by its built nodes (a flight log's header).
+CLASS_SHAPES = {"Sequence": ("box", "orange"), "Selector": ("octagon", "cyan"),
+                "Parallel": ("parallelogram", "gold")}
+DECORATORS = {"OneShot", "Timeout", "Retry", "Inverter", "Repeat", "FailureIsSuccess", "SuccessIsFailure"}
 STATUS_COLOURS = {"SUCCESS": "green3", "FAILURE": "red", "RUNNING": "dodgerblue", "INVALID": "gray90"}
 UNITS = (("_pct", " %"), ("_mps", " m/s"), ("_min", " min"), ("_hz", " Hz"), ("_s", " s"), ("_m", " m"),
          ("_v", " V"))
@@ -91,6 +95,20 @@ def statuses_at(log_path: Path, tick: int | None = None) -> tuple[dict[str, str]
 @dataclass
 class Diagram:
     source: str  # the dot text
+    # Each node's name (as the built tree and the flight log name it) -> its SVG element's id; an edge's SVG id
+    # is "PARENT-CHILD" of those ids. The live view colours the drawing by these.
+    ids: dict[str, str] = field(default_factory=dict)
+
+    def svg(self) -> str:
+        """The drawing as SVG text (from its ``<svg`` element on). Raises RenderError without ``dot``."""
+        if shutil.which("dot") is None:
+            raise RenderError(f"no `dot` program; {INSTALL_HINT}")
+        import graphviz
+        try:
+            text: str = graphviz.Source(self.source).pipe(format="svg").decode()
+        except graphviz.ExecutableNotFound:
+            raise RenderError(f"no `dot` program; {INSTALL_HINT}") from None
+        return text[text.index("<svg"):]
 
     def write(self, out: Path) -> str:
         """Write ``out`` (.svg, .png, .pdf or .dot); returns the format. Raises RenderError."""
@@ -126,7 +144,7 @@ def diagram(root: NodeSpec, registry: LeafRegistry, title: str, root_file: str,
     clusters: dict[str, Any] = {}
     for node, name in nodes:
         text, shape, fill = _label(node, name, registry)
-        attrs = {"shape": shape, "fillcolor": fill}
+        attrs = {"shape": shape, "fillcolor": fill, "id": ids[id(node)]}
         if node.kind == "guard" and "guard:" in text:
             attrs.update(color="red", penwidth="3", fontcolor="red3")
         if statuses is not None:
@@ -147,5 +165,29 @@ def diagram(root: NodeSpec, registry: LeafRegistry, title: str, root_file: str,
         kids = ([node.condition] if node.condition else []) + node.children
         for i, kid in enumerate(kids):
             style = {"style": "dashed", "label": "condition"} if node.kind == "guard" and i == 0 else {}
-            g.edge(ids[id(node)], ids[id(kid)], **style)
-    return Diagram(g.source)
+            g.edge(ids[id(node)], ids[id(kid)], id=f"{ids[id(node)]}-{ids[id(kid)]}", **style)
+    return Diagram(g.source, {name: ids[id(node)] for node, name in nodes})
+
+
+def log_diagram(nodes: list[dict[str, Any]], statuses: dict[str, str] | None = None) -> Diagram:
+    """A tree known only by its built nodes (a flight log header's ``nodes``: name, class, parent), drawn in
+    py_trees' shapes; an older log's tree, which has no ``diagram`` of its own."""
+    import graphviz
+    g = graphviz.Digraph("tree", graph_attr={"rankdir": "TB"}, node_attr={"fontname": "Helvetica",
+                                                                          "fontsize": "10", "style": "filled"})
+    ids = {n["name"]: f"n{i}" for i, n in enumerate(nodes)}
+    for n in nodes:
+        shape, fill = CLASS_SHAPES.get(n["class"], ("ellipse", "ghostwhite" if n["class"] in DECORATORS
+                                                    else "gray"))
+        attrs = {"shape": shape, "fillcolor": fill, "id": ids[n["name"]]}
+        text = n["name"]
+        if statuses is not None:
+            status = statuses.get(n["name"], "INVALID")
+            attrs.update(color=STATUS_COLOURS.get(status, "black"), penwidth="3")
+            text += f"\n[{status}]"
+        if n.get("branch"):
+            attrs.update(fontcolor="red3")
+        g.node(ids[n["name"]], text, **attrs)
+        if n.get("parent") in ids:
+            g.edge(ids[n["parent"]], ids[n["name"]], id=f"{ids[n['parent']]}-{ids[n['name']]}")
+    return Diagram(g.source, ids)

@@ -13,9 +13,7 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any, Iterator
 
-KIND_OF_LOGGER = {"vehicle": "command", "command": "answer", "mission": "transfer", "emergency": "emergency",
-                  "behaviours": "progress", "link": "link", "watch": "watch", "changes": "change"}
-STATUS_WORD = {"RUNNING": "started", "SUCCESS": "done", "FAILURE": "failed"}
+from executive.tree.flight_log import KIND_OF_LOGGER, stage_text
 
 
 class ReplayError(Exception):
@@ -58,26 +56,20 @@ def records(path: Path) -> Iterator[tuple[int, dict[str, Any]]]:
 def timeline(path: Path) -> tuple[dict[str, Any] | None, list[Event], dict[str, Any] | None]:
     """(the header, the events in order, the summary) of one flight log."""
     header, summary = None, None
-    leaves: set[str] | None = None
-    branches: set[str] = set()
+    nodes: dict[str, dict[str, Any]] | None = None
     events: list[Event] = []
     for _, record in records(path):
         t, tick = float(record.get("t", 0.0)), int(record["tick"])
         if "header" in record:
             header = record["header"]
-            nodes = header.get("nodes", [])
-            leaves = {n["name"] for n in nodes if n.get("leaf")}
-            branches = {n["name"] for n in nodes if n.get("branch")}
+            nodes = {n["name"]: n for n in header.get("nodes", [])}
             continue
         feedback = record.get("feedback") or {}
         for name, status in (record.get("nodes") or {}).items():
-            if leaves is not None and name not in leaves:
-                continue
-            if status not in STATUS_WORD or (name in branches and status == "FAILURE"):
-                continue
-            why = feedback.get(name)
-            word = "fired" if name in branches and status == "SUCCESS" else STATUS_WORD[status]
-            events.append(Event(t, tick, "stage", f"{name} {word}" + (f": {why}" if why else ""), name, status))
+            node = nodes.get(name) if nodes is not None else {"name": name, "leaf": True}
+            text = stage_text(node, status, feedback.get(name)) if node is not None else None
+            if text is not None:
+                events.append(Event(t, tick, "stage", text, name, status))
         start = record.get("time")
         for e in record.get("events") or []:
             at = t if start is None else max(0.0, t - (float(start) - float(e.get("time", start))))

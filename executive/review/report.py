@@ -11,18 +11,12 @@ from __future__ import annotations
 import html
 import io
 import math
-import shutil
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from executive.review.render import STATUS_COLOURS
+from executive.review.render import RenderError, log_diagram
 from executive.review.replay import Event, records, timeline
-
-# py_trees classes drawn as py_trees draws them (executive.review.render has the same for tree files).
-CLASS_SHAPES = {"Sequence": ("box", "orange"), "Selector": ("octagon", "cyan"),
-                "Parallel": ("parallelogram", "gold")}
-DECORATORS = {"OneShot", "Timeout", "Retry", "Inverter", "Repeat", "FailureIsSuccess", "SuccessIsFailure"}
 
 
 class ReportError(Exception):
@@ -65,11 +59,11 @@ def read_flight(log: Path, tlog: Path | None = None) -> Flight:
         if plan:
             flight.plan = plan
     if tlog is not None:
-        flight.track, flight.altitude = _from_tlog(tlog, start_time or 0.0) or (flight.track, flight.altitude)
+        flight.track, flight.altitude = tlog_track(tlog, start_time or 0.0) or (flight.track, flight.altitude)
     return flight
 
 
-def _from_tlog(tlog: Path, start: float) -> tuple[list[tuple[float, float, float]], list[tuple[float, float]]] | None:
+def tlog_track(tlog: Path, start: float) -> tuple[list[tuple[float, float, float]], list[tuple[float, float]]] | None:
     """The track and altitude at GLOBAL_POSITION_INT's rate, from the telemetry log."""
     from executive.mavlink.mavutil_v2 import mavutil
     try:
@@ -155,22 +149,10 @@ def _tree_svg(flight: Flight) -> str:
     nodes = (flight.header or {}).get("nodes") or []
     if not nodes:
         return "<p>(the log has no tree header)</p>"
-    if shutil.which("dot") is None:
+    try:
+        return log_diagram(nodes, flight.statuses).svg()
+    except RenderError:
         return "<p>(the tree needs graphviz's dot program: sudo apt-get install graphviz)</p>"
-    import graphviz
-    g = graphviz.Digraph("tree", graph_attr={"rankdir": "TB"}, node_attr={"fontname": "Helvetica",
-                                                                          "fontsize": "10", "style": "filled"})
-    ids = {n["name"]: f"n{i}" for i, n in enumerate(nodes)}
-    for n in nodes:
-        shape, fill = CLASS_SHAPES.get(n["class"], ("ellipse", "ghostwhite" if n["class"] in DECORATORS
-                                                    else "gray"))
-        status = flight.statuses.get(n["name"], "INVALID")
-        g.node(ids[n["name"]], f"{n['name']}\n[{status}]", shape=shape, fillcolor=fill,
-               color=STATUS_COLOURS.get(status, "black"), penwidth="3")
-        if n.get("parent") in ids:
-            g.edge(ids[n["parent"]], ids[n["name"]])
-    svg: str = graphviz.Source(g.source).pipe(format="svg").decode()
-    return svg[svg.index("<svg"):]
 
 
 def report_html(flight: Flight, title: str) -> str:

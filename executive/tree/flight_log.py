@@ -67,8 +67,9 @@ class JsonLinesLog:
     alone; each tick's record carries the ``events`` logged since the last one.
     """
 
-    def __init__(self, stream: TextIO):
+    def __init__(self, stream: TextIO, header: dict[str, Any] | None = None):
         self._stream = stream
+        self.header = header or {}  # more for the header (the tree's drawing, for bt-exec view)
         self._events: list[dict[str, Any]] = []
         self._lock = threading.Lock()
         self.handler = EventHandler(self)
@@ -105,6 +106,25 @@ class EventHandler(logging.Handler):
 
     def emit(self, record: logging.LogRecord) -> None:
         self._to.event(record)
+
+
+# What each event logger's records are in a timeline (the replay, the report, the live view).
+KIND_OF_LOGGER = {"vehicle": "command", "command": "answer", "mission": "transfer", "emergency": "emergency",
+                  "behaviours": "progress", "link": "link", "watch": "watch", "changes": "change"}
+STATUS_WORD = {"RUNNING": "started", "SUCCESS": "done", "FAILURE": "failed"}
+
+
+def stage_text(node: dict[str, Any], status: str, feedback: str | None) -> str | None:
+    """A leaf's new status as a timeline line ("UploadMission done: 13 items verified"), or None: composites,
+    INVALID, and an emergency condition that finds nothing wrong (FAILURE) are no stage event. ``node`` is one
+    of tree_nodes()."""
+    if not node.get("leaf") or status not in STATUS_WORD:
+        return None
+    branch = node.get("branch")
+    if branch and status == "FAILURE":
+        return None
+    word = "fired" if branch and status == "SUCCESS" else STATUS_WORD[status]
+    return f"{node['name']} {word}" + (f": {feedback}" if feedback else "")
 
 
 def tree_nodes(root: py_trees.behaviour.Behaviour) -> list[dict[str, Any]]:

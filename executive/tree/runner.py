@@ -147,7 +147,8 @@ class Runner:
                 "pois_source": self._mission.pois_source.describe(), "nodes": tree_nodes(self.root),
                 "resumed_from": self._mission.resumed_from, "pois_done_before": list(self._mission.done_before),
                 "pois_digest": self._mission.pois_digest,
-                "poi_numbers": list(self._mission.poi_numbers) if self._mission.poi_numbers is not None else None}})
+                "poi_numbers": list(self._mission.poi_numbers) if self._mission.poi_numbers is not None else None,
+                "fence": self._mission.geofence.as_json(), **self._jsonl.header}})
         next_tick = start
         ration = _EarlyTicks(start)
         hold = threading.Event()  # never set: a plain wait
