@@ -1,7 +1,6 @@
 """Whole flights: the executive (a bt-exec process) against the simulator."""
 
 import json
-import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -348,49 +347,6 @@ def test_tlog_holds_both_directions_and_mavlogdump_reads_it(make_sim, tmp_path):
     dump = subprocess.run([sys.executable, str(Path(sys.executable).parent / "mavlogdump.py"), "--types",
                            "MISSION_COUNT", str(tlog)], capture_output=True, text=True, timeout=60)
     assert dump.returncode == 0 and "MISSION_COUNT {target_system : 1" in dump.stdout
-
-
-CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
-
-
-@pytest.mark.skipif(CHROMIUM is None, reason="no chromium (README's test command installs Debian's chromium)")
-def test_report_of_a_survey_with_an_emergency_in_a_real_browser(make_sim, tmp_path):
-    """The report rendered by headless chromium: the DOM it built and the picture it drew."""
-    sim = make_sim(faults=["battery:22@90"], speedup=20, gps_delay_s=20, prearm_s=5)
-    log, tlog, page = tmp_path / "run.jsonl", tmp_path / "run.tlog", tmp_path / "report.html"
-    proc = subprocess.run([sys.executable, "-m", "executive.cli", "run", str(ROOT / "missions" / "survey.yaml"),
-                           "--connect", sim_url(sim), "--log", str(log), "--tlog", str(tlog), "-q"],
-                          capture_output=True, text=True, timeout=110, cwd=ROOT)
-    sim.stop()
-    assert proc.returncode == 1, proc.stderr
-    made = subprocess.run([sys.executable, "-m", "executive.cli", "report", str(log), "--tlog", str(tlog),
-                           "-o", str(page)], capture_output=True, text=True, timeout=120, cwd=ROOT)
-    assert made.returncode == 0, made.stderr
-    text = page.read_text()
-    import re  # self-contained: nothing fetched (XML namespace names are no fetches)
-    assert not re.search(r"""(src|href)\s*=\s*["']?(https?:|//)|url\(\s*["']?https?:|@import|<script""", text)
-    browser = [CHROMIUM, "--headless=new", "--no-sandbox", "--disable-gpu", "--hide-scrollbars",
-               "--window-size=1200,2600"]
-    dom = subprocess.run(browser + ["--dump-dom", page.as_uri()], capture_output=True, text=True, timeout=90).stdout
-    assert 'id="result" class="result-aborted">aborted<' in dom
-    route = dom[dom.index('id="route"'):dom.index('id="series"')]
-    assert route.count("<path") > 20 and "flown track" in route and "planned route" in route
-    series = dom[dom.index('id="series"'):dom.index('id="tree"')]
-    assert "battery_low_pct 25 %" in series and "geofence ceiling 120 m" in series
-    assert "BatteryLow" in dom[dom.index('id="tree"'):]
-    rows = dom[dom.index('id="timeline"'):]
-    assert rows.count("<tr") > 20 and 'class="emergency"' in rows and "EMERGENCY battery_low" in rows
-    shot = ARTIFACTS / "report.png"
-    subprocess.run(browser + [f"--screenshot={shot}", page.as_uri()], capture_output=True, timeout=90)
-    import matplotlib.image
-    pixels = matplotlib.image.imread(str(shot))
-    assert pixels.shape[0] == 2600 and pixels.shape[1] == 1200
-    rgb = pixels[..., :3]
-    drawn = (rgb.sum(axis=2) < 2.9).mean()
-    red = ((rgb[..., 0] > 0.7) & (rgb[..., 1] < 0.3) & (rgb[..., 2] < 0.3)).sum()  # the track, the result
-    purple = ((abs(rgb[..., 0] - 0.58) < 0.08) & (abs(rgb[..., 1] - 0.40) < 0.08) & (abs(rgb[..., 2] - 0.74)
-                                                                                     < 0.08)).sum()
-    assert drawn > 0.05 and red > 200 and purple > 50, (drawn, red, purple)
 
 
 def test_watch_draws_on_a_terminal_and_stays_out_of_a_pipe(make_sim, tmp_path):

@@ -81,6 +81,10 @@ class ApiClient:
     def request(self, request_id: int) -> Any:
         return self._call("GET", f"requests/{request_id}")
 
+    def requests(self) -> Any:
+        """The requests received lately, answered or not, oldest first (GET /api/v1/requests)."""
+        return self._call("GET", "requests")
+
     # -- writes --------------------------------------------------------------
     def add_pois(self, pois: list[dict[str, Any]], wait_s: float | None = None) -> Answer:
         return self._write("POST", "pois", {"pois": pois}, wait_s)

@@ -12,6 +12,10 @@ Routes (all JSON; ``/api/v1``): GET ``state``, ``telemetry``, ``mission``, ``tre
 listening beyond loopback needs one for reads too; it is compared in constant time. A write's answer waits up to
 ``wait_s`` (default 5 s, at most 30) for the tree's verdict: 200 accepted, 409 refused, 202 still pending (GET
 ``requests/{id}`` tells later). Bad JSON or a bad field: 400 naming it. A client over its rate: 429.
+
+The live view (executive.api.page) is served at ``/``: the page and its script need no token (they hold no
+data); what they read (``view``, ``track``, ``state``, the stream) is guarded as every read is. A replay
+(``bt-exec view LOG``) serves the same page with ``recording`` and no write routes.
 """
 
 from __future__ import annotations
@@ -26,14 +30,16 @@ from typing import Any
 
 from aiohttp import WSMsgType, web
 
+from executive.api import page
 from executive.api.fields import BadField, Bind, Bucket, number, parse_poi
-from executive.api.state import FlightState
+from executive.api.state import FlightState, diff
 from executive.tree.requests import ChangeRequest, RequestInbox, RequestKind, Verdict
 
 log = logging.getLogger("bt_exec.api")
 
 PREFIX = "/api/v1"
 STREAM_MAX_HZ = 5.0  # the WebSocket sends changes at most this often
+SEND_TIMEOUT_S = 5.0  # a stream that takes no message this long is closed
 DEFAULT_WAIT_S = 5.0
 MAX_WAIT_S = 30.0
 MAX_BODY = 64 * 1024
@@ -45,10 +51,14 @@ WRITES_PER_S, WRITE_BURST = 2.0, 10.0
 class ApiServer:
     """The API in its own thread: ``start()`` returns once it listens (``url`` says where); ``stop()`` ends it."""
 
-    def __init__(self, state: FlightState, inbox: RequestInbox, bind: Bind, token: str | None = None) -> None:
+    def __init__(self, state: FlightState, inbox: RequestInbox, bind: Bind, token: str | None = None,
+                 recording: dict[str, Any] | None = None) -> None:
         if not bind.loopback and token is None:
             raise ValueError("an API that listens beyond loopback needs a token (--api-token FILE)")
         self.state, self.inbox, self.bind, self.token = state, inbox, bind, token
+        self.recording = recording  # a replayed flight (executive.api.recording): the page shows it, not a flight
+        self._tree: dict[str, Any] | None = None
+        self._drawing: asyncio.Future[dict[str, Any]] | None = None
         self.url = ""
         self._loop: asyncio.AbstractEventLoop | None = None
         self._thread: threading.Thread | None = None
@@ -56,7 +66,8 @@ class ApiServer:
         self._failed: BaseException | None = None
         self._buckets: dict[tuple[str, bool], Bucket] = {}
         self._changed: asyncio.Event | None = None
-        self._sockets: set[web.WebSocketResponse] = set()
+        self._broadcaster: asyncio.Future[None] | None = None
+        self._sockets: dict[web.WebSocketResponse, _Viewer] = {}  # each stream, and what it was sent last
         self.requests_served = 0
         self.internal_errors = 0
 
@@ -103,6 +114,9 @@ class ApiServer:
         try:
             loop.run_forever()
         finally:
+            if self._broadcaster is not None:
+                self._broadcaster.cancel()
+                loop.run_until_complete(asyncio.gather(self._broadcaster, return_exceptions=True))
             for ws in list(self._sockets):
                 loop.run_until_complete(ws.close())
             loop.run_until_complete(runner.cleanup())
@@ -110,6 +124,7 @@ class ApiServer:
 
     async def _listen(self, runner: web.AppRunner) -> None:
         self._changed = asyncio.Event()
+        self._broadcaster = asyncio.ensure_future(self._broadcast())
         await runner.setup()
         site: web.BaseSite
         if self.bind.unix is not None:
@@ -129,6 +144,13 @@ class ApiServer:
     def _app(self) -> web.Application:
         app = web.Application(client_max_size=MAX_BODY, middlewares=[self._guard])
         r = app.router
+        r.add_get("/", self._page)
+        r.add_get("/view/{name}", self._asset)
+        r.add_get(f"{PREFIX}/view", self._get_view)
+        if self.recording is not None:
+            r.add_get(f"{PREFIX}/recording", self._get_recording)
+            return app
+        r.add_get(f"{PREFIX}/track", self._get_track)
         r.add_get(f"{PREFIX}/state", self._get_state)
         r.add_get(f"{PREFIX}/telemetry", self._get_section("telemetry"))
         r.add_get(f"{PREFIX}/mission", self._get_section("progress"))
@@ -165,7 +187,8 @@ class ApiServer:
             self._buckets = {(client, write): bucket}
         if not bucket.take():
             return _error(429, "too many requests: slow down")
-        if (write or not self.bind.loopback) and not self._authorised(request):
+        guarded = request.path.startswith(PREFIX + "/")  # the page's own files hold no data
+        if guarded and (write or not self.bind.loopback) and not self._authorised(request):
             if self.token is None:
                 return _error(401, "this API is read-only: bt-exec was started without --api-token")
             return _error(401, "a valid token is needed (Authorization: Bearer TOKEN)")
@@ -180,6 +203,42 @@ class ApiServer:
             self.internal_errors += 1
             log.exception("internal error in the onboard API on %s %s", request.method, request.path)
             return _error(500, "internal error (logged)")
+
+    # -- the live view -----------------------------------------------------------
+    async def _page(self, request: web.Request) -> web.Response:
+        return _compressed(web.Response(text=page.asset("index.html"), content_type="text/html",
+                                        headers={"Cache-Control": "no-cache"}), request)
+
+    async def _asset(self, request: web.Request) -> web.Response:
+        name = request.match_info["name"]
+        if name not in page.ASSETS:
+            return _error(404, f"no {name}")
+        return _compressed(web.Response(text=page.asset(name), content_type=page.ASSETS[name],
+                                        headers={"Cache-Control": "no-cache"}), request)
+
+    async def _get_view(self, request: web.Request) -> web.Response:
+        """What the page needs before the stream: the tree's drawing, the fence, the thresholds, and whether
+        this viewer may command (a write token given: the controls are shown)."""
+        if self._tree is None:  # dot runs once, off the event loop, however many viewers ask at once
+            if self._drawing is None:
+                diagram = self.recording.get("diagram") if self.recording is not None else self.state.diagram
+                self._drawing = asyncio.get_running_loop().run_in_executor(None, page.tree_drawing, diagram)
+            self._tree = await self._drawing
+        info = dict(self.recording["view"]) if self.recording is not None else self.state.view()
+        info.update(mode="replay" if self.recording is not None else "live", tree=self._tree,
+                    writes=self.recording is None and self.token is not None,
+                    authorised=self.recording is None and self._authorised(request))
+        return _compressed(web.json_response(info, dumps=_dumps), request)
+
+    async def _get_recording(self, request: web.Request) -> web.Response:
+        return _compressed(web.json_response(self.recording, dumps=_dumps), request)
+
+    async def _get_track(self, request: web.Request) -> web.Response:
+        try:
+            after = float(request.query.get("after", "-1"))
+        except ValueError:
+            raise BadField("after", "must be seconds since the first tick") from None
+        return _compressed(web.json_response(self.state.track_after(after), dumps=_dumps), request)
 
     # -- reads -----------------------------------------------------------------
     async def _get_state(self, request: web.Request) -> web.Response:
@@ -267,39 +326,74 @@ class ApiServer:
 
     # -- the stream ------------------------------------------------------------
     async def _stream(self, request: web.Request) -> web.WebSocketResponse:
+        """The state and the events so far, then (from ``_broadcast``) what changed; the client says nothing."""
         ws = web.WebSocketResponse(heartbeat=10.0, max_msg_size=MAX_BODY)
         await ws.prepare(request)
-        self._sockets.add(ws)
-        assert self._changed is not None
+        sent = self.state.document()
+        backlog = self.state.events_after(0)  # a viewer that (re)connects gets the timeline so far
+        viewer = self._sockets[ws] = _Viewer(sent, backlog[-1]["n"] if backlog else 0)
         try:
-            sent = self.state.document()
-            events = self.state.event_count
             await ws.send_str(_dumps({"type": "state", "state": sent}))
-            reader = asyncio.ensure_future(ws.receive())
-            while not ws.closed:
-                waiter = asyncio.ensure_future(self._changed.wait())
-                done, _ = await asyncio.wait({reader, waiter}, return_when=asyncio.FIRST_COMPLETED)
-                if reader in done:
-                    waiter.cancel()
-                    msg = reader.result()
-                    if msg.type in (WSMsgType.CLOSE, WSMsgType.CLOSING, WSMsgType.CLOSED, WSMsgType.ERROR):
-                        break
-                    reader = asyncio.ensure_future(ws.receive())  # clients say nothing the API acts on
+            if backlog:
+                await ws.send_str(_dumps({"type": "events", "events": backlog}))
+            viewer.ready = True
+            assert self._changed is not None
+            self._changed.set()  # what changed while it was being sent
+            async for msg in ws:  # until it closes; what a client sends is not acted on
+                if msg.type == WSMsgType.ERROR:
+                    break
+        finally:
+            self._sockets.pop(ws, None)
+        return ws
+
+    async def _broadcast(self) -> None:
+        """At most STREAM_MAX_HZ times a second, what changed since each stream's last message. Streams sent the
+        same document (all of them, but one that just joined) share one diff and one JSON text, so three viewers
+        cost the API thread little more than one; a stream that cannot take a message in SEND_TIMEOUT_S is closed
+        (its viewer reconnects and is sent the whole state)."""
+        assert self._changed is not None
+        while True:
+            await self._changed.wait()
+            self._changed.clear()
+            if not self._sockets:
+                continue
+            doc = self.state.document()
+            groups: dict[tuple[int, int], list[tuple[web.WebSocketResponse, _Viewer]]] = {}
+            for ws, viewer in list(self._sockets.items()):
+                if not viewer.ready:
                     continue
-                self._changed.clear()
+                groups.setdefault((id(viewer.sent), viewer.events), []).append((ws, viewer))
+            for (_, events), members in groups.items():
+                texts = []
                 new_events = self.state.events_after(events)
                 if new_events:
-                    events = new_events[-1]["n"]
-                    await ws.send_str(_dumps({"type": "events", "events": new_events}))
-                changed = self.state.changes(sent)
+                    texts.append(_dumps({"type": "events", "events": new_events}))
+                changed = diff(doc, members[0][1].sent)
                 if changed:
-                    sent = self.state.document()
-                    await ws.send_str(_dumps({"type": "changes", "version": sent["version"], "changes": changed}))
-                await asyncio.sleep(1.0 / STREAM_MAX_HZ)
-            reader.cancel()
-        finally:
-            self._sockets.discard(ws)
-        return ws
+                    texts.append(_dumps({"type": "changes", "version": doc["version"], "changes": changed}))
+                for ws, viewer in members:
+                    viewer.sent, viewer.events = doc, new_events[-1]["n"] if new_events else events
+                if texts:
+                    await asyncio.gather(*(self._send(ws, texts) for ws, _ in members))
+            await asyncio.sleep(1.0 / STREAM_MAX_HZ)
+
+    async def _send(self, ws: web.WebSocketResponse, texts: list[str]) -> None:
+        try:
+            for text in texts:
+                await asyncio.wait_for(ws.send_str(text), SEND_TIMEOUT_S)
+        except (asyncio.TimeoutError, ConnectionError, RuntimeError):
+            self._sockets.pop(ws, None)
+            await ws.close()
+
+
+class _Viewer:
+    """A stream's last document sent and the number of its last event sent."""
+
+    __slots__ = ("sent", "events", "ready")
+
+    def __init__(self, sent: dict[str, Any], events: int) -> None:
+        self.sent, self.events = sent, events
+        self.ready = False  # its first messages are not sent yet
 
 
 def _dumps(value: Any) -> str:
@@ -314,6 +408,12 @@ def _clean(value: Any) -> Any:
     if isinstance(value, (list, tuple)):
         return [_clean(v) for v in value]
     return value
+
+
+def _compressed(response: web.Response, request: web.Request) -> web.Response:
+    if "gzip" in request.headers.get("Accept-Encoding", "") and len(response.body or b"") > 1024:  # type: ignore[arg-type]
+        response.enable_compression()
+    return response
 
 
 def _error(status: int, message: str, **extra: Any) -> web.Response:

@@ -1,34 +1,52 @@
 """What the onboard API shows: the flight as of the last tick, kept by a runner view at almost no cost to the tick.
 
 ``update()`` runs in the tick loop, so it only keeps references (the snapshot is immutable) and the nodes'
-statuses and feedback; the API's own thread turns them into JSON when a client asks (``document()``), and
-tells what changed since a version it sent before (``changes()``). The flight log's events (commands, answers,
-transfers, PoIs, requests) are kept here too, for the WebSocket stream.
+statuses and feedback, and notes a leaf's new status (a stage event) and a new point of the track; the API's own
+thread turns them into JSON when a client asks (``document()``), and tells what changed since a version it sent
+before (``changes()``). The flight log's events (commands, answers, transfers, PoIs, requests) are kept here too,
+for the WebSocket stream.
+
+The sections of the document are made from the blackboard's outputs in their JSON form (``sections()``), so that
+a flight log, which holds that form, replays as the same document (executive.api.recording).
 """
 
 from __future__ import annotations
 
 import dataclasses
 import logging
+import math
 import threading
+import time
 from collections import deque
 from typing import Any
 
 import py_trees
 
 from executive.mavlink.telemetry import Snapshot
-from executive.tree.flight_log import EVENT_LOGGERS, EventHandler, jsonable, tree_nodes
+from executive.tree.flight_log import EVENT_LOGGERS, KIND_OF_LOGGER, EventHandler, jsonable, stage_text, tree_nodes
 
 EVENTS_KEPT = 500
+TRACK_KEPT = 4000  # points; beyond it every other one is dropped (the track keeps its shape, at half the detail)
+TRACK_STEP_M = 2.0  # a new track point once the vehicle moved this far
+# Parameters the live view draws (thresholds on the battery, the ceiling), from the mission's.
+VIEW_PARAMETERS = ("battery_low_pct", "battery_critical_pct", "max_altitude_m", "max_distance_m", "altitude_m")
 
 
 class FlightState:
     """A runner view (``Runner(views=[...])``) for the API: the last tick's tree, telemetry and outputs."""
 
-    def __init__(self, mission_name: str = "", inputs: dict[str, Any] | None = None) -> None:
+    def __init__(self, mission_name: str = "", inputs: dict[str, Any] | None = None,
+                 parameters: dict[str, Any] | None = None, fence: dict[str, Any] | None = None,
+                 diagram: Any = None) -> None:
         self._lock = threading.Lock()
         self.mission_name = mission_name
         self.inputs = inputs or {}  # name -> Port: the tree's declared inputs
+        # For the live view: the thresholds it draws, the fence (Geofence.as_json()) and the tree's drawing
+        # (executive.review.render.Diagram), none of which change during a flight.
+        self.parameters = {k: v for k, v in (parameters or {}).items() if k in VIEW_PARAMETERS}
+        self.fence = fence
+        self.diagram = diagram
+        self.started = time.time()
         self.version = 0
         self._snapshot: Snapshot | None = None
         self._nodes: list[dict[str, Any]] = []
@@ -40,6 +58,13 @@ class FlightState:
         self.listeners: list[Any] = []  # callables (no arguments), called after a change, from the tick's thread
         self._handler = EventHandler(self)
         self.read_key: Any = None  # blackboard.read, for the inputs' values
+        self.link_info: Any = None  # () -> {"signing": bool, "counts": {...}}: the link's signing, for the view
+        self.track: list[list[float]] = []  # [seconds since the first tick, lat, lon]
+        self._track_start: float | None = None
+        self._json_cache: dict[str, tuple[Any, Any]] = {}  # output key -> (the object, its JSON)
+        self._json_lock = threading.Lock()
+        self._document: dict[str, Any] | None = None  # the last document() but its inputs and link
+        self._known_pois: dict[int, dict[str, Any]] = {}  # every PoI of every plan so far (sections())
 
     def attach_logs(self) -> None:
         for name in EVENT_LOGGERS:
@@ -52,51 +77,107 @@ class FlightState:
     # -- the tick's side -----------------------------------------------------
     def update(self, root: py_trees.behaviour.Behaviour, t: Snapshot, values: dict[str, Any]) -> bool:
         statuses = tuple((n.status.value, n.feedback_message) for n in root.iterate())
+        stages: list[str] = []
         with self._lock:
             changed = t is not self._snapshot or statuses != self._statuses or values != self._outputs
             if not self._nodes:
                 self._nodes = tree_nodes(root)
             if changed:
+                if statuses != self._statuses:
+                    stages = self._stages(self._statuses, statuses)
+                self._track_point(t)
                 self._snapshot, self._statuses, self._outputs = t, statuses, dict(values)
                 self.version += 1
+        for text in stages:
+            self._append({"time": round(time.time(), 3), "logger": "stage", "kind": "stage", "level": "INFO",
+                          "message": text})
         if changed:
             for listener in list(self.listeners):
                 listener()
         return changed
 
+    def _stages(self, old: tuple[tuple[str, str], ...], new: tuple[tuple[str, str], ...]) -> list[str]:
+        out = []
+        for i, (status, feedback) in enumerate(new):
+            if i < len(self._nodes) and (i >= len(old) or old[i][0] != status):
+                text = stage_text(self._nodes[i], status, feedback)
+                if text is not None:
+                    out.append(text)
+        return out
+
+    def _track_point(self, t: Snapshot) -> None:
+        if t.lat_deg is None or t.lon_deg is None or (t.lat_deg == 0 and t.lon_deg == 0):
+            return
+        if self._track_start is None:
+            self._track_start = t.time
+        if self.track:
+            _, lat, lon = self.track[-1]
+            dx = (t.lon_deg - lon) * 111_320 * math.cos(math.radians(lat))
+            if math.hypot((t.lat_deg - lat) * 111_320, dx) < TRACK_STEP_M:
+                return
+        self.track.append([round(t.time - self._track_start, 2), t.lat_deg, t.lon_deg])
+        if len(self.track) > TRACK_KEPT:
+            self.track = self.track[::2]
+
     def event(self, record: logging.LogRecord) -> None:
+        logger = record.name.removeprefix("bt_exec.")
+        self._append({"time": round(record.created, 3), "logger": logger, "kind": KIND_OF_LOGGER.get(logger, "log"),
+                      "level": record.levelname, "message": record.getMessage()})
+
+    def _append(self, event: dict[str, Any]) -> None:
         with self._lock:
             self.event_count += 1
-            self.events.append({"n": self.event_count, "time": round(record.created, 3),
-                                "logger": record.name.removeprefix("bt_exec."), "level": record.levelname,
-                                "message": record.getMessage()})
+            self.events.append({"n": self.event_count, **event})
         for listener in list(self.listeners):
             listener()
 
     # -- the API's side ------------------------------------------------------
     def document(self) -> dict[str, Any]:
-        """Everything, as JSON: telemetry, mission progress, emergency, tree, inputs (the state at ``version``)."""
+        """Everything, as JSON: telemetry, mission progress, emergency, tree, inputs (the state at ``version``).
+        Made once a version: the sections that did not change are the very objects of the last one."""
         with self._lock:
             t, statuses, outputs, nodes = self._snapshot, self._statuses, dict(self._outputs), self._nodes
             version = self.version
-        tree = [dict(node, status=status, feedback=feedback) for node, (status, feedback) in zip(nodes, statuses)]
-        emergency = list(outputs.get("emergency") or ())
-        return {"version": version, "mission": self.mission_name,
-                "telemetry": _telemetry(t) if t is not None else None,
-                "progress": _progress(outputs), "emergency": {"fired": emergency, "in_charge": emergency[0]
-                                                               if emergency else None},
-                "tree": tree, "inputs": self._input_values()}
+        cached = self._document
+        if cached is None or cached["version"] != version:
+            tree = [dict(node, status=status, feedback=feedback) for node, (status, feedback) in zip(nodes, statuses)]
+            made = {"version": version, "mission": self.mission_name,
+                    "telemetry": _telemetry(t) if t is not None else None,
+                    **sections(self._as_json(outputs), self._known_pois),
+                    "tree": tree}
+            if cached is not None:  # unchanged sections: the last document's objects (diff() compares by identity)
+                made = {k: cached[k] if k in cached and cached[k] == v else v for k, v in made.items()}
+            self._document = cached = made
+        return {**cached, "inputs": self._input_values(),
+                "link": self.link_info() if self.link_info is not None else None}
+
+    def _as_json(self, outputs: dict[str, Any]) -> dict[str, Any]:
+        """The outputs in their JSON form (as the flight log holds them), each made once per object."""
+        out = {}
+        with self._json_lock:  # not the tick's lock: a big plan's JSON never holds up a tick
+            for key, value in outputs.items():
+                cached = self._json_cache.get(key)
+                if cached is None or cached[0] is not value:
+                    cached = (value, jsonable(value))
+                    self._json_cache[key] = cached
+                out[key] = cached[1]
+        return out
 
     def changes(self, since: dict[str, Any] | None) -> dict[str, Any]:
         """The top-level sections of ``document()`` that differ from ``since`` (all of them for None)."""
-        now = self.document()
-        if since is None:
-            return now
-        out = {k: v for k, v in now.items() if since.get(k) != v}
-        if "tree" in out and since.get("tree") and len(since["tree"]) == len(now["tree"]):
-            out["tree"] = {str(i): node for i, (node, old) in enumerate(zip(now["tree"], since["tree"]))
-                           if node != old}  # only the nodes that changed, by index
-        return out
+        return diff(self.document(), since)
+
+    def view(self) -> dict[str, Any]:
+        """What the live view draws that does not change in a flight: the tree's nodes, the fence, the
+        thresholds."""
+        with self._lock:
+            nodes = list(self._nodes)
+        return {"mission": self.mission_name, "nodes": nodes, "fence": self.fence, "parameters": self.parameters,
+                "started": self.started}
+
+    def track_after(self, t: float = -1.0) -> list[list[float]]:
+        with self._lock:
+            return [p for p in self.track if p[0] > t]
 
     def events_after(self, n: int) -> list[dict[str, Any]]:
         with self._lock:
@@ -108,6 +189,36 @@ class FlightState:
             value = self.read_key(name) if self.read_key is not None else port.default
             out[name] = {"value": value, "type": port.type.__name__, "expected": port.expected(), "doc": port.doc}
         return out
+
+
+def diff(now: dict[str, Any], since: dict[str, Any] | None) -> dict[str, Any]:
+    """The top-level sections of ``now`` that differ from ``since``: whole, but ``tree`` (the nodes that
+    changed, by index) and ``telemetry`` (the fields that changed). All of ``now`` for None."""
+    if since is None:
+        return now
+    out = {k: v for k, v in now.items() if since.get(k) is not v and since.get(k) != v}
+    if "tree" in out and since.get("tree") and len(since["tree"]) == len(now["tree"]):
+        out["tree"] = {str(i): node for i, (node, old) in enumerate(zip(now["tree"], since["tree"]))
+                       if node != old}
+    old_t, new_t = since.get("telemetry"), now.get("telemetry")
+    if "telemetry" in out and isinstance(old_t, dict) and isinstance(new_t, dict) and old_t.keys() == new_t.keys():
+        out["telemetry"] = {k: v for k, v in new_t.items() if old_t[k] != v}
+    return out
+
+
+def sections(outputs: dict[str, Any], known: dict[int, dict[str, Any]] | None = None) -> dict[str, Any]:
+    """The document's ``progress``, ``emergency`` and ``plan`` from the blackboard's outputs in JSON form (live:
+    jsonable() of the objects; replayed: as the flight log holds them). ``known`` keeps every PoI of every plan
+    seen so far, by number: the plan's ``earlier`` lists those of earlier plans that this one no longer flies."""
+    emergency = list(outputs.get("emergency") or ())
+    plan = _plan(outputs.get("mission_plan"), outputs.get("mission_changes"))
+    if plan is not None and known is not None:
+        known.update({p["n"]: p for p in plan["pois"]})
+        flying = {p["n"] for p in plan["pois"]}
+        plan["earlier"] = [p for n, p in sorted(known.items()) if n not in flying]
+    return {"progress": _progress(outputs),
+            "emergency": {"fired": emergency, "in_charge": emergency[0] if emergency else None},
+            "plan": plan}
 
 
 def _telemetry(t: Snapshot) -> dict[str, Any]:
@@ -122,20 +233,41 @@ def _progress(outputs: dict[str, Any]) -> dict[str, Any]:
     progress, plan, changes = outputs.get("progress"), outputs.get("mission_plan"), outputs.get("mission_changes")
     out: dict[str, Any] = {"pois_total": None, "pois_reached": None, "reached": [], "next": None, "order": [],
                            "added": [], "skipped": [], "changes": 0,
-                           "current_seq": progress.current_seq if progress is not None else None,
-                           "items": len(plan.items) if plan is not None else None,
+                           "current_seq": progress.get("current_seq") if progress else None,
+                           "items": len(plan.get("items") or ()) if plan else None,
                            "transfer": list(outputs["transfer_progress"]) if outputs.get("transfer_progress")
                            else None}
-    if changes is not None:
-        reached = changes.reached(progress)
-        left = [pid for pid in changes.ids if pid not in reached]
-        out.update(pois_total=len(set(changes.ids) | set(changes.done)) + len(changes.skipped),
+    if changes:
+        ids = list(changes.get("ids") or ())
+        reached = set(changes.get("done") or ()) | {ids[k - 1] for k in (progress or {}).get("reached", ())
+                                                    if 0 < k <= len(ids)}
+        left = [pid for pid in ids if pid not in reached]
+        history = changes.get("history") or []
+        out.update(pois_total=len(set(ids) | set(changes.get("done") or ())) + len(changes.get("skipped") or ()),
                    pois_reached=len(reached), reached=sorted(reached), next=left[0] if left else None,
-                   order=list(changes.ids), added=list(changes.added), skipped=list(changes.skipped),
-                   refused=len(changes.refused),
-                   changes=len(changes.history), history=jsonable(changes.summary()["history"]))
-    elif progress is not None:
-        left = [n for n in range(1, progress.pois_total + 1) if n not in progress.reached]
-        out.update(pois_total=progress.pois_total, pois_reached=progress.pois_reached,
-                   reached=list(progress.reached), next=left[0] if left else None)
+                   order=ids, added=list(changes.get("added") or ()), skipped=list(changes.get("skipped") or ()),
+                   refused=len(changes.get("refused") or ()), changes=len(history), history=history)
+    elif progress:
+        done = set(progress.get("reached") or ())
+        left = [n for n in range(1, int(progress.get("pois_total") or 0) + 1) if n not in done]
+        out.update(pois_total=progress.get("pois_total"), pois_reached=progress.get("pois_reached"),
+                   reached=sorted(done), next=left[0] if left else None)
     return out
+
+
+def _plan(plan: dict[str, Any] | None, changes: dict[str, Any] | None) -> dict[str, Any] | None:
+    """The route to draw: every located item in flight order ([lat, lon]), and each PoI waypoint with the number
+    it keeps for the flight."""
+    if not plan:
+        return None
+    items = plan.get("items") or []
+    flown = items[1:] if plan.get("home_slot") else items  # ArduPilot's seq 0 is home, not a place to fly to
+    route = [[it["x"] / 1e7, it["y"] / 1e7] for it in flown if it.get("x") or it.get("y")]
+    ids = list((changes or {}).get("ids") or ())
+    pois = []
+    for k, seq in enumerate(plan.get("poi_seqs") or (), start=1):
+        if 0 <= seq < len(items):
+            it = items[seq]
+            pois.append({"n": ids[k - 1] if k <= len(ids) else k, "seq": seq, "lat": it["x"] / 1e7,
+                         "lon": it["y"] / 1e7})
+    return {"route": route, "pois": pois, "detours": list(plan.get("detour_seqs") or ())}

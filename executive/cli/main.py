@@ -25,12 +25,14 @@ from executive.cli import (
     setup_signing,
     show,
     upload,
+    view,
 )
 from executive.tree.outcome import EXIT_ABORTED, EXIT_BAD_INPUT
 
 # The order `bt-exec --help` lists them in; "sim" is the simulator's own command line (executive.sim.cli).
 COMMAND_MODULES: tuple[ModuleType | control.Command, ...] = (
-    run, check, upload, download, show, plan, render, leaves, ports, replay, report, setup_signing, *control.COMMANDS)
+    run, check, upload, download, show, plan, render, leaves, ports, replay, report, view, setup_signing,
+    *control.COMMANDS)
 SIM = "sim"
 COMMANDS = tuple(m.NAME for m in COMMAND_MODULES) + (SIM,)
 

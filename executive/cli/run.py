@@ -177,14 +177,25 @@ def api_problem(args: argparse.Namespace) -> str | None:
     return None
 
 
-def _start_api(mission: Mission, args: argparse.Namespace, runner: Runner) -> Any:
+def tree_diagram(mission: Mission) -> Any:
+    """The mission's tree as ``bt-exec render`` draws it (its dot text and node ids), for the live view and the
+    flight log's header (``bt-exec view``); dot itself runs only when a viewer asks."""
+    from executive.review.render import diagram
+    from executive.tree.loader.build import resolved
+    root = resolved(mission.tree, mission.parameters, mission.registry)
+    return diagram(root, mission.registry, f"{mission.name} ({mission.path.name})", str(mission.tree.path))
+
+
+def _start_api(mission: Mission, args: argparse.Namespace, runner: Runner, link_info: Any) -> Any:
     """The onboard API for this run, listening (or None without --api); raises OSError for a port in use."""
     if args.api_bind is None:
         return None
     from executive.api.server import ApiServer
     from executive.api.state import FlightState
-    state = FlightState(mission.name, dict(mission.tree.inputs))
+    state = FlightState(mission.name, dict(mission.tree.inputs), mission.parameters, mission.geofence.as_json(),
+                        tree_diagram(mission))
     state.read_key = blackboard.read
+    state.link_info = link_info
     server = ApiServer(state, runner.inbox, args.api_bind, args.api_token_text)
     runner.add_view(state)
     server.start()
@@ -276,7 +287,8 @@ def _run_mission(mission: Mission, args: argparse.Namespace) -> int:
         ctx = args.context
         jsonl = None
         if log_file is not None:
-            jsonl = JsonLinesLog(log_file)
+            drawn = tree_diagram(mission)
+            jsonl = JsonLinesLog(log_file, {"diagram": {"source": drawn.source, "ids": drawn.ids}})
         view = None
         if args.watch:
             from executive.review.watch import LiveView
@@ -295,7 +307,7 @@ def _run_mission(mission: Mission, args: argparse.Namespace) -> int:
                         jsonl=jsonl, view=view, on_stop=mission.on_stop, stop_action=mission.stop_action(),
                         close_link=close_link, inputs=mission.tree.inputs)
         try:
-            api = _start_api(mission, args, runner)
+            api = _start_api(mission, args, runner, lambda: _signing(link))
         except OSError as exc:
             print(f"bt-exec: --api {args.api}: {exc}", file=sys.stderr)
             return EXIT_BAD_INPUT
@@ -316,6 +328,11 @@ def _run_mission(mission: Mission, args: argparse.Namespace) -> int:
         link.close()
     _print_result(result.summary(), result.line(), args)
     return result.exit_code
+
+
+def _signing(link: Any) -> dict[str, Any]:
+    counts = link.signing_counts()
+    return {"signing": counts is not None, "counts": counts.as_dict() if counts is not None else None}
 
 
 def _no_link(reason: str, args: argparse.Namespace, started: float, bad_frames: int = 0) -> int:

@@ -14,7 +14,7 @@ import pytest
 
 from executive.mission.geodesy import distance_m
 from tests.conftest import ROOT
-from tests.flights import ApiFlight, running
+from tests.flights import TOKEN, ApiFlight, running
 from tests.sitl.conftest import HOME, Px4, Sitl, _running
 
 pytestmark = [pytest.mark.sitl, pytest.mark.slow, pytest.mark.timeout(420)]
@@ -63,6 +63,8 @@ def test_pois_added_in_flight_are_flown_with_the_survey_once_each(autopilot, tmp
         assert skipped.accepted, skipped
         far = api.add_poi(*_east(5000), wait_s=20)
         assert far.verdict == "refused" and far.reason.startswith("not enough battery"), far
+        if autopilot.kind == "arducopter":
+            _the_live_view_follows(flight)
         code, summary = flight.summary(timeout_s=360)
     finally:
         relay.close()
@@ -85,3 +87,25 @@ def test_pois_added_in_flight_are_flown_with_the_survey_once_each(autopilot, tmp
     assert sent.count(ARM) == 1 and sent.count(START) == 1, sent
     uploads = relay.messages(kinds=("MISSION_COUNT",), delivered_only=True)
     assert len([m for m in uploads if m.mission_type == 0]) >= 4  # the survey, three changes (resends aside)
+
+
+def _the_live_view_follows(flight: ApiFlight) -> None:
+    """The live view in headless chromium during ArduCopter's flight: the tree coloured by its ticks, the real
+    vehicle's mode, the added PoIs numbered on the map, the track growing (tests/test_live_view.py has the rest)."""
+    from tests.browser import browser, missing, node_status, shot, until
+    if missing() is not None:
+        print(f"the live view not looked at: {missing()}")
+        return
+    with browser() as driver:
+        driver.get(flight.url + "/#token=" + TOKEN)
+        until("flying in the page", lambda: node_status(driver, "MonitorMission") == "RUNNING", 30)
+        assert node_status(driver, "UploadMission") == "SUCCESS" and node_status(driver, "BatteryLow") == "FAILURE"
+        until("AUTO shown", lambda: driver.execute_script("return document.getElementById('v-mode').textContent")
+              == "AUTO", 20)
+        added = driver.execute_script("return [...document.querySelectorAll('#map .poi.added')].map("
+                                      "g => +g.dataset.poi).sort()")
+        assert added == [11, 12], added  # 13 was skipped
+        points = driver.execute_script("return +document.getElementById('track').dataset.points")
+        until("the track grown", lambda: driver.execute_script(
+            "return +document.getElementById('track').dataset.points") > points, 30)
+        shot(driver, "sitl-arducopter-live-view.png")
