@@ -1,6 +1,8 @@
 """What the onboard API costs the flight: the survey at full telemetry (~450 messages/s) with ``--api`` and a
-client on it (a WebSocket stream open, and the state read twice a second, as a camera manager or the live view
-would), against the same flight without the API. Alternated run by run, each a fresh process and simulator.
+client on it (a WebSocket stream open, and the state read twice a second, as a camera manager would), and with
+three live-view viewers on it (each loads the page, its script and style, the view and the track, and keeps the
+stream open, as the page in a browser does), against the same flight without the API. Alternated run by run,
+each a fresh process and simulator.
 
 Measured: the tick's own time (the summary's ``tick_ms``: p50, p99, max), and the executive's CPU seconds per
 minute from its ``armed`` to its ``disarmed`` event (/proc/PID, the process alone). Goal: tick p99 within noise
@@ -47,12 +49,44 @@ def _client(url: str, stop: threading.Event) -> None:
         pass
 
 
-def _flight(speedup: float, api: bool) -> tuple[float, float, dict[str, float]]:
-    """(window s, CPU s in it, tick_ms) of one survey."""
+def _viewer(url: str, stop: threading.Event, received: list[int]) -> None:
+    """What the live view's page asks of the API (executive/api/page/view.js), then its stream until ``stop``."""
+    import aiohttp
+
+    async def run() -> None:
+        headers = {"Authorization": f"Bearer {TOKEN}", "Accept-Encoding": "gzip"}
+        async with aiohttp.ClientSession(headers=headers) as session:
+            for path in ("/", "/view/view.js", "/view/view.css", "/api/v1/view", "/api/v1/track"):
+                async with session.get(url + path) as r:
+                    received[0] += len(await r.read())
+            async with session.ws_connect(f"{url}/api/v1/stream?token={TOKEN}") as ws:
+                while not stop.is_set():
+                    try:
+                        msg = await ws.receive(timeout=0.25)
+                    except asyncio.TimeoutError:
+                        continue
+                    if msg.type != aiohttp.WSMsgType.TEXT:
+                        break
+                    received[0] += len(msg.data)
+    try:
+        asyncio.run(run())
+    except (aiohttp.ClientError, asyncio.TimeoutError, ConnectionError):
+        pass
+
+
+VIEWERS = 3
+MODES = (("none", "no API"), ("client", "--api, a stream open, the state read at 2 Hz"),
+         ("viewers", f"--api, {VIEWERS} live-view viewers"))
+
+
+def _flight(speedup: float, mode: str) -> tuple[float, float, dict[str, float], float]:
+    """(window s, CPU s in it, tick_ms, bytes sent to each viewer per second) of one survey."""
     from executive.sim.process import SimProcess
     folder = Path(tempfile.mkdtemp(prefix="bench-api-"))
     trace = folder / "trace.jsonl"
     extra: list[str] = []
+    api = mode != "none"
+    received = [0]
     if api:
         (folder / "token").write_text(TOKEN)
         extra = ["--api", "127.0.0.1:0", "--api-token", str(folder / "token")]
@@ -68,8 +102,11 @@ def _flight(speedup: float, api: bool) -> tuple[float, float, dict[str, float]]:
             for line in proc.stderr:
                 lines.append(line)
                 m = re.search(r"onboard API on (http://\S+)", line)
-                if m:
+                if m and mode == "client":
                     threading.Thread(target=_client, args=(m.group(1), stop), daemon=True).start()
+                elif m:
+                    for _ in range(VIEWERS):
+                        threading.Thread(target=_viewer, args=(m.group(1), stop, received), daemon=True).start()
         threading.Thread(target=read_err, daemon=True).start()
         try:
             window, cpu = armed_window(proc, trace)
@@ -85,35 +122,38 @@ def _flight(speedup: float, api: bool) -> tuple[float, float, dict[str, float]]:
         raise RuntimeError(f"the survey ended {summary['result']}: {summary['reason']}")
     if api and not any("onboard API on" in line for line in lines):
         raise RuntimeError("no onboard API came up")
-    return window, cpu, summary["tick_ms"]
+    seconds = float(summary.get("duration_s") or window or 1.0)
+    return window, cpu, summary["tick_ms"], received[0] / VIEWERS / seconds
 
 
 def run(quick: bool = False, runs: int = 3, peers: list[str] | None = None) -> str:
     runs = 1 if quick else min(runs, 3)
     speedup = 50.0 if quick else 10.0
-    results: dict[bool, list[tuple[float, float, dict[str, float]]]] = {False: [], True: []}
+    results: dict[str, list[tuple[float, float, dict[str, float], float]]] = {m: [] for m, _ in MODES}
     errors: list[str] = []
     for _ in range(runs):
-        for api in (False, True):
+        for mode, name in MODES:
             try:
-                results[api].append(_flight(speedup, api))
+                results[mode].append(_flight(speedup, mode))
             except Exception as exc:  # a benchmark reports what failed; it never hides it
-                errors.append(f"{'with' if api else 'without'} the API: {type(exc).__name__}: {exc}"[:200])
+                errors.append(f"{name}: {type(exc).__name__}: {exc}"[:200])
     figures, rows = [], []
-    for api, name in ((False, "no API"), (True, "--api, a stream open, the state read at 2 Hz")):
-        flights = results[api]
+    for mode, name in MODES:
+        flights = results[mode]
         if not flights:
             figures.append(Figure("api", "survey, full telemetry", name, error="; ".join(errors) or "no run"))
             continue
-        cpu = statistics.median(c / w * 60 for w, c, _ in flights)
-        p50 = statistics.median(t["median"] for _, _, t in flights)
-        p99 = statistics.median(t["p99"] for _, _, t in flights)
-        worst = max(t["max"] for _, _, t in flights)
-        figures.append(Figure("api", "survey, full telemetry", name, [w for w, _, _ in flights],
-                              extra={"cpu_s_per_min": round(cpu, 2), "tick_p50_ms": p50, "tick_p99_ms": p99,
-                                     "tick_max_ms": worst}))
-        rows.append([name, f"{p50:.3f} ms", f"{p99:.3f} ms", f"{worst:.2f} ms", f"{cpu:.2f} s"])
+        cpu = statistics.median(c / w * 60 for w, c, _, _ in flights)
+        p50 = statistics.median(t["median"] for _, _, t, _ in flights)
+        p99 = statistics.median(t["p99"] for _, _, t, _ in flights)
+        worst = max(t["max"] for _, _, t, _ in flights)
+        extra = {"cpu_s_per_min": round(cpu, 2), "tick_p50_ms": p50, "tick_p99_ms": p99, "tick_max_ms": worst}
+        if mode == "viewers":
+            extra["viewer_bytes_per_s"] = round(statistics.median(b for _, _, _, b in flights))
+        figures.append(Figure("api", "survey, full telemetry", name, [w for w, _, _, _ in flights], extra=extra))
+        rows.append([name, f"{p50:.3f} ms", f"{p99:.3f} ms", f"{worst:.2f} ms", f"{cpu:.2f} s",
+                     f"{extra['viewer_bytes_per_s'] / 1000:.1f} kB/s" if "viewer_bytes_per_s" in extra else "-"])
     save("api", figures, errors)
     return table(f"The onboard API's cost in flight (~450 messages/s, speed-up {speedup:g}), median of {runs}",
-                 ["executive", "tick p50", "tick p99", "tick max", "CPU per minute"], rows) + (
+                 ["executive", "tick p50", "tick p99", "tick max", "CPU per minute", "to each viewer"], rows) + (
         "\n  " + "\n  ".join(errors) if errors else "")
