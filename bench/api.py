@@ -131,14 +131,15 @@ def run(quick: bool = False, runs: int = 3, peers: list[str] | None = None) -> s
     speedup = 50.0 if quick else 10.0
     results: dict[str, list[tuple[float, float, dict[str, float], float]]] = {m: [] for m, _ in MODES}
     errors: list[str] = []
+    modes = [(m, n) for m, n in MODES if not quick or m != "client"]  # --quick: the viewers' case covers it
     for _ in range(runs):
-        for mode, name in MODES:
+        for mode, name in modes:
             try:
                 results[mode].append(_flight(speedup, mode))
             except Exception as exc:  # a benchmark reports what failed; it never hides it
                 errors.append(f"{name}: {type(exc).__name__}: {exc}"[:200])
     figures, rows = [], []
-    for mode, name in MODES:
+    for mode, name in modes:
         flights = results[mode]
         if not flights:
             figures.append(Figure("api", "survey, full telemetry", name, error="; ".join(errors) or "no run"))

@@ -17,7 +17,8 @@ def test_python_m_bench_quick_runs_every_benchmark_it_can(tmp_path):
     proc = subprocess.run([sys.executable, "-m", "bench", "--quick"], capture_output=True, text=True, cwd=ROOT,
                           timeout=280, env=dict(os.environ, BENCH_RESULTS=str(results)))
     data = json.loads(results.read_text())
-    assert {"upload", "startup", "parse", "survey", "reaction", "load", "links", "soak"} <= set(data), proc.stdout
+    assert {"upload", "startup", "parse", "survey", "reaction", "load", "links", "soak", "api"} <= set(data), \
+        proc.stdout
 
     def figures(name):
         got = data[name]["figures"]
@@ -35,6 +36,8 @@ def test_python_m_bench_quick_runs_every_benchmark_it_can(tmp_path):
     assert all(f["extra"]["trials"] == 3 for f in figures("reaction")), data["reaction"]
     assert {"bt-exec", "bare pymavlink reader"} <= {f["contender"] for f in figures("load")}
     assert data["soak"]["figures"][0]["extra"]["completed"] == 2, data["soak"]
+    viewers = [f for f in figures("api") if "viewers" in f["contender"]]
+    assert viewers and viewers[0]["extra"]["viewer_bytes_per_s"] > 0 and viewers[0]["extra"]["tick_p99_ms"] > 0
     links = data["links"]["figures"]
     assert links and all(f["extra"]["wrong"] == 0 for f in links), links  # never a wrong mission or silent failure
     try:
