@@ -240,3 +240,41 @@ def test_a_replay_serves_its_recording_and_takes_no_command(tmp_path):
         conn.close()
     finally:
         server.stop()
+
+
+def test_a_viewer_that_reconnects_gets_the_state_and_the_timeline_at_once():
+    import asyncio
+    import logging
+
+    import aiohttp
+    root, _, upload = _tree()
+    state = FlightState("m")
+    root.tick_once()
+    state.update(root, flying(), {})
+    server = ApiServer(state, RequestInbox(), Bind.parse("127.0.0.1:0"), TOKEN)
+    url = server.start()
+    logger = logging.getLogger("bt_exec.mission")
+    logger.setLevel(logging.INFO)
+
+    async def first_messages(n):
+        async with aiohttp.ClientSession() as session:
+            async with session.ws_connect(f"{url}/api/v1/stream") as ws:
+                return [json.loads((await ws.receive(timeout=5)).data) for _ in range(n)]
+    try:
+        before = asyncio.run(first_messages(2))  # the state, and the stage event of the first tick
+        assert before[0]["type"] == "state" and before[1]["type"] == "events"
+        version = before[0]["state"]["version"]
+        # while no viewer is connected, the flight goes on
+        upload.next = S.SUCCESS
+        root.tick_once()
+        state.update(root, flying(alt_rel_m=55.0), {})
+        logger.info("mission upload accepted after 0.01 s (13/13 items)")
+        again = asyncio.run(first_messages(2))
+        assert again[0]["state"]["version"] > version and again[0]["state"]["telemetry"]["alt_rel_m"] == 55.0
+        assert [n["status"] for n in again[0]["state"]["tree"] if n["name"] == "UploadMission"] == ["SUCCESS"]
+        messages = [e["message"] for e in again[1]["events"]]
+        assert messages[-2:] == ["UploadMission done: UploadMission says SUCCESS",
+                                 "mission upload accepted after 0.01 s (13/13 items)"]
+    finally:
+        logger.setLevel(logging.NOTSET)
+        server.stop()
