@@ -131,7 +131,7 @@ def run(quick: bool = False, runs: int = 3, peers: list[str] | None = None) -> s
     speedup = 50.0 if quick else 10.0
     results: dict[str, list[tuple[float, float, dict[str, float], float]]] = {m: [] for m, _ in MODES}
     errors: list[str] = []
-    modes = [(m, n) for m, n in MODES if not quick or m != "client"]  # --quick: the viewers' case covers it
+    modes = [(m, n) for m, n in MODES if not quick or m == "viewers"]  # --quick: that it runs, not a comparison
     for _ in range(runs):
         for mode, name in modes:
             try:

@@ -15,10 +15,17 @@ SHARED = ROOT.parent / "shared"
 SLOW_FIXTURES = {"make_sim", "connect", "arducopter", "ground_station", "gcs_for", "peer"}
 
 
+# What runs one after another in one worker (pyproject's `-n 2 --dist loadgroup`): each real autopilot takes most
+# of a core at its speed-up, and the benchmarks fly at 50×; the simulator's flights and the rest share the other.
+HEAVY = ("tests/sitl/", "tests/test_bench.py")
+
+
 def pytest_collection_modifyitems(config, items):
     for item in items:
         if SLOW_FIXTURES & set(item.fixturenames) or "sitl" in item.keywords:
             item.add_marker(pytest.mark.slow)
+        if item.nodeid.startswith(HEAVY):
+            item.add_marker(pytest.mark.xdist_group("heavy"))
 
 
 @pytest.fixture(autouse=True)

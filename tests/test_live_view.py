@@ -121,14 +121,20 @@ def test_the_live_view_follows_a_flight_and_commands_it_with_the_token(make_sim,
             "return !!document.querySelector('#map .poi.added[data-poi=\"11\"]')"), 20)
         shot(driver, "live-view-poi-added.png")
 
-        # Landing: the mission's stages done, the last one running.
-        until("landing", lambda: node_status(driver, "WaitLanded") == "RUNNING", 120)
-        assert node_status(driver, "MonitorMission") == "SUCCESS" and stroke(driver, "MonitorMission") == GREEN
+        # Abort (RTL) from the page: the mission's stages done, the vehicle brought home, landing watched.
+        _click(driver, '#controls [data-action="abort-rtl"]')
+        kind, text = _confirm_and_answer(driver)
+        assert kind == "accepted" and text == "abort accepted: RTL shown", text
+        until("landing", lambda: node_status(driver, "WaitLanded") == "RUNNING", 60)
+        assert node_status(driver, "ChangeMission") == "SUCCESS" and stroke(driver, "ChangeMission") == GREEN
+        assert stroke(driver, "WaitLanded") == BLUE
         shot(driver, "live-view-landing.png")
         code, summary = flight.summary()
         until("the page told the link is gone", lambda: "reconnecting" in _text(driver, "connection"), 20)
     sim.stop()
-    assert code == 0 and summary["pois_reached"] == 11 and summary["changes"]["added"] == [11], summary
+    assert code == 1 and summary["result"] == "aborted", summary
+    assert summary["reason"].startswith("aborted by request 4 (rtl) from 127.0.0.1"), summary
+    assert summary["changes"]["added"] == [11] and summary["landed_at"] == "home", summary
 
 
 def test_an_emergency_shows_live_and_the_flight_replays_with_its_slider_and_is_reported(make_sim, tmp_path):
@@ -146,6 +152,10 @@ def test_an_emergency_shows_live_and_the_flight_replays_with_its_slider_and_is_r
         assert set(marked) == {"BatteryLow", "battery_low"}, marked
         assert node_status(driver, "ReturnToLaunch") in ("RUNNING", "SUCCESS")
         shot(driver, "live-view-emergency.png")
+        driver.set_window_size(390, 844)  # a phone: one column, nothing wider than the screen
+        until("one column", lambda: driver.execute_script(
+            "return document.documentElement.scrollWidth <= window.innerWidth + 1"), 5)
+        shot(driver, "live-view-phone.png")
         code, summary = flight.summary()
     sim.stop()
     assert code == 1 and summary["emergencies"] == ["battery_low"], summary
