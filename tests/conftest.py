@@ -15,8 +15,8 @@ SHARED = ROOT.parent / "shared"
 SLOW_FIXTURES = {"make_sim", "connect", "arducopter", "ground_station", "gcs_for", "peer"}
 
 
-# What runs one after another in one worker (pyproject's `-n 2 --dist loadgroup`): each real autopilot takes most
-# of a core at its speed-up, and the benchmarks fly at 50×; the simulator's flights and the rest share the other.
+# With `-n 2 --dist loadgroup` (pytest-xdist), what runs one after another in one worker: each real autopilot takes
+# most of a core at its speed-up, and the benchmarks fly at 50×; the simulator's flights and the rest share the other.
 HEAVY = ("tests/sitl/", "tests/test_bench.py")
 
 

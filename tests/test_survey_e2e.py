@@ -354,7 +354,7 @@ def test_watch_draws_on_a_terminal_and_stays_out_of_a_pipe(make_sim, tmp_path):
     import pty
     import threading
     args = [sys.executable, "-m", "executive.cli", "run", str(ROOT / "missions" / "survey.yaml"), "--watch"]
-    sim = make_sim(speedup=20, gps_delay_s=20, prearm_s=5)
+    sim = make_sim(speedup=40)  # the pipe's flight only has to end: as fast as the simulator goes
     piped = subprocess.run(args + ["--connect", sim_url(sim)], capture_output=True, text=True, timeout=110, cwd=ROOT)
     sim.stop()
     assert piped.returncode == 0 and "\x1b[2J" not in piped.stdout and "needs a terminal" in piped.stderr
