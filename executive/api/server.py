@@ -357,25 +357,33 @@ class ApiServer:
             self._changed.clear()
             if not self._sockets:
                 continue
-            doc = self.state.document()
-            groups: dict[tuple[int, int], list[tuple[web.WebSocketResponse, _Viewer]]] = {}
-            for ws, viewer in list(self._sockets.items()):
-                if not viewer.ready:
-                    continue
-                groups.setdefault((id(viewer.sent), viewer.events), []).append((ws, viewer))
-            for (_, events), members in groups.items():
-                texts = []
-                new_events = self.state.events_after(events)
-                if new_events:
-                    texts.append(_dumps({"type": "events", "events": new_events}))
-                changed = diff(doc, members[0][1].sent)
-                if changed:
-                    texts.append(_dumps({"type": "changes", "version": doc["version"], "changes": changed}))
-                for ws, viewer in members:
-                    viewer.sent, viewer.events = doc, new_events[-1]["n"] if new_events else events
-                if texts:
-                    await asyncio.gather(*(self._send(ws, texts) for ws, _ in members))
+            try:
+                await self._round()
+            except Exception:  # a bug of ours: logged, and the streams go on at the next change
+                self.internal_errors += 1
+                log.exception("internal error in the onboard API's stream")
             await asyncio.sleep(1.0 / STREAM_MAX_HZ)
+
+    async def _round(self) -> None:
+        """One message (or none) to each stream: what changed since what it was sent last."""
+        doc = self.state.document()
+        groups: dict[tuple[int, int], list[tuple[web.WebSocketResponse, _Viewer]]] = {}
+        for ws, viewer in list(self._sockets.items()):
+            if not viewer.ready:
+                continue
+            groups.setdefault((id(viewer.sent), viewer.events), []).append((ws, viewer))
+        for (_, events), members in groups.items():
+            texts = []
+            new_events = self.state.events_after(events)
+            if new_events:
+                texts.append(_dumps({"type": "events", "events": new_events}))
+            changed = diff(doc, members[0][1].sent)
+            if changed:
+                texts.append(_dumps({"type": "changes", "version": doc["version"], "changes": changed}))
+            for ws, viewer in members:
+                viewer.sent, viewer.events = doc, new_events[-1]["n"] if new_events else events
+            if texts:
+                await asyncio.gather(*(self._send(ws, texts) for ws, _ in members))
 
     async def _send(self, ws: web.WebSocketResponse, texts: list[str]) -> None:
         try:

@@ -278,3 +278,41 @@ def test_a_viewer_that_reconnects_gets_the_state_and_the_timeline_at_once():
     finally:
         logger.setLevel(logging.NOTSET)
         server.stop()
+
+
+def test_a_bug_in_one_round_of_the_stream_is_logged_and_the_streams_go_on(caplog):
+    import asyncio
+
+    import aiohttp
+    root, _, _ = _tree()
+    state = FlightState("m")
+    root.tick_once()
+    state.update(root, flying(), {})
+    server = ApiServer(state, RequestInbox(), Bind.parse("127.0.0.1:0"), TOKEN)
+    url = server.start()
+    made = state.document
+    calls = {"n": 0}
+
+    def document():
+        calls["n"] += 1
+        if calls["n"] == 2:  # the first round after the viewer joined
+            raise RuntimeError("a bug")
+        return made()
+    state.document = document
+
+    async def watch():
+        async with aiohttp.ClientSession() as session:
+            async with session.ws_connect(f"{url}/api/v1/stream") as ws:
+                assert json.loads((await ws.receive(timeout=5)).data)["type"] == "state"
+                for alt in (50.0, 60.0):
+                    state.update(root, flying(alt_rel_m=alt), {})
+                    await asyncio.sleep(0.5)
+                while True:
+                    msg = json.loads((await ws.receive(timeout=5)).data)
+                    if msg["type"] == "changes" and msg["changes"].get("telemetry", {}).get("alt_rel_m") == 60.0:
+                        return
+    try:
+        asyncio.run(watch())
+        assert server.internal_errors == 1 and "internal error in the onboard API's stream" in caplog.text
+    finally:
+        server.stop()
