@@ -2,8 +2,8 @@
 
 ``update()`` runs in the tick loop, so it only keeps references (the snapshot is immutable) and the nodes'
 statuses and feedback, and notes a leaf's new status (a stage event) and a new point of the track; the API's own
-thread turns them into JSON when a client asks (``document()``), and tells what changed since a version it sent
-before (``changes()``). The flight log's events (commands, answers, transfers, PoIs, requests) are kept here too,
+thread turns them into JSON when a client asks (``document()``), and ``diff()`` tells what changed since a document
+it sent before. The flight log's events (commands, answers, transfers, PoIs, requests) are kept here too,
 for the WebSocket stream.
 
 The sections of the document are made from the blackboard's outputs in their JSON form (``sections()``), so that
@@ -162,10 +162,6 @@ class FlightState:
                     self._json_cache[key] = cached
                 out[key] = cached[1]
         return out
-
-    def changes(self, since: dict[str, Any] | None) -> dict[str, Any]:
-        """The top-level sections of ``document()`` that differ from ``since`` (all of them for None)."""
-        return diff(self.document(), since)
 
     def view(self) -> dict[str, Any]:
         """What the live view draws that does not change in a flight: the tree's nodes, the fence, the

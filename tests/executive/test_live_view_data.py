@@ -242,17 +242,22 @@ def test_a_replay_serves_its_recording_and_takes_no_command(tmp_path):
         server.stop()
 
 
-def test_a_viewer_that_reconnects_gets_the_state_and_the_timeline_at_once():
-    import asyncio
-    import logging
-
-    import aiohttp
+def _serving():
+    """A tree ticked once, its state, and the API serving it on loopback."""
     root, _, upload = _tree()
     state = FlightState("m")
     root.tick_once()
     state.update(root, flying(), {})
     server = ApiServer(state, RequestInbox(), Bind.parse("127.0.0.1:0"), TOKEN)
-    url = server.start()
+    return root, upload, state, server, server.start()
+
+
+def test_a_viewer_that_reconnects_gets_the_state_and_the_timeline_at_once():
+    import asyncio
+    import logging
+
+    import aiohttp
+    root, upload, state, server, url = _serving()
     logger = logging.getLogger("bt_exec.mission")
     logger.setLevel(logging.INFO)
 
@@ -284,12 +289,7 @@ def test_a_bug_in_one_round_of_the_stream_is_logged_and_the_streams_go_on(caplog
     import asyncio
 
     import aiohttp
-    root, _, _ = _tree()
-    state = FlightState("m")
-    root.tick_once()
-    state.update(root, flying(), {})
-    server = ApiServer(state, RequestInbox(), Bind.parse("127.0.0.1:0"), TOKEN)
-    url = server.start()
+    root, _, state, server, url = _serving()
     made = state.document
     calls = {"n": 0}
 
