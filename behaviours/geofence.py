@@ -9,6 +9,7 @@ from behaviours.emergency import EmergencyCondition
 from executive.mission.geodesy import distance_m
 from executive.schema.ports import Port, reads
 from executive.tree.blackboard import Emergency, MissionContext
+from executive.tree.registry import LeafRole
 
 
 class GeofenceBreach(EmergencyCondition):
@@ -27,6 +28,7 @@ class GeofenceBreach(EmergencyCondition):
     """
 
     branch = Emergency.GEOFENCE
+    roles = (LeafRole.GEOFENCE,)
     ports = (
         Port("max_distance_m", float, 0.0, "horizontal distance from home (0: off)", minimum=0.0),
         Port("max_altitude_m", float, 0.0, "altitude above home (0: off)", minimum=0.0),

@@ -79,3 +79,46 @@ def test_a_plans_fence_becomes_the_missions_fence(tmp_path, capsys):
     assert code == 0, err
     assert ("fence: exclusion polygon of 4 vertices, inclusion polygon of 4 vertices, exclusion circle of "
             "111.054 m, ceiling 120 m; 0 rally points; action rtl; autopilot_fence enable") in out, out
+
+
+WINCH = '''
+from behaviours.base import Leaf, Status
+from executive.schema.ports import Port
+
+
+class Winch(Leaf):
+    """Lowers a sensor on a cable; its ports share the fence's names but are no fence."""
+
+    ports = (Port("max_altitude_m", float, 5.0, "the cable's length", minimum=0.0),
+             Port("max_distance_m", float, 1.0, "how far the sensor may swing", minimum=0.0))
+
+    def update(self) -> Status:
+        return Status.SUCCESS
+'''
+
+
+def _tree_with_a_winch(tmp_path, ceiling):
+    (tmp_path / "winch.py").write_text(WINCH)
+    tree = tmp_path / "t.yaml"
+    tree.write_text(textwrap.dedent(f"""\
+        leaves: [winch.py]
+        root:
+          sequence:
+            memory: true
+            children:
+              - Winch: {{max_altitude_m: 5, max_distance_m: 1}}
+              - GeofenceBreach: {{max_altitude_m: {ceiling}, max_distance_m: 500}}
+              - ReadPOIs
+              - PlanRoute: {{altitude_m: 40}}
+              - BuildMission: {{altitude_m: 40}}
+        """))
+    mission = tmp_path / "m.yaml"
+    mission.write_text(f"name: t\ntree: {tree}\npois:\n  - [-30.07, -51.11]\n  - [-30.0701, -51.1101]\n")
+    return mission
+
+
+def test_the_limits_come_from_the_leaves_with_the_fence_and_builder_roles_not_from_a_port_name(tmp_path, capsys):
+    code, _, err = _check(_tree_with_a_winch(tmp_path, ceiling=120), capsys)
+    assert code == 0, err  # the winch's cable (5 m) and swing (1 m) are not the fence
+    code, _, err = _check(_tree_with_a_winch(tmp_path, ceiling=30), capsys)
+    assert code == 2 and "PoI 1: altitude 40 m is above the geofence ceiling max_altitude_m 30 m" in err

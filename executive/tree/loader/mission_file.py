@@ -284,11 +284,18 @@ def _load_document(source: PoiSource, node: Located, checker: Checker) -> Missio
 
 
 def _limits(mission: "Mission") -> Limits:
-    """The mission's altitude and geofence, from the ports of its leaves that take them."""
-    def smallest(name: str) -> float | None:  # 0 is "off" for the geofence's ports
-        values = [p[name] for _, p in mission.leaves() if isinstance(p.get(name), (int, float)) and p[name] > 0]
+    """The mission's altitude and geofence, from the leaves that declare them by role: the cruise altitude of
+    the mission's builder (else the route's), the fence leaf's ceiling, and the nearer of the fence leaf's and
+    the route's distance limits (0 is "off" for both)."""
+    def port(role: LeafRole, name: str) -> float | None:
+        values = [params[name] for leaf, params in mission.leaves() if role in mission.registry.roles(leaf)
+                  and isinstance(params.get(name), (int, float)) and params[name] > 0]
         return min(values) if values else None
-    return Limits(smallest("altitude_m"), smallest("max_altitude_m"), smallest("max_distance_m"))
+
+    altitude = port(LeafRole.BUILD_MISSION, "altitude_m") or port(LeafRole.PLAN_ROUTE, "altitude_m")
+    distances = [d for d in (port(LeafRole.GEOFENCE, "max_distance_m"), port(LeafRole.PLAN_ROUTE, "max_distance_m"))
+                 if d is not None]
+    return Limits(altitude, port(LeafRole.GEOFENCE, "max_altitude_m"), min(distances) if distances else None)
 
 
 def _parse_connection(node: Located | None, checker: Checker) -> LinkConfig:
