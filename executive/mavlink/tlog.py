@@ -24,10 +24,10 @@ class TelemetryLog:
         self.packets = 0
 
     def write(self, packet: bytes, when: float | None = None) -> None:
-        usec = int((time.time() if when is None else when) * 1e6)
-        with self._lock:
+        with self._lock:  # stamped under the lock: the reader's and the senders' records stay in time order
             if self._file is None or not packet:
                 return
+            usec = int((time.time() if when is None else when) * 1e6)
             self._file.write(struct.pack(">Q", usec) + bytes(packet))
             self.packets += 1
 

@@ -70,6 +70,10 @@ class SimAutopilot:
         self._due: dict[int, float] = {}
         self._next_heartbeat = 0.0
         self._timed = sorted((f for f in faults if f.at is not None), key=lambda f: f.at or 0.0)
+        # Simulated time starts at the ground station's first message (on UDP nothing can be sent before it):
+        # boot, the GPS fix, the pre-arm checks and the timed faults then fall at the same points of a flight
+        # however long its executive took to start.
+        self.ground_heard = False
         self._odd_acks: dict[int, list[int]] = {}  # MAV_CMD -> the results of its next answers (ack fault)
         for f in faults:
             self._apply_static(f)
@@ -333,8 +337,12 @@ class SimAutopilot:
                 record["signed"] = bool(getattr(msg, "_signed", False))
             self.trace.write(record)
             if not msg._dropped and msg.get_type() != "BAD_DATA":
+                if not self.ground_heard:
+                    self.ground_heard = True
+                    self._event("clock_started")
                 self.handle(msg, time.monotonic())
-        self.model.step(wall_dt * self.speedup)
+        if self.ground_heard:
+            self.model.step(wall_dt * self.speedup)
         self.fence.check(self)
         self._apply_timed()
         self._vehicle_events()

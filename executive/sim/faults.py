@@ -1,4 +1,4 @@
-"""Fault specs: ``KIND:VALUE[@T]``, T in simulated seconds."""
+"""Fault specs: ``KIND:VALUE[@T]``, T in simulated seconds, which start at the ground station's first message."""
 
 from __future__ import annotations
 
@@ -8,7 +8,8 @@ from typing import Any
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
 FAULT_HELP = """\
-faults (--fault KIND:VALUE[@T], repeatable; T is simulated seconds since start):
+faults (--fault KIND:VALUE[@T], repeatable; T is simulated seconds, which
+start at the ground station's first message):
   loss:P           drop each message with probability P, both directions
   loss-in:P        drop each message to the autopilot with probability P
   loss-out:P       drop each message from the autopilot with probability P
