@@ -15,12 +15,14 @@ from pathlib import Path
 # The layers, lowest first: a module may import its own layer and those below it, never one above. The data's way
 # through them: link (mavlink) -> telemetry snapshot -> leaves (behaviours) -> vehicle -> commands and transfers
 # (mavlink) -> link.
-LAYERS = ("schema", "mavlink", "autopilots", "mission", "vehicle", "tree", "behaviours", "review", "api", "cli")
+LAYERS = ("schema", "mavlink", "autopilots", "mission", "vehicle", "tree", "behaviours", "review", "api", "campaign",
+          "cli")
 # The simulator is an autopilot of its own: it shares no protocol code with the executive, so it may import only
-# the schema layer (its options are ports), and only the CLI starts it.
+# the schema layer (its options are ports and its time the schema's clock), and only the CLI and a campaign (whose
+# stepped flights run it in their own thread) start it.
 SIM = "sim"
 SIM_MAY_IMPORT = ("schema",)
-MAY_IMPORT_SIM = ("cli",)
+MAY_IMPORT_SIM = ("campaign", "cli")
 LONG_LINES = 400
 
 

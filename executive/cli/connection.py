@@ -7,7 +7,7 @@ import dataclasses
 import logging
 import sys
 import time
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 from executive.autopilots.identity import Autopilot
 from executive.cli.options import (
@@ -37,13 +37,19 @@ def link_config(mission: LinkConfig, args: argparse.Namespace) -> LinkConfig:
         streams=False, tlog=str(flight_log_path(tlog, suffix=".tlog")) if tlog else None, signing_key=key_of(args))
 
 
-def open_link(config: LinkConfig) -> MavlinkLink:
+def open_link(config: LinkConfig, stepped: Any = None) -> MavlinkLink:
+    """The link, open, with an autopilot heard (raises LinkError). With ``stepped`` (a SteppedFlight) it has no
+    reader thread: the flight's steps pump it."""
     from executive.mavlink.link import LinkError, MavlinkLink
     link = MavlinkLink(config)
-    link.open()
+    link.open(reader=stepped is None)
     connect_timeout_s = config.connect_timeout_s
     log.info("waiting up to %g s for an autopilot on %s", connect_timeout_s, config.url)
-    if not link.wait_autopilot(connect_timeout_s):
+    if stepped is not None:
+        stepped.attach(link)
+    heard = stepped.until(link.discovered.is_set, connect_timeout_s) if stepped is not None \
+        else link.wait_autopilot(connect_timeout_s)
+    if not heard:
         counts, bad = link.signing_counts(), link.bad_frames
         link.close()
         why = counts.why_no_link() if counts is not None else None

@@ -7,7 +7,6 @@ import json
 import logging
 import signal
 import sys
-import time
 from types import FrameType
 from typing import Any
 
@@ -23,6 +22,7 @@ from executive.cli.options import (
     verbosity,
 )
 from executive.cli.paths import flight_log_path, unwritable
+from executive.schema.clock import monotonic
 from executive.schema.ports import option
 from executive.schema.yaml_source import Problems, SchemaError
 from executive.tree import blackboard
@@ -76,6 +76,12 @@ def add_parser(sub: Any) -> argparse.ArgumentParser:
                    help="with --sim: an ArduCopter parameter at start (e.g. BATT_FS_LOW_ACT=2)")
     p.add_argument("--sim-home", metavar="LAT,LON,ALT", help="with --sim: the simulator's home")
     p.add_argument("--sim-trace", metavar="FILE.jsonl", help="with --sim: the simulator's message trace")
+    p.add_argument("--sim-seed", type=int, metavar="N",
+                   help="with --sim: the seed of the simulator's random faults (loss, garbage, duplicates)")
+    p.add_argument("--sim-clock", choices=("machine", "stepped"), default="machine",
+                   help="with --sim: fly on the machine's clock (the simulator in a child process, --speedup), or "
+                        "on one stepped simulated clock shared with the simulator in this process: as fast as the "
+                        "CPU allows, and the same seed flies the same flight [%(default)s]")
     verbosity(p)
     return p
 
@@ -115,7 +121,8 @@ def run(args: argparse.Namespace) -> int:
     if problem:
         print(f"bt-exec: {problem}", file=sys.stderr)
         return EXIT_BAD_INPUT
-    sim = None
+    sim: Any = None
+    args.stepped = None
     if args.sim:
         from executive.sim.cli import SPEEDUP_PORT, parse_home
         from executive.sim.process import SimProcess
@@ -135,20 +142,35 @@ def run(args: argparse.Namespace) -> int:
         for a in args.sim_param:
             sim_args += ["--param", a]
         if args.sim_home:
-            sim_args += ["--home", args.sim_home]
+            sim_args.append(f"--home={args.sim_home}")  # "=": a home south of the equator starts with "-"
         if args.sim_trace:
             sim_args += ["--trace", args.sim_trace]
-        try:
-            sim = SimProcess(sim_args)
-        except RuntimeError as exc:
-            print(f"bt-exec: {exc}", file=sys.stderr)
-            return EXIT_BAD_INPUT
+        if args.sim_seed is not None or args.sim_clock == "stepped":
+            sim_args += ["--seed", str(args.sim_seed or 0)]
+        if args.sim_clock == "stepped":
+            problem = ("--speedup: the stepped clock runs as fast as the CPU allows" if args.speedup != 1.0
+                       else "--api: the onboard API is not served on the stepped clock" if args.api else None)
+            if problem:
+                print(f"bt-exec: {problem}", file=sys.stderr)
+                return EXIT_BAD_INPUT
+            from executive.campaign.stepped import SteppedFlight
+            try:
+                sim = args.stepped = SteppedFlight(sim_args[2:])  # less --speedup
+            except (ValueError, OSError) as exc:
+                print(f"bt-exec: {exc}", file=sys.stderr)
+                return EXIT_BAD_INPUT
+        else:
+            try:
+                sim = SimProcess(sim_args)
+            except RuntimeError as exc:
+                print(f"bt-exec: {exc}", file=sys.stderr)
+                return EXIT_BAD_INPUT
         args.connect = sim.url
     try:
         return _run_mission(mission, args)
     finally:
         if sim is not None:
-            sim.stop()
+            sim.close() if args.stepped is not None else sim.stop()
 
 
 def api_problem(args: argparse.Namespace) -> str | None:
@@ -266,9 +288,9 @@ def _run_mission(mission: Mission, args: argparse.Namespace) -> int:
             print(f"bt-exec: --log {args.log}: {exc}", file=sys.stderr)
             return EXIT_BAD_INPUT
         log.info("flight log: %s", log_path)
-    started = time.monotonic()
+    started = monotonic()
     try:
-        link = open_link(config)
+        link = open_link(config, args.stepped)
     except LinkError as exc:
         if log_file is not None:
             log_file.close()
@@ -305,7 +327,8 @@ def _run_mission(mission: Mission, args: argparse.Namespace) -> int:
 
         runner = Runner(root, link.store.snapshot, Vehicle(link), ctx, args.tick_hz or mission.tick_hz,
                         jsonl=jsonl, view=view, on_stop=mission.on_stop, stop_action=mission.stop_action(),
-                        close_link=close_link, inputs=mission.tree.inputs)
+                        close_link=close_link, inputs=mission.tree.inputs,
+                        wait=args.stepped.wait if args.stepped is not None else None)
         try:
             api = _start_api(mission, args, runner, lambda: _signing(link))
         except OSError as exc:
@@ -336,7 +359,7 @@ def _signing(link: Any) -> dict[str, Any]:
 
 
 def _no_link(reason: str, args: argparse.Namespace, started: float, bad_frames: int = 0) -> int:
-    result = RunResult(Outcome.NO_LINK, reason, duration_s=time.monotonic() - started, bad_frames=bad_frames)
+    result = RunResult(Outcome.NO_LINK, reason, duration_s=monotonic() - started, bad_frames=bad_frames)
     _print_result(result.summary(), f"no link: {reason}", args)
     return EXIT_NO_LINK
 

@@ -21,8 +21,10 @@ from executive.mavlink.link_config import LinkConfig
 from executive.mavlink.mavutil_v2 import mavutil
 from executive.mavlink.mission_transfer import TransferQueue
 from executive.mavlink.names import enum_name
+from executive.mavlink.streams import StreamRequests
 from executive.mavlink.telemetry import TelemetryStore
 from executive.mavlink.tlog import TelemetryLog
+from executive.schema.clock import monotonic
 
 mavlink = mavutil.mavlink
 log = logging.getLogger("bt_exec.link")
@@ -31,34 +33,12 @@ log = logging.getLogger("bt_exec.link")
 _NOT_AUTOPILOT_TYPES = {mavlink.MAV_TYPE_GCS, mavlink.MAV_TYPE_ONBOARD_CONTROLLER, mavlink.MAV_TYPE_GIMBAL,
                         mavlink.MAV_TYPE_CAMERA, mavlink.MAV_TYPE_ADSB, mavlink.MAV_TYPE_ANTENNA_TRACKER}
 
-# Telemetry we ask for, with its rate in Hz (SET_MESSAGE_INTERVAL).
-STREAMS_HZ = {
-    mavlink.MAVLINK_MSG_ID_SYS_STATUS: 2.0,
-    mavlink.MAVLINK_MSG_ID_GLOBAL_POSITION_INT: 10.0,
-    mavlink.MAVLINK_MSG_ID_GPS_RAW_INT: 2.0,
-    mavlink.MAVLINK_MSG_ID_MISSION_CURRENT: 2.0,
-    mavlink.MAVLINK_MSG_ID_BATTERY_STATUS: 1.0,
-    # ArduCopter 4.1 streams neither of these two unless asked for by id.
-    mavlink.MAVLINK_MSG_ID_HOME_POSITION: 0.5,
-    mavlink.MAVLINK_MSG_ID_EXTENDED_SYS_STATE: 2.0,
-    # ArduPilot's EKF health, which WaitStandby waits for; ArduCopter SITL sends it on SERIAL0 only if asked.
-    mavlink.MAVLINK_MSG_ID_EKF_STATUS_REPORT: 1.0,
-}
-# ArduPilot's legacy stream groups, the fallback for autopilots that ignore SET_MESSAGE_INTERVAL.
-ARDUPILOT_DATA_STREAMS_HZ = {
-    mavlink.MAV_DATA_STREAM_EXTENDED_STATUS: 2,  # SYS_STATUS, GPS_RAW_INT, MISSION_CURRENT
-    mavlink.MAV_DATA_STREAM_POSITION: 10,  # GLOBAL_POSITION_INT
-    mavlink.MAV_DATA_STREAM_EXTRA3: 1,  # BATTERY_STATUS, EKF_STATUS_REPORT
-}
-STREAM_REQUEST_PERIOD_S = 2.0
 # Heartbeat, link check, stream requests and protocol timeouts run this often, not per message; more often
 # while a mission transfer runs (its item timeout is 250 ms).
 TIMER_PERIOD_S = 0.02
 TRANSFER_TIMER_PERIOD_S = 0.005
 # A transfer that has heard nothing this long is waiting out a timeout (a lost message): select() again.
 POLL_QUIET_S = 0.05
-# An autopilot that has not sent a stream after this many requests does not have it.
-STREAM_REQUEST_ATTEMPTS = 3
 
 
 class LinkError(Exception):
@@ -81,6 +61,7 @@ class MavlinkLink:
         self._stop = threading.Event()
         self._closed = False
         self._thread: threading.Thread | None = None
+        self._next_pumped_timers = 0.0
         self._conn: Any = None  # pymavlink's connection (no type information)
         self.target_system: int | None = None
         self.target_component: int | None = None
@@ -88,10 +69,8 @@ class MavlinkLink:
         self.vehicle_type: int | None = None  # HEARTBEAT.type of the autopilot
         self.discovered = threading.Event()
         self._next_heartbeat = 0.0
-        self._next_stream_request = 0.0
-        self._streams_seen: set[int] = set()
         self._others: set[int] = set()  # other autopilots' sysids heard, each warned about once
-        self._stream_attempts: dict[int, int] = {}
+        self.streams = StreamRequests()
         self._link_ok = False
         self._ever_ok = False
         self.messages_in = 0
@@ -104,7 +83,8 @@ class MavlinkLink:
         self._errors_logged: set[str] = set()
 
     # -- life cycle --------------------------------------------------------
-    def open(self) -> None:
+    def open(self, reader: bool = True) -> None:
+        """Open the port and start the reader thread (without ``reader``, the caller reads with :meth:`pump`)."""
         url = self.config.url
         try:
             self._conn = mavutil.mavlink_connection(
@@ -120,8 +100,9 @@ class MavlinkLink:
             signing.enable(self._conn.mav, self.config.signing_key)
         if self.config.tlog:
             self.tlog = TelemetryLog(self.config.tlog)
-        self._thread = threading.Thread(target=self._run, name="mavlink-reader", daemon=True)
-        self._thread.start()
+        if reader:
+            self._thread = threading.Thread(target=self._run, name="mavlink-reader", daemon=True)
+            self._thread.start()
 
     def wait_autopilot(self, timeout_s: float) -> bool:
         return self.discovered.wait(timeout_s)
@@ -219,30 +200,57 @@ class MavlinkLink:
             # it is back that fast (bench/upload.py). It spins one core while the transfer is answered,
             # not while it waits out a timeout for a lost message (POLL_QUIET_S).
             polling = self.config.poll_transfers and self.transfers.under_way \
-                and time.monotonic() - last_message < POLL_QUIET_S
+                and monotonic() - last_message < POLL_QUIET_S
             try:
                 msg = self._conn.recv_msg() if polling else self._conn.recv_match(blocking=True, timeout=0.02)
             except (OSError, ValueError) as exc:
                 log.debug("read failed: %s", exc)
                 time.sleep(0.05)
                 msg = None
-            now = time.monotonic()
+            now = monotonic()
             if msg is not None:
                 last_message = now
-                try:
-                    if self.tlog is not None and msg.get_type() != "BAD_DATA":
-                        self.tlog.write(msg.get_msgbuf())
-                    self._dispatch(msg, now)
-                except Exception:  # this thread must outlive any message: it is the executive's only ears
-                    self._internal_error("reading", msg)
+                self._take(msg, now)
             # A HEARTBEAT may bring the link up: ask for the streams before reading on (a message seen
             # before the request counts as flowing, and is not asked for).
             if now >= next_timers or (msg is not None and msg.get_type() == "HEARTBEAT"):
-                try:
-                    self._timers(now)
-                except Exception:
-                    self._internal_error("running the link's timers", None)
+                self._run_timers(now)
                 next_timers = now + (TRANSFER_TIMER_PERIOD_S if polling else TIMER_PERIOD_S)
+
+    def pump(self) -> None:
+        """On the stepped clock (opened with ``reader=False``): take every message waiting, then run the timers
+        that are due, without blocking. The flight's one thread calls it after each step of the simulator."""
+        now = monotonic()
+        while True:
+            try:
+                msg = self._conn.recv_msg()
+            except (OSError, ValueError) as exc:
+                log.debug("read failed: %s", exc)
+                msg = None
+            if msg is None:
+                break
+            self._take(msg, now)
+            if msg.get_type() == "HEARTBEAT":
+                self._run_timers(now)
+                self._next_pumped_timers = now + TIMER_PERIOD_S
+        if now >= self._next_pumped_timers:
+            self._run_timers(now)
+            self._next_pumped_timers = now + (TRANSFER_TIMER_PERIOD_S if self.transfers.under_way
+                                              else TIMER_PERIOD_S)
+
+    def _take(self, msg: Any, now: float) -> None:
+        try:
+            if self.tlog is not None and msg.get_type() != "BAD_DATA":
+                self.tlog.write(msg.get_msgbuf())
+            self._dispatch(msg, now)
+        except Exception:  # the reader must outlive any message: it is the executive's only ears
+            self._internal_error("reading", msg)
+
+    def _run_timers(self, now: float) -> None:
+        try:
+            self._timers(now)
+        except Exception:
+            self._internal_error("running the link's timers", None)
 
     def _internal_error(self, doing: str, msg: Any) -> None:
         """A bug in the link's own code: logged once per kind of message, and the reader reads on."""
@@ -307,8 +315,8 @@ class MavlinkLink:
             if self._ever_ok:
                 log.info("autopilot heartbeat back: asking for telemetry again")
             self._link_ok = self._ever_ok = True
-            self._next_stream_request = now
-        self._streams_seen.add(msg.get_msgId())
+            self.streams.ask_at(now)
+        self.streams.seen(msg.get_msgId())
         self.store.update(msg)
         if discovering:
             # Only now: the first snapshot anyone takes after wait_autopilot() has this heartbeat
@@ -343,51 +351,16 @@ class MavlinkLink:
                 mavlink.MAV_STATE_ACTIVE))
         if not self.store.check_link() and self._link_ok:
             self._link_ok = False
-            self._streams_seen.clear()
-            self._stream_attempts.clear()
+            self.streams.forget()
             log.warning("autopilot heartbeat lost")
-        if self._streams_wanted and self.target_system is not None and self._link_ok \
-                and now >= self._next_stream_request:
-            self._request_streams()
-            self._next_stream_request = now + STREAM_REQUEST_PERIOD_S
+        if self._streams_wanted and self.target_system is not None and self._link_ok:
+            self.streams.request(self, now)
         with self._handlers_lock:
             handlers = list(self._handlers)
         for h in handlers:
             self._run_handler(h, None, now)
         with self._handlers_lock:
             self._handlers = [h for h in self._handlers if not h.finished]
-
-    def _request_streams(self) -> None:
-        """Ask for every stream not seen yet; repeated until they all flow."""
-        missing = []
-        for mid in STREAMS_HZ:
-            tries = self._stream_attempts.get(mid, 0)
-            if mid in self._streams_seen:
-                continue
-            if tries < STREAM_REQUEST_ATTEMPTS:
-                missing.append(mid)
-            elif tries == STREAM_REQUEST_ATTEMPTS:
-                self._stream_attempts[mid] = tries + 1  # said once
-                log.info("autopilot does not send %s when asked; going on without it",
-                         mavlink.mavlink_map[mid].msgname if mid in mavlink.mavlink_map else mid)
-        if not missing:
-            return
-        retry = any(self._stream_attempts.get(mid, 0) for mid in missing)
-        for mid in missing:
-            self._stream_attempts[mid] = self._stream_attempts.get(mid, 0) + 1
-        ts, tc = self.target_system, self.target_component
-        for mid in missing:
-            self.send(self.mav.command_long_encode(
-                ts, tc, mavlink.MAV_CMD_SET_MESSAGE_INTERVAL, 0,
-                mid, 1e6 / STREAMS_HZ[mid], 0, 0, 0, 0, 0))
-        if mavlink.MAVLINK_MSG_ID_HOME_POSITION in missing:
-            self.send(self.mav.command_long_encode(
-                ts, tc, mavlink.MAV_CMD_REQUEST_MESSAGE, 0,
-                mavlink.MAVLINK_MSG_ID_HOME_POSITION, 0, 0, 0, 0, 0, 0))
-        # Still missing after SET_MESSAGE_INTERVAL: ArduPilot's legacy stream groups.
-        if self.mav_autopilot == mavlink.MAV_AUTOPILOT_ARDUPILOTMEGA and retry:
-            for stream, hz in ARDUPILOT_DATA_STREAMS_HZ.items():
-                self.send(self.mav.request_data_stream_encode(ts, tc, stream, hz, 1))
 
 
 def _describe(msg: Any) -> str:

@@ -26,7 +26,6 @@ from __future__ import annotations
 import enum
 import logging
 import threading
-import time
 from collections import deque
 from dataclasses import dataclass
 from typing import Any
@@ -36,6 +35,7 @@ from pymavlink.dialects.v20 import ardupilotmega as mavlink
 from executive.mavlink.endpoint import Endpoint
 from executive.mavlink.mission_items import MissionItem
 from executive.mavlink.names import mission_result_name
+from executive.schema.clock import monotonic
 from executive.schema.ports import Port
 
 log = logging.getLogger("bt_exec.mission")
@@ -246,7 +246,7 @@ class MissionTransfer:
 
     def cancel(self, now: float | None = None) -> None:
         """Stop the transfer; tell the autopilot so it does not wait for us."""
-        now = time.monotonic() if now is None else now
+        now = monotonic() if now is None else now
         with self._lock:
             if self.finished:
                 return

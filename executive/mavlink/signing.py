@@ -10,10 +10,11 @@ every MAVLink 1 frame, which cannot be signed.
 from __future__ import annotations
 
 import hashlib
-import time
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
+
+from executive.schema.clock import wall
 
 KEY_BYTES = 32
 # MAVLink signing timestamps count 10 µs units from 2015-01-01 00:00:00 UTC.
@@ -58,7 +59,7 @@ class KeyFile:
 
 def timestamp_now() -> int:
     """The signing timestamp for now (MAVLink: 10 µs units since 2015-01-01)."""
-    return int((max(time.time(), EPOCH_2015) - EPOCH_2015) * 100_000)
+    return int((max(wall(), EPOCH_2015) - EPOCH_2015) * 100_000)
 
 
 def disable(mav: Any) -> None:

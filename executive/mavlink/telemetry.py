@@ -10,11 +10,12 @@ from __future__ import annotations
 import dataclasses
 import math
 import threading
-import time
 from dataclasses import dataclass
 from typing import Any, Callable
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
+
+from executive.schema.clock import monotonic
 
 STATUSTEXT_KEPT = 20
 STATUSTEXT_CHUNK = 50  # STATUSTEXT.text is char[50]
@@ -153,7 +154,7 @@ class TelemetryStore:
     :data:`SAFETY_FIELDS` changes, so the runner can tick early.
     """
 
-    def __init__(self, link_timeout_s: float = 3.0, clock: Callable[[], float] = time.monotonic):
+    def __init__(self, link_timeout_s: float = 3.0, clock: Callable[[], float] = monotonic):
         self._lock = threading.Lock()
         self._clock = clock
         self._values: dict[str, Any] = {}

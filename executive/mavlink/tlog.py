@@ -9,9 +9,10 @@ from __future__ import annotations
 
 import struct
 import threading
-import time
 from pathlib import Path
 from typing import BinaryIO
+
+from executive.schema.clock import wall
 
 
 class TelemetryLog:
@@ -27,7 +28,7 @@ class TelemetryLog:
         with self._lock:  # stamped under the lock: the reader's and the senders' records stay in time order
             if self._file is None or not packet:
                 return
-            usec = int((time.time() if when is None else when) * 1e6)
+            usec = int((wall() if when is None else when) * 1e6)
             self._file.write(struct.pack(">Q", usec) + bytes(packet))
             self.packets += 1
 

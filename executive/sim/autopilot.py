@@ -3,52 +3,29 @@
 One loop, one thread: read what arrived, step the vehicle in simulated time
 (wall time x speedup), answer, and send the streams that are due. Protocol
 timeouts and telemetry rates are wall-clock; only flight and battery speed up.
+On the stepped clock (executive.campaign.stepped) a flight's one thread calls
+:meth:`SimAutopilot.step` instead, and the wall clock is the simulated one.
 """
 
 from __future__ import annotations
 
-import json
-import math
 import struct
 import threading
-import time
 from typing import Any
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
+from executive.schema.clock import monotonic
 from executive.sim.faults import Fault
 from executive.sim.fence import FenceWatch
 from executive.sim.mission_server import MissionServer
 from executive.sim.personality import PERSONALITIES, ArduCopter
 from executive.sim.streams import DEFAULT_HZ, ENCODERS, FULL_TELEMETRY_HZ, STREAM_GROUPS
+from executive.sim.trace import Trace, fields_of
 from executive.sim.vehicle_model import Config, VehicleModel
 
 M = mavlink2
 SYSID, COMPID = 1, 1
-
-
-class Trace:
-    """JSON lines: every message in and out, and vehicle events."""
-
-    def __init__(self, path: Any) -> None:
-        self._f = open(path, "w", buffering=1) if path else None
-        self._lock = threading.Lock()
-
-    def write(self, record: dict[str, Any]) -> None:
-        if self._f is None:
-            return
-        with self._lock:
-            self._f.write(json.dumps(record, default=_plain) + "\n")
-
-    def close(self) -> None:
-        if self._f is not None:
-            self._f.close()
-
-
-def _plain(v: Any) -> str:
-    if isinstance(v, (bytes, bytearray)):
-        return v.decode("utf-8", "replace")
-    return str(v)
 
 
 class SimAutopilot:
@@ -77,7 +54,7 @@ class SimAutopilot:
         self._odd_acks: dict[int, list[int]] = {}  # MAV_CMD -> the results of its next answers (ack fault)
         for f in faults:
             self._apply_static(f)
-        self._boot_wall = time.monotonic()
+        self._boot_wall = monotonic()
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None
         self._last_mission_current: int | None = None
@@ -113,7 +90,7 @@ class SimAutopilot:
             value: Any = f.value
             self._event("fault", kind=f.kind, value=f.value)
             if f.kind == "outage":
-                self.transport.silent_until = time.monotonic() + value
+                self.transport.silent_until = monotonic() + value
             elif f.kind == "battery":
                 self.personality.drain_battery_to(self.model, value)
             elif f.kind == "gps":
@@ -129,8 +106,8 @@ class SimAutopilot:
     def send(self, msg: Any) -> bool:
         dropped = self.transport.drops_next()
         name = msg.get_type()
-        record = {"wall": time.monotonic(), "sim": round(self.model.t, 3), "dir": "out", "type": name,
-                  "fields": _fields(msg)}
+        record = {"wall": monotonic(), "sim": round(self.model.t, 3), "dir": "out", "type": name,
+                  "fields": fields_of(msg)}
         if dropped:
             record["dropped"] = True
         self.trace.write(record)  # before the bytes leave: a test reading the trace sees it first
@@ -138,7 +115,7 @@ class SimAutopilot:
         return not dropped
 
     def _event(self, name: str, **fields: Any) -> None:
-        self.trace.write({"wall": time.monotonic(), "sim": round(self.model.t, 3), "event": name, **fields})
+        self.trace.write({"wall": monotonic(), "sim": round(self.model.t, 3), "event": name, **fields})
 
     def text(self, text: str, severity: int = M.MAV_SEVERITY_INFO) -> None:
         parts = self.personality.text_chunks(text)
@@ -150,7 +127,7 @@ class SimAutopilot:
             self.send(self.mav.statustext_encode(severity, part.encode(), self._text_id, n))
 
     def boot_ms(self) -> int:
-        return int((time.monotonic() - self._boot_wall) * 1000) & 0xFFFFFFFF
+        return int((monotonic() - self._boot_wall) * 1000) & 0xFFFFFFFF
 
     # -- telemetry ---------------------------------------------------------
     def _message(self, msg_id: int) -> Any:
@@ -329,8 +306,8 @@ class SimAutopilot:
     # -- loop --------------------------------------------------------------
     def step(self, wall_dt: float, timeout: float = 0.005) -> None:
         for msg in self.transport.receive(timeout):
-            record = {"wall": time.monotonic(), "sim": round(self.model.t, 3), "dir": "in",
-                      "type": msg.get_type(), "fields": _fields(msg)}
+            record = {"wall": monotonic(), "sim": round(self.model.t, 3), "dir": "in",
+                      "type": msg.get_type(), "fields": fields_of(msg)}
             if msg._dropped:
                 record["dropped"] = True
             if self.mav.signing.secret_key is not None:
@@ -340,21 +317,21 @@ class SimAutopilot:
                 if not self.ground_heard:
                     self.ground_heard = True
                     self._event("clock_started")
-                self.handle(msg, time.monotonic())
+                self.handle(msg, monotonic())
         if self.ground_heard:
             self.model.step(wall_dt * self.speedup)
         self.fence.check(self)
         self._apply_timed()
         self._vehicle_events()
-        now = time.monotonic()
+        now = monotonic()
         self.server.tick(self.mav, now)
         self._streams(now)
 
     def run(self, duration_s: float | None = None) -> None:
-        last = time.monotonic()
+        last = monotonic()
         end = None if duration_s is None else last + duration_s
-        while not self._stop.is_set() and (end is None or time.monotonic() < end):
-            now = time.monotonic()
+        while not self._stop.is_set() and (end is None or monotonic() < end):
+            now = monotonic()
             self.step(now - last)
             last = now
         if self.transport.garbage:
@@ -396,12 +373,3 @@ def param_number(wire: float, param_type: int, bytewise: bool) -> float:
     if not bytewise:
         return float(int(wire))
     return float(struct.unpack(fmt, struct.pack("<f", wire)[:struct.calcsize(fmt)])[0])
-
-
-def _fields(msg: Any) -> dict[str, Any]:
-    d: dict[str, Any] = msg.to_dict()
-    d.pop("mavpackettype", None)
-    for k, v in d.items():
-        if isinstance(v, float) and not math.isfinite(v):
-            d[k] = None
-    return d

@@ -8,11 +8,11 @@ is the personality's (executive/sim/personality.py, executive/sim/px4.py).
 
 from __future__ import annotations
 
-import time
 from typing import Any, Callable
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
+from executive.schema.clock import wall
 from executive.sim.personality import SimAutopilot
 from executive.sim.vehicle_model import VehicleModel
 
@@ -80,7 +80,7 @@ def _global_position_int(sim: SimAutopilot, m: VehicleModel, mav: Any) -> Any:
 
 def _gps_raw_int(sim: SimAutopilot, m: VehicleModel, mav: Any) -> Any:
     fix = m.gps_fix_type
-    return mav.gps_raw_int_encode(int(time.time() * 1e6), fix, round(m.lat * 1e7), round(m.lon * 1e7),
+    return mav.gps_raw_int_encode(int(wall() * 1e6), fix, round(m.lat * 1e7), round(m.lon * 1e7),
                                   int((m.alt + m.home_alt_msl()) * 1000), 90 if fix >= 3 else 9999,
                                   120 if fix >= 3 else 9999, int(m.ground_speed * 100), 0, 12 if fix >= 3 else 3)
 
@@ -131,7 +131,7 @@ ENCODERS: dict[int, Encoder] = {
         sim.boot_ms(), 8, *([1500] * 8), *([0] * 10), 255),
     M.MAVLINK_MSG_ID_NAV_CONTROLLER_OUTPUT: lambda sim, m, mav: mav.nav_controller_output_encode(
         0.0, 0.0, 0, 0, 0, 0.0, 0.0, 0.0),
-    M.MAVLINK_MSG_ID_SYSTEM_TIME: lambda sim, m, mav: mav.system_time_encode(int(time.time() * 1e6), sim.boot_ms()),
+    M.MAVLINK_MSG_ID_SYSTEM_TIME: lambda sim, m, mav: mav.system_time_encode(int(wall() * 1e6), sim.boot_ms()),
     M.MAVLINK_MSG_ID_POWER_STATUS: lambda sim, m, mav: mav.power_status_encode(5000, 0, 0),
     M.MAVLINK_MSG_ID_VIBRATION: lambda sim, m, mav: mav.vibration_encode(_boot_us(sim), 0.1, 0.1, 0.1, 0, 0, 0),
     M.MAVLINK_MSG_ID_AHRS: lambda sim, m, mav: mav.ahrs_encode(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0),

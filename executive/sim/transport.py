@@ -10,11 +10,12 @@ import random
 import select
 import socket
 import termios
-import time
 import tty
 from typing import Any
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
+
+from executive.schema.clock import monotonic, wall
 
 
 class Transport:
@@ -37,14 +38,14 @@ class Transport:
         s = self.mav.signing
         s.secret_key, s.sign_outgoing, s.link_id = key, True, 0
         s.allow_unsigned_callback = lambda mav, msg_id: False
-        s.timestamp = int((max(time.time(), 1420070400) - 1420070400) * 100_000)  # 10 µs units since 2015
+        s.timestamp = int((max(wall(), 1420070400) - 1420070400) * 100_000)  # 10 µs units since 2015
 
     def unsign(self) -> None:
         s = self.mav.signing
         s.secret_key, s.sign_outgoing, s.allow_unsigned_callback = None, False, None
 
     def silent(self) -> bool:
-        return time.monotonic() < self.silent_until
+        return monotonic() < self.silent_until
 
     def receive(self, timeout: float) -> list[Any]:
         """Messages that arrived within ``timeout``, after faults. Each has ``_dropped``."""
@@ -113,7 +114,7 @@ class UdpTransport(Transport):
                 break
             except ConnectionRefusedError:
                 continue
-            self.peers[peer] = time.monotonic()
+            self.peers[peer] = monotonic()
             chunks.append(data)
         return b"".join(chunks)
 
@@ -163,9 +164,9 @@ class PtyTransport(Transport):
         if not self.byte_s:
             ready, _, _ = select.select([self.master], [], [], timeout)
             return self._drain() if ready else b""
-        end = time.monotonic() + timeout
+        end = monotonic() + timeout
         while True:
-            now = time.monotonic()
+            now = monotonic()
             self._pump(now)
             arrived = self._arrived(now)
             if arrived or now >= end:
@@ -179,7 +180,7 @@ class PtyTransport(Transport):
             if ready:
                 data = self._drain()
                 if data:
-                    start = max(self._rx_at, time.monotonic())
+                    start = max(self._rx_at, monotonic())
                     self._rx_at = start + len(data) * self.byte_s
                     self._inbox.append((self._rx_at, data))
 
@@ -208,9 +209,9 @@ class PtyTransport(Transport):
     def _write(self, buf: bytes) -> None:
         if self.byte_s:
             if not self._outbox:  # an idle line starts now; it carries nothing ahead of time
-                self._tx_at = max(self._tx_at, time.monotonic())
+                self._tx_at = max(self._tx_at, monotonic())
             self._outbox += buf
-            self._pump(time.monotonic())
+            self._pump(monotonic())
         else:
             self._put(buf)
 

@@ -15,7 +15,6 @@ import enum
 import itertools
 import logging
 import threading
-import time
 from collections import deque
 from dataclasses import dataclass, field
 from typing import Any, Mapping
@@ -23,6 +22,7 @@ from typing import Any, Mapping
 import py_trees
 
 from executive.mission.types import Poi
+from executive.schema.clock import wall
 from executive.schema.ports import Port, PortError
 
 log = logging.getLogger("bt_exec.changes")
@@ -57,7 +57,7 @@ class ChangeRequest:
     name: str | None = None  # SET_INPUT
     value: Any = None
     source: str = ""  # who asked (the API client's address)
-    received: float = field(default_factory=time.time)
+    received: float = field(default_factory=wall)
     verdict: Verdict = Verdict.PENDING
     reason: str = ""
     answered: float | None = None
@@ -79,7 +79,7 @@ class ChangeRequest:
         with self._lock:
             if self.verdict is not Verdict.PENDING:
                 return False
-            self.verdict, self.reason, self.answered = verdict, reason, time.time()
+            self.verdict, self.reason, self.answered = verdict, reason, wall()
         level = logging.INFO if verdict is Verdict.ACCEPTED else logging.WARNING
         log.log(level, "request %d (%s, from %s) %s%s", self.id, self.describe(), self.source or "?", verdict,
                 f": {reason}" if reason else "")

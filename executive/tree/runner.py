@@ -12,6 +12,7 @@ from typing import Any, Callable, Mapping, Sequence
 import py_trees
 
 from executive.mavlink.telemetry import Snapshot
+from executive.schema.clock import monotonic, wall
 from executive.schema.ports import Port
 from executive.tree import blackboard
 from executive.tree.blackboard import Emergency, MissionContext
@@ -80,7 +81,7 @@ class Runner:
     def __init__(self, root: py_trees.behaviour.Behaviour, snapshot: Callable[[], Snapshot],
                  vehicle: VehicleInterface, mission: MissionContext, tick_hz: float = 10.0,
                  jsonl: JsonLinesLog | None = None, wake: threading.Event | None = None,
-                 clock: Callable[[], float] = time.monotonic,
+                 clock: Callable[[], float] = monotonic,
                  wait: Callable[[threading.Event, float], bool] | None = None,
                  view: Any = None, on_stop: StopAction = StopAction.CONTINUE,
                  stop_action: py_trees.behaviour.Behaviour | None = None,
@@ -142,7 +143,7 @@ class Runner:
         start = self._clock()
         self.prepare()
         if self._jsonl is not None:
-            self._jsonl.write({"t": 0.0, "time": round(time.time(), 3), "tick": 0, "header": {
+            self._jsonl.write({"t": 0.0, "time": round(wall(), 3), "tick": 0, "header": {
                 "mission": self._mission.name, "parameters": self._mission.parameters,
                 "pois_source": self._mission.pois_source.describe(), "nodes": tree_nodes(self.root),
                 "resumed_from": self._mission.resumed_from, "pois_done_before": list(self._mission.done_before),
@@ -213,7 +214,7 @@ class Runner:
         tally = self._close_link() if self._close_link is not None else None
         result = self._result(self._clock() - start, tally)
         if self._jsonl is not None:
-            record: dict[str, Any] = {"t": round(self._clock() - start, 3), "time": round(time.time(), 3),
+            record: dict[str, Any] = {"t": round(self._clock() - start, 3), "time": round(wall(), 3),
                                       "tick": self.ticks, "summary": result.summary()}
             events = self._jsonl.take_events()
             if events:
@@ -262,7 +263,7 @@ class Runner:
                 self._last_keys[name] = keys[name] = value
         events = self._jsonl.take_events() if self._jsonl is not None else []
         if self._jsonl is not None and (changed_nodes or feedback or fields or keys or events):
-            record = {"t": round(elapsed, 3), "time": round(time.time(), 3), "tick": self.ticks,
+            record = {"t": round(elapsed, 3), "time": round(wall(), 3), "tick": self.ticks,
                       "nodes": changed_nodes,
                       "feedback": feedback, "telemetry": fields}
             if keys:

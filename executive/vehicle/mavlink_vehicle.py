@@ -14,7 +14,6 @@ touching the link.
 from __future__ import annotations
 
 import logging
-import time
 from typing import TYPE_CHECKING, Callable, Protocol
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
@@ -29,6 +28,7 @@ from executive.mavlink.mission_transfer import DEFAULT_TIMEOUTS, RefusedTransfer
 from executive.mavlink.mission_upload import MissionUpload
 from executive.mavlink.names import command_name
 from executive.mavlink.parameters import ParameterRequest, ParamResult
+from executive.schema.clock import monotonic
 
 if TYPE_CHECKING:
     from executive.mavlink.link import MavlinkLink
@@ -158,7 +158,7 @@ class RefusedRequest:
 class Vehicle:
     """Acts on the autopilot through a :class:`~executive.mavlink.link.MavlinkLink`."""
 
-    def __init__(self, link: MavlinkLink, clock: Callable[[], float] = time.monotonic) -> None:
+    def __init__(self, link: MavlinkLink, clock: Callable[[], float] = monotonic) -> None:
         self._link = link
         self._clock = clock
         self.commanded_mode: str | None = None

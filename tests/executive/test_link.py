@@ -5,8 +5,9 @@ import time
 import pytest
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
-from executive.mavlink.link import ARDUPILOT_DATA_STREAMS_HZ, STREAMS_HZ, MavlinkLink
+from executive.mavlink.link import MavlinkLink
 from executive.mavlink.link_config import LinkConfig
+from executive.mavlink.streams import ARDUPILOT_DATA_STREAMS_HZ, STREAMS_HZ
 from executive.vehicle.mavlink_vehicle import Vehicle
 from tests.peer import PeerAutopilot
 

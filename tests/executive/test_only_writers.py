@@ -28,7 +28,8 @@ BUILDERS = {  # module -> the messages it may build
     "executive/mavlink/mission_download.py": {"mission_request_list", "mission_request_int"},
     "executive/mavlink/mission_items.py": {"mission_item_int", "mission_item"},
     "executive/mavlink/mission_current.py": {"mission_set_current"},
-    "executive/mavlink/link.py": {"heartbeat", "command_long", "request_data_stream"},
+    "executive/mavlink/link.py": {"heartbeat"},
+    "executive/mavlink/streams.py": {"command_long", "request_data_stream"},
 }
 
 
@@ -52,7 +53,7 @@ def test_only_the_vehicle_interfaces_modules_build_flight_messages():
         for message, line, node in _encoders(path):
             if message in FLIGHT_MESSAGES | {"command_long", "command_int"} and message not in BUILDERS.get(rel, ()):
                 offenders.append(f"{rel}:{line}: {message}")
-            if rel == "executive/mavlink/link.py" and message == "command_long":
+            if rel == "executive/mavlink/streams.py" and message == "command_long":
                 command = ast.unparse(node.args[2])  # the link asks for streams, nothing else
                 if command not in ("mavlink.MAV_CMD_SET_MESSAGE_INTERVAL", "mavlink.MAV_CMD_REQUEST_MESSAGE"):
                     offenders.append(f"{rel}:{line}: command_long {command}")

@@ -135,8 +135,8 @@ def spoof(lk):
 original_open = link.MavlinkLink.open
 
 
-def open_and_spoof(self):
-    original_open(self)
+def open_and_spoof(self, reader=True):
+    original_open(self, reader)
     threading.Thread(target=spoof, args=(self,), daemon=True).start()
 
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import traceback
 from typing import Any, Sequence
 
@@ -13,6 +14,7 @@ from executive.mission.route.estimate import (
 from executive.mission.route.solver import (
     RoutePlan,
 )
+from executive.schema.clock import stepped
 
 
 def plan_to_file(source: str, target: str) -> None:
@@ -29,8 +31,9 @@ def plan_to_file(source: str, target: str) -> None:
 
 
 class RoutePlanning:
-    """:func:`plan_pois` running in a worker process: a fresh interpreter (``python -c``), never a fork of the
-    flight process (it has threads) nor multiprocessing's spawn (which re-imports the caller's main module).
+    """:func:`plan_pois` running in a worker process (on the stepped clock: in this one, at once): a fresh
+    interpreter (``python -c``), never a fork of the flight process (it has threads) nor multiprocessing's
+    spawn (which re-imports the caller's main module).
 
     Arguments and answer go through files in a temporary folder, so neither side can block on a full pipe.
     ``done()`` does not block; ``result()`` returns what ``plan_pois`` returns (the PoIs given, in flight
@@ -40,7 +43,6 @@ class RoutePlanning:
     def __init__(self, pois: Sequence[Any], start: tuple[float, float], p: RouteParameters,
                  keep_order: bool = False, zones: Sequence[Any] = (), home: tuple[float, float] | None = None,
                  landings: Sequence[tuple[float, float]] = ()) -> None:
-        import os
         import pickle
         import subprocess
         import sys
@@ -48,6 +50,14 @@ class RoutePlanning:
         from pathlib import Path
 
         self._pois = list(pois)
+        self._answer: tuple[str, Any] | None = None
+        self._proc: subprocess.Popen[bytes] | None = None
+        if stepped():  # a worker's own time would stand outside the flight's simulated one: plan here, at once
+            try:
+                self._answer = ("ok", plan_pois(self._pois, start, p, keep_order, zones, home, landings)[1])
+            except Exception as exc:
+                self._answer = ("error", f"{type(exc).__name__}: {exc}")
+            return
         self._folder = tempfile.TemporaryDirectory(prefix="bt-exec-route-")
         source, self._target = Path(self._folder.name) / "in.pickle", Path(self._folder.name) / "out.pickle"
         source.write_bytes(pickle.dumps((self._pois, start, p, keep_order, tuple(zones), home, tuple(landings))))
@@ -58,10 +68,11 @@ class RoutePlanning:
             [sys.executable, "-c", "import sys; from executive.mission.route.worker import plan_to_file; "
              "plan_to_file(sys.argv[1], sys.argv[2])", str(source), str(self._target)],
             stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env)
-        self._answer: tuple[str, Any] | None = None
 
     def done(self) -> bool:
-        if self._answer is None and self._proc.poll() is not None:
+        if self._answer is not None or self._proc is None:
+            return True
+        if self._proc.poll() is not None:
             import pickle
             try:
                 self._answer = pickle.loads(self._target.read_bytes())
@@ -83,9 +94,11 @@ class RoutePlanning:
     @property
     def pid(self) -> int:
         """The worker process's id (an operator's ``ps``, a test that kills it)."""
-        return self._proc.pid
+        return self._proc.pid if self._proc is not None else os.getpid()
 
     def cancel(self) -> None:
+        if self._proc is None:
+            return
         if self._proc.poll() is None:
             self._proc.kill()
             self._proc.wait(5)

@@ -1,0 +1,80 @@
+"""A flight on the stepped clock: the executive and the simulator in one thread, on one simulated time.
+
+Each step moves the clock on by ``STEP_S``, lets the simulated autopilot take what the executive sent, fly and
+send what is due, then lets the link take what the autopilot sent (``MavlinkLink.pump``). The runner's waits
+between ticks are made of such steps, so a tick woken by telemetry comes at the step its message arrived. The
+two speak MAVLink over a UDP socket pair on loopback, each with its own pymavlink instance, as they do in two
+processes; nothing random is left unseeded, so the same seed flies the same flight, message for message.
+"""
+
+from __future__ import annotations
+
+import logging
+import threading
+from typing import Any, Callable
+
+from executive.schema.clock import MachineClock, SteppedClock, use, wall
+
+STEP_S = 0.01  # 10 ms: the link's own timer period is 20 ms, the fastest stream 50 Hz
+
+
+class SteppedFlight:
+    """The simulated autopilot ``bt-exec sim`` would start with ``sim_args`` (less ``--speedup``: simulated time
+    is the only time), in this process, and the stepped clock as the process's clock until :meth:`close`."""
+
+    def __init__(self, sim_args: list[str]) -> None:
+        from executive.sim.cli import build, parser
+        self.clock = SteppedClock()
+        self._machine: MachineClock | SteppedClock = use(self.clock)
+        self._record_factory = logging.getLogRecordFactory()
+        logging.setLogRecordFactory(self._stamped)
+        try:
+            self.sim = build(parser().parse_args([*sim_args, "--listen", "udpin:127.0.0.1:0"]))
+        except BaseException:
+            self.close()
+            raise
+        self.url = self.sim.transport.url.replace("udpin:", "udpout:", 1)
+        self.link: Any = None
+        self.steps = 0
+
+    def _stamped(self, *args: Any, **kwargs: Any) -> logging.LogRecord:
+        record = self._record_factory(*args, **kwargs)
+        record.created = wall()
+        record.msecs = (record.created % 1) * 1000
+        return record
+
+    def attach(self, link: Any) -> None:
+        """The executive's link, opened without its reader thread: each step pumps it."""
+        self.link = link
+
+    def step(self) -> None:
+        self.clock.advance(STEP_S)
+        self.sim.step(STEP_S, timeout=0.0)
+        if self.link is not None:
+            self.link.pump()
+        self.steps += 1
+
+    def until(self, done: Callable[[], bool], timeout_s: float) -> bool:
+        """Step until ``done()`` or ``timeout_s`` simulated seconds have passed; whether it was done."""
+        end = self.clock.now + timeout_s - 1e-9
+        while not done():
+            if self.clock.now >= end:
+                return False
+            self.step()
+        return True
+
+    def wait(self, event: threading.Event, timeout_s: float) -> bool:
+        """The runner's wait between ticks: steps until ``event`` is set or the timeout has passed."""
+        return self.until(event.is_set, timeout_s)
+
+    def close(self) -> None:
+        """The machine's clock back, the simulator's socket and trace closed (once)."""
+        if getattr(self, "_closed", False):
+            return
+        self._closed = True
+        sim = getattr(self, "sim", None)
+        if sim is not None:
+            sim.trace.close()
+            sim.transport.close()
+        use(self._machine)
+        logging.setLogRecordFactory(self._record_factory)

@@ -1,0 +1,57 @@
+"""Flights on the stepped clock (``--sim-clock stepped``): the executive and the simulator in one thread on one
+simulated time, so that a flight runs as fast as the CPU allows and the same seed flies the same flight."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+
+import pytest
+
+from executive.cli.main import main
+from executive.schema import clock
+from tests.conftest import ROOT
+
+SURVEY = str(ROOT / "missions" / "survey.yaml")
+
+pytestmark = pytest.mark.slow
+
+
+def _fly(tmp_path, name, *args, hash_seed="0"):
+    proc = subprocess.run(
+        [sys.executable, "-m", "executive.cli", "run", SURVEY, "--sim", "--sim-clock", "stepped", "--json",
+         "--log", str(tmp_path / f"{name}.jsonl"), "--tlog", str(tmp_path / f"{name}.tlog"), *args],
+        capture_output=True, text=True, timeout=120, cwd=ROOT, env={**os.environ, "PYTHONHASHSEED": hash_seed})
+    return proc.returncode, json.loads(proc.stdout.strip().splitlines()[-1]), proc.stderr
+
+
+def test_the_survey_flies_on_the_stepped_clock_in_simulated_time(tmp_path):
+    code, summary, err = _fly(tmp_path, "a")
+    assert code == 0 and summary["result"] == "completed", err[-2000:]
+    assert summary["pois_reached"] == 10 and summary["landed_at"] == "home"
+    assert summary["duration_s"] > 120  # simulated seconds: take-off, about 1 km at 10 m/s, the landing
+    first = json.loads((tmp_path / "a.jsonl").read_text().splitlines()[0])
+    assert 0 <= first["time"] - clock.STEPPED_EPOCH < 60  # the flight's own date, not the machine's
+
+
+def test_the_same_seed_flies_the_same_flight_message_for_message(tmp_path):
+    faults = ["--sim-seed", "7", "--sim-fault", "loss:0.05", "--sim-fault", "battery:22@120"]
+    code_a, a, _ = _fly(tmp_path, "a", *faults, hash_seed="1")
+    code_b, b, _ = _fly(tmp_path, "b", *faults, hash_seed="2")  # another process, other string hashes
+    assert code_a == code_b == 1 and a["emergency"] == "battery_low"
+    a.pop("tick_ms"), b.pop("tick_ms")  # the only figure of the machine's: what a tick cost in CPU
+    assert a == b
+    assert (tmp_path / "a.tlog").read_bytes() == (tmp_path / "b.tlog").read_bytes()
+    code_c, c, _ = _fly(tmp_path, "c", "--sim-seed", "8", "--sim-fault", "loss:0.05", "--sim-fault",
+                        "battery:22@120")
+    assert (tmp_path / "c.tlog").read_bytes() != (tmp_path / "a.tlog").read_bytes()  # another seed, other losses
+
+
+def test_the_stepped_clock_refuses_a_speedup_and_the_api_and_gives_the_machine_clock_back(tmp_path, capsys):
+    assert main(["run", SURVEY, "--sim", "--sim-clock", "stepped", "--speedup", "20"]) == 2
+    assert "--speedup: the stepped clock runs as fast as the CPU allows" in capsys.readouterr().err
+    assert main(["run", SURVEY, "--sim", "--sim-clock", "stepped", "--api", "127.0.0.1:0"]) == 2
+    assert main(["run", SURVEY, "--sim", "--sim-clock", "stepped", "--sim-fault", "battery:5@60", "--json"]) == 1
+    assert not clock.stepped() and abs(clock.wall() - __import__("time").time()) < 1
