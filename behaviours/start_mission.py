@@ -3,10 +3,17 @@
 from __future__ import annotations
 
 from behaviours.base import Leaf, Status
+from behaviours.command_retry import RetriedCommand, Step
+from executive.mavlink.commands import CommandResult
 from executive.schema.ports import Port, reads
+from executive.vehicle.mavlink_vehicle import CommandHandle
 
 # ArduCopter disarms a vehicle armed on the ground that does not take off within DISARM_DELAY (10 s by default).
 DISARMED_ITSELF = "an autopilot disarms a vehicle left armed on the ground: ArduCopter after DISARM_DELAY, 10 s"
+# MAV_RESULT_TEMPORARILY_REJECTED: "valid, but cannot be executed at this time; retrying later should work". Asked
+# again soon: the vehicle sits armed on the ground meanwhile, and DISARM_DELAY is counting.
+RETRYABLE = frozenset({CommandResult.TEMPORARILY_REJECTED})
+RETRY_S = 0.5
 
 
 class StartMission(Leaf):
@@ -22,8 +29,10 @@ class StartMission(Leaf):
 
     Reads ``telemetry``, ``in_flight_at_start`` (optional). Writes nothing. Acts through the vehicle interface.
 
-    RUNNING: waiting for an ack. SUCCESS: both accepted, or attached in the air. FAILURE: either
-    refused or unanswered, the vehicle seen disarmed meanwhile, or ``timeout_s``.
+    A TEMPORARILY_REJECTED answer is asked again every 0.5 s, within ``timeout_s``.
+
+    RUNNING: waiting for an ack, or to ask again. SUCCESS: both accepted, or attached in the air. FAILURE:
+    either refused (other than for now) or unanswered, the vehicle seen disarmed meanwhile, or ``timeout_s``.
     """
 
     acts = True
@@ -37,9 +46,14 @@ class StartMission(Leaf):
             return
         self._seen_armed = False
         self._step = "mode"
-        self._request = self.vehicle.set_mode(self.vehicle.modes.mission)
-        self.cancel_on_halt = [self._request]
+        self._command = RetriedCommand(RETRY_S, RETRYABLE)
+        self.cancel_on_halt = [self._command]
+        self._command.poll(self.now, self._send)
         self.feedback_message = f"setting {self.vehicle.modes.mission}"
+
+    def _send(self) -> CommandHandle:
+        return self.vehicle.set_mode(self.vehicle.modes.mission) if self._step == "mode" \
+            else self.vehicle.start_mission()
 
     def update(self) -> Status:
         t = self.telemetry
@@ -50,21 +64,28 @@ class StartMission(Leaf):
         if self._seen_armed and not t.armed:
             self.feedback_message = f"vehicle disarmed before the mission started ({DISARMED_ITSELF})"
             return Status.FAILURE
-        if self.timed_out(self._started, self.p.timeout_s, f"no answer to {self._request.name}"):
+        what = self.vehicle.modes.mission if self._step == "mode" else "MISSION_START"
+        if self.timed_out(self._started, self.p.timeout_s, f"no answer to {what}"):
+            if self._command.result is not None and self._command.result is not CommandResult.ACCEPTED:
+                self.feedback_message = f"{what} refused: {self._command.result.name} (for {self.p.timeout_s:g} s)"
             return Status.FAILURE
-        req = self._request
-        if not req.finished:
-            return Status.RUNNING
-        if not req.accepted:
-            what = self.vehicle.modes.mission if self._step == "mode" else "MISSION_START"
-            self.feedback_message = f"{what} refused: {req.result.name if req.result is not None else '?'}"
+        step = self._command.poll(t.time, self._send)
+        if step is Step.GAVE_UP:
+            result = self._command.result
+            self.feedback_message = f"{what} refused: {result.name if result is not None else '?'}"
             if not t.armed:  # the HEARTBEAT may never have shown the arming: say what the refusal most likely means
                 self.feedback_message += f"; the vehicle is not armed ({DISARMED_ITSELF})"
             return Status.FAILURE
+        if step is Step.REFUSED:
+            self.feedback_message = f"{what} refused for now: asking again"
+            return Status.RUNNING
+        if step is not Step.ACCEPTED:
+            return Status.RUNNING
         if self._step == "mode":
             self._step = "start"
-            self._request = self.vehicle.start_mission()
-            self.cancel_on_halt = [self._request]
+            self._command = RetriedCommand(RETRY_S, RETRYABLE)
+            self.cancel_on_halt = [self._command]
+            self._command.poll(t.time, self._send)
             self.feedback_message = "starting the mission"
             return Status.RUNNING
         self.feedback_message = "mission started"

@@ -1,5 +1,5 @@
 from behaviours import StartMission
-from tests.fakes import ACCEPTED, FAILED, TIMEOUT, Status
+from tests.fakes import ACCEPTED, FAILED, TEMP_REJECTED, TIMEOUT, Status
 
 
 def _armed(board):
@@ -77,3 +77,34 @@ def test_a_refusal_while_disarmed_says_the_vehicle_disarmed_itself(board):
     assert board.tick(b) == Status.FAILURE
     assert "MISSION_START refused: FAILED; the vehicle is not armed" in b.feedback_message
     assert "DISARM_DELAY" in b.feedback_message
+
+
+def test_a_mission_start_refused_for_now_is_asked_again_soon(board):
+    # Found by a fault campaign (seed 1, flight 3): MISSION_START answered TEMPORARILY_REJECTED once ended the run
+    # "aborted" with the vehicle armed on the ground, although MAV_RESULT says to retry later.
+    _armed(board)
+    b = StartMission()
+    board.tick(b)
+    board.vehicle.last.finish(ACCEPTED)
+    board.tick(b)
+    board.vehicle.last.finish(TEMP_REJECTED)
+    assert board.tick(b) == Status.RUNNING and "MISSION_START refused for now" in b.feedback_message
+    assert board.vehicle.sent.count(("start_mission",)) == 1  # not at once: 0.5 s later
+    board.update(time=0.6)
+    assert board.tick(b) == Status.RUNNING and board.vehicle.sent.count(("start_mission",)) == 2
+    board.vehicle.last.finish(ACCEPTED)
+    assert board.tick(b) == Status.SUCCESS
+
+
+def test_a_mode_refused_for_now_until_the_timeout_fails_saying_so(board):
+    _armed(board)
+    b = StartMission(timeout_s=2)
+    for step in range(4):  # 0, 0.6, 1.2, 1.8 s: each answered TEMPORARILY_REJECTED, each asked again
+        board.update(time=0.6 * step)
+        board.tick(b)
+        if not board.vehicle.last.finished:
+            board.vehicle.last.finish(TEMP_REJECTED)
+    board.update(time=2.5)
+    assert board.tick(b) == Status.FAILURE
+    assert "AUTO refused: TEMPORARILY_REJECTED (for 2 s)" in b.feedback_message
+    assert ("start_mission",) not in board.vehicle.sent
