@@ -22,11 +22,12 @@ BENCHMARKS = {
     "links": "uploads under loss and outages, and a flight through an outage, each trial judged (simulator)",
     "soak": "30 surveys back to back in one process: every one completes; threads, fds, RSS and heap stay flat",
     "api": "the onboard API's cost to the tick and the CPU, a client on it, against the flight without it",
+    "campaign": "random-fault surveys on the stepped clock: flights a minute and CPU a flight, local pool and Ray",
 }
 NEEDS = {"upload": ["pymavlink", "mavsdk", "executive"], "startup": ["executive"],
          "route": ["numpy", "pyproj", "elkai", "executive"], "survey": ["executive"], "reaction": ["executive"],
          "load": ["executive"], "parse": ["executive"], "links": ["executive"], "soak": ["executive"],
-         "api": ["aiohttp", "executive"]}
+         "api": ["aiohttp", "executive"], "campaign": ["executive"]}
 INSTALL = {"mavsdk": ".venv/bin/pip install -e '.[test]'", "elkai": ".venv/bin/pip install -e '.[bench]'"}
 
 

@@ -17,7 +17,8 @@ def test_python_m_bench_quick_runs_every_benchmark_it_can(tmp_path):
     proc = subprocess.run([sys.executable, "-m", "bench", "--quick"], capture_output=True, text=True, cwd=ROOT,
                           timeout=280, env=dict(os.environ, BENCH_RESULTS=str(results)))
     data = json.loads(results.read_text())
-    assert {"upload", "startup", "parse", "survey", "reaction", "load", "links", "soak", "api"} <= set(data), \
+    assert {"upload", "startup", "parse", "survey", "reaction", "load", "links", "soak", "api",
+            "campaign"} <= set(data), \
         proc.stdout
 
     def figures(name):
@@ -38,6 +39,9 @@ def test_python_m_bench_quick_runs_every_benchmark_it_can(tmp_path):
     assert data["soak"]["figures"][0]["extra"]["completed"] == 2, data["soak"]
     viewers = [f for f in figures("api") if "viewers" in f["contender"]]
     assert viewers and viewers[0]["extra"]["viewer_bytes_per_s"] > 0 and viewers[0]["extra"]["tick_p99_ms"] > 0
+    campaign = figures("campaign")
+    assert {"local pool, 2 workers"} <= {f["contender"] for f in campaign}, campaign
+    assert all(f["extra"]["flights_per_min"] > 0 and f["extra"]["violations"] == 0 for f in campaign), campaign
     links = data["links"]["figures"]
     assert links and all(f["extra"]["wrong"] == 0 for f in links), links  # never a wrong mission or silent failure
     try:

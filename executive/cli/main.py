@@ -5,13 +5,13 @@ from __future__ import annotations
 
 import argparse
 import importlib
-import logging
 import sys
 import types
 from types import ModuleType
 
 from executive import __version__
 from executive.cli import (
+    campaign,
     check,
     control,
     download,
@@ -27,11 +27,12 @@ from executive.cli import (
     upload,
     view,
 )
+from executive.cli.options import setup_logging
 from executive.tree.outcome import EXIT_ABORTED, EXIT_BAD_INPUT
 
 # The order `bt-exec --help` lists them in; "sim" is the simulator's own command line (executive.sim.cli).
 COMMAND_MODULES: tuple[ModuleType | control.Command, ...] = (
-    run, check, upload, download, show, plan, render, leaves, ports, replay, report, view, setup_signing,
+    run, check, upload, download, show, plan, render, leaves, ports, replay, report, view, campaign, setup_signing,
     *control.COMMANDS)
 SIM = "sim"
 COMMANDS = tuple(m.NAME for m in COMMAND_MODULES) + (SIM,)
@@ -65,20 +66,6 @@ def defer_unused_imports() -> None:
     """Before mavutil is first imported (executive.mavlink.mavutil_v2): three of its imports on first use."""
     for name in ("pymavlink.mavexpression", "pymavlink.dialects.v10.all", "ssl"):
         _on_first_use(name)
-
-
-def _setup_logging(verbose: int, quiet: int) -> None:
-    """stderr at the asked verbosity; the loggers themselves at INFO at least, so that the flight log's
-    events (executive.tree.runner.EVENT_LOGGERS) are kept whatever stderr shows."""
-    level = max(logging.DEBUG, logging.INFO - 10 * verbose + 10 * quiet)
-    handler = logging.StreamHandler(sys.stderr)
-    handler.setLevel(level)
-    handler.setFormatter(logging.Formatter("%(asctime)s %(levelname)-7s %(name)s: %(message)s", "%H:%M:%S"))
-    root = logging.getLogger()
-    root.handlers[:] = [handler]
-    root.setLevel(min(level, logging.INFO))
-    # pymavlink's signing logs every new stream and every refused signature at INFO; the link counts them.
-    logging.getLogger("pymavlink").setLevel(max(level, logging.WARNING))
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -117,7 +104,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.command is None:
         parser.print_help()
         return EXIT_BAD_INPUT
-    _setup_logging(args.verbose, args.quiet)
+    setup_logging(args.verbose, args.quiet)
     try:
         code: int = args.handler(args)
         return code

@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import argparse
+import logging
+import sys
 from typing import TYPE_CHECKING
 
 from executive.mavlink.link_config import CONNECTION_PORTS
@@ -55,3 +57,17 @@ def signing_option(sp: argparse.ArgumentParser) -> None:
 def formats() -> list[str]:
     from executive.mission.files import FORMATS
     return list(FORMATS)
+
+
+def setup_logging(verbose: int, quiet: int) -> None:
+    """stderr at the asked verbosity; the loggers themselves at INFO at least, so that the flight log's
+    events (executive.tree.runner.EVENT_LOGGERS) are kept whatever stderr shows."""
+    level = max(logging.DEBUG, logging.INFO - 10 * verbose + 10 * quiet)
+    handler = logging.StreamHandler(sys.stderr)
+    handler.setLevel(level)
+    handler.setFormatter(logging.Formatter("%(asctime)s %(levelname)-7s %(name)s: %(message)s", "%H:%M:%S"))
+    root = logging.getLogger()
+    root.handlers[:] = [handler]
+    root.setLevel(min(level, logging.INFO))
+    # pymavlink's signing logs every new stream and every refused signature at INFO; the link counts them.
+    logging.getLogger("pymavlink").setLevel(max(level, logging.WARNING))

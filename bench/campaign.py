@@ -1,0 +1,101 @@
+"""Campaign throughput: random-fault surveys on the stepped clock, flights a minute and CPU a flight, per engine.
+
+The engines: the local pool with 1 and 2 workers, Ray started by the campaign on this machine (2 CPUs), and a
+Ray cluster of a head and a second node started on this same machine (1 CPU each: the shape of a real cluster,
+not more cores). CPU is the whole machine's (``/proc/stat``, every process: the driver, the workers, Ray's own),
+so a quiet machine gives the truest figure.
+
+    .venv/bin/python -m bench campaign          # 60 flights per engine
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import socket
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+from typing import Any
+
+from bench.common import Figure, save, table
+
+ROOT = Path(__file__).resolve().parent.parent
+MISSION = ROOT / "missions" / "survey.yaml"
+
+
+def _cpu_s() -> float:
+    """Seconds of CPU every process of the machine has used (user + nice + system), from /proc/stat."""
+    fields = Path("/proc/stat").read_text().splitlines()[0].split()[1:]
+    return (int(fields[0]) + int(fields[1]) + int(fields[2])) / os.sysconf("SC_CLK_TCK")
+
+
+def _campaign(folder: Path, flights: int, args: list[str]) -> dict[str, Any]:
+    cpu, wall = _cpu_s(), time.monotonic()
+    proc = subprocess.run([sys.executable, "-m", "executive.cli", "campaign", str(MISSION), "--flights",
+                           str(flights), "--seed", "1", "-o", str(folder), *args], capture_output=True, text=True,
+                          cwd=ROOT, timeout=3600)
+    wall, cpu = time.monotonic() - wall, _cpu_s() - cpu
+    report_path = folder / "campaign.json"
+    if not report_path.exists():
+        raise RuntimeError(f"exit {proc.returncode}: {proc.stderr.strip().splitlines()[-1:]}")
+    report = json.loads(report_path.read_text())
+    return {"wall_s": wall, "cpu_s_per_flight": cpu / flights, "flights_per_min": 60 * flights / wall,
+            "violations": report["flights_with_violations"], "outcomes": report["by_outcome"]}
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return int(s.getsockname()[1])
+
+
+def _two_node_cluster(folder: Path, flights: int) -> dict[str, Any]:
+    """A Ray head and a second node on this machine (1 CPU each), the campaign joining them by address."""
+    ray = shutil.which("ray", path=str(Path(sys.executable).parent))
+    if ray is None:
+        raise RuntimeError("no ray command beside the interpreter (the campaign extra)")
+    port = _free_port()
+    env = dict(os.environ, RAY_USAGE_STATS_ENABLED="0")
+    try:
+        subprocess.run([ray, "start", "--head", f"--port={port}", "--num-cpus=1", "--include-dashboard=false",
+                        "--disable-usage-stats"], check=True, capture_output=True, env=env, timeout=120)
+        subprocess.run([ray, "start", f"--address=127.0.0.1:{port}", "--num-cpus=1"], check=True,
+                       capture_output=True, env=env, timeout=120)
+        return _campaign(folder, flights, ["--ray", f"127.0.0.1:{port}"])
+    finally:
+        subprocess.run([ray, "stop", "--force"], capture_output=True, env=env, timeout=120)
+
+
+def run(quick: bool = False, runs: int = 5, peers: list[str] | None = None) -> str:
+    flights = 2 if quick else 60
+    cases: list[tuple[str, Any]] = [("local pool, 2 workers", ["--workers", "2"])]
+    if not quick:  # --quick keeps the campaign from rotting; the campaign's tests fly Ray
+        cases.insert(0, ("local pool, 1 worker", ["--workers", "1"]))
+        try:
+            import ray  # noqa: F401
+            cases += [("Ray on this machine, 2 CPUs", ["--ray", "--workers", "2"]),
+                      ("Ray head + a second node, 1 CPU each", None)]
+        except ImportError:
+            pass
+    figures = []
+    rows = []
+    for name, args in cases:
+        fig = Figure("campaign", f"{flights} random-fault surveys", name)
+        with tempfile.TemporaryDirectory(prefix="bench-campaign-") as tmp:
+            try:
+                got = _two_node_cluster(Path(tmp), flights) if args is None else _campaign(Path(tmp), flights, args)
+                fig.seconds.append(got["wall_s"])
+                fig.extra = {k: (round(v, 2) if isinstance(v, float) else v) for k, v in got.items()}
+                rows.append([name, f"{got['flights_per_min']:.1f}", f"{got['cpu_s_per_flight']:.2f} s",
+                             f"{got['wall_s']:.1f} s", str(got["violations"])])
+            except Exception as exc:  # a case that cannot run is reported, never hidden
+                fig.error = f"{type(exc).__name__}: {exc}"[:200]
+                rows.append([name, "failed", fig.error, "", ""])
+        figures.append(fig)
+    save("campaign", figures)
+    return table(f"Campaigns of {flights} random-fault surveys (seed 1), the stepped clock",
+                 ["engine", "flights/min", "CPU a flight", "wall", "flights with a violation"], rows)

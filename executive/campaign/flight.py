@@ -1,0 +1,125 @@
+"""One flight of a campaign: its mission written into its folder, flown on the stepped clock in this process, its
+logs checked; what comes back is one JSON-able record (the folder keeps the rest).
+
+A flight's folder holds ``mission.yaml`` (the campaign's mission with this flight's PoIs, when the world is
+random), ``pois.csv``, ``flight.jsonl`` (its flight log), ``flight.tlog``, ``stderr.txt`` and, last, ``result.json``:
+a folder with a ``result.json`` is a finished flight, which a resumed campaign does not fly again.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import json
+import logging
+import shlex
+import traceback
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Callable
+
+import yaml
+
+from executive.campaign.invariants import check_flight
+from executive.campaign.schedule import FlightSpec
+
+RESULT = "result.json"
+
+
+@dataclass(frozen=True)
+class CampaignMission:
+    """The mission a campaign flies: its file, read once, and what a flight's copy changes."""
+
+    path: Path
+    document: dict[str, Any]
+    parameters: dict[str, Any]
+    random_world: bool  # the mission's PoIs are PoIs (not a mission file flown as it is): a world can replace them
+
+    @classmethod
+    def read(cls, path: Path) -> "CampaignMission":
+        document = yaml.safe_load(path.read_text(encoding="utf-8"))
+        pois = document.get("pois")
+        random_world = isinstance(pois, list) or (isinstance(pois, dict) and pois.get("use", "pois") == "pois"
+                                                  and "survey" not in pois)
+        return cls(path.resolve(), document, dict(document.get("parameters") or {}), random_world)
+
+    def write_for(self, spec: FlightSpec, folder: Path) -> Path:
+        """This flight's copy of the mission in ``folder``: its paths made absolute, its PoIs the world's."""
+        doc = json.loads(json.dumps(self.document))  # a deep copy of plain YAML data
+        here = self.path.parent
+        doc["tree"] = str((here / doc["tree"]).resolve())
+        if isinstance(doc.get("leaves"), list):
+            doc["leaves"] = [str((here / x).resolve()) if x.endswith(".py") else x for x in doc["leaves"]]
+        if spec.pois is not None:
+            (folder / "pois.csv").write_text("lat,lon\n" + "".join(f"{lat},{lon}\n" for lat, lon in spec.pois))
+            doc["pois"] = {"file": "pois.csv", "format": "csv"}
+        elif isinstance(doc.get("pois"), dict) and "file" in doc["pois"]:
+            doc["pois"]["file"] = str((here / doc["pois"]["file"]).resolve())
+        target = folder / "mission.yaml"
+        target.write_text(yaml.safe_dump(doc, sort_keys=False), encoding="utf-8")
+        return target
+
+
+def flight_argv(mission_file: Path, spec: FlightSpec, folder: Path, extra: tuple[str, ...] = ()) -> list[str]:
+    """``bt-exec`` arguments that fly exactly this flight again, its logs in ``folder``."""
+    return ["run", str(mission_file), "--sim", "--sim-clock", "stepped", *spec.sim_args(), "--json",
+            "--log", str(folder / "flight.jsonl"), "--tlog", str(folder / "flight.tlog"), *extra]
+
+
+def replay_command(mission_file: Path, spec: FlightSpec, extra: tuple[str, ...] = ()) -> str:
+    """The one command that flies this flight again (its logs beside the working folder)."""
+    argv = ["bt-exec", "run", str(mission_file), "--sim", "--sim-clock", "stepped", *spec.sim_args(), *extra,
+            "--log", f"again-{spec.number}.jsonl", "--tlog", f"again-{spec.number}.tlog"]
+    return shlex.join(argv)
+
+
+def fly(entry: Callable[[list[str]], int], mission: CampaignMission, spec: FlightSpec, folder: Path,
+        extra: tuple[str, ...] = ()) -> dict[str, Any]:
+    """Fly ``spec`` into ``folder`` (made empty first) with ``entry`` (the CLI's: it takes ``bt-exec``'s arguments
+    and returns the exit code), and check it; the record ``result.json`` keeps."""
+    folder.mkdir(parents=True, exist_ok=True)
+    for old in folder.iterdir():
+        old.unlink()
+    mission_file = mission.write_for(spec, folder)
+    out, err = io.StringIO(), io.StringIO()
+    root = logging.getLogger()
+    handlers, level = list(root.handlers), root.level
+    raised = None
+    try:
+        with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+            code = entry(flight_argv(mission_file, spec, folder, extra))
+    except SystemExit as exc:  # argparse's own exit on a bad option
+        code = exc.code if isinstance(exc.code, int) else 2
+    except BaseException:  # the executive raised: the flight's first violation, never the campaign's end
+        code, raised = -1, traceback.format_exc()
+    finally:
+        root.handlers[:] = handlers
+        root.setLevel(level)
+    (folder / "stderr.txt").write_text(err.getvalue() + (raised or ""))
+    summary = _summary(out.getvalue())
+    check = check_flight(folder, code, summary, raised, mission.parameters, spec)
+    record = {"flight": spec.as_json(), "exit_code": code, "summary": summary,
+              "violations": [v.as_json() for v in check.violations], "measures": check.measures,
+              "command": replay_command(mission_file, spec, extra), "folder": str(folder)}
+    (folder / RESULT).write_text(json.dumps(record, indent=1) + "\n")
+    return record
+
+
+def _summary(stdout: str) -> dict[str, Any] | None:
+    for line in reversed(stdout.strip().splitlines()):
+        try:
+            value = json.loads(line)
+        except ValueError:
+            continue
+        if isinstance(value, dict) and "result" in value:
+            return value
+    return None
+
+
+def finished(folder: Path) -> dict[str, Any] | None:
+    """The record of a flight already flown into ``folder``, or None."""
+    try:
+        record: dict[str, Any] = json.loads((folder / RESULT).read_text())
+        return record
+    except (OSError, ValueError):
+        return None

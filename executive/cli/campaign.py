@@ -1,0 +1,184 @@
+"""bt-exec campaign MISSION.yaml: fly the mission many times on the simulator against random faults, check every
+flight against the rules, and report (executive.campaign)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+from executive.cli.inputs import leaves, report_problems
+from executive.cli.options import verbosity
+from executive.schema.yaml_source import Problems
+from executive.tree.outcome import EXIT_ABORTED, EXIT_BAD_INPUT, EXIT_COMPLETED
+
+NAME = "campaign"
+
+
+def _count(text: str) -> int:
+    value = int(text)
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"{value}: expected a whole number of 1 or more")
+    return value
+
+
+def add_parser(sub: Any) -> argparse.ArgumentParser:
+    p: argparse.ArgumentParser = sub.add_parser(
+        NAME, help="fly a mission many times on the simulator against random faults, each flight checked against "
+                   "the rules, and report", allow_abbrev=False)
+    p.add_argument("mission", help="mission YAML file")
+    p.add_argument("--flights", type=_count, default=100, help="how many flights [%(default)s]")
+    p.add_argument("--seed", type=int, default=1, help="the campaign's seed: flight N of a seed is always the same "
+                                                       "flight [%(default)s]")
+    p.add_argument("--faults", default="all", metavar="SPEC",
+                   help="all | none | CLASS[=RATE],...: the fault classes and the chance a flight has each "
+                        "(battery, gps, outage, loss, garbage, pilot, push, failsafe, refusal, odd_ack, nack, "
+                        "dup) [%(default)s]")
+    p.add_argument("--world", choices=("random", "mission"), default="random",
+                   help="random: each flight its own home and PoIs; mission: the mission's own [%(default)s]")
+    p.add_argument("-o", "--output", metavar="DIR", default="campaign",
+                   help="the campaign's folder: a flight per folder, then campaign.json and campaign.html; a "
+                        "campaign stopped there resumes where it stopped [%(default)s]")
+    p.add_argument("--workers", type=_count, default=os.cpu_count() or 1,
+                   help="local worker processes [the machine's CPUs]")
+    p.add_argument("--ray", nargs="?", const="local", metavar="ADDRESS",
+                   help="run the flights on Ray (the campaign extra): on this machine, or the cluster at ADDRESS "
+                        "(ray start --head on one machine, ray start --address HEAD:6379 on the others)")
+    verbosity(p)
+    return p
+
+
+def run(args: argparse.Namespace) -> int:
+    from executive.campaign.flight import CampaignMission, finished
+    from executive.campaign.schedule import MissionLimits, draw, parse_rates
+    from executive.tree.loader.mission_file import load_mission
+    try:
+        rates = parse_rates(args.faults)
+    except ValueError as exc:
+        print(f"bt-exec: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    try:
+        load_mission(args.mission, leaves())  # the whole mission validates before any flight
+    except Problems as exc:
+        return report_problems(exc)
+    mission = CampaignMission.read(Path(args.mission))
+    random_world = args.world == "random" and mission.random_world
+    folder = Path(args.output)
+    about = {"mission": str(mission.path), "seed": args.seed, "faults": args.faults,
+             "world": "random" if random_world else "mission"}
+    problem = _resumable(folder, about)
+    if problem:
+        print(f"bt-exec: {problem}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    folder.mkdir(parents=True, exist_ok=True)
+    (folder / "campaign-settings.json").write_text(json.dumps(about, indent=1) + "\n")
+    limits = MissionLimits.of(mission.parameters)
+    specs = [draw(args.seed, n, rates, limits, random_world) for n in range(1, args.flights + 1)]
+    folders = [folder / "flights" / f"{s.number:06d}" for s in specs]
+    records: list[dict[str, Any]] = []
+    todo = []
+    for spec, where in zip(specs, folders):
+        done = finished(where)
+        if done is not None and done["flight"] == spec.as_json():
+            records.append(done)
+        else:
+            todo.append((spec, where))
+    if records:
+        print(f"resuming: {len(records)} of {len(specs)} flights already flown in {folder}", file=sys.stderr)
+    try:
+        engine = _engine(args)
+    except RuntimeError as exc:
+        print(f"bt-exec: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    started, cpu = time.monotonic(), time.process_time()
+    progress = _Progress(len(specs), len(records))
+    try:
+        for record in engine.run(mission.path, [s for s, _ in todo], [w for _, w in todo]):
+            records.append(record)
+            progress.flown(record)
+    except KeyboardInterrupt:
+        print(f"\nstopped: {len(records)} of {len(specs)} flights kept in {folder}; the same command resumes",
+              file=sys.stderr)
+        return EXIT_ABORTED
+    finally:
+        close = getattr(engine, "close", None)
+        if close is not None:
+            close()
+    wall = time.monotonic() - started
+    from executive.campaign.report import summarise, write
+    about.update(engine=engine.name, workers=engine.workers, wall_s=round(wall, 1), flown_now=len(todo),
+                 flights_per_min=round(60 * len(todo) / wall, 1) if todo and wall > 0 else None,
+                 driver_cpu_s=round(time.process_time() - cpu, 2))
+    report = summarise(records, about)
+    data, page = write(folder, report)
+    progress.close()
+    outcomes = ", ".join(f"{k} {v}" for k, v in sorted(report["by_outcome"].items()))
+    print(f"{len(records)} flights ({outcomes}); {report['flights_with_violations']} with a violation; "
+          f"{wall:.1f} s for {len(todo)} flown now on {engine.name}; {data}, {page}")
+    for v in report["violations"][:10]:
+        print(f"  flight {v['flight']} (seed {v['seed']}): {v['rule']}: {v['detail']}\n    {v['command']}")
+    return EXIT_ABORTED if report["violations"] else EXIT_COMPLETED
+
+
+def _resumable(folder: Path, about: dict[str, Any]) -> str | None:
+    settings = folder / "campaign-settings.json"
+    if not settings.exists():
+        return None
+    try:
+        before = json.loads(settings.read_text())
+    except ValueError:
+        return f"-o {folder}: campaign-settings.json is not JSON"
+    differ = [k for k in about if before.get(k) != about[k]]
+    if differ:
+        settings_then = ", ".join(f"{k} {before.get(k)!r}" for k in differ)
+        return f"-o {folder} holds a campaign of other settings ({settings_then}): give another folder, or the same " \
+               f"settings to resume it"
+    return None
+
+
+def _engine(args: argparse.Namespace) -> Any:
+    from executive.campaign.engines import LocalPool, RayEngine
+    if args.ray is None:
+        return LocalPool(fly_argv, args.workers)
+    return RayEngine(fly_argv, None if args.ray == "local" else args.ray, num_cpus=args.workers)
+
+
+def fly_argv(argv: list[str]) -> int:
+    """``bt-exec run …`` in this process, for a campaign's worker: what ``bt-exec`` itself does with a run."""
+    from executive.cli import run as run_command
+    from executive.cli.options import setup_logging
+    parser = argparse.ArgumentParser(prog="bt-exec", allow_abbrev=False)
+    run_command.add_parser(parser.add_subparsers(dest="command"))
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as exc:
+        return EXIT_BAD_INPUT if exc.code else 0
+    setup_logging(args.verbose, args.quiet)
+    return run_command.run(args)
+
+
+class _Progress:
+    """A line on stderr that says how far the campaign is (rewritten in place on a terminal)."""
+
+    def __init__(self, total: int, done: int) -> None:
+        self.total, self.done, self.bad = total, done, 0
+        self.tty = sys.stderr.isatty()
+        self._said = -1
+
+    def flown(self, record: dict[str, Any]) -> None:
+        self.done += 1
+        self.bad += bool(record["violations"])
+        line = f"flights {self.done}/{self.total}, {self.bad} with a violation"
+        if self.tty:
+            print(f"\r{line}", end="", file=sys.stderr, flush=True)
+        elif self.done * 10 // self.total != self._said:
+            self._said = self.done * 10 // self.total
+            print(line, file=sys.stderr, flush=True)
+
+    def close(self) -> None:
+        if self.tty:
+            print(file=sys.stderr)
