@@ -44,7 +44,9 @@ def test_pois_added_pause_resume_skip_and_a_refused_add_fly_every_poi_once(make_
     # A pause mid-leg: the vehicle holds where it is until resumed.
     paused = api.pause()
     assert paused.accepted, paused
-    held = flight.wait_for("holding", lambda s: s["telemetry"]["mode"] in ("BRAKE", "LOITER"))["telemetry"]
+    flight.wait_for("holding", lambda s: s["telemetry"]["mode"] in ("BRAKE", "LOITER"))
+    time.sleep(0.5)  # 10 simulated seconds: BRAKE has stopped the vehicle (on a loaded machine the first state
+    held = api.telemetry()  # showing BRAKE came while it was still slowing down: 8.7 m)
     time.sleep(1.5)
     still = api.telemetry()
     assert distance_m(held["lat_deg"], held["lon_deg"], still["lat_deg"], still["lon_deg"]) < 8

@@ -29,17 +29,24 @@ def survey_with(tmp_path, **params):
     return path
 
 
-def fly(make_sim, tmp_path, faults=(), speedup=20, mission="survey.yaml", args=(), log="run.jsonl", **cfg):
-    cfg.setdefault("gps_delay_s", 20)
-    cfg.setdefault("prearm_s", 5)
-    sim = make_sim(faults=faults, speedup=speedup, **cfg)
+def fly(make_sim, tmp_path, faults=(), speedup=None, mission="survey.yaml", args=(), log="run.jsonl", seed=1,
+        gps_delay_s=20, prearm_s=5, autopilot="ardupilot", cruise_mps=None, capacity=None, params=None, **_):
+    """The mission flown on the stepped clock (one process, simulated time: as fast as the CPU allows, the same
+    flight every time), with the simulator's trace. ``make_sim`` only marks the test slow; ``speedup`` is kept
+    for the callers that gave one: simulated time needs none."""
     log = tmp_path / log
-    proc = subprocess.run([sys.executable, "-m", "executive.cli", "run", str(ROOT / "missions" / mission),
-                           "--connect", sim_url(sim), "--json", "--log", str(log), *args],
+    trace = log.with_suffix(".trace.jsonl")
+    sim = [f"--gps-delay={gps_delay_s}", f"--prearm={prearm_s}"]
+    sim += [f"--cruise={cruise_mps}"] if cruise_mps is not None else []
+    sim += [f"--capacity={capacity}"] if capacity is not None else []
+    sim += [f"--param={k}={v}" for k, v in (params or {}).items()]
+    proc = subprocess.run([sys.executable, "-m", "executive.cli", "run", str(ROOT / "missions" / mission), "--sim",
+                           "--sim-clock", "stepped", "--sim-seed", str(seed), "--sim-autopilot", autopilot,
+                           "--sim-trace", str(trace), "--sim-args", " ".join(sim),
+                           *[f"--sim-fault={f}" for f in faults], "--json", "--log", str(log), *args],
                           capture_output=True, text=True, timeout=110, cwd=ROOT)
-    sim.stop()
     summary = json.loads(proc.stdout.strip().splitlines()[-1])
-    return proc.returncode, summary, read_trace(sim.trace_path), proc.stderr
+    return proc.returncode, summary, read_trace(trace), proc.stderr
 
 
 def events(trace, name):

@@ -76,6 +76,9 @@ def add_parser(sub: Any) -> argparse.ArgumentParser:
                    help="with --sim: an ArduCopter parameter at start (e.g. BATT_FS_LOW_ACT=2)")
     p.add_argument("--sim-home", metavar="LAT,LON,ALT", help="with --sim: the simulator's home")
     p.add_argument("--sim-trace", metavar="FILE.jsonl", help="with --sim: the simulator's message trace")
+    p.add_argument("--sim-args", default="", metavar="'OPTIONS'",
+                   help="with --sim: more of bt-exec sim's own options, e.g. '--gps-delay 5 --prearm 40 --capacity "
+                        "100' (bt-exec sim --help)")
     p.add_argument("--sim-seed", type=int, metavar="N",
                    help="with --sim: the seed of the simulator's random faults (loss, garbage, duplicates)")
     p.add_argument("--sim-clock", choices=("machine", "stepped"), default="machine",
@@ -145,6 +148,12 @@ def run(args: argparse.Namespace) -> int:
             sim_args.append(f"--home={args.sim_home}")  # "=": a home south of the equator starts with "-"
         if args.sim_trace:
             sim_args += ["--trace", args.sim_trace]
+        import shlex
+        try:
+            sim_args += shlex.split(args.sim_args)
+        except ValueError as exc:
+            print(f"bt-exec: --sim-args {args.sim_args!r}: {exc}", file=sys.stderr)
+            return EXIT_BAD_INPUT
         if args.sim_seed is not None or args.sim_clock == "stepped":
             sim_args += ["--seed", str(args.sim_seed or 0)]
         if args.sim_clock == "stepped":
@@ -156,6 +165,8 @@ def run(args: argparse.Namespace) -> int:
             from executive.campaign.stepped import SteppedFlight
             try:
                 sim = args.stepped = SteppedFlight(sim_args[2:])  # less --speedup
+            except SystemExit:  # the simulator's parser has said what it could not take
+                return EXIT_BAD_INPUT
             except (ValueError, OSError) as exc:
                 print(f"bt-exec: {exc}", file=sys.stderr)
                 return EXIT_BAD_INPUT

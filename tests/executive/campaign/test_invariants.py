@@ -1,0 +1,128 @@
+"""The campaign's rules on made-up flights: each rule broken once, and the same flight kept, passes."""
+
+from __future__ import annotations
+
+import json
+
+from executive.campaign.invariants import check_flight
+from executive.mavlink.mavutil_v2 import mavutil
+from executive.mavlink.tlog import TelemetryLog
+
+M = mavutil.mavlink
+START = 1767225600.0
+ARMED = M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED | M.MAV_MODE_FLAG_SAFETY_ARMED
+AUTO, LOITER, RTL, LAND = 3, 5, 6, 9  # ArduCopter's custom modes
+PARAMETERS = {"battery_critical_pct": 10, "battery_low_pct": 25}
+COMPLETED = {"result": "completed", "reason": "mission completed", "exit_code": 0, "pois_total": 0,
+             "pois_reached": 0, "pois_done": [], "pois_unconfirmed": [], "emergencies": [], "landed_at": "home"}
+
+
+class Flight:
+    """A tlog written as the link writes one: the autopilot's messages and ours, each at its time."""
+
+    def __init__(self, folder):
+        self.folder = folder
+        self.tlog = TelemetryLog(folder / "flight.tlog")
+        self.autopilot = M.MAVLink(None, srcSystem=1, srcComponent=1)
+        self.us = M.MAVLink(None, srcSystem=1, srcComponent=M.MAV_COMP_ID_ONBOARD_COMPUTER)
+        for m in (self.autopilot, self.us):
+            m.WIRE_PROTOCOL_VERSION = "2.0"
+
+    def put(self, t, side, msg):
+        self.tlog.write(msg.pack(side), when=START + t)
+
+    def heartbeat(self, t, mode, armed=True):
+        self.put(t, self.autopilot, M.MAVLink_heartbeat_message(
+            M.MAV_TYPE_QUADROTOR, M.MAV_AUTOPILOT_ARDUPILOTMEGA, ARMED if armed else 1, mode, 4, 3))
+
+    def battery(self, t, pct):
+        self.put(t, self.autopilot, M.MAVLink_sys_status_message(0, 0, 0, 500, 11000, 1500, pct, 0, 0, 0, 0, 0, 0))
+
+    def mode(self, t, mode):
+        self.put(t, self.us, M.MAVLink_command_long_message(1, 1, M.MAV_CMD_DO_SET_MODE, 0, 1, mode, 0, 0, 0, 0, 0))
+
+    def landed(self, t):
+        self.put(t, self.autopilot, M.MAVLink_extended_sys_state_message(0, M.MAV_LANDED_STATE_ON_GROUND))
+        self.heartbeat(t, RTL, armed=False)
+
+    def check(self, summary=None, code=0, log=True):
+        self.tlog.close()
+        if log:
+            (self.folder / "flight.jsonl").write_text(json.dumps({"t": 0, "time": START, "tick": 0, "header": {
+                "nodes": []}}) + "\n" + json.dumps({"t": 1, "time": START + 1, "tick": 1, "summary": {}}) + "\n")
+        summary = summary or COMPLETED
+        return [v.rule + ": " + v.detail for v in check_flight(self.folder, code, summary, None, PARAMETERS,
+                                                               None).violations]
+
+
+def _airborne(f):
+    for t in range(0, 100, 1):
+        f.heartbeat(t, AUTO)
+
+
+def test_a_land_50_ms_after_the_critical_reading_is_kept_and_200_ms_is_not(tmp_path):
+    for delay, broken in ((0.04, False), (0.2, True)):
+        folder = tmp_path / str(delay)
+        folder.mkdir()
+        f = Flight(folder)
+        _airborne(f)
+        f.battery(100.0, 9)
+        f.mode(100.0 + delay, LAND)
+        f.landed(130)
+        found = f.check()
+        assert bool([v for v in found if v.startswith("critical_lands")]) == broken, found
+
+
+def test_after_the_land_anything_else_commanded_is_a_violation(tmp_path):
+    f = Flight(tmp_path)
+    _airborne(f)
+    f.battery(100.0, 9)
+    f.mode(100.01, LAND)
+    f.mode(101.0, RTL)
+    f.landed(130)
+    assert any("critical_lands: after LAND" in v and "DO_SET_MODE" in v for v in f.check())
+
+
+def test_a_mode_nobody_asked_for_and_then_a_command_breaks_hands_off(tmp_path):
+    f = Flight(tmp_path)
+    _airborne(f)
+    f.heartbeat(100, LOITER)  # the pilot
+    f.heartbeat(101, LOITER)
+    f.put(101.5, f.us, M.MAVLink_request_data_stream_message(1, 1, 0, 2, 1))  # telemetry: not a command
+    f.mode(102, RTL)
+    f.landed(140)
+    found = f.check({**COMPLETED, "emergencies": ["pilot_override"], "result": "aborted", "exit_code": 1}, code=1)
+    assert any(v.startswith("hands_off") and "LOITER" in v and "DO_SET_MODE" in v for v in found), found
+    assert not any(v.startswith("exit_agrees") for v in found), found
+
+
+def test_a_takeover_the_summary_does_not_report_and_a_wrong_exit_code(tmp_path):
+    f = Flight(tmp_path)
+    _airborne(f)
+    f.heartbeat(100, LOITER)
+    f.landed(140)
+    found = f.check(code=1)
+    assert any("exit code 1, the summary's 0" in v for v in found), found
+    assert any("nobody asked for; the summary names no pilot_override" in v for v in found), found
+
+
+def test_a_tlog_cut_short_and_a_flight_log_without_its_summary(tmp_path):
+    f = Flight(tmp_path)
+    _airborne(f)
+    f.landed(140)
+    f.tlog.close()
+    data = (tmp_path / "flight.tlog").read_bytes()
+    (tmp_path / "flight.tlog").write_bytes(data[:-7])
+    (tmp_path / "flight.jsonl").write_text(json.dumps({"t": 0, "time": START, "tick": 0, "header": {}}) + "\n{\"t\"")
+    found = f.check(log=False)
+    assert any("tlog: the last record cut short" in v for v in found), found
+    assert any("flight log: line 2 is no JSON" in v for v in found), found
+
+
+def test_the_same_flight_kept_breaks_nothing(tmp_path):
+    f = Flight(tmp_path)
+    f.heartbeat(0, 4, armed=False)
+    f.mode(1, AUTO)
+    _airborne(f)
+    f.landed(140)
+    assert f.check() == []
