@@ -138,7 +138,9 @@ def test_the_live_view_follows_a_flight_and_commands_it_with_the_token(make_sim,
 
 
 def test_an_emergency_shows_live_and_the_flight_replays_with_its_slider_and_is_reported(make_sim, tmp_path):
-    sim = make_sim(faults=["battery:22@90"], speedup=20, gps_delay_s=20, prearm_s=5)
+    # Speed-up 10: the route is planned in a worker process in wall time, and at 20 on a loaded machine the
+    # battery fault came before the mission was built (the report had no planned route).
+    sim = make_sim(faults=["battery:22@90"], speedup=10, gps_delay_s=20, prearm_s=5)
     tlog = tmp_path / "flight.tlog"
     flight = ApiFlight(SURVEY, sim_url(sim), tmp_path, "--tlog", str(tlog))
     with browser() as driver:

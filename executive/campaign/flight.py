@@ -60,15 +60,22 @@ class CampaignMission:
         return target
 
 
+# A flight still going after this much simulated time is stopped (a pack lasts under half an hour): a flight that
+# never ends is a finding (ends_on_ground), never a campaign that never ends.
+TIME_LIMIT_S = 3600.0
+
+
 def flight_argv(mission_file: Path, spec: FlightSpec, folder: Path, extra: tuple[str, ...] = ()) -> list[str]:
     """``bt-exec`` arguments that fly exactly this flight again, its logs in ``folder``."""
-    return ["run", str(mission_file), "--sim", "--sim-clock", "stepped", *spec.sim_args(), "--json",
-            "--log", str(folder / "flight.jsonl"), "--tlog", str(folder / "flight.tlog"), *extra]
+    return ["run", str(mission_file), "--sim", "--sim-clock", "stepped", f"--sim-time-limit={TIME_LIMIT_S:g}",
+            *spec.sim_args(), "--json", "--log", str(folder / "flight.jsonl"), "--tlog", str(folder / "flight.tlog"),
+            *extra]
 
 
 def replay_command(mission_file: Path, spec: FlightSpec, extra: tuple[str, ...] = ()) -> str:
     """The one command that flies this flight again (its logs beside the working folder)."""
-    argv = ["bt-exec", "run", str(mission_file), "--sim", "--sim-clock", "stepped", *spec.sim_args(), *extra,
+    argv = ["bt-exec", "run", str(mission_file), "--sim", "--sim-clock", "stepped",
+            f"--sim-time-limit={TIME_LIMIT_S:g}", *spec.sim_args(), *extra,
             "--log", f"again-{spec.number}.jsonl", "--tlog", f"again-{spec.number}.tlog"]
     return shlex.join(argv)
 

@@ -353,9 +353,12 @@ def _pois_accounted(summary: dict[str, Any], tlog: Tlog, spec: Any) -> list[Viol
         out.append(Violation("pois_accounted", f"unconfirmed {unconfirmed} are not PoIs of the flight"))
     uploads = _last_mission_upload(tlog)
     if uploads:
-        poi_seqs = {seq for seq, cmd in uploads.items() if cmd == mavlink.MAV_CMD_NAV_WAYPOINT and seq > 0}
+        poi_seqs = sorted(seq for seq, cmd in uploads.items() if cmd == mavlink.MAV_CMD_NAV_WAYPOINT and seq > 0)
         heard = {p.msg.seq for p in tlog.packets if not p.out and p.msg.get_type() == "MISSION_ITEM_REACHED"}
-        confirmed = len(poi_seqs & heard)
+        # A PoI is confirmed by a MISSION_ITEM_REACHED of any seq from its waypoint to the next PoI's: PX4 reports a
+        # waypoint followed by DO items with the last of them, and the last waypoint before RTL with the RTL's seq.
+        ends = poi_seqs[1:] + [max(uploads) + 1]
+        confirmed = sum(1 for seq, end in zip(poi_seqs, ends) if heard & set(range(seq, end)))
         if confirmed != reached - len(unconfirmed):
             out.append(Violation("pois_accounted", f"the autopilot said it reached {confirmed} PoI waypoints "
                                                    f"(MISSION_ITEM_REACHED); the summary {reached}, "
@@ -376,6 +379,9 @@ def _last_mission_upload(tlog: Tlog) -> dict[int, int]:
 
 
 def _ends_on_ground(summary: dict[str, Any], track: _Track) -> list[Violation]:
+    reason = str(summary.get("reason") or "")
+    if "did not end within" in reason and "simulated time" in reason:
+        return [Violation("ends_on_ground", f"stopped at the campaign's time limit: {reason}")]
     on_ground = not track.last_armed and (track.last_landed_state == mavlink.MAV_LANDED_STATE_ON_GROUND
                                           or (track.last_alt_m is not None and track.last_alt_m < 1.0))
     if on_ground or track.armed_spans == 0:

@@ -131,9 +131,17 @@ def flight_seed(campaign_seed: int, number: int) -> int:
     return random.Random(f"bt-exec campaign {campaign_seed} flight {number}").randrange(1, 2**31)
 
 
+# Simulated seconds from the first message to a 3D fix (the simulator's timing for each personality), and what
+# each personality cannot take: PX4's simulated pack (SIH's) has no failsafe thresholds of its own, and what PX4
+# does when it loses GPS in flight was never measured on its SITL, so the simulator does nothing (a flight with a
+# pilot's LOITER then hovered for ever).
+READY_S = {"ardupilot": 40.0, "px4": 2.0}
+UNSUPPORTED = {"ardupilot": frozenset[FaultClass](), "px4": frozenset({FaultClass.FAILSAFE, FaultClass.GPS})}
+
+
 def draw(campaign_seed: int, number: int, rates: dict[FaultClass, float], limits: MissionLimits,
-         random_world: bool = True) -> FlightSpec:
-    """Flight ``number`` of the campaign seeded ``campaign_seed``."""
+         random_world: bool = True, autopilot: str = "ardupilot") -> FlightSpec:
+    """Flight ``number`` of the campaign seeded ``campaign_seed``, against ``autopilot``'s personality."""
     seed = flight_seed(campaign_seed, number)
     rng = random.Random(seed)
     home: tuple[float, float, float] | None = None
@@ -148,13 +156,15 @@ def draw(campaign_seed: int, number: int, rates: dict[FaultClass, float], limits
     faults: list[str] = []
     params: list[str] = []
 
+    ready_s = READY_S[autopilot]
+
     def at(first: float = 0.2, last: float = 1.0) -> float:
-        # The GPS fix comes 40 s after the first message (ArduCopter's timing): faults fall in flight, mostly.
-        return round(40.0 + rng.uniform(first, last) * length_s, 1)
+        # After the GPS fix (40 s after the first message on ArduCopter's timing): faults fall in flight, mostly.
+        return round(ready_s + rng.uniform(first, last) * length_s, 1)
 
     low, critical = limits.battery_low_pct, limits.battery_critical_pct
     for kind in FaultClass:  # in their fixed order: each draw comes from the same place of the stream
-        if rng.random() >= rates.get(kind, 0.0):
+        if rng.random() >= rates.get(kind, 0.0) or kind in UNSUPPORTED[autopilot]:
             continue
         classes.append(kind.value)
         if kind is FaultClass.BATTERY:

@@ -22,8 +22,10 @@ class SteppedFlight:
     """The simulated autopilot ``bt-exec sim`` would start with ``sim_args`` (less ``--speedup``: simulated time
     is the only time), in this process, and the stepped clock as the process's clock until :meth:`close`."""
 
-    def __init__(self, sim_args: list[str]) -> None:
+    def __init__(self, sim_args: list[str], limit_s: float | None = None) -> None:
         from executive.sim.cli import build, parser
+        self.limit_s = limit_s  # simulated seconds after which on_limit is called, once
+        self.on_limit: Callable[[str], None] | None = None
         self.clock = SteppedClock()
         self._machine: MachineClock | SteppedClock = use(self.clock)
         self._record_factory = logging.getLogRecordFactory()
@@ -53,6 +55,9 @@ class SteppedFlight:
         if self.link is not None:
             self.link.pump()
         self.steps += 1
+        if self.limit_s is not None and self.clock.now >= self.limit_s and self.on_limit is not None:
+            on_limit, self.on_limit = self.on_limit, None
+            on_limit(f"the flight did not end within {self.limit_s:g} s of simulated time")
 
     def until(self, done: Callable[[], bool], timeout_s: float) -> bool:
         """Step until ``done()`` or ``timeout_s`` simulated seconds have passed; whether it was done."""

@@ -40,6 +40,8 @@ def add_parser(sub: Any) -> argparse.ArgumentParser:
                         "dup) [%(default)s]")
     p.add_argument("--world", choices=("random", "mission"), default="random",
                    help="random: each flight its own home and PoIs; mission: the mission's own [%(default)s]")
+    p.add_argument("--autopilot", choices=("ardupilot", "px4"), default="ardupilot",
+                   help="the simulator's personality the flights fly against, ArduCopter or PX4 [%(default)s]")
     p.add_argument("-o", "--output", metavar="DIR", default="campaign",
                    help="the campaign's folder: a flight per folder, then campaign.json and campaign.html; a "
                         "campaign stopped there resumes where it stopped [%(default)s]")
@@ -69,7 +71,8 @@ def run(args: argparse.Namespace) -> int:
     random_world = args.world == "random" and mission.random_world
     folder = Path(args.output)
     about = {"mission": str(mission.path), "seed": args.seed, "faults": args.faults,
-             "world": "random" if random_world else "mission"}
+             "world": "random" if random_world else "mission", "autopilot": args.autopilot}
+    extra = ("--sim-autopilot", "px4") if args.autopilot == "px4" else ()
     problem = _resumable(folder, about)
     if problem:
         print(f"bt-exec: {problem}", file=sys.stderr)
@@ -77,7 +80,7 @@ def run(args: argparse.Namespace) -> int:
     folder.mkdir(parents=True, exist_ok=True)
     (folder / "campaign-settings.json").write_text(json.dumps(about, indent=1) + "\n")
     limits = MissionLimits.of(mission.parameters)
-    specs = [draw(args.seed, n, rates, limits, random_world) for n in range(1, args.flights + 1)]
+    specs = [draw(args.seed, n, rates, limits, random_world, args.autopilot) for n in range(1, args.flights + 1)]
     folders = [folder / "flights" / f"{s.number:06d}" for s in specs]
     records: list[dict[str, Any]] = []
     todo = []
@@ -97,7 +100,7 @@ def run(args: argparse.Namespace) -> int:
     started, cpu = time.monotonic(), time.process_time()
     progress = _Progress(len(specs), len(records))
     try:
-        for record in engine.run(mission.path, [s for s, _ in todo], [w for _, w in todo]):
+        for record in engine.run(mission.path, [s for s, _ in todo], [w for _, w in todo], extra):
             records.append(record)
             progress.flown(record)
     except KeyboardInterrupt:

@@ -81,6 +81,8 @@ def add_parser(sub: Any) -> argparse.ArgumentParser:
                         "100' (bt-exec sim --help)")
     p.add_argument("--sim-seed", type=int, metavar="N",
                    help="with --sim: the seed of the simulator's random faults (loss, garbage, duplicates)")
+    p.add_argument("--sim-time-limit", type=float, metavar="S",
+                   help="with --sim-clock stepped: stop the run (as SIGTERM would) after S simulated seconds")
     p.add_argument("--sim-clock", choices=("machine", "stepped"), default="machine",
                    help="with --sim: fly on the machine's clock (the simulator in a child process, --speedup), or "
                         "on one stepped simulated clock shared with the simulator in this process: as fast as the "
@@ -164,7 +166,7 @@ def run(args: argparse.Namespace) -> int:
                 return EXIT_BAD_INPUT
             from executive.campaign.stepped import SteppedFlight
             try:
-                sim = args.stepped = SteppedFlight(sim_args[2:])  # less --speedup
+                sim = args.stepped = SteppedFlight(sim_args[2:], args.sim_time_limit)  # less --speedup
             except SystemExit:  # the simulator's parser has said what it could not take
                 return EXIT_BAD_INPUT
             except (ValueError, OSError) as exc:
@@ -345,6 +347,8 @@ def _run_mission(mission: Mission, args: argparse.Namespace) -> int:
         except OSError as exc:
             print(f"bt-exec: --api {args.api}: {exc}", file=sys.stderr)
             return EXIT_BAD_INPUT
+        if args.stepped is not None:
+            args.stepped.on_limit = runner.request_stop
         link.store.on_safety_change = runner.wake.set
         link.on_protocol_event = runner.wake.set
 

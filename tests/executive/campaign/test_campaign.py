@@ -75,6 +75,7 @@ def test_a_campaign_on_the_local_pool_checks_every_flight_and_resumes_where_it_s
     assert len(flights) == 16 and all({"flight.jsonl", "flight.tlog", "result.json", "mission.yaml"}
                                       <= {f.name for f in d.iterdir()} for d in flights)
     assert (out / "campaign.html").read_text().count("<tr>") > 10
+    assert main(["replay", str(flights[0] / "flight.jsonl")]) == 0  # each flight replays from its own logs
     # Resumed with more flights: the 16 are kept, 4 more flown; then nothing is left to fly.
     proc, report, _ = _campaign(tmp_path, "c", SURVEY, "--flights", "20", "--seed", "3", "--workers", "2")
     assert "resuming: 16 of 20 flights already flown" in proc.stderr and report["flown_now"] == 4
@@ -135,3 +136,18 @@ def test_bad_campaign_input_is_exit_2_before_any_flight(tmp_path, capsys):
     bad.write_text("name: x\ntree: nowhere.yaml\n")
     assert main(["campaign", str(bad), "-o", str(tmp_path / "y")]) == 2
     assert not (tmp_path / "x").exists() and not (tmp_path / "y").exists()
+
+
+def test_found_by_a_px4_campaign_a_late_item_reached_still_confirms_its_poi(tmp_path):
+    """Seed 1, flight 3 on PX4 (8 % garbage): the last PoI's MISSION_ITEM_REACHED (PX4 sends it with the RTL's seq,
+    10 times a second apart) came after MonitorMission had ended at the final item; the summary called the PoI
+    unconfirmed while the tlog showed the autopilot had reached it (rule pois_accounted)."""
+    from executive.campaign.flight import CampaignMission, fly
+    from executive.campaign.schedule import DEFAULT_RATES, MissionLimits, draw
+    from executive.cli.campaign import fly_argv
+    mission = CampaignMission.read(SURVEY)
+    spec = draw(1, 3, DEFAULT_RATES, MissionLimits.of(mission.parameters), True, "px4")
+    assert any(f.startswith("garbage:") for f in spec.faults), spec  # the flight the campaign found
+    record = fly(fly_argv, mission, spec, tmp_path / "f", ("--sim-autopilot", "px4"))
+    assert record["violations"] == [] and record["summary"]["pois_unconfirmed"] == [], record
+    assert record["summary"]["pois_reached"] == len(spec.pois)
