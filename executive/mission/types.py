@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from enum import StrEnum
 
 from executive.mavlink.mission_items import MissionItem
@@ -96,6 +96,16 @@ class MissionPlan:
                 done.append(number)
                 unconfirmed.append(number)
         return Progress(len(done), len(self.poi_seqs), highest_seq, tuple(unconfirmed), tuple(done))
+
+    def confirmed_late(self, progress: "Progress", reached: tuple[int, ...]) -> "Progress":
+        """``progress`` less the unconfirmed PoIs that MISSION_ITEM_REACHED seqs heard since (``reached``, all of
+        them by the end of the run) confirm: PX4 repeats each for 10 s, and on a noisy link the copy that gets
+        through may come after MonitorMission ended at the final item."""
+        if not progress.pois_unconfirmed:
+            return progress
+        late = self.progress(reached, progress.current_seq)
+        confirmed = set(late.reached) - set(late.pois_unconfirmed)
+        return replace(progress, pois_unconfirmed=tuple(n for n in progress.pois_unconfirmed if n not in confirmed))
 
 
 @dataclass(frozen=True)

@@ -7,7 +7,6 @@ import logging
 import threading
 import time
 from collections import deque
-from dataclasses import replace
 from typing import Any, Callable, Mapping, Sequence
 
 import py_trees
@@ -328,14 +327,8 @@ class Runner:
             progress = plan.progress(snapshot.mission_reached, None)
         route = self._output("route")
         changes = self._output("mission_changes")
-        changed = changes is not None and changes.history
-        if plan is not None and progress is not None and progress.pois_unconfirmed and not changed:
-            # An ITEM_REACHED that came after MonitorMission had ended (PX4 repeats each for 10 s; the first copies
-            # lost on a noisy link) still confirms its PoI: the summary says what the autopilot said.
-            late = plan.progress(snapshot.mission_reached, progress.current_seq)
-            confirmed = set(late.reached) - set(late.pois_unconfirmed)
-            progress = replace(progress, pois_unconfirmed=tuple(n for n in progress.pois_unconfirmed
-                                                                  if n not in confirmed))
+        if plan is not None and progress is not None and not (changes is not None and changes.history):
+            progress = plan.confirmed_late(progress, snapshot.mission_reached)
         pois = self._output("pois")
         if pois is None and self._mission.document is not None:  # stopped before the PoIs were read
             pois = self._mission.document.pois
