@@ -44,19 +44,22 @@ def test_the_survey_flies_through_serial_garbage_and_counts_the_bad_frames(tmp_p
     print(f"garbage: {garbage}, bad frames {summary['bad_frames']}, link: {proc.stderr.splitlines()[-1]}")
     # Nothing a corrupted frame could have said was believed: every position, altitude, battery and mode the
     # executive saw is one the simulator could have sent, and it ended where the simulator landed.
+    # The log keeps only the fields that changed (a tick can move lat and not lon), so each record is checked
+    # as it folds into the telemetry seen so far.
+    seen = {}
     for r in lines:
         t = r.get("telemetry", {})
-        if t.get("lat_deg") is not None:
-            assert distance_m(HOME[0], HOME[1], t["lat_deg"], t["lon_deg"]) < 1500, t
+        seen.update(t)
+        if "lat_deg" in t or "lon_deg" in t:
+            if seen.get("lat_deg") is not None and seen.get("lon_deg") is not None:
+                assert distance_m(HOME[0], HOME[1], seen["lat_deg"], seen["lon_deg"]) < 1500, t
         if t.get("relative_alt_m") is not None:
             assert -5 < t["relative_alt_m"] < 150, t
         if t.get("battery_remaining_pct") is not None:
             assert 0 <= t["battery_remaining_pct"] <= 100, t
         if t.get("mode") is not None:
             assert t["mode"] in {"STABILIZE", "GUIDED", "AUTO", "LOITER", "RTL", "LAND"}, t
-    final = {}
-    for r in lines:
-        final.update(r.get("telemetry", {}))
+    final = seen
     landed = [r for r in records if r.get("event") == "landed"][-1]
     assert final["armed"] is False and distance_m(landed["lat"], landed["lon"], final["lat_deg"],
                                                   final["lon_deg"]) < 3
