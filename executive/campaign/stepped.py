@@ -15,7 +15,7 @@ from typing import Any, Callable
 
 from executive.schema.clock import MachineClock, SteppedClock, use, wall
 
-STEP_S = 0.01  # 10 ms: the link's own timer period is 20 ms, the fastest stream 50 Hz
+STEP_S = 0.025  # 25 ms: four steps to a 10 Hz tick; the fastest stream asked for is 10 Hz (GLOBAL_POSITION_INT)
 
 
 class SteppedFlight:

@@ -96,13 +96,10 @@ class Snapshot:
     def changed_fields(self, other: "Snapshot | None") -> dict[str, Any]:
         """Fields that differ from ``other`` (all of them if it is ``None``)."""
         out = {}
-        for f in dataclasses.fields(self):
-            if f.name in ("time", "heartbeat_age_s", "heartbeats", "position_time",
-                          "mission_current_time"):
-                continue
-            v = getattr(self, f.name)
-            if other is None or getattr(other, f.name) != v:
-                out[f.name] = v
+        for name in _LOGGED_FIELDS:
+            v = getattr(self, name)
+            if other is None or getattr(other, name) != v:
+                out[name] = v
         return out
 
     @property
@@ -140,6 +137,10 @@ class Snapshot:
                 return line
         return None
 
+
+# The fields whose changes are logged: all but the clocks and counters that move with every message.
+_LOGGED_FIELDS = tuple(f.name for f in dataclasses.fields(Snapshot) if f.name not in (
+    "time", "heartbeat_age_s", "heartbeats", "position_time", "mission_current_time"))
 
 NO_MISSION_ITEM = 65535  # MISSION_CURRENT.seq / total UINT16_MAX
 

@@ -42,6 +42,8 @@ def output_keys(root: py_trees.behaviour.Behaviour) -> dict[str, tuple[str, ...]
 
 
 def jsonable(value: Any) -> Any:
+    if value is None or type(value) in (str, int, bool):
+        return value
     if dataclasses.is_dataclass(value) and not isinstance(value, type):
         return jsonable(dataclasses.asdict(value))
     if isinstance(value, float) and not math.isfinite(value):

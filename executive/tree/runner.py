@@ -53,8 +53,7 @@ class _EarlyTicks:
 
 def _operator_event(node: py_trees.behaviour.Behaviour, old: py_trees.common.Status | None,
                     new: py_trees.common.Status) -> bool:
-    """What an operator reads at INFO: a stage (a leaf) starting or ending. Composites, halts (INVALID) and
-    an emergency condition finding nothing wrong (FAILURE) are detail, under -v."""
+    """At INFO a stage (a leaf) starting or ending; composites, halts and a quiet emergency check are -v detail."""
     Status = py_trees.common.Status
     if node.children or new == Status.INVALID:
         return False
@@ -135,6 +134,7 @@ class Runner:
         blackboard.write("emergency_detail", {})
         blackboard.write("telemetry", self._snapshot())
         self._desk.prepare()
+        self._nodes = list(self.root.iterate())  # the tree's shape is fixed once loaded
         # The vehicle reaches the leaves through setup(**kwargs), as py_trees intends.
         # No setup() of ours blocks; a finite timeout would make py_trees install a signal handler.
         self.tree.setup(timeout=py_trees.common.Duration.INFINITE, vehicle=self._vehicle)
@@ -236,7 +236,7 @@ class Runner:
         Status = py_trees.common.Status
         changed_nodes: dict[str, str] = {}
         feedback: dict[str, str] = {}
-        for node in self.root.iterate():
+        for node in self._nodes:
             key = id(node)
             status = node.status
             if self._statuses.get(key) != status:

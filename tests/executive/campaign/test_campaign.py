@@ -139,15 +139,21 @@ def test_bad_campaign_input_is_exit_2_before_any_flight(tmp_path, capsys):
 
 
 def test_found_by_a_px4_campaign_a_late_item_reached_still_confirms_its_poi(tmp_path):
-    """Seed 1, flight 3 on PX4 (8 % garbage): the last PoI's MISSION_ITEM_REACHED (PX4 sends it with the RTL's seq,
-    10 times a second apart) came after MonitorMission had ended at the final item; the summary called the PoI
-    unconfirmed while the tlog showed the autopilot had reached it (rule pois_accounted)."""
+    """Found by seed 1, flight 3 on PX4 (8 % garbage; on 10 ms steps), now flown as seed 3, flight 17 (15 % loss;
+    on 25 ms steps, where the first no longer shows it): the last PoI's MISSION_ITEM_REACHED (PX4 sends it with the
+    RTL's seq, 10 times a second apart) came after MonitorMission had ended at the final item; the summary called
+    the PoI unconfirmed while the tlog showed the autopilot had reached it (rule pois_accounted)."""
     from executive.campaign.flight import CampaignMission, fly
     from executive.campaign.schedule import DEFAULT_RATES, MissionLimits, draw
     from executive.cli.campaign import fly_argv
     mission = CampaignMission.read(SURVEY)
-    spec = draw(1, 3, DEFAULT_RATES, MissionLimits.of(mission.parameters), True, "px4")
-    assert any(f.startswith("garbage:") for f in spec.faults), spec  # the flight the campaign found
+    spec = draw(3, 17, DEFAULT_RATES, MissionLimits.of(mission.parameters), True, "px4")
+    assert any(f.startswith("loss:") for f in spec.faults), spec  # the flight the campaign found
     record = fly(fly_argv, mission, spec, tmp_path / "f", ("--sim-autopilot", "px4"))
+    # The case arose: MonitorMission's last progress has the final PoI unconfirmed...
+    progress = [r["blackboard"]["progress"] for r in map(json.loads, open(tmp_path / "f" / "flight.jsonl"))
+                if "progress" in r.get("blackboard", {})]
+    assert progress[-1]["pois_unconfirmed"] == [len(spec.pois)], progress[-1]
+    # ... and the summary counts it reached, as the tlog says.
     assert record["violations"] == [] and record["summary"]["pois_unconfirmed"] == [], record
     assert record["summary"]["pois_reached"] == len(spec.pois)
