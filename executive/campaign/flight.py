@@ -13,10 +13,11 @@ import io
 import json
 import logging
 import shlex
+import shutil
 import traceback
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any, Callable, Protocol
 
 import yaml
 
@@ -67,7 +68,7 @@ TIME_LIMIT_S = 3600.0
 
 def flight_argv(mission_file: Path, spec: FlightSpec, folder: Path, extra: tuple[str, ...] = ()) -> list[str]:
     """``bt-exec`` arguments that fly exactly this flight again, its logs in ``folder``."""
-    return ["run", str(mission_file), "--sim", "--sim-clock", "stepped", f"--sim-time-limit={TIME_LIMIT_S:g}",
+    return ["run", str(mission_file), "--sim", "--sim-clock", "stepped", f"--time-limit={TIME_LIMIT_S:g}",
             *spec.sim_args(), "--json", "--log", str(folder / "flight.jsonl"), "--tlog", str(folder / "flight.tlog"),
             *extra]
 
@@ -75,26 +76,49 @@ def flight_argv(mission_file: Path, spec: FlightSpec, folder: Path, extra: tuple
 def replay_command(mission_file: Path, spec: FlightSpec, extra: tuple[str, ...] = ()) -> str:
     """The one command that flies this flight again (its logs beside the working folder)."""
     argv = ["bt-exec", "run", str(mission_file), "--sim", "--sim-clock", "stepped",
-            f"--sim-time-limit={TIME_LIMIT_S:g}", *spec.sim_args(), *extra,
+            f"--time-limit={TIME_LIMIT_S:g}", *spec.sim_args(), *extra,
             "--log", f"again-{spec.number}.jsonl", "--tlog", f"again-{spec.number}.tlog"]
     return shlex.join(argv)
 
 
+class Target(Protocol):
+    """A real autopilot a flight can fly against instead of the simulator (executive.campaign.sitl)."""
+
+    name: str
+
+    def session(self, spec: FlightSpec, where: Path) -> contextlib.AbstractContextManager[str]: ...
+    def run_argv(self, url: str) -> list[str]: ...
+    def time_limit_s(self, simulated_s: float) -> float: ...
+    def replay(self, spec: FlightSpec) -> str: ...
+
+
 def fly(entry: Callable[[list[str]], int], mission: CampaignMission, spec: FlightSpec, folder: Path,
-        extra: tuple[str, ...] = ()) -> dict[str, Any]:
+        extra: tuple[str, ...] = (), target: Target | None = None) -> dict[str, Any]:
     """Fly ``spec`` into ``folder`` (made empty first) with ``entry`` (the CLI's: it takes ``bt-exec``'s arguments
-    and returns the exit code), and check it; the record ``result.json`` keeps."""
+    and returns the exit code), on the stepped simulator or against ``target``, and check it; the record
+    ``result.json`` keeps. An autopilot that does not start is no flight: the record says so in ``error``."""
     folder.mkdir(parents=True, exist_ok=True)
     for old in folder.iterdir():
-        old.unlink()
+        shutil.rmtree(old) if old.is_dir() else old.unlink()
     mission_file = mission.write_for(spec, folder)
     out, err = io.StringIO(), io.StringIO()
     root = logging.getLogger()
     handlers, level = list(root.handlers), root.level
     raised = None
     try:
-        with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
-            code = entry(flight_argv(mission_file, spec, folder, extra))
+        with contextlib.ExitStack() as stack:
+            if target is None:
+                argv = flight_argv(mission_file, spec, folder, extra)
+            else:
+                try:
+                    url = stack.enter_context(target.session(spec, folder))
+                except (RuntimeError, OSError, ValueError) as exc:
+                    return _not_flown(spec, folder, f"{target.name}: {exc}", target.replay(spec))
+                argv = ["run", str(mission_file), *target.run_argv(url),
+                        f"--time-limit={target.time_limit_s(TIME_LIMIT_S):g}", "--json", "--log",
+                        str(folder / "flight.jsonl"), "--tlog", str(folder / "flight.tlog"), *extra]
+            with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+                code = entry(argv)
     except SystemExit as exc:  # argparse's own exit on a bad option
         code = exc.code if isinstance(exc.code, int) else 2
     except BaseException:  # the executive raised: the flight's first violation, never the campaign's end
@@ -107,7 +131,15 @@ def fly(entry: Callable[[list[str]], int], mission: CampaignMission, spec: Fligh
     check = check_flight(folder, code, summary, raised, mission.parameters, spec)
     record = {"flight": spec.as_json(), "exit_code": code, "summary": summary,
               "violations": [v.as_json() for v in check.violations], "measures": check.measures,
-              "command": replay_command(mission_file, spec, extra), "folder": str(folder)}
+              "command": replay_command(mission_file, spec, extra) if target is None else target.replay(spec),
+              "folder": str(folder)}
+    (folder / RESULT).write_text(json.dumps(record, indent=1) + "\n")
+    return record
+
+
+def _not_flown(spec: FlightSpec, folder: Path, why: str, command: str) -> dict[str, Any]:
+    record: dict[str, Any] = {"flight": spec.as_json(), "exit_code": None, "summary": None, "violations": [],
+                              "measures": {}, "error": why, "command": command, "folder": str(folder)}
     (folder / RESULT).write_text(json.dumps(record, indent=1) + "\n")
     return record
 
@@ -124,9 +156,9 @@ def _summary(stdout: str) -> dict[str, Any] | None:
 
 
 def finished(folder: Path) -> dict[str, Any] | None:
-    """The record of a flight already flown into ``folder``, or None."""
+    """The record of a flight already flown into ``folder``, or None (also for one its autopilot never let fly)."""
     try:
         record: dict[str, Any] = json.loads((folder / RESULT).read_text())
-        return record
     except (OSError, ValueError):
         return None
+    return None if record.get("error") else record

@@ -17,6 +17,8 @@ from executive.campaign.schedule import NOT_SIMULATED, FaultClass
 
 
 def _outcome(record: dict[str, Any]) -> str:
+    if record.get("error"):
+        return "not flown"  # its autopilot did not start
     summary = record.get("summary") or {}
     return str(summary.get("result") or f"exit {record.get('exit_code')}")
 

@@ -135,8 +135,12 @@ def flight_seed(campaign_seed: int, number: int) -> int:
 # each personality cannot take: PX4's simulated pack (SIH's) has no failsafe thresholds of its own, and what PX4
 # does when it loses GPS in flight was never measured on its SITL, so the simulator does nothing (a flight with a
 # pilot's LOITER then hovered for ever).
-READY_S = {"ardupilot": 40.0, "px4": 2.0}
-UNSUPPORTED = {"ardupilot": frozenset[FaultClass](), "px4": frozenset({FaultClass.FAILSAFE, FaultClass.GPS})}
+# A real ArduCopter (SITL) takes only what can be done to it from outside: no gust's push, and its answers are its
+# own (no refusal, odd ack, nack or duplicated request of ours).
+READY_S = {"ardupilot": 40.0, "px4": 2.0, "ardupilot-sitl": 40.0}
+UNSUPPORTED = {"ardupilot": frozenset[FaultClass](), "px4": frozenset({FaultClass.FAILSAFE, FaultClass.GPS}),
+               "ardupilot-sitl": frozenset({FaultClass.PUSH, FaultClass.REFUSAL, FaultClass.ODD_ACK,
+                                            FaultClass.NACK, FaultClass.DUP})}
 
 
 def draw(campaign_seed: int, number: int, rates: dict[FaultClass, float], limits: MissionLimits,

@@ -26,6 +26,13 @@ def _count(text: str) -> int:
     return value
 
 
+def _numbers(text: str) -> tuple[int, ...]:
+    try:
+        return tuple(_count(part) for part in text.split(","))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r}: expected flight numbers of 1 or more, N[,N...]") from None
+
+
 def add_parser(sub: Any) -> argparse.ArgumentParser:
     p: argparse.ArgumentParser = sub.add_parser(
         NAME, help="fly a mission many times on the simulator against random faults, each flight checked against "
@@ -40,8 +47,17 @@ def add_parser(sub: Any) -> argparse.ArgumentParser:
                         "dup) [%(default)s]")
     p.add_argument("--world", choices=("random", "mission"), default="random",
                    help="random: each flight its own home and PoIs; mission: the mission's own [%(default)s]")
-    p.add_argument("--autopilot", choices=("ardupilot", "px4"), default="ardupilot",
-                   help="the simulator's personality the flights fly against, ArduCopter or PX4 [%(default)s]")
+    p.add_argument("--autopilot", choices=("ardupilot", "px4", "ardupilot-sitl"), default="ardupilot",
+                   help="what the flights fly against: the simulator's ArduCopter or PX4 personality (the stepped "
+                        "clock), or a real ArduCopter, one SITL per flight (the machine's clock, --sitl-speedup; "
+                        "the faults it can take: battery, gps, outage, loss, garbage, pilot, failsafe) "
+                        "[%(default)s]")
+    p.add_argument("--sitl", metavar="DIR", help="with --autopilot ardupilot-sitl: the folder of arducopter and "
+                                                 "copter.parm [$BTEXEC_SITL, else ../shared/ardupilot-sitl]")
+    p.add_argument("--sitl-speedup", type=_count, default=10, metavar="N",
+                   help="with --autopilot ardupilot-sitl: SITL's --speedup [%(default)s]")
+    p.add_argument("--only", type=_numbers, metavar="N[,N...]",
+                   help="fly only these flights of the campaign (each the same flight as in the whole campaign)")
     p.add_argument("-o", "--output", metavar="DIR", default="campaign",
                    help="the campaign's folder: a flight per folder, then campaign.json and campaign.html; a "
                         "campaign stopped there resumes where it stopped [%(default)s]")
@@ -73,6 +89,21 @@ def run(args: argparse.Namespace) -> int:
     about = {"mission": str(mission.path), "seed": args.seed, "faults": args.faults,
              "world": "random" if random_world else "mission", "autopilot": args.autopilot}
     extra = ("--sim-autopilot", "px4") if args.autopilot == "px4" else ()
+    target = None
+    if args.autopilot == "ardupilot-sitl":
+        from executive.campaign.arducopter_sitl import missing, sitl_folder
+        from executive.campaign.sitl import SitlTarget
+        problem = missing(sitl_folder(args.sitl))
+        if problem:
+            print(f"bt-exec: --autopilot ardupilot-sitl: {problem}", file=sys.stderr)
+            return EXIT_BAD_INPUT
+        settings = ["--seed", str(args.seed), "--faults", args.faults, "--world", args.world, "--autopilot",
+                    args.autopilot, "--sitl-speedup", str(args.sitl_speedup)]
+        if args.sitl:
+            settings += ["--sitl", str(Path(args.sitl).resolve())]
+        target = SitlTarget(str(sitl_folder(args.sitl).resolve()), float(args.sitl_speedup),
+                            (str(mission.path), *settings))
+        about["sitl_speedup"] = args.sitl_speedup
     problem = _resumable(folder, about)
     if problem:
         print(f"bt-exec: {problem}", file=sys.stderr)
@@ -80,7 +111,8 @@ def run(args: argparse.Namespace) -> int:
     folder.mkdir(parents=True, exist_ok=True)
     (folder / "campaign-settings.json").write_text(json.dumps(about, indent=1) + "\n")
     limits = MissionLimits.of(mission.parameters)
-    specs = [draw(args.seed, n, rates, limits, random_world, args.autopilot) for n in range(1, args.flights + 1)]
+    numbers = args.only or range(1, args.flights + 1)
+    specs = [draw(args.seed, n, rates, limits, random_world, args.autopilot) for n in numbers]
     folders = [folder / "flights" / f"{s.number:06d}" for s in specs]
     records: list[dict[str, Any]] = []
     todo = []
@@ -100,7 +132,7 @@ def run(args: argparse.Namespace) -> int:
     started, cpu = time.monotonic(), time.process_time()
     progress = _Progress(len(specs), len(records))
     try:
-        for record in engine.run(mission.path, [s for s, _ in todo], [w for _, w in todo], extra):
+        for record in engine.run(mission.path, [s for s, _ in todo], [w for _, w in todo], extra, target):
             records.append(record)
             progress.flown(record)
     except KeyboardInterrupt:

@@ -7,6 +7,7 @@ import json
 import logging
 import signal
 import sys
+import threading
 from types import FrameType
 from typing import Any
 
@@ -81,8 +82,9 @@ def add_parser(sub: Any) -> argparse.ArgumentParser:
                         "100' (bt-exec sim --help)")
     p.add_argument("--sim-seed", type=int, metavar="N",
                    help="with --sim: the seed of the simulator's random faults (loss, garbage, duplicates)")
-    p.add_argument("--sim-time-limit", type=float, metavar="S",
-                   help="with --sim-clock stepped: stop the run (as SIGTERM would) after S simulated seconds")
+    p.add_argument("--time-limit", type=float, metavar="S",
+                   help="stop the run (as SIGTERM would) after S seconds of its clock (simulated seconds with "
+                        "--sim-clock stepped); on_stop then says what a flying vehicle is commanded")
     p.add_argument("--sim-clock", choices=("machine", "stepped"), default="machine",
                    help="with --sim: fly on the machine's clock (the simulator in a child process, --speedup), or "
                         "on one stepped simulated clock shared with the simulator in this process: as fast as the "
@@ -166,7 +168,7 @@ def run(args: argparse.Namespace) -> int:
                 return EXIT_BAD_INPUT
             from executive.campaign.stepped import SteppedFlight
             try:
-                sim = args.stepped = SteppedFlight(sim_args[2:], args.sim_time_limit)  # less --speedup
+                sim = args.stepped = SteppedFlight(sim_args[2:], args.time_limit)  # less --speedup
             except SystemExit:  # the simulator's parser has said what it could not take
                 return EXIT_BAD_INPUT
             except (ValueError, OSError) as exc:
@@ -347,8 +349,14 @@ def _run_mission(mission: Mission, args: argparse.Namespace) -> int:
         except OSError as exc:
             print(f"bt-exec: --api {args.api}: {exc}", file=sys.stderr)
             return EXIT_BAD_INPUT
+        limit = None
         if args.stepped is not None:
             args.stepped.on_limit = runner.request_stop
+        elif args.time_limit is not None:
+            limit = threading.Timer(args.time_limit, runner.request_stop,
+                                    (f"the run did not end within {args.time_limit:g} s",))
+            limit.daemon = True
+            limit.start()
         link.store.on_safety_change = runner.wake.set
         link.on_protocol_event = runner.wake.set
 
@@ -360,6 +368,8 @@ def _run_mission(mission: Mission, args: argparse.Namespace) -> int:
         try:
             result = runner.run()
         finally:
+            if limit is not None:
+                limit.cancel()
             if api is not None:
                 api.stop()
     finally:

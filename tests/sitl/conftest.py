@@ -14,8 +14,6 @@ from __future__ import annotations
 
 import json
 import os
-import random
-import signal
 import socket
 import subprocess
 import sys
@@ -26,6 +24,7 @@ from pathlib import Path
 
 import pytest
 
+from executive.campaign.arducopter_sitl import ArduCopterSitl, stop_process, wait_started
 from executive.mavlink.mavutil_v2 import mavutil
 from tests.conftest import ROOT
 
@@ -60,92 +59,15 @@ def pytest_collection_modifyitems(config, items):
                 item.add_marker(pytest.mark.skip(reason=NO_PX4))
 
 
-def _ephemeral_range() -> tuple[int, int]:
-    """The ports this machine hands out to connect() and bind(0) (Linux's ip_local_port_range)."""
-    try:
-        low, high = (int(v) for v in Path("/proc/sys/net/ipv4/ip_local_port_range").read_text().split())
-        return low, high
-    except (OSError, ValueError):
-        return 32768, 60999
-
-
-def _port_free(port: int) -> bool:
-    with socket.socket() as s:
-        try:
-            s.bind(("0.0.0.0", port))  # SITL listens on all addresses
-        except OSError:
-            return False
-    return True
-
-
-def _free_base_port() -> int:
-    """A base port whose SERIAL0..2 ports (base, base+2, base+3) are all free, drawn from below the ephemeral
-    range: ArduCopter binds SERIAL1 and SERIAL2 only once a client is on SERIAL0, and exits if either is taken
-    by then. Inside the range, any connect() on the machine (the executive's own, to SERIAL0) may be given one
-    of them in that gap; below it, nothing is given a port it did not ask for."""
-    low, _ = _ephemeral_range()
-    draw = random.Random()  # seeded from the OS: parallel sessions draw differently
-    top = min(low, 65536) - 4
-    for _ in range(200):
-        base = draw.randrange(10000, top) if top > 10000 else draw.randrange(1024, 65532)
-        if all(_port_free(p) for p in (base, base + 2, base + 3)):
-            return base
-    raise RuntimeError("no free base port")
-
-
-def _wait_started(proc: subprocess.Popen, log_path: Path, line: str, timeout_s: float, who: str) -> None:
-    """Until the autopilot's console log says ``line``; RuntimeError with the log's end if it dies or is late."""
-    end = time.monotonic() + timeout_s
-    while line not in log_path.read_text():
-        if proc.poll() is not None or time.monotonic() > end:
-            raise RuntimeError(f"{who} did not start: {log_path.read_text()[-2000:]}")
-        time.sleep(0.05)
-
-
-def _stop(proc: subprocess.Popen, grace_s: float) -> None:
-    """SIGTERM to the autopilot's process id (each launcher execs it), SIGKILL after ``grace_s``."""
-    if proc.poll() is None:
-        os.kill(proc.pid, signal.SIGTERM)
-        try:
-            proc.wait(grace_s)
-        except subprocess.TimeoutExpired:
-            os.kill(proc.pid, signal.SIGKILL)
-            proc.wait(5)
-
-
-class Sitl:
-    """ArduCopter SITL, on a free base port, in ``workdir``."""
-
-    kind = "arducopter"
+class Sitl(ArduCopterSitl):
+    """ArduCopter SITL from SITL_DIR, on a free base port, in ``workdir`` (the campaign's launcher)."""
 
     def __init__(self, workdir: Path, home=HOME, speedup=SPEEDUP, params: dict | None = None):
-        self.base = _free_base_port()
-        self.url = f"tcp:127.0.0.1:{self.base}"           # SERIAL0: the executive's
-        self.gcs_url = f"tcp:127.0.0.1:{self.base + 2}"   # SERIAL1: a ground station's
-        self.workdir = workdir
-        self.speedup = speedup
-        self.home = home
-        self.log_path = workdir / "arducopter.log"
-        self._log = open(self.log_path, "w")
-        defaults = str(SITL_DIR / "copter.parm")
-        if params:  # a second defaults file, read after ArduPilot's own (SITL takes a comma-separated list)
-            extra = workdir / "test.parm"
-            extra.write_text("".join(f"{name} {value}\n" for name, value in params.items()))
-            defaults += f",{extra}"
-        self.proc = subprocess.Popen(
-            [str(ARDUCOPTER), "--model", "+", "--speedup", str(speedup), "--base-port", str(self.base),
-             "-I", "0", "--defaults", defaults, "-w",
-             "--home", ",".join(str(v) for v in (*home, 0)), "--disable-fgview"],
-            cwd=workdir, stdout=self._log, stderr=subprocess.STDOUT, start_new_session=True)
-        _wait_started(self.proc, self.log_path, "Waiting for connection", 20, "ArduCopter SITL")
+        super().__init__(workdir, home, speedup, params, SITL_DIR)
 
     def relay(self):
         from tests.sitl.relay import Relay
         return Relay(self.base)
-
-    def stop(self) -> None:
-        _stop(self.proc, grace_s=5)
-        self._log.close()
 
 
 @pytest.fixture
@@ -202,14 +124,14 @@ class Px4:
             env[f"PX4_PARAM_{name}"] = str(value)
         self.proc = subprocess.Popen([str(PX4_LAUNCHER), str(self.instance), str(self.workdir)], env=env,
                                      stdout=self._log, stderr=subprocess.STDOUT, start_new_session=True)
-        _wait_started(self.proc, self.log_path, "Startup script returned successfully", 30, "PX4 SITL")
+        wait_started(self.proc, self.log_path, "Startup script returned successfully", 30, "PX4 SITL")
 
     def relay(self):
         from tests.sitl.relay import UdpRelay
         return UdpRelay(self.api_in_port)
 
     def stop(self) -> None:
-        _stop(self.proc, grace_s=10)
+        stop_process(self.proc, grace_s=10)
         self._log.close()
 
 

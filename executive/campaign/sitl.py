@@ -1,0 +1,303 @@
+"""A campaign's flight against a real ArduCopter: ArduPilot's firmware built as SITL, one instance per flight.
+
+Each flight starts its own ``arducopter`` (a fresh vehicle, ``-w``) in the flight's folder, on a free base port,
+at the flight's home, with the flight's parameters, at a speed-up (10 by default). The executive flies it on the
+machine's clock through a relay on SERIAL0 (``--connect tcp:…``), which takes the link's faults (outages, loss,
+garbage); a ground station on SERIAL1 takes the rest, as a person or the vehicle would cause them: a PARAM_SET
+that shrinks the pack (``BATT_CAPACITY``), one that kills the GPS (``SIM_GPS_DISABLE``), a DO_SET_MODE as the
+pilot's switch would. Fault times are the autopilot's own (``SYSTEM_TIME.time_boot_ms``): SITL's clock starts
+when the executive connects, as the simulator's does at its first message.
+
+A SITL flight cannot repeat message for message (two processes on the machine's clock), but its faults repeat:
+the same seed draws the same faults at the same points of the autopilot's time.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import json
+import random
+import shlex
+import socket
+import threading
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Iterator
+
+from pymavlink.dialects.v20 import ardupilotmega as mavlink2
+
+from executive.campaign.arducopter_sitl import SPEEDUP, ArduCopterSitl
+from executive.campaign.schedule import FlightSpec
+from executive.mavlink.mavutil_v2 import mavutil
+from executive.sim.faults import Fault, parse_fault
+
+M = mavutil.mavlink
+FAULTS_LOG = "sitl-faults.jsonl"
+
+
+# -- the autopilot's time ----------------------------------------------------------------------------------------
+class AutopilotTime:
+    """SITL's own seconds since boot, from the last ``time_boot_ms`` heard, run on by the speed-up between."""
+
+    def __init__(self, speedup: float) -> None:
+        self.speedup = speedup
+        self._heard: tuple[float, float] | None = None  # (autopilot seconds, wall monotonic)
+
+    def heard(self, time_boot_ms: int) -> None:
+        self._heard = (time_boot_ms / 1000.0, time.monotonic())
+
+    def now(self) -> float | None:
+        if self._heard is None:
+            return None
+        t, wall = self._heard
+        return t + (time.monotonic() - wall) * self.speedup
+
+
+# -- the link's faults ---------------------------------------------------------------------------------------------
+class FaultRelay:
+    """TCP between the executive and SERIAL0, message by message (pymavlink frames each direction): outages drop
+    both ways for their length of the executive's (wall) seconds from their autopilot time, ``loss`` drops each
+    message with its chance both ways, ``garbage`` puts 1-40 random bytes before a message from the autopilot or
+    flips one of its bits (its CRC then fails: lost), as a noisy serial line does."""
+
+    def __init__(self, upstream_port: int, clock: AutopilotTime, faults: list[Fault], seed: int) -> None:
+        self._upstream_port = upstream_port
+        self._clock = clock
+        self._outages = sorted((f.at or 0.0, float(f.value)) for f in faults if f.kind == "outage")
+        self._loss = max([float(f.value) for f in faults if f.kind == "loss"] or [0.0])
+        self._garbage = max([float(f.value) for f in faults if f.kind == "garbage"] or [0.0])
+        self._random = random.Random(seed)
+        self._random_lock = threading.Lock()
+        self._silent_until = 0.0
+        self._stop = threading.Event()
+        self.counts = {"dropped": 0, "outage_dropped": 0, "noise_bursts": 0, "corrupted": 0}
+        self.events: list[dict[str, Any]] = []
+        self._server = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
+        self._server.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+        self._server.bind(("127.0.0.1", 0))
+        self._server.listen(1)
+        self.url = f"tcp:127.0.0.1:{self._server.getsockname()[1]}"
+        self._sockets: list[socket.socket] = []
+        threading.Thread(target=self._accept, daemon=True, name="sitl-relay").start()
+
+    def _accept(self) -> None:
+        self._server.settimeout(0.2)
+        while not self._stop.is_set():
+            try:
+                client, _ = self._server.accept()
+            except OSError:
+                continue
+            upstream = socket.create_connection(("127.0.0.1", self._upstream_port), timeout=5)
+            self._sockets += [client, upstream]
+            for src, dst, from_autopilot in ((client, upstream, False), (upstream, client, True)):
+                threading.Thread(target=self._pump, args=(src, dst, from_autopilot), daemon=True,
+                                 name="sitl-relay-pump").start()
+
+    def _silent(self) -> bool:
+        now = time.monotonic()
+        if now < self._silent_until:
+            return True
+        t = self._clock.now()
+        while self._outages and t is not None and t >= self._outages[0][0]:
+            at, seconds = self._outages.pop(0)
+            self._silent_until = now + seconds
+            self.events.append({"autopilot_s": round(t, 2), "event": "outage", "seconds": seconds})
+            return True
+        return False
+
+    def _chance(self) -> float:
+        with self._random_lock:
+            return self._random.random()
+
+    def _pump(self, src: socket.socket, dst: socket.socket, from_autopilot: bool) -> None:
+        parser = mavlink2.MAVLink(None)
+        parser.robust_parsing = True
+        src.settimeout(0.2)
+        while not self._stop.is_set():
+            try:
+                data = src.recv(65536)
+            except socket.timeout:
+                continue
+            except OSError:
+                return
+            if not data:
+                return
+            out = bytearray()
+            for msg in parser.parse_buffer(data) or ():
+                frame = bytes(msg.get_msgbuf())
+                if self._silent():
+                    self.counts["outage_dropped"] += 1
+                    continue
+                if self._loss and self._chance() < self._loss:
+                    self.counts["dropped"] += 1
+                    continue
+                if from_autopilot and self._garbage and self._chance() < self._garbage:
+                    with self._random_lock:
+                        if self._random.random() < 0.5:
+                            out += bytes(self._random.randrange(256) for _ in range(self._random.randint(1, 40)))
+                            self.counts["noise_bursts"] += 1
+                        else:
+                            bit = self._random.randrange(8 * len(frame))
+                            flipped = bytearray(frame)
+                            flipped[bit // 8] ^= 1 << (bit % 8)
+                            frame = bytes(flipped)
+                            self.counts["corrupted"] += 1
+                out += frame
+            if out:
+                try:
+                    dst.sendall(out)
+                except OSError:
+                    return
+
+    def close(self) -> None:
+        self._stop.set()
+        for s in (self._server, *self._sockets):
+            with contextlib.suppress(OSError):
+                s.close()
+
+
+# -- the ground station's faults -------------------------------------------------------------------------------
+class GroundStationFaults:
+    """A ground station on SERIAL1 that causes the flight's timed faults at their autopilot time: ``battery:PCT``
+    (BATT_CAPACITY shrunk so that what was used leaves PCT %: ArduPilot's remaining charge is the used mAh of
+    the capacity), ``gps:lost`` (SIM_GPS_DISABLE 1: SITL's GPS stops), ``mode:NAME`` (DO_SET_MODE, as the pilot's
+    switch does; SITL's own RC sits at minimum throttle, so a LOITER then comes down and lands). It reads the
+    autopilot's time from SYSTEM_TIME, and keeps what it did for the flight's folder."""
+
+    def __init__(self, url: str, clock: AutopilotTime, faults: list[Fault]) -> None:
+        self._url = url
+        self._clock = clock
+        self._timed = sorted((f for f in faults if f.kind in ("battery", "gps", "mode")), key=lambda f: f.at or 0.0)
+        self._stop = threading.Event()
+        self._consumed_mah: float | None = None
+        self.events: list[dict[str, Any]] = []
+        self._conn: Any = None
+        self._thread = threading.Thread(target=self._run, daemon=True, name="sitl-ground-station")
+        self._thread.start()
+
+    def _connect(self) -> Any:
+        # SERIAL1 is bound once the executive is on SERIAL0: until then the port refuses.
+        host, port = self._url.split(":")[1:]
+        while not self._stop.is_set():
+            try:  # a plain probe first: pymavlink's own retries print to stdout
+                socket.create_connection((host, int(port)), timeout=1).close()
+                return mavutil.mavlink_connection(self._url, source_system=255, source_component=190)
+            except OSError:
+                self._stop.wait(0.2)
+        return None
+
+    def _run(self) -> None:
+        conn = self._conn = self._connect()
+        if conn is None:
+            return
+        target: tuple[int, int] | None = None
+        next_heartbeat = 0.0
+        while not self._stop.is_set():
+            now = time.monotonic()
+            if now >= next_heartbeat:
+                next_heartbeat = now + 1.0
+                with contextlib.suppress(OSError):
+                    conn.mav.heartbeat_send(M.MAV_TYPE_GCS, M.MAV_AUTOPILOT_INVALID, 0, 0, 0)
+            try:
+                msg = conn.recv_match(blocking=True, timeout=0.1)
+            except (OSError, ValueError):
+                msg = None
+            if msg is not None and msg.get_srcComponent() == M.MAV_COMP_ID_AUTOPILOT1:
+                kind = msg.get_type()
+                if target is None and kind == "HEARTBEAT":
+                    target = (msg.get_srcSystem(), msg.get_srcComponent())
+                    for msg_id, hz in ((M.MAVLINK_MSG_ID_SYSTEM_TIME, 5.0), (M.MAVLINK_MSG_ID_BATTERY_STATUS, 2.0)):
+                        conn.mav.command_long_send(*target, M.MAV_CMD_SET_MESSAGE_INTERVAL, 0, msg_id, 1e6 / hz,
+                                                   0, 0, 0, 0, 0)
+                if kind == "SYSTEM_TIME":
+                    self._clock.heard(msg.time_boot_ms)
+                elif kind == "BATTERY_STATUS":
+                    self._consumed_mah = float(msg.current_consumed)
+            t = self._clock.now()
+            if target is not None and t is not None:
+                while self._timed and t >= (self._timed[0].at or 0.0):
+                    self._cause(conn, target, self._timed.pop(0), t)
+
+    def _cause(self, conn: Any, target: tuple[int, int], fault: Fault, t: float) -> None:
+        event: dict[str, Any] = {"autopilot_s": round(t, 2), "event": fault.kind, "value": fault.value}
+        if fault.kind == "battery":
+            used = self._consumed_mah or 0.0
+            # remaining % = 100 (1 - used / capacity); a pack of nothing used yet cannot be made to show less
+            capacity = max(1.0, used / (1.0 - float(fault.value) / 100.0))
+            conn.mav.param_set_send(*target, b"BATT_CAPACITY", capacity, M.MAV_PARAM_TYPE_REAL32)
+            event.update(used_mah=round(used, 1), capacity_mah=round(capacity, 1))
+        elif fault.kind == "gps":
+            conn.mav.param_set_send(*target, b"SIM_GPS_DISABLE", 1, M.MAV_PARAM_TYPE_REAL32)
+        elif fault.kind == "mode":
+            custom = mavutil.mode_mapping_byname(M.MAV_TYPE_QUADROTOR).get(str(fault.value))
+            if custom is None:
+                event["problem"] = "no such ArduCopter mode"
+            else:
+                conn.mav.command_long_send(*target, M.MAV_CMD_DO_SET_MODE, 0, M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED,
+                                           custom, 0, 0, 0, 0, 0)
+        self.events.append(event)
+
+    def close(self) -> None:
+        self._stop.set()
+        self._thread.join(5)
+        if self._conn is not None:
+            with contextlib.suppress(OSError):
+                self._conn.close()
+
+
+# -- a flight ----------------------------------------------------------------------------------------------------
+# What a real ArduCopter can be made to do from outside it: the rest are the simulator's own (a gust's push, and
+# answers a real autopilot gives of itself: refusals, odd acks, a nack, duplicated requests).
+SITL_FAULT_KINDS = ("battery", "gps", "mode", "outage", "loss", "garbage")
+DEFAULT_HOME = (-30.0722, -51.1200, 10.0)
+
+
+@dataclass(frozen=True)
+class SitlTarget:
+    """A campaign's flights against ArduCopter SITL from ``folder`` (None: :func:`sitl_folder`), at ``speedup``."""
+
+    folder: str | None = None
+    speedup: float = SPEEDUP
+    campaign_args: tuple[str, ...] = ()  # the campaign's mission and settings, for the command that flies again
+    name = "ardupilot-sitl"
+
+    def replay(self, spec: FlightSpec) -> str:
+        """The command that flies ``spec`` again against SITL: its campaign, that flight only."""
+        return shlex.join(["bt-exec", "campaign", *self.campaign_args, "--only", str(spec.number),
+                           "-o", f"again-{spec.number}"])
+
+    @contextlib.contextmanager
+    def session(self, spec: FlightSpec, where: Path) -> Iterator[str]:
+        """SITL, its relay and its ground station for ``spec``, in ``where``; the URL the executive connects to.
+        What the faults did is written to ``sitl-faults.jsonl`` at the end."""
+        faults = [parse_fault(f) for f in spec.faults]
+        unknown = [f.kind for f in faults if f.kind not in SITL_FAULT_KINDS]
+        if unknown:
+            raise ValueError(f"ArduCopter SITL cannot take the faults {', '.join(unknown)}")
+        params = dict(p.split("=", 1) for p in spec.params)
+        workdir = where / "sitl"  # eeprom.bin, logs/ (its own dataflash logs), arducopter.log
+        workdir.mkdir(exist_ok=True)
+        sitl = ArduCopterSitl(workdir, spec.home or DEFAULT_HOME, self.speedup, params,
+                              Path(self.folder) if self.folder else None)
+        clock = AutopilotTime(self.speedup)
+        relay = FaultRelay(sitl.base, clock, faults, spec.seed)
+        ground = GroundStationFaults(sitl.gcs_url, clock, faults)
+        try:
+            yield relay.url
+        finally:
+            ground.close()
+            relay.close()
+            sitl.stop()
+            with open(where / FAULTS_LOG, "w") as out:
+                for event in sorted(ground.events + relay.events, key=lambda e: e["autopilot_s"]):
+                    out.write(json.dumps(event) + "\n")
+                out.write(json.dumps({"relay": relay.counts}) + "\n")
+
+    def run_argv(self, url: str) -> list[str]:
+        """What ``bt-exec run`` is given, after the mission, to fly against it."""
+        return ["--connect", url]
+
+    def time_limit_s(self, simulated_s: float) -> float:
+        """The executive's seconds in which ``simulated_s`` of SITL's time pass."""
+        return simulated_s / self.speedup
