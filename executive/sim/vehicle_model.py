@@ -262,7 +262,8 @@ class VehicleModel:
             return mavlink2.MAV_RESULT_ACCEPTED, None
         if not self.armed or self.mode != "AUTO" or len(self.mission) < 2:
             return mavlink2.MAV_RESULT_FAILED, None
-        self._start_running(max(1, first))  # ArduPilot's seq 0 is home
+        if not self.mission_running:  # ArduCopter: a running mission is left running (start_or_resume only if not)
+            self._start_running(max(1, first))  # ArduPilot's seq 0 is home
         return mavlink2.MAV_RESULT_ACCEPTED, None
 
     def _start_running(self, first: int) -> None:

@@ -80,6 +80,11 @@ def test_pymavlink_gcs_uploads_reads_back_arms_flies_and_lands(make_sim, gcs_for
     while time.monotonic() < end:
         m = g.recv()
         if m is not None and m.get_type() == "MISSION_ITEM_REACHED":
+            if m.seq == 1:
+                # As ArduCopter (GCS_MAVLINK_Copter, MISSION_START: start_or_resume only if the mission is not
+                # running): a MISSION_START resent while it runs, its first ack late, leaves it where it is.
+                assert g.command(M.MAV_CMD_MISSION_START) == M.MAV_RESULT_ACCEPTED
+                assert sim.model.mission_seq >= 2
             reached.add(m.seq)
         if m is not None and m.get_type() == "HEARTBEAT" and not m.base_mode & M.MAV_MODE_FLAG_SAFETY_ARMED \
                 and reached:
