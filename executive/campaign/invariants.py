@@ -261,10 +261,18 @@ def _one_arm_one_start(tlog: Tlog, track: _Track) -> list[Violation]:
         if again is not None:
             out.append(Violation("one_arm_one_start", f"an arm sent at t={again.t:.3f} s, after the vehicle landed "
                                                       f"and disarmed at t={track.landed_after_flight:.3f} s", again.t))
-    starts = [p for p in tlog.packets if not p.out and p.msg.get_type() == "COMMAND_ACK"
-              and p.msg.command == mavlink.MAV_CMD_MISSION_START and p.msg.result == mavlink.MAV_RESULT_ACCEPTED]
+    # A resend (COMMAND_LONG.confirmation > 0: its ack late or lost) is the same command, and may be answered
+    # again: a start is a MISSION_START sent with confirmation 0 that an answer accepted before the next was sent.
+    starts, open_ = [], False
+    for p in tlog.packets:
+        if p.out and _command(p) == mavlink.MAV_CMD_MISSION_START and getattr(p.msg, "confirmation", 0) == 0:
+            open_ = True
+        elif open_ and not p.out and p.msg.get_type() == "COMMAND_ACK" \
+                and p.msg.command == mavlink.MAV_CMD_MISSION_START and p.msg.result == mavlink.MAV_RESULT_ACCEPTED:
+            starts.append(p.t)
+            open_ = False
     if len(starts) > 1:
-        out.append(Violation("one_arm_one_start", f"{len(starts)} MISSION_STARTs accepted", starts[1].t))
+        out.append(Violation("one_arm_one_start", f"{len(starts)} MISSION_STARTs accepted", starts[1]))
     return out
 
 

@@ -30,6 +30,8 @@ class FaultClass(str, enum.Enum):
     ODD_ACK = "odd_ack"  # a COMMAND_ACK with a result MAV_RESULT does not define
     NACK = "nack"  # the first upload answered with a MISSION_ACK error
     DUP = "dup"  # mission requests sent twice
+    LATE = "late"  # COMMAND_ACKs held back 0.3-3 s: the command resent, an answer taken for a later one's
+    DISORDER = "disorder"  # mission requests out of order: an item already sent asked for again
 
     def __str__(self) -> str:
         return self.value
@@ -39,10 +41,10 @@ DEFAULT_RATES: dict[FaultClass, float] = {
     FaultClass.BATTERY: 0.3, FaultClass.GPS: 0.1, FaultClass.OUTAGE: 0.2, FaultClass.LOSS: 0.2,
     FaultClass.GARBAGE: 0.1, FaultClass.PILOT: 0.1, FaultClass.PUSH: 0.1, FaultClass.FAILSAFE: 0.1,
     FaultClass.REFUSAL: 0.15, FaultClass.ODD_ACK: 0.1, FaultClass.NACK: 0.1, FaultClass.DUP: 0.1,
+    FaultClass.LATE: 0.1, FaultClass.DISORDER: 0.1,
 }
-# What the simulator cannot do yet, said in the report: an autopilot that reboots, acks that come late, mission
-# requests out of order, and wind.
-NOT_SIMULATED = ("an autopilot reboot", "late acks", "out-of-order mission requests", "wind")
+# What the simulator cannot do yet, said in the report.
+NOT_SIMULATED = ("an autopilot reboot", "wind")
 FAULTS_EXPECTED = ("all | none | CLASS[=RATE],... with CLASS one of " + ", ".join(c.value for c in FaultClass)
                    + " and RATE the chance a flight has it, 0 to 1")
 
@@ -136,11 +138,12 @@ def flight_seed(campaign_seed: int, number: int) -> int:
 # does when it loses GPS in flight was never measured on its SITL, so the simulator does nothing (a flight with a
 # pilot's LOITER then hovered for ever).
 # A real ArduCopter (SITL) takes only what can be done to it from outside: no gust's push, and its answers are its
-# own (no refusal, odd ack, nack or duplicated request of ours).
+# own (no refusal, odd or late ack, nack, or duplicated or disordered request of ours).
 READY_S = {"ardupilot": 40.0, "px4": 2.0, "ardupilot-sitl": 40.0}
 UNSUPPORTED = {"ardupilot": frozenset[FaultClass](), "px4": frozenset({FaultClass.FAILSAFE, FaultClass.GPS}),
                "ardupilot-sitl": frozenset({FaultClass.PUSH, FaultClass.REFUSAL, FaultClass.ODD_ACK,
-                                            FaultClass.NACK, FaultClass.DUP})}
+                                            FaultClass.NACK, FaultClass.DUP, FaultClass.LATE,
+                                            FaultClass.DISORDER})}
 
 
 def draw(campaign_seed: int, number: int, rates: dict[FaultClass, float], limits: MissionLimits,
@@ -207,6 +210,10 @@ def draw(campaign_seed: int, number: int, rates: dict[FaultClass, float], limits
             faults.append(f"nack:{rng.choice(('error', 'invalid_sequence', 'denied', 'no_space'))}")
         elif kind is FaultClass.DUP:
             faults.append(f"dup:{rng.uniform(0.1, 0.5):.2f}")
+        elif kind is FaultClass.LATE:
+            faults.append(f"late:{rng.uniform(0.1, 0.5):.2f}")
+        elif kind is FaultClass.DISORDER:
+            faults.append(f"disorder:{rng.uniform(0.1, 0.3):.2f}")
     return FlightSpec(number, seed, tuple(classes), tuple(faults), tuple(params), home, pois)
 
 

@@ -9,6 +9,7 @@ On the stepped clock (executive.campaign.stepped) a flight's one thread calls
 
 from __future__ import annotations
 
+import heapq
 import struct
 import threading
 from typing import Any
@@ -52,6 +53,9 @@ class SimAutopilot:
         # however long its executive took to start.
         self.ground_heard = False
         self._odd_acks: dict[int, list[int]] = {}  # MAV_CMD -> the results of its next answers (ack fault)
+        self._late_p = 0.0
+        self._late: list[tuple[float, int, Any]] = []  # (when, order, COMMAND_ACK) held back (late fault)
+        self._acks_held = 0
         for f in faults:
             self._apply_static(f)
         self._boot_wall = monotonic()
@@ -76,6 +80,10 @@ class SimAutopilot:
             self.transport.loss_out = f.value
         elif f.kind == "dup":
             self.server.dup_p = float(f.value)
+        elif f.kind == "disorder":
+            self.server.disorder_p = float(f.value)
+        elif f.kind == "late":
+            self._late_p = float(f.value)
         elif f.kind == "garbage":
             self.transport.garbage = float(f.value)
         elif f.kind == "nack":
@@ -235,7 +243,18 @@ class SimAutopilot:
                                                    kind_of, len(names), names.index(name)))
 
     def _ack(self, msg: Any, command: int, result: int) -> None:
-        self.send(self.mav.command_ack_encode(command, result, 0, 0, msg.get_srcSystem(), msg.get_srcComponent()))
+        ack = self.mav.command_ack_encode(command, result, 0, 0, msg.get_srcSystem(), msg.get_srcComponent())
+        if self._late_p and self.transport.rng.random() < self._late_p:
+            delay = self.transport.rng.uniform(0.3, 3.0)
+            self._event("late_ack", command=command, result=result, delay_s=round(delay, 3))
+            heapq.heappush(self._late, (monotonic() + delay, self._acks_held, ack))
+            self._acks_held += 1
+            return
+        self.send(ack)
+
+    def _send_late_acks(self, now: float) -> None:
+        while self._late and self._late[0][0] <= now:
+            self.send(heapq.heappop(self._late)[2])
 
     def handle(self, msg: Any, now: float) -> None:
         kind = msg.get_type()
@@ -324,6 +343,7 @@ class SimAutopilot:
         self._apply_timed()
         self._vehicle_events()
         now = monotonic()
+        self._send_late_acks(now)
         self.server.tick(self.mav, now)
         self._streams(now)
 

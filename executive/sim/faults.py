@@ -19,6 +19,10 @@ start at the ground station's first message):
   nack:RESULT      answer the next upload with that MAV_MISSION_RESULT
                    (no_space, invalid_sequence, denied, error, unsupported_frame, ...)
   dup:P            send each mission request twice with probability P
+  disorder:P       with probability P, ask for an item already received again before asking for the next
+                   (mission requests out of order; the answer to it is taken without complaint)
+  late:P           hold back each COMMAND_ACK with probability P for 0.3-3 s: often past the sender's
+                   timeout, so that it resends, and the first answer may be taken for a later command's
   garbage:P        a noisy serial line: each message from the autopilot is, with probability P, preceded
                    by 1-40 random bytes or sent with one bit flipped (then lost: its CRC fails)
   mode:NAME@T      the RC pilot switches to mode NAME (LOITER, STABILIZE, ...) at T
@@ -28,7 +32,9 @@ start at the ground station's first message):
                    dialect does not define too), without acting on it; repeat the fault for more answers
 """
 
-KINDS = ("loss", "loss-in", "loss-out", "outage", "battery", "gps", "nack", "dup", "mode", "push", "garbage", "ack")
+KINDS = ("loss", "loss-in", "loss-out", "outage", "battery", "gps", "nack", "dup", "disorder", "late", "mode", "push",
+         "garbage", "ack")
+PROBABILITIES = ("loss", "loss-in", "loss-out", "dup", "disorder", "late", "garbage")
 
 
 class FaultError(ValueError):
@@ -63,9 +69,9 @@ def parse_fault(spec: str) -> Fault:
             at = float(t)
         except ValueError:
             raise FaultError(f"fault {spec!r}: time {t!r} is not a number of seconds")
-    if at is not None and kind in ("loss", "loss-in", "loss-out", "dup", "nack", "garbage", "ack"):
+    if at is not None and kind in (*PROBABILITIES, "nack", "ack"):
         raise FaultError(f"fault {spec!r}: {kind} applies from the start and takes no @T")
-    if kind in ("loss", "loss-in", "loss-out", "dup", "garbage"):
+    if kind in PROBABILITIES:
         return Fault(kind, _prob(kind, rest))
     if kind == "outage":
         if at is None:

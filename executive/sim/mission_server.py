@@ -34,6 +34,7 @@ class MissionServer:
         self.capacity = capacity
         self.rng = rng
         self.dup_p = 0.0
+        self.disorder_p = 0.0
         self.legacy_requests = True
         self.home_slot = True  # ArduPilot's seq 0; PX4 has none
         # How a received item is kept: ArduPilot's AP_Mission (PX4's personality gives its own).
@@ -56,6 +57,12 @@ class MissionServer:
         rx = self._rx
         assert rx is not None
         encode = mav.mission_request_encode if self.legacy_requests else mav.mission_request_int_encode
+        if self.disorder_p and rx["next"] > 0 and self.rng is not None and self.rng.random() < self.disorder_p:
+            # Out of order: an item already received asked for again first. The mission protocol lets the
+            # receiver ask for any item until it has acked the whole (MISSION_REQUEST_INT's seq is its choice).
+            again = self.rng.randrange(rx["next"])
+            rx["again"].add(again)
+            self._send(encode(rx["peer"][0], rx["peer"][1], again, rx["type"]))
         self._send(encode(rx["peer"][0], rx["peer"][1], rx["next"], rx["type"]))
         if self.dup_p and self.rng is not None and self.rng.random() < self.dup_p:
             self._send(encode(rx["peer"][0], rx["peer"][1], rx["next"], rx["type"]))
@@ -139,7 +146,7 @@ class MissionServer:
             self._ack(mav, peer, mavlink2.MAV_MISSION_ACCEPTED, mtype)
             return
         self._rx = {"peer": peer, "type": mtype, "count": msg.count, "next": 0, "items": [],
-                    "tries": 0, "deadline": now}
+                    "tries": 0, "deadline": now, "again": set()}
         self._request(mav, now)
 
     def _on_item(self, msg: Any, mav: Any, peer: tuple[int, int], mtype: int, now: float) -> None:
@@ -149,6 +156,9 @@ class MissionServer:
             self._ack(mav, peer, mavlink2.MAV_MISSION_ERROR, mtype)
             return
         if rx["type"] != mtype or peer != rx["peer"]:
+            return
+        if msg.seq in rx["again"] and msg.seq < rx["next"]:
+            rx["again"].discard(msg.seq)  # the answer to an item asked for again: already kept
             return
         if msg.seq != rx["next"]:
             # As ArduPilot: say so, keep the upload open, ask again on our timeout.

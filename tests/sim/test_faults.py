@@ -18,13 +18,15 @@ def _run(g, seconds):
 def test_parse_errors():
     for bad in ["loss", "loss:2", "outage:3", "battery:x@1", "gps:found@3", "nack:nope", "warp:1",
                 "loss:0.5@30", "nack:denied@10", "mode:BOGUS@10", "garbage:2", "garbage:0.1@5",
-                "ack:ARM", "ack:NOPE=1", "ack:400=OOPS", "ack:400=256", "ack:400=1@3"]:
+                "ack:ARM", "ack:NOPE=1", "ack:400=OOPS", "ack:400=256", "ack:400=1@3", "late:1.5", "late:0.2@4",
+                "disorder:x"]:
         with pytest.raises(FaultError):
             parse_fault(bad)
     assert parse_fault("outage:8@30").at == 30 and parse_fault("nack:no_space").value == M.MAV_MISSION_NO_SPACE
     assert parse_fault("mode:posctl@5").value == "POSCTL" and parse_fault("garbage:0.1").value == 0.1
     assert parse_fault("ack:COMPONENT_ARM_DISARM=42").value == (M.MAV_CMD_COMPONENT_ARM_DISARM, 42)
     assert parse_fault("ack:176=temporarily_rejected").value == (176, M.MAV_RESULT_TEMPORARILY_REJECTED)
+    assert parse_fault("late:0.3").value == 0.3 and parse_fault("disorder:0.2").value == 0.2
 
 
 @pytest.mark.parametrize("kind, dir_", [("loss", None), ("loss-in", "in"), ("loss-out", "out")])
@@ -120,6 +122,40 @@ def test_dup(make_sim, gcs_for):
     seqs = [r["fields"]["seq"] for r in read_trace(sim.trace_path)
             if r.get("type") == "MISSION_REQUEST" and r["dir"] == "out"]
     assert seqs == [0, 0, 1, 1, 2, 2, 3, 3, 4, 4, 5, 5]
+
+
+def test_disorder(make_sim, gcs_for):
+    sim = make_sim(faults=["disorder:1.0"], seed=3)
+    g = gcs_for(sim)
+    items = [(16, 0, 0, 0, 0, 0)] + [(16, 6, 0, -30.07, -51.12 + n / 1000, 10) for n in range(1, 6)]
+    assert g.upload(items) == M.MAV_MISSION_ACCEPTED
+    seqs = [r["fields"]["seq"] for r in read_trace(sim.trace_path)
+            if r.get("type") == "MISSION_REQUEST" and r["dir"] == "out"]
+    # Before each item after the first, one already received is asked for again: out of order, then on.
+    assert seqs[0] == 0 and len(seqs) == 11, seqs
+    for n in range(1, 6):
+        again, nxt = seqs[2 * n - 1], seqs[2 * n]
+        assert again < n and nxt == n, seqs
+    # The answers to those were taken without an INVALID_SEQUENCE, and what was kept is what was sent.
+    acks = [r["fields"]["type"] for r in read_trace(sim.trace_path) if r.get("type") == "MISSION_ACK"]
+    assert acks == [M.MAV_MISSION_ACCEPTED]
+    kept = g.download()
+    assert [round(m.y / 1e7, 5) for m in kept[1:]] == [round(-51.12 + n / 1000, 5) for n in range(1, 6)]
+
+
+def test_late(make_sim, gcs_for):
+    sim = make_sim(faults=["late:1.0"], seed=4)
+    g = gcs_for(sim)
+    g.wait_standby()
+    sent = time.monotonic()
+    g.conn.mav.command_long_send(1, 1, M.MAV_CMD_REQUEST_MESSAGE, 0, M.MAVLINK_MSG_ID_AUTOPILOT_VERSION,
+                                 0, 0, 0, 0, 0, 0)
+    ack = g.wait("COMMAND_ACK", 5, lambda m: m.command == M.MAV_CMD_REQUEST_MESSAGE)
+    waited = time.monotonic() - sent
+    late = [e for e in read_trace(sim.trace_path) if e.get("event") == "late_ack"]
+    assert ack is not None and ack.result == M.MAV_RESULT_ACCEPTED and len(late) == 1, late
+    # Only the ack was held, for its drawn time.
+    assert 0.3 <= late[0]["delay_s"] <= 3.0 and waited >= late[0]["delay_s"] - 0.05, (waited, late)
 
 
 def test_mode_change_by_the_pilot(make_sim, gcs_for):

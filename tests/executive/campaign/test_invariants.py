@@ -126,3 +126,32 @@ def test_the_same_flight_kept_breaks_nothing(tmp_path):
     _airborne(f)
     f.landed(140)
     assert f.check() == []
+
+
+def test_a_mission_start_resent_is_one_start_and_two_sent_are_two(tmp_path):
+    def start(f, t, confirmation=0):
+        f.put(t, f.us, M.MAVLink_command_long_message(1, 1, M.MAV_CMD_MISSION_START, confirmation, 0, 0, 0, 0, 0, 0,
+                                                      0))
+
+    def answer(f, t, result=M.MAV_RESULT_ACCEPTED):
+        f.put(t, f.autopilot, M.MAVLink_command_ack_message(M.MAV_CMD_MISSION_START, result, 0, 0, 1,
+                                                            M.MAV_COMP_ID_ONBOARD_COMPUTER))
+
+    def flown(name, *steps):
+        (tmp_path / name).mkdir()
+        f = Flight(tmp_path / name)
+        _airborne(f)
+        for step in steps:
+            step(f)
+        f.landed(140)
+        return [v for v in f.check() if v.startswith("one_arm_one_start")]
+
+    # Campaign seed 11, flight 126: refused twice, then the third resent (its first ack late past the 1 s timeout),
+    # and both its answers came: one start.
+    assert flown("resent", lambda f: start(f, 10.0), lambda f: answer(f, 10.1, M.MAV_RESULT_TEMPORARILY_REJECTED),
+                 lambda f: start(f, 10.7), lambda f: answer(f, 10.8, M.MAV_RESULT_TEMPORARILY_REJECTED),
+                 lambda f: start(f, 11.3), lambda f: start(f, 12.3, confirmation=1), lambda f: answer(f, 12.4),
+                 lambda f: answer(f, 14.0)) == []
+    # Two MISSION_STARTs, each sent anew and accepted: two.
+    assert flown("twice", lambda f: start(f, 10.0), lambda f: answer(f, 10.1), lambda f: start(f, 20.0),
+                 lambda f: answer(f, 20.1)) == ["one_arm_one_start: 2 MISSION_STARTs accepted"]
