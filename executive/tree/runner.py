@@ -169,7 +169,7 @@ class Runner:
             early = now < next_tick  # woken by a safety change or an answered command
             if self._stop_reason is not None:
                 break
-            snapshot = self._snapshot()
+            snapshot, at = self._snapshot(), wall()  # what the tick saw, and when: its records' time
             blackboard.write("telemetry", snapshot)
             began = time.perf_counter()
             self._desk.before_tick()
@@ -185,7 +185,7 @@ class Runner:
             self.tick_times.append(now)
             if early:
                 ration.spend(now)
-            if self._record(snapshot, now - start) or self.ticks == 1:
+            if self._record(snapshot, now - start, at) or self.ticks == 1:
                 self._last_change = now
                 self._next_stall_log = now + STALL_LOG_S
             elif now >= self._next_stall_log:
@@ -231,8 +231,8 @@ class Runner:
     def _tree_text(self) -> str:
         return str(py_trees.display.unicode_tree(self.root, show_status=True)).rstrip()
 
-    def _record(self, snapshot: Snapshot, elapsed: float) -> bool:
-        """Log what changed at this tick; True when a node's status or feedback did."""
+    def _record(self, snapshot: Snapshot, elapsed: float, at: float | None = None) -> bool:
+        """Log what changed at the tick that began at ``at`` (wall); True when a node's status or feedback did."""
         Status = py_trees.common.Status
         changed_nodes: dict[str, str] = {}
         feedback: dict[str, str] = {}
@@ -263,7 +263,7 @@ class Runner:
                 self._last_keys[name] = keys[name] = value
         events = self._jsonl.take_events() if self._jsonl is not None else []
         if self._jsonl is not None and (changed_nodes or feedback or fields or keys or events):
-            record = {"t": round(elapsed, 3), "time": round(wall(), 3), "tick": self.ticks,
+            record = {"t": round(elapsed, 3), "time": round(wall() if at is None else at, 3), "tick": self.ticks,
                       "nodes": changed_nodes,
                       "feedback": feedback, "telemetry": fields}
             if keys:
