@@ -39,6 +39,10 @@ WP_RADIUS_M = 2.0  # WPNAV_RADIUS default, 200 cm
 # ArduCopter's EKF failsafe (FS_EKF_ACTION 1: LAND) once the position variance grows after a GPS
 # loss; on SITL 4.1 the LAND came about 8 simulated seconds after SIM_GPS_DISABLE.
 EKF_FAILSAFE_S = 8.0
+# Wind (SIM_WIND_SPD, SIM_WIND_DIR), held to ArduCopter 4.1 SITL flying the survey with the wind from the east:
+# the mean current grew as 1 + 0.00105 w^2 (w in m/s: +3 % at 5, +11 % at 10, +22 % at 15), and the flight took
+# as long up to 10 m/s and 27 % longer at 15, where upwind legs could not hold the cruise speed.
+WIND_CURRENT_PER_MPS2 = 0.00105
 
 
 @dataclass
@@ -53,6 +57,7 @@ class Config:
     climb_mps: float = 2.5
     descent_mps: float = 1.5
     land_mps: float = 0.5  # LAND_SPEED below 10 m
+    max_airspeed_mps: float = 20.0  # the most the vehicle flies through the air (ANGLE_MAX's lean)
     capacity_ah: float = 5.1
     hover_a: float = 16.0
     climb_extra_a: float = 6.0
@@ -394,7 +399,9 @@ class VehicleModel:
         elif not self.flying:
             self.current_a = 2.0
         else:
-            self.current_a = self.cfg.hover_a + (self.cfg.climb_extra_a if self.vz > 0.1 else 0.0)
+            wind = self.params.get("SIM_WIND_SPD", 0.0)
+            self.current_a = (self.cfg.hover_a + (self.cfg.climb_extra_a if self.vz > 0.1 else 0.0)) \
+                * (1.0 + WIND_CURRENT_PER_MPS2 * wind * wind)
         self.used_ah = min(self.cfg.capacity_ah, self.used_ah + self.current_a * dt / 3600.0)
 
     def _update_landed(self, dt: float) -> None:
@@ -460,11 +467,22 @@ class VehicleModel:
         self._climb_to(alt, dt)
         north, east = ne_to(self.lat, self.lon, lat, lon)
         dist = math.hypot(north, east)
-        step = min(dist, self.cfg.cruise_mps * dt)
+        step = min(dist, self._ground_speed_limit(north, east, dist) * dt)
         if dist > 1e-6:
             self.lat, self.lon = offset(self.lat, self.lon, north / dist * step, east / dist * step)
         self.ground_speed = step / dt
         return dist - step
+
+    def _ground_speed_limit(self, north: float, east: float, dist: float) -> float:
+        """The cruise speed over the ground, or less where the wind ahead asks more than max_airspeed_mps of
+        the air: g along the track u with |g u - W| <= A, W the wind's velocity."""
+        wind = self.params.get("SIM_WIND_SPD", 0.0)
+        if wind <= 0.0 or dist < 1e-6:
+            return self.cfg.cruise_mps
+        towards = math.radians(self.params.get("SIM_WIND_DIR", 180.0) + 180.0)  # it comes from SIM_WIND_DIR
+        along = (north * math.cos(towards) + east * math.sin(towards)) / dist * wind  # u . W
+        room = along * along - wind * wind + self.cfg.max_airspeed_mps ** 2
+        return min(self.cfg.cruise_mps, max(0.0, along + math.sqrt(room))) if room > 0 else 0.0
 
     def _descend(self, dt: float) -> None:
         rate = self.cfg.land_mps if self.alt < 10.0 else self.cfg.descent_mps

@@ -22,8 +22,9 @@ pytestmark = [pytest.mark.timeout(600),
               pytest.mark.skipif(not os.access(ARDUCOPTER, os.X_OK), reason=NO_ARDUCOPTER)]
 
 # Seed 30's first four flights at these rates hold every class SITL takes: battery (low, critical, low then
-# critical), GPS loss, outages, loss, garbage, the pilot's LOITER then LAND, and ArduPilot's own battery failsafe.
-FAULTS = "battery=0.5,gps=0.25,outage=0.4,loss=0.3,garbage=0.3,pilot=0.3,failsafe=0.3"
+# critical), GPS loss, outages, loss, garbage, the pilot's LOITER then LAND, ArduPilot's own battery failsafe, and
+# a wind of 13.4 m/s (SITL's SIM_WIND_SPD, from the flight's parameter file).
+FAULTS = "battery=0.5,gps=0.25,outage=0.4,loss=0.3,garbage=0.3,pilot=0.3,failsafe=0.3,wind=0.4"
 
 
 def _campaign(out, *more):
@@ -47,7 +48,7 @@ def test_a_small_campaign_against_arducopter_sitl_and_a_flight_flown_again_the_s
     assert report["flights"] == 4 and report["flights_with_violations"] == 0, report["violations"]
     assert "not flown" not in report["by_outcome"]
     classes = set(report["by_fault_class"]) - {"none"}
-    assert {"battery", "gps", "outage", "loss", "garbage", "pilot", "failsafe"} <= classes, classes
+    assert {"battery", "gps", "outage", "loss", "garbage", "pilot", "failsafe", "wind"} <= classes, classes
     records = {}
     for folder in sorted((tmp_path / "c" / "flights").iterdir()):
         record = json.loads((folder / "result.json").read_text())
@@ -60,8 +61,11 @@ def test_a_small_campaign_against_arducopter_sitl_and_a_flight_flown_again_the_s
             if fault.at is None or fault.at > ended:
                 continue
             assert any(k == fault.kind and abs(t - fault.at) < 1.5 for k, _, t in _caused(folder)), (spec, folder)
-        # The executive flew the real autopilot: its tlog holds ArduCopter's own heartbeat and answers.
         assert record["summary"]["result"] in ("completed", "aborted"), record
+        # The flight's parameters (the failsafe's, the wind's) were SITL's own, from its second defaults file.
+        if record["flight"]["params"]:
+            kept = (folder / "sitl" / "flight.parm").read_text().split()
+            assert all(p.split("=")[0] in kept for p in record["flight"]["params"]), (kept, record["flight"])
     # A battery drawn to critical ends in the executive's LAND, measured from the tlog.
     assert report["measures"]["critical_to_land_ms"]["n"] >= 1
     # Flight 2 (GPS lost, an outage, garbage, the pilot) flown again by the command its record gives.

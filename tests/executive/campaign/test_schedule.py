@@ -19,8 +19,15 @@ def test_rates_choose_the_classes_and_every_class_is_drawn_with_its_faults():
     spec = draw(1, 1, every, LIMITS)
     assert set(spec.classes) == {c.value for c in FaultClass}
     kinds = {f.split(":")[0] for f in spec.faults}
-    assert {"battery", "gps", "outage", "loss", "garbage", "mode", "push", "ack", "nack", "dup"} <= kinds
+    assert {"battery", "gps", "outage", "loss", "garbage", "mode", "push", "ack", "nack", "dup", "late",
+            "disorder"} <= kinds
     assert any(p.startswith("BATT_FS_LOW_ACT=") for p in spec.params)
+    wind = dict(p.split("=") for p in spec.params if p.startswith("SIM_WIND_"))
+    assert 2 <= float(wind["SIM_WIND_SPD"]) <= 14 and 0 <= float(wind["SIM_WIND_DIR"]) <= 360
+    # What each autopilot cannot take is not drawn for it: SITL's answers are its own, PX4's wind unmeasured.
+    assert not {"push", "refusal", "odd_ack", "nack", "dup", "late", "disorder"} & set(
+        draw(1, 1, every, LIMITS, autopilot="ardupilot-sitl").classes)
+    assert "wind" not in draw(1, 1, every, LIMITS, autopilot="px4").classes
     assert draw(1, 1, {}, LIMITS).faults == ()
     assert all(set(draw(2, n, {FaultClass.GPS: 1.0}, LIMITS).classes) == {"gps"} for n in range(1, 10))
 
