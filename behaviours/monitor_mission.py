@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import logging
+from typing import Any
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
@@ -30,8 +31,8 @@ class MonitorMission(Leaf):
     is current; for a plan whose final item does not land (a mission file
     flown as it is), once that item is reached (MISSION_ITEM_REACHED, or
     MISSION_CURRENT's mission_state COMPLETE), so that its PoI counts.
-    FAILURE: the vehicle, once seen armed, disarmed before the final item, or
-    ``timeout_s`` (0: none) passed.
+    FAILURE: the vehicle, once seen armed (in this run: also before a link outage halted this leaf), disarmed
+    before the final item, or ``timeout_s`` (0: none) passed.
     """
 
     ports = (
@@ -40,12 +41,17 @@ class MonitorMission(Leaf):
         Port("timeout_s", float, 0.0, "give up after this long (0: never)", minimum=0.0),
     )
 
+    def __init__(self, name: str | None = None, **params: Any) -> None:
+        super().__init__(name, **params)
+        # Kept across interruptions: back from a link outage during which the vehicle came down and disarmed (the
+        # autopilot's failsafe landed it, or it rebooted in the air), the first heartbeat shows it disarmed.
+        self._seen_armed = False
+
     def initialise(self) -> None:
         self._started = self.now
         previous = self.bb.progress if self.bb.exists("progress") else None
         self._last: Progress | None = previous
         self._highest = previous.current_seq if previous is not None else None
-        self._seen_armed = False
         self._plan: MissionPlan | None = None
         self.feedback_message = "mission under way"
 

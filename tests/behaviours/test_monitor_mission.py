@@ -106,3 +106,16 @@ def test_a_mission_current_beyond_the_plan_is_no_progress(board):
     assert board.get("progress").pois_reached == 0
     board.set(flying(mission_current_seq=3, mission_reached=(2,)))
     assert board.tick(b) == Status.RUNNING and board.get("progress").pois_reached == 1
+
+
+def test_back_from_an_outage_to_a_vehicle_disarmed_fails_rather_than_waiting_for_ever(board):
+    # The link lost mid-mission; meanwhile the autopilot's failsafe landed and disarmed it (or it rebooted in
+    # the air). The link-lost branch halted this leaf; back, the first heartbeat shows it disarmed.
+    board.put("mission_plan", PLAN)
+    board.set(flying(mission_current_seq=3, mission_reached=(1, 2)))
+    b = MonitorMission()
+    assert board.tick(b) == Status.RUNNING
+    b.stop(Status.INVALID)  # the link-lost branch holds the tree
+    board.set(flying(mission_current_seq=0, armed=False, alt_rel_m=0.0, landed_state=1, mode="STABILIZE"))
+    assert board.tick(b) == Status.FAILURE
+    assert "disarmed" in b.feedback_message
