@@ -230,6 +230,30 @@ def test_the_autopilots_own_battery_failsafe_takes_over_and_the_executive_yields
     assert commands(trace, after=fs[0]["wall"] + 0.5) == []
 
 
+def test_an_autopilot_that_reboots_in_the_air_ends_the_run_and_one_that_reboots_before_arming_is_flown(
+        make_sim, tmp_path):
+    # In the air: its motors stop and it falls where it is; four seconds of silence (the link lost), then a fresh
+    # autopilot, disarmed. The run ends at once (it used to wait for ever in MonitorMission), commanding nothing.
+    code, summary, trace, err = fly(make_sim, tmp_path, faults=["reboot:4@120"], log="air.jsonl")
+    assert code == 1 and summary["result"] == "aborted", err
+    assert "disarmed" in summary["reason"] and summary["autopilot_reboots"] == 1, summary
+    assert "the autopilot rebooted (its time since boot went back" in err
+    crashed = events(trace, "crashed")
+    acted = [r["fields"].get("command", r["type"]) for r in commands(trace, after=crashed[0]["wall"] + 0.5)
+             if r["fields"].get("command") not in (511, 512)]  # asking for telemetry is not commanding
+    assert crashed and acted == [], acted
+    assert summary["duration_s"] < 200
+    # Before arming (it waits for its position again, and its own stored mission), two seconds of silence:
+    # under the link's three, so it is seen by its time since boot, and the streams it forgot asked for again.
+    code, summary, trace, err = fly(make_sim, tmp_path, faults=["reboot:2@15"], log="ground.jsonl")
+    assert code == 0 and summary["result"] == "completed" and summary["pois_reached"] == 10, err
+    assert summary["autopilot_reboots"] == 1 and summary["link_outages"] == 0, summary
+    rebooted = events(trace, "rebooted")[0]["wall"]
+    asked = {int(r["fields"]["param1"]) for r in commands(trace, after=rebooted)
+             if r["fields"].get("command") == 511}  # MAV_CMD_SET_MESSAGE_INTERVAL
+    assert 33 in asked and 1 in asked, asked  # GLOBAL_POSITION_INT, SYS_STATUS
+
+
 # -- the same missions on the simulator's PX4 personality (as on PX4 SITL, tests/sitl) ------------
 def fly_px4(make_sim, tmp_path, **kw):
     return fly(make_sim, tmp_path, autopilot="px4", gps_delay_s=2, prearm_s=4, boot_s=1, cruise_mps=5, **kw)

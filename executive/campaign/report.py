@@ -13,7 +13,7 @@ from pathlib import Path
 from typing import Any
 
 from executive.campaign.invariants import RULES
-from executive.campaign.schedule import NOT_SIMULATED, FaultClass
+from executive.campaign.schedule import UNSUPPORTED, FaultClass
 
 
 def _outcome(record: dict[str, Any]) -> str:
@@ -59,7 +59,8 @@ def summarise(records: list[dict[str, Any]], about: dict[str, Any]) -> dict[str,
             "by_fault_class": {k: v for k, v in by_class.items() if v},
             "measures": {k: _spread(v) for k, v in sorted(measures.items())},
             "violations_by_rule": rules, "flights_with_violations": len({v["flight"] for v in violations}),
-            "violations": violations, "not_simulated": list(NOT_SIMULATED)}
+            "violations": violations,
+            "not_drawn": sorted(c.value for c in UNSUPPORTED.get(str(about.get("autopilot")), frozenset()))}
 
 
 def write(folder: Path, report: dict[str, Any]) -> tuple[Path, Path]:
@@ -98,4 +99,5 @@ def _html(r: dict[str, Any]) -> str:
     return (f"<!doctype html><meta charset=utf-8><title>bt-exec campaign</title><style>{style}</style>"
             f"<h1>bt-exec campaign</h1>{head}<h2>By fault class</h2>{classes}<h2>Reaction and charge</h2>"
             f"{measures}<h2>Rules</h2>{rules}<h2>Violations</h2><ol>{found}</ol>"
-            f"<p>Not simulated yet: {html.escape(', '.join(r['not_simulated']))}.</p>\n")
+            f"<p>Fault classes {html.escape(str(r.get('autopilot')))} cannot take, never drawn: "
+            f"{html.escape(', '.join(r['not_drawn']) or 'none')}.</p>\n")

@@ -33,6 +33,7 @@ class FaultClass(str, enum.Enum):
     LATE = "late"  # COMMAND_ACKs held back 0.3-3 s: the command resent, an answer taken for a later one's
     DISORDER = "disorder"  # mission requests out of order: an item already sent asked for again
     WIND = "wind"  # a steady wind of 2-14 m/s from anywhere (SITL's SIM_WIND_SPD, SIM_WIND_DIR)
+    REBOOT = "reboot"  # the autopilot restarts, silent 1-6 s, at any time from boot on: in the air it falls
 
     def __str__(self) -> str:
         return self.value
@@ -42,10 +43,8 @@ DEFAULT_RATES: dict[FaultClass, float] = {
     FaultClass.BATTERY: 0.3, FaultClass.GPS: 0.1, FaultClass.OUTAGE: 0.2, FaultClass.LOSS: 0.2,
     FaultClass.GARBAGE: 0.1, FaultClass.PILOT: 0.1, FaultClass.PUSH: 0.1, FaultClass.FAILSAFE: 0.1,
     FaultClass.REFUSAL: 0.15, FaultClass.ODD_ACK: 0.1, FaultClass.NACK: 0.1, FaultClass.DUP: 0.1,
-    FaultClass.LATE: 0.1, FaultClass.DISORDER: 0.1, FaultClass.WIND: 0.3,
+    FaultClass.LATE: 0.1, FaultClass.DISORDER: 0.1, FaultClass.WIND: 0.3, FaultClass.REBOOT: 0.05,
 }
-# What the simulator cannot do yet, said in the report.
-NOT_SIMULATED = ("an autopilot reboot",)
 FAULTS_EXPECTED = ("all | none | CLASS[=RATE],... with CLASS one of " + ", ".join(c.value for c in FaultClass)
                    + " and RATE the chance a flight has it, 0 to 1")
 
@@ -139,13 +138,14 @@ def flight_seed(campaign_seed: int, number: int) -> int:
 # does when it loses GPS in flight was never measured on its SITL, so the simulator does nothing (a flight with a
 # pilot's LOITER then hovered for ever); nor was wind, and the simulated pack drains by the clock alone.
 # A real ArduCopter (SITL) takes only what can be done to it from outside: no gust's push, and its answers are its
-# own (no refusal, odd or late ack, nack, or duplicated or disordered request of ours).
+# own (no refusal, odd or late ack, nack, or duplicated or disordered request of ours), and no reboot: ArduCopter
+# refuses MAV_CMD_PREFLIGHT_REBOOT_SHUTDOWN while armed, and SITL's restart closes the relay's TCP port.
 READY_S = {"ardupilot": 40.0, "px4": 2.0, "ardupilot-sitl": 40.0}
 UNSUPPORTED = {"ardupilot": frozenset[FaultClass](),
                "px4": frozenset({FaultClass.FAILSAFE, FaultClass.GPS, FaultClass.WIND}),
                "ardupilot-sitl": frozenset({FaultClass.PUSH, FaultClass.REFUSAL, FaultClass.ODD_ACK,
                                             FaultClass.NACK, FaultClass.DUP, FaultClass.LATE,
-                                            FaultClass.DISORDER})}
+                                            FaultClass.DISORDER, FaultClass.REBOOT})}
 
 
 def draw(campaign_seed: int, number: int, rates: dict[FaultClass, float], limits: MissionLimits,
@@ -216,6 +216,8 @@ def draw(campaign_seed: int, number: int, rates: dict[FaultClass, float], limits
             faults.append(f"late:{rng.uniform(0.1, 0.5):.2f}")
         elif kind is FaultClass.DISORDER:
             faults.append(f"disorder:{rng.uniform(0.1, 0.3):.2f}")
+        elif kind is FaultClass.REBOOT:
+            faults.append(f"reboot:{rng.uniform(1.0, 6.0):.1f}@{rng.uniform(5.0, ready_s + length_s):.1f}")
         elif kind is FaultClass.WIND:
             params += [f"SIM_WIND_SPD={rng.uniform(2.0, 14.0):.1f}", f"SIM_WIND_DIR={rng.uniform(0.0, 360.0):.0f}"]
     return FlightSpec(number, seed, tuple(classes), tuple(faults), tuple(params), home, pois)

@@ -316,8 +316,13 @@ class MavlinkLink:
                 log.info("autopilot heartbeat back: asking for telemetry again")
             self._link_ok = self._ever_ok = True
             self.streams.ask_at(now)
-        self.streams.seen(msg.get_msgId())
+        self.streams.seen(msg.get_msgId(), now)
         self.store.update(msg)
+        if kind == "GLOBAL_POSITION_INT" and self.store.take_reboot():
+            log.warning("the autopilot rebooted (its time since boot went back to %.1f s): asking for telemetry "
+                        "again; its battery monitor counts from its boot", msg.time_boot_ms / 1000.0)
+            self.streams.forget()
+            self.streams.ask_at(now)
         if discovering:
             # Only now: the first snapshot anyone takes after wait_autopilot() has this heartbeat
             # (link up), never a link "lost" before the first HEARTBEAT was folded in.

@@ -34,6 +34,10 @@ ARDUPILOT_DATA_STREAMS_HZ = {
 STREAM_REQUEST_PERIOD_S = 2.0
 # An autopilot that has not sent a stream after this many requests does not have it.
 STREAM_REQUEST_ATTEMPTS = 3
+# A stream that came and stopped (an autopilot rebooted without the link dropping, another GCS changing its
+# rates) is asked for again once silent this long, or for this many of its periods if longer.
+STREAM_STOPPED_S = 5.0
+STREAM_STOPPED_PERIODS = 5
 
 
 class StreamRequests:
@@ -42,10 +46,12 @@ class StreamRequests:
     def __init__(self) -> None:
         self._next = 0.0
         self._seen: set[int] = set()
+        self._last: dict[int, float] = {}
         self._attempts: dict[int, int] = {}
 
-    def seen(self, msg_id: int) -> None:
+    def seen(self, msg_id: int, now: float) -> None:
         self._seen.add(msg_id)
+        self._last[msg_id] = now
 
     def ask_at(self, now: float) -> None:
         """Ask again at ``now`` (the link came up)."""
@@ -61,6 +67,11 @@ class StreamRequests:
         if now < self._next:
             return
         self._next = now + STREAM_REQUEST_PERIOD_S
+        for mid in [m for m in self._seen if m in STREAMS_HZ]:
+            if now - self._last[mid] > max(STREAM_STOPPED_S, STREAM_STOPPED_PERIODS / STREAMS_HZ[mid]):
+                self._seen.discard(mid)
+                self._attempts.pop(mid, None)
+                log.info("%s stopped coming: asking for it again", mavlink.mavlink_map[mid].msgname)
         missing = []
         for mid in STREAMS_HZ:
             tries = self._attempts.get(mid, 0)

@@ -48,6 +48,7 @@ class Snapshot:
     heartbeat_age_s: float = math.inf
     heartbeats: int = 0
     link_outages: int = 0
+    autopilot_reboots: int = 0  # times its time since boot went back (GLOBAL_POSITION_INT.time_boot_ms)
     bad_frames: int = 0  # frames pymavlink could not take (CRC, length, noise before a start byte)
     target_system: int | None = None
     target_component: int | None = None
@@ -143,6 +144,7 @@ _LOGGED_FIELDS = tuple(f.name for f in dataclasses.fields(Snapshot) if f.name no
     "time", "heartbeat_age_s", "heartbeats", "position_time", "mission_current_time"))
 
 NO_MISSION_ITEM = 65535  # MISSION_CURRENT.seq / total UINT16_MAX
+REBOOT_BACK_MS = 2000  # the autopilot's time since boot going back by more than this: it rebooted
 
 
 STALE_REACHED_S = 12.0  # PX4's resends of a reached seq last about 10 s
@@ -169,6 +171,8 @@ class TelemetryStore:
         self._link_timeout_s = link_timeout_s
         self._link_was_ok = False
         self._outages = 0
+        self._boot_ms: int | None = None
+        self._rebooted = False
         self.on_safety_change: Callable[[], None] | None = None
 
     # -- writes (reader thread) --------------------------------------------
@@ -289,8 +293,27 @@ class TelemetryStore:
         if m.current_battery != -1:
             v["battery_current_a"] = m.current_battery / 100.0
 
+    def take_reboot(self) -> bool:
+        """Whether the autopilot has rebooted since the last call (its time since boot went back)."""
+        with self._lock:
+            rebooted, self._rebooted = self._rebooted, False
+        return rebooted
+
+    def _boot_time(self, boot_ms: int) -> None:
+        last, self._boot_ms = self._boot_ms, boot_ms
+        # Back by more than a jitter, and not uint32 milliseconds wrapping after 49 days.
+        if last is None or boot_ms + REBOOT_BACK_MS >= last or last > 0xFFFFFFFF - 3_600_000:
+            return
+        # A fresh autopilot: its home, landed state, EKF and mission item are to be heard again.
+        for name in ("home_lat_deg", "home_lon_deg", "home_alt_msl_m", "landed_state", "ekf_flags",
+                     "mission_current_seq", "mission_state"):
+            self._values.pop(name, None)
+        self._values["autopilot_reboots"] = self._values.get("autopilot_reboots", 0) + 1
+        self._rebooted = True
+
     def _global_position_int(self, m: Any) -> None:
         v = self._values
+        self._boot_time(m.time_boot_ms)
         if m.lat == 0 and m.lon == 0:
             return  # ArduPilot before its EKF origin: not a position (a take-off point 6,000 km away)
         v["lat_deg"] = m.lat / 1e7

@@ -99,6 +99,8 @@ class SimAutopilot:
             self._event("fault", kind=f.kind, value=f.value)
             if f.kind == "outage":
                 self.transport.silent_until = monotonic() + value
+            elif f.kind == "reboot":
+                self._reboot(value)
             elif f.kind == "battery":
                 self.personality.drain_battery_to(self.model, value)
             elif f.kind == "gps":
@@ -109,6 +111,18 @@ class SimAutopilot:
                 result, _ = self.model.set_mode(self.personality.pilot_mode(value))  # the RC pilot's switch
                 if result != M.MAV_RESULT_ACCEPTED:
                     self._event("fault_mode_refused", mode=value)
+
+    def _reboot(self, silent_s: float) -> None:
+        """As a power cycle: nothing heard or sent while it boots, then a fresh autopilot on the same storage."""
+        self.transport.silent_until = monotonic() + silent_s
+        self._boot_wall = monotonic()
+        self.model.reboot()
+        self.intervals.clear()
+        self._due.clear()
+        self._late.clear()
+        self.server.abandon_upload()
+        self._last_mission_current = None
+        self.personality.configure(self)  # the streams it sends unasked (PX4's)
 
     # -- sending -----------------------------------------------------------
     def send(self, msg: Any) -> bool:

@@ -27,13 +27,16 @@ start at the ground station's first message):
                    by 1-40 random bytes or sent with one bit flipped (then lost: its CRC fails)
   mode:NAME@T      the RC pilot switches to mode NAME (LOITER, STABILIZE, ...) at T
   push:M@T         a gust (or a GPS glitch) moves the vehicle M metres east at T
+  reboot:S@T       the autopilot restarts at T, silent for S wall-clock seconds: disarmed, no position until
+                   its EKF has one again, the streams asked for forgotten, the battery monitor counting from
+                   zero; the mission and parameters kept. In the air its motors stop: it falls where it is
   ack:CMD=RESULT   answer the next COMMAND_LONG of MAV_CMD CMD (COMPONENT_ARM_DISARM, DO_SET_MODE, ... or its
                    number) with COMMAND_ACK result RESULT (a MAV_RESULT name or any number 0-255, one this
                    dialect does not define too), without acting on it; repeat the fault for more answers
 """
 
 KINDS = ("loss", "loss-in", "loss-out", "outage", "battery", "gps", "nack", "dup", "disorder", "late", "mode", "push",
-         "garbage", "ack")
+         "garbage", "ack", "reboot")
 PROBABILITIES = ("loss", "loss-in", "loss-out", "dup", "disorder", "late", "garbage")
 
 
@@ -73,9 +76,9 @@ def parse_fault(spec: str) -> Fault:
         raise FaultError(f"fault {spec!r}: {kind} applies from the start and takes no @T")
     if kind in PROBABILITIES:
         return Fault(kind, _prob(kind, rest))
-    if kind == "outage":
+    if kind in ("outage", "reboot"):
         if at is None:
-            raise FaultError(f"fault {spec!r}: outage needs a start time, outage:D@T")
+            raise FaultError(f"fault {spec!r}: {kind} needs a start time, {kind}:S@T")
         try:
             return Fault(kind, float(rest), at)
         except ValueError:

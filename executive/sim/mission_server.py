@@ -207,6 +207,10 @@ class MissionServer:
         self.uploads_accepted += 1
         self._ack(mav, peer, mavlink2.MAV_MISSION_ACCEPTED, mtype)
 
+    def abandon_upload(self) -> None:
+        """The autopilot restarted: an upload under way is gone (what it had stored stays)."""
+        self._rx = None
+
     def tick(self, mav: Any, now: float) -> None:
         rx = self._rx
         if rx is None or now < rx["deadline"]:

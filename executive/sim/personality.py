@@ -74,7 +74,7 @@ class ArduCopter:
         return name
 
     def drain_battery_to(self, m: VehicleModel, pct: float) -> None:
-        m.used_ah = max(m.used_ah, m.cfg.capacity_ah * (1 - pct / 100.0))
+        m.used_ah = max(m.used_ah, m.used_ah_at_boot + m.cfg.capacity_ah * (1 - pct / 100.0))
 
     def text_chunks(self, text: str) -> list[str]:
         """A STATUSTEXT as sent: ArduPilot truncates to the field's 50 characters."""

@@ -67,7 +67,7 @@ def _battery_status(sim: SimAutopilot, m: VehicleModel, mav: Any) -> Any:
     cell = int(m.voltage / m.cfg.cells * 1000)
     cells = [cell] * m.cfg.cells + [65535] * (10 - m.cfg.cells)
     return mav.battery_status_encode(0, M.MAV_BATTERY_FUNCTION_ALL, M.MAV_BATTERY_TYPE_LIPO, 32767,
-                                     cells, int(m.current_a * 100), int(m.used_ah * 1000), -1, int(m.remaining_pct))
+                                     cells, int(m.current_a * 100), int(m.consumed_mah), -1, int(m.remaining_pct))
 
 
 def _global_position_int(sim: SimAutopilot, m: VehicleModel, mav: Any) -> Any:

@@ -103,6 +103,8 @@ class VehicleModel:
     px4_pct: float = 100.0  # PX4's simulated battery: the remaining charge itself
     rally: list[tuple[float, float]] = field(default_factory=list)  # RTL ends at the nearest of these and home
     _rtl_to: tuple[float, float] | None = None
+    booted_at: float = 0.0  # simulated time of the last boot (a reboot fault's)
+    used_ah_at_boot: float = 0.0  # what the pack had given by then: the battery monitor counts from its boot
 
     def __post_init__(self) -> None:
         self.lat, self.lon = self.cfg.home_lat, self.cfg.home_lon
@@ -118,15 +120,15 @@ class VehicleModel:
     # -- readiness -----------------------------------------------------------
     @property
     def booted(self) -> bool:
-        return self.t >= self.cfg.boot_s
+        return self.t - self.booted_at >= self.cfg.boot_s
 
     @property
     def alt_estimate(self) -> bool:
-        return self.t >= self.cfg.prearm_s
+        return self.t - self.booted_at >= self.cfg.prearm_s
 
     @property
     def position_ok(self) -> bool:
-        return self.t >= self.cfg.gps_delay_s and not self.gps_lost
+        return self.t - self.booted_at >= self.cfg.gps_delay_s and not self.gps_lost
 
     @property
     def gps_fix_type(self) -> int:
@@ -141,7 +143,8 @@ class VehicleModel:
         if not self.booted:
             if self.is_px4:
                 return int(mavlink2.MAV_STATE_UNINIT)
-            return int(mavlink2.MAV_STATE_BOOT if self.t < self.cfg.boot_s / 2 else mavlink2.MAV_STATE_CALIBRATING)
+            return int(mavlink2.MAV_STATE_BOOT if self.t - self.booted_at < self.cfg.boot_s / 2
+                       else mavlink2.MAV_STATE_CALIBRATING)
         return int(mavlink2.MAV_STATE_ACTIVE if self.armed else mavlink2.MAV_STATE_STANDBY)
 
     @property
@@ -152,7 +155,13 @@ class VehicleModel:
         capacity = self.params["BATT_CAPACITY"]
         if capacity <= 0:
             return 0.0
-        return float(min(100.0, max(0.0, 100.0 * (1.0 - self.used_ah * 1000.0 / capacity))))
+        return float(min(100.0, max(0.0, 100.0 * (1.0 - self.consumed_mah / capacity))))
+
+    @property
+    def consumed_mah(self) -> float:
+        """What the battery monitor has counted since its boot (ArduPilot's analog monitor integrates the
+        current from boot: after a reboot a half-used pack reads full)."""
+        return (self.used_ah - self.used_ah_at_boot) * 1000.0
 
     @property
     def voltage(self) -> float:
@@ -298,6 +307,27 @@ class VehicleModel:
             self._step(h)
             dt -= h
 
+    def reboot(self) -> None:
+        """The autopilot restarts, as at power-on: disarmed in its first mode, no home or position until its EKF
+        has one again, the battery monitor counting from zero; the mission and the parameters are in its storage
+        and stay. A vehicle in the air falls where it is, its motors stopped."""
+        if self.flying:
+            self.event("crashed", lat=self.lat, lon=self.lon, alt=round(self.alt, 1))
+        self.event("rebooted", armed=self.armed, mode=self.mode)
+        self.booted_at = self.t
+        self.used_ah_at_boot = self.used_ah
+        self.armed = False
+        self.mode = "LOITER" if self.is_px4 else "STABILIZE"
+        self.alt = self.vz = self.ground_speed = 0.0
+        self.landed_state = mavlink2.MAV_LANDED_STATE_ON_GROUND
+        self.home = None
+        self.mission_running = self.mission_complete = False
+        self.mission_seq = 0
+        self.gps_lost, self.gps_lost_at, self.ekf_failsafe, self.battery_failsafe = False, None, False, 0
+        self._low_volt_since = self._crt_volt_since = None
+        self._armed_idle_since = self._landed_at = self._hold_until = None
+        self._target, self._takeoff_alt, self._rtl_phase, self._rtl_to = None, None, "", None
+
     def push_east(self, metres: float) -> None:
         """Moved ``metres`` east at once (a gust, a GPS glitch); the autopilot then flies back on course."""
         self.lon += metres / (111_319.5 * math.cos(math.radians(self.lat)))
@@ -323,7 +353,7 @@ class VehicleModel:
         "Battery Failsafe", RTL.
         """
         p = self.params
-        remaining_mah = p["BATT_CAPACITY"] - self.used_ah * 1000.0
+        remaining_mah = p["BATT_CAPACITY"] - self.consumed_mah
         timer = p["BATT_LOW_TIMER"]
 
         def below(volt_key: str, since_attr: str, mah_key: str) -> bool:
@@ -348,7 +378,7 @@ class VehicleModel:
         self.battery_failsafe = level
         action = int(p["BATT_FS_CRT_ACT" if level == 2 else "BATT_FS_LOW_ACT"])
         self.event("battery_failsafe", level="critical" if level == 2 else "low", voltage=self.voltage,
-                   used_mah=self.used_ah * 1000.0, action=action)
+                   used_mah=self.consumed_mah, action=action)
         if action == 0 or not self.armed:
             return
         if not self.flying:

@@ -66,6 +66,7 @@ class RunResult:
     route: dict[str, Any] | None = None  # RoutePlan.summary() when PlanRoute ran
     ticks: int = 0
     link_outages: int = 0
+    autopilot_reboots: int = 0  # times the autopilot's time since boot went back during the run
     bad_frames: int = 0
     tick_ms: dict[str, float] | None = None  # how long a tick took: median, 99th percentile, max
     signing: dict[str, int] | None = None  # with --signing-key: messages verified, and dropped by kind
@@ -88,7 +89,8 @@ class RunResult:
             "duration_s": round(self.duration_s, 3),
             "upload_s": None if self.upload_s is None else round(self.upload_s, 3),
             "route": self.route, "ticks": self.ticks, "link_outages": self.link_outages,
-            "bad_frames": self.bad_frames, "tick_ms": self.tick_ms, "signing": self.signing,
+            "autopilot_reboots": self.autopilot_reboots, "bad_frames": self.bad_frames, "tick_ms": self.tick_ms,
+            "signing": self.signing,
             "fence": self.fence, "landed_at": self.landed_at, "changes": self.changes,
         }
 
@@ -96,6 +98,8 @@ class RunResult:
         text = f"{self.result}: {self.reason} ({self.pois_reached}/{self.pois_total} PoIs, {self.duration_s:.1f} s)"
         if self.pois_unconfirmed:
             text += f"; PoI {', '.join(map(str, self.pois_unconfirmed))} passed without MISSION_ITEM_REACHED heard"
+        if self.autopilot_reboots:
+            text += f"; the autopilot rebooted {self.autopilot_reboots} time(s) during the run"
         return text
 
 

@@ -160,3 +160,28 @@ def test_no_fallback_when_streams_flow(make_sim, connect):
     time.sleep(2.5)
     kinds = {r["type"] for r in read_trace(sim.trace_path) if r.get("dir") == "in"}
     assert "REQUEST_DATA_STREAM" not in kinds and "COMMAND_LONG" in kinds
+
+
+def test_a_stream_that_stopped_is_asked_for_again_and_only_that_one():
+    """An autopilot that rebooted without the link dropping (or another GCS changing its rates) stops streaming
+    what was asked for; its heartbeat goes on. Each stream silent for 5 s, or five of its periods, is asked again."""
+    from executive.mavlink.streams import StreamRequests
+
+    class Link:
+        mav = mavlink2.MAVLink(None, srcSystem=1, srcComponent=191)
+        target_system, target_component, mav_autopilot = 1, 1, mavlink2.MAV_AUTOPILOT_ARDUPILOTMEGA
+        sent: list = []
+
+        def send(self, msg):
+            self.sent.append(msg)
+
+    link, streams = Link(), StreamRequests()
+    for mid in STREAMS_HZ:
+        streams.seen(mid, 0.0)
+    streams.request(link, 1.0)
+    assert link.sent == []
+    streams.seen(mavlink2.MAVLINK_MSG_ID_SYS_STATUS, 6.0)  # this one still flows
+    streams.request(link, 7.0)
+    asked = {int(m.param1) for m in link.sent if m.command == mavlink2.MAV_CMD_SET_MESSAGE_INTERVAL}
+    slow = {mid for mid, hz in STREAMS_HZ.items() if 5 / hz > 7.0}  # HOME_POSITION at 0.5 Hz: 10 s
+    assert asked == set(STREAMS_HZ) - {mavlink2.MAVLINK_MSG_ID_SYS_STATUS} - slow and slow

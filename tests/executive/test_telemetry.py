@@ -99,3 +99,27 @@ def test_mission_current_of_uint16_max_is_no_item():
     store.update(ENCODER.mission_current_encode(2, 8, 3, 1))
     store.update(ENCODER.mission_current_encode(65535, 8, 3, 1))
     assert store.snapshot().mission_current_seq == 2
+
+
+def _position(boot_ms, lat=-30.07, lon=-51.12):
+    msg = ENCODER.global_position_int_encode(boot_ms, round(lat * 1e7), round(lon * 1e7), 80000, 30000, 0, 0, 0, 0)
+    msg.pack(ENCODER)
+    return msg
+
+
+def test_time_since_boot_going_back_is_a_reboot_and_what_the_autopilot_forgot_is_forgotten():
+    store = TelemetryStore()
+    home = ENCODER.home_position_encode(round(-30.07 * 1e7), round(-51.12 * 1e7), 70000, 0, 0, 0, [1, 0, 0, 0],
+                                        0, 0, 0)
+    home.pack(ENCODER)
+    for msg in (_heartbeat(), home, _position(120_000), _position(120_100), _position(119_000)):
+        store.update(msg)
+    assert store.snapshot().autopilot_reboots == 0 and not store.take_reboot()  # 1 s back: jitter, no reboot
+    store.update(_position(3_400, lat=-30.071))  # back to 3.4 s: a fresh autopilot
+    after = store.snapshot()
+    assert after.autopilot_reboots == 1 and store.take_reboot() and not store.take_reboot()
+    assert after.home_lat_deg is None and after.landed_state is None  # to be heard again from it
+    assert after.lat_deg == -30.071  # its position is as good as ever
+    store.update(_position(0xFFFFFFFF - 1000))
+    store.update(_position(500))  # uint32 milliseconds wrapping after 49.7 days: no reboot
+    assert store.snapshot().autopilot_reboots == 1

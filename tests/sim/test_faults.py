@@ -76,6 +76,34 @@ def test_battery_drop(make_sim, gcs_for):
     assert any(r.get("event") == "fault" and r["kind"] == "battery" for r in read_trace(sim.trace_path))
 
 
+def test_reboot(make_sim, gcs_for):
+    sim = make_sim(faults=["reboot:1.0@20"], speedup=10, gps_delay_s=5.0)
+    g = gcs_for(sim)
+    g.request_streams()
+    items = [(16, 0, 0, 0, 0, 0), (22, 6, 0, 0, 0, 10), (16, 6, 0, -30.07, -51.12, 10)]
+    assert g.upload(items) == M.MAV_MISSION_ACCEPTED
+    while g.set_mode("GUIDED") != M.MAV_RESULT_ACCEPTED:
+        time.sleep(0.05)
+    assert g.command(M.MAV_CMD_COMPONENT_ARM_DISARM, 1) == M.MAV_RESULT_ACCEPTED
+    assert g.command(M.MAV_CMD_NAV_TAKEOFF, 0, 0, 0, 0, 0, 0, 10) == M.MAV_RESULT_ACCEPTED
+    before = g.wait("GLOBAL_POSITION_INT", 3, lambda m: m.relative_alt > 5000)
+    heard = time.monotonic()
+    assert before is not None
+    # At 20 s of its time it restarts: a second of silence, then a fresh autopilot.
+    assert g.wait("HEARTBEAT", 5, lambda m: not m.base_mode & M.MAV_MODE_FLAG_SAFETY_ARMED) is not None
+    events = [r for r in read_trace(sim.trace_path) if r.get("event") in ("crashed", "rebooted")]
+    assert [e["event"] for e in events] == ["crashed", "rebooted"] and events[1]["armed"]
+    assert g.wait("SYS_STATUS", 2) is None  # what was asked for is forgotten
+    g.request_streams()
+    after = g.wait("GLOBAL_POSITION_INT", 3)
+    # Its time since boot went back: by the two wall seconds it had run (20 s at speed-up 10), less its silence.
+    unbroken_ms = before.time_boot_ms + (time.monotonic() - heard) * 1000
+    assert after.time_boot_ms < unbroken_ms - 500, (after.time_boot_ms, unbroken_ms)
+    assert after.relative_alt == 0  # it fell where it was
+    assert g.wait("BATTERY_STATUS", 3).current_consumed < 10  # its monitor counts from its boot
+    assert len(g.download()) == 3  # the mission is in its storage
+
+
 def test_gps_lost(make_sim, gcs_for):
     sim = make_sim(faults=["gps:lost@2"], speedup=10)
     g = gcs_for(sim)
