@@ -10,6 +10,7 @@ from behaviours.end_mission import EndMission
 from behaviours.geofence import GeofenceBreach
 from behaviours.land_now import LandNow
 from behaviours.link_lost import LinkLost
+from behaviours.link_resync import LinkResync
 from behaviours.monitor_mission import MonitorMission
 from behaviours.pilot_override import PilotOverride
 from behaviours.plan_route import PlanRoute
@@ -26,7 +27,7 @@ LEAVES = (
     WaitStandby, ReadPOIs, PlanRoute, BuildMission, UploadMission, UploadFence, EnableFence, Arm, StartMission,
     MonitorMission, ChangeMission,
     EndMission, WaitLanded, Disarm, BatteryCritical, BatteryLow, GeofenceBreach, PilotOverride, LinkLost,
-    ReturnToLaunch, LandNow,
+    LinkResync, ReturnToLaunch, LandNow,
 )
 
 

@@ -1,6 +1,7 @@
 description: >
   Emergency branches, highest priority first. Each fires at most once and
-  then holds the tree until the vehicle is on the ground and disarmed. Each
+  then holds the tree until the vehicle is on the ground and disarmed. After
+  them, LinkResync holds the mission for a moment after a link outage. Each
   guard is named for its branch, which its condition declares. Parameters
   say no type or default: they take those of the ports they feed.
 parameters:
@@ -47,3 +48,6 @@ root:
           condition:
             GeofenceBreach: {max_distance_m: $max_distance_m, max_altitude_m: $max_altitude_m}
           child: ReturnToLaunch
+      # Last: after a link outage the branches above act at once on what came back; this holds the mission
+      # until its telemetry is in step again.
+      - LinkResync

@@ -95,13 +95,14 @@ def _answer_everything(board):
     board.vehicle.mode_state()
 
 
-def test_link_loss_holds_the_mission_and_never_repeats_preflight(board, survey, tmp_path):
+def _through_preflight(board, survey):
+    """The survey ticked until MonitorMission runs, every request answered at once; the time then."""
     from executive.mission.pois import PoiSource
     from executive.mission.types import Poi
     from executive.tree.blackboard import MissionContext
     board.put("mission", MissionContext("m", PoiSource(inline=(Poi(-30.0724, -51.1194),))))
     t = 0.0
-    for _ in range(2000):  # through pre-flight: every request answered at once
+    for _ in range(2000):
         t += 0.1
         board.update(time=t)
         _tick(survey)
@@ -110,6 +111,26 @@ def test_link_loss_holds_the_mission_and_never_repeats_preflight(board, survey, 
             break
         if "PlanRoute" in _running_leaves(survey):
             time.sleep(0.01)  # its worker process plans in wall time
+    return t
+
+
+def test_back_from_an_outage_below_critical_lands_at_once_before_any_resync(board, survey):
+    # Campaign seed 12, flight 193: the charge fell below critical during a 7 s outage; LinkLost's resync used to
+    # hold every emergency 1.25 s more, waiting for a second heartbeat and MISSION_CURRENT.
+    t = _through_preflight(board, survey)
+    board.set(flying(mode="AUTO", mission_current_seq=2, mission_current_time=t, time=t))
+    _tick(survey)
+    board.set(flying(mode="AUTO", link_ok=False, time=t + 1))
+    _tick(survey)
+    sent = len(board.vehicle.sent)
+    board.set(flying(mode="AUTO", heartbeats=50, battery_remaining_pct=4.0, time=t + 8, link_outages=1))
+    _tick(survey)  # the first tick back
+    assert "LandNow" in _running_leaves(survey)
+    assert board.vehicle.sent[sent:] == [("set_mode", "LAND")], board.vehicle.sent[sent:]
+
+
+def test_link_loss_holds_the_mission_and_never_repeats_preflight(board, survey, tmp_path):
+    t = _through_preflight(board, survey)
     # The mission up and read back, the (empty) fence and rally points read and found right, then flying.
     assert [s[0] for s in board.vehicle.sent] == ["upload", "download", "download", "download", "set_mode", "arm",
                                                   "set_mode", "start_mission"]
@@ -121,10 +142,11 @@ def test_link_loss_holds_the_mission_and_never_repeats_preflight(board, survey, 
     _tick(survey)
     assert _running_leaves(survey) == ["LinkLost"]
     board.set(flying(mode="AUTO", heartbeats=50, mission_current_seq=2, mission_current_time=t + 8,
-                     time=t + 8))
-    _tick(survey)  # back: asks for MISSION_CURRENT
+                     time=t + 8, link_outages=1))
+    _tick(survey)  # back: the emergencies find nothing; LinkResync asks for MISSION_CURRENT and holds the mission
+    assert _running_leaves(survey) == ["LinkResync"]
     board.set(flying(mode="AUTO", heartbeats=51, mission_current_seq=2, mission_current_time=t + 8.2,
-                     time=t + 8.3))
+                     time=t + 8.3, link_outages=1))
     _tick(survey)
     assert _running_leaves(survey) == ["MonitorMission", "ChangeMission"]
     new = board.vehicle.sent[len(sent):]
