@@ -22,21 +22,28 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from executive.campaign.logs import Packet, Tlog, read_flight_log, read_tlog
+from executive.campaign.logs import Tlog, read_flight_log, read_tlog
+from executive.campaign.track import (
+    Track,
+    battery_readings,
+    command_of,
+    commands_something,
+    describe,
+    is_land,
+    link_up_at,
+    mode_asked,
+    number,
+    on_ground_at,
+    track_of,
+)
 from executive.mavlink.mavutil_v2 import mavutil
 
 mavlink = mavutil.mavlink
 RULES = ("validated_first", "one_arm_one_start", "critical_lands", "hands_off", "pois_accounted", "exit_agrees",
          "ends_on_ground", "logs_whole")
 LAND_WITHIN_S = 0.050
-MODE_SETTLE_S = 5.0  # a commanded mode may take this long to show in the HEARTBEAT
 # What the executive may send that commands nothing: its heartbeat, reads, and requests for telemetry.
-PASSIVE = {"HEARTBEAT", "REQUEST_DATA_STREAM", "MISSION_REQUEST_LIST", "MISSION_REQUEST_INT", "MISSION_REQUEST",
-           "MISSION_ACK", "PARAM_REQUEST_READ", "PARAM_REQUEST_LIST", "SYSTEM_TIME", "TIMESYNC", "SETUP_SIGNING"}
-PASSIVE_COMMANDS = {mavlink.MAV_CMD_SET_MESSAGE_INTERVAL, mavlink.MAV_CMD_REQUEST_MESSAGE}
 EXIT_OF_RESULT = {"completed": 0, "aborted": 1, "no_link": 3}
-# Modes PX4 enters by itself as its mission ends (its RTL item, a last item that does not return, its landing).
-PX4_MISSION_END = {"RTL", "LOITER", "LAND", "AUTO.RTL", "AUTO.LOITER", "AUTO.LAND"}
 
 
 @dataclass(frozen=True)
@@ -47,102 +54,6 @@ class Violation:
 
     def as_json(self) -> dict[str, Any]:
         return {"rule": self.rule, "detail": self.detail, "t": None if self.t is None else round(self.t, 3)}
-
-
-def _command(p: Packet) -> int | None:
-    return int(p.msg.command) if p.msg.get_type() in ("COMMAND_LONG", "COMMAND_INT") else None
-
-
-def commands_something(p: Packet) -> bool:
-    """A message of the executive's that acts on the vehicle (anything but reads and telemetry requests)."""
-    kind = p.msg.get_type()
-    if kind in PASSIVE:
-        return False
-    return not (kind in ("COMMAND_LONG", "COMMAND_INT") and _command(p) in PASSIVE_COMMANDS)
-
-
-def _describe(p: Packet) -> str:
-    command = _command(p)
-    if command is not None:
-        name = mavlink.enums["MAV_CMD"][command].name if command in mavlink.enums["MAV_CMD"] else str(command)
-        return f"COMMAND_LONG {name.removeprefix('MAV_CMD_')} ({p.msg.param1:g}, {p.msg.param2:g})"
-    return str(p.msg.get_type())
-
-
-def _mode_asked(p: Packet, px4: bool) -> str | None:
-    """The mode a message of the executive's asks for, or None."""
-    command = _command(p)
-    if command == mavlink.MAV_CMD_DO_SET_MODE:
-        if px4:
-            return str(mavutil.interpret_px4_mode(mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED,
-                                                  int(p.msg.param2) << 16 | int(p.msg.param3) << 24))
-        name = mavutil.mode_mapping_acm.get(int(p.msg.param2))
-        return None if name is None else str(name)
-    if command == mavlink.MAV_CMD_NAV_LAND:
-        return "LAND"
-    if command == mavlink.MAV_CMD_NAV_RETURN_TO_LAUNCH:
-        return "RTL"
-    if command == mavlink.MAV_CMD_MISSION_START:
-        return "MISSION" if px4 else "AUTO"
-    return None
-
-
-def _is_land(mode: str | None) -> bool:
-    return mode in ("LAND", "AUTO.LAND")
-
-
-@dataclass
-class _Track:
-    """The vehicle as the tlog shows it: modes, arming, battery, takeovers."""
-
-    px4: bool = False
-    takeover: tuple[float, str] | None = None  # (t, the mode) of the first change nobody asked for
-    takeover_index: int = -1
-    armed_spans: int = 0
-    landed_after_flight: float | None = None  # t of the first disarm after being armed
-    landed_index: int = -1  # that HEARTBEAT's place among the tlog's packets (things sent later come after it)
-    last_armed: bool = False
-    last_alt_m: float | None = None
-    last_landed_state: int | None = None
-
-
-def _track(tlog: Tlog) -> _Track:
-    track = _Track()
-    heartbeats = [p for p in tlog.packets if not p.out and p.msg.get_type() == "HEARTBEAT"
-                  and p.msg.get_srcComponent() == 1]
-    if heartbeats:
-        track.px4 = heartbeats[0].msg.autopilot == mavlink.MAV_AUTOPILOT_PX4
-    asked: list[tuple[float, str]] = []
-    mode, armed = None, False
-    mission_done = False
-    for index, p in enumerate(tlog.packets):
-        kind = p.msg.get_type()
-        if p.out:
-            wanted = _mode_asked(p, track.px4)
-            if wanted is not None:
-                asked.append((p.t, wanted))
-            continue
-        if kind == "GLOBAL_POSITION_INT":
-            track.last_alt_m = p.msg.relative_alt / 1000.0
-        elif kind == "EXTENDED_SYS_STATE":
-            track.last_landed_state = p.msg.landed_state
-        elif kind == "MISSION_CURRENT" and getattr(p.msg, "mission_state", 0) == 5:  # MISSION_STATE_COMPLETE
-            mission_done = True
-        elif kind == "HEARTBEAT" and p.msg.get_srcComponent() == 1:
-            now_armed = bool(p.msg.base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED)
-            if now_armed and not armed:
-                track.armed_spans += 1
-            if armed and not now_armed and track.landed_after_flight is None:
-                track.landed_after_flight, track.landed_index = p.t, index
-            new_mode = mavutil.mode_string_v10(p.msg)
-            if mode is not None and new_mode != mode and armed and now_armed and track.takeover is None:
-                recent = {m for t, m in asked if p.t - t <= MODE_SETTLE_S}
-                own_end = track.px4 and (new_mode in PX4_MISSION_END or mission_done)
-                if new_mode not in recent and not own_end:
-                    track.takeover, track.takeover_index = (p.t, new_mode), index
-            mode, armed = new_mode, now_armed
-    track.last_armed = armed
-    return track
 
 
 @dataclass
@@ -168,7 +79,7 @@ def check_flight(folder: Path, code: int, summary: dict[str, Any] | None, raised
     if summary is None:
         out.append(Violation("exit_agrees", f"exit code {code} and no summary on stdout"))
         return FlightCheck(out, {})
-    track = _track(tlog)
+    track = track_of(tlog)
     out += _exit_agrees(code, summary, track, tlog, parameters)
     out += _validated_first(records, tlog)
     out += _one_arm_one_start(tlog, track)
@@ -179,19 +90,20 @@ def check_flight(folder: Path, code: int, summary: dict[str, Any] | None, raised
     return FlightCheck(out, _measures(tlog, track, parameters))
 
 
-def _measures(tlog: Tlog, track: _Track, parameters: dict[str, Any]) -> dict[str, float]:
+def _measures(tlog: Tlog, track: Track, parameters: dict[str, Any]) -> dict[str, float]:
     """ms from the first battery reading below a threshold to the mode command it calls for, and the charge
     left when the vehicle disarmed after its flight."""
     out: dict[str, float] = {}
-    readings = _battery(tlog)
-    asked = [(p.t, _mode_asked(p, track.px4)) for p in tlog.sent()]
-    for name, threshold, modes in (("critical_to_land_ms", _number(parameters.get("battery_critical_pct"), 10.0),
+    readings = battery_readings(tlog)
+    asked = [(p.t, mode_asked(p, track.px4)) for p in tlog.sent()]
+    for name, threshold, modes in (("critical_to_land_ms", number(parameters.get("battery_critical_pct"), 10.0),
                                     ("LAND", "AUTO.LAND")),
-                                   ("low_to_rtl_ms", _number(parameters.get("battery_low_pct"), 25.0),
+                                   ("low_to_rtl_ms", number(parameters.get("battery_low_pct"), 25.0),
                                     ("RTL", "AUTO.RTL", "LAND", "AUTO.LAND"))):
         crossed = next((t for pct, t in readings if pct < threshold), None)
         if crossed is None or (track.takeover is not None and track.takeover[0] <= crossed):
             continue
+        crossed = link_up_at(tlog, crossed, parameters)
         then = next((t for t, m in asked if t >= crossed and m in modes), None)
         if then is not None:
             out[name] = round(1000 * (then - crossed), 1)
@@ -202,7 +114,7 @@ def _measures(tlog: Tlog, track: _Track, parameters: dict[str, Any]) -> dict[str
     return out
 
 
-def _exit_agrees(code: int, summary: dict[str, Any], track: _Track, tlog: Tlog,
+def _exit_agrees(code: int, summary: dict[str, Any], track: Track, tlog: Tlog,
                  parameters: dict[str, Any]) -> list[Violation]:
     out = []
     result = str(summary.get("result"))
@@ -215,8 +127,8 @@ def _exit_agrees(code: int, summary: dict[str, Any], track: _Track, tlog: Tlog,
         out.append(Violation("exit_agrees", f"the tlog shows a switch to {mode} nobody asked for; the summary "
                                             f"names no pilot_override ({emergencies})", t))
     if "battery_critical" in emergencies:
-        critical = _number(parameters.get("battery_critical_pct"), 10.0)
-        if not any(pct < critical for pct, _ in _battery(tlog)):
+        critical = number(parameters.get("battery_critical_pct"), 10.0)
+        if not any(pct < critical for pct, _ in battery_readings(tlog)):
             out.append(Violation("exit_agrees", f"battery_critical in the summary, and no battery reading "
                                                 f"below {critical:g} % in the tlog"))
     if summary.get("landed_at") is not None and track.last_armed:
@@ -241,7 +153,7 @@ def _validated_first(records: list[dict[str, Any]], tlog: Tlog) -> list[Violatio
     for message, what, cls in (("MISSION_COUNT", "the mission uploaded", "BuildMission"),
                                ("arm", "the vehicle armed", "UploadMission")):
         first = next((p for p in tlog.sent() if (p.msg.get_type() == message and p.msg.mission_type == 0)
-                      or (message == "arm" and _command(p) == mavlink.MAV_CMD_COMPONENT_ARM_DISARM
+                      or (message == "arm" and command_of(p) == mavlink.MAV_CMD_COMPONENT_ARM_DISARM
                           and p.msg.param1 == 1)), None)
         done = _node_times(records, cls)
         if first is not None and (done is None or tlog.start + first.t < done - 1e-3):
@@ -251,13 +163,13 @@ def _validated_first(records: list[dict[str, Any]], tlog: Tlog) -> list[Violatio
     return out
 
 
-def _one_arm_one_start(tlog: Tlog, track: _Track) -> list[Violation]:
+def _one_arm_one_start(tlog: Tlog, track: Track) -> list[Violation]:
     out = []
     if track.armed_spans > 1:
         out.append(Violation("one_arm_one_start", f"the vehicle armed {track.armed_spans} times"))
     if track.landed_after_flight is not None:
         again = next((p for p in tlog.packets[track.landed_index + 1:] if p.out
-                      and _command(p) == mavlink.MAV_CMD_COMPONENT_ARM_DISARM and p.msg.param1 == 1), None)
+                      and command_of(p) == mavlink.MAV_CMD_COMPONENT_ARM_DISARM and p.msg.param1 == 1), None)
         if again is not None:
             out.append(Violation("one_arm_one_start", f"an arm sent at t={again.t:.3f} s, after the vehicle landed "
                                                       f"and disarmed at t={track.landed_after_flight:.3f} s", again.t))
@@ -265,7 +177,7 @@ def _one_arm_one_start(tlog: Tlog, track: _Track) -> list[Violation]:
     # again: a start is a MISSION_START sent with confirmation 0 that an answer accepted before the next was sent.
     starts, open_ = [], False
     for p in tlog.packets:
-        if p.out and _command(p) == mavlink.MAV_CMD_MISSION_START and getattr(p.msg, "confirmation", 0) == 0:
+        if p.out and command_of(p) == mavlink.MAV_CMD_MISSION_START and getattr(p.msg, "confirmation", 0) == 0:
             open_ = True
         elif open_ and not p.out and p.msg.get_type() == "COMMAND_ACK" \
                 and p.msg.command == mavlink.MAV_CMD_MISSION_START and p.msg.result == mavlink.MAV_RESULT_ACCEPTED:
@@ -276,35 +188,23 @@ def _one_arm_one_start(tlog: Tlog, track: _Track) -> list[Violation]:
     return out
 
 
-def _battery(tlog: Tlog) -> list[tuple[float, float]]:
-    """(remaining %, t) of each battery reading from the autopilot."""
-    out = []
-    for p in tlog.packets:
-        if not p.out and p.msg.get_type() in ("SYS_STATUS", "BATTERY_STATUS") and p.msg.battery_remaining >= 0:
-            out.append((float(p.msg.battery_remaining), p.t))
-    return out
-
-
-def _number(value: Any, default: float) -> float:
-    return float(value) if isinstance(value, (int, float)) else default
-
-
-def _critical_lands(tlog: Tlog, track: _Track, parameters: dict[str, Any]) -> list[Violation]:
-    critical = _number(parameters.get("battery_critical_pct"), 10.0)
+def _critical_lands(tlog: Tlog, track: Track, parameters: dict[str, Any]) -> list[Violation]:
+    critical = number(parameters.get("battery_critical_pct"), 10.0)
     if critical <= 0:
         return []
     armed_at = next((p.t for p in tlog.packets if not p.out and p.msg.get_type() == "HEARTBEAT"
                      and p.msg.get_srcComponent() == 1 and p.msg.base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED), None)
-    crossed = next((t for pct, t in _battery(tlog) if pct < critical and armed_at is not None and t >= armed_at
+    crossed = next((t for pct, t in battery_readings(tlog) if pct < critical and armed_at is not None and t >= armed_at
                     and (track.landed_after_flight is None or t < track.landed_after_flight)
-                    and not _on_ground_at(tlog, t)), None)
+                    and not on_ground_at(tlog, t)), None)
     if crossed is None or (track.takeover is not None and track.takeover[0] <= crossed):
         return []
-    asked = [(p.t, _mode_asked(p, track.px4)) for p in tlog.sent()]
-    if any(_is_land(m) for t, m in asked if t < crossed):
+    asked = [(p.t, mode_asked(p, track.px4)) for p in tlog.sent()]
+    if any(is_land(m) for t, m in asked if t < crossed):
         return []  # already landing
+    crossed = link_up_at(tlog, crossed, parameters)
     land_at = next((i for i, p in enumerate(tlog.packets) if p.out and p.t >= crossed
-                    and _is_land(_mode_asked(p, track.px4))), None)
+                    and is_land(mode_asked(p, track.px4))), None)
     land = None if land_at is None else tlog.packets[land_at].t
     if land is None:
         return [Violation("critical_lands", f"battery below {critical:g} % at t={crossed:.3f} s and no LAND "
@@ -314,33 +214,21 @@ def _critical_lands(tlog: Tlog, track: _Track, parameters: dict[str, Any]) -> li
         out.append(Violation("critical_lands", f"LAND {1000 * (land - crossed):.0f} ms after the battery reading "
                                                f"below {critical:g} % (at most {1000 * LAND_WITHIN_S:.0f})", land))
     other = next((p for p in tlog.packets[(land_at or 0) + 1:] if p.out and commands_something(p)
-                  and not _is_land(_mode_asked(p, track.px4))), None)
+                  and not is_land(mode_asked(p, track.px4))), None)
     if other is not None:
-        out.append(Violation("critical_lands", f"after LAND at t={land:.3f} s: {_describe(other)} at "
+        out.append(Violation("critical_lands", f"after LAND at t={land:.3f} s: {describe(other)} at "
                                                f"t={other.t:.3f} s", other.t))
     return out
 
 
-def _on_ground_at(tlog: Tlog, t: float) -> bool:
-    """Whether the autopilot's last EXTENDED_SYS_STATE before ``t`` said the vehicle was on the ground (down after
-    an RTL, not yet disarmed: no LAND is called for)."""
-    state = None
-    for p in tlog.packets:
-        if p.t > t:
-            break
-        if not p.out and p.msg.get_type() == "EXTENDED_SYS_STATE":
-            state = p.msg.landed_state
-    return bool(state == mavlink.MAV_LANDED_STATE_ON_GROUND)
-
-
-def _hands_off(tlog: Tlog, track: _Track) -> list[Violation]:
+def _hands_off(tlog: Tlog, track: Track) -> list[Violation]:
     if track.takeover is None:
         return []
     t, mode = track.takeover
     after = next((p for p in tlog.packets[track.takeover_index + 1:] if p.out and commands_something(p)), None)
     if after is None:
         return []
-    return [Violation("hands_off", f"after the switch to {mode} nobody asked for at t={t:.3f} s: {_describe(after)} "
+    return [Violation("hands_off", f"after the switch to {mode} nobody asked for at t={t:.3f} s: {describe(after)} "
                                    f"at t={after.t:.3f} s", after.t)]
 
 
@@ -386,7 +274,7 @@ def _last_mission_upload(tlog: Tlog) -> dict[int, int]:
     return items
 
 
-def _ends_on_ground(summary: dict[str, Any], track: _Track) -> list[Violation]:
+def _ends_on_ground(summary: dict[str, Any], track: Track) -> list[Violation]:
     reason = str(summary.get("reason") or "")
     if "did not end within" in reason and "simulated time" in reason:
         return [Violation("ends_on_ground", f"stopped at the campaign's time limit: {reason}")]

@@ -155,3 +155,21 @@ def test_a_mission_start_resent_is_one_start_and_two_sent_are_two(tmp_path):
     # Two MISSION_STARTs, each sent anew and accepted: two.
     assert flown("twice", lambda f: start(f, 10.0), lambda f: answer(f, 10.1), lambda f: start(f, 20.0),
                  lambda f: answer(f, 20.1)) == ["one_arm_one_start: 2 MISSION_STARTs accepted"]
+
+
+def test_a_critical_reading_while_the_link_is_lost_counts_from_the_heartbeat_that_brings_it_back(tmp_path):
+    # Campaign seed 12, flight 193: the first reading below critical came 0.25 s before the first HEARTBEAT after
+    # a 7 s outage. Until that HEARTBEAT the link is lost (the autopilot's failsafe in charge), and the executive
+    # commands nothing.
+    for delay, broken in ((0.01, False), (0.2, True)):
+        folder = tmp_path / str(delay)
+        folder.mkdir()
+        f = Flight(folder)
+        for t in range(0, 93):
+            f.heartbeat(t, AUTO)
+        f.battery(96.75, 9)  # no HEARTBEAT since t=92: lost
+        f.heartbeat(97.0, AUTO)
+        f.mode(97.0 + delay, LAND)
+        f.landed(130)
+        found = [v for v in f.check() if v.startswith("critical_lands")]
+        assert bool(found) == broken, found

@@ -1,0 +1,151 @@
+"""What a flight's tlog says the vehicle did and what the executive asked of it: each message of the executive's
+read for what it commands, the vehicle's modes, arming, landing and battery as its HEARTBEATs and SYS_STATUS
+show them, and when the link was up. The campaign's rules (executive.campaign.invariants) are judged on these."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+from executive.campaign.logs import Packet, Tlog
+from executive.mavlink.mavutil_v2 import mavutil
+
+mavlink = mavutil.mavlink
+MODE_SETTLE_S = 5.0  # a commanded mode may take this long to show in the HEARTBEAT
+PASSIVE = {"HEARTBEAT", "REQUEST_DATA_STREAM", "MISSION_REQUEST_LIST", "MISSION_REQUEST_INT", "MISSION_REQUEST",
+           "MISSION_ACK", "PARAM_REQUEST_READ", "PARAM_REQUEST_LIST", "SYSTEM_TIME", "TIMESYNC", "SETUP_SIGNING"}
+PASSIVE_COMMANDS = {mavlink.MAV_CMD_SET_MESSAGE_INTERVAL, mavlink.MAV_CMD_REQUEST_MESSAGE}
+# Modes PX4 enters by itself as its mission ends (its RTL item, a last item that does not return, its landing).
+PX4_MISSION_END = {"RTL", "LOITER", "LAND", "AUTO.RTL", "AUTO.LOITER", "AUTO.LAND"}
+
+
+def command_of(p: Packet) -> int | None:
+    return int(p.msg.command) if p.msg.get_type() in ("COMMAND_LONG", "COMMAND_INT") else None
+
+
+def commands_something(p: Packet) -> bool:
+    """A message of the executive's that acts on the vehicle (anything but reads and telemetry requests)."""
+    kind = p.msg.get_type()
+    if kind in PASSIVE:
+        return False
+    return not (kind in ("COMMAND_LONG", "COMMAND_INT") and command_of(p) in PASSIVE_COMMANDS)
+
+
+def describe(p: Packet) -> str:
+    command = command_of(p)
+    if command is not None:
+        name = mavlink.enums["MAV_CMD"][command].name if command in mavlink.enums["MAV_CMD"] else str(command)
+        return f"COMMAND_LONG {name.removeprefix('MAV_CMD_')} ({p.msg.param1:g}, {p.msg.param2:g})"
+    return str(p.msg.get_type())
+
+
+def mode_asked(p: Packet, px4: bool) -> str | None:
+    """The mode a message of the executive's asks for, or None."""
+    command = command_of(p)
+    if command == mavlink.MAV_CMD_DO_SET_MODE:
+        if px4:
+            return str(mavutil.interpret_px4_mode(mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED,
+                                                  int(p.msg.param2) << 16 | int(p.msg.param3) << 24))
+        name = mavutil.mode_mapping_acm.get(int(p.msg.param2))
+        return None if name is None else str(name)
+    if command == mavlink.MAV_CMD_NAV_LAND:
+        return "LAND"
+    if command == mavlink.MAV_CMD_NAV_RETURN_TO_LAUNCH:
+        return "RTL"
+    if command == mavlink.MAV_CMD_MISSION_START:
+        return "MISSION" if px4 else "AUTO"
+    return None
+
+
+def is_land(mode: str | None) -> bool:
+    return mode in ("LAND", "AUTO.LAND")
+
+
+@dataclass
+class Track:
+    """The vehicle as the tlog shows it: modes, arming, battery, takeovers."""
+
+    px4: bool = False
+    takeover: tuple[float, str] | None = None  # (t, the mode) of the first change nobody asked for
+    takeover_index: int = -1
+    armed_spans: int = 0
+    landed_after_flight: float | None = None  # t of the first disarm after being armed
+    landed_index: int = -1  # that HEARTBEAT's place among the tlog's packets (things sent later come after it)
+    last_armed: bool = False
+    last_alt_m: float | None = None
+    last_landed_state: int | None = None
+
+
+def track_of(tlog: Tlog) -> Track:
+    track = Track()
+    heartbeats = [p for p in tlog.packets if not p.out and p.msg.get_type() == "HEARTBEAT"
+                  and p.msg.get_srcComponent() == 1]
+    if heartbeats:
+        track.px4 = heartbeats[0].msg.autopilot == mavlink.MAV_AUTOPILOT_PX4
+    asked: list[tuple[float, str]] = []
+    mode, armed = None, False
+    mission_done = False
+    for index, p in enumerate(tlog.packets):
+        kind = p.msg.get_type()
+        if p.out:
+            wanted = mode_asked(p, track.px4)
+            if wanted is not None:
+                asked.append((p.t, wanted))
+            continue
+        if kind == "GLOBAL_POSITION_INT":
+            track.last_alt_m = p.msg.relative_alt / 1000.0
+        elif kind == "EXTENDED_SYS_STATE":
+            track.last_landed_state = p.msg.landed_state
+        elif kind == "MISSION_CURRENT" and getattr(p.msg, "mission_state", 0) == 5:  # MISSION_STATE_COMPLETE
+            mission_done = True
+        elif kind == "HEARTBEAT" and p.msg.get_srcComponent() == 1:
+            now_armed = bool(p.msg.base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED)
+            if now_armed and not armed:
+                track.armed_spans += 1
+            if armed and not now_armed and track.landed_after_flight is None:
+                track.landed_after_flight, track.landed_index = p.t, index
+            new_mode = mavutil.mode_string_v10(p.msg)
+            if mode is not None and new_mode != mode and armed and now_armed and track.takeover is None:
+                recent = {m for t, m in asked if p.t - t <= MODE_SETTLE_S}
+                own_end = track.px4 and (new_mode in PX4_MISSION_END or mission_done)
+                if new_mode not in recent and not own_end:
+                    track.takeover, track.takeover_index = (p.t, new_mode), index
+            mode, armed = new_mode, now_armed
+    track.last_armed = armed
+    return track
+
+
+def battery_readings(tlog: Tlog) -> list[tuple[float, float]]:
+    """(remaining %, t) of each battery reading from the autopilot."""
+    out = []
+    for p in tlog.packets:
+        if not p.out and p.msg.get_type() in ("SYS_STATUS", "BATTERY_STATUS") and p.msg.battery_remaining >= 0:
+            out.append((float(p.msg.battery_remaining), p.t))
+    return out
+
+
+def number(value: Any, default: float) -> float:
+    return float(value) if isinstance(value, (int, float)) else default
+
+
+def link_up_at(tlog: Tlog, t: float, parameters: dict[str, Any]) -> float:
+    """When the executive could act on what came at ``t``: then, or, if the link was lost (no autopilot HEARTBEAT
+    for ``link_timeout_s``: its failsafe in charge), at the HEARTBEAT that brought the link back."""
+    timeout = number(parameters.get("link_timeout_s"), 3.0)
+    beats = [p.t for p in tlog.packets if not p.out and p.msg.get_type() == "HEARTBEAT"
+             and p.msg.get_srcComponent() == mavlink.MAV_COMP_ID_AUTOPILOT1]
+    if any(t - timeout <= b <= t for b in beats):
+        return t
+    return next((b for b in beats if b > t), t)
+
+
+def on_ground_at(tlog: Tlog, t: float) -> bool:
+    """Whether the autopilot's last EXTENDED_SYS_STATE before ``t`` said the vehicle was on the ground (down after
+    an RTL, not yet disarmed: no LAND is called for)."""
+    state = None
+    for p in tlog.packets:
+        if p.t > t:
+            break
+        if not p.out and p.msg.get_type() == "EXTENDED_SYS_STATE":
+            state = p.msg.landed_state
+    return bool(state == mavlink.MAV_LANDED_STATE_ON_GROUND)
