@@ -9,6 +9,7 @@ from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from behaviours.base import Leaf, Status
 from executive.schema.ports import Port
+from executive.tree.blackboard import Emergency
 
 log = logging.getLogger("bt_exec.emergency")
 
@@ -27,6 +28,9 @@ class LinkResync(Leaf):
     RUNNING: resynchronising. FAILURE: in step (the mission branch may run). Never SUCCESS.
     """
 
+    # The link-lost branch's second half: its FAILURE is "nothing to hold", as a quiet emergency condition's is
+    # (the log and the timeline show no failure); it never fires.
+    branch = Emergency.LINK_LOST
     acts = True
     ports = (Port("resync_timeout_s", float, 5.0, "longest wait for fresh telemetry after the link returns",
                   minimum=0.0),)

@@ -311,7 +311,7 @@ def test_no_autopilot_is_exit_3(tmp_path, capsys):
     assert set(out) == {"result", "reason", "exit_code", "pois_total", "pois_reached", "pois_unconfirmed",
                         "pois_done", "resumed_from",
                         "emergency", "emergencies", "duration_s", "upload_s", "route", "ticks", "link_outages",
-                        "bad_frames", "tick_ms", "signing", "fence", "landed_at", "changes"}
+                        "autopilot_reboots", "bad_frames", "tick_ms", "signing", "fence", "landed_at", "changes"}
 
 
 def test_a_tcp_port_sending_garbage_is_no_link_with_its_bad_frames_counted_once(tmp_path, capsys):
