@@ -44,9 +44,12 @@ class CampaignMission:
                                                   and "survey" not in pois)
         return cls(path.resolve(), document, dict(document.get("parameters") or {}), random_world)
 
-    def write_for(self, spec: FlightSpec, folder: Path) -> Path:
-        """This flight's copy of the mission in ``folder``: its paths made absolute, its PoIs the world's."""
+    def write_for(self, spec: FlightSpec, folder: Path, parameters: dict[str, Any] | None = None) -> Path:
+        """This flight's copy of the mission in ``folder``: its paths made absolute, its PoIs the world's, and
+        ``parameters`` over its own (the vehicle a target flies)."""
         doc = json.loads(json.dumps(self.document))  # a deep copy of plain YAML data
+        if parameters:
+            doc["parameters"] = {**(doc.get("parameters") or {}), **parameters}
         here = self.path.parent
         doc["tree"] = str((here / doc["tree"]).resolve())
         if isinstance(doc.get("leaves"), list):
@@ -85,6 +88,7 @@ class Target(Protocol):
     """A real autopilot a flight can fly against instead of the simulator (executive.campaign.sitl)."""
 
     name: str
+    parameters: dict[str, Any]  # the mission's parameters for the vehicle it flies (its pack's endurance)
 
     def session(self, spec: FlightSpec, where: Path) -> contextlib.AbstractContextManager[str]: ...
     def run_argv(self, url: str) -> list[str]: ...
@@ -100,7 +104,7 @@ def fly(entry: Callable[[list[str]], int], mission: CampaignMission, spec: Fligh
     folder.mkdir(parents=True, exist_ok=True)
     for old in folder.iterdir():
         shutil.rmtree(old) if old.is_dir() else old.unlink()
-    mission_file = mission.write_for(spec, folder)
+    mission_file = mission.write_for(spec, folder, target.parameters if target is not None else None)
     out, err = io.StringIO(), io.StringIO()
     root = logging.getLogger()
     handlers, level = list(root.handlers), root.level

@@ -23,7 +23,7 @@ import threading
 import time
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Iterator
+from typing import Any, ClassVar, Iterator
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
@@ -261,6 +261,10 @@ class SitlTarget:
     speedup: float = SPEEDUP
     campaign_args: tuple[str, ...] = ()  # the campaign's mission and settings, for the command that flies again
     name = "ardupilot-sitl"
+    # SITL's quad, not the mission's aircraft: flying the survey it used 6.0 mAh a second of its 3300 (BATT_CAPACITY
+    # in copter.parm), 9 minutes on a full pack where the mission's estimate says 15. Left at 15, 8 of 20 flights of
+    # seed 40 with no battery fault drawn ran down to battery_critical on routes PlanRoute had accepted.
+    parameters: ClassVar[dict[str, Any]] = {"endurance_min": 9.0}
 
     def replay(self, spec: FlightSpec) -> str:
         """The command that flies ``spec`` again against SITL: its campaign, that flight only."""

@@ -98,14 +98,17 @@ class MissionPlan:
         return Progress(len(done), len(self.poi_seqs), highest_seq, tuple(unconfirmed), tuple(done))
 
     def confirmed_late(self, progress: "Progress", reached: tuple[int, ...]) -> "Progress":
-        """``progress`` less the unconfirmed PoIs that MISSION_ITEM_REACHED seqs heard since (``reached``, all of
-        them by the end of the run) confirm: PX4 repeats each for 10 s, and on a noisy link the copy that gets
-        through may come after MonitorMission ended at the final item."""
-        if not progress.pois_unconfirmed:
-            return progress
+        """``progress`` held to what MISSION_ITEM_REACHED said by the end of the run (``reached``): the unconfirmed
+        PoIs it confirms are no longer unconfirmed, and a PoI it reached that ``progress`` never counted counts.
+        Its copy that got through may come after MonitorMission ended: PX4 repeats each for 10 s and a noisy link
+        loses the first ones; an emergency may halt MonitorMission as the vehicle reaches a PoI."""
         late = self.progress(reached, progress.current_seq)
         confirmed = set(late.reached) - set(late.pois_unconfirmed)
-        return replace(progress, pois_unconfirmed=tuple(n for n in progress.pois_unconfirmed if n not in confirmed))
+        done = tuple(sorted(set(progress.reached) | confirmed))
+        unconfirmed = tuple(n for n in progress.pois_unconfirmed if n not in confirmed)
+        if done == progress.reached and unconfirmed == progress.pois_unconfirmed:
+            return progress
+        return replace(progress, pois_reached=len(done), pois_unconfirmed=unconfirmed, reached=done)
 
 
 @dataclass(frozen=True)
