@@ -85,6 +85,7 @@ class MissionLimits:
     battery_critical_pct: float = 10.0
     max_distance_m: float = 800.0
     cruise_mps: float = 10.0
+    endurance_min: float = 15.0  # PlanRoute's flight time on a full pack
 
     @classmethod
     def of(cls, parameters: dict[str, Any]) -> "MissionLimits":
@@ -93,7 +94,8 @@ class MissionLimits:
             return float(value) if isinstance(value, (int, float)) and value > 0 else default
         return cls(number("battery_low_pct", cls.battery_low_pct),
                    number("battery_critical_pct", cls.battery_critical_pct),
-                   number("max_distance_m", cls.max_distance_m), number("cruise_speed_mps", cls.cruise_mps))
+                   number("max_distance_m", cls.max_distance_m), number("cruise_speed_mps", cls.cruise_mps),
+                   number("endurance_min", cls.endurance_min))
 
 
 @dataclass(frozen=True)
@@ -158,7 +160,9 @@ def draw(campaign_seed: int, number: int, rates: dict[FaultClass, float], limits
     length_s = 300.0  # the flagship survey's length in simulated seconds, for a mission of its own PoIs
     if random_world:
         home = (rng.uniform(-55.0, 60.0), rng.uniform(-170.0, 170.0), round(rng.uniform(0.0, 1500.0), 1))
-        pois = tuple(_offset(home[0], home[1], rng.uniform(30.0, 0.7 * limits.max_distance_m), rng.uniform(0, 360))
+        # Within 70 % of the fence, and less for a pack shorter than PlanRoute's default 15 minutes (SITL's 9).
+        reach = 0.7 * limits.max_distance_m * min(1.0, limits.endurance_min / 15.0)
+        pois = tuple(_offset(home[0], home[1], rng.uniform(30.0, reach), rng.uniform(0, 360))
                      for _ in range(rng.randint(3, 12)))
         length_s = 60.0 + _tour_m(home, pois) / limits.cruise_mps + 10.0 * len(pois)
     classes: list[str] = []

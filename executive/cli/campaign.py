@@ -110,7 +110,7 @@ def run(args: argparse.Namespace) -> int:
         return EXIT_BAD_INPUT
     folder.mkdir(parents=True, exist_ok=True)
     (folder / "campaign-settings.json").write_text(json.dumps(about, indent=1) + "\n")
-    limits = MissionLimits.of(mission.parameters)
+    limits = MissionLimits.of({**mission.parameters, **(target.parameters if target is not None else {})})
     numbers = args.only or range(1, args.flights + 1)
     specs = [draw(args.seed, n, rates, limits, random_world, args.autopilot) for n in numbers]
     folders = [folder / "flights" / f"{s.number:06d}" for s in specs]
