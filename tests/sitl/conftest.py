@@ -118,13 +118,28 @@ class Px4:
         self.home = home
         self.log_path = workdir / "px4.log"
         self._log = open(self.log_path, "w")
-        env = dict(os.environ, PX4_SIM_SPEED_FACTOR=str(speedup), PX4_HOME_LAT=str(home[0]),
-                   PX4_HOME_LON=str(home[1]), PX4_HOME_ALT=str(home[2]), PX4_PARAM_SDLOG_MODE="-1")
+        self._env = dict(os.environ, PX4_SIM_SPEED_FACTOR=str(speedup), PX4_HOME_LAT=str(home[0]),
+                         PX4_HOME_LON=str(home[1]), PX4_HOME_ALT=str(home[2]), PX4_PARAM_SDLOG_MODE="-1")
         for name, value in (params or {}).items():
-            env[f"PX4_PARAM_{name}"] = str(value)
-        self.proc = subprocess.Popen([str(PX4_LAUNCHER), str(self.instance), str(self.workdir)], env=env,
+            self._env[f"PX4_PARAM_{name}"] = str(value)
+        self.boots = 1
+        self._launch()
+
+    def _launch(self) -> None:
+        self.proc = subprocess.Popen([str(PX4_LAUNCHER), str(self.instance), str(self.workdir)], env=self._env,
                                      stdout=self._log, stderr=subprocess.STDOUT, start_new_session=True)
         wait_started(self.proc, self.log_path, "Startup script returned successfully", 30, "PX4 SITL")
+
+    def power_cycle(self) -> None:
+        """PX4 stopped and started again on the same instance and working folder (its parameters and stored
+        mission kept), as a Pixhawk that browned out: PX4 SITL refuses MAV_CMD_PREFLIGHT_REBOOT_SHUTDOWN
+        (COMMAND_ACK DENIED, seen on this build), so this is the only reboot it has."""
+        stop_process(self.proc, grace_s=10)
+        self._log.close()
+        self.log_path = self.log_path.with_name(f"px4-boot{self.boots + 1}.log")
+        self._log = open(self.log_path, "w")
+        self._launch()
+        self.boots += 1
 
     def relay(self):
         from tests.sitl.relay import UdpRelay

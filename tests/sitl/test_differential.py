@@ -393,8 +393,8 @@ def px4_exchanges(client: Px4Client) -> dict:
     out["take-off reported again and again"] = reached.get(0, 0) >= 3
     # PX4 ends the mission at its RTL item by way of HOLD ("Mission finished, loitering", then "Returning to
     # launch"): a heartbeat may fall in between or not, as the machine's load has it (seen both ways on 2 cores).
-    out["modes while armed"] = [m for i, m in enumerate(modes)
-                                if not (m == "LOITER" and modes[i - 1:i] == ["MISSION"] and modes[i + 1:i + 2] == ["RTL"])]
+    out["modes while armed"] = [m for i, m in enumerate(modes) if not (
+        m == "LOITER" and modes[i - 1:i] == ["MISSION"] and modes[i + 1:i + 2] == ["RTL"])]
     out["mission_state"] = [s for s in states if s in (3, 5)][-1:]
     out["landed states"] = landed[-1:]
     return out

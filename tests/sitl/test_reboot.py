@@ -37,3 +37,25 @@ def test_a_reboot_before_take_off_is_seen_and_the_survey_flies(arducopter, tmp_p
     assert code == 0 and summary["result"] == "completed" and summary["pois_reached"] == 10, err[-3000:]
     assert summary["autopilot_reboots"] == 1, summary
     assert "the autopilot rebooted (its time since boot went back to" in err
+
+
+def test_a_px4_power_cycle_before_take_off_is_seen_and_the_survey_flies(px4, tmp_path):
+    proc = start_bt_exec("run", str(ROOT / "missions" / "survey.yaml"), "--connect", px4.url, "--json",
+                         "--log", str(tmp_path / "flight.jsonl"))
+    try:
+        deadline = time.monotonic() + 30
+        log = tmp_path / "flight.jsonl"
+        while not (log.exists() and '"WaitStandby"' in log.read_text()):  # the executive hears PX4 and waits
+            assert time.monotonic() < deadline and proc.poll() is None, "the executive never started waiting"
+            time.sleep(0.2)
+        px4.power_cycle()
+        code, summary, err = summary_of(proc)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    # The executive listens on PX4's Onboard link (udpin): the new PX4 sends there again, with its time since boot
+    # back near zero, and it forgot the streams the executive had asked for.
+    assert code == 0 and summary["result"] == "completed" and summary["pois_reached"] == 10, err[-3000:]
+    assert summary["autopilot_reboots"] == 1, summary
+    assert "the autopilot rebooted (its time since boot went back to" in err
+    print("\n".join(line for line in err.splitlines() if "link" in line or "reboot" in line))
