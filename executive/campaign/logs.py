@@ -11,6 +11,15 @@ from executive.mavlink.mavutil_v2 import mavutil
 
 mavlink = mavutil.mavlink
 OURS = (1, mavlink.MAV_COMP_ID_ONBOARD_COMPUTER)  # the executive's sysid and compid (LinkConfig's defaults)
+# The autopilot's telemetry that no rule reads, and that the executive never sends: not decoded (over half of a
+# flight's packets, GLOBAL_POSITION_INT at 10 Hz the most). Of GLOBAL_POSITION_INT only the last is read.
+UNREAD = frozenset({
+    "GLOBAL_POSITION_INT", "GPS_RAW_INT", "EKF_STATUS_REPORT", "HOME_POSITION", "ATTITUDE", "ATTITUDE_QUATERNION",
+    "LOCAL_POSITION_NED", "VFR_HUD", "RAW_IMU", "SCALED_IMU2", "SCALED_IMU3", "SCALED_PRESSURE", "SCALED_PRESSURE2",
+    "SERVO_OUTPUT_RAW", "RC_CHANNELS", "RC_CHANNELS_RAW", "NAV_CONTROLLER_OUTPUT", "POWER_STATUS", "MEMINFO", "AHRS",
+    "AHRS2", "SIMSTATE", "VIBRATION", "TERRAIN_REPORT", "POSITION_TARGET_GLOBAL_INT", "POSITION_TARGET_LOCAL_NED",
+    "ATTITUDE_TARGET", "ESC_TELEMETRY_1_TO_4", "GPS_GLOBAL_ORIGIN", "ALTITUDE",
+    "HIGHRES_IMU", "ESTIMATOR_STATUS", "ODOMETRY", "UTM_GLOBAL_POSITION", "LINK_NODE_STATUS", "WIND"})
 
 
 @dataclass
@@ -26,6 +35,7 @@ class Tlog:
     whole: bool = True
     problem: str | None = None
     start: float = 0.0  # the first packet's time, seconds since the epoch
+    last_position: Any = None  # the autopilot's last GLOBAL_POSITION_INT
 
     def sent(self) -> list[Packet]:
         return [p for p in self.packets if p.out]
@@ -42,15 +52,25 @@ def read_tlog(path: Path) -> Tlog:
     problem = _frames_problem(data)
     if problem:
         log.whole, log.problem = False, problem
-    conn = mavutil.mavlink_connection(str(path), dialect="ardupilotmega", robust_parsing=True)
+    if not data:
+        return log
+    # pymavlink's indexed reader (mavmmaplog): it knows where each message type lies, so the types no rule reads
+    # are skipped, not decoded.
+    conn = mavutil.mavmmaplog(str(path))
     try:
-        while (msg := conn.recv_match()) is not None:
+        first = conn.recv_msg()
+        log.start = first._timestamp if first is not None else 0.0
+        conn.rewind()
+        wanted = {name for name in conn.name_to_id if name not in UNREAD}
+        while wanted and (msg := conn.recv_match(type=wanted)) is not None:
             if msg.get_type() == "BAD_DATA":  # noise the link took for a frame (a CRC that matched by chance)
                 continue
-            if not log.packets:
-                log.start = msg._timestamp
             out = (msg.get_srcSystem(), msg.get_srcComponent()) == OURS
             log.packets.append(Packet(msg._timestamp - log.start, out, msg))
+        position = conn.name_to_id.get("GLOBAL_POSITION_INT")
+        if position is not None:
+            conn.f.seek(conn.offsets[position][-1])
+            log.last_position = conn.recv_msg()
     finally:
         conn.close()
     return log

@@ -92,9 +92,7 @@ def track_of(tlog: Tlog) -> Track:
             if wanted is not None:
                 asked.append((p.t, wanted))
             continue
-        if kind == "GLOBAL_POSITION_INT":
-            track.last_alt_m = p.msg.relative_alt / 1000.0
-        elif kind == "EXTENDED_SYS_STATE":
+        if kind == "EXTENDED_SYS_STATE":
             track.last_landed_state = p.msg.landed_state
         elif kind == "MISSION_CURRENT" and getattr(p.msg, "mission_state", 0) == 5:  # MISSION_STATE_COMPLETE
             mission_done = True
@@ -112,6 +110,8 @@ def track_of(tlog: Tlog) -> Track:
                     track.takeover, track.takeover_index = (p.t, new_mode), index
             mode, armed = new_mode, now_armed
     track.last_armed = armed
+    if tlog.last_position is not None:
+        track.last_alt_m = tlog.last_position.relative_alt / 1000.0
     return track
 
 

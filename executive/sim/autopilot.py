@@ -127,12 +127,12 @@ class SimAutopilot:
     # -- sending -----------------------------------------------------------
     def send(self, msg: Any) -> bool:
         dropped = self.transport.drops_next()
-        name = msg.get_type()
-        record = {"wall": monotonic(), "sim": round(self.model.t, 3), "dir": "out", "type": name,
-                  "fields": fields_of(msg)}
-        if dropped:
-            record["dropped"] = True
-        self.trace.write(record)  # before the bytes leave: a test reading the trace sees it first
+        if self.trace.on:
+            record = {"wall": monotonic(), "sim": round(self.model.t, 3), "dir": "out", "type": msg.get_type(),
+                      "fields": fields_of(msg)}
+            if dropped:
+                record["dropped"] = True
+            self.trace.write(record)  # before the bytes leave: a test reading the trace sees it first
         self.transport.send(msg, dropped)
         return not dropped
 
@@ -339,13 +339,14 @@ class SimAutopilot:
     # -- loop --------------------------------------------------------------
     def step(self, wall_dt: float, timeout: float = 0.005) -> None:
         for msg in self.transport.receive(timeout):
-            record = {"wall": monotonic(), "sim": round(self.model.t, 3), "dir": "in",
-                      "type": msg.get_type(), "fields": fields_of(msg)}
-            if msg._dropped:
-                record["dropped"] = True
-            if self.mav.signing.secret_key is not None:
-                record["signed"] = bool(getattr(msg, "_signed", False))
-            self.trace.write(record)
+            if self.trace.on:
+                record = {"wall": monotonic(), "sim": round(self.model.t, 3), "dir": "in",
+                          "type": msg.get_type(), "fields": fields_of(msg)}
+                if msg._dropped:
+                    record["dropped"] = True
+                if self.mav.signing.secret_key is not None:
+                    record["signed"] = bool(getattr(msg, "_signed", False))
+                self.trace.write(record)
             if not msg._dropped and msg.get_type() != "BAD_DATA":
                 if not self.ground_heard:
                     self.ground_heard = True

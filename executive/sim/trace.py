@@ -15,6 +15,11 @@ class Trace:
         self._f = open(path, "w", buffering=1) if path else None
         self._lock = threading.Lock()
 
+    @property
+    def on(self) -> bool:
+        """Whether records are kept (a campaign's flights keep none: their tlog has every message)."""
+        return self._f is not None
+
     def write(self, record: dict[str, Any]) -> None:
         if self._f is None:
             return
