@@ -3,8 +3,10 @@
 Each step moves the clock on by ``STEP_S``, lets the simulated autopilot take what the executive sent, fly and
 send what is due, then lets the link take what the autopilot sent (``MavlinkLink.pump``). The runner's waits
 between ticks are made of such steps, so a tick woken by telemetry comes at the step its message arrived. The
-two speak MAVLink over a UDP socket pair on loopback, each with its own pymavlink instance, as they do in two
-processes; nothing random is left unseeded, so the same seed flies the same flight, message for message.
+two speak MAVLink through a loopback in memory (the simulator's MemoryTransport; the executive's pymavlink
+connection reads it a chunk at a time, as ``udpout`` reads a datagram), each with its own pymavlink instance, as
+they do in two processes over UDP, less the system calls; nothing random is left unseeded, so the same seed flies
+the same flight, message for message.
 """
 
 from __future__ import annotations
@@ -13,6 +15,7 @@ import logging
 import threading
 from typing import Any, Callable
 
+from executive.mavlink.mavutil_v2 import mavutil
 from executive.schema.clock import MachineClock, SteppedClock, use, wall
 
 STEP_S = 0.025  # 25 ms: four steps to a 10 Hz tick; the fastest stream asked for is 10 Hz (GLOBAL_POSITION_INT)
@@ -31,11 +34,11 @@ class SteppedFlight:
         self._record_factory = logging.getLogRecordFactory()
         logging.setLogRecordFactory(self._stamped)
         try:
-            self.sim = build(parser().parse_args([*sim_args, "--listen", "udpin:127.0.0.1:0"]))
+            self.sim = build(parser().parse_args(sim_args), memory=True)
         except BaseException:
             self.close()
             raise
-        self.url = self.sim.transport.url.replace("udpin:", "udpout:", 1)
+        self.url = self.sim.transport.url
         self.link: Any = None
         self.steps = 0
 
@@ -44,6 +47,10 @@ class SteppedFlight:
         record.created = wall()
         record.msecs = (record.created % 1) * 1000
         return record
+
+    def port(self, source_system: int, source_component: int) -> Any:
+        """The executive's pymavlink connection to the simulator (MavlinkLink.open's ``port``)."""
+        return _LoopbackPort(self.sim.transport, source_system, source_component)
 
     def attach(self, link: Any) -> None:
         """The executive's link, opened without its reader thread: each step pumps it."""
@@ -83,3 +90,32 @@ class SteppedFlight:
             sim.transport.close()
         use(self._machine)
         logging.setLogRecordFactory(self._record_factory)
+
+
+class _LoopbackPort(mavutil.mavfile):  # type: ignore[misc]
+    """pymavlink's connection over the simulator's MemoryTransport, read as ``udpout`` reads its socket: one
+    chunk (one write of the simulator's) a read, parsed by pymavlink; what the executive writes is handed over."""
+
+    def __init__(self, transport: Any, source_system: int, source_component: int) -> None:
+        self._sim = transport
+        super().__init__(None, transport.url, source_system=source_system, source_component=source_component,
+                         input=False)
+
+    def recv(self, n: int | None = None) -> bytes:
+        return self._sim.outbox.popleft() if self._sim.outbox else b""
+
+    def write(self, buf: bytes) -> None:
+        self._sim.inbox.append(bytes(buf))
+
+    def recv_msg(self) -> Any:  # as mavudp's: one chunk, at most one message
+        self.pre_message()
+        s = self.recv()
+        if s and self.first_byte:
+            self.auto_mavlink_version(s)
+        m = self.mav.parse_char(s)
+        if m is not None:
+            self.post_message(m)
+        return m
+
+    def close(self) -> None:
+        self._sim.outbox.clear()

@@ -42,7 +42,7 @@ def open_link(config: LinkConfig, stepped: Any = None) -> MavlinkLink:
     reader thread: the flight's steps pump it."""
     from executive.mavlink.link import LinkError, MavlinkLink
     link = MavlinkLink(config)
-    link.open(reader=stepped is None)
+    link.open(reader=stepped is None, port=None if stepped is None else stepped.port)
     connect_timeout_s = config.connect_timeout_s
     log.info("waiting up to %g s for an autopilot on %s", connect_timeout_s, config.url)
     if stepped is not None:

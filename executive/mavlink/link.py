@@ -83,14 +83,17 @@ class MavlinkLink:
         self._errors_logged: set[str] = set()
 
     # -- life cycle --------------------------------------------------------
-    def open(self, reader: bool = True) -> None:
-        """Open the port and start the reader thread (without ``reader``, the caller reads with :meth:`pump`)."""
+    def open(self, reader: bool = True, port: Callable[[int, int], Any] | None = None) -> None:
+        """Open the port and start the reader thread (without ``reader``, the caller reads with :meth:`pump`).
+        ``port`` makes the pymavlink connection (given the source system and component) instead of the URL:
+        the stepped clock's, in this process."""
         url = self.config.url
         try:
-            self._conn = mavutil.mavlink_connection(
-                url, baud=self.config.baud, source_system=self.config.source_system,
-                source_component=self.config.source_component, dialect="ardupilotmega",
-                autoreconnect=url.startswith("tcp:"))
+            self._conn = port(self.config.source_system, self.config.source_component) if port is not None \
+                else mavutil.mavlink_connection(
+                    url, baud=self.config.baud, source_system=self.config.source_system,
+                    source_component=self.config.source_component, dialect="ardupilotmega",
+                    autoreconnect=url.startswith("tcp:"))
         except Exception as exc:  # pymavlink raises OSError, SerialException, ...
             raise LinkError(f"cannot open {url}: {exc}") from exc
         # Speak MAVLink 2 from the first byte; pymavlink otherwise starts in 1.

@@ -15,7 +15,7 @@ from executive.sim import px4
 from executive.sim.autopilot import SimAutopilot
 from executive.sim.faults import FAULT_HELP, FaultError, parse_fault
 from executive.sim.parameters import DEFAULTS, parse_assignment
-from executive.sim.transport import PtyTransport, UdpTransport
+from executive.sim.transport import MemoryTransport, PtyTransport, UdpTransport
 from executive.sim.vehicle_model import Config
 
 SPEEDUP_PORT = Port("speedup", float, 1.0, "simulated seconds per wall second", minimum=0.01, maximum=1000)
@@ -98,8 +98,9 @@ PX4_TIMING = {"gps_delay_s": 2.0, "prearm_s": 4.0, "boot_s": 1.0}
 PX4_CRUISE_MPS = 5.0  # MPC_XY_CRUISE's default
 
 
-def build(args: argparse.Namespace) -> SimAutopilot:
-    """Raises ValueError (FaultError) on a bad argument."""
+def build(args: argparse.Namespace, memory: bool = False) -> SimAutopilot:
+    """Raises ValueError (FaultError) on a bad argument. With ``memory``, its bytes go through a MemoryTransport
+    (the stepped clock's, in this process) instead of ``--listen``."""
     px4_like = args.autopilot == "px4"
     defaults = PX4_TIMING if px4_like else ARDUPILOT_TIMING
     cfg = Config(gps_delay_s=defaults["gps_delay_s"] if args.gps_delay is None else args.gps_delay,
@@ -111,10 +112,12 @@ def build(args: argparse.Namespace) -> SimAutopilot:
             else parse_home(args.home)
     faults = [parse_fault(f) for f in args.fault]
     params = dict(parse_assignment(a, px4.PARAMS if px4_like else DEFAULTS) for a in args.param)
-    transport: PtyTransport | UdpTransport
+    transport: PtyTransport | UdpTransport | MemoryTransport
     if args.pty_baud is not None and (not args.pty or args.pty_baud <= 0):
         raise ValueError(f"--pty-baud {args.pty_baud}: expected a rate above 0, with --pty")
-    if args.pty:
+    if memory:
+        transport = MemoryTransport(seed=args.seed)
+    elif args.pty:
         transport = PtyTransport(baud=args.pty_baud, seed=args.seed)
     else:
         url = args.listen

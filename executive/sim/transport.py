@@ -11,6 +11,7 @@ import select
 import socket
 import termios
 import tty
+from collections import deque
 from typing import Any
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
@@ -127,6 +128,32 @@ class UdpTransport(Transport):
 
     def close(self) -> None:
         self.sock.close()
+
+
+class MemoryTransport(Transport):
+    """The stepped clock's loopback, in this process: what the simulator writes waits in ``outbox`` as one chunk a
+    write (one UDP datagram's worth), and what the other side writes is handed in through ``inbox``. As on UDP,
+    nothing is sent before the other side has been heard from. Only bytes cross: each side parses its own."""
+
+    url = "memory:"
+
+    def __init__(self, **kw: Any) -> None:
+        super().__init__(**kw)
+        self.outbox: deque[bytes] = deque()
+        self.inbox: deque[bytes] = deque()
+        self.heard = False
+
+    def _read(self, timeout: float) -> bytes:
+        if not self.inbox:
+            return b""
+        self.heard = True
+        data = b"".join(self.inbox)
+        self.inbox.clear()
+        return data
+
+    def _write(self, buf: bytes) -> None:
+        if self.heard:
+            self.outbox.append(buf)
 
 
 class PtyTransport(Transport):
