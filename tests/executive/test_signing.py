@@ -135,8 +135,8 @@ def spoof(lk):
 original_open = link.MavlinkLink.open
 
 
-def open_and_spoof(self, reader=True):
-    original_open(self, reader)
+def open_and_spoof(self, reader=True, port=None):
+    original_open(self, reader, port)
     threading.Thread(target=spoof, args=(self,), daemon=True).start()
 
 
