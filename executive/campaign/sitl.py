@@ -55,30 +55,20 @@ class AutopilotTime:
 
 
 # -- the link's faults ---------------------------------------------------------------------------------------------
-class FaultRelay:
-    """TCP between the executive and SERIAL0, message by message (pymavlink frames each direction): outages drop
-    both ways for their length of the executive's (wall) seconds from their autopilot time, ``loss`` drops each
-    message with its chance both ways, ``garbage`` puts 1-40 random bytes before a message from the autopilot or
-    flips one of its bits (its CRC then fails: lost), as a noisy serial line does."""
+class TcpRelay:
+    """A TCP port on loopback (``url``) between the executive and an autopilot's TCP port: once the executive
+    connects, one thread a direction calls ``_pump(src, dst, from_autopilot)``, which subclasses give."""
 
-    def __init__(self, upstream_port: int, clock: AutopilotTime, faults: list[Fault], seed: int) -> None:
+    def __init__(self, upstream_port: int) -> None:
         self._upstream_port = upstream_port
-        self._clock = clock
-        self._outages = sorted((f.at or 0.0, float(f.value)) for f in faults if f.kind == "outage")
-        self._loss = max([float(f.value) for f in faults if f.kind == "loss"] or [0.0])
-        self._garbage = max([float(f.value) for f in faults if f.kind == "garbage"] or [0.0])
-        self._random = random.Random(seed)
-        self._random_lock = threading.Lock()
-        self._silent_until = 0.0
         self._stop = threading.Event()
-        self.counts = {"dropped": 0, "outage_dropped": 0, "noise_bursts": 0, "corrupted": 0}
-        self.events: list[dict[str, Any]] = []
+        self._sockets: list[socket.socket] = []
         self._server = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
         self._server.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
         self._server.bind(("127.0.0.1", 0))
         self._server.listen(1)
-        self.url = f"tcp:127.0.0.1:{self._server.getsockname()[1]}"
-        self._sockets: list[socket.socket] = []
+        self.port = self._server.getsockname()[1]
+        self.url = f"tcp:127.0.0.1:{self.port}"
         threading.Thread(target=self._accept, daemon=True, name="sitl-relay").start()
 
     def _accept(self) -> None:
@@ -93,6 +83,34 @@ class FaultRelay:
             for src, dst, from_autopilot in ((client, upstream, False), (upstream, client, True)):
                 threading.Thread(target=self._pump, args=(src, dst, from_autopilot), daemon=True,
                                  name="sitl-relay-pump").start()
+
+    def _pump(self, src: socket.socket, dst: socket.socket, from_autopilot: bool) -> None:
+        raise NotImplementedError
+
+    def close(self) -> None:
+        self._stop.set()
+        for s in (self._server, *self._sockets):
+            with contextlib.suppress(OSError):
+                s.close()
+
+
+class FaultRelay(TcpRelay):
+    """TCP between the executive and SERIAL0, message by message (pymavlink frames each direction): outages drop
+    both ways for their length of the executive's (wall) seconds from their autopilot time, ``loss`` drops each
+    message with its chance both ways, ``garbage`` puts 1-40 random bytes before a message from the autopilot or
+    flips one of its bits (its CRC then fails: lost), as a noisy serial line does."""
+
+    def __init__(self, upstream_port: int, clock: AutopilotTime, faults: list[Fault], seed: int) -> None:
+        self._clock = clock
+        self._outages = sorted((f.at or 0.0, float(f.value)) for f in faults if f.kind == "outage")
+        self._loss = max([float(f.value) for f in faults if f.kind == "loss"] or [0.0])
+        self._garbage = max([float(f.value) for f in faults if f.kind == "garbage"] or [0.0])
+        self._random = random.Random(seed)
+        self._random_lock = threading.Lock()
+        self._silent_until = 0.0
+        self.counts = {"dropped": 0, "outage_dropped": 0, "noise_bursts": 0, "corrupted": 0}
+        self.events: list[dict[str, Any]] = []
+        super().__init__(upstream_port)  # last: its thread may hand a connection to _pump at once
 
     def _silent(self) -> bool:
         now = time.monotonic()
@@ -149,12 +167,6 @@ class FaultRelay:
                     dst.sendall(out)
                 except OSError:
                     return
-
-    def close(self) -> None:
-        self._stop.set()
-        for s in (self._server, *self._sockets):
-            with contextlib.suppress(OSError):
-                s.close()
 
 
 # -- the ground station's faults -------------------------------------------------------------------------------

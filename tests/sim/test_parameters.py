@@ -5,16 +5,11 @@ import pytest
 from executive.sim.parameters import DEFAULTS, parse_assignment
 from executive.sim.vehicle_model import Config, VehicleModel
 from tests.sim.client import M
+from tests.sim.models import hovering
 
 
 def flying_auto(**params) -> VehicleModel:
-    m = VehicleModel(Config(gps_delay_s=0, prearm_s=0, boot_s=0))
-    m.params.update(params)
-    m.step(0.1)
-    m.set_mode("GUIDED")
-    m.arm()
-    m.takeoff(20)
-    m.step(15)
+    m = hovering(**params)
     m.set_mode("AUTO")  # no mission: AUTO is only the mode here
     m.events.clear()
     return m

@@ -7,18 +7,8 @@ import math
 import pytest
 
 from executive.sim.geometry import ne_to, offset
-from executive.sim.vehicle_model import WIND_CURRENT_PER_MPS2, Config, VehicleModel
-
-
-def hovering(**params) -> VehicleModel:
-    m = VehicleModel(Config(gps_delay_s=0, prearm_s=0, boot_s=0))
-    m.params.update(params)
-    m.step(0.1)
-    m.set_mode("GUIDED")
-    m.arm()
-    m.takeoff(20)
-    m.step(15)
-    return m
+from executive.sim.vehicle_model import WIND_CURRENT_PER_MPS2, VehicleModel
+from tests.sim.models import hovering
 
 
 def speed_towards(m: VehicleModel, bearing_deg: float) -> float:

@@ -16,6 +16,8 @@ import time
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
+from executive.campaign.sitl import TcpRelay
+
 
 class _Tap:
     def __init__(self) -> None:
@@ -46,31 +48,14 @@ class _Tap:
                     self.sent.append((now, m, dropped))
 
 
-class Relay(_Tap):
+class Relay(_Tap, TcpRelay):
+    """TCP (the campaign's relay, less its faults): what the executive sends is tapped, a stall drops both ways."""
+
     def __init__(self, upstream_port: int):
-        super().__init__()
-        self._upstream_port = upstream_port
-        self._server = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
-        self._server.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
-        self._server.bind(("127.0.0.1", 0))
-        self._server.listen(1)
-        self.port = self._server.getsockname()[1]
-        self.url = f"tcp:127.0.0.1:{self.port}"
-        self._thread = threading.Thread(target=self._accept, daemon=True, name="sitl-relay")
-        self._thread.start()
+        _Tap.__init__(self)
+        TcpRelay.__init__(self, upstream_port)
 
-    def _accept(self) -> None:
-        self._server.settimeout(0.2)
-        while not self._stop.is_set():
-            try:
-                client, _ = self._server.accept()
-            except OSError:
-                continue
-            upstream = socket.create_connection(("127.0.0.1", self._upstream_port), timeout=5)
-            for a, b, tap in ((client, upstream, True), (upstream, client, False)):
-                threading.Thread(target=self._pump, args=(a, b, tap), daemon=True).start()
-
-    def _pump(self, src, dst, tap: bool) -> None:
+    def _pump(self, src, dst, from_autopilot: bool) -> None:
         src.settimeout(0.2)
         while not self._stop.is_set():
             try:
@@ -82,7 +67,7 @@ class Relay(_Tap):
             if not data:
                 break
             dropped = self.stalled
-            if tap:
+            if not from_autopilot:
                 self._record(data, dropped)
             if dropped:
                 continue
@@ -95,10 +80,6 @@ class Relay(_Tap):
                 s.close()
             except OSError:
                 pass
-
-    def close(self) -> None:
-        self._stop.set()
-        self._server.close()
 
 
 class UdpRelay(_Tap):
