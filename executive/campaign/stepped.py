@@ -108,6 +108,8 @@ class _LoopbackPort(mavutil.mavfile):  # type: ignore[misc]
         self._sim.inbox.append(bytes(buf))
 
     def recv_msg(self) -> Any:  # as mavudp's: one chunk, at most one message
+        if not self._sim.outbox and self.mav.buf_len() == 0:
+            return None  # what parse_char(b"") of an empty buffer gives (robust parsing), at a step's cost
         self.pre_message()
         s = self.recv()
         if s and self.first_byte:

@@ -96,12 +96,8 @@ class Snapshot:
 
     def changed_fields(self, other: "Snapshot | None") -> dict[str, Any]:
         """Fields that differ from ``other`` (all of them if it is ``None``)."""
-        out = {}
-        for name in _LOGGED_FIELDS:
-            v = getattr(self, name)
-            if other is None or getattr(other, name) != v:
-                out[name] = v
-        return out
+        mine, theirs = self.__dict__, (other.__dict__ if other is not None else None)
+        return {name: mine[name] for name in _LOGGED_FIELDS if theirs is None or theirs[name] != mine[name]}
 
     @property
     def ekf_ok(self) -> bool | None:

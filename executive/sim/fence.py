@@ -53,19 +53,22 @@ def zones(items: list[Item]) -> list[tuple[bool, str, Any]]:
     return out
 
 
+def _from_home(m: VehicleModel) -> float:
+    home = m.home or (m.cfg.home_lat, m.cfg.home_lon, 0.0)
+    return 2 * R * math.asin(min(1.0, math.sqrt(
+        math.sin(math.radians(m.lat - home[0]) / 2) ** 2 + math.cos(math.radians(home[0]))
+        * math.cos(math.radians(m.lat)) * math.sin(math.radians(m.lon - home[1]) / 2) ** 2)))
+
+
 def breach(m: VehicleModel, items: list[Item]) -> str | None:
     """What the vehicle breaks now, by this autopilot's parameters, or None."""
     p = m.params
-    home = m.home or (m.cfg.home_lat, m.cfg.home_lon, 0.0)
-    from_home = 2 * R * math.asin(min(1.0, math.sqrt(
-        math.sin(math.radians(m.lat - home[0]) / 2) ** 2 + math.cos(math.radians(home[0]))
-        * math.cos(math.radians(m.lat)) * math.sin(math.radians(m.lon - home[1]) / 2) ** 2)))
     if m.is_px4:
         if not p.get("GF_ACTION"):
             return None
         if p.get("GF_MAX_VER_DIST") and m.alt > p["GF_MAX_VER_DIST"]:
             return "altitude"
-        if p.get("GF_MAX_HOR_DIST") and from_home > p["GF_MAX_HOR_DIST"]:
+        if p.get("GF_MAX_HOR_DIST") and _from_home(m) > p["GF_MAX_HOR_DIST"]:
             return "distance"
         polygons = True
     else:
@@ -74,7 +77,7 @@ def breach(m: VehicleModel, items: list[Item]) -> str | None:
         kinds = int(p.get("FENCE_TYPE", 0))
         if kinds & 1 and m.alt > p["FENCE_ALT_MAX"]:
             return "altitude"
-        if kinds & 2 and from_home > p["FENCE_RADIUS"]:
+        if kinds & 2 and _from_home(m) > p["FENCE_RADIUS"]:
             return "circle"
         polygons = bool(kinds & 4)
     if polygons:

@@ -41,9 +41,19 @@ def output_keys(root: py_trees.behaviour.Behaviour) -> dict[str, tuple[str, ...]
     return {name: tuple(keys) for name, keys in out.items()}
 
 
+_PLAIN = frozenset((type(None), str, int, bool))
+
+
 def jsonable(value: Any) -> Any:
-    if value is None or type(value) in (str, int, bool):
+    kind = type(value)
+    if kind in _PLAIN:
         return value
+    if kind is float:  # the common cases first: a tick's record is mostly these
+        return value if math.isfinite(value) else None
+    if kind is dict:
+        return {str(k): jsonable(v) for k, v in value.items()}
+    if kind is tuple:
+        return [jsonable(v) for v in value]
     if dataclasses.is_dataclass(value) and not isinstance(value, type):
         return jsonable(dataclasses.asdict(value))
     if isinstance(value, float) and not math.isfinite(value):

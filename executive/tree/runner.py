@@ -111,8 +111,6 @@ class Runner:
         self._clock = clock
         self._wait = wait or (lambda event, timeout: event.wait(timeout))
         self._stop_reason: str | None = None
-        self._statuses: dict[int, py_trees.common.Status] = {}
-        self._feedback: dict[int, str] = {}
         self._last_snapshot: Snapshot | None = None
         self._last_keys: dict[str, Any] = {}
         self._outputs = output_keys(root)
@@ -135,6 +133,7 @@ class Runner:
         blackboard.write("telemetry", self._snapshot())
         self._desk.prepare()
         self._nodes = list(self.root.iterate())  # the tree's shape is fixed once loaded
+        self._seen: list[list[Any]] = [[None, None] for _ in self._nodes]  # _record's: status, feedback logged
         # The vehicle reaches the leaves through setup(**kwargs), as py_trees intends.
         # No setup() of ours blocks; a finite timeout would make py_trees install a signal handler.
         self.tree.setup(timeout=py_trees.common.Duration.INFINITE, vehicle=self._vehicle)
@@ -174,7 +173,10 @@ class Runner:
             began = time.perf_counter()
             self._desk.before_tick()
             try:
-                self.tree.tick()
+                if self.tree.visitors or self.tree.pre_tick_handlers or self.tree.post_tick_handlers:
+                    self.tree.tick()
+                else:  # BehaviourTree.tick less its walk of every node for visitors there are none of
+                    self.root.tick_once()
             except Exception as exc:  # a bug in a leaf: stop the tree; the autopilot flies on as commanded
                 log.exception("tick %d failed", self.ticks + 1)
                 self._stop_reason = f"internal error in tick {self.ticks + 1}: {exc!r}"
@@ -236,13 +238,11 @@ class Runner:
         Status = py_trees.common.Status
         changed_nodes: dict[str, str] = {}
         feedback: dict[str, str] = {}
-        for node in self._nodes:
-            key = id(node)
+        for node, seen in zip(self._nodes, self._seen):  # seen: [status, feedback] as last logged
             status = node.status
-            if self._statuses.get(key) != status:
-                old = self._statuses.get(key)
-                self._statuses[key] = status
-                if old is not None or status != py_trees.common.Status.INVALID:
+            if status is not seen[0]:
+                old, seen[0] = seen[0], status
+                if old is not None or status is not Status.INVALID:
                     changed_nodes[node.name] = status.value
                     why = f" ({node.feedback_message})" if node.feedback_message else ""
                     if _operator_event(node, old, status):
@@ -251,15 +251,15 @@ class Runner:
                                 "%s %s%s", node.name, word, why)
                     else:
                         log.debug("%s: %s -> %s%s", node.name, old.value if old else "-", status.value, why)
-            if node.feedback_message and self._feedback.get(key) != node.feedback_message:
-                self._feedback[key] = node.feedback_message
-                feedback[node.name] = node.feedback_message
+            message = node.feedback_message
+            if message and message != seen[1]:
+                seen[1] = feedback[node.name] = message
         fields = snapshot.changed_fields(self._last_snapshot)
         self._last_snapshot = snapshot
         keys: dict[str, Any] = {}
         for name in LOGGED_KEYS:
             value = self._output(name)
-            if value != self._last_keys.get(name):
+            if value is not (last := self._last_keys.get(name)) and value != last:
                 self._last_keys[name] = keys[name] = value
         events = self._jsonl.take_events() if self._jsonl is not None else []
         if self._jsonl is not None and (changed_nodes or feedback or fields or keys or events):
