@@ -363,6 +363,8 @@ class MavlinkLink:
             log.warning("autopilot heartbeat lost")
         if self._streams_wanted and self.target_system is not None and self._link_ok:
             self.streams.request(self, now)
+        if not self._handlers:  # no exchange under way: most of the time
+            return
         with self._handlers_lock:
             handlers = list(self._handlers)
         for h in handlers:

@@ -42,6 +42,7 @@ def output_keys(root: py_trees.behaviour.Behaviour) -> dict[str, tuple[str, ...]
 
 
 _PLAIN = frozenset((type(None), str, int, bool))
+_ENCODER = json.JSONEncoder(default=str)  # json.dumps(..., default=str) builds one a call
 
 
 def jsonable(value: Any) -> Any:
@@ -99,7 +100,7 @@ class JsonLinesLog:
         return events
 
     def write(self, record: dict[str, Any]) -> None:
-        self._stream.write(json.dumps(jsonable(record), default=str) + "\n")
+        self._stream.write(_ENCODER.encode(jsonable(record)) + "\n")
 
     def close(self) -> None:
         for name in EVENT_LOGGERS:
