@@ -34,6 +34,7 @@ class EmergencyCondition(Leaf):
         for key in ("emergency", "emergency_detail"):
             self.bb.register_key(key=key, access=py_trees.common.Access.WRITE)
         self._flown = False
+        self._branch = self.branch.value  # read every tick: Enum.value is a descriptor call
 
     @classmethod
     def declared_keys(cls) -> tuple[tuple[str, ...], tuple[str, ...]]:
@@ -42,7 +43,7 @@ class EmergencyCondition(Leaf):
 
     @property
     def fired(self) -> bool:
-        return self.branch.value in (self.bb.emergency or ())
+        return self._branch in (self.bb.emergency or ())
 
     def latch(self, reason: str) -> None:
         if self.fired:

@@ -102,7 +102,7 @@ class MavlinkLink:
         if self.config.signing_key is not None:
             signing.enable(self._conn.mav, self.config.signing_key)
         if self.config.tlog:
-            self.tlog = TelemetryLog(self.config.tlog)
+            self.tlog = TelemetryLog(self.config.tlog, durable=reader)  # no reader: the stepped clock's flight
         if reader:
             self._thread = threading.Thread(target=self._run, name="mavlink-reader", daemon=True)
             self._thread.start()

@@ -16,11 +16,12 @@ from executive.schema.clock import wall
 
 
 class TelemetryLog:
-    def __init__(self, path: Path | str) -> None:
+    def __init__(self, path: Path | str, durable: bool = True) -> None:
         self.path = Path(path)
         self.path.parent.mkdir(parents=True, exist_ok=True)
-        # Unbuffered: each record is one write(2), so a kill -9 loses nothing already written.
-        self._file: BinaryIO | None = open(self.path, "xb", buffering=0)
+        # Durable: unbuffered, each record one write(2), so a kill -9 loses nothing already written. Otherwise
+        # buffered until close (the stepped clock's flight, where a kill loses the flight with its log anyway).
+        self._file: BinaryIO | None = open(self.path, "xb", buffering=0 if durable else -1)
         self._lock = threading.Lock()
         self.packets = 0
 
