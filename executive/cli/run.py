@@ -298,7 +298,7 @@ def _run_mission(mission: Mission, args: argparse.Namespace) -> int:
     if args.log:  # opened before connecting: a path that cannot be written is exit 2, nothing sent
         try:
             log_path = flight_log_path(args.log)
-            log_file = open(log_path, "x", buffering=1)
+            log_file = open(log_path, "x", buffering=1 if args.stepped is None else -1)  # as the tlog (link.open)
         except OSError as exc:
             print(f"bt-exec: --log {args.log}: {exc}", file=sys.stderr)
             return EXIT_BAD_INPUT
@@ -318,11 +318,11 @@ def _run_mission(mission: Mission, args: argparse.Namespace) -> int:
         print(f"bt-exec: {wrong}", file=sys.stderr)
         return EXIT_BAD_INPUT
     link.request_streams()
+    jsonl = None
     try:
         blackboard.reset()
         root = mission.build()
         ctx = args.context
-        jsonl = None
         if log_file is not None:
             drawn = tree_diagram(mission)
             jsonl = JsonLinesLog(log_file, {"diagram": {"source": drawn.source, "ids": drawn.ids}})
@@ -374,6 +374,8 @@ def _run_mission(mission: Mission, args: argparse.Namespace) -> int:
                 api.stop()
     finally:
         link.close()
+        if log_file is not None and not log_file.closed:  # the run raised: keep what it logged, unhook its events
+            jsonl.close() if jsonl is not None else log_file.close()
     _print_result(result.summary(), result.line(), args)
     return result.exit_code
 

@@ -4,6 +4,7 @@ simulated time, so that a flight runs as fast as the CPU allows and the same see
 from __future__ import annotations
 
 import json
+import logging
 import os
 import subprocess
 import sys
@@ -55,3 +56,29 @@ def test_the_stepped_clock_refuses_a_speedup_and_the_api_and_gives_the_machine_c
     assert main(["run", SURVEY, "--sim", "--sim-clock", "stepped", "--api", "127.0.0.1:0"]) == 2
     assert main(["run", SURVEY, "--sim", "--sim-clock", "stepped", "--sim-fault", "battery:5@60", "--json"]) == 1
     assert not clock.stepped() and abs(clock.wall() - __import__("time").time()) < 1
+
+
+def test_a_run_that_raises_on_the_stepped_clock_keeps_its_buffered_logs_and_unhooks_its_events(tmp_path, monkeypatch):
+    # The stepped clock buffers both logs until they close: a run that raises must still close them whole.
+    from executive.campaign.logs import read_tlog
+    from executive.tree import flight_log
+    from executive.tree.runner import Runner
+
+    real = Runner._record
+
+    def record(self, snapshot, elapsed, at=None):
+        if self.ticks == 300:
+            raise RuntimeError("a bug in the flight log's record")
+        return real(self, snapshot, elapsed, at)
+
+    monkeypatch.setattr(Runner, "_record", record)
+    with pytest.raises(RuntimeError, match="flight log's record"):
+        main(["run", SURVEY, "--sim", "--sim-clock", "stepped", "--log", str(tmp_path / "f.jsonl"),
+              "--tlog", str(tmp_path / "f.tlog")])
+    lines = (tmp_path / "f.jsonl").read_text().splitlines()
+    assert "header" in json.loads(lines[0]) and 200 < json.loads(lines[-1])["tick"] < 300  # all before the raise
+    tlog = read_tlog(tmp_path / "f.tlog")
+    assert tlog.whole and len(tlog.packets) > 100, tlog.problem
+    assert not clock.stepped()
+    for name in flight_log.EVENT_LOGGERS:
+        assert not [h for h in logging.getLogger(name).handlers if isinstance(h, flight_log.EventHandler)]
