@@ -64,6 +64,19 @@ class Config:
     cells: int = 3
 
 
+def _below(volts_limit: float, mah_limit: float, since: float | None, now: float, timer: float,
+           remaining_mah: float, volts: float) -> tuple[bool, float | None]:
+    """One battery failsafe level (AP_BattMonitor): (below it, since when the voltage has been low). A mAh limit
+    acts at once; a voltage one once it has held for ``timer``; either at 0 is off."""
+    if mah_limit > 0 and remaining_mah < mah_limit:
+        return True, since
+    if volts_limit > 0 and volts < volts_limit:
+        if since is None:
+            return timer <= 0, now
+        return now - since >= timer, since
+    return False, None
+
+
 @dataclass
 class VehicleModel:
     cfg: Config = field(default_factory=Config)
@@ -353,26 +366,15 @@ class VehicleModel:
         "Battery Failsafe", RTL.
         """
         p = self.params
-        remaining_mah = p["BATT_CAPACITY"] - self.consumed_mah
-        timer = p["BATT_LOW_TIMER"]
-
-        def below(volt_key: str, since_attr: str, mah_key: str) -> bool:
-            if p[mah_key] > 0 and remaining_mah < p[mah_key]:
-                return True
-            if p[volt_key] > 0 and self.voltage < p[volt_key]:
-                since = getattr(self, since_attr)
-                if since is None:
-                    setattr(self, since_attr, self.t)
-                    return bool(timer <= 0)
-                return bool(self.t - since >= timer)
-            setattr(self, since_attr, None)
-            return False
-
-        level = 0
-        if below("BATT_CRT_VOLT", "_crt_volt_since", "BATT_CRT_MAH"):
+        remaining_mah, volts, timer = p["BATT_CAPACITY"] - self.consumed_mah, self.voltage, p["BATT_LOW_TIMER"]
+        critical, self._crt_volt_since = _below(p["BATT_CRT_VOLT"], p["BATT_CRT_MAH"], self._crt_volt_since,
+                                                self.t, timer, remaining_mah, volts)
+        if critical:
             level = 2
-        elif below("BATT_LOW_VOLT", "_low_volt_since", "BATT_LOW_MAH"):
-            level = 1
+        else:
+            low, self._low_volt_since = _below(p["BATT_LOW_VOLT"], p["BATT_LOW_MAH"], self._low_volt_since,
+                                               self.t, timer, remaining_mah, volts)
+            level = 1 if low else 0
         if level <= self.battery_failsafe:
             return
         self.battery_failsafe = level
