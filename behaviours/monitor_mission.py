@@ -53,7 +53,8 @@ class MonitorMission(Leaf):
         self._last: Progress | None = previous
         self._highest = previous.current_seq if previous is not None else None
         self._plan: MissionPlan | None = None
-        self._asked: tuple[Any, ...] | None = None  # the last plan.progress() asked, and its answer
+        self._asked: tuple[Any, ...] | None = None  # what plan.progress() was last asked, and its answer:
+        self._progress: Progress | None = None
         self.feedback_message = "mission under way"
 
     def update(self) -> Status:
@@ -70,9 +71,9 @@ class MonitorMission(Leaf):
         if current is not None and (self._highest is None or current > self._highest):
             self._highest = current
         asked = (plan, t.mission_reached, self._highest)
-        if self._asked is None or asked != self._asked[:3]:  # most ticks ask what the last one did
-            self._asked = (*asked, plan.progress(t.mission_reached, self._highest))
-        progress = self._asked[3]
+        if asked != self._asked or self._progress is None:  # most ticks ask what the last one did
+            self._asked, self._progress = asked, plan.progress(t.mission_reached, self._highest)
+        progress = self._progress
         if self._last is not None and not set(self._last.reached) <= set(progress.reached):
             # Reached stays reached: a mission uploaded again forgets the MISSION_ITEM_REACHED heard before.
             done = tuple(sorted(set(self._last.reached) | set(progress.reached)))
