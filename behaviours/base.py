@@ -11,7 +11,7 @@ from executive.schema.ports import Port, bind, key_ports
 from executive.tree.registry import LeafRole
 
 if TYPE_CHECKING:
-    from executive.mavlink.telemetry import Snapshot
+    from executive.mavlink.snapshot import Snapshot
     from executive.vehicle.mavlink_vehicle import VehicleInterface
 
 Status = py_trees.common.Status
@@ -47,9 +47,11 @@ class Leaf(py_trees.behaviour.Behaviour):
         self.p = SimpleNamespace(**bind(self.ports, params, type(self).__name__))
         self.bb = self.attach_blackboard_client(name=self.name)
         self.bb.register_key(key="telemetry", access=py_trees.common.Access.READ)
+        self._resolved = {"telemetry": self.bb.remappings["/telemetry"]}  # registered(): name -> storage key
         for port in key_ports(self.ports):
             self.bb.register_key(key=port.name, access=_ACCESS[port.access],
                                  remap_to="/" + getattr(self.p, port.name))
+            self._resolved[port.name] = self.bb.remappings["/" + port.name]
         self._vehicle: VehicleInterface | None = None
         # Requests to cancel if the tree halts this leaf (anything with cancel()).
         self.cancel_on_halt: list[Cancellable] = []
@@ -70,8 +72,18 @@ class Leaf(py_trees.behaviour.Behaviour):
 
     @property
     def telemetry(self) -> Snapshot:
-        snapshot: Snapshot = self.bb.telemetry
+        snapshot: Snapshot = self.registered("telemetry")
         return snapshot
+
+    def registered(self, name: str) -> Any:
+        """``getattr(self.bb, name)``. For the keys ``__init__`` registered (``telemetry``, the key ports: those in
+        ``_resolved``), less the client's name resolution and access check on each read: they cannot fail for
+        such a key, and cost more than the rest of a condition's tick. KeyError if nothing wrote it. With
+        py_trees' activity stream on, the client reads it, so that the stream records the read."""
+        key = self._resolved.get(name)
+        if key is None or py_trees.blackboard.Blackboard.activity_stream is not None:
+            return getattr(self.bb, name)
+        return py_trees.blackboard.Blackboard.storage[key]
 
     @property
     def vehicle(self) -> VehicleInterface:
@@ -81,7 +93,10 @@ class Leaf(py_trees.behaviour.Behaviour):
 
     def optional(self, port: str) -> Any:
         """What an optional read port's key holds, or None where nothing has written it."""
-        return getattr(self.bb, port) if self.bb.exists(port) else None
+        try:
+            return self.registered(port)
+        except KeyError:
+            return None
 
     @property
     def now(self) -> float:

@@ -14,7 +14,7 @@ from typing import Any, ClassVar
 import py_trees
 
 from behaviours.base import Leaf
-from executive.mavlink.telemetry import Snapshot
+from executive.mavlink.snapshot import Snapshot
 from executive.tree.blackboard import Emergency
 
 log = logging.getLogger("bt_exec.emergency")
@@ -35,6 +35,7 @@ class EmergencyCondition(Leaf):
             self.bb.register_key(key=key, access=py_trees.common.Access.WRITE)
         self._flown = False
         self._branch = self.branch.value  # read every tick: Enum.value is a descriptor call
+        self._resolved["emergency"] = self.bb.remappings["/emergency"]
 
     @classmethod
     def declared_keys(cls) -> tuple[tuple[str, ...], tuple[str, ...]]:
@@ -43,7 +44,7 @@ class EmergencyCondition(Leaf):
 
     @property
     def fired(self) -> bool:
-        return self._branch in (self.bb.emergency or ())
+        return self._branch in (self.registered("emergency") or ())
 
     def latch(self, reason: str) -> None:
         if self.fired:

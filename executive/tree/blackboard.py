@@ -15,7 +15,7 @@ from typing import TYPE_CHECKING, Any
 
 import py_trees
 
-from executive.mavlink.telemetry import Snapshot
+from executive.mavlink.snapshot import Snapshot
 from executive.mission.fence import AutopilotFence, Geofence
 from executive.mission.pois import PoiSource
 from executive.tree.requests import ChangeRequest
@@ -90,7 +90,5 @@ def write(name: str, value: Any) -> None:
 
 
 def read(name: str, default: Any = None) -> Any:
-    try:
-        return py_trees.blackboard.Blackboard.get("/" + name)
-    except KeyError:
-        return default
+    """Runner-side read of a key at the root (what ``Blackboard.get`` gives for a name without dots)."""
+    return py_trees.blackboard.Blackboard.storage.get("/" + name, default)
