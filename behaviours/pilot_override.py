@@ -8,7 +8,7 @@ from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from behaviours.base import Status
 from behaviours.emergency import EmergencyCondition
-from executive.mavlink.telemetry import Snapshot
+from executive.mavlink.snapshot import Snapshot
 from executive.mission.types import MissionPlan
 from executive.schema.ports import Port, reads
 from executive.tree.blackboard import Emergency

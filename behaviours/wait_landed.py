@@ -6,7 +6,7 @@ import logging
 
 from behaviours.base import Leaf, Status
 from behaviours.battery import CRITICAL_PCT, LOW_PCT
-from executive.mavlink.telemetry import Snapshot
+from executive.mavlink.snapshot import Snapshot
 from executive.mission.geodesy import distance_m
 from executive.schema.ports import Port
 

@@ -22,7 +22,7 @@ from typing import Any
 
 import py_trees
 
-from executive.mavlink.telemetry import Snapshot
+from executive.mavlink.snapshot import Snapshot
 from executive.tree.flight_log import EVENT_LOGGERS, KIND_OF_LOGGER, EventHandler, jsonable, stage_text, tree_nodes
 
 EVENTS_KEPT = 500

@@ -9,7 +9,7 @@ from typing import Any
 
 from executive.autopilots.identity import Autopilot
 from executive.mavlink.mission_items import MissionItem
-from executive.mavlink.telemetry import Snapshot
+from executive.mavlink.snapshot import Snapshot
 from executive.mission.builder import BuildParameters
 from executive.mission.route.estimate import RouteParameters
 from executive.schema.yaml_source import Problems

@@ -7,21 +7,18 @@ so every behaviour in a tick sees the same, consistent picture.
 
 from __future__ import annotations
 
-import dataclasses
 import math
 import threading
-from dataclasses import dataclass
 from typing import Any, Callable
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
+from executive.mavlink.snapshot import Snapshot
 from executive.schema.clock import monotonic
 
 STATUSTEXT_KEPT = 20
 STATUSTEXT_CHUNK = 50  # STATUSTEXT.text is char[50]
 STATUSTEXT_IDS_KEPT = 8  # long texts whose chunks are still coming in
-
-ARMING_REFUSALS = ("PreArm", "Arm:", "Arming denied", "Preflight Fail")
 
 # Fields whose change is safety-relevant: the runner is woken early for them. Not the voltage: it changes
 # with every SYS_STATUS, and its thresholds hold for a debounce (seconds) before they act.
@@ -33,111 +30,6 @@ SAFETY_FIELDS = (
     "link_ok",
     "gps_fix_type",
 )
-
-
-@dataclass(frozen=True)
-class Snapshot:
-    """One consistent copy of the telemetry, taken before a tick.
-
-    ``None`` means "never received". Times are ``time.monotonic()`` seconds.
-    """
-
-    time: float = 0.0
-    # Link and identity (HEARTBEAT)
-    link_ok: bool = False
-    heartbeat_age_s: float = math.inf
-    heartbeats: int = 0
-    link_outages: int = 0
-    autopilot_reboots: int = 0  # times its time since boot went back (GLOBAL_POSITION_INT.time_boot_ms)
-    bad_frames: int = 0  # frames pymavlink could not take (CRC, length, noise before a start byte)
-    target_system: int | None = None
-    target_component: int | None = None
-    mav_autopilot: int | None = None  # HEARTBEAT.autopilot (MAV_AUTOPILOT): executive.autopilots tells which
-    vehicle_type: int | None = None
-    system_status: int | None = None
-    base_mode: int = 0
-    custom_mode: int | None = None
-    mode: str | None = None
-    armed: bool = False
-    # SYS_STATUS / BATTERY_STATUS
-    battery_voltage_v: float | None = None
-    battery_current_a: float | None = None
-    battery_remaining_pct: float | None = None
-    sensors_present: int = 0
-    sensors_enabled: int = 0
-    sensors_health: int = 0
-    # GLOBAL_POSITION_INT
-    lat_deg: float | None = None
-    lon_deg: float | None = None
-    alt_msl_m: float | None = None
-    alt_rel_m: float | None = None
-    position_time: float | None = None
-    # GPS_RAW_INT
-    gps_fix_type: int | None = None
-    satellites_visible: int | None = None
-    # HOME_POSITION
-    home_lat_deg: float | None = None
-    home_lon_deg: float | None = None
-    home_alt_msl_m: float | None = None
-    # EXTENDED_SYS_STATE
-    landed_state: int | None = None
-    # EKF_STATUS_REPORT (ArduPilot)
-    ekf_flags: int | None = None
-    # MISSION_CURRENT / MISSION_ITEM_REACHED
-    mission_current_seq: int | None = None
-    mission_current_time: float | None = None
-    mission_state: int | None = None  # MISSION_CURRENT.mission_state: 2 not started, 3 active, 5 complete (PX4)
-    mission_reached: tuple[int, ...] = ()
-    # COMMAND_ACK / MISSION_ACK (latest, for the log)
-    last_command_ack: tuple[int, int] | None = None
-    last_mission_ack: tuple[int, int] | None = None
-    # STATUSTEXT (most recent last)
-    statustext: tuple[str, ...] = ()
-
-    def changed_fields(self, other: "Snapshot | None") -> dict[str, Any]:
-        """Fields that differ from ``other`` (all of them if it is ``None``)."""
-        mine, theirs = self.__dict__, (other.__dict__ if other is not None else None)
-        return {name: mine[name] for name in _LOGGED_FIELDS if theirs is None or theirs[name] != mine[name]}
-
-    @property
-    def ekf_ok(self) -> bool | None:
-        """ArduPilot EKF has attitude, horizontal and vertical position; None if never reported."""
-        if self.ekf_flags is None:
-            return None
-        need = (mavlink.EKF_ATTITUDE | mavlink.EKF_POS_HORIZ_ABS | mavlink.EKF_POS_VERT_ABS)
-        return (self.ekf_flags & need) == need and not (self.ekf_flags & mavlink.EKF_UNINITIALIZED)
-
-    @property
-    def on_ground(self) -> bool:
-        """EXTENDED_SYS_STATE says so; without it, disarmed or below 0.5 m relative."""
-        if self.landed_state not in (None, mavlink.MAV_LANDED_STATE_UNDEFINED):
-            return bool(self.landed_state == mavlink.MAV_LANDED_STATE_ON_GROUND)
-        return not self.armed or (self.alt_rel_m is not None and self.alt_rel_m < 0.5)
-
-    @property
-    def has_position(self) -> bool:
-        return self.lat_deg is not None and self.lon_deg is not None
-
-    @property
-    def home(self) -> tuple[float, float] | None:
-        if self.home_lat_deg is None or self.home_lon_deg is None:
-            return None
-        return (self.home_lat_deg, self.home_lon_deg)
-
-    def last_prearm(self) -> str | None:
-        """The latest line that says why arming is refused, if any.
-
-        ArduPilot: ``PreArm: …`` or ``Arm: …``; PX4: ``Arming denied: …`` or ``Preflight Fail: …``.
-        """
-        for line in reversed(self.statustext):
-            if line.startswith(ARMING_REFUSALS):
-                return line
-        return None
-
-
-# The fields whose changes are logged: all but the clocks and counters that move with every message.
-_LOGGED_FIELDS = tuple(f.name for f in dataclasses.fields(Snapshot) if f.name not in (
-    "time", "heartbeat_age_s", "heartbeats", "position_time", "mission_current_time"))
 
 NO_MISSION_ITEM = 65535  # MISSION_CURRENT.seq / total UINT16_MAX
 REBOOT_BACK_MS = 2000  # the autopilot's time since boot going back by more than this: it rebooted
@@ -188,11 +80,12 @@ class TelemetryStore:
         if handler is None:
             return
         with self._lock:
-            before = {k: self._values.get(k) for k in SAFETY_FIELDS}
+            get = self._values.get
+            before = tuple(map(get, SAFETY_FIELDS))
             was_ok = self._link_was_ok
             handler(self, msg)
             now_ok = self._link_was_ok
-            after = {k: self._values.get(k) for k in SAFETY_FIELDS}
+            after = tuple(map(get, SAFETY_FIELDS))
         if (before != after or was_ok != now_ok) and self.on_safety_change:
             self.on_safety_change()
 
@@ -250,7 +143,7 @@ class TelemetryStore:
                 mission_reached=tuple(self._reached),
                 statustext=tuple(self._texts),
             )
-        return Snapshot(**values)
+        return Snapshot.of(values)
 
     # -- per-message folding (called with the lock held) ----------------------
     def _heartbeat(self, m: Any) -> None:

@@ -12,7 +12,7 @@ from typing import Any, Callable, TextIO
 
 import py_trees
 
-from executive.mavlink.telemetry import Snapshot
+from executive.mavlink.snapshot import Snapshot
 
 CLEAR = "\x1b[H\x1b[2J"
 MIN_REDRAW_S = 0.25

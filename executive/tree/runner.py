@@ -11,7 +11,7 @@ from typing import Any, Callable, Mapping, Sequence
 
 import py_trees
 
-from executive.mavlink.telemetry import Snapshot
+from executive.mavlink.snapshot import Snapshot
 from executive.schema.clock import monotonic, wall
 from executive.schema.ports import Port
 from executive.tree import blackboard

@@ -23,7 +23,7 @@ from executive.mavlink.endpoint import Endpoint
 from executive.mavlink.mission_items import MissionItem
 from executive.mavlink.mission_transfer import DEFAULT_TIMEOUTS, TransferResult, TransferTimeouts
 from executive.mavlink.parameters import ParamResult
-from executive.mavlink.telemetry import Snapshot
+from executive.mavlink.snapshot import Snapshot
 from executive.tree import blackboard
 from executive.vehicle.mavlink_vehicle import MISSION, RefusedParameter, RefusedRequest, VehicleInterface
 

@@ -7,7 +7,7 @@ from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from executive.autopilots.identity import Autopilot
 from executive.mavlink.names import state_name
-from executive.mavlink.telemetry import Snapshot
+from executive.mavlink.snapshot import Snapshot
 
 
 def not_ready_reason(t: Snapshot, min_fix_type: int, require_ekf: bool) -> str | None:

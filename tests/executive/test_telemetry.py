@@ -1,7 +1,11 @@
 """The telemetry store: link state and outages as the tree sees them, on a clock the test keeps."""
 
+import dataclasses
+
+import pytest
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
+from executive.mavlink.snapshot import Snapshot
 from executive.mavlink.telemetry import TelemetryStore
 
 M = mavlink2
@@ -123,3 +127,21 @@ def test_time_since_boot_going_back_is_a_reboot_and_what_the_autopilot_forgot_is
     store.update(_position(0xFFFFFFFF - 1000))
     store.update(_position(500))  # uint32 milliseconds wrapping after 49.7 days: no reboot
     assert store.snapshot().autopilot_reboots == 1
+
+
+def test_a_snapshot_of_the_stores_values_is_the_one_the_dataclass_would_build():
+    store = TelemetryStore(clock=Clock())
+    store.update(_heartbeat())
+    position = ENCODER.global_position_int_encode(1000, 385324809, -1560429070, 1092500, 40000, 0, 0, 0, 0)
+    position.pack(ENCODER)
+    store.update(position)
+    snap = store.snapshot()
+    assert snap == Snapshot(**{f.name: getattr(snap, f.name) for f in dataclasses.fields(Snapshot)})
+    assert (snap.armed, snap.lat_deg, snap.alt_rel_m, snap.heartbeats, snap.bad_frames) == (False, 38.5324809, 40.0, 1,
+                                                                                             0)
+    assert Snapshot.of({}) == Snapshot()
+    assert dataclasses.replace(snap, armed=True).armed and not snap.armed  # still frozen, still a dataclass
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        snap.armed = True  # type: ignore[misc]
+    with pytest.raises(TypeError, match="battery_pct"):
+        Snapshot.of({"battery_pct": 50.0})
