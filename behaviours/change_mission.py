@@ -119,7 +119,7 @@ class ChangeMission(Leaf):
 
     def update(self) -> Status:
         if self._request is None:
-            waiting = [r for r in self.bb.requests if r.pending]
+            waiting = [r for r in self.registered("requests") if r.pending]
             if not waiting:
                 return Status.SUCCESS if self._aborting else Status.RUNNING
             self._begin(waiting[0])

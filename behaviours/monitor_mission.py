@@ -59,7 +59,7 @@ class MonitorMission(Leaf):
 
     def update(self) -> Status:
         t = self.telemetry
-        plan = self.bb.plan
+        plan = self.registered("plan")
         if plan is not self._plan:  # a new plan (ChangeMission): its own progress, from what it wrote
             if self._plan is not None:
                 self._last = self.bb.progress if self.bb.exists("progress") else None

@@ -85,8 +85,12 @@ def reset() -> None:
 
 
 def write(name: str, value: Any) -> None:
-    """Runner-side write, outside any behaviour."""
-    py_trees.blackboard.Blackboard.set("/" + name, value)
+    """Runner-side write of a key at the root, outside any behaviour (what ``Blackboard.set`` does for a name
+    without dots, less its parsing of the name and a new ``KeyMetaData`` on every call)."""
+    board, key = py_trees.blackboard.Blackboard, "/" + name
+    board.storage[key] = value
+    if key not in board.metadata:
+        board.metadata[key] = py_trees.blackboard.KeyMetaData()
 
 
 def read(name: str, default: Any = None) -> Any:
