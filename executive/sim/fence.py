@@ -7,6 +7,7 @@ and home.
 from __future__ import annotations
 
 import math
+from math import asin, cos, radians, sin, sqrt
 from typing import Any
 
 from pymavlink.dialects.v20 import ardupilotmega as M
@@ -55,9 +56,10 @@ def zones(items: list[Item]) -> list[tuple[bool, str, Any]]:
 
 def _from_home(m: VehicleModel) -> float:
     home = m.home or (m.cfg.home_lat, m.cfg.home_lon, 0.0)
-    return 2 * R * math.asin(min(1.0, math.sqrt(
-        math.sin(math.radians(m.lat - home[0]) / 2) ** 2 + math.cos(math.radians(home[0]))
-        * math.cos(math.radians(m.lat)) * math.sin(math.radians(m.lon - home[1]) / 2) ** 2)))
+    lat, lat0 = m.lat, home[0]
+    return 2 * R * asin(min(1.0, sqrt(
+        sin(radians(lat - lat0) / 2) ** 2
+        + cos(radians(lat0)) * cos(radians(lat)) * sin(radians(m.lon - home[1]) / 2) ** 2)))
 
 
 def breach(m: VehicleModel, items: list[Item]) -> str | None:
