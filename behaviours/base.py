@@ -31,8 +31,9 @@ class Leaf(py_trees.behaviour.Behaviour):
     ``self.p`` holds the bound parameters. Key ports (``reads``/``writes``/
     ``updates`` in :mod:`executive.schema.ports`) are registered with py_trees under
     the port's name and remapped to the key the tree gave, so ``self.bb.plan``
-    is ``/mission_plan`` unless the tree says otherwise. Every leaf reads
-    ``telemetry``. A leaf that ``acts`` gets the vehicle interface from
+    is ``/mission_plan`` unless the tree says otherwise; ``self.registered("plan")``
+    reads the same at a fraction of the cost, for a leaf ticked every tick. Every
+    leaf reads ``telemetry``. A leaf that ``acts`` gets the vehicle interface from
     ``setup(vehicle=...)`` (py_trees' ``BehaviourTree.setup(**kwargs)``).
     Time is the snapshot's time (``self.now``), never the wall clock, so tests
     drive it with snapshots.
