@@ -374,8 +374,11 @@ def _run_mission(mission: Mission, args: argparse.Namespace) -> int:
                 api.stop()
     finally:
         link.close()
-        if log_file is not None and not log_file.closed:  # the run raised: keep what it logged, unhook its events
-            jsonl.close() if jsonl is not None else log_file.close()
+        if log_file is not None and not log_file.closed:  # the run raised: keep what it logged
+            if jsonl is not None:
+                jsonl.close()  # and unhooks its event handlers
+            else:
+                log_file.close()
     _print_result(result.summary(), result.line(), args)
     return result.exit_code
 
