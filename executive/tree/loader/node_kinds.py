@@ -8,6 +8,7 @@ from typing import Any, Callable
 import py_trees
 
 from executive.schema.ports import Port
+from executive.tree.timeout import Timeout
 
 Behaviour = py_trees.behaviour.Behaviour
 
@@ -28,7 +29,7 @@ def _parallel(label: str, p: dict[str, Any], kids: list[Behaviour]) -> Behaviour
 
 
 def _timeout(label: str, p: dict[str, Any], kids: list[Behaviour]) -> Behaviour:
-    return py_trees.decorators.Timeout(label, kids[0], duration=p["seconds"])
+    return Timeout(label, kids[0], duration=p["seconds"])
 
 
 def _retry(label: str, p: dict[str, Any], kids: list[Behaviour]) -> Behaviour:

@@ -82,3 +82,36 @@ def test_a_run_that_raises_on_the_stepped_clock_keeps_its_buffered_logs_and_unho
     assert not clock.stepped()
     for name in flight_log.EVENT_LOGGERS:
         assert not [h for h in logging.getLogger(name).handlers if isinstance(h, flight_log.EventHandler)]
+
+
+def test_a_timeout_node_times_by_the_flight_s_own_clock_and_repeats_byte_for_byte(tmp_path):
+    # MonitorMission under a 60 s timeout: the survey needs over 120 simulated seconds, so the timeout fires at
+    # 60 s of the flight's own time. Timed by the machine's clock (py_trees' Timeout) it never fired on the
+    # stepped clock, which flies the whole survey in a second or two of wall time.
+    import shutil
+
+    import yaml
+
+    shutil.copytree(ROOT / "trees", tmp_path / "trees")
+    tree = (tmp_path / "trees" / "survey.yaml").read_text()
+    assert tree.count("                  - MonitorMission\n") == 1
+    (tmp_path / "trees" / "survey.yaml").write_text(tree.replace(
+        "                  - MonitorMission\n",
+        "                  - timeout: {seconds: 60, child: MonitorMission}\n"))
+    mission = yaml.safe_load((ROOT / "missions" / "survey.yaml").read_text())
+    mission["tree"] = str(tmp_path / "trees" / "survey.yaml")
+    mission["pois"]["file"] = str(ROOT / "missions" / mission["pois"]["file"])
+    (tmp_path / "timed.yaml").write_text(yaml.safe_dump(mission))
+    runs = []
+    for name, hash_seed in (("a", "1"), ("b", "2")):
+        proc = subprocess.run(
+            [sys.executable, "-m", "executive.cli", "run", str(tmp_path / "timed.yaml"), "--sim", "--sim-clock",
+             "stepped", "--json", "--log", str(tmp_path / f"{name}.jsonl"), "--tlog", str(tmp_path / f"{name}.tlog")],
+            capture_output=True, text=True, timeout=120, cwd=ROOT, env={**os.environ, "PYTHONHASHSEED": hash_seed})
+        runs.append((proc.returncode, json.loads(proc.stdout.strip().splitlines()[-1]), proc.stderr))
+    (code_a, a, err), (code_b, b, _) = runs
+    assert code_a == 1 and a["result"] == "aborted" and a["pois_reached"] < 10, err[-2000:]
+    assert any('"timed out after 60 s"' in line for line in (tmp_path / "a.jsonl").read_text().splitlines())
+    a.pop("tick_ms"), b.pop("tick_ms")
+    assert a == b and code_a == code_b
+    assert (tmp_path / "a.tlog").read_bytes() == (tmp_path / "b.tlog").read_bytes()
