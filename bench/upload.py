@@ -24,11 +24,26 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable
 
-from bench.common import Figure, alternate, save, table
+from bench.common import RESULTS, Figure, alternate, save, table
 
 ROOT = Path(__file__).resolve().parent.parent
 SITL_DIR = ROOT.parent / "shared" / "ardupilot-sitl"
 LAT, LON = -300720000, -511200000
+MAVSDK_LOG = RESULTS.with_name("upload-mavsdk.log")
+
+
+def _mavsdk_log_to_file() -> None:
+    """MAVSDK's C++ core logs every connection and component at debug level to stderr; keep it in a file, beside
+    results.json, so that the benchmark's own output is its table."""
+    from mavsdk.logging import log_subscribe
+    log = MAVSDK_LOG.open("w", encoding="utf-8")
+
+    def to_file(level: Any, message: str, file: str | None, line: int) -> bool:
+        log.write(f"{level.name} {message} ({file}:{line})\n")
+        log.flush()
+        return True  # MAVSDK's own logging to stderr is left out
+
+    log_subscribe(to_file)
 
 
 def items(n: int) -> list[tuple[int, int, float, int, int, float]]:
@@ -237,6 +252,7 @@ def _on_the_wire(peer: Peer, name: str, plan: list[Any]) -> float | None:
 
 def run(quick: bool = False, runs: int = 5, peers: list[str] | None = None) -> str:
     sizes = [10] if quick else [10, 100, 500]
+    _mavsdk_log_to_file()
     chosen: dict[str, Callable[[], Peer]] = {
         "MAVSDK MissionRawServer (UDP)": mavsdk_server, "simulator (UDP)": simulator}
     notes = []

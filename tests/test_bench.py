@@ -32,6 +32,9 @@ def test_python_m_bench_quick_runs_every_benchmark_it_can(tmp_path):
     assert all(f["extra"].get("request_to_item_us") for f in upload if "UDP" in f["case"]), upload  # the tap
     serial = [f for f in upload if "baud" in f["case"]]
     assert serial and all(f["extra"]["floor_s"] > 0 for f in serial), upload  # the slow line, against its floor
+    # MAVSDK's own debug log goes to a file beside results.json, not into the benchmark's output.
+    assert "Discovered component" not in proc.stdout + proc.stderr
+    assert "Discovered component" in (tmp_path / "upload-mavsdk.log").read_text()
     assert {"import floor", "bt-exec --help"} <= {f["contender"] for f in figures("startup")}
     assert all(f["seconds"] for f in figures("parse") + figures("survey"))
     assert all(f["extra"]["trials"] == 3 for f in figures("reaction")), data["reaction"]
