@@ -17,7 +17,7 @@ import py_trees
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from executive.autopilots.identity import Autopilot
-from executive.autopilots.modes import ModeRoles, roles_for
+from executive.autopilots.modes import ModeRoles, mode_params, roles_for
 from executive.mavlink.commands import CommandResult
 from executive.mavlink.endpoint import Endpoint
 from executive.mavlink.mission_items import MissionItem
@@ -205,34 +205,36 @@ class FakeVehicle:
     def last(self) -> FakeRequest:
         return self.requests[-1]
 
-    def _request(self, name: str, *args: Any) -> FakeRequest | RefusedRequest:
+    def _request(self, name: str, *args: Any, command: int = 0) -> FakeRequest | RefusedRequest:
         if self.relinquished_reason is not None:
-            return RefusedRequest(0)
+            return RefusedRequest(command)
         self.sent.append((name, *args))
         req = FakeRequest(name, *args)
         self.requests.append(req)
         return req
 
     def set_mode(self, name: str) -> FakeRequest | RefusedRequest:
-        req = self._request("set_mode", name)
+        if mode_params(self.autopilot, None, name) is None:  # as Vehicle.set_mode: nothing sent
+            return RefusedRequest(mavlink.MAV_CMD_DO_SET_MODE, CommandResult.UNSUPPORTED)
+        req = self._request("set_mode", name, command=mavlink.MAV_CMD_DO_SET_MODE)
         if isinstance(req, FakeRequest):
             self._pending = req
         return req
 
     def arm(self, force: bool = False) -> FakeRequest | RefusedRequest:
-        return self._request("arm")
+        return self._request("arm", command=mavlink.MAV_CMD_COMPONENT_ARM_DISARM)
 
     def disarm(self, force: bool = False) -> FakeRequest | RefusedRequest:
-        return self._request("disarm")
+        return self._request("disarm", command=mavlink.MAV_CMD_COMPONENT_ARM_DISARM)
 
     def start_mission(self, first: int = 0, last: int = 0) -> FakeRequest | RefusedRequest:
-        return self._request("start_mission")
+        return self._request("start_mission", command=mavlink.MAV_CMD_MISSION_START)
 
     def request_message(self, message_id: int) -> FakeRequest | RefusedRequest:
-        return self._request("request_message", message_id)
+        return self._request("request_message", message_id, command=mavlink.MAV_CMD_REQUEST_MESSAGE)
 
     def command(self, command: int, *params: float, **kw: Any) -> FakeRequest | RefusedRequest:
-        return self._request("command", command, *params)
+        return self._request("command", command, *params, command=command)
 
     def mission_replaced(self) -> None:
         self.sent.append(("mission_replaced",))
@@ -281,8 +283,9 @@ class FakeVehicle:
         return request
 
     def relinquish(self, reason: str) -> None:
-        self.relinquished_reason = reason
-        self.sent.append(("relinquish",))
+        if self.relinquished_reason is None:  # as Vehicle.relinquish: the first reason stands
+            self.relinquished_reason = reason
+            self.sent.append(("relinquish",))
 
     @property
     def in_control(self) -> bool:
