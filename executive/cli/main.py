@@ -10,32 +10,42 @@ import types
 from types import ModuleType
 
 from executive import __version__
-from executive.cli import (
-    campaign,
-    check,
-    control,
-    download,
-    leaves,
-    plan,
-    ports,
-    render,
-    replay,
-    report,
-    run,
-    setup_signing,
-    show,
-    upload,
-    view,
-)
+from executive.cli import control
 from executive.cli.options import setup_logging
 from executive.tree.outcome import EXIT_ABORTED, EXIT_BAD_INPUT
 
-# The order `bt-exec --help` lists them in; "sim" is the simulator's own command line (executive.sim.cli).
-COMMAND_MODULES: tuple[ModuleType | control.Command, ...] = (
-    run, check, upload, download, show, plan, render, leaves, ports, replay, report, view, campaign, setup_signing,
-    *control.COMMANDS)
+# Each command's module (NAME, add_parser, run) and the line `bt-exec --help` gives it, in the order it lists them.
+# Only the module of the command that runs is imported: `bt-exec check` never loads the campaign's or the
+# API's code (tests/executive/test_cli.py holds each line to the module's own help).
+COMMAND_MODULES: dict[str, tuple[str, str]] = {
+    "run": ("executive.cli.run", "fly a mission"),
+    "check": ("executive.cli.check", "validate mission or tree files"),
+    "upload": ("executive.cli.upload", "upload a mission and read it back"),
+    "download": ("executive.cli.download", "download the mission"),
+    "show": ("executive.cli.show", "print the items or PoIs of a file, each with where it came from"),
+    "plan": ("executive.cli.plan", "the exact items a mission would upload, without connecting"),
+    "render": ("executive.cli.render", "draw a mission's (or a tree file's) tree with graphviz"),
+    "leaves": ("executive.cli.leaves",
+               "list every leaf (bt-exec's, installed plugins', and those FILE names) with its ports"),
+    "ports": ("executive.cli.ports", "list the serial ports (to find the Pixhawk or the Pi's UART)"),
+    "replay": ("executive.cli.replay", "the timeline of a flight from its --log file"),
+    "report": ("executive.cli.report", "a self-contained HTML report of a flight from its --log (and --tlog)"),
+    "view": ("executive.cli.view", "replay a flight's --log in the live view's page (a browser at the address it "
+             "prints)"),
+    "campaign": ("executive.cli.campaign", "fly a mission many times on the simulator against random faults, each "
+                 "flight checked against the rules, and report"),
+    "setup-signing": ("executive.cli.setup_signing",
+                      "give the autopilot a MAVLink 2 signing key (SETUP_SIGNING), or remove it"),
+}
+CONTROL = {c.NAME: c for c in control.COMMANDS}  # requests to a flying bt-exec: one small module, always loaded
 SIM = "sim"
-COMMANDS = tuple(m.NAME for m in COMMAND_MODULES) + (SIM,)
+RUN = "run"
+COMMANDS = (*COMMAND_MODULES, *CONTROL, SIM)
+
+
+def command_module(name: str) -> ModuleType:
+    """The module of command ``name`` (imported now, if it was not already)."""
+    return importlib.import_module(COMMAND_MODULES[name][0])
 
 
 def _on_first_use(name: str) -> None:
@@ -68,13 +78,20 @@ def defer_unused_imports() -> None:
         _on_first_use(name)
 
 
-def _parser() -> argparse.ArgumentParser:
+def _parser(chosen: str | None) -> argparse.ArgumentParser:
+    """The command line, with the whole parser of command ``chosen`` and only the name and help of the others."""
     p = argparse.ArgumentParser(prog="bt-exec", allow_abbrev=False,
                                 description="Behaviour-tree mission executive for MAVLink "
                                 "autopilots. `bt-exec MISSION.yaml` is `bt-exec run MISSION.yaml`.")
     p.add_argument("--version", action="version", version=f"bt-exec {__version__}")
     sub = p.add_subparsers(dest="command", metavar="COMMAND")
-    for command in COMMAND_MODULES:
+    for name, (_, line) in COMMAND_MODULES.items():
+        if name == chosen:
+            module = command_module(name)
+            module.add_parser(sub).set_defaults(handler=module.run)
+        else:
+            sub.add_parser(name, help=line, add_help=False)
+    for command in CONTROL.values():
         command.add_parser(sub).set_defaults(handler=command.run)
     # The simulator is imported only for `bt-exec sim` (main() hands it its own parser).
     sub.add_parser(SIM, help="run the simulated autopilot (bt-exec sim --help)", add_help=False)
@@ -94,9 +111,9 @@ def main(argv: list[str] | None = None) -> int:
     defer_unused_imports()
     argv = list(sys.argv[1:] if argv is None else argv)
     if argv and argv[0] not in COMMANDS and not argv[0].startswith("-"):
-        argv.insert(0, run.NAME)
+        argv.insert(0, RUN)
     is_sim = bool(argv) and argv[0] == SIM
-    parser = _sim_parser() if is_sim else _parser()
+    parser = _sim_parser() if is_sim else _parser(argv[0] if argv else None)
     try:
         args = parser.parse_args(argv[1:] if is_sim else argv)
     except SystemExit as exc:

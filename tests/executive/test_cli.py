@@ -71,3 +71,33 @@ def test_mavutil_still_evaluates_conditions_once_asked():
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT, timeout=60)
     assert proc.returncode == 0, proc.stderr
     assert proc.stdout.split() == ["False", "True"]
+
+
+PROBE_MODULES = """
+import sys
+from executive.cli.main import main
+code = main(sys.argv[1:])
+print("CLI-MODULES", sorted(m for m in sys.modules if m.startswith("executive.cli.")))
+raise SystemExit(code)
+"""
+
+
+def test_a_command_imports_only_its_own_module_of_the_cli():
+    proc = subprocess.run([sys.executable, "-c", PROBE_MODULES, "check", "missions/survey.yaml"], capture_output=True,
+                          text=True, timeout=60, cwd=ROOT)
+    assert proc.returncode == 0, proc.stderr
+    loaded = eval(proc.stdout.split("CLI-MODULES", 1)[1])
+    for other in ("run", "campaign", "upload", "download", "report", "view", "replay", "render"):
+        assert f"executive.cli.{other}" not in loaded, loaded
+    assert "executive.cli.check" in loaded
+
+
+def test_the_command_list_gives_each_command_its_own_help_line():
+    import argparse
+
+    from executive.cli.main import COMMAND_MODULES, command_module
+    for name, (_, line) in COMMAND_MODULES.items():
+        sub = argparse.ArgumentParser().add_subparsers()
+        command_module(name).add_parser(sub)
+        (choice,) = sub._choices_actions
+        assert (choice.dest, choice.help) == (name, line)
