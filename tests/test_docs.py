@@ -115,3 +115,40 @@ def test_leaves_markdown_without_builtin_takes_the_plugins_too(capsys):
     text = capsys.readouterr().out
     for name in plugins:
         assert f"\n### {name}\n" in text and f"from {registry.origin(name)}" in text
+
+
+def _operations(app) -> set[tuple[str, str]]:
+    return {(r.method, r.resource.canonical) for r in app.router.routes() if r.method != "HEAD"}
+
+
+def test_the_openapi_description_has_every_route_the_server_has_and_no_other():
+    """docs/openapi.yaml against the aiohttp routes of a live API and of `bt-exec view`'s (the recording's)."""
+    pytest.importorskip("aiohttp")
+    from executive.api.fields import Bind
+    from executive.api.server import ApiServer
+    from executive.api.state import FlightState
+    from executive.tree.requests import RequestInbox
+    live = ApiServer(FlightState("m"), RequestInbox(), Bind.parse("127.0.0.1:0"))._app()
+    replay = ApiServer(FlightState("m"), RequestInbox(), Bind.parse("127.0.0.1:0"), recording={})._app()
+    spec = yaml.safe_load((DOCS / "openapi.yaml").read_text())
+    described = {(method.upper(), path) for path, item in spec["paths"].items() for method in item}
+    assert described == _operations(live) | _operations(replay)
+
+
+def test_every_reference_in_the_openapi_description_resolves():
+    spec = yaml.safe_load((DOCS / "openapi.yaml").read_text())
+
+    def refs(node):
+        if isinstance(node, dict):
+            if "$ref" in node:
+                yield node["$ref"]
+            for value in node.values():
+                yield from refs(value)
+        elif isinstance(node, list):
+            for value in node:
+                yield from refs(value)
+    for ref in refs(spec):
+        target = spec
+        for part in ref.removeprefix("#/").split("/"):
+            assert part in target, f"openapi.yaml: {ref} does not resolve"
+            target = target[part]
