@@ -5,7 +5,6 @@ from __future__ import annotations
 import logging
 
 from behaviours.base import Leaf, Status
-from executive.autopilots.identity import Autopilot
 from executive.mission.files import MissionDocument
 from executive.mission.route.estimate import RouteParameters, battery_shortfall, beyond_fence, far_pois_hint
 from executive.mission.route.solver import METHODS, RoutePlan
@@ -14,7 +13,6 @@ from executive.mission.types import Poi
 from executive.schema.ports import Port, reads, updates, writes
 from executive.tree.blackboard import MissionContext
 from executive.tree.registry import LeafRole
-from executive.vehicle.fence import rally_refused
 from executive.vehicle.readiness import take_off_point
 
 log = logging.getLogger("bt_exec.behaviours")
@@ -150,8 +148,6 @@ class PlanRoute(Leaf):
         context = self.optional("mission")
         zones = context.geofence.shapes if context is not None else ()
         rally = [(r.lat, r.lon) for r in context.geofence.rally] if context is not None else []
-        if rally_refused(Autopilot.of(t.mav_autopilot)):
-            rally = []  # not uploaded: its RTL lands at home
         self._planning = RoutePlanning(pois, start, params, keep_order=keep, zones=zones, home=t.home or start,
                                        landings=rally)
         self.feedback_message = f"planning a route over {len(pois)} PoIs"

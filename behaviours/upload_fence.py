@@ -13,7 +13,6 @@ from executive.mavlink.mission_transfer import TIMEOUT_PORTS, TransferResult, Tr
 from executive.mission.fence import AutopilotFence
 from executive.schema.ports import reads, writes
 from executive.tree.blackboard import MissionContext
-from executive.vehicle.fence import rally_refused
 from executive.vehicle.mavlink_vehicle import TransferHandle
 from executive.vehicle.upload_and_verify import UploadAndVerify
 
@@ -36,7 +35,8 @@ class UploadFence(Leaf):
     Reads ``telemetry``, ``mission`` (its geofence and autopilot_fence). Writes ``fence_upload`` (what was done
     with each list). Acts through the vehicle interface.
 
-    On PX4 rally points are not uploaded (a warning): PX4 1.17 SITL's RTL took none of them and flew off.
+    A list whose read-back cannot show what the autopilot keeps is uploaded every time: PX4 reads a rally point
+    back in frame 6 whether it keeps it in frame 3 (its RTL lands there) or 6 (its RTL flies off).
 
     RUNNING: reading or uploading. SUCCESS: both lists are on board (or ``off``). FAILURE: a NACK (the item and
     the autopilot's MAV_MISSION_RESULT are in the feedback), retries exhausted, or a read-back that differs.
@@ -56,11 +56,6 @@ class UploadFence(Leaf):
         fence = context.geofence
         self._lists: list[tuple[int, list[MissionItem]]] = [(FENCE, fence.fence_items()), (RALLY, fence.rally_items())]
         self._done: dict[str, str] = {}
-        refused = rally_refused(self.vehicle.autopilot) if fence.rally else None
-        if refused:
-            log.warning("%d rally points %s", len(fence.rally), refused)
-            self._done[NAMES[RALLY]] = refused
-            self._lists.pop()
         self._read: TransferHandle | None = None
         self._policy: UploadAndVerify | None = None
         if self._mode is AutopilotFence.OFF:
@@ -88,7 +83,8 @@ class UploadFence(Leaf):
             if read.outcome is TransferResult.UNSUPPORTED:
                 return self._unsupported(name)
             storage = storage_for(self.vehicle.autopilot)
-            if read.ok and compare_readback(items, read.items, storage) is None:
+            if read.ok and compare_readback(items, read.items, storage) is None \
+                    and not (items and storage.frame_unseen(mission_type)):
                 self._done[name] = f"{len(items)} on board already"
                 return self._list_done()
             self._policy = UploadAndVerify(self.vehicle, items, self._timeouts, True, mission_type)

@@ -131,7 +131,8 @@ PX4_KEPT: dict[int, Kept] = {
         C.MAV_CMD_NAV_LOITER_TO_ALT, C.MAV_CMD_DO_SET_ROI_LOCATION, C.MAV_CMD_NAV_VTOL_TAKEOFF,
         C.MAV_CMD_NAV_VTOL_LAND,
         # mission_type FENCE and RALLY (measured on PX4 1.17 SITL): float32 radius and vertex count, float32
-        # rally altitude, frame 3 read back as 6 like a waypoint's.
+        # rally altitude, frame 3 read back as 6 like a waypoint's. A rally point keeps the frame it was sent
+        # in, but MISSION_ITEM_INT reads back 6 for 3 and 6 alike (5 for 0 and 5): see Storage.frame_unseen.
         C.MAV_CMD_NAV_FENCE_POLYGON_VERTEX_INCLUSION, C.MAV_CMD_NAV_FENCE_POLYGON_VERTEX_EXCLUSION,
         C.MAV_CMD_NAV_FENCE_CIRCLE_INCLUSION, C.MAV_CMD_NAV_FENCE_CIRCLE_EXCLUSION, C.MAV_CMD_NAV_RALLY_POINT)
 }
@@ -172,6 +173,13 @@ class Storage:
     frames: dict[int, int]
     unlocated_frame: int | None = None
     other: Kept | None = None  # how a command not in ``kept`` is kept (None: compared strictly)
+    # Mission types whose read-back does not show the frame the autopilot acts on: a list found on board
+    # cannot be known to be ours, so it is uploaded again.
+    hidden_frames: frozenset[int] = frozenset()
+
+    def frame_unseen(self, mission_type: int) -> bool:
+        """Whether a read-back of ``mission_type`` leaves the frame kept unknown."""
+        return mission_type in self.hidden_frames
 
     def kept_for(self, command: int) -> Kept | None:
         return self.kept.get(command, self.other)
@@ -187,7 +195,11 @@ class Storage:
 
 ARDUPILOT = Storage("ArduPilot", ARDUPILOT_KEPT, home_slot=True, frames=_AP_FRAME,
                     unlocated_frame=C.MAV_FRAME_GLOBAL)
-PX4 = Storage("PX4", PX4_KEPT, home_slot=False, frames=_PX4_FRAME, other=_PX4_OTHER)
+# PX4 1.17 SITL keeps a rally point's frame as sent and its RTL takes only 0 and 3 ("RTL: unsupported MAV_FRAME"
+# for 5 and 6, then it flew off), yet MISSION_ITEM_INT reads 3 and 6 back alike as 6 (measured in
+# tests/sitl/test_rally.py).
+PX4 = Storage("PX4", PX4_KEPT, home_slot=False, frames=_PX4_FRAME, other=_PX4_OTHER,
+              hidden_frames=frozenset({C.MAV_MISSION_TYPE_RALLY}))
 STRICT = Storage("strict", {}, home_slot=False, frames={})
 
 

@@ -12,7 +12,6 @@ from executive.cli.connection import finished
 from executive.mavlink.mission_transfer import TransferResult, TransferTimeouts
 from executive.mission.fence import FenceShape, Geofence, RallyPoint
 from executive.mission.files import MissionDocument, SourceItem, read_mission_file
-from executive.vehicle.fence import rally_refused
 from executive.vehicle.mavlink_vehicle import Vehicle
 from executive.vehicle.upload_and_verify import UploadAndVerify
 
@@ -45,10 +44,6 @@ def upload_fence(vehicle: Vehicle, fence: Geofence, timeouts: TransferTimeouts, 
     if not fence.shapes and not fence.rally:
         return out
     for name, mission_type, items in (("fence", FENCE, fence.fence_items()), ("rally", RALLY, fence.rally_items())):
-        refused = rally_refused(vehicle.autopilot) if mission_type == RALLY and items else None
-        if refused:
-            out[name] = {"result": "not_sent", "items": len(items), "note": refused}
-            continue
         policy = UploadAndVerify(vehicle, items, timeouts, verify, mission_type)
         while (outcome := policy.poll()) is None:
             time.sleep(0.005)

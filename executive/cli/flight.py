@@ -39,8 +39,7 @@ def mission_flight(mission: Mission, autopilot: Autopilot | None, start: tuple[f
     from executive.mission.flight_plan import plan_flight
     assert mission.document is not None
     build = build_params(mission) or BuildParameters(altitude_m=30.0)
-    from executive.vehicle.fence import rally_refused
-    landings = [] if rally_refused(autopilot) else [(r.lat, r.lon) for r in mission.geofence.rally]
+    landings = [(r.lat, r.lon) for r in mission.geofence.rally]
     return plan_flight(mission.document, mission.pois.use, build, route_params(mission), autopilot, start, home,
                        zones=mission.geofence.shapes, landings=landings)
 

@@ -98,7 +98,8 @@ class RallyPoint:
     where: str = field(default="", compare=False)
 
     def mission_item(self) -> MissionItem:
-        # Frame 3 (GLOBAL_RELATIVE_ALT), as QGroundControl sends a rally point.
+        # Frame 3 (GLOBAL_RELATIVE_ALT), as QGroundControl sends a rally point: ArduCopter and PX4 1.17 both land
+        # there on RTL; PX4's RTL refuses 6 (GLOBAL_RELATIVE_ALT_INT), "RTL: unsupported MAV_FRAME".
         return MissionItem.at(mavlink.MAV_CMD_NAV_RALLY_POINT, self.lat, self.lon, self.alt_m,
                               frame=mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT,
                               mission_type=mavlink.MAV_MISSION_TYPE_RALLY)

@@ -50,14 +50,3 @@ def fence_switch(autopilot: Autopilot | None) -> FenceSwitch | None:
     if autopilot is Autopilot.PX4:
         return FenceSwitch("GF_ACTION", (0.0,))
     return None
-
-
-# Seen on PX4 1.17 SITL: with rally points uploaded in frame 3, 5 or 6 (each accepted and read back), its RTL
-# logs "RTL: unsupported MAV_FRAME" at every evaluation and then returns towards a destination "1395856 m" off.
-PX4_RALLY_REFUSED = ("not uploaded: PX4 1.17's RTL takes none of them (\"RTL: unsupported MAV_FRAME\", then "
-                     "flies off); its RTL lands at home")
-
-
-def rally_refused(autopilot: Autopilot | None) -> str | None:
-    """Why rally points are not uploaded to ``autopilot``, or None."""
-    return PX4_RALLY_REFUSED if autopilot is Autopilot.PX4 else None

@@ -77,13 +77,26 @@ def test_halted_it_cancels_the_read(board):
     assert board.vehicle.transfers[-1].cancelled
 
 
-def test_px4_gets_the_fence_but_not_the_rally_points_its_rtl_cannot_take():
+def test_px4_gets_its_rally_points_uploaded_even_when_its_read_back_shows_them_on_board():
+    """PX4 reads a rally point back in frame 6 whether it keeps it in 3 (its RTL lands there) or in 6 (its RTL
+    says "unsupported MAV_FRAME" and flies off), so a rally list found on board is sent again, in frame 3."""
     from executive.autopilots.identity import Autopilot
+    from executive.autopilots.storage import PX4
     from tests.fakes import Board, FakeVehicle
     board = Board(FakeVehicle(Autopilot.PX4))
     b = _setup(board)
     board.tick(b)
-    board.vehicle.transfers[-1].finish("accepted", items=GEOFENCE.fence_items())
+    board.vehicle.transfers[-1].finish("accepted", items=[stored_form(i, PX4) for i in GEOFENCE.fence_items()])
+    assert board.tick(b) == Status.RUNNING
+    assert board.vehicle.sent[-1] == ("download", RALLY)
+    on_board = [stored_form(i, PX4) for i in GEOFENCE.rally_items()]
+    assert on_board[0].frame == mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT
+    board.vehicle.transfers[-1].finish("accepted", items=on_board)
+    board.tick(b)
+    assert board.vehicle.sent[-1] == ("upload", 1, RALLY)
+    assert board.vehicle.transfers[-1].items[0].frame == mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT
+    board.vehicle.transfers[-1].finish("accepted")
+    board.tick(b)
+    board.vehicle.transfers[-1].finish("accepted", items=on_board)
     assert board.tick(b) == Status.SUCCESS
-    assert board.vehicle.sent == [("download", FENCE)]
-    assert board.get("fence_upload")["rally points"].startswith("not uploaded: PX4 1.17's RTL")
+    assert board.get("fence_upload") == {"fence": "4 on board already", "rally points": "1 uploaded and verified"}

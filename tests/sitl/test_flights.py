@@ -360,9 +360,9 @@ parameters: {{altitude_m: 25, end: rtl, max_distance_m: 800, max_altitude_m: 120
 def test_fence_zones_and_a_rally_point_go_up_verified_and_the_rtl_lands_at_the_rally_point(autopilot, tmp_path):
     """The route goes round the exclusion circle that lies between home and the first PoI (neither the
     executive's guard nor the autopilot's fence fires). The fence and rally point read back as each autopilot
-    keeps them; on ArduCopter the mission's closing RTL
-    ends at the rally point, 22 m from the last PoI and 330 m from home (RALLY_INCL_HOME). PX4 1.17's RTL takes
-    no rally point of ours (it flew off with "RTL: unsupported MAV_FRAME"): none is uploaded, and it lands home."""
+    keeps them; on each the mission's closing RTL ends at the rally point, 22 m from the last PoI and 330 m from
+    home (ArduCopter: RALLY_INCL_HOME; PX4: RTL_TYPE 0, the closest of home and the rally points, sent in frame 3,
+    the one of its RTL's two frames a rally point of ours takes)."""
     mission = tmp_path / "fenced.yaml"
     mission.write_text(FENCED.format(tree=ROOT / "trees" / "survey.yaml"))
     code, summary, err = bt_exec("run", str(mission), "--connect", autopilot.url, "--json")
@@ -370,8 +370,5 @@ def test_fence_zones_and_a_rally_point_go_up_verified_and_the_rtl_lands_at_the_r
     assert summary["route"]["detour_points"] >= 2, summary["route"]
     uploaded = summary["fence"]["uploaded"]
     assert uploaded["fence"] == "5 uploaded and verified", uploaded
-    if autopilot.kind == "arducopter":
-        assert uploaded["rally points"] == "1 uploaded and verified" and summary["landed_at"] == "rally point 1"
-    else:
-        assert uploaded["rally points"].startswith("not uploaded: PX4 1.17's RTL") and summary["landed_at"] == "home"
+    assert uploaded["rally points"] == "1 uploaded and verified" and summary["landed_at"] == "rally point 1"
     assert summary["emergencies"] == [], summary
