@@ -42,6 +42,10 @@ class MissionServer:
         self.store_fence_or_rally: Callable[[dict[str, Any], int, int], tuple[int, Item | None]] = \
             storage.store_fence_or_rally
         self.fence_problem: Callable[[list[Item]], int | None] = storage.fence_problem
+        # The frame a stored item reads back in (MISSION_REQUEST_INT or not), and the rally points RTL flies to.
+        self.read_frame: Callable[[int, bool], int] = lambda frame, as_int: frame
+        self.rally_places: Callable[[list[Item]], list[tuple[float, float]]] = \
+            lambda items: [(it.x / 1e7, it.y / 1e7) for it in items]
         self.pending_nack: list[int] = []
         self.stores: dict[int, list[Item]] = {0: [], 1: [], 2: []}
         self._rx: dict[str, Any] | None = None  # the upload under way
@@ -105,11 +109,11 @@ class MissionServer:
             current = int(msg.seq == self.model.mission_seq)
             if kind == "MISSION_REQUEST_INT":
                 self._send(mav.mission_item_int_encode(
-                    peer[0], peer[1], msg.seq, it.frame, it.command, current,
+                    peer[0], peer[1], msg.seq, self.read_frame(it.frame, True), it.command, current,
                     it.autocontinue, it.param1, it.param2, it.param3, it.param4, it.x, it.y, it.z, mtype))
             else:
                 self._send(mav.mission_item_encode(
-                    peer[0], peer[1], msg.seq, it.frame, it.command, current,
+                    peer[0], peer[1], msg.seq, self.read_frame(it.frame, False), it.command, current,
                     it.autocontinue, it.param1, it.param2, it.param3, it.param4, it.x / 1e7, it.y / 1e7,
                     it.z, mtype))
         elif kind == "MISSION_CLEAR_ALL":
@@ -203,7 +207,7 @@ class MissionServer:
         else:
             self.stores[mtype] = items
             if mtype == mavlink2.MAV_MISSION_TYPE_RALLY:
-                self.model.rally = [(it.x / 1e7, it.y / 1e7) for it in items]
+                self.model.rally = self.rally_places(items)
         self.uploads_accepted += 1
         self._ack(mav, peer, mavlink2.MAV_MISSION_ACCEPTED, mtype)
 

@@ -143,6 +143,8 @@ class Px4(ArduCopter):
         sim.server.store = px4.store
         sim.server.store_fence_or_rally = px4.store_fence_or_rally
         sim.server.fence_problem = px4.fence_problem
+        sim.server.read_frame = px4.read_frame
+        sim.server.rally_places = lambda items: px4.rtl_places(items)[0]
         for msg_id, hz in px4.STREAMS_HZ.items():  # unasked, in simulated time (stream_scale)
             sim.intervals[msg_id] = 1.0 / hz
 
@@ -202,6 +204,9 @@ class Px4(ArduCopter):
             sim.text("Mission finished, loitering" if m.mode != "RTL" else "Mission finished")
         elif name == "mode" and fields["mode"] == "RTL":
             sim.text("Returning to launch")
+            # PX4 1.17 SITL then flew off towards an undefined destination; the simulator flies to the others.
+            if px4.rtl_places(sim.server.stores.get(M.MAV_MISSION_TYPE_RALLY, []))[1]:
+                sim.text(px4.UNSUPPORTED_FRAME_TEXT, M.MAV_SEVERITY_CRITICAL)
         elif name == "disarmed":
             sim.text("Disarmed by landing" if fields["reason"] == "landed" else "Disarmed by external command")
         elif name == "landed":

@@ -13,6 +13,9 @@ no code with the executive.
   "Arming denied: Resolve system health failures first" in two chunks.
 - Missions: no home slot (seq 0 is the first item sent), every item asked
   for with MISSION_REQUEST_INT, kept as float32; frame 3 reads back as 6.
+- Rally points keep the frame sent (0, 3, 5 or 6) and read back by altitude
+  kind only (3 and 6 as 6 by MISSION_REQUEST_INT, as 3 by MISSION_REQUEST);
+  its RTL flies to the closest of home and those in frame 0 or 3.
 - The RTL item ends the mission in AUTO.RTL; after a last item that does not
   return or land, AUTO.LOITER; DO items never show as current; an item
   reached is reported with the seq of the last non-position item after it
@@ -169,6 +172,7 @@ def chunks(text: str) -> list[str]:
 # mission_type FENCE and RALLY, as measured on PX4 1.17 SITL: float32 params and altitude, positions exact, frame
 # 3 read back as 6; a polygon of fewer than 3 vertices is refused (MAV_MISSION_ERROR), one shorter than its
 # param1 declares is accepted.
+# A rally point keeps the frame it was sent in (0, 3, 5 or 6), which its RTL reads: see read_frame, rtl_places.
 def store_fence_or_rally(fields: dict[str, Any], seq: int, mission_type: int) -> tuple[int, Any]:
     problem = storage.fence_command_problem(fields["command"], mission_type)
     if problem is not None:
@@ -176,6 +180,8 @@ def store_fence_or_rally(fields: dict[str, Any], seq: int, mission_type: int) ->
     frame = _FRAMES.get(fields["frame"])
     if frame is None or frame == M.MAV_FRAME_MISSION:
         return M.MAV_MISSION_UNSUPPORTED_FRAME, None
+    if mission_type == M.MAV_MISSION_TYPE_RALLY:
+        frame = fields["frame"]
     p1, p2, p3, p4 = (float32(fields[f"param{i}"]) for i in range(1, 5))
     return M.MAV_MISSION_ACCEPTED, Item(seq, frame, fields["command"], 0,
                                         1 if mission_type == M.MAV_MISSION_TYPE_RALLY else 0, p1, p2, p3, p4,
@@ -187,3 +193,44 @@ def fence_problem(items: list[Any]) -> int | None:
         if declared < 3 or given < 3:
             return int(M.MAV_MISSION_ERROR)
     return None
+
+
+# Read back, a located item's frame says only whether its altitude is above home or AMSL, in the form asked for:
+# a rally point kept in 3 or 6 comes back 6 by MISSION_REQUEST_INT and 3 by MISSION_REQUEST (0 or 5: 5 and 0).
+_READ_BACK = {M.MAV_FRAME_GLOBAL: (M.MAV_FRAME_GLOBAL, M.MAV_FRAME_GLOBAL_INT),
+              M.MAV_FRAME_GLOBAL_INT: (M.MAV_FRAME_GLOBAL, M.MAV_FRAME_GLOBAL_INT),
+              M.MAV_FRAME_GLOBAL_RELATIVE_ALT: (M.MAV_FRAME_GLOBAL_RELATIVE_ALT, M.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT),
+              M.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT: (M.MAV_FRAME_GLOBAL_RELATIVE_ALT,
+                                                    M.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT)}
+
+
+def read_frame(frame: int, as_int: bool) -> int:
+    pair = _READ_BACK.get(frame)
+    return frame if pair is None else pair[as_int]
+
+
+# PX4 1.17's RTL (RTL_TYPE 0, its default): the closest of home and the rally points more than 10 m from home
+# (MAX_DIST_FROM_HOME_FOR_LAND_APPROACHES), a rally point taken only when 2 m (MIN_DIST_THRESHOLD) closer than
+# home; it reads a rally point's position only in frame 0 or 3 (setSafepointAsDestination).
+RTL_FRAMES = (M.MAV_FRAME_GLOBAL, M.MAV_FRAME_GLOBAL_RELATIVE_ALT)
+RALLY_MIN_FROM_HOME_M = 10.0
+RALLY_CLOSER_BY_M = 2.0
+UNSUPPORTED_FRAME_TEXT = "RTL: unsupported MAV_FRAME"
+
+
+def rtl_places(rally: list[Any]) -> tuple[list[tuple[float, float]], int]:
+    """(the rally points PX4's RTL can fly to, how many it cannot read: each says UNSUPPORTED_FRAME_TEXT)."""
+    places = [(it.x / 1e7, it.y / 1e7) for it in rally if it.frame in RTL_FRAMES]
+    return places, len(rally) - len(places)
+
+
+def rtl_destination(here: tuple[float, float], home: tuple[float, float],
+                    rally: list[tuple[float, float]]) -> tuple[float, float]:
+    def metres(a: tuple[float, float], b: tuple[float, float]) -> float:
+        return math.hypot(math.radians(b[0] - a[0]), math.radians(b[1] - a[1]) * math.cos(math.radians(a[0]))) \
+            * 6371000.0
+    best, best_m = home, metres(here, home)
+    for point in rally:
+        if metres(home, point) > RALLY_MIN_FROM_HOME_M and metres(here, point) + RALLY_CLOSER_BY_M < best_m:
+            best, best_m = point, metres(here, point)
+    return best

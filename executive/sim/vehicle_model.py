@@ -531,8 +531,9 @@ class VehicleModel:
             if self._climb_to(max(self.alt, RTL_ALT_M), dt):
                 self._rtl_phase = "return"
                 places = [(home_lat, home_lon), *self.rally]
-                self._rtl_to = min(places, key=lambda q: math.hypot(
-                    q[0] - self.lat, (q[1] - self.lon) * math.cos(math.radians(self.lat))))
+                self._rtl_to = px4.rtl_destination((self.lat, self.lon), places[0], self.rally) if self.is_px4 \
+                    else min(places, key=lambda q: math.hypot(
+                        q[0] - self.lat, (q[1] - self.lon) * math.cos(math.radians(self.lat))))
             return False
         if self._rtl_phase == "return":
             to = self._rtl_to or (home_lat, home_lon)

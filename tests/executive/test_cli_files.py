@@ -207,3 +207,25 @@ def test_check_with_a_home_runs_the_flights_distance_and_battery_checks(capsys, 
     assert "note: not enough battery on a full pack" in capsys.readouterr().out
     assert main(["check", survey, "--home", "north"]) == 2
     assert "--home 'north': expected LAT,LON[,ALT]" in capsys.readouterr().err
+
+
+RALLIED = """name: a rally point near the far PoI
+tree: {tree}
+pois: [[-30.0722, -51.1185], [-30.0740, -51.1175]]
+rally:
+  - [-30.0742, -51.1175, 20]
+parameters: {{altitude_m: 25, end: rtl, max_distance_m: 800}}
+"""
+
+
+@pytest.mark.parametrize("autopilot", ["ardupilot", "px4"])
+def test_plans_farthest_return_counts_the_rally_points_each_autopilot_is_given(capsys, tmp_path, autopilot):
+    """PX4 1.17's RTL lands at a rally point sent in frame 3 (tests/sitl/test_rally.py), as ArduCopter's does."""
+    mission = tmp_path / "rallied.yaml"
+    mission.write_text(RALLIED.format(tree=ROOT / "trees" / "survey.yaml"))
+    code, out, err = _json(capsys, "plan", str(mission), "--home=-30.0722,-51.1200", "--autopilot", autopilot,
+                           "--json")
+    assert code == 0, err
+    assert [r["role"].split(":")[0] for r in out["rally"]] == ["rally point 1"]
+    # The far PoI is 328 m from home and 22 m from the rally point; the near one 145 m from home.
+    assert 140 < out["route"]["farthest_return_m"] < 200, out["route"]

@@ -94,3 +94,29 @@ def test_rtl_ends_at_the_nearest_of_home_and_the_rally_points():
         if not m.flying and m.alt <= 0.0:
             break
     assert abs(m.lat - -30.0750) < 1e-5 and abs(m.lon - -51.1200) < 1e-5
+
+
+def test_px4_keeps_a_rally_points_frame_and_reads_it_back_by_its_altitude_as_px4_sitl_did():
+    # Measured on PX4 1.17 SITL: sent in 3 or 6, read back 6 by MISSION_REQUEST_INT and 3 by MISSION_REQUEST;
+    # sent in 0 or 5: 5 and 0. Its RTL reads the frame kept: only 0 and 3 (tests/sitl/test_rally.py).
+    for sent, as_int, as_float in ((3, 6, 3), (6, 6, 3), (0, 5, 0), (5, 5, 0)):
+        _, kept = px4.store_fence_or_rally(_fields(M.MAV_CMD_NAV_RALLY_POINT, *HOME, z=20.0, frame=sent), 0, RALLY)
+        assert kept.frame == sent
+        assert (px4.read_frame(kept.frame, True), px4.read_frame(kept.frame, False)) == (as_int, as_float)
+    places, unread = px4.rtl_places([_rally(-30.0740, 3), _rally(-30.0750, 6), _rally(-30.0760, 0)])
+    assert places == [(-30.0740, HOME[1]), (-30.0760, HOME[1])] and unread == 1
+
+
+def _rally(lat, frame):
+    return Item(0, frame, M.MAV_CMD_NAV_RALLY_POINT, 0, 1, 0, 0, 0, 0, round(lat * 1e7), round(HOME[1] * 1e7),
+                20.0, RALLY)
+
+
+def test_px4s_rtl_takes_the_closest_rally_point_more_than_10_m_from_home_and_2_m_closer_than_home():
+    here = (-30.0745, HOME[1])  # 556 m south of home
+    assert px4.rtl_destination(here, HOME, [(-30.0750, HOME[1])]) == (-30.0750, HOME[1])
+    assert px4.rtl_destination(here, HOME, [(-30.07205, HOME[1])]) == HOME  # 5.6 m from home: not a rally point
+    middle = (-30.07325, HOME[1])  # 139 m from home and from -30.0745
+    one_m_closer, three_m_closer = (-30.0745 + 1 / 111195, HOME[1]), (-30.0745 + 3 / 111195, HOME[1])
+    assert px4.rtl_destination(middle, HOME, [one_m_closer]) == HOME
+    assert px4.rtl_destination(middle, HOME, [three_m_closer]) == three_m_closer
