@@ -184,6 +184,20 @@ def test_upload_a_plan_to_px4(make_sim, tmp_path, capsys):
     assert sim.model.mission[0].command == 22
 
 
+def test_upload_gives_px4_its_rally_points_in_the_frame_its_rtl_takes(make_sim, tmp_path, capsys):
+    sim = make_sim(autopilot="px4")
+    rally = tmp_path / "rally.plan"
+    rally.write_text(json.dumps({"fileType": "Plan", "version": 1, "groundStation": "test",
+                                 "mission": {"version": 2, "items": [], "plannedHomePosition": [-30.072, -51.12, 10]},
+                                 "geoFence": {"version": 2, "polygons": [], "circles": []},
+                                 "rallyPoints": {"version": 2, "points": [[-30.0725, -51.1195, 30.5]]}}))
+    code = main(["upload", str(rally), "--connect", sim_url(sim), "--json"])
+    out = json.loads(capsys.readouterr().out)
+    assert code == 0 and out["rally"] == {"result": "accepted", "items": 1, "verified": True}, out
+    (kept,) = sim.server.stores[2]
+    assert (kept.frame, kept.z) == (3, 30.5)  # GLOBAL_RELATIVE_ALT as sent: PX4 1.17's RTL lands there
+
+
 def test_a_downloaded_plan_reads_back_as_what_was_uploaded(make_sim, tmp_path, capsys):
     sim = make_sim()
     assert main(["upload", str(_own_wpl(tmp_path)), "--connect", sim_url(sim)]) == 0
