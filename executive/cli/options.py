@@ -4,10 +4,11 @@ from __future__ import annotations
 
 import argparse
 import logging
+import math
 import sys
 from typing import TYPE_CHECKING
 
-from executive.mavlink.link_config import CONNECTION_PORTS
+from executive.mavlink.link_config import CONNECTION_PORTS, url_problem
 from executive.schema.ports import option
 
 if TYPE_CHECKING:  # the link (and pymavlink's mavutil, and numpy with it) loads only for commands that connect
@@ -20,6 +21,27 @@ BAUD_PORT = next(p for p in CONNECTION_PORTS if p.name == "baud")
 CONNECT_TIMEOUT_PORT = next(p for p in CONNECTION_PORTS if p.name == "connect_timeout_s")
 
 
+def positive_seconds(text: str) -> float:
+    """argparse's ``type`` for a duration in seconds: a finite number above 0 (exit 2 otherwise, before anything
+    starts or connects)."""
+    try:
+        value = float(text)
+    except ValueError:
+        value = math.nan
+    if not (0 < value < math.inf):
+        raise argparse.ArgumentTypeError(f"expected seconds, a number above 0, not {text!r}")
+    return value
+
+
+def connection_url(text: str) -> str:
+    """argparse's ``type`` for ``--connect``: what cannot be a connection is exit 2 with the forms expected (a
+    serial device not there yet is taken: no link, exit 3, as it may appear)."""
+    problem = url_problem(text)
+    if problem:
+        raise argparse.ArgumentTypeError(problem)
+    return text
+
+
 def verbosity(sp: argparse.ArgumentParser) -> None:
     sp.add_argument("-v", "--verbose", action="count", default=0, help="more log (-vv: debug)")
     sp.add_argument("-q", "--quiet", action="count", default=0, help="less log")
@@ -27,7 +49,7 @@ def verbosity(sp: argparse.ArgumentParser) -> None:
 
 def connection_options(sp: argparse.ArgumentParser, connect_help: str = "pymavlink connection string") -> None:
     """--connect, --baud and --connect-timeout, for the commands that talk to an autopilot without a mission."""
-    sp.add_argument("--connect", required=True, metavar="URL", help=connect_help)
+    sp.add_argument("--connect", required=True, type=connection_url, metavar="URL", help=connect_help)
     sp.add_argument("--baud", type=option(BAUD_PORT), default=BAUD_PORT.default)
     sp.add_argument("--connect-timeout", type=option(CONNECT_TIMEOUT_PORT), default=CONNECT_TIMEOUT_PORT.default,
                     metavar="S", help="wait this long for the autopilot's HEARTBEAT [%(default)s]")

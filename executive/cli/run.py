@@ -19,6 +19,8 @@ from executive.cli.connection import (
 from executive.cli.inputs import leaves, report_problems
 from executive.cli.options import (
     BAUD_PORT,
+    connection_url,
+    positive_seconds,
     signing_option,
     verbosity,
 )
@@ -43,7 +45,8 @@ NAME = "run"
 def add_parser(sub: Any) -> argparse.ArgumentParser:
     p: argparse.ArgumentParser = sub.add_parser(NAME, help="fly a mission", allow_abbrev=False)
     p.add_argument("mission", help="mission YAML file")
-    p.add_argument("--connect", metavar="URL", help="pymavlink connection string (overrides the mission's)")
+    p.add_argument("--connect", type=connection_url, metavar="URL",
+                   help="pymavlink connection string (overrides the mission's)")
     p.add_argument("--baud", type=option(BAUD_PORT), help="serial baud rate (overrides the mission's)")
     p.add_argument("--tick-hz", type=option(TICK_HZ_PORT),
                    help="tree ticks per second, 0.1 to 1000 (default: the mission's, or 10)")
@@ -67,33 +70,56 @@ def add_parser(sub: Any) -> argparse.ArgumentParser:
     p.add_argument("--api-token", metavar="FILE",
                    help="the onboard API's token (one word of 16+ characters): writes always need it")
     p.add_argument("--sim", action="store_true", help="start the built-in simulator and fly against it")
-    p.add_argument("--speedup", type=float, default=1.0,
-                   help="with --sim: simulated seconds per second, 0.01 to 1000")
-    p.add_argument("--sim-fault", action="append", default=[], metavar="KIND:VALUE[@T]",
-                   help="with --sim: inject a fault (see bt-exec sim --help)")
-    p.add_argument("--sim-autopilot", choices=("ardupilot", "px4"), default="ardupilot",
-                   help="with --sim: the simulator's personality, ArduCopter or PX4 [%(default)s]")
-    p.add_argument("--sim-param", action="append", default=[], metavar="NAME=VALUE",
-                   help="with --sim: an ArduCopter parameter at start (e.g. BATT_FS_LOW_ACT=2)")
-    p.add_argument("--sim-home", metavar="LAT,LON,ALT", help="with --sim: the simulator's home")
-    p.add_argument("--sim-trace", metavar="FILE.jsonl", help="with --sim: the simulator's message trace")
-    p.add_argument("--sim-args", default="", metavar="'OPTIONS'",
-                   help="with --sim: more of bt-exec sim's own options, e.g. '--gps-delay 5 --prearm 40 --capacity "
-                        "100' (bt-exec sim --help)")
-    p.add_argument("--sim-seed", type=int, metavar="N",
-                   help="with --sim: the seed of the simulator's random faults (loss, garbage, duplicates)")
-    p.add_argument("--time-limit", type=float, metavar="S",
+    group = p.add_argument_group("the built-in simulator (only with --sim)")
+    sim_only: list[argparse.Action] = []  # each refused without --sim (sim_only_problem)
+
+    def sim_option(*flags: str, **kwargs: Any) -> None:
+        sim_only.append(group.add_argument(*flags, **kwargs))
+
+    sim_option("--speedup", type=float, default=1.0,
+               help="with --sim: simulated seconds per second, 0.01 to 1000")
+    sim_option("--sim-fault", action="append", default=[], metavar="KIND:VALUE[@T]",
+               help="with --sim: inject a fault (see bt-exec sim --help)")
+    sim_option("--sim-autopilot", choices=("ardupilot", "px4"), default="ardupilot",
+               help="with --sim: the simulator's personality, ArduCopter or PX4 [%(default)s]")
+    sim_option("--sim-param", action="append", default=[], metavar="NAME=VALUE",
+               help="with --sim: an ArduCopter parameter at start (e.g. BATT_FS_LOW_ACT=2)")
+    sim_option("--sim-home", metavar="LAT,LON,ALT", help="with --sim: the simulator's home")
+    sim_option("--sim-trace", metavar="FILE.jsonl", help="with --sim: the simulator's message trace")
+    sim_option("--sim-args", default="", metavar="'OPTIONS'",
+               help="with --sim: more of bt-exec sim's own options, e.g. '--gps-delay 5 --prearm 40 --capacity "
+                    "100' (bt-exec sim --help)")
+    sim_option("--sim-seed", type=int, metavar="N",
+               help="with --sim: the seed of the simulator's random faults (loss, garbage, duplicates)")
+    sim_option("--sim-clock", choices=("machine", "stepped"), default="machine",
+               help="with --sim: fly on the machine's clock (the simulator in a child process, --speedup), or "
+                    "on one stepped simulated clock shared with the simulator in this process: as fast as the "
+                    "CPU allows, and the same seed flies the same flight [%(default)s]")
+    p.add_argument("--time-limit", type=positive_seconds, metavar="S",
                    help="stop the run (as SIGTERM would) after S seconds of its clock (simulated seconds with "
                         "--sim-clock stepped); on_stop then says what a flying vehicle is commanded")
-    p.add_argument("--sim-clock", choices=("machine", "stepped"), default="machine",
-                   help="with --sim: fly on the machine's clock (the simulator in a child process, --speedup), or "
-                        "on one stepped simulated clock shared with the simulator in this process: as fast as the "
-                        "CPU allows, and the same seed flies the same flight [%(default)s]")
+    p.set_defaults(sim_only=tuple(sim_only))
     verbosity(p)
     return p
 
 
+def sim_only_problem(args: argparse.Namespace) -> str | None:
+    """Without --sim, the first simulator-only option given ("--speedup needs --sim"), or None: ignored, it
+    would fly the real aircraft on the mission's port while its user thinks they fly the simulator."""
+    if args.sim:
+        return None
+    for action in args.sim_only:
+        if getattr(args, action.dest) != action.default:
+            return (f"{action.option_strings[0]} needs --sim (an option of the built-in simulator; without --sim "
+                    f"the run connects to the aircraft)")
+    return None
+
+
 def run(args: argparse.Namespace) -> int:
+    problem = sim_only_problem(args)
+    if problem:
+        print(f"bt-exec: {problem}", file=sys.stderr)
+        return EXIT_BAD_INPUT
     try:
         mission = load_mission(args.mission, leaves())
     except Problems as exc:

@@ -13,6 +13,7 @@ from executive.cli.connection import (
 from executive.cli.options import (
     BAUD_PORT,
     CONNECT_TIMEOUT_PORT,
+    connection_url,
     signing_key_file,
     signing_option,
     verbosity,
@@ -27,7 +28,7 @@ SETUP_SIGNING_ATTEMPTS = 3
 def add_parser(sub: Any) -> argparse.ArgumentParser:
     p: argparse.ArgumentParser = sub.add_parser(
         NAME, help="give the autopilot a MAVLink 2 signing key (SETUP_SIGNING), or remove it", allow_abbrev=False)
-    p.add_argument("--connect", required=True, metavar="URL",
+    p.add_argument("--connect", required=True, type=connection_url, metavar="URL",
                     help="pymavlink connection string: a link the autopilot trusts, such as USB")
     p.add_argument("--baud", type=option(BAUD_PORT), default=BAUD_PORT.default)
     p.add_argument("--connect-timeout", type=option(CONNECT_TIMEOUT_PORT), default=CONNECT_TIMEOUT_PORT.default,

@@ -8,7 +8,7 @@ from pathlib import Path
 from typing import Any, Iterator
 
 from executive.autopilots.identity import Autopilot
-from executive.mavlink.link_config import CONNECTION_PORTS, LinkConfig
+from executive.mavlink.link_config import CONNECTION_PORTS, LinkConfig, url_problem
 from executive.mission.fence import AutopilotFence, Geofence
 from executive.mission.files import FORMATS, FileFormat, MissionDocument
 from executive.mission.files.checks import Limits, check_document
@@ -312,6 +312,10 @@ def _parse_connection(node: Located | None, checker: Checker) -> LinkConfig:
             setattr(settings, key, ports[key].check(value.value))
         except PortError as exc:
             checker.error(value.loc, str(exc))
+            continue
+        problem = url_problem(settings.url) if key == "url" else None
+        if problem:
+            checker.error(value.loc, f"url: {problem}")
     return settings
 
 
