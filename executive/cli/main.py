@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import os
 import sys
 import types
 from types import ModuleType
@@ -29,6 +30,9 @@ from executive.cli import (
 )
 from executive.cli.options import setup_logging
 from executive.tree.outcome import EXIT_ABORTED, EXIT_BAD_INPUT
+
+# A shell's status for a command ended by SIGPIPE (128 + 13): what `bt-exec replay LOG | head -1` ends with.
+EXIT_BROKEN_PIPE = 141
 
 # The order `bt-exec --help` lists them in; "sim" is the simulator's own command line (executive.sim.cli).
 COMMAND_MODULES: tuple[ModuleType | control.Command, ...] = (
@@ -91,6 +95,17 @@ def _sim_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
+    """The command's exit code; every command ends quietly on a closed pipe (``bt-exec replay LOG | head -1``)."""
+    try:
+        code = _main(argv)
+        sys.stdout.flush()  # a reader gone is found here, not in the interpreter's own flush at exit
+        return code
+    except BrokenPipeError:
+        _quiet_stdout()
+        return EXIT_BROKEN_PIPE
+
+
+def _main(argv: list[str] | None) -> int:
     defer_unused_imports()
     argv = list(sys.argv[1:] if argv is None else argv)
     if argv and argv[0] not in COMMANDS and not argv[0].startswith("-"):
@@ -111,6 +126,16 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:  # before the runner's own SIGINT handling is in place
         print("bt-exec: interrupted", file=sys.stderr)
         return EXIT_ABORTED
+
+
+def _quiet_stdout() -> None:
+    """Nobody reads stdout any more (``| head``): what is left in its buffer goes to devnull, so that the
+    interpreter's flush at exit does not say it failed (Python's signal module, "Note on SIGPIPE")."""
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+    except (OSError, ValueError, AttributeError):  # a stdout with no file descriptor (a test's capture)
+        pass
 
 
 if __name__ == "__main__":
