@@ -12,6 +12,9 @@ from typing import Any
 
 from executive.mission.types import Poi, check_poi_position
 
+DEFAULT_WAIT_S = 5.0  # how long a write waits for the tree's verdict (wait_s)
+MAX_WAIT_S = 30.0
+
 
 class BadField(ValueError):
     def __init__(self, field: str, message: str) -> None:

@@ -31,8 +31,9 @@ from typing import Any
 from aiohttp import WSMsgType, web
 
 from executive.api import page
-from executive.api.fields import BadField, Bind, Bucket, number, parse_poi
+from executive.api.fields import DEFAULT_WAIT_S, MAX_WAIT_S, BadField, Bind, Bucket, number, parse_poi
 from executive.api.state import FlightState, diff
+from executive.schema.ports import PortError
 from executive.tree.requests import ChangeRequest, RequestInbox, RequestKind, Verdict
 
 log = logging.getLogger("bt_exec.api")
@@ -40,8 +41,6 @@ log = logging.getLogger("bt_exec.api")
 PREFIX = "/api/v1"
 STREAM_MAX_HZ = 5.0  # the WebSocket sends changes at most this often
 SEND_TIMEOUT_S = 5.0  # a stream that takes no message this long is closed
-DEFAULT_WAIT_S = 5.0
-MAX_WAIT_S = 30.0
 MAX_BODY = 64 * 1024
 MAX_POIS_PER_REQUEST = 50
 READS_PER_S, READ_BURST = 20.0, 40.0  # per client address
@@ -321,6 +320,15 @@ class ApiServer:
         body = await self._body(request)
         if "value" not in body:
             raise BadField("value", "required")
+        # Bad input is a 400 here, before the tree sees it, as a bad PoI field is (the tree checks it again).
+        name, port = request.match_info["name"], self.state.inputs.get(request.match_info["name"])
+        if port is None:
+            raise BadField("name", f"the tree declares no input {name!r} (its inputs: "
+                                   f"{', '.join(sorted(self.state.inputs)) or 'none'})")
+        try:
+            port.check(body["value"])
+        except PortError as exc:
+            raise BadField("value", str(exc)) from None
         return await self._submit(request, RequestKind.SET_INPUT, self._wait_s(body),
                                   name=request.match_info["name"], value=body["value"])
 

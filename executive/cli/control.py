@@ -68,7 +68,29 @@ class Command:
         return p
 
     def run(self, args: argparse.Namespace) -> int:
+        problem = _local_problem(args)
+        if problem:  # bad input is exit 2 without asking the API, running or not
+            print(f"bt-exec: {problem}", file=sys.stderr)
+            return EXIT_BAD_INPUT
         return _answered(args, self.call(args))
+
+
+# The options of `poi add` by the API's field names (executive.api.fields.parse_poi).
+_POI_OPTIONS = {"lat": "--lat", "lon": "--lon", "alt": "--alt", "hold_s": "--hold", "name": "--name"}
+
+
+def _local_problem(args: argparse.Namespace) -> str | None:
+    """What the API would answer 400 to, found here with the API's own checks: --wait, and a PoI's fields."""
+    from executive.api.fields import MAX_WAIT_S, BadField, number, parse_poi
+    try:
+        number({"wait_s": args.wait}, "wait_s", "", 0, MAX_WAIT_S)
+        if getattr(args, "action", None) == "add":
+            parse_poi({field: getattr(args, field) for field in (*_POI_OPTIONS, "photo")
+                       if getattr(args, field) is not None})
+    except BadField as exc:
+        option = "--wait" if exc.field == "wait_s" else _POI_OPTIONS.get(exc.field, exc.field)
+        return f"{option}: {str(exc).split(': ', 1)[1]}"
+    return None
 
 
 def _poi_arguments(p: argparse.ArgumentParser) -> None:

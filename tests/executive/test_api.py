@@ -239,6 +239,23 @@ def test_no_request_breaks_the_api(api, method, path, body, with_token):
     assert client.telemetry()["armed"] is True  # still serving
 
 
+def test_an_input_of_the_wrong_type_or_name_is_bad_input_before_the_tree_sees_it(api, tmp_path, capsys):
+    from executive.cli.main import main
+    server, client, tree = api
+    token = tmp_path / "token"
+    token.write_text(TOKEN + "\n")
+    common = ["--api", server.url, "--api-token", str(token)]
+    assert main(["input", "target_seen", "maybe", *common]) == 2
+    assert "400 value: target_seen must be true or false, not 'maybe'" in capsys.readouterr().err
+    assert main(["input", "drop_zone_clear", "true", *common]) == 2
+    assert "400 name: the tree declares no input 'drop_zone_clear' (its inputs: target_seen)" in \
+        capsys.readouterr().err
+    with pytest.raises(ApiError) as refused:
+        client.set_input("target_seen", 3)
+    assert refused.value.status == 400 and refused.value.body["field"] == "value"
+    assert tree.seen == []
+
+
 def test_the_cli_commands_say_the_verdict_and_exit_by_it(api, tmp_path, capsys):
     from executive.cli.main import main
     server, _, tree = api
@@ -254,8 +271,10 @@ def test_the_cli_commands_say_the_verdict_and_exit_by_it(api, tmp_path, capsys):
     assert main(["abort", "--action", "land", *common, "--json"]) == 0
     assert json.loads(capsys.readouterr().out.splitlines()[-1])["action"] == "land"
     assert main(["input", "target_seen", "true", *common]) == 0 and tree.seen[-1].value is True
-    assert main(["poi", "add", "--lat", "95", "--lon", "0", *common]) == 2
-    assert "400 pois[0].lat: must be a number from -90 to 90" in capsys.readouterr().err
+    seen = len(tree.seen)
+    assert main(["poi", "add", "--lat", "95", "--lon", "0", *common]) == 2  # checked here, never sent
+    assert "bt-exec: --lat: must be a number from -90 to 90, not 95.0" in capsys.readouterr().err
+    assert len(tree.seen) == seen
     assert main(["pause", "--api", server.url]) == 1  # no token: read-only
     assert "401" in capsys.readouterr().err
     assert main(["resume", "--api", "http://127.0.0.1:9", "--api-token", str(token)]) == 3

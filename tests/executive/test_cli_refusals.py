@@ -91,3 +91,16 @@ def test_a_time_limit_not_above_0_is_exit_2_before_the_simulator_starts(value, c
     monkeypatch.setattr(process.SimProcess, "__init__", started)
     assert main(["run", SURVEY, "--sim", "--time-limit", value]) == 2
     assert f"--time-limit: expected seconds, a number above 0, not {value!r}" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("argv, said", [
+    (["poi", "add", "--lat", "95", "--lon", "0"], "--lat: must be a number from -90 to 90, not 95.0"),
+    (["poi", "add", "--lat", "0", "--lon", "-181"], "--lon: must be a number from -180 to 180, not -181.0"),
+    (["poi", "add", "--lat", "-30", "--lon", "-51", "--alt", "0"], "--alt: must be a number from 1 to 10000"),
+    (["poi", "add", "--lat", "-30", "--lon", "-51", "--hold", "nan"], "--hold: must be a number from 0 to 3600"),
+    (["poi", "add", "--lat", "-30", "--lon", "-51", "--name", "x" * 65], "--name: must be a string of at most 64"),
+    (["pause", "--wait", "-1"], "--wait: must be a number from 0 to 30, not -1.0"),
+])
+def test_a_bad_api_request_is_exit_2_with_no_api_running(argv, said, capsys):
+    assert main([*argv, "--api", "http://127.0.0.1:9"]) == 2  # nobody there: checked before asking
+    assert f"bt-exec: {said}" in capsys.readouterr().err
