@@ -108,8 +108,12 @@ def run(args: argparse.Namespace) -> int:
     if problem:
         print(f"bt-exec: {problem}", file=sys.stderr)
         return EXIT_BAD_INPUT
-    folder.mkdir(parents=True, exist_ok=True)
-    (folder / "campaign-settings.json").write_text(json.dumps(about, indent=1) + "\n")
+    try:  # before any flight: a folder that cannot be written is bad input, not a traceback after the first
+        folder.mkdir(parents=True, exist_ok=True)
+        (folder / "campaign-settings.json").write_text(json.dumps(about, indent=1) + "\n")
+    except OSError as exc:
+        print(f"bt-exec: -o {folder}: cannot write the campaign there: {exc.strerror or exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
     limits = MissionLimits.of({**mission.parameters, **(target.parameters if target is not None else {})})
     numbers = args.only or range(1, args.flights + 1)
     specs = [draw(args.seed, n, rates, limits, random_world, args.autopilot) for n in numbers]
@@ -165,6 +169,8 @@ def _resumable(folder: Path, about: dict[str, Any]) -> str | None:
         return None
     try:
         before = json.loads(settings.read_text())
+    except OSError as exc:
+        return f"-o {folder}: cannot read campaign-settings.json: {exc.strerror or exc}"
     except ValueError:
         return f"-o {folder}: campaign-settings.json is not JSON"
     differ = [k for k in about if before.get(k) != about[k]]

@@ -104,3 +104,15 @@ def test_a_time_limit_not_above_0_is_exit_2_before_the_simulator_starts(value, c
 def test_a_bad_api_request_is_exit_2_with_no_api_running(argv, said, capsys):
     assert main([*argv, "--api", "http://127.0.0.1:9"]) == 2  # nobody there: checked before asking
     assert f"bt-exec: {said}" in capsys.readouterr().err
+
+
+def test_a_campaign_folder_that_cannot_be_written_is_exit_2_before_any_flight(tmp_path, capsys, monkeypatch):
+    from executive.campaign import engines
+
+    def flown(*args, **kwargs):
+        raise AssertionError("a flight was started")
+    monkeypatch.setattr(engines.LocalPool, "run", flown)
+    (tmp_path / "a-file").write_text("")  # a parent that is a file: refused for anyone, root too
+    out = tmp_path / "a-file" / "campaign"
+    assert main(["campaign", SURVEY, "--flights", "1", "-o", str(out)]) == 2
+    assert f"bt-exec: -o {out}: cannot write the campaign there: Not a directory" in capsys.readouterr().err
