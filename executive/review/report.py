@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import html
 import io
+import logging
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -17,6 +18,8 @@ from typing import Any
 
 from executive.review.render import RenderError, log_diagram
 from executive.review.replay import Event, records, timeline
+
+log = logging.getLogger(__name__)
 
 
 class ReportError(Exception):
@@ -64,19 +67,32 @@ def read_flight(log: Path, tlog: Path | None = None) -> Flight:
 
 
 def tlog_track(tlog: Path, start: float) -> tuple[list[tuple[float, float, float]], list[tuple[float, float]]] | None:
-    """The track and altitude at GLOBAL_POSITION_INT's rate, from the telemetry log."""
+    """The track and altitude at GLOBAL_POSITION_INT's rate, from the telemetry log (None: it has none);
+    ReportError for a file that is no tlog."""
     from executive.mavlink.mavutil_v2 import mavutil
     try:
         conn = mavutil.mavlink_connection(str(tlog), dialect="ardupilotmega")
     except OSError as exc:
         raise ReportError(f"{tlog}: cannot read: {exc.strerror or exc}") from None
-    track, alt = [], []
-    while (msg := conn.recv_match(type="GLOBAL_POSITION_INT")) is not None:
+    not_tlog = f"{tlog}: not a tlog (a MAVLink telemetry log, as bt-exec run --tlog or a ground station writes)"
+    if not isinstance(conn, (mavutil.mavmmaplog, mavutil.mavlogfile)):  # a DataFlash .bin, a text .log
+        raise ReportError(f"{not_tlog}: pymavlink reads it as {type(conn).__name__}")
+    track, alt, packets = [], [], 0
+    while (msg := conn.recv_match()) is not None:
+        if msg.get_type() == "BAD_DATA":
+            continue
+        packets += 1
+        if msg.get_type() != "GLOBAL_POSITION_INT":
+            continue
         if msg.get_srcComponent() != 1 or (msg.lat == 0 and msg.lon == 0):
             continue
         t = msg._timestamp - start
         track.append((t, msg.lat / 1e7, msg.lon / 1e7))
         alt.append((t, msg.relative_alt / 1000.0))
+    if not packets:
+        raise ReportError(f"{not_tlog}: no MAVLink packets in it")
+    if not track:
+        log.warning("%s: no GLOBAL_POSITION_INT from the autopilot: the track is the flight log's", tlog)
     return (track, alt) if track else None
 
 
