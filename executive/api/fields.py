@@ -39,7 +39,7 @@ class Bind:
             return cls(unix=path)
         host, sep, port = text.rpartition(":")
         if not sep or not port.isdigit() or not 0 <= int(port) <= 65535:
-            raise ValueError(f"expected HOST:PORT (e.g. 127.0.0.1:8470) or unix:PATH, not {text!r}")
+            raise ValueError(f"expected HOST:PORT (e.g. 127.0.0.1:8470, the default) or unix:PATH, not {text!r}")
         return cls(host=host.strip("[]") or "127.0.0.1", port=int(port))
 
     @property

@@ -171,7 +171,9 @@ class ApiServer:
         if self.token is None:
             return False
         given = request.headers.get("Authorization", "").removeprefix("Bearer ").strip()
-        if not given:
+        if not given and request.method == "GET" and request.path == f"{PREFIX}/stream":
+            # A browser's WebSocket cannot send the header: ?token= on the stream only, as tokens in URLs end up
+            # in logs (a proxy's, the shell's history); every other route needs the header.
             given = request.query.get("token", "")
         return hmac.compare_digest(given.encode(), self.token.encode())
 

@@ -13,10 +13,11 @@ import sys
 from dataclasses import dataclass
 from typing import Any, Callable
 
+from executive.api import DEFAULT_BIND
 from executive.cli.options import verbosity
 from executive.tree.outcome import EXIT_ABORTED, EXIT_BAD_INPUT, EXIT_COMPLETED, EXIT_NO_LINK
 
-DEFAULT_API = "http://127.0.0.1:8470"
+DEFAULT_API = f"http://{DEFAULT_BIND}"
 
 
 def _common(p: argparse.ArgumentParser) -> None:

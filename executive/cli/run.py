@@ -11,6 +11,7 @@ import threading
 from types import FrameType
 from typing import Any
 
+from executive.api import DEFAULT_BIND
 from executive.cli.connection import (
     link_config,
     open_link,
@@ -64,8 +65,9 @@ def add_parser(sub: Any) -> argparse.ArgumentParser:
     p.add_argument("--resume", metavar="LOG.jsonl",
                    help="fly only the PoIs the flight of this --log did not reach (after a battery RTL and a new "
                         "pack); says which it leaves out")
-    p.add_argument("--api", metavar="HOST:PORT|unix:PATH",
-                   help="serve the onboard API (HTTP + WebSocket, JSON) there while flying; port 0: any free one "
+    p.add_argument("--api", metavar="HOST:PORT|unix:PATH", nargs="?", const=DEFAULT_BIND,
+                   help=f"serve the onboard API (HTTP + WebSocket, JSON) there while flying (--api alone: "
+                        f"{DEFAULT_BIND}, where bt-exec poi|pause|... look by default); port 0: any free one "
                         "(the log says which); beyond loopback it needs --api-token")
     p.add_argument("--api-token", metavar="FILE",
                    help="the onboard API's token (one word of 16+ characters): writes always need it")

@@ -10,12 +10,12 @@ from pathlib import Path
 from types import FrameType
 from typing import Any
 
+from executive.api import DEFAULT_BIND
 from executive.cli.options import verbosity
 from executive.cli.paths import unwritable
 from executive.tree.outcome import EXIT_BAD_INPUT, EXIT_COMPLETED
 
 NAME = "view"
-DEFAULT_BIND = "127.0.0.1:8765"
 
 
 def add_parser(sub: Any) -> argparse.ArgumentParser:

@@ -167,6 +167,46 @@ def test_beyond_loopback_a_token_is_needed_even_to_read(tmp_path):
         read_token(tmp_path / "short")
 
 
+def test_a_token_in_the_url_is_taken_on_the_stream_only(tmp_path):
+    """Tokens in URLs end up in logs: ?token= is for the browser's WebSocket, which cannot send the header."""
+    import aiohttp
+    state, inbox = FlightState("m"), RequestInbox()
+    tree = _Tree(inbox)
+    server = ApiServer(state, inbox, Bind.parse("0.0.0.0:0"), TOKEN)  # beyond loopback: reads need it too
+    url = server.start().replace("0.0.0.0", "127.0.0.1")
+    try:
+        assert _raw(url, "POST", f"/api/v1/pause?token={TOKEN}", b"{}")[0] == 401
+        assert _raw(url, "PUT", f"/api/v1/inputs/x?token={TOKEN}", b'{"value": 1}')[0] == 401
+        assert _raw(url, "GET", f"/api/v1/state?token={TOKEN}")[0] == 401
+        assert tree.seen == []
+        assert _raw(url, "POST", "/api/v1/pause", b"{}", {"Authorization": f"Bearer {TOKEN}"})[0] == 200
+
+        async def stream(query: str) -> str:
+            async with aiohttp.ClientSession() as session:
+                try:
+                    async with session.ws_connect(f"{url}/api/v1/stream{query}") as ws:
+                        return json.loads((await ws.receive(timeout=5)).data)["type"]
+                except aiohttp.WSServerHandshakeError as exc:
+                    return str(exc.status)
+        assert asyncio.run(stream(f"?token={TOKEN}")) == "state"
+        assert asyncio.run(stream("")) == "401"
+    finally:
+        tree.stop()
+        server.stop()
+
+
+def test_one_default_api_port_for_the_server_the_clients_and_the_view():
+    from executive.cli import control, view
+    from executive.cli.main import _parser
+    commands = _parser()._subparsers._group_actions[0].choices
+    run = commands["run"].parse_args(["m.yaml", "--api", "--sim"])
+    assert run.api == "127.0.0.1:8470" and run.sim  # --api alone
+    assert commands["run"].parse_args(["m.yaml", "--api", "0.0.0.0:9000"]).api == "0.0.0.0:9000"
+    assert commands["run"].parse_args(["m.yaml"]).api is None
+    assert commands["view"].parse_args(["f.jsonl"]).api == "127.0.0.1:8470"
+    assert control.DEFAULT_API == "http://127.0.0.1:8470" and view.DEFAULT_BIND == "127.0.0.1:8470"
+
+
 def test_a_unix_socket_serves_the_same(tmp_path):
     sock = tmp_path / "api.sock"
     server = ApiServer(FlightState("m"), RequestInbox(), Bind.parse(f"unix:{sock}"), TOKEN)
