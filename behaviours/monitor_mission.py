@@ -8,6 +8,7 @@ from typing import Any
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from behaviours.base import Leaf, Status
+from executive.mission.changes import MissionChanges
 from executive.mission.types import MissionPlan, Progress
 from executive.schema.ports import Port, reads, updates
 
@@ -24,8 +25,10 @@ class MonitorMission(Leaf):
     highest seq seen survives this leaf being interrupted (a link outage
     halts the tree) because it lives in ``progress``.
 
-    Reads ``telemetry``, ``mission_plan``, ``progress``. Writes ``progress``
-    (PoIs reached / total, highest seq, PoIs passed unseen).
+    Reads ``telemetry``, ``mission_plan``, ``progress``, and ``mission_changes`` where ChangeMission wrote it.
+    Writes ``progress`` (PoIs reached / total of the plan flying, highest seq, PoIs passed unseen). What it says
+    (the console's "N/M PoIs reached", its feedback) counts the flight's PoIs as the summary does: after a change
+    in flight, those reached under earlier plans and those added too.
 
     RUNNING: the mission is under way. SUCCESS: the final item (RTL or LAND)
     is current; for a plan whose final item does not land (a mission file
@@ -38,6 +41,8 @@ class MonitorMission(Leaf):
     ports = (
         reads("plan", "mission_plan", of=MissionPlan, doc="the mission flying"),
         updates("progress", "progress", of=Progress, doc="PoIs reached, kept across interruptions"),
+        reads("changes", "mission_changes", of=MissionChanges, optional=True,
+              doc="the mission's changes in flight (ChangeMission): the flight's PoIs, for what it says"),
         Port("timeout_s", float, 0.0, "give up after this long (0: never)", minimum=0.0),
     )
 
@@ -79,23 +84,23 @@ class MonitorMission(Leaf):
             done = tuple(sorted(set(self._last.reached) | set(progress.reached)))
             progress = Progress(len(done), progress.pois_total, progress.current_seq,
                                 tuple(sorted(set(self._last.pois_unconfirmed) | set(progress.pois_unconfirmed))), done)
-        reached = progress.pois_reached
+        reached, total = self._counted(progress)
         if progress != self._last:
             last = self._last
-            if last is None or reached != last.pois_reached:
+            if last is None or progress.pois_reached != last.pois_reached:
                 new = set(progress.pois_unconfirmed) - set(last.pois_unconfirmed if last else ())
                 if new:
                     log.warning("PoI %s passed while its MISSION_ITEM_REACHED was not heard (MISSION_CURRENT %s)",
                                 ", ".join(map(str, sorted(new))), self._highest)
-                log.info("%d/%d PoIs reached", reached, progress.pois_total)
-                self.feedback_message = f"{reached}/{progress.pois_total} PoIs reached"
+                log.info("%d/%d PoIs reached", reached, total)
+                self.feedback_message = f"{reached}/{total} PoIs reached"
             self.bb.progress = progress
             self._last = progress
         if plan.lands and current is not None and current >= plan.end_seq:
-            self.feedback_message = f"final item under way, {reached}/{len(plan.poi_seqs)} PoIs reached"
+            self.feedback_message = f"final item under way, {reached}/{total} PoIs reached"
             return Status.SUCCESS
         if not plan.lands and (plan.end_seq in t.mission_reached or t.mission_state == mavlink.MISSION_STATE_COMPLETE):
-            self.feedback_message = f"final item done, {reached}/{len(plan.poi_seqs)} PoIs reached"
+            self.feedback_message = f"final item done, {reached}/{total} PoIs reached"
             return Status.SUCCESS
         self._seen_armed = self._seen_armed or t.armed
         if self._seen_armed and not t.armed:
@@ -104,3 +109,11 @@ class MonitorMission(Leaf):
         if self.timed_out(self._started, self.p.timeout_s, "mission not finished"):
             return Status.FAILURE
         return Status.RUNNING
+
+    def _counted(self, progress: Progress) -> tuple[int, int]:
+        """(reached, total) of the flight's PoIs: the plan's, or after a change in flight as the summary counts
+        them (executive.tree.outcome.pois_accounted)."""
+        changes = self.optional("changes")
+        if changes is None or not changes.history:
+            return progress.pois_reached, progress.pois_total
+        return len(changes.reached(progress)), changes.pois_total

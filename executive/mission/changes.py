@@ -49,6 +49,12 @@ class MissionChanges:
         now = {self.ids[k - 1] for k in (progress.reached if progress else ()) if 0 < k <= len(self.ids)}
         return set(self.done) | now
 
+    @property
+    def pois_total(self) -> int:
+        """This flight's PoIs, as its summary counts them: those of the plan flying, those reached under earlier
+        plans, and those skipped."""
+        return len(set(self.ids) | set(self.done)) + len(self.skipped)
+
     def reached_numbers(self, flight_numbers: Sequence[int]) -> set[int]:
         """The PoIs reached: under earlier plans, and those of the plan flying at ``flight_numbers`` (1-based)."""
         return set(self.done) | {self.ids[k - 1] for k in flight_numbers if 0 < k <= len(self.ids)}

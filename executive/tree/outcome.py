@@ -129,7 +129,7 @@ def pois_accounted(progress: Any, route: Any, changes: Any, mission: Any,
         now = changes.reached(progress)
         unconfirmed = tuple(sorted(changes.ids[k - 1] for k in (progress.pois_unconfirmed if progress else ())
                                    if 0 < k <= len(changes.ids) and changes.ids[k - 1] not in changes.done))
-        return len(set(changes.ids) | set(changes.done)) + len(changes.skipped), len(now), unconfirmed, done | now
+        return changes.pois_total, len(now), unconfirmed, done | now
     if progress is not None:
         done |= numbers_in_file(progress.reached, route.order if route is not None else None, mission.poi_numbers)
         return progress.pois_total, progress.pois_reached, progress.pois_unconfirmed, done

@@ -119,3 +119,42 @@ def test_back_from_an_outage_to_a_vehicle_disarmed_fails_rather_than_waiting_for
     board.set(flying(mission_current_seq=0, armed=False, alt_rel_m=0.0, landed_state=1, mode="STABILIZE"))
     assert board.tick(b) == Status.FAILURE
     assert "disarmed" in b.feedback_message
+
+
+def test_after_a_change_in_flight_it_counts_the_flight_s_pois_as_the_summary_does(board, caplog):
+    """Issue 31: the console said "10/10 PoIs reached" where the summary and the live view said 11/11."""
+    import logging
+
+    from executive.mission.changes import ChangeRecord, MissionChanges
+    from executive.tree.outcome import pois_accounted
+    caplog.set_level(logging.INFO, logger="bt_exec.behaviours")
+    # Ten PoIs, 1-8 reached; PoI 11 added: the new plan flies 9, 11 and 10 (seq 2, 3, 4).
+    changes = MissionChanges((9, 11, 10), done=tuple(range(1, 9)), added=(11,),
+                             history=(ChangeRecord(60.0, "request 1: add 1 PoI", 14, 6, 3, 2),))
+    board.put("mission_plan", PLAN)
+    board.put("mission_changes", changes)
+    board.set(flying(mission_current_seq=3, mission_reached=(2,)))
+    b = MonitorMission()
+    assert board.tick(b) == Status.RUNNING
+    assert b.feedback_message == "9/11 PoIs reached" and "9/11 PoIs reached" in caplog.text
+    board.set(flying(mission_current_seq=5, mission_reached=(2, 3, 4)))
+    assert board.tick(b) == Status.SUCCESS
+    assert "11/11 PoIs reached" in caplog.text and b.feedback_message == "final item under way, 11/11 PoIs reached"
+
+    class _Mission:
+        done_before = ()
+    total, reached, _, _ = pois_accounted(board.get("progress"), None, changes, _Mission(), None)
+    assert (reached, total) == (11, 11)
+
+
+def test_without_a_change_it_counts_the_plan_s_pois(board, caplog):
+    import logging
+
+    from executive.mission.changes import MissionChanges
+    caplog.set_level(logging.INFO, logger="bt_exec.behaviours")
+    board.put("mission_plan", PLAN)
+    board.put("mission_changes", MissionChanges((1, 2, 3)))  # ChangeMission's record before any change
+    board.set(flying(mission_current_seq=3, mission_reached=(2,)))
+    b = MonitorMission()
+    board.tick(b)
+    assert b.feedback_message == "1/3 PoIs reached" and "1/3 PoIs reached" in caplog.text
