@@ -41,7 +41,10 @@ def test_the_delivery_flies_and_drops_once_the_input_says_the_zone_is_clear(make
     state = flight.wait_for("waiting for the drop", lambda s: running(s, "WaitForInput") and
                             (s["progress"]["pois_reached"] or 0) >= 1)
     assert state["inputs"]["drop_zone_clear"]["value"] is False
-    assert flight.api.set_input("drop_zone_clear", "yes").verdict == "refused"  # not a bool: nothing changes
+    from executive.api.client import ApiError
+    with pytest.raises(ApiError) as wrong:  # not a bool: bad input, answered before the tree sees it
+        flight.api.set_input("drop_zone_clear", "yes")
+    assert wrong.value.status == 400 and "drop_zone_clear must be true or false, not 'yes'" in str(wrong.value)
     answer = flight.api.set_input("drop_zone_clear", True)
     assert answer.accepted, answer
     code, summary = flight.summary()
