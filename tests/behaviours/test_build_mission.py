@@ -115,3 +115,18 @@ def test_a_mission_file_on_px4_starts_at_seq_0():
     assert board.tick(BuildMission(altitude_m=40)) == Status.SUCCESS
     plan = board.get("mission_plan")
     assert [i.command for i in plan.items] == [22, 16, 115, 16] and plan.poi_seqs == (1, 3)
+
+
+def test_it_commands_nothing_and_needs_no_vehicle():
+    """Issue 31: `bt-exec leaves` said BuildMission "commands the vehicle" (acts) though it sends nothing; which
+    autopilot it builds for is the snapshot's HEARTBEAT.autopilot."""
+    from behaviours import leaf_registry
+    from executive.cli.leaves import describe
+    assert BuildMission.acts is False
+    assert describe(leaf_registry(), "BuildMission")["acts"] is False
+    b = BuildMission(altitude_m=30)
+    b.setup()  # no vehicle= : it needs none
+    board = Board()
+    board.put("pois", POIS)
+    board.update(mav_autopilot=mavlink.MAV_AUTOPILOT_PX4)
+    assert board.tick(b) == Status.SUCCESS and not board.get("mission_plan").home_slot
