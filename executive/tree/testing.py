@@ -308,7 +308,8 @@ class Board:
         blackboard.write("emergency_detail", {})
         blackboard.write("requests", ())
         # The first snapshot's HEARTBEAT.autopilot is the fake vehicle's, as the link's is the autopilot found.
-        heard = {Autopilot.PX4: mavlink.MAV_AUTOPILOT_PX4, Autopilot.OTHER: mavlink.MAV_AUTOPILOT_GENERIC}
+        heard: dict[Autopilot | None, int] = {Autopilot.PX4: mavlink.MAV_AUTOPILOT_PX4,
+                                              Autopilot.OTHER: mavlink.MAV_AUTOPILOT_GENERIC}
         self.set(snapshot(mav_autopilot=heard.get(self.vehicle.autopilot, mavlink.MAV_AUTOPILOT_ARDUPILOTMEGA)))
 
     def set(self, snap: Snapshot) -> Snapshot:
