@@ -10,6 +10,7 @@ from executive.mission.builder import BuildParameters, autopilot_notes, build_mi
 from executive.mission.files import MissionDocument
 from executive.mission.route.solver import RoutePlan
 from executive.mission.types import MissionPlan, Poi
+from executive.schema.counts import counted
 from executive.schema.ports import Port, reads, writes
 from executive.tree.blackboard import MissionContext
 from executive.tree.registry import LeafRole
@@ -100,5 +101,6 @@ class BuildMission(Leaf):
         for note in autopilot_notes(params, autopilot):
             log.warning("%s", note)
         self.bb.plan = plan
-        self.feedback_message = f"{len(plan.items)} items for {len(plan.poi_seqs)} PoIs, end {self.p.end}"
+        self.feedback_message = (f"{counted(len(plan.items), 'item')} for {counted(len(plan.poi_seqs), 'PoI')}, "
+                                 f"end {self.p.end}")
         return Status.SUCCESS

@@ -16,6 +16,7 @@ from executive.mission.changes import MissionChanges, Replanned, initial, replan
 from executive.mission.route.estimate import RouteParameters
 from executive.mission.route.solver import RoutePlan
 from executive.mission.types import MissionPlan, Poi, Progress
+from executive.schema.counts import counted
 from executive.schema.ports import Port, reads, updates, writes
 from executive.tree.blackboard import MissionContext
 from executive.tree.registry import LeafRole
@@ -267,8 +268,8 @@ class ChangeMission(Leaf):
             self.vehicle.mission_replaced()
             self.bb.plan, self.bb.route, self.bb.changes = new.plan, new.route, new.changes
             self.bb.progress = Progress(0, len(new.plan.poi_seqs), None)
-            log.info("mission changed (%s): %d items, was %d; %d PoIs to fly, on to item %d", new.changes.history[
-                -1].why, len(new.plan.items), len(old.items), len(new.changes.ids), new.first_seq)
+            log.info("mission changed (%s): %d items, was %d; %s to fly, on to item %d", new.changes.history[
+                -1].why, len(new.plan.items), len(old.items), counted(len(new.changes.ids), "PoI"), new.first_seq)
             self._new = None
             left = ", ".join(str(i) for i in new.changes.ids)
             self._answer(True, f"mission changed: PoIs {left} to fly, in that order")

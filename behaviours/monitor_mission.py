@@ -10,6 +10,7 @@ from pymavlink.dialects.v20 import ardupilotmega as mavlink
 from behaviours.base import Leaf, Status
 from executive.mission.changes import MissionChanges
 from executive.mission.types import MissionPlan, Progress
+from executive.schema.counts import noun_for
 from executive.schema.ports import Port, reads, updates
 
 log = logging.getLogger("bt_exec.behaviours")
@@ -92,15 +93,15 @@ class MonitorMission(Leaf):
                 if new:
                     log.warning("PoI %s passed while its MISSION_ITEM_REACHED was not heard (MISSION_CURRENT %s)",
                                 ", ".join(map(str, sorted(new))), self._highest)
-                log.info("%d/%d PoIs reached", reached, total)
-                self.feedback_message = f"{reached}/{total} PoIs reached"
+                log.info("%d/%d %s reached", reached, total, noun_for(total, "PoI"))
+                self.feedback_message = f"{reached}/{total} {noun_for(total, 'PoI')} reached"
             self.bb.progress = progress
             self._last = progress
         if plan.lands and current is not None and current >= plan.end_seq:
-            self.feedback_message = f"final item under way, {reached}/{total} PoIs reached"
+            self.feedback_message = f"final item under way, {reached}/{total} {noun_for(total, 'PoI')} reached"
             return Status.SUCCESS
         if not plan.lands and (plan.end_seq in t.mission_reached or t.mission_state == mavlink.MISSION_STATE_COMPLETE):
-            self.feedback_message = f"final item done, {reached}/{total} PoIs reached"
+            self.feedback_message = f"final item done, {reached}/{total} {noun_for(total, 'PoI')} reached"
             return Status.SUCCESS
         self._seen_armed = self._seen_armed or t.armed
         if self._seen_armed and not t.armed:

@@ -11,6 +11,7 @@ from executive.mission.route.estimate import RouteParameters, battery_shortfall,
 from executive.mission.route.solver import METHODS, RoutePlan
 from executive.mission.route.worker import RoutePlanning
 from executive.mission.types import Poi
+from executive.schema.counts import counted
 from executive.schema.ports import Port, reads, updates, writes
 from executive.tree.blackboard import MissionContext
 from executive.tree.registry import LeafRole
@@ -106,7 +107,7 @@ class PlanRoute(Leaf):
             return Status.FAILURE
         self.bb.pois = ordered
         self.bb.route = route
-        about = (f"{self._count} PoIs, {route.length_m:.0f} m ({route.method}), about "
+        about = (f"{counted(self._count, 'PoI')}, {route.length_m:.0f} m ({route.method}), about "
                  f"{route.flight_time_s / 60:.1f} min and {route.battery_needed_pct or 0:.0f} % of the pack")
         charge = self.telemetry.battery_remaining_pct
         if self.optional("in_flight"):
@@ -154,5 +155,5 @@ class PlanRoute(Leaf):
             rally = []  # not uploaded: its RTL lands at home
         self._planning = RoutePlanning(pois, start, params, keep_order=keep, zones=zones, home=t.home or start,
                                        landings=rally)
-        self.feedback_message = f"planning a route over {len(pois)} PoIs"
+        self.feedback_message = f"planning a route over {counted(len(pois), 'PoI')}"
         return Status.RUNNING

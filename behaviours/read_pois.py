@@ -5,6 +5,7 @@ from __future__ import annotations
 from behaviours.base import Leaf, Status
 from executive.mission.files import MissionDocument
 from executive.mission.types import Poi, PoiUse
+from executive.schema.counts import counted
 from executive.schema.ports import reads, writes
 from executive.schema.yaml_source import Problems
 from executive.tree.blackboard import MissionContext
@@ -50,6 +51,6 @@ class ReadPOIs(Leaf):
         self.bb.pois = list(document.pois)
         self.bb.file_mission = document if own else None
         self.bb.in_order = document.ordered
-        what = f"{len(document.items or ())} items as they are, " if own else ""
-        self.feedback_message = f"{what}{len(document.pois)} PoIs from {source.describe()}"
+        what = f"{counted(len(document.items or ()), 'item')} as they are, " if own else ""
+        self.feedback_message = f"{what}{counted(len(document.pois), 'PoI')} from {source.describe()}"
         return Status.SUCCESS

@@ -12,6 +12,7 @@ from executive.cli.inputs import leaves, report_problems
 from executive.cli.options import (
     verbosity,
 )
+from executive.schema.counts import counted
 from executive.schema.yaml_source import Problems
 from executive.tree.loader.mission_file import Mission, load_any
 from executive.tree.outcome import EXIT_BAD_INPUT
@@ -105,7 +106,8 @@ def _from_home(mission: Mission, home: tuple[float, float], autopilot: str | Non
                          capacity_note(len(flight.plan.items) + (0 if flight.plan.home_slot else 1), flavour)) if n]
     if flight.route is not None:
         r = flight.route
-        notes.insert(0, f"from home {home[0]:.7f}, {home[1]:.7f}: {len(flight.pois)} PoIs, {r.length_m:.0f} m, "
+        notes.insert(0, f"from home {home[0]:.7f}, {home[1]:.7f}: {counted(len(flight.pois), 'PoI')}, "
+                        f"{r.length_m:.0f} m, "
                         f"about {r.flight_time_s / 60:.1f} min and {r.battery_needed_pct or 0:.0f} % of a full pack")
     return None, notes
 

@@ -12,6 +12,7 @@ from executive.cli.options import (
     formats,
     verbosity,
 )
+from executive.schema.counts import counted
 from executive.schema.yaml_source import Problems
 from executive.tree.loader.mission_file import load_mission
 from executive.tree.outcome import EXIT_COMPLETED
@@ -45,9 +46,11 @@ def run(args: argparse.Namespace) -> int:
         print(json.dumps(shown))
         return EXIT_COMPLETED
     items = shown.get("items")
-    print(f"{path}: {document.format}, " + (f"{len(document.items or ())} items, " if items is not None else "")
-          + f"{len(document.pois)} PoIs" + (f", {len(document.fence)} fence shapes" if document.fence else "")
-          + (f", {len(document.rally)} rally points" if document.rally else ""))
+    print(f"{path}: {document.format}, "
+          + (f"{counted(len(document.items or ()), 'item')}, " if items is not None else "")
+          + counted(len(document.pois), "PoI") + (f", {counted(len(document.fence), 'fence shape')}"
+                                                  if document.fence else "")
+          + (f", {counted(len(document.rally), 'rally point')}" if document.rally else ""))
     if document.home is not None:
         print("home  " + item_line(shown["home"]))  # type: ignore[arg-type]
     if isinstance(items, list):

@@ -18,6 +18,7 @@ from executive.mission.builder import BuildParameters, build_mission
 from executive.mission.route.estimate import RouteParameters, battery_shortfall, plan_pois
 from executive.mission.route.solver import RoutePlan
 from executive.mission.types import MissionPlan, Poi, Progress
+from executive.schema.counts import counted
 
 
 @dataclass(frozen=True)
@@ -107,7 +108,7 @@ def replan(changes: MissionChanges, plan: MissionPlan, progress: Progress | None
             raise ValueError(f"no PoI {skip} in this flight (PoIs left: {names})")
         left = [(pid, poi) for pid, poi in left if pid != skip]
     if add and len(changes.added) + len(add) > max_added:
-        raise ValueError(f"at most {max_added} PoIs may be added in a flight (max_added_pois); "
+        raise ValueError(f"at most {counted(max_added, 'PoI')} may be added in a flight (max_added_pois); "
                          f"{len(changes.added)} added already")
     highest = max([*changes.ids, *changes.done, *changes.skipped, *changes.added, 0])
     new_ids = list(range(highest + 1, highest + 1 + len(add)))

@@ -14,6 +14,7 @@ from typing import TYPE_CHECKING
 
 from executive.mission.files.document import FileFormat
 from executive.mission.types import Poi, PoiUse, check_poi_position
+from executive.schema.counts import counted
 from executive.schema.yaml_source import Located, Problems, SchemaError
 
 if TYPE_CHECKING:
@@ -58,7 +59,7 @@ class PoiSource:
         if self.survey is not None:
             return f"survey grid over {self.survey.area.where}"
         if self.inline is not None:
-            return f"{len(self.inline)} inline PoIs"
+            return f"{counted(len(self.inline), 'inline PoI')}"
         return f"{self.path} ({self.format}, use {self.use})" if self.use != PoiUse.POIS else f"{self.path}"
 
 

@@ -11,6 +11,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from executive.mission.geodesy import distance_m
+from executive.schema.counts import noun_for
 
 EXIT_COMPLETED, EXIT_ABORTED, EXIT_BAD_INPUT, EXIT_NO_LINK = 0, 1, 2, 3
 
@@ -95,7 +96,8 @@ class RunResult:
         }
 
     def line(self) -> str:
-        text = f"{self.result}: {self.reason} ({self.pois_reached}/{self.pois_total} PoIs, {self.duration_s:.1f} s)"
+        text = (f"{self.result}: {self.reason} ({self.pois_reached}/{self.pois_total} "
+                f"{noun_for(self.pois_total, 'PoI')}, {self.duration_s:.1f} s)")
         if self.pois_unconfirmed:
             text += f"; PoI {', '.join(map(str, self.pois_unconfirmed))} passed without MISSION_ITEM_REACHED heard"
         if self.autopilot_reboots:
