@@ -3,6 +3,7 @@
 import io
 
 import py_trees
+import pytest
 
 from executive.mission.types import Progress
 from executive.review.watch import CLEAR, LiveView, progress_bar, status_line
@@ -59,3 +60,40 @@ def test_upload_progress_bar():
     line = status_line(snapshot(), {"transfer_progress": (3, 13)})
     assert "upload [#####---------------] 3/13" in line
     assert "upload" not in status_line(snapshot(), {"transfer_progress": (13, 13)})  # done: no bar
+
+
+def _survey_tree(running: tuple[str, ...]):
+    """The survey's real tree, every node with a long feedback, those named running RUNNING, the rest FAILURE."""
+    from executive.cli.inputs import leaves
+    from executive.tree.loader.mission_file import load_mission
+    from tests.conftest import ROOT
+    root = load_mission(ROOT / "missions" / "survey.yaml", leaves()).build()
+    for node in root.iterate():
+        node.status = py_trees.common.Status.RUNNING if node.name in running or running == ("*",) \
+            else py_trees.common.Status.FAILURE
+        node.feedback_message = f"{node.name} says something long about what it is doing now " * 3
+    return root
+
+
+@pytest.mark.parametrize("running", [("Survey", "Mission", "Once", "Preflight", "UploadMission"),
+                                     ("Survey", "Mission", "Flying", "MonitorMission", "ChangeMission"),
+                                     ("Survey", "Emergencies", "battery_low", "ReturnToLaunch"),
+                                     ("*",)])
+@pytest.mark.parametrize("size", [(80, 24), (60, 12)])
+def test_it_fits_the_terminal(running, size):
+    """Issue 31: on the survey's tree it drew 37 lines of up to 120 columns, past an 80x24 terminal."""
+    out = Tty()
+    view = LiveView(out, size=lambda: size)
+    values = {"progress": Progress(3, 10, 4), "transfer_progress": (3, 13), "emergency": ("battery_low",)}
+    assert view.update(_survey_tree(running), flying(battery_remaining_pct=80.0), values)
+    lines = out.getvalue().removeprefix(CLEAR).removesuffix("\n").split("\n")
+    assert len(lines) < size[1] and max(len(line) for line in lines) < size[0], "\n".join(lines)
+    text = "\n".join(lines)
+    assert "EMERGENCY battery_low" in text and "PoIs 3/10" in text
+    for name in running:
+        assert name in text or name == "*"
+
+
+def test_the_size_is_the_terminal_s_or_80x24():
+    from executive.review.watch import terminal_size
+    assert terminal_size(io.StringIO()) == (80, 24)  # no file descriptor: what a terminal that says nothing is
