@@ -23,6 +23,13 @@ def _outcome(record: dict[str, Any]) -> str:
     return str(summary.get("result") or f"exit {record.get('exit_code')}")
 
 
+def _reason(record: dict[str, Any]) -> str:
+    if record.get("error"):
+        return str(record["error"])
+    summary = record.get("summary") or {}
+    return str(summary.get("reason") or "no summary (the run ended without one)")
+
+
 def _spread(values: list[float]) -> dict[str, float] | None:
     if not values:
         return None
@@ -39,8 +46,12 @@ def summarise(records: list[dict[str, Any]], about: dict[str, Any]) -> dict[str,
     by_class["none"] = {}
     measures: dict[str, list[float]] = {}
     violations = []
+    flights = []
     for r in records:
         outcome = _outcome(r)
+        flights.append({"flight": r["flight"]["number"], "seed": r["flight"]["seed"],
+                        "classes": r["flight"]["classes"], "outcome": outcome, "reason": _reason(r),
+                        "rules": sorted({v["rule"] for v in r["violations"]})})
         by_outcome[outcome] = by_outcome.get(outcome, 0) + 1
         for cls in r["flight"]["classes"] or ["none"]:
             row = by_class[cls]
@@ -59,7 +70,7 @@ def summarise(records: list[dict[str, Any]], about: dict[str, Any]) -> dict[str,
             "by_fault_class": {k: v for k, v in by_class.items() if v},
             "measures": {k: _spread(v) for k, v in sorted(measures.items())},
             "violations_by_rule": rules, "flights_with_violations": len({v["flight"] for v in violations}),
-            "violations": violations,
+            "violations": violations, "by_flight": flights,
             "not_drawn": sorted(c.value for c in UNSUPPORTED.get(str(about.get("autopilot")), frozenset()))}
 
 
@@ -87,10 +98,15 @@ def _html(r: dict[str, Any]) -> str:
     found = "".join(
         f"<li><b>{html.escape(v['rule'])}</b>, flight {v['flight']} (seed {v['seed']}; "
         f"{html.escape(', '.join(v['classes']) or 'no fault')}): {html.escape(v['detail'])}"
-        f"<br><code>{html.escape(v['command'])}</code></li>" for v in r["violations"]) or "<li>none</li>"
+        f"<br><code>{html.escape(v['command'])}</code></li>" for v in r["violations"])
+    found = f"<ol>{found}</ol>" if found else "<p>No flight broke a rule.</p>"
+    flights = _table(["flight", "seed", "faults", "outcome", "reason", "rules broken"],
+                     [[f["flight"], f["seed"], ", ".join(f["classes"]) or "no fault", f["outcome"], f["reason"],
+                       ", ".join(f["rules"]) or "-"] for f in r.get("by_flight", ())])
     style = ("body{font:14px sans-serif;margin:2em;max-width:70em}table{border-collapse:collapse;margin:1em 0}"
              "td,th{border:1px solid #ccc;padding:.2em .6em;text-align:right}th{background:#eee}"
-             "td:first-child,th:first-child{text-align:left}code{font-size:12px}li{margin:.6em 0}")
+             "td:first-child,th:first-child{text-align:left}td:nth-child(n+3){text-align:left}"
+             "code{font-size:12px}li{margin:.6em 0}")
     head = (f"<p>{r['flights']} flights of <b>{html.escape(str(r.get('mission')))}</b>, seed {r.get('seed')}, "
             f"faults {html.escape(str(r.get('faults')))}, on {html.escape(str(r.get('engine')))} "
             f"({r.get('workers')} workers): {r.get('wall_s')} s, {r.get('flights_per_min')} flights a minute. "
@@ -98,6 +114,6 @@ def _html(r: dict[str, Any]) -> str:
             f"Flights with a violation: {r['flights_with_violations']}.</p>")
     return (f"<!doctype html><meta charset=utf-8><title>bt-exec campaign</title><style>{style}</style>"
             f"<h1>bt-exec campaign</h1>{head}<h2>By fault class</h2>{classes}<h2>Reaction and charge</h2>"
-            f"{measures}<h2>Rules</h2>{rules}<h2>Violations</h2><ol>{found}</ol>"
+            f"{measures}<h2>Rules</h2>{rules}<h2>Violations</h2>{found}<h2>Flights</h2>{flights}"
             f"<p>Fault classes {html.escape(str(r.get('autopilot')))} cannot take, never drawn: "
             f"{html.escape(', '.join(r['not_drawn']) or 'none')}.</p>\n")
