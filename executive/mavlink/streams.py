@@ -86,8 +86,14 @@ class StreamRequests:
         if not missing:
             return
         retry = any(self._attempts.get(mid, 0) for mid in missing)
+        homeless = link.store.snapshot().lat_deg is None
         for mid in missing:
-            self._attempts[mid] = self._attempts.get(mid, 0) + 1
+            # An autopilot sends HOME_POSITION only once it has a home, set at its first position fix (ArduPilot's
+            # GCS_MAVLINK::send_home_position returns while !ahrs.home_is_set(); PX4's commander sets it at the
+            # first global position), often long after we connected: until it has a position (its EKF origin:
+            # GLOBAL_POSITION_INT not 0, 0), asking for it does not count toward "it does not send it".
+            if not (mid == mavlink.MAVLINK_MSG_ID_HOME_POSITION and homeless):
+                self._attempts[mid] = self._attempts.get(mid, 0) + 1
         ts, tc = link.target_system, link.target_component
         for mid in missing:
             link.send(link.mav.command_long_encode(

@@ -162,20 +162,58 @@ def test_no_fallback_when_streams_flow(make_sim, connect):
     assert "REQUEST_DATA_STREAM" not in kinds and "COMMAND_LONG" in kinds
 
 
+class _Link:
+    """What StreamRequests uses of a link: who to ask, how to send, and the telemetry so far."""
+
+    def __init__(self, position=True):
+        from executive.mavlink.telemetry import TelemetryStore
+        self.mav = mavlink2.MAVLink(None, srcSystem=1, srcComponent=191)
+        self.target_system, self.target_component, self.mav_autopilot = 1, 1, mavlink2.MAV_AUTOPILOT_ARDUPILOTMEGA
+        self.sent = []
+        self.store = TelemetryStore()
+        if position:
+            self.fix()
+
+    def fix(self):
+        self.store.update(mavlink2.MAVLink_global_position_int_message(1000, -300720000, -511200000, 70_000, 0,
+                                                                       0, 0, 0, 0))
+
+    def send(self, msg):
+        self.sent.append(msg)
+
+
+def test_home_position_is_asked_for_until_the_autopilot_can_have_a_home(caplog):
+    """Issue 31: 'autopilot does not send HOME_POSITION when asked' came 6 s after connecting, at every speed-up,
+    while the autopilot (ArduPilot, PX4, the simulator: 40 s of GPS delay) sends it only once it has a home, set
+    at its first position fix. Until it has a position, asking does not count toward giving up."""
+    import logging
+
+    from executive.mavlink.streams import STREAM_REQUEST_ATTEMPTS, STREAM_REQUEST_PERIOD_S, StreamRequests
+    caplog.set_level(logging.INFO, logger="bt_exec.link")
+    link, streams = _Link(position=False), StreamRequests()
+    home = mavlink2.MAVLINK_MSG_ID_HOME_POSITION
+    now = 0.0
+    for _ in range(20):  # 40 s without a fix
+        streams.request(link, now)
+        now += STREAM_REQUEST_PERIOD_S
+    assert "does not send HOME_POSITION" not in caplog.text
+    asked = [m for m in link.sent if getattr(m, "command", None) == mavlink2.MAV_CMD_REQUEST_MESSAGE
+             and int(m.param1) == home]
+    assert len(asked) == 20  # asked at every period meanwhile
+    assert "does not send GPS_RAW_INT" in caplog.text  # the others are given up on as before
+    link.fix()
+    for _ in range(STREAM_REQUEST_ATTEMPTS + 1):  # a fix, and still no home after three more asks: given up
+        streams.request(link, now)
+        now += STREAM_REQUEST_PERIOD_S
+    assert "does not send HOME_POSITION when asked" in caplog.text
+
+
 def test_a_stream_that_stopped_is_asked_for_again_and_only_that_one():
     """An autopilot that rebooted without the link dropping (or another GCS changing its rates) stops streaming
     what was asked for; its heartbeat goes on. Each stream silent for 5 s, or five of its periods, is asked again."""
     from executive.mavlink.streams import StreamRequests
 
-    class Link:
-        mav = mavlink2.MAVLink(None, srcSystem=1, srcComponent=191)
-        target_system, target_component, mav_autopilot = 1, 1, mavlink2.MAV_AUTOPILOT_ARDUPILOTMEGA
-        sent: list = []
-
-        def send(self, msg):
-            self.sent.append(msg)
-
-    link, streams = Link(), StreamRequests()
+    link, streams = _Link(), StreamRequests()
     for mid in STREAMS_HZ:
         streams.seen(mid, 0.0)
     streams.request(link, 1.0)
