@@ -407,8 +407,18 @@ def _run_mission(mission: Mission, args: argparse.Namespace) -> int:
                 jsonl.close()  # and unhooks its event handlers
             else:
                 log_file.close()
+    if args.sim and args.stepped is None:
+        result = on_flight_clock(result, args.speedup)
     _print_result(result.summary(), result.line(), args)
     return result.exit_code
+
+
+def on_flight_clock(result: RunResult, speedup: float) -> RunResult:
+    """The summary's durations in the flight's own seconds: the built-in simulator's clock runs ``speedup`` times
+    the machine's from the first message it hears (executive.sim.autopilot), the runner's is the machine's."""
+    from dataclasses import replace
+    return replace(result, duration_s=result.duration_s * speedup,
+                   upload_s=None if result.upload_s is None else result.upload_s * speedup)
 
 
 def _signing(link: Any) -> dict[str, Any]:
