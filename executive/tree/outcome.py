@@ -11,6 +11,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from executive.mission.geodesy import distance_m
+from executive.schema.counts import noun_for
 
 EXIT_COMPLETED, EXIT_ABORTED, EXIT_BAD_INPUT, EXIT_NO_LINK = 0, 1, 2, 3
 
@@ -95,7 +96,8 @@ class RunResult:
         }
 
     def line(self) -> str:
-        text = f"{self.result}: {self.reason} ({self.pois_reached}/{self.pois_total} PoIs, {self.duration_s:.1f} s)"
+        text = (f"{self.result}: {self.reason} ({self.pois_reached}/{self.pois_total} "
+                f"{noun_for(self.pois_total, 'PoI')}, {self.duration_s:.1f} s)")
         if self.pois_unconfirmed:
             text += f"; PoI {', '.join(map(str, self.pois_unconfirmed))} passed without MISSION_ITEM_REACHED heard"
         if self.autopilot_reboots:
@@ -129,7 +131,7 @@ def pois_accounted(progress: Any, route: Any, changes: Any, mission: Any,
         now = changes.reached(progress)
         unconfirmed = tuple(sorted(changes.ids[k - 1] for k in (progress.pois_unconfirmed if progress else ())
                                    if 0 < k <= len(changes.ids) and changes.ids[k - 1] not in changes.done))
-        return len(set(changes.ids) | set(changes.done)) + len(changes.skipped), len(now), unconfirmed, done | now
+        return changes.pois_total, len(now), unconfirmed, done | now
     if progress is not None:
         done |= numbers_in_file(progress.reached, route.order if route is not None else None, mission.poi_numbers)
         return progress.pois_total, progress.pois_reached, progress.pois_unconfirmed, done

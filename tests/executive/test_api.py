@@ -167,6 +167,46 @@ def test_beyond_loopback_a_token_is_needed_even_to_read(tmp_path):
         read_token(tmp_path / "short")
 
 
+def test_a_token_in_the_url_is_taken_on_the_stream_only(tmp_path):
+    """Tokens in URLs end up in logs: ?token= is for the browser's WebSocket, which cannot send the header."""
+    import aiohttp
+    state, inbox = FlightState("m"), RequestInbox()
+    tree = _Tree(inbox)
+    server = ApiServer(state, inbox, Bind.parse("0.0.0.0:0"), TOKEN)  # beyond loopback: reads need it too
+    url = server.start().replace("0.0.0.0", "127.0.0.1")
+    try:
+        assert _raw(url, "POST", f"/api/v1/pause?token={TOKEN}", b"{}")[0] == 401
+        assert _raw(url, "PUT", f"/api/v1/inputs/x?token={TOKEN}", b'{"value": 1}')[0] == 401
+        assert _raw(url, "GET", f"/api/v1/state?token={TOKEN}")[0] == 401
+        assert tree.seen == []
+        assert _raw(url, "POST", "/api/v1/pause", b"{}", {"Authorization": f"Bearer {TOKEN}"})[0] == 200
+
+        async def stream(query: str) -> str:
+            async with aiohttp.ClientSession() as session:
+                try:
+                    async with session.ws_connect(f"{url}/api/v1/stream{query}") as ws:
+                        return json.loads((await ws.receive(timeout=5)).data)["type"]
+                except aiohttp.WSServerHandshakeError as exc:
+                    return str(exc.status)
+        assert asyncio.run(stream(f"?token={TOKEN}")) == "state"
+        assert asyncio.run(stream("")) == "401"
+    finally:
+        tree.stop()
+        server.stop()
+
+
+def test_one_default_api_port_for_the_server_the_clients_and_the_view():
+    from executive.cli import control, view
+    from executive.cli.main import _parser
+    commands = _parser()._subparsers._group_actions[0].choices
+    run = commands["run"].parse_args(["m.yaml", "--api", "--sim"])
+    assert run.api == "127.0.0.1:8470" and run.sim  # --api alone
+    assert commands["run"].parse_args(["m.yaml", "--api", "0.0.0.0:9000"]).api == "0.0.0.0:9000"
+    assert commands["run"].parse_args(["m.yaml"]).api is None
+    assert commands["view"].parse_args(["f.jsonl"]).api == "127.0.0.1:8470"
+    assert control.DEFAULT_API == "http://127.0.0.1:8470" and view.DEFAULT_BIND == "127.0.0.1:8470"
+
+
 def test_a_unix_socket_serves_the_same(tmp_path):
     sock = tmp_path / "api.sock"
     server = ApiServer(FlightState("m"), RequestInbox(), Bind.parse(f"unix:{sock}"), TOKEN)
@@ -239,6 +279,23 @@ def test_no_request_breaks_the_api(api, method, path, body, with_token):
     assert client.telemetry()["armed"] is True  # still serving
 
 
+def test_an_input_of_the_wrong_type_or_name_is_bad_input_before_the_tree_sees_it(api, tmp_path, capsys):
+    from executive.cli.main import main
+    server, client, tree = api
+    token = tmp_path / "token"
+    token.write_text(TOKEN + "\n")
+    common = ["--api", server.url, "--api-token", str(token)]
+    assert main(["input", "target_seen", "maybe", *common]) == 2
+    assert "400 value: target_seen must be true or false, not 'maybe'" in capsys.readouterr().err
+    assert main(["input", "drop_zone_clear", "true", *common]) == 2
+    assert "400 name: the tree declares no input 'drop_zone_clear' (its inputs: target_seen)" in \
+        capsys.readouterr().err
+    with pytest.raises(ApiError) as refused:
+        client.set_input("target_seen", 3)
+    assert refused.value.status == 400 and refused.value.body["field"] == "value"
+    assert tree.seen == []
+
+
 def test_the_cli_commands_say_the_verdict_and_exit_by_it(api, tmp_path, capsys):
     from executive.cli.main import main
     server, _, tree = api
@@ -254,8 +311,10 @@ def test_the_cli_commands_say_the_verdict_and_exit_by_it(api, tmp_path, capsys):
     assert main(["abort", "--action", "land", *common, "--json"]) == 0
     assert json.loads(capsys.readouterr().out.splitlines()[-1])["action"] == "land"
     assert main(["input", "target_seen", "true", *common]) == 0 and tree.seen[-1].value is True
-    assert main(["poi", "add", "--lat", "95", "--lon", "0", *common]) == 2
-    assert "400 pois[0].lat: must be a number from -90 to 90" in capsys.readouterr().err
+    seen = len(tree.seen)
+    assert main(["poi", "add", "--lat", "95", "--lon", "0", *common]) == 2  # checked here, never sent
+    assert "bt-exec: --lat: must be a number from -90 to 90, not 95.0" in capsys.readouterr().err
+    assert len(tree.seen) == seen
     assert main(["pause", "--api", server.url]) == 1  # no token: read-only
     assert "401" in capsys.readouterr().err
     assert main(["resume", "--api", "http://127.0.0.1:9", "--api-token", str(token)]) == 3
