@@ -27,7 +27,7 @@ def no_link_opened(monkeypatch):
 
 
 def _run_options() -> tuple[list, tuple]:
-    run = _parser()._subparsers._group_actions[0].choices["run"]
+    run = _parser("run")._subparsers._group_actions[0].choices["run"]
     return run._actions, run.get_default("sim_only")
 
 
