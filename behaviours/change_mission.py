@@ -38,7 +38,9 @@ class ChangeMission(Leaf):
     mission flies, and answers each, accepted or refused with the reason.
 
     - add PoIs, skip a PoI: the PoIs not yet reached (less the one skipped) and the new ones are planned again
-      from where the vehicle is (the route's own parameters, its fence zones, ending as the mission ends), the
+      from where the vehicle is (the route's own parameters, its fence zones, ending as the mission ends), each
+      added PoI first held to the mission's fence as ``bt-exec check`` holds a file's (the ceiling, the radius
+      from home, the zones: refused with check's reason, and nothing sent), the
       rest of the flight held to the charge left less the reserve (refused with the numbers, and nothing sent):
       at the rate the pack has drained in this flight where that is faster than the planned endurance, and
       ending 5 % above ``battery_low_pct`` (BatteryLow would otherwise call it home at the end),
@@ -177,7 +179,7 @@ class ChangeMission(Leaf):
                 charge_pct=t.battery_remaining_pct, zones=ctx.geofence.shapes,
                 landings=[(r.lat, r.lon) for r in ctx.geofence.rally], max_added=self.p.max_added_pois,
                 why=f"request {req.id}: {req.describe()}", at_s=self.now - (self._first or self.now),
-                route_parameters=params)
+                route_parameters=params, fence=ctx.geofence)
         except ValueError as exc:
             if req.pois:  # kept, as not flown: the summary and the API list them
                 self.bb.changes = dataclasses.replace(self.bb.changes, refused=self.bb.changes.refused + req.pois)

@@ -6,8 +6,10 @@ import logging
 
 from behaviours.base import Leaf, Status
 from executive.autopilots.identity import Autopilot
+from executive.mission.fence import Geofence
 from executive.mission.files import MissionDocument
-from executive.mission.route.estimate import RouteParameters, battery_shortfall, beyond_fence, far_pois_hint
+from executive.mission.limits import Limits, first_problem, takeoff_problem
+from executive.mission.route.estimate import RouteParameters, battery_shortfall, far_pois_hint
 from executive.mission.route.solver import METHODS, RoutePlan
 from executive.mission.route.worker import RoutePlanning
 from executive.mission.types import Poi
@@ -29,8 +31,9 @@ class PlanRoute(Leaf):
 
     The planning runs in a worker process (:class:`executive.mission.route.worker.RoutePlanning`),
     so the tree keeps ticking, and its emergencies act, however long it takes.
-    Then checks the flight before anything is uploaded: every PoI within
-    ``max_distance_m`` of home, and the estimated flight time (climb, legs at
+    Then checks the flight before anything is uploaded: the take-off point inside the fence's zones, every PoI
+    held to the mission's limits (:func:`executive.mission.limits.poi_problems`: ``max_distance_m`` of home,
+    the fence's ceiling and zones), and the estimated flight time (climb, legs at
     ``cruise_speed_mps``, holds, return, descent) as a share of the pack's
     ``endurance_min`` no more than the charge left above ``battery_reserve_pct``.
 
@@ -48,7 +51,7 @@ class PlanRoute(Leaf):
 
     RUNNING: planning. SUCCESS: the route is planned and the battery covers it
     (or its charge is not reported: a warning says so). FAILURE: no take-off
-    point yet, a PoI beyond ``max_distance_m``, the planner failed, or not
+    point yet, the take-off point or a PoI outside the fence, the planner failed, or not
     enough battery (the feedback gives the numbers).
     """
 
@@ -100,6 +103,9 @@ class PlanRoute(Leaf):
         planning, self._planning = self._planning, None
         try:
             ordered, route = planning.result()
+        except ValueError as exc:  # the mission's own problem: its reason
+            self.feedback_message = str(exc)
+            return Status.FAILURE
         except RuntimeError as exc:
             log.error("route planning failed: %s", exc)
             self.feedback_message = f"route planning failed: {str(exc).splitlines()[0]}"
@@ -140,15 +146,17 @@ class PlanRoute(Leaf):
             self.feedback_message = "no PoIs to plan a route over"
             return Status.FAILURE
         params = RouteParameters.from_ports(vars(self.p))
-        outside = beyond_fence(pois, start, params.max_distance_m)
+        context = self.optional("mission")
+        fence: Geofence = context.geofence if context is not None else Geofence()
+        outside = takeoff_problem(start, fence, t.home or start) or first_problem(
+            pois, Limits.of(fence, params.altitude_m, params.max_distance_m), start)
         if outside:
             self.feedback_message = outside
             return Status.FAILURE
         self._count = len(pois)
         self._start_point = start
         keep = self.optional("file_mission") is not None or bool(self.optional("in_order"))
-        context = self.optional("mission")
-        zones = context.geofence.shapes if context is not None else ()
+        zones = fence.shapes
         rally = [(r.lat, r.lon) for r in context.geofence.rally] if context is not None else []
         if rally_refused(Autopilot.of(t.mav_autopilot)):
             rally = []  # not uploaded: its RTL lands at home
@@ -156,3 +164,4 @@ class PlanRoute(Leaf):
                                        landings=rally)
         self.feedback_message = f"planning a route over {len(pois)} PoIs"
         return Status.RUNNING
+

@@ -134,3 +134,39 @@ def test_killed_in_the_air_after_a_change_and_started_again_it_attaches_to_the_c
                and r["fields"].get("mission_type", 0) == 0]
     assert uploads == []
     assert from_home(events(trace, "landed")[-1]) < 3
+
+
+def test_an_added_poi_outside_the_fence_is_refused_409_with_checks_reason_and_the_flight_completes(make_sim,
+                                                                                                   tmp_path):
+    # The survey (max_distance_m 800, max_altitude_m 120) with an exclusion circle 300 m north of home, clear of
+    # its route: an add 831 m away, one at 150 m and one inside the circle are each refused with check's reason.
+    zone = _east(0, 300)
+    mission = tmp_path / "fenced.yaml"
+    text = (SURVEY.read_text().replace("tree: ../trees/survey.yaml", f"tree: {ROOT / 'trees/survey.yaml'}")
+            .replace("file: path.poi", f"file: {ROOT / 'missions/path.poi'}"))
+    zone_line = len(text.splitlines()) + 3
+    mission.write_text(text + f"fence:\n  zones:\n    - exclusion: {{center: [{zone[0]:.7f}, {zone[1]:.7f}], "
+                              f"radius_m: 50}}\n")
+    sim = make_sim(speedup=20)
+    flight = ApiFlight(mission, sim_url(sim), tmp_path)
+    flight.wait_for("flying past PoI 1", _flying)
+    far, high = _east(-831), _east(100, -60)
+    said = {
+        "far": f"PoI 11 at {far[0]:.7f}, {far[1]:.7f} is 831 m from home, beyond max_distance_m 800 m",
+        "high": "PoI 11 'high': altitude 150 m is above the geofence ceiling max_altitude_m 120 m",
+        "zone": f"PoI 11 at {zone[0]:.7f}, {zone[1]:.7f} is inside the exclusion circle of 50 m at "
+                f"{mission}:{zone_line}:18",
+    }
+    for answer, key in ((flight.api.add_poi(*far), "far"), (flight.api.add_poi(*high, alt=150, name="high"), "high"),
+                        (flight.api.add_poi(*zone), "zone")):
+        assert answer.status == 409 and answer.verdict == "refused", answer
+        assert answer.reason == said[key], answer
+    code, summary = flight.summary()
+    sim.stop()
+    assert code == 0 and summary["result"] == "completed", (summary, flight.stderr()[-3000:])
+    assert summary["pois_reached"] == 10 and summary["changes"]["added"] == [] and not summary["emergencies"]
+    assert len(summary["changes"]["refused"]) == 3
+    trace = read_trace(sim.trace_path)
+    uploads = [r for r in trace if r.get("dir") == "in" and r.get("type") == "MISSION_COUNT"
+               and r["fields"].get("mission_type", 0) == 0]
+    assert len(uploads) == 1, uploads  # the mission's own, before take-off: nothing after a refusal

@@ -141,6 +141,10 @@ def run(args: argparse.Namespace) -> int:
             except ValueError as exc:
                 print(f"bt-exec: {name}: {exc}", file=sys.stderr)
                 return EXIT_BAD_INPUT
+        problem = sim_home_problem(mission, args.sim_home)
+        if problem:
+            print(f"bt-exec: {problem}", file=sys.stderr)
+            return EXIT_BAD_INPUT
         sim_args = ["--speedup", str(args.speedup), "--autopilot", args.sim_autopilot]
         if args.signing_key is not None:  # the simulator signs with the same key, read by its own code
             sim_args += ["--signing-key", args.signing_key.path]
@@ -186,6 +190,20 @@ def run(args: argparse.Namespace) -> int:
     finally:
         if sim is not None:
             sim.close() if args.stepped is not None else sim.stop()
+
+
+def sim_home_problem(mission: Mission, sim_home: str | None) -> str | None:
+    """Why the simulator's home (``--sim-home``, else its own) cannot be the take-off point of ``mission``: inside
+    an exclusion zone or outside an inclusion zone (said before the simulator starts), or None."""
+    from executive.mission.limits import takeoff_problem
+    from executive.sim.cli import parse_home
+    from executive.sim.vehicle_model import Config
+    lat, lon = parse_home(sim_home)[:2] if sim_home else (Config.home_lat, Config.home_lon)
+    problem = takeoff_problem((lat, lon), mission.geofence)
+    if problem is None:
+        return None
+    given = f"--sim-home {sim_home}" if sim_home else "the simulator's home; --sim-home LAT,LON,ALT sets another"
+    return f"{mission.path}: {problem}: {given}"
 
 
 def api_problem(args: argparse.Namespace) -> str | None:

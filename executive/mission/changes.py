@@ -15,6 +15,8 @@ from typing import Any, Sequence
 
 from executive.autopilots.identity import Autopilot
 from executive.mission.builder import BuildParameters, build_mission
+from executive.mission.fence import Geofence
+from executive.mission.limits import Limits, first_problem
 from executive.mission.route.estimate import RouteParameters, battery_shortfall, plan_pois
 from executive.mission.route.solver import RoutePlan
 from executive.mission.types import MissionPlan, Poi, Progress
@@ -80,9 +82,11 @@ def replan(changes: MissionChanges, plan: MissionPlan, progress: Progress | None
            skip: int | None = None, position: tuple[float, float], home: tuple[float, float],
            autopilot: Autopilot | None, charge_pct: float | None, zones: Sequence[Any] = (),
            landings: Sequence[tuple[float, float]] = (), max_added: int = 0, why: str = "", at_s: float = 0.0,
-           route_parameters: RouteParameters | None = None) -> Replanned:
+           route_parameters: RouteParameters | None = None, fence: Geofence | None = None) -> Replanned:
     """The plan that flies the PoIs not yet reached (less ``skip``) and ``add``, from ``position``, ending as the
-    mission ends. ValueError says why it cannot: a PoI unknown or reached, too many added, no charge for it."""
+    mission ends. ValueError says why it cannot: a PoI unknown or reached, too many added, an added PoI outside
+    the mission's ``fence`` (its ceiling, its radius from ``home``, its zones: the reason ``bt-exec check`` gives,
+    executive.mission.limits), no charge for it."""
     build = plan.built_with
     if not isinstance(build, BuildParameters):
         raise ValueError("this mission is flown as its file has it: it cannot be planned again in flight")
@@ -105,6 +109,11 @@ def replan(changes: MissionChanges, plan: MissionPlan, progress: Progress | None
                          f"{len(changes.added)} added already")
     highest = max([*changes.ids, *changes.done, *changes.skipped, *changes.added, 0])
     new_ids = list(range(highest + 1, highest + 1 + len(add)))
+    if add and fence is not None:
+        outside = first_problem(add, Limits.of(fence, build.altitude_m, params.max_distance_m), home, new_ids,
+                                located=False)
+        if outside:
+            raise ValueError(outside)
     candidates = left + list(zip(new_ids, add))
     if not candidates:
         raise ValueError("no PoI would be left to fly: abort the mission instead")

@@ -12,9 +12,10 @@ from typing import Sequence
 
 from executive.autopilots.identity import Autopilot
 from executive.mission.builder import BuildParameters, build_mission, mission_from_file
-from executive.mission.fence import FenceShape
+from executive.mission.fence import FenceShape, Geofence
 from executive.mission.files import MissionDocument, SourceItem
-from executive.mission.route.estimate import RouteParameters, beyond_fence, plan_pois
+from executive.mission.limits import Limits, first_problem, takeoff_problem
+from executive.mission.route.estimate import RouteParameters, plan_pois
 from executive.mission.route.solver import RoutePlan
 from executive.mission.types import MissionPlan, Poi, PoiUse
 
@@ -55,7 +56,9 @@ def plan_flight(document: MissionDocument, use: PoiUse, build: BuildParameters, 
     route_plan = None
     if route is not None:
         fence_centre = home or start
-        outside = beyond_fence(pois, fence_centre, route.max_distance_m) if fence_centre else None
+        fence = Geofence(tuple(zones))
+        outside = (takeoff_problem(start, fence, fence_centre) if start is not None else None) or first_problem(
+            pois, Limits(route.altitude_m, None, route.max_distance_m or None, fence), fence_centre)
         if outside:
             raise ValueError(outside)
         pois, route_plan = plan_pois(pois, start or (pois[0].lat, pois[0].lon), route, keep_order=document.ordered,

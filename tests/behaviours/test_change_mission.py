@@ -25,14 +25,14 @@ def _east(metres: float, north: float = 0.0) -> tuple[float, float]:
 POIS = [Poi(*_east(100 * k, 50)) for k in range(1, 5)]
 
 
-def _flying_survey(board: Board, charge: float = 90.0) -> ChangeMission:
+def _flying_survey(board: Board, charge: float = 90.0, fence: Geofence | None = None) -> ChangeMission:
     """A planned, built, uploaded mission of four PoIs flying (ArduPilot: PoIs at seqs 2-5), ChangeMission on it."""
     ordered, route = plan_pois(POIS, HOME, RouteParameters(altitude_m=30), home=HOME)
     plan = build_mission(ordered, BuildParameters(altitude_m=30), Autopilot.ARDUPILOT, HOME, HOME)
     board.put("pois", POIS)
     board.put("route", route)
     board.put("mission_plan", plan)
-    board.put("mission", MissionContext("m", PoiSource(inline=()), geofence=Geofence()))
+    board.put("mission", MissionContext("m", PoiSource(inline=()), geofence=fence or Geofence()))
     board.put("progress", Progress(1, 4, 3, (), (1,)))
     board.set(flying(mission_current_seq=3, battery_remaining_pct=charge, lat_deg=_east(150, 50)[0],
                      lon_deg=_east(150, 50)[1]))
@@ -88,6 +88,23 @@ def test_an_add_that_the_charge_left_cannot_fly_is_refused_with_the_numbers_and_
     assert [s for s in board.vehicle.sent if s[0] != "parameter"] == []
     changes = board.get("mission_changes")
     assert changes.history == () and [p.lon for p in changes.refused] == [_east(4000)[1]]  # kept, not flown
+
+
+def test_an_added_poi_outside_the_missions_fence_is_refused_with_checks_reason_and_nothing_sent():
+    from executive.mission.fence import FenceShape
+    zone = FenceShape(False, center=_east(300, 300), radius_m=50.0, where="m.yaml:12:18")
+    board, inbox = Board(), RequestInbox()
+    leaf = _flying_survey(board, fence=Geofence((zone,), max_distance_m=800.0, max_altitude_m=120.0))
+    far, high, inside = Poi(*_east(-831), where="api"), Poi(*_east(250, -80), alt=150.0), Poi(*zone.center)
+    for poi, said in ((far, f"PoI 5 at {far.lat:.7f}, {far.lon:.7f} is 831 m from home, beyond max_distance_m 800 m"),
+                      (high, "PoI 5: altitude 150 m is above the geofence ceiling max_altitude_m 120 m"),
+                      (inside, f"PoI 5 at {inside.lat:.7f}, {inside.lon:.7f} is inside the exclusion circle of "
+                               f"50 m at m.yaml:12:18")):
+        req = _ask(board, inbox, RequestKind.ADD_POIS, pois=(poi,))
+        board.tick(leaf)
+        assert req.verdict is Verdict.REFUSED and req.reason == said, req.reason
+    assert [s for s in board.vehicle.sent if s[0] != "parameter"] == []
+    assert board.get("mission_changes").refused == (far, high, inside)
 
 
 def test_a_skip_names_what_it_cannot_skip():

@@ -74,7 +74,44 @@ def test_a_poi_beyond_the_fence_from_the_real_home_fails(board):
     board.put("pois", [NEAR, Poi(-30.0720, -51.1000, where="p.csv:3")])
     b = PlanRoute(altitude_m=40, max_distance_m=800)
     assert plan(board, b) == Status.FAILURE
-    assert "PoI 2 (p.csv:3) is 1925 m from home, beyond max_distance_m 800 m" in b.feedback_message
+    assert b.feedback_message == ("p.csv:3: PoI 2 at -30.0720000, -51.1000000 is 1925 m from home, beyond "
+                                  "max_distance_m 800 m")
+
+
+def _fenced(board, *shapes, **limits):
+    from executive.mission.fence import Geofence
+    from executive.mission.pois import PoiSource
+    from executive.tree.blackboard import MissionContext
+    board.put("mission", MissionContext("m", PoiSource(inline=()), geofence=Geofence(tuple(shapes), **limits)))
+
+
+def test_a_poi_above_the_fences_ceiling_fails_with_checks_reason(board):
+    _fenced(board, max_altitude_m=120.0)
+    board.put("pois", [NEAR, Poi(-30.0720, -51.1140, alt=150, where="p.csv:3")])
+    b = PlanRoute(altitude_m=40)
+    assert plan(board, b) == Status.FAILURE
+    assert b.feedback_message == "p.csv:3: PoI 2: altitude 150 m is above the geofence ceiling max_altitude_m 120 m"
+
+
+def test_a_take_off_point_inside_an_exclusion_zone_fails_by_its_name_without_a_traceback(board, caplog):
+    from executive.mission.fence import FenceShape
+    _fenced(board, FenceShape(False, center=(-30.0720, -51.1200), radius_m=50, where="m.yaml:8:18"))
+    board.put("pois", [NEAR])
+    b = PlanRoute(altitude_m=40)
+    assert plan(board, b) == Status.FAILURE
+    assert b.feedback_message == ("the take-off point is inside the exclusion circle of 50 m at m.yaml:8:18 "
+                                  "(-30.0720000, -51.1200000)")
+    assert "Traceback" not in caplog.text
+
+
+def test_a_point_only_within_a_zones_margin_fails_without_a_traceback(board, caplog):
+    from executive.mission.fence import FenceShape
+    _fenced(board, FenceShape(False, center=(-30.0720, -51.1180 + 0.00055), radius_m=50, where="m.yaml:8:18"))
+    board.put("pois", [NEAR])  # 52.9 m from the circle's centre: outside it, inside its 5 m margin
+    b = PlanRoute(altitude_m=40)
+    assert plan(board, b) == Status.FAILURE
+    assert "is within fence_margin_m 5 m of a fence zone's edge" in b.feedback_message, b.feedback_message
+    assert "Traceback" not in caplog.text and "ValueError" not in b.feedback_message
 
 
 def test_no_take_off_point_yet(board):

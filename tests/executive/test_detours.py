@@ -104,7 +104,8 @@ def test_no_planned_leg_crosses_a_zone_grown_by_the_margin(circles, points, alon
         ordered, route = plan_pois(pois, START, RouteParameters(altitude_m=30, end=end), zones=zones + (FIELD,),
                                    home=START)
     except ValueError as exc:  # a point in a zone (or its margin), or walled in: refused, and said why
-        assert "fence_margin_m" in str(exc) or "no leg from" in str(exc), exc
+        assert any(said in str(exc) for said in ("fence_margin_m", "no leg from", "is inside the exclusion",
+                                                 "is outside the inclusion")), exc
         return
     stops = [START]
     detours = route.detours or ((),) * (len(ordered) + (end == "rtl"))

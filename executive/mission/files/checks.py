@@ -10,9 +10,7 @@ here, and each point is held to the vehicle's real home in flight (PlanRoute).
 from __future__ import annotations
 
 import itertools
-from dataclasses import dataclass
 
-from executive.mission.fence import Geofence
 from executive.mission.files.document import (
     ABSOLUTE_FRAMES,
     RELATIVE_FRAMES,
@@ -20,27 +18,17 @@ from executive.mission.files.document import (
     SourceItem,
 )
 from executive.mission.geodesy import distance_m, swapped_hint
-from executive.mission.types import Poi, PoiUse
+from executive.mission.limits import (
+    Limits,
+    Point,
+    altitude_problem,
+    distance_problem,
+    zone_problem,
+)
+from executive.mission.types import PoiUse
 from executive.schema.yaml_source import SchemaError
 
-MIN_ALTITUDE_M = 1.0
-
-
-@dataclass(frozen=True)
-class Limits:
-    altitude_m: float | None = None  # flown where a PoI gives none
-    max_altitude_m: float | None = None  # geofence ceiling above home
-    max_distance_m: float | None = None  # geofence radius from home
-    fence: "Geofence | None" = None  # the mission's zones (inclusion and exclusion) and rally points
-
-
-@dataclass(frozen=True)
-class _Point:
-    lat: float
-    lon: float
-    alt: float | None  # above home, where known
-    label: str
-    where: str
+__all__ = ["Limits", "check_document"]
 
 
 def check_document(doc: MissionDocument, use: PoiUse, limits: Limits) -> tuple[list[SchemaError], list[str]]:
@@ -65,7 +53,7 @@ def check_document(doc: MissionDocument, use: PoiUse, limits: Limits) -> tuple[l
             if doc.is_mission and doc.fence and not doc.items:
                 what = f"no mission items, only a fence ({len(doc.fence)} shapes): not a mission or PoI file"
             return [SchemaError(where, what)], notes
-        points = [_poi_point(p, n, limits) for n, p in enumerate(doc.pois, start=1)]
+        points = [Point.of_poi(p, n, limits) for n, p in enumerate(doc.pois, start=1)]
     errors = _altitudes(points, limits) + _distances(points, doc, limits) + _zones(points, doc, limits)
     return errors, notes
 
@@ -86,69 +74,38 @@ def _count_problem(doc: MissionDocument, use: PoiUse, where: str) -> SchemaError
     return None
 
 
-def _poi_point(poi: Poi, number: int, limits: Limits) -> _Point:
-    alt = poi.alt if poi.alt is not None else limits.altitude_m
-    return _Point(poi.lat, poi.lon, alt, poi.label(number), poi.where)
-
-
-def _item_point(item: SourceItem, home: SourceItem | None) -> _Point:
+def _item_point(item: SourceItem, home: SourceItem | None) -> Point:
     alt: float | None = None
     if item.frame in RELATIVE_FRAMES:
         alt = item.alt
     elif item.frame in ABSOLUTE_FRAMES and home is not None and home.alt:
         alt = item.alt - home.alt
-    return _Point(item.lat, item.lon, alt, item.name, item.where)
+    return Point(item.lat, item.lon, alt, item.name, item.where)
 
 
-def _altitudes(points: list[_Point], limits: Limits) -> list[SchemaError]:
-    errors = []
-    for p in points:
-        if p.alt is None or p.label in ("NAV_LAND", "NAV_VTOL_LAND"):
-            continue
-        if limits.max_altitude_m is not None and p.alt > limits.max_altitude_m:
-            errors.append(SchemaError(p.where or "pois", f"{p.label}: altitude {p.alt:g} m is above the geofence "
-                                                         f"ceiling max_altitude_m {limits.max_altitude_m:g} m"))
-        elif p.alt < MIN_ALTITUDE_M and p.label.startswith("PoI"):
-            errors.append(SchemaError(p.where or "pois", f"{p.label}: altitude {p.alt:g} m must be at least "
-                                                         f"{MIN_ALTITUDE_M:g} m above home"))
-    return errors
+def _altitudes(points: list[Point], limits: Limits) -> list[SchemaError]:
+    return [SchemaError(p.where or "pois", r) for p in points if (r := altitude_problem(p, limits))]
 
 
-def _zones(points: list[_Point], doc: MissionDocument, limits: Limits) -> list[SchemaError]:
+def _zones(points: list[Point], doc: MissionDocument, limits: Limits) -> list[SchemaError]:
     """Every point, and every rally point, inside each inclusion zone and outside each exclusion zone."""
     fence = limits.fence
     if fence is None or not fence.shapes:
         return []
     home = doc.home_position
-    rally = [_Point(r.lat, r.lon, r.alt_m, f"rally point {n}", r.where) for n, r in enumerate(fence.rally, start=1)]
-    errors = []
-    for p in points + rally:
-        for shape in fence.shapes:
-            inside = shape.contains(p.lat, p.lon, home)
-            if inside is None or inside == shape.inclusion:
-                continue
-            zone = f"the {shape.label}" + (f" at {shape.where}" if shape.where else "")
-            errors.append(SchemaError(p.where or "pois", f"{p.label} at {p.lat:.7f}, {p.lon:.7f} is "
-                                      + (f"outside {zone}" if shape.inclusion else f"inside {zone}")))
-            break
-    return errors
+    rally = [Point(r.lat, r.lon, r.alt_m, f"rally point {n}", r.where) for n, r in enumerate(fence.rally, start=1)]
+    return [SchemaError(p.where or "pois", r) for p in points + rally if (r := zone_problem(p, limits, home))]
 
 
-def _distances(points: list[_Point], doc: MissionDocument, limits: Limits) -> list[SchemaError]:
+def _distances(points: list[Point], doc: MissionDocument, limits: Limits) -> list[SchemaError]:
     radius = limits.max_distance_m
     if not radius or not points:
         return []
     home = doc.home_position
     if home is not None:
         assert doc.home is not None
-        errors = []
-        for p in points:
-            d = distance_m(*home, p.lat, p.lon)
-            if d > radius:
-                errors.append(SchemaError(p.where or "pois", f"{p.label} at {p.lat:.7f}, {p.lon:.7f} is {d:.0f} m "
-                                          f"from home ({doc.home.where}), beyond max_distance_m {radius:g} m"
-                                          + swapped_hint(p.lat, p.lon, *home)))
-        return errors
+        return [SchemaError(p.where or "pois", r) for p in points
+                if (r := distance_problem(p, limits, home, doc.home.where))]
     # No home in the file: two points farther apart than the fence's diameter cannot both be inside it.
     if len(points) > 400:  # the pairwise check is quadratic; the flight-time check still holds every point
         return []

@@ -51,6 +51,7 @@ class Zones:
         import shapely
         from pyproj import Transformer
         self.margin_m = margin_m
+        self._shapes, self._home = tuple(shapes), home or origin
         self._to_xy = Transformer.from_crs(
             "EPSG:4326", f"+proj=aeqd +lat_0={origin[0]} +lon_0={origin[1]} +datum=WGS84 +units=m", always_xy=True)
         self._to_latlon = Transformer.from_crs(self._to_xy.target_crs, "EPSG:4326", always_xy=True)
@@ -136,9 +137,14 @@ class Zones:
         return Legs(w[:len(points), :len(points)], nxt, corners, len(points))
 
     def unreachable(self, points: Sequence[tuple[float, float]], labels: Sequence[str]) -> str | None:
-        """Why a point cannot be flown to (inside a zone or its margin), or None."""
+        """Why a point cannot be flown to (on the wrong side of a zone, or within its margin), or None."""
+        from executive.mission.fence import Geofence
+        from executive.mission.limits import zone_broken
         for (lat, lon), label in zip(points, labels):
             if not self._clear_point(self.xy(lat, lon)):
+                broken = zone_broken(lat, lon, Geofence(self._shapes), self._home)
+                if broken:
+                    return f"{label} at {lat:.7f}, {lon:.7f} is {broken[1]}"
                 return (f"{label} at {lat:.7f}, {lon:.7f} is within fence_margin_m {self.margin_m:g} m of a fence "
                         f"zone's edge: no leg can reach it")
         return None

@@ -140,19 +140,6 @@ def _legs_around(zones: Sequence[Any], start: tuple[float, float], points: list[
     return legs
 
 
-def beyond_fence(pois: Sequence[Any], start: tuple[float, float], max_distance_m: float) -> str | None:
-    """Why a PoI is outside ``max_distance_m`` of ``start`` (0: no limit), or None."""
-    from executive.mission.geodesy import distance_m, swapped_hint
-    if not max_distance_m:
-        return None
-    for number, poi in enumerate(pois, start=1):
-        d = distance_m(*start, poi.lat, poi.lon)
-        if d > max_distance_m:
-            return (f"{poi.label(number)} ({poi.where}) is {d:.0f} m from home, beyond "
-                    f"max_distance_m {max_distance_m:g} m" + swapped_hint(poi.lat, poi.lon, *start))
-    return None
-
-
 def far_pois_hint(pois: Sequence[Any], start: tuple[float, float]) -> str:
     """The swapped-coordinates hint for the first PoI that has one (for a route no battery flies), or ""."""
     from executive.mission.geodesy import swapped_hint

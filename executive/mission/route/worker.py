@@ -25,6 +25,8 @@ def plan_to_file(source: str, target: str) -> None:
     try:
         pois, start, p, keep_order, zones, home, landings = pickle.loads(Path(source).read_bytes())
         answer: tuple[str, Any] = ("ok", plan_pois(pois, start, p, keep_order, zones, home, landings)[1])
+    except ValueError as exc:  # the mission's own problem (a point no leg reaches): its reason, no traceback
+        answer = ("refused", str(exc))
     except Exception as exc:  # the worker reports every failure to the leaf, which fails with it
         answer = ("error", f"{type(exc).__name__}: {exc}\n{traceback.format_exc(limit=3)}")
     Path(target).write_bytes(pickle.dumps(answer))
@@ -37,7 +39,8 @@ class RoutePlanning:
 
     Arguments and answer go through files in a temporary folder, so neither side can block on a full pipe.
     ``done()`` does not block; ``result()`` returns what ``plan_pois`` returns (the PoIs given, in flight
-    order, and the route) or raises RuntimeError with the worker's error; ``cancel()`` stops the worker.
+    order, and the route) or raises ValueError with the reason the mission cannot be planned (a point no
+    leg reaches), RuntimeError with the worker's error (and its traceback); ``cancel()`` stops the worker.
     """
 
     def __init__(self, pois: Sequence[Any], start: tuple[float, float], p: RouteParameters,
@@ -55,6 +58,8 @@ class RoutePlanning:
         if stepped():  # a worker's own time would stand outside the flight's simulated one: plan here, at once
             try:
                 self._answer = ("ok", plan_pois(self._pois, start, p, keep_order, zones, home, landings)[1])
+            except ValueError as exc:
+                self._answer = ("refused", str(exc))
             except Exception as exc:
                 self._answer = ("error", f"{type(exc).__name__}: {exc}")
             return
@@ -86,6 +91,8 @@ class RoutePlanning:
         if not self.done() or self._answer is None:
             raise RuntimeError("the route is still being planned")
         kind, value = self._answer
+        if kind == "refused":
+            raise ValueError(value)
         if kind != "ok":
             raise RuntimeError(value)
         route: RoutePlan = value
