@@ -109,3 +109,44 @@ def _the_live_view_follows(flight: ApiFlight) -> None:
         until("the track grown", lambda: driver.execute_script(
             "return +document.getElementById('track').dataset.points") > points, 30)
         shot(driver, "sitl-arducopter-live-view.png")
+
+
+@pytest.fixture(params=["arducopter", "px4"])
+def default_autopilot(request, tmp_path):
+    yield from _running(Sitl(tmp_path) if request.param == "arducopter" else Px4(tmp_path))
+
+
+def test_an_added_poi_outside_the_fence_is_refused_409_and_nothing_goes_up(default_autopilot, tmp_path):
+    """The survey (max_distance_m 800, max_altitude_m 120) with an exclusion circle 300 m north of home, clear
+    of its route, with default settings: an add 831 m away, one at 150 m and one inside the circle are each refused
+    409 with check's reason; no mission goes up after the survey's, and the survey completes."""
+    zone = _east(0, 300)
+    survey = ROOT / "missions" / "survey.yaml"
+    text = (survey.read_text().replace("tree: ../trees/survey.yaml", f"tree: {ROOT / 'trees/survey.yaml'}")
+            .replace("file: path.poi", f"file: {ROOT / 'missions/path.poi'}"))
+    zone_at = f"{tmp_path / 'fenced.yaml'}:{len(text.splitlines()) + 3}:18"
+    mission = tmp_path / "fenced.yaml"
+    mission.write_text(text + f"fence:\n  zones:\n    - exclusion: {{center: [{zone[0]:.7f}, {zone[1]:.7f}], "
+                              f"radius_m: 50}}\n")
+    far, high = _east(-831), _east(100, -60)
+    relay = default_autopilot.relay()
+    try:
+        flight = ApiFlight(mission, relay.url, tmp_path)
+        flight.wait_for("past PoI 1", lambda s: running(s, "ChangeMission") and s["progress"]["pois_reached"] >= 1,
+                        timeout_s=240)
+        answers = [flight.api.add_poi(*far, wait_s=20), flight.api.add_poi(*high, alt=150, wait_s=20),
+                   flight.api.add_poi(*zone, wait_s=20)]
+        code, summary = flight.summary(timeout_s=360)
+    finally:
+        relay.close()
+    assert [(a.status, a.reason) for a in answers] == [
+        (409, f"PoI 11 at {far[0]:.7f}, {far[1]:.7f} is 831 m from home, beyond max_distance_m 800 m"),
+        (409, "PoI 11: altitude 150 m is above the geofence ceiling max_altitude_m 120 m"),
+        (409, f"PoI 11 at {zone[0]:.7f}, {zone[1]:.7f} is inside the exclusion circle of 50 m at {zone_at}"),
+    ], answers
+    assert code == 0 and summary["result"] == "completed", (summary, flight.stderr()[-4000:])
+    assert summary["pois_reached"] == 10 and len(summary["changes"]["refused"]) == 3
+    assert "EMERGENCY" not in flight.stderr()
+    uploads = relay.messages(kinds=("MISSION_COUNT",), delivered_only=True)
+    counts = {m.count for m in uploads if m.mission_type == 0}
+    assert len(counts) == 1, counts  # the survey's (resends aside): nothing after a refusal
