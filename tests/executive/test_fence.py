@@ -102,6 +102,15 @@ autopilot_fence: maybe
     assert "m.yaml:11:5: rally point 1: expected [lat, lon, alt_m] or {lat, lon, alt_m}" in err
 
 
+@pytest.mark.parametrize(("radius", "said"), [
+    ("1.0e+12", "not 1e+12"), ("0", "not 0"), ("-5", "not -5"), ("wide", "not 'wide'")])
+def test_a_circles_radius_out_of_range_says_the_range_and_echoes_the_value(tmp_path, capsys, radius, said):
+    path = _mission(tmp_path, f"fence:\n  zones:\n    - exclusion: {{center: [-30.07, -51.11], radius_m: {radius}}}\n")
+    code, _, err = _check(path, capsys)
+    assert code == 2
+    assert f"m.yaml:6:55: fence zone 1: radius_m must be metres above 0 and below 1000000 (1000 km), {said}" in err, err
+
+
 def test_a_poi_in_an_exclusion_zone_and_a_rally_point_outside_the_fence_are_refused(tmp_path, capsys):
     path = _mission(tmp_path, """fence:
   zones:

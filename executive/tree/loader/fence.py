@@ -18,6 +18,7 @@ FENCE_KEYS = {
     "zones": "a list of {inclusion: ZONE} or {exclusion: ZONE}, ZONE a polygon [[lat, lon], ...] "
              "or a circle {center: [lat, lon], radius_m: M}",
 }
+MAX_RADIUS_M = 1e6  # a fence of a few kilometres is flat enough for executive.mission.fence's local projection
 ZONE_EXPECTED = ("expected {inclusion: ZONE} or {exclusion: ZONE}, ZONE a polygon [[lat, lon], [lat, lon], "
                  "[lat, lon], ...] or a circle {center: [lat, lon], radius_m: M}")
 RALLY_EXPECTED = "expected [lat, lon, alt_m] or {lat, lon, alt_m} (alt_m above home)"
@@ -77,8 +78,10 @@ def _zone(zone: Located, number: int, checker: Checker) -> FenceShape | None:
         if center is None:
             checker.error(body.value["center"].loc, f"fence zone {number}: center is [lat, lon] in degrees")
             return None
-        if isinstance(radius, bool) or not isinstance(radius, (int, float)) or not 0 < radius < 1e6:
-            checker.error(body.value["radius_m"].loc, f"fence zone {number}: radius_m is metres, above 0")
+        if isinstance(radius, bool) or not isinstance(radius, (int, float)) or not 0 < radius < MAX_RADIUS_M:
+            given = f"{radius:g}" if isinstance(radius, (int, float)) and not isinstance(radius, bool) else repr(radius)
+            checker.error(body.value["radius_m"].loc, f"fence zone {number}: radius_m must be metres above 0 and "
+                                                      f"below {MAX_RADIUS_M:.0f} (1000 km), not {given}")
             return None
         return FenceShape(inclusion, center=center, radius_m=float(radius), where=where)
     checker.error(body.loc, f"fence zone {number}: {ZONE_EXPECTED}")
