@@ -8,6 +8,7 @@ every error. Duplicate keys, which PyYAML silently accepts, are errors here.
 from __future__ import annotations
 
 import io
+import re
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -67,8 +68,21 @@ class Located:
         return self.value
 
 
-# libyaml's parser where PyYAML was built with it (it is, from PyPI): the same nodes and marks, ~10x faster.
-_COMPOSER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+
+
+# YAML 1.2's core schema float (https://yaml.org/spec/1.2.2/#1032-tag-resolution): 1.5e3, 1e3, -.5 and 2.E-3 are
+# numbers there, where PyYAML's YAML 1.1 rule wants a dot and a signed exponent and reads them as strings.
+_YAML12_FLOAT = re.compile(r"[-+]?(\.[0-9]+|[0-9]+(\.[0-9]*)?)([eE][-+]?[0-9]+)?$")
+
+
+class _Composer(getattr(yaml, "CSafeLoader", yaml.SafeLoader)):  # type: ignore[misc]
+    """libyaml's parser where PyYAML was built with it (it is, from PyPI): the same nodes and marks, ~10x faster;
+    its resolver (Python's, either way) also takes YAML 1.2's floats, after YAML 1.1's ints and floats, so that an
+    int stays an int and a quoted or tagged ``"1.5e3"`` stays a string."""
+
+
+_Composer.add_implicit_resolver("tag:yaml.org,2002:float", _YAML12_FLOAT, list("-+.0123456789"))
+_COMPOSER = _Composer
 
 
 def _loc(file: str, mark: Any) -> Loc:
@@ -80,12 +94,27 @@ def load(path: Path | str, display: str | None = None) -> Located:
     path = Path(path)
     name = display or str(path)
     try:
-        text = path.read_text(encoding="utf-8")
+        data = path.read_bytes()
     except FileNotFoundError:
         raise Problems([SchemaError(f"{name}:1:1", "no such file")])
-    except (OSError, UnicodeDecodeError) as exc:
+    except OSError as exc:
         raise Problems([SchemaError(f"{name}:1:1", f"cannot read: {exc}")])
-    return loads(text, name)
+    return loads(_utf8(data, name), name)
+
+
+def _utf8(data: bytes, name: str) -> str:
+    """The text of a YAML file, which must be UTF-8 (YAML 1.2 also allows UTF-16, but a mission is edited and
+    diffed as UTF-8 text; PoI files say the same, executive.mission.files)."""
+    from executive.mission.files import _other_encoding
+    other = _other_encoding(data)
+    if other is None:
+        try:
+            return data.decode("utf-8")
+        except UnicodeDecodeError as exc:
+            other = "an encoding other than UTF-8", data[:exc.start].count(b"\n") + 1
+    encoding, line = other
+    raise Problems([SchemaError(f"{name}:{line}", f"text in {encoding}, not UTF-8: save it as UTF-8 (a text "
+                                                  f"editor's encoding UTF-8) and read it again")])
 
 
 def loads(text: str, name: str) -> Located:
