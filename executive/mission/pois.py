@@ -42,11 +42,11 @@ class PoiSource:
             return MissionDocument(None, FileFormat.INLINE, self.inline)
         if self.survey is not None:
             try:
-                pois = self.survey.pois()
+                pois, warnings = self.survey.grid()
             except ValueError as exc:
                 raise Problems([SchemaError(self.survey.area.where, str(exc))]) from None
-            return MissionDocument(self.path, FileFormat.SURVEY, tuple(pois), notes=(self.survey.describe(pois),),
-                                   ordered=True)
+            return MissionDocument(self.path, FileFormat.SURVEY, tuple(pois),
+                                   notes=(self.survey.describe(pois), *warnings), ordered=True)
         if self.path is None:
             raise ValueError("a PoI source needs a path or an inline list")
         return read_mission_file(self.path, self.format)

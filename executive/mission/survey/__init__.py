@@ -12,17 +12,18 @@ transect and takes one photo there (QGC's hover and capture).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 from executive.mission.survey.area import Area
 from executive.mission.survey.camera import Camera, Footprint, footprint
-from executive.mission.survey.grid import Entry, Kind, transects
+from executive.mission.survey.grid import Entry, Kind, lay
 from executive.mission.types import Poi
 from executive.schema.ports import Port
 
 PHOTOS = ("distance", "each_point", "none")
 HOVER_HOLD_S = 2.0  # each_point: how long the vehicle stops to photograph
+NOTCH_MIN_M = 1.0  # a transect outside the area for less than this only grazes a vertex
 MAX_TRANSECTS = 2500  # laid out across the area before any is cut: more is no survey a multicopter flies
 
 SURVEY_PORTS = (
@@ -66,6 +67,7 @@ class Survey:
     photos: str = "distance"
     trigger_in_turnaround: bool = True
     footprint: Footprint | None = None  # with a camera
+    altitude_where: str = field(default="", compare=False)  # file:line of altitude_m (the mission's, or a .plan's)
 
     @classmethod
     def from_settings(cls, area: Area, values: dict[str, Any], camera: dict[str, Any] | None) -> "Survey":
@@ -88,6 +90,11 @@ class Survey:
 
     def pois(self) -> list[Poi]:
         """The grid's points as PoIs, in flight order (raises ValueError for a grid too fine to fly)."""
+        return self.grid()[0]
+
+    def grid(self) -> tuple[list[Poi], list[str]]:
+        """:meth:`pois`, and a warning for each transect that spans a concave notch of the area (it flies, and
+        photographs, the ground outside the area between its two farthest crossings)."""
         from executive.mission.survey.grid import sphere_distance_m
         lats, lons = [p[0] for p in self.area.polygon], [p[1] for p in self.area.polygon]
         width = max(sphere_distance_m((min(lats), min(lons)), (min(lats), max(lons))),
@@ -96,8 +103,8 @@ class Survey:
             raise ValueError(f"a spacing of {self.spacing_m:g} m over an area {width:.0f} m wide is more than "
                              f"{MAX_TRANSECTS} transects: make the spacing wider")
         hover = self.trigger_m if self.photos == "each_point" else None
-        grid = transects(list(self.area.polygon), self.spacing_m, self.angle_deg, self.entry, self.turnaround_m,
-                         hover)
+        grid, outside = lay(list(self.area.polygon), self.spacing_m, self.angle_deg, self.entry, self.turnaround_m,
+                            hover)
         flat = [p for t in grid for p in t]
         out = []
         for n, p in enumerate(flat):
@@ -111,7 +118,13 @@ class Survey:
             name = f"transect {p.transect} {p.kind}"
             out.append(Poi(p.lat, p.lon, stop or None, self.altitude_m, HOVER_HOLD_S if stop else 0.0, name,
                            where=f"{self.area.where}: {name}", trigger_m=trigger))
-        return out
+        notched = [(n, m) for n, m in enumerate(outside, start=1) if m >= NOTCH_MIN_M]
+        warnings = [f"survey of {self.area.where}: {len(notched)} of {len(grid)} transects cross a concave notch "
+                    f"of the area and fly over ground outside it (" + ", ".join(
+                        f"transect {n}: {m:.0f} m" for n, m in notched[:5]) + (", ..." if len(notched) > 5 else "")
+                    + "); split the area into convex parts, or turn the transects (angle_deg) along the notch"
+                    ] if notched else []
+        return out, warnings
 
     def describe(self, pois: list[Poi]) -> str:
         transects_n = len({p.name.split()[1] for p in pois if p.name})

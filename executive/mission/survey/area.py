@@ -21,13 +21,59 @@ class Area:
 def checked(polygon: list[tuple[float, float]], where: str) -> Area:
     if polygon and polygon[0] == polygon[-1]:
         polygon = polygon[:-1]  # a closed ring (KML, GeoJSON repeat the first vertex)
+    polygon = [p for k, p in enumerate(polygon) if k == 0 or p != polygon[k - 1]]  # a vertex given twice over
     if len(polygon) < 3:
         raise SchemaError(where, f"a survey area needs at least 3 vertices, not {len(polygon)}")
     for number, (lat, lon) in enumerate(polygon, start=1):
         problem = check_poi_position(lat, lon)
         if problem:
             raise SchemaError(where, f"survey area vertex {number} ({lat}, {lon}): {problem}")
+    crossing = self_crossing(polygon)
+    if crossing is not None:
+        a, b = crossing
+        n = len(polygon)
+        raise SchemaError(where, f"the survey area crosses itself: edge {a} (vertex {a} to {a % n + 1}) crosses "
+                                 f"edge {b} (vertex {b} to {b % n + 1}); put its vertices in order around the area")
     return Area(tuple(polygon), where)
+
+
+def self_crossing(polygon: list[tuple[float, float]]) -> tuple[int, int] | None:
+    """The first two edges (1-based; edge k runs from vertex k to the next) of the ring ``polygon`` that cross or
+    touch though they are not neighbours, or None. On the survey's plane (executive.mission.survey.grid), edges in
+    order of their westmost end, each held only to those whose span east-west overlaps its own."""
+    from executive.mission.survey.grid import to_plane
+    lat0, lon0 = polygon[0]
+    ring = [to_plane(lat, lon, lat0, lon0) for lat, lon in polygon]
+    n = len(ring)
+    edges = sorted(((min(ring[k][0], ring[(k + 1) % n][0]), max(ring[k][0], ring[(k + 1) % n][0]), k)
+                    for k in range(n)))
+    found: list[tuple[int, int]] = []
+    for i, (_, east_i, k) in enumerate(edges):
+        for west_j, _, m in edges[i + 1:]:
+            if west_j > east_i:
+                break
+            if abs(k - m) in (1, n - 1):
+                continue  # neighbours share a vertex
+            if _touch((ring[k], ring[(k + 1) % n]), (ring[m], ring[(m + 1) % n])):
+                found.append((min(k, m) + 1, max(k, m) + 1))
+    return min(found) if found else None
+
+
+def _touch(a: tuple[tuple[float, float], tuple[float, float]], b: tuple[tuple[float, float], tuple[float, float]]
+           ) -> bool:
+    """Whether segments a and b have a point in common (ends included, collinear overlaps too)."""
+    def side(p: tuple[float, float], q: tuple[float, float], r: tuple[float, float]) -> float:
+        return (q[0] - p[0]) * (r[1] - p[1]) - (q[1] - p[1]) * (r[0] - p[0])
+
+    def within(p: tuple[float, float], q: tuple[float, float], r: tuple[float, float]) -> bool:
+        return min(p[0], q[0]) <= r[0] <= max(p[0], q[0]) and min(p[1], q[1]) <= r[1] <= max(p[1], q[1])
+
+    (p1, p2), (p3, p4) = a, b
+    d1, d2, d3, d4 = side(p3, p4, p1), side(p3, p4, p2), side(p1, p2, p3), side(p1, p2, p4)
+    if ((d1 > 0) != (d2 > 0) and d1 != 0 and d2 != 0) and ((d3 > 0) != (d4 > 0) and d3 != 0 and d4 != 0):
+        return True
+    return any(d == 0 and within(p, q, r) for d, p, q, r in ((d1, p3, p4, p1), (d2, p3, p4, p2),
+                                                             (d3, p1, p2, p3), (d4, p1, p2, p4)))
 
 
 def read_area(path: Path) -> Area:

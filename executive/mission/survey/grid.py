@@ -5,7 +5,8 @@ convertGeoToNed: an azimuthal equidistant projection on a sphere of 6,371 km).
 Parallel lines ``spacing_m`` apart, at ``angle_deg`` from north, are laid
 across its bounding box (QGC's: from the box's centre, over its larger side
 plus 2 km, the first one at the far edge of that span) and each is cut by the
-polygon: a transect runs between the two cuts farthest apart. All transects
+polygon: a transect runs between the two cuts farthest apart (over any concave notch between them, which
+:func:`lay` measures). All transects
 point the way the first does; the entry corner reverses their order and their
 direction; every other one is reversed (the lawn mower); and each is extended
 by ``turnaround_m`` at both ends. With ``hover_every_m`` the points to stop and
@@ -122,7 +123,9 @@ def _crossing(a: Line, b: Line) -> Point | None:
     return None
 
 
-def _cut(lines: list[Line], ring: list[Point]) -> list[Line]:
+def _cut(lines: list[Line], ring: list[Point]) -> list[tuple[Line, float]]:
+    """Each line that crosses the ring, cut to its two crossings farthest apart, and how much of it between them
+    lies outside the ring (a concave notch it spans; 0 for a convex area)."""
     out = []
     edges = list(zip(ring, ring[1:]))
     for line in lines:
@@ -138,8 +141,29 @@ def _cut(lines: list[Line], ring: list[Point]) -> list[Line]:
                     d = math.dist(a, b)
                     if d > best:
                         best, pair = d, (a, b)
-            out.append(pair)
+            out.append((pair, _outside_m(pair, cuts, ring)))
     return out
+
+
+def _outside_m(pair: Line, cuts: list[Point], ring: list[Point]) -> float:
+    """How much of ``pair`` lies outside ``ring``: the stretches between its crossings whose middle is outside."""
+    along = sorted(math.dist(pair[0], c) for c in cuts)
+    (x0, y0), (x1, y1) = pair
+    length = math.dist(pair[0], pair[1]) or 1.0
+    outside = 0.0
+    for a, b in zip(along, along[1:]):
+        t = (a + b) / 2 / length
+        if b - a > 1e-6 and not _inside((x0 + t * (x1 - x0), y0 + t * (y1 - y0)), ring):
+            outside += b - a
+    return outside
+
+
+def _inside(p: Point, ring: list[Point]) -> bool:
+    inside = False
+    for (x1, y1), (x2, y2) in zip(ring, ring[1:]):
+        if (y1 > p[1]) != (y2 > p[1]) and p[0] < x1 + (p[1] - y1) * (x2 - x1) / (y2 - y1):
+            inside = not inside
+    return inside
 
 
 def _qt_angle(line: Line) -> float:
@@ -151,6 +175,14 @@ def transects(polygon: list[tuple[float, float]], spacing_m: float, angle_deg: f
               entry: Entry = Entry.TOP_LEFT, turnaround_m: float = 0.0,
               hover_every_m: float | None = None) -> list[list[GridPoint]]:
     """The grid over ``polygon`` ((lat, lon) vertices, 3 or more), transect by transect, in flight order."""
+    return lay(polygon, spacing_m, angle_deg, entry, turnaround_m, hover_every_m)[0]
+
+
+def lay(polygon: list[tuple[float, float]], spacing_m: float, angle_deg: float,
+        entry: Entry = Entry.TOP_LEFT, turnaround_m: float = 0.0,
+        hover_every_m: float | None = None) -> tuple[list[list[GridPoint]], list[float]]:
+    """:func:`transects`, and for each (in flight order) the metres of it outside the polygon: a transect of a
+    concave area runs between its two farthest crossings, over any notch between them."""
     if len(polygon) < 3:
         raise ValueError("a survey area needs at least 3 vertices")
     lat0, lon0 = polygon[0]
@@ -177,13 +209,14 @@ def transects(polygon: list[tuple[float, float]], spacing_m: float, angle_deg: f
         cut = _cut([((ax + shift[0], ay + shift[1]), (bx + shift[0], by + shift[1]))], ring)
     if not cut:
         raise ValueError("the survey area is too small or not a polygon: no transect crosses it")
-    first = _qt_angle(cut[0])
-    aligned = [line if abs(_qt_angle(line) - first) <= 1.0 else (line[1], line[0]) for line in cut]
+    outside = [o for _, o in cut]
+    first = _qt_angle(cut[0][0])
+    aligned = [line if abs(_qt_angle(line) - first) <= 1.0 else (line[1], line[0]) for line, _ in cut]
     geo = [[from_plane(*line[0], lat0, lon0), from_plane(*line[1], lat0, lon0)] for line in aligned]
     if entry in (Entry.BOTTOM_LEFT, Entry.BOTTOM_RIGHT):
         geo = [t[::-1] for t in geo]
     if entry in (Entry.TOP_RIGHT, Entry.BOTTOM_RIGHT):
-        geo = geo[::-1]
+        geo, outside = geo[::-1], outside[::-1]
     geo = [t[::-1] if i % 2 else t for i, t in enumerate(geo)]  # the lawn mower
     out = []
     for number, (start, end) in enumerate(geo, start=1):
@@ -200,4 +233,4 @@ def transects(polygon: list[tuple[float, float]], spacing_m: float, angle_deg: f
             after = at_distance(end, -turnaround_m, azimuth_deg(end, (points[-2].lat, points[-2].lon)))
             points = [GridPoint(*before, Kind.TURNAROUND, number), *points, GridPoint(*after, Kind.TURNAROUND, number)]
         out.append(points)
-    return out
+    return out, outside

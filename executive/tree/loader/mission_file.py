@@ -12,6 +12,7 @@ from executive.mavlink.link_config import CONNECTION_PORTS, LinkConfig
 from executive.mission.fence import AutopilotFence, Geofence
 from executive.mission.files import FORMATS, FileFormat, MissionDocument
 from executive.mission.files.checks import Limits, check_document
+from executive.mission.limits import Point, altitude_problem
 from executive.mission.pois import PoiSource, parse_inline
 from executive.mission.types import PoiUse
 from executive.schema import yaml_source
@@ -177,7 +178,14 @@ def load_mission(path: Path | str, registry: LeafRegistry) -> Mission:
         checker.error(at, "fence zones are flown around with shapely, which is not installed: "
                           "pip install 'bt-exec[fence]' (or .venv/bin/pip install shapely)")
     if document is not None:
-        errors, notes = check_document(document, pois.use, replace(limits, fence=mission.geofence))
+        limits = replace(limits, fence=mission.geofence)
+        if pois.survey is not None:  # every grid point flies at the survey's altitude: one error, at its line
+            survey = Point(0.0, 0.0, pois.survey.altitude_m, "survey")
+            high = altitude_problem(survey, limits)
+            if high:
+                checker.error(pois.survey.altitude_where or v["pois"].loc, high)
+                limits = replace(limits, max_altitude_m=None)
+        errors, notes = check_document(document, pois.use, limits)
         checker.errors.extend(errors)
         mission.document, mission.notes = document, tuple(notes)
     checker.raise_if_any()

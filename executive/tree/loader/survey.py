@@ -8,6 +8,7 @@ mission's own keys over them) or an inline list of ``[lat, lon]`` vertices.
 
 from __future__ import annotations
 
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -45,7 +46,8 @@ def parse_survey(node: Located, mission_path: Path, checker: Checker) -> PoiSour
     if len(checker.errors) != before:
         return None
     try:
-        survey = Survey.from_settings(area, values, camera)
+        survey = replace(Survey.from_settings(area, values, camera),
+                         altitude_where=str(locs.get("altitude_m", node.loc)))
     except ValueError as exc:
         checker.error(node.loc, str(exc))
         return None
