@@ -38,6 +38,9 @@ def run(args: argparse.Namespace) -> int:
             assert document is not None
         else:
             document = read_mission_file(path, args.format)
+            empty = _nothing_to_fly(document)
+            if empty:
+                raise Problems(empty)
     except Problems as exc:
         return report_problems(exc)
     shown = document_as_json(document)
@@ -64,6 +67,16 @@ def run(args: argparse.Namespace) -> int:
     for note in document.notes + document.poi_notes:
         print(f"note: {note}")
     return EXIT_COMPLETED
+
+
+def _nothing_to_fly(document: Any) -> list[Any]:
+    """check's errors for a file that holds nothing at all (a CSV of its header only): show refuses what check
+    refuses, with the same words. A file with only a fence or rally points is still shown."""
+    from executive.mission.files.checks import Limits, check_document
+    from executive.mission.types import PoiUse
+    if document.pois or document.items or document.fence or document.rally:
+        return []
+    return check_document(document, PoiUse.POIS, Limits())[0]
 
 
 def item_line(item: dict[str, Any]) -> str:

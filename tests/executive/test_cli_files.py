@@ -207,3 +207,19 @@ def test_check_with_a_home_runs_the_flights_distance_and_battery_checks(capsys, 
     assert "note: not enough battery on a full pack" in capsys.readouterr().out
     assert main(["check", survey, "--home", "north"]) == 2
     assert "--home 'north': expected LAT,LON[,ALT]" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize(("name", "text", "said"), [
+    ("h.csv", "lat,lon\n", "no PoIs"),
+    ("e.waypoints", "QGC WPL 110\n", "no waypoints with a position to take as PoIs"),
+])
+def test_show_refuses_a_file_with_nothing_in_it_as_check_does(tmp_path, capsys, name, text, said):
+    (tmp_path / name).write_text(text)
+    mission = tmp_path / "m.yaml"
+    mission.write_text(f"name: h\ntree: {ROOT / 'trees' / 'survey.yaml'}\npois: {{file: {name}}}\n"
+                       "parameters: {altitude_m: 30}\n")
+    assert main(["check", str(mission)]) == 2
+    checked = capsys.readouterr().err
+    assert main(["show", str(tmp_path / name)]) == 2
+    shown = capsys.readouterr()
+    assert shown.err == checked and f"{tmp_path / name}: {said}" in shown.err and "0 PoIs" not in shown.out, shown
