@@ -15,6 +15,8 @@ from typing import Any
 
 import yaml
 
+from executive.schema.encoding import other_encoding
+
 
 @dataclass(frozen=True)
 class Loc:
@@ -105,8 +107,7 @@ def load(path: Path | str, display: str | None = None) -> Located:
 def _utf8(data: bytes, name: str) -> str:
     """The text of a YAML file, which must be UTF-8 (YAML 1.2 also allows UTF-16, but a mission is edited and
     diffed as UTF-8 text; PoI files say the same, executive.mission.files)."""
-    from executive.mission.files import _other_encoding
-    other = _other_encoding(data)
+    other = other_encoding(data)
     if other is None:
         try:
             return data.decode("utf-8")

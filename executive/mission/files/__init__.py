@@ -15,6 +15,7 @@ from executive.mission.fence import FenceShape
 from executive.mission.files import binary_poi, csv_pois, geojson, kml, qgc_plan, wpl
 from executive.mission.files.document import FileFormat, MissionDocument, SourceItem, pois_from_items
 from executive.mission.types import Poi
+from executive.schema.encoding import other_encoding
 from executive.schema.json_source import load_json
 from executive.schema.yaml_source import Problems, SchemaError
 
@@ -76,7 +77,7 @@ def _read(path: Path, data: bytes, fmt: FileFormat) -> MissionDocument:
     if data.startswith(kml.ZIP_MAGIC) and fmt in (FileFormat.AUTO, FileFormat.KML):
         return kml.read_kmz(path, data)
     text = _text(data)
-    other = _other_encoding(data) if text is None else None
+    other = other_encoding(data) if text is None else None
     if other is not None:
         encoding, line = other
         raise SchemaError(f"{path}:{line}", f"text in {encoding}, not UTF-8: save it as UTF-8 (a spreadsheet's "
@@ -103,39 +104,6 @@ def _read(path: Path, data: bytes, fmt: FileFormat) -> MissionDocument:
     if fmt == FileFormat.PLAN:
         return qgc_plan.read(path, text, doc)
     return geojson.read(path, text, doc)
-
-
-def _other_encoding(data: bytes) -> tuple[str, int] | None:
-    """(the encoding, the line of the first byte UTF-8 cannot take) of text that is not UTF-8, or None.
-
-    UTF-16 (a spreadsheet's "Unicode text") is told by its byte-order mark or by the zero byte beside every
-    ASCII letter; Windows-1252 / Latin-1 (Excel's plain CSV on Windows) by being ASCII text but for a few
-    bytes above 127."""
-    if data[:2] in (b"\xff\xfe", b"\xfe\xff"):
-        codec = "utf-16"
-    elif len(data) >= 8 and data[1:64:2].count(0) >= 0.9 * len(data[1:64:2]):
-        codec = "utf-16-le"
-    elif len(data) >= 8 and data[0:64:2].count(0) >= 0.9 * len(data[0:64:2]):
-        codec = "utf-16-be"
-    else:
-        codec = ""
-    if codec:
-        try:
-            text = data.decode(codec)
-        except UnicodeDecodeError:
-            text = ""
-        if text and sum(c.isprintable() or c in "\r\n\t\ufeff" for c in text) >= 0.98 * len(text):
-            return "UTF-16", 1
-    if b"\x00" in data:
-        return None
-    ascii_text = sum(32 <= b < 127 or b in (9, 10, 13) for b in data)
-    if ascii_text < 0.9 * len(data):
-        return None
-    try:
-        data.decode("utf-8")
-        return None
-    except UnicodeDecodeError as exc:
-        return "Windows-1252 or Latin-1", data[:exc.start].count(b"\n") + 1
 
 
 def _text(data: bytes) -> str | None:
