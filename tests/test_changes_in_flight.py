@@ -1,5 +1,5 @@
 """Missions changed in flight through the onboard API, on the simulator (both personalities): PoIs added and the
-rest planned again, a pause and resume mid-leg, a skip, an add refused for the battery, an abort. One arm, one
+rest planned again, a pause and resume mid-leg, a skip, an add refused for the fence, an abort. One arm, one
 MISSION_START, every PoI accounted once, landed at home."""
 
 from __future__ import annotations
@@ -57,7 +57,9 @@ def test_pois_added_pause_resume_skip_and_a_refused_add_fly_every_poi_once(make_
     skipped = api.skip(13)
     assert skipped.accepted, skipped
     far = api.add_poi(*_east(5000), name="too far")
-    assert not far.accepted and far.reason.startswith("not enough battery: the rest of the route would need"), far
+    # 5 km out: beyond the survey's max_distance_m (800 m), said as check says it, before any battery sum.
+    assert not far.accepted and far.reason == (f"PoI 14 'too far' at {_east(5000)[0]:.7f}, {_east(5000)[1]:.7f} "
+                                               f"is 5000 m from home, beyond max_distance_m 800 m"), far
     again = api.skip(13)
     assert again.verdict == "refused" and again.reason == "PoI 13 is skipped already"
     code, summary = flight.summary()

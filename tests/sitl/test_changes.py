@@ -1,5 +1,5 @@
 """Missions changed in flight through the onboard API, on the real autopilots: the survey with default settings,
-three PoIs added mid-flight, a pause and resume mid-leg, one added PoI skipped, an add refused for the battery;
+three PoIs added mid-flight, a pause and resume mid-leg, one added PoI skipped, an add refused for the fence;
 all twelve flown in the re-planned order, one ARM and one MISSION_START, landed at home.
 
 This flight is also the survey's with default settings (tests/sitl/test_flights.py flew it alone before): the
@@ -62,7 +62,7 @@ def test_pois_added_in_flight_are_flown_with_the_survey_once_each(autopilot, tmp
         skipped = api.skip(13, wait_s=20)
         assert skipped.accepted, skipped
         far = api.add_poi(*_east(5000), wait_s=20)
-        assert far.verdict == "refused" and far.reason.startswith("not enough battery"), far
+        assert far.verdict == "refused" and far.reason.endswith("is 5000 m from home, beyond max_distance_m 800 m"), far
         if autopilot.kind == "arducopter":
             _the_live_view_follows(flight)
         code, summary = flight.summary(timeout_s=360)
