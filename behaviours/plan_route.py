@@ -5,8 +5,10 @@ from __future__ import annotations
 import logging
 
 from behaviours.base import Leaf, Status
+from executive.mission.fence import Geofence
 from executive.mission.files import MissionDocument
-from executive.mission.route.estimate import RouteParameters, battery_shortfall, beyond_fence, far_pois_hint
+from executive.mission.limits import Limits, first_problem, takeoff_problem
+from executive.mission.route.estimate import RouteParameters, battery_shortfall, far_pois_hint
 from executive.mission.route.solver import METHODS, RoutePlan
 from executive.mission.route.worker import RoutePlanning
 from executive.mission.types import Poi
@@ -28,8 +30,9 @@ class PlanRoute(Leaf):
 
     The planning runs in a worker process (:class:`executive.mission.route.worker.RoutePlanning`),
     so the tree keeps ticking, and its emergencies act, however long it takes.
-    Then checks the flight before anything is uploaded: every PoI within
-    ``max_distance_m`` of home, and the estimated flight time (climb, legs at
+    Then checks the flight before anything is uploaded: the take-off point inside the fence's zones, every PoI
+    held to the mission's limits (:func:`executive.mission.limits.poi_problems`: ``max_distance_m`` of home,
+    the fence's ceiling and zones), and the estimated flight time (climb, legs at
     ``cruise_speed_mps``, holds, return, descent) as a share of the pack's
     ``endurance_min`` no more than the charge left above ``battery_reserve_pct``.
 
@@ -47,7 +50,7 @@ class PlanRoute(Leaf):
 
     RUNNING: planning. SUCCESS: the route is planned and the battery covers it
     (or its charge is not reported: a warning says so). FAILURE: no take-off
-    point yet, a PoI beyond ``max_distance_m``, the planner failed, or not
+    point yet, the take-off point or a PoI outside the fence, the planner failed, or not
     enough battery (the feedback gives the numbers).
     """
 
@@ -99,6 +102,9 @@ class PlanRoute(Leaf):
         planning, self._planning = self._planning, None
         try:
             ordered, route = planning.result()
+        except ValueError as exc:  # the mission's own problem: its reason
+            self.feedback_message = str(exc)
+            return Status.FAILURE
         except RuntimeError as exc:
             log.error("route planning failed: %s", exc)
             self.feedback_message = f"route planning failed: {str(exc).splitlines()[0]}"
@@ -139,17 +145,20 @@ class PlanRoute(Leaf):
             self.feedback_message = "no PoIs to plan a route over"
             return Status.FAILURE
         params = RouteParameters.from_ports(vars(self.p))
-        outside = beyond_fence(pois, start, params.max_distance_m)
+        context = self.optional("mission")
+        fence: Geofence = context.geofence if context is not None else Geofence()
+        outside = takeoff_problem(start, fence, t.home or start) or first_problem(
+            pois, Limits.of(fence, params.altitude_m, params.max_distance_m), start)
         if outside:
             self.feedback_message = outside
             return Status.FAILURE
         self._count = len(pois)
         self._start_point = start
         keep = self.optional("file_mission") is not None or bool(self.optional("in_order"))
-        context = self.optional("mission")
-        zones = context.geofence.shapes if context is not None else ()
+        zones = fence.shapes
         rally = [(r.lat, r.lon) for r in context.geofence.rally] if context is not None else []
         self._planning = RoutePlanning(pois, start, params, keep_order=keep, zones=zones, home=t.home or start,
                                        landings=rally)
         self.feedback_message = f"planning a route over {counted(len(pois), 'PoI')}"
         return Status.RUNNING
+

@@ -229,3 +229,19 @@ def test_plans_farthest_return_counts_the_rally_points_each_autopilot_is_given(c
     assert [r["role"].split(":")[0] for r in out["rally"]] == ["rally point 1"]
     # The far PoI is 328 m from home and 22 m from the rally point; the near one 145 m from home.
     assert 140 < out["route"]["farthest_return_m"] < 200, out["route"]
+
+
+@pytest.mark.parametrize(("name", "text", "said"), [
+    ("h.csv", "lat,lon\n", "no PoIs"),
+    ("e.waypoints", "QGC WPL 110\n", "no waypoints with a position to take as PoIs"),
+])
+def test_show_refuses_a_file_with_nothing_in_it_as_check_does(tmp_path, capsys, name, text, said):
+    (tmp_path / name).write_text(text)
+    mission = tmp_path / "m.yaml"
+    mission.write_text(f"name: h\ntree: {ROOT / 'trees' / 'survey.yaml'}\npois: {{file: {name}}}\n"
+                       "parameters: {altitude_m: 30}\n")
+    assert main(["check", str(mission)]) == 2
+    checked = capsys.readouterr().err
+    assert main(["show", str(tmp_path / name)]) == 2
+    shown = capsys.readouterr()
+    assert shown.err == checked and f"{tmp_path / name}: {said}" in shown.err and "0 PoIs" not in shown.out, shown
