@@ -11,6 +11,7 @@ from behaviours.geofence import GeofenceBreach
 from behaviours.land_now import LandNow
 from behaviours.link_lost import LinkLost
 from behaviours.link_resync import LinkResync
+from behaviours.mission_replaced import MissionReplaced
 from behaviours.monitor_mission import MonitorMission
 from behaviours.pilot_override import PilotOverride
 from behaviours.plan_route import PlanRoute
@@ -26,8 +27,8 @@ from executive.tree.registry import LeafRegistry
 LEAVES = (
     WaitStandby, ReadPOIs, PlanRoute, BuildMission, UploadMission, UploadFence, EnableFence, Arm, StartMission,
     MonitorMission, ChangeMission,
-    EndMission, WaitLanded, Disarm, BatteryCritical, BatteryLow, GeofenceBreach, PilotOverride, LinkLost,
-    LinkResync, ReturnToLaunch, LandNow,
+    EndMission, WaitLanded, Disarm, BatteryCritical, BatteryLow, GeofenceBreach, PilotOverride, MissionReplaced,
+    LinkLost, LinkResync, ReturnToLaunch, LandNow,
 )
 
 

@@ -73,7 +73,8 @@ class PilotOverride(EmergencyCondition):
         commanded, pending = self.vehicle.mode_state()
         mode = t.mode
         last, self._last_mode = self._last_mode, mode
-        if commanded is None or not t.link_ok or self.post_flight(t):
+        # Not in control: another branch handed off already (MissionReplaced), and watches.
+        if commanded is None or not t.link_ok or self.post_flight(t) or not self.vehicle.in_control:
             return Status.FAILURE
         if commanded != self._tracking:
             self._previous = self._tracking

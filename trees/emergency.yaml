@@ -30,6 +30,17 @@ root:
               timeout_s: 0
               battery_low_pct: $battery_low_pct
               battery_critical_pct: $battery_critical_pct
+      # Another ground station's mission on board: handed off as to a pilot, the landing watched.
+      - guard:
+          condition: MissionReplaced
+          child:
+            WaitLanded:
+              name: Watch the replaced mission until landed
+              until_disarmed: true
+              report: true
+              timeout_s: 0
+              battery_low_pct: $battery_low_pct
+              battery_critical_pct: $battery_critical_pct
       - guard:
           condition:
             BatteryCritical:

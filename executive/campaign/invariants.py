@@ -43,7 +43,7 @@ RULES = ("validated_first", "one_arm_one_start", "critical_lands", "hands_off", 
          "ends_on_ground", "logs_whole")
 LAND_WITHIN_S = 0.050
 # What the executive may send that commands nothing: its heartbeat, reads, and requests for telemetry.
-EXIT_OF_RESULT = {"completed": 0, "aborted": 1, "no_link": 3}
+EXIT_OF_RESULT = {"completed": 0, "aborted": 1, "no_link": 3, "mission_replaced": 4}
 
 
 @dataclass(frozen=True)

@@ -65,6 +65,15 @@ class Snapshot:
     mission_current_time: float | None = None
     mission_state: int | None = None  # MISSION_CURRENT.mission_state: 2 not started, 3 active, 5 complete (PX4)
     mission_reached: tuple[int, ...] = ()
+    # What says whose mission is on board (behaviours.mission_replaced decides): MISSION_CURRENT.total where the
+    # autopilot sends it (PX4; ArduPilot from 4.3; 0 for no mission), the "Flight plan received" STATUSTEXTs no
+    # upload of ours accounts for (ArduPilot says it on the uploader's link: seen here behind a router), and our
+    # own writes to the mission (uploads, MISSION_SET_CURRENT, MISSION_START, the mission's mode), with the time
+    # of the last (or of the MISSION_ACK that ended it).
+    mission_total: int | None = None
+    foreign_plans: int = 0
+    own_mission_writes: int = 0
+    own_mission_write_time: float | None = None
     # COMMAND_ACK / MISSION_ACK (latest, for the log)
     last_command_ack: tuple[int, int] | None = None
     last_mission_ack: tuple[int, int] | None = None

@@ -36,6 +36,8 @@ REBOOT_BACK_MS = 2000  # the autopilot's time since boot going back by more than
 
 
 STALE_REACHED_S = 12.0  # PX4's resends of a reached seq last about 10 s
+PLAN_RECEIVED = "Flight plan received"  # ArduPilot's STATUSTEXT at the end of a mission upload
+OWN_PLAN_S = 5.0  # a "Flight plan received" this long after our own upload's MISSION_ACK is still ours
 
 
 class TelemetryStore:
@@ -60,6 +62,9 @@ class TelemetryStore:
         self._link_was_ok = False
         self._outages = 0
         self._boot_ms: int | None = None
+        self._own_upload_open = False  # an upload of our mission is under way: its "Flight plan received" is ours
+        self._own_upload_acked: float | None = None
+        self._own_plan_pending = False  # the "Flight plan received" of our upload is still to come
         self._rebooted = False
         self.on_safety_change: Callable[[], None] | None = None
 
@@ -99,6 +104,17 @@ class TelemetryStore:
         if lost and self.on_safety_change:
             self.on_safety_change()
         return ok
+
+    def note_own_mission_write(self, upload: bool = False) -> None:
+        """The executive writes the mission on board: an upload (``upload``) of its own starts, or it sends the
+        vehicle to an item (MISSION_SET_CURRENT, MISSION_START, the mission's mode). What the autopilot says of
+        the mission next is ours."""
+        with self._lock:
+            v = self._values
+            v["own_mission_writes"] = v.get("own_mission_writes", 0) + 1
+            v["own_mission_write_time"] = self._clock()
+            if upload:
+                self._own_upload_open = self._own_plan_pending = True
 
     def forget_mission_progress(self) -> None:
         """A new mission was uploaded: reached items of the old one no longer count."""
@@ -232,6 +248,11 @@ class TelemetryStore:
         # CI runs); taken as a seq it put every PoI behind the vehicle before take-off: "completed" on the ground.
         if m.seq != NO_MISSION_ITEM:
             self._values["mission_current_seq"] = m.seq
+        # MISSION_CURRENT.total (extension): PX4 sends UINT16_MAX with no mission; ArduCopter 4.1 leaves the
+        # extension off, which reads 0 (as no total).
+        total = getattr(m, "total", 0)
+        if total:
+            self._values["mission_total"] = 0 if total == NO_MISSION_ITEM else total
         self._values["mission_current_time"] = self._clock()
         # MISSION_CURRENT.mission_state (MAVLink 2 extension; PX4 sends it, ArduPilot 4.1 does not): 0 unknown.
         self._values["mission_state"] = getattr(m, "mission_state", 0) or None
@@ -247,7 +268,24 @@ class TelemetryStore:
         self._values["last_command_ack"] = (m.command, m.result)
 
     def _mission_ack(self, m: Any) -> None:
-        self._values["last_mission_ack"] = (m.type, getattr(m, "mission_type", 0))
+        mission_type = getattr(m, "mission_type", 0)
+        self._values["last_mission_ack"] = (m.type, mission_type)
+        if mission_type == mavlink.MAV_MISSION_TYPE_MISSION and self._own_upload_open:
+            # The end of our upload (the link passes only MISSION_ACKs addressed to us): what MISSION_CURRENT
+            # says from here on is of the mission it left on board.
+            self._own_upload_open = False
+            self._own_upload_acked = self._clock()
+            self._values["own_mission_write_time"] = self._own_upload_acked
+
+    def _plan_received(self) -> None:
+        """ArduPilot's "Flight plan received": one per upload of ours, while it is open or just acked (it comes
+        right before the MISSION_ACK, measured on ArduCopter 4.1 SITL); any other is another station's."""
+        acked = self._own_upload_acked
+        if self._own_plan_pending and (self._own_upload_open or
+                                       (acked is not None and self._clock() - acked < OWN_PLAN_S)):
+            self._own_plan_pending = False
+            return
+        self._values["foreign_plans"] = self._values.get("foreign_plans", 0) + 1
 
     def _statustext(self, m: Any) -> None:
         """One line per STATUSTEXT, or per message a sender split into chunks.
@@ -272,6 +310,8 @@ class TelemetryStore:
             del self._chunks[text_id]
         self._texts.append(text)
         del self._texts[:-STATUSTEXT_KEPT]
+        if text == PLAN_RECEIVED:
+            self._plan_received()
 
 
 _HANDLERS = {

@@ -41,6 +41,7 @@ class Emergency(str, enum.Enum):
 
     LINK_LOST = "link_lost"
     PILOT_OVERRIDE = "pilot_override"
+    MISSION_REPLACED = "mission_replaced"
     BATTERY_CRITICAL = "battery_critical"
     BATTERY_LOW = "battery_low"
     GEOFENCE = "geofence"

@@ -1,7 +1,8 @@
 """How a run ended: its result, its reason, its exit code, and the summary printed at the end.
 
 Exit codes: 0 the mission completed; 1 aborted (an emergency branch or a failing stage ended it, or a stop
-signal); 2 bad input; 3 no link.
+signal); 2 bad input; 3 no link; 4 the mission on board was replaced from another ground station (the
+executive handed off and watched the landing: a restart must not fly its mission again).
 """
 
 from __future__ import annotations
@@ -12,7 +13,7 @@ from typing import Any
 
 from executive.mission.geodesy import distance_m
 
-EXIT_COMPLETED, EXIT_ABORTED, EXIT_BAD_INPUT, EXIT_NO_LINK = 0, 1, 2, 3
+EXIT_COMPLETED, EXIT_ABORTED, EXIT_BAD_INPUT, EXIT_NO_LINK, EXIT_MISSION_REPLACED = 0, 1, 2, 3, 4
 
 
 class Outcome(str, enum.Enum):
@@ -21,13 +22,15 @@ class Outcome(str, enum.Enum):
     COMPLETED = "completed"
     ABORTED = "aborted"  # an emergency branch or a failing stage ended it, or a stop signal
     NO_LINK = "no_link"  # no autopilot at the start, or the link lost past link_lost_exit_s
+    MISSION_REPLACED = "mission_replaced"  # another ground station's mission flies: the executive handed off
 
     def __str__(self) -> str:
         return self.value
 
     @property
     def exit_code(self) -> int:
-        return {Outcome.COMPLETED: EXIT_COMPLETED, Outcome.ABORTED: EXIT_ABORTED, Outcome.NO_LINK: EXIT_NO_LINK}[self]
+        return {Outcome.COMPLETED: EXIT_COMPLETED, Outcome.ABORTED: EXIT_ABORTED, Outcome.NO_LINK: EXIT_NO_LINK,
+                Outcome.MISSION_REPLACED: EXIT_MISSION_REPLACED}[self]
 
 
 class StopAction(str, enum.Enum):

@@ -327,7 +327,9 @@ class Runner:
             progress = plan.progress(snapshot.mission_reached, None)
         route = self._output("route")
         changes = self._output("mission_changes")
-        if plan is not None and progress is not None and not (changes is not None and changes.history):
+        # Not after the mission was replaced: the items reached since are another station's mission's.
+        if plan is not None and progress is not None and not (changes is not None and changes.history) \
+                and Emergency.MISSION_REPLACED.value not in fired:
             progress = plan.confirmed_late(progress, snapshot.mission_reached)
         pois = self._output("pois")
         if pois is None and self._mission.document is not None:  # stopped before the PoIs were read
@@ -348,7 +350,8 @@ class Runner:
         if fired:
             # The branch in charge at the end: the one with the highest priority (tree order).
             branch = self._in_charge(fired)
-            outcome = Outcome.NO_LINK if branch == Emergency.LINK_LOST.value else Outcome.ABORTED
+            outcome = {Emergency.LINK_LOST.value: Outcome.NO_LINK,
+                       Emergency.MISSION_REPLACED.value: Outcome.MISSION_REPLACED}.get(branch, Outcome.ABORTED)
             reason = f"{branch}: {detail.get(branch, '')}".strip()
             if self._stop_reason is not None:  # stopped while an emergency was in charge: both are said
                 reason += f"; then {self._stop_reason}"

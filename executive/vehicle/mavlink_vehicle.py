@@ -198,6 +198,8 @@ class Vehicle:
         if isinstance(req, CommandRequest):
             self.pending_mode = name
             self._pending_mode_request = req
+            if name == self.modes.mission:  # ArduPilot's MIS_RESTART 1 starts the mission again on entering AUTO
+                self._link.store.note_own_mission_write()
         return req
 
     def mission_replaced(self) -> None:
@@ -211,6 +213,7 @@ class Vehicle:
         if self.relinquished_reason is not None:
             return False
         log.info("MISSION_SET_CURRENT %d", seq)
+        self._link.store.note_own_mission_write()
         return send_set_current(self._link, seq)
 
     def arm(self, force: bool = False) -> CommandRequest | RefusedRequest:
@@ -220,7 +223,10 @@ class Vehicle:
         return self.command(mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 0, ARM_DISARM_FORCE if force else 0)
 
     def start_mission(self, first: int = 0, last: int = 0) -> CommandRequest | RefusedRequest:
-        return self.command(mavlink.MAV_CMD_MISSION_START, first, last)
+        req = self.command(mavlink.MAV_CMD_MISSION_START, first, last)
+        if isinstance(req, CommandRequest):
+            self._link.store.note_own_mission_write()
+        return req
 
     def request_message(self, message_id: int) -> CommandRequest | RefusedRequest:
         return self.command(mavlink.MAV_CMD_REQUEST_MESSAGE, message_id, retries=1)
@@ -231,6 +237,7 @@ class Vehicle:
             return RefusedTransfer("upload", TransferResult.NOT_IN_CONTROL, items)
         if mission_type == MISSION:
             self._link.store.forget_mission_progress()
+            self._link.store.note_own_mission_write(upload=True)
         upload = MissionUpload(self._link, items, mission_type=mission_type, timeouts=timeouts,
                                queue=self._link.transfers)
         upload.start(self._clock())

@@ -145,3 +145,60 @@ def test_a_snapshot_of_the_stores_values_is_the_one_the_dataclass_would_build():
         snap.armed = True  # type: ignore[misc]
     with pytest.raises(TypeError, match="battery_pct"):
         Snapshot.of({"battery_pct": 50.0})
+
+
+def _text(text):
+    return ENCODER.statustext_encode(M.MAV_SEVERITY_INFO, text.encode())
+
+
+def test_flight_plan_received_after_our_own_upload_is_ours_and_any_other_is_another_stations():
+    # ArduCopter 4.1 SITL says it right before the MISSION_ACK of our upload (measured).
+    clock = Clock()
+    store = TelemetryStore(clock=clock)
+    store.note_own_mission_write(upload=True)
+    store.update(_text("Flight plan received"))
+    store.update(ENCODER.mission_ack_encode(1, 191, M.MAV_MISSION_ACCEPTED, M.MAV_MISSION_TYPE_MISSION))
+    assert store.snapshot().foreign_plans == 0
+    clock.t += 1
+    store.update(_text("Flight plan received"))  # once per upload: this one is not ours
+    assert store.snapshot().foreign_plans == 1
+    store.note_own_mission_write(upload=True)  # our next upload; its text comes just after its ACK
+    store.update(ENCODER.mission_ack_encode(1, 191, M.MAV_MISSION_ACCEPTED, M.MAV_MISSION_TYPE_MISSION))
+    clock.t += 0.5
+    store.update(_text("Flight plan received"))
+    assert store.snapshot().foreign_plans == 1
+    clock.t += 60
+    store.update(_text("Flight plan received"))
+    assert store.snapshot().foreign_plans == 2
+
+
+def test_a_fence_upload_is_no_mission_write_and_its_ack_closes_nothing():
+    store = TelemetryStore(clock=Clock())
+    store.update(ENCODER.mission_ack_encode(1, 191, M.MAV_MISSION_ACCEPTED, M.MAV_MISSION_TYPE_FENCE))
+    store.update(_text("Flight plan received"))
+    s = store.snapshot()
+    assert s.foreign_plans == 1 and s.own_mission_writes == 0 and s.own_mission_write_time is None
+
+
+def test_own_writes_are_counted_with_the_time_of_the_last_and_of_our_uploads_ack():
+    clock = Clock()
+    store = TelemetryStore(clock=clock)
+    store.note_own_mission_write(upload=True)
+    clock.t += 4
+    store.update(ENCODER.mission_ack_encode(1, 191, M.MAV_MISSION_ACCEPTED, M.MAV_MISSION_TYPE_MISSION))
+    s = store.snapshot()
+    assert s.own_mission_writes == 1 and s.own_mission_write_time == 104
+    clock.t += 1
+    store.note_own_mission_write()
+    s = store.snapshot()
+    assert s.own_mission_writes == 2 and s.own_mission_write_time == 105
+
+
+def test_mission_total_from_mission_current_where_the_autopilot_sends_it():
+    store = TelemetryStore(clock=Clock())
+    store.update(ENCODER.mission_current_encode(3))  # ArduCopter 4.1 leaves the extension off: reads 0
+    assert store.snapshot().mission_total is None
+    store.update(ENCODER.mission_current_encode(3, 13, M.MISSION_STATE_ACTIVE))
+    assert store.snapshot().mission_total == 13
+    store.update(ENCODER.mission_current_encode(0, 65535, 1))  # PX4 with no mission
+    assert store.snapshot().mission_total == 0

@@ -296,6 +296,35 @@ class GroundStation:
         ack = self.recv("COMMAND_ACK", 5, lambda m: m.command == M.MAV_CMD_DO_REPOSITION)
         return None if ack is None else ack.result
 
+    def upload_mission(self, points: list[tuple[float, float, float]], home_slot: bool) -> int | None:
+        """A mission of its own uploaded as QGroundControl does (MISSION_COUNT, each MISSION_ITEM_INT asked for, the
+        MISSION_ACK): a NAV_WAYPOINT at each (lat, lon, altitude above home), then RTL; with ``home_slot``
+        (ArduPilot) item 0 is home. The MISSION_ACK's type, or None if none came."""
+        items = [(M.MAV_CMD_NAV_WAYPOINT, lat, lon, alt) for lat, lon, alt in points]
+        items.append((M.MAV_CMD_NAV_RETURN_TO_LAUNCH, 0.0, 0.0, 0.0))
+        if home_slot:
+            items.insert(0, (M.MAV_CMD_NAV_WAYPOINT, points[0][0], points[0][1], 0.0))
+        self.conn.mav.mission_count_send(*self.target, len(items), M.MAV_MISSION_TYPE_MISSION)
+        end = time.monotonic() + 30
+        while time.monotonic() < end:
+            m = self.recv(["MISSION_REQUEST", "MISSION_REQUEST_INT", "MISSION_ACK"], 2,
+                          lambda m: getattr(m, "mission_type", 0) == M.MAV_MISSION_TYPE_MISSION
+                          and m.target_system == 255)
+            if m is None:
+                continue
+            if m.get_type() == "MISSION_ACK":
+                return m.type
+            command, lat, lon, alt = items[m.seq]
+            frame = M.MAV_FRAME_GLOBAL if home_slot and m.seq == 0 else M.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT
+            self.conn.mav.mission_item_int_send(*self.target, m.seq, frame, command, 0, 1, 0, 0, 0, 0,
+                                                round(lat * 1e7), round(lon * 1e7), alt, M.MAV_MISSION_TYPE_MISSION)
+        return None
+
+    def set_current(self, seq: int) -> None:
+        """MISSION_SET_CURRENT, as a ground station's "set as current item" sends it (ArduCopter 4.1 does not know
+        MAV_CMD_DO_SET_MISSION_CURRENT; PX4 takes both)."""
+        self.conn.mav.mission_set_current_send(*self.target, seq)
+
     def request_stream(self, msg_id: int, hz: float) -> None:
         self.conn.mav.command_long_send(*self.target, M.MAV_CMD_SET_MESSAGE_INTERVAL, 0, msg_id, 1e6 / hz,
                                         0, 0, 0, 0, 0)
