@@ -21,6 +21,7 @@ from executive.sim.faults import Fault
 from executive.sim.fence import FenceWatch
 from executive.sim.mission_server import MissionServer
 from executive.sim.personality import PERSONALITIES, ArduCopter
+from executive.sim.second_station import SecondStation
 from executive.sim.streams import DEFAULT_HZ, ENCODERS, FULL_TELEMETRY_HZ, STREAM_GROUPS
 from executive.sim.trace import Trace, fields_of
 from executive.sim.vehicle_model import Config, VehicleModel
@@ -107,6 +108,9 @@ class SimAutopilot:
                 self.model.lose_gps()
             elif f.kind == "push":
                 self.model.push_east(value)
+            elif f.kind == "mission":
+                result = SecondStation(self).replace_mission(value, monotonic())
+                self._event("second_station_upload", waypoints=value, result=result)
             elif f.kind == "mode":
                 result, _ = self.model.set_mode(self.personality.pilot_mode(value))  # the RC pilot's switch
                 if result != M.MAV_RESULT_ACCEPTED:

@@ -27,6 +27,8 @@ start at the ground station's first message):
                    by 1-40 random bytes or sent with one bit flipped (then lost: its CRC fails)
   mode:NAME@T      the RC pilot switches to mode NAME (LOITER, STABILIZE, ...) at T
   push:M@T         a gust (or a GPS glitch) moves the vehicle M metres east at T
+  mission:N@T      another ground station, on the autopilot's other link, uploads a mission of its own
+                   (N waypoints and RTL) at T and sets its item 1, as QGroundControl does
   reboot:S@T       the autopilot restarts at T, silent for S wall-clock seconds: disarmed, no position until
                    its EKF has one again, the streams asked for forgotten, the battery monitor counting from
                    zero; the mission and parameters kept. In the air its motors stop: it falls where it is
@@ -36,7 +38,7 @@ start at the ground station's first message):
 """
 
 KINDS = ("loss", "loss-in", "loss-out", "outage", "battery", "gps", "nack", "dup", "disorder", "late", "mode", "push",
-         "garbage", "ack", "reboot")
+         "garbage", "ack", "reboot", "mission")
 PROBABILITIES = ("loss", "loss-in", "loss-out", "dup", "disorder", "late", "garbage")
 
 
@@ -105,6 +107,10 @@ def parse_fault(spec: str) -> Fault:
         if rest.upper() not in known:
             raise FaultError(f"fault {spec!r}: unknown mode {rest!r}; expected one of {', '.join(known)}")
         return Fault(kind, rest.upper(), at or 0.0)
+    if kind == "mission":
+        if at is None or not rest.isdigit() or not 1 <= int(rest) <= 50:
+            raise FaultError(f"fault {spec!r}: expected mission:N@T, N waypoints (1-50) uploaded at T seconds")
+        return Fault(kind, int(rest), at)
     if kind == "push":
         try:
             return Fault(kind, float(rest), at or 0.0)
