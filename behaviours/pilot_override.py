@@ -44,7 +44,10 @@ class PilotOverride(EmergencyCondition):
     ``emergency``, ``emergency_detail``. Acts through the vehicle interface (its
     commanded mode; ``relinquish``).
 
-    SUCCESS: taken over (now or earlier). FAILURE: the executive is in control.
+    Quiet once another branch handed off (MissionReplaced: another station's mission, which may end in a mode
+    of its own).
+
+    SUCCESS: taken over (now or earlier). FAILURE: the executive is in control, or handed off already.
     """
 
     branch = Emergency.PILOT_OVERRIDE

@@ -38,6 +38,7 @@ REBOOT_BACK_MS = 2000  # the autopilot's time since boot going back by more than
 STALE_REACHED_S = 12.0  # PX4's resends of a reached seq last about 10 s
 PLAN_RECEIVED = "Flight plan received"  # ArduPilot's STATUSTEXT at the end of a mission upload
 OWN_PLAN_S = 5.0  # a "Flight plan received" this long after our own upload's MISSION_ACK is still ours
+OWN_UPLOAD_OPEN_S = 60.0  # an upload of ours that never got its MISSION_ACK is over (timed out) after this
 
 
 class TelemetryStore:
@@ -158,6 +159,8 @@ class TelemetryStore:
                 link_outages=self._outages,
                 mission_reached=tuple(self._reached),
                 statustext=tuple(self._texts),
+                own_upload_open=self._own_upload_open and self._clock() - self._values.get(
+                    "own_mission_write_time", 0.0) < OWN_UPLOAD_OPEN_S,
             )
         return Snapshot.of(values)
 

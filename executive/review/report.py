@@ -181,7 +181,7 @@ body {{ font-family: Helvetica, Arial, sans-serif; margin: 24px; color: #222; }}
 h1 {{ font-size: 22px; }} h2 {{ font-size: 17px; margin-top: 28px; }}
 table {{ border-collapse: collapse; }} td, th {{ border: 1px solid #ccc; padding: 3px 8px; text-align: left;
 font-size: 13px; }}
-.result-completed {{ color: #080; }} .result-aborted, .result-no_link {{ color: #b00; }}
+.result-completed {{ color: #080; }} .result-aborted, .result-no_link, .result-mission_replaced {{ color: #b00; }}
 tr.emergency td {{ background: #fdd; }} tr.result td {{ font-weight: bold; }}
 .plot svg {{ max-width: 100%; height: auto; }}
 </style></head><body>

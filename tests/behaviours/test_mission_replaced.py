@@ -16,6 +16,7 @@ def _flying(board, **fields):
     board.put("mission_plan", SURVEY)
     fields.setdefault("own_mission_writes", 3)
     fields.setdefault("own_mission_write_time", 0.0)
+    fields.setdefault("mission_current_time", fields.get("time", 0.0))  # MISSION_CURRENT just heard
     board.set(flying(mode="AUTO", **fields))
 
 
@@ -63,6 +64,18 @@ def test_a_total_not_the_plans_is_replaced_once_settled(board):
         board.get("emergency_detail")["mission_replaced"]
 
 
+def test_quiet_while_our_upload_is_under_way_and_until_a_mission_current_after_it(board):
+    # PX4 SITL under load: 12 items took over 3 s to upload, PX4 saying total 0 (UINT16_MAX) meanwhile.
+    b = MissionReplaced()
+    _flying(board, mission_total=0, own_upload_open=True, own_mission_write_time=1, time=8)
+    assert board.tick(b) == Status.FAILURE
+    # Acked at 9; the last MISSION_CURRENT heard is older than that plus the settling.
+    _flying(board, mission_total=0, own_mission_write_time=9, mission_current_time=10, time=30)
+    assert board.tick(b) == Status.FAILURE
+    _flying(board, mission_total=13, own_mission_write_time=9, mission_current_time=12.5, time=31)
+    assert board.tick(b) == Status.FAILURE and board.get("emergency") == ()
+
+
 def test_a_flight_plan_received_no_upload_of_ours_accounts_for(board):
     b = MissionReplaced()
     _flying(board, mission_current_seq=4, foreign_plans=0, time=10)
@@ -84,9 +97,9 @@ def test_a_plan_that_jumps_goes_back_by_itself(board):
                        MissionItem(20)), (2, 3, 4), end_seq=6, home_slot=True)
     b = MissionReplaced()
     board.put("mission_plan", plan)
-    board.set(flying(mode="AUTO", mission_current_seq=4, own_mission_write_time=0, time=10))
+    board.set(flying(mode="AUTO", mission_current_seq=4, mission_current_time=10, time=10))
     board.tick(b)
-    board.set(flying(mode="AUTO", mission_current_seq=2, own_mission_write_time=0, time=11))
+    board.set(flying(mode="AUTO", mission_current_seq=2, mission_current_time=11, time=11))
     assert board.tick(b) == Status.FAILURE
 
 

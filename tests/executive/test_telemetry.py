@@ -202,3 +202,15 @@ def test_mission_total_from_mission_current_where_the_autopilot_sends_it():
     assert store.snapshot().mission_total == 13
     store.update(ENCODER.mission_current_encode(0, 65535, 1))  # PX4 with no mission
     assert store.snapshot().mission_total == 0
+
+
+def test_our_upload_is_open_until_its_mission_ack_or_its_time_runs_out():
+    clock = Clock()
+    store = TelemetryStore(clock=clock)
+    store.note_own_mission_write(upload=True)
+    assert store.snapshot().own_upload_open
+    store.update(ENCODER.mission_ack_encode(1, 191, M.MAV_MISSION_ACCEPTED, M.MAV_MISSION_TYPE_MISSION))
+    assert not store.snapshot().own_upload_open
+    store.note_own_mission_write(upload=True)  # never acked (the link went)
+    clock.t += 61
+    assert not store.snapshot().own_upload_open

@@ -39,6 +39,7 @@ def test_a_mission_uploaded_from_another_ground_station_ends_the_run_mission_rep
     finally:
         relay.close()
     _dump(tmp_path, autopilot)
+    print("SUMMARY", summary["reason"], summary["pois_reached"])
     assert code == 4 and summary["result"] == "mission_replaced", f"{summary}\n{err[-4000:]}"
     assert summary["reason"].startswith("mission_replaced: "), summary["reason"]
     after = acting(relay, replaced + 0.5)
