@@ -315,7 +315,10 @@ class GroundStation:
             if m.get_type() == "MISSION_ACK":
                 return m.type
             command, lat, lon, alt = items[m.seq]
-            frame = M.MAV_FRAME_GLOBAL if home_slot and m.seq == 0 else M.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT
+            # Item 0 of ArduPilot is home (absolute altitude); RTL has no position: QGroundControl's frame
+            # MISSION (PX4 SITL answered this upload MAV_MISSION_UNSUPPORTED with RTL in a global frame).
+            frame = (M.MAV_FRAME_GLOBAL if home_slot and m.seq == 0 else M.MAV_FRAME_MISSION
+                     if command == M.MAV_CMD_NAV_RETURN_TO_LAUNCH else M.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT)
             self.conn.mav.mission_item_int_send(*self.target, m.seq, frame, command, 0, 1, 0, 0, 0, 0,
                                                 round(lat * 1e7), round(lon * 1e7), alt, M.MAV_MISSION_TYPE_MISSION)
         return None
