@@ -30,6 +30,10 @@ class SecondStation:
         self._outbox: list[Any] = []  # what the autopilot answers on the station's link
         self.acked: int | None = None
 
+    def _answer(self, msg: Any) -> bool:
+        self._outbox.append(msg)
+        return True
+
     def _from_station(self, msg: Any) -> Any:
         """The message as the autopilot receives it from the station (packed and parsed: its source ids)."""
         return self.parser.decode(bytearray(msg.pack(self.link)))
@@ -45,7 +49,7 @@ class SecondStation:
         """The whole upload, then item 1 set current; the MISSION_ACK's result (None if none came)."""
         sim, model = self.sim, self.sim.model
         main = sim.server
-        server = MissionServer(self._outbox.append, model, main.capacity)  # the station's link's own transfer
+        server = MissionServer(self._answer, model, main.capacity)  # the station's link's own transfer
         server.legacy_requests, server.home_slot = main.legacy_requests, main.home_slot
         server.store, server.store_fence_or_rally, server.fence_problem = \
             main.store, main.store_fence_or_rally, main.fence_problem
