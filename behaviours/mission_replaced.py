@@ -34,8 +34,9 @@ class MissionReplaced(EmergencyCondition):
       nothing of another link's upload on ours: its current item went from 4 to 1), unless the plan jumps;
     - MISSION_CURRENT or MISSION_ITEM_REACHED at an item the plan does not have.
 
-    While an upload of ours is under way, and until a MISSION_CURRENT comes ``SETTLE_S`` after a write of ours,
-    MISSION_CURRENT is not held to the plan (on a loaded link it may lag behind). Watched once there is a plan
+    While an upload of ours is under way, after one was refused (or never acked: what is on board is then not
+    known, and UploadMission or ChangeMission says so), and until a MISSION_CURRENT comes ``SETTLE_S`` after a
+    write of ours, MISSION_CURRENT is not held to the plan (on a loaded link it may lag). Watched once there is a plan
     (from the upload on: a mission replaced before take-off would fly too) and while the executive is in control
     (after a pilot's takeover PilotOverride is in charge).
 
@@ -83,7 +84,7 @@ class MissionReplaced(EmergencyCondition):
         if t.foreign_plans > self._plans:
             return "the autopilot said \"Flight plan received\" for a mission the executive did not upload"
         # MISSION_CURRENT is held to the plan once one came SETTLE_S after our last write (or its MISSION_ACK).
-        if t.own_upload_open or t.own_mission_write_time is not None and (
+        if t.own_upload_open or t.own_upload_refused or t.own_mission_write_time is not None and (
                 t.mission_current_time is None or t.mission_current_time - t.own_mission_write_time < SETTLE_S):
             return None
         if t.mission_total is not None and t.mission_total != count:

@@ -8,7 +8,7 @@ import pytest
 from executive.tree.outcome import EXIT_MISSION_REPLACED
 from tests.test_survey_e2e import events, fly
 
-pytestmark = pytest.mark.timeout(120)
+pytestmark = [pytest.mark.timeout(120), pytest.mark.slow]
 
 ACTING = ("COMMAND_LONG", "COMMAND_INT", "SET_MODE", "MISSION_COUNT", "MISSION_ITEM_INT", "MISSION_SET_CURRENT",
           "MISSION_CLEAR_ALL")

@@ -116,6 +116,7 @@ class TelemetryStore:
             v["own_mission_write_time"] = self._clock()
             if upload:
                 self._own_upload_open = self._own_plan_pending = True
+                v["own_upload_refused"] = False
 
     def forget_mission_progress(self) -> None:
         """A new mission was uploaded: reached items of the old one no longer count."""
@@ -159,9 +160,12 @@ class TelemetryStore:
                 link_outages=self._outages,
                 mission_reached=tuple(self._reached),
                 statustext=tuple(self._texts),
-                own_upload_open=self._own_upload_open and self._clock() - self._values.get(
-                    "own_mission_write_time", 0.0) < OWN_UPLOAD_OPEN_S,
             )
+            if self._own_upload_open and self._clock() - values.get("own_mission_write_time", 0.0) \
+                    >= OWN_UPLOAD_OPEN_S:  # never acked: over, and what it left on board is not known
+                values["own_upload_refused"] = True
+            else:
+                values["own_upload_open"] = self._own_upload_open
         return Snapshot.of(values)
 
     # -- per-message folding (called with the lock held) ----------------------
@@ -273,11 +277,15 @@ class TelemetryStore:
     def _mission_ack(self, m: Any) -> None:
         mission_type = getattr(m, "mission_type", 0)
         self._values["last_mission_ack"] = (m.type, mission_type)
-        if mission_type == mavlink.MAV_MISSION_TYPE_MISSION and self._own_upload_open:
+        # ArduPilot answers an item out of order with INVALID_SEQUENCE and keeps the upload open: a refusal
+        # then an ACCEPTED is accepted.
+        if mission_type == mavlink.MAV_MISSION_TYPE_MISSION and (self._own_upload_open or
+                                                                 self._values.get("own_upload_refused")):
             # The end of our upload (the link passes only MISSION_ACKs addressed to us): what MISSION_CURRENT
             # says from here on is of the mission it left on board.
             self._own_upload_open = False
             self._own_upload_acked = self._clock()
+            self._values["own_upload_refused"] = m.type != mavlink.MAV_MISSION_ACCEPTED
             self._values["own_mission_write_time"] = self._own_upload_acked
 
     def _plan_received(self) -> None:

@@ -76,6 +76,13 @@ def test_quiet_while_our_upload_is_under_way_and_until_a_mission_current_after_i
     assert board.tick(b) == Status.FAILURE and board.get("emergency") == ()
 
 
+def test_quiet_after_our_upload_was_refused_what_is_on_board_is_not_known(board):
+    b = MissionReplaced()
+    _flying(board, mission_current_seq=4, mission_total=0, own_upload_refused=True, own_mission_write_time=1,
+            time=30)
+    assert board.tick(b) == Status.FAILURE and board.get("emergency") == ()
+
+
 def test_a_flight_plan_received_no_upload_of_ours_accounts_for(board):
     b = MissionReplaced()
     _flying(board, mission_current_seq=4, foreign_plans=0, time=10)

@@ -214,3 +214,19 @@ def test_our_upload_is_open_until_its_mission_ack_or_its_time_runs_out():
     store.note_own_mission_write(upload=True)  # never acked (the link went)
     clock.t += 61
     assert not store.snapshot().own_upload_open
+
+
+def test_a_refused_upload_of_ours_is_said_until_one_is_accepted():
+    clock = Clock()
+    store = TelemetryStore(clock=clock)
+    store.note_own_mission_write(upload=True)
+    store.update(ENCODER.mission_ack_encode(1, 191, M.MAV_MISSION_INVALID_SEQUENCE, M.MAV_MISSION_TYPE_MISSION))
+    s = store.snapshot()
+    assert s.own_upload_refused and not s.own_upload_open
+    # ArduPilot keeps the upload open after INVALID_SEQUENCE: its ACCEPTED then ends it well.
+    store.update(ENCODER.mission_ack_encode(1, 191, M.MAV_MISSION_ACCEPTED, M.MAV_MISSION_TYPE_MISSION))
+    assert not store.snapshot().own_upload_refused
+    store.note_own_mission_write(upload=True)
+    clock.t += 61  # never acked
+    s = store.snapshot()
+    assert s.own_upload_refused and not s.own_upload_open
