@@ -29,7 +29,8 @@ class MissionReplaced(EmergencyCondition):
     gathers it; our own uploads, MISSION_SET_CURRENT, MISSION_START and mission-mode commands are told apart there):
 
     - a "Flight plan received" (ArduPilot) that no upload of ours accounts for;
-    - MISSION_CURRENT's ``total`` (PX4; ArduPilot from 4.3) not the plan's item count;
+    - MISSION_CURRENT's ``total`` (PX4; ArduPilot from 4.3) not the item count of our last upload (the plan's
+      when there was none: a mission attached to in flight);
     - MISSION_CURRENT going back, in flight, with nothing sent by us (measured on ArduCopter 4.1 SITL, which says
       nothing of another link's upload on ours: its current item went from 4 to 1), unless the plan jumps;
     - MISSION_CURRENT or MISSION_ITEM_REACHED at an item the plan does not have.
@@ -80,7 +81,8 @@ class MissionReplaced(EmergencyCondition):
         return Status.SUCCESS
 
     def _replaced(self, t: Snapshot, plan: MissionPlan) -> str | None:
-        count = len(plan.items)
+        # Our last upload's count, not the plan's: ChangeMission writes the new plan only once it read it back.
+        count = t.own_mission_count if t.own_mission_count is not None else len(plan.items)
         if t.foreign_plans > self._plans:
             return "the autopilot said \"Flight plan received\" for a mission the executive did not upload"
         # MISSION_CURRENT is held to the plan once one came SETTLE_S after our last write (or its MISSION_ACK).
@@ -89,7 +91,7 @@ class MissionReplaced(EmergencyCondition):
             return None
         if t.mission_total is not None and t.mission_total != count:
             return (f"the autopilot's mission has {t.mission_total} items (MISSION_CURRENT.total), the "
-                    f"executive's {count}: another station uploaded its own")
+                    f"executive uploaded {count}: another station uploaded its own")
         beyond = [s for s in t.mission_reached if s >= count]
         if beyond:
             return f"MISSION_ITEM_REACHED {beyond[0]}, beyond the executive's {count} items"

@@ -76,6 +76,7 @@ class Snapshot:
     own_mission_write_time: float | None = None
     own_upload_open: bool = False  # an upload of ours under way (until its MISSION_ACK, or OWN_UPLOAD_OPEN_S)
     own_upload_refused: bool = False  # our last upload was refused or never acked: what is on board is not known
+    own_mission_count: int | None = None  # items of our last upload the autopilot accepted
     # COMMAND_ACK / MISSION_ACK (latest, for the log)
     last_command_ack: tuple[int, int] | None = None
     last_mission_ack: tuple[int, int] | None = None

@@ -66,6 +66,7 @@ class TelemetryStore:
         self._own_upload_open = False  # an upload of our mission is under way: its "Flight plan received" is ours
         self._own_upload_acked: float | None = None
         self._own_plan_pending = False  # the "Flight plan received" of our upload is still to come
+        self._own_upload_count = 0
         self._rebooted = False
         self.on_safety_change: Callable[[], None] | None = None
 
@@ -106,16 +107,17 @@ class TelemetryStore:
             self.on_safety_change()
         return ok
 
-    def note_own_mission_write(self, upload: bool = False) -> None:
+    def note_own_mission_write(self, upload: int | None = None) -> None:
         """The executive writes the mission on board: an upload (``upload``) of its own starts, or it sends the
         vehicle to an item (MISSION_SET_CURRENT, MISSION_START, the mission's mode). What the autopilot says of
-        the mission next is ours."""
+        the mission next is ours. ``upload`` is the upload's item count."""
         with self._lock:
             v = self._values
             v["own_mission_writes"] = v.get("own_mission_writes", 0) + 1
             v["own_mission_write_time"] = self._clock()
-            if upload:
+            if upload is not None:
                 self._own_upload_open = self._own_plan_pending = True
+                self._own_upload_count = upload
                 v["own_upload_refused"] = False
 
     def forget_mission_progress(self) -> None:
@@ -286,6 +288,8 @@ class TelemetryStore:
             self._own_upload_open = False
             self._own_upload_acked = self._clock()
             self._values["own_upload_refused"] = m.type != mavlink.MAV_MISSION_ACCEPTED
+            if m.type == mavlink.MAV_MISSION_ACCEPTED:
+                self._values["own_mission_count"] = self._own_upload_count
             self._values["own_mission_write_time"] = self._own_upload_acked
 
     def _plan_received(self) -> None:

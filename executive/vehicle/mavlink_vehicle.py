@@ -237,7 +237,7 @@ class Vehicle:
             return RefusedTransfer("upload", TransferResult.NOT_IN_CONTROL, items)
         if mission_type == MISSION:
             self._link.store.forget_mission_progress()
-            self._link.store.note_own_mission_write(upload=True)
+            self._link.store.note_own_mission_write(upload=len(items))
         upload = MissionUpload(self._link, items, mission_type=mission_type, timeouts=timeouts,
                                queue=self._link.transfers)
         upload.start(self._clock())

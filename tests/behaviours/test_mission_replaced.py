@@ -56,11 +56,11 @@ def test_our_own_set_current_or_upload_sending_it_back_is_ours(board):
 
 def test_a_total_not_the_plans_is_replaced_once_settled(board):
     b = MissionReplaced()
-    _flying(board, mission_current_seq=4, mission_total=6, own_mission_write_time=9, time=10)
+    _flying(board, mission_current_seq=4, mission_total=6, own_mission_count=13, own_mission_write_time=9, time=10)
     assert board.tick(b) == Status.FAILURE  # within the settling of our own write
     _flying(board, mission_current_seq=4, mission_total=6, own_mission_write_time=9, time=13)
     assert board.tick(b) == Status.SUCCESS
-    assert "has 6 items (MISSION_CURRENT.total), the executive's 13" in \
+    assert "has 6 items (MISSION_CURRENT.total), the executive uploaded 13" in \
         board.get("emergency_detail")["mission_replaced"]
 
 
@@ -80,6 +80,15 @@ def test_quiet_after_our_upload_was_refused_what_is_on_board_is_not_known(board)
     b = MissionReplaced()
     _flying(board, mission_current_seq=4, mission_total=0, own_upload_refused=True, own_mission_write_time=1,
             time=30)
+    assert board.tick(b) == Status.FAILURE and board.get("emergency") == ()
+
+
+def test_our_change_in_flight_read_back_slowly_is_ours_though_the_plan_is_still_the_old_one(board):
+    # Seen on PX4 SITL under load: ChangeMission's 14 items accepted, its read-back taking over 3 s, the plan key
+    # still the 13 items of before, MISSION_CURRENT.total 14.
+    b = MissionReplaced()
+    _flying(board, mission_current_seq=2, mission_total=14, own_mission_count=14, own_mission_write_time=11.6,
+            time=14.6)
     assert board.tick(b) == Status.FAILURE and board.get("emergency") == ()
 
 

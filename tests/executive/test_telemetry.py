@@ -155,14 +155,14 @@ def test_flight_plan_received_after_our_own_upload_is_ours_and_any_other_is_anot
     # ArduCopter 4.1 SITL says it right before the MISSION_ACK of our upload (measured).
     clock = Clock()
     store = TelemetryStore(clock=clock)
-    store.note_own_mission_write(upload=True)
+    store.note_own_mission_write(upload=13)
     store.update(_text("Flight plan received"))
     store.update(ENCODER.mission_ack_encode(1, 191, M.MAV_MISSION_ACCEPTED, M.MAV_MISSION_TYPE_MISSION))
     assert store.snapshot().foreign_plans == 0
     clock.t += 1
     store.update(_text("Flight plan received"))  # once per upload: this one is not ours
     assert store.snapshot().foreign_plans == 1
-    store.note_own_mission_write(upload=True)  # our next upload; its text comes just after its ACK
+    store.note_own_mission_write(upload=13)  # our next upload; its text comes just after its ACK
     store.update(ENCODER.mission_ack_encode(1, 191, M.MAV_MISSION_ACCEPTED, M.MAV_MISSION_TYPE_MISSION))
     clock.t += 0.5
     store.update(_text("Flight plan received"))
@@ -183,11 +183,11 @@ def test_a_fence_upload_is_no_mission_write_and_its_ack_closes_nothing():
 def test_own_writes_are_counted_with_the_time_of_the_last_and_of_our_uploads_ack():
     clock = Clock()
     store = TelemetryStore(clock=clock)
-    store.note_own_mission_write(upload=True)
+    store.note_own_mission_write(upload=13)
     clock.t += 4
     store.update(ENCODER.mission_ack_encode(1, 191, M.MAV_MISSION_ACCEPTED, M.MAV_MISSION_TYPE_MISSION))
     s = store.snapshot()
-    assert s.own_mission_writes == 1 and s.own_mission_write_time == 104
+    assert s.own_mission_writes == 1 and s.own_mission_write_time == 104 and s.own_mission_count == 13
     clock.t += 1
     store.note_own_mission_write()
     s = store.snapshot()
@@ -207,11 +207,11 @@ def test_mission_total_from_mission_current_where_the_autopilot_sends_it():
 def test_our_upload_is_open_until_its_mission_ack_or_its_time_runs_out():
     clock = Clock()
     store = TelemetryStore(clock=clock)
-    store.note_own_mission_write(upload=True)
+    store.note_own_mission_write(upload=13)
     assert store.snapshot().own_upload_open
     store.update(ENCODER.mission_ack_encode(1, 191, M.MAV_MISSION_ACCEPTED, M.MAV_MISSION_TYPE_MISSION))
     assert not store.snapshot().own_upload_open
-    store.note_own_mission_write(upload=True)  # never acked (the link went)
+    store.note_own_mission_write(upload=13)  # never acked (the link went)
     clock.t += 61
     assert not store.snapshot().own_upload_open
 
@@ -219,14 +219,14 @@ def test_our_upload_is_open_until_its_mission_ack_or_its_time_runs_out():
 def test_a_refused_upload_of_ours_is_said_until_one_is_accepted():
     clock = Clock()
     store = TelemetryStore(clock=clock)
-    store.note_own_mission_write(upload=True)
+    store.note_own_mission_write(upload=13)
     store.update(ENCODER.mission_ack_encode(1, 191, M.MAV_MISSION_INVALID_SEQUENCE, M.MAV_MISSION_TYPE_MISSION))
     s = store.snapshot()
     assert s.own_upload_refused and not s.own_upload_open
     # ArduPilot keeps the upload open after INVALID_SEQUENCE: its ACCEPTED then ends it well.
     store.update(ENCODER.mission_ack_encode(1, 191, M.MAV_MISSION_ACCEPTED, M.MAV_MISSION_TYPE_MISSION))
     assert not store.snapshot().own_upload_refused
-    store.note_own_mission_write(upload=True)
+    store.note_own_mission_write(upload=13)
     clock.t += 61  # never acked
     s = store.snapshot()
     assert s.own_upload_refused and not s.own_upload_open
