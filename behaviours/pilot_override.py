@@ -44,7 +44,10 @@ class PilotOverride(EmergencyCondition):
     ``emergency``, ``emergency_detail``. Acts through the vehicle interface (its
     commanded mode; ``relinquish``).
 
-    SUCCESS: taken over (now or earlier). FAILURE: the executive is in control.
+    Quiet once another branch handed off (MissionReplaced: another station's mission, which may end in a mode
+    of its own).
+
+    SUCCESS: taken over (now or earlier). FAILURE: the executive is in control, or handed off already.
     """
 
     branch = Emergency.PILOT_OVERRIDE
@@ -73,7 +76,8 @@ class PilotOverride(EmergencyCondition):
         commanded, pending = self.vehicle.mode_state()
         mode = t.mode
         last, self._last_mode = self._last_mode, mode
-        if commanded is None or not t.link_ok or self.post_flight(t):
+        # Not in control: another branch handed off already (MissionReplaced), and watches.
+        if commanded is None or not t.link_ok or self.post_flight(t) or not self.vehicle.in_control:
             return Status.FAILURE
         if commanded != self._tracking:
             self._previous = self._tracking
