@@ -3,7 +3,7 @@ link to every page of the reference (docs/, held to the code by tests/test_docs.
 
 import re
 
-from executive.tree.outcome import EXIT_ABORTED, EXIT_BAD_INPUT, EXIT_COMPLETED, EXIT_NO_LINK
+from executive.tree.outcome import EXIT_ABORTED, EXIT_BAD_INPUT, EXIT_COMPLETED, EXIT_MISSION_REPLACED, EXIT_NO_LINK
 from tests.conftest import ROOT
 from tests.test_docs import nav_pages
 
@@ -35,13 +35,15 @@ def test_the_set_up_commands_work_with_sudo_and_as_root_without_it():
 
 
 def test_the_exit_codes_and_the_systemd_unit_agree_with_the_code():
-    table = dict(re.findall(r"^\| ([0-3]) \| (.*) \|$", README, re.M))
+    table = dict(re.findall(r"^\| ([0-4]) \| (.*) \|$", README, re.M))
     assert table[str(EXIT_COMPLETED)].startswith("the mission completed")
     assert table[str(EXIT_ABORTED)].startswith("aborted")
     assert table[str(EXIT_BAD_INPUT)].startswith("bad input")
     assert table[str(EXIT_NO_LINK)].startswith("no link")
-    # exit 3 (no autopilot yet) is restarted; completed, aborted and bad input are not.
-    assert f"RestartPreventExitStatus={EXIT_COMPLETED} {EXIT_ABORTED} {EXIT_BAD_INPUT}\n" in README
+    assert table[str(EXIT_MISSION_REPLACED)].startswith("mission replaced")
+    # exit 3 (no autopilot yet) is restarted; completed, aborted, bad input and a mission replaced are not.
+    assert f"RestartPreventExitStatus={EXIT_COMPLETED} {EXIT_ABORTED} {EXIT_BAD_INPUT} {EXIT_MISSION_REPLACED}\n" \
+        in README
 
 
 def test_links_every_page_of_the_docs_and_stays_a_front_page():
