@@ -6,8 +6,9 @@ import math
 
 import pytest
 
+from executive.sim.battery import WIND_CURRENT_PER_MPS2
 from executive.sim.geometry import ne_to, offset
-from executive.sim.vehicle_model import WIND_CURRENT_PER_MPS2, VehicleModel
+from executive.sim.vehicle_model import VehicleModel
 from tests.sim.models import hovering
 
 
