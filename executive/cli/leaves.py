@@ -48,16 +48,20 @@ def describe(registry: LeafRegistry, name: str) -> dict[str, Any]:
             continue
         ports.append({"name": port.name, "type": port.type.__name__, "expected": port.expected(),
                       "required": port.required, "default": _default(port.default), "doc": port.doc})
+    plain = bool(getattr(cls, "plain_behaviour", False))  # a py_trees Behaviour taken as it is: no keys
+    telemetry = [] if plain else [{"port": "telemetry", "key": "telemetry", "type": "Snapshot", "doc": "",
+                                   "optional": False}]
     return {"name": name, "origin": registry.origin(name), "module": cls.__module__,
             "summary": " ".join(doc.split("\n\n")[0].split()) if doc else "", "doc": doc,
             "acts": bool(getattr(cls, "acts", False)), "roles": [str(r) for r in registry.roles(name)],
-            "ports": ports, "reads": [{"port": "telemetry", "key": "telemetry", "type": "Snapshot", "doc": "",
-                                       "optional": False}] + reads, "writes": writes}
+            "plain_behaviour": plain, "ports": ports, "reads": telemetry + reads, "writes": writes}
 
 
 def _text(leaf: dict[str, Any]) -> str:
     head = f"{leaf['name']}  [{leaf['origin']}]" + ("  commands the vehicle" if leaf["acts"] else "")
     lines = [head, f"  {leaf['summary']}" if leaf["summary"] else "  (no docstring)"]
+    if leaf["plain_behaviour"]:
+        lines.append("  a plain py_trees behaviour: no ports, reads and writes no keys")
     for p in leaf["ports"]:
         default = "required" if p["required"] else f"default {p['default']!r}"
         lines.append(f"  {p['name']}: {p['expected']}, {default}" + (f" — {p['doc']}" if p["doc"] else ""))

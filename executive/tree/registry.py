@@ -42,6 +42,7 @@ class LeafRegistry:
         self._ports: dict[str, tuple[Port, ...]] = {}
         self._roles: dict[LeafRole, str] = {}
         self._origins: dict[str, str] = {}
+        self._skipped: dict[str, str] = {}  # a class a leaves: file defines that is not a leaf -> why
 
     def register(self, cls: LeafClass, name: str | None = None, origin: str = BT_EXEC) -> LeafClass:
         """Add ``cls`` under ``name`` (its class name by default). ValueError on a name or role another leaf
@@ -70,6 +71,14 @@ class LeafRegistry:
         self._ports[key] = tuple(ports)
         self._roles.update({role: key for role in roles})
         return cls
+
+    def skip(self, name: str, why: str) -> None:
+        """Note a class a plugin defines but that cannot be a leaf, so a tree naming it is told ``why``."""
+        self._skipped.setdefault(name, why)
+
+    def skipped(self, name: str) -> str | None:
+        """Why ``name``, a class a plugin defines, is not a leaf; None if no plugin skipped it."""
+        return None if name in self._leaves else self._skipped.get(name)
 
     def for_role(self, role: LeafRole) -> str | None:
         """The name of the leaf that declares ``role``, or None."""

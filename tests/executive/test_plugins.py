@@ -146,3 +146,72 @@ def test_leaves_lists_ours_with_ports_keys_and_roles(capsys):
         k: v for k, v in next(r for r in plan_route["reads"] if r["port"] == "pois").items() if k != "doc"}
     assert by_name["Arm"]["acts"] is True
     assert textwrap.dedent(by_name["Arm"]["doc"]).startswith("Arms the vehicle")
+
+
+PLAIN = '''
+import py_trees
+
+
+class Beep(py_trees.behaviour.Behaviour):
+    """Beeps once: SUCCESS."""
+
+    def setup(self):  # no **kwargs: the runner's setup(vehicle=...) must not reach it
+        self.ready = True
+
+    def update(self):
+        return py_trees.common.Status.SUCCESS if self.ready else py_trees.common.Status.FAILURE
+'''
+
+
+def test_a_plain_py_trees_behaviour_is_a_leaf_with_no_ports_and_no_keys(tmp_path, capsys):
+    from executive.tree.loader.build import build_tree
+    from executive.tree.testing import FakeVehicle
+
+    (tmp_path / "beep.py").write_text(PLAIN)
+    registry = _registry()
+    tree = load_any(_tree(tmp_path, "beep.py", "Beep"), registry)
+    assert tree.root.kind == "Beep"
+    root = build_tree(tree, {}, registry)
+    root.setup(vehicle=FakeVehicle())  # as the runner's BehaviourTree.setup(vehicle=...) does
+    root.tick_once()
+    assert root.status.name == "SUCCESS" and root.name == "Beep"
+    # A parameter is refused as for any leaf with no ports.
+    _tree(tmp_path, "beep.py", "Beep: {loud: true}")
+    with pytest.raises(Problems, match="Beep has no parameter 'loud'; it takes: name"):
+        load_any(tmp_path / "tree.yaml", _registry())
+    _tree(tmp_path, "beep.py", "Beep")
+    assert main(["leaves", str(tmp_path / "tree.yaml"), "--json"]) == 0
+    leaf = next(x for x in json.loads(capsys.readouterr().out) if x["name"] == "Beep")
+    assert leaf["acts"] is False and leaf["ports"] == [] and leaf["reads"] == [] and leaf["writes"] == []
+    assert leaf["plain_behaviour"] is True and leaf["summary"] == "Beeps once: SUCCESS."
+    assert main(["leaves", str(tmp_path / "tree.yaml")]) == 0
+    assert "a plain py_trees behaviour: no ports, reads and writes no keys" in capsys.readouterr().out
+    assert main(["render", str(tmp_path / "tree.yaml"), "-o", str(tmp_path / "t.svg")]) == 0
+    assert "Beep" in (tmp_path / "t.svg").read_text()
+
+
+def test_a_leaves_file_with_no_leaf_names_each_class_it_skipped(tmp_path, capsys):
+    (tmp_path / "broken.py").write_text(
+        "import py_trees\n\n"
+        "class Camera:\n    pass\n\n"
+        "class Shoot(py_trees.behaviour.Behaviour):\n"
+        "    def __init__(self, name, camera):\n        super().__init__(name)\n\n"
+        "    def update(self):\n        return py_trees.common.Status.SUCCESS\n\n"
+        "class Half(py_trees.behaviour.Behaviour):\n    pass\n\n"
+        "class Both(py_trees.composites.Sequence):\n    pass\n")
+    assert main(["check", str(_tree(tmp_path, "broken.py", "Shoot"))]) == 2
+    err = capsys.readouterr().err
+    assert "tree.yaml:1:10: leaves: broken.py defines no leaf class" in err, err
+    assert "Camera: not a py_trees Behaviour" in err and "Both: a composite or decorator, not a leaf" in err
+    assert "Shoot: its constructor cannot be called as Shoot(name=...): (name, camera)" in err
+    assert "Half: abstract: update not defined" in err
+
+
+def test_unknown_node_says_when_a_leaves_file_skipped_that_class(tmp_path, capsys):
+    (tmp_path / "mixed.py").write_text(PLAIN + "\n\nclass Shoot(py_trees.behaviour.Behaviour):\n"
+                                               "    def __init__(self, camera):\n        super().__init__('x')\n\n"
+                                               "    def update(self):\n        return None\n")
+    assert main(["check", str(_tree(tmp_path, "mixed.py", "Shoot"))]) == 2
+    err = capsys.readouterr().err
+    assert "unknown node 'Shoot' (mixed.py defines Shoot but it is not a leaf: its constructor cannot be called " \
+           "as Shoot(name=...): (camera))" in err, err

@@ -193,8 +193,9 @@ def _parse_node(node: Located, path: Path, ctx: ParseContext) -> NodeSpec | None
             out.condition = _parse_node(body.value["condition"], path, ctx)
         return out
     if kind not in registry:
-        checker.error(kind_loc, f"unknown node {kind!r}; node kinds: {kinds}; "
-                                f"leaves: {', '.join(registry.names())}")
+        skipped = registry.skipped(kind)
+        checker.error(kind_loc, f"unknown node {kind!r}" + (f" ({skipped})" if skipped else "") +
+                      f"; node kinds: {kinds}; leaves: {', '.join(registry.names())}")
         return None
     if not body.is_map:
         checker.error(body.loc, f"{kind} parameters must be a mapping of name: value")
