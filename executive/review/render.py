@@ -30,6 +30,8 @@ CLASS_SHAPES = {"Sequence": ("box", "orange"), "Selector": ("octagon", "cyan"),
                 "Parallel": ("parallelogram", "gold")}
 DECORATORS = {"OneShot", "Timeout", "Retry", "Inverter", "Repeat", "FailureIsSuccess", "SuccessIsFailure"}
 STATUS_COLOURS = {"SUCCESS": "green3", "FAILURE": "red", "RUNNING": "dodgerblue", "INVALID": "gray90"}
+# An emergency condition's FAILURE is "it did not fire", not a failure: drawn quiet, not red.
+NOT_FIRED, NOT_FIRED_COLOUR = "not fired", "gray45"
 UNITS = (("_pct", " %"), ("_mps", " m/s"), ("_min", " min"), ("_hz", " Hz"), ("_s", " s"), ("_m", " m"),
          ("_v", " V"))
 FORMATS = ("svg", "png", "pdf", "dot")
@@ -38,6 +40,34 @@ INSTALL_HINT = "install graphviz for the dot program: sudo apt-get install graph
 
 class RenderError(Exception):
     """A diagram that cannot be made; the message says why."""
+
+
+def not_fired(children: dict[str | None, list[str]], conditions: set[str], statuses: dict[str, str]) -> set[str]:
+    """The nodes whose FAILURE only says that no emergency fired: an emergency condition (a leaf with a
+    ``branch``) that failed, and a guard or selector that failed with each child one of those or not ticked.
+    ``children`` maps each node to its children (the roots under None)."""
+    quiet: set[str] = set()
+
+    def visit(name: str) -> bool:
+        kids = children.get(name, [])
+        below = [visit(kid) for kid in kids]
+        if statuses.get(name) != "FAILURE":
+            return False
+        if name in conditions or (any(below) and all(
+                q or statuses.get(kid, "INVALID") == "INVALID" for kid, q in zip(kids, below))):
+            quiet.add(name)
+            return True
+        return False
+    for root in children.get(None, []):
+        visit(root)
+    return quiet
+
+
+def _status_attrs(status: str, quiet: bool) -> tuple[dict[str, str], str]:
+    """Graphviz attributes and the label line of a node's status."""
+    if quiet:
+        return {"color": NOT_FIRED_COLOUR, "penwidth": "2"}, f"[{NOT_FIRED}]"
+    return {"color": STATUS_COLOURS.get(status, "black"), "penwidth": "3"}, f"[{status}]"
 
 
 def _value(key: str, value: Any) -> str:
@@ -141,6 +171,15 @@ def diagram(root: NodeSpec, registry: LeafRegistry, title: str, root_file: str,
                          edge_attr={"fontname": "Helvetica", "fontsize": "10"})
     nodes = labelled(root, registry)
     ids = {id(node): f"n{i}" for i, (node, _) in enumerate(nodes)}
+    quiet: set[str] = set()
+    if statuses is not None:
+        name_of = {id(node): name for node, name in nodes}
+        children: dict[str | None, list[str]] = {None: [name_of[id(root)]]}
+        for node, name in nodes:
+            children[name] = [name_of[id(k)] for k in ([node.condition] if node.condition else []) + node.children]
+        conditions = {name for node, name in nodes
+                      if node.is_leaf and getattr(registry[node.kind], "branch", None) is not None}
+        quiet = not_fired(children, conditions, statuses)
     clusters: dict[str, Any] = {}
     for node, name in nodes:
         text, shape, fill = _label(node, name, registry)
@@ -148,9 +187,9 @@ def diagram(root: NodeSpec, registry: LeafRegistry, title: str, root_file: str,
         if node.kind == "guard" and "guard:" in text:
             attrs.update(color="red", penwidth="3", fontcolor="red3")
         if statuses is not None:
-            status = statuses.get(name, "INVALID")
-            attrs.update(color=STATUS_COLOURS.get(status, "black"), penwidth="3")
-            text += f"\n[{status}]"
+            status_attrs, line = _status_attrs(statuses.get(name, "INVALID"), name in quiet)
+            attrs.update(status_attrs)
+            text += "\n" + line
         target = g
         if node.source and node.source != root_file:
             if node.source not in clusters:
@@ -176,15 +215,22 @@ def log_diagram(nodes: list[dict[str, Any]], statuses: dict[str, str] | None = N
     g = graphviz.Digraph("tree", graph_attr={"rankdir": "TB"}, node_attr={"fontname": "Helvetica",
                                                                           "fontsize": "10", "style": "filled"})
     ids = {n["name"]: f"n{i}" for i, n in enumerate(nodes)}
+    quiet: set[str] = set()
+    if statuses is not None:
+        children: dict[str | None, list[str]] = {}
+        for n in nodes:
+            children.setdefault(n.get("parent") if n.get("parent") in ids else None, []).append(n["name"])
+        quiet = not_fired(children, {n["name"] for n in nodes if n.get("branch") and n.get("leaf", True)},
+                          statuses)
     for n in nodes:
         shape, fill = CLASS_SHAPES.get(n["class"], ("ellipse", "ghostwhite" if n["class"] in DECORATORS
                                                     else "gray"))
         attrs = {"shape": shape, "fillcolor": fill, "id": ids[n["name"]]}
         text = n["name"]
         if statuses is not None:
-            status = statuses.get(n["name"], "INVALID")
-            attrs.update(color=STATUS_COLOURS.get(status, "black"), penwidth="3")
-            text += f"\n[{status}]"
+            status_attrs, line = _status_attrs(statuses.get(n["name"], "INVALID"), n["name"] in quiet)
+            attrs.update(status_attrs)
+            text += "\n" + line
         if n.get("branch"):
             attrs.update(fontcolor="red3")
         g.node(ids[n["name"]], text, **attrs)

@@ -89,32 +89,115 @@ def _svg(fig: Any) -> str:
     return text[text.index("<svg"):]
 
 
+def _home(flight: Flight) -> tuple[float, float] | None:
+    """Where the flight started: the first position flown, else the plan's home item."""
+    if flight.track:
+        return flight.track[0][1], flight.track[0][2]
+    items = (flight.plan or {}).get("items") or []
+    if items and (items[0].get("x") or items[0].get("y")):
+        return items[0]["x"] / 1e7, items[0]["y"] / 1e7
+    return None
+
+
+def _scale_length(span_m: float) -> float:
+    """A round length (1, 2 or 5 times a power of ten) about a fifth of ``span_m``."""
+    target = max(span_m / 5, 1e-3)
+    power = 10 ** math.floor(math.log10(target))
+    return float(max(m * power for m in (1, 2, 5) if m * power <= target))
+
+
+def _draw_fence(ax: Any, fence: dict[str, Any], xy: Any, home: tuple[float, float]) -> list[str]:
+    """The fence's zones (inclusion green, exclusion red and hatched) and rally points; returns notes for a
+    shape the view cannot hold (a home circle of ``max_distance_m`` far beyond the route)."""
+    from matplotlib.patches import Circle, Patch, Polygon
+    shapes = list(fence.get("shapes") or [])
+    if fence.get("max_distance_m"):
+        shapes.append({"kind": "circle", "inclusion": True, "around_home": True, "radius_m": fence["max_distance_m"],
+                       "label": f"max_distance_m {fence['max_distance_m']:g} m"})
+    x0, x1 = ax.get_xlim()
+    y0, y1 = ax.get_ylim()
+    notes, labelled = [], set()
+    for shape in shapes:
+        colour = "tab:green" if shape.get("inclusion") else "tab:red"
+        kind = "inclusion zone" if shape.get("inclusion") else "exclusion zone"
+        style: dict[str, Any] = {"fill": not shape.get("inclusion"), "facecolor": (1, 0, 0, 0.12),
+                                 "edgecolor": colour, "lw": 1.5, "ls": "-" if shape.get("inclusion") else "--",
+                                 "hatch": None if shape.get("inclusion") else "//",
+                                 "label": None if kind in labelled else kind}
+        if shape.get("kind") == "circle":
+            cx, cy = (0.0, 0.0) if shape.get("around_home") or not shape.get("center") else xy(*shape["center"])
+            r = float(shape["radius_m"])
+            if math.hypot(max(abs(x0 - cx), abs(x1 - cx)), max(abs(y0 - cy), abs(y1 - cy))) < r:
+                notes.append(f"{shape.get('label') or kind}: beyond this view")
+                continue
+            patch: Patch = Circle((cx, cy), r, **style)
+        else:
+            patch = Polygon([xy(lat, lon) for lat, lon in shape["vertices"]], closed=True, **style)
+        ax.add_patch(patch)
+        labelled.add(kind)
+    for n, (lat, lon, *_) in enumerate(fence.get("rally") or [], start=1):
+        x, y = xy(lat, lon)
+        ax.plot(x, y, "^", color="tab:green", ms=9, mec="black", label="rally point" if n == 1 else None)
+        ax.annotate(f"R{n}", (x, y), textcoords="offset points", xytext=(6, -10), fontsize=9, color="darkgreen")
+    return notes
+
+
 def _route_plot(flight: Flight) -> str:
+    """The planned route, the flown track, the fence and rally points, in metres east and north of home
+    (equal metres both ways, so a square field is square), with a scale bar."""
     import matplotlib.pyplot as plt
+    from matplotlib.ticker import MaxNLocator
+    from mpl_toolkits.axes_grid1.anchored_artists import AnchoredSizeBar  # type: ignore[import-untyped]
+
+    from executive.mission.fence import local_xy
     fig, ax = plt.subplots(figsize=(7, 6))
+    home = _home(flight)
+    if home is None:
+        ax.text(0.5, 0.5, "(the log has no position)", ha="center", transform=ax.transAxes)
+        return _svg(fig)
+
+    def xy(lat: float, lon: float) -> tuple[float, float]:
+        return local_xy(lat, lon, *home)
+    fence = ((flight.header or {}).get("fence") or {})
     if flight.plan:
         items = flight.plan.get("items", [])
-        located = [(i, it) for i, it in enumerate(items) if it.get("x") or it.get("y")]
+        located = [xy(it["x"] / 1e7, it["y"] / 1e7) for it in items if it.get("x") or it.get("y")]
         if located:
-            ax.plot([it["y"] / 1e7 for _, it in located], [it["x"] / 1e7 for _, it in located], "--",
-                    color="tab:blue", lw=1.5, label="planned route")
+            ax.plot([p[0] for p in located], [p[1] for p in located], "--", color="tab:blue", lw=1.5,
+                    label="planned route")
         for n, seq in enumerate(flight.plan.get("poi_seqs", []), start=1):
-            it = items[seq]
-            ax.plot(it["y"] / 1e7, it["x"] / 1e7, "o", color="tab:blue", ms=7)
-            ax.annotate(str(n), (it["y"] / 1e7, it["x"] / 1e7), textcoords="offset points", xytext=(5, 5),
-                        fontsize=9, color="tab:blue")
+            x, y = xy(items[seq]["x"] / 1e7, items[seq]["y"] / 1e7)
+            ax.plot(x, y, "o", color="tab:blue", ms=7)
+            ax.annotate(str(n), (x, y), textcoords="offset points", xytext=(5, 5), fontsize=9, color="tab:blue")
     if flight.track:
-        ax.plot([p[2] for p in flight.track], [p[1] for p in flight.track], "-", color="tab:red", lw=1.2,
-                label="flown track")
-        ax.plot(flight.track[0][2], flight.track[0][1], "k^", ms=9, label="start")
-    ax.set_xlabel("longitude (°)")
-    ax.set_ylabel("latitude (°)")
-    mid = flight.track[0][1] if flight.track else 0.0
-    ax.set_aspect(1 / max(0.01, math.cos(math.radians(mid))))
-    ax.ticklabel_format(useOffset=False)
+        track = [xy(p[1], p[2]) for p in flight.track]
+        ax.plot([p[0] for p in track], [p[1] for p in track], "-", color="tab:red", lw=1.2, label="flown track")
+    ax.plot(0, 0, "ks", ms=8, label="home")
+    # The view holds the route, the track, the zones' vertices, small circles and the rally points.
+    for shape in fence.get("shapes") or []:
+        if shape.get("kind") == "polygon":
+            for lat, lon in shape["vertices"]:
+                ax.plot(*xy(lat, lon), alpha=0)
+    for lat, lon, *_ in fence.get("rally") or []:
+        ax.plot(*xy(lat, lon), alpha=0)
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.margins(0.08)
+    ax.autoscale_view()
+    notes = _draw_fence(ax, fence, xy, home)
+    ax.xaxis.set_major_locator(MaxNLocator(6))
+    ax.yaxis.set_major_locator(MaxNLocator(6))
+    ax.set_xlabel(f"metres east of home ({home[0]:.6f}, {home[1]:.6f})")
+    ax.set_ylabel("metres north of home")
+    x0, x1 = ax.get_xlim()
+    length = _scale_length(x1 - x0)
+    ax.add_artist(AnchoredSizeBar(ax.transData, length, f"{length:g} m", "lower right", pad=0.5, sep=4,
+                                  frameon=True, size_vertical=0))
+    for n, note in enumerate(notes):
+        ax.text(0.99, 0.99 - 0.05 * n, note, transform=ax.transAxes, ha="right", va="top", fontsize=9,
+                color="darkred")
     ax.grid(alpha=0.3)
-    ax.legend(loc="best", fontsize=9)
-    ax.set_title("Planned route and flown track")
+    ax.legend(loc="upper left", fontsize=9, framealpha=0.85)
+    ax.set_title("Planned route, flown track, fence and rally points")
     return _svg(fig)
 
 

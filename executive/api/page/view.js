@@ -308,6 +308,24 @@
     $("node-detail").textContent = n ? name + ": " + n.status + (n.feedback ? ": " + n.feedback : "") : name;
   }
 
+  // An emergency condition's FAILURE says it did not fire, not that something failed; so does that of a guard or
+  // selector whose every child is such a condition or was not ticked (executive/review/render.py's not_fired).
+  function notFired(tree) {
+    const kids = {}, byName = {}, quiet = new Set();
+    for (const n of tree) { byName[n.name] = n; (kids[n.parent] = kids[n.parent] || []).push(n.name); }
+    const visit = (name) => {
+      const below = (kids[name] || []).map((k) => [k, visit(k)]);
+      const n = byName[name];
+      if (!n || n.status !== "FAILURE") return false;
+      const quietKids = below.length && below.some(([, q]) => q) &&
+        below.every(([k, q]) => q || !byName[k] || byName[k].status === "INVALID");
+      if ((n.branch && n.leaf) || quietKids) { quiet.add(name); return true; }
+      return false;
+    };
+    for (const n of tree) if (!n.parent || !byName[n.parent]) visit(n.name);
+    return quiet;
+  }
+
   function renderTree() {
     const status = {};
     const inCharge = (doc.emergency || {}).in_charge;
@@ -316,14 +334,16 @@
       status[n.name] = n;
       if (inCharge && n.branch === inCharge) { emergency.add(n.name); if (n.parent) emergency.add(n.parent); }
     }
+    const quiet = notFired(doc.tree || []);
     for (const [name, el] of Object.entries(treeNodes)) {
       const n = status[name];
       const st = n ? n.status : "INVALID";
-      const cls = (el.tagName.toLowerCase() === "li" ? "" : "node ") + "bt-" + st + (emergency.has(name) ? " bt-emergency" : "");
+      const shown = quiet.has(name) ? "quiet" : st;
+      const cls = (el.tagName.toLowerCase() === "li" ? "" : "node ") + "bt-" + shown + (emergency.has(name) ? " bt-emergency" : "");
       if (el.getAttribute("class") !== cls) el.setAttribute("class", cls);
       el.dataset.status = st;
       const title = el.querySelector("title");
-      const text = name + ": " + st + (n && n.feedback ? ": " + n.feedback : "");
+      const text = name + ": " + (quiet.has(name) ? "not fired (FAILURE)" : st) + (n && n.feedback ? ": " + n.feedback : "");
       if (title && title.textContent !== text) title.textContent = text;
     }
     for (const [g, a, b] of treeEdges) {
