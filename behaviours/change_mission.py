@@ -49,6 +49,9 @@ class ChangeMission(Leaf):
     - pause: the autopilot's hold mode (ArduCopter BRAKE, PX4 HOLD) until the HEARTBEAT shows it; resume: the
       mission mode again, which goes on at the current item.
     - abort: RTL or LAND; once shown, SUCCESS, and the mission's end follows (the tree's next stages).
+    - once the mission's final item is under way (as MonitorMission tells it: the RTL or LAND item current, or a
+      plan that does not land done), on the way home or down: only an abort is taken; a change under way then
+      is stopped and refused, and a new one refused with that reason.
 
     Each PoI keeps its number through every change (``mission_changes``: which PoI each waypoint is, those
     reached under earlier plans, added, skipped, and the history), so none is counted twice or lost.
@@ -96,6 +99,7 @@ class ChangeMission(Leaf):
         self._aborting = False
         self._failed_change = ""
         self._old_current: int | None = None
+        self._ending = False
         self._started = self.now
         if self._first is None:  # the first time the mission flies; a link outage re-enters it later
             self._first, self._charge_at_first = self.now, self.telemetry.battery_remaining_pct
@@ -110,19 +114,39 @@ class ChangeMission(Leaf):
     def terminate(self, new_status: Status) -> None:
         super().terminate(new_status)
         if new_status == Status.INVALID:
-            for handle in (self._mode_command, self._upload):
-                if handle is not None:
-                    handle.cancel()
-            if self._request is not None:
-                self._request.refuse("the mission was interrupted (an emergency, or the link) before it was done")
-                self._request = None
+            self._stop("the mission was interrupted (an emergency, or the link) before it was done")
+
+    def _stop(self, why: str) -> None:
+        """Cancel the request under way (its command or transfer) and refuse it with ``why``."""
+        for handle in (self._mode_command, self._upload):
+            if handle is not None:
+                handle.cancel()
+        self._mode, self._mode_command, self._upload, self._new, self._restoring = None, None, None, None, False
+        if self._request is not None:
+            self._request.refuse(why)
+            self._request = None
+
+    def _final_item(self) -> bool:
+        """The plan's final item is under way: MonitorMission's SUCCESS (the RTL or LAND item current, or the
+        last item of a plan that does not land done)."""
+        plan: MissionPlan = self.registered("plan")
+        t = self.telemetry
+        if plan.lands:
+            return t.mission_current_seq is not None and plan.end_seq <= t.mission_current_seq < len(plan.items)
+        return plan.end_seq in t.mission_reached or t.mission_state == mavlink.MISSION_STATE_COMPLETE
 
     def update(self) -> Status:
+        if not self._ending and not self._aborting and self._final_item():
+            self._ending = True
+            if self._request is not None and self._request.kind is not RequestKind.ABORT:
+                self._stop("the mission reached its final item before this was done: only an abort is taken now")
         if self._request is None:
             waiting = [r for r in self.registered("requests") if r.pending]
             if not waiting:
                 return Status.SUCCESS if self._aborting else Status.RUNNING
             self._begin(waiting[0])
+            if self._request is None:  # answered at once
+                return Status.SUCCESS if self._aborting else Status.RUNNING
         if self._mode is not None:
             return self._drive_mode()
         if self._upload is not None:
@@ -134,7 +158,10 @@ class ChangeMission(Leaf):
         self._request, self._started = req, self.now
         self._old_current = self.telemetry.mission_current_seq
         modes = self.vehicle.modes
-        if req.kind is RequestKind.PAUSE:
+        if self._ending and req.kind is not RequestKind.ABORT:
+            self._answer(False, f"every PoI is behind: the mission's final item is under way (mode "
+                                f"{self.telemetry.mode or '?'}); only an abort (rtl or land) is taken now")
+        elif req.kind is RequestKind.PAUSE:
             self._switch(modes.pause)
         elif req.kind is RequestKind.RESUME:
             self._switch(modes.mission)
@@ -147,6 +174,7 @@ class ChangeMission(Leaf):
 
     def _switch(self, mode: str) -> None:
         if self.telemetry.mode == mode:
+            self._aborting = self._aborting or self._request is not None and self._request.kind is RequestKind.ABORT
             self._answer(True, f"{mode} already")
             return
         self._mode = mode

@@ -103,6 +103,23 @@ def test_an_abort_returns_home_and_the_run_says_who_aborted_it(make_sim, tmp_pat
     assert summary["pois_reached"] < 10 and summary["landed_at"] == "home"
 
 
+def test_an_abort_after_the_last_poi_is_still_taken_on_the_way_home(make_sim, tmp_path):
+    sim = make_sim(speedup=5)
+    flight = ApiFlight(SURVEY, sim_url(sim), tmp_path)
+    state = flight.wait_for("past the last PoI, on the way home", lambda s: (
+        s["progress"]["pois_reached"] == 10 and (s["telemetry"] or {}).get("alt_rel_m", 0) > 20))
+    assert running(state, "ChangeMission"), [n for n in state["tree"] if n["status"] == "RUNNING"]
+    late = flight.api.add_poi(*_east(50))
+    assert late.verdict == "refused" and "only an abort (rtl or land) is taken now" in late.reason, late
+    answer = flight.api.abort("land")
+    assert answer.accepted and answer.reason == "LAND shown", answer
+    code, summary = flight.summary()
+    sim.stop()
+    assert code == 1 and summary["result"] == "aborted", summary
+    assert summary["reason"] == "aborted by request 2 (land) from 127.0.0.1"
+    assert summary["pois_reached"] == 10 and summary["landed_at"] != "home", summary
+
+
 def test_killed_in_the_air_after_a_change_and_started_again_it_attaches_to_the_changed_mission(make_sim, tmp_path):
     import json
     import os

@@ -89,11 +89,19 @@ root:
                       - EnableFence
                       - Arm: {timeout_s: $arm_timeout_s}
                       - StartMission
+            # ChangeMission takes the onboard API's requests until the vehicle is down: after the last PoI, on
+            # the way home or down, an abort (RTL or LAND) is still taken.
             - parallel:
                 name: Flying
                 policy: one
                 children:
-                  - MonitorMission
+                  - sequence:
+                      name: To the ground
+                      memory: true
+                      children:
+                        - MonitorMission
+                        - EndMission: {end: $end}
+                        - WaitLanded
                   - ChangeMission:
                       replan: $replan
                       max_added_pois: $max_added_pois
@@ -102,6 +110,6 @@ root:
                       timeout_s: $upload_timeout_s
                       item_timeout_s: $upload_item_timeout_s
                       retries: $upload_retries
-            - EndMission: {end: $end}
-            - WaitLanded
+            # After an abort through the API (ChangeMission's SUCCESS): down under RTL or LAND.
+            - WaitLanded: {name: Landed}
             - Disarm

@@ -190,3 +190,33 @@ def test_monitor_mission_takes_the_new_plan_and_never_forgets_a_poi_reached():
     board.tick(monitor)
     assert board.get("progress") == Progress(0, 3, 2, (), ())
     assert initial(plan, POIS, route, None).ids == tuple(i + 1 for i in route.order)
+
+
+def test_after_the_last_poi_only_an_abort_is_taken_and_a_change_under_way_is_stopped():
+    board, inbox = Board(), RequestInbox()
+    leaf = _flying_survey(board)
+    skip = _ask(board, inbox, RequestKind.SKIP, poi=4)
+    board.tick(leaf)
+    assert skip.pending and board.vehicle.sent[-1][0] == "upload"
+    plan = board.get("mission_plan")
+    board.update(mission_current_seq=plan.end_seq, time=1.0)  # the RTL item: on the way home
+    assert board.tick(leaf) == Status.RUNNING
+    assert skip.verdict is Verdict.REFUSED and "final item" in skip.reason and board.vehicle.transfers[-1].cancelled
+    for kind, fields in ((RequestKind.ADD_POIS, {"pois": (Poi(*_east(250, -80)),)}), (RequestKind.PAUSE, {})):
+        late = _ask(board, inbox, kind, **fields)
+        assert board.tick(leaf) == Status.RUNNING
+        assert late.verdict is Verdict.REFUSED and late.reason.startswith(
+            "every PoI is behind: the mission's final item is under way"), late.reason
+    abort = _ask(board, inbox, RequestKind.ABORT, action="land")
+    assert board.tick(leaf) == Status.RUNNING and board.vehicle.sent[-1] == ("set_mode", "LAND")
+    board.vehicle.last.finish()
+    board.update(mode="LAND", time=1.5)
+    assert board.tick(leaf) == Status.SUCCESS and abort.verdict is Verdict.ACCEPTED
+
+
+def test_an_abort_to_the_mode_already_flying_is_taken_and_ends_the_changes():
+    board, inbox = Board(), RequestInbox()
+    leaf = _flying_survey(board)
+    board.update(mode="RTL", time=1.0)  # EndMission's RTL after a plan that does not land
+    abort = _ask(board, inbox, RequestKind.ABORT, action="rtl")
+    assert board.tick(leaf) == Status.SUCCESS and abort.reason == "RTL already"
