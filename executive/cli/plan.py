@@ -27,30 +27,57 @@ NAME = "plan"
 def add_parser(sub: Any) -> argparse.ArgumentParser:
     p: argparse.ArgumentParser = sub.add_parser(
         NAME, help="the exact items a mission would upload, without connecting", allow_abbrev=False)
-    p.add_argument("mission", help="mission YAML file")
+    p.add_argument("mission", help="mission YAML file, or a bare area (KML/KMZ or GeoJSON Polygon): its survey grid")
     p.add_argument("--home", metavar="LAT,LON[,ALT]",
                     help="the take-off point (default: the PoI file's home, else its first PoI); "
                          "write --home=-30.07,-51.11 for a negative latitude")
     p.add_argument("--autopilot", choices=("ardupilot", "px4"),
                     help="build for this autopilot (default: the mission's, else ardupilot)")
-    p.add_argument("-o", "--output", metavar="FILE.waypoints|FILE.plan",
-                    help="write the items for Mission Planner or QGroundControl")
+    p.add_argument("-o", "--output", metavar="FILE.waypoints|FILE.plan|FILE.kml",
+                    help="write the items for Mission Planner or QGroundControl, or the route, PoIs, fence and "
+                         "rally points as KML for Google Earth")
+    p.add_argument("--survey", action="append", metavar="KEY=VALUE",
+                    help="for a bare area: a survey key (altitude_m, spacing_m, angle_deg, ...) for the preview")
     p.add_argument("--json", action="store_true", help="print the plan as one JSON object")
     verbosity(p)
     return p
 
 
+def write_rows(output: str, rows: list[tuple[int, str, Any]], start: tuple[float, float],
+               home_alt: float, autopilot: Any, shapes: Any, rally: Any) -> str | None:
+    """The plan's items written to ``output`` by its suffix; why not, or None."""
+    from executive.mission.files import SourceItem, write_mission_file
+    home = SourceItem(mavlink.MAV_CMD_NAV_WAYPOINT, mavlink.MAV_FRAME_GLOBAL,
+                      (0.0, 0.0, 0.0, 0.0, start[0], start[1], home_alt))
+    body = [item for seq, role, item in rows if role != "home"]
+    roles = [role for seq, role, _ in rows if role != "home"]
+    try:
+        write_mission_file(output, body, home, autopilot, shapes, rally, roles=roles)
+    except (ValueError, OSError) as exc:
+        return str(exc)
+    return None
+
+
 def run(args: argparse.Namespace) -> int:
-    from executive.mission.files import SourceItem, item_json, write_mission_file
+    from pathlib import Path
+
+    from executive.cli.area import is_area_file, plan_area
+    from executive.mission.files import SourceItem, item_json
+    problem = args.output and unwritable(args.output, "-o")
+    if problem:
+        print(f"bt-exec: {problem}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    if is_area_file(Path(args.mission)):
+        return plan_area(args, Path(args.mission))
+    if args.survey:
+        print(f"bt-exec: --survey is for a bare area; {args.mission} is a mission: its survey keys say it",
+              file=sys.stderr)
+        return EXIT_BAD_INPUT
     try:
         mission = load_mission(args.mission, leaves())
     except Problems as exc:
         return report_problems(exc)
     assert mission.document is not None
-    problem = args.output and unwritable(args.output, "-o")
-    if problem:
-        print(f"bt-exec: {problem}", file=sys.stderr)
-        return EXIT_BAD_INPUT
     autopilot = Autopilot(args.autopilot) if args.autopilot else mission.autopilot.to_build_for()
     notes = list(mission.notes)
     home_alt = 0.0
@@ -85,14 +112,10 @@ def run(args: argparse.Namespace) -> int:
     if too_many:
         notes.append(too_many)
     if args.output:
-        home = SourceItem(mavlink.MAV_CMD_NAV_WAYPOINT, mavlink.MAV_FRAME_GLOBAL,
-                          (0.0, 0.0, 0.0, 0.0, start[0], start[1], home_alt))
-        body = [item for seq, role, item in rows if role != "home"]
-        try:
-            write_mission_file(args.output, body, home, autopilot, mission.geofence.shapes,
-                               tuple(SourceItem.from_mission_item(it) for it in mission.geofence.rally_items()))
-        except (ValueError, OSError) as exc:
-            print(f"bt-exec: {exc}", file=sys.stderr)
+        problem = write_rows(args.output, rows, start, home_alt, autopilot, mission.geofence.shapes,
+                             tuple(SourceItem.from_mission_item(it) for it in mission.geofence.rally_items()))
+        if problem:
+            print(f"bt-exec: {problem}", file=sys.stderr)
             return EXIT_BAD_INPUT
     out = {"mission": str(mission.path), "autopilot": autopilot, "take_off": list(start),
            "items": [dict(item_json(item), seq=seq, role=role) for seq, role, item in rows],

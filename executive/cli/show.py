@@ -39,7 +39,9 @@ def run(args: argparse.Namespace) -> int:
         else:
             document = read_mission_file(path, args.format)
     except Problems as exc:
-        return report_problems(exc)
+        from executive.cli.area import area_instead, show_area
+        area = area_instead(path, exc)  # a bare area: described, not refused as PoIs
+        return show_area(path, area, args.json) if area is not None else report_problems(exc)
     shown = document_as_json(document)
     if args.json:
         print(json.dumps(shown))

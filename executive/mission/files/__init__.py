@@ -218,13 +218,14 @@ def _merged(pois: list[Poi]) -> tuple[list[Poi], list[str]]:
     return out, notes
 
 
-WRITERS = {".waypoints": FileFormat.WPL, ".txt": FileFormat.WPL, ".plan": FileFormat.PLAN}
+WRITERS = {".waypoints": FileFormat.WPL, ".txt": FileFormat.WPL, ".plan": FileFormat.PLAN, ".kml": FileFormat.KML}
 
 
 def write_mission_file(path: Path | str, items: list[SourceItem], home: SourceItem | None,
                        autopilot: str | None = None, fence: tuple[FenceShape, ...] = (),
-                       rally: tuple[SourceItem, ...] = ()) -> FileFormat:
-    """Write ``items`` (home apart) as QGC WPL 110 or a QGroundControl plan, by the name's suffix."""
+                       rally: tuple[SourceItem, ...] = (), roles: list[str] | None = None) -> FileFormat:
+    """Write ``items`` (home apart) as QGC WPL 110, a QGroundControl plan, or KML for Google Earth (the route,
+    the PoIs, which ``roles`` name, the fence and rally points), by the name's suffix."""
     import json
     path = Path(path)
     fmt = WRITERS.get(path.suffix.lower())
@@ -233,6 +234,9 @@ def write_mission_file(path: Path | str, items: list[SourceItem], home: SourceIt
                          f"expected {', '.join(WRITERS)}")
     if fmt == FileFormat.WPL:
         path.write_text(wpl.write(items, home))
+    elif fmt == FileFormat.KML:
+        from executive.mission.files import kml_export
+        path.write_text(kml_export.write(items, home, roles, fence, rally, name=path.stem))
     else:
         path.write_text(json.dumps(qgc_plan.write(items, home, autopilot, fence, rally), indent=4) + "\n")
     return fmt

@@ -1,10 +1,17 @@
 """PoIs in CSV, as a spreadsheet or a GIS exports them: a header row naming ``lat`` and ``lon`` columns,
-and optionally ``alt`` (metres above home), ``name``, ``hold_s`` and ``photo``."""
+and optionally ``alt`` (metres above home), ``name``, ``hold_s`` and ``photo``.
+
+The delimiter is the header's: ``,``, ``;`` or a tab. With ``;`` or a tab, numbers may use a decimal comma, as
+spreadsheets in Brazil (and much of Europe) write them: ``-30,0724;-51,1200``, ``1.250,5`` (a point groups
+thousands). Once a file writes one decimal comma, a number whose point could group thousands (``1.234``: 1.234,
+or 1234?) is refused as ambiguous, with its line; ``-30.0733`` is read as it is.
+"""
 
 from __future__ import annotations
 
 import csv
 import math
+import re
 from pathlib import Path
 
 from executive.mission.files.document import FileFormat, MissionDocument
@@ -16,6 +23,9 @@ ALIASES = {"latitude": "lat", "y": "lat", "longitude": "lon", "lng": "lon", "lon
            "altitude": "alt", "alt_m": "alt", "hold": "hold_s", "label": "name"}
 COLUMNS = ("lat", "lon", "alt", "name", "hold_s", "photo")
 EXPECTED = "a header row with lat and lon columns (and optionally alt, name, hold_s, photo)"
+NUMBERS = ("lat", "lon", "alt", "hold_s")
+DECIMAL_COMMA = re.compile(r"^[+-]?(\d+|\d{1,3}(\.\d{3})+),\d+$")  # -30,0724 or 1.250,5
+THOUSANDS = re.compile(r"^[+-]?\d{1,3}(\.\d{3})+$")  # 1.234: a decimal point, or a thousands separator?
 
 
 def read(path: Path, text: str) -> MissionDocument:
@@ -44,7 +54,7 @@ def read(path: Path, text: str) -> MissionDocument:
         notes.append(f"{path}:{line_no}: columns {', '.join(map(repr, unknown))} are not used "
                      f"(known: {', '.join(COLUMNS)})")
     errors: list[SchemaError] = []
-    pois = []
+    rows: list[tuple[str, dict[str, str]]] = []
     for i in range(header_at + 1, len(lines)):
         raw = lines[i]
         if not raw.strip() or raw.lstrip().startswith("#"):
@@ -58,14 +68,44 @@ def read(path: Path, text: str) -> MissionDocument:
         if len(fields) != len(header):
             errors.append(SchemaError(where, f"{len(fields)} fields, the header has {len(header)}"))
             continue
-        row = dict(zip(header, (f.strip() for f in fields)))
+        rows.append((where, dict(zip(header, (f.strip() for f in fields)))))
+    comma_at = _first_decimal_comma(rows) if delimiter != "," else None
+    if comma_at is not None:
+        notes.append(f"{path}: numbers read with decimal commas (as {comma_at[1]!r} at {comma_at[0]})")
+    pois = []
+    for where, row in rows:
         try:
-            pois.append(_poi(row, where))
+            pois.append(_poi(_with_points(row, comma_at) if comma_at else row, where))
         except ValueError as exc:
             errors.append(SchemaError(where, str(exc)))
     if errors:
         raise Problems(errors)
     return MissionDocument(path, FileFormat.CSV, tuple(pois), notes=tuple(notes))
+
+
+def _first_decimal_comma(rows: list[tuple[str, dict[str, str]]]) -> tuple[str, str] | None:
+    """(where, text) of the first number written with a decimal comma, or None."""
+    for where, row in rows:
+        for key in NUMBERS:
+            text = row.get(key, "")
+            if "," in text and DECIMAL_COMMA.match(text):
+                return where, text
+    return None
+
+
+def _with_points(row: dict[str, str], comma_at: tuple[str, str]) -> dict[str, str]:
+    """The row's numbers as Python reads them, in a file of decimal commas (raises ValueError for a number with a
+    point alone, which could be a decimal point or a thousands separator)."""
+    out = dict(row)
+    for key in NUMBERS:
+        text = row.get(key, "")
+        if THOUSANDS.match(text):
+            raise ValueError(f"{key} {text!r} is ambiguous: this file writes decimal commas ({comma_at[1]!r} at "
+                             f"{comma_at[0]}), so is the point a decimal point or a thousands separator? Write "
+                             f"{text.replace('.', ',')} for the decimal, or {text.replace('.', '')} for thousands")
+        if DECIMAL_COMMA.match(text):
+            out[key] = text.replace(".", "").replace(",", ".")
+    return out
 
 
 def _number(row: dict[str, str], key: str) -> float | None:

@@ -27,6 +27,7 @@ from executive.schema.yaml_source import Problems, SchemaError
 ZIP_MAGIC = b"PK\x03\x04"
 GEOMETRIES = ("Point", "LineString", "LinearRing", "Polygon", "Track")
 DATA_KEYS = ("alt", "hold_s", "photo")
+EXPORT_ROLE = "bt_exec_role"  # a `bt-exec plan -o FILE.kml`'s route, home, fence, rally: not PoIs (kml_export)
 
 
 def is_kml(text: str) -> bool:
@@ -73,7 +74,13 @@ def read(path: Path, text: str, where_prefix: str | None = None) -> MissionDocum
     pois: list[Poi] = []
     errors: list[SchemaError] = []
     notes: list[str] = []
+    exported = [m for m in placemarks if EXPORT_ROLE in m.data]
+    if exported:
+        notes.append(f"{at}: a bt-exec plan's KML: its PoIs read; its route, home, fence zones and rally points "
+                     f"({len(exported)} Placemarks) left out")
     for mark in placemarks:
+        if mark in exported:
+            continue
         try:
             pois += _pois(mark, at, notes)
         except SchemaError as exc:
@@ -126,7 +133,7 @@ def _parse(text: str, at: str) -> list[_Placemark]:
                 geometry.coordinates.append((body.replace(" ", ",") if tag == "coord" else raw, chars_line[0]))
             elif tag == "altitudeMode" and geometry is not None:
                 geometry.altitude_mode = body
-            elif tag == "value" and data_name[0] in DATA_KEYS:
+            elif tag == "value" and data_name[0] in DATA_KEYS + (EXPORT_ROLE,):
                 mark.data[str(data_name[0])] = (body, chars_line[0])
         stack.pop()
         chars.clear()
@@ -201,6 +208,8 @@ def _number(value: float | bool | None) -> float | None:
 def _extended_data(mark: _Placemark, at: str) -> dict[str, float | bool]:
     out: dict[str, float | bool] = {}
     for key, (value, line) in mark.data.items():
+        if key == EXPORT_ROLE:
+            continue
         if key == "photo":
             if value.lower() not in ("true", "false", "1", "0"):
                 raise SchemaError(f"{at}:{line}", f"ExtendedData photo {value!r}: expected true or false")

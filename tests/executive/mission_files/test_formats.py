@@ -243,8 +243,8 @@ def test_written_files_read_back_identically(tmp_path, name):
 
 
 def test_writing_an_unknown_suffix_is_refused(tmp_path):
-    with pytest.raises(ValueError, match="expected .waypoints, .txt, .plan"):
-        write_mission_file(tmp_path / "x.kml", [], None)
+    with pytest.raises(ValueError, match="expected .waypoints, .txt, .plan, .kml"):
+        write_mission_file(tmp_path / "x.gpx", [], None)
 
 
 def test_a_bad_planned_home_is_reported_at_its_own_line(tmp_path):
