@@ -72,7 +72,7 @@ def run(args: argparse.Namespace) -> int:
         home = SourceItem(mavlink.MAV_CMD_NAV_WAYPOINT, mavlink.MAV_FRAME_GLOBAL,
                           (0.0, 0.0, 0.0, 0.0, home_now[0], home_now[1], 0.0))
     fmt = write_mission_file(args.output, items, home, (autopilot or Autopilot.ANY).to_build_for(), fence, rally)
-    if fmt != FileFormat.PLAN and (fence or rally):
+    if fmt == FileFormat.WPL and (fence or rally):
         notes.append(f"{len(fence)} fence shapes and {len(rally)} rally points not written: a QGC WPL holds the "
                      f"mission only (-o FILE.plan writes all three)")
     if args.json:

@@ -198,8 +198,20 @@ def test_a_downloaded_plan_reads_back_as_what_was_uploaded(make_sim, tmp_path, c
 
 
 def test_download_to_an_unknown_suffix_is_refused_before_connecting(tmp_path, capsys):
-    assert main(["download", "--connect", "udpin:127.0.0.1:9", "-o", str(tmp_path / "x.kml")]) == 2
+    assert main(["download", "--connect", "udpin:127.0.0.1:9", "-o", str(tmp_path / "x.gpx")]) == 2
     assert "expected a name ending" in capsys.readouterr().err
+
+
+def test_download_to_kml_gives_the_mission_on_board_for_google_earth(make_sim, tmp_path, capsys):
+    sim = make_sim()
+    assert main(["upload", str(ROOT / "missions" / "inspect.yaml"), "--connect", sim_url(sim)]) == 0
+    out_file = tmp_path / "on-board.kml"
+    assert main(["download", "--connect", sim_url(sim), "-o", str(out_file)]) == 0
+    assert "not written" not in capsys.readouterr().out
+    from executive.mission.files import read_mission_file
+    shown = read_mission_file(out_file)
+    assert len(shown.pois) >= 3 and all(p.alt == 25.0 for p in shown.pois), shown.pois
+    assert "<altitudeMode>relativeToGround</altitudeMode>" in out_file.read_text()
 
 
 def test_upload_draws_a_progress_bar_on_a_terminal(make_sim, capsys, monkeypatch):
