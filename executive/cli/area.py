@@ -1,24 +1,22 @@
 """A bare area (a KML/KMZ or GeoJSON Polygon and nothing to fly in order) for `show` and `plan`.
 
-``show`` describes it: its vertices, its area and its perimeter. ``plan`` previews the survey grid a mission
-would fly over it (``pois: {survey: {area: {file: ...}}}``), with the survey keys given by ``--survey KEY=VALUE``
-over preview defaults that it says (40 m, transects 20 m apart, no photos: no camera is known).
+``show`` describes it: its vertices, its area and its perimeter. ``plan`` (``executive.cli.plan``) previews the
+survey grid a mission would fly over it (``pois: {survey: {area: {file: ...}}}``), with the survey keys given by
+``--survey KEY=VALUE`` over preview defaults that it says (40 m, transects 20 m apart, no photos: no camera is
+known).
 """
 
 from __future__ import annotations
 
-import argparse
 import json
-import sys
 from pathlib import Path
 from typing import Any
 
-from executive.mission.files.document import FileFormat, MissionDocument
-from executive.mission.survey import SURVEY_PORTS, Survey
+from executive.mission.survey import SURVEY_PORTS
 from executive.mission.survey.area import Area, read_area
 from executive.schema.ports import PortError
 from executive.schema.yaml_source import Problems, SchemaError
-from executive.tree.outcome import EXIT_BAD_INPUT, EXIT_COMPLETED
+from executive.tree.outcome import EXIT_COMPLETED
 
 AREA_REFUSAL = "has no order to fly"  # what the KML and GeoJSON readers say of a Polygon given as PoIs
 # A preview needs an altitude and a spacing (or a camera, which a bare area does not give): these, said.
@@ -110,75 +108,3 @@ def survey_values(given: list[str], area: Area) -> tuple[dict[str, Any], list[st
         values[name] = default
         taken.append(f"{name} {default:g}" if isinstance(default, float) else f"{name} {default}")
     return values, taken
-
-
-def plan_area(args: argparse.Namespace, path: Path) -> int:
-    """`bt-exec plan AREA`: the survey grid's items, as a mission over that area would upload them."""
-    from executive.autopilots.identity import Autopilot
-    from executive.cli.flight import parse_home
-    from executive.cli.show import item_line
-    from executive.mission.builder import BuildParameters
-    from executive.mission.files import item_json
-    from executive.mission.flight_plan import plan_flight
-    from executive.mission.route.estimate import RouteParameters
-    from executive.mission.types import PoiUse
-    area = area_instead(path)
-    assert area is not None
-    try:
-        values, defaults = survey_values(args.survey or [], area)
-        survey = Survey.from_settings(area, values, area.settings.get("camera"))
-        pois = survey.pois()
-    except ValueError as exc:
-        print(f"bt-exec: {path}: {exc}", file=sys.stderr)
-        return EXIT_BAD_INPUT
-    notes = []
-    if defaults:
-        notes.append(f"a preview with {', '.join(defaults)} (no mission says them): give --survey KEY=VALUE, or "
-                     f"write the mission (pois: {{survey: {{area: {{file: {path.name}}}, ...}}}})")
-    if args.home:
-        try:
-            start, _ = parse_home(args.home)
-        except ValueError as exc:
-            print(f"bt-exec: {exc}", file=sys.stderr)
-            return EXIT_BAD_INPUT
-    else:
-        start = (pois[0].lat, pois[0].lon)
-        notes.append("planned from the grid's first point as the take-off point (give --home LAT,LON to plan "
-                     "from the real one)")
-    autopilot = Autopilot(args.autopilot) if args.autopilot else Autopilot.ARDUPILOT
-    document = MissionDocument(path, FileFormat.KML, tuple(pois), ordered=True)
-    altitude = float(values["altitude_m"])
-    try:
-        flight = plan_flight(document, PoiUse.POIS, BuildParameters(altitude_m=altitude),
-                             RouteParameters(altitude_m=altitude), autopilot, start, start)
-    except ValueError as exc:
-        print(f"bt-exec: {path}: {exc}", file=sys.stderr)
-        return EXIT_BAD_INPUT
-    rows = flight.item_rows()
-    if args.output:
-        from executive.cli.plan import write_rows
-        problem = write_rows(args.output, rows, start, 0.0, autopilot, (), ())
-        if problem:
-            print(f"bt-exec: {problem}", file=sys.stderr)
-            return EXIT_BAD_INPUT
-    described = survey.describe(pois)
-    if args.json:
-        print(json.dumps({"area": measure(area), "survey": described, "autopilot": autopilot,
-                          "take_off": list(start), "file": args.output, "notes": notes,
-                          "route": flight.route.summary() if flight.route else None,
-                          "items": [dict(item_json(item), seq=seq, role=role) for seq, role, item in rows]}))
-        return EXIT_COMPLETED
-    shown = measure(area)
-    print(f"{path}: area of {len(shown['vertices'])} vertices, {shown['area_m2']:,.0f} m², perimeter "
-          f"{shown['perimeter_m']:,.0f} m; {described}")
-    for seq, role, item in rows:
-        print(f"{seq:4d}  " + item_line(dict(item_json(item), where=role)))
-    if flight.route:
-        r = flight.route
-        print(f"route: {r.length_m:.0f} m, about {r.flight_time_s / 60:.1f} min and {r.battery_needed_pct or 0:.0f} "
-              f"% of the pack")
-    for note in notes:
-        print(f"note: {note}")
-    if args.output:
-        print(f"{len([r for r in rows if r[1] != 'home'])} items and the home row written to {args.output}")
-    return EXIT_COMPLETED

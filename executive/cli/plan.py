@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+from pathlib import Path
 from typing import Any
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
@@ -59,9 +60,7 @@ def write_rows(output: str, rows: list[tuple[int, str, Any]], start: tuple[float
 
 
 def run(args: argparse.Namespace) -> int:
-    from pathlib import Path
-
-    from executive.cli.area import is_area_file, plan_area
+    from executive.cli.area import is_area_file
     from executive.mission.files import SourceItem, item_json
     problem = args.output and unwritable(args.output, "-o")
     if problem:
@@ -135,6 +134,77 @@ def run(args: argparse.Namespace) -> int:
     for label, listed in (("fence", fence), ("rally", rally)):
         for seq, role, item in listed:
             print(f"{label} {seq:2d}  " + item_line(dict(item_json(item), where=role)))
+    for note in notes:
+        print(f"note: {note}")
+    if args.output:
+        print(f"{len([r for r in rows if r[1] != 'home'])} items and the home row written to {args.output}")
+    return EXIT_COMPLETED
+
+
+def plan_area(args: argparse.Namespace, path: Path) -> int:
+    """`bt-exec plan AREA`: the survey grid's items, as a mission over that area would upload them."""
+    from executive.cli.area import area_instead, measure, survey_values
+    from executive.mission.builder import BuildParameters
+    from executive.mission.files import item_json
+    from executive.mission.files.document import FileFormat, MissionDocument
+    from executive.mission.flight_plan import plan_flight
+    from executive.mission.route.estimate import RouteParameters
+    from executive.mission.survey import Survey
+    from executive.mission.types import PoiUse
+    area = area_instead(path)
+    assert area is not None
+    try:
+        values, defaults = survey_values(args.survey or [], area)
+        survey = Survey.from_settings(area, values, area.settings.get("camera"))
+        pois = survey.pois()
+    except ValueError as exc:
+        print(f"bt-exec: {path}: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    notes = []
+    if defaults:
+        notes.append(f"a preview with {', '.join(defaults)} (no mission says them): give --survey KEY=VALUE, or "
+                     f"write the mission (pois: {{survey: {{area: {{file: {path.name}}}, ...}}}})")
+    if args.home:
+        try:
+            start, _ = parse_home(args.home)
+        except ValueError as exc:
+            print(f"bt-exec: {exc}", file=sys.stderr)
+            return EXIT_BAD_INPUT
+    else:
+        start = (pois[0].lat, pois[0].lon)
+        notes.append("planned from the grid's first point as the take-off point (give --home LAT,LON to plan "
+                     "from the real one)")
+    autopilot = Autopilot(args.autopilot) if args.autopilot else Autopilot.ARDUPILOT
+    document = MissionDocument(path, FileFormat.KML, tuple(pois), ordered=True)
+    altitude = float(values["altitude_m"])
+    try:
+        flight = plan_flight(document, PoiUse.POIS, BuildParameters(altitude_m=altitude),
+                             RouteParameters(altitude_m=altitude), autopilot, start, start)
+    except ValueError as exc:
+        print(f"bt-exec: {path}: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    rows = flight.item_rows()
+    if args.output:
+        problem = write_rows(args.output, rows, start, 0.0, autopilot, (), ())
+        if problem:
+            print(f"bt-exec: {problem}", file=sys.stderr)
+            return EXIT_BAD_INPUT
+    described = survey.describe(pois)
+    if args.json:
+        print(json.dumps({"area": measure(area), "survey": described, "autopilot": autopilot,
+                          "take_off": list(start), "file": args.output, "notes": notes,
+                          "route": flight.route.summary() if flight.route else None,
+                          "items": [dict(item_json(item), seq=seq, role=role) for seq, role, item in rows]}))
+        return EXIT_COMPLETED
+    shown = measure(area)
+    print(f"{path}: area of {len(shown['vertices'])} vertices, {shown['area_m2']:,.0f} m², perimeter "
+          f"{shown['perimeter_m']:,.0f} m; {described}")
+    for seq, role, item in rows:
+        print(f"{seq:4d}  " + item_line(dict(item_json(item), where=role)))
+    if flight.route:
+        r = flight.route
+        print(f"route: {r.length_m:.0f} m, about {r.flight_time_s / 60:.1f} min and {r.battery_needed_pct or 0:.0f} "
+              f"% of the pack")
     for note in notes:
         print(f"note: {note}")
     if args.output:
