@@ -12,7 +12,7 @@ import time
 from pathlib import Path
 from typing import Any, Callable
 
-from executive.api.client import ApiClient
+from executive.api.client import ApiClient, ApiError
 from tests.conftest import ROOT
 
 TOKEN = "test-token-0123456789abcdef"
@@ -51,7 +51,11 @@ class ApiFlight:
         end = time.monotonic() + timeout_s
         state: dict[str, Any] = {}
         while time.monotonic() < end and self.proc.poll() is None:
-            state = self.api.state()
+            try:
+                state = self.api.state()
+            except ApiError:  # the run ended between the poll and the request
+                time.sleep(0.5)
+                continue
             if cond(state):
                 return state
             time.sleep(0.1)

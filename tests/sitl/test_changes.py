@@ -109,3 +109,26 @@ def _the_live_view_follows(flight: ApiFlight) -> None:
         until("the track grown", lambda: driver.execute_script(
             "return +document.getElementById('track').dataset.points") > points, 30)
         shot(driver, "sitl-arducopter-live-view.png")
+
+
+@pytest.fixture(params=["arducopter", "px4"])
+def default_autopilot(request, tmp_path):
+    yield from _running(Sitl(tmp_path) if request.param == "arducopter" else Px4(tmp_path))
+
+
+def test_an_abort_to_land_after_the_last_poi_is_taken_on_the_way_home(default_autopilot, tmp_path):
+    relay = default_autopilot.relay()
+    try:
+        flight = ApiFlight(ROOT / "missions" / "survey.yaml", relay.url, tmp_path)
+        state = flight.wait_for("past the last PoI, on the way home", lambda s: (
+            s["progress"]["pois_reached"] == 10 and (s["telemetry"] or {}).get("alt_rel_m", 0) > 20), timeout_s=300)
+        assert running(state, "ChangeMission"), [n["name"] for n in state["tree"] if n["status"] == "RUNNING"]
+        answer = flight.api.abort("land", wait_s=20)
+        assert answer.accepted and answer.reason == "LAND shown", (answer, flight.stderr()[-3000:])
+        code, summary = flight.summary(timeout_s=300)
+    finally:
+        relay.close()
+    assert code == 1 and summary["result"] == "aborted", (summary, flight.stderr()[-4000:])
+    assert summary["reason"] == "aborted by request 1 (land) from 127.0.0.1" and summary["pois_reached"] == 10
+    sent = [m.command for m in relay.messages(kinds=("COMMAND_LONG", "COMMAND_INT"), delivered_only=True)]
+    assert sent.count(ARM) == 1 and sent.count(START) == 1, sent
