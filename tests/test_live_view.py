@@ -125,9 +125,9 @@ def test_the_live_view_follows_a_flight_and_commands_it_with_the_token(make_sim,
         _click(driver, '#controls [data-action="abort-rtl"]')
         kind, text = _confirm_and_answer(driver)
         assert kind == "accepted" and text == "abort accepted: RTL shown", text
-        until("landing", lambda: node_status(driver, "WaitLanded") == "RUNNING", 60)
+        until("landing", lambda: node_status(driver, "Landed") == "RUNNING", 60)  # the WaitLanded after an abort
         assert node_status(driver, "ChangeMission") == "SUCCESS" and stroke(driver, "ChangeMission") == GREEN
-        assert stroke(driver, "WaitLanded") == BLUE
+        assert stroke(driver, "Landed") == BLUE
         shot(driver, "live-view-landing.png")
         code, summary = flight.summary()
         until("the page told the link is gone", lambda: "reconnecting" in _text(driver, "connection"), 20)
