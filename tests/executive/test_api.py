@@ -198,7 +198,9 @@ def test_a_token_in_the_url_is_taken_on_the_stream_only(tmp_path):
 def test_one_default_api_port_for_the_server_the_clients_and_the_view():
     from executive.cli import control, view
     from executive.cli.main import _parser
-    commands = _parser()._subparsers._group_actions[0].choices
+    def command(name):
+        return _parser(name)._subparsers._group_actions[0].choices[name]
+    commands = {"run": command("run"), "view": command("view")}
     run = commands["run"].parse_args(["m.yaml", "--api", "--sim"])
     assert run.api == "127.0.0.1:8470" and run.sim  # --api alone
     assert commands["run"].parse_args(["m.yaml", "--api", "0.0.0.0:9000"]).api == "0.0.0.0:9000"
