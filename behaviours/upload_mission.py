@@ -41,12 +41,14 @@ class UploadMission(Leaf):
     Reads ``telemetry``, ``mission_plan``, ``in_flight_at_start`` (optional). Writes ``upload``
     (UploadReport) and ``transfer_progress`` ((done, total)). Acts through the vehicle interface.
 
-    RUNNING: transferring. SUCCESS: accepted (and read back identical; an
+    RUNNING: transferring, or waiting to upload again after a transient refusal (ERROR, DENIED,
+    OPERATION_CANCELLED: a fresh upload 1 s later on the flight's clock, at most twice; the policy of
+    :mod:`executive.vehicle.upload_and_verify`). SUCCESS: accepted (and read back identical; an
     upload whose final MISSION_ACK was lost also succeeds if the read-back is
     identical).
-    FAILURE: a NACK (the MAV_MISSION_RESULT is in the feedback), retries
-    exhausted, or a read-back that differs. ``terminate()`` cancels a transfer
-    under way.
+    FAILURE: a NACK that cannot change (NO_SPACE, an unsupported or invalid item) or a transient one
+    three times (the MAV_MISSION_RESULT is in the feedback), retries exhausted, or a read-back that
+    differs. ``terminate()`` cancels a transfer under way.
     """
 
     acts = True
@@ -83,6 +85,8 @@ class UploadMission(Leaf):
         if outcome is None:
             if self._policy.download is not None:
                 self.feedback_message = f"verifying {up.total} items"
+            elif self._policy.note:  # a transient refusal, and the fresh upload that answers it
+                self.feedback_message = self._policy.note
             return Status.RUNNING
         if outcome.report is not None:
             self.bb.report = outcome.report

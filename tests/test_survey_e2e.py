@@ -139,6 +139,19 @@ def test_no_space_means_no_arming(make_sim, tmp_path):
     assert [r for r in commands(trace) if r["fields"].get("command") == 400] == []
 
 
+@pytest.mark.parametrize("refusal", ["denied", "error"])
+def test_a_first_upload_refused_for_now_is_sent_again_and_the_survey_flies(make_sim, tmp_path, refusal):
+    """The simulator's nack answers only the first MISSION_COUNT: one fresh upload, a second later, flies."""
+    code, summary, trace, err = fly(make_sim, tmp_path, faults=[f"nack:{refusal}"])
+    assert code == 0, err[-2000:]
+    assert summary["result"] == "completed" and summary["pois_reached"] == 10
+    assert summary["upload_refusals"] == [refusal]
+    counts = [r for r in trace if r.get("dir") == "in" and r["type"] == "MISSION_COUNT"
+              and r["fields"]["mission_type"] == 0]
+    assert len(counts) == 2 and counts[1]["sim"] - counts[0]["sim"] >= 1.0  # a second on the flight's clock
+    assert f"upload refused ({refusal}): sending it again in 1 s (1 of 2)" in err
+
+
 def test_an_arm_answered_with_an_unknown_mav_result_is_retried_and_the_survey_flies(make_sim, tmp_path):
     """MAV_RESULT 42 does not exist (yet): taken as FAILED and retried; once it killed the reader (no_link)."""
     code, summary, trace, err = fly(make_sim, tmp_path, faults=["ack:COMPONENT_ARM_DISARM=42"])

@@ -128,6 +128,8 @@ def run(args: argparse.Namespace) -> int:
         out: dict[str, Any] = {"result": str(report.result), "items": report.items, "items_sent": report.items_sent,
                                "seconds": rounded(report.seconds), "verified": report.verified,
                                "verify_s": rounded(report.verify_s)}
+        if report.refusals:  # transient refusals, each answered with a fresh upload
+            out["refusals"] = [str(r) for r in report.refusals]
         if outcome.verify_error:
             out["verify_error"] = outcome.verify_error
         elif report.detail:
@@ -141,9 +143,12 @@ def run(args: argparse.Namespace) -> int:
     elif outcome.ok or report.items_sent == report.items:
         print(f"upload {out['result']}: {out['items']} items in {out['seconds']} s"
               + (f", verified in {out['verify_s']} s" if out["verified"] else "")
-              + (f"; {outcome.verify_error}" if outcome.verify_error else ""))
+              + (f"; {outcome.verify_error}" if outcome.verify_error else "")
+              + (f"; sent again after {', '.join(out['refusals'])}" if report.refusals else ""))
     elif not report.items_sent:
-        print(f"upload {out['result']}: refused at MISSION_COUNT ({out['items']} items), none sent")
+        why = outcome.message.partition("; ")[2]  # why it was not sent again
+        print(f"upload {out['result']}: refused at MISSION_COUNT ({out['items']} items), none sent"
+              + (f"; {why}" if why else ""))
     else:
         print(f"upload {out['result']}: {report.items_sent} of {out['items']} items sent before it ended, "
               f"in {out['seconds']} s")

@@ -63,6 +63,7 @@ class RunResult:
     emergencies: list[str] = field(default_factory=list)
     duration_s: float = 0.0
     upload_s: float | None = None
+    upload_refusals: tuple[str, ...] = ()  # transient MISSION_ACK refusals answered with a fresh upload
     route: dict[str, Any] | None = None  # RoutePlan.summary() when PlanRoute ran
     ticks: int = 0
     link_outages: int = 0
@@ -88,6 +89,7 @@ class RunResult:
             "emergency": self.emergency, "emergencies": self.emergencies,
             "duration_s": round(self.duration_s, 3),
             "upload_s": None if self.upload_s is None else round(self.upload_s, 3),
+            "upload_refusals": list(self.upload_refusals),
             "route": self.route, "ticks": self.ticks, "link_outages": self.link_outages,
             "autopilot_reboots": self.autopilot_reboots, "bad_frames": self.bad_frames, "tick_ms": self.tick_ms,
             "signing": self.signing,

@@ -338,6 +338,7 @@ class Runner:
                       pois_done=tuple(sorted(done)), resumed_from=self._mission.resumed_from, duration_s=duration,
                       ticks=self.ticks, route=self._route_summary(route),
                       upload_s=upload.seconds if upload else None, emergencies=fired,
+                      upload_refusals=tuple(str(r) for r in upload.refusals) if upload else (),
                       link_outages=snapshot.link_outages, autopilot_reboots=snapshot.autopilot_reboots,
                       bad_frames=tally.bad_frames if tally is not None else snapshot.bad_frames,
                       signing=tally.signing if tally is not None else None, tick_ms=self._tick_cost(),

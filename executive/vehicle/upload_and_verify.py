@@ -4,15 +4,30 @@ from __future__ import annotations
 
 import logging
 from dataclasses import dataclass
+from typing import Callable
 
 from executive.autopilots.capacity import capacity_note
 from executive.autopilots.storage import compare_readback, storage_for
 from executive.mavlink.mission_items import MissionItem
 from executive.mavlink.mission_transfer import DEFAULT_TIMEOUTS, TransferResult, TransferTimeouts
 from executive.mission.types import UploadReport
+from executive.schema.clock import monotonic
 from executive.vehicle.mavlink_vehicle import MISSION, TransferHandle, VehicleInterface
 
 log = logging.getLogger("bt_exec.mission")
+
+# MAV_MISSION_RESULTs a moment may change: ERROR (ArduPilot's answer to a transfer it cannot take now), DENIED
+# (ArduPilot: another ground station's upload is under way, one uploader at a time), OPERATION_CANCELLED (the
+# autopilot ended the transfer). Each is answered with a fresh transfer (a new MISSION_COUNT), as MAVSDK's
+# MissionTransferClient retries, REFUSAL_WAIT_S later, at most REFUSAL_RETRIES times.
+TRANSIENT = frozenset({TransferResult.ERROR, TransferResult.DENIED, TransferResult.OPERATION_CANCELLED})
+REFUSAL_RETRIES = 2
+REFUSAL_WAIT_S = 1.0
+# What cannot change by asking again with the same mission: said as such, never retried.
+INVALID_ITEM = frozenset({TransferResult.UNSUPPORTED_FRAME, TransferResult.UNSUPPORTED, TransferResult.INVALID,
+                          TransferResult.INVALID_PARAM1, TransferResult.INVALID_PARAM2, TransferResult.INVALID_PARAM3,
+                          TransferResult.INVALID_PARAM4, TransferResult.INVALID_PARAM5_X,
+                          TransferResult.INVALID_PARAM6_Y, TransferResult.INVALID_PARAM7})
 
 
 @dataclass(frozen=True)
@@ -32,14 +47,27 @@ class UploadAndVerify:
     read back, and is accepted if the mission on board is this one). Read-back is on by default because lossy
     links have been seen to "succeed" with a partial mission.
 
+    A transient refusal (:data:`TRANSIENT`) is answered with a fresh upload ``refusal_wait_s`` later on
+    ``clock`` (the flight's own: the stepped one in a campaign), at most ``refusal_retries`` times, and said
+    (the log, ``note``, the outcome's message, the report's ``refusals``). NO_SPACE, an unsupported or invalid
+    item are never sent again: the same mission would be refused again, and the message says why.
+
     ``poll()`` is None while a transfer runs, then the :class:`UploadOutcome` (the same on every later call);
-    ``transfer`` is the one under way, for progress; ``cancel()`` stops it.
+    ``transfer`` is the one under way, for progress; ``note`` says what it is doing; ``cancel()`` stops it.
     """
 
     def __init__(self, vehicle: VehicleInterface, items: list[MissionItem],
                  timeouts: TransferTimeouts = DEFAULT_TIMEOUTS, verify: bool = True,
-                 mission_type: int = MISSION) -> None:
+                 mission_type: int = MISSION, refusal_retries: int = REFUSAL_RETRIES,
+                 refusal_wait_s: float = REFUSAL_WAIT_S, clock: Callable[[], float] = monotonic) -> None:
         self._vehicle = vehicle
+        self.refusal_retries = refusal_retries
+        self.refusal_wait_s = refusal_wait_s
+        self._clock = clock
+        self.refusals: tuple[TransferResult, ...] = ()  # answered by a fresh upload
+        self._again_at: float | None = None  # a fresh upload is due then
+        self._cancelled = False
+        self.note = ""
         self.items = list(items)
         self.timeouts = timeouts
         self.verify = verify
@@ -56,6 +84,7 @@ class UploadAndVerify:
         return self.download if self.download is not None else self.upload
 
     def cancel(self) -> None:
+        self._cancelled = True
         self.transfer.cancel()
 
     def poll(self) -> UploadOutcome | None:
@@ -69,10 +98,13 @@ class UploadAndVerify:
             return UploadOutcome(False, None, "not in control of the vehicle: no upload")
         if not up.finished:
             return None
+        if up.outcome in TRANSIENT and len(self.refusals) < self.refusal_retries and not self._cancelled:
+            self._again(up.outcome)
+            return None
         ack_lost = up.outcome is TransferResult.TIMEOUT and up.last_item_requested and self.verify
         if not up.ok and not ack_lost:
-            return self._end(False, up.outcome, False,
-                             f"upload failed: {up.outcome}" + (f" ({up.detail})" if up.detail else ""), up.detail)
+            return self._end(False, up.outcome, False, f"upload failed: {up.outcome}"
+                             + (f" ({up.detail})" if up.detail else "") + self._why_final(up.outcome), up.detail)
         if not self.verify:
             return self._end(True, TransferResult.ACCEPTED, False,
                              f"uploaded {up.total} items in {up.seconds or 0.0:.2f} s (not verified)")
@@ -96,9 +128,44 @@ class UploadAndVerify:
                          f"uploaded and verified {up.total} items (final ack lost)",
                          "final MISSION_ACK never arrived; the read-back is identical")
 
+    def _again(self, refused: TransferResult) -> None:
+        """A transient refusal: a fresh upload once ``refusal_wait_s`` has passed on the flight's clock."""
+        now = self._clock()
+        if self._again_at is None:
+            self._again_at = now + self.refusal_wait_s
+            self.note = (f"upload refused ({refused}): sending it again in {self.refusal_wait_s:g} s "
+                         f"({len(self.refusals) + 1} of {self.refusal_retries})")
+            log.warning("mission %s", self.note)
+        elif now >= self._again_at:
+            self._again_at = None
+            self.refusals += (refused,)
+            self.note = f"uploading {len(self.items)} items again (refused: {', '.join(map(str, self.refusals))})"
+            self.upload = self._vehicle.upload_mission(self.items, self.timeouts, self.mission_type)
+
+    def _why_final(self, result: TransferResult | None) -> str:
+        """Why a refusal ends it: retries spent, or a refusal that no retry can change."""
+        if result in TRANSIENT:
+            if self._cancelled:
+                return "; stopped before sending it again"
+            return f"; refused {len(self.refusals) + 1} times ({self._refused_text(result)}), not sent again"
+        if result is TransferResult.NO_SPACE:
+            return (f"; the autopilot has no room for {len(self.items)} items: not sent again (the same count "
+                    "is refused again)")
+        if result in INVALID_ITEM:
+            return "; the autopilot refuses the mission as it is: not sent again (fix the item)"
+        return ""
+
+    def _refused_text(self, last: TransferResult) -> str:
+        return ", ".join(str(r) for r in (*self.refusals, last))
+
     def _end(self, ok: bool, result: TransferResult | None, verified: bool, message: str, detail: str = "",
              verify_error: str | None = None) -> UploadOutcome:
         down = self.download
+        if ok and self.refusals:
+            said = ", ".join(map(str, self.refusals))
+            message += f" (after {len(self.refusals)} refusal{'s' if len(self.refusals) > 1 else ''}: {said}; " \
+                       f"sent again {self.refusal_wait_s:g} s later)"
         report = UploadReport(result, len(self.items), self.upload.seconds, verified,
-                              down.seconds if down is not None else None, detail, self.upload.done_items)
+                              down.seconds if down is not None else None, detail, self.upload.done_items,
+                              self.refusals)
         return UploadOutcome(ok, report, message, verify_error)

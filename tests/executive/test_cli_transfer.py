@@ -46,6 +46,22 @@ def test_a_refused_upload_says_none_was_sent(make_sim, capsys):
     assert code == 1 and "upload no_space: refused at MISSION_COUNT (13 items), none sent" in out, out
 
 
+def test_an_upload_refused_for_now_is_sent_again_and_said(make_sim, capsys):
+    sim = make_sim(faults=["nack:denied"])
+    code = main(["upload", str(ROOT / "missions" / "survey.yaml"), "--connect", sim_url(sim), "--json"])
+    out = json.loads(capsys.readouterr().out)
+    assert code == 0 and out["result"] == "accepted" and out["verified"] and out["refusals"] == ["denied"]
+    assert len(sim.model.mission) == 13
+
+
+def test_no_space_is_never_sent_again_and_says_why(make_sim, capsys):
+    sim = make_sim(faults=["nack:no_space"])
+    code = main(["upload", str(ROOT / "missions" / "survey.yaml"), "--connect", sim_url(sim)])
+    out = capsys.readouterr().out
+    assert code == 1 and "the autopilot has no room for 13 items: not sent again" in out, out
+    assert sim.model.mission == []
+
+
 def test_bad_mission_is_refused_before_connecting(make_sim, tmp_path, capsys):
     sim = make_sim()
     bad = tmp_path / "m.yaml"

@@ -309,7 +309,7 @@ def test_no_autopilot_is_exit_3(tmp_path, capsys):
     assert out["result"] == "no_link" and "no autopilot heartbeat" in out["reason"]
     # Every field README documents, also without a link.
     assert set(out) == {"result", "reason", "exit_code", "pois_total", "pois_reached", "pois_unconfirmed",
-                        "pois_done", "resumed_from",
+                        "pois_done", "resumed_from", "upload_refusals",
                         "emergency", "emergencies", "duration_s", "upload_s", "route", "ticks", "link_outages",
                         "autopilot_reboots", "bad_frames", "tick_ms", "signing", "fence", "landed_at", "changes"}
 

@@ -53,3 +53,68 @@ def test_not_in_control_sends_nothing_and_reports_nothing():
     vehicle.relinquish("a pilot took over")
     outcome = UploadAndVerify(vehicle, ITEMS).poll()
     assert not outcome.ok and outcome.report is None and "not in control" in outcome.message
+
+
+class Clock:
+    """The flight's clock, moved by the test."""
+
+    def __init__(self) -> None:
+        self.now = 0.0
+
+    def __call__(self) -> float:
+        return self.now
+
+
+def _retrying_policy(verify=False):
+    vehicle, clock = FakeVehicle(autopilot=None), Clock()
+    return vehicle, clock, UploadAndVerify(vehicle, ITEMS, verify=verify, clock=clock)
+
+
+def test_a_transient_refusal_is_answered_with_a_fresh_upload_a_second_later_on_the_flights_clock():
+    vehicle, clock, policy = _retrying_policy()
+    vehicle.transfers[0].finish("denied")
+    assert policy.poll() is None and "upload refused (denied): sending it again in 1 s (1 of 2)" == policy.note
+    clock.now = 0.5
+    assert policy.poll() is None and len(vehicle.transfers) == 1  # not yet: the wait is the flight's second
+    clock.now = 1.0
+    assert policy.poll() is None and len(vehicle.transfers) == 2 and policy.transfer is vehicle.transfers[1]
+    vehicle.transfers[1].finish("accepted")
+    outcome = policy.poll()
+    assert outcome.ok and outcome.report.refusals == (TransferResult.DENIED,)
+    assert outcome.message.endswith("(after 1 refusal: denied; sent again 1 s later)")
+    assert [s[0] for s in vehicle.sent] == ["upload", "upload"]
+
+
+def test_transient_refusals_are_asked_again_twice_then_it_fails_saying_so():
+    vehicle, clock, policy = _retrying_policy()
+    for n, refusal in enumerate(("error", "operation_cancelled", "error")):
+        vehicle.transfers[n].finish(refusal)
+        policy.poll()
+        clock.now += 1.0
+        outcome = policy.poll()
+    assert len(vehicle.transfers) == 3
+    assert not outcome.ok and outcome.report.result is TransferResult.ERROR
+    assert "refused 3 times (error, operation_cancelled, error), not sent again" in outcome.message
+
+
+def test_what_cannot_change_is_never_sent_again_and_named():
+    for refusal, said in (("no_space", "no room for 3 items: not sent again"),
+                          ("unsupported_frame", "refuses the mission as it is"),
+                          ("invalid_param5_x", "refuses the mission as it is")):
+        vehicle, clock, policy = _retrying_policy()
+        vehicle.transfers[0].finish(refusal)
+        clock.now = 10.0
+        outcome = policy.poll()
+        assert not outcome.ok and said in outcome.message, outcome.message
+        assert len(vehicle.transfers) == 1 and outcome.report.refusals == ()
+
+
+def test_cancelled_while_waiting_to_upload_again_sends_nothing_more():
+    vehicle, clock, policy = _retrying_policy()
+    vehicle.transfers[0].finish("denied")
+    assert policy.poll() is None
+    policy.cancel()
+    clock.now = 5.0
+    outcome = policy.poll()
+    assert not outcome.ok and "stopped before sending it again" in outcome.message
+    assert len(vehicle.transfers) == 1
