@@ -1,19 +1,32 @@
-"""StartMission: mission mode, then MAV_CMD_MISSION_START."""
+"""StartMission: mission mode, then MAV_CMD_MISSION_START; armed again if the autopilot disarmed on the ground."""
 
 from __future__ import annotations
 
+import logging
+
+from behaviours.arm import RETRYABLE as ARM_RETRYABLE
 from behaviours.base import Leaf, Status
 from behaviours.command_retry import RetriedCommand, Step
 from executive.mavlink.commands import CommandResult
 from executive.schema.ports import Port, reads
 from executive.vehicle.mavlink_vehicle import CommandHandle
 
+log = logging.getLogger("bt_exec.behaviours")
+
 # ArduCopter disarms a vehicle armed on the ground that does not take off within DISARM_DELAY (10 s by default).
 DISARMED_ITSELF = "an autopilot disarms a vehicle left armed on the ground: ArduCopter after DISARM_DELAY, 10 s"
 # MAV_RESULT_TEMPORARILY_REJECTED: "valid, but cannot be executed at this time; retrying later should work". Asked
-# again soon: the vehicle sits armed on the ground meanwhile, and DISARM_DELAY is counting.
-RETRYABLE = frozenset({CommandResult.TEMPORARILY_REJECTED})
+# again soon: the vehicle sits armed on the ground meanwhile, and DISARM_DELAY is counting. FAILED is asked again
+# too, at most FAILED_RETRIES times: ArduCopter answers MISSION_START FAILED when it cannot enter AUTO at that
+# moment, and a COMMAND_ACK result MAV_RESULT does not define is taken as FAILED (CommandResult.from_ack).
+RETRYABLE = frozenset({CommandResult.TEMPORARILY_REJECTED, CommandResult.FAILED})
+FAILED_RETRIES = 2
 RETRY_S = 0.5
+# A vehicle disarmed by its autopilot on the ground before the mission started has flown nothing: armed again,
+# at most REARMS times. The HEARTBEAT (1 Hz) may not show an arming for a while: not armed ARMED_SHOWN_S after the
+# arming was accepted, it counts as disarmed.
+REARMS = 2
+ARMED_SHOWN_S = 3.0
 
 
 class StartMission(Leaf):
@@ -23,16 +36,23 @@ class StartMission(Leaf):
     MAV_CMD_MISSION_START; each is checked against its COMMAND_ACK (never a
     MISSION_ACK, which belongs to the mission protocol).
 
+    A vehicle that disarms on the ground before the mission started (ArduCopter's DISARM_DELAY while an ack was
+    lost) flew nothing: it is armed again as Arm does (the arming mode, then MAV_CMD_COMPONENT_ARM_DISARM, each
+    retried every 0.5 s while refused for now), at most twice, and said (the log, the feedback); then the
+    mission mode and MISSION_START again. Never in the air.
+
     Attached in the air (``in_flight_at_start``: the mission on board was
     read back and is this one), nothing is commanded: the autopilot flies on
     in whatever mode it is, and the monitoring takes up from MISSION_CURRENT.
 
     Reads ``telemetry``, ``in_flight_at_start`` (optional). Writes nothing. Acts through the vehicle interface.
 
-    A TEMPORARILY_REJECTED answer is asked again every 0.5 s, within ``timeout_s``.
+    A TEMPORARILY_REJECTED answer is asked again every 0.5 s within ``timeout_s`` (counted again from each
+    re-arm); a FAILED one (or one MAV_RESULT does not define) twice at most.
 
-    RUNNING: waiting for an ack, or to ask again. SUCCESS: both accepted, or attached in the air. FAILURE:
-    either refused (other than for now) or unanswered, the vehicle seen disarmed meanwhile, or ``timeout_s``.
+    RUNNING: waiting for an ack, to ask again, or arming again. SUCCESS: both accepted, or attached in the air.
+    FAILURE: either refused (other than for now) or unanswered, the vehicle disarmed a third time (or in the air),
+    or ``timeout_s``.
     """
 
     acts = True
@@ -45,48 +65,88 @@ class StartMission(Leaf):
             self.feedback_message = f"attached in {self.telemetry.mode}: not commanded"
             return
         self._seen_armed = False
+        self._armed_at = self.now  # Arm's ACCEPTED came just before this leaf started
+        self._rearms = 0
+        self._failed = 0
         self._step = "mode"
-        self._command = RetriedCommand(RETRY_S, RETRYABLE)
-        self.cancel_on_halt = [self._command]
-        self._command.poll(self.now, self._send)
+        self._begin_step("mode")
         self.feedback_message = f"setting {self.vehicle.modes.mission}"
 
+    def _begin_step(self, step: str) -> None:
+        self._step = step
+        self._failed = 0
+        self._command = RetriedCommand(RETRY_S, ARM_RETRYABLE if step.startswith("rearm") else RETRYABLE)
+        self.cancel_on_halt = [self._command]
+        self._command.poll(self.now, self._send)
+
     def _send(self) -> CommandHandle:
-        return self.vehicle.set_mode(self.vehicle.modes.mission) if self._step == "mode" \
-            else self.vehicle.start_mission()
+        vehicle = self.vehicle
+        if self._step == "rearm_mode":
+            return vehicle.set_mode(vehicle.modes.arm)
+        if self._step == "rearm":
+            return vehicle.arm()
+        return vehicle.set_mode(vehicle.modes.mission) if self._step == "mode" else vehicle.start_mission()
+
+    def _what(self) -> str:
+        modes = self.vehicle.modes
+        return {"rearm_mode": f"{modes.arm} (to arm again)", "rearm": "arming again", "mode": modes.mission,
+                "start": "MISSION_START"}[self._step]
 
     def update(self) -> Status:
         t = self.telemetry
         if self.optional("in_flight"):
             return Status.SUCCESS
-        # The HEARTBEAT may not show the arming yet; a disarm after it did is fatal.
+        # The HEARTBEAT may not show the arming yet; a disarm after it did (or long after the ACCEPTED) is one.
         self._seen_armed = self._seen_armed or t.armed
-        if self._seen_armed and not t.armed:
-            self.feedback_message = f"vehicle disarmed before the mission started ({DISARMED_ITSELF})"
-            return Status.FAILURE
-        what = self.vehicle.modes.mission if self._step == "mode" else "MISSION_START"
+        arming = self._step.startswith("rearm")
+        if not arming and not t.armed and (self._seen_armed or self.now - self._armed_at >= ARMED_SHOWN_S):
+            return self._disarmed()
+        what = self._what()
         if self.timed_out(self._started, self.p.timeout_s, f"no answer to {what}"):
             if self._command.result is not None and self._command.result is not CommandResult.ACCEPTED:
                 self.feedback_message = f"{what} refused: {self._command.result.name} (for {self.p.timeout_s:g} s)"
             return Status.FAILURE
         step = self._command.poll(t.time, self._send)
+        result = self._command.result
+        if step is Step.REFUSED and result is CommandResult.FAILED and not arming:
+            self._failed += 1
+            if self._failed >= FAILED_RETRIES:  # the next FAILED is the last
+                self._command.retry_on = frozenset({CommandResult.TEMPORARILY_REJECTED})
         if step is Step.GAVE_UP:
-            result = self._command.result
             self.feedback_message = f"{what} refused: {result.name if result is not None else '?'}"
-            if not t.armed:  # the HEARTBEAT may never have shown the arming: say what the refusal most likely means
+            if not t.armed and not arming:  # the HEARTBEAT never showed the arming: what the refusal most likely means
                 self.feedback_message += f"; the vehicle is not armed ({DISARMED_ITSELF})"
             return Status.FAILURE
         if step is Step.REFUSED:
-            self.feedback_message = f"{what} refused for now: asking again"
+            self.feedback_message = f"{what} refused for now ({result.name if result else '?'}): asking again"
             return Status.RUNNING
         if step is not Step.ACCEPTED:
             return Status.RUNNING
-        if self._step == "mode":
-            self._step = "start"
-            self._command = RetriedCommand(RETRY_S, RETRYABLE)
-            self.cancel_on_halt = [self._command]
-            self._command.poll(t.time, self._send)
-            self.feedback_message = "starting the mission"
-            return Status.RUNNING
-        self.feedback_message = "mission started"
-        return Status.SUCCESS
+        following = {"rearm_mode": "rearm", "rearm": "mode", "mode": "start"}.get(self._step)
+        if following is None:
+            self.feedback_message = "mission started" + (f" (armed again {self._rearms}x)" if self._rearms else "")
+            return Status.SUCCESS
+        if self._step == "rearm":
+            self._armed_at, self._seen_armed = self.now, False
+        self._begin_step(following)
+        self.feedback_message = "arming again" if following == "rearm" else (
+            f"setting {self.vehicle.modes.mission}" if following == "mode" else "starting the mission")
+        return Status.RUNNING
+
+    def _disarmed(self) -> Status:
+        """Disarmed before the mission started: armed again on the ground, at most REARMS times."""
+        t = self.telemetry
+        said = f"vehicle disarmed before the mission started ({DISARMED_ITSELF})"
+        if not t.on_ground:
+            self.feedback_message = said + ", not on the ground"
+            return Status.FAILURE
+        if self._rearms >= REARMS:
+            self.feedback_message = f"{said}, after arming again {REARMS} times"
+            return Status.FAILURE
+        self._rearms += 1
+        self._command.cancel()
+        self._started = self.now
+        self.feedback_message = f"{said}: nothing flew, arming again ({self._rearms} of {REARMS})"
+        log.warning("%s", self.feedback_message)
+        self._begin_step("rearm_mode")
+        return Status.RUNNING

@@ -163,6 +163,16 @@ def test_an_arm_answered_with_an_unknown_mav_result_is_retried_and_the_survey_fl
     assert "Traceback" not in err and "result 42" in err
 
 
+def test_a_mission_start_answered_with_an_unknown_mav_result_is_asked_again_and_the_survey_flies(make_sim, tmp_path):
+    """Campaign seed 7: 21 flights ended "MISSION_START refused: FAILED" on the vehicle armed on the ground."""
+    code, summary, trace, err = fly(make_sim, tmp_path, faults=["ack:MISSION_START=42"])
+    assert code == 0, err[-2000:]
+    assert summary["result"] == "completed" and summary["pois_reached"] == 10
+    acks = [r["fields"]["result"] for r in trace if r.get("type") == "COMMAND_ACK" and r["dir"] == "out"
+            and r["fields"]["command"] == 300]
+    assert acks == [42, 0]
+
+
 def test_arming_refused_at_first_is_retried(make_sim, tmp_path):
     code, summary, trace, err = fly(make_sim, tmp_path, gps_delay_s=5, prearm_s=40)
     assert code == 0, err

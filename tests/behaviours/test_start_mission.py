@@ -1,5 +1,8 @@
 from behaviours import StartMission
+from executive.mavlink.commands import CommandResult
 from tests.fakes import ACCEPTED, FAILED, TEMP_REJECTED, TIMEOUT, Status
+
+UNSUPPORTED = CommandResult.UNSUPPORTED
 
 
 def _armed(board):
@@ -22,10 +25,37 @@ def test_refused_auto_fails_without_start(board):
     _armed(board)
     b = StartMission()
     board.tick(b)
-    board.vehicle.last.finish(FAILED)
+    board.vehicle.last.finish(UNSUPPORTED)
     assert board.tick(b) == Status.FAILURE
-    assert "AUTO refused: FAILED" in b.feedback_message
+    assert "AUTO refused: UNSUPPORTED" in b.feedback_message
     assert ("start_mission",) not in board.vehicle.sent
+
+
+def test_a_failed_answer_is_asked_again_twice_then_it_fails_without_start(board):
+    _armed(board)
+    b = StartMission()
+    board.tick(b)
+    for n in range(3):  # each answered FAILED, each next asked 0.6 s later
+        board.vehicle.last.finish(FAILED)
+        board.update(time=0.6 * (n + 1))
+        status = board.tick(b)
+    assert status == Status.FAILURE and "AUTO refused: FAILED" in b.feedback_message
+    assert board.vehicle.sent == [("set_mode", "AUTO")] * 3 and ("start_mission",) not in board.vehicle.sent
+
+
+def test_a_mission_start_answered_with_an_unknown_result_once_is_asked_again_and_starts(board):
+    # Campaign seed 7: 21 flights ended "MISSION_START refused: FAILED" at a COMMAND_ACK result 42 (odd_ack), taken
+    # as FAILED, with the vehicle armed on the ground.
+    _armed(board)
+    b = StartMission()
+    board.tick(b)
+    board.vehicle.last.finish(ACCEPTED)
+    board.tick(b)
+    board.vehicle.last.finish(FAILED)
+    board.update(time=0.6)
+    assert board.tick(b) == Status.RUNNING and board.vehicle.sent.count(("start_mission",)) == 2
+    board.vehicle.last.finish(ACCEPTED)
+    assert board.tick(b) == Status.SUCCESS
 
 
 def test_unanswered_start_fails(board):
@@ -39,14 +69,53 @@ def test_unanswered_start_fails(board):
     assert "MISSION_START refused: TIMEOUT" in b.feedback_message
 
 
-def test_heartbeat_lag_is_not_a_disarm_but_a_disarm_is(board):
+def test_heartbeat_lag_is_not_a_disarm_but_a_disarm_on_the_ground_is_armed_again(board):
     b = StartMission()
     assert board.tick(b) == Status.RUNNING  # not armed in the heartbeat yet: fine
     board.update(armed=True)
     board.tick(b)
-    board.update(armed=False)  # ArduCopter's idle disarm
-    assert board.tick(b) == Status.FAILURE
-    assert "disarmed" in b.feedback_message
+    board.vehicle.last.finish(ACCEPTED)  # AUTO
+    board.tick(b)
+    board.update(armed=False, time=10.0)  # ArduCopter's idle disarm before MISSION_START got through
+    assert board.tick(b) == Status.RUNNING
+    assert "disarmed before the mission started" in b.feedback_message and "arming again (1 of 2)" in \
+        b.feedback_message
+    assert board.vehicle.sent[-1] == ("set_mode", "GUIDED")  # ArduCopter arms in GUIDED, not in AUTO
+    for answer in range(3):  # GUIDED, ARM, AUTO accepted
+        board.vehicle.last.finish(ACCEPTED)
+        board.tick(b)
+    assert board.vehicle.sent[-4:] == [("set_mode", "GUIDED"), ("arm",), ("set_mode", "AUTO"),
+                                       ("start_mission",)]
+    board.update(armed=True)
+    board.vehicle.last.finish(ACCEPTED)
+    assert board.tick(b) == Status.SUCCESS and b.feedback_message == "mission started (armed again 1x)"
+
+
+def test_armed_again_twice_at_most(board):
+    b = StartMission()
+    board.update(armed=True)
+    board.tick(b)
+    for rearm in range(2):
+        board.update(armed=False)
+        assert board.tick(b) == Status.RUNNING and f"arming again ({rearm + 1} of 2)" in b.feedback_message
+        board.vehicle.last.finish(ACCEPTED)  # GUIDED
+        board.tick(b)
+        board.vehicle.last.finish(ACCEPTED)  # armed
+        board.tick(b)
+        board.update(armed=True)  # the HEARTBEAT shows it
+        board.tick(b)
+    board.update(armed=False)
+    assert board.tick(b) == Status.FAILURE and "after arming again 2 times" in b.feedback_message
+    assert board.vehicle.sent.count(("arm",)) == 2
+
+
+def test_a_disarm_in_the_air_is_never_armed_again(board):
+    b = StartMission()
+    board.update(armed=True, landed_state=2, alt_rel_m=12.0)  # MAV_LANDED_STATE_IN_AIR
+    board.tick(b)
+    board.update(armed=False)
+    assert board.tick(b) == Status.FAILURE and "not on the ground" in b.feedback_message
+    assert ("arm",) not in board.vehicle.sent
 
 
 def test_timeout(board):
@@ -73,8 +142,11 @@ def test_a_refusal_while_disarmed_says_the_vehicle_disarmed_itself(board):
     board.tick(b)  # the HEARTBEAT never showed the arming
     board.vehicle.last.finish(ACCEPTED)
     board.tick(b)
-    board.vehicle.last.finish(FAILED)
-    assert board.tick(b) == Status.FAILURE
+    for n in range(3):  # each answered FAILED, each next asked 0.6 s later
+        board.vehicle.last.finish(FAILED)
+        board.update(time=0.6 * (n + 1))
+        status = board.tick(b)
+    assert status == Status.FAILURE
     assert "MISSION_START refused: FAILED; the vehicle is not armed" in b.feedback_message
     assert "DISARM_DELAY" in b.feedback_message
 
