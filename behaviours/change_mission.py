@@ -84,6 +84,7 @@ class ChangeMission(Leaf):
         super().setup(**kwargs)
         self._first: float | None = None
         self._charge_at_first: float | None = None
+        self._autopilot_at_first: float | None = None  # the autopilot's time since boot then
 
     def initialise(self) -> None:
         self._request: ChangeRequest | None = None
@@ -98,7 +99,9 @@ class ChangeMission(Leaf):
         self._old_current: int | None = None
         self._started = self.now
         if self._first is None:  # the first time the mission flies; a link outage re-enters it later
-            self._first, self._charge_at_first = self.now, self.telemetry.battery_remaining_pct
+            t = self.telemetry
+            self._first, self._charge_at_first, self._autopilot_at_first = \
+                self.now, t.battery_remaining_pct, t.autopilot_time_s
         ctx = self.bb.mission
         changed = ctx.changed_in_flight
         if not self.bb.exists("changes") and changed is not None and self.bb.plan is changed.plan:
@@ -192,13 +195,23 @@ class ChangeMission(Leaf):
         never sends the vehicle home on a low battery at the end."""
         if planned is None:
             return None
-        flown_s = self.now - (self._first or self.now)
+        flown_s = self._flown_s()
         used = (self._charge_at_first or 0.0) - (self.telemetry.battery_remaining_pct or 0.0)
         endurance_min = planned.endurance_min
         if flown_s >= OBSERVED_AFTER_S and used >= OBSERVED_MIN_PCT:
             endurance_min = min(endurance_min, flown_s * 100.0 / used / 60.0)
         reserve = max(planned.battery_reserve_pct, self.p.battery_low_pct + BATTERY_LOW_MARGIN_PCT)
         return dataclasses.replace(planned, endurance_min=endurance_min, battery_reserve_pct=reserve)
+
+    def _flown_s(self) -> float:
+        """Seconds since the mission first flew on the autopilot's own clock (its time since boot,
+        GLOBAL_POSITION_INT.time_boot_ms): the pack drains in those, also under SITL's or the simulator's
+        ``--speedup``, where the machine's seconds are fewer. The executive's clock where the autopilot has not
+        said its time, or has rebooted since (its time went back)."""
+        now, first = self.telemetry.autopilot_time_s, self._autopilot_at_first
+        if now is not None and first is not None and now >= first:
+            return now - first
+        return self.now - self._first if self._first is not None else 0.0
 
     def _takeoff_point(self) -> tuple[float, float] | None:
         """Where the plan took off, for a home the autopilot has not said again yet (ArduPilot resets it at arming)."""

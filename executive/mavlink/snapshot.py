@@ -49,6 +49,9 @@ class Snapshot:
     alt_msl_m: float | None = None
     alt_rel_m: float | None = None
     position_time: float | None = None
+    # The autopilot's own seconds since boot (GLOBAL_POSITION_INT.time_boot_ms): the flight's clock, also where
+    # the autopilot runs faster than the machine's (SITL's and the simulator's --speedup)
+    autopilot_time_s: float | None = None
     # GPS_RAW_INT
     gps_fix_type: int | None = None
     satellites_visible: int | None = None
@@ -73,7 +76,7 @@ class Snapshot:
 
     @classmethod
     def of(cls, values: dict[str, Any]) -> "Snapshot":
-        """``Snapshot(**values)``, less the frozen ``__init__``'s ``object.__setattr__`` for each of its 44 fields
+        """``Snapshot(**values)``, less the frozen ``__init__``'s ``object.__setattr__`` for each of its 42 fields
         (the store takes one a tick). A name that is no field is a TypeError, as it is to ``__init__``."""
         if not values.keys() <= _FIELD_DEFAULTS.keys():
             raise TypeError(f"not Snapshot fields: {sorted(values.keys() - _FIELD_DEFAULTS.keys())}")
@@ -128,4 +131,4 @@ _FIELD_DEFAULTS = {f.name: f.default for f in dataclasses.fields(Snapshot)}  # e
 
 # The fields whose changes are logged: all but the clocks and counters that move with every message.
 _LOGGED_FIELDS = tuple(f.name for f in dataclasses.fields(Snapshot) if f.name not in (
-    "time", "heartbeat_age_s", "heartbeats", "position_time", "mission_current_time"))
+    "time", "heartbeat_age_s", "heartbeats", "position_time", "mission_current_time", "autopilot_time_s"))

@@ -190,6 +190,7 @@ class TelemetryStore:
 
     def _boot_time(self, boot_ms: int) -> None:
         last, self._boot_ms = self._boot_ms, boot_ms
+        self._values["autopilot_time_s"] = boot_ms / 1000.0
         # Back by more than a jitter, and not uint32 milliseconds wrapping after 49 days.
         if last is None or boot_ms + REBOOT_BACK_MS >= last or last > 0xFFFFFFFF - 3_600_000:
             return

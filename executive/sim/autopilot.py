@@ -52,6 +52,7 @@ class SimAutopilot:
         # boot, the GPS fix, the pre-arm checks and the timed faults then fall at the same points of a flight
         # however long its executive took to start.
         self.ground_heard = False
+        self._heard_wall: float | None = None  # when it was heard: from then on the clock runs at speedup
         self._odd_acks: dict[int, list[int]] = {}  # MAV_CMD -> the results of its next answers (ack fault)
         self._late_p = 0.0
         self._late: list[tuple[float, int, Any]] = []  # (when, order, COMMAND_ACK) held back (late fault)
@@ -149,7 +150,15 @@ class SimAutopilot:
             self.send(self.mav.statustext_encode(severity, part.encode(), self._text_id, n))
 
     def boot_ms(self) -> int:
-        return int((monotonic() - self._boot_wall) * 1000) & 0xFFFFFFFF
+        """Its time since boot (time_boot_ms): the machine's seconds until the ground station is heard, then the
+        simulated ones, ``speedup`` a second, as SITL's own clock runs under its --speedup."""
+        now = monotonic()
+        if self.speedup == 1.0 or self._heard_wall is None:
+            seconds = now - self._boot_wall
+        else:
+            since = max(self._boot_wall, self._heard_wall)
+            seconds = (since - self._boot_wall) + (now - since) * self.speedup
+        return int(seconds * 1000) & 0xFFFFFFFF
 
     # -- telemetry ---------------------------------------------------------
     def _message(self, msg_id: int) -> Any:
@@ -350,6 +359,7 @@ class SimAutopilot:
             if not msg._dropped and msg.get_type() != "BAD_DATA":
                 if not self.ground_heard:
                     self.ground_heard = True
+                    self._heard_wall = monotonic()
                     self._event("clock_started")
                 self.handle(msg, monotonic())
         if self.ground_heard:

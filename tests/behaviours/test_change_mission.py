@@ -25,7 +25,7 @@ def _east(metres: float, north: float = 0.0) -> tuple[float, float]:
 POIS = [Poi(*_east(100 * k, 50)) for k in range(1, 5)]
 
 
-def _flying_survey(board: Board, charge: float = 90.0) -> ChangeMission:
+def _flying_survey(board: Board, charge: float = 90.0, **telemetry) -> ChangeMission:
     """A planned, built, uploaded mission of four PoIs flying (ArduPilot: PoIs at seqs 2-5), ChangeMission on it."""
     ordered, route = plan_pois(POIS, HOME, RouteParameters(altitude_m=30), home=HOME)
     plan = build_mission(ordered, BuildParameters(altitude_m=30), Autopilot.ARDUPILOT, HOME, HOME)
@@ -35,7 +35,7 @@ def _flying_survey(board: Board, charge: float = 90.0) -> ChangeMission:
     board.put("mission", MissionContext("m", PoiSource(inline=()), geofence=Geofence()))
     board.put("progress", Progress(1, 4, 3, (), (1,)))
     board.set(flying(mission_current_seq=3, battery_remaining_pct=charge, lat_deg=_east(150, 50)[0],
-                     lon_deg=_east(150, 50)[1]))
+                     lon_deg=_east(150, 50)[1], **telemetry))
     leaf = ChangeMission()
     assert board.tick(leaf) == Status.RUNNING
     return leaf
@@ -88,6 +88,26 @@ def test_an_add_that_the_charge_left_cannot_fly_is_refused_with_the_numbers_and_
     assert [s for s in board.vehicle.sent if s[0] != "parameter"] == []
     changes = board.get("mission_changes")
     assert changes.history == () and [p.lon for p in changes.refused] == [_east(4000)[1]]  # kept, not flown
+
+
+def test_the_packs_rate_is_measured_on_the_autopilots_clock_not_the_machines():
+    # At --speedup 5, after a pause, an 869 m route (about 25 % of the pack) was refused as 128 %: the charge
+    # drained in 300 of the simulator's seconds was divided by the 60 the machine had counted.
+    board, inbox = Board(), RequestInbox()
+    leaf = _flying_survey(board, charge=90.0, autopilot_time_s=100.0, time=5.0)
+    board.update(time=65.0, autopilot_time_s=400.0, battery_remaining_pct=65.0)  # 25 % in 300 s: 20 min a pack
+    req = _ask(board, inbox, RequestKind.ADD_POIS, pois=(Poi(*_east(250, -80), name="smoke"),))
+    board.tick(leaf)
+    assert req.pending and board.vehicle.sent[-1][0] == "upload", req.reason  # fits: nothing refused
+
+
+def test_without_the_autopilots_time_the_packs_rate_is_measured_on_the_executives_clock():
+    board, inbox = Board(), RequestInbox()
+    leaf = _flying_survey(board, charge=90.0, time=5.0)
+    board.update(time=65.0, battery_remaining_pct=65.0)  # 25 % in 60 s: 4 min a pack
+    req = _ask(board, inbox, RequestKind.ADD_POIS, pois=(Poi(*_east(250, -80), name="smoke"),))
+    board.tick(leaf)
+    assert req.verdict is Verdict.REFUSED and "not enough battery" in req.reason, req.reason
 
 
 def test_a_skip_names_what_it_cannot_skip():

@@ -96,8 +96,8 @@ def test_reboot(make_sim, gcs_for):
     assert g.wait("SYS_STATUS", 2) is None  # what was asked for is forgotten
     g.request_streams()
     after = g.wait("GLOBAL_POSITION_INT", 3)
-    # Its time since boot went back: by the two wall seconds it had run (20 s at speed-up 10), less its silence.
-    unbroken_ms = before.time_boot_ms + (time.monotonic() - heard) * 1000
+    # Its time since boot (at its speed-up, as SITL's) went back: by the 20 s it had run, less its silence.
+    unbroken_ms = before.time_boot_ms + (time.monotonic() - heard) * 1000 * 10
     assert after.time_boot_ms < unbroken_ms - 500, (after.time_boot_ms, unbroken_ms)
     assert after.relative_alt == 0  # it fell where it was
     assert g.wait("BATTERY_STATUS", 3).current_consumed < 10  # its monitor counts from its boot

@@ -181,3 +181,19 @@ def test_full_pack_gives_an_iris_flight_time():
     assert m.voltage < 10.6  # 3S empty
     fresh = VehicleModel()
     assert fresh.voltage == pytest.approx(12.6, abs=0.05)
+
+
+def test_its_time_since_boot_runs_at_its_speedup_as_sitls_does(make_sim, gcs_for):
+    # The executive measures the pack's rate on the autopilot's clock (ChangeMission): at speed-up 5 the
+    # simulator drained the pack five times faster than its time_boot_ms said, and an 869 m route was refused.
+    sim = make_sim(speedup=10)
+    g = gcs_for(sim)
+    g.request_streams()
+    heard = []  # (when received, time_boot_ms), read as they come
+    end = time.monotonic() + 2.0
+    while time.monotonic() < end:
+        m = g.wait("GLOBAL_POSITION_INT", 0.5)
+        if m is not None:
+            heard.append((time.monotonic(), m.time_boot_ms))
+    (t0, first), (t1, last) = heard[len(heard) // 4], heard[-1]  # past what queued while streams were asked for
+    assert last - first > 3 * (t1 - t0) * 1000  # about 10x; 1x before
