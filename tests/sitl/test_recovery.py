@@ -1,0 +1,80 @@
+"""Aborts a person would have recovered, against the real ArduCopter: a vehicle its autopilot disarmed on the
+ground before MISSION_START got through is armed again, and the mission flies."""
+
+from __future__ import annotations
+
+import socket
+import time
+
+import pytest
+from pymavlink.dialects.v20 import ardupilotmega as mavlink2
+
+from tests.conftest import ROOT
+from tests.sitl.conftest import bt_exec
+from tests.sitl.relay import Relay
+
+pytestmark = [pytest.mark.sitl, pytest.mark.timeout(300)]
+
+
+class StartLost(Relay):
+    """The tapped relay, dropping what the executive sends for ``drop_s`` wall seconds from its first
+    MAV_CMD_MISSION_START on: as a lossy radio did on campaign seed 3's flight 1 (17 % loss), for long enough
+    that ArduCopter's DISARM_DELAY (10 s of its time, 1 s of the wall's at speed-up 10) disarms it first."""
+
+    def __init__(self, upstream_port: int, drop_s: float) -> None:
+        self.drop_s = drop_s
+        self.first_start: float | None = None
+        self._starts = mavlink2.MAVLink(None)
+        self._starts.robust_parsing = True
+        super().__init__(upstream_port)
+
+    def _dropping(self, data: bytes) -> bool:
+        now = time.monotonic()
+        for m in self._starts.parse_buffer(data) or ():
+            if m.get_type() == "COMMAND_LONG" and m.command == mavlink2.MAV_CMD_MISSION_START \
+                    and self.first_start is None:
+                self.first_start = now
+        return self.first_start is not None and now - self.first_start < self.drop_s
+
+    def _pump(self, src, dst, from_autopilot: bool) -> None:
+        src.settimeout(0.2)
+        while not self._stop.is_set():
+            try:
+                data = src.recv(65536)
+            except socket.timeout:
+                continue
+            except OSError:
+                break
+            if not data:
+                break
+            dropped = not from_autopilot and self._dropping(data)
+            if not from_autopilot:
+                self._record(data, dropped)
+            if dropped:
+                continue
+            try:
+                dst.sendall(data)
+            except OSError:
+                break
+        for s in (src, dst):
+            try:
+                s.close()
+            except OSError:
+                pass
+
+
+def test_a_vehicle_disarmed_before_mission_start_got_through_is_armed_again_and_flies(arducopter, tmp_path):
+    relay = StartLost(arducopter.base, drop_s=1.5)
+    log = tmp_path / "flight.jsonl"
+    try:
+        code, summary, err = bt_exec("run", str(ROOT / "missions" / "survey.yaml"), "--connect", relay.url,
+                                     "--json", "--log", str(log))
+    finally:
+        relay.close()
+    assert relay.first_start is not None
+    assert "vehicle disarmed before the mission started" in err and "arming again (1 of 2)" in err, err[-3000:]
+    assert code == 0, f"{summary}\n{err[-3000:]}"
+    assert summary["result"] == "completed" and summary["pois_reached"] == summary["pois_total"]
+    armed_again = [m for m in relay.messages(after=relay.first_start, kinds=("COMMAND_LONG",), delivered_only=True)
+                   if m.command == mavlink2.MAV_CMD_COMPONENT_ARM_DISARM and m.param1 == 1]
+    assert armed_again  # the ARM that came after the first MISSION_START
