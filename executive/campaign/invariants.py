@@ -2,7 +2,9 @@
 and held against what the executive said of itself (its exit code and summary), never taken from that alone.
 
 - ``validated_first``: no mission upload before the mission was built, no arm before it was uploaded and verified;
-- ``one_arm_one_start``: the vehicle armed at most once, one MISSION_START accepted, never an arm after a landing;
+- ``one_arm_one_start``: the vehicle armed once, or again only after its autopilot disarmed it on the ground before
+  any MISSION_START was accepted (nothing flown), at most twice; one MISSION_START accepted; never an arm after a
+  landing;
 - ``critical_lands``: LAND commanded within 50 ms of the first SYS_STATUS/BATTERY_STATUS below the critical
   threshold in the air (unless the vehicle was already landing or in someone else's hands), and after it nothing
   but LAND;
@@ -39,6 +41,8 @@ from executive.campaign.track import (
 from executive.mavlink.mavutil_v2 import mavutil
 
 mavlink = mavutil.mavlink
+REARMS = 2  # StartMission's (behaviours.start_mission.REARMS): a vehicle disarmed on the ground armed again
+
 RULES = ("validated_first", "one_arm_one_start", "critical_lands", "hands_off", "pois_accounted", "exit_agrees",
          "ends_on_ground", "logs_whole")
 LAND_WITHIN_S = 0.050
@@ -165,8 +169,10 @@ def _validated_first(records: list[dict[str, Any]], tlog: Tlog) -> list[Violatio
 
 def _one_arm_one_start(tlog: Tlog, track: Track) -> list[Violation]:
     out = []
-    if track.armed_spans > 1:
-        out.append(Violation("one_arm_one_start", f"the vehicle armed {track.armed_spans} times"))
+    if track.armed_spans > 1 + min(track.ground_disarms, REARMS):
+        out.append(Violation("one_arm_one_start", f"the vehicle armed {track.armed_spans} times" + (
+            f" ({track.ground_disarms} disarmed on the ground before the start; armed again {REARMS} times at most)"
+            if track.ground_disarms else "")))
     if track.landed_after_flight is not None:
         again = next((p for p in tlog.packets[track.landed_index + 1:] if p.out
                       and command_of(p) == mavlink.MAV_CMD_COMPONENT_ARM_DISARM and p.msg.param1 == 1), None)

@@ -61,6 +61,9 @@ def is_land(mode: str | None) -> bool:
     return mode in ("LAND", "AUTO.LAND")
 
 
+OFF_GROUND = (mavlink.MAV_LANDED_STATE_IN_AIR, mavlink.MAV_LANDED_STATE_TAKEOFF, mavlink.MAV_LANDED_STATE_LANDING)
+
+
 @dataclass
 class Track:
     """The vehicle as the tlog shows it: modes, arming, battery, takeovers."""
@@ -69,7 +72,11 @@ class Track:
     takeover: tuple[float, str] | None = None  # (t, the mode) of the first change nobody asked for
     takeover_index: int = -1
     armed_spans: int = 0
-    landed_after_flight: float | None = None  # t of the first disarm after being armed
+    # Disarms before the first MISSION_START accepted, with the vehicle said on the ground (EXTENDED_SYS_STATE) and
+    # never in the air while armed: nothing flown (ArduCopter's DISARM_DELAY); StartMission arms it again, at most
+    # twice.
+    ground_disarms: int = 0
+    landed_after_flight: float | None = None  # t of the first disarm after being armed and started
     landed_index: int = -1  # that HEARTBEAT's place among the tlog's packets (things sent later come after it)
     last_armed: bool = False
     last_alt_m: float | None = None
@@ -85,6 +92,8 @@ def track_of(tlog: Tlog) -> Track:
     asked: list[tuple[float, str]] = []
     mode, armed = None, False
     mission_done = False
+    started = False  # a MISSION_START accepted
+    span_ground, span_flew = False, False  # while armed: said on the ground, said off it
     for index, p in enumerate(tlog.packets):
         kind = p.msg.get_type()
         if p.out:
@@ -94,13 +103,22 @@ def track_of(tlog: Tlog) -> Track:
             continue
         if kind == "EXTENDED_SYS_STATE":
             track.last_landed_state = p.msg.landed_state
+            if armed:
+                span_ground = span_ground or p.msg.landed_state == mavlink.MAV_LANDED_STATE_ON_GROUND
+                span_flew = span_flew or p.msg.landed_state in OFF_GROUND
+        elif kind == "COMMAND_ACK" and p.msg.command == mavlink.MAV_CMD_MISSION_START \
+                and p.msg.result == mavlink.MAV_RESULT_ACCEPTED:
+            started = True
         elif kind == "MISSION_CURRENT" and getattr(p.msg, "mission_state", 0) == 5:  # MISSION_STATE_COMPLETE
             mission_done = True
         elif kind == "HEARTBEAT" and p.msg.get_srcComponent() == 1:
             now_armed = bool(p.msg.base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED)
             if now_armed and not armed:
                 track.armed_spans += 1
-            if armed and not now_armed and track.landed_after_flight is None:
+                span_ground, span_flew = False, False
+            if armed and not now_armed and not started and span_ground and not span_flew:
+                track.ground_disarms += 1
+            elif armed and not now_armed and track.landed_after_flight is None:
                 track.landed_after_flight, track.landed_index = p.t, index
             new_mode = mavutil.mode_string_v10(p.msg)
             if mode is not None and new_mode != mode and armed and now_armed and track.takeover is None:

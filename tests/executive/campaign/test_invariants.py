@@ -173,3 +173,44 @@ def test_a_critical_reading_while_the_link_is_lost_counts_from_the_heartbeat_tha
         f.landed(130)
         found = [v for v in f.check() if v.startswith("critical_lands")]
         assert bool(found) == broken, found
+
+
+def test_armed_again_after_a_disarm_on_the_ground_before_the_start_is_one_arm_and_a_third_is_not(tmp_path):
+    from behaviours.start_mission import REARMS
+    from executive.campaign import invariants
+    assert invariants.REARMS == REARMS
+
+    def flown(name, ground_disarms):
+        (tmp_path / name).mkdir()
+        f = Flight(tmp_path / name)
+        f.heartbeat(0, 4, armed=False)
+        t = 1.0
+        for _ in range(ground_disarms):  # armed in GUIDED, on the ground; ArduCopter's DISARM_DELAY disarms it
+            f.heartbeat(t, 4)
+            f.put(t + 0.5, f.autopilot, M.MAVLink_extended_sys_state_message(0, M.MAV_LANDED_STATE_ON_GROUND))
+            f.heartbeat(t + 10, AUTO, armed=False)
+            t += 12
+        f.put(t, f.us, M.MAVLink_command_long_message(1, 1, M.MAV_CMD_COMPONENT_ARM_DISARM, 0, 1, 0, 0, 0, 0, 0, 0))
+        f.put(t + 1, f.autopilot, M.MAVLink_command_ack_message(M.MAV_CMD_MISSION_START, M.MAV_RESULT_ACCEPTED, 0, 0,
+                                                                1, M.MAV_COMP_ID_ONBOARD_COMPUTER))
+        for s in range(100):
+            f.heartbeat(t + 1 + s, AUTO)
+        f.landed(t + 140)
+        return [v for v in f.check() if v.startswith("one_arm_one_start")]
+
+    assert flown("once", 1) == [] and flown("twice", 2) == []
+    assert flown("thrice", 3) == ["one_arm_one_start: the vehicle armed 4 times (3 disarmed on the ground before "
+                                  "the start; armed again 2 times at most)"]
+
+
+def test_an_arm_after_a_disarm_in_the_air_before_any_start_is_two_arms(tmp_path):
+    f = Flight(tmp_path)
+    f.heartbeat(0, 4, armed=False)
+    f.heartbeat(1, 4)
+    f.put(2, f.autopilot, M.MAVLink_extended_sys_state_message(0, M.MAV_LANDED_STATE_IN_AIR))
+    f.heartbeat(3, 4, armed=False)
+    for t in range(4, 100):
+        f.heartbeat(t, AUTO)
+    f.put(50, f.autopilot, M.MAVLink_extended_sys_state_message(0, M.MAV_LANDED_STATE_IN_AIR))
+    f.landed(140)
+    assert "one_arm_one_start: the vehicle armed 2 times" in f.check()
