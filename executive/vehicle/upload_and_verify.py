@@ -152,7 +152,7 @@ class UploadAndVerify:
             return (f"; the autopilot has no room for {len(self.items)} items: not sent again (the same count "
                     "is refused again)")
         if result in INVALID_ITEM:
-            return "; the autopilot refuses the mission as it is: not sent again (fix the item)"
+            return "; the autopilot refuses the items as they are: not sent again (fix the item)"
         return ""
 
     def _refused_text(self, last: TransferResult) -> str:

@@ -43,9 +43,10 @@ def test_a_fence_the_autopilot_refuses_fails_with_its_reason(board):
     board.tick(b)
     up = board.vehicle.transfers[-1]
     up.detail = "item 2 refused"
-    up.finish("error")
+    up.finish("invalid_param1")  # ERROR, DENIED or OPERATION_CANCELLED would be sent again (UploadAndVerify)
     assert board.tick(b) == Status.FAILURE
-    assert b.feedback_message.startswith("fence: upload failed: error")
+    assert b.feedback_message.startswith("fence: upload failed: invalid_param1 (item 2 refused); the autopilot "
+                                         "refuses the items as they are: not sent again")
 
 
 def test_an_autopilot_without_fences_flies_on_the_guard_alone_unless_upload_is_asked(board):

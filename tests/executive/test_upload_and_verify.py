@@ -99,8 +99,8 @@ def test_transient_refusals_are_asked_again_twice_then_it_fails_saying_so():
 
 def test_what_cannot_change_is_never_sent_again_and_named():
     for refusal, said in (("no_space", "no room for 3 items: not sent again"),
-                          ("unsupported_frame", "refuses the mission as it is"),
-                          ("invalid_param5_x", "refuses the mission as it is")):
+                          ("unsupported_frame", "refuses the items as they are"),
+                          ("invalid_param5_x", "refuses the items as they are")):
         vehicle, clock, policy = _retrying_policy()
         vehicle.transfers[0].finish(refusal)
         clock.now = 10.0
