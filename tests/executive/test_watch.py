@@ -76,7 +76,8 @@ def _survey_tree(running: tuple[str, ...]):
 
 
 @pytest.mark.parametrize("running", [("Survey", "Mission", "Once", "Preflight", "UploadMission"),
-                                     ("Survey", "Mission", "Flying", "To the ground", "MonitorMission", "ChangeMission"),
+                                     ("Survey", "Mission", "Flying", "To the ground", "MonitorMission",
+                                      "ChangeMission"),
                                      ("Survey", "Emergencies", "battery_low", "ReturnToLaunch"),
                                      ("*",)])
 @pytest.mark.parametrize("size", [(80, 24), (60, 12)])
