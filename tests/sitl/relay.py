@@ -55,6 +55,10 @@ class Relay(_Tap, TcpRelay):
         _Tap.__init__(self)
         TcpRelay.__init__(self, upstream_port)
 
+    def _drops(self, data: bytes, from_autopilot: bool) -> bool:
+        """Whether these bytes go nowhere: while stalled (a subclass may drop more)."""
+        return self.stalled
+
     def _pump(self, src, dst, from_autopilot: bool) -> None:
         src.settimeout(0.2)
         while not self._stop.is_set():
@@ -66,7 +70,7 @@ class Relay(_Tap, TcpRelay):
                 break
             if not data:
                 break
-            dropped = self.stalled
+            dropped = self._drops(data, from_autopilot)
             if not from_autopilot:
                 self._record(data, dropped)
             if dropped:

@@ -3,7 +3,6 @@ ground before MISSION_START got through is armed again, and the mission flies.""
 
 from __future__ import annotations
 
-import socket
 import time
 
 import pytest
@@ -28,39 +27,15 @@ class StartLost(Relay):
         self._starts.robust_parsing = True
         super().__init__(upstream_port)
 
-    def _dropping(self, data: bytes) -> bool:
+    def _drops(self, data: bytes, from_autopilot: bool) -> bool:
+        if from_autopilot:
+            return self.stalled
         now = time.monotonic()
         for m in self._starts.parse_buffer(data) or ():
             if m.get_type() == "COMMAND_LONG" and m.command == mavlink2.MAV_CMD_MISSION_START \
                     and self.first_start is None:
                 self.first_start = now
-        return self.first_start is not None and now - self.first_start < self.drop_s
-
-    def _pump(self, src, dst, from_autopilot: bool) -> None:
-        src.settimeout(0.2)
-        while not self._stop.is_set():
-            try:
-                data = src.recv(65536)
-            except socket.timeout:
-                continue
-            except OSError:
-                break
-            if not data:
-                break
-            dropped = not from_autopilot and self._dropping(data)
-            if not from_autopilot:
-                self._record(data, dropped)
-            if dropped:
-                continue
-            try:
-                dst.sendall(data)
-            except OSError:
-                break
-        for s in (src, dst):
-            try:
-                s.close()
-            except OSError:
-                pass
+        return self.stalled or (self.first_start is not None and now - self.first_start < self.drop_s)
 
 
 def test_a_vehicle_disarmed_before_mission_start_got_through_is_armed_again_and_flies(arducopter, tmp_path):
