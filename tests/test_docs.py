@@ -152,3 +152,10 @@ def test_every_reference_in_the_openapi_description_resolves():
         for part in ref.removeprefix("#/").split("/"):
             assert part in target, f"openapi.yaml: {ref} does not resolve"
             target = target[part]
+
+
+def test_the_simulators_home_is_where_the_docs_say():
+    from executive.sim.vehicle_state import Config
+    home = Config()
+    assert f"Its home is {home.home_lat:.4f}, {home.home_lon:.4f} at {home.home_alt_msl:.0f} m above sea level" \
+        in _page("simulator.md")
