@@ -48,6 +48,7 @@ class StreamRequests:
         self._seen: set[int] = set()
         self._last: dict[int, float] = {}
         self._attempts: dict[int, int] = {}
+        self._asks: dict[int, int] = {}  # every ask, also those that do not count toward giving up
 
     def seen(self, msg_id: int, now: float) -> None:
         self._seen.add(msg_id)
@@ -61,6 +62,7 @@ class StreamRequests:
         """The link is down: every stream is to be asked for again when it is back."""
         self._seen.clear()
         self._attempts.clear()
+        self._asks.clear()
 
     def request(self, link: Any, now: float) -> None:
         """Ask ``link``'s autopilot for every stream not seen yet, every STREAM_REQUEST_PERIOD_S."""
@@ -71,6 +73,7 @@ class StreamRequests:
             if now - self._last[mid] > max(STREAM_STOPPED_S, STREAM_STOPPED_PERIODS / STREAMS_HZ[mid]):
                 self._seen.discard(mid)
                 self._attempts.pop(mid, None)
+                self._asks.pop(mid, None)
                 log.info("%s stopped coming: asking for it again", mavlink.mavlink_map[mid].msgname)
         missing = []
         for mid in STREAMS_HZ:
@@ -85,9 +88,13 @@ class StreamRequests:
                          mavlink.mavlink_map[mid].msgname if mid in mavlink.mavlink_map else mid)
         if not missing:
             return
-        retry = any(self._attempts.get(mid, 0) for mid in missing)
+        # A second ask for anything also asks for ArduPilot's stream groups (below). A HOME_POSITION asked for
+        # while the autopilot has no position counts here: the groups' rates (SRn_*) are parameters ArduPilot keeps,
+        # so after a reboot it streams again at once, and the reboot is seen by its time since boot.
+        retry = any(self._asks.get(mid, 0) for mid in missing)
         homeless = link.store.snapshot().lat_deg is None
         for mid in missing:
+            self._asks[mid] = self._asks.get(mid, 0) + 1
             # An autopilot sends HOME_POSITION only once it has a home, set at its first position fix (ArduPilot's
             # GCS_MAVLINK::send_home_position returns while !ahrs.home_is_set(); PX4's commander sets it at the
             # first global position), often long after we connected: until it has a position (its EKF origin:

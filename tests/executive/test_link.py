@@ -208,6 +208,22 @@ def test_home_position_is_asked_for_until_the_autopilot_can_have_a_home(caplog):
     assert "does not send HOME_POSITION when asked" in caplog.text
 
 
+def test_a_home_position_asked_for_again_while_homeless_also_asks_for_ardupilots_stream_groups():
+    """Every other stream came at once; only HOME_POSITION is missing while ArduCopter has no position. Its second
+    ask is still a second ask: REQUEST_DATA_STREAM goes too, whose rates ArduPilot keeps as SRn_* parameters, so
+    that after a reboot it streams again at once and the reboot is seen (tests/sitl/test_reboot.py failed without
+    it: nothing came for the stream timeout's 5 s, and the time since boot heard then had passed the last one)."""
+    from executive.mavlink.streams import STREAM_REQUEST_PERIOD_S, StreamRequests
+    link, streams = _Link(position=False), StreamRequests()
+    for mid in STREAMS_HZ:
+        if mid != mavlink2.MAVLINK_MSG_ID_HOME_POSITION:
+            streams.seen(mid, 0.0)
+    streams.request(link, 0.0)
+    assert not [m for m in link.sent if m.get_type() == "REQUEST_DATA_STREAM"]  # the first ask: no groups yet
+    streams.request(link, STREAM_REQUEST_PERIOD_S)
+    assert [m for m in link.sent if m.get_type() == "REQUEST_DATA_STREAM"]
+
+
 def test_a_stream_that_stopped_is_asked_for_again_and_only_that_one():
     """An autopilot that rebooted without the link dropping (or another GCS changing its rates) stops streaming
     what was asked for; its heartbeat goes on. Each stream silent for 5 s, or five of its periods, is asked again."""
