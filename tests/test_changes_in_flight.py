@@ -29,9 +29,11 @@ def _flying(state, reached=1):
 
 @pytest.mark.parametrize("autopilot", ["ardupilot", "px4"])
 def test_pois_added_pause_resume_skip_and_a_refused_add_fly_every_poi_once(make_sim, tmp_path, autopilot):
-    # PX4's simulated battery falls to SIM_BAT_MIN_PCT (50 %) in its first minute armed, as PX4 SITL's does:
-    # the rest of a longer route would not fit what is left less the reserve, and adds would be refused.
-    sim = make_sim(speedup=20, autopilot=autopilot, params={"SIM_BAT_MIN_PCT": 90} if autopilot == "px4" else None)
+    # PX4's simulated battery falls at 100 % a minute (SIM_BAT_DRAIN 60 s) to SIM_BAT_MIN_PCT (50 %), as PX4 SITL's
+    # does: on the autopilot's clock a pack of a minute or two, and every add would be refused (rightly). A floor
+    # of 90 % at 30 minutes' rate is a pack the executive measures as 30 minutes long.
+    sim = make_sim(speedup=20, autopilot=autopilot,
+                   params={"SIM_BAT_MIN_PCT": 90, "SIM_BAT_DRAIN": 1800} if autopilot == "px4" else None)
     flight = ApiFlight(SURVEY, sim_url(sim), tmp_path)
     api = flight.api
     flight.wait_for("flying past PoI 1", _flying)

@@ -24,13 +24,14 @@ ARM, START = 400, 300
 
 @pytest.fixture(params=["arducopter", "px4"])
 def autopilot(request, tmp_path):
-    # PX4 SITL's battery falls to SIM_BAT_MIN_PCT (50 %) within its first minute armed: less the 20 % reserve,
-    # the rest of the survey and the added PoIs would not fit, and every add would be refused (rightly).
+    # PX4 SITL's battery (SIH) falls at 100 % a minute (SIM_BAT_DRAIN 60 s) to SIM_BAT_MIN_PCT (50 %) and stays:
+    # measured on the autopilot's clock, that is a pack of a minute or two, and every add is refused (rightly).
+    # A floor of 90 % reached over 30 minutes' rate is a pack the executive measures as 30 minutes long.
     # ArduCopter SITL's pack lasts about 10 simulated minutes: the survey leaves it near BatteryLow's 25 %, and
     # the executive rightly refuses what would not fit. A pack three times as large, as BATT_CAPACITY tells its
     # monitor, leaves room for the PoIs this test adds.
     yield from _running(Sitl(tmp_path, params={"BATT_CAPACITY": 10000}) if request.param == "arducopter"
-                        else Px4(tmp_path, params={"SIM_BAT_MIN_PCT": 90}))
+                        else Px4(tmp_path, params={"SIM_BAT_MIN_PCT": 90, "SIM_BAT_DRAIN": 1800}))
 
 
 def _east(metres: float, north: float = 0.0) -> tuple[float, float]:
