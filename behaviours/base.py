@@ -12,7 +12,7 @@ from executive.tree.registry import LeafRole
 
 if TYPE_CHECKING:
     from executive.mavlink.snapshot import Snapshot
-    from executive.vehicle.mavlink_vehicle import VehicleInterface
+    from executive.vehicle.interface import VehicleInterface
 
 Status = py_trees.common.Status
 

@@ -12,7 +12,7 @@ import math
 from typing import Callable
 
 from executive.mavlink.commands import CommandResult
-from executive.vehicle.mavlink_vehicle import CommandHandle
+from executive.vehicle.interface import CommandHandle
 
 
 class Step(enum.Enum):

@@ -10,7 +10,7 @@ from executive.mission.fence import AutopilotFence
 from executive.schema.ports import reads, writes
 from executive.tree.blackboard import MissionContext
 from executive.vehicle.fence import fence_parameters, fence_switch
-from executive.vehicle.mavlink_vehicle import ParameterHandle
+from executive.vehicle.interface import ParameterHandle
 
 log = logging.getLogger("bt_exec.behaviours")
 

@@ -9,7 +9,7 @@ from behaviours.base import Leaf, Status
 from behaviours.command_retry import RetriedCommand, Step
 from executive.mavlink.commands import CommandResult
 from executive.schema.ports import Port, reads
-from executive.vehicle.mavlink_vehicle import CommandHandle
+from executive.vehicle.interface import CommandHandle
 
 log = logging.getLogger("bt_exec.behaviours")
 

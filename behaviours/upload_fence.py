@@ -13,7 +13,7 @@ from executive.mavlink.mission_transfer import TIMEOUT_PORTS, TransferResult, Tr
 from executive.mission.fence import AutopilotFence
 from executive.schema.ports import reads, writes
 from executive.tree.blackboard import MissionContext
-from executive.vehicle.mavlink_vehicle import TransferHandle
+from executive.vehicle.interface import TransferHandle
 from executive.vehicle.upload_and_verify import UploadAndVerify
 
 log = logging.getLogger("bt_exec.behaviours")

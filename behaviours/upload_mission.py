@@ -14,7 +14,7 @@ from executive.mavlink.mission_transfer import TIMEOUT_PORTS, TransferResult, Tr
 from executive.mission.geodesy import distance_m
 from executive.mission.types import MissionPlan, UploadReport
 from executive.schema.ports import Port, reads, writes
-from executive.vehicle.mavlink_vehicle import TransferHandle
+from executive.vehicle.interface import TransferHandle
 from executive.vehicle.upload_and_verify import UploadAndVerify
 
 log = logging.getLogger("bt_exec.behaviours")

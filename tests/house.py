@@ -15,8 +15,8 @@ from pathlib import Path
 # The layers, lowest first: a module may import its own layer and those below it, never one above. The data's way
 # through them: link (mavlink) -> telemetry snapshot -> leaves (behaviours) -> vehicle -> commands and transfers
 # (mavlink) -> link.
-LAYERS = ("schema", "mavlink", "autopilots", "mission", "vehicle", "tree", "behaviours", "review", "api", "campaign",
-          "cli")
+LAYERS = ("schema", "mavlink", "autopilots", "mission", "vehicle", "tree", "behaviours", "sdk", "review", "api",
+          "campaign", "cli")
 # The simulator is an autopilot of its own: it shares no protocol code with the executive, so it may import only
 # the schema layer (its options are ports and its time the schema's clock), and only the CLI and a campaign (whose
 # stepped flights run it in their own thread) start it.

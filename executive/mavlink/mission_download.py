@@ -7,13 +7,13 @@ from typing import Any
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from executive.mavlink.mission_items import MissionItem
-from executive.mavlink.mission_transfer import MissionTransfer, TransferResult, TransferStep
+from executive.mavlink.mission_transfer import MissionTransfer, TransferKind, TransferResult, TransferStep
 
 
 class MissionDownload(MissionTransfer):
     """MISSION_REQUEST_LIST → MISSION_COUNT → (MISSION_REQUEST_INT ↔ MISSION_ITEM_INT)* → MISSION_ACK."""
 
-    kind = "download"
+    kind = TransferKind.DOWNLOAD
 
     def _begin(self, now: float) -> None:
         self.started_at = now

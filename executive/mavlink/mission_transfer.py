@@ -65,6 +65,13 @@ TIMEOUT_PORTS = (
 )
 
 
+class TransferKind(enum.StrEnum):
+    """Which way a mission transfer goes (a handle's ``kind``; the log says it)."""
+
+    UPLOAD = "upload"
+    DOWNLOAD = "download"
+
+
 class TransferResult(str, enum.Enum):
     """MAV_MISSION_RESULT, then the client's own outcomes."""
 
@@ -143,7 +150,7 @@ class RefusedTransfer:
     last_item_requested = False
     step = TransferStep.DONE
 
-    def __init__(self, kind: str, outcome: TransferResult, items: list[MissionItem] | None = None,
+    def __init__(self, kind: TransferKind, outcome: TransferResult, items: list[MissionItem] | None = None,
                  detail: str = "") -> None:
         self.kind = kind
         self.outcome = outcome
@@ -200,7 +207,7 @@ class TransferQueue:
 class MissionTransfer:
     """Common state: outcome, progress, timing, retries, cancellation."""
 
-    kind = "transfer"
+    kind: TransferKind  # each subclass's
 
     def __init__(self, endpoint: Endpoint, mission_type: int = mavlink.MAV_MISSION_TYPE_MISSION,
                  timeouts: TransferTimeouts = DEFAULT_TIMEOUTS, queue: TransferQueue | None = None) -> None:

@@ -8,14 +8,21 @@ from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from executive.mavlink.endpoint import Endpoint
 from executive.mavlink.mission_items import MissionItem
-from executive.mavlink.mission_transfer import MissionTransfer, TransferResult, TransferStep, check_upload, log
+from executive.mavlink.mission_transfer import (
+    MissionTransfer,
+    TransferKind,
+    TransferResult,
+    TransferStep,
+    check_upload,
+    log,
+)
 from executive.mavlink.names import command_name
 
 
 class MissionUpload(MissionTransfer):
     """MISSION_COUNT → (MISSION_REQUEST_INT ↔ MISSION_ITEM_INT)* → MISSION_ACK."""
 
-    kind = "upload"
+    kind = TransferKind.UPLOAD
 
     def __init__(self, endpoint: Endpoint, items: list[MissionItem], **kw: Any) -> None:
         super().__init__(endpoint, **kw)

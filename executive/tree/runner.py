@@ -19,7 +19,7 @@ from executive.tree.blackboard import Emergency, MissionContext
 from executive.tree.flight_log import LOGGED_KEYS, JsonLinesLog, output_keys, tree_nodes
 from executive.tree.outcome import LinkTally, Outcome, RunResult, StopAction, landed_at, pois_accounted
 from executive.tree.requests import RequestDesk, RequestInbox
-from executive.vehicle.mavlink_vehicle import VehicleInterface
+from executive.vehicle.interface import VehicleInterface
 
 log = logging.getLogger("bt_exec.tree")
 

@@ -4,7 +4,7 @@ Shipped with the package so that a plugin's leaves are tested the way bt-exec's 
 leaves"). Behaviours see exactly what they see in flight (a Snapshot on ``telemetry``,
 and an object with the vehicle interface given to ``setup(vehicle=...)``);
 the test decides what every command answers and records what was sent.
-``FakeVehicle`` satisfies :class:`executive.vehicle.mavlink_vehicle.VehicleInterface` (mypy
+``FakeVehicle`` satisfies :class:`executive.vehicle.interface.VehicleInterface` (mypy
 checks it, below).
 """
 
@@ -21,11 +21,11 @@ from executive.autopilots.modes import ModeRoles, mode_params, roles_for
 from executive.mavlink.commands import CommandResult
 from executive.mavlink.endpoint import Endpoint
 from executive.mavlink.mission_items import MissionItem
-from executive.mavlink.mission_transfer import DEFAULT_TIMEOUTS, TransferResult, TransferTimeouts
+from executive.mavlink.mission_transfer import DEFAULT_TIMEOUTS, TransferKind, TransferResult, TransferTimeouts
 from executive.mavlink.parameters import ParamResult
 from executive.mavlink.snapshot import Snapshot
 from executive.tree import blackboard
-from executive.vehicle.mavlink_vehicle import MISSION, RefusedParameter, RefusedRequest, VehicleInterface
+from executive.vehicle.interface import MISSION, RefusedParameter, RefusedRequest, VehicleInterface
 
 ACCEPTED = CommandResult.ACCEPTED
 FAILED = CommandResult.FAILED
@@ -113,7 +113,7 @@ class FakeRequest:
 
 
 class FakeTransfer:
-    def __init__(self, kind: str, items: list[MissionItem] | None = None,
+    def __init__(self, kind: TransferKind, items: list[MissionItem] | None = None,
                  sent: list[tuple[Any, ...]] | None = None, mission_type: int = 0) -> None:
         self._sent = sent if sent is not None else []
         self.kind = kind
@@ -255,22 +255,22 @@ class FakeVehicle:
     def upload_mission(self, items: list[MissionItem], timeouts: TransferTimeouts = DEFAULT_TIMEOUTS,
                        mission_type: int = MISSION) -> FakeTransfer:
         if self.relinquished_reason is not None:
-            t = FakeTransfer("upload", items, self.sent)
+            t = FakeTransfer(TransferKind.UPLOAD, items, self.sent)
             t.finish(TransferResult.NOT_IN_CONTROL)
             return t
         self.sent.append(("upload", len(items)) + ((mission_type,) if mission_type != MISSION else ()))
-        t = FakeTransfer("upload", items, self.sent, mission_type)
+        t = FakeTransfer(TransferKind.UPLOAD, items, self.sent, mission_type)
         self.transfers.append(t)
         return t
 
     def download_mission(self, timeouts: TransferTimeouts = DEFAULT_TIMEOUTS,
                          mission_type: int = MISSION) -> FakeTransfer:
         if self.relinquished_reason is not None:
-            t = FakeTransfer("download", sent=self.sent)
+            t = FakeTransfer(TransferKind.DOWNLOAD, sent=self.sent)
             t.finish(TransferResult.NOT_IN_CONTROL)
             return t
         self.sent.append(("download",) + ((mission_type,) if mission_type != MISSION else ()))
-        t = FakeTransfer("download", sent=self.sent, mission_type=mission_type)
+        t = FakeTransfer(TransferKind.DOWNLOAD, sent=self.sent, mission_type=mission_type)
         self.transfers.append(t)
         return t
 

@@ -1,20 +1,16 @@
-"""The vehicle interface: the only way behaviours act on the autopilot.
+"""The vehicle interface (:mod:`executive.vehicle.interface`) on a MAVLink link: :class:`Vehicle`.
 
-Behaviours get it from ``setup(vehicle=...)``, call these methods and poll
-the handles they return (:class:`CommandHandle`, :class:`TransferHandle`)
-from ``update()``; the link's reader thread completes them. Unit tests give
-the leaves a fake that satisfies the same :class:`VehicleInterface`.
-
-Once :meth:`Vehicle.relinquish` is called (a pilot or the autopilot's own
-failsafe took over) nothing more is ever sent: every command comes back
-``NOT_IN_CONTROL`` and every transfer, upload or download, too, without
-touching the link.
+Its commands, transfers and parameter requests are completed by the link's
+reader thread. Once :meth:`Vehicle.relinquish` is called (a pilot or the
+autopilot's own failsafe took over) nothing more is ever sent: every command
+comes back ``NOT_IN_CONTROL`` and every transfer, upload or download, too,
+without touching the link.
 """
 
 from __future__ import annotations
 
 import logging
-from typing import TYPE_CHECKING, Callable, Protocol
+from typing import TYPE_CHECKING, Callable
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
@@ -24,11 +20,18 @@ from executive.mavlink.commands import CommandRequest, CommandResult
 from executive.mavlink.mission_current import send_set_current
 from executive.mavlink.mission_download import MissionDownload
 from executive.mavlink.mission_items import MissionItem
-from executive.mavlink.mission_transfer import DEFAULT_TIMEOUTS, RefusedTransfer, TransferResult, TransferTimeouts
+from executive.mavlink.mission_transfer import (
+    DEFAULT_TIMEOUTS,
+    RefusedTransfer,
+    TransferKind,
+    TransferResult,
+    TransferTimeouts,
+)
 from executive.mavlink.mission_upload import MissionUpload
 from executive.mavlink.names import command_name
-from executive.mavlink.parameters import ParameterRequest, ParamResult
+from executive.mavlink.parameters import ParameterRequest
 from executive.schema.clock import monotonic
+from executive.vehicle.interface import MISSION, RefusedParameter, RefusedRequest
 
 if TYPE_CHECKING:
     from executive.mavlink.link import MavlinkLink
@@ -37,122 +40,6 @@ log = logging.getLogger("bt_exec.vehicle")
 
 # MAV_CMD_COMPONENT_ARM_DISARM's param2 that forces the change past the autopilot's checks.
 ARM_DISARM_FORCE = 21196
-MISSION = mavlink.MAV_MISSION_TYPE_MISSION
-
-
-class CommandHandle(Protocol):
-    """What a behaviour polls after asking for a command."""
-
-    @property
-    def name(self) -> str: ...
-    @property
-    def finished(self) -> bool: ...
-    @property
-    def result(self) -> CommandResult | None: ...
-    @property
-    def accepted(self) -> bool: ...
-    def cancel(self) -> None: ...
-
-
-class TransferHandle(Protocol):
-    """What a behaviour polls after asking for a mission transfer."""
-
-    @property
-    def kind(self) -> str: ...
-    @property
-    def finished(self) -> bool: ...
-    @property
-    def ok(self) -> bool: ...
-    @property
-    def outcome(self) -> TransferResult | None: ...
-    @property
-    def total(self) -> int: ...
-    @property
-    def done_items(self) -> int: ...
-    @property
-    def seconds(self) -> float | None: ...
-    @property
-    def last_item_requested(self) -> bool: ...
-    @property
-    def items(self) -> list[MissionItem]: ...
-    @property
-    def detail(self) -> str: ...
-    def cancel(self) -> None:
-        """Stop the transfer (the autopilot is told); nothing if it has ended."""
-
-
-class ParameterHandle(Protocol):
-    """What a behaviour polls after asking for a parameter (:class:`ParameterRequest`)."""
-
-    @property
-    def name(self) -> str: ...
-    @property
-    def finished(self) -> bool: ...
-    @property
-    def result(self) -> ParamResult | None: ...
-    @property
-    def before(self) -> float | None: ...
-    @property
-    def value_now(self) -> float | None: ...
-    def cancel(self) -> None: ...
-
-
-class VehicleInterface(Protocol):
-    """Everything a behaviour may do to the autopilot: :class:`Vehicle`, or a test's fake."""
-
-    @property
-    def autopilot(self) -> Autopilot | None: ...
-    @property
-    def modes(self) -> ModeRoles: ...
-    @property
-    def in_control(self) -> bool: ...
-    def command(self, command: int, *params: float, timeout_s: float = 1.0, retries: int = 3) -> CommandHandle: ...
-    def set_mode(self, name: str) -> CommandHandle: ...
-    def set_mission_current(self, seq: int) -> bool: ...
-    def mission_replaced(self) -> None: ...
-    def arm(self, force: bool = False) -> CommandHandle: ...
-    def disarm(self, force: bool = False) -> CommandHandle: ...
-    def start_mission(self, first: int = 0, last: int = 0) -> CommandHandle: ...
-    def request_message(self, message_id: int) -> CommandHandle: ...
-    def mode_state(self) -> tuple[str | None, str | None]: ...
-    def upload_mission(self, items: list[MissionItem], timeouts: TransferTimeouts = DEFAULT_TIMEOUTS,
-                       mission_type: int = MISSION) -> TransferHandle: ...
-    def download_mission(self, timeouts: TransferTimeouts = DEFAULT_TIMEOUTS,
-                         mission_type: int = MISSION) -> TransferHandle: ...
-    def parameter(self, name: str, value: float | None = None) -> ParameterHandle: ...
-    def relinquish(self, reason: str) -> None: ...
-
-
-class RefusedParameter:
-    """Stands in for a parameter write never sent (after relinquish)."""
-
-    finished = True
-    result = ParamResult.NOT_IN_CONTROL
-    before = None
-    value_now = None
-
-    def __init__(self, name: str) -> None:
-        self.name = name
-
-    def cancel(self) -> None:
-        pass
-
-
-class RefusedRequest:
-    """Stands in for a command that was never sent: after relinquish (NOT_IN_CONTROL),
-    or a mode this autopilot has no number for (UNSUPPORTED)."""
-
-    finished = True
-    progress = None
-    accepted = False
-
-    def __init__(self, command: int, result: CommandResult = CommandResult.NOT_IN_CONTROL) -> None:
-        self.command = command
-        self.result = result
-        self.name = command_name(command)
-
-    def cancel(self) -> None:
-        pass
 
 
 class Vehicle:
@@ -234,7 +121,7 @@ class Vehicle:
     def upload_mission(self, items: list[MissionItem], timeouts: TransferTimeouts = DEFAULT_TIMEOUTS,
                        mission_type: int = MISSION) -> MissionUpload | RefusedTransfer:
         if self.relinquished_reason is not None:
-            return RefusedTransfer("upload", TransferResult.NOT_IN_CONTROL, items)
+            return RefusedTransfer(TransferKind.UPLOAD, TransferResult.NOT_IN_CONTROL, items)
         if mission_type == MISSION:
             self._link.store.forget_mission_progress()
             self._link.store.note_own_mission_write(upload=len(items))
@@ -246,7 +133,7 @@ class Vehicle:
     def download_mission(self, timeouts: TransferTimeouts = DEFAULT_TIMEOUTS,
                          mission_type: int = MISSION) -> MissionDownload | RefusedTransfer:
         if self.relinquished_reason is not None:
-            return RefusedTransfer("download", TransferResult.NOT_IN_CONTROL)
+            return RefusedTransfer(TransferKind.DOWNLOAD, TransferResult.NOT_IN_CONTROL)
         download = MissionDownload(self._link, mission_type=mission_type, timeouts=timeouts,
                                    queue=self._link.transfers)
         download.start(self._clock())

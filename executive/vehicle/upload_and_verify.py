@@ -12,7 +12,7 @@ from executive.mavlink.mission_items import MissionItem
 from executive.mavlink.mission_transfer import DEFAULT_TIMEOUTS, TransferResult, TransferTimeouts
 from executive.mission.types import UploadReport
 from executive.schema.clock import monotonic
-from executive.vehicle.mavlink_vehicle import MISSION, TransferHandle, VehicleInterface
+from executive.vehicle.interface import MISSION, TransferHandle, VehicleInterface
 
 log = logging.getLogger("bt_exec.mission")
 

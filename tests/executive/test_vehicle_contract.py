@@ -18,7 +18,7 @@ from executive.mavlink.link_config import LinkConfig
 from executive.mavlink.mission_transfer import TransferResult
 from executive.mavlink.parameters import ParamResult
 from executive.tree.testing import FakeVehicle
-from executive.vehicle.mavlink_vehicle import VehicleInterface
+from executive.vehicle.interface import VehicleInterface
 
 Answer = Callable[[Any], CommandResult | None]  # waits for (or gives) a request's answer; its result
 

@@ -4,11 +4,7 @@ from __future__ import annotations
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
-from behaviours.base import Leaf, Status
-from behaviours.command_retry import RetriedCommand, Step
-from executive.mavlink.commands import CommandResult
-from executive.schema.ports import Port, writes
-from executive.vehicle.mavlink_vehicle import CommandHandle
+from executive.sdk import CommandHandle, CommandResult, Leaf, Port, RetriedCommand, Status, Step, writes
 
 RETRY_S = 1.0
 GRIPPER_RELEASE = 0  # MAV_CMD_DO_GRIPPER param2: GRIPPER_ACTION_RELEASE

@@ -2,8 +2,7 @@
 
 from __future__ import annotations
 
-from behaviours.base import Leaf, Status
-from executive.schema.ports import Port, reads
+from executive.sdk import Leaf, Port, Status, reads
 
 
 class WaitForInput(Leaf):

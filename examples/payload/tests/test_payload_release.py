@@ -1,9 +1,9 @@
-"""PayloadRelease against bt-exec's fakes (executive.tree.testing), as bt-exec's own leaves are tested."""
+"""PayloadRelease against bt-exec's fakes (executive.sdk), as bt-exec's own leaves are tested."""
 
 from bt_exec_payload import PayloadRelease
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
-from executive.tree.testing import FAILED, TEMP_REJECTED, Board, Status, flying
+from executive.sdk import FAILED, TEMP_REJECTED, Board, Status, flying
 
 
 def test_a_servo_release_is_one_do_set_servo_and_success_on_its_ack():

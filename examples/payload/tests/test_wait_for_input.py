@@ -2,7 +2,7 @@
 
 from bt_exec_payload import WaitForInput
 
-from executive.tree.testing import Board, Status
+from executive.sdk import Board, Status
 
 
 def test_it_waits_for_its_input_and_commands_nothing():
