@@ -18,6 +18,7 @@ from typing import Any, Callable
 from executive.mavlink import signing
 from executive.mavlink.endpoint import ProtocolHandler
 from executive.mavlink.link_config import LinkConfig
+from executive.mavlink.link_state import LinkChange
 from executive.mavlink.mavutil_v2 import mavutil
 from executive.mavlink.mission_transfer import TransferQueue
 from executive.mavlink.names import enum_name
@@ -71,8 +72,6 @@ class MavlinkLink:
         self._next_heartbeat = 0.0
         self._others: set[int] = set()  # other autopilots' sysids heard, each warned about once
         self.streams = StreamRequests()
-        self._link_ok = False
-        self._ever_ok = False
         self.messages_in = 0
         self.messages_out = 0
         self.on_protocol_event: Callable[[], None] | None = None
@@ -314,13 +313,10 @@ class MavlinkLink:
             return
         self.messages_in += 1
         discovering = not self.discovered.is_set()
-        if kind == "HEARTBEAT" and not self._link_ok:
-            if self._ever_ok:
-                log.info("autopilot heartbeat back: asking for telemetry again")
-            self._link_ok = self._ever_ok = True
-            self.streams.ask_at(now)
         self.streams.seen(msg.get_msgId(), now)
         self.store.update(msg)
+        if kind == "HEARTBEAT":
+            self._follow(self.store.take_link_changes(), now)
         if kind == "GLOBAL_POSITION_INT" and self.store.take_reboot():
             log.warning("the autopilot rebooted (its time since boot went back to %.1f s): asking for telemetry "
                         "again; its battery monitor counts from its boot", msg.time_boot_ms / 1000.0)
@@ -357,11 +353,8 @@ class MavlinkLink:
             self.send(self.mav.heartbeat_encode(
                 mavlink.MAV_TYPE_ONBOARD_CONTROLLER, mavlink.MAV_AUTOPILOT_INVALID, 0, 0,
                 mavlink.MAV_STATE_ACTIVE))
-        if not self.store.check_link() and self._link_ok:
-            self._link_ok = False
-            self.streams.forget()
-            log.warning("autopilot heartbeat lost")
-        if self._streams_wanted and self.target_system is not None and self._link_ok:
+        self._follow(self.store.check_link(), now)
+        if self._streams_wanted and self.target_system is not None and self.store.link_up:
             self.streams.request(self, now)
         if not self._handlers:  # no exchange under way: most of the time
             return
@@ -371,6 +364,18 @@ class MavlinkLink:
             self._run_handler(h, None, now)
         with self._handlers_lock:
             self._handlers = [h for h in self._handlers if not h.finished]
+
+
+    def _follow(self, changes: list[LinkChange], now: float) -> None:
+        """Act on the link's changes (the store's :class:`~executive.mavlink.link_state.LinkState` says them)."""
+        for change in changes:
+            if change is LinkChange.LOST:
+                self.streams.forget()
+                log.warning("autopilot heartbeat lost")
+                continue
+            if change is LinkChange.BACK:
+                log.info("autopilot heartbeat back: asking for telemetry again")
+            self.streams.ask_at(now)
 
 
 def _describe(msg: Any) -> str:

@@ -7,13 +7,14 @@ so every behaviour in a tick sees the same, consistent picture.
 
 from __future__ import annotations
 
-import math
+import operator
 import threading
 from typing import Any, Callable
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
-from executive.mavlink.snapshot import Snapshot
+from executive.mavlink.link_state import LinkChange, LinkState
+from executive.mavlink.snapshot import HeardTelemetry, Snapshot
 from executive.schema.clock import monotonic
 
 STATUSTEXT_KEPT = 20
@@ -27,9 +28,9 @@ SAFETY_FIELDS = (
     "mode",
     "battery_remaining_pct",
     "landed_state",
-    "link_ok",
     "gps_fix_type",
 )
+_safety_fields = operator.attrgetter(*SAFETY_FIELDS)
 
 NO_MISSION_ITEM = 65535  # MISSION_CURRENT.seq / total UINT16_MAX
 REBOOT_BACK_MS = 2000  # the autopilot's time since boot going back by more than this: it rebooted
@@ -51,17 +52,14 @@ class TelemetryStore:
     def __init__(self, link_timeout_s: float = 3.0, clock: Callable[[], float] = monotonic):
         self._lock = threading.Lock()
         self._clock = clock
-        self._values: dict[str, Any] = {}
+        self._heard = HeardTelemetry()
         self._reached: list[int] = []
         self._reached_set: set[int] = set()
         self._stale: set[int] = set()  # reached in the mission replaced, while PX4 may still be resending them
         self._stale_until = 0.0
         self._texts: list[str] = []
         self._chunks: dict[int, dict[int, str]] = {}  # STATUSTEXT id -> chunk_seq -> text
-        self._last_heartbeat: float | None = None
-        self._link_timeout_s = link_timeout_s
-        self._link_was_ok = False
-        self._outages = 0
+        self.link = LinkState(link_timeout_s)
         self._boot_ms: int | None = None
         self._own_upload_open = False  # an upload of our mission is under way: its "Flight plan received" is ours
         self._own_upload_acked: float | None = None
@@ -73,12 +71,13 @@ class TelemetryStore:
     # -- writes (reader thread) --------------------------------------------
     def note_bad_frames(self, count: int) -> None:
         with self._lock:
-            self._values["bad_frames"] = count
+            self._heard.bad_frames = count
 
     def set_identity(self, sysid: int, compid: int, autopilot: int, vehicle_type: int) -> None:
         with self._lock:
-            self._values.update(target_system=sysid, target_component=compid,
-                                mav_autopilot=autopilot, vehicle_type=vehicle_type)
+            h = self._heard
+            h.target_system, h.target_component, h.mav_autopilot, h.vehicle_type = \
+                sysid, compid, autopilot, vehicle_type
 
     def update(self, msg: Any) -> None:
         """Fold one message from the autopilot into the store."""
@@ -87,38 +86,46 @@ class TelemetryStore:
         if handler is None:
             return
         with self._lock:
-            get = self._values.get
-            before = tuple(map(get, SAFETY_FIELDS))
-            was_ok = self._link_was_ok
+            before = _safety_fields(self._heard)
+            was_up = self.link.up
             handler(self, msg)
-            now_ok = self._link_was_ok
-            after = tuple(map(get, SAFETY_FIELDS))
-        if (before != after or was_ok != now_ok) and self.on_safety_change:
+            after = _safety_fields(self._heard)
+            now_up = self.link.up
+        if (before != after or was_up != now_up) and self.on_safety_change:
             self.on_safety_change()
 
-    def check_link(self) -> bool:
-        """Called periodically by the reader thread: notices heartbeat loss.
-
-        Returns whether the link is up."""
+    def check_link(self) -> list[LinkChange]:
+        """Called periodically by the reader thread: notices heartbeat loss. Returns the link's changes since the
+        last call (:meth:`take_link_changes`)."""
         with self._lock:
-            lost = self._notice_loss()
-            ok = self._link_was_ok
+            lost = self.link.check(self._clock())
+            changes = self.link.take_changes()
         if lost and self.on_safety_change:
             self.on_safety_change()
-        return ok
+        return changes
+
+    def take_link_changes(self) -> list[LinkChange]:
+        """The link's changes not taken yet, in order (a snapshot may have noticed a loss)."""
+        with self._lock:
+            return self.link.take_changes()
+
+    @property
+    def link_up(self) -> bool:
+        with self._lock:
+            return self.link.up
 
     def note_own_mission_write(self, upload: int | None = None) -> None:
         """The executive writes the mission on board: an upload (``upload``) of its own starts, or it sends the
         vehicle to an item (MISSION_SET_CURRENT, MISSION_START, the mission's mode). What the autopilot says of
         the mission next is ours. ``upload`` is the upload's item count."""
         with self._lock:
-            v = self._values
-            v["own_mission_writes"] = v.get("own_mission_writes", 0) + 1
-            v["own_mission_write_time"] = self._clock()
+            h = self._heard
+            h.own_mission_writes += 1
+            h.own_mission_write_time = self._clock()
             if upload is not None:
                 self._own_upload_open = self._own_plan_pending = True
                 self._own_upload_count = upload
-                v["own_upload_refused"] = False
+                h.own_upload_refused = False
 
     def forget_mission_progress(self) -> None:
         """A new mission was uploaded: reached items of the old one no longer count."""
@@ -126,44 +133,30 @@ class TelemetryStore:
             # PX4 sends each reached seq about 10 times, ~1 s apart (../shared/px4-sitl/README.md): those of the
             # mission replaced are not the new one's. A new item of the same seq reached in that time is
             # counted when MISSION_CURRENT goes past it.
-            if self._values.get("mav_autopilot") == mavlink.MAV_AUTOPILOT_PX4 and self._reached:
+            if self._heard.mav_autopilot == mavlink.MAV_AUTOPILOT_PX4 and self._reached:
                 self._stale = {self._reached[-1]}  # the one it resends (ArduPilot sends each once)
                 self._stale_until = self._clock() + STALE_REACHED_S
             self._reached.clear()
             self._reached_set.clear()
-            self._values.pop("mission_current_seq", None)
-
-    def _notice_loss(self) -> bool:
-        """With the lock held: the heartbeat is overdue, so the link is lost (and counted) now.
-
-        Both the reader thread's periodic check and a snapshot call this, so an
-        outage the tree saw is always counted, however short."""
-        if self._link_was_ok and self._age() > self._link_timeout_s:
-            self._link_was_ok = False
-            self._outages += 1
-            return True
-        return False
-
-    def _age(self) -> float:
-        if self._last_heartbeat is None:
-            return math.inf
-        return self._clock() - self._last_heartbeat
+            self._heard.mission_current_seq = None
 
     # -- reads (runner) ------------------------------------------------------
     def snapshot(self) -> Snapshot:
         with self._lock:
-            self._notice_loss()
-            age = self._age()
-            values = dict(self._values)
+            now = self._clock()
+            # A snapshot notices a loss too (the link acts on it at its next check): an outage the tree saw is
+            # always counted, however short.
+            self.link.check(now)
+            values: dict[str, Any] = dict(self._heard.__dict__)
             values.update(
-                time=self._clock(),
-                heartbeat_age_s=age,
-                link_ok=self._link_was_ok,
-                link_outages=self._outages,
+                time=now,
+                heartbeat_age_s=self.link.age(now),
+                link_ok=self.link.up,
+                link_outages=self.link.outages,
                 mission_reached=tuple(self._reached),
                 statustext=tuple(self._texts),
             )
-            if self._own_upload_open and self._clock() - values.get("own_mission_write_time", 0.0) \
+            if self._own_upload_open and now - (self._heard.own_mission_write_time or 0.0) \
                     >= OWN_UPLOAD_OPEN_S:  # never acked: over, and what it left on board is not known
                 values["own_upload_refused"] = True
             else:
@@ -172,40 +165,39 @@ class TelemetryStore:
 
     # -- per-message folding (called with the lock held) ----------------------
     def _heartbeat(self, m: Any) -> None:
-        v = self._values
-        self._last_heartbeat = self._clock()
-        self._link_was_ok = True
-        v["heartbeats"] = v.get("heartbeats", 0) + 1
-        v["system_status"] = m.system_status
-        v["base_mode"] = m.base_mode
-        v["custom_mode"] = m.custom_mode
-        v["armed"] = bool(m.base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED)
+        h = self._heard
+        self.link.heartbeat(self._clock())
+        h.heartbeats += 1
+        h.system_status = m.system_status
+        h.base_mode = m.base_mode
+        h.custom_mode = m.custom_mode
+        h.armed = bool(m.base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED)
         from executive.mavlink.mavutil_v2 import (
             mavutil,  # loaded by the link already; `check` never needs it (or its numpy)
         )
-        v["mode"] = mavutil.mode_string_v10(m)
+        h.mode = mavutil.mode_string_v10(m)
 
     def _sys_status(self, m: Any) -> None:
-        v = self._values
-        v["sensors_present"] = m.onboard_control_sensors_present
-        v["sensors_enabled"] = m.onboard_control_sensors_enabled
-        v["sensors_health"] = m.onboard_control_sensors_health
+        h = self._heard
+        h.sensors_present = m.onboard_control_sensors_present
+        h.sensors_enabled = m.onboard_control_sensors_enabled
+        h.sensors_health = m.onboard_control_sensors_health
         # UINT16_MAX / -1 mean "not known" (SYS_STATUS field docs).
         if m.voltage_battery != 65535:
-            v["battery_voltage_v"] = m.voltage_battery / 1000.0
+            h.battery_voltage_v = m.voltage_battery / 1000.0
         if m.current_battery != -1:
-            v["battery_current_a"] = m.current_battery / 100.0
+            h.battery_current_a = m.current_battery / 100.0
         if m.battery_remaining != -1:
-            v["battery_remaining_pct"] = float(m.battery_remaining)
+            h.battery_remaining_pct = float(m.battery_remaining)
 
     def _battery_status(self, m: Any) -> None:
         if m.id != 0:
             return
-        v = self._values
+        h = self._heard
         if m.battery_remaining != -1:
-            v["battery_remaining_pct"] = float(m.battery_remaining)
+            h.battery_remaining_pct = float(m.battery_remaining)
         if m.current_battery != -1:
-            v["battery_current_a"] = m.current_battery / 100.0
+            h.battery_current_a = m.current_battery / 100.0
 
     def take_reboot(self) -> bool:
         """Whether the autopilot has rebooted since the last call (its time since boot went back)."""
@@ -215,57 +207,58 @@ class TelemetryStore:
 
     def _boot_time(self, boot_ms: int) -> None:
         last, self._boot_ms = self._boot_ms, boot_ms
-        self._values["autopilot_time_s"] = boot_ms / 1000.0
+        h = self._heard
+        h.autopilot_time_s = boot_ms / 1000.0
         # Back by more than a jitter, and not uint32 milliseconds wrapping after 49 days.
         if last is None or boot_ms + REBOOT_BACK_MS >= last or last > 0xFFFFFFFF - 3_600_000:
             return
         # A fresh autopilot: its home, landed state, EKF and mission item are to be heard again.
-        for name in ("home_lat_deg", "home_lon_deg", "home_alt_msl_m", "landed_state", "ekf_flags",
-                     "mission_current_seq", "mission_state"):
-            self._values.pop(name, None)
-        self._values["autopilot_reboots"] = self._values.get("autopilot_reboots", 0) + 1
+        h.home_lat_deg = h.home_lon_deg = h.home_alt_msl_m = None
+        h.landed_state = h.ekf_flags = h.mission_current_seq = h.mission_state = None
+        h.autopilot_reboots += 1
         self._rebooted = True
 
     def _global_position_int(self, m: Any) -> None:
-        v = self._values
+        h = self._heard
         self._boot_time(m.time_boot_ms)
         if m.lat == 0 and m.lon == 0:
             return  # ArduPilot before its EKF origin: not a position (a take-off point 6,000 km away)
-        v["lat_deg"] = m.lat / 1e7
-        v["lon_deg"] = m.lon / 1e7
-        v["alt_msl_m"] = m.alt / 1000.0
-        v["alt_rel_m"] = m.relative_alt / 1000.0
-        v["position_time"] = self._clock()
+        h.lat_deg = m.lat / 1e7
+        h.lon_deg = m.lon / 1e7
+        h.alt_msl_m = m.alt / 1000.0
+        h.alt_rel_m = m.relative_alt / 1000.0
+        h.position_time = self._clock()
 
     def _gps_raw_int(self, m: Any) -> None:
-        self._values["gps_fix_type"] = m.fix_type
-        self._values["satellites_visible"] = None if m.satellites_visible == 255 else m.satellites_visible
+        self._heard.gps_fix_type = m.fix_type
+        self._heard.satellites_visible = None if m.satellites_visible == 255 else m.satellites_visible
 
     def _home_position(self, m: Any) -> None:
         if m.latitude == 0 and m.longitude == 0:
             return  # an autopilot without a home yet; 0/0 is no home to fly back to or measure from
-        self._values.update(home_lat_deg=m.latitude / 1e7, home_lon_deg=m.longitude / 1e7,
-                            home_alt_msl_m=m.altitude / 1000.0)
+        h = self._heard
+        h.home_lat_deg, h.home_lon_deg, h.home_alt_msl_m = m.latitude / 1e7, m.longitude / 1e7, m.altitude / 1000.0
 
     def _extended_sys_state(self, m: Any) -> None:
-        self._values["landed_state"] = m.landed_state
+        self._heard.landed_state = m.landed_state
 
     def _ekf_status_report(self, m: Any) -> None:
-        self._values["ekf_flags"] = m.flags
+        self._heard.ekf_flags = m.flags
 
     def _mission_current(self, m: Any) -> None:
         # UINT16_MAX is no item. PX4 1.17 SITL sent it right after MISSION_START (in one run of three, and in two
         # CI runs); taken as a seq it put every PoI behind the vehicle before take-off: "completed" on the ground.
+        h = self._heard
         if m.seq != NO_MISSION_ITEM:
-            self._values["mission_current_seq"] = m.seq
+            h.mission_current_seq = m.seq
         # MISSION_CURRENT.total (extension): PX4 sends UINT16_MAX with no mission; ArduCopter 4.1 leaves the
         # extension off, which reads 0 (as no total).
         total = getattr(m, "total", 0)
         if total:
-            self._values["mission_total"] = 0 if total == NO_MISSION_ITEM else total
-        self._values["mission_current_time"] = self._clock()
+            h.mission_total = 0 if total == NO_MISSION_ITEM else total
+        h.mission_current_time = self._clock()
         # MISSION_CURRENT.mission_state (MAVLink 2 extension; PX4 sends it, ArduPilot 4.1 does not): 0 unknown.
-        self._values["mission_state"] = getattr(m, "mission_state", 0) or None
+        h.mission_state = getattr(m, "mission_state", 0) or None
 
     def _mission_item_reached(self, m: Any) -> None:
         if m.seq in self._stale and self._clock() < self._stale_until:
@@ -275,23 +268,24 @@ class TelemetryStore:
             self._reached.append(m.seq)
 
     def _command_ack(self, m: Any) -> None:
-        self._values["last_command_ack"] = (m.command, m.result)
+        self._heard.last_command_ack = (m.command, m.result)
 
     def _mission_ack(self, m: Any) -> None:
+        h = self._heard
         mission_type = getattr(m, "mission_type", 0)
-        self._values["last_mission_ack"] = (m.type, mission_type)
+        h.last_mission_ack = (m.type, mission_type)
         # ArduPilot answers an item out of order with INVALID_SEQUENCE and keeps the upload open: a refusal
         # then an ACCEPTED is accepted.
         if mission_type == mavlink.MAV_MISSION_TYPE_MISSION and (self._own_upload_open or
-                                                                 self._values.get("own_upload_refused")):
+                                                                 h.own_upload_refused):
             # The end of our upload (the link passes only MISSION_ACKs addressed to us): what MISSION_CURRENT
             # says from here on is of the mission it left on board.
             self._own_upload_open = False
             self._own_upload_acked = self._clock()
-            self._values["own_upload_refused"] = m.type != mavlink.MAV_MISSION_ACCEPTED
+            h.own_upload_refused = m.type != mavlink.MAV_MISSION_ACCEPTED
             if m.type == mavlink.MAV_MISSION_ACCEPTED:
-                self._values["own_mission_count"] = self._own_upload_count
-            self._values["own_mission_write_time"] = self._own_upload_acked
+                h.own_mission_count = self._own_upload_count
+            h.own_mission_write_time = self._own_upload_acked
 
     def _plan_received(self) -> None:
         """ArduPilot's "Flight plan received": one per upload of ours, while it is open or just acked (it comes
@@ -301,7 +295,7 @@ class TelemetryStore:
                                        (acked is not None and self._clock() - acked < OWN_PLAN_S)):
             self._own_plan_pending = False
             return
-        self._values["foreign_plans"] = self._values.get("foreign_plans", 0) + 1
+        self._heard.foreign_plans += 1
 
     def _statustext(self, m: Any) -> None:
         """One line per STATUSTEXT, or per message a sender split into chunks.

@@ -136,6 +136,51 @@ def test_link_loss_is_noticed(peer):
         lk.close()
 
 
+class Muted(PeerAutopilot):
+    """Heartbeats, and nothing else, until muted."""
+
+    heartbeat_period_s = 0.2
+
+    def __init__(self):
+        super().__init__()
+        self.muted = False
+
+    def on_heartbeat_time(self):
+        if not self.muted:
+            super().on_heartbeat_time()
+
+
+@pytest.mark.slow
+@pytest.mark.timeout(30)
+def test_a_link_lost_and_back_asks_for_every_stream_again(caplog):
+    """The link acts on its one state's changes: lost, it forgets what it has asked for; back, it asks again, also
+    for a stream it had given up on (asked STREAM_REQUEST_ATTEMPTS times, never sent)."""
+    from executive.mavlink.streams import STREAM_REQUEST_ATTEMPTS
+    caplog.set_level("INFO", logger="bt_exec.link")
+    peer = Muted()
+    lk = MavlinkLink(LinkConfig(url=peer.url, link_timeout_s=0.6))
+    lk.open()
+    position = M.MAVLINK_MSG_ID_GLOBAL_POSITION_INT
+
+    def asks():
+        return sum(1 for m in peer.of_type("COMMAND_LONG")
+                   if m.command == M.MAV_CMD_SET_MESSAGE_INTERVAL and m.param1 == position)
+
+    try:
+        assert lk.wait_autopilot(5)
+        assert _wait(lambda: asks() == STREAM_REQUEST_ATTEMPTS, 8)
+        peer.muted = True
+        assert _wait(lambda: lk.store.snapshot().link_outages == 1, 3)
+        peer.muted = False
+        assert _wait(lambda: asks() == STREAM_REQUEST_ATTEMPTS + 1, 3)
+        assert lk.store.snapshot().link_ok
+    finally:
+        lk.close()
+        peer.close()
+    said = [r.getMessage() for r in caplog.records if r.name == "bt_exec.link"]
+    assert "autopilot heartbeat lost" in said and "autopilot heartbeat back: asking for telemetry again" in said
+
+
 def test_replies_to_another_ground_station_are_not_ours(peer, link):
     """A COMMAND_ACK or MISSION_REQUEST addressed to QGroundControl (255/190) is ignored."""
     from executive.mavlink.mission_items import MissionItem

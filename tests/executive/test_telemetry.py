@@ -5,8 +5,9 @@ import dataclasses
 import pytest
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
-from executive.mavlink.snapshot import Snapshot
-from executive.mavlink.telemetry import TelemetryStore
+from executive.mavlink.link_state import LinkChange
+from executive.mavlink.snapshot import HeardTelemetry, Snapshot
+from executive.mavlink.telemetry import SAFETY_FIELDS, TelemetryStore
 
 M = mavlink2
 ENCODER = M.MAVLink(None, srcSystem=1, srcComponent=1)
@@ -39,7 +40,35 @@ def test_an_outage_the_tree_saw_is_counted_without_the_readers_check():
     store.update(_heartbeat())
     assert store.snapshot().link_ok and store.snapshot().link_outages == 1
     clock.t += 3.5
-    assert not store.check_link() and store.snapshot().link_outages == 2
+    # The link's one state: its changes, whoever noticed them (two snapshots, then the reader's check), in order.
+    assert store.check_link() == [LinkChange.FOUND, LinkChange.LOST, LinkChange.BACK, LinkChange.LOST]
+    assert not store.link_up and store.snapshot().link_outages == 2 and store.check_link() == []
+
+
+def test_the_link_going_and_coming_back_wakes_the_runner_once_each():
+    clock = Clock()
+    store = TelemetryStore(link_timeout_s=3.0, clock=clock)
+    woken = []
+    store.on_safety_change = lambda: woken.append(store.link_up)
+    store.update(_heartbeat())
+    store.update(_heartbeat())
+    clock.t += 3.5
+    store.check_link()
+    store.check_link()
+    store.update(_heartbeat())
+    assert woken == [True, False, True]
+
+
+def test_the_stores_record_is_the_snapshots_fields_and_the_safety_fields_are_among_them():
+    snapshot_fields = {f.name: f for f in dataclasses.fields(Snapshot)}
+    for f in dataclasses.fields(HeardTelemetry):
+        assert f.name in snapshot_fields, f.name
+        assert (f.type, f.default) == (snapshot_fields[f.name].type, snapshot_fields[f.name].default), f.name
+    heard = {f.name for f in dataclasses.fields(HeardTelemetry)}
+    assert set(SAFETY_FIELDS) <= heard  # a name that is no field would never change: a dead entry
+    # What a snapshot adds to the record: the clocks, the link's state and what the store keeps as sequences.
+    assert set(snapshot_fields) - heard == {"time", "heartbeat_age_s", "link_ok", "link_outages", "mission_reached",
+                                             "statustext", "own_upload_open"}
 
 
 def test_a_short_gap_is_not_an_outage():
