@@ -9,7 +9,7 @@ from executive.autopilots.identity import Autopilot
 from executive.mission.builder import BuildParameters, autopilot_notes, build_mission, mission_from_file
 from executive.mission.files import MissionDocument
 from executive.mission.route.solver import RoutePlan
-from executive.mission.types import MissionPlan, Poi
+from executive.mission.types import END_ACTIONS, MissionPlan, Poi
 from executive.schema.counts import counted
 from executive.schema.ports import Port, reads, writes
 from executive.tree.blackboard import MissionContext
@@ -64,7 +64,7 @@ class BuildMission(Leaf):
              minimum=0.0),
         Port("photo", bool, BuildParameters.photo, "take one photo at every PoI"),
         Port("end", str, BuildParameters.end, "rtl: come home and land; land: land at the last PoI",
-             choices=("rtl", "land")),
+             choices=END_ACTIONS),
     )
 
     def update(self) -> Status:

@@ -15,7 +15,7 @@ from executive.mavlink.mission_transfer import TIMEOUT_PORTS, TransferTimeouts
 from executive.mission.changes import MissionChanges, Replanned, initial, replan
 from executive.mission.route.estimate import RouteParameters
 from executive.mission.route.solver import RoutePlan
-from executive.mission.types import MissionPlan, Poi, Progress
+from executive.mission.types import EndAction, MissionPlan, Poi, Progress
 from executive.schema.counts import counted
 from executive.schema.ports import Port, reads, updates, writes
 from executive.tree.blackboard import MissionContext
@@ -172,7 +172,7 @@ class ChangeMission(Leaf):
         elif req.kind is RequestKind.RESUME:
             self._switch(modes.mission)
         elif req.kind is RequestKind.ABORT:
-            self._switch(modes.rtl if req.action == "rtl" else modes.land)
+            self._switch(modes.rtl if req.action is EndAction.RTL else modes.land)
         elif req.kind in (RequestKind.ADD_POIS, RequestKind.SKIP):
             self._replan(req)
         else:

@@ -49,7 +49,7 @@ class EmergencyCondition(Leaf):
     def latch(self, reason: str) -> None:
         if self.fired:
             return
-        self.bb.emergency = tuple(self.bb.emergency or ()) + (self.branch.value,)
+        self.bb.emergency = tuple(self.bb.emergency or ()) + (self.branch,)
         detail = dict(self.bb.emergency_detail or {})
         detail[self.branch.value] = reason
         self.bb.emergency_detail = detail

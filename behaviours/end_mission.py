@@ -6,7 +6,7 @@ from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from behaviours.base import Leaf, Status
 from behaviours.command_retry import RetriedCommand, Step
-from executive.mission.types import MissionPlan
+from executive.mission.types import END_ACTIONS, MissionPlan
 from executive.schema.ports import Port, reads
 
 RETRY_S = 2.0
@@ -32,7 +32,7 @@ class EndMission(Leaf):
     ports = (
         reads("plan", "mission_plan", of=MissionPlan, doc="the mission flying"),
         Port("end", str, "rtl", "rtl: come home and land; land: land where the last item left it",
-             choices=("rtl", "land")),
+             choices=END_ACTIONS),
         Port("timeout_s", float, 0.0, "give up after this long (0: never)", minimum=0.0),
     )
 

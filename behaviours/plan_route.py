@@ -11,7 +11,7 @@ from executive.mission.limits import Limits, first_problem, takeoff_problem
 from executive.mission.route.estimate import RouteParameters, battery_shortfall, far_pois_hint
 from executive.mission.route.solver import METHODS, RoutePlan
 from executive.mission.route.worker import RoutePlanning
-from executive.mission.types import Poi
+from executive.mission.types import END_ACTIONS, Poi
 from executive.schema.counts import counted
 from executive.schema.ports import Port, reads, updates, writes
 from executive.tree.blackboard import MissionContext
@@ -65,7 +65,7 @@ class PlanRoute(Leaf):
         writes("route", "route", of=RoutePlan, doc="the planned order, length and estimated flight"),
         Port("method", str, _DEFAULTS.method, "best (shortest), nearest (greedy) or as-given", choices=METHODS),
         Port("end", str, _DEFAULTS.end, "rtl: the route closes at home; land: it ends at the last PoI",
-             choices=("rtl", "land")),
+             choices=END_ACTIONS),
         Port("altitude_m", float, doc="cruise altitude above home, where a PoI gives none", minimum=1.0,
              maximum=10000.0),
         Port("hold_s", float, _DEFAULTS.hold_s, "hover time at each PoI, where a PoI gives none", minimum=0.0),

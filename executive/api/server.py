@@ -33,6 +33,7 @@ from aiohttp import WSMsgType, web
 from executive.api import page
 from executive.api.fields import DEFAULT_WAIT_S, MAX_WAIT_S, BadField, Bind, Bucket, number, parse_poi
 from executive.api.state import FlightState, diff
+from executive.mission.types import END_ACTIONS, EndAction
 from executive.schema.ports import PortError
 from executive.tree.requests import ChangeRequest, RequestInbox, RequestKind, Verdict
 
@@ -313,10 +314,10 @@ class ApiServer:
 
     async def _post_abort(self, request: web.Request) -> web.Response:
         body = await self._body(request)
-        action = body.get("action", "rtl")
-        if action not in ("rtl", "land"):
+        action = body.get("action", EndAction.RTL.value)
+        if not isinstance(action, str) or action not in END_ACTIONS:
             raise BadField("action", f"must be 'rtl' or 'land', not {action!r}")
-        return await self._submit(request, RequestKind.ABORT, self._wait_s(body), action=action)
+        return await self._submit(request, RequestKind.ABORT, self._wait_s(body), action=EndAction(action))
 
     async def _put_input(self, request: web.Request) -> web.Response:
         body = await self._body(request)

@@ -15,6 +15,7 @@ from typing import Any, Callable
 
 from executive.api import DEFAULT_BIND
 from executive.cli.options import verbosity
+from executive.mission.types import END_ACTIONS, EndAction
 from executive.tree.outcome import EXIT_ABORTED, EXIT_BAD_INPUT, EXIT_COMPLETED, EXIT_NO_LINK
 
 DEFAULT_API = f"http://{DEFAULT_BIND}"
@@ -116,7 +117,8 @@ def _poi_call(args: argparse.Namespace) -> Callable[[Any], Any]:
 
 
 def _abort_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--action", choices=("rtl", "land"), default="rtl", help="come home (default) or land here")
+    p.add_argument("--action", choices=END_ACTIONS, default=EndAction.RTL.value,
+                   help="come home (default) or land here")
 
 
 def _input_arguments(p: argparse.ArgumentParser) -> None:

@@ -11,6 +11,18 @@ from executive.mavlink.mission_items import MissionItem
 from executive.mavlink.mission_transfer import TransferResult
 
 
+class EndAction(StrEnum):
+    """How a flight ends, or is ended: back home and land (the autopilot's RTL), or land where it is. A mission's
+    ``end`` (PlanRoute, BuildMission, EndMission), an abort's ``action`` (the onboard API, ``bt-exec abort``) and
+    the stopping ``on_stop`` of a mission file (StopAction, with ``continue``) say one of these."""
+
+    RTL = "rtl"
+    LAND = "land"
+
+
+END_ACTIONS = tuple(a.value for a in EndAction)  # a port's choices, as the mission file writes them
+
+
 class PoiUse(StrEnum):
     """What a mission file (QGC WPL, ``.plan``) is for: its waypoints as PoIs, or its own items uploaded as they are."""
 

@@ -36,8 +36,8 @@ class Key:
 
 
 
-class Emergency(str, enum.Enum):
-    """The emergency branches, by the name that ``emergency`` holds and the summary reports."""
+class Emergency(enum.StrEnum):
+    """The emergency branches: the members ``emergency`` holds, by the names the summary and the log say."""
 
     LINK_LOST = "link_lost"
     PILOT_OVERRIDE = "pilot_override"
@@ -45,9 +45,6 @@ class Emergency(str, enum.Enum):
     BATTERY_CRITICAL = "battery_critical"
     BATTERY_LOW = "battery_low"
     GEOFENCE = "geofence"
-
-    def __str__(self) -> str:
-        return self.value
 
 
 @dataclass(frozen=True)
@@ -73,7 +70,7 @@ class MissionContext:
 KEYS = {k.name: k for k in (
     Key("telemetry", Snapshot, "one consistent copy of the autopilot's telemetry", fixed=True),
     Key("mission", MissionContext, "the validated mission: name, PoI source, settings"),
-    Key("emergency", tuple[str, ...], "emergency branches that fired, in order; latched for the run", fixed=True),
+    Key("emergency", tuple[Emergency, ...], "emergency branches that fired, in order; latched for the run", fixed=True),
     Key("emergency_detail", dict[str, str], "why each branch fired", fixed=True),
     Key("requests", tuple[ChangeRequest, ...], "changes of the mission asked for and not yet answered "
         "(executive.tree.requests)", fixed=True),

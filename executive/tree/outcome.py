@@ -12,6 +12,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from executive.mission.geodesy import distance_m
+from executive.mission.types import EndAction
 from executive.schema.counts import noun_for
 
 EXIT_COMPLETED, EXIT_ABORTED, EXIT_BAD_INPUT, EXIT_NO_LINK, EXIT_MISSION_REPLACED = 0, 1, 2, 3, 4
@@ -38,8 +39,8 @@ class StopAction(str, enum.Enum):
     """What SIGINT/SIGTERM does to a vehicle in the air (a mission's ``on_stop``)."""
 
     CONTINUE = "continue"  # nothing commanded: the autopilot flies on with the uploaded mission
-    RTL = "rtl"
-    LAND = "land"
+    RTL = EndAction.RTL.value
+    LAND = EndAction.LAND.value
 
     def __str__(self) -> str:
         return self.value

@@ -21,7 +21,7 @@ from typing import Any, Mapping
 
 import py_trees
 
-from executive.mission.types import Poi
+from executive.mission.types import EndAction, Poi
 from executive.schema.clock import wall
 from executive.schema.ports import Port, PortError
 
@@ -53,7 +53,7 @@ class ChangeRequest:
     kind: RequestKind
     pois: tuple[Poi, ...] = ()  # ADD_POIS
     poi: int | None = None  # SKIP: the PoI's number (as the summary numbers them; added ones after the file's)
-    action: str | None = None  # ABORT: "rtl" or "land"
+    action: EndAction | None = None  # ABORT
     name: str | None = None  # SET_INPUT
     value: Any = None
     source: str = ""  # who asked (the API client's address)

@@ -12,7 +12,7 @@ from executive.mission.changes import initial
 from executive.mission.fence import Geofence
 from executive.mission.pois import PoiSource
 from executive.mission.route.estimate import RouteParameters, plan_pois
-from executive.mission.types import Poi, Progress
+from executive.mission.types import EndAction, Poi, Progress
 from executive.tree.blackboard import MissionContext
 from executive.tree.requests import RequestInbox, RequestKind, Verdict
 from tests.fakes import FAILED, HOME, Autopilot, Board, Status, flying
@@ -181,7 +181,7 @@ def test_pause_and_resume_switch_modes_until_the_heartbeat_shows_them():
 def test_an_abort_is_success_once_its_mode_shows():
     board, inbox = Board(), RequestInbox()
     leaf = _flying_survey(board)
-    _ask(board, inbox, RequestKind.ABORT, action="land")
+    _ask(board, inbox, RequestKind.ABORT, action=EndAction.LAND)
     assert board.tick(leaf) == Status.RUNNING and board.vehicle.sent[-1] == ("set_mode", "LAND")
     board.vehicle.last.finish()
     board.update(mode="LAND", time=0.4)
@@ -244,7 +244,7 @@ def test_after_the_last_poi_only_an_abort_is_taken_and_a_change_under_way_is_sto
         assert board.tick(leaf) == Status.RUNNING
         assert late.verdict is Verdict.REFUSED and late.reason.startswith(
             "every PoI is behind: the mission's final item is under way"), late.reason
-    abort = _ask(board, inbox, RequestKind.ABORT, action="land")
+    abort = _ask(board, inbox, RequestKind.ABORT, action=EndAction.LAND)
     assert board.tick(leaf) == Status.RUNNING and board.vehicle.sent[-1] == ("set_mode", "LAND")
     board.vehicle.last.finish()
     board.update(mode="LAND", time=1.5)
@@ -255,5 +255,5 @@ def test_an_abort_to_the_mode_already_flying_is_taken_and_ends_the_changes():
     board, inbox = Board(), RequestInbox()
     leaf = _flying_survey(board)
     board.update(mode="RTL", time=1.0)  # EndMission's RTL after a plan that does not land
-    abort = _ask(board, inbox, RequestKind.ABORT, action="rtl")
+    abort = _ask(board, inbox, RequestKind.ABORT, action=EndAction.RTL)
     assert board.tick(leaf) == Status.SUCCESS and abort.reason == "RTL already"
