@@ -29,6 +29,7 @@ from executive.tree.loader.fence import (
 )
 from executive.tree.loader.keys import check_keys
 from executive.tree.loader.node_kinds import Behaviour
+from executive.tree.loader.packaged import packaged
 from executive.tree.loader.parameters import resolve
 from executive.tree.loader.parse import LEAVES_EXPECTED, ParseContext, load_tree, parse_tree_file, take_leaves
 from executive.tree.loader.spec import Checker, TreeSpec, copy_spec
@@ -125,7 +126,7 @@ def _top_level(v: dict[str, Located], port: Port, checker: Checker) -> Any:
 
 
 def load_mission(path: Path | str, registry: LeafRegistry) -> Mission:
-    path = Path(path)
+    path = packaged(path) or Path(path)
     checker = Checker()
     doc = yaml_source.load(path)
     if doc.is_map and "root" in doc.value and "tree" not in doc.value:
@@ -328,8 +329,9 @@ def _parse_connection(node: Located | None, checker: Checker) -> LinkConfig:
 
 
 def load_any(path: Path | str, registry: LeafRegistry) -> Mission | TreeSpec:
-    """A mission or a tree file, told apart by their keys (``tree`` vs ``root``)."""
-    path = Path(path)
+    """A mission or a tree file, told apart by their keys (``tree`` vs ``root``). Either may be a packaged one
+    (:mod:`executive.tree.loader.packaged`) where no such file is here."""
+    path = packaged(path) or Path(path)
     doc = yaml_source.load(path)
     if doc.is_map and "root" in doc.value and "tree" not in doc.value:
         return load_tree(path, registry)
