@@ -59,7 +59,7 @@ class TelemetryStore:
         self._stale_until = 0.0
         self._texts: list[str] = []
         self._chunks: dict[int, dict[int, str]] = {}  # STATUSTEXT id -> chunk_seq -> text
-        self.link = LinkState(link_timeout_s)
+        self._link = LinkState(link_timeout_s)
         self._boot_ms: int | None = None
         self._own_upload_open = False  # an upload of our mission is under way: its "Flight plan received" is ours
         self._own_upload_acked: float | None = None
@@ -87,10 +87,10 @@ class TelemetryStore:
             return
         with self._lock:
             before = _safety_fields(self._heard)
-            was_up = self.link.up
+            was_up = self._link.up
             handler(self, msg)
             after = _safety_fields(self._heard)
-            now_up = self.link.up
+            now_up = self._link.up
         if (before != after or was_up != now_up) and self.on_safety_change:
             self.on_safety_change()
 
@@ -98,8 +98,8 @@ class TelemetryStore:
         """Called periodically by the reader thread: notices heartbeat loss. Returns the link's changes since the
         last call (:meth:`take_link_changes`)."""
         with self._lock:
-            lost = self.link.check(self._clock())
-            changes = self.link.take_changes()
+            lost = self._link.check(self._clock())
+            changes = self._link.take_changes()
         if lost and self.on_safety_change:
             self.on_safety_change()
         return changes
@@ -107,12 +107,13 @@ class TelemetryStore:
     def take_link_changes(self) -> list[LinkChange]:
         """The link's changes not taken yet, in order (a snapshot may have noticed a loss)."""
         with self._lock:
-            return self.link.take_changes()
+            return self._link.take_changes()
 
     @property
     def link_up(self) -> bool:
+        """The link's state now (the link asks for streams only while it is up)."""
         with self._lock:
-            return self.link.up
+            return self._link.up
 
     def note_own_mission_write(self, upload: int | None = None) -> None:
         """The executive writes the mission on board: an upload (``upload``) of its own starts, or it sends the
@@ -146,13 +147,13 @@ class TelemetryStore:
             now = self._clock()
             # A snapshot notices a loss too (the link acts on it at its next check): an outage the tree saw is
             # always counted, however short.
-            self.link.check(now)
+            self._link.check(now)
             values: dict[str, Any] = dict(self._heard.__dict__)
             values.update(
                 time=now,
-                heartbeat_age_s=self.link.age(now),
-                link_ok=self.link.up,
-                link_outages=self.link.outages,
+                heartbeat_age_s=self._link.age(now),
+                link_ok=self._link.up,
+                link_outages=self._link.outages,
                 mission_reached=tuple(self._reached),
                 statustext=tuple(self._texts),
             )
@@ -166,7 +167,7 @@ class TelemetryStore:
     # -- per-message folding (called with the lock held) ----------------------
     def _heartbeat(self, m: Any) -> None:
         h = self._heard
-        self.link.heartbeat(self._clock())
+        self._link.heartbeat(self._clock())
         h.heartbeats += 1
         h.system_status = m.system_status
         h.base_mode = m.base_mode
