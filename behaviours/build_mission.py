@@ -11,7 +11,7 @@ from executive.mission.files import MissionDocument
 from executive.mission.route.solver import RoutePlan
 from executive.mission.types import MissionPlan, Poi
 from executive.schema.counts import counted
-from executive.schema.ports import Port, reads, writes
+from executive.schema.ports import Output, Port, reads, writes
 from executive.tree.blackboard import MissionContext
 from executive.tree.registry import LeafRole
 
@@ -55,7 +55,7 @@ class BuildMission(Leaf):
               doc="already flying: the take-off is at home, not here", optional=True),
         reads("route", "route", of=RoutePlan, doc="the planned route, whose detours around fence zones are flown",
               optional=True),
-        writes("plan", "mission_plan", of=MissionPlan, doc="the mission built"),
+        writes("plan", "mission_plan", of=MissionPlan, role=Output.MISSION_PLAN, doc="the mission built"),
         Port("altitude_m", float, doc="take-off and cruise altitude above home", minimum=1.0, maximum=10000.0),
         Port("hold_s", float, BuildParameters.hold_s,
              "hover time at each PoI (NAV_WAYPOINT param1; whole seconds on ArduPilot)", minimum=0.0),

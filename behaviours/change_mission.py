@@ -17,7 +17,7 @@ from executive.mission.route.estimate import RouteParameters
 from executive.mission.route.solver import RoutePlan
 from executive.mission.types import MissionPlan, Poi, Progress
 from executive.schema.counts import counted
-from executive.schema.ports import Port, reads, updates, writes
+from executive.schema.ports import Output, Port, reads, updates, writes
 from executive.tree.blackboard import MissionContext
 from executive.tree.registry import LeafRole
 from executive.tree.requests import ChangeRequest, RequestKind
@@ -71,12 +71,16 @@ class ChangeMission(Leaf):
     roles = (LeafRole.CHANGES,)
     ports = (
         reads("requests", "requests", of=tuple[ChangeRequest, ...], doc="the onboard API's requests, not answered"),
-        updates("plan", "mission_plan", of=MissionPlan, doc="the mission flying; replaced by a change"),
-        updates("progress", "progress", of=Progress, doc="MonitorMission's; a new plan starts from none"),
-        updates("route", "route", of=RoutePlan, doc="the route flying; its parameters plan the next"),
+        updates("plan", "mission_plan", of=MissionPlan, role=Output.MISSION_PLAN,
+                doc="the mission flying; replaced by a change"),
+        updates("progress", "progress", of=Progress, role=Output.PROGRESS,
+                doc="MonitorMission's; a new plan starts from none"),
+        updates("route", "route", of=RoutePlan, role=Output.ROUTE,
+                doc="the route flying; its parameters plan the next"),
         reads("pois", "pois", of=list[Poi], doc="the PoIs as read (the route's order indexes them)"),
         reads("mission", "mission", of=MissionContext, doc="the fence zones, rally points, PoI numbers"),
-        writes("changes", "mission_changes", of=MissionChanges, doc="every change, and who each PoI is"),
+        writes("changes", "mission_changes", of=MissionChanges, role=Output.MISSION_CHANGES,
+               doc="every change, and who each PoI is"),
         Port("replan", str, "on_new_poi", "on_new_poi: add and skip plan the rest again; off: refused",
              choices=("on_new_poi", "off")),
         Port("max_added_pois", int, 20, "PoIs that may be added in one flight", minimum=0),

@@ -7,7 +7,7 @@ import logging
 from behaviours.base import Leaf, Status
 from executive.mavlink.parameters import ParamResult
 from executive.mission.fence import AutopilotFence
-from executive.schema.ports import reads, writes
+from executive.schema.ports import Output, reads, writes
 from executive.tree.blackboard import MissionContext
 from executive.vehicle.fence import fence_parameters, fence_switch
 from executive.vehicle.mavlink_vehicle import ParameterHandle
@@ -33,7 +33,8 @@ class EnableFence(Leaf):
     acts = True
     ports = (
         reads("mission", "mission", of=MissionContext, doc="the mission, whose fence the autopilot enforces"),
-        writes("written", "fence_parameters", of=dict[str, float], doc="each parameter written, and its value"),
+        writes("written", "fence_parameters", of=dict[str, float], role=Output.FENCE_PARAMETERS,
+               doc="each parameter written, and its value"),
     )
 
     def initialise(self) -> None:

@@ -11,7 +11,7 @@ from behaviours.base import Leaf, Status
 from executive.mission.changes import MissionChanges
 from executive.mission.types import MissionPlan, Progress
 from executive.schema.counts import noun_for
-from executive.schema.ports import Port, reads, updates
+from executive.schema.ports import Output, Port, reads, updates
 
 log = logging.getLogger("bt_exec.behaviours")
 
@@ -41,7 +41,8 @@ class MonitorMission(Leaf):
 
     ports = (
         reads("plan", "mission_plan", of=MissionPlan, doc="the mission flying"),
-        updates("progress", "progress", of=Progress, doc="PoIs reached, kept across interruptions"),
+        updates("progress", "progress", of=Progress, role=Output.PROGRESS,
+                doc="PoIs reached, kept across interruptions"),
         reads("changes", "mission_changes", of=MissionChanges, optional=True,
               doc="the mission's changes in flight (ChangeMission): the flight's PoIs, for what it says"),
         Port("timeout_s", float, 0.0, "give up after this long (0: never)", minimum=0.0),

@@ -13,7 +13,7 @@ from executive.mission.route.solver import METHODS, RoutePlan
 from executive.mission.route.worker import RoutePlanning
 from executive.mission.types import Poi
 from executive.schema.counts import counted
-from executive.schema.ports import Port, reads, updates, writes
+from executive.schema.ports import Output, Port, reads, updates, writes
 from executive.tree.blackboard import MissionContext
 from executive.tree.registry import LeafRole
 from executive.vehicle.readiness import take_off_point
@@ -56,13 +56,13 @@ class PlanRoute(Leaf):
 
     roles = (LeafRole.PLAN_ROUTE,)
     ports = (
-        updates("pois", "pois", of=list[Poi], doc="the PoIs, put in flight order"),
+        updates("pois", "pois", of=list[Poi], role=Output.POIS, doc="the PoIs, put in flight order"),
         reads("file_mission", "file_mission", of=MissionDocument | None,
               doc="a mission file flown as it is keeps its order", optional=True),
         reads("in_order", "pois_in_order", of=bool, doc="a survey grid keeps its order", optional=True),
         reads("in_flight", "in_flight_at_start", of=bool,
               doc="already flying: the battery check is left out", optional=True),
-        writes("route", "route", of=RoutePlan, doc="the planned order, length and estimated flight"),
+        writes("route", "route", of=RoutePlan, role=Output.ROUTE, doc="the planned order, length and estimated flight"),
         Port("method", str, _DEFAULTS.method, "best (shortest), nearest (greedy) or as-given", choices=METHODS),
         Port("end", str, _DEFAULTS.end, "rtl: the route closes at home; land: it ends at the last PoI",
              choices=("rtl", "land")),

@@ -6,7 +6,7 @@ from behaviours.base import Leaf, Status
 from executive.mission.files import MissionDocument
 from executive.mission.types import Poi, PoiUse
 from executive.schema.counts import counted
-from executive.schema.ports import reads, writes
+from executive.schema.ports import Output, reads, writes
 from executive.schema.yaml_source import Problems
 from executive.tree.blackboard import MissionContext
 
@@ -30,7 +30,7 @@ class ReadPOIs(Leaf):
 
     ports = (
         reads("mission", "mission", of=MissionContext, doc="the mission, whose PoI source is read"),
-        writes("pois", "pois", of=list[Poi], doc="the PoIs read"),
+        writes("pois", "pois", of=list[Poi], role=Output.POIS, doc="the PoIs read"),
         writes("file_mission", "file_mission", of=MissionDocument | None,
                doc="the file's own mission (use: mission), else None"),
         writes("in_order", "pois_in_order", of=bool, doc="the PoIs' order is the flight's (a survey grid)"),

@@ -11,7 +11,7 @@ from executive.autopilots.storage import compare_readback, storage_for
 from executive.mavlink.mission_items import MissionItem
 from executive.mavlink.mission_transfer import TIMEOUT_PORTS, TransferResult, TransferTimeouts
 from executive.mission.fence import AutopilotFence
-from executive.schema.ports import reads, writes
+from executive.schema.ports import Output, reads, writes
 from executive.tree.blackboard import MissionContext
 from executive.vehicle.mavlink_vehicle import TransferHandle
 from executive.vehicle.upload_and_verify import UploadAndVerify
@@ -45,7 +45,8 @@ class UploadFence(Leaf):
     acts = True
     ports = (
         reads("mission", "mission", of=MissionContext, doc="the mission, whose fence and rally points go up"),
-        writes("report", "fence_upload", of=dict[str, str], doc="per list (fence, rally points): what was done"),
+        writes("report", "fence_upload", of=dict[str, str], role=Output.FENCE_UPLOAD,
+               doc="per list (fence, rally points): what was done"),
         *TIMEOUT_PORTS,
     )
 

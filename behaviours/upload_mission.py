@@ -13,7 +13,7 @@ from executive.mavlink.mission_items import MissionItem
 from executive.mavlink.mission_transfer import TIMEOUT_PORTS, TransferResult, TransferTimeouts
 from executive.mission.geodesy import distance_m
 from executive.mission.types import MissionPlan, UploadReport
-from executive.schema.ports import Port, reads, writes
+from executive.schema.ports import Output, Port, reads, writes
 from executive.vehicle.mavlink_vehicle import TransferHandle
 from executive.vehicle.upload_and_verify import UploadAndVerify
 
@@ -54,8 +54,9 @@ class UploadMission(Leaf):
     acts = True
     ports = (
         reads("plan", "mission_plan", of=MissionPlan, doc="the plan to upload"),
-        writes("report", "upload", of=UploadReport, doc="how the upload went"),
-        writes("transfer_progress", "transfer_progress", of=tuple[int, int], doc="(items done, items total)"),
+        writes("report", "upload", of=UploadReport, role=Output.UPLOAD, doc="how the upload went"),
+        writes("transfer_progress", "transfer_progress", of=tuple[int, int], role=Output.TRANSFER_PROGRESS,
+               doc="(items done, items total)"),
         Port("verify", bool, True, "read the mission back and compare"),
         reads("in_flight", "in_flight_at_start", of=bool, doc="already flying: read back and attach, never upload",
               optional=True),

@@ -111,7 +111,8 @@ def _fly(link: Any, tick_hz: float, trials: int, rng: random.Random, set_capacit
     from executive.tree import blackboard
     from executive.tree.blackboard import MissionContext
     from executive.tree.loader.mission_file import load_mission
-    from executive.tree.runner import Runner
+    from executive.tree.runner import Aircraft, Runner
+    from executive.tree.ticks import TickTiming
     from executive.vehicle.mavlink_vehicle import Vehicle
 
     mission = load_mission(ROOT / "missions" / "survey.yaml", leaves())
@@ -119,7 +120,7 @@ def _fly(link: Any, tick_hz: float, trials: int, rng: random.Random, set_capacit
     for n in range(trials):
         blackboard.reset()
         ctx = MissionContext(mission.name, mission.pois, dict(mission.parameters))
-        runner = Runner(mission.build(), store.snapshot, Vehicle(link), ctx, tick_hz)
+        runner = Runner(mission.build(), ctx, Aircraft(store.snapshot, Vehicle(link)), TickTiming(tick_hz))
         store.on_safety_change = runner.wake.set
         link.on_protocol_event = runner.wake.set
         result: list[Any] = []

@@ -15,8 +15,9 @@ from pathlib import Path
 # The layers, lowest first: a module may import its own layer and those below it, never one above. The data's way
 # through them: link (mavlink) -> telemetry snapshot -> leaves (behaviours) -> vehicle -> commands and transfers
 # (mavlink) -> link.
-LAYERS = ("schema", "mavlink", "autopilots", "mission", "vehicle", "tree", "behaviours", "review", "api", "campaign",
-          "cli")
+LAYERS = ("schema", "mavlink", "autopilots", "mission", "vehicle", "tree", "behaviours", "review", "api", "flight",
+          "campaign", "cli")
+# flight assembles one flight from all below it (executive.flight.flight.Flight); the campaign and the CLI fly it.
 # The simulator is an autopilot of its own: it shares no protocol code with the executive, so it may import only
 # the schema layer (its options are ports and its time the schema's clock), and only the CLI and a campaign (whose
 # stepped flights run it in their own thread) start it.

@@ -14,25 +14,21 @@ import tempfile
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from multiprocessing import get_context
 from pathlib import Path
-from typing import Any, Callable, Iterator
+from typing import Any, Iterator
 
 from executive.campaign.flight import RESULT, CampaignMission, Target, fly
 from executive.campaign.schedule import FlightSpec
 
-# What flies a flight: the CLI's entry point, handed down by ``bt-exec campaign`` (a module-level function, so that
-# a worker process imports it by name).
-Entry = Callable[[list[str]], int]
 KEPT = ("mission.yaml", "pois.csv", "flight.jsonl", "flight.tlog", "stderr.txt", "sitl-faults.jsonl", "result.json")
 
 
-def fly_one(entry: Entry, mission_path: str, spec: FlightSpec, folder: str | None,
-            extra: tuple[str, ...] = (), target: Target | None = None) -> dict[str, Any]:
+def fly_one(mission: CampaignMission, spec: FlightSpec, folder: str | None, personality: str = "ardupilot",
+            target: Target | None = None) -> dict[str, Any]:
     """One flight into ``folder`` (None: a temporary folder, its files returned in the record's ``files``)."""
-    mission = CampaignMission.read(Path(mission_path))
     if folder is not None:
-        return fly(entry, mission, spec, Path(folder), extra, target)
+        return fly(mission, spec, Path(folder), personality, target)
     with tempfile.TemporaryDirectory(prefix="bt-exec-flight-") as tmp:
-        record = fly(entry, mission, spec, Path(tmp), extra, target)
+        record = fly(mission, spec, Path(tmp), personality, target)
         record["files"] = {name: (Path(tmp) / name).read_bytes() for name in KEPT if (Path(tmp) / name).exists()}
         return record
 
@@ -42,19 +38,18 @@ class LocalPool:
 
     name = "local pool"
 
-    def __init__(self, entry: Entry, workers: int) -> None:
-        self.entry = entry
+    def __init__(self, workers: int) -> None:
         self.workers = workers
 
-    def run(self, mission: Path, specs: list[FlightSpec], folders: list[Path], extra: tuple[str, ...] = (),
-            target: Target | None = None) -> Iterator[dict[str, Any]]:
+    def run(self, mission: CampaignMission, specs: list[FlightSpec], folders: list[Path],
+            personality: str = "ardupilot", target: Target | None = None) -> Iterator[dict[str, Any]]:
         with ProcessPoolExecutor(self.workers, mp_context=get_context("spawn")) as pool:
             pending: set[Future[dict[str, Any]]] = set()
             queue = list(zip(specs, folders))
             while queue or pending:
                 while queue and len(pending) < 2 * self.workers:
                     spec, folder = queue.pop(0)
-                    pending.add(pool.submit(fly_one, self.entry, str(mission), spec, str(folder), extra, target))
+                    pending.add(pool.submit(fly_one, mission, spec, str(folder), personality, target))
                 done, pending = wait(pending, return_when=FIRST_COMPLETED)
                 for future in done:
                     yield future.result()
@@ -66,8 +61,7 @@ class RayEngine:
 
     name = "Ray"
 
-    def __init__(self, entry: Entry, address: str | None, num_cpus: int | None = None) -> None:
-        self.entry = entry
+    def __init__(self, address: str | None, num_cpus: int | None = None) -> None:
         try:
             import ray
         except ImportError:
@@ -81,15 +75,15 @@ class RayEngine:
                      runtime_env={"env_vars": {"PYTHONPATH": root, "PYTHONHASHSEED": "0"}})
         self.workers = int(ray.cluster_resources().get("CPU", 1))
 
-    def run(self, mission: Path, specs: list[FlightSpec], folders: list[Path], extra: tuple[str, ...] = (),
-            target: Target | None = None) -> Iterator[dict[str, Any]]:
+    def run(self, mission: CampaignMission, specs: list[FlightSpec], folders: list[Path],
+            personality: str = "ardupilot", target: Target | None = None) -> Iterator[dict[str, Any]]:
         ray = self._ray
         remote = ray.remote(num_cpus=1)(fly_one)
         where = {}
         for spec, folder in zip(specs, folders):
             # On this machine's own Ray the worker writes the folder itself; on a cluster the files come back.
             into = str(folder) if self.address is None else None
-            where[remote.remote(self.entry, str(mission), spec, into, extra, target)] = folder
+            where[remote.remote(mission, spec, into, personality, target)] = folder
         pending = list(where)
         while pending:
             done, pending = ray.wait(pending, num_returns=1)

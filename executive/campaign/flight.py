@@ -14,15 +14,26 @@ import json
 import logging
 import shlex
 import shutil
+import sys
 import traceback
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
-from typing import Any, Callable, Protocol
+from typing import Any, Protocol
 
 import yaml
 
 from executive.campaign.invariants import check_flight
 from executive.campaign.schedule import FlightSpec
+from executive.campaign.stepped import SteppedFlight, sim_home_problem
+from executive.flight.flight import Flight, FlightError
+from executive.flight.leaves import leaves
+from executive.flight.options import FlightOptions
+from executive.schema import yaml_source
+from executive.schema.yaml_source import Problems
+from executive.tree.loader.mission_file import load_mission
+from executive.tree.outcome import EXIT_BAD_INPUT
+
+log = logging.getLogger("bt_exec")
 
 RESULT = "result.json"
 
@@ -38,10 +49,11 @@ class CampaignMission:
 
     @classmethod
     def read(cls, path: Path) -> "CampaignMission":
-        document = yaml.safe_load(path.read_text(encoding="utf-8"))
-        pois = document.get("pois")
-        random_world = isinstance(pois, list) or (isinstance(pois, dict) and pois.get("use", "pois") == "pois"
-                                                  and "survey" not in pois)
+        """The mission, loaded and checked as ``bt-exec run`` loads it (raises Problems, file:line)."""
+        from executive.mission.types import PoiUse
+        loaded = load_mission(path, leaves())
+        document = yaml_source.load(path).plain()  # as written: a flight's copy changes only what it must
+        random_world = loaded.pois.use == PoiUse.POIS and loaded.pois.survey is None
         return cls(path.resolve(), document, dict(document.get("parameters") or {}), random_world)
 
     def write_for(self, spec: FlightSpec, folder: Path, parameters: dict[str, Any] | None = None) -> Path:
@@ -69,13 +81,6 @@ class CampaignMission:
 TIME_LIMIT_S = 3600.0
 
 
-def flight_argv(mission_file: Path, spec: FlightSpec, folder: Path, extra: tuple[str, ...] = ()) -> list[str]:
-    """``bt-exec`` arguments that fly exactly this flight again, its logs in ``folder``."""
-    return ["run", str(mission_file), "--sim", "--sim-clock", "stepped", f"--time-limit={TIME_LIMIT_S:g}",
-            *spec.sim_args(), "--json", "--log", str(folder / "flight.jsonl"), "--tlog", str(folder / "flight.tlog"),
-            *extra]
-
-
 def replay_command(mission_file: Path, spec: FlightSpec, extra: tuple[str, ...] = ()) -> str:
     """The one command that flies this flight again (its logs beside the working folder)."""
     argv = ["bt-exec", "run", str(mission_file), "--sim", "--sim-clock", "stepped",
@@ -91,47 +96,42 @@ class Target(Protocol):
     parameters: dict[str, Any]  # the mission's parameters for the vehicle it flies (its pack's endurance)
 
     def session(self, spec: FlightSpec, where: Path) -> contextlib.AbstractContextManager[str]: ...
-    def run_argv(self, url: str) -> list[str]: ...
     def time_limit_s(self, simulated_s: float) -> float: ...
     def replay(self, spec: FlightSpec) -> str: ...
 
 
-def fly(entry: Callable[[list[str]], int], mission: CampaignMission, spec: FlightSpec, folder: Path,
-        extra: tuple[str, ...] = (), target: Target | None = None) -> dict[str, Any]:
-    """Fly ``spec`` into ``folder`` (made empty first) with ``entry`` (the CLI's: it takes ``bt-exec``'s arguments
-    and returns the exit code), on the stepped simulator or against ``target``, and check it; the record
-    ``result.json`` keeps. An autopilot that does not start is no flight: the record says so in ``error``."""
+def fly(mission: CampaignMission, spec: FlightSpec, folder: Path, personality: str = "ardupilot",
+        target: Target | None = None) -> dict[str, Any]:
+    """Fly ``spec`` into ``folder`` (made empty first), on the stepped simulator (its ``personality``: ardupilot
+    or px4) or against ``target``, and check it; the record ``result.json`` keeps. An autopilot that does not
+    start is no flight: the record says so in ``error``."""
     folder.mkdir(parents=True, exist_ok=True)
     for old in folder.iterdir():
         shutil.rmtree(old) if old.is_dir() else old.unlink()
     mission_file = mission.write_for(spec, folder, target.parameters if target is not None else None)
-    out, err = io.StringIO(), io.StringIO()
+    extra = ("--sim-autopilot", personality) if personality != "ardupilot" else ()
+    err = io.StringIO()
     root = logging.getLogger()
     handlers, level = list(root.handlers), root.level
-    raised = None
+    _log_into(err)
+    raised, summary = None, None
     try:
-        with contextlib.ExitStack() as stack:
+        with contextlib.ExitStack() as stack, contextlib.redirect_stdout(io.StringIO()), \
+                contextlib.redirect_stderr(err):
             if target is None:
-                argv = flight_argv(mission_file, spec, folder, extra)
+                code, summary = _fly(mission_file, spec, folder, personality, None, stack)
             else:
                 try:
                     url = stack.enter_context(target.session(spec, folder))
                 except (RuntimeError, OSError, ValueError) as exc:
                     return _not_flown(spec, folder, f"{target.name}: {exc}", target.replay(spec))
-                argv = ["run", str(mission_file), *target.run_argv(url),
-                        f"--time-limit={target.time_limit_s(TIME_LIMIT_S):g}", "--json", "--log",
-                        str(folder / "flight.jsonl"), "--tlog", str(folder / "flight.tlog"), *extra]
-            with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
-                code = entry(argv)
-    except SystemExit as exc:  # argparse's own exit on a bad option
-        code = exc.code if isinstance(exc.code, int) else 2
+                code, summary = _fly(mission_file, spec, folder, personality, (url, target), stack)
     except BaseException:  # the executive raised: the flight's first violation, never the campaign's end
         code, raised = -1, traceback.format_exc()
     finally:
         root.handlers[:] = handlers
         root.setLevel(level)
     (folder / "stderr.txt").write_text(err.getvalue() + (raised or ""))
-    summary = _summary(out.getvalue())
     check = check_flight(folder, code, summary, raised, mission.parameters, spec)
     record = {"flight": spec.as_json(), "exit_code": code, "summary": summary,
               "violations": [v.as_json() for v in check.violations], "measures": check.measures,
@@ -141,22 +141,64 @@ def fly(entry: Callable[[list[str]], int], mission: CampaignMission, spec: Fligh
     return record
 
 
+def _fly(mission_file: Path, spec: FlightSpec, folder: Path, personality: str, sitl: tuple[str, Target] | None,
+         stack: contextlib.ExitStack) -> tuple[int, dict[str, Any] | None]:
+    """The flight's exit code and summary (None: not flown, said on stderr) through executive.flight, as
+    ``bt-exec run`` flies it with the options of :func:`flight_argv` (or a target's)."""
+    try:
+        loaded = load_mission(mission_file, leaves())
+    except Problems as exc:
+        for e in exc.errors:
+            print(str(e), file=sys.stderr)
+        return EXIT_BAD_INPUT, None
+    for note in loaded.notes:
+        log.warning("%s", note)
+    options = FlightOptions(log=str(folder / "flight.jsonl"), tlog=str(folder / "flight.tlog"),
+                            time_limit_s=TIME_LIMIT_S, stop_on_signals=True)
+    stepped = None
+    if sitl is not None:
+        url, target = sitl
+        options = replace(options, connect=url, time_limit_s=target.time_limit_s(TIME_LIMIT_S))
+    else:
+        problem = sim_home_problem(loaded, spec.home_text())
+        if problem:
+            print(f"bt-exec: {problem}", file=sys.stderr)
+            return EXIT_BAD_INPUT, None
+        try:
+            stepped = SteppedFlight(spec.simulator_args(personality), TIME_LIMIT_S)
+        except SystemExit:  # the simulator's parser has said what it could not take
+            return EXIT_BAD_INPUT, None
+        except (ValueError, OSError) as exc:
+            print(f"bt-exec: {exc}", file=sys.stderr)
+            return EXIT_BAD_INPUT, None
+        stack.callback(stepped.close)
+        options = replace(options, connect=stepped.url)
+    try:
+        end = Flight(loaded, options, stepped).fly()
+    except FlightError as exc:
+        print(f"bt-exec: {exc}", file=sys.stderr)
+        return exc.exit_code, None
+    # The summary as the record keeps it: JSON, as ``bt-exec run --json`` prints it.
+    summary: dict[str, Any] = json.loads(json.dumps(end.result.summary()))
+    return end.exit_code, summary
+
+
+def _log_into(stream: io.StringIO) -> None:
+    """The executive's log lines into ``stream``, as ``bt-exec run`` writes them to stderr (at INFO)."""
+    handler = logging.StreamHandler(stream)
+    handler.setLevel(logging.INFO)
+    handler.setFormatter(logging.Formatter("%(asctime)s %(levelname)-7s %(name)s: %(message)s", "%H:%M:%S"))
+    root = logging.getLogger()
+    root.handlers[:] = [handler]
+    root.setLevel(logging.INFO)
+    logging.getLogger("pymavlink").setLevel(logging.WARNING)
+
+
 def _not_flown(spec: FlightSpec, folder: Path, why: str, command: str) -> dict[str, Any]:
     record: dict[str, Any] = {"flight": spec.as_json(), "exit_code": None, "summary": None, "violations": [],
                               "measures": {}, "error": why, "command": command, "folder": str(folder)}
     (folder / RESULT).write_text(json.dumps(record, indent=1) + "\n")
     return record
-
-
-def _summary(stdout: str) -> dict[str, Any] | None:
-    for line in reversed(stdout.strip().splitlines()):
-        try:
-            value = json.loads(line)
-        except ValueError:
-            continue
-        if isinstance(value, dict) and "result" in value:
-            return value
-    return None
 
 
 def finished(folder: Path) -> dict[str, Any] | None:

@@ -117,12 +117,30 @@ class FlightSpec:
         args = ["--sim-seed", str(self.seed)]
         if self.home is not None:
             # With "=": a home south of the equator starts with "-", which argparse takes for an option.
-            args.append("--sim-home=" + ",".join(f"{v:.7f}".rstrip("0").rstrip(".") for v in self.home))
+            args.append(f"--sim-home={self.home_text()}")
         for f in self.faults:
             args += ["--sim-fault", f]
         for p in self.params:
             args += ["--sim-param", p]
         return args
+
+    def simulator_args(self, personality: str = "ardupilot") -> list[str]:
+        """The options of ``bt-exec sim`` (the simulator's own) that :meth:`sim_args` give it, for ``personality``
+        (ardupilot or px4), as ``bt-exec run --sim --sim-clock stepped`` hands them on."""
+        args = ["--autopilot", personality]
+        for f in self.faults:
+            args += ["--fault", f]
+        for p in self.params:
+            args += ["--param", p]
+        if self.home is not None:
+            args.append(f"--home={self.home_text()}")
+        return [*args, "--seed", str(self.seed)]
+
+    def home_text(self) -> str | None:
+        """The home as the command line gives it (LAT,LON,ALT), or None."""
+        if self.home is None:
+            return None
+        return ",".join(f"{v:.7f}".rstrip("0").rstrip(".") for v in self.home)
 
     def as_json(self) -> dict[str, Any]:
         return {"number": self.number, "seed": self.seed, "classes": list(self.classes), "faults": list(self.faults),

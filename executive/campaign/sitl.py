@@ -310,10 +310,6 @@ class SitlTarget:
                     out.write(json.dumps(event) + "\n")
                 out.write(json.dumps({"relay": relay.counts}) + "\n")
 
-    def run_argv(self, url: str) -> list[str]:
-        """What ``bt-exec run`` is given, after the mission, to fly against it."""
-        return ["--connect", url]
-
     def time_limit_s(self, simulated_s: float) -> float:
         """The executive's seconds in which ``simulated_s`` of SITL's time pass."""
         return simulated_s / self.speedup

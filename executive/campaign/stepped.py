@@ -17,8 +17,23 @@ from typing import Any, Callable
 
 from executive.mavlink.mavutil_v2 import mavutil
 from executive.schema.clock import MachineClock, SteppedClock, use, wall
+from executive.tree.loader.mission_file import Mission
 
 STEP_S = 0.025  # 25 ms: four steps to a 10 Hz tick; the fastest stream asked for is 10 Hz (GLOBAL_POSITION_INT)
+
+
+def sim_home_problem(mission: Mission, sim_home: str | None) -> str | None:
+    """Why the simulator's home (``--sim-home``, else its own) cannot be the take-off point of ``mission``: inside
+    an exclusion zone or outside an inclusion zone (said before the simulator starts), or None."""
+    from executive.mission.limits import takeoff_problem
+    from executive.sim.cli import parse_home
+    from executive.sim.vehicle_model import Config
+    lat, lon = parse_home(sim_home)[:2] if sim_home else (Config.home_lat, Config.home_lon)
+    problem = takeoff_problem((lat, lon), mission.geofence)
+    if problem is None:
+        return None
+    given = f"--sim-home {sim_home}" if sim_home else "the simulator's home; --sim-home LAT,LON,ALT sets another"
+    return f"{mission.path}: {problem}: {given}"
 
 
 class SteppedFlight:

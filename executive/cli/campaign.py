@@ -11,7 +11,7 @@ import time
 from pathlib import Path
 from typing import Any
 
-from executive.cli.inputs import leaves, report_problems
+from executive.cli.inputs import report_problems
 from executive.cli.options import verbosity
 from executive.schema.yaml_source import Problems
 from executive.tree.outcome import EXIT_ABORTED, EXIT_BAD_INPUT, EXIT_COMPLETED
@@ -73,22 +73,20 @@ def add_parser(sub: Any) -> argparse.ArgumentParser:
 def run(args: argparse.Namespace) -> int:
     from executive.campaign.flight import CampaignMission, finished
     from executive.campaign.schedule import MissionLimits, draw, parse_rates
-    from executive.tree.loader.mission_file import load_mission
     try:
         rates = parse_rates(args.faults)
     except ValueError as exc:
         print(f"bt-exec: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
     try:
-        load_mission(args.mission, leaves())  # the whole mission validates before any flight
+        mission = CampaignMission.read(Path(args.mission))  # the whole mission validates before any flight
     except Problems as exc:
         return report_problems(exc)
-    mission = CampaignMission.read(Path(args.mission))
     random_world = args.world == "random" and mission.random_world
     folder = Path(args.output)
     about = {"mission": str(mission.path), "seed": args.seed, "faults": args.faults,
              "world": "random" if random_world else "mission", "autopilot": args.autopilot}
-    extra = ("--sim-autopilot", "px4") if args.autopilot == "px4" else ()
+    personality = "px4" if args.autopilot == "px4" else "ardupilot"  # the simulator's, without a target
     target = None
     if args.autopilot == "ardupilot-sitl":
         from executive.campaign.arducopter_sitl import missing, sitl_folder
@@ -136,7 +134,7 @@ def run(args: argparse.Namespace) -> int:
     started, cpu = time.monotonic(), time.process_time()
     progress = _Progress(len(specs), len(records))
     try:
-        for record in engine.run(mission.path, [s for s, _ in todo], [w for _, w in todo], extra, target):
+        for record in engine.run(mission, [s for s, _ in todo], [w for _, w in todo], personality, target):
             records.append(record)
             progress.flown(record)
     except KeyboardInterrupt:
@@ -184,22 +182,8 @@ def _resumable(folder: Path, about: dict[str, Any]) -> str | None:
 def _engine(args: argparse.Namespace) -> Any:
     from executive.campaign.engines import LocalPool, RayEngine
     if args.ray is None:
-        return LocalPool(fly_argv, args.workers)
-    return RayEngine(fly_argv, None if args.ray == "local" else args.ray, num_cpus=args.workers)
-
-
-def fly_argv(argv: list[str]) -> int:
-    """``bt-exec run …`` in this process, for a campaign's worker: what ``bt-exec`` itself does with a run."""
-    from executive.cli import run as run_command
-    from executive.cli.options import setup_logging
-    parser = argparse.ArgumentParser(prog="bt-exec", allow_abbrev=False)
-    run_command.add_parser(parser.add_subparsers(dest="command"))
-    try:
-        args = parser.parse_args(argv)
-    except SystemExit as exc:
-        return EXIT_BAD_INPUT if exc.code else 0
-    setup_logging(args.verbose, args.quiet)
-    return run_command.run(args)
+        return LocalPool(args.workers)
+    return RayEngine(None if args.ray == "local" else args.ray, num_cpus=args.workers)
 
 
 class _Progress:

@@ -3,8 +3,9 @@
 from __future__ import annotations
 
 import os
-import time
 from pathlib import Path
+
+from executive.flight.files import flight_log_path as flight_log_path  # named as a flight names its logs
 
 
 def unwritable(path: str | Path, option_name: str) -> str | None:
@@ -18,23 +19,3 @@ def unwritable(path: str | Path, option_name: str) -> str | None:
     if target.is_dir() and not str(path).endswith("/") and option_name not in ("--log", "--tlog"):
         return f"{option_name} {path}: is a folder; expected a file name"
     return None
-
-
-def flight_log_path(given: str, now: float | None = None, suffix: str = ".jsonl") -> Path:
-    """Where this flight's JSON-lines log goes; never over an earlier flight's.
-
-    ``{time}`` in the name is the start time (``flight-{time}.jsonl``); a folder
-    (it must exist: :func:`unwritable` says so first) gets ``flight-TIME.jsonl``; a file
-    that exists already is kept and the new log goes beside it as ``NAME-TIME.jsonl``.
-    """
-    stamp = time.strftime("%Y%m%d-%H%M%S", time.localtime(now))
-    path = Path(given.replace("{time}", stamp))
-    if given.endswith("/") or path.is_dir():
-        path = path / f"flight-{stamp}{suffix}"
-    if path.exists():
-        path = path.with_name(f"{path.stem}-{stamp}{path.suffix}")
-    n = 1
-    while path.exists():  # two flights in one second
-        n += 1
-        path = path.with_name(f"{path.stem.rsplit('.', 1)[0]}.{n}{path.suffix}")
-    return path

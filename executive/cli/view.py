@@ -66,15 +66,17 @@ def _save(flight: dict[str, Any], out: Path) -> int:
 
 
 def _serve(flight: dict[str, Any], args: argparse.Namespace) -> int:
-    from executive.cli.run import api_problem
-    problem = api_problem(args)
-    if problem:
-        print(f"bt-exec: {problem}", file=sys.stderr)
+    from executive.cli.run import api_options
+    try:
+        api = api_options(args.api or DEFAULT_BIND, args.api_token)
+    except ValueError as exc:
+        print(f"bt-exec: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
+    assert api is not None  # given a bind, there are options
     from executive.api.server import ApiServer
     from executive.api.state import FlightState
     from executive.tree.requests import RequestInbox
-    server = ApiServer(FlightState(flight["view"]["mission"]), RequestInbox(), args.api_bind, args.api_token_text,
+    server = ApiServer(FlightState(flight["view"]["mission"]), RequestInbox(), api.bind, api.token,
                        recording=flight)
     try:
         url = server.start()

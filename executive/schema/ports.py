@@ -6,6 +6,7 @@ leaf's constructor checks them again when built directly (in tests).
 
 from __future__ import annotations
 
+import enum
 import math
 import re
 from dataclasses import dataclass
@@ -89,6 +90,26 @@ class Port:
         return f"{self.name}: {self.expected()}{default}"
 
 
+class Output(str, enum.Enum):
+    """What the executive itself reads of a leaf's outputs (the run's summary, the flight log, the onboard API,
+    ``--resume``), declared on the leaf's key port (``writes(..., role=Output.PROGRESS)``) and found by it through
+    the tree's remapping, whatever the port or its key are named (executive.tree.outputs). The value is the name
+    the flight log and the API give it."""
+
+    MISSION_PLAN = "mission_plan"  # MissionPlan: the items uploaded
+    PROGRESS = "progress"  # Progress: the PoIs reached
+    ROUTE = "route"  # RoutePlan: the order the PoIs are flown in
+    MISSION_CHANGES = "mission_changes"  # MissionChanges: the mission's changes in flight
+    POIS = "pois"  # list[Poi]: the PoIs, as read (and put in flight order)
+    UPLOAD = "upload"  # UploadReport: how the mission's upload went
+    TRANSFER_PROGRESS = "transfer_progress"  # (items done, items total) of a transfer under way
+    FENCE_UPLOAD = "fence_upload"  # dict[str, str]: per list (fence, rally points), what was uploaded
+    FENCE_PARAMETERS = "fence_parameters"  # dict[str, float]: the fence parameters written
+
+    def __str__(self) -> str:
+        return self.value
+
+
 _KEY_NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\Z")
 
 Access = Literal["read", "write", "update"]
@@ -105,6 +126,7 @@ class KeyPort(Port):
     access: Access = "read"
     optional: bool = False  # a read that may find nothing: the loader does not ask for a writer
     of: Any = None  # the type of what the key holds (MissionPlan, list[Poi], bool): readers and writers must agree
+    role: Output | None = None  # what the executive reads this output as (written or updated keys only)
 
     def expected(self) -> str:
         return "a blackboard key name (letters, digits, _)"
@@ -123,12 +145,13 @@ def reads(name: str, key: str, doc: str = "", *, of: Any, optional: bool = False
     return KeyPort(name, str, key, doc, access="read", optional=optional, of=of)
 
 
-def writes(name: str, key: str, doc: str = "", *, of: Any) -> KeyPort:
-    return KeyPort(name, str, key, doc, access="write", of=of)
+def writes(name: str, key: str, doc: str = "", *, of: Any, role: Output | None = None) -> KeyPort:
+    """A key the leaf writes; ``role``: what the executive reads it as."""
+    return KeyPort(name, str, key, doc, access="write", of=of, role=role)
 
 
-def updates(name: str, key: str, doc: str = "", *, of: Any) -> KeyPort:
-    return KeyPort(name, str, key, doc, access="update", of=of)
+def updates(name: str, key: str, doc: str = "", *, of: Any, role: Output | None = None) -> KeyPort:
+    return KeyPort(name, str, key, doc, access="update", of=of, role=role)
 
 
 def type_name(t: Any) -> str:

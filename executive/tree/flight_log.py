@@ -2,8 +2,8 @@
 
 The header lists every node (name, class, parent, leaf, emergency branch), so the tree at any tick can be
 rebuilt from the log alone; each tick's record carries the node statuses and feedback that changed, the
-telemetry fields that changed, the blackboard outputs that changed, and the events the executive's loggers
-wrote since the last one. One logger interface serves stderr and the flight log alike.
+telemetry fields that changed, the leaves' outputs that changed (executive.tree.outputs), and the events the
+executive's loggers wrote since the last one. One logger interface serves stderr and the flight log alike.
 """
 
 from __future__ import annotations
@@ -16,30 +16,6 @@ import threading
 from typing import Any, TextIO
 
 import py_trees
-
-from executive.schema.ports import key_ports
-
-# Blackboard keys whose changes go into the JSON-lines log beside node statuses, by their default names (the role
-# of what they hold); a tree that remaps a leaf's output is read under its own name (output_keys).
-LOGGED_KEYS = ("transfer_progress", "progress", "emergency", "route", "mission_plan", "mission_changes")
-
-
-def output_keys(root: py_trees.behaviour.Behaviour) -> dict[str, tuple[str, ...]]:
-    """For each default key name a leaf writes, the keys the built tree's leaves write it under, in tree order.
-
-    ``UploadMission: {report: upload_high}`` writes the upload's report to ``upload_high``: the summary reads it
-    there. The keys come from each leaf's declared key ports and py_trees' own remapping of its client."""
-    out: dict[str, list[str]] = {}
-    for node in root.iterate():
-        for port in key_ports(getattr(type(node), "ports", ())):
-            if port.access == "read":
-                continue
-            for client in getattr(node, "blackboards", ()):
-                key = client.remappings.get("/" + port.name)
-                if key is not None and key.lstrip("/") not in out.get(port.default, []):
-                    out.setdefault(port.default, []).append(key.lstrip("/"))
-    return {name: tuple(keys) for name, keys in out.items()}
-
 
 _PLAIN = frozenset((type(None), str, int, bool))
 _ENCODER = json.JSONEncoder(default=str)  # json.dumps(..., default=str) builds one a call

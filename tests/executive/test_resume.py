@@ -4,7 +4,7 @@ import json
 
 import pytest
 
-from executive.review.resume import read_reached
+from executive.flight.resume import read_reached
 from executive.schema.yaml_source import Problems
 
 

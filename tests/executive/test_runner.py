@@ -15,7 +15,8 @@ from executive.tree import blackboard
 from executive.tree.blackboard import MissionContext
 from executive.tree.flight_log import JsonLinesLog
 from executive.tree.outcome import EXIT_ABORTED, EXIT_COMPLETED, EXIT_NO_LINK
-from executive.tree.runner import EARLY_TICK_BURST, MIN_TICK_GAP_S, Runner
+from executive.tree.runner import EARLY_TICK_BURST, MIN_TICK_GAP_S, Aircraft, Runner
+from executive.tree.ticks import TickTiming
 from tests.conftest import ROOT, sim_url
 from tests.fakes import FakeVehicle, snapshot
 
@@ -73,8 +74,8 @@ def _runner(root, tick_hz=100.0, jsonl=None, snap=None, clock=None, stop_at=None
             runner.request_stop("enough")
         return snap() if snap else snapshot(time=clock.t)
 
-    runner = Runner(root, snapshot_now, FakeVehicle(), ctx, tick_hz=tick_hz, jsonl=jsonl, clock=clock,
-                    wait=clock.wait)
+    runner = Runner(root, ctx, Aircraft(snapshot_now, FakeVehicle()), TickTiming(tick_hz, clock, clock.wait),
+                    jsonl=jsonl)
     return runner
 
 
@@ -372,7 +373,7 @@ def test_a_leaf_that_raises_stops_the_run_cleanly():
 
 def test_a_tree_that_changes_nothing_for_a_minute_is_logged_with_its_state(caplog):
     # A run that stalled at 7/10 PoIs for ~110 s until killed (issue 13) left nothing to say where it hung.
-    from executive.tree.runner import STALL_LOG_S
+    from executive.tree.recorder import STALL_LOG_S
     root = py_trees.composites.Sequence("Mission", memory=True, children=[
         Scripted("Upload", running=0), Scripted("Monitor", running=10**9, feedback="7/10 PoIs reached")])
     with caplog.at_level(logging.INFO, logger="bt_exec.watch"):

@@ -6,7 +6,7 @@ import json
 import pytest
 
 from executive.cli.main import main
-from executive.cli.run import on_flight_clock
+from executive.flight.flight import on_flight_clock
 from executive.tree.outcome import Outcome, RunResult
 from tests.conftest import ROOT
 

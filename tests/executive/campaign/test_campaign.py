@@ -145,11 +145,10 @@ def test_found_by_a_px4_campaign_a_late_item_reached_still_confirms_its_poi(tmp_
     the PoI unconfirmed while the tlog showed the autopilot had reached it (rule pois_accounted)."""
     from executive.campaign.flight import CampaignMission, fly
     from executive.campaign.schedule import DEFAULT_RATES, MissionLimits, draw
-    from executive.cli.campaign import fly_argv
     mission = CampaignMission.read(SURVEY)
     spec = draw(3, 17, DEFAULT_RATES, MissionLimits.of(mission.parameters), True, "px4")
     assert any(f.startswith("loss:") for f in spec.faults), spec  # the flight the campaign found
-    record = fly(fly_argv, mission, spec, tmp_path / "f", ("--sim-autopilot", "px4"))
+    record = fly(mission, spec, tmp_path / "f", "px4")
     # The case arose: MonitorMission's last progress has the final PoI unconfirmed...
     progress = [r["blackboard"]["progress"] for r in map(json.loads, open(tmp_path / "f" / "flight.jsonl"))
                 if "progress" in r.get("blackboard", {})]

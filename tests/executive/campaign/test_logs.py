@@ -13,7 +13,6 @@ from executive.campaign.flight import CampaignMission, fly
 from executive.campaign.logs import OURS, UNREAD, Packet, Tlog, read_tlog
 from executive.campaign.schedule import MissionLimits, draw, parse_rates
 from executive.campaign.track import track_of
-from executive.cli.campaign import fly_argv
 from executive.mavlink.mavutil_v2 import mavutil
 from tests.conftest import ROOT
 
@@ -57,7 +56,7 @@ def test_the_check_skipping_unread_telemetry_gives_the_verdict_of_one_that_reads
                                                                                                monkeypatch, number):
     mission = CampaignMission.read(ROOT / "missions" / "survey.yaml")
     spec = draw(1, number, parse_rates("all"), MissionLimits.of(mission.parameters), True, "ardupilot")
-    record = fly(fly_argv, mission, spec, tmp_path / "flight")
+    record = fly(mission, spec, tmp_path / "flight")
     skipping = invariants.check_flight(tmp_path / "flight", record["exit_code"], record["summary"], None,
                                        mission.parameters, spec)
     monkeypatch.setattr(invariants, "read_tlog", _every_packet)

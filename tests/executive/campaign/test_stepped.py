@@ -62,16 +62,16 @@ def test_a_run_that_raises_on_the_stepped_clock_keeps_its_buffered_logs_and_unho
     # The stepped clock buffers both logs until they close: a run that raises must still close them whole.
     from executive.campaign.logs import read_tlog
     from executive.tree import flight_log
-    from executive.tree.runner import Runner
+    from executive.tree.recorder import FlightRecorder
 
-    real = Runner._record
+    real = FlightRecorder.record
 
-    def record(self, snapshot, elapsed, at=None):
-        if self.ticks == 300:
+    def record(self, tick, snapshot, elapsed, at=None):
+        if tick == 300:
             raise RuntimeError("a bug in the flight log's record")
-        return real(self, snapshot, elapsed, at)
+        return real(self, tick, snapshot, elapsed, at)
 
-    monkeypatch.setattr(Runner, "_record", record)
+    monkeypatch.setattr(FlightRecorder, "record", record)
     with pytest.raises(RuntimeError, match="flight log's record"):
         main(["run", SURVEY, "--sim", "--sim-clock", "stepped", "--log", str(tmp_path / "f.jsonl"),
               "--tlog", str(tmp_path / "f.tlog")])
