@@ -23,6 +23,7 @@ from typing import Any
 import py_trees
 
 from executive.mavlink.snapshot import Snapshot
+from executive.schema.ports import Output
 from executive.tree.flight_log import EVENT_LOGGERS, KIND_OF_LOGGER, EventHandler, jsonable, stage_text, tree_nodes
 
 EVENTS_KEPT = 500
@@ -203,11 +204,12 @@ def diff(now: dict[str, Any], since: dict[str, Any] | None) -> dict[str, Any]:
 
 
 def sections(outputs: dict[str, Any], known: dict[int, dict[str, Any]] | None = None) -> dict[str, Any]:
-    """The document's ``progress``, ``emergency`` and ``plan`` from the blackboard's outputs in JSON form (live:
-    jsonable() of the objects; replayed: as the flight log holds them). ``known`` keeps every PoI of every plan
-    seen so far, by number: the plan's ``earlier`` lists those of earlier plans that this one no longer flies."""
+    """The document's ``progress``, ``emergency`` and ``plan`` from the leaves' outputs by role (Output), in JSON
+    form (live: jsonable() of the objects; replayed: as the flight log holds them). ``known`` keeps every PoI of
+    every plan seen so far, by number: the plan's ``earlier`` lists those of earlier plans that this one no longer
+    flies."""
     emergency = list(outputs.get("emergency") or ())
-    plan = _plan(outputs.get("mission_plan"), outputs.get("mission_changes"))
+    plan = _plan(outputs.get(Output.MISSION_PLAN), outputs.get(Output.MISSION_CHANGES))
     if plan is not None and known is not None:
         known.update({p["n"]: p for p in plan["pois"]})
         flying = {p["n"] for p in plan["pois"]}
@@ -226,12 +228,13 @@ def _telemetry(t: Snapshot) -> dict[str, Any]:
 def _progress(outputs: dict[str, Any]) -> dict[str, Any]:
     """PoIs reached, next and added, each by the number it keeps for the flight (as the summary numbers them),
     from MonitorMission's ``progress`` and ChangeMission's ``mission_changes``."""
-    progress, plan, changes = outputs.get("progress"), outputs.get("mission_plan"), outputs.get("mission_changes")
+    progress, plan = outputs.get(Output.PROGRESS), outputs.get(Output.MISSION_PLAN)
+    changes = outputs.get(Output.MISSION_CHANGES)
     out: dict[str, Any] = {"pois_total": None, "pois_reached": None, "reached": [], "next": None, "order": [],
                            "added": [], "skipped": [], "changes": 0,
                            "current_seq": progress.get("current_seq") if progress else None,
                            "items": len(plan.get("items") or ()) if plan else None,
-                           "transfer": list(outputs["transfer_progress"]) if outputs.get("transfer_progress")
+                           "transfer": list(outputs[Output.TRANSFER_PROGRESS]) if outputs.get(Output.TRANSFER_PROGRESS)
                            else None}
     if changes:
         ids = list(changes.get("ids") or ())

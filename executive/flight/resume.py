@@ -12,6 +12,7 @@ from pathlib import Path
 from typing import Any
 
 from executive.mission.types import numbers_in_file
+from executive.schema.ports import Output
 from executive.schema.yaml_source import Problems, SchemaError
 
 
@@ -49,8 +50,8 @@ def _from_ticks(records: list[dict[str, Any]], header: dict[str, Any]) -> tuple[
     route: dict[str, Any] | None = None
     for r in records:
         board = r.get("blackboard") or {}
-        progress = board.get("progress") or progress
-        route = board.get("route") or route
+        progress = board.get(Output.PROGRESS) or progress
+        route = board.get(Output.ROUTE) or route
     done = set(int(n) for n in header.get("pois_done_before") or ())
     if progress is None:
         return tuple(sorted(done))
@@ -81,14 +82,14 @@ def read_changed(folder: Path | str, mission: str) -> Any:
         board: dict[str, Any] = {}
         for r in lines:
             board.update({k: v for k, v in (r.get("blackboard") or {}).items() if v is not None})
-        changes = board.get("mission_changes")
+        changes = board.get(Output.MISSION_CHANGES)
         if not changes or not changes.get("history"):
             return None
         try:
-            flight = changed_from_log(board["mission_plan"], changes, board["route"], str(path))
+            flight = changed_from_log(board[Output.MISSION_PLAN], changes, board[Output.ROUTE], str(path))
         except (KeyError, TypeError, ValueError):
             return None
-        reached = set(flight.changes.reached_numbers((board.get("progress") or {}).get("reached") or ()))
+        reached = set(flight.changes.reached_numbers((board.get(Output.PROGRESS) or {}).get("reached") or ()))
         from dataclasses import replace
         return replace(flight, changes=replace(flight.changes, done=tuple(sorted(reached))))
     return None

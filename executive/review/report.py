@@ -18,6 +18,7 @@ from typing import Any
 
 from executive.review.render import RenderError, log_diagram
 from executive.review.replay import Event, records, timeline
+from executive.schema.ports import Output
 
 log = logging.getLogger(__name__)
 
@@ -58,7 +59,7 @@ def read_flight(log: Path, tlog: Path | None = None) -> Flight:
             flight.altitude.append((t, tel["alt_rel_m"]))
         if tel.get("battery_remaining_pct") is not None:
             flight.battery.append((t, tel["battery_remaining_pct"]))
-        plan = (record.get("blackboard") or {}).get("mission_plan")
+        plan = (record.get("blackboard") or {}).get(Output.MISSION_PLAN)
         if plan:
             flight.plan = plan
     if tlog is not None:

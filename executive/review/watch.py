@@ -15,6 +15,7 @@ from typing import Any, Callable, TextIO
 import py_trees
 
 from executive.mavlink.snapshot import Snapshot
+from executive.schema.ports import Output
 
 CLEAR = "\x1b[H\x1b[2J"
 MIN_REDRAW_S = 0.25
@@ -39,10 +40,10 @@ def status_parts(t: Snapshot, values: dict[str, Any]) -> list[str]:
              f"battery {t.battery_remaining_pct:.0f} %" if t.battery_remaining_pct is not None else "battery ?",
              f"alt {t.alt_rel_m:.0f} m" if t.alt_rel_m is not None else "alt ?",
              "link OK" if t.link_ok else "LINK LOST"]
-    progress = values.get("progress")
+    progress = values.get(Output.PROGRESS)
     if progress is not None:
         parts.append(f"PoIs {progress.pois_reached}/{progress.pois_total}")
-    transfer = values.get("transfer_progress")
+    transfer = values.get(Output.TRANSFER_PROGRESS)
     if transfer is not None and transfer[0] < transfer[1]:
         parts.append("upload " + progress_bar(*transfer))
     emergency = values.get("emergency") or ()
