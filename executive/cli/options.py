@@ -83,7 +83,7 @@ def formats() -> list[str]:
 
 def setup_logging(verbose: int, quiet: int) -> None:
     """stderr at the asked verbosity; the loggers themselves at INFO at least, so that the flight log's
-    events (executive.tree.runner.EVENT_LOGGERS) are kept whatever stderr shows."""
+    events (executive.tree.flight_log.EVENT_LOGGERS) are kept whatever stderr shows."""
     level = max(logging.DEBUG, logging.INFO - 10 * verbose + 10 * quiet)
     handler = logging.StreamHandler(sys.stderr)
     handler.setLevel(level)

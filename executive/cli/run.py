@@ -20,7 +20,8 @@ from executive.cli.options import (
     verbosity,
 )
 from executive.cli.paths import unwritable
-from executive.flight.flight import Flight, FlightEnd, FlightError
+from executive.flight.context import flight_context
+from executive.flight.flight import Flight, FlightEnd, FlightError, nothing_left
 from executive.flight.options import ApiOptions, FlightOptions
 from executive.schema.ports import option
 from executive.schema.yaml_source import Problems
@@ -107,11 +108,12 @@ def sim_only_problem(args: argparse.Namespace) -> str | None:
     return None
 
 
-def flight_options(args: argparse.Namespace, api: ApiOptions | None = None) -> FlightOptions:
-    """The options of ``bt-exec run`` a flight takes (the simulator's are the CLI's own: it starts it)."""
+def flight_options(args: argparse.Namespace) -> FlightOptions:
+    """The options of ``bt-exec run`` a flight takes, less the onboard API's (checked later: api_options); the
+    simulator's are the CLI's own: it starts the simulator."""
     return FlightOptions(
         connect=args.connect, baud=args.baud, tick_hz=args.tick_hz, log=args.log, tlog=args.tlog,
-        signing_key=key_of(args), resume=args.resume, api=api, watch=args.watch, verbose=bool(args.verbose),
+        signing_key=key_of(args), resume=args.resume, watch=args.watch, verbose=bool(args.verbose),
         time_limit_s=args.time_limit,
         clock_scale=args.speedup if args.sim and args.sim_clock != "stepped" else 1.0, stop_on_signals=True)
 
@@ -127,11 +129,12 @@ def run(args: argparse.Namespace) -> int:
         return report_problems(exc)
     for note in mission.notes:  # what `check` prints as notes: points merged, rows not used
         log.warning("%s", note)
+    options = flight_options(args)
     try:
-        flight = Flight(mission, flight_options(args))
+        context = flight_context(mission, options.resume, options.log)
     except Problems as exc:
         return report_problems(exc)
-    done = flight.nothing_left()
+    done = nothing_left(context, options.resume)
     if done is not None:
         _print_result(done, args.json)
         return done.exit_code
@@ -141,11 +144,10 @@ def run(args: argparse.Namespace) -> int:
             print(f"bt-exec: {problem}", file=sys.stderr)
             return EXIT_BAD_INPUT
     try:
-        api = api_options(args.api, args.api_token)
+        options = dataclasses.replace(options, api=api_options(args.api, args.api_token))
     except ValueError as exc:
         print(f"bt-exec: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
-    flight.options = flight_options(args, api)
     sim: Any = None
     if args.sim:
         try:
@@ -155,20 +157,21 @@ def run(args: argparse.Namespace) -> int:
             return EXIT_BAD_INPUT
         except SystemExit:  # the simulator's parser has said what it could not take
             return EXIT_BAD_INPUT
-        flight.options = dataclasses.replace(flight.options, connect=sim.url)
-        if args.sim_clock == "stepped":
-            flight.stepped = sim
+        options = dataclasses.replace(options, connect=sim.url)
+    stepped = sim if args.sim and args.sim_clock == "stepped" else None
     try:
         try:
-            end = flight.fly()
+            end = Flight(mission, options, stepped, context).fly()
         except FlightError as exc:
             print(f"bt-exec: {exc}", file=sys.stderr)
             return exc.exit_code
         _print_result(end, args.json)
         return end.exit_code
     finally:
-        if sim is not None:
-            sim.close() if args.sim_clock == "stepped" else sim.stop()
+        if stepped is not None:
+            stepped.close()
+        elif sim is not None:
+            sim.stop()
 
 
 def start_simulator(mission: Mission, args: argparse.Namespace) -> Any:

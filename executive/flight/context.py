@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import logging
+from dataclasses import replace
 
 from executive.schema.yaml_source import Problems, SchemaError
 from executive.tree.blackboard import MissionContext
@@ -14,8 +15,6 @@ log = logging.getLogger("bt_exec")
 def mission_context(mission: Mission, resume: str | None) -> MissionContext:
     """The mission as the runner gets it; with ``resume`` (a flight log), less the PoIs that flight reached
     (raises Problems when the log is no flight of this mission's PoIs)."""
-    from dataclasses import replace
-
     from executive.mission.types import PoiUse, poi_digest
     document = mission.document
     digest = poi_digest(document.pois) if document is not None else None
@@ -54,3 +53,18 @@ def _ranges(numbers: list[int]) -> str:
         else:
             out.append(str(n))
     return ", ".join(out)
+
+
+def flight_context(mission: Mission, resume: str | None, log_given: str | None) -> MissionContext:
+    """What a flight of ``mission`` flies: :func:`mission_context`, and, when its flight log (``log_given``, a
+    folder) holds a flight of it that ended in the air after its mission changed, that changed mission to attach
+    to (executive.flight.resume.read_changed)."""
+    context = mission_context(mission, resume)
+    if log_given and not resume and "{time}" not in log_given:
+        from executive.flight.resume import read_changed
+        changed = read_changed(log_given, mission.name)
+        if changed is not None:
+            log.info("the last flight of %s (%s) ended in the air after its mission changed: in the air, the "
+                     "run attaches to that mission", mission.name, changed.log)
+            context = replace(context, changed_in_flight=changed)
+    return context

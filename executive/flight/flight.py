@@ -18,7 +18,7 @@ from types import FrameType
 from typing import TYPE_CHECKING, Any, Callable, Protocol, TextIO
 
 from executive.flight.connect import open_link, wrong_autopilot
-from executive.flight.context import mission_context
+from executive.flight.context import flight_context
 from executive.flight.files import flight_log_path
 from executive.flight.options import FlightOptions
 from executive.mavlink.link_config import LinkConfig
@@ -43,7 +43,6 @@ class Stepping(Protocol):
     """A simulated autopilot on a stepped clock in this process (executive.campaign.stepped.SteppedFlight): the
     link is pumped by its steps, and the runner's waits are made of them."""
 
-    url: str
     on_limit: Callable[[str], None] | None
 
     def port(self, source_system: int, source_component: int) -> Any: ...
@@ -79,6 +78,16 @@ def tree_diagram(mission: Mission) -> Any:
     return diagram(root, mission.registry, f"{mission.name} ({mission.path.name})", str(mission.tree.path))
 
 
+def nothing_left(context: MissionContext, resume: str | None) -> FlightEnd | None:
+    """A flight resumed (``resume``: its log) whose log reached every PoI: its end, with nothing flown; else
+    None."""
+    if context.document is None or context.document.pois or not resume:
+        return None
+    result = RunResult(Outcome.COMPLETED, f"every PoI was reached by the flight of {resume}: nothing left to fly",
+                       pois_done=context.done_before, resumed_from=context.resumed_from)
+    return FlightEnd(result, result.line())
+
+
 def on_flight_clock(result: RunResult, speedup: float) -> RunResult:
     """The summary's durations in the flight's own seconds: the built-in simulator's clock runs ``speedup`` times
     the machine's from the first message it hears (executive.sim.autopilot), the runner's is the machine's."""
@@ -90,34 +99,21 @@ class Flight:
     """``mission`` flown with ``options``; on ``stepped`` (a simulator on the stepped clock), or on the machine's
     clock against the connection the options or the mission name.
 
-    Made, it has read what the mission flies (:attr:`context`: raises Problems for a ``resume`` log that is no
-    flight of it); :meth:`fly` connects and flies.
+    Made, it has read what the mission flies (:attr:`context`, unless given: raises Problems for a ``resume`` log
+    that is no flight of it); :meth:`fly` connects and flies.
     """
 
-    def __init__(self, mission: Mission, options: FlightOptions = FlightOptions(),
-                 stepped: Stepping | None = None) -> None:
+    def __init__(self, mission: Mission, options: FlightOptions = FlightOptions(), stepped: Stepping | None = None,
+                 context: MissionContext | None = None) -> None:
         self.mission = mission
         self.options = options
         self.stepped = stepped
-        self.context: MissionContext = mission_context(mission, options.resume)
-        if options.log and not options.resume and "{time}" not in options.log:
-            from executive.flight.resume import read_changed
-            changed = read_changed(options.log, mission.name)
-            if changed is not None:
-                log.info("the last flight of %s (%s) ended in the air after its mission changed: in the air, the "
-                         "run attaches to that mission", mission.name, changed.log)
-                self.context = dataclasses.replace(self.context, changed_in_flight=changed)
+        self.context = context if context is not None else flight_context(mission, options.resume, options.log)
         self._runner: Runner | None = None
 
     def nothing_left(self) -> FlightEnd | None:
         """A resumed flight whose log reached every PoI: its end, with nothing flown; else None."""
-        ctx = self.context
-        if ctx.document is None or ctx.document.pois or not self.options.resume:
-            return None
-        result = RunResult(Outcome.COMPLETED, f"every PoI was reached by the flight of {self.options.resume}: "
-                                              f"nothing left to fly", pois_done=ctx.done_before,
-                           resumed_from=ctx.resumed_from)
-        return FlightEnd(result, result.line())
+        return nothing_left(self.context, self.options.resume)
 
     def request_stop(self, reason: str) -> None:
         """Stop the flight as SIGTERM would (on_stop then says what a flying vehicle is commanded)."""
