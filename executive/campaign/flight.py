@@ -1,5 +1,6 @@
-"""One flight of a campaign: its mission written into its folder, flown on the stepped clock in this process, its
-logs checked; what comes back is one JSON-able record (the folder keeps the rest).
+"""One flight of a campaign: its mission written into its folder, flown on the stepped clock in this process
+(executive.flight.flight.Flight, as ``bt-exec run`` flies it), its logs checked; what comes back is one JSON-able
+record (the folder keeps the rest).
 
 A flight's folder holds ``mission.yaml`` (the campaign's mission with this flight's PoIs, when the world is
 random), ``pois.csv``, ``flight.jsonl`` (its flight log), ``flight.tlog``, ``stderr.txt`` and, last, ``result.json``:
