@@ -42,7 +42,7 @@ class ApiFlight:
         assert self.proc.stderr is not None
         for line in self.proc.stderr:
             self.err.append(line)
-            m = re.search(r"onboard API on (http://\S+)", line)
+            m = re.search(r"onboard API on (https?://\S+)", line)
             if m:
                 self.url = m.group(1)
                 self._url.set()

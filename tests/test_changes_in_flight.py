@@ -191,3 +191,41 @@ def test_an_added_poi_outside_the_fence_is_refused_409_with_checks_reason_and_th
     uploads = [r for r in trace if r.get("dir") == "in" and r.get("type") == "MISSION_COUNT"
                and r["fields"].get("mission_type", 0) == 0]
     assert len(uploads) == 1, uploads  # the mission's own, before take-off: nothing after a refusal
+
+
+def test_over_tls_a_poi_added_by_bt_exec_poi_add_over_https_is_flown(make_sim, tmp_path):
+    # `run --api ... --api-cert --api-key` serves HTTPS; `bt-exec poi add --api https://... --api-ca` is accepted,
+    # and the same command with a pinned fingerprint that is not the certificate's sends nothing.
+    import os
+    import subprocess
+    import sys
+
+    trustme = pytest.importorskip("trustme")
+    from executive.api.client import ApiClient
+    from tests.flights import TOKEN
+    ca = trustme.CA()
+    leaf = ca.issue_cert("127.0.0.1")
+    cert, key, ca_file = tmp_path / "api.pem", tmp_path / "api.key", tmp_path / "ca.pem"
+    leaf.cert_chain_pems[0].write_to_path(str(cert))
+    leaf.private_key_pem.write_to_path(str(key))
+    os.chmod(key, 0o600)
+    ca.cert_pem.write_to_path(str(ca_file))
+    sim = make_sim(speedup=20)
+    flight = ApiFlight(SURVEY, sim_url(sim), tmp_path, "--api-cert", str(cert), "--api-key", str(key))
+    assert flight.url.startswith("https://127.0.0.1:"), flight.url
+    flight.api = ApiClient(flight.url, token=TOKEN, ca_file=ca_file)
+    flight.wait_for("flying past PoI 1", _flying)
+    a = _east(-150, 120)
+    poi = [sys.executable, "-m", "executive.cli", "poi", "add", "--lat", str(a[0]), "--lon", str(a[1]),
+           "--name", "smoke", "--api", flight.url, "--api-token", str(tmp_path / "api.token")]
+    wrong = subprocess.run([*poi, "--api-fingerprint", "sha256:" + ":".join(["AB"] * 32)], cwd=ROOT,
+                           capture_output=True, text=True, timeout=60)
+    assert wrong.returncode == 3 and "is not who it should be" in wrong.stderr, wrong.stderr
+    added = subprocess.run([*poi, "--api-ca", str(ca_file)], cwd=ROOT, capture_output=True, text=True, timeout=60)
+    assert added.returncode == 0 and "request 1 accepted: mission changed" in added.stdout, (added.stdout,
+                                                                                              added.stderr)
+    code, summary = flight.summary()
+    sim.stop()
+    assert code == 0 and summary["result"] == "completed", (summary, flight.stderr()[-3000:])
+    assert summary["pois_done"] == list(range(1, 12)) and summary["changes"]["added"] == [11]
+    assert "onboard API on https://127.0.0.1:" in flight.stderr()

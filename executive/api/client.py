@@ -4,6 +4,7 @@ Standard library only, so a camera manager or a detector needs nothing but bt-ex
 
     from executive.api.client import ApiClient
     api = ApiClient("http://127.0.0.1:8470", token_file="/etc/bt-exec/api.token")
+    # over a network, TLS: ApiClient("https://10.0.0.11:8470", token_file=..., fingerprint="sha256:AB:CD:...")
     answer = api.add_poi(-30.0712, -51.1195, alt=25, name="smoke")
     if answer.accepted: ...
     print(api.state()["progress"])
@@ -11,9 +12,11 @@ Standard library only, so a camera manager or a detector needs nothing but bt-ex
 
 from __future__ import annotations
 
+import hashlib
 import http.client
 import json
 import socket
+import ssl
 import urllib.parse
 from dataclasses import dataclass
 from pathlib import Path
@@ -54,15 +57,73 @@ class _UnixConnection(http.client.HTTPConnection):
         self.sock.connect(self._path)
 
 
+class _VerifiedConnection(http.client.HTTPSConnection):
+    """HTTPS whose certificate is checked (by the context: a CA; and here: the pinned SHA-256 of its DER form)
+    in ``connect``, before ``request`` sends a byte of the request and its token."""
+
+    def __init__(self, host: str, port: int, timeout: float, context: ssl.SSLContext, pin: bytes | None,
+                 ca_file: str | None) -> None:
+        super().__init__(host, port, timeout=timeout, context=context)
+        self._pin, self._ca_file = pin, ca_file
+
+    def connect(self) -> None:
+        where = f"{self.host}:{self.port}"
+        try:
+            super().connect()
+        except ssl.SSLCertVerificationError as exc:
+            seen = _seen_fingerprint(self.host, self.port, self.timeout)
+            expected = f"a certificate signed by the CA in {self._ca_file}" if self._ca_file else \
+                "a certificate signed by a CA this system trusts (give --api-ca FILE or --api-fingerprint FP)"
+            raise ApiError(f"the API at {where} is not who it should be: expected {expected}; seen {seen} "
+                           f"({exc.verify_message}); nothing was sent") from None
+        except ssl.SSLError as exc:
+            raise ApiError(f"no TLS with the API at {where}: {exc.reason or exc} (is it served with --api-cert? "
+                           f"an http:// API is not https://)") from None
+        if self._pin is not None:
+            assert isinstance(self.sock, ssl.SSLSocket)
+            der = self.sock.getpeercert(binary_form=True) or b""
+            if hashlib.sha256(der).digest() != self._pin:
+                from executive.api.tls import fingerprint
+                self.sock.close()
+                raise ApiError(f"the API at {where} is not who it should be: expected the certificate "
+                               f"{_format(self._pin)}; seen {fingerprint(der)}; nothing was sent")
+
+
+def _format(digest: bytes) -> str:
+    return "sha256:" + ":".join(f"{b:02X}" for b in digest)
+
+
+def _seen_fingerprint(host: str, port: int, timeout: float | None) -> str:
+    """The fingerprint of the certificate a server shows (a second handshake, unverified, that sends nothing)."""
+    from executive.api.tls import fingerprint
+    try:
+        pem = ssl.get_server_certificate((host, port), timeout=timeout or 10.0)
+    except (OSError, ssl.SSLError):
+        return "a certificate that could not be read again"
+    return f"the certificate {fingerprint(ssl.PEM_cert_to_DER_cert(pem))}"
+
+
 class ApiClient:
-    """``url``: ``http://HOST:PORT`` or ``unix:/path``; the token (writes need it) as text or from its file."""
+    """``url``: ``http://HOST:PORT``, ``https://HOST:PORT`` or ``unix:/path``; the token (writes need it) as text
+    or from its file. An ``https://`` API's certificate is verified against ``ca_file`` (the hostname too), or
+    pinned by its SHA-256 ``fingerprint`` (``sha256:AB:CD:...`` or hex; the hostname is then not checked), or
+    else against the system's CAs; the token is sent only once it is verified."""
 
     def __init__(self, url: str, token: str | None = None, token_file: str | Path | None = None,
-                 timeout_s: float = 40.0) -> None:
+                 timeout_s: float = 40.0, ca_file: str | Path | None = None, fingerprint: str | None = None) -> None:
         self.url = url.rstrip("/")
         self.token = token if token is not None else (
             Path(token_file).read_text().strip() if token_file is not None else None)
         self.timeout_s = timeout_s
+        self.ca_file = str(ca_file) if ca_file is not None else None
+        self._context: ssl.SSLContext | None = None
+        self._pin: bytes | None = None
+        if self.url.startswith("https://"):
+            from executive.api.tls import client_context, parse_fingerprint
+            self._pin = parse_fingerprint(fingerprint) if fingerprint is not None else None  # TlsError: ValueError
+            self._context = client_context(ca_file, self._pin is not None)
+        elif ca_file is not None or fingerprint is not None:
+            raise ValueError(f"a CA file or a fingerprint verifies an https:// API, not {self.url}")
 
     # -- reads ---------------------------------------------------------------
     def state(self) -> Any:
@@ -125,6 +186,10 @@ class ApiClient:
             raise ApiError(f"{method} {path}: {status} {answer.get('error', answer)}", status, answer)
         return answer
 
+    @property
+    def _plain_hint(self) -> str:
+        return " (an API served with --api-cert is https://)" if self.url.startswith("http://") else ""
+
     def _send(self, method: str, path: str, body: dict[str, Any] | None) -> tuple[int, Any]:
         headers = {"Content-Type": "application/json"}
         if self.token:
@@ -132,6 +197,10 @@ class ApiClient:
         conn: http.client.HTTPConnection
         if self.url.startswith("unix:"):
             conn = _UnixConnection(self.url.removeprefix("unix:"), self.timeout_s)
+        elif self._context is not None:
+            parsed = urllib.parse.urlsplit(self.url)
+            conn = _VerifiedConnection(parsed.hostname or "127.0.0.1", parsed.port or 443, self.timeout_s,
+                                       self._context, self._pin, self.ca_file)
         else:
             parsed = urllib.parse.urlsplit(self.url if "//" in self.url else f"http://{self.url}")
             conn = http.client.HTTPConnection(parsed.hostname or "127.0.0.1", parsed.port or 80,
@@ -141,8 +210,12 @@ class ApiClient:
                          headers=headers)
             response = conn.getresponse()
             raw = response.read()
+        except (http.client.RemoteDisconnected, ConnectionResetError) as exc:
+            raise ApiError(f"no HTTP answer from {self.url}: {exc}{self._plain_hint}") from None
         except OSError as exc:
             raise ApiError(f"no onboard API at {self.url}: {exc} (is bt-exec running with --api?)") from None
+        except http.client.HTTPException as exc:  # an answer that is no HTTP: a TLS port asked in plain http
+            raise ApiError(f"no HTTP answer from {self.url}: {type(exc).__name__} {exc}{self._plain_hint}") from None
         finally:
             conn.close()
         try:

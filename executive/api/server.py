@@ -25,6 +25,7 @@ import hmac
 import json
 import logging
 import math
+import ssl
 import threading
 from typing import Any
 
@@ -51,10 +52,11 @@ class ApiServer:
     """The API in its own thread: ``start()`` returns once it listens (``url`` says where); ``stop()`` ends it."""
 
     def __init__(self, state: FlightState, inbox: RequestInbox, bind: Bind, token: str | None = None,
-                 recording: dict[str, Any] | None = None) -> None:
+                 recording: dict[str, Any] | None = None, tls: ssl.SSLContext | None = None) -> None:
         if not bind.loopback and token is None:
             raise ValueError("an API that listens beyond loopback needs a token (--api-token FILE)")
         self.state, self.inbox, self.bind, self.token = state, inbox, bind, token
+        self.tls = tls  # executive.api.tls.server_context: HTTPS and WSS
         self.recording = recording  # a replayed flight (executive.api.recording): the page shows it, not a flight
         self._tree: dict[str, Any] | None = None
         self._drawing: asyncio.Future[dict[str, Any]] | None = None
@@ -131,12 +133,16 @@ class ApiServer:
             await site.start()
             self.url = f"unix:{self.bind.unix}"
         else:
-            site = web.TCPSite(runner, self.bind.host, self.bind.port)
+            site = web.TCPSite(runner, self.bind.host, self.bind.port, ssl_context=self.tls)
             await site.start()
             server: Any = site._server  # an asyncio Server: its sockets say which port 0 became
             port = server.sockets[0].getsockname()[1] if server is not None and server.sockets else self.bind.port
             host = self.bind.host or "127.0.0.1"
-            self.url = f"http://{host if ':' not in host else f'[{host}]'}:{port}"
+            scheme = "https" if self.tls is not None else "http"
+            self.url = f"{scheme}://{host if ':' not in host else f'[{host}]'}:{port}"
+            if self.tls is None and not self.bind.loopback:
+                log.warning("onboard API on %s without TLS: its token crosses the network in clear, for anyone "
+                            "listening on it to read (--api-cert CERT --api-key KEY serve it over HTTPS)", self.url)
         log.info("onboard API on %s (%s)", self.url, "token needed for writes" + (
             " and reads" if not self.bind.loopback else "") if self.token else "read-only: no token given")
 

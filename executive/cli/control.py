@@ -25,6 +25,11 @@ def _common(p: argparse.ArgumentParser) -> None:
                    help=f"the onboard API (http://HOST:PORT or unix:PATH; $BTEXEC_API, else {DEFAULT_API})")
     p.add_argument("--api-token", default=os.environ.get("BTEXEC_API_TOKEN"), metavar="FILE",
                    help="the API's token file (writes need it; $BTEXEC_API_TOKEN)")
+    p.add_argument("--api-ca", default=os.environ.get("BTEXEC_API_CA"), metavar="FILE",
+                   help="an https:// API's certificate is verified against this CA file ($BTEXEC_API_CA)")
+    p.add_argument("--api-fingerprint", default=os.environ.get("BTEXEC_API_FINGERPRINT"), metavar="FP",
+                   help="or pinned: its SHA-256 fingerprint, sha256:AB:CD:... as bt-exec api-cert prints it "
+                        "($BTEXEC_API_FINGERPRINT)")
     p.add_argument("--wait", type=float, default=None, metavar="S",
                    help="how long the API waits for the tree's verdict (default 5 s, at most 30)")
     p.add_argument("--json", action="store_true", help="print the API's answer as JSON")
@@ -33,16 +38,21 @@ def _common(p: argparse.ArgumentParser) -> None:
 
 def _client(args: argparse.Namespace) -> Any:
     from executive.api.client import ApiClient
-    return ApiClient(args.api, token_file=args.api_token)
+    return ApiClient(args.api, token_file=args.api_token, ca_file=args.api_ca, fingerprint=args.api_fingerprint)
 
 
 def _answered(args: argparse.Namespace, call: Callable[[Any], Any]) -> int:
     from executive.api.client import ApiError
     try:
-        answer = call(_client(args))
+        client = _client(args)
     except OSError as exc:  # the token file
         print(f"bt-exec: --api-token {args.api_token}: {exc.strerror or exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
+    except ValueError as exc:  # a CA or a fingerprint that is none, or given for an http:// API
+        print(f"bt-exec: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    try:
+        answer = call(client)
     except ApiError as exc:
         print(f"bt-exec: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT if exc.status == 400 else EXIT_NO_LINK if exc.status is None else EXIT_ABORTED

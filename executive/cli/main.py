@@ -40,6 +40,8 @@ COMMAND_MODULES: dict[str, tuple[str, str]] = {
                  "flight checked against the rules, and report"),
     "setup-signing": ("executive.cli.setup_signing",
                       "give the autopilot a MAVLink 2 signing key (SETUP_SIGNING), or remove it"),
+    "api-cert": ("executive.cli.api_cert",
+                 "make a self-signed certificate and key for the onboard API over TLS, and print its fingerprint"),
 }
 CONTROL = {c.NAME: c for c in control.COMMANDS}  # requests to a flying bt-exec: one small module, always loaded
 SIM = "sim"

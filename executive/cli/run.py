@@ -71,6 +71,9 @@ def add_parser(sub: Any) -> argparse.ArgumentParser:
                         "(the log says which); beyond loopback it needs --api-token")
     p.add_argument("--api-token", metavar="FILE",
                    help="the onboard API's token (one word of 16+ characters): writes always need it")
+    p.add_argument("--api-cert", metavar="CERT.pem", help="serve the onboard API over TLS (HTTPS, WSS) with this "
+                   "certificate (bt-exec api-cert makes one); with --api-key")
+    p.add_argument("--api-key", metavar="KEY.pem", help="the certificate's private key (its owner's only: chmod 600)")
     p.add_argument("--sim", action="store_true", help="start the built-in simulator and fly against it")
     group = p.add_argument_group("the built-in simulator (only with --sim)")
     sim_only: list[argparse.Action] = []  # each refused without --sim (sim_only_problem)
@@ -238,6 +241,12 @@ def api_problem(args: argparse.Namespace) -> str | None:
     """Why ``--api`` / ``--api-token`` cannot be served (checked before anything connects), or None; on
     success ``args.api_bind`` and ``args.api_token_text`` hold them."""
     args.api_bind, args.api_token_text = None, None
+    args.api_tls = None
+    if args.api_cert or args.api_key:  # the API over TLS: args.api_tls, the server's context
+        from executive.api.tls import tls_problem
+        problem = tls_problem(args)
+        if problem:
+            return problem
     if args.api_token and not args.api:
         return "--api-token needs --api HOST:PORT"
     if not args.api:
@@ -279,7 +288,7 @@ def _start_api(mission: Mission, args: argparse.Namespace, runner: Runner, link_
                         tree_diagram(mission))
     state.read_key = blackboard.read
     state.link_info = link_info
-    server = ApiServer(state, runner.inbox, args.api_bind, args.api_token_text)
+    server = ApiServer(state, runner.inbox, args.api_bind, args.api_token_text, tls=args.api_tls)
     runner.add_view(state)
     server.start()
     return server

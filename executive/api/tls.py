@@ -1,0 +1,121 @@
+"""The onboard API over TLS (``bt-exec run --api HOST:PORT --api-cert CERT.pem --api-key KEY.pem``), and the
+client's side of it: a certificate checked against a CA file or a pinned SHA-256 fingerprint.
+
+Over a Wi-Fi or mesh radio a bearer token in plain HTTP is read by anyone listening: with a certificate the API is
+HTTPS and its stream WSS. TLS 1.2 at least (RFC 8996 deprecates 1.0 and 1.1). Standard library only (``ssl``,
+``hashlib``), as the client is: a self-signed certificate is made by ``bt-exec api-cert`` (with ``openssl``).
+
+A private key is refused, as ssh refuses one, when anyone but its owner may read or write it.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+import ssl
+import stat
+from pathlib import Path
+from typing import Any
+
+MINIMUM_VERSION = ssl.TLSVersion.TLSv1_2
+
+
+class TlsError(ValueError):
+    """A certificate, key or fingerprint that cannot be used: the text names the file and what is wrong."""
+
+
+def server_context(cert: str | Path, key: str | Path) -> ssl.SSLContext:
+    """The API's TLS context from a PEM certificate (chain) and its private key, checked: both readable, the key
+    its owner's only, and the key the certificate's (raises TlsError naming the file)."""
+    for name, path in (("--api-cert", cert), ("--api-key", key)):
+        try:
+            Path(path).read_bytes()
+        except OSError as exc:
+            raise TlsError(f"{name} {path}: {exc.strerror or exc}") from None
+    problem = key_permissions_problem(key)
+    if problem:
+        raise TlsError(f"--api-key {problem}")
+    try:
+        ssl.PEM_cert_to_DER_cert(Path(cert).read_text(errors="replace"))
+    except ValueError:
+        raise TlsError(f"--api-cert {cert}: not a PEM certificate (expected -----BEGIN CERTIFICATE-----)") from None
+    context = ssl.SSLContext(ssl.PROTOCOL_TLS_SERVER)
+    context.minimum_version = MINIMUM_VERSION
+    try:
+        context.load_cert_chain(str(cert), str(key))
+    except ssl.SSLError as exc:
+        if "KEY_VALUES_MISMATCH" in str(exc) or "key values mismatch" in str(exc):
+            raise TlsError(f"--api-key {key} is not the key of the certificate {cert}") from None
+        raise TlsError(f"--api-cert {cert} / --api-key {key}: not a PEM certificate and its private key "
+                       f"({exc.reason or exc})") from None
+    return context
+
+
+def key_permissions_problem(key: str | Path) -> str | None:
+    """Why a private key file is not kept as ssh wants one kept (group or others may read or write it), or None."""
+    mode = os.stat(key).st_mode
+    if mode & (stat.S_IRWXG | stat.S_IRWXO):
+        return (f"{key}: the private key may be read by others (mode {stat.S_IMODE(mode):04o}); as ssh, bt-exec "
+                f"refuses it: chmod 600 {key}")
+    return None
+
+
+def fingerprint(der: bytes) -> str:
+    """A DER certificate's SHA-256 fingerprint as ``sha256:AB:CD:...`` (as ``openssl x509 -fingerprint -sha256``)."""
+    return "sha256:" + ":".join(f"{b:02X}" for b in hashlib.sha256(der).digest())
+
+
+def certificate_fingerprint(cert: str | Path) -> str:
+    """The fingerprint of the first certificate in a PEM file."""
+    return fingerprint(ssl.PEM_cert_to_DER_cert(Path(cert).read_text()))
+
+
+def parse_fingerprint(text: str) -> bytes:
+    """The 32 bytes of a SHA-256 fingerprint given as ``sha256:AB:CD:...``, ``AB:CD:...`` or 64 hex digits."""
+    given = text.strip()
+    digits = given.removeprefix("sha256:").removeprefix("SHA256:").replace(":", "").replace(" ", "")
+    try:
+        raw = bytes.fromhex(digits)
+    except ValueError:
+        raw = b""
+    if len(raw) != 32:
+        raise TlsError(f"fingerprint {given!r}: expected a SHA-256 fingerprint, sha256:AB:CD:... (32 bytes) or 64 "
+                       f"hex digits, as bt-exec api-cert prints it")
+    return raw
+
+
+def client_context(ca_file: str | Path | None, pinned: bool) -> ssl.SSLContext:
+    """The client's context: verified against ``ca_file`` (or the system's CAs), hostname checked; when the
+    certificate is pinned and no CA is given, neither (the pin is compared after the handshake, before a byte of
+    the request is sent)."""
+    if ca_file is not None:
+        try:
+            context = ssl.create_default_context(cafile=str(ca_file))
+        except (OSError, ssl.SSLError) as exc:
+            raise TlsError(f"CA file {ca_file}: {getattr(exc, 'strerror', None) or exc}") from None
+    elif pinned:
+        context = ssl.SSLContext(ssl.PROTOCOL_TLS_CLIENT)
+        context.check_hostname = False
+        context.verify_mode = ssl.CERT_NONE
+    else:
+        context = ssl.create_default_context()
+    context.minimum_version = MINIMUM_VERSION
+    return context
+
+
+def tls_problem(args: Any) -> str | None:
+    """Why ``run``'s ``--api-cert`` / ``--api-key`` cannot serve (checked before anything connects), or None with
+    ``args.api_tls`` the server's context."""
+    args.api_tls = None
+    if bool(args.api_cert) != bool(args.api_key):
+        return ("--api-cert needs --api-key (the certificate's private key)" if args.api_cert else
+                "--api-key needs --api-cert (the certificate it is the key of)")
+    if not args.api:
+        return "--api-cert and --api-key need --api HOST:PORT"
+    if args.api.startswith("unix:"):
+        return f"--api {args.api}: TLS is for an API on the network; a unix socket is kept by its file's permissions"
+    try:
+        args.api_tls = server_context(args.api_cert, args.api_key)
+    except TlsError as exc:
+        return str(exc)
+    return None
