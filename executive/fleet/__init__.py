@@ -1,0 +1,1 @@
+"""A fleet: several aircraft, one mission, the work split over them (issue 33)."""

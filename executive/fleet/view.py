@@ -1,0 +1,164 @@
+"""The fleet's live page, served: every vehicle on one map in its own colour (route, track, state, position, a
+link to its own live view) and a timeline of every allocation, re-allocation, pause and drop-out.
+
+The coordinator gives a callable that returns the fleet's document (its shape: FLEET.md, and the fake one of
+tests/executive/test_fleet_view.py); it is called in the view's own thread, once for each request, so it must only
+read what the coordinator keeps (under the coordinator's lock, if it keeps one). The page asks for it every second.
+
+Like the onboard API (executive.api.server): aiohttp, in its own thread and event loop; beyond loopback it needs a
+token (``Authorization: Bearer TOKEN`` for the document; the page and its files hold no data and need none), and
+it may be served over TLS (an ``ssl.SSLContext``, executive.api.tls.server_context).
+
+Routes: ``GET /`` (the page), ``GET /fleet/{name}`` (its script and style), ``GET /api/v1/fleet`` (the document).
+"""
+
+from __future__ import annotations
+
+import asyncio
+import hmac
+import json
+import logging
+import math
+import ssl
+import threading
+from typing import Any, Callable
+
+from aiohttp import web
+
+from executive.api.fields import Bind
+from executive.fleet import page
+
+log = logging.getLogger("bt_exec.fleet.view")
+
+DOCUMENT = "/api/v1/fleet"
+
+
+class FleetView:
+    """Serves GET / (the page), GET /api/v1/fleet (the document ``document()`` returns) and the page's assets, with
+    aiohttp in its own thread: ``start()`` returns its address once it listens, ``stop()`` ends it."""
+
+    def __init__(self, document: Callable[[], dict[str, Any]], bind: Bind, token: str | None = None,
+                 tls: ssl.SSLContext | None = None) -> None:
+        if not bind.loopback and token is None:
+            raise ValueError("a fleet page that listens beyond loopback needs a token")
+        self.document, self.bind, self.token, self.tls = document, bind, token, tls
+        self.url = ""
+        self.requests_served = 0
+        self.internal_errors = 0
+        self._loop: asyncio.AbstractEventLoop | None = None
+        self._thread: threading.Thread | None = None
+        self._ready = threading.Event()
+        self._failed: BaseException | None = None
+
+    def start(self, timeout_s: float = 10.0) -> str:
+        self._thread = threading.Thread(target=self._run, name="fleet-view", daemon=True)
+        self._thread.start()
+        if not self._ready.wait(timeout_s):
+            raise RuntimeError("the fleet's page did not start")
+        if self._failed is not None:
+            raise self._failed
+        return self.url
+
+    def stop(self) -> None:
+        loop = self._loop
+        if loop is not None and loop.is_running():
+            loop.call_soon_threadsafe(loop.stop)
+        if self._thread is not None:
+            self._thread.join(5)
+
+    def _run(self) -> None:
+        loop = asyncio.new_event_loop()
+        self._loop = loop
+        asyncio.set_event_loop(loop)
+        runner = web.AppRunner(self._app(), access_log=None, handle_signals=False)
+        try:
+            loop.run_until_complete(self._listen(runner))
+        except BaseException as exc:  # a port in use
+            self._failed = exc
+            self._ready.set()
+            loop.close()
+            return
+        self._ready.set()
+        try:
+            loop.run_forever()
+        finally:
+            loop.run_until_complete(runner.cleanup())
+            loop.close()
+
+    async def _listen(self, runner: web.AppRunner) -> None:
+        await runner.setup()
+        site: web.BaseSite
+        if self.bind.unix is not None:
+            site = web.UnixSite(runner, self.bind.unix)
+            await site.start()
+            self.url = f"unix:{self.bind.unix}"
+        else:
+            site = web.TCPSite(runner, self.bind.host, self.bind.port, ssl_context=self.tls)
+            await site.start()
+            server: Any = site._server  # an asyncio Server: its sockets say which port 0 became
+            port = server.sockets[0].getsockname()[1] if server is not None and server.sockets else self.bind.port
+            host = self.bind.host or "127.0.0.1"
+            scheme = "https" if self.tls is not None else "http"
+            self.url = f"{scheme}://{host if ':' not in host else f'[{host}]'}:{port}/"
+        log.info("the fleet's page on %s", self.url)
+
+    def _app(self) -> web.Application:
+        app = web.Application(middlewares=[self._guard])
+        app.router.add_get("/", self._page)
+        app.router.add_get("/fleet/{name}", self._asset)
+        app.router.add_get(DOCUMENT, self._document)
+        return app
+
+    def _authorised(self, request: web.Request) -> bool:
+        if self.token is None:
+            return True
+        given = request.headers.get("Authorization", "").removeprefix("Bearer ").strip()
+        return hmac.compare_digest(given.encode(), self.token.encode())
+
+    @web.middleware
+    async def _guard(self, request: web.Request, handler: Any) -> web.StreamResponse:
+        self.requests_served += 1
+        if request.path == DOCUMENT and not self._authorised(request):
+            return _error(401, "a valid token is needed (Authorization: Bearer TOKEN)")
+        try:
+            response: web.StreamResponse = await handler(request)
+            return response
+        except web.HTTPException as exc:
+            return _error(exc.status, exc.reason)
+        except Exception:  # the coordinator's document failed: logged, answered, the page asks again
+            self.internal_errors += 1
+            log.exception("internal error in the fleet's page on %s %s", request.method, request.path)
+            return _error(500, "internal error (logged)")
+
+    async def _page(self, request: web.Request) -> web.Response:
+        return web.Response(text=page.asset("index.html"), content_type="text/html",
+                            headers={"Cache-Control": "no-cache"})
+
+    async def _asset(self, request: web.Request) -> web.Response:
+        name = request.match_info["name"]
+        if name not in page.ASSETS:
+            return _error(404, f"no {name}")
+        return web.Response(text=page.asset(name), content_type=page.ASSETS[name],
+                            headers={"Cache-Control": "no-cache"})
+
+    async def _document(self, request: web.Request) -> web.Response:
+        text = json.dumps(_clean(self.document()), default=str)
+        response = web.Response(text=text, content_type="application/json", headers={"Cache-Control": "no-store"})
+        if "gzip" in request.headers.get("Accept-Encoding", "") and len(text) > 1024:
+            response.enable_compression()
+        return response
+
+
+def _clean(value: Any) -> Any:
+    """JSON that a browser parses: NaN and infinities (an unknown altitude) as null."""
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    if isinstance(value, dict):
+        return {str(k): _clean(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_clean(v) for v in value]
+    return value
+
+
+def _error(status: int, message: str) -> web.Response:
+    return web.json_response({"error": message}, status=status)
