@@ -4,6 +4,7 @@ request (and its token) is sent; `run`'s --api-cert / --api-key checked before a
 
 from __future__ import annotations
 
+import json
 import logging
 import os
 import ssl
@@ -69,6 +70,23 @@ def test_served_over_https_a_client_with_the_ca_reads_and_writes(pki, served):
     assert api.pause().accepted and tree.seen[-1].kind.value == "pause"
     # The hostname is checked with a CA: localhost is in the certificate too.
     assert ApiClient(url.replace("127.0.0.1", "localhost"), token=TOKEN, ca_file=pki["ca"]).mission() is not None
+
+
+def test_the_stream_is_served_over_wss(pki, served):
+    import asyncio
+
+    import aiohttp
+    _, url, _ = served
+    context = ssl.create_default_context(cafile=str(pki["ca"]))
+
+    async def first_message():
+        async with aiohttp.ClientSession() as session:
+            ws_url = url.replace("https://", "wss://") + f"/api/v1/stream?token={TOKEN}"
+            async with session.ws_connect(ws_url, ssl=context) as ws:
+                return json.loads((await ws.receive(timeout=5)).data)
+
+    first = asyncio.run(first_message())
+    assert first["type"] == "state" and first["state"]["mission"] == "survey"
 
 
 def test_a_pinned_fingerprint_is_taken_in_either_spelling(pki, served):
