@@ -31,6 +31,15 @@ from executive.fleet import page
 log = logging.getLogger("bt_exec.fleet.view")
 
 DOCUMENT = "/api/v1/fleet"
+# Each vehicle's colour by its index in the fleet file (matplotlib's tab10, told apart by most colour-blind eyes
+# better than a rainbow); the page falls back on the same when a vehicle's document has no "color".
+PALETTE = ("#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b", "#e377c2", "#7f7f7f", "#bcbd22",
+           "#17becf")
+
+
+def colour(index: int) -> str:
+    """The colour of the vehicle at ``index`` (its position in the fleet file)."""
+    return PALETTE[index % len(PALETTE)]
 
 
 class FleetView:

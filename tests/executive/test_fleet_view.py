@@ -14,10 +14,10 @@ import pytest
 pytest.importorskip("aiohttp")
 
 from executive.api.fields import Bind  # noqa: E402
-from executive.fleet.view import FleetView  # noqa: E402
+from executive.fleet.view import FleetView, colour  # noqa: E402
 
 HOME = (-30.0720, -51.1200)
-COLOURS = ("#1f77b4", "#ff7f0e", "#2ca02c")
+COLOURS = tuple(colour(i) for i in range(3))
 
 
 def _at(east_m: float, north_m: float) -> tuple[float, float]:
@@ -136,6 +136,14 @@ def test_a_document_that_cannot_be_json_as_it_is_is_cleaned_and_a_failing_one_is
     finally:
         server.stop()
     assert "internal error in the fleet's page" in caplog.text
+
+
+def test_the_page_falls_back_on_the_servers_palette():
+    from executive.fleet import page
+    from executive.fleet.view import PALETTE
+    script = page.asset("fleet.js")
+    line = script[script.index("const PALETTE"):script.index("];", script.index("const PALETTE"))]
+    assert tuple(c.strip().strip('"') for c in line.split("[", 1)[1].split(",")) == PALETTE
 
 
 def test_beyond_loopback_the_document_needs_the_token_and_the_page_does_not():

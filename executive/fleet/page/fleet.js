@@ -9,7 +9,8 @@
   const DOCUMENT = "api/v1/fleet";
   const SVGNS = "http://www.w3.org/2000/svg";
   const TILES = new URLSearchParams(location.search).get("tiles");
-  const PALETTE = ["#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b", "#e377c2", "#7f7f7f"];
+  const PALETTE = ["#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b", "#e377c2", "#7f7f7f", "#bcbd22",
+    "#17becf"];  // executive/fleet/view.py's PALETTE
   const POLL_MS = 1000;
   let token = null, lastText = null, doc = null;
 
