@@ -42,13 +42,26 @@ def server_context(cert: str | Path, key: str | Path) -> ssl.SSLContext:
     context = ssl.SSLContext(ssl.PROTOCOL_TLS_SERVER)
     context.minimum_version = MINIMUM_VERSION
     try:
-        context.load_cert_chain(str(cert), str(key))
+        context.load_cert_chain(str(cert), str(key), password=_no_passphrase)
+    except _Encrypted:
+        raise TlsError(f"--api-key {key}: the key is encrypted with a passphrase, which nobody is there to type "
+                       f"on the aircraft: give it unencrypted (openssl pkey -in {key} -out NEW.pem), "
+                       f"mode 0600") from None
     except ssl.SSLError as exc:
         if "KEY_VALUES_MISMATCH" in str(exc) or "key values mismatch" in str(exc):
             raise TlsError(f"--api-key {key} is not the key of the certificate {cert}") from None
         raise TlsError(f"--api-cert {cert} / --api-key {key}: not a PEM certificate and its private key "
                        f"({exc.reason or exc})") from None
     return context
+
+
+class _Encrypted(Exception):
+    pass
+
+
+def _no_passphrase() -> bytes:
+    """Asked for an encrypted key's passphrase: OpenSSL would otherwise prompt on a terminal a service has not."""
+    raise _Encrypted
 
 
 def key_permissions_problem(key: str | Path) -> str | None:

@@ -164,8 +164,16 @@ def test_run_refuses_bad_tls_options_before_anything_connects(pki, tmp_path, cap
     loose = tmp_path / "loose.key"
     loose.write_bytes(pki["key"].read_bytes())
     os.chmod(loose, 0o644)
+    encrypted = tmp_path / "encrypted.key"
+    from cryptography.hazmat.primitives import serialization
+    private = serialization.load_pem_private_key(pki["key"].read_bytes(), None)
+    encrypted.write_bytes(private.private_bytes(serialization.Encoding.PEM, serialization.PrivateFormat.PKCS8,
+                                                serialization.BestAvailableEncryption(b"secret")))
+    os.chmod(encrypted, 0o600)
     api = ["--api", "127.0.0.1:0"]
     cases = [
+        ([*api, "--api-cert", str(pki["cert"]), "--api-key", str(encrypted)],
+         "the key is encrypted with a passphrase, which nobody is there to type"),
         ([*api, "--api-cert", str(pki["cert"])], "--api-cert needs --api-key"),
         ([*api, "--api-key", str(pki["key"])], "--api-key needs --api-cert"),
         (["--api-cert", str(pki["cert"]), "--api-key", str(pki["key"])], "--api-cert and --api-key need --api"),
