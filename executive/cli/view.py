@@ -28,6 +28,8 @@ def add_parser(sub: Any) -> argparse.ArgumentParser:
                    help=f"where to serve the page (default {DEFAULT_BIND}; port 0: any free port); beyond "
                         "loopback it needs --api-token")
     p.add_argument("--api-token", metavar="FILE", help="a file holding the token that reads need")
+    p.add_argument("--api-cert", metavar="CERT.pem", help="serve the page over TLS (HTTPS) with this certificate")
+    p.add_argument("--api-key", metavar="KEY.pem", help="the certificate's private key (its owner's only)")
     p.add_argument("-o", "--output", metavar="FLIGHT.html",
                    help="write the page with the flight in it, one file that opens with no server, and exit")
     verbosity(p)
@@ -75,7 +77,7 @@ def _serve(flight: dict[str, Any], args: argparse.Namespace) -> int:
     from executive.api.state import FlightState
     from executive.tree.requests import RequestInbox
     server = ApiServer(FlightState(flight["view"]["mission"]), RequestInbox(), args.api_bind, args.api_token_text,
-                       recording=flight)
+                       recording=flight, tls=args.api_tls)
     try:
         url = server.start()
     except OSError as exc:

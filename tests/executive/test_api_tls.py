@@ -220,3 +220,24 @@ def test_api_cert_makes_a_certificate_and_key_a_client_pins(tmp_path, capsys):
         assert ApiClient(url, token=TOKEN, ca_file=cert).mission() is not None  # the certificate as its own CA
     finally:
         server.stop()
+
+
+def test_bt_exec_view_serves_a_replay_over_https(pki, tmp_path):
+    import re
+    import subprocess
+    import sys
+
+    from tests.executive.test_live_view_data import _log
+    proc = subprocess.Popen([sys.executable, "-m", "executive.cli", "view", str(_log(tmp_path)), "--api",
+                             "127.0.0.1:0", "--api-cert", str(pki["cert"]), "--api-key", str(pki["key"])],
+                            cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        assert proc.stdout is not None
+        line = proc.stdout.readline()
+        m = re.search(r"at (https://127\.0\.0\.1:\d+)/", line)
+        assert m, (line, proc.stderr.read() if proc.poll() is not None and proc.stderr else "")
+        assert ApiClient(m.group(1), ca_file=pki["ca"])._call("GET", "view")["mode"] == "replay"
+    finally:
+        proc.terminate()
+        proc.wait(10)
+    assert main(["view", str(_log(tmp_path)), "--api-key", str(pki["key"])]) == 2
