@@ -109,6 +109,8 @@ class FleetView:
             host = self.bind.host or "127.0.0.1"
             scheme = "https" if self.tls is not None else "http"
             self.url = f"{scheme}://{host if ':' not in host else f'[{host}]'}:{port}/"
+            if self.tls is None and not self.bind.loopback:
+                log.warning("the fleet's page on %s without TLS: its token crosses the network in clear", self.url)
         log.info("the fleet's page on %s", self.url)
 
     def _app(self) -> web.Application:
