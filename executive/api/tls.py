@@ -15,7 +15,6 @@ import os
 import ssl
 import stat
 from pathlib import Path
-from typing import Any
 
 MINIMUM_VERSION = ssl.TLSVersion.TLSv1_2
 
@@ -116,19 +115,17 @@ def client_context(ca_file: str | Path | None, pinned: bool) -> ssl.SSLContext:
     return context
 
 
-def tls_problem(args: Any) -> str | None:
-    """Why ``run``'s ``--api-cert`` / ``--api-key`` cannot serve (checked before anything connects), or None with
-    ``args.api_tls`` the server's context."""
-    args.api_tls = None
-    if bool(args.api_cert) != bool(args.api_key):
-        return ("--api-cert needs --api-key (the certificate's private key)" if args.api_cert else
-                "--api-key needs --api-cert (the certificate it is the key of)")
-    if not args.api:
-        return "--api-cert and --api-key need --api HOST:PORT"
-    if args.api.startswith("unix:"):
-        return f"--api {args.api}: TLS is for an API on the network; a unix socket is kept by its file's permissions"
-    try:
-        args.api_tls = server_context(args.api_cert, args.api_key)
-    except TlsError as exc:
-        return str(exc)
-    return None
+def serving_context(api: str | None, cert: str | Path | None, key: str | Path | None) -> ssl.SSLContext | None:
+    """The TLS context that ``--api API --api-cert CERT --api-key KEY`` serve with (None without either), checked
+    before anything connects: raises TlsError (a ValueError) saying what cannot be served."""
+    if not cert and not key:
+        return None
+    if not cert or not key:
+        raise TlsError("--api-cert needs --api-key (the certificate's private key)" if cert else
+                       "--api-key needs --api-cert (the certificate it is the key of)")
+    if not api:
+        raise TlsError("--api-cert and --api-key need --api HOST:PORT")
+    if api.startswith("unix:"):
+        raise TlsError(f"--api {api}: TLS is for an API on the network; a unix socket is kept by its file's "
+                       f"permissions")
+    return server_context(cert, key)

@@ -242,11 +242,12 @@ def api_problem(args: argparse.Namespace) -> str | None:
     success ``args.api_bind`` and ``args.api_token_text`` hold them."""
     args.api_bind, args.api_token_text = None, None
     args.api_tls = None
-    if args.api_cert or args.api_key:  # the API over TLS: args.api_tls, the server's context
-        from executive.api.tls import tls_problem
-        problem = tls_problem(args)
-        if problem:
-            return problem
+    if args.api_cert or args.api_key:  # the API over TLS (HTTPS, WSS): the server's context
+        from executive.api.tls import TlsError, serving_context
+        try:
+            args.api_tls = serving_context(args.api, args.api_cert, args.api_key)
+        except TlsError as exc:
+            return str(exc)
     if args.api_token and not args.api:
         return "--api-token needs --api HOST:PORT"
     if not args.api:
