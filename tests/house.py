@@ -16,7 +16,7 @@ from pathlib import Path
 # through them: link (mavlink) -> telemetry snapshot -> leaves (behaviours) -> vehicle -> commands and transfers
 # (mavlink) -> link.
 LAYERS = ("schema", "mavlink", "autopilots", "mission", "vehicle", "tree", "behaviours", "sdk", "review", "api",
-          "flight", "campaign", "cli")
+          "flight", "campaign", "fleet", "cli")
 # flight assembles one flight from all below it (executive.flight.flight.Flight); the campaign and the CLI fly it.
 # The simulator is an autopilot of its own: it shares no protocol code with the executive, so it may import only
 # the schema layer (its options are ports and its time the schema's clock), and only the CLI and a campaign (whose

@@ -62,6 +62,9 @@ def add_parser(sub: Any) -> argparse.ArgumentParser:
                         "(the log says which); beyond loopback it needs --api-token")
     p.add_argument("--api-token", metavar="FILE",
                    help="the onboard API's token (one word of 16+ characters): writes always need it")
+    p.add_argument("--api-cert", metavar="CERT.pem", help="serve the onboard API over TLS (HTTPS, WSS) with this "
+                   "certificate (bt-exec api-cert makes one); with --api-key")
+    p.add_argument("--api-key", metavar="KEY.pem", help="the certificate's private key (its owner's only: chmod 600)")
     p.add_argument("--sim", action="store_true", help="start the built-in simulator and fly against it")
     group = p.add_argument_group("the built-in simulator (only with --sim)")
     sim_only: list[argparse.Action] = []  # each refused without --sim (sim_only_problem)
@@ -144,7 +147,7 @@ def run(args: argparse.Namespace) -> int:
             print(f"bt-exec: {problem}", file=sys.stderr)
             return EXIT_BAD_INPUT
     try:
-        options = dataclasses.replace(options, api=api_options(args.api, args.api_token))
+        options = dataclasses.replace(options, api=api_options(args.api, args.api_token, args.api_cert, args.api_key))
     except ValueError as exc:
         print(f"bt-exec: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
@@ -225,9 +228,15 @@ def start_simulator(mission: Mission, args: argparse.Namespace) -> Any:
         raise ValueError(str(exc)) from None
 
 
-def api_options(api: str | None, token_file: str | None) -> ApiOptions | None:
+def api_options(api: str | None, token_file: str | None, cert: str | None = None,
+                key: str | None = None) -> ApiOptions | None:
     """Where ``--api`` / ``--api-token`` serve the onboard API (checked before anything connects), or None
-    without --api; raises ValueError with what cannot be served."""
+    without --api; raises ValueError with what cannot be served. ``cert`` and ``key``: the API over TLS (HTTPS,
+    WSS), the server's context."""
+    tls = None
+    if cert or key:
+        from executive.api.tls import serving_context
+        tls = serving_context(api, cert, key)  # TlsError is a ValueError
     if token_file and not api:
         raise ValueError("--api-token needs --api HOST:PORT")
     if not api:
@@ -249,7 +258,7 @@ def api_options(api: str | None, token_file: str | None) -> ApiOptions | None:
             raise ValueError(f"--api-token: {exc}") from None
     if not bind.loopback and token is None:
         raise ValueError(f"--api {api}: listening beyond loopback needs a token (--api-token FILE)")
-    return ApiOptions(api, bind, token)
+    return ApiOptions(api, bind, token, tls)
 
 
 def _print_result(end: FlightEnd, as_json: bool) -> None:

@@ -28,6 +28,8 @@ def add_parser(sub: Any) -> argparse.ArgumentParser:
                    help=f"where to serve the page (default {DEFAULT_BIND}; port 0: any free port); beyond "
                         "loopback it needs --api-token")
     p.add_argument("--api-token", metavar="FILE", help="a file holding the token that reads need")
+    p.add_argument("--api-cert", metavar="CERT.pem", help="serve the page over TLS (HTTPS) with this certificate")
+    p.add_argument("--api-key", metavar="KEY.pem", help="the certificate's private key (its owner's only)")
     p.add_argument("-o", "--output", metavar="FLIGHT.html",
                    help="write the page with the flight in it, one file that opens with no server, and exit")
     verbosity(p)
@@ -68,7 +70,7 @@ def _save(flight: dict[str, Any], out: Path) -> int:
 def _serve(flight: dict[str, Any], args: argparse.Namespace) -> int:
     from executive.cli.run import api_options
     try:
-        api = api_options(args.api or DEFAULT_BIND, args.api_token)
+        api = api_options(args.api or DEFAULT_BIND, args.api_token, args.api_cert, args.api_key)
     except ValueError as exc:
         print(f"bt-exec: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
@@ -77,7 +79,7 @@ def _serve(flight: dict[str, Any], args: argparse.Namespace) -> int:
     from executive.api.state import FlightState
     from executive.tree.requests import RequestInbox
     server = ApiServer(FlightState(flight["view"]["mission"]), RequestInbox(), api.bind, api.token,
-                       recording=flight)
+                       recording=flight, tls=api.tls)
     try:
         url = server.start()
     except OSError as exc:

@@ -230,7 +230,7 @@ class Flight:
                             tree_diagram(mission))
         state.read_key = blackboard.read
         state.link_info = lambda: _signing(link)
-        server = ApiServer(state, runner.inbox, api.bind, api.token)
+        server = ApiServer(state, runner.inbox, api.bind, api.token, tls=api.tls)
         runner.add_view(state)
         server.start()
         return server

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
     from executive.api.fields import Bind
@@ -16,6 +16,7 @@ class ApiOptions:
     given: str  # as the command line named it (``--api HOST:PORT``), for what is said about it
     bind: Bind
     token: str | None = None
+    tls: Any = None  # an ssl.SSLContext: the API over TLS (--api-cert, --api-key)
 
 
 @dataclass(frozen=True)
