@@ -1,0 +1,1 @@
+"""Several aircraft, one mission: the fleet file, the work allocated over the vehicles, and their coordinator."""

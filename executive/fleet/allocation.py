@@ -1,0 +1,273 @@
+"""The work split over the vehicles: multi-depot routing, each route within its own pack, by OR-Tools.
+
+Each vehicle starts where it is (its home before take-off) and, for ``end: rtl``, lands at its own home. A route's
+flight time is PlanRoute's estimate (executive.mission.route.estimate.estimate_flight_s: the take-off climb, each
+leg at cruise speed or the climb it needs, the holds, the return leg and the descent), decomposed over the arcs of
+the routing model, and it is held to PlanRoute's rule (battery_shortfall): the route's share of the pack at most
+the charge less the reserve. The solver's answer is then estimated again by that very function.
+
+Solver: OR-Tools' routing library (``pip install 'bt-exec[fleet]'``), imported only here, only when planning: a
+time dimension with each vehicle's own transits and, as its capacity, what its pack allows; ``makespan`` minimises
+that dimension's global span (the last landing), ``distance`` the metres flown. PoIs are optional nodes with a
+penalty far above any flight, so that work no pack can take is left out and said, not a failed solve.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+from typing import Any, Sequence
+
+from executive.mission.route.estimate import FlightModel, RouteParameters, Stop, estimate_flight_s
+from executive.mission.types import Poi
+
+OBJECTIVES = ("makespan", "distance")
+MS = 1000  # the routing model's time unit: milliseconds, each arc rounded up (so no route is estimated short)
+SPAN_WEIGHT = 100  # makespan: the last landing, before the total flying (the arcs' cost)
+
+
+@dataclass(frozen=True)
+class VehicleStart:
+    """A vehicle as the allocation sees it: where it is, where it lands, its pack and how it flies."""
+
+    name: str
+    lat: float
+    lon: float  # where it is now (its home before take-off)
+    home: tuple[float, float]  # where it lands (end: rtl): its own home
+    model: FlightModel  # executive.mission.route.estimate.FlightModel, from its parameters
+    charge_pct: float = 100.0  # its charge now
+    reserve_pct: float = 20.0  # what must remain on landing (as PlanRoute's feasibility check)
+    altitude_m: float = 30.0  # its layer's altitude: PoIs without their own altitude are flown there
+    # Re-planning in flight. The estimate still counts a climb from the ground: the vehicle's own check of an
+    # in-flight change (executive.mission.changes.replan) does, and the allocation must be what it accepts.
+    airborne: bool = False
+    closed: bool = True  # end: rtl (back to its home); False: end: land, at its last PoI
+    hold_s: float = 0.0  # the hover at a PoI that says none
+    keep: tuple[Poi, ...] = ()  # PoIs it flies already (in flight): they stay its own and count against its pack
+
+    @classmethod
+    def planned(cls, name: str, position: tuple[float, float], home: tuple[float, float], route: RouteParameters,
+                charge_pct: float = 100.0, airborne: bool = False, keep: Sequence[Poi] = ()) -> "VehicleStart":
+        """From what its PlanRoute plans with (FleetVehicle.route_parameters())."""
+        return cls(name, position[0], position[1], home, route.model, charge_pct, route.battery_reserve_pct,
+                   route.altitude_m, airborne, route.end == "rtl", route.hold_s, tuple(keep))
+
+    @property
+    def budget_s(self) -> float:
+        """The flight its pack allows now: PlanRoute's rule, needed % <= charge % - reserve %."""
+        return max(0.0, (self.charge_pct - self.reserve_pct) / 100.0 * self.model.endurance_s)
+
+    def stop(self, poi: Poi) -> Stop:
+        return Stop(poi.lat, poi.lon, poi.alt if poi.alt is not None else self.altitude_m,
+                    poi.hold_s if poi.hold_s is not None else self.hold_s)
+
+    def flight_s(self, pois: Sequence[Poi]) -> float:
+        """PlanRoute's estimate of flying ``pois`` in this order from where it is (and back to its home)."""
+        stops = [self.stop(p) for p in pois]
+        if self.closed and stops and (self.lat, self.lon) != self.home:
+            # The estimate's closing leg goes back to the start; in flight, home is elsewhere: its leg, at the
+            # last stop's altitude (as the closing leg is flown), then the same descent.
+            stops.append(Stop(self.home[0], self.home[1], stops[-1].alt_m))
+            return estimate_flight_s((self.lat, self.lon), stops, False, self.model)
+        return estimate_flight_s((self.lat, self.lon), stops, self.closed, self.model)
+
+
+@dataclass(frozen=True)
+class Allocation:
+    routes: dict[str, tuple[int, ...]]  # vehicle name -> indices into `pois`, in flight order
+    estimates_s: dict[str, float]  # each route's flight time by the estimate (its kept PoIs too)
+    uncovered: tuple[tuple[int, str], ...]  # (index, reason naming the nearest vehicle's shortfall)
+    makespan_s: float
+    single_vehicle_s: float | None  # one vehicle (the first) flying everything, for comparison
+    solve_s: float
+    objective: str = "makespan"
+    distances_m: dict[str, float] | None = None  # each route's length
+
+    def summary(self) -> dict[str, Any]:
+        return {"objective": self.objective, "makespan_s": round(self.makespan_s, 1),
+                "single_vehicle_s": None if self.single_vehicle_s is None else round(self.single_vehicle_s, 1),
+                "solve_s": round(self.solve_s, 3),
+                "routes": {name: [i + 1 for i in route] for name, route in self.routes.items()},
+                "estimates_s": {name: round(s, 1) for name, s in self.estimates_s.items()},
+                "distances_m": {name: round(m, 1) for name, m in (self.distances_m or {}).items()},
+                "uncovered": [{"poi": i + 1, "reason": why} for i, why in self.uncovered]}
+
+
+def allocate(starts: Sequence[VehicleStart], pois: Sequence[Poi], objective: str = "makespan",
+             time_limit_s: float = 2.0, compare: bool = True) -> Allocation:
+    """The PoIs split over the vehicles, each route in flight order within its own pack. ``compare``: also
+    estimate one vehicle (the first) flying everything. Raises ValueError for no vehicle or an unknown
+    objective, ImportError (saying what to install) without OR-Tools."""
+    began = time.monotonic()
+    if not starts:
+        raise ValueError("no vehicle to allocate the PoIs to")
+    if objective not in OBJECTIVES:
+        raise ValueError(f"objective {objective!r}: expected one of {', '.join(OBJECTIVES)}")
+    names = [s.name for s in starts]
+    if len(set(names)) != len(names):
+        raise ValueError(f"vehicle names must differ: {', '.join(names)}")
+    import numpy as np
+
+    from executive.mission.route.solver import distance_matrix
+    kept = [(v, poi) for v, start in enumerate(starts) for poi in start.keep]
+    points = ([(s.lat, s.lon) for s in starts] + [s.home for s in starts] + [(p.lat, p.lon) for p in pois]
+              + [(p.lat, p.lon) for _, p in kept])
+    metres = np.asarray(distance_matrix(points), dtype=float)
+    n_v = len(starts)
+    nodes = list(pois) + [p for _, p in kept]
+    arcs = [Arcs(start, v, n_v, nodes, metres) for v, start in enumerate(starts)]
+    reachable = [i for i in range(len(pois)) if any(arcs[v].alone(i) <= starts[v].budget_s for v in range(n_v))]
+    uncovered = {i: _unreachable(i, pois[i], starts, arcs) for i in sorted(set(range(len(pois))) - set(reachable))}
+    routes: dict[str, tuple[int, ...]] = {s.name: () for s in starts}
+    flown: dict[str, list[Poi]] = {s.name: list(s.keep) for s in starts}
+    if reachable or kept:
+        solved = _solve(starts, metres, nodes, reachable, kept, len(pois), objective,
+                        max(0.1, time_limit_s - (time.monotonic() - began)), arcs)
+        for v, order in enumerate(solved):
+            routes[starts[v].name] = tuple(i for i in order if i < len(pois))
+            flown[starts[v].name] = [nodes[i] for i in order] if order else flown[starts[v].name]
+        placed = {i for order in solved for i in order}
+        for i in reachable:
+            if i not in placed:
+                uncovered[i] = (f"{pois[i].label(i + 1)}{_at(pois[i])}: no vehicle has the charge for it with the "
+                                f"rest of its route")
+    estimates, lengths = {}, {}
+    for start in starts:
+        own = flown[start.name]
+        estimates[start.name] = start.flight_s(own) if own else 0.0
+        lengths[start.name] = _length_m(start, own)
+    single = None
+    if compare and pois:
+        single = _single_vehicle_s(starts[0], list(starts[0].keep) + list(pois))
+    return Allocation(routes, estimates, tuple(sorted(uncovered.items())), max(estimates.values(), default=0.0),
+                      single, time.monotonic() - began, objective, lengths)
+
+
+def _at(poi: Poi) -> str:
+    return f" ({poi.where})" if poi.where else ""
+
+
+class Arcs:
+    """One vehicle's estimate decomposed over the model's arcs (seconds): ``start -> i`` the climb to i's
+    altitude and the leg; ``i -> j`` i's hold and the leg (or the climb or descent it needs, if longer);
+    ``i -> end`` i's hold, the leg home when closed, and the descent. Their sum over a route is
+    estimate_flight_s of it."""
+
+    def __init__(self, start: VehicleStart, v: int, n_v: int, nodes: Sequence[Poi], metres: Any):
+        import numpy as np
+        m = start.model
+        stops = [start.stop(p) for p in nodes]
+        alt = np.array([s.alt_m for s in stops], dtype=float)
+        self.hold = np.array([s.hold_s for s in stops], dtype=float)
+        first = 2 * n_v
+        legs = metres[first:, first:] / m.cruise_mps
+        rise = alt[None, :] - alt[:, None]
+        change = np.where(rise > 0, rise / m.climb_mps, -rise / m.descent_mps)
+        self.between = np.maximum(legs, change) + self.hold[:, None]
+        self.out = alt / m.climb_mps + metres[v, first:] / m.cruise_mps
+        back = metres[first:, n_v + v] / m.cruise_mps if start.closed else np.zeros(len(stops))
+        self.back = self.hold + back + alt / m.descent_mps
+
+    def alone(self, i: int) -> float:
+        return float(self.out[i] + self.back[i])
+
+
+def _solve(starts: Sequence[VehicleStart], metres: Any, nodes: Sequence[Poi], free: Sequence[int],
+           kept: Sequence[tuple[int, Poi]], n_pois: int, objective: str, time_limit_s: float,
+           arcs: Sequence[Arcs]) -> list[list[int]]:
+    """Each vehicle's order over node indices (PoIs first, then the kept ones) by OR-Tools' routing library."""
+    try:
+        from ortools.constraint_solver import pywrapcp, routing_enums_pb2  # type: ignore[import-untyped]
+    except ImportError:
+        raise ImportError("allocating PoIs over a fleet needs OR-Tools: pip install 'bt-exec[fleet]' "
+                          "(or .venv/bin/pip install ortools)") from None
+    import numpy as np
+    n_v = len(starts)
+    first = 2 * n_v
+    model_nodes = [*free, *(n_pois + k for k in range(len(kept)))]  # indices into `nodes`
+    size = first + len(model_nodes)
+    manager = pywrapcp.RoutingIndexManager(size, n_v, list(range(n_v)), list(range(n_v, 2 * n_v)))
+    routing = pywrapcp.RoutingModel(manager)
+    sel = np.array(model_nodes, dtype=int)
+    transits = []
+    for v in range(n_v):
+        a = arcs[v]
+        t = np.zeros((size, size))
+        t[v, first:] = a.out[sel]
+        t[first:, first:] = a.between[np.ix_(sel, sel)]
+        t[first:, n_v + v] = a.back[sel]
+        transits.append(routing.RegisterTransitMatrix(np.ceil(t * MS).astype(np.int64).tolist()))
+    capacities = [int(math.floor(s.budget_s * MS)) for s in starts]
+    routing.AddDimensionWithVehicleTransitAndCapacity(transits, 0, capacities, True, "time")
+    time_dim = routing.GetDimensionOrDie("time")
+    if objective == "makespan":
+        time_dim.SetGlobalSpanCostCoefficient(SPAN_WEIGHT)
+        for v in range(n_v):
+            routing.SetArcCostEvaluatorOfVehicle(transits[v], v)
+        penalty = SPAN_WEIGHT * 10 * (max(capacities) + 1) * 2
+    else:
+        d = np.zeros((size, size))
+        d[first:, first:] = metres[first:, first:][np.ix_(sel, sel)]
+        for v, start in enumerate(starts):
+            d[v, first:] = metres[v, first:][sel]
+            if start.closed:
+                d[first:, n_v + v] = metres[first:, n_v + v][sel]
+        cost = routing.RegisterTransitMatrix(np.ceil(d).astype(np.int64).tolist())
+        routing.SetArcCostEvaluatorOfAllVehicles(cost)
+        penalty = int(10 * (np.max(d) + 1) * (len(model_nodes) + 1))
+    for k, node in enumerate(model_nodes):
+        index = manager.NodeToIndex(first + k)
+        if node >= n_pois:  # kept: its own vehicle's, never dropped unless its pack cannot fly even those
+            routing.VehicleVar(index).SetValues([-1, kept[node - n_pois][0]])  # -1: left out
+            routing.AddDisjunction([index], penalty * 100)
+        else:
+            allowed = [v for v in range(n_v) if arcs[v].alone(node) <= starts[v].budget_s]
+            if len(allowed) < n_v:  # (SetAllowedVehiclesForIndex takes no Python list in OR-Tools 9.15)
+                routing.VehicleVar(index).SetValues([-1, *allowed])
+            routing.AddDisjunction([index], penalty)
+    params = pywrapcp.DefaultRoutingSearchParameters()
+    params.first_solution_strategy = routing_enums_pb2.FirstSolutionStrategy.PARALLEL_CHEAPEST_INSERTION
+    params.local_search_metaheuristic = routing_enums_pb2.LocalSearchMetaheuristic.GUIDED_LOCAL_SEARCH
+    params.time_limit.FromMilliseconds(max(100, int(time_limit_s * 1000)))
+    solution = routing.SolveWithParameters(params)
+    if solution is None:
+        return [[] for _ in starts]
+    orders = []
+    for v in range(n_v):
+        index = routing.Start(v)
+        order = []
+        while not routing.IsEnd(index):
+            node = manager.IndexToNode(index)
+            if node >= first:
+                order.append(model_nodes[node - first])
+            index = solution.Value(routing.NextVar(index))
+        orders.append(order)
+    return orders
+
+
+def _unreachable(i: int, poi: Poi, starts: Sequence[VehicleStart], arcs: Sequence[Arcs]) -> str:
+    """Why no vehicle can fly PoI ``i``: the nearest one's shortfall, as PlanRoute says a battery's."""
+    v = min(range(len(starts)), key=lambda k: arcs[k].alone(i) - starts[k].budget_s)
+    s = starts[v]
+    seconds = arcs[v].alone(i)
+    needed = s.model.battery_pct(seconds)
+    return (f"{poi.label(i + 1)}{_at(poi)}: no vehicle can fly it within its pack; the nearest, {s.name}, would "
+            f"need about {needed:.0f} % of its pack for it alone (about {seconds / 60:.1f} min), and has "
+            f"{s.charge_pct:.0f} % less the {s.reserve_pct:g} % reserve, "
+            f"{max(0.0, s.charge_pct - s.reserve_pct):.0f} %")
+
+
+def _length_m(start: VehicleStart, pois: Sequence[Poi]) -> float:
+    from executive.mission.geodesy import distance_m
+    points = [(start.lat, start.lon), *((p.lat, p.lon) for p in pois)]
+    if start.closed and pois:
+        points.append(start.home)
+    return sum(distance_m(a[0], a[1], b[0], b[1]) for a, b in zip(points, points[1:]))
+
+
+def _single_vehicle_s(start: VehicleStart, pois: Sequence[Poi]) -> float:
+    """One vehicle flying every PoI, its pack unlimited: its shortest route, by PlanRoute's own planner."""
+    from executive.mission.route.solver import plan_route
+    route = plan_route((start.lat, start.lon), [(p.lat, p.lon) for p in pois], "best", start.closed)
+    return start.flight_s([pois[i] for i in route.order])

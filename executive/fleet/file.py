@@ -1,0 +1,391 @@
+"""The fleet file: the vehicles, the work, the allocation and the separation, all checked at once with file:line.
+
+The base mission (``mission:``) is loaded by the project's own loader; each vehicle's parameters (the mission's,
+its own over them, and its altitude layer) are bound to its tree as a mission's are, so that a vehicle's
+``endurance_min: 500`` is refused at its own line of the fleet file.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import re
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Sequence
+
+from executive.autopilots.identity import Autopilot
+from executive.mavlink.link_config import url_problem
+from executive.mission.pois import PoiSource
+from executive.mission.route.estimate import RouteParameters
+from executive.mission.types import Poi, check_coordinate
+from executive.schema import yaml_source
+from executive.schema.ports import Port, PortError
+from executive.schema.yaml_source import Loc, Located, Problems, SchemaError
+from executive.tree.loader.mission_file import (
+    AUTOPILOT_PORT,
+    POIS_KEYS,
+    Mission,
+    _bind_parameters,
+    _limits,
+    _load_document,
+    _parse_pois,
+    load_mission,
+)
+from executive.tree.loader.parse import ParseContext, parse_tree_file
+from executive.tree.loader.spec import Checker, TreeSpec
+from executive.tree.registry import LeafRegistry, LeafRole
+
+FLEET_KEYS = {
+    "name": "the fleet's name",
+    "description": "text",
+    "mission": "a mission file, relative to this file: its tree, parameters and connection settings",
+    "vehicles": "a list of {name, connection | api, autopilot, sysid, home, parameters, tree}",
+    "work": "exactly a mission's pois: " + POIS_KEYS["file"] + " {file: PATH, format: ...}, an inline list, "
+            "or {survey: {...}}",
+    "allocation": "{objective: makespan | distance, time_limit_s: S}",
+    "separation": "{layer_m: M, horizontal_m: M}",
+    "lost_after_s": "seconds a silent vehicle's executive or API is given before it counts as dropped out",
+}
+VEHICLE_KEYS = {
+    "name": "the vehicle's name (letters, digits, - and _)",
+    "connection": "a pymavlink URL the coordinator runs `bt-exec run` on (or give api)",
+    "api": "the onboard API of an executive already running on the vehicle: http(s)://HOST:PORT (or give "
+           "connection)",
+    "token_file": "with api: the API's token file, relative to this file",
+    "ca": "with an https api: the CA certificate (PEM) its certificate is verified against",
+    "fingerprint": "with an https api: its certificate's pinned SHA-256, sha256:AB:CD:... (32 bytes)",
+    "autopilot": "ardupilot | px4 | any (default: the mission's)",
+    "sysid": "the system id expected on that connection, 1..255",
+    "home": "[lat, lon] or [lat, lon, alt_m]: where it takes off, for plan and check without a vehicle",
+    "parameters": "the mission parameters that differ for this vehicle (endurance_min, battery_reserve_pct, ...)",
+    "tree": "a tree file of its own, relative to this file (default: the mission's)",
+}
+ALLOCATION_PORTS = (
+    Port("objective", str, "makespan", "makespan: the last landing, soonest; distance: the shortest flying",
+         choices=("makespan", "distance")),
+    Port("time_limit_s", float, 2.0, "how long the solver searches", minimum=0.1, maximum=3600.0),
+)
+SEPARATION_PORTS = (
+    Port("layer_m", float, 5.0, "between the vehicles' transit altitudes", minimum=0.0, maximum=100.0),
+    Port("horizontal_m", float, 15.0, "closer than this (and within a layer): the lower priority pauses",
+         minimum=0.0, maximum=10000.0),
+)
+LOST_PORT = Port("lost_after_s", float, 10.0, "silence before a vehicle counts as dropped out", minimum=0.5,
+                 maximum=3600.0)
+SYSID_PORT = Port("sysid", int, None, "the system id on that connection", minimum=1, maximum=255)
+NAME_FORM = re.compile(r"[A-Za-z0-9][A-Za-z0-9_-]{0,31}$")
+FINGERPRINT_FORM = re.compile(r"sha256:([0-9A-Fa-f]{2}:){31}[0-9A-Fa-f]{2}$")
+ALTITUDE = "altitude_m"  # the tree parameter a vehicle's layer is set on
+
+
+@dataclass(frozen=True)
+class VehicleApi:
+    """An executive already running on the vehicle's own Pi, reached through its onboard API."""
+
+    url: str
+    token_file: Path | None = None
+    ca: Path | None = None
+    fingerprint: str | None = None
+
+
+@dataclass(frozen=True)
+class FleetVehicle:
+    name: str
+    connection: str | None  # pymavlink URL, or None when `api` is given
+    api: VehicleApi | None
+    autopilot: Autopilot
+    sysid: int | None
+    home: tuple[float, float, float] | None
+    parameters: dict[str, Any]  # the base mission's parameters with this vehicle's overrides and its layer
+    tree: Path | None  # its own tree file, or None for the mission's
+    where: str  # "fleet.yaml:7", for messages
+    index: int  # its position in the file: its layer, its priority (lower index = higher)
+    given: dict[str, Any] = field(default_factory=dict, compare=False)  # the parameters as a mission file says
+    mission: Mission | None = field(default=None, compare=False, repr=False)  # its own mission, as loaded
+
+    def route_parameters(self) -> RouteParameters:
+        """What its PlanRoute plans with (its endurance, reserve, speeds, layer, end)."""
+        assert self.mission is not None
+        params = self.mission.parameters_of(LeafRole.PLAN_ROUTE)
+        if params is None:
+            return RouteParameters(altitude_m=float(self.parameters.get(ALTITUDE, 30.0)))
+        return RouteParameters.from_ports(params)
+
+
+@dataclass(frozen=True)
+class Fleet:
+    path: Path
+    name: str
+    mission: Mission  # the base mission, loaded by the project's own loader
+    vehicles: tuple[FleetVehicle, ...]
+    work: PoiSource  # a mission's PoiSource: .load() gives the PoIs (or the survey grid)
+    objective: str  # "makespan" | "distance"
+    time_limit_s: float
+    layer_m: float
+    horizontal_m: float
+    lost_after_s: float
+    description: str = ""
+
+    def mission_document(self, vehicle: FleetVehicle, pois: Sequence[Poi]) -> dict[str, Any]:
+        """That vehicle's own mission file (a YAML-able dict, paths absolute): the base mission with the vehicle's
+        parameters, layer and tree, and `pois:` inline. The coordinator writes it and runs `bt-exec run` on it."""
+        from executive.fleet.documents import vehicle_document
+        return vehicle_document(self, vehicle, pois)
+
+    def vehicle(self, name: str) -> FleetVehicle:
+        for v in self.vehicles:
+            if v.name == name:
+                return v
+        raise KeyError(name)
+
+
+def load_fleet(path: str | Path, registry: LeafRegistry | None = None) -> Fleet:
+    """The fleet file read and checked whole (raises the project's Problems, each with file:line and the
+    expected form)."""
+    path = Path(path)
+    if registry is None:
+        from executive.cli.inputs import leaves
+        registry = leaves()
+    checker = Checker()
+    doc = yaml_source.load(path)
+    if not checker.mapping(doc, f"fleet file {path.name}", FLEET_KEYS, required=("name", "mission", "vehicles",
+                                                                                 "work")):
+        checker.raise_if_any()
+    v = doc.value
+    name = v["name"].value
+    if not isinstance(name, str) or not name.strip():
+        checker.error(v["name"].loc, "name must be a non-empty string")
+    mission, mission_doc = _base_mission(v["mission"], path, registry, checker)
+    allocation = _settings(v.get("allocation"), "allocation", ALLOCATION_PORTS, checker)
+    separation = _settings(v.get("separation"), "separation", SEPARATION_PORTS, checker)
+    lost = _setting(v, LOST_PORT, checker)
+    work = _parse_pois(v["work"], path, checker)
+    if work is not None and not checker.errors:
+        _load_document(work, v["work"], checker)
+    vehicles: list[FleetVehicle] = []
+    node = v["vehicles"]
+    if not node.is_list or not node.value:
+        checker.error(node.loc, f"vehicles must be a list of {{{', '.join(VEHICLE_KEYS)}}}, one or more")
+    elif mission is not None:
+        for index, entry in enumerate(node.value):
+            vehicle = _vehicle(entry, index, path, mission, mission_doc, separation["layer_m"], registry, checker)
+            if vehicle is not None:
+                vehicles.append(vehicle)
+        _one_each(vehicles, checker)
+    checker.raise_if_any()
+    assert mission is not None and work is not None
+    desc = v.get("description")
+    return Fleet(path, name, mission, tuple(vehicles), work, allocation["objective"], allocation["time_limit_s"],
+                 separation["layer_m"], separation["horizontal_m"], lost, desc.value if desc else "")
+
+
+def is_fleet_file(path: str | Path) -> bool:
+    """A YAML file with a top-level ``vehicles:`` (what ``check``, ``plan`` and ``render`` tell it by)."""
+    path = Path(path)
+    if path.suffix.lower() not in (".yaml", ".yml") or not path.is_file():
+        return False
+    try:
+        doc = yaml_source.load(path)
+    except Problems:
+        return False
+    return doc.is_map and "vehicles" in doc.value
+
+
+def _base_mission(node: Located, path: Path, registry: LeafRegistry,
+                  checker: Checker) -> tuple[Mission | None, Located | None]:
+    if not isinstance(node.value, str):
+        checker.error(node.loc, "mission must be the path of a mission file, relative to this file")
+        return None, None
+    mission_path = path.parent / node.value
+    if not mission_path.exists():
+        checker.error(node.loc, f"mission file {node.value} does not exist (looked for {mission_path})")
+        return None, None
+    try:
+        return load_mission(mission_path, registry), yaml_source.load(mission_path)
+    except Problems as exc:
+        checker.errors.extend(SchemaError(e.loc, f"{e.message} (the mission of {node.loc})") for e in exc.errors)
+        return None, None
+
+
+def _setting(v: dict[str, Located], port: Port, checker: Checker) -> Any:
+    if port.name not in v:
+        return port.default
+    try:
+        return port.check(v[port.name].value)
+    except PortError as exc:
+        checker.error(v[port.name].loc, str(exc))
+        return port.default
+
+
+def _settings(node: Located | None, what: str, ports: Sequence[Port], checker: Checker) -> dict[str, Any]:
+    values = {p.name: p.default for p in ports}
+    if node is None:
+        return values
+    if checker.mapping(node, what, {p.name: p.expected() for p in ports}):
+        values.update({p.name: _setting(node.value, p, checker) for p in ports})
+    return values
+
+
+def _vehicle(node: Located, index: int, path: Path, mission: Mission, mission_doc: Located | None,
+             layer_m: float, registry: LeafRegistry, checker: Checker) -> FleetVehicle | None:
+    where = f"{node.loc.file}:{node.loc.line}"
+    if not checker.mapping(node, f"vehicle {index + 1}", VEHICLE_KEYS, required=("name",)):
+        return None
+    v = node.value
+    before = len(checker.errors)
+    name = v["name"].value
+    if not isinstance(name, str) or not NAME_FORM.match(name):
+        checker.error(v["name"].loc, f"vehicle name {name!r}: expected {VEHICLE_KEYS['name']}, at most 32")
+    connection, api = _link(v, node, path, checker)
+    autopilot = _setting(v, AUTOPILOT_PORT, checker) if "autopilot" in v else mission.autopilot.value
+    sysid = _setting(v, SYSID_PORT, checker)
+    home = _home(v.get("home"), checker)
+    tree = mission.tree
+    tree_path = None
+    if "tree" in v:
+        tree_node = v["tree"]
+        if not isinstance(tree_node.value, str) or not (path.parent / tree_node.value).exists():
+            checker.error(tree_node.loc, f"tree must be a tree file, relative to {path.name} (looked for "
+                                         f"{path.parent / str(tree_node.value)})")
+            return None
+        tree_path = (path.parent / tree_node.value).resolve()
+        own = parse_tree_file(tree_path, ParseContext(registry, checker, ()), None)
+        if own is None:
+            return None
+        tree = own
+    given = _given(mission_doc, v.get("parameters"), node, checker)
+    if given is None or len(checker.errors) != before:
+        return None
+    values, layered = _layered(tree, given, index, layer_m, node, registry, checker)
+    if values is None:
+        return None
+    own_mission = dataclasses.replace(mission, tree=tree, parameters=values, autopilot=Autopilot(autopilot))
+    ceiling = _limits(own_mission).max_altitude_m
+    altitude = values.get(ALTITUDE)
+    if ceiling is not None and isinstance(altitude, (int, float)) and altitude > ceiling:
+        checker.error(node.loc, f"vehicle {name}'s layer is {altitude:g} m (altitude_m {altitude - index * layer_m:g}"
+                                f" + {index} x layer_m {layer_m:g}), above its max_altitude_m {ceiling:g}: "
+                                f"lower altitude_m or layer_m, or raise max_altitude_m")
+        return None
+    return FleetVehicle(name, connection, api, Autopilot(autopilot), sysid, home, values, tree_path, where, index,
+                        layered, own_mission)
+
+
+def _link(v: dict[str, Located], node: Located, path: Path, checker: Checker) -> tuple[str | None, VehicleApi | None]:
+    """(connection, api): exactly one of them, each in its form."""
+    if ("connection" in v) == ("api" in v):
+        checker.error(node.loc, "a vehicle needs exactly one of connection (a pymavlink URL the coordinator runs "
+                                "bt-exec run on) or api (an executive already running on it)"
+                      + ("; it has both" if "connection" in v else "; it has neither"))
+        return None, None
+    api_only = [k for k in ("token_file", "ca", "fingerprint") if k in v and "api" not in v]
+    for key in api_only:
+        checker.error(v[key].loc, f"{key} is for an api vehicle; this one has a connection")
+    if "connection" in v:
+        url = v["connection"].value
+        problem = url_problem(url) if isinstance(url, str) and url else "expected a pymavlink URL"
+        if problem:
+            checker.error(v["connection"].loc, f"connection: {problem}")
+            return None, None
+        return url, None
+    url = v["api"].value
+    if not isinstance(url, str) or not re.match(r"https?://[^/\s:]+(:\d{1,5})?/?$", url):
+        checker.error(v["api"].loc, f"api {url!r}: expected http://HOST:PORT or https://HOST:PORT")
+        return None, None
+    files: dict[str, Path | None] = {}
+    for key in ("token_file", "ca"):
+        files[key] = None
+        if key in v:
+            value = v[key].value
+            if not isinstance(value, str) or not (path.parent / value).is_file():
+                checker.error(v[key].loc, f"{key} {value!r}: no such file (looked for {path.parent / str(value)})")
+                continue
+            files[key] = (path.parent / value).resolve()
+    fingerprint = v["fingerprint"].value if "fingerprint" in v else None
+    if fingerprint is not None and (not isinstance(fingerprint, str) or not FINGERPRINT_FORM.match(fingerprint)):
+        checker.error(v["fingerprint"].loc, f"fingerprint {fingerprint!r}: expected {VEHICLE_KEYS['fingerprint']}")
+    if url.startswith("http://") and (files["ca"] or fingerprint):
+        checker.error(v["api"].loc, "ca and fingerprint verify an https api; this one is http://")
+    return None, VehicleApi(url.rstrip("/"), files["token_file"], files["ca"], fingerprint)
+
+
+def _home(node: Located | None, checker: Checker) -> tuple[float, float, float] | None:
+    if node is None:
+        return None
+    values = node.plain() if node.is_list else None
+    if (not values or len(values) not in (2, 3)
+            or not all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in values)):
+        checker.error(node.loc, f"home: expected {VEHICLE_KEYS['home']}")
+        return None
+    problem = check_coordinate(float(values[0]), float(values[1]))
+    if problem:
+        checker.error(node.loc, f"home: {problem}")
+        return None
+    return float(values[0]), float(values[1]), float(values[2]) if len(values) == 3 else 0.0
+
+
+def _given(mission_doc: Located | None, own: Located | None, node: Located, checker: Checker) -> Located | None:
+    """The mission's parameters with the vehicle's over them, each keeping the place it was written."""
+    base = mission_doc.value.get("parameters") if mission_doc is not None and mission_doc.is_map else None
+    values: dict[str, Located] = dict(base.value) if base is not None and base.is_map else {}
+    locs: dict[str, Loc] = dict(base.key_locs) if base is not None and base.is_map else {}
+    if own is not None:
+        if not own.is_map:
+            checker.error(own.loc, "parameters must be a mapping of name: value")
+            return None
+        values.update(own.value)
+        locs.update(own.key_locs)
+    return Located(values, own.loc if own is not None else node.loc, locs)
+
+
+def _layered(tree: TreeSpec, given: Located, index: int, layer_m: float, node: Located, registry: LeafRegistry,
+             checker: Checker) -> tuple[dict[str, Any] | None, dict[str, Any]]:
+    """The parameters bound to the tree with the vehicle's layer on its ``altitude_m``, and as a file says them."""
+    scratch = Checker()
+    values = _bind_parameters(tree, given, given, scratch, registry)
+    if scratch.errors:
+        checker.errors.extend(scratch.errors)
+        return None, {}
+    plain = given.plain()
+    if index and layer_m:
+        if ALTITUDE not in tree.parameters or not isinstance(values.get(ALTITUDE), (int, float)):
+            checker.error(node.loc, f"the fleet's layers set the tree's parameter {ALTITUDE!r}, which "
+                                    f"{tree.path.name} does not declare")
+            return None, {}
+        altitude = float(values[ALTITUDE]) + index * layer_m
+        plain[ALTITUDE] = altitude
+        at = given.key_locs.get(ALTITUDE, given.loc)
+        layered = Located({**given.value, ALTITUDE: Located(altitude, at)}, given.loc,
+                          {**given.key_locs, ALTITUDE: at})
+        values = _bind_parameters(tree, layered, layered, checker, registry)
+    return values, plain
+
+
+def _one_each(vehicles: Sequence[FleetVehicle], checker: Checker) -> None:
+    """No name twice; on one connection (or api), no system id twice and none left unsaid."""
+    names: dict[str, FleetVehicle] = {}
+    links: dict[str, list[FleetVehicle]] = {}
+    for vehicle in vehicles:
+        if vehicle.name in names:
+            checker.error(vehicle.where, f"vehicle {vehicle.name!r} is named twice (first at "
+                                         f"{names[vehicle.name].where})")
+        names.setdefault(vehicle.name, vehicle)
+        link = vehicle.connection or (vehicle.api.url if vehicle.api else "")
+        links.setdefault(link, []).append(vehicle)
+    for link, on in links.items():
+        if len(on) < 2:
+            continue
+        if on[0].api is not None:
+            checker.error(on[1].where, f"vehicles {on[0].name} and {on[1].name} name one api, {link}: each "
+                                       f"vehicle's executive has its own")
+            continue
+        seen: dict[int | None, FleetVehicle] = {}
+        for vehicle in on:
+            other = seen.get(vehicle.sysid)
+            if vehicle.sysid is None or (other is not None and other.sysid is None):
+                checker.error(vehicle.where, f"vehicles share connection {link}: each needs its own sysid")
+                break
+            if other is not None:
+                checker.error(vehicle.where, f"vehicles {other.name} and {vehicle.name} have one system id, "
+                                             f"{vehicle.sysid}, on one connection {link} (first at {other.where})")
+            seen.setdefault(vehicle.sysid, vehicle)

@@ -1,0 +1,139 @@
+"""The work split over a fleet: each PoI once, each route within its own pack by PlanRoute's estimate and rule."""
+
+import math
+import sys
+
+import pytest
+
+from executive.fleet.allocation import VehicleStart, allocate
+from executive.mission.route.estimate import FlightModel, RouteParameters, Stop, estimate_flight_s
+from executive.mission.types import Poi
+
+pytest.importorskip("ortools")
+
+HOME = (-30.0720, -51.1200)
+
+
+def destination(lat, lon, bearing_deg, metres):
+    from pyproj import Geod
+    lon2, lat2, _ = Geod(ellps="WGS84").fwd(lon, lat, bearing_deg, metres)
+    return lat2, lon2
+
+
+def grid(n, origin=HOME, spacing_m=60.0, east_m=100.0):
+    """n PoIs on a square grid east of ``origin``."""
+    side = math.ceil(math.sqrt(n))
+    pois = []
+    for k in range(n):
+        north, east = (k // side) * spacing_m, east_m + (k % side) * spacing_m
+        lat, lon = destination(*origin, 0.0, north)
+        lat, lon = destination(lat, lon, 90.0, east)
+        pois.append(Poi(lat, lon, where=f"test:{k + 1}"))
+    return pois
+
+
+def start(name, at=HOME, endurance_s=900.0, charge=100.0, reserve=20.0, altitude=40.0, keep=()):
+    return VehicleStart(name, at[0], at[1], at, FlightModel(endurance_s=endurance_s), charge, reserve, altitude,
+                        keep=tuple(keep))
+
+
+def independent_estimate(s, pois):
+    """PlanRoute's estimate, called here as PlanRoute calls it (start = home, closed)."""
+    stops = [Stop(p.lat, p.lon, p.alt if p.alt is not None else s.altitude_m, p.hold_s or 0.0) for p in pois]
+    return estimate_flight_s((s.lat, s.lon), stops, True, s.model)
+
+
+def near(lat, lon, metres_east):
+    return destination(lat, lon, 90.0, metres_east)
+
+
+def test_every_poi_once_and_each_route_estimated_as_planroute_does():
+    pois = grid(30)
+    starts = [start("alpha"), start("bravo", near(*HOME, 3), altitude=45), start("charlie", near(*HOME, 6),
+                                                                               altitude=50)]
+    a = allocate(starts, pois, time_limit_s=1)
+    flown = sorted(i for route in a.routes.values() for i in route)
+    assert flown == list(range(len(pois))) and not a.uncovered
+    for s in starts:
+        route = [pois[i] for i in a.routes[s.name]]
+        assert a.estimates_s[s.name] == pytest.approx(independent_estimate(s, route), abs=0.01)
+        assert a.estimates_s[s.name] <= 0.8 * 900
+    assert a.makespan_s == max(a.estimates_s.values())
+    assert a.single_vehicle_s is not None and a.makespan_s < 0.6 * a.single_vehicle_s
+    assert all(a.routes.values()), "three vehicles share the work"
+
+
+def test_each_route_fits_its_own_pack():
+    pois = grid(40, spacing_m=80)
+    small = start("small", endurance_s=400.0)
+    starts = [start("big", endurance_s=1800.0), small, start("low", near(*HOME, 5), charge=35.0)]
+    a = allocate(starts, pois, time_limit_s=1)
+    for s in starts:
+        assert a.estimates_s[s.name] <= s.budget_s + 1e-6, s.name
+    assert s.budget_s == pytest.approx(0.15 * 900)
+    assert sorted(i for r in a.routes.values() for i in r) == list(range(len(pois)))
+
+
+def test_a_poi_no_pack_reaches_is_refused_naming_the_nearest_vehicles_shortfall():
+    pois = grid(5)
+    far = destination(*HOME, 90.0, 5000.0)
+    pois.append(Poi(far[0], far[1], name="tower", where="work.csv:7"))
+    starts = [start("alpha"), start("bravo", destination(*HOME, 90.0, 1500.0))]
+    a = allocate(starts, pois, time_limit_s=0.5)
+    assert [i for i, _ in a.uncovered] == [5]
+    reason = a.uncovered[0][1]
+    assert "PoI 6 'tower' (work.csv:7)" in reason and "the nearest, bravo" in reason
+    assert "% of its pack" in reason and "less the 20 % reserve" in reason
+    assert 5 not in [i for r in a.routes.values() for i in r]
+
+
+def test_multi_depot_each_vehicle_takes_the_work_near_its_home():
+    west, east = HOME, destination(*HOME, 90.0, 3000.0)
+    pois = grid(8, west, east_m=50) + grid(8, east, east_m=50)
+    a = allocate([start("west", west), start("east", east)], pois, time_limit_s=1)
+    assert sorted(a.routes["west"]) == list(range(8)) and sorted(a.routes["east"]) == list(range(8, 16))
+
+
+def test_in_flight_a_vehicle_keeps_its_own_pois_and_they_count_against_its_charge():
+    pois = grid(12)
+    mine = grid(6, destination(*HOME, 0.0, 400.0))
+    flying = VehicleStart("alpha", *destination(*HOME, 0.0, 300.0), HOME, FlightModel(), 60.0, 20.0, 40.0,
+                          airborne=True, keep=tuple(mine))
+    a = allocate([flying, start("bravo", near(*HOME, 4))], pois, time_limit_s=1)
+    assert sorted(i for r in a.routes.values() for i in r) == list(range(12))
+    assert a.estimates_s["alpha"] <= flying.budget_s
+    assert a.estimates_s["alpha"] > flying.flight_s(mine) - 1e-6 or not a.routes["alpha"]
+
+
+def test_distance_flies_less_than_makespan_and_makespan_lands_sooner():
+    pois = grid(20)
+    starts = [start("alpha"), start("bravo", near(*HOME, 3))]
+    by_span = allocate(starts, pois, "makespan", time_limit_s=1)
+    by_metres = allocate(starts, pois, "distance", time_limit_s=1)
+    assert sum(by_metres.distances_m.values()) <= sum(by_span.distances_m.values()) + 1
+    assert by_span.makespan_s <= by_metres.makespan_s + 1e-6
+
+
+def test_bad_calls_are_refused():
+    with pytest.raises(ValueError, match="no vehicle"):
+        allocate([], grid(2))
+    with pytest.raises(ValueError, match="objective 'fastest'"):
+        allocate([start("a")], grid(2), "fastest")
+    with pytest.raises(ValueError, match="names must differ"):
+        allocate([start("a"), start("a")], grid(2))
+
+
+def test_without_ortools_it_says_what_to_install(monkeypatch):
+    monkeypatch.setitem(sys.modules, "ortools", None)
+    monkeypatch.setitem(sys.modules, "ortools.constraint_solver", None)
+    with pytest.raises(ImportError, match=r"bt-exec\[fleet\]"):
+        allocate([start("a")], grid(2))
+
+
+def test_a_start_from_planroutes_parameters():
+    params = RouteParameters(altitude_m=45.0, endurance_min=20.0, battery_reserve_pct=25.0, end="land",
+                             hold_s=3.0, cruise_speed_mps=8.0)
+    s = VehicleStart.planned("alpha", HOME, HOME, params, charge_pct=80.0)
+    assert (s.altitude_m, s.model.endurance_s, s.reserve_pct, s.closed, s.hold_s, s.model.cruise_mps) == \
+        (45.0, 1200.0, 25.0, False, 3.0, 8.0)
+    assert s.budget_s == pytest.approx(0.55 * 1200)
