@@ -122,8 +122,7 @@ def allocate(starts: Sequence[VehicleStart], pois: Sequence[Poi], objective: str
     routes: dict[str, tuple[int, ...]] = {s.name: () for s in starts}
     flown: dict[str, list[Poi]] = {s.name: list(s.keep) for s in starts}
     if reachable or kept:
-        solved = _solve(starts, metres, nodes, reachable, kept, len(pois), objective,
-                        max(0.1, time_limit_s - (time.monotonic() - began)), arcs)
+        solved = _solve(starts, metres, nodes, reachable, kept, len(pois), objective, began + time_limit_s, arcs)
         for v, order in enumerate(solved):
             routes[starts[v].name] = tuple(i for i in order if i < len(pois))
             flown[starts[v].name] = [nodes[i] for i in order] if order else flown[starts[v].name]
@@ -174,7 +173,7 @@ class Arcs:
 
 
 def _solve(starts: Sequence[VehicleStart], metres: Any, nodes: Sequence[Poi], free: Sequence[int],
-           kept: Sequence[tuple[int, Poi]], n_pois: int, objective: str, time_limit_s: float,
+           kept: Sequence[tuple[int, Poi]], n_pois: int, objective: str, deadline: float,
            arcs: Sequence[Arcs]) -> list[list[int]]:
     """Each vehicle's order over node indices (PoIs first, then the kept ones) by OR-Tools' routing library."""
     try:
@@ -229,8 +228,17 @@ def _solve(starts: Sequence[VehicleStart], metres: Any, nodes: Sequence[Poi], fr
     params = pywrapcp.DefaultRoutingSearchParameters()
     params.first_solution_strategy = routing_enums_pb2.FirstSolutionStrategy.PARALLEL_CHEAPEST_INSERTION
     params.local_search_metaheuristic = routing_enums_pb2.LocalSearchMetaheuristic.GUIDED_LOCAL_SEARCH
-    params.time_limit.FromMilliseconds(max(100, int(time_limit_s * 1000)))
-    solution = routing.SolveWithParameters(params)
+    solution = None
+    if objective == "makespan" and free:
+        first_routes = _first_routes(starts, metres, free, kept, n_pois, arcs, model_nodes, manager)
+        _limit(params, deadline)
+        routing.CloseModelWithParameters(params)
+        initial = routing.ReadAssignmentFromRoutes(first_routes, True)
+        if initial is not None:
+            solution = routing.SolveFromAssignmentWithParameters(initial, params)
+    if solution is None:
+        _limit(params, deadline)
+        solution = routing.SolveWithParameters(params)
     if solution is None:
         return [[] for _ in starts]
     orders = []
@@ -244,6 +252,37 @@ def _solve(starts: Sequence[VehicleStart], metres: Any, nodes: Sequence[Poi], fr
             index = solution.Value(routing.NextVar(index))
         orders.append(order)
     return orders
+
+
+def _limit(params: Any, deadline: float) -> None:
+    """The search's time limit: what is left of the caller's, at least 0.1 s (to find a first solution)."""
+    params.time_limit.FromMilliseconds(max(100, int((deadline - time.monotonic()) * 1000)))
+
+
+def _first_routes(starts: Sequence[VehicleStart], metres: Any, free: Sequence[int], kept: Sequence[tuple[int, Poi]],
+                  n_pois: int, arcs: Sequence[Arcs], model_nodes: Sequence[int], manager: Any) -> list[list[int]]:
+    """The routing model's first routes (its node indices): one tour through the free PoIs by PlanRoute's own
+    planner, cut into one stretch of about equal flight per vehicle (executive.fleet.tour_split); each vehicle's
+    kept PoIs first."""
+    import numpy as np
+
+    from executive.fleet.tour_split import stretches
+    from executive.mission.route.solver import improve, nearest_tour
+    n_v, first = len(starts), 2 * len(starts)
+    rows = np.array([0, *(first + i for i in free)])
+    d = metres[np.ix_(rows, rows)]
+    # PlanRoute's own local search (2-opt, Or-opt), without its kicks: the solver improves the stretches after.
+    tour = improve(d, nearest_tour(d.tolist(), len(free)), True, kicks=0)
+    kept_time = [0.0] * n_v
+    for k, (v, _) in enumerate(kept):
+        kept_time[v] += float(arcs[v].between[n_pois + k].mean())
+    budgets = [s.budget_s - kept_time[v] for v, s in enumerate(starts)]
+    cut = stretches([free[i] for i in tour], budgets, arcs)
+    index = {node: manager.NodeToIndex(first + k) for k, node in enumerate(model_nodes)}
+    routes = [[index[n_pois + k] for k, (owner, _) in enumerate(kept) if owner == v] for v in range(n_v)]
+    for v, stretch in enumerate(cut):
+        routes[v] += [index[node] for node in stretch]
+    return routes
 
 
 def _unreachable(i: int, poi: Poi, starts: Sequence[VehicleStart], arcs: Sequence[Arcs]) -> str:
