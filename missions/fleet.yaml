@@ -23,7 +23,7 @@ work:
   format: float64
 allocation:
   objective: makespan
-  time_limit_s: 2
+  time_limit_s: 1            # ten PoIs: the search has settled well before
 separation:
   layer_m: 5
   horizontal_m: 15

@@ -46,6 +46,10 @@ def run(args: argparse.Namespace) -> int:
             print(f"bt-exec: {exc}", file=sys.stderr)
             return EXIT_BAD_INPUT
     for path in args.files:
+        if _is_fleet_file(path):
+            from executive.cli.fleet_file import check as check_fleet
+            code = check_fleet(path, args) or code
+            continue
         if Path(path).suffix.lower() not in (".yaml", ".yml") and _is_poi_file(path):
             print(f"{path}: a PoI or mission file, not a mission or tree YAML: `bt-exec show {path}` reads and "
                   f"checks it; a mission flies it with pois: {{file: {Path(path).name}}}", file=sys.stderr)
@@ -110,6 +114,11 @@ def _from_home(mission: Mission, home: tuple[float, float], autopilot: str | Non
                         f"{r.length_m:.0f} m, "
                         f"about {r.flight_time_s / 60:.1f} min and {r.battery_needed_pct or 0:.0f} % of a full pack")
     return None, notes
+
+
+def _is_fleet_file(path: str) -> bool:
+    from executive.fleet.file import is_fleet_file
+    return is_fleet_file(path)
 
 
 def _is_poi_file(path: str) -> bool:

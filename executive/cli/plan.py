@@ -28,7 +28,8 @@ NAME = "plan"
 def add_parser(sub: Any) -> argparse.ArgumentParser:
     p: argparse.ArgumentParser = sub.add_parser(
         NAME, help="the exact items a mission would upload, without connecting", allow_abbrev=False)
-    p.add_argument("mission", help="mission YAML file, or a bare area (KML/KMZ or GeoJSON Polygon): its survey grid")
+    p.add_argument("mission", help="mission YAML file, a fleet file (its vehicles' routes), or a bare area (KML/KMZ "
+                                   "or GeoJSON Polygon): its survey grid")
     p.add_argument("--home", metavar="LAT,LON[,ALT]",
                     help="the take-off point (default: the PoI file's home, else its first PoI); "
                          "write --home=-30.07,-51.11 for a negative latitude")
@@ -68,6 +69,10 @@ def run(args: argparse.Namespace) -> int:
         return EXIT_BAD_INPUT
     if is_area_file(Path(args.mission)):
         return plan_area(args, Path(args.mission))
+    from executive.fleet.file import is_fleet_file
+    if is_fleet_file(args.mission):
+        from executive.cli.fleet_file import plan as plan_fleet
+        return plan_fleet(args)
     if args.survey:
         print(f"bt-exec: --survey is for a bare area; {args.mission} is a mission: its survey keys say it",
               file=sys.stderr)

@@ -22,7 +22,7 @@ NAME = "render"
 def add_parser(sub: Any) -> argparse.ArgumentParser:
     p: argparse.ArgumentParser = sub.add_parser(
         NAME, help="draw a mission's (or a tree file's) tree with graphviz", allow_abbrev=False)
-    p.add_argument("file", help="mission or tree YAML")
+    p.add_argument("file", help="mission or tree YAML, or a fleet file (one diagram per vehicle: OUT-NAME.svg)")
     p.add_argument("-o", "--output", required=True, metavar="OUT.svg|png|pdf|dot")
     p.add_argument("--at", metavar="LOG.jsonl[:TICK]",
                     help="colour every node by its status at that tick of a --log file (default: the last)")
@@ -41,6 +41,10 @@ def run(args: argparse.Namespace) -> int:
     if problem:
         print(f"bt-exec: {problem}", file=sys.stderr)
         return EXIT_BAD_INPUT
+    from executive.fleet.file import is_fleet_file
+    if is_fleet_file(args.file):
+        from executive.cli.fleet_file import render as render_fleet
+        return render_fleet(args)
     try:
         loaded = load_any(args.file, registry)
     except Problems as exc:

@@ -1,0 +1,137 @@
+"""A fleet planned before take-off: each vehicle's home, the work split over the vehicles, and each vehicle's share
+planned again as its own mission file plans it (the loader's checks and PlanRoute's, from its home)."""
+
+from __future__ import annotations
+
+import tempfile
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from executive.fleet.allocation import Allocation, VehicleStart, allocate
+from executive.fleet.file import Fleet, FleetVehicle
+from executive.mission.types import Poi
+
+HOME_SPACING_M = 3.0  # vehicles given no home of their own take off this far apart, east of the fleet's home
+
+
+@dataclass
+class FleetPlan:
+    fleet: Fleet
+    homes: dict[str, tuple[float, float, float]]
+    pois: list[Poi]  # the work, as read (or the survey parts' grids, part after part)
+    allocation: Allocation
+    shares: dict[str, list[Poi]]  # each vehicle's PoIs in flight order
+    notes: list[str] = field(default_factory=list)
+    areas: dict[str, list[tuple[float, float]]] = field(default_factory=dict)  # a survey: each vehicle's part
+
+    @property
+    def uncovered(self) -> list[str]:
+        return [why for _, why in self.allocation.uncovered]
+
+    def document(self, vehicle: FleetVehicle) -> dict[str, Any]:
+        """The vehicle's own mission file, its share in it (a survey: its part of the area, gridded there)."""
+        document = self.fleet.mission_document(vehicle, self.shares[vehicle.name])
+        if vehicle.name in self.areas and self.fleet.work.survey is not None:
+            from executive.fleet.area_split import survey_pois
+            document["pois"] = survey_pois(self.fleet, self.areas[vehicle.name])
+        return document
+
+    def summary(self) -> dict[str, Any]:
+        a = self.allocation
+        return {"fleet": str(self.fleet.path), "name": self.fleet.name, "objective": a.objective,
+                "makespan_s": round(a.makespan_s, 1),
+                "single_vehicle_s": None if a.single_vehicle_s is None else round(a.single_vehicle_s, 1),
+                "solve_s": round(a.solve_s, 3), "notes": self.notes,
+                "vehicles": [{"name": v.name, "home": list(self.homes[v.name]),
+                              "altitude_m": v.parameters.get("altitude_m"),
+                              "pois": [i + 1 for i in a.routes[v.name]],
+                              "estimate_s": round(a.estimates_s[v.name], 1),
+                              "battery_needed_pct": round(100 * a.estimates_s[v.name] /
+                                                          v.route_parameters().model.endurance_s, 1),
+                              "length_m": round((a.distances_m or {}).get(v.name, 0.0), 1),
+                              "area": [list(p) for p in self.areas.get(v.name, [])] or None}
+                             for v in self.fleet.vehicles],
+                "uncovered": [{"poi": i + 1, "reason": why} for i, why in a.uncovered]}
+
+
+Home = tuple[float, float, float]
+
+
+def homes_of(fleet: Fleet, home: Home | None = None) -> tuple[dict[str, Home], list[str]]:
+    """Each vehicle's home: its own, else ``home`` (``--home``), else the work's home or its first PoI, a few
+    metres apart; and what was assumed."""
+    notes: list[str] = []
+    homes: dict[str, tuple[float, float, float]] = {}
+    base = home
+    missing = [v for v in fleet.vehicles if v.home is None]
+    if missing and base is None:
+        document = fleet.work.load()
+        if document.home_position is not None:
+            base = (*document.home_position, document.home.alt if document.home else 0.0)
+        elif document.pois:
+            base = (document.pois[0].lat, document.pois[0].lon, 0.0)
+            notes.append(f"no home for {', '.join(v.name for v in missing)}: planned from PoI 1 (give each "
+                         f"vehicle a home: [lat, lon], or --home LAT,LON)")
+    from pyproj import Geod
+    geod = Geod(ellps="WGS84")
+    for k, vehicle in enumerate(missing):
+        assert base is not None
+        lon, lat, _ = geod.fwd(base[1], base[0], 90.0, k * HOME_SPACING_M) if k else (base[1], base[0], 0.0)
+        homes[vehicle.name] = (lat, lon, base[2])
+    for vehicle in fleet.vehicles:
+        if vehicle.home is not None:
+            homes[vehicle.name] = vehicle.home
+    return homes, notes
+
+
+def plan_fleet(fleet: Fleet, home: tuple[float, float, float] | None = None,
+               time_limit_s: float | None = None) -> FleetPlan:
+    """The fleet's work over its vehicles from their homes, on full packs (ImportError without OR-Tools)."""
+    homes, notes = homes_of(fleet, home)
+    starts = [VehicleStart.planned(v.name, homes[v.name][:2], homes[v.name][:2], v.route_parameters())
+              for v in fleet.vehicles]
+    limit = fleet.time_limit_s if time_limit_s is None else time_limit_s
+    if fleet.work.survey is not None:
+        from executive.fleet.area_split import split_survey
+        return split_survey(fleet, starts, homes, notes)
+    pois = fleet.work.read()
+    allocation = allocate(starts, pois, fleet.objective, limit)
+    shares = {name: [pois[i] for i in route] for name, route in allocation.routes.items()}
+    return FleetPlan(fleet, homes, pois, allocation, shares, notes)
+
+
+def vehicle_problems(plan: FleetPlan, autopilot: Any = None) -> list[str]:
+    """Each vehicle's share written as its own mission file and loaded, then planned from its home with the
+    flight's checks (its distance limit, its pack): what would refuse it, "vehicle: why"."""
+    from executive.autopilots.identity import Autopilot
+    from executive.cli.flight import full_pack_note, mission_flight
+    from executive.cli.inputs import leaves
+    from executive.schema.yaml_source import Problems
+    from executive.tree.loader.mission_file import load_mission
+    problems = []
+    registry = leaves()
+    with tempfile.TemporaryDirectory(prefix="bt-exec-fleet-") as tmp:
+        for vehicle in plan.fleet.vehicles:
+            if not plan.shares[vehicle.name]:
+                continue
+            path = Path(tmp) / f"{vehicle.name}.yaml"
+            path.write_text(yaml.safe_dump(plan.document(vehicle), sort_keys=False))
+            try:
+                mission = load_mission(path, registry)
+            except Problems as exc:
+                problems += [f"{vehicle.name} ({vehicle.where}): {e.message}" for e in exc.errors]
+                continue
+            start = plan.homes[vehicle.name][:2]
+            flavour = Autopilot(autopilot) if autopilot else vehicle.autopilot.to_build_for()
+            try:
+                flight = mission_flight(mission, flavour, start, start)
+            except ValueError as exc:
+                problems.append(f"{vehicle.name} ({vehicle.where}): {exc}")
+                continue
+            short = full_pack_note(mission, flight, start)
+            if short:
+                problems.append(f"{vehicle.name} ({vehicle.where}): {short}")
+    return problems

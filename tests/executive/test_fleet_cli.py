@@ -1,0 +1,71 @@
+"""`check`, `plan` and `render` take a fleet file as they take a mission file."""
+
+import json
+
+import pytest
+
+from executive.cli.main import main
+from tests.conftest import ROOT
+from tests.executive.test_fleet_file import VEHICLES, fleet_file
+
+pytest.importorskip("ortools")
+FLEET = str(ROOT / "missions" / "fleet.yaml")
+
+
+def test_check_a_fleet_file(capsys):
+    assert main(["check", FLEET, str(ROOT / "missions" / "survey.yaml")]) == 0
+    out = capsys.readouterr().out
+    assert "fleet.yaml: ok (fleet of 3 vehicles, 10 PoIs)" in out and "survey.yaml: ok (mission)" in out
+    assert "against" in out and "for alpha alone" in out
+
+
+def test_plan_prints_each_vehicles_route_and_the_makespan_against_one_vehicle(capsys):
+    assert main(["plan", FLEET]) == 0
+    out = capsys.readouterr().out
+    for name, altitude in (("alpha", 40), ("bravo", 45), ("charlie", 50)):
+        assert f"  {name}: from " in out and f"at {altitude} m" in out
+    assert "makespan: about" in out and "for alpha alone" in out
+    assert main(["plan", FLEET, "--json"]) == 0
+    got = json.loads(capsys.readouterr().out)
+    flown = sorted(n for v in got["vehicles"] for n in v["pois"])
+    assert flown == list(range(1, 11)) and not got["uncovered"]
+    assert got["makespan_s"] == max(v["estimate_s"] for v in got["vehicles"])
+    assert got["single_vehicle_s"] > got["makespan_s"]
+
+
+def test_a_bad_fleet_file_is_exit_2_at_its_line(tmp_path, capsys):
+    path = fleet_file(tmp_path, VEHICLES.replace("name: bravo", "name: alpha"))
+    for command in ("check", "plan"):
+        assert main([command, str(path)]) == 2
+        assert "fleet.yaml:8: vehicle 'alpha' is named twice" in capsys.readouterr().err
+
+
+def test_a_poi_no_vehicle_reaches_is_exit_2_naming_it_and_the_nearest_shortfall(tmp_path, capsys):
+    path = fleet_file(tmp_path)
+    text = path.read_text().replace("work:\n  file: path.poi\n  format: float64\n",
+                                    "work:\n  - [-30.0724, -51.1194]\n  - [-30.0300, -51.1194]\n")
+    path.write_text(text)
+    for command in ("check", "plan"):
+        assert main([command, str(path)]) == 2
+        err = capsys.readouterr().err
+        assert "PoI 2 (" in err and "no vehicle can fly it within its pack" in err and "the nearest, " in err
+
+
+def test_vehicles_without_a_home_plan_from_home_option(tmp_path, capsys):
+    path = fleet_file(tmp_path, VEHICLES.replace("    home: [-30.0720, -51.1200, 70]\n", ""))
+    assert main(["plan", str(path), "--home=-30.0721,-51.1201", "--json"]) == 0
+    got = json.loads(capsys.readouterr().out)
+    homes = [v["home"] for v in got["vehicles"]]
+    assert homes[0][:2] == [-30.0721, -51.1201] and homes[1][0] == pytest.approx(-30.0721)
+    assert homes[0] != homes[1]  # a few metres apart
+    assert main(["plan", str(path), "--json"]) == 0  # the first PoI, said
+    assert "planned from PoI 1" in " ".join(json.loads(capsys.readouterr().out)["notes"])
+
+
+def test_render_draws_one_diagram_per_vehicle(tmp_path, capsys):
+    pytest.importorskip("graphviz")
+    out = tmp_path / "fleet.dot"
+    assert main(["render", FLEET, "-o", str(out)]) == 0, capsys.readouterr().err
+    for name in ("alpha", "bravo", "charlie"):
+        assert (tmp_path / f"fleet-{name}.dot").read_text().strip()
+    assert "50" in (tmp_path / "fleet-charlie.dot").read_text()
