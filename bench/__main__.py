@@ -23,12 +23,15 @@ BENCHMARKS = {
     "soak": "30 surveys back to back in one process: every one completes; threads, fds, RSS and heap stay flat",
     "api": "the onboard API's cost to the tick and the CPU, a client on it, against the flight without it",
     "campaign": "random-fault surveys on the stepped clock: flights a minute and CPU a flight, local pool and Ray",
+    "fleet": "a fleet's allocation (OR-Tools): its time and makespan against the 60 s search and one vehicle",
 }
 NEEDS = {"upload": ["pymavlink", "mavsdk", "executive"], "startup": ["executive"],
          "route": ["numpy", "pyproj", "elkai", "executive"], "survey": ["executive"], "reaction": ["executive"],
          "load": ["executive"], "parse": ["executive"], "links": ["executive"], "soak": ["executive"],
-         "api": ["aiohttp", "executive"], "campaign": ["executive"]}
-INSTALL = {"mavsdk": ".venv/bin/pip install -e '.[test]'", "elkai": ".venv/bin/pip install -e '.[bench]'"}
+         "api": ["aiohttp", "executive"], "campaign": ["executive"],
+         "fleet": ["ortools", "executive"]}
+INSTALL = {"mavsdk": ".venv/bin/pip install -e '.[test]'", "elkai": ".venv/bin/pip install -e '.[bench]'",
+           "ortools": ".venv/bin/pip install -e '.[fleet]'"}
 
 
 def missing(name: str) -> list[str]:

@@ -45,6 +45,8 @@ def test_python_m_bench_quick_runs_every_benchmark_it_can(tmp_path):
     campaign = figures("campaign")
     assert {"local pool, 2 workers"} <= {f["contender"] for f in campaign}, campaign
     assert all(f["extra"]["flights_per_min"] > 0 and f["extra"]["violations"] == 0 for f in campaign), campaign
+    fleet = figures("fleet")  # OR-Tools is in the test extra
+    assert fleet[0]["extra"]["makespan_s"][0] < fleet[0]["extra"]["single_vehicle_s"][0], fleet
     links = data["links"]["figures"]
     assert links and all(f["extra"]["wrong"] == 0 for f in links), links  # never a wrong mission or silent failure
     try:
