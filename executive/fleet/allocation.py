@@ -25,6 +25,8 @@ from executive.mission.types import Poi
 OBJECTIVES = ("makespan", "distance")
 MS = 1000  # the routing model's time unit: milliseconds, each arc rounded up (so no route is estimated short)
 SPAN_WEIGHT = 100  # makespan: the last landing, before the total flying (the arcs' cost)
+TOUR_SHARE = 0.3  # of the time limit, for the first tour's kicks (bench/fleet.py: 100 PoIs over 3, 5 % better)
+TOUR_KICKS = 50  # kicks between two looks at the clock
 
 
 @dataclass(frozen=True)
@@ -116,7 +118,8 @@ def allocate(starts: Sequence[VehicleStart], pois: Sequence[Poi], objective: str
     metres = np.asarray(distance_matrix(points), dtype=float)
     n_v = len(starts)
     nodes = list(pois) + [p for _, p in kept]
-    arcs = [Arcs(start, v, n_v, nodes, metres) for v, start in enumerate(starts)]
+    shared: dict[Any, Any] = {}
+    arcs = [Arcs(start, v, n_v, nodes, metres, shared) for v, start in enumerate(starts)]
     reachable = [i for i in range(len(pois)) if any(arcs[v].alone(i) <= starts[v].budget_s for v in range(n_v))]
     uncovered = {i: _unreachable(i, pois[i], starts, arcs) for i in sorted(set(range(len(pois))) - set(reachable))}
     routes: dict[str, tuple[int, ...]] = {s.name: () for s in starts}
@@ -153,17 +156,31 @@ class Arcs:
     ``i -> end`` i's hold, the leg home when closed, and the descent. Their sum over a route is
     estimate_flight_s of it."""
 
-    def __init__(self, start: VehicleStart, v: int, n_v: int, nodes: Sequence[Poi], metres: Any):
+    def __init__(self, start: VehicleStart, v: int, n_v: int, nodes: Sequence[Poi], metres: Any,
+                 shared: dict[Any, Any] | None = None):
         import numpy as np
         m = start.model
         stops = [start.stop(p) for p in nodes]
         alt = np.array([s.alt_m for s in stops], dtype=float)
         self.hold = np.array([s.hold_s for s in stops], dtype=float)
         first = 2 * n_v
-        legs = metres[first:, first:] / m.cruise_mps
-        rise = alt[None, :] - alt[:, None]
-        change = np.where(rise > 0, rise / m.climb_mps, -rise / m.descent_mps)
-        self.between = np.maximum(legs, change) + self.hold[:, None]
+        # Legs between PoIs at one altitude (theirs, or the layer of every PoI that says none) are flown alike
+        # by every vehicle of the same speeds and holds: computed once for them (``shared``).
+        key = (m.cruise_mps, m.climb_mps, m.descent_mps, start.hold_s,
+               start.altitude_m if any(p.alt is None for p in nodes) and any(p.alt is not None for p in nodes)
+               else None)
+        if shared is not None and key in shared:
+            self.between = shared[key]
+        else:
+            legs = metres[first:, first:] / m.cruise_mps
+            if key[-1] is None and (any(p.alt is None for p in nodes) or len({s.alt_m for s in stops}) <= 1):
+                self.between = legs + self.hold[:, None]  # one altitude: no climb between PoIs
+            else:
+                rise = alt[None, :] - alt[:, None]
+                change = np.where(rise > 0, rise / m.climb_mps, -rise / m.descent_mps)
+                self.between = np.maximum(legs, change) + self.hold[:, None]
+            if shared is not None:
+                shared[key] = self.between
         self.out = alt / m.climb_mps + metres[v, first:] / m.cruise_mps
         back = metres[first:, n_v + v] / m.cruise_mps if start.closed else np.zeros(len(stops))
         self.back = self.hold + back + alt / m.descent_mps
@@ -189,14 +206,25 @@ def _solve(starts: Sequence[VehicleStart], metres: Any, nodes: Sequence[Poi], fr
     manager = pywrapcp.RoutingIndexManager(size, n_v, list(range(n_v)), list(range(n_v, 2 * n_v)))
     routing = pywrapcp.RoutingModel(manager)
     sel = np.array(model_nodes, dtype=int)
-    transits = []
+    # One matrix for the vehicles whose legs between PoIs are flown alike (their speeds, holds, altitudes): each
+    # one's start row and end column are its own.
+    groups: list[list[int]] = []
     for v in range(n_v):
-        a = arcs[v]
+        same = next((g for g in groups if arcs[g[0]].between is arcs[v].between), None)
+        if same is None:
+            groups.append([v])
+        else:
+            same.append(v)
+    transits = [0] * n_v
+    for group in groups:
         t = np.zeros((size, size))
-        t[v, first:] = a.out[sel]
-        t[first:, first:] = a.between[np.ix_(sel, sel)]
-        t[first:, n_v + v] = a.back[sel]
-        transits.append(routing.RegisterTransitMatrix(np.ceil(t * MS).astype(np.int64).tolist()))
+        t[first:, first:] = arcs[group[0]].between[np.ix_(sel, sel)]
+        for v in group:
+            t[v, first:] = arcs[v].out[sel]
+            t[first:, n_v + v] = arcs[v].back[sel]
+        registered = routing.RegisterTransitMatrix(np.ceil(t * MS).astype(np.int64).tolist())
+        for v in group:
+            transits[v] = registered
     capacities = [int(math.floor(s.budget_s * MS)) for s in starts]
     routing.AddDimensionWithVehicleTransitAndCapacity(transits, 0, capacities, True, "time")
     time_dim = routing.GetDimensionOrDie("time")
@@ -229,18 +257,20 @@ def _solve(starts: Sequence[VehicleStart], metres: Any, nodes: Sequence[Poi], fr
     params.first_solution_strategy = routing_enums_pb2.FirstSolutionStrategy.PARALLEL_CHEAPEST_INSERTION
     params.local_search_metaheuristic = routing_enums_pb2.LocalSearchMetaheuristic.GUIDED_LOCAL_SEARCH
     solution = None
+    first_routes: list[list[int]] = []
     if objective == "makespan" and free:
-        first_routes = _first_routes(starts, metres, free, kept, n_pois, arcs, model_nodes, manager)
+        first_routes = _first_routes(starts, metres, free, kept, n_pois, arcs, deadline)
         _limit(params, deadline)
         routing.CloseModelWithParameters(params)
-        initial = routing.ReadAssignmentFromRoutes(first_routes, True)
+        index = {node: manager.NodeToIndex(first + k) for k, node in enumerate(model_nodes)}
+        initial = routing.ReadAssignmentFromRoutes([[index[i] for i in r] for r in first_routes], True)
         if initial is not None:
             solution = routing.SolveFromAssignmentWithParameters(initial, params)
-    if solution is None:
+    if solution is None and not first_routes:
         _limit(params, deadline)
         solution = routing.SolveWithParameters(params)
-    if solution is None:
-        return [[] for _ in starts]
+    if solution is None:  # no time left for a search: the stretches (each within its pack), else nothing
+        return first_routes or [[] for _ in starts]
     orders = []
     for v in range(n_v):
         index = routing.Start(v)
@@ -260,28 +290,33 @@ def _limit(params: Any, deadline: float) -> None:
 
 
 def _first_routes(starts: Sequence[VehicleStart], metres: Any, free: Sequence[int], kept: Sequence[tuple[int, Poi]],
-                  n_pois: int, arcs: Sequence[Arcs], model_nodes: Sequence[int], manager: Any) -> list[list[int]]:
-    """The routing model's first routes (its node indices): one tour through the free PoIs by PlanRoute's own
-    planner, cut into one stretch of about equal flight per vehicle (executive.fleet.tour_split); each vehicle's
-    kept PoIs first."""
+                  n_pois: int, arcs: Sequence[Arcs], deadline: float) -> list[list[int]]:
+    """The search's first routes (indices into the nodes: PoIs, then the kept ones): one tour through the free
+    PoIs by PlanRoute's own local search, cut into one stretch of about equal flight per vehicle
+    (executive.fleet.tour_split); each vehicle's kept PoIs first."""
     import numpy as np
 
-    from executive.fleet.tour_split import stretches
-    from executive.mission.route.solver import improve, nearest_tour
+    from executive.fleet.tour_split import nearest_order, stretches
+    from executive.mission.route.solver import improve
     n_v, first = len(starts), 2 * len(starts)
     rows = np.array([0, *(first + i for i in free)])
     d = metres[np.ix_(rows, rows)]
-    # PlanRoute's own local search (2-opt, Or-opt), without its kicks: the solver improves the stretches after.
-    tour = improve(d, nearest_tour(d.tolist(), len(free)), True, kicks=0)
+    # PlanRoute's own local search (2-opt, Or-opt), then its kicks (iterated local search) for a share of the
+    # time: a shorter tour cuts into better stretches.
+    tour = improve(d, nearest_order(d), True, kicks=0)
+    until = time.monotonic() + TOUR_SHARE * (deadline - time.monotonic())
+    seed = 0
+    while time.monotonic() < until:
+        seed += 1
+        tour = improve(d, tour, True, seed=seed, kicks=TOUR_KICKS)
     kept_time = [0.0] * n_v
     for k, (v, _) in enumerate(kept):
         kept_time[v] += float(arcs[v].between[n_pois + k].mean())
     budgets = [s.budget_s - kept_time[v] for v, s in enumerate(starts)]
     cut = stretches([free[i] for i in tour], budgets, arcs)
-    index = {node: manager.NodeToIndex(first + k) for k, node in enumerate(model_nodes)}
-    routes = [[index[n_pois + k] for k, (owner, _) in enumerate(kept) if owner == v] for v in range(n_v)]
+    routes = [[n_pois + k for k, (owner, _) in enumerate(kept) if owner == v] for v in range(n_v)]
     for v, stretch in enumerate(cut):
-        routes[v] += [index[node] for node in stretch]
+        routes[v] += stretch
     return routes
 
 

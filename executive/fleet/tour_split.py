@@ -12,6 +12,21 @@ from __future__ import annotations
 from typing import Any, Sequence
 
 
+def nearest_order(d: Any) -> list[int]:
+    """The nearest-neighbour tour from node 0 over a distance matrix, as PoI indices (node k is PoI k - 1)."""
+    import numpy as np
+    n = d.shape[0]
+    left = np.ones(n, dtype=bool)
+    left[0] = False
+    here, order = 0, []
+    for _ in range(n - 1):
+        row = np.where(left, d[here], np.inf)
+        here = int(row.argmin())
+        left[here] = False
+        order.append(here - 1)
+    return order
+
+
 def stretches(order: Sequence[int], budgets: Sequence[float], arcs: Sequence[Any]) -> list[list[int]]:
     """``order`` (node indices along one tour) cut into one stretch per vehicle, stretch k flown by vehicle k,
     each within its budget, the longest flight as short as the bisection finds it. Where the budgets cannot
