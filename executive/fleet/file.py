@@ -172,6 +172,7 @@ def load_fleet(path: str | Path, registry: LeafRegistry | None = None) -> Fleet:
             if vehicle is not None:
                 vehicles.append(vehicle)
         _one_each(vehicles, checker)
+        _apart(vehicles, separation["layer_m"], checker)
     checker.raise_if_any()
     assert mission is not None and work is not None
     desc = v.get("description")
@@ -256,16 +257,18 @@ def _vehicle(node: Located, index: int, path: Path, mission: Mission, mission_do
     given = _given(mission_doc, v.get("parameters"), node, checker)
     if given is None or len(checker.errors) != before:
         return None
-    values, layered = _layered(tree, given, index, layer_m, node, registry, checker)
+    own_altitude = v.get("parameters") is not None and v["parameters"].is_map and ALTITUDE in v["parameters"].value
+    values, layered = _layered(tree, given, 0 if own_altitude else index, layer_m, node, registry, checker)
     if values is None:
         return None
     own_mission = dataclasses.replace(mission, tree=tree, parameters=values, autopilot=Autopilot(autopilot))
     ceiling = _limits(own_mission).max_altitude_m
     altitude = values.get(ALTITUDE)
     if ceiling is not None and isinstance(altitude, (int, float)) and altitude > ceiling:
-        checker.error(node.loc, f"vehicle {name}'s layer is {altitude:g} m (altitude_m {altitude - index * layer_m:g}"
-                                f" + {index} x layer_m {layer_m:g}), above its max_altitude_m {ceiling:g}: "
-                                f"lower altitude_m or layer_m, or raise max_altitude_m")
+        how = "its own altitude_m" if own_altitude else (f"altitude_m {altitude - index * layer_m:g} + {index} x "
+                                                         f"layer_m {layer_m:g}")
+        checker.error(node.loc, f"vehicle {name}'s layer is {altitude:g} m ({how}), above its max_altitude_m "
+                                f"{ceiling:g}: lower altitude_m or layer_m, or raise max_altitude_m")
         return None
     return FleetVehicle(name, connection, api, Autopilot(autopilot), sysid, home, values, tree_path, where, index,
                         layered, own_mission)
@@ -359,6 +362,16 @@ def _layered(tree: TreeSpec, given: Located, index: int, layer_m: float, node: L
                           {**given.key_locs, ALTITUDE: at})
         values = _bind_parameters(tree, layered, layered, checker, registry)
     return values, plain
+
+
+def _apart(vehicles: Sequence[FleetVehicle], layer_m: float, checker: Checker) -> None:
+    """Every two vehicles' transit altitudes at least ``layer_m`` apart (a vehicle's own altitude_m is its layer)."""
+    for k, vehicle in enumerate(vehicles):
+        for other in vehicles[:k]:
+            a, b = vehicle.parameters.get(ALTITUDE), other.parameters.get(ALTITUDE)
+            if isinstance(a, (int, float)) and isinstance(b, (int, float)) and abs(a - b) < layer_m - 1e-9:
+                checker.error(vehicle.where, f"vehicle {vehicle.name} transits at {a:g} m and {other.name} at "
+                                             f"{b:g} m ({other.where}): less than layer_m {layer_m:g} apart")
 
 
 def _one_each(vehicles: Sequence[FleetVehicle], checker: Checker) -> None:

@@ -89,6 +89,15 @@ def test_bad_fleet_files_say_where_and_what(tmp_path, vehicles, extra, line, wor
     assert any(f"fleet.yaml:{line}" in e and all(w in e for w in words) for e in errors), errors
 
 
+def test_a_vehicle_may_say_its_own_altitude_but_not_inside_anothers_layer(tmp_path):
+    vehicles = VEHICLES.replace("endurance_min: 12", "altitude_m: 60")
+    fleet = load_fleet(fleet_file(tmp_path, vehicles), leaf_registry())
+    assert [v.parameters["altitude_m"] for v in fleet.vehicles] == [40, 60]
+    errors = problems(fleet_file(tmp_path, VEHICLES.replace("endurance_min: 12", "altitude_m: 42")))
+    assert any("fleet.yaml:8" in e and "bravo transits at 42 m and alpha at 40 m" in e and "layer_m 5" in e
+               for e in errors), errors
+
+
 def test_every_problem_is_said_at_once(tmp_path):
     vehicles = VEHICLES.replace("sysid: 2", "sysd: 2").replace("endurance_min: 12", "endurance_min: -1")
     errors = problems(fleet_file(tmp_path, vehicles, "lost_after_s: 0\n"))
