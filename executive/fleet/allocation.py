@@ -316,8 +316,23 @@ def _first_routes(starts: Sequence[VehicleStart], metres: Any, free: Sequence[in
     cut = stretches([free[i] for i in tour], budgets, arcs)
     routes = [[n_pois + k for k, (owner, _) in enumerate(kept) if owner == v] for v in range(n_v)]
     for v, stretch in enumerate(cut):
+        if len(stretch) > 3:
+            # A stretch of the tour flown as a route of its own: out from its start, back to its home.
+            rows = np.array([v, *(first + i for i in stretch)])
+            shorter = [stretch[i] for i in improve(metres[np.ix_(rows, rows)], list(range(len(stretch))), True,
+                                                   kicks=0)]
+            if _route_s(arcs[v], shorter) < _route_s(arcs[v], stretch):
+                stretch = shorter
         routes[v] += stretch
     return routes
+
+
+def _route_s(a: "Arcs", route: Sequence[int]) -> float:
+    """A route's flight by the arcs (the estimate's sum over them)."""
+    if not route:
+        return 0.0
+    inner = sum(float(a.between[x, y]) for x, y in zip(route, route[1:]))
+    return float(a.out[route[0]]) + inner + float(a.back[route[-1]])
 
 
 def _unreachable(i: int, poi: Poi, starts: Sequence[VehicleStart], arcs: Sequence[Arcs]) -> str:
