@@ -35,6 +35,10 @@ def _planned(path: str, args: argparse.Namespace) -> tuple[Any, int]:
     try:
         plan = plan_fleet(fleet, home)
     except ImportError as exc:
+        if getattr(args, "command", None) == "check":  # the file is good; its allocation is not planned
+            print(f"{path}: ok (fleet of {counted(len(fleet.vehicles), 'vehicle')}); note: its work is not "
+                  f"allocated: {exc}")
+            return None, EXIT_COMPLETED
         print(f"{path}: {exc}", file=sys.stderr)
         return None, EXIT_BAD_INPUT
     except (ValueError, Problems) as exc:

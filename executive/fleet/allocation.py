@@ -266,7 +266,7 @@ def _solve(starts: Sequence[VehicleStart], metres: Any, nodes: Sequence[Poi], fr
         initial = routing.ReadAssignmentFromRoutes([[index[i] for i in r] for r in first_routes], True)
         if initial is not None:
             solution = routing.SolveFromAssignmentWithParameters(initial, params)
-    if solution is None and not first_routes:
+    if solution is None:
         _limit(params, deadline)
         solution = routing.SolveWithParameters(params)
     if solution is None:  # no time left for a search: the stretches (each within its pack), else nothing
@@ -312,7 +312,8 @@ def _first_routes(starts: Sequence[VehicleStart], metres: Any, free: Sequence[in
     kept_time = [0.0] * n_v
     for k, (v, _) in enumerate(kept):
         kept_time[v] += float(arcs[v].between[n_pois + k].mean())
-    budgets = [s.budget_s - kept_time[v] for v, s in enumerate(starts)]
+    # Less a millisecond an arc: the model rounds each arc up to one (MS), and the stretches must fit it.
+    budgets = [s.budget_s - kept_time[v] - (len(free) + len(kept) + 2) / MS for v, s in enumerate(starts)]
     cut = stretches([free[i] for i in tour], budgets, arcs)
     routes = [[n_pois + k for k, (owner, _) in enumerate(kept) if owner == v] for v in range(n_v)]
     for v, stretch in enumerate(cut):

@@ -69,3 +69,13 @@ def test_render_draws_one_diagram_per_vehicle(tmp_path, capsys):
     for name in ("alpha", "bravo", "charlie"):
         assert (tmp_path / f"fleet-{name}.dot").read_text().strip()
     assert "50" in (tmp_path / "fleet-charlie.dot").read_text()
+
+
+def test_without_ortools_check_says_the_file_is_good_and_plan_says_what_to_install(monkeypatch, capsys):
+    import sys
+    monkeypatch.setitem(sys.modules, "ortools", None)
+    monkeypatch.setitem(sys.modules, "ortools.constraint_solver", None)
+    assert main(["check", FLEET]) == 0
+    assert "ok (fleet of 3 vehicles); note: its work is not allocated" in capsys.readouterr().out
+    assert main(["plan", FLEET]) == 2
+    assert "bt-exec[fleet]" in capsys.readouterr().err
