@@ -16,7 +16,7 @@ from pathlib import Path
 # through them: link (mavlink) -> telemetry snapshot -> leaves (behaviours) -> vehicle -> commands and transfers
 # (mavlink) -> link.
 LAYERS = ("schema", "mavlink", "autopilots", "mission", "vehicle", "tree", "behaviours", "review", "api", "campaign",
-          "cli")
+          "fleet", "cli")
 # The simulator is an autopilot of its own: it shares no protocol code with the executive, so it may import only
 # the schema layer (its options are ports and its time the schema's clock), and only the CLI and a campaign (whose
 # stepped flights run it in their own thread) start it.

@@ -18,7 +18,7 @@ from executive.tree.outcome import EXIT_BAD_INPUT, EXIT_COMPLETED
 def _planned(path: str, args: argparse.Namespace) -> tuple[Any, int]:
     """(the fleet's plan, 0), or (None, exit code) with the problems printed."""
     from executive.fleet.file import load_fleet
-    from executive.fleet.planning import plan_fleet, vehicle_problems
+    from executive.fleet.planning import plan_fleet
     try:
         fleet = load_fleet(path, leaves())
     except Problems as exc:
@@ -122,3 +122,39 @@ def render(args: argparse.Namespace) -> int:
             return EXIT_BAD_INPUT
         print(f"{target}: {fmt} of {vehicle.name} in {args.file}")
     return EXIT_COMPLETED
+
+
+def vehicle_problems(plan: Any, autopilot: Any = None) -> list[str]:
+    """Each vehicle's share written as its own mission file and loaded, then planned from its home with the
+    flight's checks (its distance limit, its pack): what would refuse it, "vehicle: why"."""
+    import tempfile
+
+    import yaml
+
+    from executive.autopilots.identity import Autopilot
+    from executive.cli.flight import full_pack_note, mission_flight
+    from executive.tree.loader.mission_file import load_mission
+    problems = []
+    registry = leaves()
+    with tempfile.TemporaryDirectory(prefix="bt-exec-fleet-") as tmp:
+        for vehicle in plan.fleet.vehicles:
+            if not plan.shares[vehicle.name]:
+                continue
+            path = Path(tmp) / f"{vehicle.name}.yaml"
+            path.write_text(yaml.safe_dump(plan.document(vehicle), sort_keys=False))
+            try:
+                mission = load_mission(path, registry)
+            except Problems as exc:
+                problems += [f"{vehicle.name} ({vehicle.where}): {e.message}" for e in exc.errors]
+                continue
+            start = plan.homes[vehicle.name][:2]
+            flavour = Autopilot(autopilot) if autopilot else vehicle.autopilot.to_build_for()
+            try:
+                flight = mission_flight(mission, flavour, start, start)
+            except ValueError as exc:
+                problems.append(f"{vehicle.name} ({vehicle.where}): {exc}")
+                continue
+            short = full_pack_note(mission, flight, start)
+            if short:
+                problems.append(f"{vehicle.name} ({vehicle.where}): {short}")
+    return problems

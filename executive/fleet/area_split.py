@@ -18,17 +18,13 @@ from __future__ import annotations
 import dataclasses
 import math
 import time
-from typing import TYPE_CHECKING, Any, Sequence
+from typing import Any, Sequence
 
 from executive.fleet.allocation import Allocation, VehicleStart
 from executive.mission.survey import Survey
 from executive.mission.survey.area import Area
 from executive.mission.survey.grid import from_plane, to_plane
 from executive.mission.types import Poi
-
-if TYPE_CHECKING:
-    from executive.fleet.file import Fleet
-    from executive.fleet.planning import FleetPlan
 
 Plane = tuple[float, float]
 
@@ -163,13 +159,11 @@ def part_survey(survey: Survey, part: Sequence[tuple[float, float]], number: int
     return dataclasses.replace(survey, area=Area(tuple(part), f"{survey.area.where} (part {number})"))
 
 
-def split_survey(fleet: "Fleet", starts: Sequence[VehicleStart], homes: dict[str, tuple[float, float, float]],
-                 notes: list[str]) -> "FleetPlan":
-    """The fleet's survey split in one band per vehicle, each band's grid its share."""
-    from executive.fleet.planning import FleetPlan
+def split_survey(survey: Survey, starts: Sequence[VehicleStart], notes: list[str]) -> tuple[
+        list[Poi], Allocation, dict[str, list[Poi]], dict[str, list[tuple[float, float]]]]:
+    """The survey split in one band per vehicle: (every band's grid, band after band; the allocation, its routes
+    indices into those; each vehicle's grid; each vehicle's band)."""
     began = time.monotonic()
-    survey = fleet.work.survey
-    assert survey is not None
     parts, order = bands(survey, starts)
     pois: list[Poi] = []
     routes: dict[str, tuple[int, ...]] = {}
@@ -204,7 +198,7 @@ def split_survey(fleet: "Fleet", starts: Sequence[VehicleStart], homes: dict[str
     allocation = Allocation(routes, estimates, tuple(uncovered), max(estimates.values(), default=0.0), single,
                             time.monotonic() - began, "makespan", {s.name: _metres(s, shares[s.name])
                                                                    for s in starts})
-    return FleetPlan(fleet, homes, pois, allocation, shares, notes, areas)
+    return pois, allocation, shares, areas
 
 
 def _plane(polygon: Sequence[tuple[float, float]]) -> list[Plane]:
@@ -218,10 +212,8 @@ def _metres(start: VehicleStart, pois: Sequence[Poi]) -> float:
     return sum(distance_m(a[0], a[1], b[0], b[1]) for a, b in zip(points, points[1:]))
 
 
-def survey_pois(fleet: "Fleet", part: Sequence[tuple[float, float]]) -> dict[str, Any]:
+def survey_pois(survey: Survey, part: Sequence[tuple[float, float]]) -> dict[str, Any]:
     """A vehicle's mission file's ``pois:``: the fleet's survey, as its keys resolved it, over the vehicle's part."""
-    survey = fleet.work.survey
-    assert survey is not None
     keys: dict[str, Any] = {"area": [[lat, lon] for lat, lon in part], "altitude_m": survey.altitude_m,
                             "spacing_m": survey.spacing_m, "angle_deg": survey.angle_deg,
                             "turnaround_m": survey.turnaround_m, "entry": str(survey.entry),

@@ -4,35 +4,35 @@ its share of the work inline, every path made absolute so that the file loads fr
 from __future__ import annotations
 
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, Sequence
+from typing import Any, Sequence
 
 from executive.mission.types import Poi
 from executive.schema import yaml_source
 
-if TYPE_CHECKING:
-    from executive.fleet.file import Fleet, FleetVehicle
 
-
-def vehicle_document(fleet: "Fleet", vehicle: "FleetVehicle", pois: Sequence[Poi]) -> dict[str, Any]:
-    base = fleet.mission.path
+def vehicle_document(base: Path, name: str, description: str, tree: Path | None, autopilot: str,
+                     url: str | None, sysid: int | None, parameters: dict[str, Any],
+                     pois: Sequence[Poi]) -> dict[str, Any]:
+    """The mission file at ``base`` as written, with this vehicle's name, tree (None: the mission's), autopilot,
+    connection (None: the mission's) and system id, parameters and PoIs."""
     written = yaml_source.load(base).plain()
     document: dict[str, Any] = {key: value for key, value in written.items() if key not in ("pois", "parameters")}
-    document["name"] = f"{fleet.name}: {vehicle.name}"
-    document["description"] = (f"{vehicle.name}'s part of fleet {fleet.path.name} ({len(pois)} PoIs), from the "
-                               f"mission {base.name}")
-    document["tree"] = str(vehicle.tree or (base.parent / written["tree"]).resolve())
+    document["name"] = name
+    document["description"] = description
+    document["tree"] = str(tree or (base.parent / written["tree"]).resolve())
     if "leaves" in written:
         document["leaves"] = [_absolute(base, entry) for entry in written["leaves"]]
-    document["autopilot"] = vehicle.autopilot.value
+    document["autopilot"] = autopilot
     connection = dict(written.get("connection") or {})
-    if vehicle.connection is not None:
-        connection["url"] = vehicle.connection
-        connection.pop("baud", None) if not _serial(vehicle.connection) else None
-    if vehicle.sysid is not None:
-        connection["target_system"] = vehicle.sysid
+    if url is not None:
+        connection["url"] = url
+        if not _serial(url):
+            connection.pop("baud", None)
+    if sysid is not None:
+        connection["target_system"] = sysid
     if connection:
         document["connection"] = connection
-    document["parameters"] = {key: _plain(value) for key, value in vehicle.given.items()}
+    document["parameters"] = {key: _plain(value) for key, value in parameters.items()}
     document["pois"] = [_poi(poi) for poi in pois]
     return document
 

@@ -14,13 +14,21 @@ from pathlib import Path
 from typing import Any, Sequence
 
 from executive.autopilots.identity import Autopilot
-from executive.mavlink.link_config import url_problem
+from executive.fleet.file_checks import (
+    VEHICLE_KEYS,
+    VehicleApi,
+    given_parameters,
+    home_of,
+    link_of,
+    setting,
+    settings,
+)
 from executive.mission.pois import PoiSource
 from executive.mission.route.estimate import RouteParameters
-from executive.mission.types import Poi, check_coordinate
+from executive.mission.types import Poi
 from executive.schema import yaml_source
-from executive.schema.ports import Port, PortError
-from executive.schema.yaml_source import Loc, Located, Problems, SchemaError
+from executive.schema.ports import Port
+from executive.schema.yaml_source import Located, Problems, SchemaError
 from executive.tree.loader.mission_file import (
     AUTOPILOT_PORT,
     POIS_KEYS,
@@ -46,20 +54,6 @@ FLEET_KEYS = {
     "separation": "{layer_m: M, horizontal_m: M}",
     "lost_after_s": "seconds a silent vehicle's executive or API is given before it counts as dropped out",
 }
-VEHICLE_KEYS = {
-    "name": "the vehicle's name (letters, digits, - and _)",
-    "connection": "a pymavlink URL the coordinator runs `bt-exec run` on (or give api)",
-    "api": "the onboard API of an executive already running on the vehicle: http(s)://HOST:PORT (or give "
-           "connection)",
-    "token_file": "with api: the API's token file, relative to this file",
-    "ca": "with an https api: the CA certificate (PEM) its certificate is verified against",
-    "fingerprint": "with an https api: its certificate's pinned SHA-256, sha256:AB:CD:... (32 bytes)",
-    "autopilot": "ardupilot | px4 | any (default: the mission's)",
-    "sysid": "the system id expected on that connection, 1..255",
-    "home": "[lat, lon] or [lat, lon, alt_m]: where it takes off, for plan and check without a vehicle",
-    "parameters": "the mission parameters that differ for this vehicle (endurance_min, battery_reserve_pct, ...)",
-    "tree": "a tree file of its own, relative to this file (default: the mission's)",
-}
 ALLOCATION_PORTS = (
     Port("objective", str, "makespan", "makespan: the last landing, soonest; distance: the shortest flying",
          choices=("makespan", "distance")),
@@ -74,18 +68,7 @@ LOST_PORT = Port("lost_after_s", float, 10.0, "silence before a vehicle counts a
                  maximum=3600.0)
 SYSID_PORT = Port("sysid", int, None, "the system id on that connection", minimum=1, maximum=255)
 NAME_FORM = re.compile(r"[A-Za-z0-9][A-Za-z0-9_-]{0,31}$")
-FINGERPRINT_FORM = re.compile(r"sha256:([0-9A-Fa-f]{2}:){31}[0-9A-Fa-f]{2}$")
 ALTITUDE = "altitude_m"  # the tree parameter a vehicle's layer is set on
-
-
-@dataclass(frozen=True)
-class VehicleApi:
-    """An executive already running on the vehicle's own Pi, reached through its onboard API."""
-
-    url: str
-    token_file: Path | None = None
-    ca: Path | None = None
-    fingerprint: str | None = None
 
 
 @dataclass(frozen=True)
@@ -130,7 +113,10 @@ class Fleet:
         """That vehicle's own mission file (a YAML-able dict, paths absolute): the base mission with the vehicle's
         parameters, layer and tree, and `pois:` inline. The coordinator writes it and runs `bt-exec run` on it."""
         from executive.fleet.documents import vehicle_document
-        return vehicle_document(self, vehicle, pois)
+        return vehicle_document(self.mission.path, f"{self.name}: {vehicle.name}",
+                                f"{vehicle.name}'s part of fleet {self.path.name} ({len(pois)} PoIs), from the "
+                                f"mission {self.mission.path.name}", vehicle.tree, vehicle.autopilot.value,
+                                vehicle.connection, vehicle.sysid, vehicle.given, pois)
 
     def vehicle(self, name: str) -> FleetVehicle:
         for v in self.vehicles:
@@ -141,11 +127,11 @@ class Fleet:
 
 def load_fleet(path: str | Path, registry: LeafRegistry | None = None) -> Fleet:
     """The fleet file read and checked whole (raises the project's Problems, each with file:line and the
-    expected form)."""
+    expected form). ``registry``: the leaves its trees are built from (default: ours and the installed
+    plugins', as the CLI's)."""
     path = Path(path)
     if registry is None:
-        from executive.cli.inputs import leaves
-        registry = leaves()
+        registry = _leaves()
     checker = Checker()
     doc = yaml_source.load(path)
     if not checker.mapping(doc, f"fleet file {path.name}", FLEET_KEYS, required=("name", "mission", "vehicles",
@@ -156,9 +142,9 @@ def load_fleet(path: str | Path, registry: LeafRegistry | None = None) -> Fleet:
     if not isinstance(name, str) or not name.strip():
         checker.error(v["name"].loc, "name must be a non-empty string")
     mission, mission_doc = _base_mission(v["mission"], path, registry, checker)
-    allocation = _settings(v.get("allocation"), "allocation", ALLOCATION_PORTS, checker)
-    separation = _settings(v.get("separation"), "separation", SEPARATION_PORTS, checker)
-    lost = _setting(v, LOST_PORT, checker)
+    allocation = settings(v.get("allocation"), "allocation", ALLOCATION_PORTS, checker)
+    separation = settings(v.get("separation"), "separation", SEPARATION_PORTS, checker)
+    lost = setting(v, LOST_PORT, checker)
     work = _parse_pois(v["work"], path, checker)
     if work is not None and not checker.errors:
         _load_document(work, v["work"], checker)
@@ -178,6 +164,17 @@ def load_fleet(path: str | Path, registry: LeafRegistry | None = None) -> Fleet:
     desc = v.get("description")
     return Fleet(path, name, mission, tuple(vehicles), work, allocation["objective"], allocation["time_limit_s"],
                  separation["layer_m"], separation["horizontal_m"], lost, desc.value if desc else "")
+
+
+def _leaves() -> LeafRegistry:
+    from behaviours import leaf_registry
+    from executive.tree.plugins import PluginError, register_entry_points
+    registry = leaf_registry()
+    try:
+        register_entry_points(registry)
+    except PluginError as exc:
+        raise Problems([SchemaError("bt-exec plugin", str(exc))]) from None
+    return registry
 
 
 def is_fleet_file(path: str | Path) -> bool:
@@ -208,25 +205,6 @@ def _base_mission(node: Located, path: Path, registry: LeafRegistry,
         return None, None
 
 
-def _setting(v: dict[str, Located], port: Port, checker: Checker) -> Any:
-    if port.name not in v:
-        return port.default
-    try:
-        return port.check(v[port.name].value)
-    except PortError as exc:
-        checker.error(v[port.name].loc, str(exc))
-        return port.default
-
-
-def _settings(node: Located | None, what: str, ports: Sequence[Port], checker: Checker) -> dict[str, Any]:
-    values = {p.name: p.default for p in ports}
-    if node is None:
-        return values
-    if checker.mapping(node, what, {p.name: p.expected() for p in ports}):
-        values.update({p.name: _setting(node.value, p, checker) for p in ports})
-    return values
-
-
 def _vehicle(node: Located, index: int, path: Path, mission: Mission, mission_doc: Located | None,
              layer_m: float, registry: LeafRegistry, checker: Checker) -> FleetVehicle | None:
     where = f"{node.loc.file}:{node.loc.line}"
@@ -237,10 +215,10 @@ def _vehicle(node: Located, index: int, path: Path, mission: Mission, mission_do
     name = v["name"].value
     if not isinstance(name, str) or not NAME_FORM.match(name):
         checker.error(v["name"].loc, f"vehicle name {name!r}: expected {VEHICLE_KEYS['name']}, at most 32")
-    connection, api = _link(v, node, path, checker)
-    autopilot = _setting(v, AUTOPILOT_PORT, checker) if "autopilot" in v else mission.autopilot.value
-    sysid = _setting(v, SYSID_PORT, checker)
-    home = _home(v.get("home"), checker)
+    connection, api = link_of(v, node, path, checker)
+    autopilot = setting(v, AUTOPILOT_PORT, checker) if "autopilot" in v else mission.autopilot.value
+    sysid = setting(v, SYSID_PORT, checker)
+    home = home_of(v.get("home"), checker)
     tree = mission.tree
     tree_path = None
     if "tree" in v:
@@ -254,7 +232,7 @@ def _vehicle(node: Located, index: int, path: Path, mission: Mission, mission_do
         if own is None:
             return None
         tree = own
-    given = _given(mission_doc, v.get("parameters"), node, checker)
+    given = given_parameters(mission_doc, v.get("parameters"), node, checker)
     if given is None or len(checker.errors) != before:
         return None
     own_altitude = v.get("parameters") is not None and v["parameters"].is_map and ALTITUDE in v["parameters"].value
@@ -272,73 +250,6 @@ def _vehicle(node: Located, index: int, path: Path, mission: Mission, mission_do
         return None
     return FleetVehicle(name, connection, api, Autopilot(autopilot), sysid, home, values, tree_path, where, index,
                         layered, own_mission)
-
-
-def _link(v: dict[str, Located], node: Located, path: Path, checker: Checker) -> tuple[str | None, VehicleApi | None]:
-    """(connection, api): exactly one of them, each in its form."""
-    if ("connection" in v) == ("api" in v):
-        checker.error(node.loc, "a vehicle needs exactly one of connection (a pymavlink URL the coordinator runs "
-                                "bt-exec run on) or api (an executive already running on it)"
-                      + ("; it has both" if "connection" in v else "; it has neither"))
-        return None, None
-    api_only = [k for k in ("token_file", "ca", "fingerprint") if k in v and "api" not in v]
-    for key in api_only:
-        checker.error(v[key].loc, f"{key} is for an api vehicle; this one has a connection")
-    if "connection" in v:
-        url = v["connection"].value
-        problem = url_problem(url) if isinstance(url, str) and url else "expected a pymavlink URL"
-        if problem:
-            checker.error(v["connection"].loc, f"connection: {problem}")
-            return None, None
-        return url, None
-    url = v["api"].value
-    if not isinstance(url, str) or not re.match(r"https?://[^/\s:]+(:\d{1,5})?/?$", url):
-        checker.error(v["api"].loc, f"api {url!r}: expected http://HOST:PORT or https://HOST:PORT")
-        return None, None
-    files: dict[str, Path | None] = {}
-    for key in ("token_file", "ca"):
-        files[key] = None
-        if key in v:
-            value = v[key].value
-            if not isinstance(value, str) or not (path.parent / value).is_file():
-                checker.error(v[key].loc, f"{key} {value!r}: no such file (looked for {path.parent / str(value)})")
-                continue
-            files[key] = (path.parent / value).resolve()
-    fingerprint = v["fingerprint"].value if "fingerprint" in v else None
-    if fingerprint is not None and (not isinstance(fingerprint, str) or not FINGERPRINT_FORM.match(fingerprint)):
-        checker.error(v["fingerprint"].loc, f"fingerprint {fingerprint!r}: expected {VEHICLE_KEYS['fingerprint']}")
-    if url.startswith("http://") and (files["ca"] or fingerprint):
-        checker.error(v["api"].loc, "ca and fingerprint verify an https api; this one is http://")
-    return None, VehicleApi(url.rstrip("/"), files["token_file"], files["ca"], fingerprint)
-
-
-def _home(node: Located | None, checker: Checker) -> tuple[float, float, float] | None:
-    if node is None:
-        return None
-    values = node.plain() if node.is_list else None
-    if (not values or len(values) not in (2, 3)
-            or not all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in values)):
-        checker.error(node.loc, f"home: expected {VEHICLE_KEYS['home']}")
-        return None
-    problem = check_coordinate(float(values[0]), float(values[1]))
-    if problem:
-        checker.error(node.loc, f"home: {problem}")
-        return None
-    return float(values[0]), float(values[1]), float(values[2]) if len(values) == 3 else 0.0
-
-
-def _given(mission_doc: Located | None, own: Located | None, node: Located, checker: Checker) -> Located | None:
-    """The mission's parameters with the vehicle's over them, each keeping the place it was written."""
-    base = mission_doc.value.get("parameters") if mission_doc is not None and mission_doc.is_map else None
-    values: dict[str, Located] = dict(base.value) if base is not None and base.is_map else {}
-    locs: dict[str, Loc] = dict(base.key_locs) if base is not None and base.is_map else {}
-    if own is not None:
-        if not own.is_map:
-            checker.error(own.loc, "parameters must be a mapping of name: value")
-            return None
-        values.update(own.value)
-        locs.update(own.key_locs)
-    return Located(values, own.loc if own is not None else node.loc, locs)
 
 
 def _layered(tree: TreeSpec, given: Located, index: int, layer_m: float, node: Located, registry: LeafRegistry,

@@ -3,12 +3,8 @@ planned again as its own mission file plans it (the loader's checks and PlanRout
 
 from __future__ import annotations
 
-import tempfile
 from dataclasses import dataclass, field
-from pathlib import Path
 from typing import Any
-
-import yaml
 
 from executive.fleet.allocation import Allocation, VehicleStart, allocate
 from executive.fleet.file import Fleet, FleetVehicle
@@ -36,7 +32,7 @@ class FleetPlan:
         document = self.fleet.mission_document(vehicle, self.shares[vehicle.name])
         if vehicle.name in self.areas and self.fleet.work.survey is not None:
             from executive.fleet.area_split import survey_pois
-            document["pois"] = survey_pois(self.fleet, self.areas[vehicle.name])
+            document["pois"] = survey_pois(self.fleet.work.survey, self.areas[vehicle.name])
         return document
 
     def summary(self) -> dict[str, Any]:
@@ -96,42 +92,9 @@ def plan_fleet(fleet: Fleet, home: tuple[float, float, float] | None = None,
     limit = fleet.time_limit_s if time_limit_s is None else time_limit_s
     if fleet.work.survey is not None:
         from executive.fleet.area_split import split_survey
-        return split_survey(fleet, starts, homes, notes)
+        grids, allocation, shares, areas = split_survey(fleet.work.survey, starts, notes)
+        return FleetPlan(fleet, homes, grids, allocation, shares, notes, areas)
     pois = fleet.work.read()
     allocation = allocate(starts, pois, fleet.objective, limit)
     shares = {name: [pois[i] for i in route] for name, route in allocation.routes.items()}
     return FleetPlan(fleet, homes, pois, allocation, shares, notes)
-
-
-def vehicle_problems(plan: FleetPlan, autopilot: Any = None) -> list[str]:
-    """Each vehicle's share written as its own mission file and loaded, then planned from its home with the
-    flight's checks (its distance limit, its pack): what would refuse it, "vehicle: why"."""
-    from executive.autopilots.identity import Autopilot
-    from executive.cli.flight import full_pack_note, mission_flight
-    from executive.cli.inputs import leaves
-    from executive.schema.yaml_source import Problems
-    from executive.tree.loader.mission_file import load_mission
-    problems = []
-    registry = leaves()
-    with tempfile.TemporaryDirectory(prefix="bt-exec-fleet-") as tmp:
-        for vehicle in plan.fleet.vehicles:
-            if not plan.shares[vehicle.name]:
-                continue
-            path = Path(tmp) / f"{vehicle.name}.yaml"
-            path.write_text(yaml.safe_dump(plan.document(vehicle), sort_keys=False))
-            try:
-                mission = load_mission(path, registry)
-            except Problems as exc:
-                problems += [f"{vehicle.name} ({vehicle.where}): {e.message}" for e in exc.errors]
-                continue
-            start = plan.homes[vehicle.name][:2]
-            flavour = Autopilot(autopilot) if autopilot else vehicle.autopilot.to_build_for()
-            try:
-                flight = mission_flight(mission, flavour, start, start)
-            except ValueError as exc:
-                problems.append(f"{vehicle.name} ({vehicle.where}): {exc}")
-                continue
-            short = full_pack_note(mission, flight, start)
-            if short:
-                problems.append(f"{vehicle.name} ({vehicle.where}): {short}")
-    return problems
