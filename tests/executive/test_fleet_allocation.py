@@ -139,3 +139,16 @@ def test_a_start_from_planroutes_parameters():
     assert (s.altitude_m, s.model.endurance_s, s.reserve_pct, s.closed, s.hold_s, s.model.cruise_mps) == \
         (45.0, 1200.0, 25.0, False, 3.0, 8.0)
     assert s.budget_s == pytest.approx(0.55 * 1200)
+
+
+def test_end_land_routes_are_open_and_estimated_as_planroute_estimates_them():
+    pois = grid(12)
+    starts = [VehicleStart(name, *at, at, FlightModel(), altitude_m=alt, closed=False, hold_s=2.0)
+              for name, at, alt in (("alpha", HOME, 40.0), ("bravo", near(*HOME, 3), 45.0))]
+    a = allocate(starts, pois, time_limit_s=0.5)
+    assert sorted(i for r in a.routes.values() for i in r) == list(range(12))
+    for s in starts:
+        route = [pois[i] for i in a.routes[s.name]]
+        stops = [Stop(p.lat, p.lon, s.altitude_m, 2.0) for p in route]
+        assert a.estimates_s[s.name] == pytest.approx(estimate_flight_s((s.lat, s.lon), stops, False, s.model),
+                                                      abs=0.01)
