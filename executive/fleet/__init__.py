@@ -1,1 +1,1 @@
-"""A fleet: several aircraft, one mission, the work split over them (issue 33)."""
+"""Several aircraft, one mission: the fleet file, the work allocated over the vehicles, and their coordinator."""
