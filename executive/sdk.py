@@ -23,7 +23,7 @@ from executive.mavlink.mission_items import MissionItem
 from executive.mavlink.mission_transfer import TransferKind, TransferResult
 from executive.mavlink.parameters import ParamResult
 from executive.mavlink.snapshot import Snapshot
-from executive.schema.ports import Port, PortError, reads, updates, writes
+from executive.schema.ports import Output, Port, PortError, reads, updates, writes
 from executive.tree.blackboard import Emergency
 from executive.tree.registry import LeafRole
 from executive.tree.testing import (
@@ -53,7 +53,7 @@ from executive.vehicle.interface import (
 
 __all__ = [
     # a leaf
-    "Leaf", "Status", "Port", "PortError", "reads", "writes", "updates", "LeafRole", "Emergency",
+    "Leaf", "Status", "Port", "PortError", "reads", "writes", "updates", "Output", "LeafRole", "Emergency",
     # what it reads
     "Snapshot", "Autopilot", "ModeRoles",
     # how it acts
