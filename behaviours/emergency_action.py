@@ -6,6 +6,7 @@ from typing import ClassVar
 
 from behaviours.base import Leaf, Status
 from behaviours.command_retry import RetriedCommand, Step
+from executive.autopilots.modes import ModeRole
 from executive.schema.ports import Port
 
 RETRY_S = 2.0
@@ -20,7 +21,7 @@ class ModeAction(Leaf):
     the HEARTBEAT; after ``relinquish`` it only watches.
     """
 
-    mode_role: ClassVar[str] = ""
+    mode_role: ClassVar[ModeRole]
     acts = True
     ports = (Port("timeout_s", float, 0.0, "give up after this long (0: never)", minimum=0.0),)
 
@@ -31,8 +32,7 @@ class ModeAction(Leaf):
         self.feedback_message = f"emergency {self._mode()}"
 
     def _mode(self) -> str:
-        mode: str = getattr(self.vehicle.modes, self.mode_role)
-        return mode
+        return self.vehicle.modes[self.mode_role]
 
     def update(self) -> Status:
         t = self.telemetry

@@ -46,7 +46,7 @@ class EnableFence(Leaf):
             self.feedback_message = ("autopilot_fence off: its parameters are left alone"
                                      if self._mode is AutopilotFence.OFF else "no fence defined")
             return
-        autopilot = self.vehicle.autopilot
+        autopilot = self.vehicle.flavour
         if self._mode is AutopilotFence.UPLOAD:
             switch = fence_switch(autopilot)
             if switch is not None:

@@ -6,6 +6,7 @@ from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from behaviours.base import Leaf, Status
 from behaviours.command_retry import RetriedCommand, Step
+from executive.autopilots.modes import ModeRole
 from executive.mission.types import MissionPlan
 from executive.schema.ports import Port, reads
 
@@ -47,7 +48,7 @@ class EndMission(Leaf):
         if plan.lands:
             return Status.SUCCESS
         t = self.telemetry
-        mode = getattr(self.vehicle.modes, self.p.end)
+        mode = self.vehicle.modes[ModeRole(self.p.end)]
         if t.mode == mode:
             self.feedback_message = f"{mode} after the mission's last item"
             return Status.SUCCESS

@@ -1,6 +1,7 @@
 """LandNow: the emergency LAND where the vehicle is."""
 
 from behaviours.emergency_action import ModeAction
+from executive.autopilots.modes import ModeRole
 from executive.tree.registry import LeafRole
 
 
@@ -14,5 +15,5 @@ class LandNow(ModeAction):
     RUNNING: descending. SUCCESS: on the ground and disarmed. FAILURE: ``timeout_s``.
     """
 
-    mode_role = "land"
+    mode_role = ModeRole.LAND
     roles = (LeafRole.STOP_LAND,)

@@ -1,6 +1,7 @@
 """ReturnToLaunch: the emergency RTL."""
 
 from behaviours.emergency_action import ModeAction
+from executive.autopilots.modes import ModeRole
 from executive.tree.registry import LeafRole
 
 
@@ -13,5 +14,5 @@ class ReturnToLaunch(ModeAction):
     RUNNING: returning. SUCCESS: on the ground and disarmed. FAILURE: ``timeout_s``.
     """
 
-    mode_role = "rtl"
+    mode_role = ModeRole.RTL
     roles = (LeafRole.STOP_RTL,)

@@ -7,7 +7,7 @@ import logging
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from behaviours.base import Leaf, Status
-from executive.autopilots.storage import compare_readback, storage_for
+from executive.autopilots.storage import compare_readback
 from executive.mavlink.mission_items import MissionItem
 from executive.mavlink.mission_transfer import TIMEOUT_PORTS, TransferResult, TransferTimeouts
 from executive.mission.fence import AutopilotFence
@@ -82,7 +82,7 @@ class UploadFence(Leaf):
                 return Status.RUNNING
             if read.outcome is TransferResult.UNSUPPORTED:
                 return self._unsupported(name)
-            storage = storage_for(self.vehicle.autopilot)
+            storage = self.vehicle.flavour.storage
             if read.ok and compare_readback(items, read.items, storage) is None \
                     and not (items and storage.frame_unseen(mission_type)):
                 self._done[name] = f"{len(items)} on board already"

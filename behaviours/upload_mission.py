@@ -8,7 +8,7 @@ import logging
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from behaviours.base import Leaf, Status
-from executive.autopilots.storage import compare_readback, storage_for
+from executive.autopilots.storage import compare_readback
 from executive.mavlink.mission_items import MissionItem
 from executive.mavlink.mission_transfer import TIMEOUT_PORTS, TransferResult, TransferTimeouts
 from executive.mission.geodesy import distance_m
@@ -106,7 +106,7 @@ class UploadMission(Leaf):
         if not down.finished:
             return Status.RUNNING
         diff = compare_readback(_takeoff_as_flown(self._items, down.items), down.items,
-                                storage_for(self.vehicle.autopilot)) if down.ok else None
+                                self.vehicle.flavour.storage) if down.ok else None
         if down.ok and diff is None:
             self.bb.report = UploadReport(TransferResult.ACCEPTED, len(self._items), None, True, down.seconds,
                                           "attached in flight: the mission on board is this one")

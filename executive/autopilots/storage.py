@@ -11,40 +11,46 @@ params and altitudes but reports frame 3 as 6 (GLOBAL_RELATIVE_ALT_INT).
 For every command a :class:`Kept` entry says, field by field, what survives;
 :func:`stored_form` applies it to what was sent, and :func:`compare_readback`
 compares that prediction with what came back. A command missing from a
-flavour's table is compared strictly (every field, exact frame).
-
-The ArduCopter rules were measured on ArduCopter 4.1 SITL (``tests/sitl``
-holds them to it) and agree with AP_Mission.cpp of that release.
+flavour's table is compared strictly (every field, exact frame). Each flavour's
+table is in its own module (executive.autopilots.ardupilot, .px4).
 """
 
 from __future__ import annotations
 
+import enum
 import math
 import struct
 from dataclasses import dataclass
-from typing import Any
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
-from executive.autopilots.identity import Autopilot
 from executive.mavlink.mission_items import MissionItem
 from executive.mavlink.names import command_name, frame_name
 
-# -- how one field is kept -------------------------------------------------------
-F32 = "f32"     # float32, exact
-INT = "int"     # a whole number, the fraction dropped (C float -> integer conversion)
-DROP = "drop"   # not stored: reads back 0
-SIGN = "sign"   # only its sign: -1 if negative, else 1
-FLAG = "flag"   # only "positive or not": 1 or 0
-CM = "cm"       # hundredths, the rest dropped (ArduPilot stores altitudes in cm)
-POS = "pos"     # lat/lon in degE7, exact
-F32_INT = "f32int"  # an integer field kept as a float32 (PX4 keeps param5/6 of a command without a position so)
+
+class Keep(enum.StrEnum):
+    """How an autopilot keeps one field of a mission item."""
+
+    F32 = "f32"     # float32, exact
+    INT = "int"     # a whole number, the fraction dropped (C float -> integer conversion)
+    DROP = "drop"   # not stored: reads back 0
+    SIGN = "sign"   # only its sign: -1 if negative, else 1
+    FLAG = "flag"   # only "positive or not": 1 or 0
+    CM = "cm"       # hundredths, the rest dropped (ArduPilot stores altitudes in cm)
+    POS = "pos"     # lat/lon in degE7, exact
+    F32_INT = "f32int"  # an integer field kept as a float32 (PX4 keeps param5/6 of a command without a position so)
+
+
+# Short names for the flavours' tables.
+F32, INT, DROP, SIGN, FLAG = Keep.F32, Keep.INT, Keep.DROP, Keep.SIGN, Keep.FLAG
+CM, POS, F32_INT = Keep.CM, Keep.POS, Keep.F32_INT
+
 
 def _f32(v: float) -> float:
     return float(struct.unpack("<f", struct.pack("<f", v))[0])
 
 
-def _keep(rule: str, v: float) -> float:
+def _keep(rule: Keep, v: float) -> float:
     if rule == F32 or rule == POS:
         return _f32(v) if isinstance(v, float) else v
     if rule == F32_INT:
@@ -68,94 +74,10 @@ def _keep(rule: str, v: float) -> float:
 class Kept:
     """How one MAV_CMD is stored: its four params, x/y, z, and whether it has a position."""
 
-    params: tuple[str, str, str, str] = (F32, F32, F32, F32)
+    params: tuple[Keep, Keep, Keep, Keep] = (F32, F32, F32, F32)
     location: bool = False  # x, y, z are a position (frame applies)
-    xy: str = DROP          # for commands without a position: how x and y are kept
-    z: str = DROP
-
-
-# ArduPilot: a located command keeps x/y in degE7 and z in cm; others read back 0/0/0 in frame 0.
-_AP_LOC: dict[str, Any] = dict(location=True, xy=POS, z=CM)
-C = mavlink
-ARDUPILOT_KEPT: dict[int, Kept] = {
-    C.MAV_CMD_NAV_WAYPOINT: Kept((INT, DROP, DROP, DROP), **_AP_LOC),   # hold s only (Copter)
-    C.MAV_CMD_NAV_LOITER_UNLIM: Kept((DROP, DROP, INT, DROP), **_AP_LOC),  # radius with its sign
-    C.MAV_CMD_NAV_LOITER_TURNS: Kept((INT, DROP, INT, FLAG), **_AP_LOC),
-    C.MAV_CMD_NAV_LOITER_TIME: Kept((INT, DROP, SIGN, FLAG), **_AP_LOC),
-    C.MAV_CMD_NAV_RETURN_TO_LAUNCH: Kept((DROP, DROP, DROP, DROP)),
-    C.MAV_CMD_NAV_LAND: Kept((INT, DROP, DROP, SIGN), **_AP_LOC),
-    C.MAV_CMD_NAV_TAKEOFF: Kept((INT, DROP, DROP, DROP), **_AP_LOC),   # yaw (param4) dropped
-    C.MAV_CMD_NAV_CONTINUE_AND_CHANGE_ALT: Kept((INT, DROP, DROP, DROP), **_AP_LOC),
-    C.MAV_CMD_NAV_LOITER_TO_ALT: Kept((DROP, INT, DROP, FLAG), **_AP_LOC),
-    C.MAV_CMD_NAV_SPLINE_WAYPOINT: Kept((INT, DROP, DROP, DROP), **_AP_LOC),
-    C.MAV_CMD_NAV_GUIDED_ENABLE: Kept((INT, DROP, DROP, DROP)),
-    C.MAV_CMD_NAV_DELAY: Kept((F32, INT, INT, INT)),
-    C.MAV_CMD_NAV_PAYLOAD_PLACE: Kept((CM, DROP, DROP, DROP), **_AP_LOC),
-    C.MAV_CMD_CONDITION_DELAY: Kept((F32, DROP, DROP, DROP)),
-    C.MAV_CMD_CONDITION_DISTANCE: Kept((F32, DROP, DROP, DROP)),
-    C.MAV_CMD_CONDITION_YAW: Kept((F32, F32, INT, INT)),
-    C.MAV_CMD_DO_SET_MODE: Kept((INT, DROP, DROP, DROP)),
-    C.MAV_CMD_DO_JUMP: Kept((INT, INT, DROP, DROP)),                   # target seq, repeat count
-    C.MAV_CMD_DO_CHANGE_SPEED: Kept((INT, F32, INT, DROP)),
-    C.MAV_CMD_DO_SET_HOME: Kept((INT, DROP, DROP, DROP), **_AP_LOC),
-    C.MAV_CMD_DO_SET_RELAY: Kept((INT, INT, DROP, DROP)),
-    C.MAV_CMD_DO_REPEAT_RELAY: Kept((INT, INT, F32, DROP)),
-    C.MAV_CMD_DO_SET_SERVO: Kept((INT, INT, DROP, DROP)),
-    C.MAV_CMD_DO_REPEAT_SERVO: Kept((INT, INT, INT, F32)),
-    C.MAV_CMD_DO_LAND_START: Kept((DROP, DROP, DROP, DROP), **_AP_LOC),
-    C.MAV_CMD_DO_SET_ROI: Kept((INT, DROP, DROP, DROP), **_AP_LOC),
-    C.MAV_CMD_DO_DIGICAM_CONFIGURE: Kept((INT, INT, F32, INT), xy=INT, z=F32),
-    C.MAV_CMD_DO_DIGICAM_CONTROL: Kept((INT, INT, INT, INT), xy=INT),  # x: shoot, y: command id
-    C.MAV_CMD_DO_MOUNT_CONTROL: Kept((F32, F32, F32, DROP)),
-    C.MAV_CMD_DO_SET_CAM_TRIGG_DIST: Kept((F32, DROP, INT, DROP)),  # meters, and trigger (measured on 4.1 SITL)
-    C.MAV_CMD_DO_FENCE_ENABLE: Kept((INT, DROP, DROP, DROP)),
-    C.MAV_CMD_DO_PARACHUTE: Kept((INT, DROP, DROP, DROP)),
-    C.MAV_CMD_DO_GRIPPER: Kept((INT, INT, DROP, DROP)),
-    C.MAV_CMD_DO_AUTOTUNE_ENABLE: Kept((INT, DROP, DROP, DROP)),
-    C.MAV_CMD_DO_GUIDED_LIMITS: Kept((INT, F32, F32, F32)),
-    C.MAV_CMD_DO_WINCH: Kept((INT, INT, F32, F32)),
-    # mission_type FENCE and RALLY, measured on ArduCopter 4.1 SITL: every vertex and circle reads back in frame 0
-    # (GLOBAL) with its vertex count or radius in whole metres; a rally point in frame 3 with its altitude in whole
-    # metres (AC_PolyFence_loader, AP_Rally's int16 alt), params 2..4 as 0.
-    **{cmd: Kept((INT, DROP, DROP, DROP), location=True, xy=POS, z=DROP) for cmd in (
-        C.MAV_CMD_NAV_FENCE_POLYGON_VERTEX_INCLUSION, C.MAV_CMD_NAV_FENCE_POLYGON_VERTEX_EXCLUSION,
-        C.MAV_CMD_NAV_FENCE_CIRCLE_INCLUSION, C.MAV_CMD_NAV_FENCE_CIRCLE_EXCLUSION)},
-    C.MAV_CMD_NAV_RALLY_POINT: Kept((DROP, DROP, DROP, DROP), location=True, xy=POS, z=INT),
-}
-
-_PX4_NAV: dict[str, Any] = dict(location=True, xy=POS, z=F32)
-PX4_KEPT: dict[int, Kept] = {
-    cmd: Kept(**_PX4_NAV) for cmd in (
-        C.MAV_CMD_NAV_WAYPOINT, C.MAV_CMD_NAV_LOITER_UNLIM, C.MAV_CMD_NAV_LOITER_TURNS,
-        C.MAV_CMD_NAV_LOITER_TIME, C.MAV_CMD_NAV_LAND,
-        C.MAV_CMD_NAV_LOITER_TO_ALT, C.MAV_CMD_DO_SET_ROI_LOCATION, C.MAV_CMD_NAV_VTOL_TAKEOFF,
-        C.MAV_CMD_NAV_VTOL_LAND,
-        # mission_type FENCE and RALLY (measured on PX4 1.17 SITL): float32 radius and vertex count, float32
-        # rally altitude, frame 3 read back as 6 like a waypoint's. A rally point keeps the frame it was sent
-        # in, but MISSION_ITEM_INT reads back 6 for 3 and 6 alike (5 for 0 and 5): see Storage.frame_unseen.
-        C.MAV_CMD_NAV_FENCE_POLYGON_VERTEX_INCLUSION, C.MAV_CMD_NAV_FENCE_POLYGON_VERTEX_EXCLUSION,
-        C.MAV_CMD_NAV_FENCE_CIRCLE_INCLUSION, C.MAV_CMD_NAV_FENCE_CIRCLE_EXCLUSION, C.MAV_CMD_NAV_RALLY_POINT)
-}
-# Measured on PX4 SITL (tests/sitl/test_real_world_files.py): a take-off's param1 (minimum pitch) reads back 0.
-PX4_KEPT[C.MAV_CMD_NAV_TAKEOFF] = Kept((DROP, F32, F32, F32), **_PX4_NAV)
-# Any other command: float32 params, and param5/6 (MISSION_ITEM_INT x/y) through a float32 as well
-# (DO_GRIPPER's x -300701000 read back -300700992).
-_PX4_OTHER = Kept((F32, F32, F32, F32), xy=F32_INT, z=F32)
-
-# Frames as each autopilot reports them back (a located command; others below).
-_AP_FRAME = {
-    C.MAV_FRAME_GLOBAL: C.MAV_FRAME_GLOBAL, C.MAV_FRAME_GLOBAL_INT: C.MAV_FRAME_GLOBAL,
-    C.MAV_FRAME_MISSION: C.MAV_FRAME_GLOBAL,
-    C.MAV_FRAME_GLOBAL_RELATIVE_ALT: C.MAV_FRAME_GLOBAL_RELATIVE_ALT,
-    C.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT: C.MAV_FRAME_GLOBAL_RELATIVE_ALT,
-    C.MAV_FRAME_GLOBAL_TERRAIN_ALT: C.MAV_FRAME_GLOBAL_TERRAIN_ALT,
-    C.MAV_FRAME_GLOBAL_TERRAIN_ALT_INT: C.MAV_FRAME_GLOBAL_TERRAIN_ALT,
-}
-_PX4_FRAME = {
-    C.MAV_FRAME_GLOBAL: C.MAV_FRAME_GLOBAL_INT,
-    C.MAV_FRAME_GLOBAL_RELATIVE_ALT: C.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT,
-    C.MAV_FRAME_GLOBAL_TERRAIN_ALT: C.MAV_FRAME_GLOBAL_TERRAIN_ALT_INT,
-}
+    xy: Keep = DROP          # for commands without a position: how x and y are kept
+    z: Keep = DROP
 
 
 @dataclass(frozen=True)
@@ -193,19 +115,7 @@ class Storage:
         return self.frames.get(frame, frame)
 
 
-ARDUPILOT = Storage("ArduPilot", ARDUPILOT_KEPT, home_slot=True, frames=_AP_FRAME,
-                    unlocated_frame=C.MAV_FRAME_GLOBAL)
-# PX4 1.17 SITL keeps a rally point's frame as sent and its RTL takes only 0 and 3 ("RTL: unsupported MAV_FRAME"
-# for 5 and 6, then it flew off), yet MISSION_ITEM_INT reads 3 and 6 back alike as 6 (measured in
-# tests/sitl/test_rally.py).
-PX4 = Storage("PX4", PX4_KEPT, home_slot=False, frames=_PX4_FRAME, other=_PX4_OTHER,
-              hidden_frames=frozenset({C.MAV_MISSION_TYPE_RALLY}))
 STRICT = Storage("strict", {}, home_slot=False, frames={})
-
-
-def storage_for(autopilot: Autopilot | None) -> Storage:
-    """What ``autopilot`` keeps of each item; an autopilot without a table is compared strictly."""
-    return {Autopilot.ARDUPILOT: ARDUPILOT, Autopilot.PX4: PX4}.get(autopilot, STRICT) if autopilot else STRICT
 
 
 def stored_form(item: MissionItem, storage: Storage) -> MissionItem:
@@ -285,7 +195,7 @@ def compare_readback(sent: list[MissionItem], got: list[MissionItem], storage: S
     """
     if len(sent) != len(got):
         return Mismatch(None, None, "count", len(sent), len(got))
-    home_slot = storage.home_slot and bool(sent) and sent[0].mission_type == C.MAV_MISSION_TYPE_MISSION
+    home_slot = storage.home_slot and bool(sent) and sent[0].mission_type == mavlink.MAV_MISSION_TYPE_MISSION
     for seq in range(1 if home_slot else 0, len(sent)):
         mismatch = _compare_item(seq, sent[seq], got[seq], storage)
         if mismatch is not None:

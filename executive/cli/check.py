@@ -7,6 +7,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
+from executive.autopilots.registry import autopilot_names
 from executive.cli.flight import build_params, full_pack_note, mission_flight, parse_home
 from executive.cli.inputs import leaves, report_problems
 from executive.cli.options import (
@@ -26,7 +27,7 @@ def add_parser(sub: Any) -> argparse.ArgumentParser:
     p.add_argument("--home", metavar="LAT,LON[,ALT]",
                    help="also plan each mission from this home and run the flight's distance and battery checks "
                         "(a full pack), as bt-exec plan does; write --home=-30.07,-51.11 for a negative latitude")
-    p.add_argument("--autopilot", choices=("ardupilot", "px4"),
+    p.add_argument("--autopilot", choices=autopilot_names(),
                    help="with --home: build for this autopilot (default: the mission's, else ardupilot)")
     verbosity(p)
     return p

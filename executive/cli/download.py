@@ -41,7 +41,6 @@ def add_parser(sub: Any) -> argparse.ArgumentParser:
 
 
 def run(args: argparse.Namespace) -> int:
-    from executive.autopilots.storage import storage_for
     from executive.cli.fence_transfer import download_fence
     from executive.mission.files import WRITERS, FileFormat, SourceItem, write_mission_file
     if Path(args.output).suffix.lower() not in WRITERS:
@@ -58,7 +57,7 @@ def run(args: argparse.Namespace) -> int:
         vehicle = Vehicle(link)
         down = finished(vehicle.download_mission())
         fence, rally, notes = download_fence(vehicle) if down.ok else ((), (), [])
-        autopilot, home_now = vehicle.autopilot, link.store.snapshot().home
+        autopilot, flavour, home_now = vehicle.autopilot, vehicle.flavour, link.store.snapshot().home
     finally:
         link.close()
     if not down.ok:
@@ -66,7 +65,7 @@ def run(args: argparse.Namespace) -> int:
         return EXIT_ABORTED
     items = [SourceItem.from_mission_item(it) for it in down.items]
     home = None
-    if storage_for(autopilot).home_slot and items:
+    if flavour.storage.home_slot and items:
         home, items = items[0], items[1:]  # ArduPilot's seq 0 is home
     elif home_now is not None:
         home = SourceItem(mavlink.MAV_CMD_NAV_WAYPOINT, mavlink.MAV_FRAME_GLOBAL,

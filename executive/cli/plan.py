@@ -11,6 +11,7 @@ from typing import Any
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from executive.autopilots.identity import Autopilot
+from executive.autopilots.registry import autopilot_names
 from executive.cli.flight import full_pack_note, mission_flight, parse_home
 from executive.cli.inputs import leaves, report_problems
 from executive.cli.options import (
@@ -32,7 +33,7 @@ def add_parser(sub: Any) -> argparse.ArgumentParser:
     p.add_argument("--home", metavar="LAT,LON[,ALT]",
                     help="the take-off point (default: the PoI file's home, else its first PoI); "
                          "write --home=-30.07,-51.11 for a negative latitude")
-    p.add_argument("--autopilot", choices=("ardupilot", "px4"),
+    p.add_argument("--autopilot", choices=autopilot_names(),
                     help="build for this autopilot (default: the mission's, else ardupilot)")
     p.add_argument("-o", "--output", metavar="FILE.waypoints|FILE.plan|FILE.kml",
                     help="write the items for Mission Planner or QGroundControl, or the route, PoIs, fence and "

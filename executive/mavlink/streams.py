@@ -8,6 +8,7 @@ import logging
 from typing import Any
 
 from executive.mavlink.mavutil_v2 import mavutil
+from executive.mavlink.quirks import link_quirks
 
 mavlink = mavutil.mavlink
 log = logging.getLogger("bt_exec.link")
@@ -111,6 +112,6 @@ class StreamRequests:
                 ts, tc, mavlink.MAV_CMD_REQUEST_MESSAGE, 0,
                 mavlink.MAVLINK_MSG_ID_HOME_POSITION, 0, 0, 0, 0, 0, 0))
         # Still missing after SET_MESSAGE_INTERVAL: ArduPilot's legacy stream groups.
-        if link.mav_autopilot == mavlink.MAV_AUTOPILOT_ARDUPILOTMEGA and retry:
+        if link_quirks(link.mav_autopilot).data_stream_groups and retry:
             for stream, hz in ARDUPILOT_DATA_STREAMS_HZ.items():
                 link.send(link.mav.request_data_stream_encode(ts, tc, stream, hz, 1))

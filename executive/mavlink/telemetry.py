@@ -13,6 +13,7 @@ from typing import Any, Callable
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
+from executive.mavlink.quirks import link_quirks
 from executive.mavlink.snapshot import Snapshot
 from executive.schema.clock import monotonic
 
@@ -126,7 +127,7 @@ class TelemetryStore:
             # PX4 sends each reached seq about 10 times, ~1 s apart (../shared/px4-sitl/README.md): those of the
             # mission replaced are not the new one's. A new item of the same seq reached in that time is
             # counted when MISSION_CURRENT goes past it.
-            if self._values.get("mav_autopilot") == mavlink.MAV_AUTOPILOT_PX4 and self._reached:
+            if link_quirks(self._values.get("mav_autopilot")).resends_reached and self._reached:
                 self._stale = {self._reached[-1]}  # the one it resends (ArduPilot sends each once)
                 self._stale_until = self._clock() + STALE_REACHED_S
             self._reached.clear()

@@ -12,8 +12,10 @@ from typing import Any, Sequence
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
+from executive.autopilots.flavour import Flavour
 from executive.autopilots.identity import Autopilot
-from executive.autopilots.storage import ignored_fields, storage_for
+from executive.autopilots.registry import flavour_for
+from executive.autopilots.storage import ignored_fields
 from executive.mavlink.mission_items import MissionItem, home_placeholder
 from executive.mission.files.document import LANDING_COMMANDS, POI_COMMANDS, MissionDocument
 from executive.mission.types import MissionPlan, Poi
@@ -33,19 +35,15 @@ class BuildParameters:
         return cls(**{f.name: params[f.name] for f in dataclasses.fields(cls) if f.name in params})
 
 
-def photo_item(autopilot: Autopilot | None) -> MissionItem:
-    """One photo, the way the autopilot takes it in a mission.
-
-    ArduPilot refuses MAV_CMD_IMAGE_START_CAPTURE in a mission (MAV_MISSION_UNSUPPORTED
-    on 4.1); its mission camera trigger is MAV_CMD_DO_DIGICAM_CONTROL with x
-    (shooting command) 1. PX4 takes IMAGE_START_CAPTURE (param3: one image).
-    """
-    if autopilot == Autopilot.ARDUPILOT:
-        return MissionItem(mavlink.MAV_CMD_DO_DIGICAM_CONTROL, frame=mavlink.MAV_FRAME_MISSION, x=1)
-    return MissionItem(mavlink.MAV_CMD_IMAGE_START_CAPTURE, frame=mavlink.MAV_FRAME_MISSION, param3=1)
+AutopilotOrFlavour = Autopilot | Flavour | None
 
 
-def build_mission(pois: list[Poi], p: BuildParameters, autopilot: Autopilot | None,
+def photo_item(autopilot: AutopilotOrFlavour) -> MissionItem:
+    """One photo, the way the autopilot takes it in a mission (its flavour's ``photo``)."""
+    return flavour_for(autopilot).photo
+
+
+def build_mission(pois: list[Poi], p: BuildParameters, autopilot: AutopilotOrFlavour,
                   start: tuple[float, float] | None, home: tuple[float, float] | None = None,
                   detours: Sequence[Sequence[tuple[float, float]]] = ()) -> MissionPlan:
     """Take-off at ``start``, one NAV_WAYPOINT per PoI (and a photo where asked), then RTL or LAND.
@@ -64,11 +62,12 @@ def build_mission(pois: list[Poi], p: BuildParameters, autopilot: Autopilot | No
         raise ValueError("no PoIs to fly")
     here = start or (0.0, 0.0)
     items: list[MissionItem] = []
-    home_slot = storage_for(autopilot).home_slot
+    flavour = flavour_for(autopilot)
+    home_slot = flavour.storage.home_slot
     if home_slot:
         items.append(home_placeholder(*(home or here), 0.0))
     items.append(MissionItem.at(mavlink.MAV_CMD_NAV_TAKEOFF, *here, p.altitude_m))
-    yaw = math.nan if autopilot == Autopilot.PX4 else 0.0  # PX4: NaN keeps the yaw mode
+    yaw = flavour.waypoint_yaw
     poi_seqs: list[int] = []
     detour_seqs: list[int] = []
 
@@ -86,7 +85,7 @@ def build_mission(pois: list[Poi], p: BuildParameters, autopilot: Autopilot | No
         items.append(MissionItem.at(mavlink.MAV_CMD_NAV_WAYPOINT, poi.lat, poi.lon, alt,
                                     param1=hold, param2=p.acceptance_radius_m, param4=yaw))
         if poi.photo if poi.photo is not None else p.photo:
-            items.append(photo_item(autopilot))
+            items.append(flavour.photo)
         if poi.trigger_m is not None:  # a survey's camera on (distance) or off (0); param3 1: one photo now
             items.append(MissionItem(mavlink.MAV_CMD_DO_SET_CAM_TRIGG_DIST, frame=mavlink.MAV_FRAME_MISSION,
                                      param1=poi.trigger_m, param3=1))
@@ -102,7 +101,7 @@ def build_mission(pois: list[Poi], p: BuildParameters, autopilot: Autopilot | No
                        built_with=p)
 
 
-def mission_from_file(document: MissionDocument, autopilot: Autopilot | None) -> MissionPlan:
+def mission_from_file(document: MissionDocument, autopilot: AutopilotOrFlavour) -> MissionPlan:
     """A mission file's own items, as they are, for ``autopilot``.
 
     On ArduPilot seq 0 is home: the file's home row (or a placeholder, for a
@@ -114,7 +113,7 @@ def mission_from_file(document: MissionDocument, autopilot: Autopilot | None) ->
     if not document.items:
         raise ValueError(f"{document.path}: no mission items to upload")
     items = [it.mission_item() for it in document.items]
-    home_slot = storage_for(autopilot).home_slot
+    home_slot = flavour_for(autopilot).storage.home_slot
     first = 0
     if home_slot:
         home = document.home
@@ -126,24 +125,15 @@ def mission_from_file(document: MissionDocument, autopilot: Autopilot | None) ->
     return MissionPlan(tuple(items), poi_seqs, len(items) - 1, home_slot, lands)
 
 
-# What governs a mission parameter the autopilot does not keep per item.
-_NOT_KEPT = {
-    (Autopilot.ARDUPILOT, mavlink.MAV_CMD_NAV_WAYPOINT, "param2"):
-        "acceptance_radius_m {value:g} m is not kept by ArduPilot per waypoint: its WPNAV_RADIUS "
-        "parameter (cm) decides when a waypoint is reached",
-    (Autopilot.ARDUPILOT, mavlink.MAV_CMD_NAV_WAYPOINT, "param1"):
-        "hold_s {value:g} s is kept in whole seconds by ArduPilot: it will hold {kept:g} s",
-}
-
-
-def autopilot_notes(p: BuildParameters, autopilot: Autopilot | None) -> list[str]:
-    """One line for each mission parameter that ``autopilot`` will not keep as given."""
-    plan = build_mission([Poi(0.0, 0.0)], p, autopilot, (0.0, 0.0))
+def autopilot_notes(p: BuildParameters, autopilot: AutopilotOrFlavour) -> list[str]:
+    """One line for each mission parameter that ``autopilot`` will not keep as given (its flavour's
+    ``not_kept``: what governs it instead)."""
+    flavour = flavour_for(autopilot)
+    plan = build_mission([Poi(0.0, 0.0)], p, flavour, (0.0, 0.0))
     waypoint = plan.items[plan.poi_seqs[0]]
-    storage = storage_for(autopilot)
     notes = []
-    for field in ignored_fields(waypoint, storage):
-        text = _NOT_KEPT.get((autopilot, waypoint.command, field)) if autopilot else None
+    for field in ignored_fields(waypoint, flavour.storage):
+        text = flavour.not_kept.get((waypoint.command, field))
         if text is None:
             continue
         value = getattr(waypoint, field)

@@ -11,6 +11,7 @@ from typing import Any, Callable, Mapping, Sequence
 
 import py_trees
 
+from executive.autopilots.modes import ModeRole
 from executive.mavlink.snapshot import Snapshot
 from executive.schema.clock import monotonic, wall
 from executive.schema.ports import Port
@@ -287,7 +288,7 @@ class Runner:
             self._stop_reason = f"{self._stop_reason}; on_stop {self.on_stop} not commanded (not in control)"
             return
         action = self._stop_action
-        mode = getattr(self._vehicle.modes, self.on_stop)
+        mode = self._vehicle.modes[ModeRole(self.on_stop.value)]
         log.warning("on_stop %s: switching to %s", self.on_stop, mode)
         action.setup(vehicle=self._vehicle)
         deadline = self._clock() + STOP_ACTION_S

@@ -16,8 +16,10 @@ from typing import Any
 import py_trees
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
+from executive.autopilots.flavour import Flavour
 from executive.autopilots.identity import Autopilot
-from executive.autopilots.modes import ModeRoles, mode_params, roles_for
+from executive.autopilots.modes import ModeRoles
+from executive.autopilots.registry import flavour_for
 from executive.mavlink.commands import CommandResult
 from executive.mavlink.endpoint import Endpoint
 from executive.mavlink.mission_items import MissionItem
@@ -187,8 +189,9 @@ class FakeParameter:
 class FakeVehicle:
     """The Vehicle interface, recording every call in ``sent``."""
 
-    def __init__(self, autopilot: Autopilot | None = Autopilot.ARDUPILOT) -> None:
+    def __init__(self, autopilot: Autopilot | None = Autopilot.ARDUPILOT, vehicle_type: int | None = None) -> None:
         self.autopilot = autopilot
+        self.vehicle_type = vehicle_type  # HEARTBEAT.type (None: a flavour's own choice among its vehicles)
         self.sent: list[tuple[Any, ...]] = []
         self.requests: list[FakeRequest] = []
         self.transfers: list[FakeTransfer] = []
@@ -198,8 +201,12 @@ class FakeVehicle:
         self.parameters: list[FakeParameter] = []
 
     @property
+    def flavour(self) -> Flavour:
+        return flavour_for(self.autopilot, self.vehicle_type)
+
+    @property
     def modes(self) -> ModeRoles:
-        return roles_for(self.autopilot)
+        return self.flavour.roles
 
     @property
     def last(self) -> FakeRequest:
@@ -214,7 +221,7 @@ class FakeVehicle:
         return req
 
     def set_mode(self, name: str) -> FakeRequest | RefusedRequest:
-        if mode_params(self.autopilot, None, name) is None:  # as Vehicle.set_mode: nothing sent
+        if self.flavour.mode_params(self.vehicle_type, name) is None:  # as Vehicle.set_mode: nothing sent
             return RefusedRequest(mavlink.MAV_CMD_DO_SET_MODE, CommandResult.UNSUPPORTED)
         req = self._request("set_mode", name, command=mavlink.MAV_CMD_DO_SET_MODE)
         if isinstance(req, FakeRequest):
@@ -311,9 +318,11 @@ class Board:
         blackboard.write("emergency_detail", {})
         blackboard.write("requests", ())
         # The first snapshot's HEARTBEAT.autopilot is the fake vehicle's, as the link's is the autopilot found.
-        heard: dict[Autopilot | None, int] = {Autopilot.PX4: mavlink.MAV_AUTOPILOT_PX4,
-                                              Autopilot.OTHER: mavlink.MAV_AUTOPILOT_GENERIC}
-        self.set(snapshot(mav_autopilot=heard.get(self.vehicle.autopilot, mavlink.MAV_AUTOPILOT_ARDUPILOTMEGA)))
+        found = self.vehicle.autopilot
+        heard = (mavlink.MAV_AUTOPILOT_ARDUPILOTMEGA if found is None else mavlink.MAV_AUTOPILOT_GENERIC
+                 if found.mav_autopilot is None else found.mav_autopilot)
+        kind = {} if self.vehicle.vehicle_type is None else {"vehicle_type": self.vehicle.vehicle_type}
+        self.set(snapshot(mav_autopilot=heard, **kind))
 
     def set(self, snap: Snapshot) -> Snapshot:
         blackboard.write("telemetry", snap)

@@ -18,8 +18,10 @@ from typing import TYPE_CHECKING, Callable, Protocol
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
+from executive.autopilots.flavour import Flavour
 from executive.autopilots.identity import Autopilot
-from executive.autopilots.modes import ModeRoles, mode_params, roles_for
+from executive.autopilots.modes import ModeRoles
+from executive.autopilots.registry import flavour_of
 from executive.mavlink.commands import CommandRequest, CommandResult
 from executive.mavlink.mission_current import send_set_current
 from executive.mavlink.mission_download import MissionDownload
@@ -103,6 +105,8 @@ class VehicleInterface(Protocol):
     @property
     def autopilot(self) -> Autopilot | None: ...
     @property
+    def flavour(self) -> Flavour: ...
+    @property
     def modes(self) -> ModeRoles: ...
     @property
     def in_control(self) -> bool: ...
@@ -172,8 +176,13 @@ class Vehicle:
         return Autopilot.of(self._link.mav_autopilot)
 
     @property
+    def flavour(self) -> Flavour:
+        """What the executive knows of this autopilot on this vehicle (HEARTBEAT.autopilot and type)."""
+        return flavour_of(self._link.mav_autopilot, self._link.vehicle_type)
+
+    @property
     def modes(self) -> ModeRoles:
-        return roles_for(self.autopilot)
+        return self.flavour.roles
 
     @property
     def in_control(self) -> bool:
@@ -190,7 +199,7 @@ class Vehicle:
 
     def set_mode(self, name: str) -> CommandRequest | RefusedRequest:
         """MAV_CMD_DO_SET_MODE, answered by COMMAND_ACK (ArduPilot and PX4 both)."""
-        number = mode_params(self.autopilot, self._link.vehicle_type, name)
+        number = self.flavour.mode_params(self._link.vehicle_type, name)
         if number is None:
             log.error("mode %s has no number on this autopilot (%s)", name, self.autopilot)
             return RefusedRequest(mavlink.MAV_CMD_DO_SET_MODE, CommandResult.UNSUPPORTED)
@@ -256,8 +265,7 @@ class Vehicle:
         """Read parameter ``name`` and, with ``value``, set it where it differs (PARAM_SET, confirmed)."""
         if self.relinquished_reason is not None and value is not None:
             return RefusedParameter(name)
-        # PX4 sends integer parameters bytewise (MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_BYTEWISE); ArduPilot casts.
-        bytewise = self.autopilot is Autopilot.PX4
+        bytewise = self.flavour.params_bytewise
         return ParameterRequest(self._link, name, value, bytewise=bytewise).start(self._clock())
 
     def relinquish(self, reason: str) -> None:

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
-from executive.autopilots.identity import Autopilot
+from executive.autopilots.registry import flavour_of
 from executive.mavlink.names import state_name
 from executive.mavlink.snapshot import Snapshot
 
@@ -22,7 +22,7 @@ def not_ready_reason(t: Snapshot, min_fix_type: int, require_ekf: bool) -> str |
         return "no position estimate (GLOBAL_POSITION_INT)"
     if require_ekf and t.ekf_ok is False:
         return "EKF not healthy"
-    if require_ekf and t.ekf_ok is None and Autopilot.of(t.mav_autopilot) is Autopilot.ARDUPILOT:
+    if require_ekf and t.ekf_ok is None and flavour_of(t.mav_autopilot, t.vehicle_type).ekf_status_always:
         return "no EKF_STATUS_REPORT yet"  # ArduPilot always streams it; ready without it is a guess
     return None
 

@@ -7,7 +7,7 @@ from dataclasses import dataclass
 from typing import Callable
 
 from executive.autopilots.capacity import capacity_note
-from executive.autopilots.storage import compare_readback, storage_for
+from executive.autopilots.storage import compare_readback
 from executive.mavlink.mission_items import MissionItem
 from executive.mavlink.mission_transfer import DEFAULT_TIMEOUTS, TransferResult, TransferTimeouts
 from executive.mission.types import UploadReport
@@ -72,7 +72,7 @@ class UploadAndVerify:
         self.timeouts = timeouts
         self.verify = verify
         self.mission_type = mission_type
-        self.capacity_note = capacity_note(len(self.items), vehicle.autopilot) if mission_type == MISSION else None
+        self.capacity_note = capacity_note(len(self.items), vehicle.flavour) if mission_type == MISSION else None
         if self.capacity_note:  # said before MISSION_COUNT goes: the autopilot's NO_SPACE is then no surprise
             log.warning("%s", self.capacity_note)
         self.upload: TransferHandle = vehicle.upload_mission(self.items, timeouts, mission_type)
@@ -119,7 +119,7 @@ class UploadAndVerify:
             return self._end(False, up.outcome, False,
                              why + ("" if up.ok else " (and the upload was never acknowledged)"), why,
                              verify_error=f"read-back {down.outcome}")
-        diff = compare_readback(self.items, down.items, storage_for(self._vehicle.autopilot))
+        diff = compare_readback(self.items, down.items, self._vehicle.flavour.storage)
         if diff:
             return self._end(False, up.outcome, False, f"read-back differs: {diff}", str(diff), verify_error=str(diff))
         if up.ok:

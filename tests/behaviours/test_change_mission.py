@@ -6,7 +6,8 @@ from __future__ import annotations
 import math
 
 from behaviours import ChangeMission, MonitorMission
-from executive.autopilots.storage import storage_for, stored_form
+from executive.autopilots.registry import flavour_for
+from executive.autopilots.storage import stored_form
 from executive.mission.builder import BuildParameters, build_mission
 from executive.mission.changes import initial
 from executive.mission.fence import Geofence
@@ -43,7 +44,7 @@ def _flying_survey(board: Board, charge: float = 90.0, fence: Geofence | None = 
 
 def _read_back(items):
     """What ArduCopter gives back of ``items`` (executive.autopilots.storage)."""
-    storage = storage_for(Autopilot.ARDUPILOT)
+    storage = flavour_for(Autopilot.ARDUPILOT).storage
     return [stored_form(it, storage) for it in items]
 
 

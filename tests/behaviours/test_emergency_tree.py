@@ -5,7 +5,8 @@ import time
 import pytest
 
 from behaviours import leaf_registry
-from executive.autopilots.storage import ARDUPILOT, stored_form
+from executive.autopilots.ardupilot import STORAGE as ARDUPILOT
+from executive.autopilots.storage import stored_form
 from executive.tree.loader.build import build_tree
 from executive.tree.loader.parse import load_tree
 from tests.conftest import ROOT

@@ -1,7 +1,8 @@
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from behaviours import UploadFence
-from executive.autopilots.storage import ARDUPILOT, stored_form
+from executive.autopilots.ardupilot import STORAGE as ARDUPILOT
+from executive.autopilots.storage import stored_form
 from executive.mission.fence import AutopilotFence, FenceShape, Geofence, RallyPoint
 from tests.fakes import SQUARE, Status, put_fenced_mission
 
@@ -82,7 +83,7 @@ def test_px4_gets_its_rally_points_uploaded_even_when_its_read_back_shows_them_o
     """PX4 reads a rally point back in frame 6 whether it keeps it in 3 (its RTL lands there) or in 6 (its RTL
     says "unsupported MAV_FRAME" and flies off), so a rally list found on board is sent again, in frame 3."""
     from executive.autopilots.identity import Autopilot
-    from executive.autopilots.storage import PX4
+    from executive.autopilots.px4 import STORAGE as PX4
     from tests.fakes import Board, FakeVehicle
     board = Board(FakeVehicle(Autopilot.PX4))
     b = _setup(board)

@@ -5,15 +5,10 @@ import struct
 
 import pytest
 
-from executive.autopilots.storage import (
-    ARDUPILOT,
-    PX4,
-    STRICT,
-    compare_readback,
-    ignored_fields,
-    storage_for,
-    stored_form,
-)
+from executive.autopilots.ardupilot import STORAGE as ARDUPILOT
+from executive.autopilots.px4 import STORAGE as PX4
+from executive.autopilots.registry import flavour_for
+from executive.autopilots.storage import STRICT, compare_readback, ignored_fields, stored_form
 from executive.mavlink.mavutil_v2 import mavutil
 from executive.mavlink.mission_items import MissionItem
 
@@ -165,8 +160,8 @@ def test_ignored_fields_name_what_ardupilot_drops():
 
 
 def test_storage_by_flavour():
-    assert storage_for("ardupilot") is ARDUPILOT and storage_for("px4") is PX4
-    assert storage_for(None) is STRICT and storage_for("other") is STRICT
+    assert flavour_for("ardupilot").storage is ARDUPILOT and flavour_for("px4").storage is PX4
+    assert flavour_for(None).storage is STRICT and flavour_for("other").storage is STRICT
 
 
 # -- mission_type FENCE and RALLY, as read back from the SITLs (tests/sitl: the same items, uploaded and read) -----
@@ -182,7 +177,6 @@ def _fence_and_rally():
 
 
 def test_fence_and_rally_read_back_as_each_sitl_keeps_them():
-    from executive.autopilots.storage import ARDUPILOT, PX4, compare_readback
     fence = _fence_and_rally()
     sent_fence, sent_rally = fence.fence_items(), fence.rally_items()
     # ArduCopter 4.1 SITL: frame 0, the vertex count and radius whole, a rally altitude in whole metres, frame 3.

@@ -9,7 +9,8 @@ import time
 import pytest
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
-from executive.autopilots.storage import ARDUPILOT, STRICT, compare_readback, storage_for
+from executive.autopilots.ardupilot import STORAGE as ARDUPILOT
+from executive.autopilots.storage import STRICT, compare_readback
 from executive.mavlink.mission_items import MissionItem, home_placeholder
 from executive.mavlink.mission_transfer import TransferResult, TransferTimeouts
 from executive.vehicle.mavlink_vehicle import Vehicle
@@ -72,7 +73,7 @@ def test_upload_and_read_back_against_mavsdk(mavsdk_autopilot, connect, n):
     port, incoming = mavsdk_autopilot
     link = connect(f"udpout:127.0.0.1:{port}")
     v = Vehicle(link)
-    assert not storage_for(v.autopilot).home_slot  # MAVSDK's server is not ArduPilot: no home slot
+    assert not v.flavour.storage.home_slot  # MAVSDK's server is not ArduPilot: no home slot
     items = _items(n, home_slot=False)
     up = _wait(v.upload_mission(items))
     assert up.outcome is TransferResult.ACCEPTED

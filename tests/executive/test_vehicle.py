@@ -4,7 +4,6 @@ import pytest
 from pymavlink.dialects.v20 import ardupilotmega as M
 
 from executive.autopilots.identity import Autopilot
-from executive.autopilots.storage import storage_for
 from executive.mavlink.commands import CommandResult
 from executive.mavlink.mission_items import MissionItem
 from executive.mavlink.mission_transfer import TransferQueue, TransferResult
@@ -46,8 +45,8 @@ def test_set_mode_encodes_do_set_mode(autopilot, mode, params):
 def test_mode_roles_per_autopilot():
     assert Vehicle(RecordingLink(Autopilot.ARDUPILOT)).modes.arm == "GUIDED"
     assert Vehicle(RecordingLink(Autopilot.PX4)).modes.mission == "MISSION"
-    assert storage_for(Vehicle(RecordingLink(Autopilot.ARDUPILOT)).autopilot).home_slot
-    assert not storage_for(Vehicle(RecordingLink(Autopilot.PX4)).autopilot).home_slot
+    assert Vehicle(RecordingLink(Autopilot.ARDUPILOT)).flavour.storage.home_slot
+    assert not Vehicle(RecordingLink(Autopilot.PX4)).flavour.storage.home_slot
 
 
 def test_an_unknown_mode_is_refused_without_sending():

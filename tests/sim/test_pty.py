@@ -4,7 +4,8 @@ import time
 
 import serial
 
-from executive.autopilots.storage import ARDUPILOT, compare_readback
+from executive.autopilots.ardupilot import STORAGE as ARDUPILOT
+from executive.autopilots.storage import compare_readback
 from executive.mavlink.mission_items import MissionItem, home_placeholder
 from executive.sim.autopilot import SimAutopilot
 from executive.sim.transport import PtyTransport

@@ -11,8 +11,8 @@ import time
 
 import pytest
 
-from executive.autopilots.identity import Autopilot
-from executive.autopilots.storage import ARDUPILOT, compare_readback
+from executive.autopilots.ardupilot import STORAGE as ARDUPILOT
+from executive.autopilots.storage import compare_readback
 from executive.mavlink.mavutil_v2 import mavutil
 from executive.mavlink.mission_items import MissionItem
 from tests.conftest import sim_url
@@ -221,7 +221,7 @@ def test_simulator_answers_as_arducopter_does(arducopter, make_sim):
 
 
 def test_500_items_upload_and_read_back_equal_through_the_executive(autopilot, connect):
-    from executive.autopilots.storage import storage_for
+    from executive.autopilots.registry import flavour_of
     from executive.mavlink.mission_transfer import TransferResult, TransferTimeouts
     from executive.vehicle.mavlink_vehicle import Vehicle
     link = connect(autopilot.url, link_timeout_s=5)
@@ -242,7 +242,7 @@ def test_500_items_upload_and_read_back_equal_through_the_executive(autopilot, c
     while not down.finished:
         time.sleep(0.01)
     assert down.ok and len(down.items) == 500
-    storage = storage_for(Autopilot.of(link.mav_autopilot))
+    storage = flavour_of(link.mav_autopilot, link.vehicle_type).storage
     assert storage.name == ("ArduPilot" if autopilot.kind == "arducopter" else "PX4")
     assert compare_readback(items, down.items, storage) is None
     # and the comparison still sees a wrong item among the 500
@@ -406,7 +406,7 @@ def test_simulator_answers_as_px4_does(px4, make_sim):
     simulated = session(Px4Client, sim_url(sim), px4_exchanges)
 
     # The executive's PX4 table held to the real PX4: what it gave back is what mission_storage predicts.
-    from executive.autopilots.storage import PX4
+    from executive.autopilots.px4 import STORAGE as PX4
     assert_table_holds(PX4_CORPUS, real["sent -> read back"], PX4)
     assert_table_holds(FENCE_CORPUS, real["sent -> read back (fence)"], PX4, FENCE)
     assert_table_holds(RALLY_CORPUS, real["sent -> read back (rally)"], PX4, RALLY)

@@ -17,14 +17,12 @@ from typing import Any
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
+from executive.autopilots.registry import flavour_for
 from executive.mission.fence import FenceShape
 from executive.mission.files.document import FENCE_COMMANDS, FileFormat, MissionDocument, SourceItem
 from executive.mission.files.wpl import check_item
 from executive.schema.json_source import load_json, where
 from executive.schema.yaml_source import Problems, SchemaError
-
-# firmwareType in a plan: MAV_AUTOPILOT
-FIRMWARE = {"ardupilot": mavlink.MAV_AUTOPILOT_ARDUPILOTMEGA, "px4": mavlink.MAV_AUTOPILOT_PX4}
 
 
 def is_plan(doc: Any) -> bool:
@@ -190,9 +188,10 @@ def write(items: list[SourceItem], home: SourceItem | None, autopilot: str | Non
                    "autoContinue": bool(it.autocontinue), "params": [number(v) for v in it.params]}
                   for n, it in enumerate(items, start=1)]
     h = home.params[4:7] if home is not None else (0.0, 0.0, 0.0)
+    firmware = flavour_for(autopilot).mav_autopilot  # firmwareType: MAV_AUTOPILOT
     return {
         "fileType": "Plan", "version": 1, "groundStation": "bt-exec",
-        "mission": {"version": 2, "firmwareType": FIRMWARE.get(autopilot or "", mavlink.MAV_AUTOPILOT_GENERIC),
+        "mission": {"version": 2, "firmwareType": mavlink.MAV_AUTOPILOT_GENERIC if firmware is None else firmware,
                     "vehicleType": mavlink.MAV_TYPE_QUADROTOR, "cruiseSpeed": 15, "hoverSpeed": 5,
                     "plannedHomePosition": list(h), "items": plan_items},
         "geoFence": {"version": 2,

@@ -8,6 +8,7 @@ from pathlib import Path
 from typing import Any, Iterator
 
 from executive.autopilots.identity import Autopilot
+from executive.autopilots.registry import autopilot_names
 from executive.mavlink.link_config import CONNECTION_PORTS, LinkConfig, url_problem
 from executive.mission.fence import AutopilotFence, Geofence
 from executive.mission.files import FORMATS, FileFormat, MissionDocument
@@ -102,8 +103,10 @@ MISSION_KEYS = {
 }
 
 
-AUTOPILOT_PORT = Port("autopilot", str, Autopilot.ANY.value, "the autopilot this mission is for",
-                      choices=tuple(a.value for a in (Autopilot.ARDUPILOT, Autopilot.PX4, Autopilot.ANY)))
+def autopilot_port() -> Port:
+    """A mission's ``autopilot:``: a registered flavour's name, or any."""
+    return Port("autopilot", str, Autopilot.ANY.value, "the autopilot this mission is for",
+                choices=(*autopilot_names(), Autopilot.ANY.value))
 
 
 ON_STOP_PORT = Port("on_stop", str, StopAction.CONTINUE.value, "what stopping bt-exec does to a flying vehicle",
@@ -158,7 +161,7 @@ def load_mission(path: Path | str, registry: LeafRegistry) -> Mission:
         # YAML 1.1 reads a bare off / on as a boolean: autopilot_fence: off means "off".
         v["autopilot_fence"].value = "off" if v["autopilot_fence"].value is False else "enable"
     tick_hz, autopilot, on_stop, autopilot_fence = (
-        _top_level(v, port, checker) for port in (TICK_HZ_PORT, AUTOPILOT_PORT, ON_STOP_PORT, AUTOPILOT_FENCE_PORT))
+        _top_level(v, port, checker) for port in (TICK_HZ_PORT, autopilot_port(), ON_STOP_PORT, AUTOPILOT_FENCE_PORT))
     shapes, action = parse_fence(v.get("fence"), checker)
     rally = parse_rally(v.get("rally"), checker)
     values: dict[str, Any] = {}
