@@ -5,7 +5,7 @@ from __future__ import annotations
 import logging
 
 from behaviours.base import Leaf, Status
-from executive.autopilots.identity import Autopilot
+from executive.autopilots.registry import flavour_of
 from executive.mission.builder import BuildParameters, autopilot_notes, build_mission, mission_from_file
 from executive.mission.files import MissionDocument
 from executive.mission.route.solver import RoutePlan
@@ -39,7 +39,7 @@ class BuildMission(Leaf):
     (optional), ``in_flight_at_start`` (optional: in the air, the take-off is put at home), ``route``
     (optional), ``mission`` (optional: restarted in the air after a change in flight, the plan is the one that
     change left, from the killed run's flight log). Writes
-    ``mission_plan``. Which autopilot it builds for is the snapshot's (HEARTBEAT.autopilot); it sends nothing.
+    ``mission_plan``. Which flavour it builds for is the snapshot's (HEARTBEAT.autopilot and type); it sends nothing.
 
     SUCCESS: the plan is on the blackboard. FAILURE: there are no PoIs (or no items).
     """
@@ -69,7 +69,7 @@ class BuildMission(Leaf):
 
     def update(self) -> Status:
         t = self.telemetry
-        autopilot = Autopilot.of(t.mav_autopilot)
+        autopilot = flavour_of(t.mav_autopilot, t.vehicle_type)
         params = BuildParameters.from_ports(vars(self.p))
         own = self.optional("file_mission")
         if own is not None:
