@@ -39,7 +39,7 @@ class BuildMission(Leaf):
     (optional), ``in_flight_at_start`` (optional: in the air, the take-off is put at home), ``route``
     (optional), ``mission`` (optional: restarted in the air after a change in flight, the plan is the one that
     change left, from the killed run's flight log). Writes
-    ``mission_plan``. Which flavour it builds for is the snapshot's (HEARTBEAT.autopilot and type); it sends nothing.
+    ``mission_plan``. Which autopilot it builds for is the snapshot's (HEARTBEAT.autopilot); it sends nothing.
 
     SUCCESS: the plan is on the blackboard. FAILURE: there are no PoIs (or no items).
     """

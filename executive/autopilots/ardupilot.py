@@ -20,8 +20,8 @@ from pymavlink.dialects.v20 import ardupilotmega as mavlink
 from executive.autopilots.flavour import FenceSwitch, Flavour, VehicleClass
 from executive.autopilots.modes import ModeRoles
 from executive.autopilots.storage import CM, DROP, F32, FLAG, INT, POS, SIGN, Kept, Storage
+from executive.mavlink import quirks
 from executive.mavlink.mission_items import MissionItem
-from executive.mavlink.quirks import LinkQuirks
 
 # ArduPilot: a located command keeps x/y in degE7 and z in cm; others read back 0/0/0 in frame 0.
 _AP_LOC: dict[str, Any] = dict(location=True, xy=POS, z=CM)
@@ -143,5 +143,5 @@ ARDUCOPTER = ArduPilotFlavour(
         (mavlink.MAV_CMD_NAV_WAYPOINT, "param1"):
             "hold_s {value:g} s is kept in whole seconds by ArduPilot: it will hold {kept:g} s",
     },
-    link=LinkQuirks(data_stream_groups=True),
+    link=quirks.ARDUPILOT,  # its legacy stream groups answer REQUEST_DATA_STREAM
 )

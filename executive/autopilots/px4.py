@@ -16,7 +16,7 @@ from pymavlink.dialects.v20 import ardupilotmega as mavlink
 from executive.autopilots.flavour import FenceSwitch, Flavour
 from executive.autopilots.modes import ModeRoles
 from executive.autopilots.storage import DROP, F32, F32_INT, POS, Kept, Storage
-from executive.mavlink.quirks import LinkQuirks
+from executive.mavlink import quirks
 
 C = mavlink
 _PX4_NAV: dict[str, Any] = dict(location=True, xy=POS, z=F32)
@@ -87,6 +87,5 @@ PX4 = Px4Flavour(
     waypoint_yaw=math.nan,  # NaN keeps the yaw mode
     # PX4 sends integer parameters bytewise (MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_BYTEWISE); ArduPilot casts.
     params_bytewise=True,
-    # PX4 sends each reached seq about 10 times, ~1 s apart (../shared/px4-sitl/README.md).
-    link=LinkQuirks(resends_reached=True),
+    link=quirks.PX4,  # it sends each reached seq about 10 times, ~1 s apart (../shared/px4-sitl/README.md)
 )

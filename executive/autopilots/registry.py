@@ -38,8 +38,8 @@ def register(flavour: Flavour) -> Flavour:
                          "is registered already")
     if flavour.mav_autopilot is None:
         raise ValueError(f"flavour {flavour.name!r}: a registered flavour needs its HEARTBEAT.autopilot")
-    Autopilot.define(flavour.name, flavour.mav_autopilot)
     register_link_quirks(flavour.mav_autopilot, flavour.link)
+    Autopilot.define(flavour.name, flavour.mav_autopilot)
     _FLAVOURS.append(flavour)
     return flavour
 

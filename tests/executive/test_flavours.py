@@ -14,6 +14,7 @@ from dataclasses import dataclass
 
 import pytest
 
+from executive.autopilots.ardupilot import ARDUCOPTER
 from executive.autopilots.capacity import capacity_note
 from executive.autopilots.flavour import FenceSwitch, Flavour, VehicleClass
 from executive.autopilots.identity import Autopilot
@@ -65,7 +66,7 @@ TESTPILOT = PilotFlavour(
 WINGS = Flavour(name="ardupilot", mav_autopilot=M.MAV_AUTOPILOT_ARDUPILOTMEGA, label="test wings",
                 vehicle_classes=frozenset({VehicleClass.FIXED_WING}),
                 roles=ModeRoles(arm="FBWA", mission="AUTO", rtl="RTL", land="RTL", pause="LOITER"),
-                modes={"LOITER": (1.0, 12.0)})
+                modes={"LOITER": (1.0, 12.0)}, link=ARDUCOPTER.link)
 
 
 @pytest.fixture
@@ -197,3 +198,24 @@ def test_mode_roles_by_enum():
     roles = flavour_for(Autopilot.PX4).roles
     assert [roles[r] for r in ModeRole] == ["LOITER", "MISSION", "RTL", "LAND", "LOITER"]
     assert roles[ModeRole("rtl")] == "RTL" and roles.second_ack_s == 0.3
+
+
+def test_the_link_knows_an_autopilot_not_a_vehicle_class():
+    """The link's quirks are by HEARTBEAT.autopilot: a second flavour of an autopilot has its first's, or is refused
+    (and nothing of it is kept)."""
+    odd = Flavour(name="ardupilot", mav_autopilot=M.MAV_AUTOPILOT_ARDUPILOTMEGA, label="odd",
+                  vehicle_classes=frozenset({VehicleClass.ROVER}), roles=WINGS.roles)
+    with pytest.raises(ValueError, match="other link quirks"):
+        register(odd)
+    assert link_quirks(M.MAV_AUTOPILOT_ARDUPILOTMEGA).data_stream_groups
+    assert flavour_of(M.MAV_AUTOPILOT_ARDUPILOTMEGA, M.MAV_TYPE_GROUND_ROVER) is ARDUCOPTER
+
+
+def test_a_second_flavour_unregistered_leaves_the_first_whole(wings):
+    unregister(wings)
+    try:
+        assert link_quirks(M.MAV_AUTOPILOT_ARDUPILOTMEGA).data_stream_groups
+        assert flavour_of(M.MAV_AUTOPILOT_ARDUPILOTMEGA, M.MAV_TYPE_FIXED_WING) is ARDUCOPTER
+        assert autopilot_names() == ("ardupilot", "px4")
+    finally:
+        register(wings)
