@@ -38,6 +38,8 @@ def register(flavour: Flavour) -> Flavour:
                          "is registered already")
     if flavour.mav_autopilot is None:
         raise ValueError(f"flavour {flavour.name!r}: a registered flavour needs its HEARTBEAT.autopilot")
+    if any((f.name == flavour.name) != (f.mav_autopilot == flavour.mav_autopilot) for f in _FLAVOURS):
+        raise ValueError(f"flavour {flavour.name!r}: one name is one HEARTBEAT.autopilot, and one autopilot one name")
     register_link_quirks(flavour.mav_autopilot, flavour.link)
     Autopilot.define(flavour.name, flavour.mav_autopilot)
     _FLAVOURS.append(flavour)
