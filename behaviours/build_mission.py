@@ -5,7 +5,7 @@ from __future__ import annotations
 import logging
 
 from behaviours.base import Leaf, Status
-from executive.autopilots.identity import Autopilot
+from executive.autopilots.registry import flavour_of
 from executive.mission.builder import BuildParameters, autopilot_notes, build_mission, mission_from_file
 from executive.mission.files import MissionDocument
 from executive.mission.route.solver import RoutePlan
@@ -69,7 +69,7 @@ class BuildMission(Leaf):
 
     def update(self) -> Status:
         t = self.telemetry
-        autopilot = Autopilot.of(t.mav_autopilot)
+        autopilot = flavour_of(t.mav_autopilot, t.vehicle_type)
         params = BuildParameters.from_ports(vars(self.p))
         own = self.optional("file_mission")
         if own is not None:

@@ -30,13 +30,13 @@ from executive.schema import yaml_source
 from executive.schema.ports import Port
 from executive.schema.yaml_source import Located, Problems, SchemaError
 from executive.tree.loader.mission_file import (
-    AUTOPILOT_PORT,
     POIS_KEYS,
     Mission,
     _bind_parameters,
     _limits,
     _load_document,
     _parse_pois,
+    autopilot_port,
     load_mission,
 )
 from executive.tree.loader.parse import ParseContext, parse_tree_file
@@ -216,7 +216,7 @@ def _vehicle(node: Located, index: int, path: Path, mission: Mission, mission_do
     if not isinstance(name, str) or not NAME_FORM.match(name):
         checker.error(v["name"].loc, f"vehicle name {name!r}: expected {VEHICLE_KEYS['name']}, at most 32")
     connection, api = link_of(v, node, path, checker)
-    autopilot = setting(v, AUTOPILOT_PORT, checker) if "autopilot" in v else mission.autopilot.value
+    autopilot = setting(v, autopilot_port(), checker) if "autopilot" in v else mission.autopilot.value
     sysid = setting(v, SYSID_PORT, checker)
     home = home_of(v.get("home"), checker)
     tree = mission.tree

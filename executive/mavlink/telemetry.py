@@ -14,6 +14,7 @@ from typing import Any, Callable
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from executive.mavlink.link_state import LinkChange, LinkState
+from executive.mavlink.quirks import link_quirks
 from executive.mavlink.snapshot import HeardTelemetry, Snapshot
 from executive.schema.clock import monotonic
 
@@ -134,7 +135,7 @@ class TelemetryStore:
             # PX4 sends each reached seq about 10 times, ~1 s apart (../shared/px4-sitl/README.md): those of the
             # mission replaced are not the new one's. A new item of the same seq reached in that time is
             # counted when MISSION_CURRENT goes past it.
-            if self._heard.mav_autopilot == mavlink.MAV_AUTOPILOT_PX4 and self._reached:
+            if link_quirks(self._heard.mav_autopilot).resends_reached and self._reached:
                 self._stale = {self._reached[-1]}  # the one it resends (ArduPilot sends each once)
                 self._stale_until = self._clock() + STALE_REACHED_S
             self._reached.clear()

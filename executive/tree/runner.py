@@ -17,6 +17,7 @@ from typing import Any, Callable
 
 import py_trees
 
+from executive.autopilots.modes import ModeRole
 from executive.mavlink.snapshot import Snapshot
 from executive.schema.clock import wall
 from executive.schema.ports import Port
@@ -189,7 +190,7 @@ class Runner:
             self._stop_reason = f"{self._stop_reason}; on_stop {on_stop} not commanded (not in control)"
             return
         action = self.on_stop.leaf
-        mode = getattr(vehicle.modes, on_stop)
+        mode = vehicle.modes[ModeRole(on_stop.value)]
         log.warning("on_stop %s: switching to %s", on_stop, mode)
         action.setup(vehicle=vehicle)
         deadline = self._clock() + STOP_ACTION_S

@@ -18,6 +18,7 @@ from typing import Protocol
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
+from executive.autopilots.flavour import Flavour
 from executive.autopilots.identity import Autopilot
 from executive.autopilots.modes import ModeRoles
 from executive.mavlink.commands import CommandResult
@@ -91,6 +92,8 @@ class VehicleInterface(Protocol):
 
     @property
     def autopilot(self) -> Autopilot | None: ...
+    @property
+    def flavour(self) -> Flavour: ...
     @property
     def modes(self) -> ModeRoles: ...
     @property
