@@ -87,6 +87,7 @@ def add_parser(sub: Any) -> argparse.ArgumentParser:
     sim_option("--sim-param", action="append", default=[], metavar="NAME=VALUE",
                help="with --sim: an ArduCopter parameter at start (e.g. BATT_FS_LOW_ACT=2)")
     sim_option("--sim-home", metavar="LAT,LON,ALT", help="with --sim: the simulator's home")
+    sim_option("--sim-sysid", type=int, metavar="N", help="with --sim: the simulator's MAVLink system id [1]")
     sim_option("--sim-trace", metavar="FILE.jsonl", help="with --sim: the simulator's message trace")
     sim_option("--sim-args", default="", metavar="'OPTIONS'",
                help="with --sim: more of bt-exec sim's own options, e.g. '--gps-delay 5 --prearm 40 --capacity "
@@ -159,9 +160,10 @@ def run(args: argparse.Namespace) -> int:
     sim: Any = None
     args.stepped = None
     if args.sim:
-        from executive.sim.cli import SPEEDUP_PORT, parse_home
+        from executive.sim.cli import SPEEDUP_PORT, SYSID_PORT, parse_home
         from executive.sim.process import SimProcess
         for name, check, given in (("--speedup", SPEEDUP_PORT.check, args.speedup),
+                                   ("--sim-sysid", SYSID_PORT.check, args.sim_sysid),
                                    ("--sim-home", parse_home, args.sim_home)):
             try:
                 if given is not None:
@@ -174,6 +176,7 @@ def run(args: argparse.Namespace) -> int:
             print(f"bt-exec: {problem}", file=sys.stderr)
             return EXIT_BAD_INPUT
         sim_args = ["--speedup", str(args.speedup), "--autopilot", args.sim_autopilot]
+        sim_args += ["--sysid", str(args.sim_sysid)] if args.sim_sysid is not None else []
         if args.signing_key is not None:  # the simulator signs with the same key, read by its own code
             sim_args += ["--signing-key", args.signing_key.path]
         for f in args.sim_fault:

@@ -27,7 +27,6 @@ from executive.sim.trace import Trace, fields_of
 from executive.sim.vehicle_model import Config, VehicleModel
 
 M = mavlink2
-SYSID, COMPID = 1, 1
 
 
 class SimAutopilot:
@@ -286,7 +285,7 @@ class SimAutopilot:
     def handle(self, msg: Any, now: float) -> None:
         kind = msg.get_type()
         target = getattr(msg, "target_system", 0)
-        if target not in (0, SYSID):
+        if target not in (0, self.mav.srcSystem):  # its own system id is the transport's (--sysid)
             return
         if kind in ("COMMAND_LONG", "COMMAND_INT"):
             if kind == "COMMAND_LONG":

@@ -19,6 +19,7 @@ from executive.sim.transport import MemoryTransport, PtyTransport, UdpTransport
 from executive.sim.vehicle_model import Config
 
 SPEEDUP_PORT = Port("speedup", float, 1.0, "simulated seconds per wall second", minimum=0.01, maximum=1000)
+SYSID_PORT = Port("sysid", int, 1, "the simulator's MAVLink system id", minimum=1, maximum=255)
 
 
 def parse_home(text: str) -> tuple[float, float, float]:
@@ -67,6 +68,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="whose personality: ArduCopter or PX4 (executive/sim/px4.py) [%(default)s]")
     p.add_argument("--speedup", type=option(SPEEDUP_PORT), default=SPEEDUP_PORT.default,
                    help="simulated seconds per wall second [%(default)s]")
+    p.add_argument("--sysid", type=option(SYSID_PORT), default=SYSID_PORT.default, metavar="N",
+                   help="its MAVLink system id, 1 to 255 (a fleet's vehicle k is k) [%(default)s]")
     p.add_argument("--home", type=home_option, default=None, metavar="LAT,LON,ALT",
                    help="home (ALT metres MSL) [-30.0720,-51.1200,70]")
     p.add_argument("--fault", action="append", default=[], metavar="KIND:VALUE[@T]", help="inject a fault (below)")
@@ -115,10 +118,11 @@ def build(args: argparse.Namespace, memory: bool = False) -> SimAutopilot:
     transport: PtyTransport | UdpTransport | MemoryTransport
     if args.pty_baud is not None and (not args.pty or args.pty_baud <= 0):
         raise ValueError(f"--pty-baud {args.pty_baud}: expected a rate above 0, with --pty")
+    sysid = args.sysid
     if memory:
-        transport = MemoryTransport(seed=args.seed)
+        transport = MemoryTransport(system=sysid, seed=args.seed)
     elif args.pty:
-        transport = PtyTransport(baud=args.pty_baud, seed=args.seed)
+        transport = PtyTransport(baud=args.pty_baud, system=sysid, seed=args.seed)
     else:
         url = args.listen
         if not url.startswith("udpin:") or url.count(":") != 2:
@@ -126,7 +130,7 @@ def build(args: argparse.Namespace, memory: bool = False) -> SimAutopilot:
         _, host, port = url.split(":")
         if not port.isdigit() or not 0 <= int(port) <= 65535:
             raise ValueError(f"--listen {url!r}: expected a port from 0 to 65535")
-        transport = UdpTransport(host, int(port), seed=args.seed)
+        transport = UdpTransport(host, int(port), system=sysid, seed=args.seed)
     if args.signing_key is not None:
         transport.sign_with(args.signing_key)
     return SimAutopilot(transport, cfg, args.speedup, faults, args.capacity, args.trace, params, args.autopilot,
@@ -136,7 +140,7 @@ def build(args: argparse.Namespace, memory: bool = False) -> SimAutopilot:
 def parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="bt-exec sim", allow_abbrev=False,
                                 description="Simulated ArduCopter-like autopilot "
-                                "(sysid 1, compid 1) speaking MAVLink 2.",
+                                "(sysid 1 or --sysid, compid 1) speaking MAVLink 2.",
                                 epilog=FAULT_HELP, formatter_class=argparse.RawDescriptionHelpFormatter)
     add_arguments(p)
     return p
