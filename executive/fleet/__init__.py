@@ -1,0 +1,1 @@
+"""Several aircraft, one mission (issue 33): the fleet file, the allocation, the coordinator, the simulated fleet."""
