@@ -85,7 +85,7 @@ def replay_command(mission_file: Path, spec: FlightSpec, extra: tuple[str, ...] 
 
 
 class Target(Protocol):
-    """A real autopilot a flight can fly against instead of the simulator (executive.campaign.sitl)."""
+    """A real autopilot a flight can fly against instead of the simulator (executive.campaign.sitl_target)."""
 
     name: str
     parameters: dict[str, Any]  # the mission's parameters for the vehicle it flies (its pack's endurance)

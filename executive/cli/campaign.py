@@ -91,8 +91,8 @@ def run(args: argparse.Namespace) -> int:
     extra = ("--sim-autopilot", "px4") if args.autopilot == "px4" else ()
     target = None
     if args.autopilot == "ardupilot-sitl":
-        from executive.campaign.arducopter_sitl import missing, sitl_folder
-        from executive.campaign.sitl import SitlTarget
+        from executive.campaign.sitl_target import SitlTarget
+        from executive.sitl.arducopter import missing, sitl_folder
         problem = missing(sitl_folder(args.sitl))
         if problem:
             print(f"bt-exec: --autopilot ardupilot-sitl: {problem}", file=sys.stderr)

@@ -12,7 +12,7 @@ SURVEY = str(ROOT / "missions" / "survey.yaml")
 # A value for every simulator-only option of `bt-exec run`, each different from its default.
 SIM_SAMPLES = {"--speedup": "20", "--sim-fault": "battery:10@5", "--sim-autopilot": "px4",
                "--sim-param": "BATT_FS_LOW_ACT=2", "--sim-home": "10,10,0", "--sim-trace": "t.jsonl",
-               "--sim-args": "--prearm 4", "--sim-seed": "3", "--sim-clock": "stepped"}
+               "--sim-args": "--prearm 4", "--sim-seed": "3", "--sim-clock": "stepped", "--sim-sysid": "3"}
 
 
 @pytest.fixture

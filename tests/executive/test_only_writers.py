@@ -48,7 +48,7 @@ def test_only_the_vehicle_interfaces_modules_build_flight_messages():
     offenders = []
     for path in sorted([*(ROOT / "executive").rglob("*.py"), *(ROOT / "behaviours").glob("*.py")]):
         rel = str(path.relative_to(ROOT))
-        if rel.startswith("executive/sim/") or rel == "executive/campaign/sitl.py":
+        if rel.startswith(("executive/sim/", "executive/sitl/")):
             continue  # the simulator plays the autopilot; a SITL campaign's ground station, the pilot and faults
         for message, line, node in _encoders(path):
             if message in FLIGHT_MESSAGES | {"command_long", "command_int"} and message not in BUILDERS.get(rel, ()):

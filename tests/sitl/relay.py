@@ -16,7 +16,7 @@ import time
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
-from executive.campaign.sitl import TcpRelay
+from executive.sitl.faults import TcpRelay
 
 
 class _Tap:

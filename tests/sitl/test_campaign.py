@@ -13,7 +13,7 @@ import sys
 
 import pytest
 
-from executive.campaign.sitl import FAULTS_LOG
+from executive.campaign.sitl_target import FAULTS_LOG
 from executive.sim.faults import parse_fault
 from tests.conftest import ROOT
 from tests.sitl.conftest import ARDUCOPTER, NO_ARDUCOPTER, SITL_DIR
