@@ -342,6 +342,8 @@ class SimAutopilot:
         for name, fields in events:
             self._event(name, **fields)
             self.personality.on_event(self, name, fields)
+            if name == "home_moved" and M.MAVLINK_MSG_ID_HOME_POSITION in self.intervals:
+                self.send(self._message(M.MAVLINK_MSG_ID_HOME_POSITION))  # a home that has changed goes out at once
         self.personality.tick(self)
         if m.mission_seq != self._last_mission_current:
             self._last_mission_current = m.mission_seq

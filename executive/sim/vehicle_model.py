@@ -6,12 +6,14 @@ The vehicle's parts are its own modules: its state and configuration (``vehicle_
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
 from executive.sim import px4
 from executive.sim.battery import Battery
+from executive.sim.geometry import ne_to
 from executive.sim.mission_runner import MissionRunner
 from executive.sim.vehicle_state import Config
 
@@ -26,6 +28,7 @@ ARMABLE_MODES = {"STABILIZE", "ACRO", "ALT_HOLD", "GUIDED", "LOITER", "POSHOLD",
 
 DISARM_DELAY_S = 10.0  # ArduCopter DISARM_DELAY default
 LAND_DISARM_S = 2.0
+PX4_HOME_MOVE_M = 1.0  # kMinHomePositionChangeEPH
 # ArduCopter's EKF failsafe (FS_EKF_ACTION 1: LAND) once the position variance grows after a GPS
 # loss; on SITL 4.1 the LAND came about 8 simulated seconds after SIM_GPS_DISABLE.
 EKF_FAILSAFE_S = 8.0
@@ -115,6 +118,14 @@ class VehicleModel(MissionRunner, Battery):
         self.mission_running = False
         self._armed_idle_since = None
         self.event("disarmed", reason=reason)
+        if self.is_px4 and self.home is not None and not self.flying:
+            # PX4's commander, disarmed and landed, moves home to where the vehicle stands once it is more than
+            # max(2 eph, 1 m) away (HomePosition::update(COM_HOME_EN, !armed && landed)): after an RTL to a
+            # rally point, HOME_POSITION is the rally point.
+            north, east = ne_to(self.home[0], self.home[1], self.lat, self.lon)
+            if math.hypot(north, east) > PX4_HOME_MOVE_M:
+                self.home = (self.lat, self.lon, self.home[2])
+                self.event("home_moved", lat=self.lat, lon=self.lon)
         return mavlink2.MAV_RESULT_ACCEPTED, "Disarming motors"
 
     def takeoff(self, alt: float) -> tuple[int, str | None]:

@@ -113,16 +113,18 @@ class RunResult:
 LANDED_AT_M = 15.0  # a landing this close to home or a rally point is there (RTL's own accuracy, GPS drift)
 
 
-def landed_at(t: Any, fence: Any) -> str | None:
-    """Where a vehicle on the ground at the end stands: "home", "rally point N", or its distance from home."""
-    if not t.on_ground or t.armed or t.lat_deg is None or t.lon_deg is None or t.home is None:
+def landed_at(t: Any, fence: Any, home: tuple[float, float] | None = None) -> str | None:
+    """Where a vehicle on the ground at the end stands: "home", "rally point N", or its distance from home;
+    ``home`` is the flight's (as it was in the air), else the autopilot's now."""
+    home = home or t.home
+    if not t.on_ground or t.armed or t.lat_deg is None or t.lon_deg is None or home is None:
         return None
-    places = [("home", t.home[0], t.home[1])] + [(f"rally point {n}", r.lat, r.lon)
+    places = [("home", home[0], home[1])] + [(f"rally point {n}", r.lat, r.lon)
                                                   for n, r in enumerate(fence.rally, start=1)]
     name, d = min(((n, distance_m(lat, lon, t.lat_deg, t.lon_deg)) for n, lat, lon in places), key=lambda x: x[1])
     if d <= LANDED_AT_M:
         return name
-    return f"{distance_m(t.home[0], t.home[1], t.lat_deg, t.lon_deg):.0f} m from home"
+    return f"{distance_m(home[0], home[1], t.lat_deg, t.lon_deg):.0f} m from home"
 
 
 def pois_accounted(progress: Any, route: Any, changes: Any, mission: Any,

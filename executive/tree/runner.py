@@ -112,6 +112,10 @@ class Runner:
         self._wait = wait or (lambda event, timeout: event.wait(timeout))
         self._stop_reason: str | None = None
         self._last_snapshot: Snapshot | None = None
+        # Home as it was in the air: PX4, disarmed and landed, moves home to where it stands (after an RTL to a
+        # rally point, HOME_POSITION is the rally point, maybe before a HEARTBEAT says disarmed), so where it
+        # landed is measured from the flight's home.
+        self._flight_home: tuple[float, float] | None = None
         self._last_keys: dict[str, Any] = {}
         self._outputs = output_keys(root)
         self.ticks = 0
@@ -170,6 +174,8 @@ class Runner:
                 break
             snapshot, at = self._snapshot(), wall()  # what the tick saw, and when: its records' time
             blackboard.write("telemetry", snapshot)
+            if snapshot.armed and not snapshot.on_ground and snapshot.home is not None:
+                self._flight_home = snapshot.home
             began = time.perf_counter()
             self._desk.before_tick()
             try:
@@ -344,7 +350,8 @@ class Runner:
                       link_outages=snapshot.link_outages, autopilot_reboots=snapshot.autopilot_reboots,
                       bad_frames=tally.bad_frames if tally is not None else snapshot.bad_frames,
                       signing=tally.signing if tally is not None else None, tick_ms=self._tick_cost(),
-                      fence=self._fence_summary(), landed_at=landed_at(snapshot, self._mission.geofence),
+                      fence=self._fence_summary(),
+                      landed_at=landed_at(snapshot, self._mission.geofence, self._flight_home),
                       changes=changes.summary() if changes is not None and (changes.history or changes.refused)
                       else None)
         Status = py_trees.common.Status

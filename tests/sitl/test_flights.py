@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import json
-import warnings
 
 import pytest
 
@@ -141,7 +140,7 @@ def test_battery_low_returns_home_and_a_new_pack_resumes_the_kml_survey(autopilo
 
     import yaml
 
-    from tests.sitl.conftest import Px4, Sitl
+    from tests.sitl.conftest import Sitl
     raw = (ROOT / "missions" / "path.poi").read_bytes()
     pois = [struct.unpack_from("<dd", raw, 16 * i) for i in range(len(raw) // 16)]
     (tmp_path / "survey.kml").write_text(
@@ -372,11 +371,8 @@ def test_fence_zones_and_a_rally_point_go_up_verified_and_the_rtl_lands_at_the_r
     uploaded = summary["fence"]["uploaded"]
     assert uploaded["fence"] == "5 uploaded and verified", uploaded
     assert uploaded["rally points"] == "1 uploaded and verified", uploaded
-    if isinstance(autopilot, Px4) and summary["landed_at"] == "home":
-        # On the merged tree of 2026-12-23 PX4 1.17's closing RTL landed at the rally point in 3 of 5 runs and at
-        # home in 2, with the rally point uploaded and verified each time; not yet understood (the direct flights
-        # of tests/sitl/test_rally.py land at it every time). Said, not failed, until it is.
-        warnings.warn(f"PX4's RTL landed at home, not at the rally point: {summary['landed_at']}")
-    else:
-        assert summary["landed_at"] == "rally point 1", summary
+    # Measured from the flight's home: PX4, disarmed and landed, moves its home to where it stands (HomePosition::
+    # update(COM_HOME_EN, !armed && landed)), and the HOME_POSITION of the rally point came before the end in 2
+    # of 5 runs, which read "home" then (executive.tree.runner, _flight_home).
+    assert summary["landed_at"] == "rally point 1", summary
     assert summary["emergencies"] == [], summary
