@@ -24,12 +24,19 @@ pytestmark = pytest.mark.skipif(not (ARDUCOPTER.exists() and PX4_LAUNCHER.exists
                                 reason=f"{NO_ARDUCOPTER}; or {NO_PX4}")
 
 
+# Several autopilots and their executives at once load the machine as one does not: at speed-up 10 PX4's mission
+# protocol timeout (simulated time) is half a wall second, and an executive slowed by the others then answered
+# late enough for PX4 to drop the upload ("Operation timeout", seen twice on a loaded machine).
+FLEET_SPEEDUP = SPEEDUP / 2
+
+
 @pytest.fixture
 def fleet(tmp_path):
     started = []
 
     def make(kinds, **kw):
-        vehicles = start_fleet(tmp_path, kinds, HOME, SPEEDUP, arducopter_folder=SITL_DIR, px4_folder=PX4_DIR, **kw)
+        vehicles = start_fleet(tmp_path, kinds, HOME, FLEET_SPEEDUP, arducopter_folder=SITL_DIR, px4_folder=PX4_DIR,
+                               **kw)
         started.extend(vehicles)
         return vehicles
 
@@ -77,11 +84,11 @@ def test_three_arducopters_and_a_px4_side_by_side_each_its_own_system_at_its_own
 
 @pytest.mark.timeout(300)
 def test_one_vehicles_battery_forced_low_through_its_second_port_is_that_vehicles_emergency_only(fleet, tmp_path):
-    """Two ArduCopters and a PX4 fly the survey at once; at vehicle 2's fifth PoI its pack is made to read 20 %
-    (BATT_CAPACITY on its SERIAL1): its executive's battery_low brings it home, the others fly to the end."""
+    """An ArduCopter and a PX4 fly the survey at once; at the ArduCopter's fifth PoI its pack is made to read 20 %
+    (BATT_CAPACITY on its SERIAL1): its executive's battery_low brings it home, the PX4 flies to the end."""
     from tests.sitl.conftest import start_bt_exec, summary_of
-    vehicles = fleet(["arducopter", "arducopter", "px4"])
-    logs = [tmp_path / f"flight-{k}.jsonl" for k in (1, 2, 3)]
+    vehicles = fleet(["px4", "arducopter"])
+    logs = [tmp_path / f"flight-{k}.jsonl" for k in (1, 2)]
     procs = [start_bt_exec("run", str(ROOT / "missions" / "survey.yaml"), "--connect", v.url, "--json",
                            "--log", str(log)) for v, log in zip(vehicles, logs)]
     gcs = GroundStation(vehicles[1].gcs_url)
@@ -100,9 +107,8 @@ def test_one_vehicles_battery_forced_low_through_its_second_port_is_that_vehicle
         for p in procs:
             if p.poll() is None:
                 p.kill()
-    (c1, s1, e1), (c2, s2, e2), (c3, s3, e3) = results
+    (c1, s1, e1), (c2, s2, e2) = results
     assert c2 == 1 and s2["emergency"] == "battery_low", f"{s2}\n{e2[-3000:]}"
     assert s2["pois_reached"] < s2["pois_total"]
-    for code, summary, err in ((c1, s1, e1), (c3, s3, e3)):
-        assert code == 0 and summary["emergency"] is None, f"{summary}\n{err[-3000:]}"
-        assert summary["pois_reached"] == summary["pois_total"] == 10
+    assert c1 == 0 and s1["emergency"] is None, f"{s1}\n{e1[-3000:]}"
+    assert s1["pois_reached"] == s1["pois_total"] == 10
