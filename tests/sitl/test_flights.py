@@ -67,20 +67,9 @@ def test_inspect_takes_its_photos_the_autopilots_way(autopilot, tmp_path):
 
 
 def _drain_battery_to(gcs, autopilot, pct: float) -> None:
-    """Make the autopilot's own battery reading go down to ``pct`` %, as a ground station can.
-
-    ArduPilot computes the remaining charge from the consumed mAh against BATT_CAPACITY, so
-    shrinking that parameter is its own reading going down. PX4's simulated battery drains to
-    SIM_BAT_MIN_PCT while armed (50 % by default), so lowering that is its pack running low.
-    """
-    if autopilot.kind == "px4":
-        assert gcs.set_param("SIM_BAT_MIN_PCT", pct) is not None
-        return
-    gcs.request_stream(147, 4)  # BATTERY_STATUS
-    status = gcs.recv("BATTERY_STATUS", 10, lambda m: m.current_consumed > 0)
-    assert status is not None, "no BATTERY_STATUS on the ground station's link"
-    capacity = status.current_consumed / (1 - pct / 100.0)
-    assert gcs.set_param("BATT_CAPACITY", capacity) is not None
+    """Make the autopilot's own battery reading go down to ``pct`` %, as a ground station can: ArduPilot's
+    BATT_CAPACITY shrunk to what was used, PX4's SIM_BAT_MIN_PCT lowered (GroundStation.force_battery_low)."""
+    gcs.force_battery_low(pct)
 
 
 def _wait_mission_item(log, seq: int, proc, timeout=120) -> None:
