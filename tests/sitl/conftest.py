@@ -145,3 +145,18 @@ def summary_of(proc, timeout=240):
         except ValueError:
             continue
     return proc.returncode, summary, err
+
+
+def short_survey(folder: Path, n: int = 3) -> Path:
+    """missions/survey.yaml with only its first ``n`` PoIs (inline): for the tests that need the survey's take-off,
+    upload and flight and its end, not all ten PoIs (a whole survey is ~35 s of wall time on ArduCopter at 10x)."""
+    import struct
+
+    import yaml
+    doc = yaml.safe_load((ROOT / "missions" / "survey.yaml").read_text())
+    raw = (ROOT / "missions" / "path.poi").read_bytes()
+    doc["pois"] = [list(struct.unpack_from("<dd", raw, 16 * i)) for i in range(n)]
+    doc["tree"] = str(ROOT / "trees" / "survey.yaml")
+    path = folder / f"survey-{n}.yaml"
+    path.write_text(yaml.safe_dump(doc))
+    return path

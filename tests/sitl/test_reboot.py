@@ -8,15 +8,14 @@ import time
 import pytest
 
 from executive.mavlink.mavutil_v2 import mavutil
-from tests.conftest import ROOT
-from tests.sitl.conftest import start_bt_exec, summary_of
+from tests.sitl.conftest import short_survey, start_bt_exec, summary_of
 
 pytestmark = [pytest.mark.sitl, pytest.mark.timeout(300)]
 M = mavutil.mavlink
 
 
 def test_a_reboot_before_take_off_is_seen_and_the_survey_flies(arducopter, tmp_path):
-    proc = start_bt_exec("run", str(ROOT / "missions" / "survey.yaml"), "--connect", arducopter.url, "--json",
+    proc = start_bt_exec("run", str(short_survey(tmp_path)), "--connect", arducopter.url, "--json",
                          "--log", str(tmp_path / "flight.jsonl"))
     gcs = None
     try:
@@ -34,13 +33,13 @@ def test_a_reboot_before_take_off_is_seen_and_the_survey_flies(arducopter, tmp_p
             gcs.close()
     # SITL re-executes itself (its TCP ports close and open again: the link reconnects); a Pixhawk on a serial
     # line is silent for its boot. Either way its time since boot goes back.
-    assert code == 0 and summary["result"] == "completed" and summary["pois_reached"] == 10, err[-3000:]
+    assert code == 0 and summary["result"] == "completed" and summary["pois_reached"] == 3, err[-3000:]
     assert summary["autopilot_reboots"] == 1, summary
     assert "the autopilot rebooted (its time since boot went back to" in err
 
 
 def test_a_px4_power_cycle_before_take_off_is_seen_and_the_survey_flies(px4, tmp_path):
-    proc = start_bt_exec("run", str(ROOT / "missions" / "survey.yaml"), "--connect", px4.url, "--json",
+    proc = start_bt_exec("run", str(short_survey(tmp_path)), "--connect", px4.url, "--json",
                          "--log", str(tmp_path / "flight.jsonl"))
     try:
         deadline = time.monotonic() + 30
@@ -55,7 +54,7 @@ def test_a_px4_power_cycle_before_take_off_is_seen_and_the_survey_flies(px4, tmp
             proc.kill()
     # The executive listens on PX4's Onboard link (udpin): the new PX4 sends there again, with its time since boot
     # back near zero, and it forgot the streams the executive had asked for.
-    assert code == 0 and summary["result"] == "completed" and summary["pois_reached"] == 10, err[-3000:]
+    assert code == 0 and summary["result"] == "completed" and summary["pois_reached"] == 3, err[-3000:]
     assert summary["autopilot_reboots"] == 1, summary
     assert "the autopilot rebooted (its time since boot went back to" in err
     print("\n".join(line for line in err.splitlines() if "link" in line or "reboot" in line))

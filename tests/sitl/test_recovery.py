@@ -8,8 +8,7 @@ import time
 import pytest
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
-from tests.conftest import ROOT
-from tests.sitl.conftest import bt_exec
+from tests.sitl.conftest import bt_exec, short_survey
 from tests.sitl.relay import Relay
 
 pytestmark = [pytest.mark.sitl, pytest.mark.timeout(300)]
@@ -42,7 +41,7 @@ def test_a_vehicle_disarmed_before_mission_start_got_through_is_armed_again_and_
     relay = StartLost(arducopter.base, drop_s=1.5)
     log = tmp_path / "flight.jsonl"
     try:
-        code, summary, err = bt_exec("run", str(ROOT / "missions" / "survey.yaml"), "--connect", relay.url,
+        code, summary, err = bt_exec("run", str(short_survey(tmp_path)), "--connect", relay.url,
                                      "--json", "--log", str(log))
     finally:
         relay.close()

@@ -11,7 +11,7 @@ import pytest
 
 from executive.mavlink.mavutil_v2 import mavutil
 from tests.conftest import ROOT
-from tests.sitl.conftest import bt_exec
+from tests.sitl.conftest import bt_exec, short_survey
 
 pytestmark = [pytest.mark.sitl, pytest.mark.timeout(300)]
 
@@ -39,10 +39,10 @@ def test_the_survey_flies_signed_on_arducopter_after_setup_signing(arducopter, t
     assert code == 0, err[-2000:]
 
     tlog = tmp_path / "flight.tlog"
-    code, summary, err = bt_exec("run", str(ROOT / "missions" / "survey.yaml"), "--connect", arducopter.url,
+    code, summary, err = bt_exec("run", str(short_survey(tmp_path)), "--connect", arducopter.url,
                                  "--signing-key", str(key_file), "--tlog", str(tlog), "--json")
     assert code == 0 and summary["result"] == "completed", f"{summary}\n{err[-3000:]}"
-    assert summary["pois_reached"] == summary["pois_total"] == 10
+    assert summary["pois_reached"] == summary["pois_total"] == 3
     assert summary["signing"]["verified"] > 1000 and summary["signing"]["bad_signature"] == 0
 
     # Every packet the executive sent, and every one it took from ArduCopter, verifies with the key.
