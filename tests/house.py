@@ -15,14 +15,15 @@ from pathlib import Path
 # The layers, lowest first: a module may import its own layer and those below it, never one above. The data's way
 # through them: link (mavlink) -> telemetry snapshot -> leaves (behaviours) -> vehicle -> commands and transfers
 # (mavlink) -> link.
-LAYERS = ("schema", "mavlink", "autopilots", "mission", "vehicle", "tree", "behaviours", "review", "api", "campaign",
-          "cli")
+LAYERS = ("schema", "mavlink", "autopilots", "mission", "vehicle", "tree", "behaviours", "review", "api", "fleet",
+          "sitl", "campaign", "cli")
 # The simulator is an autopilot of its own: it shares no protocol code with the executive, so it may import only
 # the schema layer (its options are ports and its time the schema's clock), and only the CLI and a campaign (whose
-# stepped flights run it in their own thread) start it.
+# stepped flights run it in their own thread) start it; a fleet's simulated vehicles and the SITL harness read its
+# fault specs (KIND:VALUE[@T]), which both pass on.
 SIM = "sim"
 SIM_MAY_IMPORT = ("schema",)
-MAY_IMPORT_SIM = ("campaign", "cli")
+MAY_IMPORT_SIM = ("fleet", "sitl", "campaign", "cli")
 LONG_LINES = 400
 
 
