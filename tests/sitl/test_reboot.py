@@ -8,6 +8,7 @@ import time
 import pytest
 
 from executive.mavlink.mavutil_v2 import mavutil
+from tests.conftest import ROOT
 from tests.sitl.conftest import short_survey, start_bt_exec, summary_of
 
 pytestmark = [pytest.mark.sitl, pytest.mark.timeout(300)]
@@ -39,7 +40,9 @@ def test_a_reboot_before_take_off_is_seen_and_the_survey_flies(arducopter, tmp_p
 
 
 def test_a_px4_power_cycle_before_take_off_is_seen_and_the_survey_flies(px4, tmp_path):
-    proc = start_bt_exec("run", str(short_survey(tmp_path)), "--connect", px4.url, "--json",
+    # The whole survey: its route's planning is what leaves PX4 the time to come back before the upload (with three
+    # PoIs the power cycle fell in the upload once, and the run ended on the link lost there).
+    proc = start_bt_exec("run", str(ROOT / "missions" / "survey.yaml"), "--connect", px4.url, "--json",
                          "--log", str(tmp_path / "flight.jsonl"))
     try:
         deadline = time.monotonic() + 30
@@ -54,7 +57,7 @@ def test_a_px4_power_cycle_before_take_off_is_seen_and_the_survey_flies(px4, tmp
             proc.kill()
     # The executive listens on PX4's Onboard link (udpin): the new PX4 sends there again, with its time since boot
     # back near zero, and it forgot the streams the executive had asked for.
-    assert code == 0 and summary["result"] == "completed" and summary["pois_reached"] == 3, err[-3000:]
+    assert code == 0 and summary["result"] == "completed" and summary["pois_reached"] == 10, err[-3000:]
     assert summary["autopilot_reboots"] == 1, summary
     assert "the autopilot rebooted (its time since boot went back to" in err
     print("\n".join(line for line in err.splitlines() if "link" in line or "reboot" in line))
