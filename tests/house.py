@@ -16,14 +16,15 @@ from pathlib import Path
 # through them: link (mavlink) -> telemetry snapshot -> leaves (behaviours) -> vehicle -> commands and transfers
 # (mavlink) -> link.
 LAYERS = ("schema", "mavlink", "autopilots", "mission", "vehicle", "tree", "behaviours", "sdk", "review", "api",
-          "flight", "campaign", "fleet", "cli")
+          "flight", "fleet", "sitl", "campaign", "cli")
 # flight assembles one flight from all below it (executive.flight.flight.Flight); the campaign and the CLI fly it.
 # The simulator is an autopilot of its own: it shares no protocol code with the executive, so it may import only
 # the schema layer (its options are ports and its time the schema's clock), and only the CLI and a campaign (whose
-# stepped flights run it in their own thread) start it.
+# stepped flights run it in their own thread) start it; a fleet's simulated vehicles and the SITL harness read its
+# fault specs (KIND:VALUE[@T]), which both pass on.
 SIM = "sim"
 SIM_MAY_IMPORT = ("schema",)
-MAY_IMPORT_SIM = ("campaign", "cli")
+MAY_IMPORT_SIM = ("fleet", "sitl", "campaign", "cli")
 LONG_LINES = 400
 
 

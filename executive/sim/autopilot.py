@@ -27,7 +27,6 @@ from executive.sim.trace import Trace, fields_of
 from executive.sim.vehicle_model import Config, VehicleModel
 
 M = mavlink2
-SYSID, COMPID = 1, 1
 
 
 class SimAutopilot:
@@ -286,7 +285,7 @@ class SimAutopilot:
     def handle(self, msg: Any, now: float) -> None:
         kind = msg.get_type()
         target = getattr(msg, "target_system", 0)
-        if target not in (0, SYSID):
+        if target not in (0, self.mav.srcSystem):  # its own system id is the transport's (--sysid)
             return
         if kind in ("COMMAND_LONG", "COMMAND_INT"):
             if kind == "COMMAND_LONG":
@@ -343,6 +342,8 @@ class SimAutopilot:
         for name, fields in events:
             self._event(name, **fields)
             self.personality.on_event(self, name, fields)
+            if name == "home_moved" and M.MAVLINK_MSG_ID_HOME_POSITION in self.intervals:
+                self.send(self._message(M.MAVLINK_MSG_ID_HOME_POSITION))  # a home that has changed goes out at once
         self.personality.tick(self)
         if m.mission_seq != self._last_mission_current:
             self._last_mission_current = m.mission_seq

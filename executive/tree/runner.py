@@ -155,6 +155,7 @@ class Runner:
     def _tick(self, snapshot: Snapshot) -> bool:
         """One tick of the tree on ``snapshot``; False when a leaf raised (the run stops, the reason says so)."""
         blackboard.write("telemetry", snapshot)
+        self._summary.saw(snapshot)
         began = time.perf_counter()
         self._desk.before_tick()
         try:

@@ -33,6 +33,14 @@ class SummaryBuilder:
         self.root = root
         self._mission = mission
         self._outputs = outputs
+        self._flight_home: tuple[float, float] | None = None
+
+    def saw(self, snapshot: Snapshot) -> None:
+        """Each tick's telemetry: home as it was in the air. PX4, disarmed and landed, moves home to where it
+        stands (after an RTL to a rally point, HOME_POSITION is the rally point, maybe before a HEARTBEAT says
+        disarmed), so where it landed is measured from the flight's home."""
+        if snapshot.armed and not snapshot.on_ground and snapshot.home is not None:
+            self._flight_home = snapshot.home
 
     def result(self, snapshot: Snapshot, duration: float, ticks: int, tick_seconds: Iterable[float],
                stop_reason: str | None, aborted: ChangeRequest | None, tally: LinkTally | None = None) -> RunResult:
@@ -66,7 +74,8 @@ class SummaryBuilder:
                       link_outages=snapshot.link_outages, autopilot_reboots=snapshot.autopilot_reboots,
                       bad_frames=tally.bad_frames if tally is not None else snapshot.bad_frames,
                       signing=tally.signing if tally is not None else None, tick_ms=tick_cost(tick_seconds),
-                      fence=self._fence_summary(), landed_at=landed_at(snapshot, self._mission.geofence),
+                      fence=self._fence_summary(),
+                      landed_at=landed_at(snapshot, self._mission.geofence, self._flight_home),
                       changes=changes.summary() if changes is not None and (changes.history or changes.refused)
                       else None)
         Status = py_trees.common.Status
