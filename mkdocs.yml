@@ -22,6 +22,7 @@ nav:
   - Mission files: mission-files.md
   - Tree files: tree-files.md
   - Your own leaves: plugins.md
+  - Autopilot flavours: autopilots.md
   - Leaves and node kinds: reference/leaves.md
   - The onboard API: api.md
   - Missions changed in flight: changes-in-flight.md
