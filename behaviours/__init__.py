@@ -20,6 +20,7 @@ from behaviours.return_to_launch import ReturnToLaunch
 from behaviours.start_mission import StartMission
 from behaviours.upload_fence import UploadFence
 from behaviours.upload_mission import UploadMission
+from behaviours.wait_for_start import WaitForStart
 from behaviours.wait_landed import WaitLanded
 from behaviours.wait_standby import WaitStandby
 from executive.tree.registry import LeafRegistry
@@ -28,7 +29,7 @@ LEAVES = (
     WaitStandby, ReadPOIs, PlanRoute, BuildMission, UploadMission, UploadFence, EnableFence, Arm, StartMission,
     MonitorMission, ChangeMission,
     EndMission, WaitLanded, Disarm, BatteryCritical, BatteryLow, GeofenceBreach, PilotOverride, MissionReplaced,
-    LinkLost, LinkResync, ReturnToLaunch, LandNow,
+    LinkLost, LinkResync, ReturnToLaunch, LandNow, WaitForStart,
 )
 
 

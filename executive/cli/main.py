@@ -38,6 +38,8 @@ COMMAND_MODULES: dict[str, tuple[str, str]] = {
              "prints)"),
     "campaign": ("executive.cli.campaign", "fly a mission many times on the simulator against random faults, each "
                  "flight checked against the rules, and report"),
+    "fleet": ("executive.cli.fleet", "fly a fleet file: its work split over its vehicles, one executive each, "
+              "re-planned when one drops out"),
     "setup-signing": ("executive.cli.setup_signing",
                       "give the autopilot a MAVLink 2 signing key (SETUP_SIGNING), or remove it"),
 }

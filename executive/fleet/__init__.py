@@ -1,0 +1,1 @@
+"""Several aircraft, one mission: the fleet file, its allocation, and the coordinator that flies it."""

@@ -1,0 +1,414 @@
+"""The coordinator: the fleet's work allocated, one executive per vehicle started and released together, then
+watched through their onboard APIs: separation, drop-outs and their re-allocation, until every vehicle is down.
+
+It never speaks to an autopilot: only to the executives' APIs (executive.api.client). Everything it decides goes
+into its own log (``coordinator.jsonl``) and its state into ``coordinator.json`` in the run folder, so that a
+coordinator started again on that folder (``--attach``) goes on from the vehicles' own state.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import math
+import threading
+import time
+from concurrent.futures import ThreadPoolExecutor
+from functools import partial
+from pathlib import Path
+from typing import Any, Callable, Sequence
+
+from executive.api.client import ApiError
+from executive.fleet import executives as ex_mod
+from executive.fleet.dropouts import Reallocation, dropout_reason, reallocate, route_parameters, start_of
+from executive.fleet.executives import Executive
+from executive.fleet.fleet_log import FleetLog
+from executive.fleet.separation import SeparationWatch, position_of
+from executive.fleet.vehicles import (
+    COMPLETED,
+    DROPPED_OUT,
+    FLYING,
+    IDLE,
+    LANDED,
+    PAUSED,
+    READY,
+    STARTING,
+    UNREACHABLE,
+    VehicleTrack,
+)
+from executive.mission.types import Poi
+
+log = logging.getLogger("bt_exec.fleet")
+
+STATE_FILE = "coordinator.json"
+LOG_FILE = "coordinator.jsonl"
+TICK_S = 0.2
+READY_SLACK_S = 20.0  # beyond the mission's connect_timeout_s: the executives' own start-up, on a loaded machine
+DONE = (COMPLETED, LANDED, UNREACHABLE, IDLE)
+COLOURS = ("#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b", "#e377c2", "#7f7f7f", "#bcbd22",
+           "#17becf")
+
+
+def poi_record(p: Poi) -> dict[str, Any]:
+    return {"lat": p.lat, "lon": p.lon, "alt": p.alt, "hold_s": p.hold_s, "photo": p.photo, "name": p.name}
+
+
+class Coordinator:
+    """One fleet's flight. ``launch(vehicle, route_pois)`` gives a vehicle's Executive (started, or the one
+    already running that its ``api:`` names); ``allocate``/``vehicle_start`` are fleetplan's."""
+
+    def __init__(self, fleet: Any, folder: Path, allocate: Callable[..., Any], vehicle_start: Callable[..., Any],
+                 speedup: float = 1.0) -> None:
+        self.fleet = fleet
+        self.folder = folder
+        self.allocate = allocate
+        self.vehicle_start = vehicle_start
+        self.speedup = speedup
+        self.log = FleetLog(folder / LOG_FILE)
+        self.pois: list[Poi] = []
+        self.tracks: list[VehicleTrack] = []
+        self.homes: dict[str, tuple[float, float]] = {}
+        self.watch = SeparationWatch(fleet.horizontal_m, fleet.layer_m)
+        self.plan: dict[str, Any] = {}
+        self.reallocations: list[Reallocation] = []
+        self.uncovered: dict[int, str] = {}
+        self.released_at: float | None = None  # time.time()
+        self.ended_at: float | None = None
+        self._writes = ThreadPoolExecutor(max_workers=8, thread_name_prefix="fleet write")
+        self._pending: set[str] = set()  # vehicles with a pause/resume in flight
+        self._planner_lock = threading.Lock()
+        self._replanning = 0
+
+    # -- before take-off -------------------------------------------------------
+    def allocate_work(self, pois: Sequence[Poi], homes: dict[str, tuple[float, float]]) -> Any:
+        self.pois = list(pois)
+        self.homes = homes
+        starts = []
+        for v in self.fleet.vehicles:
+            p = route_parameters(v.parameters)
+            home = homes[v.name]
+            starts.append(self.vehicle_start(name=v.name, lat=home[0], lon=home[1], home=home, model=p.model,
+                                             charge_pct=100.0, reserve_pct=p.battery_reserve_pct,
+                                             altitude_m=p.altitude_m, airborne=False))
+        allocation = self.allocate(starts, self.pois, objective=self.fleet.objective,
+                                   time_limit_s=self.fleet.time_limit_s)
+        self.plan = {"routes": {k: list(r) for k, r in allocation.routes.items()},
+                     "estimates_s": {k: round(s, 1) for k, s in allocation.estimates_s.items()},
+                     "makespan_s": round(allocation.makespan_s, 1),
+                     "single_vehicle_s": None if allocation.single_vehicle_s is None
+                     else round(allocation.single_vehicle_s, 1),
+                     "solve_s": round(allocation.solve_s, 3),
+                     "uncovered": [list(u) for u in allocation.uncovered]}
+        self.log.write("allocation", f"{len(self.pois)} PoIs over {len(starts)} vehicles: planned makespan "
+                       f"{allocation.makespan_s:.0f} s (one vehicle alone {allocation.single_vehicle_s or 0:.0f} s)",
+                       **self.plan)
+        return allocation
+
+    def launch(self, launcher: Callable[[Any, list[int]], Executive | None]) -> None:
+        for v in self.fleet.vehicles:
+            route = list(self.plan["routes"].get(v.name) or ())
+            track = VehicleTrack(v.name, v.index, None, numbers=list(route), assigned=list(route))
+            if not route and v.api is None:
+                track.status, track.reason = IDLE, "nothing allocated to it"
+            else:
+                track.executive = launcher(v, route)
+                if track.executive is not None and track.executive.started:
+                    track.numbers = list(route)
+                elif track.executive is not None:  # an executive already flying its own: its PoIs come later
+                    track.numbers, track.assigned = [], []
+            self.tracks.append(track)
+        self.save()
+        for t in self.tracks:
+            t.start_polling()
+
+    def wait_ready(self, timeout_s: float) -> list[VehicleTrack]:
+        """Until every executive answers (it found its autopilot) or has ended; the unreachable ones."""
+        end = time.monotonic() + timeout_s
+        waiting = [t for t in self.tracks if t.status == STARTING]
+        while waiting and time.monotonic() < end:
+            for t in list(waiting):
+                if t.first_ok is not None:
+                    t.status = READY
+                    waiting.remove(t)
+                elif t.executive is not None and t.executive.alive() is False:
+                    result = t.executive.summary() or {}
+                    t.status, t.exit_code = UNREACHABLE, result.get("exit_code")
+                    t.reason = result.get("reason") or "its executive ended before it answered"
+                    waiting.remove(t)
+            time.sleep(0.1)
+        for t in waiting:
+            t.status, t.reason = UNREACHABLE, f"its executive did not answer within {timeout_s:.0f} s"
+        lost = [t for t in self.tracks if t.status == UNREACHABLE]
+        for t in lost:
+            self.log.write("unreachable", f"{t.name}: {t.reason}", vehicle=t.name)
+        return lost
+
+    def cancel(self) -> None:
+        """Nothing flies: the executives started are ended on the ground."""
+        for t in self.tracks:
+            if t.executive is not None:
+                ex_mod.stop(t.executive)
+            t.stop_polling()
+        self.log.write("cancelled", "not every vehicle could be reached: none was released, nothing flew")
+        self.save()
+
+    def release(self) -> None:
+        ours = [t for t in self.tracks if t.status == READY and t.executive is not None and t.executive.started]
+        answers = list(self._writes.map(lambda t: (t, t.executive is not None and t.executive.release()), ours))
+        self.released_at = time.time()
+        for t, ok in answers:
+            t.status = FLYING if ok else t.status
+            if not ok:
+                t.reason = "it did not take the start"
+        for t in self.tracks:
+            if t.status == READY and t.executive is not None and not t.executive.started:
+                t.status = FLYING
+                self._submit(partial(self._give_route, t))
+        self.log.write("release", f"released {sum(ok for _, ok in answers)} of {len(ours)} vehicles")
+        self.save()
+
+    def _give_route(self, t: VehicleTrack) -> None:
+        """An executive the coordinator did not start: its PoIs, added once its mission flies."""
+        from executive.fleet.dropouts import send_pois
+        route = list(self.plan["routes"].get(t.name) or ())
+        end = time.monotonic() + 120
+        while route and time.monotonic() < end:
+            sent = send_pois(t, route, self.pois)
+            if sent.accepted:
+                self.log.write("sent", f"{t.name} took its {len(route)} PoIs", vehicle=t.name, pois=route)
+                return
+            time.sleep(2.0)
+        for i in route:
+            self.uncovered[i] = f"{t.name} did not take it"
+
+    # -- in flight ---------------------------------------------------------------
+    def fly(self) -> None:
+        last_save = 0.0
+        while True:
+            now = time.monotonic()
+            for t in self.tracks:
+                self._update(t, now)
+            self._separation()
+            if now - last_save > 1.0:
+                self.save()
+                last_save = now
+            if all(t.status in DONE or (t.status == DROPPED_OUT and t.exit_code is not None)
+                   for t in self.tracks) and not self._replanning:
+                break
+            time.sleep(TICK_S)
+        self.ended_at = time.time()
+        for t in self.tracks:
+            t.stop_polling()
+        self.save()
+
+    def _update(self, t: VehicleTrack, now: float) -> None:
+        if t.executive is None or t.status in DONE or (t.status == DROPPED_OUT and t.exit_code is not None):
+            return
+        state, _ = t.snapshot()
+        if state is not None:
+            t.reached |= t.reached_now(state)
+        alive = t.executive.alive()
+        if alive is False or (alive is None and self._down_after_flight(t)):
+            result = t.executive.summary() or {}
+            t.result = result
+            t.exit_code = result.get("exit_code")
+            done = set(result.get("pois_done") or ())
+            t.reached |= {t.numbers[n - 1] for n in done if 0 < n <= len(t.numbers)}
+            if t.status != DROPPED_OUT:
+                if not t.left() and t.exit_code in (0, None):
+                    t.status = COMPLETED
+                    t.reason = result.get("reason")
+                    self.log.write("completed", f"{t.name}: {t.reason or 'landed'}", vehicle=t.name)
+                else:
+                    self._dropout(t, f"its run ended ({result.get('result', '?')}: {result.get('reason', '?')})",
+                                  now)
+            if t.status == DROPPED_OUT and t.exit_code is None:
+                t.exit_code = -1 if alive is False else 0
+            return
+        if t.status == DROPPED_OUT:
+            return
+        reason = dropout_reason(t, alive, now, self.fleet.lost_after_s)
+        if reason is not None:
+            self._dropout(t, reason, now)
+            return
+        tel = t.telemetry() or {}
+        if t.status == READY and tel.get("armed"):
+            t.status = FLYING
+
+    def _down_after_flight(self, t: VehicleTrack) -> bool:
+        tel = t.telemetry() or {}
+        return bool(t.track) and not tel.get("armed") and bool(tel.get("on_ground"))
+
+    def _dropout(self, t: VehicleTrack, reason: str, event: float) -> None:
+        t.status, t.reason, t.dropped_at = DROPPED_OUT, reason, event
+        if t.executive is not None:  # its last count, read again: a PoI reached just now is not flown again
+            try:
+                t.reached |= t.reached_now(t.executive.client(timeout_s=1.0).state())
+            except ApiError:
+                pass
+        self.log.write("dropout", f"{t.name} dropped out: {reason}; {len(t.left())} of its PoIs not reached",
+                       vehicle=t.name, left=t.left(), reached=sorted(t.reached))
+        self._replanning += 1
+        self._submit(partial(self._replan, t, reason, event))
+
+    def _replan(self, dropped: VehicleTrack, reason: str, event: float) -> None:
+        try:
+            with self._planner_lock:
+                survivors = [s for s in self.tracks if s.status in (FLYING, PAUSED) and s is not dropped
+                             and s.executive is not None and not s.emergency()
+                             and (s.telemetry() or {}).get("armed")]
+                starts = [start_of(s, self._vehicle(s.name).parameters, self.homes.get(s.name, (0.0, 0.0)),
+                                   self.pois, self.vehicle_start) for s in survivors]
+                r = reallocate(dropped, reason, event, survivors, starts, self.pois, self.allocate,
+                               self.fleet.objective, self.fleet.time_limit_s)
+                self.reallocations.append(r)
+                for i, why in r.uncovered:
+                    self.uncovered[i] = why
+                    self.log.write("uncovered", f"PoI {i + 1}: {why}", poi=i + 1)
+                taken = {s.vehicle: len(s.pois) for s in r.sent if s.accepted}
+                self.log.write("reallocation", f"{dropped.name}'s {len(r.left)} PoIs: "
+                               + (", ".join(f"{n} took {k}" for n, k in taken.items()) or "none taken")
+                               + f"; accepted {r.accepted_s:.2f} s after the drop-out", **r.as_json())
+                self.save()
+        finally:
+            self._replanning -= 1
+
+    def _vehicle(self, name: str) -> Any:
+        return next(v for v in self.fleet.vehicles if v.name == name)
+
+    def _separation(self) -> None:
+        positions = [p for t in self.tracks if t.executive is not None
+                     for p in [position_of(t.name, t.index, t.telemetry())] if p is not None]
+        may_hold = {t.name for t in self.tracks if t.status in (FLYING, PAUSED) and not t.emergency()}
+        hold, release = self.watch.step(positions, may_hold)
+        for pair in hold:
+            name = pair.second.name
+            if name in self._pending:
+                continue
+            self._pending.add(name)
+            self._submit(partial(self._hold, pair))
+        for name in release:
+            if name in self._pending:
+                continue
+            self._pending.add(name)
+            self._submit(partial(self._let_go, name))
+
+    def _track(self, name: str) -> VehicleTrack:
+        return next(t for t in self.tracks if t.name == name)
+
+    def _hold(self, pair: Any) -> None:
+        t = self._track(pair.second.name)
+        try:
+            assert t.executive is not None
+            answer = t.executive.client().pause(wait_s=5)
+            if answer.accepted:
+                self.watch.held[t.name] = pair.first.name
+                self.watch.pauses += 1
+                t.status, t.held_by = PAUSED, pair.first.name
+                self.log.write("pause", f"{t.name} held: {pair.horizontal_m:.1f} m from {pair.first.name} "
+                               f"horizontally, {pair.vertical_m:.1f} m vertically", vehicle=t.name,
+                               other=pair.first.name, horizontal_m=round(pair.horizontal_m, 1),
+                               vertical_m=round(pair.vertical_m, 1))
+        except ApiError as exc:
+            log.info("pause of %s: %s", t.name, exc)
+        finally:
+            time.sleep(0.5)  # the API takes 2 writes a second
+            self._pending.discard(t.name)
+
+    def _let_go(self, name: str) -> None:
+        t = self._track(name)
+        try:
+            assert t.executive is not None
+            answer = t.executive.client().resume(wait_s=5)
+            if answer.accepted or t.status != PAUSED or not (t.telemetry() or {}).get("armed"):
+                self.watch.held.pop(name, None)
+                if t.status == PAUSED:
+                    t.status = FLYING
+                t.held_by = None
+                self.log.write("resume", f"{name} clear again: resumed" if answer.accepted
+                               else f"{name} let go ({answer.reason})", vehicle=name)
+        except ApiError as exc:
+            log.info("resume of %s: %s", name, exc)
+        finally:
+            time.sleep(0.5)
+            self._pending.discard(name)
+
+    def _submit(self, job: Callable[[], Any]) -> None:
+        def logged() -> None:
+            try:
+                job()
+            except Exception:  # a job's failure is logged; the watch goes on
+                log.exception("fleet job failed")
+        self._writes.submit(logged)
+
+    # -- the record ------------------------------------------------------------
+    def save(self) -> None:
+        data = {"fleet": str(self.fleet.path), "pois": [poi_record(p) for p in self.pois],
+                "homes": self.homes, "plan": self.plan, "released_at": self.released_at,
+                "tracks": [t.as_record() for t in self.tracks],
+                "reallocations": [r.as_json() for r in self.reallocations],
+                "uncovered": {str(i): why for i, why in self.uncovered.items()},
+                "separation": {"pauses": self.watch.pauses, "min_horizontal_m": self.watch.min_horizontal_m,
+                               "min_at": self.watch.min_at, "held": self.watch.held}}
+        ex_mod.write_record(self.folder, [t.executive for t in self.tracks if t.executive is not None],
+                            {"fleet": str(self.fleet.path)})
+        tmp = self.folder / (STATE_FILE + ".tmp")
+        tmp.write_text(json.dumps(data, default=str))
+        tmp.replace(self.folder / STATE_FILE)
+
+    def restore(self) -> None:
+        """A coordinator started again on a run folder: the plan and the vehicles as the last one left them."""
+        data = json.loads((self.folder / STATE_FILE).read_text())
+        executives, _ = ex_mod.read_record(self.folder)
+        by_name = {e.name: e for e in executives}
+        self.pois = [Poi(**p) for p in data["pois"]]
+        self.homes = {k: (float(v[0]), float(v[1])) for k, v in data["homes"].items()}
+        self.plan, self.released_at = data["plan"], data["released_at"]
+        self.uncovered = {int(i): why for i, why in data["uncovered"].items()}
+        sep = data["separation"]
+        self.watch.pauses, self.watch.min_horizontal_m, self.watch.min_at = (
+            sep["pauses"], sep["min_horizontal_m"], sep["min_at"])
+        self.watch.held = dict(sep["held"])
+        for v, record in zip(self.fleet.vehicles, data["tracks"]):
+            t = VehicleTrack(v.name, v.index, by_name.get(v.name))
+            t.restore(record)
+            if t.status in (READY, STARTING):
+                t.status = FLYING if self.released_at else t.status
+            if t.executive is not None:
+                t.last_ok = time.monotonic()  # lost_after_s counts from now
+            self.tracks.append(t)
+        self.log.write("attach", f"attached to {sum(t.executive is not None for t in self.tracks)} executives "
+                       f"of {self.folder}", reallocations_before=len(data["reallocations"]))
+        self._earlier = data["reallocations"]
+        for t in self.tracks:
+            t.start_polling()
+
+    # -- the fleet's page --------------------------------------------------------
+    def document(self) -> dict[str, Any]:
+        """What the fleet's live page draws (FLEET.md): every vehicle, its route, track and state, and the
+        events."""
+        vehicles = []
+        for t in self.tracks:
+            tel = t.telemetry() or {}
+            plan = (t.state or {}).get("plan") or {}
+            position = [tel["lat_deg"], tel["lon_deg"], tel.get("alt_rel_m")] \
+                if tel.get("lat_deg") is not None else None
+            page = t.executive.url + "/" if t.executive is not None and t.executive.url.startswith("http") \
+                else None
+            vehicles.append({
+                "name": t.name, "color": COLOURS[t.index % len(COLOURS)], "state": t.status, "reason": t.reason,
+                "page": page, "position": position, "route": plan.get("route") or [],
+                "track": list(t.track),
+                "pois": [{"n": i + 1, "lat": self.pois[i].lat, "lon": self.pois[i].lon, "reached": i in t.reached}
+                         for i in t.assigned if 0 <= i < len(self.pois)]})
+        return {"name": self.fleet.name, "time": round(time.time(), 3), "vehicles": vehicles,
+                "events": [{"time": e["time"], "kind": e["kind"], "message": e["message"]}
+                           for e in self.log.events]}
+
+    def close(self) -> None:
+        self._writes.shutdown(wait=True)
+        self.log.close()
+
+
+def finite(x: float | None) -> float | None:
+    return None if x is None or not math.isfinite(x) else round(x, 1)

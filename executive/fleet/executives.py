@@ -1,0 +1,174 @@
+"""One executive per vehicle, each an ordinary ``bt-exec run`` in its own process and session, held at its start.
+
+The coordinator writes each vehicle's mission file into the run folder with a tree that first waits for the input
+``fleet_start`` (WaitForStart) and then flies the mission's own tree, and starts ``bt-exec run`` on it with its
+onboard API on a loopback port and a fresh token. The pause of the API is refused before take-off (nothing is
+flying to hold), while an input the tree declares is set at any tick, so the input is the gate: once every
+executive has found its autopilot (its API answers, which it serves only after the first HEARTBEAT) the
+coordinator sets it on all of them; if one cannot be reached, none is released and nothing flies.
+
+Each executive runs in a session of its own (``start_new_session``), its output in files of the run folder, not
+a pipe: a coordinator killed, or a terminal's Ctrl-C, leaves every vehicle flying its part to the end.
+``executives.json`` in the run folder names each one (its API, token, process, files), for ``--attach``.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import secrets
+import socket
+import subprocess
+import sys
+from dataclasses import asdict, dataclass
+from pathlib import Path
+from typing import Any, Sequence
+
+import yaml
+
+from executive.api.client import ApiClient, ApiError
+
+START_INPUT = "fleet_start"
+RECORD = "executives.json"
+
+
+@dataclass
+class Executive:
+    """One vehicle's executive: where its API answers, and (when the coordinator started it) its process."""
+
+    name: str
+    url: str
+    token_file: str | None
+    pid: int | None = None
+    mission: str | None = None
+    out: str | None = None  # its stdout: the run's --json summary at the end
+    err: str | None = None
+    log: str | None = None
+    tlog: str | None = None
+    started: bool = False  # started by a coordinator (else: an API given in the fleet file)
+
+    def client(self, timeout_s: float = 5.0) -> ApiClient:
+        return ApiClient(self.url, token_file=self.token_file, timeout_s=timeout_s)
+
+    def alive(self) -> bool | None:
+        """Whether its process still runs (None: not ours to tell)."""
+        if self.pid is None:
+            return None
+        try:
+            done, _ = os.waitpid(self.pid, os.WNOHANG)  # our child: reap it (else a zombie looks alive)
+            if done:
+                return False
+        except ChildProcessError:  # another coordinator's child (--attach): ask the kernel
+            pass
+        try:
+            os.kill(self.pid, 0)
+        except ProcessLookupError:
+            return False
+        except PermissionError:
+            return True
+        return not _zombie(self.pid)
+
+    def summary(self) -> dict[str, Any] | None:
+        """The run's own summary (``bt-exec run --json``), once it has ended."""
+        if self.out is None:
+            return None
+        try:
+            lines = [line for line in Path(self.out).read_text().splitlines() if line.startswith("{")]
+        except OSError:
+            return None
+        if not lines:
+            return None
+        try:
+            found: dict[str, Any] = json.loads(lines[-1])
+        except ValueError:
+            return None
+        return found
+
+    def release(self) -> bool:
+        """Set the start input (the gate); True when the executive accepted it."""
+        try:
+            return self.client().set_input(START_INPUT, True, wait_s=5).accepted
+        except ApiError:
+            return False
+
+
+def _zombie(pid: int) -> bool:
+    try:
+        return Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0] == "Z"
+    except (OSError, IndexError):
+        return False
+
+
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        port: int = s.getsockname()[1]
+        return port
+
+
+def gated_tree(base_tree: Path, out: Path) -> Path:
+    """A tree file at ``out``: WaitForStart on ``fleet_start``, then ``base_tree`` as a subtree, with the base
+    tree's parameters passed through (so the mission's values reach it as they would)."""
+    base = yaml.safe_load(base_tree.read_text()) or {}
+    params = dict(base.get("parameters") or {})
+    doc = {
+        "description": f"{base_tree.name}, held on the ground until the fleet's coordinator releases it",
+        "inputs": {START_INPUT: {"type": "bool", "doc": "the coordinator's release: every vehicle is reachable"}},
+        "parameters": {name: ({"doc": spec["doc"]} if isinstance(spec, dict) and "doc" in spec else spec)
+                       for name, spec in params.items()},
+        "root": {"sequence": {"name": "Fleet", "memory": True, "children": [
+            {"WaitForStart": {"name": "Fleet start", "start": START_INPUT}},
+            {"subtree": {"file": str(base_tree.resolve()), "parameters": {n: f"${n}" for n in params}}},
+        ]}},
+    }
+    out.write_text(yaml.safe_dump(doc, sort_keys=False))
+    return out
+
+
+def start_executive(name: str, mission_doc: dict[str, Any], base_tree: Path, folder: Path,
+                    connect: str | None, extra: Sequence[str] = (), bt_exec: Sequence[str] | None = None) -> Executive:
+    """Write the vehicle's mission (gated) and token into ``folder`` and start its ``bt-exec run``."""
+    doc = dict(mission_doc)
+    doc["tree"] = str(gated_tree(base_tree, folder / f"{name}.tree.yaml"))
+    mission = folder / f"{name}.mission.yaml"
+    mission.write_text(yaml.safe_dump(doc, sort_keys=False))
+    token = folder / f"{name}.token"
+    token.write_text(secrets.token_urlsafe(24) + "\n")
+    token.chmod(0o600)
+    port = free_port()
+    ex = Executive(name, f"http://127.0.0.1:{port}", str(token), mission=str(mission),
+                   out=str(folder / f"{name}.out.json"), err=str(folder / f"{name}.err.log"),
+                   log=str(folder / f"{name}.flight.jsonl"), tlog=str(folder / f"{name}.tlog"), started=True)
+    command = [*(bt_exec or (sys.executable, "-m", "executive.cli")), "run", str(mission),
+               "--api", f"127.0.0.1:{port}", "--api-token", str(token), "--json",
+               "--log", ex.log or "", "--tlog", ex.tlog or ""]
+    if connect:
+        command += ["--connect", connect]
+    command += list(extra)
+    with open(ex.out or os.devnull, "w") as out, open(ex.err or os.devnull, "w") as err:
+        process = subprocess.Popen(command, stdin=subprocess.DEVNULL, stdout=out, stderr=err,
+                                   start_new_session=True, close_fds=True)
+    ex.pid = process.pid
+    return ex
+
+
+def write_record(folder: Path, executives: Sequence[Executive], extra: dict[str, Any]) -> None:
+    path = folder / RECORD
+    tmp = path.with_suffix(".tmp")
+    tmp.write_text(json.dumps({**extra, "executives": [asdict(e) for e in executives]}, indent=1))
+    tmp.replace(path)
+
+
+def read_record(folder: Path) -> tuple[list[Executive], dict[str, Any]]:
+    data = json.loads((folder / RECORD).read_text())
+    return [Executive(**e) for e in data.pop("executives")], data
+
+
+def stop(ex: Executive) -> None:
+    """End an executive the coordinator started that never took off (SIGTERM: on_stop does nothing on the
+    ground)."""
+    if ex.started and ex.pid is not None and ex.alive():
+        try:
+            os.kill(ex.pid, 15)
+        except ProcessLookupError:
+            pass
