@@ -44,6 +44,8 @@ STATE_FILE = "coordinator.json"
 LOG_FILE = "coordinator.jsonl"
 TICK_S = 0.2
 READY_SLACK_S = 20.0  # beyond the mission's connect_timeout_s: the executives' own start-up, on a loaded machine
+SURVIVOR_WAIT_S = 120.0  # a drop-out before the others are in the air: wait for them this long
+FIRST_STATE_S = 5.0  # on attaching: how long to wait for each executive's first answer
 DONE = (COMPLETED, LANDED, UNREACHABLE, IDLE)
 COLOURS = ("#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b", "#e377c2", "#7f7f7f", "#bcbd22",
            "#17becf")
@@ -77,6 +79,7 @@ class Coordinator:
         self._writes = ThreadPoolExecutor(max_workers=8, thread_name_prefix="fleet write")
         self._pending: set[str] = set()  # vehicles with a pause/resume in flight
         self._planner_lock = threading.Lock()
+        self._save_lock = threading.Lock()
         self._replanning = 0
 
     # -- before take-off -------------------------------------------------------
@@ -254,24 +257,39 @@ class Coordinator:
     def _replan(self, dropped: VehicleTrack, reason: str, event: float) -> None:
         try:
             with self._planner_lock:
-                survivors = [s for s in self.tracks if s.status in (FLYING, PAUSED) and s is not dropped
-                             and s.executive is not None and not s.emergency()
-                             and (s.telemetry() or {}).get("armed")]
-                starts = [start_of(s, self._vehicle(s.name).parameters, self.homes.get(s.name, (0.0, 0.0)),
-                                   self.pois, self.vehicle_start) for s in survivors]
-                r = reallocate(dropped, reason, event, survivors, starts, self.pois, self.allocate,
-                               self.fleet.objective, self.fleet.time_limit_s)
+                survivors = self._survivors(dropped)
+                params = {v.name: v.parameters for v in self.fleet.vehicles}
+                r = reallocate(dropped, reason, event, survivors,
+                               lambda s: start_of(s, params[s.name], self.homes.get(s.name, (0.0, 0.0)), self.pois,
+                                                  self.vehicle_start),
+                               self.pois, self.allocate, self.fleet.objective, self.fleet.time_limit_s)
                 self.reallocations.append(r)
                 for i, why in r.uncovered:
                     self.uncovered[i] = why
                     self.log.write("uncovered", f"PoI {i + 1}: {why}", poi=i + 1)
-                taken = {s.vehicle: len(s.pois) for s in r.sent if s.accepted}
+                taken: dict[str, int] = {}
+                for sent in r.sent:
+                    if sent.accepted:
+                        taken[sent.vehicle] = taken.get(sent.vehicle, 0) + len(sent.pois)
                 self.log.write("reallocation", f"{dropped.name}'s {len(r.left)} PoIs: "
                                + (", ".join(f"{n} took {k}" for n, k in taken.items()) or "none taken")
                                + f"; accepted {r.accepted_s:.2f} s after the drop-out", **r.as_json())
                 self.save()
         finally:
             self._replanning -= 1
+
+    def _survivors(self, dropped: VehicleTrack) -> list[VehicleTrack]:
+        """The vehicles that can take more: flying their mission, no emergency in charge, PoIs of their own still
+        ahead (one on its way home refuses: its mission reached its last item). Those released but not yet in
+        the air are waited for (SURVIVOR_WAIT_S): a mission takes PoIs only once it flies."""
+        end = time.monotonic() + SURVIVOR_WAIT_S
+        while True:
+            able = [s for s in self.tracks if s is not dropped and s.status in (FLYING, PAUSED)
+                    and s.executive is not None and not s.emergency() and not _heading_home(s)]
+            airborne = [s for s in able if (s.telemetry() or {}).get("armed") and _mission_flying(s)]
+            if len(airborne) == len(able) or time.monotonic() > end:
+                return airborne
+            time.sleep(0.2)
 
     def _vehicle(self, name: str) -> Any:
         return next(v for v in self.fleet.vehicles if v.name == name)
@@ -343,6 +361,10 @@ class Coordinator:
 
     # -- the record ------------------------------------------------------------
     def save(self) -> None:
+        with self._save_lock:
+            self._save()
+
+    def _save(self) -> None:
         data = {"fleet": str(self.fleet.path), "pois": [poi_record(p) for p in self.pois],
                 "homes": self.homes, "plan": self.plan, "released_at": self.released_at,
                 "tracks": [t.as_record() for t in self.tracks],
@@ -382,6 +404,12 @@ class Coordinator:
         self._earlier = data["reallocations"]
         for t in self.tracks:
             t.start_polling()
+        # Each vehicle's state once before anything is decided: a drop-out seen first is planned over the
+        # others from where they are, not from nothing.
+        end = time.monotonic() + FIRST_STATE_S
+        while time.monotonic() < end and any(t.first_ok is None and t.executive is not None
+                                             and t.executive.alive() is not False for t in self.tracks):
+            time.sleep(0.05)
 
     # -- the fleet's page --------------------------------------------------------
     def document(self) -> dict[str, Any]:
@@ -408,6 +436,16 @@ class Coordinator:
     def close(self) -> None:
         self._writes.shutdown(wait=True)
         self.log.close()
+
+
+def _heading_home(v: VehicleTrack) -> bool:
+    progress = (v.state or {}).get("progress") or {}
+    return progress.get("pois_total") is not None and progress.get("next") is None
+
+def _mission_flying(v: VehicleTrack) -> bool:
+    """Its ChangeMission runs (the leaf that takes added PoIs): the tree says so."""
+    return any(n.get("class") == "ChangeMission" and n.get("status") == "RUNNING"
+               for n in (v.state or {}).get("tree") or ())
 
 
 def finite(x: float | None) -> float | None:

@@ -127,40 +127,51 @@ def send_pois(v: VehicleTrack, indices: list[int], pois: Sequence[Poi]) -> Sent:
 
 
 def reallocate(dropped: VehicleTrack, reason: str, event_time: float, survivors: Sequence[VehicleTrack],
-               starts: Sequence[Any], pois: Sequence[Poi], allocate: Callable[..., Any], objective: str,
-               time_limit_s: float) -> Reallocation:
-    """Plan ``dropped``'s PoIs not yet reached over ``survivors`` (their ``starts``) and send them, each survivor
-    in its own thread; ``event_time`` (time.monotonic()) is when the drop-out was seen."""
+               starts: Callable[[VehicleTrack], Any], pois: Sequence[Poi], allocate: Callable[..., Any],
+               objective: str, time_limit_s: float) -> Reallocation:
+    """Plan ``dropped``'s PoIs not yet reached over ``survivors`` (``starts(v)``: where each is now) and send
+    them, each survivor in its own thread; ``event_time`` (time.monotonic()) is when the drop-out was seen.
+    What a survivor refuses is planned again over the others, until none is left to ask."""
     left = dropped.left()
     out = Reallocation(dropped.name, reason, left)
-    if not left:
-        out.accepted_s = time.monotonic() - event_time
-        return out
-    if not survivors:
-        out.uncovered = [(i, f"{dropped.name} dropped out ({reason}) and no vehicle is still flying")
-                         for i in left]
-        out.accepted_s = time.monotonic() - event_time
-        return out
-    solve = time.monotonic()
-    allocation = allocate(starts, [pois[i] for i in left], objective=objective, time_limit_s=time_limit_s)
-    out.solve_s = time.monotonic() - solve
-    out.routes = {name: [left[j] for j in route] for name, route in allocation.routes.items() if route}
-    out.uncovered = [(left[j], why) for j, why in allocation.uncovered]
-    by_name = {v.name: v for v in survivors}
-    results: dict[str, Sent] = {}
+    todo, candidates = list(left), list(survivors)
+    refusals: dict[int, str] = {}
+    while todo and candidates:
+        solve = time.monotonic()
+        allocation = allocate([starts(v) for v in candidates], [pois[i] for i in todo], objective=objective,
+                              time_limit_s=time_limit_s)
+        out.solve_s += time.monotonic() - solve
+        routes = {name: [todo[j] for j in route] for name, route in allocation.routes.items() if route}
+        for j, why in allocation.uncovered:
+            refusals[todo[j]] = refusals.get(todo[j], why)
+        for name, route in routes.items():
+            out.routes.setdefault(name, []).extend(route)
+        by_name = {v.name: v for v in candidates}
+        results: dict[str, Sent] = {}
 
-    def send(name: str, indices: list[int]) -> None:
-        results[name] = send_pois(by_name[name], indices, pois)
+        def send(name: str, indices: list[int]) -> None:
+            results[name] = send_pois(by_name[name], indices, pois)
 
-    threads = [threading.Thread(target=send, args=(name, route), daemon=True) for name, route in out.routes.items()]
-    for t in threads:
-        t.start()
-    for t in threads:
-        t.join()
+        threads = [threading.Thread(target=send, args=item, daemon=True) for item in routes.items()]
+        for t in threads:
+            t.start()
+        for t in threads:
+            t.join()
+        out.sent += [results[name] for name in routes]
+        again = []
+        for sent in (results[name] for name in routes):
+            if not sent.accepted:
+                taken = set(by_name[sent.vehicle].assigned)
+                for i in sent.pois:
+                    if i not in taken:
+                        refusals[i] = f"{sent.vehicle} refused it: {sent.reason}"
+                        again.append(i)
+                candidates.remove(by_name[sent.vehicle])
+        todo = again
     out.accepted_s = time.monotonic() - event_time
-    out.sent = [results[name] for name in out.routes]
-    for s in out.sent:
-        if not s.accepted:
-            taken = set(by_name[s.vehicle].assigned)
-            out.uncovered += [(i, f"{s.vehicle} refused it: {s.reason}") for i in s.pois if i not in taken]
+    taken_now = {i for v in survivors for i in v.assigned}
+    for i in left:
+        if i not in taken_now:
+            out.uncovered.append((i, refusals.get(i) or f"{dropped.name} dropped out ({reason}) and no vehicle "
+                                                        f"is still flying its mission"))
     return out

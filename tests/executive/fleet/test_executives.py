@@ -1,0 +1,69 @@
+"""The pieces of the coordinator that need no flight: the gated tree, drop-out reasons, PoI numbers."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+import yaml
+
+from executive.cli.fleet import sim_runs
+from executive.cli.inputs import leaves
+from executive.fleet.dropouts import dropout_reason
+from executive.fleet.executives import START_INPUT, Executive, gated_tree
+from executive.fleet.vehicles import VehicleTrack
+from executive.tree.loader.mission_file import load_mission
+
+ROOT = Path(__file__).resolve().parents[3]
+
+
+def test_the_gated_tree_holds_the_mission_behind_the_start_input(tmp_path: Path) -> None:
+    tree = gated_tree(ROOT / "trees" / "survey.yaml", tmp_path / "alpha.tree.yaml")
+    doc = yaml.safe_load((ROOT / "missions" / "survey.yaml").read_text())
+    doc.update(tree=str(tree), pois={"file": str(ROOT / "missions" / "path.poi"), "format": "float64"})
+    (tmp_path / "m.yaml").write_text(yaml.safe_dump(doc))
+    mission = load_mission(tmp_path / "m.yaml", leaves())
+    assert START_INPUT in mission.tree.inputs
+    kinds = [kind for kind, _ in mission.leaves()]
+    assert kinds[0] == "WaitForStart" and "Arm" in kinds
+    assert kinds.index("WaitForStart") < kinds.index("UploadMission")
+    # the mission's values still reach the base tree through the subtree's parameters
+    plan = next(params for kind, params in mission.leaves() if kind == "PlanRoute")
+    assert plan["altitude_m"] == 40 and plan["max_distance_m"] == 800
+
+
+def test_what_counts_as_a_drop_out() -> None:
+    v = VehicleTrack("alpha", 0, None, last_ok=100.0)
+    assert dropout_reason(v, True, 105.0, 10.0) is None
+    assert dropout_reason(v, True, 111.0, 10.0) == \
+        "its onboard API has not answered for 11 s (lost_after_s 10)"
+    assert dropout_reason(v, False, 101.0, 10.0) == "its run ended"
+    v.state = {"emergency": {"in_charge": "battery_low", "fired": ["battery_low"]}}
+    assert dropout_reason(v, True, 101.0, 10.0) == "emergency battery_low in charge"
+
+
+def test_its_own_numbers_are_the_fleet_pois() -> None:
+    v = VehicleTrack("bravo", 1, None, numbers=[7, 2, 5], assigned=[7, 2, 5])
+    v.numbers += [9]  # PoI 4 of its run: one added in flight
+    v.assigned += [9]
+    state = {"progress": {"reached": [1, 4]}}
+    assert v.reached_now(state) == {7, 9}
+    v.reached |= v.reached_now(state)
+    assert v.left() == [2, 5]
+
+
+def test_an_executive_summary_is_its_last_json_line(tmp_path: Path) -> None:
+    out = tmp_path / "a.out.json"
+    out.write_text('noise\n{"result": "completed", "exit_code": 0}\n')
+    assert Executive("a", "http://127.0.0.1:1", None, out=str(out)).summary() == \
+        {"result": "completed", "exit_code": 0}
+    assert Executive("a", "http://127.0.0.1:1", None, out=str(tmp_path / "none")).summary() is None
+
+
+def test_sim_faults_go_to_their_vehicle_only() -> None:
+    runs = sim_runs(3, ["2:battery:20@60"], (-30.072, -51.12, 70), ["ardupilot"] * 3, 10)
+    assert [r.count("--sim-fault") for r in runs] == [0, 1, 0]
+    assert runs[1][runs[1].index("--sim-fault") + 1] == "battery:20@60"
+    assert len({r[1] for r in runs}) == 3  # three homes
+    with pytest.raises(ValueError, match="K a vehicle from 1 to 3"):
+        sim_runs(3, ["4:battery:20@60"], (-30.072, -51.12, 70), ["ardupilot"] * 3, 10)

@@ -1,0 +1,174 @@
+"""bt-exec fleet on the simulator: three vehicles with a drop-out, the coordinator killed and attached again,
+the separation watch, and what never flies (bad input, a vehicle no connection reaches)."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+import pytest
+import yaml
+
+ROOT = Path(__file__).resolve().parents[1]
+SPEEDUP = "10"
+HOME = [-30.0720, -51.1200, 70]
+
+
+def write_fleet(folder: Path, vehicles: list[dict[str, Any]], **more: Any) -> Path:
+    doc = {"name": "test fleet", "mission": str(ROOT / "missions" / "survey.yaml"), "vehicles": vehicles,
+           "work": {"file": str(ROOT / "missions" / "path.poi"), "format": "float64"},
+           "separation": {"layer_m": 5, "horizontal_m": 15}, "lost_after_s": 10, **more}
+    path = folder / "fleet.yaml"
+    path.write_text(yaml.safe_dump(doc, sort_keys=False))
+    return path
+
+
+def three() -> list[dict[str, Any]]:
+    return [{"name": n, "connection": f"udpin:127.0.0.1:{14560 + k}"} for k, n in
+            enumerate(("alpha", "bravo", "charlie"))]
+
+
+def fleet(*args: str, timeout: float = 150) -> subprocess.CompletedProcess[str]:
+    return subprocess.run([sys.executable, "-m", "executive.cli", "fleet", *args], capture_output=True, text=True,
+                          timeout=timeout, cwd=ROOT)
+
+
+def summary_of(done: subprocess.CompletedProcess[str]) -> dict[str, Any]:
+    assert done.stdout.strip(), done.stderr[-3000:]
+    found: dict[str, Any] = json.loads(done.stdout.strip().splitlines()[-1])
+    return found
+
+
+def events(folder: Path) -> list[dict[str, Any]]:
+    return [json.loads(line) for line in (folder / "coordinator.jsonl").read_text().splitlines() if line]
+
+
+@pytest.mark.slow
+@pytest.mark.timeout(180)
+def test_three_vehicles_one_drops_out_every_poi_once_each_lands_home(tmp_path: Path) -> None:
+    path = write_fleet(tmp_path, three())
+    run = tmp_path / "run"
+    done = fleet(str(path), "--sim", "--speedup", SPEEDUP, "--sim-fault", "3:battery:20@150", "--out", str(run),
+                 "--json")
+    s = summary_of(done)
+    assert s["pois_total"] == 10 and s["pois_flown"] == 10, done.stderr[-3000:]
+    assert [p["times_flown"] for p in s["pois"]] == [1] * 10
+    assert [v["landed_at"] for v in s["vehicles"]] == ["home"] * 3, s["vehicles"]  # homes 20 m apart: its own
+    charlie = s["vehicles"][2]
+    assert charlie["state"] == "dropped_out" and "battery_low" in charlie["reason"] and charlie["exit_code"] == 1
+    (r,) = s["reallocations"]
+    assert r["dropped"] == "charlie" and r["left"] and all(x["accepted"] for x in r["sent"])
+    assert sorted(i for x in r["sent"] for i in x["pois"]) == sorted(r["left"])
+    assert done.returncode == s["exit_code"] == 1  # a vehicle aborted (its battery), though all was covered
+    kinds = [e["kind"] for e in events(run)]
+    assert kinds[0] == "allocation" and "dropout" in kinds and "reallocation" in kinds and kinds[-1] == "summary"
+    assert s["makespan"]["planned_s"] and s["makespan"]["flown_s"] and s["makespan"]["single_vehicle_s"]
+
+
+@pytest.mark.slow
+@pytest.mark.timeout(240)
+def test_the_coordinator_killed_the_vehicles_fly_on_and_attach_goes_on(tmp_path: Path) -> None:
+    path = write_fleet(tmp_path, three())
+    run = tmp_path / "run"
+    coordinator = subprocess.Popen([sys.executable, "-m", "executive.cli", "fleet", str(path), "--sim", "--speedup",
+                                    SPEEDUP, "--sim-fault", "3:battery:20@150", "--out", str(run)],
+                                   cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        deadline = time.monotonic() + 90
+        while time.monotonic() < deadline:
+            if (run / "coordinator.jsonl").exists() and any(e["kind"] == "release" for e in events(run)):
+                break
+            time.sleep(0.2)
+        else:
+            pytest.fail("the fleet was never released")
+        time.sleep(1.0)
+    finally:
+        coordinator.send_signal(signal.SIGKILL)
+        coordinator.wait()
+    record = json.loads((run / "executives.json").read_text())
+    pids = [e["pid"] for e in record["executives"]]
+    time.sleep(2.0)
+    for pid in pids:  # no executive died with its coordinator
+        os.kill(pid, 0)
+    done = fleet(str(path), "--attach", str(run), "--json")
+    s = summary_of(done)
+    assert [p["times_flown"] for p in s["pois"]] == [1] * 10, done.stderr[-3000:]
+    assert [v["landed_at"] for v in s["vehicles"]] == ["home"] * 3
+    assert [e["kind"] for e in events(run)].count("attach") == 1
+    assert s["vehicles"][2]["state"] == "dropped_out" and s["reallocations"]
+
+
+@pytest.mark.slow
+@pytest.mark.timeout(180)
+def test_two_vehicles_on_one_layer_the_second_is_held_until_clear(tmp_path: Path) -> None:
+    same = {"altitude_m": 40}  # one layer for both, by their parameters
+    path = write_fleet(tmp_path, [dict(v, parameters=same) for v in three()[:2]],
+                       separation={"layer_m": 5, "horizontal_m": 40})
+    run = tmp_path / "run"
+    s = summary_of(fleet(str(path), "--sim", "--speedup", SPEEDUP, "--out", str(run), "--json"))
+    assert s["separation"]["pauses"] >= 1
+    kinds = [e["kind"] for e in events(run)]
+    pause = next(e for e in events(run) if e["kind"] == "pause")
+    assert pause["vehicle"] == "bravo" and pause["other"] == "alpha" and pause["horizontal_m"] < 40
+    assert kinds.index("resume") > kinds.index("pause")
+    assert s["pois_flown"] == 10 and s["exit_code"] == 0
+
+
+def test_a_vehicle_named_twice_is_exit_2_and_nothing_starts(tmp_path: Path) -> None:
+    path = write_fleet(tmp_path, [three()[0], dict(three()[1], name="alpha")])
+    run = tmp_path / "run"
+    done = fleet(str(path), "--sim", "--out", str(run), timeout=60)
+    assert done.returncode == 2, done.stderr
+    assert "alpha" in done.stderr and "fleet.yaml" in done.stderr
+    assert not (run / "executives.json").exists()
+
+
+@pytest.mark.slow
+@pytest.mark.timeout(120)
+def test_no_vehicle_reachable_is_exit_3(tmp_path: Path) -> None:
+    mission = yaml.safe_load((ROOT / "missions" / "survey.yaml").read_text())
+    mission.update(tree=str(ROOT / "trees" / "survey.yaml"), connection={"url": "udpin:127.0.0.1:1",
+                                                                        "connect_timeout_s": 2},
+                   pois={"file": str(ROOT / "missions" / "path.poi"), "format": "float64"})
+    (tmp_path / "m.yaml").write_text(yaml.safe_dump(mission))
+    vehicles = [dict(v, home=HOME) for v in three()[:2]]
+    path = write_fleet(tmp_path, vehicles, mission=str(tmp_path / "m.yaml"))
+    done = fleet(str(path), "--out", str(tmp_path / "run"), timeout=100)
+    assert done.returncode == 3, done.stderr[-2000:]
+    assert "alpha could not be reached" in done.stderr and "nothing flew" in done.stderr
+
+
+@pytest.mark.slow
+@pytest.mark.timeout(120)
+def test_one_vehicle_unreachable_is_exit_2_and_the_other_never_flies(tmp_path: Path) -> None:
+    from executive.sim.process import SimProcess
+    mission = yaml.safe_load((ROOT / "missions" / "survey.yaml").read_text())
+    mission.update(tree=str(ROOT / "trees" / "survey.yaml"), connection={"url": "udpin:127.0.0.1:1",
+                                                                        "connect_timeout_s": 3},
+                   pois={"file": str(ROOT / "missions" / "path.poi"), "format": "float64"})
+    (tmp_path / "m.yaml").write_text(yaml.safe_dump(mission))
+    sim = SimProcess(["--speedup", "10", "--gps-delay", "1"])
+    try:
+        vehicles = [{"name": "alpha", "connection": sim.url, "home": HOME},
+                    {"name": "bravo", "connection": "udpin:127.0.0.1:14599", "home": HOME}]
+        path = write_fleet(tmp_path, vehicles, mission=str(tmp_path / "m.yaml"))
+        run = tmp_path / "run"
+        done = fleet(str(path), "--out", str(run), timeout=100)
+        assert done.returncode == 2, done.stderr[-2000:]
+        assert "bravo could not be reached" in done.stderr
+        deadline = time.monotonic() + 20
+        alpha: dict[str, Any] = {}
+        while time.monotonic() < deadline and not alpha:
+            text = (run / "alpha.out.json").read_text().strip()
+            alpha = json.loads(text.splitlines()[-1]) if text else {}
+            time.sleep(0.2)
+        assert alpha["route"] is None and alpha["pois_reached"] == 0  # held at its start: nothing planned or armed
+        assert "SIGTERM" in alpha["reason"]
+    finally:
+        sim.stop()
