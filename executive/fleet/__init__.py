@@ -1,1 +1,1 @@
-"""Several aircraft, one mission: the fleet file, its allocation, and the coordinator that flies it."""
+"""Several aircraft, one mission: the fleet file, the work allocated over the vehicles, and their coordinator."""
