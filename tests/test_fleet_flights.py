@@ -54,12 +54,13 @@ def events(folder: Path) -> list[dict[str, Any]]:
 def test_three_vehicles_one_drops_out_every_poi_once_each_lands_home(tmp_path: Path) -> None:
     path = write_fleet(tmp_path, three())
     run = tmp_path / "run"
-    done = fleet(str(path), "--sim", "--speedup", SPEEDUP, "--sim-fault", "3:battery:20@150", "--out", str(run),
+    done = fleet(str(path), "--sim", "--speedup", SPEEDUP, "--sim-fault", "3:battery:20@90", "--out", str(run),
                  "--json")
     s = summary_of(done)
     assert s["pois_total"] == 10 and s["pois_flown"] == 10, done.stderr[-3000:]
     assert [p["times_flown"] for p in s["pois"]] == [1] * 10
-    assert [v["landed_at"] for v in s["vehicles"]] == ["home"] * 3, s["vehicles"]  # homes 20 m apart: its own
+    assert [v["landed_at"] for v in s["vehicles"]] == ["home"] * 3, s["vehicles"]
+    assert all(v["landed_from_home_m"] < 4 for v in s["vehicles"])  # homes 8 m apart: each its own
     charlie = s["vehicles"][2]
     assert charlie["state"] == "dropped_out" and "battery_low" in charlie["reason"] and charlie["exit_code"] == 1
     (r,) = s["reallocations"]
@@ -77,7 +78,7 @@ def test_the_coordinator_killed_the_vehicles_fly_on_and_attach_goes_on(tmp_path:
     path = write_fleet(tmp_path, three())
     run = tmp_path / "run"
     coordinator = subprocess.Popen([sys.executable, "-m", "executive.cli", "fleet", str(path), "--sim", "--speedup",
-                                    SPEEDUP, "--sim-fault", "3:battery:20@150", "--out", str(run)],
+                                    SPEEDUP, "--sim-fault", "3:battery:20@100", "--out", str(run)],
                                    cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     try:
         deadline = time.monotonic() + 90
@@ -107,8 +108,9 @@ def test_the_coordinator_killed_the_vehicles_fly_on_and_attach_goes_on(tmp_path:
 @pytest.mark.slow
 @pytest.mark.timeout(180)
 def test_two_vehicles_on_one_layer_the_second_is_held_until_clear(tmp_path: Path) -> None:
-    same = {"altitude_m": 40}  # one layer for both, by their parameters
-    path = write_fleet(tmp_path, [dict(v, parameters=same) for v in three()[:2]],
+    # one layer for both, by their parameters: bravo's 35 m and its layer's 5 make alpha's 40 m
+    alpha, bravo = three()[:2]
+    path = write_fleet(tmp_path, [alpha, dict(bravo, parameters={"altitude_m": 35})],
                        separation={"layer_m": 5, "horizontal_m": 40})
     run = tmp_path / "run"
     s = summary_of(fleet(str(path), "--sim", "--speedup", SPEEDUP, "--out", str(run), "--json"))

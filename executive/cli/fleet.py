@@ -9,7 +9,7 @@ import sys
 import tempfile
 import time
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Any
 
 from executive.cli.options import verbosity
 from executive.schema.yaml_source import Problems
@@ -18,7 +18,6 @@ NAME = "fleet"
 log = logging.getLogger("bt_exec.fleet")
 
 EXIT_BAD_INPUT, EXIT_NO_VEHICLE = 2, 3
-SIM_SPACING_M = 20.0  # simulated vehicles' homes, this far apart east-west
 
 
 def add_parser(sub: Any) -> argparse.ArgumentParser:
@@ -45,44 +44,11 @@ def add_parser(sub: Any) -> argparse.ArgumentParser:
     return p
 
 
-def _plan_modules() -> tuple[Any, Any, Any]:
-    """load_fleet, allocate, VehicleStart: fleetplan's."""
-    import importlib
-    try:
-        allocation, file = (importlib.import_module(f"executive.fleet.{m}") for m in ("allocation", "file"))
-    except ImportError:
-        allocation = file = importlib.import_module("executive.fleet.interim")
-    return file.load_fleet, allocation.allocate, allocation.VehicleStart
-
-
-def sim_runs(n: int, faults: Sequence[str], home: tuple[float, float, float], autopilots: Sequence[str],
-             speedup: float) -> list[list[str]]:
-    """For each vehicle k = 1..n the `bt-exec run` arguments of its own simulator, its homes SIM_SPACING_M
-    apart east of ``home``; faults ``K:KIND:VALUE[@T]`` to vehicle K only (ValueError for one naming none)."""
-    import math
-    given: dict[int, list[str]] = {k: [] for k in range(1, n + 1)}
-    for f in faults:
-        head, _, rest = f.partition(":")
-        if not head.isdigit() or not rest or int(head) not in given:
-            raise ValueError(f"--sim-fault {f!r}: expected K:KIND:VALUE[@T] with K a vehicle from 1 to {n}")
-        given[int(head)].append(rest)
-    out = []
-    for k in range(1, n + 1):
-        east = (k - 1) * SIM_SPACING_M
-        lon = home[1] + east / (111_320 * math.cos(math.radians(home[0])))
-        args = ["--sim", f"--sim-home={home[0]:.7f},{lon:.7f},{home[2]:g}", "--speedup", f"{speedup:g}",
-                "--sim-autopilot", autopilots[k - 1] if autopilots[k - 1] in ("ardupilot", "px4") else "ardupilot"]
-        for f in given[k]:
-            args += ["--sim-fault", f]
-        out.append(args)
-    return out
-
-
 def run(args: argparse.Namespace) -> int:
     from executive.fleet.coordinator import READY_SLACK_S, Coordinator
     from executive.fleet.executives import RECORD, Executive, start_executive
+    from executive.fleet.file import load_fleet
     from executive.fleet.summary import fleet_summary, summary_lines
-    load_fleet, allocate, vehicle_start = _plan_modules()
     try:
         fleet = load_fleet(args.fleet)
     except Problems as exc:
@@ -104,7 +70,7 @@ def run(args: argparse.Namespace) -> int:
     if attach is not None:
         if not (attach / RECORD).exists():
             return _bad(f"--attach {attach}: no run folder of bt-exec fleet there ({RECORD} missing)")
-        c = Coordinator(fleet, attach, allocate, vehicle_start, args.speedup)
+        c = Coordinator(fleet, attach, args.speedup)
         try:
             c.restore()
         except (OSError, ValueError, KeyError) as exc:
@@ -122,11 +88,12 @@ def run(args: argparse.Namespace) -> int:
         n = args.sim or len(vehicles)
         if n > len(vehicles):
             return _bad(f"--sim {n}: {fleet.path} names {len(vehicles)} vehicles")
+        from executive.fleet.simulated import simulated_runs
         from executive.sim.vehicle_model import Config
         first = vehicles[0].home or (Config.home_lat, Config.home_lon, Config.home_alt_msl)
         try:
-            sims = sim_runs(n, args.sim_fault, (first[0], first[1], first[2]),
-                            [str(v.autopilot) for v in vehicles[:n]], args.speedup)
+            sims = simulated_runs(n, args.sim_fault, (first[0], first[1], first[2]),
+                                  [v.autopilot.value for v in vehicles[:n]], args.speedup, fleet.mission.geofence)
         except ValueError as exc:
             return _bad(str(exc))
         fleet = _first(fleet, n)
@@ -152,7 +119,7 @@ def run(args: argparse.Namespace) -> int:
         for e in exc.errors:
             print(str(e), file=sys.stderr)
         return EXIT_BAD_INPUT
-    c = Coordinator(fleet, folder, allocate, vehicle_start, args.speedup)
+    c = Coordinator(fleet, folder, args.speedup)
     allocation = c.allocate_work(pois, homes)
     if allocation.uncovered:
         for i, why in allocation.uncovered:
@@ -165,7 +132,8 @@ def run(args: argparse.Namespace) -> int:
 
     def launcher(v: Any, route: list[int]) -> Executive | None:
         if v.api is not None:
-            return Executive(v.name, v.api.url, str(v.api.token_file) if v.api.token_file else None)
+            return Executive(v.name, v.api.url, str(v.api.token_file) if v.api.token_file else None,
+                             ca=str(v.api.ca) if v.api.ca else None, fingerprint=v.api.fingerprint)
         doc = fleet.mission_document(v, [pois[i] for i in route])
         extra = sims[index[v.name]] if sims is not None else []
         return start_executive(v.name, doc, Path(doc["tree"]), folder, None if sims else v.connection, extra)
@@ -214,7 +182,7 @@ def _fly(c: Any, args: argparse.Namespace, fleet_summary: Any, summary_lines: An
 def _start_view(c: Any, bind_text: str) -> Any:
     try:
         from executive.api.fields import Bind
-        from executive.fleet.view import FleetView  # type: ignore[import-not-found]
+        from executive.fleet.view import FleetView
     except ImportError:
         print("bt-exec: --view: the fleet's live page is not part of this build", file=sys.stderr)
         return None
@@ -235,7 +203,8 @@ def _first(fleet: Any, n: int) -> Any:
 def _api_home(v: Any) -> tuple[float, float] | None:
     from executive.api.client import ApiClient, ApiError
     try:
-        t = ApiClient(v.api.url, token_file=v.api.token_file, timeout_s=5).state().get("telemetry") or {}
+        t = ApiClient(v.api.url, token_file=v.api.token_file, timeout_s=5, ca_file=v.api.ca,
+                      fingerprint=v.api.fingerprint).state().get("telemetry") or {}
     except ApiError:
         return None
     if t.get("home_lat_deg") is not None:

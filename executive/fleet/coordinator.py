@@ -20,7 +20,8 @@ from typing import Any, Callable, Sequence
 
 from executive.api.client import ApiError
 from executive.fleet import executives as ex_mod
-from executive.fleet.dropouts import Reallocation, dropout_reason, reallocate, route_parameters, start_of
+from executive.fleet.allocation import VehicleStart, allocate
+from executive.fleet.dropouts import Reallocation, dropout_reason, reallocate, start_of
 from executive.fleet.executives import Executive
 from executive.fleet.fleet_log import FleetLog
 from executive.fleet.separation import SeparationWatch, position_of
@@ -47,8 +48,6 @@ READY_SLACK_S = 20.0  # beyond the mission's connect_timeout_s: the executives' 
 SURVIVOR_WAIT_S = 120.0  # a drop-out before the others are in the air: wait for them this long
 FIRST_STATE_S = 5.0  # on attaching: how long to wait for each executive's first answer
 DONE = (COMPLETED, LANDED, UNREACHABLE, IDLE)
-COLOURS = ("#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b", "#e377c2", "#7f7f7f", "#bcbd22",
-           "#17becf")
 
 
 def poi_record(p: Poi) -> dict[str, Any]:
@@ -56,15 +55,11 @@ def poi_record(p: Poi) -> dict[str, Any]:
 
 
 class Coordinator:
-    """One fleet's flight. ``launch(vehicle, route_pois)`` gives a vehicle's Executive (started, or the one
-    already running that its ``api:`` names); ``allocate``/``vehicle_start`` are fleetplan's."""
+    """One fleet's flight (``fleet``: executive.fleet.file.Fleet): allocated, launched, released, watched."""
 
-    def __init__(self, fleet: Any, folder: Path, allocate: Callable[..., Any], vehicle_start: Callable[..., Any],
-                 speedup: float = 1.0) -> None:
+    def __init__(self, fleet: Any, folder: Path, speedup: float = 1.0) -> None:
         self.fleet = fleet
         self.folder = folder
-        self.allocate = allocate
-        self.vehicle_start = vehicle_start
         self.speedup = speedup
         self.log = FleetLog(folder / LOG_FILE)
         self.pois: list[Poi] = []
@@ -86,14 +81,9 @@ class Coordinator:
     def allocate_work(self, pois: Sequence[Poi], homes: dict[str, tuple[float, float]]) -> Any:
         self.pois = list(pois)
         self.homes = homes
-        starts = []
-        for v in self.fleet.vehicles:
-            p = route_parameters(v.parameters)
-            home = homes[v.name]
-            starts.append(self.vehicle_start(name=v.name, lat=home[0], lon=home[1], home=home, model=p.model,
-                                             charge_pct=100.0, reserve_pct=p.battery_reserve_pct,
-                                             altitude_m=p.altitude_m, airborne=False))
-        allocation = self.allocate(starts, self.pois, objective=self.fleet.objective,
+        starts = [VehicleStart.planned(v.name, homes[v.name], homes[v.name], v.route_parameters())
+                  for v in self.fleet.vehicles]
+        allocation = allocate(starts, self.pois, objective=self.fleet.objective,
                                    time_limit_s=self.fleet.time_limit_s)
         self.plan = {"routes": {k: list(r) for k, r in allocation.routes.items()},
                      "estimates_s": {k: round(s, 1) for k, s in allocation.estimates_s.items()},
@@ -258,11 +248,10 @@ class Coordinator:
         try:
             with self._planner_lock:
                 survivors = self._survivors(dropped)
-                params = {v.name: v.parameters for v in self.fleet.vehicles}
+                routes = {v.name: v.route_parameters() for v in self.fleet.vehicles}
                 r = reallocate(dropped, reason, event, survivors,
-                               lambda s: start_of(s, params[s.name], self.homes.get(s.name, (0.0, 0.0)), self.pois,
-                                                  self.vehicle_start),
-                               self.pois, self.allocate, self.fleet.objective, self.fleet.time_limit_s)
+                               lambda s: start_of(s, routes[s.name], self.homes.get(s.name, (0.0, 0.0)), self.pois),
+                               self.pois, allocate, self.fleet.objective, self.fleet.time_limit_s)
                 self.reallocations.append(r)
                 for i, why in r.uncovered:
                     self.uncovered[i] = why
@@ -415,6 +404,7 @@ class Coordinator:
     def document(self) -> dict[str, Any]:
         """What the fleet's live page draws (FLEET.md): every vehicle, its route, track and state, and the
         events."""
+        from executive.fleet.view import colour  # aiohttp's: imported only when the page is served
         vehicles = []
         for t in self.tracks:
             tel = t.telemetry() or {}
@@ -424,7 +414,7 @@ class Coordinator:
             page = t.executive.url + "/" if t.executive is not None and t.executive.url.startswith("http") \
                 else None
             vehicles.append({
-                "name": t.name, "color": COLOURS[t.index % len(COLOURS)], "state": t.status, "reason": t.reason,
+                "name": t.name, "color": colour(t.index), "state": t.status, "reason": t.reason,
                 "page": page, "position": position, "route": plan.get("route") or [],
                 "track": list(t.track),
                 "pois": [{"n": i + 1, "lat": self.pois[i].lat, "lon": self.pois[i].lon, "reached": i in t.reached}

@@ -16,8 +16,9 @@ from dataclasses import dataclass, field
 from typing import Any, Callable, Sequence
 
 from executive.api.client import ApiError
+from executive.fleet.allocation import VehicleStart
 from executive.fleet.vehicles import VehicleTrack
-from executive.mission.route.estimate import RouteParameters, Stop, estimate_flight_s
+from executive.mission.route.estimate import RouteParameters
 from executive.mission.types import Poi
 
 MAX_ADDED = 50  # PoIs in one POST /api/v1/pois (executive.api.server)
@@ -36,32 +37,22 @@ def dropout_reason(v: VehicleTrack, alive: bool | None, now: float, lost_after_s
     return None
 
 
-def route_parameters(parameters: dict[str, Any]) -> RouteParameters:
-    params = dict(parameters)
-    params.setdefault("altitude_m", 30.0)
-    return RouteParameters.from_ports(params)
-
-
 def poi_json(p: Poi) -> dict[str, Any]:
     return {k: v for k, v in dict(lat=p.lat, lon=p.lon, alt=p.alt, hold_s=p.hold_s, photo=p.photo,
                                   name=p.name).items() if v is not None}
 
 
-def start_of(v: VehicleTrack, parameters: dict[str, Any], home: tuple[float, float], pois: Sequence[Poi],
-             vehicle_start: Callable[..., Any]) -> Any:
-    """Where ``v`` is now, with its charge now less what its own PoIs not yet reached still need."""
+def start_of(v: VehicleTrack, route: RouteParameters, home: tuple[float, float], pois: Sequence[Poi]) -> VehicleStart:
+    """Where ``v`` is now, with its charge now, and its own PoIs not yet reached kept (they count against its
+    pack: the allocation adds to them, as the vehicle's own check of the change will)."""
     t = v.telemetry() or {}
-    p = route_parameters(parameters)
     lat, lon = float(t.get("lat_deg") or home[0]), float(t.get("lon_deg") or home[1])
-    own = [Stop(pois[i].lat, pois[i].lon, p.altitude_m) for i in v.left()]
-    needed = p.model.battery_pct(estimate_flight_s((lat, lon), own, True, p.model)) if own else 0.0
     charge = t.get("battery_remaining_pct")
     charge_now = float(charge) if charge is not None and charge >= 0 else 100.0
     if t.get("home_lat_deg") is not None:
         home = (float(t["home_lat_deg"]), float(t["home_lon_deg"]))
-    return vehicle_start(name=v.name, lat=lat, lon=lon, home=home, model=p.model,
-                         charge_pct=max(0.0, charge_now - needed), reserve_pct=p.battery_reserve_pct,
-                         altitude_m=p.altitude_m, airborne=True)
+    return VehicleStart.planned(v.name, (lat, lon), home, route, charge_pct=charge_now, airborne=True,
+                                keep=[pois[i] for i in v.left()])
 
 
 @dataclass

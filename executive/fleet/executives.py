@@ -46,9 +46,12 @@ class Executive:
     log: str | None = None
     tlog: str | None = None
     started: bool = False  # started by a coordinator (else: an API given in the fleet file)
+    ca: str | None = None  # an https:// API's certificate: its CA, or its pinned fingerprint
+    fingerprint: str | None = None
 
     def client(self, timeout_s: float = 5.0) -> ApiClient:
-        return ApiClient(self.url, token_file=self.token_file, timeout_s=timeout_s)
+        return ApiClient(self.url, token_file=self.token_file, timeout_s=timeout_s, ca_file=self.ca,
+                         fingerprint=self.fingerprint)
 
     def alive(self) -> bool | None:
         """Whether its process still runs (None: not ours to tell)."""

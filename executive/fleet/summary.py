@@ -6,6 +6,7 @@ from __future__ import annotations
 from typing import Any
 
 from executive.fleet.vehicles import IDLE, UNREACHABLE
+from executive.mission.geodesy import distance_m
 
 EXIT_ALL_DONE, EXIT_SOMETHING_LEFT, EXIT_BAD_INPUT, EXIT_NO_VEHICLE = 0, 1, 2, 3
 
@@ -21,9 +22,14 @@ def fleet_summary(c: Any) -> dict[str, Any]:
     vehicles = []
     for t in c.tracks:
         result = t.result or {}
+        tel = t.telemetry() or {}
+        off = None
+        if tel.get("lat_deg") is not None and tel.get("home_lat_deg") is not None:
+            off = round(distance_m(tel["lat_deg"], tel["lon_deg"], tel["home_lat_deg"], tel["home_lon_deg"]), 1)
         vehicles.append({"name": t.name, "state": t.status, "result": result.get("result"),
                          "exit_code": t.exit_code, "reason": t.reason, "pois_given": len(t.assigned),
                          "pois_reached": len(t.reached), "landed_at": result.get("landed_at"),
+                         "landed_from_home_m": off if not tel.get("armed") else None,
                          "duration_s": result.get("duration_s"),
                          "flight_log": t.executive.log if t.executive is not None else None})
     flown = None

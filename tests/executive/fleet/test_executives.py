@@ -4,10 +4,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import pytest
 import yaml
 
-from executive.cli.fleet import sim_runs
 from executive.cli.inputs import leaves
 from executive.fleet.dropouts import dropout_reason
 from executive.fleet.executives import START_INPUT, Executive, gated_tree
@@ -58,12 +56,3 @@ def test_an_executive_summary_is_its_last_json_line(tmp_path: Path) -> None:
     assert Executive("a", "http://127.0.0.1:1", None, out=str(out)).summary() == \
         {"result": "completed", "exit_code": 0}
     assert Executive("a", "http://127.0.0.1:1", None, out=str(tmp_path / "none")).summary() is None
-
-
-def test_sim_faults_go_to_their_vehicle_only() -> None:
-    runs = sim_runs(3, ["2:battery:20@60"], (-30.072, -51.12, 70), ["ardupilot"] * 3, 10)
-    assert [r.count("--sim-fault") for r in runs] == [0, 1, 0]
-    assert runs[1][runs[1].index("--sim-fault") + 1] == "battery:20@60"
-    assert len({r[1] for r in runs}) == 3  # three homes
-    with pytest.raises(ValueError, match="K a vehicle from 1 to 3"):
-        sim_runs(3, ["4:battery:20@60"], (-30.072, -51.12, 70), ["ardupilot"] * 3, 10)
