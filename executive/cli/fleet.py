@@ -188,7 +188,7 @@ def _start_view(c: Any, bind_text: str) -> Any:
         return None
     try:
         view = FleetView(c.document, Bind.parse(bind_text))
-        view.start()
+        print(f"bt-exec: the fleet's page: {view.start()}", file=sys.stderr)
     except (ValueError, OSError) as exc:
         print(f"bt-exec: --view {bind_text}: {exc}", file=sys.stderr)
         return None

@@ -29,7 +29,7 @@ def fleet_summary(c: Any) -> dict[str, Any]:
         vehicles.append({"name": t.name, "state": t.status, "result": result.get("result"),
                          "exit_code": t.exit_code, "reason": t.reason, "pois_given": len(t.assigned),
                          "pois_reached": len(t.reached), "landed_at": result.get("landed_at"),
-                         "landed_from_home_m": off if not tel.get("armed") else None,
+                         "landed_from_home_m": off,  # its last position known
                          "duration_s": result.get("duration_s"),
                          "flight_log": t.executive.log if t.executive is not None else None})
     flown = None
