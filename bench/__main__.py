@@ -24,12 +24,13 @@ BENCHMARKS = {
     "api": "the onboard API's cost to the tick and the CPU, a client on it, against the flight without it",
     "campaign": "random-fault surveys on the stepped clock: flights a minute and CPU a flight, local pool and Ray",
     "fleet": "a fleet's allocation (OR-Tools): its time and makespan against the 60 s search and one vehicle",
+    "dropouts": "a drop-out's PoIs re-planned over two vehicles flying on the simulator, to accepted (p50/p99)",
 }
 NEEDS = {"upload": ["pymavlink", "mavsdk", "executive"], "startup": ["executive"],
          "route": ["numpy", "pyproj", "elkai", "executive"], "survey": ["executive"], "reaction": ["executive"],
          "load": ["executive"], "parse": ["executive"], "links": ["executive"], "soak": ["executive"],
          "api": ["aiohttp", "executive"], "campaign": ["executive"],
-         "fleet": ["ortools", "executive"]}
+         "fleet": ["ortools", "executive"], "dropouts": ["ortools", "aiohttp", "executive"]}
 INSTALL = {"mavsdk": ".venv/bin/pip install -e '.[test]'", "elkai": ".venv/bin/pip install -e '.[bench]'",
            "ortools": ".venv/bin/pip install -e '.[fleet]'"}
 

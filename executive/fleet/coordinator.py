@@ -45,6 +45,8 @@ STATE_FILE = "coordinator.json"
 LOG_FILE = "coordinator.jsonl"
 TICK_S = 0.2
 READY_SLACK_S = 20.0  # beyond the mission's connect_timeout_s: the executives' own start-up, on a loaded machine
+# A re-plan in flight searches this long at most: a handful of PoIs over the survivors, while they fly on.
+REPLAN_TIME_LIMIT_S = 1.0
 SURVIVOR_WAIT_S = 120.0  # a drop-out before the others are in the air: wait for them this long
 FIRST_STATE_S = 5.0  # on attaching: how long to wait for each executive's first answer
 DONE = (COMPLETED, LANDED, UNREACHABLE, IDLE)
@@ -251,7 +253,8 @@ class Coordinator:
                 routes = {v.name: v.route_parameters() for v in self.fleet.vehicles}
                 r = reallocate(dropped, reason, event, survivors,
                                lambda s: start_of(s, routes[s.name], self.homes.get(s.name, (0.0, 0.0)), self.pois),
-                               self.pois, allocate, self.fleet.objective, self.fleet.time_limit_s)
+                               self.pois, allocate, self.fleet.objective,
+                               min(self.fleet.time_limit_s, REPLAN_TIME_LIMIT_S))
                 self.reallocations.append(r)
                 for i, why in r.uncovered:
                     self.uncovered[i] = why
