@@ -28,7 +28,7 @@ ROOT = Path(__file__).resolve().parents[1]
 def _fleet_file(folder: Path) -> Path:
     doc = {"name": "bench drop-outs", "mission": str(ROOT / "missions" / "survey.yaml"),
            "vehicles": [{"name": n, "connection": f"udpin:127.0.0.1:{14570 + k}",
-                         "parameters": {"hold_s": 30, "endurance_min": 120, "max_added_pois": 200}}
+                         "parameters": {"hold_s": 60, "endurance_min": 120, "max_added_pois": 200}}
                         for k, n in enumerate(("alpha", "bravo"))],
            "work": {"file": str(ROOT / "missions" / "path.poi"), "format": "float64"},
            "separation": {"layer_m": 5, "horizontal_m": 15}}
@@ -93,7 +93,7 @@ def measure(n: int, folder: Path, speedup: float = 1.0) -> tuple[list[float], li
                 rounds.append(len(r.sent))
                 _skip_again(c.tracks, len(c.pois) - 1)
             else:
-                notes.append(f"drop-out {k + 1}: " + "; ".join(why for _, why in r.uncovered))
+                notes.append(f"drop-out {k + 1} not accepted: " + "; ".join(why for _, why in r.uncovered))
             time.sleep(1.0)
     finally:
         for t in c.tracks:
@@ -141,4 +141,4 @@ def run(quick: bool = False, runs: int = 5, peers: list[str] | None = None) -> s
     p99 = ordered[min(len(ordered) - 1, math.ceil(0.99 * len(ordered)) - 1)]
     return (f"drop-out -> the survivors' accepted missions, {len(times)} of {n} re-plans accepted: "
             f"p50 {statistics.median(times):.2f} s, p99 {p99:.2f} s, max {max(times):.2f} s"
-            + (f"\n  not accepted: {'; '.join(notes)}" if notes else ""))
+            + "".join(f"\n  {note}" for note in notes))

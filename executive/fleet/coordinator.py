@@ -45,8 +45,10 @@ STATE_FILE = "coordinator.json"
 LOG_FILE = "coordinator.jsonl"
 TICK_S = 0.2
 READY_SLACK_S = 20.0  # beyond the mission's connect_timeout_s: the executives' own start-up, on a loaded machine
-# A re-plan in flight searches this long at most: a handful of PoIs over the survivors, while they fly on.
-REPLAN_TIME_LIMIT_S = 1.0
+# A re-plan in flight searches this long at most (OR-Tools searches to its limit): a handful of PoIs over the
+# survivors while they fly on, where a longer search costs the drop-out more time than it saves the makespan.
+REPLAN_TIME_LIMIT_S = 0.3
+GONE_AFTER = 6  # lost_after_s: a dropped vehicle's silent API this long, and the coordinator ends without it
 SURVIVOR_WAIT_S = 120.0  # a drop-out before the others are in the air: wait for them this long
 FIRST_STATE_S = 5.0  # on attaching: how long to wait for each executive's first answer
 DONE = (COMPLETED, LANDED, UNREACHABLE, IDLE)
@@ -187,7 +189,7 @@ class Coordinator:
             if now - last_save > 1.0:
                 self.save()
                 last_save = now
-            if all(t.status in DONE or (t.status == DROPPED_OUT and t.exit_code is not None)
+            if all(t.status in DONE or (t.status == DROPPED_OUT and (t.exit_code is not None or self._gone(t, now)))
                    for t in self.tracks) and not self._replanning:
                 break
             time.sleep(TICK_S)
@@ -229,6 +231,10 @@ class Coordinator:
         tel = t.telemetry() or {}
         if t.status == READY and tel.get("armed"):
             t.status = FLYING
+
+    def _gone(self, t: VehicleTrack, now: float) -> bool:
+        """A vehicle dropped out whose API has not answered for GONE_AFTER lost_after_s: not waited for."""
+        return bool(t.last_ok) and now - t.last_ok > GONE_AFTER * self.fleet.lost_after_s
 
     def _down_after_flight(self, t: VehicleTrack) -> bool:
         tel = t.telemetry() or {}
