@@ -23,7 +23,7 @@ class VehicleTrack:
     name: str
     index: int
     executive: Executive | None
-    numbers: list[int] = field(default_factory=list)  # numbers[n - 1]: the fleet's PoI its PoI n is
+    numbers: list[int] = field(default_factory=list)  # numbers[n - 1]: the fleet's PoI its PoI n is (-1: its own)
     assigned: list[int] = field(default_factory=list)  # the fleet's PoIs given to it, in order
     reached: set[int] = field(default_factory=set)  # the fleet's PoIs it reached
     status: str = STARTING
@@ -93,7 +93,7 @@ class VehicleTrack:
         """The fleet's PoIs this vehicle has reached, by its own count (the API's progress)."""
         state = state if state is not None else self.state
         numbers = set(((state or {}).get("progress") or {}).get("reached") or ())
-        return {self.numbers[n - 1] for n in numbers if 0 < n <= len(self.numbers)}
+        return {self.numbers[n - 1] for n in numbers if 0 < n <= len(self.numbers) and self.numbers[n - 1] >= 0}
 
     def emergency(self) -> str | None:
         return (((self.state or {}).get("emergency") or {}).get("in_charge")) or None
