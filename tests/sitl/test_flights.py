@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import json
-import warnings
 
 import pytest
 
@@ -68,20 +67,9 @@ def test_inspect_takes_its_photos_the_autopilots_way(autopilot, tmp_path):
 
 
 def _drain_battery_to(gcs, autopilot, pct: float) -> None:
-    """Make the autopilot's own battery reading go down to ``pct`` %, as a ground station can.
-
-    ArduPilot computes the remaining charge from the consumed mAh against BATT_CAPACITY, so
-    shrinking that parameter is its own reading going down. PX4's simulated battery drains to
-    SIM_BAT_MIN_PCT while armed (50 % by default), so lowering that is its pack running low.
-    """
-    if autopilot.kind == "px4":
-        assert gcs.set_param("SIM_BAT_MIN_PCT", pct) is not None
-        return
-    gcs.request_stream(147, 4)  # BATTERY_STATUS
-    status = gcs.recv("BATTERY_STATUS", 10, lambda m: m.current_consumed > 0)
-    assert status is not None, "no BATTERY_STATUS on the ground station's link"
-    capacity = status.current_consumed / (1 - pct / 100.0)
-    assert gcs.set_param("BATT_CAPACITY", capacity) is not None
+    """Make the autopilot's own battery reading go down to ``pct`` %, as a ground station can: ArduPilot's
+    BATT_CAPACITY shrunk to what was used, PX4's SIM_BAT_MIN_PCT lowered (GroundStation.force_battery_low)."""
+    gcs.force_battery_low(pct)
 
 
 def _wait_mission_item(log, seq: int, proc, timeout=120) -> None:
@@ -141,7 +129,7 @@ def test_battery_low_returns_home_and_a_new_pack_resumes_the_kml_survey(autopilo
 
     import yaml
 
-    from tests.sitl.conftest import Px4, Sitl
+    from tests.sitl.conftest import Sitl
     raw = (ROOT / "missions" / "path.poi").read_bytes()
     pois = [struct.unpack_from("<dd", raw, 16 * i) for i in range(len(raw) // 16)]
     (tmp_path / "survey.kml").write_text(
@@ -372,11 +360,8 @@ def test_fence_zones_and_a_rally_point_go_up_verified_and_the_rtl_lands_at_the_r
     uploaded = summary["fence"]["uploaded"]
     assert uploaded["fence"] == "5 uploaded and verified", uploaded
     assert uploaded["rally points"] == "1 uploaded and verified", uploaded
-    if isinstance(autopilot, Px4) and summary["landed_at"] == "home":
-        # On the merged tree of 2026-12-23 PX4 1.17's closing RTL landed at the rally point in 3 of 5 runs and at
-        # home in 2, with the rally point uploaded and verified each time; not yet understood (the direct flights
-        # of tests/sitl/test_rally.py land at it every time). Said, not failed, until it is.
-        warnings.warn(f"PX4's RTL landed at home, not at the rally point: {summary['landed_at']}")
-    else:
-        assert summary["landed_at"] == "rally point 1", summary
+    # Measured from the flight's home: PX4, disarmed and landed, moves its home to where it stands (HomePosition::
+    # update(COM_HOME_EN, !armed && landed)), and the HOME_POSITION of the rally point came before the end in 2
+    # of 5 runs, which read "home" then (executive.tree.runner, _flight_home).
+    assert summary["landed_at"] == "rally point 1", summary
     assert summary["emergencies"] == [], summary
