@@ -107,11 +107,9 @@ def test_the_coordinator_killed_the_vehicles_fly_on_and_attach_goes_on(tmp_path:
 
 @pytest.mark.slow
 @pytest.mark.timeout(180)
-def test_two_vehicles_on_one_layer_the_second_is_held_until_clear(tmp_path: Path) -> None:
-    # one layer for both, by their parameters: bravo's 35 m and its layer's 5 make alpha's 40 m
-    alpha, bravo = three()[:2]
-    path = write_fleet(tmp_path, [alpha, dict(bravo, parameters={"altitude_m": 35})],
-                       separation={"layer_m": 5, "horizontal_m": 40})
+def test_two_vehicles_climbing_side_by_side_the_second_is_held_until_clear(tmp_path: Path) -> None:
+    # Layers 5 m apart (40 and 45 m), homes 8 m apart: climbing side by side they are less than a layer apart.
+    path = write_fleet(tmp_path, three()[:2], separation={"layer_m": 5, "horizontal_m": 40})
     run = tmp_path / "run"
     s = summary_of(fleet(str(path), "--sim", "--speedup", SPEEDUP, "--out", str(run), "--json"))
     assert s["separation"]["pauses"] >= 1

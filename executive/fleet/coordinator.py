@@ -325,6 +325,9 @@ class Coordinator:
                                f"horizontally, {pair.vertical_m:.1f} m vertically", vehicle=t.name,
                                other=pair.first.name, horizontal_m=round(pair.horizontal_m, 1),
                                vertical_m=round(pair.vertical_m, 1))
+            else:
+                self.log.write("refused", f"{t.name} not held ({pair.horizontal_m:.1f} m from {pair.first.name}): "
+                               f"{answer.reason}", vehicle=t.name, other=pair.first.name)
         except ApiError as exc:
             log.info("pause of %s: %s", t.name, exc)
         finally:
