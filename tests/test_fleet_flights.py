@@ -103,6 +103,7 @@ def test_the_coordinator_killed_the_vehicles_fly_on_and_attach_goes_on(tmp_path:
     assert [v["landed_at"] for v in s["vehicles"]] == ["home"] * 3
     assert [e["kind"] for e in events(run)].count("attach") == 1
     assert s["vehicles"][2]["state"] == "dropped_out" and s["reallocations"]
+    assert s["makespan"]["flown_s"] > 100  # in the flights' own seconds (speed-up 10), as the first one knew them
 
 
 @pytest.mark.slow

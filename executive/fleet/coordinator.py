@@ -366,7 +366,7 @@ class Coordinator:
             self._save()
 
     def _save(self) -> None:
-        data = {"fleet": str(self.fleet.path), "pois": [poi_record(p) for p in self.pois],
+        data = {"fleet": str(self.fleet.path), "speedup": self.speedup, "pois": [poi_record(p) for p in self.pois],
                 "homes": self.homes, "plan": self.plan, "released_at": self.released_at,
                 "tracks": [t.as_record() for t in self.tracks],
                 "reallocations": [r.as_json() for r in self.reallocations],
@@ -387,6 +387,7 @@ class Coordinator:
         self.pois = [Poi(**p) for p in data["pois"]]
         self.homes = {k: (float(v[0]), float(v[1])) for k, v in data["homes"].items()}
         self.plan, self.released_at = data["plan"], data["released_at"]
+        self.speedup = float(data.get("speedup", self.speedup))  # the flights' clock: the first coordinator's
         self.uncovered = {int(i): why for i, why in data["uncovered"].items()}
         sep = data["separation"]
         self.watch.pauses, self.watch.min_horizontal_m, self.watch.min_at = (
