@@ -8,9 +8,7 @@ coordinator started again on that folder (``--attach``) goes on from the vehicle
 
 from __future__ import annotations
 
-import json
 import logging
-import math
 import threading
 import time
 from concurrent.futures import ThreadPoolExecutor
@@ -20,6 +18,7 @@ from typing import Any, Callable, Sequence
 
 from executive.api.client import ApiError
 from executive.fleet import executives as ex_mod
+from executive.fleet import run_folder
 from executive.fleet.allocation import VehicleStart, allocate
 from executive.fleet.dropouts import Reallocation, dropout_reason, reallocate, start_of
 from executive.fleet.executives import Executive
@@ -41,7 +40,6 @@ from executive.mission.types import Poi
 
 log = logging.getLogger("bt_exec.fleet")
 
-STATE_FILE = "coordinator.json"
 LOG_FILE = "coordinator.jsonl"
 TICK_S = 0.2
 READY_SLACK_S = 20.0  # beyond the mission's connect_timeout_s: the executives' own start-up, on a loaded machine
@@ -50,12 +48,7 @@ READY_SLACK_S = 20.0  # beyond the mission's connect_timeout_s: the executives' 
 REPLAN_TIME_LIMIT_S = 0.3
 GONE_AFTER = 6  # lost_after_s: a dropped vehicle's silent API this long, and the coordinator ends without it
 SURVIVOR_WAIT_S = 120.0  # a drop-out before the others are in the air: wait for them this long
-FIRST_STATE_S = 5.0  # on attaching: how long to wait for each executive's first answer
 DONE = (COMPLETED, LANDED, UNREACHABLE, IDLE)
-
-
-def poi_record(p: Poi) -> dict[str, Any]:
-    return {"lat": p.lat, "lon": p.lon, "alt": p.alt, "hold_s": p.hold_s, "photo": p.photo, "name": p.name}
 
 
 class Coordinator:
@@ -72,6 +65,7 @@ class Coordinator:
         self.watch = SeparationWatch(fleet.horizontal_m, fleet.layer_m)
         self.plan: dict[str, Any] = {}
         self.reallocations: list[Reallocation] = []
+        self.earlier: list[dict[str, Any]] = []  # an earlier coordinator's re-allocations (--attach)
         self.uncovered: dict[int, str] = {}
         self.released_at: float | None = None  # time.time()
         self.ended_at: float | None = None
@@ -366,75 +360,16 @@ class Coordinator:
             self._save()
 
     def _save(self) -> None:
-        data = {"fleet": str(self.fleet.path), "speedup": self.speedup, "pois": [poi_record(p) for p in self.pois],
-                "homes": self.homes, "plan": self.plan, "released_at": self.released_at,
-                "tracks": [t.as_record() for t in self.tracks],
-                "reallocations": [r.as_json() for r in self.reallocations],
-                "uncovered": {str(i): why for i, why in self.uncovered.items()},
-                "separation": {"pauses": self.watch.pauses, "min_horizontal_m": self.watch.min_horizontal_m,
-                               "min_at": self.watch.min_at, "held": self.watch.held}}
-        ex_mod.write_record(self.folder, [t.executive for t in self.tracks if t.executive is not None],
-                            {"fleet": str(self.fleet.path)})
-        tmp = self.folder / (STATE_FILE + ".tmp")
-        tmp.write_text(json.dumps(data, default=str))
-        tmp.replace(self.folder / STATE_FILE)
+        run_folder.save(self)
 
     def restore(self) -> None:
         """A coordinator started again on a run folder: the plan and the vehicles as the last one left them."""
-        data = json.loads((self.folder / STATE_FILE).read_text())
-        executives, _ = ex_mod.read_record(self.folder)
-        by_name = {e.name: e for e in executives}
-        self.pois = [Poi(**p) for p in data["pois"]]
-        self.homes = {k: (float(v[0]), float(v[1])) for k, v in data["homes"].items()}
-        self.plan, self.released_at = data["plan"], data["released_at"]
-        self.speedup = float(data.get("speedup", self.speedup))  # the flights' clock: the first coordinator's
-        self.uncovered = {int(i): why for i, why in data["uncovered"].items()}
-        sep = data["separation"]
-        self.watch.pauses, self.watch.min_horizontal_m, self.watch.min_at = (
-            sep["pauses"], sep["min_horizontal_m"], sep["min_at"])
-        self.watch.held = dict(sep["held"])
-        for v, record in zip(self.fleet.vehicles, data["tracks"]):
-            t = VehicleTrack(v.name, v.index, by_name.get(v.name))
-            t.restore(record)
-            if t.status in (READY, STARTING):
-                t.status = FLYING if self.released_at else t.status
-            if t.executive is not None:
-                t.last_ok = time.monotonic()  # lost_after_s counts from now
-            self.tracks.append(t)
-        self.log.write("attach", f"attached to {sum(t.executive is not None for t in self.tracks)} executives "
-                       f"of {self.folder}", reallocations_before=len(data["reallocations"]))
-        self._earlier = data["reallocations"]
-        for t in self.tracks:
-            t.start_polling()
-        # Each vehicle's state once before anything is decided: a drop-out seen first is planned over the
-        # others from where they are, not from nothing.
-        end = time.monotonic() + FIRST_STATE_S
-        while time.monotonic() < end and any(t.first_ok is None and t.executive is not None
-                                             and t.executive.alive() is not False for t in self.tracks):
-            time.sleep(0.05)
+        run_folder.restore(self)
 
     # -- the fleet's page --------------------------------------------------------
     def document(self) -> dict[str, Any]:
-        """What the fleet's live page draws (FLEET.md): every vehicle, its route, track and state, and the
-        events."""
-        from executive.fleet.view import colour  # aiohttp's: imported only when the page is served
-        vehicles = []
-        for t in self.tracks:
-            tel = t.telemetry() or {}
-            plan = (t.state or {}).get("plan") or {}
-            position = [tel["lat_deg"], tel["lon_deg"], tel.get("alt_rel_m")] \
-                if tel.get("lat_deg") is not None else None
-            page = t.executive.url + "/" if t.executive is not None and t.executive.url.startswith("http") \
-                else None
-            vehicles.append({
-                "name": t.name, "color": colour(t.index), "state": t.status, "reason": t.reason,
-                "page": page, "position": position, "route": plan.get("route") or [],
-                "track": list(t.track),
-                "pois": [{"n": i + 1, "lat": self.pois[i].lat, "lon": self.pois[i].lon, "reached": i in t.reached}
-                         for i in t.assigned if 0 <= i < len(self.pois)]})
-        return {"name": self.fleet.name, "time": round(time.time(), 3), "vehicles": vehicles,
-                "events": [{"time": e["time"], "kind": e["kind"], "message": e["message"]}
-                           for e in self.log.events]}
+        """What the fleet's live page draws (FLEET.md)."""
+        return run_folder.document(self)
 
     def close(self) -> None:
         self._writes.shutdown(wait=True)
@@ -449,7 +384,3 @@ def _mission_flying(v: VehicleTrack) -> bool:
     """Its ChangeMission runs (the leaf that takes added PoIs): the tree says so."""
     return any(n.get("class") == "ChangeMission" and n.get("status") == "RUNNING"
                for n in (v.state or {}).get("tree") or ())
-
-
-def finite(x: float | None) -> float | None:
-    return None if x is None or not math.isfinite(x) else round(x, 1)

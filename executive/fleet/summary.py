@@ -35,7 +35,7 @@ def fleet_summary(c: Any) -> dict[str, Any]:
     flown = None
     if c.released_at is not None and c.ended_at is not None:
         flown = round((c.ended_at - c.released_at) * c.speedup, 1)
-    reallocations = [*getattr(c, "_earlier", []), *(r.as_json() for r in c.reallocations)]
+    reallocations = [*c.earlier, *(r.as_json() for r in c.reallocations)]
     accepted = sorted(r["accepted_s"] for r in reallocations if r["left"])
     covered = all(p["flown_by"] for p in pois)
     flying = [v for v in vehicles if v["state"] not in (IDLE,)]
