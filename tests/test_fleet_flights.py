@@ -108,15 +108,19 @@ def test_the_coordinator_killed_the_vehicles_fly_on_and_attach_goes_on(tmp_path:
 
 @pytest.mark.slow
 @pytest.mark.timeout(180)
-def test_two_vehicles_climbing_side_by_side_the_second_is_held_until_clear(tmp_path: Path) -> None:
-    # Layers 5 m apart (40 and 45 m), homes 8 m apart: climbing side by side they are less than a layer apart.
-    path = write_fleet(tmp_path, three()[:2], separation={"layer_m": 5, "horizontal_m": 40})
+def test_two_vehicles_on_one_level_the_second_is_held_until_clear(tmp_path: Path) -> None:
+    # Every PoI says its own altitude, 40 m: both vehicles fly it there whatever their layers, from homes 8 m
+    # apart, so they are within 300 m of each other on one level as soon as both are up.
+    from executive.mission.files import FileFormat, read_mission_file
+    pois = read_mission_file(ROOT / "missions" / "path.poi", FileFormat("float64")).pois
+    path = write_fleet(tmp_path, three()[:2], separation={"layer_m": 5, "horizontal_m": 300},
+                       work=[{"lat": p.lat, "lon": p.lon, "alt": 40} for p in pois])
     run = tmp_path / "run"
     s = summary_of(fleet(str(path), "--sim", "--speedup", SPEEDUP, "--out", str(run), "--json"))
     assert s["separation"]["pauses"] >= 1
     kinds = [e["kind"] for e in events(run)]
     pause = next(e for e in events(run) if e["kind"] == "pause")
-    assert pause["vehicle"] == "bravo" and pause["other"] == "alpha" and pause["horizontal_m"] < 40
+    assert pause["vehicle"] == "bravo" and pause["other"] == "alpha" and pause["horizontal_m"] < 300
     assert kinds.index("resume") > kinds.index("pause")
     assert s["pois_flown"] == 10 and s["exit_code"] == 0
 
