@@ -1,0 +1,386 @@
+"""The coordinator: the fleet's work allocated, one executive per vehicle started and released together, then
+watched through their onboard APIs: separation, drop-outs and their re-allocation, until every vehicle is down.
+
+It never speaks to an autopilot: only to the executives' APIs (executive.api.client). Everything it decides goes
+into its own log (``coordinator.jsonl``) and its state into ``coordinator.json`` in the run folder, so that a
+coordinator started again on that folder (``--attach``) goes on from the vehicles' own state.
+"""
+
+from __future__ import annotations
+
+import logging
+import threading
+import time
+from concurrent.futures import ThreadPoolExecutor
+from functools import partial
+from pathlib import Path
+from typing import Any, Callable, Sequence
+
+from executive.api.client import ApiError
+from executive.fleet import executives as ex_mod
+from executive.fleet import run_folder
+from executive.fleet.allocation import VehicleStart, allocate
+from executive.fleet.dropouts import Reallocation, dropout_reason, reallocate, start_of
+from executive.fleet.executives import Executive
+from executive.fleet.fleet_log import FleetLog
+from executive.fleet.separation import SeparationWatch, position_of
+from executive.fleet.vehicles import (
+    COMPLETED,
+    DROPPED_OUT,
+    FLYING,
+    IDLE,
+    LANDED,
+    PAUSED,
+    READY,
+    STARTING,
+    UNREACHABLE,
+    VehicleTrack,
+)
+from executive.mission.types import Poi
+
+log = logging.getLogger("bt_exec.fleet")
+
+LOG_FILE = "coordinator.jsonl"
+TICK_S = 0.2
+READY_SLACK_S = 20.0  # beyond the mission's connect_timeout_s: the executives' own start-up, on a loaded machine
+# A re-plan in flight searches this long at most (OR-Tools searches to its limit): a handful of PoIs over the
+# survivors while they fly on, where a longer search costs the drop-out more time than it saves the makespan.
+REPLAN_TIME_LIMIT_S = 0.3
+GONE_AFTER = 6  # lost_after_s: a dropped vehicle's silent API this long, and the coordinator ends without it
+SURVIVOR_WAIT_S = 120.0  # a drop-out before the others are in the air: wait for them this long
+DONE = (COMPLETED, LANDED, UNREACHABLE, IDLE)
+
+
+class Coordinator:
+    """One fleet's flight (``fleet``: executive.fleet.file.Fleet): allocated, launched, released, watched."""
+
+    def __init__(self, fleet: Any, folder: Path, speedup: float = 1.0) -> None:
+        self.fleet = fleet
+        self.folder = folder
+        self.speedup = speedup
+        self.log = FleetLog(folder / LOG_FILE)
+        self.pois: list[Poi] = []
+        self.tracks: list[VehicleTrack] = []
+        self.homes: dict[str, tuple[float, float]] = {}
+        self.watch = SeparationWatch(fleet.horizontal_m, fleet.layer_m)
+        self.plan: dict[str, Any] = {}
+        self.reallocations: list[Reallocation] = []
+        self.earlier: list[dict[str, Any]] = []  # an earlier coordinator's re-allocations (--attach)
+        self.uncovered: dict[int, str] = {}
+        self.released_at: float | None = None  # time.time()
+        self.ended_at: float | None = None
+        self._writes = ThreadPoolExecutor(max_workers=8, thread_name_prefix="fleet write")
+        self._pending: set[str] = set()  # vehicles with a pause/resume in flight
+        self._planner_lock = threading.Lock()
+        self._save_lock = threading.Lock()
+        self._replanning = 0
+
+    # -- before take-off -------------------------------------------------------
+    def allocate_work(self, pois: Sequence[Poi], homes: dict[str, tuple[float, float]]) -> Any:
+        self.pois = list(pois)
+        self.homes = homes
+        starts = [VehicleStart.planned(v.name, homes[v.name], homes[v.name], v.route_parameters())
+                  for v in self.fleet.vehicles]
+        allocation = allocate(starts, self.pois, objective=self.fleet.objective,
+                                   time_limit_s=self.fleet.time_limit_s)
+        self.plan = {"routes": {k: list(r) for k, r in allocation.routes.items()},
+                     "estimates_s": {k: round(s, 1) for k, s in allocation.estimates_s.items()},
+                     "makespan_s": round(allocation.makespan_s, 1),
+                     "single_vehicle_s": None if allocation.single_vehicle_s is None
+                     else round(allocation.single_vehicle_s, 1),
+                     "solve_s": round(allocation.solve_s, 3),
+                     "uncovered": [list(u) for u in allocation.uncovered]}
+        self.log.write("allocation", f"{len(self.pois)} PoIs over {len(starts)} vehicles: planned makespan "
+                       f"{allocation.makespan_s:.0f} s (one vehicle alone {allocation.single_vehicle_s or 0:.0f} s)",
+                       **self.plan)
+        return allocation
+
+    def launch(self, launcher: Callable[[Any, list[int]], Executive | None]) -> None:
+        for v in self.fleet.vehicles:
+            route = list(self.plan["routes"].get(v.name) or ())
+            track = VehicleTrack(v.name, v.index, None, numbers=list(route), assigned=list(route))
+            if not route and v.api is None:
+                track.status, track.reason = IDLE, "nothing allocated to it"
+            else:
+                track.executive = launcher(v, route)
+                if track.executive is not None and track.executive.started:
+                    track.numbers = list(route)
+                elif track.executive is not None:  # an executive already flying its own: its PoIs come later
+                    track.numbers, track.assigned = [], []
+            self.tracks.append(track)
+        self.save()
+        for t in self.tracks:
+            t.start_polling()
+
+    def wait_ready(self, timeout_s: float) -> list[VehicleTrack]:
+        """Until every executive answers (it found its autopilot) or has ended; the unreachable ones."""
+        end = time.monotonic() + timeout_s
+        waiting = [t for t in self.tracks if t.status == STARTING]
+        while waiting and time.monotonic() < end:
+            for t in list(waiting):
+                if t.first_ok is not None:
+                    t.status = READY
+                    waiting.remove(t)
+                elif t.executive is not None and t.executive.alive() is False:
+                    result = t.executive.summary() or {}
+                    t.status, t.exit_code = UNREACHABLE, result.get("exit_code")
+                    t.reason = result.get("reason") or "its executive ended before it answered"
+                    waiting.remove(t)
+            time.sleep(0.1)
+        for t in waiting:
+            t.status, t.reason = UNREACHABLE, f"its executive did not answer within {timeout_s:.0f} s"
+        lost = [t for t in self.tracks if t.status == UNREACHABLE]
+        for t in lost:
+            self.log.write("unreachable", f"{t.name}: {t.reason}", vehicle=t.name)
+        return lost
+
+    def cancel(self) -> None:
+        """Nothing flies: the executives started are ended on the ground."""
+        for t in self.tracks:
+            if t.executive is not None:
+                ex_mod.stop(t.executive)
+            t.stop_polling()
+        self.log.write("cancelled", "not every vehicle could be reached: none was released, nothing flew")
+        self.save()
+
+    def release(self) -> None:
+        ours = [t for t in self.tracks if t.status == READY and t.executive is not None and t.executive.started]
+        answers = list(self._writes.map(lambda t: (t, t.executive is not None and t.executive.release()), ours))
+        self.released_at = time.time()
+        for t, ok in answers:
+            t.status = FLYING if ok else t.status
+            if not ok:
+                t.reason = "it did not take the start"
+        for t in self.tracks:
+            if t.status == READY and t.executive is not None and not t.executive.started:
+                t.status = FLYING
+                self._submit(partial(self._give_route, t))
+        self.log.write("release", f"released {sum(ok for _, ok in answers)} of {len(ours)} vehicles")
+        self.save()
+
+    def _give_route(self, t: VehicleTrack) -> None:
+        """An executive the coordinator did not start: its PoIs, added once its mission flies."""
+        from executive.fleet.dropouts import send_pois
+        route = list(self.plan["routes"].get(t.name) or ())
+        end = time.monotonic() + 120
+        while route and time.monotonic() < end:
+            sent = send_pois(t, route, self.pois)
+            if sent.accepted:
+                self.log.write("sent", f"{t.name} took its {len(route)} PoIs", vehicle=t.name, pois=route)
+                return
+            time.sleep(2.0)
+        for i in route:
+            self.uncovered[i] = f"{t.name} did not take it"
+
+    # -- in flight ---------------------------------------------------------------
+    def fly(self) -> None:
+        last_save = 0.0
+        while True:
+            now = time.monotonic()
+            for t in self.tracks:
+                self._update(t, now)
+            self._separation()
+            if now - last_save > 1.0:
+                self.save()
+                last_save = now
+            if all(t.status in DONE or (t.status == DROPPED_OUT and (t.exit_code is not None or self._gone(t, now)))
+                   for t in self.tracks) and not self._replanning:
+                break
+            time.sleep(TICK_S)
+        self.ended_at = time.time()
+        for t in self.tracks:
+            t.stop_polling()
+        self.save()
+
+    def _update(self, t: VehicleTrack, now: float) -> None:
+        if t.executive is None or t.status in DONE or (t.status == DROPPED_OUT and t.exit_code is not None):
+            return
+        state, _ = t.snapshot()
+        if state is not None:
+            t.reached |= t.reached_now(state)
+        alive = t.executive.alive()
+        if alive is False or (alive is None and self._down_after_flight(t)):
+            result = t.executive.summary() or {}
+            t.result = result
+            t.exit_code = result.get("exit_code")
+            done = set(result.get("pois_done") or ())
+            t.reached |= {t.numbers[n - 1] for n in done if 0 < n <= len(t.numbers)}
+            if t.status != DROPPED_OUT:
+                if not t.left() and t.exit_code in (0, None):
+                    t.status = COMPLETED
+                    t.reason = result.get("reason")
+                    self.log.write("completed", f"{t.name}: {t.reason or 'landed'}", vehicle=t.name)
+                else:
+                    self._dropout(t, f"its run ended ({result.get('result', '?')}: {result.get('reason', '?')})",
+                                  now)
+            if t.status == DROPPED_OUT and t.exit_code is None:
+                t.exit_code = -1 if alive is False else 0
+            return
+        if t.status == DROPPED_OUT:
+            return
+        reason = dropout_reason(t, alive, now, self.fleet.lost_after_s)
+        if reason is not None:
+            self._dropout(t, reason, now)
+            return
+        tel = t.telemetry() or {}
+        if t.status == READY and tel.get("armed"):
+            t.status = FLYING
+
+    def _gone(self, t: VehicleTrack, now: float) -> bool:
+        """A vehicle dropped out whose API has not answered for GONE_AFTER lost_after_s: not waited for."""
+        return bool(t.last_ok) and now - t.last_ok > GONE_AFTER * self.fleet.lost_after_s
+
+    def _down_after_flight(self, t: VehicleTrack) -> bool:
+        tel = t.telemetry() or {}
+        return bool(t.track) and not tel.get("armed") and bool(tel.get("on_ground"))
+
+    def _dropout(self, t: VehicleTrack, reason: str, event: float) -> None:
+        t.status, t.reason, t.dropped_at = DROPPED_OUT, reason, event
+        if t.executive is not None:  # its last count, read again: a PoI reached just now is not flown again
+            try:
+                t.reached |= t.reached_now(t.executive.client(timeout_s=1.0).state())
+            except ApiError:
+                pass
+        self.log.write("dropout", f"{t.name} dropped out: {reason}; {len(t.left())} of its PoIs not reached",
+                       vehicle=t.name, left=t.left(), reached=sorted(t.reached))
+        self._replanning += 1
+        self._submit(partial(self._replan, t, reason, event))
+
+    def _replan(self, dropped: VehicleTrack, reason: str, event: float) -> None:
+        try:
+            with self._planner_lock:
+                survivors = self._survivors(dropped)
+                routes = {v.name: v.route_parameters() for v in self.fleet.vehicles}
+                r = reallocate(dropped, reason, event, survivors,
+                               lambda s: start_of(s, routes[s.name], self.homes.get(s.name, (0.0, 0.0)), self.pois),
+                               self.pois, allocate, self.fleet.objective,
+                               min(self.fleet.time_limit_s, REPLAN_TIME_LIMIT_S))
+                self.reallocations.append(r)
+                for i, why in r.uncovered:
+                    self.uncovered[i] = why
+                    self.log.write("uncovered", f"PoI {i + 1}: {why}", poi=i + 1)
+                taken: dict[str, int] = {}
+                for sent in r.sent:
+                    if sent.accepted:
+                        taken[sent.vehicle] = taken.get(sent.vehicle, 0) + len(sent.pois)
+                self.log.write("reallocation", f"{dropped.name}'s {len(r.left)} PoIs: "
+                               + (", ".join(f"{n} took {k}" for n, k in taken.items()) or "none taken")
+                               + f"; accepted {r.accepted_s:.2f} s after the drop-out", **r.as_json())
+                self.save()
+        finally:
+            self._replanning -= 1
+
+    def _survivors(self, dropped: VehicleTrack) -> list[VehicleTrack]:
+        """The vehicles that can take more: flying their mission, no emergency in charge, PoIs of their own still
+        ahead (one on its way home refuses: its mission reached its last item). Those released but not yet in
+        the air are waited for (SURVIVOR_WAIT_S): a mission takes PoIs only once it flies."""
+        end = time.monotonic() + SURVIVOR_WAIT_S
+        while True:
+            able = [s for s in self.tracks if s is not dropped and s.status in (FLYING, PAUSED)
+                    and s.executive is not None and not s.emergency() and not _heading_home(s)]
+            airborne = [s for s in able if (s.telemetry() or {}).get("armed") and _mission_flying(s)]
+            if len(airborne) == len(able) or time.monotonic() > end:
+                return airborne
+            time.sleep(0.2)
+
+    def _vehicle(self, name: str) -> Any:
+        return next(v for v in self.fleet.vehicles if v.name == name)
+
+    def _separation(self) -> None:
+        positions = [p for t in self.tracks if t.executive is not None
+                     for p in [position_of(t.name, t.index, t.telemetry())] if p is not None]
+        may_hold = {t.name for t in self.tracks if t.status in (FLYING, PAUSED) and not t.emergency()}
+        hold, release = self.watch.step(positions, may_hold)
+        for pair in hold:
+            name = pair.second.name
+            if name in self._pending:
+                continue
+            self._pending.add(name)
+            self._submit(partial(self._hold, pair))
+        for name in release:
+            if name in self._pending:
+                continue
+            self._pending.add(name)
+            self._submit(partial(self._let_go, name))
+
+    def _track(self, name: str) -> VehicleTrack:
+        return next(t for t in self.tracks if t.name == name)
+
+    def _hold(self, pair: Any) -> None:
+        t = self._track(pair.second.name)
+        try:
+            assert t.executive is not None
+            answer = t.executive.client().pause(wait_s=5)
+            if answer.accepted:
+                self.watch.held[t.name] = pair.first.name
+                self.watch.pauses += 1
+                t.status, t.held_by = PAUSED, pair.first.name
+                self.log.write("pause", f"{t.name} held: {pair.horizontal_m:.1f} m from {pair.first.name} "
+                               f"horizontally, {pair.vertical_m:.1f} m vertically", vehicle=t.name,
+                               other=pair.first.name, horizontal_m=round(pair.horizontal_m, 1),
+                               vertical_m=round(pair.vertical_m, 1))
+            else:
+                self.log.write("refused", f"{t.name} not held ({pair.horizontal_m:.1f} m from {pair.first.name}): "
+                               f"{answer.reason}", vehicle=t.name, other=pair.first.name)
+        except ApiError as exc:
+            log.info("pause of %s: %s", t.name, exc)
+        finally:
+            time.sleep(0.5)  # the API takes 2 writes a second
+            self._pending.discard(t.name)
+
+    def _let_go(self, name: str) -> None:
+        t = self._track(name)
+        try:
+            assert t.executive is not None
+            answer = t.executive.client().resume(wait_s=5)
+            if answer.accepted or t.status != PAUSED or not (t.telemetry() or {}).get("armed"):
+                self.watch.held.pop(name, None)
+                if t.status == PAUSED:
+                    t.status = FLYING
+                t.held_by = None
+                self.log.write("resume", f"{name} clear again: resumed" if answer.accepted
+                               else f"{name} let go ({answer.reason})", vehicle=name)
+        except ApiError as exc:
+            log.info("resume of %s: %s", name, exc)
+        finally:
+            time.sleep(0.5)
+            self._pending.discard(name)
+
+    def _submit(self, job: Callable[[], Any]) -> None:
+        def logged() -> None:
+            try:
+                job()
+            except Exception:  # a job's failure is logged; the watch goes on
+                log.exception("fleet job failed")
+        self._writes.submit(logged)
+
+    # -- the record ------------------------------------------------------------
+    def save(self) -> None:
+        with self._save_lock:
+            self._save()
+
+    def _save(self) -> None:
+        run_folder.save(self)
+
+    def restore(self) -> None:
+        """A coordinator started again on a run folder: the plan and the vehicles as the last one left them."""
+        run_folder.restore(self)
+
+    # -- the fleet's page --------------------------------------------------------
+    def document(self) -> dict[str, Any]:
+        """What the fleet's live page draws (FLEET.md)."""
+        return run_folder.document(self)
+
+    def close(self) -> None:
+        self._writes.shutdown(wait=True)
+        self.log.close()
+
+
+def _heading_home(v: VehicleTrack) -> bool:
+    progress = (v.state or {}).get("progress") or {}
+    return progress.get("pois_total") is not None and progress.get("next") is None
+
+def _mission_flying(v: VehicleTrack) -> bool:
+    """Its ChangeMission runs (the leaf that takes added PoIs): the tree says so."""
+    return any(n.get("class") == "ChangeMission" and n.get("status") == "RUNNING"
+               for n in (v.state or {}).get("tree") or ())
