@@ -281,6 +281,10 @@ def _solve(starts: Sequence[VehicleStart], metres: Any, nodes: Sequence[Poi], fr
                 order.append(model_nodes[node - first])
             index = solution.Value(routing.NextVar(index))
         orders.append(order)
+    if sum(map(len, first_routes)) > sum(map(len, orders)):
+        # A search cut short (a loaded machine: its first solution may drop every PoI, which the disjunctions
+        # allow) never leaves out what the first routes, each within its pack, already fly.
+        return first_routes
     return orders
 
 

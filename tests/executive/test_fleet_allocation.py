@@ -152,3 +152,22 @@ def test_end_land_routes_are_open_and_estimated_as_planroute_estimates_them():
         stops = [Stop(p.lat, p.lon, s.altitude_m, 2.0) for p in route]
         assert a.estimates_s[s.name] == pytest.approx(estimate_flight_s((s.lat, s.lon), stops, False, s.model),
                                                       abs=0.01)
+
+
+def test_a_search_cut_short_still_flies_the_first_routes(monkeypatch):
+    """On a loaded machine the search may get almost no CPU: then its solution can be the one that drops every
+    PoI (the disjunctions allow it). The first routes, each within its pack, are flown then, not nothing."""
+    from ortools.constraint_solver import pywrapcp
+
+    def dropping_everything(model, *args):
+        return model.ReadAssignmentFromRoutes([[] for _ in range(model.vehicles())], True)
+
+    monkeypatch.setattr(pywrapcp.RoutingModel, "SolveFromAssignmentWithParameters", dropping_everything)
+    monkeypatch.setattr(pywrapcp.RoutingModel, "SolveWithParameters", dropping_everything)
+    pois = grid(10)
+    starts = [start("alpha"), start("bravo", near(*HOME, 10.0)), start("charlie", near(*HOME, 20.0))]
+    got = allocate(starts, pois, time_limit_s=0.2)
+    assert not got.uncovered
+    assert sorted(itertools.chain(*got.routes.values())) == list(range(10))
+    for s in starts:
+        assert got.estimates_s[s.name] <= s.budget_s
