@@ -27,6 +27,7 @@ nav:
   - The onboard API: api.md
   - Missions changed in flight: changes-in-flight.md
   - The live view: live-view.md
+  - A fleet: fleet.md
   - Commands: commands.md
   - Restart and stop: restart-and-stop.md
   - Signing: signing.md
