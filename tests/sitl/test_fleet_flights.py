@@ -1,0 +1,185 @@
+"""``bt-exec fleet`` on the real autopilots (issue 33): three ArduCopter SITL (``-I 0/1/2``, SYSID_THISMAV 1/2/3,
+default settings) split six of the survey's PoIs, one of them has its battery forced low in flight through its own
+second port and the others fly what it left; and a mixed fleet, two ArduCopter SITL and a PX4 SITL, flies them
+to the end. Every PoI is flown exactly once and each vehicle lands at its own home, by the fleet's --json summary.
+
+CI time: six PoIs within 260 m of home (not the survey's ten, out to 420 m), ArduCopter at its harness speed-up
+(10), the mixed fleet at 5 (PX4 dropped uploads at 10 with other SITLs beside it, executive.sitl tests); the
+drop-out flown in the three-ArduCopter flight rather than in a flight of its own."""
+
+from __future__ import annotations
+
+import json
+import struct
+import subprocess
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+import pytest
+import yaml
+
+from executive.sitl.fleet import start_fleet, stop_fleet
+from executive.sitl.ground_station import GroundStation
+from tests.conftest import ROOT
+from tests.sitl.conftest import ARDUCOPTER, HOME, NO_ARDUCOPTER, NO_PX4, PX4_DIR, PX4_LAUNCHER, SITL_DIR, SPEEDUP
+
+pytestmark = [pytest.mark.slow,
+              pytest.mark.skipif(not ARDUCOPTER.exists(), reason=NO_ARDUCOPTER)]
+
+NAMES = ("alpha", "bravo", "charlie")
+# The survey's first leg's three nearest PoIs and the second leg's (missions/path.poi 1-3 and 8-10): 62 to 261 m
+# from home, two for each vehicle.
+SURVEY_POIS = (0, 1, 2, 7, 8, 9)
+MIXED_SPEEDUP = SPEEDUP / 2
+
+
+def survey_pois() -> list[list[float]]:
+    raw = (ROOT / "missions" / "path.poi").read_bytes()
+    return [list(struct.unpack_from("<dd", raw, 16 * i)) for i in SURVEY_POIS]
+
+
+def write_fleet(folder: Path, vehicles: list[Any]) -> Path:
+    """A fleet file over the survey mission: each vehicle its SITL's URL, its system id and its SITL's home."""
+    doc = {"name": "SITL fleet", "mission": str(ROOT / "missions" / "survey.yaml"),
+           "vehicles": [{"name": name, "connection": v.url, "autopilot": "px4" if v.kind == "px4" else "ardupilot",
+                         "sysid": v.sysid, "home": [v.home[0], v.home[1], v.home[2]]}
+                        for name, v in zip(NAMES, vehicles)],
+           "work": [{"lat": lat, "lon": lon} for lat, lon in survey_pois()],
+           "allocation": {"objective": "makespan", "time_limit_s": 1},
+           "separation": {"layer_m": 5, "horizontal_m": 15}, "lost_after_s": 10}
+    path = folder / "fleet.yaml"
+    path.write_text(yaml.safe_dump(doc, sort_keys=False))
+    return path
+
+
+def start_coordinator(path: Path, run: Path) -> subprocess.Popen[str]:
+    return subprocess.Popen([sys.executable, "-m", "executive.cli", "fleet", str(path), "--out", str(run), "--json"],
+                            cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+
+
+def finished(proc: subprocess.Popen[str], timeout: float) -> tuple[int, dict[str, Any], str]:
+    out, err = proc.communicate(timeout=timeout)
+    assert out.strip(), f"no summary (exit {proc.returncode}):\n{err[-4000:]}"
+    return proc.returncode, json.loads(out.strip().splitlines()[-1]), err
+
+
+def events(run: Path) -> list[dict[str, Any]]:
+    path = run / "coordinator.jsonl"
+    return [json.loads(line) for line in path.read_text().splitlines() if line] if path.exists() else []
+
+
+def state(run: Path) -> dict[str, Any]:
+    try:
+        found: dict[str, Any] = json.loads((run / "coordinator.json").read_text())
+        return found
+    except (OSError, ValueError):  # not written yet, or being replaced
+        return {}
+
+
+def wait_for(cond: Any, timeout: float, proc: subprocess.Popen[str], what: str) -> Any:
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        found = cond()
+        if found:
+            return found
+        if proc.poll() is not None:
+            pytest.fail(f"the coordinator ended (exit {proc.returncode}) before {what}:\n{proc.stderr.read()[-4000:]}"
+                        if proc.stderr else f"the coordinator ended before {what}")
+        time.sleep(0.2)
+    pytest.fail(f"no {what} within {timeout:.0f} s")
+
+
+def check_every_poi_once_each_home(s: dict[str, Any], landed: list[str]) -> None:
+    assert s["pois_total"] == len(SURVEY_POIS) and s["pois_flown"] == len(SURVEY_POIS), s["pois_uncovered"]
+    assert [p["times_flown"] for p in s["pois"]] == [1] * len(SURVEY_POIS), s["pois"]
+    given = {name: route for name, route in s["allocation"]["routes"].items() if route}
+    assert sorted(given) == list(NAMES), f"the PoIs were not split over all three: {given}"
+    by_name = {v["name"]: v for v in s["vehicles"]}
+    for name in landed:  # homes 8 m apart: each at its own
+        v = by_name[name]
+        assert v["landed_at"] == "home" and v["landed_from_home_m"] < 4, v
+
+
+@pytest.fixture
+def sitl_fleet(tmp_path):
+    started: list[Any] = []
+
+    def make(kinds: list[str], speedup: float) -> list[Any]:
+        vehicles = start_fleet(tmp_path / "sitl", kinds, HOME, speedup, arducopter_folder=SITL_DIR,
+                               px4_folder=PX4_DIR)
+        started.extend(vehicles)
+        return vehicles
+
+    yield make
+    stop_fleet(started)
+
+
+@pytest.mark.timeout(420)
+def test_three_arducopters_split_the_survey_one_drops_out_the_others_fly_its_pois(sitl_fleet, tmp_path):
+    """The PoIs split over all three; at its first PoI the vehicle given the most has its pack made to read 20 %
+    (BATT_CAPACITY on its SERIAL1): its executive's battery_low brings it home, its PoIs not reached go to the
+    others, and every PoI is flown once. Exit 1: a vehicle aborted, though everything was covered."""
+    vehicles = sitl_fleet(["arducopter"] * 3, SPEEDUP)
+    assert [(v.instance, v.sysid) for v in vehicles] == [(0, 1), (1, 2), (2, 3)]
+    run = tmp_path / "run"
+    proc = start_coordinator(write_fleet(tmp_path, vehicles), run)
+    gcs = None
+    try:
+        plan = wait_for(lambda: next((e for e in events(run) if e["kind"] == "allocation"), None), 60, proc,
+                        "allocation")
+        victim = max(NAMES, key=lambda n: (len(plan["routes"][n]), -NAMES.index(n)))
+        assert len(plan["routes"][victim]) >= 2, plan["routes"]
+        sitl = vehicles[NAMES.index(victim)]
+        wait_for(lambda: any(e["kind"] == "release" for e in events(run)), 120, proc, "release")
+        gcs = GroundStation(sitl.gcs_url)
+        assert gcs.target == (sitl.sysid, 1)
+        capacity = gcs.get_param("BATT_CAPACITY")
+        wait_for(lambda: next((t["reached"] for t in state(run).get("tracks", ()) if t["name"] == victim), None),
+                 180, proc, f"{victim}'s first PoI")
+        forced = gcs.force_battery_low(20)
+        assert capacity and forced["BATT_CAPACITY"] < capacity
+        wait_for(lambda: any(e["kind"] == "dropout" for e in events(run)), 60, proc, "drop-out")
+        gcs.set_param("BATT_CAPACITY", capacity)  # the way home would drain the shrunk pack past critical too
+        code, s, err = finished(proc, 240)
+    finally:
+        if gcs is not None:
+            gcs.close()
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+    survivors = [n for n in NAMES if n != victim]
+    check_every_poi_once_each_home(s, survivors)
+    v = next(v for v in s["vehicles"] if v["name"] == victim)
+    assert v["state"] == "dropped_out" and "battery_low" in v["reason"] and v["exit_code"] == 1, v
+    assert 1 <= v["pois_reached"] < v["pois_given"], v
+    (r,) = s["reallocations"]
+    assert r["dropped"] == victim and r["left"] and all(x["accepted"] for x in r["sent"]), r
+    assert {x["vehicle"] for x in r["sent"]} <= set(survivors)
+    assert sorted(i for x in r["sent"] for i in x["pois"]) == sorted(r["left"])
+    flown_by = {p["n"] - 1: p["flown_by"] for p in s["pois"]}
+    assert all(flown_by[i] in survivors for i in r["left"]), (r["left"], flown_by)
+    for name in survivors:
+        assert next(x for x in s["vehicles"] if x["name"] == name)["exit_code"] == 0
+    assert code == s["exit_code"] == 1, err[-4000:]
+
+
+@pytest.mark.timeout(420)
+@pytest.mark.skipif(not PX4_LAUNCHER.exists(), reason=NO_PX4)
+def test_two_arducopters_and_a_px4_split_the_survey_and_each_lands_home(sitl_fleet, tmp_path):
+    vehicles = sitl_fleet(["arducopter", "arducopter", "px4"], MIXED_SPEEDUP)
+    assert [v.kind for v in vehicles] == ["arducopter", "arducopter", "px4"]
+    assert len({v.sysid for v in vehicles}) == 3
+    run = tmp_path / "run"
+    proc = start_coordinator(write_fleet(tmp_path, vehicles), run)
+    try:
+        code, s, err = finished(proc, 360)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+    check_every_poi_once_each_home(s, list(NAMES))
+    assert [v["exit_code"] for v in s["vehicles"]] == [0, 0, 0], s["vehicles"]
+    assert s["reallocations"] == []
+    assert code == s["exit_code"] == 0, err[-4000:]
