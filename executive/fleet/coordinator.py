@@ -289,7 +289,10 @@ class Coordinator:
     def _separation(self) -> None:
         positions = [p for t in self.tracks if t.executive is not None
                      for p in [position_of(t.name, t.index, t.telemetry())] if p is not None]
-        may_hold = {t.name for t in self.tracks if t.status in (FLYING, PAUSED) and not t.emergency()}
+        # One on its way home (its mission's last item under way) is not asked: its API refuses a pause then
+        # (seen on ArduCopter SITL, every tick of the landing); the watch holds the other of the pair instead.
+        may_hold = {t.name for t in self.tracks if t.status in (FLYING, PAUSED) and not t.emergency()
+                    and not _heading_home(t)}
         hold, release = self.watch.step(positions, may_hold)
         for pair in hold:
             name = pair.second.name
@@ -379,6 +382,7 @@ class Coordinator:
 def _heading_home(v: VehicleTrack) -> bool:
     progress = (v.state or {}).get("progress") or {}
     return progress.get("pois_total") is not None and progress.get("next") is None
+
 
 def _mission_flying(v: VehicleTrack) -> bool:
     """Its ChangeMission runs (the leaf that takes added PoIs): the tree says so."""
