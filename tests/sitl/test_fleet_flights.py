@@ -55,7 +55,10 @@ def write_fleet(folder: Path, vehicles: list[Any]) -> Path:
 
 
 def start_coordinator(path: Path, run: Path) -> subprocess.Popen[str]:
-    return subprocess.Popen([sys.executable, "-m", "executive.cli", "fleet", str(path), "--out", str(run), "--json"],
+    # --ready-timeout: beyond the default 50 s, for a loaded machine (seen with load 16 on 2 cores: a PX4's
+    # executive lost its heartbeats for half a minute before it found its autopilot ready)
+    return subprocess.Popen([sys.executable, "-m", "executive.cli", "fleet", str(path), "--out", str(run), "--json",
+                             "--ready-timeout", "120"],
                             cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
 
 
@@ -132,7 +135,7 @@ def test_three_arducopters_split_the_survey_one_drops_out_the_others_fly_its_poi
         victim = max(NAMES, key=lambda n: (len(plan["routes"][n]), -NAMES.index(n)))
         assert len(plan["routes"][victim]) >= 2, plan["routes"]
         sitl = vehicles[NAMES.index(victim)]
-        wait_for(lambda: any(e["kind"] == "release" for e in events(run)), 120, proc, "release")
+        wait_for(lambda: any(e["kind"] == "release" for e in events(run)), 150, proc, "release")
         gcs = GroundStation(sitl.gcs_url)
         assert gcs.target == (sitl.sysid, 1)
         capacity = gcs.get_param("BATT_CAPACITY")
@@ -155,9 +158,13 @@ def test_three_arducopters_split_the_survey_one_drops_out_the_others_fly_its_poi
     assert v["state"] == "dropped_out" and "battery_low" in v["reason"] and v["exit_code"] == 1, v
     assert 1 <= v["pois_reached"] < v["pois_given"], v
     (r,) = s["reallocations"]
-    assert r["dropped"] == victim and r["left"] and all(x["accepted"] for x in r["sent"]), r
-    assert {x["vehicle"] for x in r["sent"]} <= set(survivors)
-    assert sorted(i for x in r["sent"] for i in x["pois"]) == sorted(r["left"])
+    assert r["dropped"] == victim and r["left"], r
+    # A survivor may refuse (seen: its last PoI reached between the plan and the send, its mission then past
+    # taking more): the coordinator plans again over the rest. What was accepted is exactly what was left.
+    taken = [x for x in r["sent"] if x["accepted"]]
+    assert taken and {x["vehicle"] for x in r["sent"]} <= set(survivors), r
+    assert sorted(i for x in taken for i in x["pois"]) == sorted(r["left"]), r
+    assert all(x["reason"] for x in r["sent"] if not x["accepted"]), r
     flown_by = {p["n"] - 1: p["flown_by"] for p in s["pois"]}
     assert all(flown_by[i] in survivors for i in r["left"]), (r["left"], flown_by)
     for name in survivors:
