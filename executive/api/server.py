@@ -33,6 +33,7 @@ from aiohttp import WSMsgType, web
 
 from executive.api import page
 from executive.api.fields import DEFAULT_WAIT_S, MAX_WAIT_S, BadField, Bind, Bucket, number, parse_poi
+from executive.api.site import open_site
 from executive.api.state import FlightState, diff
 from executive.mission.types import END_ACTIONS, EndAction
 from executive.schema.ports import PortError
@@ -127,20 +128,8 @@ class ApiServer:
     async def _listen(self, runner: web.AppRunner) -> None:
         self._changed = asyncio.Event()
         self._broadcaster = asyncio.ensure_future(self._broadcast())
-        await runner.setup()
-        site: web.BaseSite
-        if self.bind.unix is not None:
-            site = web.UnixSite(runner, self.bind.unix)
-            await site.start()
-            self.url = f"unix:{self.bind.unix}"
-        else:
-            site = web.TCPSite(runner, self.bind.host, self.bind.port, ssl_context=self.tls)
-            await site.start()
-            server: Any = site._server  # an asyncio Server: its sockets say which port 0 became
-            port = server.sockets[0].getsockname()[1] if server is not None and server.sockets else self.bind.port
-            host = self.bind.host or "127.0.0.1"
-            scheme = "https" if self.tls is not None else "http"
-            self.url = f"{scheme}://{host if ':' not in host else f'[{host}]'}:{port}"
+        self.url = await open_site(runner, self.bind, self.tls)
+        if self.bind.unix is None:
             if self.tls is None and not self.bind.loopback:
                 log.warning("onboard API on %s without TLS: its token crosses the network in clear, for anyone "
                             "listening on it to read (--api-cert CERT --api-key KEY serve it over HTTPS)", self.url)

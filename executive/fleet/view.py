@@ -26,6 +26,7 @@ from typing import Any, Callable
 from aiohttp import web
 
 from executive.api.fields import Bind
+from executive.api.site import open_site
 from executive.fleet import page
 
 log = logging.getLogger("bt_exec.fleet.view")
@@ -95,20 +96,9 @@ class FleetView:
             loop.close()
 
     async def _listen(self, runner: web.AppRunner) -> None:
-        await runner.setup()
-        site: web.BaseSite
-        if self.bind.unix is not None:
-            site = web.UnixSite(runner, self.bind.unix)
-            await site.start()
-            self.url = f"unix:{self.bind.unix}"
-        else:
-            site = web.TCPSite(runner, self.bind.host, self.bind.port, ssl_context=self.tls)
-            await site.start()
-            server: Any = site._server  # an asyncio Server: its sockets say which port 0 became
-            port = server.sockets[0].getsockname()[1] if server is not None and server.sockets else self.bind.port
-            host = self.bind.host or "127.0.0.1"
-            scheme = "https" if self.tls is not None else "http"
-            self.url = f"{scheme}://{host if ':' not in host else f'[{host}]'}:{port}/"
+        url = await open_site(runner, self.bind, self.tls)
+        self.url = url if url.startswith("unix:") else url + "/"
+        if self.bind.unix is None:
             if self.tls is None and not self.bind.loopback:
                 log.warning("the fleet's page on %s without TLS: its token crosses the network in clear", self.url)
         log.info("the fleet's page on %s", self.url)
