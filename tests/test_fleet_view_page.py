@@ -12,7 +12,7 @@ pytest.importorskip("aiohttp")
 from executive.api.fields import Bind  # noqa: E402
 from executive.fleet.view import FleetView  # noqa: E402
 from tests.browser import browser, needs_browser, shot, until  # noqa: E402
-from tests.executive.test_fleet_view import COLOURS, FakeFleet  # noqa: E402
+from tests.executive.fleet.test_fleet_view import COLOURS, FakeFleet  # noqa: E402
 
 pytestmark = [pytest.mark.slow, needs_browser, pytest.mark.timeout(120)]
 

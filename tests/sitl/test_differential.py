@@ -16,7 +16,7 @@ from executive.autopilots.storage import compare_readback
 from executive.mavlink.mavutil_v2 import mavutil
 from executive.mavlink.mission_items import MissionItem
 from tests.conftest import sim_url
-from tests.executive.test_mission_storage import ARDUCOPTER_MEASURED, LAT, LON
+from tests.executive.autopilots.test_mission_storage import ARDUCOPTER_MEASURED, LAT, LON
 from tests.sitl.conftest import GroundStation
 
 M = mavutil.mavlink

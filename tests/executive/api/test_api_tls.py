@@ -28,7 +28,7 @@ from executive.api.tls import (  # noqa: E402
 from executive.cli.main import main  # noqa: E402
 from executive.tree.requests import RequestInbox  # noqa: E402
 from tests.conftest import ROOT  # noqa: E402
-from tests.executive.test_api import TOKEN, _root, _Tree  # noqa: E402
+from tests.executive.api.test_api import TOKEN, _root, _Tree  # noqa: E402
 from tests.fakes import flying  # noqa: E402
 
 SURVEY = str(ROOT / "missions" / "survey.yaml")
@@ -227,7 +227,7 @@ def test_bt_exec_view_serves_a_replay_over_https(pki, tmp_path):
     import subprocess
     import sys
 
-    from tests.executive.test_live_view_data import _log
+    from tests.executive.api.test_live_view_data import _log
     proc = subprocess.Popen([sys.executable, "-m", "executive.cli", "view", str(_log(tmp_path)), "--api",
                              "127.0.0.1:0", "--api-cert", str(pki["cert"]), "--api-key", str(pki["key"])],
                             cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)

@@ -6,7 +6,7 @@ import pytest
 
 from executive.cli.main import main
 from tests.conftest import ROOT
-from tests.executive.test_fleet_file import VEHICLES, fleet_file
+from tests.executive.fleet.test_fleet_file import VEHICLES, fleet_file
 
 pytest.importorskip("ortools")
 FLEET = str(ROOT / "missions" / "fleet.yaml")

@@ -34,7 +34,7 @@ from executive.vehicle.fence import fence_parameters, fence_switch
 from executive.vehicle.mavlink_vehicle import Vehicle
 from executive.vehicle.readiness import not_ready_reason
 from tests.conftest import ROOT
-from tests.executive.test_vehicle import RecordingLink
+from tests.executive.vehicle.test_vehicle import RecordingLink
 
 M = mavutil.mavlink
 TESTPILOT_ID = M.MAV_AUTOPILOT_AUTOQUAD
