@@ -1,5 +1,5 @@
 """The fleet's live page in a real browser (headless chromium, driven by selenium) over a fake coordinator's
-document (tests/executive/test_fleet_view.py): three vehicles drawn on one map, each in its colour; a vehicle that
+document (tests/executive/fleet/test_fleet_view.py): three vehicles drawn on one map, each in its colour; a vehicle that
 drops out shown as such; the re-allocation on the timeline; a link to each vehicle's own page. Screenshots go to
 test-artifacts/ (fleet-view-*.png)."""
 

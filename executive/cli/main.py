@@ -20,7 +20,7 @@ EXIT_BROKEN_PIPE = 141
 
 # Each command's module (NAME, add_parser, run) and the line `bt-exec --help` gives it, in the order it lists them.
 # Only the module of the command that runs is imported: `bt-exec check` never loads the campaign's or the
-# API's code (tests/executive/test_cli.py holds each line to the module's own help).
+# API's code (tests/executive/cli/test_cli.py holds each line to the module's own help).
 COMMAND_MODULES: dict[str, tuple[str, str]] = {
     "run": ("executive.cli.run", "fly a mission"),
     "check": ("executive.cli.check", "validate mission or tree files"),

@@ -2,7 +2,7 @@
 link to its own live view) and a timeline of every allocation, re-allocation, pause and drop-out.
 
 The coordinator gives a callable that returns the fleet's document (its shape: FLEET.md, and the fake one of
-tests/executive/test_fleet_view.py); it is called in the view's own thread, once for each request, so it must only
+tests/executive/fleet/test_fleet_view.py); it is called in the view's own thread, once for each request, so it must only
 read what the coordinator keeps (under the coordinator's lock, if it keeps one). The page asks for it every second.
 
 Like the onboard API (executive.api.server): aiohttp, in its own thread and event loop; beyond loopback it needs a

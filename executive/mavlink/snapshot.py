@@ -143,7 +143,7 @@ class Snapshot:
 class HeardTelemetry:
     """What the autopilot has said so far, field by field: the :class:`Snapshot` fields the store keeps (a
     snapshot adds the clocks, the link's state, the items reached and the texts). Same names, types and
-    defaults as Snapshot's (tests/executive/test_telemetry.py holds them to it)."""
+    defaults as Snapshot's (tests/executive/mavlink/test_telemetry.py holds them to it)."""
 
     bad_frames: int = 0
     target_system: int | None = None

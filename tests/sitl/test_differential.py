@@ -90,9 +90,9 @@ class Client(GroundStation):
         ack = self.recv("COMMAND_ACK", 3, lambda m: m.command in (M.MAV_CMD_DO_SET_MODE, 11))
         return None if ack is None else (ack.command, ack.result)
 
-# The fence and rally corpus (tests/executive/test_mission_storage.py's, measured on both SITLs): two polygons,
-# two circles with fractional radii, two rally points in frames 3 and 6 with fractional altitudes; then what each
-# refuses: a polygon of 2 vertices, one of 3 that declares 4.
+# The fence and rally corpus (tests/executive/autopilots/test_mission_storage.py's, measured on both SITLs): two
+# polygons, two circles with fractional radii, two rally points in frames 3 and 6 with fractional altitudes; then what
+# each refuses: a polygon of 2 vertices, one of 3 that declares 4.
 FENCE, RALLY = M.MAV_MISSION_TYPE_FENCE, M.MAV_MISSION_TYPE_RALLY
 _D = 10000
 _SQUARE = ((-_D, -_D), (_D, -_D), (_D, _D), (-_D, _D))

@@ -4,7 +4,7 @@ The ground sample distance is the sensor's size over its pixels, scaled by
 altitude over focal length; the footprint is that times the image's pixels
 across (side) and along (frontal) the track, landscape or portrait; the
 transect spacing and the trigger distance are the footprint less the side and
-front overlaps. Held to a QGroundControl CameraCalc (tests/executive/test_survey.py).
+front overlaps. Held to a QGroundControl CameraCalc (tests/executive/mission/test_survey.py).
 """
 
 from __future__ import annotations
