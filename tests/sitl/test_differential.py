@@ -39,7 +39,7 @@ NOT_COMPARED = {
     "STATUSTEXT": "texts differ in wording; arming refusals are compared by their COMMAND_ACK result.",
     "arming before readiness": "SITL at speed-up 10 is ready by the first exchange (measured: GUIDED accepted "
                                "0.0 s after connecting), so its refusal window cannot be reached; "
-                               "tests/sim and tests/test_survey_e2e.py cover the simulator's refusals.",
+                               "tests/executive/sim and tests/test_survey_e2e.py cover the simulator's refusals.",
 }
 
 
@@ -276,7 +276,7 @@ PX4_NOT_COMPARED = {
     "timing": "sequences, not times: SIH and the simulator fly at different speeds, and PX4's stream rates are "
               "in simulated time (lockstep) where the simulator's are in wall time.",
     "arming before readiness": "PX4 SITL at speed-up 10 is past its ~4 s (simulated) arming refusal within half "
-                               "a second of wall time; tests/sim/test_px4.py covers the simulator's refusal.",
+                               "a second of wall time; tests/executive/sim/test_px4.py covers the simulator's refusal.",
     "POSCTL": "PX4 SITL refused POSCTL without an RC on its API link (../shared/px4-sitl/README.md) but accepted "
               "it here, with a ground station sending HEARTBEATs on its GCS link (and then refused to arm in it); "
               "the simulator refuses it, as the executive never asks for it.",

@@ -4,8 +4,8 @@ import pytest
 
 from executive.sim.parameters import DEFAULTS, parse_assignment
 from executive.sim.vehicle_model import Config, VehicleModel
-from tests.sim.client import M
-from tests.sim.models import hovering
+from tests.executive.sim.client import M
+from tests.executive.sim.models import hovering
 
 
 def flying_auto(**params) -> VehicleModel:

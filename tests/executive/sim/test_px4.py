@@ -7,7 +7,7 @@ before readiness, the battery floor).
 
 import time
 
-from tests.sim.client import M
+from tests.executive.sim.client import M
 
 
 def _px4(make_sim, **kw):

@@ -9,7 +9,7 @@ import pytest
 import serial
 
 from tests.conftest import ROOT
-from tests.sim.client import Gcs
+from tests.executive.sim.client import Gcs
 
 
 def _start(*args):

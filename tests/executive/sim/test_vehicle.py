@@ -6,7 +6,7 @@ import pytest
 
 from executive.sim.vehicle_model import Config, VehicleModel
 from tests.conftest import read_trace
-from tests.sim.client import M
+from tests.executive.sim.client import M
 
 HOME = (-30.0720, -51.1200)
 

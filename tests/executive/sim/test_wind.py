@@ -9,7 +9,7 @@ import pytest
 from executive.sim.battery import WIND_CURRENT_PER_MPS2
 from executive.sim.geometry import ne_to, offset
 from executive.sim.vehicle_model import VehicleModel
-from tests.sim.models import hovering
+from tests.executive.sim.models import hovering
 
 
 def speed_towards(m: VehicleModel, bearing_deg: float) -> float:

@@ -6,7 +6,7 @@ import pytest
 
 from executive.sim.faults import FaultError, parse_fault
 from tests.conftest import read_trace
-from tests.sim.client import Gcs, M
+from tests.executive.sim.client import Gcs, M
 
 
 def _run(g, seconds):

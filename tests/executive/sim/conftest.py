@@ -1,6 +1,6 @@
 import pytest
 
-from tests.sim.client import Gcs
+from tests.executive.sim.client import Gcs
 
 
 @pytest.fixture
