@@ -76,7 +76,10 @@ def _serve(kind: str, upstream: tuple[str, int], pipe: Any, kept: tuple[str, ...
                     peer = addr
             now = time.monotonic()
             if s is client:
-                up.send(data) if kind == "tcp" else up.sendto(data, upstream)
+                if kind == "tcp":
+                    up.send(data)
+                else:
+                    up.sendto(data, upstream)
             elif kind == "tcp":
                 client.send(data)
             elif peer is not None:

@@ -108,7 +108,10 @@ def fly(mission: CampaignMission, spec: FlightSpec, folder: Path, personality: s
     start is no flight: the record says so in ``error``."""
     folder.mkdir(parents=True, exist_ok=True)
     for old in folder.iterdir():
-        shutil.rmtree(old) if old.is_dir() else old.unlink()
+        if old.is_dir():
+            shutil.rmtree(old)
+        else:
+            old.unlink()
     mission_file = mission.write_for(spec, folder, target.parameters if target is not None else None)
     extra = ("--sim-autopilot", personality) if personality != "ardupilot" else ()
     err = io.StringIO()

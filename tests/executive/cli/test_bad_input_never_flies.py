@@ -49,7 +49,10 @@ def test_broken_input_is_exit_2_and_nothing_reaches_the_autopilot(case, tmp_path
     files, flown, where, said = CASES[case]
     for name, body in files.items():
         path = tmp_path / name
-        path.write_bytes(body) if isinstance(body, bytes) else path.write_text(body)
+        if isinstance(body, bytes):
+            path.write_bytes(body)
+        else:
+            path.write_text(body)
     sim = make_sim()
     time.sleep(0.3)  # the simulator is up and streaming its heartbeat, to nobody yet
     code = main(["run", str(tmp_path / flown), "--connect", sim_url(sim)])
