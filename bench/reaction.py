@@ -124,7 +124,7 @@ def _fly(link: Any, tick_hz: float, trials: int, rng: random.Random, set_capacit
         store.on_safety_change = runner.wake.set
         link.on_protocol_event = runner.wake.set
         result: list[Any] = []
-        thread = threading.Thread(target=lambda: result.append(runner.run()), daemon=True)
+        thread = threading.Thread(target=lambda runner=runner, result=result: result.append(runner.run()), daemon=True)
         thread.start()
         try:
             _wait(lambda: (s := store.snapshot()).armed and (s.alt_rel_m or 0) > 3, timeout_s, "take-off")

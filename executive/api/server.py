@@ -386,7 +386,7 @@ class ApiServer:
             changed = diff(doc, members[0][1].sent)
             if changed:
                 texts.append(_dumps({"type": "changes", "version": doc["version"], "changes": changed}))
-            for ws, viewer in members:
+            for _, viewer in members:
                 viewer.sent, viewer.events = doc, new_events[-1]["n"] if new_events else events
             if texts:
                 await asyncio.gather(*(self._send(ws, texts) for ws, _ in members))

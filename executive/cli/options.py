@@ -61,7 +61,7 @@ def signing_key_file(path: str) -> KeyFile:
     try:
         return KeyFile.read(path)
     except SigningKeyError as exc:
-        raise argparse.ArgumentTypeError(str(exc))
+        raise argparse.ArgumentTypeError(str(exc)) from exc
 
 
 def key_of(args: argparse.Namespace) -> bytes | None:

@@ -32,14 +32,14 @@ def read_key(path: str | Path) -> bytes:
     try:
         data = p.read_bytes()
     except OSError as exc:
-        raise SigningKeyError(f"{p}: cannot read the signing key: {exc.strerror or exc}")
+        raise SigningKeyError(f"{p}: cannot read the signing key: {exc.strerror or exc}") from exc
     if len(data) == KEY_BYTES:
         return data
     try:
         text = data.decode("utf-8")
     except UnicodeDecodeError:
         raise SigningKeyError(f"{p}:1: expected a {KEY_BYTES}-byte key or a passphrase on one line of text "
-                        f"({len(data)} bytes that are not text)")
+                        f"({len(data)} bytes that are not text)") from None
     lines = text.splitlines()
     passphrase = lines[0].strip() if lines else ""
     if not passphrase or len([line for line in lines if line.strip()]) != 1:

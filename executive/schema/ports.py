@@ -193,6 +193,6 @@ def option(port: Port) -> Callable[[str], Any]:
             value = port.type(text)
             return port.check(value)
         except (ValueError, PortError):
-            raise argparse.ArgumentTypeError(f"expected {port.expected()}, not {text!r}")
+            raise argparse.ArgumentTypeError(f"expected {port.expected()}, not {text!r}") from None
     parse.__name__ = port.name
     return parse

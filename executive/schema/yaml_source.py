@@ -98,9 +98,9 @@ def load(path: Path | str, display: str | None = None) -> Located:
     try:
         data = path.read_bytes()
     except FileNotFoundError:
-        raise Problems([SchemaError(f"{name}:1:1", "no such file")])
+        raise Problems([SchemaError(f"{name}:1:1", "no such file")]) from None
     except OSError as exc:
-        raise Problems([SchemaError(f"{name}:1:1", f"cannot read: {exc}")])
+        raise Problems([SchemaError(f"{name}:1:1", f"cannot read: {exc}")]) from exc
     return loads(_utf8(data, name), name)
 
 
@@ -127,9 +127,9 @@ def loads(text: str, name: str) -> Located:
         problem = exc.problem or "invalid YAML"
         if exc.context:
             problem = f"{exc.context}, {problem}"
-        raise Problems([SchemaError(loc, f"YAML syntax error: {problem}")])
+        raise Problems([SchemaError(loc, f"YAML syntax error: {problem}")]) from exc
     except yaml.YAMLError as exc:
-        raise Problems([SchemaError(Loc(name, 1, 1), f"YAML error: {exc}")])
+        raise Problems([SchemaError(Loc(name, 1, 1), f"YAML error: {exc}")]) from exc
     if node is None:
         raise Problems([SchemaError(Loc(name, 1, 1), "the file is empty; expected a mapping")])
     errors: list[SchemaError] = []

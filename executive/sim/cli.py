@@ -27,7 +27,7 @@ def parse_home(text: str) -> tuple[float, float, float]:
     try:
         lat, lon, alt = (float(v) for v in text.split(","))
     except ValueError:
-        raise ValueError(f"{text!r}: expected LAT,LON,ALT (degrees, degrees, metres above sea level)")
+        raise ValueError(f"{text!r}: expected LAT,LON,ALT (degrees, degrees, metres above sea level)") from None
     if not (-90 <= lat <= 90 and -180 <= lon <= 180 and -500 <= alt <= 10000):
         raise ValueError(f"{text!r}: expected a latitude from -90 to 90, a longitude from -180 to 180 and an "
                          f"altitude from -500 to 10000 m")
@@ -39,7 +39,7 @@ def home_option(text: str) -> tuple[float, float, float]:
     try:
         return parse_home(text)
     except ValueError as exc:
-        raise argparse.ArgumentTypeError(str(exc))
+        raise argparse.ArgumentTypeError(str(exc)) from exc
 
 
 def signing_key(path: str) -> bytes:
@@ -47,7 +47,7 @@ def signing_key(path: str) -> bytes:
     try:
         data = open(path, "rb").read()
     except OSError as exc:
-        raise argparse.ArgumentTypeError(f"{path}: cannot read the signing key: {exc.strerror or exc}")
+        raise argparse.ArgumentTypeError(f"{path}: cannot read the signing key: {exc.strerror or exc}") from exc
     if len(data) == 32:
         return data
     lines = [line.strip() for line in data.decode("utf-8", "replace").splitlines() if line.strip()]

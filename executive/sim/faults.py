@@ -57,7 +57,7 @@ def _prob(kind: str, text: str) -> float:
     try:
         p = float(text)
     except ValueError:
-        raise FaultError(f"{kind}: {text!r} is not a probability (0..1)")
+        raise FaultError(f"{kind}: {text!r} is not a probability (0..1)") from None
     if not 0.0 <= p <= 1.0:
         raise FaultError(f"{kind}: probability {p} is outside 0..1")
     return p
@@ -73,7 +73,7 @@ def parse_fault(spec: str) -> Fault:
         try:
             at = float(t)
         except ValueError:
-            raise FaultError(f"fault {spec!r}: time {t!r} is not a number of seconds")
+            raise FaultError(f"fault {spec!r}: time {t!r} is not a number of seconds") from None
     if at is not None and kind in (*PROBABILITIES, "nack", "ack"):
         raise FaultError(f"fault {spec!r}: {kind} applies from the start and takes no @T")
     if kind in PROBABILITIES:
@@ -84,12 +84,12 @@ def parse_fault(spec: str) -> Fault:
         try:
             return Fault(kind, float(rest), at)
         except ValueError:
-            raise FaultError(f"fault {spec!r}: duration {rest!r} is not a number of seconds")
+            raise FaultError(f"fault {spec!r}: duration {rest!r} is not a number of seconds") from None
     if kind == "battery":
         try:
             pct = float(rest)
         except ValueError:
-            raise FaultError(f"fault {spec!r}: {rest!r} is not a percentage")
+            raise FaultError(f"fault {spec!r}: {rest!r} is not a percentage") from None
         return Fault(kind, max(0.0, min(100.0, pct)), at or 0.0)
     if kind == "gps":
         if rest != "lost":

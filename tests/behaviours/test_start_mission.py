@@ -81,7 +81,7 @@ def test_heartbeat_lag_is_not_a_disarm_but_a_disarm_on_the_ground_is_armed_again
     assert "disarmed before the mission started" in b.feedback_message and "arming again (1 of 2)" in \
         b.feedback_message
     assert board.vehicle.sent[-1] == ("set_mode", "GUIDED")  # ArduCopter arms in GUIDED, not in AUTO
-    for answer in range(3):  # GUIDED, ARM, AUTO accepted
+    for _ in range(3):  # GUIDED, ARM, AUTO accepted
         board.vehicle.last.finish(ACCEPTED)
         board.tick(b)
     assert board.vehicle.sent[-4:] == [("set_mode", "GUIDED"), ("arm",), ("set_mode", "AUTO"),

@@ -312,7 +312,7 @@ class Px4Client(Client):
 
 def _px4_mode_name(custom_mode: int) -> str:
     main, sub = (custom_mode >> 16) & 0xFF, (custom_mode >> 24) & 0xFF
-    for name, (base, m, s) in mavutil.px4_map.items():
+    for name, (_, m, s) in mavutil.px4_map.items():
         if m == main and (s == sub or m != 4):
             return name
     return f"{main}.{sub}"
