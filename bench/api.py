@@ -33,16 +33,16 @@ def _client(url: str, stop: threading.Event) -> None:
     import aiohttp
 
     async def run() -> None:
-        async with aiohttp.ClientSession() as session:  # until stop, or the API goes with its flight
-            async with session.ws_connect(f"{url}/api/v1/stream") as ws:
-                while not stop.is_set():
-                    try:
-                        await ws.receive(timeout=0.25)
-                    except asyncio.TimeoutError:
-                        pass
-                    async with session.get(f"{url}/api/v1/state") as r:
-                        await r.read()
-                    await asyncio.sleep(0.25)
+        # Until stop, or the API goes with its flight.
+        async with aiohttp.ClientSession() as session, session.ws_connect(f"{url}/api/v1/stream") as ws:
+            while not stop.is_set():
+                try:
+                    await ws.receive(timeout=0.25)
+                except asyncio.TimeoutError:
+                    pass
+                async with session.get(f"{url}/api/v1/state") as r:
+                    await r.read()
+                await asyncio.sleep(0.25)
     try:
         asyncio.run(run())
     except (aiohttp.ClientError, asyncio.TimeoutError, ConnectionError):

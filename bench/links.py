@@ -136,7 +136,8 @@ def flight_trial(fault: str, speedup: float = 20.0) -> dict[str, Any]:
                                       "--json", timeout=300)
         finally:
             sim.stop()
-        records = [json.loads(line) for line in open(trace)]
+        with open(trace) as lines:
+            records = [json.loads(line) for line in lines]
     arrived = [r for r in records if r.get("dir") == "in" and not r.get("dropped")]
     arms = [r for r in arrived if r["type"] == "COMMAND_LONG" and r["fields"].get("command") == 400
             and r["fields"].get("param1") == 1]

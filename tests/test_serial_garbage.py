@@ -34,7 +34,8 @@ def test_the_survey_flies_through_serial_garbage_and_counts_the_bad_frames(tmp_p
     # Every corrupted frame and most noise bursts are a bad frame to pymavlink; the count is in the summary,
     # in the log's telemetry as it grew, and in the link's last line.
     assert summary["bad_frames"] >= garbage["corrupted"] * 0.8, (summary["bad_frames"], garbage)
-    lines = [json.loads(line) for line in open(log)]
+    with open(log) as lines:
+        lines = [json.loads(line) for line in lines]
     counts = [r["telemetry"]["bad_frames"] for r in lines if "bad_frames" in r.get("telemetry", {})]
     assert counts == sorted(counts) and counts[-1] <= summary["bad_frames"] and len(counts) > 10
     # Taken once, when the link closed: the printed summary, the log's summary and the link's line agree.
@@ -50,9 +51,8 @@ def test_the_survey_flies_through_serial_garbage_and_counts_the_bad_frames(tmp_p
     for r in lines:
         t = r.get("telemetry", {})
         seen.update(t)
-        if "lat_deg" in t or "lon_deg" in t:
-            if seen.get("lat_deg") is not None and seen.get("lon_deg") is not None:
-                assert distance_m(HOME[0], HOME[1], seen["lat_deg"], seen["lon_deg"]) < 1500, t
+        if ("lat_deg" in t or "lon_deg" in t) and seen.get("lat_deg") is not None and seen.get("lon_deg") is not None:
+            assert distance_m(HOME[0], HOME[1], seen["lat_deg"], seen["lon_deg"]) < 1500, t
         if t.get("relative_alt_m") is not None:
             assert -5 < t["relative_alt_m"] < 150, t
         if t.get("battery_remaining_pct") is not None:

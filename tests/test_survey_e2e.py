@@ -81,7 +81,8 @@ def test_survey_completes(make_sim, tmp_path):
     assert mode_commands(trace) == [4, 3]  # GUIDED, AUTO: nothing else was commanded
     arms = [r for r in commands(trace) if r["fields"].get("command") == 400]
     assert len(arms) == 1
-    log = [json.loads(line) for line in open(tmp_path / "run.jsonl")]
+    with open(tmp_path / "run.jsonl") as lines:
+        log = [json.loads(line) for line in lines]
     board = [r["blackboard"] for r in log if "blackboard" in r]
     assert {"transfer_progress": [13, 13]} in board
     progress = [b["progress"]["pois_reached"] for b in board if "progress" in b]

@@ -129,10 +129,9 @@ class ApiServer:
         self._changed = asyncio.Event()
         self._broadcaster = asyncio.ensure_future(self._broadcast())
         self.url = await open_site(runner, self.bind, self.tls)
-        if self.bind.unix is None:
-            if self.tls is None and not self.bind.loopback:
-                log.warning("onboard API on %s without TLS: its token crosses the network in clear, for anyone "
-                            "listening on it to read (--api-cert CERT --api-key KEY serve it over HTTPS)", self.url)
+        if self.bind.unix is None and self.tls is None and not self.bind.loopback:
+            log.warning("onboard API on %s without TLS: its token crosses the network in clear, for anyone "
+                        "listening on it to read (--api-cert CERT --api-key KEY serve it over HTTPS)", self.url)
         log.info("onboard API on %s (%s)", self.url, "token needed for writes" + (
             " and reads" if not self.bind.loopback else "") if self.token else "read-only: no token given")
 

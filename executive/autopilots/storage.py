@@ -51,7 +51,7 @@ def _f32(v: float) -> float:
 
 
 def _keep(rule: Keep, v: float) -> float:
-    if rule == F32 or rule == POS:
+    if rule in (F32, POS):
         return _f32(v) if isinstance(v, float) else v
     if rule == F32_INT:
         return float(int(_f32(float(v))))

@@ -19,7 +19,7 @@ class FleetLog:
     def __init__(self, path: Path) -> None:
         self.path = path
         self._lock = threading.Lock()
-        self._file = open(path, "a", buffering=1)
+        self._file = open(path, "a", buffering=1)  # noqa: SIM115 (open for the fleet's life)
         self.events: list[dict[str, Any]] = []
 
     def write(self, kind: str, message: str, **fields: Any) -> dict[str, Any]:

@@ -98,9 +98,8 @@ class FleetView:
     async def _listen(self, runner: web.AppRunner) -> None:
         url = await open_site(runner, self.bind, self.tls)
         self.url = url if url.startswith("unix:") else url + "/"
-        if self.bind.unix is None:
-            if self.tls is None and not self.bind.loopback:
-                log.warning("the fleet's page on %s without TLS: its token crosses the network in clear", self.url)
+        if self.bind.unix is None and self.tls is None and not self.bind.loopback:
+            log.warning("the fleet's page on %s without TLS: its token crosses the network in clear", self.url)
         log.info("the fleet's page on %s", self.url)
 
     def _app(self) -> web.Application:

@@ -199,7 +199,8 @@ class Flight:
         try:
             path = flight_log_path(self.options.log)
             # Buffered as the tlog is (link.open): by line on the machine's clock, by block on the stepped one.
-            log_file = open(path, "x", buffering=1 if self.stepped is None else -1)
+            # The flight's recorder closes it.
+            log_file = open(path, "x", buffering=1 if self.stepped is None else -1)  # noqa: SIM115
         except OSError as exc:
             raise FlightError(f"--log {self.options.log}: {exc}") from None
         log.info("flight log: %s", path)

@@ -38,10 +38,7 @@ def read_reached(path: Path | str) -> Reached:
     if header is None:
         raise Problems([SchemaError(f"{path}:1", "no header line: not a bt-exec flight log (bt-exec run --log)")])
     summary = next((r["summary"] for r in reversed(lines) if isinstance(r.get("summary"), dict)), None)
-    if summary is not None:
-        done = tuple(int(n) for n in summary.get("pois_done") or ())
-    else:
-        done = _from_ticks(lines, header)
+    done = tuple(int(n) for n in summary.get("pois_done") or ()) if summary is not None else _from_ticks(lines, header)
     return Reached(path, str(header.get("mission")), header.get("pois_digest"), done, summary is not None)
 
 

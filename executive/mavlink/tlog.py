@@ -21,7 +21,7 @@ class TelemetryLog:
         self.path.parent.mkdir(parents=True, exist_ok=True)
         # Durable: unbuffered, each record one write(2), so a kill -9 loses nothing already written. Otherwise
         # buffered until close (the stepped clock's flight, where a kill loses the flight with its log anyway).
-        self._file: BinaryIO | None = open(self.path, "xb", buffering=0 if durable else -1)
+        self._file: BinaryIO | None = open(self.path, "xb", buffering=0 if durable else -1)  # noqa: SIM115 (close())
         self._lock = threading.Lock()
         self.packets = 0
 

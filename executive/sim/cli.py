@@ -45,7 +45,8 @@ def home_option(text: str) -> tuple[float, float, float]:
 def signing_key(path: str) -> bytes:
     """argparse's ``type`` for ``--signing-key``: 32 bytes as they are, or a passphrase's SHA-256."""
     try:
-        data = open(path, "rb").read()
+        with open(path, "rb") as f:
+            data = f.read()
     except OSError as exc:
         raise argparse.ArgumentTypeError(f"{path}: cannot read the signing key: {exc.strerror or exc}") from exc
     if len(data) == 32:

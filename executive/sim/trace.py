@@ -12,7 +12,7 @@ class Trace:
     """JSON lines: every message in and out, and vehicle events."""
 
     def __init__(self, path: Any) -> None:
-        self._f = open(path, "w", buffering=1) if path else None
+        self._f = open(path, "w", buffering=1) if path else None  # noqa: SIM115 (close())
         self._lock = threading.Lock()
 
     @property

@@ -58,7 +58,7 @@ class ArduCopterSitl:
         self.instance = instance
         self.sysid = sysid or 1
         self.log_path = workdir / "arducopter.log"
-        self._log = open(self.log_path, "w")
+        self._log = open(self.log_path, "w")  # noqa: SIM115 (the process's output, closed by stop())
         defaults = str(folder / "copter.parm")
         params = dict(params or {})
         if sysid is not None:

@@ -79,7 +79,7 @@ class Px4Sitl:
         self.speedup = speedup
         self.home = home
         self.log_path = workdir / "px4.log"
-        self._log = open(self.log_path, "w")
+        self._log = open(self.log_path, "w")  # noqa: SIM115 (the process's output, closed by stop())
         self._env = dict(os.environ, PX4_SIM_SPEED_FACTOR=str(speedup), PX4_HOME_LAT=f"{home[0]:.7f}",
                          PX4_HOME_LON=f"{home[1]:.7f}", PX4_HOME_ALT=str(home[2]), PX4_PARAM_SDLOG_MODE="-1")
         for name, value in (params or {}).items():
@@ -111,7 +111,7 @@ class Px4Sitl:
         stop_process(self.proc, grace_s=10)
         self._log.close()
         self.log_path = self.log_path.with_name(f"px4-boot{self.boots + 1}.log")
-        self._log = open(self.log_path, "w")
+        self._log = open(self.log_path, "w")  # noqa: SIM115 (the process's output, closed by stop())
         self._launch()
         self.boots += 1
 

@@ -17,9 +17,9 @@ pytestmark = [pytest.mark.sitl, pytest.mark.timeout(300)]
 def flight_log(path):
     """(telemetry of the last line that had each field, the ordered MISSION_ITEM_REACHED seqs)."""
     last: dict = {}
-    for line in open(path):
-        record = json.loads(line)
-        last.update(record.get("telemetry", {}))
+    with open(path) as lines:
+        for line in lines:
+            last.update(json.loads(line).get("telemetry", {}))
     return last, tuple(last.get("mission_reached", ()))
 
 

@@ -150,8 +150,8 @@ def test_found_by_a_px4_campaign_a_late_item_reached_still_confirms_its_poi(tmp_
     assert any(f.startswith("loss:") for f in spec.faults), spec  # the flight the campaign found
     record = fly(mission, spec, tmp_path / "f", "px4")
     # The case arose: MonitorMission's last progress has the final PoI unconfirmed...
-    progress = [r["blackboard"]["progress"] for r in map(json.loads, open(tmp_path / "f" / "flight.jsonl"))
-                if "progress" in r.get("blackboard", {})]
+    lines = (tmp_path / "f" / "flight.jsonl").read_text().splitlines()
+    progress = [r["blackboard"]["progress"] for r in map(json.loads, lines) if "progress" in r.get("blackboard", {})]
     assert progress[-1]["pois_unconfirmed"] == [len(spec.pois)], progress[-1]
     # ... and the summary counts it reached, as the tlog says.
     assert record["violations"] == [] and record["summary"]["pois_unconfirmed"] == [], record

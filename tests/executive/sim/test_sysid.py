@@ -129,7 +129,8 @@ def test_the_survey_flies_end_to_end_on_a_simulator_of_system_id_3(tmp_path):
     summary = json.loads(proc.stdout.strip().splitlines()[-1])
     assert summary["result"] == "completed" and summary["pois_reached"] == summary["pois_total"] == 10
     assert "autopilot found: sysid 3" in proc.stderr
-    sent = [json.loads(line) for line in open(trace)]
+    with open(trace) as lines:
+        sent = [json.loads(line) for line in lines]
     addressed = [r["fields"]["target_system"] for r in sent
                  if r.get("dir") == "in" and "target_system" in r.get("fields", {})]
     assert addressed and set(addressed) == {3}

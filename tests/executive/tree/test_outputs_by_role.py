@@ -61,8 +61,9 @@ def _fly(tmp_path, **remaps):
     log = tmp_path / "f.jsonl"
     state = FlightState("m")
     clock = Clock()
+    # The run closes its log.
     runner = Runner(root, MissionContext("m", PoiSource(inline=())), Aircraft(lambda: snapshot(time=clock.t),
-                    FakeVehicle()), TickTiming(10.0, clock, clock.wait), jsonl=JsonLinesLog(open(log, "w")),
+                    FakeVehicle()), TickTiming(10.0, clock, clock.wait), jsonl=JsonLinesLog(open(log, "w")),  # noqa: SIM115
                     views=[state])
     return runner.run(), state.document(), log
 

@@ -237,8 +237,10 @@ def test_at_info_the_operator_sees_stages_not_conditions_composites_or_halts(cap
 def test_json_lines_only_for_ticks_that_changed(tmp_path):
     path = tmp_path / "run.jsonl"
     snaps = iter([snapshot(time=float(i), battery_remaining_pct=100 - (i >= 4)) for i in range(100)])
-    _runner(Scripted("Leaf", running=6), jsonl=JsonLinesLog(open(path, "w")), snap=lambda: next(snaps)).run()
-    records = [json.loads(line) for line in open(path)]
+    _runner(Scripted("Leaf", running=6), jsonl=JsonLinesLog(open(path, "w")),  # noqa: SIM115 (the run closes it)
+            snap=lambda: next(snaps)).run()
+    with open(path) as lines:
+        records = [json.loads(line) for line in lines]
     header = records[0]["header"]
     assert header["nodes"] == [{"name": "Leaf", "class": "Scripted", "parent": None, "leaf": True, "branch": None}]
     assert "summary" in records[-1] and "time" in records[-1]
@@ -289,7 +291,8 @@ def test_sigterm_stops_cleanly(make_sim, tmp_path):
     assert proc.returncode == EXIT_ABORTED, err
     summary = json.loads(out)
     assert summary["reason"] == "stopped by SIGTERM"
-    records = [json.loads(line) for line in open(log)]
+    with open(log) as lines:
+        records = [json.loads(line) for line in lines]
     assert records[-1]["summary"]["result"] == "aborted"
     assert records[-2]["nodes"]["WaitStandby"] == "INVALID"
 
