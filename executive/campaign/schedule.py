@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 
-class FaultClass(str, enum.Enum):
+class FaultClass(enum.StrEnum):
     """What can go wrong in a campaign's flight, each as the simulator's faults and parameters."""
 
     BATTERY = "battery"  # the charge falls below the low threshold, the critical one, or the one and then the other
@@ -34,9 +34,6 @@ class FaultClass(str, enum.Enum):
     DISORDER = "disorder"  # mission requests out of order: an item already sent asked for again
     WIND = "wind"  # a steady wind of 2-14 m/s from anywhere (SITL's SIM_WIND_SPD, SIM_WIND_DIR)
     REBOOT = "reboot"  # the autopilot restarts, silent 1-6 s, at any time from boot on: in the air it falls
-
-    def __str__(self) -> str:
-        return self.value
 
 
 DEFAULT_RATES: dict[FaultClass, float] = {

@@ -72,7 +72,7 @@ class TransferKind(enum.StrEnum):
     DOWNLOAD = "download"
 
 
-class TransferResult(str, enum.Enum):
+class TransferResult(enum.StrEnum):
     """MAV_MISSION_RESULT, then the client's own outcomes."""
 
     ACCEPTED = "accepted"
@@ -97,9 +97,6 @@ class TransferResult(str, enum.Enum):
     NOT_IN_CONTROL = "not_in_control"  # never sent: the executive relinquished control
     INVALID_MISSION = "invalid_mission"  # never sent: the items fail the pre-check
     INTERNAL_ERROR = "internal_error"  # the executive's own code failed on an answer (logged, in detail)
-
-    def __str__(self) -> str:
-        return self.value
 
     @classmethod
     def from_mav(cls, result: int) -> "TransferResult":

@@ -90,7 +90,7 @@ class Port:
         return f"{self.name}: {self.expected()}{default}"
 
 
-class Output(str, enum.Enum):
+class Output(enum.StrEnum):
     """What the executive itself reads of a leaf's outputs (the run's summary, the flight log, the onboard API,
     ``--resume``), declared on the leaf's key port (``writes(..., role=Output.PROGRESS)``) and found by it through
     the tree's remapping, whatever the port or its key are named (executive.tree.outputs). The value is the name
@@ -105,9 +105,6 @@ class Output(str, enum.Enum):
     TRANSFER_PROGRESS = "transfer_progress"  # (items done, items total) of a transfer under way
     FENCE_UPLOAD = "fence_upload"  # dict[str, str]: per list (fence, rally points), what was uploaded
     FENCE_PARAMETERS = "fence_parameters"  # dict[str, float]: the fence parameters written
-
-    def __str__(self) -> str:
-        return self.value
 
 
 _KEY_NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\Z")

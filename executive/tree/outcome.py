@@ -18,7 +18,7 @@ from executive.schema.counts import noun_for
 EXIT_COMPLETED, EXIT_ABORTED, EXIT_BAD_INPUT, EXIT_NO_LINK, EXIT_MISSION_REPLACED = 0, 1, 2, 3, 4
 
 
-class Outcome(str, enum.Enum):
+class Outcome(enum.StrEnum):
     """How a run ended, as the summary's ``result`` says it; each carries its exit code."""
 
     COMPLETED = "completed"
@@ -26,24 +26,18 @@ class Outcome(str, enum.Enum):
     NO_LINK = "no_link"  # no autopilot at the start, or the link lost past link_lost_exit_s
     MISSION_REPLACED = "mission_replaced"  # another ground station's mission flies: the executive handed off
 
-    def __str__(self) -> str:
-        return self.value
-
     @property
     def exit_code(self) -> int:
         return {Outcome.COMPLETED: EXIT_COMPLETED, Outcome.ABORTED: EXIT_ABORTED, Outcome.NO_LINK: EXIT_NO_LINK,
                 Outcome.MISSION_REPLACED: EXIT_MISSION_REPLACED}[self]
 
 
-class StopAction(str, enum.Enum):
+class StopAction(enum.StrEnum):
     """What SIGINT/SIGTERM does to a vehicle in the air (a mission's ``on_stop``)."""
 
     CONTINUE = "continue"  # nothing commanded: the autopilot flies on with the uploaded mission
     RTL = EndAction.RTL.value
     LAND = EndAction.LAND.value
-
-    def __str__(self) -> str:
-        return self.value
 
 
 @dataclass(frozen=True)

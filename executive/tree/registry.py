@@ -19,7 +19,7 @@ LeafClass = type[py_trees.behaviour.Behaviour]
 BT_EXEC = "bt-exec"  # the origin of the leaves in behaviours/
 
 
-class LeafRole(str, enum.Enum):
+class LeafRole(enum.StrEnum):
     """What the executive itself needs a leaf for. A leaf class declares its roles (``roles = (LeafRole.X,)``)
     and the executive finds it by role, never by its name, so a user's leaf can take one."""
 
@@ -29,9 +29,6 @@ class LeafRole(str, enum.Enum):
     STOP_LAND = "on_stop land"  # carries out on_stop: land
     CHANGES = "changes"  # carries out the onboard API's changes of the mission in flight (executive.tree.requests)
     GEOFENCE = "geofence"  # its max_distance_m / max_altitude_m are the mission's fence (the autopilot's too)
-
-    def __str__(self) -> str:
-        return self.value
 
 
 class LeafRegistry:
