@@ -21,6 +21,7 @@ import random
 import statistics
 import sys
 import time
+from itertools import pairwise
 from pathlib import Path
 
 from bench.common import Figure, measured, save
@@ -65,7 +66,7 @@ def lkh_length(d) -> float:
     import elkai
     import numpy as np
     tour = elkai.DistanceMatrix(np.round(d * 100).astype(int).tolist()).solve_tsp(runs=10)
-    return float(sum(d[a][b] for a, b in zip(tour, tour[1:])))
+    return float(sum(d[a][b] for a, b in pairwise(tour)))
 
 
 def run(quick: bool = False, runs: int = 5, peers: list[str] | None = None) -> str:

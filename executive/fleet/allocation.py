@@ -17,6 +17,7 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass
+from itertools import pairwise
 from typing import Any, Sequence
 
 from executive.mission.route.estimate import FlightModel, RouteParameters, Stop, estimate_flight_s
@@ -225,7 +226,7 @@ def _solve(starts: Sequence[VehicleStart], metres: Any, nodes: Sequence[Poi], fr
         registered = routing.RegisterTransitMatrix(np.ceil(t * MS).astype(np.int64).tolist())
         for v in group:
             transits[v] = registered
-    capacities = [int(math.floor(s.budget_s * MS)) for s in starts]
+    capacities = [math.floor(s.budget_s * MS) for s in starts]
     routing.AddDimensionWithVehicleTransitAndCapacity(transits, 0, capacities, True, "time")
     time_dim = routing.GetDimensionOrDie("time")
     if objective == "makespan":
@@ -336,7 +337,7 @@ def _route_s(a: "Arcs", route: Sequence[int]) -> float:
     """A route's flight by the arcs (the estimate's sum over them)."""
     if not route:
         return 0.0
-    inner = sum(float(a.between[x, y]) for x, y in zip(route, route[1:]))
+    inner = sum(float(a.between[x, y]) for x, y in pairwise(route))
     return float(a.out[route[0]]) + inner + float(a.back[route[-1]])
 
 
@@ -357,7 +358,7 @@ def _length_m(start: VehicleStart, pois: Sequence[Poi]) -> float:
     points = [(start.lat, start.lon), *((p.lat, p.lon) for p in pois)]
     if start.closed and pois:
         points.append(start.home)
-    return sum(distance_m(a[0], a[1], b[0], b[1]) for a, b in zip(points, points[1:]))
+    return sum(distance_m(a[0], a[1], b[0], b[1]) for a, b in pairwise(points))
 
 
 def _single_vehicle_s(start: VehicleStart, pois: Sequence[Poi]) -> float:

@@ -16,6 +16,7 @@ the photos still overlap there.
 from __future__ import annotations
 
 import dataclasses
+import itertools
 import math
 import time
 from typing import Any, Sequence
@@ -83,7 +84,7 @@ def bands(survey: Survey, starts: Sequence[VehicleStart]) -> tuple[list[list[tup
         transects.setdefault((poi.name or "").split()[1] if poi.name else "0", []).append(poi)
     lines = sorted(transects.values(), key=lambda t: at(to_plane(t[0].lat, t[0].lon, lat0, lon0)))
     positions = [at(to_plane(t[0].lat, t[0].lon, lat0, lon0)) for t in lines]
-    cuts = [(a + b) / 2 for a, b in zip(positions, positions[1:])]  # between transect k and k+1
+    cuts = [(a + b) / 2 for a, b in itertools.pairwise(positions)]  # between transect k and k+1
     order = sorted(range(len(starts)), key=lambda v: at(to_plane(starts[v].lat, starts[v].lon, lat0, lon0)))
     budgets = [starts[v].budget_s for v in order]
 
@@ -209,7 +210,7 @@ def _plane(polygon: Sequence[tuple[float, float]]) -> list[Plane]:
 def _metres(start: VehicleStart, pois: Sequence[Poi]) -> float:
     from executive.mission.geodesy import distance_m
     points = [(start.lat, start.lon), *((p.lat, p.lon) for p in pois), *([start.home] if pois else [])]
-    return sum(distance_m(a[0], a[1], b[0], b[1]) for a, b in zip(points, points[1:]))
+    return sum(distance_m(a[0], a[1], b[0], b[1]) for a, b in itertools.pairwise(points))
 
 
 def survey_pois(survey: Survey, part: Sequence[tuple[float, float]]) -> dict[str, Any]:

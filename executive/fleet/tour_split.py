@@ -9,6 +9,7 @@ it starts balanced and improves them within the time limit.
 
 from __future__ import annotations
 
+from itertools import pairwise
 from typing import Any, Sequence
 
 
@@ -72,5 +73,5 @@ def stretches(order: Sequence[int], budgets: Sequence[float], arcs: Sequence[Any
 
 def _whole(order: Sequence[int], a: Any) -> float:
     """One vehicle flying the whole tour: the bisection's upper end."""
-    inner = sum(float(a.between[x, y]) for x, y in zip(order, order[1:]))
+    inner = sum(float(a.between[x, y]) for x, y in pairwise(order))
     return float(a.out[order[0]]) + inner + float(a.back[order[-1]])

@@ -18,7 +18,7 @@ HOME = (-30.0720, -51.1200, 70.0)
 
 def option(args: list[str], name: str) -> list[str]:
     """Every value of ``name`` in ``args`` (as ``--name V`` or ``--name=V``)."""
-    out = [b for a, b in zip(args, args[1:]) if a == name]
+    out = [b for a, b in itertools.pairwise(args) if a == name]
     return out + [a.split("=", 1)[1] for a in args if a.startswith(name + "=")]
 
 
@@ -91,7 +91,7 @@ def test_no_home_inside_an_exclusion_zone():
 
 def test_no_place_allowed_is_a_value_error():
     fence = Geofence(shapes=(FenceShape(inclusion=True, center=HOME[:2], radius_m=2.0),))
-    with pytest.raises(ValueError, match="no place for 3 simulated homes 8 m apart.*inclusion circle"):
+    with pytest.raises(ValueError, match=r"no place for 3 simulated homes 8 m apart.*inclusion circle"):
         simulated_runs(3, [], HOME, [], 10, geofence=fence)
 
 

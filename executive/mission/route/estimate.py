@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 from dataclasses import dataclass
+from itertools import pairwise
 from typing import Any, Sequence
 
 from executive.mission.route.solver import (
@@ -98,7 +99,7 @@ def plan_pois(pois: Sequence[Any], start: tuple[float, float], p: RouteParameter
     route = plan_route(start, points, method, closed, matrix=legs.matrix if legs is not None else None)
     ordered = [pois[i] for i in route.order]
     nodes = [0] + [i + 1 for i in route.order] + ([0] if closed else [])
-    detours = tuple(tuple(legs.corners(a, b)) for a, b in zip(nodes, nodes[1:])) if legs is not None else ()
+    detours = tuple(tuple(legs.corners(a, b)) for a, b in pairwise(nodes)) if legs is not None else ()
     stops = []
     for leg, poi in enumerate(ordered):
         alt = poi.alt if poi.alt is not None else p.altitude_m

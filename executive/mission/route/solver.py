@@ -25,6 +25,7 @@ from __future__ import annotations
 import math
 import random
 from dataclasses import dataclass, field
+from itertools import pairwise
 from typing import Any, Sequence
 
 from executive.mission.route.local_search import EPS, LocalSearch, neighbour_lists
@@ -91,7 +92,7 @@ def distance_matrix(points: Sequence[tuple[float, float]]) -> Any:
 def route_length(d: Any, order: Sequence[int], closed: bool) -> float:
     """Length of start (node 0) -> PoIs ``order`` (0-based, node i+1) [-> start]."""
     nodes = [0] + [i + 1 for i in order] + ([0] if closed else [])
-    return float(sum(d[a][b] for a, b in zip(nodes, nodes[1:])))
+    return float(sum(d[a][b] for a, b in pairwise(nodes)))
 
 
 def plan_route(start: tuple[float, float], pois: Sequence[tuple[float, float]], method: str = "best",

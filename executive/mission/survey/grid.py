@@ -18,6 +18,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from enum import StrEnum
+from itertools import pairwise
 
 NED_RADIUS_M = 6_371_000.0  # QGC's convertGeoToNed (CONSTANTS_RADIUS_OF_EARTH)
 QT_RADIUS_M = 6_371_007.2  # QGeoCoordinate's atDistanceAndAzimuth, distanceTo, azimuthTo
@@ -127,7 +128,7 @@ def _cut(lines: list[Line], ring: list[Point]) -> list[tuple[Line, float]]:
     """Each line that crosses the ring, cut to its two crossings farthest apart, and how much of it between them
     lies outside the ring (a concave notch it spans; 0 for a convex area)."""
     out = []
-    edges = list(zip(ring, ring[1:]))
+    edges = list(pairwise(ring))
     for line in lines:
         cuts: list[Point] = []
         for edge in edges:
@@ -151,7 +152,7 @@ def _outside_m(pair: Line, cuts: list[Point], ring: list[Point]) -> float:
     (x0, y0), (x1, y1) = pair
     length = math.dist(pair[0], pair[1]) or 1.0
     outside = 0.0
-    for a, b in zip(along, along[1:]):
+    for a, b in pairwise(along):
         t = (a + b) / 2 / length
         if b - a > 1e-6 and not _inside((x0 + t * (x1 - x0), y0 + t * (y1 - y0)), ring):
             outside += b - a
@@ -160,7 +161,7 @@ def _outside_m(pair: Line, cuts: list[Point], ring: list[Point]) -> float:
 
 def _inside(p: Point, ring: list[Point]) -> bool:
     inside = False
-    for (x1, y1), (x2, y2) in zip(ring, ring[1:]):
+    for (x1, y1), (x2, y2) in pairwise(ring):
         if (y1 > p[1]) != (y2 > p[1]) and p[0] < x1 + (p[1] - y1) * (x2 - x1) / (y2 - y1):
             inside = not inside
     return inside
@@ -226,7 +227,7 @@ def lay(polygon: list[tuple[float, float]], spacing_m: float, angle_deg: float,
             length = sphere_distance_m(start, end)
             if hover_every_m < length:
                 points += [GridPoint(*at_distance(start, hover_every_m * (i + 1), heading), Kind.HOVER, number)
-                           for i in range(int(math.floor(length / hover_every_m)))]
+                           for i in range(math.floor(length / hover_every_m))]
         points.append(GridPoint(*end, Kind.EXIT, number))
         if turnaround_m > 0:
             before = at_distance(start, -turnaround_m, heading)

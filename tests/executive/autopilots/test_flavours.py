@@ -225,6 +225,6 @@ def test_one_name_is_one_autopilot():
     for name, number in (("ardupilot", M.MAV_AUTOPILOT_PX4), ("px5", M.MAV_AUTOPILOT_PX4)):
         clash = Flavour(name=name, mav_autopilot=number, label="clash", vehicle_classes=frozenset({VehicleClass.BOAT}),
                         roles=WINGS.roles, link=link_quirks(number))
-        with pytest.raises(ValueError, match="one name is one HEARTBEAT.autopilot"):
+        with pytest.raises(ValueError, match=r"one name is one HEARTBEAT\.autopilot"):
             register(clash)
     assert autopilot_names() == ("ardupilot", "px4")

@@ -22,7 +22,7 @@ SURVEY = ROOT / "missions" / "survey.yaml"
 
 def test_what_cannot_be_flown_is_said_before_anything_connects(tmp_path):
     mission = load_mission(SURVEY, leaves())
-    with pytest.raises(FlightError, match="--log .*No such file or directory"):
+    with pytest.raises(FlightError, match=r"--log .*No such file or directory"):
         Flight(mission, FlightOptions(connect="udpout:127.0.0.1:9", log=str(tmp_path / "no" / "f.jsonl"))).fly()
     nowhere = load_mission(SURVEY, leaves())
     nowhere.connection = dataclasses.replace(nowhere.connection, url="")

@@ -1,6 +1,7 @@
 """The link against a real MAVLink peer over UDP loopback (a pymavlink autopilot)."""
 
 import time
+from itertools import pairwise
 
 import pytest
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
@@ -106,7 +107,7 @@ def test_heartbeat_out_at_1hz_as_a_companion_computer(peer, link):
     t, m = hbs[-1]
     assert m.type == M.MAV_TYPE_ONBOARD_CONTROLLER and m.autopilot == M.MAV_AUTOPILOT_INVALID
     assert m.get_srcComponent() == M.MAV_COMP_ID_ONBOARD_COMPUTER
-    gaps = [b[0] - a[0] for a, b in zip(hbs, hbs[1:])]
+    gaps = [b[0] - a[0] for a, b in pairwise(hbs)]
     assert all(0.8 < g < 1.3 for g in gaps), gaps
     assert m.get_msgbuf()[0] == 0xFD  # MAVLink 2 on the wire
 

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import heapq
 import itertools
+from typing import ClassVar
 
 import pytest
 from pymavlink.dialects.v20 import ardupilotmega as M
@@ -255,7 +256,7 @@ def test_a_download_asks_again_for_what_was_lost_and_acks_at_the_end():
     stored = _items(4)
 
     class Board(ScriptedAutopilot):
-        lost = {2}
+        lost: ClassVar[set[int]] = {2}  # one board per test: the class is made in it
 
         def on_message(self, msg, now):
             super().on_message(msg, now)

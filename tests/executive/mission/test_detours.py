@@ -4,6 +4,7 @@ planned leg crosses an exclusion zone grown by the margin, or leaves an inclusio
 from __future__ import annotations
 
 import math
+from itertools import pairwise
 
 import pytest
 from hypothesis import HealthCheck, given, settings
@@ -113,7 +114,7 @@ def test_no_planned_leg_crosses_a_zone_grown_by_the_margin(circles, points, alon
         stops += list(detours[leg]) + [(poi.lat, poi.lon)]
     if end == "rtl":
         stops += list(detours[-1]) + [START]
-    for leg in zip(stops, stops[1:]):
+    for leg in pairwise(stops):
         for zone in zones:
             assert not _crosses(leg, zone, 5.0), (leg, zone)
     DETOURED.append(bool(route.detours))

@@ -170,7 +170,7 @@ def test_a_route_over_more_pois_than_a_matrix_holds_is_planned_without_one(close
     assert best.length_m < 0.95 * nearest.length_m  # 2-opt and Or-opt improved the nearest-neighbour walk
     from pyproj import Geod
     nodes = [START] + [pts[i] for i in best.order] + ([START] if closed else [])
-    legs = [Geod(ellps="WGS84").inv(a[1], a[0], b[1], b[0])[2] for a, b in zip(nodes, nodes[1:])]
+    legs = [Geod(ellps="WGS84").inv(a[1], a[0], b[1], b[0])[2] for a, b in itertools.pairwise(nodes)]
     assert best.length_m == pytest.approx(sum(legs), rel=1e-9)  # the WGS84 geodesic length, as a matrix gives
 
 

@@ -2,6 +2,7 @@
 
 import json
 import math
+from itertools import pairwise
 
 import pytest
 
@@ -81,7 +82,7 @@ def test_turnarounds_extend_each_transect_and_hover_points_lie_along_it():
         assert sphere_distance_m(pts[4], pts[5]) == pytest.approx(10.0, abs=0.01)
         assert sphere_distance_m(pts[1], pts[2]) == pytest.approx(trigger, abs=0.01)
         heading = azimuth_deg(pts[0], pts[5])
-        assert all(abs((azimuth_deg(a, b) - heading + 180) % 360 - 180) < 0.1 for a, b in zip(pts, pts[1:]))
+        assert all(abs((azimuth_deg(a, b) - heading + 180) % 360 - 180) < 0.1 for a, b in pairwise(pts))
 
 
 def test_a_polygon_too_small_for_two_transects_gets_one_through_its_centre():

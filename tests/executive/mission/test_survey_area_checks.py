@@ -66,7 +66,7 @@ def test_a_kml_bow_tie_names_its_line(tmp_path, capsys):
 def test_a_vertex_given_twice_is_no_crossing():
     square = [_east_south(*p) for p in ((0, 0), (100, 0), (100, 0), (100, 100), (0, 100))]
     assert len(checked(square, "m.yaml:5").polygon) == 4
-    with pytest.raises(SchemaError, match="edge 1 .vertex 1 to 2. crosses edge 3"):
+    with pytest.raises(SchemaError, match=r"edge 1 \(vertex 1 to 2\) crosses edge 3"):
         checked([_east_south(*p) for p in ((0, 0), (100, 100), (100, 0), (0, 100))], "m.yaml:5")
 
 

@@ -32,7 +32,7 @@ def test_a_file_with_no_mavlink_packets_is_no_tlog(name, body, tmp_path, capsys)
     tlog = ROOT / "missions" / "path.poi" if body is None else tmp_path / name
     if body is not None:
         tlog.write_bytes(body)
-    with pytest.raises(ReportError, match="not a tlog .*: no MAVLink packets in it"):
+    with pytest.raises(ReportError, match=r"not a tlog .*: no MAVLink packets in it"):
         tlog_track(tlog, 0.0)
     log = tmp_path / "f.jsonl"
     log.write_text(HEADER)

@@ -6,6 +6,7 @@ import signal
 import subprocess
 import sys
 import time
+from itertools import pairwise
 
 import py_trees
 import pytest
@@ -173,7 +174,7 @@ def test_tick_rate():
     result = r.run()
     assert result.ticks == 21  # t = 0, 0.05, ... 1.0
     times = list(r.tick_times)
-    assert [b - a for a, b in zip(times, times[1:])] == pytest.approx([0.05] * 20)
+    assert [b - a for a, b in pairwise(times)] == pytest.approx([0.05] * 20)
 
 
 def test_wake_ticks_early_and_keeps_the_regular_schedule():

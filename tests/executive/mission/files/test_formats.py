@@ -243,7 +243,7 @@ def test_written_files_read_back_identically(tmp_path, name):
 
 
 def test_writing_an_unknown_suffix_is_refused(tmp_path):
-    with pytest.raises(ValueError, match="expected .waypoints, .txt, .plan, .kml"):
+    with pytest.raises(ValueError, match=r"expected \.waypoints, \.txt, \.plan, \.kml"):
         write_mission_file(tmp_path / "x.gpx", [], None)
 
 
