@@ -33,7 +33,7 @@ def _stopped_mid_survey(make_sim, tmp_path, on_stop):
     time.sleep(1.0)  # what the vehicle does next
     sim.stop()
     summary = json.loads(out.strip().splitlines()[-1])
-    after = [r for r in commands(read_trace(sim.trace_path), after=signalled)]
+    after = list(commands(read_trace(sim.trace_path), after=signalled))
     return proc.returncode, summary, err, after, read_trace(sim.trace_path), signalled
 
 

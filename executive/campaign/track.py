@@ -135,11 +135,8 @@ def track_of(tlog: Tlog) -> Track:
 
 def battery_readings(tlog: Tlog) -> list[tuple[float, float]]:
     """(remaining %, t) of each battery reading from the autopilot."""
-    out = []
-    for p in tlog.packets:
-        if not p.out and p.msg.get_type() in ("SYS_STATUS", "BATTERY_STATUS") and p.msg.battery_remaining >= 0:
-            out.append((float(p.msg.battery_remaining), p.t))
-    return out
+    return [(float(p.msg.battery_remaining), p.t) for p in tlog.packets
+            if not p.out and p.msg.get_type() in ("SYS_STATUS", "BATTERY_STATUS") and p.msg.battery_remaining >= 0]
 
 
 def number(value: Any, default: float) -> float:

@@ -49,7 +49,7 @@ def _from_ticks(records: list[dict[str, Any]], header: dict[str, Any]) -> tuple[
         board = r.get("blackboard") or {}
         progress = board.get(Output.PROGRESS) or progress
         route = board.get(Output.ROUTE) or route
-    done = set(int(n) for n in header.get("pois_done_before") or ())
+    done = {int(n) for n in header.get("pois_done_before") or ()}
     if progress is None:
         return tuple(sorted(done))
     order = list(route["order"]) if route and route.get("order") else None
