@@ -221,9 +221,7 @@ class VehicleModel(MissionRunner, Battery):
                 if abs(self.alt - self._target[2]) < 0.05:
                     self._takeoff_alt = None
                     self._enter_mode("LOITER")  # PX4 holds once its take-off altitude is reached
-            elif self.mode == "GUIDED" and self._target is not None and (self.flying or self._takeoff_alt):
-                self._fly_to(*self._target, dt)
-            elif self.flying and self._target is not None:
+            elif self._target is not None and (self.flying or (self.mode == "GUIDED" and self._takeoff_alt)):
                 self._fly_to(*self._target, dt)
         self._update_landed(dt)
         self._battery(dt)

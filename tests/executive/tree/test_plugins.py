@@ -142,8 +142,9 @@ def test_leaves_lists_ours_with_ports_keys_and_roles(capsys):
     assert {"Arm", "UploadMission", "MonitorMission"} <= set(by_name)
     plan_route = by_name["PlanRoute"]
     assert plan_route["origin"] == "bt-exec" and plan_route["roles"] == ["plan_route"]
-    assert {"port": "pois", "key": "pois", "type": "list[Poi]", "optional": False} == {
-        k: v for k, v in next(r for r in plan_route["reads"] if r["port"] == "pois").items() if k != "doc"}
+    pois = next(r for r in plan_route["reads"] if r["port"] == "pois")
+    assert {k: v for k, v in pois.items() if k != "doc"} == {"port": "pois", "key": "pois", "type": "list[Poi]",
+                                                             "optional": False}
     assert by_name["Arm"]["acts"] is True
     assert textwrap.dedent(by_name["Arm"]["doc"]).startswith("Arms the vehicle")
 
