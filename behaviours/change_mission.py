@@ -53,8 +53,11 @@ class ChangeMission(Leaf):
       mission mode again, which goes on at the current item.
     - abort: RTL or LAND; once shown, SUCCESS, and the mission's end follows (the tree's next stages).
     - once the mission's final item is under way (as MonitorMission tells it: the RTL or LAND item current, or a
-      plan that does not land done), on the way home or down: only an abort is taken; a change under way then
-      is stopped and refused, and a new one refused with that reason.
+      plan that does not land done), on the way home or down: a pause, a resume and an abort are taken; a change
+      of the PoIs under way then is stopped and refused, and a new one refused with that reason. A pause there
+      holds where the vehicle is, on its layer (the same hold mode); its resume goes back to the mode flown when
+      paused: ArduCopter's AUTO (the RTL or LAND item runs on: RTL climbs to RTL_ALT first if below it), PX4's
+      AUTO.RTL or AUTO.LAND (its mission left AUTO.MISSION for it).
 
     Each PoI keeps its number through every change (``mission_changes``: which PoI each waypoint is, those
     reached under earlier plans, added, skipped, and the history), so none is counted twice or lost.
@@ -108,6 +111,7 @@ class ChangeMission(Leaf):
         self._failed_change = ""
         self._old_current: int | None = None
         self._ending = False
+        self._resume_mode: str | None = None  # on the way home: the mode a pause there interrupted
         self._started = self.now
         if self._first is None:  # the first time the mission flies; a link outage re-enters it later
             t = self.telemetry
@@ -148,8 +152,9 @@ class ChangeMission(Leaf):
     def update(self) -> Status:
         if not self._ending and not self._aborting and self._final_item():
             self._ending = True
-            if self._request is not None and self._request.kind is not RequestKind.ABORT:
-                self._stop("the mission reached its final item before this was done: only an abort is taken now")
+            if self._request is not None and self._request.kind in (RequestKind.ADD_POIS, RequestKind.SKIP):
+                self._stop("the mission reached its final item before this was done: only a pause, a resume or "
+                           "an abort is taken now")
         if self._request is None:
             waiting = [r for r in self.registered("requests") if r.pending]
             if not waiting:
@@ -168,19 +173,32 @@ class ChangeMission(Leaf):
         self._request, self._started = req, self.now
         self._old_current = self.telemetry.mission_current_seq
         modes = self.vehicle.modes
-        if self._ending and req.kind is not RequestKind.ABORT:
+        if self._ending and req.kind not in (RequestKind.ABORT, RequestKind.PAUSE, RequestKind.RESUME):
             self._answer(False, f"every PoI is behind: the mission's final item is under way (mode "
-                                f"{self.telemetry.mode or '?'}); only an abort (rtl or land) is taken now")
+                                f"{self.telemetry.mode or '?'}); only a pause, a resume or an abort (rtl or land) "
+                                f"is taken now")
         elif req.kind is RequestKind.PAUSE:
+            shown = self.telemetry.mode
+            if self._ending and shown != modes.pause:
+                self._resume_mode = shown if shown in (modes.mission, *modes.mission_end) else None
             self._switch(modes.pause)
         elif req.kind is RequestKind.RESUME:
-            self._switch(modes.mission)
+            self._switch(self._resume_mode if self._ending and self._resume_mode else self._homeward_mode())
         elif req.kind is RequestKind.ABORT:
             self._switch(modes.rtl if req.action is EndAction.RTL else modes.land)
         elif req.kind in (RequestKind.ADD_POIS, RequestKind.SKIP):
             self._replan(req)
         else:
             self._answer(False, f"{req.kind} is not a change of the mission")
+
+    def _homeward_mode(self) -> str:
+        """The mode that flies the rest of the mission: on the way home, where no pause said which (the leaf
+        entered again after a link outage), the autopilot's own RTL where its mission's end switches to it (PX4)."""
+        modes, plan = self.vehicle.modes, self.registered("plan")
+        if self._ending and modes.rtl in modes.mission_end and plan.lands and plan.end_seq < len(plan.items) \
+                and plan.items[plan.end_seq].command == mavlink.MAV_CMD_NAV_RETURN_TO_LAUNCH:
+            return modes.rtl
+        return modes.mission
 
     def _switch(self, mode: str) -> None:
         if self.telemetry.mode == mode:

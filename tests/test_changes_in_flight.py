@@ -114,7 +114,8 @@ def test_an_abort_after_the_last_poi_is_still_taken_on_the_way_home(make_sim, tm
         s["progress"]["pois_reached"] == 10 and (s["telemetry"] or {}).get("alt_rel_m", 0) > 20))
     assert running(state, "ChangeMission"), [n for n in state["tree"] if n["status"] == "RUNNING"]
     late = flight.api.add_poi(*_east(50))
-    assert late.verdict == "refused" and "only an abort (rtl or land) is taken now" in late.reason, late
+    assert late.verdict == "refused" and "only a pause, a resume or an abort (rtl or land) is taken now" in \
+        late.reason, late
     answer = flight.api.abort("land")
     assert answer.accepted and answer.reason == "LAND shown", answer
     code, summary = flight.summary()

@@ -16,7 +16,7 @@ from executive.mission.route.estimate import RouteParameters, plan_pois
 from executive.mission.types import EndAction, Poi, Progress
 from executive.tree.blackboard import MissionContext
 from executive.tree.requests import RequestInbox, RequestKind, Verdict
-from tests.fakes import FAILED, HOME, Autopilot, Board, Status, flying
+from tests.fakes import FAILED, HOME, Autopilot, Board, FakeVehicle, Status, flying
 
 
 def _east(metres: float, north: float = 0.0) -> tuple[float, float]:
@@ -230,7 +230,7 @@ def test_monitor_mission_takes_the_new_plan_and_never_forgets_a_poi_reached():
     assert initial(plan, POIS, route, None).ids == tuple(i + 1 for i in route.order)
 
 
-def test_after_the_last_poi_only_an_abort_is_taken_and_a_change_under_way_is_stopped():
+def test_after_the_last_poi_only_a_pause_resume_or_abort_is_taken_and_a_change_under_way_is_stopped():
     board, inbox = Board(), RequestInbox()
     leaf = _flying_survey(board)
     skip = _ask(board, inbox, RequestKind.SKIP, poi=4)
@@ -240,7 +240,7 @@ def test_after_the_last_poi_only_an_abort_is_taken_and_a_change_under_way_is_sto
     board.update(mission_current_seq=plan.end_seq, time=1.0)  # the RTL item: on the way home
     assert board.tick(leaf) == Status.RUNNING
     assert skip.verdict is Verdict.REFUSED and "final item" in skip.reason and board.vehicle.transfers[-1].cancelled
-    for kind, fields in ((RequestKind.ADD_POIS, {"pois": (Poi(*_east(250, -80)),)}), (RequestKind.PAUSE, {})):
+    for kind, fields in ((RequestKind.ADD_POIS, {"pois": (Poi(*_east(250, -80)),)}), (RequestKind.SKIP, {"poi": 4})):
         late = _ask(board, inbox, kind, **fields)
         assert board.tick(leaf) == Status.RUNNING
         assert late.verdict is Verdict.REFUSED and late.reason.startswith(
@@ -258,3 +258,37 @@ def test_an_abort_to_the_mode_already_flying_is_taken_and_ends_the_changes():
     board.update(mode="RTL", time=1.0)  # EndMission's RTL after a plan that does not land
     abort = _ask(board, inbox, RequestKind.ABORT, action=EndAction.RTL)
     assert board.tick(leaf) == Status.SUCCESS and abort.reason == "RTL already"
+
+
+def _paused_and_resumed_on_the_way_home(board: Board, shown: str, hold: str) -> str:
+    """On the way home (the RTL item current, ``shown`` the mode): a pause holds in ``hold``, and the resume
+    asks for the mode it returns to, which it gives back."""
+    inbox = RequestInbox()
+    leaf = _flying_survey(board)
+    board.update(mission_current_seq=board.get("mission_plan").end_seq, mode=shown, time=1.0)
+    pause = _ask(board, inbox, RequestKind.PAUSE)
+    board.tick(leaf)
+    assert board.vehicle.sent[-1] == ("set_mode", hold)
+    board.vehicle.last.finish()
+    board.update(mode=hold, time=1.5)
+    board.tick(leaf)
+    assert pause.verdict is Verdict.ACCEPTED, pause.reason
+    resume = _ask(board, inbox, RequestKind.RESUME)
+    board.tick(leaf)
+    back = board.vehicle.sent[-1]
+    assert back[0] == "set_mode"
+    board.vehicle.last.finish()
+    board.update(mode=back[1], time=2.0)
+    assert board.tick(leaf) == Status.RUNNING and resume.verdict is Verdict.ACCEPTED, resume.reason
+    return str(back[1])
+
+
+def test_on_the_way_home_arducopter_holds_in_brake_and_goes_on_in_auto():
+    # ArduCopter flies its mission's RTL item in AUTO: AUTO again runs it on from where the brake left it.
+    assert _paused_and_resumed_on_the_way_home(Board(), "AUTO", "BRAKE") == "AUTO"
+
+
+def test_on_the_way_home_px4_holds_in_loiter_and_goes_on_in_its_rtl():
+    # PX4's RTL item leaves AUTO.MISSION for AUTO.RTL: the resume is AUTO.RTL, not the mission mode.
+    board = Board(FakeVehicle(Autopilot.PX4))
+    assert _paused_and_resumed_on_the_way_home(board, "RTL", "LOITER") == "RTL"
