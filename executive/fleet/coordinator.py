@@ -12,6 +12,7 @@ import logging
 import threading
 import time
 from concurrent.futures import ThreadPoolExecutor
+from dataclasses import replace
 from functools import partial
 from pathlib import Path
 from typing import Any, Callable, Sequence
@@ -287,13 +288,14 @@ class Coordinator:
         return next(v for v in self.fleet.vehicles if v.name == name)
 
     def _separation(self) -> None:
-        positions = [p for t in self.tracks if t.executive is not None
+        positions = [p if p.home is not None or t.name not in self.homes else replace(p, home=self.homes[t.name])
+                     for t in self.tracks if t.executive is not None
                      for p in [position_of(t.name, t.index, t.telemetry())] if p is not None]
-        # One on its way home (its mission's last item under way) is not asked: its API refuses a pause then
-        # (seen on ArduCopter SITL, every tick of the landing); the watch holds the other of the pair instead.
-        may_hold = {t.name for t in self.tracks if t.status in (FLYING, PAUSED) and not t.emergency()
-                    and not _heading_home(t)}
-        hold, release = self.watch.step(positions, may_hold)
+        # On its way home too (its mission's last item under way): its API takes a pause there (ChangeMission).
+        # One an emergency has taken is never asked; it is on its way home (or down) for the others' landings.
+        may_hold = {t.name for t in self.tracks if t.status in (FLYING, PAUSED) and not t.emergency()}
+        homeward = {t.name for t in self.tracks if _heading_home(t) or t.emergency()}
+        hold, release = self.watch.step(positions, may_hold, homeward)
         for pair in hold:
             name = pair.second.name
             if name in self._pending:
@@ -314,17 +316,18 @@ class Coordinator:
         try:
             assert t.executive is not None
             answer = t.executive.client().pause(wait_s=5)
+            why = "landing" if pair.landing else "separation"
             if answer.accepted:
-                self.watch.held[t.name] = pair.first.name
-                self.watch.pauses += 1
+                self.watch.took(pair)
                 t.status, t.held_by = PAUSED, pair.first.name
-                self.log.write("pause", f"{t.name} held: {pair.horizontal_m:.1f} m from {pair.first.name} "
-                               f"horizontally, {pair.vertical_m:.1f} m vertically", vehicle=t.name,
-                               other=pair.first.name, horizontal_m=round(pair.horizontal_m, 1),
-                               vertical_m=round(pair.vertical_m, 1))
+                said = (f"{t.name} holds on its layer to land after {pair.first.name}" if pair.landing
+                        else f"{t.name} held") + (f": {pair.horizontal_m:.1f} m from {pair.first.name} "
+                                                  f"horizontally, {pair.vertical_m:.1f} m vertically")
+                self.log.write("pause", said, vehicle=t.name, other=pair.first.name, why=why,
+                               horizontal_m=round(pair.horizontal_m, 1), vertical_m=round(pair.vertical_m, 1))
             else:
                 self.log.write("refused", f"{t.name} not held ({pair.horizontal_m:.1f} m from {pair.first.name}): "
-                               f"{answer.reason}", vehicle=t.name, other=pair.first.name)
+                               f"{answer.reason}", vehicle=t.name, other=pair.first.name, why=why)
         except ApiError as exc:
             log.info("pause of %s: %s", t.name, exc)
         finally:
@@ -337,7 +340,7 @@ class Coordinator:
             assert t.executive is not None
             answer = t.executive.client().resume(wait_s=5)
             if answer.accepted or t.status != PAUSED or not (t.telemetry() or {}).get("armed"):
-                self.watch.held.pop(name, None)
+                self.watch.let_go(name)
                 if t.status == PAUSED:
                     t.status = FLYING
                 t.held_by = None

@@ -53,7 +53,9 @@ def save(c: CoordinatorState) -> None:
             "reallocations": [r.as_json() for r in c.reallocations],
             "uncovered": {str(i): why for i, why in c.uncovered.items()},
             "separation": {"pauses": c.watch.pauses, "min_horizontal_m": c.watch.min_horizontal_m,
-                           "min_at": c.watch.min_at, "held": c.watch.held}}
+                           "min_at": c.watch.min_at, "held": c.watch.held, "landing": sorted(c.watch.landing),
+                           "landing_waits": c.watch.landing_waits, "closest_level": c.watch.closest_level,
+                           "closest_level_home": c.watch.closest_level_home}}
     ex_mod.write_record(c.folder, [t.executive for t in c.tracks if t.executive is not None],
                         {"fleet": str(c.fleet.path)})
     tmp = c.folder / (STATE_FILE + ".tmp")
@@ -75,6 +77,8 @@ def restore(c: CoordinatorState) -> None:
     c.watch.pauses, c.watch.min_horizontal_m, c.watch.min_at = (
         sep["pauses"], sep["min_horizontal_m"], sep["min_at"])
     c.watch.held = dict(sep["held"])
+    c.watch.landing, c.watch.landing_waits = set(sep.get("landing") or ()), int(sep.get("landing_waits") or 0)
+    c.watch.closest_level, c.watch.closest_level_home = sep.get("closest_level"), sep.get("closest_level_home")
     for v, record in zip(c.fleet.vehicles, data["tracks"]):
         t = VehicleTrack(v.name, v.index, by_name.get(v.name))
         t.restore(record)

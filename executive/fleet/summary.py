@@ -56,7 +56,9 @@ def fleet_summary(c: Any) -> dict[str, Any]:
         "dropout_to_accepted_s": accepted,
         "separation": {"min_horizontal_m": None if c.watch.min_horizontal_m is None
                        else round(c.watch.min_horizontal_m, 1), "closest": c.watch.min_at,
-                       "pauses": c.watch.pauses},
+                       "pauses": c.watch.pauses, "landing_waits": c.watch.landing_waits,
+                       "closest_on_one_level": c.watch.closest_level,
+                       "closest_on_one_level_way_home": c.watch.closest_level_home},
         "folder": str(c.folder),
     }
 
@@ -80,6 +82,9 @@ def summary_lines(s: dict[str, Any]) -> list[str]:
     for p in s["pois_uncovered"]:
         out.append(f"  PoI {p['n']} not flown: {p['uncovered']}")
     sep = s["separation"]
-    out.append(f"  separation: closest {sep['min_horizontal_m']} m horizontally, {sep['pauses']} pauses")
+    level = sep.get("closest_on_one_level")
+    out.append(f"  separation: closest {sep['min_horizontal_m']} m horizontally"
+               + (f", {level['horizontal_m']} m on one level ({' and '.join(level['vehicles'])})" if level else "")
+               + f", {sep['pauses']} pauses ({sep.get('landing_waits', 0)} to land in turn)")
     out.append(f"  run folder: {s['folder']}")
     return out

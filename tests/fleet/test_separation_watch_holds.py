@@ -1,6 +1,7 @@
-"""Which vehicle the coordinator's separation watch asks to pause: never one on its way home (its mission's last
-item under way), whose API refuses a pause then; the other of the pair instead (seen on ArduCopter SITL: the
-lower-priority vehicle refused at every tick of its landing beside another)."""
+"""Which vehicle the coordinator's separation watch asks to pause: the lower-priority one of a pair on one level,
+on its way home too (its mission's last item under way: its API takes a pause there since ChangeMission does;
+before, it refused, and two vehicles landing beside each other were not kept apart: seen on SITL, 3.4 m
+horizontally and 0.5 m vertically); and the one to land after another (landings in turn)."""
 
 from __future__ import annotations
 
@@ -57,11 +58,47 @@ def test_the_lower_priority_vehicle_is_held_while_both_fly_their_pois(tmp_path: 
     assert asked == ["bravo"] and c.watch.held == {"bravo": "alpha"}
 
 
-def test_one_on_its_way_home_is_not_asked_the_other_is_held(tmp_path: Path) -> None:
+def test_one_on_its_way_home_is_held_when_it_is_the_lower_priority(tmp_path: Path) -> None:
     asked, c = watched(tmp_path, alpha_home=False, bravo_home=True)
-    assert asked == ["alpha"] and c.watch.held == {"alpha": "bravo"}
+    assert asked == ["bravo"] and c.watch.held == {"bravo": "alpha"}
 
 
-def test_both_on_their_way_home_neither_is_asked(tmp_path: Path) -> None:
+def test_both_on_their_way_home_the_lower_priority_is_held(tmp_path: Path) -> None:
     asked, c = watched(tmp_path, alpha_home=True, bravo_home=True)
-    assert asked == [] and c.watch.held == {}
+    assert asked == ["bravo"] and c.watch.held == {"bravo": "alpha"}
+    assert c.watch.closest_level_home == {"vehicles": ["alpha", "bravo"], "horizontal_m": 6.0, "vertical_m": 0.0,
+                                          "way_home": True}
+
+
+def test_on_its_way_home_bravo_waits_on_its_layer_for_alpha_landing_beside_its_home(tmp_path: Path) -> None:
+    # Both on their way home, bravo 5 m above alpha's layer, 40 m from its home; alpha's home 8 m from bravo's:
+    # alpha lands first, bravo is held (logged as a wait to land), and let go once alpha is down.
+    asked: list[str] = []
+    c = Coordinator(SimpleNamespace(horizontal_m=15.0, layer_m=5.0), tmp_path)
+    alpha, bravo = track("alpha", 0, -60.0, asked, True), track("bravo", 1, 40.0, asked, True)
+    alpha.state["telemetry"]["alt_msl_m"] = 45.0  # type: ignore[index]
+    c.homes = {"alpha": (HOME[0], HOME[1] - 8 / 96_000), "bravo": HOME}
+    c.tracks = [alpha, bravo]
+    c._separation()
+    c.close()
+    assert asked == ["bravo"] and c.watch.held == {"bravo": "alpha"} and c.watch.landing == {"bravo"}
+    (pause,) = [e for e in _events(tmp_path) if e["kind"] == "pause"]
+    assert pause["why"] == "landing" and "holds on its layer to land after alpha" in pause["message"]
+    alpha.state["telemetry"].update(armed=False, on_ground=True)  # type: ignore[index]
+    _, release = c.watch.step([p for t in c.tracks for p in [_position(c, t)]], {"alpha", "bravo"},
+                              {"alpha", "bravo"})
+    assert release == ["bravo"]
+
+
+def _position(c: Coordinator, t: VehicleTrack) -> Any:
+    from dataclasses import replace
+
+    from executive.fleet.separation import position_of
+    p = position_of(t.name, t.index, t.telemetry())
+    assert p is not None
+    return replace(p, home=c.homes[t.name])
+
+
+def _events(folder: Path) -> list[dict[str, Any]]:
+    import json
+    return [json.loads(line) for line in (folder / "coordinator.jsonl").read_text().splitlines() if line]

@@ -1,0 +1,83 @@
+"""Landings in turn: a vehicle on its way home does not come down through another's level.
+
+Each vehicle transits on its own layer, so two vehicles meet on one level where one of them leaves its layer:
+the descent at its home (and the climb of ArduCopter's RTL to RTL_ALT, or PX4's to RTL_RETURN_ALT, before it).
+A vehicle on its way home is held on its layer, within ``APPROACH_M`` beyond ``horizontal_m`` of its landing
+point, while another airborne vehicle not above it (less than ``layer_m`` higher, or lower):
+
+- is within ``horizontal_m`` of that landing point (it crosses, climbs or hovers there), or
+- is on its way home along a line that passes within ``horizontal_m`` of it, or ends there (its own home is
+  that close: the two land in turn).
+
+It comes down once neither holds (``clear_margin`` × ``horizontal_m``: no hold-and-go chatter). Of two on one
+level whose ways home cross each other's landing points, the one earlier in the fleet file lands first; of two
+on different layers, the lower one (the higher waits above). The landing point is the vehicle's home (the
+autopilot's, as its HOME_POSITION says; else the one the fleet planned from): a fleet's missions end with RTL.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import TYPE_CHECKING, Mapping, Sequence
+
+from executive.mission.geodesy import distance_m
+
+if TYPE_CHECKING:
+    from executive.fleet.separation import Position
+
+APPROACH_M = 100.0  # held this far beyond horizontal_m of its landing point: 10 s at 10 m/s to see the hold taken
+M_PER_DEG = 111_195.0
+
+
+def _to_segment_m(point: tuple[float, float], a: tuple[float, float], b: tuple[float, float]) -> float:
+    """Metres from ``point`` to the segment a-b (lat, lon; flat over a field's few hundred metres)."""
+    k = math.cos(math.radians(point[0]))
+    ax, ay = (a[1] - point[1]) * M_PER_DEG * k, (a[0] - point[0]) * M_PER_DEG
+    bx, by = (b[1] - point[1]) * M_PER_DEG * k, (b[0] - point[0]) * M_PER_DEG
+    dx, dy = bx - ax, by - ay
+    span = dx * dx + dy * dy
+    f = 0.0 if span == 0 else max(0.0, min(1.0, -(ax * dx + ay * dy) / span))
+    return math.hypot(ax + f * dx, ay + f * dy)
+
+
+def _in_the_way(other: Position, landing: tuple[float, float], homeward: bool, within_m: float) -> bool:
+    """``other`` is, or on its way home will be, within ``within_m`` of ``landing``."""
+    if distance_m(other.lat, other.lon, landing[0], landing[1]) < within_m:
+        return True
+    return homeward and other.home is not None and \
+        _to_segment_m(landing, (other.lat, other.lon), other.home) < within_m
+
+
+def blocks(other: Position, me: Position, homeward: set[str], horizontal_m: float, layer_m: float,
+           margin: float = 1.0) -> bool:
+    """``other`` keeps ``me`` (on its way home) from coming down now: not above it, and in the way."""
+    if me.home is None or other.alt_m >= me.alt_m + layer_m:
+        return False
+    if not _in_the_way(other, me.home, other.name in homeward, horizontal_m * margin):
+        return False
+    if other.name in homeward and other.home is not None and me.alt_m < other.alt_m + layer_m and \
+            _in_the_way(me, other.home, True, horizontal_m * margin):
+        # Each in the other's way, on one level: the one earlier in the fleet file lands first.
+        return other.index < me.index
+    return True
+
+
+def landing_waits(positions: Sequence[Position], homeward: set[str], horizontal_m: float, layer_m: float,
+                  waiting: Mapping[str, str] | None = None, clear_margin: float = 1.2) -> dict[str, str]:
+    """Each vehicle on its way home that must not come down now -> the vehicle it waits for. ``waiting``: those
+    held for a landing already (held, wherever they are, until clear by ``clear_margin``)."""
+    waiting = waiting or {}
+    flying = sorted((p for p in positions if p.airborne), key=lambda p: p.index)
+    out: dict[str, str] = {}
+    for me in flying:
+        if me.name not in homeward or me.home is None:
+            continue
+        held = me.name in waiting
+        if not held and distance_m(me.lat, me.lon, me.home[0], me.home[1]) > horizontal_m + APPROACH_M:
+            continue  # far from its landing point yet: it flies on, on its layer
+        margin = clear_margin if held else 1.0
+        other = next((o for o in flying if o is not me
+                      and blocks(o, me, homeward, horizontal_m, layer_m, margin)), None)
+        if other is not None:
+            out[me.name] = other.name
+    return out
