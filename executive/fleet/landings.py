@@ -2,17 +2,18 @@
 
 Each vehicle transits on its own layer, so two vehicles meet on one level where one of them leaves its layer:
 the descent at its home (and the climb of ArduCopter's RTL to RTL_ALT, or PX4's to RTL_RETURN_ALT, before it).
-A vehicle on its way home is held on its layer, within ``APPROACH_M`` beyond ``horizontal_m`` of its landing
-point, while another airborne vehicle not above it (less than ``layer_m`` higher, or lower):
+A vehicle on its way home is held on its layer, once within ``APPROACH_M`` beyond ``horizontal_m`` of its
+landing point, while another airborne vehicle not above it (less than ``layer_m`` higher, or lower):
 
 - is within ``horizontal_m`` of that landing point (it crosses, climbs or hovers there), or
 - is on its way home along a line that passes within ``horizontal_m`` of it, or ends there (its own home is
   that close: the two land in turn).
 
-It comes down once neither holds (``clear_margin`` × ``horizontal_m``: no hold-and-go chatter). Of two on one
-level whose ways home cross each other's landing points, the one earlier in the fleet file lands first; of two
-on different layers, the lower one (the higher waits above). The landing point is the vehicle's home (the
-autopilot's, as its HOME_POSITION says; else the one the fleet planned from): a fleet's missions end with RTL.
+It comes down once neither holds (``clear_margin`` × ``horizontal_m``: no hold-and-go chatter). Of two on different
+layers, the lower lands first (the higher waits above). Of two on one level each in the other's way, the one over
+the other's landing point already lands first, else the one earlier in the fleet file. The landing point is the
+vehicle's home (the autopilot's, as its HOME_POSITION says; else the one the fleet planned from): a fleet's missions
+end with RTL.
 """
 
 from __future__ import annotations
@@ -25,7 +26,9 @@ from executive.mission.geodesy import distance_m
 if TYPE_CHECKING:
     from executive.fleet.separation import Position
 
-APPROACH_M = 100.0  # held this far beyond horizontal_m of its landing point: 10 s at 10 m/s to see the hold taken
+# Held this far beyond horizontal_m of its landing point: 20 s at 10 m/s, for the hold to be taken before the
+# descent also where the flight runs faster than the coordinator's clock (SITL's and the simulator's speed-up).
+APPROACH_M = 200.0
 M_PER_DEG = 111_195.0
 
 
@@ -40,25 +43,31 @@ def _to_segment_m(point: tuple[float, float], a: tuple[float, float], b: tuple[f
     return math.hypot(ax + f * dx, ay + f * dy)
 
 
-def _in_the_way(other: Position, landing: tuple[float, float], homeward: bool, within_m: float) -> bool:
-    """``other`` is, or on its way home will be, within ``within_m`` of ``landing``."""
-    if distance_m(other.lat, other.lon, landing[0], landing[1]) < within_m:
-        return True
-    return homeward and other.home is not None and \
+def _there(other: Position, landing: tuple[float, float], within_m: float) -> bool:
+    return distance_m(other.lat, other.lon, landing[0], landing[1]) < within_m
+
+
+def _coming(other: Position, landing: tuple[float, float], homeward: set[str], within_m: float) -> bool:
+    """``other`` is on its way home along a line passing within ``within_m`` of ``landing`` (or ending there)."""
+    return other.name in homeward and other.home is not None and \
         _to_segment_m(landing, (other.lat, other.lon), other.home) < within_m
 
 
 def blocks(other: Position, me: Position, homeward: set[str], horizontal_m: float, layer_m: float,
            margin: float = 1.0) -> bool:
     """``other`` keeps ``me`` (on its way home) from coming down now: not above it, and in the way."""
+    within = horizontal_m * margin
     if me.home is None or other.alt_m >= me.alt_m + layer_m:
         return False
-    if not _in_the_way(other, me.home, other.name in homeward, horizontal_m * margin):
+    there = _there(other, me.home, within)
+    if not there and not _coming(other, me.home, homeward, within):
         return False
-    if other.name in homeward and other.home is not None and me.alt_m < other.alt_m + layer_m and \
-            _in_the_way(me, other.home, True, horizontal_m * margin):
-        # Each in the other's way, on one level: the one earlier in the fleet file lands first.
-        return other.index < me.index
+    if other.name in homeward and other.home is not None and me.alt_m < other.alt_m + layer_m:
+        me_there = _there(me, other.home, within)
+        if me_there or _coming(me, other.home, homeward, within):  # each in the other's way, on one level
+            if there != me_there:
+                return there  # the one over the other's landing point already lands first
+            return other.index < me.index  # else the one earlier in the fleet file
     return True
 
 

@@ -135,13 +135,14 @@ class SeparationWatch:
             a, b = by_name[other], by_name[name]
             to_hold.append(Pair(a, b, distance_m(a.lat, a.lon, b.lat, b.lon), abs(a.alt_m - b.alt_m), landing=True))
         holding = {p.second.name for p in to_hold}
+        stays = set(self.held) | holding
         for p in found:
-            if not self.conflict(p) or p.second.name in self.held or p.second.name in holding:
-                continue
+            if not self.conflict(p) or p.second.name in stays or p.first.name in stays:
+                continue  # never one held for another that holds itself: neither would move
             if p.second.name in may_hold:
                 to_hold.append(p)
                 holding.add(p.second.name)
-            elif p.first.name in may_hold and p.first.name not in self.held and p.first.name not in holding:
+            elif p.first.name in may_hold:
                 to_hold.append(Pair(p.second, p.first, p.horizontal_m, p.vertical_m))  # the other cannot be held
                 holding.add(p.first.name)
         to_release = []
@@ -152,6 +153,6 @@ class SeparationWatch:
             elif held in waits:  # held (or held still) to land after another
                 self.held[held] = waits[held]
                 self.landing.add(held)
-            elif self.clear(by_names.get((other, held)) or by_names.get((held, other))):
-                to_release.append(held)
+            elif self.clear(by_names.get((other, held)) or by_names.get((held, other))) or other in self.held:
+                to_release.append(held)  # clear again, or the other holds too (waiting to land): this one goes on
         return to_hold, to_release

@@ -105,3 +105,22 @@ def test_the_closest_on_one_level_is_measured_apart_from_the_closest_at_all() ->
     assert watch.min_at is not None and watch.min_at["horizontal_m"] == 3.0
     assert watch.closest_level == watch.closest_level_home == {"vehicles": ["alpha", "bravo"], "horizontal_m": 20.0,
                                                                "vertical_m": 2.0, "way_home": True}
+
+
+def test_one_already_over_the_other_s_landing_point_lands_first_whatever_its_place_in_the_file() -> None:
+    alpha = vehicle("alpha", 0, at(-120), 40.0, at(-4))  # coming home on bravo's level
+    bravo = vehicle("bravo", 1, at(0), 40.0, at(4))  # over the field (a PoI between the homes), now going home
+    assert landing_waits([alpha, bravo], {"alpha", "bravo"}, H, LAYER) == {"alpha": "bravo"}
+
+
+def test_never_one_held_for_another_held_itself_and_a_hold_for_one_that_waits_to_land_ends() -> None:
+    watch = SeparationWatch(H, LAYER)
+    alpha = vehicle("alpha", 0, at(-120), 40.0, at(-4))
+    bravo = vehicle("bravo", 1, at(0, 10), 38.0, at(4))  # flying its PoIs over alpha's landing point
+    hold, _ = watch.step([alpha, bravo], {"alpha", "bravo"}, {"alpha"})
+    assert [(p.second.name, p.landing) for p in hold] == [("alpha", True)]
+    watch.took(hold[0])
+    close = vehicle("alpha", 0, at(-8, 5), 40.0, at(-4))  # its hold taken late, on bravo's level beside it
+    assert watch.step([close, bravo], {"alpha", "bravo"}, {"alpha"}) == ([], [])  # bravo is not held for it
+    watch.held["bravo"] = "alpha"  # had it been (an earlier conflict): let go, so that it clears the way
+    assert watch.step([close, bravo], {"alpha", "bravo"}, {"alpha"})[1] == ["bravo"]
