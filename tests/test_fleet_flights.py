@@ -1,5 +1,5 @@
 """bt-exec fleet on the simulator: three vehicles with a drop-out, the coordinator killed and attached again,
-the separation watch, and what never flies (bad input, a vehicle no connection reaches)."""
+the separation watch and landings in turn, and what never flies (bad input, a vehicle no connection reaches)."""
 
 from __future__ import annotations
 
@@ -108,21 +108,30 @@ def test_the_coordinator_killed_the_vehicles_fly_on_and_attach_goes_on(tmp_path:
 
 @pytest.mark.slow
 @pytest.mark.timeout(180)
-def test_two_vehicles_on_one_level_the_second_is_held_until_clear(tmp_path: Path) -> None:
-    # Every PoI says its own altitude, 40 m: both vehicles fly it there whatever their layers, from homes 8 m
-    # apart, so they are within 300 m of each other on one level as soon as both are up.
-    from executive.mission.files import FileFormat, read_mission_file
-    pois = read_mission_file(ROOT / "missions" / "path.poi", FileFormat("float64")).pois
-    path = write_fleet(tmp_path, three()[:2], separation={"layer_m": 5, "horizontal_m": 300},
-                       work=[{"lat": p.lat, "lon": p.lon, "alt": 40} for p in pois])
+def test_two_on_one_level_are_held_apart_and_land_in_turn_where_a_way_home_crosses(tmp_path: Path) -> None:
+    # Every PoI at 40 m: both vehicles fly there whatever their layers. bravo hovers 90 s over the field between
+    # the two homes (4 m from each: the simulator's homes are 8 m apart); alpha (too short a pack for that hold)
+    # flies the PoI 150 m north and comes home on bravo's level, its way home over bravo. Before landings in
+    # turn, alpha came down 4 m from bravo at 0 m vertically. Now alpha holds on its layer until bravo is down.
+    from tests.fleet_tracks import closest_on_one_level
+    field = [{"lat": HOME[0], "lon": HOME[1], "alt": 40, "hold_s": 90},
+             {"lat": HOME[0] + 150 / 111_195.0, "lon": HOME[1], "alt": 40}]
+    vehicles = three()[:2]
+    vehicles[0]["parameters"] = {"endurance_min": 2.5}
+    path = write_fleet(tmp_path, vehicles, work=field)
     run = tmp_path / "run"
     s = summary_of(fleet(str(path), "--sim", "--speedup", SPEEDUP, "--out", str(run), "--json"))
-    assert s["separation"]["pauses"] >= 1
-    kinds = [e["kind"] for e in events(run)]
-    pause = next(e for e in events(run) if e["kind"] == "pause")
-    assert pause["vehicle"] == "bravo" and pause["other"] == "alpha" and pause["horizontal_m"] < 300
-    assert kinds.index("resume") > kinds.index("pause")
-    assert s["pois_flown"] == 10 and s["exit_code"] == 0
+    assert s["allocation"]["routes"] == {"alpha": [1], "bravo": [0]}, s["allocation"]
+    # From the autopilots' own positions: while either flew its way home (its RTL item), never on one level
+    # within horizontal_m. (Not the take-off: alpha may climb beside bravo hovering there, a limit of its own.)
+    closest = closest_on_one_level(run, ["alpha", "bravo"], 5.0)
+    assert closest is None or closest.horizontal_m >= 15, closest
+    pauses = [e for e in events(run) if e["kind"] == "pause"]
+    assert any(e["vehicle"] == "alpha" and e["other"] == "bravo" and e["why"] == "landing" for e in pauses), pauses
+    assert [e["kind"] for e in events(run)].count("resume") == len(pauses) and s["separation"]["landing_waits"] >= 1
+    alpha, bravo = s["vehicles"]
+    assert alpha["landed_at"] == bravo["landed_at"] == "home" and alpha["duration_s"] > bravo["duration_s"]
+    assert s["pois_flown"] == 2 and s["exit_code"] == 0
 
 
 def test_a_vehicle_named_twice_is_exit_2_and_nothing_starts(tmp_path: Path) -> None:

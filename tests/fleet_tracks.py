@@ -1,0 +1,77 @@
+"""How close a fleet's vehicles came, from each vehicle's own telemetry log (``NAME.tlog`` in the run folder), not
+from the coordinator's view: every GLOBAL_POSITION_INT each autopilot sent, paired in time with the others'."""
+
+from __future__ import annotations
+
+import bisect
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+from executive.mavlink.mavutil_v2 import mavutil
+
+PAIRED_S = 0.5  # two positions this close in time are one moment
+AIRBORNE_M = 1.0  # above home, and armed
+
+
+@dataclass(frozen=True)
+class Sample:
+    t: float
+    lat: float
+    lon: float
+    alt_msl_m: float
+    airborne: bool
+    way_home: bool  # the mission's final item (the RTL item current in AUTO) or RTL / LAND
+
+
+def samples(tlog: Path) -> list[Sample]:
+    log = mavutil.mavlink_connection(str(tlog))
+    raw: list[tuple[float, float, float, float, bool, int | None, str]] = []
+    armed, seq, mode = False, None, ""
+    while (msg := log.recv_match(type=["GLOBAL_POSITION_INT", "HEARTBEAT", "MISSION_CURRENT"])) is not None:
+        kind = msg.get_type()
+        if kind == "HEARTBEAT":
+            if msg.get_srcComponent() == mavutil.mavlink.MAV_COMP_ID_AUTOPILOT1 and \
+                    msg.autopilot != mavutil.mavlink.MAV_AUTOPILOT_INVALID:  # not the executive's own
+                armed = bool(msg.base_mode & mavutil.mavlink.MAV_MODE_FLAG_SAFETY_ARMED)
+                mode = mavutil.mode_string_v10(msg)
+        elif kind == "MISSION_CURRENT":
+            seq = msg.seq
+        else:
+            raw.append((msg._timestamp, msg.lat / 1e7, msg.lon / 1e7, msg.alt / 1000.0,
+                        armed and msg.relative_alt / 1000.0 > AIRBORNE_M, seq, mode))
+    final = max((r[5] for r in raw if r[5] is not None), default=None)
+    return [Sample(t, lat, lon, alt, up, mode in ("RTL", "LAND") or (seq is not None and seq == final))
+            for t, lat, lon, alt, up, seq, mode in raw]
+
+
+@dataclass(frozen=True)
+class Closest:
+    vehicles: tuple[str, str]
+    horizontal_m: float
+    vertical_m: float
+
+
+def closest_on_one_level(run: Path, names: list[str], layer_m: float, way_home: bool = True) -> Closest | None:
+    """The closest two airborne vehicles came horizontally with less than ``layer_m`` between them vertically
+    (with ``way_home``: while either flew its way home); None if never."""
+    tracks = {n: samples(run / f"{n}.tlog") for n in names}
+    best: Closest | None = None
+    for i, a in enumerate(names):
+        for b in names[i + 1:]:
+            times = [s.t for s in tracks[b]]
+            for p in tracks[a]:
+                k = bisect.bisect_left(times, p.t)
+                near = [tracks[b][j] for j in (k - 1, k) if 0 <= j < len(times)]
+                q = min(near, key=lambda s: abs(s.t - p.t), default=None)
+                if q is None or abs(q.t - p.t) > PAIRED_S or not (p.airborne and q.airborne):
+                    continue
+                if way_home and not (p.way_home or q.way_home):
+                    continue
+                v = abs(p.alt_msl_m - q.alt_msl_m)
+                if v >= layer_m:
+                    continue
+                h = math.hypot((p.lon - q.lon) * 111_195.0 * math.cos(math.radians(p.lat)), (p.lat - q.lat) * 111_195.0)
+                if best is None or h < best.horizontal_m:
+                    best = Closest((a, b), h, v)
+    return best
