@@ -255,7 +255,7 @@ class Coordinator:
                 r = reallocate(dropped, reason, event, survivors,
                                lambda s: start_of(s, routes[s.name], self.homes.get(s.name, (0.0, 0.0)), self.pois),
                                self.pois, allocate, self.fleet.objective,
-                               min(self.fleet.time_limit_s, REPLAN_TIME_LIMIT_S))
+                               min(self.fleet.time_limit_s, REPLAN_TIME_LIMIT_S), able=self._able, sleep=time.sleep)
                 self.reallocations.append(r)
                 for i, why in r.uncovered:
                     self.uncovered[i] = why
@@ -264,8 +264,10 @@ class Coordinator:
                 for sent in r.sent:
                     if sent.accepted:
                         taken[sent.vehicle] = taken.get(sent.vehicle, 0) + len(sent.pois)
+                again = {sent.vehicle: sent.again for sent in r.sent if sent.again}
                 self.log.write("reallocation", f"{dropped.name}'s {len(r.left)} PoIs: "
                                + (", ".join(f"{n} took {k}" for n, k in taken.items()) or "none taken")
+                               + "".join(f"; {n} asked again {k} times" for n, k in again.items())
                                + f"; accepted {r.accepted_s:.2f} s after the drop-out", **r.as_json())
                 self.save()
         finally:
@@ -277,12 +279,20 @@ class Coordinator:
         the air are waited for (SURVIVOR_WAIT_S): a mission takes PoIs only once it flies."""
         end = time.monotonic() + SURVIVOR_WAIT_S
         while True:
-            able = [s for s in self.tracks if s is not dropped and s.status in (FLYING, PAUSED)
-                    and s.executive is not None and not s.emergency() and not _heading_home(s)]
-            airborne = [s for s in able if (s.telemetry() or {}).get("armed") and _mission_flying(s)]
+            able = [s for s in self.tracks if s is not dropped and self._may_take(s)]
+            airborne = [s for s in able if self._able(s)]
             if len(airborne) == len(able) or time.monotonic() > end:
                 return airborne
             time.sleep(0.2)
+
+    @staticmethod
+    def _may_take(s: VehicleTrack) -> bool:
+        return s.status in (FLYING, PAUSED) and s.executive is not None and not s.emergency() \
+            and not _heading_home(s)
+
+    def _able(self, s: VehicleTrack) -> bool:
+        """It takes PoIs now: flying its mission in the air, no emergency in charge, PoIs of its own ahead."""
+        return self._may_take(s) and bool((s.telemetry() or {}).get("armed")) and _mission_flying(s)
 
     def _vehicle(self, name: str) -> Any:
         return next(v for v in self.fleet.vehicles if v.name == name)

@@ -22,6 +22,15 @@ from executive.mission.route.estimate import RouteParameters
 from executive.mission.types import Poi
 
 MAX_ADDED = 50  # PoIs in one POST /api/v1/pois (executive.api.server)
+# A survivor that refused for the moment (its mission not taking changes just then: resynchronising after a link
+# outage of its own, its tree busy) is asked again, this many times at most, this long apart, once no other took
+# those PoIs; a refusal of the PoIs themselves (its pack, its fence) is final.
+ASK_AGAIN = 3
+ASK_AGAIN_AFTER_S = 2.0
+# How the executive says its mission does not take a change just now (executive.tree.requests RequestDesk, the
+# ChangeMission leaf): not what it thinks of the PoIs.
+FOR_THE_MOMENT = ("is not being flown now", "requests are waiting for the tree", "was interrupted",
+                  "not in control", "is in charge")
 
 
 def dropout_reason(v: VehicleTrack, alive: bool | None, now: float, lost_after_s: float) -> str | None:
@@ -64,6 +73,12 @@ class Sent:
     accepted: bool = False
     reason: str = ""
     seconds: float = 0.0
+    again: int = 0  # 0: first asked; n: asked again the n-th time, after refusing for the moment
+    unreachable: bool = False  # its API did not answer
+
+    def for_the_moment(self) -> bool:
+        """Refused because its mission took no change just then, not because of the PoIs."""
+        return not self.accepted and (self.unreachable or any(p in self.reason for p in FOR_THE_MOMENT))
 
 
 @dataclass
@@ -94,7 +109,7 @@ def send_pois(v: VehicleTrack, indices: list[int], pois: Sequence[Poi]) -> Sent:
         try:
             answer = api.add_pois([poi_json(pois[i]) for i in chunk], wait_s=30)
         except ApiError as exc:
-            sent.reason = str(exc)
+            sent.reason, sent.unreachable = str(exc), True
             break
         if not answer.accepted:
             sent.reason = answer.reason or answer.verdict
@@ -119,15 +134,31 @@ def send_pois(v: VehicleTrack, indices: list[int], pois: Sequence[Poi]) -> Sent:
 
 def reallocate(dropped: VehicleTrack, reason: str, event_time: float, survivors: Sequence[VehicleTrack],
                starts: Callable[[VehicleTrack], Any], pois: Sequence[Poi], allocate: Callable[..., Any],
-               objective: str, time_limit_s: float) -> Reallocation:
+               objective: str, time_limit_s: float, able: Callable[[VehicleTrack], bool] | None = None,
+               sleep: Callable[[float], None] = time.sleep) -> Reallocation:
     """Plan ``dropped``'s PoIs not yet reached over ``survivors`` (``starts(v)``: where each is now) and send
     them, each survivor in its own thread; ``event_time`` (time.monotonic()) is when the drop-out was seen.
-    What a survivor refuses is planned again over the others, until none is left to ask."""
+    What a survivor refuses is planned again over the others, until none is left to ask; then those that
+    refused only for the moment and are ``able`` again (flying their mission, PoIs of their own ahead) are asked
+    again, ASK_AGAIN times at most, ASK_AGAIN_AFTER_S apart (``sleep``: the fleet's clock)."""
     left = dropped.left()
     out = Reallocation(dropped.name, reason, left)
     todo, candidates = list(left), list(survivors)
     refusals: dict[int, str] = {}
-    while todo and candidates:
+    waiting: dict[str, VehicleTrack] = {}  # refused for the moment: to be asked again
+    asked_again: dict[str, int] = {}
+    while todo:
+        if not candidates:
+            due = [v for v in waiting.values() if asked_again.get(v.name, 0) < ASK_AGAIN]
+            if not due:
+                break
+            sleep(ASK_AGAIN_AFTER_S)
+            for v in due:
+                asked_again[v.name] = asked_again.get(v.name, 0) + 1
+            candidates = [v for v in due if able is None or able(v)]
+            waiting = {n: v for n, v in waiting.items() if v not in candidates}
+            if not candidates:
+                continue
         solve = time.monotonic()
         allocation = allocate([starts(v) for v in candidates], [pois[i] for i in todo], objective=objective,
                               time_limit_s=time_limit_s)
@@ -148,14 +179,19 @@ def reallocate(dropped: VehicleTrack, reason: str, event_time: float, survivors:
             t.start()
         for t in threads:
             t.join()
+        for name in routes:
+            results[name].again = asked_again.get(name, 0)
         out.sent += [results[name] for name in routes]
         again = []
         for sent in (results[name] for name in routes):
+            if sent.for_the_moment():
+                waiting[sent.vehicle] = by_name[sent.vehicle]
             if not sent.accepted:
                 taken = set(by_name[sent.vehicle].assigned)
                 for i in sent.pois:
                     if i not in taken:
-                        refusals[i] = f"{sent.vehicle} refused it: {sent.reason}"
+                        refusals[i] = f"{sent.vehicle} refused it: {sent.reason}" + (
+                            f" (asked again {sent.again} times)" if sent.again else "")
                         again.append(i)
                 candidates.remove(by_name[sent.vehicle])
         todo = again
