@@ -83,10 +83,26 @@ def homes_of(fleet: Fleet, home: Home | None = None) -> tuple[dict[str, Home], l
     return homes, notes
 
 
+def landing_note(fleet: Fleet, homes: dict[str, Home]) -> str | None:
+    """Homes closer than ``horizontal_m``: what the coordinator does about them (executive.fleet.landings)."""
+    from executive.mission.geodesy import distance_m
+    names = [v.name for v in fleet.vehicles]
+    close = [f"{a} and {b} {d:.0f} m" for i, a in enumerate(names) for b in names[i + 1:]
+             for d in [distance_m(homes[a][0], homes[a][1], homes[b][0], homes[b][1])] if d < fleet.horizontal_m]
+    if not close:
+        return None
+    return (f"homes closer than horizontal_m ({fleet.horizontal_m:g} m): {', '.join(close)} apart; those land in "
+            f"turn (the lower layer first, the other holding on its layer), and their take-offs are kept apart "
+            f"only by the separation watch once airborne")
+
+
 def plan_fleet(fleet: Fleet, home: tuple[float, float, float] | None = None,
                time_limit_s: float | None = None) -> FleetPlan:
     """The fleet's work over its vehicles from their homes, on full packs (ImportError without OR-Tools)."""
     homes, notes = homes_of(fleet, home)
+    note = landing_note(fleet, homes)
+    if note:
+        notes.append(note)
     starts = [VehicleStart.planned(v.name, homes[v.name][:2], homes[v.name][:2], v.route_parameters())
               for v in fleet.vehicles]
     limit = fleet.time_limit_s if time_limit_s is None else time_limit_s

@@ -79,3 +79,10 @@ def test_without_ortools_check_says_the_file_is_good_and_plan_says_what_to_insta
     assert "ok (fleet of 3 vehicles); note: its work is not allocated" in capsys.readouterr().out
     assert main(["plan", FLEET]) == 2
     assert "bt-exec[fleet]" in capsys.readouterr().err
+
+
+def test_homes_closer_than_horizontal_m_are_noted_they_land_in_turn(tmp_path, capsys):
+    path = fleet_file(tmp_path, VEHICLES.replace("    home: [-30.0720, -51.1200, 70]\n", ""))
+    assert main(["plan", str(path), "--home=-30.0721,-51.1201", "--json"]) == 0  # homes 3 m apart
+    notes = " ".join(json.loads(capsys.readouterr().out)["notes"])
+    assert "homes closer than horizontal_m" in notes and "3 m apart; those land in turn" in notes, notes

@@ -23,6 +23,7 @@ import yaml
 from executive.sitl.fleet import start_fleet, stop_fleet
 from executive.sitl.ground_station import GroundStation
 from tests.conftest import ROOT
+from tests.fleet_tracks import closest_on_one_level
 from tests.sitl.conftest import ARDUCOPTER, HOME, NO_ARDUCOPTER, NO_PX4, PX4_DIR, PX4_LAUNCHER, SITL_DIR, SPEEDUP
 
 pytestmark = [pytest.mark.slow,
@@ -92,6 +93,15 @@ def wait_for(cond: Any, timeout: float, proc: subprocess.Popen[str], what: str) 
                         if proc.stderr else f"the coordinator ended before {what}")
         time.sleep(0.2)
     pytest.fail(f"no {what} within {timeout:.0f} s")
+
+
+def check_apart_on_the_way_home(run: Path) -> None:
+    """From the autopilots' own tlogs: while any flew its way home (its RTL item, or RTL / LAND), no two were
+    within horizontal_m (15) on one level (layer_m 5): held on their layers, landed in turn. Before landings in
+    turn, a mixed-fleet run saw 3.4 m horizontally and 0.5 m vertically there."""
+    closest = closest_on_one_level(run, list(NAMES), 5.0)
+    print(f"closest on one level on the way home: {closest}")
+    assert closest is None or closest.horizontal_m >= 15, closest
 
 
 def check_every_poi_once_each_home(s: dict[str, Any], landed: list[str]) -> None:
@@ -170,6 +180,7 @@ def test_three_arducopters_split_the_survey_one_drops_out_the_others_fly_its_poi
     for name in survivors:
         assert next(x for x in s["vehicles"] if x["name"] == name)["exit_code"] == 0
     assert code == s["exit_code"] == 1, err[-4000:]
+    check_apart_on_the_way_home(run)
 
 
 @pytest.mark.timeout(420)
@@ -190,3 +201,4 @@ def test_two_arducopters_and_a_px4_split_the_survey_and_each_lands_home(sitl_fle
     assert [v["exit_code"] for v in s["vehicles"]] == [0, 0, 0], s["vehicles"]
     assert s["reallocations"] == []
     assert code == s["exit_code"] == 0, err[-4000:]
+    check_apart_on_the_way_home(run)
