@@ -298,8 +298,9 @@ class Coordinator:
         return next(v for v in self.fleet.vehicles if v.name == name)
 
     def _separation(self) -> None:
+        # Not one whose run has ended: its last state may have been read before it showed itself down.
         positions = [p if p.home is not None or t.name not in self.homes else replace(p, home=self.homes[t.name])
-                     for t in self.tracks if t.executive is not None
+                     for t in self.tracks if t.executive is not None and not _ended(t)
                      for p in [position_of(t.name, t.index, t.telemetry())] if p is not None]
         # On its way home too (its mission's last item under way): its API takes a pause there (ChangeMission).
         # One an emergency has taken is never asked; it is on its way home (or down) for the others' landings.
@@ -390,6 +391,11 @@ class Coordinator:
     def close(self) -> None:
         self._writes.shutdown(wait=True)
         self.log.close()
+
+
+def _ended(v: VehicleTrack) -> bool:
+    """Its run is over (landed, completed, or dropped out and ended): no longer in anyone's way."""
+    return v.status in DONE or (v.status == DROPPED_OUT and v.exit_code is not None)
 
 
 def _heading_home(v: VehicleTrack) -> bool:

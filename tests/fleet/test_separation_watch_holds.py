@@ -23,6 +23,10 @@ class FakeApi:
         self.asked.append(self.name)
         return SimpleNamespace(accepted=True, reason="")
 
+    def resume(self, wait_s: float = 5) -> Any:
+        self.asked.append(f"resume {self.name}")
+        return SimpleNamespace(accepted=True, reason="")
+
 
 class FakeExecutive:
     def __init__(self, asked: list[str], name: str) -> None:
@@ -102,3 +106,18 @@ def _position(c: Coordinator, t: VehicleTrack) -> Any:
 def _events(folder: Path) -> list[dict[str, Any]]:
     import json
     return [json.loads(line) for line in (folder / "coordinator.jsonl").read_text().splitlines() if line]
+
+
+def test_one_whose_run_has_ended_is_in_nobody_s_way_whatever_its_last_state_said(tmp_path: Path) -> None:
+    # Seen on the mixed SITL fleet: alpha's last state read before its run ended still showed it in the air
+    # (armed, not yet on the ground); bravo waited to land after it until its own battery ran low.
+    asked: list[str] = []
+    c = Coordinator(SimpleNamespace(horizontal_m=15.0, layer_m=5.0), tmp_path)
+    alpha, bravo = track("alpha", 0, -8.0, asked, True), track("bravo", 1, 40.0, asked, True)
+    c.homes = {"alpha": (HOME[0], HOME[1] - 8 / 96_000), "bravo": HOME}
+    c.tracks = [alpha, bravo]
+    c.watch.held, c.watch.landing = {"bravo": "alpha"}, {"bravo"}
+    bravo.status, alpha.status = "paused", "completed"
+    c._separation()
+    c.close()
+    assert asked == ["resume bravo"] and c.watch.held == {}
