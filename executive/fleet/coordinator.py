@@ -24,7 +24,8 @@ from executive.fleet.allocation import VehicleStart, allocate
 from executive.fleet.dropouts import Reallocation, dropout_reason, reallocate, start_of
 from executive.fleet.executives import Executive
 from executive.fleet.fleet_log import FleetLog
-from executive.fleet.separation import SeparationWatch, position_of
+from executive.fleet.positions import position_of
+from executive.fleet.separation import SeparationWatch
 from executive.fleet.vehicles import (
     COMPLETED,
     DROPPED_OUT,

@@ -19,12 +19,10 @@ end with RTL.
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING, Mapping, Sequence
+from typing import Mapping, Sequence
 
+from executive.fleet.positions import Position
 from executive.mission.geodesy import distance_m
-
-if TYPE_CHECKING:
-    from executive.fleet.separation import Position
 
 # Held this far beyond horizontal_m of its landing point: 20 s at 10 m/s, for the hold to be taken before the
 # descent also where the flight runs faster than the coordinator's clock (SITL's and the simulator's speed-up).

@@ -10,38 +10,10 @@ from dataclasses import dataclass, field
 from typing import Any, Sequence
 
 from executive.fleet.landings import landing_waits
+from executive.fleet.positions import Position
 from executive.mission.geodesy import distance_m
 
 CLEAR_MARGIN = 1.2  # clear again beyond this many horizontal_m (or layer_m vertically): no pause/resume chatter
-
-
-@dataclass(frozen=True)
-class Position:
-    """Where one vehicle is, from its API's telemetry."""
-
-    name: str
-    index: int
-    lat: float
-    lon: float
-    alt_m: float  # above mean sea level where the autopilot gives it, else above its home
-    airborne: bool
-    home: tuple[float, float] | None = None  # where it lands: the autopilot's home (HOME_POSITION)
-
-
-def position_of(name: str, index: int, telemetry: dict[str, Any] | None) -> Position | None:
-    if not telemetry or telemetry.get("lat_deg") is None or telemetry.get("lon_deg") is None:
-        return None
-    if telemetry["lat_deg"] == 0 and telemetry["lon_deg"] == 0:
-        return None
-    alt = telemetry.get("alt_msl_m")
-    if alt is None:
-        alt = telemetry.get("alt_rel_m") or 0.0
-    airborne = bool(telemetry.get("armed")) and not telemetry.get("on_ground", False)
-    home = None
-    if telemetry.get("home_lat_deg") is not None and telemetry.get("home_lon_deg") is not None:
-        home = (float(telemetry["home_lat_deg"]), float(telemetry["home_lon_deg"]))
-    return Position(name, index, float(telemetry["lat_deg"]), float(telemetry["lon_deg"]), float(alt), airborne,
-                    home)
 
 
 @dataclass(frozen=True)

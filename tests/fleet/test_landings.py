@@ -6,7 +6,8 @@ from __future__ import annotations
 import math
 
 from executive.fleet.landings import landing_waits
-from executive.fleet.separation import Position, SeparationWatch
+from executive.fleet.positions import Position
+from executive.fleet.separation import SeparationWatch
 
 HOME = (-30.0720, -51.1200)
 H, LAYER = 15.0, 5.0

@@ -97,7 +97,7 @@ def test_on_its_way_home_bravo_waits_on_its_layer_for_alpha_landing_beside_its_h
 def _position(c: Coordinator, t: VehicleTrack) -> Any:
     from dataclasses import replace
 
-    from executive.fleet.separation import position_of
+    from executive.fleet.positions import position_of
     p = position_of(t.name, t.index, t.telemetry())
     assert p is not None
     return replace(p, home=c.homes[t.name])

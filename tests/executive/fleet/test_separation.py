@@ -2,7 +2,8 @@
 
 from __future__ import annotations
 
-from executive.fleet.separation import Position, SeparationWatch, pairs, position_of
+from executive.fleet.positions import Position, position_of
+from executive.fleet.separation import SeparationWatch, pairs
 
 LAT, LON = -30.0720, -51.1200
 M_LON = 1 / (111_320 * 0.8659)  # a metre east at this latitude, in degrees
