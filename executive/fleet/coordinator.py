@@ -368,8 +368,9 @@ class Coordinator:
         def logged() -> None:
             try:
                 job()
-            except Exception:  # a job's failure is logged; the watch goes on
+            except Exception as exc:  # a job's failure is logged, in the coordinator's own log too; the watch goes on
                 log.exception("fleet job failed")
+                self.log.write("error", f"{getattr(job, 'func', job).__name__} failed: {exc!r}")
         self._writes.submit(logged)
 
     # -- the record ------------------------------------------------------------

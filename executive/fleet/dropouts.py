@@ -172,7 +172,10 @@ def reallocate(dropped: VehicleTrack, reason: str, event_time: float, survivors:
         results: dict[str, Sent] = {}
 
         def send(name: str, indices: list[int]) -> None:
-            results[name] = send_pois(by_name[name], indices, pois)
+            try:
+                results[name] = send_pois(by_name[name], indices, pois)
+            except Exception as exc:  # its API's answer not understood, its socket reset: asked again
+                results[name] = Sent(name, list(indices), reason=f"{exc!r}", unreachable=True)
 
         threads = [threading.Thread(target=send, args=item, daemon=True) for item in routes.items()]
         for t in threads:
