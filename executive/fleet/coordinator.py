@@ -12,6 +12,7 @@ import logging
 import threading
 import time
 from concurrent.futures import ThreadPoolExecutor
+from dataclasses import replace
 from functools import partial
 from pathlib import Path
 from typing import Any, Callable, Sequence
@@ -23,7 +24,8 @@ from executive.fleet.allocation import VehicleStart, allocate
 from executive.fleet.dropouts import Reallocation, dropout_reason, reallocate, start_of
 from executive.fleet.executives import Executive
 from executive.fleet.fleet_log import FleetLog
-from executive.fleet.separation import SeparationWatch, position_of
+from executive.fleet.positions import position_of
+from executive.fleet.separation import SeparationWatch
 from executive.fleet.vehicles import (
     COMPLETED,
     DROPPED_OUT,
@@ -254,7 +256,7 @@ class Coordinator:
                 r = reallocate(dropped, reason, event, survivors,
                                lambda s: start_of(s, routes[s.name], self.homes.get(s.name, (0.0, 0.0)), self.pois),
                                self.pois, allocate, self.fleet.objective,
-                               min(self.fleet.time_limit_s, REPLAN_TIME_LIMIT_S))
+                               min(self.fleet.time_limit_s, REPLAN_TIME_LIMIT_S), able=self._able, sleep=time.sleep)
                 self.reallocations.append(r)
                 for i, why in r.uncovered:
                     self.uncovered[i] = why
@@ -263,8 +265,10 @@ class Coordinator:
                 for sent in r.sent:
                     if sent.accepted:
                         taken[sent.vehicle] = taken.get(sent.vehicle, 0) + len(sent.pois)
+                again = {sent.vehicle: sent.again for sent in r.sent if sent.again}
                 self.log.write("reallocation", f"{dropped.name}'s {len(r.left)} PoIs: "
                                + (", ".join(f"{n} took {k}" for n, k in taken.items()) or "none taken")
+                               + "".join(f"; {n} asked again {k} times" for n, k in again.items())
                                + f"; accepted {r.accepted_s:.2f} s after the drop-out", **r.as_json())
                 self.save()
         finally:
@@ -276,24 +280,34 @@ class Coordinator:
         the air are waited for (SURVIVOR_WAIT_S): a mission takes PoIs only once it flies."""
         end = time.monotonic() + SURVIVOR_WAIT_S
         while True:
-            able = [s for s in self.tracks if s is not dropped and s.status in (FLYING, PAUSED)
-                    and s.executive is not None and not s.emergency() and not _heading_home(s)]
-            airborne = [s for s in able if (s.telemetry() or {}).get("armed") and _mission_flying(s)]
+            able = [s for s in self.tracks if s is not dropped and self._may_take(s)]
+            airborne = [s for s in able if self._able(s)]
             if len(airborne) == len(able) or time.monotonic() > end:
                 return airborne
             time.sleep(0.2)
+
+    @staticmethod
+    def _may_take(s: VehicleTrack) -> bool:
+        return s.status in (FLYING, PAUSED) and s.executive is not None and not s.emergency() \
+            and not _heading_home(s)
+
+    def _able(self, s: VehicleTrack) -> bool:
+        """It takes PoIs now: flying its mission in the air, no emergency in charge, PoIs of its own ahead."""
+        return self._may_take(s) and bool((s.telemetry() or {}).get("armed")) and _mission_flying(s)
 
     def _vehicle(self, name: str) -> Any:
         return next(v for v in self.fleet.vehicles if v.name == name)
 
     def _separation(self) -> None:
-        positions = [p for t in self.tracks if t.executive is not None
+        # Not one whose run has ended: its last state may have been read before it showed itself down.
+        positions = [p if p.home is not None or t.name not in self.homes else replace(p, home=self.homes[t.name])
+                     for t in self.tracks if t.executive is not None and not _ended(t)
                      for p in [position_of(t.name, t.index, t.telemetry())] if p is not None]
-        # One on its way home (its mission's last item under way) is not asked: its API refuses a pause then
-        # (seen on ArduCopter SITL, every tick of the landing); the watch holds the other of the pair instead.
-        may_hold = {t.name for t in self.tracks if t.status in (FLYING, PAUSED) and not t.emergency()
-                    and not _heading_home(t)}
-        hold, release = self.watch.step(positions, may_hold)
+        # On its way home too (its mission's last item under way): its API takes a pause there (ChangeMission).
+        # One an emergency has taken is never asked; it is on its way home (or down) for the others' landings.
+        may_hold = {t.name for t in self.tracks if t.status in (FLYING, PAUSED) and not t.emergency()}
+        homeward = {t.name for t in self.tracks if _heading_home(t) or t.emergency()}
+        hold, release = self.watch.step(positions, may_hold, homeward)
         for pair in hold:
             name = pair.second.name
             if name in self._pending:
@@ -314,17 +328,18 @@ class Coordinator:
         try:
             assert t.executive is not None
             answer = t.executive.client().pause(wait_s=5)
+            why = "landing" if pair.landing else "separation"
             if answer.accepted:
-                self.watch.held[t.name] = pair.first.name
-                self.watch.pauses += 1
+                self.watch.took(pair)
                 t.status, t.held_by = PAUSED, pair.first.name
-                self.log.write("pause", f"{t.name} held: {pair.horizontal_m:.1f} m from {pair.first.name} "
-                               f"horizontally, {pair.vertical_m:.1f} m vertically", vehicle=t.name,
-                               other=pair.first.name, horizontal_m=round(pair.horizontal_m, 1),
-                               vertical_m=round(pair.vertical_m, 1))
+                said = (f"{t.name} holds on its layer to land after {pair.first.name}" if pair.landing
+                        else f"{t.name} held") + (f": {pair.horizontal_m:.1f} m from {pair.first.name} "
+                                                  f"horizontally, {pair.vertical_m:.1f} m vertically")
+                self.log.write("pause", said, vehicle=t.name, other=pair.first.name, why=why,
+                               horizontal_m=round(pair.horizontal_m, 1), vertical_m=round(pair.vertical_m, 1))
             else:
                 self.log.write("refused", f"{t.name} not held ({pair.horizontal_m:.1f} m from {pair.first.name}): "
-                               f"{answer.reason}", vehicle=t.name, other=pair.first.name)
+                               f"{answer.reason}", vehicle=t.name, other=pair.first.name, why=why)
         except ApiError as exc:
             log.info("pause of %s: %s", t.name, exc)
         finally:
@@ -337,7 +352,7 @@ class Coordinator:
             assert t.executive is not None
             answer = t.executive.client().resume(wait_s=5)
             if answer.accepted or t.status != PAUSED or not (t.telemetry() or {}).get("armed"):
-                self.watch.held.pop(name, None)
+                self.watch.let_go(name)
                 if t.status == PAUSED:
                     t.status = FLYING
                 t.held_by = None
@@ -353,8 +368,9 @@ class Coordinator:
         def logged() -> None:
             try:
                 job()
-            except Exception:  # a job's failure is logged; the watch goes on
+            except Exception as exc:  # a job's failure is logged, in the coordinator's own log too; the watch goes on
                 log.exception("fleet job failed")
+                self.log.write("error", f"{getattr(job, 'func', job).__name__} failed: {exc!r}")
         self._writes.submit(logged)
 
     # -- the record ------------------------------------------------------------
@@ -377,6 +393,11 @@ class Coordinator:
     def close(self) -> None:
         self._writes.shutdown(wait=True)
         self.log.close()
+
+
+def _ended(v: VehicleTrack) -> bool:
+    """Its run is over (landed, completed, or dropped out and ended): no longer in anyone's way."""
+    return v.status in DONE or (v.status == DROPPED_OUT and v.exit_code is not None)
 
 
 def _heading_home(v: VehicleTrack) -> bool:
