@@ -19,6 +19,7 @@ import time
 from dataclasses import dataclass
 from typing import Any, Sequence
 
+from executive.mission.limits import Limits, poi_problems
 from executive.mission.route.estimate import FlightModel, RouteParameters, Stop, estimate_flight_s
 from executive.mission.types import Poi
 
@@ -47,13 +48,24 @@ class VehicleStart:
     closed: bool = True  # end: rtl (back to its home); False: end: land, at its last PoI
     hold_s: float = 0.0  # the hover at a PoI that says none
     keep: tuple[Poi, ...] = ()  # PoIs it flies already (in flight): they stay its own and count against its pack
+    # Where its own mission lets it fly (FleetVehicle.limits(): its max_distance_m from its home, its ceiling,
+    # the fence's zones), as its loader, PlanRoute and the API's add PoIs hold a PoI to them; None: anywhere.
+    limits: Limits | None = None
 
     @classmethod
     def planned(cls, name: str, position: tuple[float, float], home: tuple[float, float], route: RouteParameters,
-                charge_pct: float = 100.0, airborne: bool = False, keep: Sequence[Poi] = ()) -> "VehicleStart":
-        """From what its PlanRoute plans with (FleetVehicle.route_parameters())."""
+                charge_pct: float = 100.0, airborne: bool = False, keep: Sequence[Poi] = (),
+                limits: Limits | None = None) -> "VehicleStart":
+        """From what its PlanRoute plans with (FleetVehicle.route_parameters()) and its mission's limits."""
         return cls(name, position[0], position[1], home, route.model, charge_pct, route.battery_reserve_pct,
-                   route.altitude_m, airborne, route.end == "rtl", route.hold_s, tuple(keep))
+                   route.altitude_m, airborne, route.end == "rtl", route.hold_s, tuple(keep), limits)
+
+    def refuses(self, poi: Poi, number: int) -> str | None:
+        """Why its mission's limits keep it from PoI ``number`` (1-based), as its own check says it, or None."""
+        if self.limits is None:
+            return None
+        problems = poi_problems(poi, number, self.limits, self.home)
+        return problems[0] if problems else None
 
     @property
     def budget_s(self) -> float:
@@ -120,12 +132,16 @@ def allocate(starts: Sequence[VehicleStart], pois: Sequence[Poi], objective: str
     nodes = list(pois) + [p for _, p in kept]
     shared: dict[Any, Any] = {}
     arcs = [Arcs(start, v, n_v, nodes, metres, shared) for v, start in enumerate(starts)]
-    reachable = [i for i in range(len(pois)) if any(arcs[v].alone(i) <= starts[v].budget_s for v in range(n_v))]
-    uncovered = {i: _unreachable(i, pois[i], starts, arcs) for i in sorted(set(range(len(pois))) - set(reachable))}
+    barred = [[s.refuses(p, i + 1) for s in starts] for i, p in enumerate(pois)]
+    reachable = [i for i in range(len(pois))
+                 if any(barred[i][v] is None and arcs[v].alone(i) <= starts[v].budget_s for v in range(n_v))]
+    uncovered = {i: _unreachable(i, pois[i], starts, arcs, barred[i])
+                 for i in sorted(set(range(len(pois))) - set(reachable))}
     routes: dict[str, tuple[int, ...]] = {s.name: () for s in starts}
     flown: dict[str, list[Poi]] = {s.name: list(s.keep) for s in starts}
     if reachable or kept:
-        solved = _solve(starts, metres, nodes, reachable, kept, len(pois), objective, began + time_limit_s, arcs)
+        solved = _solve(starts, metres, nodes, reachable, kept, len(pois), objective, began + time_limit_s, arcs,
+                        barred)
         for v, order in enumerate(solved):
             routes[starts[v].name] = tuple(i for i in order if i < len(pois))
             flown[starts[v].name] = [nodes[i] for i in order] if order else flown[starts[v].name]
@@ -191,8 +207,9 @@ class Arcs:
 
 def _solve(starts: Sequence[VehicleStart], metres: Any, nodes: Sequence[Poi], free: Sequence[int],
            kept: Sequence[tuple[int, Poi]], n_pois: int, objective: str, deadline: float,
-           arcs: Sequence[Arcs]) -> list[list[int]]:
-    """Each vehicle's order over node indices (PoIs first, then the kept ones) by OR-Tools' routing library."""
+           arcs: Sequence[Arcs], barred: Sequence[Sequence[str | None]]) -> list[list[int]]:
+    """Each vehicle's order over node indices (PoIs first, then the kept ones) by OR-Tools' routing library;
+    ``barred[i][v]``: why vehicle v's limits keep it from PoI i (None: they do not)."""
     try:
         from ortools.constraint_solver import pywrapcp, routing_enums_pb2  # type: ignore[import-untyped]
     except ImportError:
@@ -249,7 +266,7 @@ def _solve(starts: Sequence[VehicleStart], metres: Any, nodes: Sequence[Poi], fr
             routing.VehicleVar(index).SetValues([-1, kept[node - n_pois][0]])  # -1: left out
             routing.AddDisjunction([index], penalty * 100)
         else:
-            allowed = [v for v in range(n_v) if arcs[v].alone(node) <= starts[v].budget_s]
+            allowed = [v for v in range(n_v) if barred[node][v] is None and arcs[v].alone(node) <= starts[v].budget_s]
             if len(allowed) < n_v:  # (SetAllowedVehiclesForIndex takes no Python list in OR-Tools 9.15)
                 routing.VehicleVar(index).SetValues([-1, *allowed])
             routing.AddDisjunction([index], penalty)
@@ -259,7 +276,7 @@ def _solve(starts: Sequence[VehicleStart], metres: Any, nodes: Sequence[Poi], fr
     solution = None
     first_routes: list[list[int]] = []
     if objective == "makespan" and free:
-        first_routes = _first_routes(starts, metres, free, kept, n_pois, arcs, deadline)
+        first_routes = _first_routes(starts, metres, free, kept, n_pois, arcs, deadline, barred)
         _limit(params, deadline)
         routing.CloseModelWithParameters(params)
         index = {node: manager.NodeToIndex(first + k) for k, node in enumerate(model_nodes)}
@@ -294,10 +311,12 @@ def _limit(params: Any, deadline: float) -> None:
 
 
 def _first_routes(starts: Sequence[VehicleStart], metres: Any, free: Sequence[int], kept: Sequence[tuple[int, Poi]],
-                  n_pois: int, arcs: Sequence[Arcs], deadline: float) -> list[list[int]]:
+                  n_pois: int, arcs: Sequence[Arcs], deadline: float,
+                  barred: Sequence[Sequence[str | None]]) -> list[list[int]]:
     """The search's first routes (indices into the nodes: PoIs, then the kept ones): one tour through the free
     PoIs by PlanRoute's own local search, cut into one stretch of about equal flight per vehicle
-    (executive.fleet.tour_split); each vehicle's kept PoIs first."""
+    (executive.fleet.tour_split); each vehicle's kept PoIs first. A PoI its vehicle's limits bar is left out of
+    its stretch (the search places it)."""
     import numpy as np
 
     from executive.fleet.tour_split import nearest_order, stretches
@@ -321,6 +340,7 @@ def _first_routes(starts: Sequence[VehicleStart], metres: Any, free: Sequence[in
     cut = stretches([free[i] for i in tour], budgets, arcs)
     routes = [[n_pois + k for k, (owner, _) in enumerate(kept) if owner == v] for v in range(n_v)]
     for v, stretch in enumerate(cut):
+        stretch = [i for i in stretch if barred[i][v] is None]
         if len(stretch) > 3:
             # A stretch of the tour flown as a route of its own: out from its start, back to its home.
             rows = np.array([v, *(first + i for i in stretch)])
@@ -340,9 +360,16 @@ def _route_s(a: "Arcs", route: Sequence[int]) -> float:
     return float(a.out[route[0]]) + inner + float(a.back[route[-1]])
 
 
-def _unreachable(i: int, poi: Poi, starts: Sequence[VehicleStart], arcs: Sequence[Arcs]) -> str:
-    """Why no vehicle can fly PoI ``i``: the nearest one's shortfall, as PlanRoute says a battery's."""
-    v = min(range(len(starts)), key=lambda k: arcs[k].alone(i) - starts[k].budget_s)
+def _unreachable(i: int, poi: Poi, starts: Sequence[VehicleStart], arcs: Sequence[Arcs],
+                 barred: Sequence[str | None]) -> str:
+    """Why no vehicle can fly PoI ``i``: every vehicle's limits bar it (the nearest one's reason, as its own
+    check says it), or the nearest one's shortfall among those they do not bar, as PlanRoute says a battery's."""
+    free = [k for k in range(len(starts)) if barred[k] is None]
+    if not free:
+        k = min(range(len(starts)), key=lambda k: arcs[k].alone(i))
+        return (f"{poi.label(i + 1)}{_at(poi)}: no vehicle's limits allow it; the nearest, {starts[k].name}: "
+                f"{barred[k]}")
+    v = min(free, key=lambda k: arcs[k].alone(i) - starts[k].budget_s)
     s = starts[v]
     seconds = arcs[v].alone(i)
     needed = s.model.battery_pct(seconds)

@@ -179,7 +179,10 @@ def split_survey(survey: Survey, starts: Sequence[VehicleStart], notes: list[str
         estimates[start.name] = start.flight_s(grid) if grid else 0.0
         if parts[v]:
             areas[start.name] = parts[v]
-        if grid and estimates[start.name] > start.budget_s:
+        outside = [(i, why) for i, p in zip(routes[start.name], grid) for why in [start.refuses(p, i + 1)] if why]
+        if outside:
+            uncovered += [(i, f"{start.name}'s part of the survey: {why}") for i, why in outside]
+        elif grid and estimates[start.name] > start.budget_s:
             needed = start.model.battery_pct(estimates[start.name])
             uncovered += [(i, f"{start.name}'s part of the survey needs about {needed:.0f} % of its pack; "
                               f"{start.charge_pct:.0f} % less the {start.reserve_pct:g} % reserve is "

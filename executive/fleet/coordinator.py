@@ -79,8 +79,8 @@ class Coordinator:
     def allocate_work(self, pois: Sequence[Poi], homes: dict[str, tuple[float, float]]) -> Any:
         self.pois = list(pois)
         self.homes = homes
-        starts = [VehicleStart.planned(v.name, homes[v.name], homes[v.name], v.route_parameters())
-                  for v in self.fleet.vehicles]
+        starts = [VehicleStart.planned(v.name, homes[v.name], homes[v.name], v.route_parameters(),
+                                       limits=v.limits()) for v in self.fleet.vehicles]
         allocation = allocate(starts, self.pois, objective=self.fleet.objective,
                                    time_limit_s=self.fleet.time_limit_s)
         self.plan = {"routes": {k: list(r) for k, r in allocation.routes.items()},
@@ -251,8 +251,10 @@ class Coordinator:
             with self._planner_lock:
                 survivors = self._survivors(dropped)
                 routes = {v.name: v.route_parameters() for v in self.fleet.vehicles}
+                limits = {v.name: v.limits() for v in self.fleet.vehicles}
                 r = reallocate(dropped, reason, event, survivors,
-                               lambda s: start_of(s, routes[s.name], self.homes.get(s.name, (0.0, 0.0)), self.pois),
+                               lambda s: start_of(s, routes[s.name], self.homes.get(s.name, (0.0, 0.0)), self.pois,
+                                                  limits[s.name]),
                                self.pois, allocate, self.fleet.objective,
                                min(self.fleet.time_limit_s, REPLAN_TIME_LIMIT_S))
                 self.reallocations.append(r)

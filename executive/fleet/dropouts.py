@@ -18,6 +18,7 @@ from typing import Any, Callable, Sequence
 from executive.api.client import ApiError
 from executive.fleet.allocation import VehicleStart
 from executive.fleet.vehicles import VehicleTrack
+from executive.mission.limits import Limits
 from executive.mission.route.estimate import RouteParameters
 from executive.mission.types import Poi
 
@@ -42,9 +43,11 @@ def poi_json(p: Poi) -> dict[str, Any]:
                                   name=p.name).items() if v is not None}
 
 
-def start_of(v: VehicleTrack, route: RouteParameters, home: tuple[float, float], pois: Sequence[Poi]) -> VehicleStart:
+def start_of(v: VehicleTrack, route: RouteParameters, home: tuple[float, float], pois: Sequence[Poi],
+             limits: Limits | None = None) -> VehicleStart:
     """Where ``v`` is now, with its charge now, and its own PoIs not yet reached kept (they count against its
-    pack: the allocation adds to them, as the vehicle's own check of the change will)."""
+    pack: the allocation adds to them, as the vehicle's own check of the change will); ``limits``: its
+    mission's (FleetVehicle.limits()), held from its home as its API's add PoIs holds them."""
     t = v.telemetry() or {}
     lat, lon = float(t.get("lat_deg") or home[0]), float(t.get("lon_deg") or home[1])
     charge = t.get("battery_remaining_pct")
@@ -52,7 +55,7 @@ def start_of(v: VehicleTrack, route: RouteParameters, home: tuple[float, float],
     if t.get("home_lat_deg") is not None:
         home = (float(t["home_lat_deg"]), float(t["home_lon_deg"]))
     return VehicleStart.planned(v.name, (lat, lon), home, route, charge_pct=charge_now, airborne=True,
-                                keep=[pois[i] for i in v.left()])
+                                keep=[pois[i] for i in v.left()], limits=limits)
 
 
 @dataclass

@@ -23,6 +23,7 @@ from executive.fleet.file_checks import (
     setting,
     settings,
 )
+from executive.mission.limits import Limits
 from executive.mission.pois import PoiSource
 from executive.mission.route.estimate import RouteParameters
 from executive.mission.types import Poi
@@ -93,6 +94,12 @@ class FleetVehicle:
         if params is None:
             return RouteParameters(altitude_m=float(self.parameters.get(ALTITUDE, 30.0)))
         return RouteParameters.from_ports(params)
+
+    def limits(self) -> Limits:
+        """Where its own mission lets a PoI be flown (its parameters: its max_distance_m, its ceiling, its layer;
+        the mission's fence zones), as its loader, PlanRoute and the API's add PoIs check a PoI."""
+        assert self.mission is not None
+        return dataclasses.replace(_limits(self.mission), fence=self.mission.geofence)
 
 
 @dataclass(frozen=True)

@@ -87,8 +87,8 @@ def plan_fleet(fleet: Fleet, home: tuple[float, float, float] | None = None,
                time_limit_s: float | None = None) -> FleetPlan:
     """The fleet's work over its vehicles from their homes, on full packs (ImportError without OR-Tools)."""
     homes, notes = homes_of(fleet, home)
-    starts = [VehicleStart.planned(v.name, homes[v.name][:2], homes[v.name][:2], v.route_parameters())
-              for v in fleet.vehicles]
+    starts = [VehicleStart.planned(v.name, homes[v.name][:2], homes[v.name][:2], v.route_parameters(),
+                                   limits=v.limits()) for v in fleet.vehicles]
     limit = fleet.time_limit_s if time_limit_s is None else time_limit_s
     if fleet.work.survey is not None:
         from executive.fleet.area_split import split_survey

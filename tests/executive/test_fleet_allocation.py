@@ -171,3 +171,47 @@ def test_a_search_cut_short_still_flies_the_first_routes(monkeypatch):
     assert sorted(itertools.chain(*got.routes.values())) == list(range(10))
     for s in starts:
         assert got.estimates_s[s.name] <= s.budget_s
+
+
+def limited(s, max_distance_m):
+    import dataclasses
+
+    from executive.mission.fence import Geofence
+    from executive.mission.limits import Limits
+    return dataclasses.replace(s, limits=Limits(s.altitude_m, 120.0, max_distance_m, Geofence()))
+
+
+def test_each_vehicle_flies_only_within_its_own_max_distance_m():
+    from executive.mission.geodesy import distance_m
+    pois = grid(25)  # 100 to 340 m east of home
+    short = limited(start("short"), 200.0)
+    starts = [short, limited(start("long", near(*HOME, 3)), 800.0)]
+    a = allocate(starts, pois, time_limit_s=0.5)
+    assert sorted(i for r in a.routes.values() for i in r) == list(range(25)) and not a.uncovered
+    assert a.routes["short"], "it takes the near ones"
+    assert all(distance_m(*HOME, pois[i].lat, pois[i].lon) <= 200.0 for i in a.routes["short"])
+
+
+def test_a_poi_beyond_every_vehicles_max_distance_m_is_refused_naming_it_and_the_nearest():
+    pois = grid(4)
+    far = destination(*HOME, 90.0, 900.0)
+    pois.append(Poi(far[0], far[1], name="mast", where="work.csv:5"))
+    starts = [limited(start("alpha"), 800.0), limited(start("bravo", near(*HOME, 3)), 800.0)]
+    a = allocate(starts, pois, time_limit_s=0.5)
+    assert [i for i, _ in a.uncovered] == [4]
+    reason = a.uncovered[0][1]
+    assert reason.startswith("PoI 5 'mast' (work.csv:5): no vehicle's limits allow it; the nearest, ")
+    assert "beyond max_distance_m 800 m" in reason
+    assert 4 not in [i for r in a.routes.values() for i in r]
+
+
+def test_in_flight_a_survivor_is_given_only_what_its_max_distance_m_allows():
+    from executive.mission.geodesy import distance_m
+    pois = grid(9)
+    flying = limited(VehicleStart("near", *destination(*HOME, 90.0, 150.0), HOME, FlightModel(), 80.0, 20.0,
+                                  40.0, airborne=True), 250.0)
+    other = limited(VehicleStart("far", *destination(*HOME, 90.0, 120.0), near(*HOME, 3), FlightModel(), 80.0,
+                                 20.0, 45.0, airborne=True), 800.0)
+    a = allocate([flying, other], pois, time_limit_s=0.3)
+    assert sorted(i for r in a.routes.values() for i in r) == list(range(9))
+    assert all(distance_m(*HOME, pois[i].lat, pois[i].lon) <= 250.0 for i in a.routes["near"])

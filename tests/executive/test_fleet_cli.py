@@ -45,6 +45,8 @@ def test_a_poi_no_vehicle_reaches_is_exit_2_naming_it_and_the_nearest_shortfall(
     text = path.read_text().replace("work:\n  file: path.poi\n  format: float64\n",
                                     "work:\n  - [-30.0724, -51.1194]\n  - [-30.0300, -51.1194]\n")
     path.write_text(text)
+    mission = tmp_path / "survey.yaml"  # 4.7 km away: not beyond the limits, beyond the packs
+    mission.write_text(mission.read_text().replace("max_distance_m: 800", "max_distance_m: 0"))
     for command in ("check", "plan"):
         assert main([command, str(path)]) == 2
         err = capsys.readouterr().err
@@ -79,3 +81,31 @@ def test_without_ortools_check_says_the_file_is_good_and_plan_says_what_to_insta
     assert "ok (fleet of 3 vehicles); note: its work is not allocated" in capsys.readouterr().out
     assert main(["plan", FLEET]) == 2
     assert "bt-exec[fleet]" in capsys.readouterr().err
+
+
+def test_a_poi_beyond_max_distance_m_is_refused_by_the_allocation_at_its_line(tmp_path, capsys):
+    path = fleet_file(tmp_path)
+    text = path.read_text().replace("work:\n  file: path.poi\n  format: float64\n",
+                                    "work:\n  - [-30.0724, -51.1194]\n  - [-30.0720, -51.1100]\n")
+    path.write_text(text)
+    for command in ("check", "plan"):
+        assert main([command, str(path)]) == 2
+        err = capsys.readouterr().err
+        assert f"PoI 2 ({path}:14:5): no vehicle's limits allow it; the nearest, " in err, err
+        assert "beyond max_distance_m 800 m" in err
+        assert "alpha (" not in err and "bravo (" not in err  # the allocation said it, not a vehicle's own plan
+
+
+def test_a_vehicles_own_max_distance_m_keeps_it_near_and_the_others_fly_the_rest(tmp_path, capsys):
+    from executive.mission.geodesy import distance_m
+    path = fleet_file(tmp_path, VEHICLES.replace("battery_reserve_pct: 30}", "battery_reserve_pct: 30, "
+                                                                          "max_distance_m: 250}"))
+    assert main(["plan", str(path), "--json"]) == 0, capsys.readouterr().err
+    got = json.loads(capsys.readouterr().out)
+    bravo = got["vehicles"][1]
+    home = bravo["home"]
+    from executive.mission.files import FileFormat, read_mission_file
+    pois = read_mission_file(ROOT / "missions" / "path.poi", FileFormat("float64")).pois
+    assert bravo["pois"] and all(distance_m(home[0], home[1], pois[n - 1].lat, pois[n - 1].lon) <= 250
+                                 for n in bravo["pois"])
+    assert sorted(n for v in got["vehicles"] for n in v["pois"]) == list(range(1, 11))
