@@ -33,7 +33,9 @@ def add_parser(sub: Any) -> argparse.ArgumentParser:
     p.add_argument("--sim", nargs="?", type=int, const=0, metavar="N",
                    help="fly each vehicle (the first N) on a simulator of its own")
     p.add_argument("--sim-fault", action="append", default=[], metavar="K:KIND:VALUE[@T]",
-                   help="with --sim: a fault for vehicle K (1..N), as bt-exec sim --fault takes it")
+                   help="with --sim: a fault for vehicle K (1..N, or its name), as bt-exec sim --fault takes it, "
+                        "or K:EVENT[@T], EVENT battery_low, battery_critical or gps_lost (its value from that "
+                        "vehicle's own thresholds)")
     p.add_argument("--speedup", type=float, default=1.0, help="with --sim: simulated seconds per second")
     p.add_argument("--json", action="store_true", help="print the fleet summary as one JSON object")
     p.add_argument("--view", metavar="HOST:PORT", help="serve the fleet's live page there")
@@ -93,7 +95,9 @@ def run(args: argparse.Namespace) -> int:
         first = vehicles[0].home or (Config.home_lat, Config.home_lon, Config.home_alt_msl)
         try:
             sims = simulated_runs(n, args.sim_fault, (first[0], first[1], first[2]),
-                                  [v.autopilot.value for v in vehicles[:n]], args.speedup, fleet.mission.geofence)
+                                  [v.autopilot.value for v in vehicles[:n]], args.speedup, fleet.mission.geofence,
+                                  names=[v.name for v in vehicles[:n]],
+                                  thresholds=[v.parameters for v in vehicles[:n]])
         except ValueError as exc:
             return _bad(str(exc))
         fleet = _first(fleet, n)

@@ -2,13 +2,14 @@
 
 Vehicle k (1..N) is simulated by its own ``bt-exec run --sim`` with MAVLink system id k, a home a few metres from
 the mission's (never where the mission's fence forbids a take-off), its own personality and only the faults that
-name it (``K:KIND:VALUE[@T]``).
+name it (``K:KIND:VALUE[@T]``, or ``K:EVENT[@T]`` such as ``2:battery_low@60``).
 """
 
 from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from typing import Any
 
 from executive.mission.fence import EARTH_RADIUS_M, Geofence
 from executive.mission.limits import takeoff_problem
@@ -20,22 +21,65 @@ SPACING_M = 8.0  # between neighbouring homes: apart on the ground, close enough
 LINE_BEARINGS_DEG = (90.0, 0.0, 45.0, 135.0)
 
 
-def fleet_fault(spec: str, n: int) -> tuple[int, str]:
-    """``K:KIND:VALUE[@T]`` -> (K, ``KIND:VALUE[@T]``), the fault checked as the simulator checks it.
-    Raises ValueError naming the fault and what was expected."""
+# What a user writes for a drop-out, beside the simulator's own KIND:VALUE[@T]: the event by its name, its value
+# taken from that vehicle's own thresholds (the tree's battery_low_pct, battery_critical_pct).
+SHORTHANDS = {
+    "battery_low": "the charge falls below its battery_low_pct (midway to battery_critical_pct)",
+    "battery_critical": "the charge falls below its battery_critical_pct (to half of it)",
+    "gps_lost": "its GPS fix is lost (gps:lost)",
+}
+
+
+def _form(n: int) -> str:
+    return f"K:KIND:VALUE[@T] or K:EVENT[@T], K the vehicle (1 to {n}, or its name), EVENT {' | '.join(SHORTHANDS)}"
+
+
+def fleet_fault(spec: str, n: int, names: Sequence[str] = (),
+                thresholds: Sequence[dict[str, Any]] = ()) -> tuple[int, str]:
+    """``K:KIND:VALUE[@T]`` or ``K:EVENT[@T]`` -> (K, ``KIND:VALUE[@T]``), the fault checked as the simulator
+    checks it. K is the vehicle's number (1..n) or its name (``names``, in order); EVENT a SHORTHANDS name, its
+    value from that vehicle's ``thresholds`` (its parameters). Raises ValueError naming the fault and what was
+    expected."""
     from executive.sim.faults import parse_fault
     head, sep, fault = spec.partition(":")
-    if not sep or not head.strip().isdigit():
-        raise ValueError(f"--sim-fault {spec!r}: expected K:KIND:VALUE[@T], K the vehicle (1 to {n}), "
-                         f"e.g. 2:battery:20@60")
-    k = int(head)
+    head = head.strip()
+    example = f"e.g. 2:battery:20@60 or {names[1] if len(names) > 1 else 2}:battery_low@60"
+    if not sep or not (head.isdigit() or head in names):
+        if not sep and _event(spec)[0] in SHORTHANDS:
+            raise ValueError(f"--sim-fault {spec!r}: which vehicle? expected {_form(n)}; {example}")
+        known = f" ({', '.join(names)})" if names else ""
+        raise ValueError(f"--sim-fault {spec!r}: expected {_form(n)}{known}; {example}")
+    k = int(head) if head.isdigit() else list(names).index(head) + 1
     if not 1 <= k <= n:
         raise ValueError(f"--sim-fault {spec!r}: vehicle {k} is not in the fleet (vehicles 1 to {n})")
+    event, at = _event(fault)
+    if event in SHORTHANDS:
+        fault = _shorthand(spec, event, at, thresholds[k - 1] if len(thresholds) >= k else {})
+    elif event.replace("-", "_") in SHORTHANDS or event.lower() in SHORTHANDS:
+        raise ValueError(f"--sim-fault {spec!r}: did you mean {event.replace('-', '_').lower()}? expected {_form(n)}")
     try:
         parse_fault(fault)
     except ValueError as exc:
-        raise ValueError(f"--sim-fault {spec!r}: {exc}") from None
+        raise ValueError(f"--sim-fault {spec!r}: {exc}; a fleet takes {_form(n)}") from None
     return k, fault
+
+
+def _event(fault: str) -> tuple[str, str]:
+    """``battery_low@60`` -> (``battery_low``, ``@60``)."""
+    name, sep, t = fault.partition("@")
+    return name.strip(), f"@{t.strip()}" if sep else ""
+
+
+def _shorthand(spec: str, event: str, at: str, parameters: dict[str, Any]) -> str:
+    """The simulator's fault for EVENT on a vehicle of these parameters."""
+    if event == "gps_lost":
+        return f"gps:lost{at}"
+    low, critical = parameters.get("battery_low_pct"), parameters.get("battery_critical_pct")
+    if not isinstance(critical, (int, float)) or (event == "battery_low" and not isinstance(low, (int, float))):
+        raise ValueError(f"--sim-fault {spec!r}: that vehicle's tree has no battery_low_pct and "
+                         f"battery_critical_pct to take {event} from: give the charge, K:battery:PCT@T")
+    pct = critical / 2 if event == "battery_critical" else (float(low) + critical) / 2  # type: ignore[arg-type]
+    return f"battery:{pct:g}{at}"
 
 
 def personalities(n: int, autopilots: Sequence[str]) -> list[str]:
@@ -88,18 +132,19 @@ def simulated_homes(n: int, home: tuple[float, float, float], geofence: Geofence
 
 
 def simulated_runs(n: int, faults: Sequence[str], home: tuple[float, float, float], autopilots: Sequence[str],
-                   speedup: float, geofence: Geofence | None = None,
-                   spacing_m: float = SPACING_M) -> list[list[str]]:
+                   speedup: float, geofence: Geofence | None = None, spacing_m: float = SPACING_M,
+                   names: Sequence[str] = (), thresholds: Sequence[dict[str, Any]] = ()) -> list[list[str]]:
     """For each vehicle k = 1..n: the extra `bt-exec run` arguments that fly it on its own simulator
     (--sim --sim-home ... --sim-autopilot ... --sim-fault ... and the system id), faults `K:KIND:VALUE[@T]` given to
     vehicle K only. Raises ValueError (clear text) for a fault naming no vehicle.
 
     ``autopilots``: one personality for all, or one per vehicle (empty: ArduCopter). ``geofence``: the mission's,
-    whose exclusion zones (and outside of its inclusion zones) no home may be in."""
+    whose exclusion zones (and outside of its inclusion zones) no home may be in. ``names`` and ``thresholds``:
+    each vehicle's name and parameters, for faults that name a vehicle by its name or an event (fleet_fault)."""
     kinds = personalities(n, autopilots)
     mine: dict[int, list[str]] = {k: [] for k in range(1, n + 1)}
     for spec in faults:
-        k, fault = fleet_fault(spec, n)
+        k, fault = fleet_fault(spec, n, names, thresholds)
         mine[k].append(fault)
     runs = []
     for k, (lat, lon, alt) in enumerate(simulated_homes(n, home, geofence, spacing_m), start=1):

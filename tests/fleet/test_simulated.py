@@ -64,15 +64,44 @@ def test_a_fault_goes_to_the_vehicle_it_names_only():
     assert [option(r, "--sim-fault") for r in runs] == [[], ["battery:20@60", "loss:0.1"], ["gps:lost@30"]]
 
 
+def test_a_drop_out_as_a_user_says_it_takes_its_value_from_that_vehicles_thresholds():
+    """The issue's own example, 2:battery_low@60: below that vehicle's battery_low_pct, above its critical."""
+    thresholds = [{"battery_low_pct": 25.0, "battery_critical_pct": 10.0},
+                  {"battery_low_pct": 40.0, "battery_critical_pct": 20.0}, {}]
+    runs = simulated_runs(3, ["2:battery_low@60", "alpha:battery_critical@90", "charlie:gps_lost@30",
+                              "bravo:loss:0.1"], HOME, [], 10, names=["alpha", "bravo", "charlie"],
+                          thresholds=thresholds)
+    assert [option(r, "--sim-fault") for r in runs] == [["battery:5@90"], ["battery:30@60", "loss:0.1"],
+                                                        ["gps:lost@30"]]
+    with pytest.raises(ValueError, match="no battery_low_pct.*K:battery:PCT@T"):
+        simulated_runs(3, ["3:battery_low@60"], HOME, [], 10, thresholds=thresholds)
+
+
+def test_a_bad_drop_out_on_the_command_line_is_exit_2_before_anything_starts(tmp_path, capsys):
+    from executive.cli.main import main
+    from tests.conftest import ROOT
+    code = main(["fleet", str(ROOT / "missions" / "fleet.yaml"), "--sim", "--sim-fault", "2:battery_lo@60",
+                 "--out", str(tmp_path / "run")])
+    assert code == 2
+    err = capsys.readouterr().err
+    assert "--sim-fault '2:battery_lo@60'" in err and "battery_low | battery_critical | gps_lost" in err
+    assert not (tmp_path / "run" / "executives.json").exists()
+
+
 @pytest.mark.parametrize("fault, words", [
     ("4:battery:20@60", "vehicle 4 is not in the fleet \\(vehicles 1 to 3\\)"),
     ("0:battery:20@60", "vehicle 0 is not in the fleet"),
-    ("battery:20@60", "expected K:KIND:VALUE\\[@T\\], K the vehicle \\(1 to 3\\)"),
+    ("battery:20@60", "expected K:KIND:VALUE\\[@T\\] or K:EVENT\\[@T\\], K the vehicle \\(1 to 3, or its name\\)"),
     ("alpha:battery:20", "expected K:KIND:VALUE"),
+    ("battery_low@60", "which vehicle\\? expected K:KIND"),
+    ("2:battery-low@60", "did you mean battery_low\\?"),
+    ("2:Battery_Low@60", "did you mean battery_low\\?"),
+    ("2:batery_low@60", "KIND one of.*a fleet takes.*K:EVENT\\[@T\\].*battery_low \\| battery_critical \\| gps_lost"),
     ("2:meteor:1@5", "'2:meteor:1@5'.*meteor"),
     ("2:battery:20@soon", "'2:battery:20@soon'.*not a number of seconds"),
 ])
 def test_a_bad_fault_is_a_clear_value_error(fault, words):
+    """Each is exit 2 in bt-exec fleet (executive/cli/fleet.py prints the ValueError)."""
     with pytest.raises(ValueError, match=words):
         simulated_runs(3, [fault], HOME, [], 10)
 
