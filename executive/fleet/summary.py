@@ -24,6 +24,7 @@ def fleet_summary(c: Any) -> dict[str, Any]:
         result = t.result or {}
         tel = t.telemetry() or {}
         off = None
+        own = t.flown_s(c.released_at, c.ended_at) if c.released_at is not None else None
         if tel.get("lat_deg") is not None and tel.get("home_lat_deg") is not None:
             off = round(distance_m(tel["lat_deg"], tel["lon_deg"], tel["home_lat_deg"], tel["home_lon_deg"]), 1)
         vehicles.append({"name": t.name, "state": t.status, "result": result.get("result"),
@@ -31,10 +32,17 @@ def fleet_summary(c: Any) -> dict[str, Any]:
                          "pois_reached": len(t.reached), "landed_at": result.get("landed_at"),
                          "landed_from_home_m": off,  # its last position known
                          "duration_s": result.get("duration_s"),
+                         "flown_s": None if own is None else round(own, 1),  # on its autopilot's clock
                          "flight_log": t.executive.log if t.executive is not None else None})
-    flown = None
-    if c.released_at is not None and c.ended_at is not None:
-        flown = round((c.ended_at - c.released_at) * c.speedup, 1)
+    flown, clock = None, None
+    if c.released_at is not None:
+        # On the vehicles' own clocks (their autopilots' seconds since boot): SITL at a speed-up, or under load,
+        # runs its own seconds, not the wall's times the speed-up asked for.
+        clocks = [v["flown_s"] for v in vehicles if v["flown_s"] is not None]
+        if clocks:
+            flown, clock = max(clocks), "autopilot"
+        elif c.ended_at is not None:
+            flown, clock = round((c.ended_at - c.released_at) * c.speedup, 1), "wall"
     reallocations = [*c.earlier, *(r.as_json() for r in c.reallocations)]
     accepted = sorted(r["accepted_s"] for r in reallocations if r["left"])
     covered = all(p["flown_by"] for p in pois)
@@ -50,7 +58,7 @@ def fleet_summary(c: Any) -> dict[str, Any]:
         "pois_total": len(pois), "pois_flown": sum(1 for p in pois if p["flown_by"]),
         "pois_uncovered": [p for p in pois if not p["flown_by"]],
         "pois": pois, "vehicles": vehicles,
-        "makespan": {"planned_s": c.plan.get("makespan_s"), "flown_s": flown,
+        "makespan": {"planned_s": c.plan.get("makespan_s"), "flown_s": flown, "flown_clock": clock,
                      "single_vehicle_s": c.plan.get("single_vehicle_s")},
         "allocation": c.plan, "reallocations": reallocations,
         "dropout_to_accepted_s": accepted,

@@ -12,6 +12,7 @@ from executive.api.client import ApiError
 from executive.fleet.executives import Executive
 
 POLL_S = 0.25  # 4 reads a second: well within the API's 20 (executive.api.server)
+CLOCK_SAMPLES = 400  # (wall, autopilot) pairs kept per vehicle: every other one dropped beyond it
 
 # What the coordinator calls a vehicle: the page's states (FLEET.md).
 STARTING, READY, FLYING, PAUSED, DROPPED_OUT, LANDED, COMPLETED, UNREACHABLE, IDLE = (
@@ -36,18 +37,26 @@ class VehicleTrack:
     exit_code: int | None = None
     result: dict[str, Any] | None = None  # its run's own summary
     track: list[list[float]] = field(default_factory=list)
+    # Its autopilot's own clock (the API's telemetry autopilot_time_s, GLOBAL_POSITION_INT.time_boot_ms) against
+    # the coordinator's time.time(): the flight's seconds where SITL or the simulator run faster than the wall.
+    clock: list[list[float]] = field(default_factory=list)
+    landed_clock: float | None = None  # its autopilot's seconds when it last went from armed to disarmed
+    _armed: bool = field(default=False, repr=False)
     _lock: threading.Lock = field(default_factory=threading.Lock, repr=False)
     _stop: threading.Event = field(default_factory=threading.Event, repr=False)
 
     def as_record(self) -> dict[str, Any]:
         return {"name": self.name, "numbers": self.numbers, "assigned": self.assigned,
                 "reached": sorted(self.reached), "status": self.status, "reason": self.reason,
-                "exit_code": self.exit_code}
+                "exit_code": self.exit_code, "clock": [[round(w, 3), round(a, 3)] for w, a in self.clock],
+                "landed_clock": self.landed_clock}
 
     def restore(self, record: dict[str, Any]) -> None:
         self.numbers, self.assigned = list(record["numbers"]), list(record["assigned"])
         self.reached = set(record["reached"])
         self.status, self.reason, self.exit_code = record["status"], record["reason"], record.get("exit_code")
+        self.clock = [list(map(float, pair)) for pair in record.get("clock") or ()]
+        self.landed_clock = record.get("landed_clock")
 
     # -- polling -------------------------------------------------------------
     def start_polling(self) -> None:
@@ -73,7 +82,33 @@ class VehicleTrack:
                     if self.first_ok is None:
                         self.first_ok = self.last_ok
                     self._track(state.get("telemetry"))
+                    self.clock_sample(state.get("telemetry"), time.time())
             self._stop.wait(POLL_S)
+
+    def clock_sample(self, telemetry: dict[str, Any] | None, wall: float) -> None:
+        """Its autopilot's seconds at ``wall`` (time.time()), and its landing by that clock."""
+        seconds = (telemetry or {}).get("autopilot_time_s")
+        if seconds is None:
+            return
+        armed = bool((telemetry or {}).get("armed"))
+        if self._armed and not armed:
+            self.landed_clock = float(seconds)
+        self._armed = armed
+        if self.clock and seconds < self.clock[-1][1]:  # its autopilot restarted: its clock no longer says it
+            self.clock, self.landed_clock = [], None
+        self.clock.append([wall, float(seconds)])
+        if len(self.clock) > CLOCK_SAMPLES:
+            self.clock = self.clock[:1] + self.clock[1:-1:2] + self.clock[-1:]
+
+    def flown_s(self, released_at: float, ended_at: float | None = None) -> float | None:
+        """Its flight from the release (time.time()) to its landing, in its autopilot's own seconds (the end of
+        the fleet's flight, ``ended_at``, if it has not landed); None where its clock does not cover it."""
+        if not self.clock or released_at < self.clock[0][0]:
+            return None
+        start = _at(self.clock, released_at)
+        if self.landed_clock is not None and self.landed_clock >= start:
+            return self.landed_clock - start
+        return _at(self.clock, ended_at if ended_at is not None else self.clock[-1][0]) - start
 
     def _track(self, telemetry: dict[str, Any] | None) -> None:
         if not telemetry or telemetry.get("lat_deg") is None or not telemetry.get("armed"):
@@ -107,3 +142,11 @@ class VehicleTrack:
 
     def flying(self) -> bool:
         return self.status in (FLYING, PAUSED)
+
+
+def _at(clock: list[list[float]], wall: float) -> float:
+    """The autopilot's seconds at ``wall``, between the two samples around it (the last one's, after it)."""
+    for (w0, a0), (w1, a1) in zip(clock, clock[1:]):
+        if w0 <= wall <= w1:
+            return a0 + (a1 - a0) * ((wall - w0) / (w1 - w0) if w1 > w0 else 0.0)
+    return clock[-1][1] if wall >= clock[-1][0] else clock[0][1]

@@ -1,0 +1,50 @@
+"""The flown makespan on the vehicles' own clocks (their autopilots' seconds since boot, the API's
+autopilot_time_s), not the wall's: SITL at a speed-up (or slower, under load) flies seconds of its own."""
+
+from types import SimpleNamespace
+
+from executive.fleet.summary import fleet_summary
+from executive.fleet.vehicles import VehicleTrack
+
+
+def flown(track: VehicleTrack, boot_s: float, rate: float, armed_from: float, armed_to: float, until: float) -> None:
+    """Polled 4 times a wall second from wall 1000: its autopilot ``rate`` times faster than the wall."""
+    for k in range(int(until * 4) + 1):
+        t = k / 4
+        track.clock_sample({"autopilot_time_s": boot_s + rate * t, "armed": armed_from <= t < armed_to}, 1000 + t)
+
+
+def coordinator(tracks: list[VehicleTrack], released: float, ended: float, speedup: float = 1.0) -> SimpleNamespace:
+    return SimpleNamespace(pois=[], tracks=tracks, uncovered={}, released_at=released, ended_at=ended,
+                           speedup=speedup, earlier=[], reallocations=[], plan={"makespan_s": 700.0},
+                           fleet=SimpleNamespace(name="f"), folder="run",
+                           watch=SimpleNamespace(min_horizontal_m=None, min_at=None, pauses=0))
+
+
+def test_sitl_at_a_speed_up_the_flown_makespan_is_in_its_own_seconds():
+    # Two SITLs at speed-up about 10 (one slower under load: 7.5), the coordinator itself at speed-up 1 (a real
+    # link: bt-exec fleet without --sim knows no speed-up). Released at wall 1002, landed at 1080 and 1090.
+    alpha, bravo = VehicleTrack("alpha", 0, None), VehicleTrack("bravo", 1, None)
+    flown(alpha, 50.0, 10.0, 5.0, 80.0, 100.0)
+    flown(bravo, 20.0, 7.5, 6.0, 90.0, 100.0)
+    s = fleet_summary(coordinator([alpha, bravo], 1002.0, 1100.0))
+    assert [v["flown_s"] for v in s["vehicles"]] == [780.0, 7.5 * 88]
+    assert s["makespan"]["flown_s"] == 780.0 and s["makespan"]["flown_clock"] == "autopilot"
+
+
+def test_the_clock_survives_an_attach_and_without_one_it_is_the_wall_times_the_speed_up():
+    alpha = VehicleTrack("alpha", 0, None)
+    flown(alpha, 50.0, 10.0, 5.0, 80.0, 100.0)
+    again = VehicleTrack("alpha", 0, None)
+    again.restore(alpha.as_record())
+    assert again.flown_s(1002.0, 1100.0) == 780.0
+    silent = VehicleTrack("bravo", 1, None)  # an API that never said its autopilot's time
+    s = fleet_summary(coordinator([silent], 1002.0, 1100.0, speedup=10.0))
+    assert s["makespan"]["flown_s"] == 980.0 and s["makespan"]["flown_clock"] == "wall"
+
+
+def test_a_restarted_autopilot_starts_its_clock_again():
+    alpha = VehicleTrack("alpha", 0, None)
+    flown(alpha, 500.0, 1.0, 0.0, 50.0, 40.0)
+    alpha.clock_sample({"autopilot_time_s": 3.0, "armed": False}, 1041.0)  # time_boot_ms went back
+    assert alpha.flown_s(1002.0) is None  # its clock no longer covers the release
