@@ -39,7 +39,9 @@ class ChangeMission(Leaf):
     mission flies, and answers each, accepted or refused with the reason.
 
     - add PoIs, skip a PoI: the PoIs not yet reached (less the one skipped) and the new ones are planned again
-      from where the vehicle is (the route's own parameters, its fence zones, ending as the mission ends), each
+      from where the vehicle is (the route's own parameters, its fence zones, ending as the mission ends; a
+      route flown in its file's order, a survey's, keeps that order, and PoIs added ``ordered``, a survey's
+      transects with their camera triggers, are flown in theirs after the PoIs left), each
       added PoI first held to the mission's fence as ``bt-exec check`` holds a file's (the ceiling, the radius
       from home, the zones: refused with check's reason, and nothing sent), the
       rest of the flight held to the charge left less the reserve (refused with the numbers, and nothing sent):
@@ -215,7 +217,8 @@ class ChangeMission(Leaf):
                 charge_pct=t.battery_remaining_pct, zones=ctx.geofence.shapes,
                 landings=[(r.lat, r.lon) for r in ctx.geofence.rally], max_added=self.p.max_added_pois,
                 why=f"request {req.id}: {req.describe()}", at_s=self.now - (self._first or self.now),
-                route_parameters=params, fence=ctx.geofence)
+                route_parameters=params, fence=ctx.geofence, keep_order=route.method == "as-given",
+                ordered=req.ordered)
         except ValueError as exc:
             if req.pois:  # kept, as not flown: the summary and the API list them
                 self.bb.changes = dataclasses.replace(self.bb.changes, refused=self.bb.changes.refused + req.pois)

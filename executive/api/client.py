@@ -147,8 +147,10 @@ class ApiClient:
         return self._call("GET", "requests")
 
     # -- writes --------------------------------------------------------------
-    def add_pois(self, pois: list[dict[str, Any]], wait_s: float | None = None) -> Answer:
-        return self._write("POST", "pois", {"pois": pois}, wait_s)
+    def add_pois(self, pois: list[dict[str, Any]], wait_s: float | None = None, ordered: bool = False) -> Answer:
+        """``ordered``: flown in this order, one after the other, after the PoIs the mission has left (a survey's
+        transects, their camera triggers with them: ``trigger_m``)."""
+        return self._write("POST", "pois", {"pois": pois, **({"ordered": True} if ordered else {})}, wait_s)
 
     def add_poi(self, lat: float, lon: float, alt: float | None = None, hold_s: float | None = None,
                 photo: bool | None = None, name: str | None = None, wait_s: float | None = None) -> Answer:

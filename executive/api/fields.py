@@ -89,13 +89,17 @@ def number(body: dict[str, Any], field: str, where: str, lo: float, hi: float, r
     return float(v)
 
 
+POI_FIELDS = ("lat", "lon", "alt", "hold_s", "photo", "name", "trigger_m")
+
+
 def parse_poi(body: Any, where: str = "") -> Poi:
-    """A PoI from a request's JSON: lat, lon (required), alt, hold_s, photo, name."""
+    """A PoI from a request's JSON: lat, lon (required), alt, hold_s, photo, name, trigger_m (a survey's camera
+    from there on: a photo every trigger_m metres, 0 stops it; MAV_CMD_DO_SET_CAM_TRIGG_DIST)."""
     if not isinstance(body, dict):
-        raise BadField(where.rstrip(".") or "body", "must be an object {lat, lon, alt, hold_s, photo, name}")
-    unknown = set(body) - {"lat", "lon", "alt", "hold_s", "photo", "name"}
+        raise BadField(where.rstrip(".") or "body", f"must be an object {{{', '.join(POI_FIELDS)}}}")
+    unknown = set(body) - set(POI_FIELDS)
     if unknown:
-        raise BadField(f"{where}{sorted(unknown)[0]}", "unknown field (a PoI has lat, lon, alt, hold_s, photo, name)")
+        raise BadField(f"{where}{sorted(unknown)[0]}", f"unknown field (a PoI has {', '.join(POI_FIELDS)})")
     lat = number(body, "lat", where, -90, 90, required=True)
     lon = number(body, "lon", where, -180, 180, required=True)
     problem = check_poi_position(lat, lon)
@@ -109,4 +113,5 @@ def parse_poi(body: Any, where: str = "") -> Poi:
     name = body.get("name")
     if name is not None and (not isinstance(name, str) or len(name) > 64):
         raise BadField(f"{where}name", "must be a string of at most 64 characters")
-    return Poi(lat, lon, photo=photo, alt=alt, hold_s=hold, name=name, where="api")
+    trigger = number(body, "trigger_m", where, 0, 10000)
+    return Poi(lat, lon, photo=photo, alt=alt, hold_s=hold, name=name, where="api", trigger_m=trigger)

@@ -32,7 +32,7 @@ from typing import Any
 from aiohttp import WSMsgType, web
 
 from executive.api import page
-from executive.api.fields import DEFAULT_WAIT_S, MAX_WAIT_S, BadField, Bind, Bucket, number, parse_poi
+from executive.api.fields import DEFAULT_WAIT_S, MAX_WAIT_S, POI_FIELDS, BadField, Bind, Bucket, number, parse_poi
 from executive.api.site import open_site
 from executive.api.state import FlightState, diff
 from executive.mission.types import END_ACTIONS, EndAction
@@ -279,20 +279,25 @@ class ApiServer:
 
     async def _post_pois(self, request: web.Request) -> web.Response:
         body = await self._body(request)
-        unknown = set(body) - {"pois", "wait_s", "lat", "lon", "alt", "hold_s", "photo", "name"}
+        unknown = set(body) - {"pois", "wait_s", "ordered", *POI_FIELDS}
         if unknown:
-            raise BadField(sorted(unknown)[0], "unknown field (give pois: [...], or one PoI's fields, and wait_s)")
+            raise BadField(sorted(unknown)[0], "unknown field (give pois: [...] and ordered, or one PoI's fields, "
+                                               "and wait_s)")
         wait = self._wait_s(body)
+        ordered = body.get("ordered", False)
+        if not isinstance(ordered, bool):
+            raise BadField("ordered", f"must be true (fly them in this order, one after the other: a survey's "
+                                      f"transects) or false, not {ordered!r}")
         if "pois" in body:
             raw = body["pois"]
             if not isinstance(raw, list) or not raw:
-                raise BadField("pois", "must be a non-empty list of {lat, lon, alt, hold_s, photo, name}")
+                raise BadField("pois", f"must be a non-empty list of {{{', '.join(POI_FIELDS)}}}")
             if len(raw) > MAX_POIS_PER_REQUEST:
                 raise BadField("pois", f"at most {MAX_POIS_PER_REQUEST} PoIs in one request, not {len(raw)}")
             pois = tuple(parse_poi(p, f"pois[{i}].") for i, p in enumerate(raw))
         else:
-            pois = (parse_poi({k: v for k, v in body.items() if k != "wait_s"}),)
-        return await self._submit(request, RequestKind.ADD_POIS, wait, pois=pois)
+            pois = (parse_poi({k: v for k, v in body.items() if k not in ("wait_s", "ordered")}),)
+        return await self._submit(request, RequestKind.ADD_POIS, wait, pois=pois, ordered=ordered)
 
     async def _post_skip(self, request: web.Request) -> web.Response:
         raw = request.match_info["n"]

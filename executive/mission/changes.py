@@ -89,11 +89,14 @@ def replan(changes: MissionChanges, plan: MissionPlan, progress: Progress | None
            skip: int | None = None, position: tuple[float, float], home: tuple[float, float],
            autopilot: Autopilot | None, charge_pct: float | None, zones: Sequence[Any] = (),
            landings: Sequence[tuple[float, float]] = (), max_added: int = 0, why: str = "", at_s: float = 0.0,
-           route_parameters: RouteParameters | None = None, fence: Geofence | None = None) -> Replanned:
+           route_parameters: RouteParameters | None = None, fence: Geofence | None = None,
+           keep_order: bool = False, ordered: bool = False) -> Replanned:
     """The plan that flies the PoIs not yet reached (less ``skip``) and ``add``, from ``position``, ending as the
-    mission ends. ValueError says why it cannot: a PoI unknown or reached, too many added, an added PoI outside
-    the mission's ``fence`` (its ceiling, its radius from ``home``, its zones: the reason ``bt-exec check`` gives,
-    executive.mission.limits), no charge for it."""
+    mission ends. ``keep_order``: the PoIs left are flown in the order they are flying (a survey's, whose
+    camera triggers follow its transects); ``ordered``: ``add`` is flown in its own order, one after the other,
+    after the PoIs left (a survey's transects handed over). ValueError says why it cannot: a PoI unknown or
+    reached, too many added, an added PoI outside the mission's ``fence`` (its ceiling, its radius from ``home``,
+    its zones: the reason ``bt-exec check`` gives, executive.mission.limits), no charge for it."""
     build = plan.built_with
     if not isinstance(build, BuildParameters):
         raise ValueError("this mission is flown as its file has it: it cannot be planned again in flight")
@@ -124,20 +127,26 @@ def replan(changes: MissionChanges, plan: MissionPlan, progress: Progress | None
     candidates = left + list(zip(new_ids, add))
     if not candidates:
         raise ValueError("no PoI would be left to fly: abort the mission instead")
+    if ordered or keep_order:
+        if not keep_order and len(left) > 1:  # the PoIs left in their shortest order, the block after them
+            _, own = plan_pois([poi for _, poi in left], position, params, zones=zones, home=home)
+            left = [left[i] for i in own.order]
+        candidates = left + list(zip(new_ids, add))
     pois = [poi for _, poi in candidates]
-    ordered, route = plan_pois(pois, position, params, zones=zones, home=home, landings=landings)
+    flown, route = plan_pois(pois, position, params, keep_order=ordered or keep_order, zones=zones, home=home,
+                             landings=landings)
     shortfall = battery_shortfall(route, charge_pct, params.battery_reserve_pct) if charge_pct is not None \
         else None
     if shortfall:
         raise ValueError(shortfall.replace("the route needs", "the rest of the route would need"))
     ids = tuple(candidates[i][0] for i in route.order)
-    new_plan = build_mission(ordered, build, autopilot, position, home, route.detours)
+    new_plan = build_mission(flown, build, autopilot, position, home, route.detours)
     first = new_plan.detour_seqs[0] if new_plan.detour_seqs and new_plan.detour_seqs[0] < new_plan.poi_seqs[0] \
         else new_plan.poi_seqs[0]
     record = ChangeRecord(round(at_s, 3), why, len(plan.items), len(new_plan.items), len(ids), first)
     new_changes = MissionChanges(ids, tuple(sorted(reached)), changes.added + tuple(new_ids),
                                  changes.skipped + ((skip,) if skip is not None else ()),
-                                 changes.history + (record,), tuple(ordered), changes.refused)
+                                 changes.history + (record,), tuple(flown), changes.refused)
     return Replanned(new_plan, route, new_changes, first)
 
 

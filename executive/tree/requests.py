@@ -52,6 +52,7 @@ class ChangeRequest:
     id: int
     kind: RequestKind
     pois: tuple[Poi, ...] = ()  # ADD_POIS
+    ordered: bool = False  # ADD_POIS: flown in this order, one after the other (a survey's transects)
     poi: int | None = None  # SKIP: the PoI's number (as the summary numbers them; added ones after the file's)
     action: EndAction | None = None  # ABORT
     name: str | None = None  # SET_INPUT
@@ -66,7 +67,8 @@ class ChangeRequest:
 
     def describe(self) -> str:
         if self.kind is RequestKind.ADD_POIS:
-            return f"add {len(self.pois)} PoI{'s' if len(self.pois) != 1 else ''}"
+            return f"add {len(self.pois)} PoI{'s' if len(self.pois) != 1 else ''}" + (" in order" if self.ordered
+                                                                                    else "")
         if self.kind is RequestKind.SKIP:
             return f"skip PoI {self.poi}"
         if self.kind is RequestKind.ABORT:
