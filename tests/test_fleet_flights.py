@@ -1,5 +1,6 @@
-"""bt-exec fleet on the simulator: three vehicles with a drop-out, the coordinator killed and attached again,
-the separation watch, and what never flies (bad input, a vehicle no connection reaches)."""
+"""bt-exec fleet on the simulator: a survey over three vehicles with a drop-out, the coordinator killed and
+attached again (a drop-out of PoIs too), the separation watch, and what never flies (bad input, a vehicle no
+connection reaches)."""
 
 from __future__ import annotations
 
@@ -49,16 +50,28 @@ def events(folder: Path) -> list[dict[str, Any]]:
     return [json.loads(line) for line in (folder / "coordinator.jsonl").read_text().splitlines() if line]
 
 
+def camera_triggers(flight_log: Path) -> list[list[float]]:
+    """Each mission plan a vehicle flew, as the DO_SET_CAM_TRIGG_DIST distances in it (its flight log)."""
+    plans, last = [], None
+    for line in flight_log.read_text().splitlines():
+        plan = (json.loads(line).get("blackboard") or {}).get("mission_plan")
+        if plan and plan != last:
+            plans.append([it["param1"] for it in plan["items"] if it["command"] == 206])
+            last = plan
+    return plans
+
+
 @pytest.mark.slow
 @pytest.mark.timeout(180)
-def test_three_vehicles_one_drops_out_every_poi_once_each_lands_home(tmp_path: Path) -> None:
-    path = write_fleet(tmp_path, three())
+def test_a_survey_over_three_one_drops_out_its_band_flown_by_a_survivor_with_its_camera(tmp_path: Path) -> None:
+    # missions/fleet-grid.yaml: the field survey in three bands; charlie's battery falls below its battery_low_pct
+    # (the drop-out as a user writes it) and the rest of its band goes to a survivor as survey work.
     run = tmp_path / "run"
-    done = fleet(str(path), "--sim", "--speedup", SPEEDUP, "--sim-fault", "3:battery:20@90", "--out", str(run),
-                 "--json")
+    done = fleet(str(ROOT / "missions" / "fleet-grid.yaml"), "--sim", "--speedup", SPEEDUP, "--sim-fault",
+                 "charlie:battery_low@100", "--out", str(run), "--json")
     s = summary_of(done)
-    assert s["pois_total"] == 10 and s["pois_flown"] == 10, done.stderr[-3000:]
-    assert [p["times_flown"] for p in s["pois"]] == [1] * 10
+    assert s["pois_total"] == s["pois_flown"] == 28, done.stderr[-3000:]
+    assert [p["times_flown"] for p in s["pois"]] == [1] * 28
     assert [v["landed_at"] for v in s["vehicles"]] == ["home"] * 3, s["vehicles"]
     assert all(v["landed_from_home_m"] < 4 for v in s["vehicles"])  # homes 8 m apart: each its own
     charlie = s["vehicles"][2]
@@ -66,10 +79,20 @@ def test_three_vehicles_one_drops_out_every_poi_once_each_lands_home(tmp_path: P
     (r,) = s["reallocations"]
     assert r["dropped"] == "charlie" and r["left"] and all(x["accepted"] for x in r["sent"])
     assert sorted(i for x in r["sent"] for i in x["pois"]) == sorted(r["left"])
+    for taken in r["sent"]:  # the band's rest in its own order, the camera on over it and off after it
+        assert taken["pois"] == sorted(taken["pois"])
+        plans = camera_triggers(run / f"{taken['vehicle']}.flight.jsonl")
+        assert plans[0] == [pytest.approx(12.0), 0.0], plans  # its own band
+        # Its own band's rest (the camera on still, if its first point was behind it), then charlie's as survey
+        # work: the camera on at its first point and off at its last.
+        assert plans[-1][:-2] in ([pytest.approx(12.0), 0.0], [0.0]), plans
+        assert plans[-1][-2:] == [pytest.approx(12.0), 0.0], plans
     assert done.returncode == s["exit_code"] == 1  # a vehicle aborted (its battery), though all was covered
     kinds = [e["kind"] for e in events(run)]
     assert kinds[0] == "allocation" and "dropout" in kinds and "reallocation" in kinds and kinds[-1] == "summary"
-    assert s["makespan"]["planned_s"] and s["makespan"]["flown_s"] and s["makespan"]["single_vehicle_s"]
+    m = s["makespan"]
+    assert m["planned_s"] and m["single_vehicle_s"] and m["flown_clock"] == "autopilot"
+    assert m["flown_s"] > m["planned_s"] * 0.8  # the vehicles' own seconds (speed-up 10), not the wall's
 
 
 @pytest.mark.slow

@@ -125,10 +125,11 @@ def run(args: argparse.Namespace) -> int:
         return EXIT_BAD_INPUT
     c = Coordinator(fleet, folder, args.speedup)
     allocation = c.allocate_work(pois, homes)
+    pois = c.pois  # a survey's: its bands' grids, band after band
     if allocation.uncovered:
         for i, why in allocation.uncovered:
-            print(f"bt-exec: {fleet.path}: PoI {i + 1} ({pois[i].lat:.7f}, {pois[i].lon:.7f}): {why}",
-                  file=sys.stderr)
+            at = f"PoI {i + 1} ({pois[i].lat:.7f}, {pois[i].lon:.7f}): " if i < len(pois) else ""
+            print(f"bt-exec: {fleet.path}: {at}{why}", file=sys.stderr)
         print("bt-exec: nothing flown", file=sys.stderr)
         c.close()
         return EXIT_BAD_INPUT
@@ -139,6 +140,9 @@ def run(args: argparse.Namespace) -> int:
             return Executive(v.name, v.api.url, str(v.api.token_file) if v.api.token_file else None,
                              ca=str(v.api.ca) if v.api.ca else None, fingerprint=v.api.fingerprint)
         doc = fleet.mission_document(v, [pois[i] for i in route])
+        if fleet.work.survey is not None and c.plan["areas"].get(v.name):  # its band, gridded as a survey is
+            from executive.fleet.area_split import survey_pois
+            doc["pois"] = survey_pois(fleet.work.survey, c.plan["areas"][v.name])
         extra = sims[index[v.name]] if sims is not None else []
         return start_executive(v.name, doc, Path(doc["tree"]), folder, None if sims else v.connection, extra)
 

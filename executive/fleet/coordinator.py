@@ -81,9 +81,15 @@ class Coordinator:
         self.homes = homes
         starts = [VehicleStart.planned(v.name, homes[v.name], homes[v.name], v.route_parameters(),
                                        limits=v.limits()) for v in self.fleet.vehicles]
-        allocation = allocate(starts, self.pois, objective=self.fleet.objective,
-                                   time_limit_s=self.fleet.time_limit_s)
-        self.plan = {"routes": {k: list(r) for k, r in allocation.routes.items()},
+        areas: dict[str, list[tuple[float, float]]] = {}
+        if self.fleet.work.survey is not None:  # one band of whole transects each (executive.fleet.area_split)
+            from executive.fleet.area_split import split_survey
+            grids, allocation, _, areas = split_survey(self.fleet.work.survey, starts, [])
+            self.pois = grids
+        else:
+            allocation = allocate(starts, self.pois, objective=self.fleet.objective,
+                                  time_limit_s=self.fleet.time_limit_s)
+        self.plan = {"areas": areas,"routes": {k: list(r) for k, r in allocation.routes.items()},
                      "estimates_s": {k: round(s, 1) for k, s in allocation.estimates_s.items()},
                      "makespan_s": round(allocation.makespan_s, 1),
                      "single_vehicle_s": None if allocation.single_vehicle_s is None
@@ -164,7 +170,7 @@ class Coordinator:
         route = list(self.plan["routes"].get(t.name) or ())
         end = time.monotonic() + 120
         while route and time.monotonic() < end:
-            sent = send_pois(t, route, self.pois)
+            sent = send_pois(t, route, self.pois, self.fleet.work.survey)
             if sent.accepted:
                 self.log.write("sent", f"{t.name} took its {len(route)} PoIs", vehicle=t.name, pois=route)
                 return
@@ -256,7 +262,7 @@ class Coordinator:
                                lambda s: start_of(s, routes[s.name], self.homes.get(s.name, (0.0, 0.0)), self.pois,
                                                   limits[s.name]),
                                self.pois, allocate, self.fleet.objective,
-                               min(self.fleet.time_limit_s, REPLAN_TIME_LIMIT_S))
+                               min(self.fleet.time_limit_s, REPLAN_TIME_LIMIT_S), self.fleet.work.survey)
                 self.reallocations.append(r)
                 for i, why in r.uncovered:
                     self.uncovered[i] = why

@@ -17,9 +17,11 @@ from typing import Any, Callable, Sequence
 
 from executive.api.client import ApiError
 from executive.fleet.allocation import VehicleStart
+from executive.fleet.band_handover import band_allocation, with_triggers
 from executive.fleet.vehicles import VehicleTrack
 from executive.mission.limits import Limits
 from executive.mission.route.estimate import RouteParameters
+from executive.mission.survey import Survey
 from executive.mission.types import Poi
 
 MAX_ADDED = 50  # PoIs in one POST /api/v1/pois (executive.api.server)
@@ -40,7 +42,7 @@ def dropout_reason(v: VehicleTrack, alive: bool | None, now: float, lost_after_s
 
 def poi_json(p: Poi) -> dict[str, Any]:
     return {k: v for k, v in dict(lat=p.lat, lon=p.lon, alt=p.alt, hold_s=p.hold_s, photo=p.photo,
-                                  name=p.name).items() if v is not None}
+                                  name=p.name, trigger_m=p.trigger_m).items() if v is not None}
 
 
 def start_of(v: VehicleTrack, route: RouteParameters, home: tuple[float, float], pois: Sequence[Poi],
@@ -86,16 +88,19 @@ class Reallocation:
                 "solve_s": round(self.solve_s, 3), "accepted_s": round(self.accepted_s, 3)}
 
 
-def send_pois(v: VehicleTrack, indices: list[int], pois: Sequence[Poi]) -> Sent:
-    """Add ``indices`` to ``v``'s mission through its API; on acceptance, the numbers its run gave them."""
+def send_pois(v: VehicleTrack, indices: list[int], pois: Sequence[Poi], survey: Survey | None = None) -> Sent:
+    """Add ``indices`` to ``v``'s mission through its API; on acceptance, the numbers its run gave them.
+    ``survey``: they are its transects, sent in their order with its camera triggers (executive.fleet.band_handover)."""
     assert v.executive is not None
+    flown = dict(zip(indices, with_triggers(indices, pois, survey))) if survey is not None else {}
     api = v.executive.client(timeout_s=40.0)
     sent = Sent(v.name, list(indices))
     started = time.monotonic()
     for k in range(0, len(indices), MAX_ADDED):
         chunk = indices[k:k + MAX_ADDED]
         try:
-            answer = api.add_pois([poi_json(pois[i]) for i in chunk], wait_s=30)
+            answer = api.add_pois([poi_json(flown.get(i) or pois[i]) for i in chunk], wait_s=30,
+                                  ordered=survey is not None)
         except ApiError as exc:
             sent.reason = str(exc)
             break
@@ -122,10 +127,13 @@ def send_pois(v: VehicleTrack, indices: list[int], pois: Sequence[Poi]) -> Sent:
 
 def reallocate(dropped: VehicleTrack, reason: str, event_time: float, survivors: Sequence[VehicleTrack],
                starts: Callable[[VehicleTrack], Any], pois: Sequence[Poi], allocate: Callable[..., Any],
-               objective: str, time_limit_s: float) -> Reallocation:
+               objective: str, time_limit_s: float, survey: Survey | None = None) -> Reallocation:
     """Plan ``dropped``'s PoIs not yet reached over ``survivors`` (``starts(v)``: where each is now) and send
     them, each survivor in its own thread; ``event_time`` (time.monotonic()) is when the drop-out was seen.
-    What a survivor refuses is planned again over the others, until none is left to ask."""
+    What a survivor refuses is planned again over the others, until none is left to ask. ``survey``: the
+    PoIs are its band's points, handed over as survey work (executive.fleet.band_handover)."""
+    if survey is not None:
+        allocate = band_allocation
     left = dropped.left()
     out = Reallocation(dropped.name, reason, left)
     todo, candidates = list(left), list(survivors)
@@ -144,7 +152,7 @@ def reallocate(dropped: VehicleTrack, reason: str, event_time: float, survivors:
         results: dict[str, Sent] = {}
 
         def send(name: str, indices: list[int]) -> None:
-            results[name] = send_pois(by_name[name], indices, pois)
+            results[name] = send_pois(by_name[name], indices, pois, survey)
 
         threads = [threading.Thread(target=send, args=item, daemon=True) for item in routes.items()]
         for t in threads:
