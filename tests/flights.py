@@ -21,13 +21,15 @@ TOKEN = "test-token-0123456789abcdef"
 class ApiFlight:
     """``bt-exec run MISSION --connect URL --api 127.0.0.1:0 --api-token FILE --json --log LOG`` in a child."""
 
-    def __init__(self, mission: str | Path, url: str, tmp_path: Path, *extra: str, log: str | None = None) -> None:
+    def __init__(self, mission: str | Path, url: str | None, tmp_path: Path, *extra: str,
+                 log: str | None = None) -> None:
+        """``url`` None: ``extra`` says what it flies (``--sim ...``)."""
         token = tmp_path / "api.token"
         token.write_text(TOKEN + "\n")
         self.log = tmp_path / "flight.jsonl"
         self.proc = subprocess.Popen(
-            [sys.executable, "-m", "executive.cli", "run", str(mission), "--connect", url, "--json", "--log",
-             log or str(self.log), "--api", "127.0.0.1:0", "--api-token", str(token), *extra],
+            [sys.executable, "-m", "executive.cli", "run", str(mission), *(["--connect", url] if url else []),
+             "--json", "--log", log or str(self.log), "--api", "127.0.0.1:0", "--api-token", str(token), *extra],
             cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
         self.err: list[str] = []
         self._url = threading.Event()

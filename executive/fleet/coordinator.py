@@ -49,6 +49,7 @@ REPLAN_TIME_LIMIT_S = 0.3
 GONE_AFTER = 6  # lost_after_s: a dropped vehicle's silent API this long, and the coordinator ends without it
 SURVIVOR_WAIT_S = 120.0  # a drop-out before the others are in the air: wait for them this long
 DONE = (COMPLETED, LANDED, UNREACHABLE, IDLE)
+API_CLOSED_S = 3.0  # an API not ours silent this long after its vehicle headed home: its run has ended
 
 
 class Coordinator:
@@ -169,14 +170,15 @@ class Coordinator:
         from executive.fleet.dropouts import send_pois
         route = list(self.plan["routes"].get(t.name) or ())
         end = time.monotonic() + 120
-        while route and time.monotonic() < end:
+        while route and time.monotonic() < end and t.status != DROPPED_OUT:
             sent = send_pois(t, route, self.pois, self.fleet.work.survey)
             if sent.accepted:
                 self.log.write("sent", f"{t.name} took its {len(route)} PoIs", vehicle=t.name, pois=route)
                 return
             time.sleep(2.0)
-        for i in route:
-            self.uncovered[i] = f"{t.name} did not take it"
+        if t.status != DROPPED_OUT:  # (a drop-out plans its share over the others)
+            for i in route:
+                self.uncovered[i] = f"{t.name} did not take it"
 
     # -- in flight ---------------------------------------------------------------
     def fly(self) -> None:
@@ -214,7 +216,10 @@ class Coordinator:
             if t.status != DROPPED_OUT:
                 if not t.left() and t.exit_code in (0, None):
                     t.status = COMPLETED
-                    t.reason = result.get("reason")
+                    t.reason = result.get("reason") or (None if t.executive.started else
+                                                        "its run ended on its way home, every PoI given reached")
+                    if not t.executive.started:  # not ours: its run's exit code is what its last state showed
+                        t.exit_code = 0
                     self.log.write("completed", f"{t.name}: {t.reason or 'landed'}", vehicle=t.name)
                 else:
                     self._dropout(t, f"its run ended ({result.get('result', '?')}: {result.get('reason', '?')})",
@@ -238,10 +243,17 @@ class Coordinator:
 
     def _down_after_flight(self, t: VehicleTrack) -> bool:
         tel = t.telemetry() or {}
-        return bool(t.track) and not tel.get("armed") and bool(tel.get("on_ground"))
+        if bool(t.track) and not tel.get("armed") and bool(tel.get("on_ground")):
+            return True
+        # An executive the coordinator did not start: its API closes with its run, often before a state on the
+        # ground; last seen on its way home with every PoI given reached, it has done its part.
+        return (t.executive is not None and not t.executive.started and bool(t.track) and not t.left()
+                and _heading_home(t) and time.monotonic() - t.last_ok > API_CLOSED_S)
 
     def _dropout(self, t: VehicleTrack, reason: str, event: float) -> None:
         t.status, t.reason, t.dropped_at = DROPPED_OUT, reason, event
+        if t.executive is not None and not t.executive.started and not t.assigned:
+            t.assigned = list(self.plan["routes"].get(t.name) or ())  # its share, never taken: for the others
         if t.executive is not None:  # its last count, read again: a PoI reached just now is not flown again
             try:
                 t.reached |= t.reached_now(t.executive.client(timeout_s=1.0).state())
