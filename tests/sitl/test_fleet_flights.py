@@ -169,6 +169,10 @@ def test_three_arducopters_split_the_survey_one_drops_out_the_others_fly_its_poi
     assert all(flown_by[i] in survivors for i in r["left"]), (r["left"], flown_by)
     for name in survivors:
         assert next(x for x in s["vehicles"] if x["name"] == name)["exit_code"] == 0
+    # The flown makespan in the SITLs' own seconds (their time_boot_ms), as the planned one: at speed-up 10 the
+    # wall's seconds are about a tenth of them.
+    m = s["makespan"]
+    assert m["flown_clock"] == "autopilot" and m["flown_s"] > 0.8 * m["planned_s"], m
     assert code == s["exit_code"] == 1, err[-4000:]
 
 
