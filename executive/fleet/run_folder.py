@@ -42,7 +42,8 @@ class CoordinatorState(Protocol):
 
 
 def poi_record(p: Poi) -> dict[str, Any]:
-    return {"lat": p.lat, "lon": p.lon, "alt": p.alt, "hold_s": p.hold_s, "photo": p.photo, "name": p.name}
+    return {"lat": p.lat, "lon": p.lon, "alt": p.alt, "hold_s": p.hold_s, "photo": p.photo, "name": p.name,
+            "trigger_m": p.trigger_m}  # a survey's camera, for a band handed over after an attach
 
 
 def save(c: CoordinatorState) -> None:

@@ -62,3 +62,11 @@ def test_the_camera_on_at_each_runs_first_point_and_off_at_its_last():
     flown = with_triggers([4, 5, 6, 7], grid, t)
     assert [p.trigger_m for p in flown] == [None, 12.0, 0.0, 0.0]
     assert with_triggers([4, 5], grid, dataclasses.replace(t, photos="none")) == grid[4:6]
+
+
+def test_the_run_folder_keeps_each_points_camera_trigger_for_an_attach():
+    from executive.fleet.run_folder import poi_record
+    from executive.mission.types import Poi
+    grid = survey(trigger_in_turnaround=False).pois()
+    assert [Poi(**poi_record(p)) for p in grid] == grid
+    assert {Poi(**poi_record(p)).trigger_m for p in grid} == {None, 12.0, 0.0}
