@@ -28,6 +28,7 @@ MS = 1000  # the routing model's time unit: milliseconds, each arc rounded up (s
 SPAN_WEIGHT = 100  # makespan: the last landing, before the total flying (the arcs' cost)
 TOUR_SHARE = 0.3  # of the time limit, for the first tour's kicks (bench/fleet.py: 100 PoIs over 3, 5 % better)
 TOUR_KICKS = 50  # kicks between two looks at the clock
+BALANCE_SHARE = 0.2  # of what is left then, at most, for evening out the first routes (tour_split.balanced)
 
 
 @dataclass(frozen=True)
@@ -319,7 +320,7 @@ def _first_routes(starts: Sequence[VehicleStart], metres: Any, free: Sequence[in
     its stretch (the search places it)."""
     import numpy as np
 
-    from executive.fleet.tour_split import nearest_order, stretches
+    from executive.fleet.tour_split import balanced, nearest_order, stretches
     from executive.mission.route.solver import improve
     n_v, first = len(starts), 2 * len(starts)
     rows = np.array([0, *(first + i for i in free)])
@@ -349,6 +350,10 @@ def _first_routes(starts: Sequence[VehicleStart], metres: Any, free: Sequence[in
             if _route_s(arcs[v], shorter) < _route_s(arcs[v], stretch):
                 stretch = shorter
         routes[v] += stretch
+    slack = (len(free) + len(kept) + 2) / MS
+    routes = balanced(routes, [s.budget_s - slack for s in starts], arcs,
+                      lambda i, w: i < n_pois and barred[i][w] is None,  # kept PoIs stay their vehicle's
+                      time.monotonic() + BALANCE_SHARE * max(0.0, deadline - time.monotonic()))
     return routes
 
 

@@ -215,3 +215,26 @@ def test_in_flight_a_survivor_is_given_only_what_its_max_distance_m_allows():
     a = allocate([flying, other], pois, time_limit_s=0.3)
     assert sorted(i for r in a.routes.values() for i in r) == list(range(9))
     assert all(distance_m(*HOME, pois[i].lat, pois[i].lon) <= 250.0 for i in a.routes["near"])
+
+
+def test_the_first_routes_are_evened_out_within_each_budget_and_limit():
+    import time
+
+    import numpy as np
+
+    from executive.fleet.allocation import Arcs, _route_s
+    from executive.fleet.tour_split import balanced
+    from executive.mission.route.solver import distance_matrix
+    pois = grid(24)
+    starts = [start("alpha"), start("bravo", near(*HOME, 3)), start("charlie", near(*HOME, 6))]
+    points = [(s.lat, s.lon) for s in starts] + [s.home for s in starts] + [(p.lat, p.lon) for p in pois]
+    metres = np.asarray(distance_matrix(points), dtype=float)
+    arcs = [Arcs(s, v, 3, pois, metres, {}) for v, s in enumerate(starts)]
+    lopsided = [list(range(24)), [], []]
+    never = {5, 6, 7}  # charlie's limits bar these
+    budgets = [720.0, 720.0, 200.0]
+    got = balanced(lopsided, budgets, arcs, lambda i, w: not (w == 2 and i in never), time.monotonic() + 5)
+    assert sorted(i for r in got for i in r) == list(range(24))
+    spans = [_route_s(a, r) for a, r in zip(arcs, got)]
+    assert max(spans) < 0.6 * _route_s(arcs[0], lopsided[0])  # the work spread over all three
+    assert all(r for r in got) and spans[2] <= 200.0 and not never & set(got[2])
