@@ -51,6 +51,7 @@ REPLAN_TIME_LIMIT_S = 0.3
 GONE_AFTER = 6  # lost_after_s: a dropped vehicle's silent API this long, and the coordinator ends without it
 SURVIVOR_WAIT_S = 120.0  # a drop-out before the others are in the air: wait for them this long
 DONE = (COMPLETED, LANDED, UNREACHABLE, IDLE)
+API_CLOSED_S = 3.0  # an API not ours silent this long after its vehicle headed home: its run has ended
 
 
 class Coordinator:
@@ -81,11 +82,17 @@ class Coordinator:
     def allocate_work(self, pois: Sequence[Poi], homes: dict[str, tuple[float, float]]) -> Any:
         self.pois = list(pois)
         self.homes = homes
-        starts = [VehicleStart.planned(v.name, homes[v.name], homes[v.name], v.route_parameters())
-                  for v in self.fleet.vehicles]
-        allocation = allocate(starts, self.pois, objective=self.fleet.objective,
-                                   time_limit_s=self.fleet.time_limit_s)
-        self.plan = {"routes": {k: list(r) for k, r in allocation.routes.items()},
+        starts = [VehicleStart.planned(v.name, homes[v.name], homes[v.name], v.route_parameters(),
+                                       limits=v.limits()) for v in self.fleet.vehicles]
+        areas: dict[str, list[tuple[float, float]]] = {}
+        if self.fleet.work.survey is not None:  # one band of whole transects each (executive.fleet.area_split)
+            from executive.fleet.area_split import split_survey
+            grids, allocation, _, areas = split_survey(self.fleet.work.survey, starts, [])
+            self.pois = grids
+        else:
+            allocation = allocate(starts, self.pois, objective=self.fleet.objective,
+                                  time_limit_s=self.fleet.time_limit_s)
+        self.plan = {"areas": areas,"routes": {k: list(r) for k, r in allocation.routes.items()},
                      "estimates_s": {k: round(s, 1) for k, s in allocation.estimates_s.items()},
                      "makespan_s": round(allocation.makespan_s, 1),
                      "single_vehicle_s": None if allocation.single_vehicle_s is None
@@ -165,14 +172,15 @@ class Coordinator:
         from executive.fleet.dropouts import send_pois
         route = list(self.plan["routes"].get(t.name) or ())
         end = time.monotonic() + 120
-        while route and time.monotonic() < end:
-            sent = send_pois(t, route, self.pois)
+        while route and time.monotonic() < end and t.status != DROPPED_OUT:
+            sent = send_pois(t, route, self.pois, self.fleet.work.survey)
             if sent.accepted:
                 self.log.write("sent", f"{t.name} took its {len(route)} PoIs", vehicle=t.name, pois=route)
                 return
             time.sleep(2.0)
-        for i in route:
-            self.uncovered[i] = f"{t.name} did not take it"
+        if t.status != DROPPED_OUT:  # (a drop-out plans its share over the others)
+            for i in route:
+                self.uncovered[i] = f"{t.name} did not take it"
 
     # -- in flight ---------------------------------------------------------------
     def fly(self) -> None:
@@ -210,7 +218,10 @@ class Coordinator:
             if t.status != DROPPED_OUT:
                 if not t.left() and t.exit_code in (0, None):
                     t.status = COMPLETED
-                    t.reason = result.get("reason")
+                    t.reason = result.get("reason") or (None if t.executive.started else
+                                                        "its run ended on its way home, every PoI given reached")
+                    if not t.executive.started:  # not ours: its run's exit code is what its last state showed
+                        t.exit_code = 0
                     self.log.write("completed", f"{t.name}: {t.reason or 'landed'}", vehicle=t.name)
                 else:
                     self._dropout(t, f"its run ended ({result.get('result', '?')}: {result.get('reason', '?')})",
@@ -234,10 +245,17 @@ class Coordinator:
 
     def _down_after_flight(self, t: VehicleTrack) -> bool:
         tel = t.telemetry() or {}
-        return bool(t.track) and not tel.get("armed") and bool(tel.get("on_ground"))
+        if bool(t.track) and not tel.get("armed") and bool(tel.get("on_ground")):
+            return True
+        # An executive the coordinator did not start: its API closes with its run, often before a state on the
+        # ground; last seen on its way home with every PoI given reached, it has done its part.
+        return (t.executive is not None and not t.executive.started and bool(t.track) and not t.left()
+                and _heading_home(t) and time.monotonic() - t.last_ok > API_CLOSED_S)
 
     def _dropout(self, t: VehicleTrack, reason: str, event: float) -> None:
         t.status, t.reason, t.dropped_at = DROPPED_OUT, reason, event
+        if t.executive is not None and not t.executive.started and not t.assigned:
+            t.assigned = list(self.plan["routes"].get(t.name) or ())  # its share, never taken: for the others
         if t.executive is not None:  # its last count, read again: a PoI reached just now is not flown again
             try:
                 t.reached |= t.reached_now(t.executive.client(timeout_s=1.0).state())
@@ -253,10 +271,13 @@ class Coordinator:
             with self._planner_lock:
                 survivors = self._survivors(dropped)
                 routes = {v.name: v.route_parameters() for v in self.fleet.vehicles}
+                limits = {v.name: v.limits() for v in self.fleet.vehicles}
                 r = reallocate(dropped, reason, event, survivors,
-                               lambda s: start_of(s, routes[s.name], self.homes.get(s.name, (0.0, 0.0)), self.pois),
+                               lambda s: start_of(s, routes[s.name], self.homes.get(s.name, (0.0, 0.0)), self.pois,
+                                                  limits[s.name]),
                                self.pois, allocate, self.fleet.objective,
-                               min(self.fleet.time_limit_s, REPLAN_TIME_LIMIT_S), able=self._able, sleep=time.sleep)
+                               min(self.fleet.time_limit_s, REPLAN_TIME_LIMIT_S), self.fleet.work.survey,
+                               able=self._able, sleep=time.sleep)
                 self.reallocations.append(r)
                 for i, why in r.uncovered:
                     self.uncovered[i] = why

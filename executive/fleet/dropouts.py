@@ -17,8 +17,11 @@ from typing import Any, Callable, Sequence
 
 from executive.api.client import ApiError
 from executive.fleet.allocation import VehicleStart
+from executive.fleet.band_handover import band_allocation, with_triggers
 from executive.fleet.vehicles import VehicleTrack
+from executive.mission.limits import Limits
 from executive.mission.route.estimate import RouteParameters
+from executive.mission.survey import Survey
 from executive.mission.types import Poi
 
 MAX_ADDED = 50  # PoIs in one POST /api/v1/pois (executive.api.server)
@@ -48,12 +51,14 @@ def dropout_reason(v: VehicleTrack, alive: bool | None, now: float, lost_after_s
 
 def poi_json(p: Poi) -> dict[str, Any]:
     return {k: v for k, v in dict(lat=p.lat, lon=p.lon, alt=p.alt, hold_s=p.hold_s, photo=p.photo,
-                                  name=p.name).items() if v is not None}
+                                  name=p.name, trigger_m=p.trigger_m).items() if v is not None}
 
 
-def start_of(v: VehicleTrack, route: RouteParameters, home: tuple[float, float], pois: Sequence[Poi]) -> VehicleStart:
+def start_of(v: VehicleTrack, route: RouteParameters, home: tuple[float, float], pois: Sequence[Poi],
+             limits: Limits | None = None) -> VehicleStart:
     """Where ``v`` is now, with its charge now, and its own PoIs not yet reached kept (they count against its
-    pack: the allocation adds to them, as the vehicle's own check of the change will)."""
+    pack: the allocation adds to them, as the vehicle's own check of the change will); ``limits``: its
+    mission's (FleetVehicle.limits()), held from its home as its API's add PoIs holds them."""
     t = v.telemetry() or {}
     lat, lon = float(t.get("lat_deg") or home[0]), float(t.get("lon_deg") or home[1])
     charge = t.get("battery_remaining_pct")
@@ -61,7 +66,7 @@ def start_of(v: VehicleTrack, route: RouteParameters, home: tuple[float, float],
     if t.get("home_lat_deg") is not None:
         home = (float(t["home_lat_deg"]), float(t["home_lon_deg"]))
     return VehicleStart.planned(v.name, (lat, lon), home, route, charge_pct=charge_now, airborne=True,
-                                keep=[pois[i] for i in v.left()])
+                                keep=[pois[i] for i in v.left()], limits=limits)
 
 
 @dataclass
@@ -98,16 +103,19 @@ class Reallocation:
                 "solve_s": round(self.solve_s, 3), "accepted_s": round(self.accepted_s, 3)}
 
 
-def send_pois(v: VehicleTrack, indices: list[int], pois: Sequence[Poi]) -> Sent:
-    """Add ``indices`` to ``v``'s mission through its API; on acceptance, the numbers its run gave them."""
+def send_pois(v: VehicleTrack, indices: list[int], pois: Sequence[Poi], survey: Survey | None = None) -> Sent:
+    """Add ``indices`` to ``v``'s mission through its API; on acceptance, the numbers its run gave them.
+    ``survey``: they are its transects, sent in their order with its camera triggers (executive.fleet.band_handover)."""
     assert v.executive is not None
+    flown = dict(zip(indices, with_triggers(indices, pois, survey))) if survey is not None else {}
     api = v.executive.client(timeout_s=40.0)
     sent = Sent(v.name, list(indices))
     started = time.monotonic()
     for k in range(0, len(indices), MAX_ADDED):
         chunk = indices[k:k + MAX_ADDED]
         try:
-            answer = api.add_pois([poi_json(pois[i]) for i in chunk], wait_s=30)
+            answer = api.add_pois([poi_json(flown.get(i) or pois[i]) for i in chunk], wait_s=30,
+                                  ordered=survey is not None)
         except ApiError as exc:
             sent.reason, sent.unreachable = str(exc), True
             break
@@ -134,13 +142,17 @@ def send_pois(v: VehicleTrack, indices: list[int], pois: Sequence[Poi]) -> Sent:
 
 def reallocate(dropped: VehicleTrack, reason: str, event_time: float, survivors: Sequence[VehicleTrack],
                starts: Callable[[VehicleTrack], Any], pois: Sequence[Poi], allocate: Callable[..., Any],
-               objective: str, time_limit_s: float, able: Callable[[VehicleTrack], bool] | None = None,
+               objective: str, time_limit_s: float, survey: Survey | None = None,
+               able: Callable[[VehicleTrack], bool] | None = None,
                sleep: Callable[[float], None] = time.sleep) -> Reallocation:
     """Plan ``dropped``'s PoIs not yet reached over ``survivors`` (``starts(v)``: where each is now) and send
     them, each survivor in its own thread; ``event_time`` (time.monotonic()) is when the drop-out was seen.
     What a survivor refuses is planned again over the others, until none is left to ask; then those that
     refused only for the moment and are ``able`` again (flying their mission, PoIs of their own ahead) are asked
-    again, ASK_AGAIN times at most, ASK_AGAIN_AFTER_S apart (``sleep``: the fleet's clock)."""
+    again, ASK_AGAIN times at most, ASK_AGAIN_AFTER_S apart (``sleep``: the fleet's clock). ``survey``: the
+    PoIs are its band's points, handed over as survey work (executive.fleet.band_handover)."""
+    if survey is not None:
+        allocate = band_allocation
     left = dropped.left()
     out = Reallocation(dropped.name, reason, left)
     todo, candidates = list(left), list(survivors)
@@ -173,7 +185,7 @@ def reallocate(dropped: VehicleTrack, reason: str, event_time: float, survivors:
 
         def send(name: str, indices: list[int]) -> None:
             try:
-                results[name] = send_pois(by_name[name], indices, pois)
+                results[name] = send_pois(by_name[name], indices, pois, survey)
             except Exception as exc:  # its API's answer not understood, its socket reset: asked again
                 results[name] = Sent(name, list(indices), reason=f"{exc!r}", unreachable=True)
 

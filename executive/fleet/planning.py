@@ -103,7 +103,8 @@ def plan_fleet(fleet: Fleet, home: tuple[float, float, float] | None = None,
     note = landing_note(fleet, homes)
     if note:
         notes.append(note)
-    starts = [VehicleStart.planned(v.name, homes[v.name][:2], homes[v.name][:2], v.route_parameters())
+    starts = [VehicleStart.planned(v.name, homes[v.name][:2], homes[v.name][:2], v.route_parameters(),
+                                   limits=v.limits())
               for v in fleet.vehicles]
     limit = fleet.time_limit_s if time_limit_s is None else time_limit_s
     if fleet.work.survey is not None:

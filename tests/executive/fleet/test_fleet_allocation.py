@@ -171,3 +171,70 @@ def test_a_search_cut_short_still_flies_the_first_routes(monkeypatch):
     assert sorted(itertools.chain(*got.routes.values())) == list(range(10))
     for s in starts:
         assert got.estimates_s[s.name] <= s.budget_s
+
+
+def limited(s, max_distance_m):
+    import dataclasses
+
+    from executive.mission.fence import Geofence
+    from executive.mission.limits import Limits
+    return dataclasses.replace(s, limits=Limits(s.altitude_m, 120.0, max_distance_m, Geofence()))
+
+
+def test_each_vehicle_flies_only_within_its_own_max_distance_m():
+    from executive.mission.geodesy import distance_m
+    pois = grid(25)  # 100 to 340 m east of home
+    short = limited(start("short"), 200.0)
+    starts = [short, limited(start("long", near(*HOME, 3)), 800.0)]
+    a = allocate(starts, pois, time_limit_s=0.5)
+    assert sorted(i for r in a.routes.values() for i in r) == list(range(25)) and not a.uncovered
+    assert a.routes["short"], "it takes the near ones"
+    assert all(distance_m(*HOME, pois[i].lat, pois[i].lon) <= 200.0 for i in a.routes["short"])
+
+
+def test_a_poi_beyond_every_vehicles_max_distance_m_is_refused_naming_it_and_the_nearest():
+    pois = grid(4)
+    far = destination(*HOME, 90.0, 900.0)
+    pois.append(Poi(far[0], far[1], name="mast", where="work.csv:5"))
+    starts = [limited(start("alpha"), 800.0), limited(start("bravo", near(*HOME, 3)), 800.0)]
+    a = allocate(starts, pois, time_limit_s=0.5)
+    assert [i for i, _ in a.uncovered] == [4]
+    reason = a.uncovered[0][1]
+    assert reason.startswith("PoI 5 'mast' (work.csv:5): no vehicle's limits allow it; the nearest, ")
+    assert "beyond max_distance_m 800 m" in reason
+    assert 4 not in [i for r in a.routes.values() for i in r]
+
+
+def test_in_flight_a_survivor_is_given_only_what_its_max_distance_m_allows():
+    from executive.mission.geodesy import distance_m
+    pois = grid(9)
+    flying = limited(VehicleStart("near", *destination(*HOME, 90.0, 150.0), HOME, FlightModel(), 80.0, 20.0,
+                                  40.0, airborne=True), 250.0)
+    other = limited(VehicleStart("far", *destination(*HOME, 90.0, 120.0), near(*HOME, 3), FlightModel(), 80.0,
+                                 20.0, 45.0, airborne=True), 800.0)
+    a = allocate([flying, other], pois, time_limit_s=0.3)
+    assert sorted(i for r in a.routes.values() for i in r) == list(range(9))
+    assert all(distance_m(*HOME, pois[i].lat, pois[i].lon) <= 250.0 for i in a.routes["near"])
+
+
+def test_the_first_routes_are_evened_out_within_each_budget_and_limit():
+    import time
+
+    import numpy as np
+
+    from executive.fleet.allocation import Arcs, _route_s
+    from executive.fleet.tour_split import balanced
+    from executive.mission.route.solver import distance_matrix
+    pois = grid(24)
+    starts = [start("alpha"), start("bravo", near(*HOME, 3)), start("charlie", near(*HOME, 6))]
+    points = [(s.lat, s.lon) for s in starts] + [s.home for s in starts] + [(p.lat, p.lon) for p in pois]
+    metres = np.asarray(distance_matrix(points), dtype=float)
+    arcs = [Arcs(s, v, 3, pois, metres, {}) for v, s in enumerate(starts)]
+    lopsided = [list(range(24)), [], []]
+    never = {5, 6, 7}  # charlie's limits bar these
+    budgets = [720.0, 720.0, 200.0]
+    got = balanced(lopsided, budgets, arcs, lambda i, w: not (w == 2 and i in never), time.monotonic() + 5)
+    assert sorted(i for r in got for i in r) == list(range(24))
+    spans = [_route_s(a, r) for a, r in zip(arcs, got)]
+    assert max(spans) < 0.6 * _route_s(arcs[0], lopsided[0])  # the work spread over all three
+    assert all(r for r in got) and spans[2] <= 200.0 and not never & set(got[2])
