@@ -42,7 +42,7 @@ def add_parser(sub: Any) -> argparse.ArgumentParser:
 
 def run(args: argparse.Namespace) -> int:
     from executive.cli.fence_transfer import download_fence
-    from executive.mission.files import WRITERS, FileFormat, SourceItem, write_mission_file
+    from executive.mission.files import WRITERS, SourceItem, write_mission_file
     if Path(args.output).suffix.lower() not in WRITERS:
         print(f"bt-exec: {args.output}: expected a name ending {', '.join(WRITERS)}", file=sys.stderr)
         return EXIT_BAD_INPUT
@@ -71,8 +71,8 @@ def run(args: argparse.Namespace) -> int:
         home = SourceItem(mavlink.MAV_CMD_NAV_WAYPOINT, mavlink.MAV_FRAME_GLOBAL,
                           (0.0, 0.0, 0.0, 0.0, home_now[0], home_now[1], 0.0))
     fmt = write_mission_file(args.output, items, home, (autopilot or Autopilot.ANY).to_build_for(), fence, rally)
-    if fmt == FileFormat.WPL and (fence or rally):
-        notes.append(f"{len(fence)} fence shapes and {len(rally)} rally points not written: a QGC WPL holds the "
+    if not fmt.keeps_fence and (fence or rally):
+        notes.append(f"{len(fence)} fence shapes and {len(rally)} rally points not written: {fmt.title} holds the "
                      f"mission only (-o FILE.plan writes all three)")
     if args.json:
         print(json.dumps({"result": str(down.outcome), "items": len(down.items), "seconds": rounded(down.seconds),

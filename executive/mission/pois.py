@@ -31,7 +31,7 @@ class PoiSource:
     """
 
     path: Path | None = None
-    format: FileFormat = FileFormat.AUTO
+    format: str = FileFormat.AUTO  # a registered format's name (executive.mission.files.registry)
     inline: tuple[Poi, ...] | None = None
     use: PoiUse = PoiUse.POIS
     survey: "Survey | None" = None  # a grid over a polygon (executive.mission.survey)

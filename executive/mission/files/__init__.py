@@ -12,32 +12,19 @@ import logging
 from pathlib import Path
 
 from executive.mission.fence import FenceShape
-from executive.mission.files import binary_poi, csv_pois, geojson, kml, qgc_plan, wpl
+from executive.mission.files import registry
 from executive.mission.files.document import FileFormat, MissionDocument, SourceItem, pois_from_items
+from executive.mission.files.format import Content, Format, Written
+from executive.mission.files.registry import LABELS as FORMATS
+from executive.mission.files.registry import SUFFIXES, WRITERS
 from executive.mission.types import Poi
 from executive.schema.encoding import other_encoding
-from executive.schema.json_source import load_json
 from executive.schema.yaml_source import Problems, SchemaError
 
-FORMATS = {  # the formats a mission or --format can name
-    FileFormat.AUTO: "decided by the file's content and name",
-    FileFormat.FLOAT64: "binary .poi: little-endian float64 (lat, lon) pairs",
-    FileFormat.FLOAT32: "binary .poi: little-endian float32 (lat, lon) pairs",
-    FileFormat.CSV: "CSV with a header row: lat, lon and optionally alt, name, hold_s, photo",
-    FileFormat.WPL: "QGC WPL 110 text (.waypoints, .txt) from Mission Planner, QGroundControl or MAVProxy",
-    FileFormat.PLAN: "QGroundControl .plan JSON (and its older .mission JSON)",
-    FileFormat.GEOJSON: "GeoJSON Point, MultiPoint and LineString features",
-    FileFormat.KML: "KML or KMZ (Google Earth): Placemarks' Points, LineStrings and gx:Tracks",
-}
-MISSION_FORMATS = (FileFormat.WPL, FileFormat.PLAN)
-# What a name suggests, when the content alone does not decide.
-SUFFIXES = {".poi": FileFormat.FLOAT64, ".csv": FileFormat.CSV, ".waypoints": FileFormat.WPL, ".txt": FileFormat.WPL,
-            ".plan": FileFormat.PLAN, ".mission": FileFormat.PLAN, ".geojson": FileFormat.GEOJSON,
-            ".json": FileFormat.GEOJSON, ".kml": FileFormat.KML, ".kmz": FileFormat.KML}
 log = logging.getLogger("bt_exec.files")
 DUPLICATE_M = 0.01  # consecutive PoIs closer than this are one PoI (MISSION_ITEM_INT resolves about 1 cm)
 
-__all__ = ["FORMATS", "MISSION_FORMATS", "FenceShape", "FileFormat", "MissionDocument", "SourceItem",
+__all__ = ["FORMATS", "SUFFIXES", "WRITERS", "FenceShape", "FileFormat", "Format", "MissionDocument", "SourceItem",
            "read_mission_file", "detect_format", "write_mission_file", "document_as_json", "item_json"]
 
 
@@ -48,11 +35,11 @@ def read_mission_file(path: Path | str, fmt: FileFormat | str = FileFormat.AUTO)
         data = path.read_bytes()
     except OSError as exc:
         raise Problems([SchemaError(f"{path}", f"cannot read: {exc.strerror or exc}")]) from None
-    if fmt not in FORMATS:
+    chosen = None if fmt == FileFormat.AUTO else registry.named(fmt)
+    if chosen is None and fmt != FileFormat.AUTO:
         raise Problems([SchemaError(f"{path}", f"format {fmt!r} is not one of {', '.join(FORMATS)}")])
-    fmt = FileFormat(fmt)
     try:
-        doc = _read(path, data, fmt)
+        doc = _read(path, data, chosen)
     except SchemaError as exc:
         raise Problems([exc]) from None
     except (TypeError, ValueError, KeyError, AttributeError, IndexError, OverflowError) as exc:
@@ -71,39 +58,32 @@ def read_mission_file(path: Path | str, fmt: FileFormat | str = FileFormat.AUTO)
                            doc.notes + tuple(notes))
 
 
-def _read(path: Path, data: bytes, fmt: FileFormat) -> MissionDocument:
+def _read(path: Path, data: bytes, fmt: Format | None) -> MissionDocument:
+    """``data`` read as ``fmt``, or (None) as the format its content and name say."""
     if not data:
         raise SchemaError(f"{path}", f"empty file; expected one of: {_formats_list()}")
-    if data.startswith(kml.ZIP_MAGIC) and fmt in (FileFormat.AUTO, FileFormat.KML):
-        return kml.read_kmz(path, data)
-    text = _text(data)
-    other = other_encoding(data) if text is None else None
-    if other is not None:
-        encoding, line = other
-        raise SchemaError(f"{path}:{line}", f"text in {encoding}, not UTF-8: save it as UTF-8 (a spreadsheet's "
-                                            f"\"CSV UTF-8\", a text editor's encoding UTF-8) and read it again")
-    if fmt in binary_poi.LAYOUTS:
-        if text is not None:
-            raise SchemaError(f"{path}:1", f"is text ({detect_format(path, text, strict=False)}), not binary "
-                                           f"{fmt} (lat, lon) pairs; set format: auto, or the format it is")
-        return binary_poi.read(path, data, fmt)
-    if fmt == FileFormat.AUTO:
-        if text is None:
-            return _binary(path, data)
-        fmt = FileFormat(detect_format(path, text))
-    elif text is None:
-        raise SchemaError(f"{path}", f"is binary (not UTF-8 text), not {FORMATS[fmt]}")
-    assert text is not None
-    if fmt == FileFormat.WPL:
-        return wpl.read(path, text)
-    if fmt == FileFormat.CSV:
-        return csv_pois.read(path, text)
-    if fmt == FileFormat.KML:
-        return kml.read(path, text)
-    doc = load_json(path, text)
-    if fmt == FileFormat.PLAN:
-        return qgc_plan.read(path, text, doc)
-    return geojson.read(path, text, doc)
+    content = Content(path, data, _text(data))
+    if content.text is None:
+        sniffed = [f for f in (registry.formats() if fmt is None else (fmt,)) if f.binary and f.sniff]
+        found = next((f for f in sniffed if f.sniff and f.sniff(content)), None)
+        if found is not None:
+            return found.read(content)
+        other = other_encoding(data)
+        if other is not None:
+            encoding, line = other
+            raise SchemaError(f"{path}:{line}", f"text in {encoding}, not UTF-8: save it as UTF-8 (a spreadsheet's "
+                                                f"\"CSV UTF-8\", a text editor's encoding UTF-8) and read it again")
+        if fmt is None:
+            return _binary(content)
+        if not fmt.binary or fmt.text:  # a text format reads bytes only when its sniff knows them (KMZ)
+            raise SchemaError(f"{path}", f"is binary (not UTF-8 text), not {fmt.label}")
+        return fmt.read(content)
+    if fmt is None:
+        fmt = _detect(content)
+    elif not fmt.text:
+        raise SchemaError(f"{path}:1", f"is text ({_what(content)}), not binary {fmt.name}; set format: auto, "
+                                       f"or the format it is")
+    return fmt.read(content)
 
 
 def _text(data: bytes) -> str | None:
@@ -118,59 +98,57 @@ def _text(data: bytes) -> str | None:
     return text if printable >= 0.98 * len(text) else None
 
 
-def _binary(path: Path, data: bytes) -> MissionDocument:
-    """float64 pairs, else float32 pairs; the error says why each failed."""
+def _binary(content: Content) -> MissionDocument:
+    """The first binary format (without a sniff) that reads ``content``; the error says why each failed."""
     reasons = []
-    for fmt in (FileFormat.FLOAT64, FileFormat.FLOAT32):
-        try:
-            return binary_poi.read(path, data, fmt)
-        except SchemaError as exc:
-            reasons.append(f"as {fmt}: {exc.loc}: {exc.message}")
-    raise SchemaError(f"{path}", "binary, but not a .poi file of (lat, lon) pairs; " + "; ".join(reasons))
+    for fmt in registry.formats():
+        if fmt.binary and not fmt.text and fmt.sniff is None:
+            try:
+                return fmt.read(content)
+            except SchemaError as exc:
+                reasons.append(f"as {fmt.name}: {exc.loc}: {exc.message}")
+    raise SchemaError(f"{content.path}", "binary, but in no binary format bt-exec reads; " + "; ".join(reasons))
 
 
 def detect_format(path: Path, text: str, strict: bool = True) -> str:
-    """The text format ``text`` is, by content first and then by name; raises :class:`SchemaError` if none."""
-    stripped = text.lstrip()
-    if wpl.is_wpl(text):
-        return FileFormat.WPL
-    if kml.is_kml(text):
-        return FileFormat.KML
-    if stripped.startswith(("{", "[")):
-        if not strict:
-            return "JSON"
-        doc = load_json(path, text)
-        if qgc_plan.is_plan(doc):
-            return FileFormat.PLAN
-        if geojson.is_geojson(doc):
-            return FileFormat.GEOJSON
-        raise SchemaError(f"{path}:1", 'JSON, but neither a QGroundControl plan ("fileType": "Plan") '
-                                       'nor GeoJSON ("type": "FeatureCollection", ...)')
-    if wpl.looks_like_headerless_rows(text):
-        if not strict:
-            return "QGC WPL rows without a header"
-        line = 1 + next(i for i, row in enumerate(text.splitlines())
-                        if row.strip() and not row.strip().startswith("#"))
-        raise SchemaError(f"{path}:{line}", "rows of 12 numbers but no 'QGC WPL 110' header line; "
-                                            "a QGC WPL file starts with the line QGC WPL 110")
+    """The text format ``text`` is, by content first and then by name; raises :class:`SchemaError` if none
+    (``strict``), else says what it looks like."""
+    content = Content(path, text.encode(), text)
+    return _detect(content).name if strict else _what(content)
+
+
+def _detect(content: Content) -> Format:
+    path = content.path
+    candidates = [f for f in registry.formats() if f.text and f.json == content.is_json]
+    found = next((f for f in candidates if f.sniff and f.sniff(content)), None)
+    if found is not None:
+        return found
+    if content.is_json:
+        raise SchemaError(f"{path}:1", "JSON, but neither " + " nor ".join(f.told_by or f.label for f in candidates))
+    for fmt in registry.formats():
+        refusal = fmt.refuse(content) if fmt.refuse else None
+        if refusal is not None:
+            raise refusal
+    suffix = path.suffix.lower()
+    found = next((f for f in candidates if f.by_name and suffix in f.suffixes), None)
+    if found is not None:
+        return found
+    text = content.text or ""
     first = next((row.strip() for row in text.splitlines() if row.strip() and not row.strip().startswith("#")), "")
-    fields = first.replace(",", " ").split()
-    if len(fields) == 2 and all(wpl.is_number(f) for f in fields):
-        if not strict:
-            return "lat lon pairs without a header"
-        raise SchemaError(f"{path}:1", "lat/lon pairs without a header: a MAVProxy fence or rally file, "
-                                       "not a mission or PoI file (for PoIs as CSV, add the header line lat,lon)")
-    header = [h.strip().lower() for h in first.replace(";", ",").replace("\t", ",").split(",")]
-    if {"lat", "latitude", "y"} & set(header) or SUFFIXES.get(path.suffix.lower()) == FileFormat.CSV:
-        return FileFormat.CSV
-    if not strict:
-        return "text in no known format"
     raise SchemaError(f"{path}:1", f"text in no format bt-exec reads (first line {first[:60]!r}); "
                                    f"expected one of: {_formats_list()}")
 
 
+def _what(content: Content) -> str:
+    """What a text looks like, for a sentence: its format's name, else "JSON" or "text in no known format"."""
+    try:
+        return _detect(content).name
+    except SchemaError:
+        return "JSON" if content.is_json else "text in no known format"
+
+
 def _formats_list() -> str:
-    return "; ".join(v for k, v in FORMATS.items() if k != FileFormat.AUTO)
+    return "; ".join(f.label for f in registry.formats())
 
 
 def _merged(pois: list[Poi]) -> tuple[list[Poi], list[str]]:
@@ -186,27 +164,17 @@ def _merged(pois: list[Poi]) -> tuple[list[Poi], list[str]]:
     return out, notes
 
 
-WRITERS = {".waypoints": FileFormat.WPL, ".txt": FileFormat.WPL, ".plan": FileFormat.PLAN, ".kml": FileFormat.KML}
-
-
 def write_mission_file(path: Path | str, items: list[SourceItem], home: SourceItem | None,
                        autopilot: str | None = None, fence: tuple[FenceShape, ...] = (),
-                       rally: tuple[SourceItem, ...] = (), roles: list[str] | None = None) -> FileFormat:
-    """Write ``items`` (home apart) as QGC WPL 110, a QGroundControl plan, or KML for Google Earth (the route,
-    the PoIs, which ``roles`` name, the fence and rally points), by the name's suffix."""
-    import json
+                       rally: tuple[SourceItem, ...] = (), roles: list[str] | None = None) -> Format:
+    """Write ``items`` (home apart) by the name's suffix: QGC WPL 110, a QGroundControl plan, or KML for Google
+    Earth (the route, the PoIs, which ``roles`` name, the fence and rally points); the format written."""
     path = Path(path)
-    fmt = WRITERS.get(path.suffix.lower())
-    if fmt is None:
+    fmt = registry.writer(path.suffix)
+    if fmt is None or fmt.write is None:
         raise ValueError(f"{path}: cannot write {path.suffix or 'a file without a suffix'}; "
                          f"expected {', '.join(WRITERS)}")
-    if fmt == FileFormat.WPL:
-        path.write_text(wpl.write(items, home))
-    elif fmt == FileFormat.KML:
-        from executive.mission.files import kml_export
-        path.write_text(kml_export.write(items, home, roles, fence, rally, name=path.stem))
-    else:
-        path.write_text(json.dumps(qgc_plan.write(items, home, autopilot, fence, rally), indent=4) + "\n")
+    path.write_text(fmt.write(Written(items, home, autopilot, fence, rally, roles, name=path.stem)))
     return fmt
 
 

@@ -6,6 +6,7 @@ import struct
 from pathlib import Path
 
 from executive.mission.files.document import FileFormat, MissionDocument
+from executive.mission.files.format import Format
 from executive.mission.types import Poi, check_poi_position
 from executive.schema.yaml_source import SchemaError
 
@@ -43,3 +44,9 @@ def _implausible(lat: float, lon: float) -> str | None:
 def write(path: Path, pois: list[tuple[float, float]], fmt: FileFormat = FileFormat.FLOAT64) -> None:
     layout = LAYOUTS[fmt]
     Path(path).write_bytes(b"".join(struct.pack(layout, lat, lon) for lat, lon in pois))
+
+
+FLOAT64 = Format(FileFormat.FLOAT64, "binary .poi: little-endian float64 (lat, lon) pairs",
+                 lambda c: read(c.path, c.data, FileFormat.FLOAT64), suffixes=(".poi",), text=False, binary=True)
+FLOAT32 = Format(FileFormat.FLOAT32, "binary .poi: little-endian float32 (lat, lon) pairs",
+                 lambda c: read(c.path, c.data, FileFormat.FLOAT32), text=False, binary=True)

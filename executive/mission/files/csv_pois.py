@@ -15,6 +15,7 @@ import re
 from pathlib import Path
 
 from executive.mission.files.document import FileFormat, MissionDocument
+from executive.mission.files.format import Content, Format
 from executive.mission.types import Poi, check_poi_position
 from executive.schema.yaml_source import Problems, SchemaError
 
@@ -136,3 +137,20 @@ def _poi(row: dict[str, str], where: str) -> Poi:
         raise ValueError(f"photo {row['photo']!r} must be true or false")
     photo = None if photo_text == "" else photo_text in ("true", "yes", "1")
     return Poi(lat, lon, photo, _number(row, "alt"), hold, row.get("name") or None, where=where)
+
+
+def has_header(text: str) -> bool:
+    """The first row (comments apart) names a latitude column."""
+    first = next((row.strip() for row in text.splitlines() if row.strip() and not row.strip().startswith("#")), "")
+    header = [h.strip().lower() for h in first.replace(";", ",").replace("\t", ",").split(",")]
+    return bool({"lat", "latitude", "y"} & set(header))
+
+
+def _read(content: Content) -> MissionDocument:
+    assert content.text is not None
+    return read(content.path, content.text)
+
+
+FORMAT = Format(FileFormat.CSV, "CSV with a header row: lat, lon and optionally alt, name, hold_s, photo", _read,
+                suffixes=(".csv",), sniff=lambda c: c.text is not None and has_header(c.text), by_name=True,
+                title="a CSV")

@@ -127,7 +127,7 @@ class MissionDocument:
     """A file read: its format, PoIs and, for a mission file, its own items, home, fence and rally points."""
 
     path: Path | None
-    format: FileFormat
+    format: str  # a FileFormat, or a registered format's name
     pois: tuple[Poi, ...] = ()
     items: tuple[SourceItem, ...] | None = None  # a mission file's items, its home row left out
     home: SourceItem | None = None

@@ -11,6 +11,7 @@ from pathlib import Path
 from typing import Any
 
 from executive.mission.files.document import FileFormat, MissionDocument
+from executive.mission.files.format import Content, Format
 from executive.mission.types import Poi, check_poi_position
 from executive.schema.json_source import load_json, where
 from executive.schema.yaml_source import Problems, SchemaError
@@ -117,3 +118,13 @@ def read_polygons(path: Path, text: str) -> list[tuple[list[tuple[float, float]]
                 raise SchemaError(at, f"{kind} ring: expected [[lon, lat], ...] positions")
             out.append(([(float(c[1]), float(c[0])) for c in ring], at))
     return out
+
+
+def _read(content: Content) -> MissionDocument:
+    assert content.text is not None
+    return read(content.path, content.text, content.json())
+
+
+FORMAT = Format(FileFormat.GEOJSON, "GeoJSON Point, MultiPoint and LineString features", _read,
+                suffixes=(".geojson", ".json"), json=True, told_by='GeoJSON ("type": "FeatureCollection", ...)',
+                sniff=lambda c: is_geojson(c.json()), title="a GeoJSON file")

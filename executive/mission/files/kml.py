@@ -21,6 +21,7 @@ from pathlib import Path
 from xml.parsers import expat
 
 from executive.mission.files.document import FileFormat, MissionDocument
+from executive.mission.files.format import Content, Format, Written
 from executive.mission.types import Poi, check_poi_position
 from executive.schema.yaml_source import Problems, SchemaError
 
@@ -232,3 +233,21 @@ def read_polygons(path: Path, text: str) -> list[tuple[list[tuple[float, float]]
                 body, line = geometry.coordinates[0]
                 out.append(([(lat, lon) for lon, lat, _, _ in _positions(body, line, at)], f"{at}:{geometry.line}"))
     return out
+
+
+def _sniff(content: Content) -> bool:
+    return is_kml(content.text) if content.text is not None else content.data.startswith(ZIP_MAGIC)
+
+
+def _read(content: Content) -> MissionDocument:
+    return read(content.path, content.text) if content.text is not None else read_kmz(content.path, content.data)
+
+
+def _write(w: Written) -> str:
+    from executive.mission.files import kml_export  # xml.etree: only for `bt-exec plan -o FILE.kml`
+    return kml_export.write(w.items, w.home, w.roles, w.fence, w.rally, name=w.name)
+
+
+FORMAT = Format(FileFormat.KML, "KML or KMZ (Google Earth): Placemarks' Points, LineStrings and gx:Tracks", _read,
+                suffixes=(".kml", ".kmz"), binary=True, sniff=_sniff, write=_write, writes=(".kml",),
+                title="a KML file", keeps_fence=True)

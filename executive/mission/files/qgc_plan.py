@@ -20,6 +20,7 @@ from pymavlink.dialects.v20 import ardupilotmega as mavlink
 from executive.autopilots.registry import flavour_for
 from executive.mission.fence import FenceShape
 from executive.mission.files.document import FENCE_COMMANDS, FileFormat, MissionDocument, SourceItem
+from executive.mission.files.format import Content, Format, Written
 from executive.mission.files.wpl import check_item
 from executive.schema.json_source import load_json, where
 from executive.schema.yaml_source import Problems, SchemaError
@@ -202,3 +203,19 @@ def write(items: list[SourceItem], home: SourceItem | None, autopilot: str | Non
                                  for s in fence if s.kind == "circle"]},
         "rallyPoints": {"version": 2, "points": [list(r.params[4:7]) for r in rally]},
     }
+
+
+def _read(content: Content) -> MissionDocument:
+    assert content.text is not None
+    return read(content.path, content.text, content.json())
+
+
+def _write(w: Written) -> str:
+    import json
+    return json.dumps(write(list(w.items), w.home, w.autopilot, w.fence, w.rally), indent=4) + "\n"
+
+
+FORMAT = Format(FileFormat.PLAN, "QGroundControl .plan JSON (and its older .mission JSON)", _read,
+                suffixes=(".plan", ".mission"), json=True, told_by='a QGroundControl plan ("fileType": "Plan")',
+                sniff=lambda c: is_plan(c.json()), mission=True, write=_write, writes=(".plan",),
+                title="a QGroundControl plan", keeps_fence=True)

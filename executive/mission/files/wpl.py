@@ -29,6 +29,7 @@ from executive.mission.files.document import (
     MissionDocument,
     SourceItem,
 )
+from executive.mission.files.format import Content, Format
 from executive.mission.types import check_coordinate
 from executive.schema.yaml_source import Problems, SchemaError
 
@@ -204,3 +205,30 @@ def _number(v: float, places: int) -> str:
         return "nan"
     text = f"{v:.{places}f}"
     return text if float(text) == v else repr(v)
+
+
+def refusal(content: Content) -> SchemaError | None:
+    """Text of this family bt-exec does not read: WPL rows without their header, MAVProxy's fence or rally
+    points (lat lon pairs without a header)."""
+    text, path = content.text or "", content.path
+    if looks_like_headerless_rows(text):
+        line = 1 + next(i for i, row in enumerate(text.splitlines())
+                        if row.strip() and not row.strip().startswith("#"))
+        return SchemaError(f"{path}:{line}", "rows of 12 numbers but no 'QGC WPL 110' header line; "
+                                             "a QGC WPL file starts with the line QGC WPL 110")
+    fields = (_first_line(text) or "").replace(",", " ").split()
+    if len(fields) == 2 and all(is_number(f) for f in fields):
+        return SchemaError(f"{path}:1", "lat/lon pairs without a header: a MAVProxy fence or rally file, "
+                                        "not a mission or PoI file (for PoIs as CSV, add the header line lat,lon)")
+    return None
+
+
+def _read(content: Content) -> MissionDocument:
+    assert content.text is not None
+    return read(content.path, content.text)
+
+
+FORMAT = Format(FileFormat.WPL, "QGC WPL 110 text (.waypoints, .txt) from Mission Planner, QGroundControl or MAVProxy",
+                _read, suffixes=(".waypoints", ".txt"), sniff=lambda c: c.text is not None and is_wpl(c.text),
+                refuse=refusal, mission=True, write=lambda w: write(list(w.items), w.home),
+                writes=(".waypoints", ".txt"), title="a QGC WPL")

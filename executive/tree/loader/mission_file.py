@@ -277,7 +277,7 @@ def _parse_pois(node: Located, mission_path: Path, checker: Checker) -> PoiSourc
         checker.error(file_node.loc, "pois file must be a path string")
         return None
     path = mission_path.parent / file_node.value
-    source = PoiSource(path=path, format=FileFormat(values["format"]), use=PoiUse(values["use"]))
+    source = PoiSource(path=path, format=values["format"], use=PoiUse(values["use"]))
     if not path.exists():
         checker.error(file_node.loc, f"PoI file {file_node.value} does not exist (looked for {source.path})")
     return source
