@@ -108,9 +108,9 @@ def _fly(link: Any, tick_hz: float, trials: int, rng: random.Random, set_capacit
     import py_trees
 
     from executive.cli.inputs import leaves
+    from executive.flight.mission_file import load_mission
     from executive.tree import blackboard
     from executive.tree.blackboard import MissionContext
-    from executive.tree.loader.mission_file import load_mission
     from executive.tree.runner import Aircraft, Runner
     from executive.tree.ticks import TickTiming
     from executive.vehicle.mavlink_vehicle import Vehicle

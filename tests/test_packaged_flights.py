@@ -13,7 +13,7 @@ from pathlib import Path
 import pytest
 
 from behaviours import leaf_registry
-from executive.tree.loader.mission_file import Mission, load_any, load_mission
+from executive.flight.mission_file import Mission, load_any, load_mission
 from executive.tree.loader.packaged import FLIGHTS, packaged, packaged_names
 from tests.conftest import ROOT
 

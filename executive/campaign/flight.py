@@ -28,10 +28,10 @@ from executive.campaign.schedule import FlightSpec
 from executive.campaign.stepped import SteppedFlight, sim_home_problem
 from executive.flight.flight import Flight, FlightError
 from executive.flight.leaves import leaves
+from executive.flight.mission_file import load_mission
 from executive.flight.options import FlightOptions
 from executive.schema import yaml_source
 from executive.schema.yaml_source import Problems
-from executive.tree.loader.mission_file import load_mission
 from executive.tree.outcome import EXIT_BAD_INPUT
 
 log = logging.getLogger("bt_exec")

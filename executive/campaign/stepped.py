@@ -15,9 +15,9 @@ import logging
 import threading
 from typing import Any, Callable
 
+from executive.flight.mission_file import Mission
 from executive.mavlink.mavutil_v2 import mavutil
 from executive.schema.clock import MachineClock, SteppedClock, use, wall
-from executive.tree.loader.mission_file import Mission
 
 STEP_S = 0.025  # 25 ms: four steps to a 10 Hz tick; the fastest stream asked for is 10 Hz (GLOBAL_POSITION_INT)
 

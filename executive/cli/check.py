@@ -13,9 +13,9 @@ from executive.cli.inputs import leaves, report_problems
 from executive.cli.options import (
     verbosity,
 )
+from executive.flight.mission_file import Mission, load_any
 from executive.schema.counts import counted
 from executive.schema.yaml_source import Problems
-from executive.tree.loader.mission_file import Mission, load_any
 from executive.tree.outcome import EXIT_BAD_INPUT
 
 NAME = "check"

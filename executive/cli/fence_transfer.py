@@ -22,7 +22,7 @@ def fence_to_upload(source: Any, fence_file: str | None, rally_file: str | None)
     """What goes up with the mission: a mission YAML's one fence (its zones, its PoI file's, its rally points),
     or the fence and rally points a PoI or mission file holds; ``--fence`` / ``--rally`` files instead of those
     (raises Problems for a file that cannot be read)."""
-    from executive.tree.loader.mission_file import Mission
+    from executive.flight.mission_file import Mission
     if isinstance(source, Mission):
         shapes, rally = source.geofence.shapes, source.geofence.rally
     else:

@@ -133,7 +133,7 @@ def vehicle_problems(plan: Any, autopilot: Any = None) -> list[str]:
 
     from executive.autopilots.identity import Autopilot
     from executive.cli.flight import full_pack_note, mission_flight
-    from executive.tree.loader.mission_file import load_mission
+    from executive.flight.mission_file import load_mission
     problems = []
     registry = leaves()
     with tempfile.TemporaryDirectory(prefix="bt-exec-fleet-") as tmp:

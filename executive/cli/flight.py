@@ -8,12 +8,12 @@ from pathlib import Path
 from typing import Any
 
 from executive.autopilots.identity import Autopilot
+from executive.flight.mission_file import Mission
 from executive.mavlink.mission_items import MissionItem
 from executive.mavlink.snapshot import Snapshot
 from executive.mission.builder import BuildParameters
 from executive.mission.route.estimate import RouteParameters
 from executive.schema.yaml_source import Problems
-from executive.tree.loader.mission_file import Mission
 from executive.tree.registry import LeafRole
 from executive.vehicle.mavlink_vehicle import Vehicle
 

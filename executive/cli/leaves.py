@@ -185,7 +185,7 @@ def markdown(described: list[dict[str, Any]]) -> str:
 
 def run(args: argparse.Namespace) -> int:
     from behaviours import leaf_registry
-    from executive.tree.loader.mission_file import load_any
+    from executive.flight.mission_file import load_any
     try:
         registry = leaf_registry() if args.builtin else leaves()
         for path in args.files:

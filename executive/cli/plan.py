@@ -19,8 +19,8 @@ from executive.cli.options import (
 )
 from executive.cli.paths import unwritable
 from executive.cli.show import item_line
+from executive.flight.mission_file import load_mission
 from executive.schema.yaml_source import Problems
-from executive.tree.loader.mission_file import load_mission
 from executive.tree.outcome import EXIT_BAD_INPUT, EXIT_COMPLETED
 
 NAME = "plan"

@@ -12,8 +12,8 @@ from executive.cli.options import (
     verbosity,
 )
 from executive.cli.paths import unwritable
+from executive.flight.mission_file import Mission, load_any
 from executive.schema.yaml_source import Problems
-from executive.tree.loader.mission_file import Mission, load_any
 from executive.tree.outcome import EXIT_BAD_INPUT, EXIT_COMPLETED
 
 NAME = "render"

@@ -22,10 +22,10 @@ from executive.cli.options import (
 from executive.cli.paths import unwritable
 from executive.flight.context import flight_context
 from executive.flight.flight import Flight, FlightEnd, FlightError, nothing_left
+from executive.flight.mission_file import TICK_HZ_PORT, Mission, load_mission
 from executive.flight.options import ApiOptions, FlightOptions
 from executive.schema.ports import option
 from executive.schema.yaml_source import Problems
-from executive.tree.loader.mission_file import TICK_HZ_PORT, Mission, load_mission
 from executive.tree.outcome import EXIT_BAD_INPUT
 
 log = logging.getLogger("bt_exec")

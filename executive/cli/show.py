@@ -12,9 +12,9 @@ from executive.cli.options import (
     formats,
     verbosity,
 )
+from executive.flight.mission_file import load_mission
 from executive.schema.counts import counted
 from executive.schema.yaml_source import Problems
-from executive.tree.loader.mission_file import load_mission
 from executive.tree.outcome import EXIT_COMPLETED
 
 NAME = "show"

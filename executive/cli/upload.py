@@ -25,10 +25,10 @@ from executive.cli.options import (
     signing_option,
     verbosity,
 )
+from executive.flight.mission_file import load_mission
 from executive.mavlink.mission_transfer import DEFAULT_TIMEOUTS, TIMEOUT_PORTS
 from executive.schema.ports import Port, option
 from executive.schema.yaml_source import Problems
-from executive.tree.loader.mission_file import load_mission
 from executive.tree.outcome import EXIT_ABORTED, EXIT_BAD_INPUT, EXIT_COMPLETED, EXIT_NO_LINK
 from executive.vehicle.mavlink_vehicle import Vehicle
 from executive.vehicle.upload_and_verify import UploadAndVerify, UploadOutcome

@@ -23,13 +23,7 @@ from executive.fleet.file_checks import (
     setting,
     settings,
 )
-from executive.mission.pois import PoiSource
-from executive.mission.route.estimate import RouteParameters
-from executive.mission.types import Poi
-from executive.schema import yaml_source
-from executive.schema.ports import Port
-from executive.schema.yaml_source import Located, Problems, SchemaError
-from executive.tree.loader.mission_file import (
+from executive.flight.mission_file import (
     POIS_KEYS,
     Mission,
     _bind_parameters,
@@ -39,8 +33,15 @@ from executive.tree.loader.mission_file import (
     autopilot_port,
     load_mission,
 )
+from executive.mission.pois import PoiSource
+from executive.mission.route.estimate import RouteParameters
+from executive.mission.types import Poi
+from executive.schema import yaml_source
+from executive.schema.checker import Checker
+from executive.schema.ports import Port
+from executive.schema.yaml_source import Located, Problems, SchemaError
 from executive.tree.loader.parse import ParseContext, parse_tree_file
-from executive.tree.loader.spec import Checker, TreeSpec
+from executive.tree.loader.spec import TreeSpec
 from executive.tree.registry import LeafRegistry, LeafRole
 
 FLEET_KEYS = {

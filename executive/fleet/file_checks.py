@@ -10,9 +10,9 @@ from typing import Any, Sequence
 
 from executive.mavlink.link_config import url_problem
 from executive.mission.types import check_coordinate
+from executive.schema.checker import Checker
 from executive.schema.ports import Port, PortError
 from executive.schema.yaml_source import Loc, Located
-from executive.tree.loader.spec import Checker
 
 VEHICLE_KEYS = {
     "name": "the vehicle's name (letters, digits, - and _)",

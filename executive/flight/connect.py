@@ -6,8 +6,8 @@ import logging
 from typing import TYPE_CHECKING, Any
 
 from executive.autopilots.identity import Autopilot
+from executive.flight.mission_file import Mission
 from executive.mavlink.link_config import LinkConfig
-from executive.tree.loader.mission_file import Mission
 
 if TYPE_CHECKING:  # the link (and pymavlink's mavutil, and numpy with it) loads only for commands that connect
     from executive.mavlink.link import MavlinkLink

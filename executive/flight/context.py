@@ -5,9 +5,9 @@ from __future__ import annotations
 import logging
 from dataclasses import replace
 
+from executive.flight.mission_file import Mission
 from executive.schema.yaml_source import Problems, SchemaError
 from executive.tree.blackboard import MissionContext
-from executive.tree.loader.mission_file import Mission
 
 log = logging.getLogger("bt_exec")
 

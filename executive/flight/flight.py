@@ -20,13 +20,13 @@ from typing import TYPE_CHECKING, Any, Callable, Protocol, TextIO
 from executive.flight.connect import open_link, wrong_autopilot
 from executive.flight.context import flight_context
 from executive.flight.files import flight_log_path
+from executive.flight.mission_file import Mission
 from executive.flight.options import FlightOptions
 from executive.mavlink.link_config import LinkConfig
 from executive.schema.clock import monotonic
 from executive.tree import blackboard
 from executive.tree.blackboard import MissionContext
 from executive.tree.flight_log import JsonLinesLog
-from executive.tree.loader.mission_file import Mission
 from executive.tree.outcome import EXIT_BAD_INPUT, LinkTally, Outcome, RunResult
 from executive.tree.runner import Aircraft, OnStop, Runner
 from executive.tree.ticks import TickTiming

@@ -146,13 +146,13 @@ autopilot_fence: upload
 @pytest.mark.parametrize("name", ["survey.yaml", "inspect.yaml", "grid.yaml"])
 def test_the_shipped_missions_have_their_guard_limits_as_the_fence(name):
     from behaviours import leaf_registry
-    from executive.tree.loader.mission_file import load_mission
+    from executive.flight.mission_file import load_mission
     mission = load_mission(ROOT / "missions" / name, leaf_registry())
     assert mission.geofence.defined and mission.autopilot_fence == "enable"
 
 
 def test_a_bare_off_is_off_though_yaml_reads_it_as_false(tmp_path):
     from behaviours import leaf_registry
-    from executive.tree.loader.mission_file import load_mission
+    from executive.flight.mission_file import load_mission
     mission = load_mission(_mission(tmp_path, "autopilot_fence: off\n"), leaf_registry())
     assert mission.autopilot_fence == "off"

@@ -12,11 +12,11 @@ from executive.fleet.allocation import VehicleStart
 from executive.fleet.area_split import across, bands, clip, shoelace_m2
 from executive.fleet.file import load_fleet
 from executive.fleet.planning import plan_fleet
+from executive.flight.mission_file import load_mission
 from executive.mission.route.estimate import FlightModel
 from executive.mission.survey import Survey
 from executive.mission.survey.area import Area
 from executive.mission.survey.grid import to_plane
-from executive.tree.loader.mission_file import load_mission
 from tests.conftest import ROOT
 
 HOME = (-30.0720, -51.1200)

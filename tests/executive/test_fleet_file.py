@@ -9,9 +9,9 @@ import yaml
 from behaviours import leaf_registry
 from executive.cli.main import main
 from executive.fleet.file import is_fleet_file, load_fleet
+from executive.flight.mission_file import load_mission
 from executive.mission.types import Poi
 from executive.schema.yaml_source import Problems
-from executive.tree.loader.mission_file import load_mission
 from tests.conftest import ROOT
 
 VEHICLES = """\

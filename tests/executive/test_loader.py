@@ -8,7 +8,7 @@ import pytest
 
 from behaviours import leaf_registry
 from executive.cli.main import main
-from executive.tree.loader.mission_file import load_mission
+from executive.flight.mission_file import load_mission
 from tests.conftest import ROOT
 
 TREE_OK = """\

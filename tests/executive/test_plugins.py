@@ -13,8 +13,8 @@ from pathlib import Path
 import pytest
 
 from executive.cli.main import main
+from executive.flight.mission_file import load_any
 from executive.schema.yaml_source import Problems
-from executive.tree.loader.mission_file import load_any
 from tests.conftest import ROOT
 
 LEAF = '''

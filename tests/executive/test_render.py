@@ -7,8 +7,8 @@ import pytest
 
 from behaviours import leaf_registry
 from executive.cli.main import main
+from executive.flight.mission_file import load_mission
 from executive.tree.loader.build import labelled, resolved
-from executive.tree.loader.mission_file import load_mission
 from tests.conftest import ROOT
 
 SURVEY = ROOT / "missions" / "survey.yaml"

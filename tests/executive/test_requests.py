@@ -7,10 +7,10 @@ import threading
 import py_trees
 import pytest
 
+from executive.flight.mission_file import load_any
 from executive.schema.ports import Port
 from executive.schema.yaml_source import Problems
 from executive.tree import blackboard
-from executive.tree.loader.mission_file import load_any
 from executive.tree.registry import LeafRole
 from executive.tree.requests import RequestDesk, RequestInbox, RequestKind, Verdict
 from tests.conftest import ROOT

@@ -65,7 +65,7 @@ def test_upload_progress_bar():
 def _survey_tree(running: tuple[str, ...]):
     """The survey's real tree, every node with a long feedback, those named running RUNNING, the rest FAILURE."""
     from executive.cli.inputs import leaves
-    from executive.tree.loader.mission_file import load_mission
+    from executive.flight.mission_file import load_mission
     from tests.conftest import ROOT
     root = load_mission(ROOT / "missions" / "survey.yaml", leaves()).build()
     for node in root.iterate():

@@ -244,8 +244,8 @@ def _read(content: Content) -> MissionDocument:
 
 
 def _write(w: Written) -> str:
-    from executive.mission.files import kml_export  # xml.etree: only for `bt-exec plan -o FILE.kml`
-    return kml_export.write(w.items, w.home, w.roles, w.fence, w.rally, name=w.name)
+    from executive.mission.files.kml_export import write  # xml.etree: only for `bt-exec plan -o FILE.kml`
+    return write(w.items, w.home, w.roles, w.fence, w.rally, name=w.name)
 
 
 FORMAT = Format(FileFormat.KML, "KML or KMZ (Google Earth): Placemarks' Points, LineStrings and gx:Tracks", _read,

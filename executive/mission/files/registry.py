@@ -10,9 +10,14 @@ from __future__ import annotations
 
 from collections.abc import Callable, Iterator, Mapping
 
-from executive.mission.files import binary_poi, csv_pois, geojson, kml, qgc_plan, wpl
+from executive.mission.files.binary_poi import FLOAT32, FLOAT64
+from executive.mission.files.csv_pois import FORMAT as CSV
 from executive.mission.files.document import FileFormat
 from executive.mission.files.format import Format
+from executive.mission.files.geojson import FORMAT as GEOJSON
+from executive.mission.files.kml import FORMAT as KML
+from executive.mission.files.qgc_plan import FORMAT as PLAN
+from executive.mission.files.wpl import FORMAT as WPL
 
 _FORMATS: list[Format] = []
 
@@ -86,6 +91,5 @@ SUFFIXES: Mapping[str, str] = _Table(lambda: _by(lambda f: f.suffixes))
 # The suffixes bt-exec writes (suffix: format).
 WRITERS: Mapping[str, str] = _Table(lambda: _by(lambda f: f.writes))
 
-for _builtin in (binary_poi.FLOAT64, binary_poi.FLOAT32, csv_pois.FORMAT, wpl.FORMAT, qgc_plan.FORMAT,
-                 geojson.FORMAT, kml.FORMAT):
+for _builtin in (FLOAT64, FLOAT32, CSV, WPL, PLAN, GEOJSON, KML):
     register(_builtin)

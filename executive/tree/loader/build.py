@@ -4,11 +4,12 @@ from __future__ import annotations
 
 from typing import Any
 
+from executive.schema.checker import Checker
 from executive.schema.ports import PortError
 from executive.schema.yaml_source import Problems, SchemaError
 from executive.tree.loader.node_kinds import NODE_KINDS, Behaviour
 from executive.tree.loader.parameters import resolve
-from executive.tree.loader.spec import Checker, NodeSpec, TreeSpec, copy_spec
+from executive.tree.loader.spec import NodeSpec, TreeSpec, copy_spec
 from executive.tree.registry import LeafRegistry
 
 

@@ -4,10 +4,11 @@ from __future__ import annotations
 
 from typing import Any, Mapping
 
+from executive.schema.checker import Checker
 from executive.schema.ports import KeyPort, Port, key_ports, type_name
 from executive.schema.yaml_source import Loc
 from executive.tree.blackboard import KEYS, Key
-from executive.tree.loader.spec import Checker, NodeSpec
+from executive.tree.loader.spec import NodeSpec
 from executive.tree.registry import LeafRegistry
 
 

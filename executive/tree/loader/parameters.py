@@ -4,9 +4,10 @@ from __future__ import annotations
 
 from typing import Any
 
+from executive.schema.checker import Checker
 from executive.schema.ports import REQUIRED, PortError
 from executive.schema.yaml_source import Loc
-from executive.tree.loader.spec import Checker, NodeSpec, ParamDecl, is_ref, ports_of
+from executive.tree.loader.spec import NodeSpec, ParamDecl, is_ref, ports_of
 from executive.tree.registry import LeafRegistry
 
 

@@ -7,13 +7,14 @@ from pathlib import Path
 from typing import Any
 
 from executive.schema import yaml_source
+from executive.schema.checker import Checker
 from executive.schema.ports import REQUIRED, Port, PortError
 from executive.schema.yaml_source import Loc, Located, Problems
 from executive.tree.loader.inputs import INPUTS_EXPECTED, parse_inputs
 from executive.tree.loader.keys import check_keys
 from executive.tree.loader.node_kinds import NAME_PORT, NODE_KINDS
 from executive.tree.loader.parameters import check_refs, infer_parameters, resolve, substitute
-from executive.tree.loader.spec import Checker, NodeSpec, ParamDecl, TreeSpec, copy_spec, is_ref
+from executive.tree.loader.spec import NodeSpec, ParamDecl, TreeSpec, copy_spec, is_ref
 from executive.tree.plugins import PluginError, register_named
 from executive.tree.registry import LeafRegistry
 

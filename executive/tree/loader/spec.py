@@ -7,7 +7,7 @@ from pathlib import Path
 from typing import Any, Iterator
 
 from executive.schema.ports import REQUIRED, Port
-from executive.schema.yaml_source import Loc, Located, Problems, SchemaError
+from executive.schema.yaml_source import Loc
 from executive.tree.loader.node_kinds import NAME_PORT, NODE_KINDS
 from executive.tree.registry import LeafRegistry
 
@@ -64,34 +64,6 @@ class TreeSpec:
     parameters: dict[str, ParamDecl]
     description: str = ""
     inputs: dict[str, Port] = field(default_factory=dict)  # keys the onboard API sets (loader.inputs)
-
-
-class Checker:
-    def __init__(self) -> None:
-        self.errors: list[SchemaError] = []
-
-    def error(self, loc: Loc | str, message: str) -> None:
-        self.errors.append(SchemaError(loc, message))
-
-    def mapping(self, node: Located, what: str, allowed: dict[str, str], required: tuple[str, ...] | list[str] = (),
-                ) -> bool:
-        """Check ``node`` is a map; report unknown and missing keys. False if it is not a map or lacks a key."""
-        if not node.is_map:
-            self.error(node.loc, f"{what} must be a mapping with keys: {', '.join(allowed)}")
-            return False
-        for key, loc in node.key_locs.items():
-            if key not in allowed:
-                self.error(loc, f"unknown key {key!r} in {what}; expected one of: {', '.join(allowed)}")
-        ok = True
-        for key in required:
-            if key not in node.value:
-                self.error(node.loc, f"{what} needs key {key!r} ({allowed[key]})")
-                ok = False
-        return ok
-
-    def raise_if_any(self) -> None:
-        if self.errors:
-            raise Problems(self.errors)
 
 
 def is_ref(value: Any) -> bool:

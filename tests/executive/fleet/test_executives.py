@@ -10,7 +10,7 @@ from executive.cli.inputs import leaves
 from executive.fleet.dropouts import dropout_reason
 from executive.fleet.executives import START_INPUT, Executive, gated_tree
 from executive.fleet.vehicles import VehicleTrack
-from executive.tree.loader.mission_file import load_mission
+from executive.flight.mission_file import load_mission
 
 ROOT = Path(__file__).resolve().parents[3]
 

@@ -12,8 +12,8 @@ import pytest
 from executive.campaign.stepped import SteppedFlight
 from executive.flight.flight import Flight, FlightError
 from executive.flight.leaves import leaves
+from executive.flight.mission_file import load_mission
 from executive.flight.options import FlightOptions
-from executive.tree.loader.mission_file import load_mission
 from executive.tree.outcome import Outcome
 from tests.conftest import ROOT
 

@@ -1,4 +1,7 @@
-"""Mission files: name, tree, PoIs, parameters, connection and the top-level settings, all checked at once."""
+"""Mission files: name, tree, PoIs, parameters, connection and the top-level settings, all checked at once.
+
+A mission holds its tree (a tree file, :mod:`executive.tree.loader`) and builds it, so it sits above the tree
+layer; the sections that are the mission's own are :mod:`executive.mission.sections`."""
 
 from __future__ import annotations
 
@@ -15,12 +18,7 @@ from executive.mission.files import FORMATS, FileFormat, MissionDocument
 from executive.mission.files.checks import Limits, check_document
 from executive.mission.limits import Point, altitude_problem
 from executive.mission.pois import PoiSource, parse_inline
-from executive.mission.types import PoiUse
-from executive.schema import yaml_source
-from executive.schema.ports import Port, PortError
-from executive.schema.yaml_source import Loc, Located, Problems, SchemaError
-from executive.tree.loader.build import bind_leaf, build_tree, resolved
-from executive.tree.loader.fence import (
+from executive.mission.sections.fence import (
     AUTOPILOT_FENCE_PORT,
     FENCE_KEYS,
     RALLY_EXPECTED,
@@ -28,12 +26,18 @@ from executive.tree.loader.fence import (
     parse_fence,
     parse_rally,
 )
+from executive.mission.types import PoiUse
+from executive.schema import yaml_source
+from executive.schema.checker import Checker
+from executive.schema.ports import Port, PortError
+from executive.schema.yaml_source import Loc, Located, Problems, SchemaError
+from executive.tree.loader.build import bind_leaf, build_tree, resolved
 from executive.tree.loader.keys import check_keys
 from executive.tree.loader.node_kinds import Behaviour
 from executive.tree.loader.packaged import packaged
 from executive.tree.loader.parameters import resolve
 from executive.tree.loader.parse import LEAVES_EXPECTED, ParseContext, load_tree, parse_tree_file, take_leaves
-from executive.tree.loader.spec import Checker, TreeSpec, copy_spec
+from executive.tree.loader.spec import TreeSpec, copy_spec
 from executive.tree.outcome import StopAction
 from executive.tree.registry import LeafRegistry, LeafRole
 
@@ -90,7 +94,7 @@ MISSION_KEYS = {
     "name": "the mission's name",
     "description": "text",
     "tree": "a tree file, relative to this file",
-    "pois": "{file: PATH, format: auto|float64|float32|csv|wpl|plan|geojson|kml, use: pois|mission} "
+    "pois": "{file: PATH, format: " + "|".join(FORMATS) + ", use: pois|mission} "
             "or a list of [lat, lon] / {lat, lon, alt, hold_s, name, photo}",
     "parameters": "values for the tree's parameters",
     "connection": "{url, baud, source_system, source_component, target_system, link_timeout_s, connect_timeout_s}",
@@ -258,11 +262,11 @@ def _parse_pois(node: Located, mission_path: Path, checker: Checker) -> PoiSourc
         checker.errors.extend(errors)
         return PoiSource(inline=tuple(pois))
     if node.is_map and "survey" in node.value:
-        from executive.tree.loader.survey import parse_survey
+        from executive.mission.sections.survey import parse_survey
         if not checker.mapping(node, "pois", {"survey": POIS_KEYS["survey"]}):
             return None
         return parse_survey(node.value["survey"], mission_path, checker)
-    if not checker.mapping(node, "pois", POIS_KEYS, required=("file",)):
+    if not checker.mapping(node, "pois", {**POIS_KEYS, "format": " | ".join(FORMATS)}, required=("file",)):
         return None
     values = {}
     for key, port in (("format", Port("format", str, FileFormat.AUTO.value, choices=tuple(FORMATS))),

@@ -15,9 +15,9 @@ from typing import Any
 from executive.mission.pois import PoiSource
 from executive.mission.survey import CAMERA_PORTS, SURVEY_PORTS, Survey
 from executive.mission.survey.area import Area, checked, read_area
+from executive.schema.checker import Checker
 from executive.schema.ports import PortError
 from executive.schema.yaml_source import Located, SchemaError
-from executive.tree.loader.spec import Checker
 
 KEYS = {"area": "{file: PATH} (a KML/KMZ or GeoJSON Polygon, a .plan's Survey item) or [[lat, lon], ...]",
         "camera": "{" + ", ".join(p.name for p in CAMERA_PORTS) + "}",

@@ -9,9 +9,9 @@ from typing import Any
 from executive.mission.fence import AutopilotFence, FenceAction, FenceShape, Geofence, RallyPoint
 from executive.mission.files.document import MissionDocument
 from executive.mission.types import check_poi_position
+from executive.schema.checker import Checker
 from executive.schema.ports import Port, PortError
 from executive.schema.yaml_source import Located
-from executive.tree.loader.spec import Checker
 
 FENCE_KEYS = {
     "action": " | ".join(FenceAction) + " (default rtl): what the autopilot does on a breach",
