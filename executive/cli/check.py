@@ -47,10 +47,6 @@ def run(args: argparse.Namespace) -> int:
             print(f"bt-exec: {exc}", file=sys.stderr)
             return EXIT_BAD_INPUT
     for path in args.files:
-        if _is_fleet_file(path):
-            from executive.cli.fleet_file import check as check_fleet
-            code = check_fleet(path, args) or code
-            continue
         if Path(path).suffix.lower() not in (".yaml", ".yml") and _is_poi_file(path):
             print(f"{path}: a PoI or mission file, not a mission or tree YAML: `bt-exec show {path}` reads and "
                   f"checks it; a mission flies it with pois: {{file: {Path(path).name}}}", file=sys.stderr)
@@ -59,6 +55,10 @@ def run(args: argparse.Namespace) -> int:
         try:
             loaded = load_any(path, registry)
         except Problems as exc:
+            if _is_fleet_file(path):  # no mission (it has vehicles:): the fleet's code loads only for a fleet file
+                from executive.cli.fleet_file import check as check_fleet
+                code = check_fleet(path, args) or code
+                continue
             report_problems(exc)
             code = EXIT_BAD_INPUT
             continue

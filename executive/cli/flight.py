@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 import logging
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from executive.autopilots.identity import Autopilot
 from executive.flight.mission_file import Mission
@@ -15,7 +15,9 @@ from executive.mission.builder import BuildParameters
 from executive.mission.route.estimate import RouteParameters
 from executive.schema.yaml_source import Problems
 from executive.tree.registry import LeafRole
-from executive.vehicle.mavlink_vehicle import Vehicle
+
+if TYPE_CHECKING:  # the link's vehicle loads only for the commands that connect
+    from executive.vehicle.mavlink_vehicle import Vehicle
 
 log = logging.getLogger("bt_exec")
 

@@ -100,7 +100,10 @@ def _parser(chosen: str | None) -> argparse.ArgumentParser:
         else:
             sub.add_parser(name, help=line, add_help=False)
     for command in CONTROL.values():
-        command.add_parser(sub).set_defaults(handler=command.run)
+        if command.NAME == chosen:
+            command.add_parser(sub).set_defaults(handler=command.run)
+        else:
+            sub.add_parser(command.NAME, help=command.help, add_help=False)
     # The simulator is imported only for `bt-exec sim` (main() hands it its own parser).
     sub.add_parser(SIM, help="run the simulated autopilot (bt-exec sim --help)", add_help=False)
     return p
