@@ -7,7 +7,7 @@ One :class:`Format` per format; :mod:`executive.mission.files.registry` keeps th
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -18,14 +18,14 @@ from executive.schema.yaml_source import SchemaError
 _UNREAD = object()
 
 
-@dataclass
 class Content:
     """A file as a format sees it: its bytes, and its text if the bytes are UTF-8 text (else ``text`` is None)."""
 
-    path: Path
-    data: bytes
-    text: str | None
-    _json: Any = field(default=_UNREAD, repr=False)
+    __slots__ = ("path", "data", "text", "_json")
+
+    def __init__(self, path: Path, data: bytes, text: str | None) -> None:
+        self.path, self.data, self.text = path, data, text
+        self._json: Any = _UNREAD
 
     @property
     def is_json(self) -> bool:
@@ -54,7 +54,7 @@ class Written:
     name: str = ""
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)  # a format is the one registered: compared by identity
 class Format:
     """A file format: its name (what ``--format`` and ``pois: {format: ...}`` say), the line that describes it, the
     suffixes that suggest it, how its content is told from the others' and how it is read and written.
