@@ -3,6 +3,7 @@ autopilot_time_s), not the wall's: SITL at a speed-up (or slower, under load) fl
 
 from types import SimpleNamespace
 
+from executive.fleet.separation import SeparationWatch
 from executive.fleet.summary import fleet_summary
 from executive.fleet.vehicles import VehicleTrack
 
@@ -18,7 +19,7 @@ def coordinator(tracks: list[VehicleTrack], released: float, ended: float, speed
     return SimpleNamespace(pois=[], tracks=tracks, uncovered={}, released_at=released, ended_at=ended,
                            speedup=speedup, earlier=[], reallocations=[], plan={"makespan_s": 700.0},
                            fleet=SimpleNamespace(name="f"), folder="run",
-                           watch=SimpleNamespace(min_horizontal_m=None, min_at=None, pauses=0))
+                           watch=SeparationWatch(15.0, 5.0))
 
 
 def test_sitl_at_a_speed_up_the_flown_makespan_is_in_its_own_seconds():
