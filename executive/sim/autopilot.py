@@ -107,7 +107,7 @@ class SimAutopilot:
             elif f.kind == "gps":
                 self.model.lose_gps()
             elif f.kind == "push":
-                self.model.push_east(value)
+                self.model.push(*value)
             elif f.kind == "mission":
                 result = SecondStation(self).replace_mission(value, monotonic())
                 self._event("second_station_upload", waypoints=value, result=result)

@@ -26,7 +26,8 @@ start at the ground station's first message):
   garbage:P        a noisy serial line: each message from the autopilot is, with probability P, preceded
                    by 1-40 random bytes or sent with one bit flipped (then lost: its CRC fails)
   mode:NAME@T      the RC pilot switches to mode NAME (LOITER, STABILIZE, ...) at T
-  push:M@T         a gust (or a GPS glitch) moves the vehicle M metres east at T
+  push:M[/B]@T     a gust (or a GPS glitch) moves the vehicle M metres at T, towards bearing B
+                   (degrees from north; east, 90, without one)
   mission:N@T      another ground station, on the autopilot's other link, uploads a mission of its own
                    (N waypoints and RTL) at T and sets its item 1, as QGroundControl does
   reboot:S@T       the autopilot restarts at T, silent for S wall-clock seconds: disarmed, no position until
@@ -112,10 +113,13 @@ def parse_fault(spec: str) -> Fault:
             raise FaultError(f"fault {spec!r}: expected mission:N@T, N waypoints (1-50) uploaded at T seconds")
         return Fault(kind, int(rest), at)
     if kind == "push":
+        metres, sep, bearing = rest.partition("/")
         try:
-            return Fault(kind, float(rest), at or 0.0)
+            value = (float(metres), float(bearing) % 360.0 if sep else 90.0)
         except ValueError:
-            raise FaultError(f"fault {spec!r}: {rest!r} is not a distance in metres")
+            raise FaultError(f"fault {spec!r}: expected push:M[/BEARING]@T, M metres and BEARING degrees from "
+                             f"north (90, east, without one)")
+        return Fault(kind, value, at or 0.0)
     if kind == "ack":
         return Fault(kind, _odd_ack(spec, rest))
     raise FaultError(f"fault {spec!r}: unknown kind {kind!r}; expected one of {', '.join(KINDS)}")

@@ -13,9 +13,11 @@ RTL_ALT_M = 15.0  # ArduCopter RTL_ALT default, 1500 cm
 
 
 class Motion(VehicleState):
-    def push_east(self, metres: float) -> None:
-        """Moved ``metres`` east at once (a gust, a GPS glitch); the autopilot then flies back on course."""
-        self.lon += metres / (111_319.5 * math.cos(math.radians(self.lat)))
+    def push(self, metres: float, bearing_deg: float = 90.0) -> None:
+        """Moved ``metres`` towards ``bearing_deg`` (from north) at once (a gust, a GPS glitch); the autopilot
+        then flies back on course."""
+        b = math.radians(bearing_deg)
+        self.lat, self.lon = offset(self.lat, self.lon, metres * math.cos(b), metres * math.sin(b))
 
     def _climb_to(self, alt: float, dt: float) -> bool:
         if abs(self.alt - alt) < 0.05:

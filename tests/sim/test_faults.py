@@ -192,3 +192,24 @@ def test_mode_change_by_the_pilot(make_sim, gcs_for):
     assert g.wait("HEARTBEAT", 3, lambda m: m.custom_mode == 5) is not None
     events = [r for r in read_trace(sim.trace_path) if r.get("event") == "mode"]
     assert events[-1]["mode"] == "LOITER"
+
+
+def test_push_towards_a_bearing():
+    """push:M/BEARING@T moves the vehicle M metres towards BEARING; push:M@T still moves it east."""
+    import math
+
+    from executive.mission.geodesy import distance_m
+    from executive.sim.geometry import ne_to
+    from executive.sim.vehicle_model import Config, VehicleModel
+    assert parse_fault("push:40/200@12").value == (40.0, 200.0) and parse_fault("push:40/200@12").at == 12
+    assert parse_fault("push:300@5").value == (300.0, 90.0)
+    for bad in ("push:x@3", "push:40/north@3", "push:40/@3"):
+        with pytest.raises(FaultError):
+            parse_fault(bad)
+    for spec, expected in (("push:40/200@1", 200.0), ("push:300@1", 90.0)):
+        model = VehicleModel(Config())
+        lat, lon = model.lat, model.lon
+        model.push(*parse_fault(spec).value)
+        assert distance_m(lat, lon, model.lat, model.lon) == pytest.approx(parse_fault(spec).value[0], rel=3e-3)
+        north, east = ne_to(lat, lon, model.lat, model.lon)
+        assert math.degrees(math.atan2(east, north)) % 360 == pytest.approx(expected, abs=0.1)
