@@ -183,10 +183,17 @@ def draw(campaign_seed: int, number: int, rates: dict[FaultClass, float], limits
         pois = tuple(_offset(home[0], home[1], rng.uniform(30.0, reach), rng.uniform(0, 360))
                      for _ in range(rng.randint(3, 12)))
         length_s = 60.0 + _tour_m(home, pois) / limits.cruise_mps + 10.0 * len(pois)
+    classes, faults, params = draw_faults(rng, rates, limits, length_s, autopilot)
+    return FlightSpec(number, seed, tuple(classes), tuple(faults), tuple(params), home, pois)
+
+
+def draw_faults(rng: random.Random, rates: dict[FaultClass, float], limits: MissionLimits, length_s: float,
+                autopilot: str = "ardupilot") -> tuple[list[str], list[str], list[str]]:
+    """One vehicle's fault classes, simulator faults and simulator parameters, drawn from ``rng`` for a flight
+    of about ``length_s`` simulated seconds against ``autopilot``'s personality (a fleet's vehicles too)."""
     classes: list[str] = []
     faults: list[str] = []
     params: list[str] = []
-
     ready_s = READY_S[autopilot]
 
     def at(first: float = 0.2, last: float = 1.0) -> float:
@@ -242,7 +249,7 @@ def draw(campaign_seed: int, number: int, rates: dict[FaultClass, float], limits
             faults.append(f"reboot:{rng.uniform(1.0, 6.0):.1f}@{rng.uniform(5.0, ready_s + length_s):.1f}")
         elif kind is FaultClass.WIND:
             params += [f"SIM_WIND_SPD={rng.uniform(2.0, 14.0):.1f}", f"SIM_WIND_DIR={rng.uniform(0.0, 360.0):.0f}"]
-    return FlightSpec(number, seed, tuple(classes), tuple(faults), tuple(params), home, pois)
+    return classes, faults, params
 
 
 def _offset(lat: float, lon: float, distance_m: float, bearing_deg: float) -> tuple[float, float]:
