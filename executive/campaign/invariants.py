@@ -66,13 +66,18 @@ class FlightCheck:
     measures: dict[str, float]  # reaction times (ms) and the charge left at landing (%), where the flight had them
 
 
+FLIGHT_FILES = ("flight.jsonl", "flight.tlog", "stderr.txt")
+
+
 def check_flight(folder: Path, code: int, summary: dict[str, Any] | None, raised: str | None,
-                 parameters: dict[str, Any], spec: Any) -> FlightCheck:
-    """Every rule broken by the flight whose logs are in ``folder``, and what it measured."""
+                 parameters: dict[str, Any], spec: Any, files: tuple[str, str, str] = FLIGHT_FILES,
+                 tlog: Tlog | None = None) -> FlightCheck:
+    """Every rule broken by the flight whose logs are in ``folder``, and what it measured. ``files``: its flight
+    log, tlog and stderr there (a fleet's run folder names them by vehicle); ``tlog``: that tlog already read."""
     out: list[Violation] = []
-    records, log_problem = read_flight_log(folder / "flight.jsonl")
-    tlog = read_tlog(folder / "flight.tlog")
-    stderr = (folder / "stderr.txt").read_text() if (folder / "stderr.txt").exists() else ""
+    records, log_problem = read_flight_log(folder / files[0])
+    tlog = tlog if tlog is not None else read_tlog(folder / files[1])
+    stderr = (folder / files[2]).read_text() if (folder / files[2]).exists() else ""
     if raised is not None or "Traceback" in stderr:
         last = (raised or stderr).strip().splitlines()[-1]
         out.append(Violation("logs_whole", f"the executive raised: {last}"))

@@ -1,0 +1,302 @@
+"""The rules every fleet mission must keep, read from its run folder only (the coordinator's log and state, each
+vehicle's tlog and flight log) and the world it was given, never asked of the target that flew it:
+
+- ``every_poi_accounted``: each PoI flown by exactly one vehicle (its tlog: a vehicle that was sent the PoI as a
+  waypoint passed within the acceptance radius of it), or reported uncovered with a reason that holds (no vehicle
+  flying its mission then; no vehicle with the charge for it by the estimate the allocation uses);
+- ``separation``: no two airborne vehicles within ``horizontal_m`` while less than ``layer_m`` apart vertically
+  (their GLOBAL_POSITION_INT, on the tlogs' shared clock), unless one was under a pilot or its own failsafe;
+- ``reallocation_in_time``: each drop-out's PoIs not reached re-planned over the others within the limit, every
+  one of them sent and accepted or reported uncovered;
+- ``hands_off``: nothing commanded to a vehicle after a takeover (its tlog);
+- ``ends_on_ground``: every vehicle ends disarmed on the ground (its tlog), unless its executive was killed or its
+  run ended without a link, where its tlog cannot say;
+- each vehicle's own single-vehicle rules (executive.campaign.invariants.check_flight), on its own files.
+"""
+
+from __future__ import annotations
+
+import bisect
+import math
+from dataclasses import dataclass
+from typing import Any
+
+from executive.campaign.fleet_logs import RunFolder, VehicleLogs
+from executive.campaign.invariants import check_flight
+from executive.mavlink.mavutil_v2 import mavutil
+from executive.mission.geodesy import distance_m
+
+mavlink = mavutil.mavlink
+
+FLEET_RULES = ("every_poi_accounted", "separation", "reallocation_in_time", "hands_off", "ends_on_ground")
+VEHICLE_RULES = ("validated_first", "one_arm_one_start", "critical_lands", "pois_accounted", "exit_agrees",
+                 "logs_whole")
+RULES = FLEET_RULES + VEHICLE_RULES
+ACCEPTANCE_M = 3.0  # within this of a PoI it counts as flown (the simulator's and ArduCopter's WPNAV_RADIUS 2 m)
+GAP_M = 20.0  # fixes further apart than this (a sparse stream, a lost link) cut a turn by no more than half this
+SAME_POINT_M = 1.0  # a waypoint this close to a PoI is that PoI
+AIRBORNE_M = 1.0  # above its home: in the air
+FIX_AGE_S = 1.0  # another vehicle's last position older than this is not compared
+REALLOCATION_LIMIT_S = 5.0  # from the drop-out seen to the survivors' answers, on the coordinator's clock
+SLACK_S = 1.0  # the estimate's rounding
+
+
+@dataclass(frozen=True)
+class FleetViolation:
+    rule: str
+    detail: str
+    vehicle: str | None = None
+    t: float | None = None  # simulated seconds from the fleet's release (None: before it, or no time)
+
+    def as_json(self) -> dict[str, Any]:
+        return {"rule": self.rule, "vehicle": self.vehicle, "detail": self.detail,
+                "t": None if self.t is None else round(self.t, 1)}
+
+
+@dataclass
+class FleetCheck:
+    violations: list[FleetViolation]
+    measures: dict[str, Any]  # min_separation_m, reallocation_s (list), makespan_ratio
+
+
+def check_fleet(run: RunFolder, limit_s: float = REALLOCATION_LIMIT_S) -> FleetCheck:
+    released = run.released_at()
+
+    def since(t: float | None) -> float | None:
+        return None if t is None or released is None else (t - released) * run.speedup
+
+    out: list[FleetViolation] = []
+    killed = {f.vehicle for f in run.world.fleet_faults if f.kind == "executive_killed"}
+    out += every_poi_accounted(run, since)
+    found, closest = separation(run, since)
+    out += found
+    out += reallocation_in_time(run, limit_s)
+    for name, v in run.vehicles.items():
+        out += _vehicle_rules(run, v, name in killed, since)
+        out += ends_on_ground(v, name in killed)
+    missing = [n for n in run.world.personalities if n not in run.vehicles]
+    if missing and run.summary:
+        out.append(FleetViolation("logs_whole", f"no tlog of {', '.join(missing)} in the run folder"))
+    measures: dict[str, Any] = {"min_separation_m": None if closest is None else round(closest, 1),
+                                "reallocation_s": [round(float(e.get("accepted_s", 0.0)), 3)
+                                                   for e in run.of_kind("reallocation") if e.get("left")]}
+    span = (run.summary.get("makespan") or {}) if run.summary else {}
+    if span.get("planned_s") and span.get("flown_s"):
+        measures["makespan_ratio"] = round(float(span["flown_s"]) / float(span["planned_s"]), 3)
+    return FleetCheck(out, measures)
+
+
+def flown_by(run: RunFolder, i: int) -> list[str]:
+    """The vehicles that flew PoI ``i``: sent it as a waypoint, and passed within ACCEPTANCE_M of it."""
+    lat, lon = run.pois[i]
+    out = []
+    for name, v in run.vehicles.items():
+        sent = any(distance_m(lat, lon, *w) <= SAME_POINT_M for u in v.uploads for w in u.waypoints.values())
+        if sent and passed(v, lat, lon):
+            out.append(name)
+    return out
+
+
+def passed(v: VehicleLogs, lat: float, lon: float) -> bool:
+    """Whether ``v``'s track came within ACCEPTANCE_M of the point: its fixes joined by straight lines (a
+    turn at the point cut by half the line between the fixes either side of it, GAP_M at most)."""
+    from executive.sim.geometry import ne_to
+    if any(distance_m(lat, lon, f.lat, f.lon) <= ACCEPTANCE_M for f in v.fixes):
+        return True
+    for a, b in zip(v.fixes, v.fixes[1:]):
+        if a.rel_m < AIRBORNE_M and b.rel_m < AIRBORNE_M:
+            continue
+        an, ae = ne_to(lat, lon, a.lat, a.lon)
+        bn, be = ne_to(lat, lon, b.lat, b.lon)
+        dn, de = bn - an, be - ae
+        length2 = dn * dn + de * de
+        if length2 == 0.0:
+            continue
+        k = max(0.0, min(1.0, -(an * dn + ae * de) / length2))
+        if math.hypot(an + k * dn, ae + k * de) <= ACCEPTANCE_M + min(math.sqrt(length2), GAP_M) / 2:
+            return True
+    return False
+
+
+def every_poi_accounted(run: RunFolder, since: Any) -> list[FleetViolation]:
+    out: list[FleetViolation] = []
+    work = run.world.fleet_document.get("work")
+    if isinstance(work, list) and run.pois and len(work) != len(run.pois):
+        out.append(FleetViolation("every_poi_accounted", f"the coordinator has {len(run.pois)} PoIs, the world "
+                                                         f"{len(work)}"))
+    reported = {int(k): str(v) for k, v in (run.state.get("uncovered") or {}).items()}
+    for p in (run.summary.get("pois") or ()):
+        if p.get("uncovered") and p.get("flown_by") is None:
+            reported.setdefault(int(p["n"]) - 1, str(p["uncovered"]))
+    when = {int(e["poi"]) - 1: float(e["time"]) for e in run.of_kind("uncovered") if "poi" in e}
+    for i in range(len(run.pois)):
+        by = flown_by(run, i)
+        if len(by) > 1:
+            out.append(FleetViolation("every_poi_accounted", f"PoI {i + 1} flown by {len(by)} vehicles: "
+                                                             f"{', '.join(by)}", by[1]))
+        elif not by and i not in reported:
+            out.append(FleetViolation("every_poi_accounted", f"PoI {i + 1} flown by no vehicle, and not reported "
+                                                             f"uncovered"))
+        elif not by:
+            problem = reason_problem(run, i, reported[i], when.get(i))
+            if problem:
+                out.append(FleetViolation("every_poi_accounted", f"PoI {i + 1} reported uncovered "
+                                                                 f"({reported[i]}): {problem}", None,
+                                          since(when.get(i))))
+    return out
+
+
+def _dropped_before(run: RunFolder, t: float) -> set[str]:
+    return {str(e.get("vehicle")) for e in run.of_kind("dropout") if float(e["time"]) <= t}
+
+
+def _flying_its_mission(v: VehicleLogs, t: float) -> bool:
+    """Airborne at ``t``, in no one else's hands, and with a PoI of its last upload still ahead of it."""
+    fix = v.fix_at(t)
+    if fix is None or fix.rel_m < AIRBORNE_M or (v.takeover_at is not None and v.takeover_at <= t):
+        return False
+    uploads = [u for u in v.uploads if u.t <= t]
+    if not uploads or not uploads[-1].waypoints:
+        return False
+    last_reached = max((seq for at, seq in v.reached if uploads[-1].t <= at <= t), default=0)
+    return last_reached < max(uploads[-1].waypoints)
+
+
+def reason_problem(run: RunFolder, i: int, reason: str, t: float | None) -> str | None:
+    """Why the reason a PoI was left uncovered does not hold, or None."""
+    if t is None:
+        return None  # the first allocation's: nothing was flown (bt-exec fleet refuses such a plan)
+    survivors = [v for n, v in run.vehicles.items() if n not in _dropped_before(run, t) and _flying_its_mission(v, t)]
+    if "no vehicle is still flying its mission" in reason:
+        if survivors:
+            return f"{', '.join(v.name for v in survivors)} still flew its mission then (its tlog)"
+        return None
+    if "has the charge" in reason:
+        able = [v.name for v in survivors if _could_take(run, v, i, t)]
+        if able:
+            return f"by the allocation's estimate {', '.join(able)} had the charge for it then"
+    return None  # a vehicle's own refusal: its own checks of a change in flight said so
+
+
+def _could_take(run: RunFolder, v: VehicleLogs, i: int, t: float) -> bool:
+    """By the allocation's estimate (its VehicleStart: where it was, its charge, its own PoIs still ahead), could
+    ``v`` have flown PoI ``i`` as well at ``t``?"""
+    from executive.fleet.allocation import VehicleStart
+    from executive.mission.types import Poi
+    fix, charge = v.fix_at(t), v.charge_at(t)
+    if fix is None or charge is None:
+        return False
+    home = run.world.homes()[v.name]
+    route = _route_parameters(run).get(v.name)
+    if route is None:
+        return False
+    upload = [u for u in v.uploads if u.t <= t][-1]
+    last = max((seq for at, seq in v.reached if upload.t <= at <= t), default=0)
+    keep = [Poi(lat, lon) for seq, (lat, lon) in sorted(upload.waypoints.items()) if seq > last]
+    start = VehicleStart.planned(v.name, (fix.lat, fix.lon), home[:2], route, charge_pct=charge, airborne=True)
+    new = Poi(*run.pois[i])
+    best = min(start.flight_s(keep[:k] + [new] + keep[k:]) for k in range(len(keep) + 1))
+    return best + SLACK_S < start.budget_s
+
+
+def _route_parameters(run: RunFolder) -> dict[str, Any]:
+    """What each vehicle's PlanRoute plans with, from the world's fleet file (as the allocation has it)."""
+    if not hasattr(run, "_routes"):
+        from executive.fleet.file import load_fleet
+        fleet = load_fleet(run.folder / "fleet.yaml")
+        run.__dict__["_routes"] = {v.name: v.route_parameters() for v in fleet.vehicles}
+    routes: dict[str, Any] = run.__dict__["_routes"]
+    return routes
+
+
+def separation(run: RunFolder, since: Any) -> tuple[list[FleetViolation], float | None]:
+    """Each pair's first loss of separation, and the closest two airborne vehicles came horizontally."""
+    sep = run.world.fleet_document.get("separation") or {}
+    horizontal, layer = float(sep.get("horizontal_m", 15.0)), float(sep.get("layer_m", 5.0))
+    samples = sorted((f.t, name, f) for name, v in run.vehicles.items() for f in v.fixes)
+    times = {name: [f.t for f in v.fixes] for name, v in run.vehicles.items()}
+    out: list[FleetViolation] = []
+    closest: float | None = None
+    broken: set[tuple[str, str]] = set()
+    for t, name, f in samples:
+        if f.rel_m < AIRBORNE_M:
+            continue
+        for other, v in run.vehicles.items():
+            if other == name:
+                continue
+            k = bisect.bisect_right(times[other], t) - 1
+            if k < 0 or t - v.fixes[k].t > FIX_AGE_S or v.fixes[k].rel_m < AIRBORNE_M:
+                continue
+            g = v.fixes[k]
+            h = distance_m(f.lat, f.lon, g.lat, g.lon)
+            closest = h if closest is None else min(closest, h)
+            pair = tuple(sorted((name, other)))
+            if h >= horizontal or abs(f.alt_m - g.alt_m) >= layer or pair in broken:
+                continue
+            exempt = [n for n in pair if (run.vehicles[n].takeover_at or float("inf")) <= t]
+            if exempt:
+                continue
+            broken.add((pair[0], pair[1]))
+            out.append(FleetViolation("separation", f"{pair[0]} and {pair[1]} {h:.1f} m apart horizontally and "
+                                                    f"{abs(f.alt_m - g.alt_m):.1f} m vertically (horizontal_m "
+                                                    f"{horizontal:g}, layer_m {layer:g}), both airborne and "
+                                                    f"in the executives' hands", pair[1], since(t)))
+    return out, closest
+
+
+def reallocation_in_time(run: RunFolder, limit_s: float = REALLOCATION_LIMIT_S) -> list[FleetViolation]:
+    out = []
+    reallocations = run.of_kind("reallocation")
+    for e in run.of_kind("dropout"):
+        left = list(e.get("left") or ())
+        if not left:
+            continue
+        name = e.get("vehicle")
+        r = next((r for r in reallocations if r.get("dropped") == name and float(r["time"]) >= float(e["time"])),
+                 None)
+        if r is None:
+            out.append(FleetViolation("reallocation_in_time", f"{name} dropped out with {len(left)} PoIs not "
+                                                              f"reached, and they were never re-planned", name))
+            continue
+        seconds = float(r.get("accepted_s", 0.0))
+        if seconds > limit_s:
+            out.append(FleetViolation("reallocation_in_time", f"{name}'s {len(left)} PoIs re-planned in "
+                                                              f"{seconds:.2f} s (at most {limit_s:g})", name))
+        accepted = {i for s in r.get("sent") or () if s.get("accepted") for i in s.get("pois") or ()}
+        uncovered = {int(u[0]) for u in r.get("uncovered") or ()}
+        lost = sorted(set(left) - accepted - uncovered)
+        if lost:
+            out.append(FleetViolation("reallocation_in_time", f"{name}'s PoIs {', '.join(str(i + 1) for i in lost)} "
+                                                              f"neither taken by a survivor nor reported uncovered",
+                                      name))
+    return out
+
+
+def _vehicle_rules(run: RunFolder, v: VehicleLogs, killed: bool, since: Any) -> list[FleetViolation]:
+    """Its single-vehicle rules, on its own files; for an executive killed, only hands_off (its logs stop)."""
+    files = (f"{v.name}.flight.jsonl", f"{v.name}.tlog", f"{v.name}.err.log")
+    out = []
+    if killed or v.out is None:
+        from executive.campaign.invariants import _hands_off
+        found = _hands_off(v.tlog, v.track)
+        if v.out is None and not killed and run.summary:
+            out.append(FleetViolation("exit_agrees", "its run wrote no summary (NAME.out.json)", v.name))
+    else:
+        check = check_flight(run.folder, int(v.out.get("exit_code", -1)), v.out, None, v.parameters, None, files,
+                             v.tlog)
+        found = [x for x in check.violations if x.rule != "ends_on_ground"]
+    return out + [FleetViolation(x.rule, x.detail, v.name, since(None if x.t is None else v.tlog.start + x.t))
+                  for x in found]
+
+
+def ends_on_ground(v: VehicleLogs, killed: bool) -> list[FleetViolation]:
+    if killed or (v.out or {}).get("result") == "no_link" or v.track.armed_spans == 0:
+        return []
+    t = v.track
+    on_ground = t.last_landed_state == mavlink.MAV_LANDED_STATE_ON_GROUND
+    if not t.last_armed and (on_ground or (t.last_alt_m is not None and t.last_alt_m < 1.0)):
+        return []
+    alt = "?" if t.last_alt_m is None else f"{t.last_alt_m:.0f} m"
+    return [FleetViolation("ends_on_ground", f"{v.name} ends {'armed' if t.last_armed else 'disarmed'} at {alt} "
+                                             f"(its tlog's last HEARTBEAT and position)", v.name)]
+
