@@ -1,0 +1,266 @@
+"""The fleet campaign's rules on made-up run folders: each rule broken, and the same mission kept, passes."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from executive.campaign.fleet_invariants import (
+    check_fleet,
+    ends_on_ground,
+    every_poi_accounted,
+    reallocation_in_time,
+    separation,
+)
+from executive.campaign.fleet_logs import read_run_folder
+from executive.campaign.fleet_world import FleetFault, FleetWorld
+from executive.mavlink.mavutil_v2 import mavutil
+from executive.mavlink.tlog import TelemetryLog
+from executive.sim.geometry import offset
+
+M = mavutil.mavlink
+START = 1767225600.0
+ARMED = M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED | M.MAV_MODE_FLAG_SAFETY_ARMED
+AUTO, LOITER, RTL = 3, 5, 6
+HOME = (-30.072, -51.12, 70.0)
+POIS = [offset(HOME[0], HOME[1], 200.0, 0.0), offset(HOME[0], HOME[1], 0.0, 200.0)]
+
+
+class Vehicle:
+    """A vehicle's tlog, as its executive's link writes one: its autopilot's messages and its executive's."""
+
+    def __init__(self, folder, name, sysid):
+        self.name = name
+        self.tlog = TelemetryLog(folder / f"{name}.tlog")
+        self.autopilot = M.MAVLink(None, srcSystem=sysid, srcComponent=1)
+        self.us = M.MAVLink(None, srcSystem=1, srcComponent=M.MAV_COMP_ID_ONBOARD_COMPUTER)
+        for m in (self.autopilot, self.us):
+            m.WIRE_PROTOCOL_VERSION = "2.0"
+
+    def put(self, t, side, msg):
+        self.tlog.write(msg.pack(side), when=START + t)
+
+    def heartbeat(self, t, mode, armed=True):
+        self.put(t, self.autopilot, M.MAVLink_heartbeat_message(
+            M.MAV_TYPE_QUADROTOR, M.MAV_AUTOPILOT_ARDUPILOTMEGA, ARMED if armed else 1, mode, 4, 3))
+
+    def at(self, t, lat, lon, rel_m, battery=80):
+        self.put(t, self.autopilot, M.MAVLink_global_position_int_message(
+            int(t * 1000), int(lat * 1e7), int(lon * 1e7), int((HOME[2] + rel_m) * 1000), int(rel_m * 1000),
+            0, 0, 0, 0))
+        self.put(t, self.autopilot, M.MAVLink_sys_status_message(0, 0, 0, 500, 11000, 1500, battery, 0, 0, 0, 0, 0,
+                                                                 0))
+
+    def upload(self, t, points):
+        self.put(t, self.us, M.MAVLink_mission_count_message(1, 1, len(points) + 1, 0))
+        for seq, (lat, lon) in enumerate(points, start=1):
+            self.put(t, self.us, M.MAVLink_mission_item_int_message(
+                1, 1, seq, 3, M.MAV_CMD_NAV_WAYPOINT, 0, 1, 0, 0, 0, 0, int(lat * 1e7), int(lon * 1e7), 40, 0))
+
+    def reached(self, t, seq):
+        self.put(t, self.autopilot, M.MAVLink_mission_item_reached_message(seq))
+
+    def fly(self, points, t0=0.0, end=60.0, rel_m=40.0, battery=80, land=True, lateral=(0.0, 0.0), sent=None):
+        """Airborne from t0 in AUTO, a fix a second along a line through ``points`` (each reached), then down;
+        ``sent``: the waypoints uploaded, if not ``points``."""
+        self.upload(t0, points if sent is None else sent)
+        path = [HOME[:2], *points, HOME[:2]]
+        steps = int(end - t0)
+        for k in range(steps + 1):
+            t = t0 + k
+            s = k / steps * (len(path) - 1)
+            i = min(int(s), len(path) - 2)
+            f = s - i
+            lat = path[i][0] + f * (path[i + 1][0] - path[i][0])
+            lon = path[i][1] + f * (path[i + 1][1] - path[i][1])
+            lat, lon = offset(lat, lon, *lateral)
+            self.heartbeat(t, AUTO)
+            self.at(t, lat, lon, rel_m if 0 < k < steps or not land else 0.0, battery)
+        for seq in range(1, len(points) + 1):
+            self.reached(t0 + seq * (end - t0) / (len(points) + 1), seq)
+        if land:
+            self.put(end + 1, self.autopilot, M.MAVLink_extended_sys_state_message(0, M.MAV_LANDED_STATE_ON_GROUND))
+            self.heartbeat(end + 1, RTL, armed=False)
+
+    def close(self):
+        self.tlog.close()
+
+
+def world(names=("alpha", "bravo"), faults=()):
+    vehicles = [{"name": n, "home": [HOME[0], HOME[1], HOME[2]], "autopilot": "ardupilot", "sysid": k + 1,
+                 "connection": f"udpin:0.0.0.0:{14551 + k}"} for k, n in enumerate(names)]
+    return FleetWorld(1, 1, {"vehicles": vehicles, "work": [list(p) for p in POIS],
+                             "separation": {"horizontal_m": 15, "layer_m": 5}},
+                      {n: "ardupilot" for n in names}, {n: [] for n in names}, list(faults))
+
+
+def folder_of(tmp_path, events=(), uncovered=None, w=None):
+    w = w or world()
+    (tmp_path / "coordinator.jsonl").write_text("".join(json.dumps({"time": START + e[0], "kind": e[1], **e[2]})
+                                                        + "\n" for e in [(0.0, "release", {}), *events]))
+    (tmp_path / "coordinator.json").write_text(json.dumps({"speedup": 1.0, "uncovered": uncovered or {},
+                                                           "pois": [{"lat": a, "lon": b} for a, b in POIS]}))
+    (tmp_path / "summary.json").write_text(json.dumps({"pois": []}))
+    return read_run_folder(tmp_path, w)
+
+
+def _rules(found):
+    return [v.rule for v in found]
+
+
+def test_every_poi_flown_by_exactly_one(tmp_path):
+    a, b = Vehicle(tmp_path, "alpha", 1), Vehicle(tmp_path, "bravo", 2)
+    a.fly([POIS[0]], rel_m=40)
+    b.fly([POIS[1]], rel_m=45)
+    a.close(), b.close()
+    assert every_poi_accounted(folder_of(tmp_path), lambda t: t) == []
+
+
+def test_a_poi_flown_twice(tmp_path):
+    a, b = Vehicle(tmp_path, "alpha", 1), Vehicle(tmp_path, "bravo", 2)
+    a.fly([POIS[0], POIS[1]])
+    b.fly([POIS[1]], rel_m=45)
+    a.close(), b.close()
+    found = every_poi_accounted(folder_of(tmp_path), lambda t: t)
+    assert _rules(found) == ["every_poi_accounted"] and "PoI 2 flown by 2 vehicles: alpha, bravo" in found[0].detail
+
+
+def test_a_poi_passed_but_not_its_own_is_not_flown(tmp_path):
+    """bravo crosses alpha's PoI on its way: not flown by bravo (never sent it)."""
+    a, b = Vehicle(tmp_path, "alpha", 1), Vehicle(tmp_path, "bravo", 2)
+    a.fly([POIS[0]])
+    b.fly([POIS[0], POIS[1]], rel_m=45, sent=[POIS[1]])
+    a.close(), b.close()
+    assert every_poi_accounted(folder_of(tmp_path), lambda t: t) == []
+
+
+def test_a_poi_nobody_flew_nor_reported(tmp_path):
+    a, b = Vehicle(tmp_path, "alpha", 1), Vehicle(tmp_path, "bravo", 2)
+    a.fly([POIS[0]])
+    b.fly([], rel_m=45)
+    a.close(), b.close()
+    found = every_poi_accounted(folder_of(tmp_path), lambda t: t)
+    assert _rules(found) == ["every_poi_accounted"] and "PoI 2 flown by no vehicle, and not reported" in found[0].detail
+    # Reported uncovered, nobody flying its mission then (t=70: both down): the reason holds.
+    why = "alpha dropped out (battery) and no vehicle is still flying its mission"
+    kept = folder_of(tmp_path, [(70.0, "dropout", {"vehicle": "alpha", "left": [1]}),
+                                (70.0, "uncovered", {"poi": 2, "message": why})], {"1": why})
+    assert every_poi_accounted(kept, lambda t: t) == []
+
+
+def test_no_vehicle_flying_its_mission_that_was(tmp_path):
+    """bravo still had its own PoI ahead at t=10: "no vehicle is still flying its mission" does not hold."""
+    a, b = Vehicle(tmp_path, "alpha", 1), Vehicle(tmp_path, "bravo", 2)
+    a.fly([], end=20)
+    b.fly([POIS[0]], rel_m=45)
+    a.close(), b.close()
+    why = "alpha dropped out (battery) and no vehicle is still flying its mission"
+    run = folder_of(tmp_path, [(10.0, "dropout", {"vehicle": "alpha", "left": [1]}),
+                               (10.0, "uncovered", {"poi": 2, "message": why})], {"1": why})
+    found = every_poi_accounted(run, lambda t: t)
+    assert _rules(found) == ["every_poi_accounted"] and "bravo still flew its mission then" in found[0].detail
+
+
+def test_no_vehicle_had_the_charge_checked_against_the_estimate(tmp_path):
+    why = "PoI 2: no vehicle has the charge for it with the rest of its route"
+    for battery, broken in ((95, True), (21, False)):
+        here = tmp_path / str(battery)
+        here.mkdir()
+        a, b = Vehicle(here, "alpha", 1), Vehicle(here, "bravo", 2)
+        a.fly([], end=20)
+        b.fly([POIS[0]], rel_m=45, battery=battery)
+        a.close(), b.close()
+        (here / "fleet.yaml").write_text(fleet_yaml())
+        run = folder_of(here, [(10.0, "dropout", {"vehicle": "alpha", "left": [1]}),
+                               (10.0, "uncovered", {"poi": 2, "message": why})], {"1": why})
+        found = every_poi_accounted(run, lambda t: t)
+        assert bool(found) is broken, found
+        if broken:
+            assert "bravo had the charge for it" in found[0].detail
+
+
+def test_separation(tmp_path):
+    a, b = Vehicle(tmp_path, "alpha", 1), Vehicle(tmp_path, "bravo", 2)
+    a.fly([POIS[0]], rel_m=40)
+    b.fly([POIS[0]], rel_m=42, lateral=(5.0, 0.0))  # 5 m to the north, 2 m above: too close
+    a.close(), b.close()
+    found, closest = separation(folder_of(tmp_path), lambda t: t)
+    assert _rules(found) == ["separation"] and "alpha and bravo 5.0 m apart" in found[0].detail
+    assert closest is not None and 4.5 < closest < 5.5
+
+
+def test_separation_kept_by_the_layers_or_the_ground(tmp_path):
+    a, b = Vehicle(tmp_path, "alpha", 1), Vehicle(tmp_path, "bravo", 2)
+    a.fly([POIS[0]], rel_m=40)
+    b.fly([POIS[0]], rel_m=46, lateral=(5.0, 0.0))  # a layer apart
+    a.close(), b.close()
+    assert separation(folder_of(tmp_path), lambda t: t)[0] == []
+
+
+def test_separation_not_held_to_a_vehicle_under_its_pilot(tmp_path):
+    a, b = Vehicle(tmp_path, "alpha", 1), Vehicle(tmp_path, "bravo", 2)
+    a.fly([POIS[0]], rel_m=40)
+    b.heartbeat(0.5, AUTO)
+    b.heartbeat(0.6, LOITER)  # nobody asked: the pilot has it from here
+    b.fly([POIS[0]], t0=1.0, rel_m=42, lateral=(5.0, 0.0))
+    a.close(), b.close()
+    assert separation(folder_of(tmp_path), lambda t: t)[0] == []
+
+
+def test_reallocation_in_time(tmp_path):
+    a = Vehicle(tmp_path, "alpha", 1)
+    a.fly([POIS[0]])
+    a.close()
+    dropout = (10.0, "dropout", {"vehicle": "alpha", "left": [0, 1]})
+    never = folder_of(tmp_path, [dropout])
+    assert "never re-planned" in reallocation_in_time(never)[0].detail
+    slow = folder_of(tmp_path, [dropout, (19.0, "reallocation", {
+        "dropped": "alpha", "left": [0, 1], "accepted_s": 9.0,
+        "sent": [{"vehicle": "bravo", "pois": [0, 1], "accepted": True}], "uncovered": []})])
+    assert "re-planned in 9.00 s (at most 5)" in reallocation_in_time(slow)[0].detail
+    lost = folder_of(tmp_path, [dropout, (11.0, "reallocation", {
+        "dropped": "alpha", "left": [0, 1], "accepted_s": 1.0,
+        "sent": [{"vehicle": "bravo", "pois": [0], "accepted": True}], "uncovered": []})])
+    assert "PoIs 2 neither taken" in reallocation_in_time(lost)[0].detail
+    kept = folder_of(tmp_path, [dropout, (11.0, "reallocation", {
+        "dropped": "alpha", "left": [0, 1], "accepted_s": 1.0,
+        "sent": [{"vehicle": "bravo", "pois": [0], "accepted": True}], "uncovered": [[1, "no vehicle ..."]]})])
+    assert reallocation_in_time(kept) == []
+
+
+def test_hands_off_after_a_takeover(tmp_path):
+    a = Vehicle(tmp_path, "alpha", 1)
+    a.fly([POIS[0]], end=30, land=False)
+    a.heartbeat(31, LOITER)
+    a.heartbeat(32, LOITER)
+    a.put(33, a.us, M.MAVLink_command_long_message(1, 1, M.MAV_CMD_DO_SET_MODE, 0, 1, 17, 0, 0, 0, 0, 0))  # BRAKE
+    a.close()
+    killed = world(("alpha",), [FleetFault("executive_killed", 40.0, "alpha")])
+    found = check_fleet(folder_of(tmp_path, w=killed)).violations
+    assert "hands_off" in _rules(found), found
+    b = Vehicle(tmp_path / "kept", "alpha", 1) if (tmp_path / "kept").mkdir() is None else None
+    b.fly([POIS[0]], end=30, land=False)
+    b.heartbeat(31, LOITER)
+    b.close()
+    assert "hands_off" not in _rules(check_fleet(folder_of(tmp_path / "kept", w=killed)).violations)
+
+
+def test_every_vehicle_ends_on_the_ground(tmp_path):
+    a = Vehicle(tmp_path, "alpha", 1)
+    a.fly([POIS[0]], land=False)
+    a.close()
+    run = folder_of(tmp_path, w=world(("alpha",)))
+    found = ends_on_ground(run.vehicles["alpha"], killed=False)
+    assert _rules(found) == ["ends_on_ground"] and "alpha ends armed at 40 m" in found[0].detail
+    assert ends_on_ground(run.vehicles["alpha"], killed=True) == []  # its tlog stops at the kill
+    b = Vehicle(tmp_path / "kept", "alpha", 1) if (tmp_path / "kept").mkdir() is None else None
+    b.fly([POIS[0]])
+    b.close()
+    assert ends_on_ground(folder_of(tmp_path / "kept", w=world(("alpha",))).vehicles["alpha"], killed=False) == []
+
+
+def fleet_yaml():
+    """The world's fleet file (its vehicles' packs: the charge's estimate), over the flagship survey."""
+    import yaml
+    root = Path(__file__).resolve().parents[3]
+    return yaml.safe_dump({"name": "two", **world().fleet_document, "mission": str(root / "missions" / "survey.yaml")})
