@@ -5,7 +5,11 @@ Ray cluster of a head and a second node started on this same machine (1 CPU each
 not more cores). CPU is the whole machine's (``/proc/stat``, every process: the driver, the workers, Ray's own),
 so a quiet machine gives the truest figure.
 
-    .venv/bin/python -m bench campaign          # 60 flights per engine
+    .venv/bin/python -m bench campaign          # 60 flights per engine, and 500 fleet missions of 3 vehicles
+
+The fleet case: ``bt-exec campaign missions/fleet.yaml --vehicles 3 --fleet-target stepped`` on the local pool
+(the goal: 500 three-vehicle missions in under 10 minutes on 2 cores). It needs the stepped fleet target
+(executive.fleet.stepped); without it the case is reported as failed, never flown on processes (minutes each).
 """
 
 from __future__ import annotations
@@ -25,6 +29,8 @@ from bench.common import Figure, save, table
 
 ROOT = Path(__file__).resolve().parent.parent
 MISSION = ROOT / "missions" / "survey.yaml"
+FLEET = ROOT / "missions" / "fleet.yaml"
+FLEET_MISSIONS = 500
 
 
 def _cpu_s() -> float:
@@ -33,9 +39,9 @@ def _cpu_s() -> float:
     return (int(fields[0]) + int(fields[1]) + int(fields[2])) / os.sysconf("SC_CLK_TCK")
 
 
-def _campaign(folder: Path, flights: int, args: list[str]) -> dict[str, Any]:
+def _campaign(folder: Path, flights: int, args: list[str], mission: Path = MISSION) -> dict[str, Any]:
     cpu, wall = _cpu_s(), time.monotonic()
-    proc = subprocess.run([sys.executable, "-m", "executive.cli", "campaign", str(MISSION), "--flights",
+    proc = subprocess.run([sys.executable, "-m", "executive.cli", "campaign", str(mission), "--flights",
                            str(flights), "--seed", "1", "-o", str(folder), *args], capture_output=True, text=True,
                           cwd=ROOT, timeout=3600)
     wall, cpu = time.monotonic() - wall, _cpu_s() - cpu
@@ -43,8 +49,17 @@ def _campaign(folder: Path, flights: int, args: list[str]) -> dict[str, Any]:
     if not report_path.exists():
         raise RuntimeError(f"exit {proc.returncode}: {proc.stderr.strip().splitlines()[-1:]}")
     report = json.loads(report_path.read_text())
+    violations = report.get("flights_with_violations", report.get("missions_with_violations"))
     return {"wall_s": wall, "cpu_s_per_flight": cpu / flights, "flights_per_min": 60 * flights / wall,
-            "violations": report["flights_with_violations"], "outcomes": report["by_outcome"]}
+            "violations": violations, "outcomes": report["by_outcome"]}
+
+
+def _fleet_campaign(folder: Path, missions: int) -> dict[str, Any]:
+    """Three-vehicle fleet missions on the stepped target, the local pool of 2."""
+    from executive.campaign.fleet_campaign import default_target
+    if default_target() != "stepped":
+        raise RuntimeError("no stepped fleet target (executive.fleet.stepped.fly_fleet) installed")
+    return _campaign(folder, missions, ["--vehicles", "3", "--fleet-target", "stepped", "--workers", "2"], FLEET)
 
 
 def _free_port() -> int:
@@ -83,11 +98,19 @@ def run(quick: bool = False, runs: int = 5, peers: list[str] | None = None) -> s
             pass
     figures = []
     rows = []
+    fleet_missions = FLEET_MISSIONS
+    if not quick:  # the fleet campaign's own tests fly a small one
+        cases.append((f"fleet, {fleet_missions} missions of 3 vehicles, local pool, 2 workers", "fleet"))
     for name, args in cases:
         fig = Figure("campaign", f"{flights} random-fault surveys", name)
         with tempfile.TemporaryDirectory(prefix="bench-campaign-") as tmp:
             try:
-                got = _two_node_cluster(Path(tmp), flights) if args is None else _campaign(Path(tmp), flights, args)
+                if args == "fleet":
+                    got = _fleet_campaign(Path(tmp), fleet_missions)
+                elif args is None:
+                    got = _two_node_cluster(Path(tmp), flights)
+                else:
+                    got = _campaign(Path(tmp), flights, args)
                 fig.seconds.append(got["wall_s"])
                 fig.extra = {k: (round(v, 2) if isinstance(v, float) else v) for k, v in got.items()}
                 rows.append([name, f"{got['flights_per_min']:.1f}", f"{got['cpu_s_per_flight']:.2f} s",
@@ -97,5 +120,5 @@ def run(quick: bool = False, runs: int = 5, peers: list[str] | None = None) -> s
                 rows.append([name, "failed", fig.error, "", ""])
         figures.append(fig)
     save("campaign", figures)
-    return table(f"Campaigns of {flights} random-fault surveys (seed 1), the stepped clock",
-                 ["engine", "flights/min", "CPU a flight", "wall", "flights with a violation"], rows)
+    return table(f"Campaigns of {flights} random-fault surveys (seed 1), and of fleet missions, the stepped clock",
+                 ["engine", "flights (missions)/min", "CPU a flight", "wall", "with a violation"], rows)

@@ -14,7 +14,7 @@ import tempfile
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from multiprocessing import get_context
 from pathlib import Path
-from typing import Any, Iterator
+from typing import Any, Callable, Iterator
 
 from executive.campaign.flight import RESULT, CampaignMission, Target, fly
 from executive.campaign.schedule import FlightSpec
@@ -41,15 +41,17 @@ class LocalPool:
     def __init__(self, workers: int) -> None:
         self.workers = workers
 
-    def run(self, mission: CampaignMission, specs: list[FlightSpec], folders: list[Path],
-            personality: str = "ardupilot", target: Target | None = None) -> Iterator[dict[str, Any]]:
+    def run(self, mission: Any, specs: list[Any], folders: list[Path], personality: str = "ardupilot",
+            target: Any = None, function: Callable[..., dict[str, Any]] = fly_one) -> Iterator[dict[str, Any]]:
+        """``function(mission, spec, folder, personality, target)`` for each spec (a flight's, :func:`fly_one`, or
+        a fleet mission's, executive.campaign.fleet_campaign.fly_mission), as each finishes."""
         with ProcessPoolExecutor(self.workers, mp_context=get_context("spawn")) as pool:
             pending: set[Future[dict[str, Any]]] = set()
             queue = list(zip(specs, folders))
             while queue or pending:
                 while queue and len(pending) < 2 * self.workers:
                     spec, folder = queue.pop(0)
-                    pending.add(pool.submit(fly_one, mission, spec, str(folder), personality, target))
+                    pending.add(pool.submit(function, mission, spec, str(folder), personality, target))
                 done, pending = wait(pending, return_when=FIRST_COMPLETED)
                 for future in done:
                     yield future.result()
@@ -75,10 +77,12 @@ class RayEngine:
                      runtime_env={"env_vars": {"PYTHONPATH": root, "PYTHONHASHSEED": "0"}})
         self.workers = int(ray.cluster_resources().get("CPU", 1))
 
-    def run(self, mission: CampaignMission, specs: list[FlightSpec], folders: list[Path],
-            personality: str = "ardupilot", target: Target | None = None) -> Iterator[dict[str, Any]]:
+    def run(self, mission: Any, specs: list[Any], folders: list[Path], personality: str = "ardupilot",
+            target: Any = None, function: Callable[..., dict[str, Any]] = fly_one) -> Iterator[dict[str, Any]]:
+        """As LocalPool.run; on a cluster, ``function`` given no folder returns the files in the record's
+        ``files`` (name -> bytes), which come back into the campaign's folder."""
         ray = self._ray
-        remote = ray.remote(num_cpus=1)(fly_one)
+        remote = ray.remote(num_cpus=1)(function)
         where = {}
         for spec, folder in zip(specs, folders):
             # On this machine's own Ray the worker writes the folder itself; on a cluster the files come back.
@@ -94,6 +98,7 @@ class RayEngine:
                     folder = where[ref]
                     folder.mkdir(parents=True, exist_ok=True)
                     for name, data in files.items():
+                        (folder / name).parent.mkdir(parents=True, exist_ok=True)
                         (folder / name).write_bytes(data)
                     record["command"] = record["command"].replace(record["folder"], str(folder))
                     record["folder"] = str(folder)

@@ -284,7 +284,10 @@ def _vehicle_rules(run: RunFolder, v: VehicleLogs, killed: bool, since: Any) -> 
     else:
         check = check_flight(run.folder, int(v.out.get("exit_code", -1)), v.out, None, v.parameters, None, files,
                              v.tlog)
-        found = [x for x in check.violations if x.rule != "ends_on_ground"]
+        # Its own pois_accounted reads the last upload's MISSION_ITEM_REACHED: a vehicle given a drop-out's PoIs
+        # in flight was uploaded again, and what it reached before is every_poi_accounted's to judge.
+        skip = {"ends_on_ground"} | ({"pois_accounted"} if len(v.uploads) > 1 else set())
+        found = [x for x in check.violations if x.rule not in skip]
     return out + [FleetViolation(x.rule, x.detail, v.name, since(None if x.t is None else v.tlog.start + x.t))
                   for x in found]
 

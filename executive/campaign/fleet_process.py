@@ -37,8 +37,9 @@ def fly_fleet(world: FleetWorld, folder: Path, limit_s: float, speedup: float = 
     fleet_file = world.write(folder)
     faults = [f"--sim-fault={world.index_of(name)}:{_wall(f, speedup)}" for name, fs in world.sim_faults.items()
               for f in fs]
-    common = ["--speedup", f"{speedup:g}", "--json", "--ready-timeout", str(START_S)]
-    first = _coordinator(folder, [str(fleet_file), "--sim", "--out", str(folder), *common, *faults], "coordinator")
+    common = ["--json", "--ready-timeout", str(START_S)]  # an attached coordinator takes the speed-up of the folder
+    first = _coordinator(folder, [str(fleet_file), "--sim", "--out", str(folder), "--speedup", f"{speedup:g}",
+                                  *common, *faults], "coordinator")
     processes = [first]
     end = time.monotonic() + START_S + limit_s / speedup
     todo = sorted(world.fleet_faults, key=lambda f: f.at_s)

@@ -159,14 +159,15 @@ def world_seed(campaign_seed: int, number: int) -> str:
 
 def draw_world(campaign_seed: int, number: int, base_fleet: BaseFleet,
                rates: dict[FaultClass, float] | None = None,
-               fleet_rates: dict[str, float] | None = None) -> FleetWorld:
+               fleet_rates: dict[str, float] | None = None, vehicles: int | None = None) -> FleetWorld:
     """Mission ``number`` of the fleet campaign seeded ``campaign_seed`` over ``base_fleet`` (default rates: the
-    ``all`` of :func:`parse_fleet_rates`)."""
-    return draw_mission(campaign_seed, number, base_fleet, rates, fleet_rates)[0]
+    ``all`` of :func:`parse_fleet_rates`; ``vehicles``: so many, not 2 to 8)."""
+    return draw_mission(campaign_seed, number, base_fleet, rates, fleet_rates, vehicles)[0]
 
 
 def draw_mission(campaign_seed: int, number: int, base: BaseFleet, rates: dict[FaultClass, float] | None = None,
-                 fleet_rates: dict[str, float] | None = None) -> tuple[FleetWorld, list[str]]:
+                 fleet_rates: dict[str, float] | None = None,
+                 vehicles: int | None = None) -> tuple[FleetWorld, list[str]]:
     """The world and its fault classes (each vehicle's as ``NAME:CLASS``, the fleet's by name)."""
     from executive.fleet.simulated import simulated_homes
     from executive.mission.limits import takeoff_problem
@@ -177,6 +178,7 @@ def draw_mission(campaign_seed: int, number: int, base: BaseFleet, rates: dict[F
     rng = random.Random(world_seed(campaign_seed, number))
     limits = MissionLimits.of(base.parameters)
     n = rng.randint(2, 8)
+    n = n if vehicles is None else vehicles
     separation = dict(base.document.get("separation") or {})
     horizontal_m = float(separation.get("horizontal_m", 15.0))
     if base.fenced:

@@ -37,14 +37,17 @@ def add_parser(sub: Any) -> argparse.ArgumentParser:
     p: argparse.ArgumentParser = sub.add_parser(
         NAME, help="fly a mission many times on the simulator against random faults, each flight checked against "
                    "the rules, and report", allow_abbrev=False)
-    p.add_argument("mission", help="mission YAML file")
-    p.add_argument("--flights", type=_count, default=100, help="how many flights [%(default)s]")
+    p.add_argument("mission", help="mission YAML file, or a fleet file (its vehicles: key): then each flight is a "
+                                   "fleet mission of a random world")
+    p.add_argument("--flights", type=_count, default=100, help="how many flights (of a fleet file: fleet "
+                                                                "missions) [%(default)s]")
     p.add_argument("--seed", type=int, default=1, help="the campaign's seed: flight N of a seed is always the same "
                                                        "flight [%(default)s]")
     p.add_argument("--faults", default="all", metavar="SPEC",
                    help="all | none | CLASS[=RATE],...: the fault classes and the chance a flight has each "
                         "(battery, gps, outage, loss, garbage, pilot, push, failsafe, refusal, odd_ack, nack, "
-                        "dup) [%(default)s]")
+                        "dup; a fleet file's also dropout, two_dropouts, coordinator_restart, push_towards) "
+                        "[%(default)s]")
     p.add_argument("--world", choices=("random", "mission"), default="random",
                    help="random: each flight its own home and PoIs; mission: the mission's own [%(default)s]")
     p.add_argument("--autopilot", choices=("ardupilot", "px4", "ardupilot-sitl"), default="ardupilot",
@@ -66,11 +69,24 @@ def add_parser(sub: Any) -> argparse.ArgumentParser:
     p.add_argument("--ray", nargs="?", const="local", metavar="ADDRESS",
                    help="run the flights on Ray (the campaign extra): on this machine, or the cluster at ADDRESS "
                         "(ray start --head on one machine, ray start --address HEAD:6379 on the others)")
+    p.add_argument("--json", action="store_true", help="print the campaign's report as one JSON object")
+    p.add_argument("--fleet-target", choices=("stepped", "process"),
+                   help="a fleet file's missions: all on one stepped clock in one process, or bt-exec fleet --sim "
+                        "as processes on the machine's clock [stepped where installed, else process]")
+    p.add_argument("--vehicles", type=int, metavar="N",
+                   help="a fleet file's missions: N vehicles each (2 to 8) [each mission draws 2 to 8]")
+    p.add_argument("--reallocation-limit", type=float, default=5.0, metavar="S",
+                   help="a fleet file's missions: a drop-out's PoIs re-planned within this, on the coordinator's "
+                        "clock [%(default)s]")
     verbosity(p)
     return p
 
 
 def run(args: argparse.Namespace) -> int:
+    from executive.fleet.file import is_fleet_file
+    if is_fleet_file(args.mission):
+        from executive.cli.fleet_campaign import run as run_fleet
+        return run_fleet(args)
     from executive.campaign.flight import CampaignMission, finished
     from executive.campaign.schedule import MissionLimits, draw, parse_rates
     try:
@@ -153,6 +169,9 @@ def run(args: argparse.Namespace) -> int:
     report = summarise(records, about)
     data, page = write(folder, report)
     progress.close()
+    if args.json:
+        print(json.dumps(report))
+        return EXIT_ABORTED if report["violations"] else EXIT_COMPLETED
     outcomes = ", ".join(f"{k} {v}" for k, v in sorted(report["by_outcome"].items()))
     print(f"{len(records)} flights ({outcomes}); {report['flights_with_violations']} with a violation; "
           f"{wall:.1f} s for {len(todo)} flown now on {engine.name}; {data}, {page}")
