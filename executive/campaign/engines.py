@@ -14,7 +14,7 @@ import tempfile
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from multiprocessing import get_context
 from pathlib import Path
-from typing import Any, Callable, Iterator
+from typing import Any, Callable, Iterator, Sequence
 
 from executive.campaign.flight import RESULT, CampaignMission, Target, fly
 from executive.campaign.schedule import FlightSpec
@@ -41,7 +41,7 @@ class LocalPool:
     def __init__(self, workers: int) -> None:
         self.workers = workers
 
-    def run(self, mission: Any, specs: list[Any], folders: list[Path], personality: str = "ardupilot",
+    def run(self, mission: Any, specs: Sequence[Any], folders: Sequence[Path], personality: str = "ardupilot",
             target: Any = None, function: Callable[..., dict[str, Any]] = fly_one) -> Iterator[dict[str, Any]]:
         """``function(mission, spec, folder, personality, target)`` for each spec (a flight's, :func:`fly_one`, or
         a fleet mission's, executive.campaign.fleet_campaign.fly_mission), as each finishes."""
@@ -77,7 +77,7 @@ class RayEngine:
                      runtime_env={"env_vars": {"PYTHONPATH": root, "PYTHONHASHSEED": "0"}})
         self.workers = int(ray.cluster_resources().get("CPU", 1))
 
-    def run(self, mission: Any, specs: list[Any], folders: list[Path], personality: str = "ardupilot",
+    def run(self, mission: Any, specs: Sequence[Any], folders: Sequence[Path], personality: str = "ardupilot",
             target: Any = None, function: Callable[..., dict[str, Any]] = fly_one) -> Iterator[dict[str, Any]]:
         """As LocalPool.run; on a cluster, ``function`` given no folder returns the files in the record's
         ``files`` (name -> bytes), which come back into the campaign's folder."""

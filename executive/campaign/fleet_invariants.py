@@ -37,6 +37,7 @@ GAP_M = 20.0  # fixes further apart than this (a sparse stream, a lost link) cut
 SAME_POINT_M = 1.0  # a waypoint this close to a PoI is that PoI
 AIRBORNE_M = 1.0  # above its home: in the air
 FIX_AGE_S = 1.0  # another vehicle's last position older than this is not compared
+FIX_GAP_S = 2.0  # no fix for this long: the link was lost, and the tlog cannot say where the vehicle flew
 REALLOCATION_LIMIT_S = 5.0  # from the drop-out seen to the survivors' answers, on the coordinator's clock
 SLACK_S = 1.0  # the estimate's rounding
 
@@ -73,8 +74,10 @@ def check_fleet(run: RunFolder, limit_s: float = REALLOCATION_LIMIT_S) -> FleetC
     out += reallocation_in_time(run, limit_s)
     for name, v in run.vehicles.items():
         out += _vehicle_rules(run, v, name in killed, since)
-        out += ends_on_ground(v, name in killed)
-    missing = [n for n in run.world.personalities if n not in run.vehicles]
+        rebooted = any(f.startswith("reboot:") for f in run.world.sim_faults.get(name, ()))
+        out += ends_on_ground(v, name in killed, rebooted)
+    routes = (run.state.get("plan") or {}).get("routes") or {}
+    missing = [n for n in run.world.personalities if n not in run.vehicles and routes.get(n)]
     if missing and run.summary:
         out.append(FleetViolation("logs_whole", f"no tlog of {', '.join(missing)} in the run folder"))
     measures: dict[str, Any] = {"min_separation_m": None if closest is None else round(closest, 1),
@@ -91,10 +94,24 @@ def flown_by(run: RunFolder, i: int) -> list[str]:
     lat, lon = run.pois[i]
     out = []
     for name, v in run.vehicles.items():
-        sent = any(distance_m(lat, lon, *w) <= SAME_POINT_M for u in v.uploads for w in u.waypoints.values())
-        if sent and passed(v, lat, lon):
+        sent = [(u, seq) for u in v.uploads for seq, w in u.waypoints.items()
+                if distance_m(lat, lon, *w) <= SAME_POINT_M]
+        if sent and (passed(v, lat, lon) or any(_said_past(v, u, seq) for u, seq in sent)):
             out.append(name)
     return out
+
+
+def _said_past(v: VehicleLogs, upload: Any, seq: int) -> bool:
+    """Where the track has a gap (the link lost: no fix for FIX_GAP_S), the autopilot's word: it said it
+    reached that waypoint of that upload (MISSION_ITEM_REACHED), or its mission went on past it
+    (MISSION_CURRENT)."""
+    after = [f.t for f in v.fixes if f.t >= upload.t]
+    if not any(b - a > FIX_GAP_S for a, b in zip(after, after[1:])):
+        return False
+    later = [u.t for u in v.uploads if u.t > upload.t]
+    until = later[0] if later else float("inf")
+    return any(upload.t <= t < until and s == seq for t, s in v.reached) \
+        or any(upload.t <= t < until and s > seq for t, s in v.currents)
 
 
 def passed(v: VehicleLogs, lat: float, lon: float) -> bool:
@@ -292,10 +309,14 @@ def _vehicle_rules(run: RunFolder, v: VehicleLogs, killed: bool, since: Any) -> 
                   for x in found]
 
 
-def ends_on_ground(v: VehicleLogs, killed: bool) -> list[FleetViolation]:
+def ends_on_ground(v: VehicleLogs, killed: bool, rebooted: bool = False) -> list[FleetViolation]:
+    """``rebooted``: its autopilot was given a reboot: one in the air falls, disarmed (the simulator's, as the
+    single-vehicle campaign's reboot class)."""
     if killed or (v.out or {}).get("result") == "no_link" or v.track.armed_spans == 0:
         return []
     t = v.track
+    if rebooted and not t.last_armed:
+        return []
     on_ground = t.last_landed_state == mavlink.MAV_LANDED_STATE_ON_GROUND
     if not t.last_armed and (on_ground or (t.last_alt_m is not None and t.last_alt_m < 1.0)):
         return []

@@ -51,6 +51,7 @@ class VehicleLogs:
     fixes: list[Fix]
     uploads: list[Upload]
     reached: list[tuple[float, int]]  # (time, seq) of each MISSION_ITEM_REACHED
+    currents: list[tuple[float, int]]  # (time, seq) of each MISSION_CURRENT whose seq changed
     battery: list[tuple[float, float]]  # (time, %) of each SYS_STATUS battery_remaining
     out: dict[str, Any] | None  # its run's --json summary (NAME.out.json), None when it has none
     parameters: dict[str, Any]  # its mission file's
@@ -114,7 +115,9 @@ def read_fixes(path: Path) -> list[Fix]:
 def read_vehicle(folder: Path, name: str) -> VehicleLogs:
     tlog = read_tlog(folder / f"{name}.tlog")
     uploads: list[Upload] = []
-    reached, battery = [], []
+    reached: list[tuple[float, int]] = []
+    battery: list[tuple[float, float]] = []
+    currents: list[tuple[float, int]] = []
     for p in tlog.packets:
         kind = p.msg.get_type()
         t = tlog.start + p.t
@@ -126,6 +129,8 @@ def read_vehicle(folder: Path, name: str) -> VehicleLogs:
                 uploads[-1].waypoints[p.msg.seq] = (p.msg.x / scale, p.msg.y / scale)
         elif not p.out and kind == "MISSION_ITEM_REACHED":
             reached.append((t, int(p.msg.seq)))
+        elif not p.out and kind == "MISSION_CURRENT" and (not currents or currents[-1][1] != p.msg.seq):
+            currents.append((t, int(p.msg.seq)))
         elif not p.out and kind == "SYS_STATUS" and p.msg.battery_remaining >= 0:
             battery.append((t, float(p.msg.battery_remaining)))
     out = _json(folder / f"{name}.out.json")
@@ -133,7 +138,8 @@ def read_vehicle(folder: Path, name: str) -> VehicleLogs:
         mission = yaml.safe_load((folder / f"{name}.mission.yaml").read_text()) or {}
     except (OSError, yaml.YAMLError):
         mission = {}
-    return VehicleLogs(name, tlog, track_of(tlog), read_fixes(folder / f"{name}.tlog"), uploads, reached, battery,
+    return VehicleLogs(name, tlog, track_of(tlog), read_fixes(folder / f"{name}.tlog"), uploads, reached, currents,
+                       battery,
                        out if out else None, dict(mission.get("parameters") or {}))
 
 

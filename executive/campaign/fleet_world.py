@@ -62,8 +62,8 @@ class FleetWorld:
     campaign_seed: int
     number: int
     fleet_document: dict[str, Any]  # a whole fleet file as loaded YAML; its mission: an absolute path
-    personalities: dict[str, str]  # vehicle name -> ardupilot | px4
-    sim_faults: dict[str, list[str]]  # vehicle name -> the simulator's KIND:VALUE[@T] faults
+    personalities: dict[str, str] = field(default_factory=dict)  # vehicle name -> ardupilot | px4
+    sim_faults: dict[str, list[str]] = field(default_factory=dict)  # vehicle name -> KIND:VALUE[@T] faults
     fleet_faults: list[FleetFault] = field(default_factory=list)
 
     def write(self, folder: Path) -> Path:
