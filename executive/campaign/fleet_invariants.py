@@ -196,8 +196,8 @@ def reason_problem(run: RunFolder, i: int, reason: str, t: float | None) -> str 
 
 
 def _could_take(run: RunFolder, v: VehicleLogs, i: int, t: float) -> bool:
-    """By the allocation's estimate (its VehicleStart: where it was, its charge, its own PoIs still ahead), could
-    ``v`` have flown PoI ``i`` as well at ``t``?"""
+    """By the allocation's estimate (its VehicleStart: where it was, its charge, its own PoIs still ahead and those
+    the same re-allocation gave it), could ``v`` have flown PoI ``i`` as well at ``t``?"""
     from executive.fleet.allocation import VehicleStart
     from executive.mission.types import Poi
     fix, charge = v.fix_at(t), v.charge_at(t)
@@ -210,6 +210,10 @@ def _could_take(run: RunFolder, v: VehicleLogs, i: int, t: float) -> bool:
     upload = [u for u in v.uploads if u.t <= t][-1]
     last = max((seq for at, seq in v.reached if upload.t <= at <= t), default=0)
     keep = [Poi(lat, lon) for seq, (lat, lon) in sorted(upload.waypoints.items()) if seq > last]
+    # And what the same re-allocation gave it: "with the rest of its route" counts those too.
+    plan = next((r for r in run.of_kind("reallocation") if float(r["time"]) >= t), None)
+    given = [int(j) for j in ((plan or {}).get("routes") or {}).get(v.name) or () if 0 <= int(j) < len(run.pois)]
+    keep += [Poi(*run.pois[j]) for j in given if j != i]
     start = VehicleStart.planned(v.name, (fix.lat, fix.lon), home[:2], route, charge_pct=charge, airborne=True)
     new = Poi(*run.pois[i])
     best = min(start.flight_s(keep[:k] + [new] + keep[k:]) for k in range(len(keep) + 1))
