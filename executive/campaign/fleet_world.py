@@ -34,6 +34,8 @@ from executive.campaign.schedule import (
     parse_rates,
 )
 
+FLEET_FILE = "fleet.yaml"
+FLEET_FAULTS = ("executive_killed", "api_silent", "coordinator_restart")  # FleetFault.kind
 NAMES = ("alpha", "bravo", "charlie", "delta", "echo", "foxtrot", "golf", "hotel")
 PERSONALITIES = ("ardupilot", "px4")
 # What a fleet's vehicle is not given: the classes that set the simulator's parameters (bt-exec fleet --sim hands
@@ -70,7 +72,7 @@ class FleetWorld:
         """``fleet.yaml`` (its work inline, its mission by absolute path) and ``world.json`` into ``folder``."""
         folder.mkdir(parents=True, exist_ok=True)
         (folder / "world.json").write_text(json.dumps(self.as_json(), indent=1) + "\n")
-        path = folder / "fleet.yaml"
+        path = folder / FLEET_FILE
         path.write_text(yaml.safe_dump(self.fleet_document, sort_keys=False), encoding="utf-8")
         return path
 
