@@ -17,9 +17,9 @@ from tests.conftest import ROOT
 FLEET = ROOT / "missions" / "fleet.yaml"
 
 
-def _campaign(tmp_path, name, *args, timeout=560):
+def _campaign(tmp_path, name, *args, timeout=560, fleet=FLEET):
     out = tmp_path / name
-    proc = subprocess.run([sys.executable, "-m", "executive.cli", "campaign", str(FLEET), "-o", str(out), "--json",
+    proc = subprocess.run([sys.executable, "-m", "executive.cli", "campaign", str(fleet), "-o", str(out), "--json",
                            *args], capture_output=True, text=True, timeout=timeout, cwd=ROOT)
     report = json.loads((out / "campaign.json").read_text()) if (out / "campaign.json").exists() else None
     return proc, report, out
@@ -81,10 +81,17 @@ def test_a_small_fleet_campaign_checks_every_mission_and_resumes(tmp_path):
 @pytest.mark.timeout(600)
 @pytest.mark.skipif(default_target() != "stepped", reason="needs the stepped fleet target (executive.fleet.stepped)")
 def test_a_fleet_campaign_on_the_stepped_clock_repeats(tmp_path):
-    """The same seed twice, in two processes: the same report (outcomes, rules, measures) and the same tlogs."""
+    """The same seed twice, in two processes: the same report (outcomes, rules, measures) and the same tlogs.
+    The first allocation's search is given 30 s, so that its solution limit on the stepped clock, not the
+    machine's load, ends it (with the flagship fleet's 1 s, a loaded machine ended it sooner in one run of two)."""
+    fleet = tmp_path / "fleet.yaml"
+    fleet.write_text(FLEET.read_text().replace("mission: survey.yaml", f"mission: {ROOT / 'missions' / 'survey.yaml'}")
+                     .replace("file: path.poi", f"file: {ROOT / 'missions' / 'path.poi'}")
+                     .replace("time_limit_s: 1 ", "time_limit_s: 30 "))
+    assert "time_limit_s: 30" in fleet.read_text()
     args = ["--flights", "3", "--seed", "11", "--vehicles", "3", "--workers", "2", "--fleet-target", "stepped"]
-    _, first, out_a = _campaign(tmp_path, "a", *args)
-    _, second, out_b = _campaign(tmp_path, "b", *args)
+    _, first, out_a = _campaign(tmp_path, "a", *args, fleet=fleet)
+    _, second, out_b = _campaign(tmp_path, "b", *args, fleet=fleet)
     assert first is not None and second is not None
     for key in ("by_outcome", "by_fault_class", "measures", "violations_by_rule", "by_mission"):
         assert first[key] == second[key], key
