@@ -90,7 +90,7 @@ def _wall(fault: str, speedup: float) -> str:
 
 def _coordinator(folder: Path, args: list[str], name: str) -> subprocess.Popen[bytes]:
     with open(folder / f"{name}.out.json", "w") as out, open(folder / f"{name}.err.log", "w") as err:
-        return subprocess.Popen([sys.executable, "-m", "executive.campaign.fleet_process", *args],
+        return subprocess.Popen([sys.executable, "-m", "executive.cli.fleet_world_homes", *args],
                                 stdin=subprocess.DEVNULL, stdout=out, stderr=err, start_new_session=True)
 
 
@@ -157,21 +157,3 @@ def _reap(folder: Path) -> None:
                 os.killpg(pid, signal.SIGKILL)
             except (ProcessLookupError, PermissionError):
                 pass
-
-
-def main(argv: list[str]) -> int:
-    """``bt-exec fleet`` with the world's homes (``world.json`` beside the fleet file) for its simulators."""
-    from executive.cli.main import main as bt_exec
-    from executive.fleet import simulated
-    world = FleetWorld.of_json(json.loads((Path(argv[0]).parent / "world.json").read_text()))
-    homes = list(world.homes().values())
-
-    def world_homes(n: int, home: Any, geofence: Any = None, spacing_m: float = 0.0) -> list[Any]:
-        return homes[:n]
-
-    simulated.simulated_homes = world_homes
-    return bt_exec(["fleet", *argv])
-
-
-if __name__ == "__main__":
-    sys.exit(main(sys.argv[1:]))

@@ -11,6 +11,8 @@ import time
 from pathlib import Path
 from typing import Any
 
+from executive.cli.campaign_setup import engine_of as _engine
+from executive.cli.campaign_setup import resumable as _resumable
 from executive.cli.inputs import report_problems
 from executive.cli.options import verbosity
 from executive.schema.yaml_source import Problems
@@ -178,31 +180,6 @@ def run(args: argparse.Namespace) -> int:
     for v in report["violations"][:10]:
         print(f"  flight {v['flight']} (seed {v['seed']}): {v['rule']}: {v['detail']}\n    {v['command']}")
     return EXIT_ABORTED if report["violations"] else EXIT_COMPLETED
-
-
-def _resumable(folder: Path, about: dict[str, Any]) -> str | None:
-    settings = folder / "campaign-settings.json"
-    if not settings.exists():
-        return None
-    try:
-        before = json.loads(settings.read_text())
-    except OSError as exc:
-        return f"-o {folder}: cannot read campaign-settings.json: {exc.strerror or exc}"
-    except ValueError:
-        return f"-o {folder}: campaign-settings.json is not JSON"
-    differ = [k for k in about if before.get(k) != about[k]]
-    if differ:
-        settings_then = ", ".join(f"{k} {before.get(k)!r}" for k in differ)
-        return f"-o {folder} holds a campaign of other settings ({settings_then}): give another folder, or the same " \
-               f"settings to resume it"
-    return None
-
-
-def _engine(args: argparse.Namespace) -> Any:
-    from executive.campaign.engines import LocalPool, RayEngine
-    if args.ray is None:
-        return LocalPool(args.workers)
-    return RayEngine(None if args.ray == "local" else args.ray, num_cpus=args.workers)
 
 
 class _Progress:

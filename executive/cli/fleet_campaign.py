@@ -46,7 +46,8 @@ def run(args: argparse.Namespace) -> int:
     folder = Path(args.output)
     about = {"fleet": str(base.path), "seed": args.seed, "faults": args.faults, "target": target,
              "reallocation_limit_s": args.reallocation_limit, "vehicles": args.vehicles}
-    from executive.cli.campaign import _engine, _resumable
+    from executive.cli.campaign_setup import engine_of as _engine
+    from executive.cli.campaign_setup import resumable as _resumable
     problem = _resumable(folder, about)
     if problem:
         print(f"bt-exec: {problem}", file=sys.stderr)
