@@ -9,7 +9,7 @@ so a quiet machine gives the truest figure.
 
 The fleet case: ``bt-exec campaign missions/fleet.yaml --vehicles 3 --fleet-target stepped`` on the local pool
 (the goal: 500 three-vehicle missions in under 10 minutes on 2 cores). It needs the stepped fleet target
-(executive.fleet.stepped); without it the case is reported as failed, never flown on processes (minutes each).
+(executive.campaign.stepped_fleet); without it the case is reported as failed, never flown on processes (minutes each).
 """
 
 from __future__ import annotations
@@ -58,7 +58,7 @@ def _fleet_campaign(folder: Path, missions: int) -> dict[str, Any]:
     """Three-vehicle fleet missions on the stepped target, the local pool of 2."""
     from executive.campaign.fleet_campaign import default_target
     if default_target() != "stepped":
-        raise RuntimeError("no stepped fleet target (executive.fleet.stepped.fly_fleet) installed")
+        raise RuntimeError("no stepped fleet target (executive.campaign.stepped_fleet.fly_fleet) installed")
     return _campaign(folder, missions, ["--vehicles", "3", "--fleet-target", "stepped", "--workers", "2"], FLEET)
 
 

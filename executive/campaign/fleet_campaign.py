@@ -5,8 +5,8 @@ A mission's folder is the run folder of FLEET34.md (``coordinator.jsonl``, ``coo
 ``NAME.tlog``, ``NAME.flight.jsonl``, ...), with ``fleet.yaml`` and ``world.json`` (the world) and, last,
 ``result.json``: a folder with a ``result.json`` is a finished mission, which a resumed campaign does not fly again.
 
-A target is ``fly_fleet(world, folder, limit_s) -> summary``: the stepped one (executive.fleet.stepped: every
-vehicle and the coordinator on one simulated clock in one process) where it is installed, else the process one
+A target is ``fly_fleet(world, folder, limit_s) -> summary``: the stepped one (executive.campaign.stepped_fleet:
+every vehicle and the coordinator on one simulated clock in one process) where it is installed, else the process one
 (executive.campaign.fleet_process).
 """
 
@@ -27,7 +27,7 @@ from executive.campaign.schedule import FaultClass
 
 RESULT = "result.json"
 TIME_LIMIT_S = 3600.0  # simulated seconds: a fleet mission still going then is stopped, a finding
-TARGETS = {"stepped": "executive.fleet.stepped", "process": "executive.campaign.fleet_process"}
+TARGETS = {"stepped": "executive.campaign.stepped_fleet", "process": "executive.campaign.fleet_process"}
 
 
 def default_target() -> str:

@@ -2,8 +2,8 @@
 subprocess, each vehicle its own ``bt-exec run --sim`` process, on the machine's clock at ``--speedup``.
 
 No repeatability (wall time, processes); it flies the real coordinator and executives, so the fleet's rules can be
-checked on real run folders. The stepped target (executive.fleet.stepped) is the fleet campaign's default where it
-is installed. The fleet's faults are caused from here, from the release (``coordinator.jsonl``'s ``release``):
+checked on real run folders. The stepped target (executive.campaign.stepped_fleet) is the fleet campaign's default
+where it is installed. The fleet's faults are caused from here, from the release (``coordinator.jsonl``'s ``release``):
 
 - ``executive_killed``: SIGKILL to the vehicle's executive (its simulator, in the executive's session, flies on);
 - ``api_silent``: SIGSTOP, then SIGCONT: the whole executive stops for the time, not only its API (the simulated

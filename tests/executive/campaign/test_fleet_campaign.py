@@ -79,7 +79,8 @@ def test_a_small_fleet_campaign_checks_every_mission_and_resumes(tmp_path):
 
 @pytest.mark.slow
 @pytest.mark.timeout(600)
-@pytest.mark.skipif(default_target() != "stepped", reason="needs the stepped fleet target (executive.fleet.stepped)")
+@pytest.mark.skipif(default_target() != "stepped",
+                    reason="needs the stepped fleet target (executive.campaign.stepped_fleet)")
 def test_a_fleet_campaign_on_the_stepped_clock_repeats(tmp_path):
     """The same seed twice, in two processes: the same report (outcomes, rules, measures) and the same tlogs.
     The first allocation's search is given 30 s, so that its solution limit on the stepped clock, not the
