@@ -21,12 +21,18 @@ from typing import Any, Sequence
 
 from executive.mission.route.estimate import FlightModel, RouteParameters, Stop, estimate_flight_s
 from executive.mission.types import Poi
+from executive.schema.clock import monotonic, stepped
 
 OBJECTIVES = ("makespan", "distance")
 MS = 1000  # the routing model's time unit: milliseconds, each arc rounded up (so no route is estimated short)
 SPAN_WEIGHT = 100  # makespan: the last landing, before the total flying (the arcs' cost)
 TOUR_SHARE = 0.3  # of the time limit, for the first tour's kicks (bench/fleet.py: 100 PoIs over 3, 5 % better)
 TOUR_KICKS = 50  # kicks between two looks at the clock
+# On the stepped clock (a fleet flown in one process, executive.fleet.stepped) no search may end by the machine's
+# clock, or the same fleet would not fly the same: the tour takes this many rounds of kicks, the search stops
+# after this many solutions, and the time limit only bounds a search that has not.
+STEPPED_TOUR_ROUNDS = 2
+STEPPED_SOLUTIONS = 100
 
 
 @dataclass(frozen=True)
@@ -101,7 +107,7 @@ def allocate(starts: Sequence[VehicleStart], pois: Sequence[Poi], objective: str
     """The PoIs split over the vehicles, each route in flight order within its own pack. ``compare``: also
     estimate one vehicle (the first) flying everything. Raises ValueError for no vehicle or an unknown
     objective, ImportError (saying what to install) without OR-Tools."""
-    began = time.monotonic()
+    began, clock_began = time.monotonic(), monotonic()
     if not starts:
         raise ValueError("no vehicle to allocate the PoIs to")
     if objective not in OBJECTIVES:
@@ -143,7 +149,7 @@ def allocate(starts: Sequence[VehicleStart], pois: Sequence[Poi], objective: str
     if compare and pois:
         single = _single_vehicle_s(starts[0], list(starts[0].keep) + list(pois))
     return Allocation(routes, estimates, tuple(sorted(uncovered.items())), max(estimates.values(), default=0.0),
-                      single, time.monotonic() - began, objective, lengths)
+                      single, monotonic() - clock_began, objective, lengths)
 
 
 def _at(poi: Poi) -> str:
@@ -291,6 +297,8 @@ def _solve(starts: Sequence[VehicleStart], metres: Any, nodes: Sequence[Poi], fr
 def _limit(params: Any, deadline: float) -> None:
     """The search's time limit: what is left of the caller's, at least 0.1 s (to find a first solution)."""
     params.time_limit.FromMilliseconds(max(100, int((deadline - time.monotonic()) * 1000)))
+    if stepped():
+        params.solution_limit = STEPPED_SOLUTIONS
 
 
 def _first_routes(starts: Sequence[VehicleStart], metres: Any, free: Sequence[int], kept: Sequence[tuple[int, Poi]],
@@ -310,7 +318,7 @@ def _first_routes(starts: Sequence[VehicleStart], metres: Any, free: Sequence[in
     tour = improve(d, nearest_order(d), True, kicks=0)
     until = time.monotonic() + TOUR_SHARE * (deadline - time.monotonic())
     seed = 0
-    while time.monotonic() < until:
+    while (seed < STEPPED_TOUR_ROUNDS) if stepped() else time.monotonic() < until:
         seed += 1
         tour = improve(d, tour, True, seed=seed, kicks=TOUR_KICKS)
     kept_time = [0.0] * n_v

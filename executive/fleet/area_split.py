@@ -17,7 +17,6 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import time
 from typing import Any, Sequence
 
 from executive.fleet.allocation import Allocation, VehicleStart
@@ -25,6 +24,7 @@ from executive.mission.survey import Survey
 from executive.mission.survey.area import Area
 from executive.mission.survey.grid import from_plane, to_plane
 from executive.mission.types import Poi
+from executive.schema.clock import monotonic
 
 Plane = tuple[float, float]
 
@@ -163,7 +163,7 @@ def split_survey(survey: Survey, starts: Sequence[VehicleStart], notes: list[str
         list[Poi], Allocation, dict[str, list[Poi]], dict[str, list[tuple[float, float]]]]:
     """The survey split in one band per vehicle: (every band's grid, band after band; the allocation, its routes
     indices into those; each vehicle's grid; each vehicle's band)."""
-    began = time.monotonic()
+    began = monotonic()
     parts, order = bands(survey, starts)
     pois: list[Poi] = []
     routes: dict[str, tuple[int, ...]] = {}
@@ -196,7 +196,7 @@ def split_survey(survey: Survey, starts: Sequence[VehicleStart], notes: list[str
                                      f"no vehicle's part: no pack takes its transects"))
     single = starts[0].flight_s(whole)
     allocation = Allocation(routes, estimates, tuple(uncovered), max(estimates.values(), default=0.0), single,
-                            time.monotonic() - began, "makespan", {s.name: _metres(s, shares[s.name])
+                            monotonic() - began, "makespan", {s.name: _metres(s, shares[s.name])
                                                                    for s in starts})
     return pois, allocation, shares, areas
 

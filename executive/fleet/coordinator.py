@@ -9,16 +9,13 @@ coordinator started again on that folder (``--attach``) goes on from the vehicle
 from __future__ import annotations
 
 import logging
-import threading
-import time
-from concurrent.futures import ThreadPoolExecutor
 from functools import partial
 from pathlib import Path
 from typing import Any, Callable, Sequence
 
 from executive.api.client import ApiError
 from executive.fleet import executives as ex_mod
-from executive.fleet import run_folder
+from executive.fleet import run_folder, runtime
 from executive.fleet.allocation import VehicleStart, allocate
 from executive.fleet.dropouts import Reallocation, dropout_reason, reallocate, start_of
 from executive.fleet.executives import Executive
@@ -37,6 +34,7 @@ from executive.fleet.vehicles import (
     VehicleTrack,
 )
 from executive.mission.types import Poi
+from executive.schema.clock import monotonic, wall
 
 log = logging.getLogger("bt_exec.fleet")
 
@@ -67,12 +65,12 @@ class Coordinator:
         self.reallocations: list[Reallocation] = []
         self.earlier: list[dict[str, Any]] = []  # an earlier coordinator's re-allocations (--attach)
         self.uncovered: dict[int, str] = {}
-        self.released_at: float | None = None  # time.time()
+        self.released_at: float | None = None  # wall()
         self.ended_at: float | None = None
-        self._writes = ThreadPoolExecutor(max_workers=8, thread_name_prefix="fleet write")
+        self._writes = runtime.jobs("fleet write")
         self._pending: set[str] = set()  # vehicles with a pause/resume in flight
-        self._planner_lock = threading.Lock()
-        self._save_lock = threading.Lock()
+        self._planner_lock = runtime.lock()
+        self._save_lock = runtime.lock()
         self._replanning = 0
 
     # -- before take-off -------------------------------------------------------
@@ -114,9 +112,9 @@ class Coordinator:
 
     def wait_ready(self, timeout_s: float) -> list[VehicleTrack]:
         """Until every executive answers (it found its autopilot) or has ended; the unreachable ones."""
-        end = time.monotonic() + timeout_s
+        end = monotonic() + timeout_s
         waiting = [t for t in self.tracks if t.status == STARTING]
-        while waiting and time.monotonic() < end:
+        while waiting and monotonic() < end:
             for t in list(waiting):
                 if t.first_ok is not None:
                     t.status = READY
@@ -126,7 +124,7 @@ class Coordinator:
                     t.status, t.exit_code = UNREACHABLE, result.get("exit_code")
                     t.reason = result.get("reason") or "its executive ended before it answered"
                     waiting.remove(t)
-            time.sleep(0.1)
+            runtime.sleep(0.1)
         for t in waiting:
             t.status, t.reason = UNREACHABLE, f"its executive did not answer within {timeout_s:.0f} s"
         lost = [t for t in self.tracks if t.status == UNREACHABLE]
@@ -146,7 +144,7 @@ class Coordinator:
     def release(self) -> None:
         ours = [t for t in self.tracks if t.status == READY and t.executive is not None and t.executive.started]
         answers = list(self._writes.map(lambda t: (t, t.executive is not None and t.executive.release()), ours))
-        self.released_at = time.time()
+        self.released_at = wall()
         for t, ok in answers:
             t.status = FLYING if ok else t.status
             if not ok:
@@ -162,13 +160,13 @@ class Coordinator:
         """An executive the coordinator did not start: its PoIs, added once its mission flies."""
         from executive.fleet.dropouts import send_pois
         route = list(self.plan["routes"].get(t.name) or ())
-        end = time.monotonic() + 120
-        while route and time.monotonic() < end:
+        end = monotonic() + 120
+        while route and monotonic() < end:
             sent = send_pois(t, route, self.pois)
             if sent.accepted:
                 self.log.write("sent", f"{t.name} took its {len(route)} PoIs", vehicle=t.name, pois=route)
                 return
-            time.sleep(2.0)
+            runtime.sleep(2.0)
         for i in route:
             self.uncovered[i] = f"{t.name} did not take it"
 
@@ -176,7 +174,7 @@ class Coordinator:
     def fly(self) -> None:
         last_save = 0.0
         while True:
-            now = time.monotonic()
+            now = monotonic()
             for t in self.tracks:
                 self._update(t, now)
             self._separation()
@@ -186,8 +184,8 @@ class Coordinator:
             if all(t.status in DONE or (t.status == DROPPED_OUT and (t.exit_code is not None or self._gone(t, now)))
                    for t in self.tracks) and not self._replanning:
                 break
-            time.sleep(TICK_S)
-        self.ended_at = time.time()
+            runtime.sleep(TICK_S)
+        self.ended_at = wall()
         for t in self.tracks:
             t.stop_polling()
         self.save()
@@ -274,14 +272,14 @@ class Coordinator:
         """The vehicles that can take more: flying their mission, no emergency in charge, PoIs of their own still
         ahead (one on its way home refuses: its mission reached its last item). Those released but not yet in
         the air are waited for (SURVIVOR_WAIT_S): a mission takes PoIs only once it flies."""
-        end = time.monotonic() + SURVIVOR_WAIT_S
+        end = monotonic() + SURVIVOR_WAIT_S
         while True:
             able = [s for s in self.tracks if s is not dropped and s.status in (FLYING, PAUSED)
                     and s.executive is not None and not s.emergency() and not _heading_home(s)]
             airborne = [s for s in able if (s.telemetry() or {}).get("armed") and _mission_flying(s)]
-            if len(airborne) == len(able) or time.monotonic() > end:
+            if len(airborne) == len(able) or monotonic() > end:
                 return airborne
-            time.sleep(0.2)
+            runtime.sleep(0.2)
 
     def _vehicle(self, name: str) -> Any:
         return next(v for v in self.fleet.vehicles if v.name == name)
@@ -328,7 +326,7 @@ class Coordinator:
         except ApiError as exc:
             log.info("pause of %s: %s", t.name, exc)
         finally:
-            time.sleep(0.5)  # the API takes 2 writes a second
+            runtime.sleep(0.5)  # the API takes 2 writes a second
             self._pending.discard(t.name)
 
     def _let_go(self, name: str) -> None:
@@ -346,7 +344,7 @@ class Coordinator:
         except ApiError as exc:
             log.info("resume of %s: %s", name, exc)
         finally:
-            time.sleep(0.5)
+            runtime.sleep(0.5)
             self._pending.discard(name)
 
     def _submit(self, job: Callable[[], Any]) -> None:

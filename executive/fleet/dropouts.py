@@ -10,16 +10,17 @@ check of any change in flight. What the allocation or a vehicle refuses stays un
 
 from __future__ import annotations
 
-import threading
-import time
 from dataclasses import dataclass, field
+from functools import partial
 from typing import Any, Callable, Sequence
 
 from executive.api.client import ApiError
+from executive.fleet import runtime
 from executive.fleet.allocation import VehicleStart
 from executive.fleet.vehicles import VehicleTrack
 from executive.mission.route.estimate import RouteParameters
 from executive.mission.types import Poi
+from executive.schema.clock import monotonic
 
 MAX_ADDED = 50  # PoIs in one POST /api/v1/pois (executive.api.server)
 
@@ -88,7 +89,7 @@ def send_pois(v: VehicleTrack, indices: list[int], pois: Sequence[Poi]) -> Sent:
     assert v.executive is not None
     api = v.executive.client(timeout_s=40.0)
     sent = Sent(v.name, list(indices))
-    started = time.monotonic()
+    started = monotonic()
     for k in range(0, len(indices), MAX_ADDED):
         chunk = indices[k:k + MAX_ADDED]
         try:
@@ -113,7 +114,7 @@ def send_pois(v: VehicleTrack, indices: list[int], pois: Sequence[Poi]) -> Sent:
         v.assigned.extend(chunk)
     else:
         sent.accepted = True
-    sent.seconds = time.monotonic() - started
+    sent.seconds = monotonic() - started
     return sent
 
 
@@ -121,17 +122,17 @@ def reallocate(dropped: VehicleTrack, reason: str, event_time: float, survivors:
                starts: Callable[[VehicleTrack], Any], pois: Sequence[Poi], allocate: Callable[..., Any],
                objective: str, time_limit_s: float) -> Reallocation:
     """Plan ``dropped``'s PoIs not yet reached over ``survivors`` (``starts(v)``: where each is now) and send
-    them, each survivor in its own thread; ``event_time`` (time.monotonic()) is when the drop-out was seen.
+    them, each survivor in its own thread; ``event_time`` (monotonic()) is when the drop-out was seen.
     What a survivor refuses is planned again over the others, until none is left to ask."""
     left = dropped.left()
     out = Reallocation(dropped.name, reason, left)
     todo, candidates = list(left), list(survivors)
     refusals: dict[int, str] = {}
     while todo and candidates:
-        solve = time.monotonic()
+        solve = monotonic()
         allocation = allocate([starts(v) for v in candidates], [pois[i] for i in todo], objective=objective,
                               time_limit_s=time_limit_s)
-        out.solve_s += time.monotonic() - solve
+        out.solve_s += monotonic() - solve
         routes = {name: [todo[j] for j in route] for name, route in allocation.routes.items() if route}
         for j, why in allocation.uncovered:
             refusals[todo[j]] = refusals.get(todo[j], why)
@@ -143,9 +144,7 @@ def reallocate(dropped: VehicleTrack, reason: str, event_time: float, survivors:
         def send(name: str, indices: list[int]) -> None:
             results[name] = send_pois(by_name[name], indices, pois)
 
-        threads = [threading.Thread(target=send, args=item, daemon=True) for item in routes.items()]
-        for t in threads:
-            t.start()
+        threads = [runtime.spawn(f"send to {name}", partial(send, name, indices)) for name, indices in routes.items()]
         for t in threads:
             t.join()
         out.sent += [results[name] for name in routes]
@@ -159,7 +158,7 @@ def reallocate(dropped: VehicleTrack, reason: str, event_time: float, survivors:
                         again.append(i)
                 candidates.remove(by_name[sent.vehicle])
         todo = again
-    out.accepted_s = time.monotonic() - event_time
+    out.accepted_s = monotonic() - event_time
     taken_now = {i for v in survivors for i in v.assigned}
     for i in left:
         if i not in taken_now:

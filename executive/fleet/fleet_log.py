@@ -6,9 +6,10 @@ from __future__ import annotations
 import json
 import logging
 import threading
-import time
 from pathlib import Path
 from typing import Any
+
+from executive.schema.clock import wall
 
 log = logging.getLogger("bt_exec.fleet")
 
@@ -23,7 +24,7 @@ class FleetLog:
         self.events: list[dict[str, Any]] = []
 
     def write(self, kind: str, message: str, **fields: Any) -> dict[str, Any]:
-        event = {"time": round(time.time(), 3), "kind": kind, "message": message, **fields}
+        event = {"time": round(wall(), 3), "kind": kind, "message": message, **fields}
         with self._lock:
             self._file.write(json.dumps(event, default=str) + "\n")
             self.events.append(event)

@@ -7,17 +7,18 @@ reached, the re-allocations and the separation's counts; ``executives.json`` eac
 from __future__ import annotations
 
 import json
-import time
 from pathlib import Path
 from typing import Any, Protocol
 
 from executive.fleet import executives as ex_mod
+from executive.fleet import runtime
 from executive.fleet.dropouts import Reallocation
 from executive.fleet.file import Fleet
 from executive.fleet.fleet_log import FleetLog
 from executive.fleet.separation import SeparationWatch
 from executive.fleet.vehicles import FLYING, READY, STARTING, VehicleTrack
 from executive.mission.types import Poi
+from executive.schema.clock import monotonic, wall
 
 STATE_FILE = "coordinator.json"
 FIRST_STATE_S = 5.0  # on attaching: how long to wait for each executive's first answer
@@ -81,7 +82,7 @@ def restore(c: CoordinatorState) -> None:
         if t.status in (READY, STARTING):
             t.status = FLYING if c.released_at else t.status
         if t.executive is not None:
-            t.last_ok = time.monotonic()  # lost_after_s counts from now
+            t.last_ok = monotonic()  # lost_after_s counts from now
         c.tracks.append(t)
     c.log.write("attach", f"attached to {sum(t.executive is not None for t in c.tracks)} executives "
                    f"of {c.folder}", reallocations_before=len(data["reallocations"]))
@@ -90,10 +91,10 @@ def restore(c: CoordinatorState) -> None:
         t.start_polling()
     # Each vehicle's state once before anything is decided: a drop-out seen first is planned over the
     # others from where they are, not from nothing.
-    end = time.monotonic() + FIRST_STATE_S
-    while time.monotonic() < end and any(t.first_ok is None and t.executive is not None
+    end = monotonic() + FIRST_STATE_S
+    while monotonic() < end and any(t.first_ok is None and t.executive is not None
                                          and t.executive.alive() is not False for t in c.tracks):
-        time.sleep(0.05)
+        runtime.sleep(0.05)
 
 
 def document(c: CoordinatorState) -> dict[str, Any]:
@@ -114,7 +115,7 @@ def document(c: CoordinatorState) -> dict[str, Any]:
             "track": list(t.track),
             "pois": [{"n": i + 1, "lat": c.pois[i].lat, "lon": c.pois[i].lon, "reached": i in t.reached}
                      for i in t.assigned if 0 <= i < len(c.pois)]})
-    return {"name": c.fleet.name, "time": round(time.time(), 3), "vehicles": vehicles,
+    return {"name": c.fleet.name, "time": round(wall(), 3), "vehicles": vehicles,
             "events": [{"time": e["time"], "kind": e["kind"], "message": e["message"]}
                        for e in c.log.events]}
 

@@ -4,12 +4,13 @@ keeps for each), what it reached, and its state as its onboard API last told it,
 from __future__ import annotations
 
 import threading
-import time
 from dataclasses import dataclass, field
 from typing import Any
 
 from executive.api.client import ApiError
+from executive.fleet import runtime
 from executive.fleet.executives import Executive
+from executive.schema.clock import monotonic
 
 POLL_S = 0.25  # 4 reads a second: well within the API's 20 (executive.api.server)
 
@@ -29,7 +30,7 @@ class VehicleTrack:
     status: str = STARTING
     reason: str | None = None
     state: dict[str, Any] | None = None
-    last_ok: float = 0.0  # time.monotonic() of its API's last answer
+    last_ok: float = 0.0  # monotonic() of its API's last answer
     first_ok: float | None = None
     held_by: str | None = None  # held by the separation watch, giving way to this vehicle
     dropped_at: float | None = None
@@ -53,7 +54,7 @@ class VehicleTrack:
     def start_polling(self) -> None:
         if self.executive is None:
             return
-        threading.Thread(target=self._poll, name=f"fleet {self.name}", daemon=True).start()
+        runtime.spawn(f"fleet {self.name}", self._poll)
 
     def stop_polling(self) -> None:
         self._stop.set()
@@ -69,11 +70,11 @@ class VehicleTrack:
             if state is not None:
                 with self._lock:
                     self.state = state
-                    self.last_ok = time.monotonic()
+                    self.last_ok = monotonic()
                     if self.first_ok is None:
                         self.first_ok = self.last_ok
                     self._track(state.get("telemetry"))
-            self._stop.wait(POLL_S)
+            runtime.wait(self._stop, POLL_S)
 
     def _track(self, telemetry: dict[str, Any] | None) -> None:
         if not telemetry or telemetry.get("lat_deg") is None or not telemetry.get("armed"):
