@@ -30,6 +30,10 @@ from executive.api.client import ApiClient, ApiError
 
 START_INPUT = "fleet_start"
 RECORD = "executives.json"
+# An executive flown in this process on the stepped clock (executive.fleet.stepped): its url, and by url its API
+# (``client(timeout_s)``, ``alive()``) that calls the onboard API's state and inbox with no socket between.
+IN_PROCESS = "stepped:"
+in_process: dict[str, Any] = {}
 
 
 @dataclass
@@ -50,11 +54,15 @@ class Executive:
     fingerprint: str | None = None
 
     def client(self, timeout_s: float = 5.0) -> ApiClient:
+        if self.url.startswith(IN_PROCESS):
+            return in_process[self.url].client(timeout_s)  # type: ignore[no-any-return]
         return ApiClient(self.url, token_file=self.token_file, timeout_s=timeout_s, ca_file=self.ca,
                          fingerprint=self.fingerprint)
 
     def alive(self) -> bool | None:
         """Whether its process still runs (None: not ours to tell)."""
+        if self.url.startswith(IN_PROCESS):
+            return in_process[self.url].alive()  # type: ignore[no-any-return]
         if self.pid is None:
             return None
         try:

@@ -34,7 +34,9 @@ from executive.vehicle.mavlink_vehicle import Vehicle
 
 if TYPE_CHECKING:
     from executive.api.server import ApiServer
+    from executive.api.state import FlightState
     from executive.mavlink.link import MavlinkLink
+    from executive.tree.requests import RequestInbox
 
 log = logging.getLogger("bt_exec")
 
@@ -104,10 +106,14 @@ class Flight:
     """
 
     def __init__(self, mission: Mission, options: FlightOptions = FlightOptions(), stepped: Stepping | None = None,
-                 context: MissionContext | None = None) -> None:
+                 context: MissionContext | None = None,
+                 serve: Callable[[FlightState, RequestInbox], Any] | None = None) -> None:
         self.mission = mission
         self.options = options
         self.stepped = stepped
+        # The onboard API's state and inbox handed to ``serve`` (which returns what has ``stop()``) instead of an
+        # HTTP server: a fleet flown in one process (executive.fleet.stepped) calls them with no socket between.
+        self.serve = serve
         self.context = context if context is not None else flight_context(mission, options.resume, options.log)
         self._runner: Runner | None = None
 
@@ -221,7 +227,7 @@ class Flight:
         """The onboard API for this flight, listening (or None without ``options.api``); raises OSError for a
         port in use."""
         api = self.options.api
-        if api is None:
+        if api is None and self.serve is None:
             return None
         from executive.api.server import ApiServer
         from executive.api.state import FlightState
@@ -230,8 +236,12 @@ class Flight:
                             tree_diagram(mission))
         state.read_key = blackboard.read
         state.link_info = lambda: _signing(link)
-        server = ApiServer(state, runner.inbox, api.bind, api.token, tls=api.tls)
         runner.add_view(state)
+        if self.serve is not None:
+            served: ApiServer = self.serve(state, runner.inbox)
+            return served
+        assert api is not None
+        server = ApiServer(state, runner.inbox, api.bind, api.token, tls=api.tls)
         server.start()
         return server
 

@@ -13,7 +13,7 @@ import json
 import logging
 import math
 import threading
-from typing import Any, TextIO
+from typing import Any, Callable, TextIO
 
 import py_trees
 
@@ -92,9 +92,17 @@ class EventHandler(logging.Handler):
     def __init__(self, to: Any) -> None:
         super().__init__(logging.INFO)
         self._to = to
+        self._flight = flight_in_hand() if flight_in_hand is not None else None
 
     def emit(self, record: logging.LogRecord) -> None:
+        if flight_in_hand is not None and flight_in_hand() is not self._flight:
+            return  # another flight's record (a fleet flown in one process)
         self._to.event(record)
+
+
+# A fleet flown in one process on the stepped clock (executive.fleet.stepped) runs its flights one at a time: this
+# tells which flight runs now, so that each flight's handlers take only its own records (None: one flight).
+flight_in_hand: Callable[[], object] | None = None
 
 
 # What each event logger's records are in a timeline (the replay, the report, the live view).
