@@ -22,7 +22,7 @@ from typing import Any
 
 import yaml
 
-from executive.campaign.fleet_world import FleetFault, FleetWorld
+from executive.campaign.fleet_world import FLEET_FAULTS, FleetFault, FleetWorld
 from executive.campaign.stepped import STEP_S
 from executive.fleet import executives as ex_mod
 from executive.fleet import runtime
@@ -41,10 +41,7 @@ SEED_SPAN = 1000  # a vehicle's simulator seed: the world's, its number and the 
 
 def fly_fleet(world: FleetWorld, folder: Path, limit_s: float = TIME_LIMIT_S) -> dict[str, Any]:
     """Fly ``world`` into ``folder`` on the stepped clock; the fleet summary (also ``folder/summary.json``)."""
-    from executive.fleet.file import load_fleet
-    folder.mkdir(parents=True, exist_ok=True)
-    fleet = load_fleet(world.write(folder))
-    return SteppedFleet(fleet, folder, world, limit_s).fly()
+    return SteppedFleet.for_world(world, folder, limit_s).fly()
 
 
 class SteppedFleet:
@@ -61,6 +58,23 @@ class SteppedFleet:
         self.summary: dict[str, Any] | None = None
         self.homes: dict[str, tuple[float, float, float]] = {}
         self.ended_dead = False
+
+    @classmethod
+    def for_world(cls, world: FleetWorld, folder: Path, limit_s: float = TIME_LIMIT_S) -> "SteppedFleet":
+        """``world``'s fleet file written into ``folder`` and loaded (raises Problems, file:line)."""
+        from executive.fleet.file import load_fleet
+        from executive.sim.faults import parse_fault
+        for name, faults in world.sim_faults.items():
+            for fault in faults:
+                try:
+                    parse_fault(fault)
+                except ValueError as exc:
+                    raise ValueError(f"vehicle {name}: simulator fault {fault!r}: {exc}") from None
+        for f in world.fleet_faults:
+            if f.kind not in FLEET_FAULTS:
+                raise ValueError(f"fleet fault {f.kind!r}: expected one of {', '.join(FLEET_FAULTS)}")
+        folder.mkdir(parents=True, exist_ok=True)
+        return cls(load_fleet(world.write(folder)), folder, world, limit_s)
 
     # -- the flight ---------------------------------------------------------------
     def fly(self) -> dict[str, Any]:
@@ -90,6 +104,9 @@ class SteppedFleet:
             logging.setLogRecordFactory(record_factory)
             runtime.use(runtime_before)
             clock_mod.use(machine)
+        failed = next((a.error for a in self.coordinator_actors if a.error is not None), None)
+        if failed is not None:
+            raise RuntimeError(f"the fleet's coordinator raised: {failed!r}") from failed
         summary = self.summary or {"exit_code": 1, "result": "incomplete", "reason": "the coordinator never ended"}
         summary["stepped"] = self.figures()
         (self.folder / "summary.json").write_text(json.dumps(summary, indent=1, default=str))
@@ -110,6 +127,8 @@ class SteppedFleet:
             self.homes[v.name] = tuple(v.home) if v.home is not None else home
 
     def _finished(self) -> bool:
+        if any(a.error is not None for a in self.coordinator_actors):
+            return True
         coordinators_done = bool(self.coordinator_actors) and all(a.finished for a in self.coordinator_actors) \
             and not self._restart_pending()
         if not coordinators_done:

@@ -1,0 +1,193 @@
+"""Fleet missions on the stepped clock, in one process (executive.fleet.stepped): CPU seconds per three-vehicle
+mission, and a large simulated fleet over one survey area (allocated, flown, five drop-outs re-allocated): the
+coordinator's CPU and memory, the API calls per vehicle, the allocation and re-allocation times.
+
+``python -m bench fleet_stepped`` (or ``python bench/fleet_stepped.py [--sizes 10,25,50] [--profile]``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import cProfile
+import io
+import pstats
+import resource
+import sys
+import tempfile
+import threading
+import time
+from pathlib import Path
+from typing import Any
+
+ROOT = Path(__file__).resolve().parent.parent
+# Three PoIs over three vehicles east of the Campus do Vale home: the campaign's small fleet mission.
+SMALL_WORK = [[-30.0724, -51.1194], [-30.0724, -51.1189], [-30.0727, -51.1194], [-30.0727, -51.1189],
+              [-30.0730, -51.1194], [-30.0730, -51.1189]]
+
+
+def small_world(number: int = 1, faults: dict[str, list[str]] | None = None) -> Any:
+    import yaml
+
+    from executive.campaign.fleet_world import FleetWorld
+    doc = yaml.safe_load((ROOT / "missions" / "fleet.yaml").read_text())
+    doc["mission"] = str(ROOT / "missions" / "survey.yaml")
+    doc["work"] = SMALL_WORK
+    return FleetWorld(7, number, doc, {"charlie": "px4"}, faults or {}, [])
+
+
+def big_world(n: int, dropouts: int) -> Any:
+    """n vehicles 8 m apart along a line through the field's home, over the field survey (missions/grid.yaml's
+    area); ``dropouts`` of them with a battery fault 60 to 100 s after their start."""
+    import yaml
+
+    from executive.campaign.fleet_world import FleetWorld
+    grid = yaml.safe_load((ROOT / "missions" / "fleet-grid.yaml").read_text())
+    grid["mission"] = str(ROOT / "missions" / "grid.yaml")
+    grid["work"]["survey"]["area"]["file"] = str(ROOT / "missions" / "field.kml")
+    grid["allocation"] = {"objective": "makespan", "time_limit_s": 2}
+    vehicles = []
+    for k in range(n):
+        vehicles.append({"name": f"v{k + 1:03d}", "connection": f"udpin:0.0.0.0:{15000 + k}", "sysid": k + 1,
+                         "home": [-30.0720, -51.1200 + 0.000083 * k, 70]})
+    grid["vehicles"] = vehicles
+    grid["separation"] = {"layer_m": 1, "horizontal_m": 6}
+    step = max(1, n // max(1, dropouts))
+    faults = {vehicles[k]["name"]: [f"battery:20@{60 + 10 * j}"] for j, k in enumerate(range(0, n, step))
+              if j < dropouts}
+    return FleetWorld(7, 1, grid, {}, faults, [])
+
+
+class Profiled:
+    """cProfile in every actor's thread (the main thread's own profile sees only its waits)."""
+
+    def __init__(self) -> None:
+        self.profiles: list[cProfile.Profile] = []
+        self._lock = threading.Lock()
+
+    def __enter__(self) -> "Profiled":
+        from executive.fleet import scheduler
+        self._main = scheduler.Scheduler._main
+        outer = self
+
+        def main(sched: Any, actor: Any) -> None:
+            prof = cProfile.Profile()
+            with outer._lock:
+                outer.profiles.append(prof)
+            prof.enable()
+            try:
+                outer._main(sched, actor)
+            finally:
+                prof.disable()
+        scheduler.Scheduler._main = main  # type: ignore[method-assign]
+        self.own = cProfile.Profile()
+        self.own.enable()
+        return self
+
+    def __exit__(self, *exc: Any) -> None:
+        from executive.fleet import scheduler
+        self.own.disable()
+        scheduler.Scheduler._main = self._main  # type: ignore[method-assign]
+
+    def text(self, lines: int = 30) -> str:
+        out = io.StringIO()
+        stats = pstats.Stats(self.own, stream=out)
+        for p in self.profiles:
+            stats.add(p)
+        stats.sort_stats("tottime").print_stats(lines)
+        return out.getvalue()
+
+
+def fly(world: Any, folder: Path, limit_s: float = 1800.0) -> tuple[dict[str, Any], float, float]:
+    from executive.fleet.stepped import fly_fleet
+    cpu, wall = time.process_time(), time.perf_counter()
+    summary = fly_fleet(world, folder, limit_s)
+    return summary, time.process_time() - cpu, time.perf_counter() - wall
+
+
+def small(runs: int, profile: bool) -> list[str]:
+    out = []
+    cpus = []
+    with tempfile.TemporaryDirectory(prefix="bench-fleet-stepped-") as tmp:
+        for k in range(runs):
+            if profile and k == runs - 1:
+                with Profiled() as prof:
+                    s, cpu, wall = fly(small_world(k + 1), Path(tmp) / f"m{k}")
+                out.append(prof.text())
+            else:
+                s, cpu, wall = fly(small_world(k + 1), Path(tmp) / f"m{k}")
+            cpus.append(cpu)
+            out.append(f"3 vehicles, 6 PoIs: exit {s['exit_code']}, {s['pois_flown']}/{s['pois_total']} PoIs, "
+                       f"{s['stepped']['simulated_s']:.0f} s simulated in {wall:.1f} s wall, {cpu:.2f} s CPU")
+    cpus.sort()
+    out.append(f"CPU per three-vehicle mission: median {cpus[len(cpus) // 2]:.2f} s (goal about 2.4 s: 500 in "
+               f"10 min on 2 cores)")
+    return out
+
+
+def large(n: int, dropouts: int) -> str:
+    from executive.fleet import allocation
+    from executive.fleet import dropouts as drop_mod
+    timings: dict[str, list[float]] = {"allocate": []}
+    real = allocation.allocate
+
+    def timed(*args: Any, **kwargs: Any) -> Any:
+        began = time.process_time()
+        try:
+            return real(*args, **kwargs)
+        finally:
+            timings["allocate"].append(time.process_time() - began)
+    allocation.allocate = timed  # type: ignore[assignment]
+    from executive.fleet import coordinator
+    coordinator.allocate = timed  # type: ignore[attr-defined]
+    del drop_mod
+    rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    try:
+        with tempfile.TemporaryDirectory(prefix="bench-fleet-stepped-") as tmp:
+            s, cpu, wall = fly(big_world(n, dropouts), Path(tmp) / "big", 3600.0)
+    finally:
+        allocation.allocate = real
+        coordinator.allocate = real  # type: ignore[attr-defined]
+    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    calls = s["stepped"]["api_calls"]
+    per = [sum(c.values()) for c in calls.values()]
+    sim_s = s["stepped"]["simulated_s"]
+    re_s = s.get("dropout_to_accepted_s") or []
+    times = timings["allocate"]
+    return (f"{n} vehicles, survey of {s['pois_total']} points, {dropouts} battery drop-outs: exit {s['exit_code']}, "
+            f"{s['pois_flown']}/{s['pois_total']} flown, {len(s['pois_uncovered'])} uncovered (each with its "
+            f"reason), {len(s['reallocations'])} re-allocations\n"
+            f"  {sim_s:.0f} s simulated in {wall:.0f} s wall, {cpu:.1f} s CPU (all vehicles and the coordinator); "
+            f"peak RSS {peak / 1024:.0f} MB (was {rss / 1024:.0f} MB)\n"
+            f"  API calls per vehicle: {min(per)} to {max(per)}, {sum(per) / len(per) / max(sim_s, 1):.1f} a "
+            f"simulated second each; by route, first vehicle: {next(iter(calls.values()))}\n"
+            f"  allocation CPU: first {times[0]:.2f} s, re-allocations "
+            f"{', '.join(f'{t:.2f}' for t in times[1:]) or 'none'} s; drop-out to accepted (simulated) "
+            f"{', '.join(f'{t:.2f}' for t in re_s) or 'none'} s")
+
+
+def run(quick: bool = False, runs: int = 5, peers: list[str] | None = None) -> str:
+    lines = ["fleet_stepped: fleet missions on the stepped clock, in one process"]
+    lines += small(1 if quick else runs, False)
+    if not quick:
+        lines.append(large(10, 5))
+    return "\n".join(lines)
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(description=__doc__)
+    p.add_argument("--runs", type=int, default=3)
+    p.add_argument("--sizes", default="", help="large fleets to fly, e.g. 10,25,50")
+    p.add_argument("--dropouts", type=int, default=5)
+    p.add_argument("--profile", action="store_true", help="cProfile the last small mission, every thread")
+    p.add_argument("--no-small", action="store_true")
+    args = p.parse_args(argv)
+    sys.path.insert(0, str(ROOT))
+    if not args.no_small:
+        print("\n".join(small(args.runs, args.profile)), flush=True)
+    for n in [int(x) for x in args.sizes.split(",") if x]:
+        print(large(n, args.dropouts), flush=True)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,103 @@
+"""A fleet mission on the stepped clock, in one process (executive.fleet.stepped): it repeats byte for byte, a
+drop-out's PoIs are re-allocated, a killed executive and a restarted coordinator are taken, and every vehicle
+ends on the ground."""
+
+import json
+import re
+
+import pytest
+import yaml
+
+from executive.campaign.fleet_world import FleetFault, FleetWorld
+from executive.fleet.stepped import SteppedFleet, fly_fleet
+from tests.conftest import ROOT
+
+pytest.importorskip("ortools")
+pytestmark = pytest.mark.timeout(240)
+
+# Two PoIs each, close to the homes, flown low: a short fleet mission.
+WORK = [[-30.0722, -51.1197], [-30.0722, -51.1192], [-30.0725, -51.1197], [-30.0725, -51.1192],
+        [-30.0722, -51.1187], [-30.0725, -51.1187]]
+
+
+def world(faults=(), sim_faults=None, number=1):
+    doc = yaml.safe_load((ROOT / "missions" / "fleet.yaml").read_text())
+    doc["mission"] = str(ROOT / "missions" / "survey.yaml")
+    doc["work"] = WORK
+    for k, v in enumerate(doc["vehicles"]):
+        v["parameters"] = {**v.get("parameters", {}), "altitude_m": 15 + 5 * k}
+    return FleetWorld(3, number, doc, {"charlie": "px4"}, sim_faults or {}, list(faults))
+
+
+def events(folder):
+    return [json.loads(line) for line in (folder / "coordinator.jsonl").read_text().splitlines()]
+
+
+def flown_files(folder):
+    """Every tlog, flight log and the coordinator's log, the run folder's own path taken out (each file names
+    it) and the summary's tick_ms (what a tick cost the machine, its one figure not simulated)."""
+    out = {}
+    for path in sorted(folder.iterdir()):
+        if path.suffix in (".tlog", ".jsonl"):
+            data = path.read_bytes().replace(str(folder).encode(), b"DIR")
+            out[path.name] = re.sub(rb'"tick_ms": \{[^}]*\}', b"", data)
+    return out
+
+
+def on_the_ground(fleet):
+    return {name: not v.sim.model.armed and not v.sim.model.flying for name, v in fleet.vehicles.items()}
+
+
+def fly(w, folder, limit_s=900.0):
+    fleet = SteppedFleet.for_world(w, folder, limit_s)
+    return fleet, fleet.fly()
+
+
+def test_a_fleet_mission_repeats_byte_for_byte(tmp_path):
+    a = fly_fleet(world(sim_faults={"bravo": ["loss:0.05"]}), tmp_path / "a", 900)
+    fly_fleet(world(sim_faults={"bravo": ["loss:0.05"]}), tmp_path / "b", 900)
+    assert a["exit_code"] == 0 and a["pois_flown"] == len(WORK), a
+    first, second = flown_files(tmp_path / "a"), flown_files(tmp_path / "b")
+    assert {"alpha.tlog", "bravo.tlog", "charlie.tlog", "alpha.flight.jsonl", "coordinator.jsonl"} <= set(first)
+    assert all(len(data) > 1000 for data in first.values())
+    for name in first:
+        assert first[name] == second[name], name
+    assert (tmp_path / "a" / "summary.json").exists() and (tmp_path / "a" / "executives.json").exists()
+
+
+def test_a_drop_out_on_battery_is_reallocated_and_every_vehicle_lands(tmp_path):
+    fleet, s = fly(world(sim_faults={"alpha": ["battery:24@20"]}), tmp_path)
+    dropouts = [e for e in events(tmp_path) if e["kind"] == "dropout"]
+    assert [e["vehicle"] for e in dropouts] == ["alpha"]
+    assert "battery" in dropouts[0]["message"]
+    (realloc,) = [e for e in events(tmp_path) if e["kind"] == "reallocation"]
+    assert realloc["left"] and all(x["accepted"] for x in realloc["sent"]), realloc
+    assert s["pois_flown"] == s["pois_total"] == len(WORK), s["pois_uncovered"]
+    assert all(p["times_flown"] == 1 for p in s["pois"])
+    assert all(on_the_ground(fleet).values()), on_the_ground(fleet)
+
+
+def test_a_killed_executive_stops_dead_and_its_autopilot_lands_on_its_own(tmp_path):
+    fleet, s = fly(world([FleetFault("executive_killed", 12.0, "bravo")]), tmp_path)
+    bravo = next(v for v in s["vehicles"] if v["name"] == "bravo")
+    assert bravo["state"] == "dropped_out" and bravo["exit_code"] == -1, bravo
+    assert (tmp_path / "bravo.out.json").read_text() == ""  # no summary: killed, as with -9
+    last = json.loads((tmp_path / "bravo.flight.jsonl").read_text().splitlines()[-1])
+    assert "summary" not in last and last["t"] < 14.0
+    assert s["pois_flown"] == s["pois_total"], s["pois_uncovered"]
+    assert all(on_the_ground(fleet).values()), on_the_ground(fleet)  # bravo's autopilot flew its mission home
+    assert fleet.vehicles["bravo"].api.calls["state"] > 0
+
+
+def test_a_coordinator_restarted_attaches_and_goes_on(tmp_path):
+    faults = [FleetFault("coordinator_restart", 5.0, None, duration_s=10.0),
+              FleetFault("api_silent", 30.0, "charlie", duration_s=4.0)]
+    fleet, s = fly(world(faults), tmp_path)
+    kinds = [e["kind"] for e in events(tmp_path)]
+    assert kinds.count("allocation") == 1 and kinds.count("attach") == 1 and kinds[-1] == "summary"
+    times = [e["time"] for e in events(tmp_path)]
+    attach = times[kinds.index("attach")]
+    release = times[kinds.index("release")]
+    assert attach - release == pytest.approx(15.0, abs=0.1)  # killed 5 s after the release, back 10 s later
+    assert s["exit_code"] == 0 and s["pois_flown"] == len(WORK), s
+    assert all(on_the_ground(fleet).values())
