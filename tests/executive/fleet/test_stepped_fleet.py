@@ -3,7 +3,10 @@ drop-out's PoIs are re-allocated, a killed executive and a restarted coordinator
 ends on the ground."""
 
 import json
+import os
 import re
+import subprocess
+import sys
 
 import pytest
 import yaml
@@ -13,7 +16,7 @@ from executive.fleet.stepped import SteppedFleet, fly_fleet
 from tests.conftest import ROOT
 
 pytest.importorskip("ortools")
-pytestmark = pytest.mark.timeout(240)
+pytestmark = pytest.mark.timeout(300)
 
 # Two PoIs each, close to the homes, flown low: a short fleet mission.
 WORK = [[-30.0722, -51.1197], [-30.0722, -51.1192], [-30.0725, -51.1197], [-30.0725, -51.1192],
@@ -54,8 +57,13 @@ def fly(w, folder, limit_s=900.0):
 
 
 def test_a_fleet_mission_repeats_byte_for_byte(tmp_path):
+    """Here, and again in another process with other string hashes."""
     a = fly_fleet(world(sim_faults={"bravo": ["loss:0.05"]}), tmp_path / "a", 900)
-    fly_fleet(world(sim_faults={"bravo": ["loss:0.05"]}), tmp_path / "b", 900)
+    again = ("from pathlib import Path; from executive.fleet.stepped import fly_fleet; "
+             "from tests.executive.fleet.test_stepped_fleet import world; "
+             f"fly_fleet(world(sim_faults={{'bravo': ['loss:0.05']}}), Path({str(tmp_path / 'b')!r}), 900)")
+    subprocess.run([sys.executable, "-c", again], cwd=ROOT, check=True, timeout=200,
+                   env=dict(os.environ, PYTHONHASHSEED="12345"))
     assert a["exit_code"] == 0 and a["pois_flown"] == len(WORK), a
     first, second = flown_files(tmp_path / "a"), flown_files(tmp_path / "b")
     assert {"alpha.tlog", "bravo.tlog", "charlie.tlog", "alpha.flight.jsonl", "coordinator.jsonl"} <= set(first)
