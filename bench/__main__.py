@@ -25,12 +25,14 @@ BENCHMARKS = {
     "campaign": "random-fault surveys on the stepped clock: flights a minute and CPU a flight, local pool and Ray",
     "fleet": "a fleet's allocation (OR-Tools): its time and makespan against the 60 s search and one vehicle",
     "dropouts": "a drop-out's PoIs re-planned over two vehicles flying on the simulator, to accepted (p50/p99)",
+    "fleet_stepped": "fleet missions on the stepped clock in one process: CPU a mission; a large fleet's costs",
 }
 NEEDS = {"upload": ["pymavlink", "mavsdk", "executive"], "startup": ["executive"],
          "route": ["numpy", "pyproj", "elkai", "executive"], "survey": ["executive"], "reaction": ["executive"],
          "load": ["executive"], "parse": ["executive"], "links": ["executive"], "soak": ["executive"],
          "api": ["aiohttp", "executive"], "campaign": ["executive"],
-         "fleet": ["ortools", "executive"], "dropouts": ["ortools", "aiohttp", "executive"]}
+         "fleet": ["ortools", "executive"], "dropouts": ["ortools", "aiohttp", "executive"],
+         "fleet_stepped": ["ortools", "executive"]}
 INSTALL = {"mavsdk": ".venv/bin/pip install -e '.[test]'", "elkai": ".venv/bin/pip install -e '.[bench]'",
            "ortools": ".venv/bin/pip install -e '.[fleet]'"}
 

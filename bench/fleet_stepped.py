@@ -37,7 +37,7 @@ def small_world(number: int = 1, faults: dict[str, list[str]] | None = None) -> 
 
 def big_world(n: int, dropouts: int) -> Any:
     """n vehicles 8 m apart along a line through the field's home, over the field survey (missions/grid.yaml's
-    area); ``dropouts`` of them with a battery fault 60 to 100 s after their start."""
+    area); ``dropouts`` of them with a battery fault 35 to 55 s after their start, their bands half flown."""
     import yaml
 
     from executive.campaign.fleet_world import FleetWorld
@@ -52,7 +52,7 @@ def big_world(n: int, dropouts: int) -> Any:
     grid["vehicles"] = vehicles
     grid["separation"] = {"layer_m": 1, "horizontal_m": 6}
     step = max(1, n // max(1, dropouts))
-    faults = {vehicles[k]["name"]: [f"battery:20@{60 + 10 * j}"] for j, k in enumerate(range(0, n, step))
+    faults = {vehicles[k]["name"]: [f"battery:20@{35 + 5 * j}"] for j, k in enumerate(range(0, n, step))
               if j < dropouts}
     return FleetWorld(7, 1, grid, {}, faults, [])
 

@@ -155,7 +155,9 @@ class InProcessClient:
         wait = DEFAULT_WAIT_S if wait_s is None else min(max(0.0, wait_s), MAX_WAIT_S)
         with self.api.scheduler.held_by(self.api.actor):
             req = self.api.inbox.submit(kind, source="coordinator", **fields)
-        self.api.scheduler.until(lambda: not req.pending, wait)
+        self.api.scheduler.until(lambda: not req.pending or self.api.killed, wait)
+        if self.api.killed:
+            raise ApiError(f"no HTTP answer from {self.url}: Remote end closed connection without response")
         body = req.as_json()
         return Answer(STATUS[req.verdict], str(req.verdict), req.reason, body)
 
