@@ -165,9 +165,8 @@ def start_executive(name: str, mission_doc: dict[str, Any], base_tree: Path, fol
 
 def write_record(folder: Path, executives: Sequence[Executive], extra: dict[str, Any]) -> None:
     path = folder / RECORD
-    tmp = path.with_suffix(".tmp")
-    tmp.write_text(json.dumps({**extra, "executives": [asdict(e) for e in executives]}, indent=1))
-    tmp.replace(path)
+    from executive.fleet import runtime
+    runtime.write_whole(path, json.dumps({**extra, "executives": [asdict(e) for e in executives]}, indent=1))
 
 
 def read_record(folder: Path) -> tuple[list[Executive], dict[str, Any]]:

@@ -57,9 +57,7 @@ def save(c: CoordinatorState) -> None:
                            "min_at": c.watch.min_at, "held": c.watch.held}}
     ex_mod.write_record(c.folder, [t.executive for t in c.tracks if t.executive is not None],
                         {"fleet": str(c.fleet.path)})
-    tmp = c.folder / (STATE_FILE + ".tmp")
-    tmp.write_text(json.dumps(data, default=str))
-    tmp.replace(c.folder / STATE_FILE)
+    runtime.write_whole(c.folder / STATE_FILE, json.dumps(data, default=str))
 
 
 def restore(c: CoordinatorState) -> None:

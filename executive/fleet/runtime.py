@@ -11,6 +11,7 @@ from __future__ import annotations
 import threading
 import time
 from concurrent.futures import Future, ThreadPoolExecutor
+from pathlib import Path
 from typing import Any, Callable, ContextManager, Iterable, Iterator, Protocol, TypeVar
 
 T = TypeVar("T")
@@ -35,6 +36,7 @@ class Runtime(Protocol):
     def spawn(self, name: str, fn: Callable[[], Any]) -> Job: ...
     def lock(self) -> ContextManager[Any]: ...
     def jobs(self, name: str) -> Jobs: ...
+    def write_whole(self, path: Path, text: str) -> None: ...
 
 
 class Threads:
@@ -56,6 +58,12 @@ class Threads:
 
     def jobs(self, name: str) -> Jobs:
         return _Pool(name)
+
+    def write_whole(self, path: Path, text: str) -> None:
+        """Written beside, then renamed over: a reader (a coordinator attaching) never sees half of it."""
+        tmp = path.with_name(path.name + ".tmp")
+        tmp.write_text(text)
+        tmp.replace(path)
 
 
 class _Pool:
@@ -103,3 +111,8 @@ def lock() -> ContextManager[Any]:
 
 def jobs(name: str) -> Jobs:
     return _runtime.jobs(name)
+
+
+def write_whole(path: Path, text: str) -> None:
+    """``text`` as the whole of ``path``, as a reader in another thread or process must find it."""
+    _runtime.write_whole(path, text)
