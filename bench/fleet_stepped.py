@@ -21,6 +21,8 @@ from typing import Any
 
 ROOT = Path(__file__).resolve().parent.parent
 # Three PoIs over three vehicles east of the Campus do Vale home: the campaign's small fleet mission.
+BIG_AREA_M = (400.0, 250.0)  # east, north (missions/grid.yaml: max_distance_m 500)
+SPACING_M = 6.0  # 66 transects: bands for up to 66 vehicles
 SMALL_WORK = [[-30.0724, -51.1194], [-30.0724, -51.1189], [-30.0727, -51.1194], [-30.0727, -51.1189],
               [-30.0730, -51.1194], [-30.0730, -51.1189]]
 
@@ -35,15 +37,34 @@ def small_world(number: int = 1, faults: dict[str, list[str]] | None = None) -> 
     return FleetWorld(7, number, doc, {"charlie": "px4"}, faults or {}, [])
 
 
-def big_world(n: int, dropouts: int) -> Any:
-    """n vehicles 8 m apart along a line through the field's home, over the field survey (missions/grid.yaml's
-    area); ``dropouts`` of them with a battery fault 35 to 55 s after their start, their bands half flown."""
+def big_area(folder: Path) -> Path:
+    """A field of BIG_AREA_M east of the Campus do Vale home, as KML (the field's own is 125 x 100 m)."""
+    east, north = BIG_AREA_M
+    lat0, lon0 = -30.0722, -51.1195
+    dlat, dlon = north / 111_320, east / (111_320 * 0.8655)
+    ring = [(lon0, lat0), (lon0 + dlon, lat0), (lon0 + dlon, lat0 - dlat), (lon0, lat0 - dlat), (lon0, lat0)]
+    text = " ".join(f"{x:.6f},{y:.6f},0" for x, y in ring)
+    path = folder / "big-field.kml"
+    path.write_text('<?xml version="1.0" encoding="UTF-8"?><kml xmlns="http://www.opengis.net/kml/2.2"><Document>'
+                    f"<Placemark><name>big field</name><Polygon><outerBoundaryIs><LinearRing><coordinates>{text}"
+                    "</coordinates></LinearRing></outerBoundaryIs></Polygon></Placemark></Document></kml>")
+    return path
+
+
+def big_world(n: int, dropouts: int, area: Path) -> Any:
+    """n vehicles 8 m apart along a line east through the field's home, over a survey of a field of BIG_AREA_M
+    (transects SPACING_M apart); ``dropouts`` of them with a battery fault 35 to 55 s after their start, their
+    bands half flown."""
     import yaml
 
     from executive.campaign.fleet_world import FleetWorld
     grid = yaml.safe_load((ROOT / "missions" / "fleet-grid.yaml").read_text())
     grid["mission"] = str(ROOT / "missions" / "grid.yaml")
-    grid["work"]["survey"]["area"]["file"] = str(ROOT / "missions" / "field.kml")
+    grid["work"]["survey"]["area"]["file"] = str(area)
+    survey = grid["work"]["survey"]
+    for key in ("camera", "front_overlap_pct", "side_overlap_pct"):
+        survey.pop(key, None)
+    survey.update(spacing_m=SPACING_M, trigger_distance_m=30)
     grid["allocation"] = {"objective": "makespan", "time_limit_s": 2}
     vehicles = []
     for k in range(n):
@@ -143,7 +164,7 @@ def large(n: int, dropouts: int) -> str:
     rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
     try:
         with tempfile.TemporaryDirectory(prefix="bench-fleet-stepped-") as tmp:
-            s, cpu, wall = fly(big_world(n, dropouts), Path(tmp) / "big", 3600.0)
+            s, cpu, wall = fly(big_world(n, dropouts, big_area(Path(tmp))), Path(tmp) / "big", 3600.0)
     finally:
         allocation.allocate = real
         coordinator.allocate = real  # type: ignore[attr-defined]
