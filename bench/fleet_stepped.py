@@ -73,8 +73,8 @@ def big_world(n: int, dropouts: int, area: Path) -> Any:
     grid["vehicles"] = vehicles
     grid["separation"] = {"layer_m": 1, "horizontal_m": 6}
     step = max(1, n // max(1, dropouts))
-    faults = {vehicles[k]["name"]: [f"battery:20@{35 + 5 * j}"] for j, k in enumerate(range(0, n, step))
-              if j < dropouts}
+    faults: dict[str, list[str]] = {str(vehicles[k]["name"]): [f"battery:20@{35 + 5 * j}"]
+                                    for j, k in enumerate(range(0, n, step)) if j < dropouts}
     return FleetWorld(7, 1, grid, {}, faults, [])
 
 
@@ -99,7 +99,7 @@ class Profiled:
                 outer._main(sched, actor)
             finally:
                 prof.disable()
-        scheduler.Scheduler._main = main  # type: ignore[method-assign]
+        scheduler.Scheduler._main = main  # type: ignore[method-assign,assignment]
         self.own = cProfile.Profile()
         self.own.enable()
         return self
@@ -157,7 +157,7 @@ def large(n: int, dropouts: int) -> str:
             return real(*args, **kwargs)
         finally:
             timings["allocate"].append(time.process_time() - began)
-    allocation.allocate = timed  # type: ignore[assignment]
+    allocation.allocate = timed
     from executive.fleet import coordinator
     coordinator.allocate = timed  # type: ignore[attr-defined]
     del drop_mod
@@ -174,6 +174,10 @@ def large(n: int, dropouts: int) -> str:
     sim_s = s["stepped"]["simulated_s"]
     re_s = s.get("dropout_to_accepted_s") or []
     times = timings["allocate"]
+    reasons: dict[str, int] = {}
+    for p in s["pois_uncovered"]:
+        why = str(p["uncovered"]).split(":")[0][:60]
+        reasons[why] = reasons.get(why, 0) + 1
     return (f"{n} vehicles, survey of {s['pois_total']} points, {dropouts} battery drop-outs: exit {s['exit_code']}, "
             f"{s['pois_flown']}/{s['pois_total']} flown, {len(s['pois_uncovered'])} uncovered (each with its "
             f"reason), {len(s['reallocations'])} re-allocations\n"
@@ -183,7 +187,8 @@ def large(n: int, dropouts: int) -> str:
             f"simulated second each; by route, first vehicle: {next(iter(calls.values()))}\n"
             f"  allocation CPU: first {times[0]:.2f} s, re-allocations "
             f"{', '.join(f'{t:.2f}' for t in times[1:]) or 'none'} s; drop-out to accepted (simulated) "
-            f"{', '.join(f'{t:.2f}' for t in re_s) or 'none'} s")
+            f"{', '.join(f'{t:.2f}' for t in re_s) or 'none'} s\n"
+            f"  uncovered by reason: {reasons or 'none'}")
 
 
 def run(quick: bool = False, runs: int = 5, peers: list[str] | None = None) -> str:
