@@ -1,4 +1,4 @@
-"""Fleet missions on the stepped clock, in one process (executive.fleet.stepped): CPU seconds per three-vehicle
+"""Fleet missions on the stepped clock, in one process (executive.campaign.stepped_fleet): CPU seconds per three-vehicle
 mission, and a large simulated fleet over one survey area (allocated, flown, five drop-outs re-allocated): the
 coordinator's CPU and memory, the API calls per vehicle, the allocation and re-allocation times.
 
@@ -119,7 +119,7 @@ class Profiled:
 
 
 def fly(world: Any, folder: Path, limit_s: float = 1800.0) -> tuple[dict[str, Any], float, float]:
-    from executive.fleet.stepped import fly_fleet
+    from executive.campaign.stepped_fleet import fly_fleet
     cpu, wall = time.process_time(), time.perf_counter()
     summary = fly_fleet(world, folder, limit_s)
     return summary, time.process_time() - cpu, time.perf_counter() - wall

@@ -28,8 +28,8 @@ MS = 1000  # the routing model's time unit: milliseconds, each arc rounded up (s
 SPAN_WEIGHT = 100  # makespan: the last landing, before the total flying (the arcs' cost)
 TOUR_SHARE = 0.3  # of the time limit, for the first tour's kicks (bench/fleet.py: 100 PoIs over 3, 5 % better)
 TOUR_KICKS = 50  # kicks between two looks at the clock
-# On the stepped clock (a fleet flown in one process, executive.fleet.stepped) no search may end by the machine's
-# clock, or the same fleet would not fly the same: the tour takes this many rounds of kicks, the search stops
+# On the stepped clock (a fleet flown in one process, executive.campaign.stepped_fleet) no search may end by the
+# machine's clock, or the same fleet would not fly the same: the tour takes this many rounds of kicks, the search stops
 # after this many solutions, and the time limit only bounds a search that has not.
 STEPPED_TOUR_ROUNDS = 2
 STEPPED_SOLUTIONS = 100

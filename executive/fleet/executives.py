@@ -30,8 +30,8 @@ from executive.api.client import ApiClient, ApiError
 
 START_INPUT = "fleet_start"
 RECORD = "executives.json"
-# An executive flown in this process on the stepped clock (executive.fleet.stepped): its url, and by url its API
-# (``client(timeout_s)``, ``alive()``) that calls the onboard API's state and inbox with no socket between.
+# An executive flown in this process on the stepped clock (executive.campaign.stepped_fleet): its url, and by url
+# its API (``client(timeout_s)``, ``alive()``) that calls the onboard API's state and inbox with no socket between.
 IN_PROCESS = "stepped:"
 in_process: dict[str, Any] = {}
 

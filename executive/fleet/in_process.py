@@ -1,8 +1,8 @@
 """A vehicle's onboard API called in this process: the state and the inbox the HTTP server serves
 (executive.api.state.FlightState, executive.tree.requests.RequestInbox), with ApiClient's methods, no socket.
 
-A fleet on the stepped clock (executive.fleet.stepped) hands each flight's ``serve`` one of these. The coordinator's
-client reads the very document GET ``/api/v1/state`` sends (not turned into JSON and back), and a write is
+A fleet on the stepped clock (executive.campaign.stepped_fleet) hands each flight's ``serve`` one of these. The
+coordinator's client reads the very document GET ``/api/v1/state`` sends (not turned into JSON and back), and a write is
 checked as the server checks it (a bad field is a 400) and left in the inbox; its wait for the tree's verdict is
 made of steps. Its executive killed, it raises ApiError as a dead server would; its API silent, each call waits
 out its timeout and raises. It counts the calls, by route.

@@ -1,5 +1,5 @@
 """How the coordinator waits and runs its jobs: threads on the machine's clock, or (a fleet on the stepped clock,
-executive.fleet.stepped) actors of one scheduler that run one at a time on the simulated time.
+executive.campaign.stepped_fleet) actors of one scheduler that run one at a time on the simulated time.
 
 The coordinator, its vehicles' polls and its re-allocations read time through executive.schema.clock and wait,
 start jobs and lock through this module, so that the same code flies a fleet of processes over HTTP and a fleet

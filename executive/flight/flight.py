@@ -112,7 +112,7 @@ class Flight:
         self.options = options
         self.stepped = stepped
         # The onboard API's state and inbox handed to ``serve`` (which returns what has ``stop()``) instead of an
-        # HTTP server: a fleet flown in one process (executive.fleet.stepped) calls them with no socket between.
+        # HTTP server: a fleet flown in one process (executive.campaign.stepped_fleet) calls them, no socket between.
         self.serve = serve
         self.context = context if context is not None else flight_context(mission, options.resume, options.log)
         self._runner: Runner | None = None

@@ -100,8 +100,8 @@ class EventHandler(logging.Handler):
         self._to.event(record)
 
 
-# A fleet flown in one process on the stepped clock (executive.fleet.stepped) runs its flights one at a time: this
-# tells which flight runs now, so that each flight's handlers take only its own records (None: one flight).
+# A fleet flown in one process on the stepped clock (executive.campaign.stepped_fleet) runs its flights one at a
+# time: this tells which flight runs now, so that each flight's handlers take only its own records (None: one flight).
 flight_in_hand: Callable[[], object] | None = None
 
 

@@ -1,4 +1,4 @@
-"""A fleet mission on the stepped clock, in one process (executive.fleet.stepped): it repeats byte for byte, a
+"""A fleet mission on the stepped clock, in one process (executive.campaign.stepped_fleet): it repeats byte for byte, a
 drop-out's PoIs are re-allocated, a killed executive and a restarted coordinator are taken, and every vehicle
 ends on the ground."""
 
@@ -12,7 +12,7 @@ import pytest
 import yaml
 
 from executive.campaign.fleet_world import FleetFault, FleetWorld
-from executive.fleet.stepped import SteppedFleet, fly_fleet
+from executive.campaign.stepped_fleet import SteppedFleet, fly_fleet
 from tests.conftest import ROOT
 
 pytest.importorskip("ortools")
@@ -59,7 +59,7 @@ def fly(w, folder, limit_s=900.0):
 def test_a_fleet_mission_repeats_byte_for_byte(tmp_path):
     """Here, and again in another process with other string hashes."""
     a = fly_fleet(world(sim_faults={"bravo": ["loss:0.05"]}), tmp_path / "a", 900)
-    again = ("from pathlib import Path; from executive.fleet.stepped import fly_fleet; "
+    again = ("from pathlib import Path; from executive.campaign.stepped_fleet import fly_fleet; "
              "from tests.executive.fleet.test_stepped_fleet import world; "
              f"fly_fleet(world(sim_faults={{'bravo': ['loss:0.05']}}), Path({str(tmp_path / 'b')!r}), 900)")
     subprocess.run([sys.executable, "-c", again], cwd=ROOT, check=True, timeout=200,

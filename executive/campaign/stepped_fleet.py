@@ -24,10 +24,10 @@ import yaml
 
 from executive.campaign.fleet_world import FLEET_FAULTS, FleetFault, FleetWorld
 from executive.campaign.stepped import STEP_S
+from executive.campaign.stepped_vehicle import SteppedVehicle
 from executive.fleet import executives as ex_mod
 from executive.fleet import runtime
 from executive.fleet.scheduler import Actor, Scheduler
-from executive.fleet.stepped_vehicle import SteppedVehicle
 from executive.schema import clock as clock_mod
 from executive.schema.clock import SteppedClock
 from executive.tree import flight_log
