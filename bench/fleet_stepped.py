@@ -118,10 +118,16 @@ class Profiled:
         return out.getvalue()
 
 
+PARTS: dict[str, float] = {}
+
+
 def fly(world: Any, folder: Path, limit_s: float = 1800.0) -> tuple[dict[str, Any], float, float]:
-    from executive.campaign.stepped_fleet import fly_fleet
+    from executive.campaign.stepped_fleet import SteppedFleet
     cpu, wall = time.process_time(), time.perf_counter()
-    summary = fly_fleet(world, folder, limit_s)
+    fleet = SteppedFleet.for_world(world, folder, limit_s)
+    summary = fleet.fly()
+    PARTS.clear()
+    PARTS.update(fleet.cpu_s())
     return summary, time.process_time() - cpu, time.perf_counter() - wall
 
 
@@ -138,7 +144,8 @@ def small(runs: int, profile: bool) -> list[str]:
                 s, cpu, wall = fly(small_world(k + 1), Path(tmp) / f"m{k}")
             cpus.append(cpu)
             out.append(f"3 vehicles, 6 PoIs: exit {s['exit_code']}, {s['pois_flown']}/{s['pois_total']} PoIs, "
-                       f"{s['stepped']['simulated_s']:.0f} s simulated in {wall:.1f} s wall, {cpu:.2f} s CPU")
+                       f"{s['stepped']['simulated_s']:.0f} s simulated in {wall:.1f} s wall, {cpu:.2f} s CPU "
+                       f"(the flights {PARTS['flights']:.2f}, the coordinator {PARTS['coordinator']:.2f})")
     cpus.sort()
     out.append(f"CPU per three-vehicle mission: median {cpus[len(cpus) // 2]:.2f} s (goal about 2.4 s: 500 in "
                f"10 min on 2 cores)")
@@ -182,7 +189,8 @@ def large(n: int, dropouts: int) -> str:
             f"{s['pois_flown']}/{s['pois_total']} flown, {len(s['pois_uncovered'])} uncovered (each with its "
             f"reason), {len(s['reallocations'])} re-allocations\n"
             f"  {sim_s:.0f} s simulated in {wall:.0f} s wall, {cpu:.1f} s CPU (all vehicles and the coordinator); "
-            f"peak RSS {peak / 1024:.0f} MB (was {rss / 1024:.0f} MB)\n"
+            f"peak RSS {peak / 1024:.0f} MB (was {rss / 1024:.0f} MB); the coordinator's CPU "
+            f"{PARTS['coordinator']:.1f} s (its polls and jobs too), the flights' {PARTS['flights']:.1f} s\n"
             f"  API calls per vehicle: {min(per)} to {max(per)}, {sum(per) / len(per) / max(sim_s, 1):.1f} a "
             f"simulated second each; by route, first vehicle: {next(iter(calls.values()))}\n"
             f"  allocation CPU: first {times[0]:.2f} s, re-allocations "

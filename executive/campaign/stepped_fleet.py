@@ -112,6 +112,13 @@ class SteppedFleet:
         (self.folder / "summary.json").write_text(json.dumps(summary, indent=1, default=str))
         return summary
 
+    def cpu_s(self) -> dict[str, float]:
+        """CPU seconds by part, once flown: the coordinator(s) with their polls and jobs, the flights; the rest
+        (the simulators, the links' pumps, the scheduler) is the process's less these (a bench's figures)."""
+        coordinator = sum(a.cpu_s for a in self.scheduler.actors if a.owner is None)
+        flights = sum(a.cpu_s for a in self.scheduler.actors if a.owner is not None)
+        return {"coordinator": round(coordinator, 2), "flights": round(flights, 2)}
+
     def figures(self) -> dict[str, Any]:
         """What the stepped run itself says: its simulated time and each vehicle's API calls."""
         return {"simulated_s": round(self.clock.now, 3), "ended_dead": self.ended_dead,

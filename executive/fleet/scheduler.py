@@ -17,6 +17,7 @@ from __future__ import annotations
 import logging
 import math
 import threading
+import time
 from contextlib import contextmanager
 from pathlib import Path
 from typing import Any, Callable, Iterable, Iterator, TypeVar
@@ -53,6 +54,7 @@ class Actor:
         self.killed = False
         self.ran_at = -1  # the pass it last ran in
         self.error: BaseException | None = None
+        self.cpu_s = 0.0
 
     def join(self) -> None:
         """From another actor: wait until this one has ended."""
@@ -173,6 +175,7 @@ class Scheduler:
             actor.error = exc
             log.exception("%s failed", actor.name)
         finally:
+            actor.cpu_s = time.thread_time()  # what its thread cost the machine (a bench's figure, never logged)
             actor.finished = True
             self._back.set()
 
