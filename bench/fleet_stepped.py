@@ -1,0 +1,227 @@
+"""Fleet missions on the stepped clock, in one process (executive.campaign.stepped_fleet): CPU seconds per three-vehicle
+mission, and a large simulated fleet over one survey area (allocated, flown, five drop-outs re-allocated): the
+coordinator's CPU and memory, the API calls per vehicle, the allocation and re-allocation times.
+
+``python -m bench fleet_stepped`` (or ``python bench/fleet_stepped.py [--sizes 10,25,50] [--profile]``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import cProfile
+import io
+import pstats
+import resource
+import sys
+import tempfile
+import threading
+import time
+from pathlib import Path
+from typing import Any
+
+ROOT = Path(__file__).resolve().parent.parent
+# Three PoIs over three vehicles east of the Campus do Vale home: the campaign's small fleet mission.
+BIG_AREA_M = (400.0, 250.0)  # east, north (missions/grid.yaml: max_distance_m 500)
+SPACING_M = 6.0  # 66 transects: bands for up to 66 vehicles
+SMALL_WORK = [[-30.0724, -51.1194], [-30.0724, -51.1189], [-30.0727, -51.1194], [-30.0727, -51.1189],
+              [-30.0730, -51.1194], [-30.0730, -51.1189]]
+
+
+def small_world(number: int = 1, faults: dict[str, list[str]] | None = None) -> Any:
+    import yaml
+
+    from executive.campaign.fleet_world import FleetWorld
+    doc = yaml.safe_load((ROOT / "missions" / "fleet.yaml").read_text())
+    doc["mission"] = str(ROOT / "missions" / "survey.yaml")
+    doc["work"] = SMALL_WORK
+    return FleetWorld(7, number, doc, {"charlie": "px4"}, faults or {}, [])
+
+
+def big_area(folder: Path) -> Path:
+    """A field of BIG_AREA_M east of the Campus do Vale home, as KML (the field's own is 125 x 100 m)."""
+    east, north = BIG_AREA_M
+    lat0, lon0 = -30.0722, -51.1195
+    dlat, dlon = north / 111_320, east / (111_320 * 0.8655)
+    ring = [(lon0, lat0), (lon0 + dlon, lat0), (lon0 + dlon, lat0 - dlat), (lon0, lat0 - dlat), (lon0, lat0)]
+    text = " ".join(f"{x:.6f},{y:.6f},0" for x, y in ring)
+    path = folder / "big-field.kml"
+    path.write_text('<?xml version="1.0" encoding="UTF-8"?><kml xmlns="http://www.opengis.net/kml/2.2"><Document>'
+                    f"<Placemark><name>big field</name><Polygon><outerBoundaryIs><LinearRing><coordinates>{text}"
+                    "</coordinates></LinearRing></outerBoundaryIs></Polygon></Placemark></Document></kml>")
+    return path
+
+
+def big_world(n: int, dropouts: int, area: Path) -> Any:
+    """n vehicles 8 m apart along a line east through the field's home, over a survey of a field of BIG_AREA_M
+    (transects SPACING_M apart); ``dropouts`` of them with a battery fault 35 to 55 s after their start, their
+    bands half flown."""
+    import yaml
+
+    from executive.campaign.fleet_world import FleetWorld
+    grid = yaml.safe_load((ROOT / "missions" / "fleet-grid.yaml").read_text())
+    grid["mission"] = str(ROOT / "missions" / "grid.yaml")
+    grid["work"]["survey"]["area"]["file"] = str(area)
+    survey = grid["work"]["survey"]
+    for key in ("camera", "front_overlap_pct", "side_overlap_pct"):
+        survey.pop(key, None)
+    survey.update(spacing_m=SPACING_M, trigger_distance_m=30)
+    grid["allocation"] = {"objective": "makespan", "time_limit_s": 2}
+    vehicles = []
+    for k in range(n):
+        vehicles.append({"name": f"v{k + 1:03d}", "connection": f"udpin:0.0.0.0:{15000 + k}", "sysid": k + 1,
+                         "home": [-30.0720, -51.1200 + 0.000083 * k, 70]})
+    grid["vehicles"] = vehicles
+    grid["separation"] = {"layer_m": 1, "horizontal_m": 6}
+    step = max(1, n // max(1, dropouts))
+    faults: dict[str, list[str]] = {str(vehicles[k]["name"]): [f"battery:20@{35 + 5 * j}"]
+                                    for j, k in enumerate(range(0, n, step)) if j < dropouts}
+    return FleetWorld(7, 1, grid, {}, faults, [])
+
+
+class Profiled:
+    """cProfile in every actor's thread (the main thread's own profile sees only its waits)."""
+
+    def __init__(self) -> None:
+        self.profiles: list[cProfile.Profile] = []
+        self._lock = threading.Lock()
+
+    def __enter__(self) -> "Profiled":
+        from executive.fleet import scheduler
+        self._main = scheduler.Scheduler._main
+        outer = self
+
+        def main(sched: Any, actor: Any) -> None:
+            prof = cProfile.Profile()
+            with outer._lock:
+                outer.profiles.append(prof)
+            prof.enable()
+            try:
+                outer._main(sched, actor)
+            finally:
+                prof.disable()
+        scheduler.Scheduler._main = main  # type: ignore[method-assign,assignment]
+        self.own = cProfile.Profile()
+        self.own.enable()
+        return self
+
+    def __exit__(self, *exc: Any) -> None:
+        from executive.fleet import scheduler
+        self.own.disable()
+        scheduler.Scheduler._main = self._main  # type: ignore[method-assign]
+
+    def text(self, lines: int = 30) -> str:
+        out = io.StringIO()
+        stats = pstats.Stats(self.own, stream=out)
+        for p in self.profiles:
+            stats.add(p)
+        stats.sort_stats("tottime").print_stats(lines)
+        return out.getvalue()
+
+
+PARTS: dict[str, float] = {}
+
+
+def fly(world: Any, folder: Path, limit_s: float = 1800.0) -> tuple[dict[str, Any], float, float]:
+    from executive.campaign.stepped_fleet import SteppedFleet
+    cpu, wall = time.process_time(), time.perf_counter()
+    fleet = SteppedFleet.for_world(world, folder, limit_s)
+    summary = fleet.fly()
+    PARTS.clear()
+    PARTS.update(fleet.cpu_s())
+    return summary, time.process_time() - cpu, time.perf_counter() - wall
+
+
+def small(runs: int, profile: bool) -> list[str]:
+    out = []
+    cpus = []
+    with tempfile.TemporaryDirectory(prefix="bench-fleet-stepped-") as tmp:
+        for k in range(runs):
+            if profile and k == runs - 1:
+                with Profiled() as prof:
+                    s, cpu, wall = fly(small_world(k + 1), Path(tmp) / f"m{k}")
+                out.append(prof.text())
+            else:
+                s, cpu, wall = fly(small_world(k + 1), Path(tmp) / f"m{k}")
+            cpus.append(cpu)
+            out.append(f"3 vehicles, 6 PoIs: exit {s['exit_code']}, {s['pois_flown']}/{s['pois_total']} PoIs, "
+                       f"{s['stepped']['simulated_s']:.0f} s simulated in {wall:.1f} s wall, {cpu:.2f} s CPU "
+                       f"(the flights {PARTS['flights']:.2f}, the coordinator {PARTS['coordinator']:.2f})")
+    cpus.sort()
+    out.append(f"CPU per three-vehicle mission: median {cpus[len(cpus) // 2]:.2f} s (goal about 2.4 s: 500 in "
+               f"10 min on 2 cores)")
+    return out
+
+
+def large(n: int, dropouts: int) -> str:
+    from executive.fleet import allocation
+    from executive.fleet import dropouts as drop_mod
+    timings: dict[str, list[float]] = {"allocate": []}
+    real = allocation.allocate
+
+    def timed(*args: Any, **kwargs: Any) -> Any:
+        began = time.process_time()
+        try:
+            return real(*args, **kwargs)
+        finally:
+            timings["allocate"].append(time.process_time() - began)
+    allocation.allocate = timed
+    from executive.fleet import coordinator
+    coordinator.allocate = timed  # type: ignore[attr-defined]
+    del drop_mod
+    rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    try:
+        with tempfile.TemporaryDirectory(prefix="bench-fleet-stepped-") as tmp:
+            s, cpu, wall = fly(big_world(n, dropouts, big_area(Path(tmp))), Path(tmp) / "big", 3600.0)
+    finally:
+        allocation.allocate = real
+        coordinator.allocate = real  # type: ignore[attr-defined]
+    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    calls = s["stepped"]["api_calls"]
+    per = [sum(c.values()) for c in calls.values()]
+    sim_s = s["stepped"]["simulated_s"]
+    re_s = s.get("dropout_to_accepted_s") or []
+    times = timings["allocate"]
+    reasons: dict[str, int] = {}
+    for p in s["pois_uncovered"]:
+        why = str(p["uncovered"]).split(":")[0][:60]
+        reasons[why] = reasons.get(why, 0) + 1
+    return (f"{n} vehicles, survey of {s['pois_total']} points, {dropouts} battery drop-outs: exit {s['exit_code']}, "
+            f"{s['pois_flown']}/{s['pois_total']} flown, {len(s['pois_uncovered'])} uncovered (each with its "
+            f"reason), {len(s['reallocations'])} re-allocations\n"
+            f"  {sim_s:.0f} s simulated in {wall:.0f} s wall, {cpu:.1f} s CPU (all vehicles and the coordinator); "
+            f"peak RSS {peak / 1024:.0f} MB (was {rss / 1024:.0f} MB); the coordinator's CPU "
+            f"{PARTS['coordinator']:.1f} s (its polls and jobs too), the flights' {PARTS['flights']:.1f} s\n"
+            f"  API calls per vehicle: {min(per)} to {max(per)}, {sum(per) / len(per) / max(sim_s, 1):.1f} a "
+            f"simulated second each; by route, first vehicle: {next(iter(calls.values()))}\n"
+            f"  allocation CPU: first {times[0]:.2f} s, re-allocations "
+            f"{', '.join(f'{t:.2f}' for t in times[1:]) or 'none'} s; drop-out to accepted (simulated) "
+            f"{', '.join(f'{t:.2f}' for t in re_s) or 'none'} s\n"
+            f"  uncovered by reason: {reasons or 'none'}")
+
+
+def run(quick: bool = False, runs: int = 5, peers: list[str] | None = None) -> str:
+    lines = ["fleet_stepped: fleet missions on the stepped clock, in one process"]
+    lines += small(1 if quick else runs, False)
+    if not quick:
+        lines.append(large(10, 5))
+    return "\n".join(lines)
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(description=__doc__)
+    p.add_argument("--runs", type=int, default=3)
+    p.add_argument("--sizes", default="", help="large fleets to fly, e.g. 10,25,50")
+    p.add_argument("--dropouts", type=int, default=5)
+    p.add_argument("--profile", action="store_true", help="cProfile the last small mission, every thread")
+    p.add_argument("--no-small", action="store_true")
+    args = p.parse_args(argv)
+    sys.path.insert(0, str(ROOT))
+    if not args.no_small:
+        print("\n".join(small(args.runs, args.profile)), flush=True)
+    for n in [int(x) for x in args.sizes.split(",") if x]:
+        print(large(n, args.dropouts), flush=True)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
