@@ -11,6 +11,8 @@ import time
 from pathlib import Path
 from typing import Any
 
+from executive.cli.campaign_setup import engine_of as _engine
+from executive.cli.campaign_setup import resumable as _resumable
 from executive.cli.inputs import report_problems
 from executive.cli.options import verbosity
 from executive.schema.yaml_source import Problems
@@ -37,14 +39,17 @@ def add_parser(sub: Any) -> argparse.ArgumentParser:
     p: argparse.ArgumentParser = sub.add_parser(
         NAME, help="fly a mission many times on the simulator against random faults, each flight checked against "
                    "the rules, and report", allow_abbrev=False)
-    p.add_argument("mission", help="mission YAML file")
-    p.add_argument("--flights", type=_count, default=100, help="how many flights [%(default)s]")
+    p.add_argument("mission", help="mission YAML file, or a fleet file (its vehicles: key): then each flight is a "
+                                   "fleet mission of a random world")
+    p.add_argument("--flights", type=_count, default=100, help="how many flights (of a fleet file: fleet "
+                                                                "missions) [%(default)s]")
     p.add_argument("--seed", type=int, default=1, help="the campaign's seed: flight N of a seed is always the same "
                                                        "flight [%(default)s]")
     p.add_argument("--faults", default="all", metavar="SPEC",
                    help="all | none | CLASS[=RATE],...: the fault classes and the chance a flight has each "
                         "(battery, gps, outage, loss, garbage, pilot, push, failsafe, refusal, odd_ack, nack, "
-                        "dup) [%(default)s]")
+                        "dup; a fleet file's also dropout, two_dropouts, coordinator_restart, push_towards) "
+                        "[%(default)s]")
     p.add_argument("--world", choices=("random", "mission"), default="random",
                    help="random: each flight its own home and PoIs; mission: the mission's own [%(default)s]")
     p.add_argument("--autopilot", choices=("ardupilot", "px4", "ardupilot-sitl"), default="ardupilot",
@@ -66,11 +71,24 @@ def add_parser(sub: Any) -> argparse.ArgumentParser:
     p.add_argument("--ray", nargs="?", const="local", metavar="ADDRESS",
                    help="run the flights on Ray (the campaign extra): on this machine, or the cluster at ADDRESS "
                         "(ray start --head on one machine, ray start --address HEAD:6379 on the others)")
+    p.add_argument("--json", action="store_true", help="print the campaign's report as one JSON object")
+    p.add_argument("--fleet-target", choices=("stepped", "process"),
+                   help="a fleet file's missions: all on one stepped clock in one process, or bt-exec fleet --sim "
+                        "as processes on the machine's clock [stepped where installed, else process]")
+    p.add_argument("--vehicles", type=int, metavar="N",
+                   help="a fleet file's missions: N vehicles each (2 to 8) [each mission draws 2 to 8]")
+    p.add_argument("--reallocation-limit", type=float, default=5.0, metavar="S",
+                   help="a fleet file's missions: a drop-out's PoIs re-planned within this, on the coordinator's "
+                        "clock [%(default)s]")
     verbosity(p)
     return p
 
 
 def run(args: argparse.Namespace) -> int:
+    from executive.fleet.file import is_fleet_file
+    if is_fleet_file(args.mission):
+        from executive.cli.fleet_campaign import run as run_fleet
+        return run_fleet(args)
     from executive.campaign.flight import CampaignMission, finished
     from executive.campaign.schedule import MissionLimits, draw, parse_rates
     try:
@@ -153,37 +171,15 @@ def run(args: argparse.Namespace) -> int:
     report = summarise(records, about)
     data, page = write(folder, report)
     progress.close()
+    if args.json:
+        print(json.dumps(report))
+        return EXIT_ABORTED if report["violations"] else EXIT_COMPLETED
     outcomes = ", ".join(f"{k} {v}" for k, v in sorted(report["by_outcome"].items()))
     print(f"{len(records)} flights ({outcomes}); {report['flights_with_violations']} with a violation; "
           f"{wall:.1f} s for {len(todo)} flown now on {engine.name}; {data}, {page}")
     for v in report["violations"][:10]:
         print(f"  flight {v['flight']} (seed {v['seed']}): {v['rule']}: {v['detail']}\n    {v['command']}")
     return EXIT_ABORTED if report["violations"] else EXIT_COMPLETED
-
-
-def _resumable(folder: Path, about: dict[str, Any]) -> str | None:
-    settings = folder / "campaign-settings.json"
-    if not settings.exists():
-        return None
-    try:
-        before = json.loads(settings.read_text())
-    except OSError as exc:
-        return f"-o {folder}: cannot read campaign-settings.json: {exc.strerror or exc}"
-    except ValueError:
-        return f"-o {folder}: campaign-settings.json is not JSON"
-    differ = [k for k in about if before.get(k) != about[k]]
-    if differ:
-        settings_then = ", ".join(f"{k} {before.get(k)!r}" for k in differ)
-        return f"-o {folder} holds a campaign of other settings ({settings_then}): give another folder, or the same " \
-               f"settings to resume it"
-    return None
-
-
-def _engine(args: argparse.Namespace) -> Any:
-    from executive.campaign.engines import LocalPool, RayEngine
-    if args.ray is None:
-        return LocalPool(args.workers)
-    return RayEngine(None if args.ray == "local" else args.ray, num_cpus=args.workers)
 
 
 class _Progress:

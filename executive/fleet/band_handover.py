@@ -15,12 +15,12 @@ transects while they fit. A transect no survivor can take stays uncovered, with 
 from __future__ import annotations
 
 import dataclasses
-import time
 from typing import Any, Sequence
 
 from executive.fleet.allocation import Allocation, VehicleStart
 from executive.mission.survey import Survey
 from executive.mission.types import Poi
+from executive.schema.clock import monotonic
 
 
 def transects(pois: Sequence[Poi]) -> list[list[int]]:
@@ -40,7 +40,7 @@ def transects(pois: Sequence[Poi]) -> list[list[int]]:
 def band_allocation(starts: Sequence[VehicleStart], pois: Sequence[Poi], **_: Any) -> Allocation:
     """The band's points left (``pois``, in its order) over the survivors (``starts``: each where it is, its own
     PoIs left kept): as :func:`executive.fleet.allocation.allocate` answers, each route in the band's order."""
-    began = time.monotonic()
+    began = monotonic()
     lines = transects(pois)
     given: dict[str, list[int]] = {s.name: [] for s in starts}
     uncovered: list[tuple[int, str]] = []
@@ -71,7 +71,7 @@ def band_allocation(starts: Sequence[VehicleStart], pois: Sequence[Poi], **_: An
             given[current.name] += line
     estimates = {s.name: s.flight_s([*s.keep, *(pois[i] for i in given[s.name])]) for s in starts}
     return Allocation({k: tuple(v) for k, v in given.items()}, estimates, tuple(uncovered),
-                      max(estimates.values(), default=0.0), None, time.monotonic() - began)
+                      max(estimates.values(), default=0.0), None, monotonic() - began)
 
 
 def _refused(poi: Poi, i: int, starts: Sequence[VehicleStart]) -> str:

@@ -10,12 +10,12 @@ check of any change in flight. What the allocation or a vehicle refuses stays un
 
 from __future__ import annotations
 
-import threading
-import time
 from dataclasses import dataclass, field
+from functools import partial
 from typing import Any, Callable, Sequence
 
 from executive.api.client import ApiError
+from executive.fleet import runtime
 from executive.fleet.allocation import VehicleStart
 from executive.fleet.band_handover import band_allocation, with_triggers
 from executive.fleet.vehicles import VehicleTrack
@@ -23,6 +23,7 @@ from executive.mission.limits import Limits
 from executive.mission.route.estimate import RouteParameters
 from executive.mission.survey import Survey
 from executive.mission.types import Poi
+from executive.schema.clock import monotonic
 
 MAX_ADDED = 50  # PoIs in one POST /api/v1/pois (executive.api.server)
 # A survivor that refused for the moment (its mission not taking changes just then: resynchronising after a link
@@ -110,7 +111,7 @@ def send_pois(v: VehicleTrack, indices: list[int], pois: Sequence[Poi], survey: 
     flown = dict(zip(indices, with_triggers(indices, pois, survey))) if survey is not None else {}
     api = v.executive.client(timeout_s=40.0)
     sent = Sent(v.name, list(indices))
-    started = time.monotonic()
+    started = monotonic()
     for k in range(0, len(indices), MAX_ADDED):
         chunk = indices[k:k + MAX_ADDED]
         try:
@@ -136,7 +137,7 @@ def send_pois(v: VehicleTrack, indices: list[int], pois: Sequence[Poi], survey: 
         v.assigned.extend(chunk)
     else:
         sent.accepted = True
-    sent.seconds = time.monotonic() - started
+    sent.seconds = monotonic() - started
     return sent
 
 
@@ -144,9 +145,9 @@ def reallocate(dropped: VehicleTrack, reason: str, event_time: float, survivors:
                starts: Callable[[VehicleTrack], Any], pois: Sequence[Poi], allocate: Callable[..., Any],
                objective: str, time_limit_s: float, survey: Survey | None = None,
                able: Callable[[VehicleTrack], bool] | None = None,
-               sleep: Callable[[float], None] = time.sleep) -> Reallocation:
+               sleep: Callable[[float], None] = runtime.sleep) -> Reallocation:
     """Plan ``dropped``'s PoIs not yet reached over ``survivors`` (``starts(v)``: where each is now) and send
-    them, each survivor in its own thread; ``event_time`` (time.monotonic()) is when the drop-out was seen.
+    them, each survivor in its own thread; ``event_time`` (monotonic()) is when the drop-out was seen.
     What a survivor refuses is planned again over the others, until none is left to ask; then those that
     refused only for the moment and are ``able`` again (flying their mission, PoIs of their own ahead) are asked
     again, ASK_AGAIN times at most, ASK_AGAIN_AFTER_S apart (``sleep``: the fleet's clock). ``survey``: the
@@ -171,10 +172,10 @@ def reallocate(dropped: VehicleTrack, reason: str, event_time: float, survivors:
             waiting = {n: v for n, v in waiting.items() if v not in candidates}
             if not candidates:
                 continue
-        solve = time.monotonic()
+        solve = monotonic()
         allocation = allocate([starts(v) for v in candidates], [pois[i] for i in todo], objective=objective,
                               time_limit_s=time_limit_s)
-        out.solve_s += time.monotonic() - solve
+        out.solve_s += monotonic() - solve
         routes = {name: [todo[j] for j in route] for name, route in allocation.routes.items() if route}
         for j, why in allocation.uncovered:
             refusals[todo[j]] = refusals.get(todo[j], why)
@@ -189,9 +190,7 @@ def reallocate(dropped: VehicleTrack, reason: str, event_time: float, survivors:
             except Exception as exc:  # its API's answer not understood, its socket reset: asked again
                 results[name] = Sent(name, list(indices), reason=f"{exc!r}", unreachable=True)
 
-        threads = [threading.Thread(target=send, args=item, daemon=True) for item in routes.items()]
-        for t in threads:
-            t.start()
+        threads = [runtime.spawn(f"send to {name}", partial(send, name, indices)) for name, indices in routes.items()]
         for t in threads:
             t.join()
         for name in routes:
@@ -210,7 +209,7 @@ def reallocate(dropped: VehicleTrack, reason: str, event_time: float, survivors:
                         again.append(i)
                 candidates.remove(by_name[sent.vehicle])
         todo = again
-    out.accepted_s = time.monotonic() - event_time
+    out.accepted_s = monotonic() - event_time
     taken_now = {i for v in survivors for i in v.assigned}
     for i in left:
         if i not in taken_now:

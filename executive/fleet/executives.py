@@ -30,6 +30,10 @@ from executive.api.client import ApiClient, ApiError
 
 START_INPUT = "fleet_start"
 RECORD = "executives.json"
+# An executive flown in this process on the stepped clock (executive.campaign.stepped_fleet): its url, and by url
+# its API (``client(timeout_s)``, ``alive()``) that calls the onboard API's state and inbox with no socket between.
+IN_PROCESS = "stepped:"
+in_process: dict[str, Any] = {}
 
 
 @dataclass
@@ -50,11 +54,15 @@ class Executive:
     fingerprint: str | None = None
 
     def client(self, timeout_s: float = 5.0) -> ApiClient:
+        if self.url.startswith(IN_PROCESS):
+            return in_process[self.url].client(timeout_s)  # type: ignore[no-any-return]
         return ApiClient(self.url, token_file=self.token_file, timeout_s=timeout_s, ca_file=self.ca,
                          fingerprint=self.fingerprint)
 
     def alive(self) -> bool | None:
         """Whether its process still runs (None: not ours to tell)."""
+        if self.url.startswith(IN_PROCESS):
+            return in_process[self.url].alive()  # type: ignore[no-any-return]
         if self.pid is None:
             return None
         try:
@@ -157,9 +165,8 @@ def start_executive(name: str, mission_doc: dict[str, Any], base_tree: Path, fol
 
 def write_record(folder: Path, executives: Sequence[Executive], extra: dict[str, Any]) -> None:
     path = folder / RECORD
-    tmp = path.with_suffix(".tmp")
-    tmp.write_text(json.dumps({**extra, "executives": [asdict(e) for e in executives]}, indent=1))
-    tmp.replace(path)
+    from executive.fleet import runtime
+    runtime.write_whole(path, json.dumps({**extra, "executives": [asdict(e) for e in executives]}, indent=1))
 
 
 def read_record(folder: Path) -> tuple[list[Executive], dict[str, Any]]:

@@ -4,12 +4,13 @@ keeps for each), what it reached, and its state as its onboard API last told it,
 from __future__ import annotations
 
 import threading
-import time
 from dataclasses import dataclass, field
 from typing import Any
 
 from executive.api.client import ApiError
+from executive.fleet import runtime
 from executive.fleet.executives import Executive
+from executive.schema.clock import monotonic, wall
 
 POLL_S = 0.25  # 4 reads a second: well within the API's 20 (executive.api.server)
 CLOCK_SAMPLES = 400  # (wall, autopilot) pairs kept per vehicle: every other one dropped beyond it
@@ -30,7 +31,7 @@ class VehicleTrack:
     status: str = STARTING
     reason: str | None = None
     state: dict[str, Any] | None = None
-    last_ok: float = 0.0  # time.monotonic() of its API's last answer
+    last_ok: float = 0.0  # monotonic() of its API's last answer
     first_ok: float | None = None
     held_by: str | None = None  # held by the separation watch, giving way to this vehicle
     dropped_at: float | None = None
@@ -62,7 +63,7 @@ class VehicleTrack:
     def start_polling(self) -> None:
         if self.executive is None:
             return
-        threading.Thread(target=self._poll, name=f"fleet {self.name}", daemon=True).start()
+        runtime.spawn(f"fleet {self.name}", self._poll)
 
     def stop_polling(self) -> None:
         self._stop.set()
@@ -78,12 +79,12 @@ class VehicleTrack:
             if state is not None:
                 with self._lock:
                     self.state = state
-                    self.last_ok = time.monotonic()
+                    self.last_ok = monotonic()
                     if self.first_ok is None:
                         self.first_ok = self.last_ok
                     self._track(state.get("telemetry"))
-                    self.clock_sample(state.get("telemetry"), time.time())
-            self._stop.wait(POLL_S)
+                    self.clock_sample(state.get("telemetry"), wall())
+            runtime.wait(self._stop, POLL_S)
 
     def clock_sample(self, telemetry: dict[str, Any] | None, wall: float) -> None:
         """Its autopilot's seconds at ``wall`` (time.time()), and its landing by that clock."""
