@@ -30,9 +30,10 @@ TOUR_SHARE = 0.3  # of the time limit, for the first tour's kicks (bench/fleet.p
 TOUR_KICKS = 50  # kicks between two looks at the clock
 # On the stepped clock (a fleet flown in one process, executive.campaign.stepped_fleet) no search may end by the
 # machine's clock, or the same fleet would not fly the same: the tour takes this many rounds of kicks, the search stops
-# after this many solutions, and the time limit only bounds a search that has not.
+# after this many solutions, and its time limit only bounds one that never finds them.
 STEPPED_TOUR_ROUNDS = 2
 STEPPED_SOLUTIONS = 100
+STEPPED_SAFETY_S = 600  # a search that has not found them by then is cut short all the same
 
 
 @dataclass(frozen=True)
@@ -296,9 +297,11 @@ def _solve(starts: Sequence[VehicleStart], metres: Any, nodes: Sequence[Poi], fr
 
 def _limit(params: Any, deadline: float) -> None:
     """The search's time limit: what is left of the caller's, at least 0.1 s (to find a first solution)."""
-    params.time_limit.FromMilliseconds(max(100, int((deadline - time.monotonic()) * 1000)))
-    if stepped():
+    if stepped():  # a search a loaded machine cuts short by time would not repeat
         params.solution_limit = STEPPED_SOLUTIONS
+        params.time_limit.FromSeconds(STEPPED_SAFETY_S)
+        return
+    params.time_limit.FromMilliseconds(max(100, int((deadline - time.monotonic()) * 1000)))
 
 
 def _first_routes(starts: Sequence[VehicleStart], metres: Any, free: Sequence[int], kept: Sequence[tuple[int, Poi]],
