@@ -32,7 +32,9 @@ TOUR_KICKS = 50  # kicks between two looks at the clock
 # machine's clock, or the same fleet would not fly the same: the tour takes this many rounds of kicks, the search stops
 # after this many solutions, and its time limit only bounds one that never finds them.
 STEPPED_TOUR_ROUNDS = 2
-STEPPED_SOLUTIONS = 100
+# One: the search's first routes (the tour cut into stretches); on the 268-point survey over 10 vehicles more
+# solutions cost 1.3 s of CPU each (10 took 5 s) and shortened the makespan by nothing.
+STEPPED_SOLUTIONS = 1
 STEPPED_SAFETY_S = 600  # a search that has not found them by then is cut short all the same
 
 

@@ -79,7 +79,8 @@ def test_a_drop_out_on_battery_is_reallocated_and_every_vehicle_lands(tmp_path):
     assert [e["vehicle"] for e in dropouts] == ["alpha"]
     assert "battery" in dropouts[0]["message"]
     (realloc,) = [e for e in events(tmp_path) if e["kind"] == "reallocation"]
-    assert realloc["left"] and all(x["accepted"] for x in realloc["sent"]), realloc
+    taken = sorted(i for x in realloc["sent"] if x["accepted"] for i in x["pois"])  # a refusal is asked again
+    assert realloc["left"] and taken == sorted(realloc["left"]), realloc
     assert s["pois_flown"] == s["pois_total"] == len(WORK), s["pois_uncovered"]
     assert all(p["times_flown"] == 1 for p in s["pois"])
     assert all(on_the_ground(fleet).values()), on_the_ground(fleet)
