@@ -19,16 +19,20 @@ SitlVehicle = ArduCopterSitl | Px4Sitl
 
 def start_fleet(workdir: Path, kinds: Sequence[str], home: tuple[float, float, float], speedup: float = SPEEDUP,
                 spacing_m: float = SPACING_M, params: Sequence[dict[str, Any] | None] = (),
-                arducopter_folder: Path | None = None, px4_folder: Path | None = None) -> list[SitlVehicle]:
+                arducopter_folder: Path | None = None, px4_folder: Path | None = None,
+                homes: Sequence[tuple[float, float, float]] | None = None) -> list[SitlVehicle]:
     """One autopilot per entry of ``kinds`` ("arducopter" or "px4"), vehicle k (1..n) in ``workdir``/vehicle-k at
-    the k-th of :func:`simulated_homes`, with ``params[k-1]`` at start. Vehicle k is system k where it can be:
-    a PX4's id is its instance number + 1, so it takes instance k-1 where that is free, and any ArduCopter is
-    given an id no PX4 took. The PX4s start first (one at a time: each instance is chosen free), then the
-    ArduCopters all at once. If any fails to start, those started are stopped and the error raised."""
+    the k-th of :func:`simulated_homes` (or of ``homes``, one each), with ``params[k-1]`` at start. Vehicle k is
+    system k where it can be: a PX4's id is its instance number + 1, so it takes instance k-1 where that is
+    free, and any ArduCopter is given an id no PX4 took. The PX4s start first (one at a time: each instance is
+    chosen free), then the ArduCopters all at once. If any fails to start, those started are stopped and the
+    error raised."""
     unknown = [k for k in kinds if k not in KINDS]
     if unknown:
         raise ValueError(f"SITL vehicles {unknown}: expected {' or '.join(KINDS)}")
-    homes = simulated_homes(len(kinds), home, spacing_m=spacing_m)
+    if homes is not None and len(homes) != len(kinds):
+        raise ValueError(f"{len(homes)} homes for {len(kinds)} SITL vehicles: expected one each")
+    homes = list(homes) if homes is not None else simulated_homes(len(kinds), home, spacing_m=spacing_m)
     started: dict[int, SitlVehicle] = {}
 
     def folder(k: int) -> Path:
