@@ -13,7 +13,6 @@ armed or not, at the end).
 from __future__ import annotations
 
 import contextlib
-import copy
 import json
 import signal
 import subprocess
@@ -145,9 +144,11 @@ class _Flight:
         return summary
 
     def write_fleet(self, vehicles: list[SitlVehicle], urls: list[str]) -> Path:
-        """The world's fleet file with each vehicle's connection, system id, autopilot and home its SITL's."""
-        doc = copy.deepcopy(self.world.fleet_document)
-        declared = _tree_parameters(Path(str(doc["mission"])))
+        """The world's fleet file (as the world writes it, with its work's files) with each vehicle's connection,
+        system id, autopilot and home its SITL's."""
+        path = self.world.write(self.folder)
+        doc = yaml.safe_load(path.read_text())
+        declared = _tree_parameters(path.parent / str(doc["mission"]))
         for v, sitl, url in zip(doc["vehicles"], vehicles, urls):
             for key in ("api", "token_file", "ca", "fingerprint"):
                 v.pop(key, None)
@@ -155,7 +156,6 @@ class _Flight:
                      home=list(sitl.home))
             if sitl.kind == "arducopter" and "endurance_min" in declared:
                 v["parameters"] = {**(v.get("parameters") or {}), "endurance_min": ARDUCOPTER_ENDURANCE_MIN}
-        path = self.folder / "fleet.yaml"
         path.write_text(yaml.safe_dump(doc, sort_keys=False))
         return path
 
