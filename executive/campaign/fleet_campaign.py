@@ -27,7 +27,10 @@ from executive.campaign.schedule import FaultClass
 
 RESULT = "result.json"
 TIME_LIMIT_S = 3600.0  # simulated seconds: a fleet mission still going then is stopped, a finding
-TARGETS = {"stepped": "executive.fleet.stepped", "process": "executive.campaign.fleet_process"}
+TARGETS = {"stepped": "executive.fleet.stepped", "process": "executive.campaign.fleet_process",
+           "sitl": "executive.sitl.fleet_target"}
+# A target's worlds all of one personality (ArduCopter SITL: --autopilot ardupilot-sitl).
+ONLY = {"sitl": "ardupilot"}
 
 
 def default_target() -> str:
@@ -60,8 +63,9 @@ class FleetCampaign:
 
     def replay(self, number: int) -> str:
         """The one command that flies this mission again (into a folder of its own)."""
+        on = ["--autopilot", "ardupilot-sitl"] if self.target == "sitl" else ["--fleet-target", self.target]
         argv = ["bt-exec", "campaign", str(self.base.path), "--seed", str(self.seed), "--only", str(number),
-                "--faults", self.faults, "--fleet-target", self.target, "-o", f"again-{number}"]
+                "--faults", self.faults, *on, "-o", f"again-{number}"]
         if self.vehicles is not None:
             argv[-2:-2] = ["--vehicles", str(self.vehicles)]
         return shlex.join(argv)
@@ -82,7 +86,7 @@ class FleetMissionSpec:
 
 def draw_spec(campaign: FleetCampaign, number: int) -> FleetMissionSpec:
     world, classes = draw_mission(campaign.seed, number, campaign.base, dict(campaign.rates),
-                                  dict(campaign.fleet_rates), campaign.vehicles)
+                                  dict(campaign.fleet_rates), campaign.vehicles, ONLY.get(campaign.target))
     return FleetMissionSpec(number, world, tuple(classes))
 
 

@@ -167,8 +167,9 @@ def draw_world(campaign_seed: int, number: int, base_fleet: BaseFleet,
 
 def draw_mission(campaign_seed: int, number: int, base: BaseFleet, rates: dict[FaultClass, float] | None = None,
                  fleet_rates: dict[str, float] | None = None,
-                 vehicles: int | None = None) -> tuple[FleetWorld, list[str]]:
-    """The world and its fault classes (each vehicle's as ``NAME:CLASS``, the fleet's by name)."""
+                 vehicles: int | None = None, only: str | None = None) -> tuple[FleetWorld, list[str]]:
+    """The world and its fault classes (each vehicle's as ``NAME:CLASS``, the fleet's by name). ``only``: every
+    vehicle that personality (a world of ArduCopters for ArduCopter SITL), the rest of the world as drawn."""
     from executive.fleet.simulated import simulated_homes
     from executive.mission.limits import takeoff_problem
     if rates is None or fleet_rates is None:
@@ -189,7 +190,9 @@ def draw_mission(campaign_seed: int, number: int, base: BaseFleet, rates: dict[F
     spacing = rng.uniform(1.5, 3.0) * max(horizontal_m, 1.0)
     homes = simulated_homes(n, center, base.geofence if base.fenced else None, spacing)
     names = list(NAMES[:n])
-    kinds = {name: rng.choice(PERSONALITIES) for name in names}
+    kinds = {name: rng.choice(PERSONALITIES) for name in names}  # drawn whatever ``only``: the rest stays the same
+    if only is not None:
+        kinds = dict.fromkeys(names, only)
     spread = max(math.dist((0, 0), (0, (n - 1) / 2 * spacing)), 0.0)
     reach = max(60.0, 0.7 * limits.max_distance_m * min(1.0, limits.endurance_min / 15.0) - spread)
 

@@ -70,9 +70,10 @@ def add_parser(sub: Any) -> argparse.ArgumentParser:
                    help="run the flights on Ray (the campaign extra): on this machine, or the cluster at ADDRESS "
                         "(ray start --head on one machine, ray start --address HEAD:6379 on the others)")
     p.add_argument("--json", action="store_true", help="print the campaign's report as one JSON object")
-    p.add_argument("--fleet-target", choices=("stepped", "process"),
-                   help="a fleet file's missions: all on one stepped clock in one process, or bt-exec fleet --sim "
-                        "as processes on the machine's clock [stepped where installed, else process]")
+    p.add_argument("--fleet-target", choices=("stepped", "process", "sitl"),
+                   help="a fleet file's missions: all on one stepped clock in one process, bt-exec fleet --sim "
+                        "as processes on the machine's clock, or one SITL per vehicle (sitl: what --autopilot "
+                        "ardupilot-sitl picks, every vehicle an ArduCopter) [stepped where installed, else process]")
     p.add_argument("--vehicles", type=int, metavar="N",
                    help="a fleet file's missions: N vehicles each (2 to 8) [each mission draws 2 to 8]")
     p.add_argument("--reallocation-limit", type=float, default=5.0, metavar="S",

@@ -21,7 +21,9 @@ FLIGHT_ONLY = {"world": "random", "autopilot": "ardupilot", "sitl": None, "sitl_
 def run(args: argparse.Namespace) -> int:
     from executive.campaign.fleet_campaign import FleetCampaign, default_target, draw_spec, finished, fly_mission
     from executive.campaign.fleet_world import NAMES, BaseFleet, parse_fleet_rates
-    given = [k for k, default in FLIGHT_ONLY.items() if getattr(args, k, default) != default]
+    sitl = getattr(args, "autopilot", None) == "ardupilot-sitl"  # every vehicle on an ArduCopter SITL of its own
+    given = [k for k, default in FLIGHT_ONLY.items() if getattr(args, k, default) != default
+             and not (sitl and k in ("autopilot", "sitl"))]
     if given:
         names = ", ".join("--" + k.replace("_", "-") for k in given)
         print(f"bt-exec: {args.mission} is a fleet file: {names} are a flight campaign's; each fleet mission "
@@ -36,7 +38,20 @@ def run(args: argparse.Namespace) -> int:
         base = BaseFleet.read(Path(args.mission))  # the whole fleet file validates before any mission
     except Problems as exc:
         return report_problems(exc)
-    target = args.fleet_target or default_target()
+    target = args.fleet_target or ("sitl" if sitl else default_target())
+    if sitl or target == "sitl":
+        if sitl and target != "sitl":
+            print(f"bt-exec: --autopilot ardupilot-sitl flies on SITL: not --fleet-target {target}", file=sys.stderr)
+            return EXIT_BAD_INPUT
+        import os
+
+        from executive.sitl.arducopter import SITL_ENV, missing, sitl_folder
+        problem = missing(sitl_folder(args.sitl))
+        if problem:
+            print(f"bt-exec: --autopilot ardupilot-sitl: {problem}", file=sys.stderr)
+            return EXIT_BAD_INPUT
+        if args.sitl:  # the missions' workers (spawned, or Ray's on this machine) find it there
+            os.environ[SITL_ENV] = str(Path(args.sitl).resolve())
     if args.vehicles is not None and not 2 <= args.vehicles <= len(NAMES):
         print(f"bt-exec: --vehicles {args.vehicles}: expected 2 to {len(NAMES)}", file=sys.stderr)
         return EXIT_BAD_INPUT

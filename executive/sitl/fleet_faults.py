@@ -2,11 +2,15 @@
 SITL can be made to do, and the doing of them.
 
 Each vehicle's faults are caused as a single SITL flight's are (executive.sitl.faults): on ArduCopter the link's
-through a relay on SERIAL0, the rest from a ground station on SERIAL1, timed by the autopilot's own clock; on PX4
-a ground station on its GCS link lowers its simulated pack (``SIM_BAT_MIN_PCT``) or switches its mode. A fault's
-time is the world's: seconds of the vehicle's time from the fleet's release. The fleet's faults act on the
-processes: an executive killed with SIGKILL, an executive stopped (SIGSTOP) and continued (SIGCONT) for a silent
-API, the coordinator killed with SIGKILL and another started with ``--attach``.
+through a relay on SERIAL0, the rest from a ground station on SERIAL1, timed by the autopilot's own clock
+(SYSTEM_TIME); on PX4 a ground station on its GCS link lowers its simulated pack (``SIM_BAT_MIN_PCT``) or switches
+its mode, on PX4's seconds (the speed-up's worth a wall second). A simulator fault's time is the simulator's, from
+its first message, in a world whose release comes at ``release_s`` of it (executive.campaign.fleet_world: the
+last vehicle's fix, and a few seconds); SITL's release comes when it comes (its executives' start-up on the
+machine's clock: 100 s of ArduCopter's time and more), so each fault is caused as long after the real release as
+it was after the world's (one due before it, at the release). The fleet's faults, timed from the fleet's release,
+act on the processes: an executive killed with SIGKILL, an executive stopped (SIGSTOP) and continued (SIGCONT)
+for a silent API, the coordinator killed with SIGKILL and another started with ``--attach``.
 """
 
 from __future__ import annotations
@@ -62,11 +66,12 @@ def split_faults(personality: str, specs: Sequence[str], vehicle: str) -> tuple[
 
 
 class ReleaseTime(AutopilotTime):
-    """The autopilot's seconds since the fleet's release (None before it): a world's fault times, on the
-    autopilot's own clock (SYSTEM_TIME, heard on the ground station's link)."""
+    """The world's seconds on one autopilot: ``release_s`` at the fleet's release, and on from there by the
+    autopilot's own clock (None before the release)."""
 
-    def __init__(self, speedup: float) -> None:
+    def __init__(self, speedup: float, release_s: float) -> None:
         super().__init__(speedup)
+        self.release_s = release_s
         self._release_seen = False
         self._released: float | None = None
 
@@ -79,17 +84,18 @@ class ReleaseTime(AutopilotTime):
             return None
         if self._released is None:  # the autopilot's time at the release (or when first heard after it)
             self._released = t
-        return t - self._released
+        return t - self._released + self.release_s
 
 
 class Px4Faults:
-    """A PX4's battery and mode faults, from a ground station on its GCS link, at the world's time: the fleet's
-    release plus the fault's seconds of PX4's time (``speedup`` of them a wall second)."""
+    """A PX4's battery and mode faults, from a ground station on its GCS link, at the world's seconds: ``release_s``
+    at the fleet's release, ``speedup`` of them a wall second from there."""
 
-    def __init__(self, gcs_url: str, faults: list[Fault], speedup: float) -> None:
+    def __init__(self, gcs_url: str, faults: list[Fault], speedup: float, release_s: float) -> None:
         from executive.sitl.ground_station import GroundStation
         self._faults = sorted(faults, key=lambda f: f.at or 0.0)
         self._speedup = speedup
+        self._release_s = release_s
         self._released: float | None = None
         self._stop = threading.Event()
         self.events: list[dict[str, Any]] = []
@@ -104,7 +110,7 @@ class Px4Faults:
         while self._faults and not self._stop.wait(0.1):
             if self._released is None:
                 continue
-            t = (time.monotonic() - self._released) * self._speedup
+            t = (time.monotonic() - self._released) * self._speedup + self._release_s
             while self._faults and t >= (self._faults[0].at or 0.0):
                 fault = self._faults.pop(0)
                 event: dict[str, Any] = {"autopilot_s": round(t, 2), "event": fault.kind, "value": fault.value}

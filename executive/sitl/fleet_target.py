@@ -3,8 +3,10 @@
 ``bt-exec fleet FLEET.yaml`` runs them, on the machine's clock with the SITLs' speed-up.
 
 :func:`fly_fleet` flies a :class:`~executive.campaign.fleet_world.FleetWorld` into a run folder: the coordinator's
-files and every vehicle's (``bt-exec fleet``'s own), and beside them ``fleet.yaml`` (the world's fleet file, each
-vehicle's connection, system id and home its SITL's), ``sitl/vehicle-K/`` (each SITL's working folder and console
+files and every vehicle's (``bt-exec fleet``'s own), and beside them ``fleet.yaml`` and ``world.json`` (the world,
+as it writes itself), ``fleet-sitl.yaml`` (the fleet file flown: each vehicle's connection, system id and home its
+SITL's), ``NAME.autopilot.tlog`` (what each ArduCopter said on its SERIAL2, its executive alive or not,
+executive.sitl.witness), ``sitl/vehicle-K/`` (each SITL's working folder and console
 log), ``coordinator.out`` / ``coordinator.err.log`` (each coordinator's output, one more per attach) and
 ``sitl-faults.jsonl`` (each fault caused and when, each fault skipped and why, and each autopilot's own last word:
 armed or not, at the end).
@@ -38,12 +40,14 @@ from executive.sitl.fleet_faults import (
     signal_executive,
     split_faults,
 )
+from executive.sitl.witness import Witness
 
 ARDUCOPTER_SPEEDUP = 10
 MIXED_SPEEDUP = 5  # PX4 dropped mission uploads at 10 beside other SITLs on two cores (tests/sitl/test_fleet_flights)
 READY_TIMEOUT_S = 120  # the executives' start-up on a loaded machine (bt-exec fleet --ready-timeout)
 START_SLACK_S = READY_TIMEOUT_S + 60  # the wall seconds before the release: SITLs, allocation, executives
 FAULTS_LOG = "sitl-faults.jsonl"
+SITL_FLEET = "fleet-sitl.yaml"
 WARM_UP_S = 60  # wall seconds for an ArduCopter's EKF to use its GPS before the fleet starts
 LANDING_WAIT_S = 60  # at the end: wall seconds for the autopilots still armed (an executive killed) to land
 # SITL's quad, not the mission's aircraft (executive.campaign.sitl_target): 9 minutes on its 3300 mAh.
@@ -85,6 +89,8 @@ class _Flight:
         self.events: list[dict[str, Any]] = []
         self.coordinators: list[subprocess.Popen[bytes]] = []
         self.released: float | None = None  # time.monotonic()
+        self.clocks: list[ReleaseTime | Px4Faults] = []  # told of the release
+        self.fleet_clocks: dict[str, ReleaseTime] = {}  # each ArduCopter's seconds from the release
         self.later: list[tuple[float, Callable[[], None]]] = []  # (time.monotonic(), what): an API back
 
     def note(self, event: str, **fields: Any) -> None:
@@ -100,15 +106,16 @@ class _Flight:
         vehicles = start_fleet(self.folder / "sitl", kinds, homes[0], self.speedup,  # type: ignore[arg-type]
                                arducopter_folder=_path(self.target.arducopter_folder),
                                px4_folder=_path(self.target.px4_folder), homes=homes)  # type: ignore[arg-type]
-        with ThreadPoolExecutor(max_workers=len(vehicles)) as pool:
-            ready = list(pool.map(lambda v: warm_up(v, WARM_UP_S), vehicles))
-        self.note("sitl_started", wall_s=round(time.monotonic() - started, 1), gps_used=ready,
-                  vehicles=[{"name": n, "kind": v.kind, "sysid": v.sysid, "url": v.url,
-                             "instance": v.instance} for n, v in zip(self.names, vehicles)])
         faults: list[Any] = []
-        clocks: list[ReleaseTime] = []
         urls: list[str] = []
+        witnesses: dict[str, Witness] = {}
+        release_s = world_release_s(self.world)
         try:
+            with ThreadPoolExecutor(max_workers=len(vehicles)) as pool:
+                ready = list(pool.map(lambda v: warm_up(v, WARM_UP_S), vehicles))
+            self.note("sitl_started", wall_s=round(time.monotonic() - started, 1), gps_used=ready,
+                      vehicles=[{"name": n, "kind": v.kind, "sysid": v.sysid, "url": v.url,
+                                 "instance": v.instance} for n, v in zip(self.names, vehicles)])
             for name, v in zip(self.names, vehicles):
                 taken, skipped = split_faults(self.world.personalities.get(name, "ardupilot"),
                                               self.world.sim_faults.get(name, []), name)
@@ -116,27 +123,46 @@ class _Flight:
                 url = v.url
                 if v.kind == "px4":
                     if taken:
-                        faults.append((name, Px4Faults(v.gcs_url, taken, self.speedup)))
-                elif taken:
-                    clock = ReleaseTime(self.speedup)
-                    clocks.append(clock)
-                    if any(f.kind in LINK_KINDS for f in taken):
-                        relay = FaultRelay(v.base, clock, taken, self.world.number)  # type: ignore[union-attr]
-                        faults.append((name, relay))
-                        url = relay.url
-                    faults.append((name, GroundStationFaults(v.gcs_url, clock, taken)))
+                        px4 = Px4Faults(v.gcs_url, taken, self.speedup, release_s)
+                        self.clocks.append(px4)
+                        faults.append((name, px4))
+                else:
+                    base = v.base  # type: ignore[union-attr]
+                    # The fleet's faults on this vehicle are timed by its own clock: a loaded machine slows SITL
+                    # below its speed-up, and the world's seconds are the vehicle's.
+                    own = self.fleet_clocks[name] = ReleaseTime(self.speedup, 0.0)
+                    self.clocks.append(own)
+                    witnesses[name] = Witness(f"tcp:127.0.0.1:{base + 3}", self.folder / f"{name}.autopilot.tlog",
+                                              own)
+                    if taken:
+                        clock = ReleaseTime(self.speedup, release_s)
+                        self.clocks.append(clock)
+                        if any(f.kind in LINK_KINDS for f in taken):
+                            relay = FaultRelay(base, clock, taken, self.world.number)
+                            faults.append((name, relay))
+                            url = relay.url
+                        faults.append((name, GroundStationFaults(v.gcs_url, clock, taken)))
                 urls.append(url)
             path = self.write_fleet(vehicles, urls)
-            summary = self.run_coordinators(path, clocks, [f for _, f in faults if isinstance(f, Px4Faults)])
+            summary = self.run_coordinators(path)
         finally:
             self.stop_executives()
+            until = time.monotonic() + LANDING_WAIT_S
+            for w in witnesses.values():
+                w.wait_disarmed(until)
             for name, f in faults:
                 f.close()
                 for e in getattr(f, "events", []):
                     self.events.append({**e, "vehicle": name})
                 if isinstance(f, FaultRelay):
                     self.events.append({"event": "relay", "vehicle": name, **f.counts})
-            self.note("autopilots_at_end", vehicles=_last_words(self.names, vehicles, LANDING_WAIT_S))
+            others = [(n, v) for n, v in zip(self.names, vehicles) if n not in witnesses]
+            words = {w["name"]: w for w in _last_words([n for n, _ in others], [v for _, v in others],
+                                                       max(0.0, until - time.monotonic()))}
+            for name, w in witnesses.items():
+                w.close()
+                words[name] = {"name": name, **w.record(self.released, self.speedup)}
+            self.note("autopilots_at_end", vehicles=[words[n] for n in self.names])
             stop_fleet(vehicles)
             with open(self.folder / FAULTS_LOG, "w") as out:
                 for e in self.events:
@@ -146,9 +172,8 @@ class _Flight:
     def write_fleet(self, vehicles: list[SitlVehicle], urls: list[str]) -> Path:
         """The world's fleet file (as the world writes it, with its work's files) with each vehicle's connection,
         system id, autopilot and home its SITL's."""
-        path = self.world.write(self.folder)
-        doc = yaml.safe_load(path.read_text())
-        declared = _tree_parameters(path.parent / str(doc["mission"]))
+        doc = yaml.safe_load(self.world.write(self.folder).read_text())
+        declared = _tree_parameters(self.folder / str(doc["mission"]))
         for v, sitl, url in zip(doc["vehicles"], vehicles, urls):
             for key in ("api", "token_file", "ca", "fingerprint"):
                 v.pop(key, None)
@@ -156,6 +181,7 @@ class _Flight:
                      home=list(sitl.home))
             if sitl.kind == "arducopter" and "endurance_min" in declared:
                 v["parameters"] = {**(v.get("parameters") or {}), "endurance_min": ARDUCOPTER_ENDURANCE_MIN}
+        path = self.folder / SITL_FLEET
         path.write_text(yaml.safe_dump(doc, sort_keys=False))
         return path
 
@@ -173,7 +199,7 @@ class _Flight:
         self.coordinators.append(proc)
         return proc
 
-    def run_coordinators(self, path: Path, clocks: list[ReleaseTime], px4: list[Px4Faults]) -> dict[str, Any]:
+    def run_coordinators(self, path: Path) -> dict[str, Any]:
         proc = self.start_coordinator(path, attach=False)
         pending = sorted(self.world.fleet_faults, key=lambda f: f.at_s)
         deadline = time.monotonic() + START_SLACK_S
@@ -183,14 +209,12 @@ class _Flight:
             if self.released is None and _released(self.folder):
                 self.released = now
                 deadline = now + self.limit_s / self.speedup
-                for c in clocks:
-                    c.release()
-                for p in px4:
-                    p.release()
+                for clock in self.clocks:
+                    clock.release()
                 self.note("release")
             if self.released is not None:
-                while pending and now >= self.released + pending[0].at_s / self.speedup:
-                    fault = pending.pop(0)
+                for fault in [f for f in pending if self.fleet_s(f.vehicle, now) >= f.at_s]:
+                    pending.remove(fault)
                     restart_at = self.cause(fault, proc, now) or restart_at
             for due, action in [x for x in self.later if now >= x[0]]:
                 self.later.remove((due, action))
@@ -214,6 +238,14 @@ class _Flight:
             self.events.append({"event": "not_caused", **fleet_fault_json(fault),
                                 "why": "the fleet had ended (or never been released) by then"})
         return self.summary(proc)
+
+    def fleet_s(self, vehicle: str | None, now: float) -> float:
+        """The world's seconds from the release: the vehicle's own (its autopilot's clock), else the first
+        ArduCopter's, else the machine's times the speed-up."""
+        assert self.released is not None
+        clock = self.fleet_clocks.get(vehicle or "") or next(iter(self.fleet_clocks.values()), None)
+        t = clock.now() if clock is not None else None
+        return t if t is not None else (now - self.released) * self.speedup
 
     def cause(self, fault: FleetFault, proc: subprocess.Popen[bytes], now: float) -> float | None:
         """Cause ``fault``; for a coordinator's restart, when the new one is to attach (monotonic)."""
@@ -302,6 +334,14 @@ def warm_up(v: SitlVehicle, timeout_s: float) -> bool:
         conn.close()
 
 
+def world_release_s(world: FleetWorld) -> float:
+    """When the world's fleet is released, in its vehicles' simulator seconds: the last one's fix, and a few
+    seconds (executive.campaign.fleet_world)."""
+    from executive.campaign.fleet_world import RELEASE_SLACK_S
+    from executive.campaign.schedule import READY_S
+    return max(READY_S.get(p, READY_S["ardupilot"]) for p in world.personalities.values()) + RELEASE_SLACK_S
+
+
 def _path(text: str | None) -> Path | None:
     return Path(text) if text else None
 
@@ -345,14 +385,14 @@ def _tree_parameters(mission: Path) -> set[str]:
 
 
 def _last_words(names: list[str], vehicles: list[SitlVehicle], wait_s: float) -> list[dict[str, Any]]:
-    """Each autopilot's own state at the end, from its HEARTBEAT on a port nobody else holds (ArduCopter's
-    SERIAL2; PX4's API link once its executive has gone): armed, and its mode; one still armed (its executive
-    killed, its uploaded mission flying on) is waited for within ``wait_s`` in all."""
+    """Each PX4's own state at the end, from its HEARTBEAT on its API link once its executive has gone: armed,
+    and its mode; one still armed (its executive killed, its uploaded mission flying on) is waited for within
+    ``wait_s`` in all. (Each ArduCopter's is its witness's, on SERIAL2, executive.sitl.witness.)"""
     from executive.mavlink.mavutil_v2 import mavutil
     out = []
     until = time.monotonic() + wait_s
     for name, v in zip(names, vehicles):
-        url = f"tcp:127.0.0.1:{v.base + 3}" if v.kind == "arducopter" else v.url  # type: ignore[union-attr]
+        url = v.url
         word: dict[str, Any] = {"name": name}
         try:
             conn = mavutil.mavlink_connection(url, source_system=254, source_component=190)
