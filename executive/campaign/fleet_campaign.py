@@ -87,6 +87,9 @@ class FleetMissionSpec:
 def draw_spec(campaign: FleetCampaign, number: int) -> FleetMissionSpec:
     world, classes = draw_mission(campaign.seed, number, campaign.base, dict(campaign.rates),
                                   dict(campaign.fleet_rates), campaign.vehicles, ONLY.get(campaign.target))
+    if campaign.target == "sitl":  # the world as SITL flies it (its quad's pack), for the rules too
+        from executive.sitl.fleet_target import for_sitl
+        world = for_sitl(world)
     return FleetMissionSpec(number, world, tuple(classes))
 
 

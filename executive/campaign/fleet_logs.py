@@ -133,7 +133,11 @@ def read_vehicle(folder: Path, name: str) -> VehicleLogs:
         mission = yaml.safe_load((folder / f"{name}.mission.yaml").read_text()) or {}
     except (OSError, yaml.YAMLError):
         mission = {}
-    return VehicleLogs(name, tlog, track_of(tlog), read_fixes(folder / f"{name}.tlog"), uploads, reached, battery,
+    # A SITL target's witness (executive.sitl.witness) heard the autopilot itself on a port of its own: where it
+    # flew while the executive's link was out (a relay's outage) or after its executive was killed.
+    fixes = sorted(read_fixes(folder / f"{name}.tlog") + read_fixes(folder / f"{name}.autopilot.tlog"),
+                   key=lambda f: f.t)
+    return VehicleLogs(name, tlog, track_of(tlog), fixes, uploads, reached, battery,
                        out if out else None, dict(mission.get("parameters") or {}))
 
 

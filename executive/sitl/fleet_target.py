@@ -15,13 +15,14 @@ armed or not, at the end).
 from __future__ import annotations
 
 import contextlib
+import copy
 import json
 import signal
 import subprocess
 import sys
 import time
 from concurrent.futures import ThreadPoolExecutor
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any, Callable
 
@@ -73,7 +74,22 @@ class SitlFleetTarget:
         """Fly ``world`` into ``folder``; the fleet summary (``summary.json``). ``limit_s``: the simulated seconds
         the fleet may fly from its release; past them (in wall seconds: ``limit_s`` / the speed-up) the
         coordinator and the executives are stopped and the summary says the mission did not end."""
-        return _Flight(self, world, folder, limit_s).fly()
+        return _Flight(self, for_sitl(world), folder, limit_s).fly()
+
+
+def for_sitl(world: FleetWorld) -> FleetWorld:
+    """``world`` with each ArduCopter's pack SITL's quad's (``endurance_min`` 9, where the mission's tree takes
+    it): the allocation, the vehicles' own checks and the rules then plan with the pack that flies. Flying the
+    survey, SITL's quad used 6.0 mAh a second of its 3300 (executive.campaign.sitl_target); a world drawn for the
+    mission's 15 minutes ran its packs down to battery_low on SITL."""
+    declared = _tree_parameters(Path(str(world.fleet_document["mission"])))
+    if "endurance_min" not in declared:
+        return world
+    doc = copy.deepcopy(world.fleet_document)
+    for v in doc["vehicles"]:
+        if world.personalities.get(str(v["name"]), "ardupilot") != "px4":
+            v["parameters"] = {**(v.get("parameters") or {}), "endurance_min": ARDUCOPTER_ENDURANCE_MIN}
+    return replace(world, fleet_document=doc)
 
 
 def fly_fleet(world: FleetWorld, folder: Path, limit_s: float) -> dict[str, Any]:
@@ -173,14 +189,11 @@ class _Flight:
         """The world's fleet file (as the world writes it, with its work's files) with each vehicle's connection,
         system id, autopilot and home its SITL's."""
         doc = yaml.safe_load(self.world.write(self.folder).read_text())
-        declared = _tree_parameters(self.folder / str(doc["mission"]))
         for v, sitl, url in zip(doc["vehicles"], vehicles, urls):
             for key in ("api", "token_file", "ca", "fingerprint"):
                 v.pop(key, None)
             v.update(connection=url, sysid=sitl.sysid, autopilot="px4" if sitl.kind == "px4" else "ardupilot",
                      home=list(sitl.home))
-            if sitl.kind == "arducopter" and "endurance_min" in declared:
-                v["parameters"] = {**(v.get("parameters") or {}), "endurance_min": ARDUCOPTER_ENDURANCE_MIN}
         path = self.folder / SITL_FLEET
         path.write_text(yaml.safe_dump(doc, sort_keys=False))
         return path
