@@ -135,8 +135,9 @@ def read_vehicle(folder: Path, name: str) -> VehicleLogs:
         mission = {}
     # A SITL target's witness (executive.sitl.witness) heard the autopilot itself on a port of its own: where it
     # flew while the executive's link was out (a relay's outage) or after its executive was killed.
-    fixes = sorted(read_fixes(folder / f"{name}.tlog") + read_fixes(folder / f"{name}.autopilot.tlog"),
-                   key=lambda f: f.t)
+    by_time = {f.t: f for f in read_fixes(folder / f"{name}.autopilot.tlog")}
+    by_time.update((f.t, f) for f in read_fixes(folder / f"{name}.tlog"))  # one fix a moment: the executive's
+    fixes = [by_time[t] for t in sorted(by_time)]
     return VehicleLogs(name, tlog, track_of(tlog), fixes, uploads, reached, battery,
                        out if out else None, dict(mission.get("parameters") or {}))
 
