@@ -34,6 +34,8 @@ from executive.campaign.schedule import (
     parse_rates,
 )
 
+FLEET_FILE = "fleet.yaml"
+FLEET_FAULTS = ("executive_killed", "api_silent", "coordinator_restart")  # FleetFault.kind
 NAMES = ("alpha", "bravo", "charlie", "delta", "echo", "foxtrot", "golf", "hotel")
 PERSONALITIES = ("ardupilot", "px4")
 # What a fleet's vehicle is not given: the classes that set the simulator's parameters (bt-exec fleet --sim hands
@@ -62,15 +64,15 @@ class FleetWorld:
     campaign_seed: int
     number: int
     fleet_document: dict[str, Any]  # a whole fleet file as loaded YAML; its mission: an absolute path
-    personalities: dict[str, str]  # vehicle name -> ardupilot | px4
-    sim_faults: dict[str, list[str]]  # vehicle name -> the simulator's KIND:VALUE[@T] faults
+    personalities: dict[str, str] = field(default_factory=dict)  # vehicle name -> ardupilot | px4
+    sim_faults: dict[str, list[str]] = field(default_factory=dict)  # vehicle name -> KIND:VALUE[@T] faults
     fleet_faults: list[FleetFault] = field(default_factory=list)
 
     def write(self, folder: Path) -> Path:
         """``fleet.yaml`` (its work inline, its mission by absolute path) and ``world.json`` into ``folder``."""
         folder.mkdir(parents=True, exist_ok=True)
         (folder / "world.json").write_text(json.dumps(self.as_json(), indent=1) + "\n")
-        path = folder / "fleet.yaml"
+        path = folder / FLEET_FILE
         path.write_text(yaml.safe_dump(self.fleet_document, sort_keys=False), encoding="utf-8")
         return path
 
