@@ -1,5 +1,5 @@
 """Fleet missions with drop-outs against real autopilots: ``python -m bench.sitl_fleet [--missions N] [--seed S]
-[--px4]``, one SITL per vehicle (executive.sitl.fleet_target), the worlds drawn here by hand.
+[--px4]``, one SITL per vehicle (executive.campaign.sitl_fleet), the worlds drawn here by hand.
 
 Each mission: three vehicles (``--px4``: two ArduCopters and a PX4) with homes 8 m apart, six PoIs 60-260 m from
 home, and one drop-out at a random moment 30-90 s of the vehicles' time after the release (a battery forced low,
@@ -91,7 +91,7 @@ def verdict(folder: Path, summary: dict[str, Any]) -> dict[str, Any]:
 
 
 def main() -> None:
-    from executive.sitl.fleet_target import SitlFleetTarget
+    from executive.campaign.sitl_fleet import SitlFleetTarget
     p = argparse.ArgumentParser(prog="python -m bench.sitl_fleet")
     p.add_argument("--missions", type=int, default=10)
     p.add_argument("--seed", type=int, default=1)

@@ -28,7 +28,7 @@ from executive.campaign.schedule import FaultClass
 RESULT = "result.json"
 TIME_LIMIT_S = 3600.0  # simulated seconds: a fleet mission still going then is stopped, a finding
 TARGETS = {"stepped": "executive.fleet.stepped", "process": "executive.campaign.fleet_process",
-           "sitl": "executive.sitl.fleet_target"}
+           "sitl": "executive.campaign.sitl_fleet"}
 # A target's worlds all of one personality (ArduCopter SITL: --autopilot ardupilot-sitl).
 ONLY = {"sitl": "ardupilot"}
 
@@ -88,7 +88,7 @@ def draw_spec(campaign: FleetCampaign, number: int) -> FleetMissionSpec:
     world, classes = draw_mission(campaign.seed, number, campaign.base, dict(campaign.rates),
                                   dict(campaign.fleet_rates), campaign.vehicles, ONLY.get(campaign.target))
     if campaign.target == "sitl":  # the world as SITL flies it (its quad's pack), for the rules too
-        from executive.sitl.fleet_target import for_sitl
+        from executive.campaign.sitl_fleet import for_sitl
         world = for_sitl(world)
     return FleetMissionSpec(number, world, tuple(classes))
 

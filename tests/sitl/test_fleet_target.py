@@ -1,4 +1,4 @@
-"""A fleet campaign's world flown on real autopilots (executive.sitl.fleet_target): three ArduCopter SITL, one
+"""A fleet campaign's world flown on real autopilots (executive.campaign.sitl_fleet): three ArduCopter SITL, one
 losing its battery (forced to read 20 % through its second port at 100 s of the world's time, 55 s after the
 release) and another losing its executive (kill -9) 90 s after the release, what neither reached flown by the
 third. Every PoI is accounted for, the survivor lands at its own home, and every autopilot, the one whose executive
@@ -38,7 +38,7 @@ def world() -> FleetWorld:
 
 @pytest.mark.timeout(420)
 def test_a_world_with_two_dropouts_flies_on_three_arducopters(tmp_path):
-    from executive.sitl.fleet_target import FAULTS_LOG, SitlFleetTarget
+    from executive.campaign.sitl_fleet import FAULTS_LOG, SitlFleetTarget
     run = tmp_path / "run"
     s = SitlFleetTarget(arducopter_folder=str(SITL_DIR)).fly_fleet(world(), run, 1800)
     assert s.get("pois_total") == 6, s

@@ -8,9 +8,9 @@ from pathlib import Path
 
 from executive.campaign.fleet_campaign import FleetCampaign, draw_spec
 from executive.campaign.fleet_world import BaseFleet
+from executive.campaign.sitl_fleet import ARDUCOPTER_ENDURANCE_MIN
+from executive.campaign.sitl_fleet_faults import split_faults
 from executive.cli.main import main
-from executive.sitl.fleet_faults import split_faults
-from executive.sitl.fleet_target import ARDUCOPTER_ENDURANCE_MIN
 from tests.conftest import ROOT
 
 FLEET = ROOT / "missions" / "fleet.yaml"

@@ -29,10 +29,7 @@ from typing import Any, Callable
 import yaml
 
 from executive.campaign.fleet_world import FleetFault, FleetWorld
-from executive.fleet.executives import RECORD
-from executive.sitl.faults import FaultRelay, GroundStationFaults
-from executive.sitl.fleet import SitlVehicle, start_fleet, stop_fleet
-from executive.sitl.fleet_faults import (
+from executive.campaign.sitl_fleet_faults import (
     LINK_KINDS,
     Px4Faults,
     ReleaseTime,
@@ -41,6 +38,9 @@ from executive.sitl.fleet_faults import (
     signal_executive,
     split_faults,
 )
+from executive.fleet.executives import RECORD
+from executive.sitl.faults import FaultRelay, GroundStationFaults
+from executive.sitl.fleet import SitlVehicle, start_fleet, stop_fleet
 from executive.sitl.witness import Witness
 
 ARDUCOPTER_SPEEDUP = 10
