@@ -138,8 +138,12 @@ def read_vehicle(folder: Path, name: str) -> VehicleLogs:
         mission = yaml.safe_load((folder / f"{name}.mission.yaml").read_text()) or {}
     except (OSError, yaml.YAMLError):
         mission = {}
-    return VehicleLogs(name, tlog, track_of(tlog), read_fixes(folder / f"{name}.tlog"), uploads, reached, currents,
-                       battery,
+    # A SITL target's witness (executive.sitl.witness) heard the autopilot itself on a port of its own: where it
+    # flew while the executive's link was out (a relay's outage) or after its executive was killed.
+    by_time = {f.t: f for f in read_fixes(folder / f"{name}.autopilot.tlog")}
+    by_time.update((f.t, f) for f in read_fixes(folder / f"{name}.tlog"))  # one fix a moment: the executive's
+    fixes = [by_time[t] for t in sorted(by_time)]
+    return VehicleLogs(name, tlog, track_of(tlog), fixes, uploads, reached, currents, battery,
                        out if out else None, dict(mission.get("parameters") or {}))
 
 
