@@ -204,7 +204,7 @@ class ChangeMission(Leaf):
 
     def _switch(self, mode: str) -> None:
         if self.telemetry.mode == mode:
-            self._aborting = self._aborting or self._request is not None and self._request.kind is RequestKind.ABORT
+            self._aborting = self._aborting or (self._request is not None and self._request.kind is RequestKind.ABORT)
             self._answer(True, f"{mode} already")
             return
         self._mode = mode
@@ -286,7 +286,7 @@ class ChangeMission(Leaf):
         assert self._mode_command is not None and self._mode is not None
         t = self.telemetry
         if t.mode == self._mode:
-            self._aborting = self._aborting or self._request is not None and self._request.kind is RequestKind.ABORT
+            self._aborting = self._aborting or (self._request is not None and self._request.kind is RequestKind.ABORT)
             self._answer(True, f"{self._mode} shown")
             return Status.SUCCESS if self._aborting else Status.RUNNING
         if self.timed_out(self._started, MODE_TIMEOUT_S, f"{self._mode} not shown"):

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import enum
 import math
-from typing import Callable
+from collections.abc import Callable
 
 from executive.mavlink.commands import CommandResult
 from executive.vehicle.interface import CommandHandle

@@ -86,8 +86,8 @@ class MissionReplaced(EmergencyCondition):
         if t.foreign_plans > self._plans:
             return "the autopilot said \"Flight plan received\" for a mission the executive did not upload"
         # MISSION_CURRENT is held to the plan once one came SETTLE_S after our last write (or its MISSION_ACK).
-        if t.own_upload_open or t.own_upload_refused or t.own_mission_write_time is not None and (
-                t.mission_current_time is None or t.mission_current_time - t.own_mission_write_time < SETTLE_S):
+        if t.own_upload_open or t.own_upload_refused or (t.own_mission_write_time is not None and (
+                t.mission_current_time is None or t.mission_current_time - t.own_mission_write_time < SETTLE_S)):
             return None
         if t.mission_total is not None and t.mission_total != count:
             return (f"the autopilot's mission has {t.mission_total} items (MISSION_CURRENT.total), the "

@@ -89,7 +89,7 @@ class PilotOverride(EmergencyCondition):
             return Status.FAILURE
         if not self._confirmed and t.time - self._since < MODE_SETTLE_S and (
                 mode in (self._from, self._previous)
-                or self._previous is not None and self._mission_own(t, self._previous)):
+                or (self._previous is not None and self._mission_own(t, self._previous))):
             return Status.FAILURE
         if self._mission_own(t, commanded):
             return Status.FAILURE

@@ -38,14 +38,14 @@ def _client(url: str, stop: threading.Event) -> None:
             while not stop.is_set():
                 try:
                     await ws.receive(timeout=0.25)
-                except asyncio.TimeoutError:
+                except TimeoutError:
                     pass
                 async with session.get(f"{url}/api/v1/state") as r:
                     await r.read()
                 await asyncio.sleep(0.25)
     try:
         asyncio.run(run())
-    except (aiohttp.ClientError, asyncio.TimeoutError, ConnectionError):
+    except (TimeoutError, aiohttp.ClientError, ConnectionError):
         pass
 
 
@@ -63,14 +63,14 @@ def _viewer(url: str, stop: threading.Event, received: list[int]) -> None:
                 while not stop.is_set():
                     try:
                         msg = await ws.receive(timeout=0.25)
-                    except asyncio.TimeoutError:
+                    except TimeoutError:
                         continue
                     if msg.type != aiohttp.WSMsgType.TEXT:
                         break
                     received[0] += len(msg.data)
     try:
         asyncio.run(run())
-    except (aiohttp.ClientError, asyncio.TimeoutError, ConnectionError):
+    except (TimeoutError, aiohttp.ClientError, ConnectionError):
         pass
 
 

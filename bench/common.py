@@ -7,9 +7,10 @@ import os
 import platform
 import statistics
 import time
+from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any
 
 RESULTS = Path(os.environ.get("BENCH_RESULTS") or Path(__file__).resolve().parent / "results.json")
 
@@ -27,7 +28,7 @@ class Figure:
     def median(self) -> float | None:
         return statistics.median(self.seconds) if self.seconds else None
 
-    def row(self, unit: float = 1.0, suffix: str = " s", reference: "Figure | None" = None) -> list[str]:
+    def row(self, unit: float = 1.0, suffix: str = " s", reference: Figure | None = None) -> list[str]:
         if self.error:
             return [self.case, self.contender, f"failed: {self.error}", "", "", ""]
         med, lo, hi = self.median, min(self.seconds), max(self.seconds)

@@ -85,7 +85,7 @@ class Profiled:
         self.profiles: list[cProfile.Profile] = []
         self._lock = threading.Lock()
 
-    def __enter__(self) -> "Profiled":
+    def __enter__(self) -> Profiled:
         from executive.fleet import scheduler
         self._main = scheduler.Scheduler._main
         outer = self

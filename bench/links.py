@@ -132,7 +132,7 @@ def flight_trial(fault: str, speedup: float = 20.0) -> dict[str, Any]:
         trace = Path(tmp) / "trace.jsonl"
         sim = _sim([fault], seed=1, speedup=speedup, trace=trace)
         try:
-            code, out, err = _bt_exec("run", str(ROOT / "missions" / "survey.yaml"), "--connect", _url(sim),
+            code, out, _err = _bt_exec("run", str(ROOT / "missions" / "survey.yaml"), "--connect", _url(sim),
                                       "--json", timeout=300)
         finally:
             sim.stop()

@@ -20,9 +20,10 @@ import statistics
 import tempfile
 import threading
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any
 
 from bench.common import RESULTS, Figure, alternate, save, table
 
@@ -262,7 +263,7 @@ def run(quick: bool = False, runs: int = 5, peers: list[str] | None = None) -> s
         notes.append(f"ArduCopter SITL left out: {SITL_DIR} is absent")
     chosen[f"simulator, pty at {SERIAL_BAUD} baud"] = serial_line
     for url in peers or []:
-        chosen[url] = lambda url=url: Peer({c: url for c in CONTENDERS}, lambda: None)  # type: ignore[misc]
+        chosen[url] = lambda url=url: Peer(dict.fromkeys(CONTENDERS, url), lambda: None)  # type: ignore[misc]
     figures: list[Figure] = []
     rows = []
     for peer_name, start in chosen.items():

@@ -14,7 +14,7 @@ __all__ = list(_shipped) + ["SQUARE", "put_fenced_mission"]
 SQUARE = ((-30.0700, -51.1220), (-30.0750, -51.1220), (-30.0750, -51.1150), (-30.0700, -51.1150))
 
 
-def put_fenced_mission(board: "Board", fence: Any, mode: Any = "enable") -> None:
+def put_fenced_mission(board: Board, fence: Any, mode: Any = "enable") -> None:
     """The runner's ``mission`` with ``fence`` (a Geofence) and ``autopilot_fence`` ``mode``, and no PoIs."""
     from executive.mission.fence import AutopilotFence
     from executive.mission.pois import PoiSource

@@ -129,7 +129,7 @@ def upward(graph: dict[str, list[tuple[str, int]]]) -> list[Arrow]:
         mine = layer(mod)
         for target, line in targets:
             theirs = layer(target)
-            if mine == theirs or theirs == "executive" and target == "executive":
+            if mine == theirs or (theirs == "executive" and target == "executive"):
                 continue
             if mine == SIM:
                 bad = theirs not in SIM_MAY_IMPORT

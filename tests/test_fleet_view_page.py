@@ -9,10 +9,10 @@ import pytest
 
 pytest.importorskip("aiohttp")
 
-from executive.api.fields import Bind  # noqa: E402
-from executive.fleet.view import FleetView  # noqa: E402
-from tests.browser import browser, needs_browser, shot, until  # noqa: E402
-from tests.executive.fleet.test_fleet_view import COLOURS, FakeFleet  # noqa: E402
+from executive.api.fields import Bind
+from executive.fleet.view import FleetView
+from tests.browser import browser, needs_browser, shot, until
+from tests.executive.fleet.test_fleet_view import COLOURS, FakeFleet
 
 pytestmark = [pytest.mark.slow, needs_browser, pytest.mark.timeout(120)]
 

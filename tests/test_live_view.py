@@ -15,10 +15,10 @@ import pytest
 
 pytest.importorskip("aiohttp")
 
-from executive.mission.geodesy import distance_m  # noqa: E402
-from tests.browser import ARTIFACTS, CHROMIUM, browser, needs_browser, node_status, shot, stroke, until  # noqa: E402
-from tests.conftest import ROOT, sim_url  # noqa: E402
-from tests.flights import TOKEN, ApiFlight  # noqa: E402
+from executive.mission.geodesy import distance_m
+from tests.browser import ARTIFACTS, CHROMIUM, browser, needs_browser, node_status, shot, stroke, until
+from tests.conftest import ROOT, sim_url
+from tests.flights import TOKEN, ApiFlight
 
 pytestmark = [pytest.mark.slow, needs_browser, pytest.mark.timeout(240)]
 SURVEY = ROOT / "missions" / "survey.yaml"

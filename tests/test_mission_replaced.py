@@ -35,6 +35,6 @@ def test_the_executives_own_change_in_flight_is_not_a_replacement(make_sim, tmp_
     """Our own uploads in flight (here a resume of a paused mission by MISSION_SET_CURRENT after a new upload)
     are told apart: tests/test_changes_in_flight.py flies the API's changes; this is the survey with its fence
     and rally uploads, flown to the end with the condition in the tree."""
-    code, summary, trace, err = fly(make_sim, tmp_path)
+    code, summary, _trace, err = fly(make_sim, tmp_path)
     assert code == 0 and summary["result"] == "completed", (summary, err[-3000:])
     assert "mission_replaced" not in err

@@ -175,7 +175,7 @@ def test_a_mission_start_answered_with_an_unknown_mav_result_is_asked_again_and_
 
 
 def test_arming_refused_at_first_is_retried(make_sim, tmp_path):
-    code, summary, trace, err = fly(make_sim, tmp_path, gps_delay_s=5, prearm_s=40)
+    code, _summary, trace, err = fly(make_sim, tmp_path, gps_delay_s=5, prearm_s=40)
     assert code == 0, err
     arms = [r for r in trace if r.get("type") == "COMMAND_ACK" and r["dir"] == "out"
             and r["fields"]["command"] == 400]
@@ -298,7 +298,7 @@ def test_survey_completes_on_px4_and_its_rtl_item_is_no_override(make_sim, tmp_p
 
 
 def test_inspect_on_px4_photographs_with_image_start_capture(make_sim, tmp_path):
-    code, summary, trace, err = fly_px4(make_sim, tmp_path, mission="inspect.yaml")
+    code, _summary, trace, err = fly_px4(make_sim, tmp_path, mission="inspect.yaml")
     assert code == 0, err
     cmds = [r["fields"]["command"] for r in trace if r.get("dir") == "in" and r["type"] == "MISSION_ITEM_INT"]
     assert cmds.count(2000) == 4 and 203 not in cmds and cmds[-1] == 21
@@ -352,7 +352,7 @@ def test_a_mission_file_flown_as_it_is_on_px4_lands_where_it_ends(make_sim, tmp_
 
 def test_replay_tells_the_flight_from_its_log(make_sim, tmp_path, capsys):
     from executive.cli.main import main
-    code, summary, trace, err = fly(make_sim, tmp_path, faults=["battery:22@90"])
+    code, summary, _trace, _err = fly(make_sim, tmp_path, faults=["battery:22@90"])
     assert code == 1 and summary["emergency"] == "battery_low"
     log = tmp_path / "run.jsonl"
     assert main(["replay", str(log), "--json"]) == 0

@@ -31,7 +31,7 @@ class Bind:
     unix: str | None = None
 
     @classmethod
-    def parse(cls, text: str) -> "Bind":
+    def parse(cls, text: str) -> Bind:
         if text.startswith("unix:"):
             path = text.removeprefix("unix:")
             if not path:

@@ -399,7 +399,7 @@ class ApiServer:
         try:
             for text in texts:
                 await asyncio.wait_for(ws.send_str(text), SEND_TIMEOUT_S)
-        except (asyncio.TimeoutError, ConnectionError, RuntimeError):
+        except (TimeoutError, ConnectionError, RuntimeError):
             self._sockets.pop(ws, None)
             await ws.close()
 
@@ -407,7 +407,7 @@ class ApiServer:
 class _Viewer:
     """A stream's last document sent and the number of its last event sent."""
 
-    __slots__ = ("sent", "events", "ready")
+    __slots__ = ("events", "ready", "sent")
 
     def __init__(self, sent: dict[str, Any], events: int) -> None:
         self.sent, self.events = sent, events

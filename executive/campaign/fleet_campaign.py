@@ -18,9 +18,10 @@ import shlex
 import shutil
 import tempfile
 import traceback
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any
 
 from executive.campaign.fleet_world import BaseFleet, FleetWorld, draw_mission
 from executive.campaign.schedule import FaultClass

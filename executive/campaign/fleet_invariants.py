@@ -17,6 +17,7 @@ vehicle's tlog and flight log) and the world it was given, never asked of the ta
 from __future__ import annotations
 
 import bisect
+import itertools
 import math
 from dataclasses import dataclass
 from typing import Any
@@ -106,7 +107,7 @@ def _said_past(v: VehicleLogs, upload: Any, seq: int) -> bool:
     reached that waypoint of that upload (MISSION_ITEM_REACHED), or its mission went on past it
     (MISSION_CURRENT)."""
     after = [f.t for f in v.fixes if f.t >= upload.t]
-    if not any(b - a > FIX_GAP_S for a, b in zip(after, after[1:])):
+    if not any(b - a > FIX_GAP_S for a, b in itertools.pairwise(after)):
         return False
     later = [u.t for u in v.uploads if u.t > upload.t]
     until = later[0] if later else float("inf")

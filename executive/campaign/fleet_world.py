@@ -80,7 +80,7 @@ class FleetWorld:
         return asdict(self)
 
     @classmethod
-    def of_json(cls, data: dict[str, Any]) -> "FleetWorld":
+    def of_json(cls, data: dict[str, Any]) -> FleetWorld:
         return cls(int(data["campaign_seed"]), int(data["number"]), data["fleet_document"],
                    dict(data["personalities"]), {k: list(v) for k, v in data["sim_faults"].items()},
                    [FleetFault(**f) for f in data["fleet_faults"]])
@@ -108,7 +108,7 @@ class BaseFleet:
     geofence: Any = field(default=None, compare=False)
 
     @classmethod
-    def read(cls, path: Path) -> "BaseFleet":
+    def read(cls, path: Path) -> BaseFleet:
         """The fleet file, loaded and checked as ``bt-exec fleet`` loads it (raises Problems, file:line)."""
         from executive.fleet.file import load_fleet
         from executive.schema import yaml_source

@@ -49,7 +49,7 @@ class CampaignMission:
     random_world: bool  # the mission's PoIs are PoIs (not a mission file flown as it is): a world can replace them
 
     @classmethod
-    def read(cls, path: Path) -> "CampaignMission":
+    def read(cls, path: Path) -> CampaignMission:
         """The mission, loaded and checked as ``bt-exec run`` loads it (raises Problems, file:line)."""
         from executive.mission.types import PoiUse
         loaded = load_mission(path, leaves())

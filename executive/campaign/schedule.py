@@ -85,7 +85,7 @@ class MissionLimits:
     endurance_min: float = 15.0  # PlanRoute's flight time on a full pack
 
     @classmethod
-    def of(cls, parameters: dict[str, Any]) -> "MissionLimits":
+    def of(cls, parameters: dict[str, Any]) -> MissionLimits:
         def number(name: str, default: float) -> float:
             value = parameters.get(name)
             return float(value) if isinstance(value, (int, float)) and value > 0 else default

@@ -11,9 +11,10 @@ from __future__ import annotations
 import contextlib
 import json
 import shlex
+from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, ClassVar, Iterator
+from typing import Any, ClassVar
 
 from executive.campaign.schedule import FlightSpec
 from executive.sim.faults import parse_fault

@@ -13,7 +13,8 @@ from __future__ import annotations
 
 import logging
 import threading
-from typing import Any, Callable
+from collections.abc import Callable
+from typing import Any
 
 from executive.flight.mission_file import Mission
 from executive.mavlink.mavutil_v2 import mavutil

@@ -60,7 +60,7 @@ class SteppedFleet:
         self.ended_dead = False
 
     @classmethod
-    def for_world(cls, world: FleetWorld, folder: Path, limit_s: float = TIME_LIMIT_S) -> "SteppedFleet":
+    def for_world(cls, world: FleetWorld, folder: Path, limit_s: float = TIME_LIMIT_S) -> SteppedFleet:
         """``world``'s fleet file written into ``folder`` and loaded (raises Problems, file:line)."""
         from executive.fleet.file import load_fleet
         from executive.sim.faults import parse_fault

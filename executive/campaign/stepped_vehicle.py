@@ -12,8 +12,9 @@ import io
 import json
 import logging
 import threading
+from collections.abc import Callable
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any
 
 from executive.campaign.stepped import _LoopbackPort
 from executive.fleet.in_process import InProcessApi

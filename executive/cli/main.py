@@ -100,7 +100,7 @@ def _parser(chosen: str | None) -> argparse.ArgumentParser:
         else:
             sub.add_parser(name, help=line, add_help=False)
     for command in CONTROL.values():
-        if command.NAME == chosen:
+        if chosen == command.NAME:
             command.add_parser(sub).set_defaults(handler=command.run)
         else:
             sub.add_parser(command.NAME, help=command.help, add_help=False)

@@ -16,9 +16,10 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass
 from itertools import pairwise
-from typing import Any, Sequence
+from typing import Any
 
 from executive.mission.limits import Limits, poi_problems
 from executive.mission.route.estimate import FlightModel, RouteParameters, Stop, estimate_flight_s
@@ -66,7 +67,7 @@ class VehicleStart:
     @classmethod
     def planned(cls, name: str, position: tuple[float, float], home: tuple[float, float], route: RouteParameters,
                 charge_pct: float = 100.0, airborne: bool = False, keep: Sequence[Poi] = (),
-                limits: Limits | None = None) -> "VehicleStart":
+                limits: Limits | None = None) -> VehicleStart:
         """From what its PlanRoute plans with (FleetVehicle.route_parameters()) and its mission's limits."""
         return cls(name, position[0], position[1], home, route.model, charge_pct, route.battery_reserve_pct,
                    route.altitude_m, airborne, route.end == "rtl", route.hold_s, tuple(keep), limits)
@@ -371,7 +372,7 @@ def _first_routes(starts: Sequence[VehicleStart], metres: Any, free: Sequence[in
     return routes
 
 
-def _route_s(a: "Arcs", route: Sequence[int]) -> float:
+def _route_s(a: Arcs, route: Sequence[int]) -> float:
     """A route's flight by the arcs (the estimate's sum over them)."""
     if not route:
         return 0.0

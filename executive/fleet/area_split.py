@@ -18,7 +18,8 @@ from __future__ import annotations
 import dataclasses
 import itertools
 import math
-from typing import Any, Sequence
+from collections.abc import Sequence
+from typing import Any
 
 from executive.fleet.allocation import Allocation, VehicleStart
 from executive.mission.survey import Survey

@@ -15,7 +15,8 @@ transects while they fit. A transect no survivor can take stays uncovered, with 
 from __future__ import annotations
 
 import dataclasses
-from typing import Any, Sequence
+from collections.abc import Sequence
+from typing import Any
 
 from executive.fleet.allocation import Allocation, VehicleStart
 from executive.mission.survey import Survey

@@ -9,10 +9,11 @@ coordinator started again on that folder (``--attach``) goes on from the vehicle
 from __future__ import annotations
 
 import logging
+from collections.abc import Callable, Sequence
 from dataclasses import replace
 from functools import partial
 from pathlib import Path
-from typing import Any, Callable, Sequence
+from typing import Any
 
 from executive.api.client import ApiError
 from executive.fleet import executives as ex_mod

@@ -3,8 +3,9 @@ its share of the work inline, every path made absolute so that the file loads fr
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Any
 
 from executive.mission.types import Poi
 from executive.schema import yaml_source

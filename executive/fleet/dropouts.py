@@ -10,9 +10,10 @@ check of any change in flight. What the allocation or a vehicle refuses stays un
 
 from __future__ import annotations
 
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from functools import partial
-from typing import Any, Callable, Sequence
+from typing import Any
 
 from executive.api.client import ApiError
 from executive.fleet import runtime
@@ -184,11 +185,11 @@ def reallocate(dropped: VehicleTrack, reason: str, event_time: float, survivors:
         by_name = {v.name: v for v in candidates}
         results: dict[str, Sent] = {}
 
-        def send(name: str, indices: list[int]) -> None:
+        def send(name: str, indices: list[int]) -> None:  # joined in the round that made it
             try:
-                results[name] = send_pois(by_name[name], indices, pois, survey)
+                results[name] = send_pois(by_name[name], indices, pois, survey)  # noqa: B023
             except Exception as exc:  # its API's answer not understood, its socket reset: asked again
-                results[name] = Sent(name, list(indices), reason=f"{exc!r}", unreachable=True)
+                results[name] = Sent(name, list(indices), reason=f"{exc!r}", unreachable=True)  # noqa: B023
 
         threads = [runtime.spawn(f"send to {name}", partial(send, name, indices)) for name, indices in routes.items()]
         for t in threads:

@@ -4,9 +4,10 @@ onboard API), its home, its parameters over the mission's."""
 from __future__ import annotations
 
 import re
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Any
 
 from executive.mavlink.link_config import url_problem
 from executive.mission.types import check_coordinate

@@ -39,7 +39,7 @@ class InProcessApi:
         self.calls: Counter[str] = Counter()
 
     # -- the flight's side (Flight(serve=...)) -----------------------------------
-    def serve(self, state: Any, inbox: Any) -> "InProcessApi":
+    def serve(self, state: Any, inbox: Any) -> InProcessApi:
         self.state, self.inbox = state, inbox
         return self
 
@@ -50,7 +50,7 @@ class InProcessApi:
         """Whether its executive still runs (as a process would)."""
         return self.actor is not None and not self.actor.finished and not self.killed
 
-    def client(self, timeout_s: float = 5.0) -> "InProcessClient":
+    def client(self, timeout_s: float = 5.0) -> InProcessClient:
         return InProcessClient(self, timeout_s)
 
     # -- a call --------------------------------------------------------------
@@ -102,7 +102,7 @@ class InProcessClient:
         return req.as_json()
 
     # -- writes --------------------------------------------------------------
-    def add_pois(self, pois: list[dict[str, Any]], wait_s: float | None = None) -> Answer:
+    def add_pois(self, pois: list[dict[str, Any]], wait_s: float | None = None, ordered: bool = False) -> Answer:
         if not isinstance(pois, list) or not pois:
             return self._bad("POST", "pois", "pois", "must be a non-empty list of {lat, lon, alt, hold_s, photo, name}")
         if len(pois) > MAX_POIS_PER_REQUEST:
@@ -112,7 +112,7 @@ class InProcessClient:
             parsed = tuple(parse_poi(p, f"pois[{i}].") for i, p in enumerate(pois))
         except BadField as exc:
             return self._bad("POST", "pois", exc.field, str(exc))
-        return self._submit("POST", "pois", RequestKind.ADD_POIS, wait_s, pois=parsed)
+        return self._submit("POST", "pois", RequestKind.ADD_POIS, wait_s, pois=parsed, ordered=ordered)
 
     def add_poi(self, lat: float, lon: float, alt: float | None = None, hold_s: float | None = None,
                 photo: bool | None = None, name: str | None = None, wait_s: float | None = None) -> Answer:

@@ -19,7 +19,7 @@ end with RTL.
 from __future__ import annotations
 
 import math
-from typing import Mapping, Sequence
+from collections.abc import Mapping, Sequence
 
 from executive.fleet.positions import Position
 from executive.mission.geodesy import distance_m

@@ -10,9 +10,11 @@ from __future__ import annotations
 
 import threading
 import time
+from collections.abc import Callable, Iterable, Iterator
 from concurrent.futures import Future, ThreadPoolExecutor
+from contextlib import AbstractContextManager
 from pathlib import Path
-from typing import Any, Callable, ContextManager, Iterable, Iterator, Protocol, TypeVar
+from typing import Any, Protocol, TypeVar
 
 T = TypeVar("T")
 R = TypeVar("R")
@@ -34,7 +36,7 @@ class Runtime(Protocol):
     def sleep(self, seconds: float) -> None: ...
     def wait(self, event: threading.Event, timeout_s: float) -> bool: ...
     def spawn(self, name: str, fn: Callable[[], Any]) -> Job: ...
-    def lock(self) -> ContextManager[Any]: ...
+    def lock(self) -> AbstractContextManager[Any]: ...
     def jobs(self, name: str) -> Jobs: ...
     def write_whole(self, path: Path, text: str) -> None: ...
 
@@ -53,7 +55,7 @@ class Threads:
         thread.start()
         return thread
 
-    def lock(self) -> ContextManager[Any]:
+    def lock(self) -> AbstractContextManager[Any]:
         return threading.Lock()
 
     def jobs(self, name: str) -> Jobs:
@@ -104,7 +106,7 @@ def spawn(name: str, fn: Callable[[], Any]) -> Job:
     return _runtime.spawn(name, fn)
 
 
-def lock() -> ContextManager[Any]:
+def lock() -> AbstractContextManager[Any]:
     """A lock that a job may hold while it waits."""
     return _runtime.lock()
 

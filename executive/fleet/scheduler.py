@@ -18,9 +18,10 @@ import logging
 import math
 import threading
 import time
+from collections.abc import Callable, Iterable, Iterator
 from contextlib import contextmanager
 from pathlib import Path
-from typing import Any, Callable, Iterable, Iterator, TypeVar
+from typing import Any, TypeVar
 
 import py_trees
 
@@ -66,7 +67,7 @@ class Actor:
 class _Lock:
     """A lock an actor may hold while it waits: the others wait for it by steps, never on a thread's lock."""
 
-    def __init__(self, scheduler: "Scheduler") -> None:
+    def __init__(self, scheduler: Scheduler) -> None:
         self._scheduler = scheduler
         self.held = False
 
@@ -81,7 +82,7 @@ class _Lock:
 class _Jobs:
     """The coordinator's writes: each submitted job an actor of its own; ``map`` one after the other."""
 
-    def __init__(self, scheduler: "Scheduler", name: str) -> None:
+    def __init__(self, scheduler: Scheduler, name: str) -> None:
         self._scheduler, self._name = scheduler, name
         self._actors: list[Actor] = []
 
@@ -99,7 +100,7 @@ class _Jobs:
                 actor.join()
 
 
-_running: "Scheduler | None" = None
+_running: Scheduler | None = None
 
 
 class Scheduler:

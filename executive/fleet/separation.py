@@ -6,8 +6,9 @@ its layer near its landing point while another is in the way of its descent."""
 from __future__ import annotations
 
 import itertools
+from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import Any, Sequence
+from typing import Any
 
 from executive.fleet.landings import landing_waits
 from executive.fleet.positions import Position

@@ -9,8 +9,9 @@ it starts balanced and improves them within the time limit.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from itertools import pairwise
-from typing import Any, Sequence
+from typing import Any
 
 
 def nearest_order(d: Any) -> list[int]:

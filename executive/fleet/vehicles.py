@@ -3,6 +3,7 @@ keeps for each), what it reached, and its state as its onboard API last told it,
 
 from __future__ import annotations
 
+import itertools
 import threading
 from dataclasses import dataclass, field
 from typing import Any
@@ -147,7 +148,7 @@ class VehicleTrack:
 
 def _at(clock: list[list[float]], wall: float) -> float:
     """The autopilot's seconds at ``wall``, between the two samples around it (the last one's, after it)."""
-    for (w0, a0), (w1, a1) in zip(clock, clock[1:]):
+    for (w0, a0), (w1, a1) in itertools.pairwise(clock):
         if w0 <= wall <= w1:
             return a0 + (a1 - a0) * ((wall - w0) / (w1 - w0) if w1 > w0 else 0.0)
     return clock[-1][1] if wall >= clock[-1][0] else clock[0][1]

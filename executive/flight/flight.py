@@ -13,9 +13,10 @@ import logging
 import signal
 import sys
 import threading
+from collections.abc import Callable
 from dataclasses import dataclass
 from types import FrameType
-from typing import TYPE_CHECKING, Any, Callable, Protocol, TextIO
+from typing import TYPE_CHECKING, Any, Protocol, TextIO
 
 from executive.flight.connect import open_link, wrong_autopilot
 from executive.flight.context import flight_context

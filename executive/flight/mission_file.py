@@ -5,10 +5,11 @@ layer; the sections that are the mission's own are :mod:`executive.mission.secti
 
 from __future__ import annotations
 
+from collections.abc import Iterator
 from dataclasses import dataclass, replace
 from importlib.util import find_spec
 from pathlib import Path
-from typing import Any, Iterator
+from typing import Any
 
 from executive.autopilots.identity import Autopilot
 from executive.autopilots.registry import autopilot_names
@@ -299,7 +300,7 @@ def _load_document(source: PoiSource, node: Located, checker: Checker) -> Missio
         return None
 
 
-def _limits(mission: "Mission") -> Limits:
+def _limits(mission: Mission) -> Limits:
     """The mission's altitude and geofence, from the leaves that declare them by role: the cruise altitude of
     the mission's builder (else the route's), the fence leaf's ceiling, and the nearer of the fence leaf's and
     the route's distance limits (0 is "off" for both)."""

@@ -42,7 +42,7 @@ class CommandResult(enum.IntEnum):
     INTERNAL_ERROR = -4  # the executive's own code failed on an answer (logged); the command's outcome is unknown
 
     @classmethod
-    def from_ack(cls, value: int) -> "CommandResult":
+    def from_ack(cls, value: int) -> CommandResult:
         try:
             return cls(value)
         except ValueError:
@@ -84,7 +84,7 @@ class CommandRequest:
     def accepted(self) -> bool:
         return self.result is CommandResult.ACCEPTED
 
-    def start(self, now: float) -> "CommandRequest":
+    def start(self, now: float) -> CommandRequest:
         self._deadline = now + self.timeout_s
         self._endpoint.add_handler(self)  # before sending: the ack may beat us back
         self._send()

@@ -13,7 +13,8 @@ from __future__ import annotations
 import logging
 import threading
 import time
-from typing import Any, Callable
+from collections.abc import Callable
+from typing import Any
 
 from executive.mavlink import signing
 from executive.mavlink.endpoint import ProtocolHandler

@@ -10,6 +10,6 @@ import os
 os.environ.setdefault("MAVLINK20", "1")
 os.environ.setdefault("MAVLINK_DIALECT", "ardupilotmega")
 
-from pymavlink import mavutil  # noqa: E402
+from pymavlink import mavutil
 
 __all__ = ["mavutil"]

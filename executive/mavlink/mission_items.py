@@ -81,7 +81,7 @@ class MissionItem:
         return (self.param1, self.param2, self.param3, self.param4, x, y, self.z)
 
     @classmethod
-    def from_params(cls, command: int, frame: int, params: tuple[float, ...], **kw: Any) -> "MissionItem":
+    def from_params(cls, command: int, frame: int, params: tuple[float, ...], **kw: Any) -> MissionItem:
         """From param1..7 as a mission file gives them (param5/6 in degrees for a global position)."""
         p1, p2, p3, p4, p5, p6, p7 = params
         scale = xy_scale(command, frame)
@@ -89,7 +89,7 @@ class MissionItem:
                    x=_to_int(p5, scale), y=_to_int(p6, scale), z=p7, **kw)
 
     @classmethod
-    def at(cls, command: int, lat: float, lon: float, alt: float, **kw: Any) -> "MissionItem":
+    def at(cls, command: int, lat: float, lon: float, alt: float, **kw: Any) -> MissionItem:
         return cls(command=command, x=round(lat * 1e7), y=round(lon * 1e7), z=float(alt), **kw)
 
     def encode(self, mav: Any, target_system: int, target_component: int, seq: int, legacy: bool = False) -> Any:
@@ -107,7 +107,7 @@ class MissionItem:
             self.x, self.y, self.z, self.mission_type)
 
     @classmethod
-    def from_message(cls, msg: Any) -> "MissionItem":
+    def from_message(cls, msg: Any) -> MissionItem:
         """From a MISSION_ITEM_INT or a legacy MISSION_ITEM (float degrees)."""
         if msg.get_type() == "MISSION_ITEM":
             scale = xy_scale(msg.command, msg.frame)

@@ -99,7 +99,7 @@ class TransferResult(enum.StrEnum):
     INTERNAL_ERROR = "internal_error"  # the executive's own code failed on an answer (logged, in detail)
 
     @classmethod
-    def from_mav(cls, result: int) -> "TransferResult":
+    def from_mav(cls, result: int) -> TransferResult:
         try:
             return cls(mission_result_name(result).lower())
         except ValueError:
@@ -167,7 +167,7 @@ class TransferQueue:
         self._active: MissionTransfer | None = None
         self._waiting: deque[MissionTransfer] = deque()
 
-    def submit(self, transfer: "MissionTransfer", now: float) -> None:
+    def submit(self, transfer: MissionTransfer, now: float) -> None:
         with self._lock:
             if self._active is not None and not self._active.finished:
                 log.info("mission %s queued behind the %s under way", transfer.kind, self._active.kind)
@@ -176,7 +176,7 @@ class TransferQueue:
             self._active = transfer
         transfer._begin(now)
 
-    def finished(self, transfer: "MissionTransfer", now: float) -> None:
+    def finished(self, transfer: MissionTransfer, now: float) -> None:
         """Called by a transfer as it ends (also a queued one, cancelled before it began)."""
         with self._lock:
             if transfer in self._waiting:
@@ -240,7 +240,7 @@ class MissionTransfer:
     def last_item_requested(self) -> bool:
         return False
 
-    def start(self, now: float) -> "MissionTransfer":
+    def start(self, now: float) -> MissionTransfer:
         """Begin, or with a queue, queue it: it begins at once unless another is under way."""
         if self._queue is None:
             self._begin(now)

@@ -95,7 +95,7 @@ class ParameterRequest:
         self._deadline = 0.0
         self._lock = threading.Lock()
 
-    def start(self, now: float) -> "ParameterRequest":
+    def start(self, now: float) -> ParameterRequest:
         self._deadline = now + self.timeout_s
         self._endpoint.add_handler(self)  # before sending: the answer may beat us back
         self._send()

@@ -53,7 +53,7 @@ class KeyFile:
     key: bytes = field(repr=False)
 
     @classmethod
-    def read(cls, path: str) -> "KeyFile":
+    def read(cls, path: str) -> KeyFile:
         return cls(path, read_key(path))
 
 
@@ -95,7 +95,7 @@ class SigningCounts:
     unsigned: int  # no signature (MAVLink 1 frames included)
 
     @classmethod
-    def of(cls, mav: Any) -> "SigningCounts":
+    def of(cls, mav: Any) -> SigningCounts:
         s = mav.signing
         return cls(s.goodsig_count, s.badsig_count, max(0, s.reject_count - s.badsig_count))
 

@@ -87,7 +87,7 @@ class Snapshot:
     statustext: tuple[str, ...] = ()
 
     @classmethod
-    def of(cls, values: dict[str, Any]) -> "Snapshot":
+    def of(cls, values: dict[str, Any]) -> Snapshot:
         """``Snapshot(**values)``, less the frozen ``__init__``'s ``object.__setattr__`` for each of its 42 fields
         (the store takes one a tick). A name that is no field is a TypeError, as it is to ``__init__``."""
         if not values.keys() <= _FIELD_DEFAULTS.keys():
@@ -98,7 +98,7 @@ class Snapshot:
         fields.update(values)
         return snapshot
 
-    def changed_fields(self, other: "Snapshot | None") -> dict[str, Any]:
+    def changed_fields(self, other: Snapshot | None) -> dict[str, Any]:
         """Fields that differ from ``other`` (all of them if it is ``None``)."""
         mine, theirs = self.__dict__, (other.__dict__ if other is not None else None)
         return {name: mine[name] for name in _LOGGED_FIELDS if theirs is None or theirs[name] != mine[name]}

@@ -7,8 +7,9 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Any, Sequence
+from typing import Any
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
@@ -30,7 +31,7 @@ class BuildParameters:
     end: str = "rtl"
 
     @classmethod
-    def from_ports(cls, params: dict[str, Any]) -> "BuildParameters":
+    def from_ports(cls, params: dict[str, Any]) -> BuildParameters:
         """From the parameters bound to a leaf's ports (BuildMission's, or any leaf's with its role)."""
         return cls(**{f.name: params[f.name] for f in dataclasses.fields(cls) if f.name in params})
 

@@ -10,8 +10,9 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Any, Sequence
+from typing import Any
 
 from executive.autopilots.identity import Autopilot
 from executive.mission.builder import BuildParameters, build_mission

@@ -7,8 +7,8 @@ same pure parts, so what they show is what a flight sends.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Sequence
 
 from executive.autopilots.identity import Autopilot
 from executive.mission.builder import BuildParameters, build_mission, mission_from_file

@@ -10,8 +10,8 @@ Pure arithmetic on a sphere (executive.mission.fence): no shapely, so that a ref
 from __future__ import annotations
 
 import itertools
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Sequence
 
 from executive.mission.fence import FenceShape, Geofence
 from executive.mission.geodesy import distance_m, swapped_hint
@@ -26,10 +26,10 @@ class Limits:
     altitude_m: float | None = None  # flown where a PoI gives none
     max_altitude_m: float | None = None  # geofence ceiling above home
     max_distance_m: float | None = None  # geofence radius from home
-    fence: "Geofence | None" = None  # the mission's zones (inclusion and exclusion) and rally points
+    fence: Geofence | None = None  # the mission's zones (inclusion and exclusion) and rally points
 
     @classmethod
-    def of(cls, fence: Geofence, altitude_m: float | None = None, max_distance_m: float | None = None) -> "Limits":
+    def of(cls, fence: Geofence, altitude_m: float | None = None, max_distance_m: float | None = None) -> Limits:
         """The limits a mission's one Geofence holds (its 0s are "off"), with the altitude it flies; its radius
         the nearer of the fence's and ``max_distance_m`` (a route planner's own, 0 or None: off)."""
         radii = [r for r in (fence.max_distance_m, max_distance_m) if r]
@@ -47,7 +47,7 @@ class Point:
     where: str = ""  # file:line (or "api") it came from
 
     @classmethod
-    def of_poi(cls, poi: Poi, number: int, limits: Limits) -> "Point":
+    def of_poi(cls, poi: Poi, number: int, limits: Limits) -> Point:
         alt = poi.alt if poi.alt is not None else limits.altitude_m
         return cls(poi.lat, poi.lon, alt, poi.label(number), poi.where)
 

@@ -34,9 +34,9 @@ class PoiSource:
     format: str = FileFormat.AUTO  # a registered format's name (executive.mission.files.registry)
     inline: tuple[Poi, ...] | None = None
     use: PoiUse = PoiUse.POIS
-    survey: "Survey | None" = None  # a grid over a polygon (executive.mission.survey)
+    survey: Survey | None = None  # a grid over a polygon (executive.mission.survey)
 
-    def load(self) -> "MissionDocument":
+    def load(self) -> MissionDocument:
         """The file read (raises :class:`Problems` naming the file and line)."""
         from executive.mission.files import MissionDocument, read_mission_file
         if self.inline is not None:

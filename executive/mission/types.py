@@ -67,7 +67,7 @@ def check_poi_position(lat: float, lon: float) -> str | None:
     return problem
 
 
-def poi_digest(pois: "tuple[Poi, ...] | list[Poi]") -> str:
+def poi_digest(pois: tuple[Poi, ...] | list[Poi]) -> str:
     """A short digest of the PoIs' positions in order (to 1e-7 degrees, MISSION_ITEM_INT's resolution): a flight
     log's, to tell whether a resumed mission flies the same PoIs."""
     import hashlib
@@ -85,7 +85,7 @@ class MissionPlan:
     detour_seqs: tuple[int, ...] = ()  # waypoints that take a leg around a fence zone (no PoI)
     built_with: object = field(default=None, compare=False)  # the BuildParameters it was built with (to rebuild)
 
-    def progress(self, reached: tuple[int, ...], highest_seq: int | None) -> "Progress":
+    def progress(self, reached: tuple[int, ...], highest_seq: int | None) -> Progress:
         """PoIs reached (MISSION_ITEM_REACHED seen) or passed (MISSION_CURRENT went beyond them).
 
         A PoI passed while no MISSION_ITEM_REACHED was heard (a link outage)
@@ -109,7 +109,7 @@ class MissionPlan:
                 unconfirmed.append(number)
         return Progress(len(done), len(self.poi_seqs), highest_seq, tuple(unconfirmed), tuple(done))
 
-    def confirmed_late(self, progress: "Progress", reached: tuple[int, ...]) -> "Progress":
+    def confirmed_late(self, progress: Progress, reached: tuple[int, ...]) -> Progress:
         """``progress`` held to what MISSION_ITEM_REACHED said by the end of the run (``reached``): the unconfirmed
         PoIs it confirms are no longer unconfirmed, and a PoI it reached that ``progress`` never counted counts.
         Its copy that got through may come after MonitorMission ended: PX4 repeats each for 10 s and a noisy link

@@ -9,9 +9,10 @@ the log. An emergency condition that finds nothing wrong is no event.
 from __future__ import annotations
 
 import json
+from collections.abc import Iterator
 from dataclasses import asdict, dataclass
 from pathlib import Path
-from typing import Any, Iterator
+from typing import Any
 
 from executive.tree.flight_log import KIND_OF_LOGGER, stage_text
 

@@ -10,7 +10,8 @@ from __future__ import annotations
 
 import os
 import time
-from typing import Any, Callable, TextIO
+from collections.abc import Callable
+from typing import Any, TextIO
 
 import py_trees
 
@@ -118,7 +119,7 @@ class LiveView:
         self.redraws = 0
 
     @classmethod
-    def for_terminal(cls, stream: TextIO) -> "LiveView | None":
+    def for_terminal(cls, stream: TextIO) -> LiveView | None:
         """A view on ``stream`` if it is a terminal; None otherwise (a pipe, a file, the journal)."""
         return cls(stream) if stream.isatty() else None
 
@@ -130,7 +131,7 @@ class LiveView:
         tree = tree_lines(root, width, max(lines - 1 - len(status), 3))
         text = "\n".join(tree + status) + "\n"
         now = self._clock()
-        if text == self._last or now - self._last_at < MIN_REDRAW_S and self._last:
+        if text == self._last or (now - self._last_at < MIN_REDRAW_S and self._last):
             return False
         self._stream.write(CLEAR + text)
         self._stream.flush()

@@ -389,7 +389,7 @@ class SimAutopilot:
         self.trace.close()
         self.transport.close()
 
-    def start(self) -> "SimAutopilot":
+    def start(self) -> SimAutopilot:
         self._thread = threading.Thread(target=self.run, name="sim-autopilot", daemon=True)
         self._thread.start()
         return self

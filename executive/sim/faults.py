@@ -118,7 +118,7 @@ def parse_fault(spec: str) -> Fault:
             value = (float(metres), float(bearing) % 360.0 if sep else 90.0)
         except ValueError:
             raise FaultError(f"fault {spec!r}: expected push:M[/BEARING]@T, M metres and BEARING degrees from "
-                             f"north (90, east, without one)")
+                             f"north (90, east, without one)") from None
         return Fault(kind, value, at or 0.0)
     if kind == "ack":
         return Fault(kind, _odd_ack(spec, rest))

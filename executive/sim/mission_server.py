@@ -14,7 +14,8 @@ MAV_MISSION_UNSUPPORTED, ending the upload.
 from __future__ import annotations
 
 import random
-from typing import Any, Callable
+from collections.abc import Callable
+from typing import Any
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 

@@ -27,7 +27,7 @@ class SimAutopilot(Protocol):
     mav: Any
     server: MissionServer
     intervals: dict[int, float]
-    personality: "ArduCopter"
+    personality: ArduCopter
 
     def send(self, msg: Any) -> bool: ...
 

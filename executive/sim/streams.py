@@ -8,7 +8,8 @@ is the personality's (executive/sim/personality.py, executive/sim/px4.py).
 
 from __future__ import annotations
 
-from typing import Any, Callable
+from collections.abc import Callable
+from typing import Any
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 

@@ -107,7 +107,7 @@ class FaultRelay(TcpRelay):
             return True
         t = self._clock.now()
         while self._outages and t is not None and t >= self._outages[0][0]:
-            at, seconds = self._outages.pop(0)
+            _at, seconds = self._outages.pop(0)
             self._silent_until = now + seconds
             self.events.append({"autopilot_s": round(t, 2), "event": "outage", "seconds": seconds})
             return True
@@ -124,7 +124,7 @@ class FaultRelay(TcpRelay):
         while not self._stop.is_set():
             try:
                 data = src.recv(65536)
-            except socket.timeout:
+            except TimeoutError:
                 continue
             except OSError:
                 return

@@ -8,7 +8,8 @@ import socket
 import threading
 import time
 from collections import deque
-from typing import Any, Callable
+from collections.abc import Callable
+from typing import Any
 
 from executive.mavlink.mavutil_v2 import mavutil
 

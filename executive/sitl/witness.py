@@ -82,9 +82,8 @@ class Witness:
                     self.heard_at = time.monotonic()
                 elif kind == "SYSTEM_TIME" and self.clock is not None:
                     self.clock.heard(m.time_boot_ms)
-                elif kind == "MISSION_ITEM_REACHED":
-                    if not self.reached or self.reached[-1][1] != m.seq:
-                        self.reached.append((time.monotonic(), int(m.seq)))
+                elif kind == "MISSION_ITEM_REACHED" and (not self.reached or self.reached[-1][1] != m.seq):
+                    self.reached.append((time.monotonic(), int(m.seq)))
         finally:
             with contextlib.suppress(OSError):
                 conn.close()

@@ -52,7 +52,7 @@ class MissionContext:
     name: str
     pois_source: PoiSource
     parameters: dict[str, Any] = field(default_factory=dict)
-    document: "MissionDocument | None" = None  # the PoI file as the loader read and checked it
+    document: MissionDocument | None = None  # the PoI file as the loader read and checked it
     # A resumed flight (bt-exec run --resume LOG): the PoIs' numbers as the file has them (document.pois holds
     # only those left), and the numbers an earlier flight reached.
     poi_numbers: tuple[int, ...] | None = None

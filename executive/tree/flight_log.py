@@ -13,7 +13,8 @@ import json
 import logging
 import math
 import threading
-from typing import Any, Callable, TextIO
+from collections.abc import Callable
+from typing import Any, TextIO
 
 import py_trees
 

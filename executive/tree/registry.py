@@ -9,7 +9,8 @@ The executive knows leaves only through this table; ``behaviours`` fills it
 from __future__ import annotations
 
 import enum
-from typing import Any, Iterator
+from collections.abc import Iterator
+from typing import Any
 
 import py_trees
 
@@ -66,7 +67,7 @@ class LeafRegistry:
         self._leaves[key] = cls
         self._origins[key] = origin
         self._ports[key] = tuple(ports)
-        self._roles.update({role: key for role in roles})
+        self._roles.update(dict.fromkeys(roles, key))
         return cls
 
     def skip(self, name: str, why: str) -> None:

@@ -281,7 +281,7 @@ class FakeVehicle:
         self.transfers.append(t)
         return t
 
-    def parameter(self, name: str, value: float | None = None) -> "FakeParameter | RefusedParameter":
+    def parameter(self, name: str, value: float | None = None) -> FakeParameter | RefusedParameter:
         if self.relinquished_reason is not None and value is not None:
             return RefusedParameter(name)
         self.sent.append(("parameter", name) + ((value,) if value is not None else ()))

@@ -3,8 +3,8 @@
 from __future__ import annotations
 
 import logging
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Callable
 
 from executive.autopilots.capacity import capacity_note
 from executive.autopilots.storage import compare_readback

@@ -64,7 +64,7 @@ class Relay(_Tap, TcpRelay):
         while not self._stop.is_set():
             try:
                 data = src.recv(65536)
-            except socket.timeout:
+            except TimeoutError:
                 continue
             except OSError:
                 break
@@ -107,7 +107,7 @@ class UdpRelay(_Tap):
         while not self._stop.is_set():
             try:
                 data, peer = src.recvfrom(65536)
-            except socket.timeout:
+            except TimeoutError:
                 continue
             except OSError:
                 break

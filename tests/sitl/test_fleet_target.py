@@ -32,7 +32,7 @@ def world() -> FleetWorld:
            "work": [{"lat": lat, "lon": lon} for lat, lon in pois],
            "allocation": {"objective": "makespan", "time_limit_s": 1},
            "separation": {"layer_m": 5, "horizontal_m": 15}, "lost_after_s": 10}
-    return FleetWorld(34, 1, doc, {n: "ardupilot" for n in NAMES}, {"bravo": ["battery:20@100", "push:300@105"]},
+    return FleetWorld(34, 1, doc, dict.fromkeys(NAMES, "ardupilot"), {"bravo": ["battery:20@100", "push:300@105"]},
                       [FleetFault("executive_killed", 90, "charlie")])
 
 

@@ -62,7 +62,7 @@ def test_inspect_takes_its_photos_the_autopilots_way(autopilot, tmp_path):
         photos = {m.seq for m in items if m.command == 2000 and m.param3 == 1}
         assert not any(m.command == 203 for m in items)
     assert len(photos) == 4
-    telemetry, reached = flight_log(log)
+    telemetry, _reached = flight_log(log)
     assert telemetry["armed"] is False
 
 

@@ -61,7 +61,7 @@ def test_a_wrong_key_on_arducopter_is_no_link_and_says_signing_failed(arducopter
     ours.write_text("another key\n")
     code, _, err = bt_exec("setup-signing", "--connect", arducopter.url, "--signing-key", str(theirs))
     assert code == 0, err[-2000:]
-    code, summary, err = bt_exec("upload", str(ROOT / "missions" / "survey.yaml"), "--connect", arducopter.url,
+    code, _summary, err = bt_exec("upload", str(ROOT / "missions" / "survey.yaml"), "--connect", arducopter.url,
                                  "--signing-key", str(ours), "--connect-timeout", "5", "--json")
     assert code == 3, err[-2000:]
     assert "signing failed" in err and "does not verify with this key" in err

@@ -118,7 +118,7 @@ class SourceItem:
                                        mission_type=mission_type)
 
     @classmethod
-    def from_mission_item(cls, item: MissionItem, where: str = "") -> "SourceItem":
+    def from_mission_item(cls, item: MissionItem, where: str = "") -> SourceItem:
         return cls(item.command, item.frame, item.params, item.autocontinue, where)
 
 

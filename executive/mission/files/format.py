@@ -21,7 +21,7 @@ _UNREAD = object()
 class Content:
     """A file as a format sees it: its bytes, and its text if the bytes are UTF-8 text (else ``text`` is None)."""
 
-    __slots__ = ("path", "data", "text", "_json")
+    __slots__ = ("_json", "data", "path", "text")
 
     def __init__(self, path: Path, data: bytes, text: str | None) -> None:
         self.path, self.data, self.text = path, data, text

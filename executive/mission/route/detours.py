@@ -14,8 +14,9 @@ shapely, numpy and pyproj are imported here only, and this module only when a mi
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Any, Sequence
+from typing import Any
 
 from executive.mission.fence import FenceShape
 

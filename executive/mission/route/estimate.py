@@ -3,9 +3,10 @@
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Sequence
 from dataclasses import dataclass
 from itertools import pairwise
-from typing import Any, Sequence
+from typing import Any
 
 from executive.mission.route.solver import (
     RoutePlan,
@@ -72,7 +73,7 @@ class RouteParameters:
     fence_margin_m: float = 5.0  # how far a leg keeps from a fence zone's edge
 
     @classmethod
-    def from_ports(cls, params: dict[str, Any]) -> "RouteParameters":
+    def from_ports(cls, params: dict[str, Any]) -> RouteParameters:
         """From the parameters bound to a leaf's ports (PlanRoute's, or any leaf's with its role)."""
         return cls(**{f.name: params[f.name] for f in dataclasses.fields(cls) if f.name in params})
 

@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import math
 import random
-from typing import Any, Sequence
+from collections.abc import Sequence
+from typing import Any
 
 GLOBAL_KICKS = 0.25  # the share of kicks cut anywhere in the tour rather than nearby
 

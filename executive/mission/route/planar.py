@@ -12,7 +12,8 @@ found over blocks of rows, and the first tour walks a grid of buckets.
 from __future__ import annotations
 
 import math
-from typing import Any, Sequence
+from collections.abc import Sequence
+from typing import Any
 
 EARTH_RADIUS_M = 6_371_008.8  # the mean radius (IUGG); the plane only orders the route
 BLOCK_ROWS = 256  # rows of squared distances held at once while neighbours are found
@@ -41,7 +42,7 @@ class PlanarRow:
     """``row[b]``: the distance (m) from this row's point to point ``b``; to the open route's dummy node, 0 from
     the start and ``far`` from any other point."""
 
-    __slots__ = ("x", "y", "xs", "ys", "dummy", "to_dummy")
+    __slots__ = ("dummy", "to_dummy", "x", "xs", "y", "ys")
 
     def __init__(self, a: int, xs: list[float], ys: list[float], dummy: int, far: float) -> None:
         self.x, self.y, self.xs, self.ys = xs[a], ys[a], xs, ys

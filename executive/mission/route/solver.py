@@ -24,9 +24,10 @@ from __future__ import annotations
 
 import math
 import random
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from itertools import pairwise
-from typing import Any, Sequence
+from typing import Any
 
 from executive.mission.route.local_search import EPS, LocalSearch, neighbour_lists
 

@@ -32,7 +32,7 @@ def parse_survey(node: Located, mission_path: Path, checker: Checker) -> PoiSour
     if area is None:
         return None
     given = dict(area.settings)  # a .plan's, then the mission's keys over them
-    locs: dict[str, Any] = {k: area.where for k in given}
+    locs: dict[str, Any] = dict.fromkeys(given, area.where)
     for key, value in node.value.items():
         if key not in ("area", "camera"):
             given[key], locs[key] = value.plain(), value.loc
@@ -93,7 +93,7 @@ def _camera(node: Located | None, from_file: dict[str, Any] | None, where: str,
     if node is None and from_file is None:
         return None
     given: dict[str, Any] = dict(from_file or {})
-    locs: dict[str, Any] = {k: where for k in given}
+    locs: dict[str, Any] = dict.fromkeys(given, where)
     if node is not None:
         if not checker.mapping(node, "survey camera", {p.name: p.expected() for p in CAMERA_PORTS},
                                required=[p.name for p in CAMERA_PORTS if p.required and p.name not in given]):

@@ -70,7 +70,7 @@ class Survey:
     altitude_where: str = field(default="", compare=False)  # file:line of altitude_m (the mission's, or a .plan's)
 
     @classmethod
-    def from_settings(cls, area: Area, values: dict[str, Any], camera: dict[str, Any] | None) -> "Survey":
+    def from_settings(cls, area: Area, values: dict[str, Any], camera: dict[str, Any] | None) -> Survey:
         """From checked survey keys (raises ValueError for a survey that cannot be laid out)."""
         altitude = values.get("altitude_m")
         if altitude is None:

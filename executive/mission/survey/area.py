@@ -45,8 +45,8 @@ def self_crossing(polygon: list[tuple[float, float]]) -> tuple[int, int] | None:
     lat0, lon0 = polygon[0]
     ring = [to_plane(lat, lon, lat0, lon0) for lat, lon in polygon]
     n = len(ring)
-    edges = sorted(((min(ring[k][0], ring[(k + 1) % n][0]), max(ring[k][0], ring[(k + 1) % n][0]), k)
-                    for k in range(n)))
+    edges = sorted((min(ring[k][0], ring[(k + 1) % n][0]), max(ring[k][0], ring[(k + 1) % n][0]), k)
+                    for k in range(n))
     found: list[tuple[int, int]] = []
     for i, (_, east_i, k) in enumerate(edges):
         for west_j, _, m in edges[i + 1:]:

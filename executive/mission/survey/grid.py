@@ -34,7 +34,7 @@ class Entry(StrEnum):
     BOTTOM_RIGHT = "bottom_right"
 
     @classmethod
-    def from_qgc(cls, number: int) -> "Entry":
+    def from_qgc(cls, number: int) -> Entry:
         return list(cls)[number]
 
 

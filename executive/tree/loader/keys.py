@@ -2,7 +2,8 @@
 
 from __future__ import annotations
 
-from typing import Any, Mapping
+from collections.abc import Mapping
+from typing import Any
 
 from executive.schema.checker import Checker
 from executive.schema.ports import KeyPort, Port, key_ports, type_name

@@ -2,9 +2,10 @@
 
 from __future__ import annotations
 
+from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Iterator
+from typing import Any
 
 from executive.schema.ports import REQUIRED, Port
 from executive.schema.yaml_source import Loc
@@ -18,15 +19,15 @@ class NodeSpec:
     loc: Loc
     params: dict[str, Any]  # raw values (may be "$name" references) with their places
     param_locs: dict[str, Loc]
-    children: list["NodeSpec"] = field(default_factory=list)
-    condition: "NodeSpec | None" = None
+    children: list[NodeSpec] = field(default_factory=list)
+    condition: NodeSpec | None = None
     source: str = ""  # the tree file it came from
 
     @property
     def is_leaf(self) -> bool:
         return self.kind not in NODE_KINDS
 
-    def walk(self) -> Iterator["NodeSpec"]:
+    def walk(self) -> Iterator[NodeSpec]:
         yield self
         if self.condition is not None:
             yield from self.condition.walk()

@@ -17,13 +17,13 @@ from hypothesis import strategies as st
 
 pytest.importorskip("aiohttp")
 
-from executive.api.client import ApiClient, ApiError  # noqa: E402
-from executive.api.fields import Bind, read_token  # noqa: E402
-from executive.api.server import ApiServer  # noqa: E402
-from executive.api.state import FlightState  # noqa: E402
-from executive.schema.ports import Port  # noqa: E402
-from executive.tree.requests import RequestInbox, RequestKind  # noqa: E402
-from tests.fakes import flying  # noqa: E402
+from executive.api.client import ApiClient, ApiError
+from executive.api.fields import Bind, read_token
+from executive.api.server import ApiServer
+from executive.api.state import FlightState
+from executive.schema.ports import Port
+from executive.tree.requests import RequestInbox, RequestKind
+from tests.fakes import flying
 
 TOKEN = "0123456789abcdef-token"
 
@@ -82,7 +82,7 @@ def _raw(url: str, method: str, path: str, body: bytes | None = None, headers: d
 
 
 def test_reads_give_the_last_ticks_state(api):
-    server, client, _ = api
+    _server, client, _ = api
     state = client.state()
     assert state["mission"] == "survey" and state["telemetry"]["mode"] == "AUTO"
     assert state["tree"][0] == {"name": "MonitorMission", "class": "Running", "parent": "Mission", "leaf": True,
@@ -92,7 +92,7 @@ def test_reads_give_the_last_ticks_state(api):
 
 
 def test_writes_are_answered_by_the_tree_accepted_or_refused_with_the_reason(api):
-    server, client, tree = api
+    _server, client, tree = api
     ok = client.add_poi(-30.07, -51.11, alt=30, name="smoke")
     assert ok.status == 200 and ok.accepted and ok.reason == "done"
     assert tree.seen[-1].pois[0].name == "smoke" and tree.seen[-1].pois[0].alt == 30.0
@@ -105,14 +105,14 @@ def test_writes_are_answered_by_the_tree_accepted_or_refused_with_the_reason(api
 
 
 def test_an_answer_the_tree_has_not_given_yet_is_pending(api):
-    server, client, tree = api
+    _server, client, tree = api
     tree.answer = False
     answer = client.pause(wait_s=0.2)
     assert answer.status == 202 and answer.verdict == "pending"
 
 
 def test_writes_need_the_token_and_a_wrong_one_is_refused(api):
-    server, client, tree = api
+    server, _client, tree = api
     status, body = _raw(server.url, "POST", "/api/v1/pause", b"{}")
     assert status == 401 and b"valid token" in body
     status, _ = _raw(server.url, "POST", "/api/v1/pause", b"{}", {"Authorization": "Bearer " + "x" * 22})
@@ -229,18 +229,17 @@ def test_the_stream_sends_the_state_then_changes_and_events(api, caplog):
     root = _root()
 
     async def watch():
-        async with aiohttp.ClientSession() as session:
-            async with session.ws_connect(f"{server.url}/api/v1/stream") as ws:
-                first = json.loads((await ws.receive(timeout=5)).data)
-                assert first["type"] == "state" and first["state"]["mission"] == "survey"
-                root.children[0].feedback_message = "3/10 PoIs reached"
-                state.update(root, flying(alt_rel_m=41.0), {})
-                logging.getLogger("bt_exec.changes").info("request 9 accepted")
-                seen = {}
-                while "changes" not in seen or "events" not in seen:
-                    msg = json.loads((await ws.receive(timeout=5)).data)
-                    seen[msg["type"]] = msg
-                return seen
+        async with aiohttp.ClientSession() as session, session.ws_connect(f"{server.url}/api/v1/stream") as ws:
+            first = json.loads((await ws.receive(timeout=5)).data)
+            assert first["type"] == "state" and first["state"]["mission"] == "survey"
+            root.children[0].feedback_message = "3/10 PoIs reached"
+            state.update(root, flying(alt_rel_m=41.0), {})
+            logging.getLogger("bt_exec.changes").info("request 9 accepted")
+            seen = {}
+            while "changes" not in seen or "events" not in seen:
+                msg = json.loads((await ws.receive(timeout=5)).data)
+                seen[msg["type"]] = msg
+            return seen
 
     seen = asyncio.run(watch())
     changes = seen["changes"]["changes"]

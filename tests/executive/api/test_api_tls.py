@@ -63,7 +63,7 @@ def served(pki):
 
 
 def test_served_over_https_a_client_with_the_ca_reads_and_writes(pki, served):
-    server, url, tree = served
+    _server, url, tree = served
     assert url.startswith("https://127.0.0.1:")
     api = ApiClient(url, token=TOKEN, ca_file=pki["ca"])
     assert api.telemetry()["mode"] == "AUTO"

@@ -14,18 +14,18 @@ import pytest
 
 pytest.importorskip("aiohttp")
 
-from executive.api import page  # noqa: E402
-from executive.api.fields import Bind  # noqa: E402
-from executive.api.recording import recording  # noqa: E402
-from executive.api.server import ApiServer  # noqa: E402
-from executive.api.state import TRACK_KEPT, FlightState, diff, sections  # noqa: E402
-from executive.mavlink.mission_items import MissionItem  # noqa: E402
-from executive.mission.changes import MissionChanges  # noqa: E402
-from executive.mission.types import MissionPlan, Progress  # noqa: E402
-from executive.review.render import Diagram  # noqa: E402
-from executive.tree.flight_log import jsonable  # noqa: E402
-from executive.tree.requests import RequestInbox  # noqa: E402
-from tests.fakes import flying  # noqa: E402
+from executive.api import page
+from executive.api.fields import Bind
+from executive.api.recording import recording
+from executive.api.server import ApiServer
+from executive.api.state import TRACK_KEPT, FlightState, diff, sections
+from executive.mavlink.mission_items import MissionItem
+from executive.mission.changes import MissionChanges
+from executive.mission.types import MissionPlan, Progress
+from executive.review.render import Diagram
+from executive.tree.flight_log import jsonable
+from executive.tree.requests import RequestInbox
+from tests.fakes import flying
 
 TOKEN = "0123456789abcdef-token"
 S = py_trees.common.Status
@@ -262,9 +262,8 @@ def test_a_viewer_that_reconnects_gets_the_state_and_the_timeline_at_once():
     logger.setLevel(logging.INFO)
 
     async def first_messages(n):
-        async with aiohttp.ClientSession() as session:
-            async with session.ws_connect(f"{url}/api/v1/stream") as ws:
-                return [json.loads((await ws.receive(timeout=5)).data) for _ in range(n)]
+        async with aiohttp.ClientSession() as session, session.ws_connect(f"{url}/api/v1/stream") as ws:
+            return [json.loads((await ws.receive(timeout=5)).data) for _ in range(n)]
     try:
         before = asyncio.run(first_messages(2))  # the state, and the stage event of the first tick
         assert before[0]["type"] == "state" and before[1]["type"] == "events"
@@ -301,16 +300,15 @@ def test_a_bug_in_one_round_of_the_stream_is_logged_and_the_streams_go_on(caplog
     state.document = document
 
     async def watch():
-        async with aiohttp.ClientSession() as session:
-            async with session.ws_connect(f"{url}/api/v1/stream") as ws:
-                assert json.loads((await ws.receive(timeout=5)).data)["type"] == "state"
-                for alt in (50.0, 60.0):
-                    state.update(root, flying(alt_rel_m=alt), {})
-                    await asyncio.sleep(0.5)
-                while True:
-                    msg = json.loads((await ws.receive(timeout=5)).data)
-                    if msg["type"] == "changes" and msg["changes"].get("telemetry", {}).get("alt_rel_m") == 60.0:
-                        return
+        async with aiohttp.ClientSession() as session, session.ws_connect(f"{url}/api/v1/stream") as ws:
+            assert json.loads((await ws.receive(timeout=5)).data)["type"] == "state"
+            for alt in (50.0, 60.0):
+                state.update(root, flying(alt_rel_m=alt), {})
+                await asyncio.sleep(0.5)
+            while True:
+                msg = json.loads((await ws.receive(timeout=5)).data)
+                if msg["type"] == "changes" and msg["changes"].get("telemetry", {}).get("alt_rel_m") == 60.0:
+                    return
     try:
         asyncio.run(watch())
         assert server.internal_errors == 1 and "internal error in the onboard API's stream" in caplog.text

@@ -112,7 +112,7 @@ def test_a_deliberately_broken_executive_is_caught_with_the_seeds_it_breaks_and_
 def test_ray_on_this_machine_flies_the_same_flights_as_the_local_pool(tmp_path):
     pytest.importorskip("ray", reason="Ray comes with the campaign extra (and the test extra)")
     args = ("--flights", "6", "--seed", "5", "--workers", "2")
-    local, a, out_a = _campaign(tmp_path, "local", SURVEY, *args)
+    _local, _a, out_a = _campaign(tmp_path, "local", SURVEY, *args)
     ray, b, out_b = _campaign(tmp_path, "ray", SURVEY, *args, "--ray")
     assert b is not None and b["engine"] == "Ray", ray.stderr[-3000:]
     assert b["workers"] == 2

@@ -91,7 +91,7 @@ def world(names=("alpha", "bravo"), faults=()):
                  "connection": f"udpin:0.0.0.0:{14551 + k}"} for k, n in enumerate(names)]
     return FleetWorld(1, 1, {"vehicles": vehicles, "work": [list(p) for p in POIS],
                              "separation": {"horizontal_m": 15, "layer_m": 5}},
-                      {n: "ardupilot" for n in names}, {n: [] for n in names}, list(faults))
+                      dict.fromkeys(names, "ardupilot"), {n: [] for n in names}, list(faults))
 
 
 def folder_of(tmp_path, events=(), uncovered=None, w=None):

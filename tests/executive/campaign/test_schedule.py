@@ -15,7 +15,7 @@ def test_the_same_seed_and_number_draw_the_same_flight_and_another_seed_another(
 
 
 def test_rates_choose_the_classes_and_every_class_is_drawn_with_its_faults():
-    every = {c: 1.0 for c in FaultClass}
+    every = dict.fromkeys(FaultClass, 1.0)
     spec = draw(1, 1, every, LIMITS)
     assert set(spec.classes) == {c.value for c in FaultClass}
     kinds = {f.split(":")[0] for f in spec.faults}

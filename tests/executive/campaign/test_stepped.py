@@ -45,7 +45,7 @@ def test_the_same_seed_flies_the_same_flight_message_for_message(tmp_path):
     a.pop("tick_ms"), b.pop("tick_ms")  # the only figure of the machine's: what a tick cost in CPU
     assert a == b
     assert (tmp_path / "a.tlog").read_bytes() == (tmp_path / "b.tlog").read_bytes()
-    code_c, c, _ = _fly(tmp_path, "c", "--sim-seed", "8", "--sim-fault", "loss:0.05", "--sim-fault",
+    _code_c, _c, _ = _fly(tmp_path, "c", "--sim-seed", "8", "--sim-fault", "loss:0.05", "--sim-fault",
                         "battery:22@120")
     assert (tmp_path / "c.tlog").read_bytes() != (tmp_path / "a.tlog").read_bytes()  # another seed, other losses
 

@@ -22,7 +22,7 @@ def silent_peer():
         try:
             s.recv(4096)
             return True
-        except socket.timeout:
+        except TimeoutError:
             return False
     yield f"udpout:127.0.0.1:{s.getsockname()[1]}", received
     s.close()

@@ -13,8 +13,8 @@ import pytest
 
 pytest.importorskip("aiohttp")
 
-from executive.api.fields import Bind  # noqa: E402
-from executive.fleet.view import FleetView, colour  # noqa: E402
+from executive.api.fields import Bind
+from executive.fleet.view import FleetView, colour
 
 HOME = (-30.0720, -51.1200)
 COLOURS = tuple(colour(i) for i in range(3))
@@ -100,7 +100,7 @@ def view():
 
 
 def test_the_page_its_files_and_the_document(view):
-    server, url, fleet = view
+    _server, url, fleet = view
     assert url.startswith("http://127.0.0.1:") and url.endswith("/")
     status, kind, page = _get(url, "/")
     assert status == 200 and kind.startswith("text/html") and 'src="fleet/fleet.js"' in page

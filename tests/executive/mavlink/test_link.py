@@ -104,7 +104,7 @@ def test_heartbeat_out_at_1hz_as_a_companion_computer(peer, link):
     time.sleep(2.6)
     hbs = [(t, m) for t, m in peer.received if m.get_type() == "HEARTBEAT"]
     assert 2 <= len(hbs) <= 4
-    t, m = hbs[-1]
+    _t, m = hbs[-1]
     assert m.type == M.MAV_TYPE_ONBOARD_CONTROLLER and m.autopilot == M.MAV_AUTOPILOT_INVALID
     assert m.get_srcComponent() == M.MAV_COMP_ID_ONBOARD_COMPUTER
     gaps = [b[0] - a[0] for a, b in pairwise(hbs)]

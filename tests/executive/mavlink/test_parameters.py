@@ -35,7 +35,7 @@ def test_a_different_value_is_set_with_its_type_and_confirmed():
     req = ParameterRequest(ep, "FENCE_RADIUS", 800.0).start(0.0)
     req.on_message(_value(ep, "FENCE_RADIUS", 150.0, REAL32), 0.1)
     assert not req.finished
-    (read, write) = ep.sent
+    (_read, write) = ep.sent
     assert write.get_type() == "PARAM_SET" and write.param_value == 800.0 and write.param_type == REAL32
     req.on_message(_value(ep, "FENCE_RADIUS", 800.0, REAL32), 0.2)
     assert (req.result, req.before, req.value_now) == (ParamResult.WRITTEN, 150.0, 800.0)

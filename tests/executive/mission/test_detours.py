@@ -30,7 +30,7 @@ def _east(metres: float, north: float = 0.0) -> tuple[float, float]:
 def test_a_leg_through_a_circle_goes_round_it_at_the_margin():
     circle = FenceShape(False, center=_east(250), radius_m=60)
     poi = Poi(*_east(500))
-    ordered, route = plan_pois([poi], START, PARAMS, zones=(circle, FIELD), home=START)
+    _ordered, route = plan_pois([poi], START, PARAMS, zones=(circle, FIELD), home=START)
     out, back = route.detours  # there, and the same way home
     assert out and back
     for lat, lon in out + back:
@@ -42,7 +42,7 @@ def test_a_leg_through_a_circle_goes_round_it_at_the_margin():
 
 def test_a_clear_leg_flies_straight():
     far_away = FenceShape(False, center=_east(0, north=500), radius_m=30)
-    ordered, route = plan_pois([Poi(*_east(300)), Poi(*_east(300, north=-200))], START, PARAMS,
+    _ordered, route = plan_pois([Poi(*_east(300)), Poi(*_east(300, north=-200))], START, PARAMS,
                                zones=(far_away, FIELD), home=START)
     assert route.detours == () and route.summary()["detour_points"] == 0
 
@@ -51,7 +51,7 @@ def test_the_detour_points_are_waypoints_of_their_own_between_the_pois():
     circle = FenceShape(False, center=_east(250), radius_m=60)
     pois, route = plan_pois([Poi(*_east(500))], START, PARAMS, zones=(circle, FIELD), home=START)
     plan = build_mission(pois, BuildParameters(altitude_m=30), None, START, START, route.detours)
-    out, back = route.detours
+    out, _back = route.detours
     take_off = 0
     assert plan.detour_seqs == tuple(range(take_off + 1, take_off + 1 + len(out))) + tuple(
         range(plan.poi_seqs[0] + 1, plan.end_seq))

@@ -63,7 +63,7 @@ def test_a_waypoints_file_as_pois_and_as_mission(tmp_path, capsys):
     if not wpl.exists():
         import pytest
         pytest.skip(f"{wpl} is absent")
-    code, out, err = _check(_mission(tmp_path, f"file: {wpl}\nuse: mission", max_altitude_m=120,
+    code, _out, err = _check(_mission(tmp_path, f"file: {wpl}\nuse: mission", max_altitude_m=120,
                                      max_distance_m=800), capsys)
     assert code == 0, err
     code, _, err = _check(_mission(tmp_path, f"file: {wpl}\nuse: pois", max_altitude_m=50), capsys)

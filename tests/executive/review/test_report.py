@@ -83,7 +83,7 @@ def test_the_route_shows_the_fence_zones_and_rally_points(tmp_path, monkeypatch)
          "vertices": [], "center": None, "radius_m": 1200, "around_home": True}],
         "max_distance_m": 20000, "max_altitude_m": 120,
         "rally": [[*_offset(-200, -300), 30], [*_offset(1700, 100), 30]]}
-    fig, svg = _drawn(monkeypatch, _flight(tmp_path, fence))
+    fig, _svg = _drawn(monkeypatch, _flight(tmp_path, fence))
     ax = fig.axes[0]
     labels = ax.get_legend_handles_labels()[1]
     assert {"exclusion zone", "inclusion zone", "rally point", "planned route", "flown track"} <= set(labels)
@@ -92,7 +92,7 @@ def test_the_route_shows_the_fence_zones_and_rally_points(tmp_path, monkeypatch)
     assert {"R1", "R2"} <= {t.get_text() for t in ax.texts}
     # Every zone and rally point is inside the view.
     x0, x1 = ax.get_xlim()
-    y0, y1 = ax.get_ylim()
+    _y0, y1 = ax.get_ylim()
     assert x0 < -200 and x1 > 1700 and y1 > 100
 
 

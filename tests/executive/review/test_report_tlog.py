@@ -7,11 +7,11 @@ import pytest
 
 pytest.importorskip("matplotlib")
 
-from pymavlink.dialects.v20 import ardupilotmega as mavlink  # noqa: E402
+from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
-from executive.cli.main import main  # noqa: E402
-from executive.review.report import ReportError, tlog_track  # noqa: E402
-from tests.conftest import ROOT  # noqa: E402
+from executive.cli.main import main
+from executive.review.report import ReportError, tlog_track
+from tests.conftest import ROOT
 
 HEADER = '{"t": 0.0, "time": 1000.0, "tick": 0, "header": {"mission": "m", "pois_source": "p.csv"}}\n'
 

@@ -65,7 +65,7 @@ def test_pymavlink_gcs_uploads_reads_back_arms_flies_and_lands(make_sim, gcs_for
     assert len(got) == n
     assert (got[0].x, got[0].y) == (round(HOME[0] * 1e7), round(HOME[1] * 1e7))  # seq 0 is home
     for seq in range(1, n):
-        cmd, frame, p1, lat, lon, alt = items[seq]
+        cmd, frame, _p1, lat, lon, alt = items[seq]
         kept_frame = {6: 3, 2: 0}[frame]  # as ArduCopter reports them back
         assert (got[seq].command, got[seq].frame, got[seq].x, got[seq].y, got[seq].z) == \
             (cmd, kept_frame, int(lat * 1e7), int(lon * 1e7), alt)

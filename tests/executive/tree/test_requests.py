@@ -114,7 +114,7 @@ def test_a_tree_without_a_taker_refuses_changes_and_still_takes_inputs():
 
 
 def test_a_flood_is_refused_beyond_the_pending_limit_and_every_request_is_answered_at_the_end():
-    inbox, desk, root = _desk()
+    inbox, desk, _root = _desk()
     inbox.max_pending = 3
     woken = threading.Event()
     inbox.on_new = woken.set

@@ -73,7 +73,7 @@ def _retrying_policy(verify=False):
 def test_a_transient_refusal_is_answered_with_a_fresh_upload_a_second_later_on_the_flights_clock():
     vehicle, clock, policy = _retrying_policy()
     vehicle.transfers[0].finish("denied")
-    assert policy.poll() is None and "upload refused (denied): sending it again in 1 s (1 of 2)" == policy.note
+    assert policy.poll() is None and policy.note == "upload refused (denied): sending it again in 1 s (1 of 2)"
     clock.now = 0.5
     assert policy.poll() is None and len(vehicle.transfers) == 1  # not yet: the wait is the flight's second
     clock.now = 1.0

@@ -106,7 +106,7 @@ def test_after_relinquish_every_command_and_transfer_is_refused_not_in_control(v
     assert v.in_control
     v.relinquish("pilot took over")
     v.relinquish("a second reason")
-    assert not v.in_control and getattr(v, "relinquished_reason") == "pilot took over"
+    assert not v.in_control and v.relinquished_reason == "pilot took over"
     for req in (v.arm(), v.disarm(), v.set_mode(v.modes.pause), v.start_mission(), v.request_message(242),
                 v.command(176, 1, 4, 0)):
         assert req.finished and not req.accepted and req.result == CommandResult.NOT_IN_CONTROL, req.name

@@ -129,5 +129,5 @@ def test_unregistered_it_is_gone(tmp_path, capsys):
         read_mission_file(_file(tmp_path))
     assert main(["show", str(_file(tmp_path)), "--format", "tpoi"]) == 2
     assert "invalid choice: 'tpoi' (choose from 'auto', 'float64'," in capsys.readouterr().err
-    with pytest.raises(ValueError, match="cannot write .tpoi"):
+    with pytest.raises(ValueError, match=r"cannot write \.tpoi"):
         write_mission_file(tmp_path / "w.tpoi", [], None)

@@ -302,7 +302,7 @@ def test_kml_placemarks_are_pois_with_their_names_lines_and_data(tmp_path):
     assert [(p.lat, p.lon) for p in doc.pois] == [(-30.0724, -51.1194), (-30.0724, -51.1185), (-30.0724, -51.1176),
                                                   (-30.0732, -51.1176), (-30.074, -51.117), (-30.0741, -51.116),
                                                   (-30.0742, -51.115)]
-    tower, first, second, third, high = doc.pois[:5]
+    tower, first, _second, third, high = doc.pois[:5]
     assert (tower.name, tower.alt, tower.hold_s, tower.photo) == ("tower", 35.0, 4.0, True)
     assert (first.name, first.alt, third.name) == ("line 1", None, "line 3")  # clampToGround: no altitude kept
     assert [p.where.rsplit(":", 1)[1] for p in doc.pois[:5]] == ["7", "13", "14", "14", "19"]

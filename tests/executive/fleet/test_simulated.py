@@ -73,7 +73,7 @@ def test_a_drop_out_as_a_user_says_it_takes_its_value_from_that_vehicles_thresho
                           thresholds=thresholds)
     assert [option(r, "--sim-fault") for r in runs] == [["battery:5@90"], ["battery:30@60", "loss:0.1"],
                                                         ["gps:lost@30"]]
-    with pytest.raises(ValueError, match="no battery_low_pct.*K:battery:PCT@T"):
+    with pytest.raises(ValueError, match=r"no battery_low_pct.*K:battery:PCT@T"):
         simulated_runs(3, ["3:battery_low@60"], HOME, [], 10, thresholds=thresholds)
 
 

@@ -19,7 +19,7 @@ class FakeApi:
     def __init__(self, answers: list[str]) -> None:
         self.answers, self.added = answers, 0  # each ask's answer: "" accepted, else the refusal
 
-    def add_pois(self, pois: list[dict[str, Any]], wait_s: float = 30) -> Any:
+    def add_pois(self, pois: list[dict[str, Any]], wait_s: float = 30, ordered: bool = False) -> Any:
         why = self.answers.pop(0) if self.answers else ""
         if not why:
             self.added += len(pois)
