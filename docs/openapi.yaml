@@ -128,6 +128,7 @@ paths:
                   required: [pois]
                   properties:
                     pois: {type: array, minItems: 1, maxItems: 50, items: {$ref: "#/components/schemas/Poi"}}
+                    ordered: {type: boolean}
                     wait_s: {$ref: "#/components/schemas/WaitS"}
                 - allOf: [{$ref: "#/components/schemas/Poi"}]
                   properties:
@@ -245,6 +246,7 @@ components:
         hold_s: {type: number, minimum: 0, maximum: 3600}
         photo: {type: boolean}
         name: {type: string, maxLength: 64}
+        trigger_m: {type: number, minimum: 0, maximum: 10000}
     Request:
       type: object
       required: [id, kind, verdict, reason, received, answered]
