@@ -132,6 +132,7 @@ paths:
                     wait_s: {$ref: "#/components/schemas/WaitS"}
                 - allOf: [{$ref: "#/components/schemas/Poi"}]
                   properties:
+                    ordered: {type: boolean}
                     wait_s: {$ref: "#/components/schemas/WaitS"}
       responses: *verdicts
   /api/v1/pois/{n}/skip:
