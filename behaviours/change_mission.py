@@ -182,7 +182,9 @@ class ChangeMission(Leaf):
         elif req.kind is RequestKind.PAUSE:
             shown = self.telemetry.mode
             if self._ending and shown != modes.pause:
-                self._resume_mode = shown if shown in (modes.mission, *modes.mission_end) else None
+                # PX4's RTL item has left the mission mode, whatever its last HEARTBEAT said (_homeward_mode).
+                self._resume_mode = self._homeward_mode() if shown == modes.mission else (
+                    shown if shown in modes.mission_end else None)
             self._switch(modes.pause)
         elif req.kind is RequestKind.RESUME:
             self._switch(self._resume_mode if self._ending and self._resume_mode else self._homeward_mode())

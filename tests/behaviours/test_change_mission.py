@@ -292,3 +292,10 @@ def test_on_the_way_home_px4_holds_in_loiter_and_goes_on_in_its_rtl():
     # PX4's RTL item leaves AUTO.MISSION for AUTO.RTL: the resume is AUTO.RTL, not the mission mode.
     board = Board(FakeVehicle(Autopilot.PX4))
     assert _paused_and_resumed_on_the_way_home(board, "RTL", "LOITER") == "RTL"
+
+
+def test_on_the_way_home_px4_paused_before_its_heartbeat_shows_rtl_still_goes_on_in_its_rtl():
+    # PX4 leaves AUTO.MISSION for AUTO.RTL at its RTL item, and its mission is finished: a HEARTBEAT (1 Hz) may still
+    # say MISSION when the pause comes. A resume into AUTO.MISSION would hover there for ever ("Mission finished").
+    board = Board(FakeVehicle(Autopilot.PX4))
+    assert _paused_and_resumed_on_the_way_home(board, "MISSION", "LOITER") == "RTL"
