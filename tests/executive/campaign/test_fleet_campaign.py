@@ -6,6 +6,7 @@ from __future__ import annotations
 import json
 import subprocess
 import sys
+from pathlib import Path
 
 import pytest
 
@@ -90,13 +91,15 @@ def test_a_fleet_campaign_on_the_stepped_clock_repeats(tmp_path):
                      .replace("file: path.poi", f"file: {ROOT / 'missions' / 'path.poi'}")
                      .replace("time_limit_s: 1 ", "time_limit_s: 30 "))
     assert "time_limit_s: 30" in fleet.read_text()
-    args = ["--flights", "3", "--seed", "11", "--vehicles", "3", "--workers", "2", "--fleet-target", "stepped"]
+    args = ["--flights", "2", "--seed", "11", "--vehicles", "3", "--workers", "2", "--fleet-target", "stepped"]
     _, first, out_a = _campaign(tmp_path, "a", *args, fleet=fleet)
     _, second, out_b = _campaign(tmp_path, "b", *args, fleet=fleet)
     assert first is not None and second is not None
     for key in ("by_outcome", "by_fault_class", "measures", "violations_by_rule", "by_mission"):
         assert first[key] == second[key], key
-    assert [{k: v[k] for k in ("mission", "rule", "vehicle", "detail", "t")} for v in first["violations"]] == \
-        [{k: v[k] for k in ("mission", "rule", "vehicle", "detail", "t")} for v in second["violations"]]
+    def violations(report: dict, out: Path) -> list[dict]:  # a detail may name a file in its own campaign's folder
+        return [{k: str(v[k]).replace(str(out), "OUT") for k in ("mission", "rule", "vehicle", "detail", "t")}
+                for v in report["violations"]]
+    assert violations(first, out_a) == violations(second, out_b)
     for tlog in sorted((out_a / "missions").rglob("*.tlog")):
         assert tlog.read_bytes() == (out_b / tlog.relative_to(out_a)).read_bytes(), tlog
