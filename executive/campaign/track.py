@@ -12,6 +12,10 @@ from executive.mavlink.mavutil_v2 import mavutil
 
 mavlink = mavutil.mavlink
 MODE_SETTLE_S = 5.0  # a commanded mode may take this long to show in the HEARTBEAT
+# The executive may ask for the very mode the autopilot switched to on its own (both acting on one battery reading)
+# before it has heard the switch: a request for that mode this soon after it is the two crossing, not a takeover.
+# One tick (10 Hz) and the link between.
+CROSSED_S = 0.15
 PASSIVE = {"HEARTBEAT", "REQUEST_DATA_STREAM", "MISSION_REQUEST_LIST", "MISSION_REQUEST_INT", "MISSION_REQUEST",
            "MISSION_ACK", "PARAM_REQUEST_READ", "PARAM_REQUEST_LIST", "SYSTEM_TIME", "TIMESYNC", "SETUP_SIGNING"}
 PASSIVE_COMMANDS = {mavlink.MAV_CMD_SET_MESSAGE_INTERVAL, mavlink.MAV_CMD_REQUEST_MESSAGE}
@@ -94,12 +98,17 @@ def track_of(tlog: Tlog) -> Track:
     mission_done = False
     started = False  # a MISSION_START accepted
     span_ground, span_flew = False, False  # while armed: said on the ground, said off it
+    unasked: tuple[float, str, int] | None = None  # a switch nobody had asked for yet: a takeover, unless crossed
     for index, p in enumerate(tlog.packets):
         kind = p.msg.get_type()
+        if unasked is not None and p.t - unasked[0] > CROSSED_S:
+            track.takeover, track.takeover_index, unasked = (unasked[0], unasked[1]), unasked[2], None
         if p.out:
             wanted = mode_asked(p, track.px4)
             if wanted is not None:
                 asked.append((p.t, wanted))
+                if unasked is not None and wanted == unasked[1]:
+                    unasked = None  # the same mode asked for before the switch could be heard: they crossed
             continue
         if kind == "EXTENDED_SYS_STATE":
             track.last_landed_state = p.msg.landed_state
@@ -121,12 +130,15 @@ def track_of(tlog: Tlog) -> Track:
             elif armed and not now_armed and track.landed_after_flight is None:
                 track.landed_after_flight, track.landed_index = p.t, index
             new_mode = mavutil.mode_string_v10(p.msg)
-            if mode is not None and new_mode != mode and armed and now_armed and track.takeover is None:
+            if mode is not None and new_mode != mode and armed and now_armed and track.takeover is None \
+                    and unasked is None:
                 recent = {m for t, m in asked if p.t - t <= MODE_SETTLE_S}
                 own_end = track.px4 and (new_mode in PX4_MISSION_END or mission_done)
                 if new_mode not in recent and not own_end:
-                    track.takeover, track.takeover_index = (p.t, new_mode), index
+                    unasked = (p.t, new_mode, index)
             mode, armed = new_mode, now_armed
+    if unasked is not None:
+        track.takeover, track.takeover_index = (unasked[0], unasked[1]), unasked[2]
     track.last_armed = armed
     if tlog.last_position is not None:
         track.last_alt_m = tlog.last_position.relative_alt / 1000.0

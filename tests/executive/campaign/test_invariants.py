@@ -214,3 +214,19 @@ def test_an_arm_after_a_disarm_in_the_air_before_any_start_is_two_arms(tmp_path)
     f.put(50, f.autopilot, M.MAVLink_extended_sys_state_message(0, M.MAV_LANDED_STATE_IN_AIR))
     f.landed(140)
     assert "one_arm_one_start: the vehicle armed 2 times" in f.check()
+
+
+def test_the_autopilots_rtl_crossing_the_executives_own_is_no_takeover_and_later_is(tmp_path):
+    # SITL campaign, seed 30 flight 4: ArduCopter's battery failsafe switched to RTL 1 ms before the executive's own
+    # RTL for battery_low went out; the executive had not heard the switch yet.
+    for delay, takeover in ((0.001, False), (0.5, True)):
+        folder = tmp_path / str(delay)
+        folder.mkdir()
+        f = Flight(folder)
+        _airborne(f)
+        f.heartbeat(100, RTL)
+        f.mode(100 + delay, RTL)
+        f.landed(140)
+        found = f.check({**COMPLETED, "emergencies": ["battery_low"], "result": "aborted", "exit_code": 1}, code=1)
+        assert any(v.startswith("hands_off") for v in found) == takeover, (delay, found)
+        assert any("nobody asked for" in v for v in found) == takeover, (delay, found)

@@ -64,12 +64,14 @@ def test_outage_silences_both_directions(make_sim, gcs_for):
 
 
 def test_battery_drop(make_sim, gcs_for):
-    sim = make_sim(faults=["battery:30@2"], speedup=10)
+    # 20 simulated seconds: 2 s of wall time at 10x, so that the first SYS_STATUS comes before the fault on a loaded
+    # machine too (at 2 s, 0.2 s of wall time, one CI run read 29 % in the first)
+    sim = make_sim(faults=["battery:30@20"], speedup=10)
     g = gcs_for(sim)
     g.request_streams()
     m = g.wait("SYS_STATUS", 3)
     assert m.battery_remaining >= 99 and m.voltage_battery > 12400
-    low = g.wait("SYS_STATUS", 3, lambda m: m.battery_remaining <= 30)
+    low = g.wait("SYS_STATUS", 8, lambda m: m.battery_remaining <= 30)
     assert low is not None and low.voltage_battery < 11200
     bat = g.wait("BATTERY_STATUS", 3)
     assert bat.battery_remaining <= 30
