@@ -12,6 +12,7 @@ from pathlib import Path
 from typing import Any
 
 from executive.cli.campaign_setup import engine_of as _engine
+from executive.cli.campaign_setup import flown_on
 from executive.cli.campaign_setup import resumable as _resumable
 from executive.cli.inputs import report_problems
 from executive.cli.options import verbosity
@@ -152,18 +153,9 @@ def run(args: argparse.Namespace) -> int:
         return EXIT_BAD_INPUT
     started, cpu = time.monotonic(), time.process_time()
     progress = _Progress(len(specs), len(records))
-    try:
-        for record in engine.run(mission, [s for s, _ in todo], [w for _, w in todo], personality, target):
-            records.append(record)
-            progress.flown(record)
-    except KeyboardInterrupt:
-        print(f"\nstopped: {len(records)} of {len(specs)} flights kept in {folder}; the same command resumes",
-              file=sys.stderr)
+    runs = engine.run(mission, [s for s, _ in todo], [w for _, w in todo], personality, target)
+    if not flown_on(engine, runs, records, progress.flown, "flights", len(specs), folder):
         return EXIT_ABORTED
-    finally:
-        close = getattr(engine, "close", None)
-        if close is not None:
-            close()
     wall = time.monotonic() - started
     from executive.campaign.report import summarise, write
     about.update(engine=engine.name, workers=engine.workers, wall_s=round(wall, 1), flown_now=len(todo),

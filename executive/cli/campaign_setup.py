@@ -5,6 +5,8 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
+from collections.abc import Callable, Iterable
 from pathlib import Path
 from typing import Any
 
@@ -34,3 +36,22 @@ def engine_of(args: argparse.Namespace) -> Any:
     if args.ray is None:
         return LocalPool(args.workers)
     return RayEngine(None if args.ray == "local" else args.ray, num_cpus=args.workers)
+
+
+def flown_on(engine: Any, runs: Iterable[dict[str, Any]], records: list[dict[str, Any]],
+             on_record: Callable[[dict[str, Any]], None], kind: str, total: int, folder: Path) -> bool:
+    """Each record ``runs`` (the engine's results) gives kept in ``records``, then the engine closed; False when
+    Ctrl-C stopped it (said, with how to resume: the same command)."""
+    try:
+        for record in runs:
+            records.append(record)
+            on_record(record)
+    except KeyboardInterrupt:
+        print(f"\nstopped: {len(records)} of {total} {kind} kept in {folder}; the same command resumes",
+              file=sys.stderr)
+        return False
+    finally:
+        close = getattr(engine, "close", None)
+        if close is not None:
+            close()
+    return True

@@ -62,6 +62,7 @@ def run(args: argparse.Namespace) -> int:
     about = {"fleet": str(base.path), "seed": args.seed, "faults": args.faults, "target": target,
              "reallocation_limit_s": args.reallocation_limit, "vehicles": args.vehicles}
     from executive.cli.campaign_setup import engine_of as _engine
+    from executive.cli.campaign_setup import flown_on
     from executive.cli.campaign_setup import resumable as _resumable
     problem = _resumable(folder, about)
     if problem:
@@ -96,19 +97,13 @@ def run(args: argparse.Namespace) -> int:
         print(f"bt-exec: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
     started, cpu = time.monotonic(), time.process_time()
-    try:
-        for record in engine.run(campaign, [s for s, _ in todo], [w for _, w in todo], function=fly_mission):
-            records.append(record)
-            print(f"missions {len(records)}/{len(specs)}, mission {record['mission']['number']}: "
-                  f"{len(record['violations'])} violations", file=sys.stderr, flush=True)
-    except KeyboardInterrupt:
-        print(f"\nstopped: {len(records)} of {len(specs)} missions kept in {folder}; the same command resumes",
-              file=sys.stderr)
+    def said(record: dict[str, Any]) -> None:
+        print(f"missions {len(records)}/{len(specs)}, mission {record['mission']['number']}: "
+              f"{len(record['violations'])} violations", file=sys.stderr, flush=True)
+
+    runs = engine.run(campaign, [s for s, _ in todo], [w for _, w in todo], function=fly_mission)
+    if not flown_on(engine, runs, records, said, "missions", len(specs), folder):
         return EXIT_ABORTED
-    finally:
-        close = getattr(engine, "close", None)
-        if close is not None:
-            close()
     wall = time.monotonic() - started
     from executive.campaign.fleet_report import html_page, summarise
     about.update(engine=engine.name, workers=engine.workers, wall_s=round(wall, 1), flown_now=len(todo),
