@@ -221,6 +221,9 @@ class Coordinator:
                                                         "its run ended on its way home, every PoI given reached")
                     if not t.executive.started:  # not ours: its run's exit code is what its last state showed
                         t.exit_code = 0
+                    elif alive is False and t.exit_code is None:  # ours, dead without a summary (kill -9)
+                        t.exit_code = -1
+                        t.reason = "its executive died on its way home, every PoI given reached"
                     self.log.write("completed", f"{t.name}: {t.reason or 'landed'}", vehicle=t.name)
                 else:
                     self._dropout(t, f"its run ended ({result.get('result', '?')}: {result.get('reason', '?')})",

@@ -1,8 +1,9 @@
 """A fleet campaign's world flown on real autopilots (executive.campaign.sitl_fleet): three ArduCopter SITL, one
 losing its battery (forced to read 20 % through its second port at 100 s of the world's time, 55 s after the
-release) and another losing its executive (kill -9) 90 s after the release, what neither reached flown by the
-third. Every PoI is accounted for, the survivor lands at its own home, and every autopilot, the one whose executive
-was killed too, is disarmed at the end by its own HEARTBEAT.
+release) and another losing its executive (kill -9) 40 s after the release, its share not flown yet (at 90 s a
+fast machine had flown it all), what neither reached flown by the third. Every PoI is accounted for, the
+survivor lands at its own home, and every autopilot, the one whose executive was killed too, is disarmed at the
+end by its own HEARTBEAT.
 
 CI time: six of the survey's PoIs within 260 m of home at speed-up 10, both drop-outs in one mission."""
 
@@ -33,7 +34,7 @@ def world() -> FleetWorld:
            "allocation": {"objective": "makespan", "time_limit_s": 1},
            "separation": {"layer_m": 5, "horizontal_m": 15}, "lost_after_s": 10}
     return FleetWorld(34, 1, doc, dict.fromkeys(NAMES, "ardupilot"), {"bravo": ["battery:20@100", "push:300@105"]},
-                      [FleetFault("executive_killed", 90, "charlie")])
+                      [FleetFault("executive_killed", 40, "charlie")])
 
 
 @pytest.mark.timeout(420)

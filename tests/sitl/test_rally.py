@@ -6,7 +6,7 @@ Measured on this build (plain pymavlink, one rally point 328 m from home, 20 m a
 | sent as | read back by MISSION_REQUEST_INT / MISSION_REQUEST | RTL |
 |---|---|---|
 | MISSION_ITEM_INT frame 3 | 6 / 3 | lands at the rally point (0.4 m) |
-| MISSION_ITEM_INT frame 6 | 6 / 3 | "RTL: unsupported MAV_FRAME", flies off (1.5 km and going) |
+| MISSION_ITEM_INT frame 6 | 6 / 3 | "RTL: unsupported MAV_FRAME": flies off (1.5 km and going), or holds where it is |
 | MISSION_ITEM_INT frame 0 | 5 / 0 | lands at the rally point (0.2 m) |
 | MISSION_ITEM_INT frame 5 | 5 / 0 | "RTL: unsupported MAV_FRAME", flies off |
 | MISSION_ITEM frame 0 | 5 / 0, x/y through a float32 (-300741997 for -300742000) | lands at it (0.9 m) |
@@ -143,11 +143,11 @@ def _wait_until(test, seconds: float) -> bool:
 
 
 @pytest.mark.parametrize("frame", [0, 6])
-def test_px4s_rtl_lands_at_a_rally_point_kept_in_frame_0_and_flies_off_from_one_kept_in_6(px4, ground_station,
+def test_px4s_rtl_lands_at_a_rally_point_kept_in_frame_0_and_never_at_one_kept_in_6(px4, ground_station,
                                                                                            frame):
     """Frame 3 is flown through bt-exec in test_flights.py (the fenced mission's rally point). Frame 0, AMSL
     from home's altitude, lands there too; frame 6, what a client sending MISSION_ITEM_INT's own frame would
-    pick, makes PX4's RTL say "RTL: unsupported MAV_FRAME" and fly away from both home and the rally point."""
+    pick, makes PX4's RTL say "RTL: unsupported MAV_FRAME" and never land at the rally point."""
     g = ground_station(px4)
     g.request_stream(M.MAVLINK_MSG_ID_GLOBAL_POSITION_INT, 5)
     home = _home(g)
@@ -167,9 +167,12 @@ def test_px4s_rtl_lands_at_a_rally_point_kept_in_frame_0_and_flies_off_from_one_
         disarmed = _wait_until(lambda: not g.latest["HEARTBEAT"].base_mode & M.MAV_MODE_FLAG_SAFETY_ARMED, 120)
         assert disarmed and distance_m(*_position(g), *RALLY_POINT) < 3, (_position(g), list(g.texts))
         return
-    away = _wait_until(lambda: min(distance_m(*_position(g), *RALLY_POINT), distance_m(*_position(g), *home[:2]))
-                       > 600, 120)
+    # A frame-0 RTL from here is down at the rally point within about 8 wall seconds; 30 is far past it. What
+    # frame 6 does then varies from run to run (flown off past 600 m, or held where it was with "RTL: start
+    # return at -2147483648 m"): never the rally point.
+    landed_there = _wait_until(lambda: not g.latest["HEARTBEAT"].base_mode & M.MAV_MODE_FLAG_SAFETY_ARMED
+                               and distance_m(*_position(g), *RALLY_POINT) < 5, 30)
     texts = list(g.texts)
     g.set_mode("LAND")  # brought down where it got to
-    assert away, (_position(g), texts)
+    assert not landed_there, (_position(g), texts)
     assert any(t.startswith("RTL: unsupported MAV_FRAME") for t in texts), texts
