@@ -8,6 +8,7 @@ import math
 from dataclasses import dataclass
 from pathlib import Path
 
+from executive.fleet.positions import level_m
 from executive.mavlink.mavutil_v2 import mavutil
 
 PAIRED_S = 0.5  # two positions this close in time are one moment
@@ -69,7 +70,7 @@ def closest_on_one_level(run: Path, names: list[str], layer_m: float, way_home: 
                 if way_home and not (p.way_home or q.way_home):
                     continue
                 v = abs(p.alt_msl_m - q.alt_msl_m)
-                if v >= layer_m:
+                if v >= level_m(layer_m):
                     continue
                 h = math.hypot((p.lon - q.lon) * 111_195.0 * math.cos(math.radians(p.lat)), (p.lat - q.lat) * 111_195.0)
                 if best is None or h < best.horizontal_m:

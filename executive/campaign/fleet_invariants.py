@@ -4,8 +4,9 @@ vehicle's tlog and flight log) and the world it was given, never asked of the ta
 - ``every_poi_accounted``: each PoI flown by exactly one vehicle (its tlog: a vehicle that was sent the PoI as a
   waypoint passed within the acceptance radius of it), or reported uncovered with a reason that holds (no vehicle
   flying its mission then; no vehicle with the charge for it by the estimate the allocation uses);
-- ``separation``: no two airborne vehicles within ``horizontal_m`` while less than ``layer_m`` apart vertically
-  (their GLOBAL_POSITION_INT, on the tlogs' shared clock), unless one was under a pilot or its own failsafe;
+- ``separation``: no two airborne vehicles within ``horizontal_m`` while on one level (less than ``layer_m`` apart
+  vertically, less the altitude hold: executive.fleet.positions.level_m; their GLOBAL_POSITION_INT, on the
+  tlogs' shared clock), unless one was under a pilot or its own failsafe;
 - ``reallocation_in_time``: each drop-out's PoIs not reached re-planned over the others within the limit, every
   one of them sent and accepted or reported uncovered;
 - ``hands_off``: nothing commanded to a vehicle after a takeover (its tlog);
@@ -24,6 +25,7 @@ from typing import Any
 
 from executive.campaign.fleet_logs import RunFolder, VehicleLogs
 from executive.campaign.invariants import check_flight
+from executive.fleet.positions import level_m
 from executive.mavlink.mavutil_v2 import mavutil
 from executive.mission.geodesy import distance_m
 
@@ -235,6 +237,7 @@ def separation(run: RunFolder, since: Any) -> tuple[list[FleetViolation], float 
     """Each pair's first loss of separation, and the closest two airborne vehicles came horizontally."""
     sep = run.world.fleet_document.get("separation") or {}
     horizontal, layer = float(sep.get("horizontal_m", 15.0)), float(sep.get("layer_m", 5.0))
+    level = level_m(layer)
     samples = sorted((f.t, name, f) for name, v in run.vehicles.items() for f in v.fixes)
     times = {name: [f.t for f in v.fixes] for name, v in run.vehicles.items()}
     out: list[FleetViolation] = []
@@ -253,7 +256,7 @@ def separation(run: RunFolder, since: Any) -> tuple[list[FleetViolation], float 
             h = distance_m(f.lat, f.lon, g.lat, g.lon)
             closest = h if closest is None else min(closest, h)
             pair = tuple(sorted((name, other)))
-            if h >= horizontal or abs(f.alt_m - g.alt_m) >= layer or pair in broken:
+            if h >= horizontal or abs(f.alt_m - g.alt_m) >= level or pair in broken:
                 continue
             exempt = [n for n in pair if (run.vehicles[n].takeover_at or float("inf")) <= t]
             if exempt:

@@ -21,7 +21,7 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping, Sequence
 
-from executive.fleet.positions import Position
+from executive.fleet.positions import Position, level_m
 from executive.mission.geodesy import distance_m
 
 # Held this far beyond horizontal_m of its landing point: 20 s at 10 m/s, for the hold to be taken before the
@@ -55,12 +55,12 @@ def blocks(other: Position, me: Position, homeward: set[str], horizontal_m: floa
            margin: float = 1.0) -> bool:
     """``other`` keeps ``me`` (on its way home) from coming down now: not above it, and in the way."""
     within = horizontal_m * margin
-    if me.home is None or other.alt_m >= me.alt_m + layer_m:
+    if me.home is None or other.alt_m >= me.alt_m + level_m(layer_m):
         return False
     there = _there(other, me.home, within)
     if not there and not _coming(other, me.home, homeward, within):
         return False
-    if other.name in homeward and other.home is not None and me.alt_m < other.alt_m + layer_m:
+    if other.name in homeward and other.home is not None and me.alt_m < other.alt_m + level_m(layer_m):
         me_there = _there(me, other.home, within)
         if me_there or _coming(me, other.home, homeward, within):  # each in the other's way, on one level
             if there != me_there:

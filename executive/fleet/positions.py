@@ -5,6 +5,16 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any
 
+# Adjacent layers are flown layer_m apart, each vehicle holding its own to within about a metre (ArduCopter SITL:
+# 4.9-5.0 m between layers 5 m apart): two vehicles are on one level when closer vertically than layer_m less that.
+ALTITUDE_HOLD_M = 1.0
+
+
+def level_m(layer_m: float) -> float:
+    """The vertical distance under which two vehicles count as on one level (a loss of separation when they are
+    also within horizontal_m): ``layer_m`` less the altitude hold, never less than three quarters of it."""
+    return layer_m - min(ALTITUDE_HOLD_M, layer_m / 4)
+
 
 @dataclass(frozen=True)
 class Position:

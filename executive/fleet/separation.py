@@ -1,7 +1,8 @@
-"""The separation watch: every pair of airborne vehicles closer than ``horizontal_m`` horizontally with less than
-``layer_m`` between them vertically; the one of lower priority (the higher index in the fleet file) is held
-until they are clear again. And landings in turn (executive.fleet.landings): a vehicle on its way home is held on
-its layer near its landing point while another is in the way of its descent."""
+"""The separation watch: every pair of airborne vehicles closer than ``horizontal_m`` horizontally on one level
+(less than ``layer_m`` between them vertically, less the altitude hold: executive.fleet.positions.level_m); the
+one of lower priority (the higher index in the fleet file) is held until they are clear again. And landings in
+turn (executive.fleet.landings): a vehicle on its way home is held on its layer near its landing point while
+another is in the way of its descent."""
 
 from __future__ import annotations
 
@@ -11,7 +12,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from executive.fleet.landings import landing_waits
-from executive.fleet.positions import Position
+from executive.fleet.positions import Position, level_m
 from executive.mission.geodesy import distance_m
 
 CLEAR_MARGIN = 1.2  # clear again beyond this many horizontal_m (or layer_m vertically): no pause/resume chatter
@@ -56,7 +57,7 @@ class SeparationWatch:
     closest_level_home: dict[str, Any] | None = None
 
     def conflict(self, pair: Pair) -> bool:
-        return pair.horizontal_m < self.horizontal_m and pair.vertical_m < self.layer_m
+        return pair.horizontal_m < self.horizontal_m and pair.vertical_m < level_m(self.layer_m)
 
     def clear(self, pair: Pair | None) -> bool:
         return pair is None or pair.horizontal_m > self.horizontal_m * CLEAR_MARGIN \
@@ -80,7 +81,7 @@ class SeparationWatch:
                 self.min_horizontal_m = p.horizontal_m
                 self.min_at = {"vehicles": [p.first.name, p.second.name], "horizontal_m": round(p.horizontal_m, 1),
                                "vertical_m": round(p.vertical_m, 1)}
-            if p.vertical_m >= self.layer_m:
+            if p.vertical_m >= level_m(self.layer_m):
                 continue
             way_home = p.first.name in homeward or p.second.name in homeward
             if self.closest_level is None or p.horizontal_m < self.closest_level["horizontal_m"]:

@@ -5,6 +5,8 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+import pytest
+
 from executive.campaign.fleet_invariants import (
     check_fleet,
     ends_on_ground,
@@ -195,6 +197,16 @@ def test_separation_kept_by_the_layers_or_the_ground(tmp_path):
     b.fly([POIS[0]], rel_m=46, lateral=(5.0, 0.0))  # a layer apart
     a.close(), b.close()
     assert separation(folder_of(tmp_path), lambda t: t)[0] == []
+
+
+@pytest.mark.parametrize(("above_m", "broken"), [(4.9, False), (4.1, False), (3.9, True)])
+def test_adjacent_layers_held_to_within_a_metre_are_apart(tmp_path, above_m, broken):
+    """Layers 5 m apart flown 4.9-5.0 m apart (ArduCopter SITL) keep separation; 3.9 m is one level."""
+    a, b = Vehicle(tmp_path, "alpha", 1), Vehicle(tmp_path, "bravo", 2)
+    a.fly([POIS[0]], rel_m=40)
+    b.fly([POIS[0]], rel_m=40 + above_m, lateral=(5.0, 0.0))
+    a.close(), b.close()
+    assert _rules(separation(folder_of(tmp_path), lambda t: t)[0]) == (["separation"] if broken else [])
 
 
 def test_separation_not_held_to_a_vehicle_under_its_pilot(tmp_path):

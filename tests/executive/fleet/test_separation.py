@@ -33,6 +33,15 @@ def test_layers_apart_or_on_the_ground_is_no_conflict() -> None:
     assert pairs([at("alpha", 0, 0, 0, airborne=False), at("bravo", 1, 1, 1)]) == []
 
 
+def test_adjacent_layers_flown_a_little_under_layer_m_apart_are_no_conflict() -> None:
+    """ArduCopter SITL flies layers 5 m apart 4.9-5.0 m apart: no pause for that; 3.9 m is one level."""
+    watch = SeparationWatch(horizontal_m=15, layer_m=5)
+    assert watch.step([at("alpha", 0, 0, 40), at("bravo", 1, 1, 44.9)], {"alpha", "bravo"}) == ([], [])
+    assert watch.closest_level is None
+    hold, _ = watch.step([at("alpha", 0, 0, 40), at("bravo", 1, 1, 43.9)], {"alpha", "bravo"})
+    assert [(p.first.name, p.second.name) for p in hold] == [("alpha", "bravo")]
+
+
 def test_when_the_lower_priority_one_cannot_be_held_the_other_gives_way() -> None:
     watch = SeparationWatch(horizontal_m=15, layer_m=5)
     hold, _ = watch.step([at("alpha", 0, 0, 40), at("bravo", 1, 3, 40)], {"alpha"})  # bravo: an emergency's
