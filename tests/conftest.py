@@ -16,8 +16,10 @@ SLOW_FIXTURES = {"make_sim", "connect", "arducopter", "ground_station", "gcs_for
 
 
 # With `-n 2 --dist loadgroup` (pytest-xdist), what runs one after another in one worker: each real autopilot takes
-# most of a core at its speed-up, and the benchmarks fly at 50×; the simulator's flights and the rest share the other.
-HEAVY = ("tests/sitl/", "tests/test_bench.py")
+# most of a core at its speed-up (PX4 SITL about 0.8 of one at 10x, on the ground); the simulator's flights, the
+# benchmarks' quick run and the rest share the other, and this one once the autopilots are done. The real
+# autopilots are the longest stretch of CI's run: a new SITL test must pay for itself.
+HEAVY = ("tests/sitl/",)
 
 
 def pytest_collection_modifyitems(config, items):

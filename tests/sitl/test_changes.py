@@ -15,7 +15,7 @@ import pytest
 from executive.mission.geodesy import distance_m
 from tests.conftest import ROOT
 from tests.flights import TOKEN, ApiFlight, running
-from tests.sitl.conftest import HOME, Px4, Sitl, _running
+from tests.sitl.conftest import HOME, Px4, Sitl, _running, short_survey
 
 pytestmark = [pytest.mark.sitl, pytest.mark.slow, pytest.mark.timeout(420)]
 
@@ -118,13 +118,11 @@ def default_autopilot(request, tmp_path):
 
 
 def test_an_added_poi_outside_the_fence_is_refused_409_and_nothing_goes_up(default_autopilot, tmp_path):
-    """The survey (max_distance_m 800, max_altitude_m 120) with an exclusion circle 300 m north of home, clear
-    of its route, with default settings: an add 831 m away, one at 150 m and one inside the circle are each refused
-    409 with check's reason; no mission goes up after the survey's, and the survey completes."""
+    """The survey's first three PoIs (max_distance_m 800, max_altitude_m 120) with an exclusion circle 300 m north
+    of home, clear of its route, with default settings: an add 831 m away, one at 150 m and one inside the circle
+    are each refused 409 with check's reason; no mission goes up after the survey's, and the survey completes."""
     zone = _east(0, 300)
-    survey = ROOT / "missions" / "survey.yaml"
-    text = (survey.read_text().replace("tree: ../trees/survey.yaml", f"tree: {ROOT / 'trees/survey.yaml'}")
-            .replace("file: path.poi", f"file: {ROOT / 'missions/path.poi'}"))
+    text = short_survey(tmp_path, 3).read_text()
     zone_at = f"{tmp_path / 'fenced.yaml'}:{len(text.splitlines()) + 3}:18"
     mission = tmp_path / "fenced.yaml"
     mission.write_text(text + f"fence:\n  zones:\n    - exclusion: {{center: [{zone[0]:.7f}, {zone[1]:.7f}], "
@@ -141,12 +139,12 @@ def test_an_added_poi_outside_the_fence_is_refused_409_and_nothing_goes_up(defau
     finally:
         relay.close()
     assert [(a.status, a.reason) for a in answers] == [
-        (409, f"PoI 11 at {far[0]:.7f}, {far[1]:.7f} is 831 m from home, beyond max_distance_m 800 m"),
-        (409, "PoI 11: altitude 150 m is above the geofence ceiling max_altitude_m 120 m"),
-        (409, f"PoI 11 at {zone[0]:.7f}, {zone[1]:.7f} is inside the exclusion circle of 50 m at {zone_at}"),
+        (409, f"PoI 4 at {far[0]:.7f}, {far[1]:.7f} is 831 m from home, beyond max_distance_m 800 m"),
+        (409, "PoI 4: altitude 150 m is above the geofence ceiling max_altitude_m 120 m"),
+        (409, f"PoI 4 at {zone[0]:.7f}, {zone[1]:.7f} is inside the exclusion circle of 50 m at {zone_at}"),
     ], answers
     assert code == 0 and summary["result"] == "completed", (summary, flight.stderr()[-4000:])
-    assert summary["pois_reached"] == 10 and len(summary["changes"]["refused"]) == 3
+    assert summary["pois_reached"] == 3 and len(summary["changes"]["refused"]) == 3
     assert "EMERGENCY" not in flight.stderr()
     uploads = relay.messages(kinds=("MISSION_COUNT",), delivered_only=True)
     counts = {m.count for m in uploads if m.mission_type == 0}
@@ -156,9 +154,9 @@ def test_an_added_poi_outside_the_fence_is_refused_409_and_nothing_goes_up(defau
 def test_an_abort_to_land_after_the_last_poi_is_taken_on_the_way_home(default_autopilot, tmp_path):
     relay = default_autopilot.relay()
     try:
-        flight = ApiFlight(ROOT / "missions" / "survey.yaml", relay.url, tmp_path)
+        flight = ApiFlight(short_survey(tmp_path, 3), relay.url, tmp_path)
         state = flight.wait_for("past the last PoI, on the way home", lambda s: (
-            s["progress"]["pois_reached"] == 10 and (s["telemetry"] or {}).get("alt_rel_m", 0) > 20), timeout_s=300)
+            s["progress"]["pois_reached"] == 3 and (s["telemetry"] or {}).get("alt_rel_m", 0) > 20), timeout_s=300)
         assert running(state, "ChangeMission"), [n["name"] for n in state["tree"] if n["status"] == "RUNNING"]
         answer = flight.api.abort("land", wait_s=20)
         assert answer.accepted and answer.reason == "LAND shown", (answer, flight.stderr()[-3000:])
@@ -166,6 +164,6 @@ def test_an_abort_to_land_after_the_last_poi_is_taken_on_the_way_home(default_au
     finally:
         relay.close()
     assert code == 1 and summary["result"] == "aborted", (summary, flight.stderr()[-4000:])
-    assert summary["reason"] == "aborted by request 1 (land) from 127.0.0.1" and summary["pois_reached"] == 10
+    assert summary["reason"] == "aborted by request 1 (land) from 127.0.0.1" and summary["pois_reached"] == 3
     sent = [m.command for m in relay.messages(kinds=("COMMAND_LONG", "COMMAND_INT"), delivered_only=True)]
     assert sent.count(ARM) == 1 and sent.count(START) == 1, sent

@@ -16,7 +16,6 @@ from executive.mavlink.mavutil_v2 import mavutil
 from executive.mission.geodesy import distance_m
 from executive.sitl.fleet import start_fleet, stop_fleet
 from executive.sitl.ground_station import GroundStation
-from tests.conftest import ROOT
 from tests.sitl.conftest import ARDUCOPTER, HOME, NO_ARDUCOPTER, NO_PX4, PX4_DIR, PX4_LAUNCHER, SITL_DIR, SPEEDUP
 from tests.sitl.test_flights import _wait_mission_item
 
@@ -84,18 +83,20 @@ def test_three_arducopters_and_a_px4_side_by_side_each_its_own_system_at_its_own
 
 @pytest.mark.timeout(300)
 def test_one_vehicles_battery_forced_low_through_its_second_port_is_that_vehicles_emergency_only(fleet, tmp_path):
-    """An ArduCopter and a PX4 fly the survey at once; at the ArduCopter's fifth PoI its pack is made to read 20 %
-    (BATT_CAPACITY on its SERIAL1): its executive's battery_low brings it home, the PX4 flies to the end."""
-    from tests.sitl.conftest import start_bt_exec, summary_of
+    """An ArduCopter and a PX4 fly five of the survey's PoIs at once; at the ArduCopter's third its pack is made to
+    read 20 % (BATT_CAPACITY on its SERIAL1): its executive's battery_low brings it home, the PX4 flies to the end.
+    (Five, not the survey's ten: 64 s of CI's half hour before, the same claim.)"""
+    from tests.sitl.conftest import short_survey, start_bt_exec, summary_of
     vehicles = fleet(["px4", "arducopter"])
+    mission = short_survey(tmp_path, 5)
     logs = [tmp_path / f"flight-{k}.jsonl" for k in (1, 2)]
-    procs = [start_bt_exec("run", str(ROOT / "missions" / "survey.yaml"), "--connect", v.url, "--json",
+    procs = [start_bt_exec("run", str(mission), "--connect", v.url, "--json",
                            "--log", str(log)) for v, log in zip(vehicles, logs)]
     gcs = GroundStation(vehicles[1].gcs_url)
     try:
         assert gcs.target == (vehicles[1].sysid, 1)
         capacity = gcs.get_param("BATT_CAPACITY")
-        _wait_mission_item(logs[1], 2 + 4, procs[1])
+        _wait_mission_item(logs[1], 2 + 2, procs[1])
         forced = gcs.force_battery_low(20)
         assert forced["BATT_CAPACITY"] < capacity
         rtl = mavutil.mode_mapping_byname(mavutil.mavlink.MAV_TYPE_QUADROTOR)["RTL"]
@@ -111,4 +112,4 @@ def test_one_vehicles_battery_forced_low_through_its_second_port_is_that_vehicle
     assert c2 == 1 and s2["emergency"] == "battery_low", f"{s2}\n{e2[-3000:]}"
     assert s2["pois_reached"] < s2["pois_total"]
     assert c1 == 0 and s1["emergency"] is None, f"{s1}\n{e1[-3000:]}"
-    assert s1["pois_reached"] == s1["pois_total"] == 10
+    assert s1["pois_reached"] == s1["pois_total"] == 5

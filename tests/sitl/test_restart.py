@@ -42,22 +42,25 @@ def why_it_stopped(proc, log, autopilot) -> str:
 
 
 def test_killed_mid_survey_and_started_again_it_attaches_and_flies_it_home(autopilot, tmp_path):
+    """Five of the survey's PoIs (not ten: the same claim in less of CI's half hour), killed at the second."""
+    from tests.sitl.conftest import short_survey
+    mission = short_survey(tmp_path, 5)
     first_log = tmp_path / "first.jsonl"
-    first = subprocess.Popen([sys.executable, "-m", "executive.cli", "run", str(ROOT / "missions" / "survey.yaml"),
+    first = subprocess.Popen([sys.executable, "-m", "executive.cli", "run", str(mission),
                               "--connect", autopilot.url, "--log", str(first_log)], cwd=ROOT,
                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     end = time.monotonic() + 240
-    while time.monotonic() < end and not (first_log.exists() and "3/10 PoIs reached" in first_log.read_text()):
+    while time.monotonic() < end and not (first_log.exists() and "2/5 PoIs reached" in first_log.read_text()):
         time.sleep(0.1)
-    assert "3/10 PoIs reached" in first_log.read_text(), why_it_stopped(first, first_log, autopilot)
+    assert "2/5 PoIs reached" in first_log.read_text(), why_it_stopped(first, first_log, autopilot)
     os.kill(first.pid, signal.SIGKILL)
     first.wait(10)
 
     tlog, log = tmp_path / "second.tlog", tmp_path / "second.jsonl"
-    code, summary, err = bt_exec("run", str(ROOT / "missions" / "survey.yaml"), "--connect", autopilot.url,
+    code, summary, err = bt_exec("run", str(mission), "--connect", autopilot.url,
                                  "--json", "--tlog", str(tlog), "--log", str(log))
     assert code == 0 and summary["result"] == "completed", f"{summary}\n{err[-3000:]}"
-    assert summary["pois_reached"] == summary["pois_total"] == 10
+    assert summary["pois_reached"] == summary["pois_total"] == 5
     assert "attached in flight" in err and summary["emergencies"] == []
     ours = []
     reader = mavutil.mavlink_connection(str(tlog), dialect="ardupilotmega")
