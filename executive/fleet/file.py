@@ -21,7 +21,6 @@ from executive.fleet.file_checks import (
     given_parameters,
     home_of,
     link_of,
-    setting,
     settings,
 )
 from executive.flight.mission_file import (
@@ -153,7 +152,7 @@ def load_fleet(path: str | Path, registry: LeafRegistry | None = None) -> Fleet:
     mission, mission_doc = _base_mission(v["mission"], path, registry, checker)
     allocation = settings(v.get("allocation"), "allocation", ALLOCATION_PORTS, checker)
     separation = settings(v.get("separation"), "separation", SEPARATION_PORTS, checker)
-    lost = setting(v, LOST_PORT, checker)
+    lost = checker.setting(v, LOST_PORT)
     work = _parse_pois(v["work"], path, checker)
     if work is not None and not checker.errors:
         _load_document(work, v["work"], checker)
@@ -225,8 +224,8 @@ def _vehicle(node: Located, index: int, path: Path, mission: Mission, mission_do
     if not isinstance(name, str) or not NAME_FORM.match(name):
         checker.error(v["name"].loc, f"vehicle name {name!r}: expected {VEHICLE_KEYS['name']}, at most 32")
     connection, api = link_of(v, node, path, checker)
-    autopilot = setting(v, autopilot_port(), checker) if "autopilot" in v else mission.autopilot.value
-    sysid = setting(v, SYSID_PORT, checker)
+    autopilot = checker.setting(v, autopilot_port()) if "autopilot" in v else mission.autopilot.value
+    sysid = checker.setting(v, SYSID_PORT)
     home = home_of(v.get("home"), checker)
     tree = mission.tree
     tree_path = None

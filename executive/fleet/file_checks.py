@@ -12,7 +12,7 @@ from typing import Any
 from executive.mavlink.link_config import url_problem
 from executive.mission.types import check_coordinate
 from executive.schema.checker import Checker
-from executive.schema.ports import Port, PortError
+from executive.schema.ports import Port
 from executive.schema.yaml_source import Loc, Located
 
 VEHICLE_KEYS = {
@@ -42,22 +42,12 @@ class VehicleApi:
     fingerprint: str | None = None
 
 
-def setting(v: dict[str, Located], port: Port, checker: Checker) -> Any:
-    if port.name not in v:
-        return port.default
-    try:
-        return port.check(v[port.name].value)
-    except PortError as exc:
-        checker.error(v[port.name].loc, str(exc))
-        return port.default
-
-
 def settings(node: Located | None, what: str, ports: Sequence[Port], checker: Checker) -> dict[str, Any]:
     values = {p.name: p.default for p in ports}
     if node is None:
         return values
     if checker.mapping(node, what, {p.name: p.expected() for p in ports}):
-        values.update({p.name: setting(node.value, p, checker) for p in ports})
+        values.update({p.name: checker.setting(node.value, p) for p in ports})
     return values
 
 

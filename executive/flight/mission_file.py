@@ -122,17 +122,6 @@ ON_STOP_PORT = Port("on_stop", str, StopAction.CONTINUE.value, "what stopping bt
 STOP_ROLES = {StopAction.RTL: LeafRole.STOP_RTL, StopAction.LAND: LeafRole.STOP_LAND}
 
 
-def _top_level(v: dict[str, Located], port: Port, checker: Checker) -> Any:
-    """A mission's top-level setting held to its port: its value, or the default with the error noted."""
-    if port.name not in v:
-        return port.default
-    try:
-        return port.check(v[port.name].value)
-    except PortError as exc:
-        checker.error(v[port.name].loc, str(exc))
-        return port.default
-
-
 def load_mission(path: Path | str, registry: LeafRegistry) -> Mission:
     path = packaged(path) or Path(path)
     checker = Checker()
@@ -167,7 +156,7 @@ def load_mission(path: Path | str, registry: LeafRegistry) -> Mission:
         # YAML 1.1 reads a bare off / on as a boolean: autopilot_fence: off means "off".
         v["autopilot_fence"].value = "off" if v["autopilot_fence"].value is False else "enable"
     tick_hz, autopilot, on_stop, autopilot_fence = (
-        _top_level(v, port, checker) for port in (TICK_HZ_PORT, autopilot_port(), ON_STOP_PORT, AUTOPILOT_FENCE_PORT))
+        checker.setting(v, port) for port in (TICK_HZ_PORT, autopilot_port(), ON_STOP_PORT, AUTOPILOT_FENCE_PORT))
     shapes, action = parse_fence(v.get("fence"), checker)
     rally = parse_rally(v.get("rally"), checker)
     values: dict[str, Any] = {}

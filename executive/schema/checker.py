@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+from typing import Any
+
+from executive.schema.ports import Port, PortError
 from executive.schema.yaml_source import Loc, Located, Problems, SchemaError
 
 
@@ -11,6 +14,17 @@ class Checker:
 
     def error(self, loc: Loc | str, message: str) -> None:
         self.errors.append(SchemaError(loc, message))
+
+    def setting(self, v: dict[str, Located], port: Port) -> Any:
+        """The setting ``port`` names in the mapping ``v``, held to the port: its value, or the port's default
+        (missing, or with the error noted at its line)."""
+        if port.name not in v:
+            return port.default
+        try:
+            return port.check(v[port.name].value)
+        except PortError as exc:
+            self.error(v[port.name].loc, str(exc))
+            return port.default
 
     def mapping(self, node: Located, what: str, allowed: dict[str, str], required: tuple[str, ...] | list[str] = (),
                 ) -> bool:
