@@ -21,6 +21,7 @@ from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
 from executive.mavlink.mavutil_v2 import mavutil
 from executive.sim.faults import Fault
+from executive.sitl.second_port import SecondPort
 
 M = mavutil.mavlink
 
@@ -159,7 +160,7 @@ class FaultRelay(TcpRelay):
 
 
 # -- the ground station's faults -------------------------------------------------------------------------------
-class GroundStationFaults:
+class GroundStationFaults(SecondPort):
     """A ground station on SERIAL1 that causes the flight's timed faults at their autopilot time: ``battery:PCT``
     (BATT_CAPACITY shrunk so that what was used leaves PCT %: ArduPilot's remaining charge is the used mAh of
     the capacity), ``gps:lost`` (SIM_GPS_DISABLE 1: SITL's GPS stops), ``mode:NAME`` (DO_SET_MODE, as the pilot's
@@ -167,58 +168,31 @@ class GroundStationFaults:
     autopilot's time from SYSTEM_TIME, and keeps what it did for the flight's folder."""
 
     def __init__(self, url: str, clock: AutopilotTime, faults: list[Fault]) -> None:
-        self._url = url
+        super().__init__(url, "sitl-ground-station")
         self._clock = clock
         self._timed = sorted((f for f in faults if f.kind in ("battery", "gps", "mode")), key=lambda f: f.at or 0.0)
-        self._stop = threading.Event()
         self._consumed_mah: float | None = None
+        self._asked = False
         self.events: list[dict[str, Any]] = []
-        self._conn: Any = None
-        self._thread = threading.Thread(target=self._run, daemon=True, name="sitl-ground-station")
-        self._thread.start()
+        self.start()
 
-    def _connect(self) -> Any:
-        # SERIAL1 is bound once the executive is on SERIAL0: until then the port refuses.
-        host, port = self._url.split(":")[1:]
-        while not self._stop.is_set():
-            try:  # a plain probe first: pymavlink's own retries print to stdout
-                socket.create_connection((host, int(port)), timeout=1).close()
-                return mavutil.mavlink_connection(self._url, source_system=255, source_component=190)
-            except OSError:
-                self._stop.wait(0.2)
-        return None
+    def heard(self, conn: Any, msg: Any) -> None:
+        kind = msg.get_type()
+        if self.target is not None and not self._asked:
+            self._asked = True
+            for msg_id, hz in ((M.MAVLINK_MSG_ID_SYSTEM_TIME, 5.0), (M.MAVLINK_MSG_ID_BATTERY_STATUS, 2.0)):
+                conn.mav.command_long_send(*self.target, M.MAV_CMD_SET_MESSAGE_INTERVAL, 0, msg_id, 1e6 / hz,
+                                           0, 0, 0, 0, 0)
+        if kind == "SYSTEM_TIME":
+            self._clock.heard(msg.time_boot_ms)
+        elif kind == "BATTERY_STATUS":
+            self._consumed_mah = float(msg.current_consumed)
 
-    def _run(self) -> None:
-        conn = self._conn = self._connect()
-        if conn is None:
-            return
-        target: tuple[int, int] | None = None
-        next_heartbeat = 0.0
-        while not self._stop.is_set():
-            now = time.monotonic()
-            if now >= next_heartbeat:
-                next_heartbeat = now + 1.0
-                with contextlib.suppress(OSError):
-                    conn.mav.heartbeat_send(M.MAV_TYPE_GCS, M.MAV_AUTOPILOT_INVALID, 0, 0, 0)
-            try:
-                msg = conn.recv_match(blocking=True, timeout=0.1)
-            except (OSError, ValueError):
-                msg = None
-            if msg is not None and msg.get_srcComponent() == M.MAV_COMP_ID_AUTOPILOT1:
-                kind = msg.get_type()
-                if target is None and kind == "HEARTBEAT":
-                    target = (msg.get_srcSystem(), msg.get_srcComponent())
-                    for msg_id, hz in ((M.MAVLINK_MSG_ID_SYSTEM_TIME, 5.0), (M.MAVLINK_MSG_ID_BATTERY_STATUS, 2.0)):
-                        conn.mav.command_long_send(*target, M.MAV_CMD_SET_MESSAGE_INTERVAL, 0, msg_id, 1e6 / hz,
-                                                   0, 0, 0, 0, 0)
-                if kind == "SYSTEM_TIME":
-                    self._clock.heard(msg.time_boot_ms)
-                elif kind == "BATTERY_STATUS":
-                    self._consumed_mah = float(msg.current_consumed)
-            t = self._clock.now()
-            if target is not None and t is not None:
-                while self._timed and t >= (self._timed[0].at or 0.0):
-                    self._cause(conn, target, self._timed.pop(0), t)
+    def after(self, conn: Any) -> None:
+        t = self._clock.now()
+        if self.target is not None and t is not None:
+            while self._timed and t >= (self._timed[0].at or 0.0):
+                self._cause(conn, self.target, self._timed.pop(0), t)
 
     def _cause(self, conn: Any, target: tuple[int, int], fault: Fault, t: float) -> None:
         event: dict[str, Any] = {"autopilot_s": round(t, 2), "event": fault.kind, "value": fault.value}
@@ -238,10 +212,3 @@ class GroundStationFaults:
                 conn.mav.command_long_send(*target, M.MAV_CMD_DO_SET_MODE, 0, M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED,
                                            custom, 0, 0, 0, 0, 0)
         self.events.append(event)
-
-    def close(self) -> None:
-        self._stop.set()
-        self._thread.join(5)
-        if self._conn is not None:
-            with contextlib.suppress(OSError):
-                self._conn.close()

@@ -9,15 +9,13 @@ armed, to the landing.
 
 from __future__ import annotations
 
-import contextlib
-import socket
-import threading
 import time
 from pathlib import Path
 from typing import Any
 
 from executive.mavlink.mavutil_v2 import mavutil
 from executive.sitl.faults import AutopilotTime
+from executive.sitl.second_port import SecondPort
 
 M = mavutil.mavlink
 # What the witness asks for on its port (Hz of the autopilot's time): where it is, and its mission's progress.
@@ -25,68 +23,44 @@ STREAMS = ((M.MAVLINK_MSG_ID_GLOBAL_POSITION_INT, 2.0), (M.MAVLINK_MSG_ID_MISSIO
            (M.MAVLINK_MSG_ID_SYSTEM_TIME, 5.0))
 
 
-class Witness:
+class Witness(SecondPort):
     """A listener on ``url`` (``tcp:HOST:PORT``), its every message into ``tlog``; ``clock`` hears the
     autopilot's time (SYSTEM_TIME)."""
 
+    source_system = 253
+    recv_timeout_s = 0.2
+
     def __init__(self, url: str, tlog: Path, clock: AutopilotTime | None = None) -> None:
-        self.url = url
+        super().__init__(url, "sitl-witness")
         self.tlog = tlog
         self.clock = clock
         self.armed: bool | None = None
         self.mode: str | None = None
         self.reached: list[tuple[float, int]] = []  # (time.monotonic(), seq)
         self.heard_at: float | None = None
-        self._stop = threading.Event()
-        self._thread = threading.Thread(target=self._run, daemon=True, name="sitl-witness")
-        self._thread.start()
+        self._unheard = {"GLOBAL_POSITION_INT", "MISSION_CURRENT", "SYSTEM_TIME"}
+        self.start()
 
-    def _run(self) -> None:
-        host, port = self.url.split(":")[1:]
-        while not self._stop.is_set():
-            try:  # a plain probe first: pymavlink's own retries print to stdout
-                socket.create_connection((host, int(port)), timeout=1).close()
-                break
-            except OSError:
-                self._stop.wait(0.2)
-        if self._stop.is_set():
-            return
-        conn = mavutil.mavlink_connection(self.url, source_system=253, source_component=190)
+    def opened(self, conn: Any) -> None:
         conn.setup_logfile(str(self.tlog), mode="wb")
-        target: tuple[int, int] | None = None
-        unheard = {"GLOBAL_POSITION_INT", "MISSION_CURRENT", "SYSTEM_TIME"}
-        beat = 0.0
-        try:
-            while not self._stop.is_set():
-                now = time.monotonic()
-                if now >= beat:
-                    beat = now + 1.0
-                    with contextlib.suppress(OSError):
-                        conn.mav.heartbeat_send(M.MAV_TYPE_GCS, M.MAV_AUTOPILOT_INVALID, 0, 0, 0)
-                        for msg_id, hz in STREAMS:  # asked again each second until heard
-                            if target is not None and mavutil.mavlink.mavlink_map[msg_id].msgname in unheard:
-                                conn.mav.command_long_send(*target, M.MAV_CMD_SET_MESSAGE_INTERVAL, 0, msg_id,
-                                                           1e6 / hz, 0, 0, 0, 0, 0)
-                try:
-                    m = conn.recv_match(blocking=True, timeout=0.2)
-                except (OSError, ValueError):
-                    m = None
-                if m is None or m.get_srcComponent() != M.MAV_COMP_ID_AUTOPILOT1:
-                    continue
-                kind = m.get_type()
-                unheard.discard(kind)
-                if kind == "HEARTBEAT" and m.autopilot != M.MAV_AUTOPILOT_INVALID:
-                    target = (m.get_srcSystem(), m.get_srcComponent())
-                    self.armed = bool(m.base_mode & M.MAV_MODE_FLAG_SAFETY_ARMED)
-                    self.mode = mavutil.mode_string_v10(m)
-                    self.heard_at = time.monotonic()
-                elif kind == "SYSTEM_TIME" and self.clock is not None:
-                    self.clock.heard(m.time_boot_ms)
-                elif kind == "MISSION_ITEM_REACHED" and (not self.reached or self.reached[-1][1] != m.seq):
-                    self.reached.append((time.monotonic(), int(m.seq)))
-        finally:
-            with contextlib.suppress(OSError):
-                conn.close()
+
+    def each_second(self, conn: Any) -> None:
+        for msg_id, hz in STREAMS:  # asked again each second until heard
+            if self.target is not None and mavutil.mavlink.mavlink_map[msg_id].msgname in self._unheard:
+                conn.mav.command_long_send(*self.target, M.MAV_CMD_SET_MESSAGE_INTERVAL, 0, msg_id, 1e6 / hz,
+                                           0, 0, 0, 0, 0)
+
+    def heard(self, conn: Any, msg: Any) -> None:
+        kind = msg.get_type()
+        self._unheard.discard(kind)
+        if kind == "HEARTBEAT" and msg.autopilot != M.MAV_AUTOPILOT_INVALID:
+            self.armed = bool(msg.base_mode & M.MAV_MODE_FLAG_SAFETY_ARMED)
+            self.mode = mavutil.mode_string_v10(msg)
+            self.heard_at = time.monotonic()
+        elif kind == "SYSTEM_TIME" and self.clock is not None:
+            self.clock.heard(msg.time_boot_ms)
+        elif kind == "MISSION_ITEM_REACHED" and (not self.reached or self.reached[-1][1] != msg.seq):
+            self.reached.append((time.monotonic(), int(msg.seq)))
 
     def wait_disarmed(self, until: float) -> bool:
         """Until it says it is disarmed, or ``until`` (time.monotonic()); whether it did."""
@@ -102,7 +76,3 @@ class Witness:
             return None if since is None else round((at - since) * speedup, 1)
         return {"armed": self.armed, "mode": self.mode, "tlog": str(self.tlog),
                 "reached": [{"fleet_s": t(at), "seq": seq} for at, seq in self.reached]}
-
-    def close(self) -> None:
-        self._stop.set()
-        self._thread.join(5)
