@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import logging
 from collections.abc import Callable, Sequence
-from dataclasses import replace
 from functools import partial
 from pathlib import Path
 from typing import Any
@@ -22,8 +21,8 @@ from executive.fleet.allocation import VehicleStart, allocate
 from executive.fleet.dropouts import Reallocation, dropout_reason, reallocate, start_of
 from executive.fleet.executives import Executive
 from executive.fleet.fleet_log import FleetLog
-from executive.fleet.positions import position_of
 from executive.fleet.separation import SeparationWatch
+from executive.fleet.silent import SilentVehicles, its_own_again, possibly_twice
 from executive.fleet.vehicles import (
     COMPLETED,
     DROPPED_OUT,
@@ -65,6 +64,7 @@ class Coordinator:
         self.tracks: list[VehicleTrack] = []
         self.homes: dict[str, tuple[float, float]] = {}
         self.watch = SeparationWatch(fleet.horizontal_m, fleet.layer_m)
+        self.silent = SilentVehicles(speedup)  # dropped out unheard: presumed to fly on (executive.fleet.silent)
         self.plan: dict[str, Any] = {}
         self.reallocations: list[Reallocation] = []
         self.earlier: list[dict[str, Any]] = []  # an earlier coordinator's re-allocations (--attach)
@@ -232,6 +232,9 @@ class Coordinator:
                 t.exit_code = -1 if alive is False else 0
             return
         if t.status == DROPPED_OUT:
+            if self.silent.heard_again(t, now) and not t.emergency() and _mission_flying(t):
+                self.silent.forget(t.name)
+                self._submit(partial(self._heard_again, t))
             return
         reason = dropout_reason(t, alive, now, self.fleet.lost_after_s)
         if reason is not None:
@@ -280,6 +283,9 @@ class Coordinator:
                                self.pois, allocate, self.fleet.objective,
                                min(self.fleet.time_limit_s, REPLAN_TIME_LIMIT_S), self.fleet.work.survey,
                                able=self._able, sleep=runtime.sleep)
+                if not dropped.result:  # silent: presumed to fly them too
+                    possibly_twice(r, self.silent.reckoning(dropped, self._vehicle(dropped.name).route_parameters(),
+                                                            self.homes.get(dropped.name), self.pois), survivors, event)
                 self.reallocations.append(r)
                 for i, why in r.uncovered:
                     self.uncovered[i] = why
@@ -296,6 +302,19 @@ class Coordinator:
                 self.save()
         finally:
             self._replanning -= 1
+
+    def _heard_again(self, t: VehicleTrack) -> None:
+        """A silent vehicle's API answers again, its mission flying: its PoIs ahead are its own again."""
+        with self._planner_lock:
+            skipped = its_own_again(t, self.tracks)
+            t.status, t.reason, t.dropped_at = FLYING, None, None
+            for i in {i for v in skipped.values() for i in v}:
+                self.uncovered.pop(i, None)
+            self.log.write("heard_again", f"{t.name} answers again, flying its mission: tracked from its state; "
+                           + (", ".join(f"{n} skipped {len(v)} of its PoIs" for n, v in skipped.items())
+                              or "no PoI of its taken by another"), vehicle=t.name,
+                           skipped=skipped)
+            self.save()
 
     def _survivors(self, dropped: VehicleTrack) -> list[VehicleTrack]:
         """The vehicles that can take more: flying their mission, no emergency in charge, PoIs of their own still
@@ -323,13 +342,13 @@ class Coordinator:
 
     def _separation(self) -> None:
         # Not one whose run has ended: its last state may have been read before it showed itself down.
-        positions = [p if p.home is not None or t.name not in self.homes else replace(p, home=self.homes[t.name])
-                     for t in self.tracks if t.executive is not None and not _ended(t)
-                     for p in [position_of(t.name, t.index, t.telemetry())] if p is not None]
+        # A silent vehicle where its dead reckoning puts it (executive.fleet.silent).
+        positions, silent_home = self.silent.positions(self.tracks, monotonic(), lambda n: self._vehicle(n)
+                                                       .route_parameters(), self.homes, self.pois, _ended)
         # On its way home too (its mission's last item under way): its API takes a pause there (ChangeMission).
         # One an emergency has taken is never asked; it is on its way home (or down) for the others' landings.
         may_hold = {t.name for t in self.tracks if t.status in (FLYING, PAUSED) and not t.emergency()}
-        homeward = {t.name for t in self.tracks if _heading_home(t) or t.emergency()}
+        homeward = {t.name for t in self.tracks if _heading_home(t) or t.emergency()} | silent_home
         hold, release = self.watch.step(positions, may_hold, homeward)
         for pair in hold:
             name = pair.second.name

@@ -98,11 +98,15 @@ class Reallocation:
     uncovered: list[tuple[int, str]] = field(default_factory=list)
     solve_s: float = 0.0
     accepted_s: float = 0.0  # from the drop-out to the last survivor's answer
+    # A silent drop-out's PoIs, presumed flown on by it too (executive.fleet.silent): each with the seconds after
+    # the drop-out it is predicted to pass it, and who took it.
+    possibly_twice: list[dict[str, Any]] = field(default_factory=list)
 
     def as_json(self) -> dict[str, Any]:
         return {"dropped": self.dropped, "reason": self.reason, "left": self.left, "routes": self.routes,
                 "sent": [vars(s) for s in self.sent], "uncovered": [list(u) for u in self.uncovered],
-                "solve_s": round(self.solve_s, 3), "accepted_s": round(self.accepted_s, 3)}
+                "solve_s": round(self.solve_s, 3), "accepted_s": round(self.accepted_s, 3),
+                "possibly_twice": self.possibly_twice}
 
 
 def send_pois(v: VehicleTrack, indices: list[int], pois: Sequence[Poi], survey: Survey | None = None) -> Sent:

@@ -13,7 +13,8 @@ It comes down once neither holds (``clear_margin`` × ``horizontal_m``: no hold-
 layers, the lower lands first (the higher waits above). Of two on one level each in the other's way, the one over
 the other's landing point already lands first, else the one earlier in the fleet file. The landing point is the
 vehicle's home (the autopilot's, as its HOME_POSITION says; else the one the fleet planned from): a fleet's missions
-end with RTL.
+end with RTL. A silent vehicle (executive.fleet.reckoning) is where its dead reckoning puts it, and in the way
+of a landing its uncertainty further.
 """
 
 from __future__ import annotations
@@ -42,13 +43,13 @@ def _to_segment_m(point: tuple[float, float], a: tuple[float, float], b: tuple[f
 
 
 def _there(other: Position, landing: tuple[float, float], within_m: float) -> bool:
-    return distance_m(other.lat, other.lon, landing[0], landing[1]) < within_m
+    return distance_m(other.lat, other.lon, landing[0], landing[1]) < within_m + other.spread_m
 
 
 def _coming(other: Position, landing: tuple[float, float], homeward: set[str], within_m: float) -> bool:
     """``other`` is on its way home along a line passing within ``within_m`` of ``landing`` (or ending there)."""
     return other.name in homeward and other.home is not None and \
-        _to_segment_m(landing, (other.lat, other.lon), other.home) < within_m
+        _to_segment_m(landing, (other.lat, other.lon), other.home) < within_m + other.spread_m
 
 
 def blocks(other: Position, me: Position, homeward: set[str], horizontal_m: float, layer_m: float,

@@ -1,4 +1,5 @@
-"""Where each vehicle is, as the separation watch and landings in turn see it: from its onboard API's telemetry."""
+"""Where each vehicle is, as the separation watch and landings in turn see it: from its onboard API's telemetry,
+or, for a silent vehicle, from its dead reckoning (executive.fleet.reckoning)."""
 
 from __future__ import annotations
 
@@ -17,6 +18,9 @@ class Position:
     alt_m: float  # above mean sea level where the autopilot gives it, else above its home
     airborne: bool
     home: tuple[float, float] | None = None  # where it lands: the autopilot's home (HOME_POSITION)
+    # How far from here it may be: 0 where its API told it; a silent vehicle's dead reckoning's uncertainty
+    # (executive.fleet.reckoning), which the separation watch and landings in turn keep the others away by too.
+    spread_m: float = 0.0
 
 
 def position_of(name: str, index: int, telemetry: dict[str, Any] | None) -> Position | None:

@@ -12,7 +12,7 @@ from typing import Any
 
 from executive.fleet.landings import landing_waits
 from executive.fleet.positions import Position
-from executive.mission.geodesy import distance_m
+from executive.fleet.reckoning import apart_m
 
 CLEAR_MARGIN = 1.2  # clear again beyond this many horizontal_m (or layer_m vertically): no pause/resume chatter
 
@@ -27,10 +27,10 @@ class Pair:
 
 
 def pairs(positions: Sequence[Position]) -> list[Pair]:
-    """Every pair of airborne vehicles, the higher-priority one first."""
+    """Every pair of airborne vehicles, the higher-priority one first; apart by their distance less their
+    uncertainties (a silent vehicle's dead reckoning: executive.fleet.reckoning)."""
     flying = sorted((p for p in positions if p.airborne), key=lambda p: p.index)
-    return [Pair(a, b, distance_m(a.lat, a.lon, b.lat, b.lon), abs(a.alt_m - b.alt_m))
-            for a, b in itertools.combinations(flying, 2)]
+    return [Pair(a, b, apart_m(a, b), abs(a.alt_m - b.alt_m)) for a, b in itertools.combinations(flying, 2)]
 
 
 def _closest(p: Pair, way_home: bool) -> dict[str, Any]:
@@ -76,6 +76,8 @@ class SeparationWatch:
 
     def _measure(self, found: Sequence[Pair], homeward: set[str]) -> None:
         for p in found:
+            if p.first.spread_m or p.second.spread_m:
+                continue  # a silent vehicle's predicted position: no measure of how close they came
             if self.min_horizontal_m is None or p.horizontal_m < self.min_horizontal_m:
                 self.min_horizontal_m = p.horizontal_m
                 self.min_at = {"vehicles": [p.first.name, p.second.name], "horizontal_m": round(p.horizontal_m, 1),
@@ -106,7 +108,7 @@ class SeparationWatch:
             if name in self.held or name not in may_hold:
                 continue
             a, b = by_name[other], by_name[name]
-            to_hold.append(Pair(a, b, distance_m(a.lat, a.lon, b.lat, b.lon), abs(a.alt_m - b.alt_m), landing=True))
+            to_hold.append(Pair(a, b, apart_m(a, b), abs(a.alt_m - b.alt_m), landing=True))
         holding = {p.second.name for p in to_hold}
         stays = set(self.held) | holding
         for p in found:
