@@ -3,7 +3,9 @@ vehicle's tlog and flight log) and the world it was given, never asked of the ta
 
 - ``every_poi_accounted``: each PoI flown by exactly one vehicle (its tlog: a vehicle that was sent the PoI as a
   waypoint passed within the acceptance radius of it), or reported uncovered with a reason that holds (no vehicle
-  flying its mission then; no vehicle with the charge for it by the estimate the allocation uses);
+  flying its mission then; no vehicle with the charge for it by the estimate the allocation uses); a PoI flown by
+  two because one dropped out unheard with it left (its API silent, its executive killed) and flew on is named in
+  the measures' ``flown_twice`` with the reason, not a violation;
 - ``separation``: no two airborne vehicles within ``horizontal_m`` while less than ``layer_m`` apart vertically
   (their GLOBAL_POSITION_INT, on the tlogs' shared clock), unless one was under a pilot or its own failsafe;
 - ``reallocation_in_time``: each drop-out's PoIs not reached re-planned over the others within the limit, every
@@ -69,7 +71,8 @@ def check_fleet(run: RunFolder, limit_s: float = REALLOCATION_LIMIT_S) -> FleetC
 
     out: list[FleetViolation] = []
     killed = {f.vehicle for f in run.world.fleet_faults if f.kind == "executive_killed"}
-    out += every_poi_accounted(run, since)
+    twice: list[dict[str, Any]] = []
+    out += every_poi_accounted(run, since, twice)
     found, closest = separation(run, since)
     out += found
     out += reallocation_in_time(run, limit_s)
@@ -84,6 +87,7 @@ def check_fleet(run: RunFolder, limit_s: float = REALLOCATION_LIMIT_S) -> FleetC
     measures: dict[str, Any] = {"min_separation_m": None if closest is None else round(closest, 1),
                                 "reallocation_s": [round(float(e.get("accepted_s", 0.0)), 3)
                                                    for e in run.of_kind("reallocation") if e.get("left")]}
+    measures["flown_twice"] = twice  # by a silent vehicle flying on and the survivor that took it: not a fault
     span = (run.summary.get("makespan") or {}) if run.summary else {}
     if span.get("planned_s") and span.get("flown_s"):
         measures["makespan_ratio"] = round(float(span["flown_s"]) / float(span["planned_s"]), 3)
@@ -136,7 +140,8 @@ def passed(v: VehicleLogs, lat: float, lon: float) -> bool:
     return False
 
 
-def every_poi_accounted(run: RunFolder, since: Any) -> list[FleetViolation]:
+def every_poi_accounted(run: RunFolder, since: Any, twice: list[dict[str, Any]] | None = None) -> list[FleetViolation]:
+    """The rule's violations; ``twice`` gets each PoI flown twice because a silent vehicle flew on (not one)."""
     out: list[FleetViolation] = []
     work = run.world.fleet_document.get("work")
     if isinstance(work, list) and run.pois and len(work) != len(run.pois):
@@ -147,9 +152,14 @@ def every_poi_accounted(run: RunFolder, since: Any) -> list[FleetViolation]:
         if p.get("uncovered") and p.get("flown_by") is None:
             reported.setdefault(int(p["n"]) - 1, str(p["uncovered"]))
     when = {int(e["poi"]) - 1: float(e["time"]) for e in run.of_kind("uncovered") if "poi" in e}
+    silent = _silent_dropouts(run)
     for i in range(len(run.pois)):
         by = flown_by(run, i)
-        if len(by) > 1:
+        why = _flew_on(silent, i, by)
+        if len(by) == 2 and why is not None:
+            if twice is not None:
+                twice.append({"poi": i + 1, "vehicles": by, "reason": why})
+        elif len(by) > 1:
             out.append(FleetViolation("every_poi_accounted", f"PoI {i + 1} flown by {len(by)} vehicles: "
                                                              f"{', '.join(by)}", by[1]))
         elif not by and i not in reported:
@@ -162,6 +172,30 @@ def every_poi_accounted(run: RunFolder, since: Any) -> list[FleetViolation]:
                                                                  f"({reported[i]}): {problem}", None,
                                           since(when.get(i))))
     return out
+
+
+SILENT = ("has not answered", "(?: ?)")  # the coordinator's drop-out reasons for an API silent, an executive killed
+
+
+def _silent_dropouts(run: RunFolder) -> dict[str, tuple[str, set[int]]]:
+    """Each vehicle dropped out unheard (its API silent, its executive killed): its reason and the PoIs it left."""
+    out: dict[str, tuple[str, set[int]]] = {}
+    for e in run.of_kind("dropout"):
+        reason = str(e.get("message", ""))
+        if any(s in reason for s in SILENT):
+            out[str(e.get("vehicle"))] = (reason.split("; ")[0], {int(i) for i in e.get("left") or ()})
+    return out
+
+
+def _flew_on(silent: dict[str, tuple[str, set[int]]], i: int, by: list[str]) -> str | None:
+    """Why PoI ``i``, flown by ``by``, was flown twice with no fault: one of them dropped out unheard with it left,
+    flew its uploaded route on (as its autopilot does with no ground station), and another took it in the re-plan."""
+    for name in by if len(by) == 2 else ():
+        if name in silent and i in silent[name][1]:
+            other = next(n for n in by if n != name)
+            return (f"{silent[name][0]}; it flew its uploaded route on, and {other} took the PoI in the re-plan "
+                    f"(a possibly flown twice PoI, executive.fleet.silent)")
+    return None
 
 
 def _dropped_before(run: RunFolder, t: float) -> set[str]:
