@@ -56,9 +56,10 @@ class Reckoning:
         """(arrival, departure) at each stop, in seconds after ``since``."""
         out, t, lat, lon = [], 0.0, self.lat, self.lon
         for s in self.stops:
-            t += distance_m(lat, lon, s.lat, s.lon) / self.cruise_mps + (TURN_S if s.poi is not None else 0.0)
-            out.append((t, t + s.hold_s, s))
-            t += s.hold_s
+            t += distance_m(lat, lon, s.lat, s.lon) / self.cruise_mps
+            stay = s.hold_s + (TURN_S if s.poi is not None else 0.0)
+            out.append((t, t + stay, s))
+            t += stay
             lat, lon = s.lat, s.lon
         return out
 

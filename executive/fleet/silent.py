@@ -64,10 +64,10 @@ class SilentVehicles:
         for t in tracks:
             if t.executive is None:
                 continue
-            if unheard(t, now):
-                r = self.reckoning(t, routes(t.name), homes.get(t.name), pois)
-                p = r.at(now) if r is not None else None
-                if p is not None and r is not None:
+            r = self.reckoning(t, routes(t.name), homes.get(t.name), pois) if unheard(t, now) else None
+            if r is not None:  # (one an emergency had taken: where it was last heard, as before)
+                p = r.at(now)
+                if p is not None:
                     out.append(p)
                     if r.homeward(now):
                         homeward.add(t.name)

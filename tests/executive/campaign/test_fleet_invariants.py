@@ -125,6 +125,24 @@ def test_a_poi_flown_twice(tmp_path):
     assert _rules(found) == ["every_poi_accounted"] and "PoI 2 flown by 2 vehicles: alpha, bravo" in found[0].detail
 
 
+def test_a_poi_flown_twice_by_a_silent_vehicle_flying_on_is_named_not_a_violation(tmp_path):
+    """bravo's API fell silent with PoI 2 left; alpha took it in the re-plan, bravo flew on: named, with why."""
+    a, b = Vehicle(tmp_path, "alpha", 1), Vehicle(tmp_path, "bravo", 2)
+    a.fly([POIS[0], POIS[1]])
+    b.fly([POIS[1]], rel_m=45)
+    a.close(), b.close()
+    dropout = (5.0, "dropout", {"vehicle": "bravo", "left": [1], "message": "bravo dropped out: its onboard API has "
+                                "not answered for 10 s (lost_after_s 10); 1 of its PoIs not reached"})
+    twice: list[dict] = []
+    assert every_poi_accounted(folder_of(tmp_path, [dropout]), lambda t: t, twice) == []
+    assert [(t["poi"], t["vehicles"]) for t in twice] == [(2, ["alpha", "bravo"])]
+    assert "has not answered" in twice[0]["reason"] and "flew its uploaded route on" in twice[0]["reason"]
+    battery = (5.0, "dropout", {"vehicle": "bravo", "left": [1], "message": "bravo dropped out: emergency "
+                                "battery_low in charge; 1 of its PoIs not reached"})
+    found = every_poi_accounted(folder_of(tmp_path, [battery]), lambda t: t, twice)  # heard: a fault
+    assert _rules(found) == ["every_poi_accounted"]
+
+
 def test_a_poi_passed_but_not_its_own_is_not_flown(tmp_path):
     """bravo crosses alpha's PoI on its way: not flown by bravo (never sent it)."""
     a, b = Vehicle(tmp_path, "alpha", 1), Vehicle(tmp_path, "bravo", 2)

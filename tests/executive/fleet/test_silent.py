@@ -1,0 +1,95 @@
+"""A silent vehicle (dropped out unheard, airborne, no emergency) dead-reckoned along its uploaded route: the
+separation watch holds the others beside where it is predicted, not where it was last heard; it is forgotten after
+its predicted landing; heard again, its PoIs are its own again."""
+
+from __future__ import annotations
+
+from types import SimpleNamespace
+
+from executive.api.client import Answer
+from executive.fleet.positions import Position
+from executive.fleet.reckoning import FORGET_AFTER_S
+from executive.fleet.separation import SeparationWatch
+from executive.fleet.silent import SilentVehicles, its_own_again
+from executive.fleet.vehicles import DROPPED_OUT, FLYING, VehicleTrack
+from executive.mission.geodesy import distance_m
+from executive.mission.route.estimate import RouteParameters
+from executive.mission.types import Poi
+from executive.sim.geometry import offset
+
+HOME = (-30.072, -51.12)
+NORTH = offset(*HOME, 400.0, 0.0)  # bravo's PoI, 400 m north of home
+POIS = [Poi(*NORTH)]
+ROUTE = RouteParameters(altitude_m=30.0, cruise_speed_mps=10.0, descent_speed_mps=2.0)
+
+
+class Executive:
+    def __init__(self) -> None:
+        self.skipped: list[int] = []
+
+    def client(self, timeout_s: float = 2.0) -> SimpleNamespace:
+        def skip(n: int, wait_s: float | None = None) -> Answer:
+            self.skipped.append(n)
+            return Answer(201, "accepted", None, {})
+        return SimpleNamespace(skip=skip)
+
+
+def _state(lat: float, lon: float, poi_n: int = 1, emergency: str | None = None) -> dict:
+    return {"telemetry": {"lat_deg": lat, "lon_deg": lon, "alt_msl_m": 100.0, "alt_rel_m": 30.0, "armed": True,
+                          "on_ground": False, "home_lat_deg": HOME[0], "home_lon_deg": HOME[1]},
+            "plan": {"pois": [{"n": poi_n, "seq": 2, "lat": NORTH[0], "lon": NORTH[1]}]},
+            "emergency": {"in_charge": emergency}}
+
+
+def _silent(last_ok: float = 0.0, emergency: str | None = None) -> VehicleTrack:
+    """bravo, last heard at home's north-going leg start (at ``last_ok``), its one PoI 400 m north ahead."""
+    t = VehicleTrack("bravo", 1, Executive(), numbers=[0], assigned=[0], status=DROPPED_OUT)  # type: ignore[arg-type]
+    t.state, t.last_ok = _state(*HOME, emergency=emergency), last_ok
+    return t
+
+
+def _positions(silent: SilentVehicles, tracks: list[VehicleTrack], now: float) -> list[Position]:
+    return silent.positions(tracks, now, lambda n: ROUTE, {}, POIS, lambda t: False)[0]
+
+
+def test_a_silent_vehicle_is_predicted_along_its_route_with_a_growing_uncertainty() -> None:
+    silent = SilentVehicles()
+    at_10, at_20 = _positions(silent, [_silent()], 10.0)[0], _positions(silent, [_silent()], 20.0)[0]
+    assert abs(distance_m(*HOME, at_10.lat, at_10.lon) - 100.0) < 1.0  # 10 s at 10 m/s north
+    assert abs(distance_m(*HOME, at_20.lat, at_20.lon) - 200.0) < 1.0
+    assert 0 < at_10.spread_m < at_20.spread_m and at_10.airborne
+    # At the PoI after 40 s (and its turn), home again 40 s later, then 15 s coming down 30 m at 2 m/s.
+    r = silent.reckonings["bravo"]
+    assert abs(r.landed_s() - (40 + 2 + 40 + 15)) < 1.5
+    assert _positions(silent, [_silent()], r.landed_s() + 1)[0].airborne is False
+    assert _positions(silent, [_silent()], r.forget_at() + 0.1) == []  # down and forgotten
+    assert r.forget_at() > r.landed_s() + FORGET_AFTER_S
+    last_heard = _positions(SilentVehicles(), [_silent(emergency="battery_low")], 10.0)[0]  # its failsafe's
+    assert last_heard.spread_m == 0.0 and (last_heard.lat, last_heard.lon) == HOME
+
+
+def test_the_watch_holds_beside_the_predicted_position_not_the_last_heard() -> None:
+    """alpha hovers 5 m from where bravo was last heard; bravo flew on north 30 s ago: alpha is not held; alpha
+    where bravo is predicted now is held (bravo, unheard, cannot be)."""
+    near_stale = offset(*HOME, 5.0, 0.0)
+    alpha = VehicleTrack("alpha", 0, Executive(), status=FLYING)  # type: ignore[arg-type]
+    alpha.state, alpha.last_ok = _state(*near_stale), 30.0
+    tracks = [alpha, _silent()]
+    hold, _ = SeparationWatch(15.0, 5.0).step(_positions(SilentVehicles(), tracks, 30.0), {"alpha"})
+    assert hold == []
+    alpha.state = _state(*offset(*HOME, 305.0, 0.0))
+    hold, _ = SeparationWatch(15.0, 5.0).step(_positions(SilentVehicles(), tracks, 30.0), {"alpha"})
+    assert [(p.first.name, p.second.name) for p in hold] == [("bravo", "alpha")]
+
+
+def test_a_vehicle_heard_again_takes_its_pois_back_from_the_one_that_took_them() -> None:
+    """bravo's PoI 0 went to alpha (alpha's number 3) in the re-plan; bravo's API answers again, PoI 0 still ahead
+    in its route: alpha skips its number 3."""
+    back = _silent(last_ok=50.0)
+    alpha = VehicleTrack("alpha", 0, Executive(), numbers=[1, 2, 0], assigned=[1, 2, 0],  # type: ignore[arg-type]
+                         status=FLYING)
+    silent = SilentVehicles()
+    silent.reckoning(back, ROUTE, None, POIS)
+    assert silent.heard_again(back, 50.5)
+    assert its_own_again(back, [alpha, back]) == {"alpha": [0]}
+    assert alpha.executive.skipped == [3] and alpha.assigned == [1, 2]  # type: ignore[union-attr]
