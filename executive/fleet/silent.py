@@ -27,6 +27,18 @@ from executive.mission.types import Poi
 HEARD_S = 1.0  # its API answered within this (4 polls): its real state is used again
 
 
+def flight_rate(clock: Sequence[Sequence[float]], default: float, span_s: float = 5.0) -> float:
+    """Its autopilot's seconds per coordinator second, from its clock samples (VehicleTrack.clock: wall time
+    against GLOBAL_POSITION_INT.time_boot_ms) over the last ``span_s`` at least: SITL's --speedup, the simulator's;
+    ``default`` where they do not say."""
+    if len(clock) < 2:
+        return default
+    w1, a1 = clock[-1]
+    w0, a0 = next(((w, a) for w, a in reversed(clock[:-1]) if w1 - w >= span_s), clock[0])
+    rate = (a1 - a0) / (w1 - w0) if w1 > w0 else 0.0
+    return rate if 0.1 <= rate <= 1000.0 else default
+
+
 def unheard(t: VehicleTrack, now: float) -> bool:
     """Dropped out and not heard now, its run's own summary never read (killed, or its API silent)."""
     return t.status == DROPPED_OUT and not t.result and now - t.last_ok > HEARD_S
@@ -47,8 +59,9 @@ class SilentVehicles:
             return r
         state, since = t.snapshot()
         left = route_left(state, t.numbers, t.reached) or [(i, pois[i].lat, pois[i].lon) for i in t.left()]
-        r = reckon(t.name, t.index, state, since, left, home, route.cruise_speed_mps * self.speedup,
-                   route.descent_speed_mps * self.speedup, route.hold_s)
+        rate = flight_rate(t.clock, self.speedup)
+        r = reckon(t.name, t.index, state, since, left, home, route.cruise_speed_mps * rate,
+                   route.descent_speed_mps * rate, route.hold_s)
         if r is None:
             self.reckonings.pop(t.name, None)
         else:

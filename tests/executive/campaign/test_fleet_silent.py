@@ -26,12 +26,12 @@ def test_a_silent_vehicle_flying_its_band_on_is_not_met_by_the_one_given_it(tmp_
     assert [(f.kind, f.vehicle) for f in world.fleet_faults] == [("api_silent", "bravo")]  # the world drawn
     world.write(tmp_path)
     summary = fly_fleet(world, tmp_path)
+    check = check_fleet(read_run_folder(tmp_path, world))
+    assert check.violations == [], [v.detail for v in check.violations]
+    assert check.measures["min_separation_m"] >= 15.0, check.measures
     events = [json.loads(line) for line in (tmp_path / "coordinator.jsonl").read_text().splitlines()]
     dropout = next(e for e in events if e["kind"] == "dropout")
     assert dropout["vehicle"] == "bravo" and "has not answered" in dropout["message"]
     back = next(e for e in events if e["kind"] == "heard_again")
     assert back["vehicle"] == "bravo" and sorted(back["skipped"]["alpha"]) == sorted(dropout["left"])
-    check = check_fleet(read_run_folder(tmp_path, world))
-    assert check.violations == [], [v.detail for v in check.violations]
-    assert check.measures["min_separation_m"] >= 15.0, check.measures
     assert summary["pois_flown"] == summary["pois_total"]

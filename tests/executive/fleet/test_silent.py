@@ -10,7 +10,7 @@ from executive.api.client import Answer
 from executive.fleet.positions import Position
 from executive.fleet.reckoning import FORGET_AFTER_S
 from executive.fleet.separation import SeparationWatch
-from executive.fleet.silent import SilentVehicles, its_own_again
+from executive.fleet.silent import SilentVehicles, flight_rate, its_own_again
 from executive.fleet.vehicles import DROPPED_OUT, FLYING, VehicleTrack
 from executive.mission.geodesy import distance_m
 from executive.mission.route.estimate import RouteParameters
@@ -93,3 +93,13 @@ def test_a_vehicle_heard_again_takes_its_pois_back_from_the_one_that_took_them()
     assert silent.heard_again(back, 50.5)
     assert its_own_again(back, [alpha, back]) == {"alpha": [0]}
     assert alpha.executive.skipped == [3] and alpha.assigned == [1, 2]  # type: ignore[union-attr]
+
+
+def test_the_flight_runs_at_its_autopilot_clock_rate() -> None:
+    """SITL at --speedup 10 under a coordinator on the wall clock: reckoned 10 times as fast."""
+    assert flight_rate([[100.0 + k, 10.0 * k] for k in range(10)], 1.0) == 10.0
+    assert flight_rate([], 3.0) == 3.0 and flight_rate([[1.0, 5.0], [1.0, 5.0]], 1.0) == 1.0
+    fast = _silent()
+    fast.clock = [[-10.0 + k, 10.0 * k] for k in range(11)]
+    at = _positions(SilentVehicles(), [fast], 2.0)[0]
+    assert abs(distance_m(*HOME, at.lat, at.lon) - 200.0) < 1.0  # 2 s of the coordinator's: 20 of the flight's
