@@ -87,6 +87,10 @@ def summary_lines(s: dict[str, Any]) -> list[str]:
                           for x in r["sent"])
         out.append(f"  re-allocation: {r['dropped']} ({r['reason']}): {len(r['left'])} PoIs -> {taken or 'none'}"
                    f", accepted in {r['accepted_s']:.2f} s")
+        if r.get("possibly_twice"):  # a silent drop-out, presumed to fly them on (executive.fleet.silent)
+            out.append(f"    possibly flown twice ({r['dropped']} unheard, presumed flying its route on): "
+                       + ", ".join(f"PoI {x['poi'] + 1} by {x['by']} (its pass predicted {x['pass_s']:.0f} s after)"
+                                   for x in r["possibly_twice"]))
     for p in s["pois_uncovered"]:
         out.append(f"  PoI {p['n']} not flown: {p['uncovered']}")
     sep = s["separation"]

@@ -103,3 +103,19 @@ def test_the_flight_runs_at_its_autopilot_clock_rate() -> None:
     fast.clock = [[-10.0 + k, 10.0 * k] for k in range(11)]
     at = _positions(SilentVehicles(), [fast], 2.0)[0]
     assert abs(distance_m(*HOME, at.lat, at.lon) - 200.0) < 1.0  # 2 s of the coordinator's: 20 of the flight's
+
+
+def test_a_silent_drop_outs_pois_taken_are_reported_possibly_flown_twice() -> None:
+    from executive.fleet.dropouts import Reallocation
+    from executive.fleet.silent import possibly_twice
+    from executive.fleet.summary import summary_lines
+    bravo = _silent()
+    alpha = VehicleTrack("alpha", 0, Executive(), assigned=[0], status=FLYING)  # type: ignore[arg-type]
+    r = Reallocation("bravo", "its onboard API has not answered for 10 s", [0])
+    possibly_twice(r, SilentVehicles().reckoning(bravo, ROUTE, None, POIS), [alpha], 12.0)
+    assert r.possibly_twice == [{"poi": 0, "by": "alpha", "pass_s": 28.0}]  # 40 s from its last state, seen 12 s on
+    s = {"fleet": "f", "result": "completed", "pois_flown": 1, "pois_total": 1, "exit_code": 0, "vehicles": [],
+         "makespan": {"planned_s": 1, "flown_s": 1, "single_vehicle_s": 1}, "reallocations": [r.as_json()],
+         "pois_uncovered": [], "separation": {"min_horizontal_m": 20.0, "pauses": 0}, "folder": "x"}
+    assert "    possibly flown twice (bravo unheard, presumed flying its route on): PoI 1 by alpha (its pass " \
+           "predicted 28 s after)" in summary_lines(s)
