@@ -9,6 +9,9 @@ there, flies home and comes down at its descent speed. The uncertainty of where 
 (SPREAD_FRACTION of its cruise speed: a speed, wind and turns it was not heard of), and the separation watch and
 landings in turn keep the others that much further away. It is forgotten FORGET_AFTER_S after its predicted
 landing (with the same uncertainty in time). Once its API answers again it is tracked from its real state.
+One last seen held (the coordinator's pause, its autopilot in BRAKE or LOITER) flies nowhere: nothing will resume
+it, so it is presumed hovering there for what its charge has left, then coming down there (SITL: an executive
+killed while its ArduCopter held in BRAKE left it hovering to the end of the flight).
 """
 
 from __future__ import annotations
@@ -23,6 +26,9 @@ from executive.mission.geodesy import distance_m
 SPREAD_FLOOR_M = 2.0  # at the moment last heard: its fix's own error and the poll's age
 SPREAD_FRACTION = 0.1  # of the distance it could have flown since: its speed, the wind, its turns
 FORGET_AFTER_S = 30.0  # past its predicted landing: disarmed on the ground by then (ArduCopter's LAND_DISARM)
+# The coordinator's pause (ArduCopter's BRAKE, PX4's AUTO.LOITER: executive.tree ChangeMission) and the pilot's
+# position holds: an autopilot in one stays there until told otherwise, or its own failsafe.
+HOLD_MODES = ("BRAKE", "LOITER", "POSHOLD", "AUTO.LOITER")
 TURN_S = 2.0  # each waypoint's stop and turn (ArduCopter's WPNAV_ACCEL at 10 m/s; the simulator's turn)
 
 
@@ -120,9 +126,11 @@ def route_left(state: dict[str, Any] | None, numbers: Sequence[int],
 
 def reckon(name: str, index: int, state: dict[str, Any] | None, since: float, left: Sequence[tuple[int, float, float]],
            home: tuple[float, float] | None, cruise_mps: float, descent_mps: float,
-           hold_s: float = 0.0) -> Reckoning | None:
+           hold_s: float = 0.0, held: bool = False, endurance_s: float = 0.0) -> Reckoning | None:
     """Its reckoning from its last ``state`` (heard at ``since``): None where that state does not show it airborne
-    with no emergency in charge (one an emergency took home is on its autopilot's failsafe, not its route)."""
+    with no emergency in charge (one an emergency took home is on its autopilot's failsafe, not its route).
+    ``held``: the coordinator had paused it (or its mode holds: HOLD_MODES): nothing will resume it, so it hovers
+    where it was for what its charge has left of ``endurance_s`` (at the flight's rate), then comes down there."""
     telemetry = (state or {}).get("telemetry")
     now = position_of(name, index, telemetry)
     if now is None or not now.airborne or ((state or {}).get("emergency") or {}).get("in_charge"):
@@ -130,6 +138,13 @@ def reckon(name: str, index: int, state: dict[str, Any] | None, since: float, le
     home = now.home or home
     assert telemetry is not None
     height = telemetry.get("alt_rel_m")
+    if held or telemetry.get("mode") in HOLD_MODES:
+        charge = telemetry.get("battery_remaining_pct")
+        left_pct = float(charge) if charge is not None and charge >= 0 else 100.0
+        stops = [Stop(now.lat, now.lon, endurance_s * left_pct / 100.0)]
+        return Reckoning(name, index, since, now.lat, now.lon, now.alt_m,
+                         float(height) if height is not None else now.alt_m, tuple(stops),
+                         max(0.5, cruise_mps), max(0.3, descent_mps), (now.lat, now.lon))
     stops = [Stop(lat, lon, hold_s, i) for i, lat, lon in left]
     if home is not None:
         stops.append(Stop(home[0], home[1], 0.0))

@@ -61,7 +61,8 @@ class SilentVehicles:
         left = route_left(state, t.numbers, t.reached) or [(i, pois[i].lat, pois[i].lon) for i in t.left()]
         rate = flight_rate(t.clock, self.speedup)
         r = reckon(t.name, t.index, state, since, left, home, route.cruise_speed_mps * rate,
-                   route.descent_speed_mps * rate, route.hold_s)
+                   route.descent_speed_mps * rate, route.hold_s, held=t.held_by is not None,
+                   endurance_s=route.endurance_min * 60.0 / rate)
         if r is None:
             self.reckonings.pop(t.name, None)
         else:

@@ -119,3 +119,17 @@ def test_a_silent_drop_outs_pois_taken_are_reported_possibly_flown_twice() -> No
          "pois_uncovered": [], "separation": {"min_horizontal_m": 20.0, "pauses": 0}, "folder": "x"}
     assert "    possibly flown twice (bravo unheard, presumed flying its route on): PoI 1 by alpha (its pass " \
            "predicted 28 s after)" in summary_lines(s)
+
+
+def test_one_last_seen_held_hovers_where_it_was_until_its_charge_is_spent() -> None:
+    """Killed while the coordinator held it (ArduCopter in BRAKE): nothing resumes it; it stays there."""
+    held = _silent()
+    held.held_by = "alpha"
+    held.state["telemetry"]["battery_remaining_pct"] = 50  # type: ignore[index]
+    silent = SilentVehicles()
+    at = _positions(silent, [held], 100.0)[0]
+    assert (at.lat, at.lon) == HOME and at.airborne
+    assert abs(silent.reckonings["bravo"].landed_s() - (ROUTE.endurance_min * 60 / 2 + 15)) < 1.0
+    braking = _silent()
+    braking.state["telemetry"]["mode"] = "BRAKE"  # type: ignore[index]
+    assert (lambda p: (p.lat, p.lon))(_positions(SilentVehicles(), [braking], 30.0)[0]) == HOME
