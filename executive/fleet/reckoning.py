@@ -126,11 +126,13 @@ def route_left(state: dict[str, Any] | None, numbers: Sequence[int],
 
 def reckon(name: str, index: int, state: dict[str, Any] | None, since: float, left: Sequence[tuple[int, float, float]],
            home: tuple[float, float] | None, cruise_mps: float, descent_mps: float,
-           hold_s: float = 0.0, held: bool = False, endurance_s: float = 0.0) -> Reckoning | None:
+           hold_s: float = 0.0, held: bool = False, endurance_s: float = 0.0,
+           layer_m: float = 0.0) -> Reckoning | None:
     """Its reckoning from its last ``state`` (heard at ``since``): None where that state does not show it airborne
     with no emergency in charge (one an emergency took home is on its autopilot's failsafe, not its route).
     ``held``: the coordinator had paused it (or its mode holds: HOLD_MODES): nothing will resume it, so it hovers
-    where it was for what its charge has left of ``endurance_s`` (at the flight's rate), then comes down there."""
+    where it was for what its charge has left of ``endurance_s`` (at the flight's rate), then comes down there.
+    ``layer_m``: its transit altitude above home; last seen below it (climbing out), it flies its route there."""
     telemetry = (state or {}).get("telemetry")
     now = position_of(name, index, telemetry)
     if now is None or not now.airborne or ((state or {}).get("emergency") or {}).get("in_charge"):
@@ -148,8 +150,9 @@ def reckon(name: str, index: int, state: dict[str, Any] | None, since: float, le
     stops = [Stop(lat, lon, hold_s, i) for i, lat, lon in left]
     if home is not None:
         stops.append(Stop(home[0], home[1], 0.0))
-    return Reckoning(name, index, since, now.lat, now.lon, now.alt_m,
-                     float(height) if height is not None else now.alt_m, tuple(stops),
+    above = float(height) if height is not None else now.alt_m
+    climb = max(0.0, layer_m - above) if stops else 0.0
+    return Reckoning(name, index, since, now.lat, now.lon, now.alt_m + climb, above + climb, tuple(stops),
                      max(0.5, cruise_mps), max(0.3, descent_mps), home)
 
 

@@ -62,7 +62,7 @@ class SilentVehicles:
         rate = flight_rate(t.clock, self.speedup)
         r = reckon(t.name, t.index, state, since, left, home, route.cruise_speed_mps * rate,
                    route.descent_speed_mps * rate, route.hold_s, held=t.held_by is not None,
-                   endurance_s=route.endurance_min * 60.0 / rate)
+                   endurance_s=route.endurance_min * 60.0 / rate, layer_m=route.altitude_m)
         if r is None:
             self.reckonings.pop(t.name, None)
         else:

@@ -133,3 +133,11 @@ def test_one_last_seen_held_hovers_where_it_was_until_its_charge_is_spent() -> N
     braking = _silent()
     braking.state["telemetry"]["mode"] = "BRAKE"  # type: ignore[index]
     assert (lambda p: (p.lat, p.lon))(_positions(SilentVehicles(), [braking], 30.0)[0]) == HOME
+
+
+def test_one_last_seen_climbing_out_is_reckoned_on_its_layer() -> None:
+    """Killed 3 m up after take-off: its autopilot climbs on to its layer (30 m) and flies its route there."""
+    low = _silent()
+    low.state["telemetry"].update(alt_rel_m=3.0, alt_msl_m=73.0)  # type: ignore[index]
+    at = _positions(SilentVehicles(), [low], 10.0)[0]
+    assert at.alt_m == 100.0
