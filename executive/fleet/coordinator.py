@@ -308,7 +308,7 @@ class Coordinator:
         with self._planner_lock:
             skipped = its_own_again(t, self.tracks)
             t.status, t.reason, t.dropped_at = FLYING, None, None
-            for i in {i for v in skipped.values() for i in v}:
+            for i in t.left():  # its own again, whoever took them or none
                 self.uncovered.pop(i, None)
             self.log.write("heard_again", f"{t.name} answers again, flying its mission: tracked from its state; "
                            + (", ".join(f"{n} skipped {len(v)} of its PoIs" for n, v in skipped.items())

@@ -1,7 +1,8 @@
 """A fleet campaign's world flown on real autopilots (executive.campaign.sitl_fleet): three ArduCopter SITL, one
 losing its battery (forced to read 20 % through its second port at 100 s of the world's time, 55 s after the
 release) and another losing its executive (kill -9) 40 s after the release, its share not flown yet (at 90 s a
-fast machine had flown it all), what neither reached flown by the third. Every PoI is accounted for, the
+fast machine had flown it all), what neither reached flown by the third, the killed one's share reported
+possibly flown twice (executive.fleet.silent: its autopilot flies its route on). Every PoI is accounted for, the
 survivor lands at its own home, and every autopilot, the one whose executive was killed too, is disarmed at the
 end by its own HEARTBEAT.
 
@@ -69,6 +70,10 @@ def test_a_world_with_two_dropouts_flies_on_three_arducopters(tmp_path):
     assert by_name["charlie"]["state"] == "dropped_out" and by_name["charlie"]["exit_code"] == -1, by_name["charlie"]
     assert by_name["alpha"]["exit_code"] == 0 and by_name["alpha"]["landed_at"] == "home", by_name["alpha"]
     assert {r["dropped"] for r in s["reallocations"]} == {"bravo", "charlie"}, s["reallocations"]
+    # charlie unheard (killed, no emergency): presumed flying its route on; what the others took of it is
+    # reported possibly flown twice, bravo's (its emergency in charge: heard) not
+    twice = {r["dropped"]: r["possibly_twice"] for r in s["reallocations"]}
+    assert twice["bravo"] == [] and {p["poi"] for p in twice["charlie"]} <= {0, 1, 2} and twice["charlie"], twice
     for p in s["pois"]:  # each flown once, or uncovered with the reason
         assert p["times_flown"] == 1 or (p["times_flown"] == 0 and p["uncovered"]), p
     assert s["exit_code"] == 1
