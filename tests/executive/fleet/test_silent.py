@@ -141,3 +141,13 @@ def test_one_last_seen_climbing_out_is_reckoned_on_its_layer() -> None:
     low.state["telemetry"].update(alt_rel_m=3.0, alt_msl_m=73.0)  # type: ignore[index]
     at = _positions(SilentVehicles(), [low], 10.0)[0]
     assert at.alt_m == 100.0
+
+
+def test_landings_in_turn_keep_a_silent_vehicles_uncertainty_clear_of_a_landing() -> None:
+    """alpha home-bound 100 m out; bravo predicted 20 m from alpha's landing point, 10 m uncertain: alpha waits."""
+    from executive.fleet.landings import landing_waits
+    alpha = Position("alpha", 0, *offset(*HOME, 100.0, 0.0), 100.0, True, HOME)
+    bravo = Position("bravo", 1, *offset(*HOME, 20.0, 0.0), 100.0, True, NORTH)
+    assert landing_waits([alpha, bravo], {"alpha"}, 15.0, 5.0) == {}
+    from dataclasses import replace
+    assert landing_waits([alpha, replace(bravo, spread_m=10.0)], {"alpha"}, 15.0, 5.0) == {"alpha": "bravo"}
