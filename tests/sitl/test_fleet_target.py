@@ -71,9 +71,15 @@ def test_a_world_with_two_dropouts_flies_on_three_arducopters(tmp_path):
     assert by_name["alpha"]["exit_code"] == 0 and by_name["alpha"]["landed_at"] == "home", by_name["alpha"]
     assert {r["dropped"] for r in s["reallocations"]} == {"bravo", "charlie"}, s["reallocations"]
     # charlie unheard (killed, no emergency): presumed flying its route on; what the others took of it is
-    # reported possibly flown twice, bravo's (its emergency in charge: heard) not
+    # reported possibly flown twice, bravo's (its emergency in charge: heard) not. (Killed while the coordinator
+    # held it, charlie hovers in BRAKE: presumed hovering, nothing possibly flown twice.)
     twice = {r["dropped"]: r["possibly_twice"] for r in s["reallocations"]}
-    assert twice["bravo"] == [] and {p["poi"] for p in twice["charlie"]} <= {0, 1, 2} and twice["charlie"], twice
+    coordinator = [json.loads(line) for line in (run / "coordinator.jsonl").read_text().splitlines()]
+    dropped = next(e["time"] for e in coordinator if e["kind"] == "dropout" and e["vehicle"] == "charlie")
+    holds = [e["kind"] for e in coordinator if e.get("vehicle") == "charlie" and e["kind"] in ("pause", "resume")
+             and e["time"] < dropped]
+    assert twice["bravo"] == [] and {p["poi"] for p in twice["charlie"]} <= {0, 1, 2}, twice
+    assert bool(twice["charlie"]) == (holds[-1:] != ["pause"]), (twice, holds)
     for p in s["pois"]:  # each flown once, or uncovered with the reason
         assert p["times_flown"] == 1 or (p["times_flown"] == 0 and p["uncovered"]), p
     assert s["exit_code"] == 1
