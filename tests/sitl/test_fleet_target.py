@@ -6,7 +6,9 @@ possibly flown twice (executive.fleet.silent: its autopilot flies its route on).
 survivor lands at its own home, and every autopilot, the one whose executive was killed too, is disarmed at the
 end by its own HEARTBEAT.
 
-CI time: six of the survey's PoIs within 260 m of home at speed-up 10, both drop-outs in one mission."""
+Homes 40 m apart (the simulator's 8 m put the three on one level at the release, the watch holding charlie when it
+was killed: it hovered in BRAKE to the end). CI time: six of the survey's PoIs within 260 m of home at speed-up 10,
+both drop-outs in one mission."""
 
 from __future__ import annotations
 
@@ -30,7 +32,7 @@ def world() -> FleetWorld:
     pois = [struct.unpack_from("<dd", raw, 16 * i) for i in (0, 1, 2, 7, 8, 9)]
     doc = {"name": "SITL fleet world", "mission": str(ROOT / "missions" / "survey.yaml"),
            "vehicles": [{"name": n, "connection": "tcp:127.0.0.1:5760", "sysid": k + 1, "home": list(h)}
-                        for k, (n, h) in enumerate(zip(NAMES, simulated_homes(3, HOME)))],
+                        for k, (n, h) in enumerate(zip(NAMES, simulated_homes(3, HOME, spacing_m=40)))],
            "work": [{"lat": lat, "lon": lon} for lat, lon in pois],
            "allocation": {"objective": "makespan", "time_limit_s": 1},
            "separation": {"layer_m": 5, "horizontal_m": 15}, "lost_after_s": 10}
@@ -75,10 +77,11 @@ def test_a_world_with_two_dropouts_flies_on_three_arducopters(tmp_path):
     # held it, charlie hovers in BRAKE: presumed hovering, nothing possibly flown twice.)
     twice = {r["dropped"]: r["possibly_twice"] for r in s["reallocations"]}
     coordinator = [json.loads(line) for line in (run / "coordinator.jsonl").read_text().splitlines()]
-    dropped = next(e["time"] for e in coordinator if e["kind"] == "dropout" and e["vehicle"] == "charlie")
+    dropout = next(e for e in coordinator if e["kind"] == "dropout" and e["vehicle"] == "charlie")
+    dropped = dropout["time"]
     holds = [e["kind"] for e in coordinator if e.get("vehicle") == "charlie" and e["kind"] in ("pause", "resume")
              and e["time"] < dropped]
-    assert twice["bravo"] == [] and {p["poi"] for p in twice["charlie"]} <= {0, 1, 2}, twice
+    assert twice["bravo"] == [] and {p["poi"] for p in twice["charlie"]} <= set(dropout["left"]), (twice, dropout)
     assert bool(twice["charlie"]) == (holds[-1:] != ["pause"]), (twice, holds)
     for p in s["pois"]:  # each flown once, or uncovered with the reason
         assert p["times_flown"] == 1 or (p["times_flown"] == 0 and p["uncovered"]), p
