@@ -24,13 +24,13 @@ import importlib.util
 import inspect
 import sys
 import traceback
-from importlib.metadata import EntryPoint, entry_points
 from pathlib import Path
 from types import ModuleType
 from typing import Any
 
 import py_trees
 
+from executive.tree.entry_points import entry_points
 from executive.tree.registry import LeafClass, LeafRegistry
 
 ENTRY_POINT_GROUP = "bt_exec.leaves"
@@ -129,7 +129,7 @@ def _register_all(registry: LeafRegistry, classes: list[Any], origin: str, names
     return len(classes)
 
 
-def _origin_of(ep: EntryPoint) -> str:
+def _origin_of(ep: Any) -> str:
     dist = getattr(ep, "dist", None)
     package = f"package {dist.name} {dist.version}" if dist is not None else "a package"
     return f"{package} (entry point {ep.name} = {ep.value})"

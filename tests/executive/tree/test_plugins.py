@@ -216,3 +216,24 @@ def test_unknown_node_says_when_a_leaves_file_skipped_that_class(tmp_path, capsy
     err = capsys.readouterr().err
     assert "unknown node 'Shoot' (mixed.py defines Shoot but it is not a leaf: its constructor cannot be called " \
            "as Shoot(name=...): (camera))" in err, err
+
+
+@pytest.mark.parametrize("group", ["bt_exec.leaves", "console_scripts", "pytest11"])
+def test_the_entry_point_reader_finds_what_importlib_metadata_finds(group):
+    from importlib.metadata import entry_points as scanned
+
+    from executive.tree.entry_points import entry_points as read
+
+    def seen(eps):
+        return sorted((e.name, e.value, e.dist.name, e.dist.version) for e in eps)
+    assert seen(read(group)) == seen(scanned(group=group))
+
+
+def test_check_reads_entry_points_without_importlib_metadata(tmp_path):
+    env = _distribution(tmp_path, LEAF, "counting = acme_leaves")
+    probe = ("import sys; from executive.cli.main import main; code = main(['check', 'missions/survey.yaml']); "
+             "print(sorted(m for m in sys.modules if m.startswith(('importlib.metadata', 'email'))))")
+    out = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, timeout=60, cwd=ROOT,
+                         env={**os.environ, **env})
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.strip().splitlines()[-1] == "[]", out.stdout
