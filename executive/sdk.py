@@ -14,6 +14,8 @@ name here is kept from one release to the next; the modules behind them are the 
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING, Any
+
 from behaviours.base import Leaf, Status
 from behaviours.command_retry import RetriedCommand, Step
 from executive.autopilots.identity import Autopilot
@@ -26,22 +28,6 @@ from executive.mavlink.snapshot import Snapshot
 from executive.schema.ports import Output, Port, PortError, reads, updates, writes
 from executive.tree.blackboard import Emergency
 from executive.tree.registry import LeafRole
-from executive.tree.testing import (
-    ACCEPTED,
-    DENIED,
-    FAILED,
-    HOME,
-    RELINQUISHED,
-    TEMP_REJECTED,
-    TIMEOUT,
-    Board,
-    FakeParameter,
-    FakeRequest,
-    FakeTransfer,
-    FakeVehicle,
-    flying,
-    snapshot,
-)
 from executive.vehicle.interface import (
     CommandHandle,
     ParameterHandle,
@@ -50,6 +36,28 @@ from executive.vehicle.interface import (
     TransferHandle,
     VehicleInterface,
 )
+
+if TYPE_CHECKING:
+    from executive.tree.testing import (
+        ACCEPTED,
+        DENIED,
+        FAILED,
+        HOME,
+        RELINQUISHED,
+        TEMP_REJECTED,
+        TIMEOUT,
+        Board,
+        FakeParameter,
+        FakeRequest,
+        FakeTransfer,
+        FakeVehicle,
+        flying,
+        snapshot,
+    )
+
+# The testing fakes are imported on first use: a plugin's leaves load with every start-up, its tests only in tests.
+_TESTING = frozenset(("ACCEPTED", "DENIED", "FAILED", "HOME", "RELINQUISHED", "TEMP_REJECTED", "TIMEOUT", "Board",
+                      "FakeParameter", "FakeRequest", "FakeTransfer", "FakeVehicle", "flying", "snapshot"))
 
 __all__ = [
     # a leaf
@@ -63,3 +71,10 @@ __all__ = [
     "Board", "FakeVehicle", "FakeRequest", "FakeTransfer", "FakeParameter", "flying", "snapshot", "HOME",
     "ACCEPTED", "FAILED", "TEMP_REJECTED", "DENIED", "TIMEOUT", "RELINQUISHED",
 ]
+
+
+def __getattr__(name: str) -> Any:
+    if name in _TESTING:
+        from executive.tree import testing
+        return getattr(testing, name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -9,7 +9,6 @@ or 1234?) is refused as ambiguous, with its line; ``-30.0733`` is read as it is.
 
 from __future__ import annotations
 
-import csv
 import math
 import re
 from pathlib import Path
@@ -31,6 +30,8 @@ THOUSANDS = re.compile(r"^[+-]?\d{1,3}(\.\d{3})+$")  # 1.234: a decimal point, o
 
 def read(path: Path, text: str) -> MissionDocument:
     """Raises :class:`Problems` with one error per bad row."""
+    import csv  # imported here: a check that reads no CSV never loads it
+
     lines = text.splitlines()
     header_at = next((i for i, line in enumerate(lines) if line.strip() and not line.lstrip().startswith("#")), None)
     if header_at is None:

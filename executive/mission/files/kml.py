@@ -14,11 +14,8 @@ external entity; an error names the line.
 
 from __future__ import annotations
 
-import io
-import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path
-from xml.parsers import expat
 
 from executive.mission.files.document import FileFormat, MissionDocument
 from executive.mission.files.format import Content, Format, Written
@@ -37,6 +34,9 @@ def is_kml(text: str) -> bool:
 
 
 def read_kmz(path: Path, data: bytes) -> MissionDocument:
+    import io
+    import zipfile  # imported here: a check that reads no KMZ never loads it
+
     try:
         with zipfile.ZipFile(io.BytesIO(data)) as archive:
             names = [n for n in archive.namelist() if n.lower().endswith(".kml")]
@@ -94,6 +94,8 @@ def read(path: Path, text: str, where_prefix: str | None = None) -> MissionDocum
 
 
 def _parse(text: str, at: str) -> list[_Placemark]:
+    from xml.parsers import expat  # imported here: a check that reads no KML never loads it
+
     parser = expat.ParserCreate(namespace_separator=" ")
     marks: list[_Placemark] = []
     stack: list[str] = []
