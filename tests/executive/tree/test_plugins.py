@@ -229,10 +229,15 @@ def test_the_entry_point_reader_finds_what_importlib_metadata_finds(group):
     assert seen(read(group)) == seen(scanned(group=group))
 
 
-def test_check_reads_entry_points_without_importlib_metadata(tmp_path):
+# What `bt-exec check` of a mission reading a binary PoI file has no use for: importlib.metadata's whole scan (and
+# the email parser it reads metadata with), the readers of the formats it does not read, the SDK's testing fakes.
+UNUSED_AT_CHECK = ("importlib.metadata", "email", "zipfile", "csv", "xml.parsers.expat", "executive.tree.testing")
+
+
+def test_check_loads_neither_the_metadata_scan_nor_what_it_does_not_read(tmp_path):
     env = _distribution(tmp_path, LEAF, "counting = acme_leaves")
     probe = ("import sys; from executive.cli.main import main; code = main(['check', 'missions/survey.yaml']); "
-             "print(sorted(m for m in sys.modules if m.startswith(('importlib.metadata', 'email'))))")
+             f"print(sorted(m for m in sys.modules if m.startswith({UNUSED_AT_CHECK!r})))")
     out = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, timeout=60, cwd=ROOT,
                          env={**os.environ, **env})
     assert out.returncode == 0, out.stderr
