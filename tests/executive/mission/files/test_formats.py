@@ -333,3 +333,27 @@ def test_bad_kml_is_refused_at_its_line(tmp_path, change, line, words):
     p = _write(tmp_path, "p.kml", KML.replace(*change))
     msg = _refused(p)
     assert f"{p}:{line}" in msg and words in msg, msg
+
+
+def test_the_deferred_built_in_formats_say_what_their_formats_say():
+    from executive.mission.files.registry import BUILTIN
+
+    for entry in BUILTIN:
+        fmt = entry.load()
+        said = (entry.name, entry.label, entry.suffixes, entry.writes)
+        assert said == (fmt.name, fmt.label, fmt.suffixes, fmt.writes), entry.module
+
+
+def test_a_mission_reading_a_binary_poi_file_loads_no_other_format(tmp_path):
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[4]
+    probe = ("import sys; from executive.cli.main import main; code = main(['check', 'missions/survey.yaml']); "
+             "print(sorted(m for m in sys.modules if m.startswith('executive.mission.files.')))")
+    out = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, timeout=60, cwd=root)
+    assert out.returncode == 0, out.stderr
+    loaded = out.stdout.strip().splitlines()[-1]
+    assert loaded == str([f"executive.mission.files.{m}" for m in ("binary_poi", "checks", "document", "format",
+                                                                   "registry")]), loaded
