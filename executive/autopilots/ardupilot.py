@@ -12,7 +12,6 @@ and circles uploaded with mission_type FENCE), FENCE_ACTION, FENCE_ALT_MAX, FENC
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from typing import Any
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
@@ -111,8 +110,7 @@ def fence_parameters(max_altitude_m: float, max_distance_m: float, shapes: bool,
     return [*out, ("FENCE_ENABLE", 1.0)]
 
 
-@dataclass(frozen=True)
-class ArduPilotFlavour(Flavour):
+class ArduPilotFlavour(Flavour):  # adds methods only: its fields, __init__ and frozenness are Flavour's
     """An ArduPilot vehicle: its modes numbered by pymavlink's tables for its MAV_TYPE, its fence AC_Fence's."""
 
     def mode_params(self, vehicle_type: int | None, name: str) -> tuple[float, ...] | None:

@@ -8,7 +8,6 @@ uploaded polygons and circles are checked whenever GF_ACTION is not 0, so it has
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 from typing import Any
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
@@ -56,8 +55,7 @@ SECOND_ACK_S = 0.3
 GF_ACTION = {"report": 1, "hold": 2, "rtl": 3, "land": 5}
 
 
-@dataclass(frozen=True)
-class Px4Flavour(Flavour):
+class Px4Flavour(Flavour):  # adds methods only: its fields, __init__ and frozenness are Flavour's
     """PX4: main and sub mode for DO_SET_MODE (pymavlink's px4_map), its fence Geofence's."""
 
     def mode_params(self, vehicle_type: int | None, name: str) -> tuple[float, ...] | None:

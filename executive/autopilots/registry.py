@@ -7,8 +7,6 @@ mission's ``autopilot:`` and the CLI's ``--autopilot``, and gives the link layer
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 from executive.autopilots.ardupilot import ARDUCOPTER, mode_numbers
 from executive.autopilots.flavour import Flavour, VehicleClass
 from executive.autopilots.identity import Autopilot
@@ -16,8 +14,7 @@ from executive.autopilots.px4 import PX4
 from executive.mavlink.quirks import forget_link_quirks, register_link_quirks
 
 
-@dataclass(frozen=True)
-class UnknownFlavour(Flavour):
+class UnknownFlavour(Flavour):  # adds methods only: its fields, __init__ and frozenness are Flavour's
     """An autopilot no flavour is registered for (or none heard yet): ArduPilot's mode names and numbers, the
     strictest of everything else (every field of a read-back compared, no fence parameters)."""
 

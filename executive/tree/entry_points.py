@@ -14,18 +14,19 @@ import importlib
 import os
 import re
 import sys
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 _SUFFIXES = (".dist-info", ".egg-info")
 
 
-@dataclass(frozen=True)
 class Distribution:
     """An installed package, as its metadata folder names it; ``name``/``version`` read from its headers."""
 
-    path: Path
+    __slots__ = ("path",)
+
+    def __init__(self, path: Path) -> None:
+        self.path = path
 
     def _headers(self) -> dict[str, str]:
         for file in ("METADATA", "PKG-INFO"):
@@ -52,14 +53,13 @@ class Distribution:
         return self._headers().get("version", "")
 
 
-@dataclass(frozen=True)
 class EntryPoint:
     """``name = module[:attr]`` of one group, as importlib.metadata's EntryPoint reads and loads it."""
 
-    name: str
-    value: str
-    group: str
-    dist: Distribution | None = None
+    __slots__ = ("dist", "group", "name", "value")
+
+    def __init__(self, name: str, value: str, group: str, dist: Distribution | None = None) -> None:
+        self.name, self.value, self.group, self.dist = name, value, group, dist
 
     def load(self) -> Any:
         """The module, or the object ``attr`` names in it (importlib.metadata.EntryPoint.load)."""
