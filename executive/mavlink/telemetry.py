@@ -14,9 +14,10 @@ from typing import Any
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
+from executive.mavlink.heard import HeardTelemetry
 from executive.mavlink.link_state import LinkChange, LinkState
 from executive.mavlink.quirks import link_quirks
-from executive.mavlink.snapshot import HeardTelemetry, Snapshot
+from executive.mavlink.snapshot import Snapshot
 from executive.schema.clock import monotonic
 
 STATUSTEXT_KEPT = 20

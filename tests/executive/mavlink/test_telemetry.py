@@ -5,8 +5,9 @@ import dataclasses
 import pytest
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
+from executive.mavlink.heard import HeardTelemetry
 from executive.mavlink.link_state import LinkChange
-from executive.mavlink.snapshot import HeardTelemetry, Snapshot
+from executive.mavlink.snapshot import Snapshot
 from executive.mavlink.telemetry import SAFETY_FIELDS, TelemetryStore
 
 M = mavlink2
