@@ -14,7 +14,6 @@ import pstats
 import resource
 import sys
 import tempfile
-import threading
 import time
 from pathlib import Path
 from typing import Any
@@ -79,42 +78,19 @@ def big_world(n: int, dropouts: int, area: Path) -> Any:
 
 
 class Profiled:
-    """cProfile in every actor's thread (the main thread's own profile sees only its waits)."""
-
-    def __init__(self) -> None:
-        self.profiles: list[cProfile.Profile] = []
-        self._lock = threading.Lock()
+    """cProfile over the whole mission: every actor is a greenlet of the thread that runs the scheduler."""
 
     def __enter__(self) -> Profiled:
-        from executive.fleet import scheduler
-        self._main = scheduler.Scheduler._main
-        outer = self
-
-        def main(sched: Any, actor: Any) -> None:
-            prof = cProfile.Profile()
-            with outer._lock:
-                outer.profiles.append(prof)
-            prof.enable()
-            try:
-                outer._main(sched, actor)
-            finally:
-                prof.disable()
-        scheduler.Scheduler._main = main  # type: ignore[method-assign,assignment]
         self.own = cProfile.Profile()
         self.own.enable()
         return self
 
     def __exit__(self, *exc: Any) -> None:
-        from executive.fleet import scheduler
         self.own.disable()
-        scheduler.Scheduler._main = self._main  # type: ignore[method-assign]
 
     def text(self, lines: int = 30) -> str:
         out = io.StringIO()
-        stats = pstats.Stats(self.own, stream=out)
-        for p in self.profiles:
-            stats.add(p)
-        stats.sort_stats("tottime").print_stats(lines)
+        pstats.Stats(self.own, stream=out).sort_stats("tottime").print_stats(lines)
         return out.getvalue()
 
 

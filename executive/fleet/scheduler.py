@@ -1,12 +1,14 @@
 """Many flights and a coordinator on one stepped clock, in one process, one at a time: a fleet that repeats.
 
 Each flight (executive.flight.flight.Flight, as ``bt-exec run`` flies it), the coordinator and each of its jobs
-runs in a thread of its own, an *actor*, but only one runs at a time: it holds the baton until it waits
+runs in a greenlet of its own, an *actor*, and only one runs at a time: it holds the baton until it waits
 (:meth:`Scheduler.until`, which the runner's waits between ticks, the link's connect and the coordinator's sleeps
 are made of), and then hands it back. Between passes the scheduler moves the clock on one step and lets each
 simulated autopilot fly and each link take what arrived (the steps of executive.campaign.stepped). In a pass every
 actor whose wait is over runs once, in the order they were started, so the same fleet runs the same, message for
-message.
+message. The baton is a greenlet switch (under a microsecond), not a hand-off between threads (some 30 us of CPU
+and two wake-ups of the kernel's each, tens of thousands of them in a fleet mission); every actor runs in the
+thread that runs the scheduler.
 
 py_trees keeps one blackboard for the process: each flight's is put in place while it runs. Each flight's log
 handlers take only the records of the flight in hand (executive.tree.flight_log.flight_in_hand).
@@ -24,6 +26,7 @@ from pathlib import Path
 from typing import Any, TypeVar
 
 import py_trees
+from greenlet import greenlet
 
 from executive.schema.clock import SteppedClock
 
@@ -35,18 +38,17 @@ BOARD = ("storage", "metadata", "clients", "activity_stream")
 
 
 class Killed(BaseException):
-    """Raised in an actor stopped dead (``kill -9``) at its next wait, so that its thread ends."""
+    """Raised in an actor stopped dead (``kill -9``) at its next wait, so that its greenlet ends."""
 
 
 class Actor:
-    """One thread of the fleet's, run only when the scheduler hands it the baton."""
+    """One greenlet of the fleet's, run only when the scheduler hands it the baton."""
 
     def __init__(self, name: str, fn: Callable[[], Any], owner: object = None, board: bool = False) -> None:
         self.name, self.fn, self.owner = name, fn, owner
         self.board: dict[str, Any] | None = (
             {"storage": {}, "metadata": {}, "clients": {}, "activity_stream": None} if board else None)
-        self.go = threading.Event()
-        self.thread: threading.Thread | None = None
+        self.glet: greenlet | None = None
         self.done: Callable[[], bool] = lambda: False
         self.end = 0.0
         self.woken = False
@@ -113,7 +115,7 @@ class Scheduler:
         self.owner: object = None  # the flight in hand (its log records are its own)
         self.on_step: list[Callable[[], None]] = []
         self.passes = 0
-        self._back = threading.Event()
+        self._home: greenlet | None = None  # the scheduler's own greenlet, which every wait switches back to
 
     # -- the runtime the coordinator uses (executive.fleet.runtime.Runtime) ---------------------------------
     def sleep(self, seconds: float) -> None:
@@ -125,8 +127,7 @@ class Scheduler:
     def spawn(self, name: str, fn: Callable[[], Any], owner: object = None, board: bool = False) -> Actor:
         """``fn`` as a new actor; it first runs in this pass (if started from an actor) or the next."""
         actor = Actor(name, fn, owner, board)
-        actor.thread = threading.Thread(target=self._main, args=(actor,), name=f"fleet: {name}", daemon=True)
-        actor.thread.start()
+        actor.glet = greenlet(lambda: self._main(actor))
         self.actors.append(actor)
         return actor
 
@@ -146,7 +147,7 @@ class Scheduler:
         """From an actor: wait by steps until ``done()`` or ``timeout_s`` simulated seconds have passed; whether
         it was done (the steps of executive.campaign.stepped.SteppedFlight.until)."""
         actor = self.current
-        if actor is None or actor.thread is not threading.current_thread():
+        if actor is None or actor.glet is not greenlet.getcurrent():
             raise RuntimeError("Scheduler.until outside an actor of the fleet")
         if actor.killed:
             raise Killed(actor.name)
@@ -161,12 +162,10 @@ class Scheduler:
     def _hand_back(self, actor: Actor) -> None:
         if actor.board is not None:
             actor.board = {k: getattr(py_trees.blackboard.Blackboard, k) for k in BOARD}
-        actor.go.clear()
-        self._back.set()
-        actor.go.wait()
+        assert self._home is not None
+        self._home.switch()
 
     def _main(self, actor: Actor) -> None:
-        actor.go.wait()
         try:
             if not actor.killed:
                 actor.fn()
@@ -176,9 +175,7 @@ class Scheduler:
             actor.error = exc
             log.exception("%s failed", actor.name)
         finally:
-            actor.cpu_s = time.thread_time()  # what its thread cost the machine (a bench's figure, never logged)
             actor.finished = True
-            self._back.set()
 
     # -- the scheduler's side ------------------------------------------------
     def _resume(self, actor: Actor) -> None:
@@ -187,9 +184,12 @@ class Scheduler:
             for k, v in actor.board.items():
                 setattr(py_trees.blackboard.Blackboard, k, v)
         actor.started, actor.ran_at = True, self.passes
-        self._back.clear()
-        actor.go.set()
-        self._back.wait()
+        assert actor.glet is not None
+        self._home = greenlet.getcurrent()
+        actor.glet.parent = self._home  # where it goes once it ends (it may have been spawned by another actor)
+        began = time.thread_time()
+        actor.glet.switch()
+        actor.cpu_s += time.thread_time() - began  # what it cost the machine (a bench's figure, never logged)
         self.current, self.owner = None, None
 
     @contextmanager
@@ -210,7 +210,7 @@ class Scheduler:
             self.owner = owner
 
     def kill(self, actor: Actor) -> None:
-        """Stop ``actor`` dead (between passes): it runs no more of its own; Killed ends its thread."""
+        """Stop ``actor`` dead (between passes): it runs no more of its own; Killed ends its greenlet."""
         actor.killed = True
         if actor.started and not actor.finished:
             self._resume(actor)

@@ -45,7 +45,7 @@ def test_a_wait_ends_in_the_step_its_event_is_set_and_a_lock_holds_across_waits(
     assert order == [("woken", True, 0.1), ("second", 0.1)]
 
 
-def test_a_killed_actor_runs_no_more_and_its_thread_ends():
+def test_a_killed_actor_runs_no_more_and_its_greenlet_ends():
     s = Scheduler(SteppedClock(), 0.025)
     ticks, cleaned = [], []
 
@@ -61,4 +61,4 @@ def test_a_killed_actor_runs_no_more_and_its_thread_ends():
     s.on_step.append(lambda: s.kill(victim) if s.clock.now >= 0.25 and not victim.killed else None)
     s.run(lambda: victim.finished)
     assert len(ticks) == 3 and cleaned == [True] and victim.error is None
-    assert victim.thread is not None and not victim.thread.join(1.0) and not victim.thread.is_alive()
+    assert victim.glet is not None and victim.glet.dead
