@@ -5,10 +5,11 @@ Ray cluster of a head and a second node started on this same machine (1 CPU each
 not more cores). CPU is the whole machine's (``/proc/stat``, every process: the driver, the workers, Ray's own),
 so a quiet machine gives the truest figure.
 
-    .venv/bin/python -m bench campaign          # 60 flights per engine, and 500 fleet missions of 3 vehicles
+    .venv/bin/python -m bench campaign          # 60 flights per engine, and 20 fleet missions of 3 vehicles
 
-The fleet case: ``bt-exec campaign missions/fleet.yaml --vehicles 3 --fleet-target stepped`` on the local pool
-(the goal: 500 three-vehicle missions in under 10 minutes on 2 cores). It needs the stepped fleet target
+The fleet case: ``bt-exec campaign missions/fleet.yaml --vehicles 3 --fleet-target stepped`` on the local pool,
+FLEET_MISSIONS of them, and what that rate makes of FLEET_GOAL (the goal: 500 three-vehicle missions in under 10
+minutes on 2 cores; 500 take the best part of an hour to measure). It needs the stepped fleet target
 (executive.campaign.stepped_fleet); without it the case is reported as failed, never flown on processes (minutes each).
 """
 
@@ -30,7 +31,8 @@ from bench.common import Figure, save, table
 ROOT = Path(__file__).resolve().parent.parent
 MISSION = ROOT / "missions" / "survey.yaml"
 FLEET = ROOT / "missions" / "fleet.yaml"
-FLEET_MISSIONS = 500
+FLEET_MISSIONS = 20
+FLEET_GOAL = 500  # missions in under 10 minutes
 
 
 def _cpu_s() -> float:
@@ -59,7 +61,9 @@ def _fleet_campaign(folder: Path, missions: int) -> dict[str, Any]:
     from executive.campaign.fleet_campaign import default_target
     if default_target() != "stepped":
         raise RuntimeError("no stepped fleet target (executive.campaign.stepped_fleet.fly_fleet) installed")
-    return _campaign(folder, missions, ["--vehicles", "3", "--fleet-target", "stepped", "--workers", "2"], FLEET)
+    got = _campaign(folder, missions, ["--vehicles", "3", "--fleet-target", "stepped", "--workers", "2"], FLEET)
+    got[f"wall_s_for_{FLEET_GOAL}"] = got["wall_s"] * FLEET_GOAL / missions  # at this rate
+    return got
 
 
 def _free_port() -> int:
@@ -100,7 +104,8 @@ def run(quick: bool = False, runs: int = 5, peers: list[str] | None = None) -> s
     rows = []
     fleet_missions = FLEET_MISSIONS
     if not quick:  # the fleet campaign's own tests fly a small one
-        cases.append((f"fleet, {fleet_missions} missions of 3 vehicles, local pool, 2 workers", "fleet"))
+        cases.append((f"fleet, {fleet_missions} missions of 3 vehicles, local pool, 2 workers (so {FLEET_GOAL})",
+                      "fleet"))
     for name, args in cases:
         fig = Figure("campaign", f"{flights} random-fault surveys", name)
         with tempfile.TemporaryDirectory(prefix="bench-campaign-") as tmp:
@@ -113,8 +118,11 @@ def run(quick: bool = False, runs: int = 5, peers: list[str] | None = None) -> s
                     got = _campaign(Path(tmp), flights, args)
                 fig.seconds.append(got["wall_s"])
                 fig.extra = {k: (round(v, 2) if isinstance(v, float) else v) for k, v in got.items()}
-                rows.append([name, f"{got['flights_per_min']:.1f}", f"{got['cpu_s_per_flight']:.2f} s",
-                             f"{got['wall_s']:.1f} s", str(got["violations"])])
+                wall = f"{got['wall_s']:.1f} s"
+                if args == "fleet":
+                    wall += f" ({FLEET_GOAL}: {got[f'wall_s_for_{FLEET_GOAL}'] / 60:.1f} min)"
+                rows.append([name, f"{got['flights_per_min']:.1f}", f"{got['cpu_s_per_flight']:.2f} s", wall,
+                             str(got["violations"])])
             except Exception as exc:  # a case that cannot run is reported, never hidden
                 fig.error = f"{type(exc).__name__}: {exc}"[:200]
                 rows.append([name, "failed", fig.error, "", ""])

@@ -51,6 +51,7 @@ class FlightState:
         self.version = 0
         self._snapshot: Snapshot | None = None
         self._nodes: list[dict[str, Any]] = []
+        self._tree: tuple[Any, list[py_trees.behaviour.Behaviour]] = (None, [])  # root, its nodes (shape fixed)
         self._statuses: tuple[tuple[str, str], ...] = ()
         self._outputs: dict[str, Any] = {}
         self._sections: dict[str, tuple[int, Any]] = {}  # section -> (version it changed at, its JSON)
@@ -77,7 +78,9 @@ class FlightState:
 
     # -- the tick's side -----------------------------------------------------
     def update(self, root: py_trees.behaviour.Behaviour, t: Snapshot, values: dict[str, Any]) -> bool:
-        statuses = tuple((n.status.value, n.feedback_message) for n in root.iterate())
+        if self._tree[0] is not root:  # the tree's shape is fixed once loaded (as the recorder's)
+            self._tree = (root, list(root.iterate()))
+        statuses = tuple((n.status.value, n.feedback_message) for n in self._tree[1])
         stages: list[str] = []
         with self._lock:
             changed = t is not self._snapshot or statuses != self._statuses or values != self._outputs
@@ -220,9 +223,15 @@ def sections(outputs: dict[str, Any], known: dict[int, dict[str, Any]] | None = 
 
 
 def _telemetry(t: Snapshot) -> dict[str, Any]:
-    out: dict[str, Any] = jsonable(dataclasses.asdict(t))
+    """``jsonable(dataclasses.asdict(t))`` and ``on_ground``, less asdict's deep copy: every field is a plain
+    value or a tuple of them (the coordinator's polls read one 4 times a second per vehicle)."""
+    fields = t.__dict__
+    out: dict[str, Any] = {name: jsonable(fields[name]) for name in _SNAPSHOT_FIELDS}
     out["on_ground"] = t.on_ground
     return out
+
+
+_SNAPSHOT_FIELDS = tuple(f.name for f in dataclasses.fields(Snapshot))
 
 
 def _progress(outputs: dict[str, Any]) -> dict[str, Any]:
