@@ -368,7 +368,8 @@ def _first_routes(starts: Sequence[VehicleStart], metres: Any, free: Sequence[in
     slack = (len(free) + len(kept) + 2) / MS
     routes = balanced(routes, [s.budget_s - slack for s in starts], arcs,
                       lambda i, w: i < n_pois and barred[i][w] is None,  # kept PoIs stay their vehicle's
-                      time.monotonic() + BALANCE_SHARE * max(0.0, deadline - time.monotonic()))
+                      math.inf if stepped()  # till no move helps: a loaded machine's cut would not repeat
+                      else time.monotonic() + BALANCE_SHARE * max(0.0, deadline - time.monotonic()))
     return routes
 
 
