@@ -26,7 +26,12 @@ from pathlib import Path
 from typing import Any, TypeVar
 
 import py_trees
-from greenlet import greenlet
+
+try:
+    from greenlet import greenlet
+except ImportError:
+    raise ImportError("a fleet on the stepped clock needs greenlet: pip install 'bt-exec[fleet]' "
+                      "(or .venv/bin/pip install greenlet)") from None
 
 from executive.schema.clock import SteppedClock
 
