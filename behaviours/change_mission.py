@@ -12,7 +12,7 @@ from pymavlink.dialects.v20 import ardupilotmega as mavlink
 from behaviours.base import Leaf, Status
 from behaviours.command_retry import RetriedCommand, Step
 from executive.mavlink.mission_transfer import TIMEOUT_PORTS, TransferTimeouts
-from executive.mission.changes import MissionChanges, Replanned, initial, replan
+from executive.mission.changes import MissionChanges, Replanned, flown_parameters, initial, replan
 from executive.mission.route.estimate import RouteParameters
 from executive.mission.route.solver import RoutePlan
 from executive.mission.types import EndAction, MissionPlan, Poi, Progress
@@ -29,9 +29,6 @@ MODE_RETRY_S = 2.0
 MODE_TIMEOUT_S = 10.0
 SET_CURRENT_RETRY_S = 1.0
 SET_CURRENT_TIMEOUT_S = 6.0
-OBSERVED_AFTER_S = 20.0  # flown this long (and OBSERVED_MIN_PCT used) before the pack's own rate is trusted
-OBSERVED_MIN_PCT = 2.0
-BATTERY_LOW_MARGIN_PCT = 5.0
 
 
 class ChangeMission(Leaf):
@@ -247,19 +244,12 @@ class ChangeMission(Leaf):
         self._start_upload(list(self._new.plan.items))
 
     def _flown_parameters(self, planned: RouteParameters | None) -> RouteParameters | None:
-        """The route's parameters as this flight has shown them: the endurance the pack has given so far where
-        it is shorter than the planned one (after OBSERVED_AFTER_S and OBSERVED_MIN_PCT used), and a reserve
-        that ends the flight BATTERY_LOW_MARGIN_PCT above BatteryLow's threshold, so that a change that fits
-        never sends the vehicle home on a low battery at the end."""
+        """The route's parameters as this flight has shown them (executive.mission.changes.flown_parameters: the
+        endurance the pack has given so far, a reserve above BatteryLow's threshold)."""
         if planned is None:
             return None
-        flown_s = self._flown_s()
         used = (self._charge_at_first or 0.0) - (self.telemetry.battery_remaining_pct or 0.0)
-        endurance_min = planned.endurance_min
-        if flown_s >= OBSERVED_AFTER_S and used >= OBSERVED_MIN_PCT:
-            endurance_min = min(endurance_min, flown_s * 100.0 / used / 60.0)
-        reserve = max(planned.battery_reserve_pct, self.p.battery_low_pct + BATTERY_LOW_MARGIN_PCT)
-        return dataclasses.replace(planned, endurance_min=endurance_min, battery_reserve_pct=reserve)
+        return flown_parameters(planned, self._flown_s(), used, self.p.battery_low_pct)
 
     def _flown_s(self) -> float:
         """Seconds since the mission first flew on the autopilot's own clock (its time since boot,

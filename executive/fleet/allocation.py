@@ -63,14 +63,37 @@ class VehicleStart:
     # Where its own mission lets it fly (FleetVehicle.limits(): its max_distance_m from its home, its ceiling,
     # the fence's zones), as its loader, PlanRoute and the API's add PoIs hold a PoI to them; None: anywhere.
     limits: Limits | None = None
+    # What it plans with (PlanRoute's parameters; in flight, as its ChangeMission has them: the endurance its pack
+    # has shown, its reserve above BatteryLow's, executive.mission.changes.flown_parameters). In flight every route
+    # is held to its own check of the change, asked of the very function it calls (``refusal``).
+    route: RouteParameters | None = None
+    keep_order: bool = False  # in flight: its own PoIs flown in their order (a survey's), added ones after them
 
     @classmethod
     def planned(cls, name: str, position: tuple[float, float], home: tuple[float, float], route: RouteParameters,
                 charge_pct: float = 100.0, airborne: bool = False, keep: Sequence[Poi] = (),
                 limits: Limits | None = None) -> VehicleStart:
-        """From what its PlanRoute plans with (FleetVehicle.route_parameters()) and its mission's limits."""
+        """From what its PlanRoute plans with (FleetVehicle.route_parameters(); in flight, as its ChangeMission
+        has them) and its mission's limits."""
         return cls(name, position[0], position[1], home, route.model, charge_pct, route.battery_reserve_pct,
-                   route.altitude_m, airborne, route.end == "rtl", route.hold_s, tuple(keep), limits)
+                   route.altitude_m, airborne, route.end == "rtl", route.hold_s, tuple(keep), limits, route,
+                   route.method == "as-given")
+
+    def refusal(self, added: Sequence[Poi]) -> str | None:
+        """In flight: why its own check of the change (executive.mission.changes: the rest of the flight, its kept
+        PoIs and ``added``, planned and estimated from where it is, against its charge less its reserve) refuses
+        ``added``, as the vehicle will say it; None: it takes them (or it is not in flight)."""
+        if not self.airborne or self.route is None or not added:
+            return None
+        from executive.mission.changes import in_flight_shortfall, rest_of_flight
+        fence = self.limits.fence if self.limits is not None else None
+        try:
+            _, _, plan = rest_of_flight(self.keep, added, (self.lat, self.lon), self.route, keep_order=self.keep_order,
+                                        zones=fence.shapes if fence is not None else (), home=self.home,
+                                        landings=[(r.lat, r.lon) for r in fence.rally] if fence is not None else ())
+        except ValueError as exc:  # no clear leg around its fence's zones
+            return str(exc)
+        return in_flight_shortfall(plan, self.charge_pct, self.route)
 
     def refuses(self, poi: Poi, number: int) -> str | None:
         """Why its mission's limits keep it from PoI ``number`` (1-based), as its own check says it, or None."""
@@ -162,6 +185,10 @@ def allocate(starts: Sequence[VehicleStart], pois: Sequence[Poi], objective: str
             if i not in placed:
                 uncovered[i] = (f"{pois[i].label(i + 1)}{_at(pois[i])}: no vehicle has the charge for it with the "
                                 f"rest of its route")
+        uncovered.update(_own_checks(starts, pois, routes, arcs, barred))
+        for start in starts:
+            if start.airborne and start.route is not None and routes[start.name]:
+                flown[start.name] = [*start.keep, *(pois[i] for i in routes[start.name])]
     estimates, lengths = {}, {}
     for start in starts:
         own = flown[start.name]
@@ -172,6 +199,37 @@ def allocate(starts: Sequence[VehicleStart], pois: Sequence[Poi], objective: str
         single = _single_vehicle_s(starts[0], list(starts[0].keep) + list(pois))
     return Allocation(routes, estimates, tuple(sorted(uncovered.items())), max(estimates.values(), default=0.0),
                       single, monotonic() - clock_began, objective, lengths)
+
+
+def _own_checks(starts: Sequence[VehicleStart], pois: Sequence[Poi], routes: dict[str, tuple[int, ...]],
+                arcs: Sequence[Arcs], barred: Sequence[Sequence[str | None]]) -> dict[int, str]:
+    """In flight, each route as its vehicle's own check will answer it (VehicleStart.refusal): a route it would
+    refuse loses the PoI that costs it most until it would take it; each PoI taken off goes to the nearest other
+    vehicle whose own check takes it beside its route, else it is uncovered with the refusal (returned, by index).
+    ``routes`` is changed in place."""
+    off: list[tuple[int, str]] = []
+    for s in starts:
+        route = list(routes[s.name])
+        why = s.refusal([pois[i] for i in route])
+        while route and why:
+            k = min(range(len(route)),
+                    key=lambda k: s.flight_s([*s.keep, *(pois[i] for i in route[:k] + route[k + 1:])]))
+            off.append((route.pop(k), f"{s.name}'s own check of the change would refuse it ({why})"))
+            why = s.refusal([pois[i] for i in route])
+        routes[s.name] = tuple(route)
+    refused: dict[int, str] = {}
+    for i, why in off:
+        others = sorted((v for v, s in enumerate(starts) if barred[i][v] is None and s.airborne),
+                        key=lambda v: float(arcs[v].alone(i)))
+        for v in others:
+            s = starts[v]
+            given = [*routes[s.name], i]
+            if s.refusal([pois[j] for j in given]) is None:
+                routes[s.name] = tuple(given)
+                break
+        else:
+            refused[i] = f"{pois[i].label(i + 1)}{_at(pois[i])}: {why}, and no other vehicle's takes it"
+    return refused
 
 
 def _at(poi: Poi) -> str:

@@ -36,8 +36,11 @@ from executive.fleet.vehicles import (
     UNREACHABLE,
     VehicleTrack,
 )
+from executive.mission.changes import flown_parameters
+from executive.mission.route.estimate import RouteParameters
 from executive.mission.types import Poi
 from executive.schema.clock import monotonic, wall
+from executive.tree.registry import LeafRole
 
 log = logging.getLogger("bt_exec.fleet")
 
@@ -47,6 +50,9 @@ READY_SLACK_S = 20.0  # beyond the mission's connect_timeout_s: the executives' 
 # A re-plan in flight searches this long at most (OR-Tools searches to its limit): a handful of PoIs over the
 # survivors while they fly on, where a longer search costs the drop-out more time than it saves the makespan.
 REPLAN_TIME_LIMIT_S = 0.3
+# A survivor checks what it is sent at its own moment, after the plan and the send: the charge this much flight
+# drains meanwhile is kept back (the bench's drop-outs are accepted within about 1 s; a send may take 40 s at most).
+REPLAN_MARGIN_S = 10.0
 GONE_AFTER = 6  # lost_after_s: a dropped vehicle's silent API this long, and the coordinator ends without it
 SURVIVOR_WAIT_S = 120.0  # a drop-out before the others are in the air: wait for them this long
 DONE = (COMPLETED, LANDED, UNREACHABLE, IDLE)
@@ -76,6 +82,8 @@ class Coordinator:
         self._planner_lock = runtime.lock()
         self._save_lock = runtime.lock()
         self._replanning = 0
+        # Each vehicle's autopilot clock and charge when its mission (its ChangeMission) was first seen flying.
+        self._mission_first: dict[str, tuple[float | None, float | None]] = {}
 
     # -- before take-off -------------------------------------------------------
     def allocate_work(self, pois: Sequence[Poi], homes: dict[str, tuple[float, float]]) -> Any:
@@ -240,6 +248,25 @@ class Coordinator:
         tel = t.telemetry() or {}
         if t.status == READY and tel.get("armed"):
             t.status = FLYING
+        if t.name not in self._mission_first and _mission_flying(t):  # as its ChangeMission's first tick saw it
+            self._mission_first[t.name] = (tel.get("autopilot_time_s"), tel.get("battery_remaining_pct"))
+
+    def _route_in_flight(self, vehicle: Any) -> RouteParameters:
+        """What its own check of an in-flight change will plan with (ChangeMission: flown_parameters, from the
+        charge and the autopilot's clock when its mission first flew), its reserve raised by what
+        REPLAN_MARGIN_S of flight drains: it checks the change a little after the plan, on less charge."""
+        planned = vehicle.route_parameters()
+        track = next((t for t in self.tracks if t.name == vehicle.name), None)
+        tel = (track.telemetry() if track is not None else None) or {}
+        clock, charge = self._mission_first.get(vehicle.name, (None, None))
+        now_clock, now_charge = tel.get("autopilot_time_s"), tel.get("battery_remaining_pct")
+        flown_s = now_clock - clock if clock is not None and now_clock is not None and now_clock >= clock else 0.0
+        used = charge - now_charge if charge is not None and now_charge is not None else 0.0
+        changes = vehicle.mission.parameters_of(LeafRole.CHANGES) if vehicle.mission is not None else None
+        low = float((changes or {}).get("battery_low_pct", 25.0))
+        params = flown_parameters(planned, flown_s, used, low)
+        margin = 100.0 * REPLAN_MARGIN_S / (params.endurance_min * 60.0)
+        return replace(params, battery_reserve_pct=params.battery_reserve_pct + margin)
 
     def _gone(self, t: VehicleTrack, now: float) -> bool:
         """A vehicle dropped out whose API has not answered for GONE_AFTER lost_after_s: not waited for."""
@@ -272,7 +299,7 @@ class Coordinator:
         try:
             with self._planner_lock:
                 survivors = self._survivors(dropped)
-                routes = {v.name: v.route_parameters() for v in self.fleet.vehicles}
+                routes = {v.name: self._route_in_flight(v) for v in self.fleet.vehicles}
                 limits = {v.name: v.limits() for v in self.fleet.vehicles}
                 r = reallocate(dropped, reason, event, survivors,
                                lambda s: start_of(s, routes[s.name], self.homes.get(s.name, (0.0, 0.0)), self.pois,

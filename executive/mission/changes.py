@@ -23,6 +23,10 @@ from executive.mission.route.solver import RoutePlan
 from executive.mission.types import MissionPlan, Poi, Progress
 from executive.schema.counts import counted
 
+OBSERVED_AFTER_S = 20.0  # flown this long (and OBSERVED_MIN_PCT used) before the pack's own rate is trusted
+OBSERVED_MIN_PCT = 2.0
+BATTERY_LOW_MARGIN_PCT = 5.0
+
 
 @dataclass(frozen=True)
 class ChangeRecord:
@@ -128,19 +132,12 @@ def replan(changes: MissionChanges, plan: MissionPlan, progress: Progress | None
     candidates = left + list(zip(new_ids, add))
     if not candidates:
         raise ValueError("no PoI would be left to fly: abort the mission instead")
-    if ordered or keep_order:
-        if not keep_order and len(left) > 1:  # the PoIs left in their shortest order, the block after them
-            _, own = plan_pois([poi for _, poi in left], position, params, zones=zones, home=home)
-            left = [left[i] for i in own.order]
-        candidates = left + list(zip(new_ids, add))
-    pois = [poi for _, poi in candidates]
-    flown, route = plan_pois(pois, position, params, keep_order=ordered or keep_order, zones=zones, home=home,
-                             landings=landings)
-    shortfall = battery_shortfall(route, charge_pct, params.battery_reserve_pct) if charge_pct is not None \
-        else None
+    order, flown, route = rest_of_flight([poi for _, poi in left], add, position, params, keep_order=keep_order,
+                                         ordered=ordered, zones=zones, home=home, landings=landings)
+    shortfall = in_flight_shortfall(route, charge_pct, params)
     if shortfall:
-        raise ValueError(shortfall.replace("the route needs", "the rest of the route would need"))
-    ids = tuple(candidates[i][0] for i in route.order)
+        raise ValueError(shortfall)
+    ids = tuple(candidates[i][0] for i in order)
     new_plan = build_mission(flown, build, autopilot, position, home, route.detours)
     first = new_plan.detour_seqs[0] if new_plan.detour_seqs and new_plan.detour_seqs[0] < new_plan.poi_seqs[0] \
         else new_plan.poi_seqs[0]
@@ -149,6 +146,48 @@ def replan(changes: MissionChanges, plan: MissionPlan, progress: Progress | None
                                  changes.skipped + ((skip,) if skip is not None else ()),
                                  changes.history + (record,), tuple(flown), changes.refused)
     return Replanned(new_plan, route, new_changes, first)
+
+
+def rest_of_flight(left: Sequence[Poi], add: Sequence[Poi], position: tuple[float, float], params: RouteParameters,
+                   *, keep_order: bool = False, ordered: bool = False, zones: Sequence[Any] = (),
+                   home: tuple[float, float] | None = None,
+                   landings: Sequence[tuple[float, float]] = ()) -> tuple[list[int], list[Poi], RoutePlan]:
+    """The rest of a flight with ``add`` added to the PoIs ``left``, as its in-flight change plans it (PlanRoute's
+    planner and estimate from ``position``): the order (indices into ``left + add``), those PoIs in it, and the
+    route with its estimated flight. ``keep_order``, ``ordered``: as :func:`replan`. A fleet's re-allocation asks
+    this very function what each survivor's own check will answer (executive.fleet.allocation)."""
+    left_at = list(range(len(left)))
+    if ordered and not keep_order and len(left) > 1:  # the PoIs left in their shortest order, the block after them
+        _, own = plan_pois(list(left), position, params, zones=zones, home=home)
+        left_at = list(own.order)
+    candidates = [*left_at, *range(len(left), len(left) + len(add))]
+    pois = [[*left, *add][i] for i in candidates]
+    flown, route = plan_pois(pois, position, params, keep_order=ordered or keep_order, zones=zones, home=home,
+                             landings=landings)
+    return [candidates[i] for i in route.order], flown, route
+
+
+def in_flight_shortfall(route: RoutePlan, charge_pct: float | None, params: RouteParameters) -> str | None:
+    """Why the charge now less the reserve cannot fly the rest of the flight (``route``, by
+    :func:`rest_of_flight`), as an in-flight change is refused; None: it can (or the charge is unknown)."""
+    if charge_pct is None:
+        return None
+    shortfall = battery_shortfall(route, charge_pct, params.battery_reserve_pct)
+    return shortfall.replace("the route needs", "the rest of the route would need") if shortfall else None
+
+
+def flown_parameters(planned: RouteParameters, flown_s: float, used_pct: float,
+                     battery_low_pct: float) -> RouteParameters:
+    """A route's parameters as its flight has shown them, for a change in flight (ChangeMission): the endurance the
+    pack has given so far where it is shorter than the planned one (after OBSERVED_AFTER_S flown and
+    OBSERVED_MIN_PCT used), and a reserve that ends the flight BATTERY_LOW_MARGIN_PCT above BatteryLow's threshold,
+    so that a change that fits never sends the vehicle home on a low battery at the end. A fleet's re-allocation
+    plans each survivor with these (executive.fleet.coordinator)."""
+    endurance_min = planned.endurance_min
+    if flown_s >= OBSERVED_AFTER_S and used_pct >= OBSERVED_MIN_PCT:
+        endurance_min = min(endurance_min, flown_s * 100.0 / used_pct / 60.0)
+    reserve = max(planned.battery_reserve_pct, battery_low_pct + BATTERY_LOW_MARGIN_PCT)
+    return dataclasses.replace(planned, endurance_min=endurance_min, battery_reserve_pct=reserve)
 
 
 @dataclass(frozen=True)
