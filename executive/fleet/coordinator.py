@@ -17,12 +17,13 @@ from typing import Any
 
 from executive.api.client import ApiError
 from executive.fleet import executives as ex_mod
-from executive.fleet import run_folder, runtime
+from executive.fleet import reallocations, run_folder, runtime
 from executive.fleet.allocation import VehicleStart, allocate
 from executive.fleet.dropouts import Reallocation, dropout_reason, reallocate, start_of
 from executive.fleet.executives import Executive
 from executive.fleet.fleet_log import FleetLog
 from executive.fleet.positions import position_of
+from executive.fleet.reallocations import Dropped
 from executive.fleet.separation import SeparationWatch
 from executive.fleet.vehicles import (
     COMPLETED,
@@ -82,6 +83,9 @@ class Coordinator:
         self._planner_lock = runtime.lock()
         self._save_lock = runtime.lock()
         self._replanning = 0
+        self._queue_lock = runtime.lock()  # the re-plan queue: drop-outs not yet planned, and whether a job runs
+        self._dropped: list[Dropped] = []
+        self._replan_running = False
         # Each vehicle's autopilot clock and charge when its mission (its ChangeMission) was first seen flying.
         self._mission_first: dict[str, tuple[float | None, float | None]] = {}
 
@@ -293,36 +297,47 @@ class Coordinator:
         self.log.write("dropout", f"{t.name} dropped out: {reason}; {len(t.left())} of its PoIs not reached",
                        vehicle=t.name, left=t.left(), reached=sorted(t.reached))
         self._replanning += 1
-        self._submit(partial(self._replan, t, reason, event))
+        with self._queue_lock:
+            self._dropped.append((t, reason, event))
+            idle, self._replan_running = not self._replan_running, True
+        if idle:
+            self._submit(self._replan_dropped)
 
-    def _replan(self, dropped: VehicleTrack, reason: str, event: float) -> None:
-        try:
-            with self._planner_lock:
-                survivors = self._survivors(dropped)
-                routes = {v.name: self._route_in_flight(v) for v in self.fleet.vehicles}
-                limits = {v.name: v.limits() for v in self.fleet.vehicles}
-                r = reallocate(dropped, reason, event, survivors,
-                               lambda s: start_of(s, routes[s.name], self.homes.get(s.name, (0.0, 0.0)), self.pois,
-                                                  limits[s.name]),
-                               self.pois, allocate, self.fleet.objective,
-                               min(self.fleet.time_limit_s, REPLAN_TIME_LIMIT_S), self.fleet.work.survey,
-                               able=self._able, sleep=runtime.sleep)
-                self.reallocations.append(r)
-                for i, why in r.uncovered:
-                    self.uncovered[i] = why
-                    self.log.write("uncovered", f"PoI {i + 1}: {why}", poi=i + 1)
-                taken: dict[str, int] = {}
-                for sent in r.sent:
-                    if sent.accepted:
-                        taken[sent.vehicle] = taken.get(sent.vehicle, 0) + len(sent.pois)
-                again = {sent.vehicle: sent.again for sent in r.sent if sent.again}
-                self.log.write("reallocation", f"{dropped.name}'s {len(r.left)} PoIs: "
-                               + (", ".join(f"{n} took {k}" for n, k in taken.items()) or "none taken")
-                               + "".join(f"; {n} asked again {k} times" for n, k in again.items())
-                               + f"; accepted {r.accepted_s:.2f} s after the drop-out", **r.as_json())
-                self.save()
-        finally:
-            self._replanning -= 1
+    def _replan_dropped(self) -> None:
+        """The re-plan queue: every drop-out seen while a re-plan ran is planned together in the next one, one
+        solve for all of them, not one solve each after the other."""
+        while True:
+            with self._queue_lock:
+                batch, self._dropped = self._dropped, []
+                if not batch:
+                    self._replan_running = False
+                    return
+            try:
+                self._replan(batch)
+            except Exception as exc:  # logged as any job's failure; the queue goes on
+                log.exception("re-plan failed")
+                self.log.write("error", f"_replan failed: {exc!r}")
+            finally:
+                self._replanning -= len(batch)
+
+    def _replan(self, batch: list[Dropped]) -> None:
+        """The PoIs not reached of every vehicle in ``batch`` over the others still flying, in one
+        re-allocation (executive.fleet.reallocations); logged as one re-allocation for each."""
+        dropped, reason, first = reallocations.together(batch)
+        with self._planner_lock:
+            survivors = self._survivors(batch[0][0])
+            routes = {v.name: self._route_in_flight(v) for v in self.fleet.vehicles}
+            limits = {v.name: v.limits() for v in self.fleet.vehicles}
+            r = reallocate(dropped, reason, first, survivors,
+                           lambda s: start_of(s, routes[s.name], self.homes.get(s.name, (0.0, 0.0)), self.pois,
+                                              limits[s.name]),
+                           self.pois, allocate, self.fleet.objective,
+                           min(self.fleet.time_limit_s, REPLAN_TIME_LIMIT_S), self.fleet.work.survey,
+                           able=self._able, sleep=runtime.sleep)
+            for each in reallocations.shares(r, batch):
+                self.reallocations.append(each)
+                reallocations.write(self.log, each, self.uncovered)
+            self.save()
 
     def _survivors(self, dropped: VehicleTrack) -> list[VehicleTrack]:
         """The vehicles that can take more: flying their mission, no emergency in charge, PoIs of their own still

@@ -1,0 +1,61 @@
+"""The coordinator's re-plan queue: drop-outs seen while a re-plan runs are planned together in the next one (one
+solve for all of them), each still logged as its own re-allocation with its own PoIs and time."""
+
+from __future__ import annotations
+
+import json
+import threading
+from types import SimpleNamespace
+
+from executive.fleet import coordinator as coordinator_module
+from executive.fleet.coordinator import Coordinator
+from executive.fleet.dropouts import Reallocation, Sent
+from executive.fleet.vehicles import VehicleTrack
+from executive.schema.clock import monotonic
+
+
+def _wait(condition, timeout_s: float = 10.0) -> None:
+    end = monotonic() + timeout_s
+    while not condition() and monotonic() < end:
+        threading.Event().wait(0.01)
+    assert condition()
+
+
+def test_dropouts_seen_while_a_replan_runs_are_planned_together_in_the_next(tmp_path, monkeypatch):
+    calls: list[tuple[str, list[int]]] = []
+    gate = threading.Event()
+
+    def reallocate(dropped, reason, event, survivors, starts, pois, *args, **kwargs):
+        calls.append((dropped.name, list(dropped.left())))
+        if len(calls) == 1:
+            gate.wait(10)  # the first re-plan still running while two more vehicles drop out
+        left = list(dropped.left())
+        return Reallocation(dropped.name, reason, left, routes={"delta": left},
+                            sent=[Sent("delta", left, accepted=True)], accepted_s=monotonic() - event)
+
+    monkeypatch.setattr(coordinator_module, "reallocate", reallocate)
+    fleet = SimpleNamespace(horizontal_m=15.0, layer_m=5.0, vehicles=[], objective="makespan", time_limit_s=1.0,
+                            work=SimpleNamespace(survey=None), lost_after_s=10.0)
+    coordinator = Coordinator(fleet, tmp_path)
+    coordinator._survivors = lambda dropped: []
+    coordinator.save = lambda: None
+    alpha, bravo, charlie = (VehicleTrack(name, k, None, assigned=[2 * k, 2 * k + 1])
+                             for k, name in enumerate(("alpha", "bravo", "charlie")))
+    coordinator.tracks = [alpha, bravo, charlie]
+    try:
+        coordinator._dropout(alpha, "battery", monotonic())
+        _wait(lambda: len(calls) == 1)
+        coordinator._dropout(bravo, "link", monotonic())
+        coordinator._dropout(charlie, "pilot", monotonic())
+        gate.set()
+        _wait(lambda: coordinator._replanning == 0)
+    finally:
+        coordinator.close()
+    assert calls == [("alpha", [0, 1]), ("bravo and charlie", [2, 3, 4, 5])]
+    logged = [json.loads(line) for line in (tmp_path / "coordinator.jsonl").read_text().splitlines()]
+    replans = {e["dropped"]: e for e in logged if e["kind"] == "reallocation"}
+    assert set(replans) == {"alpha", "bravo", "charlie"}
+    assert replans["bravo"]["left"] == [2, 3] and replans["charlie"]["left"] == [4, 5]
+    assert replans["bravo"]["reason"] == "link" and replans["charlie"]["routes"] == {"delta": [4, 5]}
+    assert [s["pois"] for s in replans["charlie"]["sent"]] == [[4, 5]]
+    assert [r.dropped for r in coordinator.reallocations] == ["alpha", "bravo", "charlie"]
