@@ -79,16 +79,18 @@ class VehicleStart:
                    route.altitude_m, airborne, route.end == "rtl", route.hold_s, tuple(keep), limits, route,
                    route.method == "as-given")
 
-    def refusal(self, added: Sequence[Poi]) -> str | None:
+    def refusal(self, added: Sequence[Poi], ordered: bool = False) -> str | None:
         """In flight: why its own check of the change (executive.mission.changes: the rest of the flight, its kept
         PoIs and ``added``, planned and estimated from where it is, against its charge less its reserve) refuses
-        ``added``, as the vehicle will say it; None: it takes them (or it is not in flight)."""
+        ``added``, as the vehicle will say it; None: it takes them (or it is not in flight). ``ordered``: sent as
+        a survey's points, flown in their order after its own (the API's add PoIs ``ordered``)."""
         if not self.airborne or self.route is None or not added:
             return None
         from executive.mission.changes import in_flight_shortfall, rest_of_flight
         fence = self.limits.fence if self.limits is not None else None
         try:
-            _, _, plan = rest_of_flight(self.keep, added, (self.lat, self.lon), self.route, keep_order=self.keep_order,
+            _, _, plan = rest_of_flight(self.keep, added, (self.lat, self.lon), self.route,
+                                        keep_order=self.keep_order, ordered=ordered,
                                         zones=fence.shapes if fence is not None else (), home=self.home,
                                         landings=[(r.lat, r.lon) for r in fence.rally] if fence is not None else ())
         except ValueError as exc:  # no clear leg around its fence's zones

@@ -51,7 +51,9 @@ def band_allocation(starts: Sequence[VehicleStart], pois: Sequence[Poi], **_: An
         if any(s.refuses(pois[i], i + 1) for i in extra):
             return None
         seconds = s.flight_s([*s.keep, *(pois[i] for i in [*given[s.name], *extra])])
-        return seconds if seconds <= s.budget_s else None
+        if seconds > s.budget_s or s.refusal([pois[i] for i in [*given[s.name], *extra]], ordered=True):
+            return None  # (its own check of the change, asked as it will be: VehicleStart.refusal)
+        return seconds
 
     whole = [i for line in lines for i in line]
     fits = [(t, s) for s in starts for t in [landing_s(s, whole)] if t is not None]

@@ -28,7 +28,7 @@ def _at(east_m: float, north_m: float, origin: tuple[float, float] = HOME) -> tu
             origin[1] + east_m / (111_195.0 * math.cos(math.radians(origin[0]))))
 
 
-def vehicle_check(start: VehicleStart, own: list[Poi], added: list[Poi]) -> str | None:
+def vehicle_check(start: VehicleStart, own: list[Poi], added: list[Poi], ordered: bool = False) -> str | None:
     """What the vehicle itself answers: its mission flying ``own`` (none reached yet), asked to add ``added``
     from where it is, with its charge and the parameters its ChangeMission plans with (start.route)."""
     assert start.route is not None
@@ -39,7 +39,7 @@ def vehicle_check(start: VehicleStart, own: list[Poi], added: list[Poi]) -> str 
     try:
         replan(changes, plan, Progress(0, len(own), None), add=tuple(added), position=(start.lat, start.lon),
                home=start.home, autopilot=Autopilot.ARDUPILOT, charge_pct=start.charge_pct,
-               route_parameters=start.route, max_added=50)
+               route_parameters=start.route, max_added=50, ordered=ordered)
     except ValueError as exc:
         return str(exc)
     return None
@@ -126,3 +126,26 @@ def test_the_coordinator_plans_a_survivor_with_what_its_flight_has_shown_and_the
         assert "no vehicle can fly it within its pack" in allocation.uncovered[0][1]
     finally:
         coordinator.close()
+
+
+def test_a_band_handed_over_is_held_to_the_survivors_own_check_too():
+    """A survivor far from home given a dropped band near home: by the allocation's leg home it fits; the
+    vehicle's own check (the rest of its flight from where it is, the band in its order after its own PoI) is
+    longer: it is given only the transects its own check takes."""
+    from executive.fleet.band_handover import band_allocation
+    from executive.mission.changes import rest_of_flight
+    params = RouteParameters(altitude_m=40, endurance_min=15, battery_reserve_pct=20)
+    own = [Poi(*_at(50, 600))]
+    band = [Poi(*_at(40 + 20 * (k // 2), -60 if (k + k // 2) % 2 == 0 else 60), alt=40.0,
+                name=f"transect {k // 2 + 1} {'entry' if k % 2 == 0 else 'exit'}") for k in range(6)]
+    at = _at(0, 600)
+    by_allocation = VehicleStart.planned("bravo", at, HOME, params, airborne=True, keep=own).flight_s([*own, *band])
+    by_vehicle = rest_of_flight(own, band, at, params, ordered=True, home=HOME)[2].flight_time_s
+    assert by_vehicle > by_allocation + 30
+    charge = 20 + 100 * (by_allocation + by_vehicle) / 2 / (15 * 60)
+    bravo = VehicleStart.planned("bravo", at, HOME, params, charge_pct=charge, airborne=True, keep=own)
+    assert vehicle_check(bravo, own, band, ordered=True) is not None
+    allocation = band_allocation([bravo], band)
+    given = allocation.routes["bravo"]
+    assert len(given) < len(band) and len(allocation.uncovered) == len(band) - len(given)
+    assert vehicle_check(bravo, own, [band[i] for i in given], ordered=True) is None
