@@ -193,8 +193,8 @@ def large(n: int, dropouts: int) -> str:
             f"{PARTS['coordinator']:.1f} s (its polls and jobs too), the flights' {PARTS['flights']:.1f} s\n"
             f"  API calls per vehicle: {min(per)} to {max(per)}, {sum(per) / len(per) / max(sim_s, 1):.1f} a "
             f"simulated second each; by route, first vehicle: {next(iter(calls.values()))}\n"
-            f"  allocation CPU: first {times[0]:.2f} s, re-allocations "
-            f"{', '.join(f'{t:.2f}' for t in times[1:]) or 'none'} s; drop-out to accepted (simulated) "
+            f"  allocation CPU (allocate(); a survey's bands and their hand-over are not timed): "
+            f"{', '.join(f'{t:.2f}' for t in times) or 'none'} s; drop-out to accepted (simulated) "
             f"{', '.join(f'{t:.2f}' for t in re_s) or 'none'} s\n"
             f"  uncovered by reason: {reasons or 'none'}")
 
