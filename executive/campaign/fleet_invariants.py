@@ -41,6 +41,8 @@ FIX_AGE_S = 1.0  # another vehicle's last position older than this is not compar
 FIX_GAP_S = 2.0  # no fix for this long: the link was lost, and the tlog cannot say where the vehicle flew
 REALLOCATION_LIMIT_S = 5.0  # from the drop-out seen to the survivors' answers, on the coordinator's clock
 SLACK_S = 1.0  # the estimate's rounding
+REPLAN_MARGIN_S = 10.0  # the flight the coordinator keeps back for the time to a survivor's own check
+BATTERY_LOW_PCT = 25.0  # BatteryLow's default: the world's vehicles keep it
 
 
 @dataclass(frozen=True)
@@ -215,10 +217,23 @@ def _could_take(run: RunFolder, v: VehicleLogs, i: int, t: float) -> bool:
     plan = next((r for r in run.of_kind("reallocation") if float(r["time"]) >= t), None)
     given = [int(j) for j in ((plan or {}).get("routes") or {}).get(v.name) or () if 0 <= int(j) < len(run.pois)]
     keep += [Poi(*run.pois[j]) for j in given if j != i]
-    start = VehicleStart.planned(v.name, (fix.lat, fix.lon), home[:2], route, charge_pct=charge, airborne=True)
+    start = VehicleStart.planned(v.name, (fix.lat, fix.lon), home[:2], _flown_route(v, route, t), charge_pct=charge,
+                                 airborne=True)
     new = Poi(*run.pois[i])
     best = min(start.flight_s(keep[:k] + [new] + keep[k:]) for k in range(len(keep) + 1))
-    return best + SLACK_S < start.budget_s
+    return best + SLACK_S + REPLAN_MARGIN_S < start.budget_s
+
+
+def _flown_route(v: VehicleLogs, route: Any, t: float) -> Any:
+    """``route`` as the coordinator plans a survivor with it at ``t`` (executive.mission.changes.flown_parameters:
+    the endurance its pack has shown since it was first airborne, by its tlog, and the reserve its ChangeMission
+    keeps above BatteryLow's)."""
+    from executive.mission.changes import flown_parameters
+    up = next((f for f in v.fixes if f.rel_m >= AIRBORNE_M), None)
+    first, now = (v.charge_at(up.t), v.charge_at(t)) if up is not None else (None, None)
+    if up is None or first is None or now is None:
+        return flown_parameters(route, 0.0, 0.0, BATTERY_LOW_PCT)
+    return flown_parameters(route, t - up.t, first - now, BATTERY_LOW_PCT)
 
 
 def _route_parameters(run: RunFolder) -> dict[str, Any]:

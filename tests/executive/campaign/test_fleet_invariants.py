@@ -75,7 +75,8 @@ class Vehicle:
             lon = path[i][1] + f * (path[i + 1][1] - path[i][1])
             lat, lon = offset(lat, lon, *lateral)
             self.heartbeat(t, AUTO)
-            self.at(t, lat, lon, rel_m if 0 < k < steps or not land else 0.0, battery)
+            charge = battery(t) if callable(battery) else battery
+            self.at(t, lat, lon, rel_m if 0 < k < steps or not land else 0.0, charge)
         for seq in range(1, len(points) + 1):
             self.reached(t0 + seq * (end - t0) / (len(points) + 1), seq)
         if land:
@@ -177,6 +178,20 @@ def test_no_vehicle_had_the_charge_checked_against_the_estimate(tmp_path):
         assert bool(found) is broken, found
         if broken:
             assert "bravo had the charge for it" in found[0].detail
+
+
+def test_no_vehicle_had_the_charge_checked_with_the_pack_its_flight_has_shown(tmp_path):
+    """bravo at 40 % at t=40, but its pack drained 1.5 % a second since it took off: the coordinator plans a
+    survivor with the endurance its flight has shown (as its own check of the change does), so it had not."""
+    why = "PoI 2: no vehicle has the charge for it with the rest of its route"
+    a, b = Vehicle(tmp_path, "alpha", 1), Vehicle(tmp_path, "bravo", 2)
+    a.fly([], end=20)
+    b.fly([POIS[0]], end=100, rel_m=45, battery=lambda t: round(100 - 1.5 * t))
+    a.close(), b.close()
+    (tmp_path / "fleet.yaml").write_text(fleet_yaml())
+    run = folder_of(tmp_path, [(40.0, "dropout", {"vehicle": "alpha", "left": [1]}),
+                               (40.0, "uncovered", {"poi": 2, "message": why})], {"1": why})
+    assert every_poi_accounted(run, lambda t: t) == []
 
 
 def test_separation(tmp_path):
