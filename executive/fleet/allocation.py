@@ -455,7 +455,7 @@ def _unreachable(i: int, poi: Poi, starts: Sequence[VehicleStart], arcs: Sequenc
     needed = s.model.battery_pct(seconds)
     return (f"{poi.label(i + 1)}{_at(poi)}: no vehicle can fly it within its pack; the nearest, {s.name}, would "
             f"need about {needed:.0f} % of its pack for it alone (about {seconds / 60:.1f} min), and has "
-            f"{s.charge_pct:.0f} % less the {s.reserve_pct:g} % reserve, "
+            f"{s.charge_pct:.0f} % less the {s.reserve_pct:.3g} % reserve, "
             f"{max(0.0, s.charge_pct - s.reserve_pct):.0f} %")
 
 
