@@ -10,17 +10,19 @@ from __future__ import annotations
 
 import logging
 from collections.abc import Callable, Sequence
+from dataclasses import replace
 from functools import partial
 from pathlib import Path
 from typing import Any
 
 from executive.api.client import ApiError
 from executive.fleet import executives as ex_mod
-from executive.fleet import run_folder, runtime
+from executive.fleet import reallocations, run_folder, runtime
 from executive.fleet.allocation import VehicleStart, allocate
 from executive.fleet.dropouts import Reallocation, dropout_reason, reallocate, start_of
 from executive.fleet.executives import Executive
 from executive.fleet.fleet_log import FleetLog
+from executive.fleet.reallocations import Dropped
 from executive.fleet.separation import SeparationWatch
 from executive.fleet.silent import SilentVehicles, its_own_again, possibly_twice
 from executive.fleet.vehicles import (
@@ -35,8 +37,11 @@ from executive.fleet.vehicles import (
     UNREACHABLE,
     VehicleTrack,
 )
+from executive.mission.changes import flown_parameters
+from executive.mission.route.estimate import RouteParameters
 from executive.mission.types import Poi
 from executive.schema.clock import monotonic, wall
+from executive.tree.registry import LeafRole
 
 log = logging.getLogger("bt_exec.fleet")
 
@@ -46,6 +51,9 @@ READY_SLACK_S = 20.0  # beyond the mission's connect_timeout_s: the executives' 
 # A re-plan in flight searches this long at most (OR-Tools searches to its limit): a handful of PoIs over the
 # survivors while they fly on, where a longer search costs the drop-out more time than it saves the makespan.
 REPLAN_TIME_LIMIT_S = 0.3
+# A survivor checks what it is sent at its own moment, after the plan and the send: the charge this much flight
+# drains meanwhile is kept back (the bench's drop-outs are accepted within about 1 s; a send may take 40 s at most).
+REPLAN_MARGIN_S = 10.0
 GONE_AFTER = 6  # lost_after_s: a dropped vehicle's silent API this long, and the coordinator ends without it
 SURVIVOR_WAIT_S = 120.0  # a drop-out before the others are in the air: wait for them this long
 DONE = (COMPLETED, LANDED, UNREACHABLE, IDLE)
@@ -76,6 +84,11 @@ class Coordinator:
         self._planner_lock = runtime.lock()
         self._save_lock = runtime.lock()
         self._replanning = 0
+        self._queue_lock = runtime.lock()  # the re-plan queue: drop-outs not yet planned, and whether a job runs
+        self._dropped: list[Dropped] = []
+        self._replan_running = False
+        # Each vehicle's autopilot clock and charge when its mission (its ChangeMission) was first seen flying.
+        self._mission_first: dict[str, tuple[float | None, float | None]] = {}
 
     # -- before take-off -------------------------------------------------------
     def allocate_work(self, pois: Sequence[Poi], homes: dict[str, tuple[float, float]]) -> Any:
@@ -243,6 +256,25 @@ class Coordinator:
         tel = t.telemetry() or {}
         if t.status == READY and tel.get("armed"):
             t.status = FLYING
+        if t.name not in self._mission_first and _mission_flying(t):  # as its ChangeMission's first tick saw it
+            self._mission_first[t.name] = (tel.get("autopilot_time_s"), tel.get("battery_remaining_pct"))
+
+    def _route_in_flight(self, vehicle: Any) -> RouteParameters:
+        """What its own check of an in-flight change will plan with (ChangeMission: flown_parameters, from the
+        charge and the autopilot's clock when its mission first flew), its reserve raised by what
+        REPLAN_MARGIN_S of flight drains: it checks the change a little after the plan, on less charge."""
+        planned = vehicle.route_parameters()
+        track = next((t for t in self.tracks if t.name == vehicle.name), None)
+        tel = (track.telemetry() if track is not None else None) or {}
+        clock, charge = self._mission_first.get(vehicle.name, (None, None))
+        now_clock, now_charge = tel.get("autopilot_time_s"), tel.get("battery_remaining_pct")
+        flown_s = now_clock - clock if clock is not None and now_clock is not None and now_clock >= clock else 0.0
+        used = charge - now_charge if charge is not None and now_charge is not None else 0.0
+        changes = vehicle.mission.parameters_of(LeafRole.CHANGES) if vehicle.mission is not None else None
+        low = float((changes or {}).get("battery_low_pct", 25.0))
+        params = flown_parameters(planned, flown_s, used, low)
+        margin = 100.0 * REPLAN_MARGIN_S / (params.endurance_min * 60.0)
+        return replace(params, battery_reserve_pct=params.battery_reserve_pct + margin)
 
     def _gone(self, t: VehicleTrack, now: float) -> bool:
         """A vehicle dropped out whose API has not answered for GONE_AFTER lost_after_s: not waited for."""
@@ -269,39 +301,50 @@ class Coordinator:
         self.log.write("dropout", f"{t.name} dropped out: {reason}; {len(t.left())} of its PoIs not reached",
                        vehicle=t.name, left=t.left(), reached=sorted(t.reached))
         self._replanning += 1
-        self._submit(partial(self._replan, t, reason, event))
+        with self._queue_lock:
+            self._dropped.append((t, reason, event))
+            idle, self._replan_running = not self._replan_running, True
+        if idle:
+            self._submit(self._replan_dropped)
 
-    def _replan(self, dropped: VehicleTrack, reason: str, event: float) -> None:
-        try:
-            with self._planner_lock:
-                survivors = self._survivors(dropped)
-                routes = {v.name: v.route_parameters() for v in self.fleet.vehicles}
-                limits = {v.name: v.limits() for v in self.fleet.vehicles}
-                r = reallocate(dropped, reason, event, survivors,
-                               lambda s: start_of(s, routes[s.name], self.homes.get(s.name, (0.0, 0.0)), self.pois,
-                                                  limits[s.name]),
-                               self.pois, allocate, self.fleet.objective,
-                               min(self.fleet.time_limit_s, REPLAN_TIME_LIMIT_S), self.fleet.work.survey,
-                               able=self._able, sleep=runtime.sleep)
-                if not dropped.result:  # silent: presumed to fly them too
-                    possibly_twice(r, self.silent.reckoning(dropped, self._vehicle(dropped.name).route_parameters(),
-                                                            self.homes.get(dropped.name), self.pois), survivors, event)
-                self.reallocations.append(r)
-                for i, why in r.uncovered:
-                    self.uncovered[i] = why
-                    self.log.write("uncovered", f"PoI {i + 1}: {why}", poi=i + 1)
-                taken: dict[str, int] = {}
-                for sent in r.sent:
-                    if sent.accepted:
-                        taken[sent.vehicle] = taken.get(sent.vehicle, 0) + len(sent.pois)
-                again = {sent.vehicle: sent.again for sent in r.sent if sent.again}
-                self.log.write("reallocation", f"{dropped.name}'s {len(r.left)} PoIs: "
-                               + (", ".join(f"{n} took {k}" for n, k in taken.items()) or "none taken")
-                               + "".join(f"; {n} asked again {k} times" for n, k in again.items())
-                               + f"; accepted {r.accepted_s:.2f} s after the drop-out", **r.as_json())
-                self.save()
-        finally:
-            self._replanning -= 1
+    def _replan_dropped(self) -> None:
+        """The re-plan queue: every drop-out seen while a re-plan ran is planned together in the next one, one
+        solve for all of them, not one solve each after the other."""
+        while True:
+            with self._queue_lock:
+                batch, self._dropped = self._dropped, []
+                if not batch:
+                    self._replan_running = False
+                    return
+            try:
+                self._replan(batch)
+            except Exception as exc:  # logged as any job's failure; the queue goes on
+                log.exception("re-plan failed")
+                self.log.write("error", f"_replan failed: {exc!r}")
+            finally:
+                self._replanning -= len(batch)
+
+    def _replan(self, batch: list[Dropped]) -> None:
+        """The PoIs not reached of every vehicle in ``batch`` over the others still flying, in one
+        re-allocation (executive.fleet.reallocations); logged as one re-allocation for each."""
+        dropped, reason, first = reallocations.together(batch)
+        with self._planner_lock:
+            survivors = self._survivors(batch[0][0])
+            routes = {v.name: self._route_in_flight(v) for v in self.fleet.vehicles}
+            limits = {v.name: v.limits() for v in self.fleet.vehicles}
+            r = reallocate(dropped, reason, first, survivors,
+                           lambda s: start_of(s, routes[s.name], self.homes.get(s.name, (0.0, 0.0)), self.pois,
+                                              limits[s.name]),
+                           self.pois, allocate, self.fleet.objective,
+                           min(self.fleet.time_limit_s, REPLAN_TIME_LIMIT_S), self.fleet.work.survey,
+                           able=self._able, sleep=runtime.sleep)
+            for each, (t, _, event) in zip(reallocations.shares(r, batch), batch):
+                if not t.result:  # silent: presumed to fly them too
+                    possibly_twice(each, self.silent.reckoning(t, self._vehicle(t.name).route_parameters(),
+                                                               self.homes.get(t.name), self.pois), survivors, event)
+                self.reallocations.append(each)
+                reallocations.write(self.log, each, self.uncovered)
+            self.save()
 
     def _heard_again(self, t: VehicleTrack) -> None:
         """A silent vehicle's API answers again, its mission flying: its PoIs ahead are its own again."""
