@@ -38,6 +38,9 @@ def test_dropouts_seen_while_a_replan_runs_are_planned_together_in_the_next(tmp_
                             work=SimpleNamespace(survey=None), lost_after_s=10.0)
     coordinator = Coordinator(fleet, tmp_path)
     coordinator._survivors = lambda dropped: []
+    # No vehicles in this fleet to reckon a silent drop-out's route from (executive.fleet.silent): none flies on.
+    coordinator._vehicle = lambda name: SimpleNamespace(route_parameters=lambda: None)
+    coordinator.silent.reckoning = lambda *args: None
     coordinator.save = lambda: None
     alpha, bravo, charlie = (VehicleTrack(name, k, None, assigned=[2 * k, 2 * k + 1])
                              for k, name in enumerate(("alpha", "bravo", "charlie")))
