@@ -24,6 +24,7 @@ from executive.fleet.executives import Executive
 from executive.fleet.fleet_log import FleetLog
 from executive.fleet.positions import position_of
 from executive.fleet.separation import SeparationWatch
+from executive.fleet.takeoffs import TakeOffs, seen_of
 from executive.fleet.vehicles import (
     COMPLETED,
     DROPPED_OUT,
@@ -76,6 +77,7 @@ class Coordinator:
         self._planner_lock = runtime.lock()
         self._save_lock = runtime.lock()
         self._replanning = 0
+        self.takeoffs: TakeOffs | None = None  # take-offs in turn (executive.fleet.takeoffs), from the release
 
     # -- before take-off -------------------------------------------------------
     def allocate_work(self, pois: Sequence[Poi], homes: dict[str, tuple[float, float]]) -> Any:
@@ -153,18 +155,40 @@ class Coordinator:
 
     def release(self) -> None:
         ours = [t for t in self.tracks if t.status == READY and t.executive is not None and t.executive.started]
-        answers = list(self._writes.map(lambda t: (t, t.executive is not None and t.executive.release()), ours))
+        self.takeoffs = TakeOffs.of(self.fleet, self.homes)
+        go = self.takeoffs.start([t.name for t in ours], monotonic(), self.log.write)
+        answers = list(self._writes.map(lambda t: (t, t.executive is not None and t.executive.release()),
+                                        [t for t in ours if t.name in go]))
         self.released_at = wall()
         for t, ok in answers:
-            t.status = FLYING if ok else t.status
-            if not ok:
-                t.reason = "it did not take the start"
+            self._released(t, ok)
         for t in self.tracks:
             if t.status == READY and t.executive is not None and not t.executive.started:
                 t.status = FLYING
                 self._submit(partial(self._give_route, t))
-        self.log.write("release", f"released {sum(ok for _, ok in answers)} of {len(ours)} vehicles")
+        self.log.write("release", f"released {sum(ok for _, ok in answers)} of {len(ours)} vehicles"
+                       + (f"; {', '.join(self.takeoffs.waiting)} to take off in turn" if self.takeoffs.waiting
+                          else ""))
         self.save()
+
+    def _released(self, t: VehicleTrack, ok: bool) -> None:
+        t.status = FLYING if ok else t.status
+        if not ok:
+            t.reason = "it did not take the start"
+            if self.takeoffs is not None:
+                self.takeoffs.refused(t.name)
+
+    def _take_offs(self) -> None:
+        """Those waiting on the ground to take off in turn: released once clear (executive.fleet.takeoffs)."""
+        if self.takeoffs is None or not self.takeoffs.waiting:
+            return
+        seen = {t.name: seen_of(t.telemetry()) for t in self.tracks}
+        ended = {t.name for t in self.tracks if _ended(t) and not getattr(seen[t.name], "airborne", False)}
+        for name in self.takeoffs.step(seen, ended, monotonic(), self.log.write):
+            self._submit(partial(self._release_later, self._track(name)))
+
+    def _release_later(self, t: VehicleTrack) -> None:
+        self._released(t, t.executive is not None and t.executive.release())
 
     def _give_route(self, t: VehicleTrack) -> None:
         """An executive the coordinator did not start: its PoIs, added once its mission flies."""
@@ -189,6 +213,7 @@ class Coordinator:
             for t in self.tracks:
                 self._update(t, now)
             self._separation()
+            self._take_offs()
             if now - last_save > 1.0:
                 self.save()
                 last_save = now
@@ -407,6 +432,10 @@ class Coordinator:
     def restore(self) -> None:
         """A coordinator started again on a run folder: the plan and the vehicles as the last one left them."""
         run_folder.restore(self)
+        waiting = [t.name for t in self.tracks if t.status == READY] if self.released_at else []
+        if waiting:  # still on the ground to take off in turn: the others count as released now
+            self.takeoffs = TakeOffs.of(self.fleet, self.homes)
+            self.takeoffs.resume(waiting, [t.name for t in self.tracks if t.name not in waiting], monotonic())
 
     # -- the fleet's page --------------------------------------------------------
     def document(self) -> dict[str, Any]:

@@ -53,6 +53,7 @@ def save(c: CoordinatorState) -> None:
             "homes": c.homes, "plan": c.plan, "released_at": c.released_at,
             "tracks": [t.as_record() for t in c.tracks],
             "reallocations": [r.as_json() for r in c.reallocations],
+            "takeoffs_waiting": list(getattr(getattr(c, "takeoffs", None), "waiting", ())),
             "uncovered": {str(i): why for i, why in c.uncovered.items()},
             "separation": {"pauses": c.watch.pauses, "min_horizontal_m": c.watch.min_horizontal_m,
                            "min_at": c.watch.min_at, "held": c.watch.held, "landing": sorted(c.watch.landing),
@@ -82,7 +83,7 @@ def restore(c: CoordinatorState) -> None:
     for v, record in zip(c.fleet.vehicles, data["tracks"]):
         t = VehicleTrack(v.name, v.index, by_name.get(v.name))
         t.restore(record)
-        if t.status in (READY, STARTING):
+        if t.status in (READY, STARTING) and t.name not in (data.get("takeoffs_waiting") or ()):
             t.status = FLYING if c.released_at else t.status
         if t.executive is not None:
             t.last_ok = monotonic()  # lost_after_s counts from now
