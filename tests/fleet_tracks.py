@@ -20,13 +20,14 @@ class Sample:
     lat: float
     lon: float
     alt_msl_m: float
+    alt_rel_m: float
     airborne: bool
     way_home: bool  # the mission's final item (the RTL item current in AUTO) or RTL / LAND
 
 
 def samples(tlog: Path) -> list[Sample]:
     log = mavutil.mavlink_connection(str(tlog))
-    raw: list[tuple[float, float, float, float, bool, int | None, str]] = []
+    raw: list[tuple[float, float, float, float, float, bool, int | None, str]] = []
     armed, seq, mode = False, None, ""
     while (msg := log.recv_match(type=["GLOBAL_POSITION_INT", "HEARTBEAT", "MISSION_CURRENT"])) is not None:
         kind = msg.get_type()
@@ -38,11 +39,11 @@ def samples(tlog: Path) -> list[Sample]:
         elif kind == "MISSION_CURRENT":
             seq = msg.seq
         else:
-            raw.append((msg._timestamp, msg.lat / 1e7, msg.lon / 1e7, msg.alt / 1000.0,
+            raw.append((msg._timestamp, msg.lat / 1e7, msg.lon / 1e7, msg.alt / 1000.0, msg.relative_alt / 1000.0,
                         armed and msg.relative_alt / 1000.0 > AIRBORNE_M, seq, mode))
-    final = max((r[5] for r in raw if r[5] is not None), default=None)
-    return [Sample(t, lat, lon, alt, up, mode in ("RTL", "LAND") or (seq is not None and seq == final))
-            for t, lat, lon, alt, up, seq, mode in raw]
+    final = max((r[6] for r in raw if r[6] is not None), default=None)
+    return [Sample(t, lat, lon, alt, rel, up, mode in ("RTL", "LAND") or (seq is not None and seq == final))
+            for t, lat, lon, alt, rel, up, seq, mode in raw]
 
 
 @dataclass(frozen=True)
@@ -52,10 +53,18 @@ class Closest:
     vertical_m: float
 
 
-def closest_on_one_level(run: Path, names: list[str], layer_m: float, way_home: bool = True) -> Closest | None:
+def _taking_off(track: list[Sample], layer_m: float) -> float:
+    """When it first reached its layer (within 1 m of ``layer_m`` above its home): its take-off ends there."""
+    return next((s.t for s in track if s.airborne and s.alt_rel_m >= layer_m - 1.0), math.inf)
+
+
+def closest_on_one_level(run: Path, names: list[str], layer_m: float, way_home: bool = True,
+                         take_off: dict[str, float] | None = None) -> Closest | None:
     """The closest two airborne vehicles came horizontally with less than ``layer_m`` between them vertically
-    (with ``way_home``: while either flew its way home); None if never."""
+    (with ``way_home``: while either flew its way home; with ``take_off``, each vehicle's layer: while either
+    climbed to its layer instead); None if never."""
     tracks = {n: samples(run / f"{n}.tlog") for n in names}
+    up_at = {n: _taking_off(tracks[n], take_off[n]) for n in names} if take_off is not None else {}
     best: Closest | None = None
     for i, a in enumerate(names):
         for b in names[i + 1:]:
@@ -66,7 +75,10 @@ def closest_on_one_level(run: Path, names: list[str], layer_m: float, way_home: 
                 q = min(near, key=lambda s: abs(s.t - p.t), default=None)
                 if q is None or abs(q.t - p.t) > PAIRED_S or not (p.airborne and q.airborne):
                     continue
-                if way_home and not (p.way_home or q.way_home):
+                if take_off is not None:
+                    if not (p.t < up_at[a] or q.t < up_at[b]):
+                        continue
+                elif way_home and not (p.way_home or q.way_home):
                     continue
                 v = abs(p.alt_msl_m - q.alt_msl_m)
                 if v >= layer_m:

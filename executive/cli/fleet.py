@@ -37,6 +37,8 @@ def add_parser(sub: Any) -> argparse.ArgumentParser:
                         "or K:EVENT[@T], EVENT battery_low, battery_critical or gps_lost (its value from that "
                         "vehicle's own thresholds)")
     p.add_argument("--speedup", type=float, default=1.0, help="with --sim: simulated seconds per second")
+    p.add_argument("--sim-spacing", type=float, metavar="M",
+                   help="with --sim: metres between neighbouring simulated homes (default 8)")
     p.add_argument("--json", action="store_true", help="print the fleet summary as one JSON object")
     p.add_argument("--view", metavar="HOST:PORT", help="serve the fleet's live page there")
     p.add_argument("--ready-timeout", type=float, metavar="S",
@@ -66,6 +68,8 @@ def run(args: argparse.Namespace) -> int:
         return _bad("--speedup needs --sim")
     if args.sim_fault and args.sim is None:
         return _bad("--sim-fault needs --sim")
+    if args.sim_spacing is not None and (args.sim is None or not 0 < args.sim_spacing <= 1000):
+        return _bad("--sim-spacing: expected metres, more than 0 and at most 1000, with --sim")
     attach = Path(args.attach) if args.attach else None
     if attach is None and args.out and (Path(args.out) / RECORD).exists():
         attach = Path(args.out)
@@ -96,6 +100,7 @@ def run(args: argparse.Namespace) -> int:
         try:
             sims = simulated_runs(n, args.sim_fault, (first[0], first[1], first[2]),
                                   [v.autopilot.value for v in vehicles[:n]], args.speedup, fleet.mission.geofence,
+                                  **({"spacing_m": args.sim_spacing} if args.sim_spacing else {}),
                                   names=[v.name for v in vehicles[:n]],
                                   thresholds=[v.parameters for v in vehicles[:n]])
         except ValueError as exc:

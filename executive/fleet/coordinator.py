@@ -184,7 +184,8 @@ class Coordinator:
             return
         seen = {t.name: seen_of(t.telemetry()) for t in self.tracks}
         ended = {t.name for t in self.tracks if _ended(t) and not getattr(seen[t.name], "airborne", False)}
-        for name in self.takeoffs.step(seen, ended, monotonic(), self.log.write):
+        homeward = {t.name for t in self.tracks if _heading_home(t) or t.emergency()}
+        for name in self.takeoffs.step(seen, ended, monotonic(), self.log.write, homeward):
             self._submit(partial(self._release_later, self._track(name)))
 
     def _release_later(self, t: VehicleTrack) -> None:

@@ -5,17 +5,20 @@ climb from its home (and the descent to it: executive.fleet.landings). At the re
 released later, a vehicle is held on the ground (its start input not yet set) while a neighbour takes off: one
 released before it whose home is within ``horizontal_m`` of its own, or that is within ``horizontal_m`` of its home
 now (climbing beside it). It is released once every such neighbour has reached its transit layer (within
-``LAYER_REACHED_M`` of it, above its own home) and is more than ``horizontal_m`` from its home. A neighbour on the
-ground that stays there (its run ended, or its start refused) holds nobody.
+``LAYER_REACHED_M`` of it, above its own home) and is more than ``horizontal_m`` from its home. It also waits while
+any airborne vehicle is within ``horizontal_m`` of its home lower than ``layer_m`` above the layer it climbs to,
+and while a neighbour (its home within ``horizontal_m``) is on its way home: that one lands first.
+A neighbour on the ground that stays there (its run ended, or its start refused) holds nobody.
 
 The order is fixed: the higher layer first (then the earlier in the fleet file), so that no vehicle climbs through
 the layer of a neighbour beside it; a vehicle also waits for a neighbour before it in that order that is still
-waiting itself. Nobody waits for ever: a neighbour that has not cleared ``limit_s`` after its own release (on the
-fleet's clock) is skipped, and said so.
+waiting itself. Nobody waits for ever: a neighbour still in the way ``limit_s`` after its own release (or after the
+wait began, the later) is skipped, and said so. Vehicles the coordinator did not start (``api:``) are not held.
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
@@ -66,6 +69,7 @@ class TakeOffs:
 
     pads: Sequence[Pad]
     horizontal_m: float
+    layer_m: float
     limit_s: float = LIMIT_S
     waiting: list[str] = field(default_factory=list)  # in their order
     released: dict[str, float] = field(default_factory=dict)  # name -> when (the fleet's clock)
@@ -78,13 +82,14 @@ class TakeOffs:
 
     def __post_init__(self) -> None:
         self._pad = {p.name: p for p in self.pads}
+        self._homeward: frozenset[str] | set[str] = frozenset()
 
     @classmethod
     def of(cls, fleet: Any, homes: Mapping[str, tuple[float, float]]) -> TakeOffs:
         """For a fleet (executive.fleet.file.Fleet) and the homes its work was planned from."""
         from executive.fleet.file import ALTITUDE
         return cls([Pad(v.name, v.index, homes[v.name], float(v.parameters.get(ALTITUDE) or 0.0))
-                    for v in fleet.vehicles if v.name in homes], fleet.horizontal_m)
+                    for v in fleet.vehicles if v.name in homes], fleet.horizontal_m, fleet.layer_m)
 
     def order(self, names: Sequence[str]) -> list[str]:
         """The higher layer first, then the earlier in the fleet file."""
@@ -104,9 +109,12 @@ class TakeOffs:
         """Its release was not taken: it stays on the ground, and holds nobody."""
         self.grounded.add(name)
 
-    def step(self, seen: Mapping[str, Seen | None], ended: set[str], now: float, say: Say) -> list[str]:
+    def step(self, seen: Mapping[str, Seen | None], ended: set[str], now: float, say: Say,
+             homeward: frozenset[str] | set[str] = frozenset()) -> list[str]:
         """The waiting vehicles to release now, in their order. ``seen``: every vehicle's telemetry now;
-        ``ended``: those on the ground whose run is over (they stay there)."""
+        ``ended``: those on the ground whose run is over (they stay there); ``homeward``: those on their way home
+        (a neighbour coming home lands first)."""
+        self._homeward = homeward
         go: list[str] = []
         for name in list(self.waiting):
             if name in ended:  # its run is over before it took off (a drop-out): nothing to release
@@ -127,8 +135,8 @@ class TakeOffs:
                 self.waits_for[name] = other
                 self.since.setdefault(name, now)
                 self.waited.setdefault(name, []).append(other)
-                say("takeoff_wait", f"{name} waits on the ground for {other} to take off: "
-                    f"{self._why(name, other, seen)}", vehicle=name, other=other)
+                say("takeoff_wait", f"{name} waits on the ground: {self._why(name, other, seen)}", vehicle=name,
+                    other=other)
         return go
 
     def _home(self, name: str, seen: Mapping[str, Seen | None]) -> tuple[float, float]:
@@ -140,20 +148,52 @@ class TakeOffs:
         return distance_m(ha[0], ha[1], hb[0], hb[1])
 
     def _why(self, name: str, other: str, seen: Mapping[str, Seen | None]) -> str:
-        apart = self._apart_m(name, other, seen)
+        apart, s = self._apart_m(name, other, seen), seen.get(other)
         if other in self.waiting:
-            return f"its home {apart:.1f} m from {name}'s and its layer, {self._pad[other].layer_m:g} m, higher: it " \
-                "goes first"
-        if apart < self.horizontal_m:
-            return f"its home {apart:.1f} m from {name}'s"
-        return f"climbing within {self.horizontal_m:g} m of {name}'s home"
+            return f"{other} takes off first: its home {apart:.1f} m from {name}'s and its layer, " \
+                f"{self._pad[other].layer_m:g} m, higher"
+        if self._landing(name, other, seen):
+            return f"{other} comes home to land {apart:.1f} m from {name}'s home: it lands first"
+        if other in self.released and (other, name) not in self.cleared:
+            return f"{other} takes off first: its home {apart:.1f} m from {name}'s" if apart < self.horizontal_m \
+                else f"{other} climbs within {self.horizontal_m:g} m of {name}'s home"
+        home = self._home(name, seen)
+        at = f"{distance_m(s.lat, s.lon, home[0], home[1]):.1f} m from {name}'s home at {s.alt_rel_m:.0f} m" \
+            if s is not None else f"over {name}'s home"
+        return f"{other} is {at}, under {name}'s layer and layer_m above it"
+
+    def _over(self, name: str, s: Seen, seen: Mapping[str, Seen | None]) -> bool:
+        """``s`` is airborne over ``name``'s home, lower than ``layer_m`` above the layer ``name`` climbs to (its
+        height above its own home: homes that close share their ground): in ``name``'s climb, landing there too."""
+        home = self._home(name, seen)
+        return s.airborne and distance_m(s.lat, s.lon, home[0], home[1]) < self.horizontal_m \
+            and s.alt_rel_m < self._pad[name].layer_m + self.layer_m
+
+    def _landing(self, name: str, other: str, seen: Mapping[str, Seen | None]) -> bool:
+        """``other``, airborne, is on its way home to land within ``horizontal_m`` of ``name``'s home."""
+        s = seen.get(other)
+        return other in self._homeward and s is not None and s.airborne \
+            and self._apart_m(name, other, seen) < self.horizontal_m
+
+    def _climbing(self, name: str, other: str, seen: Mapping[str, Seen | None]) -> bool:
+        """``other``, released before ``name``, has not yet reached its layer and left ``name``'s home behind."""
+        if other not in self.released or (other, name) in self.cleared:
+            return False
+        home, s = self._home(name, seen), seen.get(other)
+        near = self._apart_m(name, other, seen) < self.horizontal_m or (
+            s is not None and distance_m(s.lat, s.lon, home[0], home[1]) < self.horizontal_m)
+        if s is not None and s.airborne and s.alt_rel_m >= self._pad[other].layer_m - LAYER_REACHED_M \
+                and distance_m(s.lat, s.lon, home[0], home[1]) > self.horizontal_m:
+            if near or self.waits_for.get(name) == other:
+                self.cleared.add((other, name))
+            return False
+        return near
 
     def _blocker(self, name: str, seen: Mapping[str, Seen | None], stays: set[str], now: float,
                  say: Say) -> str | None:
         """The first neighbour ``name`` waits for now, or None."""
-        home = self._home(name, seen)
-        for other in self.order([*self.released, *self.waiting]):
-            if other == name or other in stays or (other, name) in self.cleared | self.skipped:
+        for other in self.order(list(self._pad)):
+            if other == name or other in stays or (other, name) in self.skipped:
                 continue
             if other in self.waiting:  # not released yet: before this one in the order, a neighbour
                 if self.waiting.index(other) < self.waiting.index(name) \
@@ -161,19 +201,13 @@ class TakeOffs:
                     return other
                 continue
             s = seen.get(other)
-            near = self._apart_m(name, other, seen) < self.horizontal_m or (
-                s is not None and distance_m(s.lat, s.lon, home[0], home[1]) < self.horizontal_m)
-            if s is not None and s.airborne and s.alt_rel_m >= self._pad[other].layer_m - LAYER_REACHED_M \
-                    and distance_m(s.lat, s.lon, home[0], home[1]) > self.horizontal_m:
-                if near or self.waits_for.get(name) == other:
-                    self.cleared.add((other, name))
+            if not ((s is not None and self._over(name, s, seen)) or self._landing(name, other, seen)
+                    or self._climbing(name, other, seen)):
                 continue
-            if not near:
-                continue
-            if now - max(self.released[other], self.since.get(name, now)) > self.limit_s:
+            if now - max(self.released.get(other, -math.inf), self.since.get(name, now)) > self.limit_s:
                 self.skipped.add((other, name))
-                say("takeoff_skip", f"{name} waits no longer for {other}: not on its layer and away "
-                    f"{self.limit_s:g} s after its release", vehicle=name, other=other)
+                say("takeoff_skip", f"{name} waits no longer for {other}: still in the way of its take-off "
+                    f"{self.limit_s:g} s on", vehicle=name, other=other, limit_s=self.limit_s)
                 continue
             return other
         return None

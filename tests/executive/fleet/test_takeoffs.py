@@ -13,7 +13,7 @@ from executive.fleet.takeoffs import Pad, Seen, TakeOffs
 from executive.fleet.vehicles import FLYING, READY, VehicleTrack
 
 HOME = (-30.0720, -51.1200)
-H = 15.0
+H, LAYER = 15.0, 5.0
 
 
 def at(east_m: float, north_m: float = 0.0) -> tuple[float, float]:
@@ -23,7 +23,7 @@ def at(east_m: float, north_m: float = 0.0) -> tuple[float, float]:
 def three(spacing_m: float = 3.0) -> TakeOffs:
     """alpha, bravo, charlie 3 m apart in a line, on layers 40, 45 and 50 m."""
     return TakeOffs([Pad(n, k, at(k * spacing_m), 40.0 + 5 * k) for k, n in enumerate(("alpha", "bravo", "charlie"))],
-                    H)
+                    H, LAYER)
 
 
 def up(where: tuple[float, float], alt: float) -> Seen:
@@ -67,7 +67,8 @@ def test_a_climb_passing_within_horizontal_m_of_a_far_home_holds_that_vehicle_un
     q.waiting = ["alpha"]
     # bravo climbs towards alpha's home, 5 m from it at 30 m: alpha waits
     assert q.step({"bravo": up(at(5), 30.0), "charlie": up(at(80), 50.0)}, set(), 3.0, said) == []
-    assert q.waits_for == {"alpha": "bravo"} and "climbing within 15 m of alpha's home" in said[-1][1]
+    assert q.waits_for == {"alpha": "bravo"}
+    assert said[-1][1] == "alpha waits on the ground: bravo climbs within 15 m of alpha's home"
     assert q.step({"bravo": up(at(-30), 45.0), "charlie": up(at(80), 50.0)}, set(), 9.0, said) == ["alpha"]
 
 
@@ -87,20 +88,49 @@ def test_a_neighbour_that_does_not_take_off_within_the_limit_is_skipped_and_said
     assert q.step({"charlie": Seen(*at(6), 0.0, False)}, set(), 59.0, said) == []
     assert q.step({"charlie": Seen(*at(6), 0.0, False)}, set(), 61.0, said) == ["bravo"]
     assert [k for k, _, _ in said] == ["takeoff_wait", "takeoff_skip", "takeoff"]
-    assert "bravo waits no longer for charlie" in said[1][1]
+    assert "bravo waits no longer for charlie: still in the way of its take-off 60 s on" in said[1][1]
 
 
 def test_a_vehicle_waiting_itself_holds_the_lower_layer_beside_it() -> None:
     # delta (layer 60) waits for echo (layer 65) 3 m east of it; charlie (50) 3 m west of delta, far from echo:
     # charlie waits for delta, else delta would climb through charlie's layer beside it.
     pads = [Pad("charlie", 0, at(0), 50.0), Pad("delta", 1, at(3), 60.0), Pad("echo", 2, at(16), 65.0)]
-    q, said = TakeOffs(pads, H), Said()
+    q, said = TakeOffs(pads, H, LAYER), Said()
     assert q.start(["charlie", "delta", "echo"], 0.0, said) == ["echo"]
     assert q.waits_for == {"delta": "echo", "charlie": "delta"}
-    assert "its layer, 60 m, higher: it goes first" in said[-1][1]
+    assert said[-1][1] == ("charlie waits on the ground: delta takes off first: its home 3.0 m from charlie's "
+                           "and its layer, 60 m, higher")
 
 
 # -- the coordinator's hook ---------------------------------------------------------------------------------
+def test_one_landing_beside_its_home_holds_a_vehicle_on_the_ground_until_down() -> None:
+    # charlie took off long ago and is back, coming down 4 m from alpha's home: alpha (released later) waits
+    q, said = three(), Said()
+    q.start(["charlie"], 0.0, said)
+    q.waiting = ["alpha"]
+    q.cleared.add(("charlie", "alpha"))  # it reached its layer and left long ago
+    assert q.step({"charlie": up(at(4), 20.0)}, set(), 40.0, said) == []  # back, landing beside alpha
+    assert said[-1][1] == ("alpha waits on the ground: charlie is 4.0 m from alpha's home at 20 m, under "
+                           "alpha's layer and layer_m above it")
+    assert q.step({"charlie": up(at(4), 44.0)}, set(), 41.0, said) == []  # under alpha's layer + layer_m
+    assert q.step({"charlie": Seen(*at(6), 0.0, False)}, set(), 50.0, said) == ["alpha"]  # down
+
+
+def test_a_neighbour_on_its_way_home_lands_first() -> None:
+    q, said = three(), Said()
+    q.start(["charlie"], 0.0, said)
+    q.waiting = ["bravo"]
+    q.cleared.add(("charlie", "bravo"))
+    far = {"charlie": up(at(150), 50.0)}
+    assert q.step(far, set(), 60.0, said, homeward={"charlie"}) == []
+    assert said[-1][1] == ("bravo waits on the ground: charlie comes home to land 3.0 m from bravo's home: it lands "
+                           "first")
+    assert q.step({"charlie": Seen(*at(6), 0.0, False)}, set(), 90.0, said, homeward={"charlie"}) == ["bravo"]
+    q.waiting = ["alpha"]
+    q.refused("bravo")
+    assert q.step(far, set(), 100.0, said) == ["alpha"]  # not on its way home: far on its layer, no wait
+
+
 class FakeExecutive:
     started = True
 
