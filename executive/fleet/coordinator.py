@@ -183,7 +183,9 @@ class Coordinator:
         if self.takeoffs is None or not self.takeoffs.waiting:
             return
         seen = {t.name: seen_of(t.telemetry()) for t in self.tracks}
-        ended = {t.name for t in self.tracks if _ended(t) and not getattr(seen[t.name], "airborne", False)}
+        # Landed or completed: down, whatever its last state read said; dropped out: as last seen (it may fly on).
+        ended = {t.name for t in self.tracks if t.status in DONE
+                 or (_ended(t) and not getattr(seen[t.name], "airborne", False))}
         homeward = {t.name for t in self.tracks if _heading_home(t) or t.emergency()}
         for name in self.takeoffs.step(seen, ended, monotonic(), self.log.write, homeward):
             self._submit(partial(self._release_later, self._track(name)))

@@ -10,7 +10,7 @@ from typing import Any
 
 from executive.fleet.coordinator import Coordinator
 from executive.fleet.takeoffs import Pad, Seen, TakeOffs
-from executive.fleet.vehicles import FLYING, READY, VehicleTrack
+from executive.fleet.vehicles import COMPLETED, FLYING, READY, VehicleTrack
 
 HOME = (-30.0720, -51.1200)
 H, LAYER = 15.0, 5.0
@@ -173,3 +173,29 @@ def test_the_coordinator_releases_in_turn_and_says_who_waited_for_whom(tmp_path:
     kinds = [(e["kind"], e.get("vehicle")) for e in c.log.events]
     assert kinds == [("takeoff_wait", "alpha"), ("release", None), ("takeoff", "alpha")]
     assert "alpha to take off in turn" in c.log.events[1]["message"]
+
+
+def test_a_neighbour_whose_run_completed_holds_nobody_whatever_its_last_state_said(tmp_path: Path) -> None:
+    # Its last state may have been read before it showed itself down (seen in a simulator flight: alpha waited
+    # out the whole limit for charlie, landed and completed, its last telemetry still airborne over alpha's home).
+    asked: list[str] = []
+    vehicles = [SimpleNamespace(name=n, index=k, parameters={"altitude_m": 40.0 + 10 * k})
+                for k, n in enumerate(("alpha", "charlie"))]
+    c = Coordinator(SimpleNamespace(horizontal_m=H, layer_m=5.0, vehicles=vehicles), tmp_path)
+    c.homes = {"alpha": at(0), "charlie": at(6)}
+    for k, n in enumerate(("alpha", "charlie")):
+        t = VehicleTrack(n, k, FakeExecutive(asked, n))  # type: ignore[arg-type]
+        t.status = READY
+        c.tracks.append(t)
+    c.takeoffs = TakeOffs.of(c.fleet, c.homes)
+    c.takeoffs.resume(["alpha"], ["charlie"], 0.0)
+    charlie = c.tracks[1]
+    charlie.state = {"telemetry": {"lat_deg": at(6)[0], "lon_deg": at(6)[1], "alt_rel_m": 3.0, "armed": True,
+                                   "on_ground": False}}
+    charlie.status = FLYING
+    c._take_offs()
+    assert c.takeoffs.waiting == ["alpha"]
+    charlie.status = COMPLETED
+    c._take_offs()
+    c.close()
+    assert asked == ["alpha"]
