@@ -5,6 +5,7 @@ input, a vehicle no connection reaches)."""
 from __future__ import annotations
 
 import json
+import math
 import os
 import signal
 import subprocess
@@ -209,3 +210,36 @@ def test_one_vehicle_unreachable_is_exit_2_and_the_other_never_flies(tmp_path: P
         assert "SIGTERM" in alpha["reason"]
     finally:
         sim.stop()
+
+
+@pytest.mark.slow
+@pytest.mark.timeout(180)
+def test_homes_3_m_apart_take_off_in_turn_the_highest_layer_first(tmp_path: Path) -> None:
+    # Three vehicles 3 m apart, one PoI each 80 m out with a hold. Released together, they climbed side by side
+    # (the closest two while either took off, on one level: 3.0 m at 0.05 m vertically at speed-up 2, 4.2 m at
+    # 3.5 m at 10). Now charlie (50 m) goes first, bravo (45 m) once charlie is on its layer and away, then alpha;
+    # and one waits on the ground while a neighbour comes home to land beside it.
+    from tests.fleet_tracks import closest_on_one_level
+    out = [(60, 20), (90, 20), (120, 20)]
+    work = [{"lat": round(HOME[0] + 80 * math.cos(math.radians(b)) / 111_195.0, 7),
+             "lon": round(HOME[1] + 80 * math.sin(math.radians(b)) / (111_195.0 * math.cos(math.radians(HOME[0]))),
+                          7), "hold_s": hold} for b, hold in out]
+    path = write_fleet(tmp_path, three(), work=work)
+    run = tmp_path / "run"
+    s = summary_of(fleet(str(path), "--sim", "--sim-spacing", "3", "--speedup", SPEEDUP, "--out", str(run), "--json"))
+    assert s["pois_flown"] == 3 and s["exit_code"] == 0, s
+    names = ["alpha", "bravo", "charlie"]
+    layers = {n: float(yaml.safe_load((run / f"{n}.mission.yaml").read_text())["parameters"]["altitude_m"])
+              for n in names}
+    assert layers == {"alpha": 40.0, "bravo": 45.0, "charlie": 50.0}
+    closest = closest_on_one_level(run, names, 5.0, take_off=layers)
+    print(f"closest on one level while either took off: {closest}")
+    assert closest is None or closest.horizontal_m >= 15, closest
+    log = events(run)
+    release = next(e for e in log if e["kind"] == "release")
+    assert "released 1 of 3 vehicles; bravo, alpha to take off in turn" in release["message"]
+    went = [e for e in log if e["kind"] == "takeoff"]
+    assert [e["vehicle"] for e in went] == ["bravo", "alpha"]
+    assert went[0]["waited_for"] == ["charlie"] and went[1]["waited_for"][:2] == ["charlie", "bravo"]
+    assert all(e["waited_s"] > 0 for e in went)
+    assert not [e for e in log if e["kind"] == "takeoff_skip"], log  # nobody waited out the limit
