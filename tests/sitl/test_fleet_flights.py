@@ -104,6 +104,18 @@ def check_apart_on_the_way_home(run: Path) -> None:
     assert closest is None or closest.horizontal_m >= 15, closest
 
 
+def check_apart_taking_off(run: Path) -> None:
+    """From the autopilots' own tlogs: while any climbed to its layer, no two were within horizontal_m (15) on
+    one level (layer_m 5): homes 8 m apart, they took off in turn, the highest layer first."""
+    layers = {n: float(yaml.safe_load((run / f"{n}.mission.yaml").read_text())["parameters"]["altitude_m"])
+              for n in NAMES}
+    closest = closest_on_one_level(run, list(NAMES), 5.0, take_off=layers)
+    print(f"closest on one level while taking off: {closest}")
+    assert closest is None or closest.horizontal_m >= 15, closest
+    went = [e["vehicle"] for e in events(run) if e["kind"] == "takeoff"]
+    assert went == ["bravo", "alpha"], went  # charlie (50 m) released first, then bravo (45 m), then alpha
+
+
 def check_every_poi_once_each_home(s: dict[str, Any], landed: list[str]) -> None:
     assert s["pois_total"] == len(SURVEY_POIS) and s["pois_flown"] == len(SURVEY_POIS), s["pois_uncovered"]
     assert [p["times_flown"] for p in s["pois"]] == [1] * len(SURVEY_POIS), s["pois"]
@@ -185,6 +197,7 @@ def test_three_arducopters_split_the_survey_one_drops_out_the_others_fly_its_poi
     assert m["flown_clock"] == "autopilot" and m["flown_s"] > 0.8 * m["planned_s"], m
     assert code == s["exit_code"] == 1, err[-4000:]
     check_apart_on_the_way_home(run)
+    check_apart_taking_off(run)
 
 
 @pytest.mark.timeout(420)
@@ -206,3 +219,4 @@ def test_two_arducopters_and_a_px4_split_the_survey_and_each_lands_home(sitl_fle
     assert s["reallocations"] == []
     assert code == s["exit_code"] == 0, err[-4000:]
     check_apart_on_the_way_home(run)
+    check_apart_taking_off(run)
