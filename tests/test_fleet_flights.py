@@ -134,9 +134,11 @@ def test_the_coordinator_killed_the_vehicles_fly_on_and_attach_goes_on(tmp_path:
 @pytest.mark.timeout(180)
 def test_two_on_one_level_are_held_apart_and_land_in_turn_where_a_way_home_crosses(tmp_path: Path) -> None:
     # Every PoI at 40 m: both vehicles fly there whatever their layers. bravo hovers 90 s over the field between
-    # the two homes (4 m from each: the simulator's homes are 8 m apart); alpha (too short a pack for that hold)
-    # flies the PoI 150 m north and comes home on bravo's level, its way home over bravo. Before landings in
-    # turn, alpha came down 4 m from bravo at 0 m vertically. Now alpha holds on its layer until bravo is down.
+    # the two homes (10 m from each: homes 20 m apart, so that both take off at once; 8 m apart, alpha waited on
+    # the ground for bravo, take-offs in turn, and no landing was left to take in turn); alpha (too short a pack
+    # for that hold) flies the PoI 150 m north and comes home on bravo's level, its way home over bravo. Before
+    # landings in turn, alpha came down 4 m from bravo at 0 m vertically. Now alpha holds on its layer until
+    # bravo is down.
     from tests.fleet_tracks import closest_on_one_level
     field = [{"lat": HOME[0], "lon": HOME[1], "alt": 40, "hold_s": 90},
              {"lat": HOME[0] + 150 / 111_195.0, "lon": HOME[1], "alt": 40}]
@@ -144,7 +146,8 @@ def test_two_on_one_level_are_held_apart_and_land_in_turn_where_a_way_home_cross
     vehicles[0]["parameters"] = {"endurance_min": 2.5}
     path = write_fleet(tmp_path, vehicles, work=field)
     run = tmp_path / "run"
-    s = summary_of(fleet(str(path), "--sim", "--speedup", SPEEDUP, "--out", str(run), "--json"))
+    s = summary_of(fleet(str(path), "--sim", "--sim-spacing", "20", "--speedup", SPEEDUP, "--out", str(run),
+                         "--json"))
     assert s["allocation"]["routes"] == {"alpha": [1], "bravo": [0]}, s["allocation"]
     # From the autopilots' own positions: while either flew its way home (its RTL item), never on one level
     # within horizontal_m. (Not the take-off: alpha may climb beside bravo hovering there, a limit of its own.)

@@ -183,9 +183,10 @@ class Coordinator:
         if self.takeoffs is None or not self.takeoffs.waiting:
             return
         seen = {t.name: seen_of(t.telemetry()) for t in self.tracks}
-        # Landed or completed: down, whatever its last state read said; dropped out: as last seen (it may fly on).
-        ended = {t.name for t in self.tracks if t.status in DONE
-                 or (_ended(t) and not getattr(seen[t.name], "airborne", False))}
+        # Its run over and down (its summary's landed_at), whatever its last state read said; else as last seen
+        # (one dropped out may fly on).
+        ended = {t.name for t in self.tracks if t.status in DONE or (_ended(t) and (
+            (t.result or {}).get("landed_at") or not getattr(seen[t.name], "airborne", False)))}
         homeward = {t.name for t in self.tracks if _heading_home(t) or t.emergency()}
         for name in self.takeoffs.step(seen, ended, monotonic(), self.log.write, homeward):
             self._submit(partial(self._release_later, self._track(name)))
@@ -328,14 +329,19 @@ class Coordinator:
     def _survivors(self, dropped: VehicleTrack) -> list[VehicleTrack]:
         """The vehicles that can take more: flying their mission, no emergency in charge, PoIs of their own still
         ahead (one on its way home refuses: its mission reached its last item). Those released but not yet in
-        the air are waited for (SURVIVOR_WAIT_S): a mission takes PoIs only once it flies."""
+        the air, or waiting to take off in turn, are waited for (SURVIVOR_WAIT_S): a mission takes PoIs only once
+        it flies."""
         end = monotonic() + SURVIVOR_WAIT_S
         while True:
-            able = [s for s in self.tracks if s is not dropped and self._may_take(s)]
+            able = [s for s in self.tracks if s is not dropped and (self._may_take(s) or self._in_turn(s))]
             airborne = [s for s in able if self._able(s)]
             if len(airborne) == len(able) or monotonic() > end:
                 return airborne
             runtime.sleep(0.2)
+
+    def _in_turn(self, s: VehicleTrack) -> bool:
+        """On the ground still, to take off in turn (executive.fleet.takeoffs): waited for as one released."""
+        return s.status == READY and self.takeoffs is not None and s.name in self.takeoffs.waiting
 
     @staticmethod
     def _may_take(s: VehicleTrack) -> bool:
