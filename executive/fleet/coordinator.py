@@ -188,7 +188,8 @@ class Coordinator:
         ended = {t.name for t in self.tracks if t.status in DONE or (_ended(t) and (
             (t.result or {}).get("landed_at") or not getattr(seen[t.name], "airborne", False)))}
         homeward = {t.name for t in self.tracks if _heading_home(t) or t.emergency()}
-        for name in self.takeoffs.step(seen, ended, monotonic(), self.log.write, homeward):
+        clocks = {t.name: float(c) for t in self.tracks if (c := (t.telemetry() or {}).get("autopilot_time_s"))}
+        for name in self.takeoffs.step(seen, ended, monotonic(), self.log.write, homeward, clocks):
             self._submit(partial(self._release_later, self._track(name)))
 
     def _release_later(self, t: VehicleTrack) -> None:

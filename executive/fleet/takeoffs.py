@@ -12,20 +12,20 @@ A neighbour on the ground that stays there (its run ended, or its start refused)
 
 The order is fixed: the higher layer first (then the earlier in the fleet file), so that no vehicle climbs through
 the layer of a neighbour beside it; a vehicle also waits for a neighbour before it in that order that is still
-waiting itself. Nobody waits for ever: a neighbour still in the way ``limit_s`` after its own release (or after the
-wait began, the later) is skipped, and said so. Vehicles the coordinator did not start (``api:``) are not held.
+waiting itself. Nobody waits for ever: a neighbour still in the way ``limit_s`` after it first held this one (on
+the waiting vehicle's own autopilot clock) is skipped, and said so. Vehicles the coordinator did not start
+(``api:``) are not held.
 """
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
 from executive.mission.geodesy import distance_m
 
-LIMIT_S = 90.0  # a neighbour released this long ago and not yet on its layer and away: skipped
+LIMIT_S = 90.0  # a neighbour in the way this long (the waiting vehicle's autopilot's seconds): skipped
 LAYER_REACHED_M = 1.0  # on its layer: within this of its transit altitude above its home
 
 Say = Callable[..., Any]  # FleetLog.write(kind, message, **fields)
@@ -83,6 +83,8 @@ class TakeOffs:
     def __post_init__(self) -> None:
         self._pad = {p.name: p for p in self.pads}
         self._homeward: frozenset[str] | set[str] = frozenset()
+        self._clocks: Mapping[str, float] = {}
+        self._blocked: dict[tuple[str, str], tuple[bool, float]] = {}  # (neighbour, waiter) -> since, on which clock
 
     @classmethod
     def of(cls, fleet: Any, homes: Mapping[str, tuple[float, float]]) -> TakeOffs:
@@ -110,11 +112,13 @@ class TakeOffs:
         self.grounded.add(name)
 
     def step(self, seen: Mapping[str, Seen | None], ended: set[str], now: float, say: Say,
-             homeward: frozenset[str] | set[str] = frozenset()) -> list[str]:
+             homeward: frozenset[str] | set[str] = frozenset(), clocks: Mapping[str, float] | None = None) -> list[str]:
         """The waiting vehicles to release now, in their order. ``seen``: every vehicle's telemetry now;
         ``ended``: those on the ground whose run is over (they stay there); ``homeward``: those on their way home
-        (a neighbour coming home lands first)."""
+        (a neighbour coming home lands first); ``clocks``: each vehicle's own autopilot's seconds, which the limit
+        is counted on for the vehicle that waits (SITL's and the simulator's speed-up), else ``now``."""
         self._homeward = homeward
+        self._clocks = clocks or {}
         go: list[str] = []
         for name in list(self.waiting):
             if name in ended:  # its run is over before it took off (a drop-out): nothing to release
@@ -204,7 +208,12 @@ class TakeOffs:
             if not ((s is not None and self._over(name, s, seen)) or self._landing(name, other, seen)
                     or self._climbing(name, other, seen)):
                 continue
-            if now - max(self.released.get(other, -math.inf), self.since.get(name, now)) > self.limit_s:
+            own = name in self._clocks
+            clock = self._clocks[name] if own else now
+            kind, since = self._blocked.setdefault((other, name), (own, clock))
+            if kind != own:  # its autopilot's clock seen only now: counted from here
+                self._blocked[(other, name)] = (own, clock)
+            elif clock - since > self.limit_s:
                 self.skipped.add((other, name))
                 say("takeoff_skip", f"{name} waits no longer for {other}: still in the way of its take-off "
                     f"{self.limit_s:g} s on", vehicle=name, other=other, limit_s=self.limit_s)

@@ -91,6 +91,18 @@ def test_a_neighbour_that_does_not_take_off_within_the_limit_is_skipped_and_said
     assert "bravo waits no longer for charlie: still in the way of its take-off 60 s on" in said[1][1]
 
 
+def test_the_limit_runs_on_the_waiting_vehicles_own_autopilot_clock() -> None:
+    # SITL at speed-up 10: 61 s of its autopilot's time are 6 s of the machine's; seen on three ArduCopter SITL,
+    # bravo waited 90 s of the machine's (900 s of its own) for charlie, whose executive was killed as it climbed.
+    q, said = three(), Said()
+    q.limit_s = 60.0
+    q.start(["bravo", "charlie"], 0.0, said)
+    assert q.step({}, set(), 1.0, said, clocks={"bravo": 1000.0}) == []
+    assert q.step({}, set(), 4.0, said, clocks={"bravo": 1030.0}) == []
+    assert q.step({}, set(), 7.0, said, clocks={"bravo": 1061.0}) == ["bravo"]
+    assert [k for k, _, _ in said][-2:] == ["takeoff_skip", "takeoff"]
+
+
 def test_a_vehicle_waiting_itself_holds_the_lower_layer_beside_it() -> None:
     # delta (layer 60) waits for echo (layer 65) 3 m east of it; charlie (50) 3 m west of delta, far from echo:
     # charlie waits for delta, else delta would climb through charlie's layer beside it.
