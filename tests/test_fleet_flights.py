@@ -223,7 +223,7 @@ def test_homes_3_m_apart_take_off_in_turn_the_highest_layer_first(tmp_path: Path
     # 3.5 m at 10). Now charlie (50 m) goes first, bravo (45 m) once charlie is on its layer and away, then alpha;
     # and one waits on the ground while a neighbour comes home to land beside it.
     from tests.fleet_tracks import closest_on_one_level
-    out = [(60, 20), (90, 20), (120, 20)]
+    out = [(60, 60), (90, 60), (120, 60)]  # holds long enough that none comes home while another takes off
     work = [{"lat": round(HOME[0] + 80 * math.cos(math.radians(b)) / 111_195.0, 7),
              "lon": round(HOME[1] + 80 * math.sin(math.radians(b)) / (111_195.0 * math.cos(math.radians(HOME[0]))),
                           7), "hold_s": hold} for b, hold in out]

@@ -25,7 +25,7 @@ from typing import Any
 
 from executive.mission.geodesy import distance_m
 
-LIMIT_S = 90.0  # a neighbour in the way this long (the waiting vehicle's autopilot's seconds): skipped
+LIMIT_S = 180.0  # a neighbour in the way this long (the waiting vehicle's autopilot's seconds): skipped
 LAYER_REACHED_M = 1.0  # on its layer: within this of its transit altitude above its home
 
 Say = Callable[..., Any]  # FleetLog.write(kind, message, **fields)
@@ -174,10 +174,14 @@ class TakeOffs:
             and s.alt_rel_m < self._pad[name].layer_m + self.layer_m
 
     def _landing(self, name: str, other: str, seen: Mapping[str, Seen | None]) -> bool:
-        """``other``, airborne, is on its way home to land within ``horizontal_m`` of ``name``'s home."""
-        s = seen.get(other)
+        """``other``, airborne, is on its way home to land within ``horizontal_m`` of ``name``'s home, and about
+        to come down (within 2 x horizontal_m of its landing point; farther, landings in turn hold it on its layer
+        once this one is in the air). Its way home is its mission's last item: with a hold at its last PoI, that
+        hold too, so not farther."""
+        s, home = seen.get(other), self._home(other, seen)
         return other in self._homeward and s is not None and s.airborne \
-            and self._apart_m(name, other, seen) < self.horizontal_m
+            and self._apart_m(name, other, seen) < self.horizontal_m \
+            and distance_m(s.lat, s.lon, home[0], home[1]) < 2 * self.horizontal_m
 
     def _climbing(self, name: str, other: str, seen: Mapping[str, Seen | None]) -> bool:
         """``other``, released before ``name``, has not yet reached its layer and left ``name``'s home behind."""

@@ -134,7 +134,9 @@ def test_a_neighbour_on_its_way_home_lands_first() -> None:
     q.waiting = ["bravo"]
     q.cleared.add(("charlie", "bravo"))
     far = {"charlie": up(at(150), 50.0)}
-    assert q.step(far, set(), 60.0, said, homeward={"charlie"}) == []
+    assert q.step(far, set(), 59.0, said, homeward={"charlie"}) == ["bravo"]  # far yet: bravo goes, ...
+    q.waiting, q.released = ["bravo"], {"charlie": 0.0}
+    assert q.step({"charlie": up(at(25), 50.0)}, set(), 60.0, said, homeward={"charlie"}) == []  # ... not now
     assert said[-1][1] == ("bravo waits on the ground: charlie comes home to land 3.0 m from bravo's home: it lands "
                            "first")
     assert q.step({"charlie": Seen(*at(6), 0.0, False)}, set(), 90.0, said, homeward={"charlie"}) == ["bravo"]
