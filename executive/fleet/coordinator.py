@@ -25,6 +25,7 @@ from executive.fleet.fleet_log import FleetLog
 from executive.fleet.reallocations import Dropped
 from executive.fleet.separation import SeparationWatch
 from executive.fleet.silent import SilentVehicles, its_own_again, possibly_twice
+from executive.fleet.takeoffs import TakeOffs, seen_of
 from executive.fleet.vehicles import (
     COMPLETED,
     DROPPED_OUT,
@@ -89,6 +90,7 @@ class Coordinator:
         self._replan_running = False
         # Each vehicle's autopilot clock and charge when its mission (its ChangeMission) was first seen flying.
         self._mission_first: dict[str, tuple[float | None, float | None]] = {}
+        self.takeoffs: TakeOffs | None = None  # take-offs in turn (executive.fleet.takeoffs), from the release
 
     # -- before take-off -------------------------------------------------------
     def allocate_work(self, pois: Sequence[Poi], homes: dict[str, tuple[float, float]]) -> Any:
@@ -166,18 +168,45 @@ class Coordinator:
 
     def release(self) -> None:
         ours = [t for t in self.tracks if t.status == READY and t.executive is not None and t.executive.started]
-        answers = list(self._writes.map(lambda t: (t, t.executive is not None and t.executive.release()), ours))
+        self.takeoffs = TakeOffs.of(self.fleet, self.homes)
+        go = self.takeoffs.start([t.name for t in ours], monotonic(), self.log.write)
+        answers = list(self._writes.map(lambda t: (t, t.executive is not None and t.executive.release()),
+                                        [t for t in ours if t.name in go]))
         self.released_at = wall()
         for t, ok in answers:
-            t.status = FLYING if ok else t.status
-            if not ok:
-                t.reason = "it did not take the start"
+            self._released(t, ok)
         for t in self.tracks:
             if t.status == READY and t.executive is not None and not t.executive.started:
                 t.status = FLYING
                 self._submit(partial(self._give_route, t))
-        self.log.write("release", f"released {sum(ok for _, ok in answers)} of {len(ours)} vehicles")
+        self.log.write("release", f"released {sum(ok for _, ok in answers)} of {len(ours)} vehicles"
+                       + (f"; {', '.join(self.takeoffs.waiting)} to take off in turn" if self.takeoffs.waiting
+                          else ""))
         self.save()
+
+    def _released(self, t: VehicleTrack, ok: bool) -> None:
+        t.status = FLYING if ok else t.status
+        if not ok:
+            t.reason = "it did not take the start"
+            if self.takeoffs is not None:
+                self.takeoffs.refused(t.name)
+
+    def _take_offs(self) -> None:
+        """Those waiting on the ground to take off in turn: released once clear (executive.fleet.takeoffs)."""
+        if self.takeoffs is None or not self.takeoffs.waiting:
+            return
+        seen = {t.name: seen_of(t.telemetry()) for t in self.tracks}
+        # Its run over and down (its summary's landed_at), whatever its last state read said; else as last seen
+        # (one dropped out may fly on).
+        ended = {t.name for t in self.tracks if t.status in DONE or (_ended(t) and (
+            (t.result or {}).get("landed_at") or not getattr(seen[t.name], "airborne", False)))}
+        homeward = {t.name for t in self.tracks if _heading_home(t) or t.emergency()}
+        clocks = {t.name: float(c) for t in self.tracks if (c := (t.telemetry() or {}).get("autopilot_time_s"))}
+        for name in self.takeoffs.step(seen, ended, monotonic(), self.log.write, homeward, clocks):
+            self._submit(partial(self._release_later, self._track(name)))
+
+    def _release_later(self, t: VehicleTrack) -> None:
+        self._released(t, t.executive is not None and t.executive.release())
 
     def _give_route(self, t: VehicleTrack) -> None:
         """An executive the coordinator did not start: its PoIs, added once its mission flies."""
@@ -202,6 +231,7 @@ class Coordinator:
             for t in self.tracks:
                 self._update(t, now)
             self._separation()
+            self._take_offs()
             if now - last_save > 1.0:
                 self.save()
                 last_save = now
@@ -362,14 +392,19 @@ class Coordinator:
     def _survivors(self, dropped: VehicleTrack) -> list[VehicleTrack]:
         """The vehicles that can take more: flying their mission, no emergency in charge, PoIs of their own still
         ahead (one on its way home refuses: its mission reached its last item). Those released but not yet in
-        the air are waited for (SURVIVOR_WAIT_S): a mission takes PoIs only once it flies."""
+        the air, or waiting to take off in turn, are waited for (SURVIVOR_WAIT_S): a mission takes PoIs only once
+        it flies."""
         end = monotonic() + SURVIVOR_WAIT_S
         while True:
-            able = [s for s in self.tracks if s is not dropped and self._may_take(s)]
+            able = [s for s in self.tracks if s is not dropped and (self._may_take(s) or self._in_turn(s))]
             airborne = [s for s in able if self._able(s)]
             if len(airborne) == len(able) or monotonic() > end:
                 return airborne
             runtime.sleep(0.2)
+
+    def _in_turn(self, s: VehicleTrack) -> bool:
+        """On the ground still, to take off in turn (executive.fleet.takeoffs): waited for as one released."""
+        return s.status == READY and self.takeoffs is not None and s.name in self.takeoffs.waiting
 
     @staticmethod
     def _may_take(s: VehicleTrack) -> bool:
@@ -469,6 +504,10 @@ class Coordinator:
     def restore(self) -> None:
         """A coordinator started again on a run folder: the plan and the vehicles as the last one left them."""
         run_folder.restore(self)
+        waiting = [t.name for t in self.tracks if t.status == READY] if self.released_at else []
+        if waiting:  # still on the ground to take off in turn: the others count as released now
+            self.takeoffs = TakeOffs.of(self.fleet, self.homes)
+            self.takeoffs.resume(waiting, [t.name for t in self.tracks if t.name not in waiting], monotonic())
 
     # -- the fleet's page --------------------------------------------------------
     def document(self) -> dict[str, Any]:
