@@ -91,9 +91,9 @@ def landing_note(fleet: Fleet, homes: dict[str, Home]) -> str | None:
              for d in [distance_m(homes[a][0], homes[a][1], homes[b][0], homes[b][1])] if d < fleet.horizontal_m]
     if not close:
         return None
-    return (f"homes closer than horizontal_m ({fleet.horizontal_m:g} m): {', '.join(close)} apart; those land in "
-            f"turn (the lower layer first, the other holding on its layer), and their take-offs are kept apart "
-            f"only by the separation watch once airborne")
+    return (f"homes closer than horizontal_m ({fleet.horizontal_m:g} m): {', '.join(close)} apart; those take "
+            f"off in turn (the higher layer first, the other waiting on the ground) and land in turn (the lower "
+            f"layer first, the other holding on its layer)")
 
 
 def plan_fleet(fleet: Fleet, home: tuple[float, float, float] | None = None,

@@ -87,7 +87,7 @@ def test_homes_closer_than_horizontal_m_are_noted_they_land_in_turn(tmp_path, ca
     path = fleet_file(tmp_path, VEHICLES.replace("    home: [-30.0720, -51.1200, 70]\n", ""))
     assert main(["plan", str(path), "--home=-30.0721,-51.1201", "--json"]) == 0  # homes 3 m apart
     notes = " ".join(json.loads(capsys.readouterr().out)["notes"])
-    assert "homes closer than horizontal_m" in notes and "3 m apart; those land in turn" in notes, notes
+    assert "homes closer than horizontal_m" in notes and "3 m apart; those take off in turn" in notes, notes
 
 
 def test_a_poi_beyond_max_distance_m_is_refused_by_the_allocation_at_its_line(tmp_path, capsys):
