@@ -49,7 +49,9 @@ def measure(n: int, folder: Path, speedup: float = 1.0) -> tuple[list[float], li
     from executive.sim.vehicle_model import Config
     fleet = load_fleet(_fleet_file(folder))
     home = (Config.home_lat, Config.home_lon, Config.home_alt_msl)
-    sims = simulated_runs(2, [], home, ["ardupilot"], speedup, fleet.mission.geofence)
+    # Homes 40 m apart, beyond horizontal_m: both released at once (homes closer take off in turn, which the
+    # coordinator's own loop runs, not this bench).
+    sims = simulated_runs(2, [], home, ["ardupilot"], speedup, fleet.mission.geofence, spacing_m=40.0)
     homes: dict[str, tuple[float, float]] = {}
     for k, v in enumerate(fleet.vehicles):
         at = sims[k][1].split("=", 1)[1].split(",")
