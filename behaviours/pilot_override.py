@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import logging
 from typing import Any
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
@@ -12,6 +13,8 @@ from executive.mavlink.snapshot import Snapshot
 from executive.mission.types import MissionPlan
 from executive.schema.ports import Port, reads
 from executive.tree.blackboard import Emergency
+
+log = logging.getLogger("bt_exec.emergency")
 
 # Modes ArduPilot's and PX4's own failsafes switch to.
 FAILSAFE_MODES = {"RTL", "LAND", "SMART_RTL", "AUTO_RTL", "BRAKE", "RTGS"}
@@ -39,6 +42,15 @@ class PilotOverride(EmergencyCondition):
     ``mission_end``) is the mission's own while MISSION_CURRENT shows the
     plan's final item, or the mission complete; for ``MISSION_END_GRACE_S``
     the leaf waits for MISSION_CURRENT to say so.
+
+    Nor is a late copy of the executive's own command. A mode request that
+    ended without an accepted COMMAND_ACK (timed out, or replaced by the next
+    request while it was still being retried) may still reach the autopilot
+    after the request that replaced it: seen on PX4 SITL under load, a
+    MISSION sent before LOITER showing after it. For ``MODE_SETTLE_S`` after
+    such a request ended, its mode is taken as the executive's own: the
+    commanded mode is asked for again, once, and the leaf stays quiet while
+    that request is pending. Shown a second time, it is an override.
 
     Reads ``telemetry``, ``emergency``, ``mission_plan`` (when there is one). Writes
     ``emergency``, ``emergency_detail``. Acts through the vehicle interface (its
@@ -68,6 +80,8 @@ class PilotOverride(EmergencyCondition):
         self._previous: str | None = None
         self._last_mode: str | None = None
         self._end_mode_since: float | None = None
+        self._watched_pending: str | None = None
+        self._unconfirmed: dict[str, float] = {}
 
     def update(self) -> Status:
         if self.fired:
@@ -79,6 +93,7 @@ class PilotOverride(EmergencyCondition):
         # Not in control: another branch handed off already (MissionReplaced), and watches.
         if commanded is None or not t.link_ok or self.post_flight(t) or not self.vehicle.in_control:
             return Status.FAILURE
+        self._note_unconfirmed(commanded, pending, t.time)
         if commanded != self._tracking:
             self._previous = self._tracking
             self._tracking, self._confirmed, self._since, self._from = commanded, False, t.time, last
@@ -86,6 +101,8 @@ class PilotOverride(EmergencyCondition):
             self._confirmed = True
             return Status.FAILURE
         if pending is not None or mode in self.p.also_allowed:
+            return Status.FAILURE
+        if self._own_late_command(mode, commanded, t.time):
             return Status.FAILURE
         if not self._confirmed and t.time - self._since < MODE_SETTLE_S and (
                 mode in (self._from, self._previous)
@@ -104,6 +121,26 @@ class PilotOverride(EmergencyCondition):
         self.vehicle.relinquish(who)
         self.feedback_message = who
         return Status.SUCCESS
+
+    def _note_unconfirmed(self, commanded: str, pending: str | None, now: float) -> None:
+        """Remember a mode request that stopped pending without becoming the commanded mode."""
+        watched, self._watched_pending = self._watched_pending, pending
+        if watched is not None and watched != pending and watched != commanded:
+            self._unconfirmed[watched] = now
+        for mode, since in list(self._unconfirmed.items()):
+            if now - since >= MODE_SETTLE_S:
+                del self._unconfirmed[mode]
+
+    def _own_late_command(self, mode: str | None, commanded: str, now: float) -> bool:
+        """``mode`` is a late copy of an unconfirmed request of ours: ask for ``commanded`` again, once."""
+        if mode is None or mode not in self._unconfirmed:
+            return False
+        del self._unconfirmed[mode]
+        log.warning("%s shown after %s was commanded: a late copy of our own request; asking %s again",
+                    mode, commanded, commanded)
+        self.vehicle.set_mode(commanded)
+        self.feedback_message = "our own late mode request crossed the last one"
+        return True
 
     def _mission_own(self, t: Snapshot, commanded: str) -> bool:
         """The mode is one the mission's own end causes (see the class docstring)."""

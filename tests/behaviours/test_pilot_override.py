@@ -66,6 +66,63 @@ def test_pending_request_and_allowed_modes(board):
     assert board.tick(b) == Status.FAILURE
 
 
+def test_a_late_copy_of_a_replaced_request_is_ours_once(board):
+    """PX4 SITL under load: MISSION asked, then LOITER before MISSION was acked; MISSION showed after LOITER."""
+    b = PilotOverride()
+    _commanded(board, "GUIDED")
+    board.set(flying(mode="GUIDED"))
+    board.tick(b)
+    board.vehicle.set_mode("AUTO")
+    board.set(flying(mode="GUIDED", time=1))
+    assert board.tick(b) == Status.FAILURE
+    _commanded(board, "LOITER")  # replaces AUTO while it was still being retried
+    board.set(flying(mode="LOITER", time=2))
+    assert board.tick(b) == Status.FAILURE
+    board.set(flying(mode="AUTO", time=3))
+    assert board.tick(b) == Status.FAILURE
+    assert board.vehicle.sent[-1] == ("set_mode", "LOITER")  # asked again
+    board.vehicle.last.finish(ACCEPTED)
+    board.set(flying(mode="LOITER", time=4))
+    assert board.tick(b) == Status.FAILURE
+    board.set(flying(mode="AUTO", time=5))  # twice: not a late copy
+    assert board.tick(b) == Status.SUCCESS
+    assert "pilot switched to AUTO" in board.get("emergency_detail")["pilot_override"]
+
+
+def test_a_late_copy_of_a_timed_out_request_is_ours(board):
+    from executive.mavlink.commands import CommandResult
+    b = PilotOverride()
+    _commanded(board, "LOITER")
+    board.set(flying(mode="LOITER"))
+    board.tick(b)
+    req = board.vehicle.set_mode("AUTO")
+    board.set(flying(mode="LOITER", time=1))
+    board.tick(b)
+    req.finish(CommandResult.TIMEOUT)
+    board.set(flying(mode="LOITER", time=5))
+    assert board.tick(b) == Status.FAILURE
+    board.set(flying(mode="AUTO", time=6))
+    assert board.tick(b) == Status.FAILURE
+    assert board.vehicle.sent[-1] == ("set_mode", "LOITER")
+
+
+def test_the_mode_of_an_old_unconfirmed_request_is_an_override(board):
+    from executive.mavlink.commands import CommandResult
+    b = PilotOverride()
+    _commanded(board, "LOITER")
+    board.set(flying(mode="LOITER"))
+    board.tick(b)
+    req = board.vehicle.set_mode("AUTO")
+    board.set(flying(mode="LOITER", time=1))
+    board.tick(b)
+    req.finish(CommandResult.TIMEOUT)
+    board.set(flying(mode="LOITER", time=2))
+    board.tick(b)
+    board.set(flying(mode="AUTO", time=2 + 5.0))  # MODE_SETTLE_S after the request ended
+    assert board.tick(b) == Status.SUCCESS
+    assert [m for m in board.vehicle.sent if m[0] == "set_mode"][-1] == ("set_mode", "AUTO")  # nothing asked again
+
+
 def test_link_down_is_not_an_override(board):
     b = PilotOverride()
     _commanded(board, "AUTO")
