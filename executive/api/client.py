@@ -139,6 +139,10 @@ class ApiClient:
     def tree(self) -> Any:
         return self._call("GET", "tree")
 
+    def view(self) -> Any:
+        """What does not change in a flight: the tree's nodes, the fence, the thresholds and altitude_m."""
+        return self._call("GET", "view")
+
     def request(self, request_id: int) -> Any:
         return self._call("GET", f"requests/{request_id}")
 

@@ -15,6 +15,7 @@ from executive.cli.options import verbosity
 from executive.schema.yaml_source import Problems
 
 NAME = "fleet"
+LAYER_TOLERANCE_M = 0.5  # an api: vehicle's altitude_m against its layer (both as files say them)
 log = logging.getLogger("bt_exec.fleet")
 
 EXIT_BAD_INPUT, EXIT_NO_VEHICLE = 2, 3
@@ -114,7 +115,9 @@ def run(args: argparse.Namespace) -> int:
         elif v.home is not None:
             homes[v.name] = (v.home[0], v.home[1])
         elif v.api is not None:
-            home = _api_home(v)
+            home, why = _api_start(v)
+            if why:
+                return _bad(why)
             if home is None:
                 return _bad(f"{v.where}: vehicle {v.name}: its onboard API {v.api.url} tells no home yet; give "
                             f"home: [LAT, LON, ALT]")
@@ -213,17 +216,42 @@ def _first(fleet: Any, n: int) -> Any:
     return replace(fleet, vehicles=tuple(fleet.vehicles[:n]))
 
 
-def _api_home(v: Any) -> tuple[float, float] | None:
+def _api_start(v: Any) -> tuple[tuple[float, float] | None, str | None]:
+    """An executive already running (``api:``): where it takes off, and why its altitude is not its layer (its
+    mission's altitude_m, as its API tells it; None when it is, or when the API does not answer)."""
     from executive.api.client import ApiClient, ApiError
     try:
-        t = ApiClient(v.api.url, token_file=v.api.token_file, timeout_s=5, ca_file=v.api.ca,
-                      fingerprint=v.api.fingerprint).state().get("telemetry") or {}
+        client = ApiClient(v.api.url, token_file=v.api.token_file, timeout_s=5, ca_file=v.api.ca,
+                           fingerprint=v.api.fingerprint)
+        telemetry, view = client.state().get("telemetry") or {}, client.view()
     except ApiError:
-        return None
+        return None, None
+    return _home_of(telemetry), off_layer(v, view)
+
+
+def _home_of(t: dict[str, Any]) -> tuple[float, float] | None:
     if t.get("home_lat_deg") is not None:
         return float(t["home_lat_deg"]), float(t["home_lon_deg"])
     if t.get("lat_deg") is not None:
         return float(t["lat_deg"]), float(t["lon_deg"])
+    return None
+
+
+def off_layer(v: Any, view: dict[str, Any]) -> str | None:
+    """Why an ``api:`` vehicle's executive does not fly on the layer the fleet gives it (None: it does), from its
+    API's ``view`` (its mission's parameters). The coordinator cannot change the altitude of a mission already
+    running, and the layers are what keeps two vehicles apart in transit."""
+    layer = v.parameters.get("altitude_m")
+    if not isinstance(layer, (int, float)):
+        return None
+    flown = (view.get("parameters") or {}).get("altitude_m")
+    if not isinstance(flown, (int, float)):
+        return (f"{v.where}: vehicle {v.name}: its onboard API {v.api.url} does not tell its altitude_m, so its "
+                f"layer ({layer:g} m) cannot be checked: run it with a tree that declares altitude_m")
+    if abs(float(flown) - float(layer)) > LAYER_TOLERANCE_M:
+        return (f"{v.where}: vehicle {v.name}: its executive flies at altitude_m {float(flown):g} m, but its layer is "
+                f"{layer:g} m: start it with altitude_m {layer:g}, or give it parameters: {{altitude_m: "
+                f"{float(flown):g}}} in the fleet file (at least layer_m from every other vehicle's)")
     return None
 
 
