@@ -6,7 +6,7 @@ solver's own best in 60 s and against one vehicle flying everything.
 
 Instances at Campus do Vale: PoIs uniform over a square east of home (1 km for 100 PoIs, 1.2 km for 1,000),
 the vehicles' homes 3 m apart, 25-minute packs with a 20 % reserve, layers 5 m apart from 40 m. 100 PoIs over
-3 vehicles at the default time limit (2 s) and at 10 s, three seeds; 1,000 over 10 at 2 s and 10 s, once.
+3 vehicles at the default time limit (1.5 s) and at 10 s, three seeds; 1,000 over 10 at 1.5 s and 10 s, once.
 Goal: 100 over 3 in under 2 s, within 5 % of the 60 s makespan. The allocation time is wall time (the solver's
 limit is wall time): on a loaded machine the search gets less of a core in it; its CPU time is given beside it.
 """
@@ -97,8 +97,8 @@ def run(quick: bool = False, runs: int = 5, peers: list[str] | None = None) -> s
     if quick:
         case(20, 2, 500.0, range(1), (0.5,), 1.0, figures, lines)
     else:
-        case(100, 3, 1000.0, range(3), (2.0, 10.0), REFERENCE_S, figures, lines)
-        case(1000, 10, 1200.0, range(1), (2.0, 10.0), REFERENCE_S, figures, lines)
+        case(100, 3, 1000.0, range(3), (1.5, 10.0), REFERENCE_S, figures, lines)
+        case(1000, 10, 1200.0, range(1), (1.5, 10.0), REFERENCE_S, figures, lines)
     save("fleet", figures, notes=["wall time on a machine shared with other work: the search's share of a core "
                                   "is its CPU time"])
     return "\n".join(lines)

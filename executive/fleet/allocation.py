@@ -146,7 +146,7 @@ class Allocation:
 
 
 def allocate(starts: Sequence[VehicleStart], pois: Sequence[Poi], objective: str = "makespan",
-             time_limit_s: float = 2.0, compare: bool = True) -> Allocation:
+             time_limit_s: float = 1.5, compare: bool = True) -> Allocation:
     """The PoIs split over the vehicles, each route in flight order within its own pack. ``compare``: also
     estimate one vehicle (the first) flying everything. Raises ValueError for no vehicle or an unknown
     objective, ImportError (saying what to install) without OR-Tools."""

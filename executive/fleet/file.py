@@ -59,7 +59,7 @@ FLEET_KEYS = {
 ALLOCATION_PORTS = (
     Port("objective", str, "makespan", "makespan: the last landing, soonest; distance: the shortest flying",
          choices=("makespan", "distance")),
-    Port("time_limit_s", float, 2.0, "how long the solver searches", minimum=0.1, maximum=3600.0),
+    Port("time_limit_s", float, 1.5, "how long the solver searches", minimum=0.1, maximum=3600.0),
 )
 SEPARATION_PORTS = (
     Port("layer_m", float, 5.0, "between the vehicles' transit altitudes", minimum=0.0, maximum=100.0),
