@@ -25,6 +25,7 @@ from executive.fleet.fleet_log import FleetLog
 from executive.fleet.reallocations import Dropped
 from executive.fleet.separation import SeparationWatch
 from executive.fleet.silent import SilentVehicles, its_own_again, possibly_twice
+from executive.fleet.silent_landings import SilentLandings, floor_pct
 from executive.fleet.takeoffs import TakeOffs, seen_of
 from executive.fleet.vehicles import (
     COMPLETED,
@@ -74,6 +75,7 @@ class Coordinator:
         self.homes: dict[str, tuple[float, float]] = {}
         self.watch = SeparationWatch(fleet.horizontal_m, fleet.layer_m)
         self.silent = SilentVehicles(speedup)  # dropped out unheard: presumed to fly on (executive.fleet.silent)
+        self.silent_landings = SilentLandings()  # who lands anyway beside a silent vehicle (its reserve reached)
         self.plan: dict[str, Any] = {}
         self.reallocations: list[Reallocation] = []
         self.earlier: list[dict[str, Any]] = []  # an earlier coordinator's re-allocations (--attach)
@@ -427,7 +429,11 @@ class Coordinator:
         # One an emergency has taken is never asked; it is on its way home (or down) for the others' landings.
         may_hold = {t.name for t in self.tracks if t.status in (FLYING, PAUSED) and not t.emergency()}
         homeward = {t.name for t in self.tracks if _heading_home(t) or t.emergency()} | silent_home
-        hold, release = self.watch.step(positions, may_hold, homeward)
+        excused = self.silent_landings.step(
+            {n: o for n, o in self.watch.held.items() if n in self.watch.landing}, set(self.silent.reckonings),
+            {t.name: (t.telemetry() or {}).get("battery_remaining_pct") for t in self.tracks},
+            lambda n: floor_pct(self._vehicle(n)), self.log.write)
+        hold, release = self.watch.step(positions, may_hold, homeward, excused)
         for pair in hold:
             name = pair.second.name
             if name in self._pending:

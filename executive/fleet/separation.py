@@ -92,18 +92,21 @@ class SeparationWatch:
                              or p.horizontal_m < self.closest_level_home["horizontal_m"]):
                 self.closest_level_home = _closest(p, way_home)
 
-    def step(self, positions: Sequence[Position], may_hold: set[str],
-             homeward: set[str] | None = None) -> tuple[list[Pair], list[str]]:
+    def step(self, positions: Sequence[Position], may_hold: set[str], homeward: set[str] | None = None,
+             excused: set[tuple[str, str]] | frozenset[tuple[str, str]] = frozenset()) -> tuple[list[Pair], list[str]]:
         """This tick's (pairs to hold the second of, vehicles to let go). ``may_hold``: the vehicles the
         coordinator may pause (flying their mission, on the way home too; not one an emergency has taken).
-        ``homeward``: the vehicles on their way home (their mission's last item, or an emergency's return)."""
+        ``homeward``: the vehicles on their way home (their mission's last item, or an emergency's return).
+        ``excused``: (vehicle, other) where that vehicle is no longer held for the other (it lands anyway beside
+        a silent one: executive.fleet.silent_landings)."""
         homeward = homeward or set()
-        found = pairs(positions)
+        found = [p for p in pairs(positions) if (p.first.name, p.second.name) not in excused
+                 and (p.second.name, p.first.name) not in excused]
         self._measure(found, homeward)
         by_names = {(p.first.name, p.second.name): p for p in found}
         by_name = {p.name: p for p in positions}
         waits = landing_waits(positions, homeward, self.horizontal_m, self.layer_m,
-                              {n: o for n, o in self.held.items() if n in self.landing}, CLEAR_MARGIN)
+                              {n: o for n, o in self.held.items() if n in self.landing}, CLEAR_MARGIN, excused)
         to_hold = []
         for name, other in waits.items():
             if name in self.held or name not in may_hold:
@@ -124,7 +127,7 @@ class SeparationWatch:
         to_release = []
         airborne = {p.name for p in positions if p.airborne}
         for held, other in list(self.held.items()):
-            if held not in airborne:
+            if held not in airborne or (held, other) in excused:
                 to_release.append(held)
             elif held in waits:  # held (or held still) to land after another
                 self.held[held] = waits[held]
