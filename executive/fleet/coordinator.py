@@ -17,7 +17,7 @@ from typing import Any
 
 from executive.api.client import ApiError
 from executive.fleet import executives as ex_mod
-from executive.fleet import reallocations, run_folder, runtime
+from executive.fleet import reallocations, run_folder, runtime, turns
 from executive.fleet.allocation import VehicleStart, allocate
 from executive.fleet.dropouts import Reallocation, dropout_reason, reallocate, start_of
 from executive.fleet.executives import Executive
@@ -26,19 +26,21 @@ from executive.fleet.reallocations import Dropped
 from executive.fleet.separation import SeparationWatch
 from executive.fleet.silent import SilentVehicles, its_own_again, possibly_twice
 from executive.fleet.silent_landings import SilentLandings, floor_pct
-from executive.fleet.takeoffs import TakeOffs, seen_of
+from executive.fleet.takeoffs import TakeOffs
+from executive.fleet.turns import DONE
+from executive.fleet.turns import ended as _ended
 from executive.fleet.vehicles import (
     COMPLETED,
     DROPPED_OUT,
     FLYING,
     IDLE,
-    LANDED,
     PAUSED,
     READY,
     STARTING,
     UNREACHABLE,
     VehicleTrack,
 )
+from executive.fleet.way_home import heading_home as _heading_home
 from executive.mission.changes import flown_parameters
 from executive.mission.route.estimate import RouteParameters
 from executive.mission.types import Poi
@@ -58,7 +60,6 @@ REPLAN_TIME_LIMIT_S = 0.3
 REPLAN_MARGIN_S = 10.0
 GONE_AFTER = 6  # lost_after_s: a dropped vehicle's silent API this long, and the coordinator ends without it
 SURVIVOR_WAIT_S = 120.0  # a drop-out before the others are in the air: wait for them this long
-DONE = (COMPLETED, LANDED, UNREACHABLE, IDLE)
 API_CLOSED_S = 3.0  # an API not ours silent this long after its vehicle headed home: its run has ended
 
 
@@ -195,16 +196,7 @@ class Coordinator:
 
     def _take_offs(self) -> None:
         """Those waiting on the ground to take off in turn: released once clear (executive.fleet.takeoffs)."""
-        if self.takeoffs is None or not self.takeoffs.waiting:
-            return
-        seen = {t.name: seen_of(t.telemetry()) for t in self.tracks}
-        # Its run over and down (its summary's landed_at), whatever its last state read said; else as last seen
-        # (one dropped out may fly on).
-        ended = {t.name for t in self.tracks if t.status in DONE or (_ended(t) and (
-            (t.result or {}).get("landed_at") or not getattr(seen[t.name], "airborne", False)))}
-        homeward = {t.name for t in self.tracks if _heading_home(t) or t.emergency()}
-        clocks = {t.name: float(c) for t in self.tracks if (c := (t.telemetry() or {}).get("autopilot_time_s"))}
-        for name in self.takeoffs.step(seen, ended, monotonic(), self.log.write, homeward, clocks):
+        for name in turns.take_offs(self.takeoffs, self.tracks, monotonic(), self.log.write):
             self._submit(partial(self._release_later, self._track(name)))
 
     def _release_later(self, t: VehicleTrack) -> None:
@@ -433,7 +425,8 @@ class Coordinator:
             {n: o for n, o in self.watch.held.items() if n in self.watch.landing}, set(self.silent.reckonings),
             {t.name: (t.telemetry() or {}).get("battery_remaining_pct") for t in self.tracks},
             lambda n: floor_pct(self._vehicle(n)), self.log.write)
-        hold, release = self.watch.step(positions, may_hold, homeward, excused)
+        hold, release = self.watch.step(positions, may_hold, homeward, excused,
+                                        turns.columns(self.takeoffs, self.tracks, monotonic()))
         for pair in hold:
             name = pair.second.name
             if name in self._pending:
@@ -523,16 +516,6 @@ class Coordinator:
     def close(self) -> None:
         self._writes.shutdown(wait=True)
         self.log.close()
-
-
-def _ended(v: VehicleTrack) -> bool:
-    """Its run is over (landed, completed, or dropped out and ended): no longer in anyone's way."""
-    return v.status in DONE or (v.status == DROPPED_OUT and v.exit_code is not None)
-
-
-def _heading_home(v: VehicleTrack) -> bool:
-    progress = (v.state or {}).get("progress") or {}
-    return progress.get("pois_total") is not None and progress.get("next") is None
 
 
 def _mission_flying(v: VehicleTrack) -> bool:

@@ -72,10 +72,12 @@ def blocks(other: Position, me: Position, homeward: set[str], horizontal_m: floa
 
 def landing_waits(positions: Sequence[Position], homeward: set[str], horizontal_m: float, layer_m: float,
                   waiting: Mapping[str, str] | None = None, clear_margin: float = 1.2,
-                  excused: set[tuple[str, str]] | frozenset[tuple[str, str]] = frozenset()) -> dict[str, str]:
+                  excused: set[tuple[str, str]] | frozenset[tuple[str, str]] = frozenset(),
+                  columns: Sequence[Position] = ()) -> dict[str, str]:
     """Each vehicle on its way home that must not come down now -> the vehicle it waits for. ``waiting``: those
     held for a landing already (held, wherever they are, until clear by ``clear_margin``); ``excused``: (vehicle,
-    other) where it waits no longer for that one (executive.fleet.silent_landings)."""
+    other) where it waits no longer for that one (executive.fleet.silent_landings); ``columns``: those released and
+    not yet airborne, over their homes (executive.fleet.turns): in the way, never waiting themselves."""
     waiting = waiting or {}
     flying = sorted((p for p in positions if p.airborne), key=lambda p: p.index)
     out: dict[str, str] = {}
@@ -86,7 +88,7 @@ def landing_waits(positions: Sequence[Position], homeward: set[str], horizontal_
         if not held and distance_m(me.lat, me.lon, me.home[0], me.home[1]) > horizontal_m + APPROACH_M:
             continue  # far from its landing point yet: it flies on, on its layer
         margin = clear_margin if held else 1.0
-        other = next((o for o in flying if o is not me and (me.name, o.name) not in excused
+        other = next((o for o in [*flying, *columns] if o is not me and (me.name, o.name) not in excused
                       and blocks(o, me, homeward, horizontal_m, layer_m, margin)), None)
         if other is not None:
             out[me.name] = other.name

@@ -93,20 +93,22 @@ class SeparationWatch:
                 self.closest_level_home = _closest(p, way_home)
 
     def step(self, positions: Sequence[Position], may_hold: set[str], homeward: set[str] | None = None,
-             excused: set[tuple[str, str]] | frozenset[tuple[str, str]] = frozenset()) -> tuple[list[Pair], list[str]]:
+             excused: set[tuple[str, str]] | frozenset[tuple[str, str]] = frozenset(),
+             columns: Sequence[Position] = ()) -> tuple[list[Pair], list[str]]:
         """This tick's (pairs to hold the second of, vehicles to let go). ``may_hold``: the vehicles the
         coordinator may pause (flying their mission, on the way home too; not one an emergency has taken).
         ``homeward``: the vehicles on their way home (their mission's last item, or an emergency's return).
         ``excused``: (vehicle, other) where that vehicle is no longer held for the other (it lands anyway beside
-        a silent one: executive.fleet.silent_landings)."""
+        a silent one: executive.fleet.silent_landings). ``columns``: those released and not yet airborne, over
+        their homes (executive.fleet.turns), for landings in turn only."""
         homeward = homeward or set()
         found = [p for p in pairs(positions) if (p.first.name, p.second.name) not in excused
                  and (p.second.name, p.first.name) not in excused]
         self._measure(found, homeward)
         by_names = {(p.first.name, p.second.name): p for p in found}
-        by_name = {p.name: p for p in positions}
+        by_name = {p.name: p for p in [*positions, *columns]}
         waits = landing_waits(positions, homeward, self.horizontal_m, self.layer_m,
-                              {n: o for n, o in self.held.items() if n in self.landing}, CLEAR_MARGIN, excused)
+                              {n: o for n, o in self.held.items() if n in self.landing}, CLEAR_MARGIN, excused, columns)
         to_hold = []
         for name, other in waits.items():
             if name in self.held or name not in may_hold:

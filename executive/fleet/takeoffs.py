@@ -79,12 +79,14 @@ class TakeOffs:
     since: dict[str, float] = field(default_factory=dict)  # waiter -> when it began waiting
     waits_for: dict[str, str] = field(default_factory=dict)  # waiter -> the neighbour it waits for now
     waited: dict[str, list[str]] = field(default_factory=dict)  # waiter -> every neighbour it waited for
+    lifted: set[str] = field(default_factory=set)  # released and seen airborne since: out of its home's column
 
     def __post_init__(self) -> None:
         self._pad = {p.name: p for p in self.pads}
         self._homeward: frozenset[str] | set[str] = frozenset()
         self._clocks: Mapping[str, float] = {}
         self._blocked: dict[tuple[str, str], tuple[bool, float]] = {}  # (neighbour, waiter) -> since, on which clock
+        self._column: dict[str, tuple[bool, float]] = {}  # released, on the ground -> since, on which clock
 
     @classmethod
     def of(cls, fleet: Any, homes: Mapping[str, tuple[float, float]]) -> TakeOffs:
@@ -142,6 +144,33 @@ class TakeOffs:
                 say("takeoff_wait", f"{name} waits on the ground: {self._why(name, other, seen)}", vehicle=name,
                     other=other)
         return go
+
+    def columns(self, seen: Mapping[str, Seen | None], ended: set[str], now: float,
+                clocks: Mapping[str, float]) -> list[str]:
+        """The vehicles released and not yet seen airborne (arming, spinning up): each occupies its home's column
+        for landings in turn (executive.fleet.turns), at most ``limit_s`` (its own autopilot's seconds, else
+        ``now``'s). Not one whose start was refused or whose run ended: it stays on the ground."""
+        out = []
+        for name in self.released:
+            if name in ended or name in self.grounded or name in self.lifted:
+                continue
+            s = seen.get(name)
+            if s is not None and s.airborne:
+                self.lifted.add(name)
+                continue
+            own = name in clocks
+            clock = clocks[name] if own else now
+            kind, since = self._column.setdefault(name, (own, clock))
+            if kind != own:  # its autopilot's clock heard only now: counted from here
+                self._column[name] = (own, clock)
+            elif clock - since > self.limit_s:
+                continue
+            out.append(name)
+        return out
+
+    def home_of(self, name: str, seen: Mapping[str, Seen | None]) -> tuple[float, float]:
+        """Where it takes off: its autopilot's home once it has one, else the one the fleet planned from."""
+        return self._home(name, seen)
 
     def _home(self, name: str, seen: Mapping[str, Seen | None]) -> tuple[float, float]:
         s = seen.get(name)
