@@ -41,6 +41,7 @@ from executive.fleet.vehicles import (
     VehicleTrack,
 )
 from executive.fleet.way_home import heading_home as _heading_home
+from executive.fleet.way_home import no_poi_left
 from executive.mission.changes import flown_parameters
 from executive.mission.route.estimate import RouteParameters
 from executive.mission.types import Poi
@@ -311,7 +312,7 @@ class Coordinator:
         # An executive the coordinator did not start: its API closes with its run, often before a state on the
         # ground; last seen on its way home with every PoI given reached, it has done its part.
         return (t.executive is not None and not t.executive.started and bool(t.track) and not t.left()
-                and _heading_home(t) and monotonic() - t.last_ok > API_CLOSED_S)
+                and no_poi_left(t) and monotonic() - t.last_ok > API_CLOSED_S)
 
     def _dropout(self, t: VehicleTrack, reason: str, event: float) -> None:
         t.status, t.reason, t.dropped_at = DROPPED_OUT, reason, event
