@@ -171,16 +171,21 @@ class Coordinator:
         self.save()
 
     def release(self) -> None:
-        ours = [t for t in self.tracks if t.status == READY and t.executive is not None and t.executive.started]
+        # Ours, and any api: vehicle whose own tree waits on the same start input: released in turn (turns.gated).
+        ours = [t for t in self.tracks if t.status == READY and t.executive is not None
+                and (t.executive.started or turns.gated(t))]
         self.takeoffs = TakeOffs.of(self.fleet, self.homes)
+        turns.join(self.takeoffs, self.tracks, monotonic())  # api: vehicles already taking off on their own
         go = self.takeoffs.start([t.name for t in ours], monotonic(), self.log.write)
         answers = list(self._writes.map(lambda t: (t, t.executive is not None and t.executive.release()),
                                         [t for t in ours if t.name in go]))
         self.released_at = wall()
         for t, ok in answers:
             self._released(t, ok)
+            if ok and t.executive is not None and not t.executive.started:  # api: its PoIs once it flies
+                self._submit(partial(self._give_route, t))
         for t in self.tracks:
-            if t.status == READY and t.executive is not None and not t.executive.started:
+            if t.status == READY and t.executive is not None and not t.executive.started and t not in ours:
                 t.status = FLYING
                 self._submit(partial(self._give_route, t))
         self.log.write("release", f"released {sum(ok for _, ok in answers)} of {len(ours)} vehicles"
@@ -201,7 +206,9 @@ class Coordinator:
             self._submit(partial(self._release_later, self._track(name)))
 
     def _release_later(self, t: VehicleTrack) -> None:
-        self._released(t, t.executive is not None and t.executive.release())
+        self._released(t, ok := t.executive is not None and t.executive.release())
+        if ok and t.executive is not None and not t.executive.started:  # api: its PoIs once it flies
+            self._give_route(t)
 
     def _give_route(self, t: VehicleTrack) -> None:
         """An executive the coordinator did not start: its PoIs, added once its mission flies."""

@@ -53,7 +53,7 @@ FLEET_KEYS = {
     "work": "exactly a mission's pois: " + POIS_KEYS["file"] + " {file: PATH, format: ...}, an inline list, "
             "or {survey: {...}}",
     "allocation": "{objective: makespan | distance, time_limit_s: S}",
-    "separation": "{layer_m: M, horizontal_m: M}",
+    "separation": "{layer_m: M, horizontal_m: M, takeoff_limit_s: S}",
     "lost_after_s": "seconds a silent vehicle's executive or API is given before it counts as dropped out",
 }
 ALLOCATION_PORTS = (
@@ -65,6 +65,8 @@ SEPARATION_PORTS = (
     Port("layer_m", float, 5.0, "between the vehicles' transit altitudes", minimum=0.0, maximum=100.0),
     Port("horizontal_m", float, 15.0, "closer than this (and within a layer): the lower priority pauses",
          minimum=0.0, maximum=10000.0),
+    Port("takeoff_limit_s", float, 180.0, "a neighbour still in the way of a take-off this long (the waiting "
+         "vehicle's autopilot seconds) is skipped", minimum=1.0, maximum=86400.0),
 )
 LOST_PORT = Port("lost_after_s", float, 10.0, "silence before a vehicle counts as dropped out", minimum=0.5,
                  maximum=3600.0)
@@ -116,6 +118,7 @@ class Fleet:
     horizontal_m: float
     lost_after_s: float
     description: str = ""
+    takeoff_limit_s: float = 180.0  # take-offs in turn: a neighbour in the way this long is skipped
 
     def mission_document(self, vehicle: FleetVehicle, pois: Sequence[Poi]) -> dict[str, Any]:
         """That vehicle's own mission file (a YAML-able dict, paths absolute): the base mission with the vehicle's
@@ -171,7 +174,8 @@ def load_fleet(path: str | Path, registry: LeafRegistry | None = None) -> Fleet:
     assert mission is not None and work is not None
     desc = v.get("description")
     return Fleet(path, name, mission, tuple(vehicles), work, allocation["objective"], allocation["time_limit_s"],
-                 separation["layer_m"], separation["horizontal_m"], lost, desc.value if desc else "")
+                 separation["layer_m"], separation["horizontal_m"], lost, desc.value if desc else "",
+                 separation["takeoff_limit_s"])
 
 
 def _leaves() -> LeafRegistry:

@@ -14,7 +14,9 @@ The order is fixed: the higher layer first (then the earlier in the fleet file),
 the layer of a neighbour beside it; a vehicle also waits for a neighbour before it in that order that is still
 waiting itself. Nobody waits for ever: a neighbour still in the way ``limit_s`` after it first held this one (on
 the waiting vehicle's own autopilot clock) is skipped, and said so. Vehicles the coordinator did not start
-(``api:``) are not held.
+(``api:``) take part where it can: one whose own tree waits on the fleet's start input is released in turn as the
+others are; one that takes off on its own is a neighbour released before them from when it is seen armed
+(executive.fleet.turns).
 """
 
 from __future__ import annotations
@@ -87,13 +89,15 @@ class TakeOffs:
         self._clocks: Mapping[str, float] = {}
         self._blocked: dict[tuple[str, str], tuple[bool, float]] = {}  # (neighbour, waiter) -> since, on which clock
         self._column: dict[str, tuple[bool, float]] = {}  # released, on the ground -> since, on which clock
+        self._since_clock: dict[str, float] = {}  # waiter -> its autopilot's seconds when it began waiting
 
     @classmethod
     def of(cls, fleet: Any, homes: Mapping[str, tuple[float, float]]) -> TakeOffs:
         """For a fleet (executive.fleet.file.Fleet) and the homes its work was planned from."""
         from executive.fleet.file import ALTITUDE
         return cls([Pad(v.name, v.index, homes[v.name], float(v.parameters.get(ALTITUDE) or 0.0))
-                    for v in fleet.vehicles if v.name in homes], fleet.horizontal_m, fleet.layer_m)
+                    for v in fleet.vehicles if v.name in homes], fleet.horizontal_m, fleet.layer_m,
+                   float(getattr(fleet, "takeoff_limit_s", LIMIT_S)))
 
     def order(self, names: Sequence[str]) -> list[str]:
         """The higher layer first, then the earlier in the fleet file."""
@@ -108,6 +112,12 @@ class TakeOffs:
         """A coordinator started again (--attach): ``waiting`` still on the ground, the others released."""
         self.waiting = self.order([n for n in waiting if n in self._pad])
         self.released = {n: now for n in released if n in self._pad}
+
+    def join(self, name: str, now: float) -> None:
+        """A vehicle the coordinator does not release (an api: vehicle taking off on its own), seen taking off:
+        from now a neighbour released before the ones waiting, in the way while it climbs out."""
+        if name in self._pad and name not in self.released and name not in self.waiting:
+            self.released[name] = now
 
     def refused(self, name: str) -> None:
         """Its release was not taken: it stays on the ground, and holds nobody."""
@@ -126,6 +136,8 @@ class TakeOffs:
             if name in ended:  # its run is over before it took off (a drop-out): nothing to release
                 self.waiting.remove(name)
                 continue
+            if name in self.since and name in self._clocks:  # waiting: counted on its clock from when first heard
+                self._since_clock.setdefault(name, self._clocks[name])
             other = self._blocker(name, seen, ended | self.grounded, now, say)
             if other is None:
                 self.waiting.remove(name)
@@ -133,17 +145,27 @@ class TakeOffs:
                 go.append(name)
                 waited = self.waited.pop(name, [])
                 if waited:
-                    s = now - self.since.pop(name, now)
+                    s, on = self._waited_s(name, now)
                     say("takeoff", f"{name} released to take off after {s:.1f} s waiting for {', '.join(waited)}",
-                        vehicle=name, waited_for=waited, waited_s=round(s, 1))
+                        vehicle=name, waited_for=waited, waited_s=round(s, 1), clock=on)
                 self.waits_for.pop(name, None)
             elif self.waits_for.get(name) != other:
                 self.waits_for[name] = other
                 self.since.setdefault(name, now)
+                if name in self._clocks:
+                    self._since_clock.setdefault(name, self._clocks[name])
                 self.waited.setdefault(name, []).append(other)
                 say("takeoff_wait", f"{name} waits on the ground: {self._why(name, other, seen)}", vehicle=name,
                     other=other)
         return go
+
+    def _waited_s(self, name: str, now: float) -> tuple[float, str]:
+        """How long ``name`` waited, and on which clock: its own autopilot's (the limit's clock) where it was heard
+        both when it began waiting and now, else the fleet's."""
+        since, clock = self.since.pop(name, now), self._since_clock.pop(name, None)
+        if clock is not None and name in self._clocks and self._clocks[name] >= clock:
+            return self._clocks[name] - clock, "autopilot"
+        return now - since, "wall"
 
     def columns(self, seen: Mapping[str, Seen | None], ended: set[str], now: float,
                 clocks: Mapping[str, float]) -> list[str]:

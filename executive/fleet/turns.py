@@ -16,6 +16,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass, replace
 from typing import Any
 
+from executive.fleet.executives import START_INPUT
 from executive.fleet.positions import Position, position_of
 from executive.fleet.takeoffs import Seen, TakeOffs, seen_of
 from executive.fleet.vehicles import COMPLETED, DROPPED_OUT, IDLE, LANDED, UNREACHABLE, VehicleTrack
@@ -50,10 +51,31 @@ def now_of(tracks: Sequence[VehicleTrack]) -> Now:
     return Now(seen, gone, homeward, clocks)
 
 
+def gated(t: VehicleTrack) -> bool:
+    """An api: vehicle (an executive the coordinator did not start) on the ground whose own tree waits on the
+    fleet's start input (WaitForStart on ``fleet_start``, as the coordinator's gated tree does): the coordinator
+    can release it, so it takes off in turn like the others."""
+    state = t.state or {}
+    start = (state.get("inputs") or {}).get(START_INPUT)
+    return isinstance(start, dict) and not start.get("value") and not (state.get("telemetry") or {}).get("armed")
+
+
+def join(takeoffs: TakeOffs, tracks: Sequence[VehicleTrack], now: float) -> None:
+    """api: vehicles the coordinator does not release (they take off on their own): each counts as released, a
+    neighbour in the way while it climbs out, from when it is first seen armed."""
+    for t in tracks:
+        if t.executive is not None and not t.executive.started and (t.telemetry() or {}).get("armed") \
+                and t.name not in takeoffs.waiting:
+            takeoffs.join(t.name, now)
+
+
 def columns(takeoffs: TakeOffs | None, tracks: Sequence[VehicleTrack], now: float) -> list[Position]:
     """The vehicles released to take off and not yet airborne, each where landings in turn see it: over its home
     (the autopilot's, else the one the fleet planned from), at the ground, airborne to them."""
-    if takeoffs is None or not takeoffs.released:
+    if takeoffs is None:
+        return []
+    join(takeoffs, tracks, now)
+    if not takeoffs.released:
         return []
     state = now_of(tracks)
     out = []
@@ -72,5 +94,6 @@ def take_offs(takeoffs: TakeOffs | None, tracks: Sequence[VehicleTrack], now: fl
     """Those waiting on the ground to take off in turn that go now (TakeOffs.step)."""
     if takeoffs is None or not takeoffs.waiting:
         return []
+    join(takeoffs, tracks, now)
     s = now_of(tracks)
     return takeoffs.step(s.seen, s.ended, now, say, s.homeward, s.clocks)

@@ -50,7 +50,8 @@ def test_homes_3_m_apart_the_highest_layer_goes_first_then_each_below_it_in_turn
     assert q.step({"charlie": up(at(80), 50.0), "bravo": up(at(3), 30.0)}, set(), 20.0, said) == []
     assert q.step({"charlie": up(at(90), 50.0), "bravo": up(at(40, 20), 45.0)}, set(), 25.0, said) == ["alpha"]
     kind, message, fields = said[-1]
-    assert kind == "takeoff" and fields == {"vehicle": "alpha", "waited_for": ["charlie", "bravo"], "waited_s": 25.0}
+    assert kind == "takeoff" and fields == {"vehicle": "alpha", "waited_for": ["charlie", "bravo"], "waited_s": 25.0,
+                                         "clock": "wall"}
     assert "after 25.0 s waiting for charlie, bravo" in message
     assert q.waiting == []
 
