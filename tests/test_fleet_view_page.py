@@ -98,3 +98,46 @@ def test_three_vehicles_in_their_colours_a_dropout_and_the_timeline(tmp_path):
             shot(driver, "fleet-view.png")
     finally:
         view.stop()
+
+
+def test_a_silent_vehicle_is_drawn_where_it_is_predicted_with_its_uncertainty_and_said_so(tmp_path):
+    fleet = FakeFleet()
+    fleet.step()
+    fleet.step()
+
+    def document() -> dict:
+        doc = fleet.document()
+        bravo = next(v for v in doc["vehicles"] if v["name"] == "bravo")
+        last = bravo["track"][-1]
+        bravo["reason"] = "its executive died"
+        bravo["predicted"] = {"position": [last[0] + 0.0009, last[1]], "spread_m": 22.0, "heard_s": 10.0,
+                              "airborne": True}  # 100 m north of where it was last heard
+        return doc
+
+    view = FleetView(document, Bind.parse("127.0.0.1:0"))
+    url = view.start()
+    try:
+        with browser(1400, 1000) as driver:
+            driver.get(url)
+            mark = until("bravo drawn predicted", lambda: driver.execute_script("""
+                const m = document.getElementById('mark-bravo');
+                if (!m || !m.classList.contains('predicted')) return null;
+                const spread = m.querySelector('circle.spread'), cross = m.querySelector('line.cross');
+                const last = document.querySelector('#map g.vehicle[data-vehicle=bravo] .track');
+                const pts = last.getAttribute('points').trim().split(' ').pop().split(',').map(Number);
+                return {r: +spread.getAttribute('r'), cx: +spread.getAttribute('cx'), cy: +spread.getAttribute('cy'),
+                        last: pts, crosses: m.querySelectorAll('line.cross').length,
+                        reckoned: !!m.querySelector('line.reckoned'), label: m.querySelector('text.label').textContent,
+                        scale: document.querySelector('#map .scale text').textContent,
+                        bar: +document.querySelector('#map .scale line').getAttribute('x2') -
+                             +document.querySelector('#map .scale line').getAttribute('x1')};
+                """), 30)
+            assert mark["label"] == "bravo (predicted, \u00b122 m, heard 10 s ago)"
+            assert mark["crosses"] == 2 and mark["reckoned"]
+            assert mark["cy"] < mark["last"][1] - 10  # north of where it was last heard (y grows southwards)
+            metres = float(mark["scale"].split()[0]) * (1000 if mark["scale"].endswith("km") else 1)
+            px_per_m = mark["bar"] / metres
+            assert abs(mark["r"] - max(9.0, 22.0 * px_per_m)) < 0.5
+            shot(driver, "fleet-view-predicted.png")
+    finally:
+        view.stop()

@@ -16,6 +16,7 @@ from executive.fleet.dropouts import Reallocation
 from executive.fleet.file import Fleet
 from executive.fleet.fleet_log import FleetLog
 from executive.fleet.separation import SeparationWatch
+from executive.fleet.silent import SilentVehicles, unheard
 from executive.fleet.vehicles import FLYING, READY, STARTING, VehicleTrack
 from executive.mission.types import Poi
 from executive.schema.clock import monotonic, wall
@@ -35,6 +36,7 @@ class CoordinatorState(Protocol):
     tracks: list[VehicleTrack]
     homes: dict[str, tuple[float, float]]
     watch: SeparationWatch
+    silent: SilentVehicles
     plan: dict[str, Any]
     reallocations: list[Reallocation]
     earlier: list[dict[str, Any]]  # an earlier coordinator's re-allocations (--attach)
@@ -101,11 +103,22 @@ def restore(c: CoordinatorState) -> None:
         runtime.sleep(0.05)
 
 
+def _predicted(c: CoordinatorState, t: VehicleTrack, now: float) -> dict[str, Any] | None:
+    """A silent vehicle where its dead reckoning puts it now (executive.fleet.reckoning): its position, how far
+    from it it may be (``spread_m``), how long ago it was last heard, and whether it is presumed in the air."""
+    r = c.silent.reckonings.get(t.name)
+    p = r.at(now) if r is not None and unheard(t, now) else None
+    if r is None or p is None:
+        return None
+    return {"position": [round(p.lat, 7), round(p.lon, 7)], "spread_m": round(p.spread_m, 1),
+            "heard_s": round(now - r.since, 1), "airborne": p.airborne}
+
+
 def document(c: CoordinatorState) -> dict[str, Any]:
     """What the fleet's live page draws (FLEET.md): every vehicle, its route, track and state, and the
     events."""
     from executive.fleet.view import colour  # aiohttp's: imported only when the page is served
-    vehicles = []
+    vehicles, now = [], monotonic()
     for t in c.tracks:
         tel = t.telemetry() or {}
         plan = (t.state or {}).get("plan") or {}
@@ -118,7 +131,8 @@ def document(c: CoordinatorState) -> dict[str, Any]:
             "page": page, "position": position, "route": plan.get("route") or [],
             "track": list(t.track),
             "pois": [{"n": i + 1, "lat": c.pois[i].lat, "lon": c.pois[i].lon, "reached": i in t.reached}
-                     for i in t.assigned if 0 <= i < len(c.pois)]})
+                     for i in t.assigned if 0 <= i < len(c.pois)],
+            "predicted": _predicted(c, t, now)})
     return {"name": c.fleet.name, "time": round(wall(), 3), "vehicles": vehicles,
             "events": [{"time": e["time"], "kind": e["kind"], "message": e["message"]}
                        for e in c.log.events]}

@@ -60,6 +60,7 @@
   function dropped(v) { return v.state === "dropped_out"; }
   // Where it is, or for a vehicle whose position is not known now, the last point of its track.
   function where(v) {
+    if (v.predicted) return v.predicted.position;  // unheard: where its dead reckoning puts it
     if (v.position) return v.position;
     const t = v.track || [];
     return t.length ? t[t.length - 1] : null;
@@ -141,25 +142,38 @@
         el("text", {x: x, y: y}, h, "H");
       }
     });
+    const pxPerM = scale / worldM;
     vehicles.forEach((v, i) => {
       const w = where(v);
       if (!w) return;
       const c = colour(v, i);
       const [x, y] = P(w[0], w[1]);
-      const g = el("g", {class: "mark" + (dropped(v) ? " dropped" : ""), id: "mark-" + v.name, "data-vehicle": v.name}, svg);
-      if (dropped(v)) {  // dropped out: a cross at its last place
+      const g = el("g", {class: "mark" + (dropped(v) ? " dropped" : "") + (v.predicted ? " predicted" : ""),
+        id: "mark-" + v.name, "data-vehicle": v.name}, svg);
+      if (v.predicted) {  // unheard: its predicted place, the circle its uncertainty, a line from where last heard
+        const t = v.track || [];
+        const last = v.position || (t.length ? t[t.length - 1] : null);
+        if (last) {
+          const [lx, ly] = P(last[0], last[1]);
+          el("line", {x1: lx, y1: ly, x2: x, y2: y, class: "reckoned", stroke: c}, g);
+        }
+        el("circle", {cx: x, cy: y, r: Math.max(9, v.predicted.spread_m * pxPerM), class: "spread", stroke: c,
+          fill: c, "data-spread-m": v.predicted.spread_m}, g);
+      }
+      if (dropped(v)) {  // dropped out: a cross at its last place (or its predicted one)
         el("circle", {cx: x, cy: y, r: 9, class: "marker", fill: "#fff", stroke: c}, g);
         el("line", {x1: x - 6, y1: y - 6, x2: x + 6, y2: y + 6, class: "cross", stroke: c}, g);
         el("line", {x1: x - 6, y1: y + 6, x2: x + 6, y2: y - 6, class: "cross", stroke: c}, g);
       } else {
         el("circle", {cx: x, cy: y, r: 8, class: "marker", fill: c}, g);
       }
-      const label = v.name + (dropped(v) ? " (dropped out)" : v.state && v.state !== "flying" ? " (" + stateText(v.state) + ")" : "");
+      const label = v.name + (v.predicted ? " (predicted, \u00b1" + Math.round(v.predicted.spread_m) + " m, heard " +
+        Math.round(v.predicted.heard_s) + " s ago)" : dropped(v) ? " (dropped out)" :
+        v.state && v.state !== "flying" ? " (" + stateText(v.state) + ")" : "");
       el("text", {x: x + 12, y: y - 10, class: "label", fill: c}, g, label);
       el("title", {}, g, v.name + ": " + stateText(v.state) + (v.reason ? ": " + v.reason : ""));
     });
     // the scale bar: 1, 2 or 5 times a power of ten, near 120 px
-    const pxPerM = scale / worldM;
     const target = 120 / pxPerM;
     const pow = Math.pow(10, Math.floor(Math.log10(target)));
     const len = [5, 2, 1].map((k) => k * pow).find((m) => m <= target) || pow;

@@ -56,3 +56,28 @@ def test_the_fleet_view_serves_it(tmp_path: Path) -> None:
         view.stop()
         c.close()
     assert [v["name"] for v in served["vehicles"]] == ["alpha", "bravo"]
+
+
+def test_a_silent_vehicle_is_in_the_document_where_it_is_predicted_with_its_uncertainty(tmp_path: Path) -> None:
+    """bravo, killed 20 s ago 300 m out on its way to its PoI 400 m north (10 m/s): predicted 200 m on."""
+    from executive.fleet.reckoning import Reckoning, Stop
+    from executive.schema.clock import monotonic
+    from executive.sim.geometry import offset
+    c = coordinator(tmp_path)
+    home = (-30.072, -51.12)
+    north = offset(*home, 400.0, 0.0)
+    bravo = c.tracks[1]
+    bravo.reason, bravo.last_ok = "its executive died", monotonic() - 20.0
+    bravo.executive = Executive("bravo", "http://127.0.0.1:8472", None)
+    c.silent.reckonings["bravo"] = Reckoning("bravo", 1, bravo.last_ok, *home, 100.0, 30.0,
+                                             (Stop(*north, 0.0, 1), Stop(*home, 0.0)), 10.0, 2.0, home)
+    doc = c.document()
+    predicted = doc["vehicles"][1]["predicted"]
+    assert doc["vehicles"][0]["predicted"] is None
+    from executive.mission.geodesy import distance_m
+    assert abs(distance_m(*home, *predicted["position"]) - 200.0) < 5.0
+    assert abs(predicted["spread_m"] - (2.0 + 0.1 * 10.0 * 20.0)) < 1.0 and predicted["airborne"] is True
+    assert abs(predicted["heard_s"] - 20.0) < 1.0
+    bravo.last_ok = monotonic()  # heard again: no prediction
+    assert c.document()["vehicles"][1]["predicted"] is None
+    c.close()
