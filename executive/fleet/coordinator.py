@@ -93,7 +93,7 @@ class Coordinator:
         self._dropped: list[Dropped] = []
         self._replan_running = False
         # Each vehicle's autopilot clock and charge when its mission (its ChangeMission) was first seen flying.
-        self._mission_first: dict[str, tuple[float | None, float | None]] = {}
+        self.mission_first: dict[str, tuple[float | None, float | None]] = {}
         self.takeoffs: TakeOffs | None = None  # take-offs in turn (executive.fleet.takeoffs), from the release
 
     # -- before take-off -------------------------------------------------------
@@ -288,8 +288,8 @@ class Coordinator:
         tel = t.telemetry() or {}
         if t.status == READY and tel.get("armed"):
             t.status = FLYING
-        if t.name not in self._mission_first and _mission_flying(t):  # as its ChangeMission's first tick saw it
-            self._mission_first[t.name] = (tel.get("autopilot_time_s"), tel.get("battery_remaining_pct"))
+        if t.name not in self.mission_first and _mission_flying(t):  # as its ChangeMission's first tick saw it
+            self.mission_first[t.name] = (tel.get("autopilot_time_s"), tel.get("battery_remaining_pct"))
 
     def _route_in_flight(self, vehicle: Any) -> RouteParameters:
         """What its own check of an in-flight change will plan with (ChangeMission: flown_parameters, from the
@@ -298,7 +298,7 @@ class Coordinator:
         planned = vehicle.route_parameters()
         track = next((t for t in self.tracks if t.name == vehicle.name), None)
         tel = (track.telemetry() if track is not None else None) or {}
-        clock, charge = self._mission_first.get(vehicle.name, (None, None))
+        clock, charge = self.mission_first.get(vehicle.name, (None, None))
         now_clock, now_charge = tel.get("autopilot_time_s"), tel.get("battery_remaining_pct")
         flown_s = now_clock - clock if clock is not None and now_clock is not None and now_clock >= clock else 0.0
         used = charge - now_charge if charge is not None and now_charge is not None else 0.0

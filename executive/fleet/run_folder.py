@@ -37,6 +37,7 @@ class CoordinatorState(Protocol):
     homes: dict[str, tuple[float, float]]
     watch: SeparationWatch
     silent: SilentVehicles
+    mission_first: dict[str, tuple[float | None, float | None]]  # its (autopilot clock, charge) as its mission flew
     plan: dict[str, Any]
     reallocations: list[Reallocation]
     earlier: list[dict[str, Any]]  # an earlier coordinator's re-allocations (--attach)
@@ -56,6 +57,9 @@ def save(c: CoordinatorState) -> None:
             "tracks": [t.as_record() for t in c.tracks],
             "reallocations": [r.as_json() for r in c.reallocations],
             "takeoffs_waiting": list(getattr(getattr(c, "takeoffs", None), "waiting", ())),
+            # Each vehicle's autopilot clock and charge when its mission was first seen flying: what its pack has
+            # shown since, for a coordinator attached later as for this one (Coordinator._route_in_flight).
+            "mission_first": {k: list(v) for k, v in c.mission_first.items()},
             "uncovered": {str(i): why for i, why in c.uncovered.items()},
             "separation": {"pauses": c.watch.pauses, "min_horizontal_m": c.watch.min_horizontal_m,
                            "min_at": c.watch.min_at, "held": c.watch.held, "landing": sorted(c.watch.landing),
@@ -76,6 +80,7 @@ def restore(c: CoordinatorState) -> None:
     c.plan, c.released_at = data["plan"], data["released_at"]
     c.speedup = float(data.get("speedup", c.speedup))  # the flights' clock: the first coordinator's
     c.uncovered = {int(i): why for i, why in data["uncovered"].items()}
+    c.mission_first.update({k: (v[0], v[1]) for k, v in (data.get("mission_first") or {}).items()})
     sep = data["separation"]
     c.watch.pauses, c.watch.min_horizontal_m, c.watch.min_at = (
         sep["pauses"], sep["min_horizontal_m"], sep["min_at"])
