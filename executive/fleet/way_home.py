@@ -1,12 +1,12 @@
 """Whether a vehicle is on its way home, from what its API says it is doing.
 
-Every PoI of its reached is not enough: a PoI counts reached at its MISSION_ITEM_REACHED, which ArduCopter sends on
-arrival where the waypoint holds (its verify_nav_wp: the message at the start of the hold time), so a vehicle
-holding at its last PoI has no PoI left and is still there, over that PoI, not on its way home (seen: a take-off
-waited out its whole limit for a neighbour holding at its last PoI, counted "about to land"). It is on its way home
-once its mission has moved past its last PoI's item (MISSION_CURRENT beyond that waypoint's seq: the RTL item, a
-detour around a fence zone on the way back), or its autopilot flies a return or a landing of its own; where the API
-says neither, once it has left its last PoI.
+Every PoI of its reached is not enough: a PoI counts reached at its MISSION_ITEM_REACHED, which the simulator sends
+on arrival where the waypoint holds (executive.sim.mission_runner: before the hold), so a vehicle holding at its last
+PoI has no PoI left and is still there, over that PoI, not on its way home (seen: a take-off waited out its whole
+limit for a neighbour holding at its last PoI, counted "about to land"). It is on its way home once its mission has
+moved past its last PoI's item (MISSION_CURRENT beyond that waypoint's seq: the RTL item, a detour around a fence
+zone on the way back), or its autopilot flies a return or a landing of its own; where the API says neither, once
+it has left its last PoI.
 """
 
 from __future__ import annotations

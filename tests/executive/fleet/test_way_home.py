@@ -1,5 +1,5 @@
 """On its way home, from what the vehicle is doing (executive.fleet.way_home): holding at its last PoI (every PoI
-reached: ArduCopter's MISSION_ITEM_REACHED comes at the start of a waypoint's hold) is not; its mission past that
+reached: the simulator's MISSION_ITEM_REACHED comes at the start of a waypoint's hold) is not; its mission past that
 PoI's item, or a return or landing mode of its autopilot, is. Take-offs in turn no longer wait for one holding."""
 
 from __future__ import annotations
