@@ -262,6 +262,8 @@ class TakeOffs:
             s = seen.get(other)
             if not ((s is not None and self._over(name, s, seen)) or self._landing(name, other, seen)
                     or self._climbing(name, other, seen)):
+                # Out of its way now: a later hold by it (coming home to land, say) counts the limit afresh.
+                self._blocked.pop((other, name), None)
                 continue
             own = name in self._clocks
             clock = self._clocks[name] if own else now

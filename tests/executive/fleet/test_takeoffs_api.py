@@ -123,3 +123,24 @@ def test_an_api_vehicle_taking_off_on_its_own_holds_its_neighbour_beside_its_cli
     assert asked == ["bravo"] and not said
     waits = [e for e in c.log.events if e["kind"] == "takeoff_wait"]
     assert [(e["vehicle"], e["other"]) for e in waits] == [("bravo", "alpha")]
+
+
+def test_the_limit_counts_each_hold_afresh_a_neighbour_out_of_the_way_between() -> None:
+    # Seen under load: alpha waited for charlie's climb, then for bravo's; charlie, its hold at its PoI over, came
+    # home to land beside alpha 200 s (alpha's clock) after its first hold began: skipped at once, as if it had
+    # been in the way all along.
+    q, said = three(), Said()
+    q.limit_s = 100.0
+    q.start(["alpha", "bravo", "charlie"], 0.0, said)
+    clocks = {"alpha": 1000.0}
+    q.step({}, set(), 1.0, said, clocks=clocks)  # charlie climbs: alpha and bravo wait
+    q.step({"charlie": up(at(80), 50.0)}, set(), 2.0, said, clocks={"alpha": 1010.0})  # bravo goes; alpha waits on
+    climbing = {"charlie": up(at(80), 50.0), "bravo": up(at(3), 20.0)}
+    assert q.step(climbing, set(), 3.0, said, clocks={"alpha": 1050.0}) == []
+    assert q.waits_for == {"alpha": "bravo"}
+    coming = {"charlie": up(at(20), 30.0), "bravo": up(at(80, 30), 45.0)}  # charlie about to land beside alpha
+    assert q.step(coming, set(), 4.0, said, {"charlie"}, clocks={"alpha": 1200.0}) == []
+    assert q.waits_for == {"alpha": "charlie"}
+    assert not [k for k, _, _ in said if k == "takeoff_skip"]
+    assert q.step(coming, set(), 5.0, said, {"charlie"}, clocks={"alpha": 1301.0}) == ["alpha"]  # this hold's limit
+    assert [k for k, _, _ in said if k == "takeoff_skip"] == ["takeoff_skip"]
