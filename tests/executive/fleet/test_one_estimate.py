@@ -114,7 +114,7 @@ def test_the_coordinator_plans_a_survivor_with_what_its_flight_has_shown_and_the
         track = SimpleNamespace(name="alpha", telemetry=lambda: {"autopilot_time_s": 1088.8,
                                                                  "battery_remaining_pct": 50.0})
         coordinator.tracks = [track]
-        coordinator._mission_first["alpha"] = (1000.0, 100.0)  # as its first state with ChangeMission running
+        coordinator.mission_first["alpha"] = (1000.0, 100.0)  # as its first state with ChangeMission running
         params = coordinator._route_in_flight(vehicle)
         assert params.endurance_min == pytest.approx(88.8 * 2 / 60)
         assert params.battery_reserve_pct > 30.0  # BatteryLow's 25 + 5, and the margin for the send
