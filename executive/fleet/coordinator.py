@@ -17,7 +17,7 @@ from typing import Any
 
 from executive.api.client import ApiError
 from executive.fleet import executives as ex_mod
-from executive.fleet import reallocations, run_folder, runtime
+from executive.fleet import reallocations, run_folder, runtime, turns
 from executive.fleet.allocation import VehicleStart, allocate
 from executive.fleet.dropouts import Reallocation, dropout_reason, reallocate, start_of
 from executive.fleet.executives import Executive
@@ -25,19 +25,23 @@ from executive.fleet.fleet_log import FleetLog
 from executive.fleet.reallocations import Dropped
 from executive.fleet.separation import SeparationWatch
 from executive.fleet.silent import SilentVehicles, its_own_again, possibly_twice
-from executive.fleet.takeoffs import TakeOffs, seen_of
+from executive.fleet.silent_landings import SilentLandings, floor_pct
+from executive.fleet.takeoffs import TakeOffs
+from executive.fleet.turns import DONE
+from executive.fleet.turns import ended as _ended
 from executive.fleet.vehicles import (
     COMPLETED,
     DROPPED_OUT,
     FLYING,
     IDLE,
-    LANDED,
     PAUSED,
     READY,
     STARTING,
     UNREACHABLE,
     VehicleTrack,
 )
+from executive.fleet.way_home import heading_home as _heading_home
+from executive.fleet.way_home import no_poi_left
 from executive.mission.changes import flown_parameters
 from executive.mission.route.estimate import RouteParameters
 from executive.mission.types import Poi
@@ -57,7 +61,6 @@ REPLAN_TIME_LIMIT_S = 0.3
 REPLAN_MARGIN_S = 10.0
 GONE_AFTER = 6  # lost_after_s: a dropped vehicle's silent API this long, and the coordinator ends without it
 SURVIVOR_WAIT_S = 120.0  # a drop-out before the others are in the air: wait for them this long
-DONE = (COMPLETED, LANDED, UNREACHABLE, IDLE)
 API_CLOSED_S = 3.0  # an API not ours silent this long after its vehicle headed home: its run has ended
 
 
@@ -74,6 +77,7 @@ class Coordinator:
         self.homes: dict[str, tuple[float, float]] = {}
         self.watch = SeparationWatch(fleet.horizontal_m, fleet.layer_m)
         self.silent = SilentVehicles(speedup)  # dropped out unheard: presumed to fly on (executive.fleet.silent)
+        self.silent_landings = SilentLandings()  # who lands anyway beside a silent vehicle (its reserve reached)
         self.plan: dict[str, Any] = {}
         self.reallocations: list[Reallocation] = []
         self.earlier: list[dict[str, Any]] = []  # an earlier coordinator's re-allocations (--attach)
@@ -89,7 +93,7 @@ class Coordinator:
         self._dropped: list[Dropped] = []
         self._replan_running = False
         # Each vehicle's autopilot clock and charge when its mission (its ChangeMission) was first seen flying.
-        self._mission_first: dict[str, tuple[float | None, float | None]] = {}
+        self.mission_first: dict[str, tuple[float | None, float | None]] = {}
         self.takeoffs: TakeOffs | None = None  # take-offs in turn (executive.fleet.takeoffs), from the release
 
     # -- before take-off -------------------------------------------------------
@@ -167,16 +171,21 @@ class Coordinator:
         self.save()
 
     def release(self) -> None:
-        ours = [t for t in self.tracks if t.status == READY and t.executive is not None and t.executive.started]
+        # Ours, and any api: vehicle whose own tree waits on the same start input: released in turn (turns.gated).
+        ours = [t for t in self.tracks if t.status == READY and t.executive is not None
+                and (t.executive.started or turns.gated(t))]
         self.takeoffs = TakeOffs.of(self.fleet, self.homes)
+        turns.join(self.takeoffs, self.tracks, monotonic())  # api: vehicles already taking off on their own
         go = self.takeoffs.start([t.name for t in ours], monotonic(), self.log.write)
         answers = list(self._writes.map(lambda t: (t, t.executive is not None and t.executive.release()),
                                         [t for t in ours if t.name in go]))
         self.released_at = wall()
         for t, ok in answers:
             self._released(t, ok)
+            if ok and t.executive is not None and not t.executive.started:  # api: its PoIs once it flies
+                self._submit(partial(self._give_route, t))
         for t in self.tracks:
-            if t.status == READY and t.executive is not None and not t.executive.started:
+            if t.status == READY and t.executive is not None and not t.executive.started and t not in ours:
                 t.status = FLYING
                 self._submit(partial(self._give_route, t))
         self.log.write("release", f"released {sum(ok for _, ok in answers)} of {len(ours)} vehicles"
@@ -193,20 +202,13 @@ class Coordinator:
 
     def _take_offs(self) -> None:
         """Those waiting on the ground to take off in turn: released once clear (executive.fleet.takeoffs)."""
-        if self.takeoffs is None or not self.takeoffs.waiting:
-            return
-        seen = {t.name: seen_of(t.telemetry()) for t in self.tracks}
-        # Its run over and down (its summary's landed_at), whatever its last state read said; else as last seen
-        # (one dropped out may fly on).
-        ended = {t.name for t in self.tracks if t.status in DONE or (_ended(t) and (
-            (t.result or {}).get("landed_at") or not getattr(seen[t.name], "airborne", False)))}
-        homeward = {t.name for t in self.tracks if _heading_home(t) or t.emergency()}
-        clocks = {t.name: float(c) for t in self.tracks if (c := (t.telemetry() or {}).get("autopilot_time_s"))}
-        for name in self.takeoffs.step(seen, ended, monotonic(), self.log.write, homeward, clocks):
+        for name in turns.take_offs(self.takeoffs, self.tracks, monotonic(), self.log.write):
             self._submit(partial(self._release_later, self._track(name)))
 
     def _release_later(self, t: VehicleTrack) -> None:
-        self._released(t, t.executive is not None and t.executive.release())
+        self._released(t, ok := t.executive is not None and t.executive.release())
+        if ok and t.executive is not None and not t.executive.started:  # api: its PoIs once it flies
+            self._give_route(t)
 
     def _give_route(self, t: VehicleTrack) -> None:
         """An executive the coordinator did not start: its PoIs, added once its mission flies."""
@@ -286,8 +288,8 @@ class Coordinator:
         tel = t.telemetry() or {}
         if t.status == READY and tel.get("armed"):
             t.status = FLYING
-        if t.name not in self._mission_first and _mission_flying(t):  # as its ChangeMission's first tick saw it
-            self._mission_first[t.name] = (tel.get("autopilot_time_s"), tel.get("battery_remaining_pct"))
+        if t.name not in self.mission_first and _mission_flying(t):  # as its ChangeMission's first tick saw it
+            self.mission_first[t.name] = (tel.get("autopilot_time_s"), tel.get("battery_remaining_pct"))
 
     def _route_in_flight(self, vehicle: Any) -> RouteParameters:
         """What its own check of an in-flight change will plan with (ChangeMission: flown_parameters, from the
@@ -296,7 +298,7 @@ class Coordinator:
         planned = vehicle.route_parameters()
         track = next((t for t in self.tracks if t.name == vehicle.name), None)
         tel = (track.telemetry() if track is not None else None) or {}
-        clock, charge = self._mission_first.get(vehicle.name, (None, None))
+        clock, charge = self.mission_first.get(vehicle.name, (None, None))
         now_clock, now_charge = tel.get("autopilot_time_s"), tel.get("battery_remaining_pct")
         flown_s = now_clock - clock if clock is not None and now_clock is not None and now_clock >= clock else 0.0
         used = charge - now_charge if charge is not None and now_charge is not None else 0.0
@@ -317,7 +319,7 @@ class Coordinator:
         # An executive the coordinator did not start: its API closes with its run, often before a state on the
         # ground; last seen on its way home with every PoI given reached, it has done its part.
         return (t.executive is not None and not t.executive.started and bool(t.track) and not t.left()
-                and _heading_home(t) and monotonic() - t.last_ok > API_CLOSED_S)
+                and no_poi_left(t) and monotonic() - t.last_ok > API_CLOSED_S)
 
     def _dropout(self, t: VehicleTrack, reason: str, event: float) -> None:
         t.status, t.reason, t.dropped_at = DROPPED_OUT, reason, event
@@ -427,7 +429,12 @@ class Coordinator:
         # One an emergency has taken is never asked; it is on its way home (or down) for the others' landings.
         may_hold = {t.name for t in self.tracks if t.status in (FLYING, PAUSED) and not t.emergency()}
         homeward = {t.name for t in self.tracks if _heading_home(t) or t.emergency()} | silent_home
-        hold, release = self.watch.step(positions, may_hold, homeward)
+        excused = self.silent_landings.step(
+            {n: o for n, o in self.watch.held.items() if n in self.watch.landing}, set(self.silent.reckonings),
+            {t.name: (t.telemetry() or {}).get("battery_remaining_pct") for t in self.tracks},
+            lambda n: floor_pct(self._vehicle(n)), self.log.write)
+        hold, release = self.watch.step(positions, may_hold, homeward, excused,
+                                        turns.columns(self.takeoffs, self.tracks, monotonic()))
         for pair in hold:
             name = pair.second.name
             if name in self._pending:
@@ -517,16 +524,6 @@ class Coordinator:
     def close(self) -> None:
         self._writes.shutdown(wait=True)
         self.log.close()
-
-
-def _ended(v: VehicleTrack) -> bool:
-    """Its run is over (landed, completed, or dropped out and ended): no longer in anyone's way."""
-    return v.status in DONE or (v.status == DROPPED_OUT and v.exit_code is not None)
-
-
-def _heading_home(v: VehicleTrack) -> bool:
-    progress = (v.state or {}).get("progress") or {}
-    return progress.get("pois_total") is not None and progress.get("next") is None
 
 
 def _mission_flying(v: VehicleTrack) -> bool:
