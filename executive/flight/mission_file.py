@@ -293,8 +293,10 @@ def _limits(mission: Mission) -> Limits:
     """The mission's altitude and geofence, from the leaves that declare them by role: the cruise altitude of
     the mission's builder (else the route's), the fence leaf's ceiling, and the nearer of the fence leaf's and
     the route's distance limits (0 is "off" for both)."""
+    bound = list(mission.leaves())
+
     def port(role: LeafRole, name: str) -> float | None:
-        values = [params[name] for leaf, params in mission.leaves() if role in mission.registry.roles(leaf)
+        values = [params[name] for leaf, params in bound if role in mission.registry.roles(leaf)
                   and isinstance(params.get(name), (int, float)) and params[name] > 0]
         return min(values) if values else None
 

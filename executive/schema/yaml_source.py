@@ -107,6 +107,11 @@ def load(path: Path | str, display: str | None = None) -> Located:
 def _utf8(data: bytes, name: str) -> str:
     """The text of a YAML file, which must be UTF-8 (YAML 1.2 also allows UTF-16, but a mission is edited and
     diffed as UTF-8 text; PoI files say the same, executive.mission.files)."""
+    if b"\x00" not in data:  # UTF-16's zero bytes; its byte-order mark is no UTF-8, so it fails below
+        try:
+            return data.decode("utf-8")
+        except UnicodeDecodeError:
+            pass
     other = other_encoding(data)
     if other is None:
         try:
