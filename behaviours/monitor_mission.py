@@ -114,7 +114,7 @@ class MonitorMission(Leaf):
 
     def _counted(self, progress: Progress) -> tuple[int, int]:
         """(reached, total) of the flight's PoIs: the plan's, or after a change in flight as the summary counts
-        them (executive.tree.outcome.pois_accounted)."""
+        them (executive.tree.run_result.pois_accounted)."""
         changes = self.optional("changes")
         if changes is None or not changes.history:
             return progress.pois_reached, progress.pois_total

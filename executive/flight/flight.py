@@ -28,7 +28,8 @@ from executive.schema.clock import monotonic
 from executive.tree import blackboard
 from executive.tree.blackboard import MissionContext
 from executive.tree.flight_log import JsonLinesLog
-from executive.tree.outcome import EXIT_BAD_INPUT, LinkTally, Outcome, RunResult
+from executive.tree.outcome import EXIT_BAD_INPUT, Outcome
+from executive.tree.run_result import LinkTally, RunResult
 from executive.tree.runner import Aircraft, OnStop, Runner
 from executive.tree.ticks import TickTiming
 from executive.vehicle.mavlink_vehicle import Vehicle

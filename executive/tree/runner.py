@@ -24,10 +24,11 @@ from executive.schema.ports import Port
 from executive.tree import blackboard
 from executive.tree.blackboard import MissionContext
 from executive.tree.flight_log import JsonLinesLog
-from executive.tree.outcome import LinkTally, RunResult, StopAction
+from executive.tree.outcome import StopAction
 from executive.tree.outputs import Outputs
 from executive.tree.recorder import FlightRecorder, watch_log
 from executive.tree.requests import RequestDesk, RequestInbox
+from executive.tree.run_result import LinkTally, RunResult
 from executive.tree.summary import SummaryBuilder
 from executive.tree.ticks import EARLY_TICK_BURST as EARLY_TICK_BURST  # the ration's figures, for their tests
 from executive.tree.ticks import MIN_TICK_GAP_S as MIN_TICK_GAP_S

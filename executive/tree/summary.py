@@ -1,4 +1,4 @@
-"""The summary builder: how a run ended (executive.tree.outcome.RunResult), from the tree's end, the emergencies
+"""The summary builder: how a run ended (executive.tree.run_result.RunResult), from the tree's end, the emergencies
 that fired, and the leaves' outputs read by role (executive.tree.outputs)."""
 
 from __future__ import annotations
@@ -12,9 +12,10 @@ from executive.mavlink.snapshot import Snapshot
 from executive.schema.ports import Output
 from executive.tree import blackboard
 from executive.tree.blackboard import Emergency, MissionContext
-from executive.tree.outcome import LinkTally, Outcome, RunResult, landed_at, pois_accounted
+from executive.tree.outcome import Outcome
 from executive.tree.outputs import Outputs
 from executive.tree.requests import ChangeRequest
+from executive.tree.run_result import LinkTally, RunResult, landed_at, pois_accounted
 
 
 def tick_cost(seconds: Iterable[float]) -> dict[str, float] | None:

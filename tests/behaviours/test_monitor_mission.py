@@ -126,7 +126,7 @@ def test_after_a_change_in_flight_it_counts_the_flight_s_pois_as_the_summary_doe
     import logging
 
     from executive.mission.changes import ChangeRecord, MissionChanges
-    from executive.tree.outcome import pois_accounted
+    from executive.tree.run_result import pois_accounted
     caplog.set_level(logging.INFO, logger="bt_exec.behaviours")
     # Ten PoIs, 1-8 reached; PoI 11 added: the new plan flies 9, 11 and 10 (seq 2, 3, 4).
     changes = MissionChanges((9, 11, 10), done=tuple(range(1, 9)), added=(11,),

@@ -7,7 +7,8 @@ import pytest
 
 from executive.cli.main import main
 from executive.flight.flight import on_flight_clock
-from executive.tree.outcome import Outcome, RunResult
+from executive.tree.outcome import Outcome
+from executive.tree.run_result import RunResult
 from tests.conftest import ROOT
 
 

@@ -7,7 +7,8 @@ from executive.cli.main import main
 from executive.mavlink.mission_items import MissionItem
 from executive.mission.types import MissionPlan
 from executive.schema.counts import counted, noun_for
-from executive.tree.outcome import Outcome, RunResult
+from executive.tree.outcome import Outcome
+from executive.tree.run_result import RunResult
 from tests.conftest import ROOT
 from tests.fakes import flying
 
