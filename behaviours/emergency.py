@@ -9,13 +9,15 @@ the ground after landing nothing is commanded.
 from __future__ import annotations
 
 import logging
-from typing import Any, ClassVar
+from typing import TYPE_CHECKING, Any, ClassVar
 
 import py_trees
 
 from behaviours.base import Leaf
-from executive.mavlink.snapshot import Snapshot
 from executive.tree.blackboard import Emergency
+
+if TYPE_CHECKING:
+    from executive.mavlink.snapshot import Snapshot
 
 log = logging.getLogger("bt_exec.emergency")
 

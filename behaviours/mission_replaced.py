@@ -2,16 +2,18 @@
 
 from __future__ import annotations
 
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from behaviours.base import Status
 from behaviours.emergency import EmergencyCondition
-from executive.mavlink.snapshot import Snapshot
 from executive.mission.types import MissionPlan
 from executive.schema.ports import reads
 from executive.tree.blackboard import Emergency
+
+if TYPE_CHECKING:
+    from executive.mavlink.snapshot import Snapshot
 
 # After a write of ours (an upload, MISSION_SET_CURRENT, MISSION_START, the mission's mode) MISSION_CURRENT may
 # show the item before it, and an upload's total the mission before it, for a message or two (1 Hz on PX4).

@@ -2,16 +2,18 @@
 
 from __future__ import annotations
 
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from behaviours.base import Status
 from behaviours.emergency import EmergencyCondition
-from executive.mavlink.snapshot import Snapshot
 from executive.mission.types import MissionPlan
 from executive.schema.ports import Port, reads
 from executive.tree.blackboard import Emergency
+
+if TYPE_CHECKING:
+    from executive.mavlink.snapshot import Snapshot
 
 # Modes ArduPilot's and PX4's own failsafes switch to.
 FAILSAFE_MODES = {"RTL", "LAND", "SMART_RTL", "AUTO_RTL", "BRAKE", "RTGS"}

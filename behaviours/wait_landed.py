@@ -3,12 +3,15 @@
 from __future__ import annotations
 
 import logging
+from typing import TYPE_CHECKING
 
 from behaviours.base import Leaf, Status
 from behaviours.battery import CRITICAL_PCT, LOW_PCT
-from executive.mavlink.snapshot import Snapshot
 from executive.mission.geodesy import distance_m
 from executive.schema.ports import Port
+
+if TYPE_CHECKING:
+    from executive.mavlink.snapshot import Snapshot
 
 log = logging.getLogger("bt_exec.watch")
 

@@ -24,7 +24,6 @@ from executive.mavlink.commands import CommandResult
 from executive.mavlink.mission_items import MissionItem
 from executive.mavlink.mission_transfer import TransferKind, TransferResult
 from executive.mavlink.parameters import ParamResult
-from executive.mavlink.snapshot import Snapshot
 from executive.schema.ports import Output, Port, PortError, reads, updates, writes
 from executive.tree.blackboard import Emergency
 from executive.tree.registry import LeafRole
@@ -38,6 +37,7 @@ from executive.vehicle.interface import (
 )
 
 if TYPE_CHECKING:
+    from executive.mavlink.snapshot import Snapshot
     from executive.tree.testing import (
         ACCEPTED,
         DENIED,
@@ -77,4 +77,7 @@ def __getattr__(name: str) -> Any:
     if name in _TESTING:
         from executive.tree import testing
         return getattr(testing, name)
+    if name == "Snapshot":  # 49 fields: its dataclass is built when a leaf's module or the runner first needs it
+        from executive.mavlink.snapshot import Snapshot
+        return Snapshot
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -10,13 +10,13 @@ from typing import TYPE_CHECKING, Any
 from executive.autopilots.identity import Autopilot
 from executive.flight.mission_file import Mission
 from executive.mavlink.mission_items import MissionItem
-from executive.mavlink.snapshot import Snapshot
 from executive.mission.builder import BuildParameters
 from executive.mission.route.estimate import RouteParameters
 from executive.schema.yaml_source import Problems
 from executive.tree.registry import LeafRole
 
 if TYPE_CHECKING:  # the link's vehicle loads only for the commands that connect
+    from executive.mavlink.snapshot import Snapshot
     from executive.vehicle.mavlink_vehicle import Vehicle
 
 log = logging.getLogger("bt_exec")

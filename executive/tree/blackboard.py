@@ -10,12 +10,12 @@ the loader checks that every key read is written by someone, with one type.
 from __future__ import annotations
 
 import enum
+import importlib
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
 import py_trees
 
-from executive.mavlink.snapshot import Snapshot
 from executive.mission.fence import AutopilotFence, Geofence
 from executive.mission.pois import PoiSource
 from executive.tree.requests import ChangeRequest
@@ -29,9 +29,16 @@ class Key:
     """A key the runner provides (leaves declare their own, with their types, on their key ports)."""
 
     name: str
-    type: Any
+    held: Any  # the type of what it holds, or "module:Class", imported only when a tree's leaf names the key
     doc: str
     fixed: bool = False  # the runner reads it under this name: a tree may not remap it
+
+    @property
+    def type(self) -> Any:
+        if isinstance(self.held, str):
+            module, _, name = self.held.partition(":")
+            return getattr(importlib.import_module(module), name)
+        return self.held
 
 
 
@@ -68,7 +75,8 @@ class MissionContext:
 
 # On the blackboard before the first tick, written by the runner.
 KEYS = {k.name: k for k in (
-    Key("telemetry", Snapshot, "one consistent copy of the autopilot's telemetry", fixed=True),
+    Key("telemetry", "executive.mavlink.snapshot:Snapshot", "one consistent copy of the autopilot's telemetry",
+        fixed=True),
     Key("mission", MissionContext, "the validated mission: name, PoI source, settings"),
     Key("emergency", tuple[Emergency, ...], "emergency branches that fired, in order; latched for the run", fixed=True),
     Key("emergency_detail", dict[str, str], "why each branch fired", fixed=True),

@@ -3,11 +3,15 @@
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from executive.autopilots.registry import flavour_of
 from executive.mavlink.names import state_name
-from executive.mavlink.snapshot import Snapshot
+
+if TYPE_CHECKING:
+    from executive.mavlink.snapshot import Snapshot
 
 
 def not_ready_reason(t: Snapshot, min_fix_type: int, require_ekf: bool) -> str | None:
