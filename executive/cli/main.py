@@ -87,7 +87,10 @@ def defer_unused_imports() -> None:
 
 
 def _parser(chosen: str | None) -> argparse.ArgumentParser:
-    """The command line, with the whole parser of command ``chosen`` and only the name and help of the others."""
+    """The command line, with the whole parser of command ``chosen``; and, unless ``chosen`` is a command, only the
+    name and help of every command (for --help and the choices an unknown command is told: argparse builds a
+    parser of its own for each, and looks up its headings' translations)."""
+    listed = chosen not in COMMANDS
     p = argparse.ArgumentParser(prog="bt-exec", allow_abbrev=False,
                                 description="Behaviour-tree mission executive for MAVLink "
                                 "autopilots. `bt-exec MISSION.yaml` is `bt-exec run MISSION.yaml`.")
@@ -97,15 +100,15 @@ def _parser(chosen: str | None) -> argparse.ArgumentParser:
         if name == chosen:
             module = command_module(name)
             module.add_parser(sub).set_defaults(handler=module.run)
-        else:
+        elif listed:
             sub.add_parser(name, help=line, add_help=False)
     for command in CONTROL.values():
         if chosen == command.NAME:
             command.add_parser(sub).set_defaults(handler=command.run)
-        else:
+        elif listed:
             sub.add_parser(command.NAME, help=command.help, add_help=False)
-    # The simulator is imported only for `bt-exec sim` (main() hands it its own parser).
-    sub.add_parser(SIM, help="run the simulated autopilot (bt-exec sim --help)", add_help=False)
+    if listed:  # the simulator is imported only for `bt-exec sim` (main() hands it its own parser)
+        sub.add_parser(SIM, help="run the simulated autopilot (bt-exec sim --help)", add_help=False)
     return p
 
 

@@ -101,3 +101,22 @@ def test_the_command_list_gives_each_command_its_own_help_line():
         command_module(name).add_parser(sub)
         (choice,) = sub._choices_actions
         assert (choice.dest, choice.help) == (name, line)
+
+
+def test_a_command_that_runs_is_parsed_without_a_parser_for_every_other_command():
+    """argparse builds a whole parser (and looks up its headings' translations) for each command listed; only
+    --help and an unknown command need the list."""
+    from executive.cli.main import COMMANDS, _parser
+
+    def commands(parser):
+        (sub,) = [a for a in parser._actions if a.dest == "command"]
+        return set(sub.choices)
+    assert commands(_parser("check")) == {"check"}
+    assert commands(_parser("pause")) == {"pause"}
+    assert commands(_parser(None)) == commands(_parser("--help")) == set(COMMANDS)
+
+
+def test_an_unknown_command_is_still_told_every_command():
+    proc = _run("-q", "nosuch")
+    assert proc.returncode == 2
+    assert "invalid choice: 'nosuch' (choose from 'run', 'check'," in proc.stderr and "'sim')" in proc.stderr
