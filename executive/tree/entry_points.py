@@ -96,8 +96,8 @@ def _group(text: str, group: str) -> list[tuple[str, str]]:
 
 def entry_points(group: str) -> list[Any]:
     """The entry points of ``group`` of every distribution on ``sys.path``, in importlib.metadata's order."""
-    folders = [Path(entry or ".") for entry in sys.path]
-    if any(folder.is_file() for folder in folders):  # a zip on the path: importlib.metadata reads inside it
+    folders = [entry or "." for entry in sys.path]  # plain strings: a Path per distribution costs more than it reads
+    if any(os.path.isfile(folder) for folder in folders):  # a zip on the path: importlib.metadata reads inside it
         from importlib.metadata import entry_points as scan
         return list(scan(group=group))
     seen: set[str] = set()
@@ -115,9 +115,10 @@ def entry_points(group: str) -> list[Any]:
                 continue
             seen.add(key)
             try:
-                text = (folder / name / "entry_points.txt").read_text(encoding="utf-8")
+                with open(os.path.join(folder, name, "entry_points.txt"), encoding="utf-8") as file:
+                    text = file.read()
             except OSError:
                 continue
-            dist = Distribution(folder / name)
+            dist = Distribution(Path(folder, name))
             found += [EntryPoint(n, v, group, dist) for n, v in _group(text, group)]
     return found
