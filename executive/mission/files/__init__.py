@@ -14,7 +14,7 @@ from pathlib import Path
 from executive.mission.fence import FenceShape
 from executive.mission.files import registry
 from executive.mission.files.document import FileFormat, MissionDocument, SourceItem, pois_from_items
-from executive.mission.files.format import Content, Format, Written
+from executive.mission.files.format import Content, Format
 from executive.mission.files.registry import LABELS as FORMATS
 from executive.mission.files.registry import SUFFIXES, WRITERS
 from executive.mission.types import Poi
@@ -174,6 +174,7 @@ def write_mission_file(path: Path | str, items: list[SourceItem], home: SourceIt
     if fmt is None or fmt.write is None:
         raise ValueError(f"{path}: cannot write {path.suffix or 'a file without a suffix'}; "
                          f"expected {', '.join(WRITERS)}")
+    from executive.mission.files.written import Written
     path.write_text(fmt.write(Written(items, home, autopilot, fence, rally, roles, name=path.stem)))
     return fmt
 

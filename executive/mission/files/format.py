@@ -6,14 +6,16 @@ One :class:`Format` per format; :mod:`executive.mission.files.registry` keeps th
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-from executive.mission.fence import FenceShape
-from executive.mission.files.document import MissionDocument, SourceItem
+from executive.mission.files.document import MissionDocument
 from executive.schema.yaml_source import SchemaError
+
+if TYPE_CHECKING:
+    from executive.mission.files.written import Written
 
 _UNREAD = object()
 
@@ -38,20 +40,6 @@ class Content:
             assert self.text is not None
             self._json = load_json(self.path, self.text)
         return self._json
-
-
-@dataclass(frozen=True)
-class Written:
-    """What is written to a file: the mission's items (home apart), the fence and rally points, each item's role
-    (for a drawing of the flight) and the file's name without its suffix."""
-
-    items: Sequence[SourceItem]
-    home: SourceItem | None
-    autopilot: str | None = None
-    fence: tuple[FenceShape, ...] = ()
-    rally: tuple[SourceItem, ...] = ()
-    roles: Sequence[str] | None = None
-    name: str = ""
 
 
 @dataclass(frozen=True, eq=False)  # a format is the one registered: compared by identity

@@ -18,7 +18,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from executive.mission.files.document import FileFormat, MissionDocument
-from executive.mission.files.format import Content, Format, Written
+from executive.mission.files.format import Content, Format
+from executive.mission.files.written import Written
 from executive.mission.types import Poi, check_poi_position
 from executive.schema.yaml_source import Problems, SchemaError
 

@@ -20,8 +20,9 @@ from pymavlink.dialects.v20 import ardupilotmega as mavlink
 from executive.autopilots.registry import flavour_for
 from executive.mission.fence import FenceShape
 from executive.mission.files.document import FENCE_COMMANDS, FileFormat, MissionDocument, SourceItem
-from executive.mission.files.format import Content, Format, Written
+from executive.mission.files.format import Content, Format
 from executive.mission.files.wpl import check_item
+from executive.mission.files.written import Written
 from executive.schema.json_source import load_json, where
 from executive.schema.yaml_source import Problems, SchemaError
 

@@ -231,9 +231,10 @@ def test_the_entry_point_reader_finds_what_importlib_metadata_finds(group):
 
 # What `bt-exec check` of a mission reading a binary PoI file has no use for: importlib.metadata's whole scan (and
 # the email parser it reads metadata with), the readers of the formats it does not read, the SDK's testing fakes,
-# and a flight's own dataclasses: the telemetry snapshot (49 fields) and the run's result.
+# and the dataclasses of a flight and of writing a file: the telemetry snapshot (49 fields), the run's result,
+# what a format's writer is given.
 UNUSED_AT_CHECK = ("importlib.metadata", "email", "zipfile", "csv", "xml.parsers.expat", "executive.tree.testing",
-                   "executive.mavlink.snapshot", "executive.tree.run_result")
+                   "executive.mavlink.snapshot", "executive.tree.run_result", "executive.mission.files.written")
 
 
 def test_check_loads_neither_the_metadata_scan_nor_what_it_does_not_read(tmp_path):

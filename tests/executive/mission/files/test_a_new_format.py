@@ -16,8 +16,9 @@ from pymavlink.dialects.v20 import ardupilotmega as mavlink
 from executive.cli.main import main
 from executive.mission.files import FORMATS, SUFFIXES, WRITERS, SourceItem, read_mission_file, write_mission_file
 from executive.mission.files.document import MissionDocument
-from executive.mission.files.format import Content, Format, Written
+from executive.mission.files.format import Content, Format
 from executive.mission.files.registry import register, unregister
+from executive.mission.files.written import Written
 from executive.mission.types import Poi, check_poi_position
 from executive.schema.yaml_source import Problems, SchemaError
 from tests.conftest import ROOT
