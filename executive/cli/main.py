@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 import argparse
+import gc
 import importlib
 import os
 import sys
@@ -122,9 +123,15 @@ def _sim_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """The command's exit code; every command ends quietly on a closed pipe (``bt-exec replay LOG | head -1``)."""
+    """The command's exit code; every command ends quietly on a closed pipe (``bt-exec replay LOG | head -1``).
+
+    Run as the program (``argv`` None), the command's modules load with the cyclic collector paused: see
+    :func:`_started`."""
+    paused = argv is None and gc.isenabled()
+    if paused:
+        gc.disable()
     try:
-        code = _main(argv)
+        code = _main(argv, paused)
         sys.stdout.flush()  # a reader gone is found here, not in the interpreter's own flush at exit
         return code
     except BrokenPipeError:
@@ -132,13 +139,17 @@ def main(argv: list[str] | None = None) -> int:
         return EXIT_BROKEN_PIPE
 
 
-def _main(argv: list[str] | None) -> int:
+def _main(argv: list[str] | None, paused: bool = False) -> int:
     defer_unused_imports()
     argv = list(sys.argv[1:] if argv is None else argv)
     if argv and argv[0] not in COMMANDS and not argv[0].startswith("-"):
         argv.insert(0, RUN)
     is_sim = bool(argv) and argv[0] == SIM
-    parser = _sim_parser() if is_sim else _parser(argv[0] if argv else None)
+    try:
+        parser = _sim_parser() if is_sim else _parser(argv[0] if argv else None)
+    finally:
+        if paused:
+            _started()
     try:
         args = parser.parse_args(argv[1:] if is_sim else argv)
     except SystemExit as exc:
@@ -153,6 +164,16 @@ def _main(argv: list[str] | None) -> int:
     except KeyboardInterrupt:  # before the runner's own SIGINT handling is in place
         print("bt-exec: interrupted", file=sys.stderr)
         return EXIT_ABORTED
+
+
+def _started() -> None:
+    """The command's modules are loaded. What they built (classes, tables, dataclasses' methods) lives as long as
+    the process; the collector's passes over that growing heap, which is never garbage, were about a twentieth of
+    ``bt-exec check``'s instructions. It is frozen out of the collector's way (``gc.freeze``, which the gc docs
+    advise before a fork too) and collection runs as usual from here. Only where ``main`` paused the collector:
+    a caller's own process (a test calling ``main([...])``) is left as it was."""
+    gc.freeze()
+    gc.enable()
 
 
 def _quiet_stdout() -> None:

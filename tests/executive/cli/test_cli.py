@@ -120,3 +120,30 @@ def test_an_unknown_command_is_still_told_every_command():
     proc = _run("-q", "nosuch")
     assert proc.returncode == 2
     assert "invalid choice: 'nosuch' (choose from 'run', 'check'," in proc.stderr and "'sim')" in proc.stderr
+
+
+GC_PROBE = """
+import gc, sys
+from executive.cli import check
+from executive.cli.main import main
+run = check.run
+check.run = lambda args: print("GC", gc.isenabled(), gc.get_freeze_count() > 0) or run(args)
+if sys.argv[1] == "program":
+    sys.argv[1:] = ["check", "missions/survey.yaml"]
+    code = main()
+else:
+    code = main(["check", "missions/survey.yaml"])
+print("AFTER", gc.isenabled(), gc.get_freeze_count() > 0)
+raise SystemExit(code)
+"""
+
+
+@pytest.mark.parametrize(("how", "during", "after"), [("program", "GC True True", "AFTER True True"),
+                                                      ("in-process", "GC True False", "AFTER True False")])
+def test_the_program_loads_its_modules_with_the_collector_paused_then_collects_as_usual(how, during, after):
+    """Run as the program, start-up's long-lived objects are frozen out of the collector's way before the command
+    runs, which runs with the collector on; a caller's own process is left as it was."""
+    proc = subprocess.run([sys.executable, "-c", GC_PROBE, how], capture_output=True, text=True, timeout=60,
+                          cwd=ROOT)
+    assert proc.returncode == 0, proc.stderr
+    assert during in proc.stdout and after in proc.stdout, proc.stdout
