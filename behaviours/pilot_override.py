@@ -3,16 +3,18 @@
 from __future__ import annotations
 
 import logging
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from behaviours.base import Status
 from behaviours.emergency import EmergencyCondition
-from executive.mavlink.snapshot import Snapshot
 from executive.mission.types import MissionPlan
 from executive.schema.ports import Port, reads
 from executive.tree.blackboard import Emergency
+
+if TYPE_CHECKING:
+    from executive.mavlink.snapshot import Snapshot
 
 log = logging.getLogger("bt_exec.emergency")
 

@@ -101,3 +101,49 @@ def test_the_command_list_gives_each_command_its_own_help_line():
         command_module(name).add_parser(sub)
         (choice,) = sub._choices_actions
         assert (choice.dest, choice.help) == (name, line)
+
+
+def test_a_command_that_runs_is_parsed_without_a_parser_for_every_other_command():
+    """argparse builds a whole parser (and looks up its headings' translations) for each command listed; only
+    --help and an unknown command need the list."""
+    from executive.cli.main import COMMANDS, _parser
+
+    def commands(parser):
+        (sub,) = [a for a in parser._actions if a.dest == "command"]
+        return set(sub.choices)
+    assert commands(_parser("check")) == {"check"}
+    assert commands(_parser("pause")) == {"pause"}
+    assert commands(_parser(None)) == commands(_parser("--help")) == set(COMMANDS)
+
+
+def test_an_unknown_command_is_still_told_every_command():
+    proc = _run("-q", "nosuch")
+    assert proc.returncode == 2
+    assert "invalid choice: 'nosuch' (choose from 'run', 'check'," in proc.stderr and "'sim')" in proc.stderr
+
+
+GC_PROBE = """
+import gc, sys
+from executive.cli import check
+from executive.cli.main import main
+run = check.run
+check.run = lambda args: print("GC", gc.isenabled(), gc.get_freeze_count() > 0) or run(args)
+if sys.argv[1] == "program":
+    sys.argv[1:] = ["check", "missions/survey.yaml"]
+    code = main()
+else:
+    code = main(["check", "missions/survey.yaml"])
+print("AFTER", gc.isenabled(), gc.get_freeze_count() > 0)
+raise SystemExit(code)
+"""
+
+
+@pytest.mark.parametrize(("how", "during", "after"), [("program", "GC True True", "AFTER True True"),
+                                                      ("in-process", "GC True False", "AFTER True False")])
+def test_the_program_loads_its_modules_with_the_collector_paused_then_collects_as_usual(how, during, after):
+    """Run as the program, start-up's long-lived objects are frozen out of the collector's way before the command
+    runs, which runs with the collector on; a caller's own process is left as it was."""
+    proc = subprocess.run([sys.executable, "-c", GC_PROBE, how], capture_output=True, text=True, timeout=60,
+                          cwd=ROOT)
+    assert proc.returncode == 0, proc.stderr
+    assert during in proc.stdout and after in proc.stdout, proc.stdout
