@@ -40,7 +40,7 @@ from executive.campaign.sitl_fleet_faults import (
     split_faults,
 )
 from executive.fleet.executives import RECORD
-from executive.sitl.faults import FaultRelay, GroundStationFaults
+from executive.sitl.faults import FaultRelay, GroundStationFaults, UdpFaultRelay
 from executive.sitl.fleet import SitlVehicle, start_fleet, stop_fleet
 from executive.sitl.witness import Witness
 
@@ -139,8 +139,15 @@ class _Flight:
                 self.events += [s.as_json() for s in skipped]
                 url = v.url
                 if v.kind == "px4":
-                    if taken:
-                        px4 = Px4Faults(v.gcs_url, taken, self.speedup, release_s)
+                    link = [f for f in taken if f.kind in LINK_KINDS]
+                    if link:  # on PX4's own clock, from its stream through the relay
+                        clock = ReleaseTime(self.speedup, release_s)
+                        self.clocks.append(clock)
+                        udp = UdpFaultRelay(v.api_in_port, clock, link, self.world.number)  # type: ignore[union-attr]
+                        faults.append((name, udp))
+                        url = udp.url
+                    if len(link) < len(taken):
+                        px4 = Px4Faults(v.gcs_url, [f for f in taken if f not in link], self.speedup, release_s)
                         self.clocks.append(px4)
                         faults.append((name, px4))
                 else:
@@ -167,15 +174,17 @@ class _Flight:
             until = time.monotonic() + LANDING_WAIT_S
             for w in witnesses.values():
                 w.wait_disarmed(until)
+            # A PX4 behind a relay sends only to the relay (its first sender): its last words come through it.
+            through = {name: f.url for name, f in faults if isinstance(f, UdpFaultRelay)}
             for name, f in faults:
-                f.close()
-                for e in getattr(f, "events", []):
-                    self.events.append({**e, "vehicle": name})
-                if isinstance(f, FaultRelay):
-                    self.events.append({"event": "relay", "vehicle": name, **f.counts})
+                if not isinstance(f, UdpFaultRelay):
+                    self._closed(name, f)
             others = [(n, v) for n, v in zip(self.names, vehicles) if n not in witnesses]
             words = {w["name"]: w for w in _last_words([n for n, _ in others], [v for _, v in others],
-                                                       max(0.0, until - time.monotonic()))}
+                                                       max(0.0, until - time.monotonic()), through)}
+            for name, f in faults:
+                if isinstance(f, UdpFaultRelay):
+                    self._closed(name, f)
             for name, w in witnesses.items():
                 w.close()
                 words[name] = {"name": name, **w.record(self.released, self.speedup)}
@@ -185,6 +194,13 @@ class _Flight:
                 for e in self.events:
                     out.write(json.dumps(e, default=str) + "\n")
         return summary
+
+    def _closed(self, name: str, f: Any) -> None:
+        f.close()
+        for e in getattr(f, "events", []):
+            self.events.append({**e, "vehicle": name})
+        if isinstance(f, (FaultRelay, UdpFaultRelay)):
+            self.events.append({"event": "relay", "vehicle": name, **f.counts})
 
     def write_fleet(self, vehicles: list[SitlVehicle], urls: list[str]) -> Path:
         """The world's fleet file (as the world writes it, with its work's files) with each vehicle's connection,
@@ -398,15 +414,17 @@ def _tree_parameters(mission: Path) -> set[str]:
     return set(tree.get("parameters") or {})
 
 
-def _last_words(names: list[str], vehicles: list[SitlVehicle], wait_s: float) -> list[dict[str, Any]]:
+def _last_words(names: list[str], vehicles: list[SitlVehicle], wait_s: float,
+                through: dict[str, str] | None = None) -> list[dict[str, Any]]:
     """Each PX4's own state at the end, from its HEARTBEAT on its API link once its executive has gone: armed,
     and its mode; one still armed (its executive killed, its uploaded mission flying on) is waited for within
-    ``wait_s`` in all. (Each ArduCopter's is its witness's, on SERIAL2, executive.sitl.witness.)"""
+    ``wait_s`` in all. ``through``: a vehicle's relay (``udpout:``), told of this listener by a HEARTBEAT of its
+    own. (Each ArduCopter's is its witness's, on SERIAL2, executive.sitl.witness.)"""
     from executive.mavlink.mavutil_v2 import mavutil
     out = []
     until = time.monotonic() + wait_s
     for name, v in zip(names, vehicles):
-        url = v.url
+        url = (through or {}).get(name, v.url)
         word: dict[str, Any] = {"name": name}
         try:
             conn = mavutil.mavlink_connection(url, source_system=254, source_component=190)
@@ -417,6 +435,9 @@ def _last_words(names: list[str], vehicles: list[SitlVehicle], wait_s: float) ->
             first = time.monotonic()
             end = max(until, first + 5)
             while time.monotonic() < end:
+                if url.startswith("udpout:"):
+                    conn.mav.heartbeat_send(mavutil.mavlink.MAV_TYPE_GCS, mavutil.mavlink.MAV_AUTOPILOT_INVALID,
+                                            0, 0, 0)
                 m = conn.recv_match(type="HEARTBEAT", blocking=True, timeout=0.5)
                 if m is None or m.get_srcComponent() != 1 or m.autopilot == mavutil.mavlink.MAV_AUTOPILOT_INVALID:
                     continue

@@ -3,7 +3,8 @@ SITL can be made to do, and the doing of them.
 
 Each vehicle's faults are caused as a single SITL flight's are (executive.sitl.faults): on ArduCopter the link's
 through a relay on SERIAL0, the rest from a ground station on SERIAL1, timed by the autopilot's own clock
-(SYSTEM_TIME); on PX4 a ground station on its GCS link lowers its simulated pack (``SIM_BAT_MIN_PCT``) or switches
+(SYSTEM_TIME); on PX4 the link's through a UDP relay on its API link, timed by PX4's own clock (its stream's
+``time_boot_ms``), and a ground station on its GCS link lowers its simulated pack (``SIM_BAT_MIN_PCT``) or switches
 its mode, on PX4's seconds (the speed-up's worth a wall second). A simulator fault's time is the simulator's, from
 its first message, in a world whose release comes at ``release_s`` of it (executive.campaign.fleet_world: the
 last vehicle's fix, and a few seconds); SITL's release comes when it comes (its executives' start-up on the
@@ -31,7 +32,7 @@ from executive.sitl.faults import AutopilotTime
 # real autopilot gives of itself: refusals, odd acks, nacks, duplicated or late answers; a reboot, which
 # ArduCopter refuses while armed and PX4 SITL refuses always).
 ARDUCOPTER_KINDS = ("battery", "gps", "mode", "outage", "loss", "garbage")
-PX4_KINDS = ("battery", "mode")  # its link is UDP: the harness has no relay for it in a fleet
+PX4_KINDS = ("battery", "mode", "outage", "loss", "garbage")  # its link's through a UDP relay (UdpFaultRelay)
 LINK_KINDS = ("outage", "loss", "garbage")
 FLEET_KINDS = ("executive_killed", "api_silent", "coordinator_restart")
 

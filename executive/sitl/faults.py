@@ -6,6 +6,8 @@ station on SERIAL1 takes the rest: a PARAM_SET that shrinks the pack (``BATT_CAP
 (``SYSTEM_TIME.time_boot_ms``): SITL's clock starts when the executive connects, as the simulator's does at its
 first message. A SITL flight cannot repeat message for message (two processes on the machine's clock), but its
 faults repeat: the same seed draws the same faults at the same points of the autopilot's time.
+
+PX4's links are UDP: :class:`UdpFaultRelay` takes the same link faults between the executive and PX4's API link.
 """
 
 from __future__ import annotations
@@ -84,13 +86,13 @@ class TcpRelay:
                 s.close()
 
 
-class FaultRelay(TcpRelay):
-    """TCP between the executive and SERIAL0, message by message (pymavlink frames each direction): outages drop
-    both ways for their length of the executive's (wall) seconds from their autopilot time, ``loss`` drops each
-    message with its chance both ways, ``garbage`` puts 1-40 random bytes before a message from the autopilot or
-    flips one of its bits (its CRC then fails: lost), as a noisy serial line does."""
+class LinkFaults:
+    """The link's faults, message by message (pymavlink frames each direction): outages drop both ways for their
+    length of the executive's (wall) seconds from their autopilot time, ``loss`` drops each message with its
+    chance both ways, ``garbage`` puts 1-40 random bytes before a message from the autopilot or flips one of its
+    bits (its CRC then fails: lost), as a noisy serial line does."""
 
-    def __init__(self, upstream_port: int, clock: AutopilotTime, faults: list[Fault], seed: int) -> None:
+    def __init__(self, clock: AutopilotTime, faults: list[Fault], seed: int) -> None:
         self._clock = clock
         self._outages = sorted((f.at or 0.0, float(f.value)) for f in faults if f.kind == "outage")
         self._loss = max([float(f.value) for f in faults if f.kind == "loss"] or [0.0])
@@ -100,7 +102,6 @@ class FaultRelay(TcpRelay):
         self._silent_until = 0.0
         self.counts = {"dropped": 0, "outage_dropped": 0, "noise_bursts": 0, "corrupted": 0}
         self.events: list[dict[str, Any]] = []
-        super().__init__(upstream_port)  # last: its thread may hand a connection to _pump at once
 
     def _silent(self) -> bool:
         now = time.monotonic()
@@ -118,6 +119,39 @@ class FaultRelay(TcpRelay):
         with self._random_lock:
             return self._random.random()
 
+    def _faulted(self, messages: Any, from_autopilot: bool) -> bytearray:
+        """The bytes that go on of ``messages`` (pymavlink's, as parsed)."""
+        out = bytearray()
+        for msg in messages or ():
+            frame = bytes(msg.get_msgbuf())
+            if self._silent():
+                self.counts["outage_dropped"] += 1
+                continue
+            if self._loss and self._chance() < self._loss:
+                self.counts["dropped"] += 1
+                continue
+            if from_autopilot and self._garbage and self._chance() < self._garbage:
+                with self._random_lock:
+                    if self._random.random() < 0.5:
+                        out += bytes(self._random.randrange(256) for _ in range(self._random.randint(1, 40)))
+                        self.counts["noise_bursts"] += 1
+                    else:
+                        bit = self._random.randrange(8 * len(frame))
+                        flipped = bytearray(frame)
+                        flipped[bit // 8] ^= 1 << (bit % 8)
+                        frame = bytes(flipped)
+                        self.counts["corrupted"] += 1
+            out += frame
+        return out
+
+
+class FaultRelay(LinkFaults, TcpRelay):
+    """TCP between the executive and ArduCopter's SERIAL0, with the link's faults (:class:`LinkFaults`)."""
+
+    def __init__(self, upstream_port: int, clock: AutopilotTime, faults: list[Fault], seed: int) -> None:
+        LinkFaults.__init__(self, clock, faults, seed)
+        TcpRelay.__init__(self, upstream_port)  # last: its thread may hand a connection to _pump at once
+
     def _pump(self, src: socket.socket, dst: socket.socket, from_autopilot: bool) -> None:
         parser = mavlink2.MAVLink(None)
         parser.robust_parsing = True
@@ -131,32 +165,72 @@ class FaultRelay(TcpRelay):
                 return
             if not data:
                 return
-            out = bytearray()
-            for msg in parser.parse_buffer(data) or ():
-                frame = bytes(msg.get_msgbuf())
-                if self._silent():
-                    self.counts["outage_dropped"] += 1
-                    continue
-                if self._loss and self._chance() < self._loss:
-                    self.counts["dropped"] += 1
-                    continue
-                if from_autopilot and self._garbage and self._chance() < self._garbage:
-                    with self._random_lock:
-                        if self._random.random() < 0.5:
-                            out += bytes(self._random.randrange(256) for _ in range(self._random.randint(1, 40)))
-                            self.counts["noise_bursts"] += 1
-                        else:
-                            bit = self._random.randrange(8 * len(frame))
-                            flipped = bytearray(frame)
-                            flipped[bit // 8] ^= 1 << (bit % 8)
-                            frame = bytes(flipped)
-                            self.counts["corrupted"] += 1
-                out += frame
+            out = self._faulted(parser.parse_buffer(data), from_autopilot)
             if out:
                 try:
                     dst.sendall(out)
                 except OSError:
                     return
+
+
+class UdpFaultRelay(LinkFaults):
+    """UDP between the executive and PX4's API link (its port 14580+N), with the link's faults
+    (:class:`LinkFaults`). The executive connects ``udpout:`` to ``url``; the relay sends on to PX4 from a port of
+    its own, and PX4 answers there (a PX4 link sends to the first sender heard on its port:
+    ../shared/px4-sitl/README.md). Each datagram goes on as one datagram of what is left of it. The autopilot's
+    ``time_boot_ms`` (SYSTEM_TIME, ATTITUDE, GLOBAL_POSITION_INT) sets ``clock``: PX4's lockstep time."""
+
+    TIMED = ("SYSTEM_TIME", "ATTITUDE", "GLOBAL_POSITION_INT")
+
+    def __init__(self, upstream_port: int, clock: AutopilotTime, faults: list[Fault], seed: int) -> None:
+        super().__init__(clock, faults, seed)
+        self._stop = threading.Event()
+        self._upstream = ("127.0.0.1", upstream_port)
+        self._down = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)  # the executive's side
+        self._down.bind(("127.0.0.1", 0))
+        self._up = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)  # PX4's side
+        self._up.bind(("127.0.0.1", 0))
+        self.port = self._down.getsockname()[1]
+        self.url = f"udpout:127.0.0.1:{self.port}"
+        self._executive: tuple[str, int] | None = None
+        for src, from_autopilot in ((self._down, False), (self._up, True)):
+            threading.Thread(target=self._pump, args=(src, from_autopilot), daemon=True,
+                             name="sitl-udp-fault-relay").start()
+
+    def _pump(self, src: socket.socket, from_autopilot: bool) -> None:
+        parser = mavlink2.MAVLink(None)
+        parser.robust_parsing = True
+        src.settimeout(0.2)
+        while not self._stop.is_set():
+            try:
+                data, peer = src.recvfrom(65536)
+            except TimeoutError:
+                continue
+            except OSError:
+                return
+            messages = parser.parse_buffer(data) or []
+            if from_autopilot:
+                for msg in messages:
+                    if msg.get_type() in self.TIMED:
+                        self._clock.heard(msg.time_boot_ms)
+            else:
+                self._executive = peer
+            out = self._faulted(messages, from_autopilot)
+            try:
+                if not out:
+                    continue
+                if not from_autopilot:
+                    self._up.sendto(out, self._upstream)
+                elif self._executive is not None:
+                    self._down.sendto(out, self._executive)
+            except OSError:
+                continue
+
+    def close(self) -> None:
+        self._stop.set()
+        for s in (self._down, self._up):
+            with contextlib.suppress(OSError):
+                s.close()
 
 
 # -- the ground station's faults -------------------------------------------------------------------------------

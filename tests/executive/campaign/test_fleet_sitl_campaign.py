@@ -40,8 +40,10 @@ def test_what_sitl_cannot_take_is_skipped_with_the_reason():
     assert [(s.fault, s.why) for s in skipped] == [
         ("push:300/90@70", "nothing outside SITL moves the vehicle"),
         ("nack:no_space", "ArduCopter SITL in a fleet cannot be made to do nack")]
-    taken, skipped = split_faults("px4", ["battery:20@60", "outage:5@80"], "charlie")
-    assert [f.kind for f in taken] == ["battery"] and skipped[0].fault == "outage:5@80"
+    taken, skipped = split_faults("px4", ["battery:20@60", "outage:5@80", "loss:0.1", "garbage:0.05",
+                                          "reboot:2@30"], "charlie")
+    assert [f.kind for f in taken] == ["battery", "outage", "loss", "garbage"]  # the link's: a UDP relay
+    assert [s.fault for s in skipped] == ["reboot:2@30"]
 
 
 def test_a_sitl_fleet_campaign_is_refused_without_its_sitl_or_with_another_target(tmp_path, capsys):
