@@ -2,7 +2,9 @@
 mission, and a large simulated fleet over one survey area (allocated, flown, five drop-outs re-allocated): the
 coordinator's CPU and memory, the API calls per vehicle, the allocation and re-allocation times.
 
-``python -m bench fleet_stepped`` (or ``python bench/fleet_stepped.py [--sizes 10,25,50] [--profile]``).
+``python -m bench fleet_stepped`` (or ``python bench/fleet_stepped.py [--sizes 10,25,50,100] [--profile]``).
+``--repeat`` flies each large fleet twice, each in a process of its own with its own string hashes, and compares
+every tlog, flight log, summary and the coordinator's log byte for byte.
 """
 
 from __future__ import annotations
@@ -10,8 +12,12 @@ from __future__ import annotations
 import argparse
 import cProfile
 import io
+import json
+import os
 import pstats
+import re
 import resource
+import subprocess
 import sys
 import tempfile
 import time
@@ -21,7 +27,9 @@ from typing import Any
 ROOT = Path(__file__).resolve().parent.parent
 # Three PoIs over three vehicles east of the Campus do Vale home: the campaign's small fleet mission.
 BIG_AREA_M = (400.0, 250.0)  # east, north (missions/grid.yaml: max_distance_m 500)
-SPACING_M = 6.0  # 66 transects: bands for up to 66 vehicles
+SPACING_M = 6.0  # 66 transects: bands for up to 66 vehicles (more vehicles: closer transects, one each)
+ROW = 50  # vehicles a row of homes, 8 m apart east; the next row 8 m south
+CEILING_M = 120.0  # missions/grid.yaml's max_altitude_m: the top layer stays under it
 SMALL_WORK = [[-30.0724, -51.1194], [-30.0724, -51.1189], [-30.0727, -51.1194], [-30.0727, -51.1189],
               [-30.0730, -51.1194], [-30.0730, -51.1189]]
 
@@ -50,10 +58,16 @@ def big_area(folder: Path) -> Path:
     return path
 
 
+def spacing_m(n: int) -> float:
+    """Transects SPACING_M apart, or closer where the fleet has more vehicles than the field has transects."""
+    return SPACING_M if BIG_AREA_M[0] / SPACING_M >= n else round(BIG_AREA_M[0] / (n + 1), 2)
+
+
 def big_world(n: int, dropouts: int, area: Path) -> Any:
-    """n vehicles 8 m apart along a line east through the field's home, over a survey of a field of BIG_AREA_M
-    (transects SPACING_M apart); ``dropouts`` of them with a battery fault 35 to 55 s after their start, their
-    bands half flown."""
+    """n vehicles in rows of ROW, 8 m apart, east and south of the field's home, over a survey of a field of
+    BIG_AREA_M (transects :func:`spacing_m` apart); ``dropouts`` of them spread over the fleet with a battery fault
+    35 s after their start and one every 5 s after, their bands half flown. Layers 1 m apart from 40 m, lower for a
+    fleet whose top layer would pass CEILING_M."""
     import yaml
 
     from executive.campaign.fleet_world import FleetWorld
@@ -63,18 +77,62 @@ def big_world(n: int, dropouts: int, area: Path) -> Any:
     survey = grid["work"]["survey"]
     for key in ("camera", "front_overlap_pct", "side_overlap_pct"):
         survey.pop(key, None)
-    survey.update(spacing_m=SPACING_M, trigger_distance_m=30)
+    survey.update(spacing_m=spacing_m(n), trigger_distance_m=30)
     grid["allocation"] = {"objective": "makespan", "time_limit_s": 2}
+    lowest = min(40.0, CEILING_M - n)
     vehicles = []
     for k in range(n):
-        vehicles.append({"name": f"v{k + 1:03d}", "connection": f"udpin:0.0.0.0:{15000 + k}", "sysid": k + 1,
-                         "home": [-30.0720, -51.1200 + 0.000083 * k, 70]})
+        row, place = divmod(k, ROW)
+        vehicle: dict[str, Any] = {"name": f"v{k + 1:03d}", "connection": f"udpin:0.0.0.0:{15000 + k}",
+                                   "sysid": k + 1,
+                                   "home": [round(-30.0720 - 0.000072 * row, 6), -51.1200 + 0.000083 * place, 70]}
+        if lowest < 40.0:
+            vehicle["parameters"] = {"altitude_m": lowest + k}
+        vehicles.append(vehicle)
     grid["vehicles"] = vehicles
     grid["separation"] = {"layer_m": 1, "horizontal_m": 6}
     step = max(1, n // max(1, dropouts))
     faults: dict[str, list[str]] = {str(vehicles[k]["name"]): [f"battery:20@{35 + 5 * j}"]
                                     for j, k in enumerate(range(0, n, step)) if j < dropouts}
     return FleetWorld(7, 1, grid, {}, faults, [])
+
+
+def flown_files(folder: Path) -> dict[str, bytes]:
+    """Every tlog, flight log, summary and the coordinator's log of a run folder, the folder's own path taken out
+    (the files name it) and the summaries' tick_ms (what a tick cost the machine: their one figure not simulated),
+    as tests/executive/fleet/test_stepped_fleet.py compares them."""
+    out = {}
+    for path in sorted(folder.iterdir()):
+        if path.suffix in (".tlog", ".jsonl") or path.name.endswith(".out.json") or path.name == "summary.json":
+            data = path.read_bytes().replace(str(folder).encode(), b"DIR")
+            out[path.name] = re.sub(rb'"tick_ms": \{[^}]*\}', b"", data)
+    return out
+
+
+def repeated(n: int, dropouts: int) -> str:
+    """The large world flown twice, each in a child process with its own PYTHONHASHSEED; the files compared."""
+    with tempfile.TemporaryDirectory(prefix="bench-fleet-repeat-") as tmp:
+        area = big_area(Path(tmp))
+        walls = []
+        for k, hashes in enumerate(("1", "2")):
+            run = str(Path(tmp) / "run")
+            code = (f"import sys; from pathlib import Path; sys.path.insert(0, {str(ROOT)!r}); "
+                    "from bench.fleet_stepped import big_world; "
+                    "from executive.campaign.stepped_fleet import fly_fleet; "
+                    f"fly_fleet(big_world({n}, {dropouts}, Path({str(area)!r})), Path({run!r}), 3600.0)")
+            began = time.perf_counter()
+            subprocess.run([sys.executable, "-c", code], cwd=ROOT, check=True,
+                           env=dict(os.environ, PYTHONHASHSEED=hashes))
+            walls.append(time.perf_counter() - began)
+            os.rename(Path(tmp) / "run", Path(tmp) / f"run{k}")
+        first, second = flown_files(Path(tmp) / "run0"), flown_files(Path(tmp) / "run1")
+        differ = sorted(name for name in set(first) | set(second) if first.get(name) != second.get(name))
+        summary = json.loads((Path(tmp) / "run0" / "summary.json").read_text())
+    size = sum(len(d) for d in first.values())
+    verdict = ("the same byte for byte" if not differ else
+               f"DIFFERENT: {len(differ)} files ({', '.join(differ[:8])}{', ...' if len(differ) > 8 else ''})")
+    return (f"{n} vehicles flown twice ({walls[0]:.0f} s and {walls[1]:.0f} s wall, {summary['pois_flown']}/"
+            f"{summary['pois_total']} flown): {len(first)} files, {size / 1e6:.1f} MB, {verdict}")
 
 
 class Profiled:
@@ -190,12 +248,13 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--dropouts", type=int, default=5)
     p.add_argument("--profile", action="store_true", help="cProfile the last small mission, every thread")
     p.add_argument("--no-small", action="store_true")
+    p.add_argument("--repeat", action="store_true", help="fly each large fleet twice and compare its files")
     args = p.parse_args(argv)
     sys.path.insert(0, str(ROOT))
     if not args.no_small:
         print("\n".join(small(args.runs, args.profile)), flush=True)
     for n in [int(x) for x in args.sizes.split(",") if x]:
-        print(large(n, args.dropouts), flush=True)
+        print(repeated(n, args.dropouts) if args.repeat else large(n, args.dropouts), flush=True)
     return 0
 
 
