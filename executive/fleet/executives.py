@@ -111,11 +111,26 @@ def _zombie(pid: int) -> bool:
         return False
 
 
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        port: int = s.getsockname()[1]
-        return port
+# An executive's API port: drawn at random below Linux's ephemeral range (32768-60999), where no outgoing
+# connection takes a port. A port asked of the kernel (bind to 0, then closed) is handed out again to the next
+# process that asks, before the executive has bound it: two fleets started at once on one machine (a campaign's
+# workers, two Ray nodes) gave two executives the same port, and one coordinator then polled the other fleet's
+# vehicle, whose state its API serves without a token.
+API_PORTS = range(20000, 32768)
+
+
+def free_port(tries: int = 200) -> int:
+    """A port on loopback nobody holds now, drawn at random from API_PORTS."""
+    draw = secrets.SystemRandom()
+    for _ in range(tries):
+        port = draw.randrange(API_PORTS.start, API_PORTS.stop)
+        with socket.socket() as s:
+            try:
+                s.bind(("127.0.0.1", port))
+            except OSError:
+                continue
+            return port
+    raise RuntimeError(f"no free port on 127.0.0.1 in {API_PORTS.start}-{API_PORTS.stop - 1} after {tries} tries")
 
 
 def gated_tree(base_tree: Path, out: Path) -> Path:

@@ -56,3 +56,19 @@ def test_an_executive_summary_is_its_last_json_line(tmp_path: Path) -> None:
     assert Executive("a", "http://127.0.0.1:1", None, out=str(out)).summary() == \
         {"result": "completed", "exit_code": 0}
     assert Executive("a", "http://127.0.0.1:1", None, out=str(tmp_path / "none")).summary() is None
+
+
+def test_an_executives_api_port_is_drawn_below_the_ephemeral_range_and_is_free():
+    """Two fleets started at once (two Ray nodes on one machine) were given one port by the kernel's bind to 0:
+    one coordinator then polled the other fleet's vehicle. Ports are drawn at random below 32768."""
+    import socket
+
+    from executive.fleet.executives import API_PORTS, free_port
+    drawn = [free_port() for _ in range(20)]
+    assert all(p in API_PORTS and p < 32768 for p in drawn)
+    assert len(set(drawn)) > 15  # at random, not the kernel's next
+    with socket.socket() as held:
+        held.bind(("127.0.0.1", drawn[0]))
+        held.listen()
+        again = [free_port() for _ in range(50)]
+    assert drawn[0] not in again
