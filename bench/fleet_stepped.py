@@ -152,6 +152,47 @@ class Profiled:
         return out.getvalue()
 
 
+class Sampled:
+    """Where the process's one thread is, every ``every_s`` of the machine's time (a thread of its own reads the
+    running greenlet's frames): the functions of the executive and the simulator found on those stacks, with the
+    share of samples each was on (inclusive). Cheap enough for a 100-vehicle run, where cProfile is not."""
+
+    def __init__(self, every_s: float = 0.005) -> None:
+        import threading
+        self.every_s = every_s
+        self.counts: dict[str, int] = {}
+        self.samples = 0
+        self._main = threading.get_ident()
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._run, daemon=True)
+
+    def __enter__(self) -> Sampled:
+        self._thread.start()
+        return self
+
+    def __exit__(self, *exc: Any) -> None:
+        self._stop.set()
+        self._thread.join()
+
+    def _run(self) -> None:
+        while not self._stop.wait(self.every_s):
+            frame = sys._current_frames().get(self._main)
+            seen = set()
+            while frame is not None:
+                code = frame.f_code
+                where = code.co_filename
+                if "/executive/" in where or "/greenlet" in where:
+                    seen.add(f"{where.split('/executive/')[-1]}:{code.co_name}")
+                frame = frame.f_back
+            self.samples += 1
+            for name in seen:
+                self.counts[name] = self.counts.get(name, 0) + 1
+
+    def text(self, lines: int = 30) -> str:
+        top = sorted(self.counts.items(), key=lambda kv: -kv[1])[:lines]
+        return "\n".join(f"  {100 * c / max(1, self.samples):5.1f} %  {name}" for name, c in top)
+
+
 PARTS: dict[str, float] = {}
 
 
@@ -186,7 +227,7 @@ def small(runs: int, profile: bool) -> list[str]:
     return out
 
 
-def large(n: int, dropouts: int) -> str:
+def large(n: int, dropouts: int, sample: bool = False) -> str:
     from executive.fleet import allocation
     from executive.fleet import dropouts as drop_mod
     timings: dict[str, list[float]] = {"allocate": []}
@@ -205,7 +246,12 @@ def large(n: int, dropouts: int) -> str:
     rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
     try:
         with tempfile.TemporaryDirectory(prefix="bench-fleet-stepped-") as tmp:
-            s, cpu, wall = fly(big_world(n, dropouts, big_area(Path(tmp))), Path(tmp) / "big", 3600.0)
+            sampler = Sampled() if sample else None
+            if sampler is not None:
+                with sampler:
+                    s, cpu, wall = fly(big_world(n, dropouts, big_area(Path(tmp))), Path(tmp) / "big", 3600.0)
+            else:
+                s, cpu, wall = fly(big_world(n, dropouts, big_area(Path(tmp))), Path(tmp) / "big", 3600.0)
     finally:
         allocation.allocate = real
         coordinator.allocate = real  # type: ignore[attr-defined]
@@ -230,7 +276,8 @@ def large(n: int, dropouts: int) -> str:
             f"  allocation CPU (allocate(); a survey's bands and their hand-over are not timed): "
             f"{', '.join(f'{t:.2f}' for t in times) or 'none'} s; drop-out to accepted (simulated) "
             f"{', '.join(f'{t:.2f}' for t in re_s) or 'none'} s\n"
-            f"  uncovered by reason: {reasons or 'none'}")
+            f"  uncovered by reason: {reasons or 'none'}"
+            + (f"\n  where the time went ({sampler.samples} samples, inclusive):\n{sampler.text()}" if sampler else ""))
 
 
 def run(quick: bool = False, runs: int = 5, peers: list[str] | None = None) -> str:
@@ -249,12 +296,13 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--profile", action="store_true", help="cProfile the last small mission, every thread")
     p.add_argument("--no-small", action="store_true")
     p.add_argument("--repeat", action="store_true", help="fly each large fleet twice and compare its files")
+    p.add_argument("--sample", action="store_true", help="sample where a large fleet's time goes")
     args = p.parse_args(argv)
     sys.path.insert(0, str(ROOT))
     if not args.no_small:
         print("\n".join(small(args.runs, args.profile)), flush=True)
     for n in [int(x) for x in args.sizes.split(",") if x]:
-        print(repeated(n, args.dropouts) if args.repeat else large(n, args.dropouts), flush=True)
+        print(repeated(n, args.dropouts) if args.repeat else large(n, args.dropouts, args.sample), flush=True)
     return 0
 
 
