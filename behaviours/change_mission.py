@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import dataclasses
 import logging
+import math
 from typing import Any
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
@@ -49,7 +50,11 @@ class ChangeMission(Leaf):
       current item to its end whatever the new numbering, so the current item is always set. Never a re-arm,
       never a MISSION_START. An upload that fails puts the old plan back.
     - pause: the autopilot's hold mode (ArduCopter BRAKE, PX4 HOLD) until the HEARTBEAT shows it; resume: the
-      mission mode again, which goes on at the current item.
+      mission mode again, which goes on at the current item. A pause with a lease (``for_s``: the fleet's
+      coordinator pauses so) resumes by itself once the lease runs out (on this leaf's clock, from the pause's
+      acceptance), unless another pause renews it first: whoever placed the hold stopped renewing it (it died),
+      and a vehicle must not hover until its pack runs low. A pause without a lease (an operator's) holds until
+      a resume; a lease never shortens it. A resume ends any lease.
     - abort: RTL or LAND; once shown, SUCCESS, and the mission's end follows (the tree's next stages).
     - once the mission's final item is under way (as MonitorMission tells it: the RTL or LAND item current, or a
       plan that does not land done), on the way home or down: a pause, a resume and an abort are taken; a change
@@ -97,6 +102,10 @@ class ChangeMission(Leaf):
         self._first: float | None = None
         self._charge_at_first: float | None = None
         self._autopilot_at_first: float | None = None  # the autopilot's time since boot then
+        # The pause's end (this leaf's clock): a lease's, math.inf for one without a lease, None unpaused. Kept
+        # across a re-entry (a link outage): the vehicle may still hold, and its lease runs on.
+        self._paused_until: float | None = None
+        self._lapsing = False  # the mission mode switched to by a lease run out, no request's
 
     def initialise(self) -> None:
         self._request: ChangeRequest | None = None
@@ -111,6 +120,7 @@ class ChangeMission(Leaf):
         self._old_current: int | None = None
         self._ending = False
         self._resume_mode: str | None = None  # on the way home: the mode a pause there interrupted
+        self._lapsing = False
         self._started = self.now
         if self._first is None:  # the first time the mission flies; a link outage re-enters it later
             t = self.telemetry
@@ -154,7 +164,7 @@ class ChangeMission(Leaf):
             if self._request is not None and self._request.kind in (RequestKind.ADD_POIS, RequestKind.SKIP):
                 self._stop("the mission reached its final item before this was done: only a pause, a resume or "
                            "an abort is taken now")
-        if self._request is None:
+        if self._request is None and self._mode is None and not self._lease_ran_out():
             waiting = [r for r in self.registered("requests") if r.pending]
             if not waiting:
                 return Status.SUCCESS if self._aborting else Status.RUNNING
@@ -178,19 +188,37 @@ class ChangeMission(Leaf):
                                 f"is taken now")
         elif req.kind is RequestKind.PAUSE:
             shown = self.telemetry.mode
+            if shown != modes.pause:  # a hold left since (the pilot's mode) is no longer one to lengthen
+                self._paused_until = None
             if self._ending and shown != modes.pause:
                 # PX4's RTL item has left the mission mode, whatever its last HEARTBEAT said (_homeward_mode).
                 self._resume_mode = self._homeward_mode() if shown == modes.mission else (
                     shown if shown in modes.mission_end else None)
             self._switch(modes.pause)
         elif req.kind is RequestKind.RESUME:
-            self._switch(self._resume_mode if self._ending and self._resume_mode else self._homeward_mode())
+            self._switch(self._resumed_mode())
         elif req.kind is RequestKind.ABORT:
             self._switch(modes.rtl if req.action is EndAction.RTL else modes.land)
         elif req.kind in (RequestKind.ADD_POIS, RequestKind.SKIP):
             self._replan(req)
         else:
             self._answer(False, f"{req.kind} is not a change of the mission")
+
+    def _resumed_mode(self) -> str:
+        return self._resume_mode if self._ending and self._resume_mode else self._homeward_mode()
+
+    def _lease_ran_out(self) -> bool:
+        """A pause's lease has run out, no renewal come: the mission resumed (True: its mode switch under way)."""
+        until = self._paused_until
+        if until is None or self.now < until:
+            return False
+        self._paused_until = None
+        if self.telemetry.mode != self.vehicle.modes.pause:  # left the hold already (the pilot, a resume)
+            return False
+        log.warning("the pause's lease ran out, not renewed: resuming the mission (%s)", self._resumed_mode())
+        self._started, self._lapsing = self.now, True
+        self._switch(self._resumed_mode())
+        return self._mode is not None
 
     def _homeward_mode(self) -> str:
         """The mode that flies the rest of the mission: on the way home, where no pause said which (the leaf
@@ -351,6 +379,24 @@ class ChangeMission(Leaf):
     def _answer(self, ok: bool, reason: str) -> None:
         req = self._request
         self._request, self._mode, self._mode_command = None, None, None
+        if self._lapsing:
+            self._lapsing = False
+            if not ok:  # still held: tried again
+                log.error("resuming after the pause's lease ran out failed (%s): trying again", reason)
+                self._paused_until = self.now + MODE_RETRY_S
+            self.feedback_message = "lease ran out: resumed" if ok else "lease ran out: resume not shown yet"
         if req is not None:
+            if ok and req.kind is RequestKind.PAUSE:
+                self._leased(req.for_s)
+                if req.for_s is not None:
+                    reason += f"; resumes by itself in {req.for_s:g} s unless paused again"
+            elif ok and req.kind is RequestKind.RESUME:
+                self._paused_until = None
             (req.accept if ok else req.refuse)(reason)
             self.feedback_message = f"request {req.id} {'accepted' if ok else 'refused'}"
+
+    def _leased(self, for_s: float | None) -> None:
+        """A pause taken: held until a resume, or to the end of its lease (the later of this one's and one
+        running; never shorter than a pause without one)."""
+        until = math.inf if for_s is None else self.now + for_s
+        self._paused_until = until if self._paused_until is None else max(until, self._paused_until)

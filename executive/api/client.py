@@ -161,8 +161,9 @@ class ApiClient:
     def skip(self, poi: int, wait_s: float | None = None) -> Answer:
         return self._write("POST", f"pois/{poi}/skip", {}, wait_s)
 
-    def pause(self, wait_s: float | None = None) -> Answer:
-        return self._write("POST", "pause", {}, wait_s)
+    def pause(self, wait_s: float | None = None, for_s: float | None = None) -> Answer:
+        """``for_s``: the pause's lease; it resumes by itself that long after, unless paused again."""
+        return self._write("POST", "pause", {} if for_s is None else {"for_s": for_s}, wait_s)
 
     def resume(self, wait_s: float | None = None) -> Answer:
         return self._write("POST", "resume", {}, wait_s)

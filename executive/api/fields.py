@@ -14,6 +14,10 @@ from executive.mission.types import Poi, check_poi_position
 
 DEFAULT_WAIT_S = 5.0  # how long a write waits for the tree's verdict (wait_s)
 MAX_WAIT_S = 30.0
+# A pause's lease (for_s): it resumes by itself this long after the last pause, unless paused again. From 1 s (a
+# few ticks: shorter lapses between two renewals however fast they come) to 600 s (a hover that long has spent
+# half a small pack; a hold for longer is an operator's pause, without a lease, ended only by a resume).
+PAUSE_FOR_S = (1.0, 600.0)
 
 
 class BadField(ValueError):
@@ -87,6 +91,20 @@ def number(body: dict[str, Any], field: str, where: str, lo: float, hi: float, r
     if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or not lo <= v <= hi:
         raise BadField(f"{where}{field}", f"must be a number from {lo:g} to {hi:g}, not {v!r}")
     return float(v)
+
+
+def pause_for(body: dict[str, Any]) -> float | None:
+    """A pause's ``for_s`` (its lease), None where the pause has none; a 400 naming the expected form."""
+    unknown = set(body) - {"for_s", "wait_s"}
+    if unknown:
+        raise BadField(sorted(unknown)[0], "unknown field (a pause takes for_s, its lease in seconds, and wait_s)")
+    lo, hi = PAUSE_FOR_S
+    v = body.get("for_s")
+    if v is not None and (isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v)
+                          or not lo <= v <= hi):
+        raise BadField("for_s", f"must be the pause's lease in seconds, a number from {lo:g} to {hi:g} (it resumes "
+                                f"by itself then, unless paused again), or absent (held until resumed), not {v!r}")
+    return None if v is None else float(v)
 
 
 POI_FIELDS = ("lat", "lon", "alt", "hold_s", "photo", "name", "trigger_m")

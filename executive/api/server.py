@@ -7,11 +7,11 @@ aiohttp, not starlette with uvicorn: one library that is both the HTTP and WebSo
 C-accelerated wheels for the Pi's aarch64 and armv7, with no ASGI server beside it to configure or pin.
 
 Routes (all JSON; ``/api/v1``): GET ``state``, ``telemetry``, ``mission``, ``tree``, ``inputs``,
-``requests``, ``requests/{id}``; POST ``pois``, ``pois/{n}/skip``, ``pause``, ``resume``, ``abort``; PUT
-``inputs/{name}``; GET ``stream`` (a WebSocket). Writes need the token (``Authorization: Bearer TOKEN``), and
-listening beyond loopback needs one for reads too; it is compared in constant time. A write's answer waits up to
-``wait_s`` (default 5 s, at most 30) for the tree's verdict: 200 accepted, 409 refused, 202 still pending (GET
-``requests/{id}`` tells later). Bad JSON or a bad field: 400 naming it. A client over its rate: 429.
+``requests``, ``requests/{id}``; POST ``pois``, ``pois/{n}/skip``, ``pause`` (``for_s``: a lease), ``resume``,
+``abort``; PUT ``inputs/{name}``; GET ``stream`` (a WebSocket). Writes need the token (``Authorization: Bearer
+TOKEN``), and listening beyond loopback needs one for reads too; it is compared in constant time. A write's
+answer waits up to ``wait_s`` (default 5 s, at most 30) for the tree's verdict: 200 accepted, 409 refused, 202
+still pending (GET ``requests/{id}`` tells later). Bad JSON or a bad field: 400 naming it. A client over its rate: 429.
 
 The live view (executive.api.page) is served at ``/``: the page and its script need no token (they hold no
 data); what they read (``view``, ``track``, ``state``, the stream) is guarded as every read is. A replay
@@ -32,7 +32,17 @@ from typing import Any
 from aiohttp import WSMsgType, web
 
 from executive.api import page
-from executive.api.fields import DEFAULT_WAIT_S, MAX_WAIT_S, POI_FIELDS, BadField, Bind, Bucket, number, parse_poi
+from executive.api.fields import (
+    DEFAULT_WAIT_S,
+    MAX_WAIT_S,
+    POI_FIELDS,
+    BadField,
+    Bind,
+    Bucket,
+    number,
+    parse_poi,
+    pause_for,
+)
 from executive.api.site import open_site
 from executive.api.state import FlightState, diff
 from executive.mission.types import END_ACTIONS, EndAction
@@ -154,7 +164,7 @@ class ApiServer:
         r.add_get(f"{PREFIX}/requests/{{id}}", self._get_request)
         r.add_post(f"{PREFIX}/pois", self._post_pois)
         r.add_post(f"{PREFIX}/pois/{{n}}/skip", self._post_skip)
-        r.add_post(f"{PREFIX}/pause", self._post_simple(RequestKind.PAUSE))
+        r.add_post(f"{PREFIX}/pause", self._post_pause)
         r.add_post(f"{PREFIX}/resume", self._post_simple(RequestKind.RESUME))
         r.add_post(f"{PREFIX}/abort", self._post_abort)
         r.add_put(f"{PREFIX}/inputs/{{name}}", self._put_input)
@@ -310,6 +320,10 @@ class ApiServer:
             body = await self._body(request)
             return await self._submit(request, kind, self._wait_s(body))
         return post
+
+    async def _post_pause(self, request: web.Request) -> web.Response:
+        body = await self._body(request)
+        return await self._submit(request, RequestKind.PAUSE, self._wait_s(body), for_s=pause_for(body))
 
     async def _post_abort(self, request: web.Request) -> web.Response:
         body = await self._body(request)

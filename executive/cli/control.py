@@ -15,6 +15,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from executive.api import DEFAULT_BIND
+from executive.api.fields import PAUSE_FOR_S
 from executive.cli.options import verbosity
 from executive.mission.types import END_ACTIONS, EndAction
 from executive.tree.outcome import EXIT_ABORTED, EXIT_BAD_INPUT, EXIT_COMPLETED, EXIT_NO_LINK
@@ -93,15 +94,17 @@ _POI_OPTIONS = {"lat": "--lat", "lon": "--lon", "alt": "--alt", "hold_s": "--hol
 
 
 def _local_problem(args: argparse.Namespace) -> str | None:
-    """What the API would answer 400 to, found here with the API's own checks: --wait, and a PoI's fields."""
-    from executive.api.fields import MAX_WAIT_S, BadField, number, parse_poi
+    """What the API would answer 400 to, found here with the API's own checks: --wait, --for, a PoI's fields."""
+    from executive.api.fields import MAX_WAIT_S, BadField, number, parse_poi, pause_for
     try:
         number({"wait_s": args.wait}, "wait_s", "", 0, MAX_WAIT_S)
+        if getattr(args, "for_s", None) is not None:
+            pause_for({"for_s": args.for_s})
         if getattr(args, "action", None) == "add":
             parse_poi({field: getattr(args, field) for field in (*_POI_OPTIONS, "photo")
                        if getattr(args, field) is not None})
     except BadField as exc:
-        option = "--wait" if exc.field == "wait_s" else _POI_OPTIONS.get(exc.field, exc.field)
+        option = {"wait_s": "--wait", "for_s": "--for", **_POI_OPTIONS}.get(exc.field, exc.field)
         return f"{option}: {str(exc).split(': ', 1)[1]}"
     return None
 
@@ -137,6 +140,13 @@ def _input_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("value", help="its value, as JSON (true, 3, 0.8, \"nadir\")")
 
 
+def _pause_arguments(p: argparse.ArgumentParser) -> None:
+    lo, hi = PAUSE_FOR_S
+    p.add_argument("--for", dest="for_s", type=float, default=None, metavar="S",
+                   help=f"a lease: resume by itself after S seconds ({lo:g} to {hi:g}) unless paused again "
+                        f"(default: held until resume)")
+
+
 def _input_call(args: argparse.Namespace) -> Callable[[Any], Any]:
     try:
         value = json.loads(args.value)
@@ -147,8 +157,8 @@ def _input_call(args: argparse.Namespace) -> Callable[[Any], Any]:
 
 COMMANDS = (
     Command("poi", "add a PoI to a flying mission, or skip one (through its --api)", _poi_arguments, _poi_call),
-    Command("pause", "hold where it is (ArduCopter BRAKE, PX4 HOLD) until resume", lambda p: None,
-            lambda a: lambda api: api.pause(a.wait)),
+    Command("pause", "hold where it is (ArduCopter BRAKE, PX4 HOLD) until resume (or --for S)", _pause_arguments,
+            lambda a: lambda api: api.pause(a.wait, a.for_s)),
     Command("resume", "back to the mission at the item it left", lambda p: None,
             lambda a: lambda api: api.resume(a.wait)),
     Command("abort", "end the mission: RTL, or LAND where it is", _abort_arguments,

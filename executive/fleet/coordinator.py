@@ -17,7 +17,7 @@ from typing import Any
 
 from executive.api.client import ApiError
 from executive.fleet import executives as ex_mod
-from executive.fleet import reallocations, run_folder, runtime
+from executive.fleet import leases, reallocations, run_folder, runtime
 from executive.fleet.allocation import VehicleStart, allocate
 from executive.fleet.dropouts import Reallocation, dropout_reason, reallocate, start_of
 from executive.fleet.executives import Executive
@@ -91,6 +91,7 @@ class Coordinator:
         # Each vehicle's autopilot clock and charge when its mission (its ChangeMission) was first seen flying.
         self._mission_first: dict[str, tuple[float | None, float | None]] = {}
         self.takeoffs: TakeOffs | None = None  # take-offs in turn (executive.fleet.takeoffs), from the release
+        self.leases = leases.Leases()  # its holds, each ending by itself unless renewed (executive.fleet.leases)
 
     # -- before take-off -------------------------------------------------------
     def allocate_work(self, pois: Sequence[Poi], homes: dict[str, tuple[float, float]]) -> Any:
@@ -232,6 +233,7 @@ class Coordinator:
                 self._update(t, now)
             self._separation()
             self._take_offs()
+            leases.renew(self, now)
             if now - last_save > 1.0:
                 self.save()
                 last_save = now
@@ -447,9 +449,10 @@ class Coordinator:
         t = self._track(pair.second.name)
         try:
             assert t.executive is not None
-            answer = t.executive.client().pause(wait_s=5)
+            answer = t.executive.client().pause(wait_s=5, for_s=leases.PAUSE_LEASE_S)
             why = "landing" if pair.landing else "separation"
             if answer.accepted:
+                self.leases.placed(leases.PAUSE, t.name, monotonic())
                 self.watch.took(pair)
                 t.status, t.held_by = PAUSED, pair.first.name
                 said = (f"{t.name} holds on its layer to land after {pair.first.name}" if pair.landing
@@ -504,7 +507,11 @@ class Coordinator:
     def restore(self) -> None:
         """A coordinator started again on a run folder: the plan and the vehicles as the last one left them."""
         run_folder.restore(self)
+        for t in self.tracks:  # released, waiting to take off in turn: its hold lapsed, it took off by itself
+            t.status = FLYING if self.released_at and t.status == READY and leases.started(t.state) \
+                else t.status
         waiting = [t.name for t in self.tracks if t.status == READY] if self.released_at else []
+        self.leases.inherited = {(leases.PAUSE, n) for n in self.watch.held} | {(leases.TURN, n) for n in waiting}
         if waiting:  # still on the ground to take off in turn: the others count as released now
             self.takeoffs = TakeOffs.of(self.fleet, self.homes)
             self.takeoffs.resume(waiting, [t.name for t in self.tracks if t.name not in waiting], monotonic())

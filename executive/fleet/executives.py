@@ -28,6 +28,7 @@ from typing import Any
 import yaml
 
 from executive.api.client import ApiClient, ApiError
+from executive.fleet.leases import HOLD_INPUT, TAKEOFF_LEASE_S
 
 START_INPUT = "fleet_start"
 RECORD = "executives.json"
@@ -119,17 +120,22 @@ def free_port() -> int:
 
 
 def gated_tree(base_tree: Path, out: Path) -> Path:
-    """A tree file at ``out``: WaitForStart on ``fleet_start``, then ``base_tree`` as a subtree, with the base
+    """A tree file at ``out``: WaitForStart on ``fleet_start`` (and ``fleet_hold``, the hold to take off in turn,
+    lapsing after TAKEOFF_LEASE_S unrenewed), then ``base_tree`` as a subtree, with the base
     tree's parameters passed through (so the mission's values reach it as they would)."""
     base = yaml.safe_load(base_tree.read_text()) or {}
     params = dict(base.get("parameters") or {})
     doc = {
         "description": f"{base_tree.name}, held on the ground until the fleet's coordinator releases it",
-        "inputs": {START_INPUT: {"type": "bool", "doc": "the coordinator's release: every vehicle is reachable"}},
+        "inputs": {START_INPUT: {"type": "bool", "doc": "the coordinator's release: every vehicle is reachable"},
+                   HOLD_INPUT: {"type": "int", "minimum": 0, "doc": "released, but held to take off in turn while "
+                                "not 0; the coordinator renews the hold by changing the number (executive.fleet."
+                                "leases)"}},
         "parameters": {name: ({"doc": spec["doc"]} if isinstance(spec, dict) and "doc" in spec else spec)
                        for name, spec in params.items()},
         "root": {"sequence": {"name": "Fleet", "memory": True, "children": [
-            {"WaitForStart": {"name": "Fleet start", "start": START_INPUT}},
+            {"WaitForStart": {"name": "Fleet start", "start": START_INPUT, "hold": HOLD_INPUT,
+                              "hold_lease_s": TAKEOFF_LEASE_S}},
             {"subtree": {"file": str(base_tree.resolve()), "parameters": {n: f"${n}" for n in params}}},
         ]}},
     }

@@ -15,7 +15,7 @@ from collections import Counter
 from typing import Any
 
 from executive.api.client import Answer, ApiError
-from executive.api.fields import DEFAULT_WAIT_S, MAX_WAIT_S, BadField, parse_poi
+from executive.api.fields import DEFAULT_WAIT_S, MAX_WAIT_S, BadField, parse_poi, pause_for
 from executive.fleet.scheduler import Actor, Scheduler
 from executive.mission.types import END_ACTIONS, EndAction
 from executive.schema.ports import PortError
@@ -123,8 +123,12 @@ class InProcessClient:
     def skip(self, poi: int, wait_s: float | None = None) -> Answer:
         return self._submit("POST", f"pois/{poi}/skip", RequestKind.SKIP, wait_s, poi=poi)
 
-    def pause(self, wait_s: float | None = None) -> Answer:
-        return self._submit("POST", "pause", RequestKind.PAUSE, wait_s)
+    def pause(self, wait_s: float | None = None, for_s: float | None = None) -> Answer:
+        try:
+            lease = pause_for({} if for_s is None else {"for_s": for_s})
+        except BadField as exc:
+            return self._bad("POST", "pause", exc.field, str(exc))
+        return self._submit("POST", "pause", RequestKind.PAUSE, wait_s, for_s=lease)
 
     def resume(self, wait_s: float | None = None) -> Answer:
         return self._submit("POST", "resume", RequestKind.RESUME, wait_s)

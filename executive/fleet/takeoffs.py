@@ -107,6 +107,14 @@ class TakeOffs:
         self.waiting = self.order([n for n in waiting if n in self._pad])
         self.released = {n: now for n in released if n in self._pad}
 
+    def lapsed(self, name: str, now: float) -> None:
+        """It took off by itself, its hold lapsed (executive.fleet.leases): released from ``now``."""
+        if name in self.waiting:
+            self.waiting.remove(name)
+        self.released[name] = now
+        for waits in (self.waits_for, self.since, self.waited):
+            waits.pop(name, None)
+
     def refused(self, name: str) -> None:
         """Its release was not taken: it stays on the ground, and holds nobody."""
         self.grounded.add(name)

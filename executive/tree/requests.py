@@ -56,6 +56,7 @@ class ChangeRequest:
     ordered: bool = False  # ADD_POIS: flown in this order, one after the other (a survey's transects)
     poi: int | None = None  # SKIP: the PoI's number (as the summary numbers them; added ones after the file's)
     action: EndAction | None = None  # ABORT
+    for_s: float | None = None  # PAUSE: its lease, seconds; it resumes by itself unless paused again (renewed)
     name: str | None = None  # SET_INPUT
     value: Any = None
     source: str = ""  # who asked (the API client's address)
@@ -76,6 +77,8 @@ class ChangeRequest:
             return f"abort ({self.action})"
         if self.kind is RequestKind.SET_INPUT:
             return f"set input {self.name} = {self.value!r}"
+        if self.kind is RequestKind.PAUSE and self.for_s is not None:
+            return f"pause for {self.for_s:g} s"
         return str(self.kind)
 
     def _answer(self, verdict: Verdict, reason: str) -> bool:
@@ -110,7 +113,7 @@ class ChangeRequest:
         if self.pois:
             out["pois"] = [{"lat": p.lat, "lon": p.lon, "alt": p.alt, "hold_s": p.hold_s, "photo": p.photo,
                             "name": p.name} for p in self.pois]
-        for key in ("poi", "action", "name", "value"):
+        for key in ("poi", "action", "name", "value", "for_s"):
             if getattr(self, key) is not None:
                 out[key] = getattr(self, key)
         return out

@@ -299,3 +299,79 @@ def test_on_the_way_home_px4_paused_before_its_heartbeat_shows_rtl_still_goes_on
     # say MISSION when the pause comes. A resume into AUTO.MISSION would hover there for ever ("Mission finished").
     board = Board(FakeVehicle(Autopilot.PX4))
     assert _paused_and_resumed_on_the_way_home(board, "MISSION", "LOITER") == "RTL"
+
+
+def _paused(board: Board, inbox: RequestInbox, leaf: ChangeMission, at: float, **fields):
+    """A pause asked at ``at`` and shown (BRAKE) half a second later: the request, answered."""
+    board.update(time=at)
+    pause = _ask(board, inbox, RequestKind.PAUSE, **fields)
+    board.tick(leaf)
+    if board.vehicle.sent and board.vehicle.sent[-1] == ("set_mode", "BRAKE") and board.get("telemetry").mode \
+            != "BRAKE":
+        board.vehicle.last.finish()
+    board.update(mode="BRAKE", time=at + 0.5)
+    board.tick(leaf)
+    assert pause.verdict is Verdict.ACCEPTED, pause.reason
+    return pause
+
+
+def test_a_pause_with_a_lease_resumes_by_itself_once_it_runs_out():
+    board, inbox = Board(), RequestInbox()
+    leaf = _flying_survey(board)
+    pause = _paused(board, inbox, leaf, 0.0, for_s=10.0)
+    assert "resumes by itself in 10 s" in pause.reason
+    board.put("requests", ())
+    board.update(time=9.0)
+    board.tick(leaf)
+    assert board.vehicle.sent[-1] == ("set_mode", "BRAKE")  # its lease runs on
+    board.update(time=10.6)
+    board.tick(leaf)
+    assert board.vehicle.sent[-1] == ("set_mode", "AUTO")  # nobody renewed it: the mission again
+    board.vehicle.last.finish()
+    board.update(mode="AUTO", time=11.0)
+    assert board.tick(leaf) == Status.RUNNING and leaf.feedback_message == "lease ran out: resumed"
+
+
+def test_a_leased_pause_renewed_holds_on():
+    board, inbox = Board(), RequestInbox()
+    leaf = _flying_survey(board)
+    _paused(board, inbox, leaf, 0.0, for_s=10.0)
+    for at in (6.0, 12.0, 18.0):  # each renewal before the lease runs out: a pause again, BRAKE already
+        renewal = _ask(board, inbox, RequestKind.PAUSE, for_s=10.0)
+        board.update(time=at)
+        board.tick(leaf)
+        assert renewal.verdict is Verdict.ACCEPTED and renewal.reason.startswith("BRAKE already")
+    board.update(time=27.0)
+    board.tick(leaf)
+    assert all(sent != ("set_mode", "AUTO") for sent in board.vehicle.sent)
+    board.update(time=28.6)  # 10 s after the last renewal
+    board.tick(leaf)
+    assert board.vehicle.sent[-1] == ("set_mode", "AUTO")
+
+
+def test_an_operators_pause_without_a_lease_holds_and_a_lease_never_shortens_it():
+    board, inbox = Board(), RequestInbox()
+    leaf = _flying_survey(board)
+    _paused(board, inbox, leaf, 0.0)
+    _paused(board, inbox, leaf, 1.0, for_s=5.0)  # the coordinator's lease over the operator's pause
+    board.put("requests", ())
+    for at in (10.0, 100.0, 1000.0):
+        board.update(time=at)
+        board.tick(leaf)
+    assert all(sent != ("set_mode", "AUTO") for sent in board.vehicle.sent)
+    resume = _ask(board, inbox, RequestKind.RESUME)  # only a resume ends it
+    board.tick(leaf)
+    assert board.vehicle.sent[-1] == ("set_mode", "AUTO") and resume.pending
+
+
+def test_a_lease_run_out_after_the_pilot_left_the_hold_does_nothing():
+    board, inbox = Board(), RequestInbox()
+    leaf = _flying_survey(board)
+    _paused(board, inbox, leaf, 0.0, for_s=5.0)
+    board.put("requests", ())
+    board.update(mode="LOITER", time=3.0)  # the pilot's mode
+    board.tick(leaf)
+    sent = len(board.vehicle.sent)
+    board.update(time=6.0)
+    board.tick(leaf)
+    assert len(board.vehicle.sent) == sent
