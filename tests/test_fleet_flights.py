@@ -131,6 +131,63 @@ def test_the_coordinator_killed_the_vehicles_fly_on_and_attach_goes_on(tmp_path:
 
 
 @pytest.mark.slow
+@pytest.mark.timeout(90)
+def test_the_coordinator_killed_for_good_a_vehicle_held_to_take_off_in_turn_goes_alone(tmp_path: Path) -> None:
+    # Homes 3 m apart: bravo (the higher layer) takes off first, alpha waits on the ground for it. The coordinator
+    # is killed then and never comes back. alpha's hold to take off in turn was a lease: unrenewed, it lapses,
+    # and alpha flies its part and lands, as bravo does. Before leases, alpha waited for its start for ever.
+    work = [{"lat": round(HOME[0] + 80 / 111_195.0, 7), "lon": HOME[1], "hold_s": 5},
+            {"lat": round(HOME[0] - 80 / 111_195.0, 7), "lon": HOME[1], "hold_s": 5}]
+    path = write_fleet(tmp_path, three()[:2], work=work)
+    run = tmp_path / "run"
+    coordinator = subprocess.Popen([sys.executable, "-m", "executive.cli", "fleet", str(path), "--sim",
+                                    "--sim-spacing", "3", "--speedup", SPEEDUP, "--out", str(run)],
+                                   cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    pids: list[int] = []
+    try:
+        deadline = time.monotonic() + 45
+        while time.monotonic() < deadline:
+            if (run / "coordinator.jsonl").exists() and any(e["kind"] == "release" for e in events(run)):
+                break
+            time.sleep(0.2)
+        else:
+            pytest.fail("the fleet was never released")
+        time.sleep(0.5)  # a renewal or two of alpha's hold
+    finally:
+        coordinator.send_signal(signal.SIGKILL)
+        coordinator.wait()
+    try:
+        release = next(e for e in events(run) if e["kind"] == "release")
+        assert "released 1 of 2 vehicles; alpha to take off in turn" in release["message"], release
+        pids = [e["pid"] for e in json.loads((run / "executives.json").read_text())["executives"]]
+        deadline = time.monotonic() + 60
+        while time.monotonic() < deadline and any(_running(pid) for pid in pids):
+            time.sleep(0.5)
+        assert not any(_running(pid) for pid in pids), "an executive still runs: a vehicle never landed"
+        for name in ("alpha", "bravo"):
+            done = json.loads((run / f"{name}.out.json").read_text().strip().splitlines()[-1])
+            assert done["exit_code"] == 0 and done["pois_done"] == [1], (name, done)
+        lapsed = (run / "alpha.flight.jsonl").read_text()
+        assert "the hold to take off in turn lapsed" in lapsed
+        assert "the hold to take off in turn lapsed" not in (run / "bravo.flight.jsonl").read_text()
+    finally:
+        for pid in pids:  # what this test started, should it fail
+            if _running(pid):
+                os.kill(pid, signal.SIGKILL)
+
+
+def _running(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    try:
+        return Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0] != "Z"
+    except (OSError, IndexError):
+        return True
+
+
+@pytest.mark.slow
 @pytest.mark.timeout(180)
 def test_two_on_one_level_are_held_apart_and_land_in_turn_where_a_way_home_crosses(tmp_path: Path) -> None:
     # Every PoI at 40 m: both vehicles fly there whatever their layers. bravo hovers 90 s over the field between

@@ -133,6 +133,11 @@ def test_writes_need_the_token_and_a_wrong_one_is_refused(api):
     ("/api/v1/pois/zero/skip", b"{}", "n"),
     ("/api/v1/abort", b'{"action": "crash"}', "action"),
     ("/api/v1/inputs/target_seen", b'{"val": true}', "value"),
+    ("/api/v1/pause", b'{"for_s": 0}', "for_s"),
+    ("/api/v1/pause", b'{"for_s": 601}', "for_s"),
+    ("/api/v1/pause", b'{"for_s": "10"}', "for_s"),
+    ("/api/v1/pause", b'{"for_s": true}', "for_s"),
+    ("/api/v1/pause", b'{"lease": 10}', "lease"),
 ])
 def test_a_bad_request_is_a_400_naming_the_field(api, path, body, field):
     server, _, tree = api
@@ -320,3 +325,23 @@ def test_the_cli_commands_say_the_verdict_and_exit_by_it(api, tmp_path, capsys):
     assert "401" in capsys.readouterr().err
     assert main(["resume", "--api", "http://127.0.0.1:9", "--api-token", str(token)]) == 3
     assert "no onboard API at http://127.0.0.1:9" in capsys.readouterr().err
+
+
+def test_a_pause_takes_a_lease_and_a_bad_one_names_the_expected_form(api, tmp_path, capsys):
+    from executive.cli.main import main
+    server, client, tree = api
+    assert client.pause(for_s=10).accepted and tree.seen[-1].for_s == 10.0
+    assert client.request(tree.seen[-1].id)["for_s"] == 10.0
+    assert client.pause().accepted and tree.seen[-1].for_s is None  # an operator's: held until resumed
+    status, data = _raw(server.url, "POST", "/api/v1/pause", b'{"for_s": 900}', {"Authorization": f"Bearer {TOKEN}"})
+    assert status == 400 and json.loads(data)["error"] == (
+        "for_s: must be the pause's lease in seconds, a number from 1 to 600 (it resumes by itself then, unless "
+        "paused again), or absent (held until resumed), not 900")
+    token = tmp_path / "token"
+    token.write_text(TOKEN + "\n")
+    common = ["--api", server.url, "--api-token", str(token)]
+    assert main(["pause", "--for", "30", *common]) == 0 and tree.seen[-1].for_s == 30.0
+    seen = len(tree.seen)
+    assert main(["pause", "--for", "0.5", *common]) == 2  # checked here, never sent
+    assert "bt-exec: --for: must be the pause's lease in seconds, a number from 1 to 600" in capsys.readouterr().err
+    assert len(tree.seen) == seen
