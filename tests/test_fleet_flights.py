@@ -176,6 +176,53 @@ def test_the_coordinator_killed_for_good_a_vehicle_held_to_take_off_in_turn_goes
                 os.kill(pid, signal.SIGKILL)
 
 
+@pytest.mark.slow
+@pytest.mark.timeout(120)
+def test_the_coordinator_killed_for_good_while_it_holds_one_paused_that_one_resumes_and_lands(tmp_path: Path) -> None:
+    # As the landings in turn flight below: alpha comes home on bravo's level while bravo hovers between the
+    # homes, and the coordinator pauses alpha on its layer. The coordinator is killed then and never comes back.
+    # The pause was a lease: unrenewed, alpha resumes by itself and lands. Before leases, alpha hovered there
+    # until its pack called it home.
+    field = [{"lat": HOME[0], "lon": HOME[1], "alt": 40, "hold_s": 90},
+             {"lat": HOME[0] + 150 / 111_195.0, "lon": HOME[1], "alt": 40}]
+    vehicles = three()[:2]
+    vehicles[0]["parameters"] = {"endurance_min": 2.5}
+    path = write_fleet(tmp_path, vehicles, work=field)
+    run = tmp_path / "run"
+    coordinator = subprocess.Popen([sys.executable, "-m", "executive.cli", "fleet", str(path), "--sim",
+                                    "--sim-spacing", "20", "--speedup", SPEEDUP, "--out", str(run)],
+                                   cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    pids: list[int] = []
+    try:
+        deadline = time.monotonic() + 80
+        while time.monotonic() < deadline:
+            if (run / "coordinator.jsonl").exists() and any(e["kind"] == "pause" for e in events(run)):
+                break
+            time.sleep(0.1)
+        else:
+            pytest.fail("nobody was paused")
+    finally:
+        coordinator.send_signal(signal.SIGKILL)
+        coordinator.wait()
+    try:
+        pause = next(e for e in events(run) if e["kind"] == "pause")
+        assert pause["vehicle"] == "alpha", pause
+        pids = [e["pid"] for e in json.loads((run / "executives.json").read_text())["executives"]]
+        deadline = time.monotonic() + 60
+        while time.monotonic() < deadline and any(_running(pid) for pid in pids):
+            time.sleep(0.5)
+        assert not any(_running(pid) for pid in pids), "an executive still runs: a vehicle never landed"
+        for name in ("alpha", "bravo"):
+            done = json.loads((run / f"{name}.out.json").read_text().strip().splitlines()[-1])
+            assert done["exit_code"] == 0 and done["pois_done"] == [1], (name, done)
+        assert "the pause's lease ran out, not renewed: resuming the mission" in \
+            (run / "alpha.flight.jsonl").read_text()
+    finally:
+        for pid in pids:  # what this test started, should it fail
+            if _running(pid):
+                os.kill(pid, signal.SIGKILL)
+
+
 def _running(pid: int) -> bool:
     try:
         os.kill(pid, 0)
