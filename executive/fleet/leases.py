@@ -47,6 +47,13 @@ class Leases:
     renew_s: float = RENEW_S
     renewed: dict[tuple[str, str], float] = field(default_factory=dict)
     inherited: set[tuple[str, str]] = field(default_factory=set)  # placed by a coordinator before (--attach)
+    last_number: int = 0
+
+    def number(self) -> int:
+        """A take-off hold's next number: its clock's milliseconds, each one larger than the last (a coordinator
+        started again does not give a number the one before gave)."""
+        self.last_number = max(self.last_number + 1, int(wall() * 1000))
+        return self.last_number
 
     def placed(self, kind: str, name: str, now: float) -> None:
         self.renewed[(kind, name)] = now
@@ -110,7 +117,7 @@ def _renew_pause(c: Any, name: str) -> None:
 def _renew_turn(c: Any, name: str) -> None:
     t = c._track(name)
     try:
-        if t.executive.client().set_input(HOLD_INPUT, int(wall() * 1000), wait_s=5).accepted:
+        if t.executive.client().set_input(HOLD_INPUT, c.leases.number(), wait_s=5).accepted:
             _took_over(c, TURN, name, "its hold to take off in turn")
     except ApiError as exc:  # tried again RENEW_S on; its lease runs meanwhile
         log.info("hold of %s to take off in turn not renewed: %s", name, exc)
