@@ -9,8 +9,10 @@ there, flies home and comes down at its descent speed. The uncertainty of where 
 (SPREAD_FRACTION of its cruise speed: a speed, wind and turns it was not heard of), and the separation watch and
 landings in turn keep the others that much further away. It is forgotten FORGET_AFTER_S after its predicted
 landing (with the same uncertainty in time). Once its API answers again it is tracked from its real state.
-One last seen held (the coordinator's pause, its autopilot in BRAKE or LOITER) flies nowhere: nothing will resume
-it, so it is presumed hovering there for what its charge has left, then coming down there (SITL: an executive
+One last seen held by the coordinator's pause hovers there until the pause's lease runs out (executive.fleet.leases:
+its executive resumes the mission by itself; unheard, its renewals are not taken), then flies its route on. One last
+seen held otherwise (its autopilot in BRAKE or LOITER, no pause of the coordinator's) flies nowhere: nothing will
+resume it, so it is presumed hovering there for what its charge has left, then coming down there (SITL: an executive
 killed while its ArduCopter held in BRAKE left it hovering to the end of the flight).
 """
 
@@ -127,11 +129,13 @@ def route_left(state: dict[str, Any] | None, numbers: Sequence[int],
 def reckon(name: str, index: int, state: dict[str, Any] | None, since: float, left: Sequence[tuple[int, float, float]],
            home: tuple[float, float] | None, cruise_mps: float, descent_mps: float,
            hold_s: float = 0.0, held: bool = False, endurance_s: float = 0.0,
-           layer_m: float = 0.0) -> Reckoning | None:
+           layer_m: float = 0.0, lease_s: float | None = None) -> Reckoning | None:
     """Its reckoning from its last ``state`` (heard at ``since``): None where that state does not show it airborne
     with no emergency in charge (one an emergency took home is on its autopilot's failsafe, not its route).
-    ``held``: the coordinator had paused it (or its mode holds: HOLD_MODES): nothing will resume it, so it hovers
-    where it was for what its charge has left of ``endurance_s`` (at the flight's rate), then comes down there.
+    ``held``: the coordinator had paused it (or its mode holds: HOLD_MODES): with ``lease_s`` (the coordinator's
+    pause: its lease, in the flight's seconds) it hovers there that long, then flies its route on; without,
+    nothing will resume it, so it hovers where it was for what its charge has left of ``endurance_s`` (at the
+    flight's rate), then comes down there.
     ``layer_m``: its transit altitude above home; last seen below it (climbing out), it flies its route there."""
     telemetry = (state or {}).get("telemetry")
     now = position_of(name, index, telemetry)
@@ -140,7 +144,7 @@ def reckon(name: str, index: int, state: dict[str, Any] | None, since: float, le
     home = now.home or home
     assert telemetry is not None
     height = telemetry.get("alt_rel_m")
-    if held or telemetry.get("mode") in HOLD_MODES:
+    if (held or telemetry.get("mode") in HOLD_MODES) and lease_s is None:
         charge = telemetry.get("battery_remaining_pct")
         left_pct = float(charge) if charge is not None and charge >= 0 else 100.0
         stops = [Stop(now.lat, now.lon, endurance_s * left_pct / 100.0)]
@@ -148,6 +152,8 @@ def reckon(name: str, index: int, state: dict[str, Any] | None, since: float, le
                          float(height) if height is not None else now.alt_m, tuple(stops),
                          max(0.5, cruise_mps), max(0.3, descent_mps), (now.lat, now.lon))
     stops = [Stop(lat, lon, hold_s, i) for i, lat, lon in left]
+    if held and lease_s is not None:  # where it was paused, until its lease runs out
+        stops.insert(0, Stop(now.lat, now.lon, lease_s))
     if home is not None:
         stops.append(Stop(home[0], home[1], 0.0))
     above = float(height) if height is not None else now.alt_m

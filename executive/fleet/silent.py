@@ -19,6 +19,7 @@ from dataclasses import dataclass, field, replace
 from typing import Any
 
 from executive.api.client import ApiError
+from executive.fleet.leases import PAUSE_LEASE_S
 from executive.fleet.positions import Position, position_of
 from executive.fleet.reckoning import Reckoning, reckon, route_left
 from executive.fleet.vehicles import DROPPED_OUT, VehicleTrack
@@ -62,7 +63,8 @@ class SilentVehicles:
         rate = flight_rate(t.clock, self.speedup)
         r = reckon(t.name, t.index, state, since, left, home, route.cruise_speed_mps * rate,
                    route.descent_speed_mps * rate, route.hold_s, held=t.held_by is not None,
-                   endurance_s=route.endurance_min * 60.0 / rate, layer_m=route.altitude_m)
+                   endurance_s=route.endurance_min * 60.0 / rate, layer_m=route.altitude_m,
+                   lease_s=PAUSE_LEASE_S * rate if t.held_by is not None else None)
         if r is None:
             self.reckonings.pop(t.name, None)
         else:

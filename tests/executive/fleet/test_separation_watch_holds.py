@@ -13,13 +13,15 @@ from executive.fleet.coordinator import Coordinator
 from executive.fleet.vehicles import FLYING, VehicleTrack
 
 HOME = (-30.0722, -51.1200)
+PAUSE_LEASE_S = 10.0  # executive.fleet.leases
 
 
 class FakeApi:
     def __init__(self, asked: list[str], name: str) -> None:
         self.asked, self.name = asked, name
 
-    def pause(self, wait_s: float = 5) -> Any:
+    def pause(self, wait_s: float = 5, for_s: float | None = None) -> Any:
+        assert for_s == PAUSE_LEASE_S  # the coordinator's pauses end by themselves unless renewed
         self.asked.append(self.name)
         return SimpleNamespace(accepted=True, reason="")
 

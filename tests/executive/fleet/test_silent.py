@@ -121,18 +121,28 @@ def test_a_silent_drop_outs_pois_taken_are_reported_possibly_flown_twice() -> No
            "predicted 28 s after)" in summary_lines(s)
 
 
-def test_one_last_seen_held_hovers_where_it_was_until_its_charge_is_spent() -> None:
-    """Killed while the coordinator held it (ArduCopter in BRAKE): nothing resumes it; it stays there."""
+def test_one_last_seen_paused_by_the_coordinator_hovers_out_its_lease_then_flies_on() -> None:
+    """Killed while the coordinator held it (ArduCopter in BRAKE, the pause's lease 10 s): it hovers there until
+    the lease runs out (its executive resumes the mission by itself), then flies its route on."""
+    from executive.fleet.leases import PAUSE_LEASE_S
     held = _silent()
     held.held_by = "alpha"
-    held.state["telemetry"]["battery_remaining_pct"] = 50  # type: ignore[index]
+    held.state["telemetry"]["mode"] = "BRAKE"  # type: ignore[index]
     silent = SilentVehicles()
-    at = _positions(silent, [held], 100.0)[0]
+    at = _positions(silent, [held], PAUSE_LEASE_S - 1.0)[0]
     assert (at.lat, at.lon) == HOME and at.airborne
-    assert abs(silent.reckonings["bravo"].landed_s() - (ROUTE.endurance_min * 60 / 2 + 15)) < 1.0
+    on = _positions(silent, [held], PAUSE_LEASE_S + 10.0)[0]
+    assert abs(distance_m(*HOME, on.lat, on.lon) - 100.0) < 1.0  # 10 s north at 10 m/s after its lease
+
+
+def test_one_last_seen_in_a_hold_not_the_coordinators_hovers_until_its_charge_is_spent() -> None:
+    """Its autopilot in BRAKE, no pause of the coordinator's (the pilot's, a failsafe): nothing resumes it."""
     braking = _silent()
     braking.state["telemetry"]["mode"] = "BRAKE"  # type: ignore[index]
-    assert (lambda p: (p.lat, p.lon))(_positions(SilentVehicles(), [braking], 30.0)[0]) == HOME
+    braking.state["telemetry"]["battery_remaining_pct"] = 50  # type: ignore[index]
+    silent = SilentVehicles()
+    assert (lambda p: (p.lat, p.lon))(_positions(silent, [braking], 30.0)[0]) == HOME
+    assert abs(silent.reckonings["bravo"].landed_s() - (ROUTE.endurance_min * 60 / 2 + 15)) < 1.0
 
 
 def test_one_last_seen_climbing_out_is_reckoned_on_its_layer() -> None:
