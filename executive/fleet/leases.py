@@ -23,7 +23,7 @@ any pair still close.
 from __future__ import annotations
 
 import logging
-from collections.abc import Sequence
+from collections.abc import Collection, Sequence
 from dataclasses import dataclass, field
 from functools import partial
 from typing import Any
@@ -58,12 +58,14 @@ class Leases:
     def placed(self, kind: str, name: str, now: float) -> None:
         self.renewed[(kind, name)] = now
 
-    def due(self, kind: str, holding: Sequence[str], now: float) -> list[str]:
+    def due(self, kind: str, holding: Sequence[str], now: float, busy: Collection[str] = ()) -> list[str]:
         """Of the vehicles ``holding`` (a hold of ``kind`` needed now), those to renew now: none placed yet,
-        or RENEW_S since; the holds of vehicles no longer holding are forgotten."""
+        or RENEW_S since, and not ``busy`` (a request of the coordinator's to it under way); the holds of vehicles
+        no longer holding are forgotten."""
         for key in [k for k in self.renewed if k[0] == kind and k[1] not in holding]:
             del self.renewed[key]
-        out = [n for n in holding if now - self.renewed.get((kind, n), -self.renew_s) >= self.renew_s]
+        out = [n for n in holding if n not in busy
+               and now - self.renewed.get((kind, n), -self.renew_s) >= self.renew_s]
         for n in out:
             self.renewed[(kind, n)] = now  # tried again RENEW_S on, whatever the answer
         return out
@@ -78,8 +80,8 @@ def started(state: dict[str, Any] | None) -> bool:
 def renew(c: Any, now: float) -> None:
     """The coordinator's (executive.fleet.coordinator) renewals due this tick: each paused vehicle's pause, each
     hold to take off in turn; one that took off by itself (its hold lapsed) counted as released."""
-    held = [n for n in c.watch.held if n not in c._pending and c._track(n).executive is not None]
-    for name in c.leases.due(PAUSE, held, now):
+    held = [n for n in c.watch.held if c._track(n).executive is not None]
+    for name in c.leases.due(PAUSE, held, now, busy=set(c._pending)):
         c._pending.add(name)
         c._submit(partial(_renew_pause, c, name))
     waiting = list(c.takeoffs.waiting) if c.takeoffs is not None else []

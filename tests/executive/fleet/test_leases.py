@@ -73,3 +73,15 @@ def test_one_that_took_off_by_itself_its_hold_lapsed_counts_as_released():
     assert c.takeoffs.waiting == ["charlie"] and c.takeoffs.released["bravo"] == 50.0
     assert said == [("takeoff", "bravo took off by itself: its hold to take off in turn lapsed")]
     assert [call[1] for call in calls] == ["charlie"]
+
+
+def test_a_pause_just_asked_is_renewed_renew_s_after_not_as_soon_as_its_request_is_done():
+    c, calls, _, _ = _coordinator({"bravo": "alpha"}, [])
+    c._pending.add("bravo")  # the watch's pause of it under way (and its half second after)
+    c.leases.placed(leases.PAUSE, "bravo", 0.0)
+    leases.renew(c, 0.2)
+    c._pending.discard("bravo")
+    leases.renew(c, 0.7)
+    assert calls == []  # (renewed at 0.7 s, its record lost while the pause was under way)
+    leases.renew(c, 2.0)
+    assert calls == [("pause", "bravo", leases.PAUSE_LEASE_S)]
