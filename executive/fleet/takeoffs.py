@@ -119,6 +119,14 @@ class TakeOffs:
         if name in self._pad and name not in self.released and name not in self.waiting:
             self.released[name] = now
 
+    def lapsed(self, name: str, now: float) -> None:
+        """It took off by itself, its hold lapsed (executive.fleet.leases): released from ``now``."""
+        if name in self.waiting:
+            self.waiting.remove(name)
+        self.released[name] = now
+        for waits in (self.waits_for, self.since, self.waited):
+            waits.pop(name, None)
+
     def refused(self, name: str) -> None:
         """Its release was not taken: it stays on the ground, and holds nobody."""
         self.grounded.add(name)
