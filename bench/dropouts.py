@@ -1,20 +1,35 @@
-"""A drop-out's PoIs re-planned over the vehicles still flying, to their accepted missions (p50/p99).
+"""Real drop-outs, from the event to every survivor's accepted change (p50/p99/max per fleet size).
 
-Two vehicles fly the survey on their own simulators at speed-up 1 (``bt-exec run --sim`` each, started and
-released by the coordinator as ``bt-exec fleet`` does). Then, again and again, the PoIs of a vehicle that
-dropped out (one new PoI each time, within 250 m of home) go through the coordinator's re-plan: the allocation
-over the two from where they are with their charge now, and the API's add PoIs, which checks, plans, uploads and
-answers in flight. The time is from the drop-out decided to the last survivor's ``accepted``; what detecting it
-adds is the API's polling, 0.25 s at most.
+Each trial is a `bt-exec fleet FLEET.yaml --sim N` flight at speed-up 1: the real coordinator, one real executive
+per vehicle (``bt-exec run --sim``, its simulated autopilot in its own process), homes 40 m apart (released at
+once), the survey's ten PoIs. Drop-outs are injected as a user does: ``--sim-fault K:battery_low@T``,
+``K:battery_critical@T``, ``K:gps_lost@T``, or the vehicle's executive killed (SIGKILL) T seconds after the release.
+
+- **The event**: the first ``EMERGENCY`` event in that vehicle's own flight log (its ``time``), or the moment of
+  the kill; the coordinator's log (``coordinator.jsonl``) is on the same clock (both ``time.time()``).
+- **Accepted**: the coordinator's ``reallocation`` line for that vehicle, written once every survivor asked has
+  answered. A drop-out none took (all uncovered) is counted apart, not in the figure.
+- A trial ends once each of its drop-outs has its re-allocation (or the trial's time is up): the coordinator is
+  interrupted (SIGINT: it leaves the vehicles flying) and every executive ended (SIGTERM, its simulator with it).
+
+Also split per drop-out: detection (event to the coordinator's ``dropout`` line), and from there the coordinator's
+own ``accepted_s``, its solve and the longest send. Trials run ``side_by_side`` at once (2 cores).
 """
 
 from __future__ import annotations
 
+import json
 import math
+import os
 import random
+import signal
 import statistics
+import subprocess
+import sys
 import tempfile
+import threading
 import time
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -23,124 +38,251 @@ import yaml
 from bench.common import Figure, save
 
 ROOT = Path(__file__).resolve().parents[1]
+NAMES = ("alpha", "bravo", "charlie", "delta", "echo", "foxtrot", "golf", "hotel", "india", "juliet")
+KINDS = ("battery_low", "battery_critical", "gps_lost", "kill")
 
 
-def _fleet_file(folder: Path) -> Path:
+@dataclass
+class Drop:
+    vehicle: int  # 1..N
+    kind: str  # one of KINDS
+    at_s: float  # the simulator's clock (--sim-fault), or seconds after the release (kill)
+    event: float | None = None  # time.time()
+    seen: float | None = None  # the coordinator's dropout line
+    accepted: float | None = None  # its reallocation line
+    record: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def name(self) -> str:
+        return NAMES[self.vehicle - 1]
+
+
+def fleet_file(folder: Path, n: int) -> Path:
     doc = {"name": "bench drop-outs", "mission": str(ROOT / "missions" / "survey.yaml"),
-           "vehicles": [{"name": n, "connection": f"udpin:127.0.0.1:{14570 + k}",
-                         "parameters": {"hold_s": 60, "endurance_min": 120, "max_added_pois": 200}}
-                        for k, n in enumerate(("alpha", "bravo"))],
+           "vehicles": [{"name": NAMES[k], "connection": "udpin:127.0.0.1:14550", "sysid": k + 1,
+                         "parameters": {"endurance_min": 120}} for k in range(n)],
            "work": {"file": str(ROOT / "missions" / "path.poi"), "format": "float64"},
-           "separation": {"layer_m": 5, "horizontal_m": 15}}
+           "separation": {"layer_m": 5, "horizontal_m": 15}, "lost_after_s": 10}
     path = folder / "fleet.yaml"
     path.write_text(yaml.safe_dump(doc, sort_keys=False))
     return path
 
 
-def measure(n: int, folder: Path, speedup: float = 1.0) -> tuple[list[float], list[str]]:
-    from executive.fleet.allocation import allocate
-    from executive.fleet.coordinator import REPLAN_TIME_LIMIT_S, Coordinator, _mission_flying
-    from executive.fleet.dropouts import reallocate, start_of
-    from executive.fleet.executives import start_executive
-    from executive.fleet.file import load_fleet
-    from executive.fleet.simulated import simulated_runs
-    from executive.fleet.vehicles import VehicleTrack
-    from executive.mission.types import Poi
-    from executive.sim.vehicle_model import Config
-    fleet = load_fleet(_fleet_file(folder))
-    home = (Config.home_lat, Config.home_lon, Config.home_alt_msl)
-    # Homes 40 m apart, beyond horizontal_m: both released at once (homes closer take off in turn, which the
-    # coordinator's own loop runs, not this bench).
-    sims = simulated_runs(2, [], home, ["ardupilot"], speedup, fleet.mission.geofence, spacing_m=40.0)
-    homes: dict[str, tuple[float, float]] = {}
-    for k, v in enumerate(fleet.vehicles):
-        at = sims[k][1].split("=", 1)[1].split(",")
-        homes[v.name] = (float(at[0]), float(at[1]))
-    c = Coordinator(fleet, folder, speedup)
-    c.allocate_work(list(fleet.work.load().pois), homes)
-    index = {v.name: k for k, v in enumerate(fleet.vehicles)}
+def plan_trials(sizes: list[int], trials: int, per_trial: dict[int, int], window: tuple[float, float],
+                seed: int = 33) -> list[tuple[int, list[Drop]]]:
+    """Each size's trials, their drop-outs: distinct vehicles, kinds in turn, times drawn within ``window``."""
+    rng = random.Random(seed)
+    out, k = [], 0
+    for n in sizes:
+        for _ in range(trials):
+            drops = []
+            for v in rng.sample(range(1, n + 1), min(per_trial.get(n, 1), n - 1)):
+                drops.append(Drop(v, KINDS[k % len(KINDS)], round(rng.uniform(*window), 1)))
+                k += 1
+            out.append((n, drops))
+    return out
 
-    def launch(v, route):  # type: ignore[no-untyped-def]
-        doc = fleet.mission_document(v, [c.pois[i] for i in route])
-        return start_executive(v.name, doc, Path(doc["tree"]), folder, None, sims[index[v.name]])
 
-    c.launch(launch)
-    notes: list[str] = []
-    times: list[float] = []
-    solve: list[float] = []
-    rounds: list[int] = []
+def _lines(path: Path) -> list[dict[str, Any]]:
     try:
-        if c.wait_ready(120):
-            return [], ["an executive could not be reached"]
-        c.release()
-        deadline = time.monotonic() + 180
-        while time.monotonic() < deadline and not all(
-                (t.telemetry() or {}).get("armed") and _mission_flying(t) for t in c.tracks):
+        text = path.read_text()
+    except OSError:
+        return []
+    out = []
+    for line in text.splitlines():
+        try:
+            out.append(json.loads(line))
+        except ValueError:
+            continue  # a line being written
+    return out
+
+
+def _emergency_time(flight_log: Path) -> float | None:
+    for record in _lines(flight_log):
+        for e in record.get("events") or ():
+            if e.get("logger") == "emergency" and str(e.get("message", "")).startswith("EMERGENCY"):
+                return float(e["time"])
+    return None
+
+
+def trial(n: int, drops: list[Drop], folder: Path, speedup: float = 1.0, limit_s: float = 240.0) -> list[str]:
+    """One fleet flight with ``drops``; fills each Drop's times in; notes of what went wrong."""
+    notes: list[str] = []
+    faults = [f"--sim-fault={d.vehicle}:{d.kind}@{d.at_s:g}" for d in drops if d.kind != "kill"]
+    out = folder / "run"
+    cmd = [sys.executable, "-m", "executive.cli", "fleet", str(fleet_file(folder, n)), "--sim", str(n),
+           "--sim-spacing", "40", "--speedup", f"{speedup:g}", "--out", str(out), *faults]
+    with open(folder / "coordinator.err", "w") as err:
+        coordinator = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=err, cwd=ROOT)
+    log = out / "coordinator.jsonl"
+    released: float | None = None
+    end = time.time() + limit_s
+    try:
+        while time.time() < end and coordinator.poll() is None:
+            events = _lines(log)
+            if released is None:
+                released = next((e["time"] for e in events if e.get("kind") == "release"), None)
+            for d in drops:
+                if d.kind == "kill" and d.event is None and released is not None and \
+                        time.time() >= released + d.at_s / speedup:
+                    pid = _pid(out, d.name)
+                    if pid is not None:
+                        d.event = time.time()
+                        os.kill(pid, signal.SIGKILL)
+                if d.seen is None:
+                    d.seen = next((e["time"] for e in events if e.get("kind") == "dropout"
+                                   and e.get("vehicle") == d.name), None)
+                if d.accepted is None:
+                    r = next((e for e in events if e.get("kind") == "reallocation" and e.get("dropped") == d.name),
+                             None)
+                    if r is not None:
+                        d.accepted, d.record = r["time"], r
+            if all(d.accepted is not None for d in drops):
+                break
             time.sleep(0.2)
-        rng = random.Random(7)
-        routes = {v.name: v.route_parameters() for v in fleet.vehicles}
-        for k in range(n):
-            r_m, bearing = rng.uniform(30, 250), rng.uniform(0, 2 * math.pi)
-            lat = home[0] + r_m * math.cos(bearing) / 111_320
-            lon = home[1] + r_m * math.sin(bearing) / (111_320 * math.cos(math.radians(home[0])))
-            c.pois.append(Poi(lat, lon, hold_s=0.0))
-            ghost = VehicleTrack("dropped", 99, None, numbers=[len(c.pois) - 1], assigned=[len(c.pois) - 1])
-            survivors = [t for t in c.tracks if (t.telemetry() or {}).get("armed") and _mission_flying(t)]
-            r = reallocate(ghost, "bench", time.monotonic(), survivors,
-                           lambda s: start_of(s, routes[s.name], homes[s.name], c.pois), c.pois, allocate,
-                           fleet.objective, min(fleet.time_limit_s, REPLAN_TIME_LIMIT_S))
-            if r.sent and not r.uncovered:
-                times.append(r.accepted_s)
-                solve.append(r.solve_s)
-                rounds.append(len(r.sent))
-                _skip_again(c.tracks, len(c.pois) - 1)
-            else:
-                notes.append(f"drop-out {k + 1} not accepted: " + "; ".join(why for _, why in r.uncovered))
-            time.sleep(1.0)
     finally:
-        for t in c.tracks:
-            if t.executive is not None:
-                try:
-                    t.executive.client().abort("land", wait_s=5)
-                except Exception:
-                    pass
-        end = time.monotonic() + 120
-        while time.monotonic() < end and any(t.executive is not None and t.executive.alive() for t in c.tracks):
-            time.sleep(0.5)
-        for t in c.tracks:
-            t.stop_polling()
-            if t.executive is not None and t.executive.alive():
-                from executive.fleet.executives import stop
-                stop(t.executive)
-        c.close()
-    if solve:
-        notes.append(f"of which the allocation: median {statistics.median(solve):.3f} s, max {max(solve):.3f} s; "
-                     f"{sum(n > 1 for n in rounds)} re-plans asked a second vehicle after a refusal")
-    return times, notes
+        for d in drops:
+            if d.kind != "kill":
+                d.event = _emergency_time(out / f"{d.name}.flight.jsonl")
+        _end(coordinator, out)
+    for d in drops:
+        if d.accepted is None:
+            notes.append(f"{n} vehicles, {d.name} {d.kind}@{d.at_s:g}: no re-allocation within {limit_s:.0f} s"
+                         + ("" if d.seen else " (no drop-out seen)"))
+    return notes
 
 
-def _skip_again(tracks: list[Any], index: int) -> None:
-    """The PoI just taken is left out again (POST skip), so that the survivors' missions do not grow drop-out
-    after drop-out until their packs refuse (what the bench measures is the re-plan, not a longer flight)."""
-    for t in tracks:
-        if index in t.numbers and t.executive is not None:
+def _pid(out: Path, name: str) -> int | None:
+    try:
+        record = json.loads((out / "executives.json").read_text())
+    except (OSError, ValueError):
+        return None
+    return next((e.get("pid") for e in record.get("executives") or () if e.get("name") == name), None)
+
+
+def _end(coordinator: subprocess.Popen[bytes], out: Path) -> None:
+    """The coordinator interrupted (the vehicles fly on without it), then every executive ended."""
+    if coordinator.poll() is None:
+        coordinator.send_signal(signal.SIGINT)
+        try:
+            coordinator.wait(15)
+        except subprocess.TimeoutExpired:
+            coordinator.kill()
+            coordinator.wait()
+    try:
+        pids = [e["pid"] for e in json.loads((out / "executives.json").read_text())["executives"] if e.get("pid")]
+    except (OSError, ValueError, KeyError):
+        pids = []
+    for sig, wait_s in ((signal.SIGTERM, 10.0), (signal.SIGKILL, 2.0)):
+        for pid in pids:
             try:
-                t.executive.client().skip(t.numbers.index(index) + 1, wait_s=10)
-            except Exception:
+                os.kill(pid, sig)
+            except OSError:
                 pass
+        end = time.time() + wait_s
+        while time.time() < end and any(_alive(p) for p in pids):
+            time.sleep(0.2)
 
 
-def run(quick: bool = False, runs: int = 5, peers: list[str] | None = None) -> str:
-    n, speedup = (3, 10.0) if quick else (50, 1.0)  # quick: that it still runs, not the figure
-    with tempfile.TemporaryDirectory(prefix="bench-dropouts-") as d:
-        times, notes = measure(n, Path(d), speedup)
-    figure = Figure("dropouts", f"{n} drop-outs over 2 vehicles, simulator at speed-up {speedup:g}", "coordinator",
-                    times)
-    save("dropouts", [figure], notes=notes)
-    if not times:
-        return "drop-outs: none measured: " + "; ".join(notes)
-    ordered = sorted(times)
-    p99 = ordered[min(len(ordered) - 1, math.ceil(0.99 * len(ordered)) - 1)]
-    return (f"drop-out -> the survivors' accepted missions, {len(times)} of {n} re-plans accepted: "
-            f"p50 {statistics.median(times):.2f} s, p99 {p99:.2f} s, max {max(times):.2f} s"
-            + "".join(f"\n  {note}" for note in notes))
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except OSError:
+        return False
+    try:
+        return Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0] != "Z"
+    except OSError:
+        return False
+
+
+def measure(plan: list[tuple[int, list[Drop]]], side_by_side: int, speedup: float = 1.0,
+            limit_s: float = 240.0) -> list[str]:
+    notes: list[str] = []
+    todo = list(enumerate(plan))
+    lock = threading.Lock()
+
+    def worker() -> None:
+        while True:
+            with lock:
+                if not todo:
+                    return
+                k, (n, drops) = todo.pop(0)
+            with tempfile.TemporaryDirectory(prefix=f"bench-dropouts-{k}-") as d:
+                got = trial(n, drops, Path(d), speedup, limit_s)
+            with lock:
+                notes.extend(got)
+                print(f"  trial {k + 1}/{len(plan)}: {n} vehicles: " + ", ".join(
+                    f"{x.name} {x.kind} {_fmt(x)}" for x in drops), flush=True)
+
+    threads = [threading.Thread(target=worker) for _ in range(side_by_side)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    return notes
+
+
+def _fmt(d: Drop) -> str:
+    if d.event is None or d.accepted is None:
+        return "not measured"
+    return f"{d.accepted - d.event:.2f} s"
+
+
+def p99(values: list[float]) -> float:
+    ordered = sorted(values)
+    return ordered[min(len(ordered) - 1, math.ceil(0.99 * len(ordered)) - 1)]
+
+
+def breakdown(drops: list[Drop]) -> dict[str, Any]:
+    """Where the time went, medians and worst: detection, the coordinator's accepted_s, its solve, the longest
+    send."""
+    def stats(xs: list[float]) -> list[float]:
+        return [round(statistics.median(xs), 2), round(max(xs), 2)] if xs else []
+    done = [d for d in drops if d.event is not None and d.seen is not None and d.accepted is not None]
+    sends = [max((s.get("seconds", 0.0) for s in d.record.get("sent") or ()), default=0.0) for d in done]
+    return {"detection_s": stats([d.seen - d.event for d in done if d.seen is not None and d.event is not None]),
+            "coordinator_accepted_s": stats([float(d.record.get("accepted_s", 0.0)) for d in done]),
+            "solve_s": stats([float(d.record.get("solve_s", 0.0)) for d in done]),
+            "longest_send_s": stats(sends)}
+
+
+def run(quick: bool = False, runs: int = 5, peers: list[str] | None = None,
+        sizes: tuple[int, ...] = (3, 5), trials: int = 10, side_by_side: int = 2) -> str:
+    if quick:  # that it still runs, not the figure
+        plan = [(2, [Drop(2, "battery_low", 70.0)])]
+        speedup, side_by_side = 10.0, 1
+    else:
+        plan = plan_trials(list(sizes), trials, {3: 2, 5: 3, 10: 4}, (55.0, 95.0))
+        speedup = 1.0
+    notes = measure(plan, side_by_side, speedup, 60.0 if quick else 240.0)
+    figures, lines = [], []
+    for n in sorted({n for n, _ in plan}):
+        drops = [d for m, ds in plan if m == n for d in ds]
+        measured = [d for d in drops if d.event is not None and d.accepted is not None]
+        taken = [d for d in measured if any(s.get("accepted") for s in d.record.get("sent") or ())]
+        times = [d.accepted - d.event for d in taken if d.accepted is not None and d.event is not None]
+        split = breakdown(taken)
+        figures.append(Figure("dropouts", f"{n} vehicles, simulator at speed-up {speedup:g}, real drop-outs "
+                              f"(battery_low, battery_critical, gps_lost, executive killed)", "coordinator",
+                              times, extra={"dropouts": len(drops), "taken": len(taken), **split,
+                                            "each": [{"vehicle": d.name, "kind": d.kind, "at_s": d.at_s,
+                                                      "seconds": _fmt(d)} for d in drops]}))
+        if times:
+            lines.append(f"{n} vehicles: {len(times)} of {len(drops)} drop-outs taken by the survivors: "
+                         f"p50 {statistics.median(times):.2f} s, p99 {p99(times):.2f} s, max {max(times):.2f} s; "
+                         f"detection {split['detection_s']}, coordinator {split['coordinator_accepted_s']}, "
+                         f"solve {split['solve_s']}, longest send {split['longest_send_s']} (median, max)")
+        else:
+            lines.append(f"{n} vehicles: none measured")
+    save("dropouts", figures, notes=notes)
+    return "drop-out event -> every survivor's accepted change:\n  " + "\n  ".join(lines + notes)
+
+
+if __name__ == "__main__":
+    import argparse
+    p = argparse.ArgumentParser(description=__doc__)
+    p.add_argument("--sizes", default="3,5", help="fleet sizes, comma-separated")
+    p.add_argument("--trials", type=int, default=10, help="trials per size")
+    p.add_argument("--side-by-side", type=int, default=2, help="trials run at once")
+    a = p.parse_args()
+    print(run(sizes=tuple(int(x) for x in a.sizes.split(",")), trials=a.trials, side_by_side=a.side_by_side))
