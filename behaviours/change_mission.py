@@ -12,7 +12,7 @@ from pymavlink.dialects.v20 import ardupilotmega as mavlink
 from behaviours.base import Leaf, Status
 from behaviours.command_retry import RetriedCommand, Step
 from executive.mavlink.mission_transfer import TIMEOUT_PORTS, TransferTimeouts
-from executive.mission.changes import MissionChanges, Replanned, flown_parameters, initial, replan
+from executive.mission.changes import MissionChanges, Replanned, flown_parameters, initial, load_planner, replan
 from executive.mission.route.estimate import RouteParameters
 from executive.mission.route.solver import RoutePlan
 from executive.mission.types import EndAction, MissionPlan, Poi, Progress
@@ -61,6 +61,9 @@ class ChangeMission(Leaf):
     Each PoI keeps its number through every change (``mission_changes``: which PoI each waypoint is, those
     reached under earlier plans, added, skipped, and the history), so none is counted twice or lost.
 
+    With ``replan`` on, its setup (before the flight) loads what re-planning plans with (numpy, pyproj), so that
+    the first change does not hold the tick, and the emergencies with it, while they load.
+
     Reads ``telemetry``, ``requests``, ``pois``, ``mission``, ``mission_plan``, ``progress``, ``route``. Writes
     ``mission_plan``, ``progress`` (a new plan starts from none reached), ``route``, ``mission_changes``. Acts
     through the vehicle interface.
@@ -94,6 +97,8 @@ class ChangeMission(Leaf):
 
     def setup(self, **kwargs: Any) -> None:
         super().setup(**kwargs)
+        if self.p.replan != "off":  # before the flight: not inside the tick of its first change
+            load_planner()
         self._first: float | None = None
         self._charge_at_first: float | None = None
         self._autopilot_at_first: float | None = None  # the autopilot's time since boot then

@@ -148,6 +148,17 @@ def replan(changes: MissionChanges, plan: MissionPlan, progress: Progress | None
     return Replanned(new_plan, route, new_changes, first)
 
 
+def load_planner() -> None:
+    """Import now what planning the rest of a flight plans with (numpy, pyproj and the route's solver): the
+    first change in flight otherwise imports them inside its tick, which then holds the tree, its emergencies
+    too, for 0.4 s (quiet) to 2 s (a loaded machine)."""
+    import numpy  # noqa: F401
+    import pyproj  # noqa: F401
+
+    import executive.mission.route.local_search
+    import executive.mission.route.planar  # noqa: F401
+
+
 def rest_of_flight(left: Sequence[Poi], add: Sequence[Poi], position: tuple[float, float], params: RouteParameters,
                    *, keep_order: bool = False, ordered: bool = False, zones: Sequence[Any] = (),
                    home: tuple[float, float] | None = None,
