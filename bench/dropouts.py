@@ -22,6 +22,7 @@ import json
 import math
 import os
 import random
+import shutil
 import signal
 import statistics
 import subprocess
@@ -57,12 +58,29 @@ class Drop:
         return NAMES[self.vehicle - 1]
 
 
+def work(folder: Path, n: int) -> dict[str, Any]:
+    """The survey's ten PoIs (missions/path.poi) for up to five vehicles; for more, three PoIs a vehicle drawn
+    30 to 250 m from the survey's home (seeded), so that survivors still have PoIs ahead when one drops out."""
+    if n <= 5:
+        return {"file": str(ROOT / "missions" / "path.poi"), "format": "float64"}
+    from executive.sim.vehicle_model import Config
+    rng = random.Random(f"dropouts-{n}")
+    rows = ["lat,lon"]
+    east = 111_320 * math.cos(math.radians(Config.home_lat))  # metres a degree of longitude
+    for _ in range(3 * n):
+        r_m, bearing = rng.uniform(30, 250), rng.uniform(0, 2 * math.pi)
+        rows.append(f"{Config.home_lat + r_m * math.cos(bearing) / 111_320:.7f},"
+                    f"{Config.home_lon + r_m * math.sin(bearing) / east:.7f}")
+    path = folder / "work.csv"
+    path.write_text("\n".join(rows) + "\n")
+    return {"file": str(path), "format": "csv"}
+
+
 def fleet_file(folder: Path, n: int) -> Path:
     doc = {"name": "bench drop-outs", "mission": str(ROOT / "missions" / "survey.yaml"),
            "vehicles": [{"name": NAMES[k], "connection": "udpin:127.0.0.1:14550", "sysid": k + 1,
                          "parameters": {"endurance_min": 120}} for k in range(n)],
-           "work": {"file": str(ROOT / "missions" / "path.poi"), "format": "float64"},
-           "separation": {"layer_m": 5, "horizontal_m": 15}, "lost_after_s": 10}
+           "work": work(folder, n), "separation": {"layer_m": 5, "horizontal_m": 15}, "lost_after_s": 10}
     path = folder / "fleet.yaml"
     path.write_text(yaml.safe_dump(doc, sort_keys=False))
     return path
@@ -196,7 +214,7 @@ def _alive(pid: int) -> bool:
 
 
 def measure(plan: list[tuple[int, list[Drop]]], side_by_side: int, speedup: float = 1.0,
-            limit_s: float = 240.0) -> list[str]:
+            limit_s: float = 240.0, keep: Path | None = None) -> list[str]:
     notes: list[str] = []
     todo = list(enumerate(plan))
     lock = threading.Lock()
@@ -209,6 +227,9 @@ def measure(plan: list[tuple[int, list[Drop]]], side_by_side: int, speedup: floa
                 k, (n, drops) = todo.pop(0)
             with tempfile.TemporaryDirectory(prefix=f"bench-dropouts-{k}-") as d:
                 got = trial(n, drops, Path(d), speedup, limit_s)
+                if keep is not None:  # the run folder but its tlogs, to read where a long one's time went
+                    shutil.copytree(Path(d) / "run", keep / f"trial-{k + 1}", ignore=shutil.ignore_patterns("*.tlog"),
+                                    dirs_exist_ok=True)
             with lock:
                 notes.extend(got)
                 print(f"  trial {k + 1}/{len(plan)}: {n} vehicles: " + ", ".join(
@@ -226,6 +247,19 @@ def _fmt(d: Drop) -> str:
     if d.event is None or d.accepted is None:
         return "not measured"
     return f"{d.accepted - d.event:.2f} s"
+
+
+def _each(d: Drop) -> dict[str, Any]:
+    """One drop-out, its time split: detection, the coordinator's own accepted_s, solve, each send."""
+    out: dict[str, Any] = {"vehicle": d.name, "kind": d.kind, "at_s": d.at_s, "seconds": _fmt(d)}
+    if d.event is not None and d.seen is not None:
+        out["detection_s"] = round(d.seen - d.event, 3)
+    if d.record:
+        out.update(accepted_s=d.record.get("accepted_s"), solve_s=d.record.get("solve_s"),
+                   sent=[(s.get("vehicle"), round(s.get("seconds", 0.0), 3), s.get("accepted"), s.get("again"))
+                         for s in d.record.get("sent") or ()],
+                   uncovered=len(d.record.get("uncovered") or ()))
+    return out
 
 
 def p99(values: list[float]) -> float:
@@ -247,14 +281,14 @@ def breakdown(drops: list[Drop]) -> dict[str, Any]:
 
 
 def run(quick: bool = False, runs: int = 5, peers: list[str] | None = None,
-        sizes: tuple[int, ...] = (3, 5), trials: int = 10, side_by_side: int = 2) -> str:
+        sizes: tuple[int, ...] = (3, 5), trials: int = 10, side_by_side: int = 2, keep: Path | None = None) -> str:
     if quick:  # that it still runs, not the figure
         plan = [(2, [Drop(2, "battery_low", 70.0)])]
         speedup, side_by_side = 10.0, 1
     else:
         plan = plan_trials(list(sizes), trials, {3: 2, 5: 3, 10: 4}, (55.0, 95.0))
         speedup = 1.0
-    notes = measure(plan, side_by_side, speedup, 60.0 if quick else 240.0)
+    notes = measure(plan, side_by_side, speedup, 60.0 if quick else 240.0, keep)
     figures, lines = [], []
     for n in sorted({n for n, _ in plan}):
         drops = [d for m, ds in plan if m == n for d in ds]
@@ -265,8 +299,7 @@ def run(quick: bool = False, runs: int = 5, peers: list[str] | None = None,
         figures.append(Figure("dropouts", f"{n} vehicles, simulator at speed-up {speedup:g}, real drop-outs "
                               f"(battery_low, battery_critical, gps_lost, executive killed)", "coordinator",
                               times, extra={"dropouts": len(drops), "taken": len(taken), **split,
-                                            "each": [{"vehicle": d.name, "kind": d.kind, "at_s": d.at_s,
-                                                      "seconds": _fmt(d)} for d in drops]}))
+                                            "each": [_each(d) for d in drops]}))
         if times:
             lines.append(f"{n} vehicles: {len(times)} of {len(drops)} drop-outs taken by the survivors: "
                          f"p50 {statistics.median(times):.2f} s, p99 {p99(times):.2f} s, max {max(times):.2f} s; "
@@ -284,5 +317,7 @@ if __name__ == "__main__":
     p.add_argument("--sizes", default="3,5", help="fleet sizes, comma-separated")
     p.add_argument("--trials", type=int, default=10, help="trials per size")
     p.add_argument("--side-by-side", type=int, default=2, help="trials run at once")
+    p.add_argument("--keep", metavar="DIR", help="keep each trial's run folder (but its tlogs) there")
     a = p.parse_args()
-    print(run(sizes=tuple(int(x) for x in a.sizes.split(",")), trials=a.trials, side_by_side=a.side_by_side))
+    print(run(sizes=tuple(int(x) for x in a.sizes.split(",")), trials=a.trials, side_by_side=a.side_by_side,
+              keep=Path(a.keep) if a.keep else None))
