@@ -52,6 +52,7 @@ class Drop:
     seen: float | None = None  # the coordinator's dropout line
     accepted: float | None = None  # its reallocation line
     record: dict[str, Any] = field(default_factory=dict)
+    idle: bool = False  # the allocation gave it nothing
 
     @property
     def name(self) -> str:
@@ -140,6 +141,12 @@ def trial(n: int, drops: list[Drop], folder: Path, speedup: float = 1.0, limit_s
             events = _lines(log)
             if released is None:
                 released = next((e["time"] for e in events if e.get("kind") == "release"), None)
+                routes = next((e.get("routes") or {} for e in events if e.get("kind") == "allocation"), None)
+                for d in drops:  # the allocation gave it nothing: it never flies, it cannot drop out
+                    if routes is not None and not routes.get(d.name) and not d.idle:
+                        d.idle = True
+                        notes.append(f"{n} vehicles, {d.name} {d.kind}@{d.at_s:g}: not measured, the allocation "
+                                     f"gave it no PoI")
             for d in drops:
                 if d.kind == "kill" and d.event is None and released is not None and \
                         time.time() >= released + d.at_s / speedup:
@@ -155,7 +162,7 @@ def trial(n: int, drops: list[Drop], folder: Path, speedup: float = 1.0, limit_s
                              None)
                     if r is not None:
                         d.accepted, d.record = r["time"], r
-            if all(d.accepted is not None for d in drops):
+            if all(d.accepted is not None or d.idle for d in drops):
                 break
             time.sleep(0.2)
     finally:
@@ -164,7 +171,7 @@ def trial(n: int, drops: list[Drop], folder: Path, speedup: float = 1.0, limit_s
                 d.event = _emergency_time(out / f"{d.name}.flight.jsonl")
         _end(coordinator, out)
     for d in drops:
-        if d.accepted is None:
+        if d.accepted is None and not d.idle:
             notes.append(f"{n} vehicles, {d.name} {d.kind}@{d.at_s:g}: no re-allocation within {limit_s:.0f} s"
                          + ("" if d.seen else " (no drop-out seen)"))
     return notes
