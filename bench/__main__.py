@@ -24,7 +24,7 @@ BENCHMARKS = {
     "api": "the onboard API's cost to the tick and the CPU, a client on it, against the flight without it",
     "campaign": "random-fault surveys on the stepped clock: flights a minute and CPU a flight, local pool and Ray",
     "fleet": "a fleet's allocation (OR-Tools): its time and makespan against the 60 s search and one vehicle",
-    "dropouts": "a drop-out's PoIs re-planned over two vehicles flying on the simulator, to accepted (p50/p99)",
+    "dropouts": "real drop-outs in bt-exec fleet --sim flights, event to the survivors' accepted change (p50/p99)",
     "fleet_stepped": "fleet missions on the stepped clock in one process: CPU a mission; a large fleet's costs",
 }
 NEEDS = {"upload": ["pymavlink", "mavsdk", "executive"], "startup": ["executive"],
