@@ -66,8 +66,9 @@ class ChangeMission(Leaf):
     Each PoI keeps its number through every change (``mission_changes``: which PoI each waypoint is, those
     reached under earlier plans, added, skipped, and the history), so none is counted twice or lost.
 
-    With ``replan`` on, its setup (before the flight) loads what re-planning plans with (numpy, pyproj), so that
-    the first change does not hold the tick, and the emergencies with it, while they load.
+    With ``replan`` on and an onboard API serving the flight, its setup (before the flight) loads what
+    re-planning plans with (numpy, pyproj), so that the first change does not hold the tick, and the emergencies
+    with it, while they load; a flight no request can reach never loads them.
 
     Reads ``telemetry``, ``requests``, ``pois``, ``mission``, ``mission_plan``, ``progress``, ``route``. Writes
     ``mission_plan``, ``progress`` (a new plan starts from none reached), ``route``, ``mission_changes``. Acts
@@ -102,7 +103,8 @@ class ChangeMission(Leaf):
 
     def setup(self, **kwargs: Any) -> None:
         super().setup(**kwargs)
-        if self.p.replan != "off":  # before the flight: not inside the tick of its first change
+        # Before the flight, not inside the tick of its first change; only where changes can come (an API serves).
+        if self.p.replan != "off" and kwargs.get("serves_requests"):
             load_planner()
         self._first: float | None = None
         self._charge_at_first: float | None = None

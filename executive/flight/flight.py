@@ -185,6 +185,7 @@ class Flight:
                 OnStop(mission.on_stop, mission.stop_action()), jsonl, mission.tree.inputs, [self._live_view()])
             try:
                 api = self._start_api(runner, link)
+                runner.serves_requests = api is not None
             except OSError as exc:
                 assert o.api is not None
                 raise FlightError(f"--api {o.api.given}: {exc}") from None

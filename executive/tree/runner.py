@@ -90,6 +90,7 @@ class Runner:
         self.inbox.on_new = lambda: self.wake.set()
         self._desk = RequestDesk(self.inbox, root, inputs or {}, blackboard.write, blackboard.read)
         self._stop_reason: str | None = None
+        self.serves_requests = False  # an onboard API hands it requests (set before run): leaves' setup is told
         self.ticks = 0
         self.tick_seconds: deque[float] = deque(maxlen=100_000)  # each tick's own duration (perf_counter)
 
@@ -114,7 +115,8 @@ class Runner:
         self._desk.prepare()
         # The vehicle reaches the leaves through setup(**kwargs), as py_trees intends.
         # No setup() of ours blocks; a finite timeout would make py_trees install a signal handler.
-        self.tree.setup(timeout=py_trees.common.Duration.INFINITE, vehicle=self._aircraft.vehicle)
+        self.tree.setup(timeout=py_trees.common.Duration.INFINITE, vehicle=self._aircraft.vehicle,
+                        serves_requests=self.serves_requests)
 
     def run(self) -> RunResult:
         start = self.schedule.start()
