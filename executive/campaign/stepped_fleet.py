@@ -179,6 +179,7 @@ class SteppedFleet:
                     self.scheduler.kill(actor)
             for c in self.coordinators:
                 c.log.close()
+            self.scheduler.flush()  # what it had saved is on the disk for the one that attaches
             self.summary = None
             self.coordinator_actors = [self.scheduler.spawn("coordinator, attaching", self._attach_later(
                 fault.duration_s))]

@@ -121,6 +121,7 @@ class Scheduler:
         self.on_step: list[Callable[[], None]] = []
         self.passes = 0
         self._home: greenlet | None = None  # the scheduler's own greenlet, which every wait switches back to
+        self._unwritten: dict[Path, str] = {}
 
     # -- the runtime the coordinator uses (executive.fleet.runtime.Runtime) ---------------------------------
     def sleep(self, seconds: float) -> None:
@@ -143,9 +144,16 @@ class Scheduler:
         return _Jobs(self, name)
 
     def write_whole(self, path: Path, text: str) -> None:
-        # No reader runs beside the writer (one actor at a time), so no rename: on ext4 a rename over a file
-        # waits for its data to reach the disk, some 7 ms a save here.
-        path.write_text(text)
+        """Kept in memory until :meth:`flush`: while the fleet flies only a coordinator attaching reads these
+        files, after the one it replaces was stopped dead (and its last saves flushed). On ext4 each truncating
+        write waits for the last one's pages to reach the disk: some 2 ms a save, twice a simulated second."""
+        self._unwritten[path] = text
+
+    def flush(self) -> None:
+        """Every file :meth:`write_whole` was given, as last given, onto the disk."""
+        for path, text in self._unwritten.items():
+            path.write_text(text)
+        self._unwritten.clear()
 
     # -- an actor's side -----------------------------------------------------
     def until(self, done: Callable[[], bool], timeout_s: float) -> bool:
@@ -256,7 +264,8 @@ class Scheduler:
             _running = None
 
     def close(self) -> None:
-        """Every actor still waiting ended (Killed): no thread is left behind."""
+        """Every actor still waiting ended (Killed): no thread is left behind; every file written."""
         for actor in list(self.actors):
             if not actor.finished:
                 self.kill(actor)
+        self.flush()
