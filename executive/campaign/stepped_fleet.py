@@ -149,8 +149,7 @@ class SteppedFleet:
     def _step(self) -> None:
         now = self.clock.now
         for v in self.vehicles.values():
-            with self.scheduler.held_by(v.actor):
-                v.step(STEP_S)
+            self.scheduler.stepping(v.actor, v.step, STEP_S)
         released = self._released()
         while self.faults and released is not None and now >= released + self.faults[0].at_s:
             self._fault(self.faults.pop(0))

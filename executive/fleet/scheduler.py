@@ -122,6 +122,7 @@ class Scheduler:
         self.passes = 0
         self._home: greenlet | None = None  # the scheduler's own greenlet, which every wait switches back to
         self._unwritten: dict[Path, str] = {}
+        self._board_of: Actor | None = None  # whose blackboard py_trees' Blackboard holds now (None: nobody's)
 
     # -- the runtime the coordinator uses (executive.fleet.runtime.Runtime) ---------------------------------
     def sleep(self, seconds: float) -> None:
@@ -175,6 +176,7 @@ class Scheduler:
     def _hand_back(self, actor: Actor) -> None:
         if actor.board is not None:
             actor.board = {k: getattr(py_trees.blackboard.Blackboard, k) for k in BOARD}
+            self._board_of = actor
         assert self._home is not None
         self._home.switch()
 
@@ -194,8 +196,7 @@ class Scheduler:
     def _resume(self, actor: Actor) -> None:
         self.current, self.owner = actor, actor.owner
         if actor.board is not None:
-            for k, v in actor.board.items():
-                setattr(py_trees.blackboard.Blackboard, k, v)
+            self._install(actor)
         actor.started, actor.ran_at = True, self.passes
         assert actor.glet is not None
         self._home = greenlet.getcurrent()
@@ -205,21 +206,52 @@ class Scheduler:
         actor.cpu_s += time.thread_time() - began  # what it cost the machine (a bench's figure, never logged)
         self.current, self.owner = None, None
 
+    def _install(self, actor: Actor) -> None:
+        """``actor``'s blackboard into py_trees' Blackboard, unless it is there already."""
+        if self._board_of is not actor:
+            assert actor.board is not None
+            for k, v in actor.board.items():
+                setattr(py_trees.blackboard.Blackboard, k, v)
+            self._board_of = actor
+
     @contextmanager
     def held_by(self, actor: Actor | None) -> Iterator[None]:
         """``actor``'s blackboard and log records in place, for a call into its flight from another actor."""
         if actor is None or actor.board is None:
             yield
             return
-        saved = {k: getattr(py_trees.blackboard.Blackboard, k) for k in BOARD}
         owner, self.owner = self.owner, actor.owner
-        for k, v in actor.board.items():
-            setattr(py_trees.blackboard.Blackboard, k, v)
+        running = self.current
+        if running is None or running.board is None or running is actor:
+            # Between passes, or from an actor without a blackboard (the coordinator): nobody's blackboard is
+            # to be kept, so this one stays in place until another is needed.
+            self._install(actor)
+            try:
+                yield
+            finally:
+                self.owner = owner
+            return
+        saved = {k: getattr(py_trees.blackboard.Blackboard, k) for k in BOARD}
+        self._install(actor)
         try:
             yield
         finally:
             for k, v in saved.items():
                 setattr(py_trees.blackboard.Blackboard, k, v)
+            self._board_of = running
+            self.owner = owner
+
+    def stepping(self, actor: Actor | None, step: Callable[[float], None], seconds: float) -> None:
+        """``step(seconds)`` between passes, ``actor``'s blackboard and log records in place (as
+        :meth:`held_by`, without a context manager's cost: it runs for each vehicle at each step)."""
+        if actor is None or actor.board is None:
+            step(seconds)
+            return
+        owner, self.owner = self.owner, actor.owner
+        self._install(actor)
+        try:
+            step(seconds)
+        finally:
             self.owner = owner
 
     def kill(self, actor: Actor) -> None:

@@ -1,6 +1,7 @@
 """The stepped fleet's scheduler: actors one at a time, in order, their waits made of steps; a kill ends one."""
 
 import threading
+from functools import partial
 
 from executive.fleet.scheduler import Scheduler
 from executive.schema.clock import SteppedClock
@@ -62,3 +63,65 @@ def test_a_killed_actor_runs_no_more_and_its_greenlet_ends():
     s.run(lambda: victim.finished)
     assert len(ticks) == 3 and cleaned == [True] and victim.error is None
     assert victim.glet is not None and victim.glet.dead
+
+
+def test_a_whole_file_written_reaches_the_disk_when_flushed_and_at_close(tmp_path):
+    s = Scheduler(SteppedClock(), 0.025)
+    state = tmp_path / "coordinator.json"
+    s.write_whole(state, "first")
+    s.write_whole(state, "second")
+    assert not state.exists()  # kept in memory: nobody reads it while the fleet flies
+    s.flush()
+    assert state.read_text() == "second"
+    s.write_whole(state, "third")
+    assert state.read_text() == "second"
+    s.close()
+    assert state.read_text() == "third"
+
+
+def test_each_flight_sees_its_own_blackboard_in_its_turn_at_each_step_and_in_a_call_from_another():
+    import py_trees
+
+    s = Scheduler(SteppedClock(), 0.025)
+    seen = []
+
+    def flight(name):
+        def run():
+            board = py_trees.blackboard.Blackboard
+            board.storage["/who"] = name
+            for _ in range(3):
+                s.sleep(0.05)
+                seen.append(("own", name, board.storage.get("/who")))
+        return run
+
+    a = s.spawn("a", flight("a"), owner="a", board=True)
+    b = s.spawn("b", flight("b"), owner="b", board=True)
+
+    def coordinator():
+        for _ in range(3):
+            for actor in (a, b):
+                with s.held_by(actor):
+                    seen.append(("call", actor.name, py_trees.blackboard.Blackboard.storage.get("/who")))
+            s.sleep(0.05)
+
+    def nested():  # a flight calling into another's: its own blackboard back afterwards
+        py_trees.blackboard.Blackboard.storage["/who"] = "c"
+        s.sleep(0.025)
+        with s.held_by(a):
+            seen.append(("nested", "a", py_trees.blackboard.Blackboard.storage.get("/who")))
+        seen.append(("own", "c", py_trees.blackboard.Blackboard.storage.get("/who")))
+
+    s.spawn("coordinator", coordinator)
+    s.spawn("c", nested, owner="c", board=True)
+    def step_each():
+        for actor in (a, b):
+            if s.clock.now > 0.01:
+                s.stepping(actor, partial(stepped, actor.name), 0.025)
+
+    def stepped(name, seconds):
+        seen.append(("step", name, py_trees.blackboard.Blackboard.storage.get("/who")))
+
+    s.on_step.append(step_each)
+    s.run(lambda: all(x.finished for x in s.actors) or s.clock.now > 1.0)
+    assert seen and all(name == who for _, name, who in seen), [x for x in seen if x[1] != x[2]]
+    assert {kind for kind, _, _ in seen} == {"own", "call", "nested", "step"}
