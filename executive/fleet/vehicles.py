@@ -44,14 +44,25 @@ class VehicleTrack:
     clock: list[list[float]] = field(default_factory=list)
     landed_clock: float | None = None  # its autopilot's seconds when it last went from armed to disarmed
     _armed: bool = field(default=False, repr=False)
+    # The clock as the record keeps it (to the millisecond), and the list it was made of: the record is saved
+    # every second, so each pair is rounded once, not at every save.
+    _clock_record: tuple[list[list[float]], list[list[float]]] = field(default_factory=lambda: ([], []), repr=False)
     _lock: threading.Lock = field(default_factory=threading.Lock, repr=False)
     _stop: threading.Event = field(default_factory=threading.Event, repr=False)
 
     def as_record(self) -> dict[str, Any]:
         return {"name": self.name, "numbers": self.numbers, "assigned": self.assigned,
                 "reached": sorted(self.reached), "status": self.status, "reason": self.reason,
-                "exit_code": self.exit_code, "clock": [[round(w, 3), round(a, 3)] for w, a in self.clock],
+                "exit_code": self.exit_code, "clock": self._rounded_clock(),
                 "landed_clock": self.landed_clock}
+
+    def _rounded_clock(self) -> list[list[float]]:
+        made, rounded = self._clock_record
+        if made is not self.clock or len(rounded) > len(self.clock):  # thinned or started again: a new list
+            made, rounded = self.clock, []
+        rounded.extend([round(w, 3), round(a, 3)] for w, a in self.clock[len(rounded):])
+        self._clock_record = (made, rounded)
+        return list(rounded)
 
     def restore(self, record: dict[str, Any]) -> None:
         self.numbers, self.assigned = list(record["numbers"]), list(record["assigned"])

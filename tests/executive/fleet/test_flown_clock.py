@@ -49,3 +49,23 @@ def test_a_restarted_autopilot_starts_its_clock_again():
     flown(alpha, 500.0, 1.0, 0.0, 50.0, 40.0)
     alpha.clock_sample({"autopilot_time_s": 3.0, "armed": False}, 1041.0)  # time_boot_ms went back
     assert alpha.flown_s(1002.0) is None  # its clock no longer covers the release
+
+
+def test_the_clock_saved_is_its_samples_to_the_millisecond_through_thinning_and_a_restart():
+    # Saved every second, the record rounds each pair once: it must stay the whole clock, rounded.
+    from executive.fleet.vehicles import CLOCK_SAMPLES
+
+    track = VehicleTrack("alpha", 0, None)
+    saved = []
+    restart = CLOCK_SAMPLES + 100
+    for k in range(CLOCK_SAMPLES + 150):
+        boot = 0.0 if k < restart else -500.0  # its autopilot restarted: its clock goes back
+        track.clock_sample({"autopilot_time_s": boot + 1000.0 + k * 0.2503 + 1e-4, "armed": True},
+                           1000.0 + k * 0.25031)
+        if k % 3 == 0 or k == CLOCK_SAMPLES + 1:
+            saved.append((track.as_record()["clock"], [[round(w, 3), round(a, 3)] for w, a in track.clock]))
+    assert all(record == expected for record, expected in saved)
+    assert len(saved[-1][0]) < CLOCK_SAMPLES // 2  # (the restart was seen)
+    record = track.as_record()["clock"]
+    record.append([0.0, 0.0])  # a record's list is its own
+    assert track.as_record()["clock"] != record
