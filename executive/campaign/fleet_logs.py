@@ -16,7 +16,7 @@ from typing import Any
 import yaml
 
 from executive.campaign.fleet_world import FleetWorld
-from executive.campaign.logs import Tlog, read_tlog
+from executive.campaign.logs import Tlog, every_position, read_tlog
 from executive.campaign.track import Track, track_of
 from executive.mavlink.mavutil_v2 import mavutil
 
@@ -99,21 +99,22 @@ def read_fixes(path: Path) -> list[Fix]:
     except OSError:
         return []
     conn = mavutil.mavmmaplog(str(path))
-    out = []
     try:
         if "GLOBAL_POSITION_INT" not in conn.name_to_id:
             return []
-        while (m := conn.recv_match(type="GLOBAL_POSITION_INT")) is not None:
-            if m.lat == 0 and m.lon == 0:
-                continue  # no position yet
-            out.append(Fix(float(m._timestamp), m.lat / 1e7, m.lon / 1e7, m.alt / 1000.0, m.relative_alt / 1000.0))
+        return fixes_of(every_position(conn))
     finally:
         conn.close()
-    return out
+
+
+def fixes_of(positions: list[Any]) -> list[Fix]:
+    """The GLOBAL_POSITION_INTs that hold a position, as Fixes."""
+    return [Fix(float(m._timestamp), m.lat / 1e7, m.lon / 1e7, m.alt / 1000.0, m.relative_alt / 1000.0)
+            for m in positions if not (m.lat == 0 and m.lon == 0)]  # (0, 0): no position yet
 
 
 def read_vehicle(folder: Path, name: str) -> VehicleLogs:
-    tlog = read_tlog(folder / f"{name}.tlog")
+    tlog = read_tlog(folder / f"{name}.tlog", positions=True)
     uploads: list[Upload] = []
     reached: list[tuple[float, int]] = []
     battery: list[tuple[float, float]] = []
@@ -141,7 +142,7 @@ def read_vehicle(folder: Path, name: str) -> VehicleLogs:
     # A SITL target's witness (executive.sitl.witness) heard the autopilot itself on a port of its own: where it
     # flew while the executive's link was out (a relay's outage) or after its executive was killed.
     by_time = {f.t: f for f in read_fixes(folder / f"{name}.autopilot.tlog")}
-    by_time.update((f.t, f) for f in read_fixes(folder / f"{name}.tlog"))  # one fix a moment: the executive's
+    by_time.update((f.t, f) for f in fixes_of(tlog.positions))  # one fix a moment: the executive's
     fixes = [by_time[t] for t in sorted(by_time)]
     return VehicleLogs(name, tlog, track_of(tlog), fixes, uploads, reached, currents, battery,
                        out if out else None, dict(mission.get("parameters") or {}))

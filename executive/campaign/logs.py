@@ -36,14 +36,16 @@ class Tlog:
     problem: str | None = None
     start: float = 0.0  # the first packet's time, seconds since the epoch
     last_position: Any = None  # the autopilot's last GLOBAL_POSITION_INT
+    positions: list[Any] = field(default_factory=list)  # every GLOBAL_POSITION_INT, when asked for (read_tlog)
 
     def sent(self) -> list[Packet]:
         return [p for p in self.packets if p.out]
 
 
-def read_tlog(path: Path) -> Tlog:
+def read_tlog(path: Path, positions: bool = False) -> Tlog:
     """Every packet of a tlog; ``whole`` says whether its records (an 8-byte time, then one MAVLink frame) run to
-    the end of the file with no record cut short."""
+    the end of the file with no record cut short. ``positions``: every GLOBAL_POSITION_INT too (``positions``),
+    read from the same pass over the file's index."""
     log = Tlog()
     try:
         data = path.read_bytes()
@@ -71,9 +73,20 @@ def read_tlog(path: Path) -> Tlog:
         if position is not None:
             conn.f.seek(conn.offsets[position][-1])
             log.last_position = conn.recv_msg()
+            if positions:
+                conn.rewind()
+                log.positions = every_position(conn)
     finally:
         conn.close()
     return log
+
+
+def every_position(conn: Any) -> list[Any]:
+    """Every GLOBAL_POSITION_INT of an indexed tlog reader (pymavlink's mavmmaplog), from where it is."""
+    out = []
+    while (m := conn.recv_match(type="GLOBAL_POSITION_INT")) is not None:
+        out.append(m)
+    return out
 
 
 def _frames_problem(data: bytes) -> str | None:
