@@ -68,3 +68,19 @@ def test_the_check_skipping_unread_telemetry_gives_the_verdict_of_one_that_reads
     assert _track(read_tlog(tmp_path / "flight" / "flight.tlog")) == _track(every)  # what the rules read
     skipped = [p for p in every.packets if p.msg.get_type() in UNREAD]
     assert len(skipped) > len(every.packets) / 3  # the reader did skip most of the position stream
+
+
+def test_the_positions_read_in_the_same_pass_are_every_global_position_int_of_the_tlog(tmp_path):
+    # The fleet's rules read each tlog once: its packets and, for separation, every position (seed 1's flight 4:
+    # an outage, then a critical battery).
+    mission = CampaignMission.read(ROOT / "missions" / "survey.yaml")
+    spec = draw(1, 4, parse_rates("all"), MissionLimits.of(mission.parameters), True, "ardupilot")
+    fly(mission, spec, tmp_path / "flight")
+    path = tmp_path / "flight" / "flight.tlog"
+    once = read_tlog(path, positions=True)
+    every = _every_packet(path)
+    positions = [(round(every.start + p.t, 6), str(p.msg)) for p in every.packets
+                 if p.msg.get_type() == "GLOBAL_POSITION_INT"]
+    assert len(positions) > 100
+    assert [(round(m._timestamp, 6), str(m)) for m in once.positions] == positions
+    assert _track(once) == _track(read_tlog(path)) and read_tlog(path).positions == []
