@@ -4,6 +4,7 @@ from behaviours.arm import Arm
 from behaviours.battery import BatteryCritical, BatteryLow
 from behaviours.build_mission import BuildMission
 from behaviours.change_mission import ChangeMission
+from behaviours.change_on_ground import ChangeOnGround
 from behaviours.disarm import Disarm
 from behaviours.enable_fence import EnableFence
 from behaviours.end_mission import EndMission
@@ -27,7 +28,7 @@ from executive.tree.registry import LeafRegistry
 
 LEAVES = (
     WaitStandby, ReadPOIs, PlanRoute, BuildMission, UploadMission, UploadFence, EnableFence, Arm, StartMission,
-    MonitorMission, ChangeMission,
+    MonitorMission, ChangeMission, ChangeOnGround,
     EndMission, WaitLanded, Disarm, BatteryCritical, BatteryLow, GeofenceBreach, PilotOverride, MissionReplaced,
     LinkLost, LinkResync, ReturnToLaunch, LandNow, WaitForStart,
 )

@@ -12,7 +12,8 @@ from pymavlink.dialects.v20 import ardupilotmega as mavlink
 from behaviours.base import Leaf, Status
 from behaviours.command_retry import RetriedCommand, Step
 from executive.mavlink.mission_transfer import TIMEOUT_PORTS, TransferTimeouts
-from executive.mission.changes import MissionChanges, Replanned, flown_parameters, initial, replan
+from executive.mission.changes import MissionChanges, Replanned, flown_parameters, replan
+from executive.mission.ground_changes import GroundChange, on_the_ground
 from executive.mission.route.estimate import RouteParameters
 from executive.mission.route.solver import RoutePlan
 from executive.mission.types import EndAction, MissionPlan, Poi, Progress
@@ -61,7 +62,8 @@ class ChangeMission(Leaf):
     Each PoI keeps its number through every change (``mission_changes``: which PoI each waypoint is, those
     reached under earlier plans, added, skipped, and the history), so none is counted twice or lost.
 
-    Reads ``telemetry``, ``requests``, ``pois``, ``mission``, ``mission_plan``, ``progress``, ``route``. Writes
+    Reads ``telemetry``, ``requests``, ``pois``, ``mission``, ``mission_plan``, ``progress``, ``route``,
+    ``ground_changes`` (optional: ChangeOnGround's, its numbers and record are the flight's first). Writes
     ``mission_plan``, ``progress`` (a new plan starts from none reached), ``route``, ``mission_changes``. Acts
     through the vehicle interface.
 
@@ -83,6 +85,8 @@ class ChangeMission(Leaf):
         reads("mission", "mission", of=MissionContext, doc="the fence zones, rally points, PoI numbers"),
         writes("changes", "mission_changes", of=MissionChanges, role=Output.MISSION_CHANGES,
                doc="every change, and who each PoI is"),
+        reads("ground", "ground_changes", of=GroundChange, doc="PoIs added or skipped before the route was planned "
+              "(ChangeOnGround)", optional=True),
         Port("replan", str, "on_new_poi", "on_new_poi: add and skip plan the rest again; off: refused",
              choices=("on_new_poi", "off")),
         Port("max_added_pois", int, 20, "PoIs that may be added in one flight", minimum=0),
@@ -121,7 +125,7 @@ class ChangeMission(Leaf):
         if not self.bb.exists("changes") and changed is not None and self.bb.plan is changed.plan:
             self.bb.changes, self.bb.route = changed.changes, changed.route  # attached after a restart
         elif not self.bb.exists("changes") and self.bb.exists("route"):
-            self.bb.changes = initial(self.bb.plan, self.bb.pois, self.bb.route, ctx.poi_numbers)
+            self.bb.changes = on_the_ground(self.bb.plan, self.bb.pois, self.bb.route, ctx, self.optional("ground"))
         self.feedback_message = "taking requests"
 
     def terminate(self, new_status: Status) -> None:

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from behaviours.base import Leaf, Status
 from executive.mission.files import MissionDocument
+from executive.mission.ground_changes import GroundChange
 from executive.mission.types import Poi, PoiUse
 from executive.schema.counts import counted
 from executive.schema.ports import Output, reads, writes
@@ -20,7 +21,8 @@ class ReadPOIs(Leaf):
     items, to be uploaded as they are; its PoIs are then the positions of its
     waypoints, for progress.
 
-    Reads ``telemetry``, ``mission`` (its PoI source and the document read at load). Writes
+    Reads ``telemetry``, ``mission`` (its PoI source and the document read at load), ``ground_changes``
+    (optional: the PoIs as ChangeOnGround left them, added and skipped before take-off, read instead). Writes
     ``pois`` (list of Poi, in file order), ``file_mission`` (the document with
     ``use: mission``, else None), ``pois_in_order`` (the PoIs' order is the flight's: a survey grid).
 
@@ -34,6 +36,8 @@ class ReadPOIs(Leaf):
         writes("file_mission", "file_mission", of=MissionDocument | None,
                doc="the file's own mission (use: mission), else None"),
         writes("in_order", "pois_in_order", of=bool, doc="the PoIs' order is the flight's (a survey grid)"),
+        reads("ground", "ground_changes", of=GroundChange, doc="PoIs added or skipped before take-off, with the "
+              "mission's (ChangeOnGround): read instead of the source's", optional=True),
     )
 
     def update(self) -> Status:
@@ -48,9 +52,12 @@ class ReadPOIs(Leaf):
         if not document.pois and not (own and document.items):
             self.feedback_message = f"no PoIs in {source.describe()}"
             return Status.FAILURE
-        self.bb.pois = list(document.pois)
+        ground: GroundChange | None = self.optional("ground")
+        pois = list(ground.pois if ground is not None and not own else document.pois)
+        self.bb.pois = pois
         self.bb.file_mission = document if own else None
         self.bb.in_order = document.ordered
         what = f"{counted(len(document.items or ()), 'item')} as they are, " if own else ""
-        self.feedback_message = f"{what}{counted(len(document.pois), 'PoI')} from {source.describe()}"
+        self.feedback_message = f"{what}{counted(len(pois), 'PoI')} from {source.describe()}" + (
+            f", as changed before take-off ({len(ground.record.history)} changes)" if ground is not None else "")
         return Status.SUCCESS

@@ -1,7 +1,8 @@
 description: >
   Plan a short route over the PoIs and check the battery can fly it, then
   fly to every PoI (taking the onboard API's changes meanwhile: PoIs added
-  or skipped, pause, resume, abort), then RTL or land. Emergencies are checked first
+  or skipped, pause, resume, abort), then RTL or land. PoIs added or skipped
+  before take-off are taken on the ground (ChangeOnGround). Emergencies are checked first
   on every tick; the pre-flight stages run once, so a link that drops and
   comes back never re-uploads or re-arms. Parameters say no type or default:
   they take those of the ports (or subtree parameters) they feed.
@@ -60,7 +61,28 @@ root:
                     name: Preflight
                     memory: true
                     children:
-                      - WaitStandby: {timeout_s: $standby_timeout_s}
+                      # PoIs added or skipped through the onboard API while the autopilot gets ready join
+                      # the mission's own, before its route is planned.
+                      - parallel:
+                          name: Standing by
+                          policy: one
+                          children:
+                            - WaitStandby: {timeout_s: $standby_timeout_s}
+                            - ChangeOnGround:
+                                method: $route
+                                end: $end
+                                altitude_m: $altitude_m
+                                hold_s: $hold_s
+                                cruise_speed_mps: $cruise_speed_mps
+                                endurance_min: $endurance_min
+                                battery_reserve_pct: $battery_reserve_pct
+                                max_distance_m: $max_distance_m
+                                replan: $replan
+                                max_added_pois: $max_added_pois
+                                verify: $verify_upload
+                                timeout_s: $upload_timeout_s
+                                item_timeout_s: $upload_item_timeout_s
+                                retries: $upload_retries
                       - ReadPOIs
                       - PlanRoute:
                           method: $route
@@ -87,6 +109,24 @@ root:
                           item_timeout_s: $upload_item_timeout_s
                           retries: $upload_retries
                       - EnableFence
+                      # Those asked for since (planning, uploading): planned again and uploaded again now.
+                      - ChangeOnGround:
+                          name: Last changes
+                          waits: false
+                          method: $route
+                          end: $end
+                          altitude_m: $altitude_m
+                          hold_s: $hold_s
+                          cruise_speed_mps: $cruise_speed_mps
+                          endurance_min: $endurance_min
+                          battery_reserve_pct: $battery_reserve_pct
+                          max_distance_m: $max_distance_m
+                          replan: $replan
+                          max_added_pois: $max_added_pois
+                          verify: $verify_upload
+                          timeout_s: $upload_timeout_s
+                          item_timeout_s: $upload_item_timeout_s
+                          retries: $upload_retries
                       - Arm: {timeout_s: $arm_timeout_s}
                       - StartMission
             # ChangeMission takes the onboard API's requests until the vehicle is down: after the last PoI, on

@@ -119,7 +119,8 @@ def free_port() -> int:
 
 
 def gated_tree(base_tree: Path, out: Path) -> Path:
-    """A tree file at ``out``: WaitForStart on ``fleet_start``, then ``base_tree`` as a subtree, with the base
+    """A tree file at ``out``: WaitForStart on ``fleet_start`` (beside it ChangeOnGround: PoIs added while the
+    vehicle waits for its release or its turn join its mission), then ``base_tree`` as a subtree, with the base
     tree's parameters passed through (so the mission's values reach it as they would)."""
     base = yaml.safe_load(base_tree.read_text()) or {}
     params = dict(base.get("parameters") or {})
@@ -129,12 +130,29 @@ def gated_tree(base_tree: Path, out: Path) -> Path:
         "parameters": {name: ({"doc": spec["doc"]} if isinstance(spec, dict) and "doc" in spec else spec)
                        for name, spec in params.items()},
         "root": {"sequence": {"name": "Fleet", "memory": True, "children": [
-            {"WaitForStart": {"name": "Fleet start", "start": START_INPUT}},
+            {"parallel": {"name": "Fleet start", "policy": "one", "children": [
+                {"WaitForStart": {"name": "Wait for the release", "start": START_INPUT}},
+                *ground_changes(base_tree, params)]}},
             {"subtree": {"file": str(base_tree.resolve()), "parameters": {n: f"${n}" for n in params}}},
         ]}},
     }
     out.write_text(yaml.safe_dump(doc, sort_keys=False))
     return out
+
+
+# ChangeOnGround's ports a survey-like tree's parameters of the same name feed (its ``route`` feeds ``method``).
+GROUND_PORTS = {"method": "route", **{n: n for n in (
+    "end", "altitude_m", "hold_s", "cruise_speed_mps", "endurance_min", "battery_reserve_pct", "max_distance_m",
+    "replan", "max_added_pois")}, "verify": "verify_upload", "timeout_s": "upload_timeout_s",
+    "item_timeout_s": "upload_item_timeout_s", "retries": "upload_retries"}
+
+
+def ground_changes(base_tree: Path, params: dict[str, Any]) -> list[dict[str, Any]]:
+    """ChangeOnGround beside the wait for the release, fed the base tree's own route parameters, where the base
+    tree takes PoIs added on the ground itself (it has a ChangeOnGround); else nothing."""
+    if "ChangeOnGround" not in base_tree.read_text():
+        return []
+    return [{"ChangeOnGround": {port: f"${name}" for port, name in GROUND_PORTS.items() if name in params}}]
 
 
 def start_executive(name: str, mission_doc: dict[str, Any], base_tree: Path, folder: Path,

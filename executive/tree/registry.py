@@ -29,6 +29,7 @@ class LeafRole(enum.StrEnum):
     STOP_RTL = "on_stop rtl"  # carries out on_stop: rtl (the vehicle returns when bt-exec is stopped)
     STOP_LAND = "on_stop land"  # carries out on_stop: land
     CHANGES = "changes"  # carries out the onboard API's changes of the mission in flight (executive.tree.requests)
+    GROUND_CHANGES = "ground changes"  # carries out the API's PoIs added or skipped before take-off
     GEOFENCE = "geofence"  # its max_distance_m / max_altitude_m are the mission's fence (the autopilot's too)
 
 

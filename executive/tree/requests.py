@@ -5,8 +5,9 @@ The API never commands the vehicle. A request goes into the :class:`RequestInbox
 runner takes new ones before each tick (:class:`RequestDesk`): an input it sets itself (the tree declared it,
 with its type and range, executive.tree.loader.inputs); a change of the mission it puts on the blackboard
 (``requests``) for the leaf that changes missions (LeafRole.CHANGES) to carry out or refuse. While an emergency
-is in charge, or when no such leaf is running (before take-off, after the last PoI, a tree without one), the
-runner refuses it at once, so a refused request changes nothing and emergencies keep their priority.
+is in charge, or when no such leaf is running (after the last PoI, a tree without one), the runner refuses it at
+once, so a refused request changes nothing and emergencies keep their priority. Before take-off, PoIs added or
+skipped between the stages that take them (LeafRole.GROUND_CHANGES: ChangeOnGround) wait for the next one ahead.
 """
 
 from __future__ import annotations
@@ -155,7 +156,8 @@ class RequestInbox:
 def changes_leaves(root: py_trees.behaviour.Behaviour) -> list[py_trees.behaviour.Behaviour]:
     """The leaves of the tree that carry out changes of the mission (their class declares LeafRole.CHANGES)."""
     from executive.tree.registry import LeafRole
-    return [n for n in root.iterate() if LeafRole.CHANGES in getattr(type(n), "roles", ())]
+    return [n for n in root.iterate()
+            if {LeafRole.CHANGES, LeafRole.GROUND_CHANGES} & set(getattr(type(n), "roles", ()))]
 
 
 class RequestDesk:
@@ -196,9 +198,16 @@ class RequestDesk:
         """Refuse what waits if no leaf that takes it is running (the mission is not being flown)."""
         if any(n.status == py_trees.common.Status.RUNNING for n in self._takers):
             return
+        # Before take-off, between the stages that take them: PoIs added or skipped wait for the next
+        # ChangeOnGround ahead (one not yet run), unless an emergency is in charge.
+        ahead = not self._read("emergency") and any(getattr(n, "has_run", True) is False for n in self._takers)
+        held = []
         for req in self._pending:
+            if ahead and req.kind in (RequestKind.ADD_POIS, RequestKind.SKIP):
+                held.append(req)
+                continue
             req.refuse(f"the mission is not being flown now ({tip})")
-        self._pending = []
+        self._pending = held
 
     @property
     def aborted(self) -> ChangeRequest | None:
