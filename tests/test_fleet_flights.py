@@ -246,3 +246,33 @@ def test_homes_3_m_apart_take_off_in_turn_the_highest_layer_first(tmp_path: Path
     assert went[0]["waited_for"] == ["charlie"] and went[1]["waited_for"][:2] == ["charlie", "bravo"]
     assert all(e["waited_s"] > 0 for e in went)
     assert not [e for e in log if e["kind"] == "takeoff_skip"], log  # nobody waited out the limit
+
+
+@pytest.mark.slow
+@pytest.mark.timeout(180)
+def test_a_drop_out_at_the_release_is_re_planned_at_once_over_the_vehicles_on_the_ground(tmp_path: Path) -> None:
+    # Homes 3 m apart: charlie takes off first, bravo and alpha wait on the ground for their turn. charlie's pack
+    # shows 20 % from its boot: released, its BatteryLow takes charge and its run ends before it flies. Its PoIs go
+    # at once to the two on the ground, whose ChangeOnGround takes them with the full pack (before, the coordinator
+    # waited up to 120 s for them to take off).
+    path = write_fleet(tmp_path, three())
+    run = tmp_path / "run"
+    done = fleet(str(path), "--sim", "--sim-spacing", "3", "--speedup", SPEEDUP, "--sim-fault", "charlie:battery:20@0",
+                 "--out", str(run), "--json")
+    s = summary_of(done)
+    assert [p["times_flown"] for p in s["pois"]] == [1] * 10 and s["pois_flown"] == 10, done.stderr[-3000:]
+    assert [(v["name"], v["state"]) for v in s["vehicles"]] == [
+        ("alpha", "completed"), ("bravo", "completed"), ("charlie", "dropped_out")], s["vehicles"]
+    assert "battery_low" in s["vehicles"][2]["reason"]
+    (r,) = s["reallocations"]
+    assert r["dropped"] == "charlie" and all(x["accepted"] for x in r["sent"]), r
+    assert sorted(i for x in r["sent"] for i in x["pois"]) == sorted(r["left"]) and len(r["left"]) == 5
+    log = events(run)
+    at = {e["kind"]: e["time"] for e in reversed(log)}  # the first of each kind
+    assert at["reallocation"] - at["dropout"] < 5, log  # re-planned at once, none waited for
+    # Taken on the ground (its ChangeOnGround's record says so), by one still waiting for its turn among them.
+    assert any(e["kind"] == "takeoff" and e["vehicle"] == "alpha" and e["time"] > at["reallocation"] for e in log)
+    for taken in r["sent"]:
+        own = json.loads((run / f"{taken['vehicle']}.out.json").read_text().strip().splitlines()[-1])
+        assert [h["why"].endswith("(on the ground)") for h in own["changes"]["history"]] == [True], own["changes"]
+        assert len(own["changes"]["added"]) == len(taken["pois"])

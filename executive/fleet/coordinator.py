@@ -56,7 +56,6 @@ REPLAN_TIME_LIMIT_S = 0.3
 # drains meanwhile is kept back (the bench's drop-outs are accepted within about 1 s; a send may take 40 s at most).
 REPLAN_MARGIN_S = 10.0
 GONE_AFTER = 6  # lost_after_s: a dropped vehicle's silent API this long, and the coordinator ends without it
-SURVIVOR_WAIT_S = 120.0  # a drop-out before the others are in the air: wait for them this long
 DONE = (COMPLETED, LANDED, UNREACHABLE, IDLE)
 API_CLOSED_S = 3.0  # an API not ours silent this long after its vehicle headed home: its run has ended
 
@@ -367,7 +366,7 @@ class Coordinator:
                                               limits[s.name]),
                            self.pois, allocate, self.fleet.objective,
                            min(self.fleet.time_limit_s, REPLAN_TIME_LIMIT_S), self.fleet.work.survey,
-                           able=self._able, sleep=runtime.sleep)
+                           able=lambda v: self._able(v) or self._on_ground(v), sleep=runtime.sleep)
             for each, (t, _, event) in zip(reallocations.shares(r, batch), batch):
                 if not t.result:  # silent: presumed to fly them too
                     possibly_twice(each, self.silent.reckoning(t, self._vehicle(t.name).route_parameters(),
@@ -390,21 +389,15 @@ class Coordinator:
             self.save()
 
     def _survivors(self, dropped: VehicleTrack) -> list[VehicleTrack]:
-        """The vehicles that can take more: flying their mission, no emergency in charge, PoIs of their own still
-        ahead (one on its way home refuses: its mission reached its last item). Those released but not yet in
-        the air, or waiting to take off in turn, are waited for (SURVIVOR_WAIT_S): a mission takes PoIs only once
-        it flies."""
-        end = monotonic() + SURVIVOR_WAIT_S
-        while True:
-            able = [s for s in self.tracks if s is not dropped and (self._may_take(s) or self._in_turn(s))]
-            airborne = [s for s in able if self._able(s)]
-            if len(airborne) == len(able) or monotonic() > end:
-                return airborne
-            runtime.sleep(0.2)
+        """The vehicles that can take more, at once, none waited for: flying their mission (no emergency in charge,
+        PoIs of their own ahead; one on its way home refuses: its mission reached its last item), or on the ground
+        still (waiting for the release, for a turn to take off, arming: their ChangeOnGround takes PoIs, checked
+        with the full pack). One just armed and climbing refuses for the moment, and is asked again."""
+        return [s for s in self.tracks if s is not dropped and (self._may_take(s) or self._on_ground(s))]
 
-    def _in_turn(self, s: VehicleTrack) -> bool:
-        """On the ground still, to take off in turn (executive.fleet.takeoffs): waited for as one released."""
-        return s.status == READY and self.takeoffs is not None and s.name in self.takeoffs.waiting
+    def _on_ground(self, s: VehicleTrack) -> bool:
+        """Not yet in the air, its executive up: its mission takes PoIs before take-off (ChangeOnGround)."""
+        return s.status == READY and s.executive is not None and not s.emergency()
 
     @staticmethod
     def _may_take(s: VehicleTrack) -> bool:
