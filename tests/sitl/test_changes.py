@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import math
 import time
+from pathlib import Path
 
 import pytest
 
@@ -151,12 +152,35 @@ def test_an_added_poi_outside_the_fence_is_refused_409_and_nothing_goes_up(defau
     assert len(counts) == 1, counts  # the survey's (resends aside): nothing after a refusal
 
 
-def test_an_abort_to_land_after_the_last_poi_is_taken_on_the_way_home(default_autopilot, tmp_path):
+def _gated(mission: Path, folder: Path) -> Path:
+    """``mission`` held on the ground until its ``fleet_start`` input is set, as a fleet's coordinator holds each
+    vehicle (executive.fleet.executives.gated_tree: WaitForStart, ChangeOnGround beside it)."""
+    import yaml
+
+    from executive.fleet.executives import gated_tree
+    doc = yaml.safe_load(mission.read_text())
+    doc["tree"] = str(gated_tree(ROOT / "trees" / "survey.yaml", folder / "gated.tree.yaml"))
+    mission.write_text(yaml.safe_dump(doc))
+    return mission
+
+
+def test_a_poi_added_on_the_ground_is_flown_and_an_abort_after_the_last_is_taken_on_the_way_home(
+        default_autopilot, tmp_path):
+    """The survey's first three PoIs, held on the ground as a fleet holds it: a PoI added through the API while it
+    waits joins the mission before its route is planned (ChangeOnGround, with the full pack); released, it flies
+    the four; an abort to LAND after the last is taken on the way home. Default settings."""
     relay = default_autopilot.relay()
+    added_at = _east(100, -60)
     try:
-        flight = ApiFlight(short_survey(tmp_path, 3), relay.url, tmp_path)
+        flight = ApiFlight(_gated(short_survey(tmp_path, 3), tmp_path), relay.url, tmp_path)
+        flight.wait_for("waiting for the release, with a position", lambda s: running(s, "ChangeOnGround") and (
+            s["telemetry"] or {}).get("lat_deg") not in (None, 0.0), timeout_s=120)
+        added = flight.api.add_poi(*added_at, name="found", wait_s=20)
+        assert added.accepted and added.reason == "mission changed before take-off: PoIs 1, 2, 3, 4 to fly", (
+            added, flight.stderr()[-3000:])
+        assert flight.api.set_input("fleet_start", True, wait_s=20).accepted
         state = flight.wait_for("past the last PoI, on the way home", lambda s: (
-            s["progress"]["pois_reached"] == 3 and (s["telemetry"] or {}).get("alt_rel_m", 0) > 20), timeout_s=300)
+            s["progress"]["pois_reached"] == 4 and (s["telemetry"] or {}).get("alt_rel_m", 0) > 20), timeout_s=300)
         assert running(state, "ChangeMission"), [n["name"] for n in state["tree"] if n["status"] == "RUNNING"]
         answer = flight.api.abort("land", wait_s=20)
         assert answer.accepted and answer.reason == "LAND shown", (answer, flight.stderr()[-3000:])
@@ -164,6 +188,10 @@ def test_an_abort_to_land_after_the_last_poi_is_taken_on_the_way_home(default_au
     finally:
         relay.close()
     assert code == 1 and summary["result"] == "aborted", (summary, flight.stderr()[-4000:])
-    assert summary["reason"] == "aborted by request 1 (land) from 127.0.0.1" and summary["pois_reached"] == 3
+    assert summary["reason"] == "aborted by request 3 (land) from 127.0.0.1" and summary["pois_reached"] == 4
+    assert summary["pois_done"] == [1, 2, 3, 4] and summary["changes"]["added"] == [4]
+    assert [h["why"] for h in summary["changes"]["history"]] == ["request 1: add 1 PoI (on the ground)"]
     sent = [m.command for m in relay.messages(kinds=("COMMAND_LONG", "COMMAND_INT"), delivered_only=True)]
     assert sent.count(ARM) == 1 and sent.count(START) == 1, sent
+    uploads = relay.messages(kinds=("MISSION_COUNT",), delivered_only=True)
+    assert len({m.count for m in uploads if m.mission_type == 0}) == 1  # one mission, with the PoI, uploaded once
