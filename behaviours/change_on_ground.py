@@ -44,8 +44,8 @@ class ChangeOnGround(Leaf):
 
     Each PoI keeps one number for the flight: the file's, and for an added PoI the next after the highest so far.
 
-    Reads ``telemetry``, ``requests``, ``mission`` (its PoIs, fence and PoI numbers), and once planned
-    ``mission_plan``, ``route``, ``pois``, ``mission_changes``. Writes ``ground_changes`` (before the plan), and
+    Reads ``telemetry``, ``requests``, ``mission`` (its PoIs, fence and PoI numbers), ``ground_changes`` (the
+    changes so far), and once planned ``mission_plan``, ``route``, ``pois``, ``mission_changes``. Writes ``ground_changes`` (before the plan), and
     ``mission_plan``, ``route``, ``pois``, ``mission_changes`` (after it). Acts through the vehicle interface
     (the upload).
 
