@@ -45,13 +45,14 @@ class ChangeOnGround(Leaf):
     Each PoI keeps one number for the flight: the file's, and for an added PoI the next after the highest so far.
 
     Reads ``telemetry``, ``requests``, ``mission`` (its PoIs, fence and PoI numbers), ``ground_changes`` (the
-    changes so far), and once planned ``mission_plan``, ``route``, ``pois``, ``mission_changes``. Writes ``ground_changes`` (before the plan), and
-    ``mission_plan``, ``route``, ``pois``, ``mission_changes`` (after it). Acts through the vehicle interface
-    (the upload).
+    changes so far), and once planned ``mission_plan``, ``route``, ``pois``, ``mission_changes``. Writes
+    ``ground_changes`` (before the plan), and ``mission_plan``, ``route``, ``pois``, ``mission_changes`` (after
+    it). Acts through the vehicle interface (the upload).
 
-    RUNNING: taking requests, or one is under way. SUCCESS (``until_armed``, beside Arm): the vehicle is armed and
-    no request is under way, so the start flies the mission on board. FAILURE: a new mission failed and the old one
-    could not be put back.
+    RUNNING: taking requests (beside a stage that waits), or one is under way. SUCCESS (``waits: false``, a stage of
+    its own before Arm): no request waits and none is under way, so the vehicle arms and starts the mission on
+    board (never uploading while armed: ArduCopter and PX4 disarm an idle vehicle after 10 s). FAILURE: a new
+    mission failed and the old one could not be put back.
     """
 
     acts = True
@@ -67,8 +68,8 @@ class ChangeOnGround(Leaf):
         updates("pois", "pois", of=list[Poi], role=Output.POIS, doc="the PoIs once planned, in flight order"),
         updates("changes", "mission_changes", of=MissionChanges, role=Output.MISSION_CHANGES,
                 doc="every change, and who each PoI is"),
-        Port("until_armed", bool, False, "true: SUCCESS once the vehicle is armed and no change is under way "
-             "(beside Arm); false: take requests until halted (beside a stage that waits)"),
+        Port("waits", bool, True, "true: take requests until halted (beside a stage that waits); false: a stage "
+             "of its own, SUCCESS once none waits and none is under way"),
         Port("method", str, _DEFAULTS.method, "PlanRoute's: best, nearest or as-given", choices=METHODS),
         Port("end", str, _DEFAULTS.end, "PlanRoute's: rtl or land", choices=END_ACTIONS),
         Port("altitude_m", float, 30.0, "PlanRoute's cruise altitude above home", minimum=1.0, maximum=10000.0),
@@ -114,7 +115,7 @@ class ChangeOnGround(Leaf):
             self._begin(req)
             if self._request is not None:  # an upload under way
                 return Status.RUNNING
-        return Status.SUCCESS if self.p.until_armed and self.telemetry.armed else Status.RUNNING
+        return Status.RUNNING if self.p.waits else Status.SUCCESS
 
     def _begin(self, req: ChangeRequest) -> None:
         self._request = req

@@ -109,31 +109,26 @@ root:
                           item_timeout_s: $upload_item_timeout_s
                           retries: $upload_retries
                       - EnableFence
-                      # While arming, and those asked for since standing by (planning, uploading): planned
-                      # again and uploaded again; the start waits for an upload under way.
-                      - parallel:
-                          name: Arming
-                          policy: all
-                          synchronise: true
-                          children:
-                            - Arm: {timeout_s: $arm_timeout_s}
-                            - ChangeOnGround:
-                                name: Last changes
-                                until_armed: true
-                                method: $route
-                                end: $end
-                                altitude_m: $altitude_m
-                                hold_s: $hold_s
-                                cruise_speed_mps: $cruise_speed_mps
-                                endurance_min: $endurance_min
-                                battery_reserve_pct: $battery_reserve_pct
-                                max_distance_m: $max_distance_m
-                                replan: $replan
-                                max_added_pois: $max_added_pois
-                                verify: $verify_upload
-                                timeout_s: $upload_timeout_s
-                                item_timeout_s: $upload_item_timeout_s
-                                retries: $upload_retries
+                      # Those asked for since standing by (planning, uploading) waited for this stage: planned
+                      # again and uploaded again before the arming.
+                      - ChangeOnGround:
+                          name: Last changes
+                          waits: false
+                          method: $route
+                          end: $end
+                          altitude_m: $altitude_m
+                          hold_s: $hold_s
+                          cruise_speed_mps: $cruise_speed_mps
+                          endurance_min: $endurance_min
+                          battery_reserve_pct: $battery_reserve_pct
+                          max_distance_m: $max_distance_m
+                          replan: $replan
+                          max_added_pois: $max_added_pois
+                          verify: $verify_upload
+                          timeout_s: $upload_timeout_s
+                          item_timeout_s: $upload_item_timeout_s
+                          retries: $upload_retries
+                      - Arm: {timeout_s: $arm_timeout_s}
                       - StartMission
             # ChangeMission takes the onboard API's requests until the vehicle is down: after the last PoI, on
             # the way home or down, an abort (RTL or LAND) is still taken.

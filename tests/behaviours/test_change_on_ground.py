@@ -112,14 +112,14 @@ def test_without_a_home_or_position_it_refuses_for_the_moment():
 
 
 def _built(board: Board) -> ChangeOnGround:
-    """The four PoIs planned, built and uploaded; ChangeOnGround beside the arming."""
+    """The four PoIs planned, built and uploaded; ChangeOnGround as the stage before the arming."""
     board.put("mission", MissionContext("m", PoiSource(inline=POIS), document=MissionDocument(None, "inline", POIS),
                                         geofence=FENCE))
     ordered, route = plan_pois(list(POIS), HOME, RouteParameters(altitude_m=30, max_distance_m=800), home=HOME)
     board.put("pois", ordered)
     board.put("route", route)
     board.put("mission_plan", build_mission(ordered, BuildParameters(altitude_m=30), Autopilot.ARDUPILOT, HOME, HOME))
-    return ChangeOnGround(name="Last changes", until_armed=True)
+    return ChangeOnGround(name="Last changes", waits=False)
 
 
 def _read_back(items):
@@ -138,9 +138,7 @@ def test_once_uploaded_they_are_planned_again_from_home_and_uploaded_again_befor
     board.tick(leaf)
     board.vehicle.transfers[-1].finish(items=_read_back(upload.items))  # read back
     board.put("requests", ())
-    assert board.tick(leaf) == Status.RUNNING  # not armed yet: it takes more
-    board.update(armed=True)
-    assert board.tick(leaf) == Status.SUCCESS  # armed, none under way: the start flies the new mission
+    assert board.tick(leaf) == Status.SUCCESS  # none waits, none under way: the start flies the new mission
     assert req.verdict is Verdict.ACCEPTED and req.reason.endswith("in that order (uploaded again)"), req.reason
     new = board.get("mission_plan")
     assert new is not old and len(new.poi_seqs) == 5 and new.items[1].command == 22  # NAV_TAKEOFF first
@@ -163,7 +161,6 @@ def test_once_uploaded_an_upload_refused_puts_the_old_mission_back_and_refuses_w
     board.tick(leaf)
     board.vehicle.transfers[-1].finish(items=_read_back(restore.items))
     board.put("requests", ())
-    board.update(armed=True)
     assert board.tick(leaf) == Status.SUCCESS
     assert req.verdict is Verdict.REFUSED and req.reason.startswith("the new mission did not go up") and \
         req.reason.endswith("the mission before was put back"), req.reason
@@ -172,7 +169,7 @@ def test_once_uploaded_an_upload_refused_puts_the_old_mission_back_and_refuses_w
 
 def test_the_desk_holds_pois_added_between_the_stages_for_a_change_on_ground_ahead():
     board, inbox = Board(), RequestInbox()
-    ahead, flying_leaf = ChangeOnGround(name="Last changes", until_armed=True), ChangeMission()
+    ahead, flying_leaf = ChangeOnGround(name="Last changes", waits=False), ChangeMission()
     root = py_trees.composites.Sequence("Mission", memory=True, children=[ahead, flying_leaf])
     board.setup(root)
     desk = RequestDesk(inbox, root, {}, blackboard.write, blackboard.read)
