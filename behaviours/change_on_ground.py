@@ -144,6 +144,11 @@ class ChangeOnGround(Leaf):
         if ctx.pois_source.use == PoiUse.MISSION and document.is_mission:
             self._answer(False, "this mission is flown as its file has it: it cannot be planned again")
             return
+        if req.ordered and not (document.ordered or self.p.method == "as-given"):
+            # PlanRoute would put a survey's points in its own order, their camera triggers with them.
+            self._answer(False, "survey work (ordered) joins a route planned in its own order only once the route "
+                                "is planned: the mission is not being flown now; ask again")
+            return
         t = self.telemetry
         start = take_off_point(t)
         assert start is not None

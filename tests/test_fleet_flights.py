@@ -83,7 +83,8 @@ def test_a_survey_over_three_one_drops_out_its_band_flown_by_a_survivor_with_its
     for taken in r["sent"]:  # the band's rest in its own order, the camera on over it and off after it
         assert taken["pois"] == sorted(taken["pois"])
         plans = camera_triggers(run / f"{taken['vehicle']}.flight.jsonl")
-        assert plans[0] == [pytest.approx(12.0), 0.0], plans  # its own band
+        # Its own band first (a survivor still on the ground flies charlie's after it in its first plan).
+        assert plans[0][:2] == [pytest.approx(12.0), 0.0] and len(plans[0]) in (2, 4), plans
         # Its own band's rest (the camera on still, if its first point was behind it), then charlie's as survey
         # work: the camera on at its first point and off at its last.
         assert plans[-1][:-2] in ([pytest.approx(12.0), 0.0], [0.0]), plans
@@ -265,14 +266,18 @@ def test_a_drop_out_at_the_release_is_re_planned_at_once_over_the_vehicles_on_th
         ("alpha", "completed"), ("bravo", "completed"), ("charlie", "dropped_out")], s["vehicles"]
     assert "battery_low" in s["vehicles"][2]["reason"]
     (r,) = s["reallocations"]
-    assert r["dropped"] == "charlie" and all(x["accepted"] for x in r["sent"]), r
-    assert sorted(i for x in r["sent"] for i in x["pois"]) == sorted(r["left"]) and len(r["left"]) == 5
+    # One still without a position (its GPS not yet used) refuses for the moment and is asked again 2 s later.
+    accepted = [x for x in r["sent"] if x["accepted"]]
+    assert all("is not being flown now" in x["reason"] for x in r["sent"] if not x["accepted"]), r
+    assert r["dropped"] == "charlie" and sorted(i for x in accepted for i in x["pois"]) == sorted(r["left"]), r
+    assert len(r["left"]) == 5
     log = events(run)
     at = {e["kind"]: e["time"] for e in reversed(log)}  # the first of each kind
-    assert at["reallocation"] - at["dropout"] < 5, log  # re-planned at once, none waited for
+    assert at["reallocation"] - at["dropout"] < 10, log  # re-planned at once, none waited for (up to 120 s before)
     # Taken on the ground (its ChangeOnGround's record says so), by one still waiting for its turn among them.
     assert any(e["kind"] == "takeoff" and e["vehicle"] == "alpha" and e["time"] > at["reallocation"] for e in log)
-    for taken in r["sent"]:
+    for taken in accepted:
         own = json.loads((run / f"{taken['vehicle']}.out.json").read_text().strip().splitlines()[-1])
-        assert [h["why"].endswith("(on the ground)") for h in own["changes"]["history"]] == [True], own["changes"]
-        assert len(own["changes"]["added"]) == len(taken["pois"])
+        assert own["changes"]["history"] and all(h["why"].endswith("(on the ground)")
+                                                 for h in own["changes"]["history"]), own["changes"]
+        assert len(own["changes"]["added"]) == sum(len(x["pois"]) for x in accepted if x["vehicle"] == taken["vehicle"])
