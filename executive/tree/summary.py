@@ -105,8 +105,8 @@ class SummaryBuilder:
             return None
         out: dict[str, Any] = route.summary()
         numbers = self._mission.poi_numbers
-        if numbers is not None:
-            out["order"] = [numbers[i] for i in route.order]
+        if numbers is not None and all(i < len(numbers) for i in route.order):  # PoIs added before take-off:
+            out["order"] = [numbers[i] for i in route.order]  # the changes' record numbers them (ChangeMission)
         return out
 
     def _fence_summary(self) -> dict[str, Any] | None:
