@@ -83,7 +83,8 @@ def test_a_survey_over_three_one_drops_out_its_band_flown_by_a_survivor_with_its
     for taken in r["sent"]:  # the band's rest in its own order, the camera on over it and off after it
         assert taken["pois"] == sorted(taken["pois"])
         plans = camera_triggers(run / f"{taken['vehicle']}.flight.jsonl")
-        assert plans[0] == [pytest.approx(12.0), 0.0], plans  # its own band
+        # Its own band first (a survivor still on the ground flies charlie's after it in its first plan).
+        assert plans[0][:2] == [pytest.approx(12.0), 0.0] and len(plans[0]) in (2, 4), plans
         # Its own band's rest (the camera on still, if its first point was behind it), then charlie's as survey
         # work: the camera on at its first point and off at its last.
         assert plans[-1][:-2] in ([pytest.approx(12.0), 0.0], [0.0]), plans
@@ -350,3 +351,37 @@ def test_homes_3_m_apart_take_off_in_turn_the_highest_layer_first(tmp_path: Path
     assert went[0]["waited_for"] == ["charlie"] and went[1]["waited_for"][:2] == ["charlie", "bravo"]
     assert all(e["waited_s"] > 0 for e in went)
     assert not [e for e in log if e["kind"] == "takeoff_skip"], log  # nobody waited out the limit
+
+
+@pytest.mark.slow
+@pytest.mark.timeout(180)
+def test_a_drop_out_at_the_release_is_re_planned_at_once_over_the_vehicles_on_the_ground(tmp_path: Path) -> None:
+    # Homes 3 m apart: charlie takes off first, bravo and alpha wait on the ground for their turn. charlie's pack
+    # shows 20 % from its boot: released, its BatteryLow takes charge and its run ends before it flies. Its PoIs go
+    # at once to the two on the ground, whose ChangeOnGround takes them with the full pack (before, the coordinator
+    # waited up to 120 s for them to take off).
+    path = write_fleet(tmp_path, three())
+    run = tmp_path / "run"
+    done = fleet(str(path), "--sim", "--sim-spacing", "3", "--speedup", SPEEDUP, "--sim-fault", "charlie:battery:20@0",
+                 "--out", str(run), "--json")
+    s = summary_of(done)
+    assert [p["times_flown"] for p in s["pois"]] == [1] * 10 and s["pois_flown"] == 10, done.stderr[-3000:]
+    assert [(v["name"], v["state"]) for v in s["vehicles"]] == [
+        ("alpha", "completed"), ("bravo", "completed"), ("charlie", "dropped_out")], s["vehicles"]
+    assert "battery_low" in s["vehicles"][2]["reason"]
+    (r,) = s["reallocations"]
+    # One still without a position (its GPS not yet used) refuses for the moment and is asked again 2 s later.
+    accepted = [x for x in r["sent"] if x["accepted"]]
+    assert all("is not being flown now" in x["reason"] for x in r["sent"] if not x["accepted"]), r
+    assert r["dropped"] == "charlie" and sorted(i for x in accepted for i in x["pois"]) == sorted(r["left"]), r
+    assert len(r["left"]) == 5
+    log = events(run)
+    at = {e["kind"]: e["time"] for e in reversed(log)}  # the first of each kind
+    assert at["reallocation"] - at["dropout"] < 10, log  # re-planned at once, none waited for (up to 120 s before)
+    # Taken on the ground (its ChangeOnGround's record says so), by one still waiting for its turn among them.
+    assert any(e["kind"] == "takeoff" and e["vehicle"] == "alpha" and e["time"] > at["reallocation"] for e in log)
+    for taken in accepted:
+        own = json.loads((run / f"{taken['vehicle']}.out.json").read_text().strip().splitlines()[-1])
+        assert own["changes"]["history"] and all(h["why"].endswith("(on the ground)")
+                                                 for h in own["changes"]["history"]), own["changes"]
+        assert len(own["changes"]["added"]) == sum(len(x["pois"]) for x in accepted if x["vehicle"] == taken["vehicle"])
