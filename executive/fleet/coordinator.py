@@ -57,7 +57,7 @@ READY_SLACK_S = 20.0  # beyond the mission's connect_timeout_s: the executives' 
 # survivors while they fly on, where a longer search costs the drop-out more time than it saves the makespan.
 REPLAN_TIME_LIMIT_S = 0.3
 # A survivor checks what it is sent at its own moment, after the plan and the send: the charge this much flight
-# drains meanwhile is kept back (the bench's drop-outs are accepted within about 1 s; a send may take 40 s at most).
+# drains meanwhile is kept back (bench dropouts: real drop-outs accepted within 3 s, p99; a send may take 40 s at most).
 REPLAN_MARGIN_S = 10.0
 GONE_AFTER = 6  # lost_after_s: a dropped vehicle's silent API this long, and the coordinator ends without it
 API_CLOSED_S = 3.0  # an API not ours silent this long after its vehicle headed home: its run has ended
@@ -272,8 +272,9 @@ class Coordinator:
                         t.reason = "its executive died on its way home, every PoI given reached"
                     self.log.write("completed", f"{t.name}: {t.reason or 'landed'}", vehicle=t.name)
                 else:
-                    self._dropout(t, f"its run ended ({result.get('result', '?')}: {result.get('reason', '?')})",
-                                  now)
+                    why = (f"its run ended ({result.get('result', '?')}: {result.get('reason', '?')})" if result
+                           else "its executive ended without a summary (killed?)")
+                    self._dropout(t, why, now)
             if t.status == DROPPED_OUT and t.exit_code is None:
                 t.exit_code = -1 if alive is False else 0
             return
