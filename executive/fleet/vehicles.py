@@ -15,6 +15,9 @@ from executive.schema.clock import monotonic, wall
 
 POLL_S = 0.25  # 4 reads a second: well within the API's 20 (executive.api.server)
 CLOCK_SAMPLES = 400  # (wall, autopilot) pairs kept per vehicle: every other one dropped beyond it
+# The first poll's clock sample can come just after the release (the release follows the first answer, which may
+# not yet tell the autopilot's time): that far before the first sample, the clock is reckoned back from it.
+RELEASE_GRACE_S = 2.0
 
 # What the coordinator calls a vehicle: the page's states (FLEET.md).
 STARTING, READY, FLYING, PAUSED, DROPPED_OUT, LANDED, COMPLETED, UNREACHABLE, IDLE = (
@@ -116,7 +119,7 @@ class VehicleTrack:
     def flown_s(self, released_at: float, ended_at: float | None = None) -> float | None:
         """Its flight from the release (time.time()) to its landing, in its autopilot's own seconds (the end of
         the fleet's flight, ``ended_at``, if it has not landed); None where its clock does not cover it."""
-        if not self.clock or released_at < self.clock[0][0]:
+        if not self.clock or released_at < self.clock[0][0] - RELEASE_GRACE_S:
             return None
         start = _at(self.clock, released_at)
         if self.landed_clock is not None and self.landed_clock >= start:
@@ -158,8 +161,12 @@ class VehicleTrack:
 
 
 def _at(clock: list[list[float]], wall: float) -> float:
-    """The autopilot's seconds at ``wall``, between the two samples around it (the last one's, after it)."""
+    """The autopilot's seconds at ``wall``, between the two samples around it (the last one's, after it; before
+    the first, back from it at the rate of the first two)."""
     for (w0, a0), (w1, a1) in itertools.pairwise(clock):
         if w0 <= wall <= w1:
             return a0 + (a1 - a0) * ((wall - w0) / (w1 - w0) if w1 > w0 else 0.0)
-    return clock[-1][1] if wall >= clock[-1][0] else clock[0][1]
+    if wall >= clock[-1][0]:
+        return clock[-1][1]
+    (w0, a0), (w1, a1) = clock[0], clock[min(1, len(clock) - 1)]
+    return max(0.0, a0 - (w0 - wall) * ((a1 - a0) / (w1 - w0) if w1 > w0 else 1.0))

@@ -3,6 +3,8 @@ autopilot_time_s), not the wall's: SITL at a speed-up (or slower, under load) fl
 
 from types import SimpleNamespace
 
+import pytest
+
 from executive.fleet.separation import SeparationWatch
 from executive.fleet.summary import fleet_summary
 from executive.fleet.vehicles import VehicleTrack
@@ -42,6 +44,17 @@ def test_the_clock_survives_an_attach_and_without_one_it_is_the_wall_times_the_s
     silent = VehicleTrack("bravo", 1, None)  # an API that never said its autopilot's time
     s = fleet_summary(coordinator([silent], 1002.0, 1100.0, speedup=10.0))
     assert s["makespan"]["flown_s"] == 980.0 and s["makespan"]["flown_clock"] == "wall"
+
+
+def test_a_clock_first_heard_just_after_the_release_is_reckoned_back_to_it():
+    # The release follows each executive's first answer, which may not yet tell its autopilot's time: seen in a
+    # rehearsal, every vehicle's first sample came 75 ms after the release, and the makespan fell back to the wall.
+    alpha = VehicleTrack("alpha", 0, None)
+    flown(alpha, 50.0, 10.0, 5.0, 80.0, 100.0)  # its first sample at wall 1000
+    assert alpha.flown_s(999.9) == pytest.approx(850.0 - 49.0)  # landed at 850 s; at 999.9 its clock read 49 s
+    s = fleet_summary(coordinator([alpha], 999.9, 1100.0))
+    assert s["makespan"]["flown_clock"] == "autopilot"
+    assert alpha.flown_s(997.0) is None  # further back than the first poll can be: its clock does not cover it
 
 
 def test_a_restarted_autopilot_starts_its_clock_again():
