@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import dataclasses
 import logging
-import math
 from typing import Any
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
@@ -15,6 +14,7 @@ from behaviours.command_retry import RetriedCommand, Step
 from executive.mavlink.mission_transfer import TIMEOUT_PORTS, TransferTimeouts
 from executive.mission.changes import MissionChanges, Replanned, flown_parameters, load_planner, replan
 from executive.mission.ground_changes import GroundChange, on_the_ground
+from executive.mission.pause_holds import LAPSED, OPERATOR, PauseHolds
 from executive.mission.route.estimate import RouteParameters
 from executive.mission.route.solver import RoutePlan
 from executive.mission.types import EndAction, MissionPlan, Poi, Progress
@@ -54,8 +54,10 @@ class ChangeMission(Leaf):
       mission mode again, which goes on at the current item. A pause with a lease (``for_s``: the fleet's
       coordinator pauses so) resumes by itself once the lease runs out (on this leaf's clock, from the pause's
       acceptance), unless another pause renews it first: whoever placed the hold stopped renewing it (it died),
-      and a vehicle must not hover until its pack runs low. A pause without a lease (an operator's) holds until
-      a resume; a lease never shortens it. A resume ends any lease.
+      and a vehicle must not hover until its pack runs low. A pause without a lease holds until a resume; a
+      lease never shortens it. Each pause has its holder (``holder``; none named: the operator's; the fleet's
+      coordinator is ``fleet``), and the mission goes on only once every holder's hold has ended: a resume ends
+      its own holder's (where another is left: accepted, still paused, saying whose), or every one with ``all``.
     - abort: RTL or LAND; once shown, SUCCESS, and the mission's end follows (the tree's next stages).
     - once the mission's final item is under way (as MonitorMission tells it: the RTL or LAND item current, or a
       plan that does not land done), on the way home or down: a pause, a resume and an abort are taken; a change
@@ -113,9 +115,9 @@ class ChangeMission(Leaf):
         self._first: float | None = None
         self._charge_at_first: float | None = None
         self._autopilot_at_first: float | None = None  # the autopilot's time since boot then
-        # The pause's end (this leaf's clock): a lease's, math.inf for one without a lease, None unpaused. Kept
-        # across a re-entry (a link outage): the vehicle may still hold, and its lease runs on.
-        self._paused_until: float | None = None
+        # Who holds the pause, until when (this leaf's clock). Kept across a re-entry (a link outage): the
+        # vehicle may still hold, and its leases run on.
+        self._holds = PauseHolds()
         self._lapsing = False  # the mission mode switched to by a lease run out, no request's
 
     def initialise(self) -> None:
@@ -200,14 +202,20 @@ class ChangeMission(Leaf):
         elif req.kind is RequestKind.PAUSE:
             shown = self.telemetry.mode
             if shown != modes.pause:  # a hold left since (the pilot's mode) is no longer one to lengthen
-                self._paused_until = None
+                self._holds.clear()
             if self._ending and shown != modes.pause:
                 # PX4's RTL item has left the mission mode, whatever its last HEARTBEAT said (_homeward_mode).
                 self._resume_mode = self._homeward_mode() if shown == modes.mission else (
                     shown if shown in modes.mission_end else None)
             self._switch(modes.pause)
         elif req.kind is RequestKind.RESUME:
-            self._switch(self._resumed_mode())
+            others = [h for h in self._holds.holders if h != (req.holder or OPERATOR)]
+            if others and not req.all_holds and self.telemetry.mode == modes.pause:
+                self._holds.release(req.holder or OPERATOR)
+                self._answer(True, f"{req.holder or OPERATOR}'s hold ended; still paused: held by "
+                                   f"{self._holds.describe(self.now)}")
+            else:
+                self._switch(self._resumed_mode())
         elif req.kind is RequestKind.ABORT:
             self._switch(modes.rtl if req.action is EndAction.RTL else modes.land)
         elif req.kind in (RequestKind.ADD_POIS, RequestKind.SKIP):
@@ -220,10 +228,8 @@ class ChangeMission(Leaf):
 
     def _lease_ran_out(self) -> bool:
         """A pause's lease has run out, no renewal come: the mission resumed (True: its mode switch under way)."""
-        until = self._paused_until
-        if until is None or self.now < until:
+        if not self._holds.lapsed(self.now):
             return False
-        self._paused_until = None
         if self.telemetry.mode != self.vehicle.modes.pause:  # left the hold already (the pilot, a resume)
             return False
         log.warning("the pause's lease ran out, not renewed: resuming the mission (%s)", self._resumed_mode())
@@ -388,26 +394,23 @@ class ChangeMission(Leaf):
         return Status.RUNNING
 
     def _answer(self, ok: bool, reason: str) -> None:
-        req = self._request
+        req, switched = self._request, self._mode is not None
         self._request, self._mode, self._mode_command = None, None, None
         if self._lapsing:
             self._lapsing = False
             if not ok:  # still held: tried again
                 log.error("resuming after the pause's lease ran out failed (%s): trying again", reason)
-                self._paused_until = self.now + MODE_RETRY_S
+                self._holds.take(LAPSED, self.now, MODE_RETRY_S)
             self.feedback_message = "lease ran out: resumed" if ok else "lease ran out: resume not shown yet"
         if req is not None:
             if ok and req.kind is RequestKind.PAUSE:
-                self._leased(req.for_s)
+                self._holds.take(req.holder or OPERATOR, self.now, req.for_s)
                 if req.for_s is not None:
                     reason += f"; resumes by itself in {req.for_s:g} s unless paused again"
-            elif ok and req.kind is RequestKind.RESUME:
-                self._paused_until = None
+                if self._holds.holders != [req.holder or OPERATOR]:
+                    reason += f"; held by {self._holds.describe(self.now)}"
+            elif ok and req.kind is RequestKind.RESUME and (switched or
+                                                            self.telemetry.mode != self.vehicle.modes.pause):
+                self._holds.clear()  # the mission mode shown: every hold ended
             (req.accept if ok else req.refuse)(reason)
             self.feedback_message = f"request {req.id} {'accepted' if ok else 'refused'}"
-
-    def _leased(self, for_s: float | None) -> None:
-        """A pause taken: held until a resume, or to the end of its lease (the later of this one's and one
-        running; never shorter than a pause without one)."""
-        until = math.inf if for_s is None else self.now + for_s
-        self._paused_until = until if self._paused_until is None else max(until, self._paused_until)

@@ -147,13 +147,33 @@ paths:
     post:
       summary: hold where it is (ArduCopter BRAKE, PX4 HOLD)
       security: [{token: []}]
-      requestBody: {$ref: "#/components/requestBodies/Wait"}
+      requestBody:
+        required: false
+        content:
+          application/json:
+            schema:
+              type: object
+              additionalProperties: false
+              properties:
+                for_s: {type: number, minimum: 1, maximum: 600, description: "a lease: resumes by itself then unless paused again"}
+                holder: {$ref: "#/components/schemas/Holder"}
+                wait_s: {$ref: "#/components/schemas/WaitS"}
       responses: *verdicts
   /api/v1/resume:
     post:
-      summary: back to the mission at the item it left
+      summary: end this holder's hold; back to the mission at the item it left once no other hold is left
       security: [{token: []}]
-      requestBody: {$ref: "#/components/requestBodies/Wait"}
+      requestBody:
+        required: false
+        content:
+          application/json:
+            schema:
+              type: object
+              additionalProperties: false
+              properties:
+                holder: {$ref: "#/components/schemas/Holder"}
+                all: {type: boolean, description: "end every holder's hold, not only this one's"}
+                wait_s: {$ref: "#/components/schemas/WaitS"}
       responses: *verdicts
   /api/v1/abort:
     post:
@@ -235,6 +255,10 @@ components:
       minimum: 0
       maximum: 30
       default: 5
+    Holder:
+      type: string
+      pattern: "^[A-Za-z0-9_.-]{1,32}$"
+      description: whose hold (the fleet's coordinator holds as fleet); absent, the operator's
       description: how long to wait for the tree's verdict (202 pending after it)
     Poi:
       type: object
@@ -263,6 +287,9 @@ components:
         action: {type: string, enum: [rtl, land]}
         name: {type: string}
         value: {}
+        for_s: {type: number}
+        holder: {$ref: "#/components/schemas/Holder"}
+        all: {type: boolean}
     Progress:
       type: object
       properties:

@@ -165,12 +165,17 @@ class ApiClient:
     def skip(self, poi: int, wait_s: float | None = None) -> Answer:
         return self._write("POST", f"pois/{poi}/skip", {}, wait_s)
 
-    def pause(self, wait_s: float | None = None, for_s: float | None = None) -> Answer:
-        """``for_s``: the pause's lease; it resumes by itself that long after, unless paused again."""
-        return self._write("POST", "pause", {} if for_s is None else {"for_s": for_s}, wait_s)
+    def pause(self, wait_s: float | None = None, for_s: float | None = None, holder: str | None = None) -> Answer:
+        """``for_s``: the pause's lease; it resumes by itself that long after, unless paused again. ``holder``:
+        whose hold it is (None: the operator's); the vehicle goes on when every holder's hold has ended."""
+        body = {k: v for k, v in (("for_s", for_s), ("holder", holder)) if v is not None}
+        return self._write("POST", "pause", body, wait_s)
 
-    def resume(self, wait_s: float | None = None) -> Answer:
-        return self._write("POST", "resume", {}, wait_s)
+    def resume(self, wait_s: float | None = None, holder: str | None = None, every: bool = False) -> Answer:
+        """Ends ``holder``'s hold (None: the operator's); ``every``: every holder's. Another's hold left: still
+        paused, and the answer says whose."""
+        body: dict[str, Any] = {k: v for k, v in (("holder", holder), ("all", every or None)) if v is not None}
+        return self._write("POST", "resume", body, wait_s)
 
     def abort(self, action: str = "rtl", wait_s: float | None = None) -> Answer:
         return self._write("POST", "abort", {"action": action}, wait_s)

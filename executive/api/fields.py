@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import ipaddress
 import math
+import re
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -95,9 +96,10 @@ def number(body: dict[str, Any], field: str, where: str, lo: float, hi: float, r
 
 def pause_for(body: dict[str, Any]) -> float | None:
     """A pause's ``for_s`` (its lease), None where the pause has none; a 400 naming the expected form."""
-    unknown = set(body) - {"for_s", "wait_s"}
+    unknown = set(body) - {"for_s", "holder", "wait_s"}
     if unknown:
-        raise BadField(sorted(unknown)[0], "unknown field (a pause takes for_s, its lease in seconds, and wait_s)")
+        raise BadField(sorted(unknown)[0], "unknown field (a pause takes for_s, its lease in seconds, holder and "
+                                           "wait_s)")
     lo, hi = PAUSE_FOR_S
     v = body.get("for_s")
     if v is not None and (isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v)
@@ -105,6 +107,29 @@ def pause_for(body: dict[str, Any]) -> float | None:
         raise BadField("for_s", f"must be the pause's lease in seconds, a number from {lo:g} to {hi:g} (it resumes "
                                 f"by itself then, unless paused again), or absent (held until resumed), not {v!r}")
     return None if v is None else float(v)
+
+
+HOLDER = re.compile(r"[A-Za-z0-9_.-]{1,32}")
+
+
+def holder(body: dict[str, Any]) -> str | None:
+    """A pause's or a resume's ``holder`` (whose hold: executive.mission.pause_holds), None for the operator's."""
+    v = body.get("holder")
+    if v is not None and (not isinstance(v, str) or not HOLDER.fullmatch(v)):
+        raise BadField("holder", f"must name whose hold it is in 1 to 32 letters, digits, '_', '.' or '-' (the "
+                                 f"fleet's coordinator holds as 'fleet'), or be absent (the operator's), not {v!r}")
+    return v
+
+
+def resume_fields(body: dict[str, Any]) -> dict[str, Any]:
+    """A resume's ``holder`` and ``all`` (every holder's hold ends, not only its own); a 400 naming the field."""
+    unknown = set(body) - {"holder", "all", "wait_s"}
+    if unknown:
+        raise BadField(sorted(unknown)[0], "unknown field (a resume takes holder, all and wait_s)")
+    every = body.get("all", False)
+    if not isinstance(every, bool):
+        raise BadField("all", f"must be true (every hold ends, whoever placed it) or false, not {every!r}")
+    return {"holder": holder(body), "all_holds": every}
 
 
 POI_FIELDS = ("lat", "lon", "alt", "hold_s", "photo", "name", "trigger_m")

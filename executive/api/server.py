@@ -39,9 +39,11 @@ from executive.api.fields import (
     BadField,
     Bind,
     Bucket,
+    holder,
     number,
     parse_poi,
     pause_for,
+    resume_fields,
 )
 from executive.api.site import open_site
 from executive.api.state import FlightState, diff
@@ -165,7 +167,7 @@ class ApiServer:
         r.add_post(f"{PREFIX}/pois", self._post_pois)
         r.add_post(f"{PREFIX}/pois/{{n}}/skip", self._post_skip)
         r.add_post(f"{PREFIX}/pause", self._post_pause)
-        r.add_post(f"{PREFIX}/resume", self._post_simple(RequestKind.RESUME))
+        r.add_post(f"{PREFIX}/resume", self._post_resume)
         r.add_post(f"{PREFIX}/abort", self._post_abort)
         r.add_put(f"{PREFIX}/inputs/{{name}}", self._put_input)
         r.add_get(f"{PREFIX}/stream", self._stream)
@@ -315,15 +317,14 @@ class ApiServer:
         body = await self._body(request)
         return await self._submit(request, RequestKind.SKIP, self._wait_s(body), poi=int(raw))
 
-    def _post_simple(self, kind: RequestKind) -> Any:
-        async def post(request: web.Request) -> web.Response:
-            body = await self._body(request)
-            return await self._submit(request, kind, self._wait_s(body))
-        return post
-
     async def _post_pause(self, request: web.Request) -> web.Response:
         body = await self._body(request)
-        return await self._submit(request, RequestKind.PAUSE, self._wait_s(body), for_s=pause_for(body))
+        return await self._submit(request, RequestKind.PAUSE, self._wait_s(body), for_s=pause_for(body),
+                                  holder=holder(body))
+
+    async def _post_resume(self, request: web.Request) -> web.Response:
+        body = await self._body(request)
+        return await self._submit(request, RequestKind.RESUME, self._wait_s(body), **resume_fields(body))
 
     async def _post_abort(self, request: web.Request) -> web.Response:
         body = await self._body(request)

@@ -147,6 +147,11 @@ def _pause_arguments(p: argparse.ArgumentParser) -> None:
                         f"(default: held until resume)")
 
 
+def _resume_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--all", action="store_true",
+                   help="end every hold, the fleet coordinator's too (default: the operator's own pause)")
+
+
 def _input_call(args: argparse.Namespace) -> Callable[[Any], Any]:
     try:
         value = json.loads(args.value)
@@ -159,8 +164,8 @@ COMMANDS = (
     Command("poi", "add a PoI to a flying mission, or skip one (through its --api)", _poi_arguments, _poi_call),
     Command("pause", "hold where it is (ArduCopter BRAKE, PX4 HOLD) until resume (or --for S)", _pause_arguments,
             lambda a: lambda api: api.pause(a.wait, a.for_s)),
-    Command("resume", "back to the mission at the item it left", lambda p: None,
-            lambda a: lambda api: api.resume(a.wait)),
+    Command("resume", "back to the mission at the item it left (once no other hold is left: --all ends them all)",
+            _resume_arguments, lambda a: lambda api: api.resume(a.wait, every=a.all)),
     Command("abort", "end the mission: RTL, or LAND where it is", _abort_arguments,
             lambda a: lambda api: api.abort(a.action, a.wait)),
     Command("input", "set an input the tree declares (a detector's target_seen)", _input_arguments, _input_call),

@@ -43,6 +43,7 @@ from executive.fleet.vehicles import (
 from executive.fleet.way_home import heading_home as _heading_home
 from executive.fleet.way_home import no_poi_left
 from executive.mission.changes import flown_parameters
+from executive.mission.pause_holds import FLEET
 from executive.mission.route.estimate import RouteParameters
 from executive.mission.types import Poi
 from executive.schema.clock import monotonic, wall
@@ -450,7 +451,7 @@ class Coordinator:
         t = self._track(pair.second.name)
         try:
             assert t.executive is not None
-            answer = t.executive.client().pause(wait_s=5, for_s=leases.PAUSE_LEASE_S)
+            answer = t.executive.client().pause(wait_s=5, for_s=leases.PAUSE_LEASE_S, holder=FLEET)
             why = "landing" if pair.landing else "separation"
             if answer.accepted:
                 self.leases.placed(leases.PAUSE, t.name, monotonic())
@@ -474,7 +475,7 @@ class Coordinator:
         t = self._track(name)
         try:
             assert t.executive is not None
-            answer = t.executive.client().resume(wait_s=5)
+            answer = t.executive.client().resume(wait_s=5, holder=FLEET)
             if answer.accepted or t.status != PAUSED or not (t.telemetry() or {}).get("armed"):
                 self.watch.let_go(name)
                 if t.status == PAUSED:

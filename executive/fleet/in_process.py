@@ -15,7 +15,8 @@ from collections import Counter
 from typing import Any
 
 from executive.api.client import Answer, ApiError
-from executive.api.fields import DEFAULT_WAIT_S, MAX_WAIT_S, BadField, parse_poi, pause_for
+from executive.api.fields import DEFAULT_WAIT_S, MAX_WAIT_S, BadField, parse_poi, pause_for, resume_fields
+from executive.api.fields import holder as holder_of
 from executive.fleet.scheduler import Actor, Scheduler
 from executive.mission.types import END_ACTIONS, EndAction
 from executive.schema.ports import PortError
@@ -123,15 +124,20 @@ class InProcessClient:
     def skip(self, poi: int, wait_s: float | None = None) -> Answer:
         return self._submit("POST", f"pois/{poi}/skip", RequestKind.SKIP, wait_s, poi=poi)
 
-    def pause(self, wait_s: float | None = None, for_s: float | None = None) -> Answer:
+    def pause(self, wait_s: float | None = None, for_s: float | None = None, holder: str | None = None) -> Answer:
+        body = {k: v for k, v in (("for_s", for_s), ("holder", holder)) if v is not None}
         try:
-            lease = pause_for({} if for_s is None else {"for_s": for_s})
+            lease, by = pause_for(body), holder_of(body)
         except BadField as exc:
             return self._bad("POST", "pause", exc.field, str(exc))
-        return self._submit("POST", "pause", RequestKind.PAUSE, wait_s, for_s=lease)
+        return self._submit("POST", "pause", RequestKind.PAUSE, wait_s, for_s=lease, holder=by)
 
-    def resume(self, wait_s: float | None = None) -> Answer:
-        return self._submit("POST", "resume", RequestKind.RESUME, wait_s)
+    def resume(self, wait_s: float | None = None, holder: str | None = None, every: bool = False) -> Answer:
+        try:
+            fields = resume_fields({"holder": holder, "all": every})
+        except BadField as exc:
+            return self._bad("POST", "resume", exc.field, str(exc))
+        return self._submit("POST", "resume", RequestKind.RESUME, wait_s, **fields)
 
     def abort(self, action: str = "rtl", wait_s: float | None = None) -> Answer:
         if action not in END_ACTIONS:

@@ -29,6 +29,7 @@ from functools import partial
 from typing import Any
 
 from executive.api.client import ApiError
+from executive.mission.pause_holds import FLEET
 from executive.schema.clock import wall
 
 log = logging.getLogger("bt_exec.fleet")
@@ -107,7 +108,7 @@ def _took_over(c: Any, kind: str, name: str, what: str) -> None:
 def _renew_pause(c: Any, name: str) -> None:
     t = c._track(name)
     try:
-        answer = t.executive.client().pause(wait_s=5, for_s=PAUSE_LEASE_S)
+        answer = t.executive.client().pause(wait_s=5, for_s=PAUSE_LEASE_S, holder=FLEET)
         if answer.accepted:
             _took_over(c, PAUSE, name, f"its pause (giving way to {c.watch.held.get(name)})")
     except ApiError as exc:  # tried again RENEW_S on; its lease runs meanwhile

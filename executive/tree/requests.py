@@ -58,6 +58,8 @@ class ChangeRequest:
     poi: int | None = None  # SKIP: the PoI's number (as the summary numbers them; added ones after the file's)
     action: EndAction | None = None  # ABORT
     for_s: float | None = None  # PAUSE: its lease, seconds; it resumes by itself unless paused again (renewed)
+    holder: str | None = None  # PAUSE, RESUME: whose hold (executive.mission.pause_holds); None: the operator's
+    all_holds: bool = False  # RESUME: every holder's hold ends, not only its own
     name: str | None = None  # SET_INPUT
     value: Any = None
     source: str = ""  # who asked (the API client's address)
@@ -78,9 +80,13 @@ class ChangeRequest:
             return f"abort ({self.action})"
         if self.kind is RequestKind.SET_INPUT:
             return f"set input {self.name} = {self.value!r}"
+        by = f" by {self.holder}" if self.holder else ""
         if self.kind is RequestKind.PAUSE and self.for_s is not None:
-            return f"pause for {self.for_s:g} s"
-        return str(self.kind)
+            return f"pause for {self.for_s:g} s{by}"
+        if self.kind is RequestKind.RESUME and self.all_holds:
+            return f"resume every hold{by}"
+        return f"{self.kind}{by}"
+
 
     def _answer(self, verdict: Verdict, reason: str) -> bool:
         with self._lock:
@@ -114,9 +120,11 @@ class ChangeRequest:
         if self.pois:
             out["pois"] = [{"lat": p.lat, "lon": p.lon, "alt": p.alt, "hold_s": p.hold_s, "photo": p.photo,
                             "name": p.name} for p in self.pois]
-        for key in ("poi", "action", "name", "value", "for_s"):
+        for key in ("poi", "action", "name", "value", "for_s", "holder"):
             if getattr(self, key) is not None:
                 out[key] = getattr(self, key)
+        if self.all_holds:
+            out["all"] = True
         return out
 
 

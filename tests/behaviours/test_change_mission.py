@@ -375,3 +375,70 @@ def test_a_lease_run_out_after_the_pilot_left_the_hold_does_nothing():
     board.update(time=6.0)
     board.tick(leaf)
     assert len(board.vehicle.sent) == sent
+
+
+def test_the_fleets_resume_ends_its_own_hold_and_leaves_an_operators_pause():
+    # The coordinator let go of a vehicle an operator had paused: it must stay paused (the operator's word).
+    board, inbox = Board(), RequestInbox()
+    leaf = _flying_survey(board)
+    _paused(board, inbox, leaf, 0.0)  # the operator's
+    fleet = _paused(board, inbox, leaf, 1.0, for_s=10.0, holder="fleet")
+    assert "held by fleet (10 s left), operator (until resumed)" in fleet.reason
+    resume = _ask(board, inbox, RequestKind.RESUME, holder="fleet")
+    board.update(time=2.0)
+    board.tick(leaf)
+    assert resume.verdict is Verdict.ACCEPTED
+    assert resume.reason == "fleet's hold ended; still paused: held by operator (until resumed)"
+    board.put("requests", ())
+    for at in (20.0, 200.0):  # the fleet's lease gone too: nothing lapses
+        board.update(time=at)
+        board.tick(leaf)
+    assert all(sent != ("set_mode", "AUTO") for sent in board.vehicle.sent)
+    again = _ask(board, inbox, RequestKind.RESUME)  # the operator's own resume
+    board.tick(leaf)
+    assert board.vehicle.sent[-1] == ("set_mode", "AUTO") and again.pending
+
+
+def test_an_operators_pause_outlives_the_fleets_lease():
+    board, inbox = Board(), RequestInbox()
+    leaf = _flying_survey(board)
+    _paused(board, inbox, leaf, 0.0, for_s=5.0, holder="fleet")
+    _paused(board, inbox, leaf, 1.0)  # an operator pauses a vehicle the fleet holds
+    board.put("requests", ())
+    board.update(time=30.0)  # the coordinator stopped renewing (it died): its lease runs out
+    board.tick(leaf)
+    assert all(sent != ("set_mode", "AUTO") for sent in board.vehicle.sent)
+
+
+def test_the_operators_resume_leaves_the_fleets_hold_and_all_ends_every_hold():
+    board, inbox = Board(), RequestInbox()
+    leaf = _flying_survey(board)
+    _paused(board, inbox, leaf, 0.0, for_s=10.0, holder="fleet")
+    _paused(board, inbox, leaf, 1.0)
+    plain = _ask(board, inbox, RequestKind.RESUME)
+    board.update(time=2.0)
+    board.tick(leaf)
+    assert plain.reason == "operator's hold ended; still paused: held by fleet (8 s left)"  # taken at 0.5 s
+    every = _ask(board, inbox, RequestKind.RESUME, all_holds=True)
+    board.update(time=3.0)
+    board.tick(leaf)
+    assert board.vehicle.sent[-1] == ("set_mode", "AUTO") and every.pending
+    board.vehicle.last.finish()
+    board.update(mode="AUTO", time=3.5)
+    board.tick(leaf)
+    assert every.verdict is Verdict.ACCEPTED
+    board.put("requests", ())
+    sent = len(board.vehicle.sent)
+    board.update(time=30.0)  # no hold left to lapse into a second resume
+    board.tick(leaf)
+    assert len(board.vehicle.sent) == sent
+
+
+def test_a_fleet_lease_run_out_with_no_other_hold_still_resumes():
+    board, inbox = Board(), RequestInbox()
+    leaf = _flying_survey(board)
+    _paused(board, inbox, leaf, 0.0, for_s=5.0, holder="fleet")
+    board.put("requests", ())
+    board.update(time=5.6)
+    board.tick(leaf)
+    assert board.vehicle.sent[-1] == ("set_mode", "AUTO")

@@ -138,6 +138,12 @@ def test_writes_need_the_token_and_a_wrong_one_is_refused(api):
     ("/api/v1/pause", b'{"for_s": "10"}', "for_s"),
     ("/api/v1/pause", b'{"for_s": true}', "for_s"),
     ("/api/v1/pause", b'{"lease": 10}', "lease"),
+    ("/api/v1/pause", b'{"holder": ""}', "holder"),
+    ("/api/v1/pause", b'{"holder": "the fleet"}', "holder"),
+    ("/api/v1/pause", b'{"holder": 7}', "holder"),
+    ("/api/v1/resume", b'{"holder": "x/y"}', "holder"),
+    ("/api/v1/resume", b'{"all": "yes"}', "all"),
+    ("/api/v1/resume", b'{"every": true}', "every"),
 ])
 def test_a_bad_request_is_a_400_naming_the_field(api, path, body, field):
     server, _, tree = api
@@ -345,3 +351,18 @@ def test_a_pause_takes_a_lease_and_a_bad_one_names_the_expected_form(api, tmp_pa
     assert main(["pause", "--for", "0.5", *common]) == 2  # checked here, never sent
     assert "bt-exec: --for: must be the pause's lease in seconds, a number from 1 to 600" in capsys.readouterr().err
     assert len(tree.seen) == seen
+
+
+def test_a_pause_and_a_resume_name_their_holder_and_a_resume_may_end_every_hold(api, tmp_path):
+    from executive.cli.main import main
+    server, client, tree = api
+    assert client.pause(for_s=10, holder="fleet").accepted and tree.seen[-1].holder == "fleet"
+    assert client.request(tree.seen[-1].id)["holder"] == "fleet"
+    assert client.resume(holder="fleet").accepted and tree.seen[-1].holder == "fleet"
+    assert not tree.seen[-1].all_holds
+    assert client.resume().accepted and tree.seen[-1].holder is None  # the operator's
+    token = tmp_path / "token"
+    token.write_text(TOKEN + "\n")
+    assert main(["resume", "--all", "--api", server.url, "--api-token", str(token)]) == 0
+    assert tree.seen[-1].all_holds and tree.seen[-1].holder is None
+    assert client.request(tree.seen[-1].id)["all"] is True

@@ -14,7 +14,7 @@ class _Client:
     def __init__(self, calls: list[tuple[Any, ...]], name: str) -> None:
         self.calls, self.name = calls, name
 
-    def pause(self, wait_s: float | None = None, for_s: float | None = None) -> Answer:
+    def pause(self, wait_s: float | None = None, for_s: float | None = None, holder: str | None = None) -> Answer:
         self.calls.append(("pause", self.name, for_s))
         return Answer(200, "accepted", "BRAKE already", {})
 

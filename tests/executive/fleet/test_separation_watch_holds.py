@@ -20,12 +20,13 @@ class FakeApi:
     def __init__(self, asked: list[str], name: str) -> None:
         self.asked, self.name = asked, name
 
-    def pause(self, wait_s: float = 5, for_s: float | None = None) -> Any:
-        assert for_s == PAUSE_LEASE_S  # the coordinator's pauses end by themselves unless renewed
+    def pause(self, wait_s: float = 5, for_s: float | None = None, holder: str | None = None) -> Any:
+        assert for_s == PAUSE_LEASE_S and holder == "fleet"  # its own hold, ending by itself unless renewed
         self.asked.append(self.name)
         return SimpleNamespace(accepted=True, reason="")
 
-    def resume(self, wait_s: float = 5) -> Any:
+    def resume(self, wait_s: float = 5, holder: str | None = None, every: bool = False) -> Any:
+        assert holder == "fleet" and not every  # its own hold only: an operator's pause stays
         self.asked.append(f"resume {self.name}")
         return SimpleNamespace(accepted=True, reason="")
 

@@ -69,11 +69,11 @@ class FakeApi:
     def __init__(self, asked: list[str], name: str) -> None:
         self.asked, self.name = asked, name
 
-    def pause(self, wait_s: float = 5, for_s: float | None = None) -> Any:
+    def pause(self, wait_s: float = 5, for_s: float | None = None, holder: str | None = None) -> Any:
         self.asked.append(self.name)
         return SimpleNamespace(accepted=True, reason="")
 
-    def resume(self, wait_s: float = 5) -> Any:
+    def resume(self, wait_s: float = 5, holder: str | None = None, every: bool = False) -> Any:
         self.asked.append(f"resume {self.name}")
         return SimpleNamespace(accepted=True, reason="")
 

@@ -66,7 +66,7 @@ class FakeApi:
     def __init__(self, asked: list[str], name: str) -> None:
         self.asked, self.name = asked, name
 
-    def pause(self, wait_s: float = 5, for_s: float | None = None) -> Any:
+    def pause(self, wait_s: float = 5, for_s: float | None = None, holder: str | None = None) -> Any:
         self.asked.append(self.name)
         return SimpleNamespace(accepted=True, reason="")
 
