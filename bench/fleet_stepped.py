@@ -90,7 +90,9 @@ def big_world(n: int, dropouts: int, area: Path) -> Any:
             vehicle["parameters"] = {"altitude_m": lowest + k}
         vehicles.append(vehicle)
     grid["vehicles"] = vehicles
-    grid["separation"] = {"layer_m": 1, "horizontal_m": 6}
+    # Adjacent bands are flown side by side, a layer apart: the separation distance stays under their spacing (at
+    # 100 vehicles 3.96 m apart, 6 m would hold neighbours on every crossing of a layer).
+    grid["separation"] = {"layer_m": 1, "horizontal_m": min(6.0, round(0.75 * spacing_m(n), 2))}
     step = max(1, n // max(1, dropouts))
     faults: dict[str, list[str]] = {str(vehicles[k]["name"]): [f"battery:20@{35 + 5 * j}"]
                                     for j, k in enumerate(range(0, n, step)) if j < dropouts}

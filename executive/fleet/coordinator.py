@@ -189,9 +189,13 @@ class Coordinator:
             if t.status == READY and t.executive is not None and not t.executive.started and t not in ours:
                 t.status = FLYING
                 self._submit(partial(self._give_route, t))
+        unleased = [n for n in self.takeoffs.waiting if not leases.takes_hold(self._track(n))]
         self.log.write("release", f"released {sum(ok for _, ok in answers)} of {len(ours)} vehicles"
                        + (f"; {', '.join(self.takeoffs.waiting)} to take off in turn" if self.takeoffs.waiting
-                          else ""))
+                          else "")
+                       + (f"; {', '.join(unleased)}: its tree declares no input {leases.HOLD_INPUT}, so if this "
+                          f"coordinator dies before its turn it stays on the ground" if unleased else ""),
+                       **({"unleased": unleased} if unleased else {}))
         self.save()
 
     def _released(self, t: VehicleTrack, ok: bool) -> None:

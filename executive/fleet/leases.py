@@ -78,6 +78,16 @@ def started(state: dict[str, Any] | None) -> bool:
                for n in (state or {}).get("tree") or ())
 
 
+def takes_hold(t: Any) -> bool:
+    """The vehicle's tree takes the hold to take off in turn: ours (the gated tree declares it), or an api:
+    vehicle whose own tree declares the input ``fleet_hold`` (without it, a coordinator that dies while it waits
+    for its turn leaves it on the ground)."""
+    e = t.executive
+    if e is None:
+        return False
+    return e.started or isinstance(((t.state or {}).get("inputs") or {}).get(HOLD_INPUT), dict)
+
+
 def renew(c: Any, now: float) -> None:
     """The coordinator's (executive.fleet.coordinator) renewals due this tick: each paused vehicle's pause, each
     hold to take off in turn; one that took off by itself (its hold lapsed) counted as released."""
@@ -92,8 +102,7 @@ def renew(c: Any, now: float) -> None:
             c.takeoffs.lapsed(name, now)
             c.log.write("takeoff", f"{name} took off by itself: its hold to take off in turn lapsed", vehicle=name,
                         lapsed=True)
-    ours = [n for n in c.takeoffs.waiting if (e := c._track(n).executive) is not None and e.started] \
-        if c.takeoffs is not None else []
+    ours = [n for n in c.takeoffs.waiting if takes_hold(c._track(n))] if c.takeoffs is not None else []
     for name in c.leases.due(TURN, ours, now):
         c._submit(partial(_renew_turn, c, name))
 

@@ -85,3 +85,14 @@ def test_a_pause_just_asked_is_renewed_renew_s_after_not_as_soon_as_its_request_
     assert calls == []  # (renewed at 0.7 s, its record lost while the pause was under way)
     leases.renew(c, 2.0)
     assert calls == [("pause", "bravo", leases.PAUSE_LEASE_S)]
+
+
+def test_an_api_vehicle_waiting_its_turn_gets_the_hold_where_its_tree_declares_it():
+    c, calls, _, tracks = _coordinator({}, ["bravo", "charlie"])
+    for name in ("bravo", "charlie"):
+        tracks[name].executive.started = False  # api: vehicles, released through their own gated trees
+    tracks["bravo"].state = {"inputs": {leases.HOLD_INPUT: {"type": "int", "value": 0}}}
+    tracks["charlie"].state = {"inputs": {"fleet_start": {"type": "bool", "value": False}}}
+    leases.renew(c, 1.0)
+    assert [call[:3] for call in calls] == [("set_input", "bravo", leases.HOLD_INPUT)]
+    assert leases.takes_hold(tracks["bravo"]) and not leases.takes_hold(tracks["charlie"])

@@ -92,6 +92,9 @@ def test_an_api_vehicle_whose_tree_waits_on_fleet_start_is_released_in_turn(tmp_
     c.release()
     assert asked == ["bravo"] and c.tracks[0].status == READY and c.takeoffs is not None
     assert c.takeoffs.waiting == ["alpha"]
+    release = next(e for e in c.log.events if e["kind"] == "release")
+    assert release["unleased"] == ["alpha"]  # its tree declares no fleet_hold: said, at the release
+    assert "alpha: its tree declares no input fleet_hold, so if this coordinator dies" in release["message"]
     _climbs(c.tracks[1], at(3), 20.0)
     c._take_offs()
     assert asked == ["bravo"]
