@@ -12,6 +12,7 @@ from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from behaviours.base import Leaf, Status
 from behaviours.command_retry import RetriedCommand, Step
+from behaviours.mission_swap import MissionSwap, Swapped
 from executive.mavlink.mission_transfer import TIMEOUT_PORTS, TransferTimeouts
 from executive.mission.changes import MissionChanges, Replanned, flown_parameters, load_planner, replan
 from executive.mission.ground_changes import GroundChange, on_the_ground
@@ -23,7 +24,6 @@ from executive.schema.ports import Output, Port, reads, updates, writes
 from executive.tree.blackboard import MissionContext
 from executive.tree.registry import LeafRole
 from executive.tree.requests import ChangeRequest, RequestKind
-from executive.vehicle.upload_and_verify import UploadAndVerify
 
 log = logging.getLogger("bt_exec.behaviours")
 
@@ -122,12 +122,10 @@ class ChangeMission(Leaf):
         self._request: ChangeRequest | None = None
         self._mode: str | None = None
         self._mode_command: RetriedCommand | None = None
-        self._upload: UploadAndVerify | None = None
+        self._swap: MissionSwap | None = None
         self._new: Replanned | None = None
-        self._restoring = False
         self._current_due = 0.0
         self._aborting = False
-        self._failed_change = ""
         self._old_current: int | None = None
         self._ending = False
         self._resume_mode: str | None = None  # on the way home: the mode a pause there interrupted
@@ -152,10 +150,10 @@ class ChangeMission(Leaf):
 
     def _stop(self, why: str) -> None:
         """Cancel the request under way (its command or transfer) and refuse it with ``why``."""
-        for handle in (self._mode_command, self._upload):
+        for handle in (self._mode_command, self._swap):
             if handle is not None:
                 handle.cancel()
-        self._mode, self._mode_command, self._upload, self._new, self._restoring = None, None, None, None, False
+        self._mode, self._mode_command, self._swap, self._new = None, None, None, None
         if self._request is not None:
             self._request.refuse(why)
             self._request = None
@@ -184,8 +182,8 @@ class ChangeMission(Leaf):
                 return Status.SUCCESS if self._aborting else Status.RUNNING
         if self._mode is not None:
             return self._drive_mode()
-        if self._upload is not None:
-            return self._drive_upload()
+        if self._swap is not None:
+            return self._drive_swap()
         return self._drive_current()
 
     # -- starting a request --------------------------------------------------
@@ -280,7 +278,8 @@ class ChangeMission(Leaf):
                 self.bb.changes = dataclasses.replace(self.bb.changes, refused=self.bb.changes.refused + req.pois)
             self._answer(False, str(exc))
             return
-        self._start_upload(list(self._new.plan.items))
+        self._start_swap(MissionSwap(self.vehicle, self.bb.plan.items, self._new.plan.items, self._timeouts(),
+                                     self.p.verify))
 
     def _flown_parameters(self, planned: RouteParameters | None) -> RouteParameters | None:
         """The route's parameters as this flight has shown them (executive.mission.changes.flown_parameters: the
@@ -306,11 +305,13 @@ class ChangeMission(Leaf):
         take_off = next((it for it in plan.items if it.command == mavlink.MAV_CMD_NAV_TAKEOFF), None)
         return (take_off.lat_deg, take_off.lon_deg) if take_off is not None else None
 
-    def _start_upload(self, items: list[Any]) -> None:
-        timeouts = TransferTimeouts(self.p.timeout_s, self.p.item_timeout_s, self.p.retries)
-        self._upload = UploadAndVerify(self.vehicle, items, timeouts, self.p.verify)
-        self.cancel_on_halt = [self._upload]
-        self.feedback_message = "restoring the mission" if self._restoring else f"uploading {len(items)} items"
+    def _timeouts(self) -> TransferTimeouts:
+        return TransferTimeouts(self.p.timeout_s, self.p.item_timeout_s, self.p.retries)
+
+    def _start_swap(self, swap: MissionSwap) -> None:
+        self._swap = swap
+        self.cancel_on_halt = [swap]
+        self.feedback_message = swap.note
 
     # -- carrying it out -------------------------------------------------------
     def _drive_mode(self) -> Status:
@@ -330,28 +331,26 @@ class ChangeMission(Leaf):
             self._answer(False, f"{mode} refused: {result.name if result is not None else 'not in control'}")
         return Status.RUNNING
 
-    def _drive_upload(self) -> Status:
-        assert self._upload is not None
-        outcome = self._upload.poll()
-        if outcome is None:
+    def _drive_swap(self) -> Status:
+        assert self._swap is not None
+        done = self._swap.poll()
+        if done is None:
+            self.feedback_message = self._swap.note
             return Status.RUNNING
-        self._upload = None
-        if self._restoring:
-            self._restoring = False
-            if not outcome.ok:
-                log.error("the mission could not be put back (%s): returning home", outcome.message)
-                self.vehicle.set_mode(self.vehicle.modes.rtl)
-                self.feedback_message = f"old mission not restored ({outcome.message}): RTL"
-                return Status.FAILURE
+        self._swap = None
+        if done.swapped is Swapped.NEITHER:
+            self._new = None
+            log.error("the mission could not be put back (%s): returning home", done.restore_error)
+            self.vehicle.set_mode(self.vehicle.modes.rtl)
+            self._answer(False, done.why + f"; the mission flying before could not be put back: "
+                                           f"{done.restore_error}; returning home (RTL)")
+            self.feedback_message = f"old mission not restored ({done.restore_error}): RTL"
+            return Status.FAILURE
+        if done.swapped is Swapped.OLD:
+            self._new = None
             if self._old_current is not None:
                 self.vehicle.set_mission_current(self._old_current)
-            self._answer(False, self._failed_change + "; the mission flying before was put back")
-            return Status.RUNNING
-        if not outcome.ok:
-            self._failed_change = f"the new mission did not go up: {outcome.message}"
-            self._restoring = True
-            self._new = None
-            self._start_upload(list(self.bb.plan.items))
+            self._answer(False, done.why + "; the mission flying before was put back")
             return Status.RUNNING
         self._current_due = 0.0
         self._started = self.now
@@ -375,10 +374,10 @@ class ChangeMission(Leaf):
             return Status.RUNNING
         if self.timed_out(self._started, SET_CURRENT_TIMEOUT_S, f"MISSION_CURRENT not {new.first_seq}"):
             # The new mission is on board, but the vehicle was not sent on: the old plan is no longer there.
-            self._failed_change = f"the vehicle did not go on to item {new.first_seq} of the new mission"
-            self._restoring = True
             self._new = None
-            self._start_upload(list(self.bb.plan.items))
+            self._start_swap(MissionSwap.put_back(
+                self.vehicle, self.bb.plan.items, f"the vehicle did not go on to item {new.first_seq} of the new "
+                                                  f"mission", self._timeouts(), self.p.verify))
             return Status.RUNNING
         if self.now >= self._current_due:
             self._current_due = self.now + SET_CURRENT_RETRY_S

@@ -7,6 +7,7 @@ import logging
 from typing import Any
 
 from behaviours.base import Leaf, Status
+from behaviours.mission_swap import MissionSwap, Swapped
 from executive.mavlink.mission_transfer import TIMEOUT_PORTS, TransferTimeouts
 from executive.mission.changes import MissionChanges, Replanned, replan
 from executive.mission.ground_changes import GroundChange, before_plan, on_the_ground
@@ -20,7 +21,6 @@ from executive.tree.blackboard import MissionContext
 from executive.tree.registry import LeafRole
 from executive.tree.requests import ChangeRequest, RequestKind
 from executive.vehicle.readiness import take_off_point
-from executive.vehicle.upload_and_verify import UploadAndVerify
 
 log = logging.getLogger("bt_exec.behaviours")
 _DEFAULTS = RouteParameters(altitude_m=0.0)
@@ -94,23 +94,21 @@ class ChangeOnGround(Leaf):
     def initialise(self) -> None:
         self.has_run = True
         self._request: ChangeRequest | None = None
-        self._upload: UploadAndVerify | None = None
+        self._swap: MissionSwap | None = None
         self._new: Replanned | None = None
-        self._restoring = False
-        self._failed = ""
         self.feedback_message = "taking PoIs added or skipped before take-off"
 
     def terminate(self, new_status: Status) -> None:
         super().terminate(new_status)
         if new_status == Status.INVALID and self._request is not None:
-            self._upload = None
-            if self._restoring or self._new is not None:
+            if self._swap is not None:
+                self._swap = None
                 log.error("halted during a mission upload on the ground: the mission on board may be incomplete")
             self._answer(False, "the mission was interrupted (an emergency, or the link) before it was done")
 
     def update(self) -> Status:
-        if self._upload is not None:
-            return self._drive_upload()
+        if self._swap is not None:
+            return self._drive_swap()
         for req in [r for r in self.registered("requests") if r.pending]:
             self._begin(req)
             if self._request is not None:  # an upload under way
@@ -205,36 +203,27 @@ class ChangeOnGround(Leaf):
                 self.bb.changes = dataclasses.replace(record, refused=record.refused + req.pois)
             self._answer(False, str(exc).replace("the rest of the route would need", "the route would need"))
             return
-        self._start_upload(list(self._new.plan.items))
-
-    def _start_upload(self, items: list[Any]) -> None:
         timeouts = TransferTimeouts(self.p.timeout_s, self.p.item_timeout_s, self.p.retries)
-        self._upload = UploadAndVerify(self.vehicle, items, timeouts, self.p.verify)
-        self.cancel_on_halt = [self._upload]
-        self.feedback_message = "restoring the mission" if self._restoring else f"uploading {len(items)} items"
+        self._swap = MissionSwap(self.vehicle, self.bb.plan.items, self._new.plan.items, timeouts, self.p.verify)
+        self.cancel_on_halt = [self._swap]
+        self.feedback_message = self._swap.note
 
-    def _drive_upload(self) -> Status:
-        assert self._upload is not None
-        outcome = self._upload.poll()
-        if outcome is None:
+    def _drive_swap(self) -> Status:
+        assert self._swap is not None
+        done = self._swap.poll()
+        if done is None:
+            self.feedback_message = self._swap.note
             return Status.RUNNING
-        self._upload = None
-        if self._restoring:
-            self._restoring = False
-            if not outcome.ok:
-                log.error("the mission could not be put back on the ground (%s)", outcome.message)
-                self.feedback_message = f"old mission not restored ({outcome.message})"
-                self._answer(False, self._failed + f"; the mission before could not be put back: {outcome.message}")
-                return Status.FAILURE
-            self._answer(False, self._failed + "; the mission before was put back")
+        self._swap, new, self._new = None, self._new, None
+        if done.swapped is Swapped.NEITHER:
+            log.error("the mission could not be put back on the ground (%s)", done.restore_error)
+            self._answer(False, done.why + f"; the mission before could not be put back: {done.restore_error}")
+            self.feedback_message = f"old mission not restored ({done.restore_error})"
+            return Status.FAILURE
+        if done.swapped is Swapped.OLD:
+            self._answer(False, done.why + "; the mission before was put back")
             return self.update()
-        new = self._new
-        self._new = None
-        if not outcome.ok or new is None:
-            self._failed = f"the new mission did not go up: {outcome.message}"
-            self._restoring = True
-            self._start_upload(list(self.bb.plan.items))
-            return Status.RUNNING
+        assert new is not None
         self.vehicle.mission_replaced()
         self.bb.plan, self.bb.route, self.bb.changes = new.plan, new.route, new.changes
         self.bb.pois = list(new.changes.pois)

@@ -15,7 +15,7 @@ from executive.mission.pois import PoiSource
 from executive.mission.route.estimate import RouteParameters, plan_pois
 from executive.mission.types import EndAction, Poi, Progress
 from executive.tree.blackboard import MissionContext
-from executive.tree.requests import RequestInbox, RequestKind, Verdict
+from executive.tree.requests import ChangeRequest, RequestInbox, RequestKind, Verdict
 from tests.fakes import FAILED, HOME, Autopilot, Board, FakeVehicle, Status, flying
 
 
@@ -138,14 +138,20 @@ def test_a_skip_names_what_it_cannot_skip():
     assert board.vehicle.sent == []
 
 
-def test_a_failed_upload_puts_the_old_mission_back_and_the_request_says_so():
-    board, inbox = Board(), RequestInbox()
+def _upload_refused(board: Board) -> tuple[ChangeMission, ChangeRequest]:
+    """PoI 3 skipped, and the new mission refused (NO_SPACE): the old one is going up again."""
     leaf = _flying_survey(board)
-    old = board.get("mission_plan")
-    req = _ask(board, inbox, RequestKind.SKIP, poi=3)
+    req = _ask(board, RequestInbox(), RequestKind.SKIP, poi=3)
     board.tick(leaf)
     board.vehicle.transfers[-1].finish("no_space")
     board.tick(leaf)
+    return leaf, req
+
+
+def test_a_failed_upload_puts_the_old_mission_back_and_the_request_says_so():
+    board = Board()
+    leaf, req = _upload_refused(board)
+    old = board.get("mission_plan")
     restore = board.vehicle.transfers[-1]
     assert list(restore.items) == list(old.items)
     restore.finish()
@@ -375,3 +381,38 @@ def test_a_lease_run_out_after_the_pilot_left_the_hold_does_nothing():
     board.update(time=6.0)
     board.tick(leaf)
     assert len(board.vehicle.sent) == sent
+
+
+def test_a_failed_upload_whose_old_mission_cannot_be_put_back_sends_the_vehicle_home_and_says_so():
+    board = Board()
+    leaf, req = _upload_refused(board)
+    board.vehicle.transfers[-1].finish("timeout")  # the restore
+    assert board.tick(leaf) == Status.FAILURE
+    assert board.vehicle.sent[-1] == ("set_mode", "RTL")
+    assert req.verdict is Verdict.REFUSED and req.reason.startswith("the new mission did not go up") and \
+        req.reason.endswith("could not be put back: upload failed: timeout; returning home (RTL)"), req.reason
+
+
+def test_a_new_mission_the_vehicle_never_goes_on_to_is_given_up_and_the_old_one_put_back():
+    board, inbox = Board(), RequestInbox()
+    leaf = _flying_survey(board)
+    old = board.get("mission_plan")
+    req = _ask(board, inbox, RequestKind.SKIP, poi=3)
+    board.tick(leaf)
+    upload = board.vehicle.transfers[-1]
+    upload.finish()
+    board.tick(leaf)
+    board.vehicle.transfers[-1].finish(items=_read_back(upload.items))
+    board.tick(leaf)
+    assert board.vehicle.sent[-1][0] == "set_current" and req.pending
+    board.update(time=7.0)  # SET_CURRENT_TIMEOUT_S, MISSION_CURRENT still the old plan's
+    board.tick(leaf)
+    restore = board.vehicle.transfers[-1]
+    assert list(restore.items) == list(old.items) and req.pending
+    restore.finish()
+    board.tick(leaf)
+    board.vehicle.transfers[-1].finish(items=_read_back(old.items))
+    board.tick(leaf)
+    assert req.verdict is Verdict.REFUSED and req.reason.startswith("the vehicle did not go on to item") and \
+        req.reason.endswith("the mission flying before was put back"), req.reason
+    assert board.vehicle.sent[-1] == ("set_current", 3) and board.get("mission_plan") is old

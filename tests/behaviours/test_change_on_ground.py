@@ -183,3 +183,17 @@ def test_the_desk_holds_pois_added_between_the_stages_for_a_change_on_ground_ahe
     desk.before_tick()
     desk.after_tick("Arm")
     assert add.verdict is Verdict.REFUSED and add.reason == "the mission is not being flown now (Arm)"
+
+
+def test_once_uploaded_an_old_mission_that_cannot_be_put_back_fails_the_leaf_and_refuses_with_both_reasons():
+    board, inbox = Board(), RequestInbox()
+    leaf = _built(board)
+    req = _ask(board, inbox, RequestKind.ADD_POIS, pois=(Poi(*_east(250, -80)),))
+    board.tick(leaf)
+    board.vehicle.transfers[-1].finish("no_space")
+    board.tick(leaf)
+    board.vehicle.transfers[-1].finish("timeout")  # the restore
+    assert board.tick(leaf) == Status.FAILURE
+    assert req.verdict is Verdict.REFUSED and req.reason.startswith("the new mission did not go up") and \
+        req.reason.endswith("the mission before could not be put back: upload failed: timeout"), req.reason
+    assert leaf.feedback_message == "old mission not restored (upload failed: timeout)"
