@@ -15,30 +15,8 @@ POIS = [Poi(-30.0720, -51.1200 + k * 0.001) for k in range(3)]
 RESYNC = "the mission is not being flown now (LinkResync: waiting for the mission to read back)"
 
 
-class FakeApi:
-    def __init__(self, answers: list[str]) -> None:
-        self.answers, self.added = answers, 0  # each ask's answer: "" accepted, else the refusal
-
-    def add_pois(self, pois: list[dict[str, Any]], wait_s: float = 30, ordered: bool = False) -> Any:
-        why = self.answers.pop(0) if self.answers else ""
-        if not why:
-            self.added += len(pois)
-        return SimpleNamespace(accepted=not why, reason=why, verdict="refused" if why else "accepted")
-
-    def state(self) -> dict[str, Any]:
-        return {"progress": {"added": list(range(2, 2 + self.added))}}
-
-
-class FakeExecutive:
-    def __init__(self, api: FakeApi) -> None:
-        self.api = api
-
-    def client(self, timeout_s: float = 5.0) -> FakeApi:
-        return self.api
-
-
-def survivor(name: str, answers: list[str]) -> VehicleTrack:
-    t = VehicleTrack(name, 1, FakeExecutive(FakeApi(answers)), numbers=[0])  # type: ignore[arg-type]
+def survivor(executive: Any) -> VehicleTrack:
+    t = VehicleTrack("bravo", 1, executive, numbers=[0])
     t.status = FLYING
     return t
 
@@ -60,28 +38,29 @@ def dropped_out() -> VehicleTrack:
     return t
 
 
-def test_a_survivor_resynchronising_is_asked_again_and_takes_them() -> None:
-    bravo = survivor("bravo", [RESYNC, RESYNC])
+def test_a_survivor_resynchronising_is_asked_again_and_takes_them(executives) -> None:
+    bravo = survivor(executives("bravo", [RESYNC, RESYNC]))
     r, slept = flown(dropped_out(), [bravo])
     assert [(s.accepted, s.again) for s in r.sent] == [(False, 0), (False, 1), (True, 2)]
     assert slept == [ASK_AGAIN_AFTER_S] * 2 and r.uncovered == [] and bravo.assigned == [1, 2]
 
 
-def test_asked_again_at_most_ask_again_times_then_uncovered_saying_so() -> None:
-    bravo = survivor("bravo", [RESYNC] * 10)
+def test_asked_again_at_most_ask_again_times_then_uncovered_saying_so(executives) -> None:
+    bravo = survivor(executives("bravo", [RESYNC] * 10))
     r, slept = flown(dropped_out(), [bravo])
     assert len(r.sent) == 1 + ASK_AGAIN and len(slept) == ASK_AGAIN
     assert [i for i, _ in r.uncovered] == [1, 2]
     assert all(f"asked again {ASK_AGAIN} times" in why for _, why in r.uncovered), r.uncovered
 
 
-def test_a_refusal_of_the_pois_themselves_is_final() -> None:
-    bravo = survivor("bravo", ["the rest of the flight needs about 92 % of the pack; 61 % is left less the reserve"])
+def test_a_refusal_of_the_pois_themselves_is_final(executives) -> None:
+    why = "the rest of the flight needs about 92 % of the pack; 61 % is left less the reserve"
+    bravo = survivor(executives("bravo", [why]))
     r, slept = flown(dropped_out(), [bravo])
     assert len(r.sent) == 1 and slept == [] and [i for i, _ in r.uncovered] == [1, 2]
 
 
-def test_one_not_able_again_meanwhile_is_not_asked() -> None:
-    bravo = survivor("bravo", [RESYNC])
+def test_one_not_able_again_meanwhile_is_not_asked(executives) -> None:
+    bravo = survivor(executives("bravo", [RESYNC]))
     r, slept = flown(dropped_out(), [bravo], able=lambda v: False)  # it reached its own last PoI meanwhile
     assert len(r.sent) == 1 and len(slept) == ASK_AGAIN and [i for i, _ in r.uncovered] == [1, 2]

@@ -13,33 +13,8 @@ from executive.fleet.coordinator import Coordinator
 from executive.fleet.vehicles import FLYING, VehicleTrack
 
 HOME = (-30.0722, -51.1200)
-PAUSE_LEASE_S = 10.0  # executive.fleet.leases
-
-
-class FakeApi:
-    def __init__(self, asked: list[str], name: str) -> None:
-        self.asked, self.name = asked, name
-
-    def pause(self, wait_s: float = 5, for_s: float | None = None) -> Any:
-        assert for_s == PAUSE_LEASE_S  # the coordinator's pauses end by themselves unless renewed
-        self.asked.append(self.name)
-        return SimpleNamespace(accepted=True, reason="")
-
-    def resume(self, wait_s: float = 5) -> Any:
-        self.asked.append(f"resume {self.name}")
-        return SimpleNamespace(accepted=True, reason="")
-
-
-class FakeExecutive:
-    def __init__(self, asked: list[str], name: str) -> None:
-        self.api = FakeApi(asked, name)
-
-    def client(self, timeout_s: float = 5.0) -> FakeApi:
-        return self.api
-
-
-def track(name: str, index: int, east_m: float, asked: list[str], heading_home: bool) -> VehicleTrack:
-    t = VehicleTrack(name, index, FakeExecutive(asked, name))  # type: ignore[arg-type]
+def track(name: str, index: int, east_m: float, executives: Any, heading_home: bool) -> VehicleTrack:
+    t = VehicleTrack(name, index, executives(name))
     t.status = FLYING
     t.state = {"telemetry": {"lat_deg": HOME[0], "lon_deg": HOME[1] + east_m / 96_000, "alt_msl_m": 50.0,
                              "armed": True, "on_ground": False},
@@ -49,45 +24,43 @@ def track(name: str, index: int, east_m: float, asked: list[str], heading_home: 
     return t
 
 
-def watched(tmp_path: Path, alpha_home: bool, bravo_home: bool) -> tuple[list[str], Coordinator]:
-    asked: list[str] = []
+def watched(tmp_path: Path, executives: Any, alpha_home: bool, bravo_home: bool) -> tuple[list[str], Coordinator]:
     fleet = SimpleNamespace(horizontal_m=15.0, layer_m=5.0)
     c = Coordinator(fleet, tmp_path)
-    c.tracks = [track("alpha", 0, 0.0, asked, alpha_home), track("bravo", 1, 6.0, asked, bravo_home)]
+    c.tracks = [track("alpha", 0, 0.0, executives, alpha_home), track("bravo", 1, 6.0, executives, bravo_home)]
     c._separation()
     c.close()  # waits for the pause asked
-    return asked, c
+    return executives.asked, c
 
 
-def test_the_lower_priority_vehicle_is_held_while_both_fly_their_pois(tmp_path: Path) -> None:
-    asked, c = watched(tmp_path, alpha_home=False, bravo_home=False)
+def test_the_lower_priority_vehicle_is_held_while_both_fly_their_pois(tmp_path: Path, executives) -> None:
+    asked, c = watched(tmp_path, executives, alpha_home=False, bravo_home=False)
     assert asked == ["bravo"] and c.watch.held == {"bravo": "alpha"}
 
 
-def test_one_on_its_way_home_is_held_when_it_is_the_lower_priority(tmp_path: Path) -> None:
-    asked, c = watched(tmp_path, alpha_home=False, bravo_home=True)
+def test_one_on_its_way_home_is_held_when_it_is_the_lower_priority(tmp_path: Path, executives) -> None:
+    asked, c = watched(tmp_path, executives, alpha_home=False, bravo_home=True)
     assert asked == ["bravo"] and c.watch.held == {"bravo": "alpha"}
 
 
-def test_both_on_their_way_home_the_lower_priority_is_held(tmp_path: Path) -> None:
-    asked, c = watched(tmp_path, alpha_home=True, bravo_home=True)
+def test_both_on_their_way_home_the_lower_priority_is_held(tmp_path: Path, executives) -> None:
+    asked, c = watched(tmp_path, executives, alpha_home=True, bravo_home=True)
     assert asked == ["bravo"] and c.watch.held == {"bravo": "alpha"}
     assert c.watch.closest_level_home == {"vehicles": ["alpha", "bravo"], "horizontal_m": 6.0, "vertical_m": 0.0,
                                           "way_home": True}
 
 
-def test_on_its_way_home_bravo_waits_on_its_layer_for_alpha_landing_beside_its_home(tmp_path: Path) -> None:
+def test_on_its_way_home_bravo_waits_on_its_layer_for_alpha_landing_beside_its_home(tmp_path: Path, executives) -> None:
     # Both on their way home, bravo 5 m above alpha's layer, 40 m from its home; alpha's home 8 m from bravo's:
     # alpha lands first, bravo is held (logged as a wait to land), and let go once alpha is down.
-    asked: list[str] = []
     c = Coordinator(SimpleNamespace(horizontal_m=15.0, layer_m=5.0), tmp_path)
-    alpha, bravo = track("alpha", 0, -60.0, asked, True), track("bravo", 1, 40.0, asked, True)
+    alpha, bravo = track("alpha", 0, -60.0, executives, True), track("bravo", 1, 40.0, executives, True)
     alpha.state["telemetry"]["alt_msl_m"] = 45.0  # type: ignore[index]
     c.homes = {"alpha": (HOME[0], HOME[1] - 8 / 96_000), "bravo": HOME}
     c.tracks = [alpha, bravo]
     c._separation()
     c.close()
-    assert asked == ["bravo"] and c.watch.held == {"bravo": "alpha"} and c.watch.landing == {"bravo"}
+    assert executives.asked == ["bravo"] and c.watch.held == {"bravo": "alpha"} and c.watch.landing == {"bravo"}
     (pause,) = [e for e in _events(tmp_path) if e["kind"] == "pause"]
     assert pause["why"] == "landing" and "holds on its layer to land after alpha" in pause["message"]
     alpha.state["telemetry"].update(armed=False, on_ground=True)  # type: ignore[index]
@@ -110,16 +83,15 @@ def _events(folder: Path) -> list[dict[str, Any]]:
     return [json.loads(line) for line in (folder / "coordinator.jsonl").read_text().splitlines() if line]
 
 
-def test_one_whose_run_has_ended_is_in_nobody_s_way_whatever_its_last_state_said(tmp_path: Path) -> None:
+def test_one_whose_run_has_ended_is_in_nobody_s_way_whatever_its_last_state_said(tmp_path: Path, executives) -> None:
     # Seen on the mixed SITL fleet: alpha's last state read before its run ended still showed it in the air
     # (armed, not yet on the ground); bravo waited to land after it until its own battery ran low.
-    asked: list[str] = []
     c = Coordinator(SimpleNamespace(horizontal_m=15.0, layer_m=5.0), tmp_path)
-    alpha, bravo = track("alpha", 0, -8.0, asked, True), track("bravo", 1, 40.0, asked, True)
+    alpha, bravo = track("alpha", 0, -8.0, executives, True), track("bravo", 1, 40.0, executives, True)
     c.homes = {"alpha": (HOME[0], HOME[1] - 8 / 96_000), "bravo": HOME}
     c.tracks = [alpha, bravo]
     c.watch.held, c.watch.landing = {"bravo": "alpha"}, {"bravo"}
     bravo.status, alpha.status = "paused", "completed"
     c._separation()
     c.close()
-    assert asked == ["resume bravo"] and c.watch.held == {}
+    assert executives.asked == ["resume bravo"] and c.watch.held == {}

@@ -65,47 +65,24 @@ def test_it_waits_while_its_charge_is_above_its_floor_then_lands_anyway_and_says
     assert len(said) == 1
 
 
-class FakeApi:
-    def __init__(self, asked: list[str], name: str) -> None:
-        self.asked, self.name = asked, name
-
-    def pause(self, wait_s: float = 5, for_s: float | None = None) -> Any:
-        self.asked.append(self.name)
-        return SimpleNamespace(accepted=True, reason="")
-
-    def resume(self, wait_s: float = 5) -> Any:
-        self.asked.append(f"resume {self.name}")
-        return SimpleNamespace(accepted=True, reason="")
-
-
-class FakeExecutive:
-    started = True
-
-    def __init__(self, asked: list[str], name: str) -> None:
-        self.api = FakeApi(asked, name)
-
-    def client(self, timeout_s: float = 5.0) -> FakeApi:
-        return self.api
-
-
 def _telemetry(where: tuple[float, float], alt_msl: float, charge: float) -> dict[str, Any]:
     return {"lat_deg": where[0], "lon_deg": where[1], "alt_msl_m": alt_msl, "alt_rel_m": alt_msl - 70.0,
             "armed": True, "on_ground": False, "battery_remaining_pct": charge}
 
 
-def test_the_coordinator_resumes_a_vehicle_held_for_a_silent_one_once_at_its_floor(tmp_path: Path) -> None:
-    asked: list[str] = []
+def test_the_coordinator_resumes_a_vehicle_held_for_a_silent_one_once_at_its_floor(tmp_path: Path,
+                                                                                    executives) -> None:
     route = RouteParameters(altitude_m=40.0, descent_speed_mps=2.0, endurance_min=15.0, battery_reserve_pct=20.0)
     vehicles = [SimpleNamespace(name=n, index=k, route_parameters=lambda: route, mission=None)
                 for k, n in enumerate(("alpha", "bravo"))]
     c = Coordinator(SimpleNamespace(horizontal_m=15.0, layer_m=5.0, vehicles=vehicles), tmp_path)
     c.save = lambda: None  # type: ignore[method-assign]
-    alpha = VehicleTrack("alpha", 0, FakeExecutive(asked, "alpha"))  # type: ignore[arg-type]
+    alpha = VehicleTrack("alpha", 0, executives("alpha"))
     alpha.status, alpha.held_by = FLYING, "bravo"
     alpha.state = {"telemetry": {**_telemetry(offset(*HOME, 50.0, 0.0), 110.0, 31.0),
                                  "home_lat_deg": HOME[0], "home_lon_deg": HOME[1]},
                    "progress": {"pois_total": 1, "reached": [1], "next": None}, "emergency": {"in_charge": None}}
-    bravo = VehicleTrack("bravo", 1, FakeExecutive(asked, "bravo"), status=DROPPED_OUT)  # type: ignore[arg-type]
+    bravo = VehicleTrack("bravo", 1, executives("bravo"), status=DROPPED_OUT)
     bravo.held_by = "alpha"  # killed while held: presumed hovering there for what its 50 % has left
     bravo.state = {"telemetry": _telemetry(HOME, 105.0, 50.0), "emergency": {"in_charge": None}}
     bravo.last_ok = monotonic() - 5.0
@@ -113,6 +90,6 @@ def test_the_coordinator_resumes_a_vehicle_held_for_a_silent_one_once_at_its_flo
     c.watch.held, c.watch.landing = {"alpha": "bravo"}, {"alpha"}  # held already to land after it
     c._separation()
     c.close()
-    assert asked == ["resume alpha"]
+    assert executives.asked == ["resume alpha"]
     kinds = [(e["kind"], e.get("vehicle"), e.get("other")) for e in c.log.events]
     assert kinds == [("landing_anyway", "alpha", "bravo"), ("resume", "alpha", None)]

@@ -62,41 +62,21 @@ def test_a_neighbour_coming_home_waits_on_its_layer_for_the_one_arming_beside_it
     assert [(p.second.name, p.first.name, p.landing) for p in hold] == [("alpha", "bravo", True)]
 
 
-class FakeApi:
-    def __init__(self, asked: list[str], name: str) -> None:
-        self.asked, self.name = asked, name
-
-    def pause(self, wait_s: float = 5, for_s: float | None = None) -> Any:
-        self.asked.append(self.name)
-        return SimpleNamespace(accepted=True, reason="")
-
-
-class FakeExecutive:
-    started = True
-
-    def __init__(self, asked: list[str], name: str) -> None:
-        self.api = FakeApi(asked, name)
-
-    def client(self, timeout_s: float = 5.0) -> FakeApi:
-        return self.api
-
-
-def test_the_coordinator_holds_a_landing_beside_one_released_and_still_arming(tmp_path: Path) -> None:
-    asked: list[str] = []
+def test_the_coordinator_holds_a_landing_beside_one_released_and_still_arming(tmp_path: Path, executives) -> None:
     vehicles = [SimpleNamespace(name=n, index=k, parameters={"altitude_m": 40.0 + 5 * k})
                 for k, n in enumerate(("alpha", "bravo"))]
     c = Coordinator(SimpleNamespace(horizontal_m=15.0, layer_m=5.0, vehicles=vehicles), tmp_path)
     c.homes = {"alpha": at(0), "bravo": at(8)}
     c.takeoffs = TakeOffs.of(c.fleet, c.homes)
     c.takeoffs.resume([], ["bravo"], 0.0)  # bravo released; alpha flew first and comes home
-    alpha = VehicleTrack("alpha", 0, FakeExecutive(asked, "alpha"))  # type: ignore[arg-type]
+    alpha = VehicleTrack("alpha", 0, executives("alpha"))
     alpha.status = FLYING
     alpha.state = {"telemetry": {"lat_deg": at(100)[0], "lon_deg": at(100)[1], "alt_msl_m": 110.0, "armed": True,
                                  "on_ground": False, "home_lat_deg": at(0)[0], "home_lon_deg": at(0)[1]},
                    "progress": {"pois_total": 1, "reached": [1], "next": None, "current_seq": 3},
                    "plan": {"pois": [{"n": 1, "seq": 2, "lat": at(300)[0], "lon": at(300)[1]}]},
                    "emergency": {"in_charge": None}}
-    bravo = VehicleTrack("bravo", 1, FakeExecutive(asked, "bravo"))  # type: ignore[arg-type]
+    bravo = VehicleTrack("bravo", 1, executives("bravo"))
     bravo.status = FLYING
     bravo.state = {"telemetry": {"lat_deg": at(8)[0], "lon_deg": at(8)[1], "alt_msl_m": 70.0, "armed": False,
                                  "on_ground": True}, "emergency": {"in_charge": None}}
@@ -104,6 +84,6 @@ def test_the_coordinator_holds_a_landing_beside_one_released_and_still_arming(tm
     assert [p.name for p in columns(c.takeoffs, c.tracks, monotonic())] == ["bravo"]
     c._separation()
     c.close()
-    assert asked == ["alpha"]
+    assert executives.asked == ["alpha"]
     pause = [e for e in c.log.events if e["kind"] == "pause"]
     assert [(e["vehicle"], e["other"], e["why"]) for e in pause] == [("alpha", "bravo", "landing")]
