@@ -12,7 +12,7 @@ from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from behaviours.base import Leaf, Status
 from behaviours.command_retry import RetriedCommand, Step
-from behaviours.mission_swap import MissionSwap, Swapped
+from behaviours.mission_swap import MissionSwap, Swapped, SwapResult
 from executive.mavlink.mission_transfer import TIMEOUT_PORTS, TransferTimeouts
 from executive.mission.changes import MissionChanges, Replanned, flown_parameters, load_planner, replan
 from executive.mission.ground_changes import GroundChange, on_the_ground
@@ -183,7 +183,9 @@ class ChangeMission(Leaf):
         if self._mode is not None:
             return self._drive_mode()
         if self._swap is not None:
-            return self._drive_swap()
+            done = self._swap.poll()
+            self.feedback_message = self._swap.note
+            return Status.RUNNING if done is None else self._swapped(done)
         return self._drive_current()
 
     # -- starting a request --------------------------------------------------
@@ -331,12 +333,8 @@ class ChangeMission(Leaf):
             self._answer(False, f"{mode} refused: {result.name if result is not None else 'not in control'}")
         return Status.RUNNING
 
-    def _drive_swap(self) -> Status:
-        assert self._swap is not None
-        done = self._swap.poll()
-        if done is None:
-            self.feedback_message = self._swap.note
-            return Status.RUNNING
+    def _swapped(self, done: SwapResult) -> Status:
+        """The new mission's upload ended: what it means here."""
         self._swap = None
         if done.swapped is Swapped.NEITHER:
             self._new = None

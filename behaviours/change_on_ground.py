@@ -7,7 +7,7 @@ import logging
 from typing import Any
 
 from behaviours.base import Leaf, Status
-from behaviours.mission_swap import MissionSwap, Swapped
+from behaviours.mission_swap import MissionSwap, Swapped, SwapResult
 from executive.mavlink.mission_transfer import TIMEOUT_PORTS, TransferTimeouts
 from executive.mission.changes import MissionChanges, Replanned, replan
 from executive.mission.ground_changes import GroundChange, before_plan, on_the_ground
@@ -108,7 +108,9 @@ class ChangeOnGround(Leaf):
 
     def update(self) -> Status:
         if self._swap is not None:
-            return self._drive_swap()
+            done = self._swap.poll()
+            self.feedback_message = self._swap.note
+            return Status.RUNNING if done is None else self._swapped(done)
         for req in [r for r in self.registered("requests") if r.pending]:
             self._begin(req)
             if self._request is not None:  # an upload under way
@@ -208,12 +210,8 @@ class ChangeOnGround(Leaf):
         self.cancel_on_halt = [self._swap]
         self.feedback_message = self._swap.note
 
-    def _drive_swap(self) -> Status:
-        assert self._swap is not None
-        done = self._swap.poll()
-        if done is None:
-            self.feedback_message = self._swap.note
-            return Status.RUNNING
+    def _swapped(self, done: SwapResult) -> Status:
+        """The new mission's upload ended: what it means here."""
         self._swap, new, self._new = None, self._new, None
         if done.swapped is Swapped.NEITHER:
             log.error("the mission could not be put back on the ground (%s)", done.restore_error)
