@@ -142,7 +142,8 @@ def load_fleet(path: str | Path, registry: LeafRegistry | None = None) -> Fleet:
     plugins', as the CLI's)."""
     path = Path(path)
     if registry is None:
-        registry = _leaves()
+        from executive.flight.leaves import leaves
+        registry = leaves()
     checker = Checker()
     doc = yaml_source.load(path)
     if not checker.mapping(doc, f"fleet file {path.name}", FLEET_KEYS, required=("name", "mission", "vehicles",
@@ -176,17 +177,6 @@ def load_fleet(path: str | Path, registry: LeafRegistry | None = None) -> Fleet:
     return Fleet(path, name, mission, tuple(vehicles), work, allocation["objective"], allocation["time_limit_s"],
                  separation["layer_m"], separation["horizontal_m"], lost, desc.value if desc else "",
                  separation["takeoff_limit_s"])
-
-
-def _leaves() -> LeafRegistry:
-    from behaviours import leaf_registry
-    from executive.tree.plugins import PluginError, register_entry_points
-    registry = leaf_registry()
-    try:
-        register_entry_points(registry)
-    except PluginError as exc:
-        raise Problems([SchemaError("bt-exec plugin", str(exc))]) from None
-    return registry
 
 
 def is_fleet_file(path: str | Path) -> bool:
