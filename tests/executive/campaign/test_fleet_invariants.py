@@ -17,34 +17,21 @@ from executive.campaign.fleet_invariants import (
 from executive.campaign.fleet_logs import read_run_folder
 from executive.campaign.fleet_world import FleetFault, FleetWorld
 from executive.mavlink.mavutil_v2 import mavutil
-from executive.mavlink.tlog import TelemetryLog
 from executive.sim.geometry import offset
+from tests.executive.campaign.test_invariants import START, Flight
 
 M = mavutil.mavlink
-START = 1767225600.0
-ARMED = M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED | M.MAV_MODE_FLAG_SAFETY_ARMED
 AUTO, LOITER, RTL = 3, 5, 6
 HOME = (-30.072, -51.12, 70.0)
 POIS = [offset(HOME[0], HOME[1], 200.0, 0.0), offset(HOME[0], HOME[1], 0.0, 200.0)]
 
 
-class Vehicle:
+class Vehicle(Flight):
     """A vehicle's tlog, as its executive's link writes one: its autopilot's messages and its executive's."""
 
     def __init__(self, folder, name, sysid):
+        super().__init__(folder, name, sysid)
         self.name = name
-        self.tlog = TelemetryLog(folder / f"{name}.tlog")
-        self.autopilot = M.MAVLink(None, srcSystem=sysid, srcComponent=1)
-        self.us = M.MAVLink(None, srcSystem=1, srcComponent=M.MAV_COMP_ID_ONBOARD_COMPUTER)
-        for m in (self.autopilot, self.us):
-            m.WIRE_PROTOCOL_VERSION = "2.0"
-
-    def put(self, t, side, msg):
-        self.tlog.write(msg.pack(side), when=START + t)
-
-    def heartbeat(self, t, mode, armed=True):
-        self.put(t, self.autopilot, M.MAVLink_heartbeat_message(
-            M.MAV_TYPE_QUADROTOR, M.MAV_AUTOPILOT_ARDUPILOTMEGA, ARMED if armed else 1, mode, 4, 3))
 
     def at(self, t, lat, lon, rel_m, battery=80):
         self.put(t, self.autopilot, M.MAVLink_global_position_int_message(

@@ -20,10 +20,10 @@ COMPLETED = {"result": "completed", "reason": "mission completed", "exit_code": 
 class Flight:
     """A tlog written as the link writes one: the autopilot's messages and ours, each at its time."""
 
-    def __init__(self, folder):
+    def __init__(self, folder, name="flight", sysid=1):
         self.folder = folder
-        self.tlog = TelemetryLog(folder / "flight.tlog")
-        self.autopilot = M.MAVLink(None, srcSystem=1, srcComponent=1)
+        self.tlog = TelemetryLog(folder / f"{name}.tlog")
+        self.autopilot = M.MAVLink(None, srcSystem=sysid, srcComponent=1)
         self.us = M.MAVLink(None, srcSystem=1, srcComponent=M.MAV_COMP_ID_ONBOARD_COMPUTER)
         for m in (self.autopilot, self.us):
             m.WIRE_PROTOCOL_VERSION = "2.0"
