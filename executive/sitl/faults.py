@@ -90,9 +90,15 @@ class LinkFaults:
     """The link's faults, message by message (pymavlink frames each direction): outages drop both ways for their
     length of the executive's (wall) seconds from their autopilot time, ``loss`` drops each message with its
     chance both ways, ``garbage`` puts 1-40 random bytes before a message from the autopilot or flips one of its
-    bits (its CRC then fails: lost), as a noisy serial line does."""
+    bits (its CRC then fails: lost), as a noisy serial line does. ``stall(seconds)`` drops both ways from now, as
+    an outage does.
 
-    def __init__(self, clock: AutopilotTime, faults: list[Fault], seed: int) -> None:
+    With ``tap``, every message the executive sends is kept in ``sent`` with its wall time and whether it was
+    dropped (``messages()``): what it tried to send, also while silent. A direction with nothing to do message by
+    message (no fault on it, no tap) passes its bytes on as they come, but for a stall; ``counts`` count what
+    was read. A subclass may drop more (``_drops``)."""
+
+    def __init__(self, clock: AutopilotTime, faults: list[Fault], seed: int, tap: bool = False) -> None:
         self._clock = clock
         self._outages = sorted((f.at or 0.0, float(f.value)) for f in faults if f.kind == "outage")
         self._loss = max([float(f.value) for f in faults if f.kind == "loss"] or [0.0])
@@ -102,6 +108,38 @@ class LinkFaults:
         self._silent_until = 0.0
         self.counts = {"dropped": 0, "outage_dropped": 0, "noise_bursts": 0, "corrupted": 0}
         self.events: list[dict[str, Any]] = []
+        self.tap = tap
+        self.sent: list[tuple[float, Any, bool]] = []  # with tap: (wall time, message, dropped)
+        self._sent_lock = threading.Lock()
+        self._reads = {True: bool(self._outages or self._loss or self._garbage),  # keyed by from_autopilot
+                       False: bool(self._outages or self._loss or tap)}
+
+    def stall(self, seconds: float) -> None:
+        """Drop everything both ways for ``seconds`` of wall time from now, like a radio out of range."""
+        self._silent_until = max(self._silent_until, time.monotonic() + seconds)
+
+    def messages(self, after: float = 0.0, kinds: tuple[str, ...] | None = None,
+                 delivered_only: bool = False) -> list[Any]:
+        """With ``tap``: the messages the executive sent from wall time ``after`` on (of ``kinds``; those that
+        went on)."""
+        with self._sent_lock:
+            return [m for t, m, dropped in self.sent if t >= after and (kinds is None or m.get_type() in kinds)
+                    and not (delivered_only and dropped)]
+
+    def _drops(self, msg: Any, from_autopilot: bool) -> bool:
+        """A subclass's own drops (a test's lossy moment), after the faults'."""
+        return False
+
+    def _heard(self, messages: list[Any], from_autopilot: bool) -> None:
+        """Each direction's messages as read, before the faults (a relay that reads the autopilot's time)."""
+
+    def _passed(self, parser: Any, data: bytes, from_autopilot: bool) -> bytes:
+        """What goes on of ``data``, as it came from one side (``parser``: that side's pymavlink parser)."""
+        if not self._reads[from_autopilot]:
+            return b"" if self._silent() else data
+        messages = parser.parse_buffer(data) or []
+        self._heard(messages, from_autopilot)
+        return bytes(self._faulted(messages, from_autopilot))
 
     def _silent(self) -> bool:
         now = time.monotonic()
@@ -119,16 +157,26 @@ class LinkFaults:
         with self._random_lock:
             return self._random.random()
 
+    def _dropped(self, msg: Any, from_autopilot: bool) -> bool:
+        if self._silent():
+            self.counts["outage_dropped"] += 1
+            return True
+        if self._loss and self._chance() < self._loss:
+            self.counts["dropped"] += 1
+            return True
+        return self._drops(msg, from_autopilot)
+
     def _faulted(self, messages: Any, from_autopilot: bool) -> bytearray:
         """The bytes that go on of ``messages`` (pymavlink's, as parsed)."""
         out = bytearray()
+        now = time.monotonic()
         for msg in messages or ():
             frame = bytes(msg.get_msgbuf())
-            if self._silent():
-                self.counts["outage_dropped"] += 1
-                continue
-            if self._loss and self._chance() < self._loss:
-                self.counts["dropped"] += 1
+            dropped = self._dropped(msg, from_autopilot)
+            if self.tap and not from_autopilot and msg.get_type() != "BAD_DATA":
+                with self._sent_lock:
+                    self.sent.append((now, msg, dropped))
+            if dropped:
                 continue
             if from_autopilot and self._garbage and self._chance() < self._garbage:
                 with self._random_lock:
@@ -148,8 +196,9 @@ class LinkFaults:
 class FaultRelay(LinkFaults, TcpRelay):
     """TCP between the executive and ArduCopter's SERIAL0, with the link's faults (:class:`LinkFaults`)."""
 
-    def __init__(self, upstream_port: int, clock: AutopilotTime, faults: list[Fault], seed: int) -> None:
-        LinkFaults.__init__(self, clock, faults, seed)
+    def __init__(self, upstream_port: int, clock: AutopilotTime, faults: list[Fault], seed: int,
+                 tap: bool = False) -> None:
+        LinkFaults.__init__(self, clock, faults, seed, tap)
         TcpRelay.__init__(self, upstream_port)  # last: its thread may hand a connection to _pump at once
 
     def _pump(self, src: socket.socket, dst: socket.socket, from_autopilot: bool) -> None:
@@ -162,15 +211,18 @@ class FaultRelay(LinkFaults, TcpRelay):
             except TimeoutError:
                 continue
             except OSError:
-                return
+                break
             if not data:
-                return
-            out = self._faulted(parser.parse_buffer(data), from_autopilot)
+                break
+            out = self._passed(parser, data, from_autopilot)
             if out:
                 try:
                     dst.sendall(out)
                 except OSError:
-                    return
+                    break
+        for s in (src, dst):  # one side gone: the other sees it (a SERIAL port takes one client at a time)
+            with contextlib.suppress(OSError):
+                s.close()
 
 
 class UdpFaultRelay(LinkFaults):
@@ -182,8 +234,9 @@ class UdpFaultRelay(LinkFaults):
 
     TIMED = ("SYSTEM_TIME", "ATTITUDE", "GLOBAL_POSITION_INT")
 
-    def __init__(self, upstream_port: int, clock: AutopilotTime, faults: list[Fault], seed: int) -> None:
-        super().__init__(clock, faults, seed)
+    def __init__(self, upstream_port: int, clock: AutopilotTime, faults: list[Fault], seed: int,
+                 tap: bool = False) -> None:
+        super().__init__(clock, faults, seed, tap)
         self._stop = threading.Event()
         self._upstream = ("127.0.0.1", upstream_port)
         self._down = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)  # the executive's side
@@ -208,14 +261,9 @@ class UdpFaultRelay(LinkFaults):
                 continue
             except OSError:
                 return
-            messages = parser.parse_buffer(data) or []
-            if from_autopilot:
-                for msg in messages:
-                    if msg.get_type() in self.TIMED:
-                        self._clock.heard(msg.time_boot_ms)
-            else:
+            if not from_autopilot:
                 self._executive = peer
-            out = self._faulted(messages, from_autopilot)
+            out = self._passed(parser, data, from_autopilot)
             try:
                 if not out:
                     continue
@@ -225,6 +273,12 @@ class UdpFaultRelay(LinkFaults):
                     self._down.sendto(out, self._executive)
             except OSError:
                 continue
+
+    def _heard(self, messages: list[Any], from_autopilot: bool) -> None:
+        if from_autopilot:
+            for msg in messages:
+                if msg.get_type() in self.TIMED:
+                    self._clock.heard(msg.time_boot_ms)
 
     def close(self) -> None:
         self._stop.set()

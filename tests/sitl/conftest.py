@@ -22,6 +22,7 @@ import pytest
 
 from executive.mavlink.mavutil_v2 import mavutil
 from executive.sitl.arducopter import ArduCopterSitl
+from executive.sitl.faults import AutopilotTime, FaultRelay, UdpFaultRelay
 from executive.sitl.ground_station import GroundStation
 from executive.sitl.px4 import Px4Sitl
 from tests.conftest import ROOT
@@ -64,8 +65,9 @@ class Sitl(ArduCopterSitl):
         super().__init__(workdir, home, speedup, params, SITL_DIR)
 
     def relay(self):
-        from tests.sitl.relay import Relay
-        return Relay(self.base)
+        """A tapped relay on SERIAL0 (executive.sitl.faults.FaultRelay, no faults): ``messages()`` is what the
+        executive sent, ``stall(s)`` drops both ways."""
+        return FaultRelay(self.base, AutopilotTime(self.speedup), [], 0, tap=True)
 
 
 @pytest.fixture
@@ -80,8 +82,8 @@ class Px4(Px4Sitl):
         super().__init__(workdir, home, speedup, params, PX4_DIR, **kw)
 
     def relay(self):
-        from tests.sitl.relay import UdpRelay
-        return UdpRelay(self.api_in_port)
+        """A tapped relay on the API link (executive.sitl.faults.UdpFaultRelay, no faults), as Sitl.relay."""
+        return UdpFaultRelay(self.api_in_port, AutopilotTime(self.speedup), [], 0, tap=True)
 
 
 def _running(sitl):

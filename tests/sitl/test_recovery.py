@@ -8,13 +8,13 @@ import time
 import pytest
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
+from executive.sitl.faults import AutopilotTime, FaultRelay
 from tests.sitl.conftest import bt_exec, short_survey
-from tests.sitl.relay import Relay
 
 pytestmark = [pytest.mark.sitl, pytest.mark.timeout(300)]
 
 
-class StartLost(Relay):
+class StartLost(FaultRelay):
     """The tapped relay, dropping what the executive sends for ``drop_s`` wall seconds from its first
     MAV_CMD_MISSION_START on: as a lossy radio did on campaign seed 3's flight 1 (17 % loss), for long enough
     that ArduCopter's DISARM_DELAY (10 s of its time, 1 s of the wall's at speed-up 10) disarms it first."""
@@ -22,19 +22,16 @@ class StartLost(Relay):
     def __init__(self, upstream_port: int, drop_s: float) -> None:
         self.drop_s = drop_s
         self.first_start: float | None = None
-        self._starts = mavlink2.MAVLink(None)
-        self._starts.robust_parsing = True
-        super().__init__(upstream_port)
+        super().__init__(upstream_port, AutopilotTime(1.0), [], 0, tap=True)
 
-    def _drops(self, data: bytes, from_autopilot: bool) -> bool:
+    def _drops(self, msg, from_autopilot: bool) -> bool:
         if from_autopilot:
-            return self.stalled
+            return False
         now = time.monotonic()
-        for m in self._starts.parse_buffer(data) or ():
-            if m.get_type() == "COMMAND_LONG" and m.command == mavlink2.MAV_CMD_MISSION_START \
-                    and self.first_start is None:
-                self.first_start = now
-        return self.stalled or (self.first_start is not None and now - self.first_start < self.drop_s)
+        if msg.get_type() == "COMMAND_LONG" and msg.command == mavlink2.MAV_CMD_MISSION_START \
+                and self.first_start is None:
+            self.first_start = now
+        return self.first_start is not None and now - self.first_start < self.drop_s
 
 
 def test_a_vehicle_disarmed_before_mission_start_got_through_is_armed_again_and_flies(arducopter, tmp_path):
