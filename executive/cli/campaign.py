@@ -11,9 +11,7 @@ import time
 from pathlib import Path
 from typing import Any
 
-from executive.cli.campaign_setup import engine_of as _engine
-from executive.cli.campaign_setup import flown_on
-from executive.cli.campaign_setup import resumable as _resumable
+from executive.cli.campaign_setup import engine_or_said, flown_on, settled, to_fly
 from executive.cli.inputs import report_problems
 from executive.cli.options import verbosity
 from executive.schema.yaml_source import Problems
@@ -122,34 +120,15 @@ def run(args: argparse.Namespace) -> int:
         target = SitlTarget(str(sitl_folder(args.sitl).resolve()), float(args.sitl_speedup),
                             (str(mission.path), *settings))
         about["sitl_speedup"] = args.sitl_speedup
-    problem = _resumable(folder, about)
-    if problem:
-        print(f"bt-exec: {problem}", file=sys.stderr)
-        return EXIT_BAD_INPUT
-    try:  # before any flight: a folder that cannot be written is bad input, not a traceback after the first
-        folder.mkdir(parents=True, exist_ok=True)
-        (folder / "campaign-settings.json").write_text(json.dumps(about, indent=1) + "\n")
-    except OSError as exc:
-        print(f"bt-exec: -o {folder}: cannot write the campaign there: {exc.strerror or exc}", file=sys.stderr)
+    if not settled(folder, about):
         return EXIT_BAD_INPUT
     limits = MissionLimits.of({**mission.parameters, **(target.parameters if target is not None else {})})
     numbers = args.only or range(1, args.flights + 1)
     specs = [draw(args.seed, n, rates, limits, random_world, args.autopilot) for n in numbers]
     folders = [folder / "flights" / f"{s.number:06d}" for s in specs]
-    records: list[dict[str, Any]] = []
-    todo = []
-    for spec, where in zip(specs, folders):
-        done = finished(where)
-        if done is not None and done["flight"] == spec.as_json():
-            records.append(done)
-        else:
-            todo.append((spec, where))
-    if records:
-        print(f"resuming: {len(records)} of {len(specs)} flights already flown in {folder}", file=sys.stderr)
-    try:
-        engine = _engine(args)
-    except RuntimeError as exc:
-        print(f"bt-exec: {exc}", file=sys.stderr)
+    records, todo = to_fly(specs, folders, finished, "flight", "flights", folder)
+    engine = engine_or_said(args)
+    if engine is None:
         return EXIT_BAD_INPUT
     started, cpu = time.monotonic(), time.process_time()
     progress = _Progress(len(specs), len(records))

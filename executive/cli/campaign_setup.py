@@ -6,7 +6,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
-from collections.abc import Callable, Iterable
+from collections.abc import Callable, Iterable, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -28,6 +28,48 @@ def resumable(folder: Path, about: dict[str, Any]) -> str | None:
         return f"-o {folder} holds a campaign of other settings ({settings_then}): give another folder, or the same " \
                f"settings to resume it"
     return None
+
+
+def settled(folder: Path, about: dict[str, Any]) -> bool:
+    """``folder`` checked to take this campaign (:func:`resumable`) and its settings written, before anything
+    flies; False (said on stderr) where it cannot: bad input."""
+    problem = resumable(folder, about)
+    if problem:
+        print(f"bt-exec: {problem}", file=sys.stderr)
+        return False
+    try:  # before any flight: a folder that cannot be written is bad input, not a traceback after the first
+        folder.mkdir(parents=True, exist_ok=True)
+        (folder / "campaign-settings.json").write_text(json.dumps(about, indent=1) + "\n")
+    except OSError as exc:
+        print(f"bt-exec: -o {folder}: cannot write the campaign there: {exc.strerror or exc}", file=sys.stderr)
+        return False
+    return True
+
+
+def to_fly(specs: Sequence[Any], folders: Sequence[Path], finished: Callable[[Path], dict[str, Any] | None],
+           key: str, kind: str, folder: Path) -> tuple[list[dict[str, Any]], list[tuple[Any, Path]]]:
+    """The records already flown into ``folders`` of the same spec (their ``key``: the spec as JSON), and each
+    (spec, folder) left to fly; "resuming" said where some are flown."""
+    records: list[dict[str, Any]] = []
+    todo = []
+    for spec, where in zip(specs, folders):
+        done = finished(where)
+        if done is not None and done[key] == json.loads(json.dumps(spec.as_json())):  # as read back: no tuples
+            records.append(done)
+        else:
+            todo.append((spec, where))
+    if records:
+        print(f"resuming: {len(records)} of {len(specs)} {kind} already flown in {folder}", file=sys.stderr)
+    return records, todo
+
+
+def engine_or_said(args: argparse.Namespace) -> Any | None:
+    """:func:`engine_of`, or None where it cannot be had (said on stderr: bad input)."""
+    try:
+        return engine_of(args)
+    except RuntimeError as exc:
+        print(f"bt-exec: {exc}", file=sys.stderr)
+        return None
 
 
 def engine_of(args: argparse.Namespace) -> Any:

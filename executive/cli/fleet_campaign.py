@@ -61,18 +61,8 @@ def run(args: argparse.Namespace) -> int:
     folder = Path(args.output)
     about = {"fleet": str(base.path), "seed": args.seed, "faults": args.faults, "target": target,
              "reallocation_limit_s": args.reallocation_limit, "vehicles": args.vehicles}
-    from executive.cli.campaign_setup import engine_of as _engine
-    from executive.cli.campaign_setup import flown_on
-    from executive.cli.campaign_setup import resumable as _resumable
-    problem = _resumable(folder, about)
-    if problem:
-        print(f"bt-exec: {problem}", file=sys.stderr)
-        return EXIT_BAD_INPUT
-    try:
-        folder.mkdir(parents=True, exist_ok=True)
-        (folder / "campaign-settings.json").write_text(json.dumps(about, indent=1) + "\n")
-    except OSError as exc:
-        print(f"bt-exec: -o {folder}: cannot write the campaign there: {exc.strerror or exc}", file=sys.stderr)
+    from executive.cli.campaign_setup import engine_or_said, flown_on, settled, to_fly
+    if not settled(folder, about):
         return EXIT_BAD_INPUT
     numbers = args.only or range(1, args.flights + 1)
     try:
@@ -81,20 +71,9 @@ def run(args: argparse.Namespace) -> int:
         print(f"bt-exec: {args.mission}: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
     folders = [folder / "missions" / f"{s.number:06d}" for s in specs]
-    records: list[dict[str, Any]] = []
-    todo = []
-    for spec, where in zip(specs, folders):
-        done = finished(where)
-        if done is not None and done["mission"] == json.loads(json.dumps(spec.as_json())):
-            records.append(done)
-        else:
-            todo.append((spec, where))
-    if records:
-        print(f"resuming: {len(records)} of {len(specs)} missions already flown in {folder}", file=sys.stderr)
-    try:
-        engine = _engine(args)
-    except RuntimeError as exc:
-        print(f"bt-exec: {exc}", file=sys.stderr)
+    records, todo = to_fly(specs, folders, finished, "mission", "missions", folder)
+    engine = engine_or_said(args)
+    if engine is None:
         return EXIT_BAD_INPUT
     started, cpu = time.monotonic(), time.process_time()
     def said(record: dict[str, Any]) -> None:
