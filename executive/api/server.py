@@ -26,7 +26,6 @@ import json
 import logging
 import math
 import ssl
-import threading
 from typing import Any
 
 from aiohttp import WSMsgType, web
@@ -43,7 +42,7 @@ from executive.api.fields import (
     parse_poi,
     pause_for,
 )
-from executive.api.site import open_site
+from executive.api.site import SiteThread, open_site
 from executive.api.state import FlightState, diff
 from executive.mission.types import END_ACTIONS, EndAction
 from executive.schema.ports import PortError
@@ -60,23 +59,22 @@ READS_PER_S, READ_BURST = 20.0, 40.0  # per client address
 WRITES_PER_S, WRITE_BURST = 2.0, 10.0
 
 
-class ApiServer:
+class ApiServer(SiteThread):
     """The API in its own thread: ``start()`` returns once it listens (``url`` says where); ``stop()`` ends it."""
+
+    thread_name = "onboard-api"
+    what = "the onboard API"
 
     def __init__(self, state: FlightState, inbox: RequestInbox, bind: Bind, token: str | None = None,
                  recording: dict[str, Any] | None = None, tls: ssl.SSLContext | None = None) -> None:
         if not bind.loopback and token is None:
             raise ValueError("an API that listens beyond loopback needs a token (--api-token FILE)")
+        super().__init__()
         self.state, self.inbox, self.bind, self.token = state, inbox, bind, token
         self.tls = tls  # executive.api.tls.server_context: HTTPS and WSS
         self.recording = recording  # a replayed flight (executive.api.recording): the page shows it, not a flight
         self._tree: dict[str, Any] | None = None
         self._drawing: asyncio.Future[dict[str, Any]] | None = None
-        self.url = ""
-        self._loop: asyncio.AbstractEventLoop | None = None
-        self._thread: threading.Thread | None = None
-        self._ready = threading.Event()
-        self._failed: BaseException | None = None
         self._buckets: dict[tuple[str, bool], Bucket] = {}
         self._changed: asyncio.Event | None = None
         self._broadcaster: asyncio.Future[None] | None = None
@@ -86,54 +84,28 @@ class ApiServer:
 
     # -- life cycle ----------------------------------------------------------
     def start(self, timeout_s: float = 10.0) -> str:
-        self._thread = threading.Thread(target=self._run, name="onboard-api", daemon=True)
-        self._thread.start()
-        if not self._ready.wait(timeout_s):
-            raise RuntimeError("the onboard API did not start")
-        if self._failed is not None:
-            raise self._failed
+        url = super().start(timeout_s)
         self.state.listeners.append(self._wake)
         self.state.attach_logs()
-        return self.url
+        return url
 
     def stop(self) -> None:
         self.state.detach_logs()
         if self._wake in self.state.listeners:
             self.state.listeners.remove(self._wake)
-        loop = self._loop
-        if loop is not None and loop.is_running():
-            loop.call_soon_threadsafe(loop.stop)
-        if self._thread is not None:
-            self._thread.join(5)
+        super().stop()
 
     def _wake(self) -> None:
         loop, changed = self._loop, self._changed
         if loop is not None and changed is not None and self._sockets:
             loop.call_soon_threadsafe(changed.set)
 
-    def _run(self) -> None:
-        loop = asyncio.new_event_loop()
-        self._loop = loop
-        asyncio.set_event_loop(loop)
-        runner = web.AppRunner(self._app(), access_log=None, handle_signals=False)
-        try:
-            loop.run_until_complete(self._listen(runner))
-        except BaseException as exc:  # a port in use, a socket path not writable
-            self._failed = exc
-            self._ready.set()
-            loop.close()
-            return
-        self._ready.set()
-        try:
-            loop.run_forever()
-        finally:
-            if self._broadcaster is not None:
-                self._broadcaster.cancel()
-                loop.run_until_complete(asyncio.gather(self._broadcaster, return_exceptions=True))
-            for ws in list(self._sockets):
-                loop.run_until_complete(ws.close())
-            loop.run_until_complete(runner.cleanup())
-            loop.close()
+    def _closing(self, loop: asyncio.AbstractEventLoop) -> None:
+        if self._broadcaster is not None:
+            self._broadcaster.cancel()
+            loop.run_until_complete(asyncio.gather(self._broadcaster, return_exceptions=True))
+        for ws in list(self._sockets):
+            loop.run_until_complete(ws.close())
 
     async def _listen(self, runner: web.AppRunner) -> None:
         self._changed = asyncio.Event()

@@ -14,20 +14,18 @@ Routes: ``GET /`` (the page), ``GET /fleet/{name}`` (its script and style), ``GE
 
 from __future__ import annotations
 
-import asyncio
 import hmac
 import json
 import logging
 import math
 import ssl
-import threading
 from collections.abc import Callable
 from typing import Any
 
 from aiohttp import web
 
 from executive.api.fields import Bind
-from executive.api.site import open_site
+from executive.api.site import SiteThread, open_site
 from executive.fleet import page
 
 log = logging.getLogger("bt_exec.fleet.view")
@@ -44,57 +42,21 @@ def colour(index: int) -> str:
     return PALETTE[index % len(PALETTE)]
 
 
-class FleetView:
+class FleetView(SiteThread):
     """Serves GET / (the page), GET /api/v1/fleet (the document ``document()`` returns) and the page's assets, with
     aiohttp in its own thread: ``start()`` returns its address once it listens, ``stop()`` ends it."""
+
+    thread_name = "fleet-view"
+    what = "the fleet's page"
 
     def __init__(self, document: Callable[[], dict[str, Any]], bind: Bind, token: str | None = None,
                  tls: ssl.SSLContext | None = None) -> None:
         if not bind.loopback and token is None:
             raise ValueError("a fleet page that listens beyond loopback needs a token")
+        super().__init__()
         self.document, self.bind, self.token, self.tls = document, bind, token, tls
-        self.url = ""
         self.requests_served = 0
         self.internal_errors = 0
-        self._loop: asyncio.AbstractEventLoop | None = None
-        self._thread: threading.Thread | None = None
-        self._ready = threading.Event()
-        self._failed: BaseException | None = None
-
-    def start(self, timeout_s: float = 10.0) -> str:
-        self._thread = threading.Thread(target=self._run, name="fleet-view", daemon=True)
-        self._thread.start()
-        if not self._ready.wait(timeout_s):
-            raise RuntimeError("the fleet's page did not start")
-        if self._failed is not None:
-            raise self._failed
-        return self.url
-
-    def stop(self) -> None:
-        loop = self._loop
-        if loop is not None and loop.is_running():
-            loop.call_soon_threadsafe(loop.stop)
-        if self._thread is not None:
-            self._thread.join(5)
-
-    def _run(self) -> None:
-        loop = asyncio.new_event_loop()
-        self._loop = loop
-        asyncio.set_event_loop(loop)
-        runner = web.AppRunner(self._app(), access_log=None, handle_signals=False)
-        try:
-            loop.run_until_complete(self._listen(runner))
-        except BaseException as exc:  # a port in use
-            self._failed = exc
-            self._ready.set()
-            loop.close()
-            return
-        self._ready.set()
-        try:
-            loop.run_forever()
-        finally:
-            loop.run_until_complete(runner.cleanup())
-            loop.close()
 
     async def _listen(self, runner: web.AppRunner) -> None:
         url = await open_site(runner, self.bind, self.tls)
