@@ -135,8 +135,8 @@ class LinkFaults:
 
     def _passed(self, parser: Any, data: bytes, from_autopilot: bool) -> bytes:
         """What goes on of ``data``, as it came from one side (``parser``: that side's pymavlink parser)."""
-        if not self._reads[from_autopilot]:
-            return b"" if self._silent() else data
+        if not self._reads[from_autopilot]:  # no outage is due (an outage makes both directions read): a stall
+            return b"" if time.monotonic() < self._silent_until else data
         messages = parser.parse_buffer(data) or []
         self._heard(messages, from_autopilot)
         return bytes(self._faulted(messages, from_autopilot))
