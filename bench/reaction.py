@@ -6,9 +6,9 @@ PARAM_SET of ``BATT_CAPACITY`` to 1 mAh (how the SITL tests drain ArduCopter's b
 exceeds the pack, so the remaining charge reads 0 %) makes the next SYS_STATUS report a critical battery. Both
 ends are stamped by the simulator on its monotonic clock, from its trace: the first SYS_STATUS or BATTERY_STATUS
 below the critical threshold leaving it, and the executive's LAND (DO_SET_MODE, SET_MODE or NAV_LAND) arriving.
-The executive runs in this process with one link kept across trials; each trial builds a fresh tree. The capacity
-is put back (as a pack so large that the charge used so far leaves it full) and the vehicle is on the ground,
-disarmed, before the next.
+The executive runs in this process with one link kept across trials; each trial is a fresh
+:class:`~executive.flight.flight.Flight` flown over it (``fly(link)``). The capacity is put back (as a pack so
+large that the charge used so far leaves it full) and the vehicle is on the ground, disarmed, before the next.
 
 On ArduCopter SITL (``../shared/ardupilot-sitl``, speed-up 10), when present, a few trials at each rate: the
 executive connects through a wire tap in its own process (``bench/tap.py``) that stamps both ends, and a ground
@@ -106,26 +106,18 @@ def _fly(link: Any, tick_hz: float, trials: int, rng: random.Random, set_capacit
          full: float, timeout_s: float) -> tuple[list[float], list[str]]:
     """Fly ``trials`` surveys, each drained to critical once airborne: when each drain was asked for
     (``time.monotonic()``), and what went other than expected."""
-    import py_trees
-
     from executive.cli.inputs import leaves
+    from executive.flight.flight import Flight, FlightEnd
     from executive.flight.mission_file import load_mission
-    from executive.tree import blackboard
-    from executive.tree.blackboard import MissionContext
-    from executive.tree.runner import Aircraft, Runner
-    from executive.tree.ticks import TickTiming
-    from executive.vehicle.mavlink_vehicle import Vehicle
+    from executive.flight.options import FlightOptions
 
     mission = load_mission(ROOT / "missions" / "survey.yaml", leaves())
     store, problems, drains = link.store, [], []
     for n in range(trials):
-        blackboard.reset()
-        ctx = MissionContext(mission.name, mission.pois, dict(mission.parameters))
-        runner = Runner(mission.build(), ctx, Aircraft(store.snapshot, Vehicle(link)), TickTiming(tick_hz))
-        store.on_safety_change = runner.wake.set
-        link.on_protocol_event = runner.wake.set
-        result: list[Any] = []
-        thread = threading.Thread(target=lambda runner=runner, result=result: result.append(runner.run()), daemon=True)
+        flight = Flight(mission, FlightOptions(tick_hz=tick_hz))
+        ended: list[FlightEnd] = []
+        thread = threading.Thread(target=lambda flight=flight, ended=ended: ended.append(flight.fly(link)),
+                                  daemon=True)
         thread.start()
         try:
             _wait(lambda: (s := store.snapshot()).armed and (s.alt_rel_m or 0) > 3, timeout_s, "take-off")
@@ -134,17 +126,18 @@ def _fly(link: Any, tick_hz: float, trials: int, rng: random.Random, set_capacit
             set_capacity(1.0)
             thread.join(timeout_s)
             if thread.is_alive():
-                runner.request_stop("benchmark trial over time")
+                flight.request_stop("benchmark trial over time")
                 thread.join(10)
                 problems.append(f"trial {n}: the tree did not end")
-            elif result and result[0].summary().get("emergency") != "battery_critical":
-                problems.append(f"trial {n}: ended {result[0].summary().get('result')} "
-                                f"({result[0].summary().get('reason')})")
+            elif ended and ended[0].result.summary().get("emergency") != "battery_critical":
+                summary = ended[0].result.summary()
+                problems.append(f"trial {n}: ended {summary.get('result')} ({summary.get('reason')})")
+            elif not ended:
+                problems.append(f"trial {n}: the flight raised (see its traceback above)")
         finally:
             set_capacity(full)
             _wait(lambda: not store.snapshot().armed, timeout_s, "disarm")
             _wait(lambda: (store.snapshot().battery_remaining_pct or 0) > 50, 20, "the battery put back")
-        py_trees.blackboard.Blackboard.clear()
     return drains, problems
 
 

@@ -104,7 +104,8 @@ class Flight:
     clock against the connection the options or the mission name.
 
     Made, it has read what the mission flies (:attr:`context`, unless given: raises Problems for a ``resume`` log
-    that is no flight of it); :meth:`fly` connects and flies.
+    that is no flight of it); :meth:`fly` connects and flies, or flies over a link already open (several flights
+    in turn on one link: each a new Flight, the link the caller's).
     """
 
     def __init__(self, mission: Mission, options: FlightOptions = FlightOptions(), stepped: Stepping | None = None,
@@ -136,30 +137,24 @@ class Flight:
             baud=o.baud or self.mission.connection.baud, streams=False,
             tlog=str(flight_log_path(o.tlog, suffix=".tlog")) if o.tlog else None, signing_key=o.signing_key)
 
-    def fly(self) -> FlightEnd:
-        """Connect, fly to the end, and say how it ended; raises FlightError for what cannot be flown."""
-        from executive.mavlink.link import LinkError
+    def fly(self, link: MavlinkLink | None = None) -> FlightEnd:
+        """Connect, fly to the end, and say how it ended; raises FlightError for what cannot be flown.
+
+        Given ``link`` (open, its autopilot heard), the flight flies over it instead of connecting, and leaves it
+        open: the options' connection, baud, tlog and signing key are the link's own then."""
         o, mission = self.options, self.mission
-        try:
-            config = self.link_config()
-        except OSError as exc:
-            raise FlightError(f"--tlog {o.tlog}: {exc}") from None
-        if not config.url:
-            raise FlightError(f"{mission.path}: no connection url; give --connect URL")
-        log_file = self._open_log()
-        started = monotonic()
-        try:
-            link = open_link(config, self.stepped)
-        except LinkError as exc:
-            if log_file is not None:
-                log_file.close()
-            reason = str(exc)
-            result = RunResult(Outcome.NO_LINK, reason, duration_s=monotonic() - started,
-                               bad_frames=exc.bad_frames)
-            return FlightEnd(result, f"no link: {reason}")
+        kept = link is not None
+        if link is None:
+            opened = self._connect()
+            if isinstance(opened, FlightEnd):
+                return opened
+            link, log_file = opened
+        else:
+            log_file = self._open_log()
         wrong = wrong_autopilot(mission, link)
         if wrong:
-            link.close()
+            if not kept:
+                link.close()
             if log_file is not None:
                 log_file.close()
             raise FlightError(wrong)
@@ -173,7 +168,8 @@ class Flight:
                 jsonl = JsonLinesLog(log_file, {"diagram": {"source": drawn.source, "ids": drawn.ids}})
 
             def close_link() -> LinkTally:
-                link.close()
+                if not kept:
+                    link.close()
                 counts = link.signing_counts()
                 return LinkTally(link.bad_frames, counts.as_dict() if counts is not None else None)
 
@@ -191,7 +187,8 @@ class Flight:
                 raise FlightError(f"--api {o.api.given}: {exc}") from None
             result = self._run(runner, link, api)
         finally:
-            link.close()
+            if not kept:
+                link.close()
             if log_file is not None and not log_file.closed:  # the run raised: keep what it logged
                 if jsonl is not None:
                     jsonl.close()  # and unhooks its event handlers
@@ -200,6 +197,27 @@ class Flight:
         if o.clock_scale != 1.0:
             result = on_flight_clock(result, o.clock_scale)
         return FlightEnd(result, result.line())
+
+    def _connect(self) -> tuple[MavlinkLink, TextIO | None] | FlightEnd:
+        """The link the options and the mission name, open, and the flight log; or the flight's end, no link."""
+        from executive.mavlink.link import LinkError
+        try:
+            config = self.link_config()
+        except OSError as exc:
+            raise FlightError(f"--tlog {self.options.tlog}: {exc}") from None
+        if not config.url:
+            raise FlightError(f"{self.mission.path}: no connection url; give --connect URL")
+        log_file = self._open_log()
+        started = monotonic()
+        try:
+            return open_link(config, self.stepped), log_file
+        except LinkError as exc:
+            if log_file is not None:
+                log_file.close()
+            reason = str(exc)
+            result = RunResult(Outcome.NO_LINK, reason, duration_s=monotonic() - started,
+                               bad_frames=exc.bad_frames)
+            return FlightEnd(result, f"no link: {reason}")
 
     def _open_log(self) -> TextIO | None:
         """The flight log, opened before connecting: a path that cannot be written is exit 2, nothing sent."""

@@ -66,3 +66,23 @@ def test_a_flight_in_this_process_is_the_flight_bt_exec_run_flies_byte_for_byte(
     here = json.loads(json.dumps(end.result.summary()))
     assert {k: v for k, v in here.items() if k != "tick_ms"} == {k: v for k, v in summary.items() if k != "tick_ms"}
     assert (tmp_path / "here.tlog").read_bytes() == (tmp_path / "cli.tlog").read_bytes()
+
+
+@pytest.mark.slow
+@pytest.mark.timeout(180)
+def test_flights_in_turn_over_one_link_each_fly_and_leave_it_open():
+    """``fly(link)``: a bench's trials (or any caller's flights in turn) over one link the caller keeps."""
+    from executive.flight.connect import open_link
+    from executive.mavlink.link_config import LinkConfig
+
+    stepped = SteppedFlight(["--autopilot", "ardupilot", "--seed", "5"])
+    link = open_link(LinkConfig(url=stepped.url), stepped)
+    try:
+        mission = load_mission(SURVEY, leaves())
+        ends = [Flight(mission, FlightOptions(), stepped).fly(link) for _ in range(2)]
+        assert [e.result.result for e in ends] == [Outcome.COMPLETED] * 2, [e.line for e in ends]
+        assert [e.result.pois_reached for e in ends] == [10, 10]
+        assert not link._closed
+    finally:
+        link.close()
+        stepped.close()
