@@ -2,7 +2,8 @@
 
 The test-only format below (``tpoi``: a ``TPOI 1`` header line, then ``lat lon [name]`` rows) is registered in one
 place, the fixture, and every part of the executive that reads or writes files uses it: the content sniffing of
-``auto``, ``--format``, a mission's ``pois: {format: ...}``, ``bt-exec show``, ``bt-exec check``'s telling a PoI
+``auto``, ``--format``, a mission's ``pois: {format: ...}``, ``bt-exec show``, ``bt-exec upload``,
+``bt-exec check``'s telling a PoI
 file from a mission, ``bt-exec plan -o`` and the writer's choice by suffix. Unregistered, it is gone.
 """
 
@@ -21,7 +22,7 @@ from executive.mission.files.registry import register, unregister
 from executive.mission.files.written import Written
 from executive.mission.types import Poi, check_poi_position
 from executive.schema.yaml_source import Problems, SchemaError
-from tests.conftest import ROOT
+from tests.conftest import ROOT, sim_url
 
 HEADER = "TPOI 1"
 
@@ -105,6 +106,23 @@ def test_show_reads_it_and_takes_its_name(tpoi, tmp_path, capsys):
     assert main(["show", str(bad)]) == 2 and f"{bad}:2: " in capsys.readouterr().err
 
 
+def test_upload_sends_its_pois_told_by_content_or_by_format(tpoi, tmp_path, make_sim, capsys):
+    for given in ([], ["--format", "tpoi"]):
+        sim = make_sim()
+        code = main(["upload", str(_file(tmp_path)), *given, "--connect", sim_url(sim), "--altitude", "25", "--json"])
+        out = json.loads(capsys.readouterr().out)
+        assert code == 0 and out["result"] == "accepted" and out["verified"] is True, out
+        waypoints = [i for i in sim.model.mission if i.command == mavlink.MAV_CMD_NAV_WAYPOINT]
+        assert [(round(i.x / 1e7, 4), round(i.y / 1e7, 4), i.z) for i in waypoints[-2:]] == [
+            (-30.0724, -51.1194, 25), (-30.0730, -51.1180, 25)]
+
+
+def test_every_format_option_offers_it(tpoi, capsys):
+    for command in ("show", "upload"):
+        assert main([command, "--help"]) == 0
+        assert "tpoi" in capsys.readouterr().out, command
+
+
 def test_a_mission_names_it_and_check_knows_its_files(tpoi, tmp_path, capsys):
     _file(tmp_path, "pts.tpoi")
     mission = tmp_path / "m.yaml"
@@ -130,5 +148,7 @@ def test_unregistered_it_is_gone(tmp_path, capsys):
         read_mission_file(_file(tmp_path))
     assert main(["show", str(_file(tmp_path)), "--format", "tpoi"]) == 2
     assert "invalid choice: 'tpoi' (choose from 'auto', 'float64'," in capsys.readouterr().err
+    assert main(["upload", str(_file(tmp_path)), "--format", "tpoi", "--connect", "udpout:127.0.0.1:9"]) == 2
+    assert "invalid choice: 'tpoi'" in capsys.readouterr().err
     with pytest.raises(ValueError, match=r"cannot write \.tpoi"):
         write_mission_file(tmp_path / "w.tpoi", [], None)
