@@ -1,5 +1,8 @@
 """``python -m bench [NAME ...] [--quick] [--runs N] [--peer URL]``: every benchmark, or the ones named.
 
+Each run is appended to the benchmark's record, ``bench/results/NAME.json``; ``python -m bench page`` then writes
+docs/performance.md from the records (bench/page.py).
+
 Run with the project's venv (``.venv/bin/python -m bench``) after README's install; the upload comparison needs
 the test extra (MAVSDK), the route one the bench extra (elkai). ``--quick`` runs tiny sizes once, for CI, so that
 the benchmarks do not rot; no benchmark asserts on a time.
@@ -48,9 +51,14 @@ def missing(name: str) -> list[str]:
 
 
 def main(argv: list[str] | None = None) -> int:
+    argv = sys.argv[1:] if argv is None else argv
+    if argv[:1] == ["page"]:
+        from bench.page import main as page
+        return page(argv[1:])
     p = argparse.ArgumentParser(prog="python -m bench", description=__doc__,
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("names", nargs="*", metavar="NAME", help=", ".join(BENCHMARKS))
+    p.add_argument("names", nargs="*", metavar="NAME",
+                   help=", ".join(BENCHMARKS) + "; or page: write docs/performance.md from the records")
     p.add_argument("--quick", action="store_true", help="tiny sizes, one run each (CI)")
     p.add_argument("--runs", type=int, default=5, help="runs per contender, alternated [5]")
     p.add_argument("--peer", action="append", default=[], metavar="URL",
@@ -62,6 +70,8 @@ def main(argv: list[str] | None = None) -> int:
         print(f"python -m bench: unknown benchmark {', '.join(unknown)}; choose from {', '.join(BENCHMARKS)}",
               file=sys.stderr)
         return 2
+    from bench import common
+    common.QUICK = args.quick
     code = 0
     for name in names:
         absent = missing(name)

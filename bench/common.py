@@ -1,4 +1,8 @@
-"""What every benchmark shares: contenders alternated run by run, median/min/max, a table, results.json."""
+"""What every benchmark shares: contenders alternated run by run, median/min/max, a table, its record.
+
+Each run is a record appended to ``bench/results/NAME.json`` (committed): when, on what machine, at which commit,
+under what load, quick or not, its figures and notes. ``python -m bench page`` writes docs/performance.md from
+those records (bench/page.py)."""
 
 from __future__ import annotations
 
@@ -6,13 +10,16 @@ import json
 import os
 import platform
 import statistics
+import subprocess
 import time
 from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
-RESULTS = Path(os.environ.get("BENCH_RESULTS") or Path(__file__).resolve().parent / "results.json")
+# The records' folder (BENCH_RESULTS names another: the tests' runs keep out of the committed records).
+RESULTS = Path(os.environ.get("BENCH_RESULTS") or Path(__file__).resolve().parent / "results")
+QUICK = False  # set by ``python -m bench --quick``: the records say their figures are tiny sizes, run once
 
 
 @dataclass
@@ -62,20 +69,41 @@ def table(title: str, header: list[str], rows: list[list[str]]) -> str:
 
 
 def save(name: str, figures: list[Figure], notes: list[str] | None = None) -> None:
-    """Merge this benchmark's figures into bench/results.json (one entry per benchmark, the latest run)."""
-    data: dict[str, Any] = {}
-    if RESULTS.exists():
-        try:
-            data = json.loads(RESULTS.read_text())
-        except ValueError:
-            data = {}
-    data[name] = {"when": time.strftime("%Y-%m-%d %H:%M:%S"), "machine": machine(),
-                  "figures": [dict(asdict(f), median=f.median) for f in figures], "notes": notes or []}
-    RESULTS.write_text(json.dumps(data, indent=2) + "\n")
+    """Append this run of benchmark ``name`` to its record, ``RESULTS/NAME.json`` (every run kept, oldest first)."""
+    RESULTS.mkdir(parents=True, exist_ok=True)
+    path = RESULTS / f"{name}.json"
+    records = load_records(path)
+    records.append({"when": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()), "machine": machine(),
+                    "commit": commit(), "load": [round(x, 1) for x in os.getloadavg()], "quick": QUICK,
+                    "figures": [dict(asdict(f), median=f.median) for f in figures], "notes": notes or []})
+    path.write_text(json.dumps({"benchmark": name, "records": records}, indent=1, ensure_ascii=False) + "\n")
+
+
+def load_records(path: Path) -> list[dict[str, Any]]:
+    """The records in ``path`` (none if it does not exist yet)."""
+    if not path.exists():
+        return []
+    records: list[dict[str, Any]] = json.loads(path.read_text())["records"]
+    return records
 
 
 def machine() -> str:
     return f"{platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}"
+
+
+def commit() -> str | None:
+    """The commit measured (``+changes`` when the work tree differs from it outside the records), or None."""
+    root = Path(__file__).resolve().parent.parent
+    try:
+        head = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=root, capture_output=True, text=True,
+                              timeout=10)
+        changed = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no", "--", ".",
+                                  ":(exclude)bench/results"], cwd=root, capture_output=True, text=True, timeout=10)
+    except (OSError, subprocess.SubprocessError):
+        return None
+    if head.returncode != 0:
+        return None
+    return head.stdout.strip() + ("+changes" if changed.stdout.strip() else "")
 
 
 # Runs one command and prints its own rusage. The launcher is a bare interpreter: a child's peak RSS counts the

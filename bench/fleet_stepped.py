@@ -24,6 +24,8 @@ import time
 from pathlib import Path
 from typing import Any
 
+from bench.common import Figure, save
+
 ROOT = Path(__file__).resolve().parent.parent
 # Three PoIs over three vehicles east of the Campus do Vale home: the campaign's small fleet mission.
 BIG_AREA_M = (400.0, 250.0)  # east, north (missions/grid.yaml: max_distance_m 500)
@@ -206,9 +208,9 @@ def fly(world: Any, folder: Path, limit_s: float = 1800.0) -> tuple[dict[str, An
     return summary, time.process_time() - cpu, time.perf_counter() - wall
 
 
-def small(runs: int, profile: bool) -> list[str]:
+def small(runs: int, profile: bool, figures: list[Figure] | None = None) -> list[str]:
     out = []
-    cpus = []
+    cpus, walls = [], []
     with tempfile.TemporaryDirectory(prefix="bench-fleet-stepped-") as tmp:
         for k in range(runs):
             if profile and k == runs - 1:
@@ -218,16 +220,20 @@ def small(runs: int, profile: bool) -> list[str]:
             else:
                 s, cpu, wall = fly(small_world(k + 1), Path(tmp) / f"m{k}")
             cpus.append(cpu)
+            walls.append(wall)
             out.append(f"3 vehicles, 6 PoIs: exit {s['exit_code']}, {s['pois_flown']}/{s['pois_total']} PoIs, "
                        f"{s['stepped']['simulated_s']:.0f} s simulated in {wall:.1f} s wall, {cpu:.2f} s CPU "
                        f"(the flights {PARTS['flights']:.2f}, the coordinator {PARTS['coordinator']:.2f})")
+    if figures is not None:
+        figures.append(Figure("fleet_stepped", "a three-vehicle mission, 6 PoIs: CPU", "bt-exec", seconds=list(cpus),
+                              extra={"wall_s": walls}))
     cpus.sort()
     out.append(f"CPU per three-vehicle mission: median {cpus[len(cpus) // 2]:.2f} s (goal about 2.4 s: 500 in "
                f"10 min on 2 cores)")
     return out
 
 
-def large(n: int, dropouts: int, sample: bool = False) -> str:
+def large(n: int, dropouts: int, sample: bool = False, figures: list[Figure] | None = None) -> str:
     from executive.fleet import allocation
     from executive.fleet import dropouts as drop_mod
     timings: dict[str, list[float]] = {"allocate": []}
@@ -265,6 +271,12 @@ def large(n: int, dropouts: int, sample: bool = False) -> str:
     for p in s["pois_uncovered"]:
         why = str(p["uncovered"]).split(":")[0][:60]
         reasons[why] = reasons.get(why, 0) + 1
+    if figures is not None:
+        figures.append(Figure("fleet_stepped", f"{n} vehicles, {s['pois_total']} points, {dropouts} drop-outs: CPU",
+                              "bt-exec", seconds=[cpu],
+                              extra={"simulated_s": sim_s, "wall_s": wall, "peak_rss_mb": peak / 1024,
+                                     "coordinator_cpu_s": PARTS["coordinator"], "pois_flown": s["pois_flown"],
+                                     "pois_uncovered": len(s["pois_uncovered"])}))
     return (f"{n} vehicles, survey of {s['pois_total']} points, {dropouts} battery drop-outs: exit {s['exit_code']}, "
             f"{s['pois_flown']}/{s['pois_total']} flown, {len(s['pois_uncovered'])} uncovered (each with its "
             f"reason), {len(s['reallocations'])} re-allocations\n"
@@ -282,9 +294,11 @@ def large(n: int, dropouts: int, sample: bool = False) -> str:
 
 def run(quick: bool = False, runs: int = 5, peers: list[str] | None = None) -> str:
     lines = ["fleet_stepped: fleet missions on the stepped clock, in one process"]
-    lines += small(1 if quick else runs, False)
+    figures: list[Figure] = []
+    lines += small(1 if quick else runs, False, figures)
     if not quick:
-        lines.append(large(10, 5))
+        lines.append(large(10, 5, figures=figures))
+    save("fleet_stepped", figures)
     return "\n".join(lines)
 
 

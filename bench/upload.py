@@ -35,7 +35,7 @@ MAVSDK_LOG = RESULTS.with_name("upload-mavsdk.log")
 
 def _mavsdk_log_to_file() -> None:
     """MAVSDK's C++ core logs every connection and component at debug level to stderr; keep it in a file, beside
-    results.json, so that the benchmark's own output is its table."""
+    the records' folder, so that the benchmark's own output is its table."""
     from mavsdk.logging import log_subscribe
     log = MAVSDK_LOG.open("w", encoding="utf-8")
 

@@ -13,10 +13,12 @@ pytestmark = [pytest.mark.slow, pytest.mark.timeout(300)]
 
 
 def test_python_m_bench_quick_runs_every_benchmark_it_can(tmp_path):
-    results = tmp_path / "results.json"
+    results = tmp_path / "results"
     proc = subprocess.run([sys.executable, "-m", "bench", "--quick"], capture_output=True, text=True, cwd=ROOT,
                           timeout=280, env=dict(os.environ, BENCH_RESULTS=str(results)))
-    data = json.loads(results.read_text())
+    records = {path.stem: json.loads(path.read_text())["records"] for path in results.glob("*.json")}
+    assert all(len(r) == 1 and r[0]["quick"] for r in records.values()), records  # each run once, said quick
+    data = {name: r[-1] for name, r in records.items()}
     assert {"upload", "startup", "parse", "survey", "reaction", "load", "links", "soak", "api",
             "campaign"} <= set(data), \
         proc.stdout
@@ -32,7 +34,7 @@ def test_python_m_bench_quick_runs_every_benchmark_it_can(tmp_path):
     assert all(f["extra"].get("request_to_item_us") for f in upload if "UDP" in f["case"]), upload  # the tap
     serial = [f for f in upload if "baud" in f["case"]]
     assert serial and all(f["extra"]["floor_s"] > 0 for f in serial), upload  # the slow line, against its floor
-    # MAVSDK's own debug log goes to a file beside results.json, not into the benchmark's output.
+    # MAVSDK's own debug log goes to a file beside the records, not into the benchmark's output.
     assert "Discovered component" not in proc.stdout + proc.stderr
     assert "Discovered component" in (tmp_path / "upload-mavsdk.log").read_text()
     assert {"import floor", "bt-exec --help"} <= {f["contender"] for f in figures("startup")}
