@@ -142,23 +142,22 @@ def _fly(link: Any, tick_hz: float, trials: int, rng: random.Random, set_capacit
 
 
 def _trials(tick_hz: float, trials: int, rng: random.Random) -> tuple[list[float], list[str]]:
-    from executive.mavlink.link import MavlinkLink
+    from executive.flight.connect import open_link
     from executive.mavlink.link_config import LinkConfig
     from executive.sim.process import SimProcess
 
     trace = Path(tempfile.mkdtemp(prefix="bench-reaction-")) / "trace.jsonl"
     sim = SimProcess(["--speedup", "50", "--gps-delay", "0", "--prearm", "0", "--trace", str(trace)])
-    link = MavlinkLink(LinkConfig(url=sim.url))
+    link = None
     try:
-        link.open()
-        if not link.wait_autopilot(10):
-            raise RuntimeError("no autopilot")
+        link = open_link(LinkConfig(url=sim.url, connect_timeout_s=10))
         _wait(lambda: (link.store.snapshot().battery_remaining_pct or 0) > 90, 10, "the battery stream")
         # Put back as a 1000 Ah pack: the simulator's battery drains 50× faster too, and the charge used in
         # earlier trials must read as a full pack again.
         _, problems = _fly(link, tick_hz, trials, rng, lambda mah: _param_set(link, "BATT_CAPACITY", mah), 1e6, 60)
     finally:
-        link.close()
+        if link is not None:
+            link.close()
         sim.stop()
     return latencies(trace), problems
 
@@ -167,18 +166,15 @@ def _sitl_trials(tick_hz: float, trials: int, rng: random.Random) -> tuple[list[
     import sys
     sys.path.insert(0, str(ROOT))
     from bench.tap import Tap
-    from executive.mavlink.link import MavlinkLink
+    from executive.flight.connect import open_link
     from executive.mavlink.link_config import LinkConfig
     from tests.sitl.conftest import GroundStation, Sitl
 
     sitl = Sitl(Path(tempfile.mkdtemp(prefix="bench-reaction-sitl-")), speedup=10)
     tap = Tap("tcp", ("127.0.0.1", sitl.base), kept=(*BATTERY_MESSAGES, "COMMAND_LONG", "COMMAND_INT", "SET_MODE"))
-    link = MavlinkLink(LinkConfig(url=tap.url))
-    gcs = None
+    link = gcs = None
     try:
-        link.open()
-        if not link.wait_autopilot(20):
-            raise RuntimeError("no autopilot")
+        link = open_link(LinkConfig(url=tap.url, connect_timeout_s=20))
         gcs = GroundStation(sitl.gcs_url)
         full = gcs.get_param("BATT_CAPACITY") or 5100.0
         drains, problems = _fly(link, tick_hz, trials, rng, lambda mah: gcs.set_param("BATT_CAPACITY", mah), full,
@@ -187,7 +183,8 @@ def _sitl_trials(tick_hz: float, trials: int, rng: random.Random) -> tuple[list[
     finally:
         if gcs is not None:
             gcs.close()
-        link.close()
+        if link is not None:
+            link.close()
         tap.stop()
         sitl.stop()
 
