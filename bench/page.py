@@ -38,6 +38,7 @@ TABLES = {
     "arducopter-sitl": ["what", "figure"],
 }
 DATED = {"benchmarks"}
+MORE = 300  # characters of a figure's other values shown
 # The order the benchmarks' rows are given in; records of any other name follow, by name.
 ORDER = ("upload", "reaction", "load", "api", "startup", "parse", "fleet", "fleet_stepped", "dropouts", "survey",
          "route", "links", "soak", "campaign", "sitl")
@@ -98,6 +99,8 @@ def _extra(value: Any) -> str:
 
 def _figure_row(figure: dict[str, Any]) -> list[str]:
     more = "; ".join(f"{k} {_extra(v)}" for k, v in figure.get("extra", {}).items() if v is not None)
+    if len(more) > MORE:
+        more = more[:MORE] + " … (the record has the rest)"
     if figure.get("error"):
         return [figure["case"], figure["contender"], f"failed: {figure['error']}", "", "", "", more]
     seconds = figure.get("seconds") or []
