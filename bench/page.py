@@ -7,10 +7,10 @@ hold for that table, and ``{{latest}}`` by each benchmark's latest run as it rec
 
 A record ``bench/results/NAME.json`` is ``{"benchmark": NAME, "records": [...]}``, oldest first. A run saved by
 the benchmark has ``when``, ``machine``, ``commit``, ``load`` (the load average over 1, 5 and 15 minutes),
-``quick``, ``figures`` and ``notes``. A record written by hand (figures the page gave before the records began, or
-measured outside a benchmark's run) has ``carried_over`` (where its figures come from), ``when`` as the figures
-were dated (null if they were not), ``machine``, and ``tables``: ``[{"table": ID, "rows": [[cell, ...], ...]}]``,
-each row with the cells of :data:`TABLES` [ID].
+``quick``, ``figures`` and ``notes``. A record written by hand has ``carried_over`` (figures the page gave before
+the records began: where they come from) or ``by_hand`` (figures measured outside a benchmark's run: how), ``when``
+as the figures were dated (null if they were not), ``machine``, ``commit`` and ``load`` where known, and
+``tables``: ``[{"table": ID, "rows": [[cell, ...], ...]}]``, each row with the cells of :data:`TABLES` [ID].
 """
 
 from __future__ import annotations
@@ -62,7 +62,9 @@ def _markdown(columns: list[str], rows: list[list[str]]) -> str:
 
 def _when(record: dict[str, Any]) -> str:
     when = record.get("when") or "not dated"
-    return f"{when}, carried over" if record.get("carried_over") else str(when)
+    if record.get("carried_over"):
+        return f"{when}, carried over"
+    return f"{when}, by hand" if record.get("by_hand") else str(when)
 
 
 def table(table_id: str, by_name: dict[str, list[dict[str, Any]]]) -> str:
@@ -115,7 +117,7 @@ def latest(by_name: dict[str, list[dict[str, Any]]], described: dict[str, str]) 
     with no such run yet."""
     out, never = [], []
     for name in described:
-        runs = [r for r in by_name.get(name, []) if not r.get("carried_over")]
+        runs = [r for r in by_name.get(name, []) if not (r.get("carried_over") or r.get("by_hand"))]
         if not runs:
             never.append(f"`{name}`")
             continue

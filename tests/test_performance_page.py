@@ -23,7 +23,7 @@ def test_every_record_is_dated_and_says_where_it_came_from():
         assert data["benchmark"] == path.stem and data["records"], path
         for record in data["records"]:
             assert record["machine"], path
-            if record.get("carried_over"):  # as the hand-written page gave it: its date, if it gave one
+            if record.get("carried_over") or record.get("by_hand"):  # its date as given, if it was
                 assert record["tables"] and not record["figures"], path
             else:  # a run the benchmark saved itself
                 assert record["when"] and "load" in record and "commit" in record and record["figures"], path
@@ -76,3 +76,18 @@ def test_bench_page_check_says_a_stale_page(tmp_path):
     assert stale.read_text() == (ROOT / "docs" / "performance.md").read_text()
     proc = subprocess.run([*run, "--check"], capture_output=True, text=True, cwd=ROOT, timeout=60)
     assert proc.returncode == 0, proc.stderr
+
+
+def test_a_record_written_by_hand_is_a_row_marked_so_and_no_run(tmp_path):
+    records = tmp_path / "results"
+    shutil.copytree(ROOT / "bench" / "results", records)
+    path = records / "startup.json"
+    data = json.loads(path.read_text())
+    data["records"].append({"when": "2026-12-25", "machine": "a Raspberry Pi 4", "by_hand": "callgrind, by hand",
+                            "tables": [{"table": "benchmarks", "rows": [["check on a Pi", "1 s", "", "", ""]]}],
+                            "figures": [], "notes": []})
+    path.write_text(json.dumps(data))
+    text = page.page(records)
+    assert "| check on a Pi | 1 s |  |  |  | 2026-12-25, by hand |" in text
+    assert text.split("### startup", 1)[1].split("###", 1)[0] == \
+        page.page(ROOT / "bench" / "results").split("### startup", 1)[1].split("###", 1)[0]
