@@ -6,9 +6,9 @@ PARAM_SET of ``BATT_CAPACITY`` to 1 mAh (how the SITL tests drain ArduCopter's b
 exceeds the pack, so the remaining charge reads 0 %) makes the next SYS_STATUS report a critical battery. Both
 ends are stamped by the simulator on its monotonic clock, from its trace: the first SYS_STATUS or BATTERY_STATUS
 below the critical threshold leaving it, and the executive's LAND (DO_SET_MODE, SET_MODE or NAV_LAND) arriving.
-The executive runs in this process with one link kept across trials; each trial builds a fresh tree. The capacity
-is put back (as a pack so large that the charge used so far leaves it full) and the vehicle is on the ground,
-disarmed, before the next.
+The executive runs in this process with one link kept across trials; each trial is a fresh
+:class:`~executive.flight.flight.Flight` flown over it (``fly(link)``). The capacity is put back (as a pack so
+large that the charge used so far leaves it full) and the vehicle is on the ground, disarmed, before the next.
 
 On ArduCopter SITL (``../shared/ardupilot-sitl``, speed-up 10), when present, a few trials at each rate: the
 executive connects through a wire tap in its own process (``bench/tap.py``) that stamps both ends, and a ground
@@ -106,26 +106,18 @@ def _fly(link: Any, tick_hz: float, trials: int, rng: random.Random, set_capacit
          full: float, timeout_s: float) -> tuple[list[float], list[str]]:
     """Fly ``trials`` surveys, each drained to critical once airborne: when each drain was asked for
     (``time.monotonic()``), and what went other than expected."""
-    import py_trees
-
     from executive.cli.inputs import leaves
+    from executive.flight.flight import Flight, FlightEnd
     from executive.flight.mission_file import load_mission
-    from executive.tree import blackboard
-    from executive.tree.blackboard import MissionContext
-    from executive.tree.runner import Aircraft, Runner
-    from executive.tree.ticks import TickTiming
-    from executive.vehicle.mavlink_vehicle import Vehicle
+    from executive.flight.options import FlightOptions
 
     mission = load_mission(ROOT / "missions" / "survey.yaml", leaves())
     store, problems, drains = link.store, [], []
     for n in range(trials):
-        blackboard.reset()
-        ctx = MissionContext(mission.name, mission.pois, dict(mission.parameters))
-        runner = Runner(mission.build(), ctx, Aircraft(store.snapshot, Vehicle(link)), TickTiming(tick_hz))
-        store.on_safety_change = runner.wake.set
-        link.on_protocol_event = runner.wake.set
-        result: list[Any] = []
-        thread = threading.Thread(target=lambda runner=runner, result=result: result.append(runner.run()), daemon=True)
+        flight = Flight(mission, FlightOptions(tick_hz=tick_hz))
+        ended: list[FlightEnd] = []
+        thread = threading.Thread(target=lambda flight=flight, ended=ended: ended.append(flight.fly(link)),
+                                  daemon=True)
         thread.start()
         try:
             _wait(lambda: (s := store.snapshot()).armed and (s.alt_rel_m or 0) > 3, timeout_s, "take-off")
@@ -134,38 +126,38 @@ def _fly(link: Any, tick_hz: float, trials: int, rng: random.Random, set_capacit
             set_capacity(1.0)
             thread.join(timeout_s)
             if thread.is_alive():
-                runner.request_stop("benchmark trial over time")
+                flight.request_stop("benchmark trial over time")
                 thread.join(10)
                 problems.append(f"trial {n}: the tree did not end")
-            elif result and result[0].summary().get("emergency") != "battery_critical":
-                problems.append(f"trial {n}: ended {result[0].summary().get('result')} "
-                                f"({result[0].summary().get('reason')})")
+            elif ended and ended[0].result.summary().get("emergency") != "battery_critical":
+                summary = ended[0].result.summary()
+                problems.append(f"trial {n}: ended {summary.get('result')} ({summary.get('reason')})")
+            elif not ended:
+                problems.append(f"trial {n}: the flight raised (see its traceback above)")
         finally:
             set_capacity(full)
             _wait(lambda: not store.snapshot().armed, timeout_s, "disarm")
             _wait(lambda: (store.snapshot().battery_remaining_pct or 0) > 50, 20, "the battery put back")
-        py_trees.blackboard.Blackboard.clear()
     return drains, problems
 
 
 def _trials(tick_hz: float, trials: int, rng: random.Random) -> tuple[list[float], list[str]]:
-    from executive.mavlink.link import MavlinkLink
+    from executive.flight.connect import open_link
     from executive.mavlink.link_config import LinkConfig
     from executive.sim.process import SimProcess
 
     trace = Path(tempfile.mkdtemp(prefix="bench-reaction-")) / "trace.jsonl"
     sim = SimProcess(["--speedup", "50", "--gps-delay", "0", "--prearm", "0", "--trace", str(trace)])
-    link = MavlinkLink(LinkConfig(url=sim.url))
+    link = None
     try:
-        link.open()
-        if not link.wait_autopilot(10):
-            raise RuntimeError("no autopilot")
+        link = open_link(LinkConfig(url=sim.url, connect_timeout_s=10))
         _wait(lambda: (link.store.snapshot().battery_remaining_pct or 0) > 90, 10, "the battery stream")
         # Put back as a 1000 Ah pack: the simulator's battery drains 50× faster too, and the charge used in
         # earlier trials must read as a full pack again.
         _, problems = _fly(link, tick_hz, trials, rng, lambda mah: _param_set(link, "BATT_CAPACITY", mah), 1e6, 60)
     finally:
-        link.close()
+        if link is not None:
+            link.close()
         sim.stop()
     return latencies(trace), problems
 
@@ -174,18 +166,15 @@ def _sitl_trials(tick_hz: float, trials: int, rng: random.Random) -> tuple[list[
     import sys
     sys.path.insert(0, str(ROOT))
     from bench.tap import Tap
-    from executive.mavlink.link import MavlinkLink
+    from executive.flight.connect import open_link
     from executive.mavlink.link_config import LinkConfig
     from tests.sitl.conftest import GroundStation, Sitl
 
     sitl = Sitl(Path(tempfile.mkdtemp(prefix="bench-reaction-sitl-")), speedup=10)
     tap = Tap("tcp", ("127.0.0.1", sitl.base), kept=(*BATTERY_MESSAGES, "COMMAND_LONG", "COMMAND_INT", "SET_MODE"))
-    link = MavlinkLink(LinkConfig(url=tap.url))
-    gcs = None
+    link = gcs = None
     try:
-        link.open()
-        if not link.wait_autopilot(20):
-            raise RuntimeError("no autopilot")
+        link = open_link(LinkConfig(url=tap.url, connect_timeout_s=20))
         gcs = GroundStation(sitl.gcs_url)
         full = gcs.get_param("BATT_CAPACITY") or 5100.0
         drains, problems = _fly(link, tick_hz, trials, rng, lambda mah: gcs.set_param("BATT_CAPACITY", mah), full,
@@ -194,7 +183,8 @@ def _sitl_trials(tick_hz: float, trials: int, rng: random.Random) -> tuple[list[
     finally:
         if gcs is not None:
             gcs.close()
-        link.close()
+        if link is not None:
+            link.close()
         tap.stop()
         sitl.stop()
 
