@@ -1,45 +1,37 @@
-"""The leaves, and the registry that makes them known to the loader under their class names."""
+"""The leaves, and the registry that makes them known to the loader under their class names.
 
-from behaviours.arm import Arm
-from behaviours.battery import BatteryCritical, BatteryLow
-from behaviours.build_mission import BuildMission
-from behaviours.change_mission import ChangeMission
-from behaviours.change_on_ground import ChangeOnGround
-from behaviours.disarm import Disarm
-from behaviours.enable_fence import EnableFence
-from behaviours.end_mission import EndMission
-from behaviours.geofence import GeofenceBreach
-from behaviours.land_now import LandNow
-from behaviours.link_lost import LinkLost
-from behaviours.link_resync import LinkResync
-from behaviours.mission_replaced import MissionReplaced
-from behaviours.monitor_mission import MonitorMission
-from behaviours.pilot_override import PilotOverride
-from behaviours.plan_route import PlanRoute
-from behaviours.read_pois import ReadPOIs
-from behaviours.return_to_launch import ReturnToLaunch
-from behaviours.start_mission import StartMission
-from behaviours.upload_fence import UploadFence
-from behaviours.upload_mission import UploadMission
-from behaviours.wait_for_start import WaitForStart
-from behaviours.wait_landed import WaitLanded
-from behaviours.wait_standby import WaitStandby
+A leaf's module is imported on first use (``from behaviours import Arm``, or a tree that builds it): the loader
+reads every leaf's ports from the ports index (behaviours/ports_index.py, generated from the leaves by
+``python -m behaviours.index``), so reading and checking a tree imports none of them.
+"""
+
+from __future__ import annotations
+
+import importlib
+from typing import Any
+
+from behaviours.ports_index import INDEX
 from executive.tree.registry import LeafRegistry
 
-LEAVES = (
-    WaitStandby, ReadPOIs, PlanRoute, BuildMission, UploadMission, UploadFence, EnableFence, Arm, StartMission,
-    MonitorMission, ChangeMission, ChangeOnGround,
-    EndMission, WaitLanded, Disarm, BatteryCritical, BatteryLow, GeofenceBreach, PilotOverride, MissionReplaced,
-    LinkLost, LinkResync, ReturnToLaunch, LandNow, WaitForStart,
-)
 
-
-def leaf_registry() -> LeafRegistry:
-    """Every leaf of this package, registered under its class name."""
+def leaf_registry(from_index: bool = True) -> LeafRegistry:
+    """Every leaf of this package, registered under its class name: from the ports index, each class imported
+    when first built (``from_index=False``: every class imported now and registered from its own declarations)."""
     registry = LeafRegistry()
-    for cls in LEAVES:
-        registry.register(cls)
+    for name, (module, ports, roles, branch) in INDEX.items():
+        if from_index:
+            registry.register_indexed(name, module, ports, roles, branch)
+        else:
+            registry.register(getattr(importlib.import_module(module), name))
     return registry
 
 
-__all__ = [cls.__name__ for cls in LEAVES] + ["LEAVES", "leaf_registry"]
+def __getattr__(name: str) -> Any:
+    if name in INDEX:
+        return getattr(importlib.import_module(INDEX[name][0]), name)
+    if name == "LEAVES":
+        return tuple(getattr(importlib.import_module(module), leaf) for leaf, (module, *_) in INDEX.items())
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+__all__ = [*INDEX, "LEAVES", "leaf_registry"]

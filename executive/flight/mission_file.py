@@ -32,7 +32,7 @@ from executive.schema import yaml_source
 from executive.schema.checker import Checker
 from executive.schema.ports import Port, PortError
 from executive.schema.yaml_source import Loc, Located, Problems, SchemaError
-from executive.tree.loader.build import bind_leaf, build_tree, resolved
+from executive.tree.loader.build import bind_leaf, build_tree, check_build, resolved
 from executive.tree.loader.keys import check_keys
 from executive.tree.loader.node_kinds import Behaviour
 from executive.tree.loader.packaged import packaged
@@ -187,8 +187,8 @@ def load_mission(path: Path | str, registry: LeafRegistry) -> Mission:
         checker.errors.extend(errors)
         mission.document, mission.notes = document, tuple(notes)
     checker.raise_if_any()
-    # Build once now, so that every leaf's own checks run before anything connects.
-    mission.build()
+    # Every leaf's own checks, as its construction would run them, before anything connects.
+    check_build(mission.tree, mission.parameters, registry)
     return mission
 
 

@@ -89,7 +89,7 @@ def _label(node: NodeSpec, name: str, registry: LeafRegistry) -> tuple[str, str,
         lines += [_value(k, v) for k, v in params.items()]
         return "\n".join(lines), *LEAF
     if node.kind == "guard":
-        branch = getattr(registry[node.condition.kind], "branch", None) if (
+        branch = registry.branch(node.condition.kind) if (
             node.condition is not None and node.condition.is_leaf) else None
         head = f"guard: {branch}" if branch else f"guard {name}"
         return f"{head}\n(condition first, every tick)", *SHAPES["guard"]
@@ -178,7 +178,7 @@ def diagram(root: NodeSpec, registry: LeafRegistry, title: str, root_file: str,
         for node, name in nodes:
             children[name] = [name_of[id(k)] for k in ([node.condition] if node.condition else []) + node.children]
         conditions = {name for node, name in nodes
-                      if node.is_leaf and getattr(registry[node.kind], "branch", None) is not None}
+                      if node.is_leaf and registry.branch(node.kind) is not None}
         quiet = not_fired(children, conditions, statuses)
     clusters: dict[str, Any] = {}
     for node, name in nodes:

@@ -153,11 +153,23 @@ def updates(name: str, key: str, doc: str = "", *, of: Any, role: Output | None 
 
 
 def type_name(t: Any) -> str:
-    """``list[Poi]`` for ``list[executive.mission.types.Poi]``: a key's type as a person reads it."""
+    """``list[Poi]`` for ``list[executive.mission.types.Poi]`` (the type, or its :func:`type_key`): a key's type as
+    a person reads it."""
     if t is None:
         return "?"
     text = t.__name__ if isinstance(t, type) and not getattr(t, "__args__", None) else str(t)
     return re.sub(r"\b(?:[a-z_][\w]*\.)+([A-Za-z_]\w*)", r"\1", text)
+
+
+def type_key(t: Any) -> str:
+    """What a key holds, as text: ``bool``, ``executive.mission.types.MissionPlan``,
+    ``list[executive.mission.types.Poi]``. Two key ports agree on a key's type where their texts are equal, so a
+    port may name its type (the ports index does) without importing it. Text is taken as it is."""
+    if isinstance(t, str):
+        return t
+    if isinstance(t, type) and not getattr(t, "__args__", None):
+        return t.__qualname__ if t.__module__ == "builtins" else f"{t.__module__}.{t.__qualname__}"
+    return repr(t)
 
 
 def key_ports(ports: tuple[Port, ...]) -> tuple[KeyPort, ...]:

@@ -18,6 +18,7 @@ import py_trees
 
 from executive.mission.fence import AutopilotFence, Geofence
 from executive.mission.pois import PoiSource
+from executive.schema.ports import type_key
 from executive.tree.requests import ChangeRequest
 
 if TYPE_CHECKING:
@@ -39,6 +40,13 @@ class Key:
             module, _, name = self.held.partition(":")
             return getattr(importlib.import_module(module), name)
         return self.held
+
+    @property
+    def type_key(self) -> str:
+        """What it holds as :func:`~executive.schema.ports.type_key` text, without importing a class it names."""
+        if isinstance(self.held, str):
+            return self.held.replace(":", ".")
+        return type_key(self.held)
 
 
 

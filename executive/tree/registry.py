@@ -9,6 +9,7 @@ The executive knows leaves only through this table; ``behaviours`` fills it
 from __future__ import annotations
 
 import enum
+import importlib
 from collections.abc import Iterator
 from typing import Any
 
@@ -34,10 +35,16 @@ class LeafRole(enum.StrEnum):
 
 
 class LeafRegistry:
-    """Leaf classes by the name a tree file uses for them, with the ports each declares."""
+    """Leaf classes by the name a tree file uses for them, with the ports each declares.
+
+    A leaf may be registered from an index of its ports (:meth:`register_indexed`: bt-exec's own, from
+    behaviours/ports_index.py): a tree is then parsed and checked without importing the leaf's module, which is
+    imported the first time its class is asked for (to build it, or to read its docstring)."""
 
     def __init__(self) -> None:
         self._leaves: dict[str, LeafClass] = {}
+        self._modules: dict[str, str] = {}  # an indexed leaf whose class is not imported yet -> its module
+        self._branches: dict[str, str | None] = {}  # an indexed leaf -> its emergency branch
         self._ports: dict[str, tuple[Port, ...]] = {}
         self._roles: dict[LeafRole, str] = {}
         self._origins: dict[str, str] = {}
@@ -49,7 +56,7 @@ class LeafRegistry:
         key = name or cls.__name__
         if not (isinstance(cls, type) and issubclass(cls, py_trees.behaviour.Behaviour)):
             raise TypeError(f"{key} is not a leaf class (a py_trees Behaviour, e.g. behaviours.base.Leaf)")
-        if key in self._leaves and self._leaves[key] is not cls:
+        if key in self and self[key] is not cls:
             raise ValueError(f"leaf {key!r} from {origin} clashes with the leaf {key!r} from {self._origins[key]}")
         ports = getattr(cls, "ports", ())
         if not all(isinstance(p, Port) for p in ports):
@@ -71,13 +78,35 @@ class LeafRegistry:
         self._roles.update(dict.fromkeys(roles, key))
         return cls
 
+    def register_indexed(self, name: str, module: str, ports: tuple[Port, ...], roles: tuple[LeafRole, ...],
+                         branch: str | None) -> None:
+        """Add leaf ``name``, class ``name`` of ``module``, by its index entry: its class is imported when first
+        asked for. The index is generated from the classes (a test holds them equal), so nothing is checked here."""
+        self._modules[name] = module
+        self._branches[name] = branch
+        self._origins[name] = BT_EXEC
+        self._ports[name] = ports
+        self._roles.update(dict.fromkeys(roles, name))
+
+    def indexed(self, name: str) -> bool:
+        """True where ``name`` was registered from the ports index (so that its ports and constructor are bt-exec's
+        own, whether or not its class is imported yet)."""
+        return name in self._branches
+
+    def branch(self, name: str) -> str | None:
+        """The emergency branch the leaf's condition names (its class's ``branch``), without importing it."""
+        if name in self._branches:
+            return self._branches[name]
+        branch = getattr(self[name], "branch", None)
+        return None if branch is None else str(branch)
+
     def skip(self, name: str, why: str) -> None:
         """Note a class a plugin defines but that cannot be a leaf, so a tree naming it is told ``why``."""
         self._skipped.setdefault(name, why)
 
     def skipped(self, name: str) -> str | None:
         """Why ``name``, a class a plugin defines, is not a leaf; None if no plugin skipped it."""
-        return None if name in self._leaves else self._skipped.get(name)
+        return None if name in self else self._skipped.get(name)
 
     def for_role(self, role: LeafRole) -> str | None:
         """The name of the leaf that declares ``role``, or None."""
@@ -95,22 +124,25 @@ class LeafRegistry:
 
     def build(self, name: str, label: str, params: dict[str, Any]) -> py_trees.behaviour.Behaviour:
         """A new leaf: the class's constructor checks ``params`` against its ports again."""
-        return self._leaves[name](name=label, **params)
+        return self[name](name=label, **params)
 
     def __contains__(self, name: object) -> bool:
-        return name in self._leaves
+        return name in self._origins
 
     def __getitem__(self, name: str) -> LeafClass:
+        module = self._modules.pop(name, None)
+        if module is not None:
+            self._leaves[name] = getattr(importlib.import_module(module), name)
         return self._leaves[name]
 
     def __iter__(self) -> Iterator[str]:
-        return iter(self._leaves)
+        return iter(self._origins)
 
     def __len__(self) -> int:
-        return len(self._leaves)
+        return len(self._origins)
 
     def items(self) -> Iterator[tuple[str, LeafClass]]:
-        return iter(self._leaves.items())
+        return iter([(name, self[name]) for name in self._origins])
 
     def names(self) -> list[str]:
-        return sorted(self._leaves)
+        return sorted(self._origins)

@@ -5,7 +5,7 @@ from __future__ import annotations
 from typing import Any
 
 from executive.schema.checker import Checker
-from executive.schema.ports import PortError
+from executive.schema.ports import PortError, bind
 from executive.schema.yaml_source import Problems, SchemaError
 from executive.tree.loader.node_kinds import NODE_KINDS, Behaviour
 from executive.tree.loader.parameters import resolve
@@ -24,6 +24,30 @@ def resolved(tree: TreeSpec, values: dict[str, Any], registry: LeafRegistry) -> 
 def build_tree(tree: TreeSpec, values: dict[str, Any], registry: LeafRegistry) -> Behaviour:
     """Build fresh py_trees behaviours from a validated tree (parameters resolved)."""
     return _build(resolved(tree, values, registry), {}, registry)
+
+
+def check_build(tree: TreeSpec, values: dict[str, Any], registry: LeafRegistry) -> None:
+    """What :func:`build_tree` would refuse, found without building: each leaf's parameters bound to its ports as
+    its constructor binds them (the first that fails, in build order, as the build says it). A leaf from the
+    ports index (bt-exec's own) checks nothing else at construction, so its module is not imported; any other
+    (a plugin's) is built, since its constructor may."""
+    names: dict[str, int] = {}
+
+    def visit(node: NodeSpec) -> None:
+        label = _label(node, names, registry)
+        if not node.is_leaf:
+            for child in ([node.condition] if node.condition else []) + node.children:
+                visit(child)
+            return
+        p = {k: v for k, v in node.params.items() if k != "name"}
+        try:
+            if registry.indexed(node.kind):
+                bind(registry.ports(node.kind), p, node.kind)
+            else:
+                registry.build(node.kind, label, p)
+        except PortError as exc:
+            raise Problems([SchemaError(node.loc, f"{node.kind}: {exc}")]) from exc
+    visit(resolved(tree, values, registry))
 
 
 def _unique(name: str, names: dict[str, int]) -> str:
@@ -78,7 +102,7 @@ def _default_name(node: NodeSpec, registry: LeafRegistry) -> str:
         return node.kind
     if node.kind == "guard" and node.condition is not None and node.condition.is_leaf:
         # An emergency guard is named for its branch (``battery_low``): the name lives on the condition.
-        branch = getattr(registry[node.condition.kind], "branch", None)
+        branch = registry.branch(node.condition.kind)
         if branch is not None:
-            return str(branch)
+            return branch
     return node.kind.capitalize()

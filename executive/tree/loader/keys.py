@@ -6,7 +6,7 @@ from collections.abc import Mapping
 from typing import Any
 
 from executive.schema.checker import Checker
-from executive.schema.ports import KeyPort, Port, key_ports, type_name
+from executive.schema.ports import KeyPort, Port, key_ports, type_key, type_name
 from executive.schema.yaml_source import Loc
 from executive.tree.blackboard import KEYS, Key
 from executive.tree.loader.spec import NodeSpec
@@ -16,7 +16,8 @@ from executive.tree.registry import LeafRegistry
 def check_keys(root: NodeSpec, registry: LeafRegistry, checker: Checker, inputs: Mapping[str, Port] = {}) -> None:
     """Every key read is written by a leaf of the tree (or by the runner, or is one of the tree's ``inputs``,
     which the runner writes from the onboard API), and every writer and reader of a key agrees on the type of
-    what it holds, as their key ports declare it."""
+    what it holds, as their key ports declare it (compared as :func:`type_key` texts: the ports index names
+    a type without importing it)."""
     runner_keys = dict(KEYS) | {name: Key(name, port.type, port.doc) for name, port in inputs.items()}
     writers: dict[str, list[tuple[Any, str, Loc]]] = {}
     readers: list[tuple[str, str, KeyPort, Loc]] = []
@@ -30,9 +31,9 @@ def check_keys(root: NodeSpec, registry: LeafRegistry, checker: Checker, inputs:
             if runner is not None and runner.fixed and key != port.default:
                 checker.error(where, f"key {key!r} is the runner's; {node.kind}.{port.name} may not use it")
                 continue
-            if runner is not None and runner.type != port.of:
+            if runner is not None and runner.type_key != type_key(port.of):
                 checker.error(where, f"{node.kind}.{port.name} holds {type_name(port.of)}; key {key!r} is the "
-                                     f"runner's {type_name(runner.type)}")
+                                     f"runner's {type_name(runner.type_key)}")
                 continue
             if port.access in ("write", "update"):
                 if runner is not None:
@@ -44,7 +45,7 @@ def check_keys(root: NodeSpec, registry: LeafRegistry, checker: Checker, inputs:
     for key, by in writers.items():
         first_type, first, _ = by[0]
         for wtype, who, where in by[1:]:
-            if wtype != first_type:
+            if type_key(wtype) != type_key(first_type):
                 checker.error(where, f"{who} writes {key!r} as {type_name(wtype)}, but {first} writes "
                                      f"{type_name(first_type)}")
     for key, kind, port, where in readers:
@@ -59,6 +60,6 @@ def check_keys(root: NodeSpec, registry: LeafRegistry, checker: Checker, inputs:
                                  f"writes; written here: {others}")
             continue
         for wtype, who, _ in written:
-            if wtype != port.of:
+            if type_key(wtype) != type_key(port.of):
                 checker.error(where, f"{kind}.{port.name} reads {key!r} as {type_name(port.of)}, but {who} writes "
                                      f"{type_name(wtype)}")
