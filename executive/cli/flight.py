@@ -11,12 +11,12 @@ from executive.autopilots.identity import Autopilot
 from executive.flight.mission_file import Mission
 from executive.mavlink.mission_items import MissionItem
 from executive.mission.builder import BuildParameters
-from executive.mission.route.estimate import RouteParameters
 from executive.schema.yaml_source import Problems
 from executive.tree.registry import LeafRole
 
-if TYPE_CHECKING:  # the link's vehicle loads only for the commands that connect
+if TYPE_CHECKING:  # the link's vehicle loads only for the commands that connect; the route's code for a plan
     from executive.mavlink.snapshot import Snapshot
+    from executive.mission.route.estimate import RouteParameters
     from executive.vehicle.mavlink_vehicle import Vehicle
 
 log = logging.getLogger("bt_exec")
@@ -30,6 +30,7 @@ def build_params(mission: Mission) -> BuildParameters | None:
 
 def route_params(mission: Mission) -> RouteParameters | None:
     """The route planner's parameters, as the mission's tree gives them to its leaf that plans the route."""
+    from executive.mission.route.estimate import RouteParameters
     params = mission.parameters_of(LeafRole.PLAN_ROUTE)
     return RouteParameters.from_ports(params) if params is not None else None
 
@@ -77,7 +78,7 @@ def items_for(source: Any, vehicle: Vehicle, snapshot: Snapshot, args: argparse.
 
     from executive.mission.builder import BuildParameters
     from executive.mission.flight_plan import plan_flight
-    from executive.mission.route.estimate import battery_shortfall, far_pois_hint
+    from executive.mission.route.estimate import RouteParameters, battery_shortfall, far_pois_hint
     from executive.vehicle.readiness import take_off_point
     t = snapshot
     start = take_off_point(t)

@@ -60,7 +60,7 @@ def check_document(doc: MissionDocument, use: PoiUse, limits: Limits) -> tuple[l
 
 def _count_problem(doc: MissionDocument, use: PoiUse, where: str) -> SchemaError | None:
     from executive.autopilots.capacity import MISSION_COUNT_MAX
-    from executive.mission.route.solver import MAX_POIS
+    from executive.mission.route import MAX_POIS
     if use == PoiUse.MISSION and doc.is_mission:
         count = len(doc.items or ()) + 1  # and home
         if count > MISSION_COUNT_MAX:

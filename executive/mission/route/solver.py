@@ -29,6 +29,7 @@ from dataclasses import dataclass, field
 from itertools import pairwise
 from typing import Any
 
+from executive.mission.route import MAX_POIS
 from executive.mission.route.local_search import EPS, LocalSearch, neighbour_lists
 
 METHODS = ("best", "nearest", "as-given")
@@ -36,7 +37,6 @@ METHODS = ("best", "nearest", "as-given")
 
 EXACT_MAX = 12
 DENSE_MAX = 1000  # PoIs with a full distance matrix (8 MB, and its lists); beyond, planar.py
-MAX_POIS = 10_000  # the most a route is planned over: PX4 1.17 SITL stores 10000 items, ArduCopter 4.1 SITL 650
 
 
 NEIGHBOURS = 8
