@@ -25,8 +25,8 @@ from executive.mavlink.mission_items import MissionItem
 from executive.mavlink.mission_transfer import TransferKind, TransferResult
 from executive.mavlink.parameters import ParamResult
 from executive.schema.ports import Output, Port, PortError, reads, updates, writes
-from executive.tree.blackboard import Emergency
 from executive.tree.registry import LeafRole
+from executive.tree.runner_keys import Emergency
 from executive.vehicle.interface import (
     CommandHandle,
     ParameterHandle,

@@ -1,4 +1,6 @@
-"""The shared blackboard: the keys the runner provides, the emergencies, and the mission's context.
+"""The shared blackboard: the mission's context, and the runner's reads and writes at its root. The keys the runner
+provides and the emergencies are :mod:`executive.tree.runner_keys` (also named here), which a tree is checked
+against without loading this module.
 
 All keys live at the root of py_trees' blackboard (``/telemetry`` …). The runner writes ``telemetry`` before
 every tick; behaviours never read the live telemetry store. Which leaf reads or writes a key, and the type of
@@ -9,8 +11,6 @@ the loader checks that every key read is written by someone, with one type.
 
 from __future__ import annotations
 
-import enum
-import importlib
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
@@ -18,48 +18,12 @@ import py_trees
 
 from executive.mission.fence import AutopilotFence, Geofence
 from executive.mission.pois import PoiSource
-from executive.schema.ports import type_key
-from executive.tree.requests import ChangeRequest
+from executive.tree.runner_keys import KEYS as KEYS
+from executive.tree.runner_keys import Emergency as Emergency
+from executive.tree.runner_keys import Key as Key
 
 if TYPE_CHECKING:
     from executive.mission.files import MissionDocument
-
-
-@dataclass(frozen=True)
-class Key:
-    """A key the runner provides (leaves declare their own, with their types, on their key ports)."""
-
-    name: str
-    held: Any  # the type of what it holds, or "module:Class", imported only when a tree's leaf names the key
-    doc: str
-    fixed: bool = False  # the runner reads it under this name: a tree may not remap it
-
-    @property
-    def type(self) -> Any:
-        if isinstance(self.held, str):
-            module, _, name = self.held.partition(":")
-            return getattr(importlib.import_module(module), name)
-        return self.held
-
-    @property
-    def type_key(self) -> str:
-        """What it holds as :func:`~executive.schema.ports.type_key` text, without importing a class it names."""
-        if isinstance(self.held, str):
-            return self.held.replace(":", ".")
-        return type_key(self.held)
-
-
-
-
-class Emergency(enum.StrEnum):
-    """The emergency branches: the members ``emergency`` holds, by the names the summary and the log say."""
-
-    LINK_LOST = "link_lost"
-    PILOT_OVERRIDE = "pilot_override"
-    MISSION_REPLACED = "mission_replaced"
-    BATTERY_CRITICAL = "battery_critical"
-    BATTERY_LOW = "battery_low"
-    GEOFENCE = "geofence"
 
 
 @dataclass(frozen=True)
@@ -79,18 +43,6 @@ class MissionContext:
     # The mission as its last change in flight left it, from the flight log of a run killed in the air
     # (executive.mission.changes.ChangedFlight): a restart in the air attaches to it.
     changed_in_flight: Any = None
-
-
-# On the blackboard before the first tick, written by the runner.
-KEYS = {k.name: k for k in (
-    Key("telemetry", "executive.mavlink.snapshot:Snapshot", "one consistent copy of the autopilot's telemetry",
-        fixed=True),
-    Key("mission", MissionContext, "the validated mission: name, PoI source, settings"),
-    Key("emergency", tuple[Emergency, ...], "emergency branches that fired, in order; latched for the run", fixed=True),
-    Key("emergency_detail", dict[str, str], "why each branch fired", fixed=True),
-    Key("requests", tuple[ChangeRequest, ...], "changes of the mission asked for and not yet answered "
-        "(executive.tree.requests)", fixed=True),
-)}
 
 
 def reset() -> None:

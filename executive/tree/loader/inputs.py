@@ -8,7 +8,7 @@ from typing import Any
 from executive.schema.checker import Checker
 from executive.schema.ports import Port, PortError
 from executive.schema.yaml_source import Located
-from executive.tree.blackboard import KEYS
+from executive.tree.runner_keys import KEYS
 
 INPUT_TYPES: dict[str, type] = {"bool": bool, "int": int, "float": float, "str": str}
 INPUT_KEYS = {"type": "bool | int | float | str", "default": "a value of that type (default: false, 0 or \"\")",

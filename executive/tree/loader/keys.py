@@ -8,9 +8,9 @@ from typing import Any
 from executive.schema.checker import Checker
 from executive.schema.ports import KeyPort, Port, key_ports, type_key, type_name
 from executive.schema.yaml_source import Loc
-from executive.tree.blackboard import KEYS, Key
 from executive.tree.loader.spec import NodeSpec
 from executive.tree.registry import LeafRegistry
+from executive.tree.runner_keys import KEYS, Key
 
 
 def check_keys(root: NodeSpec, registry: LeafRegistry, checker: Checker, inputs: Mapping[str, Port] = {}) -> None:

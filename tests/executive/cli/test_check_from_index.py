@@ -114,9 +114,15 @@ def test_bad_input_is_said_as_the_full_build_says_it(case, tmp_path, capsys, mon
     assert indexed[0] == (0 if case == "a plugin leaf taken" else 2), indexed
 
 
+# What check reads a tree without: the leaves' modules, the blackboard's mission context and the API's requests
+# (the runner's keys name them as text), the route's solver.
+NOT_LOADED = sorted({m for m, _ in index.LEAF_CLASSES} | {"executive.tree.blackboard", "executive.tree.requests",
+                                                          "executive.mission.route.solver"})
+
+
 def test_check_imports_no_leaf_module():
     code = ("import sys, executive.cli.main; code = executive.cli.main.main(['check', 'missions/survey.yaml']); "
-            f"print(code, sorted(m for m in {sorted({m for m, _ in index.LEAF_CLASSES})!r} if m in sys.modules))")
+            f"print(code, sorted(m for m in {NOT_LOADED!r} if m in sys.modules))")
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT, timeout=60,
                           env={**os.environ, "PYTHONPATH": str(ROOT)})
     assert proc.returncode == 0, proc.stderr
