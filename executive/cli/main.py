@@ -12,8 +12,6 @@ import types
 from types import ModuleType
 
 from executive import __version__
-from executive.cli import control
-from executive.cli.options import setup_logging
 from executive.tree.outcome import EXIT_ABORTED, EXIT_BAD_INPUT
 
 # A shell's status for a command ended by SIGPIPE (128 + 13): what `bt-exec replay LOG | head -1` ends with.
@@ -46,7 +44,15 @@ COMMAND_MODULES: dict[str, tuple[str, str]] = {
     "api-cert": ("executive.cli.api_cert",
                  "make a self-signed certificate and key for the onboard API over TLS, and print its fingerprint"),
 }
-CONTROL = {c.NAME: c for c in control.COMMANDS}  # requests to a flying bt-exec: one small module, always loaded
+# Requests to a flying bt-exec (executive.cli.control, one module for them all, imported as the others are: only
+# for one of them, or the list), with their help lines (the test of the lines above holds these to the module's).
+CONTROL = {
+    "poi": "add a PoI to a flying mission, or skip one (through its --api)",
+    "pause": "hold where it is (ArduCopter BRAKE, PX4 HOLD) until resume (or --for S)",
+    "resume": "back to the mission at the item it left",
+    "abort": "end the mission: RTL, or LAND where it is",
+    "input": "set an input the tree declares (a detector's target_seen)",
+}
 SIM = "sim"
 RUN = "run"
 COMMANDS = (*COMMAND_MODULES, *CONTROL, SIM)
@@ -103,11 +109,13 @@ def _parser(chosen: str | None) -> argparse.ArgumentParser:
             module.add_parser(sub).set_defaults(handler=module.run)
         elif listed:
             sub.add_parser(name, help=line, add_help=False)
-    for command in CONTROL.values():
-        if chosen == command.NAME:
+    for name, line in CONTROL.items():
+        if chosen == name:
+            from executive.cli.control import COMMANDS as REQUESTS
+            command = {c.NAME: c for c in REQUESTS}[name]
             command.add_parser(sub).set_defaults(handler=command.run)
         elif listed:
-            sub.add_parser(command.NAME, help=command.help, add_help=False)
+            sub.add_parser(name, help=line, add_help=False)
     if listed:  # the simulator is imported only for `bt-exec sim` (main() hands it its own parser)
         sub.add_parser(SIM, help="run the simulated autopilot (bt-exec sim --help)", add_help=False)
     return p
@@ -157,6 +165,7 @@ def _main(argv: list[str] | None, paused: bool = False) -> int:
     if args.command is None:
         parser.print_help()
         return EXIT_BAD_INPUT
+    from executive.cli.options import setup_logging
     setup_logging(args.verbose, args.quiet)
     try:
         code: int = args.handler(args)

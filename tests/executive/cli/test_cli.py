@@ -95,12 +95,14 @@ def test_a_command_imports_only_its_own_module_of_the_cli():
 def test_the_command_list_gives_each_command_its_own_help_line():
     import argparse
 
-    from executive.cli.main import COMMAND_MODULES, command_module
+    from executive.cli import control
+    from executive.cli.main import COMMAND_MODULES, CONTROL, command_module
     for name, (_, line) in COMMAND_MODULES.items():
         sub = argparse.ArgumentParser().add_subparsers()
         command_module(name).add_parser(sub)
         (choice,) = sub._choices_actions
         assert (choice.dest, choice.help) == (name, line)
+    assert {c.NAME: c.help for c in control.COMMANDS} == CONTROL
 
 
 def test_a_command_that_runs_is_parsed_without_a_parser_for_every_other_command():
