@@ -15,9 +15,10 @@ from behaviours.command_retry import RetriedCommand, Step
 from executive.mavlink.mission_transfer import TIMEOUT_PORTS, TransferTimeouts
 from executive.mission.changes import MissionChanges, Replanned, flown_parameters, load_planner, replan
 from executive.mission.ground_changes import GroundChange, on_the_ground
+from executive.mission.progress import Progress
 from executive.mission.route.estimate import RouteParameters
 from executive.mission.route.solver import RoutePlan
-from executive.mission.types import EndAction, MissionPlan, Poi, Progress
+from executive.mission.types import EndAction, MissionPlan, Poi
 from executive.schema.counts import counted
 from executive.schema.ports import Output, Port, reads, updates, writes
 from executive.tree.blackboard import MissionContext

@@ -9,7 +9,8 @@ from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from behaviours.base import Leaf, Status
 from executive.mission.changes import MissionChanges
-from executive.mission.types import MissionPlan, Progress
+from executive.mission.progress import Progress
+from executive.mission.types import MissionPlan
 from executive.schema.counts import noun_for
 from executive.schema.ports import Output, Port, reads, updates
 

@@ -55,7 +55,7 @@ INDEX = {
     ), (LeafRole.BUILD_MISSION, ), None),
     'UploadMission': ('behaviours.upload_mission', (
         KeyPort(name='plan', type=str, default='mission_plan', doc='the plan to upload', of='executive.mission.types.MissionPlan'),
-        KeyPort(name='report', type=str, default='upload', doc='how the upload went', access='write', of='executive.mission.types.UploadReport', role=Output.UPLOAD),
+        KeyPort(name='report', type=str, default='upload', doc='how the upload went', access='write', of='executive.mission.progress.UploadReport', role=Output.UPLOAD),
         KeyPort(name='transfer_progress', type=str, default='transfer_progress', doc='(items done, items total)', access='write', of='tuple[int, int]', role=Output.TRANSFER_PROGRESS),
         Port(name='verify', type=bool, default=True, doc='read the mission back and compare'),
         KeyPort(name='in_flight', type=str, default='in_flight_at_start', doc='already flying: read back and attach, never upload', optional=True, of='bool'),
@@ -85,14 +85,14 @@ INDEX = {
     ), (), None),
     'MonitorMission': ('behaviours.monitor_mission', (
         KeyPort(name='plan', type=str, default='mission_plan', doc='the mission flying', of='executive.mission.types.MissionPlan'),
-        KeyPort(name='progress', type=str, default='progress', doc='PoIs reached, kept across interruptions', access='update', of='executive.mission.types.Progress', role=Output.PROGRESS),
+        KeyPort(name='progress', type=str, default='progress', doc='PoIs reached, kept across interruptions', access='update', of='executive.mission.progress.Progress', role=Output.PROGRESS),
         KeyPort(name='changes', type=str, default='mission_changes', doc="the mission's changes in flight (ChangeMission): the flight's PoIs, for what it says", optional=True, of='executive.mission.changes.MissionChanges'),
         Port(name='timeout_s', type=float, default=0.0, doc='give up after this long (0: never)', minimum=0.0),
     ), (), None),
     'ChangeMission': ('behaviours.change_mission', (
         KeyPort(name='requests', type=str, default='requests', doc="the onboard API's requests, not answered", of='tuple[executive.tree.requests.ChangeRequest, ...]'),
         KeyPort(name='plan', type=str, default='mission_plan', doc='the mission flying; replaced by a change', access='update', of='executive.mission.types.MissionPlan', role=Output.MISSION_PLAN),
-        KeyPort(name='progress', type=str, default='progress', doc="MonitorMission's; a new plan starts from none", access='update', of='executive.mission.types.Progress', role=Output.PROGRESS),
+        KeyPort(name='progress', type=str, default='progress', doc="MonitorMission's; a new plan starts from none", access='update', of='executive.mission.progress.Progress', role=Output.PROGRESS),
         KeyPort(name='route', type=str, default='route', doc='the route flying; its parameters plan the next', access='update', of='executive.mission.route.solver.RoutePlan', role=Output.ROUTE),
         KeyPort(name='pois', type=str, default='pois', doc="the PoIs as read (the route's order indexes them)", of='list[executive.mission.types.Poi]'),
         KeyPort(name='mission', type=str, default='mission', doc='the fence zones, rally points, PoI numbers', of='executive.tree.blackboard.MissionContext'),

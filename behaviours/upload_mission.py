@@ -12,7 +12,8 @@ from executive.autopilots.storage import compare_readback
 from executive.mavlink.mission_items import MissionItem
 from executive.mavlink.mission_transfer import TIMEOUT_PORTS, TransferResult, TransferTimeouts
 from executive.mission.geodesy import distance_m
-from executive.mission.types import MissionPlan, UploadReport
+from executive.mission.progress import UploadReport
+from executive.mission.types import MissionPlan
 from executive.schema.ports import Output, Port, reads, writes
 from executive.vehicle.interface import TransferHandle
 from executive.vehicle.upload_and_verify import UploadAndVerify

@@ -11,7 +11,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from executive.mission.types import numbers_in_file
+from executive.mission.progress import numbers_in_file
 from executive.schema.ports import Output
 from executive.schema.yaml_source import Problems, SchemaError
 

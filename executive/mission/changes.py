@@ -18,9 +18,10 @@ from executive.autopilots.identity import Autopilot
 from executive.mission.builder import BuildParameters, build_mission
 from executive.mission.fence import Geofence
 from executive.mission.limits import Limits, first_problem
+from executive.mission.progress import Progress
 from executive.mission.route.estimate import RouteParameters, battery_shortfall, plan_pois
 from executive.mission.route.solver import RoutePlan
-from executive.mission.types import MissionPlan, Poi, Progress
+from executive.mission.types import MissionPlan, Poi
 from executive.schema.counts import counted
 
 OBSERVED_AFTER_S = 20.0  # flown this long (and OBSERVED_MIN_PCT used) before the pack's own rate is trusted

@@ -1,14 +1,17 @@
-"""The mission's value types: PoIs, the plan that goes up, progress through it, and how the upload went."""
+"""The mission's value types: PoIs and the plan that goes up (progress through it and how its upload went are
+:mod:`executive.mission.progress`, a flight's alone)."""
 
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
 from enum import StrEnum
+from typing import TYPE_CHECKING
 
 from executive.mavlink.mission_items import MissionItem
-from executive.mavlink.mission_transfer import TransferResult
+
+if TYPE_CHECKING:
+    from executive.mission.progress import Progress
 
 
 class EndAction(StrEnum):
@@ -96,6 +99,7 @@ class MissionPlan:
         waypoint up to the next PoI (or up to and including the final item)
         confirms it.
         """
+        from executive.mission.progress import Progress
         seen = set(reached)
         passed = highest_seq if highest_seq is not None else -1
         done: list[int] = []
@@ -121,35 +125,3 @@ class MissionPlan:
         if done == progress.reached and unconfirmed == progress.pois_unconfirmed:
             return progress
         return replace(progress, pois_reached=len(done), pois_unconfirmed=unconfirmed, reached=done)
-
-
-@dataclass(frozen=True)
-class Progress:
-    pois_reached: int
-    pois_total: int
-    current_seq: int | None  # the highest MISSION_CURRENT seen while the mission flew
-    pois_unconfirmed: tuple[int, ...] = ()  # passed, but their MISSION_ITEM_REACHED never arrived
-    reached: tuple[int, ...] = ()  # which PoIs were reached (or passed), by their number in flight order (1-based)
-
-
-def numbers_in_file(reached: Sequence[int], order: Sequence[int] | None, numbers: Sequence[int] | None) -> set[int]:
-    """The PoIs ``reached`` (Progress.reached: numbers in flight order, from 1) as numbered in the file: through
-    the route's ``order`` (flight order -> the order read), then a resumed flight's ``numbers`` (the order read ->
-    the file's); None for either: the same order."""
-    out = set()
-    for flown in reached:
-        read = order[flown - 1] if order is not None and flown <= len(order) else flown - 1
-        out.add(int(numbers[read]) if numbers is not None and read < len(numbers) else read + 1)
-    return out
-
-
-@dataclass(frozen=True)
-class UploadReport:
-    result: TransferResult | None
-    items: int
-    seconds: float | None
-    verified: bool
-    verify_s: float | None
-    detail: str = ""
-    items_sent: int | None = None  # items the autopilot asked for and was sent (0: refused at MISSION_COUNT)
-    refusals: tuple[TransferResult, ...] = ()  # transient refusals answered by a fresh upload before this one

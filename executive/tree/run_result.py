@@ -98,7 +98,7 @@ def pois_accounted(progress: Any, route: Any, changes: Any, mission: Any,
     """(total, reached, unconfirmed, done): the summary's PoIs, each by its number in the file (a resumed flight's
     earlier ones in ``done``), through the route's order, or, after a change in flight, the numbers the PoIs
     kept (executive.mission.changes)."""
-    from executive.mission.types import numbers_in_file
+    from executive.mission.progress import numbers_in_file
     done = set(mission.done_before)
     if changes is not None and changes.history:
         now = changes.reached(progress)

@@ -10,7 +10,7 @@ from executive.autopilots.capacity import capacity_note
 from executive.autopilots.storage import compare_readback
 from executive.mavlink.mission_items import MissionItem
 from executive.mavlink.mission_transfer import DEFAULT_TIMEOUTS, TransferResult, TransferTimeouts
-from executive.mission.types import UploadReport
+from executive.mission.progress import UploadReport
 from executive.schema.clock import monotonic
 from executive.vehicle.interface import MISSION, TransferHandle, VehicleInterface
 

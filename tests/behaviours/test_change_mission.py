@@ -12,8 +12,9 @@ from executive.mission.builder import BuildParameters, build_mission
 from executive.mission.changes import initial
 from executive.mission.fence import Geofence
 from executive.mission.pois import PoiSource
+from executive.mission.progress import Progress
 from executive.mission.route.estimate import RouteParameters, plan_pois
-from executive.mission.types import EndAction, Poi, Progress
+from executive.mission.types import EndAction, Poi
 from executive.tree.blackboard import MissionContext
 from executive.tree.requests import RequestInbox, RequestKind, Verdict
 from tests.fakes import FAILED, HOME, Autopilot, Board, FakeVehicle, Status, flying

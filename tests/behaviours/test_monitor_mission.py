@@ -1,6 +1,7 @@
 from behaviours import MonitorMission
 from executive.mavlink.mission_items import MissionItem
-from executive.mission.types import MissionPlan, Progress
+from executive.mission.progress import Progress
+from executive.mission.types import MissionPlan
 from tests.fakes import Status, flying
 
 PLAN = MissionPlan(tuple(MissionItem(16) for _ in range(6)), (2, 3, 4), 5, True)

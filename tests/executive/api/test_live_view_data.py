@@ -21,7 +21,8 @@ from executive.api.server import ApiServer
 from executive.api.state import TRACK_KEPT, FlightState, diff, sections
 from executive.mavlink.mission_items import MissionItem
 from executive.mission.changes import MissionChanges
-from executive.mission.types import MissionPlan, Progress
+from executive.mission.progress import Progress
+from executive.mission.types import MissionPlan
 from executive.review.render import Diagram
 from executive.tree.flight_log import jsonable
 from executive.tree.requests import RequestInbox

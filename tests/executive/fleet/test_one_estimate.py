@@ -14,8 +14,9 @@ from hypothesis import strategies as st
 from executive.fleet.allocation import VehicleStart, allocate
 from executive.mission.builder import BuildParameters, build_mission
 from executive.mission.changes import flown_parameters, initial, replan
+from executive.mission.progress import Progress
 from executive.mission.route.estimate import RouteParameters, plan_pois
-from executive.mission.types import Poi, Progress
+from executive.mission.types import Poi
 from tests.fakes import Autopilot
 
 pytest.importorskip("ortools")

@@ -1,7 +1,8 @@
 """MissionPlan's accounting of PoIs against what the autopilot said it reached."""
 
 from executive.mavlink.mission_items import MissionItem
-from executive.mission.types import MissionPlan, Progress
+from executive.mission.progress import Progress
+from executive.mission.types import MissionPlan
 
 # Home 0, take-off 1, PoIs at 2, 3, 4, 5, RTL 6 (ArduCopter's numbering).
 PLAN = MissionPlan(tuple(MissionItem(16) for _ in range(7)), (2, 3, 4, 5), 6, True)

@@ -11,8 +11,9 @@ from executive.mission.builder import BuildParameters, build_mission
 from executive.mission.changes import initial, replan
 from executive.mission.fence import FenceShape, Geofence
 from executive.mission.limits import Limits, first_problem, poi_problems, takeoff_problem
+from executive.mission.progress import Progress
 from executive.mission.route.estimate import RouteParameters, plan_pois
-from executive.mission.types import Poi, Progress
+from executive.mission.types import Poi
 from tests.fakes import HOME, Autopilot
 
 ZONE = FenceShape(False, center=(HOME[0] + 300 / 111_195.0, HOME[1]), radius_m=50.0, where="m.yaml:12:18")

@@ -10,8 +10,9 @@ import pytest
 from executive.api.fields import BadField, parse_poi
 from executive.mission.builder import BuildParameters, build_mission
 from executive.mission.changes import initial, replan
+from executive.mission.progress import Progress
 from executive.mission.route.estimate import RouteParameters, plan_pois
-from executive.mission.types import Poi, Progress
+from executive.mission.types import Poi
 from executive.tree.requests import RequestInbox, RequestKind
 from tests.fakes import HOME, Autopilot
 

@@ -5,7 +5,7 @@ import io
 import py_trees
 import pytest
 
-from executive.mission.types import Progress
+from executive.mission.progress import Progress
 from executive.review.watch import CLEAR, LiveView, progress_bar, status_line
 from tests.fakes import flying, snapshot
 

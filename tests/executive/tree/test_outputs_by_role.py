@@ -10,8 +10,8 @@ from behaviours.base import Status as LeafStatus
 from executive.api.state import FlightState
 from executive.flight.resume import read_reached
 from executive.mission.pois import PoiSource
+from executive.mission.progress import Progress
 from executive.mission.route.solver import RoutePlan
-from executive.mission.types import Progress
 from executive.schema.ports import Output, updates, writes
 from executive.tree import blackboard
 from executive.tree.blackboard import MissionContext

@@ -90,7 +90,7 @@ def test_the_summary_reads_a_remapped_output_under_its_own_key():
     from behaviours.base import Leaf
     from behaviours.base import Status as LeafStatus
     from executive.mavlink.mission_transfer import TransferResult
-    from executive.mission.types import UploadReport
+    from executive.mission.progress import UploadReport
     from executive.schema.ports import writes
 
     class Reports(Leaf):
