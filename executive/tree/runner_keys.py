@@ -6,7 +6,6 @@ from __future__ import annotations
 import enum
 import importlib
 import re
-from dataclasses import dataclass
 from typing import Any
 
 from executive.schema.ports import type_key
@@ -14,15 +13,18 @@ from executive.schema.ports import type_key
 _CLASS = re.compile(r"([\w.]+):(\w+)")
 
 
-@dataclass(frozen=True)
 class Key:
-    """A key the runner provides (leaves declare their own, with their types, on their key ports)."""
+    """A key the runner provides (leaves declare their own, with their types, on their key ports). A plain class,
+    as a dataclass's generated methods would be compiled by every command that reads a tree."""
 
-    name: str
-    # The type of what it holds; or its text, each class in it as "module:Class", imported only when asked for.
-    held: Any
-    doc: str
-    fixed: bool = False  # the runner reads it under this name: a tree may not remap it
+    __slots__ = ("doc", "fixed", "held", "name")
+
+    def __init__(self, name: str, held: Any, doc: str, fixed: bool = False) -> None:
+        self.name = name
+        # The type of what it holds; or its text, each class in it as "module:Class", imported only when asked for.
+        self.held = held
+        self.doc = doc
+        self.fixed = fixed  # the runner reads it under this name: a tree may not remap it
 
     @property
     def type(self) -> Any:

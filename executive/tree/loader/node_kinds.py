@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
 from typing import Any
 
 import py_trees
@@ -53,13 +52,20 @@ def _guard(label: str, p: dict[str, Any], kids: list[Behaviour]) -> Behaviour:
     return py_trees.composites.Sequence(label, memory=False, children=kids)
 
 
-@dataclass(frozen=True)
 class NodeKind:
-    keys: tuple[Port, ...]
-    children: str | None  # "children" (list), "child" (one) or None
-    build: Callable[[str, dict[str, Any], list[Behaviour]], Behaviour]
-    extra_nodes: tuple[str, ...] = ()  # keys holding one node besides the child (guard's condition)
-    doc: str = ""
+    """A node kind of the table below: its keys, its children, its builder. (A plain class: a dataclass's
+    generated methods, compiled at import, would cost every command that reads a tree, and none is used.)"""
+
+    __slots__ = ("build", "children", "doc", "extra_nodes", "keys")
+
+    def __init__(self, keys: tuple[Port, ...], children: str | None,
+                 build: Callable[[str, dict[str, Any], list[Behaviour]], Behaviour],
+                 extra_nodes: tuple[str, ...] = (), doc: str = "") -> None:
+        self.keys = keys
+        self.children = children  # "children" (list), "child" (one) or None
+        self.build = build
+        self.extra_nodes = extra_nodes  # keys holding one node besides the child (guard's condition)
+        self.doc = doc
 
 
 NAME_PORT = Port("name", str, None, "the node's name in logs and diagrams")

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -21,16 +20,19 @@ from executive.tree.registry import LeafRegistry
 PARAM_TYPES: dict[str, type] = {"float": float, "int": int, "bool": bool, "str": str, "list": list}
 
 
-@dataclass
 class ParseContext:
     """What parsing one tree file (and its subtrees) carries along."""
 
-    registry: LeafRegistry
-    checker: Checker
-    stack: tuple[Path, ...]
-    # (parameter, type, default or where) for defaults a subtree declared itself
-    extra_uses: list[tuple[str, type | None, Any, str]] = field(default_factory=list)
-    inputs: dict[str, Port] = field(default_factory=dict)  # every file's inputs:, the tree's and its subtrees'
+    __slots__ = ("checker", "extra_uses", "inputs", "registry", "stack")
+
+    def __init__(self, registry: LeafRegistry, checker: Checker, stack: tuple[Path, ...],
+                 inputs: dict[str, Port] | None = None) -> None:
+        self.registry = registry
+        self.checker = checker
+        self.stack = stack
+        # (parameter, type, default or where) for defaults a subtree declared itself
+        self.extra_uses: list[tuple[str, type | None, Any, str]] = []
+        self.inputs = {} if inputs is None else inputs  # every file's inputs:, the tree's and its subtrees'
 
 
 def load_tree(path: Path | str, registry: LeafRegistry) -> TreeSpec:
