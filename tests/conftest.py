@@ -28,6 +28,16 @@ def pytest_collection_modifyitems(config, items):
             item.add_marker(pytest.mark.slow)
         if item.nodeid.startswith(HEAVY):
             item.add_marker(pytest.mark.xdist_group("heavy"))
+    items.sort(key=_longest_first)
+
+
+def _longest_first(item) -> tuple[bool, float]:
+    """The workers take tests in this order: the flights first, those allowed the longest (their timeout) first,
+    and the tests of milliseconds last, so that the workers end together rather than one of them flying its last
+    minute alone. The sort is stable: each test keeps its place among its equals."""
+    mark = item.get_closest_marker("timeout")
+    allowed = float(mark.args[0]) if mark is not None and mark.args else 60.0
+    return "slow" not in item.keywords, -allowed
 
 
 @pytest.fixture(autouse=True)
