@@ -116,6 +116,7 @@ class Scheduler:
     def __init__(self, clock: SteppedClock, step_s: float) -> None:
         self.clock, self.step_s = clock, step_s
         self.actors: list[Actor] = []
+        self._live: list[Actor] = []  # the actors not yet finished, in the order they were started
         self.current: Actor | None = None
         self.owner: object = None  # the flight in hand (its log records are its own)
         self.on_step: list[Callable[[], None]] = []
@@ -136,6 +137,7 @@ class Scheduler:
         actor = Actor(name, fn, owner, board)
         actor.glet = greenlet(lambda: self._main(actor))
         self.actors.append(actor)
+        self._live.append(actor)
         return actor
 
     def lock(self) -> _Lock:
@@ -262,19 +264,27 @@ class Scheduler:
 
     def run_pass(self) -> None:
         """Every actor whose wait is over runs once, in the order they were started (new ones too)."""
+        live, now, passes = self._live, self.clock.now, self.passes
         i = 0
-        while i < len(self.actors):
-            actor = self.actors[i]
+        ended = False
+        while i < len(live):
+            actor = live[i]
             i += 1
-            if actor.finished or actor.ran_at == self.passes:
+            if actor.finished:
+                ended = True
+                continue
+            if actor.ran_at == passes:
                 continue
             if not actor.started:
                 self._resume(actor)
                 continue
             woken = actor.done()
-            if woken or self.clock.now >= actor.end:
+            if woken or now >= actor.end:
                 actor.woken = woken
                 self._resume(actor)
+            ended = ended or actor.finished
+        if ended:  # the coordinator's finished jobs (a hundred a mission) are not walked again every pass
+            self._live = [a for a in self._live if not a.finished]
         self.passes += 1
 
     def step(self) -> None:
