@@ -53,6 +53,8 @@ class FlightState:
         self._nodes: list[dict[str, Any]] = []
         self._tree: tuple[Any, list[py_trees.behaviour.Behaviour]] = (None, [])  # root, its nodes (shape fixed)
         self._statuses: tuple[tuple[str, str], ...] = ()
+        self._raw: list[tuple[Any, str]] = []  # the nodes' (Status, feedback) at the last update()
+        self._raw_values: tuple[tuple[str, str], ...] = ()
         self._outputs: dict[str, Any] = {}
         self._sections: dict[str, tuple[int, Any]] = {}  # section -> (version it changed at, its JSON)
         self.events: deque[dict[str, Any]] = deque(maxlen=EVENTS_KEPT)
@@ -80,7 +82,12 @@ class FlightState:
     def update(self, root: py_trees.behaviour.Behaviour, t: Snapshot, values: dict[str, Any]) -> bool:
         if self._tree[0] is not root:  # the tree's shape is fixed once loaded (as the recorder's)
             self._tree = (root, list(root.iterate()))
-        statuses = tuple((n.status.value, n.feedback_message) for n in self._tree[1])
+            self._raw = []
+        raw = [(n.status, n.feedback_message) for n in self._tree[1]]
+        if raw != self._raw:  # most ticks change no node: their statuses' values are not looked up again
+            self._raw = raw
+            self._raw_values = tuple((status.value, feedback) for status, feedback in raw)
+        statuses = self._raw_values
         stages: list[str] = []
         with self._lock:
             changed = t is not self._snapshot or statuses != self._statuses or values != self._outputs

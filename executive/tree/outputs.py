@@ -47,6 +47,9 @@ class Outputs:
 
     def __init__(self, root: py_trees.behaviour.Behaviour) -> None:
         self._keys = output_keys(root)
+        # logged()'s names and, for each, the blackboard's keys it reads, latest stage first (it runs each tick).
+        self._logged = tuple((str(name), tuple("/" + k for k in reversed(self.keys(name))) if isinstance(name, Output)
+                              else ("/" + name,)) for name in LOGGED)
 
     def keys(self, role: Output) -> tuple[str, ...]:
         return self._keys.get(role, (role.value,))
@@ -60,4 +63,13 @@ class Outputs:
 
     def logged(self) -> dict[str, Any]:
         """The outputs the flight log and the views see, by their names in the log (LOGGED)."""
-        return {str(name): self.get(name) if isinstance(name, Output) else blackboard.read(name) for name in LOGGED}
+        storage = py_trees.blackboard.Blackboard.storage
+        out: dict[str, Any] = {}
+        for name, keys in self._logged:
+            value = None
+            for key in keys:
+                value = storage.get(key)
+                if value is not None:
+                    break
+            out[name] = value
+        return out

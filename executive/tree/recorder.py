@@ -43,6 +43,8 @@ class FlightRecorder:
         self._jsonl = jsonl
         self._nodes = list(root.iterate())  # the tree's shape is fixed once loaded
         self._seen: list[list[Any]] = [[None, None] for _ in self._nodes]  # status, feedback as last logged
+        self._statuses: list[Any] = []  # every node's status and feedback at the last record()
+        self._messages: list[Any] = []
         self._last_snapshot: Snapshot | None = None
         self._last_keys: dict[str, Any] = {}
         self._last_change = 0.0
@@ -60,12 +62,39 @@ class FlightRecorder:
             "poi_numbers": list(mission.poi_numbers) if mission.poi_numbers is not None else None,
             "fence": mission.geofence.as_json(), **self._jsonl.header}})
 
-    def record(self, tick: int, snapshot: Snapshot, elapsed: float, at: float | None = None) -> bool:
+    def record(self, tick: int, snapshot: Snapshot, elapsed: float, at: float | None = None,
+               outputs: dict[str, Any] | None = None) -> bool:
         """Log what changed at tick ``tick`` that began at ``at`` (wall); True when a node's status or feedback
-        did."""
-        Status = py_trees.common.Status
+        did. ``outputs``: the tick's Outputs.logged(), where the caller has it already."""
         changed_nodes: dict[str, str] = {}
         feedback: dict[str, str] = {}
+        statuses = [node.status for node in self._nodes]
+        messages = [node.feedback_message for node in self._nodes]
+        if statuses != self._statuses or messages != self._messages:  # most ticks change no node
+            self._statuses, self._messages = statuses, messages
+            self._nodes_changed(changed_nodes, feedback)
+        fields = snapshot.changed_fields(self._last_snapshot)
+        self._last_snapshot = snapshot
+        keys: dict[str, Any] = {}
+        for name, value in (self._outputs.logged() if outputs is None else outputs).items():
+            if value is not (last := self._last_keys.get(name)) and value != last:
+                self._last_keys[name] = keys[name] = value
+        events = self._jsonl.take_events() if self._jsonl is not None else []
+        if self._jsonl is not None and (changed_nodes or feedback or fields or keys or events):
+            record = {"t": round(elapsed, 3), "time": round(wall() if at is None else at, 3), "tick": tick,
+                      "nodes": changed_nodes,
+                      "feedback": feedback, "telemetry": fields}
+            if keys:
+                record["blackboard"] = keys
+            if events:
+                record["events"] = events
+            self._jsonl.write(record)
+        return bool(changed_nodes or feedback)
+
+    def _nodes_changed(self, changed_nodes: dict[str, str], feedback: dict[str, str]) -> None:
+        """The nodes whose status or feedback changed since last logged, into ``changed_nodes`` and ``feedback``,
+        each said to the operator."""
+        Status = py_trees.common.Status
         for node, seen in zip(self._nodes, self._seen):  # seen: [status, feedback] as last logged
             status = node.status
             if status is not seen[0]:
@@ -82,23 +111,6 @@ class FlightRecorder:
             message = node.feedback_message
             if message and message != seen[1]:
                 seen[1] = feedback[node.name] = message
-        fields = snapshot.changed_fields(self._last_snapshot)
-        self._last_snapshot = snapshot
-        keys: dict[str, Any] = {}
-        for name, value in self._outputs.logged().items():
-            if value is not (last := self._last_keys.get(name)) and value != last:
-                self._last_keys[name] = keys[name] = value
-        events = self._jsonl.take_events() if self._jsonl is not None else []
-        if self._jsonl is not None and (changed_nodes or feedback or fields or keys or events):
-            record = {"t": round(elapsed, 3), "time": round(wall() if at is None else at, 3), "tick": tick,
-                      "nodes": changed_nodes,
-                      "feedback": feedback, "telemetry": fields}
-            if keys:
-                record["blackboard"] = keys
-            if events:
-                record["events"] = events
-            self._jsonl.write(record)
-        return bool(changed_nodes or feedback)
 
     def watch(self, now: float, changed: bool) -> None:
         """After a tick at ``now``: the whole tree logged when nothing has ``changed`` for STALL_LOG_S."""

@@ -131,10 +131,10 @@ class Runner:
             if not self._tick(snapshot):
                 break
             self.schedule.ticked(now, early)
-            changed = self.recorder.record(self.ticks, snapshot, now - start, at)
+            outputs = self.outputs.logged()
+            changed = self.recorder.record(self.ticks, snapshot, now - start, at, outputs)
             self.recorder.watch(now, changed or self.ticks == 1)
             if self._views:
-                outputs = self.outputs.logged()
                 for v in self._views:
                     v.update(self.root, snapshot, outputs)
             if self.root.status in (Status.SUCCESS, Status.FAILURE):

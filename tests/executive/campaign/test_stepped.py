@@ -66,10 +66,10 @@ def test_a_run_that_raises_on_the_stepped_clock_keeps_its_buffered_logs_and_unho
 
     real = FlightRecorder.record
 
-    def record(self, tick, snapshot, elapsed, at=None):
+    def record(self, tick, snapshot, elapsed, *args, **kwargs):
         if tick == 300:
             raise RuntimeError("a bug in the flight log's record")
-        return real(self, tick, snapshot, elapsed, at)
+        return real(self, tick, snapshot, elapsed, *args, **kwargs)
 
     monkeypatch.setattr(FlightRecorder, "record", record)
     with pytest.raises(RuntimeError, match="flight log's record"):
