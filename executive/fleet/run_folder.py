@@ -54,7 +54,7 @@ def save(c: CoordinatorState) -> None:
     """The plan and what the coordinator knows, into the run folder (executives.json, coordinator.json)."""
     data = {"fleet": str(c.fleet.path), "speedup": c.speedup, "pois": [poi_record(p) for p in c.pois],
             "homes": c.homes, "plan": c.plan, "released_at": c.released_at,
-            "tracks": [t.as_record() for t in c.tracks],
+            "tracks": None,  # encoded by each track (record_json)
             "reallocations": [r.as_json() for r in c.reallocations],
             "takeoffs_waiting": list(getattr(getattr(c, "takeoffs", None), "waiting", ())),
             # Each vehicle's autopilot clock and charge when its mission was first seen flying: what its pack has
@@ -67,7 +67,10 @@ def save(c: CoordinatorState) -> None:
                            "closest_level_home": c.watch.closest_level_home}}
     ex_mod.write_record(c.folder, [t.executive for t in c.tracks if t.executive is not None],
                         {"fleet": str(c.fleet.path)})
-    runtime.write_whole(c.folder / STATE_FILE, json.dumps(data, default=str))
+    tracks = "[" + ", ".join(t.record_json() for t in c.tracks) + "]"
+    text = "{" + ", ".join(f"{json.dumps(k)}: " + (tracks if k == "tracks" else json.dumps(v, default=str))
+                           for k, v in data.items()) + "}"  # json.dumps(data, default=str), as it was
+    runtime.write_whole(c.folder / STATE_FILE, text)
 
 
 def restore(c: CoordinatorState) -> None:

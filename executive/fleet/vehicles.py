@@ -4,6 +4,7 @@ keeps for each), what it reached, and its state as its onboard API last told it,
 from __future__ import annotations
 
 import itertools
+import json
 import threading
 from dataclasses import dataclass, field
 from typing import Any
@@ -50,6 +51,8 @@ class VehicleTrack:
     # The clock as the record keeps it (to the millisecond), and the list it was made of: the record is saved
     # every second, so each pair is rounded once, not at every save.
     _clock_record: tuple[list[list[float]], list[list[float]]] = field(default_factory=lambda: ([], []), repr=False)
+    # The rounded clock as JSON (its items, without the brackets), and the list and how many of its pairs that is.
+    _clock_json: tuple[list[list[float]], int, str] = field(default_factory=lambda: ([], 0, ""), repr=False)
     _lock: threading.Lock = field(default_factory=threading.Lock, repr=False)
     _stop: threading.Event = field(default_factory=threading.Event, repr=False)
 
@@ -58,6 +61,21 @@ class VehicleTrack:
                 "reached": sorted(self.reached), "status": self.status, "reason": self.reason,
                 "exit_code": self.exit_code, "clock": self._rounded_clock(),
                 "landed_clock": self.landed_clock}
+
+    def record_json(self) -> str:
+        """``json.dumps(as_record(), default=str)``, each pair of the clock (most of the record, which is saved
+        every second) encoded once."""
+        record = self.as_record()
+        rounded = self._clock_record[1]
+        made, count, text = self._clock_json
+        if made is not rounded or count > len(rounded):
+            made, count, text = rounded, 0, ""
+        if count < len(rounded):
+            more = json.dumps(rounded[count:])[1:-1]
+            text = f"{text}, {more}" if text else more
+            self._clock_json = (made, len(rounded), text)
+        return "{" + ", ".join(f"{json.dumps(k)}: " + (f"[{text}]" if k == "clock" else json.dumps(v, default=str))
+                               for k, v in record.items()) + "}"
 
     def _rounded_clock(self) -> list[list[float]]:
         made, rounded = self._clock_record
