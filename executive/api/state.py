@@ -68,6 +68,7 @@ class FlightState:
         self._json_cache: dict[str, tuple[Any, Any]] = {}  # output key -> (the object, its JSON)
         self._json_lock = threading.Lock()
         self._document: dict[str, Any] | None = None  # the last document() but its inputs and link
+        self._made_of: tuple[Any, dict[str, Any]] = ((), {})  # the statuses and JSON outputs it was made of
         self._known_pois: dict[int, dict[str, Any]] = {}  # every PoI of every plan so far (sections())
 
     def attach_logs(self) -> None:
@@ -151,11 +152,23 @@ class FlightState:
             version = self.version
         cached = self._document
         if cached is None or cached["version"] != version:
-            tree = [dict(node, status=status, feedback=feedback) for node, (status, feedback) in zip(nodes, statuses)]
+            # A version is most often a new snapshot alone: the tree and the sections are made again only from
+            # statuses or outputs (their JSON form, each object's made once) that are not the last document's.
+            made_of = self._made_of
+            as_json = self._as_json(outputs)
+            if cached is None or statuses is not made_of[0]:
+                tree = [dict(node, status=status, feedback=feedback) for node, (status, feedback)
+                        in zip(nodes, statuses)]
+            else:
+                tree = cached["tree"]
+            if cached is None or as_json.keys() != made_of[1].keys() \
+                    or any(v is not made_of[1][k] for k, v in as_json.items()):
+                parts = sections(as_json, self._known_pois)
+            else:
+                parts = {k: cached[k] for k in ("progress", "emergency", "plan")}
+            self._made_of = (statuses, as_json)
             made = {"version": version, "mission": self.mission_name,
-                    "telemetry": _telemetry(t) if t is not None else None,
-                    **sections(self._as_json(outputs), self._known_pois),
-                    "tree": tree}
+                    "telemetry": _telemetry(t) if t is not None else None, **parts, "tree": tree}
             if cached is not None:  # unchanged sections: the last document's objects (diff() compares by identity)
                 made = {k: cached[k] if k in cached and cached[k] == v else v for k, v in made.items()}
             self._document = cached = made
