@@ -49,7 +49,7 @@ COMMAND_MODULES: dict[str, tuple[str, str]] = {
 CONTROL = {
     "poi": "add a PoI to a flying mission, or skip one (through its --api)",
     "pause": "hold where it is (ArduCopter BRAKE, PX4 HOLD) until resume (or --for S)",
-    "resume": "back to the mission at the item it left",
+    "resume": "back to the mission at the item it left (once no other hold is left: --all ends them all)",
     "abort": "end the mission: RTL, or LAND where it is",
     "input": "set an input the tree declares (a detector's target_seen)",
 }
