@@ -63,6 +63,12 @@ def spacing_m(n: int) -> float:
     return SPACING_M if BIG_AREA_M[0] / SPACING_M >= n else round(BIG_AREA_M[0] / (n + 1), 2)
 
 
+def separation_m(n: int) -> float:
+    """The world's horizontal_m: adjacent bands are flown side by side on one level, so it stays under their
+    spacing (at 100 vehicles 3.96 m apart, 6 m held neighbours on every pass)."""
+    return min(6.0, round(0.75 * spacing_m(n), 2))
+
+
 def big_world(n: int, dropouts: int, area: Path) -> Any:
     """n vehicles in rows of ROW, 8 m apart, east and south of the field's home, over a survey of a field of
     BIG_AREA_M (transects :func:`spacing_m` apart); ``dropouts`` of them spread over the fleet with a battery fault
@@ -90,9 +96,7 @@ def big_world(n: int, dropouts: int, area: Path) -> Any:
             vehicle["parameters"] = {"altitude_m": lowest + k}
         vehicles.append(vehicle)
     grid["vehicles"] = vehicles
-    # Adjacent bands are flown side by side, a layer apart: the separation distance stays under their spacing (at
-    # 100 vehicles 3.96 m apart, 6 m would hold neighbours on every crossing of a layer).
-    grid["separation"] = {"layer_m": 1, "horizontal_m": min(6.0, round(0.75 * spacing_m(n), 2))}
+    grid["separation"] = {"layer_m": 1, "horizontal_m": separation_m(n)}
     step = max(1, n // max(1, dropouts))
     faults: dict[str, list[str]] = {str(vehicles[k]["name"]): [f"battery:20@{35 + 5 * j}"]
                                     for j, k in enumerate(range(0, n, step)) if j < dropouts}
@@ -278,8 +282,18 @@ def large(n: int, dropouts: int, sample: bool = False) -> str:
             f"  allocation CPU (allocate(); a survey's bands and their hand-over are not timed): "
             f"{', '.join(f'{t:.2f}' for t in times) or 'none'} s; drop-out to accepted (simulated) "
             f"{', '.join(f'{t:.2f}' for t in re_s) or 'none'} s\n"
-            f"  uncovered by reason: {reasons or 'none'}"
+            f"  uncovered by reason: {reasons or 'none'}\n"
+            f"  separation (horizontal_m {separation_m(n)} m, transects {spacing_m(n)} m apart): "
+            f"{_separation(s['separation'])}; exit {s['exit_code']}: "
+            f"{', '.join(sorted({str(v['state']) for v in s['vehicles']}))}"
             + (f"\n  where the time went ({sampler.samples} samples, inclusive):\n{sampler.text()}" if sampler else ""))
+
+
+def _separation(sep: dict[str, Any]) -> str:
+    level = sep.get("closest_on_one_level")
+    return (f"closest {sep['min_horizontal_m']} m horizontally"
+            + (f", {level['horizontal_m']} m on one level" if level else ", none on one level")
+            + f", {sep['pauses']} pauses ({sep.get('landing_waits', 0)} to land in turn)")
 
 
 def run(quick: bool = False, runs: int = 5, peers: list[str] | None = None) -> str:
