@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import io
 import re
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -45,13 +45,19 @@ class Problems(Exception):
         self.errors = errors
 
 
-@dataclass
 class Located:
-    """A YAML value with its place; maps keep each key's place too."""
+    """A YAML value with its place; maps keep each key's place too. (A plain class, as the loader's other nodes:
+    a dataclass's methods are compiled at import by every command that reads a file, and none is used.)"""
 
-    value: Any  # dict[str, Located] | list[Located] | scalar
-    loc: Loc
-    key_locs: dict[str, Loc] = field(default_factory=dict)
+    __slots__ = ("key_locs", "loc", "value")
+
+    def __init__(self, value: Any, loc: Loc, key_locs: dict[str, Loc] | None = None) -> None:
+        self.value = value  # dict[str, Located] | list[Located] | scalar
+        self.loc = loc
+        self.key_locs = {} if key_locs is None else key_locs
+
+    def __repr__(self) -> str:
+        return f"Located({self.value!r}, {self.loc})"
 
     @property
     def is_map(self) -> bool:
