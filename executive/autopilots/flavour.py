@@ -12,6 +12,7 @@ from __future__ import annotations
 import enum
 from collections.abc import Mapping
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
@@ -57,8 +58,7 @@ _CLASSES = {
 }
 
 
-@dataclass(frozen=True)
-class FenceSwitch:
+class FenceSwitch(NamedTuple):  # a named tuple: one compiled method at import, where a frozen dataclass has six
     """The parameter that says whether the autopilot enforces its fence, and the values that mean "off"."""
 
     name: str

@@ -21,6 +21,7 @@ import enum
 import math
 import struct
 from dataclasses import dataclass
+from typing import NamedTuple
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
@@ -70,8 +71,7 @@ def _keep(rule: Keep, v: float) -> float:
     raise ValueError(rule)
 
 
-@dataclass(frozen=True)
-class Kept:
+class Kept(NamedTuple):  # a named tuple: one compiled method at import, where a frozen dataclass has six
     """How one MAV_CMD is stored: its four params, x/y, z, and whether it has a position."""
 
     params: tuple[Keep, Keep, Keep, Keep] = (F32, F32, F32, F32)
@@ -140,16 +140,23 @@ def _params(item: MissionItem) -> tuple[float, float, float, float]:
     return (item.param1, item.param2, item.param3, item.param4)
 
 
-@dataclass(frozen=True)
 class Mismatch:
-    """The first difference between what was sent and what the autopilot holds."""
+    """The first difference between what was sent and what the autopilot holds. (A plain class: only a read-back
+    that differs makes one, and a dataclass's methods would be compiled at every start-up.)"""
 
-    seq: int | None
-    command: int | None
-    field: str
-    sent: object
-    stored: object
-    expected: object = None  # what this autopilot should have kept, when it is not what was sent
+    __slots__ = ("command", "expected", "field", "sent", "seq", "stored")
+
+    def __init__(self, seq: int | None, command: int | None, field: str, sent: object, stored: object,
+                 expected: object = None) -> None:
+        self.seq = seq
+        self.command = command
+        self.field = field
+        self.sent = sent
+        self.stored = stored
+        self.expected = expected  # what this autopilot should have kept, when it is not what was sent
+
+    def __repr__(self) -> str:
+        return f"Mismatch(item {self.seq}: {self})"
 
     def __str__(self) -> str:
         if self.seq is None:

@@ -27,8 +27,7 @@ import enum
 import logging
 import threading
 from collections import deque
-from dataclasses import dataclass
-from typing import Any
+from typing import Any, NamedTuple
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
@@ -41,8 +40,7 @@ from executive.schema.ports import Port
 log = logging.getLogger("bt_exec.mission")
 
 
-@dataclass(frozen=True)
-class TransferTimeouts:
+class TransferTimeouts(NamedTuple):  # a named tuple: one compiled method at import, where a frozen dataclass has six
     """The mission protocol's defaults: 1500 ms for the first answer, 250 ms per item, 5 retries."""
 
     timeout_s: float = 1.5

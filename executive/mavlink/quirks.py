@@ -8,13 +8,12 @@ The link knows the autopilot, not the vehicle class: every flavour of one autopi
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from typing import NamedTuple
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 
-@dataclass(frozen=True)
-class LinkQuirks:
+class LinkQuirks(NamedTuple):  # a named tuple: one compiled method at import, where a frozen dataclass has six
     """An autopilot's ways the link and the telemetry store allow for."""
 
     # Answers REQUEST_DATA_STREAM (ArduPilot's legacy stream groups): asked for where SET_MESSAGE_INTERVAL is not
