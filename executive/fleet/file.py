@@ -102,7 +102,7 @@ class FleetVehicle:
         """Where its own mission lets a PoI be flown (its parameters: its max_distance_m, its ceiling, its layer;
         the mission's fence zones), as its loader, PlanRoute and the API's add PoIs check a PoI."""
         assert self.mission is not None
-        return dataclasses.replace(_limits(self.mission), fence=self.mission.geofence)
+        return _limits(self.mission)._replace(fence=self.mission.geofence)
 
 
 @dataclass(frozen=True)

@@ -6,7 +6,7 @@ layer; the sections that are the mission's own are :mod:`executive.mission.secti
 from __future__ import annotations
 
 from collections.abc import Iterator
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from importlib.util import find_spec
 from pathlib import Path
 from typing import Any
@@ -176,13 +176,13 @@ def load_mission(path: Path | str, registry: LeafRegistry) -> Mission:
         checker.error(at, "fence zones are flown around with shapely, which is not installed: "
                           "pip install 'bt-exec[fence]' (or .venv/bin/pip install shapely)")
     if document is not None:
-        limits = replace(limits, fence=mission.geofence)
+        limits = limits._replace(fence=mission.geofence)
         if pois.survey is not None:  # every grid point flies at the survey's altitude: one error, at its line
             survey = Point(0.0, 0.0, pois.survey.altitude_m, "survey")
             high = altitude_problem(survey, limits)
             if high:
                 checker.error(pois.survey.altitude_where or v["pois"].loc, high)
-                limits = replace(limits, max_altitude_m=None)
+                limits = limits._replace(max_altitude_m=None)
         errors, notes = check_document(document, pois.use, limits)
         checker.errors.extend(errors)
         mission.document, mission.notes = document, tuple(notes)

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import itertools
 from collections.abc import Sequence
-from dataclasses import dataclass
+from typing import NamedTuple
 
 from executive.mission.fence import FenceShape, Geofence
 from executive.mission.geodesy import distance_m, swapped_hint
@@ -21,8 +21,7 @@ MIN_ALTITUDE_M = 1.0
 LANDING_LABELS = ("NAV_LAND", "NAV_VTOL_LAND")  # a mission file's landing item is below any minimum by design
 
 
-@dataclass(frozen=True)
-class Limits:
+class Limits(NamedTuple):  # one compiled method at import, where a frozen dataclass has six
     altitude_m: float | None = None  # flown where a PoI gives none
     max_altitude_m: float | None = None  # geofence ceiling above home
     max_distance_m: float | None = None  # geofence radius from home
@@ -36,8 +35,7 @@ class Limits:
         return cls(altitude_m, fence.max_altitude_m or None, min(radii) if radii else None, fence)
 
 
-@dataclass(frozen=True)
-class Point:
+class Point(NamedTuple):  # one compiled method at import, where a frozen dataclass has six
     """A place to fly to, as the rules see it: ``alt`` above home where known, a label for the messages."""
 
     lat: float

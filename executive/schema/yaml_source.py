@@ -9,17 +9,15 @@ from __future__ import annotations
 
 import io
 import re
-from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, NamedTuple
 
 import yaml
 
 from executive.schema.encoding import other_encoding
 
 
-@dataclass(frozen=True)
-class Loc:
+class Loc(NamedTuple):  # one compiled method at import, where a frozen dataclass has six
     file: str
     line: int  # 1-based
     col: int  # 1-based
