@@ -10,9 +10,12 @@ from __future__ import annotations
 import enum
 import math
 from collections.abc import Callable
+from typing import TYPE_CHECKING
 
 from executive.mavlink.commands import CommandResult
-from executive.vehicle.interface import CommandHandle
+
+if TYPE_CHECKING:  # the vehicle interface is a leaf's annotations only: a plugin's leaves load at every start-up
+    from executive.vehicle.interface import CommandHandle
 
 
 class Step(enum.Enum):

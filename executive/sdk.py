@@ -22,21 +22,13 @@ from executive.autopilots.identity import Autopilot
 from executive.autopilots.modes import ModeRoles
 from executive.mavlink.commands import CommandResult
 from executive.mavlink.mission_items import MissionItem
-from executive.mavlink.mission_transfer import TransferKind, TransferResult
-from executive.mavlink.parameters import ParamResult
 from executive.schema.ports import Output, Port, PortError, reads, updates, writes
 from executive.tree.registry import LeafRole
 from executive.tree.runner_keys import Emergency
-from executive.vehicle.interface import (
-    CommandHandle,
-    ParameterHandle,
-    RefusedParameter,
-    RefusedRequest,
-    TransferHandle,
-    VehicleInterface,
-)
 
 if TYPE_CHECKING:
+    from executive.mavlink.mission_transfer import TransferKind, TransferResult
+    from executive.mavlink.parameters import ParamResult
     from executive.mavlink.snapshot import Snapshot
     from executive.tree.testing import (
         ACCEPTED,
@@ -54,8 +46,23 @@ if TYPE_CHECKING:
         flying,
         snapshot,
     )
+    from executive.vehicle.interface import (
+        CommandHandle,
+        ParameterHandle,
+        RefusedParameter,
+        RefusedRequest,
+        TransferHandle,
+        VehicleInterface,
+    )
 
-# The testing fakes are imported on first use: a plugin's leaves load with every start-up, its tests only in tests.
+# Imported on first use, as a plugin's leaves load with every start-up: the testing fakes (its tests only in tests),
+# and the vehicle interface's names and the results it answers (what a leaf's annotations name; its own import of
+# one of them loads them).
+_LATER = {"CommandHandle": "executive.vehicle.interface", "ParameterHandle": "executive.vehicle.interface",
+          "RefusedParameter": "executive.vehicle.interface", "RefusedRequest": "executive.vehicle.interface",
+          "TransferHandle": "executive.vehicle.interface", "VehicleInterface": "executive.vehicle.interface",
+          "TransferKind": "executive.mavlink.mission_transfer", "TransferResult": "executive.mavlink.mission_transfer",
+          "ParamResult": "executive.mavlink.parameters", "Snapshot": "executive.mavlink.snapshot"}
 _TESTING = frozenset(("ACCEPTED", "DENIED", "FAILED", "HOME", "RELINQUISHED", "TEMP_REJECTED", "TIMEOUT", "Board",
                       "FakeParameter", "FakeRequest", "FakeTransfer", "FakeVehicle", "flying", "snapshot"))
 
@@ -77,7 +84,7 @@ def __getattr__(name: str) -> Any:
     if name in _TESTING:
         from executive.tree import testing
         return getattr(testing, name)
-    if name == "Snapshot":  # 49 fields: its dataclass is built when a leaf's module or the runner first needs it
-        from executive.mavlink.snapshot import Snapshot
-        return Snapshot
+    if name in _LATER:  # Snapshot: 49 fields, its dataclass built when a leaf's module or the runner first needs it
+        import importlib
+        return getattr(importlib.import_module(_LATER[name]), name)
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

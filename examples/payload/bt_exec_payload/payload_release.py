@@ -2,9 +2,14 @@
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
-from executive.sdk import CommandHandle, CommandResult, Leaf, Port, RetriedCommand, Status, Step, writes
+from executive.sdk import CommandResult, Leaf, Port, RetriedCommand, Status, Step, writes
+
+if TYPE_CHECKING:  # a name for the annotations only: the plugin loads with every bt-exec command
+    from executive.sdk import CommandHandle
 
 RETRY_S = 1.0
 GRIPPER_RELEASE = 0  # MAV_CMD_DO_GRIPPER param2: GRIPPER_ACTION_RELEASE

@@ -115,10 +115,12 @@ def test_bad_input_is_said_as_the_full_build_says_it(case, tmp_path, capsys, mon
 
 
 # What check reads a tree without: the leaves' modules, the blackboard's mission context and the API's requests
-# (the runner's keys name them as text), the route's solver, a flight's progress and upload report.
+# (the runner's keys name them as text), the route's solver, a flight's progress and upload report, the vehicle
+# interface (the example plugin's leaves name it for their annotations only).
 NOT_LOADED = sorted({m for m, _ in index.LEAF_CLASSES} | {"executive.tree.blackboard", "executive.tree.requests",
                                                           "executive.mission.route.solver",
-                                                          "executive.mission.progress"})
+                                                          "executive.mission.progress",
+                                                          "executive.vehicle.interface"})
 
 
 def test_check_imports_no_leaf_module():
