@@ -67,7 +67,7 @@ class MissionReplaced(EmergencyCondition):
         if self.fired:
             return Status.SUCCESS
         t = self.telemetry
-        plan: MissionPlan | None = self.bb.plan if self.bb.exists("plan") else None
+        plan: MissionPlan | None = self.optional("plan")
         if plan is None or not self.vehicle.in_control or not t.link_ok or self.post_flight(t):
             self._writes = None
             return Status.FAILURE

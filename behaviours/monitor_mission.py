@@ -56,7 +56,7 @@ class MonitorMission(Leaf):
 
     def initialise(self) -> None:
         self._started = self.now
-        previous = self.bb.progress if self.bb.exists("progress") else None
+        previous = self.optional("progress")
         self._last: Progress | None = previous
         self._highest = previous.current_seq if previous is not None else None
         self._plan: MissionPlan | None = None
@@ -69,7 +69,7 @@ class MonitorMission(Leaf):
         plan = self.registered("plan")
         if plan is not self._plan:  # a new plan (ChangeMission): its own progress, from what it wrote
             if self._plan is not None:
-                self._last = self.bb.progress if self.bb.exists("progress") else None
+                self._last = self.optional("progress")
                 self._highest = None
             self._plan = plan
         current = t.mission_current_seq

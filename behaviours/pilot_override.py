@@ -150,7 +150,7 @@ class PilotOverride(EmergencyCondition):
         if commanded != modes.mission or t.mode not in modes.mission_end:
             self._end_mode_since = None
             return False
-        plan = self.bb.plan if self.bb.exists("plan") else None
+        plan = self.optional("plan")
         at_end = t.mission_state == mavlink.MISSION_STATE_COMPLETE or (
             plan is not None and t.mission_current_seq is not None and t.mission_current_seq >= plan.end_seq)
         if at_end:
