@@ -50,9 +50,13 @@ class PilotOverride(EmergencyCondition):
     request while it was still being retried) may still reach the autopilot
     after the request that replaced it: seen on PX4 SITL under load, a
     MISSION sent before LOITER showing after it. For ``MODE_SETTLE_S`` after
-    such a request ended, its mode is taken as the executive's own: the
-    commanded mode is asked for again, once, and the leaf stays quiet while
-    that request is pending. Shown a second time, it is an override.
+    such a request ended, its mode is taken as the executive's own: where a
+    newer request replaced it, the commanded mode is asked for again, once,
+    and the leaf stays quiet while that request is pending (shown a second
+    time, it is an override); where it was the executive's last request (it
+    timed out, or its leaf was halted by a link outage: an emergency's LAND),
+    its mode is what the executive last asked for, and is taken as commanded
+    until the next request.
 
     Reads ``telemetry``, ``emergency``, ``mission_plan`` (when there is one). Writes
     ``emergency``, ``emergency_detail``. Acts through the vehicle interface (its
@@ -83,7 +87,8 @@ class PilotOverride(EmergencyCondition):
         self._last_mode: str | None = None
         self._end_mode_since: float | None = None
         self._watched_pending: str | None = None
-        self._unconfirmed: dict[str, float] = {}
+        self._unconfirmed: dict[str, tuple[float, bool]] = {}  # mode: when its request ended, whether replaced
+        self._adopted: str | None = None  # our last request's mode, shown after it ended unacknowledged
 
     def update(self) -> Status:
         if self.fired:
@@ -99,6 +104,9 @@ class PilotOverride(EmergencyCondition):
         if commanded != self._tracking:
             self._previous = self._tracking
             self._tracking, self._confirmed, self._since, self._from = commanded, False, t.time, last
+            self._adopted = None
+        if mode == self._adopted:
+            return Status.FAILURE
         if mode == commanded:
             self._confirmed = True
             return Status.FAILURE
@@ -127,17 +135,30 @@ class PilotOverride(EmergencyCondition):
     def _note_unconfirmed(self, commanded: str, pending: str | None, now: float) -> None:
         """Remember a mode request that stopped pending without becoming the commanded mode."""
         watched, self._watched_pending = self._watched_pending, pending
+        # A newer request (pending, or already accepted): every one that ended before it was replaced.
+        newer = (pending is not None and pending != watched) or commanded != self._tracking
+        if newer:
+            self._unconfirmed = {m: (since, True) for m, (since, _) in self._unconfirmed.items()
+                                 if m not in (pending, commanded)}
+            self._adopted = None
         if watched is not None and watched != pending and watched != commanded:
-            self._unconfirmed[watched] = now
-        for mode, since in list(self._unconfirmed.items()):
+            self._unconfirmed[watched] = (now, newer)
+        for mode, (since, _) in list(self._unconfirmed.items()):
             if now - since >= MODE_SETTLE_S:
                 del self._unconfirmed[mode]
 
     def _own_late_command(self, mode: str | None, commanded: str, now: float) -> bool:
-        """``mode`` is a late copy of an unconfirmed request of ours: ask for ``commanded`` again, once."""
+        """``mode`` is a late copy of an unconfirmed request of ours: replaced by a newer one, ask for
+        ``commanded`` again, once; our last request, take it as commanded."""
         if mode is None or mode not in self._unconfirmed:
             return False
-        del self._unconfirmed[mode]
+        _, replaced = self._unconfirmed.pop(mode)
+        if not replaced:  # nothing asked since: the mode is what the executive last asked for
+            log.warning("%s shown after its request ended unacknowledged: our own last request, taken as commanded",
+                        mode)
+            self._adopted = mode
+            self.feedback_message = "our own last mode request, shown after it ended"
+            return True
         log.warning("%s shown after %s was commanded: a late copy of our own request; asking %s again",
                     mode, commanded, commanded)
         self.vehicle.set_mode(commanded)

@@ -103,7 +103,31 @@ def test_a_late_copy_of_a_timed_out_request_is_ours(board):
     assert board.tick(b) == Status.FAILURE
     board.set(flying(mode="AUTO", time=6))
     assert board.tick(b) == Status.FAILURE
-    assert board.vehicle.sent[-1] == ("set_mode", "LOITER")
+    # Nothing asked since: AUTO is what the executive last asked for, never LOITER again behind its back.
+    assert board.vehicle.sent[-1] == ("set_mode", "AUTO")
+    board.set(flying(mode="AUTO", time=30))
+    assert board.tick(b) == Status.FAILURE
+
+
+def test_an_emergency_land_halted_by_a_link_outage_and_shown_after_is_ours(board):
+    """Campaign seed 7, flights 98 and 759: battery critical, LandNow's LAND pending when the link dropped (the
+    leaf halted, its request cancelled); back, the HEARTBEAT showed LAND. Asking AUTO again then flew the
+    mission on at 6 % (critical_lands)."""
+    b = PilotOverride()
+    _commanded(board, "AUTO")
+    board.set(flying(mode="AUTO"))
+    board.tick(b)
+    land = board.vehicle.set_mode("LAND")
+    board.set(flying(mode="AUTO", time=1))
+    assert board.tick(b) == Status.FAILURE
+    land.cancel()  # the emergency branch halted by LinkLost
+    board.set(flying(mode="LAND", time=2))
+    assert board.tick(b) == Status.FAILURE
+    assert ("set_mode", "AUTO") not in board.vehicle.sent[1:]
+    board.set(flying(mode="LAND", time=20))
+    assert board.tick(b) == Status.FAILURE
+    board.set(flying(mode="LOITER", time=21))  # then a pilot: an override
+    assert board.tick(b) == Status.SUCCESS
 
 
 def test_the_mode_of_an_old_unconfirmed_request_is_an_override(board):
