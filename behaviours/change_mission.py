@@ -157,6 +157,9 @@ class ChangeMission(Leaf):
             if handle is not None:
                 handle.cancel()
         self._mode, self._mode_command, self._swap, self._new = None, None, None, None
+        if self._lapsing:  # the resume after a lease, cut short (a link outage): tried again once re-entered
+            self._lapsing = False
+            self._holds.take(LAPSED, self.now, 0.0)
         if self._request is not None:
             self._request.refuse(why)
             self._request = None
@@ -212,7 +215,7 @@ class ChangeMission(Leaf):
         elif req.kind is RequestKind.RESUME:
             others = [h for h in self._holds.holders if h != (req.holder or OPERATOR)]
             if others and not req.all_holds and self.telemetry.mode == modes.pause:
-                self._holds.release(req.holder or OPERATOR)
+                req.held_by = tuple(self._holds.release(req.holder or OPERATOR))
                 self._answer(True, f"{req.holder or OPERATOR}'s hold ended; still paused: held by "
                                    f"{self._holds.describe(self.now)}")
             else:

@@ -69,7 +69,11 @@ def table(title: str, header: list[str], rows: list[list[str]]) -> str:
 
 
 def save(name: str, figures: list[Figure], notes: list[str] | None = None) -> None:
-    """Append this run of benchmark ``name`` to its record, ``RESULTS/NAME.json`` (every run kept, oldest first)."""
+    """Append this run of benchmark ``name`` to its record, ``RESULTS/NAME.json`` (every run kept, oldest first).
+    A quick run (tiny sizes, once: a check that the benchmark runs) is recorded only where BENCH_RESULTS names
+    the folder: the committed records, and so docs/performance.md, change only by a full run."""
+    if QUICK and not os.environ.get("BENCH_RESULTS"):
+        return
     RESULTS.mkdir(parents=True, exist_ok=True)
     path = RESULTS / f"{name}.json"
     records = load_records(path)
@@ -97,8 +101,9 @@ def commit() -> str | None:
     try:
         head = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=root, capture_output=True, text=True,
                               timeout=10)
-        changed = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no", "--", ".",
-                                  ":(exclude)bench/results"], cwd=root, capture_output=True, text=True, timeout=10)
+        changed = subprocess.run(["git", "--no-optional-locks", "status", "--porcelain", "--untracked-files=no",
+                                  "--", ".", ":(exclude)bench/results"], cwd=root, capture_output=True, text=True,
+                                 timeout=10)
     except (OSError, subprocess.SubprocessError):
         return None
     if head.returncode != 0:

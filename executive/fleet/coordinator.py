@@ -86,6 +86,7 @@ class Coordinator:
         self.ended_at: float | None = None
         self._writes = runtime.jobs("fleet write")
         self._pending: set[str] = set()  # vehicles with a pause/resume in flight
+        self.holderless: set[str] = set()  # executives from before pause holders (leases.pause)
         self._planner_lock = runtime.lock()
         self._save_lock = runtime.lock()
         self._replanning = 0
@@ -455,7 +456,7 @@ class Coordinator:
         t = self._track(pair.second.name)
         try:
             assert t.executive is not None
-            answer = t.executive.client().pause(wait_s=5, for_s=leases.PAUSE_LEASE_S, holder=FLEET)
+            answer = leases.pause(self, t)
             why = "landing" if pair.landing else "separation"
             if answer.accepted:
                 self.leases.placed(leases.PAUSE, t.name, monotonic())
@@ -484,9 +485,12 @@ class Coordinator:
                 self.watch.let_go(name)
                 if t.status == PAUSED:
                     t.status = FLYING
-                t.held_by = None
-                self.log.write("resume", f"{name} clear again: resumed" if answer.accepted
-                               else f"{name} let go ({answer.reason})", vehicle=name)
+                others = [str(h) for h in (answer.body or {}).get("held_by") or ()]  # an operator's pause stays
+                t.held_by = ", ".join(others) or None
+                said = (f"{name} let go ({answer.reason})" if not answer.accepted else
+                        f"{name} clear again: the fleet's hold ended, still paused by {t.held_by}" if others else
+                        f"{name} clear again: resumed")
+                self.log.write("resume", said, vehicle=name, **({"held_by": others} if others else {}))
         except ApiError as exc:
             log.info("resume of %s: %s", name, exc)
         finally:

@@ -78,6 +78,23 @@ def started(state: dict[str, Any] | None) -> bool:
                for n in (state or {}).get("tree") or ())
 
 
+def pause(c: Any, t: Any) -> Any:
+    """The fleet's pause of ``t`` (its lease, as the holder ``fleet``). An executive from before pause holders
+    refuses the field (a 400 naming it): paused without it, its pause then the operator's (a resume by anyone
+    ends it), and the coordinator's log says so once."""
+    client = t.executive.client()
+    try:
+        return client.pause(wait_s=5, for_s=PAUSE_LEASE_S, holder=FLEET)
+    except ApiError as exc:
+        if exc.status != 400 or exc.body.get("field") != "holder":
+            raise
+    if t.name not in c.holderless:
+        c.holderless.add(t.name)
+        c.log.write("note", f"{t.name}: its executive takes no pause holder (an older bt-exec): paused without it, "
+                            f"an operator's resume ends the fleet's hold too", vehicle=t.name)
+    return client.pause(wait_s=5, for_s=PAUSE_LEASE_S)
+
+
 def takes_hold(t: Any) -> bool:
     """The vehicle's tree takes the hold to take off in turn: ours (the gated tree declares it), or an api:
     vehicle whose own tree declares the input ``fleet_hold`` (without it, a coordinator that dies while it waits
@@ -117,7 +134,7 @@ def _took_over(c: Any, kind: str, name: str, what: str) -> None:
 def _renew_pause(c: Any, name: str) -> None:
     t = c._track(name)
     try:
-        answer = t.executive.client().pause(wait_s=5, for_s=PAUSE_LEASE_S, holder=FLEET)
+        answer = pause(c, t)
         if answer.accepted:
             _took_over(c, PAUSE, name, f"its pause (giving way to {c.watch.held.get(name)})")
     except ApiError as exc:  # tried again RENEW_S on; its lease runs meanwhile

@@ -14,6 +14,15 @@ if TYPE_CHECKING:
     from executive.mission.progress import Progress
 
 
+
+def __getattr__(name: str) -> object:
+    """``Progress`` and ``UploadReport`` (now in executive.mission.progress) still import from here, loaded on
+    first use so that ``check`` does not build them."""
+    if name in ("Progress", "UploadReport"):
+        from executive.mission import progress
+        return getattr(progress, name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
 class EndAction(StrEnum):
     """How a flight ends, or is ended: back home and land (the autopilot's RTL), or land where it is. A mission's
     ``end`` (PlanRoute, BuildMission, EndMission), an abort's ``action`` (the onboard API, ``bt-exec abort``) and

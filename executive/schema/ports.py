@@ -164,10 +164,24 @@ def type_name(t: Any) -> str:
 def type_key(t: Any) -> str:
     """What a key holds, as text: ``bool``, ``executive.mission.types.MissionPlan``,
     ``list[executive.mission.types.Poi]``. Two key ports agree on a key's type where their texts are equal, so a
-    port may name its type (the ports index does) without importing it. Text is taken as it is."""
+    port may name its type (the ports index does) without importing it. Text is taken as it is. One type has
+    one text however it is spelt: ``Optional[X]``, ``Union[X, None]`` and ``X | None`` are ``X | None`` (the
+    members of a union in order, None last), ``typing.List[X]`` is ``list[X]``."""
+    import types
+    import typing
     if isinstance(t, str):
         return t
-    if isinstance(t, type) and not getattr(t, "__args__", None):
+    if t is None or t is type(None):
+        return "None"
+    if t is Ellipsis:
+        return "..."
+    origin, args = typing.get_origin(t), typing.get_args(t)
+    if origin is typing.Union or origin is types.UnionType:
+        members = sorted({type_key(a) for a in args} - {"None"})
+        return " | ".join(members + (["None"] if type(None) in args else []))
+    if origin is not None and args:
+        return f"{type_key(origin)}[{', '.join(type_key(a) for a in args)}]"
+    if isinstance(t, type):
         return t.__qualname__ if t.__module__ == "builtins" else f"{t.__module__}.{t.__qualname__}"
     return repr(t)
 

@@ -60,6 +60,7 @@ class ChangeRequest:
     for_s: float | None = None  # PAUSE: its lease, seconds; it resumes by itself unless paused again (renewed)
     holder: str | None = None  # PAUSE, RESUME: whose hold (executive.mission.pause_holds); None: the operator's
     all_holds: bool = False  # RESUME: every holder's hold ends, not only its own
+    held_by: tuple[str, ...] = ()  # RESUME accepted: the holds left (still paused), set by the leaf that took it
     name: str | None = None  # SET_INPUT
     value: Any = None
     source: str = ""  # who asked (the API client's address)
@@ -125,6 +126,8 @@ class ChangeRequest:
                 out[key] = getattr(self, key)
         if self.all_holds:
             out["all"] = True
+        if self.held_by:
+            out["held_by"] = list(self.held_by)
         return out
 
 

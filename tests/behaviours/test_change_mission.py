@@ -396,6 +396,7 @@ def test_the_fleets_resume_ends_its_own_hold_and_leaves_an_operators_pause():
     board.tick(leaf)
     assert resume.verdict is Verdict.ACCEPTED
     assert resume.reason == "fleet's hold ended; still paused: held by operator (until resumed)"
+    assert resume.as_json()["held_by"] == ["operator"]  # what the coordinator reads: not resumed
     board.put("requests", ())
     for at in (20.0, 200.0):  # the fleet's lease gone too: nothing lapses
         board.update(time=at)
@@ -484,3 +485,20 @@ def test_a_new_mission_the_vehicle_never_goes_on_to_is_given_up_and_the_old_one_
     assert req.verdict is Verdict.REFUSED and req.reason.startswith("the vehicle did not go on to item") and \
         req.reason.endswith("the mission flying before was put back"), req.reason
     assert board.vehicle.sent[-1] == ("set_current", 3) and board.get("mission_plan") is old
+
+
+def test_a_resume_after_a_lease_cut_short_by_a_link_outage_is_tried_again_once_back():
+    # Review of the pause holders: the lease ran out, the mission mode was asked, and the link dropped before it
+    # showed (the leaf halted): back, the vehicle still held BRAKE with nobody holding it.
+    board, inbox = Board(), RequestInbox()
+    leaf = _flying_survey(board)
+    _paused(board, inbox, leaf, 0.0, for_s=5.0, holder="fleet")
+    board.put("requests", ())
+    board.update(time=5.6)
+    board.tick(leaf)
+    assert board.vehicle.sent[-1] == ("set_mode", "AUTO")
+    leaf.stop(Status.INVALID)  # the link lost: the emergency branch took over
+    sent = len(board.vehicle.sent)
+    board.update(time=9.0)  # back, still in BRAKE
+    board.tick(leaf)
+    assert board.vehicle.sent[sent:] == [("set_mode", "AUTO")]

@@ -51,3 +51,17 @@ def test_a_port_is_written_as_the_source_that_makes_it():
         cls = leaf_registry()[name]
         for port in cls.ports:
             assert eval(index.port_source(port)) == _plain(port)
+
+
+def test_one_key_type_has_one_text_however_it_is_spelt():
+    from typing import List, Optional, Union  # noqa: UP035 (the spellings a plugin may use)
+
+    from executive.mission.files.document import MissionDocument
+    from executive.mission.types import Poi
+    from executive.schema.ports import type_key
+    doc = "executive.mission.files.document.MissionDocument | None"
+    assert type_key(Optional[MissionDocument]) == type_key(Union[None, MissionDocument]) == doc  # noqa: UP007, UP045
+    assert type_key(MissionDocument | None) == type_key(None | MissionDocument) == doc
+    assert type_key(List[Poi]) == type_key(list[Poi]) == "list[executive.mission.types.Poi]"  # noqa: UP006
+    assert type_key(tuple[Poi, ...]) == "tuple[executive.mission.types.Poi, ...]"
+    assert type_key(int | str) == type_key(str | int) == "int | str"

@@ -20,16 +20,18 @@ class FakeApi:
     def __init__(self, asked: list[str], name: str, answers: Sequence[str] = ()) -> None:
         self.asked, self.name = asked, name
         self.answers, self.added = list(answers), 0
+        self.held_by: tuple[str, ...] = ()  # the holds its resume leaves (an operator's pause)
 
     def pause(self, wait_s: float = 5, for_s: float | None = None, holder: str | None = None) -> Any:
         assert for_s == PAUSE_LEASE_S and holder == "fleet"  # its own hold, ending by itself unless renewed
         self.asked.append(self.name)
-        return SimpleNamespace(accepted=True, reason="")
+        return SimpleNamespace(accepted=True, reason="", body={})
 
     def resume(self, wait_s: float = 5, holder: str | None = None, every: bool = False) -> Any:
         assert holder == "fleet" and not every  # its own hold only: an operator's pause stays
         self.asked.append(f"resume {self.name}")
-        return SimpleNamespace(accepted=True, reason="")
+        left = self.held_by
+        return SimpleNamespace(accepted=True, reason="", body={"held_by": list(left)} if left else {})
 
     def add_pois(self, pois: list[dict[str, Any]], wait_s: float = 30, ordered: bool = False) -> Any:
         why = self.answers.pop(0) if self.answers else ""

@@ -96,3 +96,21 @@ def test_an_api_vehicle_waiting_its_turn_gets_the_hold_where_its_tree_declares_i
     leases.renew(c, 1.0)
     assert [call[:3] for call in calls] == [("set_input", "bravo", leases.HOLD_INPUT)]
     assert leases.takes_hold(tracks["bravo"]) and not leases.takes_hold(tracks["charlie"])
+
+
+def test_an_executive_from_before_pause_holders_is_paused_without_one_and_the_log_says_so():
+    from executive.api.client import ApiError
+
+    class _Old(_Client):
+        def pause(self, wait_s: float | None = None, for_s: float | None = None, holder: str | None = None) -> Answer:
+            if holder is not None:  # its API refused any field it did not know (a 400 naming it)
+                raise ApiError("POST pause: 400 holder: unknown field", 400, {"field": "holder"})
+            return super().pause(wait_s, for_s)
+
+    c, calls, said, tracks = _coordinator({"bravo": "alpha"}, [])
+    tracks["bravo"].executive.client = lambda: _Old(calls, "bravo")
+    c.holderless = set()
+    for now in (0.0, 2.0):
+        leases.renew(c, now)
+    assert calls == [("pause", "bravo", leases.PAUSE_LEASE_S)] * 2
+    assert [k for k, _ in said] == ["note"] and "takes no pause holder" in said[0][1]

@@ -95,3 +95,19 @@ def test_one_whose_run_has_ended_is_in_nobody_s_way_whatever_its_last_state_said
     c._separation()
     c.close()
     assert executives.asked == ["resume bravo"] and c.watch.held == {}
+
+
+def test_letting_go_of_a_vehicle_an_operator_paused_too_says_it_is_still_paused(tmp_path: Path, executives) -> None:
+    c = Coordinator(SimpleNamespace(horizontal_m=15.0, layer_m=5.0), tmp_path)
+    c.tracks = [track("alpha", 0, 0.0, executives, False), track("bravo", 1, 6.0, executives, False)]
+    c._separation()
+    bravo = c.tracks[1]
+    bravo.executive.api.held_by = ("operator",)  # type: ignore[union-attr]
+    c._writes.submit(lambda: c._let_go("bravo"))
+    c.close()
+    asked = executives.asked
+    assert asked == ["bravo", "resume bravo"] and "bravo" not in c.watch.held
+    assert bravo.held_by == "operator"  # not "resumed": it hovers until the operator resumes it
+    (resume,) = [e for e in _events(tmp_path) if e["kind"] == "resume"]
+    assert resume["message"] == "bravo clear again: the fleet's hold ended, still paused by operator"
+    assert resume["held_by"] == ["operator"]
