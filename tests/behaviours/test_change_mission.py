@@ -442,16 +442,6 @@ def test_the_operators_resume_leaves_the_fleets_hold_and_all_ends_every_hold():
     assert len(board.vehicle.sent) == sent
 
 
-def test_a_fleet_lease_run_out_with_no_other_hold_still_resumes():
-    board, inbox = Board(), RequestInbox()
-    leaf = _flying_survey(board)
-    _paused(board, inbox, leaf, 0.0, for_s=5.0, holder="fleet")
-    board.put("requests", ())
-    board.update(time=5.6)
-    board.tick(leaf)
-    assert board.vehicle.sent[-1] == ("set_mode", "AUTO")
-
-
 def test_a_failed_upload_whose_old_mission_cannot_be_put_back_sends_the_vehicle_home_and_says_so():
     board = Board()
     leaf, req = _upload_refused(board)
@@ -487,9 +477,9 @@ def test_a_new_mission_the_vehicle_never_goes_on_to_is_given_up_and_the_old_one_
     assert board.vehicle.sent[-1] == ("set_current", 3) and board.get("mission_plan") is old
 
 
-def test_a_resume_after_a_lease_cut_short_by_a_link_outage_is_tried_again_once_back():
-    # Review of the pause holders: the lease ran out, the mission mode was asked, and the link dropped before it
-    # showed (the leaf halted): back, the vehicle still held BRAKE with nobody holding it.
+def test_a_fleet_lease_run_out_with_no_other_hold_resumes_and_again_after_a_link_outage():
+    # The fleet's hold alone: its lease run out, the mission again. Review of the pause holders: the link dropped
+    # before the mission mode showed (the leaf halted); back, the vehicle still held BRAKE with nobody holding it.
     board, inbox = Board(), RequestInbox()
     leaf = _flying_survey(board)
     _paused(board, inbox, leaf, 0.0, for_s=5.0, holder="fleet")
