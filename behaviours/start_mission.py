@@ -21,6 +21,7 @@ DISARMED_ITSELF = "an autopilot disarms a vehicle left armed on the ground: Ardu
 # moment, and a COMMAND_ACK result MAV_RESULT does not define is taken as FAILED (CommandResult.from_ack).
 RETRYABLE = frozenset({CommandResult.TEMPORARILY_REJECTED, CommandResult.FAILED})
 FAILED_RETRIES = 2
+DISARMED_ANSWERS = frozenset({CommandResult.FAILED, CommandResult.DENIED})
 RETRY_S = 0.5
 # A vehicle disarmed by its autopilot on the ground before the mission started has flown nothing: armed again,
 # at most REARMS times. The HEARTBEAT (1 Hz) may not show an arming for a while: not armed ARMED_SHOWN_S after the
@@ -37,9 +38,10 @@ class StartMission(Leaf):
     MISSION_ACK, which belongs to the mission protocol).
 
     A vehicle that disarms on the ground before the mission started (ArduCopter's DISARM_DELAY while an ack was
-    lost) flew nothing: it is armed again as Arm does (the arming mode, then MAV_CMD_COMPONENT_ARM_DISARM, each
-    retried every 0.5 s while refused for now), at most twice, and said (the log, the feedback); then the
-    mission mode and MISSION_START again. Never in the air.
+    lost) flew nothing. So did one whose MISSION_START is refused as a disarmed vehicle's is (ArduCopter FAILED,
+    PX4 DENIED) while no HEARTBEAT has shown it armed. Either is armed again as Arm does (the arming mode, then
+    MAV_CMD_COMPONENT_ARM_DISARM, each retried every 0.5 s while refused for now), at most twice, and said (the
+    log, the feedback); then the mission mode and MISSION_START again. Never in the air.
 
     Attached in the air (``in_flight_at_start``: the mission on board was
     read back and is this one), nothing is commanded: the autopilot flies on
@@ -108,14 +110,17 @@ class StartMission(Leaf):
             return Status.FAILURE
         step = self._command.poll(t.time, self._send)
         result = self._command.result
+        if step in (Step.REFUSED, Step.GAVE_UP) and result in DISARMED_ANSWERS and self._step == "start" \
+                and not t.armed:
+            # The HEARTBEAT never showed the arming, and MISSION_START was refused as a disarmed vehicle's is
+            # (ArduCopter FAILED, PX4 DENIED): the refusal is the disarm, armed again as one seen.
+            return self._disarmed()
         if step is Step.REFUSED and result is CommandResult.FAILED and not arming:
             self._failed += 1
             if self._failed >= FAILED_RETRIES:  # the next FAILED is the last
                 self._command.retry_on = frozenset({CommandResult.TEMPORARILY_REJECTED})
         if step is Step.GAVE_UP:
             self.feedback_message = f"{what} refused: {result.name if result is not None else '?'}"
-            if not t.armed and not arming:  # the HEARTBEAT never showed the arming: what the refusal most likely means
-                self.feedback_message += f"; the vehicle is not armed ({DISARMED_ITSELF})"
             return Status.FAILURE
         if step is Step.REFUSED:
             self.feedback_message = f"{what} refused for now ({result.name if result else '?'}): asking again"

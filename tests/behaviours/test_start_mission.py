@@ -1,6 +1,6 @@
 from behaviours import StartMission
 from executive.mavlink.commands import CommandResult
-from tests.fakes import ACCEPTED, FAILED, TEMP_REJECTED, TIMEOUT, Status
+from tests.fakes import ACCEPTED, DENIED, FAILED, TEMP_REJECTED, TIMEOUT, Autopilot, Board, FakeVehicle, Status
 
 UNSUPPORTED = CommandResult.UNSUPPORTED
 
@@ -135,20 +135,43 @@ def test_terminate_cancels(board):
     assert req.cancelled
 
 
-def test_a_refusal_while_disarmed_says_the_vehicle_disarmed_itself(board):
-    # At speed-up 20 with 20 % loss, ArduCopter's idle disarm came before MISSION_START; the summary said only
-    # "MISSION_START refused: FAILED".
+def test_a_mission_start_refused_while_the_heartbeat_never_showed_the_arming_is_a_disarm_armed_again(board):
+    # CI, serial garbage at speed-up 20: ArduCopter's idle disarm came before MISSION_START, and no HEARTBEAT
+    # had shown the arming; the flight ended "MISSION_START refused: FAILED" with nothing flown.
     b = StartMission()
-    board.tick(b)  # the HEARTBEAT never showed the arming
+    board.tick(b)
+    board.vehicle.last.finish(ACCEPTED)  # AUTO
+    board.tick(b)
+    board.vehicle.last.finish(FAILED)  # MISSION_START
+    board.update(time=0.6)
+    assert board.tick(b) == Status.RUNNING and "arming again (1 of 2)" in b.feedback_message
+    assert "DISARM_DELAY" in b.feedback_message and board.vehicle.sent[-1] == ("set_mode", "GUIDED")
+    for _ in range(3):  # GUIDED, ARM, AUTO accepted
+        board.vehicle.last.finish(ACCEPTED)
+        board.tick(b)
+    board.update(armed=True)
+    board.vehicle.last.finish(ACCEPTED)  # MISSION_START
+    assert board.tick(b) == Status.SUCCESS and b.feedback_message == "mission started (armed again 1x)"
+
+
+def test_px4s_denied_start_while_disarmed_is_armed_again_and_a_third_disarm_fails():
+    board = Board(FakeVehicle(Autopilot.PX4))
+    b = StartMission()
+    board.tick(b)
+    for rearm in range(2):
+        board.vehicle.last.finish(ACCEPTED)  # MISSION mode
+        board.tick(b)
+        board.vehicle.last.finish(DENIED)  # MISSION_START, disarmed
+        assert board.tick(b) == Status.RUNNING and f"arming again ({rearm + 1} of 2)" in b.feedback_message
+        board.vehicle.last.finish(ACCEPTED)  # the arming mode
+        board.tick(b)
+        board.vehicle.last.finish(ACCEPTED)  # armed
+        board.tick(b)
     board.vehicle.last.finish(ACCEPTED)
     board.tick(b)
-    for n in range(3):  # each answered FAILED, each next asked 0.6 s later
-        board.vehicle.last.finish(FAILED)
-        board.update(time=0.6 * (n + 1))
-        status = board.tick(b)
-    assert status == Status.FAILURE
-    assert "MISSION_START refused: FAILED; the vehicle is not armed" in b.feedback_message
-    assert "DISARM_DELAY" in b.feedback_message
+    board.vehicle.last.finish(DENIED)
+    assert board.tick(b) == Status.FAILURE and "after arming again 2 times" in b.feedback_message
+    assert board.vehicle.sent.count(("arm",)) == 2
 
 
 def test_a_mission_start_refused_for_now_is_asked_again_soon(board):
