@@ -183,7 +183,8 @@ def test_the_coordinator_killed_for_good_while_it_holds_one_paused_that_one_resu
     # As the landings in turn flight below: alpha comes home on bravo's level while bravo hovers between the
     # homes, and the coordinator pauses alpha on its layer. The coordinator is killed then and never comes back.
     # The pause was a lease: unrenewed, alpha resumes by itself and lands. Before leases, alpha hovered there
-    # until its pack called it home.
+    # until its pack called it home. (Under load the two may also meet on one level while bravo flies to the
+    # field and alpha climbs 10 m away: bravo is held for separation first, and let go. CI, load 2 cores.)
     field = [{"lat": HOME[0], "lon": HOME[1], "alt": 40, "hold_s": 90},
              {"lat": HOME[0] + 150 / 111_195.0, "lon": HOME[1], "alt": 40}]
     vehicles = three()[:2]
@@ -197,17 +198,18 @@ def test_the_coordinator_killed_for_good_while_it_holds_one_paused_that_one_resu
     try:
         deadline = time.monotonic() + 80
         while time.monotonic() < deadline:
-            if (run / "coordinator.jsonl").exists() and any(e["kind"] == "pause" for e in events(run)):
+            if (run / "coordinator.jsonl").exists() and any(_landing_pause(e) for e in events(run)):
                 break
             time.sleep(0.1)
         else:
-            pytest.fail("nobody was paused")
+            seen = events(run) if (run / "coordinator.jsonl").exists() else None
+            pytest.fail(f"alpha was never held to land after bravo: {seen}")
     finally:
         coordinator.send_signal(signal.SIGKILL)
         coordinator.wait()
     try:
-        pause = next(e for e in events(run) if e["kind"] == "pause")
-        assert pause["vehicle"] == "alpha", pause
+        pause = next(e for e in events(run) if _landing_pause(e))
+        assert pause["other"] == "bravo", pause
         pids = [e["pid"] for e in json.loads((run / "executives.json").read_text())["executives"]]
         deadline = time.monotonic() + 60
         while time.monotonic() < deadline and any(_running(pid) for pid in pids):
@@ -222,6 +224,10 @@ def test_the_coordinator_killed_for_good_while_it_holds_one_paused_that_one_resu
         for pid in pids:  # what this test started, should it fail
             if _running(pid):
                 os.kill(pid, signal.SIGKILL)
+
+
+def _landing_pause(event: dict[str, Any]) -> bool:
+    return event["kind"] == "pause" and event["vehicle"] == "alpha" and event["why"] == "landing"
 
 
 def _running(pid: int) -> bool:
