@@ -74,6 +74,9 @@ INDEX = {
         KeyPort(name='mission', type=str, default='mission', doc='the mission, whose fence the autopilot enforces', of='executive.tree.blackboard.MissionContext'),
         KeyPort(name='written', type=str, default='fence_parameters', doc='each parameter written, and its value', access='write', of='dict[str, float]', role=Output.FENCE_PARAMETERS),
     ), (), None),
+    'SetReturnAltitude': ('behaviours.set_return_altitude', (
+        Port(name='altitude_m', type=float, default=0.0, doc="RTL altitude above home; 0: the autopilot's own", minimum=0.0),
+    ), (), None),
     'Arm': ('behaviours.arm', (
         Port(name='timeout_s', type=float, default=60.0, doc='give up after this long', minimum=0.0),
         Port(name='retry_interval_s', type=float, default=2.0, doc='wait between refused attempts', minimum=0.0),

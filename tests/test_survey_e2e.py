@@ -99,6 +99,29 @@ def test_battery_low_returns_home(make_sim, tmp_path):
     assert summary["pois_reached"] < summary["pois_total"]
 
 
+@pytest.mark.parametrize("autopilot", ["ardupilot", "px4"])
+def test_an_rtl_climbs_to_the_return_altitude_set_before_arming(make_sim, tmp_path, autopilot):
+    # ArduCopter: battery low at 90 s, the executive's RTL; PX4: the mission's own RTL item. Either climbs from
+    # the survey's 40 m to return_altitude_m (RTL_ALT 5500 cm, RTL_RETURN_ALT 55 m) before it flies home.
+    mission = survey_with(tmp_path, return_altitude_m=55)
+    if autopilot == "px4":
+        code, summary, trace, err = fly_px4(make_sim, tmp_path, mission=str(mission))
+    else:
+        code, summary, trace, err = fly(make_sim, tmp_path, mission=str(mission), faults=["battery:25@90"])
+    assert code == (0 if autopilot == "px4" else 1), err
+    assert summary["result"] == "completed" if autopilot == "px4" else summary["emergency"] == "battery_low"
+    wrote = {e["param"]: e["value"] for e in events(trace, "param")}
+    assert wrote["RTL_RETURN_ALT" if autopilot == "px4" else "RTL_ALT"] == (55.0 if autopilot == "px4" else 5500.0)
+    armed = events(trace, "armed")[0]["sim"]
+    assert all(e["sim"] < armed for e in events(trace, "param"))  # before arming
+    rtl = next(e["sim"] for e in events(trace, "mode") if e["mode"] == "RTL")
+    alts = [r["fields"]["relative_alt"] / 1000 for r in trace if r.get("type") == "GLOBAL_POSITION_INT"
+            and r["sim"] >= rtl]
+    assert alts[0] < 41 and 54.5 < max(alts) < 55.5, (alts[0], max(alts))
+    landed = events(trace, "landed")
+    assert len(landed) == 1 and from_home(landed[0]) < 2
+
+
 def test_battery_critical_lands_where_it_is(make_sim, tmp_path):
     # At 95 s the vehicle is near the far end of the survey (~400 m out); 12% is below the low
     # threshold (RTL at once) and reaches critical ~23 s later, half-way home.

@@ -33,6 +33,7 @@ parameters:
   max_altitude_m: {doc: geofence ceiling above home}
   replan: {doc: "on_new_poi: PoIs added or skipped in flight (the onboard API) plan the rest again; off"}
   max_added_pois: {doc: PoIs that may be added in one flight}
+  return_altitude_m: {doc: "the autopilot's RTL altitude above home, set before arming; 0: its own (a fleet: the layer)"}
 root:
   selector:
     name: Survey
@@ -109,6 +110,8 @@ root:
                           item_timeout_s: $upload_item_timeout_s
                           retries: $upload_retries
                       - EnableFence
+                      - SetReturnAltitude:
+                          altitude_m: $return_altitude_m
                       # Those asked for since standing by (planning, uploading) waited for this stage: planned
                       # again and uploaded again before the arming.
                       - ChangeOnGround:

@@ -16,7 +16,7 @@ from typing import Any
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
-from executive.autopilots.flavour import FenceSwitch, Flavour, VehicleClass
+from executive.autopilots.flavour import FenceSwitch, Flavour, ReturnAltitude, VehicleClass
 from executive.autopilots.modes import ModeRoles
 from executive.autopilots.storage import CM, DROP, F32, FLAG, INT, POS, SIGN, Kept, Storage
 from executive.mavlink import quirks
@@ -130,6 +130,8 @@ ARDUCOPTER = ArduPilotFlavour(
     mission_capacity=650, measured_on="ArduCopter 4.1 SITL",
     storage=STORAGE,
     fence_switch=FenceSwitch("FENCE_ENABLE", (0.0,)),
+    # RTL_ALT (cm, an INT16): an RTL below it climbs to it first, above it returns at its altitude (ModeRTL).
+    return_altitude=ReturnAltitude("RTL_ALT", 100.0, whole=True),
     # ArduPilot refuses MAV_CMD_IMAGE_START_CAPTURE in a mission (MAV_MISSION_UNSUPPORTED on 4.1); its mission
     # camera trigger is MAV_CMD_DO_DIGICAM_CONTROL with x (shooting command) 1.
     photo=MissionItem(mavlink.MAV_CMD_DO_DIGICAM_CONTROL, frame=mavlink.MAV_FRAME_MISSION, x=1),

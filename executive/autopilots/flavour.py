@@ -65,6 +65,18 @@ class FenceSwitch(NamedTuple):  # a named tuple: one compiled method at import, 
     off: tuple[float, ...]
 
 
+class ReturnAltitude(NamedTuple):
+    """The parameter of the altitude above home an RTL climbs to before it flies home (where the vehicle is
+    lower), and its units per metre."""
+
+    name: str
+    per_metre: float
+    whole: bool = False  # an integer parameter: set in whole units
+
+    def value(self, altitude_m: float) -> float:
+        return float(round(altitude_m * self.per_metre)) if self.whole else round(altitude_m * self.per_metre, 6)
+
+
 def image_start_capture() -> MissionItem:
     """MAV_CMD_IMAGE_START_CAPTURE for one image (param3): the MAVLink camera protocol's photo."""
     return MissionItem(mavlink.MAV_CMD_IMAGE_START_CAPTURE, frame=mavlink.MAV_FRAME_MISSION, param3=1)
@@ -86,6 +98,7 @@ class Flavour:
     measured_on: str = ""  # where mission_capacity was measured: said with it
     storage: Storage = STRICT
     fence_switch: FenceSwitch | None = None  # None: it has no fence parameters the executive writes
+    return_altitude: ReturnAltitude | None = None  # None: the executive cannot set its RTL altitude
     photo: MissionItem = field(default_factory=image_start_capture)  # one photo, in a mission
     waypoint_yaw: float = 0.0  # a built NAV_WAYPOINT's param4
     # Integer parameters sent bytewise (MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_BYTEWISE), not cast to float.

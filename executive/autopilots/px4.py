@@ -12,7 +12,7 @@ from typing import Any
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
-from executive.autopilots.flavour import FenceSwitch, Flavour
+from executive.autopilots.flavour import FenceSwitch, Flavour, ReturnAltitude
 from executive.autopilots.modes import ModeRoles
 from executive.autopilots.storage import DROP, F32, F32_INT, POS, Kept, Storage
 from executive.mavlink import quirks
@@ -82,6 +82,9 @@ PX4 = Px4Flavour(
     mission_capacity=10000, measured_on="PX4 1.17 SITL",
     storage=STORAGE,
     fence_switch=FenceSwitch("GF_ACTION", (0.0,)),
+    # RTL_RETURN_ALT (m): Return mode's minimum altitude above home for the way home (near home its cone,
+    # RTL_CONE_ANG, may return lower).
+    return_altitude=ReturnAltitude("RTL_RETURN_ALT", 1.0),
     waypoint_yaw=math.nan,  # NaN keeps the yaw mode
     # PX4 sends integer parameters bytewise (MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_BYTEWISE); ArduPilot casts.
     params_bytewise=True,

@@ -63,13 +63,19 @@ class Motion(VehicleState):
         self.alt -= step
         self.vz = -step / dt if step else -0.2
 
+    def _rtl_alt_m(self) -> float:
+        """What the RTL climbs to first: ArduCopter's RTL_ALT (cm), PX4's RTL_RETURN_ALT (m)."""
+        if self.is_px4:
+            return self.params.get("RTL_RETURN_ALT", RTL_ALT_M)
+        return self.params.get("RTL_ALT", RTL_ALT_M * 100.0) / 100.0
+
     def _rtl(self, dt: float) -> bool:
         """ArduCopter RTL: climb to RTL_ALT, fly home (or to the nearest rally point), descend, land. True when
         landed."""
         home_lat, home_lon, _ = self.home or (self.cfg.home_lat, self.cfg.home_lon, 0)
         if self._rtl_phase in ("", "climb"):
             self._rtl_phase = "climb"
-            if self._climb_to(max(self.alt, RTL_ALT_M), dt):
+            if self._climb_to(max(self.alt, self._rtl_alt_m()), dt):
                 self._rtl_phase = "return"
                 places = [(home_lat, home_lon), *self.rally]
                 self._rtl_to = px4.rtl_destination((self.lat, self.lon), places[0], self.rally) if self.is_px4 \

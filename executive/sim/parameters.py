@@ -30,13 +30,15 @@ DEFAULTS: dict[str, float] = {
     "FENCE_RADIUS": 150.0,
     "FENCE_MARGIN": 2.0,
     "RALLY_INCL_HOME": 1.0,
+    # ModeRTL: the altitude above home (cm) an RTL climbs to first; 0: it returns at its own altitude.
+    "RTL_ALT": 1500.0,
     # SITL's steady wind: its speed (m/s) and the direction it comes from (degrees), as ArduPilot's SIM_WIND_*.
     "SIM_WIND_SPD": 0.0,
     "SIM_WIND_DIR": 180.0,
 }
 # MAV_PARAM_TYPE of each parameter that is not a float (REAL32), as ArduCopter 4.1 SITL reports them.
 TYPES: dict[str, int] = {"BATT_FS_LOW_ACT": 2, "BATT_FS_CRT_ACT": 2, "FENCE_ENABLE": 2, "FENCE_TYPE": 2,
-                         "FENCE_ACTION": 2, "RALLY_INCL_HOME": 2}
+                         "FENCE_ACTION": 2, "RALLY_INCL_HOME": 2, "RTL_ALT": 4}
 
 
 def parse_assignment(text: str, known_params: dict[str, float] = DEFAULTS) -> tuple[str, float]:

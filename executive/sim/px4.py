@@ -77,6 +77,10 @@ PARAMS: dict[str, float] = {
     "GF_MAX_HOR_DIST": 0.0,
     "GF_MAX_VER_DIST": 0.0,
     "RTL_TYPE": 0.0,
+    # The altitude above home its RTL climbs to first. PX4's own default is 60 m, and its cone (RTL_CONE_ANG 45)
+    # brings that down near home (SITL returned at 30 m above home from a survey at 20 m); the simulator's PX4
+    # climbs to RTL_RETURN_ALT wherever it is, and starts at 15 m, as its ArduCopter's RTL_ALT.
+    "RTL_RETURN_ALT": 15.0,
 }
 # MAV_PARAM_TYPE of each integer parameter (as PX4 1.17 SITL reports them; sent bytewise, not cast).
 PARAM_TYPES: dict[str, int] = {"GF_ACTION": 6, "RTL_TYPE": 6}

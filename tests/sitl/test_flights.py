@@ -23,6 +23,12 @@ def flight_log(path):
     return last, tuple(last.get("mission_reached", ()))
 
 
+def _telemetry(path):
+    """Each flight-log line's telemetry (the fields that changed)."""
+    with open(path) as lines:
+        return [t for t in (json.loads(line).get("telemetry") for line in lines) if t]
+
+
 def fly(autopilot, tmp_path, mission="survey.yaml", *extra, relay=None):
     log = tmp_path / "flight.jsonl"
     url = relay.url if relay else autopilot.url
@@ -127,7 +133,8 @@ def test_battery_critical_lands_where_it_is(autopilot, ground_station, tmp_path)
 def test_battery_low_returns_home_and_a_new_pack_resumes_the_kml_survey(autopilot, ground_station, tmp_path):
     """Six of the survey's PoIs as Google Earth saves them (KML); battery low at the fourth: home. Then a pack swap
     (the autopilot restarted, as it is when its power goes) and --resume: only the PoIs left are flown. (Six, not
-    ten: the same claim in 20 s less of CI's half hour on each autopilot.)"""
+    ten: the same claim in 20 s less of CI's half hour on each autopilot.) With return_altitude_m 55 the way home
+    climbs from the survey's 40 m to 55 m first (RTL_ALT 5500 cm, PX4 RTL_RETURN_ALT 55 m, set before arming)."""
     import struct
 
     import yaml
@@ -141,6 +148,7 @@ def test_battery_low_returns_home_and_a_new_pack_resumes_the_kml_survey(autopilo
                   f"</Placemark>\n" for n, (lat, lon) in enumerate(pois, start=1)) + "</Document></kml>\n")
     doc = yaml.safe_load((ROOT / "missions" / "survey.yaml").read_text())
     doc.update(tree=str(ROOT / "trees" / "survey.yaml"), pois={"file": "survey.kml"})
+    doc["parameters"]["return_altitude_m"] = 55
     mission = tmp_path / "survey-kml.yaml"
     mission.write_text(yaml.safe_dump(doc))
     first_log = tmp_path / "first.jsonl"
@@ -148,6 +156,8 @@ def test_battery_low_returns_home_and_a_new_pack_resumes_the_kml_survey(autopilo
                                                mission=mission, at_poi=4)
     assert code == 1 and first["emergency"] == "battery_low", f"{first}\n{err[-3000:]}"
     _landed(autopilot, first_log, lands_home=True)
+    highest = max(t["alt_rel_m"] for t in _telemetry(first_log) if t.get("alt_rel_m") is not None)
+    assert 53 < highest < 58, highest  # only the way home flies above the survey's 40 m
     done = first["pois_done"]
     assert 0 < len(done) < 6, first  # in the planned route's order (1, 5, 6, ... for these six)
     gcs.close()

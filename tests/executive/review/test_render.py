@@ -28,8 +28,8 @@ def test_the_survey_svg_names_every_node(tmp_path, capsys):
     svg = out.read_text().replace("&#45;", "-")  # graphviz writes "-" as an entity
     assert svg.startswith("<?xml") and "<svg" in svg
     names = _names()
-    assert len(names) == 42  # the MissionReplaced guard, "To the ground", the "Landed" after an abort, and the
-    # ground changes: "Standing by" with its ChangeOnGround, and "Last changes"
+    assert len(names) == 43  # the MissionReplaced guard, "To the ground", the "Landed" after an abort, and the
+    # ground changes: "Standing by" with its ChangeOnGround, and "Last changes"; SetReturnAltitude
     for name in names:
         assert f">{name}<" in svg or f">{name} " in svg or f" {name}<" in svg, name
     assert "subtree emergency.yaml" in svg  # the subtree is a labelled cluster
