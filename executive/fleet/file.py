@@ -73,6 +73,7 @@ LOST_PORT = Port("lost_after_s", float, 10.0, "silence before a vehicle counts a
 SYSID_PORT = Port("sysid", int, None, "the system id on that connection", minimum=1, maximum=255)
 NAME_FORM = re.compile(r"[A-Za-z0-9][A-Za-z0-9_-]{0,31}$")
 ALTITUDE = "altitude_m"  # the tree parameter a vehicle's layer is set on
+RETURN_ALTITUDE = "return_altitude_m"  # the tree parameter of its autopilot's RTL altitude, set to its layer too
 
 
 @dataclass(frozen=True)
@@ -263,16 +264,23 @@ def _layered(tree: TreeSpec, given: Located, index: int, layer_m: float, node: L
         checker.errors.extend(scratch.errors)
         return None, {}
     plain = given.plain()
+    setting: dict[str, float] = {}
     if index and layer_m:
         if ALTITUDE not in tree.parameters or not isinstance(values.get(ALTITUDE), (int, float)):
             checker.error(node.loc, f"the fleet's layers set the tree's parameter {ALTITUDE!r}, which "
                                     f"{tree.path.name} does not declare")
             return None, {}
-        altitude = float(values[ALTITUDE]) + index * layer_m
-        plain[ALTITUDE] = altitude
-        at = given.key_locs.get(ALTITUDE, given.loc)
-        layered = Located({**given.value, ALTITUDE: Located(altitude, at)}, given.loc,
-                          {**given.key_locs, ALTITUDE: at})
+        setting[ALTITUDE] = float(values[ALTITUDE]) + index * layer_m
+    layer = setting.get(ALTITUDE, values.get(ALTITUDE))
+    # Every RTL of the vehicle (an emergency's, its mission's last item, its autopilot's failsafe) climbs to its
+    # layer before it flies home, where the tree lets the autopilot's RTL altitude be set and the file does not.
+    if RETURN_ALTITUDE in tree.parameters and RETURN_ALTITUDE not in plain and isinstance(layer, (int, float)):
+        setting[RETURN_ALTITUDE] = float(layer)
+    if setting:
+        plain.update(setting)
+        at = {name: given.key_locs.get(name, given.loc) for name in setting}
+        layered = Located({**given.value, **{n: Located(v, at[n]) for n, v in setting.items()}}, given.loc,
+                          {**given.key_locs, **at})
         values = _bind_parameters(tree, layered, layered, checker, registry)
     return values, plain
 

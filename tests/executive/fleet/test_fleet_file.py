@@ -56,6 +56,8 @@ def test_vehicles_get_their_layer_and_their_own_parameters(tmp_path):
     fleet = load_fleet(fleet_file(tmp_path, extra="separation: {layer_m: 7}\n"), leaf_registry())
     alpha, bravo = fleet.vehicles
     assert alpha.parameters["altitude_m"] == 40 and bravo.parameters["altitude_m"] == 47
+    # Each autopilot's RTL climbs to the vehicle's own layer: two returning at once are not on one level.
+    assert alpha.parameters["return_altitude_m"] == 40 and bravo.parameters["return_altitude_m"] == 47
     assert alpha.parameters["endurance_min"] == 15 and bravo.parameters["endurance_min"] == 12
     route = bravo.route_parameters()
     assert (route.altitude_m, route.endurance_min, route.battery_reserve_pct) == (47, 12, 30)
@@ -93,6 +95,10 @@ def test_a_vehicle_may_say_its_own_altitude_but_not_inside_anothers_layer(tmp_pa
     vehicles = VEHICLES.replace("endurance_min: 12", "altitude_m: 60")
     fleet = load_fleet(fleet_file(tmp_path, vehicles), leaf_registry())
     assert [v.parameters["altitude_m"] for v in fleet.vehicles] == [40, 60]
+    assert [v.parameters["return_altitude_m"] for v in fleet.vehicles] == [40, 60]
+    own = load_fleet(fleet_file(tmp_path, VEHICLES.replace("endurance_min: 12", "return_altitude_m: 80")),
+                     leaf_registry())
+    assert [v.parameters["return_altitude_m"] for v in own.vehicles] == [40, 80]  # a vehicle's own is kept
     errors = problems(fleet_file(tmp_path, VEHICLES.replace("endurance_min: 12", "altitude_m: 42")))
     assert any("fleet.yaml:8" in e and "bravo transits at 42 m and alpha at 40 m" in e and "layer_m 5" in e
                for e in errors), errors
@@ -139,7 +145,7 @@ def test_each_vehicles_mission_file_loads_and_checks(tmp_path, capsys):
         path.parent.mkdir(exist_ok=True)
         path.write_text(yaml.safe_dump(document, sort_keys=False))
         mission = load_mission(path, leaf_registry())
-        assert mission.parameters["altitude_m"] == 40 + 5 * vehicle.index
+        assert mission.parameters["altitude_m"] == mission.parameters["return_altitude_m"] == 40 + 5 * vehicle.index
         assert mission.connection.url == vehicle.connection
         assert mission.connection.target_system == vehicle.sysid
         read = mission.pois.read()
