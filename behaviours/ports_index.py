@@ -76,7 +76,7 @@ INDEX = {
     ), (), None),
     'SetReturnAltitude': ('behaviours.set_return_altitude', (
         Port(name='altitude_m', type=float, default=0.0, doc="RTL altitude above home; 0: the autopilot's own", minimum=0.0),
-    ), (), None),
+    ), (LeafRole.RETURN_ALTITUDE, ), None),
     'Arm': ('behaviours.arm', (
         Port(name='timeout_s', type=float, default=60.0, doc='give up after this long', minimum=0.0),
         Port(name='retry_interval_s', type=float, default=2.0, doc='wait between refused attempts', minimum=0.0),

@@ -5,6 +5,7 @@ from __future__ import annotations
 from behaviours.base import Leaf, Status
 from executive.mavlink.parameters import ParamResult
 from executive.schema.ports import Port
+from executive.tree.registry import LeafRole
 
 
 class SetReturnAltitude(Leaf):
@@ -25,6 +26,7 @@ class SetReturnAltitude(Leaf):
     """
 
     acts = True
+    roles = (LeafRole.RETURN_ALTITUDE,)  # a mission whose RTL altitude is above its fence's ceiling is refused
     ports = (Port("altitude_m", float, 0.0, "RTL altitude above home; 0: the autopilot's own", minimum=0.0),)
 
     def initialise(self) -> None:

@@ -169,7 +169,9 @@ def load_mission(path: Path | str, registry: LeafRegistry) -> Mission:
                       Autopilot(autopilot), on_stop=StopAction(on_stop),
                       autopilot_fence=AutopilotFence(autopilot_fence))
     document = _load_document(pois, v["pois"], checker)
-    limits = _limits(mission)
+    bound = list(mission.leaves())
+    limits = _limits(mission, bound)
+    _return_above_ceiling(mission, bound, limits, v.get("parameters"), doc, checker)
     mission.geofence = geofence_of(shapes, rally, action, document, limits.max_distance_m, limits.max_altitude_m)
     if mission.geofence.shapes and find_spec("shapely") is None:
         at = v["fence"].loc if "fence" in v else v["pois"].loc
@@ -289,11 +291,11 @@ def _load_document(source: PoiSource, node: Located, checker: Checker) -> Missio
         return None
 
 
-def _limits(mission: Mission) -> Limits:
+def _limits(mission: Mission, bound: list[tuple[str, dict[str, Any]]] | None = None) -> Limits:
     """The mission's altitude and geofence, from the leaves that declare them by role: the cruise altitude of
     the mission's builder (else the route's), the fence leaf's ceiling, and the nearer of the fence leaf's and
     the route's distance limits (0 is "off" for both)."""
-    bound = list(mission.leaves())
+    bound = list(mission.leaves()) if bound is None else bound
 
     def port(role: LeafRole, name: str) -> float | None:
         values = [params[name] for leaf, params in bound if role in mission.registry.roles(leaf)
@@ -304,6 +306,19 @@ def _limits(mission: Mission) -> Limits:
     distances = [d for d in (port(LeafRole.GEOFENCE, "max_distance_m"), port(LeafRole.PLAN_ROUTE, "max_distance_m"))
                  if d is not None]
     return Limits(altitude, port(LeafRole.GEOFENCE, "max_altitude_m"), min(distances) if distances else None)
+
+
+def _return_above_ceiling(mission: Mission, bound: list[tuple[str, dict[str, Any]]], limits: Limits,
+                          given: Located | None, document: Located, checker: Checker) -> None:
+    """An RTL altitude set above the fence's ceiling: every RTL from below it would climb through the fence."""
+    altitude = next((params.get("altitude_m") for leaf, params in bound
+                     if LeafRole.RETURN_ALTITUDE in mission.registry.roles(leaf)), None)
+    if limits.max_altitude_m is None or not isinstance(altitude, (int, float)) or altitude <= limits.max_altitude_m:
+        return
+    at = given.key_locs.get("return_altitude_m", given.loc) if given is not None and given.is_map else document.loc
+    checker.error(at, f"the RTL altitude {altitude:g} m is above the geofence ceiling max_altitude_m "
+                      f"{limits.max_altitude_m:g} m: every RTL from below it would climb through the fence; lower "
+                      f"return_altitude_m, or raise max_altitude_m")
 
 
 def _parse_connection(node: Located | None, checker: Checker) -> LinkConfig:

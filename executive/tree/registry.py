@@ -32,6 +32,7 @@ class LeafRole(enum.StrEnum):
     CHANGES = "changes"  # carries out the onboard API's changes of the mission in flight (executive.tree.requests)
     GROUND_CHANGES = "ground changes"  # carries out the API's PoIs added or skipped before take-off
     GEOFENCE = "geofence"  # its max_distance_m / max_altitude_m are the mission's fence (the autopilot's too)
+    RETURN_ALTITUDE = "return altitude"  # its altitude_m is the autopilot's RTL altitude: under the fence's ceiling
 
 
 class LeafRegistry:

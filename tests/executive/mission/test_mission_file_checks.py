@@ -28,6 +28,16 @@ def test_altitude_above_the_geofence_ceiling_is_refused_at_check(tmp_path, capsy
     assert code == 2 and "m.yaml:4:5: PoI 1: altitude 40 m is above the geofence ceiling max_altitude_m 10 m" in err
 
 
+def test_an_rtl_altitude_above_the_geofence_ceiling_is_refused_at_its_line(tmp_path, capsys):
+    p = _mission(tmp_path, "- [-30.07, -51.11]", return_altitude_m=130, max_altitude_m=120)
+    code, _, err = _check(p, capsys)
+    assert code == 2 and "m.yaml:7:3: the RTL altitude 130 m is above the geofence ceiling max_altitude_m 120 m" \
+        in err, err
+    code, _, err = _check(_mission(tmp_path, "- [-30.07, -51.11]", return_altitude_m=120, max_altitude_m=120),
+                          capsys)
+    assert code == 0, err
+
+
 def test_a_csv_poi_above_the_ceiling_names_its_line(tmp_path, capsys):
     (tmp_path / "p.csv").write_text("lat,lon,alt\n-30.07,-51.11,30\n-30.08,-51.12,150\n")
     code, _, err = _check(_mission(tmp_path, "file: p.csv", max_altitude_m=120), capsys)
