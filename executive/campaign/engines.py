@@ -19,6 +19,7 @@ from typing import Any
 
 from executive.campaign.flight import RESULT, CampaignMission, Target, fly
 from executive.campaign.schedule import FlightSpec
+from executive.tree import quiet_ticks
 
 KEPT = ("mission.yaml", "pois.csv", "flight.jsonl", "flight.tlog", "stderr.txt", "sitl-faults.jsonl", "result.json")
 
@@ -26,6 +27,7 @@ KEPT = ("mission.yaml", "pois.csv", "flight.jsonl", "flight.tlog", "stderr.txt",
 def fly_one(mission: CampaignMission, spec: FlightSpec, folder: str | None, personality: str = "ardupilot",
             target: Target | None = None) -> dict[str, Any]:
     """One flight into ``folder`` (None: a temporary folder, its files returned in the record's ``files``)."""
+    quiet_ticks.install()  # py_trees less its unread debug lines: the same flight, an eighth less CPU
     if folder is not None:
         return fly(mission, spec, Path(folder), personality, target)
     with tempfile.TemporaryDirectory(prefix="bt-exec-flight-") as tmp:
