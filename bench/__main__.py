@@ -13,6 +13,7 @@ from __future__ import annotations
 import argparse
 import importlib
 import sys
+import traceback
 
 BENCHMARKS = {
     "upload": "mission upload: bt-exec vs MAVSDK's MissionRaw vs a plain pymavlink loop, on each peer",
@@ -80,9 +81,14 @@ def main(argv: list[str] | None = None) -> int:
             print(f"{name}: skipped, {', '.join(absent)} not importable by {sys.executable} ({how})")
             code = 1
             continue
-        module = importlib.import_module(f"bench.{name}")
-        print(module.run(quick=args.quick, runs=1 if args.quick else args.runs, peers=args.peer))
-        print()
+        try:
+            module = importlib.import_module(f"bench.{name}")
+            print(module.run(quick=args.quick, runs=1 if args.quick else args.runs, peers=args.peer))
+        except Exception:  # one benchmark's failure is said and the others still run; never a silent pass
+            print(f"{name}: failed\n{traceback.format_exc()}", file=sys.stderr)
+            print(f"{name}: failed (the traceback is on stderr)")
+            code = 1
+        print(flush=True)
     return code
 
 

@@ -103,12 +103,18 @@ def plain(url: str, plan: list[Any], baud: int = 115200) -> tuple[Callable[[], f
 
     def once() -> float:
         t0 = time.perf_counter()
-        conn.mav.mission_count_send(ts, tc, len(plan), 0)
+        last = conn.mav.mission_count_encode(ts, tc, len(plan), 0)
+        conn.mav.send(last)
+        silent = 0
         while True:
             m = conn.recv_match(type=["MISSION_REQUEST", "MISSION_REQUEST_INT", "MISSION_ACK"], blocking=True,
                                 timeout=3)
-            if m is None:
-                raise RuntimeError("no answer within 3 s")
+            if m is None:  # a datagram lost (a loaded machine): sent again, as any ground station's loop does
+                silent += 1
+                if silent == 3:
+                    raise RuntimeError("no answer within 3 s, three times")
+                conn.mav.send(last)
+                continue
             if m.get_type() == "MISSION_ACK":
                 if m.type == 13:  # INVALID_SEQUENCE: ArduPilot's answer to a resent item, the upload goes on
                     continue
@@ -116,7 +122,8 @@ def plain(url: str, plan: list[Any], baud: int = 115200) -> tuple[Callable[[], f
                     raise RuntimeError(f"MISSION_ACK {m.type}")
                 return time.perf_counter() - t0
             c, f, h, x, y, z = plan[m.seq]
-            conn.mav.mission_item_int_send(ts, tc, m.seq, f, c, 0, 1, h, 0, 0, 0, x, y, z, 0)
+            last = conn.mav.mission_item_int_encode(ts, tc, m.seq, f, c, 0, 1, h, 0, 0, 0, x, y, z, 0)
+            conn.mav.send(last)
     return once, conn.close
 
 
@@ -283,8 +290,14 @@ def run(quick: bool = False, runs: int = 5, peers: list[str] | None = None) -> s
                         figures.append(failed)
                         rows.append(failed.row() + [""])
                 try:
-                    for f in made.values():  # one untimed upload each: connections warm, missions equal
-                        f()
+                    for name, f in list(made.items()):  # one untimed upload each: connections warm, missions equal
+                        try:
+                            f()
+                        except Exception as exc:  # this contender's failure, said in its row; the others run
+                            del made[name]
+                            failed = Figure("upload", case, name, error=f"{type(exc).__name__}: {exc}"[:160])
+                            figures.append(failed)
+                            rows.append(failed.row() + [""])
                     got = alternate(made, runs, "upload", case)
                 finally:
                     for close in closers:

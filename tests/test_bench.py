@@ -15,13 +15,13 @@ pytestmark = [pytest.mark.slow, pytest.mark.timeout(300)]
 def test_python_m_bench_quick_runs_every_benchmark_it_can(tmp_path):
     results = tmp_path / "results"
     proc = subprocess.run([sys.executable, "-m", "bench", "--quick"], capture_output=True, text=True, cwd=ROOT,
-                          timeout=280, env=dict(os.environ, BENCH_RESULTS=str(results)))
+                          timeout=280, env=dict(os.environ, BENCH_RESULTS=str(results), PYTHONUNBUFFERED="1"))
     records = {path.stem: json.loads(path.read_text())["records"] for path in results.glob("*.json")}
     assert all(len(r) == 1 and r[0]["quick"] for r in records.values()), records  # each run once, said quick
     data = {name: r[-1] for name, r in records.items()}
     assert {"upload", "startup", "parse", "survey", "reaction", "load", "links", "soak", "api",
             "campaign"} <= set(data), \
-        proc.stdout
+        f"exit {proc.returncode}\n{proc.stdout}\n{proc.stderr[-4000:]}"
 
     def figures(name):
         got = data[name]["figures"]

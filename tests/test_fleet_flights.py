@@ -384,10 +384,14 @@ def test_a_drop_out_at_the_release_is_re_planned_at_once_over_the_vehicles_on_th
     log = events(run)
     at = {e["kind"]: e["time"] for e in reversed(log)}  # the first of each kind
     assert at["reallocation"] - at["dropout"] < 10, log  # re-planned at once, none waited for (up to 120 s before)
-    # Taken on the ground (its ChangeOnGround's record says so), by one still waiting for its turn among them.
-    assert any(e["kind"] == "takeoff" and e["vehicle"] == "alpha" and e["time"] > at["reallocation"] for e in log)
+    # Taken on the ground (its ChangeOnGround's record says so) by one still waiting for its turn then: alpha. bravo,
+    # released at charlie's drop-out, refuses while it arms ("not being flown now") and may take its part in the air.
+    released = {e["vehicle"]: e["time"] for e in reversed(log) if e["kind"] == "takeoff"}
+    assert released["alpha"] > at["reallocation"], log
+    waiting = [x for x in accepted if released[x["vehicle"]] > at["reallocation"]]
+    assert waiting, r
     for taken in accepted:
         own = json.loads((run / f"{taken['vehicle']}.out.json").read_text().strip().splitlines()[-1])
-        assert own["changes"]["history"] and all(h["why"].endswith("(on the ground)")
-                                                 for h in own["changes"]["history"]), own["changes"]
+        on_ground = [h["why"].endswith("(on the ground)") for h in own["changes"]["history"]]
+        assert on_ground and (all(on_ground) or taken not in waiting), own["changes"]
         assert len(own["changes"]["added"]) == sum(len(x["pois"]) for x in accepted if x["vehicle"] == taken["vehicle"])

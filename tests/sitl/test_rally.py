@@ -152,6 +152,7 @@ def test_px4s_rtl_lands_at_a_rally_point_kept_in_frame_0_and_never_at_one_kept_i
     g.request_stream(M.MAVLINK_MSG_ID_GLOBAL_POSITION_INT, 5)
     home = _home(g)
     rally = [(frame, M.MAV_CMD_NAV_RALLY_POINT, *RALLY_POINT, _altitude(frame, home[2]), (0, 0, 0, 0))]
+    g.texts.clear()
     ack = upload(g, rally, RALLY)
     assert ack == M.MAV_MISSION_ACCEPTED, (ack, list(g.texts))
     nan = float("nan")
@@ -161,7 +162,8 @@ def test_px4s_rtl_lands_at_a_rally_point_kept_in_frame_0_and_never_at_one_kept_i
     _arm(g)
     assert g.set_mode("MISSION") == M.MAV_RESULT_ACCEPTED
     assert _wait_until(lambda: distance_m(*_position(g), *WAYPOINT) < 5, 120), _position(g)
-    g.texts.clear()
+    # The texts are kept from the rally upload on: PX4 works out its RTL destination all along, not at the
+    # command, so "RTL: unsupported MAV_FRAME" comes from before arming, and may stop before the RTL is asked.
     g.conn.mav.command_long_send(*g.target, M.MAV_CMD_NAV_RETURN_TO_LAUNCH, 0, 0, 0, 0, 0, 0, 0, 0)
     if frame == 0:
         disarmed = _wait_until(lambda: not g.latest["HEARTBEAT"].base_mode & M.MAV_MODE_FLAG_SAFETY_ARMED, 120)
