@@ -71,6 +71,13 @@ def same(a: float, b: float, param_type: int) -> bool:
     return math.isclose(a, b, rel_tol=1e-6, abs_tol=1e-6)
 
 
+# Tries after the first. A radio losing 15 % each way loses one round trip in four, and a campaign's lossy-link
+# PX4 once lost four in a row before arming (fleet seed 1, mission 3: its run ended on the ground); eight tries
+# miss on such a link about once in 65,000. A name the autopilot does not have (ArduPilot answers nothing) is
+# given up after eight timeouts: parameters are read and set on the ground, before arming.
+RETRIES = 7
+
+
 class ParameterRequest:
     """Read ``name`` and, with ``value``, make it that: poll ``result`` (None while pending).
 
@@ -78,7 +85,7 @@ class ParameterRequest:
     """
 
     def __init__(self, endpoint: Endpoint, name: str, value: float | None = None, *, bytewise: bool = False,
-                 timeout_s: float = 1.0, retries: int = 3) -> None:
+                 timeout_s: float = 1.0, retries: int = RETRIES) -> None:
         self._endpoint = endpoint
         self.name = name
         self.wanted = value

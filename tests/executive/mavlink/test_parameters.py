@@ -58,6 +58,23 @@ def test_an_unanswered_read_is_resent_then_times_out():
     assert [m.get_type() for m in ep.sent] == ["PARAM_REQUEST_READ"] * 3
 
 
+def test_by_default_a_read_is_tried_eight_times_a_second_apart_then_times_out():
+    # A lossy radio (15 % each way) loses one round trip in four: four tries failed before arming in a campaign.
+    ep = FakeEndpoint()
+    req = ParameterRequest(ep, "RTL_RETURN_ALT", 45.0).start(0.0)
+    for t in range(1, 8):
+        req.on_timer(t + 0.01)
+    assert not req.finished and [m.get_type() for m in ep.sent] == ["PARAM_REQUEST_READ"] * 8
+    req.on_message(_value(ep, "RTL_RETURN_ALT", 15.0, REAL32), 7.5)  # the eighth answered: then written
+    assert [m.get_type() for m in ep.sent][-1] == "PARAM_SET"
+    req.on_message(_value(ep, "RTL_RETURN_ALT", 45.0, REAL32), 7.6)
+    assert req.result is ParamResult.WRITTEN
+    unanswered = ParameterRequest(FakeEndpoint(), "NO_SUCH").start(0.0)
+    for t in range(1, 9):
+        unanswered.on_timer(t + 0.01)
+    assert unanswered.result is ParamResult.TIMEOUT
+
+
 def test_a_lost_set_is_resent():
     ep = FakeEndpoint()
     req = ParameterRequest(ep, "FENCE_TYPE", 7.0, timeout_s=1.0).start(0.0)
