@@ -184,6 +184,11 @@ class SteppedFleet:
                 fault.duration_s))]
             return
         v = self.vehicles.get(fault.vehicle or "")
+        if v is None and any(w.name == fault.vehicle for w in self.fleet.vehicles):
+            # The allocation gave it no work, so no executive was started: nothing to kill or silence, as the
+            # process target finds no pid (seed 7, mission 17 raised here).
+            log.warning("fleet fault %s of %s: it has no executive (no work was given it)", fault.kind, fault.vehicle)
+            return
         if v is None:
             raise ValueError(f"fleet fault {fault.kind}: no vehicle {fault.vehicle!r} in the fleet")
         if fault.kind == "executive_killed":
