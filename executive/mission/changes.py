@@ -76,11 +76,13 @@ class MissionChanges:
 
 def initial(plan: MissionPlan, pois: Sequence[Poi], route: RoutePlan | None,
             numbers: Sequence[int] | None) -> MissionChanges:
-    """The record before any change: the plan's PoIs in flight order, numbered as the summary numbers them."""
+    """The record before any change: the plan's PoIs in flight order, numbered as the summary numbers them.
+    ``pois`` are in flight order already (PlanRoute's ``pois``, the plan's waypoints); ``route.order`` says which
+    PoI as read each one is. Taking them through the order again paired a PoI's number with another's place (a
+    fleet campaign's vehicle counted PoIs it never flew as reached, seed 7, mission 10)."""
     order = list(route.order) if route is not None else list(range(len(plan.poi_seqs)))
     ids = tuple(int(numbers[i]) if numbers is not None and i < len(numbers) else i + 1 for i in order)
-    flown = tuple(pois[i] for i in order if i < len(pois))
-    return MissionChanges(ids, pois=flown)
+    return MissionChanges(ids, pois=tuple(pois[:len(ids)]))
 
 
 @dataclass(frozen=True)

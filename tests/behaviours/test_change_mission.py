@@ -31,7 +31,7 @@ def _flying_survey(board: Board, charge: float = 90.0, fence: Geofence | None = 
     """A planned, built, uploaded mission of four PoIs flying (ArduPilot: PoIs at seqs 2-5), ChangeMission on it."""
     ordered, route = plan_pois(POIS, HOME, RouteParameters(altitude_m=30), home=HOME)
     plan = build_mission(ordered, BuildParameters(altitude_m=30), Autopilot.ARDUPILOT, HOME, HOME)
-    board.put("pois", POIS)
+    board.put("pois", ordered)  # PlanRoute's: in flight order
     board.put("route", route)
     board.put("mission_plan", plan)
     board.put("mission", MissionContext("m", PoiSource(inline=()), geofence=fence or Geofence()))
@@ -234,7 +234,27 @@ def test_monitor_mission_takes_the_new_plan_and_never_forgets_a_poi_reached():
     board.set(flying(mission_current_seq=2, mission_reached=()))
     board.tick(monitor)
     assert board.get("progress") == Progress(0, 3, 2, (), ())
-    assert initial(plan, POIS, route, None).ids == tuple(i + 1 for i in route.order)
+    assert initial(plan, ordered, route, None).ids == tuple(i + 1 for i in route.order)
+
+
+def test_where_the_route_reorders_the_pois_each_keeps_its_number_with_its_own_place():
+    # Read as far, near, mid, flown far, mid, near: the record pairs each waypoint's number with that PoI's place.
+    # It took the places through the order twice, so a change in flight could fly one PoI twice and another never,
+    # and a fleet's coordinator took PoIs nobody flew for reached (fleet campaign seed 7, mission 10).
+    pois = [Poi(*_east(300, 50), name="far"), Poi(*_east(100, 50), name="near"), Poi(*_east(200, 50), name="mid")]
+    ordered, route = plan_pois(pois, HOME, RouteParameters(altitude_m=30), home=HOME)
+    assert route.order != (0, 1, 2)  # the planner reorders them (far, mid, near)
+    board = Board()
+    board.put("pois", ordered)
+    board.put("route", route)
+    board.put("mission_plan", build_mission(ordered, BuildParameters(altitude_m=30), Autopilot.ARDUPILOT, HOME,
+                                            HOME))
+    board.put("mission", MissionContext("m", PoiSource(inline=()), geofence=Geofence()))
+    board.set(flying(mission_current_seq=2, battery_remaining_pct=90.0))
+    assert board.tick(ChangeMission()) == Status.RUNNING
+    changes = board.get("mission_changes")
+    flown = [pois[i].name for i in route.order]
+    assert [p.name for p in changes.pois] == flown and [pois[n - 1].name for n in changes.ids] == flown
 
 
 def test_after_the_last_poi_only_a_pause_resume_or_abort_is_taken_and_a_change_under_way_is_stopped():

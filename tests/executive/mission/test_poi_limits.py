@@ -73,7 +73,7 @@ def _flying() -> tuple:
     params = RouteParameters(altitude_m=40, max_distance_m=800)
     ordered, route = plan_pois(pois, HOME, params, home=HOME)
     plan = build_mission(ordered, BuildParameters(altitude_m=40), Autopilot.ARDUPILOT, HOME, HOME)
-    return initial(plan, pois, route, None), plan, params
+    return initial(plan, ordered, route, None), plan, params
 
 
 @pytest.mark.parametrize(("poi", "said"), [

@@ -40,7 +40,7 @@ def flying(pois: list[Poi], keep_order: bool) -> tuple:
     params = RouteParameters(altitude_m=40, max_distance_m=2000, endurance_min=60)
     ordered, route = plan_pois(pois, HOME, params, keep_order=keep_order, home=HOME)
     plan = build_mission(ordered, BuildParameters(altitude_m=40), Autopilot.ARDUPILOT, HOME, HOME)
-    return initial(plan, pois, route, None), plan, params
+    return initial(plan, ordered, route, None), plan, params
 
 
 def test_transects_added_in_order_fly_after_the_pois_left_with_their_camera_triggers():
