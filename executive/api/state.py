@@ -232,7 +232,7 @@ def sections(outputs: dict[str, Any], known: dict[int, dict[str, Any]] | None = 
     every plan seen so far, by number: the plan's ``earlier`` lists those of earlier plans that this one no longer
     flies."""
     emergency = list(outputs.get("emergency") or ())
-    plan = _plan(outputs.get(Output.MISSION_PLAN), outputs.get(Output.MISSION_CHANGES))
+    plan = _plan(outputs.get(Output.MISSION_PLAN), outputs.get(Output.MISSION_CHANGES), outputs.get(Output.ROUTE))
     if plan is not None and known is not None:
         known.update({p["n"]: p for p in plan["pois"]})
         flying = {p["n"] for p in plan["pois"]}
@@ -276,14 +276,28 @@ def _progress(outputs: dict[str, Any]) -> dict[str, Any]:
                    order=ids, added=list(changes.get("added") or ()), skipped=list(changes.get("skipped") or ()),
                    refused=len(changes.get("refused") or ()), changes=len(history), history=history)
     elif progress:
-        done = set(progress.get("reached") or ())
-        left = [n for n in range(1, int(progress.get("pois_total") or 0) + 1) if n not in done]
+        # Progress counts in flight order; PlanRoute's order numbers them as the file does (as the summary's
+        # pois_done): a fleet's coordinator maps these numbers to its PoIs (seed 7, mission 10 of a fleet campaign
+        # took a vehicle's first three in flight order for the file's first three).
+        numbers = _file_numbers(outputs.get(Output.ROUTE), int(progress.get("pois_total") or 0))
+        done = {numbers[k - 1] for k in progress.get("reached") or () if 0 < k <= len(numbers)}
+        left = [n for n in numbers if n not in done]
         out.update(pois_total=progress.get("pois_total"), pois_reached=progress.get("pois_reached"),
                    reached=sorted(done), next=left[0] if left else None)
     return out
 
 
-def _plan(plan: dict[str, Any] | None, changes: dict[str, Any] | None) -> dict[str, Any] | None:
+def _file_numbers(route: dict[str, Any] | None, total: int) -> list[int]:
+    """The number in the file of each PoI in flight order (1..total where no route reordered them). A resumed
+    flight's numbers in its original file are the summary's alone (executive.mission.progress.numbers_in_file)."""
+    order = list((route or {}).get("order") or ())
+    if len(order) != total:
+        return list(range(1, total + 1))
+    return [int(i) + 1 for i in order]
+
+
+def _plan(plan: dict[str, Any] | None, changes: dict[str, Any] | None,
+          route_plan: dict[str, Any] | None = None) -> dict[str, Any] | None:
     """The route to draw: every located item in flight order ([lat, lon]), and each PoI waypoint with the number
     it keeps for the flight."""
     if not plan:
@@ -291,9 +305,10 @@ def _plan(plan: dict[str, Any] | None, changes: dict[str, Any] | None) -> dict[s
     items = plan.get("items") or []
     flown = items[1:] if plan.get("home_slot") else items  # ArduPilot's seq 0 is home, not a place to fly to
     route = [[it["x"] / 1e7, it["y"] / 1e7] for it in flown if it.get("x") or it.get("y")]
-    ids = list((changes or {}).get("ids") or ())
+    seqs = plan.get("poi_seqs") or ()
+    ids = list((changes or {}).get("ids") or ()) or _file_numbers(route_plan, len(seqs))
     pois = []
-    for k, seq in enumerate(plan.get("poi_seqs") or (), start=1):
+    for k, seq in enumerate(seqs, start=1):
         if 0 <= seq < len(items):
             it = items[seq]
             pois.append({"n": ids[k - 1] if k <= len(ids) else k, "seq": seq, "lat": it["x"] / 1e7,

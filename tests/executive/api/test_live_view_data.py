@@ -111,6 +111,22 @@ def test_the_plan_and_progress_number_each_poi_as_the_flight_does():
     assert [p["n"] for p in later["plan"]["pois"]] == [7, 11] and [p["n"] for p in later["plan"]["earlier"]] == [4]
 
 
+def test_with_no_change_the_plan_and_progress_number_each_poi_as_the_file_does_through_the_route():
+    # PlanRoute flies the file's PoIs 2, 1, 3: Progress counts in flight order, the API (as the summary) in the
+    # file's. A fleet's coordinator maps these numbers to its own PoIs: by flight order it took the vehicle's
+    # first three in the file for reached, and a PoI nobody flew was never re-planned (fleet seed 7, mission 10).
+    from executive.mission.route.solver import RoutePlan
+    route = RoutePlan(order=(1, 0, 2), length_m=300.0, closed=True, method="exact")
+    progress = Progress(pois_reached=2, pois_total=3, current_seq=3, reached=(1, 2))
+    out = sections({"mission_plan": jsonable(_plan()), "route": jsonable(route), "progress": jsonable(progress)})
+    assert [p["n"] for p in out["plan"]["pois"]] == [2, 1, 3]
+    assert out["progress"]["reached"] == [1, 2] and out["progress"]["next"] == 3
+    first = sections({"route": jsonable(route), "progress": jsonable(dataclasses.replace(progress, reached=(1,)))})
+    assert first["progress"]["reached"] == [2] and first["progress"]["next"] == 1
+    unplanned = sections({"progress": jsonable(dataclasses.replace(progress, reached=(1,)))})
+    assert unplanned["progress"]["reached"] == [1] and unplanned["progress"]["next"] == 2
+
+
 def test_changes_send_only_the_nodes_and_telemetry_fields_that_changed():
     before = {"telemetry": {"a": 1, "b": 2}, "tree": [{"s": 1}, {"s": 2}], "progress": {"x": 1}}
     after = {"telemetry": {"a": 1, "b": 3}, "tree": [{"s": 1}, {"s": 5}], "progress": {"x": 2}}

@@ -74,7 +74,9 @@ def test_a_port_of_another_name_or_remapped_gives_the_same_summary_api_and_resum
         assert (result.pois_reached, result.pois_total) == (2, 3), remaps
         assert result.route is not None and result.route["order"] == [3, 1, 2], remaps  # numbered as in the file
         assert result.pois_done == (1, 3), remaps  # flown 1st and 2nd: the PoIs read 3rd and 1st
-        assert document["progress"]["pois_reached"] == 2 and document["progress"]["reached"] == [1, 2], remaps
+        # The API numbers them as the summary does (it gave the flight's order, [1, 2], which a fleet's coordinator
+        # took for the file's).
+        assert document["progress"]["pois_reached"] == 2 and document["progress"]["reached"] == [1, 3], remaps
         records = [json.loads(line) for line in log.read_text().splitlines()]
         board = {k: v for r in records for k, v in (r.get("blackboard") or {}).items()}
         assert board["progress"]["reached"] == [1, 2] and board["route"]["order"] == [2, 0, 1]
