@@ -89,6 +89,8 @@ def test_pymavlink_gcs_uploads_reads_back_arms_flies_and_lands(make_sim, gcs_for
         if m is not None and m.get_type() == "HEARTBEAT" and not m.base_mode & M.MAV_MODE_FLAG_SAFETY_ARMED \
                 and reached:
             break
+    # The resent MISSION_START's wait for its COMMAND_ACK reads the link too: what it read is in g.seen.
+    reached |= {m.seq for m in g.seen if m.get_type() == "MISSION_ITEM_REACHED"}
     assert reached == set(range(1, n))
     events = [r for r in read_trace(sim.trace_path) if "event" in r]
     landed = [e for e in events if e["event"] == "landed"]
