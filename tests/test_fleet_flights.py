@@ -66,17 +66,19 @@ def camera_triggers(flight_log: Path) -> list[list[float]]:
 @pytest.mark.timeout(180)
 def test_a_survey_over_three_one_drops_out_its_band_flown_by_a_survivor_with_its_camera(tmp_path: Path) -> None:
     # missions/fleet-grid.yaml: the field survey in three bands; charlie's battery falls below its battery_low_pct
-    # (the drop-out as a user writes it) and the rest of its band goes to a survivor as survey work.
+    # (the drop-out as a user writes it) and the rest of its band goes to a survivor as survey work. Timed from its
+    # arming: at @100 a loaded CI machine's start-up (130 simulated seconds) had it drop out before take-off.
     run = tmp_path / "run"
     done = fleet(str(ROOT / "missions" / "fleet-grid.yaml"), "--sim", "--speedup", SPEEDUP, "--sim-fault",
-                 "charlie:battery_low@100", "--out", str(run), "--json")
+                 "charlie:battery_low@armed+35", "--out", str(run), "--json")
     s = summary_of(done)
     assert s["pois_total"] == s["pois_flown"] == 28, done.stderr[-3000:]
     assert [p["times_flown"] for p in s["pois"]] == [1] * 28
     assert [v["landed_at"] for v in s["vehicles"]] == ["home"] * 3, s["vehicles"]
-    assert all(v["landed_from_home_m"] < 4 for v in s["vehicles"])  # homes 8 m apart: each its own
+    assert all(v["landed_from_home_m"] < 4 for v in s["vehicles"]), s["vehicles"]  # homes 8 m apart: each its own
     charlie = s["vehicles"][2]
     assert charlie["state"] == "dropped_out" and "battery_low" in charlie["reason"] and charlie["exit_code"] == 1
+    assert 0 < charlie["pois_reached"] < charlie["pois_given"], charlie  # in the air, its band begun
     (r,) = s["reallocations"]
     assert r["dropped"] == "charlie" and r["left"] and all(x["accepted"] for x in r["sent"])
     assert sorted(i for x in r["sent"] for i in x["pois"]) == sorted(r["left"])

@@ -55,7 +55,10 @@ def split_faults(personality: str, specs: Sequence[str], vehicle: str) -> tuple[
     taken, skipped = [], []
     for spec in specs:
         fault = parse_fault(spec)
-        if fault.kind in able:
+        if fault.after_arming:
+            skipped.append(Skipped(vehicle, spec, "a fault in a SITL fleet is timed from the release (@T), not from "
+                                                  "arming (@armed+S)"))
+        elif fault.kind in able:
             taken.append(fault)
         else:
             who = "PX4 SITL" if personality == "px4" else "ArduCopter SITL"

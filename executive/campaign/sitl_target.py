@@ -57,6 +57,8 @@ class SitlTarget:
         unknown = [f.kind for f in faults if f.kind not in SITL_FAULT_KINDS]
         if unknown:
             raise ValueError(f"ArduCopter SITL cannot take the faults {', '.join(unknown)}")
+        if any(f.after_arming for f in faults):
+            raise ValueError("ArduCopter SITL's faults are timed from its start (@T), not from arming (@armed+S)")
         params = dict(p.split("=", 1) for p in spec.params)
         workdir = where / "sitl"  # eeprom.bin, logs/ (its own dataflash logs), arducopter.log
         workdir.mkdir(exist_ok=True)

@@ -12,6 +12,7 @@ from __future__ import annotations
 import heapq
 import struct
 import threading
+from dataclasses import replace
 from typing import Any
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
@@ -47,7 +48,9 @@ class SimAutopilot:
         self.intervals: dict[int, float] = {}  # msg id -> seconds (wall)
         self._due: dict[int, float] = {}
         self._next_heartbeat = 0.0
-        self._timed = sorted((f for f in faults if f.at is not None), key=lambda f: f.at or 0.0)
+        self._timed = sorted((f for f in faults if f.at is not None and not f.after_arming),
+                             key=lambda f: f.at or 0.0)
+        self._after_arming = [f for f in faults if f.at is not None and f.after_arming]  # timed at the first arming
         # Simulated time starts at the ground station's first message (on UDP nothing can be sent before it):
         # boot, the GPS fix, the pre-arm checks and the timed faults then fall at the same points of a flight
         # however long its executive took to start.
@@ -94,6 +97,11 @@ class SimAutopilot:
             self._odd_acks.setdefault(command, []).append(result)
 
     def _apply_timed(self) -> None:
+        if self._after_arming and self.model.armed:
+            now = self.model.t
+            self._timed = sorted([*self._timed, *(replace(f, at=now + (f.at or 0.0), after_arming=False)
+                                                  for f in self._after_arming)], key=lambda f: f.at or 0.0)
+            self._after_arming = []
         while self._timed and self.model.t >= (self._timed[0].at or 0.0):
             f = self._timed.pop(0)
             value: Any = f.value

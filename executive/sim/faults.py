@@ -1,15 +1,17 @@
-"""Fault specs: ``KIND:VALUE[@T]``, T in simulated seconds, which start at the ground station's first message."""
+"""Fault specs: ``KIND:VALUE[@T]``, T in simulated seconds, which start at the ground station's first message, or
+``armed+S``: S simulated seconds after the vehicle first arms (however long its executive took to get there)."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
 FAULT_HELP = """\
 faults (--fault KIND:VALUE[@T], repeatable; T is simulated seconds, which
-start at the ground station's first message):
+start at the ground station's first message, or armed+S: S simulated seconds
+after the vehicle first arms, e.g. battery:20@armed+60):
   loss:P           drop each message with probability P, both directions
   loss-in:P        drop each message to the autopilot with probability P
   loss-out:P       drop each message from the autopilot with probability P
@@ -52,6 +54,10 @@ class Fault:
     kind: str
     value: Any  # a probability, seconds, a percentage, a mode name or a MAV_MISSION_RESULT
     at: float | None = None
+    after_arming: bool = False  # ``at`` counts from the vehicle's first arming (``@armed+S``), not from the start
+
+
+ARMED = "armed+"
 
 
 def _prob(kind: str, text: str) -> float:
@@ -68,15 +74,25 @@ def parse_fault(spec: str) -> Fault:
     if ":" not in spec:
         raise FaultError(f"fault {spec!r}: expected KIND:VALUE[@T] with KIND one of {', '.join(KINDS)}")
     kind, rest = spec.split(":", 1)
-    at = None
+    at, after_arming = None, False
     if "@" in rest:
         rest, t = rest.rsplit("@", 1)
+        after_arming = t.strip().startswith(ARMED)
+        number = t.strip().removeprefix(ARMED)
         try:
-            at = float(t)
+            at = float(number)
         except ValueError:
-            raise FaultError(f"fault {spec!r}: time {t!r} is not a number of seconds") from None
+            raise FaultError(f"fault {spec!r}: time {t!r} is not a number of seconds, or armed+S (S seconds "
+                             f"after the first arming)") from None
+        if at < 0:
+            raise FaultError(f"fault {spec!r}: time {t!r} is before the start; expected T >= 0 or armed+S")
     if at is not None and kind in (*PROBABILITIES, "nack", "ack"):
         raise FaultError(f"fault {spec!r}: {kind} applies from the start and takes no @T")
+    fault = _fault(spec, kind, rest, at)
+    return replace(fault, after_arming=True) if after_arming and fault.at is not None else fault
+
+
+def _fault(spec: str, kind: str, rest: str, at: float | None) -> Fault:
     if kind in PROBABILITIES:
         return Fault(kind, _prob(kind, rest))
     if kind in ("outage", "reboot"):

@@ -188,6 +188,29 @@ def test_late(make_sim, gcs_for):
     assert 0.3 <= late[0]["delay_s"] <= 3.0 and waited >= late[0]["delay_s"] - 0.05, (waited, late)
 
 
+def test_a_fault_timed_from_arming_falls_that_long_after_the_first_arming(make_sim, gcs_for):
+    # A drop-out in flight however long the executive took to get there (a loaded CI machine: 130 s of a 10x
+    # simulator's clock before take-off, and a battery fault at @100 fell on the ground).
+    assert parse_fault("battery:30@armed+5").after_arming and parse_fault("battery:30@armed+5").at == 5
+    assert not parse_fault("battery:30@5").after_arming
+    for bad in ("battery:30@armed+", "battery:30@armed+x", "battery:30@-1", "loss:0.1@armed+3"):
+        with pytest.raises(FaultError):
+            parse_fault(bad)
+    sim = make_sim(faults=["battery:30@armed+5"], speedup=10)
+    g = gcs_for(sim)
+    g.request_streams()
+    _run(g, 1.5)  # 15 simulated seconds on the ground: past @5, and nothing falls
+    assert not any(r.get("event") == "fault" for r in read_trace(sim.trace_path))
+    while g.set_mode("GUIDED") != M.MAV_RESULT_ACCEPTED:
+        time.sleep(0.05)
+    assert g.command(M.MAV_CMD_COMPONENT_ARM_DISARM, 1) == M.MAV_RESULT_ACCEPTED
+    assert g.wait("SYS_STATUS", 5, lambda m: m.battery_remaining <= 30) is not None
+    trace = read_trace(sim.trace_path)
+    armed = next(r["sim"] for r in trace if r.get("event") == "armed")
+    fault = next(r["sim"] for r in trace if r.get("event") == "fault" and r["kind"] == "battery")
+    assert fault - armed == pytest.approx(5.0, abs=0.5)
+
+
 def test_mode_change_by_the_pilot(make_sim, gcs_for):
     sim = make_sim(faults=["mode:LOITER@1"], speedup=10)
     g = gcs_for(sim)
