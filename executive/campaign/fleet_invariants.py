@@ -338,7 +338,10 @@ def reallocation_in_time(run: RunFolder, limit_s: float = REALLOCATION_LIMIT_S) 
                                                               f"{seconds:.2f} s (at most {limit_s:g})", name))
         accepted = {i for s in r.get("sent") or () if s.get("accepted") for i in s.get("pois") or ()}
         uncovered = {int(u[0]) for u in r.get("uncovered") or ()}
-        lost = sorted(set(left) - accepted - uncovered)
+        # What the re-plan took as left: a PoI the vehicle reached after its drop-out was seen (its failsafe's
+        # mode not yet taken) is not re-planned; every_poi_accounted holds it to its tlog.
+        replanned = set(left) & set(r["left"]) if r.get("left") is not None else set(left)
+        lost = sorted(replanned - accepted - uncovered)
         if lost:
             out.append(FleetViolation("reallocation_in_time", f"{name}'s PoIs {', '.join(str(i + 1) for i in lost)} "
                                                               f"neither taken by a survivor nor reported uncovered",

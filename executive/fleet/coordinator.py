@@ -16,6 +16,7 @@ from pathlib import Path
 from typing import Any
 
 from executive.api.client import ApiError
+from executive.autopilots.registry import flavour_of
 from executive.fleet import executives as ex_mod
 from executive.fleet import leases, reallocations, run_folder, runtime, turns
 from executive.fleet.allocation import VehicleStart, allocate
@@ -62,6 +63,10 @@ REPLAN_TIME_LIMIT_S = 0.3
 REPLAN_MARGIN_S = 10.0
 GONE_AFTER = 6  # lost_after_s: a dropped vehicle's silent API this long, and the coordinator ends without it
 API_CLOSED_S = 3.0  # an API not ours silent this long after its vehicle headed home: its run has ended
+# A vehicle dropped out by its own emergency flies its mission on until the autopilot takes the failsafe's mode
+# (the DO_SET_MODE's round trip): it may reach the waypoint ahead meanwhile, and that PoI is not to be flown
+# again. Its re-plan waits this long at most for its state to show it out of its mission's mode.
+SETTLE_S = 2.0
 
 
 class Coordinator:
@@ -367,6 +372,8 @@ class Coordinator:
     def _replan(self, batch: list[Dropped]) -> None:
         """The PoIs not reached of every vehicle in ``batch`` over the others still flying, in one
         re-allocation (executive.fleet.reallocations); logged as one re-allocation for each."""
+        for t, _, _ in batch:
+            self._settle(t)
         dropped, reason, first = reallocations.together(batch)
         with self._planner_lock:
             survivors = self._survivors(batch[0][0])
@@ -385,6 +392,23 @@ class Coordinator:
                 self.reallocations.append(each)
                 reallocations.write(self.log, each, self.uncovered)
             self.save()
+
+    def _settle(self, t: VehicleTrack) -> None:
+        """For a vehicle whose own emergency is in charge while it still flies its mission's mode: wait (SETTLE_S
+        at most) for its state to show the failsafe's mode, then take its count again. Its poll goes on meanwhile
+        (and _update adds what it reached)."""
+        end = monotonic() + SETTLE_S
+        while monotonic() < end:
+            state, _ = t.snapshot()
+            telemetry = (state or {}).get("telemetry") or {}
+            flavour = flavour_of(telemetry.get("mav_autopilot"), telemetry.get("vehicle_type"))
+            if not ((state or {}).get("emergency") or {}).get("in_charge") or not telemetry.get("armed") \
+                    or telemetry.get("mode") != flavour.roles.mission:
+                break
+            runtime.sleep(TICK_S)
+        state, _ = t.snapshot()
+        if state is not None:
+            t.reached |= t.reached_now(state)
 
     def _heard_again(self, t: VehicleTrack) -> None:
         """A silent vehicle's API answers again, its mission flying: its PoIs ahead are its own again."""

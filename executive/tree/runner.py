@@ -20,7 +20,7 @@ import py_trees
 from executive.autopilots.modes import ModeRole
 from executive.mavlink.snapshot import Snapshot
 from executive.schema.clock import wall
-from executive.schema.ports import Port
+from executive.schema.ports import Output, Port
 from executive.tree import blackboard
 from executive.tree.blackboard import MissionContext
 from executive.tree.flight_log import JsonLinesLog
@@ -29,7 +29,7 @@ from executive.tree.outputs import Outputs
 from executive.tree.recorder import FlightRecorder, watch_log
 from executive.tree.requests import RequestDesk, RequestInbox
 from executive.tree.run_result import LinkTally, RunResult
-from executive.tree.summary import SummaryBuilder
+from executive.tree.summary import SummaryBuilder, progress_held_late
 from executive.tree.ticks import EARLY_TICK_BURST as EARLY_TICK_BURST  # the ration's figures, for their tests
 from executive.tree.ticks import MIN_TICK_GAP_S as MIN_TICK_GAP_S
 from executive.tree.ticks import TickScheduler, TickTiming
@@ -84,6 +84,7 @@ class Runner:
         self.outputs = Outputs(root)
         self.recorder = FlightRecorder(root, self.outputs, jsonl)
         self._summary = SummaryBuilder(root, mission, self.outputs)
+        self._held: tuple[Any, tuple[int, ...], Any] = (None, (), None)  # progress, reached, progress held late
         self._views = [v for v in views if v is not None]
         # The onboard API's requests (executive.tree.requests): answered, applied or handed to the tree per tick.
         self.inbox = RequestInbox()
@@ -131,7 +132,7 @@ class Runner:
             if not self._tick(snapshot):
                 break
             self.schedule.ticked(now, early)
-            outputs = self.outputs.logged()
+            outputs = self._held_late(self.outputs.logged(), snapshot)
             changed = self.recorder.record(self.ticks, snapshot, now - start, at, outputs)
             self.recorder.watch(now, changed or self.ticks == 1)
             if self._views:
@@ -154,6 +155,23 @@ class Runner:
                                       self._desk.aborted, tally)
         self.recorder.close(self._clock() - start, self.ticks, result.summary())
         return result
+
+    def _held_late(self, outputs: dict[str, Any], t: Snapshot) -> dict[str, Any]:
+        """The outputs with the progress held to the reaches heard since MonitorMission last counted (as the
+        summary will count them): what the flight log, the live view and the onboard API show. A fleet's
+        coordinator reads its drop-out's count there; a reach at its emergency's tick was flown again."""
+        progress = outputs.get(Output.PROGRESS)
+        if progress is None:
+            return outputs
+        made, reached, held = self._held
+        if made is not progress or reached != t.mission_reached:
+            held = progress_held_late(outputs.get(Output.MISSION_PLAN), progress,
+                                      outputs.get(Output.MISSION_CHANGES), t.mission_reached,
+                                      outputs.get("emergency") or ())
+            self._held = (progress, t.mission_reached, held)
+        if held is not progress:
+            outputs[Output.PROGRESS] = held
+        return outputs
 
     def _tick(self, snapshot: Snapshot) -> bool:
         """One tick of the tree on ``snapshot``; False when a leaf raised (the run stops, the reason says so)."""

@@ -27,6 +27,18 @@ def tick_cost(seconds: Iterable[float]) -> dict[str, float] | None:
             "max": round(ms[-1], 3)}
 
 
+def progress_held_late(plan: Any, progress: Any, changes: Any, reached: tuple[int, ...], fired: Iterable[str]) -> Any:
+    """MonitorMission's ``progress`` held to the MISSION_ITEM_REACHED heard since (``reached``, the snapshot's),
+    as the summary counts it: an emergency halts MonitorMission at the tick it fires, and the vehicle may have
+    reached a PoI just before it (or reach it while the failsafe's mode is being taken). ``progress`` itself where
+    nothing is to be added, and after the mission changed or was replaced (its items reached are another plan's)."""
+    from executive.mission.progress import Progress
+    if plan is None or not isinstance(progress, Progress) or (changes is not None and changes.history) \
+            or Emergency.MISSION_REPLACED.value in fired:
+        return progress
+    return plan.confirmed_late(progress, reached)
+
+
 class SummaryBuilder:
     """The result of ``root``'s run of ``mission``, read from what its leaves wrote (``outputs``)."""
 
@@ -58,10 +70,7 @@ class SummaryBuilder:
             progress = plan.progress(snapshot.mission_reached, None)
         route = out(Output.ROUTE)
         changes = out(Output.MISSION_CHANGES)
-        # Not after the mission was replaced: the items reached since are another station's mission's.
-        if plan is not None and progress is not None and not (changes is not None and changes.history) \
-                and Emergency.MISSION_REPLACED.value not in fired:
-            progress = plan.confirmed_late(progress, snapshot.mission_reached)
+        progress = progress_held_late(plan, progress, changes, snapshot.mission_reached, fired)
         pois = out(Output.POIS)
         if pois is None and self._mission.document is not None:  # stopped before the PoIs were read
             pois = self._mission.document.pois

@@ -388,3 +388,48 @@ def test_a_tree_that_changes_nothing_for_a_minute_is_logged_with_its_state(caplo
     assert any("the tree when stopped" in rec.getMessage() and "Monitor" in rec.getMessage()
                for rec in caplog.records)
     assert r.reason == "enough"
+
+
+class _Monitoring(py_trees.behaviour.Behaviour):
+    """Writes the plan and MonitorMission's progress as it last counted (PoIs 1 and 2 of 4), then runs."""
+
+    def __init__(self, changes=None):
+        super().__init__("Monitoring")
+        self.changes = changes
+
+    def update(self):
+        from executive.mavlink.mission_items import MissionItem
+        from executive.mission.types import MissionPlan
+        plan = MissionPlan(tuple(MissionItem(16) for _ in range(7)), (2, 3, 4, 5), 6, True)
+        if blackboard.read("mission_plan") is None:
+            blackboard.write("mission_plan", plan)
+            blackboard.write("progress", plan.progress((1, 2, 3), 3))
+            if self.changes is not None:
+                blackboard.write("mission_changes", self.changes)
+        return Status.RUNNING
+
+
+class _Seen:
+    def __init__(self):
+        self.progress = []
+
+    def update(self, root, t, outputs):
+        self.progress.append(outputs.get("progress"))
+
+
+@pytest.mark.parametrize("changed", [False, True])
+def test_the_progress_shown_is_held_to_a_reach_heard_after_monitor_mission_counted(changed):
+    # A fleet's drop-out at its battery_low: the emergency halted MonitorMission at the tick the vehicle reached
+    # its next PoI (MISSION_ITEM_REACHED seq 4), so the API showed PoIs 1-2 while the summary said 1-3, and the
+    # coordinator handed PoI 3 to a survivor, who flew it again. After an in-flight change the seqs heard are
+    # another plan's: nothing is added.
+    from executive.mission.changes import ChangeRecord, MissionChanges
+    changes = MissionChanges((1, 2, 3, 4), history=(ChangeRecord(5.0, "request 1: add 1 PoI", 6, 7, 3, 2),)) \
+        if changed else None
+    seen = _Seen()
+    runner = _runner(_Monitoring(changes), snap=lambda: snapshot(mission_reached=(1, 2, 3, 4)), stop_at=0.05)
+    runner._views.append(seen)
+    runner.run()
+    shown = seen.progress[-1]
+    assert shown.reached == ((1, 2) if changed else (1, 2, 3))
+    assert blackboard.read("progress").reached == (1, 2)  # MonitorMission's own output is its own
