@@ -24,6 +24,8 @@ class Arm(Leaf):
     none) is retried every ``retry_interval_s``, with the autopilot's latest
     ``PreArm:`` STATUSTEXT as the reason, until ``timeout_s``. Start the
     mission right after: ArduCopter disarms an idle armed vehicle after 10 s.
+    A step whose effect a HEARTBEAT sent after it shows (the arming mode, armed)
+    is done, its COMMAND_ACK lost or not.
 
     A vehicle armed before the executive started (``in_flight_at_start``) is
     left as it is: nothing is commanded.
@@ -44,7 +46,7 @@ class Arm(Leaf):
     )
 
     def initialise(self) -> None:
-        self._started = self.now
+        self._started = self._step_at = self.now
         self._arming = False
         self._command = RetriedCommand(self.p.retry_interval_s, RETRYABLE)
         self.cancel_on_halt = [self._command]
@@ -65,9 +67,19 @@ class Arm(Leaf):
         step = self._command.poll(t.time, vehicle.arm if self._arming else
                                   (lambda: vehicle.set_mode(vehicle.modes.arm)))
         what = "arming refused" if self._arming else f"{vehicle.modes.arm} refused"
+        if step in (Step.PENDING, Step.IDLE, Step.REFUSED) and self._command.attempts \
+                and t.time - t.heartbeat_age_s > self._step_at \
+                and (t.armed if self._arming else t.mode == vehicle.modes.arm):
+            # Its effect in a HEARTBEAT sent after the command: done, its COMMAND_ACK lost (PX4 SITL on a loaded
+            # machine answered nothing for 8 s while its HEARTBEAT showed it armed).
+            log.info("%s: shown by the HEARTBEAT without an answer; going on",
+                     "armed" if self._arming else vehicle.modes.arm)
+            self._command.cancel()
+            step = Step.ACCEPTED
         if step is Step.ACCEPTED:
             if not self._arming:
                 self._arming = True
+                self._step_at = t.time
                 self._command = RetriedCommand(self.p.retry_interval_s, RETRYABLE)
                 self.cancel_on_halt = [self._command]
                 self._command.poll(t.time, vehicle.arm)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import logging
+from typing import TYPE_CHECKING
 
 from behaviours.arm import RETRYABLE as ARM_RETRYABLE
 from behaviours.base import Leaf, Status
@@ -10,6 +11,9 @@ from behaviours.command_retry import RetriedCommand, Step
 from executive.mavlink.commands import CommandResult
 from executive.schema.ports import Port, reads
 from executive.vehicle.interface import CommandHandle
+
+if TYPE_CHECKING:
+    from executive.mavlink.snapshot import Snapshot
 
 log = logging.getLogger("bt_exec.behaviours")
 
@@ -41,7 +45,9 @@ class StartMission(Leaf):
     lost) flew nothing. So did one whose MISSION_START is refused as a disarmed vehicle's is (ArduCopter FAILED,
     PX4 DENIED) while no HEARTBEAT has shown it armed. Either is armed again as Arm does (the arming mode, then
     MAV_CMD_COMPONENT_ARM_DISARM, each retried every 0.5 s while refused for now), at most twice, and said (the
-    log, the feedback); then the mission mode and MISSION_START again. Never in the air.
+    log, the feedback); then the mission mode and MISSION_START again. Never in the air. A step whose effect a
+    HEARTBEAT sent after it shows (the arming mode, armed, the mission's mode while armed) is done, its
+    COMMAND_ACK lost or not.
 
     Attached in the air (``in_flight_at_start``: the mission on board was
     read back and is this one), nothing is commanded: the autopilot flies on
@@ -76,6 +82,7 @@ class StartMission(Leaf):
 
     def _begin_step(self, step: str) -> None:
         self._step = step
+        self._step_at = self.now
         self._failed = 0
         self._command = RetriedCommand(RETRY_S, ARM_RETRYABLE if step.startswith("rearm") else RETRYABLE)
         self.cancel_on_halt = [self._command]
@@ -109,6 +116,12 @@ class StartMission(Leaf):
                 self.feedback_message = f"{what} refused: {self._command.result.name} (for {self.p.timeout_s:g} s)"
             return Status.FAILURE
         step = self._command.poll(t.time, self._send)
+        if step in (Step.PENDING, Step.IDLE, Step.REFUSED) and self._shown(t):
+            # Its effect in a HEARTBEAT sent after the command: the autopilot did it and its COMMAND_ACK was lost
+            # (PX4 SITL on a loaded machine answered nothing for 8 s while its HEARTBEAT showed it armed).
+            log.info("%s: shown by the HEARTBEAT without an answer; going on", self._what())
+            self._command.cancel()
+            step = Step.ACCEPTED
         result = self._command.result
         if step in (Step.REFUSED, Step.GAVE_UP) and result in DISARMED_ANSWERS and self._step == "start" \
                 and not t.armed:
@@ -137,6 +150,18 @@ class StartMission(Leaf):
         self.feedback_message = "arming again" if following == "rearm" else (
             f"setting {self.vehicle.modes.mission}" if following == "mode" else "starting the mission")
         return Status.RUNNING
+
+    def _shown(self, t: Snapshot) -> bool:
+        """The step's effect in a HEARTBEAT that came after the step began: armed again, or in the step's mode
+        (armed, for the mission's). MISSION_START's effect has no such sign: only its answer says."""
+        if t.time - t.heartbeat_age_s <= self._step_at:
+            return False
+        modes = self.vehicle.modes
+        if self._step == "rearm":
+            return t.armed
+        if self._step == "rearm_mode":
+            return t.mode == modes.arm
+        return self._step == "mode" and t.armed and t.mode == modes.mission
 
     def _disarmed(self) -> Status:
         """Disarmed before the mission started: armed again on the ground, at most REARMS times."""

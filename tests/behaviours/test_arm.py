@@ -98,3 +98,19 @@ def test_terminate_cancels_the_pending_command(board):
     req = board.vehicle.last
     b.stop(Status.INVALID)
     assert req.cancelled
+
+
+def test_a_step_a_later_heartbeat_shows_done_is_done_its_ack_lost(board):
+    # PX4 SITL on a loaded machine answered no command for 8 s while its HEARTBEAT showed it armed: the arming
+    # was retried until the leaf gave up. The autopilot's own HEARTBEAT, sent after the command, is its word too.
+    b = Arm()
+    board.tick(b)
+    assert board.vehicle.sent == [("set_mode", "GUIDED")]
+    board.update(time=0.5, mode="GUIDED", heartbeat_age_s=0.6)  # a HEARTBEAT from before the command: not yet
+    assert board.tick(b) == Status.RUNNING and board.vehicle.sent == [("set_mode", "GUIDED")]
+    board.update(time=1.0, heartbeat_age_s=0.2)  # GUIDED, in one sent after it; its ack never comes
+    assert board.tick(b) == Status.RUNNING and board.vehicle.sent[-1] == ("arm",)
+    board.update(time=1.5, armed=True, heartbeat_age_s=0.6)  # armed, in one from before the arming: not yet
+    assert board.tick(b) == Status.RUNNING
+    board.update(time=2.0, heartbeat_age_s=0.1)
+    assert board.tick(b) == Status.SUCCESS and board.vehicle.sent.count(("arm",)) == 1

@@ -203,3 +203,28 @@ def test_a_mode_refused_for_now_until_the_timeout_fails_saying_so(board):
     assert board.tick(b) == Status.FAILURE
     assert "AUTO refused: TEMPORARILY_REJECTED (for 2 s)" in b.feedback_message
     assert ("start_mission",) not in board.vehicle.sent
+
+
+def test_arming_again_goes_on_where_a_later_heartbeat_shows_it_done_its_acks_lost():
+    # PX4 SITL, 4 times faster than the wall on a loaded machine, disarmed itself (COM_DISARM_PRFLT) before the
+    # mission mode was set; armed again, its HEARTBEAT showed LOITER and armed while no COMMAND_ACK came for 8 s,
+    # and the flight aborted "arming again refused: TIMEOUT".
+    board = Board(FakeVehicle(Autopilot.PX4))
+    b = StartMission()
+    board.update(armed=True, mode="LOITER")
+    board.tick(b)
+    board.update(armed=False, time=1.0)
+    assert board.tick(b) == Status.RUNNING and "arming again (1 of 2)" in b.feedback_message
+    assert board.vehicle.sent[-1] == ("set_mode", "LOITER")
+    board.update(time=1.5, heartbeat_age_s=0.2)  # LOITER still, in a HEARTBEAT after the command
+    board.tick(b)
+    assert board.vehicle.sent[-1] == ("arm",)
+    board.update(time=2.0, armed=True, heartbeat_age_s=0.1)
+    board.tick(b)
+    assert board.vehicle.sent[-1] == ("set_mode", "MISSION")
+    board.update(time=2.5, mode="MISSION", heartbeat_age_s=0.1)
+    board.tick(b)
+    assert board.vehicle.sent[-1] == ("start_mission",)  # MISSION_START's answer alone says it started
+    assert board.tick(b) == Status.RUNNING
+    board.vehicle.last.finish(ACCEPTED)
+    assert board.tick(b) == Status.SUCCESS

@@ -58,4 +58,6 @@ def test_a_px4_fleets_link_faults_are_caused_and_the_rules_hold(tmp_path):
     assert [v.get("armed") for v in end["vehicles"]] == [False, False], end  # bravo's heard through its relay
     assert s.get("pois_total") == 4 and s["pois_flown"] == 4, s
     check = check_fleet(read_run_folder(run, w))
-    assert [v.as_json() for v in check.violations] == [], check.measures
+    decisions = [line for line in (run / "coordinator.jsonl").read_text().splitlines()
+                 if '"kind": "dropout"' in line or '"kind": "reallocation"' in line]
+    assert [v.as_json() for v in check.violations] == [], (check.measures, decisions)
