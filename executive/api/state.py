@@ -23,6 +23,7 @@ from typing import Any
 import py_trees
 
 from executive.mavlink.snapshot import Snapshot
+from executive.mission.progress import file_numbers
 from executive.schema.ports import Output
 from executive.tree.flight_log import EVENT_LOGGERS, KIND_OF_LOGGER, EventHandler, jsonable, stage_text, tree_nodes
 
@@ -279,21 +280,12 @@ def _progress(outputs: dict[str, Any]) -> dict[str, Any]:
         # Progress counts in flight order; PlanRoute's order numbers them as the file does (as the summary's
         # pois_done): a fleet's coordinator maps these numbers to its PoIs (seed 7, mission 10 of a fleet campaign
         # took a vehicle's first three in flight order for the file's first three).
-        numbers = _file_numbers(outputs.get(Output.ROUTE), int(progress.get("pois_total") or 0))
+        numbers = _in_file(outputs.get(Output.ROUTE), int(progress.get("pois_total") or 0))
         done = {numbers[k - 1] for k in progress.get("reached") or () if 0 < k <= len(numbers)}
         left = [n for n in numbers if n not in done]
         out.update(pois_total=progress.get("pois_total"), pois_reached=progress.get("pois_reached"),
                    reached=sorted(done), next=left[0] if left else None)
     return out
-
-
-def _file_numbers(route: dict[str, Any] | None, total: int) -> list[int]:
-    """The number in the file of each PoI in flight order (1..total where no route reordered them). A resumed
-    flight's numbers in its original file are the summary's alone (executive.mission.progress.numbers_in_file)."""
-    order = list((route or {}).get("order") or ())
-    if len(order) != total:
-        return list(range(1, total + 1))
-    return [int(i) + 1 for i in order]
 
 
 def _plan(plan: dict[str, Any] | None, changes: dict[str, Any] | None,
@@ -306,7 +298,7 @@ def _plan(plan: dict[str, Any] | None, changes: dict[str, Any] | None,
     flown = items[1:] if plan.get("home_slot") else items  # ArduPilot's seq 0 is home, not a place to fly to
     route = [[it["x"] / 1e7, it["y"] / 1e7] for it in flown if it.get("x") or it.get("y")]
     seqs = plan.get("poi_seqs") or ()
-    ids = list((changes or {}).get("ids") or ()) or _file_numbers(route_plan, len(seqs))
+    ids = list((changes or {}).get("ids") or ()) or _in_file(route_plan, len(seqs))
     pois = []
     for k, seq in enumerate(seqs, start=1):
         if 0 <= seq < len(items):
@@ -314,3 +306,10 @@ def _plan(plan: dict[str, Any] | None, changes: dict[str, Any] | None,
             pois.append({"n": ids[k - 1] if k <= len(ids) else k, "seq": seq, "lat": it["x"] / 1e7,
                          "lon": it["y"] / 1e7})
     return {"route": route, "pois": pois, "detours": list(plan.get("detour_seqs") or ())}
+
+
+def _in_file(route: dict[str, Any] | None, total: int) -> list[int]:
+    """The number in the file of each PoI in flight order, through PlanRoute's order (1..total where no route
+    reordered them). A resumed flight's numbers in its original file are the summary's alone."""
+    order = list((route or {}).get("order") or ())
+    return file_numbers(total, order if len(order) == total else None)

@@ -22,11 +22,17 @@ def numbers_in_file(reached: Sequence[int], order: Sequence[int] | None, numbers
     """The PoIs ``reached`` (Progress.reached: numbers in flight order, from 1) as numbered in the file: through
     the route's ``order`` (flight order -> the order read), then a resumed flight's ``numbers`` (the order read ->
     the file's); None for either: the same order."""
-    out = set()
-    for flown in reached:
-        read = order[flown - 1] if order is not None and flown <= len(order) else flown - 1
-        out.add(int(numbers[read]) if numbers is not None and read < len(numbers) else read + 1)
-    return out
+    return {_in_file(flown, order, numbers) for flown in reached}
+
+
+def file_numbers(total: int, order: Sequence[int] | None, numbers: Sequence[int] | None = None) -> list[int]:
+    """The number in the file of each of ``total`` PoIs in flight order (as numbers_in_file numbers them)."""
+    return [_in_file(flown, order, numbers) for flown in range(1, total + 1)]
+
+
+def _in_file(flown: int, order: Sequence[int] | None, numbers: Sequence[int] | None) -> int:
+    read = order[flown - 1] if order is not None and flown <= len(order) else flown - 1
+    return int(numbers[read]) if numbers is not None and read < len(numbers) else read + 1
 
 
 @dataclass(frozen=True)
