@@ -149,10 +149,12 @@ def test_found_by_a_px4_campaign_a_late_item_reached_still_confirms_its_poi(tmp_
     spec = draw(3, 17, DEFAULT_RATES, MissionLimits.of(mission.parameters), True, "px4")
     assert any(f.startswith("loss:") for f in spec.faults), spec  # the flight the campaign found
     record = fly(mission, spec, tmp_path / "f", "px4")
-    # The case arose: MonitorMission's last progress has the final PoI unconfirmed...
+    # The case arose: MonitorMission's progress had the final PoI unconfirmed, and the late MISSION_ITEM_REACHED
+    # confirmed it in what the flight log (and the API) show from then on...
     lines = (tmp_path / "f" / "flight.jsonl").read_text().splitlines()
     progress = [r["blackboard"]["progress"] for r in map(json.loads, lines) if "progress" in r.get("blackboard", {})]
-    assert progress[-1]["pois_unconfirmed"] == [len(spec.pois)], progress[-1]
+    assert [len(spec.pois)] in [p["pois_unconfirmed"] for p in progress], progress
+    assert progress[-1]["pois_unconfirmed"] == [], progress[-1]
     # ... and the summary counts it reached, as the tlog says.
     assert record["violations"] == [] and record["summary"]["pois_unconfirmed"] == [], record
     assert record["summary"]["pois_reached"] == len(spec.pois)
