@@ -459,8 +459,9 @@ class Coordinator:
             {n: o for n, o in self.watch.held.items() if n in self.watch.landing}, set(self.silent.reckonings),
             {t.name: (t.telemetry() or {}).get("battery_remaining_pct") for t in self.tracks},
             lambda n: floor_pct(self._vehicle(n)), self.log.write)
+        now = monotonic()
         hold, release = self.watch.step(positions, may_hold, homeward, excused,
-                                        turns.columns(self.takeoffs, self.tracks, monotonic()))
+                                        turns.columns(self.takeoffs, self.tracks, now), now)
         for pair in hold:
             name = pair.second.name
             if name in self._pending:
@@ -489,8 +490,12 @@ class Coordinator:
                 said = (f"{t.name} holds on its layer to land after {pair.first.name}" if pair.landing
                         else f"{t.name} held") + (f": {pair.horizontal_m:.1f} m from {pair.first.name} "
                                                   f"horizontally, {pair.vertical_m:.1f} m vertically")
-                self.log.write("pause", said, vehicle=t.name, other=pair.first.name, why=why,
-                               horizontal_m=round(pair.horizontal_m, 1), vertical_m=round(pair.vertical_m, 1))
+                closing = [f"{what} {speed:.1f} m/s" for what, speed in
+                           (("closing", pair.closing_mps), ("climbing towards it", pair.climbing_mps)) if speed > 0]
+                self.log.write("pause", said + (f" ({', '.join(closing)})" if closing and not pair.landing else ""),
+                               vehicle=t.name, other=pair.first.name, why=why,
+                               horizontal_m=round(pair.horizontal_m, 1), vertical_m=round(pair.vertical_m, 1),
+                               closing_mps=round(pair.closing_mps, 2), climbing_mps=round(pair.climbing_mps, 2))
             else:
                 self.log.write("refused", f"{t.name} not held ({pair.horizontal_m:.1f} m from {pair.first.name}): "
                                f"{answer.reason}", vehicle=t.name, other=pair.first.name, why=why)

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import itertools
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 from executive.fleet.landings import landing_waits
@@ -16,6 +16,18 @@ from executive.fleet.positions import Position, level_m
 from executive.fleet.reckoning import apart_m
 
 CLEAR_MARGIN = 1.2  # clear again beyond this many horizontal_m (or layer_m vertically): no pause/resume chatter
+# A pause stops a vehicle this long after the watch sees the pair: the next poll of its API (0.25 s), the
+# coordinator's tick (0.2 s), the pause's round trip through its API and its autopilot, and the braking (5 m/s at
+# ArduCopter's WPNAV_ACCEL of 2.5 m/s^2: 1 s, 5 m). A pair closing in is held where it will be by then, not where
+# it is (fleet campaign seed 7, missions 4 and 15: held at 15.x m, they came within 14.6 and 14.8 m).
+LOOKAHEAD_S = 2.0
+RATE_WINDOW_S = 0.5  # a pair's closing speed from its distances this far apart (positions come 4 times a second)
+# Climbing or descending faster than this, a vehicle is passing through levels (a take-off to its layer, a
+# return's climb). Of a pair on one level, one passing through it away from the other's altitude goes on and gets
+# out of the other's level; the other is held (a pause stops its climb too), the order of the file notwithstanding
+# (seed 1, mission 15: charlie, held mid-climb 1 m above bravo, stayed on bravo's level while bravo climbed on to
+# its layer and flew to within 8.8 m).
+TRANSIT_MPS = 1.0
 
 
 @dataclass(frozen=True)
@@ -25,6 +37,14 @@ class Pair:
     horizontal_m: float
     vertical_m: float
     landing: bool = False  # the second waits to land (executive.fleet.landings), not a conflict now
+    # How fast they close in (m/s; 0 moving apart or not known), horizontally and vertically.
+    closing_mps: float = 0.0
+    climbing_mps: float = 0.0
+
+    def ahead(self) -> tuple[float, float]:
+        """(horizontal, vertical) apart LOOKAHEAD_S on at the speeds they close in now."""
+        return (max(0.0, self.horizontal_m - self.closing_mps * LOOKAHEAD_S),
+                max(0.0, self.vertical_m - self.climbing_mps * LOOKAHEAD_S))
 
 
 def pairs(positions: Sequence[Position]) -> list[Pair]:
@@ -56,12 +76,58 @@ class SeparationWatch:
     closest_level: dict[str, Any] | None = None
     closest_level_home: dict[str, Any] | None = None
 
+    # (first, second) -> the (time, horizontal, vertical) a closing speed is measured from, and the last speeds.
+    _rates: dict[tuple[str, str], tuple[float, float, float, float, float]] = field(default_factory=dict)
+    # vehicle -> the (time, altitude) its vertical speed is measured from, and the last speed (m/s, up).
+    _climbs: dict[str, tuple[float, float, float]] = field(default_factory=dict)
+
+    def _vertical_speeds(self, positions: Sequence[Position], now: float | None) -> dict[str, float]:
+        if now is None:
+            return {}
+        climbs = {}
+        for p in positions:
+            t0, alt0, speed = self._climbs.get(p.name, (now, p.alt_m, 0.0))
+            if now - t0 >= RATE_WINDOW_S:
+                speed, t0, alt0 = (p.alt_m - alt0) / (now - t0), now, p.alt_m
+            climbs[p.name] = (t0, alt0, speed)
+        self._climbs = climbs
+        return {name: speed for name, (_, _, speed) in climbs.items()}
+
+    @staticmethod
+    def _leaving(p: Position, other: Position, speeds: dict[str, float]) -> bool:
+        """``p`` passes through levels away from ``other``'s (climbing above it, or descending below it)."""
+        speed = speeds.get(p.name, 0.0)
+        return abs(speed) >= TRANSIT_MPS and (speed > 0) == (p.alt_m > other.alt_m)
+
+
     def conflict(self, pair: Pair) -> bool:
-        return pair.horizontal_m < self.horizontal_m and pair.vertical_m < level_m(self.layer_m)
+        """Within horizontal_m on one level, now or LOOKAHEAD_S on at the speeds they close in."""
+        horizontal, vertical = pair.ahead()
+        return horizontal < self.horizontal_m and vertical < level_m(self.layer_m)
 
     def clear(self, pair: Pair | None) -> bool:
-        return pair is None or pair.horizontal_m > self.horizontal_m * CLEAR_MARGIN \
-            or pair.vertical_m >= self.layer_m * CLEAR_MARGIN
+        if pair is None:
+            return True
+        apart = pair.horizontal_m > self.horizontal_m * CLEAR_MARGIN or pair.vertical_m >= self.layer_m * CLEAR_MARGIN
+        return apart and not self.conflict(pair)
+
+    def _closing(self, found: Sequence[Pair], now: float | None) -> list[Pair]:
+        """``found`` with each pair's closing speeds, from its distances RATE_WINDOW_S or more ago."""
+        if now is None:
+            return list(found)
+        out, rates = [], {}
+        for p in found:
+            key = (p.first.name, p.second.name)
+            t0, h0, v0, closing, climbing = self._rates.get(key, (now, p.horizontal_m, p.vertical_m, 0.0, 0.0))
+            if now - t0 >= RATE_WINDOW_S:
+                dt = now - t0
+                closing = max(0.0, (h0 - p.horizontal_m) / dt)
+                climbing = max(0.0, (v0 - p.vertical_m) / dt)
+                t0, h0, v0 = now, p.horizontal_m, p.vertical_m
+            rates[key] = (t0, h0, v0, closing, climbing)
+            out.append(replace(p, closing_mps=closing, climbing_mps=climbing))
+        self._rates = rates
+        return out
 
     def took(self, pair: Pair) -> None:
         """``pair.second`` took the pause asked for it."""
@@ -94,16 +160,18 @@ class SeparationWatch:
 
     def step(self, positions: Sequence[Position], may_hold: set[str], homeward: set[str] | None = None,
              excused: set[tuple[str, str]] | frozenset[tuple[str, str]] = frozenset(),
-             columns: Sequence[Position] = ()) -> tuple[list[Pair], list[str]]:
+             columns: Sequence[Position] = (), now: float | None = None) -> tuple[list[Pair], list[str]]:
         """This tick's (pairs to hold the second of, vehicles to let go). ``may_hold``: the vehicles the
         coordinator may pause (flying their mission, on the way home too; not one an emergency has taken).
         ``homeward``: the vehicles on their way home (their mission's last item, or an emergency's return).
         ``excused``: (vehicle, other) where that vehicle is no longer held for the other (it lands anyway beside
         a silent one: executive.fleet.silent_landings). ``columns``: those released and not yet airborne, over
-        their homes (executive.fleet.turns), for landings in turn only."""
+        their homes (executive.fleet.turns), for landings in turn only. ``now`` (monotonic()): the pairs' closing
+        speeds are measured and a pair is held where it will be LOOKAHEAD_S on; None: where it is."""
         homeward = homeward or set()
-        found = [p for p in pairs(positions) if (p.first.name, p.second.name) not in excused
-                 and (p.second.name, p.first.name) not in excused]
+        speeds = self._vertical_speeds(positions, now)
+        found = self._closing([p for p in pairs(positions) if (p.first.name, p.second.name) not in excused
+                               and (p.second.name, p.first.name) not in excused], now)
         self._measure(found, homeward)
         by_names = {(p.first.name, p.second.name): p for p in found}
         by_name = {p.name: p for p in [*positions, *columns]}
@@ -120,11 +188,15 @@ class SeparationWatch:
         for p in found:
             if not self.conflict(p) or p.second.name in stays or p.first.name in stays:
                 continue  # never one held for another that holds itself: neither would move
-            if p.second.name in may_hold:
+            if p.first.name in may_hold and self._leaving(p.second, p.first, speeds) \
+                    and not self._leaving(p.first, p.second, speeds):
+                to_hold.append(replace(p, first=p.second, second=p.first))  # the one passing through levels goes on
+                holding.add(p.first.name)
+            elif p.second.name in may_hold:
                 to_hold.append(p)
                 holding.add(p.second.name)
-            elif p.first.name in may_hold:
-                to_hold.append(Pair(p.second, p.first, p.horizontal_m, p.vertical_m))  # the other cannot be held
+            elif p.first.name in may_hold:  # the other cannot be held
+                to_hold.append(replace(p, first=p.second, second=p.first))
                 holding.add(p.first.name)
         to_release = []
         airborne = {p.name for p in positions if p.airborne}

@@ -54,3 +54,54 @@ def test_position_from_the_api_telemetry() -> None:
     assert p is not None and p.airborne and p.alt_m == 110.0
     assert position_of("alpha", 0, {"lat_deg": None, "lon_deg": None}) is None
     assert position_of("alpha", 0, dict(t, armed=False)).airborne is False  # type: ignore[union-attr]
+
+
+def test_a_pair_closing_in_is_held_where_it_will_be_by_the_time_a_pause_stops_it() -> None:
+    # Fleet campaign seed 7, missions 4 and 15: held at 15.x m, braking, they came within 14.6 and 14.8 m.
+    watch = SeparationWatch(horizontal_m=15, layer_m=5)
+    both = {"alpha", "bravo"}
+    assert watch.step([at("alpha", 0, 0, 40), at("bravo", 1, 30, 42)], both, now=0.0) == ([], [])
+    assert watch.step([at("alpha", 0, 0, 40), at("bravo", 1, 27.5, 42)], both, now=0.5) == ([], [])  # 5 m/s
+    hold, _ = watch.step([at("alpha", 0, 0, 40), at("bravo", 1, 24.5, 42)], both, now=1.1)
+    assert [(p.first.name, p.second.name) for p in hold] == [("alpha", "bravo")]
+    assert hold[0].closing_mps > 4.5 and hold[0].horizontal_m > 15  # 24.5 m apart: 14.5 m two seconds on
+    watch.held["bravo"] = "alpha"
+    # Held, 19 m apart (past horizontal_m x 1.2) with alpha still coming: not clear.
+    assert watch.step([at("alpha", 0, 5, 40), at("bravo", 1, 24, 42)], both, now=2.0) == ([], [])
+    # Alpha has passed and goes on away: clear.
+    watch.step([at("alpha", 0, 40, 40), at("bravo", 1, 24, 42)], both, now=3.0)
+    assert watch.step([at("alpha", 0, 46, 40), at("bravo", 1, 24, 42)], both, now=4.0) == ([], ["bravo"])
+
+
+def test_a_pair_holding_its_distance_or_without_a_clock_is_held_only_within_horizontal_m() -> None:
+    watch = SeparationWatch(horizontal_m=15, layer_m=5)
+    both = {"alpha", "bravo"}
+    for k in range(4):  # 16 m apart, side by side
+        assert watch.step([at("alpha", 0, 10 * k, 40), at("bravo", 1, 10 * k + 16, 42)], both, now=k * 0.5) \
+            == ([], [])
+    fresh = SeparationWatch(horizontal_m=15, layer_m=5)
+    assert fresh.step([at("alpha", 0, 0, 40), at("bravo", 1, 16, 42)], both) == ([], [])
+    assert fresh.step([at("alpha", 0, 0, 40), at("bravo", 1, 14.9, 42)], both)[0]
+
+
+def test_a_climb_towards_the_others_layer_is_seen_before_it_reaches_it() -> None:
+    watch = SeparationWatch(horizontal_m=15, layer_m=5)
+    both = {"alpha", "bravo"}
+    assert watch.step([at("alpha", 0, 0, 40), at("bravo", 1, 5, 50)], both, now=0.0) == ([], [])
+    hold, _ = watch.step([at("alpha", 0, 0, 40), at("bravo", 1, 5, 48.5)], both, now=0.5)  # 3 m/s down to it
+    assert [(p.first.name, p.second.name) for p in hold] == [("alpha", "bravo")] and hold[0].climbing_mps > 2.5
+
+
+def test_of_a_pair_on_one_level_the_one_climbing_away_goes_on_and_the_other_is_held() -> None:
+    # Fleet campaign seed 1, mission 15: charlie, climbing to its layer 1 m above bravo, was held there (a pause
+    # stops a climb) and stayed on bravo's level while bravo climbed on to its layer and flew to within 8.8 m.
+    watch = SeparationWatch(horizontal_m=15, layer_m=5)
+    both = {"alpha", "bravo"}
+    assert watch.step([at("alpha", 0, 0, 44.0), at("bravo", 1, 25, 43.0)], both, now=0.0) == ([], [])
+    hold, _ = watch.step([at("alpha", 0, 0, 44.2), at("bravo", 1, 22, 44.5)], both, now=0.6)  # bravo up 2.5 m/s
+    assert [(p.first.name, p.second.name) for p in hold] == [("bravo", "alpha")]  # alpha (first in the file) held
+    # One descending onto the other's level is not leaving it: it is the one held.
+    watch = SeparationWatch(horizontal_m=15, layer_m=5)
+    watch.step([at("alpha", 0, 0, 44.0), at("bravo", 1, 25, 48.0)], both, now=0.0)
+    hold, _ = watch.step([at("alpha", 0, 0, 44.0), at("bravo", 1, 22, 46.5)], both, now=0.6)
+    assert [(p.first.name, p.second.name) for p in hold] == [("alpha", "bravo")]
