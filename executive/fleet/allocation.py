@@ -179,6 +179,8 @@ def allocate(starts: Sequence[VehicleStart], pois: Sequence[Poi], objective: str
     if reachable or kept:
         solved = _solve(starts, metres, nodes, reachable, kept, len(pois), objective, began + time_limit_s, arcs,
                         barred)
+        _insert_left_out(starts, nodes, solved, [i for i in reachable if all(i not in o for o in solved)], barred,
+                         objective, arcs)
         for v, order in enumerate(solved):
             routes[starts[v].name] = tuple(i for i in order if i < len(pois))
             flown[starts[v].name] = [nodes[i] for i in order] if order else flown[starts[v].name]
@@ -201,6 +203,42 @@ def allocate(starts: Sequence[VehicleStart], pois: Sequence[Poi], objective: str
         single = _single_vehicle_s(starts[0], list(starts[0].keep) + list(pois))
     return Allocation(routes, estimates, tuple(sorted(uncovered.items())), max(estimates.values(), default=0.0),
                       single, monotonic() - clock_began, objective, lengths)
+
+
+def _insert_left_out(starts: Sequence[VehicleStart], nodes: Sequence[Poi], solved: list[list[int]],
+                     left_out: Sequence[int], barred: Sequence[Sequence[str | None]], objective: str,
+                     arcs: Sequence[Arcs]) -> None:
+    """Each PoI the search left out put where it fits best: in the route (``solved``: node indices, changed in
+    place) and at the place whose estimate stays within that vehicle's pack, the shortest resulting flight (the
+    least added, for ``distance``). A search cut short, by its time on a loaded machine or by its one solution on
+    the stepped clock, can leave out PoIs a vehicle has the charge for (a fleet campaign's seed 1, mission 1: three
+    PoIs called uncovered beside a survivor with 150 s to spare for each). Each place is costed on the arcs; the
+    chosen one is held to the estimate itself."""
+    n_pois = len(barred)
+    for i in left_out:
+        candidates: list[tuple[float, int, int]] = []
+        for v, start in enumerate(starts):
+            if barred[i][v] is not None:
+                continue
+            a, order = arcs[v], solved[v]
+            total = (float(a.out[order[0]] + sum(a.between[x, y] for x, y in pairwise(order))
+                           + a.back[order[-1]]) if order else 0.0)
+            first = sum(1 for j in order if j >= n_pois) if start.keep_order else 0  # added after its own
+            for k in range(first, len(order) + 1):
+                before = order[k - 1] if k else None
+                after = order[k] if k < len(order) else None
+                enter = a.out[i] if before is None else a.between[before, i]
+                leave = a.back[i] if after is None else a.between[i, after]
+                was = (0.0 if before is None and after is None else a.out[after] if before is None
+                       else a.back[before] if after is None else a.between[before, after])
+                flight = total + float(enter + leave - was)
+                if flight <= start.budget_s:
+                    candidates.append((flight if objective == "makespan" else flight - total, v, k))
+        for _, v, k in sorted(candidates):
+            trial = solved[v][:k] + [i] + solved[v][k:]
+            if starts[v].flight_s([nodes[j] for j in trial]) <= starts[v].budget_s:
+                solved[v].insert(k, i)
+                break
 
 
 def _own_checks(starts: Sequence[VehicleStart], pois: Sequence[Poi], routes: dict[str, tuple[int, ...]],

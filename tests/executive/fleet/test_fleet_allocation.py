@@ -238,3 +238,26 @@ def test_the_first_routes_are_evened_out_within_each_budget_and_limit():
     spans = [_route_s(a, r) for a, r in zip(arcs, got)]
     assert max(spans) < 0.6 * _route_s(arcs[0], lopsided[0])  # the work spread over all three
     assert all(r for r in got) and spans[2] <= 200.0 and not never & set(got[2])
+
+
+def test_a_poi_a_search_cut_short_left_out_goes_where_it_fits(monkeypatch):
+    # A fleet campaign's seed 1, mission 1 (stepped clock, one solution): three of a drop-out's PoIs called
+    # "no vehicle has the charge" beside a survivor with 150 s to spare for each.
+    from executive.fleet import allocation as module
+    pois = grid(6)
+    starts = [start("alpha"), start("bravo", near(*HOME, 3), altitude=45)]
+    cut = lambda *args, **kwargs: [[0, 1, 2], [3]]  # noqa: E731 - what the search returned: PoIs 5 and 6 left out
+    monkeypatch.setattr(module, "_solve", cut)
+    a = allocate(starts, pois, time_limit_s=1)
+    assert sorted(i for route in a.routes.values() for i in route) == list(range(6)) and not a.uncovered
+    for s in starts:
+        assert a.estimates_s[s.name] <= s.budget_s
+    # Where no pack has room, it stays uncovered, with the reason: at 136 s a pack, PoI 5 goes to bravo (116 s),
+    # and PoI 6 fits nowhere.
+    tight = [start("alpha", endurance_s=170.0), start("bravo", near(*HOME, 3), endurance_s=170.0, altitude=45)]
+    full = allocate(tight, pois, time_limit_s=1)
+    placed = sorted(i for route in full.routes.values() for i in route)
+    assert 4 in full.routes["bravo"] and placed == [0, 1, 2, 3, 4], full.routes
+    assert [i for i, _ in full.uncovered] == [5] and "no vehicle has the charge" in full.uncovered[0][1]
+    for s in tight:
+        assert full.estimates_s[s.name] <= s.budget_s
