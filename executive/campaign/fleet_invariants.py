@@ -8,7 +8,8 @@ vehicle's tlog and flight log) and the world it was given, never asked of the ta
   the measures' ``flown_twice`` with the reason, not a violation;
 - ``separation``: no two airborne vehicles within ``horizontal_m`` while on one level (less than ``layer_m`` apart
   vertically, less the altitude hold: executive.fleet.positions.level_m; their GLOBAL_POSITION_INT, on the
-  tlogs' shared clock), unless one was under a pilot or its own failsafe;
+  tlogs' shared clock), unless one was under a pilot or its own failsafe, or had just been thrown off its course
+  (a push: its fixes jumped; until it can have flown back);
 - ``reallocation_in_time``: each drop-out's PoIs not reached re-planned over the others within the limit, every
   one of them sent and accepted or reported uncovered;
 - ``hands_off``: nothing commanded to a vehicle after a takeover (its tlog);
@@ -47,6 +48,10 @@ REALLOCATION_LIMIT_S = 5.0  # from the drop-out seen to the survivors' answers, 
 SLACK_S = 1.0  # the estimate's rounding
 REPLAN_MARGIN_S = 10.0  # the flight the coordinator keeps back for the time to a survivor's own check
 BATTERY_LOW_PCT = 25.0  # BatteryLow's default: the world's vehicles keep it
+JUMP_M = 10.0  # fixes this far apart, faster than JUMP_MPS: thrown off course (a copter flies at 5-10 m/s)
+JUMP_MPS = 25.0
+CRUISE_MPS = 5.0  # the mission's cruise_speed_mps default: how fast a pushed vehicle flies back
+PUSH_GRACE_S = 4.0  # the watch's look-ahead (2 s, executive.fleet.separation) and a pause's round trip
 
 
 @dataclass(frozen=True)
@@ -178,7 +183,8 @@ def every_poi_accounted(run: RunFolder, since: Any, twice: list[dict[str, Any]] 
     return out
 
 
-SILENT = ("has not answered", "(?: ?)")  # the coordinator's drop-out reasons for an API silent, an executive killed
+# The coordinator's drop-out reasons (executive.fleet.dropouts, coordinator) for an API silent, an executive killed.
+SILENT = ("has not answered", "ended without a summary")
 
 
 def _silent_dropouts(run: RunFolder) -> dict[str, tuple[str, set[int]]]:
@@ -292,6 +298,7 @@ def separation(run: RunFolder, since: Any) -> tuple[list[FleetViolation], float 
     out: list[FleetViolation] = []
     closest: float | None = None
     broken: set[tuple[str, str]] = set()
+    pushed = {name: _pushes(v) for name, v in run.vehicles.items()}
     for t, name, f in samples:
         if f.rel_m < AIRBORNE_M:
             continue
@@ -307,7 +314,8 @@ def separation(run: RunFolder, since: Any) -> tuple[list[FleetViolation], float 
             pair = tuple(sorted((name, other)))
             if h >= horizontal or abs(f.alt_m - g.alt_m) >= level or pair in broken:
                 continue
-            exempt = [n for n in pair if (run.vehicles[n].takeover_at or float("inf")) <= t]
+            exempt = [n for n in pair if (run.vehicles[n].takeover_at or float("inf")) <= t
+                      or any(a <= t <= b for a, b in pushed[n])]
             if exempt:
                 continue
             broken.add((pair[0], pair[1]))
@@ -316,6 +324,19 @@ def separation(run: RunFolder, since: Any) -> tuple[list[FleetViolation], float 
                                                     f"{horizontal:g}, layer_m {layer:g}), both airborne and "
                                                     f"in the executives' hands", pair[1], since(t)))
     return out, closest
+
+
+def _pushes(v: VehicleLogs) -> list[tuple[float, float]]:
+    """When the vehicle was thrown off its course (a gust, a GPS glitch: the world's push_towards, push:M/B@T): its
+    own fixes jumped JUMP_M or more, faster than any copter flies. The separation it loses there is nobody's doing;
+    from the jump until it can have flown back (at CRUISE_MPS) and the watch seen and held the pair (PUSH_GRACE_S)
+    the pair is not held to the rule."""
+    out = []
+    for a, b in itertools.pairwise(v.fixes):
+        jump = distance_m(a.lat, a.lon, b.lat, b.lon)
+        if jump >= JUMP_M and jump >= JUMP_MPS * (b.t - a.t):
+            out.append((a.t, b.t + jump / CRUISE_MPS + PUSH_GRACE_S))
+    return out
 
 
 def reallocation_in_time(run: RunFolder, limit_s: float = REALLOCATION_LIMIT_S) -> list[FleetViolation]:

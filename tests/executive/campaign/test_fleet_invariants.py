@@ -127,6 +127,12 @@ def test_a_poi_flown_twice_by_a_silent_vehicle_flying_on_is_named_not_a_violatio
     assert every_poi_accounted(folder_of(tmp_path, [dropout]), lambda t: t, twice) == []
     assert [(t["poi"], t["vehicles"]) for t in twice] == [(2, ["alpha", "bravo"])]
     assert "has not answered" in twice[0]["reason"] and "flew its uploaded route on" in twice[0]["reason"]
+    # Its executive killed (-9), its autopilot flying on (seed 7, mission 14 of a fleet campaign): the same.
+    killed = (5.0, "dropout", {"vehicle": "bravo", "left": [1], "message": "bravo dropped out: its executive ended "
+                               "without a summary (killed?); 1 of its PoIs not reached"})
+    twice = []
+    assert every_poi_accounted(folder_of(tmp_path, [killed]), lambda t: t, twice) == []
+    assert [(t["poi"], t["vehicles"]) for t in twice] == [(2, ["alpha", "bravo"])]
     battery = (5.0, "dropout", {"vehicle": "bravo", "left": [1], "message": "bravo dropped out: emergency "
                                 "battery_low in charge; 1 of its PoIs not reached"})
     found = every_poi_accounted(folder_of(tmp_path, [battery]), lambda t: t, twice)  # heard: a fault
@@ -237,6 +243,22 @@ def test_separation_not_held_to_a_vehicle_under_its_pilot(tmp_path):
     b.fly([POIS[0]], t0=1.0, rel_m=42, lateral=(5.0, 0.0))
     a.close(), b.close()
     assert separation(folder_of(tmp_path), lambda t: t)[0] == []
+
+
+@pytest.mark.parametrize(("stays_s", "broken"), [(3, False), (20, True)])
+def test_separation_lost_to_a_push_is_held_to_the_rule_once_the_vehicle_can_have_flown_back(tmp_path, stays_s,
+                                                                                               broken):
+    # Fleet campaign seed 1, mission 14: charlie thrown 27 m west (push:27/270) to 1.1 m from bravo. Nobody's doing
+    # while it flies back; the pair still together long after is a loss of separation.
+    a, b = Vehicle(tmp_path, "alpha", 1), Vehicle(tmp_path, "bravo", 2)
+    for t in range(0, 60):
+        a.heartbeat(t, AUTO), b.heartbeat(t, AUTO)
+        a.at(t, *POIS[0], 40.0)
+        north = 5.0 if 20 <= t < 20 + stays_s else 40.0  # thrown 35 m south at 20 s
+        b.at(t + 0.5, *offset(*POIS[0], north, 0.0), 41.0)
+    a.close(), b.close()
+    found, _ = separation(folder_of(tmp_path), lambda t: t)
+    assert _rules(found) == (["separation"] if broken else []), found
 
 
 def test_reallocation_in_time(tmp_path):
