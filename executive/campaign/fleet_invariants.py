@@ -332,9 +332,11 @@ def _pushes(v: VehicleLogs) -> list[tuple[float, float]]:
     from the jump until it can have flown back (at CRUISE_MPS) and the watch seen and held the pair (PUSH_GRACE_S)
     the pair is not held to the rule."""
     out = []
-    for a, b in itertools.pairwise(v.fixes):
+    for a, b, c in zip(v.fixes, v.fixes[1:], v.fixes[2:], strict=False):
         jump = distance_m(a.lat, a.lon, b.lat, b.lon)
-        if jump >= JUMP_M and jump >= JUMP_MPS * (b.t - a.t):
+        # And it stays thrown: a copy stamped late (a SITL witness's fixes merged with the executive's) comes back.
+        stays = distance_m(b.lat, b.lon, c.lat, c.lon) < jump / 2
+        if jump >= JUMP_M and jump >= JUMP_MPS * (b.t - a.t) and stays:
             out.append((a.t, b.t + jump / CRUISE_MPS + PUSH_GRACE_S))
     return out
 

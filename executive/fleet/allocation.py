@@ -223,7 +223,8 @@ def _insert_left_out(starts: Sequence[VehicleStart], nodes: Sequence[Poi], solve
             a, order = arcs[v], solved[v]
             total = (float(a.out[order[0]] + sum(a.between[x, y] for x, y in pairwise(order))
                            + a.back[order[-1]]) if order else 0.0)
-            first = sum(1 for j in order if j >= n_pois) if start.keep_order else 0  # added after its own
+            # Added after its own (a survey's, flown in their order): after the last of them.
+            first = max((k + 1 for k, j in enumerate(order) if j >= n_pois), default=0) if start.keep_order else 0
             for k in range(first, len(order) + 1):
                 before = order[k - 1] if k else None
                 after = order[k] if k < len(order) else None

@@ -67,6 +67,7 @@ API_CLOSED_S = 3.0  # an API not ours silent this long after its vehicle headed 
 # (the DO_SET_MODE's round trip): it may reach the waypoint ahead meanwhile, and that PoI is not to be flown
 # again. Its re-plan waits this long at most for its state to show it out of its mission's mode.
 SETTLE_S = 2.0
+STATE_FRESH_S = 1.0  # a state answered within this: still its vehicle's word (polls come 4 times a second)
 
 
 class Coordinator:
@@ -372,8 +373,7 @@ class Coordinator:
     def _replan(self, batch: list[Dropped]) -> None:
         """The PoIs not reached of every vehicle in ``batch`` over the others still flying, in one
         re-allocation (executive.fleet.reallocations); logged as one re-allocation for each."""
-        for t, _, _ in batch:
-            self._settle(t)
+        self._settle([t for t, _, _ in batch])
         dropped, reason, first = reallocations.together(batch)
         with self._planner_lock:
             survivors = self._survivors(batch[0][0])
@@ -393,22 +393,31 @@ class Coordinator:
                 reallocations.write(self.log, each, self.uncovered)
             self.save()
 
-    def _settle(self, t: VehicleTrack) -> None:
-        """For a vehicle whose own emergency is in charge while it still flies its mission's mode: wait (SETTLE_S
-        at most) for its state to show the failsafe's mode, then take its count again. Its poll goes on meanwhile
-        (and _update adds what it reached)."""
+    def _settle(self, batch: Sequence[VehicleTrack]) -> None:
+        """For the vehicles whose own emergency is in charge while they still fly their mission's mode: wait
+        (SETTLE_S at most, for the batch together) for their states to show the failsafe's mode, then take their
+        counts again. Their polls go on meanwhile (and _update adds what they reached). A state not answered
+        afresh (an API silent, an executive killed) is not waited for."""
         end = monotonic() + SETTLE_S
-        while monotonic() < end:
+        waiting = list(batch)
+        while waiting and monotonic() < end:
+            waiting = [t for t in waiting if self._still_in_mission(t)]
+            if waiting:
+                runtime.sleep(TICK_S)
+        for t in batch:
             state, _ = t.snapshot()
-            telemetry = (state or {}).get("telemetry") or {}
-            flavour = flavour_of(telemetry.get("mav_autopilot"), telemetry.get("vehicle_type"))
-            if not ((state or {}).get("emergency") or {}).get("in_charge") or not telemetry.get("armed") \
-                    or telemetry.get("mode") != flavour.roles.mission:
-                break
-            runtime.sleep(TICK_S)
-        state, _ = t.snapshot()
-        if state is not None:
-            t.reached |= t.reached_now(state)
+            if state is not None:
+                t.reached |= t.reached_now(state)
+
+    @staticmethod
+    def _still_in_mission(t: VehicleTrack) -> bool:
+        state, last_ok = t.snapshot()
+        if state is None or monotonic() - last_ok > STATE_FRESH_S:
+            return False
+        telemetry = state.get("telemetry") or {}
+        flavour = flavour_of(telemetry.get("mav_autopilot"), telemetry.get("vehicle_type"))
+        return bool((state.get("emergency") or {}).get("in_charge")) and bool(telemetry.get("armed")) \
+            and telemetry.get("mode") == flavour.roles.mission
 
     def _heard_again(self, t: VehicleTrack) -> None:
         """A silent vehicle's API answers again, its mission flying: its PoIs ahead are its own again."""

@@ -23,8 +23,8 @@ CLEAR_MARGIN = 1.2  # clear again beyond this many horizontal_m (or layer_m vert
 LOOKAHEAD_S = 2.0
 RATE_WINDOW_S = 0.5  # a pair's closing speed from its distances this far apart (positions come 4 times a second)
 # Climbing or descending faster than this, a vehicle is passing through levels (a take-off to its layer, a
-# return's climb). Of a pair on one level, one passing through it away from the other's altitude goes on and gets
-# out of the other's level; the other is held (a pause stops its climb too), the order of the file notwithstanding
+# return's climb). Of a pair on one level, one passing through it away from the other's altitude, out of its level
+# within LOOKAHEAD_S, goes on; the other is held (a pause stops its climb too), the order of the file notwithstanding
 # (seed 1, mission 15: charlie, held mid-climb 1 m above bravo, stayed on bravo's level while bravo climbed on to
 # its layer and flew to within 8.8 m).
 TRANSIT_MPS = 1.0
@@ -189,7 +189,8 @@ class SeparationWatch:
             if not self.conflict(p) or p.second.name in stays or p.first.name in stays:
                 continue  # never one held for another that holds itself: neither would move
             if p.first.name in may_hold and self._leaving(p.second, p.first, speeds) \
-                    and not self._leaving(p.first, p.second, speeds):
+                    and not self._leaving(p.first, p.second, speeds) \
+                    and p.vertical_m + abs(speeds.get(p.second.name, 0.0)) * LOOKAHEAD_S >= level_m(self.layer_m):
                 to_hold.append(replace(p, first=p.second, second=p.first))  # the one passing through levels goes on
                 holding.add(p.first.name)
             elif p.second.name in may_hold:

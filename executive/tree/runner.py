@@ -84,7 +84,7 @@ class Runner:
         self.outputs = Outputs(root)
         self.recorder = FlightRecorder(root, self.outputs, jsonl)
         self._summary = SummaryBuilder(root, mission, self.outputs)
-        self._held: tuple[Any, tuple[int, ...], Any] = (None, (), None)  # progress, reached, progress held late
+        self._held: tuple[Any, Any] = (None, None)  # (progress, plan, changes, fired, reached), the progress held
         self._views = [v for v in views if v is not None]
         # The onboard API's requests (executive.tree.requests): answered, applied or handed to the tree per tick.
         self.inbox = RequestInbox()
@@ -163,12 +163,13 @@ class Runner:
         progress = outputs.get(Output.PROGRESS)
         if progress is None:
             return outputs
-        made, reached, held = self._held
-        if made is not progress or reached != t.mission_reached:
-            held = progress_held_late(outputs.get(Output.MISSION_PLAN), progress,
-                                      outputs.get(Output.MISSION_CHANGES), t.mission_reached,
-                                      outputs.get("emergency") or ())
-            self._held = (progress, t.mission_reached, held)
+        plan, changes, fired = (outputs.get(Output.MISSION_PLAN), outputs.get(Output.MISSION_CHANGES),
+                                tuple(outputs.get("emergency") or ()))
+        key = (progress, plan, changes, fired, t.mission_reached)
+        made, held = self._held
+        if made is None or any(a is not b for a, b in zip(made[:3], key[:3], strict=True)) or made[3:] != key[3:]:
+            held = progress_held_late(plan, progress, changes, t.mission_reached, fired)
+            self._held = (key, held)
         if held is not progress:
             outputs[Output.PROGRESS] = held
         return outputs

@@ -47,7 +47,7 @@ def _replanned(tmp_path, monkeypatch, track: VehicleTrack, later: dict | None, a
     def becomes() -> None:
         threading.Event().wait(after_s)
         with track._lock:
-            track.state = later
+            track.state, track.last_ok = later, monotonic()
 
     changer = threading.Thread(target=becomes, daemon=True)
     if later is not None:
@@ -63,7 +63,7 @@ def _replanned(tmp_path, monkeypatch, track: VehicleTrack, later: dict | None, a
 
 def _charlie(state: dict) -> VehicleTrack:
     return VehicleTrack("charlie", 2, None, numbers=[20, 21, 22, 23], assigned=[20, 21, 22, 23], reached={20, 21},
-                        status=FLYING, state=state)
+                        status=FLYING, state=state, last_ok=monotonic())
 
 
 def test_a_poi_reached_before_the_failsafes_mode_is_taken_is_not_replanned(tmp_path, monkeypatch):
@@ -91,4 +91,13 @@ def test_a_mode_never_taken_is_waited_for_no_longer_than_the_settle(tmp_path, mo
     monkeypatch.setattr(coordinator_module, "SETTLE_S", 0.3)
     charlie = _charlie(_state("AUTO", [1, 2]))
     left = _replanned(tmp_path, monkeypatch, charlie, _state("AUTO", [1, 2, 3]), 3.0)
+    assert left == [22, 23]
+
+
+def test_a_state_not_answered_afresh_is_not_waited_for(tmp_path, monkeypatch):
+    # Its API silent (or its executive killed) with its last state in AUTO under an emergency: that state will not
+    # change, and waiting for it would only take from the re-plan's time.
+    charlie = _charlie(_state("AUTO", [1, 2]))
+    charlie.last_ok = monotonic() - 5.0
+    left = _replanned(tmp_path, monkeypatch, charlie, None, 0.0)
     assert left == [22, 23]

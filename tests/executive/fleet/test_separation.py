@@ -105,3 +105,13 @@ def test_of_a_pair_on_one_level_the_one_climbing_away_goes_on_and_the_other_is_h
     watch.step([at("alpha", 0, 0, 44.0), at("bravo", 1, 25, 48.0)], both, now=0.0)
     hold, _ = watch.step([at("alpha", 0, 0, 44.0), at("bravo", 1, 22, 46.5)], both, now=0.6)
     assert [(p.first.name, p.second.name) for p in hold] == [("alpha", "bravo")]
+
+
+def test_a_climb_too_slow_to_leave_the_level_in_time_is_held_as_before() -> None:
+    # Found in review: bravo climbing 1.2 m/s, 0.5 m above a hovering alpha and closing at 6 m/s, would still be
+    # on alpha's level when they met: bravo is held, not alpha.
+    watch = SeparationWatch(horizontal_m=15, layer_m=5)
+    both = {"alpha", "bravo"}
+    watch.step([at("alpha", 0, 0, 44.0), at("bravo", 1, 22, 43.8)], both, now=0.0)
+    hold, _ = watch.step([at("alpha", 0, 0, 44.0), at("bravo", 1, 18.4, 44.5)], both, now=0.6)
+    assert [(p.first.name, p.second.name) for p in hold] == [("alpha", "bravo")]
