@@ -5,7 +5,7 @@ from __future__ import annotations
 import logging
 
 from behaviours.base import Leaf, Status
-from behaviours.command_retry import RetriedCommand, Step
+from behaviours.command_retry import RetriedCommand, Step, heartbeat_since
 from executive.mavlink.commands import CommandResult
 from executive.schema.ports import Port, reads
 
@@ -68,8 +68,7 @@ class Arm(Leaf):
                                   (lambda: vehicle.set_mode(vehicle.modes.arm)))
         what = "arming refused" if self._arming else f"{vehicle.modes.arm} refused"
         if step in (Step.PENDING, Step.IDLE, Step.REFUSED) and self._command.attempts \
-                and t.time - t.heartbeat_age_s > self._step_at \
-                and (t.armed if self._arming else t.mode == vehicle.modes.arm):
+                and heartbeat_since(t, self._step_at) and (t.armed if self._arming else t.mode == vehicle.modes.arm):
             # Its effect in a HEARTBEAT sent after the command: done, its COMMAND_ACK lost (PX4 SITL on a loaded
             # machine answered nothing for 8 s while its HEARTBEAT showed it armed).
             log.info("%s: shown by the HEARTBEAT without an answer; going on",

@@ -15,7 +15,14 @@ from typing import TYPE_CHECKING
 from executive.mavlink.commands import CommandResult
 
 if TYPE_CHECKING:  # the vehicle interface is a leaf's annotations only: a plugin's leaves load at every start-up
+    from executive.mavlink.snapshot import Snapshot
     from executive.vehicle.interface import CommandHandle
+
+
+def heartbeat_since(t: Snapshot, when: float) -> bool:
+    """A HEARTBEAT came after ``when`` (the snapshot's clock): what it shows (armed, the mode) is the autopilot's
+    word on a command sent at ``when``, its COMMAND_ACK lost or not."""
+    return t.time - t.heartbeat_age_s > when
 
 
 class Step(enum.Enum):

@@ -7,7 +7,7 @@ from typing import TYPE_CHECKING
 
 from behaviours.arm import RETRYABLE as ARM_RETRYABLE
 from behaviours.base import Leaf, Status
-from behaviours.command_retry import RetriedCommand, Step
+from behaviours.command_retry import RetriedCommand, Step, heartbeat_since
 from executive.mavlink.commands import CommandResult
 from executive.schema.ports import Port, reads
 from executive.vehicle.interface import CommandHandle
@@ -154,7 +154,7 @@ class StartMission(Leaf):
     def _shown(self, t: Snapshot) -> bool:
         """The step's effect in a HEARTBEAT that came after the step began: armed again, or in the step's mode
         (armed, for the mission's). MISSION_START's effect has no such sign: only its answer says."""
-        if t.time - t.heartbeat_age_s <= self._step_at:
+        if not heartbeat_since(t, self._step_at):
             return False
         modes = self.vehicle.modes
         if self._step == "rearm":
