@@ -149,7 +149,8 @@ class SteppedFleet:
     def _step(self) -> None:
         now = self.clock.now
         for v in self.vehicles.values():
-            self.scheduler.stepping(v.actor, v.step, STEP_S)
+            if not v.at_rest():
+                self.scheduler.stepping(v.actor, v.step, STEP_S)
         released = self._released()
         while self.faults and released is not None and now >= released + self.faults[0].at_s:
             self._fault(self.faults.pop(0))

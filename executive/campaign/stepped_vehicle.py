@@ -54,6 +54,7 @@ class SteppedVehicle:
         self.flight: Any = None
         self.killed = False
         self.grounded_or_dead = False
+        self._at_rest = False
         self._err_stream = io.StringIO()
         self._handler = _OwnLog(self, self._err_stream)
         logging.getLogger().addHandler(self._handler)
@@ -130,6 +131,14 @@ class SteppedVehicle:
         flown = self.actor is None or self.actor.finished
         model = self.sim.model
         return self.grounded_or_dead or (flown and not model.armed and not model.flying)
+
+    def at_rest(self) -> bool:
+        """Done, for good: no executive will hear it again (its link closed, its tlog ended) and a disarmed
+        autopilot on the ground does nothing of itself, so its simulator is stepped no more (a fifth of a fleet
+        mission's steps were of such vehicles, waiting for the others to land)."""
+        if not self._at_rest and self.actor is not None and self.done():
+            self._at_rest = True
+        return self._at_rest
 
     def close(self) -> None:
         logging.getLogger().removeHandler(self._handler)

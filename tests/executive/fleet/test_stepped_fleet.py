@@ -84,6 +84,11 @@ def test_a_drop_out_on_battery_is_reallocated_and_every_vehicle_lands(tmp_path):
     assert s["pois_flown"] == s["pois_total"] == len(WORK), s["pois_uncovered"]
     assert all(p["times_flown"] == 1 for p in s["pois"])
     assert all(on_the_ground(fleet).values()), on_the_ground(fleet)
+    # alpha, down first, was stepped no more once at rest (its flight over, disarmed): its simulator's time
+    # stopped there, while the others flew on.
+    assert all(v.at_rest() for v in fleet.vehicles.values())
+    flown = {name: v.sim.model.t for name, v in fleet.vehicles.items()}
+    assert flown["alpha"] < min(flown["bravo"], flown["charlie"]) - 5.0, flown
 
 
 def test_a_killed_executive_stops_dead_and_its_autopilot_lands_on_its_own(tmp_path):
