@@ -100,9 +100,7 @@ def read_fixes(path: Path) -> list[Fix]:
         return []
     conn = mavutil.mavmmaplog(str(path))
     try:
-        if "GLOBAL_POSITION_INT" not in conn.name_to_id:
-            return []
-        return fixes_of(every_position(conn))
+        return fixes_of(every_position(conn, path.read_bytes()))
     finally:
         conn.close()
 

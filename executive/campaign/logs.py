@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import heapq
 import json
+from collections.abc import Iterable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -56,37 +58,50 @@ def read_tlog(path: Path, positions: bool = False) -> Tlog:
         log.whole, log.problem = False, problem
     if not data:
         return log
-    # pymavlink's indexed reader (mavmmaplog): it knows where each message type lies, so the types no rule reads
-    # are skipped, not decoded.
+    # pymavlink's indexed reader (mavmmaplog) knows where each message type lies: the types no rule reads are
+    # skipped, and the rest decoded where they lie by pymavlink's decoder (MAVLink.decode: its CRC and fields),
+    # without the reader's per-message bookkeeping (flight modes, parameters, sequence counts), a third the cost.
     conn = mavutil.mavmmaplog(str(path))
     try:
-        first = conn.recv_msg()
-        log.start = first._timestamp if first is not None else 0.0
-        conn.rewind()
-        wanted = {name for name in conn.name_to_id if name not in UNREAD}
-        while wanted and (msg := conn.recv_match(type=wanted)) is not None:
-            if msg.get_type() == "BAD_DATA":  # noise the link took for a frame (a CRC that matched by chance)
-                continue
+        log.start = int.from_bytes(data[:8], "big") * 1.0e-6  # the first record's time (mavlogfile's)
+        wanted = [conn.offsets[i] for name, i in conn.name_to_id.items() if name not in UNREAD]
+        for msg in _decoded(conn, data, heapq.merge(*wanted)):
             out = (msg.get_srcSystem(), msg.get_srcComponent()) == OURS
             log.packets.append(Packet(msg._timestamp - log.start, out, msg))
         position = conn.name_to_id.get("GLOBAL_POSITION_INT")
-        if position is not None:
-            conn.f.seek(conn.offsets[position][-1])
-            log.last_position = conn.recv_msg()
-            if positions:
-                conn.rewind()
-                log.positions = every_position(conn)
+        if positions:
+            log.positions = every_position(conn, data)
+            log.last_position = log.positions[-1] if log.positions else None
+        elif position is not None:
+            log.last_position = next(_decoded(conn, data, conn.offsets[position][-1:]), None)
     finally:
         conn.close()
     return log
 
 
-def every_position(conn: Any) -> list[Any]:
-    """Every GLOBAL_POSITION_INT of an indexed tlog reader (pymavlink's mavmmaplog), from where it is."""
-    out = []
-    while (m := conn.recv_match(type="GLOBAL_POSITION_INT")) is not None:
-        out.append(m)
-    return out
+def _decoded(conn: Any, data: bytes, offsets: Iterable[int]) -> Iterator[Any]:
+    """The message of each tlog record at ``offsets`` (its 8-byte time, big-endian microseconds since the epoch,
+    as pymavlink's mavlogfile reads it, in ``_timestamp``), decoded by ``conn``'s pymavlink; a frame it will not
+    take (a CRC that fails, a signature it cannot check) is left out, as the reader's BAD_DATA is."""
+    mav = conn.mav
+    for offset in offsets:
+        frame = offset + 8
+        if data[frame] == mavlink.PROTOCOL_MARKER_V2:
+            size = 12 + data[frame + 1] + (13 if data[frame + 2] & mavlink.MAVLINK_IFLAG_SIGNED else 0)
+        else:
+            size = 8 + data[frame + 1]
+        try:
+            msg = mav.decode(bytearray(data[frame:frame + size]))
+        except mavlink.MAVError:
+            continue
+        msg._timestamp = int.from_bytes(data[offset:frame], "big") * 1.0e-6
+        yield msg
+
+
+def every_position(conn: Any, data: bytes) -> list[Any]:
+    """Every GLOBAL_POSITION_INT of the tlog ``data``, which pymavlink's indexed reader ``conn`` has indexed."""
+    position = conn.name_to_id.get("GLOBAL_POSITION_INT")
+    return [] if position is None else list(_decoded(conn, data, conn.offsets[position]))
 
 
 def _frames_problem(data: bytes) -> str | None:
