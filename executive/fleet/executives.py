@@ -139,7 +139,20 @@ def gated_tree(base_tree: Path, out: Path) -> Path:
     lapsing after TAKEOFF_LEASE_S unrenewed; beside it ChangeOnGround: PoIs added while the vehicle waits for its
     release or its turn join its mission), then ``base_tree`` as a subtree, with the base
     tree's parameters passed through (so the mission's values reach it as they would)."""
-    base = yaml.safe_load(base_tree.read_text()) or {}
+    text = base_tree.read_text()
+    key = (str(base_tree.resolve()), text)
+    if key not in _GATED:  # a campaign gates one tree for each vehicle of each mission: PyYAML's parse once
+        _GATED.clear()
+        _GATED[key] = _gated_text(base_tree, text)
+    out.write_text(_GATED[key])
+    return out
+
+
+_GATED: dict[tuple[str, str], str] = {}  # the last base tree gated (its path and text): the gated tree's text
+
+
+def _gated_text(base_tree: Path, text: str) -> str:
+    base = yaml.safe_load(text) or {}
     params = dict(base.get("parameters") or {})
     doc = {
         "description": f"{base_tree.name}, held on the ground until the fleet's coordinator releases it",
@@ -153,12 +166,11 @@ def gated_tree(base_tree: Path, out: Path) -> Path:
             {"parallel": {"name": "Fleet start", "policy": "one", "children": [
                 {"WaitForStart": {"name": "Wait for the release", "start": START_INPUT, "hold": HOLD_INPUT,
                                   "hold_lease_s": TAKEOFF_LEASE_S}},
-                *ground_changes(base_tree, params)]}},
+                *ground_changes(text, params)]}},
             {"subtree": {"file": str(base_tree.resolve()), "parameters": {n: f"${n}" for n in params}}},
         ]}},
     }
-    out.write_text(yaml.safe_dump(doc, sort_keys=False))
-    return out
+    return yaml.safe_dump(doc, sort_keys=False)
 
 
 # ChangeOnGround's ports a survey-like tree's parameters of the same name feed (its ``route`` feeds ``method``).
@@ -168,10 +180,10 @@ GROUND_PORTS = {"method": "route", **{n: n for n in (
     "item_timeout_s": "upload_item_timeout_s", "retries": "upload_retries"}
 
 
-def ground_changes(base_tree: Path, params: dict[str, Any]) -> list[dict[str, Any]]:
+def ground_changes(base_text: str, params: dict[str, Any]) -> list[dict[str, Any]]:
     """ChangeOnGround beside the wait for the release, fed the base tree's own route parameters, where the base
-    tree takes PoIs added on the ground itself (it has a ChangeOnGround); else nothing."""
-    if "ChangeOnGround" not in base_tree.read_text():
+    tree (its text ``base_text``) takes PoIs added on the ground itself (it has a ChangeOnGround); else nothing."""
+    if "ChangeOnGround" not in base_text:
         return []
     return [{"ChangeOnGround": {port: f"${name}" for port, name in GROUND_PORTS.items() if name in params}}]
 

@@ -92,12 +92,18 @@ class FleetVehicle:
     mission: Mission | None = field(default=None, compare=False, repr=False)  # its own mission, as loaded
 
     def route_parameters(self) -> RouteParameters:
-        """What its PlanRoute plans with (its endurance, reserve, speeds, layer, end)."""
+        """What its PlanRoute plans with (its endurance, reserve, speeds, layer, end): worked out once, from its
+        mission as loaded (the coordinator asks at every separation step for each silent or ended vehicle; each
+        answer resolves the whole tree)."""
+        known: RouteParameters | None = self.__dict__.get("_route_parameters")
+        if known is not None:
+            return known
         assert self.mission is not None
         params = self.mission.parameters_of(LeafRole.PLAN_ROUTE)
-        if params is None:
-            return RouteParameters(altitude_m=float(self.parameters.get(ALTITUDE, 30.0)))
-        return RouteParameters.from_ports(params)
+        route = RouteParameters(altitude_m=float(self.parameters.get(ALTITUDE, 30.0))) if params is None \
+            else RouteParameters.from_ports(params)
+        object.__setattr__(self, "_route_parameters", route)  # frozen: its mission is not changed once loaded
+        return route
 
     def limits(self) -> Limits:
         """Where its own mission lets a PoI be flown (its parameters: its max_distance_m, its ceiling, its layer;
