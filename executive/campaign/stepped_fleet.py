@@ -55,6 +55,7 @@ class SteppedFleet:
         self.coordinators: list[Any] = []
         self.coordinator_actors: list[Actor] = []
         self.faults = sorted(world.fleet_faults, key=lambda f: f.at_s)
+        self.scheduler.saves_read_midway = self._restart_pending()  # else only the end's files are read
         self.summary: dict[str, Any] | None = None
         self.homes: dict[str, tuple[float, float, float]] = {}
         self.ended_dead = False

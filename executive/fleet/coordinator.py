@@ -247,7 +247,7 @@ class Coordinator:
             self._separation()
             self._take_offs()
             leases.renew(self, now)
-            if now - last_save > 1.0:
+            if now - last_save > 1.0 and runtime.read_midway():
                 self.save()
                 last_save = now
             if all(t.status in DONE or (t.status == DROPPED_OUT and (t.exit_code is not None or self._gone(t, now)))

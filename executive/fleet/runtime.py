@@ -39,6 +39,7 @@ class Runtime(Protocol):
     def lock(self) -> AbstractContextManager[Any]: ...
     def jobs(self, name: str) -> Jobs: ...
     def write_whole(self, path: Path, text: str) -> None: ...
+    def read_midway(self) -> bool: ...
 
 
 class Threads:
@@ -66,6 +67,9 @@ class Threads:
         tmp = path.with_name(path.name + ".tmp")
         tmp.write_text(text)
         tmp.replace(path)
+
+    def read_midway(self) -> bool:
+        return True  # a coordinator attaching, the fleet page: any process may read the run folder any time
 
 
 class _Pool:
@@ -118,3 +122,9 @@ def jobs(name: str) -> Jobs:
 def write_whole(path: Path, text: str) -> None:
     """``text`` as the whole of ``path``, as a reader in another thread or process must find it."""
     _runtime.write_whole(path, text)
+
+
+def read_midway() -> bool:
+    """Whether anything may read the run folder's state files before the fleet ends (a coordinator attaching,
+    the fleet page); where nothing can, the coordinator's saves once a second are left out, its last kept."""
+    return _runtime.read_midway()

@@ -123,6 +123,7 @@ class Scheduler:
         self.passes = 0
         self._home: greenlet | None = None  # the scheduler's own greenlet, which every wait switches back to
         self._unwritten: dict[Path, str] = {}
+        self.saves_read_midway = True
         self._board_of: Actor | None = None  # whose blackboard py_trees' Blackboard holds now (None: nobody's)
 
     # -- the runtime the coordinator uses (executive.fleet.runtime.Runtime) ---------------------------------
@@ -151,6 +152,11 @@ class Scheduler:
         files, after the one it replaces was stopped dead (and its last saves flushed). On ext4 each truncating
         write waits for the last one's pages to reach the disk: some 2 ms a save, twice a simulated second."""
         self._unwritten[path] = text
+
+    def read_midway(self) -> bool:
+        """Whether a coordinator may attach to the run folder before the end (a stepped fleet whose coordinator
+        is stopped and started again: ``saves_read_midway``); nothing else reads it while the fleet flies."""
+        return self.saves_read_midway
 
     def flush(self) -> None:
         """Every file :meth:`write_whole` was given, as last given, onto the disk."""

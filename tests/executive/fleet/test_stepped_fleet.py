@@ -115,3 +115,20 @@ def test_a_coordinator_restarted_attaches_and_goes_on(tmp_path):
     assert attach - release == pytest.approx(15.0, abs=0.1)  # killed 5 s after the release, back 10 s later
     assert s["exit_code"] == 0 and s["pois_flown"] == len(WORK), s
     assert all(on_the_ground(fleet).values())
+
+
+def test_the_saves_left_out_where_nothing_reads_them_midway_leave_the_same_run_folder(tmp_path, monkeypatch):
+    """Without a coordinator restart nothing reads coordinator.json before the end, so its saves once a second are
+    left out (Scheduler.read_midway): the run folder's files at the end are what they were with every save."""
+    from executive.fleet.scheduler import Scheduler
+    w = world(sim_faults={"alpha": ["battery:24@20"]})
+    fly(w, tmp_path / "left-out")
+    assert SteppedFleet.for_world(w, tmp_path / "probe").scheduler.read_midway() is False
+    monkeypatch.setattr(Scheduler, "read_midway", lambda self: True)
+    fly(w, tmp_path / "every")
+    for name in ("coordinator.json", "executives.json", "coordinator.jsonl"):
+        left_out, every = ((tmp_path / d / name).read_text().replace(str(tmp_path / d), "DIR")
+                           for d in ("left-out", "every"))
+        assert left_out == every, name
+    restarting = world([FleetFault("coordinator_restart", 5.0, None, duration_s=10.0)])
+    assert SteppedFleet.for_world(restarting, tmp_path / "probe2").scheduler.read_midway() is True
