@@ -206,7 +206,7 @@ def run(quick: bool = False, runs: int = 5, peers: list[str] | None = None) -> s
     quiet = logging.getLogger("bt_exec")
     quiet.addHandler(logging.NullHandler())  # the trials' EMERGENCY lines are expected, not news
     quiet.propagate = False
-    trials = 3 if quick else 200
+    trials = 1 if quick else 200  # --quick: that each case still runs (a trial is a take-off and a landing)
     rng = random.Random(12)
     figures, rows, notes = [], [], []
     sitl = (ROOT.parent / "shared" / "ardupilot-sitl" / "arducopter").exists() and not quick

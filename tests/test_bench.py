@@ -39,7 +39,7 @@ def test_python_m_bench_quick_runs_every_benchmark_it_can(tmp_path):
     assert "Discovered component" in (tmp_path / "upload-mavsdk.log").read_text()
     assert {"import floor", "bt-exec --help"} <= {f["contender"] for f in figures("startup")}
     assert all(f["seconds"] for f in figures("parse") + figures("survey"))
-    assert all(f["extra"]["trials"] == 3 for f in figures("reaction")), data["reaction"]
+    assert all(f["extra"]["trials"] == 1 for f in figures("reaction")), data["reaction"]
     assert {"bt-exec", "bare pymavlink reader"} <= {f["contender"] for f in figures("load")}
     assert data["soak"]["figures"][0]["extra"]["completed"] == 2, data["soak"]
     viewers = [f for f in figures("api") if "viewers" in f["contender"]]
