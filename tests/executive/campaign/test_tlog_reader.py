@@ -13,7 +13,7 @@ T0 = 1_767_225_600.0
 
 
 def _record(t: float, frame: bytes) -> bytes:
-    return int(round(t * 1e6)).to_bytes(8, "big") + frame
+    return round(t * 1e6).to_bytes(8, "big") + frame
 
 
 def _tlog(path: Path) -> list[tuple[float, str]]:
