@@ -208,6 +208,7 @@ def fly(world: Any, folder: Path, limit_s: float = 1800.0) -> tuple[dict[str, An
     from executive.campaign.stepped_fleet import SteppedFleet
     cpu, wall = time.process_time(), time.perf_counter()
     fleet = SteppedFleet.for_world(world, folder, limit_s)
+    fleet.scheduler.counts_cpu = True
     summary = fleet.fly()
     PARTS.clear()
     PARTS.update(fleet.cpu_s())

@@ -115,7 +115,10 @@ class SteppedFleet:
 
     def cpu_s(self) -> dict[str, float]:
         """CPU seconds by part, once flown: the coordinator(s) with their polls and jobs, the flights; the rest
-        (the simulators, the links' pumps, the scheduler) is the process's less these (a bench's figures)."""
+        (the simulators, the links' pumps, the scheduler) is the process's less these (a bench's figures, counted
+        only with ``scheduler.counts_cpu`` set before the flight)."""
+        if not self.scheduler.counts_cpu:
+            raise RuntimeError("the actors' CPU was not counted: set scheduler.counts_cpu before the flight")
         coordinator = sum(a.cpu_s for a in self.scheduler.actors if a.owner is None)
         flights = sum(a.cpu_s for a in self.scheduler.actors if a.owner is not None)
         return {"coordinator": round(coordinator, 2), "flights": round(flights, 2)}

@@ -124,6 +124,9 @@ class Scheduler:
         self._home: greenlet | None = None  # the scheduler's own greenlet, which every wait switches back to
         self._unwritten: dict[Path, str] = {}
         self.saves_read_midway = True
+        # Each actor's CPU (Actor.cpu_s), for a bench: two reads of the thread's CPU clock a resume, a system call
+        # each (about 5 % of a fleet campaign's CPU), so only where asked for.
+        self.counts_cpu = False
         self._board_of: Actor | None = None  # whose blackboard py_trees' Blackboard holds now (None: nobody's)
 
     # -- the runtime the coordinator uses (executive.fleet.runtime.Runtime) ---------------------------------
@@ -209,9 +212,12 @@ class Scheduler:
         assert actor.glet is not None
         self._home = greenlet.getcurrent()
         actor.glet.parent = self._home  # where it goes once it ends (it may have been spawned by another actor)
-        began = time.thread_time()
-        actor.glet.switch()
-        actor.cpu_s += time.thread_time() - began  # what it cost the machine (a bench's figure, never logged)
+        if self.counts_cpu:  # what it cost the machine: a bench's figure, never logged
+            began = time.thread_time()
+            actor.glet.switch()
+            actor.cpu_s += time.thread_time() - began
+        else:
+            actor.glet.switch()
         self.current, self.owner = None, None
 
     def _install(self, actor: Actor) -> None:

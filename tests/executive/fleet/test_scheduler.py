@@ -125,3 +125,19 @@ def test_each_flight_sees_its_own_blackboard_in_its_turn_at_each_step_and_in_a_c
     s.run(lambda: all(x.finished for x in s.actors) or s.clock.now > 1.0)
     assert seen and all(name == who for _, name, who in seen), [x for x in seen if x[1] != x[2]]
     assert {kind for kind, _, _ in seen} == {"own", "call", "nested", "step"}
+
+
+def test_an_actors_cpu_is_counted_only_where_asked_for():
+    def busy(s):
+        def run():
+            for _ in range(3):
+                sum(i * i for i in range(20000))
+                s.sleep(0.05)
+        return run
+
+    for counts in (False, True):
+        s = Scheduler(SteppedClock(), 0.025)
+        s.counts_cpu = counts
+        actor = s.spawn("busy", busy(s))
+        s.run(lambda: actor.finished)
+        assert (actor.cpu_s > 0) is counts, actor.cpu_s
