@@ -139,5 +139,5 @@ def test_an_actors_cpu_is_counted_only_where_asked_for():
         s = Scheduler(SteppedClock(), 0.025)
         s.counts_cpu = counts
         actor = s.spawn("busy", busy(s))
-        s.run(lambda: actor.finished)
+        s.run(lambda actor=actor: actor.finished)
         assert (actor.cpu_s > 0) is counts, actor.cpu_s
