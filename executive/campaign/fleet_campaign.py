@@ -99,6 +99,8 @@ def fly_mission(campaign: FleetCampaign, spec: FleetMissionSpec, folder: str | N
     """The engines' function (executive.campaign.engines): one mission into ``folder`` (None: a temporary
     folder, its files returned in the record's ``files``). ``personality`` and ``target`` are the flight
     campaign's; a fleet's are in its world and its campaign."""
+    from executive.tree import quiet_ticks
+    quiet_ticks.install()  # py_trees less its unread debug lines, as a flight campaign's workers: the same files
     if folder is not None:
         return fly(campaign, spec, Path(folder))
     with tempfile.TemporaryDirectory(prefix="bt-exec-fleet-mission-") as tmp:

@@ -104,3 +104,16 @@ def test_not_installed_over_another_tick(monkeypatch: pytest.MonkeyPatch) -> Non
         yield self
     monkeypatch.setattr(behaviour.Behaviour, "tick", tick)
     assert "Behaviour.tick is not the one" in str(quiet_ticks.installable())
+
+
+def test_both_campaigns_workers_install_them(monkeypatch: pytest.MonkeyPatch, tmp_path) -> None:
+    # A flight campaign's (engines.fly_one) and a fleet campaign's (fleet_campaign.fly_mission): each worker
+    # process installs them before its first flight; the flights themselves are stubbed here.
+    from executive.campaign import engines, fleet_campaign
+    installed: list[str] = []
+    monkeypatch.setattr(quiet_ticks, "install", lambda: installed.append("installed") or True)
+    monkeypatch.setattr(engines, "fly", lambda *a, **k: {})
+    monkeypatch.setattr(fleet_campaign, "fly", lambda *a, **k: {})
+    engines.fly_one(None, None, str(tmp_path))
+    fleet_campaign.fly_mission(None, None, str(tmp_path))
+    assert installed == ["installed", "installed"]
