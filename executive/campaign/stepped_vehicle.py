@@ -121,8 +121,11 @@ class SteppedVehicle:
     # -- each step ------------------------------------------------------------------------
     def step(self, step_s: float) -> None:
         self.sim.step(step_s, timeout=0.0)
-        if self.killed:
-            self.sim.transport.outbox.clear()  # nobody reads it any more
+        if self.killed or (self.actor is not None and self.actor.finished):
+            # Nobody reads it any more: killed, or its run over (its link closed), as `bt-exec run`'s process has
+            # exited; pumped on, the closed link had logged a reboot or an outage of its simulator into the run's
+            # stderr after its end.
+            self.sim.transport.outbox.clear()
         elif self.link is not None:
             self.link.pump()
 
