@@ -159,6 +159,9 @@ class SteppedFleet:
         while self.faults and released is not None and now >= released + self.faults[0].at_s:
             self._fault(self.faults.pop(0))
         if now >= self.limit_s:
+            # Past the limit the fleet may be ended dead, its coordinator with it, before its last save: its saves
+            # once a second are the run folder's from here on, as they would be on the disk.
+            self.scheduler.saves_read_midway = True
             for v in self.vehicles.values():
                 v.limit(self.limit_s)
         if now >= self.limit_s + SETTLE_S and not self.ended_dead:

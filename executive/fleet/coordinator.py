@@ -247,9 +247,10 @@ class Coordinator:
             self._separation()
             self._take_offs()
             leases.renew(self, now)
-            if now - last_save > 1.0 and runtime.read_midway():
-                self.save()
-                last_save = now
+            if now - last_save > 1.0:
+                if runtime.read_midway():
+                    self.save()
+                last_save = now  # the same moments whether saved or not (read_midway may change in flight)
             if all(t.status in DONE or (t.status == DROPPED_OUT and (t.exit_code is not None or self._gone(t, now)))
                    for t in self.tracks) and not self._replanning:
                 break

@@ -132,3 +132,14 @@ def test_the_saves_left_out_where_nothing_reads_them_midway_leave_the_same_run_f
         assert left_out == every, name
     restarting = world([FleetFault("coordinator_restart", 5.0, None, duration_s=10.0)])
     assert SteppedFleet.for_world(restarting, tmp_path / "probe2").scheduler.read_midway() is True
+
+
+def test_a_fleet_past_its_limit_is_ended_dead_with_its_saves_once_a_second_back(tmp_path, monkeypatch):
+    """Past the limit a fleet may be ended dead, its coordinator stopped before its last save: from the limit on its
+    saves once a second are kept (Scheduler.read_midway), as they would be on the disk; every vehicle is ended."""
+    from executive.campaign import stepped_fleet
+    monkeypatch.setattr(stepped_fleet, "SETTLE_S", 2.0)
+    fleet, s = fly(world(), tmp_path, limit_s=25.0)
+    assert fleet.ended_dead and s["stepped"]["ended_dead"], s
+    assert fleet.scheduler.read_midway() and all(v.done() for v in fleet.vehicles.values())
+    assert json.loads((tmp_path / "coordinator.json").read_text())["tracks"]
