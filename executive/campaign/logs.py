@@ -63,7 +63,7 @@ def read_tlog(path: Path, positions: bool = False) -> Tlog:
     # without the reader's per-message bookkeeping (flight modes, parameters, sequence counts), a third the cost.
     conn = mavutil.mavmmaplog(str(path))
     try:
-        log.start = int.from_bytes(data[:8], "big") * 1.0e-6  # the first record's time (mavlogfile's)
+        log.start = int.from_bytes(data[:8], "big") * 1.0e-6 if conn.offsets else 0.0  # its first record's time
         wanted = [conn.offsets[i] for name, i in conn.name_to_id.items() if name not in UNREAD]
         for msg in _decoded(conn, data, heapq.merge(*wanted)):
             out = (msg.get_srcSystem(), msg.get_srcComponent()) == OURS
@@ -71,8 +71,7 @@ def read_tlog(path: Path, positions: bool = False) -> Tlog:
         position = conn.name_to_id.get("GLOBAL_POSITION_INT")
         if positions:
             log.positions = every_position(conn, data)
-            log.last_position = log.positions[-1] if log.positions else None
-        elif position is not None:
+        if position is not None:  # the last record's, as pymavlink's reader reads it (None: cut short, broken)
             log.last_position = next(_decoded(conn, data, conn.offsets[position][-1:]), None)
     finally:
         conn.close()

@@ -140,7 +140,7 @@ def gated_tree(base_tree: Path, out: Path) -> Path:
     release or its turn join its mission), then ``base_tree`` as a subtree, with the base
     tree's parameters passed through (so the mission's values reach it as they would)."""
     text = base_tree.read_text()
-    key = (str(base_tree.resolve()), text)
+    key = (str(base_tree), str(base_tree.resolve()), text)
     if key not in _GATED:  # a campaign gates one tree for each vehicle of each mission: PyYAML's parse once
         _GATED.clear()
         _GATED[key] = _gated_text(base_tree, text)
@@ -148,7 +148,7 @@ def gated_tree(base_tree: Path, out: Path) -> Path:
     return out
 
 
-_GATED: dict[tuple[str, str], str] = {}  # the last base tree gated (its path and text): the gated tree's text
+_GATED: dict[tuple[str, str, str], str] = {}  # the last base tree gated (its paths, its text): the gated text
 
 
 def _gated_text(base_tree: Path, text: str) -> str:

@@ -82,3 +82,14 @@ def test_an_empty_tlog_reads_as_no_packets(tmp_path):
     path.write_bytes(b"")
     log = read_tlog(path, positions=True)
     assert log.packets == [] and log.positions == [] and log.last_position is None and log.whole
+
+
+def test_a_last_position_cut_short_is_no_last_position_whether_or_not_every_one_is_asked_for(tmp_path):
+    path = tmp_path / "flight.tlog"
+    _tlog(path)
+    path.write_bytes(path.read_bytes()[:-3])  # the last record, a GLOBAL_POSITION_INT, cut short
+    for positions in (True, False):
+        log = read_tlog(path, positions=positions)
+        assert not log.whole and "cut short" in (log.problem or "")
+        assert log.last_position is None  # as pymavlink's reader has no message there
+        assert [m.lat for m in log.positions] == ([-300_722_000] if positions else [])
