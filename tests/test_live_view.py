@@ -138,9 +138,11 @@ def test_the_live_view_follows_a_flight_and_commands_it_with_the_token(make_sim,
 
 
 def test_an_emergency_shows_live_and_the_flight_replays_with_its_slider_and_is_reported(make_sim, tmp_path):
-    # Speed-up 10: the route is planned in a worker process in wall time, and at 20 on a loaded machine the
-    # battery fault came before the mission was built (the report had no planned route).
-    sim = make_sim(faults=["battery:22@90"], speedup=10, gps_delay_s=20, prearm_s=5)
+    # The battery falls 15 simulated seconds after the arming, in the air whatever the start cost: timed from the
+    # simulator's start (@90 at speed-up 10), a loaded machine's route planning in a worker process (5.5 s of wall
+    # time in a CI rehearsal) let it fall on the ground before the mission was built, and the flight ended before
+    # the page showed it.
+    sim = make_sim(faults=["battery:22@armed+15"], speedup=10, gps_delay_s=20, prearm_s=5)
     tlog = tmp_path / "flight.tlog"
     flight = ApiFlight(SURVEY, sim_url(sim), tmp_path, "--tlog", str(tlog))
     with browser() as driver:
