@@ -123,7 +123,7 @@ def send(self, msg):
 
 link.MavlinkLink.send = send
 from executive.cli.main import main
-code = main(["run", ROOT + "/missions/survey.yaml", "--sim", "--speedup", "50", "--sim-fault", "battery:20@120",
+code = main(["run", ROOT + "/missions/survey.yaml", "--sim", "--speedup", "50", "--sim-fault", "battery:20@armed+30",
              "-q"])
 print(json.dumps({"code": code, "sent": sent, "bad": bad}))
 """
