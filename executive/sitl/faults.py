@@ -72,6 +72,8 @@ class TcpRelay:
                 continue
             upstream = socket.create_connection(("127.0.0.1", self._upstream_port), timeout=5)
             self._sockets += [client, upstream]
+            for s in (client, upstream):  # before either pump starts: the first to end closes both
+                s.settimeout(0.2)
             for src, dst, from_autopilot in ((client, upstream, False), (upstream, client, True)):
                 threading.Thread(target=self._pump, args=(src, dst, from_autopilot), daemon=True,
                                  name="sitl-relay-pump").start()
@@ -204,7 +206,6 @@ class FaultRelay(LinkFaults, TcpRelay):
     def _pump(self, src: socket.socket, dst: socket.socket, from_autopilot: bool) -> None:
         parser = mavlink2.MAVLink(None)
         parser.robust_parsing = True
-        src.settimeout(0.2)
         while not self._stop.is_set():
             try:
                 data = src.recv(65536)
