@@ -256,7 +256,7 @@ class SteppedFleet:
         doc = self.fleet.mission_document(v, [pois[i] for i in route])
         k = list(self.fleet.vehicles).index(v)
         vehicle = SteppedVehicle(v.name, self.folder, self.scheduler, self._sim_args(v, k))
-        doc["tree"] = str(ex_mod.gated_tree(Path(doc["tree"]), self.folder / f"{v.name}.tree.yaml"))
+        doc["tree"] = ex_mod.gated_tree(Path(doc["tree"]), self.folder / f"{v.name}.tree.yaml").name  # beside it
         mission = self.folder / f"{v.name}.mission.yaml"
         mission.write_text(yaml.safe_dump(doc, sort_keys=False))
         self.vehicles[v.name] = vehicle

@@ -192,7 +192,7 @@ def start_executive(name: str, mission_doc: dict[str, Any], base_tree: Path, fol
                     connect: str | None, extra: Sequence[str] = (), bt_exec: Sequence[str] | None = None) -> Executive:
     """Write the vehicle's mission (gated) and token into ``folder`` and start its ``bt-exec run``."""
     doc = dict(mission_doc)
-    doc["tree"] = str(gated_tree(base_tree, folder / f"{name}.tree.yaml"))
+    doc["tree"] = gated_tree(base_tree, folder / f"{name}.tree.yaml").name  # beside the mission, as it resolves it
     mission = folder / f"{name}.mission.yaml"
     mission.write_text(yaml.safe_dump(doc, sort_keys=False))
     token = folder / f"{name}.token"

@@ -72,3 +72,29 @@ def test_an_executives_api_port_is_drawn_below_the_ephemeral_range_and_is_free()
         held.listen()
         again = [free_port() for _ in range(50)]
     assert drawn[0] not in again
+
+
+def test_a_vehicles_mission_names_its_gated_tree_beside_it_whatever_the_folder_is_called(tmp_path: Path,
+                                                                                          monkeypatch) -> None:
+    """`bt-exec fleet --out run` and a campaign's replay (`-o again-53`) give a folder relative to the working
+    directory; the mission file's tree is read relative to the mission file, so the mission names it by its name
+    only. Before, it named `run/alpha.tree.yaml`, looked for in `run/run/`, and no vehicle flew."""
+    import sys
+    import time
+
+    from executive.fleet.executives import start_executive
+    monkeypatch.chdir(tmp_path)
+    Path("run").mkdir()
+    doc = yaml.safe_load((ROOT / "missions" / "survey.yaml").read_text())
+    doc["pois"] = {"file": str(ROOT / "missions" / "path.poi"), "format": "float64"}
+    check = ("import sys; from executive.cli.inputs import leaves; from executive.flight.mission_file import "
+             "load_mission; print(load_mission(sys.argv[2], leaves()).tree.path)")
+    ex = start_executive("alpha", doc, ROOT / "trees" / "survey.yaml", Path("run"), None,
+                         bt_exec=[sys.executable, "-c", check])
+    assert yaml.safe_load(Path("run/alpha.mission.yaml").read_text())["tree"] == "alpha.tree.yaml"
+    for _ in range(300):
+        if not ex.alive():
+            break
+        time.sleep(0.1)
+    assert Path(ex.err or "").read_text() == ""
+    assert Path(ex.out or "").read_text().strip().endswith("run/alpha.tree.yaml")

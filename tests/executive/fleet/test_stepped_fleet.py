@@ -7,6 +7,7 @@ import os
 import re
 import subprocess
 import sys
+from pathlib import Path
 
 import pytest
 import yaml
@@ -103,13 +104,16 @@ def test_a_killed_executive_stops_dead_and_its_autopilot_lands_on_its_own(tmp_pa
     assert fleet.vehicles["bravo"].api.calls["state"] > 0
 
 
-def test_a_coordinator_restarted_attaches_and_goes_on(tmp_path):
+def test_a_coordinator_restarted_attaches_and_goes_on(tmp_path, monkeypatch):
+    """Into a folder named relative to the working directory, as a report's replay command names it
+    (``-o again-N``): each vehicle's mission names its gated tree beside it."""
     faults = [FleetFault("coordinator_restart", 5.0, None, duration_s=10.0),
               FleetFault("api_silent", 30.0, "charlie", duration_s=4.0)]
-    fleet, s = fly(world(faults), tmp_path)
-    kinds = [e["kind"] for e in events(tmp_path)]
+    monkeypatch.chdir(tmp_path)
+    fleet, s = fly(world(faults), Path("again-1"))
+    kinds = [e["kind"] for e in events(tmp_path / "again-1")]
     assert kinds.count("allocation") == 1 and kinds.count("attach") == 1 and kinds[-1] == "summary"
-    times = [e["time"] for e in events(tmp_path)]
+    times = [e["time"] for e in events(tmp_path / "again-1")]
     attach = times[kinds.index("attach")]
     release = times[kinds.index("release")]
     assert attach - release == pytest.approx(15.0, abs=0.1)  # killed 5 s after the release, back 10 s later
@@ -143,3 +147,4 @@ def test_a_fleet_past_its_limit_is_ended_dead_with_its_saves_once_a_second_back(
     assert fleet.ended_dead and s["stepped"]["ended_dead"], s
     assert fleet.scheduler.read_midway() and all(v.done() for v in fleet.vehicles.values())
     assert json.loads((tmp_path / "coordinator.json").read_text())["tracks"]
+
