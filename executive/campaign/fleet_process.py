@@ -48,11 +48,12 @@ def fly_fleet(world: FleetWorld, folder: Path, limit_s: float, speedup: float = 
     with open(folder / "faults.jsonl", "a") as said:
         while time.monotonic() < end:
             current = processes[-1]
-            if current.poll() is not None and not any(f.kind == "coordinator_restart" for f in todo) \
-                    and not any(kind == "attach" for _, kind in resume):
-                break
             if released is None:
                 released = _released(folder)
+            # A restart comes after the release: a fleet never released (not flown, cancelled) has none to wait for.
+            restart = released is not None and any(f.kind == "coordinator_restart" for f in todo)
+            if current.poll() is not None and not restart and not any(kind == "attach" for _, kind in resume):
+                break
             now = time.time()
             if released is not None:
                 while todo and now >= released + todo[0].at_s / speedup:

@@ -138,10 +138,11 @@ class SteppedFleet:
             self.homes[v.name] = tuple(v.home) if v.home is not None else home
 
     def _finished(self) -> bool:
-        if any(a.error is not None for a in self.coordinator_actors):
+        if self.ended_dead or any(a.error is not None for a in self.coordinator_actors):
             return True
+        # A restart comes after the release: a fleet never released (not flown, cancelled) has none to wait for.
         coordinators_done = bool(self.coordinator_actors) and all(a.finished for a in self.coordinator_actors) \
-            and not self._restart_pending()
+            and not (self._restart_pending() and self._released() is not None)
         if not coordinators_done:
             return False
         return all(v.done() for v in self.vehicles.values())

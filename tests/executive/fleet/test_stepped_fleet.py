@@ -148,3 +148,12 @@ def test_a_fleet_past_its_limit_is_ended_dead_with_its_saves_once_a_second_back(
     assert fleet.scheduler.read_midway() and all(v.done() for v in fleet.vehicles.values())
     assert json.loads((tmp_path / "coordinator.json").read_text())["tracks"]
 
+
+def test_a_fleet_never_released_ends_at_once_with_a_coordinator_restart_still_to_come(tmp_path):
+    """The restart comes a while after the release; a fleet that is not flown has none. Before, the run waited
+    for it, its simulators stepped until the limit and past it (minutes of CPU for a campaign's mission)."""
+    w = world([FleetFault("coordinator_restart", 5.0, None, duration_s=10.0)])
+    w.fleet_document["work"] = [*WORK, [-29.5, -51.1]]  # 60 km north: no vehicle can fly it
+    _, s = fly(w, tmp_path)
+    assert s["result"] == "not flown" and s["exit_code"] == 2, s
+    assert s["stepped"]["simulated_s"] < 10.0, s["stepped"]
