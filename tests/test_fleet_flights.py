@@ -252,7 +252,7 @@ def test_two_on_one_level_are_held_apart_and_land_in_turn_where_a_way_home_cross
     # for that hold) flies the PoI 150 m north and comes home on bravo's level, its way home over bravo. Before
     # landings in turn, alpha came down 4 m from bravo at 0 m vertically. Now alpha holds on its layer until
     # bravo is down.
-    from tests.fleet_tracks import closest_on_one_level
+    from tests.fleet_tracks import closest_on_one_level, samples
     field = [{"lat": HOME[0], "lon": HOME[1], "alt": 40, "hold_s": 90},
              {"lat": HOME[0] + 150 / 111_195.0, "lon": HOME[1], "alt": 40}]
     vehicles = three()[:2]
@@ -270,7 +270,11 @@ def test_two_on_one_level_are_held_apart_and_land_in_turn_where_a_way_home_cross
     assert any(e["vehicle"] == "alpha" and e["other"] == "bravo" and e["why"] == "landing" for e in pauses), pauses
     assert [e["kind"] for e in events(run)].count("resume") == len(pauses) and s["separation"]["landing_waits"] >= 1
     alpha, bravo = s["vehicles"]
-    assert alpha["landed_at"] == bravo["landed_at"] == "home" and alpha["duration_s"] > bravo["duration_s"]
+    assert alpha["landed_at"] == bravo["landed_at"] == "home"
+    # alpha down after bravo, by the tlogs' times (one machine, one clock): each run's duration_s counts from its own
+    # tree's start, so comparing those failed once in CI (alpha 202.6 s, bravo 213.6 s, alpha down last).
+    down_at = {n: max(t.t for t in samples(run / f"{n}.tlog") if t.airborne) for n in ("alpha", "bravo")}
+    assert down_at["alpha"] > down_at["bravo"], down_at
     assert s["pois_flown"] == 2 and s["exit_code"] == 0
 
 
