@@ -130,12 +130,13 @@ def _said_past(v: VehicleLogs, upload: Any, seq: int) -> bool:
 
 def passed(v: VehicleLogs, lat: float, lon: float) -> bool:
     """Whether ``v``'s track came within ACCEPTANCE_M of the point: its fixes joined by straight lines (a
-    turn at the point cut by half the line between the fixes either side of it, GAP_M at most)."""
+    turn at the point cut by half the line between the fixes either side of it, GAP_M at most), but for a jump
+    (thrown off course: _jumped), a line it never flew."""
     from executive.sim.geometry import ne_to
     if any(distance_m(lat, lon, f.lat, f.lon) <= ACCEPTANCE_M for f in v.fixes):
         return True
     for a, b in zip(v.fixes, v.fixes[1:]):
-        if a.rel_m < AIRBORNE_M and b.rel_m < AIRBORNE_M:
+        if a.rel_m < AIRBORNE_M and b.rel_m < AIRBORNE_M or _jumped(a, b):
             continue
         an, ae = ne_to(lat, lon, a.lat, a.lon)
         bn, be = ne_to(lat, lon, b.lat, b.lon)
@@ -336,9 +337,15 @@ def _pushes(v: VehicleLogs) -> list[tuple[float, float]]:
         jump = distance_m(a.lat, a.lon, b.lat, b.lon)
         # And it stays thrown: a copy stamped late (a SITL witness's fixes merged with the executive's) comes back.
         stays = distance_m(b.lat, b.lon, c.lat, c.lon) < jump / 2
-        if jump >= JUMP_M and jump >= JUMP_MPS * (b.t - a.t) and stays:
+        if _jumped(a, b) and stays:
             out.append((a.t, b.t + jump / CRUISE_MPS + PUSH_GRACE_S))
     return out
+
+
+def _jumped(a: Any, b: Any) -> bool:
+    """From fix ``a`` to fix ``b`` JUMP_M or more, faster than any copter flies (JUMP_MPS)."""
+    jump = distance_m(a.lat, a.lon, b.lat, b.lon)
+    return jump >= JUMP_M and jump >= JUMP_MPS * (b.t - a.t)
 
 
 def reallocation_in_time(run: RunFolder, limit_s: float = REALLOCATION_LIMIT_S) -> list[FleetViolation]:

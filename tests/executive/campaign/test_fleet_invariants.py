@@ -148,6 +148,22 @@ def test_a_poi_passed_but_not_its_own_is_not_flown(tmp_path):
     assert every_poi_accounted(folder_of(tmp_path), lambda t: t) == []
 
 
+def test_a_poi_a_vehicle_was_thrown_across_is_not_flown(tmp_path):
+    """Fleet campaign seed 7, mission 24: charlie, sent PoIs 33 and 34, was pushed 540 m (push:540@104.1) and
+    never came within 52 m of either; the straight line from its last fix before the push to its first after ran
+    over both, and they counted as flown by charlie and by alpha, who flew them after charlie's drop-out."""
+    a, b = Vehicle(tmp_path, "alpha", 1), Vehicle(tmp_path, "bravo", 2)
+    a.fly([POIS[0]], rel_m=40)
+    b.upload(0.0, [POIS[0], POIS[1]])
+    south, north = offset(*POIS[0], -100.0, 0.0), offset(*POIS[0], 100.0, 0.0)
+    for k in range(20):  # a fix a second, flying towards POIS[0] from 100 m south; at 10 s thrown 200 m north
+        b.heartbeat(k, AUTO)
+        b.at(k, *offset(*(south if k < 10 else north), k % 10 * 2.0, 0.0), 45.0)
+    b.fly([POIS[1]], t0=20, rel_m=45)
+    a.close(), b.close()
+    assert every_poi_accounted(folder_of(tmp_path), lambda t: t) == []
+
+
 def test_a_poi_nobody_flew_nor_reported(tmp_path):
     a, b = Vehicle(tmp_path, "alpha", 1), Vehicle(tmp_path, "bravo", 2)
     a.fly([POIS[0]])
