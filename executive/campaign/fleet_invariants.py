@@ -23,7 +23,7 @@ from __future__ import annotations
 import bisect
 import itertools
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 from executive.campaign.fleet_logs import RunFolder, VehicleLogs
@@ -136,7 +136,7 @@ def passed(v: VehicleLogs, lat: float, lon: float) -> bool:
     if any(distance_m(lat, lon, f.lat, f.lon) <= ACCEPTANCE_M for f in v.fixes):
         return True
     for a, b in zip(v.fixes, v.fixes[1:]):
-        if a.rel_m < AIRBORNE_M and b.rel_m < AIRBORNE_M or _jumped(a, b):
+        if (a.rel_m < AIRBORNE_M and b.rel_m < AIRBORNE_M) or _jumped(a, b):
             continue
         an, ae = ne_to(lat, lon, a.lat, a.lon)
         bn, be = ne_to(lat, lon, b.lat, b.lon)
@@ -290,7 +290,8 @@ def _route_parameters(run: RunFolder) -> dict[str, Any]:
 
 
 def separation(run: RunFolder, since: Any) -> tuple[list[FleetViolation], float | None]:
-    """Each pair's first loss of separation, and the closest two airborne vehicles came horizontally."""
+    """Each pair's loss of separation (at its first, how close at the closest), and the closest two airborne
+    vehicles came horizontally."""
     sep = run.world.fleet_document.get("separation") or {}
     horizontal, layer = float(sep.get("horizontal_m", 15.0)), float(sep.get("layer_m", 5.0))
     level = level_m(layer)
@@ -298,7 +299,7 @@ def separation(run: RunFolder, since: Any) -> tuple[list[FleetViolation], float 
     times = {name: [f.t for f in v.fixes] for name, v in run.vehicles.items()}
     out: list[FleetViolation] = []
     closest: float | None = None
-    broken: set[tuple[str, str]] = set()
+    broken: dict[tuple[str, str], tuple[int, float]] = {}  # pair -> its violation in out, the closest it came
     pushed = {name: _pushes(v) for name, v in run.vehicles.items()}
     for t, name, f in samples:
         if f.rel_m < AIRBORNE_M:
@@ -312,18 +313,23 @@ def separation(run: RunFolder, since: Any) -> tuple[list[FleetViolation], float 
             g = v.fixes[k]
             h = distance_m(f.lat, f.lon, g.lat, g.lon)
             closest = h if closest is None else min(closest, h)
-            pair = tuple(sorted((name, other)))
-            if h >= horizontal or abs(f.alt_m - g.alt_m) >= level or pair in broken:
+            pair = (name, other) if name < other else (other, name)
+            if h >= horizontal or abs(f.alt_m - g.alt_m) >= level or h >= broken.get(pair, (0, horizontal))[1]:
                 continue
             exempt = [n for n in pair if (run.vehicles[n].takeover_at or float("inf")) <= t
                       or any(a <= t <= b for a, b in pushed[n])]
             if exempt:
                 continue
-            broken.add((pair[0], pair[1]))
-            out.append(FleetViolation("separation", f"{pair[0]} and {pair[1]} {h:.1f} m apart horizontally and "
-                                                    f"{abs(f.alt_m - g.alt_m):.1f} m vertically (horizontal_m "
-                                                    f"{horizontal:g}, layer_m {layer:g}), both airborne and "
-                                                    f"in the executives' hands", pair[1], since(t)))
+            detail = (f"{pair[0]} and {pair[1]} {h:.1f} m apart horizontally and {abs(f.alt_m - g.alt_m):.1f} m "
+                      f"vertically (horizontal_m {horizontal:g}, layer_m {layer:g}), both airborne and in the "
+                      f"executives' hands")
+            if pair in broken:  # closer still: the detail says how close (and when), t when it was first lost
+                i, at = broken[pair][0], since(t)
+                out[i] = replace(out[i], detail=detail + ("" if at is None else f", at t={at:.1f} s"))
+            else:
+                i = len(out)
+                out.append(FleetViolation("separation", detail, pair[1], since(t)))
+            broken[pair] = (i, h)
     return out, closest
 
 

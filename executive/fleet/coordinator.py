@@ -24,6 +24,7 @@ from executive.fleet.dropouts import Reallocation, dropout_reason, reallocate, s
 from executive.fleet.executives import Executive
 from executive.fleet.fleet_log import FleetLog
 from executive.fleet.reallocations import Dropped
+from executive.fleet.reckoning import route_left
 from executive.fleet.separation import SeparationWatch
 from executive.fleet.silent import SilentVehicles, its_own_again, possibly_twice
 from executive.fleet.silent_landings import SilentLandings, floor_pct
@@ -456,6 +457,18 @@ class Coordinator:
     def _vehicle(self, name: str) -> Any:
         return next(v for v in self.fleet.vehicles if v.name == name)
 
+    def _ways(self, homeward: set[str]) -> dict[str, tuple[float, float]]:
+        """The point each vehicle flies to next: its next PoI not reached (its API's plan), else (or on its way
+        home) its home."""
+        ways = {}
+        for t in self.tracks:
+            left = [] if t.name in homeward else route_left(t.state, t.numbers, t.reached)
+            if left:
+                ways[t.name] = (left[0][1], left[0][2])
+            elif t.name in self.homes:
+                ways[t.name] = self.homes[t.name]
+        return ways
+
     def _separation(self) -> None:
         # Not one whose run has ended: its last state may have been read before it showed itself down.
         # A silent vehicle where its dead reckoning puts it (executive.fleet.silent).
@@ -471,7 +484,7 @@ class Coordinator:
             lambda n: floor_pct(self._vehicle(n)), self.log.write)
         now = monotonic()
         hold, release = self.watch.step(positions, may_hold, homeward, excused,
-                                        turns.columns(self.takeoffs, self.tracks, now), now)
+                                        turns.columns(self.takeoffs, self.tracks, now), now, self._ways(homeward))
         for pair in hold:
             name = pair.second.name
             if name in self._pending:

@@ -31,7 +31,7 @@ APPROACH_M = 200.0
 M_PER_DEG = 111_195.0
 
 
-def _to_segment_m(point: tuple[float, float], a: tuple[float, float], b: tuple[float, float]) -> float:
+def to_segment_m(point: tuple[float, float], a: tuple[float, float], b: tuple[float, float]) -> float:
     """Metres from ``point`` to the segment a-b (lat, lon; flat over a field's few hundred metres)."""
     k = math.cos(math.radians(point[0]))
     ax, ay = (a[1] - point[1]) * M_PER_DEG * k, (a[0] - point[0]) * M_PER_DEG
@@ -49,7 +49,7 @@ def _there(other: Position, landing: tuple[float, float], within_m: float) -> bo
 def _coming(other: Position, landing: tuple[float, float], homeward: set[str], within_m: float) -> bool:
     """``other`` is on its way home along a line passing within ``within_m`` of ``landing`` (or ending there)."""
     return other.name in homeward and other.home is not None and \
-        _to_segment_m(landing, (other.lat, other.lon), other.home) < within_m + other.spread_m
+        to_segment_m(landing, (other.lat, other.lon), other.home) < within_m + other.spread_m
 
 
 def blocks(other: Position, me: Position, homeward: set[str], horizontal_m: float, layer_m: float,

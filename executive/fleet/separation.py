@@ -7,13 +7,14 @@ another is in the way of its descent."""
 from __future__ import annotations
 
 import itertools
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field, replace
 from typing import Any
 
-from executive.fleet.landings import landing_waits
+from executive.fleet.landings import landing_waits, to_segment_m
 from executive.fleet.positions import Position, level_m
 from executive.fleet.reckoning import apart_m
+from executive.mission.geodesy import distance_m
 
 CLEAR_MARGIN = 1.2  # clear again beyond this many horizontal_m (or layer_m vertically): no pause/resume chatter
 # A pause stops a vehicle this long after the watch sees the pair: the next poll of its API (0.25 s), the
@@ -28,6 +29,9 @@ RATE_WINDOW_S = 0.5  # a pair's closing speed from its distances this far apart 
 # (seed 1, mission 15: charlie, held mid-climb 1 m above bravo, stayed on bravo's level while bravo climbed on to
 # its layer and flew to within 8.8 m).
 TRANSIT_MPS = 1.0
+# Let go, a held vehicle whose way runs past the other flies at it at about its cruise (ArduCopter's WPNAV_SPEED
+# default, 10 m/s), whatever it closed in at when it was held.
+RESUME_MPS = 10.0
 
 
 @dataclass(frozen=True)
@@ -37,9 +41,11 @@ class Pair:
     horizontal_m: float
     vertical_m: float
     landing: bool = False  # the second waits to land (executive.fleet.landings), not a conflict now
-    # How fast they close in (m/s; 0 moving apart or not known), horizontally and vertically.
+    # How fast they close in (m/s; 0 moving apart or not known), horizontally and vertically; and how fast they
+    # move apart horizontally (0 closing in or not known).
     closing_mps: float = 0.0
     climbing_mps: float = 0.0
+    opening_mps: float = 0.0
 
     def ahead(self) -> tuple[float, float]:
         """(horizontal, vertical) apart LOOKAHEAD_S on at the speeds they close in now."""
@@ -67,6 +73,9 @@ class SeparationWatch:
     layer_m: float
     held: dict[str, str] = field(default_factory=dict)  # held vehicle -> the vehicle it gives way to
     landing: set[str] = field(default_factory=set)  # of those held, the ones waiting to land
+    # Of those held for separation, how fast the pair closed in when it was held: about how fast it closes again
+    # once the held one is let go, while the other has not moved away (clear).
+    resume_mps: dict[str, float] = field(default_factory=dict)
     pauses: int = 0
     landing_waits: int = 0  # of the pauses, the holds of a vehicle waiting to land
     min_horizontal_m: float | None = None  # the closest two airborne vehicles came horizontally
@@ -76,8 +85,9 @@ class SeparationWatch:
     closest_level: dict[str, Any] | None = None
     closest_level_home: dict[str, Any] | None = None
 
-    # (first, second) -> the (time, horizontal, vertical) a closing speed is measured from, and the last speeds.
-    _rates: dict[tuple[str, str], tuple[float, float, float, float, float]] = field(default_factory=dict)
+    # (first, second) -> the (time, horizontal, vertical) a closing speed is measured from, and the last speeds
+    # (closing, climbing, opening).
+    _rates: dict[tuple[str, str], tuple[float, float, float, float, float, float]] = field(default_factory=dict)
     # vehicle -> the (time, altitude) its vertical speed is measured from, and the last speed (m/s, up).
     _climbs: dict[str, tuple[float, float, float]] = field(default_factory=dict)
 
@@ -93,6 +103,17 @@ class SeparationWatch:
         self._climbs = climbs
         return {name: speed for name, (_, _, speed) in climbs.items()}
 
+    def _runs_past(self, p: Position, other: Position, ways: Mapping[str, tuple[float, float]]) -> bool:
+        """``p``'s way on (a straight line to the point it flies to next: ``ways``) comes within horizontal_m ×
+        CLEAR_MARGIN of where ``other`` is now, closer than it is now; unknown: False."""
+        to = ways.get(p.name)
+        if to is None:
+            return False
+        passing = to_segment_m((other.lat, other.lon), (p.lat, p.lon), to)
+        # Nearest where it is now: behind it or beside it, going on takes it further away.
+        return passing < self.horizontal_m * CLEAR_MARGIN + other.spread_m \
+            and passing < distance_m(p.lat, p.lon, other.lat, other.lon) - 0.1
+
     @staticmethod
     def _leaving(p: Position, other: Position, speeds: dict[str, float]) -> bool:
         """``p`` passes through levels away from ``other``'s (climbing above it, or descending below it)."""
@@ -105,11 +126,17 @@ class SeparationWatch:
         horizontal, vertical = pair.ahead()
         return horizontal < self.horizontal_m and vertical < level_m(self.layer_m)
 
-    def clear(self, pair: Pair | None) -> bool:
+    def clear(self, pair: Pair | None, resume_mps: float = 0.0) -> bool:
+        """Apart by CLEAR_MARGIN, and no conflict LOOKAHEAD_S on, closing in at ``resume_mps`` (the held one's
+        pair's speed when it was held) less how fast the other now moves away, where that is faster than they
+        close in now. A held vehicle no longer closes in itself: its pair's speed now is the other's alone, and
+        letting it go on that said clear while they still closed in (fleet campaign seed 7: missions 30 and 36,
+        held at 37 and 52 m, let go a second later, and held again at 15.5 and 24.9 m, too late: 15.0 and 14.9 m)."""
         if pair is None:
             return True
         apart = pair.horizontal_m > self.horizontal_m * CLEAR_MARGIN or pair.vertical_m >= self.layer_m * CLEAR_MARGIN
-        return apart and not self.conflict(pair)
+        closing = max(pair.closing_mps, resume_mps - pair.opening_mps)
+        return apart and not self.conflict(replace(pair, closing_mps=closing))
 
     def _closing(self, found: Sequence[Pair], now: float | None) -> list[Pair]:
         """``found`` with each pair's closing speeds, from its distances RATE_WINDOW_S or more ago."""
@@ -118,14 +145,16 @@ class SeparationWatch:
         out, rates = [], {}
         for p in found:
             key = (p.first.name, p.second.name)
-            t0, h0, v0, closing, climbing = self._rates.get(key, (now, p.horizontal_m, p.vertical_m, 0.0, 0.0))
+            t0, h0, v0, closing, climbing, opening = self._rates.get(
+                key, (now, p.horizontal_m, p.vertical_m, 0.0, 0.0, 0.0))
             if now - t0 >= RATE_WINDOW_S:
                 dt = now - t0
                 closing = max(0.0, (h0 - p.horizontal_m) / dt)
+                opening = max(0.0, (p.horizontal_m - h0) / dt)
                 climbing = max(0.0, (v0 - p.vertical_m) / dt)
                 t0, h0, v0 = now, p.horizontal_m, p.vertical_m
-            rates[key] = (t0, h0, v0, closing, climbing)
-            out.append(replace(p, closing_mps=closing, climbing_mps=climbing))
+            rates[key] = (t0, h0, v0, closing, climbing, opening)
+            out.append(replace(p, closing_mps=closing, climbing_mps=climbing, opening_mps=opening))
         self._rates = rates
         return out
 
@@ -133,6 +162,8 @@ class SeparationWatch:
         """``pair.second`` took the pause asked for it."""
         self.held[pair.second.name] = pair.first.name
         self.pauses += 1
+        if not pair.landing:
+            self.resume_mps[pair.second.name] = pair.closing_mps
         if pair.landing:
             self.landing.add(pair.second.name)
             self.landing_waits += 1
@@ -140,6 +171,7 @@ class SeparationWatch:
     def let_go(self, name: str) -> None:
         self.held.pop(name, None)
         self.landing.discard(name)
+        self.resume_mps.pop(name, None)
 
     def _measure(self, found: Sequence[Pair], homeward: set[str]) -> None:
         for p in found:
@@ -160,15 +192,20 @@ class SeparationWatch:
 
     def step(self, positions: Sequence[Position], may_hold: set[str], homeward: set[str] | None = None,
              excused: set[tuple[str, str]] | frozenset[tuple[str, str]] = frozenset(),
-             columns: Sequence[Position] = (), now: float | None = None) -> tuple[list[Pair], list[str]]:
+             columns: Sequence[Position] = (), now: float | None = None,
+             ways: Mapping[str, tuple[float, float]] | None = None) -> tuple[list[Pair], list[str]]:
         """This tick's (pairs to hold the second of, vehicles to let go). ``may_hold``: the vehicles the
         coordinator may pause (flying their mission, on the way home too; not one an emergency has taken).
         ``homeward``: the vehicles on their way home (their mission's last item, or an emergency's return).
         ``excused``: (vehicle, other) where that vehicle is no longer held for the other (it lands anyway beside
         a silent one: executive.fleet.silent_landings). ``columns``: those released and not yet airborne, over
         their homes (executive.fleet.turns), for landings in turn only. ``now`` (monotonic()): the pairs' closing
-        speeds are measured and a pair is held where it will be LOOKAHEAD_S on; None: where it is."""
+        speeds are measured and a pair is held where it will be LOOKAHEAD_S on; None: where it is. ``ways``: the
+        point each vehicle flies to next (its next PoI, else its home): of a pair, the one whose way runs past the
+        other is held, not the other standing in it (fleet campaign seed 7, missions 36 and 53: bravo held in
+        alpha's way, alpha flew on to 10.6 and 11.4 m from it); without it, the order of the file."""
         homeward = homeward or set()
+        ways = ways or {}
         speeds = self._vertical_speeds(positions, now)
         found = self._closing([p for p in pairs(positions) if (p.first.name, p.second.name) not in excused
                                and (p.second.name, p.first.name) not in excused], now)
@@ -186,17 +223,30 @@ class SeparationWatch:
         holding = {p.second.name for p in to_hold}
         stays = set(self.held) | holding
         for p in found:
-            if not self.conflict(p) or p.second.name in stays or p.first.name in stays:
-                continue  # never one held for another that holds itself: neither would move
+            if not self.conflict(p):
+                continue
+            if p.second.name in stays or p.first.name in stays:
+                # One held for the other stands in its way, its own way clear of the other: the other, going on,
+                # would fly into it, and is held instead (this one let go below). Each in the other's way, a pause
+                # cannot keep them apart: as before, the one held stays so.
+                for h, o in ((p.second, p.first), (p.first, p.second)):
+                    if self.held.get(h.name) == o.name and h.name not in self.landing and o.name not in stays \
+                            and o.name in may_hold and self._runs_past(o, h, ways) and not self._runs_past(h, o, ways):
+                        to_hold.append(replace(p, first=h, second=o))
+                        holding.add(o.name)
+                        stays.add(o.name)
+                continue  # else never one held for another that holds itself: neither would move
             if p.first.name in may_hold and self._leaving(p.second, p.first, speeds) \
                     and not self._leaving(p.first, p.second, speeds) \
                     and p.vertical_m + abs(speeds.get(p.second.name, 0.0)) * LOOKAHEAD_S >= level_m(self.layer_m):
                 to_hold.append(replace(p, first=p.second, second=p.first))  # the one passing through levels goes on
                 holding.add(p.first.name)
-            elif p.second.name in may_hold:
+            elif p.second.name in may_hold and not (p.first.name in may_hold and self._runs_past(p.first, p.second,
+                                                                                                   ways)
+                                                    and not self._runs_past(p.second, p.first, ways)):
                 to_hold.append(p)
                 holding.add(p.second.name)
-            elif p.first.name in may_hold:  # the other cannot be held
+            elif p.first.name in may_hold:  # the other cannot be held, or held it would stand in the first's way
                 to_hold.append(replace(p, first=p.second, second=p.first))
                 holding.add(p.first.name)
         to_release = []
@@ -204,9 +254,19 @@ class SeparationWatch:
         for held, other in list(self.held.items()):
             if held not in airborne or (held, other) in excused:
                 to_release.append(held)
-            elif held in waits:  # held (or held still) to land after another
+                continue
+            if held in waits:  # held (or held still) to land after another
                 self.held[held] = waits[held]
                 self.landing.add(held)
-            elif self.clear(by_names.get((other, held)) or by_names.get((held, other))) or other in self.held:
-                to_release.append(held)  # clear again, or the other holds too (waiting to land): this one goes on
+                self.resume_mps.pop(held, None)
+                continue
+            pair = by_names.get((other, held)) or by_names.get((held, other))
+            in_way = pair is not None and self._runs_past(by_name[held], by_name[other], ways)
+            if self.clear(pair, max(self.resume_mps.get(held, 0.0), RESUME_MPS if in_way else 0.0)):
+                to_release.append(held)  # clear again
+            elif other in self.held and (other in self.landing or not in_way
+                                         or self._runs_past(by_name[other], by_name[held], ways)):
+                # The other holds too (waiting to land; or held for this one, and not in this one's way while its
+                # own way is clear of this one, which then stays): this one goes on. Never both held for ever.
+                to_release.append(held)
         return to_hold, to_release

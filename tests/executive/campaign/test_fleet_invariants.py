@@ -233,6 +233,19 @@ def test_separation(tmp_path):
     assert closest is not None and 4.5 < closest < 5.5
 
 
+def test_a_loss_of_separation_says_how_close_at_the_closest_from_when_it_was_first_lost(tmp_path):
+    # Fleet campaign seed 7, mission 36: first lost at 14.9 m, reported so; alpha flew on to 10.6 m.
+    a, b = Vehicle(tmp_path, "alpha", 1), Vehicle(tmp_path, "bravo", 2)
+    for t in range(0, 30):
+        a.heartbeat(t, AUTO), b.heartbeat(t, AUTO)
+        a.at(t, *offset(*POIS[0], 0.0, 30.0 - 2.0 * t if t < 15 else 2.0 * t - 30.0), 40.0)  # to 0 m and back
+        b.at(t + 0.1, *offset(*POIS[0], 10.0, 0.0), 40.0)
+    a.close(), b.close()
+    (found,), _ = separation(folder_of(tmp_path), lambda t: t - START)
+    assert found.detail.startswith("alpha and bravo 10.0 m apart horizontally") and "at t=15.0 s" in found.detail
+    assert found.t == pytest.approx(10.0, abs=0.2)  # first under 15 m: 10 m east and 10 m north, at 10 s
+
+
 def test_separation_kept_by_the_layers_or_the_ground(tmp_path):
     a, b = Vehicle(tmp_path, "alpha", 1), Vehicle(tmp_path, "bravo", 2)
     a.fly([POIS[0]], rel_m=40)

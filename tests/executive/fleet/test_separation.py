@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from executive.fleet.positions import Position, position_of
-from executive.fleet.separation import SeparationWatch, pairs
+from executive.fleet.separation import Pair, SeparationWatch, pairs
 
 LAT, LON = -30.0720, -51.1200
 M_LON = 1 / (111_320 * 0.8659)  # a metre east at this latitude, in degrees
@@ -115,3 +115,76 @@ def test_a_climb_too_slow_to_leave_the_level_in_time_is_held_as_before() -> None
     watch.step([at("alpha", 0, 0, 44.0), at("bravo", 1, 22, 43.8)], both, now=0.0)
     hold, _ = watch.step([at("alpha", 0, 0, 44.0), at("bravo", 1, 18.4, 44.5)], both, now=0.6)
     assert [(p.first.name, p.second.name) for p in hold] == [("alpha", "bravo")]
+
+
+M_LAT = 1 / 111_195.0  # a metre north, in degrees
+
+
+def ne(name: str, index: int, north_m: float, east_m: float, alt: float = 40.0) -> Position:
+    return Position(name, index, LAT + north_m * M_LAT, LON + east_m * M_LON, alt, True)
+
+
+def way(north_m: float, east_m: float) -> tuple[float, float]:
+    return LAT + north_m * M_LAT, LON + east_m * M_LON
+
+
+def test_one_held_is_let_go_only_once_the_pair_no_longer_closes_in_at_the_speed_it_was_held_at() -> None:
+    # Fleet campaign seed 7, mission 30: bravo held 37 m from charlie (hovering, its pilot's) closing 12.4 m/s, let
+    # go a second later (stopped, it closed in no more) three times over, and held again at 15.5 m: 15.0 m.
+    watch = SeparationWatch(horizontal_m=15, layer_m=5)
+    both = {"bravo", "charlie"}
+    watch.step([ne("bravo", 1, 0, 0), ne("charlie", 2, 0, 50)], both, now=0.0)
+    hold, _ = watch.step([ne("bravo", 1, 0, 0), ne("charlie", 2, 0, 37)], both, now=1.0)  # charlie at 13 m/s
+    assert [(p.first.name, p.second.name) for p in hold] == [("bravo", "charlie")] and hold[0].closing_mps > 12
+    watch.took(hold[0])
+    for k in range(2, 6):  # charlie stopped, bravo hovering: not clear, though they close in no more
+        assert watch.step([ne("bravo", 1, 0, 0), ne("charlie", 2, 0, 36)], both, now=float(k)) == ([], [])
+    watch.step([ne("bravo", 1, 0, 0), ne("charlie", 2, 0, 36)], both, now=6.0)
+    # bravo flies away from it at 14 m/s: clear.
+    assert watch.step([ne("bravo", 1, 0, -14), ne("charlie", 2, 0, 36)], both, now=7.0) == ([], ["charlie"])
+
+
+def test_of_a_pair_the_one_whose_way_runs_past_the_other_is_held_and_the_other_goes_on() -> None:
+    # alpha flies east through where bravo is; bravo flies north, away from alpha's line. Holding bravo (the
+    # lower priority) would leave it standing in alpha's way.
+    watch = SeparationWatch(horizontal_m=15, layer_m=5)
+    both = {"alpha", "bravo"}
+    ways = {"alpha": way(0, 200), "bravo": way(200, 12)}
+    hold, _ = watch.step([ne("alpha", 0, 0, 0), ne("bravo", 1, 0, 12)], both, ways=ways)
+    assert [(p.first.name, p.second.name) for p in hold] == [("bravo", "alpha")]
+    # Without ways, or bravo's way back across alpha's: the order of the file.
+    hold, _ = SeparationWatch(15, 5).step([ne("alpha", 0, 0, 0), ne("bravo", 1, 0, 12)], both)
+    assert [(p.first.name, p.second.name) for p in hold] == [("alpha", "bravo")]
+    hold, _ = SeparationWatch(15, 5).step([ne("alpha", 0, 0, 0), ne("bravo", 1, 0, 12)], both,
+                                          ways={"alpha": way(0, 200), "bravo": way(0, -200)})
+    assert [(p.first.name, p.second.name) for p in hold] == [("alpha", "bravo")]
+
+
+def test_one_held_in_the_others_way_has_the_other_held_too_and_the_one_whose_way_is_clear_goes_on() -> None:
+    # Fleet campaign seed 7, mission 36: bravo held 52 m from alpha, alpha flew on through where bravo held to
+    # 10.6 m. Now alpha is held too; bravo, whose way turns off alpha's line, goes on; alpha once clear.
+    watch = SeparationWatch(horizontal_m=15, layer_m=5)
+    both = {"alpha", "bravo"}
+    watch.took(Pair(ne("alpha", 0, 0, 0), ne("bravo", 1, 0, 52), 52.0, 0.0))
+    ways = {"alpha": way(0, 300), "bravo": way(200, 60)}
+    watch.step([ne("alpha", 0, 0, 10), ne("bravo", 1, 0, 52)], both, now=0.0, ways=ways)
+    hold, release = watch.step([ne("alpha", 0, 0, 22), ne("bravo", 1, 0, 52)], both, now=1.0, ways=ways)
+    assert [(p.first.name, p.second.name) for p in hold] == [("bravo", "alpha")] and release == []
+    watch.took(hold[0])
+    hold, release = watch.step([ne("alpha", 0, 0, 26), ne("bravo", 1, 0, 52)], both, now=2.0, ways=ways)
+    assert hold == [] and release == ["bravo"]
+    watch.let_go("bravo")
+    # bravo gone north off alpha's line: alpha clear.
+    watch.step([ne("alpha", 0, 0, 26), ne("bravo", 1, 30, 55)], both, now=3.0, ways=ways)
+    assert watch.step([ne("alpha", 0, 0, 26), ne("bravo", 1, 45, 57)], both, now=4.0, ways=ways) == ([], ["alpha"])
+    # Head on, each one's way through the other: no pause parts them (that needs one sent to another level). bravo
+    # stays held and alpha is not held for it: never both held for ever, hovering until their packs run low.
+    watch = SeparationWatch(horizontal_m=15, layer_m=5)
+    head_on = {"alpha": way(0, 300), "bravo": way(0, -300)}
+    watch.took(Pair(ne("alpha", 0, 0, 0), ne("bravo", 1, 0, 52), 52.0, 0.0))
+    watch.step([ne("alpha", 0, 0, 10), ne("bravo", 1, 0, 52)], both, now=0.0, ways=head_on)
+    assert watch.step([ne("alpha", 0, 0, 22), ne("bravo", 1, 0, 52)], both, now=1.0, ways=head_on) == ([], [])
+    # Both held all the same (alpha's way turned at it after its hold): both let go.
+    watch.took(Pair(ne("bravo", 1, 0, 52), ne("alpha", 0, 0, 22), 30.0, 0.0))
+    assert watch.step([ne("alpha", 0, 0, 22), ne("bravo", 1, 0, 52)], both, now=2.0, ways=head_on) \
+        == ([], ["bravo", "alpha"])
