@@ -21,6 +21,11 @@ PASSIVE = {"HEARTBEAT", "REQUEST_DATA_STREAM", "MISSION_REQUEST_LIST", "MISSION_
 PASSIVE_COMMANDS = {mavlink.MAV_CMD_SET_MESSAGE_INTERVAL, mavlink.MAV_CMD_REQUEST_MESSAGE}
 # Modes PX4 enters by itself as its mission ends (its RTL item, a last item that does not return, its landing).
 PX4_MISSION_END = {"RTL", "LOITER", "LAND", "AUTO.RTL", "AUTO.LOITER", "AUTO.LAND"}
+# ... but from its RTL it lands (RTL_LAND_DELAY 0, its default): a hold there, its mission not done, is a pilot's
+# (fleet campaign seed 7, mission 90: PX4 in its emergency RTL switched to LOITER 328 m from home, 40 m up; the
+# executive took it for the pilot, the rules did not, and called the critical reading after it unanswered).
+PX4_RETURNS = {"RTL", "AUTO.RTL"}
+PX4_HOLDS = {"LOITER", "AUTO.LOITER"}
 
 
 def command_of(p: Packet) -> int | None:
@@ -133,7 +138,8 @@ def track_of(tlog: Tlog) -> Track:
             if mode is not None and new_mode != mode and armed and now_armed and track.takeover is None \
                     and unasked is None:
                 recent = {m for t, m in asked if p.t - t <= MODE_SETTLE_S}
-                own_end = track.px4 and (new_mode in PX4_MISSION_END or mission_done)
+                own_end = track.px4 and (mission_done or (new_mode in PX4_MISSION_END
+                                                          and not (mode in PX4_RETURNS and new_mode in PX4_HOLDS)))
                 if new_mode not in recent and not own_end:
                     unasked = (p.t, new_mode, index)
             mode, armed = new_mode, now_armed

@@ -230,3 +230,29 @@ def test_the_autopilots_rtl_crossing_the_executives_own_is_no_takeover_and_later
         found = f.check({**COMPLETED, "emergencies": ["battery_low"], "result": "aborted", "exit_code": 1}, code=1)
         assert any(v.startswith("hands_off") for v in found) == takeover, (delay, found)
         assert any("nobody asked for" in v for v in found) == takeover, (delay, found)
+
+
+def _px4_heartbeat(f, t, sub_mode, armed=True):
+    f.put(t, f.autopilot, M.MAVLink_heartbeat_message(M.MAV_TYPE_QUADROTOR, M.MAV_AUTOPILOT_PX4,
+                                                      ARMED if armed else M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED,
+                                                      4 << 16 | sub_mode << 24, 4, 3))
+
+
+def test_a_px4_hold_out_of_its_rtl_is_a_takeover_and_its_missions_end_is_not(tmp_path):
+    from executive.campaign.logs import read_tlog
+    from executive.campaign.track import track_of
+    loiter, mission, rtl = 3, 4, 5  # PX4's AUTO sub-modes
+    for name, ends, takeover in (("rtl", rtl, (105.0, "LOITER")), ("mission", mission, None)):
+        folder = tmp_path / name
+        folder.mkdir()
+        f = Flight(folder)
+        for t in range(0, 100):
+            _px4_heartbeat(f, t, mission)
+        if ends == rtl:  # the executive's emergency RTL, then the pilot's hold
+            f.put(100, f.us, M.MAVLink_command_long_message(1, 1, M.MAV_CMD_DO_SET_MODE, 0, 1, 4, 5, 0, 0, 0, 0))
+            for t in range(100, 105):
+                _px4_heartbeat(f, t + 0.5, rtl)
+        for t in range(105, 110):  # PX4's own hold at its mission's end, or the pilot's out of the RTL
+            _px4_heartbeat(f, t, loiter)
+        f.tlog.close()
+        assert track_of(read_tlog(folder / "flight.tlog")).takeover == takeover, name
