@@ -43,6 +43,9 @@ class Motion(VehicleState):
         step = min(dist, self._ground_speed_limit(north, east, dist) * dt)
         if dist > 1e-6:
             self.lat, self.lon = offset(self.lat, self.lon, north / dist * step, east / dist * step)
+            self.vn, self.ve = north / dist * step / dt, east / dist * step / dt
+            if step > 0.0:
+                self.heading_deg = math.degrees(math.atan2(east, north)) % 360.0
         self.ground_speed = step / dt
         return dist - step
 

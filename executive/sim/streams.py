@@ -74,9 +74,11 @@ def _battery_status(sim: SimAutopilot, m: VehicleModel, mav: Any) -> Any:
 def _global_position_int(sim: SimAutopilot, m: VehicleModel, mav: Any) -> Any:
     if m.t < m.cfg.gps_delay_s:
         return sim.personality.position_before_fix(sim, m, mav)
+    # Velocities in cm/s, north, east and down; hdg in cdeg (ArduPilot: the vehicle's yaw).
     return mav.global_position_int_encode(
         sim.boot_ms(), round(m.lat * 1e7), round(m.lon * 1e7),
-        int((m.alt + m.home_alt_msl()) * 1000), int(m.alt * 1000), 0, 0, int(-m.vz * 100), 0)
+        int((m.alt + m.home_alt_msl()) * 1000), int(m.alt * 1000), int(m.vn * 100), int(m.ve * 100),
+        int(-m.vz * 100), int(m.heading_deg * 100) % 36000)
 
 
 def _gps_raw_int(sim: SimAutopilot, m: VehicleModel, mav: Any) -> Any:
@@ -117,7 +119,8 @@ ENCODERS: dict[int, Encoder] = {
         EKF_GOOD if m.position_ok else EKF_NO_GPS, 0.1, 0.1, 0.1, 0.1, 0),
     M.MAVLINK_MSG_ID_ATTITUDE: lambda sim, m, mav: mav.attitude_encode(sim.boot_ms(), 0, 0, 0, 0, 0, 0),
     M.MAVLINK_MSG_ID_VFR_HUD: lambda sim, m, mav: mav.vfr_hud_encode(
-        m.ground_speed, m.ground_speed, 0, 50 if m.flying else 0, m.alt + m.home_alt_msl(), -m.vz if m.vz else 0.0),
+        m.ground_speed, m.ground_speed, int(m.heading_deg) % 360, 50 if m.flying else 0, m.alt + m.home_alt_msl(),
+        -m.vz if m.vz else 0.0),
     M.MAVLINK_MSG_ID_AUTOPILOT_VERSION: _autopilot_version,
     # What only ``--full-telemetry`` sends: plausible values, read by nobody but the load they make.
     M.MAVLINK_MSG_ID_LOCAL_POSITION_NED: lambda sim, m, mav: mav.local_position_ned_encode(

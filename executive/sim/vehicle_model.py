@@ -207,7 +207,7 @@ class VehicleModel(MissionRunner, Battery):
         if not self.is_px4:  # PX4 SITL showed neither failsafe with its defaults
             self._ekf_failsafe()
             self._battery_failsafe_check()
-        self.vz = 0.0
+        self.vz = self.vn = self.ve = 0.0
         self.ground_speed = 0.0
         if self.armed:
             if self.mode == "AUTO" and self.mission_running:

@@ -58,6 +58,9 @@ class VehicleState:
     current_a: float = 0.0
     vz: float = 0.0
     ground_speed: float = 0.0
+    vn: float = 0.0  # this step's velocity over the ground, north and east (m/s)
+    ve: float = 0.0
+    heading_deg: float = 0.0  # the way it last flew (a copter in AUTO faces its next waypoint: WP_YAW_BEHAVIOR 2)
     landed_state: int = mavlink2.MAV_LANDED_STATE_ON_GROUND
     mission: list[Item] = field(default_factory=list)
     mission_seq: int = 0

@@ -199,3 +199,23 @@ def test_its_time_since_boot_runs_at_its_speedup_as_sitls_does(make_sim, gcs_for
             heard.append((time.monotonic(), m.time_boot_ms))
     (t0, first), (t1, last) = heard[len(heard) // 4], heard[-1]  # past what queued while streams were asked for
     assert last - first > 3 * (t1 - t0) * 1000  # about 10x; 1x before
+
+
+def test_global_position_int_carries_the_velocity_and_the_heading_it_flies():
+    # ArduPilot fills vx, vy (cm/s north, east) and hdg (cdeg); the simulator sent 0 for all three.
+    from types import SimpleNamespace
+
+    from executive.sim.streams import _global_position_int
+    m = VehicleModel(Config(gps_delay_s=0, prearm_s=0, boot_s=0))
+    m.step(1)
+    m.set_mode("GUIDED")
+    m.arm()
+    m.takeoff(30)
+    m.step(30)
+    m.push(150.0, 90.0)  # 150 m east of home: its RTL flies west
+    m.set_mode("RTL")
+    m.step(15)
+    msg = _global_position_int(SimpleNamespace(boot_ms=lambda: 0), m, M.MAVLink(None))
+    assert msg.vy < -300 and abs(msg.vx) < 50, (msg.vx, msg.vy)  # west at its cruise speed
+    assert msg.hdg == pytest.approx(27000, abs=100)
+    assert msg.vz == pytest.approx(-m.vz * 100, abs=1)
