@@ -76,6 +76,7 @@ class StartMission(Leaf):
         self._armed_at = self.now  # Arm's ACCEPTED came just before this leaf started
         self._rearms = 0
         self._failed = 0
+        self._unseen = False  # MISSION_START refused, waiting for a HEARTBEAT since to say whether it is armed
         self._step = "mode"
         self._begin_step("mode")
         self.feedback_message = f"setting {self.vehicle.modes.mission}"
@@ -107,6 +108,17 @@ class StartMission(Leaf):
             return Status.SUCCESS
         # The HEARTBEAT may not show the arming yet; a disarm after it did (or long after the ACCEPTED) is one.
         self._seen_armed = self._seen_armed or t.armed
+        if self._unseen:  # MISSION_START refused as a disarmed vehicle's is, no HEARTBEAT since to say
+            if heartbeat_since(t, self._step_at):
+                self._unseen = False
+                if not t.armed:
+                    return self._disarmed()
+                self._begin_step("start")  # armed after all: asked again
+                self.feedback_message = "starting the mission"
+                return Status.RUNNING
+            if self.timed_out(self._started, self.p.timeout_s, "no HEARTBEAT since MISSION_START was refused"):
+                return Status.FAILURE
+            return Status.RUNNING
         arming = self._step.startswith("rearm")
         if not arming and not t.armed and (self._seen_armed or self.now - self._armed_at >= ARMED_SHOWN_S):
             return self._disarmed()
@@ -126,8 +138,18 @@ class StartMission(Leaf):
         if step in (Step.REFUSED, Step.GAVE_UP) and result in DISARMED_ANSWERS and self._step == "start" \
                 and not t.armed:
             # The HEARTBEAT never showed the arming, and MISSION_START was refused as a disarmed vehicle's is
-            # (ArduCopter FAILED, PX4 DENIED): the refusal is the disarm, armed again as one seen.
-            return self._disarmed()
+            # (ArduCopter FAILED, PX4 DENIED): the refusal is the disarm, armed again as one seen; once a HEARTBEAT
+            # that came since MISSION_START was sent says disarmed. An older one, from before the arming, says
+            # nothing (campaign seed 1, flight 205: taken so, GUIDED and an arming were sent while the
+            # MISSION_START asked again took off).
+            if heartbeat_since(t, self._step_at):
+                return self._disarmed()
+            if step is Step.GAVE_UP:  # not asked again (PX4's DENIED): until a HEARTBEAT says which
+                self._unseen = True
+                self.feedback_message = f"MISSION_START refused ({result.name if result else '?'}): waiting for " \
+                                        f"a HEARTBEAT to show whether it is armed"
+                return Status.RUNNING
+            # Else asked again already (ArduCopter's FAILED), as any refusal: its answer says.
         if step is Step.REFUSED and result is CommandResult.FAILED and not arming:
             self._failed += 1
             if self._failed >= FAILED_RETRIES:  # the next FAILED is the last

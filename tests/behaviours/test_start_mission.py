@@ -162,6 +162,7 @@ def test_px4s_denied_start_while_disarmed_is_armed_again_and_a_third_disarm_fail
         board.vehicle.last.finish(ACCEPTED)  # MISSION mode
         board.tick(b)
         board.vehicle.last.finish(DENIED)  # MISSION_START, disarmed
+        board.update(time=board.get("telemetry").time + 0.2)  # a HEARTBEAT since MISSION_START: disarmed
         assert board.tick(b) == Status.RUNNING and f"arming again ({rearm + 1} of 2)" in b.feedback_message
         board.vehicle.last.finish(ACCEPTED)  # the arming mode
         board.tick(b)
@@ -170,6 +171,7 @@ def test_px4s_denied_start_while_disarmed_is_armed_again_and_a_third_disarm_fail
     board.vehicle.last.finish(ACCEPTED)
     board.tick(b)
     board.vehicle.last.finish(DENIED)
+    board.update(time=board.get("telemetry").time + 0.2)
     assert board.tick(b) == Status.FAILURE and "after arming again 2 times" in b.feedback_message
     assert board.vehicle.sent.count(("arm",)) == 2
 
@@ -228,3 +230,44 @@ def test_arming_again_goes_on_where_a_later_heartbeat_shows_it_done_its_acks_los
     assert board.tick(b) == Status.RUNNING
     board.vehicle.last.finish(ACCEPTED)
     assert board.tick(b) == Status.SUCCESS
+
+
+def test_a_mission_start_refused_before_any_heartbeat_since_is_no_disarm_until_one_says_so(board):
+    # Campaign seed 1, flight 205 (late:0.36, ack:MISSION_START=42): armed, AUTO accepted, MISSION_START answered
+    # 42 (taken as FAILED); the last HEARTBEAT (disarmed) had come before the arming. Taken for a disarm, GUIDED and
+    # an arming were sent while the MISSION_START asked again had started the mission (2 MISSION_STARTs accepted).
+    b = StartMission()
+    board.tick(b)
+    board.vehicle.last.finish(ACCEPTED)  # AUTO
+    board.update(time=0.1)
+    board.tick(b)
+    assert board.vehicle.sent[-1] == ("start_mission",)
+    board.vehicle.last.finish(FAILED)
+    board.update(time=0.7, heartbeat_age_s=0.8)  # the last HEARTBEAT came at -0.1 s
+    assert board.tick(b) == Status.RUNNING and "arming again" not in b.feedback_message
+    assert board.vehicle.sent.count(("start_mission",)) == 2  # asked again, as any FAILED
+    board.vehicle.last.finish(ACCEPTED)
+    assert board.tick(b) == Status.SUCCESS
+    assert ("arm",) not in board.vehicle.sent and ("set_mode", "GUIDED") not in board.vehicle.sent
+
+
+def test_px4s_denied_start_before_any_heartbeat_since_waits_for_one_to_say_whether_it_is_armed():
+    for armed in (True, False):
+        board = Board(FakeVehicle(Autopilot.PX4))
+        b = StartMission()
+        board.tick(b)
+        board.vehicle.last.finish(ACCEPTED)  # MISSION mode
+        board.update(time=0.1)
+        board.tick(b)
+        board.vehicle.last.finish(DENIED)
+        board.update(time=0.5, heartbeat_age_s=0.6)
+        assert board.tick(b) == Status.RUNNING and "waiting for a HEARTBEAT" in b.feedback_message
+        assert board.vehicle.sent.count(("start_mission",)) == 1
+        board.update(time=0.6, heartbeat_age_s=0.0, armed=armed)
+        assert board.tick(b) == Status.RUNNING
+        if armed:  # asked again
+            assert board.vehicle.sent[-1] == ("start_mission",) and board.vehicle.sent.count(("start_mission",)) == 2
+            board.vehicle.last.finish(ACCEPTED)
+            assert board.tick(b) == Status.SUCCESS
+        else:
+            assert "arming again (1 of 2)" in b.feedback_message
