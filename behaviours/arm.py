@@ -74,6 +74,8 @@ class Arm(Leaf):
             log.info("%s: shown by the HEARTBEAT without an answer; going on",
                      "armed" if self._arming else vehicle.modes.arm)
             self._command.cancel()
+            if not self._arming:
+                vehicle.mode_shown(vehicle.modes.arm)
             step = Step.ACCEPTED
         if step is Step.ACCEPTED:
             if not self._arming:

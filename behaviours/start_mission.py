@@ -133,6 +133,9 @@ class StartMission(Leaf):
             # (PX4 SITL on a loaded machine answered nothing for 8 s while its HEARTBEAT showed it armed).
             log.info("%s: shown by the HEARTBEAT without an answer; going on", self._what())
             self._command.cancel()
+            modes = self.vehicle.modes
+            if self._step in ("mode", "rearm_mode"):
+                self.vehicle.mode_shown(modes.mission if self._step == "mode" else modes.arm)
             step = Step.ACCEPTED
         result = self._command.result
         if step in (Step.REFUSED, Step.GAVE_UP) and result in DISARMED_ANSWERS and self._step == "start" \

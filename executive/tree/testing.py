@@ -259,6 +259,11 @@ class FakeVehicle:
             self._pending = None
         return self.commanded_mode, (self._pending.args[0] if self._pending else None)
 
+    def mode_shown(self, name: str) -> None:
+        if self._pending is not None and self._pending.args[0] == name:
+            self._pending = None
+        self.commanded_mode = name
+
     def upload_mission(self, items: list[MissionItem], timeouts: TransferTimeouts = DEFAULT_TIMEOUTS,
                        mission_type: int = MISSION) -> FakeTransfer:
         if self.relinquished_reason is not None:

@@ -174,6 +174,14 @@ class Vehicle:
         self._settle_mode()
         return self.commanded_mode, self.pending_mode
 
+    def mode_shown(self, name: str) -> None:
+        """A HEARTBEAT sent after ``name`` was asked for shows it, its COMMAND_ACK lost: the commanded mode, as
+        if accepted (PilotOverride watches the modes against it; none commanded, it watched nothing)."""
+        if self.pending_mode == name and self._pending_mode_request is not None:
+            self._pending_mode_request.cancel()
+            self.pending_mode, self._pending_mode_request = None, None
+        self.commanded_mode = name
+
 
 def _fmt(params: tuple[float, ...]) -> str:
     return "(" + ", ".join(f"{p:g}" for p in params) + ")" if params else ""

@@ -110,6 +110,8 @@ def test_a_step_a_later_heartbeat_shows_done_is_done_its_ack_lost(board):
     assert board.tick(b) == Status.RUNNING and board.vehicle.sent == [("set_mode", "GUIDED")]
     board.update(time=1.0, heartbeat_age_s=0.2)  # GUIDED, in one sent after it; its ack never comes
     assert board.tick(b) == Status.RUNNING and board.vehicle.sent[-1] == ("arm",)
+    # The commanded mode, as if accepted: PilotOverride watches against it (none commanded, it watched nothing).
+    assert board.vehicle.mode_state() == ("GUIDED", None)
     board.update(time=1.5, armed=True, heartbeat_age_s=0.6)  # armed, in one from before the arming: not yet
     assert board.tick(b) == Status.RUNNING
     board.update(time=2.0, heartbeat_age_s=0.1)

@@ -227,6 +227,9 @@ def test_arming_again_goes_on_where_a_later_heartbeat_shows_it_done_its_acks_los
     board.update(time=2.5, mode="MISSION", heartbeat_age_s=0.1)
     board.tick(b)
     assert board.vehicle.sent[-1] == ("start_mission",)  # MISSION_START's answer alone says it started
+    # Each mode shown, its ack lost, is the commanded one (campaign seed 1, flight 140: GUIDED and AUTO so, no
+    # mode was ever commanded, and ArduCopter's EKF failsafe LAND went unseen by PilotOverride).
+    assert board.vehicle.mode_state() == ("MISSION", None)
     assert board.tick(b) == Status.RUNNING
     board.vehicle.last.finish(ACCEPTED)
     assert board.tick(b) == Status.SUCCESS

@@ -84,6 +84,16 @@ def test_a_mode_change_is_pending_until_answered_and_commanded_once_accepted(veh
     assert req.finished and v.mode_state() == ((mode if req.accepted else None), None), result
 
 
+def test_a_mode_the_heartbeat_shows_its_answer_lost_is_the_commanded_one(vehicle):
+    # Campaign seed 1, flight 140: GUIDED and AUTO each shown by the HEARTBEAT, no COMMAND_ACK: no mode commanded,
+    # and PilotOverride (which watches against the commanded mode) never saw ArduCopter's EKF failsafe LAND.
+    v, _ = vehicle
+    req = v.set_mode(v.modes.mission)
+    v.mode_shown(v.modes.mission)
+    assert v.mode_state() == (v.modes.mission, None)
+    assert req.finished or v.mode_state()[1] is None
+
+
 def test_a_mode_this_autopilot_does_not_have_is_refused_unsupported_and_nothing_is_pending(vehicle):
     v, _ = vehicle
     req = v.set_mode("WARP")
