@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import logging
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 from behaviours.arm import RETRYABLE as ARM_RETRYABLE
 from behaviours.base import Leaf, Status
@@ -52,6 +52,11 @@ class StartMission(Leaf):
     Attached in the air (``in_flight_at_start``: the mission on board was
     read back and is this one), nothing is commanded: the autopilot flies on
     in whatever mode it is, and the monitoring takes up from MISSION_CURRENT.
+    But a start of this leaf's own, cut short (a link outage halted it, and the
+    stages before it, run again, took the vehicle it had armed for one to attach
+    to), is made again while the vehicle is still on the ground: attached there,
+    ArduCopter armed in AUTO waited for a MISSION_START nobody sent, disarmed
+    itself, and the run waited for ever (campaign seed 1, flight 430).
 
     Reads ``telemetry``, ``in_flight_at_start`` (optional). Writes nothing. Acts through the vehicle interface.
 
@@ -67,11 +72,17 @@ class StartMission(Leaf):
     ports = (Port("timeout_s", float, 10.0, "give up after this long", minimum=0.0),
              reads("in_flight", "in_flight_at_start", of=bool, doc="attached in the air: not commanded", optional=True))
 
+    def setup(self, **kwargs: Any) -> None:
+        super().setup(**kwargs)
+        self._began = False  # a start of its own begun in this run (a halt may have cut it short)
+
     def initialise(self) -> None:
         self._started = self.now
-        if self.optional("in_flight"):
+        self._attached = bool(self.optional("in_flight")) and not (self._began and self.telemetry.on_ground)
+        if self._attached:
             self.feedback_message = f"attached in {self.telemetry.mode}: not commanded"
             return
+        self._began = True
         self._seen_armed = False
         self._armed_at = self.now  # Arm's ACCEPTED came just before this leaf started
         self._rearms = 0
@@ -104,7 +115,7 @@ class StartMission(Leaf):
 
     def update(self) -> Status:
         t = self.telemetry
-        if self.optional("in_flight"):
+        if self._attached:
             return Status.SUCCESS
         # The HEARTBEAT may not show the arming yet; a disarm after it did (or long after the ACCEPTED) is one.
         self._seen_armed = self._seen_armed or t.armed

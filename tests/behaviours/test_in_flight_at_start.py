@@ -6,7 +6,7 @@ from pymavlink.dialects.v20 import ardupilotmega as mavlink
 from behaviours import Arm, StartMission, UploadMission, WaitStandby
 from executive.mission.types import MissionPlan
 from tests.behaviours.test_upload_mission import AP_BACK, ITEMS
-from tests.fakes import Status, flying, snapshot
+from tests.fakes import ACCEPTED, Status, flying, snapshot
 
 
 def test_wait_standby_does_not_wait_for_an_armed_vehicle_and_says_so(board):
@@ -70,3 +70,26 @@ def test_arm_and_start_command_nothing_for_a_vehicle_armed_before_the_start(boar
     assert board.tick(arm) == Status.SUCCESS and "not commanded" in arm.feedback_message
     assert board.tick(start) == Status.SUCCESS and "attached in LOITER" in start.feedback_message
     assert board.vehicle.sent == []
+
+
+def test_a_start_of_its_own_cut_short_on_the_ground_is_made_again_not_attached_to(board):
+    # Campaign seed 1, flight 430 (loss:0.181): a link blip halted StartMission after MISSION_START; the stages
+    # before it ran again, WaitStandby took the vehicle it had armed for one to attach to, and StartMission
+    # attached on the ground: ArduCopter, armed in AUTO, waited for a MISSION_START, disarmed itself, and the run
+    # waited for ever.
+    board.update(armed=True, mode="GUIDED")
+    start = StartMission()
+    board.tick(start)
+    board.vehicle.last.finish(ACCEPTED)  # AUTO
+    board.tick(start)
+    assert board.vehicle.sent[-1] == ("start_mission",)
+    start.stop(Status.INVALID)  # LinkLost took over
+    board.put("in_flight_at_start", True)  # WaitStandby, run again, found it armed
+    board.update(mode="AUTO")
+    assert board.tick(start) == Status.RUNNING and board.vehicle.sent[-1] == ("set_mode", "AUTO")
+    # Its MISSION_START had got through: it flies; attached, nothing commanded.
+    again = len(board.vehicle.sent)
+    start.stop(Status.INVALID)
+    board.set(flying(mode="AUTO"))
+    assert board.tick(start) == Status.SUCCESS and "attached in AUTO" in start.feedback_message
+    assert len(board.vehicle.sent) == again
