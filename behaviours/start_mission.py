@@ -52,11 +52,12 @@ class StartMission(Leaf):
     Attached in the air (``in_flight_at_start``: the mission on board was
     read back and is this one), nothing is commanded: the autopilot flies on
     in whatever mode it is, and the monitoring takes up from MISSION_CURRENT.
-    But a start of this leaf's own, cut short (a link outage halted it, and the
-    stages before it, run again, took the vehicle it had armed for one to attach
-    to), is made again while the vehicle is still on the ground: attached there,
-    ArduCopter armed in AUTO waited for a MISSION_START nobody sent, disarmed
-    itself, and the run waited for ever (campaign seed 1, flight 430).
+    But where this run armed the vehicle itself (a start of this leaf's own, or
+    Arm's, cut short: a link outage halted it, and the stages before it, run
+    again, took the vehicle for one to attach to), the mission is started while
+    the vehicle is still on the ground: attached there, ArduCopter armed in AUTO
+    waited for a MISSION_START nobody sent, disarmed itself, and the run waited
+    for ever (campaign seed 1, flight 430).
 
     Reads ``telemetry``, ``in_flight_at_start`` (optional). Writes nothing. Acts through the vehicle interface.
 
@@ -78,7 +79,9 @@ class StartMission(Leaf):
 
     def initialise(self) -> None:
         self._started = self.now
-        self._attached = bool(self.optional("in_flight")) and not (self._began and self.telemetry.on_ground)
+        # This run armed it: this leaf began a start, or a mode was commanded (Arm's, before its arming).
+        ours = self._began or self.vehicle.mode_state()[0] is not None
+        self._attached = bool(self.optional("in_flight")) and not (ours and self.telemetry.on_ground)
         if self._attached:
             self.feedback_message = f"attached in {self.telemetry.mode}: not commanded"
             return

@@ -114,6 +114,12 @@ class SeparationWatch:
         return passing < self.horizontal_m * CLEAR_MARGIN + other.spread_m \
             and passing < distance_m(p.lat, p.lon, other.lat, other.lon) - 0.1
 
+    def _mutual_lower(self, held: Position, other: Position, ways: Mapping[str, tuple[float, float]]) -> bool:
+        """Held for each other, each one's way run past the other since (their ways changed): never both held for
+        ever, nor both let go at once; the one of lower priority goes on."""
+        return self.held.get(other.name) == held.name and self._runs_past(other, held, ways) \
+            and held.index > other.index
+
     @staticmethod
     def _leaving(p: Position, other: Position, speeds: dict[str, float]) -> bool:
         """``p`` passes through levels away from ``other``'s (climbing above it, or descending below it)."""
@@ -262,11 +268,15 @@ class SeparationWatch:
                 continue
             pair = by_names.get((other, held)) or by_names.get((held, other))
             in_way = pair is not None and self._runs_past(by_name[held], by_name[other], ways)
-            if self.clear(pair, max(self.resume_mps.get(held, 0.0), RESUME_MPS if in_way else 0.0)):
+            # Let go, it may close in again at the speed the pair was held at (at its cruise at least where its way
+            # runs past the other), even where that speed was the other's and its own way looks clear: judged clear
+            # on its way alone, charlie let go came within 9.6 m of bravo (seed 7, mission 93); held so, a vehicle
+            # may wait behind one hovering near until its own battery_low return, which is never held.
+            resume = max(self.resume_mps.get(held, 0.0), RESUME_MPS if in_way else 0.0)
+            if self.clear(pair, resume):
                 to_release.append(held)  # clear again
-            elif other in self.held and (other in self.landing or not in_way
-                                         or self._runs_past(by_name[other], by_name[held], ways)):
-                # The other holds too (waiting to land; or held for this one, and not in this one's way while its
-                # own way is clear of this one, which then stays): this one goes on. Never both held for ever.
+            elif other in self.held and (other in self.landing or not in_way or self._mutual_lower(
+                    by_name[held], by_name[other], ways)):
+                # The other holds too, waiting to land, or held and not in this one's way: this one goes on.
                 to_release.append(held)
         return to_hold, to_release

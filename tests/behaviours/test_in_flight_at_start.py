@@ -93,3 +93,13 @@ def test_a_start_of_its_own_cut_short_on_the_ground_is_made_again_not_attached_t
     board.set(flying(mode="AUTO"))
     assert board.tick(start) == Status.SUCCESS and "attached in AUTO" in start.feedback_message
     assert len(board.vehicle.sent) == again
+
+
+def test_armed_by_this_run_before_a_halt_on_the_ground_the_mission_is_started_not_attached_to(board):
+    # The same one stage earlier: Arm halted after its arming got through, its ACK lost; run again, WaitStandby
+    # found the vehicle armed. This run commanded a mode (Arm's GUIDED): the vehicle is its own, not found armed.
+    board.vehicle.commanded_mode = "GUIDED"
+    board.put("in_flight_at_start", True)
+    board.update(armed=True, mode="GUIDED")
+    start = StartMission()
+    assert board.tick(start) == Status.RUNNING and board.vehicle.sent == [("set_mode", "AUTO")]

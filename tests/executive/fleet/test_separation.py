@@ -184,7 +184,8 @@ def test_one_held_in_the_others_way_has_the_other_held_too_and_the_one_whose_way
     watch.took(Pair(ne("alpha", 0, 0, 0), ne("bravo", 1, 0, 52), 52.0, 0.0))
     watch.step([ne("alpha", 0, 0, 10), ne("bravo", 1, 0, 52)], both, now=0.0, ways=head_on)
     assert watch.step([ne("alpha", 0, 0, 22), ne("bravo", 1, 0, 52)], both, now=1.0, ways=head_on) == ([], [])
-    # Both held all the same (alpha's way turned at it after its hold): both let go.
+    # Both held all the same (alpha's way turned at it after its hold): the lower priority goes on, never both at
+    # once (nor neither, for ever).
     watch.took(Pair(ne("bravo", 1, 0, 52), ne("alpha", 0, 0, 22), 30.0, 0.0))
-    assert watch.step([ne("alpha", 0, 0, 22), ne("bravo", 1, 0, 52)], both, now=2.0, ways=head_on) \
-        == ([], ["bravo", "alpha"])
+    assert watch.step([ne("alpha", 0, 0, 22), ne("bravo", 1, 0, 52)], both, now=2.0, ways=head_on) == ([], ["bravo"])
+
