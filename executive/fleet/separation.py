@@ -114,6 +114,11 @@ class SeparationWatch:
         return passing < self.horizontal_m * CLEAR_MARGIN + other.spread_m \
             and passing < distance_m(p.lat, p.lon, other.lat, other.lon) - 0.1
 
+    def _only_first_in_way(self, p: Pair, ways: Mapping[str, tuple[float, float]]) -> bool:
+        """The first's way runs past the second, the second's is clear of the first: held, the second would stand
+        in the first's way; going on, it leaves it."""
+        return self._runs_past(p.first, p.second, ways) and not self._runs_past(p.second, p.first, ways)
+
     def _mutual_lower(self, held: Position, other: Position, ways: Mapping[str, tuple[float, float]]) -> bool:
         """Held for each other, each one's way run past the other since (their ways changed): never both held for
         ever, nor both let go at once; the one of lower priority goes on."""
@@ -247,9 +252,7 @@ class SeparationWatch:
                     and p.vertical_m + abs(speeds.get(p.second.name, 0.0)) * LOOKAHEAD_S >= level_m(self.layer_m):
                 to_hold.append(replace(p, first=p.second, second=p.first))  # the one passing through levels goes on
                 holding.add(p.first.name)
-            elif p.second.name in may_hold and not (p.first.name in may_hold and self._runs_past(p.first, p.second,
-                                                                                                   ways)
-                                                    and not self._runs_past(p.second, p.first, ways)):
+            elif p.second.name in may_hold and not (p.first.name in may_hold and self._only_first_in_way(p, ways)):
                 to_hold.append(p)
                 holding.add(p.second.name)
             elif p.first.name in may_hold:  # the other cannot be held, or held it would stand in the first's way
