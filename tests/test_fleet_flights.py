@@ -251,7 +251,8 @@ def test_two_on_one_level_are_held_apart_and_land_in_turn_where_a_way_home_cross
     # the ground for bravo, take-offs in turn, and no landing was left to take in turn); alpha (too short a pack
     # for that hold) flies the PoI 150 m north and comes home on bravo's level, its way home over bravo. Before
     # landings in turn, alpha came down 4 m from bravo at 0 m vertically. Now alpha holds on its layer until
-    # bravo is down.
+    # bravo is down or clear of alpha's landing point.
+    from executive.mission.geodesy import distance_m
     from tests.fleet_tracks import closest_on_one_level, samples
     field = [{"lat": HOME[0], "lon": HOME[1], "alt": 40, "hold_s": 90},
              {"lat": HOME[0] + 150 / 111_195.0, "lon": HOME[1], "alt": 40}]
@@ -271,10 +272,16 @@ def test_two_on_one_level_are_held_apart_and_land_in_turn_where_a_way_home_cross
     assert [e["kind"] for e in events(run)].count("resume") == len(pauses) and s["separation"]["landing_waits"] >= 1
     alpha, bravo = s["vehicles"]
     assert alpha["landed_at"] == bravo["landed_at"] == "home"
-    # alpha down after bravo, by the tlogs' times (one machine, one clock): each run's duration_s counts from its own
-    # tree's start, so comparing those failed once in CI (alpha 202.6 s, bravo 213.6 s, alpha down last).
-    down_at = {n: max(t.t for t in samples(run / f"{n}.tlog") if t.airborne) for n in ("alpha", "bravo")}
-    assert down_at["alpha"] > down_at["bravo"], down_at
+    # alpha leaves its layer (its descent home begins) only with bravo down or beyond horizontal_m of alpha's
+    # home, by the tlogs' times (one machine, one clock). Not "alpha down last": bravo's home is 20 m from alpha's,
+    # outside 15 m, so both may come down at once, each over its own home (CI saw alpha down 2 s before bravo).
+    alpha_track, bravo_track = (samples(run / f"{n}.tlog") for n in ("alpha", "bravo"))
+    home = next((p.lat, p.lon) for p in alpha_track if p.lat or p.lon)  # before a fix, 0, 0
+    way = [p for p in alpha_track if p.way_home and p.airborne]
+    top = max(p.alt_rel_m for p in way)
+    began = max(p.t for p in way if p.alt_rel_m >= top - 2.0)
+    then = min(bravo_track, key=lambda p: abs(p.t - began))
+    assert not then.airborne or distance_m(then.lat, then.lon, *home) >= 15, (then, began)
     assert s["pois_flown"] == 2 and s["exit_code"] == 0
 
 
