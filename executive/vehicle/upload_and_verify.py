@@ -23,6 +23,10 @@ log = logging.getLogger("bt_exec.mission")
 TRANSIENT = frozenset({TransferResult.ERROR, TransferResult.DENIED, TransferResult.OPERATION_CANCELLED})
 REFUSAL_RETRIES = 2
 REFUSAL_WAIT_S = 1.0
+# A read-back that timed out (PX4 SITL under load: 10 of 12 items in 2.6 s, every item's retries spent) says
+# nothing of the mission on board: it is read once more, at once, before the upload fails. A read-back that
+# differs is never read again: the autopilot answered, and its answer is not this mission.
+READBACK_RETRIES = 1
 # What cannot change by asking again with the same mission: said as such, never retried.
 INVALID_ITEM = frozenset({TransferResult.UNSUPPORTED_FRAME, TransferResult.UNSUPPORTED, TransferResult.INVALID,
                           TransferResult.INVALID_PARAM1, TransferResult.INVALID_PARAM2, TransferResult.INVALID_PARAM3,
@@ -50,7 +54,8 @@ class UploadAndVerify:
     A transient refusal (:data:`TRANSIENT`) is answered with a fresh upload ``refusal_wait_s`` later on
     ``clock`` (the flight's own: the stepped one in a campaign), at most ``refusal_retries`` times, and said
     (the log, ``note``, the outcome's message, the report's ``refusals``). NO_SPACE, an unsupported or invalid
-    item are never sent again: the same mission would be refused again, and the message says why.
+    item are never sent again: the same mission would be refused again, and the message says why. A read-back
+    that times out is read again at once, :data:`READBACK_RETRIES` times, before the upload fails.
 
     ``poll()`` is None while a transfer runs, then the :class:`UploadOutcome` (the same on every later call);
     ``transfer`` is the one under way, for progress; ``note`` says what it is doing; ``cancel()`` stops it.
@@ -77,6 +82,7 @@ class UploadAndVerify:
             log.warning("%s", self.capacity_note)
         self.upload: TransferHandle = vehicle.upload_mission(self.items, timeouts, mission_type)
         self.download: TransferHandle | None = None
+        self.readbacks_lost: tuple[TransferResult, ...] = ()  # read-backs that ended unanswered, read again
         self._outcome: UploadOutcome | None = None
 
     @property
@@ -114,8 +120,16 @@ class UploadAndVerify:
         down = self.download
         if not down.finished:
             return None
+        if down.outcome in (TransferResult.TIMEOUT, *TRANSIENT) and len(self.readbacks_lost) < READBACK_RETRIES \
+                and not self._cancelled:
+            self.readbacks_lost += (down.outcome,)
+            self.note = f"read-back {down.outcome}: reading the mission back again"
+            log.warning("mission %s", self.note)
+            self.download = self._vehicle.download_mission(self.timeouts, self.mission_type)
+            return None
         if not down.ok:
-            why = f"read-back failed: {down.outcome}"
+            why = f"read-back failed: {down.outcome}" + (
+                f" (read {len(self.readbacks_lost) + 1} times)" if self.readbacks_lost else "")
             return self._end(False, up.outcome, False,
                              why + ("" if up.ok else " (and the upload was never acknowledged)"), why,
                              verify_error=f"read-back {down.outcome}")
@@ -161,6 +175,9 @@ class UploadAndVerify:
     def _end(self, ok: bool, result: TransferResult | None, verified: bool, message: str, detail: str = "",
              verify_error: str | None = None) -> UploadOutcome:
         down = self.download
+        if ok and self.readbacks_lost:
+            lost = ", ".join(map(str, self.readbacks_lost))
+            message += f" (read back {len(self.readbacks_lost) + 1} times: {lost} first)"
         if ok and self.refusals:
             said = ", ".join(map(str, self.refusals))
             message += f" (after {len(self.refusals)} refusal{'s' if len(self.refusals) > 1 else ''}: {said}; " \

@@ -38,6 +38,41 @@ def test_a_read_back_that_differs_is_a_failure_naming_the_item():
     assert outcome.verify_error.startswith("item 2 (NAV_WAYPOINT): latitude")
 
 
+def test_a_read_back_that_times_out_is_read_again_once_and_a_second_timeout_fails_the_upload():
+    vehicle, policy = _policy()
+    vehicle.transfers[0].finish("accepted")
+    policy.poll()
+    vehicle.transfers[1].finish("timeout", items=ITEMS[:2])
+    assert policy.poll() is None and policy.transfer is vehicle.transfers[2]  # read again, at once
+    assert policy.note == "read-back timeout: reading the mission back again"
+    vehicle.transfers[2].finish("timeout", items=ITEMS[:1])
+    outcome = policy.poll()
+    assert not outcome.ok and not outcome.report.verified and len(vehicle.transfers) == 3
+    assert outcome.message == "read-back failed: timeout (read 2 times)" and outcome.verify_error == "read-back timeout"
+
+
+def test_a_read_back_timed_out_then_identical_is_accepted_and_says_it_was_read_twice():
+    vehicle, policy = _policy()
+    up = vehicle.transfers[0]
+    up.last_item_requested = True
+    up.finish("timeout")  # the final ack lost too: only a read-back can tell
+    policy.poll()
+    vehicle.transfers[1].finish("timeout")
+    policy.poll()
+    vehicle.transfers[2].finish("accepted", items=ITEMS)
+    outcome = policy.poll()
+    assert outcome.ok and outcome.report.verified and "final MISSION_ACK never arrived" in outcome.report.detail
+    assert outcome.message == "uploaded and verified 3 items (final ack lost) (read back 2 times: timeout first)"
+
+
+def test_a_read_back_that_differs_is_never_read_again():
+    vehicle, policy = _policy()
+    vehicle.transfers[0].finish("accepted")
+    policy.poll()
+    vehicle.transfers[1].finish("accepted", items=ITEMS[:2])
+    assert not policy.poll().ok and len(vehicle.transfers) == 2
+
+
 def test_without_verify_a_lost_final_ack_is_a_timeout_and_nothing_is_read_back():
     vehicle, policy = _policy(verify=False)
     up = vehicle.transfers[0]
