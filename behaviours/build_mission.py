@@ -65,6 +65,9 @@ class BuildMission(Leaf):
         Port("photo", bool, BuildParameters.photo, "take one photo at every PoI"),
         Port("end", str, BuildParameters.end, "rtl: come home and land; land: land at the last PoI",
              choices=END_ACTIONS),
+        Port("transit_layer", bool, BuildParameters.transit_layer,
+             "every leg at altitude_m, down to a PoI's own altitude only over it and along a survey's runs "
+             "(a fleet's vehicles, each on its own layer)"),
     )
 
     def update(self) -> Status:

@@ -78,6 +78,7 @@ class ChangeOnGround(Leaf):
         Port("endurance_min", float, _DEFAULTS.endurance_min, "PlanRoute's flight time on a full pack", minimum=0.1),
         Port("battery_reserve_pct", float, _DEFAULTS.battery_reserve_pct, "PlanRoute's charge left on landing",
              minimum=0.0, maximum=100.0),
+        Port("transit_layer", bool, _DEFAULTS.transit_layer, "PlanRoute's: every leg at altitude_m"),
         Port("max_distance_m", float, _DEFAULTS.max_distance_m, "PlanRoute's radius from home (0: no limit)",
              minimum=0.0),
         Port("replan", str, "on_new_poi", "on_new_poi: add and skip are taken; off: refused",

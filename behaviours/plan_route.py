@@ -81,6 +81,8 @@ class PlanRoute(Leaf):
              minimum=0.0),
         Port("fence_margin_m", float, _DEFAULTS.fence_margin_m, "how far legs keep from a fence zone's edge",
              minimum=0.0, maximum=1000.0),
+        Port("transit_layer", bool, _DEFAULTS.transit_layer, "the estimate flies every leg at altitude_m, down to "
+             "a PoI only over it, as BuildMission's transit_layer builds it"),
         reads("mission", "mission", of=MissionContext, doc="the mission, whose fence zones legs go around",
               optional=True),
     )

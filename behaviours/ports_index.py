@@ -38,6 +38,7 @@ INDEX = {
         Port(name='battery_reserve_pct', type=float, default=20.0, doc='charge that must be left on landing', minimum=0.0, maximum=100.0),
         Port(name='max_distance_m', type=float, default=0.0, doc='every PoI within this of home (0: no limit)', minimum=0.0),
         Port(name='fence_margin_m', type=float, default=5.0, doc="how far legs keep from a fence zone's edge", minimum=0.0, maximum=1000.0),
+        Port(name='transit_layer', type=bool, default=False, doc="the estimate flies every leg at altitude_m, down to a PoI only over it, as BuildMission's transit_layer builds it"),
         KeyPort(name='mission', type=str, default='mission', doc='the mission, whose fence zones legs go around', optional=True, of='executive.tree.blackboard.MissionContext'),
     ), (LeafRole.PLAN_ROUTE, ), None),
     'BuildMission': ('behaviours.build_mission', (
@@ -52,6 +53,7 @@ INDEX = {
         Port(name='acceptance_radius_m', type=float, default=0.0, doc="PoI reached within this distance (param2); 0: the autopilot's own (ArduPilot: always WPNAV_RADIUS)", minimum=0.0),
         Port(name='photo', type=bool, default=False, doc='take one photo at every PoI'),
         Port(name='end', type=str, default='rtl', doc='rtl: come home and land; land: land at the last PoI', choices=('rtl', 'land')),
+        Port(name='transit_layer', type=bool, default=False, doc="every leg at altitude_m, down to a PoI's own altitude only over it and along a survey's runs (a fleet's vehicles, each on its own layer)"),
     ), (LeafRole.BUILD_MISSION, ), None),
     'UploadMission': ('behaviours.upload_mission', (
         KeyPort(name='plan', type=str, default='mission_plan', doc='the plan to upload', of='executive.mission.types.MissionPlan'),
@@ -125,6 +127,7 @@ INDEX = {
         Port(name='cruise_speed_mps', type=float, default=5.0, doc="PlanRoute's horizontal speed", minimum=0.1),
         Port(name='endurance_min', type=float, default=15.0, doc="PlanRoute's flight time on a full pack", minimum=0.1),
         Port(name='battery_reserve_pct', type=float, default=20.0, doc="PlanRoute's charge left on landing", minimum=0.0, maximum=100.0),
+        Port(name='transit_layer', type=bool, default=False, doc="PlanRoute's: every leg at altitude_m"),
         Port(name='max_distance_m', type=float, default=0.0, doc="PlanRoute's radius from home (0: no limit)", minimum=0.0),
         Port(name='replan', type=str, default='on_new_poi', doc='on_new_poi: add and skip are taken; off: refused', choices=('on_new_poi', 'off')),
         Port(name='max_added_pois', type=int, default=20, doc='PoIs that may be added in one flight', minimum=0),

@@ -67,10 +67,12 @@ def camera_triggers(flight_log: Path) -> list[list[float]]:
 def test_a_survey_over_three_one_drops_out_its_band_flown_by_a_survivor_with_its_camera(tmp_path: Path) -> None:
     # missions/fleet-grid.yaml: the field survey in three bands; charlie's battery falls below its battery_low_pct
     # (the drop-out as a user writes it) and the rest of its band goes to a survivor as survey work. Timed from its
-    # arming: at @100 a loaded CI machine's start-up (130 simulated seconds) had it drop out before take-off.
+    # arming: at @100 a loaded CI machine's start-up (130 simulated seconds) had it drop out before take-off. At
+    # +50: on its 50 m layer to its band, then down to the survey's 40 m over the band's first point (+35 was in
+    # that descent, its band not begun).
     run = tmp_path / "run"
     done = fleet(str(ROOT / "missions" / "fleet-grid.yaml"), "--sim", "--speedup", SPEEDUP, "--sim-fault",
-                 "charlie:battery_low@armed+35", "--out", str(run), "--json")
+                 "charlie:battery_low@armed+50", "--out", str(run), "--json")
     s = summary_of(done)
     assert s["pois_total"] == s["pois_flown"] == 28, done.stderr[-3000:]
     assert [p["times_flown"] for p in s["pois"]] == [1] * 28

@@ -34,6 +34,7 @@ parameters:
   replan: {doc: "on_new_poi: PoIs added or skipped in flight (the onboard API) plan the rest again; off"}
   max_added_pois: {doc: PoIs that may be added in one flight}
   return_altitude_m: {doc: "the autopilot's RTL altitude above home, set before arming; 0: its own (a fleet: the layer)"}
+  transit_layer: {doc: "every leg at altitude_m, down to a PoI's own altitude only over it (a fleet: true)"}
 root:
   selector:
     name: Survey
@@ -78,6 +79,7 @@ root:
                                 endurance_min: $endurance_min
                                 battery_reserve_pct: $battery_reserve_pct
                                 max_distance_m: $max_distance_m
+                                transit_layer: $transit_layer
                                 replan: $replan
                                 max_added_pois: $max_added_pois
                                 verify: $verify_upload
@@ -94,12 +96,14 @@ root:
                           endurance_min: $endurance_min
                           battery_reserve_pct: $battery_reserve_pct
                           max_distance_m: $max_distance_m
+                          transit_layer: $transit_layer
                       - BuildMission:
                           altitude_m: $altitude_m
                           hold_s: $hold_s
                           acceptance_radius_m: $acceptance_radius_m
                           photo: $photo
                           end: $end
+                          transit_layer: $transit_layer
                       - UploadMission:
                           verify: $verify_upload
                           timeout_s: $upload_timeout_s
@@ -125,6 +129,7 @@ root:
                           endurance_min: $endurance_min
                           battery_reserve_pct: $battery_reserve_pct
                           max_distance_m: $max_distance_m
+                          transit_layer: $transit_layer
                           replan: $replan
                           max_added_pois: $max_added_pois
                           verify: $verify_upload

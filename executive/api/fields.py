@@ -132,12 +132,13 @@ def resume_fields(body: dict[str, Any]) -> dict[str, Any]:
     return {"holder": holder(body), "all_holds": every}
 
 
-POI_FIELDS = ("lat", "lon", "alt", "hold_s", "photo", "name", "trigger_m")
+POI_FIELDS = ("lat", "lon", "alt", "hold_s", "photo", "name", "trigger_m", "in_run")
 
 
 def parse_poi(body: Any, where: str = "") -> Poi:
     """A PoI from a request's JSON: lat, lon (required), alt, hold_s, photo, name, trigger_m (a survey's camera
-    from there on: a photo every trigger_m metres, 0 stops it; MAV_CMD_DO_SET_CAM_TRIGG_DIST)."""
+    from there on: a photo every trigger_m metres, 0 stops it; MAV_CMD_DO_SET_CAM_TRIGG_DIST), in_run (the leg to it
+    continues a survey's run, never lifted to a fleet vehicle's transit layer)."""
     if not isinstance(body, dict):
         raise BadField(where.rstrip(".") or "body", f"must be an object {{{', '.join(POI_FIELDS)}}}")
     unknown = set(body) - set(POI_FIELDS)
@@ -157,4 +158,8 @@ def parse_poi(body: Any, where: str = "") -> Poi:
     if name is not None and (not isinstance(name, str) or len(name) > 64):
         raise BadField(f"{where}name", "must be a string of at most 64 characters")
     trigger = number(body, "trigger_m", where, 0, 10000)
-    return Poi(lat, lon, photo=photo, alt=alt, hold_s=hold, name=name, where="api", trigger_m=trigger)
+    in_run = body.get("in_run", False)
+    if not isinstance(in_run, bool):
+        raise BadField(f"{where}in_run", f"must be true or false, not {in_run!r}")
+    return Poi(lat, lon, photo=photo, alt=alt, hold_s=hold, name=name, where="api", trigger_m=trigger,
+               in_run=in_run)

@@ -42,6 +42,10 @@ ACCEPTANCE_M = 3.0  # within this of a PoI it counts as flown (the simulator's a
 GAP_M = 20.0  # fixes further apart than this (a sparse stream, a lost link) cut a turn by no more than half this
 SAME_POINT_M = 1.0  # a waypoint this close to a PoI is that PoI
 AIRBORNE_M = 1.0  # above its home: in the air
+# And within this of a PoI's own altitude (the simulator says a waypoint reached within 1 m of it; ArduCopter's
+# WPNAV target is at it): a fleet vehicle over it on its transit layer, or on its way down to it, has not flown it
+# (seed 7, mission 49: bravo 1.2 m above its PoI when its EKF failsafe landed it, through the PoI).
+VERTICAL_M = 1.0
 FIX_AGE_S = 1.0  # another vehicle's last position older than this is not compared
 FIX_GAP_S = 2.0  # no fix for this long: the link was lost, and the tlog cannot say where the vehicle flew
 REALLOCATION_LIMIT_S = 5.0  # from the drop-out seen to the survivors' answers, on the coordinator's clock
@@ -104,13 +108,17 @@ def check_fleet(run: RunFolder, limit_s: float = REALLOCATION_LIMIT_S) -> FleetC
 
 
 def flown_by(run: RunFolder, i: int) -> list[str]:
-    """The vehicles that flew PoI ``i``: sent it as a waypoint, and passed within ACCEPTANCE_M of it."""
+    """The vehicles that flew PoI ``i``: sent it as a waypoint, and passed within ACCEPTANCE_M of it (at its own
+    altitude, within VERTICAL_M, where it has one) in its executive's hands: a pilot who took it over and
+    landed it through the PoI did not fly it."""
     lat, lon = run.pois[i]
+    alt = run.poi_alts[i] if i < len(run.poi_alts) else None
     out = []
     for name, v in run.vehicles.items():
         sent = [(u, seq) for u in v.uploads for seq, w in u.waypoints.items()
-                if distance_m(lat, lon, *w) <= SAME_POINT_M]
-        if sent and (passed(v, lat, lon) or any(_said_past(v, u, seq) for u, seq in sent)):
+                if distance_m(lat, lon, *w) <= SAME_POINT_M
+                and (alt is None or seq not in u.alts or abs(u.alts[seq] - alt) <= VERTICAL_M)]
+        if sent and (passed(v, lat, lon, alt, v.takeover_at) or any(_said_past(v, u, seq) for u, seq in sent)):
             out.append(name)
     return out
 
@@ -128,15 +136,20 @@ def _said_past(v: VehicleLogs, upload: Any, seq: int) -> bool:
         or any(upload.t <= t < until and s > seq for t, s in v.currents)
 
 
-def passed(v: VehicleLogs, lat: float, lon: float) -> bool:
+def passed(v: VehicleLogs, lat: float, lon: float, alt: float | None = None, until: float | None = None) -> bool:
     """Whether ``v``'s track came within ACCEPTANCE_M of the point: its fixes joined by straight lines (a
     turn at the point cut by half the line between the fixes either side of it, GAP_M at most), but for a jump
-    (thrown off course: _jumped), a line it never flew."""
+    (thrown off course: _jumped), a line it never flew. With ``alt`` (above home), only where it flew within
+    VERTICAL_M of that altitude; with ``until``, only before then."""
     from executive.sim.geometry import ne_to
-    if any(distance_m(lat, lon, f.lat, f.lon) <= ACCEPTANCE_M for f in v.fixes):
+
+    def level(rel_m: float) -> bool:
+        return alt is None or abs(rel_m - alt) <= VERTICAL_M
+    fixes = v.fixes if until is None else [f for f in v.fixes if f.t < until]
+    if any(distance_m(lat, lon, f.lat, f.lon) <= ACCEPTANCE_M and level(f.rel_m) for f in fixes):
         return True
-    for a, b in zip(v.fixes, v.fixes[1:]):
-        if (a.rel_m < AIRBORNE_M and b.rel_m < AIRBORNE_M) or _jumped(a, b):
+    for a, b in itertools.pairwise(fixes):
+        if (a.rel_m < AIRBORNE_M and b.rel_m < AIRBORNE_M) or _jumped(a, b) or not (level(a.rel_m) or level(b.rel_m)):
             continue
         an, ae = ne_to(lat, lon, a.lat, a.lon)
         bn, be = ne_to(lat, lon, b.lat, b.lon)

@@ -41,6 +41,7 @@ class Upload:
 
     t: float
     waypoints: dict[int, tuple[float, float]] = field(default_factory=dict)  # seq -> (lat, lon) of NAV_WAYPOINTs
+    alts: dict[int, float] = field(default_factory=dict)  # seq -> its altitude (z: above home, frame 3)
 
 
 @dataclass
@@ -79,6 +80,7 @@ class RunFolder:
     summary: dict[str, Any]  # summary.json ({} when none was written)
     pois: list[tuple[float, float]]  # the coordinator's PoIs (a survey's grid too)
     vehicles: dict[str, VehicleLogs]
+    poi_alts: list[float | None] = field(default_factory=list)  # each PoI's own altitude above home, if it has one
 
     @property
     def speedup(self) -> float:
@@ -126,6 +128,7 @@ def read_vehicle(folder: Path, name: str) -> VehicleLogs:
             if p.msg.command == WAYPOINT and p.msg.seq > 0:
                 scale = 1e7 if kind == "MISSION_ITEM_INT" else 1.0
                 uploads[-1].waypoints[p.msg.seq] = (p.msg.x / scale, p.msg.y / scale)
+                uploads[-1].alts[p.msg.seq] = float(p.msg.z)
         elif not p.out and kind == "MISSION_ITEM_REACHED":
             reached.append((t, int(p.msg.seq)))
         elif not p.out and kind == "MISSION_CURRENT" and (not currents or currents[-1][1] != p.msg.seq):
@@ -173,5 +176,6 @@ def read_run_folder(folder: Path, world: FleetWorld) -> RunFolder:
     pois = [(float(p["lat"]), float(p["lon"])) for p in state.get("pois") or ()]
     names = [v["name"] for v in world.fleet_document["vehicles"]]
     vehicles = {n: read_vehicle(folder, n) for n in names if (folder / f"{n}.tlog").exists()}
+    alts = [None if p.get("alt") is None else float(p["alt"]) for p in state.get("pois") or ()]
     return RunFolder(folder, world, read_events(folder / "coordinator.jsonl"), state, _json(folder / "summary.json"),
-                     pois, vehicles)
+                     pois, vehicles, alts)

@@ -260,7 +260,7 @@ def _pois_accounted(summary: dict[str, Any], tlog: Tlog, spec: Any) -> list[Viol
         out.append(Violation("pois_accounted", f"unconfirmed {unconfirmed} are not PoIs of the flight"))
     uploads = _last_mission_upload(tlog)
     if uploads:
-        poi_seqs = sorted(seq for seq, cmd in uploads.items() if cmd == mavlink.MAV_CMD_NAV_WAYPOINT and seq > 0)
+        poi_seqs = poi_waypoints(uploads)
         heard = {p.msg.seq for p in tlog.packets if not p.out and p.msg.get_type() == "MISSION_ITEM_REACHED"}
         # A PoI is confirmed by a MISSION_ITEM_REACHED of any seq from its waypoint to the next PoI's: PX4 reports a
         # waypoint followed by DO items with the last of them, and the last waypoint before RTL with the RTL's seq.
@@ -273,16 +273,33 @@ def _pois_accounted(summary: dict[str, Any], tlog: Tlog, spec: Any) -> list[Viol
     return out
 
 
-def _last_mission_upload(tlog: Tlog) -> dict[int, int]:
-    """seq -> MAV_CMD of the last mission the executive uploaded (mission_type 0)."""
-    items: dict[int, int] = {}
+def _last_mission_upload(tlog: Tlog) -> dict[int, tuple[int, float, float, float]]:
+    """seq -> (MAV_CMD, x, y, z) of the last mission the executive uploaded (mission_type 0)."""
+    items: dict[int, tuple[int, float, float, float]] = {}
     for p in tlog.sent():
         kind = p.msg.get_type()
         if kind == "MISSION_COUNT" and p.msg.mission_type == 0:
             items = {}
         elif kind in ("MISSION_ITEM_INT", "MISSION_ITEM") and p.msg.mission_type == 0:
-            items[p.msg.seq] = p.msg.command
+            m = p.msg
+            items[m.seq] = (m.command, float(m.x), float(m.y), float(m.z))
     return items
+
+
+def poi_waypoints(items: dict[int, tuple[int, float, float, float]]) -> list[int]:
+    """The seqs of the NAV_WAYPOINTs that are PoIs, from the items alone: not the climbs to and descents from a
+    transit layer (BuildMission's transit_layer), each at the NAV_TAKEOFF's altitude over the PoI beside it
+    in the mission (the next waypoint, or the one before), which is at an altitude of its own."""
+    waypoints = sorted(seq for seq, it in items.items() if it[0] == mavlink.MAV_CMD_NAV_WAYPOINT and seq > 0)
+    takeoff = next((it for _, it in sorted(items.items()) if it[0] == mavlink.MAV_CMD_NAV_TAKEOFF), None)
+
+    def transit(k: int) -> bool:
+        _, x, y, z = items[waypoints[k]]
+        if takeoff is None or abs(z - takeoff[3]) > 1e-3:
+            return False
+        beside = [items[waypoints[j]] for j in (k - 1, k + 1) if 0 <= j < len(waypoints)]
+        return any((bx, by) == (x, y) and abs(bz - z) > 1e-3 for _, bx, by, bz in beside)
+    return [seq for k, seq in enumerate(waypoints) if not transit(k)]
 
 
 def _ends_on_ground(summary: dict[str, Any], track: Track) -> list[Violation]:

@@ -22,7 +22,14 @@ from itertools import pairwise
 from typing import Any
 
 from executive.mission.limits import Limits, poi_problems
-from executive.mission.route.estimate import FlightModel, RouteParameters, Stop, estimate_flight_s
+from executive.mission.route.estimate import (
+    LAYER_TOLERANCE_M,
+    FlightModel,
+    RouteParameters,
+    Stop,
+    estimate_flight_s,
+    route_stops,
+)
 from executive.mission.types import Poi
 from executive.schema.clock import monotonic, stepped
 
@@ -68,6 +75,7 @@ class VehicleStart:
     # is held to its own check of the change, asked of the very function it calls (``refusal``).
     route: RouteParameters | None = None
     keep_order: bool = False  # in flight: its own PoIs flown in their order (a survey's), added ones after them
+    transit_layer: bool = False  # every leg on its layer, down to a PoI only over it (BuildMission's)
 
     @classmethod
     def planned(cls, name: str, position: tuple[float, float], home: tuple[float, float], route: RouteParameters,
@@ -77,7 +85,7 @@ class VehicleStart:
         has them) and its mission's limits."""
         return cls(name, position[0], position[1], home, route.model, charge_pct, route.battery_reserve_pct,
                    route.altitude_m, airborne, route.end == "rtl", route.hold_s, tuple(keep), limits, route,
-                   route.method == "as-given")
+                   route.method == "as-given", route.transit_layer)
 
     def refusal(self, added: Sequence[Poi], ordered: bool = False) -> str | None:
         """In flight: why its own check of the change (executive.mission.changes: the rest of the flight, its kept
@@ -115,7 +123,7 @@ class VehicleStart:
 
     def flight_s(self, pois: Sequence[Poi]) -> float:
         """PlanRoute's estimate of flying ``pois`` in this order from where it is (and back to its home)."""
-        stops = [self.stop(p) for p in pois]
+        stops = route_stops(pois, self.altitude_m, self.hold_s, self.transit_layer, closed=self.closed)
         if self.closed and stops and (self.lat, self.lon) != self.home:
             # The estimate's closing leg goes back to the start; in flight, home is elsewhere: its leg, at the
             # last stop's altitude (as the closing leg is flown), then the same descent.
@@ -281,7 +289,8 @@ class Arcs:
     """One vehicle's estimate decomposed over the model's arcs (seconds): ``start -> i`` the climb to i's
     altitude and the leg; ``i -> j`` i's hold and the leg (or the climb or descent it needs, if longer);
     ``i -> end`` i's hold, the leg home when closed, and the descent. Their sum over a route is
-    estimate_flight_s of it."""
+    estimate_flight_s of it. On a transit layer (``transit_layer``), a leg to a PoI not in a survey's run is the
+    climb to the layer, the leg on it and the descent to the PoI (executive.mission.route.estimate.route_stops)."""
 
     def __init__(self, start: VehicleStart, v: int, n_v: int, nodes: Sequence[Poi], metres: Any,
                  shared: dict[Any, Any] | None = None):
@@ -293,14 +302,27 @@ class Arcs:
         first = 2 * n_v
         # Legs between PoIs at one altitude (theirs, or the layer of every PoI that says none) are flown alike
         # by every vehicle of the same speeds and holds: computed once for them (``shared``).
+        layer = start.altitude_m
+        up = down = np.zeros(len(stops))
+        if start.transit_layer:  # from a PoI to the layer, and from the layer to a PoI (0: on it)
+            on = np.abs(alt - layer) <= LAYER_TOLERANCE_M
+            up = np.where(on, 0.0, np.where(alt < layer, (layer - alt) / m.climb_mps, (alt - layer) / m.descent_mps))
+            down = np.where(on, 0.0, np.where(alt < layer, (layer - alt) / m.descent_mps,
+                                              (alt - layer) / m.climb_mps))
         key = (m.cruise_mps, m.climb_mps, m.descent_mps, start.hold_s,
                start.altitude_m if any(p.alt is None for p in nodes) and any(p.alt is not None for p in nodes)
-               else None)
+               else None, layer if start.transit_layer else None)
         if shared is not None and key in shared:
             self.between = shared[key]
         else:
             legs = metres[first:, first:] / m.cruise_mps
-            if key[-1] is None and (any(p.alt is None for p in nodes) or len({s.alt_m for s in stops}) <= 1):
+            if start.transit_layer:
+                rise = alt[None, :] - alt[:, None]
+                along = np.maximum(legs, np.where(rise > 0, rise / m.climb_mps, -rise / m.descent_mps))
+                across = up[:, None] + legs + down[None, :]
+                runs = np.array([p.in_run for p in nodes], dtype=bool)
+                self.between = np.where(runs[None, :], along, across) + self.hold[:, None]
+            elif key[-2] is None and (any(p.alt is None for p in nodes) or len({s.alt_m for s in stops}) <= 1):
                 self.between = legs + self.hold[:, None]  # one altitude: no climb between PoIs
             else:
                 rise = alt[None, :] - alt[:, None]
@@ -309,8 +331,14 @@ class Arcs:
             if shared is not None:
                 shared[key] = self.between
         self.out = alt / m.climb_mps + metres[v, first:] / m.cruise_mps
+        if start.transit_layer:  # up to the layer, across, down to the PoI (but to one that goes on a run)
+            runs = np.array([p.in_run for p in nodes], dtype=bool)
+            self.out = np.where(runs, self.out, layer / m.climb_mps + metres[v, first:] / m.cruise_mps + down)
         back = metres[first:, n_v + v] / m.cruise_mps if start.closed else np.zeros(len(stops))
-        self.back = self.hold + back + alt / m.descent_mps
+        if start.transit_layer and start.closed:  # its RTL climbs to the layer first
+            self.back = self.hold + up + back + layer / m.descent_mps
+        else:
+            self.back = self.hold + back + alt / m.descent_mps
 
     def alone(self, i: int) -> float:
         return float(self.out[i] + self.back[i])

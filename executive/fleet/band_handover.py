@@ -89,8 +89,9 @@ def with_triggers(indices: Sequence[int], pois: Sequence[Poi], survey: Survey) -
     """The PoIs at ``indices`` (fleet numbers, in order) as one survivor flies them: the camera on at each run's
     first point and off at its last (a run: consecutive points of the fleet's grid), where the survey takes
     photos by distance; between, each point's own trigger (a survey without ``trigger_in_turnaround`` switches
-    at every entry and exit)."""
-    out = [pois[i] for i in indices]
+    at every entry and exit). Each run's first point is reached on the survivor's layer (``in_run`` false), the
+    rest along the run."""
+    out = [dataclasses.replace(pois[i], in_run=k > 0 and indices[k - 1] == i - 1) for k, i in enumerate(indices)]
     if survey.photos != "distance" or not survey.trigger_m:
         return out
     for k, i in enumerate(indices):

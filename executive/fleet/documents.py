@@ -64,4 +64,6 @@ def _poi(poi: Poi) -> dict[str, Any]:
         value = getattr(poi, key)
         if value is not None:
             out[key] = value
+    if poi.in_run:
+        out["in_run"] = True
     return out

@@ -53,7 +53,8 @@ def dropout_reason(v: VehicleTrack, alive: bool | None, now: float, lost_after_s
 
 def poi_json(p: Poi) -> dict[str, Any]:
     return {k: v for k, v in dict(lat=p.lat, lon=p.lon, alt=p.alt, hold_s=p.hold_s, photo=p.photo,
-                                  name=p.name, trigger_m=p.trigger_m).items() if v is not None}
+                                  name=p.name, trigger_m=p.trigger_m, in_run=p.in_run or None).items()
+            if v is not None}
 
 
 def start_of(v: VehicleTrack, route: RouteParameters, home: tuple[float, float], pois: Sequence[Poi],

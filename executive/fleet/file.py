@@ -74,6 +74,7 @@ SYSID_PORT = Port("sysid", int, None, "the system id on that connection", minimu
 NAME_FORM = re.compile(r"[A-Za-z0-9][A-Za-z0-9_-]{0,31}$")
 ALTITUDE = "altitude_m"  # the tree parameter a vehicle's layer is set on
 RETURN_ALTITUDE = "return_altitude_m"  # the tree parameter of its autopilot's RTL altitude, set to its layer too
+TRANSIT_LAYER = "transit_layer"  # the tree parameter that flies every leg on the layer (BuildMission's port)
 
 
 @dataclass(frozen=True)
@@ -270,7 +271,7 @@ def _layered(tree: TreeSpec, given: Located, index: int, layer_m: float, node: L
         checker.errors.extend(scratch.errors)
         return None, {}
     plain = given.plain()
-    setting: dict[str, float] = {}
+    setting: dict[str, float | bool] = {}
     if index and layer_m:
         if ALTITUDE not in tree.parameters or not isinstance(values.get(ALTITUDE), (int, float)):
             checker.error(node.loc, f"the fleet's layers set the tree's parameter {ALTITUDE!r}, which "
@@ -282,6 +283,10 @@ def _layered(tree: TreeSpec, given: Located, index: int, layer_m: float, node: L
     # layer before it flies home, where the tree lets the autopilot's RTL altitude be set and the file does not.
     if RETURN_ALTITUDE in tree.parameters and RETURN_ALTITUDE not in plain and isinstance(layer, (int, float)):
         setting[RETURN_ALTITUDE] = float(layer)
+    # And every leg of its mission on its layer, down to the work's altitude only over the work (the PoI, the
+    # survey's run): a vehicle leaves its layer only there, at its take-off and at its landing.
+    if TRANSIT_LAYER in tree.parameters and TRANSIT_LAYER not in plain:
+        setting[TRANSIT_LAYER] = True
     if setting:
         plain.update(setting)
         at = {name: given.key_locs.get(name, given.loc) for name in setting}

@@ -46,8 +46,9 @@ class CoordinatorState(Protocol):
 
 
 def poi_record(p: Poi) -> dict[str, Any]:
+    """A PoI as executives.json keeps it: with a survey's camera and runs, for a band handed over after an attach."""
     return {"lat": p.lat, "lon": p.lon, "alt": p.alt, "hold_s": p.hold_s, "photo": p.photo, "name": p.name,
-            "trigger_m": p.trigger_m}  # a survey's camera, for a band handed over after an attach
+            "trigger_m": p.trigger_m, "in_run": p.in_run}
 
 
 def save(c: CoordinatorState) -> None:

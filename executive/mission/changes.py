@@ -229,7 +229,8 @@ def changed_from_log(plan: dict[str, Any], changes: dict[str, Any], route: dict[
     items = tuple(MissionItem(**f) for f in fields)
     new_plan = MissionPlan(items, tuple(plan["poi_seqs"]),
                            int(plan["end_seq"]), bool(plan["home_slot"]), bool(plan.get("lands", True)),
-                           tuple(plan.get("detour_seqs") or ()), BuildParameters(**built) if built else None)
+                           tuple(plan.get("detour_seqs") or ()), BuildParameters(**built) if built else None,
+                           tuple(plan.get("transit_seqs") or ()))
     history = tuple(ChangeRecord(**h) for h in changes.get("history") or ())
     record = MissionChanges(tuple(changes["ids"]), tuple(changes.get("done") or ()), tuple(changes.get("added") or ()),
                             tuple(changes.get("skipped") or ()), history,

@@ -74,6 +74,8 @@ def plan_flight(document: MissionDocument, use: PoiUse, build: BuildParameters, 
             roles.append(poi.label(numbers[seq] + 1) + (f": {poi.where}" if poi.where else ""))
         elif seq == plan.end_seq:
             roles.append("end")
+        elif seq in plan.transit_seqs:
+            roles.append("on the transit layer")
         elif seq in plan.detour_seqs:
             roles.append("detour around a fence zone")
         else:

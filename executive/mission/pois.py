@@ -64,11 +64,13 @@ class PoiSource:
 
 
 INLINE_FIELDS = {"lat": "degrees", "lon": "degrees", "alt": "metres above home", "hold_s": "seconds",
-                 "name": "text", "photo": "true|false"}
+                 "name": "text", "photo": "true|false", "in_run": "true|false"}
 
 
 def parse_inline(node: Located) -> tuple[list[Poi], list[SchemaError]]:
-    """PoIs from a YAML list of ``[lat, lon]`` or ``{lat, lon, alt, hold_s, name, photo}`` (1-based in messages)."""
+    """PoIs from a YAML list of ``[lat, lon]`` or ``{lat, lon, alt, hold_s, name, photo, in_run}`` (1-based in
+    messages). ``in_run``: the leg to it continues a survey's run (a fleet's share of a grid), never lifted to a
+    transit layer (BuildMission's ``transit_layer``)."""
     pois, errors = [], []
     expected = "expected [lat, lon] or {" + ", ".join(f"{k}: {v}" for k, v in INLINE_FIELDS.items()) + "}"
     for number, entry in enumerate(node.value, start=1):
@@ -93,7 +95,8 @@ def parse_inline(node: Located) -> tuple[list[Poi], list[SchemaError]]:
         pois.append(Poi(float(lat), float(lon), photo if isinstance(photo, bool) else None,
                         float(alt) if isinstance(alt, (int, float)) else None,
                         float(hold) if isinstance(hold, (int, float)) else None,
-                        name if isinstance(name, str) else None, where=str(entry.loc)))
+                        name if isinstance(name, str) else None, where=str(entry.loc),
+                        in_run=values.get("in_run") is True))
     if not pois and not errors:
         errors.append(SchemaError(node.loc, "the PoI list is empty"))
     return pois, errors
@@ -111,6 +114,7 @@ def _inline_types(values: dict[str, object]) -> str | None:
         return "hold_s must not be negative"
     if "name" in values and not isinstance(values["name"], str):
         return "name must be text"
-    if "photo" in values and not isinstance(values["photo"], bool):
-        return "photo must be true or false"
+    for key in ("photo", "in_run"):
+        if key in values and not isinstance(values[key], bool):
+            return f"{key} must be true or false"
     return None

@@ -54,6 +54,7 @@ class Poi:
     name: str | None = None
     where: str = field(default="", compare=False)  # file:line (or byte offset, or JSON path) it came from
     trigger_m: float | None = None  # from here on a photo every this many metres (DO_SET_CAM_TRIGG_DIST); 0 stops
+    in_run: bool = False  # the leg to it continues a survey's run: never lifted to a transit layer
 
     def label(self, number: int) -> str:
         """"PoI 3 'tower'" for messages (``number`` is 1-based)."""
@@ -94,8 +95,9 @@ class MissionPlan:
     end_seq: int  # seq of the final item (RTL / LAND for a built mission)
     home_slot: bool  # seq 0 is the autopilot's home (ArduPilot)
     lands: bool = True  # the final item puts the vehicle on the ground (RTL, LAND); else it holds there
-    detour_seqs: tuple[int, ...] = ()  # waypoints that take a leg around a fence zone (no PoI)
+    detour_seqs: tuple[int, ...] = ()  # waypoints of no PoI: around a fence zone, and transit_seqs
     built_with: object = field(default=None, compare=False)  # the BuildParameters it was built with (to rebuild)
+    transit_seqs: tuple[int, ...] = ()  # of detour_seqs, the climbs to and descents from the transit layer
 
     def progress(self, reached: tuple[int, ...], highest_seq: int | None) -> Progress:
         """PoIs reached (MISSION_ITEM_REACHED seen) or passed (MISSION_CURRENT went beyond them).

@@ -34,6 +34,10 @@ NAMES = ("alpha", "bravo", "charlie")
 # from home, two for each vehicle.
 SURVEY_POIS = (0, 1, 2, 7, 8, 9)
 MIXED_SPEEDUP = SPEEDUP / 2
+# Under every layer (40, 45 and 50 m): each vehicle flies its legs on its layer and comes down to each PoI over it
+# (BuildMission's transit_layer, set by the fleet), then climbs back.
+POI_ALT_M = 35.0
+OVER_M = 8.0  # a vehicle this close to a PoI or its home may be off its layer: its descent, climb, take-off, landing
 
 
 def survey_pois() -> list[list[float]]:
@@ -47,7 +51,7 @@ def write_fleet(folder: Path, vehicles: list[Any]) -> Path:
            "vehicles": [{"name": name, "connection": v.url, "autopilot": "px4" if v.kind == "px4" else "ardupilot",
                          "sysid": v.sysid, "home": [v.home[0], v.home[1], v.home[2]]}
                         for name, v in zip(NAMES, vehicles)],
-           "work": [{"lat": lat, "lon": lon} for lat, lon in survey_pois()],
+           "work": [{"lat": lat, "lon": lon, "alt": POI_ALT_M} for lat, lon in survey_pois()],
            "allocation": {"objective": "makespan", "time_limit_s": 1},
            "separation": {"layer_m": 5, "horizontal_m": 15}, "lost_after_s": 10}
     path = folder / "fleet.yaml"
@@ -114,6 +118,24 @@ def check_apart_taking_off(run: Path) -> None:
     assert closest is None or closest.horizontal_m >= 15, closest
     went = [e["vehicle"] for e in events(run) if e["kind"] == "takeoff"]
     assert went == ["bravo", "alpha"], went  # charlie (50 m) released first, then bravo (45 m), then alpha
+
+
+def check_on_layers_between_pois(run: Path) -> None:
+    """From the autopilots' own tlogs: airborne and more than OVER_M from every PoI and from its home, each vehicle
+    was on its layer (within 1.5 m): it left its layer only over the work, at its take-off and at its landing."""
+    from executive.mission.geodesy import distance_m
+    from tests.fleet_tracks import samples
+    pois = survey_pois()
+    for name in NAMES:
+        layer = float(yaml.safe_load((run / f"{name}.mission.yaml").read_text())["parameters"]["altitude_m"])
+        track = [s for s in samples(run / f"{name}.tlog") if s.lat or s.lon]
+        home = (track[0].lat, track[0].lon)
+        away = [s for s in track if s.airborne and all(distance_m(s.lat, s.lon, *p) > OVER_M for p in [*pois, home])]
+        off = [s for s in away if abs(s.alt_rel_m - layer) > 1.5]
+        print(f"{name}: {len(away)} fixes away from the work and home, {len(off)} off its {layer:g} m layer")
+        assert away and not off, (name, layer, off[:5])
+        low = [s for s in track if s.airborne and any(distance_m(s.lat, s.lon, *p) < 2.5 for p in pois)]
+        assert low and min(s.alt_rel_m for s in low) < POI_ALT_M + 1.0, (name, "never down at a PoI")
 
 
 def check_every_poi_once_each_home(s: dict[str, Any], landed: list[str]) -> None:
@@ -198,6 +220,7 @@ def test_three_arducopters_split_the_survey_one_drops_out_the_others_fly_its_poi
     assert code == s["exit_code"] == 1, err[-4000:]
     check_apart_on_the_way_home(run)
     check_apart_taking_off(run)
+    check_on_layers_between_pois(run)
 
 
 @pytest.mark.timeout(420)
@@ -220,3 +243,4 @@ def test_two_arducopters_and_a_px4_split_the_survey_and_each_lands_home(sitl_fle
     assert code == s["exit_code"] == 0, err[-4000:]
     check_apart_on_the_way_home(run)
     check_apart_taking_off(run)
+    check_on_layers_between_pois(run)

@@ -56,6 +56,39 @@ def estimate_flight_s(start: tuple[float, float], stops: Sequence[Stop], closed:
     return seconds + alts[-1] / model.descent_mps
 
 
+# A PoI this close to the layer is on it (executive.mission.builder's LAYER_TOLERANCE_M).
+LAYER_TOLERANCE_M = 0.5
+
+
+def route_stops(pois: Sequence[Any], altitude_m: float, hold_s: float, transit_layer: bool = False,
+                detours: Sequence[Sequence[tuple[float, float]]] = (), closed: bool = False) -> list[Stop]:
+    """The stops of a flight over ``pois`` (executive.mission.types.Poi) in this order, as
+    executive.mission.builder flies them: each leg's detours, each PoI at its own altitude (else ``altitude_m``)
+    with its hold. With ``transit_layer``, each leg that does not continue a survey's run (``in_run``) on the
+    layer: a stop over the PoI it leaves and one over the PoI it leads to, each at ``altitude_m``, where that
+    PoI is off the layer; and ``closed``, the RTL's climb to the layer over the last PoI."""
+    def off(alt: float) -> bool:
+        return abs(alt - altitude_m) > LAYER_TOLERANCE_M
+    stops: list[Stop] = []
+    alt = altitude_m
+    for leg, poi in enumerate(pois):
+        before, alt = alt, poi.alt if poi.alt is not None else altitude_m
+        transit = transit_layer and not poi.in_run
+        if transit and leg and off(before):
+            stops.append(Stop(pois[leg - 1].lat, pois[leg - 1].lon, altitude_m))
+        stops += [Stop(lat, lon, altitude_m if transit else alt) for lat, lon in (detours[leg] if leg < len(detours)
+                                                                                  else ())]
+        if transit and off(alt):
+            stops.append(Stop(poi.lat, poi.lon, altitude_m))
+        stops.append(Stop(poi.lat, poi.lon, alt, poi.hold_s if poi.hold_s is not None else hold_s))
+    if closed and pois:
+        if transit_layer and off(alt):
+            stops.append(Stop(pois[-1].lat, pois[-1].lon, altitude_m))
+        if len(pois) < len(detours):
+            stops += [Stop(lat, lon, stops[-1].alt_m) for lat, lon in detours[len(pois)]]
+    return stops
+
+
 @dataclass(frozen=True)
 class RouteParameters:
     """What PlanRoute (and ``bt-exec plan``) plan with: its ports, in one place."""
@@ -71,6 +104,7 @@ class RouteParameters:
     battery_reserve_pct: float = 20.0
     max_distance_m: float = 0.0  # 0: no limit
     fence_margin_m: float = 5.0  # how far a leg keeps from a fence zone's edge
+    transit_layer: bool = False  # every leg at altitude_m, down to a PoI only over it (BuildMission's)
 
     @classmethod
     def from_ports(cls, params: dict[str, Any]) -> RouteParameters:
@@ -101,13 +135,7 @@ def plan_pois(pois: Sequence[Any], start: tuple[float, float], p: RouteParameter
     ordered = [pois[i] for i in route.order]
     nodes = [0] + [i + 1 for i in route.order] + ([0] if closed else [])
     detours = tuple(tuple(legs.corners(a, b)) for a, b in pairwise(nodes)) if legs is not None else ()
-    stops = []
-    for leg, poi in enumerate(ordered):
-        alt = poi.alt if poi.alt is not None else p.altitude_m
-        stops += [Stop(lat, lon, alt) for lat, lon in (detours[leg] if detours else ())]
-        stops.append(Stop(poi.lat, poi.lon, alt, poi.hold_s if poi.hold_s is not None else p.hold_s))
-    if closed and detours:
-        stops += [Stop(lat, lon, stops[-1].alt_m) for lat, lon in detours[-1]]
+    stops = route_stops(ordered, p.altitude_m, p.hold_s, p.transit_layer, detours, closed)
     seconds = estimate_flight_s(start, stops, closed, p.model)
     return ordered, RoutePlan(route.order, route.length_m, closed, method, seconds, p.model.battery_pct(seconds),
                               detours if any(detours) else (), farthest_return(stops, [start, *landings]), p)

@@ -117,7 +117,7 @@ class Survey:
             stop = self.photos == "each_point" and p.kind is not Kind.TURNAROUND
             name = f"transect {p.transect} {p.kind}"
             out.append(Poi(p.lat, p.lon, stop or None, self.altitude_m, HOVER_HOLD_S if stop else 0.0, name,
-                           where=f"{self.area.where}: {name}", trigger_m=trigger))
+                           where=f"{self.area.where}: {name}", trigger_m=trigger, in_run=n > 0))
         notched = [(n, m) for n, m in enumerate(outside, start=1) if m >= NOTCH_MIN_M]
         warnings = [f"survey of {self.area.where}: {len(notched)} of {len(grid)} transects cross a concave notch "
                     f"of the area and fly over ground outside it (" + ", ".join(

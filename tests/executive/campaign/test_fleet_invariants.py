@@ -11,6 +11,7 @@ from executive.campaign.fleet_invariants import (
     check_fleet,
     ends_on_ground,
     every_poi_accounted,
+    passed,
     reallocation_in_time,
     separation,
 )
@@ -84,12 +85,12 @@ def world(names=("alpha", "bravo"), faults=()):
                       dict.fromkeys(names, "ardupilot"), {n: [] for n in names}, list(faults))
 
 
-def folder_of(tmp_path, events=(), uncovered=None, w=None):
+def folder_of(tmp_path, events=(), uncovered=None, w=None, alt=None):
     w = w or world()
     (tmp_path / "coordinator.jsonl").write_text("".join(json.dumps({"time": START + e[0], "kind": e[1], **e[2]})
                                                         + "\n" for e in [(0.0, "release", {}), *events]))
-    (tmp_path / "coordinator.json").write_text(json.dumps({"speedup": 1.0, "uncovered": uncovered or {},
-                                                           "pois": [{"lat": a, "lon": b} for a, b in POIS]}))
+    pois = [{"lat": a, "lon": b, "alt": alt} for a, b in POIS]
+    (tmp_path / "coordinator.json").write_text(json.dumps({"speedup": 1.0, "uncovered": uncovered or {}, "pois": pois}))
     (tmp_path / "summary.json").write_text(json.dumps({"pois": []}))
     return read_run_folder(tmp_path, w)
 
@@ -146,6 +147,34 @@ def test_a_poi_passed_but_not_its_own_is_not_flown(tmp_path):
     b.fly([POIS[0], POIS[1]], rel_m=45, sent=[POIS[1]])
     a.close(), b.close()
     assert every_poi_accounted(folder_of(tmp_path), lambda t: t) == []
+
+
+def test_a_poi_passed_over_on_a_transit_layer_is_not_flown(tmp_path):
+    """bravo, sent PoI 1 (at 40 m) as a waypoint, passes over it at 50 m (its layer, on its way down to it, when
+    it dropped out): alpha flew it at 40 m, and only alpha flew it."""
+    a, b = Vehicle(tmp_path, "alpha", 1), Vehicle(tmp_path, "bravo", 2)
+    a.fly([POIS[0]], rel_m=40)
+    b.fly([POIS[0], POIS[1]], rel_m=50, sent=[POIS[0], POIS[1]])
+    a.close(), b.close()
+    found = every_poi_accounted(folder_of(tmp_path, alt=40.0), lambda t: t)
+    assert len(found) == 1 and found[0].detail.startswith("PoI 2 flown by no vehicle"), found  # bravo only over it
+    assert every_poi_accounted(folder_of(tmp_path), lambda t: t)[0].detail.startswith("PoI 1 flown by 2 vehicles")
+
+
+def test_a_poi_a_pilot_lands_a_vehicle_through_is_not_flown(tmp_path):
+    """Fleet campaign seed 7, mission 93: charlie, coming down over its first PoI, was taken over (LOITER, then
+    LAND) and landed through it; alpha flew it after charlie's drop-out, and only alpha flew it."""
+    a, b = Vehicle(tmp_path, "alpha", 1), Vehicle(tmp_path, "bravo", 2)
+    a.fly([POIS[1]], rel_m=40)
+    b.upload(0.0, [POIS[1]])
+    for k in range(30):  # 50 m over PoI 2 from t=0; LOITER nobody asked for at t=5, then down through 40 m
+        b.heartbeat(k, AUTO if k < 5 else LOITER)
+        b.at(k, *POIS[1], 50.0 - max(0, k - 5) * 2.0)
+    a.close(), b.close()
+    run = folder_of(tmp_path, alt=40.0)
+    assert [f.detail for f in every_poi_accounted(run, lambda t: t)] == [
+        "PoI 1 flown by no vehicle, and not reported uncovered"]  # (not this test's), and PoI 2 by alpha alone
+    assert passed(run.vehicles["bravo"], *POIS[1], 40.0)  # in the pilot's hands, it did come down through it
 
 
 def test_a_poi_a_vehicle_was_thrown_across_is_not_flown(tmp_path):

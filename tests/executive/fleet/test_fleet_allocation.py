@@ -261,3 +261,28 @@ def test_a_poi_a_search_cut_short_left_out_goes_where_it_fits(monkeypatch):
     assert [i for i, _ in full.uncovered] == [5] and "no vehicle has the charge" in full.uncovered[0][1]
     for s in tight:
         assert full.estimates_s[s.name] <= s.budget_s
+
+
+@pytest.mark.parametrize("closed", [True, False])
+def test_on_a_transit_layer_the_arcs_add_up_to_planroutes_estimate_of_the_route(closed):
+    """A vehicle on its 50 m layer (transit_layer) over PoIs at 40 m, some of them along a run (in_run), some on
+    the layer: the solver's arcs, summed over a route, are its flight_s (PlanRoute's estimate of the same stops:
+    the climb to the layer over the PoI it leaves, the leg, the descent over the next)."""
+    import dataclasses
+
+    import numpy as np
+
+    from executive.fleet.allocation import Arcs
+    from executive.mission.route.solver import distance_matrix
+    pois = grid(6)
+    pois = [dataclasses.replace(p, alt=None if k == 3 else 40.0, in_run=k in (1, 2, 5), hold_s=2.0 * (k % 2))
+            for k, p in enumerate(pois)]
+    s = dataclasses.replace(start("charlie", near(*HOME, 6), altitude=50.0), transit_layer=True, closed=closed)
+    metres = np.asarray(distance_matrix([(s.lat, s.lon), s.home, *((p.lat, p.lon) for p in pois)]), dtype=float)
+    arcs = Arcs(s, 0, 1, pois, metres)
+    for order in ([0, 1, 2, 3, 4, 5], [4, 3, 0, 1, 2, 5], [1, 5]):
+        summed = arcs.out[order[0]] + sum(arcs.between[a, b] for a, b in itertools.pairwise(order)) \
+            + arcs.back[order[-1]]
+        assert summed == pytest.approx(s.flight_s([pois[i] for i in order]), abs=1e-6), order
+    plain = dataclasses.replace(s, transit_layer=False)
+    assert s.flight_s(pois) > plain.flight_s(pois) + 3 * 10 / 1.5  # three descents of 10 m, at least

@@ -61,7 +61,9 @@ def test_the_camera_on_at_each_runs_first_point_and_off_at_its_last():
     grid = t.pois()
     flown = with_triggers([4, 5, 6, 7], grid, t)
     assert [p.trigger_m for p in flown] == [None, 12.0, 0.0, 0.0]
-    assert with_triggers([4, 5], grid, dataclasses.replace(t, photos="none")) == grid[4:6]
+    # Without photos by distance, the points as they are, but the run's first reached from the layer.
+    assert with_triggers([4, 5], grid, dataclasses.replace(t, photos="none")) == [
+        dataclasses.replace(grid[4], in_run=False), grid[5]]
 
 
 def test_the_run_folder_keeps_each_points_camera_trigger_for_an_attach():

@@ -1,5 +1,6 @@
 """The fleet file: checked whole with file:line like a mission file, and each vehicle's own mission file from it."""
 
+import dataclasses
 import shutil
 import textwrap
 
@@ -58,6 +59,8 @@ def test_vehicles_get_their_layer_and_their_own_parameters(tmp_path):
     assert alpha.parameters["altitude_m"] == 40 and bravo.parameters["altitude_m"] == 47
     # Each autopilot's RTL climbs to the vehicle's own layer: two returning at once are not on one level.
     assert alpha.parameters["return_altitude_m"] == 40 and bravo.parameters["return_altitude_m"] == 47
+    # And every leg of the mission on that layer, down to a PoI's own altitude only over it (BuildMission).
+    assert alpha.parameters["transit_layer"] is bravo.parameters["transit_layer"] is True
     assert alpha.parameters["endurance_min"] == 15 and bravo.parameters["endurance_min"] == 12
     route = bravo.route_parameters()
     assert (route.altitude_m, route.endurance_min, route.battery_reserve_pct) == (47, 12, 30)
@@ -139,7 +142,8 @@ def test_each_vehicles_mission_file_loads_and_checks(tmp_path, capsys):
     fleet = load_fleet(ROOT / "missions" / "fleet.yaml", leaf_registry())
     pois = fleet.work.read()
     for vehicle, share in zip(fleet.vehicles, (pois[:3], pois[3:6], pois[6:])):
-        share = [*share[:-1], Poi(share[-1].lat, share[-1].lon, alt=35.0, hold_s=2.0, name="mast")]
+        share = [*share[:-2], dataclasses.replace(share[-2], alt=35.0),
+                 Poi(share[-1].lat, share[-1].lon, alt=35.0, hold_s=2.0, name="mast", in_run=True)]
         document = fleet.mission_document(vehicle, share)
         path = tmp_path / "elsewhere" / f"{vehicle.name}.yaml"
         path.parent.mkdir(exist_ok=True)
@@ -150,7 +154,8 @@ def test_each_vehicles_mission_file_loads_and_checks(tmp_path, capsys):
         assert mission.connection.target_system == vehicle.sysid
         read = mission.pois.read()
         assert [(p.lat, p.lon) for p in read] == [(p.lat, p.lon) for p in share]
-        assert (read[-1].alt, read[-1].hold_s, read[-1].name) == (35.0, 2.0, "mast")
+        assert (read[-1].alt, read[-1].hold_s, read[-1].name, read[-1].in_run) == (35.0, 2.0, "mast", True)
+        assert not read[-2].in_run and mission.parameters["transit_layer"] is True
         assert main(["check", str(path)]) == 0, capsys.readouterr().err
     charlie = load_mission(tmp_path / "elsewhere" / "charlie.yaml", leaf_registry())
     assert charlie.parameters["endurance_min"] == 12

@@ -3,6 +3,7 @@ triggers (``ordered``, ``trigger_m``), after the PoIs left; a survey's own PoIs 
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import pytest
@@ -84,3 +85,33 @@ def test_the_api_takes_a_pois_trigger_and_an_ordered_request():
         parse_poi({"lat": -30.07, "lon": -51.11, "trigger_m": -1})
     req = RequestInbox().submit(RequestKind.ADD_POIS, pois=(poi,), ordered=True)
     assert req.ordered and req.describe() == "add 1 PoI in order"
+
+
+def test_a_band_handed_to_a_vehicle_on_another_layer_is_reached_on_its_layer_and_flown_at_the_surveys():
+    # A fleet's survivor on its 50 m layer (transit_layer) takes a band surveyed at 40 m: the leg there goes over
+    # the band's first point at 50 m and down; along the run (in_run) every point at 40 m, no climb between.
+    own = [dataclasses.replace(p, in_run=k > 0) for k, p in enumerate(lawnmower(100.0, 2))]
+    params = RouteParameters(altitude_m=50, max_distance_m=2000, endurance_min=60)
+    ordered, route = plan_pois(own, HOME, params, keep_order=True, home=HOME)
+    plan = build_mission(ordered, BuildParameters(altitude_m=50, transit_layer=True), Autopilot.ARDUPILOT, HOME,
+                         HOME)
+    assert [plan.items[s].z for s in plan.transit_seqs] == [50.0]  # over its own first point only
+    block = [dataclasses.replace(p, in_run=k > 0) for k, p in enumerate(lawnmower(300.0, 2))]
+    new = replan(initial(plan, ordered, route, None), plan, Progress(1, 4, None, (), (1,)), add=tuple(block),
+                 position=_east(100, 0), home=HOME, autopilot=Autopilot.ARDUPILOT, charge_pct=90.0,
+                 route_parameters=params, max_added=20, keep_order=True, ordered=True)
+    items = new.plan.items
+    # From mid-run (the own run's second point next, in_run): not lifted; then up over the own run's last point,
+    # across on the layer, down over the band's first point.
+    assert [items[s].z for s in new.plan.poi_seqs] == [40.0] * 7
+    first_block = new.plan.poi_seqs[3]
+    assert [(items[s].z, round(items[s].lat_deg, 6)) for s in new.plan.transit_seqs] == [
+        (50.0, round(own[-1].lat, 6)), (50.0, round(block[0].lat, 6))]
+    assert new.plan.transit_seqs[-1] == first_block - 1 and new.plan.transit_seqs[0] > new.plan.poi_seqs[2]
+
+
+def test_the_api_takes_a_pois_place_in_a_run():
+    assert parse_poi({"lat": -30.07, "lon": -51.11, "in_run": True}).in_run
+    assert not parse_poi({"lat": -30.07, "lon": -51.11}).in_run
+    with pytest.raises(BadField, match="in_run"):
+        parse_poi({"lat": -30.07, "lon": -51.11, "in_run": 1})
