@@ -3,6 +3,7 @@ planned again as its own mission file plans it (the loader's checks and PlanRout
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -96,6 +97,22 @@ def landing_note(fleet: Fleet, homes: dict[str, Home]) -> str | None:
             f"layer first, the other holding on its layer)")
 
 
+def work_level_note(fleet: Fleet, work: Sequence[Poi]) -> str | None:
+    """A vehicle whose layer is the work's own level (a survey's altitude_m, a PoI's alt): it flies to its work,
+    and to work handed over, on the others' work level, where only the separation watch keeps them apart."""
+    from executive.fleet.positions import level_m
+    altitudes = sorted({p.alt for p in work if p.alt is not None})
+    on = [(v.name, float(layer)) for v in fleet.vehicles for layer in [v.parameters.get("altitude_m")]
+          if isinstance(layer, (int, float)) and any(abs(layer - a) < level_m(fleet.layer_m) for a in altitudes)]
+    if not on:
+        return None
+    names = ", ".join(f"{name}'s layer ({layer:g} m)" for name, layer in on)
+    levels = ", ".join(f"{a:g}" for a in altitudes)
+    return (f"{names} is the work's own level ({levels} m): to and from its work, and to work handed over, it "
+            f"crosses the others' work on their level, kept apart there only by the separation watch; a mission "
+            f"altitude_m of {altitudes[-1] + fleet.layer_m:g} m or more puts every layer above the work")
+
+
 def plan_fleet(fleet: Fleet, home: tuple[float, float, float] | None = None,
                time_limit_s: float | None = None) -> FleetPlan:
     """The fleet's work over its vehicles from their homes, on full packs (ImportError without OR-Tools)."""
@@ -110,8 +127,12 @@ def plan_fleet(fleet: Fleet, home: tuple[float, float, float] | None = None,
     if fleet.work.survey is not None:
         from executive.fleet.area_split import split_survey
         grids, allocation, shares, areas = split_survey(fleet.work.survey, starts, notes)
-        return FleetPlan(fleet, homes, grids, allocation, shares, notes, areas)
+        note = work_level_note(fleet, grids)
+        return FleetPlan(fleet, homes, grids, allocation, shares, [*notes, note] if note else notes, areas)
     pois = fleet.work.read()
+    note = work_level_note(fleet, pois)
+    if note:
+        notes.append(note)
     allocation = allocate(starts, pois, fleet.objective, limit)
     shares = {name: [pois[i] for i in route] for name, route in allocation.routes.items()}
     return FleetPlan(fleet, homes, pois, allocation, shares, notes)

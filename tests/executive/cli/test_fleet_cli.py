@@ -90,6 +90,15 @@ def test_homes_closer_than_horizontal_m_are_noted_they_land_in_turn(tmp_path, ca
     assert "homes closer than horizontal_m" in notes and "3 m apart; those take off in turn" in notes, notes
 
 
+def test_a_layer_on_the_works_own_level_is_noted_with_the_altitude_that_lifts_every_layer_above_it(capsys):
+    assert main(["plan", str(ROOT / "missions" / "fleet-grid.yaml"), "--json"]) == 0  # survey and alpha at 40 m
+    notes = " ".join(json.loads(capsys.readouterr().out)["notes"])
+    assert "alpha's layer (40 m) is the work's own level (40 m)" in notes, notes
+    assert "bravo's layer" not in notes and "a mission altitude_m of 45 m or more" in notes, notes
+    assert main(["plan", FLEET, "--json"]) == 0  # PoIs of no altitude of their own: each flown on its layer
+    assert "the work's own level" not in " ".join(json.loads(capsys.readouterr().out)["notes"])
+
+
 def test_a_poi_beyond_max_distance_m_is_refused_by_the_allocation_at_its_line(tmp_path, capsys):
     path = fleet_file(tmp_path)
     text = path.read_text().replace("work:\n  file: path.poi\n  format: float64\n",
