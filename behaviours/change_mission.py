@@ -76,8 +76,10 @@ class ChangeMission(Leaf):
 
     Reads ``telemetry``, ``requests``, ``pois``, ``mission``, ``mission_plan``, ``progress``, ``route``,
     ``ground_changes`` (optional: ChangeOnGround's, its numbers and record are the flight's first). Writes
-    ``mission_plan``, ``progress`` (a new plan starts from none reached), ``route``, ``mission_changes``. Acts
-    through the vehicle interface.
+    ``mission_plan``, ``progress`` (a new plan starts from none reached), ``route``, ``mission_changes``, and
+    ``mission_swapping`` (true from the new mission's acceptance, while it is read back and the vehicle sent on,
+    until the plan is swapped: what the autopilot says of its mission then is of the new one, and neither this
+    leaf nor MonitorMission reads it with the old plan). Acts through the vehicle interface.
 
     RUNNING: the mission flies (a request may be under way). SUCCESS: an abort's mode is shown. FAILURE: a
     change failed and the old plan could not be put back (the vehicle is sent home with RTL first).
@@ -97,6 +99,8 @@ class ChangeMission(Leaf):
         reads("mission", "mission", of=MissionContext, doc="the fence zones, rally points, PoI numbers"),
         writes("changes", "mission_changes", of=MissionChanges, role=Output.MISSION_CHANGES,
                doc="every change, and who each PoI is"),
+        writes("swapping", "mission_swapping", of=bool,
+               doc="a new mission on board, the plan not yet swapped: what the autopilot says is of that one"),
         reads("ground", "ground_changes", of=GroundChange, doc="PoIs added or skipped before the route was planned "
               "(ChangeOnGround)", optional=True),
         Port("replan", str, "on_new_poi", "on_new_poi: add and skip plan the rest again; off: refused",
@@ -126,6 +130,7 @@ class ChangeMission(Leaf):
         self._mode: str | None = None
         self._mode_command: RetriedCommand | None = None
         self._swap: MissionSwap | None = None
+        self._swapping: bool | None = None  # what mission_swapping says
         self._new: Replanned | None = None
         self._current_due = 0.0
         self._aborting = False
@@ -150,6 +155,8 @@ class ChangeMission(Leaf):
         super().terminate(new_status)
         if new_status == Status.INVALID:
             self._stop("the mission was interrupted (an emergency, or the link) before it was done")
+        if self._swapping:
+            self.bb.swapping = self._swapping = False
 
     def _stop(self, why: str) -> None:
         """Cancel the request under way (its command or transfer) and refuse it with ``why``."""
@@ -169,11 +176,26 @@ class ChangeMission(Leaf):
         last item of a plan that does not land done)."""
         plan: MissionPlan = self.registered("plan")
         t = self.telemetry
+        if self._new_on_board():
+            return False  # what MISSION_CURRENT says is of the new mission, not of this plan
         if plan.lands:
             return t.mission_current_seq is not None and plan.end_seq <= t.mission_current_seq < len(plan.items)
         return plan.end_seq in t.mission_reached or t.mission_state == mavlink.MISSION_STATE_COMPLETE
 
+    def _new_on_board(self) -> bool:
+        """The new mission is on board and the plan not yet swapped: read back, or the vehicle being sent on."""
+        if self._swap is not None:
+            return self._swap.new_on_board
+        return self._new is not None
+
     def update(self) -> Status:
+        status = self._update()
+        swapping = self._new_on_board()
+        if swapping != self._swapping:
+            self.bb.swapping = self._swapping = swapping
+        return status
+
+    def _update(self) -> Status:
         if not self._ending and not self._aborting and self._final_item():
             self._ending = True
             if self._request is not None and self._request.kind in (RequestKind.ADD_POIS, RequestKind.SKIP):

@@ -56,6 +56,12 @@ class MissionSwap:
     def note(self) -> str:
         return "restoring the mission" if self.restoring else f"uploading {len(self._upload.items)} items"
 
+    @property
+    def new_on_board(self) -> bool:
+        """The new mission went up (accepted, or its final ack lost) and is read back: what the autopilot says of
+        its mission now (MISSION_CURRENT, MISSION_ITEM_REACHED) is of the new one."""
+        return not self.restoring and self._upload.download is not None
+
     def cancel(self) -> None:
         self._upload.cancel()
 

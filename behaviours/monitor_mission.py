@@ -27,7 +27,8 @@ class MonitorMission(Leaf):
     highest seq seen survives this leaf being interrupted (a link outage
     halts the tree) because it lives in ``progress``.
 
-    Reads ``telemetry``, ``mission_plan``, ``progress``, and ``mission_changes`` where ChangeMission wrote it.
+    Reads ``telemetry``, ``mission_plan``, ``progress``, and ``mission_changes`` and ``mission_swapping`` where
+    ChangeMission wrote them (while a new mission is on board and the plan not yet swapped, progress waits).
     Writes ``progress`` (PoIs reached / total of the plan flying, highest seq, PoIs passed unseen). What it says
     (the console's "N/M PoIs reached", its feedback) counts the flight's PoIs as the summary does: after a change
     in flight, those reached under earlier plans and those added too.
@@ -46,6 +47,8 @@ class MonitorMission(Leaf):
                 doc="PoIs reached, kept across interruptions"),
         reads("changes", "mission_changes", of=MissionChanges, optional=True,
               doc="the mission's changes in flight (ChangeMission): the flight's PoIs, for what it says"),
+        reads("swapping", "mission_swapping", of=bool, optional=True,
+              doc="ChangeMission's new mission on board, the plan not yet swapped: progress waits"),
         Port("timeout_s", float, 0.0, "give up after this long (0: never)", minimum=0.0),
     )
 
@@ -73,6 +76,11 @@ class MonitorMission(Leaf):
                 self._last = self.optional("progress")
                 self._highest = None
             self._plan = plan
+        if self.optional("swapping"):
+            # ChangeMission's new mission is on board, the plan not yet swapped: MISSION_CURRENT and
+            # MISSION_ITEM_REACHED are of that one (read with this plan, its item 3 current was this one's final
+            # item, and the mission ended).
+            return self._unless_disarmed(t)
         current = t.mission_current_seq
         if current is not None and current >= len(plan.items):
             current = None  # not an item of this mission (a stale or invalid MISSION_CURRENT)
@@ -105,9 +113,13 @@ class MonitorMission(Leaf):
         if not plan.lands and (plan.end_seq in t.mission_reached or t.mission_state == mavlink.MISSION_STATE_COMPLETE):
             self.feedback_message = f"final item done, {reached}/{total} {noun_for(total, 'PoI')} reached"
             return Status.SUCCESS
+        return self._unless_disarmed(t)
+
+    def _unless_disarmed(self, t: Any) -> Status:
+        """FAILURE once the vehicle, seen armed, is disarmed, or the timeout passed; else RUNNING."""
         self._seen_armed = self._seen_armed or t.armed
         if self._seen_armed and not t.armed:
-            self.feedback_message = f"vehicle disarmed at item {current}, before the end of the mission"
+            self.feedback_message = f"vehicle disarmed at item {t.mission_current_seq}, before the end of the mission"
             return Status.FAILURE
         if self.timed_out(self._started, self.p.timeout_s, "mission not finished"):
             return Status.FAILURE

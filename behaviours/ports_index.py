@@ -92,6 +92,7 @@ INDEX = {
         KeyPort(name='plan', type=str, default='mission_plan', doc='the mission flying', of='executive.mission.types.MissionPlan'),
         KeyPort(name='progress', type=str, default='progress', doc='PoIs reached, kept across interruptions', access='update', of='executive.mission.progress.Progress', role=Output.PROGRESS),
         KeyPort(name='changes', type=str, default='mission_changes', doc="the mission's changes in flight (ChangeMission): the flight's PoIs, for what it says", optional=True, of='executive.mission.changes.MissionChanges'),
+        KeyPort(name='swapping', type=str, default='mission_swapping', doc="ChangeMission's new mission on board, the plan not yet swapped: progress waits", optional=True, of='bool'),
         Port(name='timeout_s', type=float, default=0.0, doc='give up after this long (0: never)', minimum=0.0),
     ), (), None),
     'ChangeMission': ('behaviours.change_mission', (
@@ -102,6 +103,7 @@ INDEX = {
         KeyPort(name='pois', type=str, default='pois', doc="the PoIs as read (the route's order indexes them)", of='list[executive.mission.types.Poi]'),
         KeyPort(name='mission', type=str, default='mission', doc='the fence zones, rally points, PoI numbers', of='executive.tree.blackboard.MissionContext'),
         KeyPort(name='changes', type=str, default='mission_changes', doc='every change, and who each PoI is', access='write', of='executive.mission.changes.MissionChanges', role=Output.MISSION_CHANGES),
+        KeyPort(name='swapping', type=str, default='mission_swapping', doc='a new mission on board, the plan not yet swapped: what the autopilot says is of that one', access='write', of='bool'),
         KeyPort(name='ground', type=str, default='ground_changes', doc='PoIs added or skipped before the route was planned (ChangeOnGround)', optional=True, of='executive.mission.ground_changes.GroundChange'),
         Port(name='replan', type=str, default='on_new_poi', doc='on_new_poi: add and skip plan the rest again; off: refused', choices=('on_new_poi', 'off')),
         Port(name='max_added_pois', type=int, default=20, doc='PoIs that may be added in one flight', minimum=0),

@@ -45,3 +45,4 @@ class UploadReport:
     detail: str = ""
     items_sent: int | None = None  # items the autopilot asked for and was sent (0: refused at MISSION_COUNT)
     refusals: tuple[TransferResult, ...] = ()  # transient refusals answered by a fresh upload before this one
+

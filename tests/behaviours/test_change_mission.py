@@ -79,6 +79,32 @@ def test_added_pois_are_planned_with_those_left_uploaded_read_back_and_the_vehic
     assert not [s for s in board.vehicle.sent if s[0] in ("arm", "start_mission")]
 
 
+def test_the_new_missions_items_reported_before_the_plan_is_swapped_are_not_read_as_the_old_plans():
+    # Uploaded and being read back, the new mission's item at the old plan's final seq is current (its first
+    # waypoint reached at once): read with the old plan that was "the final item", the change was refused with
+    # the new mission left on board and the old plan on the blackboard (seen on the stepped fleet).
+    board, inbox = Board(), RequestInbox()
+    leaf = _flying_survey(board)
+    old = board.get("mission_plan")
+    req = _ask(board, inbox, RequestKind.ADD_POIS, pois=(Poi(*_east(250, -80), name="smoke"),))
+    board.tick(leaf)
+    upload = board.vehicle.transfers[-1]
+    new_items = upload.items
+    assert board.get("mission_swapping") is False  # the upload under way: the old mission's items still
+    upload.finish()
+    board.tick(leaf)  # read back
+    assert board.get("mission_swapping") is True
+    board.update(mission_current_seq=old.end_seq, time=0.6)  # the new mission's item of that seq current
+    board.tick(leaf)
+    assert req.pending and not board.vehicle.transfers[-1].cancelled
+    board.vehicle.transfers[-1].finish(items=_read_back(new_items))
+    board.tick(leaf)
+    board.update(mission_current_seq=2, time=1.0)
+    board.tick(leaf)
+    assert req.verdict is Verdict.ACCEPTED and len(board.get("mission_plan").items) == len(new_items)
+    assert board.get("mission_swapping") is False
+
+
 def test_an_add_that_the_charge_left_cannot_fly_is_refused_with_the_numbers_and_nothing_sent():
     board, inbox = Board(), RequestInbox()
     leaf = _flying_survey(board, charge=30.0)

@@ -159,3 +159,23 @@ def test_without_a_change_it_counts_the_plan_s_pois(board, caplog):
     b = MonitorMission()
     board.tick(b)
     assert b.feedback_message == "1/3 PoIs reached" and "1/3 PoIs reached" in caplog.text
+
+
+
+def test_while_changemissions_new_mission_is_on_board_what_the_autopilot_says_is_not_read_with_this_plan(board):
+    # A change in flight: a 7-item mission accepted and being read back, the plan not yet swapped. Its item 5 is
+    # current, which is this 6-item plan's final item: read with this plan the mission would end (seen with a
+    # waypoint of the new mission reached at once, inside the swap's window).
+    board.put("mission_plan", PLAN)
+    board.set(flying(mission_current_seq=2))
+    b = MonitorMission()
+    assert board.tick(b) == Status.RUNNING
+    board.put("mission_swapping", True)
+    board.set(flying(mission_current_seq=5, mission_reached=(2, 3, 4)))
+    assert board.tick(b) == Status.RUNNING and board.get("progress") == Progress(0, 3, 2, (), ())
+    board.set(flying(mission_current_seq=5, armed=False))
+    assert board.tick(b) == Status.FAILURE  # a disarm is a disarm, whatever mission is on board
+    b = MonitorMission()  # the swap undone: the old mission, this plan, on board again
+    board.put("mission_swapping", False)
+    board.set(flying(mission_current_seq=5, mission_reached=(2, 3, 4)))
+    assert board.tick(b) == Status.SUCCESS
