@@ -23,13 +23,13 @@ from typing import Any
 
 from executive.mission.limits import Limits, poi_problems
 from executive.mission.route.estimate import (
-    LAYER_TOLERANCE_M,
     FlightModel,
     RouteParameters,
     Stop,
     estimate_flight_s,
     route_stops,
 )
+from executive.mission.route.flown import LAYER_TOLERANCE_M
 from executive.mission.types import Poi
 from executive.schema.clock import monotonic, stepped
 

@@ -19,6 +19,7 @@ from executive.autopilots.registry import flavour_for
 from executive.autopilots.storage import ignored_fields
 from executive.mavlink.mission_items import MissionItem, home_placeholder
 from executive.mission.files.document import LANDING_COMMANDS, POI_COMMANDS, MissionDocument
+from executive.mission.route.flown import flown_points
 from executive.mission.types import MissionPlan, Poi
 
 
@@ -38,8 +39,6 @@ class BuildParameters:
 
 
 AutopilotOrFlavour = Autopilot | Flavour | None
-# A PoI this close to altitude_m is on the layer already: no climb to it, nor descent from it.
-LAYER_TOLERANCE_M = 0.5
 
 
 def photo_item(autopilot: AutopilotOrFlavour) -> MissionItem:
@@ -62,11 +61,11 @@ def build_mission(pois: list[Poi], p: BuildParameters, autopilot: AutopilotOrFla
     With ``transit_layer`` (a fleet's vehicles, each on its own layer at ``altitude_m``), every leg is flown on
     the layer: a NAV_WAYPOINT at ``altitude_m`` over the PoI it leaves where that is off the layer (the climb
     back), its detours there, one over the PoI it leads to where that is off the layer (the descent), then the
-    PoI. A leg along a
-    survey's run (the PoI's ``in_run``) stays at the survey's altitude: its lines are the work. Those waypoints
-    are ``transit_seqs`` (and, being no PoI, ``detour_seqs`` too). A change in flight's first leg, from where the
-    vehicle is, climbs along the leg: a waypoint where it is would be reached at once, in the mission swap's
-    window, and taken for the old mission's item of that seq.
+    PoI; with RTL, the climb over the last PoI before it. A leg along a survey's run (the PoI's ``in_run``) stays
+    at the survey's altitude: its lines are the work. Those waypoints are ``transit_seqs`` (and, being no PoI,
+    ``detour_seqs`` too); the walk is executive.mission.route.flown's, the estimate's too. A change in flight's
+    first leg, from where the vehicle is, climbs along the leg: a waypoint where it is would be reached at once,
+    in the mission swap's window, and taken for the old mission's item of that seq.
 
     On ArduPilot seq 0 is a home placeholder: ArduPilot keeps seq 0 for home
     and overwrites whatever is sent there, so without it the take-off is lost.
@@ -84,41 +83,23 @@ def build_mission(pois: list[Poi], p: BuildParameters, autopilot: AutopilotOrFla
     poi_seqs: list[int] = []
     detour_seqs: list[int] = []
     transit_seqs: list[int] = []
-
-    def around(leg: int, alt: float) -> None:
-        for lat, lon in (detours[leg] if leg < len(detours) else ()):
+    for point in flown_points(pois, p.altitude_m, p.transit_layer, detours, p.end == "rtl"):
+        if point.poi is None:
             detour_seqs.append(len(items))
-            items.append(MissionItem.at(mavlink.MAV_CMD_NAV_WAYPOINT, lat, lon, alt, param4=yaw))
-
-    def on_layer(lat: float, lon: float) -> None:
-        detour_seqs.append(len(items))
-        transit_seqs.append(len(items))
-        items.append(MissionItem.at(mavlink.MAV_CMD_NAV_WAYPOINT, lat, lon, p.altitude_m, param4=yaw))
-
-    alt = p.altitude_m
-    for leg, poi in enumerate(pois):
-        before, alt = alt, poi.alt if poi.alt is not None else p.altitude_m
-        transit = p.transit_layer and not poi.in_run
-        if transit and leg and abs(before - p.altitude_m) > LAYER_TOLERANCE_M:
-            on_layer(pois[leg - 1].lat, pois[leg - 1].lon)
-        around(leg, p.altitude_m if transit else alt)
-        if transit and abs(alt - p.altitude_m) > LAYER_TOLERANCE_M:
-            on_layer(poi.lat, poi.lon)
+            if point.transit:
+                transit_seqs.append(len(items))
+            items.append(MissionItem.at(mavlink.MAV_CMD_NAV_WAYPOINT, point.lat, point.lon, point.alt_m, param4=yaw))
+            continue
+        poi = pois[point.poi]
         poi_seqs.append(len(items))
         hold = poi.hold_s if poi.hold_s is not None else p.hold_s
-        items.append(MissionItem.at(mavlink.MAV_CMD_NAV_WAYPOINT, poi.lat, poi.lon, alt,
+        items.append(MissionItem.at(mavlink.MAV_CMD_NAV_WAYPOINT, poi.lat, poi.lon, point.alt_m,
                                     param1=hold, param2=p.acceptance_radius_m, param4=yaw))
         if poi.photo if poi.photo is not None else p.photo:
             items.append(flavour.photo)
         if poi.trigger_m is not None:  # a survey's camera on (distance) or off (0); param3 1: one photo now
             items.append(MissionItem(mavlink.MAV_CMD_DO_SET_CAM_TRIGG_DIST, frame=mavlink.MAV_FRAME_MISSION,
                                      param1=poi.trigger_m, param3=1))
-    if p.end == "rtl":  # the RTL itself climbs to the layer (RTL_ALT, RTL_RETURN_ALT: return_altitude_m)
-        home_detours = len(pois) < len(detours) and detours[len(pois)]
-        if p.transit_layer and home_detours and abs(alt - p.altitude_m) > LAYER_TOLERANCE_M:
-            on_layer(pois[-1].lat, pois[-1].lon)
-            alt = p.altitude_m
-        around(len(pois), alt)
     end_seq = len(items)
     if p.end == "rtl":
         items.append(MissionItem(mavlink.MAV_CMD_NAV_RETURN_TO_LAUNCH, frame=mavlink.MAV_FRAME_MISSION))

@@ -8,6 +8,7 @@ from dataclasses import dataclass
 from itertools import pairwise
 from typing import Any
 
+from executive.mission.route.flown import flown_points
 from executive.mission.route.solver import (
     RoutePlan,
     plan_route,
@@ -56,37 +57,12 @@ def estimate_flight_s(start: tuple[float, float], stops: Sequence[Stop], closed:
     return seconds + alts[-1] / model.descent_mps
 
 
-# A PoI this close to the layer is on it (executive.mission.builder's LAYER_TOLERANCE_M).
-LAYER_TOLERANCE_M = 0.5
-
-
 def route_stops(pois: Sequence[Any], altitude_m: float, hold_s: float, transit_layer: bool = False,
                 detours: Sequence[Sequence[tuple[float, float]]] = (), closed: bool = False) -> list[Stop]:
-    """The stops of a flight over ``pois`` (executive.mission.types.Poi) in this order, as
-    executive.mission.builder flies them: each leg's detours, each PoI at its own altitude (else ``altitude_m``)
-    with its hold. With ``transit_layer``, each leg that does not continue a survey's run (``in_run``) on the
-    layer: a stop over the PoI it leaves and one over the PoI it leads to, each at ``altitude_m``, where that
-    PoI is off the layer; and ``closed``, the RTL's climb to the layer over the last PoI."""
-    def off(alt: float) -> bool:
-        return abs(alt - altitude_m) > LAYER_TOLERANCE_M
-    stops: list[Stop] = []
-    alt = altitude_m
-    for leg, poi in enumerate(pois):
-        before, alt = alt, poi.alt if poi.alt is not None else altitude_m
-        transit = transit_layer and not poi.in_run
-        if transit and leg and off(before):
-            stops.append(Stop(pois[leg - 1].lat, pois[leg - 1].lon, altitude_m))
-        stops += [Stop(lat, lon, altitude_m if transit else alt) for lat, lon in (detours[leg] if leg < len(detours)
-                                                                                  else ())]
-        if transit and off(alt):
-            stops.append(Stop(poi.lat, poi.lon, altitude_m))
-        stops.append(Stop(poi.lat, poi.lon, alt, poi.hold_s if poi.hold_s is not None else hold_s))
-    if closed and pois:
-        if transit_layer and off(alt):
-            stops.append(Stop(pois[-1].lat, pois[-1].lon, altitude_m))
-        if len(pois) < len(detours):
-            stops += [Stop(lat, lon, stops[-1].alt_m) for lat, lon in detours[len(pois)]]
-    return stops
+    """:func:`flown_points` as the estimate's stops: a PoI's with its hold (else ``hold_s``)."""
+    return [Stop(f.lat, f.lon, f.alt_m, 0.0 if f.poi is None else
+                 pois[f.poi].hold_s if pois[f.poi].hold_s is not None else hold_s)
+            for f in flown_points(pois, altitude_m, transit_layer, detours, closed)]
 
 
 @dataclass(frozen=True)

@@ -95,7 +95,7 @@ def test_a_band_handed_to_a_vehicle_on_another_layer_is_reached_on_its_layer_and
     ordered, route = plan_pois(own, HOME, params, keep_order=True, home=HOME)
     plan = build_mission(ordered, BuildParameters(altitude_m=50, transit_layer=True), Autopilot.ARDUPILOT, HOME,
                          HOME)
-    assert [plan.items[s].z for s in plan.transit_seqs] == [50.0]  # over its own first point only
+    assert [plan.items[s].z for s in plan.transit_seqs] == [50.0, 50.0]  # over its first point; up before RTL
     block = [dataclasses.replace(p, in_run=k > 0) for k, p in enumerate(lawnmower(300.0, 2))]
     new = replan(initial(plan, ordered, route, None), plan, Progress(1, 4, None, (), (1,)), add=tuple(block),
                  position=_east(100, 0), home=HOME, autopilot=Autopilot.ARDUPILOT, charge_pct=90.0,
@@ -106,8 +106,9 @@ def test_a_band_handed_to_a_vehicle_on_another_layer_is_reached_on_its_layer_and
     assert [items[s].z for s in new.plan.poi_seqs] == [40.0] * 7
     first_block = new.plan.poi_seqs[3]
     assert [(items[s].z, round(items[s].lat_deg, 6)) for s in new.plan.transit_seqs] == [
-        (50.0, round(own[-1].lat, 6)), (50.0, round(block[0].lat, 6))]
-    assert new.plan.transit_seqs[-1] == first_block - 1 and new.plan.transit_seqs[0] > new.plan.poi_seqs[2]
+        (50.0, round(own[-1].lat, 6)), (50.0, round(block[0].lat, 6)), (50.0, round(block[-1].lat, 6))]
+    assert new.plan.transit_seqs[1] == first_block - 1 and new.plan.transit_seqs[0] > new.plan.poi_seqs[2]
+    assert new.plan.transit_seqs[-1] == new.plan.end_seq - 1  # up to the layer before the RTL
 
 
 def test_the_api_takes_a_pois_place_in_a_run():

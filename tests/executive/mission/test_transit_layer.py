@@ -37,13 +37,14 @@ def test_each_leg_to_a_poi_off_the_layer_climbs_over_the_last_and_comes_down_ove
     rows = _rows(plan)
     assert rows[1][0] == mavlink.MAV_CMD_NAV_TAKEOFF and rows[1][3] == 45.0
     (_, ax, ay, _), (_, bx, by, _) = rows[3], rows[6]  # the PoIs' own waypoints (MISSION_ITEM_INT degE7)
-    assert rows[2:8] == [(WP, ax, ay, 45.0), (WP, ax, ay, 40.0),  # over a on the layer, then down to a
+    assert rows[2:9] == [(WP, ax, ay, 45.0), (WP, ax, ay, 40.0),  # over a on the layer, then down to a
                          (WP, ax, ay, 45.0), (WP, bx, by, 45.0), (WP, bx, by, 40.0),  # up, across, down to b
-                         (mavlink.MAV_CMD_NAV_RETURN_TO_LAUNCH, 0.0, 0.0, 0.0)]  # its RTL climbs to the layer
-    assert plan.poi_seqs == (3, 6) and plan.transit_seqs == (2, 4, 5) and set(plan.transit_seqs) <= set(
+                         (WP, bx, by, 45.0),  # up to the layer again, as the estimate counts it
+                         (mavlink.MAV_CMD_NAV_RETURN_TO_LAUNCH, 0.0, 0.0, 0.0)]
+    assert plan.poi_seqs == (3, 6) and plan.transit_seqs == (2, 4, 5, 7) and set(plan.transit_seqs) <= set(
         plan.detour_seqs)
     assert plan.items[3].param1 == 3.0 and plan.items[2].param1 == 0.0  # the hold is the PoI's, not the transit's
-    assert plan.end_seq == 7 and plan.built_with.transit_layer
+    assert plan.end_seq == 8 and plan.built_with.transit_layer
 
 
 def test_from_a_poi_off_the_layer_to_one_on_it_the_climb_is_over_the_first():
@@ -60,8 +61,8 @@ def test_a_poi_on_the_layer_or_without_an_altitude_needs_no_climb_nor_descent():
     pois = [Poi(*_east(100)), Poi(*_east(200), alt=45.2), Poi(*_east(300), alt=40.0)]
     plan = build_mission(pois, BuildParameters(altitude_m=45.0, transit_layer=True), "px4", START)
     # PX4: no home slot. take-off 0, PoIs 1 and 2 on the layer, then over the third and down to it.
-    assert plan.poi_seqs == (1, 2, 4) and plan.transit_seqs == (3,)
-    assert [it.z for it in plan.items[1:5]] == [45.0, 45.2, 45.0, 40.0]
+    assert plan.poi_seqs == (1, 2, 4) and plan.transit_seqs == (3, 5)  # 5: the climb before the RTL
+    assert [it.z for it in plan.items[1:6]] == [45.0, 45.2, 45.0, 40.0, 45.0]
 
 
 def test_a_surveys_runs_stay_at_its_altitude_and_only_its_first_point_is_reached_from_the_layer():
@@ -69,7 +70,7 @@ def test_a_surveys_runs_stay_at_its_altitude_and_only_its_first_point_is_reached
     grid = Survey(Area(area, "test area"), 40.0, 25.0, None, photos="none").pois()
     assert not grid[0].in_run and all(p.in_run for p in grid[1:])
     plan = build_mission(grid, BuildParameters(altitude_m=50.0, transit_layer=True), "ardupilot", START)
-    assert plan.transit_seqs == (2,)  # over the first point, then every point at 40 m
+    assert plan.transit_seqs == (2, plan.end_seq - 1)  # over the first point, every point at 40 m, then up
     assert [plan.items[s].z for s in plan.poi_seqs] == [40.0] * len(grid)
 
 
