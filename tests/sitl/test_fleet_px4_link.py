@@ -1,6 +1,8 @@
 """A fleet world's link faults on PX4 SITL (executive.campaign.sitl_fleet with executive.sitl.faults'
 UdpFaultRelay): two PX4 SITL split four of the survey's PoIs; bravo's link loses 5 % of its messages both ways
-and goes silent for 6 s (past the mission's link_timeout_s of 3) 20 s of the world's time after the release.
+and goes silent for 6 s (past the mission's link_timeout_s of 3) at 60 s of PX4's clock, in the air. (At 27 s,
+20 s after the release, it fell once on bravo's upload on the ground, the fleet's upload coming after the release:
+the upload timed out and bravo's run ended.)
 The relay's outage starts on PX4's own clock, both vehicles fly their shares and land, and the fleet's rules
 hold, as a campaign checks them from the run folder. Before the relay, a PX4 in a fleet skipped every link fault
 ("PX4 SITL in a fleet cannot be made to do outage")."""
@@ -32,7 +34,7 @@ def world() -> FleetWorld:
            "work": [{"lat": lat, "lon": lon} for lat, lon in pois],
            "allocation": {"objective": "makespan", "time_limit_s": 1},
            "separation": {"layer_m": 5, "horizontal_m": 15}, "lost_after_s": 10}
-    return FleetWorld(34, 2, doc, dict.fromkeys(NAMES, "px4"), {"bravo": ["loss:0.05", "outage:6@27"]}, [])
+    return FleetWorld(34, 2, doc, dict.fromkeys(NAMES, "px4"), {"bravo": ["loss:0.05", "outage:6@60"]}, [])
 
 
 @pytest.mark.timeout(300)
@@ -47,7 +49,7 @@ def test_a_px4_fleets_link_faults_are_caused_and_the_rules_hold(tmp_path):
     assert not [e for e in events if e["event"] == "skipped"], events
     (outage,) = [e for e in events if e["event"] == "outage"]
     assert outage["vehicle"] == "bravo" and outage["seconds"] == 6.0
-    assert outage["autopilot_s"] == pytest.approx(27.0, abs=1.5), outage  # 20 s after the world's release at 7
+    assert outage["autopilot_s"] == pytest.approx(60.0, abs=1.5), outage  # on PX4's own clock
     relays = {e["vehicle"]: e for e in events if e["event"] == "relay"}
     assert set(relays) == {"bravo"} and relays["bravo"]["dropped"] > 0 and relays["bravo"]["outage_dropped"] > 0
     written = yaml.safe_load((run / "fleet-sitl.yaml").read_text())
