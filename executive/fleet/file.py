@@ -127,6 +127,7 @@ class Fleet:
     lost_after_s: float
     description: str = ""
     takeoff_limit_s: float = 180.0  # take-offs in turn: a neighbour in the way this long is skipped
+    layers: Layers | None = None  # how the vehicles' layers were made (lifted over the work's level?)
 
     def mission_document(self, vehicle: FleetVehicle, pois: Sequence[Poi]) -> dict[str, Any]:
         """That vehicle's own mission file (a YAML-able dict, paths absolute): the base mission with the vehicle's
@@ -166,15 +167,17 @@ def load_fleet(path: str | Path, registry: LeafRegistry | None = None) -> Fleet:
     separation = settings(v.get("separation"), "separation", SEPARATION_PORTS, checker)
     lost = checker.setting(v, LOST_PORT)
     work = _parse_pois(v["work"], path, checker)
+    levels: tuple[float, ...] = ()
     if work is not None and not checker.errors:
-        _load_document(work, v["work"], checker)
+        levels = work_levels(work, _load_document(work, v["work"], checker))
     vehicles: list[FleetVehicle] = []
     node = v["vehicles"]
     if not node.is_list or not node.value:
         checker.error(node.loc, f"vehicles must be a list of {{{', '.join(VEHICLE_KEYS)}}}, one or more")
-    elif mission is not None:
+    layers = Layers(separation["layer_m"], len(node.value) if node.is_list else 0, levels)
+    if node.is_list and node.value and mission is not None:
         for index, entry in enumerate(node.value):
-            vehicle = _vehicle(entry, index, path, mission, mission_doc, separation["layer_m"], registry, checker)
+            vehicle = _vehicle(entry, index, path, mission, mission_doc, layers, registry, checker)
             if vehicle is not None:
                 vehicles.append(vehicle)
         _one_each(vehicles, checker)
@@ -184,7 +187,7 @@ def load_fleet(path: str | Path, registry: LeafRegistry | None = None) -> Fleet:
     desc = v.get("description")
     return Fleet(path, name, mission, tuple(vehicles), work, allocation["objective"], allocation["time_limit_s"],
                  separation["layer_m"], separation["horizontal_m"], lost, desc.value if desc else "",
-                 separation["takeoff_limit_s"])
+                 separation["takeoff_limit_s"], layers)
 
 
 def is_fleet_file(path: str | Path) -> bool:
@@ -215,8 +218,55 @@ def _base_mission(node: Located, path: Path, registry: LeafRegistry,
         return None, None
 
 
+def work_levels(work: PoiSource, document: Any) -> tuple[float, ...]:
+    """The altitudes the work is flown at, where it says its own: a survey's ``altitude_m``, the PoIs' ``alt``
+    (a PoI of none is flown on its vehicle's layer)."""
+    if work.survey is not None:
+        return (float(work.survey.altitude_m),)
+    pois = document.pois if document is not None else ()
+    return tuple(sorted({float(p.alt) for p in pois if p.alt is not None}))
+
+
+@dataclass(frozen=True)
+class Layers:
+    """The fleet's transit altitudes: vehicle k at ``base + k x layer_m``, where the base is the mission's
+    ``altitude_m``, lifted where a layer would be on the work's own level (``levels``, closer than level_m):
+    a vehicle transiting there crosses the others' work on their level, through their survey bands, where only
+    the separation watch, pausing one, keeps them apart (fleet campaign seed 7, mission 53: alpha's layer at the
+    survey's 40 m, it flew on at bravo, paused in its band, to within 8.9 m). Lifted, to the lowest
+    ``level + layer_m`` above the mission's altitude with no layer on a work level: every layer over the work,
+    each vehicle coming down to its work only over it."""
+
+    layer_m: float
+    count: int  # the vehicles of the file, each with its place
+    levels: tuple[float, ...] = ()
+
+    def _on_work(self, base: float) -> bool:
+        from executive.fleet.positions import level_m
+        return any(abs(base + k * self.layer_m - w) < level_m(self.layer_m)
+                   for k in range(self.count) for w in self.levels)
+
+    def base(self, altitude_m: float) -> float:
+        """Where the lowest layer is, for a mission flown at ``altitude_m``."""
+        if not self.layer_m or not self._on_work(altitude_m):
+            return altitude_m
+        for candidate in sorted(w + self.layer_m for w in self.levels if w + self.layer_m > altitude_m):
+            if not self._on_work(candidate):
+                return candidate
+        return max(self.levels) + self.layer_m  # never reached: above every level, no layer is on one
+
+    def of(self, altitude_m: float, index: int) -> float:
+        return self.base(altitude_m) + index * self.layer_m
+
+    def how(self, altitude_m: float, index: int) -> str:
+        """How vehicle ``index``'s layer was made, for a message."""
+        base = self.base(altitude_m)
+        lifted = f" lifted to {base:g} m, a layer_m over the work's level" if base != altitude_m else ""
+        return f"altitude_m {altitude_m:g}{lifted} + {index} x layer_m {self.layer_m:g}"
+
+
 def _vehicle(node: Located, index: int, path: Path, mission: Mission, mission_doc: Located | None,
-             layer_m: float, registry: LeafRegistry, checker: Checker) -> FleetVehicle | None:
+             layers: Layers, registry: LeafRegistry, checker: Checker) -> FleetVehicle | None:
     where = f"{node.loc.file}:{node.loc.line}"
     if not checker.mapping(node, f"vehicle {index + 1}", VEHICLE_KEYS, required=("name",)):
         return None
@@ -246,15 +296,16 @@ def _vehicle(node: Located, index: int, path: Path, mission: Mission, mission_do
     if given is None or len(checker.errors) != before:
         return None
     own_altitude = v.get("parameters") is not None and v["parameters"].is_map and ALTITUDE in v["parameters"].value
-    values, layered = _layered(tree, given, 0 if own_altitude else index, layer_m, node, registry, checker)
+    values, layered = _layered(tree, given, None if own_altitude else index, layers, node, registry, checker)
     if values is None:
         return None
     own_mission = dataclasses.replace(mission, tree=tree, parameters=values, autopilot=Autopilot(autopilot))
     ceiling = _limits(own_mission).max_altitude_m
     altitude = values.get(ALTITUDE)
     if ceiling is not None and isinstance(altitude, (int, float)) and altitude > ceiling:
-        how = "its own altitude_m" if own_altitude else (f"altitude_m {altitude - index * layer_m:g} + {index} x "
-                                                         f"layer_m {layer_m:g}")
+        base = mission.parameters.get(ALTITUDE)
+        how = "its own altitude_m" if own_altitude or not isinstance(base, (int, float)) \
+            else layers.how(float(base), index)
         checker.error(node.loc, f"vehicle {name}'s layer is {altitude:g} m ({how}), above its max_altitude_m "
                                 f"{ceiling:g}: lower altitude_m or layer_m, or raise max_altitude_m")
         return None
@@ -262,9 +313,10 @@ def _vehicle(node: Located, index: int, path: Path, mission: Mission, mission_do
                         layered, own_mission)
 
 
-def _layered(tree: TreeSpec, given: Located, index: int, layer_m: float, node: Located, registry: LeafRegistry,
-             checker: Checker) -> tuple[dict[str, Any] | None, dict[str, Any]]:
-    """The parameters bound to the tree with the vehicle's layer on its ``altitude_m``, and as a file says them."""
+def _layered(tree: TreeSpec, given: Located, index: int | None, layers: Layers, node: Located,
+             registry: LeafRegistry, checker: Checker) -> tuple[dict[str, Any] | None, dict[str, Any]]:
+    """The parameters bound to the tree with the vehicle's layer on its ``altitude_m``, and as a file says them
+    (``index`` None: its own altitude_m is its layer)."""
     scratch = Checker()
     values = _bind_parameters(tree, given, given, scratch, registry)
     if scratch.errors:
@@ -272,12 +324,14 @@ def _layered(tree: TreeSpec, given: Located, index: int, layer_m: float, node: L
         return None, {}
     plain = given.plain()
     setting: dict[str, float | bool] = {}
-    if index and layer_m:
-        if ALTITUDE not in tree.parameters or not isinstance(values.get(ALTITUDE), (int, float)):
+    altitude = values.get(ALTITUDE)
+    if index is not None and layers.layer_m and (index or (isinstance(altitude, (int, float))
+                                                           and layers.base(float(altitude)) != altitude)):
+        if ALTITUDE not in tree.parameters or not isinstance(altitude, (int, float)):
             checker.error(node.loc, f"the fleet's layers set the tree's parameter {ALTITUDE!r}, which "
                                     f"{tree.path.name} does not declare")
             return None, {}
-        setting[ALTITUDE] = float(values[ALTITUDE]) + index * layer_m
+        setting[ALTITUDE] = layers.of(float(altitude), index)
     layer = setting.get(ALTITUDE, values.get(ALTITUDE))
     # Every RTL of the vehicle (an emergency's, its mission's last item, its autopilot's failsafe) climbs to its
     # layer before it flies home, where the tree lets the autopilot's RTL altitude be set and the file does not.

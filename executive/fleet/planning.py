@@ -98,19 +98,29 @@ def landing_note(fleet: Fleet, homes: dict[str, Home]) -> str | None:
 
 
 def work_level_note(fleet: Fleet, work: Sequence[Poi]) -> str | None:
-    """A vehicle whose layer is the work's own level (a survey's altitude_m, a PoI's alt): it flies to its work,
-    and to work handed over, on the others' work level, where only the separation watch keeps them apart."""
+    """The layers lifted over the work's own level (executive.fleet.file.Layers), or a vehicle whose own
+    ``altitude_m`` is on it: that one flies to its work, and to work handed over, on the others' work level, where
+    only the separation watch keeps them apart."""
     from executive.fleet.positions import level_m
     altitudes = sorted({p.alt for p in work if p.alt is not None})
+    notes = []
+    mission_altitude = fleet.mission.parameters.get("altitude_m")
+    layers = fleet.layers
+    if layers is not None and isinstance(mission_altitude, (int, float)) \
+            and layers.base(float(mission_altitude)) != mission_altitude:
+        levels = ", ".join(f"{a:g}" for a in layers.levels)
+        notes.append(f"the layers are lifted over the work's own level ({levels} m): vehicle k transits at "
+                     f"{layers.base(float(mission_altitude)):g} + k x {fleet.layer_m:g} m, not at the mission's "
+                     f"altitude_m {mission_altitude:g} + k x {fleet.layer_m:g} m")
     on = [(v.name, float(layer)) for v in fleet.vehicles for layer in [v.parameters.get("altitude_m")]
           if isinstance(layer, (int, float)) and any(abs(layer - a) < level_m(fleet.layer_m) for a in altitudes)]
-    if not on:
-        return None
-    names = ", ".join(f"{name}'s layer ({layer:g} m)" for name, layer in on)
-    levels = ", ".join(f"{a:g}" for a in altitudes)
-    return (f"{names} is the work's own level ({levels} m): to and from its work, and to work handed over, it "
-            f"crosses the others' work on their level, kept apart there only by the separation watch; a mission "
-            f"altitude_m of {altitudes[-1] + fleet.layer_m:g} m or more puts every layer above the work")
+    if on:
+        names = ", ".join(f"{name}'s layer, its own altitude_m ({layer:g} m)," for name, layer in on)
+        levels = ", ".join(f"{a:g}" for a in altitudes)
+        notes.append(f"{names} is the work's own level ({levels} m): to and from its work, and to work handed "
+                     f"over, it crosses the others' work on their level, kept apart there only by the separation "
+                     f"watch")
+    return "; ".join(notes) or None
 
 
 def plan_fleet(fleet: Fleet, home: tuple[float, float, float] | None = None,

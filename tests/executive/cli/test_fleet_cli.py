@@ -90,13 +90,23 @@ def test_homes_closer_than_horizontal_m_are_noted_they_land_in_turn(tmp_path, ca
     assert "homes closer than horizontal_m" in notes and "3 m apart; those take off in turn" in notes, notes
 
 
-def test_a_layer_on_the_works_own_level_is_noted_with_the_altitude_that_lifts_every_layer_above_it(capsys):
-    assert main(["plan", str(ROOT / "missions" / "fleet-grid.yaml"), "--json"]) == 0  # survey and alpha at 40 m
-    notes = " ".join(json.loads(capsys.readouterr().out)["notes"])
-    assert "alpha's layer (40 m) is the work's own level (40 m)" in notes, notes
-    assert "bravo's layer" not in notes and "a mission altitude_m of 45 m or more" in notes, notes
+def test_layers_lifted_over_the_works_own_level_are_noted(tmp_path, capsys):
+    assert main(["plan", str(ROOT / "missions" / "fleet-grid.yaml"), "--json"]) == 0  # survey at 40 m
+    got = json.loads(capsys.readouterr().out)
+    notes = " ".join(got["notes"])
+    assert "the layers are lifted over the work's own level (40 m): vehicle k transits at 45 + k x 5 m" in notes
+    assert [v["altitude_m"] for v in got["vehicles"]] == [45, 50, 55], got["vehicles"]
     assert main(["plan", FLEET, "--json"]) == 0  # PoIs of no altitude of their own: each flown on its layer
     assert "the work's own level" not in " ".join(json.loads(capsys.readouterr().out)["notes"])
+    # A vehicle's own altitude_m is its layer, on the work's level or not: that is said.
+    text = (ROOT / "missions" / "fleet-grid.yaml").read_text().replace(
+        "    sysid: 1\n", "    sysid: 1\n    parameters: {altitude_m: 40}\n", 1).replace(
+        "mission: grid.yaml", f"mission: {ROOT / 'missions' / 'grid.yaml'}").replace(
+        "file: field.kml", f"file: {ROOT / 'missions' / 'field.kml'}")
+    (tmp_path / "fleet.yaml").write_text(text)
+    assert main(["plan", str(tmp_path / "fleet.yaml"), "--json"]) == 0
+    notes = " ".join(json.loads(capsys.readouterr().out)["notes"])
+    assert "alpha's layer, its own altitude_m (40 m), is the work's own level (40 m)" in notes, notes
 
 
 def test_a_poi_beyond_max_distance_m_is_refused_by_the_allocation_at_its_line(tmp_path, capsys):

@@ -107,6 +107,38 @@ def test_a_vehicle_may_say_its_own_altitude_but_not_inside_anothers_layer(tmp_pa
                for e in errors), errors
 
 
+def _with_work(path, work):
+    text = path.read_text().replace("work:\n  file: path.poi\n  format: float64\n", work)
+    path.write_text(text)
+    return path
+
+
+@pytest.mark.parametrize("work, layers", [
+    # A survey at the mission's own altitude: alpha's layer would be its level, crossing bravo's band there.
+    ("work:\n  survey:\n    area: [[-30.0725, -51.1195], [-30.0725, -51.1185], [-30.0732, -51.1185]]\n"
+     "    altitude_m: 40\n    spacing_m: 20\n    photos: none\n", [45, 50]),
+    # PoIs of their own altitude: lifted to the lowest level + layer_m that puts no layer on a level.
+    ("work:\n  - {lat: -30.0725, lon: -51.1195, alt: 47}\n  - {lat: -30.0730, lon: -51.1190, alt: 20}\n", [52, 57]),
+    # None on a level: not lifted.
+    ("work:\n  - {lat: -30.0725, lon: -51.1195, alt: 35}\n  - {lat: -30.0730, lon: -51.1190, alt: 60}\n", [40, 45]),
+    ("work:\n  - [-30.0725, -51.1195]\n  - [-30.0730, -51.1190]\n", [40, 45]),  # flown on each one's layer
+])
+def test_the_layers_are_lifted_over_the_works_own_level(tmp_path, work, layers):
+    fleet = load_fleet(_with_work(fleet_file(tmp_path), work), leaf_registry())
+    assert [v.parameters["altitude_m"] for v in fleet.vehicles] == layers
+    assert [v.parameters["return_altitude_m"] for v in fleet.vehicles] == layers
+    # As each vehicle's own mission file says it, so its executive flies it.
+    assert [v.given["altitude_m"] for v in fleet.vehicles] == layers
+
+
+def test_a_lifted_layer_above_the_ceiling_says_it_was_lifted(tmp_path):
+    path = _with_work(fleet_file(tmp_path, extra="separation: {layer_m: 45}\n"),
+                      "work:\n  - {lat: -30.0725, lon: -51.1195, alt: 40}\n")
+    errors = problems(path)
+    assert any("fleet.yaml:8" in e and "layer is 130 m" in e and "lifted to 85 m" in e and "max_altitude_m 120" in e
+               for e in errors), errors
+
+
 def test_every_problem_is_said_at_once(tmp_path):
     vehicles = VEHICLES.replace("sysid: 2", "sysd: 2").replace("endurance_min: 12", "endurance_min: -1")
     errors = problems(fleet_file(tmp_path, vehicles, "lost_after_s: 0\n"))
