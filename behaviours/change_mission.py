@@ -163,6 +163,13 @@ class ChangeMission(Leaf):
         for handle in (self._mode_command, self._swap):
             if handle is not None:
                 handle.cancel()
+        req = self._request
+        if req is not None and req.kind is RequestKind.PAUSE and self._mode == self.vehicle.modes.pause:
+            # Its DO_SET_MODE may have been taken before the link dropped: back, a vehicle holding in the pause's
+            # mode holds for nobody's refused pause. Its lease runs on (the mission resumed when it runs out); a
+            # pause without one resumes at once (seed 7, mission 25: a fleet's pause cut by a 5 s outage on the
+            # way home left PX4 in Hold, and it hovered until WaitLanded gave up 900 s on, still in the air).
+            self._holds.take((req.holder or OPERATOR) if req.for_s else LAPSED, self.now, req.for_s or 0.0)
         self._mode, self._mode_command, self._swap, self._new = None, None, None, None
         if self._lapsing:  # the resume after a lease, cut short (a link outage): tried again once re-entered
             self._lapsing = False

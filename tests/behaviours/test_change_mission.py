@@ -5,6 +5,8 @@ from __future__ import annotations
 
 import math
 
+import pytest
+
 from behaviours import ChangeMission, MonitorMission
 from executive.autopilots.registry import flavour_for
 from executive.autopilots.storage import stored_form
@@ -538,3 +540,40 @@ def test_a_fleet_lease_run_out_with_no_other_hold_resumes_and_again_after_a_link
     board.update(time=9.0)  # back, still in BRAKE
     board.tick(leaf)
     assert board.vehicle.sent[sent:] == [("set_mode", "AUTO")]
+
+
+@pytest.mark.parametrize("fields, resumed_at", [({"for_s": 10.0, "holder": "fleet"}, 10.6), ({}, 4.0)])
+def test_a_pause_cut_short_by_the_link_does_not_leave_the_vehicle_holding(fields, resumed_at):
+    # Seed 7, mission 25: the fleet's pause switched PX4 to Hold, the link dropped before Hold showed and the pause
+    # was refused; back, nobody held it, and it hovered until WaitLanded gave up. Its lease runs on; none: at once.
+    board, inbox = Board(), RequestInbox()
+    leaf = _flying_survey(board)
+    board.update(time=0.0)
+    pause = _ask(board, inbox, RequestKind.PAUSE, **fields)
+    board.tick(leaf)
+    assert board.vehicle.sent[-1] == ("set_mode", "BRAKE")
+    leaf.stop(Status.INVALID)  # the link lost: the emergency branch took over
+    assert pause.verdict is Verdict.REFUSED and "interrupted" in pause.reason
+    board.put("requests", ())
+    sent = len(board.vehicle.sent)
+    board.update(mode="BRAKE", time=4.0)  # back, holding in the pause's mode
+    board.tick(leaf)
+    if resumed_at > 4.0:
+        assert board.vehicle.sent[sent:] == []  # the lease runs on
+        board.update(time=resumed_at)
+        board.tick(leaf)
+    assert board.vehicle.sent[sent:] == [("set_mode", "AUTO")]
+
+
+def test_a_pause_cut_short_before_its_mode_was_asked_for_holds_nothing():
+    board, inbox = Board(), RequestInbox()
+    leaf = _flying_survey(board)
+    board.update(time=0.0)
+    _ask(board, inbox, RequestKind.RESUME)
+    board.tick(leaf)  # AUTO already: answered
+    leaf.stop(Status.INVALID)
+    board.put("requests", ())
+    sent = len(board.vehicle.sent)
+    board.update(mode="BRAKE", time=30.0)  # the pilot's brake, say: not ours to end
+    board.tick(leaf)
+    assert board.vehicle.sent[sent:] == []
