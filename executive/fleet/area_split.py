@@ -4,13 +4,13 @@ The cuts run along the transects (the bands follow one another across them), mid
 the whole area's grid, so that no transect is shared and each vehicle flies a lawn-mower of its own. Where the
 cuts fall is chosen on the whole grid: each vehicle, in order across the area (by where its home is), takes the
 consecutive transects that keep the longest flight, by PlanRoute's estimate from its home, as short as a
-bisection finds it, within its pack. Each band is then gridded as a survey is gridded today
-(executive.mission.survey), its own transects laid over it, and flown in the grid's order; a vehicle's mission
-file carries its band as the survey's area.
+bisection finds it, within its pack. Each band is then gridded as a survey is (executive.mission.survey) and
+flown in the grid's order; a vehicle's mission file carries its band as the survey's area.
 
-A band's own transects are laid from its own extent, so the two transects either side of a cut are between
-0 and 2 spacings apart (one, in the whole grid): with the side overlaps surveys are flown at (50 % and more)
-the photos still overlap there.
+A band's own transects are laid on the whole area's (its survey's ``offset_m``: through a transect of the whole
+grid), so the two either side of a cut are one spacing apart, as in the whole grid. Laid from the band's own
+extent, as QGC lays a survey, they were 0 to 2 spacings apart, and two vehicles at the survey's altitude flew
+transects of neighbouring bands 11.6 m apart where the spacing was 44 m (fleet campaign seed 7, mission 53).
 """
 
 from __future__ import annotations
@@ -24,7 +24,7 @@ from typing import Any
 from executive.fleet.allocation import Allocation, VehicleStart
 from executive.mission.survey import Survey
 from executive.mission.survey.area import Area
-from executive.mission.survey.grid import from_plane, to_plane
+from executive.mission.survey.grid import from_plane, line_offset_m, to_plane
 from executive.mission.types import Poi
 from executive.schema.clock import monotonic
 
@@ -80,6 +80,7 @@ def bands(survey: Survey, starts: Sequence[VehicleStart]) -> tuple[list[list[tup
         return p[0] * normal[0] + p[1] * normal[1]
 
     whole = survey.pois()
+    through = (whole[0].lat, whole[0].lon)
     transects: dict[str, list[Poi]] = {}
     for poi in whole:
         transects.setdefault((poi.name or "").split()[1] if poi.name else "0", []).append(poi)
@@ -99,7 +100,7 @@ def bands(survey: Survey, starts: Sequence[VehicleStart]) -> tuple[list[list[tup
     def flight(v: int, first: int, last: int) -> float:
         """The band's own grid, laid as the vehicle's mission will lay it, by PlanRoute's estimate."""
         try:
-            grid = part_survey(survey, band(first, last), v + 1).pois()
+            grid = part_survey(survey, band(first, last), v + 1, through).pois()
         except ValueError:
             return math.inf
         return starts[order[v]].flight_s(grid)
@@ -157,8 +158,19 @@ def _ranges(n: int, budgets: Sequence[float], flight: Any) -> list[tuple[int, in
     return best
 
 
-def part_survey(survey: Survey, part: Sequence[tuple[float, float]], number: int) -> Survey:
-    return dataclasses.replace(survey, area=Area(tuple(part), f"{survey.area.where} (part {number})"))
+def part_survey(survey: Survey, part: Sequence[tuple[float, float]], number: int,
+                through: tuple[float, float] | None = None) -> Survey:
+    """The survey over one band, its transects on the whole area's (through ``through``, a point on one of
+    them: :func:`whole_line_point`)."""
+    through = through or whole_line_point(survey)
+    return dataclasses.replace(survey, area=Area(tuple(part), f"{survey.area.where} (part {number})"),
+                               offset_m=line_offset_m(part, survey.angle_deg, through))
+
+
+def whole_line_point(survey: Survey) -> tuple[float, float]:
+    """A point on a transect of the whole area's grid (its first point)."""
+    first = survey.pois()[0]
+    return first.lat, first.lon
 
 
 def split_survey(survey: Survey, starts: Sequence[VehicleStart], notes: list[str]) -> tuple[
@@ -167,6 +179,7 @@ def split_survey(survey: Survey, starts: Sequence[VehicleStart], notes: list[str
     indices into those; each vehicle's grid; each vehicle's band)."""
     began = monotonic()
     parts, order = bands(survey, starts)
+    through = whole_line_point(survey)
     pois: list[Poi] = []
     routes: dict[str, tuple[int, ...]] = {}
     estimates: dict[str, float] = {}
@@ -174,7 +187,7 @@ def split_survey(survey: Survey, starts: Sequence[VehicleStart], notes: list[str
     areas: dict[str, list[tuple[float, float]]] = {}
     uncovered: list[tuple[int, str]] = []
     for v, start in enumerate(starts):
-        grid = part_survey(survey, parts[v], order.index(v) + 1).pois() if parts[v] else []
+        grid = part_survey(survey, parts[v], order.index(v) + 1, through).pois() if parts[v] else []
         routes[start.name] = tuple(range(len(pois), len(pois) + len(grid)))
         pois += grid
         shares[start.name] = grid
@@ -222,7 +235,8 @@ def survey_pois(survey: Survey, part: Sequence[tuple[float, float]]) -> dict[str
     keys: dict[str, Any] = {"area": [[lat, lon] for lat, lon in part], "altitude_m": survey.altitude_m,
                             "spacing_m": survey.spacing_m, "angle_deg": survey.angle_deg,
                             "turnaround_m": survey.turnaround_m, "entry": str(survey.entry),
-                            "photos": survey.photos, "trigger_in_turnaround": survey.trigger_in_turnaround}
+                            "photos": survey.photos, "trigger_in_turnaround": survey.trigger_in_turnaround,
+                            "offset_m": line_offset_m(part, survey.angle_deg, whole_line_point(survey))}
     if survey.trigger_m is not None:
         keys["trigger_distance_m"] = survey.trigger_m
     return {"survey": keys}

@@ -44,6 +44,9 @@ SURVEY_PORTS = (
          choices=PHOTOS),
     Port("trigger_in_turnaround", bool, True, "photos by distance: on from the first point to the last "
          "(false: on each transect only)"),
+    Port("offset_m", float, None, "a transect this far across from the area's first vertex, the others every "
+         "spacing_m from it (a fleet's band, on the whole area's transects); default: QGC's, from the area's "
+         "bounding box", minimum=-100000.0, maximum=100000.0),
 )
 CAMERA_PORTS = (
     Port("sensor_width_mm", float, doc="sensor width", minimum=0.1, maximum=100.0),
@@ -67,6 +70,7 @@ class Survey:
     photos: str = "distance"
     trigger_in_turnaround: bool = True
     footprint: Footprint | None = None  # with a camera
+    offset_m: float | None = None  # the transects laid through this offset (grid.lay), not QGC's
     altitude_where: str = field(default="", compare=False)  # file:line of altitude_m (the mission's, or a .plan's)
 
     @classmethod
@@ -86,7 +90,7 @@ class Survey:
             raise ValueError(f"photos {values['photos']} needs a camera or trigger_distance_m")
         return cls(area, altitude, spacing, None if values["photos"] == "none" else trigger, values["angle_deg"],
                    values["turnaround_m"], Entry(values["entry"]), values["photos"],
-                   values["trigger_in_turnaround"], calc)
+                   values["trigger_in_turnaround"], calc, values.get("offset_m"))
 
     def pois(self) -> list[Poi]:
         """The grid's points as PoIs, in flight order (raises ValueError for a grid too fine to fly)."""
@@ -104,7 +108,7 @@ class Survey:
                              f"{MAX_TRANSECTS} transects: make the spacing wider")
         hover = self.trigger_m if self.photos == "each_point" else None
         grid, outside = lay(list(self.area.polygon), self.spacing_m, self.angle_deg, self.entry, self.turnaround_m,
-                            hover)
+                            hover, self.offset_m)
         flat = [p for t in grid for p in t]
         out = []
         for n, p in enumerate(flat):

@@ -16,6 +16,7 @@ photograph along each transect are added (QGC's hover and capture).
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 from enum import StrEnum
 from itertools import pairwise
@@ -179,11 +180,29 @@ def transects(polygon: list[tuple[float, float]], spacing_m: float, angle_deg: f
     return lay(polygon, spacing_m, angle_deg, entry, turnaround_m, hover_every_m)[0]
 
 
+def _clamped(angle_deg: float) -> float:
+    """QGC clamps the angle to -90..90 so that the transects keep their order."""
+    if angle_deg > 90.0:
+        return angle_deg - 180.0
+    if angle_deg < -90.0:
+        return angle_deg + 180.0
+    return angle_deg
+
+
+def line_offset_m(polygon: Sequence[tuple[float, float]], angle_deg: float, point: tuple[float, float]) -> float:
+    """How far across the transects ``point`` (lat, lon) is from the polygon's first vertex: :func:`lay`'s
+    ``offset_m`` that lays a transect through it."""
+    lat0, lon0 = polygon[0]
+    return _rotate(to_plane(point[0], point[1], lat0, lon0), (0.0, 0.0), -_clamped(angle_deg))[0]
+
+
 def lay(polygon: list[tuple[float, float]], spacing_m: float, angle_deg: float,
         entry: Entry = Entry.TOP_LEFT, turnaround_m: float = 0.0,
-        hover_every_m: float | None = None) -> tuple[list[list[GridPoint]], list[float]]:
+        hover_every_m: float | None = None, offset_m: float | None = None) -> tuple[list[list[GridPoint]], list[float]]:
     """:func:`transects`, and for each (in flight order) the metres of it outside the polygon: a transect of a
-    concave area runs between its two farthest crossings, over any notch between them."""
+    concave area runs between its two farthest crossings, over any notch between them. ``offset_m``: the lines
+    laid ``offset_m`` across from the polygon's first vertex and every ``spacing_m`` from there (a fleet's band,
+    on the whole area's lines), not from the bounding box's edge as QGC lays them."""
     if len(polygon) < 3:
         raise ValueError("a survey area needs at least 3 vertices")
     lat0, lon0 = polygon[0]
@@ -191,20 +210,19 @@ def lay(polygon: list[tuple[float, float]], spacing_m: float, angle_deg: float,
     ring.append(ring[0])
     xs, ys = [p[0] for p in ring], [p[1] for p in ring]
     centre = ((min(xs) + max(xs)) / 2, (min(ys) + max(ys)) / 2)
-    angle = angle_deg
-    if angle > 90.0:  # QGC clamps to -90..90 so that the transects keep their order
-        angle -= 180.0
-    elif angle < -90.0:
-        angle += 180.0
+    angle = _clamped(angle_deg)
     span = max(max(xs) - min(xs), max(ys) - min(ys)) + SPAN_MARGIN_M
     half = span / 2
     lines: list[Line] = []
     x = centre[0] - half
+    if offset_m is not None:  # the first vertex, unrotated about the centre, is at x = through - offset_m
+        through = _rotate((0.0, 0.0), centre, -angle)[0] + offset_m
+        x += (through - x) % spacing_m
     while x < centre[0] + half:
         lines.append((_rotate((x, centre[1] - half), centre, angle), _rotate((x, centre[1] + half), centre, angle)))
         x += spacing_m
     cut = _cut(lines, ring)
-    if len(cut) < 2:  # fewer than two: one transect through the centre
+    if len(cut) < 2 and not (offset_m is not None and cut):  # fewer than two: one through the centre
         (ax, ay), (bx, by) = lines[0]
         shift = (centre[0] - (ax + bx) / 2, centre[1] - (ay + by) / 2)
         cut = _cut([((ax + shift[0], ay + shift[1]), (bx + shift[0], by + shift[1]))], ring)

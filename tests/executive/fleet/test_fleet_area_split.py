@@ -1,6 +1,7 @@
 """A survey area split over a fleet: bands of whole transects that cover the area, never overlap, and fly about
 equally long."""
 
+import dataclasses
 import itertools
 
 import pytest
@@ -9,7 +10,7 @@ import yaml
 from behaviours import leaf_registry
 from executive.cli.main import main
 from executive.fleet.allocation import VehicleStart
-from executive.fleet.area_split import across, bands, clip, shoelace_m2
+from executive.fleet.area_split import across, bands, clip, part_survey, shoelace_m2
 from executive.fleet.file import load_fleet
 from executive.fleet.planning import plan_fleet
 from executive.flight.mission_file import load_mission
@@ -77,6 +78,36 @@ def test_a_fleet_survey_is_planned_in_bands_and_each_vehicle_grids_its_own(tmp_p
         assert any(p.trigger_m for p in grid)  # the camera's trigger is the survey's, in each part
         assert main(["check", str(path)]) == 0, capsys.readouterr().err
     assert main(["plan", str(ROOT / "missions" / "fleet-grid.yaml")]) == 0
+
+
+@pytest.mark.parametrize("n, angle, spacing", [(3, 0.0, 20.0), (3, 48.0, 44.4), (4, 30.0, 17.0), (3, 101.0, 26.0)])
+def test_each_bands_transects_are_the_whole_areas(n, angle, spacing):
+    # Laid from each band's own extent (QGC's way), transects either side of a cut were 0 to 2 spacings apart:
+    # seed 7, mission 53, two vehicles at the survey's altitude flew neighbouring bands' transects 11.6 m apart
+    # with a spacing of 44.4 m. On the whole area's transects, a band's are some of the whole grid's.
+    s = dataclasses.replace(survey(angle), spacing_m=spacing)
+    whole = s.pois()
+    normal = across(angle)
+
+    def offsets(grid):  # each transect's place across, from its entry point
+        return sorted({round(sum(a * b for a, b in zip(plane([(p.lat, p.lon)])[0], normal)), 1)
+                       for p in grid if p.name and p.name.endswith("entry")})
+
+    lines = offsets(whole)
+    parts, _ = bands(s, starts(n))
+    laid = []
+    for k, part in enumerate(parts):
+        grid = part_survey(s, part, k + 1).pois()
+        for x in offsets(grid):
+            assert any(abs(x - w) < 0.2 for w in lines), (x, lines)
+        laid += offsets(grid)
+    assert len(laid) == len(set(laid))  # no transect flown by two bands
+    # Every transect of the whole grid flown by one band; one along the area's very edge (it crosses the area
+    # along its border) may fall to neither.
+    missing = [w for w in lines if not any(abs(x - w) < 0.2 for x in laid)]
+    assert all(w in (lines[0], lines[-1]) for w in missing) and len(missing) <= 1, (missing, lines)
+    gaps = [b - a for a, b in itertools.pairwise(sorted(laid))]
+    assert min(gaps) == pytest.approx(spacing, abs=0.3), gaps
 
 
 def test_packs_too_small_for_the_whole_survey_leave_part_of_it_uncovered():
