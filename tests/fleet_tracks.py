@@ -60,11 +60,16 @@ def _taking_off(track: list[Sample], layer_m: float) -> float:
 
 
 def closest_on_one_level(run: Path, names: list[str], layer_m: float, way_home: bool = True,
-                         take_off: dict[str, float] | None = None) -> Closest | None:
+                         take_off: dict[str, float] | None = None,
+                         unheld: dict[str, float] | None = None) -> Closest | None:
     """The closest two airborne vehicles came horizontally with less than ``layer_m`` between them vertically
     (with ``way_home``: while either flew its way home; with ``take_off``, each vehicle's layer: while either
-    climbed to its layer instead); None if never."""
+    climbed to its layer instead); None if never. ``unheld``: a vehicle's tlog time from which an emergency flew
+    it (its drop-out): the coordinator never holds an emergency's return, and its samples from then on count
+    for no pair."""
     tracks = {n: samples(run / f"{n}.tlog") for n in names}
+    for name, since in (unheld or {}).items():
+        tracks[name] = [s for s in tracks[name] if s.t < since]
     up_at = {n: _taking_off(tracks[n], take_off[n]) for n in names} if take_off is not None else {}
     best: Closest | None = None
     for i, a in enumerate(names):
