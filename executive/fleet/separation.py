@@ -229,7 +229,17 @@ class SeparationWatch:
         for name, other in waits.items():
             if name in self.held or name not in may_hold:
                 continue
+            if speeds.get(name, 0.0) >= TRANSIT_MPS:
+                # Climbing to its layer (an RTL's climb to RTL_ALT, its layer): held once there, not on the levels
+                # it passes through (seed 7, mission 72: charlie, held at 47.6 m on its way up to 55 m, hovered on
+                # bravo's 50 m layer, and bravo flew home past it at 5.7 m).
+                continue
             a, b = by_name[other], by_name[name]
+            if abs(a.alt_m - b.alt_m) < level_m(self.layer_m) and self._runs_past(a, b, ways):
+                # Held here, on the other's level, it would stand in the other's way home: it goes on (to its
+                # layer, where it is held to land after it; the pairs below keep them apart meanwhile). Seed 7,
+                # mission 72: charlie, held at 53.5 m short of its 55 m layer, and bravo home at 50 m past it, 5.8 m.
+                continue
             to_hold.append(Pair(a, b, apart_m(a, b), abs(a.alt_m - b.alt_m), landing=True))
         holding = {p.second.name for p in to_hold}
         stays = set(self.held) | holding

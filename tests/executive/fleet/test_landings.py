@@ -125,3 +125,37 @@ def test_never_one_held_for_another_held_itself_and_a_hold_for_one_that_waits_to
     assert watch.step([close, bravo], {"alpha", "bravo"}, {"alpha"}) == ([], [])  # bravo is not held for it
     watch.held["bravo"] = "alpha"  # had it been (an earlier conflict): let go, so that it clears the way
     assert watch.step([close, bravo], {"alpha", "bravo"}, {"alpha"})[1] == ["bravo"]
+
+
+def test_one_climbing_to_its_layer_is_held_to_land_once_there_not_on_the_levels_it_climbs_through() -> None:
+    # Seed 7, mission 72: charlie's RTL climbed from the survey's 40 m to its 55 m layer; held to land after bravo
+    # at 47.6 m, it hovered on bravo's 50 m layer, and bravo flew home past it at 5.7 m.
+    watch = SeparationWatch(H, LAYER)
+    bravo = vehicle("bravo", 0, at(-20), 50.0, at(-8))
+    for t, alt in ((0.0, 46.5), (0.5, 47.75), (1.0, 49.0)):  # 2.5 m/s up, through bravo's level
+        charlie = vehicle("charlie", 1, at(30), alt, at(0))
+        hold, _ = watch.step([bravo, charlie], {"bravo", "charlie"}, {"bravo", "charlie"}, now=t)
+        assert [p.second.name for p in hold] == ([] if t else ["charlie"]), (t, hold)  # not known climbing at 0
+        watch.held.clear()
+    level = vehicle("charlie", 1, at(30), 55.0, at(0))
+    for t in (1.5, 2.0, 2.5):  # on its layer: its climb over
+        hold, _ = watch.step([bravo, level], {"bravo", "charlie"}, {"bravo", "charlie"}, now=t)
+    assert [(p.second.name, p.first.name, p.landing) for p in hold] == [("charlie", "bravo", True)]
+
+
+def test_one_that_would_wait_in_the_others_way_home_on_its_level_is_not_held_there() -> None:
+    # Seed 7, mission 72: charlie, 1.5 m short of its 55 m layer, held to land after bravo on bravo's level (50 m)
+    # where bravo's way home ran past it: bravo flew by at 5.8 m. It goes on; on its layer it is held.
+    bravo = vehicle("bravo", 0, at(-200), 50.0, at(-8))
+    charlie = vehicle("charlie", 1, at(-100, 5), 53.5, at(0))
+    ways = {"bravo": at(-8), "charlie": at(0)}
+    hold, _ = SeparationWatch(H, LAYER).step([bravo, charlie], {"bravo", "charlie"}, {"bravo", "charlie"}, ways=ways)
+    assert not any(p.landing for p in hold), hold
+    level = vehicle("charlie", 1, at(-100, 5), 55.0, at(0))  # above bravo's level: waits there
+    hold, _ = SeparationWatch(H, LAYER).step([bravo, level], {"bravo", "charlie"}, {"bravo", "charlie"}, ways=ways)
+    assert [(p.second.name, p.first.name, p.landing) for p in hold] == [("charlie", "bravo", True)]
+    aside = vehicle("charlie", 1, at(-100, 60), 53.5, at(0, 5))  # bravo's way home nowhere near it: held
+    ways_aside = {"bravo": at(-8), "charlie": at(0, 5)}
+    hold, _ = SeparationWatch(H, LAYER).step([bravo, aside], {"bravo", "charlie"}, {"bravo", "charlie"},
+                                             ways=ways_aside)
+    assert [(p.second.name, p.landing) for p in hold] == [("charlie", True)], hold
