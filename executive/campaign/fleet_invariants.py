@@ -46,6 +46,7 @@ AIRBORNE_M = 1.0  # above its home: in the air
 # WPNAV target is at it): a fleet vehicle over it on its transit layer, or on its way down to it, has not flown it
 # (seed 7, mission 49: bravo 1.2 m above its PoI when its EKF failsafe landed it, through the PoI).
 VERTICAL_M = 1.0
+BETWEEN_FIXES_M = 0.5  # how far a vehicle climbs or descends between two fixes (0.1 s at up to 5 m/s)
 FIX_AGE_S = 1.0  # another vehicle's last position older than this is not compared
 FIX_GAP_S = 2.0  # no fix for this long: the link was lost, and the tlog cannot say where the vehicle flew
 REALLOCATION_LIMIT_S = 5.0  # from the drop-out seen to the survivors' answers, on the coordinator's clock
@@ -118,9 +119,21 @@ def flown_by(run: RunFolder, i: int) -> list[str]:
         sent = [(u, seq) for u in v.uploads for seq, w in u.waypoints.items()
                 if distance_m(lat, lon, *w) <= SAME_POINT_M
                 and (alt is None or seq not in u.alts or abs(u.alts[seq] - alt) <= VERTICAL_M)]
-        if sent and (passed(v, lat, lon, alt, v.takeover_at) or any(_said_past(v, u, seq) for u, seq in sent)):
+        if sent and (passed(v, lat, lon, alt, v.takeover_at) or any(_said_past(v, u, seq) for u, seq in sent)
+                     or (alt is not None and passed(v, lat, lon, alt, v.takeover_at, VERTICAL_M + BETWEEN_FIXES_M)
+                         and any(_said_reached(v, u, seq) for u, seq in sent))):
             out.append(name)
     return out
+
+
+def _said_reached(v: VehicleLogs, upload: Any, seq: int) -> bool:
+    """The autopilot said it reached that waypoint of that upload (MISSION_ITEM_REACHED) before any takeover:
+    its word for the altitude, where the track passed over the PoI within BETWEEN_FIXES_M more than VERTICAL_M
+    and its fixes straddle the moment (seed 7, mission 49: reached coming down at 1.5 m/s and climbing on, the
+    nearest fix 1.04 m above the PoI)."""
+    later = [u.t for u in v.uploads if u.t > upload.t]
+    until = min(later[0] if later else math.inf, v.takeover_at if v.takeover_at is not None else math.inf)
+    return any(upload.t <= t < until and s == seq for t, s in v.reached)
 
 
 def _said_past(v: VehicleLogs, upload: Any, seq: int) -> bool:
@@ -136,15 +149,16 @@ def _said_past(v: VehicleLogs, upload: Any, seq: int) -> bool:
         or any(upload.t <= t < until and s > seq for t, s in v.currents)
 
 
-def passed(v: VehicleLogs, lat: float, lon: float, alt: float | None = None, until: float | None = None) -> bool:
+def passed(v: VehicleLogs, lat: float, lon: float, alt: float | None = None, until: float | None = None,
+           vertical_m: float = VERTICAL_M) -> bool:
     """Whether ``v``'s track came within ACCEPTANCE_M of the point: its fixes joined by straight lines (a
     turn at the point cut by half the line between the fixes either side of it, GAP_M at most), but for a jump
     (thrown off course: _jumped), a line it never flew. With ``alt`` (above home), only where it flew within
-    VERTICAL_M of that altitude; with ``until``, only before then."""
+    ``vertical_m`` of that altitude; with ``until``, only before then."""
     from executive.sim.geometry import ne_to
 
     def level(rel_m: float) -> bool:
-        return alt is None or abs(rel_m - alt) <= VERTICAL_M
+        return alt is None or abs(rel_m - alt) <= vertical_m
     fixes = v.fixes if until is None else [f for f in v.fixes if f.t < until]
     if any(distance_m(lat, lon, f.lat, f.lon) <= ACCEPTANCE_M and level(f.rel_m) for f in fixes):
         return True

@@ -177,6 +177,30 @@ def test_a_poi_a_pilot_lands_a_vehicle_through_is_not_flown(tmp_path):
     assert passed(run.vehicles["bravo"], *POIS[1], 40.0)  # in the pilot's hands, it did come down through it
 
 
+def test_a_poi_its_autopilot_said_it_reached_between_two_fixes_is_flown(tmp_path):
+    """Fleet campaign seed 7, mission 49: bravo came down to its PoI at 40 m at 1.5 m/s, reached it (its autopilot
+    said so) between two fixes and climbed on; the nearest fix was 1.04 m above. Its word counts where the track
+    passed over the PoI and before any takeover; without it, 1.04 m above is not flown."""
+    a, b = Vehicle(tmp_path, "alpha", 1), Vehicle(tmp_path, "bravo", 2)
+    a.fly([POIS[0]], rel_m=40)
+    b.upload(0.0, [POIS[1]])
+    for k, rel in enumerate((45.0, 43.0, 41.04, 41.5, 43.0)):
+        b.heartbeat(k, AUTO)
+        b.at(k, *POIS[1], rel)
+    b.reached(2.3, 1)
+    a.close(), b.close()
+    assert every_poi_accounted(folder_of(tmp_path, alt=40.0), lambda t: t) == []
+    (tmp_path / "bravo.tlog").unlink()
+    b = Vehicle(tmp_path, "bravo", 2)
+    b.upload(0.0, [POIS[1]])
+    for k, rel in enumerate((45.0, 43.0, 41.04, 41.5, 43.0)):  # the same, unsaid
+        b.heartbeat(k, AUTO)
+        b.at(k, *POIS[1], rel)
+    b.close()
+    found = every_poi_accounted(folder_of(tmp_path, alt=40.0), lambda t: t)
+    assert [f.detail for f in found] == ["PoI 2 flown by no vehicle, and not reported uncovered"], found
+
+
 def test_a_poi_a_vehicle_was_thrown_across_is_not_flown(tmp_path):
     """Fleet campaign seed 7, mission 24: charlie, sent PoIs 33 and 34, was pushed 540 m (push:540@104.1) and
     never came within 52 m of either; the straight line from its last fix before the push to its first after ran
