@@ -104,7 +104,8 @@ def replan(changes: MissionChanges, plan: MissionPlan, progress: Progress | None
     camera triggers follow its transects); ``ordered``: ``add`` is flown in its own order, one after the other,
     after the PoIs left (a survey's transects handed over). ValueError says why it cannot: a PoI unknown or
     reached, too many added, an added PoI outside the mission's ``fence`` (its ceiling, its radius from ``home``,
-    its zones: the reason ``bt-exec check`` gives, executive.mission.limits), no charge for it."""
+    its zones: the reason ``bt-exec check`` gives, executive.mission.limits), no charge for it (never for a
+    skip alone: it only shortens the flight)."""
     build = plan.built_with
     if not isinstance(build, BuildParameters):
         raise ValueError("this mission is flown as its file has it: it cannot be planned again in flight")
@@ -138,7 +139,10 @@ def replan(changes: MissionChanges, plan: MissionPlan, progress: Progress | None
     order, flown, route = rest_of_flight([poi for _, poi in left], add, position, params, keep_order=keep_order,
                                          ordered=ordered, zones=zones, home=home, landings=landings)
     shortfall = in_flight_shortfall(route, charge_pct, params)
-    if shortfall:
+    # A skip alone only takes work off: refused for the charge, the vehicle flies more than it would (seed 7,
+    # fleet mission 173: bravo, short of charge for a band handed to it, refused to skip the PoIs its owner, heard
+    # again, flew on, and both flew that band). BatteryLow brings it home either way.
+    if shortfall and (add or skip is None):
         raise ValueError(shortfall)
     ids = tuple(candidates[i][0] for i in order)
     new_plan = build_mission(flown, build, autopilot, position, home, route.detours)

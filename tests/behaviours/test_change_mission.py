@@ -157,6 +157,19 @@ def test_without_the_autopilots_time_the_packs_rate_is_measured_on_the_executive
     assert req.verdict is Verdict.REFUSED and "not enough battery" in req.reason, req.reason
 
 
+def test_a_skip_is_taken_even_where_the_charge_cannot_fly_the_rest():
+    # Seed 7, fleet mission 173: bravo, short of charge for the band handed to it, refused to skip the PoIs its
+    # owner flew on: both flew that band. A skip only takes work off; an add is still refused so.
+    board, inbox = Board(), RequestInbox()
+    leaf = _flying_survey(board, charge=30.0)
+    req = _ask(board, inbox, RequestKind.ADD_POIS, pois=(Poi(*_east(4000)),))
+    board.tick(leaf)
+    assert req.verdict is Verdict.REFUSED and "not enough battery" in req.reason, req.reason
+    req = _ask(board, inbox, RequestKind.SKIP, poi=3)
+    board.tick(leaf)
+    assert req.pending and board.vehicle.sent[-1][0] == "upload", req.reason
+
+
 def test_a_skip_names_what_it_cannot_skip():
     board, inbox = Board(), RequestInbox()
     leaf = _flying_survey(board)
