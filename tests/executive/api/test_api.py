@@ -246,19 +246,22 @@ def test_the_stream_sends_the_state_then_changes_and_events(api, caplog):
             root.children[0].feedback_message = "3/10 PoIs reached"
             state.update(root, flying(alt_rel_m=41.0), {})
             logging.getLogger("bt_exec.changes").info("request 9 accepted")
-            seen = {}
-            while "changes" not in seen or "events" not in seen:
+            # The events may come in more than one message (the update's own, then the log's): read on until
+            # the logged one has come, or the 5 s receive times out.
+            changes, events = None, []
+            while changes is None or not any(e["message"] == "request 9 accepted" for e in events):
                 msg = json.loads((await ws.receive(timeout=5)).data)
-                seen[msg["type"]] = msg
-            return seen
+                if msg["type"] == "changes" and changes is None:
+                    changes = msg["changes"]
+                elif msg["type"] == "events":
+                    events += msg["events"]
+            return changes
 
-    seen = asyncio.run(watch())
-    changes = seen["changes"]["changes"]
+    changes = asyncio.run(watch())
     assert changes["tree"] == {"0": {"name": "MonitorMission", "class": "Running", "parent": "Mission",
                                      "leaf": True, "branch": None, "status": "RUNNING",
                                      "feedback": "3/10 PoIs reached"}}
     assert changes["telemetry"]["alt_rel_m"] == 41.0
-    assert any(e["message"] == "request 9 accepted" for e in seen["events"]["events"])
 
 
 METHODS = st.sampled_from(["GET", "POST", "PUT", "DELETE", "PATCH", "HEAD"])
