@@ -29,6 +29,10 @@ RATE_WINDOW_S = 0.5  # a pair's closing speed from its distances this far apart 
 # (seed 1, mission 15: charlie, held mid-climb 1 m above bravo, stayed on bravo's level while bravo climbed on to
 # its layer and flew to within 8.8 m).
 TRANSIT_MPS = 1.0
+# Of a pair on one level, one climbing or descending in place (under TRANSIT_MPS horizontally: a take-off's column)
+# while the other flies at it: a pause of the one in the column leaves it on the other's level and closes nothing,
+# so the one flying is held and the column goes on out of the level (seed 7, missions 138 and 198: bravo and
+# charlie, held mid-climb at their homes on alpha's and bravo's layers, and those flew past them at 9.0 and 3.8 m).
 # Let go, a held vehicle whose way runs past the other flies at it at about its cruise (ArduCopter's WPNAV_SPEED
 # default, 10 m/s), whatever it closed in at when it was held.
 RESUME_MPS = 10.0
@@ -90,6 +94,8 @@ class SeparationWatch:
     _rates: dict[tuple[str, str], tuple[float, float, float, float, float, float]] = field(default_factory=dict)
     # vehicle -> the (time, altitude) its vertical speed is measured from, and the last speed (m/s, up).
     _climbs: dict[str, tuple[float, float, float]] = field(default_factory=dict)
+    # vehicle -> the (time, lat, lon) its horizontal speed is measured from, and the last speed (m/s).
+    _moves: dict[str, tuple[float, float, float, float]] = field(default_factory=dict)
 
     def _vertical_speeds(self, positions: Sequence[Position], now: float | None) -> dict[str, float]:
         if now is None:
@@ -102,6 +108,28 @@ class SeparationWatch:
             climbs[p.name] = (t0, alt0, speed)
         self._climbs = climbs
         return {name: speed for name, (_, _, speed) in climbs.items()}
+
+    def _horizontal_speeds(self, positions: Sequence[Position], now: float | None) -> dict[str, float]:
+        if now is None:
+            return {}
+        moves = {}
+        for p in positions:
+            t0, lat0, lon0, speed = self._moves.get(p.name, (now, p.lat, p.lon, 0.0))
+            if now - t0 >= RATE_WINDOW_S:
+                speed, t0, lat0, lon0 = distance_m(lat0, lon0, p.lat, p.lon) / (now - t0), now, p.lat, p.lon
+            moves[p.name] = (t0, lat0, lon0, speed)
+        self._moves = moves
+        return {name: speed for name, (_, _, _, speed) in moves.items()}
+
+    def _in_column(self, pair: Pair, speeds: dict[str, float], moving: dict[str, float]) -> Position | None:
+        """Of ``pair`` on one level, the one climbing or descending in place while the other flies; else None."""
+        if pair.vertical_m >= level_m(self.layer_m):
+            return None
+        for c, o in ((pair.first, pair.second), (pair.second, pair.first)):
+            if abs(speeds.get(c.name, 0.0)) >= TRANSIT_MPS and moving.get(c.name, 0.0) < TRANSIT_MPS \
+                    and moving.get(o.name, 0.0) >= TRANSIT_MPS:
+                return c
+        return None
 
     def _runs_past(self, p: Position, other: Position, ways: Mapping[str, tuple[float, float]]) -> bool:
         """``p``'s way on (a straight line to the point it flies to next: ``ways``) comes within horizontal_m ×
@@ -217,7 +245,7 @@ class SeparationWatch:
         alpha's way, alpha flew on to 10.6 and 11.4 m from it); without it, the order of the file."""
         homeward = homeward or set()
         ways = ways or {}
-        speeds = self._vertical_speeds(positions, now)
+        speeds, moving = self._vertical_speeds(positions, now), self._horizontal_speeds(positions, now)
         found = self._closing([p for p in pairs(positions) if (p.first.name, p.second.name) not in excused
                                and (p.second.name, p.first.name) not in excused], now)
         self._measure(found, homeward)
@@ -262,6 +290,10 @@ class SeparationWatch:
                     and p.vertical_m + abs(speeds.get(p.second.name, 0.0)) * LOOKAHEAD_S >= level_m(self.layer_m):
                 to_hold.append(replace(p, first=p.second, second=p.first))  # the one passing through levels goes on
                 holding.add(p.first.name)
+            elif (column := self._in_column(p, speeds, moving)) is not None \
+                    and (flier := p.first if column is p.second else p.second).name in may_hold:
+                to_hold.append(replace(p, first=column, second=flier))  # the column goes on out of the level
+                holding.add(flier.name)
             elif p.second.name in may_hold and not (p.first.name in may_hold and self._only_first_in_way(p, ways)):
                 to_hold.append(p)
                 holding.add(p.second.name)

@@ -117,6 +117,26 @@ def test_a_climb_too_slow_to_leave_the_level_in_time_is_held_as_before() -> None
     assert [(p.first.name, p.second.name) for p in hold] == [("alpha", "bravo")]
 
 
+def test_one_climbing_in_place_through_the_others_level_goes_on_and_the_one_flying_at_it_is_held() -> None:
+    # Fleet campaign seed 7, missions 138 and 198: bravo, climbing at its home through alpha's 40 m layer, was held
+    # there (a pause stops the climb, and it closed nothing: alpha did the closing) and alpha flew past at 9.0 m.
+    watch = SeparationWatch(horizontal_m=15, layer_m=5)
+    both = {"alpha", "bravo"}
+    assert watch.step([at("alpha", 0, 0, 40), at("bravo", 1, 30, 37.0)], both, now=0.0) == ([], [])
+    hold, _ = watch.step([at("alpha", 0, 5, 40), at("bravo", 1, 30, 38.25)], both, now=0.5)  # 10 m/s; up 2.5 m/s
+    assert [(p.first.name, p.second.name) for p in hold] == [("bravo", "alpha")]
+    # The same column still under the level (6 m below, coming up into it): held there, out of the level.
+    watch = SeparationWatch(horizontal_m=15, layer_m=5)
+    watch.step([at("alpha", 0, 0, 40), at("bravo", 1, 30, 32.75)], both, now=0.0)
+    hold, _ = watch.step([at("alpha", 0, 5, 40), at("bravo", 1, 30, 34.0)], both, now=0.5)
+    assert [(p.first.name, p.second.name) for p in hold] == [("alpha", "bravo")]
+    # Alpha cannot be held (an emergency's): bravo is, as before.
+    watch = SeparationWatch(horizontal_m=15, layer_m=5)
+    watch.step([at("alpha", 0, 0, 40), at("bravo", 1, 30, 37.0)], {"bravo"}, now=0.0)
+    hold, _ = watch.step([at("alpha", 0, 5, 40), at("bravo", 1, 30, 38.25)], {"bravo"}, now=0.5)
+    assert [(p.first.name, p.second.name) for p in hold] == [("alpha", "bravo")]
+
+
 M_LAT = 1 / 111_195.0  # a metre north, in degrees
 
 
