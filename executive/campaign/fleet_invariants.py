@@ -26,7 +26,7 @@ import math
 from dataclasses import dataclass, replace
 from typing import Any
 
-from executive.campaign.fleet_logs import RunFolder, VehicleLogs
+from executive.campaign.fleet_logs import Fix, RunFolder, VehicleLogs
 from executive.campaign.invariants import check_flight
 from executive.fleet.positions import level_m
 from executive.mavlink.mavutil_v2 import mavutil
@@ -111,7 +111,8 @@ def check_fleet(run: RunFolder, limit_s: float = REALLOCATION_LIMIT_S) -> FleetC
 def flown_by(run: RunFolder, i: int) -> list[str]:
     """The vehicles that flew PoI ``i``: sent it as a waypoint, and passed within ACCEPTANCE_M of it (at its own
     altitude, within VERTICAL_M, where it has one) in its executive's hands: a pilot who took it over and
-    landed it through the PoI did not fly it."""
+    landed it through the PoI did not fly it; nor did one passing over it on its way home (its autopilot in RTL
+    or LAND: seed 7, mission 102, alpha's battery_low return 3 m from a PoI the re-plan gave charlie)."""
     lat, lon = run.pois[i]
     alt = run.poi_alts[i] if i < len(run.poi_alts) else None
     out = []
@@ -154,16 +155,19 @@ def passed(v: VehicleLogs, lat: float, lon: float, alt: float | None = None, unt
     """Whether ``v``'s track came within ACCEPTANCE_M of the point: its fixes joined by straight lines (a
     turn at the point cut by half the line between the fixes either side of it, GAP_M at most), but for a jump
     (thrown off course: _jumped), a line it never flew. With ``alt`` (above home), only where it flew within
-    ``vertical_m`` of that altitude; with ``until``, only before then."""
+    ``vertical_m`` of that altitude; with ``until``, only before then; never on its way home (``v.homeward``)."""
     from executive.sim.geometry import ne_to
 
     def level(rel_m: float) -> bool:
         return alt is None or abs(rel_m - alt) <= vertical_m
+    def working(f: Fix) -> bool:
+        return not any(start <= f.t < end for start, end in v.homeward)
     fixes = v.fixes if until is None else [f for f in v.fixes if f.t < until]
-    if any(distance_m(lat, lon, f.lat, f.lon) <= ACCEPTANCE_M and level(f.rel_m) for f in fixes):
+    if any(distance_m(lat, lon, f.lat, f.lon) <= ACCEPTANCE_M and level(f.rel_m) and working(f) for f in fixes):
         return True
     for a, b in itertools.pairwise(fixes):
-        if (a.rel_m < AIRBORNE_M and b.rel_m < AIRBORNE_M) or _jumped(a, b) or not (level(a.rel_m) or level(b.rel_m)):
+        if (a.rel_m < AIRBORNE_M and b.rel_m < AIRBORNE_M) or _jumped(a, b) or not (level(a.rel_m) or level(b.rel_m)) \
+                or not (working(a) and working(b)):
             continue
         an, ae = ne_to(lat, lon, a.lat, a.lon)
         bn, be = ne_to(lat, lon, b.lat, b.lon)

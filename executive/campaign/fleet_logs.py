@@ -22,6 +22,8 @@ from executive.mavlink.mavutil_v2 import mavutil
 
 mavlink = mavutil.mavlink
 WAYPOINT = mavlink.MAV_CMD_NAV_WAYPOINT
+# ArduCopter's and PX4's modes of a way home (mavutil.mode_string_v10's names).
+HOMEWARD_MODES = {"RTL", "SMART_RTL", "LAND", "AUTO.RTL", "AUTO.LAND"}
 
 
 @dataclass(frozen=True)
@@ -56,6 +58,9 @@ class VehicleLogs:
     battery: list[tuple[float, float]]  # (time, %) of each SYS_STATUS battery_remaining
     out: dict[str, Any] | None  # its run's --json summary (NAME.out.json), None when it has none
     parameters: dict[str, Any]  # its mission file's
+    # (start, end) of each stretch its autopilot flew in a return or landing mode (its HEARTBEATs): on its way
+    # home, not flying its work.
+    homeward: list[tuple[float, float]] = field(default_factory=list)
 
     @property
     def takeover_at(self) -> float | None:
@@ -119,9 +124,18 @@ def read_vehicle(folder: Path, name: str) -> VehicleLogs:
     reached: list[tuple[float, int]] = []
     battery: list[tuple[float, float]] = []
     currents: list[tuple[float, int]] = []
+    homeward: list[tuple[float, float]] = []
+    home_since: float | None = None
     for p in tlog.packets:
         kind = p.msg.get_type()
         t = tlog.start + p.t
+        if not p.out and kind == "HEARTBEAT" and p.msg.get_srcComponent() == 1:
+            going_home = mavutil.mode_string_v10(p.msg) in HOMEWARD_MODES
+            if going_home and home_since is None:
+                home_since = t
+            elif not going_home and home_since is not None:
+                homeward.append((home_since, t))
+                home_since = None
         if p.out and kind == "MISSION_COUNT" and p.msg.mission_type == 0:
             uploads.append(Upload(t))
         elif p.out and kind in ("MISSION_ITEM_INT", "MISSION_ITEM") and p.msg.mission_type == 0 and uploads:
@@ -145,8 +159,10 @@ def read_vehicle(folder: Path, name: str) -> VehicleLogs:
     by_time = {f.t: f for f in read_fixes(folder / f"{name}.autopilot.tlog")}
     by_time.update((f.t, f) for f in fixes_of(tlog.positions))  # one fix a moment: the executive's
     fixes = [by_time[t] for t in sorted(by_time)]
+    if home_since is not None:
+        homeward.append((home_since, float("inf")))
     return VehicleLogs(name, tlog, track_of(tlog), fixes, uploads, reached, currents, battery,
-                       out if out else None, dict(mission.get("parameters") or {}))
+                       out if out else None, dict(mission.get("parameters") or {}), homeward)
 
 
 def _json(path: Path) -> dict[str, Any]:

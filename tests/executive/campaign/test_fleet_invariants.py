@@ -161,6 +161,28 @@ def test_a_poi_passed_over_on_a_transit_layer_is_not_flown(tmp_path):
     assert every_poi_accounted(folder_of(tmp_path), lambda t: t)[0].detail.startswith("PoI 1 flown by 2 vehicles")
 
 
+def test_a_poi_passed_over_on_the_way_home_is_not_flown(tmp_path):
+    """Fleet campaign seed 7, mission 102: alpha, sent both PoIs, flew the first, and its battery_low return (RTL,
+    its executive's) passed 3 m from the second at its altitude; bravo took that one in the re-plan and flew it."""
+    a, b = Vehicle(tmp_path, "alpha", 1), Vehicle(tmp_path, "bravo", 2)
+    b.fly([POIS[1]], rel_m=40, sent=[POIS[1]])
+    a.upload(0.0, POIS)
+    path = [HOME[:2], POIS[0], POIS[1], HOME[:2]]  # to PoI 1, then home by way of PoI 2
+    for k in range(61):
+        s = k / 60 * 3
+        i = min(int(s), 2)
+        lat, lon = (path[i][n] + (s - i) * (path[i + 1][n] - path[i][n]) for n in (0, 1))
+        if k == 20:
+            a.reached(k, 1)
+            a.mode(k, RTL)
+        a.heartbeat(k, AUTO if k <= 20 else RTL)
+        a.at(k, lat, lon, 40.0 if 0 < k < 60 else 0.0)
+    a.close(), b.close()
+    run = folder_of(tmp_path, alt=40.0)
+    assert every_poi_accounted(run, lambda t: t) == []
+    assert run.vehicles["alpha"].homeward and run.vehicles["alpha"].homeward[0][0] == START + 21
+
+
 def test_a_poi_a_pilot_lands_a_vehicle_through_is_not_flown(tmp_path):
     """Fleet campaign seed 7, mission 93: charlie, coming down over its first PoI, was taken over (LOITER, then
     LAND) and landed through it; alpha flew it after charlie's drop-out, and only alpha flew it."""
