@@ -10,8 +10,9 @@ vehicle's tlog and flight log) and the world it was given, never asked of the ta
   vertically, less the altitude hold: executive.fleet.positions.level_m; their GLOBAL_POSITION_INT, on the
   tlogs' shared clock), unless one was under a pilot or its own failsafe, or had just been thrown off its course
   (a push: its fixes jumped; until it can have flown back);
-- ``reallocation_in_time``: each drop-out's PoIs not reached re-planned over the others within the limit, every
-  one of them sent and accepted or reported uncovered;
+- ``reallocation_in_time``: each drop-out's PoIs not reached re-planned over the others within the limit (less
+  the waits to ask again a survivor that refused for the moment), every one of them sent and accepted or
+  reported uncovered;
 - ``hands_off``: nothing commanded to a vehicle after a takeover (its tlog);
 - ``ends_on_ground``: every vehicle ends disarmed on the ground (its tlog), unless its executive was killed or its
   run ended without a link, where its tlog cannot say;
@@ -399,10 +400,14 @@ def reallocation_in_time(run: RunFolder, limit_s: float = REALLOCATION_LIMIT_S) 
             out.append(FleetViolation("reallocation_in_time", f"{name} dropped out with {len(left)} PoIs not "
                                                               f"reached, and they were never re-planned", name))
             continue
-        seconds = float(r.get("accepted_s", 0.0))
+        # The coordinator's own time: the waits before asking again a survivor that refused for the moment (on
+        # the ground without a position yet, climbing, resynchronising) are the survivor's, not the re-plan's.
+        waited = float(r.get("waited_s", 0.0))
+        seconds = float(r.get("accepted_s", 0.0)) - waited
         if seconds > limit_s:
             out.append(FleetViolation("reallocation_in_time", f"{name}'s {len(left)} PoIs re-planned in "
-                                                              f"{seconds:.2f} s (at most {limit_s:g})", name))
+                                                              f"{seconds:.2f} s (at most {limit_s:g})"
+                                      + (f", besides {waited:.0f} s waiting to ask again" if waited else ""), name))
         accepted = {i for s in r.get("sent") or () if s.get("accepted") for i in s.get("pois") or ()}
         uncovered = {int(u[0]) for u in r.get("uncovered") or ()}
         # What the re-plan took as left: a PoI the vehicle reached after its drop-out was seen (its failsafe's

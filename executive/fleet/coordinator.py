@@ -386,7 +386,8 @@ class Coordinator:
                                               limits[s.name]),
                            self.pois, allocate, self.fleet.objective,
                            min(self.fleet.time_limit_s, REPLAN_TIME_LIMIT_S), self.fleet.work.survey,
-                           able=lambda v: self._able(v) or self._on_ground(v), sleep=runtime.sleep)
+                           able=lambda v: self._able(v) or self._on_ground(v) or self._unarmed(v),
+                           sleep=runtime.sleep, on_ground=lambda v: self._on_ground(v) or self._unarmed(v))
             for each, (t, _, event) in zip(reallocations.shares(r, batch), batch):
                 if not t.result:  # silent: presumed to fly them too
                     possibly_twice(each, self.silent.reckoning(t, self._vehicle(t.name).route_parameters(),
@@ -444,6 +445,11 @@ class Coordinator:
     def _on_ground(self, s: VehicleTrack) -> bool:
         """Not yet in the air, its executive up: its mission takes PoIs before take-off (ChangeOnGround)."""
         return s.status == READY and s.executive is not None and not s.emergency()
+
+    def _unarmed(self, s: VehicleTrack) -> bool:
+        """Released and not yet armed (waiting for its autopilot's position, or its turn): its mission takes PoIs
+        before take-off (ChangeOnGround) once its autopilot has a position."""
+        return self._may_take(s) and not (s.telemetry() or {}).get("armed")
 
     @staticmethod
     def _may_take(s: VehicleTrack) -> bool:

@@ -32,6 +32,11 @@ MAX_ADDED = 50  # PoIs in one POST /api/v1/pois (executive.api.server)
 # those PoIs; a refusal of the PoIs themselves (its pack, its fence) is final.
 ASK_AGAIN = 3
 ASK_AGAIN_AFTER_S = 2.0
+# ... but one still on the ground (its executive waiting for its autopilot's position: ArduCopter's EKF and GPS
+# take 30-60 s from boot, the simulator's 40 s) is asked again up to this many times:
+# given up on after three asks, a drop-out's whole share went uncovered while both survivors flew for minutes
+# (fleet campaign seed 7, mission 163: charlie's executive killed 29 s in).
+GROUND_ASKS = 60  # ASK_AGAIN_AFTER_S apart: two minutes
 # How the executive says its mission does not take a change just now (executive.tree.requests RequestDesk, the
 # ChangeMission leaf): not what it thinks of the PoIs.
 FOR_THE_MOMENT = ("is not being flown now", "requests are waiting for the tree", "was interrupted",
@@ -99,6 +104,7 @@ class Reallocation:
     uncovered: list[tuple[int, str]] = field(default_factory=list)
     solve_s: float = 0.0
     accepted_s: float = 0.0  # from the drop-out to the last survivor's answer
+    waited_s: float = 0.0  # of that, the waits before asking again those that refused for the moment
     # A silent drop-out's PoIs, presumed flown on by it too (executive.fleet.silent): each with the seconds after
     # the drop-out it is predicted to pass it, and who took it.
     possibly_twice: list[dict[str, Any]] = field(default_factory=list)
@@ -107,6 +113,7 @@ class Reallocation:
         return {"dropped": self.dropped, "reason": self.reason, "left": self.left, "routes": self.routes,
                 "sent": [vars(s) for s in self.sent], "uncovered": [list(u) for u in self.uncovered],
                 "solve_s": round(self.solve_s, 3), "accepted_s": round(self.accepted_s, 3),
+                "waited_s": round(self.waited_s, 3),
                 "possibly_twice": self.possibly_twice}
 
 
@@ -151,12 +158,14 @@ def reallocate(dropped: VehicleTrack, reason: str, event_time: float, survivors:
                starts: Callable[[VehicleTrack], Any], pois: Sequence[Poi], allocate: Callable[..., Any],
                objective: str, time_limit_s: float, survey: Survey | None = None,
                able: Callable[[VehicleTrack], bool] | None = None,
-               sleep: Callable[[float], None] = runtime.sleep) -> Reallocation:
+               sleep: Callable[[float], None] = runtime.sleep,
+               on_ground: Callable[[VehicleTrack], bool] | None = None) -> Reallocation:
     """Plan ``dropped``'s PoIs not yet reached over ``survivors`` (``starts(v)``: where each is now) and send
     them, each survivor in its own thread; ``event_time`` (monotonic()) is when the drop-out was seen.
     What a survivor refuses is planned again over the others, until none is left to ask; then those that
     refused only for the moment and are ``able`` again (flying their mission, PoIs of their own ahead) are asked
-    again, ASK_AGAIN times at most, ASK_AGAIN_AFTER_S apart (``sleep``: the fleet's clock). ``survey``: the
+    again, ASK_AGAIN times at most (GROUND_ASKS those still ``on_ground``), ASK_AGAIN_AFTER_S apart (``sleep``:
+    the fleet's clock). ``survey``: the
     PoIs are its band's points, handed over as survey work (executive.fleet.band_handover)."""
     if survey is not None:
         allocate = band_allocation
@@ -168,10 +177,13 @@ def reallocate(dropped: VehicleTrack, reason: str, event_time: float, survivors:
     asked_again: dict[str, int] = {}
     while todo:
         if not candidates:
-            due = [v for v in waiting.values() if asked_again.get(v.name, 0) < ASK_AGAIN]
+            due = [v for v in waiting.values() if asked_again.get(v.name, 0) < (
+                GROUND_ASKS if on_ground is not None and on_ground(v) else ASK_AGAIN)]
             if not due:
                 break
+            waited = monotonic()
             sleep(ASK_AGAIN_AFTER_S)
+            out.waited_s += monotonic() - waited
             for v in due:
                 asked_again[v.name] = asked_again.get(v.name, 0) + 1
             candidates = [v for v in due if able is None or able(v)]

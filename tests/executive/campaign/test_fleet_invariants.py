@@ -384,6 +384,15 @@ def test_reallocation_in_time(tmp_path):
         "dropped": "alpha", "left": [0, 1], "accepted_s": 1.0,
         "sent": [{"vehicle": "bravo", "pois": [0], "accepted": True}], "uncovered": [[1, "no vehicle ..."]]})])
     assert reallocation_in_time(kept) == []
+    # The waits to ask again a survivor that refused for the moment (on the ground, no position yet) are its own.
+    waited = folder_of(tmp_path, [dropout, (23.0, "reallocation", {
+        "dropped": "alpha", "left": [0, 1], "accepted_s": 13.0, "waited_s": 12.0,
+        "sent": [{"vehicle": "bravo", "pois": [0, 1], "accepted": True}], "uncovered": []})])
+    assert reallocation_in_time(waited) == []
+    slow_too = folder_of(tmp_path, [dropout, (29.0, "reallocation", {
+        "dropped": "alpha", "left": [0, 1], "accepted_s": 19.0, "waited_s": 12.0,
+        "sent": [{"vehicle": "bravo", "pois": [0, 1], "accepted": True}], "uncovered": []})])
+    assert "re-planned in 7.00 s (at most 5), besides 12 s waiting" in reallocation_in_time(slow_too)[0].detail
 
 
 def test_hands_off_after_a_takeover(tmp_path):

@@ -7,12 +7,14 @@ from __future__ import annotations
 from types import SimpleNamespace
 from typing import Any
 
-from executive.fleet.dropouts import ASK_AGAIN, ASK_AGAIN_AFTER_S, reallocate
+from executive.fleet.dropouts import ASK_AGAIN, ASK_AGAIN_AFTER_S, GROUND_ASKS, reallocate
 from executive.fleet.vehicles import FLYING, VehicleTrack
 from executive.mission.types import Poi
 
 POIS = [Poi(-30.0720, -51.1200 + k * 0.001) for k in range(3)]
 RESYNC = "the mission is not being flown now (LinkResync: waiting for the mission to read back)"
+NO_FIX = ("no home or position yet to plan from (HOME_POSITION, GLOBAL_POSITION_INT): the mission is not being flown "
+          "now; ask again once the autopilot has a position")
 
 
 def survivor(executive: Any) -> VehicleTrack:
@@ -25,10 +27,11 @@ def everything_to_the_first(starts: list[Any], pois: list[Poi], **_: Any) -> Any
     return SimpleNamespace(routes={starts[0]: list(range(len(pois)))}, uncovered=[])
 
 
-def flown(dropped: VehicleTrack, survivors: list[VehicleTrack], able: Any = None) -> tuple[Any, list[float]]:
+def flown(dropped: VehicleTrack, survivors: list[VehicleTrack], able: Any = None,
+          on_ground: Any = None) -> tuple[Any, list[float]]:
     slept: list[float] = []
     r = reallocate(dropped, "battery_low", 0.0, survivors, lambda v: v.name, POIS, everything_to_the_first,
-                   "makespan", 0.1, able=able, sleep=slept.append)
+                   "makespan", 0.1, able=able, sleep=slept.append, on_ground=on_ground)
     return r, slept
 
 
@@ -64,3 +67,20 @@ def test_one_not_able_again_meanwhile_is_not_asked(executives) -> None:
     bravo = survivor(executives("bravo", [RESYNC]))
     r, slept = flown(dropped_out(), [bravo], able=lambda v: False)  # it reached its own last PoI meanwhile
     assert len(r.sent) == 1 and len(slept) == ASK_AGAIN and [i for i, _ in r.uncovered] == [1, 2]
+
+
+def test_one_on_the_ground_without_a_position_yet_is_asked_again_until_it_has_one(executives) -> None:
+    # Fleet campaign seed 7, mission 163: charlie's executive killed 29 s in, both survivors still waiting for
+    # their autopilots' position (40 s); given up on after three asks, charlie's 7 PoIs went uncovered.
+    bravo = survivor(executives("bravo", [NO_FIX] * 6))
+    bravo.status = "ready"
+    r, slept = flown(dropped_out(), [bravo], on_ground=lambda v: v.status == "ready")
+    assert [s.accepted for s in r.sent] == [False] * 6 + [True] and len(slept) == 6
+    assert r.uncovered == [] and bravo.assigned == [1, 2]
+    # Never for ever: GROUND_ASKS at most; one in the air is asked ASK_AGAIN times, as before.
+    bravo = survivor(executives("bravo", [NO_FIX] * (GROUND_ASKS + 5)))
+    r, slept = flown(dropped_out(), [bravo], on_ground=lambda v: True)
+    assert len(slept) == GROUND_ASKS and [i for i, _ in r.uncovered] == [1, 2]
+    bravo = survivor(executives("bravo", [NO_FIX] * 10))
+    r, slept = flown(dropped_out(), [bravo], on_ground=lambda v: False)
+    assert len(slept) == ASK_AGAIN and [i for i, _ in r.uncovered] == [1, 2]

@@ -104,6 +104,15 @@ def test_a_killed_executive_stops_dead_and_its_autopilot_lands_on_its_own(tmp_pa
     assert fleet.vehicles["bravo"].api.calls["state"] > 0
 
 
+def test_a_drop_out_before_the_others_have_a_position_waits_for_them_to_take_its_pois(tmp_path):
+    # Fleet campaign seed 7, mission 163: charlie's executive killed before alpha and bravo (ArduCopter: a position
+    # 40 s from boot) could plan from a position; asked three times, they refused, and its PoIs went uncovered.
+    s = fly(world([FleetFault("executive_killed", 12.0, "charlie")]), tmp_path)[1]
+    (realloc,) = [e for e in events(tmp_path) if e["kind"] == "reallocation"]
+    assert realloc["waited_s"] > 10 and realloc["uncovered"] == [], realloc
+    assert s["pois_flown"] == s["pois_total"] == len(WORK), s["pois_uncovered"]
+
+
 def test_a_coordinator_restarted_attaches_and_goes_on(tmp_path, monkeypatch):
     """Into a folder named relative to the working directory, as a report's replay command names it
     (``-o again-N``): each vehicle's mission names its gated tree beside it."""
