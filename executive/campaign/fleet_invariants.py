@@ -409,6 +409,7 @@ def reallocation_in_time(run: RunFolder, limit_s: float = REALLOCATION_LIMIT_S) 
                                                               f"{seconds:.2f} s (at most {limit_s:g})"
                                       + (f", besides {waited:.0f} s waiting to ask again" if waited else ""), name))
         accepted = {i for s in r.get("sent") or () if s.get("accepted") for i in s.get("pois") or ()}
+        accepted |= {int(i) for kept in (r.get("kept") or {}).values() for i in kept}  # a survivor's already
         uncovered = {int(u[0]) for u in r.get("uncovered") or ()}
         # What the re-plan took as left: a PoI the vehicle reached after its drop-out was seen (its failsafe's
         # mode not yet taken) is not re-planned; every_poi_accounted holds it to its tlog.

@@ -26,7 +26,7 @@ from executive.fleet.fleet_log import FleetLog
 from executive.fleet.reallocations import Dropped
 from executive.fleet.reckoning import route_left
 from executive.fleet.separation import SeparationWatch
-from executive.fleet.silent import SilentVehicles, its_own_again, possibly_twice
+from executive.fleet.silent import SilentVehicles, its_own_again, possibly_twice, still_taken
 from executive.fleet.silent_landings import SilentLandings, floor_pct
 from executive.fleet.takeoffs import TakeOffs
 from executive.fleet.turns import DONE
@@ -426,13 +426,16 @@ class Coordinator:
         """A silent vehicle's API answers again, its mission flying: its PoIs ahead are its own again."""
         with self._planner_lock:
             skipped = its_own_again(t, self.tracks)
+            kept = still_taken(t, self.tracks)
             t.status, t.reason, t.dropped_at = FLYING, None, None
             for i in t.left():  # its own again, whoever took them or none
                 self.uncovered.pop(i, None)
             self.log.write("heard_again", f"{t.name} answers again, flying its mission: tracked from its state; "
-                           + (", ".join(f"{n} skipped {len(v)} of its PoIs" for n, v in skipped.items())
+                           + ("; ".join([*(f"{n} skipped {len(v)} of its PoIs" for n, v in skipped.items()),
+                                         *(f"{n} did not skip {len(v)} of its PoIs: both fly them"
+                                           for n, v in kept.items())])
                               or "no PoI of its taken by another"), vehicle=t.name,
-                           skipped=skipped)
+                           skipped=skipped, kept=kept)
             self.save()
 
     def _survivors(self, dropped: VehicleTrack) -> list[VehicleTrack]:

@@ -108,13 +108,16 @@ class Reallocation:
     # A silent drop-out's PoIs, presumed flown on by it too (executive.fleet.silent): each with the seconds after
     # the drop-out it is predicted to pass it, and who took it.
     possibly_twice: list[dict[str, Any]] = field(default_factory=list)
+    # Of ``left``, those a survivor holds already, flown or ahead (a silent vehicle heard again flies its own on,
+    # and the one that took them could not skip them): not planned again. Survivor -> its PoIs.
+    kept: dict[str, list[int]] = field(default_factory=dict)
 
     def as_json(self) -> dict[str, Any]:
         return {"dropped": self.dropped, "reason": self.reason, "left": self.left, "routes": self.routes,
                 "sent": [vars(s) for s in self.sent], "uncovered": [list(u) for u in self.uncovered],
                 "solve_s": round(self.solve_s, 3), "accepted_s": round(self.accepted_s, 3),
                 "waited_s": round(self.waited_s, 3),
-                "possibly_twice": self.possibly_twice}
+                "possibly_twice": self.possibly_twice, "kept": self.kept}
 
 
 def send_pois(v: VehicleTrack, indices: list[int], pois: Sequence[Poi], survey: Survey | None = None) -> Sent:
@@ -171,7 +174,11 @@ def reallocate(dropped: VehicleTrack, reason: str, event_time: float, survivors:
         allocate = band_allocation
     left = dropped.left()
     out = Reallocation(dropped.name, reason, left)
-    todo, candidates = list(left), list(survivors)
+    held = {i: v.name for v in survivors for i in v.assigned}  # reached by it already, or still ahead of it
+    for i in left:
+        if i in held:
+            out.kept.setdefault(held[i], []).append(i)
+    todo, candidates = [i for i in left if i not in held], list(survivors)
     refusals: dict[int, str] = {}
     waiting: dict[str, VehicleTrack] = {}  # refused for the moment: to be asked again
     asked_again: dict[str, int] = {}

@@ -37,7 +37,8 @@ def _share(r: Reallocation, dropped: VehicleTrack, reason: str, later_s: float) 
     return Reallocation(dropped.name, reason, [i for i in r.left if i in mine],
                         {n: [i for i in route if i in mine] for n, route in r.routes.items() if mine & set(route)},
                         [replace(s, pois=[i for i in s.pois if i in mine]) for s in r.sent if mine & set(s.pois)],
-                        [u for u in r.uncovered if u[0] in mine], r.solve_s, r.accepted_s - later_s, r.waited_s)
+                        [u for u in r.uncovered if u[0] in mine], r.solve_s, r.accepted_s - later_s, r.waited_s,
+                        kept={n: [i for i in k if i in mine] for n, k in r.kept.items() if mine & set(k)})
 
 
 def write(log: Any, r: Reallocation, uncovered: dict[int, str]) -> None:
@@ -54,5 +55,6 @@ def write(log: Any, r: Reallocation, uncovered: dict[int, str]) -> None:
     log.write("reallocation", f"{r.dropped}'s {len(r.left)} PoIs: "
               + (", ".join(f"{n} took {k}" for n, k in taken.items()) or "none taken")
               + "".join(f"; {n} asked again {k} times" for n, k in again.items())
+              + "".join(f"; {n} holds {len(k)} of them already (flown or ahead)" for n, k in r.kept.items())
               + f"; accepted {r.accepted_s:.2f} s after the drop-out"
               + (f" ({r.waited_s:.0f} s of it waiting to ask again)" if r.waited_s else ""), **r.as_json())

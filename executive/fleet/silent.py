@@ -125,6 +125,18 @@ def its_own_again(back: VehicleTrack, others: Sequence[VehicleTrack]) -> dict[st
     return out
 
 
+def still_taken(back: VehicleTrack, others: Sequence[VehicleTrack]) -> dict[str, list[int]]:
+    """``back``'s PoIs ahead that another still holds (its skip refused or not answered): each flies them."""
+    ahead = {i for i, _, _ in route_left(back.state, back.numbers, back.reached)}
+    out: dict[str, list[int]] = {}
+    for s in others:
+        if s is not back and s.flying():
+            for i in s.left():
+                if i in ahead:
+                    out.setdefault(s.name, []).append(i)
+    return out
+
+
 def possibly_twice(r: Any, reckoning: Reckoning | None, survivors: Sequence[VehicleTrack], event: float) -> None:
     """Mark on re-allocation ``r`` each PoI of the silent drop-out's predicted to be flown by it as well as by the
     survivor that took it: its predicted pass, seconds after the drop-out was seen (``event``)."""

@@ -393,6 +393,11 @@ def test_reallocation_in_time(tmp_path):
         "dropped": "alpha", "left": [0, 1], "accepted_s": 19.0, "waited_s": 12.0,
         "sent": [{"vehicle": "bravo", "pois": [0, 1], "accepted": True}], "uncovered": []})])
     assert "re-planned in 7.00 s (at most 5), besides 12 s waiting" in reallocation_in_time(slow_too)[0].detail
+    # PoIs a survivor holds already (a silent one heard again flies its own on) are accounted, not lost.
+    held = folder_of(tmp_path, [dropout, (10.0, "reallocation", {
+        "dropped": "alpha", "left": [0, 1], "accepted_s": 0.0, "sent": [], "uncovered": [],
+        "kept": {"bravo": [0, 1]}})])
+    assert reallocation_in_time(held) == []
 
 
 def test_hands_off_after_a_takeover(tmp_path):

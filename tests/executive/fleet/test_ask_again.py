@@ -84,3 +84,14 @@ def test_one_on_the_ground_without_a_position_yet_is_asked_again_until_it_has_on
     bravo = survivor(executives("bravo", [NO_FIX] * 10))
     r, slept = flown(dropped_out(), [bravo], on_ground=lambda v: False)
     assert len(slept) == ASK_AGAIN and [i for i, _ in r.uncovered] == [1, 2]
+
+
+def test_pois_a_survivor_holds_already_are_not_planned_again(executives) -> None:
+    # Fleet campaign seed 7, mission 288: charlie, silent, dropped out and bravo took its PoIs; heard again, charlie
+    # flew them on (bravo, in a link outage of its own, could not skip them); then bravo dropped out with them left,
+    # and the re-plan neither sent them nor reported them uncovered.
+    charlie = survivor(executives("charlie", []))
+    charlie.name, charlie.assigned, charlie.reached = "charlie", [1, 2], {1}
+    r, slept = flown(dropped_out(), [charlie])
+    assert r.kept == {"charlie": [1, 2]} and r.sent == [] and r.uncovered == [] and slept == []
+    assert r.as_json()["kept"] == {"charlie": [1, 2]}
