@@ -100,6 +100,9 @@ class Coordinator:
         self._queue_lock = runtime.lock()  # the re-plan queue: drop-outs not yet planned, and whether a job runs
         self._dropped: list[Dropped] = []
         self._replan_running = False
+        # (start, end) of each wait of a re-plan's before asking a survivor again: a drop-out queued meanwhile
+        # waited for the survivors too, not for the coordinator (its re-allocation's waited_s counts it).
+        self._asking: list[tuple[float, float]] = []
         # Each vehicle's autopilot clock and charge when its mission (its ChangeMission) was first seen flying.
         self.mission_first: dict[str, tuple[float | None, float | None]] = {}
         self.takeoffs: TakeOffs | None = None  # take-offs in turn (executive.fleet.takeoffs), from the release
@@ -378,6 +381,7 @@ class Coordinator:
         self._settle([t for t, _, _ in batch])
         dropped, reason, first = reallocations.together(batch)
         with self._planner_lock:
+            began = monotonic()
             survivors = self._survivors(batch[0][0])
             routes = {v.name: self._route_in_flight(v) for v in self.fleet.vehicles}
             limits = {v.name: v.limits() for v in self.fleet.vehicles}
@@ -387,14 +391,20 @@ class Coordinator:
                            self.pois, allocate, self.fleet.objective,
                            min(self.fleet.time_limit_s, REPLAN_TIME_LIMIT_S), self.fleet.work.survey,
                            able=lambda v: self._able(v) or self._on_ground(v) or self._unarmed(v),
-                           sleep=runtime.sleep, on_ground=lambda v: self._on_ground(v) or self._unarmed(v))
+                           sleep=self._ask_after, on_ground=lambda v: self._on_ground(v) or self._unarmed(v))
             for each, (t, _, event) in zip(reallocations.shares(r, batch), batch):
+                each.waited_s += sum(max(0.0, min(end, began) - max(start, event)) for start, end in self._asking)
                 if not t.result:  # silent: presumed to fly them too
                     possibly_twice(each, self.silent.reckoning(t, self._vehicle(t.name).route_parameters(),
                                                                self.homes.get(t.name), self.pois), survivors, event)
                 self.reallocations.append(each)
                 reallocations.write(self.log, each, self.uncovered)
             self.save()
+
+    def _ask_after(self, seconds: float) -> None:
+        start = monotonic()
+        runtime.sleep(seconds)
+        self._asking.append((start, monotonic()))
 
     def _settle(self, batch: Sequence[VehicleTrack]) -> None:
         """For the vehicles whose own emergency is in charge while they still fly their mission's mode: wait

@@ -62,3 +62,37 @@ def test_dropouts_seen_while_a_replan_runs_are_planned_together_in_the_next(tmp_
     assert replans["bravo"]["reason"] == "link" and replans["charlie"]["routes"] == {"delta": [4, 5]}
     assert [s["pois"] for s in replans["charlie"]["sent"]] == [[4, 5]]
     assert [r.dropped for r in coordinator.reallocations] == ["alpha", "bravo", "charlie"]
+
+
+def test_a_dropout_queued_while_a_replan_waits_to_ask_again_counts_that_wait_as_waited(tmp_path, monkeypatch):
+    # Fleet campaign seed 7, mission 232: bravo dropped out while charlie's re-plan waited for the survivors'
+    # positions (asking again every 2 s); bravo's re-plan, queued behind it, was held to 11.8 s of it.
+    calls: list[str] = []
+
+    def reallocate(dropped, reason, event, survivors, starts, pois, *args, sleep, **kwargs):
+        calls.append(dropped.name)
+        if len(calls) == 1:
+            sleep(0.5)  # asking a survivor again
+        left = list(dropped.left())
+        return Reallocation(dropped.name, reason, left, accepted_s=monotonic() - event)
+
+    monkeypatch.setattr(coordinator_module, "reallocate", reallocate)
+    fleet = SimpleNamespace(horizontal_m=15.0, layer_m=5.0, vehicles=[], objective="makespan", time_limit_s=1.0,
+                            work=SimpleNamespace(survey=None), lost_after_s=10.0)
+    coordinator = Coordinator(fleet, tmp_path)
+    coordinator._survivors = lambda dropped: []
+    coordinator._vehicle = lambda name: SimpleNamespace(route_parameters=lambda: None)
+    coordinator.silent.reckoning = lambda *args: None
+    coordinator.save = lambda: None
+    alpha, bravo = (VehicleTrack(name, k, None, assigned=[2 * k, 2 * k + 1])
+                    for k, name in enumerate(("alpha", "bravo")))
+    coordinator.tracks = [alpha, bravo]
+    try:
+        coordinator._dropout(alpha, "battery", monotonic())
+        _wait(lambda: len(calls) == 1)
+        coordinator._dropout(bravo, "link", monotonic())
+        _wait(lambda: coordinator._replanning == 0)
+    finally:
+        coordinator.close()
+    waited = {r.dropped: r.waited_s for r in coordinator.reallocations}
+    assert waited["alpha"] == 0.0 and 0.3 < waited["bravo"] < 0.6, waited  # its share of the 0.5 s wait
