@@ -181,7 +181,7 @@ def rest_of_flight(left: Sequence[Poi], add: Sequence[Poi], position: tuple[floa
     candidates = [*left_at, *range(len(left), len(left) + len(add))]
     pois = [[*left, *add][i] for i in candidates]
     flown, route = plan_pois(pois, position, params, keep_order=ordered or keep_order, zones=zones, home=home,
-                             landings=landings)
+                             landings=landings, on_run=True)  # from where the vehicle is: mid-run, maybe
     return [candidates[i] for i in route.order], flown, route
 
 

@@ -8,7 +8,7 @@ from dataclasses import dataclass
 from itertools import pairwise
 from typing import Any
 
-from executive.mission.route.flown import flown_points
+from executive.mission.route.flown import flown_points, in_flight_order
 from executive.mission.route.solver import (
     RoutePlan,
     plan_route,
@@ -95,8 +95,10 @@ class RouteParameters:
 
 def plan_pois(pois: Sequence[Any], start: tuple[float, float], p: RouteParameters,
               keep_order: bool = False, zones: Sequence[Any] = (), home: tuple[float, float] | None = None,
-              landings: Sequence[tuple[float, float]] = ()) -> tuple[list[Any], RoutePlan]:
-    """``pois`` (executive.mission.types.Poi) in flight order, and the route with its estimated flight.
+              landings: Sequence[tuple[float, float]] = (), on_run: bool = False) -> tuple[list[Any], RoutePlan]:
+    """``pois`` (executive.mission.types.Poi) in flight order, and the route with its estimated flight; each one's
+    ``in_run`` as that order has it (``on_run``: from ``start`` on the first PoI's run: executive.mission.route.flown
+    .in_flight_order).
 
     With fence ``zones`` (executive.mission.fence.FenceShape), legs go around them by ``fence_margin_m``
     (executive.mission.route.detours), the order is planned over those lengths, and ValueError says which
@@ -108,7 +110,7 @@ def plan_pois(pois: Sequence[Any], start: tuple[float, float], p: RouteParameter
     points = [(poi.lat, poi.lon) for poi in pois]
     legs = _legs_around(zones, start, points, pois, p.fence_margin_m, home) if zones else None
     route = plan_route(start, points, method, closed, matrix=legs.matrix if legs is not None else None)
-    ordered = [pois[i] for i in route.order]
+    ordered = in_flight_order(pois, route.order, on_run)
     nodes = [0] + [i + 1 for i in route.order] + ([0] if closed else [])
     detours = tuple(tuple(legs.corners(a, b)) for a, b in pairwise(nodes)) if legs is not None else ()
     stops = route_stops(ordered, p.altitude_m, p.hold_s, p.transit_layer, detours, closed)

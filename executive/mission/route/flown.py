@@ -4,6 +4,7 @@ solver, so that ``bt-exec check`` builds a mission without loading one."""
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -51,4 +52,19 @@ def flown_points(pois: Sequence[Any], altitude_m: float, transit_layer: bool = F
             out.append(Flown(pois[-1].lat, pois[-1].lon, altitude_m, transit=True))
         out += [Flown(lat, lon, out[-1].alt_m) for lat, lon in (detours[len(pois)] if len(pois) < len(detours)
                                                                else ())]
+    return out
+
+
+def in_flight_order(pois: Sequence[Any], order: Sequence[int], on_run: bool = False) -> list[Any]:
+    """``pois`` in the planned ``order``, each one's ``in_run`` kept only where the leg to it goes on along its run
+    (from the PoI before it as read, or, the run flown backwards, from the one after it): the planner may start a
+    band's grid anywhere and join its points otherwise. Kept blindly, the first leg from the take-off ran at the
+    work's altitude across another vehicle's band (fleet campaign seed 7, mission 391: alpha, 0.4 m from charlie).
+    ``on_run``: the flight is on the run the first PoI as read goes on (a change in flight, mid-run)."""
+    out = []
+    for k, i in enumerate(order):
+        poi, before = pois[i], order[k - 1] if k else (-1 if on_run else None)
+        along = before is not None and ((before == i - 1 and getattr(poi, "in_run", False))
+                                        or (before == i + 1 and getattr(pois[before], "in_run", False)))
+        out.append(dataclasses.replace(poi, in_run=along) if getattr(poi, "in_run", False) != along else poi)
     return out

@@ -12,6 +12,7 @@ from executive.mission.route.estimate import (
     RouteParameters,
     plan_pois,
 )
+from executive.mission.route.flown import in_flight_order
 from executive.mission.route.solver import (
     RoutePlan,
 )
@@ -97,7 +98,7 @@ class RoutePlanning:
         if kind != "ok":
             raise RuntimeError(value)
         route: RoutePlan = value
-        return [self._pois[i] for i in route.order], route
+        return in_flight_order(self._pois, route.order), route
 
     @property
     def pid(self) -> int:

@@ -84,3 +84,21 @@ def test_the_campaigns_rule_finds_the_pois_among_the_transit_waypoints():
     assert poi_waypoints({seq: (it.command, it.x, it.y, it.z) for seq, it in enumerate(plain.items)}) == list(
         plain.poi_seqs)
 
+
+
+def test_a_run_joined_out_of_its_order_is_flown_on_the_layer_where_the_plan_leaves_it():
+    # Fleet campaign seed 7, mission 391: alpha's share began at a run's first point (0), the planner began at the
+    # far end of its second run (3, the leg to it marked as along the run): from the take-off alpha came down
+    # to the survey's 40 m on the way there, across charlie's band, and met charlie at 0.4 m.
+    from executive.mission.route.estimate import RouteParameters, plan_pois
+    from executive.mission.route.flown import in_flight_order
+    run = [Poi(*_east(300), alt=40.0), Poi(*_east(400), alt=40.0, in_run=True),  # run 1, east
+           Poi(*_east(400, 35), alt=40.0), Poi(*_east(300, 35), alt=40.0, in_run=True)]  # run 2, back west
+    assert [p.in_run for p in in_flight_order(run, [3, 2, 0, 1])] == [False, True, False, True]  # 3-2: backwards
+    assert [p.in_run for p in in_flight_order(run, [0, 1, 2, 3])] == [False, True, False, True]
+    params = RouteParameters(altitude_m=45.0, transit_layer=True)
+    ordered, route = plan_pois(run, START, params)
+    assert ordered[0].in_run is False, route.order
+    plan = build_mission(ordered, BuildParameters(altitude_m=45.0, transit_layer=True), "ardupilot", START)
+    first = plan.poi_seqs[0]
+    assert plan.items[first - 1].z == 45.0 and first - 1 in plan.transit_seqs  # over the first PoI on the layer
