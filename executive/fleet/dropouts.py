@@ -37,6 +37,10 @@ ASK_AGAIN_AFTER_S = 2.0
 # given up on after three asks, a drop-out's whole share went uncovered while both survivors flew for minutes
 # (fleet campaign seed 7, mission 163: charlie's executive killed 29 s in).
 GROUND_ASKS = 60  # ASK_AGAIN_AFTER_S apart: two minutes
+# A survivor whose API has not answered its polls (4 a second) for this long is not sent PoIs now: it refuses for
+# the moment, and the others are asked. Sent to, a silent API holds the send for the client's 40 s and the re-plan
+# queue behind it (fleet campaign seed 7, mission 334: bravo's PoIs sent to charlie 10 s into its silence).
+QUIET_S = 5.0
 # How the executive says its mission does not take a change just now (executive.tree.requests RequestDesk, the
 # ChangeMission leaf): not what it thinks of the PoIs.
 FOR_THE_MOMENT = ("is not being flown now", "requests are waiting for the tree", "was interrupted",
@@ -124,9 +128,13 @@ def send_pois(v: VehicleTrack, indices: list[int], pois: Sequence[Poi], survey: 
     """Add ``indices`` to ``v``'s mission through its API; on acceptance, the numbers its run gave them.
     ``survey``: they are its transects, sent in their order with its camera triggers (executive.fleet.band_handover)."""
     assert v.executive is not None
+    sent = Sent(v.name, list(indices))
+    quiet = monotonic() - v.last_ok
+    if v.last_ok and quiet > QUIET_S:
+        sent.reason, sent.unreachable = f"its onboard API has not answered for {quiet:.0f} s", True
+        return sent
     flown = dict(zip(indices, with_triggers(indices, pois, survey))) if survey is not None else {}
     api = v.executive.client(timeout_s=40.0)
-    sent = Sent(v.name, list(indices))
     started = monotonic()
     for k in range(0, len(indices), MAX_ADDED):
         chunk = indices[k:k + MAX_ADDED]

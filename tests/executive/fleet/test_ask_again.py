@@ -95,3 +95,18 @@ def test_pois_a_survivor_holds_already_are_not_planned_again(executives) -> None
     r, slept = flown(dropped_out(), [charlie])
     assert r.kept == {"charlie": [1, 2]} and r.sent == [] and r.uncovered == [] and slept == []
     assert r.as_json()["kept"] == {"charlie": [1, 2]}
+
+
+def test_a_survivor_whose_api_has_gone_quiet_is_not_sent_to_but_asked_again(executives) -> None:
+    # Fleet campaign seed 7, mission 334: bravo's PoIs were sent to charlie 10 s into its API's silence, and the send
+    # (and the re-plan queue behind it) waited out the client's 40 s.
+    from executive.fleet.dropouts import QUIET_S
+    from executive.schema.clock import monotonic
+    bravo = survivor(executives("bravo", []))
+    bravo.last_ok = monotonic() - QUIET_S - 5.0
+    r, _ = flown(dropped_out(), [bravo])
+    assert len(r.sent) == 1 + ASK_AGAIN and all(s.unreachable for s in r.sent) and bravo.executive.client().added == 0
+    assert "has not answered for" in r.sent[0].reason and [i for i, _ in r.uncovered] == [1, 2]
+    bravo.last_ok = monotonic()  # answering again: sent to, and it takes them
+    r, _ = flown(dropped_out(), [bravo])
+    assert [s.accepted for s in r.sent] == [True] and bravo.assigned == [1, 2]
