@@ -21,6 +21,20 @@ def _wait(condition, timeout_s: float = 10.0) -> None:
     assert condition()
 
 
+def _coordinator(tmp_path, names):
+    """A coordinator with no vehicles to plan over, its re-plan queue real, and ``names``' tracks (2 PoIs each)."""
+    fleet = SimpleNamespace(horizontal_m=15.0, layer_m=5.0, vehicles=[], objective="makespan", time_limit_s=1.0,
+                            work=SimpleNamespace(survey=None), lost_after_s=10.0)
+    coordinator = Coordinator(fleet, tmp_path)
+    coordinator._survivors = lambda dropped: []
+    # No vehicles in this fleet to reckon a silent drop-out's route from (executive.fleet.silent): none flies on.
+    coordinator._vehicle = lambda name: SimpleNamespace(route_parameters=lambda: None)
+    coordinator.silent.reckoning = lambda *args: None
+    coordinator.save = lambda: None
+    coordinator.tracks = [VehicleTrack(name, k, None, assigned=[2 * k, 2 * k + 1]) for k, name in enumerate(names)]
+    return coordinator, coordinator.tracks
+
+
 def test_dropouts_seen_while_a_replan_runs_are_planned_together_in_the_next(tmp_path, monkeypatch):
     calls: list[tuple[str, list[int]]] = []
     gate = threading.Event()
@@ -34,17 +48,7 @@ def test_dropouts_seen_while_a_replan_runs_are_planned_together_in_the_next(tmp_
                             sent=[Sent("delta", left, accepted=True)], accepted_s=monotonic() - event)
 
     monkeypatch.setattr(coordinator_module, "reallocate", reallocate)
-    fleet = SimpleNamespace(horizontal_m=15.0, layer_m=5.0, vehicles=[], objective="makespan", time_limit_s=1.0,
-                            work=SimpleNamespace(survey=None), lost_after_s=10.0)
-    coordinator = Coordinator(fleet, tmp_path)
-    coordinator._survivors = lambda dropped: []
-    # No vehicles in this fleet to reckon a silent drop-out's route from (executive.fleet.silent): none flies on.
-    coordinator._vehicle = lambda name: SimpleNamespace(route_parameters=lambda: None)
-    coordinator.silent.reckoning = lambda *args: None
-    coordinator.save = lambda: None
-    alpha, bravo, charlie = (VehicleTrack(name, k, None, assigned=[2 * k, 2 * k + 1])
-                             for k, name in enumerate(("alpha", "bravo", "charlie")))
-    coordinator.tracks = [alpha, bravo, charlie]
+    coordinator, (alpha, bravo, charlie) = _coordinator(tmp_path, ("alpha", "bravo", "charlie"))
     try:
         coordinator._dropout(alpha, "battery", monotonic())
         _wait(lambda: len(calls) == 1)
@@ -77,16 +81,7 @@ def test_a_dropout_queued_while_a_replan_waits_to_ask_again_counts_that_wait_as_
         return Reallocation(dropped.name, reason, left, accepted_s=monotonic() - event)
 
     monkeypatch.setattr(coordinator_module, "reallocate", reallocate)
-    fleet = SimpleNamespace(horizontal_m=15.0, layer_m=5.0, vehicles=[], objective="makespan", time_limit_s=1.0,
-                            work=SimpleNamespace(survey=None), lost_after_s=10.0)
-    coordinator = Coordinator(fleet, tmp_path)
-    coordinator._survivors = lambda dropped: []
-    coordinator._vehicle = lambda name: SimpleNamespace(route_parameters=lambda: None)
-    coordinator.silent.reckoning = lambda *args: None
-    coordinator.save = lambda: None
-    alpha, bravo = (VehicleTrack(name, k, None, assigned=[2 * k, 2 * k + 1])
-                    for k, name in enumerate(("alpha", "bravo")))
-    coordinator.tracks = [alpha, bravo]
+    coordinator, (alpha, bravo) = _coordinator(tmp_path, ("alpha", "bravo"))
     try:
         coordinator._dropout(alpha, "battery", monotonic())
         _wait(lambda: len(calls) == 1)
