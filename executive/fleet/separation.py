@@ -92,34 +92,23 @@ class SeparationWatch:
     # (first, second) -> the (time, horizontal, vertical) a closing speed is measured from, and the last speeds
     # (closing, climbing, opening).
     _rates: dict[tuple[str, str], tuple[float, float, float, float, float, float]] = field(default_factory=dict)
-    # vehicle -> the (time, altitude) its vertical speed is measured from, and the last speed (m/s, up).
-    _climbs: dict[str, tuple[float, float, float]] = field(default_factory=dict)
-    # vehicle -> the (time, lat, lon) its horizontal speed is measured from, and the last speed (m/s).
-    _moves: dict[str, tuple[float, float, float, float]] = field(default_factory=dict)
+    # vehicle -> the (time, lat, lon, altitude) its speeds are measured from, and the last ones (m/s: vertical, up;
+    # horizontal).
+    _moves: dict[str, tuple[float, float, float, float, float, float]] = field(default_factory=dict)
 
-    def _vertical_speeds(self, positions: Sequence[Position], now: float | None) -> dict[str, float]:
+    def _speeds(self, positions: Sequence[Position], now: float | None) -> tuple[dict[str, float], dict[str, float]]:
+        """Each vehicle's (vertical, horizontal) speed, from its positions RATE_WINDOW_S or more apart."""
         if now is None:
-            return {}
-        climbs = {}
-        for p in positions:
-            t0, alt0, speed = self._climbs.get(p.name, (now, p.alt_m, 0.0))
-            if now - t0 >= RATE_WINDOW_S:
-                speed, t0, alt0 = (p.alt_m - alt0) / (now - t0), now, p.alt_m
-            climbs[p.name] = (t0, alt0, speed)
-        self._climbs = climbs
-        return {name: speed for name, (_, _, speed) in climbs.items()}
-
-    def _horizontal_speeds(self, positions: Sequence[Position], now: float | None) -> dict[str, float]:
-        if now is None:
-            return {}
+            return {}, {}
         moves = {}
         for p in positions:
-            t0, lat0, lon0, speed = self._moves.get(p.name, (now, p.lat, p.lon, 0.0))
+            t0, lat0, lon0, alt0, up, across = self._moves.get(p.name, (now, p.lat, p.lon, p.alt_m, 0.0, 0.0))
             if now - t0 >= RATE_WINDOW_S:
-                speed, t0, lat0, lon0 = distance_m(lat0, lon0, p.lat, p.lon) / (now - t0), now, p.lat, p.lon
-            moves[p.name] = (t0, lat0, lon0, speed)
+                up, across = (p.alt_m - alt0) / (now - t0), distance_m(lat0, lon0, p.lat, p.lon) / (now - t0)
+                t0, lat0, lon0, alt0 = now, p.lat, p.lon, p.alt_m
+            moves[p.name] = (t0, lat0, lon0, alt0, up, across)
         self._moves = moves
-        return {name: speed for name, (_, _, _, speed) in moves.items()}
+        return ({name: m[4] for name, m in moves.items()}, {name: m[5] for name, m in moves.items()})
 
     def _in_column(self, pair: Pair, speeds: dict[str, float], moving: dict[str, float]) -> Position | None:
         """Of ``pair`` on one level, the one climbing or descending in place while the other flies; else None."""
@@ -245,7 +234,7 @@ class SeparationWatch:
         alpha's way, alpha flew on to 10.6 and 11.4 m from it); without it, the order of the file."""
         homeward = homeward or set()
         ways = ways or {}
-        speeds, moving = self._vertical_speeds(positions, now), self._horizontal_speeds(positions, now)
+        speeds, moving = self._speeds(positions, now)
         found = self._closing([p for p in pairs(positions) if (p.first.name, p.second.name) not in excused
                                and (p.second.name, p.first.name) not in excused], now)
         self._measure(found, homeward)

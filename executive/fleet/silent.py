@@ -103,37 +103,35 @@ class SilentVehicles:
         self.reckonings.pop(name, None)
 
 
+def _taken_ahead(back: VehicleTrack, others: Sequence[VehicleTrack]) -> list[tuple[VehicleTrack, int]]:
+    """(another flying, a PoI of ``back``'s still ahead in its own route that the other holds, not reached)."""
+    ahead = {i for i, _, _ in route_left(back.state, back.numbers, back.reached)}
+    return [(s, i) for s in others if s is not back and s.flying() for i in s.left() if i in ahead]
+
+
 def its_own_again(back: VehicleTrack, others: Sequence[VehicleTrack]) -> dict[str, list[int]]:
     """``back``'s PoIs still ahead in its own route that the others took from it and have not reached: skipped
     on each of them (its API's skip, by the number its run keeps), and ``back``'s own again. What each skipped."""
-    ahead = {i for i, _, _ in route_left(back.state, back.numbers, back.reached)}
     out: dict[str, list[int]] = {}
-    for s in others:
-        if s is back or s.executive is None or not s.flying():
+    for s, i in _taken_ahead(back, others):
+        n = s.numbers.index(i) + 1 if i in s.numbers else 0
+        if s.executive is None or not n:
             continue
-        for i in [i for i in s.left() if i in ahead]:
-            n = s.numbers.index(i) + 1 if i in s.numbers else 0
-            if not n:
-                continue
-            try:
-                answer = s.executive.client(timeout_s=5.0).skip(n, wait_s=5)
-            except ApiError:
-                continue
-            if answer.accepted:
-                s.assigned.remove(i)
-                out.setdefault(s.name, []).append(i)
+        try:
+            answer = s.executive.client(timeout_s=5.0).skip(n, wait_s=5)
+        except ApiError:
+            continue
+        if answer.accepted:
+            s.assigned.remove(i)
+            out.setdefault(s.name, []).append(i)
     return out
 
 
 def still_taken(back: VehicleTrack, others: Sequence[VehicleTrack]) -> dict[str, list[int]]:
     """``back``'s PoIs ahead that another still holds (its skip refused or not answered): each flies them."""
-    ahead = {i for i, _, _ in route_left(back.state, back.numbers, back.reached)}
     out: dict[str, list[int]] = {}
-    for s in others:
-        if s is not back and s.flying():
-            for i in s.left():
-                if i in ahead:
-                    out.setdefault(s.name, []).append(i)
+    for s, i in _taken_ahead(back, others):
+        out.setdefault(s.name, []).append(i)
     return out
 
 
